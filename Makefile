@@ -1,0 +1,34 @@
+# Everything runs inside a local virtual environment, .venv (git-ignored).
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: install demo test lint bench view clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e ".[viewer,test]"
+	touch $(STAMP)
+
+demo: install
+	$(BIN)/flyswatter swat --fly 0.5 0.5 0.5 --basket 2 -2 0
+
+test: install
+	$(BIN)/python -m pytest -q
+
+lint: install
+	$(BIN)/ruff check src tests bench
+	$(BIN)/ruff format --check src tests bench
+
+bench: install
+	$(BIN)/python bench/bench_planning.py
+
+view: install
+	$(BIN)/flyswatter view
+
+clean:
+	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache .hypothesis

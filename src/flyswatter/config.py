@@ -1,0 +1,156 @@
+"""Every constant of the system, with its source.
+
+Three groups:
+
+* :data:`WORLD` -- the physical set-up of SPEC.md (ball, basket, base, swatter).
+* :data:`UR10` -- limits of the real UR10 (Universal Robots UR10 user manual).
+* :class:`SeedConfig` -- the report's controller constants, as the report
+  states them (section "Implementation & Algorithms").
+* :class:`PreciseConfig` -- the precise controller's choices.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+JOINT_NAMES: tuple[str, ...] = (
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
+N_JOINTS = len(JOINT_NAMES)
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Geometry and physics of the scene (SPEC.md, "Conventions")."""
+
+    ball_radius: float = 0.02  # [m]
+    basket_radius: float = 0.25  # [m], cylinder standing on the ground
+    base_radius: float = 0.25  # [m], sphere at the origin the swatter stays out of
+    default_gravity: float = -1.0  # [m/s^2] along world z, the report's choice
+    control_period: float = 0.002  # [s], the UR e-Series control rate (500 Hz)
+    # Swatter: tool0 --handle--> swatter_tip = tool0 moved along its own z.
+    tip_offset: float = 0.25  # [m] along tool0 z
+    plate_length: float = 0.20  # [m] along the tip's z
+    plate_width: float = 0.16  # [m] along the tip's y
+    plate_thickness: float = 0.01  # [m] along the tip's x (the face normal)
+    handle_radius: float = 0.012  # [m], the handle's cylinder (visual and collision)
+
+    @property
+    def plate_half_extents(self) -> np.ndarray:
+        """Half sizes of the plate box in the tip frame (x, y, z) [m]."""
+        return 0.5 * np.array([self.plate_thickness, self.plate_width, self.plate_length])
+
+    @property
+    def handle_length(self) -> float:
+        """From tool0 to the plate's near edge [m]."""
+        return self.tip_offset - 0.5 * self.plate_length
+
+
+WORLD = WorldConfig()
+
+
+@dataclass(frozen=True)
+class UR10Limits:
+    """The real UR10's limits.
+
+    Joint speeds: UR10 user manual, "Technical specifications": 120 deg/s for
+    base and shoulder, 180 deg/s for elbow and wrists. Torques: the URDF's
+    efforts rounded to the manual's 330/330/150/56/56/56 N m. Position limits:
+    +-2 pi on every joint (manual), +-pi on the elbow (the URDF's limit, which
+    keeps the forearm out of the upper arm).
+    """
+
+    joint_speed: tuple[float, ...] = (
+        math.radians(120.0),
+        math.radians(120.0),
+        math.pi,
+        math.pi,
+        math.pi,
+        math.pi,
+    )  # [rad/s]
+    joint_torque: tuple[float, ...] = (330.0, 330.0, 150.0, 56.0, 56.0, 56.0)  # [N m]
+    position_lower: tuple[float, ...] = (
+        -2 * math.pi,
+        -2 * math.pi,
+        -math.pi,
+        -2 * math.pi,
+        -2 * math.pi,
+        -2 * math.pi,
+    )  # [rad]
+    position_upper: tuple[float, ...] = (
+        2 * math.pi,
+        2 * math.pi,
+        math.pi,
+        2 * math.pi,
+        2 * math.pi,
+        2 * math.pi,
+    )  # [rad]
+
+    @property
+    def speed(self) -> np.ndarray:
+        """Joint speed limits as an array [rad/s]."""
+        return np.asarray(self.joint_speed)
+
+    @property
+    def torque(self) -> np.ndarray:
+        """Joint torque limits as an array [N m]."""
+        return np.asarray(self.joint_torque)
+
+
+UR10 = UR10Limits()
+
+
+@dataclass(frozen=True)
+class SeedConfig:
+    """The report's constants, unchanged (report, "Implementation & Algorithms")."""
+
+    task_gain: float = 20.0  # lambda: position/rotation errors are scaled by it
+    singular_value_threshold: float = 0.23  # gamma of the targeted removal
+    repulsion_gain: float = 0.1  # the factor of all three repulsion forces
+    repulsion_decay: float = 0.02  # [m], decay length of the ground forces
+    collision_tolerance: float = 0.1  # [m], added to the ball radius, per axis
+    time_rule_speed: float = 2.5  # "max joint velocity", not enforced
+    time_rule_factor: float = 3.0  # sequence time = 3 sqrt(max|dq|) / 2.5
+    max_sequence_time: float = 5.0  # [s], cap of the hit and return times
+    setup_time: float = 2.0  # [s], 0 s when already at the home pose
+    newton_iterations: int = 100
+    ballistic_initial_flight_time: float = 1.0  # [s], scipy.optimize.minimize's x0
+    ballistic_weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    # The two home poses (joint space) of the setup sequence, by the sign of the
+    # fly's y. The report gives no numbers; these face the swatter towards +-y
+    # with the arm folded above the base.
+    home_positive_y: tuple[float, ...] = (
+        math.pi / 2,
+        -math.pi / 2,
+        math.pi / 2,
+        -math.pi / 2,
+        -math.pi / 2,
+        0.0,
+    )
+    home_negative_y: tuple[float, ...] = (
+        -math.pi / 2,
+        -math.pi / 2,
+        math.pi / 2,
+        -math.pi / 2,
+        -math.pi / 2,
+        0.0,
+    )
+
+
+@dataclass(frozen=True)
+class PreciseConfig:
+    """The precise controller's choices (see the README, "Precise mode")."""
+
+    task_gain: float = 20.0  # [1/s], same structure as the seed
+    singular_value_threshold: float = 0.05  # a smaller gamma: feed-forward carries the hit
+    home: tuple[float, ...] = field(
+        default=(0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
+    )

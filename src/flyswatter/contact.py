@@ -1,0 +1,88 @@
+"""When does the swatter touch the ball? The two contact models.
+
+Both look at one control period [t, t + dt] during which the joints move at
+the constant commanded velocity, q(s) = q + qd s, and return the time of the
+first touch in it, or None.
+
+* :class:`SeedContact` -- the report's test at the period's start only:
+  per-axis |ball - tip| < ball radius + 0.1 m.
+* :class:`PlateContact` -- the plate box against the ball sphere, tested
+  continuously: the exact swatter pose FK(q + qd s) is followed through the
+  period and the first touch found by bisection on the signed distance.
+"""
+
+from __future__ import annotations
+
+import abc
+
+import numpy as np
+
+from flyswatter.physics import Ball, BallState, plate_ball_distance, seed_contact
+from flyswatter.robot import SwatterRobot
+
+BISECTION_TOLERANCE = 1e-9  # [s] on the contact time
+SUBSTEPS = 4  # distance samples per period before bisection (no tunnelling at < 6 m/s)
+
+
+class ContactModel(abc.ABC):
+    """Finds the first swatter-ball touch within a control period."""
+
+    @abc.abstractmethod
+    def first_contact(
+        self, robot: SwatterRobot, q: np.ndarray, qd: np.ndarray, t: float, dt: float, ball: Ball
+    ) -> float | None:
+        """Time [s] in [t, t + dt] of the first touch, or None."""
+
+
+class SeedContact(ContactModel):
+    """The report's per-axis tolerance box, sampled at the control period."""
+
+    def __init__(self, tolerance: float) -> None:
+        self.tolerance = tolerance  # [m], ball radius + 0.1
+
+    def first_contact(self, robot, q, qd, t, dt, ball):
+        """t if the box test fires at the period's start (only for the waiting ball)."""
+        if ball.state is not BallState.WAITING:
+            return None
+        tip = robot.tip_placement(q).translation
+        return t if seed_contact(ball.position(t), tip, self.tolerance) else None
+
+
+class PlateContact(ContactModel):
+    """Exact plate-sphere contact, continuous over the period."""
+
+    def __init__(self, half_extents: np.ndarray, ball_radius: float) -> None:
+        self.half_extents = np.asarray(half_extents, float)
+        self.ball_radius = ball_radius
+
+    def distance(self, robot: SwatterRobot, q: np.ndarray, ball_center: np.ndarray) -> float:
+        """Signed plate-ball distance at q [m]."""
+        T = robot.tip_placement(q)
+        return plate_ball_distance(
+            ball_center, T.rotation, T.translation, self.half_extents, self.ball_radius
+        )
+
+    def _gap(self, robot, q, qd, t, s, ball) -> float:
+        return self.distance(robot, q + qd * s, ball.position(t + s))
+
+    def first_contact(self, robot, q, qd, t, dt, ball):
+        """The first s in [0, dt] where the gap closes, to BISECTION_TOLERANCE."""
+        if ball.state is BallState.RESTING:
+            return None
+        previous_s = 0.0
+        if self._gap(robot, q, qd, t, 0.0, ball) <= 0.0:
+            # already touching at the period start: a new touch only for a waiting ball
+            return t if ball.state is BallState.WAITING else None
+        for k in range(1, SUBSTEPS + 1):
+            s = dt * k / SUBSTEPS
+            if self._gap(robot, q, qd, t, s, ball) <= 0.0:
+                lo, hi = previous_s, s
+                while hi - lo > BISECTION_TOLERANCE:
+                    mid = 0.5 * (lo + hi)
+                    if self._gap(robot, q, qd, t, mid, ball) <= 0.0:
+                        hi = mid
+                    else:
+                        lo = mid
+                return t + hi
+            previous_s = s
+        return None

@@ -1,0 +1,155 @@
+"""The ball's physics: contact with the swatter, impact, flight, rest.
+
+The ball waits at the fly position until the swatter touches it, leaves with
+the velocity the impact model gives from the swatter's real velocity at that
+instant, flies in closed form under gravity, and rests where its centre comes
+down to z = radius.
+
+Two contact tests:
+
+* :func:`seed_contact` -- the report's: per-axis distance between the ball
+  centre and the swatter tip below ball radius + 0.1 m, on every axis.
+* :func:`plate_ball_distance` -- the real one: signed distance between the
+  plate box of SPEC.md and the ball sphere (negative when they overlap).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from flyswatter import ballistics
+
+
+def seed_contact(ball_center: np.ndarray, tip_position: np.ndarray, tolerance: float) -> bool:
+    """The report's test: |ball - tip|_i < tolerance on all three axes."""
+    return bool(np.all(np.abs(np.asarray(ball_center) - np.asarray(tip_position)) < tolerance))
+
+
+def point_box_distance(
+    point_world: np.ndarray,
+    R_world_box: np.ndarray,
+    box_center_world: np.ndarray,
+    half_extents: np.ndarray,
+) -> float:
+    """Signed distance from a point to a box [m]: < 0 inside (depth to the nearest face)."""
+    local = R_world_box.T @ (np.asarray(point_world) - box_center_world)
+    excess = np.abs(local) - half_extents
+    outside = float(np.linalg.norm(np.maximum(excess, 0.0)))
+    inside = float(min(np.max(excess), 0.0))
+    return outside + inside
+
+
+def plate_ball_distance(
+    ball_center: np.ndarray,
+    R_world_tip: np.ndarray,
+    tip_position: np.ndarray,
+    half_extents: np.ndarray,
+    ball_radius: float,
+) -> float:
+    """Signed distance between the plate (a box centred on the tip) and the ball [m]."""
+    return point_box_distance(ball_center, R_world_tip, tip_position, half_extents) - ball_radius
+
+
+class BallState(Enum):
+    """Where the ball is in its life."""
+
+    WAITING = "waiting"  # at the fly position, untouched
+    FLYING = "flying"
+    RESTING = "resting"  # on the ground
+
+
+@dataclass
+class Ball:
+    """The fly. Between impacts it follows the closed-form projectile.
+
+    Attributes:
+        fly: start position [m, world].
+        radius: [m].
+        gravity: z component [m/s^2].
+    """
+
+    fly: np.ndarray
+    radius: float
+    gravity: float
+    state: BallState = BallState.WAITING
+    launch_time: float | None = None  # [s], of the latest impact
+    launch_position: np.ndarray | None = None  # [m, world], at the latest impact
+    launch_velocity: np.ndarray | None = None  # [m/s, world], after the latest impact
+    landing_time: float | None = None  # [s]
+    landing_position: np.ndarray | None = None  # [m, world]
+    impacts: int = 0
+
+    def launch(self, t: float, velocity: np.ndarray) -> None:
+        """An impact at time t [s]: the ball leaves its current position with ``velocity``."""
+        self.launch_position = self.position(t)
+        self.state = BallState.FLYING
+        self.launch_time = float(t)
+        self.launch_velocity = np.array(velocity, dtype=float)
+        flight, position = ballistics.landing_point(
+            self.launch_position, self.launch_velocity, self.gravity, self.radius
+        )
+        self.landing_time = self.launch_time + flight
+        self.landing_position = position
+        self.impacts += 1
+
+    def update(self, t: float) -> None:
+        """Advance the state machine to time t (flying -> resting)."""
+        if self.state is BallState.FLYING and t >= self.landing_time:
+            self.state = BallState.RESTING
+
+    def position(self, t: float) -> np.ndarray:
+        """Ball centre at time t [m, world]."""
+        if self.launch_time is None:
+            return np.array(self.fly, dtype=float)
+        if t >= self.landing_time:
+            return self.landing_position.copy()
+        elapsed = max(0.0, t - self.launch_time)
+        return ballistics.position_at(
+            self.launch_position, self.launch_velocity, self.gravity, elapsed
+        )
+
+    def velocity(self, t: float) -> np.ndarray:
+        """Ball velocity at time t [m/s, world]: the launch velocity at the impact,
+        zero while waiting and once at rest."""
+        if self.launch_time is None or t < self.launch_time:
+            return np.zeros(3)
+        if t == self.launch_time:
+            return self.launch_velocity.copy()
+        if t >= self.landing_time:
+            return np.zeros(3)
+        return ballistics.velocity_at(self.launch_velocity, self.gravity, t - self.launch_time)
+
+
+APPROACH_SPEED = 1e-6  # [m/s]: slower closing speeds are resting contact, not an impact
+
+
+def resolve_impact(
+    impact, ball: Ball, t: float, tip_velocity_world: np.ndarray, normal_world: np.ndarray
+) -> np.ndarray | None:
+    """The ball's velocity after a touch at time t, or None if it is no impact.
+
+    A waiting ball takes the impact model's launch velocity
+    (:meth:`ImpactModel.launch_velocity`). A flying ball touched again gets
+    the same law in the swatter's frame, and only if it closes on the plate:
+    its normal relative velocity v_n < 0 becomes -e v_n (e = 0 for
+    ``transfer``: it then moves with the plate along n; e = restitution for
+    ``mirror``).
+
+    Args:
+        impact: the scenario's :class:`~flyswatter.scenario.ImpactModel`.
+        ball: the ball, before the impact.
+        t: time of the touch [s].
+        tip_velocity_world: the swatter's velocity then [m/s].
+        normal_world: plate normal, pointing from the plate towards the ball.
+    """
+    if ball.state is BallState.WAITING:
+        return impact.launch_velocity(tip_velocity_world, normal_world)
+    v_ball = ball.velocity(t)
+    v_normal = float(np.dot(v_ball - tip_velocity_world, normal_world))
+    if v_normal >= -APPROACH_SPEED:
+        return None
+    e = impact.restitution if impact.kind == "mirror" else 0.0
+    return v_ball - (1.0 + e) * v_normal * normal_world

@@ -1,0 +1,134 @@
+"""The episode record of SPEC.md: one sample per control period, saved as npz.
+
+Written with ``numpy.savez`` (no pickled objects); read back with
+:func:`load_record`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from flyswatter.config import JOINT_NAMES
+from flyswatter.errors import RecordError
+
+SAMPLE_KEYS = (
+    "t",
+    "q",
+    "qd",
+    "tip_pos",
+    "tip_vel",
+    "tip_rot",
+    "ball_pos",
+    "ball_vel",
+    "phase",
+)
+
+
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """Arrays of one episode, all in the world frame (SPEC.md, "Episode record").
+
+    Attributes:
+        t: (N,) time [s]; not evenly spaced where the impact or the landing
+            falls between two control periods.
+        q, qd: (N, 6) joint positions [rad] and velocities [rad/s]; qd is the
+            velocity held over the period that starts at the sample.
+        tip_pos, tip_vel: (N, 3) swatter_tip position [m] and velocity [m/s].
+        tip_rot: (N, 3, 3) swatter_tip orientation R_world_tip.
+        ball_pos, ball_vel: (N, 3) ball centre [m] and velocity [m/s].
+        phase: (N,) 0 setup, 1 hit, 2 return, 3 done.
+        contact_index: sample of the first impact, -1 if none.
+        fly, basket: (3,) the inputs [m].
+        gravity: [m/s^2]; ball_radius: [m]; dt: control period [s].
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tip_pos: np.ndarray
+    tip_vel: np.ndarray
+    tip_rot: np.ndarray
+    ball_pos: np.ndarray
+    ball_vel: np.ndarray
+    phase: np.ndarray
+    contact_index: int
+    fly: np.ndarray
+    basket: np.ndarray
+    gravity: float
+    ball_radius: float
+    dt: float
+    joint_names: tuple[str, ...] = JOINT_NAMES
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def save(self, path: str | Path) -> None:
+        """Write the record as npz (numpy's zip of arrays, no pickles)."""
+        arrays = {key: getattr(self, key) for key in SAMPLE_KEYS}
+        try:
+            np.savez(
+                Path(path),
+                **arrays,
+                contact_index=np.int64(self.contact_index),
+                fly=self.fly,
+                basket=self.basket,
+                gravity=np.float64(self.gravity),
+                ball_radius=np.float64(self.ball_radius),
+                dt=np.float64(self.dt),
+                joint_names=np.array(self.joint_names, dtype=str),
+            )
+        except OSError as exc:
+            raise RecordError(f"cannot write the record to {path}: {exc.strerror}") from exc
+
+
+def load_record(path: str | Path) -> EpisodeRecord:
+    """Read a record written by :meth:`EpisodeRecord.save`."""
+    try:
+        with np.load(Path(path), allow_pickle=False) as npz:
+            return EpisodeRecord(
+                **{key: npz[key] for key in SAMPLE_KEYS},
+                contact_index=int(npz["contact_index"]),
+                fly=npz["fly"],
+                basket=npz["basket"],
+                gravity=float(npz["gravity"]),
+                ball_radius=float(npz["ball_radius"]),
+                dt=float(npz["dt"]),
+                joint_names=tuple(str(n) for n in npz["joint_names"]),
+            )
+    except (OSError, KeyError, ValueError) as exc:
+        raise RecordError(f"{path} is not a flyswatter record: {exc}") from exc
+
+
+class Recorder:
+    """Collects samples during a simulation and builds the record."""
+
+    def __init__(self) -> None:
+        self.rows: dict[str, list] = {key: [] for key in SAMPLE_KEYS}
+        self.contact_index = -1
+
+    def append(self, **sample) -> int:
+        """Add one sample; returns its index."""
+        for key in SAMPLE_KEYS:
+            self.rows[key].append(np.array(sample[key], dtype=float if key != "phase" else int))
+        return len(self.rows["t"]) - 1
+
+    def set_ball_velocity(self, index: int, velocity: np.ndarray) -> None:
+        """Overwrite the ball velocity of sample ``index`` (the impact sample)."""
+        self.rows["ball_vel"][index] = np.array(velocity, dtype=float)
+
+    def build(self, fly, basket, gravity: float, ball_radius: float, dt: float) -> EpisodeRecord:
+        """The finished record."""
+        arrays = {key: np.stack(values) for key, values in self.rows.items()}
+        arrays["phase"] = arrays["phase"].astype(np.int64)
+        return EpisodeRecord(
+            **arrays,
+            contact_index=self.contact_index,
+            fly=np.asarray(fly, float),
+            basket=np.asarray(basket, float),
+            gravity=float(gravity),
+            ball_radius=float(ball_radius),
+            dt=float(dt),
+        )

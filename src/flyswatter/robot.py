@@ -1,0 +1,231 @@
+"""The robot model: example-robot-data's UR10 with the swatter of SPEC.md.
+
+The constant *model* (kinematic tree, visual and collision geometry) is loaded
+once and shared; every :class:`SwatterRobot` owns its mutable Pinocchio *data*
+workspace, as Pinocchio's own examples do.
+
+Frames are named as Pinocchio names them: ``T_world_tip`` is the placement of
+``swatter_tip`` in the world (= ``base_link``) frame, ``J_tip`` is the tip
+Jacobian in Pinocchio's ``LOCAL_WORLD_ALIGNED`` convention (rows: tip linear
+velocity, then angular velocity, both in world axes).
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from flyswatter.config import JOINT_NAMES, WORLD, WorldConfig
+from flyswatter.errors import FlyswatterError
+
+UR10_URDF = "robots/ur_description/urdf/ur10_robot.urdf"
+ERD_SHARE_NAME = "example-robot-data"
+TIP_FRAME = "swatter_tip"
+TOOL0_FRAME = "tool0"
+ELBOW_FRAME = "forearm_link"  # the elbow joint's origin
+NORMAL_AXIS = 0  # the plate normal is the tip's +x axis
+TILT_ROLL_AXES = (1, 2)  # rotations about the tip's y and z tilt/roll the plate
+HANDLE_NAME = "swatter_handle"
+PLATE_NAME = "swatter_plate"
+SWATTER_COLOR = np.array([0.85, 0.25, 0.15, 1.0])  # RGBA
+HANDLE_COLOR = np.array([0.2, 0.2, 0.22, 1.0])  # RGBA
+
+
+def find_example_robot_data() -> Path:
+    """The ``share`` folder holding ``example-robot-data/robots`` [path].
+
+    example-robot-data installs its URDFs and meshes under Pinocchio's cmeel
+    prefix (``.../cmeel.prefix/share/example-robot-data``).
+
+    Raises:
+        FlyswatterError: if it is not installed.
+    """
+    candidates = [Path(pin.__file__).resolve().parents[4] / "share"]
+    candidates += [Path(p) / "cmeel.prefix" / "share" for p in sys.path if p]
+    for share in candidates:
+        if (share / ERD_SHARE_NAME / UR10_URDF).is_file():
+            return share
+    raise FlyswatterError(
+        "example-robot-data's UR10 is not installed; run `make install` "
+        "(or pip install example-robot-data)"
+    )
+
+
+def _add_swatter(
+    model: pin.Model,
+    visual_model: pin.GeometryModel,
+    collision_model: pin.GeometryModel,
+    world: WorldConfig,
+) -> None:
+    """Add the swatter's frames and geometry to the models, in place."""
+    tool0 = model.frames[model.getFrameId(TOOL0_FRAME)]
+    joint_T_tool0 = tool0.placement
+    tool0_T_tip = pin.SE3(np.eye(3), np.array([0.0, 0.0, world.tip_offset]))
+    tip_frame = pin.Frame(
+        TIP_FRAME,
+        tool0.parentJoint,
+        model.getFrameId(TOOL0_FRAME),
+        joint_T_tool0 * tool0_T_tip,
+        pin.FrameType.OP_FRAME,
+    )
+    tip_id = model.addFrame(tip_frame)
+
+    half = world.handle_length / 2
+    joint_T_handle = joint_T_tool0 * pin.SE3(np.eye(3), np.array([0.0, 0.0, half]))
+    plate = coal.Box(world.plate_thickness, world.plate_width, world.plate_length)
+    handle = coal.Cylinder(world.handle_radius, world.handle_length)
+    for geometry_model in (visual_model, collision_model):
+        for name, shape, placement, color in (
+            (HANDLE_NAME, handle, joint_T_handle, HANDLE_COLOR),
+            (PLATE_NAME, plate, tip_frame.placement, SWATTER_COLOR),
+        ):
+            obj = pin.GeometryObject(name, tool0.parentJoint, tip_id, placement, shape)
+            obj.meshColor = color
+            obj.overrideMaterial = True
+            geometry_model.addGeometryObject(obj)
+
+
+@functools.lru_cache(maxsize=2)
+def load_models(
+    world: WorldConfig = WORLD,
+) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
+    """Load the UR10 with the swatter: (model, visual_model, collision_model).
+
+    The models are cached and must be treated as constant.
+    """
+    share = find_example_robot_data()
+    model, collision_model, visual_model = pin.buildModelsFromUrdf(
+        str(share / ERD_SHARE_NAME / UR10_URDF), package_dirs=[str(share)]
+    )
+    names = tuple(model.names[1:])
+    if names != JOINT_NAMES:
+        raise FlyswatterError(f"unexpected UR10 joints {names}; expected {JOINT_NAMES}")
+    _add_swatter(model, visual_model, collision_model, world)
+    return model, visual_model, collision_model
+
+
+@dataclass(frozen=True)
+class TipKinematics:
+    """The swatter tip's kinematics at one configuration.
+
+    Attributes:
+        T_world_tip: tip placement in the world.
+        J_tip: (6, 6) tip Jacobian, LOCAL_WORLD_ALIGNED (linear; angular).
+        elbow_world: elbow joint origin [m, world].
+        J_origin: (6, 6) Jacobian in Pinocchio's WORLD convention: spatial
+            velocity at the world origin; its transpose maps a wrench about the
+            origin to joint torques.
+    """
+
+    T_world_tip: pin.SE3
+    J_tip: np.ndarray
+    elbow_world: np.ndarray
+    J_origin: np.ndarray
+
+    @property
+    def position(self) -> np.ndarray:
+        """Tip position [m, world]."""
+        return self.T_world_tip.translation
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """R_world_tip, columns are the tip axes in the world."""
+        return self.T_world_tip.rotation
+
+    @property
+    def normal(self) -> np.ndarray:
+        """The plate's unit normal (tip +x) in the world."""
+        return self.T_world_tip.rotation[:, NORMAL_AXIS]
+
+
+class SwatterRobot:
+    """The UR10 + swatter, with its own Pinocchio data workspace."""
+
+    def __init__(self, world: WorldConfig = WORLD) -> None:
+        self.world = world
+        self.model, self.visual_model, self.collision_model = load_models(world)
+        self.data = self.model.createData()
+        self.collision_data = pin.GeometryData(self.collision_model)
+        self.tip_frame_id = self.model.getFrameId(TIP_FRAME)
+        self.tool0_frame_id = self.model.getFrameId(TOOL0_FRAME)
+        self.elbow_frame_id = self.model.getFrameId(ELBOW_FRAME)
+
+    @property
+    def nq(self) -> int:
+        """Number of joints."""
+        return self.model.nq
+
+    def tip_placement(self, q: np.ndarray) -> pin.SE3:
+        """T_world_tip at q."""
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, self.tip_frame_id).copy()
+
+    def kinematics(self, q: np.ndarray) -> TipKinematics:
+        """Tip placement and Jacobians at q, one kinematics pass."""
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        return TipKinematics(
+            T_world_tip=data.oMf[self.tip_frame_id].copy(),
+            J_tip=pin.getFrameJacobian(
+                model, data, self.tip_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            ),
+            elbow_world=data.oMf[self.elbow_frame_id].translation.copy(),
+            J_origin=pin.getFrameJacobian(
+                model, data, self.tip_frame_id, pin.ReferenceFrame.WORLD
+            ),
+        )
+
+    def tip_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """(6, 6) tip Jacobian at q, LOCAL_WORLD_ALIGNED."""
+        return pin.computeFrameJacobian(
+            self.model, self.data, q, self.tip_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+
+    def tip_velocity(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Tip twist [v (m/s); omega (rad/s)] in world axes at (q, qd)."""
+        return self.tip_jacobian(q) @ qd
+
+    def geometry_placements(self, q: np.ndarray) -> list[pin.SE3]:
+        """World placements of every collision object at q (model order)."""
+        pin.updateGeometryPlacements(
+            self.model, self.data, self.collision_model, self.collision_data, q
+        )
+        return list(self.collision_data.oMg)
+
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Joint torques [N m] for (q, qd, qdd) by RNEA, under Earth's gravity.
+
+        The arm's torques use the real -9.81 m/s^2 whatever the ball's gravity
+        is: only the fly's world is slowed down for display.
+        """
+        return pin.rnea(self.model, self.data, q, qd, qdd).copy()
+
+
+def adjusted_jacobian(R_world_tip: np.ndarray, J_tip: np.ndarray) -> np.ndarray:
+    """The report's 5-row "adjusted" Jacobian.
+
+    The linear rows stay in world axes; the angular rows are rotated into the
+    tip frame (R^T J_omega) and the row of the plate normal (pan, which does
+    not change the ball's direction) is removed.
+
+    Args:
+        R_world_tip: tip orientation.
+        J_tip: (6, n) LOCAL_WORLD_ALIGNED tip Jacobian.
+
+    Returns:
+        (5, n): [J_v (world); rows tilt, roll of R^T J_omega].
+    """
+    angular_tip = R_world_tip.T @ J_tip[3:]
+    return np.vstack([J_tip[:3], angular_tip[list(TILT_ROLL_AXES)]])
+
+
+def adjusted_angular_velocity(R_world_tip: np.ndarray, omega_world: np.ndarray) -> np.ndarray:
+    """The tilt and roll rates of the plate [rad/s]: rows y, z of R^T omega."""
+    return (R_world_tip.T @ omega_world)[list(TILT_ROLL_AXES)]

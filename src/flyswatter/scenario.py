@@ -1,0 +1,146 @@
+"""A scenario: where the fly is, where the basket is, and the physics used.
+
+Validation happens here, once, so that nothing downstream sees input that
+SPEC.md rules out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from flyswatter.config import WORLD
+from flyswatter.errors import InvalidScenarioError
+
+ImpactKind = Literal["transfer", "mirror"]
+IMPACT_KINDS: tuple[str, ...] = ("transfer", "mirror")
+BASKET_HEIGHT_TOLERANCE = 1e-9  # [m]: the basket stands on the ground, z = 0
+
+
+@dataclass(frozen=True)
+class ImpactModel:
+    """How the swatter's velocity becomes the ball's (SPEC.md, "impact model").
+
+    Attributes:
+        kind: ``"transfer"`` -- the ball leaves with the tip's velocity (the
+            report's model); ``"mirror"`` -- v_out = (1 + e)(v_tip . n) n for a
+            ball at rest, n the plate normal.
+        restitution: e in [0, 1], used by ``"mirror"`` only.
+    """
+
+    kind: ImpactKind = "transfer"
+    restitution: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in IMPACT_KINDS:
+            raise InvalidScenarioError(
+                f"impact model {self.kind!r} is unknown; use one of {', '.join(IMPACT_KINDS)}"
+            )
+        if not (math.isfinite(self.restitution) and 0.0 <= self.restitution <= 1.0):
+            raise InvalidScenarioError(
+                f"restitution {self.restitution} is outside [0, 1]"
+            )
+
+    def launch_velocity(
+        self, tip_velocity_world: np.ndarray, normal_world: np.ndarray
+    ) -> np.ndarray:
+        """The ball's velocity just after the impact [m/s, world].
+
+        Args:
+            tip_velocity_world: the swatter's velocity at the contact point [m/s].
+            normal_world: the plate's unit normal (the tip's +x axis).
+        """
+        if self.kind == "transfer":
+            return np.array(tip_velocity_world, dtype=float)
+        n = np.asarray(normal_world, dtype=float)
+        return (1.0 + self.restitution) * float(np.dot(tip_velocity_world, n)) * n
+
+    def tip_velocity_for(self, launch_velocity_world: np.ndarray) -> np.ndarray:
+        """The tip velocity, along the launch direction, that gives this launch."""
+        if self.kind == "transfer":
+            return np.array(launch_velocity_world, dtype=float)
+        return np.asarray(launch_velocity_world, dtype=float) / (1.0 + self.restitution)
+
+
+def _vector3(name: str, values) -> tuple[float, float, float]:
+    try:
+        array = np.asarray(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise InvalidScenarioError(f"{name} must be three numbers, got {values!r}") from exc
+    if array.shape != (3,):
+        raise InvalidScenarioError(f"{name} must be three numbers, got {array.size}")
+    if not np.all(np.isfinite(array)):
+        raise InvalidScenarioError(f"{name} has a non-finite coordinate: {array.tolist()}")
+    return (float(array[0]), float(array[1]), float(array[2]))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One swat: the inputs of an episode, validated against SPEC.md.
+
+    Attributes:
+        fly: the fly (ball centre) position [m, world].
+        basket: the basket's centre on the ground [m, world], z = 0.
+        gravity: the z component of gravity [m/s^2], negative.
+        impact: the impact model.
+    """
+
+    fly: tuple[float, float, float]
+    basket: tuple[float, float, float]
+    gravity: float = WORLD.default_gravity
+    impact: ImpactModel = field(default_factory=ImpactModel)
+
+    def __post_init__(self) -> None:
+        fly = _vector3("fly", self.fly)
+        basket = _vector3("basket", self.basket)
+        object.__setattr__(self, "fly", fly)
+        object.__setattr__(self, "basket", basket)
+        try:
+            gravity = float(self.gravity)
+        except (TypeError, ValueError) as exc:
+            raise InvalidScenarioError(f"gravity must be a number, got {self.gravity!r}") from exc
+        if not math.isfinite(gravity) or gravity >= 0.0:
+            raise InvalidScenarioError(
+                f"gravity {gravity} m/s^2 must be negative and finite (along world z)"
+            )
+        object.__setattr__(self, "gravity", gravity)
+
+        r = WORLD.ball_radius
+        if fly[2] < r:
+            raise InvalidScenarioError(
+                f"fly z={fly[2]:g} m is below the ground; z must be >= {r:g} m (the ball radius)"
+            )
+        min_distance = WORLD.base_radius + r
+        if math.dist(fly, (0.0, 0.0, 0.0)) < min_distance:
+            raise InvalidScenarioError(
+                f"fly {list(fly)} is inside the robot's base sphere; its distance from the "
+                f"origin must be >= {min_distance:g} m"
+            )
+        if abs(basket[2]) > BASKET_HEIGHT_TOLERANCE:
+            raise InvalidScenarioError(
+                f"basket z={basket[2]:g} m: the basket stands on the ground, z must be 0"
+            )
+        min_basket = WORLD.base_radius + WORLD.basket_radius
+        if math.hypot(basket[0], basket[1]) < min_basket:
+            raise InvalidScenarioError(
+                f"basket {list(basket)} overlaps the robot's base; its horizontal distance "
+                f"from the origin must be >= {min_basket:g} m"
+            )
+
+    @property
+    def fly_position(self) -> np.ndarray:
+        """The fly position as an array [m, world]."""
+        return np.array(self.fly)
+
+    @property
+    def basket_position(self) -> np.ndarray:
+        """The basket centre as an array [m, world]."""
+        return np.array(self.basket)
+
+    @property
+    def gravity_vector(self) -> np.ndarray:
+        """Gravity as a world vector [m/s^2]."""
+        return np.array([0.0, 0.0, self.gravity])

@@ -1,0 +1,288 @@
+"""The simulation loop: a kinematic UR10 and a ball, at the control period.
+
+Every period of ``dt`` (2 ms by default):
+
+1. the controller turns the measured joints into a velocity command;
+2. the protective stop checks the state the command leads to (nothing of the
+   arm below the ground, the swatter outside the base sphere) and halts the
+   arm instead of entering it -- no input can drive the arm there;
+3. the contact model looks for a swatter-ball touch during the period; at
+   the touch the ball takes the impact model's velocity from the swatter's
+   real velocity at that instant, and a sample is inserted there;
+4. the joints integrate the command: q += qd dt.
+
+The episode ends when the arm has finished (or stopped) and the ball is at
+rest, or never hit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from flyswatter.config import UR10, WORLD
+from flyswatter.controllers import Controller, make_controller
+from flyswatter.errors import UnreachableError
+from flyswatter.physics import Ball, BallState, resolve_impact
+from flyswatter.record import EpisodeRecord, Recorder
+from flyswatter.robot import SwatterRobot
+from flyswatter.safety import ClearanceMonitor
+from flyswatter.scenario import Scenario
+from flyswatter.trajectory import Phase
+
+MAX_EPISODE_TIME = 60.0  # [s]: a safety net; real episodes end far sooner
+STATUSES = ("landed", "missed", "unreachable")
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """The outcome of one episode (the JSON of ``flyswatter swat --json``).
+
+    Attributes:
+        mode: "seed" or "precise".
+        fly, basket: the inputs [m].
+        gravity: [m/s^2].
+        status: "landed" (hit, and the ball came down), "missed" (never hit,
+            or still in the air at the end) or "unreachable" (refused by the
+            planner; the arm did not move).
+        hit: whether the swatter touched the ball.
+        contact_time: time of the first impact [s from start] or None.
+        landing: where the ball centre came down to z = radius [m] or None.
+        error: horizontal distance from the landing to the basket centre [m].
+        in_basket: error <= basket radius - ball radius.
+        plan_time_ms: wall time of planning (scenario in, trajectory out) [ms].
+        reason: why unreachable, or why the arm stopped, else None.
+        planned_contact_time: [s] the plan's contact time.
+        launch_velocity: the ball's velocity after the first impact [m/s].
+        planned_launch_velocity: the ballistic solution's v0 [m/s].
+        impacts: number of swatter-ball impacts.
+        peak_speed_ratio: max over samples and joints of |qd_i| / limit_i.
+        min_ground_clearance: lowest point of arm and swatter over the episode [m].
+        min_base_clearance: closest approach of the swatter to the base sphere [m].
+        protective_stop: whether the safety stop halted the arm.
+        duration: episode length [s].
+        record: the episode record (not part of the JSON).
+    """
+
+    mode: str
+    fly: list[float]
+    basket: list[float]
+    gravity: float
+    status: str
+    hit: bool
+    contact_time: float | None
+    landing: list[float] | None
+    error: float | None
+    in_basket: bool
+    plan_time_ms: float
+    reason: str | None = None
+    planned_contact_time: float | None = None
+    launch_velocity: list[float] | None = None
+    planned_launch_velocity: list[float] | None = None
+    impacts: int = 0
+    peak_speed_ratio: float = 0.0
+    min_ground_clearance: float | None = None
+    min_base_clearance: float | None = None
+    protective_stop: bool = False
+    duration: float = 0.0
+    record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict:
+        """The JSON-ready fields (everything but the record)."""
+        data = asdict(self)
+        data.pop("record")
+        return data
+
+
+def landing_error(landing: np.ndarray, basket: np.ndarray) -> float:
+    """Horizontal distance from the landing point to the basket centre [m]."""
+    return float(math.hypot(landing[0] - basket[0], landing[1] - basket[1]))
+
+
+def simulate(
+    scenario: Scenario,
+    mode: str = "precise",
+    *,
+    controller: Controller | None = None,
+    dt: float = WORLD.control_period,
+    max_time: float = MAX_EPISODE_TIME,
+) -> EpisodeResult:
+    """Plan and simulate one swat.
+
+    Args:
+        scenario: the validated inputs.
+        mode: "seed" or "precise" (ignored when ``controller`` is given).
+        controller: a controller to reuse (it owns the robot model).
+        dt: control period [s].
+        max_time: hard end of the episode [s].
+
+    Returns:
+        The result, with its record.
+    """
+    controller = controller or make_controller(mode)
+    robot = controller.robot
+    q = controller.start_configuration(scenario)
+    started = time.perf_counter()
+    try:
+        plan = controller.plan(scenario)
+    except UnreachableError as exc:
+        plan_time_ms = 1e3 * (time.perf_counter() - started)
+        return _unreachable(controller, scenario, q, str(exc), plan_time_ms, dt)
+    plan_time_ms = 1e3 * (time.perf_counter() - started)
+
+    monitor = ClearanceMonitor(robot)
+    contact = controller.contact_model()
+    ball = Ball(scenario.fly_position, WORLD.ball_radius, scenario.gravity)
+    recorder = Recorder()
+    speed_limit = UR10.speed
+    first_clearance = monitor.clearance(q)
+    min_ground, min_base = first_clearance.ground, first_clearance.base
+    stop_reason: str | None = None
+    peak_ratio = 0.0
+    t = 0.0
+    step = 0
+
+    while t <= max_time:
+        if stop_reason is None:
+            phase, qd = controller.command(plan, t, dt, q)
+        else:
+            phase, qd = Phase.DONE, np.zeros_like(q)
+        if stop_reason is None and np.any(qd):
+            after = monitor.clearance(q + qd * dt)
+            if not after.safe:
+                where = (
+                    f"{after.lowest} would go {-after.ground * 1e3:.1f} mm below the ground"
+                    if after.ground < 0.0
+                    else f"the swatter would enter the base sphere by {-after.base * 1e3:.1f} mm"
+                )
+                stop_reason = f"protective stop at t={t:.3f} s: {where}"
+                phase, qd = Phase.DONE, np.zeros_like(q)
+            else:
+                min_ground, min_base = min(min_ground, after.ground), min(min_base, after.base)
+        peak_ratio = max(peak_ratio, float(np.max(np.abs(qd) / speed_limit)))
+
+        index = _append_sample(recorder, robot, t, q, qd, phase, ball)
+        touch = contact.first_contact(robot, q, qd, t, dt, ball)
+        if touch is not None:
+            if touch > t:
+                index = _append_sample(recorder, robot, touch, q + qd * (touch - t), qd, phase, ball)
+            q_touch = q + qd * (touch - t)
+            kin = robot.kinematics(q_touch)
+            tip_velocity = kin.J_tip[:3] @ qd
+            side = np.sign(np.dot(ball.position(touch) - kin.position, kin.normal)) or 1.0
+            first = ball.state is BallState.WAITING
+            velocity = resolve_impact(scenario.impact, ball, touch, tip_velocity, side * kin.normal)
+            if velocity is not None:
+                ball.launch(touch, velocity)
+                recorder.set_ball_velocity(index, ball.velocity(touch))
+                if first:
+                    recorder.contact_index = index
+        t_next = (step + 1) * dt
+        if ball.state is BallState.FLYING and ball.landing_time <= t_next:
+            if ball.landing_time > recorder.rows["t"][-1]:
+                t_land = ball.landing_time
+                _append_sample(
+                    recorder, robot, t_land, q + qd * (t_land - t), qd, phase, ball, at_rest=True
+                )
+            ball.update(ball.landing_time)
+        q = q + qd * dt
+        step += 1
+        t = t_next
+        arm_finished = phase == Phase.DONE
+        if arm_finished and ball.state is not BallState.FLYING:
+            break
+
+    record = recorder.build(
+        scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt
+    )
+    hit = ball.impacts > 0
+    landed = ball.state is BallState.RESTING
+    landing = ball.landing_position if landed else None
+    error = landing_error(landing, scenario.basket_position) if landed else None
+    first_launch = record.ball_vel[record.contact_index] if hit else None
+    return EpisodeResult(
+        mode=controller.mode,
+        fly=list(scenario.fly),
+        basket=list(scenario.basket),
+        gravity=scenario.gravity,
+        status="landed" if landed else "missed",
+        hit=hit,
+        contact_time=float(record.t[record.contact_index]) if hit else None,
+        landing=landing.tolist() if landed else None,
+        error=error,
+        in_basket=bool(error is not None and error <= WORLD.basket_radius - WORLD.ball_radius),
+        plan_time_ms=plan_time_ms,
+        reason=stop_reason,
+        planned_contact_time=plan.contact_time,
+        launch_velocity=first_launch.tolist() if hit else None,
+        planned_launch_velocity=plan.ballistic.launch_velocity.tolist(),
+        impacts=ball.impacts,
+        peak_speed_ratio=peak_ratio,
+        min_ground_clearance=float(min_ground),
+        min_base_clearance=float(min_base),
+        protective_stop=stop_reason is not None,
+        duration=float(record.t[-1]),
+        record=record,
+    )
+
+
+def _append_sample(
+    recorder: Recorder,
+    robot: SwatterRobot,
+    t: float,
+    q: np.ndarray,
+    qd: np.ndarray,
+    phase: Phase,
+    ball: Ball,
+    at_rest: bool = False,
+) -> int:
+    kin = robot.kinematics(q)
+    return recorder.append(
+        t=t,
+        q=q,
+        qd=qd,
+        tip_pos=kin.position,
+        tip_vel=kin.J_tip[:3] @ qd,
+        tip_rot=kin.rotation,
+        ball_pos=ball.position(t),
+        ball_vel=np.zeros(3) if at_rest else ball.velocity(t),
+        phase=int(phase),
+    )
+
+
+def _unreachable(
+    controller: Controller,
+    scenario: Scenario,
+    q: np.ndarray,
+    reason: str,
+    plan_time_ms: float,
+    dt: float,
+) -> EpisodeResult:
+    """The result of a refused scenario: the arm stays where it is."""
+    recorder = Recorder()
+    ball = Ball(scenario.fly_position, WORLD.ball_radius, scenario.gravity)
+    _append_sample(recorder, controller.robot, 0.0, q, np.zeros_like(q), Phase.DONE, ball)
+    record = recorder.build(
+        scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt
+    )
+    clearance = ClearanceMonitor(controller.robot).clearance(q)
+    return EpisodeResult(
+        mode=controller.mode,
+        fly=list(scenario.fly),
+        basket=list(scenario.basket),
+        gravity=scenario.gravity,
+        status="unreachable",
+        hit=False,
+        contact_time=None,
+        landing=None,
+        error=None,
+        in_basket=False,
+        plan_time_ms=plan_time_ms,
+        reason=reason,
+        min_ground_clearance=clearance.ground,
+        min_base_clearance=clearance.base,
+        record=record,
+    )
