@@ -4,8 +4,14 @@ Both look at one control period [t, t + dt] during which the joints move at
 the constant commanded velocity, q(s) = q + qd s, and return the time of the
 first touch in it, or None.
 
-* :class:`SeedContact` -- the report's test at the period's start only:
-  per-axis |ball - tip| < ball radius + 0.1 m.
+* :class:`SeedContact` -- the report's test at each period's start:
+  per-axis |ball - tip| < ball radius + 0.1 m, during the hit sequence. The
+  report runs it every period and, each time it holds, sets the ball's
+  velocity to the paddle's again: the ball rides ahead of the paddle from
+  the first touch until the hit sequence ends, and leaves with the paddle's
+  velocity of that last period. (Tested once only, the box fires ~0.15 s
+  before the planned contact, while the paddle is still accelerating, and
+  the report's landings could not have come out as close as they did.)
 * :class:`PlateContact` -- the plate box against the ball sphere, tested
   continuously: the exact swatter pose FK(q + qd s) is followed through the
   period and the first touch found by bisection on the signed distance.
@@ -17,8 +23,9 @@ import abc
 
 import numpy as np
 
-from flyswatter.physics import Ball, BallState, plate_ball_distance, seed_contact
+from flyswatter.physics import Ball, BallState, plate_ball_distance, resolve_impact, seed_contact
 from flyswatter.robot import SwatterRobot
+from flyswatter.trajectory import Phase
 
 BISECTION_TOLERANCE = 1e-9  # [s] on the contact time
 SUBSTEPS = 4  # distance samples per period before bisection (no tunnelling at < 6 m/s)
@@ -29,9 +36,22 @@ class ContactModel(abc.ABC):
 
     @abc.abstractmethod
     def first_contact(
-        self, robot: SwatterRobot, q: np.ndarray, qd: np.ndarray, t: float, dt: float, ball: Ball
+        self,
+        robot: SwatterRobot,
+        q: np.ndarray,
+        qd: np.ndarray,
+        t: float,
+        dt: float,
+        ball: Ball,
+        phase: Phase,
     ) -> float | None:
         """Time [s] in [t, t + dt] of the first touch, or None."""
+
+    def ball_velocity_after(
+        self, impact, ball: Ball, t: float, tip_velocity_world: np.ndarray, normal_world: np.ndarray
+    ) -> np.ndarray | None:
+        """The ball's velocity after a touch at t [m/s], or None if it is no impact."""
+        return resolve_impact(impact, ball, t, tip_velocity_world, normal_world)
 
 
 class SeedContact(ContactModel):
@@ -40,12 +60,16 @@ class SeedContact(ContactModel):
     def __init__(self, tolerance: float) -> None:
         self.tolerance = tolerance  # [m], ball radius + 0.1
 
-    def first_contact(self, robot, q, qd, t, dt, ball):
-        """t if the box test fires at the period's start (only for the waiting ball)."""
-        if ball.state is not BallState.WAITING:
+    def first_contact(self, robot, q, qd, t, dt, ball, phase):
+        """t if the box test holds at the period's start of a hit-sequence period."""
+        if phase != Phase.HIT or ball.state is BallState.RESTING:
             return None
         tip = robot.tip_placement(q).translation
         return t if seed_contact(ball.position(t), tip, self.tolerance) else None
+
+    def ball_velocity_after(self, impact, ball, t, tip_velocity_world, normal_world):
+        """The report's transfer, whether the ball waits or already flies."""
+        return impact.launch_velocity(tip_velocity_world, normal_world)
 
 
 class PlateContact(ContactModel):
@@ -65,7 +89,7 @@ class PlateContact(ContactModel):
     def _gap(self, robot, q, qd, t, s, ball) -> float:
         return self.distance(robot, q + qd * s, ball.position(t + s))
 
-    def first_contact(self, robot, q, qd, t, dt, ball):
+    def first_contact(self, robot, q, qd, t, dt, ball, phase):
         """The first s in [0, dt] where the gap closes, to BISECTION_TOLERANCE."""
         if ball.state is BallState.RESTING:
             return None

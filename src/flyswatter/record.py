@@ -41,6 +41,10 @@ class EpisodeRecord:
         ball_pos, ball_vel: (N, 3) ball centre [m] and velocity [m/s].
         phase: (N,) 0 setup, 1 hit, 2 return, 3 done.
         contact_index: sample of the first impact, -1 if none.
+        release_index: sample of the last impact, -1 if none; from there the
+            ball follows one projectile to the ground. It equals
+            ``contact_index`` unless the ball was struck again (in seed mode
+            the report's box re-strikes it every period it holds).
         fly, basket: (3,) the inputs [m].
         gravity: [m/s^2]; ball_radius: [m]; dt: control period [s].
     """
@@ -55,6 +59,7 @@ class EpisodeRecord:
     ball_vel: np.ndarray
     phase: np.ndarray
     contact_index: int
+    release_index: int
     fly: np.ndarray
     basket: np.ndarray
     gravity: float
@@ -73,6 +78,7 @@ class EpisodeRecord:
                 Path(path),
                 **arrays,
                 contact_index=np.int64(self.contact_index),
+                release_index=np.int64(self.release_index),
                 fly=self.fly,
                 basket=self.basket,
                 gravity=np.float64(self.gravity),
@@ -91,6 +97,7 @@ def load_record(path: str | Path) -> EpisodeRecord:
             return EpisodeRecord(
                 **{key: npz[key] for key in SAMPLE_KEYS},
                 contact_index=int(npz["contact_index"]),
+                release_index=int(npz["release_index"]) if "release_index" in npz else int(npz["contact_index"]),
                 fly=npz["fly"],
                 basket=npz["basket"],
                 gravity=float(npz["gravity"]),
@@ -108,6 +115,7 @@ class Recorder:
     def __init__(self) -> None:
         self.rows: dict[str, list] = {key: [] for key in SAMPLE_KEYS}
         self.contact_index = -1
+        self.release_index = -1
 
     def append(self, **sample) -> int:
         """Add one sample; returns its index."""
@@ -126,6 +134,7 @@ class Recorder:
         return EpisodeRecord(
             **arrays,
             contact_index=self.contact_index,
+            release_index=self.release_index,
             fly=np.asarray(fly, float),
             basket=np.asarray(basket, float),
             gravity=float(gravity),

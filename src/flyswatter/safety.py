@@ -8,10 +8,12 @@ on the collision geometry of the model:
   link's hull vertices are kept once and transformed per query;
 * the handle (a cylinder) and the plate (a box) have closed forms.
 
-The simulator uses :meth:`ClearanceMonitor.clearance` as a protective stop
-(no input may drive the arm into the ground or its base); the precise
-planner uses :meth:`ClearanceMonitor.batch_ground_clearance` on a whole
-planned motion.
+The simulator passes every command through :class:`SafetyFilter` (no input
+may drive the arm into the ground or its base): a command that keeps every
+clearance non-negative over the period goes through unchanged; otherwise the
+filter finds the nearest joint velocity that does (a velocity damper on the
+offending points, as in collision-avoidance limits of differential IK), and
+only if none is found stops the arm (a protective stop).
 """
 
 from __future__ import annotations
@@ -25,6 +27,9 @@ import scipy.spatial
 from flyswatter.physics import point_box_distance
 from flyswatter.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
 
+SAFETY_MARGIN = 5e-4  # [m]: the filter aims this far above the ground / outside the base
+FILTER_ROUNDS = 6  # re-linearisations before the filter gives up and stops the arm
+DUAL_ITERATIONS = 200  # Hildreth sweeps of the small projection QP
 GROUND_EXEMPT = ("base_link_0",)  # stands on the ground by design
 IGNORED = ("ee_link_0",)  # a 1 cm placeholder box inside wrist_3
 
@@ -84,6 +89,52 @@ class ClearanceMonitor:
         )
         self.plate_corners = corners * self.plate_half_extents
 
+    def critical_points(self, q: np.ndarray) -> tuple[list[tuple[int, np.ndarray, float]], tuple[int, np.ndarray, np.ndarray, float]]:
+        """The points that set the clearances at q.
+
+        Returns:
+            ``ground``: per object, (parent joint, its lowest point [m, world],
+            its height [m]); ``base``: (parent joint, the swatter's point
+            closest to the origin [m, world], the outward unit direction,
+            its clearance [m]).
+        """
+        objects = self.robot.collision_model.geometryObjects
+        placements = self.robot.geometry_placements(q)
+        pin.computeJointJacobians(self.robot.model, self.robot.data, q)
+        ground = []
+        for index, _name, vertices in self.meshes:
+            M = placements[index]
+            points = vertices @ M.rotation.T + M.translation
+            k = int(np.argmin(points[:, 2]))
+            ground.append((objects[index].parentJoint, points[k], float(points[k, 2])))
+        plate = placements[self.plate_index]
+        corners = self.plate_corners @ plate.rotation.T + plate.translation
+        k = int(np.argmin(corners[:, 2]))
+        joint = objects[self.plate_index].parentJoint
+        ground.append((joint, corners[k], float(corners[k, 2])))
+        handle = placements[self.handle_index]
+        axis = handle.rotation[:, 2] * self.handle_half_length
+        end = handle.translation - np.sign(axis[2] or 1.0) * axis
+        ground.append((joint, end, float(end[2]) - self.handle_radius))
+        # base: the plate point nearest the origin (the handle is never nearer in practice,
+        # and both are checked exactly by clearance())
+        local = np.clip(plate.rotation.T @ -plate.translation, -self.plate_half_extents, self.plate_half_extents)
+        point = plate.rotation @ local + plate.translation
+        distance = float(np.linalg.norm(point))
+        direction = point / distance if distance > 0 else np.array([0.0, 0.0, 1.0])
+        base = (joint, point, direction, distance - self.base_radius)
+        return ground, base
+
+    def point_jacobian(self, joint: int, point_world: np.ndarray) -> np.ndarray:
+        """(3, 6) world-frame Jacobian of a point fixed to ``joint``'s body.
+
+        Uses the placements of the last :meth:`critical_points` call.
+        """
+        model, data = self.robot.model, self.robot.data
+        J = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
+        r = point_world - data.oMi[joint].translation
+        return J[:3] - pin.skew(r) @ J[3:]
+
     def clearance(self, q: np.ndarray) -> Clearance:
         """Ground and base clearance at q."""
         placements = self.robot.geometry_placements(q)
@@ -120,3 +171,82 @@ class ClearanceMonitor:
             - self.handle_radius
         )
         return min(d_plate, d_handle) - self.base_radius
+
+
+@dataclass(frozen=True)
+class FilteredCommand:
+    """What the safety filter did to one command.
+
+    Attributes:
+        qd: the joint velocity to apply [rad/s].
+        clearance: the clearances at the end of the period with it.
+        modified: the command had to be changed to stay safe.
+        stopped: no safe command was found near it; the arm stops.
+    """
+
+    qd: np.ndarray
+    clearance: Clearance
+    modified: bool
+    stopped: bool
+
+
+class SafetyFilter:
+    """Keeps every command out of the ground and the base sphere.
+
+    The constraints are linearised at the period's start: a point p with
+    height h and Jacobian J_p keeps h + dt e_z^T J_p qd >= margin; the
+    swatter's point nearest the origin keeps its distance likewise. The
+    nearest such qd (least squares) is found by Hildreth's dual coordinate
+    ascent, and the exact clearance at q + qd dt is checked again; a few
+    re-linearisations settle the curvature of the links' motion.
+    """
+
+    def __init__(self, monitor: ClearanceMonitor, margin: float = SAFETY_MARGIN) -> None:
+        self.monitor = monitor
+        self.margin = margin
+
+    def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
+        """The safe command nearest ``qd`` for the period [t, t + dt] from q."""
+        after = self.monitor.clearance(q + qd * dt)
+        if after.safe:
+            return FilteredCommand(qd, after, modified=False, stopped=False)
+        rows: list[np.ndarray] = []
+        bounds: list[float] = []
+        ground, base = self.monitor.critical_points(q)
+        # every point, not only the offending ones: the projection must not push another under
+        for joint, point, height in ground:
+            rows.append(self.monitor.point_jacobian(joint, point)[2] * dt)
+            bounds.append(self.margin - height)
+        joint, point, direction, clearance = base
+        rows.append(direction @ self.monitor.point_jacobian(joint, point) * dt)
+        bounds.append(self.margin - clearance)
+        A, b = np.array(rows), np.array(bounds)
+        candidate = qd
+        for _ in range(FILTER_ROUNDS):
+            candidate = _project(candidate, A, b)
+            after = self.monitor.clearance(q + candidate * dt)
+            if after.safe:
+                return FilteredCommand(candidate, after, modified=True, stopped=False)
+            b = b + self.margin  # the linearisation fell short: aim higher
+        zero = np.zeros_like(qd)
+        return FilteredCommand(zero, self.monitor.clearance(q), modified=True, stopped=True)
+
+
+def _project(x0: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """argmin ||x - x0||^2 subject to A x >= b (Hildreth's method)."""
+    x = x0.copy()
+    lam = np.zeros(len(b))
+    norms = np.einsum("ij,ij->i", A, A)
+    for _ in range(DUAL_ITERATIONS):
+        change = 0.0
+        for i in range(len(b)):
+            if norms[i] == 0.0:
+                continue
+            step = max(-lam[i], (b[i] - A[i] @ x) / norms[i])
+            if step:
+                lam[i] += step
+                x = x + step * A[i]
+                change = max(change, abs(step))
+        if change < 1e-12:
+            break
+    return x

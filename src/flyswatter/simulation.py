@@ -26,10 +26,10 @@ import numpy as np
 from flyswatter.config import UR10, WORLD
 from flyswatter.controllers import Controller, make_controller
 from flyswatter.errors import UnreachableError
-from flyswatter.physics import Ball, BallState, resolve_impact
+from flyswatter.physics import Ball, BallState
 from flyswatter.record import EpisodeRecord, Recorder
 from flyswatter.robot import SwatterRobot
-from flyswatter.safety import ClearanceMonitor
+from flyswatter.safety import ClearanceMonitor, SafetyFilter
 from flyswatter.scenario import Scenario
 from flyswatter.trajectory import Phase
 
@@ -56,13 +56,18 @@ class EpisodeResult:
         plan_time_ms: wall time of planning (scenario in, trajectory out) [ms].
         reason: why unreachable, or why the arm stopped, else None.
         planned_contact_time: [s] the plan's contact time.
-        launch_velocity: the ball's velocity after the first impact [m/s].
+        launch_velocity: the ball's velocity after the last impact, with
+            which it flew to the ground [m/s].
+        release_time: time of that last impact [s] (after ``contact_time``
+            only when the ball was struck more than once).
         planned_launch_velocity: the ballistic solution's v0 [m/s].
         impacts: number of swatter-ball impacts.
         peak_speed_ratio: max over samples and joints of |qd_i| / limit_i.
         min_ground_clearance: lowest point of arm and swatter over the episode [m].
         min_base_clearance: closest approach of the swatter to the base sphere [m].
         protective_stop: whether the safety stop halted the arm.
+        filtered_periods: control periods whose command the safety filter
+            changed to keep the arm out of the ground and the base.
         duration: episode length [s].
         record: the episode record (not part of the JSON).
     """
@@ -81,14 +86,33 @@ class EpisodeResult:
     reason: str | None = None
     planned_contact_time: float | None = None
     launch_velocity: list[float] | None = None
+    release_time: float | None = None
     planned_launch_velocity: list[float] | None = None
     impacts: int = 0
     peak_speed_ratio: float = 0.0
     min_ground_clearance: float | None = None
     min_base_clearance: float | None = None
     protective_stop: bool = False
+    filtered_periods: int = 0
     duration: float = 0.0
     record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def phase_times(self) -> list[tuple[str, float, float]]:
+        """(phase name, start [s], end [s]) of each phase the arm went through."""
+        if self.record is None or len(self.record) == 0:
+            return []
+        names = {0: "setup", 1: "hit", 2: "return", 3: "done"}
+        t, phase = self.record.t, self.record.phase
+        spans = []
+        start = 0
+        for i in range(1, len(t) + 1):
+            if i == len(t) or phase[i] != phase[start]:
+                end = t[i] if i < len(t) else t[-1]
+                if names[int(phase[start])] != "done" and end > t[start]:
+                    spans.append((names[int(phase[start])], float(t[start]), float(end)))
+                start = i
+        return spans
 
     def to_dict(self) -> dict:
         """The JSON-ready fields (everything but the record)."""
@@ -134,6 +158,8 @@ def simulate(
     plan_time_ms = 1e3 * (time.perf_counter() - started)
 
     monitor = ClearanceMonitor(robot)
+    safety = SafetyFilter(monitor)
+    filtered_periods = 0
     contact = controller.contact_model()
     ball = Ball(scenario.fly_position, WORLD.ball_radius, scenario.gravity)
     recorder = Recorder()
@@ -151,21 +177,23 @@ def simulate(
         else:
             phase, qd = Phase.DONE, np.zeros_like(q)
         if stop_reason is None and np.any(qd):
-            after = monitor.clearance(q + qd * dt)
-            if not after.safe:
+            filtered = safety(q, qd, dt)
+            qd = filtered.qd
+            filtered_periods += filtered.modified
+            after = filtered.clearance
+            if filtered.stopped:
                 where = (
-                    f"{after.lowest} would go {-after.ground * 1e3:.1f} mm below the ground"
-                    if after.ground < 0.0
-                    else f"the swatter would enter the base sphere by {-after.base * 1e3:.1f} mm"
+                    f"{after.lowest} is {after.ground * 1e3:.1f} mm above the ground"
+                    if after.ground < after.base
+                    else f"the swatter is {after.base * 1e3:.1f} mm from the base sphere"
                 )
                 stop_reason = f"protective stop at t={t:.3f} s: {where}"
-                phase, qd = Phase.DONE, np.zeros_like(q)
-            else:
-                min_ground, min_base = min(min_ground, after.ground), min(min_base, after.base)
+                phase = Phase.DONE
+            min_ground, min_base = min(min_ground, after.ground), min(min_base, after.base)
         peak_ratio = max(peak_ratio, float(np.max(np.abs(qd) / speed_limit)))
 
         index = _append_sample(recorder, robot, t, q, qd, phase, ball)
-        touch = contact.first_contact(robot, q, qd, t, dt, ball)
+        touch = contact.first_contact(robot, q, qd, t, dt, ball, phase)
         if touch is not None:
             if touch > t:
                 index = _append_sample(recorder, robot, touch, q + qd * (touch - t), qd, phase, ball)
@@ -174,12 +202,15 @@ def simulate(
             tip_velocity = kin.J_tip[:3] @ qd
             side = np.sign(np.dot(ball.position(touch) - kin.position, kin.normal)) or 1.0
             first = ball.state is BallState.WAITING
-            velocity = resolve_impact(scenario.impact, ball, touch, tip_velocity, side * kin.normal)
+            velocity = contact.ball_velocity_after(
+                scenario.impact, ball, touch, tip_velocity, side * kin.normal
+            )
             if velocity is not None:
                 ball.launch(touch, velocity)
                 recorder.set_ball_velocity(index, ball.velocity(touch))
                 if first:
                     recorder.contact_index = index
+                recorder.release_index = index
         t_next = (step + 1) * dt
         if ball.state is BallState.FLYING and ball.landing_time <= t_next:
             if ball.landing_time > recorder.rows["t"][-1]:
@@ -202,7 +233,7 @@ def simulate(
     landed = ball.state is BallState.RESTING
     landing = ball.landing_position if landed else None
     error = landing_error(landing, scenario.basket_position) if landed else None
-    first_launch = record.ball_vel[record.contact_index] if hit else None
+    launch = record.ball_vel[record.release_index] if hit else None
     return EpisodeResult(
         mode=controller.mode,
         fly=list(scenario.fly),
@@ -217,13 +248,15 @@ def simulate(
         plan_time_ms=plan_time_ms,
         reason=stop_reason,
         planned_contact_time=plan.contact_time,
-        launch_velocity=first_launch.tolist() if hit else None,
+        launch_velocity=launch.tolist() if hit else None,
+        release_time=float(record.t[record.release_index]) if hit else None,
         planned_launch_velocity=plan.ballistic.launch_velocity.tolist(),
         impacts=ball.impacts,
         peak_speed_ratio=peak_ratio,
         min_ground_clearance=float(min_ground),
         min_base_clearance=float(min_base),
         protective_stop=stop_reason is not None,
+        filtered_periods=filtered_periods,
         duration=float(record.t[-1]),
         record=record,
     )

@@ -1,0 +1,230 @@
+"""The ``flyswatter`` command line: a thin layer over the Python API.
+
+Subcommands (SPEC.md, "Command line"):
+
+* ``swat``  -- one episode, headless; a summary, or ``--json``;
+* ``batch`` -- a CSV of scenarios in, a CSV of results out;
+* ``table`` -- the report's test cases, the report's outcome beside ours;
+* ``view``  -- the browser viewer (needs the ``viewer`` extra).
+
+Input that SPEC.md rules out exits with status 2 and one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+
+from flyswatter.errors import FlyswatterError
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+MODES = ("seed", "precise")
+DEFAULT_MODE = "precise"
+
+
+class _ArgumentParser(argparse.ArgumentParser):
+    """argparse that reports bad arguments as one line and exit 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_BAD_INPUT, f"flyswatter: error: {message}\n")
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _add_physics_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--mode", choices=MODES, default=DEFAULT_MODE, help="controller")
+    parser.add_argument(
+        "--gravity", type=_finite, default=-1.0, help="z gravity [m/s^2], negative (default -1)"
+    )
+    parser.add_argument(
+        "--impact",
+        choices=("transfer", "mirror"),
+        default="transfer",
+        help="impact model (SPEC.md)",
+    )
+    parser.add_argument(
+        "--restitution", type=_finite, default=1.0, help="restitution of the mirror model"
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    parser = _ArgumentParser(
+        prog="flyswatter",
+        description="A UR10 with a swatter hits a fly into a basket.",
+    )
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_ArgumentParser)
+
+    swat = commands.add_parser("swat", help="plan and simulate one swat")
+    swat.add_argument("--fly", nargs=3, type=_finite, required=True, metavar=("X", "Y", "Z"))
+    swat.add_argument(
+        "--basket", nargs=3, type=_finite, required=True, metavar=("X", "Y", "Z")
+    )
+    _add_physics_arguments(swat)
+    swat.add_argument("--json", action="store_true", help="print one JSON object")
+    swat.add_argument("--record", metavar="PATH.npz", help="save the episode record")
+    swat.add_argument("--html", metavar="PATH.html", help="save a self-contained 3-D replay")
+    swat.add_argument("--viser", metavar="PATH", help="save viser's own recording")
+
+    batch = commands.add_parser("batch", help="run a CSV of scenarios")
+    batch.add_argument("input", metavar="IN.csv")
+    batch.add_argument("-o", "--output", metavar="OUT.csv", required=True)
+    _add_physics_arguments(batch)
+    batch.add_argument("--jobs", type=int, default=1, help="worker processes")
+
+    table = commands.add_parser("table", help="the report's cases, the report beside us")
+    table.add_argument(
+        "--mode",
+        choices=(*MODES, "both"),
+        default="both",
+        help="which of our modes to run (default both)",
+    )
+    table.add_argument("--gravity", type=_finite, default=-1.0)
+    table.add_argument("--jobs", type=int, default=1)
+    table.add_argument("--csv", metavar="OUT.csv", help="also write the rows as CSV")
+
+    view = commands.add_parser("view", help="serve the browser viewer")
+    view.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1)")
+    view.add_argument("--port", type=int, default=8080)
+    return parser
+
+
+def _scenario(args: argparse.Namespace):
+    from flyswatter.scenario import ImpactModel, Scenario
+
+    impact = ImpactModel(args.impact, args.restitution)
+    return Scenario(tuple(args.fly), tuple(args.basket), args.gravity, impact)
+
+
+def _swat(args: argparse.Namespace) -> int:
+    from flyswatter.simulation import simulate
+
+    scenario = _scenario(args)
+    result = simulate(scenario, mode=args.mode)
+    if args.record:
+        result.record.save(args.record)
+    if args.html or args.viser:
+        from flyswatter.viewer import replay  # the viewer extra
+
+        if args.html:
+            replay.write_html(result, args.html)
+        if args.viser:
+            replay.write_viser(result, args.viser)
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        print(summary(result))
+    return EXIT_OK
+
+
+def summary(result) -> str:
+    """A few human-readable lines about one episode."""
+    lines = [
+        f"mode {result.mode}: fly {_vec(result.fly)} -> basket {_vec(result.basket)}, "
+        f"gravity {result.gravity:g} m/s^2",
+        f"  planned in {result.plan_time_ms:.1f} ms",
+    ]
+    if result.status == "unreachable":
+        lines.append(f"  unreachable: {result.reason}")
+        return "\n".join(lines)
+    for phase, start, end in result.phase_times:
+        lines.append(f"  {phase:<7} {start:6.3f} s .. {end:6.3f} s")
+    if result.hit:
+        lines.append(
+            f"  contact at {result.contact_time:.3f} s (planned {result.planned_contact_time:.3f} s)"
+        )
+        if result.impacts > 1:
+            lines.append(
+                f"  struck {result.impacts} times; released at {result.release_time:.3f} s"
+            )
+        lines.append(
+            f"  launch {_vec(result.launch_velocity)} m/s"
+            f" (planned {_vec(result.planned_launch_velocity)})"
+        )
+    else:
+        lines.append("  the swatter never touched the ball")
+    if result.landing is not None:
+        verdict = "IN the basket" if result.in_basket else "missed the basket"
+        lines.append(
+            f"  landed at {_vec(result.landing)}, {result.error * 100:.1f} cm from the basket "
+            f"centre: {verdict}"
+        )
+    lines.append(
+        f"  peak joint speed {100 * result.peak_speed_ratio:.0f}% of the UR10 limit, "
+        f"lowest point {result.min_ground_clearance * 100:.1f} cm above the ground"
+    )
+    if result.reason:
+        lines.append(f"  {result.reason}")
+    return "\n".join(lines)
+
+
+def _vec(values) -> str:
+    return "(" + ", ".join(f"{v:.3f}" for v in values) + ")"
+
+
+def _batch(args: argparse.Namespace) -> int:
+    from flyswatter.evaluation import read_scenarios_csv, run_scenarios, write_results_csv
+    from flyswatter.scenario import ImpactModel
+
+    impact = ImpactModel(args.impact, args.restitution)
+    scenarios = read_scenarios_csv(args.input, gravity=args.gravity, impact=impact)
+    results = run_scenarios(scenarios, args.mode, jobs=args.jobs)
+    write_results_csv(args.output, results)
+    landed = sum(1 for r in results if r.get("in_basket"))
+    print(f"{len(results)} scenarios, {landed} in the basket -> {args.output}", file=sys.stderr)
+    return EXIT_OK
+
+
+def _table(args: argparse.Namespace) -> int:
+    from flyswatter.evaluation import format_table, report_table, write_table_csv
+
+    modes = MODES if args.mode == "both" else (args.mode,)
+    rows = report_table(modes, gravity=args.gravity, jobs=args.jobs)
+    print(format_table(rows, modes))
+    if args.csv:
+        write_table_csv(args.csv, rows, modes)
+    return EXIT_OK
+
+
+def _view(args: argparse.Namespace) -> int:
+    from flyswatter.viewer import app  # the viewer extra
+
+    app.serve(host=args.host, port=args.port)
+    return EXIT_OK
+
+
+COMMANDS = {"swat": _swat, "batch": _batch, "table": _table, "view": _view}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return COMMANDS[args.command](args)
+    except FlyswatterError as exc:
+        print(f"flyswatter: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        print(f"flyswatter: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ImportError as exc:
+        print(f"flyswatter: error: {exc.name or exc} is missing; run `make install`", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
