@@ -1,0 +1,340 @@
+"""Scenarios in bulk: the report's cases, CSV batches, random scenario sets.
+
+* :func:`report_cases` -- the two tables of the report (shipped as package
+  data, ``flyswatter/data/seed_cases.csv``), with the report's outcome;
+* :func:`run_scenarios` -- many episodes, optionally in worker processes;
+* :func:`report_table` / :func:`format_table` -- the report beside our modes
+  (``flyswatter table``);
+* :func:`random_scenarios` -- the random set the precise mode is measured on.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from flyswatter.config import WORLD
+from flyswatter.errors import FlyswatterError, InvalidScenarioError
+from flyswatter.scenario import ImpactModel, Scenario
+
+SCENARIO_COLUMNS = ("fly_x", "fly_y", "fly_z", "basket_x", "basket_y", "basket_z")
+RESULT_COLUMNS = (
+    "mode",
+    "status",
+    "hit",
+    "contact_time",
+    "landing_x",
+    "landing_y",
+    "landing_z",
+    "error",
+    "in_basket",
+    "plan_time_ms",
+    "reason",
+)
+
+
+@dataclass(frozen=True)
+class ReportCase:
+    """One row of the report's tables.
+
+    Attributes:
+        table: "main" (the video cases) or "edge" (appendix A).
+        fly, basket: the inputs [m].
+        report_final: the ball's final position the report got [m], or None.
+        note: the report's comment.
+    """
+
+    table: str
+    fly: tuple[float, float, float]
+    basket: tuple[float, float, float]
+    report_final: tuple[float, float, float] | None
+    note: str
+
+    @property
+    def report_error(self) -> float | None:
+        """The report's horizontal landing error [m] (None if it gave no position)."""
+        if self.report_final is None:
+            return None
+        return math.hypot(
+            self.report_final[0] - self.basket[0], self.report_final[1] - self.basket[1]
+        )
+
+    @property
+    def report_in_basket(self) -> bool:
+        """Whether the report's ball ended in the basket (SPEC.md's rule)."""
+        error = self.report_error
+        landed = self.report_final is not None and self.report_final[2] <= WORLD.ball_radius + 1e-9
+        return bool(landed and error is not None and error <= WORLD.basket_radius - WORLD.ball_radius)
+
+
+def report_cases() -> list[ReportCase]:
+    """The report's test cases, in its order."""
+    text = resources.files("flyswatter").joinpath("data/seed_cases.csv").read_text()
+    cases = []
+    for row in csv.DictReader(text.splitlines()):
+        final = None
+        if row["seed_final_x"]:
+            final = tuple(float(row[f"seed_final_{k}"]) for k in "xyz")
+        cases.append(
+            ReportCase(
+                table=row["table"],
+                fly=tuple(float(row[f"fly_{k}"]) for k in "xyz"),
+                basket=tuple(float(row[f"basket_{k}"]) for k in "xyz"),
+                report_final=final,
+                note=row["seed_note"],
+            )
+        )
+    return cases
+
+
+def read_scenarios_csv(
+    path: str | Path, gravity: float = WORLD.default_gravity, impact: ImpactModel | None = None
+) -> list[dict]:
+    """Rows of a batch CSV (SPEC.md columns) as scenario specs, unvalidated.
+
+    Raises:
+        InvalidScenarioError: a column is missing or a value is not a number.
+    """
+    try:
+        with open(path, newline="") as stream:
+            rows = list(csv.DictReader(stream))
+    except OSError as exc:
+        raise InvalidScenarioError(f"cannot read {path}: {exc.strerror}") from exc
+    specs = []
+    for line, row in enumerate(rows, start=2):
+        missing = [c for c in SCENARIO_COLUMNS if c not in row]
+        if missing:
+            raise InvalidScenarioError(f"{path}: missing column(s) {', '.join(missing)}")
+        try:
+            values = [float(row[c]) for c in SCENARIO_COLUMNS]
+        except (TypeError, ValueError):
+            raise InvalidScenarioError(f"{path}, line {line}: a value is not a number") from None
+        specs.append(
+            {
+                "fly": tuple(values[:3]),
+                "basket": tuple(values[3:]),
+                "gravity": gravity,
+                "impact": impact or ImpactModel(),
+            }
+        )
+    return specs
+
+
+def run_one(spec: dict, mode: str) -> dict:
+    """One episode as a flat dict of the result columns; bad input becomes a row too."""
+    from flyswatter.simulation import simulate
+
+    base = {
+        "fly_x": spec["fly"][0],
+        "fly_y": spec["fly"][1],
+        "fly_z": spec["fly"][2],
+        "basket_x": spec["basket"][0],
+        "basket_y": spec["basket"][1],
+        "basket_z": spec["basket"][2],
+        "mode": mode,
+    }
+    try:
+        scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
+    except FlyswatterError as exc:
+        return base | {"status": "invalid", "hit": False, "in_basket": False, "reason": str(exc)}
+    result = simulate(scenario, mode=mode)
+    landing = result.landing or [None, None, None]
+    return base | {
+        "status": result.status,
+        "hit": result.hit,
+        "contact_time": result.contact_time,
+        "landing_x": landing[0],
+        "landing_y": landing[1],
+        "landing_z": landing[2],
+        "error": result.error,
+        "in_basket": result.in_basket,
+        "plan_time_ms": result.plan_time_ms,
+        "reason": result.reason,
+        "peak_speed_ratio": result.peak_speed_ratio,
+        "min_ground_clearance": result.min_ground_clearance,
+        "duration": result.duration,
+    }
+
+
+def _run_star(args: tuple[dict, str]) -> dict:
+    return run_one(*args)
+
+
+def run_scenarios(specs: Sequence[dict], mode: str, jobs: int = 1) -> list[dict]:
+    """Run every scenario; ``jobs`` > 1 uses worker processes (order kept)."""
+    if jobs < 1:
+        raise InvalidScenarioError(f"--jobs {jobs}: must be >= 1")
+    work = [(spec, mode) for spec in specs]
+    if jobs == 1 or len(work) < 2:
+        return [run_one(*item) for item in work]
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        return list(pool.map(_run_star, work, chunksize=max(1, len(work) // (4 * jobs))))
+
+
+def write_results_csv(path: str | Path, rows: Iterable[dict]) -> None:
+    """The batch output: the scenario columns, then the result columns."""
+    rows = list(rows)
+    columns = list(SCENARIO_COLUMNS) + list(RESULT_COLUMNS)
+    extra = sorted({k for r in rows for k in r} - set(columns))
+    try:
+        with open(path, "w", newline="") as stream:
+            writer = csv.DictWriter(stream, fieldnames=columns + extra, restval="")
+            writer.writeheader()
+            for row in rows:
+                writer.writerow({k: ("" if v is None else v) for k, v in row.items()})
+    except OSError as exc:
+        raise InvalidScenarioError(f"cannot write {path}: {exc.strerror}") from exc
+
+
+def report_table(
+    modes: Sequence[str], gravity: float = WORLD.default_gravity, jobs: int = 1
+) -> list[dict]:
+    """Every report case with the report's outcome and each mode's."""
+    cases = report_cases()
+    specs = [
+        {"fly": c.fly, "basket": c.basket, "gravity": gravity, "impact": ImpactModel()}
+        for c in cases
+    ]
+    by_mode = {mode: run_scenarios(specs, mode, jobs) for mode in modes}
+    rows = []
+    for i, case in enumerate(cases):
+        row = {"case": case, "gravity": gravity}
+        for mode in modes:
+            row[mode] = by_mode[mode][i]
+        rows.append(row)
+    return rows
+
+
+def _cell(result: dict) -> str:
+    status = result["status"]
+    if status == "invalid":
+        return f"{'refused (bad input)':<27}"
+    if status == "unreachable":
+        return f"{'unreachable':<27}"
+    if result.get("landing_x") is None:
+        return f"{'no hit' if not result['hit'] else 'in the air':<27}"
+    mark = "IN " if result["in_basket"] else "   "
+    return (
+        f"({result['landing_x']:5.2f}, {result['landing_y']:5.2f}) "
+        f"{result['error']:6.3f} {mark}"
+        f"{result['contact_time']:4.2f}s"
+    ).ljust(27)
+
+
+def format_table(rows: Sequence[dict], modes: Sequence[str]) -> str:
+    """The report's outcome beside ours, one line per case, and a summary."""
+    head = f"{'fly':<21}{'basket':<11}{'report: final, error':<27}"
+    head += "".join(f"{mode + ': landing, error, contact':<29}" for mode in modes)
+    lines = [head, "-" * len(head)]
+    for row in rows:
+        case: ReportCase = row["case"]
+        fly = "(" + ", ".join(f"{v:g}" for v in case.fly) + ")"
+        basket = "(" + ", ".join(f"{v:g}" for v in case.basket[:2]) + ")"
+        if case.report_final is None:
+            report = "no position given"
+        elif case.report_final[2] > WORLD.ball_radius + 1e-9 or case.fly[2] < WORLD.ball_radius:
+            report = "no hit"
+        else:
+            mark = "IN" if case.report_in_basket else "  "
+            report = (
+                f"({case.report_final[0]:5.2f}, {case.report_final[1]:5.2f}) "
+                f"{case.report_error:6.3f} {mark}"
+            )
+        line = f"{fly:<21}{basket:<11}{report:<27}"
+        line += "".join(f"{_cell(row[mode]):<29}" for mode in modes)
+        lines.append(line.rstrip())
+    lines.append("-" * len(head))
+    lines.append(summary_line(rows, modes))
+    return "\n".join(lines)
+
+
+def summary_line(rows: Sequence[dict], modes: Sequence[str]) -> str:
+    """In-basket counts and median errors over the valid cases."""
+    valid = [r for r in rows if r[modes[0]]["status"] != "invalid"]
+    report_in = sum(r["case"].report_in_basket for r in valid)
+    report_errors = [
+        r["case"].report_error
+        for r in valid
+        if r["case"].report_final is not None and r["case"].report_final[2] <= 0.02 + 1e-9
+    ]
+    parts = [
+        f"{len(valid)} valid cases: report {report_in} in the basket"
+        f" (median error {np.median(report_errors):.3f} m over its {len(report_errors)} landings)"
+    ]
+    for mode in modes:
+        results = [r[mode] for r in valid]
+        n_in = sum(bool(r["in_basket"]) for r in results)
+        errors = [r["error"] for r in results if r.get("error") is not None]
+        unreachable = sum(r["status"] == "unreachable" for r in results)
+        contact = [r["contact_time"] for r in results if r.get("contact_time") is not None]
+        median = f"{np.median(errors):.3f} m" if errors else "-"
+        parts.append(
+            f"{mode} {n_in} (median error {median}, {unreachable} unreachable,"
+            f" median contact {np.median(contact):.2f} s)"
+            if contact
+            else f"{mode} {n_in}"
+        )
+    return "; ".join(parts)
+
+
+def write_table_csv(path: str | Path, rows: Sequence[dict], modes: Sequence[str]) -> None:
+    """The table as CSV: the case, the report's outcome, then each mode's columns."""
+    flat = []
+    for row in rows:
+        case: ReportCase = row["case"]
+        out = {
+            "table": case.table,
+            **dict(zip(SCENARIO_COLUMNS, case.fly + case.basket, strict=True)),
+            "report_final_x": case.report_final[0] if case.report_final else None,
+            "report_final_y": case.report_final[1] if case.report_final else None,
+            "report_error": case.report_error,
+            "report_in_basket": case.report_in_basket,
+        }
+        for mode in modes:
+            for key in ("status", "error", "in_basket", "contact_time", "reason"):
+                out[f"{mode}_{key}"] = row[mode].get(key)
+        flat.append(out)
+    with open(path, "w", newline="") as stream:
+        writer = csv.DictWriter(stream, fieldnames=list(flat[0]))
+        writer.writeheader()
+        for out in flat:
+            writer.writerow({k: ("" if v is None else v) for k, v in out.items()})
+
+
+def random_scenarios(
+    n: int,
+    seed: int = 0,
+    fly_radius: tuple[float, float] = (0.45, 1.05),
+    fly_height: tuple[float, float] = (0.35, 1.1),
+    basket_distance: tuple[float, float] = (1.5, 4.5),
+    gravity: float = WORLD.default_gravity,
+) -> list[dict]:
+    """Random scenario specs: fly at a horizontal radius and height, basket on the ground.
+
+    The fly's radius is from the base axis; the basket's distance is from the
+    origin, both uniform; azimuths uniform.
+    """
+    rng = np.random.default_rng(seed)
+    specs = []
+    for _ in range(n):
+        r = rng.uniform(*fly_radius)
+        a = rng.uniform(-np.pi, np.pi)
+        z = rng.uniform(*fly_height)
+        d = rng.uniform(*basket_distance)
+        b = rng.uniform(-np.pi, np.pi)
+        specs.append(
+            {
+                "fly": (float(r * np.cos(a)), float(r * np.sin(a)), float(z)),
+                "basket": (float(d * np.cos(b)), float(d * np.sin(b)), 0.0),
+                "gravity": gravity,
+                "impact": ImpactModel(),
+            }
+        )
+    return specs
