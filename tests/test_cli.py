@@ -1,0 +1,123 @@
+"""The command line: SPEC.md's contract, exit codes and one-line errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from flyswatter.cli import main
+from flyswatter.record import load_record
+
+DEMO = ["--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0"]
+JSON_KEYS = {
+    "mode",
+    "fly",
+    "basket",
+    "status",
+    "hit",
+    "contact_time",
+    "landing",
+    "error",
+    "in_basket",
+    "plan_time_ms",
+}
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    """The installed entry point, as a user runs it."""
+    return subprocess.run(
+        [sys.executable, "-m", "flyswatter.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_swat_seed_json_reports_hit_and_landing(tmp_path):
+    """The issue's demo command prints SPEC's JSON keys with a hit and a landing."""
+    record_path = tmp_path / "demo.npz"
+    done = run_cli("swat", "--mode", "seed", *DEMO, "--json", "--record", str(record_path))
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout)
+    assert JSON_KEYS <= data.keys()
+    assert data["mode"] == "seed"
+    assert data["hit"] is True
+    assert data["status"] == "landed"
+    assert len(data["landing"]) == 3
+    assert data["landing"][2] == pytest.approx(0.02)
+    record = load_record(record_path)
+    assert record.contact_index >= 0
+    assert np.allclose(record.fly, [0.5, 0.5, 0.5])
+
+
+def test_swat_summary_is_human_readable(capsys):
+    """Without --json the summary names the contact and the landing."""
+    assert main(["swat", "--mode", "seed", *DEMO]) == 0
+    out = capsys.readouterr().out
+    assert "contact at" in out
+    assert "landed at" in out
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--fly", "0.5", "0.5", "0", "--basket", "2", "-2", "0"], "below the ground"),
+        (["--fly", "0.76", "0.2", "-0.76", "--basket", "3", "-2", "0"], "below the ground"),
+        (["--fly", "0.1", "0", "0.1", "--basket", "2", "-2", "0"], "base sphere"),
+        (["--fly", "nan", "0", "0.5", "--basket", "2", "-2", "0"], "not a finite number"),
+        (["--fly", "0.5", "0.5", "inf", "--basket", "2", "-2", "0"], "not a finite number"),
+        ([*DEMO, "--gravity", "0"], "must be negative"),
+        ([*DEMO, "--gravity", "9.81"], "must be negative"),
+        (["--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0.3"], "basket z"),
+        (["--fly", "0.5", "0.5", "--basket", "2", "-2", "0"], "error"),
+        ([*DEMO, "--mode", "fast"], "invalid choice"),
+        ([*DEMO, "--impact", "mirror", "--restitution", "2"], "restitution"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(args, needle):
+    """Refused input: exit 2, one line on stderr, no traceback, nothing on stdout."""
+    done = run_cli("swat", "--mode", "seed", *args)
+    assert done.returncode == 2
+    assert done.stdout == ""
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1, done.stderr
+    assert needle in lines[0]
+    assert "Traceback" not in done.stderr
+
+
+def test_batch_writes_one_row_per_scenario(tmp_path):
+    """batch repeats the input columns and adds the result fields, bad rows included."""
+    source = tmp_path / "in.csv"
+    source.write_text(
+        "fly_x,fly_y,fly_z,basket_x,basket_y,basket_z\n"
+        "0.5,0.5,0.5,2,-2,0\n"
+        "0.63,0.63,-0.63,3,-2,0\n"
+    )
+    target = tmp_path / "out.csv"
+    assert main(["batch", str(source), "-o", str(target), "--mode", "seed", "--jobs", "2"]) == 0
+    rows = list(csv.DictReader(target.open()))
+    assert len(rows) == 2
+    assert rows[0]["fly_x"] == "0.5"
+    assert rows[0]["status"] == "landed"
+    assert rows[0]["hit"] == "True"
+    assert rows[1]["status"] == "invalid"
+    assert "below the ground" in rows[1]["reason"]
+
+
+def test_batch_missing_column_is_refused(tmp_path, capsys):
+    """A CSV without SPEC's columns is bad input (exit 2)."""
+    source = tmp_path / "in.csv"
+    source.write_text("x,y\n1,2\n")
+    assert main(["batch", str(source), "-o", str(tmp_path / "o.csv")]) == 2
+    assert "missing column" in capsys.readouterr().err
+
+
+def test_batch_missing_file_is_refused(tmp_path, capsys):
+    """A missing input file is one line and exit 2."""
+    assert main(["batch", str(tmp_path / "nope.csv"), "-o", str(tmp_path / "o.csv")]) == 2
+    assert "cannot read" in capsys.readouterr().err

@@ -1,0 +1,62 @@
+"""The report's test cases (package data) through seed mode."""
+
+from __future__ import annotations
+
+import pytest
+
+from flyswatter.cli import main
+from flyswatter.config import WORLD
+from flyswatter.evaluation import format_table, report_cases, report_table
+
+SEED_IN_BASKET_FLOOR = 8  # measured with `flyswatter table --mode seed` (README); a regression floor
+
+
+@pytest.fixture(scope="module")
+def seed_rows():
+    """Every report case run in seed mode."""
+    return report_table(["seed"], jobs=2)
+
+
+def test_cases_ship_with_the_package():
+    """The report's two tables (29 rows) load from package data, not from ../shared."""
+    cases = report_cases()
+    assert len(cases) == 29
+    assert {c.table for c in cases} == {"main", "edge"}
+    assert sum(c.report_in_basket for c in cases) == 11  # the report's own count
+
+
+def test_below_ground_cases_are_refused(seed_rows):
+    """Every case with the fly below its radius (z = 0 included) is bad input."""
+    for row in seed_rows:
+        case = row["case"]
+        refused = row["seed"]["status"] == "invalid"
+        assert refused == (case.fly[2] < WORLD.ball_radius), case
+
+
+def test_seed_hits_where_the_report_hit_unless_the_ground_is_in_the_way(seed_rows):
+    """Seed mode hits every valid case the report hit, but where it would have to go
+    through the ground (then the safety filter holds the arm up, and says so)."""
+    for row in seed_rows:
+        case, result = row["case"], row["seed"]
+        if result["status"] == "invalid" or case.report_final is None:
+            continue
+        if case.report_final[2] <= WORLD.ball_radius + 1e-9:  # the report hit it
+            assert result["hit"] or result["min_ground_clearance"] < 1e-3, case
+
+
+def test_seed_in_basket_count_does_not_regress(seed_rows):
+    """Seed mode lands at least as many report cases in the basket as measured."""
+    assert sum(bool(r["seed"]["in_basket"]) for r in seed_rows) >= SEED_IN_BASKET_FLOOR
+
+
+def test_table_prints_report_beside_us(seed_rows):
+    """The table has one line per case and a summary."""
+    text = format_table(seed_rows, ["seed"])
+    assert len(text.splitlines()) == 29 + 4
+    assert "report 11 in the basket" in text
+
+
+def test_table_command_runs(capsys):
+    """`flyswatter table --mode seed` prints the table (smoke)."""
+    assert main(["table", "--mode", "seed", "--jobs", "2"]) == 0
+    assert "valid cases" in capsys.readouterr().out

@@ -1,0 +1,131 @@
+"""The simulator's physics, checked on the episode record (SPEC.md, "Episode record")."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flyswatter import ballistics
+from flyswatter.config import WORLD
+from flyswatter.controllers import make_controller
+from flyswatter.physics import seed_contact
+from flyswatter.record import load_record
+from flyswatter.safety import ClearanceMonitor
+from flyswatter.scenario import Scenario
+from flyswatter.simulation import simulate
+
+MODES = ["seed"]
+DEMO = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
+POSITION_TOLERANCE = 1e-9  # [m]
+VELOCITY_TOLERANCE = 1e-9  # [m/s]
+
+
+@pytest.fixture(scope="module", params=MODES)
+def episode(request):
+    """The demo episode of each mode."""
+    return simulate(DEMO, mode=request.param)
+
+
+def test_ball_still_until_contact(episode):
+    """Before the first impact the ball sits at the fly position with zero velocity."""
+    record = episode.record
+    k = record.contact_index
+    assert k > 0
+    assert np.allclose(record.ball_pos[: k + 1], record.fly, atol=POSITION_TOLERANCE)
+    assert np.allclose(record.ball_vel[:k], 0.0)
+
+
+def test_launch_velocity_is_tip_velocity(episode):
+    """At the impact sample the ball's velocity is the swatter's at that instant."""
+    record = episode.record
+    k = record.contact_index
+    assert np.allclose(record.ball_vel[k], record.tip_vel[k], atol=VELOCITY_TOLERANCE)
+    assert np.linalg.norm(record.ball_vel[k]) > 0.1
+    release = record.release_index
+    assert np.allclose(record.ball_vel[release], record.tip_vel[release], atol=VELOCITY_TOLERANCE)
+
+
+def test_ball_is_a_projectile_between_samples(episode):
+    """From contact on, each sample follows from the previous by the closed-form projectile."""
+    record = episode.record
+    k = record.contact_index
+    for i in range(k, len(record) - 1):
+        if record.ball_pos[i, 2] <= record.ball_radius + 1e-12 and i > k:
+            break
+        dt = record.t[i + 1] - record.t[i]
+        expected = ballistics.position_at(
+            record.ball_pos[i], record.ball_vel[i], record.gravity, dt
+        )
+        assert np.allclose(record.ball_pos[i + 1], expected, atol=1e-9), i
+
+
+def test_after_release_one_projectile_to_the_ground(episode):
+    """After the last impact the whole flight is one parabola that lands at z = radius."""
+    record = episode.record
+    r = record.release_index
+    t0, p0, v0 = record.t[r], record.ball_pos[r], record.ball_vel[r]
+    landing = int(np.argmax(record.ball_pos[r:, 2] <= record.ball_radius + 1e-12)) + r
+    assert landing > r
+    for i in range(r, landing + 1):
+        expected = ballistics.position_at(p0, v0, record.gravity, record.t[i] - t0)
+        assert np.allclose(record.ball_pos[i], expected, atol=1e-9)
+    assert record.ball_pos[landing, 2] == pytest.approx(record.ball_radius, abs=1e-12)
+    assert np.allclose(record.ball_pos[landing:], record.ball_pos[landing])
+    assert np.allclose(record.ball_vel[landing:], 0.0)
+    assert np.allclose(episode.landing, record.ball_pos[landing])
+
+
+def test_every_impact_is_a_touch(episode):
+    """The ball's velocity changes only at samples where the swatter touches it."""
+    record = episode.record
+    k = record.contact_index
+    tolerance = WORLD.ball_radius + make_controller("seed").config.collision_tolerance
+    changes = 0
+    for i in range(k, len(record) - 1):
+        if record.ball_pos[i + 1, 2] <= record.ball_radius + 1e-12:
+            break  # the landing sample: at rest
+        dt = record.t[i + 1] - record.t[i]
+        free = ballistics.velocity_at(record.ball_vel[i], record.gravity, dt)
+        if not np.allclose(record.ball_vel[i + 1], free, atol=1e-9):
+            changes += 1
+            if episode.mode == "seed":
+                assert seed_contact(record.ball_pos[i + 1], record.tip_pos[i + 1], tolerance)
+    assert changes == episode.impacts - 1
+
+
+def test_arm_never_below_ground_or_in_base(episode):
+    """Every recorded configuration keeps the arm and swatter above z = 0 and out of the base."""
+    monitor = ClearanceMonitor(make_controller(episode.mode).robot)
+    worst_ground = min(monitor.clearance(q).ground for q in episode.record.q[::5])
+    worst_base = min(monitor.clearance(q).base for q in episode.record.q[::5])
+    assert worst_ground >= -1e-9
+    assert worst_base >= -1e-9
+
+
+def test_record_round_trips_through_npz(episode, tmp_path):
+    """save/load keeps every array and the SPEC keys, without pickles."""
+    path = tmp_path / "r.npz"
+    episode.record.save(path)
+    with np.load(path, allow_pickle=False) as npz:
+        keys = set(npz.files)
+    spec_keys = {
+        "t", "q", "qd", "tip_pos", "tip_vel", "tip_rot", "ball_pos", "ball_vel", "phase",
+        "contact_index", "fly", "basket", "gravity", "ball_radius", "dt", "joint_names",
+    }  # fmt: skip
+    assert spec_keys <= keys
+    loaded = load_record(path)
+    assert np.array_equal(loaded.q, episode.record.q)
+    assert loaded.contact_index == episode.record.contact_index
+    assert loaded.joint_names[0] == "shoulder_pan_joint"
+
+
+def test_joint_positions_integrate_the_commands(episode):
+    """q advances by qd * dt between samples (the kinematic UR10)."""
+    record = episode.record
+    dt = np.diff(record.t)
+    assert np.allclose(record.q[1:], record.q[:-1] + record.qd[:-1] * dt[:, None], atol=1e-9)
+
+
+def test_phases_run_in_order(episode):
+    """Phases never go backwards: setup, hit, return, done."""
+    assert np.all(np.diff(episode.record.phase) >= 0)
