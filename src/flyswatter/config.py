@@ -149,8 +149,27 @@ class SeedConfig:
 class PreciseConfig:
     """The precise controller's choices (see the README, "Precise mode")."""
 
-    task_gain: float = 20.0  # [1/s], same structure as the seed
-    singular_value_threshold: float = 0.05  # a smaller gamma: feed-forward carries the hit
-    home: tuple[float, ...] = field(
-        default=(0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
-    )
+    task_gain: float = 20.0  # [1/s], lambda, as in the report
+    # gamma: the feed-forward carries the motion; the task step only corrects
+    # small errors, so a small threshold keeps those corrections exact.
+    singular_value_threshold: float = 0.05
+    # Ruckig bounds. Speeds: the UR10's (UR10Limits) times this margin, which
+    # leaves room for the tracking correction. Accelerations: 10 rad/s^2 per
+    # joint, the value of Universal Robots' ur_moveit_config joint_limits.yaml
+    # (the robot itself bounds torques, checked separately). Jerk: UR publish
+    # none; 100 rad/s^3 is our choice (a 0.1 s ramp to full acceleration).
+    speed_margin: float = 0.97
+    max_acceleration: tuple[float, ...] = (10.0,) * 6  # [rad/s^2]
+    max_jerk: tuple[float, ...] = (100.0,) * 6  # [rad/s^3]
+    # The flight times tried: the minimum-speed time T* times these factors
+    # (shorter: flatter and faster throws; longer: lobs).
+    flight_time_factors: tuple[float, ...] = (0.6, 0.75, 0.9, 1.0, 1.15, 1.35, 1.6, 2.0, 2.5)
+    pan_samples: int = 24  # rotations about the normal tried (every 15 deg)
+    # Plan-time safety margins [m]: the planned motion keeps this far from the
+    # ground and the base so that the simulator's safety filter never acts.
+    ground_margin: float = 0.01
+    base_margin: float = 0.01
+    check_period: float = 0.01  # [s], sampling of the planned motion for checks
+    early_touch_window: float = 0.002  # [s] before contact where the plate may be near
+    arm_link_radius: float = 0.09  # [m], capsule radius of the arm for the ball-flight check
+    max_candidates_checked: int = 60  # full checks before the planner gives up

@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.spatial
 
+from flyswatter import ur_kinematics
 from flyswatter.physics import point_box_distance
 from flyswatter.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
 
@@ -88,6 +89,22 @@ class ClearanceMonitor:
             [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float
         )
         self.plate_corners = corners * self.plate_half_extents
+        # For batch queries on the closed-form kinematics: each mesh's hull vertices
+        # in its URDF link frame, and the swatter's placements in tool0.
+        model = robot.model
+        objects = robot.collision_model.geometryObjects
+        self.link_hulls: list[tuple[str, str, np.ndarray]] = []
+        for index, name, vertices in self.meshes:
+            obj = objects[index]
+            frame = model.frames[obj.parentFrame]
+            M_link_obj = frame.placement.inverse() * obj.placement
+            local = vertices @ M_link_obj.rotation.T + M_link_obj.translation
+            self.link_hulls.append((name, frame.name, local))
+        tool0 = model.frames[robot.tool0_frame_id]
+        plate = objects[self.plate_index]
+        handle = objects[self.handle_index]
+        self.M_tool0_plate = (tool0.placement.inverse() * plate.placement).homogeneous
+        self.M_tool0_handle = (tool0.placement.inverse() * handle.placement).homogeneous
 
     def critical_points(self, q: np.ndarray) -> tuple[list[tuple[int, np.ndarray, float]], tuple[int, np.ndarray, np.ndarray, float]]:
         """The points that set the clearances at q.
@@ -157,6 +174,48 @@ class ClearanceMonitor:
         if z_handle < lowest:
             lowest, lowest_name = float(z_handle), HANDLE_NAME
         return Clearance(ground=lowest, base=self.swatter_base_clearance(placements), lowest=lowest_name)
+
+    def batch_clearance(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Ground and base clearances of many configurations at once [m].
+
+        The same geometry as :meth:`clearance`, placed by the closed-form
+        kinematics of :mod:`flyswatter.ur_kinematics` (which the tests check
+        against Pinocchio), vectorised over the leading axis of ``qs``.
+
+        Returns:
+            ``(ground, base)``, each of shape (N,).
+        """
+        qs = np.atleast_2d(qs)
+        links = ur_kinematics.link_placements(qs)
+        ground = np.full(qs.shape[0], np.inf)
+        for _name, link, local in self.link_hulls:
+            T = links[link]
+            z = np.einsum("nj,vj->nv", T[:, 2, :3], local) + T[:, 2, 3][:, None]
+            ground = np.minimum(ground, z.min(axis=1))
+        tool0 = links["tool0"]
+        plate = tool0 @ self.M_tool0_plate
+        handle = tool0 @ self.M_tool0_handle
+        z_plate = np.einsum("nj,vj->nv", plate[:, 2, :3], self.plate_corners).min(axis=1)
+        ground = np.minimum(ground, z_plate + plate[:, 2, 3])
+        axis = handle[:, :3, 2]
+        z_handle = (
+            handle[:, 2, 3]
+            - self.handle_half_length * np.abs(axis[:, 2])
+            - self.handle_radius * np.sqrt(np.clip(1.0 - axis[:, 2] ** 2, 0.0, None))
+        )
+        ground = np.minimum(ground, z_handle)
+        # base: origin to the plate box and to the handle segment
+        local = np.einsum("nji,nj->ni", plate[:, :3, :3], -plate[:, :3, 3])
+        excess = np.abs(local) - self.plate_half_extents
+        d_plate = np.linalg.norm(np.maximum(excess, 0.0), axis=1) + np.minimum(
+            excess.max(axis=1), 0.0
+        )
+        a = handle[:, :3, 3] - axis * self.handle_half_length
+        ab = 2.0 * axis * self.handle_half_length
+        s = np.clip(np.einsum("ni,ni->n", -a, ab) / np.einsum("ni,ni->n", ab, ab), 0.0, 1.0)
+        d_handle = np.linalg.norm(a + s[:, None] * ab, axis=1) - self.handle_radius
+        base = np.minimum(d_plate, d_handle) - self.base_radius
+        return ground, base
 
     def swatter_base_clearance(self, placements: list[pin.SE3]) -> float:
         """Distance from the swatter (plate and handle) to the base sphere [m]."""

@@ -13,6 +13,7 @@ from enum import IntEnum
 from typing import Protocol
 
 import numpy as np
+import ruckig
 
 
 class Phase(IntEnum):
@@ -126,3 +127,118 @@ class MotionSequence:
             start = end
         q, _, _ = self.segments[-1].trajectory.at_time(np.inf)
         return Phase.DONE, q, np.zeros_like(q), np.zeros_like(q)
+
+
+class RuckigTrajectory:
+    """A Ruckig offline trajectory behind the :class:`JointTrajectory` interface.
+
+    Built by :func:`time_optimal` (position interface: reach a state) or
+    :func:`time_optimal_stop` (velocity interface: come to rest).
+    """
+
+    def __init__(self, trajectory: ruckig.Trajectory) -> None:
+        self._trajectory = trajectory
+
+    @property
+    def duration(self) -> float:
+        """Length [s]."""
+        return float(self._trajectory.duration)
+
+    def at_time(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd) at t, held at the end state after the duration."""
+        t = min(max(float(t), 0.0), self.duration)
+        q, qd, qdd = self._trajectory.at_time(t)
+        return np.array(q), np.array(qd), np.array(qdd)
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd), each (N, 6), at many times [s]."""
+        states = [self._trajectory.at_time(float(min(max(t, 0.0), self.duration))) for t in times]
+        q, qd, qdd = (np.array(column) for column in zip(*states, strict=True))
+        return q, qd, qdd
+
+
+@dataclass(frozen=True)
+class KinematicLimits:
+    """Per-joint bounds for Ruckig [rad/s, rad/s^2, rad/s^3]."""
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+
+
+class TrajectoryError(RuntimeError):
+    """Ruckig refused the input (a bug upstream: the inputs are validated)."""
+
+
+def _input(limits: KinematicLimits, q, qd, qdd) -> ruckig.InputParameter:
+    dofs = len(q)
+    inp = ruckig.InputParameter(dofs)
+    inp.current_position = list(map(float, q))
+    inp.current_velocity = list(map(float, qd))
+    inp.current_acceleration = list(map(float, qdd))
+    inp.max_velocity = list(map(float, limits.velocity))
+    inp.max_acceleration = list(map(float, limits.acceleration))
+    inp.max_jerk = list(map(float, limits.jerk))
+    return inp
+
+
+_RUCKIG = {}  # one Ruckig calculator per number of joints
+
+
+def _calculate(inp: ruckig.InputParameter, dofs: int) -> RuckigTrajectory:
+    otg = _RUCKIG.setdefault(dofs, ruckig.Ruckig(dofs))
+    trajectory = ruckig.Trajectory(dofs)
+    result = otg.calculate(inp, trajectory)
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise TrajectoryError(f"ruckig: {result}")
+    return RuckigTrajectory(trajectory)
+
+
+def time_optimal(
+    q_start: np.ndarray,
+    qd_start: np.ndarray,
+    q_target: np.ndarray,
+    qd_target: np.ndarray,
+    limits: KinematicLimits,
+) -> RuckigTrajectory:
+    """The time-optimal, jerk-limited motion from a state at rest-or-moving to a
+    target position and velocity, with zero acceleration at both ends."""
+    dofs = len(q_start)
+    inp = _input(limits, q_start, qd_start, np.zeros(dofs))
+    inp.target_position = list(map(float, q_target))
+    inp.target_velocity = list(map(float, qd_target))
+    inp.target_acceleration = [0.0] * dofs
+    return _calculate(inp, dofs)
+
+
+def time_optimal_stop(
+    q_start: np.ndarray, qd_start: np.ndarray, limits: KinematicLimits
+) -> RuckigTrajectory:
+    """The time-optimal brake to rest from a moving state (Ruckig's velocity interface)."""
+    dofs = len(q_start)
+    inp = _input(limits, q_start, qd_start, np.zeros(dofs))
+    inp.control_interface = ruckig.ControlInterface.Velocity
+    inp.target_velocity = [0.0] * dofs
+    inp.target_acceleration = [0.0] * dofs
+    return _calculate(inp, dofs)
+
+
+def minimum_time_bound(
+    q_start: np.ndarray,
+    q_target: np.ndarray,
+    qd_target: np.ndarray,
+    velocity: np.ndarray,
+    acceleration: np.ndarray,
+) -> np.ndarray:
+    """A lower bound on the time of any motion from rest at q_start to
+    (q_target, qd_target) under the speed and acceleration limits [s].
+
+    Vectorised over leading axes. Each joint needs at least |Δq| / v_max (it
+    cannot go faster) and |qd_target| / a_max (it must gain its final speed
+    from rest); the bound is the largest over joints. Jerk limits only make
+    the real (Ruckig) time longer.
+    """
+    dq = np.abs(np.asarray(q_target) - np.asarray(q_start))
+    v_end = np.abs(np.asarray(qd_target))
+    bound = np.maximum(dq / velocity, v_end / acceleration)
+    return bound.max(axis=-1)

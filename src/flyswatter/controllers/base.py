@@ -77,11 +77,16 @@ class Controller(abc.ABC):
     def start_configuration(self, scenario: Scenario) -> np.ndarray:
         """The arm's configuration at t = 0 [rad]."""
 
-    def feedforward(
-        self, plan: Plan, t: float, dt: float, q_desired: np.ndarray, qd_desired: np.ndarray
-    ) -> np.ndarray:
-        """Joint-space feed-forward added to the task command [rad/s] (none by default)."""
-        return np.zeros_like(q_desired)
+    #: add the reference joint velocity to the command (precise mode) or not (the report)
+    use_feedforward: bool = False
+
+    def reference(self, plan: Plan, t: float, dt: float) -> tuple[Phase, np.ndarray, np.ndarray]:
+        """(phase, q_d [rad], qd_d [rad/s]): the joint reference for [t, t + dt].
+
+        The report's: the trajectory's position and velocity at t.
+        """
+        phase, q_d, qd_d, _ = plan.motion.at_time(t)
+        return phase, q_d, qd_d
 
     def tasks_for(self, phase: Phase) -> TaskSet:
         """5 tasks in the hit, 6 otherwise (the report)."""
@@ -96,8 +101,10 @@ class Controller(abc.ABC):
         pose and velocity (the report's joint -> task -> joint scheme); the
         task-priority step turns the task velocity plus lambda times the pose
         error into joint velocities, with the repulsion in the null space.
+        With feed-forward, the reference velocity is commanded directly and
+        the task step adds only the correction of the remaining task error.
         """
-        phase, q_d, qd_d, _ = plan.motion.at_time(t)
+        phase, q_d, qd_d = self.reference(plan, t, dt)
         if phase == Phase.DONE:
             return phase, np.zeros_like(q)
         robot = self.robot
@@ -105,8 +112,9 @@ class Controller(abc.ABC):
         twist_d = kin_d.J_tip @ qd_d
         target = TipTarget(kin_d.position, kin_d.rotation, twist_d[:3], twist_d[3:])
         kin = robot.kinematics(q)
-        feedforward = self.feedforward(plan, t, dt, q_d, qd_d)
         J, x = task_rows(self.tasks_for(phase), kin, target, self.task_gain)
+        feedforward = qd_d if self.use_feedforward else np.zeros_like(q)
+        # the task step only corrects what the feed-forward leaves undone
         x = x - J @ feedforward
         secondary = self.secondary_velocity(kin, phase)
         qd = feedforward + task_priority_step(J, x, secondary, self.singular_value_threshold)

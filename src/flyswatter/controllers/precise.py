@@ -1,0 +1,438 @@
+"""Precise mode: the report's task structure, made exact and limit-respecting.
+
+Planning (scenario in, :class:`~flyswatter.controllers.base.Plan` out):
+
+1. *ballistics* -- the ball centre is aimed at z = radius over the basket
+   centre (where SPEC.md measures the landing), for several flight times
+   around the minimum-speed one (:data:`PreciseConfig.flight_time_factors`);
+2. *hit states* -- for each launch, the plate's face on the ball with its
+   normal along the launch, every pan angle about the normal and every IK
+   branch, with the 5-task hit velocity that keeps the joints furthest inside
+   their speed limits (:mod:`flyswatter.hit_search`);
+3. *trajectories* -- for the candidates in order of a lower bound on their
+   time to contact, Ruckig's time-optimal motion from the start to the hit
+   state (position and velocity), a time-optimal brake after the contact
+   (the follow-through) and the return to the start. The first candidate
+   whose whole motion passes the checks (:meth:`PreciseController.check`) and
+   whose contact time no unexamined candidate can beat wins: it is the
+   soonest feasible hit.
+
+Control: the planned joint velocity is fed forward (its average over each
+control period, so that the commanded motion integrates exactly to the plan),
+and the report's task-priority step only corrects the remaining task error,
+with the repulsion in its null space; a velocity limiter scales any command
+above the UR10's speed limits back onto them.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from flyswatter import ballistics, ur_kinematics
+from flyswatter.config import JOINT_NAMES, UR10, WORLD, PreciseConfig, SeedConfig
+from flyswatter.contact import PlateContact
+from flyswatter.control import RepulsionGains
+from flyswatter.controllers.base import Controller, Plan
+from flyswatter.errors import UnreachableError
+from flyswatter.hit import HitState
+from flyswatter.hit_search import HitCandidates, search_hit_states
+from flyswatter.robot import SwatterRobot
+from flyswatter.safety import ClearanceMonitor
+from flyswatter.scenario import Scenario
+from flyswatter.trajectory import (
+    KinematicLimits,
+    MotionSequence,
+    Phase,
+    RuckigTrajectory,
+    Segment,
+    minimum_time_bound,
+    time_optimal,
+    time_optimal_stop,
+)
+
+EARTH_GRAVITY = 9.81  # [m/s^2]: the arm's own dynamics (the ball's gravity is the scenario's)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One hit option: a launch and a hit state."""
+
+    ballistic: ballistics.BallisticSolution
+    tip_position: np.ndarray  # [m, world] at contact
+    q: np.ndarray  # [rad]
+    qd: np.ndarray  # [rad/s]
+    speed_ratio: float
+    pan: float  # [rad]
+    branch: int
+    time_bound: float  # [s], lower bound on the time to contact
+
+
+@dataclass(frozen=True)
+class Motion:
+    """The three trajectories of a candidate."""
+
+    approach: RuckigTrajectory
+    brake: RuckigTrajectory
+    back: RuckigTrajectory
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """The verdict on one candidate's motion: None if it passes, else why not."""
+
+    failure: str | None
+    peak_torque_ratio: float = math.nan
+    min_ground: float = math.nan
+    min_base: float = math.nan
+
+
+class PreciseController(Controller):
+    """Exact contact, aimed ballistics, IK-branch search, Ruckig motions."""
+
+    mode = "precise"
+    use_feedforward = True
+
+    def __init__(self, robot: SwatterRobot | None = None, config: PreciseConfig | None = None):
+        super().__init__(robot)
+        self.config = config or PreciseConfig()
+        cfg = self.config
+        self.task_gain = cfg.task_gain
+        self.singular_value_threshold = cfg.singular_value_threshold
+        # The report's gains, with the tip-base force fading like the ground forces
+        # (the report's 0.1/d never fades and would push on the arm everywhere).
+        self.repulsion = RepulsionGains(
+            gain=SeedConfig.repulsion_gain,
+            decay=SeedConfig.repulsion_decay,
+            base_radius=WORLD.base_radius,
+            base_decay=SeedConfig.repulsion_decay,
+        )
+        self.limits = KinematicLimits(
+            velocity=UR10.speed * cfg.speed_margin,
+            acceleration=np.asarray(cfg.max_acceleration),
+            jerk=np.asarray(cfg.max_jerk),
+        )
+        self.monitor = ClearanceMonitor(self.robot)
+        self.lower = np.asarray(UR10.position_lower)
+        self.upper = np.asarray(UR10.position_upper)
+        self.pans = np.linspace(0.0, 2.0 * np.pi, cfg.pan_samples, endpoint=False)
+        self.contact_offset = WORLD.ball_radius + 0.5 * WORLD.plate_thickness
+
+    # --- the Controller interface -------------------------------------------------
+
+    def contact_model(self) -> PlateContact:
+        """The plate box against the ball sphere, continuous over each period."""
+        return PlateContact(WORLD.plate_half_extents, WORLD.ball_radius)
+
+    def start_configuration(self, scenario: Scenario) -> np.ndarray:
+        """The same start as the seed controller (the report's +y home pose) [rad]."""
+        return np.array(SeedConfig().home_positive_y)
+
+    def reference(self, plan: Plan, t: float, dt: float) -> tuple[Phase, np.ndarray, np.ndarray]:
+        """The planned position at t and the average planned velocity over [t, t + dt]."""
+        phase, q_now, _, _ = plan.motion.at_time(t)
+        _, q_next, _, _ = plan.motion.at_time(t + dt)
+        return phase, q_now, (q_next - q_now) / dt
+
+    def limit_velocity(self, qd: np.ndarray) -> np.ndarray:
+        """Scale the command down uniformly if any joint is above its UR10 limit."""
+        ratio = float(np.max(np.abs(qd) / UR10.speed))
+        return qd / ratio if ratio > 1.0 else qd
+
+    # --- planning -------------------------------------------------------------------
+
+    def plan(self, scenario: Scenario) -> Plan:
+        """The soonest feasible hit; raises UnreachableError with the reason if none."""
+        cfg = self.config
+        q_start = self.start_configuration(scenario)
+        candidates, best_ratio = self.candidates(scenario, q_start)
+        if not candidates:
+            raise UnreachableError(self._no_candidate_reason(scenario, best_ratio))
+        order = sorted(range(len(candidates)), key=lambda k: candidates[k].time_bound)
+        computed: list[tuple[float, int, Motion]] = []  # heap by time to contact
+        failures: Counter[str] = Counter()
+        next_index = checked = 0
+        while True:
+            # Ruckig for every candidate that could still beat the best computed one.
+            while next_index < len(order) and (
+                not computed or candidates[order[next_index]].time_bound < computed[0][0]
+            ):
+                k = order[next_index]
+                next_index += 1
+                motion = self.motion(q_start, candidates[k])
+                heapq.heappush(computed, (motion.approach.duration, k, motion))
+            if not computed or checked >= cfg.max_candidates_checked:
+                break
+            duration, k, motion = heapq.heappop(computed)
+            checked += 1
+            verdict = self.check(scenario, candidates[k], motion)
+            if verdict.failure is None:
+                return self._plan(scenario, q_start, candidates[k], motion, verdict, checked)
+            failures[verdict.failure] += 1
+        reason, count = failures.most_common(1)[0]
+        raise UnreachableError(
+            f"{reason} (in all {sum(failures.values())} hit states within the speed limits "
+            f"checked; {count} for this reason)"
+        )
+
+    def candidates(
+        self, scenario: Scenario, q_start: np.ndarray
+    ) -> tuple[list[Candidate], tuple[float, np.ndarray | None]]:
+        """Every hit state within the speed limits over the flight times tried.
+
+        Returns:
+            The candidates, and (best speed ratio found, its joint velocity) for
+            the unreachable reason.
+        """
+        cfg = self.config
+        fly = scenario.fly_position
+        aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
+        t_star = ballistics.min_norm_flight_time(fly, aim, scenario.gravity)
+        out: list[Candidate] = []
+        best: tuple[float, np.ndarray | None] = (math.inf, None)
+        for factor in cfg.flight_time_factors:
+            flight_time = t_star * factor
+            v0 = ballistics.launch_velocity(fly, aim, scenario.gravity, flight_time)
+            solution = ballistics.BallisticSolution(flight_time, v0)
+            normal = solution.direction
+            tip_velocity = scenario.impact.tip_velocity_for(v0)
+            tip = fly - self.contact_offset * normal
+            found = search_hit_states(
+                tip,
+                normal,
+                tip_velocity,
+                q_start,
+                self.limits.velocity,
+                self.lower,
+                self.upper,
+                WORLD.tip_offset,
+                self.pans,
+            )
+            if len(found):
+                k = int(np.argmin(found.speed_ratio))
+                if found.speed_ratio[k] < best[0]:
+                    best = (float(found.speed_ratio[k]), found.qd[k])
+            found = found.take(found.speed_ratio <= 1.0)
+            if not len(found):
+                continue
+            ground, base = self.monitor.batch_clearance(found.q)
+            found = found.take((ground >= cfg.ground_margin) & (base >= cfg.base_margin))
+            out.extend(self._as_candidates(found, solution, tip, q_start))
+        return out, best
+
+    def _as_candidates(
+        self,
+        found: HitCandidates,
+        solution: ballistics.BallisticSolution,
+        tip: np.ndarray,
+        q_start: np.ndarray,
+    ) -> list[Candidate]:
+        bounds = minimum_time_bound(
+            q_start, found.q, found.qd, self.limits.velocity, self.limits.acceleration
+        )
+        return [
+            Candidate(
+                solution,
+                tip,
+                found.q[i],
+                found.qd[i],
+                float(found.speed_ratio[i]),
+                float(found.pan[i]),
+                int(found.branch[i]),
+                float(bounds[i]),
+            )
+            for i in range(len(found))
+        ]
+
+    def motion(self, q_start: np.ndarray, candidate: Candidate) -> Motion:
+        """Approach (to the hit state), brake (the follow-through) and return."""
+        zero = np.zeros_like(q_start)
+        approach = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits)
+        brake = time_optimal_stop(candidate.q, candidate.qd, self.limits)
+        q_stop, _, _ = brake.at_time(brake.duration)
+        back = time_optimal(q_stop, zero, q_start, zero, self.limits)
+        return Motion(approach, brake, back)
+
+    def check(self, scenario: Scenario, candidate: Candidate, motion: Motion) -> CheckResult:
+        """Is the whole motion safe, within the limits, and clean at the ball?
+
+        On samples every ``check_period``: joint positions inside their limits;
+        every collision object of the arm and swatter above the ground and the
+        swatter outside the base sphere (with margins); inverse-dynamics
+        torques (Earth gravity, the arm's own inertia) within the UR10's; the
+        plate clear of the waiting ball before contact; after contact, the
+        ball's flight clear of the plate and of the arm's links.
+        """
+        cfg = self.config
+        period = cfg.check_period
+        segments = (motion.approach, motion.brake, motion.back)
+        samples = [_sample(segment, period) for segment in segments]
+        q = np.concatenate([s[1] for s in samples])
+        if np.any(q < self.lower - 1e-9) or np.any(q > self.upper + 1e-9):
+            return CheckResult("the motion would leave the joint position limits")
+        ground, base = self.monitor.batch_clearance(q)
+        min_ground, min_base = float(ground.min()), float(base.min())
+        if min_ground < cfg.ground_margin:
+            return CheckResult(
+                f"the arm would come within {cfg.ground_margin * 100:.0f} cm of the ground",
+                min_ground=min_ground,
+            )
+        if min_base < cfg.base_margin:
+            return CheckResult(
+                f"the swatter would come within {cfg.base_margin * 100:.0f} cm of the base",
+                min_base=min_base,
+            )
+        torque_ratio = self._peak_torque_ratio(samples)
+        if torque_ratio > 1.0:
+            return CheckResult(
+                f"the motion needs {torque_ratio * 100:.0f}% of a UR10 joint torque limit"
+            )
+        ball_radius = WORLD.ball_radius
+        fly = scenario.fly_position
+        times_a, q_a = samples[0][0], samples[0][1]
+        before = times_a < motion.approach.duration - cfg.early_touch_window
+        if np.any(_plate_gap(q_a[before], fly[None, :], ball_radius) <= 0.0):
+            return CheckResult("the plate would touch the ball before the planned contact")
+        # After contact: the ball flies from the fly position with the launch velocity.
+        t_after = np.concatenate(
+            [samples[1][0], motion.brake.duration + samples[2][0]]
+        )
+        q_after = np.concatenate([samples[1][1], samples[2][1]])
+        landing_time = ballistics.time_to_height(
+            fly, candidate.ballistic.launch_velocity, scenario.gravity, ball_radius
+        )
+        flying = (t_after > 0.0) & (t_after < landing_time)
+        ball = ballistics.position_at(
+            fly, candidate.ballistic.launch_velocity, scenario.gravity, t_after[flying]
+        )
+        if np.any(_plate_gap(q_after[flying], ball, ball_radius) < 0.0):
+            return CheckResult("the follow-through would catch up with the ball")
+        if np.any(_arm_gap(q_after[flying], ball, cfg.arm_link_radius + ball_radius) < 0.0):
+            return CheckResult("the ball's flight would cross the arm")
+        return CheckResult(None, torque_ratio, min_ground, min_base)
+
+    def _peak_torque_ratio(self, samples) -> float:
+        model, data = self.robot.model, self.robot.data
+        gravity = model.gravity.linear.copy()
+        model.gravity.linear = np.array([0.0, 0.0, -EARTH_GRAVITY])
+        peak = 0.0
+        try:
+            for _, q, qd, qdd in samples:
+                for k in range(len(q)):
+                    tau = pin.rnea(model, data, q[k], qd[k], qdd[k])
+                    peak = max(peak, float(np.max(np.abs(tau) / UR10.torque)))
+        finally:
+            model.gravity.linear = gravity
+        return peak
+
+    def _no_candidate_reason(self, scenario: Scenario, best: tuple[float, np.ndarray | None]) -> str:
+        ratio, qd = best
+        if qd is None:
+            shoulder = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])
+            distance = float(np.linalg.norm(scenario.fly_position - shoulder))
+            return (
+                f"out of reach: no arm pose puts the paddle on the fly, {distance:.2f} m "
+                f"from the shoulder, at any orientation along the launch directions tried"
+            )
+        if ratio > 1.0:
+            joint = int(np.argmax(np.abs(qd) / UR10.speed))
+            return (
+                f"too fast for the UR10: the least demanding hit needs "
+                f"{abs(qd[joint]):.2f} rad/s on the {JOINT_NAMES[joint].removesuffix('_joint')}"
+                f" (limit {UR10.speed[joint]:.2f} rad/s); the basket is too far for the "
+                f"speed limits"
+            )
+        return "every hit pose within the speed limits puts the arm too close to the ground or base"
+
+    def _plan(
+        self,
+        scenario: Scenario,
+        q_start: np.ndarray,
+        candidate: Candidate,
+        motion: Motion,
+        verdict: CheckResult,
+        checked: int,
+    ) -> Plan:
+        normal = candidate.ballistic.direction
+        hit = HitState(candidate.q, candidate.qd, scenario.fly_position - WORLD.ball_radius * normal, normal)
+        sequence = MotionSequence(
+            (
+                Segment(Phase.HIT, motion.approach),
+                Segment(Phase.RETURN, motion.brake),
+                Segment(Phase.RETURN, motion.back),
+            )
+        )
+        return Plan(
+            ballistic=candidate.ballistic,
+            hit=hit,
+            motion=sequence,
+            contact_time=motion.approach.duration,
+            q_start=q_start,
+            diagnostics={
+                "branch": ur_kinematics.IK_BRANCH_NAMES[candidate.branch],
+                "pan": candidate.pan,
+                "flight_time": candidate.ballistic.flight_time,
+                "hit_speed_ratio": candidate.speed_ratio,
+                "peak_torque_ratio": verdict.peak_torque_ratio,
+                "planned_min_ground": verdict.min_ground,
+                "planned_min_base": verdict.min_base,
+                "candidates_checked": checked,
+            },
+        )
+
+
+def _sample(trajectory: RuckigTrajectory, period: float):
+    """(times, q, qd, qdd) of a trajectory every ``period``, both ends included."""
+    n = max(2, int(math.ceil(trajectory.duration / period)) + 1)
+    times = np.linspace(0.0, trajectory.duration, n)
+    return (times, *trajectory.sample(times))
+
+
+def _plate_transforms(q: np.ndarray) -> np.ndarray:
+    """(N, 4, 4) T_world_tip."""
+    T_tool0_tip = np.eye(4)
+    T_tool0_tip[2, 3] = WORLD.tip_offset
+    return ur_kinematics.forward_kinematics(q) @ T_tool0_tip
+
+
+def _plate_gap(q: np.ndarray, ball: np.ndarray, ball_radius: float) -> np.ndarray:
+    """Signed plate-ball distance for each configuration [m] (ball (N, 3) or (1, 3))."""
+    if len(q) == 0:
+        return np.zeros(0) + np.inf
+    T = _plate_transforms(q)
+    local = np.einsum("nji,nj->ni", T[:, :3, :3], ball - T[:, :3, 3])
+    excess = np.abs(local) - WORLD.plate_half_extents
+    outside = np.linalg.norm(np.maximum(excess, 0.0), axis=1)
+    inside = np.minimum(excess.max(axis=1), 0.0)
+    return outside + inside - ball_radius
+
+
+_CHAIN = ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link", "tool0")
+
+
+def _arm_gap(q: np.ndarray, ball: np.ndarray, clearance: float) -> np.ndarray:
+    """Distance from the ball centre to the arm's link chain minus ``clearance`` [m].
+
+    The arm is the polyline through its joint frames (a conservative stand-in
+    for the link meshes, fattened by ``clearance``), the wrist's last link
+    excluded: that is the swatter's handle, whose plate is checked exactly.
+    """
+    if len(q) == 0:
+        return np.zeros(0) + np.inf
+    links = ur_kinematics.link_placements(q)
+    points = np.stack([links[name][:, :3, 3] for name in _CHAIN[:-1]], axis=1)  # (N, 6, 3)
+    a, b = points[:, :-1], points[:, 1:]
+    ab = b - a
+    p = ball[:, None, :]
+    s = np.clip(
+        np.einsum("nki,nki->nk", p - a, ab) / np.maximum(np.einsum("nki,nki->nk", ab, ab), 1e-12),
+        0.0,
+        1.0,
+    )
+    distance = np.linalg.norm(a + s[..., None] * ab - p, axis=2).min(axis=1)
+    return distance - clearance

@@ -1,0 +1,17 @@
+"""The browser viewer: watch, place and replay a swat in 3-D (needs the ``viewer`` extra).
+
+One module per concern, so that importing this package costs nothing:
+
+* :mod:`flyswatter.viewer.playback` -- what to show when: display frames of an
+  episode, the predicted ball path, the ball trace, the outcome text (numpy only);
+* :mod:`flyswatter.viewer.plots` -- joint speeds against the UR10 limits and the
+  tip speed against the planned launch speed, as images (matplotlib);
+* :mod:`flyswatter.viewer.scene` -- the 3-D world in a viser server: the UR10
+  of :class:`flyswatter.robot.SwatterRobot` through Pinocchio's
+  ``ViserVisualizer``, ball, basket, ground, base sphere, paths;
+* :mod:`flyswatter.viewer.app` -- the live viewer (``flyswatter view``);
+* :mod:`flyswatter.viewer.replay` -- offline replays: one self-contained HTML
+  file, or viser's own recording format.
+
+Only this package imports viser; the core never does.
+"""
