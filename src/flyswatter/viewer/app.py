@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,7 +84,9 @@ class Settings:
         Raises:
             InvalidScenarioError: with the reason, for input SPEC.md rules out.
         """
-        return Scenario(self.fly, self.basket, self.gravity, ImpactModel(self.impact, self.restitution))
+        return Scenario(
+            self.fly, self.basket, self.gravity, ImpactModel(self.impact, self.restitution)
+        )
 
 
 def mode_availability() -> dict[str, str | None]:
@@ -380,7 +381,9 @@ class ViewerApp:
                 return True
             cancel.wait(1.0 / DISPLAY_RATE)
             now = time.perf_counter()
-            episode_time = min(end, episode_time + (now - last_wall) * float(self.speed_input.value))
+            episode_time = min(
+                end, episode_time + (now - last_wall) * float(self.speed_input.value)
+            )
             last_wall = now
         return False
 
@@ -405,7 +408,9 @@ def viewer_url(server: viser.ViserServer) -> str:
     return f"http://{shown}:{server.get_port()}"
 
 
-def start(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT) -> tuple[viser.ViserServer, ViewerApp]:
+def start(
+    host: str = DEFAULT_HOST, port: int = DEFAULT_PORT
+) -> tuple[viser.ViserServer, ViewerApp]:
     """Start the viewer without blocking: (server, app). Stop it with ``server.stop()``.
 
     Args:
@@ -433,7 +438,3 @@ def serve(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT) -> None:
         pass
     finally:
         server.stop()
-
-
-def _round(values: Sequence[float]) -> tuple[float, ...]:
-    return tuple(round(float(v), POSITION_DECIMALS) for v in values)

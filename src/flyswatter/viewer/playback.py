@@ -153,7 +153,9 @@ def outcome_markdown(result: EpisodeResult) -> str:
     allowed_cm = CM_PER_M * (WORLD.basket_radius - WORLD.ball_radius)
     if result.landing is not None and result.error is not None:
         lines.append(f"- Landing: {_vector(result.landing)} m")
-        lines.append(f"- Error: {CM_PER_M * result.error:.1f} cm (basket allows {allowed_cm:.0f} cm)")
+        lines.append(
+            f"- Error: {CM_PER_M * result.error:.1f} cm (basket allows {allowed_cm:.0f} cm)"
+        )
     else:
         lines.append("- Landing: none (the ball did not come down)")
     lines.append(f"- In basket: {'yes' if result.in_basket else 'no'}")

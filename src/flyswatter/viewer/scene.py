@@ -102,9 +102,7 @@ class RobotVisualizer(ViserVisualizer):
         )
 
 
-def camera_view(
-    fly: Sequence[float], basket: Sequence[float]
-) -> tuple[np.ndarray, np.ndarray]:
+def camera_view(fly: Sequence[float], basket: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
     """A camera that frames the robot, the fly and the basket.
 
     Returns:
@@ -267,7 +265,7 @@ class SwatScene:
             if self._caption is not None:
                 self._caption.visible = False
             return
-        anchor = np.asarray(basket, float) + (0.0, 0.0, CAPTION_HEIGHT)
+        anchor = np.asarray(basket, float) + np.array([0.0, 0.0, CAPTION_HEIGHT])
         self._caption = self.server.scene.add_label(
             CAPTION_NODE, text, position=tuple(anchor), anchor="bottom-center"
         )
