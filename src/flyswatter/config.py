@@ -154,13 +154,18 @@ class PreciseConfig:
     # small errors, so a small threshold keeps those corrections exact.
     singular_value_threshold: float = 0.05
     # Ruckig bounds. Speeds: the UR10's (UR10Limits) times this margin, which
-    # leaves room for the tracking correction. Accelerations: 10 rad/s^2 per
-    # joint, the value of Universal Robots' ur_moveit_config joint_limits.yaml
-    # (the robot itself bounds torques, checked separately). Jerk: UR publish
-    # none; 100 rad/s^3 is our choice (a 0.1 s ramp to full acceleration).
+    # leaves room for the tracking correction. Accelerations and jerks: Universal
+    # Robots publish none for the arm ("the robot does not inherently have any
+    # limits on joint accelerations (only on torques)", ur_moveit_config's
+    # joint_limits.yaml, whose conservative MoveIt default is 10 rad/s^2). We
+    # plan with the values below and check every planned motion's inverse-
+    # dynamics torques against the UR10's torque limits (PreciseController.check).
     speed_margin: float = 0.97
     max_acceleration: tuple[float, ...] = (10.0,) * 6  # [rad/s^2]
     max_jerk: tuple[float, ...] = (100.0,) * 6  # [rad/s^3]
+    # After contact the plate must fall behind the ball at once: at the hit it
+    # already decelerates along the normal this much more than the ball does.
+    separation_acceleration: float = 2.0  # [m/s^2]
     # The flight times tried: the minimum-speed time T* times these factors
     # (shorter: flatter and faster throws; longer: lobs).
     flight_time_factors: tuple[float, ...] = (0.6, 0.75, 0.9, 1.0, 1.15, 1.35, 1.6, 2.0, 2.5)

@@ -167,7 +167,8 @@ class KinematicLimits:
 
 
 class TrajectoryError(RuntimeError):
-    """Ruckig refused the input (a bug upstream: the inputs are validated)."""
+    """Ruckig found no trajectory for the input (e.g. a target state that must
+    leave the velocity limits)."""
 
 
 def _input(limits: KinematicLimits, q, qd, qdd) -> ruckig.InputParameter:
@@ -188,7 +189,10 @@ _RUCKIG = {}  # one Ruckig calculator per number of joints
 def _calculate(inp: ruckig.InputParameter, dofs: int) -> RuckigTrajectory:
     otg = _RUCKIG.setdefault(dofs, ruckig.Ruckig(dofs))
     trajectory = ruckig.Trajectory(dofs)
-    result = otg.calculate(inp, trajectory)
+    try:
+        result = otg.calculate(inp, trajectory)
+    except ruckig.RuckigError as exc:
+        raise TrajectoryError(str(exc).strip().replace("\n", " ")) from None
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
         raise TrajectoryError(f"ruckig: {result}")
     return RuckigTrajectory(trajectory)
@@ -200,23 +204,28 @@ def time_optimal(
     q_target: np.ndarray,
     qd_target: np.ndarray,
     limits: KinematicLimits,
+    qdd_target: np.ndarray | None = None,
 ) -> RuckigTrajectory:
-    """The time-optimal, jerk-limited motion from a state at rest-or-moving to a
-    target position and velocity, with zero acceleration at both ends."""
+    """The time-optimal, jerk-limited motion from a state (zero acceleration) to a
+    target position, velocity and acceleration (zero unless given)."""
     dofs = len(q_start)
     inp = _input(limits, q_start, qd_start, np.zeros(dofs))
     inp.target_position = list(map(float, q_target))
     inp.target_velocity = list(map(float, qd_target))
-    inp.target_acceleration = [0.0] * dofs
+    target_acceleration = np.zeros(dofs) if qdd_target is None else qdd_target
+    inp.target_acceleration = list(map(float, target_acceleration))
     return _calculate(inp, dofs)
 
 
 def time_optimal_stop(
-    q_start: np.ndarray, qd_start: np.ndarray, limits: KinematicLimits
+    q_start: np.ndarray,
+    qd_start: np.ndarray,
+    limits: KinematicLimits,
+    qdd_start: np.ndarray | None = None,
 ) -> RuckigTrajectory:
     """The time-optimal brake to rest from a moving state (Ruckig's velocity interface)."""
     dofs = len(q_start)
-    inp = _input(limits, q_start, qd_start, np.zeros(dofs))
+    inp = _input(limits, q_start, qd_start, np.zeros(dofs) if qdd_start is None else qdd_start)
     inp.control_interface = ruckig.ControlInterface.Velocity
     inp.target_velocity = [0.0] * dofs
     inp.target_acceleration = [0.0] * dofs

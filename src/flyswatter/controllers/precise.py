@@ -42,7 +42,7 @@ from flyswatter.controllers.base import Controller, Plan
 from flyswatter.errors import UnreachableError
 from flyswatter.hit import HitState
 from flyswatter.hit_search import HitCandidates, search_hit_states
-from flyswatter.robot import SwatterRobot
+from flyswatter.robot import SwatterRobot, adjusted_angular_velocity, adjusted_jacobian
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
 from flyswatter.trajectory import (
@@ -51,12 +51,14 @@ from flyswatter.trajectory import (
     Phase,
     RuckigTrajectory,
     Segment,
+    TrajectoryError,
     minimum_time_bound,
     time_optimal,
     time_optimal_stop,
 )
 
 EARTH_GRAVITY = 9.81  # [m/s^2]: the arm's own dynamics (the ball's gravity is the scenario's)
+ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
 
 
 @dataclass(frozen=True)
@@ -134,8 +136,16 @@ class PreciseController(Controller):
         return np.array(SeedConfig().home_positive_y)
 
     def reference(self, plan: Plan, t: float, dt: float) -> tuple[Phase, np.ndarray, np.ndarray]:
-        """The planned position at t and the average planned velocity over [t, t + dt]."""
+        """The planned position at t and the average planned velocity over [t, t + dt].
+
+        The average integrates exactly to the plan at the period's end. The
+        period that contains the contact instead runs at the hit velocity
+        itself, so that the swatter meets the ball with exactly the planned
+        velocity (the plan's acceleration there would bias an average).
+        """
         phase, q_now, _, _ = plan.motion.at_time(t)
+        if t <= plan.contact_time < t + dt:
+            return phase, q_now, plan.hit.qd.copy()
         _, q_next, _, _ = plan.motion.at_time(t + dt)
         return phase, q_now, (q_next - q_now) / dt
 
@@ -164,7 +174,11 @@ class PreciseController(Controller):
             ):
                 k = order[next_index]
                 next_index += 1
-                motion = self.motion(q_start, candidates[k])
+                try:
+                    motion = self.motion(q_start, candidates[k], scenario.gravity)
+                except TrajectoryError:
+                    failures["no time-optimal trajectory reaches the hit state"] += 1
+                    continue
                 heapq.heappush(computed, (motion.approach.duration, k, motion))
             if not computed or checked >= cfg.max_candidates_checked:
                 break
@@ -249,11 +263,43 @@ class PreciseController(Controller):
             for i in range(len(found))
         ]
 
-    def motion(self, q_start: np.ndarray, candidate: Candidate) -> Motion:
+    def hit_acceleration(self, candidate: Candidate, gravity: float) -> np.ndarray:
+        """Joint accelerations at the hit [rad/s^2] that make the plate fall behind the ball.
+
+        The tip's linear acceleration is the ball's (gravity) minus
+        ``separation_acceleration`` along the normal, with no tilt/roll
+        acceleration: the five hit tasks once more, at the acceleration level,
+        ``J5 qdd = a5 - J5dot qd`` (min-norm), scaled into the acceleration limits.
+        """
+        model, data = self.robot.model, self.robot.data
+        q, qd = candidate.q, candidate.qd
+        pin.forwardKinematics(model, data, q, qd, np.zeros_like(q))
+        bias = pin.getFrameClassicalAcceleration(
+            model, data, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        pin.updateFramePlacement(model, data, self.robot.tip_frame_id)
+        J = pin.computeFrameJacobian(model, data, q, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED)
+        R = data.oMf[self.robot.tip_frame_id].rotation
+        J5 = adjusted_jacobian(R, J)
+        normal = candidate.ballistic.direction
+        a_tip = np.array([0.0, 0.0, gravity]) - self.config.separation_acceleration * normal
+        a5 = np.concatenate(
+            [a_tip - bias.linear, -adjusted_angular_velocity(R, bias.angular)]
+        )
+        qdd = np.linalg.pinv(J5) @ a5
+        ratio = float(np.max(np.abs(qdd) / self.limits.acceleration))
+        return qdd / ratio * ACCELERATION_MARGIN if ratio > ACCELERATION_MARGIN else qdd
+
+    def motion(self, q_start: np.ndarray, candidate: Candidate, gravity: float) -> Motion:
         """Approach (to the hit state), brake (the follow-through) and return."""
         zero = np.zeros_like(q_start)
-        approach = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits)
-        brake = time_optimal_stop(candidate.q, candidate.qd, self.limits)
+        qdd_hit = self.hit_acceleration(candidate, gravity)
+        try:
+            approach = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits, qdd_hit)
+        except TrajectoryError:  # the braking acceleration would push a joint past its speed
+            qdd_hit = zero
+            approach = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits)
+        brake = time_optimal_stop(candidate.q, candidate.qd, self.limits, qdd_hit)
         q_stop, _, _ = brake.at_time(brake.duration)
         back = time_optimal(q_stop, zero, q_start, zero, self.limits)
         return Motion(approach, brake, back)

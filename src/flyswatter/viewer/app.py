@@ -51,6 +51,7 @@ RESTITUTION_STEP = 0.05
 SPEED_RANGE = (0.1, 3.0)  # playback speed, episode seconds per wall second
 SPEED_STEP = 0.05
 GIZMO_SCALE = 0.35  # [m]
+PANEL_SHIFT = 0.35  # the default view moves right by this much of its width: the panel is there
 PANEL_TITLE = "flyswatter"
 IDLE_SLEEP = 3600.0  # [s] between wake-ups of serve()'s main thread
 PLACEHOLDER_IMAGE = np.full((8, 8, 3), 255, dtype=np.uint8)
@@ -123,7 +124,7 @@ class ViewerApp:
         self.last_result: EpisodeResult | None = None
         self._build_panel()
         self._build_gizmos()
-        self.scene.set_camera(DEFAULT_FLY, (*DEFAULT_BASKET, 0.0))
+        self.scene.set_camera(DEFAULT_FLY, (*DEFAULT_BASKET, 0.0), shift_right=PANEL_SHIFT)
         self._placement_changed()
 
     # -- construction -------------------------------------------------------

@@ -56,18 +56,21 @@ TRACE_THICKNESS = 0.008  # [m]
 CONTACT_COLOR = (200, 0, 200)
 CONTACT_MARKER_RADIUS = 0.035  # [m]
 CAPTION_HEIGHT = 0.45  # [m] above the basket
-GROUND_SIZE = 12.0  # [m]
+GROUND_SIZE = 30.0  # [m]
 GROUND_CELL = 0.25  # [m]
 GROUND_SECTION = 1.0  # [m]
-GROUND_COLOR = (236, 236, 232)
+GROUND_COLOR = (238, 238, 234)
+GROUND_CELL_COLOR = (215, 215, 210)
+GROUND_SECTION_COLOR = (165, 165, 160)
 
 # The default camera: it looks at the middle of the robot's reach, the fly and
 # the basket, from the side of the throw and above.
 ROBOT_EXTENT = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.2]])  # [m]: base and reach top
 CAMERA_ELEVATION = math.radians(24.0)
 CAMERA_FOV = math.radians(50.0)
-CAMERA_MARGIN = 1.25  # the framed points' radius is scaled by this
-CAMERA_MIN_DISTANCE = 3.0  # [m]
+CAMERA_ASPECT = 1.4  # width / height of the view assumed for framing (a browser window)
+CAMERA_MARGIN = 1.3  # the framed points' radius is scaled by this
+CAMERA_MIN_DISTANCE = 2.5  # [m]
 LOOK_AT_HEIGHT = 0.45  # [m]
 
 COLLADA_AVAILABLE = importlib.util.find_spec("collada") is not None
@@ -102,8 +105,16 @@ class RobotVisualizer(ViserVisualizer):
         )
 
 
-def camera_view(fly: Sequence[float], basket: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+def camera_view(
+    fly: Sequence[float], basket: Sequence[float], shift_right: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """A camera that frames the robot, the fly and the basket.
+
+    Args:
+        fly: the fly [m, world].
+        basket: the basket centre [m, world].
+        shift_right: moves the view to the right by this fraction of the
+            framed half width, so that the scene sits left of a control panel.
 
     Returns:
         (camera position, look-at point) [m, world].
@@ -112,14 +123,23 @@ def camera_view(fly: Sequence[float], basket: Sequence[float]) -> tuple[np.ndarr
     low, high = points.min(axis=0), points.max(axis=0)
     look_at = 0.5 * (low + high)
     look_at[2] = LOOK_AT_HEIGHT
-    radius = CAMERA_MARGIN * float(np.max(np.linalg.norm(points - look_at, axis=1)))
-    distance = max(CAMERA_MIN_DISTANCE, radius / math.tan(0.5 * CAMERA_FOV))
+    offsets = points - look_at
+    half_width = CAMERA_MARGIN * float(np.max(np.linalg.norm(offsets[:, :2], axis=1)))
+    half_height = CAMERA_MARGIN * float(np.max(np.abs(offsets[:, 2])))
+    tan_half_fov = math.tan(0.5 * CAMERA_FOV)
+    distance = max(
+        CAMERA_MIN_DISTANCE, half_width / (CAMERA_ASPECT * tan_half_fov), half_height / tan_half_fov
+    )
     throw = np.asarray(basket, float)[:2]
     throw = throw / np.linalg.norm(throw) if np.linalg.norm(throw) > 0 else np.array([1.0, 0.0])
-    side = np.array([-throw[1], throw[0]])  # horizontal, across the throw
-    azimuth = 0.6 * side - 0.4 * throw  # behind the robot's shoulder, to one side
+    # Across the throw, on the side that puts the robot on the left of the
+    # screen and the basket on its right; a little behind the robot.
+    side = np.array([throw[1], -throw[0]])
+    azimuth = 0.9 * side - 0.25 * throw
     azimuth /= np.linalg.norm(azimuth)
     direction = np.append(math.cos(CAMERA_ELEVATION) * azimuth, math.sin(CAMERA_ELEVATION))
+    screen_right = np.array([-azimuth[1], azimuth[0], 0.0])
+    look_at = look_at + shift_right * half_width * screen_right
     return look_at + distance * direction, look_at
 
 
@@ -153,6 +173,8 @@ class SwatScene:
             plane="xy",
             cell_size=GROUND_CELL,
             section_size=GROUND_SECTION,
+            cell_color=GROUND_CELL_COLOR,
+            section_color=GROUND_SECTION_COLOR,
             plane_color=GROUND_COLOR,
             plane_opacity=1.0,
         )
@@ -202,9 +224,17 @@ class SwatScene:
         """Stand the basket at ``basket`` [m, world] (its base centre)."""
         self._basket.position = tuple(float(v) for v in basket)
 
-    def set_camera(self, fly: Sequence[float], basket: Sequence[float]) -> None:
-        """Make the camera of new clients (and "Reset view") frame this swat."""
-        position, look_at = camera_view(fly, basket)
+    def set_camera(
+        self, fly: Sequence[float], basket: Sequence[float], shift_right: float = 0.0
+    ) -> None:
+        """Make the camera of new clients (and "Reset view") frame this swat.
+
+        Args:
+            fly: the fly [m, world].
+            basket: the basket centre [m, world].
+            shift_right: see :func:`camera_view`.
+        """
+        position, look_at = camera_view(fly, basket, shift_right)
         camera = self.server.initial_camera
         camera.fov = CAMERA_FOV
         camera.look_at = tuple(look_at)
