@@ -51,7 +51,10 @@ RESTITUTION_STEP = 0.05
 SPEED_RANGE = (0.1, 3.0)  # playback speed, episode seconds per wall second
 SPEED_STEP = 0.05
 GIZMO_SCALE = 0.35  # [m]
-PANEL_SHIFT = 0.35  # the default view moves right by this much of its width: the panel is there
+# The panel covers the right of the window: the default view frames the scene
+# in the rest (narrower than the window) and moves right, so the scene sits left.
+PANEL_SHIFT = 0.2
+VIEW_ASPECT = 1.1
 PANEL_TITLE = "flyswatter"
 IDLE_SLEEP = 3600.0  # [s] between wake-ups of serve()'s main thread
 PLACEHOLDER_IMAGE = np.full((8, 8, 3), 255, dtype=np.uint8)
@@ -124,7 +127,9 @@ class ViewerApp:
         self.last_result: EpisodeResult | None = None
         self._build_panel()
         self._build_gizmos()
-        self.scene.set_camera(DEFAULT_FLY, (*DEFAULT_BASKET, 0.0), shift_right=PANEL_SHIFT)
+        self.scene.set_camera(
+            DEFAULT_FLY, (*DEFAULT_BASKET, 0.0), shift_right=PANEL_SHIFT, aspect=VIEW_ASPECT
+        )
         self._placement_changed()
 
     # -- construction -------------------------------------------------------
@@ -139,7 +144,7 @@ class ViewerApp:
         gui.configure_theme(control_width="large", show_share_button=False)
         gui.set_panel_label(PANEL_TITLE)
         gui.add_markdown(
-            "A UR10 swats a fly (the yellow ball) into the green basket. Drag the gizmos "
+            "A UR10 swats a fly (the dark ball) into the green basket. Drag the gizmos "
             "or type positions, then press **Swat**."
         )
         with gui.add_folder("Scenario"):

@@ -42,7 +42,7 @@ CONTACT_LABEL_NODE = "/episode/contact/label"
 CAPTION_NODE = "/episode/caption"
 
 # Colours (RGB 0-255) and looks.
-BALL_COLOR = (250, 190, 20)
+BALL_COLOR = (35, 35, 40)  # a dark fly, against the orange predicted path
 BASKET_COLOR = (46, 139, 87)
 BASKET_OPACITY = 0.55
 BASKET_WALL = 0.012  # [m] thickness of the basket's wall (display only)
@@ -106,7 +106,10 @@ class RobotVisualizer(ViserVisualizer):
 
 
 def camera_view(
-    fly: Sequence[float], basket: Sequence[float], shift_right: float = 0.0
+    fly: Sequence[float],
+    basket: Sequence[float],
+    shift_right: float = 0.0,
+    aspect: float = CAMERA_ASPECT,
 ) -> tuple[np.ndarray, np.ndarray]:
     """A camera that frames the robot, the fly and the basket.
 
@@ -115,6 +118,7 @@ def camera_view(
         basket: the basket centre [m, world].
         shift_right: moves the view to the right by this fraction of the
             framed half width, so that the scene sits left of a control panel.
+        aspect: width / height of the part of the view the scene must fit in.
 
     Returns:
         (camera position, look-at point) [m, world].
@@ -128,7 +132,7 @@ def camera_view(
     half_height = CAMERA_MARGIN * float(np.max(np.abs(offsets[:, 2])))
     tan_half_fov = math.tan(0.5 * CAMERA_FOV)
     distance = max(
-        CAMERA_MIN_DISTANCE, half_width / (CAMERA_ASPECT * tan_half_fov), half_height / tan_half_fov
+        CAMERA_MIN_DISTANCE, half_width / (aspect * tan_half_fov), half_height / tan_half_fov
     )
     throw = np.asarray(basket, float)[:2]
     throw = throw / np.linalg.norm(throw) if np.linalg.norm(throw) > 0 else np.array([1.0, 0.0])
@@ -225,7 +229,11 @@ class SwatScene:
         self._basket.position = tuple(float(v) for v in basket)
 
     def set_camera(
-        self, fly: Sequence[float], basket: Sequence[float], shift_right: float = 0.0
+        self,
+        fly: Sequence[float],
+        basket: Sequence[float],
+        shift_right: float = 0.0,
+        aspect: float = CAMERA_ASPECT,
     ) -> None:
         """Make the camera of new clients (and "Reset view") frame this swat.
 
@@ -233,8 +241,9 @@ class SwatScene:
             fly: the fly [m, world].
             basket: the basket centre [m, world].
             shift_right: see :func:`camera_view`.
+            aspect: see :func:`camera_view`.
         """
-        position, look_at = camera_view(fly, basket, shift_right)
+        position, look_at = camera_view(fly, basket, shift_right, aspect)
         camera = self.server.initial_camera
         camera.fov = CAMERA_FOV
         camera.look_at = tuple(look_at)
