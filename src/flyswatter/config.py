@@ -158,18 +158,20 @@ class PreciseConfig:
     # Robots publish none for the arm ("the robot does not inherently have any
     # limits on joint accelerations (only on torques)", ur_moveit_config's
     # joint_limits.yaml, whose conservative MoveIt default is 10 rad/s^2). We
-    # plan with the values below and check every planned motion's inverse-
-    # dynamics torques against the UR10's torque limits (PreciseController.check).
+    # plan with 15 rad/s^2 and 1000 rad/s^3 (a 15 ms ramp) and check every
+    # planned motion's inverse-dynamics torques against the UR10's torque
+    # limits (PreciseController.check): the torques, not these numbers, bound
+    # how hard the arm is driven.
     speed_margin: float = 0.97
-    max_acceleration: tuple[float, ...] = (10.0,) * 6  # [rad/s^2]
-    max_jerk: tuple[float, ...] = (100.0,) * 6  # [rad/s^3]
+    max_acceleration: tuple[float, ...] = (15.0,) * 6  # [rad/s^2]
+    max_jerk: tuple[float, ...] = (1000.0,) * 6  # [rad/s^3]
     # After contact the plate must fall behind the ball at once: at the hit it
     # already decelerates along the normal this much more than the ball does.
     separation_acceleration: float = 2.0  # [m/s^2]
     # The flight times tried: the minimum-speed time T* times these factors
     # (shorter: flatter and faster throws; longer: lobs).
-    flight_time_factors: tuple[float, ...] = (0.6, 0.75, 0.9, 1.0, 1.15, 1.35, 1.6, 2.0, 2.5)
-    pan_samples: int = 24  # rotations about the normal tried (every 15 deg)
+    flight_time_factors: tuple[float, ...] = (0.6, 0.8, 1.0, 1.3, 1.7, 2.2)
+    pan_samples: int = 16  # rotations about the normal tried (every 22.5 deg)
     # Plan-time safety margins [m]: the planned motion keeps this far from the
     # ground and the base so that the simulator's safety filter never acts.
     ground_margin: float = 0.01

@@ -160,6 +160,8 @@ def run_one(spec: dict, mode: str) -> dict:
         "peak_speed_ratio": result.peak_speed_ratio,
         "min_ground_clearance": result.min_ground_clearance,
         "duration": result.duration,
+        "impacts": result.impacts,
+        "filtered_periods": result.filtered_periods,
     }
 
 

@@ -10,10 +10,9 @@ free, and each pose has up to eight closed-form UR10 IK solutions
 For each candidate configuration the hit joint velocity solves the report's
 five hit tasks, ``J5 qd = [v_tip; 0; 0]`` (tip velocity, no tilt/roll rate),
 whose solution set is a line ``qd = a + α b`` (b spans the 1-D null space of
-J5: spinning the paddle about its normal). α is chosen to minimise the
-largest joint speed relative to the UR10 limits (a 1-D minimax, solved
-exactly at its breakpoints); candidates whose best ratio exceeds one are
-infeasible.
+J5: spinning the paddle about its normal). α is chosen to bring every joint
+inside its UR10 speed limit where any α can (see
+:func:`minimax_null_velocity`); candidates left above a limit are infeasible.
 
 Everything is vectorised over candidates: one planning call searches a few
 hundred poses in about a millisecond.
@@ -22,15 +21,16 @@ hundred poses in about a millisecond.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import combinations
-
 import numpy as np
 
 from flyswatter import ur_kinematics
 from flyswatter.robot import NORMAL_AXIS, TILT_ROLL_AXES
 
-RANK_TOLERANCE = 1e-6  # smallest singular value of J5 kept as full rank
-_PAIRS = np.array(list(combinations(range(6), 2)))  # joint pairs of the minimax breakpoints
+RANK_TOLERANCE = 1e-9  # |det [J5; c]| below this: J5 is rank-deficient (a singular pose)
+MINIMAX_STEPS = 40  # bisection steps: the bracket shrinks 2^40-fold
+# Any fixed row not orthogonal to J5's null space completes J5 to an invertible matrix;
+# a generic one (not aligned with a joint axis) almost never is.
+_NULL_PROBE = np.array([[0.31, -0.17, 0.43, 0.29, -0.53, 0.59]])
 
 
 @dataclass(frozen=True)
@@ -44,6 +44,7 @@ class HitCandidates:
         pan: (K,) pan angle about the normal [rad].
         branch: (K,) index into :data:`ur_kinematics.IK_BRANCHES`.
         R_world_tip: (K, 3, 3) the tip orientation at contact.
+        contact: (K,) index of the contact (launch) the candidate hits with.
     """
 
     q: np.ndarray
@@ -52,6 +53,7 @@ class HitCandidates:
     pan: np.ndarray
     branch: np.ndarray
     R_world_tip: np.ndarray
+    contact: np.ndarray
 
     def __len__(self) -> int:
         return int(self.q.shape[0])
@@ -65,6 +67,7 @@ class HitCandidates:
             self.pan[mask],
             self.branch[mask],
             self.R_world_tip[mask],
+            self.contact[mask],
         )
 
 
@@ -97,41 +100,63 @@ def unwrap_towards(q: np.ndarray, reference: np.ndarray, lower: np.ndarray, uppe
 def minimax_null_velocity(
     a: np.ndarray, b: np.ndarray, limit: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """α minimising max_i |a_i + α b_i| / limit_i, for each row.
+    """A point on the line qd = a + α b inside the speed limits, if there is one.
 
-    The objective is convex and piecewise linear in α; its minimum lies where
-    two of the terms ±(a_i + α b_i)/L_i are equal (a single term at its zero
-    included, and α = 0 when b = 0), so
-    evaluating every such breakpoint finds it exactly.
+    With A = a / limit and B = b / limit, the cheap choice is the α that
+    minimises ||A + α B||_2 (closed form). Where that leaves some joint above
+    its limit, but the line may still enter the limit box (the 2-norm bound
+    ||A + α B||_2 / sqrt(6) <= 1 allows it), α is refined to the exact
+    minimiser of f(α) = max_i |A_i + α B_i|: f is convex and piecewise
+    linear, and a vectorised bisection on the sign of its slope finds it.
 
     Args:
-        a, b: (K, 6) particular solution and null-space direction [rad/s].
+        a, b: (K, 6) a solution of the hit tasks and the null-space direction [rad/s].
         limit: (6,) joint speed limits [rad/s].
 
     Returns:
-        ``(qd, ratio)``: (K, 6) the best joint velocities, (K,) their ratio.
+        ``(qd, ratio)``: (K, 6) the joint velocities, (K,) max_i |qd_i| / limit_i.
     """
     A, B = a / limit, b / limit
-    i, j = _PAIRS[:, 0], _PAIRS[:, 1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        roots = np.where(np.abs(B) > 1e-12, -A / B, 0.0)  # one term alone at its zero
-    candidates = [np.zeros((a.shape[0], 1)), roots]
-    for sign in (1.0, -1.0):  # A_i + α B_i = ±(A_j + α B_j)
-        denominator = B[:, i] - sign * B[:, j]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            alpha = (sign * A[:, j] - A[:, i]) / denominator
-        candidates.append(np.where(np.abs(denominator) > 1e-12, alpha, 0.0))
-    alphas = np.concatenate(candidates, axis=1)  # (K, M)
-    values = np.abs(A[:, None, :] + alphas[:, :, None] * B[:, None, :]).max(axis=2)
-    best = np.argmin(values, axis=1)
-    alpha = alphas[np.arange(len(best)), best]
-    return a + alpha[:, None] * b, values[np.arange(len(best)), best]
+    BB = np.einsum("ki,ki->k", B, B)
+    alpha = -np.einsum("ki,ki->k", A, B) / np.maximum(BB, 1e-300)
+    values = A + alpha[:, None] * B
+    ratio = np.abs(values).max(axis=1)
+    lower_bound = np.linalg.norm(values, axis=1) / np.sqrt(A.shape[1])
+    refine = np.nonzero((ratio > 1.0) & (lower_bound <= 1.0))[0]
+    if len(refine):
+        Ar, Br = A[refine], B[refine]
+        # at the minimiser f <= ratio, so |α - alpha_2| <= 2 ratio / max|B_i| brackets it
+        span = 2.0 * ratio[refine] / np.maximum(np.abs(Br).max(axis=1), 1e-12)
+        lo, hi = alpha[refine] - span, alpha[refine] + span
+        rows = np.arange(len(refine))
+        for _ in range(MINIMAX_STEPS):
+            mid = 0.5 * (lo + hi)
+            v = Ar + mid[:, None] * Br
+            active = np.argmax(np.abs(v), axis=1)
+            rising = np.sign(v[rows, active]) * Br[rows, active] > 0.0
+            hi = np.where(rising, mid, hi)
+            lo = np.where(rising, lo, mid)
+        alpha[refine] = 0.5 * (lo + hi)
+    qd = a + alpha[:, None] * b
+    return qd, np.abs(qd / limit).max(axis=1)
+
+
+def tip_poses(
+    tip_positions_world: np.ndarray, normals_world: np.ndarray, pans: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every (contact, pan) pose: (T_world_tip (C*P, 4, 4), contact index, pan)."""
+    rotations = np.concatenate([tip_orientations(n, pans) for n in normals_world])
+    contact = np.repeat(np.arange(len(normals_world)), len(pans))
+    T = np.tile(np.eye(4), (len(rotations), 1, 1))
+    T[:, :3, :3] = rotations
+    T[:, :3, 3] = tip_positions_world[contact]
+    return T, contact, np.tile(pans, len(normals_world))
 
 
 def search_hit_states(
-    tip_position_world: np.ndarray,
-    normal_world: np.ndarray,
-    tip_velocity_world: np.ndarray,
+    tip_positions_world: np.ndarray,
+    normals_world: np.ndarray,
+    tip_velocities_world: np.ndarray,
     q_reference: np.ndarray,
     speed_limit: np.ndarray,
     position_lower: np.ndarray,
@@ -139,42 +164,47 @@ def search_hit_states(
     tip_offset: float,
     pans: np.ndarray,
 ) -> HitCandidates:
-    """Every hit state of a contact, over pan angles and IK branches.
+    """Every hit state of some contacts, over pan angles and IK branches.
 
     Args:
-        tip_position_world: the tip at contact [m].
-        normal_world: the plate normal at contact (unit).
-        tip_velocity_world: the tip velocity at contact [m/s].
+        tip_positions_world: (C, 3) the tip at each contact [m].
+        normals_world: (C, 3) the plate normal at each contact (unit).
+        tip_velocities_world: (C, 3) the tip velocity at each contact [m/s].
         q_reference: joints to unwrap towards (the arm's start) [rad].
         speed_limit: (6,) [rad/s].
         position_lower, position_upper: (6,) joint limits [rad].
         tip_offset: the tip's distance from tool0 along tool0's z [m].
         pans: pan angles to try [rad].
     """
-    R = tip_orientations(normal_world, pans)  # (P, 3, 3)
-    T_world_tip = np.tile(np.eye(4), (len(pans), 1, 1))
-    T_world_tip[:, :3, :3] = R
-    T_world_tip[:, :3, 3] = tip_position_world
+    tip_positions_world = np.atleast_2d(tip_positions_world)
+    normals_world = np.atleast_2d(normals_world)
+    tip_velocities_world = np.atleast_2d(tip_velocities_world)
+    T_world_tip, contact, pan = tip_poses(tip_positions_world, normals_world, pans)
     T_tip_tool0 = np.eye(4)
     T_tip_tool0[2, 3] = -tip_offset
-    q_all, valid = ur_kinematics.inverse_kinematics(T_world_tip @ T_tip_tool0)  # (P, 8, 6)
-    pan_index, branch = np.nonzero(valid)
-    q = unwrap_towards(q_all[pan_index, branch], q_reference, position_lower, position_upper)
-    R = R[pan_index]
-    empty = HitCandidates(
-        np.zeros((0, 6)), np.zeros((0, 6)), np.zeros(0), np.zeros(0), np.zeros(0, int), R
-    )
+    q_all, valid = ur_kinematics.inverse_kinematics(T_world_tip @ T_tip_tool0)  # (CP, 8, 6)
+    pose, branch = np.nonzero(valid)
+    q = unwrap_towards(q_all[pose, branch], q_reference, position_lower, position_upper)
+    R = T_world_tip[pose, :3, :3]
     if len(q) == 0:
-        return empty
+        return HitCandidates(
+            np.zeros((0, 6)), np.zeros((0, 6)), np.zeros(0), np.zeros(0), np.zeros(0, int),
+            np.zeros((0, 3, 3)), np.zeros(0, int),
+        )  # fmt: skip
     J = ur_kinematics.point_jacobian(q, np.array([0.0, 0.0, tip_offset]))  # (K, 6, 6)
     angular_tip = np.einsum("kji,kjc->kic", R, J[:, 3:, :])  # R^T J_ang
     J5 = np.concatenate([J[:, :3, :], angular_tip[:, list(TILT_ROLL_AXES), :]], axis=1)
-    task = np.concatenate([np.asarray(tip_velocity_world, float), np.zeros(2)])
-    U, S, Vt = np.linalg.svd(J5)  # (K,5,5), (K,5), (K,6,6)
-    full_rank = S[:, -1] > RANK_TOLERANCE
-    coefficients = np.einsum("kij,i->kj", U, task) / np.where(full_rank[:, None], S, 1.0)
-    a = np.einsum("kji,kj->ki", Vt[:, :5, :], coefficients)
-    b = Vt[:, 5, :]
+    # One solve gives a solution of the hit tasks and the null direction: with a row c
+    # appended, [J5; c] a = [x; 0] and [J5; c] b = [0; 1].
+    M = np.concatenate([J5, np.broadcast_to(_NULL_PROBE, (len(q), 1, 6))], axis=1)
+    rhs = np.zeros((len(q), 6, 2))
+    rhs[:, :3, 0] = tip_velocities_world[contact[pose]]
+    rhs[:, 5, 1] = 1.0
+    well_posed = np.abs(np.linalg.det(M)) > RANK_TOLERANCE
+    M[~well_posed] = np.eye(6)
+    solution = np.linalg.solve(M, rhs)
+    a, b = solution[..., 0], solution[..., 1]
+    b = b / np.linalg.norm(b, axis=1, keepdims=True)
     qd, ratio = minimax_null_velocity(a, b, speed_limit)
-    ratio = np.where(full_rank, ratio, np.inf)
-    return HitCandidates(q, qd, ratio, pans[pan_index], branch, R)
+    ratio = np.where(well_posed, ratio, np.inf)
+    return HitCandidates(q, qd, ratio, pan[pose], branch, R, contact[pose])

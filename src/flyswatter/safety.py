@@ -93,13 +93,16 @@ class ClearanceMonitor:
         # in its URDF link frame, and the swatter's placements in tool0.
         model = robot.model
         objects = robot.collision_model.geometryObjects
-        self.link_hulls: list[tuple[str, str, np.ndarray]] = []
+        # (name, link frame, hull vertices, bounding-sphere centre, radius), link frame [m]
+        self.link_hulls: list[tuple[str, str, np.ndarray, np.ndarray, float]] = []
         for index, name, vertices in self.meshes:
             obj = objects[index]
             frame = model.frames[obj.parentFrame]
             M_link_obj = frame.placement.inverse() * obj.placement
             local = vertices @ M_link_obj.rotation.T + M_link_obj.translation
-            self.link_hulls.append((name, frame.name, local))
+            centre = 0.5 * (local.min(axis=0) + local.max(axis=0))
+            radius = float(np.linalg.norm(local - centre, axis=1).max())
+            self.link_hulls.append((name, frame.name, local, centre, radius))
         tool0 = model.frames[robot.tool0_frame_id]
         plate = objects[self.plate_index]
         handle = objects[self.handle_index]
@@ -175,12 +178,21 @@ class ClearanceMonitor:
             lowest, lowest_name = float(z_handle), HANDLE_NAME
         return Clearance(ground=lowest, base=self.swatter_base_clearance(placements), lowest=lowest_name)
 
-    def batch_clearance(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def batch_clearance(
+        self, qs: np.ndarray, exact_below: float = np.inf
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Ground and base clearances of many configurations at once [m].
 
         The same geometry as :meth:`clearance`, placed by the closed-form
         kinematics of :mod:`flyswatter.ur_kinematics` (which the tests check
         against Pinocchio), vectorised over the leading axis of ``qs``.
+
+        Args:
+            qs: (N, 6) configurations [rad].
+            exact_below: a mesh whose bounding sphere stays above this height
+                [m] is not evaluated vertex by vertex; its sphere's lowest
+                point (a lower bound) stands in. Ground clearances below
+                ``exact_below`` are therefore exact, and none is overestimated.
 
         Returns:
             ``(ground, base)``, each of shape (N,).
@@ -188,10 +200,15 @@ class ClearanceMonitor:
         qs = np.atleast_2d(qs)
         links = ur_kinematics.link_placements(qs)
         ground = np.full(qs.shape[0], np.inf)
-        for _name, link, local in self.link_hulls:
+        for _name, link, local, centre, radius in self.link_hulls:
             T = links[link]
-            z = np.einsum("nj,vj->nv", T[:, 2, :3], local) + T[:, 2, 3][:, None]
-            ground = np.minimum(ground, z.min(axis=1))
+            bound = T[:, 2, :3] @ centre + T[:, 2, 3] - radius
+            near = np.nonzero(bound < exact_below)[0]
+            if len(near):
+                Tn = T[near]
+                z = np.einsum("nj,vj->nv", Tn[:, 2, :3], local) + Tn[:, 2, 3][:, None]
+                bound[near] = z.min(axis=1)
+            ground = np.minimum(ground, bound)
         tool0 = links["tool0"]
         plate = tool0 @ self.M_tool0_plate
         handle = tool0 @ self.M_tool0_handle

@@ -238,16 +238,37 @@ def minimum_time_bound(
     qd_target: np.ndarray,
     velocity: np.ndarray,
     acceleration: np.ndarray,
+    jerk: np.ndarray | None = None,
 ) -> np.ndarray:
-    """A lower bound on the time of any motion from rest at q_start to
-    (q_target, qd_target) under the speed and acceleration limits [s].
+    """A lower bound on the time of any motion from rest (zero acceleration) at
+    q_start to (q_target, qd_target) with zero final acceleration, under the
+    speed, acceleration and (optionally) jerk limits [s].
 
-    Vectorised over leading axes. Each joint needs at least |Δq| / v_max (it
-    cannot go faster) and |qd_target| / a_max (it must gain its final speed
-    from rest); the bound is the largest over joints. Jerk limits only make
-    the real (Ruckig) time longer.
+    Per joint, the largest of: the exact minimum time of a double integrator
+    (jerk limits only make it longer) -- with the travel d >= 0 (signs
+    flipped otherwise) and final speed v, if 0 <= v and v^2 / 2A <= d it
+    accelerates to the peak sqrt(A d + v^2 / 2) (or cruises at V if that is
+    above it) and brakes to v, otherwise it needs at least |v| / A and d / V;
+    and, with a jerk limit J, the time to gain |v| from zero acceleration and
+    back, |v| / A + A / J (or 2 sqrt(|v| / J) if A is never reached). The
+    bound is the largest over joints. Vectorised over leading axes.
     """
-    dq = np.abs(np.asarray(q_target) - np.asarray(q_start))
-    v_end = np.abs(np.asarray(qd_target))
-    bound = np.maximum(dq / velocity, v_end / acceleration)
+    d = np.asarray(q_target, float) - np.asarray(q_start, float)
+    v = np.asarray(qd_target, float) * np.where(d < 0.0, -1.0, 1.0)
+    d = np.abs(d)
+    V = np.broadcast_to(velocity, d.shape)
+    A = np.broadcast_to(acceleration, d.shape)
+    weak = np.maximum(d / V, np.abs(v) / A)
+    direct = (v >= 0.0) & (v * v <= 2.0 * A * d)
+    peak = np.sqrt(A * d + 0.5 * v * v)
+    accelerate_brake = (2.0 * peak - v) / A
+    cruise_distance = d - (2.0 * V * V - v * v) / (2.0 * A)
+    cruise = (2.0 * V - v) / A + cruise_distance / V
+    exact = np.where(peak <= V, accelerate_brake, cruise)
+    bound = np.where(direct, np.maximum(exact, weak), weak)
+    if jerk is not None:
+        J = np.broadcast_to(jerk, d.shape)
+        speed = np.abs(v)
+        gain = np.where(speed >= A * A / J, speed / A + A / J, 2.0 * np.sqrt(speed / J))
+        bound = np.maximum(bound, gain)
     return bound.max(axis=-1)

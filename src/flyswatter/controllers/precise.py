@@ -58,6 +58,8 @@ from flyswatter.trajectory import (
 )
 
 EARTH_GRAVITY = 9.81  # [m/s^2]: the arm's own dynamics (the ball's gravity is the scenario's)
+EXACT_CLEARANCE_BELOW = 0.05  # [m]: meshes higher than this are bounded by their spheres
+TORQUE_STRIDE = 2  # inverse dynamics on every 2nd check sample (every 20 ms)
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
 
 
@@ -164,26 +166,41 @@ class PreciseController(Controller):
         if not candidates:
             raise UnreachableError(self._no_candidate_reason(scenario, best_ratio))
         order = sorted(range(len(candidates)), key=lambda k: candidates[k].time_bound)
-        computed: list[tuple[float, int, Motion]] = []  # heap by time to contact
+        # Best-first over the candidates: a heap of (time to contact, index, approach,
+        # hit acceleration or None). An approach is first timed ending at zero
+        # acceleration (cheap); when it comes out on top it is re-timed with the
+        # braking acceleration of the hit and pushed back (a lazy update).
+        computed: list[tuple[float, int, RuckigTrajectory, np.ndarray | None]] = []
         failures: Counter[str] = Counter()
         next_index = checked = 0
+        zero = np.zeros_like(q_start)
         while True:
-            # Ruckig for every candidate that could still beat the best computed one.
+            # Time every candidate whose lower bound could still beat the best so far.
             while next_index < len(order) and (
                 not computed or candidates[order[next_index]].time_bound < computed[0][0]
             ):
                 k = order[next_index]
                 next_index += 1
+                c = candidates[k]
                 try:
-                    motion = self.motion(q_start, candidates[k], scenario.gravity)
+                    approach = time_optimal(q_start, zero, c.q, c.qd, self.limits)
                 except TrajectoryError:
                     failures["no time-optimal trajectory reaches the hit state"] += 1
                     continue
-                heapq.heappush(computed, (motion.approach.duration, k, motion))
+                heapq.heappush(computed, (approach.duration, k, approach, None))
             if not computed or checked >= cfg.max_candidates_checked:
                 break
-            duration, k, motion = heapq.heappop(computed)
+            _, k, approach, qdd_hit = heapq.heappop(computed)
+            if qdd_hit is None:
+                approach, qdd_hit = self.approach(q_start, candidates[k], scenario.gravity)
+                heapq.heappush(computed, (approach.duration, k, approach, qdd_hit))
+                continue
             checked += 1
+            try:
+                motion = self.motion(q_start, candidates[k], approach, qdd_hit)
+            except TrajectoryError:
+                failures["no time-optimal brake and return after the hit"] += 1
+                continue
             verdict = self.check(scenario, candidates[k], motion)
             if verdict.failure is None:
                 return self._plan(scenario, q_start, candidates[k], motion, verdict, checked)
@@ -207,52 +224,47 @@ class PreciseController(Controller):
         fly = scenario.fly_position
         aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
         t_star = ballistics.min_norm_flight_time(fly, aim, scenario.gravity)
-        out: list[Candidate] = []
-        best: tuple[float, np.ndarray | None] = (math.inf, None)
-        for factor in cfg.flight_time_factors:
-            flight_time = t_star * factor
-            v0 = ballistics.launch_velocity(fly, aim, scenario.gravity, flight_time)
-            solution = ballistics.BallisticSolution(flight_time, v0)
-            normal = solution.direction
-            tip_velocity = scenario.impact.tip_velocity_for(v0)
-            tip = fly - self.contact_offset * normal
-            found = search_hit_states(
-                tip,
-                normal,
-                tip_velocity,
-                q_start,
-                self.limits.velocity,
-                self.lower,
-                self.upper,
-                WORLD.tip_offset,
-                self.pans,
+        solutions = [
+            ballistics.BallisticSolution(
+                t_star * f, ballistics.launch_velocity(fly, aim, scenario.gravity, t_star * f)
             )
-            if len(found):
-                k = int(np.argmin(found.speed_ratio))
-                if found.speed_ratio[k] < best[0]:
-                    best = (float(found.speed_ratio[k]), found.qd[k])
-            found = found.take(found.speed_ratio <= 1.0)
-            if not len(found):
-                continue
-            ground, base = self.monitor.batch_clearance(found.q)
-            found = found.take((ground >= cfg.ground_margin) & (base >= cfg.base_margin))
-            out.extend(self._as_candidates(found, solution, tip, q_start))
-        return out, best
-
-    def _as_candidates(
-        self,
-        found: HitCandidates,
-        solution: ballistics.BallisticSolution,
-        tip: np.ndarray,
-        q_start: np.ndarray,
-    ) -> list[Candidate]:
-        bounds = minimum_time_bound(
-            q_start, found.q, found.qd, self.limits.velocity, self.limits.acceleration
+            for f in cfg.flight_time_factors
+        ]
+        normals = np.array([s.direction for s in solutions])
+        tips = fly - self.contact_offset * normals
+        tip_velocities = np.array(
+            [scenario.impact.tip_velocity_for(s.launch_velocity) for s in solutions]
         )
-        return [
+        found = search_hit_states(
+            tips,
+            normals,
+            tip_velocities,
+            q_start,
+            self.limits.velocity,
+            self.lower,
+            self.upper,
+            WORLD.tip_offset,
+            self.pans,
+        )
+        best: tuple[float, np.ndarray | None] = (math.inf, None)
+        if len(found):
+            k = int(np.argmin(found.speed_ratio))
+            best = (float(found.speed_ratio[k]), found.qd[k])
+        found = found.take(found.speed_ratio <= 1.0)
+        if not len(found):
+            return [], best
+        bounds = minimum_time_bound(
+            q_start,
+            found.q,
+            found.qd,
+            self.limits.velocity,
+            self.limits.acceleration,
+            self.limits.jerk,
+        )
+        candidates = [
             Candidate(
-                solution,
-                tip,
+                solutions[found.contact[i]],
+                tips[found.contact[i]],
                 found.q[i],
                 found.qd[i],
                 float(found.speed_ratio[i]),
@@ -262,6 +274,7 @@ class PreciseController(Controller):
             )
             for i in range(len(found))
         ]
+        return candidates, best
 
     def hit_acceleration(self, candidate: Candidate, gravity: float) -> np.ndarray:
         """Joint accelerations at the hit [rad/s^2] that make the plate fall behind the ball.
@@ -290,54 +303,53 @@ class PreciseController(Controller):
         ratio = float(np.max(np.abs(qdd) / self.limits.acceleration))
         return qdd / ratio * ACCELERATION_MARGIN if ratio > ACCELERATION_MARGIN else qdd
 
-    def motion(self, q_start: np.ndarray, candidate: Candidate, gravity: float) -> Motion:
-        """Approach (to the hit state), brake (the follow-through) and return."""
+    def approach(
+        self, q_start: np.ndarray, candidate: Candidate, gravity: float
+    ) -> tuple[RuckigTrajectory, np.ndarray]:
+        """The time-optimal motion to the hit state, and the hit's joint acceleration."""
         zero = np.zeros_like(q_start)
         qdd_hit = self.hit_acceleration(candidate, gravity)
         try:
-            approach = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits, qdd_hit)
+            trajectory = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits, qdd_hit)
         except TrajectoryError:  # the braking acceleration would push a joint past its speed
             qdd_hit = zero
-            approach = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits)
+            trajectory = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits)
+        return trajectory, qdd_hit
+
+    def motion(
+        self,
+        q_start: np.ndarray,
+        candidate: Candidate,
+        approach: RuckigTrajectory,
+        qdd_hit: np.ndarray,
+    ) -> Motion:
+        """The approach, the brake after contact (the follow-through) and the return."""
         brake = time_optimal_stop(candidate.q, candidate.qd, self.limits, qdd_hit)
         q_stop, _, _ = brake.at_time(brake.duration)
-        back = time_optimal(q_stop, zero, q_start, zero, self.limits)
+        back = time_optimal(q_stop, np.zeros_like(q_start), q_start, np.zeros_like(q_start), self.limits)
         return Motion(approach, brake, back)
 
     def check(self, scenario: Scenario, candidate: Candidate, motion: Motion) -> CheckResult:
         """Is the whole motion safe, within the limits, and clean at the ball?
 
-        On samples every ``check_period``: joint positions inside their limits;
-        every collision object of the arm and swatter above the ground and the
-        swatter outside the base sphere (with margins); inverse-dynamics
-        torques (Earth gravity, the arm's own inertia) within the UR10's; the
-        plate clear of the waiting ball before contact; after contact, the
-        ball's flight clear of the plate and of the arm's links.
+        On samples every ``check_period`` (the return every two), cheapest
+        first: joint positions inside their limits; the plate clear of the
+        waiting ball before contact; after contact, the ball's flight clear of
+        the plate and of the arm's links; every collision object of the arm
+        and swatter above the ground and the swatter outside the base sphere
+        (with margins); inverse-dynamics torques (Earth gravity, the arm's own
+        links; the swatter's mass is not modelled) within the UR10's.
         """
         cfg = self.config
         period = cfg.check_period
-        segments = (motion.approach, motion.brake, motion.back)
-        samples = [_sample(segment, period) for segment in segments]
+        samples = [
+            _sample(motion.approach, period),
+            _sample(motion.brake, period),
+            _sample(motion.back, 2.0 * period),  # slower, far from the ball
+        ]
         q = np.concatenate([s[1] for s in samples])
         if np.any(q < self.lower - 1e-9) or np.any(q > self.upper + 1e-9):
             return CheckResult("the motion would leave the joint position limits")
-        ground, base = self.monitor.batch_clearance(q)
-        min_ground, min_base = float(ground.min()), float(base.min())
-        if min_ground < cfg.ground_margin:
-            return CheckResult(
-                f"the arm would come within {cfg.ground_margin * 100:.0f} cm of the ground",
-                min_ground=min_ground,
-            )
-        if min_base < cfg.base_margin:
-            return CheckResult(
-                f"the swatter would come within {cfg.base_margin * 100:.0f} cm of the base",
-                min_base=min_base,
-            )
-        torque_ratio = self._peak_torque_ratio(samples)
-        if torque_ratio > 1.0:
-            return CheckResult(
-                f"the motion needs {torque_ratio * 100:.0f}% of a UR10 joint torque limit"
-            )
         ball_radius = WORLD.ball_radius
         fly = scenario.fly_position
         times_a, q_a = samples[0][0], samples[0][1]
@@ -360,6 +372,23 @@ class PreciseController(Controller):
             return CheckResult("the follow-through would catch up with the ball")
         if np.any(_arm_gap(q_after[flying], ball, cfg.arm_link_radius + ball_radius) < 0.0):
             return CheckResult("the ball's flight would cross the arm")
+        ground, base = self.monitor.batch_clearance(q, exact_below=EXACT_CLEARANCE_BELOW)
+        min_ground, min_base = float(ground.min()), float(base.min())
+        if min_ground < cfg.ground_margin:
+            return CheckResult(
+                f"the arm would come within {cfg.ground_margin * 100:.0f} cm of the ground",
+                min_ground=min_ground,
+            )
+        if min_base < cfg.base_margin:
+            return CheckResult(
+                f"the swatter would come within {cfg.base_margin * 100:.0f} cm of the base",
+                min_base=min_base,
+            )
+        torque_ratio = self._peak_torque_ratio(samples)
+        if torque_ratio > 1.0:
+            return CheckResult(
+                f"the motion needs {torque_ratio * 100:.0f}% of a UR10 joint torque limit"
+            )
         return CheckResult(None, torque_ratio, min_ground, min_base)
 
     def _peak_torque_ratio(self, samples) -> float:
@@ -369,7 +398,7 @@ class PreciseController(Controller):
         peak = 0.0
         try:
             for _, q, qd, qdd in samples:
-                for k in range(len(q)):
+                for k in range(0, len(q), TORQUE_STRIDE):
                     tau = pin.rnea(model, data, q[k], qd[k], qdd[k])
                     peak = max(peak, float(np.max(np.abs(tau) / UR10.torque)))
         finally:

@@ -21,6 +21,7 @@ from flyswatter.trajectory import Phase
 
 FIGURE_SIZE = (4.8, 2.7)  # [in]
 FIGURE_DPI = 110  # -> 528 x 297 pixels
+LEGEND_HEADROOM = 1.35  # the y axis ends this far above the data: room for the legend
 HIT_SHADE = "#fde7c8"
 CONTACT_COLOR = "#d1495b"
 LIMIT_STYLE = {"linestyle": "--", "linewidth": 1.2, "color": "0.25"}
@@ -70,7 +71,7 @@ def joint_speed_image(record: EpisodeRecord) -> np.ndarray:
             fontsize=7,
         )
     top = max(float(np.max(np.abs(record.qd))), max(UR10.joint_speed))
-    axes.set_ylim(0.0, 1.1 * top)
+    axes.set_ylim(0.0, LEGEND_HEADROOM * top)
     axes.set_xlim(record.t[0], record.t[-1])
     axes.set_xlabel("time [s]", fontsize=8)
     axes.set_ylabel("|joint speed| [rad/s]", fontsize=8)
@@ -104,11 +105,11 @@ def tip_speed_image(record: EpisodeRecord, planned_launch_speed: float | None) -
         launch_speed = float(np.linalg.norm(record.ball_vel[i]))
         axes.plot(record.t[i], launch_speed, "o", color=CONTACT_COLOR, label="ball launch")
         top = max(top, launch_speed)
-    axes.set_ylim(0.0, 1.15 * top if top > 0.0 else 1.0)
+    axes.set_ylim(0.0, LEGEND_HEADROOM * top if top > 0.0 else 1.0)
     axes.set_xlim(record.t[0], max(record.t[-1], record.t[0] + record.dt))
     axes.set_xlabel("time [s]", fontsize=8)
     axes.set_ylabel("speed [m/s]", fontsize=8)
     axes.set_title("Tip speed vs planned launch speed", fontsize=9)
     axes.tick_params(labelsize=7)
-    axes.legend(fontsize=6, loc="upper left", frameon=False)
+    axes.legend(fontsize=6, ncol=2, loc="upper left", frameon=False)
     return _pixels(figure)

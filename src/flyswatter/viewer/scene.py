@@ -38,7 +38,7 @@ BALL_NODE = "/ball"
 PREDICTED_NODE = "/episode/predicted_path"
 TRACE_NODE = "/episode/trace"
 CONTACT_NODE = "/episode/contact"
-CONTACT_LABEL_NODE = "/episode/contact/label"
+CONTACT_LABEL_NODE = "/episode/contact_label"
 CAPTION_NODE = "/episode/caption"
 
 # Colours (RGB 0-255) and looks.
@@ -55,6 +55,8 @@ TRACE_COLOR = (210, 40, 60)
 TRACE_THICKNESS = 0.008  # [m]
 CONTACT_COLOR = (200, 0, 200)
 CONTACT_MARKER_RADIUS = 0.035  # [m]
+CONTACT_OPACITY = 0.45
+CONTACT_LABEL_OFFSET = np.array([0.0, 0.0, 1.5 * CONTACT_MARKER_RADIUS])  # [m]
 CAPTION_HEIGHT = 0.45  # [m] above the basket
 GROUND_SIZE = 30.0  # [m]
 GROUND_CELL = 0.25  # [m]
@@ -211,7 +213,15 @@ class SwatScene:
         self.visualizer.loadViewerModel(rootNodeName=ROBOT_ROOT)
         self._predicted: viser.PointCloudHandle | None = None
         self._trace: viser.LineSegmentsHandle | None = None
-        self._contact: viser.IcosphereHandle | None = None
+        self._contact = scene.add_icosphere(
+            CONTACT_NODE,
+            radius=CONTACT_MARKER_RADIUS,
+            color=CONTACT_COLOR,
+            opacity=CONTACT_OPACITY,
+            cast_shadow=False,
+            visible=False,
+        )
+        self._contact_label = scene.add_label(CONTACT_LABEL_NODE, "contact", visible=False)
         self._caption: viser.LabelHandle | None = None
 
     # -- placements ---------------------------------------------------------
@@ -280,23 +290,13 @@ class SwatScene:
 
     def show_contact(self, point: np.ndarray | None) -> None:
         """Mark the ball centre at the impact (None hides the mark)."""
-        if point is None:
-            if self._contact is not None:
-                self._contact.visible = False
-            return
-        if self._contact is None:
-            self._contact = self.server.scene.add_icosphere(
-                CONTACT_NODE,
-                radius=CONTACT_MARKER_RADIUS,
-                color=CONTACT_COLOR,
-                opacity=0.45,
-                cast_shadow=False,
-            )
-            self.server.scene.add_label(
-                CONTACT_LABEL_NODE, "contact", position=(0.0, 0.0, 1.5 * CONTACT_MARKER_RADIUS)
-            )
-        self._contact.position = tuple(float(v) for v in point)
-        self._contact.visible = True
+        visible = point is not None
+        if visible:
+            centre = np.asarray(point, float)
+            self._contact.position = tuple(centre)
+            self._contact_label.position = tuple(centre + CONTACT_LABEL_OFFSET)
+        self._contact.visible = visible
+        self._contact_label.visible = visible
 
     def show_caption(self, text: str | None, basket: Sequence[float]) -> None:
         """A label above the basket (the outcome in replays); None hides it."""
