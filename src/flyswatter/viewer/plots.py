@@ -61,9 +61,10 @@ def joint_speed_image(record: EpisodeRecord) -> np.ndarray:
     for joint, name in enumerate(SHORT_NAMES):
         axes.plot(record.t, np.abs(record.qd[:, joint]), linewidth=1.1, label=name)
     for limit in sorted(set(UR10.joint_speed)):
+        joints = [n for n, v in zip(SHORT_NAMES, UR10.joint_speed, strict=True) if v == limit]
         axes.axhline(limit, **LIMIT_STYLE)
         axes.annotate(
-            f"limit {math.degrees(limit):.0f}°/s",
+            f"limit {math.degrees(limit):.0f}°/s: {', '.join(joints)}",
             (record.t[-1], limit),
             xytext=(-2, 2),
             textcoords="offset points",
