@@ -42,7 +42,8 @@ def main() -> None:
     )
     statuses = {s: sum(r["status"] == s for r in rows) for s in ("landed", "missed", "unreachable")}
     print(f"mode {args.mode}, {args.n} random scenarios (seed {args.seed}), gravity {args.gravity}")
-    print(f"{'in the basket':<28}{len(in_basket)}/{len(rows)} ({100 * len(in_basket) / len(rows):.1f}%)")
+    share = 100 * len(in_basket) / len(rows)
+    print(f"{'in the basket':<28}{len(in_basket)}/{len(rows)} ({share:.1f}%)")
     print(f"{'statuses':<28}{statuses}")
     if len(errors):
         print(
@@ -54,7 +55,9 @@ def main() -> None:
         f"p90 {np.percentile(plan_ms, 90):.2f}, max {plan_ms.max():.2f}"
     )
     if len(contact):
-        print(f"{'time to contact [s]':<28}median {np.median(contact):.3f}, max {contact.max():.3f}")
+        print(
+            f"{'time to contact [s]':<28}median {np.median(contact):.3f}, max {contact.max():.3f}"
+        )
     if len(speed):
         print(f"{'peak joint speed / limit':<28}max {speed.max():.4f}")
     if len(ground):

@@ -94,9 +94,7 @@ def test_batch_writes_one_row_per_scenario(tmp_path):
     """batch repeats the input columns and adds the result fields, bad rows included."""
     source = tmp_path / "in.csv"
     source.write_text(
-        "fly_x,fly_y,fly_z,basket_x,basket_y,basket_z\n"
-        "0.5,0.5,0.5,2,-2,0\n"
-        "0.63,0.63,-0.63,3,-2,0\n"
+        "fly_x,fly_y,fly_z,basket_x,basket_y,basket_z\n0.5,0.5,0.5,2,-2,0\n0.63,0.63,-0.63,3,-2,0\n"
     )
     target = tmp_path / "out.csv"
     assert main(["batch", str(source), "-o", str(target), "--mode", "seed", "--jobs", "2"]) == 0

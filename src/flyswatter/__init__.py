@@ -23,7 +23,7 @@ __all__ = [
 __version__ = "0.1.0"
 
 
-def simulate(*args, **kwargs):  # noqa: D103 - thin lazy re-export, documented at the target
+def simulate(*args, **kwargs):
     from flyswatter.simulation import simulate as _simulate
 
     return _simulate(*args, **kwargs)

@@ -69,9 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     swat = commands.add_parser("swat", help="plan and simulate one swat")
     swat.add_argument("--fly", nargs=3, type=_finite, required=True, metavar=("X", "Y", "Z"))
-    swat.add_argument(
-        "--basket", nargs=3, type=_finite, required=True, metavar=("X", "Y", "Z")
-    )
+    swat.add_argument("--basket", nargs=3, type=_finite, required=True, metavar=("X", "Y", "Z"))
     _add_physics_arguments(swat)
     swat.add_argument("--json", action="store_true", help="print one JSON object")
     swat.add_argument("--record", metavar="PATH.npz", help="save the episode record")
@@ -142,9 +140,8 @@ def summary(result) -> str:
     for phase, start, end in result.phase_times:
         lines.append(f"  {phase:<7} {start:6.3f} s .. {end:6.3f} s")
     if result.hit:
-        lines.append(
-            f"  contact at {result.contact_time:.3f} s (planned {result.planned_contact_time:.3f} s)"
-        )
+        planned = result.planned_contact_time
+        lines.append(f"  contact at {result.contact_time:.3f} s (planned {planned:.3f} s)")
         if result.impacts > 1:
             lines.append(
                 f"  struck {result.impacts} times; released at {result.release_time:.3f} s"
@@ -220,7 +217,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"flyswatter: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except ImportError as exc:
-        print(f"flyswatter: error: {exc.name or exc} is missing; run `make install`", file=sys.stderr)
+        print(
+            f"flyswatter: error: {exc.name or exc} is missing; run `make install`", file=sys.stderr
+        )
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return 130

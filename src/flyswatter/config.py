@@ -12,7 +12,7 @@ Three groups:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -172,6 +172,14 @@ class PreciseConfig:
     # (shorter: flatter and faster throws; longer: lobs).
     flight_time_factors: tuple[float, ...] = (0.6, 0.8, 1.0, 1.3, 1.7, 2.2)
     pan_samples: int = 16  # rotations about the normal tried (every 22.5 deg)
+    max_candidates_checked: int = 60  # full checks before the coarse search gives up
+    # When the coarse search finds no feasible hit, a fine one runs: 20 flight
+    # times from 0.4 T* to 3.5 T*, every 7.5 deg of pan, up to 400 checks.
+    refine_flight_time_factors: tuple[float, ...] = tuple(
+        float(f) for f in np.geomspace(0.4, 3.5, 20)
+    )
+    refine_pan_samples: int = 48
+    refine_max_candidates_checked: int = 400
     # Plan-time safety margins [m]: the planned motion keeps this far from the
     # ground and the base so that the simulator's safety filter never acts.
     ground_margin: float = 0.01
@@ -179,4 +187,3 @@ class PreciseConfig:
     check_period: float = 0.01  # [s], sampling of the planned motion for checks
     early_touch_window: float = 0.002  # [s] before contact where the plate may be near
     arm_link_radius: float = 0.09  # [m], capsule radius of the arm for the ball-flight check
-    max_candidates_checked: int = 60  # full checks before the planner gives up

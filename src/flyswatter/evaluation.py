@@ -71,7 +71,9 @@ class ReportCase:
         """Whether the report's ball ended in the basket (SPEC.md's rule)."""
         error = self.report_error
         landed = self.report_final is not None and self.report_final[2] <= WORLD.ball_radius + 1e-9
-        return bool(landed and error is not None and error <= WORLD.basket_radius - WORLD.ball_radius)
+        return bool(
+            landed and error is not None and error <= WORLD.basket_radius - WORLD.ball_radius
+        )
 
 
 def report_cases() -> list[ReportCase]:

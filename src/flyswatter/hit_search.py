@@ -21,6 +21,7 @@ hundred poses in about a millisecond.
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import numpy as np
 
 from flyswatter import ur_kinematics

@@ -97,7 +97,9 @@ def load_record(path: str | Path) -> EpisodeRecord:
             return EpisodeRecord(
                 **{key: npz[key] for key in SAMPLE_KEYS},
                 contact_index=int(npz["contact_index"]),
-                release_index=int(npz["release_index"]) if "release_index" in npz else int(npz["contact_index"]),
+                release_index=int(npz["release_index"])
+                if "release_index" in npz
+                else int(npz["contact_index"]),
                 fly=npz["fly"],
                 basket=npz["basket"],
                 gravity=float(npz["gravity"]),

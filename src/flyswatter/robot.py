@@ -177,9 +177,7 @@ class SwatterRobot:
                 model, data, self.tip_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
             ),
             elbow_world=data.oMf[self.elbow_frame_id].translation.copy(),
-            J_origin=pin.getFrameJacobian(
-                model, data, self.tip_frame_id, pin.ReferenceFrame.WORLD
-            ),
+            J_origin=pin.getFrameJacobian(model, data, self.tip_frame_id, pin.ReferenceFrame.WORLD),
         )
 
     def tip_jacobian(self, q: np.ndarray) -> np.ndarray:

@@ -109,7 +109,9 @@ class ClearanceMonitor:
         self.M_tool0_plate = (tool0.placement.inverse() * plate.placement).homogeneous
         self.M_tool0_handle = (tool0.placement.inverse() * handle.placement).homogeneous
 
-    def critical_points(self, q: np.ndarray) -> tuple[list[tuple[int, np.ndarray, float]], tuple[int, np.ndarray, np.ndarray, float]]:
+    def critical_points(
+        self, q: np.ndarray
+    ) -> tuple[list[tuple[int, np.ndarray, float]], tuple[int, np.ndarray, np.ndarray, float]]:
         """The points that set the clearances at q.
 
         Returns:
@@ -138,7 +140,9 @@ class ClearanceMonitor:
         ground.append((joint, end, float(end[2]) - self.handle_radius))
         # base: the plate point nearest the origin (the handle is never nearer in practice,
         # and both are checked exactly by clearance())
-        local = np.clip(plate.rotation.T @ -plate.translation, -self.plate_half_extents, self.plate_half_extents)
+        local = np.clip(
+            plate.rotation.T @ -plate.translation, -self.plate_half_extents, self.plate_half_extents
+        )
         point = plate.rotation @ local + plate.translation
         distance = float(np.linalg.norm(point))
         direction = point / distance if distance > 0 else np.array([0.0, 0.0, 1.0])
@@ -176,7 +180,9 @@ class ClearanceMonitor:
         )
         if z_handle < lowest:
             lowest, lowest_name = float(z_handle), HANDLE_NAME
-        return Clearance(ground=lowest, base=self.swatter_base_clearance(placements), lowest=lowest_name)
+        return Clearance(
+            ground=lowest, base=self.swatter_base_clearance(placements), lowest=lowest_name
+        )
 
     def batch_clearance(
         self, qs: np.ndarray, exact_below: float = np.inf

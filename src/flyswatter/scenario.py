@@ -40,9 +40,7 @@ class ImpactModel:
                 f"impact model {self.kind!r} is unknown; use one of {', '.join(IMPACT_KINDS)}"
             )
         if not (math.isfinite(self.restitution) and 0.0 <= self.restitution <= 1.0):
-            raise InvalidScenarioError(
-                f"restitution {self.restitution} is outside [0, 1]"
-            )
+            raise InvalidScenarioError(f"restitution {self.restitution} is outside [0, 1]")
 
     def launch_velocity(
         self, tip_velocity_world: np.ndarray, normal_world: np.ndarray

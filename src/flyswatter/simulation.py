@@ -196,7 +196,9 @@ def simulate(
         touch = contact.first_contact(robot, q, qd, t, dt, ball, phase)
         if touch is not None:
             if touch > t:
-                index = _append_sample(recorder, robot, touch, q + qd * (touch - t), qd, phase, ball)
+                index = _append_sample(
+                    recorder, robot, touch, q + qd * (touch - t), qd, phase, ball
+                )
             q_touch = q + qd * (touch - t)
             kin = robot.kinematics(q_touch)
             tip_velocity = kin.J_tip[:3] @ qd
@@ -226,9 +228,7 @@ def simulate(
         if arm_finished and ball.state is not BallState.FLYING:
             break
 
-    record = recorder.build(
-        scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt
-    )
+    record = recorder.build(scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt)
     hit = ball.impacts > 0
     landed = ball.state is BallState.RESTING
     landing = ball.landing_position if landed else None
@@ -298,9 +298,7 @@ def _unreachable(
     recorder = Recorder()
     ball = Ball(scenario.fly_position, WORLD.ball_radius, scenario.gravity)
     _append_sample(recorder, controller.robot, 0.0, q, np.zeros_like(q), Phase.DONE, ball)
-    record = recorder.build(
-        scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt
-    )
+    record = recorder.build(scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt)
     clearance = ClearanceMonitor(controller.robot).clearance(q)
     return EpisodeResult(
         mode=controller.mode,

@@ -377,9 +377,7 @@ def link_placements(q: ArrayLike) -> dict[str, FloatArray]:
     return {name: placements[..., k, :, :] for k, name in enumerate(LINK_NAMES)}
 
 
-def point_jacobian(
-    q: ArrayLike, p_tool0: ArrayLike, params: DHParameters = UR10_DH
-) -> FloatArray:
+def point_jacobian(q: ArrayLike, p_tool0: ArrayLike, params: DHParameters = UR10_DH) -> FloatArray:
     """Geometric Jacobian of a point fixed in the ``tool0`` frame.
 
     Args:
@@ -469,9 +467,7 @@ def inverse_kinematics(
     c5 = np.broadcast_to(z6_z1[:, :, None], s5.shape)
     q5 = np.arctan2(s5, c5)
     singular = abs_s5[:, :, None] < WRIST_SINGULARITY_TOLERANCE
-    q6 = np.where(
-        singular, 0.0, np.arctan2(-sign5 * y6_z1[:, :, None], sign5 * x6_z1[:, :, None])
-    )
+    q6 = np.where(singular, 0.0, np.arctan2(-sign5 * y6_z1[:, :, None], sign5 * x6_z1[:, :, None]))
     c6, s6 = np.cos(q6), np.sin(q6)
 
     # 3. Arm plane (x1, y1 = world z). From the DH chain, in DH frame 0:

@@ -92,9 +92,7 @@ class Controller(abc.ABC):
         """5 tasks in the hit, 6 otherwise (the report)."""
         return TaskSet.HIT if phase == Phase.HIT else TaskSet.FULL
 
-    def command(
-        self, plan: Plan, t: float, dt: float, q: np.ndarray
-    ) -> tuple[Phase, np.ndarray]:
+    def command(self, plan: Plan, t: float, dt: float, q: np.ndarray) -> tuple[Phase, np.ndarray]:
         """(phase, qd) for the control period starting at t.
 
         The joint reference goes through forward kinematics to a desired tip

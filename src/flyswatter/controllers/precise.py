@@ -41,7 +41,7 @@ from flyswatter.control import RepulsionGains
 from flyswatter.controllers.base import Controller, Plan
 from flyswatter.errors import UnreachableError
 from flyswatter.hit import HitState
-from flyswatter.hit_search import HitCandidates, search_hit_states
+from flyswatter.hit_search import search_hit_states
 from flyswatter.robot import SwatterRobot, adjusted_angular_velocity, adjusted_jacobian
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
@@ -61,6 +61,19 @@ EARTH_GRAVITY = 9.81  # [m/s^2]: the arm's own dynamics (the ball's gravity is t
 EXACT_CLEARANCE_BELOW = 0.05  # [m]: meshes higher than this are bounded by their spheres
 TORQUE_STRIDE = 2  # inverse dynamics on every 2nd check sample (every 20 ms)
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
+
+
+@dataclass(frozen=True)
+class SearchGrid:
+    """The launches and paddle rotations one search tries."""
+
+    flight_time_factors: tuple[float, ...]  # times the minimum-speed flight time
+    pans: np.ndarray  # [rad] about the normal
+    max_checks: int  # full motion checks before giving up
+
+
+def _pans(n: int) -> np.ndarray:
+    return np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
 
 
 @dataclass(frozen=True)
@@ -124,7 +137,14 @@ class PreciseController(Controller):
         self.monitor = ClearanceMonitor(self.robot)
         self.lower = np.asarray(UR10.position_lower)
         self.upper = np.asarray(UR10.position_upper)
-        self.pans = np.linspace(0.0, 2.0 * np.pi, cfg.pan_samples, endpoint=False)
+        self.searches = (
+            SearchGrid(cfg.flight_time_factors, _pans(cfg.pan_samples), cfg.max_candidates_checked),
+            SearchGrid(
+                cfg.refine_flight_time_factors,
+                _pans(cfg.refine_pan_samples),
+                cfg.refine_max_candidates_checked,
+            ),
+        )
         self.contact_offset = WORLD.ball_radius + 0.5 * WORLD.plate_thickness
 
     # --- the Controller interface -------------------------------------------------
@@ -159,10 +179,21 @@ class PreciseController(Controller):
     # --- planning -------------------------------------------------------------------
 
     def plan(self, scenario: Scenario) -> Plan:
-        """The soonest feasible hit; raises UnreachableError with the reason if none."""
-        cfg = self.config
+        """The soonest feasible hit; raises UnreachableError with the reason if none.
+
+        The coarse search grid first; if it finds nothing, the fine one.
+        """
+        for grid in self.searches[:-1]:
+            try:
+                return self.plan_on(scenario, grid)
+            except UnreachableError:
+                pass
+        return self.plan_on(scenario, self.searches[-1])
+
+    def plan_on(self, scenario: Scenario, grid: SearchGrid) -> Plan:
+        """The soonest feasible hit among one search grid's candidates."""
         q_start = self.start_configuration(scenario)
-        candidates, best_ratio = self.candidates(scenario, q_start)
+        candidates, best_ratio = self.candidates(scenario, q_start, grid)
         if not candidates:
             raise UnreachableError(self._no_candidate_reason(scenario, best_ratio))
         order = sorted(range(len(candidates)), key=lambda k: candidates[k].time_bound)
@@ -188,7 +219,7 @@ class PreciseController(Controller):
                     failures["no time-optimal trajectory reaches the hit state"] += 1
                     continue
                 heapq.heappush(computed, (approach.duration, k, approach, None))
-            if not computed or checked >= cfg.max_candidates_checked:
+            if not computed or checked >= grid.max_checks:
                 break
             _, k, approach, qdd_hit = heapq.heappop(computed)
             if qdd_hit is None:
@@ -212,7 +243,7 @@ class PreciseController(Controller):
         )
 
     def candidates(
-        self, scenario: Scenario, q_start: np.ndarray
+        self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid
     ) -> tuple[list[Candidate], tuple[float, np.ndarray | None]]:
         """Every hit state within the speed limits over the flight times tried.
 
@@ -228,7 +259,7 @@ class PreciseController(Controller):
             ballistics.BallisticSolution(
                 t_star * f, ballistics.launch_velocity(fly, aim, scenario.gravity, t_star * f)
             )
-            for f in cfg.flight_time_factors
+            for f in grid.flight_time_factors
         ]
         normals = np.array([s.direction for s in solutions])
         tips = fly - self.contact_offset * normals
@@ -244,7 +275,7 @@ class PreciseController(Controller):
             self.lower,
             self.upper,
             WORLD.tip_offset,
-            self.pans,
+            grid.pans,
         )
         best: tuple[float, np.ndarray | None] = (math.inf, None)
         if len(found):
@@ -253,6 +284,19 @@ class PreciseController(Controller):
         found = found.take(found.speed_ratio <= 1.0)
         if not len(found):
             return [], best
+        # the hit pose itself must be clear (its motion is checked in full later)
+        ground, base = self.monitor.batch_clearance(found.q, exact_below=cfg.ground_margin)
+        clear = (ground >= cfg.ground_margin) & (base >= cfg.base_margin)
+        if not np.any(clear):
+            k = int(np.argmin(ground))
+            lowest = self.monitor.clearance(found.q[k])
+            raise UnreachableError(
+                f"every hit within the speed limits ({len(found)} tried) puts the arm or "
+                f"swatter into the ground or base: at best the {lowest.lowest} is at "
+                f"z = {lowest.ground * 100:.1f} cm at contact (at least "
+                f"{cfg.ground_margin * 100:.0f} cm needed)"
+            )
+        found = found.take(clear)
         bounds = minimum_time_bound(
             q_start,
             found.q,
@@ -291,14 +335,14 @@ class PreciseController(Controller):
             model, data, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
         )
         pin.updateFramePlacement(model, data, self.robot.tip_frame_id)
-        J = pin.computeFrameJacobian(model, data, q, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED)
+        J = pin.computeFrameJacobian(
+            model, data, q, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
         R = data.oMf[self.robot.tip_frame_id].rotation
         J5 = adjusted_jacobian(R, J)
         normal = candidate.ballistic.direction
         a_tip = np.array([0.0, 0.0, gravity]) - self.config.separation_acceleration * normal
-        a5 = np.concatenate(
-            [a_tip - bias.linear, -adjusted_angular_velocity(R, bias.angular)]
-        )
+        a5 = np.concatenate([a_tip - bias.linear, -adjusted_angular_velocity(R, bias.angular)])
         qdd = np.linalg.pinv(J5) @ a5
         ratio = float(np.max(np.abs(qdd) / self.limits.acceleration))
         return qdd / ratio * ACCELERATION_MARGIN if ratio > ACCELERATION_MARGIN else qdd
@@ -310,7 +354,9 @@ class PreciseController(Controller):
         zero = np.zeros_like(q_start)
         qdd_hit = self.hit_acceleration(candidate, gravity)
         try:
-            trajectory = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits, qdd_hit)
+            trajectory = time_optimal(
+                q_start, zero, candidate.q, candidate.qd, self.limits, qdd_hit
+            )
         except TrajectoryError:  # the braking acceleration would push a joint past its speed
             qdd_hit = zero
             trajectory = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits)
@@ -326,7 +372,9 @@ class PreciseController(Controller):
         """The approach, the brake after contact (the follow-through) and the return."""
         brake = time_optimal_stop(candidate.q, candidate.qd, self.limits, qdd_hit)
         q_stop, _, _ = brake.at_time(brake.duration)
-        back = time_optimal(q_stop, np.zeros_like(q_start), q_start, np.zeros_like(q_start), self.limits)
+        back = time_optimal(
+            q_stop, np.zeros_like(q_start), q_start, np.zeros_like(q_start), self.limits
+        )
         return Motion(approach, brake, back)
 
     def check(self, scenario: Scenario, candidate: Candidate, motion: Motion) -> CheckResult:
@@ -357,9 +405,7 @@ class PreciseController(Controller):
         if np.any(_plate_gap(q_a[before], fly[None, :], ball_radius) <= 0.0):
             return CheckResult("the plate would touch the ball before the planned contact")
         # After contact: the ball flies from the fly position with the launch velocity.
-        t_after = np.concatenate(
-            [samples[1][0], motion.brake.duration + samples[2][0]]
-        )
+        t_after = np.concatenate([samples[1][0], motion.brake.duration + samples[2][0]])
         q_after = np.concatenate([samples[1][1], samples[2][1]])
         landing_time = ballistics.time_to_height(
             fly, candidate.ballistic.launch_velocity, scenario.gravity, ball_radius
@@ -375,8 +421,10 @@ class PreciseController(Controller):
         ground, base = self.monitor.batch_clearance(q, exact_below=EXACT_CLEARANCE_BELOW)
         min_ground, min_base = float(ground.min()), float(base.min())
         if min_ground < cfg.ground_margin:
+            lowest = self.monitor.clearance(q[int(np.argmin(ground))])
             return CheckResult(
-                f"the arm would come within {cfg.ground_margin * 100:.0f} cm of the ground",
+                f"the approach or return would take the {lowest.lowest} within "
+                f"{cfg.ground_margin * 100:.0f} cm of the ground",
                 min_ground=min_ground,
             )
         if min_base < cfg.base_margin:
@@ -405,7 +453,9 @@ class PreciseController(Controller):
             model.gravity.linear = gravity
         return peak
 
-    def _no_candidate_reason(self, scenario: Scenario, best: tuple[float, np.ndarray | None]) -> str:
+    def _no_candidate_reason(
+        self, scenario: Scenario, best: tuple[float, np.ndarray | None]
+    ) -> str:
         ratio, qd = best
         if qd is None:
             shoulder = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])
@@ -434,7 +484,9 @@ class PreciseController(Controller):
         checked: int,
     ) -> Plan:
         normal = candidate.ballistic.direction
-        hit = HitState(candidate.q, candidate.qd, scenario.fly_position - WORLD.ball_radius * normal, normal)
+        hit = HitState(
+            candidate.q, candidate.qd, scenario.fly_position - WORLD.ball_radius * normal, normal
+        )
         sequence = MotionSequence(
             (
                 Segment(Phase.HIT, motion.approach),
@@ -463,7 +515,7 @@ class PreciseController(Controller):
 
 def _sample(trajectory: RuckigTrajectory, period: float):
     """(times, q, qd, qdd) of a trajectory every ``period``, both ends included."""
-    n = max(2, int(math.ceil(trajectory.duration / period)) + 1)
+    n = max(2, math.ceil(trajectory.duration / period) + 1)
     times = np.linspace(0.0, trajectory.duration, n)
     return (times, *trajectory.sample(times))
 
@@ -487,7 +539,15 @@ def _plate_gap(q: np.ndarray, ball: np.ndarray, ball_radius: float) -> np.ndarra
     return outside + inside - ball_radius
 
 
-_CHAIN = ("shoulder_link", "upper_arm_link", "forearm_link", "wrist_1_link", "wrist_2_link", "wrist_3_link", "tool0")
+_CHAIN = (
+    "shoulder_link",
+    "upper_arm_link",
+    "forearm_link",
+    "wrist_1_link",
+    "wrist_2_link",
+    "wrist_3_link",
+    "tool0",
+)
 
 
 def _arm_gap(q: np.ndarray, ball: np.ndarray, clearance: float) -> np.ndarray:
