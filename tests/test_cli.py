@@ -119,3 +119,25 @@ def test_batch_missing_file_is_refused(tmp_path, capsys):
     """A missing input file is one line and exit 2."""
     assert main(["batch", str(tmp_path / "nope.csv"), "-o", str(tmp_path / "o.csv")]) == 2
     assert "cannot read" in capsys.readouterr().err
+
+
+def test_swat_precise_mirror_impact_json():
+    """--impact mirror --restitution runs precise mode and lands in the basket."""
+    done = run_cli(
+        "swat", *DEMO, "--impact", "mirror", "--restitution", "0.7", "--json",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout)
+    assert data["mode"] == "precise"
+    assert data["in_basket"] is True
+    assert data["error"] < 0.01
+
+
+def test_swat_unreachable_is_exit_0_with_reason():
+    """An unreachable fly is a simulation outcome (exit 0), with status and reason."""
+    done = run_cli("swat", "--fly", "0", "0", "2.2", "--basket", "2", "-2", "0", "--json")
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout)
+    assert data["status"] == "unreachable"
+    assert "out of reach" in data["reason"]
+    assert data["hit"] is False

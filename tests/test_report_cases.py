@@ -62,3 +62,34 @@ def test_table_command_runs(capsys):
     """`flyswatter table --mode seed` prints the table (smoke)."""
     assert main(["table", "--mode", "seed", "--jobs", "2"]) == 0
     assert "valid cases" in capsys.readouterr().out
+
+
+PRECISE_UNREACHABLE_CEILING = 4  # measured with `flyswatter table --mode precise` (README)
+
+
+@pytest.fixture(scope="module")
+def precise_rows():
+    """Every report case run in precise mode."""
+    return report_table(["precise"], jobs=2)
+
+
+def test_precise_lands_within_a_centimetre_or_says_why(precise_rows):
+    """Each valid case lands within 1 cm of the basket centre, or is unreachable with a
+    reason; the arm never leaves the speed limits or goes below the ground."""
+    for row in precise_rows:
+        result = row["precise"]
+        if result["status"] == "invalid":
+            continue
+        if result["status"] == "unreachable":
+            assert result["reason"], row["case"]
+            continue
+        assert result["status"] == "landed", row["case"]
+        assert result["error"] < 0.01, row["case"]
+        assert result["peak_speed_ratio"] <= 1.0 + 1e-12
+        assert result["min_ground_clearance"] > 0.0
+
+
+def test_precise_unreachable_count_does_not_regress(precise_rows):
+    """No more report cases are unreachable than measured."""
+    unreachable = [r for r in precise_rows if r["precise"]["status"] == "unreachable"]
+    assert len(unreachable) <= PRECISE_UNREACHABLE_CEILING

@@ -8,13 +8,13 @@ import pytest
 from flyswatter import ballistics
 from flyswatter.config import WORLD
 from flyswatter.controllers import make_controller
-from flyswatter.physics import seed_contact
+from flyswatter.physics import plate_ball_distance, seed_contact
 from flyswatter.record import load_record
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
 
-MODES = ["seed"]
+MODES = ["seed", "precise"]
 DEMO = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
 POSITION_TOLERANCE = 1e-9  # [m]
 VELOCITY_TOLERANCE = 1e-9  # [m/s]
@@ -91,6 +91,21 @@ def test_every_impact_is_a_touch(episode):
             if episode.mode == "seed":
                 assert seed_contact(record.ball_pos[i + 1], record.tip_pos[i + 1], tolerance)
     assert changes == episode.impacts - 1
+
+
+def test_precise_impact_is_a_plate_touch(episode):
+    """In precise mode the impact sample has the plate's face exactly on the ball."""
+    if episode.mode != "precise":
+        pytest.skip("seed mode uses the report's tolerance box")
+    record = episode.record
+    k = record.contact_index
+    gap = plate_ball_distance(
+        record.ball_pos[k], record.tip_rot[k], record.tip_pos[k], WORLD.plate_half_extents,
+        record.ball_radius,
+    )  # fmt: skip
+    assert abs(gap) < 1e-6
+    assert episode.impacts == 1
+    assert np.all(record.ball_pos[:k, :] == record.fly)
 
 
 def test_arm_never_below_ground_or_in_base(episode):

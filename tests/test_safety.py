@@ -1,0 +1,91 @@
+"""Clearances and the safety filter: no command takes the arm into the ground or base."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flyswatter.safety import ClearanceMonitor, SafetyFilter
+from flyswatter.scenario import Scenario
+from flyswatter.simulation import simulate
+
+DT = 0.002  # [s]
+
+
+@pytest.fixture(scope="module")
+def monitor(robot) -> ClearanceMonitor:
+    """The clearance monitor of the session's robot."""
+    return ClearanceMonitor(robot)
+
+
+def test_batch_clearance_matches_pinocchio_placements(monitor, rng):
+    """The vectorised clearances (closed-form kinematics) equal the Pinocchio-based ones."""
+    qs = rng.uniform(-np.pi, np.pi, size=(100, 6))
+    ground, base = monitor.batch_clearance(qs)
+    reference = [monitor.clearance(q) for q in qs]
+    assert np.allclose(ground, [c.ground for c in reference], atol=1e-9)
+    assert np.allclose(base, [c.base for c in reference], atol=1e-9)
+
+
+def test_sphere_bounds_never_overestimate(monitor, rng):
+    """With exact_below, clearances are exact below the threshold and never larger."""
+    qs = rng.uniform(-np.pi, np.pi, size=(200, 6))
+    exact, _ = monitor.batch_clearance(qs)
+    bounded, _ = monitor.batch_clearance(qs, exact_below=0.05)
+    assert np.all(bounded <= exact + 1e-12)
+    assert np.allclose(bounded[exact < 0.05], exact[exact < 0.05])
+
+
+def test_plate_clearance_is_its_lowest_corner(monitor, robot):
+    """With the plate hanging straight down, the ground clearance is its lower edge."""
+    q = np.array([0.0, -np.pi / 2, np.pi / 2, 0.0, np.pi / 2, 0.0])
+    tip = robot.tip_placement(q)
+    clearance = monitor.clearance(q)
+    half = robot.world.plate_half_extents
+    corners = [
+        tip.rotation @ (np.array([sx, sy, sz]) * half) + tip.translation
+        for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)
+    ]  # fmt: skip
+    assert clearance.ground <= min(c[2] for c in corners) + 1e-12
+
+
+def _safe_configuration(monitor, rng):
+    while True:
+        q = rng.uniform(-np.pi, np.pi, 6)
+        c = monitor.clearance(q)
+        if c.safe and c.ground < 0.15:
+            return q
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(st.integers(0, 10_000), st.floats(0.5, 20.0))
+def test_filtered_command_keeps_the_arm_clear(monitor, seed, speed):
+    """From any safe configuration, whatever the command, the filtered step stays safe."""
+    rng = np.random.default_rng(seed)
+    q = _safe_configuration(monitor, rng)
+    qd = rng.normal(size=6) * speed
+    safety = SafetyFilter(monitor)
+    command = safety(q, qd, DT)
+    after = monitor.clearance(q + command.qd * DT)
+    assert after.ground >= 0.0
+    assert after.base >= 0.0
+    if not command.modified:
+        assert np.array_equal(command.qd, qd)
+
+
+def test_filter_passes_safe_commands_unchanged(monitor):
+    """A command that stays clear is not touched."""
+    q = np.array([np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
+    qd = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.0])
+    command = SafetyFilter(monitor)(q, qd, DT)
+    assert not command.modified
+    assert np.array_equal(command.qd, qd)
+
+
+def test_seed_low_fly_is_held_above_ground():
+    """A report case whose unfiltered seed motion goes below the ground stays above z = 0."""
+    result = simulate(Scenario((1.3, 0.2, 0.2), (3.0, -2.0, 0.0)), mode="seed")
+    assert result.filtered_periods > 0
+    assert result.min_ground_clearance >= 0.0

@@ -1,0 +1,65 @@
+"""Scenario validation: SPEC.md's rules, as properties of any input."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from flyswatter.config import WORLD
+from flyswatter.errors import InvalidScenarioError
+from flyswatter.scenario import ImpactModel, Scenario
+
+coordinates = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(
+    st.tuples(coordinates, coordinates, coordinates),
+    st.tuples(coordinates, coordinates, coordinates),
+    coordinates,
+)
+def test_any_input_is_valid_or_refused_with_a_message(fly, basket, gravity):
+    """Every input either builds a scenario that meets SPEC.md or raises InvalidScenarioError."""
+    try:
+        scenario = Scenario(fly, basket, gravity)
+    except InvalidScenarioError as exc:
+        message = str(exc)
+        assert message and "\n" not in message
+        return
+    assert all(math.isfinite(v) for v in (*scenario.fly, *scenario.basket, scenario.gravity))
+    assert scenario.gravity < 0.0
+    assert scenario.fly[2] >= WORLD.ball_radius
+    assert math.dist(scenario.fly, (0, 0, 0)) >= WORLD.base_radius + WORLD.ball_radius
+    assert scenario.basket[2] == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("fly", "needle"),
+    [
+        ((0.92, -0.92, 0.0), "below the ground"),
+        ((0.76, 0.2, -0.76), "below the ground"),
+        ((0.0, 0.0, 0.1), "base sphere"),
+    ],
+)
+def test_report_bad_cases_are_refused(fly, needle):
+    """The report's fly at z = 0 and its below-ground flies are bad input."""
+    with pytest.raises(InvalidScenarioError, match=needle):
+        Scenario(fly, (2.0, -2.0, 0.0))
+
+
+def test_mirror_model_launches_along_the_normal():
+    """mirror: v = (1 + e)(v_tip . n) n; transfer: v = v_tip."""
+    n = (1.0, 0.0, 0.0)
+    assert ImpactModel("mirror", 0.5).launch_velocity((2.0, 1.0, 0.0), n).tolist() == [3.0, 0, 0]
+    assert ImpactModel().launch_velocity((2.0, 1.0, 0.0), n).tolist() == [2.0, 1.0, 0.0]
+
+
+def test_bad_impact_model_is_refused():
+    """Unknown impact kinds and restitutions outside [0, 1] are refused."""
+    with pytest.raises(InvalidScenarioError):
+        ImpactModel("sticky")
+    with pytest.raises(InvalidScenarioError):
+        ImpactModel("mirror", 1.5)
