@@ -44,7 +44,7 @@ def test_swat_seed_json_reports_hit_and_landing(tmp_path):
     done = run_cli("swat", "--mode", "seed", *DEMO, "--json", "--record", str(record_path))
     assert done.returncode == 0, done.stderr
     data = json.loads(done.stdout)
-    assert JSON_KEYS <= data.keys()
+    assert data.keys() >= JSON_KEYS
     assert data["mode"] == "seed"
     assert data["hit"] is True
     assert data["status"] == "landed"

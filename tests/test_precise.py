@@ -105,7 +105,7 @@ def test_plan_hits_the_fly_at_the_planned_state(controller, robot):
     the launch velocity (transfer), and the ballistic solution lands on the aim point."""
     scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
     plan = controller.plan(scenario)
-    phase, q, qd, _ = plan.motion.at_time(plan.contact_time - 1e-9)
+    _, q, _, _ = plan.motion.at_time(plan.contact_time - 1e-9)
     kin = robot.kinematics(plan.hit.q)
     n = plan.ballistic.direction
     expected_tip = np.array(scenario.fly) - (WORLD.ball_radius + WORLD.plate_thickness / 2) * n

@@ -414,3 +414,19 @@ def test_core_and_viewer_package_import_neither_viser_nor_matplotlib():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_robot_meshes_load_without_pycollada(monkeypatch: pytest.MonkeyPatch):
+    """Without pycollada, the UR10's .dae meshes are drawn from Pinocchio's own triangles."""
+    import viser
+
+    from flyswatter.robot import SwatterRobot
+
+    monkeypatch.setattr(scene, "COLLADA_AVAILABLE", False)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        world = scene.SwatScene(server, SwatterRobot())
+        for geometry in world.robot.visual_model.geometryObjects:
+            assert f"{scene.ROBOT_ROOT}/visual/{geometry.name}" in world.visualizer.frames
+    finally:
+        server.stop()

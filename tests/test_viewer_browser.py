@@ -214,8 +214,8 @@ def test_live_viewer_swats_and_shows_the_outcome(page: Page, viewer_url: str, tm
         (0.63, 0.63, 0.63), BASKET, shift_right=PANEL_SHIFT, aspect=VIEW_ASPECT
     )  # the app's default camera, set for its default fly
     for path in (mid_swat, done):
-        _assert_robot_drawn(path, camera)
         _keep(path)
+        _assert_robot_drawn(path, camera)
 
 
 def test_replay_html_plays_from_file_with_no_network(page: Page, tmp_path: Path):
@@ -235,5 +235,5 @@ def test_replay_html_plays_from_file_with_no_network(page: Page, tmp_path: Path)
 
     remote = [url for url in requested if not url.startswith(("file:", "data:", "blob:"))]
     assert remote == []
-    _assert_robot_drawn(shot, scene.camera_view(result.record.fly, result.record.basket))
     _keep(shot)
+    _assert_robot_drawn(shot, scene.camera_view(result.record.fly, result.record.basket))

@@ -170,8 +170,8 @@ class PreciseConfig:
     separation_acceleration: float = 2.0  # [m/s^2]
     # The flight times tried: the minimum-speed time T* times these factors
     # (shorter: flatter and faster throws; longer: lobs).
-    flight_time_factors: tuple[float, ...] = (0.6, 0.8, 1.0, 1.3, 1.7, 2.2)
-    pan_samples: int = 16  # rotations about the normal tried (every 22.5 deg)
+    flight_time_factors: tuple[float, ...] = (0.7, 1.0, 1.4, 2.0)
+    pan_samples: int = 12  # rotations about the normal tried (every 30 deg)
     max_candidates_checked: int = 60  # full checks before the coarse search gives up
     # When the coarse search finds no feasible hit, a fine one runs: 20 flight
     # times from 0.4 T* to 3.5 T*, every 7.5 deg of pan, up to 400 checks.

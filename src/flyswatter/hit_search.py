@@ -28,7 +28,7 @@ from flyswatter import ur_kinematics
 from flyswatter.robot import NORMAL_AXIS, TILT_ROLL_AXES
 
 RANK_TOLERANCE = 1e-9  # |det [J5; c]| below this: J5 is rank-deficient (a singular pose)
-MINIMAX_STEPS = 40  # bisection steps: the bracket shrinks 2^40-fold
+MINIMAX_STEPS = 32  # bisection steps: the bracket shrinks 2^32-fold
 # Any fixed row not orthogonal to J5's null space completes J5 to an invertible matrix;
 # a generic one (not aligned with a joint axis) almost never is.
 _NULL_PROBE = np.array([[0.31, -0.17, 0.43, 0.29, -0.53, 0.59]])
@@ -73,20 +73,31 @@ class HitCandidates:
 
 
 def tip_orientations(normal_world: np.ndarray, pans: np.ndarray) -> np.ndarray:
-    """(P, 3, 3) rotations whose x axis is ``normal_world``, turned by each pan [rad]."""
-    n = np.asarray(normal_world, float) / np.linalg.norm(normal_world)
-    helper = np.array([0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    """Rotations whose x axis is the normal, turned about it by each pan [rad].
+
+    Args:
+        normal_world: (3,) or (C, 3) unit normals.
+        pans: (P,) pan angles.
+
+    Returns:
+        (P, 3, 3) for one normal, (C * P, 3, 3) for C normals (normal-major).
+    """
+    n = np.atleast_2d(np.asarray(normal_world, float))
+    n = n / np.linalg.norm(n, axis=1, keepdims=True)
+    helper = np.where(
+        np.abs(n[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]])
+    )
     e1 = np.cross(helper, n)
-    e1 /= np.linalg.norm(e1)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
     e2 = np.cross(n, e1)
-    c, s = np.cos(pans)[:, None], np.sin(pans)[:, None]
-    y = c * e1 + s * e2
-    z = np.cross(n, y)
-    R = np.empty((len(pans), 3, 3))
-    R[:, :, NORMAL_AXIS] = n
-    R[:, :, 1] = y
-    R[:, :, 2] = z
-    return R
+    c, s = np.cos(pans)[None, :, None], np.sin(pans)[None, :, None]
+    y = c * e1[:, None, :] + s * e2[:, None, :]  # (C, P, 3)
+    z = np.cross(n[:, None, :], y)
+    R = np.empty((n.shape[0], len(pans), 3, 3))
+    R[..., NORMAL_AXIS] = n[:, None, :]
+    R[..., 1] = y
+    R[..., 2] = z
+    return R.reshape(-1, 3, 3)
 
 
 def unwrap_towards(q: np.ndarray, reference: np.ndarray, lower: np.ndarray, upper: np.ndarray):
@@ -146,7 +157,7 @@ def tip_poses(
     tip_positions_world: np.ndarray, normals_world: np.ndarray, pans: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every (contact, pan) pose: (T_world_tip (C*P, 4, 4), contact index, pan)."""
-    rotations = np.concatenate([tip_orientations(n, pans) for n in normals_world])
+    rotations = tip_orientations(normals_world, pans)
     contact = np.repeat(np.arange(len(normals_world)), len(pans))
     T = np.tile(np.eye(4), (len(rotations), 1, 1))
     T[:, :3, :3] = rotations

@@ -29,6 +29,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,7 +42,7 @@ from flyswatter.control import RepulsionGains
 from flyswatter.controllers.base import Controller, Plan
 from flyswatter.errors import UnreachableError
 from flyswatter.hit import HitState
-from flyswatter.hit_search import search_hit_states
+from flyswatter.hit_search import HitCandidates, search_hit_states
 from flyswatter.robot import SwatterRobot, adjusted_angular_velocity, adjusted_jacobian
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
@@ -70,6 +71,36 @@ class SearchGrid:
     flight_time_factors: tuple[float, ...]  # times the minimum-speed flight time
     pans: np.ndarray  # [rad] about the normal
     max_checks: int  # full motion checks before giving up
+
+
+class LazyCandidates(Sequence):
+    """The candidates of one search, kept as arrays; a :class:`Candidate` is built
+    only for the few the planner looks at."""
+
+    def __init__(
+        self,
+        solutions: list[ballistics.BallisticSolution],
+        tips: np.ndarray,
+        found: HitCandidates,
+        bounds: np.ndarray,
+    ) -> None:
+        self.solutions, self.tips, self.found, self.bounds = solutions, tips, found, bounds
+
+    def __len__(self) -> int:
+        return len(self.found)
+
+    def __getitem__(self, i: int) -> Candidate:
+        found = self.found
+        return Candidate(
+            self.solutions[found.contact[i]],
+            self.tips[found.contact[i]],
+            found.q[i],
+            found.qd[i],
+            float(found.speed_ratio[i]),
+            float(found.pan[i]),
+            int(found.branch[i]),
+            float(self.bounds[i]),
+        )
 
 
 def _pans(n: int) -> np.ndarray:
@@ -107,6 +138,7 @@ class CheckResult:
     peak_torque_ratio: float = math.nan
     min_ground: float = math.nan
     min_base: float = math.nan
+    lowest: str = ""  # the collision object at min_ground
 
 
 class PreciseController(Controller):
@@ -196,7 +228,7 @@ class PreciseController(Controller):
         candidates, best_ratio = self.candidates(scenario, q_start, grid)
         if not candidates:
             raise UnreachableError(self._no_candidate_reason(scenario, best_ratio))
-        order = sorted(range(len(candidates)), key=lambda k: candidates[k].time_bound)
+        order = np.argsort(candidates.bounds, kind="stable")
         # Best-first over the candidates: a heap of (time to contact, index, approach,
         # hit acceleration or None). An approach is first timed ending at zero
         # acceleration (cheap); when it comes out on top it is re-timed with the
@@ -204,13 +236,14 @@ class PreciseController(Controller):
         computed: list[tuple[float, int, RuckigTrajectory, np.ndarray | None]] = []
         failures: Counter[str] = Counter()
         next_index = checked = 0
+        deepest: CheckResult | None = None
         zero = np.zeros_like(q_start)
         while True:
             # Time every candidate whose lower bound could still beat the best so far.
             while next_index < len(order) and (
-                not computed or candidates[order[next_index]].time_bound < computed[0][0]
+                not computed or candidates.bounds[order[next_index]] < computed[0][0]
             ):
-                k = order[next_index]
+                k = int(order[next_index])
                 next_index += 1
                 c = candidates[k]
                 try:
@@ -236,22 +269,29 @@ class PreciseController(Controller):
             if verdict.failure is None:
                 return self._plan(scenario, q_start, candidates[k], motion, verdict, checked)
             failures[verdict.failure] += 1
+            if verdict.lowest and (deepest is None or verdict.min_ground > deepest.min_ground):
+                deepest = verdict  # the least bad ground clearance, for the reason
         reason, count = failures.most_common(1)[0]
+        detail = ""
+        if deepest is not None and deepest.failure == reason:
+            detail = (
+                f"; at best the {deepest.lowest} gets to z = {deepest.min_ground * 100:.1f} cm"
+                f" (the plan keeps {self.config.ground_margin * 100:.0f} cm)"
+            )
         raise UnreachableError(
-            f"{reason} (in all {sum(failures.values())} hit states within the speed limits "
-            f"checked; {count} for this reason)"
+            f"{reason} (all {sum(failures.values())} hit states within the speed limits "
+            f"checked; {count} for this reason{detail})"
         )
 
     def candidates(
         self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid
-    ) -> tuple[list[Candidate], tuple[float, np.ndarray | None]]:
+    ) -> tuple[Sequence[Candidate], tuple[float, np.ndarray | None]]:
         """Every hit state within the speed limits over the flight times tried.
 
         Returns:
             The candidates, and (best speed ratio found, its joint velocity) for
             the unreachable reason.
         """
-        cfg = self.config
         fly = scenario.fly_position
         aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
         t_star = ballistics.min_norm_flight_time(fly, aim, scenario.gravity)
@@ -284,19 +324,6 @@ class PreciseController(Controller):
         found = found.take(found.speed_ratio <= 1.0)
         if not len(found):
             return [], best
-        # the hit pose itself must be clear (its motion is checked in full later)
-        ground, base = self.monitor.batch_clearance(found.q, exact_below=cfg.ground_margin)
-        clear = (ground >= cfg.ground_margin) & (base >= cfg.base_margin)
-        if not np.any(clear):
-            k = int(np.argmin(ground))
-            lowest = self.monitor.clearance(found.q[k])
-            raise UnreachableError(
-                f"every hit within the speed limits ({len(found)} tried) puts the arm or "
-                f"swatter into the ground or base: at best the {lowest.lowest} is at "
-                f"z = {lowest.ground * 100:.1f} cm at contact (at least "
-                f"{cfg.ground_margin * 100:.0f} cm needed)"
-            )
-        found = found.take(clear)
         bounds = minimum_time_bound(
             q_start,
             found.q,
@@ -305,19 +332,7 @@ class PreciseController(Controller):
             self.limits.acceleration,
             self.limits.jerk,
         )
-        candidates = [
-            Candidate(
-                solutions[found.contact[i]],
-                tips[found.contact[i]],
-                found.q[i],
-                found.qd[i],
-                float(found.speed_ratio[i]),
-                float(found.pan[i]),
-                int(found.branch[i]),
-                float(bounds[i]),
-            )
-            for i in range(len(found))
-        ]
+        candidates = LazyCandidates(solutions, tips, found, bounds)
         return candidates, best
 
     def hit_acceleration(self, candidate: Candidate, gravity: float) -> np.ndarray:
@@ -389,6 +404,15 @@ class PreciseController(Controller):
         links; the swatter's mass is not modelled) within the UR10's.
         """
         cfg = self.config
+        at_hit = self.monitor.clearance(candidate.q)
+        if at_hit.ground < cfg.ground_margin or at_hit.base < cfg.base_margin:
+            return CheckResult(
+                "every hit within the speed limits puts the arm or swatter into the ground "
+                "or base at contact",
+                min_ground=at_hit.ground,
+                min_base=at_hit.base,
+                lowest=at_hit.lowest,
+            )
         period = cfg.check_period
         samples = [
             _sample(motion.approach, period),
@@ -423,9 +447,10 @@ class PreciseController(Controller):
         if min_ground < cfg.ground_margin:
             lowest = self.monitor.clearance(q[int(np.argmin(ground))])
             return CheckResult(
-                f"the approach or return would take the {lowest.lowest} within "
+                f"the approach or return would take the arm within "
                 f"{cfg.ground_margin * 100:.0f} cm of the ground",
                 min_ground=min_ground,
+                lowest=lowest.lowest,
             )
         if min_base < cfg.base_margin:
             return CheckResult(

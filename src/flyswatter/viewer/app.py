@@ -53,7 +53,7 @@ SPEED_STEP = 0.05
 GIZMO_SCALE = 0.35  # [m]
 # The panel covers the right of the window: the default view frames the scene
 # in the rest (narrower than the window) and moves right, so the scene sits left.
-PANEL_SHIFT = 0.2
+PANEL_SHIFT = 0.3
 VIEW_ASPECT = 1.1
 PANEL_TITLE = "flyswatter"
 IDLE_SLEEP = 3600.0  # [s] between wake-ups of serve()'s main thread
@@ -363,10 +363,17 @@ class ViewerApp:
                 return
             self._show_plots(result)
             self.status.content = "Swatting…"
+            self._show_gizmos(False)  # they would hide the swatter at the fly
             if self._animate(result, cancel):
                 self.status.content = outcome_markdown(result)
         except (FlyswatterError, ImportError) as exc:
             self.status.content = problem_markdown(str(exc))
+        finally:
+            self._show_gizmos(True)
+
+    def _show_gizmos(self, visible: bool) -> None:
+        self.fly_gizmo.visible = visible
+        self.basket_gizmo.visible = visible
 
     def _animate(self, result: EpisodeResult, cancel: threading.Event) -> bool:
         """Play the record in real time (times the speed slider); False if cancelled."""

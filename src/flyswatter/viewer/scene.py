@@ -71,11 +71,12 @@ ROBOT_EXTENT = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.2]])  # [m]: base and rea
 CAMERA_ELEVATION = math.radians(24.0)
 CAMERA_FOV = math.radians(50.0)
 CAMERA_ASPECT = 1.4  # width / height of the view assumed for framing (a browser window)
-CAMERA_MARGIN = 1.3  # the framed points' radius is scaled by this
+CAMERA_MARGIN = 1.2  # the framed points' radius is scaled by this
 CAMERA_MIN_DISTANCE = 2.5  # [m]
 LOOK_AT_HEIGHT = 0.45  # [m]
 
 COLLADA_AVAILABLE = importlib.util.find_spec("collada") is not None
+FALLBACK_MESH_COLOR = (0.62, 0.66, 0.72, 1.0)  # RGBA: UR-like grey-blue, when no .dae colours
 MESH_GEOMETRIES = (coal.BVHModelBase,)
 
 
@@ -84,7 +85,7 @@ class RobotVisualizer(ViserVisualizer):
 
     trimesh needs pycollada to read the UR10's ``.dae`` visual meshes with
     their materials. Without it, the same meshes are drawn from the triangles
-    Pinocchio already loaded into the geometry objects, in their mesh colour.
+    Pinocchio already loaded into the geometry objects, in one grey-blue.
     """
 
     def loadViewerGeometryObject(  # noqa: N802 - Pinocchio's name
@@ -101,7 +102,12 @@ class RobotVisualizer(ViserVisualizer):
         vertices = vertices * np.asarray(geometry_object.meshScale, dtype=np.float32)
         triangles = [geometry.tri_indices(k) for k in range(geometry.num_tris)]
         faces = np.array([[tri[0], tri[1], tri[2]] for tri in triangles], dtype=np.int32)
-        rgba = color if color is not None else geometry_object.meshColor
+        if color is not None:
+            rgba = color
+        elif geometry_object.overrideMaterial:
+            rgba = geometry_object.meshColor
+        else:  # the URDF's material lives in the .dae that cannot be read
+            rgba = FALLBACK_MESH_COLOR
         self.frames[name] = self.viewer.scene.add_mesh_simple(
             name, vertices, faces, color=tuple(rgba[:3]), opacity=float(rgba[3])
         )

@@ -1,0 +1,69 @@
+"""Planning time: scenario in, trajectory out, for both modes.
+
+    python bench/bench_planning.py [--n 200] [--repeat 3]
+
+Times ``controller.plan(scenario)`` with ``time.perf_counter`` in one process
+(one warm-up plan first, so model loading and imports are not counted), over
+the report's valid cases and ``--n`` random scenarios of issue 3; each plan
+is repeated ``--repeat`` times and the fastest kept (the least disturbed by
+other processes). Unreachable scenarios are timed too (the planner works
+hardest there: it runs its fine search before giving up).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from flyswatter.controllers import make_controller
+from flyswatter.errors import FlyswatterError, UnreachableError
+from flyswatter.evaluation import random_scenarios, report_cases
+from flyswatter.scenario import Scenario
+
+
+def time_plans(mode: str, scenarios: list[Scenario], repeat: int) -> tuple[np.ndarray, int]:
+    """(plan times [ms], number unreachable)."""
+    controller = make_controller(mode)
+    controller.plan(scenarios[0])  # warm-up
+    times, unreachable = [], 0
+    for scenario in scenarios:
+        best = np.inf
+        for _ in range(repeat):
+            started = time.perf_counter()
+            try:
+                controller.plan(scenario)
+            except UnreachableError:
+                unreachable += 1 if best == np.inf else 0
+            best = min(best, 1e3 * (time.perf_counter() - started))
+        times.append(best)
+    return np.array(times), unreachable
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=200)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+
+    report = []
+    for case in report_cases():
+        try:
+            report.append(Scenario(case.fly, case.basket))
+        except FlyswatterError:
+            pass
+    rng_set = [Scenario(s["fly"], s["basket"]) for s in random_scenarios(args.n, args.seed)]
+    print(f"{'mode':<9}{'set':<14}{'n':>5}{'median ms':>11}{'p90 ms':>9}{'max ms':>9}{'unreach.':>10}")
+    for mode in ("seed", "precise"):
+        for name, scenarios in (("report cases", report), (f"random {args.n}", rng_set)):
+            times, unreachable = time_plans(mode, scenarios, args.repeat)
+            print(
+                f"{mode:<9}{name:<14}{len(times):>5}{np.median(times):>11.2f}"
+                f"{np.percentile(times, 90):>9.2f}{times.max():>9.2f}{unreachable:>10}"
+            )
+
+
+if __name__ == "__main__":
+    main()
