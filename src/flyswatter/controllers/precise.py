@@ -60,6 +60,8 @@ from flyswatter.trajectory import (
 
 EARTH_GRAVITY = 9.81  # [m/s^2]: the arm's own dynamics (the ball's gravity is the scenario's)
 EXACT_CLEARANCE_BELOW = 0.05  # [m]: meshes higher than this are bounded by their spheres
+SEPARATION_PERIOD = 0.001  # [s], sampling of the plate-ball gap just after contact
+SEPARATION_SAMPLES = 40  # the first 40 ms after contact
 TORQUE_STRIDE = 2  # inverse dynamics on every 2nd check sample (every 20 ms)
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
 
@@ -429,8 +431,12 @@ class PreciseController(Controller):
         if np.any(_plate_gap(q_a[before], fly[None, :], ball_radius) <= 0.0):
             return CheckResult("the plate would touch the ball before the planned contact")
         # After contact: the ball flies from the fly position with the launch velocity.
-        t_after = np.concatenate([samples[1][0], motion.brake.duration + samples[2][0]])
-        q_after = np.concatenate([samples[1][1], samples[2][1]])
+        # The first instants decide whether the plate falls behind: sampled densely.
+        t_close = np.arange(1, SEPARATION_SAMPLES + 1) * SEPARATION_PERIOD
+        t_close = t_close[t_close < motion.brake.duration]
+        q_close = motion.brake.sample(t_close)[0] if len(t_close) else np.zeros((0, 6))
+        t_after = np.concatenate([t_close, samples[1][0], motion.brake.duration + samples[2][0]])
+        q_after = np.concatenate([q_close, samples[1][1], samples[2][1]])
         landing_time = ballistics.time_to_height(
             fly, candidate.ballistic.launch_velocity, scenario.gravity, ball_radius
         )

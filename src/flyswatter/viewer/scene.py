@@ -76,7 +76,7 @@ CAMERA_MIN_DISTANCE = 2.5  # [m]
 LOOK_AT_HEIGHT = 0.45  # [m]
 
 COLLADA_AVAILABLE = importlib.util.find_spec("collada") is not None
-FALLBACK_MESH_COLOR = (0.62, 0.66, 0.72, 1.0)  # RGBA: UR-like grey-blue, when no .dae colours
+FALLBACK_MESH_COLOR = (0.48, 0.53, 0.6, 1.0)  # RGBA: UR-like grey-blue, when no .dae colours
 MESH_GEOMETRIES = (coal.BVHModelBase,)
 
 
