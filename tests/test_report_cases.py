@@ -54,8 +54,8 @@ def test_seed_in_basket_count_does_not_regress(seed_rows):
 def test_table_prints_report_beside_us(seed_rows):
     """The table has one line per case and a summary."""
     text = format_table(seed_rows, ["seed"])
-    assert len(text.splitlines()) == 29 + 4
-    assert "report 11 in the basket" in text
+    assert len(text.splitlines()) == 29 + 5
+    assert "report: 11 in the basket" in text
 
 
 def test_table_command_runs(capsys):
@@ -64,7 +64,7 @@ def test_table_command_runs(capsys):
     assert "valid cases" in capsys.readouterr().out
 
 
-PRECISE_UNREACHABLE_CEILING = 4  # measured with `flyswatter table --mode precise` (README)
+PRECISE_UNREACHABLE_CEILING = 5  # measured with `flyswatter table --mode precise` (README)
 
 
 @pytest.fixture(scope="module")

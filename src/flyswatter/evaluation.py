@@ -216,27 +216,33 @@ def report_table(
     return rows
 
 
+CELL = 36  # characters per outcome column
+
+
 def _cell(result: dict) -> str:
     status = result["status"]
     if status == "invalid":
-        return f"{'refused (bad input)':<27}"
+        return "refused (bad input)"
     if status == "unreachable":
-        return f"{'unreachable':<27}"
+        return "unreachable"
     if result.get("landing_x") is None:
-        return f"{'no hit' if not result['hit'] else 'in the air':<27}"
-    mark = "IN " if result["in_basket"] else "   "
+        return "no hit" if not result["hit"] else "in the air"
+    mark = "IN" if result["in_basket"] else "  "
     return (
         f"({result['landing_x']:5.2f}, {result['landing_y']:5.2f}) "
-        f"{result['error']:6.3f} {mark}"
-        f"{result['contact_time']:4.2f}s"
-    ).ljust(27)
+        f"{1e3 * result['error']:8.2f} {mark} {result['contact_time']:4.2f} s"
+    )
 
 
 def format_table(rows: Sequence[dict], modes: Sequence[str]) -> str:
-    """The report's outcome beside ours, one line per case, and a summary."""
-    head = f"{'fly':<21}{'basket':<11}{'report: final, error':<27}"
-    head += "".join(f"{mode + ': landing, error, contact':<29}" for mode in modes)
-    lines = [head, "-" * len(head)]
+    """The report's outcome beside ours, one line per case, and a summary.
+
+    Each outcome: landing point (x, y) [m], error to the basket centre [mm],
+    IN when in the basket, and (ours) the time of the first contact [s].
+    """
+    head = f"{'fly':<22}{'basket':<10}{'report: final, error [mm]':<{CELL}}"
+    head += "".join(f"{mode + ': landing, error [mm], contact':<{CELL}}" for mode in modes)
+    lines = [head.rstrip(), "-" * len(head)]
     for row in rows:
         case: ReportCase = row["case"]
         fly = "(" + ", ".join(f"{v:g}" for v in case.fly) + ")"
@@ -246,13 +252,13 @@ def format_table(rows: Sequence[dict], modes: Sequence[str]) -> str:
         elif case.report_final[2] > WORLD.ball_radius + 1e-9 or case.fly[2] < WORLD.ball_radius:
             report = "no hit"
         else:
-            mark = "IN" if case.report_in_basket else "  "
+            mark = "IN" if case.report_in_basket else ""
             report = (
                 f"({case.report_final[0]:5.2f}, {case.report_final[1]:5.2f}) "
-                f"{case.report_error:6.3f} {mark}"
+                f"{1e3 * case.report_error:8.2f} {mark}"
             )
-        line = f"{fly:<21}{basket:<11}{report:<27}"
-        line += "".join(f"{_cell(row[mode]):<29}" for mode in modes)
+        line = f"{fly:<22}{basket:<10}{report:<{CELL}}"
+        line += "".join(f"{_cell(row[mode]):<{CELL}}" for mode in modes)
         lines.append(line.rstrip())
     lines.append("-" * len(head))
     lines.append(summary_line(rows, modes))
@@ -260,32 +266,33 @@ def format_table(rows: Sequence[dict], modes: Sequence[str]) -> str:
 
 
 def summary_line(rows: Sequence[dict], modes: Sequence[str]) -> str:
-    """In-basket counts and median errors over the valid cases."""
+    """In-basket counts, median errors and contact times over the valid cases."""
     valid = [r for r in rows if r[modes[0]]["status"] != "invalid"]
     report_in = sum(r["case"].report_in_basket for r in valid)
     report_errors = [
         r["case"].report_error
         for r in valid
-        if r["case"].report_final is not None and r["case"].report_final[2] <= 0.02 + 1e-9
+        if r["case"].report_final is not None
+        and r["case"].report_final[2] <= WORLD.ball_radius + 1e-9
     ]
-    parts = [
-        f"{len(valid)} valid cases: report {report_in} in the basket"
-        f" (median error {np.median(report_errors):.3f} m over its {len(report_errors)} landings)"
+    lines = [
+        f"{len(valid)} valid cases. report: {report_in} in the basket, median error "
+        f"{1e3 * np.median(report_errors):.1f} mm over its {len(report_errors)} landings"
     ]
     for mode in modes:
         results = [r[mode] for r in valid]
         n_in = sum(bool(r["in_basket"]) for r in results)
         errors = [r["error"] for r in results if r.get("error") is not None]
         unreachable = sum(r["status"] == "unreachable" for r in results)
+        no_hit = sum(not r["hit"] and r["status"] != "unreachable" for r in results)
         contact = [r["contact_time"] for r in results if r.get("contact_time") is not None]
-        median = f"{np.median(errors):.3f} m" if errors else "-"
-        parts.append(
-            f"{mode} {n_in} (median error {median}, {unreachable} unreachable,"
-            f" median contact {np.median(contact):.2f} s)"
-            if contact
-            else f"{mode} {n_in}"
+        median = f"{1e3 * np.median(errors):.2f} mm" if errors else "-"
+        contact_text = f"{np.median(contact):.2f} s" if contact else "-"
+        lines.append(
+            f"{mode}: {n_in} in the basket, median error {median} over {len(errors)} landings, "
+            f"{unreachable} unreachable, {no_hit} not hit, median contact {contact_text}"
         )
-    return "; ".join(parts)
+    return "\n".join(lines)
 
 
 def write_table_csv(path: str | Path, rows: Sequence[dict], modes: Sequence[str]) -> None:

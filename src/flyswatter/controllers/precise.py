@@ -64,6 +64,7 @@ SEPARATION_PERIOD = 0.001  # [s], sampling of the plate-ball gap just after cont
 SEPARATION_SAMPLES = 40  # the first 40 ms after contact
 TORQUE_STRIDE = 2  # inverse dynamics on every 2nd check sample (every 20 ms)
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
+HIT_ACCELERATION_SCALES = (1.0, 0.5, 0.25)  # braking at the hit tried in turn, then none
 
 
 @dataclass(frozen=True)
@@ -251,7 +252,7 @@ class PreciseController(Controller):
                 try:
                     approach = time_optimal(q_start, zero, c.q, c.qd, self.limits)
                 except TrajectoryError:
-                    failures["no time-optimal trajectory reaches the hit state"] += 1
+                    failures["no Ruckig trajectory to the hit state"] += 1
                     continue
                 heapq.heappush(computed, (approach.duration, k, approach, None))
             if not computed or checked >= grid.max_checks:
@@ -265,7 +266,7 @@ class PreciseController(Controller):
             try:
                 motion = self.motion(q_start, candidates[k], approach, qdd_hit)
             except TrajectoryError:
-                failures["no time-optimal brake and return after the hit"] += 1
+                failures["no Ruckig brake and return"] += 1
                 continue
             verdict = self.check(scenario, candidates[k], motion)
             if verdict.failure is None:
@@ -273,16 +274,17 @@ class PreciseController(Controller):
             failures[verdict.failure] += 1
             if verdict.lowest and (deepest is None or verdict.min_ground > deepest.min_ground):
                 deepest = verdict  # the least bad ground clearance, for the reason
-        reason, count = failures.most_common(1)[0]
+        counts = ", ".join(f"{n} {reason}" for reason, n in failures.most_common())
         detail = ""
-        if deepest is not None and deepest.failure == reason:
+        if deepest is not None:
             detail = (
-                f"; at best the {deepest.lowest} gets to z = {deepest.min_ground * 100:.1f} cm"
-                f" (the plan keeps {self.config.ground_margin * 100:.0f} cm)"
+                f"; closest to the ground: the {deepest.lowest} at "
+                f"z = {deepest.min_ground * 100:.1f} cm (the plan keeps "
+                f"{self.config.ground_margin * 100:.0f} cm)"
             )
         raise UnreachableError(
-            f"{reason} (all {sum(failures.values())} hit states within the speed limits "
-            f"checked; {count} for this reason{detail})"
+            f"no hit within the speed limits passes the checks ({sum(failures.values())} "
+            f"tried: {counts}){detail}"
         )
 
     def candidates(
@@ -369,15 +371,19 @@ class PreciseController(Controller):
     ) -> tuple[RuckigTrajectory, np.ndarray]:
         """The time-optimal motion to the hit state, and the hit's joint acceleration."""
         zero = np.zeros_like(q_start)
-        qdd_hit = self.hit_acceleration(candidate, gravity)
-        try:
-            trajectory = time_optimal(
-                q_start, zero, candidate.q, candidate.qd, self.limits, qdd_hit
-            )
-        except TrajectoryError:  # the braking acceleration would push a joint past its speed
-            qdd_hit = zero
-            trajectory = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits)
-        return trajectory, qdd_hit
+        braking = self.hit_acceleration(candidate, gravity)
+        # Ruckig refuses a target whose acceleration would push a joint past its speed
+        # limit; then a weaker one (the follow-through check says whether it suffices).
+        for scale in HIT_ACCELERATION_SCALES:
+            try:
+                qdd_hit = scale * braking
+                trajectory = time_optimal(
+                    q_start, zero, candidate.q, candidate.qd, self.limits, qdd_hit
+                )
+                return trajectory, qdd_hit
+            except TrajectoryError:
+                continue
+        return time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits), zero
 
     def motion(
         self,
@@ -409,8 +415,7 @@ class PreciseController(Controller):
         at_hit = self.monitor.clearance(candidate.q)
         if at_hit.ground < cfg.ground_margin or at_hit.base < cfg.base_margin:
             return CheckResult(
-                "every hit within the speed limits puts the arm or swatter into the ground "
-                "or base at contact",
+                "arm in the ground or base at contact",
                 min_ground=at_hit.ground,
                 min_base=at_hit.base,
                 lowest=at_hit.lowest,
@@ -423,13 +428,13 @@ class PreciseController(Controller):
         ]
         q = np.concatenate([s[1] for s in samples])
         if np.any(q < self.lower - 1e-9) or np.any(q > self.upper + 1e-9):
-            return CheckResult("the motion would leave the joint position limits")
+            return CheckResult("beyond the joint position limits")
         ball_radius = WORLD.ball_radius
         fly = scenario.fly_position
         times_a, q_a = samples[0][0], samples[0][1]
         before = times_a < motion.approach.duration - cfg.early_touch_window
         if np.any(_plate_gap(q_a[before], fly[None, :], ball_radius) <= 0.0):
-            return CheckResult("the plate would touch the ball before the planned contact")
+            return CheckResult("plate touches the ball before contact")
         # After contact: the ball flies from the fly position with the launch velocity.
         # The first instants decide whether the plate falls behind: sampled densely.
         t_close = np.arange(1, SEPARATION_SAMPLES + 1) * SEPARATION_PERIOD
@@ -445,28 +450,28 @@ class PreciseController(Controller):
             fly, candidate.ballistic.launch_velocity, scenario.gravity, t_after[flying]
         )
         if np.any(_plate_gap(q_after[flying], ball, ball_radius) < 0.0):
-            return CheckResult("the follow-through would catch up with the ball")
+            return CheckResult("follow-through catches up with the ball")
         if np.any(_arm_gap(q_after[flying], ball, cfg.arm_link_radius + ball_radius) < 0.0):
-            return CheckResult("the ball's flight would cross the arm")
+            return CheckResult("ball's flight crosses the arm")
         ground, base = self.monitor.batch_clearance(q, exact_below=EXACT_CLEARANCE_BELOW)
         min_ground, min_base = float(ground.min()), float(base.min())
         if min_ground < cfg.ground_margin:
             lowest = self.monitor.clearance(q[int(np.argmin(ground))])
             return CheckResult(
-                f"the approach or return would take the arm within "
-                f"{cfg.ground_margin * 100:.0f} cm of the ground",
+                "approach or return too close to the ground",
                 min_ground=min_ground,
                 lowest=lowest.lowest,
             )
         if min_base < cfg.base_margin:
             return CheckResult(
-                f"the swatter would come within {cfg.base_margin * 100:.0f} cm of the base",
+                "approach or return too close to the base",
                 min_base=min_base,
             )
         torque_ratio = self._peak_torque_ratio(samples)
         if torque_ratio > 1.0:
             return CheckResult(
-                f"the motion needs {torque_ratio * 100:.0f}% of a UR10 joint torque limit"
+                "above a UR10 joint torque limit",
+                peak_torque_ratio=torque_ratio,
             )
         return CheckResult(None, torque_ratio, min_ground, min_base)
 
@@ -497,11 +502,14 @@ class PreciseController(Controller):
             )
         if ratio > 1.0:
             joint = int(np.argmax(np.abs(qd) / UR10.speed))
+            fly = scenario.fly_position
+            aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
+            slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity).speed
             return (
-                f"too fast for the UR10: the least demanding hit needs "
+                f"too fast for the UR10: the slowest throw into the basket leaves at "
+                f"{slowest:.2f} m/s, and the least demanding hit for the throws tried needs "
                 f"{abs(qd[joint]):.2f} rad/s on the {JOINT_NAMES[joint].removesuffix('_joint')}"
-                f" (limit {UR10.speed[joint]:.2f} rad/s); the basket is too far for the "
-                f"speed limits"
+                f" (limit {UR10.speed[joint]:.2f} rad/s)"
             )
         return "every hit pose within the speed limits puts the arm too close to the ground or base"
 

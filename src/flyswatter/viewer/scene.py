@@ -109,7 +109,13 @@ class RobotVisualizer(ViserVisualizer):
         else:  # the URDF's material lives in the .dae that cannot be read
             rgba = FALLBACK_MESH_COLOR
         self.frames[name] = self.viewer.scene.add_mesh_simple(
-            name, vertices, faces, color=tuple(rgba[:3]), opacity=float(rgba[3])
+            name,
+            vertices,
+            faces,
+            color=tuple(rgba[:3]),
+            # An opacity, even 1, makes viser draw the mesh as transparent, and
+            # the base sphere around the base and shoulder links would hide them.
+            opacity=None if rgba[3] >= 1.0 else float(rgba[3]),
         )
 
 
