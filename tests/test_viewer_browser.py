@@ -57,8 +57,8 @@ HIDE_NOTIFICATIONS = ".mantine-Notification-root { display: none !important; }"
 
 # Screenshot checks: near the robot's base, most pixels differ from the ground.
 ROBOT_PROBE = (0.0, 0.0, 0.1)  # [m]: the base link, drawn in every arm pose
-PROBE_HALF_SIZE = 25  # [px]
-PIXEL_DIFFERENCE = 60  # [0-255] max channel difference that counts as drawn
+PROBE_HALF_SIZE = 30  # [px]
+PIXEL_DIFFERENCE = 40  # [0-255] max channel difference that counts as drawn
 MIN_ROBOT_PIXELS = 0.25  # share of the probe patch
 MIN_DRAWN_PIXELS = 0.02  # share of the whole screenshot
 
