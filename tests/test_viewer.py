@@ -35,6 +35,7 @@ FLY = (0.63, 0.63, 0.63)  # [m]: a report case that seed mode lands
 BASKET = (3.0, -2.0, 0.0)  # [m]
 SERVE_TIMEOUT = 120.0  # [s] for the viewer process to print its URL
 EPISODE_TIMEOUT = 60.0  # [s] for a swat in the app to finish
+FAR_FLY = (2.0, 0.0, 0.5)  # [m]: 2 m from the shoulder, beyond the UR10's reach
 FAST_PLAYBACK = 3.0  # episode seconds per wall second in the app tests
 LOOPBACK_HEX = "0100007F"  # 127.0.0.1 as /proc/net/tcp writes it
 TCP_LISTEN = "0A"  # socket state LISTEN in /proc/net/tcp
@@ -239,6 +240,25 @@ def test_swat_reaches_an_outcome_in_the_panel(fresh_app: ViewerApp):
     assert "In basket:" in fresh_app.status.content
     assert fresh_app.joint_plot.visible and fresh_app.tip_plot.visible
     assert fresh_app.last_result is not None and fresh_app.last_result.hit
+
+
+def test_unreachable_fly_is_explained_in_the_panel(fresh_app: ViewerApp):
+    """A fly beyond the arm's reach ends with the planner's reason in the panel."""
+    from flyswatter.controllers import make_controller
+
+    try:
+        make_controller("precise")
+    except ImportError:
+        pytest.skip("precise mode (the planner that refuses) is not installed")
+    fresh_app.mode_input.value = "precise"
+    fresh_app.fly_input.value = FAR_FLY
+    fresh_app.swat()
+    assert fresh_app.wait(EPISODE_TIMEOUT)
+    assert fresh_app.last_result is not None
+    if fresh_app.last_result.status != "unreachable":
+        pytest.skip("this precise planner attempts the far fly; nothing to explain")
+    assert "Status: unreachable" in fresh_app.status.content
+    assert fresh_app.last_result.reason in fresh_app.status.content
 
 
 def test_reset_restores_the_defaults(fresh_app: ViewerApp):

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import threading
 import time
+import traceback
 from dataclasses import dataclass
 
 import numpy as np
@@ -368,6 +369,9 @@ class ViewerApp:
                 self.status.content = outcome_markdown(result)
         except (FlyswatterError, ImportError) as exc:
             self.status.content = problem_markdown(str(exc))
+        except Exception as exc:  # a bug must show in the panel, not hang it on "Planning…"
+            traceback.print_exc()
+            self.status.content = f"**Internal error:** {type(exc).__name__}: {exc}"
         finally:
             self._show_gizmos(True)
 
