@@ -13,6 +13,7 @@ hardest there: it runs its fine search before giving up).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import time
 
 import numpy as np
@@ -50,12 +51,12 @@ def main() -> None:
 
     report = []
     for case in report_cases():
-        try:
+        with contextlib.suppress(FlyswatterError):  # the report's below-ground flies
             report.append(Scenario(case.fly, case.basket))
-        except FlyswatterError:
-            pass
     rng_set = [Scenario(s["fly"], s["basket"]) for s in random_scenarios(args.n, args.seed)]
-    print(f"{'mode':<9}{'set':<14}{'n':>5}{'median ms':>11}{'p90 ms':>9}{'max ms':>9}{'unreach.':>10}")
+    print(
+        f"{'mode':<9}{'set':<14}{'n':>5}{'median ms':>11}{'p90 ms':>9}{'max ms':>9}{'unreach.':>10}"
+    )
     for mode in ("seed", "precise"):
         for name, scenarios in (("report cases", report), (f"random {args.n}", rng_set)):
             times, unreachable = time_plans(mode, scenarios, args.repeat)

@@ -57,12 +57,17 @@ class ContactModel(abc.ABC):
 class SeedContact(ContactModel):
     """The report's per-axis tolerance box, sampled at the control period."""
 
-    def __init__(self, tolerance: float) -> None:
+    def __init__(self, tolerance: float, restrike: bool = True) -> None:
         self.tolerance = tolerance  # [m], ball radius + 0.1
+        # False: the test fires once, for the waiting ball only (for comparison:
+        # bench/seed_analysis.py)
+        self.restrike = restrike
 
     def first_contact(self, robot, q, qd, t, dt, ball, phase):
         """t if the box test holds at the period's start of a hit-sequence period."""
         if phase != Phase.HIT or ball.state is BallState.RESTING:
+            return None
+        if not self.restrike and ball.state is not BallState.WAITING:
             return None
         tip = robot.tip_placement(q).translation
         return t if seed_contact(ball.position(t), tip, self.tolerance) else None

@@ -133,6 +133,7 @@ def simulate(
     controller: Controller | None = None,
     dt: float = WORLD.control_period,
     max_time: float = MAX_EPISODE_TIME,
+    safety_filter: bool = True,
 ) -> EpisodeResult:
     """Plan and simulate one swat.
 
@@ -142,6 +143,9 @@ def simulate(
         controller: a controller to reuse (it owns the robot model).
         dt: control period [s].
         max_time: hard end of the episode [s].
+        safety_filter: keep every command out of the ground and the base. Only
+            for analysis (``bench/seed_analysis.py`` measures how deep the
+            report's unconstrained arm would go); the CLI never turns it off.
 
     Returns:
         The result, with its record.
@@ -176,7 +180,10 @@ def simulate(
             phase, qd = controller.command(plan, t, dt, q)
         else:
             phase, qd = Phase.DONE, np.zeros_like(q)
-        if stop_reason is None and np.any(qd):
+        if not safety_filter:
+            after = monitor.clearance(q + qd * dt)
+            min_ground, min_base = min(min_ground, after.ground), min(min_base, after.base)
+        elif stop_reason is None and np.any(qd):
             filtered = safety(q, qd, dt)
             qd = filtered.qd
             filtered_periods += filtered.modified

@@ -1,0 +1,71 @@
+"""Why seed mode lands where it does: two measurements behind the README.
+
+    python bench/seed_analysis.py
+
+1. The report's contact box tested once (the ball takes the paddle's velocity
+   the first time the box holds) against the box re-tested every period of
+   the hit (seed mode's reading of the report): landing error per case.
+2. How far below the ground the report's arm goes without the safety filter.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flyswatter.config import WORLD
+from flyswatter.contact import SeedContact
+from flyswatter.controllers.seed import SeedController
+from flyswatter.errors import FlyswatterError
+from flyswatter.evaluation import report_cases
+from flyswatter.scenario import Scenario
+from flyswatter.simulation import simulate
+
+
+class OnceSeedController(SeedController):
+    """Seed mode with the box tested once, for the waiting ball only."""
+
+    def contact_model(self) -> SeedContact:
+        return SeedContact(WORLD.ball_radius + self.config.collision_tolerance, restrike=False)
+
+
+def _error(result) -> str:
+    return f"{result.error:8.3f}" if result.error is not None else "  no hit"
+
+
+def main() -> None:
+    restrike = SeedController()
+    once = OnceSeedController(restrike.robot)
+    print(
+        f"{'fly':<22}{'basket':<10}{'report':>8}{'once':>9}{'restrike':>9}{'unfiltered z_min':>18}"
+    )
+    once_errors, restrike_errors = [], []
+    for case in report_cases():
+        try:
+            scenario = Scenario(case.fly, case.basket)
+        except FlyswatterError:
+            continue
+        a = simulate(scenario, controller=once)
+        b = simulate(scenario, controller=restrike)
+        c = simulate(scenario, controller=restrike, safety_filter=False)
+        report = (
+            f"{case.report_error:8.3f}"
+            if case.report_in_basket or case.report_final
+            else "       -"
+        )
+        fly = "(" + ", ".join(f"{v:g}" for v in case.fly) + ")"
+        basket = "(" + ", ".join(f"{v:g}" for v in case.basket[:2]) + ")"
+        print(
+            f"{fly:<22}{basket:<10}{report}{_error(a):>9}{_error(b):>9}{c.min_ground_clearance:>18.3f}"
+        )
+        once_errors.append(a.error if a.error is not None else np.inf)
+        restrike_errors.append(b.error if b.error is not None else np.inf)
+    limit = WORLD.basket_radius - WORLD.ball_radius
+    print(
+        f"in the basket: once {sum(e <= limit for e in once_errors)}, "
+        f"restrike {sum(e <= limit for e in restrike_errors)}; median error once "
+        f"{np.median(once_errors):.3f} m, restrike {np.median(restrike_errors):.3f} m"
+    )
+
+
+if __name__ == "__main__":
+    main()
