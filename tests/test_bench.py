@@ -1,0 +1,34 @@
+"""Smoke runs of the benchmark scripts (they print tables; nothing here times them)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parents[1] / "bench"
+
+
+def run(script: str, *args: str) -> str:
+    done = subprocess.run(
+        [sys.executable, str(BENCH / script), *args],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        check=True,
+    )
+    return done.stdout
+
+
+def test_bench_random_prints_its_table():
+    """bench_random.py runs a small set and reports the in-basket share."""
+    out = run("bench_random.py", "--n", "3", "--jobs", "1")
+    assert "in the basket" in out
+    assert "plan time [ms]" in out
+
+
+def test_bench_planning_prints_both_modes():
+    """bench_planning.py times both modes."""
+    out = run("bench_planning.py", "--n", "2", "--repeat", "1")
+    assert "seed" in out and "precise" in out
+    assert "median ms" in out
