@@ -309,10 +309,12 @@ def test_serve_binds_loopback_by_default():
     assert build_parser().parse_args(["view"]).host == "127.0.0.1"
 
 
-def _listening_addresses(port: int) -> list[str]:
-    """Local addresses (hex, /proc/net/tcp) of the sockets listening on ``port``."""
+def _listening_addresses(port: int, table: str = "/proc/net/tcp") -> list[str]:
+    """Local addresses (hex, as ``table`` writes them) of the sockets listening on ``port``."""
+    if not Path(table).exists():
+        return []
     addresses = []
-    for line in Path("/proc/net/tcp").read_text().splitlines()[1:]:
+    for line in Path(table).read_text().splitlines()[1:]:
         fields = line.split()
         address, port_hex = fields[1].split(":")
         if int(port_hex, 16) == port and fields[3] == TCP_LISTEN:
@@ -334,6 +336,7 @@ def test_flyswatter_view_prints_its_url_listens_on_loopback_and_stops_on_ctrl_c(
         assert url.startswith("http://127.0.0.1:")
         port = int(url.rsplit(":", 1)[1])
         assert _listening_addresses(port) == [LOOPBACK_HEX]
+        assert _listening_addresses(port, "/proc/net/tcp6") == []  # no IPv6 "any" either
         import urllib.request
 
         with urllib.request.urlopen(url, timeout=10) as response:

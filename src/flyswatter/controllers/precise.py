@@ -4,18 +4,19 @@ Planning (scenario in, :class:`~flyswatter.controllers.base.Plan` out):
 
 1. *ballistics* -- the ball centre is aimed at z = radius over the basket
    centre (where SPEC.md measures the landing), for several flight times
-   around the minimum-speed one (:data:`PreciseConfig.flight_time_factors`);
+   around the minimum-speed one (:class:`SearchGrid`);
 2. *hit states* -- for each launch, the plate's face on the ball with its
    normal along the launch, every pan angle about the normal and every IK
-   branch, with the 5-task hit velocity that keeps the joints furthest inside
-   their speed limits (:mod:`flyswatter.hit_search`);
+   branch, with a 5-task hit velocity inside the joint speed limits where
+   the null space allows one (:mod:`flyswatter.hit_search`);
 3. *trajectories* -- for the candidates in order of a lower bound on their
    time to contact, Ruckig's time-optimal motion from the start to the hit
-   state (position and velocity), a time-optimal brake after the contact
-   (the follow-through) and the return to the start. The first candidate
-   whose whole motion passes the checks (:meth:`PreciseController.check`) and
-   whose contact time no unexamined candidate can beat wins: it is the
-   soonest feasible hit.
+   state (position, velocity and a braking acceleration), a time-optimal
+   brake after the contact (the follow-through) and the return to the start.
+   The first candidate whose whole motion passes the checks
+   (:meth:`PreciseController.check`) and whose contact time no other
+   candidate can beat wins: the soonest feasible hit of the grid. A coarse
+   grid is searched first, a fine one only if it finds nothing.
 
 Control: the planned joint velocity is fed forward (its average over each
 control period, so that the commanded motion integrates exactly to the plan),
