@@ -28,7 +28,20 @@ from flyswatter import ur_kinematics
 from flyswatter.robot import NORMAL_AXIS, TILT_ROLL_AXES
 
 RANK_TOLERANCE = 1e-9  # |det [J5; c]| below this: J5 is rank-deficient (a singular pose)
-MINIMAX_STEPS = 32  # bisection steps: the bracket shrinks 2^32-fold
+# (i, j, s) of every breakpoint A_i + α B_i = s (A_j + α B_j) of the minimax
+_BREAKPOINTS = tuple(
+    np.array(column)
+    for column in zip(
+        *[
+            (i, j, s)
+            for i in range(6)
+            for j in range(i, 6)
+            for s in (1.0, -1.0)
+            if (i, s) != (j, 1.0)
+        ],
+        strict=True,
+    )
+)
 # Any fixed row not orthogonal to J5's null space completes J5 to an invertible matrix;
 # a generic one (not aligned with a joint axis) almost never is.
 _NULL_PROBE = np.array([[0.31, -0.17, 0.43, 0.29, -0.53, 0.59]])
@@ -119,7 +132,7 @@ def minimax_null_velocity(
     its limit, but the line may still enter the limit box (the 2-norm bound
     ||A + α B||_2 / sqrt(6) <= 1 allows it), α is refined to the exact
     minimiser of f(α) = max_i |A_i + α B_i|: f is convex and piecewise
-    linear, and a vectorised bisection on the sign of its slope finds it.
+    linear, so the minimiser is one of its breakpoints, all of which are tried.
 
     Args:
         a, b: (K, 6) a solution of the hit tasks and the null-space direction [rad/s].
@@ -136,19 +149,19 @@ def minimax_null_velocity(
     lower_bound = np.linalg.norm(values, axis=1) / np.sqrt(A.shape[1])
     refine = np.nonzero((ratio > 1.0) & (lower_bound <= 1.0))[0]
     if len(refine):
+        # f is convex and piecewise linear: its minimum is where two of the terms
+        # ±(A_i + α B_i) cross (i = j included: a term at its zero). Try them all.
         Ar, Br = A[refine], B[refine]
-        # at the minimiser f <= ratio, so |α - alpha_2| <= 2 ratio / max|B_i| brackets it
-        span = 2.0 * ratio[refine] / np.maximum(np.abs(Br).max(axis=1), 1e-12)
-        lo, hi = alpha[refine] - span, alpha[refine] + span
-        rows = np.arange(len(refine))
-        for _ in range(MINIMAX_STEPS):
-            mid = 0.5 * (lo + hi)
-            v = Ar + mid[:, None] * Br
-            active = np.argmax(np.abs(v), axis=1)
-            rising = np.sign(v[rows, active]) * Br[rows, active] > 0.0
-            hi = np.where(rising, mid, hi)
-            lo = np.where(rising, lo, mid)
-        alpha[refine] = 0.5 * (lo + hi)
+        i, j, sign = _BREAKPOINTS
+        denominator = Br[:, i] - sign * Br[:, j]
+        safe = np.abs(denominator) > 1e-12
+        candidates = np.where(
+            safe,
+            (sign * Ar[:, j] - Ar[:, i]) / np.where(safe, denominator, 1.0),
+            alpha[refine, None],
+        )
+        values = np.abs(Ar[:, None, :] + candidates[:, :, None] * Br[:, None, :]).max(axis=2)
+        alpha[refine] = candidates[np.arange(len(refine)), np.argmin(values, axis=1)]
     qd = a + alpha[:, None] * b
     return qd, np.abs(qd / limit).max(axis=1)
 
@@ -212,9 +225,13 @@ def search_hit_states(
     rhs = np.zeros((len(q), 6, 2))
     rhs[:, :3, 0] = tip_velocities_world[contact[pose]]
     rhs[:, 5, 1] = 1.0
-    well_posed = np.abs(np.linalg.det(M)) > RANK_TOLERANCE
-    M[~well_posed] = np.eye(6)
-    solution = np.linalg.solve(M, rhs)
+    try:
+        solution = np.linalg.solve(M, rhs)
+        well_posed = np.all(np.isfinite(solution), axis=(1, 2))
+    except np.linalg.LinAlgError:  # an exactly singular pose in the batch
+        well_posed = np.abs(np.linalg.det(M)) > RANK_TOLERANCE
+        M[~well_posed] = np.eye(6)
+        solution = np.linalg.solve(M, rhs)
     a, b = solution[..., 0], solution[..., 1]
     b = b / np.linalg.norm(b, axis=1, keepdims=True)
     qd, ratio = minimax_null_velocity(a, b, speed_limit)

@@ -95,6 +95,8 @@ class ClearanceMonitor:
         objects = robot.collision_model.geometryObjects
         # (name, link frame, hull vertices, bounding-sphere centre, radius), link frame [m]
         self.link_hulls: list[tuple[str, str, np.ndarray, np.ndarray, float]] = []
+        # (link frame, centre, radius) of a ball inside each hull [m]
+        self.inner_balls: list[tuple[str, np.ndarray, float]] = []
         for index, name, vertices in self.meshes:
             obj = objects[index]
             frame = model.frames[obj.parentFrame]
@@ -103,6 +105,11 @@ class ClearanceMonitor:
             centre = 0.5 * (local.min(axis=0) + local.max(axis=0))
             radius = float(np.linalg.norm(local - centre, axis=1).max())
             self.link_hulls.append((name, frame.name, local, centre, radius))
+            # a ball inside the hull: around the vertex centroid, as far as the nearest facet
+            inner = local.mean(axis=0)
+            facets = scipy.spatial.ConvexHull(local).equations  # n . x + offset <= 0 inside
+            inner_radius = float(-(facets[:, :3] @ inner + facets[:, 3]).max())
+            self.inner_balls.append((frame.name, inner, max(inner_radius, 0.0)))
         tool0 = model.frames[robot.tool0_frame_id]
         plate = objects[self.plate_index]
         handle = objects[self.handle_index]
@@ -185,7 +192,10 @@ class ClearanceMonitor:
         )
 
     def batch_clearance(
-        self, qs: np.ndarray, exact_below: float = np.inf
+        self,
+        qs: np.ndarray,
+        exact_below: float = np.inf,
+        links: dict[str, np.ndarray] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Ground and base clearances of many configurations at once [m].
 
@@ -199,12 +209,14 @@ class ClearanceMonitor:
                 [m] is not evaluated vertex by vertex; its sphere's lowest
                 point (a lower bound) stands in. Ground clearances below
                 ``exact_below`` are therefore exact, and none is overestimated.
+            links: ``ur_kinematics.link_placements(qs)`` if already computed.
 
         Returns:
             ``(ground, base)``, each of shape (N,).
         """
         qs = np.atleast_2d(qs)
-        links = ur_kinematics.link_placements(qs)
+        if links is None:
+            links = ur_kinematics.link_placements(qs)
         ground = np.full(qs.shape[0], np.inf)
         for _name, link, local, centre, radius in self.link_hulls:
             T = links[link]
@@ -239,6 +251,24 @@ class ClearanceMonitor:
         d_handle = np.linalg.norm(a + s[:, None] * ab, axis=1) - self.handle_radius
         base = np.minimum(d_plate, d_handle) - self.base_radius
         return ground, base
+
+    def ground_upper_bound(self, links: dict[str, np.ndarray]) -> np.ndarray:
+        """An upper bound on the ground clearance of many configurations [m].
+
+        Each mesh reaches down at least to the bottom of a ball inside its
+        hull; the plate's lowest corner is exact. A configuration whose bound
+        is below a margin is certainly closer to the ground than that.
+
+        Args:
+            links: ``ur_kinematics.link_placements`` of the configurations.
+        """
+        bound = np.full(len(links["tool0"]), np.inf)
+        for link, centre, radius in self.inner_balls:
+            T = links[link]
+            bound = np.minimum(bound, T[:, 2, :3] @ centre + T[:, 2, 3] - radius)
+        plate = links["tool0"] @ self.M_tool0_plate
+        z_plate = np.einsum("nj,vj->nv", plate[:, 2, :3], self.plate_corners).min(axis=1)
+        return np.minimum(bound, z_plate + plate[:, 2, 3])
 
     def swatter_base_clearance(self, placements: list[pin.SE3]) -> float:
         """Distance from the swatter (plate and handle) to the base sphere [m]."""

@@ -329,6 +329,16 @@ class PreciseController(Controller):
         found = found.take(found.speed_ratio <= 1.0)
         if not len(found):
             return [], best
+        # Drop the hit poses certainly in the ground (an upper bound on the clearance);
+        # the rest get the exact test in check().
+        margin = self.config.ground_margin
+        in_ground = self.monitor.ground_upper_bound(ur_kinematics.link_placements(found.q))
+        found = found.take(in_ground >= margin)
+        if not len(found):
+            raise UnreachableError(
+                "every hit within the speed limits puts the arm or swatter into the ground "
+                f"at contact (below {margin * 100:.0f} cm)"
+            )
         bounds = minimum_time_bound(
             q_start,
             found.q,
@@ -427,22 +437,26 @@ class PreciseController(Controller):
             _sample(motion.brake, period),
             _sample(motion.back, 2.0 * period),  # slower, far from the ball
         ]
-        q = np.concatenate([s[1] for s in samples])
-        if np.any(q < self.lower - 1e-9) or np.any(q > self.upper + 1e-9):
-            return CheckResult("beyond the joint position limits")
-        ball_radius = WORLD.ball_radius
-        fly = scenario.fly_position
-        times_a, q_a = samples[0][0], samples[0][1]
-        before = times_a < motion.approach.duration - cfg.early_touch_window
-        if np.any(_plate_gap(q_a[before], fly[None, :], ball_radius) <= 0.0):
-            return CheckResult("plate touches the ball before contact")
-        # After contact: the ball flies from the fly position with the launch velocity.
-        # The first instants decide whether the plate falls behind: sampled densely.
+        # The first instants after contact decide whether the plate falls behind the
+        # ball: sampled densely.
         t_close = np.arange(1, SEPARATION_SAMPLES + 1) * SEPARATION_PERIOD
         t_close = t_close[t_close < motion.brake.duration]
         q_close = motion.brake.sample(t_close)[0] if len(t_close) else np.zeros((0, 6))
+        q = np.concatenate([s[1] for s in samples])
+        if np.any(q < self.lower - 1e-9) or np.any(q > self.upper + 1e-9):
+            return CheckResult("beyond the joint position limits")
+        # One batch of closed-form link placements serves every geometric check.
+        n_a = len(samples[0][1])
+        links = ur_kinematics.link_placements(np.concatenate([q, q_close]))
+        tips = links["tool0"] @ _T_TOOL0_TIP
+        ball_radius = WORLD.ball_radius
+        fly = scenario.fly_position
+        before = samples[0][0] < motion.approach.duration - cfg.early_touch_window
+        if np.any(_plate_gap(tips[:n_a][before], fly[None, :], ball_radius) <= 0.0):
+            return CheckResult("plate touches the ball before contact")
+        # After contact: the ball flies from the fly position with the launch velocity.
+        after = np.r_[len(q) : len(q) + len(t_close), n_a : len(q)]
         t_after = np.concatenate([t_close, samples[1][0], motion.brake.duration + samples[2][0]])
-        q_after = np.concatenate([q_close, samples[1][1], samples[2][1]])
         landing_time = ballistics.time_to_height(
             fly, candidate.ballistic.launch_velocity, scenario.gravity, ball_radius
         )
@@ -450,11 +464,15 @@ class PreciseController(Controller):
         ball = ballistics.position_at(
             fly, candidate.ballistic.launch_velocity, scenario.gravity, t_after[flying]
         )
-        if np.any(_plate_gap(q_after[flying], ball, ball_radius) < 0.0):
+        if np.any(_plate_gap(tips[after[flying]], ball, ball_radius) < 0.0):
             return CheckResult("follow-through catches up with the ball")
-        if np.any(_arm_gap(q_after[flying], ball, cfg.arm_link_radius + ball_radius) < 0.0):
+        chain = {name: T[after[flying]] for name, T in links.items()}
+        if np.any(_arm_gap(chain, ball, cfg.arm_link_radius + ball_radius) < 0.0):
             return CheckResult("ball's flight crosses the arm")
-        ground, base = self.monitor.batch_clearance(q, exact_below=EXACT_CLEARANCE_BELOW)
+        main = {name: T[: len(q)] for name, T in links.items()}
+        ground, base = self.monitor.batch_clearance(
+            q, exact_below=EXACT_CLEARANCE_BELOW, links=main
+        )
         min_ground, min_base = float(ground.min()), float(base.min())
         if min_ground < cfg.ground_margin:
             lowest = self.monitor.clearance(q[int(np.argmin(ground))])
@@ -560,18 +578,15 @@ def _sample(trajectory: RuckigTrajectory, period: float):
     return (times, *trajectory.sample(times))
 
 
-def _plate_transforms(q: np.ndarray) -> np.ndarray:
-    """(N, 4, 4) T_world_tip."""
-    T_tool0_tip = np.eye(4)
-    T_tool0_tip[2, 3] = WORLD.tip_offset
-    return ur_kinematics.forward_kinematics(q) @ T_tool0_tip
+_T_TOOL0_TIP = np.eye(4)
+_T_TOOL0_TIP[2, 3] = WORLD.tip_offset
 
 
-def _plate_gap(q: np.ndarray, ball: np.ndarray, ball_radius: float) -> np.ndarray:
-    """Signed plate-ball distance for each configuration [m] (ball (N, 3) or (1, 3))."""
-    if len(q) == 0:
+def _plate_gap(T_world_tip: np.ndarray, ball: np.ndarray, ball_radius: float) -> np.ndarray:
+    """Signed plate-ball distance for each tip placement (N, 4, 4) [m]; ball (N, 3) or (1, 3)."""
+    if len(T_world_tip) == 0:
         return np.zeros(0) + np.inf
-    T = _plate_transforms(q)
+    T = T_world_tip
     local = np.einsum("nji,nj->ni", T[:, :3, :3], ball - T[:, :3, 3])
     excess = np.abs(local) - WORLD.plate_half_extents
     outside = np.linalg.norm(np.maximum(excess, 0.0), axis=1)
@@ -590,16 +605,20 @@ _CHAIN = (
 )
 
 
-def _arm_gap(q: np.ndarray, ball: np.ndarray, clearance: float) -> np.ndarray:
+def _arm_gap(links: dict[str, np.ndarray], ball: np.ndarray, clearance: float) -> np.ndarray:
     """Distance from the ball centre to the arm's link chain minus ``clearance`` [m].
 
     The arm is the polyline through its joint frames (a conservative stand-in
     for the link meshes, fattened by ``clearance``), the wrist's last link
     excluded: that is the swatter's handle, whose plate is checked exactly.
+
+    Args:
+        links: ``ur_kinematics.link_placements`` of the configurations.
+        ball: (N, 3) ball centres [m].
+        clearance: [m].
     """
-    if len(q) == 0:
+    if len(ball) == 0:
         return np.zeros(0) + np.inf
-    links = ur_kinematics.link_placements(q)
     points = np.stack([links[name][:, :3, 3] for name in _CHAIN[:-1]], axis=1)  # (N, 6, 3)
     a, b = points[:, :-1], points[:, 1:]
     ab = b - a
