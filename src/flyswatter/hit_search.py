@@ -10,9 +10,11 @@ free, and each pose has up to eight closed-form UR10 IK solutions
 For each candidate configuration the hit joint velocity solves the report's
 five hit tasks, ``J5 qd = [v_tip; 0; 0]`` (tip velocity, no tilt/roll rate),
 whose solution set is a line ``qd = a + α b`` (b spans the 1-D null space of
-J5: spinning the paddle about its normal). α is chosen to bring every joint
-inside its UR10 speed limit where any α can (see
-:func:`minimax_null_velocity`); candidates left above a limit are infeasible.
+J5: spinning the paddle about its normal). The interval of α that keeps every
+joint inside its UR10 speed limit is exact (:func:`feasible_null_range`);
+candidates whose interval is empty are infeasible, and the planner picks α
+inside it. When no candidate is feasible, :func:`minimax_null_velocity` finds
+the least demanding one, to say how far off the limits are.
 
 Everything is vectorised over candidates: one planning call searches a few
 hundred poses in about a millisecond.
@@ -59,6 +61,10 @@ class HitCandidates:
         branch: (K,) index into :data:`ur_kinematics.IK_BRANCHES`.
         R_world_tip: (K, 3, 3) the tip orientation at contact.
         contact: (K,) index of the contact (launch) the candidate hits with.
+        null_direction: (K, 6) unit joint velocity that changes none of the hit
+            tasks (spinning the paddle about its normal) [rad/s].
+        null_range: (K, 2) the interval of α for which ``qd + α null_direction``
+            stays within the speed limits (empty, lo > hi, if none does).
     """
 
     q: np.ndarray
@@ -68,6 +74,8 @@ class HitCandidates:
     branch: np.ndarray
     R_world_tip: np.ndarray
     contact: np.ndarray
+    null_direction: np.ndarray
+    null_range: np.ndarray
 
     def __len__(self) -> int:
         return int(self.q.shape[0])
@@ -82,6 +90,8 @@ class HitCandidates:
             self.branch[mask],
             self.R_world_tip[mask],
             self.contact[mask],
+            self.null_direction[mask],
+            self.null_range[mask],
         )
 
 
@@ -214,7 +224,7 @@ def search_hit_states(
     if len(q) == 0:
         return HitCandidates(
             np.zeros((0, 6)), np.zeros((0, 6)), np.zeros(0), np.zeros(0), np.zeros(0, int),
-            np.zeros((0, 3, 3)), np.zeros(0, int),
+            np.zeros((0, 3, 3)), np.zeros(0, int), np.zeros((0, 6)), np.zeros((0, 2)),
         )  # fmt: skip
     J = ur_kinematics.point_jacobian(q, np.array([0.0, 0.0, tip_offset]))  # (K, 6, 6)
     angular_tip = np.einsum("kji,kjc->kic", R, J[:, 3:, :])  # R^T J_ang
@@ -234,6 +244,30 @@ def search_hit_states(
         solution = np.linalg.solve(M, rhs)
     a, b = solution[..., 0], solution[..., 1]
     b = b / np.linalg.norm(b, axis=1, keepdims=True)
-    qd, ratio = minimax_null_velocity(a, b, speed_limit)
-    ratio = np.where(well_posed, ratio, np.inf)
-    return HitCandidates(q, qd, ratio, pan[pose], branch, R, contact[pose])
+    # The exact feasible spin interval decides feasibility; inside it, its middle.
+    null_range = feasible_null_range(a, b, speed_limit)
+    feasible = well_posed & (null_range[:, 0] <= null_range[:, 1])
+    qd = a + np.where(feasible, null_range.mean(axis=1), 0.0)[:, None] * b
+    ratio = np.where(feasible, np.abs(qd / speed_limit).max(axis=1), np.inf)
+    if not np.any(feasible):
+        # Nothing within the limits: the least demanding hit, for the planner's reason.
+        rows = np.nonzero(well_posed)[0]
+        qd[rows], ratio[rows] = minimax_null_velocity(a[rows], b[rows], speed_limit)
+    null_range = null_range - np.where(feasible, null_range.mean(axis=1), 0.0)[:, None]
+    return HitCandidates(q, qd, ratio, pan[pose], branch, R, contact[pose], b, null_range)
+
+
+def feasible_null_range(qd: np.ndarray, b: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """(K, 2): the α interval with |qd_i + α b_i| <= limit_i for every joint.
+
+    Each joint allows an interval of α (all of R if b_i = 0 and qd_i is within
+    its limit, none if it is not); the result is their intersection, empty
+    (lo > hi) when the line misses the limit box.
+    """
+    A, B = qd / limit, b / limit
+    moving = np.abs(B) > 1e-12
+    safe_B = np.where(moving, B, 1.0)
+    ends = np.stack([(-1.0 - A) / safe_B, (1.0 - A) / safe_B])  # (2, K, 6)
+    lo = np.where(moving, ends.min(axis=0), np.where(np.abs(A) <= 1.0, -np.inf, np.inf))
+    hi = np.where(moving, ends.max(axis=0), np.where(np.abs(A) <= 1.0, np.inf, -np.inf))
+    return np.stack([lo.max(axis=1), hi.min(axis=1)], axis=1)

@@ -244,13 +244,18 @@ def minimum_time_bound(
     q_start to (q_target, qd_target) with zero final acceleration, under the
     speed, acceleration and (optionally) jerk limits [s].
 
-    Per joint, the largest of: the exact minimum time of a double integrator
-    (jerk limits only make it longer) -- with the travel d >= 0 (signs
-    flipped otherwise) and final speed v, if 0 <= v and v^2 / 2A <= d it
-    accelerates to the peak sqrt(A d + v^2 / 2) (or cruises at V if that is
-    above it) and brakes to v, otherwise it needs at least |v| / A and d / V;
-    and, with a jerk limit J, the time to gain |v| from zero acceleration and
-    back, |v| / A + A / J (or 2 sqrt(|v| / J) if A is never reached). The
+    Per joint, the exact minimum time of a double integrator (jerk limits
+    only make it longer), which is bang-bang: with the travel d >= 0 (signs
+    flipped otherwise), final speed v and w = v / A,
+
+    * v >= 0, v^2 <= 2 A d (accelerate, brake to v): T = 2 t1 - w,
+      t1 = sqrt(d / A + w^2 / 2), or with a cruise at V if A t1 > V;
+    * v < 0 (overshoot, come back): T = 2 t1 + |w|, same t1, or with a cruise;
+    * v >= 0, v^2 > 2 A d (back up for a run-up): T = 2 t1 + w,
+      t1 = sqrt(w^2 / 2 - d / A) (no cruise: a lower bound);
+
+    and, with a jerk limit J, at least |v| / A + A / J to gain |v| from zero
+    acceleration and back to it (2 sqrt(|v| / J) if A is never reached). The
     bound is the largest over joints. Vectorised over leading axes.
     """
     d = np.asarray(q_target, float) - np.asarray(q_start, float)
@@ -258,14 +263,17 @@ def minimum_time_bound(
     d = np.abs(d)
     V = np.broadcast_to(velocity, d.shape)
     A = np.broadcast_to(acceleration, d.shape)
-    weak = np.maximum(d / V, np.abs(v) / A)
-    direct = (v >= 0.0) & (v * v <= 2.0 * A * d)
-    peak = np.sqrt(A * d + 0.5 * v * v)
-    accelerate_brake = (2.0 * peak - v) / A
+    w = v / A
     cruise_distance = d - (2.0 * V * V - v * v) / (2.0 * A)
-    cruise = (2.0 * V - v) / A + cruise_distance / V
-    exact = np.where(peak <= V, accelerate_brake, cruise)
-    bound = np.where(direct, np.maximum(exact, weak), weak)
+    t1 = np.sqrt(d / A + 0.5 * w * w)
+    forward = np.where(
+        A * t1 <= V, 2.0 * t1 - w, (2.0 * V - v) / A + cruise_distance / V
+    )  # v >= 0, direct
+    overshoot = np.where(
+        A * t1 <= V, 2.0 * t1 + np.abs(w), (2.0 * V + np.abs(v)) / A + cruise_distance / V
+    )  # v < 0
+    run_up = 2.0 * np.sqrt(np.maximum(0.5 * w * w - d / A, 0.0)) + w  # v >= 0, v^2 > 2 A d
+    bound = np.where(v < 0.0, overshoot, np.where(v * v <= 2.0 * A * d, forward, run_up))
     if jerk is not None:
         J = np.broadcast_to(jerk, d.shape)
         speed = np.abs(v)

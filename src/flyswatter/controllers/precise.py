@@ -27,6 +27,7 @@ above the UR10's speed limits back onto them.
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import math
 from collections import Counter
@@ -65,6 +66,9 @@ SEPARATION_PERIOD = 0.001  # [s], sampling of the plate-ball gap just after cont
 SEPARATION_SAMPLES = 40  # the first 40 ms after contact
 TORQUE_STRIDE = 2  # inverse dynamics on every 2nd check sample (every 20 ms)
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
+NULL_SAMPLES = 9  # spin rates tried per hit state
+NULL_EDGE = 0.05  # share of the feasible spin interval left out at each end
+NULL_SPAN_CAP = 20.0  # [rad/s], clips an unbounded spin interval (a joint the spin leaves alone)
 HIT_ACCELERATION_SCALES = (1.0, 0.5, 0.25)  # braking at the hit tried in turn, then none
 
 
@@ -339,16 +343,45 @@ class PreciseController(Controller):
                 "every hit within the speed limits puts the arm or swatter into the ground "
                 f"at contact (below {margin * 100:.0f} cm)"
             )
+        found, bounds = self.soonest_null_velocity(q_start, found)
+        candidates = LazyCandidates(solutions, tips, found, bounds)
+        return candidates, best
+
+    def soonest_null_velocity(
+        self, q_start: np.ndarray, found: HitCandidates
+    ) -> tuple[HitCandidates, np.ndarray]:
+        """Use the null space to hit sooner: for each candidate, the spin rate about
+        the normal (α along the null direction, inside the speed limits) whose
+        hit velocity has the smallest lower bound on the time to reach it.
+
+        α is sampled across the feasible interval (its ends excluded, so that no
+        joint arrives exactly at its limit) and at the current choice.
+
+        Returns:
+            The candidates with their new hit velocities, and those bounds [s].
+        """
+        lo = np.maximum(found.null_range[:, 0], -NULL_SPAN_CAP)
+        hi = np.minimum(found.null_range[:, 1], NULL_SPAN_CAP)
+        fractions = np.linspace(NULL_EDGE, 1.0 - NULL_EDGE, NULL_SAMPLES)
+        alphas = np.concatenate(
+            [np.zeros((len(found), 1)), lo[:, None] + fractions[None, :] * (hi - lo)[:, None]],
+            axis=1,
+        )  # (K, 1 + NULL_SAMPLES): the current choice, then across the interval
+        qd = found.qd[:, None, :] + alphas[..., None] * found.null_direction[:, None, :]
         bounds = minimum_time_bound(
             q_start,
-            found.q,
-            found.qd,
+            found.q[:, None, :],
+            qd,
             self.limits.velocity,
             self.limits.acceleration,
             self.limits.jerk,
-        )
-        candidates = LazyCandidates(solutions, tips, found, bounds)
-        return candidates, best
+        )  # (K, S)
+        best = np.argmin(bounds, axis=1)
+        rows = np.arange(len(found))
+        chosen = qd[rows, best]
+        ratio = np.abs(chosen / self.limits.velocity).max(axis=1)
+        found = dataclasses.replace(found, qd=chosen, speed_ratio=ratio)
+        return found, bounds[rows, best]
 
     def hit_acceleration(self, candidate: Candidate, gravity: float) -> np.ndarray:
         """Joint accelerations at the hit [rad/s^2] that make the plate fall behind the ball.

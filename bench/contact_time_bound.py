@@ -1,0 +1,59 @@
+"""How soon can any hit happen? A lower bound on precise mode's time to contact.
+
+    python bench/contact_time_bound.py
+
+For each valid report case, the smallest double-integrator lower bound
+(``trajectory.minimum_time_bound``: joint speed and acceleration limits,
+jerk ignored) over every candidate hit state of the *fine* search grid
+that is within the speed limits and not certainly in the ground, from the
+start pose both modes share. No trajectory from that start can reach any of
+these hit states sooner. Printed beside precise mode's planned contact time
+and seed mode's first contact.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import numpy as np
+
+from flyswatter.controllers.precise import PreciseController
+from flyswatter.errors import FlyswatterError, UnreachableError
+from flyswatter.evaluation import report_cases
+from flyswatter.scenario import Scenario
+from flyswatter.simulation import simulate
+
+
+def main() -> None:
+    precise = PreciseController()
+    fine = precise.searches[-1]
+    rows = []
+    print(f"{'fly':<22}{'basket':<10}{'bound [s]':>10}{'precise [s]':>12}{'seed [s]':>10}")
+    for case in report_cases():
+        with contextlib.suppress(FlyswatterError):
+            scenario = Scenario(case.fly, case.basket)
+            q0 = precise.start_configuration(scenario)
+            try:
+                candidates, _ = precise.candidates(scenario, q0, fine)
+                bound = float(np.min(candidates.bounds)) if len(candidates) else np.inf
+            except UnreachableError:
+                bound = np.inf
+            try:
+                planned = precise.plan(scenario).contact_time
+            except UnreachableError:
+                planned = np.inf
+            seed = simulate(scenario, mode="seed").contact_time or np.inf
+            rows.append((bound, planned, seed))
+            fly = "(" + ", ".join(f"{v:g}" for v in case.fly) + ")"
+            basket = "(" + ", ".join(f"{v:g}" for v in case.basket[:2]) + ")"
+            print(f"{fly:<22}{basket:<10}{bound:>10.3f}{planned:>12.3f}{seed:>10.3f}")
+    bound, planned, seed = (np.array(c) for c in zip(*rows, strict=True))
+    print(
+        f"medians over {len(rows)} valid cases (unreachable / no hit as infinite): "
+        f"bound {np.median(bound):.3f} s, precise {np.median(planned):.3f} s, "
+        f"seed {np.median(seed):.3f} s; half of seed: {np.median(seed) / 2:.3f} s"
+    )
+
+
+if __name__ == "__main__":
+    main()
