@@ -284,8 +284,8 @@ class PreciseController(Controller):
         if deepest is not None:
             detail = (
                 f"; closest to the ground: the {deepest.lowest} at "
-                f"z = {deepest.min_ground * 100:.1f} cm (the plan keeps "
-                f"{self.config.ground_margin * 100:.0f} cm)"
+                f"z = {deepest.min_ground * 1e3:.1f} mm (the plan keeps "
+                f"{self.config.ground_margin * 1e3:.0f} mm)"
             )
         raise UnreachableError(
             f"no hit within the speed limits passes the checks ({sum(failures.values())} "
