@@ -60,6 +60,13 @@ def main() -> None:
         )
     if len(speed):
         print(f"{'peak joint speed / limit':<28}max {speed.max():.4f}")
+    torque = np.array(
+        [r["peak_torque_ratio"] for r in rows if r.get("peak_torque_ratio") is not None]
+    )
+    if len(torque):
+        print(
+            f"{'peak joint torque / limit':<28}median {np.median(torque):.3f}, max {torque.max():.3f}"
+        )
     if len(ground):
         print(f"{'lowest point of the arm [m]':<28}min {ground.min():.4f}")
     print(f"{'wall time [s]':<28}{wall:.1f} ({args.jobs} jobs)")

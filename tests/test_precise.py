@@ -146,13 +146,14 @@ def test_plan_is_the_soonest_checked_candidate(controller):
 )
 def test_precise_lands_in_the_basket_centre(controller, fly, basket, gravity, impact):
     """Reachable flies land within a centimetre of the basket centre, one impact, within
-    the speed limits, with the arm above the ground and the safety filter idle."""
+    the speed and torque limits, with the arm above the ground and the safety filter idle."""
     result = simulate(Scenario(fly, basket, gravity, impact), controller=controller)
     assert result.status == "landed", result.reason
     assert result.error < 0.01
     assert result.impacts == 1
     assert result.peak_speed_ratio <= 1.0 + 1e-12
     assert np.all(np.abs(result.record.qd) <= UR10.speed + 1e-9)
+    assert result.peak_torque_ratio <= 1.0
     assert result.min_ground_clearance > 0.0
     assert result.filtered_periods == 0
 

@@ -159,7 +159,8 @@ def summary(result) -> str:
             f"centre: {verdict}"
         )
     lines.append(
-        f"  peak joint speed {100 * result.peak_speed_ratio:.0f}% of the UR10 limit, "
+        f"  peak joint speed {100 * result.peak_speed_ratio:.0f}% and torque "
+        f"{100 * result.peak_torque_ratio:.0f}% of the UR10 limits, "
         f"lowest point {result.min_ground_clearance * 100:.1f} cm above the ground"
     )
     if result.reason:

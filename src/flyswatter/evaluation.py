@@ -160,6 +160,7 @@ def run_one(spec: dict, mode: str) -> dict:
         "plan_time_ms": result.plan_time_ms,
         "reason": result.reason,
         "peak_speed_ratio": result.peak_speed_ratio,
+        "peak_torque_ratio": result.peak_torque_ratio,
         "min_ground_clearance": result.min_ground_clearance,
         "duration": result.duration,
         "impacts": result.impacts,

@@ -63,6 +63,10 @@ class EpisodeResult:
         planned_launch_velocity: the ballistic solution's v0 [m/s].
         impacts: number of swatter-ball impacts.
         peak_speed_ratio: max over samples and joints of |qd_i| / limit_i.
+        peak_torque_ratio: max over control periods and joints of
+            |tau_i| / limit_i, tau from inverse dynamics (Earth gravity, the
+            arm's links) of each period's joint velocity and its change from
+            the previous period.
         min_ground_clearance: lowest point of arm and swatter over the episode [m].
         min_base_clearance: closest approach of the swatter to the base sphere [m].
         protective_stop: whether the safety stop halted the arm.
@@ -90,6 +94,7 @@ class EpisodeResult:
     planned_launch_velocity: list[float] | None = None
     impacts: int = 0
     peak_speed_ratio: float = 0.0
+    peak_torque_ratio: float | None = None
     min_ground_clearance: float | None = None
     min_base_clearance: float | None = None
     protective_stop: bool = False
@@ -260,6 +265,7 @@ def simulate(
         planned_launch_velocity=plan.ballistic.launch_velocity.tolist(),
         impacts=ball.impacts,
         peak_speed_ratio=peak_ratio,
+        peak_torque_ratio=peak_torque_ratio(robot, record),
         min_ground_clearance=float(min_ground),
         min_base_clearance=float(min_base),
         protective_stop=stop_reason is not None,
@@ -267,6 +273,20 @@ def simulate(
         duration=float(record.t[-1]),
         record=record,
     )
+
+
+def peak_torque_ratio(robot: SwatterRobot, record: EpisodeRecord) -> float:
+    """max |tau_i| / limit_i over the record's control periods (see EpisodeResult)."""
+    regular = np.concatenate([[True], np.diff(record.t) > 0.5 * record.dt])
+    t, q, qd = record.t[regular], record.q[regular], record.qd[regular]
+    if len(t) < 2:
+        return 0.0
+    qdd = np.diff(qd, axis=0) / np.diff(t)[:, None]
+    peak = 0.0
+    for k in range(len(qdd)):
+        tau = robot.inverse_dynamics(q[k + 1], qd[k + 1], qdd[k])
+        peak = max(peak, float(np.max(np.abs(tau) / UR10.torque)))
+    return peak
 
 
 def _append_sample(
