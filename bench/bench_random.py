@@ -64,9 +64,8 @@ def main() -> None:
         [r["peak_torque_ratio"] for r in rows if r.get("peak_torque_ratio") is not None]
     )
     if len(torque):
-        print(
-            f"{'peak joint torque / limit':<28}median {np.median(torque):.3f}, max {torque.max():.3f}"
-        )
+        label = "peak joint torque / limit"
+        print(f"{label:<28}median {np.median(torque):.3f}, max {torque.max():.3f}")
     if len(ground):
         print(f"{'lowest point of the arm [m]':<28}min {ground.min():.4f}")
     print(f"{'wall time [s]':<28}{wall:.1f} ({args.jobs} jobs)")
