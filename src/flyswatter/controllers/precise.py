@@ -627,15 +627,7 @@ def _plate_gap(T_world_tip: np.ndarray, ball: np.ndarray, ball_radius: float) ->
     return outside + inside - ball_radius
 
 
-_CHAIN = (
-    "shoulder_link",
-    "upper_arm_link",
-    "forearm_link",
-    "wrist_1_link",
-    "wrist_2_link",
-    "wrist_3_link",
-    "tool0",
-)
+_CHAIN = ur_kinematics.LINK_NAMES  # shoulder ... wrist_3, tool0
 
 
 def _arm_gap(links: dict[str, np.ndarray], ball: np.ndarray, clearance: float) -> np.ndarray:
