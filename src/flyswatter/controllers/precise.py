@@ -64,6 +64,7 @@ EARTH_GRAVITY = 9.81  # [m/s^2]: the arm's own dynamics (the ball's gravity is t
 EXACT_CLEARANCE_BELOW = 0.05  # [m]: meshes higher than this are bounded by their spheres
 SEPARATION_PERIOD = 0.001  # [s], sampling of the plate-ball gap just after contact
 SEPARATION_SAMPLES = 40  # the first 40 ms after contact
+RETURN_CHECK_STRIDE = 3  # the return is sampled every 3rd check period (30 ms)
 TORQUE_STRIDE = 2  # inverse dynamics on every 2nd check sample (every 20 ms)
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
 NULL_SAMPLES = 9  # spin rates tried per hit state
@@ -468,7 +469,7 @@ class PreciseController(Controller):
         samples = [
             _sample(motion.approach, period),
             _sample(motion.brake, period),
-            _sample(motion.back, 2.0 * period),  # slower, far from the ball
+            _sample(motion.back, RETURN_CHECK_STRIDE * period),  # far from the ball
         ]
         # The first instants after contact decide whether the plate falls behind the
         # ball: sampled densely.
