@@ -150,6 +150,23 @@ class RuckigTrajectory:
         q, qd, qdd = self._trajectory.at_time(t)
         return np.array(q), np.array(qd), np.array(qdd)
 
+    def peak_acceleration_times(self) -> np.ndarray:
+        """Times [s] at which some joint's acceleration is at an extreme.
+
+        A Ruckig profile's acceleration is piecewise linear over its seven
+        phases; its extremes are at the edges of the two constant-acceleration
+        phases (the ends of phases 0, 1, 4 and 5). Times closer than 1 ms are
+        merged.
+        """
+        times = [0.0, self.duration]
+        for section in self._trajectory.profiles:
+            for profile in section:
+                start = profile.brake.duration + profile.accel.duration
+                edges = start + np.cumsum(profile.t)
+                times.extend(edges[[0, 1, 4, 5]])
+        times = np.clip(np.array(times), 0.0, self.duration)
+        return np.unique(np.round(times, 3))
+
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, qd, qdd), each (N, 6), at many times [s]."""
         states = [self._trajectory.at_time(float(min(max(t, 0.0), self.duration))) for t in times]

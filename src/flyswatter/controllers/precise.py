@@ -65,7 +65,13 @@ EXACT_CLEARANCE_BELOW = 0.05  # [m]: meshes higher than this are bounded by thei
 SEPARATION_PERIOD = 0.001  # [s], sampling of the plate-ball gap just after contact
 SEPARATION_SAMPLES = 40  # the first 40 ms after contact
 RETURN_CHECK_STRIDE = 3  # the return is sampled every 3rd check period (30 ms)
-TORQUE_STRIDE = 2  # inverse dynamics on every 2nd check sample (every 20 ms)
+# planned torques stay below this share of the limits: they are checked where the
+# accelerations peak and on coarse samples, and the executed motion (a constant velocity per
+# 2 ms period) differs slightly from the plan
+TORQUE_MARGIN = 0.99
+TORQUE_STRIDE = 3  # check samples between the phase boundaries used for the torques
+SWEEP_PERIOD = 0.001  # [s], resampling of a post-contact interval the plate may cross the ball in
+SWEEP_POINT_SPEED = 8.0  # [m/s], above any plate point speed within the speed limits
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
 NULL_SAMPLES = 9  # spin rates tried per hit state
 NULL_EDGE = 0.05  # share of the feasible spin interval left out at each end
@@ -466,8 +472,16 @@ class PreciseController(Controller):
                 lowest=at_hit.lowest,
             )
         period = cfg.check_period
+        ball_radius = WORLD.ball_radius
+        fly = scenario.fly_position
+        # The most common failure first, on the approach alone: an early touch.
+        approach = _sample(motion.approach, period)
+        before = approach[0] < motion.approach.duration - cfg.early_touch_window
+        early = ur_kinematics.forward_kinematics(approach[1][before]) @ _T_TOOL0_TIP
+        if np.any(_plate_gap(early, fly[None, :], ball_radius) <= 0.0):
+            return CheckResult("plate touches the ball before contact")
         samples = [
-            _sample(motion.approach, period),
+            approach,
             _sample(motion.brake, period),
             _sample(motion.back, RETURN_CHECK_STRIDE * period),  # far from the ball
         ]
@@ -475,7 +489,9 @@ class PreciseController(Controller):
         # ball: sampled densely.
         t_close = np.arange(1, SEPARATION_SAMPLES + 1) * SEPARATION_PERIOD
         t_close = t_close[t_close < motion.brake.duration]
-        q_close = motion.brake.sample(t_close)[0] if len(t_close) else np.zeros((0, 6))
+        q_close, qd_close = (
+            motion.brake.sample(t_close)[:2] if len(t_close) else (np.zeros((0, 6)),) * 2
+        )
         q = np.concatenate([s[1] for s in samples])
         if np.any(q < self.lower - 1e-9) or np.any(q > self.upper + 1e-9):
             return CheckResult("beyond the joint position limits")
@@ -483,22 +499,23 @@ class PreciseController(Controller):
         n_a = len(samples[0][1])
         links = ur_kinematics.link_placements(np.concatenate([q, q_close]))
         tips = links["tool0"] @ _T_TOOL0_TIP
-        ball_radius = WORLD.ball_radius
-        fly = scenario.fly_position
-        before = samples[0][0] < motion.approach.duration - cfg.early_touch_window
-        if np.any(_plate_gap(tips[:n_a][before], fly[None, :], ball_radius) <= 0.0):
-            return CheckResult("plate touches the ball before contact")
         # After contact: the ball flies from the fly position with the launch velocity.
-        after = np.r_[len(q) : len(q) + len(t_close), n_a : len(q)]
+        # Post-contact samples in time order (the dense ones first, then the brake's
+        # and the return's), as rows of `links`.
         t_after = np.concatenate([t_close, samples[1][0], motion.brake.duration + samples[2][0]])
-        landing_time = ballistics.time_to_height(
-            fly, candidate.ballistic.launch_velocity, scenario.gravity, ball_radius
-        )
+        order = np.argsort(t_after, kind="stable")
+        t_after = t_after[order]
+        after = np.r_[len(q) : len(q) + len(t_close), n_a : len(q)][order]
+        qd_after = np.concatenate([qd_close, samples[1][2], samples[2][2]])[order]
+        launch = candidate.ballistic.launch_velocity
+        landing_time = ballistics.time_to_height(fly, launch, scenario.gravity, ball_radius)
         flying = (t_after > 0.0) & (t_after < landing_time)
-        ball = ballistics.position_at(
-            fly, candidate.ballistic.launch_velocity, scenario.gravity, t_after[flying]
-        )
-        if np.any(_plate_gap(tips[after[flying]], ball, ball_radius) < 0.0):
+        ball = ballistics.position_at(fly, launch, scenario.gravity, t_after[flying])
+        gaps = _plate_gap(tips[after[flying]], ball, ball_radius)
+        q_rows = np.concatenate([q, q_close])[after[flying]]
+        if np.any(gaps < 0.0) or not self._sweep_clear(
+            scenario, candidate, motion, t_after[flying], gaps, q_rows, qd_after[flying]
+        ):
             return CheckResult("follow-through catches up with the ball")
         chain = {name: T[after[flying]] for name, T in links.items()}
         if np.any(_arm_gap(chain, ball, cfg.arm_link_radius + ball_radius) < 0.0):
@@ -520,22 +537,86 @@ class PreciseController(Controller):
                 "approach or return too close to the base",
                 min_base=min_base,
             )
-        torque_ratio = self._peak_torque_ratio(samples)
-        if torque_ratio > 1.0:
+        torque_ratio = self._peak_torque_ratio(samples, motion)
+        if torque_ratio > TORQUE_MARGIN:
             return CheckResult(
                 "above a UR10 joint torque limit",
                 peak_torque_ratio=torque_ratio,
             )
         return CheckResult(None, torque_ratio, min_ground, min_base)
 
-    def _peak_torque_ratio(self, samples) -> float:
+    def _sweep_clear(
+        self,
+        scenario: Scenario,
+        candidate: Candidate,
+        motion: Motion,
+        times: np.ndarray,
+        gaps: np.ndarray,
+        q: np.ndarray,
+        qd: np.ndarray,
+    ) -> bool:
+        """No plate-ball touch *between* the post-contact samples either.
+
+        Between two samples the gap can close by at most the relative
+        displacement: (plate speed bound + ball speed) times half the interval
+        from the nearer end. A plate point moves at most at sum_i |qd_i| r_i
+        (r_i its distance from joint axis i); within the interval |qd_i| is at
+        most the larger end value + A_i dt / 2, and r_i grows by at most
+        ``SWEEP_POINT_SPEED`` dt. Intervals whose end gaps are not larger than
+        that are resampled every ``SWEEP_PERIOD`` and checked exactly.
+
+        Args:
+            times: sample times after contact [s], increasing; gaps: the
+                plate-ball gaps there [m]; q, qd: the joints there.
+        """
+        if len(times) < 2:
+            return True
+        frames = ur_kinematics.dh_frames(q)  # (N, 7, 4, 4)
+        axes, origins = frames[:, :6, :3, 2], frames[:, :6, :3, 3]
+        tip = (frames[:, 6] @ _T_TOOL0_TIP)[:, :3, 3]
+        offset = tip[:, None, :] - origins
+        along = np.einsum("nji,nji->nj", offset, axes)[..., None] * axes
+        lever = np.linalg.norm(offset - along, axis=2) + _PLATE_RADIUS  # (N, 6) [m]
+        dt = np.diff(times)[:, None]
+        joint_speed = np.maximum(np.abs(qd[:-1]), np.abs(qd[1:]))
+        joint_speed = joint_speed + 0.5 * self.limits.acceleration * dt
+        reach = np.maximum(lever[:-1], lever[1:]) + SWEEP_POINT_SPEED * dt
+        plate_speed = np.sum(joint_speed * reach, axis=1)
+        launch = candidate.ballistic.launch_velocity
+        ball_speed = np.linalg.norm(ballistics.velocity_at(launch, scenario.gravity, times), axis=1)
+        speed = plate_speed + np.maximum(ball_speed[:-1], ball_speed[1:])
+        risky = np.nonzero(np.minimum(gaps[:-1], gaps[1:]) <= 0.5 * speed * dt[:, 0])[0]
+        if not len(risky):
+            return True
+        fine = np.concatenate([np.arange(times[k], times[k + 1], SWEEP_PERIOD) for k in risky])
+        brake, back = motion.brake, motion.back
+        q_fine = np.array(
+            [
+                brake.at_time(t)[0] if t <= brake.duration else back.at_time(t - brake.duration)[0]
+                for t in fine
+            ]
+        )
+        tips = ur_kinematics.forward_kinematics(q_fine) @ _T_TOOL0_TIP
+        ball = ballistics.position_at(scenario.fly_position, launch, scenario.gravity, fine)
+        return bool(np.all(_plate_gap(tips, ball, WORLD.ball_radius) >= 0.0))
+
+    def _peak_torque_ratio(self, samples, motion: Motion) -> float:
+        """max |tau_i| / limit_i by inverse dynamics (Earth gravity) wherever some
+        joint's planned acceleration peaks (``peak_acceleration_times``), and on
+        every ``TORQUE_STRIDE``-th check sample."""
+        switches = [
+            (None, *segment.sample(segment.peak_acceleration_times()))
+            for segment in (motion.approach, motion.brake, motion.back)
+        ]
         model, data = self.robot.model, self.robot.data
         gravity = model.gravity.linear.copy()
         model.gravity.linear = np.array([0.0, 0.0, -EARTH_GRAVITY])
         peak = 0.0
         try:
-            for _, q, qd, qdd in samples:
-                for k in range(0, len(q), TORQUE_STRIDE):
+            coarse = [(t, q[::TORQUE_STRIDE], qd[::TORQUE_STRIDE], a[::TORQUE_STRIDE])
+                      for t, q, qd, a in samples]  # fmt: skip
+            for _, q, qd, qdd in [*coarse, *switches]:
+                for k in range(len(q)):
                     tau = pin.rnea(model, data, q[k], qd[k], qdd[k])
                     peak = max(peak, float(np.max(np.abs(tau) / UR10.torque)))
         finally:
@@ -612,6 +693,7 @@ def _sample(trajectory: RuckigTrajectory, period: float):
     return (times, *trajectory.sample(times))
 
 
+_PLATE_RADIUS = float(np.linalg.norm(WORLD.plate_half_extents))  # [m], tip to plate corners
 _T_TOOL0_TIP = np.eye(4)
 _T_TOOL0_TIP[2, 3] = WORLD.tip_offset
 
