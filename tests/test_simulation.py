@@ -93,18 +93,22 @@ def test_every_impact_is_a_touch(episode):
     assert changes == episode.impacts - 1
 
 
-def test_precise_impact_is_a_plate_touch(episode):
+@pytest.fixture(scope="module")
+def precise_episode():
+    """The demo episode in precise mode."""
+    return simulate(DEMO, mode="precise")
+
+
+def test_precise_impact_is_a_plate_touch(precise_episode):
     """In precise mode the impact sample has the plate's face exactly on the ball."""
-    if episode.mode != "precise":
-        pytest.skip("seed mode uses the report's tolerance box")
-    record = episode.record
+    record = precise_episode.record
     k = record.contact_index
     gap = plate_ball_distance(
         record.ball_pos[k], record.tip_rot[k], record.tip_pos[k], WORLD.plate_half_extents,
         record.ball_radius,
     )  # fmt: skip
     assert abs(gap) < 1e-6
-    assert episode.impacts == 1
+    assert precise_episode.impacts == 1
     assert np.all(record.ball_pos[:k, :] == record.fly)
 
 
