@@ -244,19 +244,12 @@ def test_swat_reaches_an_outcome_in_the_panel(fresh_app: ViewerApp):
 
 def test_unreachable_fly_is_explained_in_the_panel(fresh_app: ViewerApp):
     """A fly beyond the arm's reach ends with the planner's reason in the panel."""
-    from flyswatter.controllers import make_controller
-
-    try:
-        make_controller("precise")
-    except ImportError:
-        pytest.skip("precise mode (the planner that refuses) is not installed")
     fresh_app.mode_input.value = "precise"
     fresh_app.fly_input.value = FAR_FLY
     fresh_app.swat()
     assert fresh_app.wait(EPISODE_TIMEOUT)
     assert fresh_app.last_result is not None
-    if fresh_app.last_result.status != "unreachable":
-        pytest.skip("this precise planner attempts the far fly; nothing to explain")
+    assert fresh_app.last_result.status == "unreachable"
     assert "Status: unreachable" in fresh_app.status.content
     assert fresh_app.last_result.reason in fresh_app.status.content
 
