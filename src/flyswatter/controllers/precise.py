@@ -454,13 +454,15 @@ class PreciseController(Controller):
     def check(self, scenario: Scenario, candidate: Candidate, motion: Motion) -> CheckResult:
         """Is the whole motion safe, within the limits, and clean at the ball?
 
-        On samples every ``check_period`` (the return every two), cheapest
-        first: joint positions inside their limits; the plate clear of the
-        waiting ball before contact; after contact, the ball's flight clear of
-        the plate and of the arm's links; every collision object of the arm
-        and swatter above the ground and the swatter outside the base sphere
-        (with margins); inverse-dynamics torques (Earth gravity, the arm's own
-        links; the swatter's mass is not modelled) within the UR10's.
+        On samples every ``check_period`` (the return every third), cheapest
+        and most often failing first: the hit pose clear of the ground and
+        base; the plate clear of the waiting ball before contact; joint
+        positions inside their limits; every collision object of the arm and
+        swatter above the ground and the swatter outside the base sphere (with
+        margins); after contact, the ball's flight clear of the plate (also
+        between samples, :meth:`_sweep_clear`) and of the arm's links;
+        inverse-dynamics torques (Earth gravity, the arm's own links; the
+        swatter's mass is not modelled) within the UR10's.
         """
         cfg = self.config
         at_hit = self.monitor.clearance(candidate.q)
@@ -499,6 +501,23 @@ class PreciseController(Controller):
         n_a = len(samples[0][1])
         links = ur_kinematics.link_placements(np.concatenate([q, q_close]))
         tips = links["tool0"] @ _T_TOOL0_TIP
+        main = {name: T[: len(q)] for name, T in links.items()}
+        ground, base = self.monitor.batch_clearance(
+            q, exact_below=EXACT_CLEARANCE_BELOW, links=main
+        )
+        min_ground, min_base = float(ground.min()), float(base.min())
+        if min_ground < cfg.ground_margin:
+            lowest = self.monitor.clearance(q[int(np.argmin(ground))])
+            return CheckResult(
+                "approach or return too close to the ground",
+                min_ground=min_ground,
+                lowest=lowest.lowest,
+            )
+        if min_base < cfg.base_margin:
+            return CheckResult(
+                "approach or return too close to the base",
+                min_base=min_base,
+            )
         # After contact: the ball flies from the fly position with the launch velocity.
         # Post-contact samples in time order (the dense ones first, then the brake's
         # and the return's), as rows of `links`.
@@ -520,23 +539,6 @@ class PreciseController(Controller):
         chain = {name: T[after[flying]] for name, T in links.items()}
         if np.any(_arm_gap(chain, ball, cfg.arm_link_radius + ball_radius) < 0.0):
             return CheckResult("ball's flight crosses the arm")
-        main = {name: T[: len(q)] for name, T in links.items()}
-        ground, base = self.monitor.batch_clearance(
-            q, exact_below=EXACT_CLEARANCE_BELOW, links=main
-        )
-        min_ground, min_base = float(ground.min()), float(base.min())
-        if min_ground < cfg.ground_margin:
-            lowest = self.monitor.clearance(q[int(np.argmin(ground))])
-            return CheckResult(
-                "approach or return too close to the ground",
-                min_ground=min_ground,
-                lowest=lowest.lowest,
-            )
-        if min_base < cfg.base_margin:
-            return CheckResult(
-                "approach or return too close to the base",
-                min_base=min_base,
-            )
         torque_ratio = self._peak_torque_ratio(samples, motion)
         if torque_ratio > TORQUE_MARGIN:
             return CheckResult(
