@@ -154,21 +154,26 @@ class RuckigTrajectory:
         """Times [s] at which some joint's acceleration is at an extreme.
 
         A Ruckig profile's acceleration is piecewise linear over its seven
-        phases; its extremes are at the edges of the two constant-acceleration
-        phases (the ends of phases 0, 1, 4 and 5). Times closer than 1 ms are
-        merged.
+        phases, extreme on its two constant-acceleration phases (1 and 5, which
+        shrink to a point when the acceleration limit is not reached): one time
+        in the middle of each, for every joint, plus both ends. Times closer
+        than 1 ms are merged.
         """
         times = [0.0, self.duration]
         for section in self._trajectory.profiles:
             for profile in section:
                 start = profile.brake.duration + profile.accel.duration
-                edges = start + np.cumsum(profile.t)
-                times.extend(edges[[0, 1, 4, 5]])
+                phases = np.asarray(profile.t)
+                edges = start + np.cumsum(phases)
+                times.extend([edges[0] + 0.5 * phases[1], edges[4] + 0.5 * phases[5]])
         times = np.clip(np.array(times), 0.0, self.duration)
         return np.unique(np.round(times, 3))
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, qd, qdd), each (N, 6), at many times [s]."""
+        if len(times) == 0:
+            empty = np.zeros((0, self._trajectory.degrees_of_freedom))
+            return empty, empty.copy(), empty.copy()
         states = [self._trajectory.at_time(float(min(max(t, 0.0), self.duration))) for t in times]
         q, qd, qdd = (np.array(column) for column in zip(*states, strict=True))
         return q, qd, qdd

@@ -320,21 +320,19 @@ def dh_frames(q: ArrayLike, params: DHParameters = UR10_DH) -> FloatArray:
     """
     q = _joint_array(q)
     cos_q, sin_q = np.cos(q), np.sin(q)
+    zero, one = np.zeros_like(q), np.ones_like(q)
     a, d = params.a, params.d
-    # T_{i-1,i} = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i), all six at once: (..., 6, 4, 4).
-    A = np.zeros((*q.shape, 4, 4))
-    A[..., 0, 0] = cos_q
-    A[..., 0, 1] = -sin_q * _COS_ALPHA
-    A[..., 0, 2] = sin_q * _SIN_ALPHA
-    A[..., 0, 3] = a * cos_q
-    A[..., 1, 0] = sin_q
-    A[..., 1, 1] = cos_q * _COS_ALPHA
-    A[..., 1, 2] = -cos_q * _SIN_ALPHA
-    A[..., 1, 3] = a * sin_q
-    A[..., 2, 1] = _SIN_ALPHA
-    A[..., 2, 2] = _COS_ALPHA
-    A[..., 2, 3] = d
-    A[..., 3, 3] = 1.0
+    # T_{i-1,i} = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i), all six at once: (..., 6, 4, 4),
+    # built row by row in one stack (fewer array operations than element writes).
+    A = np.stack(
+        [
+            cos_q, -sin_q * _COS_ALPHA, sin_q * _SIN_ALPHA, a * cos_q,
+            sin_q, cos_q * _COS_ALPHA, -cos_q * _SIN_ALPHA, a * sin_q,
+            zero, zero + _SIN_ALPHA, zero + _COS_ALPHA, zero + d,
+            zero, zero, zero, one,
+        ],
+        axis=-1,
+    ).reshape(*q.shape, 4, 4)  # fmt: skip
 
     frames = np.empty((*q.shape[:-1], N_DH_FRAMES, 4, 4))
     frames[..., 0, :, :] = T_WORLD_DH0
@@ -357,7 +355,9 @@ def forward_kinematics(q: ArrayLike, params: DHParameters = UR10_DH) -> FloatArr
     return dh_frames(q, params)[..., N_JOINTS, :, :] @ T_DH6_TOOL0
 
 
-def link_placements(q: ArrayLike) -> dict[str, FloatArray]:
+def link_placements(
+    q: ArrayLike | None = None, frames: ArrayLike | None = None
+) -> dict[str, FloatArray]:
     """World placements of the UR10's URDF link frames (see :data:`LINK_NAMES`).
 
     Each is a DH frame times a constant offset (``T_DH_LINK``); they equal
@@ -366,14 +366,16 @@ def link_placements(q: ArrayLike) -> dict[str, FloatArray]:
 
     Args:
         q: Joint angles, shape (..., 6) [rad], URDF order.
+        frames: ``dh_frames(q)`` instead of q, if already computed.
 
     Returns:
         ``{name: T_world_name}`` for ``shoulder_link``, ``upper_arm_link``,
         ``forearm_link``, ``wrist_1_link``, ``wrist_2_link``, ``wrist_3_link`` and
         ``tool0``, each of shape (..., 4, 4), translations in [m].
     """
-    frames = dh_frames(q, UR10_DH)
-    placements = frames[..., _LINK_DH_INDEX, :, :] @ T_DH_LINK
+    if frames is None:
+        frames = dh_frames(q, UR10_DH)
+    placements = np.asarray(frames)[..., _LINK_DH_INDEX, :, :] @ T_DH_LINK
     return {name: placements[..., k, :, :] for k, name in enumerate(LINK_NAMES)}
 
 

@@ -69,7 +69,7 @@ RETURN_CHECK_STRIDE = 3  # the return is sampled every 3rd check period (30 ms)
 # accelerations peak and on coarse samples, and the executed motion (a constant velocity per
 # 2 ms period) differs slightly from the plan
 TORQUE_MARGIN = 0.99
-TORQUE_STRIDE = 3  # check samples between the phase boundaries used for the torques
+TORQUE_STRIDE = 6  # check samples between the phase boundaries used for the torques
 SWEEP_PERIOD = 0.001  # [s], resampling of a post-contact interval the plate may cross the ball in
 SWEEP_POINT_SPEED = 8.0  # [m/s], above any plate point speed within the speed limits
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
@@ -479,7 +479,8 @@ class PreciseController(Controller):
         # The most common failure first, on the approach alone: an early touch.
         approach = _sample(motion.approach, period)
         before = approach[0] < motion.approach.duration - cfg.early_touch_window
-        early = ur_kinematics.forward_kinematics(approach[1][before]) @ _T_TOOL0_TIP
+        frames_approach = ur_kinematics.dh_frames(approach[1])
+        early = frames_approach[before, ur_kinematics.N_JOINTS] @ _T_TOOL0_TIP
         if np.any(_plate_gap(early, fly[None, :], ball_radius) <= 0.0):
             return CheckResult("plate touches the ball before contact")
         samples = [
@@ -499,7 +500,10 @@ class PreciseController(Controller):
             return CheckResult("beyond the joint position limits")
         # One batch of closed-form link placements serves every geometric check.
         n_a = len(samples[0][1])
-        links = ur_kinematics.link_placements(np.concatenate([q, q_close]))
+        frames = np.concatenate(
+            [frames_approach, ur_kinematics.dh_frames(np.concatenate([q[n_a:], q_close]))]
+        )
+        links = ur_kinematics.link_placements(frames=frames)
         tips = links["tool0"] @ _T_TOOL0_TIP
         main = {name: T[: len(q)] for name, T in links.items()}
         ground, base = self.monitor.batch_clearance(
@@ -531,9 +535,14 @@ class PreciseController(Controller):
         flying = (t_after > 0.0) & (t_after < landing_time)
         ball = ballistics.position_at(fly, launch, scenario.gravity, t_after[flying])
         gaps = _plate_gap(tips[after[flying]], ball, ball_radius)
-        q_rows = np.concatenate([q, q_close])[after[flying]]
         if np.any(gaps < 0.0) or not self._sweep_clear(
-            scenario, candidate, motion, t_after[flying], gaps, q_rows, qd_after[flying]
+            scenario,
+            candidate,
+            motion,
+            t_after[flying],
+            gaps,
+            frames[after[flying]],
+            qd_after[flying],
         ):
             return CheckResult("follow-through catches up with the ball")
         chain = {name: T[after[flying]] for name, T in links.items()}
@@ -554,7 +563,7 @@ class PreciseController(Controller):
         motion: Motion,
         times: np.ndarray,
         gaps: np.ndarray,
-        q: np.ndarray,
+        frames: np.ndarray,
         qd: np.ndarray,
     ) -> bool:
         """No plate-ball touch *between* the post-contact samples either.
@@ -569,11 +578,11 @@ class PreciseController(Controller):
 
         Args:
             times: sample times after contact [s], increasing; gaps: the
-                plate-ball gaps there [m]; q, qd: the joints there.
+                plate-ball gaps there [m]; frames: ``dh_frames`` there; qd: the
+                joint velocities there.
         """
         if len(times) < 2:
             return True
-        frames = ur_kinematics.dh_frames(q)  # (N, 7, 4, 4)
         axes, origins = frames[:, :6, :3, 2], frames[:, :6, :3, 3]
         tip = (frames[:, 6] @ _T_TOOL0_TIP)[:, :3, 3]
         offset = tip[:, None, :] - origins
@@ -592,12 +601,11 @@ class PreciseController(Controller):
             return True
         fine = np.concatenate([np.arange(times[k], times[k + 1], SWEEP_PERIOD) for k in risky])
         brake, back = motion.brake, motion.back
-        q_fine = np.array(
-            [
-                brake.at_time(t)[0] if t <= brake.duration else back.at_time(t - brake.duration)[0]
-                for t in fine
-            ]
+        in_brake = fine <= brake.duration
+        q_fine = np.concatenate(
+            [brake.sample(fine[in_brake])[0], back.sample(fine[~in_brake] - brake.duration)[0]]
         )
+        fine = np.concatenate([fine[in_brake], fine[~in_brake]])
         tips = ur_kinematics.forward_kinematics(q_fine) @ _T_TOOL0_TIP
         ball = ballistics.position_at(scenario.fly_position, launch, scenario.gravity, fine)
         return bool(np.all(_plate_gap(tips, ball, WORLD.ball_radius) >= 0.0))
