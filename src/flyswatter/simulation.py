@@ -3,9 +3,11 @@
 Every period of ``dt`` (2 ms by default):
 
 1. the controller turns the measured joints into a velocity command;
-2. the protective stop checks the state the command leads to (nothing of the
-   arm below the ground, the swatter outside the base sphere) and halts the
-   arm instead of entering it -- no input can drive the arm there;
+2. the safety filter checks the state the command leads to (nothing of the
+   arm below the ground, the swatter outside the base sphere) and, if it is
+   unsafe, replaces the command by the nearest safe one, or stops the arm
+   (:class:`~flyswatter.safety.SafetyFilter`) -- no input can drive the arm
+   there;
 3. the contact model looks for a swatter-ball touch during the period; at
    the touch the ball takes the impact model's velocity from the swatter's
    real velocity at that instant, and a sample is inserted there;
