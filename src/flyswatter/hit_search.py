@@ -188,39 +188,81 @@ def tip_poses(
     return T, contact, np.tile(pans, len(normals_world))
 
 
-def search_hit_states(
+@dataclass(frozen=True)
+class HitPoses:
+    """The IK stage of the search: every (contact, pan, branch) configuration.
+
+    Attributes:
+        q: (K, 6) joint positions [rad], unwrapped towards the reference.
+        pan: (K,) pan angle [rad]; branch: (K,) IK branch index;
+        R_world_tip: (K, 3, 3); contact: (K,) index of the contact.
+    """
+
+    q: np.ndarray
+    pan: np.ndarray
+    branch: np.ndarray
+    R_world_tip: np.ndarray
+    contact: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.q.shape[0])
+
+    def take(self, rows: np.ndarray) -> HitPoses:
+        """The poses at ``rows`` (indices or mask)."""
+        return HitPoses(
+            self.q[rows], self.pan[rows], self.branch[rows], self.R_world_tip[rows],
+            self.contact[rows],
+        )  # fmt: skip
+
+
+def hit_poses(
     tip_positions_world: np.ndarray,
     normals_world: np.ndarray,
-    tip_velocities_world: np.ndarray,
     q_reference: np.ndarray,
-    speed_limit: np.ndarray,
     position_lower: np.ndarray,
     position_upper: np.ndarray,
     tip_offset: float,
     pans: np.ndarray,
-) -> HitCandidates:
-    """Every hit state of some contacts, over pan angles and IK branches.
+) -> HitPoses:
+    """Every configuration that puts the tip on a contact with its normal along n.
 
     Args:
         tip_positions_world: (C, 3) the tip at each contact [m].
         normals_world: (C, 3) the plate normal at each contact (unit).
-        tip_velocities_world: (C, 3) the tip velocity at each contact [m/s].
         q_reference: joints to unwrap towards (the arm's start) [rad].
-        speed_limit: (6,) [rad/s].
         position_lower, position_upper: (6,) joint limits [rad].
         tip_offset: the tip's distance from tool0 along tool0's z [m].
         pans: pan angles to try [rad].
     """
-    tip_positions_world = np.atleast_2d(tip_positions_world)
-    normals_world = np.atleast_2d(normals_world)
-    tip_velocities_world = np.atleast_2d(tip_velocities_world)
-    T_world_tip, contact, pan = tip_poses(tip_positions_world, normals_world, pans)
+    T_world_tip, contact, pan = tip_poses(
+        np.atleast_2d(tip_positions_world), np.atleast_2d(normals_world), pans
+    )
     T_tip_tool0 = np.eye(4)
     T_tip_tool0[2, 3] = -tip_offset
     q_all, valid = ur_kinematics.inverse_kinematics(T_world_tip @ T_tip_tool0)  # (CP, 8, 6)
     pose, branch = np.nonzero(valid)
     q = unwrap_towards(q_all[pose, branch], q_reference, position_lower, position_upper)
-    R = T_world_tip[pose, :3, :3]
+    return HitPoses(q, pan[pose], branch, T_world_tip[pose, :3, :3], contact[pose])
+
+
+def hit_velocities(
+    poses: HitPoses,
+    tip_velocities_world: np.ndarray,
+    speed_limit: np.ndarray,
+    tip_offset: float,
+    least_demanding: bool = False,
+) -> HitCandidates:
+    """The five hit tasks' joint velocities of each pose (see the module docstring).
+
+    Args:
+        poses: from :func:`hit_poses`.
+        tip_velocities_world: (C, 3) the tip velocity at each contact [m/s].
+        speed_limit: (6,) [rad/s].
+        tip_offset: [m].
+        least_demanding: where no pose is feasible, find the least demanding
+            velocity of each (:func:`minimax_null_velocity`), for a reason.
+    """
+    q, R = poses.q, poses.R_world_tip
     if len(q) == 0:
         return HitCandidates(
             np.zeros((0, 6)), np.zeros((0, 6)), np.zeros(0), np.zeros(0), np.zeros(0, int),
@@ -233,7 +275,7 @@ def search_hit_states(
     # appended, [J5; c] a = [x; 0] and [J5; c] b = [0; 1].
     M = np.concatenate([J5, np.broadcast_to(_NULL_PROBE, (len(q), 1, 6))], axis=1)
     rhs = np.zeros((len(q), 6, 2))
-    rhs[:, :3, 0] = tip_velocities_world[contact[pose]]
+    rhs[:, :3, 0] = np.atleast_2d(tip_velocities_world)[poses.contact]
     rhs[:, 5, 1] = 1.0
     try:
         solution = np.linalg.solve(M, rhs)
@@ -249,12 +291,33 @@ def search_hit_states(
     feasible = well_posed & (null_range[:, 0] <= null_range[:, 1])
     qd = a + np.where(feasible, null_range.mean(axis=1), 0.0)[:, None] * b
     ratio = np.where(feasible, np.abs(qd / speed_limit).max(axis=1), np.inf)
-    if not np.any(feasible):
-        # Nothing within the limits: the least demanding hit, for the planner's reason.
+    if least_demanding and not np.any(feasible):
         rows = np.nonzero(well_posed)[0]
         qd[rows], ratio[rows] = minimax_null_velocity(a[rows], b[rows], speed_limit)
     null_range = null_range - np.where(feasible, null_range.mean(axis=1), 0.0)[:, None]
-    return HitCandidates(q, qd, ratio, pan[pose], branch, R, contact[pose], b, null_range)
+    return HitCandidates(q, qd, ratio, poses.pan, poses.branch, R, poses.contact, b, null_range)
+
+
+def search_hit_states(
+    tip_positions_world: np.ndarray,
+    normals_world: np.ndarray,
+    tip_velocities_world: np.ndarray,
+    q_reference: np.ndarray,
+    speed_limit: np.ndarray,
+    position_lower: np.ndarray,
+    position_upper: np.ndarray,
+    tip_offset: float,
+    pans: np.ndarray,
+) -> HitCandidates:
+    """Every hit state of some contacts, over pan angles and IK branches:
+    :func:`hit_poses` then :func:`hit_velocities` (arguments as there)."""
+    poses = hit_poses(
+        tip_positions_world, normals_world, q_reference, position_lower, position_upper,
+        tip_offset, pans,
+    )  # fmt: skip
+    return hit_velocities(
+        poses, tip_velocities_world, speed_limit, tip_offset, least_demanding=True
+    )
 
 
 def feasible_null_range(qd: np.ndarray, b: np.ndarray, limit: np.ndarray) -> np.ndarray:

@@ -302,3 +302,18 @@ def minimum_time_bound(
         gain = np.where(speed >= A * A / J, speed / A + A / J, 2.0 * np.sqrt(speed / J))
         bound = np.maximum(bound, gain)
     return bound.max(axis=-1)
+
+
+def travel_time_bound(
+    q_start: np.ndarray, q_target: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
+) -> np.ndarray:
+    """A lower bound on the time from rest at q_start to q_target, whatever the final
+    velocity [s]: each joint accelerating flat out (sqrt(2 d / A), or d / V + V / 2A
+    once at its speed limit), the largest over joints; hence also a lower bound on
+    :func:`minimum_time_bound` for any final velocity. Vectorised over leading axes.
+    """
+    d = np.abs(np.asarray(q_target, float) - np.asarray(q_start, float))
+    V = np.broadcast_to(velocity, d.shape)
+    A = np.broadcast_to(acceleration, d.shape)
+    t = np.where(d <= V * V / (2.0 * A), np.sqrt(2.0 * d / A), d / V + V / (2.0 * A))
+    return t.max(axis=-1)

@@ -44,7 +44,7 @@ from flyswatter.control import RepulsionGains
 from flyswatter.controllers.base import Controller, Plan
 from flyswatter.errors import UnreachableError
 from flyswatter.hit import HitState
-from flyswatter.hit_search import HitCandidates, search_hit_states
+from flyswatter.hit_search import HitCandidates, HitPoses, hit_poses, hit_velocities
 from flyswatter.robot import SwatterRobot, adjusted_angular_velocity, adjusted_jacobian
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
@@ -58,6 +58,7 @@ from flyswatter.trajectory import (
     minimum_time_bound,
     time_optimal,
     time_optimal_stop,
+    travel_time_bound,
 )
 
 EARTH_GRAVITY = 9.81  # [m/s^2]: the arm's own dynamics (the ball's gravity is the scenario's)
@@ -73,6 +74,7 @@ TORQUE_STRIDE = 6  # check samples between the phase boundaries used for the tor
 SWEEP_PERIOD = 0.001  # [s], resampling of a post-contact interval the plate may cross the ball in
 SWEEP_POINT_SPEED = 8.0  # [m/s], above any plate point speed within the speed limits
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
+BATCH = 96  # poses per batch of the candidate stream
 NULL_SAMPLES = 9  # spin rates tried per hit state
 NULL_EDGE = 0.05  # share of the feasible spin interval left out at each end
 NULL_SPAN_CAP = 20.0  # [rad/s], clips an unbounded spin interval (a joint the spin leaves alone)
@@ -88,32 +90,110 @@ class SearchGrid:
     max_checks: int  # full motion checks before giving up
 
 
-class LazyCandidates(Sequence):
-    """The candidates of one search, kept as arrays; a :class:`Candidate` is built
-    only for the few the planner looks at."""
+class CandidateStream(Sequence):
+    """The hit states of one search, their velocities computed batch by batch.
+
+    The IK stage (every pose) is done up front; the rest -- the hit tasks'
+    velocities, the speed-limit filter, the certainly-in-the-ground filter and
+    the soonest spin rate -- runs on ``BATCH`` poses at a time, in order of a
+    travel-time bound that is below every time bound the batch can produce.
+    ``frontier`` is that bound for the next batch (inf when none is left): no
+    candidate yet to come can be sooner. A :class:`Candidate` is built only for
+    the few the planner looks at.
+    """
 
     def __init__(
         self,
+        controller: PreciseController,
+        scenario: Scenario,
+        q_start: np.ndarray,
         solutions: list[ballistics.BallisticSolution],
         tips: np.ndarray,
-        found: HitCandidates,
-        bounds: np.ndarray,
+        tip_velocities: np.ndarray,
+        poses: HitPoses,
     ) -> None:
-        self.solutions, self.tips, self.found, self.bounds = solutions, tips, found, bounds
+        self.controller, self.scenario, self.q_start = controller, scenario, q_start
+        self.solutions, self.tips, self.tip_velocities = solutions, tips, tip_velocities
+        limits = controller.limits
+        travel = travel_time_bound(q_start, poses.q, limits.velocity, limits.acceleration)
+        order = np.argsort(travel, kind="stable")
+        self.poses, self.travel = poses.take(order), travel[order]
+        self.done = 0  # poses processed
+        self.found: list[HitCandidates] = []
+        self.bound_batches: list[np.ndarray] = []
+        self.bounds = np.zeros(0)
+        self.best: tuple[float, np.ndarray | None] = (math.inf, None)
+        self.within_speed = 0  # candidates within the speed limits, in the ground or not
+
+    @property
+    def frontier(self) -> float:
+        """A lower bound on the time bound of every candidate still to come [s]."""
+        return float(self.travel[self.done]) if self.done < len(self.travel) else math.inf
+
+    def next_batch(self) -> range:
+        """Process the next batch of poses; returns the indices of its candidates."""
+        controller = self.controller
+        rows = np.arange(self.done, min(self.done + BATCH, len(self.travel)))
+        self.done = int(rows[-1]) + 1 if len(rows) else self.done
+        found = hit_velocities(
+            self.poses.take(rows),
+            self.tip_velocities,
+            controller.limits.velocity,
+            WORLD.tip_offset,
+            least_demanding=self.within_speed == 0,
+        )
+        if len(found):
+            k = int(np.argmin(found.speed_ratio))
+            if found.speed_ratio[k] < self.best[0]:
+                self.best = (float(found.speed_ratio[k]), found.qd[k])
+        found = found.take(found.speed_ratio <= 1.0)
+        self.within_speed += len(found)
+        if len(found):
+            # drop the hit poses certainly in the ground (the exact test is in check())
+            links = ur_kinematics.link_placements(found.q)
+            upper = controller.monitor.ground_upper_bound(links)
+            found = found.take(upper >= controller.config.ground_margin)
+        if not len(found):
+            return range(len(self.bounds), len(self.bounds))
+        found, bounds = controller.soonest_null_velocity(self.q_start, found)
+        first = len(self.bounds)
+        self.found.append(found)
+        self.bound_batches.append(bounds)
+        self.bounds = np.concatenate([self.bounds, bounds])
+        self._offsets = np.cumsum([0] + [len(f) for f in self.found])
+        return range(first, len(self.bounds))
+
+    def exhaust(self) -> None:
+        """Process every batch left."""
+        while self.done < len(self.travel):
+            self.next_batch()
+
+    def reason(self) -> str:
+        """Why no candidate exists (after :meth:`exhaust`)."""
+        if self.within_speed and not len(self.bounds):
+            margin = self.controller.config.ground_margin
+            return (
+                "every hit within the speed limits puts the arm or swatter into the ground "
+                f"at contact (below {margin * 100:.0f} cm)"
+            )
+        return self.controller._no_candidate_reason(self.scenario, self.best)
 
     def __len__(self) -> int:
-        return len(self.found)
+        return len(self.bounds)
 
     def __getitem__(self, i: int) -> Candidate:
-        found = self.found
+        if not 0 <= i < len(self.bounds):
+            raise IndexError(i)
+        batch = int(np.searchsorted(self._offsets, i, side="right")) - 1
+        found, j = self.found[batch], i - int(self._offsets[batch])
         return Candidate(
-            self.solutions[found.contact[i]],
-            self.tips[found.contact[i]],
-            found.q[i],
-            found.qd[i],
-            float(found.speed_ratio[i]),
-            float(found.pan[i]),
-            int(found.branch[i]),
+            self.solutions[found.contact[j]],
+            self.tips[found.contact[j]],
+            found.q[j],
+            found.qd[j],
+            float(found.speed_ratio[j]),
+            float(found.pan[j]),
+            int(found.branch[j]),
             float(self.bounds[i]),
         )
 
@@ -238,54 +318,64 @@ class PreciseController(Controller):
         return self.plan_on(scenario, self.searches[-1])
 
     def plan_on(self, scenario: Scenario, grid: SearchGrid) -> Plan:
-        """The soonest feasible hit among one search grid's candidates."""
+        """The soonest feasible hit among one search grid's candidates.
+
+        Best-first: candidates (from a :class:`CandidateStream`, whose
+        velocities are computed in batches in order of a travel-time bound)
+        wait in ``pending`` by their time bound; the most promising is timed
+        with Ruckig into ``computed``. An approach is first timed ending at
+        zero acceleration (cheap); when it comes out on top it is re-timed
+        with the hit's braking acceleration and pushed back (a lazy update);
+        when it comes out on top again it is checked. Nothing is checked while
+        an untimed candidate, or an unprocessed batch, could still be sooner.
+        """
         q_start = self.start_configuration(scenario)
-        candidates, best_ratio = self.candidates(scenario, q_start, grid)
-        if not candidates:
-            raise UnreachableError(self._no_candidate_reason(scenario, best_ratio))
-        order = np.argsort(candidates.bounds, kind="stable")
-        # Best-first over the candidates: a heap of (time to contact, index, approach,
-        # hit acceleration or None). An approach is first timed ending at zero
-        # acceleration (cheap); when it comes out on top it is re-timed with the
-        # braking acceleration of the hit and pushed back (a lazy update).
+        stream = self.candidate_stream(scenario, q_start, grid)
+        pending: list[tuple[float, int]] = []  # (time bound, candidate index)
         computed: list[tuple[float, int, RuckigTrajectory, np.ndarray | None]] = []
         failures: Counter[str] = Counter()
-        next_index = checked = 0
+        checked = 0
         deepest: CheckResult | None = None
         zero = np.zeros_like(q_start)
-        while True:
-            # Time every candidate whose lower bound could still beat the best so far.
-            while next_index < len(order) and (
-                not computed or candidates.bounds[order[next_index]] < computed[0][0]
-            ):
-                k = int(order[next_index])
-                next_index += 1
-                c = candidates[k]
+        while checked < grid.max_checks:
+            untimed = pending[0][0] if pending else math.inf
+            if stream.frontier < min(untimed, computed[0][0] if computed else math.inf):
+                for k in stream.next_batch():
+                    heapq.heappush(pending, (float(stream.bounds[k]), k))
+                continue
+            if pending and (not computed or untimed < computed[0][0]):
+                _, k = heapq.heappop(pending)
+                c = stream[k]
                 try:
                     approach = time_optimal(q_start, zero, c.q, c.qd, self.limits)
                 except TrajectoryError:
                     failures["no Ruckig trajectory to the hit state"] += 1
                     continue
                 heapq.heappush(computed, (approach.duration, k, approach, None))
-            if not computed or checked >= grid.max_checks:
+                continue
+            if not computed:
                 break
             _, k, approach, qdd_hit = heapq.heappop(computed)
+            candidate = stream[k]
             if qdd_hit is None:
-                approach, qdd_hit = self.approach(q_start, candidates[k], scenario.gravity)
+                approach, qdd_hit = self.approach(q_start, candidate, scenario.gravity)
                 heapq.heappush(computed, (approach.duration, k, approach, qdd_hit))
                 continue
             checked += 1
             try:
-                motion = self.motion(q_start, candidates[k], approach, qdd_hit)
+                motion = self.motion(q_start, candidate, approach, qdd_hit)
             except TrajectoryError:
                 failures["no Ruckig brake and return"] += 1
                 continue
-            verdict = self.check(scenario, candidates[k], motion)
+            verdict = self.check(scenario, candidate, motion)
             if verdict.failure is None:
-                return self._plan(scenario, q_start, candidates[k], motion, verdict, checked)
+                return self._plan(scenario, q_start, candidate, motion, verdict, checked)
             failures[verdict.failure] += 1
             if verdict.lowest and (deepest is None or verdict.min_ground > deepest.min_ground):
                 deepest = verdict  # the least bad ground clearance, for the reason
+        if not failures:
+            stream.exhaust()
+            raise UnreachableError(stream.reason())
         counts = ", ".join(f"{n} {reason}" for reason, n in failures.most_common())
         detail = ""
         if deepest is not None:
@@ -299,15 +389,10 @@ class PreciseController(Controller):
             f"tried: {counts}){detail}"
         )
 
-    def candidates(
+    def candidate_stream(
         self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid
-    ) -> tuple[Sequence[Candidate], tuple[float, np.ndarray | None]]:
-        """Every hit state within the speed limits over the flight times tried.
-
-        Returns:
-            The candidates, and (best speed ratio found, its joint velocity) for
-            the unreachable reason.
-        """
+    ) -> CandidateStream:
+        """The hit states of a grid's launches, to be processed batch by batch."""
         fly = scenario.fly_position
         aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
         t_star = ballistics.min_norm_flight_time(fly, aim, scenario.gravity)
@@ -322,37 +407,24 @@ class PreciseController(Controller):
         tip_velocities = np.array(
             [scenario.impact.tip_velocity_for(s.launch_velocity) for s in solutions]
         )
-        found = search_hit_states(
-            tips,
-            normals,
-            tip_velocities,
-            q_start,
-            self.limits.velocity,
-            self.lower,
-            self.upper,
-            WORLD.tip_offset,
-            grid.pans,
+        poses = hit_poses(
+            tips, normals, q_start, self.lower, self.upper, WORLD.tip_offset, grid.pans
         )
-        best: tuple[float, np.ndarray | None] = (math.inf, None)
-        if len(found):
-            k = int(np.argmin(found.speed_ratio))
-            best = (float(found.speed_ratio[k]), found.qd[k])
-        found = found.take(found.speed_ratio <= 1.0)
-        if not len(found):
-            return [], best
-        # Drop the hit poses certainly in the ground (an upper bound on the clearance);
-        # the rest get the exact test in check().
-        margin = self.config.ground_margin
-        in_ground = self.monitor.ground_upper_bound(ur_kinematics.link_placements(found.q))
-        found = found.take(in_ground >= margin)
-        if not len(found):
-            raise UnreachableError(
-                "every hit within the speed limits puts the arm or swatter into the ground "
-                f"at contact (below {margin * 100:.0f} cm)"
-            )
-        found, bounds = self.soonest_null_velocity(q_start, found)
-        candidates = LazyCandidates(solutions, tips, found, bounds)
-        return candidates, best
+        return CandidateStream(self, scenario, q_start, solutions, tips, tip_velocities, poses)
+
+    def candidates(
+        self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid
+    ) -> tuple[Sequence[Candidate], tuple[float, np.ndarray | None]]:
+        """Every hit state within the speed limits over the flight times tried (all
+        batches of :meth:`candidate_stream` at once).
+
+        Returns:
+            The candidates (``.bounds`` their time bounds), and (best speed ratio
+            found, its joint velocity).
+        """
+        stream = self.candidate_stream(scenario, q_start, grid)
+        stream.exhaust()
+        return stream, stream.best
 
     def soonest_null_velocity(
         self, q_start: np.ndarray, found: HitCandidates
