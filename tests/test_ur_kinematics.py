@@ -281,19 +281,24 @@ def test_inverse_kinematics_at_wrist_singularity_reproduces_the_pose(rng):
 SINGULAR_REACHABLE_Q = np.array([2.4560965, -0.23581165, -0.09443913, -2.32924041, 0.0, -1.1363044])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "ur_kinematics.inverse_kinematics fixes q6 = 0 at the wrist singularity, but with "
-        "d5 != 0 q6 also moves the wrist_1 joint (c - d5 z4), so q2, q3 change with it; "
-        "when q6 = 0 puts wrist_1 out of the arm's reach every branch is reported invalid "
-        "although the pose is reachable"
-    ),
-)
 def test_inverse_kinematics_at_wrist_singularity_finds_a_reachable_pose():
-    """A pose reached with q5 = 0 has at least one valid IK branch."""
+    """A pose reached with q5 = 0 has at least one valid IK branch (q6 = 0 would put
+    this one's wrist_1 joint out of reach)."""
     _, valid = uk.inverse_kinematics(uk.forward_kinematics(SINGULAR_REACHABLE_Q))
     assert valid.any()
+
+
+def test_every_singular_pose_keeps_a_branch(rng):
+    """Every pose reached with q5 = 0 has a valid branch, and each valid one reaches it."""
+    qs = rng.uniform(-np.pi, np.pi, size=(500, uk.N_JOINTS))
+    qs[:, 4] = 0.0
+    poses = uk.forward_kinematics(qs)
+    solutions, valid = uk.inverse_kinematics(poses)
+    assert valid.any(axis=1).all()
+    expected = np.broadcast_to(poses[:, None], (*valid.shape, 4, 4))[valid]
+    np.testing.assert_allclose(
+        uk.forward_kinematics(solutions[valid]), expected, atol=POSE_TOLERANCE
+    )
 
 
 def test_inverse_kinematics_out_of_reach_is_invalid_and_nan():

@@ -273,9 +273,10 @@ _ELBOW_SIN_SIGN: Final = _SHOULDER_SIGN[:, None] * _UP_DOWN_SIGN[None, :]  # [sh
 # ~1e-10 m, e.g. an exactly stretched arm rounded outwards) instead of rejected.
 ACOS_TOLERANCE: Final = 1e-10
 # Wrist singularity: if |sin q5| < WRIST_SINGULARITY_TOLERANCE the wrist_1 and
-# wrist_3 axes are parallel and only q4 + q6 (or q4 - q6) is determined; we then
-# choose q6 = 0 and let q4 absorb the rotation. The pose error this causes is
-# below WRIST_SINGULARITY_TOLERANCE * π [rad].
+# wrist_3 axes are parallel and only q4 + q6 (or q4 - q6) is determined; q6 also
+# places the wrist_1 joint (d5 != 0), so we choose the q6 that moves it towards the
+# middle of the elbow's reach, and q4 absorbs the rest of the rotation. The pose
+# error this causes is below WRIST_SINGULARITY_TOLERANCE * π [rad].
 WRIST_SINGULARITY_TOLERANCE: Final = 1e-12
 
 
@@ -423,8 +424,10 @@ def inverse_kinematics(
     3. q2, q3, q4 from the planar 3R arm (2 elbow branches).
 
     At the wrist singularity (``|sin q5| < WRIST_SINGULARITY_TOLERANCE``, wrist_1
-    and wrist_3 axes parallel) only ``q4 ± q6`` is determined: we choose ``q6 =
-    0`` and q4 takes the whole rotation. Both wrist branches then coincide.
+    and wrist_3 axes parallel) only ``q4 ± q6`` is determined. Because d5 != 0,
+    q6 also places the wrist_1 joint, so we choose the q6 that moves it towards
+    the middle of the elbow's reach (a reachable pose keeps a valid branch), and
+    q4 takes the rest of the rotation. Both wrist branches then coincide.
 
     Args:
         T_world_tool0: Desired placements of ``tool0`` in the world
@@ -469,7 +472,21 @@ def inverse_kinematics(
     c5 = np.broadcast_to(z6_z1[:, :, None], s5.shape)
     q5 = np.arctan2(s5, c5)
     singular = abs_s5[:, :, None] < WRIST_SINGULARITY_TOLERANCE
-    q6 = np.where(singular, 0.0, np.arctan2(-sign5 * y6_z1[:, :, None], sign5 * x6_z1[:, :, None]))
+    # At the singularity q6 is free, and with d5 != 0 it moves the wrist_1 joint
+    # (c - d5 z4, z4 = -(s6 x6 + c6 y6) turning in the arm plane): choose it so that
+    # the wrist_1 joint moves towards the middle of the elbow's reachable annulus.
+    w_x = on_x1(p05)  # wrist centre in the arm plane, from the shoulder_lift axis (n, 2)
+    w_y = np.broadcast_to(p05[:, 2, None] - params.d1, w_x.shape)
+    w_norm = np.maximum(np.hypot(w_x, w_y), 1e-12)
+    toward = np.where(w_norm > 0.5 * (abs(params.a2) + abs(params.a3)), 1.0, -1.0)
+    z4_x, z4_y = toward * w_x / w_norm, toward * w_y / w_norm  # in-plane (x1, world z)
+    z4 = z4_x[..., None] * np.stack([c1, s1, np.zeros_like(c1)], axis=-1)
+    z4[..., 2] += z4_y  # (n, 2, 3) in DH frame 0
+    q6_free = np.arctan2(-np.einsum("nsi,ni->ns", z4, x6), -np.einsum("nsi,ni->ns", z4, y6))[
+        :, :, None
+    ]
+    q6_regular = np.arctan2(-sign5 * y6_z1[:, :, None], sign5 * x6_z1[:, :, None])
+    q6 = np.where(singular, q6_free, q6_regular)
     c6, s6 = np.cos(q6), np.sin(q6)
 
     # 3. Arm plane (x1, y1 = world z). From the DH chain, in DH frame 0:
