@@ -141,3 +141,17 @@ def test_swat_unreachable_is_exit_0_with_reason():
     assert data["status"] == "unreachable"
     assert "out of reach" in data["reason"]
     assert data["hit"] is False
+
+
+def test_closed_stdout_is_not_an_error():
+    """A reader that goes away (`flyswatter ... | head`) ends the command quietly, exit 0."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "flyswatter.cli", "swat", "--mode", "seed", *DEMO],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    process.stdout.close()  # nobody reads the summary
+    _, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0
+    assert b"Traceback" not in stderr
+    assert b"error" not in stderr
