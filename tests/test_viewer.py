@@ -8,7 +8,6 @@ import re
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,7 @@ from flyswatter.ballistics import min_norm_flight
 from flyswatter.config import WORLD
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import EpisodeResult, simulate
+from viewer_process import wait_for_url
 
 pytest.importorskip("viser", reason="the viewer extra (viser) is not installed")
 
@@ -325,7 +325,7 @@ def test_flyswatter_view_prints_its_url_listens_on_loopback_and_stops_on_ctrl_c(
         text=True,
     )
     try:
-        url = _wait_for_url(process)
+        url = wait_for_url(process, SERVE_TIMEOUT)
         assert url.startswith("http://127.0.0.1:")
         port = int(url.rsplit(":", 1)[1])
         assert _listening_addresses(port) == [LOOPBACK_HEX]
@@ -341,20 +341,6 @@ def test_flyswatter_view_prints_its_url_listens_on_loopback_and_stops_on_ctrl_c(
         if process.poll() is None:
             process.kill()
             process.wait()
-
-
-def _wait_for_url(process: subprocess.Popen) -> str:
-    """The URL the viewer prints, read from its output."""
-    deadline = time.monotonic() + SERVE_TIMEOUT
-    assert process.stdout is not None
-    while time.monotonic() < deadline:
-        line = process.stdout.readline()
-        if not line:
-            break
-        match = re.search(r"open (http://\S+)", line)
-        if match:
-            return match.group(1)
-    raise AssertionError("the viewer did not print its URL")
 
 
 # -- replays ------------------------------------------------------------------

@@ -14,7 +14,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -31,6 +30,7 @@ from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
 from flyswatter.viewer import replay, scene
 from flyswatter.viewer.app import DEFAULT_BASKET, PANEL_SHIFT, VIEW_ASPECT
+from viewer_process import wait_for_url
 
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"]
@@ -99,7 +99,7 @@ def viewer_url() -> Iterator[str]:
         text=True,
     )
     try:
-        yield _wait_for_url(process)
+        yield wait_for_url(process, SERVE_TIMEOUT)
     finally:
         process.send_signal(signal.SIGINT)
         try:
@@ -107,19 +107,6 @@ def viewer_url() -> Iterator[str]:
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait()
-
-
-def _wait_for_url(process: subprocess.Popen) -> str:
-    deadline = time.monotonic() + SERVE_TIMEOUT
-    assert process.stdout is not None
-    while time.monotonic() < deadline:
-        line = process.stdout.readline()
-        if not line:
-            break
-        match = re.search(r"open (http://\S+)", line)
-        if match:
-            return match.group(1)
-    raise AssertionError("`flyswatter view` did not print its URL")
 
 
 def _keep(path: Path) -> None:

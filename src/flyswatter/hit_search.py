@@ -22,7 +22,7 @@ hundred poses in about a millisecond.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -82,17 +82,12 @@ class HitCandidates:
 
     def take(self, mask: np.ndarray) -> HitCandidates:
         """The candidates where ``mask`` holds."""
-        return HitCandidates(
-            self.q[mask],
-            self.qd[mask],
-            self.speed_ratio[mask],
-            self.pan[mask],
-            self.branch[mask],
-            self.R_world_tip[mask],
-            self.contact[mask],
-            self.null_direction[mask],
-            self.null_range[mask],
-        )
+        return _take_rows(self, mask)
+
+
+def _take_rows(batch, rows):
+    """The same dataclass of per-row arrays, with only ``rows`` (indices or mask)."""
+    return type(batch)(*(getattr(batch, f.name)[rows] for f in fields(batch)))
 
 
 def tip_orientations(normal_world: np.ndarray, pans: np.ndarray) -> np.ndarray:
@@ -209,10 +204,7 @@ class HitPoses:
 
     def take(self, rows: np.ndarray) -> HitPoses:
         """The poses at ``rows`` (indices or mask)."""
-        return HitPoses(
-            self.q[rows], self.pan[rows], self.branch[rows], self.R_world_tip[rows],
-            self.contact[rows],
-        )  # fmt: skip
+        return _take_rows(self, rows)
 
 
 def hit_poses(

@@ -35,6 +35,16 @@ def _figure() -> tuple[Figure, Axes]:
     return figure, figure.add_subplot()
 
 
+def _finish(figure: Figure, axes: Axes, ylabel: str, title: str, legend_columns: int) -> np.ndarray:
+    """Labels, title and legend of a time plot, then its pixels."""
+    axes.set_xlabel("time [s]", fontsize=8)
+    axes.set_ylabel(ylabel, fontsize=8)
+    axes.set_title(title, fontsize=9)
+    axes.tick_params(labelsize=7)
+    axes.legend(fontsize=6, ncol=legend_columns, loc="upper left", frameon=False)
+    return _pixels(figure)
+
+
 def _pixels(figure: Figure) -> np.ndarray:
     """The figure as an (H, W, 3) uint8 image."""
     figure.canvas.draw()
@@ -74,12 +84,7 @@ def joint_speed_image(record: EpisodeRecord) -> np.ndarray:
     top = max(float(np.max(np.abs(record.qd))), max(UR10.joint_speed))
     axes.set_ylim(0.0, LEGEND_HEADROOM * top)
     axes.set_xlim(record.t[0], record.t[-1])
-    axes.set_xlabel("time [s]", fontsize=8)
-    axes.set_ylabel("|joint speed| [rad/s]", fontsize=8)
-    axes.set_title("Joint speeds vs UR10 limits", fontsize=9)
-    axes.tick_params(labelsize=7)
-    axes.legend(fontsize=6, ncol=4, loc="upper left", frameon=False)
-    return _pixels(figure)
+    return _finish(figure, axes, "|joint speed| [rad/s]", "Joint speeds vs UR10 limits", 4)
 
 
 def tip_speed_image(record: EpisodeRecord, planned_launch_speed: float | None) -> np.ndarray:
@@ -108,9 +113,4 @@ def tip_speed_image(record: EpisodeRecord, planned_launch_speed: float | None) -
         top = max(top, launch_speed)
     axes.set_ylim(0.0, LEGEND_HEADROOM * top if top > 0.0 else 1.0)
     axes.set_xlim(record.t[0], max(record.t[-1], record.t[0] + record.dt))
-    axes.set_xlabel("time [s]", fontsize=8)
-    axes.set_ylabel("speed [m/s]", fontsize=8)
-    axes.set_title("Tip speed vs planned launch speed", fontsize=9)
-    axes.tick_params(labelsize=7)
-    axes.legend(fontsize=6, ncol=2, loc="upper left", frameon=False)
-    return _pixels(figure)
+    return _finish(figure, axes, "speed [m/s]", "Tip speed vs planned launch speed", 2)
