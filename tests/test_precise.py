@@ -9,12 +9,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flyswatter.config import UR10, WORLD
-from flyswatter.controllers.precise import PreciseController
+from flyswatter.controllers.precise import PRE_HIT_SHARE, PreciseController
 from flyswatter.hit_search import minimax_null_velocity, search_hit_states, tip_orientations
 from flyswatter.robot import adjusted_jacobian
 from flyswatter.scenario import ImpactModel, Scenario
 from flyswatter.simulation import simulate
-from flyswatter.trajectory import KinematicLimits, minimum_time_bound, time_optimal
+from flyswatter.trajectory import (
+    ChainedTrajectory,
+    KinematicLimits,
+    minimum_time_bound,
+    time_optimal,
+)
 
 LIMITS = KinematicLimits(UR10.speed * 0.97, np.full(6, 15.0), np.full(6, 1000.0))
 PANS = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
@@ -98,6 +103,52 @@ def test_ruckig_reaches_the_target_state_within_limits(rng):
     _, speeds, accelerations = trajectory.sample(times)
     assert np.all(np.abs(speeds) <= LIMITS.velocity + 1e-9)
     assert np.all(np.abs(accelerations) <= LIMITS.acceleration + 1e-9)
+
+
+def test_chained_trajectory_runs_its_pieces_in_turn(rng):
+    """A chain is its first piece, then its second from where the first ends."""
+    q0, q1, q2 = rng.uniform(-2, 2, (3, 6))
+    v2 = rng.uniform(-1.5, 1.5, 6)
+    first = time_optimal(q0, np.zeros(6), q1, np.zeros(6), LIMITS)
+    second = time_optimal(q1, np.zeros(6), q2, v2, LIMITS)
+    chain = ChainedTrajectory((first, second))
+    assert chain.duration == pytest.approx(first.duration + second.duration)
+    times = np.array([0.0, 0.3 * first.duration, first.duration + 0.5 * second.duration])
+    q, qd, _ = chain.sample(times)
+    assert np.allclose(q[1], first.at_time(times[1])[0])
+    assert np.allclose(q[2], second.at_time(0.5 * second.duration)[0])
+    assert np.allclose(qd[2], chain.at_time(times[2])[1])
+    end_q, end_qd, _ = chain.at_time(chain.duration + 1.0)  # held after the end
+    assert np.allclose(end_q, q2) and np.allclose(end_qd, v2)
+    peaks = chain.peak_acceleration_times()
+    assert np.all(np.isin(np.round(second.peak_acceleration_times() + first.duration, 3), peaks))
+
+
+def test_low_hit_from_below_goes_through_the_pre_hit_pose(controller, robot):
+    """The report's fly 1.3 m out at 0.3 m with the basket behind the robot: every direct
+    approach swings the arm too low, so the plan stops first at the pre-hit pose on the
+    hit's own line, and the ball lands with the arm kept above the ground."""
+    scenario = Scenario((-1.3, 0.0, 0.3), (2.0, -2.0, 0.0))
+    plan = controller.plan(scenario)
+    assert plan.diagnostics["approach"] == "via the pre-hit pose"
+    first, second = plan.motion.segments[0].trajectory.pieces
+    q_pre, qd_pre, _ = first.at_time(first.duration)
+    assert np.allclose(qd_pre, 0.0)
+    q_end, qd_end, _ = second.at_time(second.duration)
+    assert np.allclose(q_end, plan.hit.q) and np.allclose(qd_end, plan.hit.qd)
+    # the pre-hit tip is behind the contact along the hit's own velocity
+    v_hit = robot.kinematics(plan.hit.q).J_tip[:3] @ plan.hit.qd
+    back = robot.kinematics(q_pre).position - robot.kinematics(plan.hit.q).position
+    cosine = np.dot(back, v_hit) / (np.linalg.norm(back) * np.linalg.norm(v_hit))
+    assert cosine == pytest.approx(-1.0, abs=1e-9)
+    T = PRE_HIT_SHARE * np.max(np.abs(plan.hit.qd) / controller.limits.acceleration)
+    assert np.linalg.norm(back) == pytest.approx(0.5 * T * np.linalg.norm(v_hit), rel=1e-9)
+    result = simulate(scenario, controller=controller)
+    assert result.status == "landed", result.reason
+    assert result.error < 0.01
+    assert result.min_ground_clearance >= controller.config.ground_margin
+    assert result.filtered_periods == 0
+    assert np.all(np.abs(result.record.qd) <= UR10.speed + 1e-9)
 
 
 def test_plan_hits_the_fly_at_the_planned_state(controller, robot):

@@ -64,7 +64,7 @@ def test_table_command_runs(capsys):
     assert "valid cases" in capsys.readouterr().out
 
 
-PRECISE_UNREACHABLE_CEILING = 5  # measured with `flyswatter table --mode precise` (README)
+PRECISE_UNREACHABLE_CEILING = 4  # measured with `flyswatter table --mode precise` (README)
 
 
 @pytest.fixture(scope="module")

@@ -179,6 +179,56 @@ class RuckigTrajectory:
         return q, qd, qdd
 
 
+class ChainedTrajectory:
+    """Ruckig trajectories run one after the other, as one trajectory.
+
+    Each piece starts where (and in the state that) the previous one ends;
+    the precise controller's approach through a pre-hit pose is two pieces.
+    """
+
+    def __init__(self, pieces: tuple[RuckigTrajectory, ...]) -> None:
+        self.pieces = pieces
+        self._starts = np.concatenate([[0.0], np.cumsum([p.duration for p in pieces])])
+
+    @property
+    def duration(self) -> float:
+        """Length [s]."""
+        return float(self._starts[-1])
+
+    def _piece(self, times: np.ndarray) -> np.ndarray:
+        index = np.searchsorted(self._starts, times, side="right") - 1
+        return np.clip(index, 0, len(self.pieces) - 1)
+
+    def at_time(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd) at t, held at the end state after the duration."""
+        t = min(max(float(t), 0.0), self.duration)
+        k = int(self._piece(np.array([t]))[0])
+        return self.pieces[k].at_time(t - self._starts[k])
+
+    def peak_acceleration_times(self) -> np.ndarray:
+        """Every piece's :meth:`RuckigTrajectory.peak_acceleration_times`, in this
+        trajectory's time [s]."""
+        times = [
+            p.peak_acceleration_times() + s for p, s in zip(self.pieces, self._starts, strict=False)
+        ]
+        return np.unique(np.round(np.concatenate(times), 3))
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd), each (N, 6), at many times [s]."""
+        times = np.clip(np.asarray(times, float), 0.0, self.duration)
+        pieces = self._piece(times)
+        dofs = len(self.pieces[0].at_time(0.0)[0])
+        out = [np.zeros((len(times), dofs)) for _ in range(3)]
+        for k, piece in enumerate(self.pieces):
+            rows = np.nonzero(pieces == k)[0]
+            if len(rows):
+                for column, values in zip(
+                    out, piece.sample(times[rows] - self._starts[k]), strict=True
+                ):
+                    column[rows] = values
+        return out[0], out[1], out[2]
+
+
 @dataclass(frozen=True)
 class KinematicLimits:
     """Per-joint bounds for Ruckig [rad/s, rad/s^2, rad/s^3]."""

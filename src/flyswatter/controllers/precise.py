@@ -44,11 +44,18 @@ from flyswatter.control import RepulsionGains
 from flyswatter.controllers.base import Controller, Plan
 from flyswatter.errors import UnreachableError
 from flyswatter.hit import HitState
-from flyswatter.hit_search import HitCandidates, HitPoses, hit_poses, hit_velocities
+from flyswatter.hit_search import (
+    HitCandidates,
+    HitPoses,
+    hit_poses,
+    hit_velocities,
+    unwrap_towards,
+)
 from flyswatter.robot import SwatterRobot, adjusted_angular_velocity, adjusted_jacobian
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
 from flyswatter.trajectory import (
+    ChainedTrajectory,
     KinematicLimits,
     MotionSequence,
     Phase,
@@ -79,6 +86,12 @@ NULL_SAMPLES = 9  # spin rates tried per hit state
 NULL_EDGE = 0.05  # share of the feasible spin interval left out at each end
 NULL_SPAN_CAP = 20.0  # [rad/s], clips an unbounded spin interval (a joint the spin leaves alone)
 HIT_ACCELERATION_SCALES = (1.0, 0.5, 0.25)  # braking at the hit tried in turn, then none
+APPROACH_GROUND = "approach too close to the ground"
+# The pre-hit pose's line stretch, as a share of the time the fastest joint needs to reach
+# its hit speed at its acceleration limit: a longer stretch starts lower (the line comes
+# from below), a shorter one leaves Ruckig's run-up less of the line to follow. On the
+# report's fly (-1.3, 0, 0.3), 0.25, 0.5 and 0.75 each give a clear approach, 1.0 none.
+PRE_HIT_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -220,7 +233,7 @@ class Candidate:
 class Motion:
     """The three trajectories of a candidate."""
 
-    approach: RuckigTrajectory
+    approach: RuckigTrajectory | ChainedTrajectory
     brake: RuckigTrajectory
     back: RuckigTrajectory
 
@@ -332,7 +345,11 @@ class PreciseController(Controller):
         q_start = self.start_configuration(scenario)
         stream = self.candidate_stream(scenario, q_start, grid)
         pending: list[tuple[float, int]] = []  # (time bound, candidate index)
-        computed: list[tuple[float, int, RuckigTrajectory, np.ndarray | None]] = []
+        # (time, candidate index, approach, its acceleration at the hit or None while
+        # untimed with it, whether the approach goes through the pre-hit pose)
+        computed: list[
+            tuple[float, int, RuckigTrajectory | ChainedTrajectory, np.ndarray | None, bool]
+        ] = []
         failures: Counter[str] = Counter()
         checked = 0
         deepest: CheckResult | None = None
@@ -351,15 +368,15 @@ class PreciseController(Controller):
                 except TrajectoryError:
                     failures["no Ruckig trajectory to the hit state"] += 1
                     continue
-                heapq.heappush(computed, (approach.duration, k, approach, None))
+                heapq.heappush(computed, (approach.duration, k, approach, None, False))
                 continue
             if not computed:
                 break
-            _, k, approach, qdd_hit = heapq.heappop(computed)
+            _, k, approach, qdd_hit, via_pre_hit = heapq.heappop(computed)
             candidate = stream[k]
             if qdd_hit is None:
                 approach, qdd_hit = self.approach(q_start, candidate, scenario.gravity)
-                heapq.heappush(computed, (approach.duration, k, approach, qdd_hit))
+                heapq.heappush(computed, (approach.duration, k, approach, qdd_hit, False))
                 continue
             checked += 1
             try:
@@ -370,9 +387,14 @@ class PreciseController(Controller):
             verdict = self.check(scenario, candidate, motion)
             if verdict.failure is None:
                 return self._plan(scenario, q_start, candidate, motion, verdict, checked)
-            failures[verdict.failure] += 1
             if verdict.lowest and (deepest is None or verdict.min_ground > deepest.min_ground):
                 deepest = verdict  # the least bad ground clearance, for the reason
+            if verdict.failure == APPROACH_GROUND and not via_pre_hit:
+                detour = self.pre_hit_approach(q_start, candidate, qdd_hit)
+                if detour is not None:  # back in line, at its own (later) contact time
+                    heapq.heappush(computed, (detour.duration, k, detour, qdd_hit, True))
+                    continue
+            failures[verdict.failure] += 1
         if not failures:
             stream.exhaust()
             raise UnreachableError(stream.reason())
@@ -508,6 +530,56 @@ class PreciseController(Controller):
                 continue
         return time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits), zero
 
+    def pre_hit_approach(
+        self, q_start: np.ndarray, candidate: Candidate, qdd_hit: np.ndarray
+    ) -> ChainedTrajectory | None:
+        """An approach that stops at a pre-hit pose on the hit's own line first.
+
+        A time-optimal approach from afar to a low hit that comes from below
+        can swing the wrist through the ground on its way. This one first
+        brings the arm to rest where the swatter would be a time T before
+        contact if its last motion were the hit's own screw (the tip's
+        velocity along the normal, the spin about it) decelerating uniformly
+        backwards, i.e. the hit placement moved back by the hit twist times
+        T / 2; then Ruckig's run-up from there to the hit state. T is
+        ``PRE_HIT_SHARE`` times max_i |qd_i| / A_i, the time the joints need
+        to gain their hit speeds at their acceleration limits. The stop makes
+        it slower, so the planner tries it only for a candidate whose direct
+        approach fails the ground check, and puts it back in line at its own
+        contact time.
+
+        Returns:
+            The two-piece approach, or None when the pre-hit pose has no IK
+            solution on the hit's branch, or one that is farther from the
+            linear guess ``q - qd T / 2`` than that guess is from the hit pose
+            (the line crosses a singularity or leaves the branch), or Ruckig
+            finds no trajectory.
+        """
+        q, qd = candidate.q, candidate.qd
+        duration = PRE_HIT_SHARE * float(np.max(np.abs(qd) / self.limits.acceleration))
+        twist = self.robot.tip_jacobian(q) @ qd  # [v; omega], world axes at the tip
+        tip = self.robot.tip_placement(q)
+        T_world_tip = np.eye(4)
+        T_world_tip[:3, :3] = pin.exp3(-0.5 * duration * twist[3:]) @ tip.rotation
+        T_world_tip[:3, 3] = tip.translation - 0.5 * duration * twist[:3]
+        solutions, valid = ur_kinematics.inverse_kinematics(T_world_tip @ _T_TIP_TOOL0)
+        if not valid[candidate.branch]:
+            return None
+        q_pre = unwrap_towards(solutions[candidate.branch], q, self.lower, self.upper)
+        step = 0.5 * duration * qd
+        if np.max(np.abs(q_pre - (q - step))) > np.max(np.abs(step)):
+            return None
+        zero = np.zeros_like(q)
+        try:
+            return ChainedTrajectory(
+                (
+                    time_optimal(q_start, zero, q_pre, zero, self.limits),
+                    time_optimal(q_pre, zero, q, qd, self.limits, qdd_hit),
+                )
+            )
+        except TrajectoryError:
+            return None
+
     def motion(
         self,
         q_start: np.ndarray,
@@ -583,11 +655,13 @@ class PreciseController(Controller):
         )
         min_ground, min_base = float(ground.min()), float(base.min())
         if min_ground < cfg.ground_margin:
-            lowest = self.monitor.clearance(q[int(np.argmin(ground))])
+            lowest = int(np.argmin(ground))
             return CheckResult(
-                "approach or return too close to the ground",
+                APPROACH_GROUND
+                if lowest < n_a
+                else "follow-through or return too close to the ground",
                 min_ground=min_ground,
-                lowest=lowest.lowest,
+                lowest=self.monitor.clearance(q[lowest]).lowest,
             )
         if min_base < cfg.base_margin:
             return CheckResult(
@@ -760,6 +834,9 @@ class PreciseController(Controller):
                 "pan": candidate.pan,
                 "flight_time": candidate.ballistic.flight_time,
                 "hit_speed_ratio": candidate.speed_ratio,
+                "approach": "direct"
+                if isinstance(motion.approach, RuckigTrajectory)
+                else "via the pre-hit pose",
                 "peak_torque_ratio": verdict.peak_torque_ratio,
                 "planned_min_ground": verdict.min_ground,
                 "planned_min_base": verdict.min_base,
@@ -778,6 +855,7 @@ def _sample(trajectory: RuckigTrajectory, period: float):
 _PLATE_RADIUS = float(np.linalg.norm(WORLD.plate_half_extents))  # [m], tip to plate corners
 _T_TOOL0_TIP = np.eye(4)
 _T_TOOL0_TIP[2, 3] = WORLD.tip_offset
+_T_TIP_TOOL0 = np.linalg.inv(_T_TOOL0_TIP)
 
 
 def _plate_gap(T_world_tip: np.ndarray, ball: np.ndarray, ball_radius: float) -> np.ndarray:
