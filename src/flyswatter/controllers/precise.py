@@ -16,7 +16,10 @@ Planning (scenario in, :class:`~flyswatter.controllers.base.Plan` out):
    The first candidate whose whole motion passes the checks
    (:meth:`PreciseController.check`) and whose contact time no other
    candidate can beat wins: the soonest feasible hit of the grid. A coarse
-   grid is searched first, a fine one only if it finds nothing.
+   grid is searched first, a fine one only if it finds nothing. On the fine
+   grid, a candidate whose direct approach swings too close to the ground
+   is also tried through a pre-hit pose on its own line
+   (:meth:`PreciseController.pre_hit_approach`), at its later contact time.
 
 Control: the planned joint velocity is fed forward (its average over each
 control period, so that the commanded motion integrates exactly to the plan),
@@ -101,6 +104,10 @@ class SearchGrid:
     flight_time_factors: tuple[float, ...]  # times the minimum-speed flight time
     pans: np.ndarray  # [rad] about the normal
     max_checks: int  # full motion checks before giving up
+    # approaches through a pre-hit pose for candidates whose direct one is too low: only
+    # in the last search, so that a slow detour found on the coarse grid does not stand
+    # in for a sooner direct hit on the fine one
+    pre_hit: bool = False
 
 
 class CandidateStream(Sequence):
@@ -283,6 +290,7 @@ class PreciseController(Controller):
                 cfg.refine_flight_time_factors,
                 _pans(cfg.refine_pan_samples),
                 cfg.refine_max_candidates_checked,
+                pre_hit=True,
             ),
         )
         self.contact_offset = WORLD.ball_radius + 0.5 * WORLD.plate_thickness
@@ -389,7 +397,7 @@ class PreciseController(Controller):
                 return self._plan(scenario, q_start, candidate, motion, verdict, checked)
             if verdict.lowest and (deepest is None or verdict.min_ground > deepest.min_ground):
                 deepest = verdict  # the least bad ground clearance, for the reason
-            if verdict.failure == APPROACH_GROUND and not via_pre_hit:
+            if verdict.failure == APPROACH_GROUND and grid.pre_hit and not via_pre_hit:
                 detour = self.pre_hit_approach(q_start, candidate, qdd_hit)
                 if detour is not None:  # back in line, at its own (later) contact time
                     heapq.heappush(computed, (detour.duration, k, detour, qdd_hit, True))
