@@ -9,6 +9,10 @@ that is within the speed limits and not certainly in the ground, from the
 start pose both modes share. No trajectory from that start can reach any of
 these hit states sooner. Printed beside precise mode's planned contact time
 and seed mode's first contact.
+
+Then the same bound's median with the acceleration limits raised (jerk
+unlimited), to show how far from the planning limits a median at half of seed
+mode's would lie.
 """
 
 from __future__ import annotations
@@ -17,33 +21,48 @@ import contextlib
 
 import numpy as np
 
+from flyswatter.config import PreciseConfig
 from flyswatter.controllers.precise import PreciseController
 from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation import report_cases
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
 
+UNLIMITED = 1e4  # [rad/s^2], as good as no acceleration limit
+RELAXED = {  # label: acceleration limits per joint [rad/s^2]
+    "all joints 30": (30.0,) * 6,
+    "all joints 60": (60.0,) * 6,
+    "shoulder_lift 15, others unlimited": (UNLIMITED, 15.0, *(UNLIMITED,) * 4),
+    "shoulder_lift 30, others unlimited": (UNLIMITED, 30.0, *(UNLIMITED,) * 4),
+    "all joints unlimited": (UNLIMITED,) * 6,
+}
+
+
+def soonest_bound(precise: PreciseController, scenario: Scenario) -> float:
+    """The smallest time bound over the fine grid's candidates [s] (inf if none)."""
+    q0 = precise.start_configuration(scenario)
+    try:
+        candidates, _ = precise.candidates(scenario, q0, precise.searches[-1])
+    except UnreachableError:
+        return np.inf
+    return float(np.min(candidates.bounds)) if len(candidates) else np.inf
+
 
 def main() -> None:
     precise = PreciseController()
-    fine = precise.searches[-1]
-    rows = []
+    rows, scenarios = [], []
     print(f"{'fly':<22}{'basket':<10}{'bound [s]':>10}{'precise [s]':>12}{'seed [s]':>10}")
     for case in report_cases():
         with contextlib.suppress(FlyswatterError):
             scenario = Scenario(case.fly, case.basket)
-            q0 = precise.start_configuration(scenario)
-            try:
-                candidates, _ = precise.candidates(scenario, q0, fine)
-                bound = float(np.min(candidates.bounds)) if len(candidates) else np.inf
-            except UnreachableError:
-                bound = np.inf
+            bound = soonest_bound(precise, scenario)
             try:
                 planned = precise.plan(scenario).contact_time
             except UnreachableError:
                 planned = np.inf
             seed = simulate(scenario, mode="seed").contact_time or np.inf
             rows.append((bound, planned, seed))
+            scenarios.append(scenario)
             fly = "(" + ", ".join(f"{v:g}" for v in case.fly) + ")"
             basket = "(" + ", ".join(f"{v:g}" for v in case.basket[:2]) + ")"
             print(f"{fly:<22}{basket:<10}{bound:>10.3f}{planned:>12.3f}{seed:>10.3f}")
@@ -53,6 +72,12 @@ def main() -> None:
         f"bound {np.median(bound):.3f} s, precise {np.median(planned):.3f} s, "
         f"seed {np.median(seed):.3f} s; half of seed: {np.median(seed) / 2:.3f} s"
     )
+    print("\nmedian bound with raised acceleration limits (planning: 15 rad/s^2 on every joint):")
+    for label, acceleration in RELAXED.items():
+        config = PreciseConfig(max_acceleration=acceleration, max_jerk=(1e7,) * 6)
+        relaxed = PreciseController(robot=precise.robot, config=config)
+        bounds = [soonest_bound(relaxed, scenario) for scenario in scenarios]
+        print(f"  {label:<36}{np.median(bounds):.3f} s")
 
 
 if __name__ == "__main__":

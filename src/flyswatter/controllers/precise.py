@@ -402,7 +402,8 @@ class PreciseController(Controller):
                 if detour is not None:  # back in line, at its own (later) contact time
                     heapq.heappush(computed, (detour.duration, k, detour, qdd_hit, True))
                     continue
-            failures[verdict.failure] += 1
+            also = ", also through the pre-hit pose" if via_pre_hit else ""
+            failures[verdict.failure + also] += 1
         if not failures:
             stream.exhaust()
             raise UnreachableError(stream.reason())
