@@ -208,9 +208,8 @@ class ChainedTrajectory:
     def peak_acceleration_times(self) -> np.ndarray:
         """Every piece's :meth:`RuckigTrajectory.peak_acceleration_times`, in this
         trajectory's time [s]."""
-        times = [
-            p.peak_acceleration_times() + s for p, s in zip(self.pieces, self._starts, strict=False)
-        ]
+        starts = self._starts[:-1]
+        times = [p.peak_acceleration_times() + s for p, s in zip(self.pieces, starts, strict=True)]
         return np.unique(np.round(np.concatenate(times), 3))
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
