@@ -32,3 +32,10 @@ def test_bench_planning_prints_both_modes():
     out = run("bench_planning.py", "--n", "2", "--repeat", "1")
     assert "seed" in out and "precise" in out
     assert "median ms" in out
+
+
+def test_acceleration_sweep_prints_each_limit_set():
+    """acceleration_sweep.py plans under each limit set and prints the per-case soonest."""
+    out = run("acceleration_sweep.py", "--cases", "2", "--sets", "2", "--jobs", "1")
+    assert "15 on every joint (planning)" in out and "20 on every joint" in out
+    assert "soonest of the sets, per case" in out
