@@ -39,3 +39,9 @@ def test_acceleration_sweep_prints_each_limit_set():
     out = run("acceleration_sweep.py", "--cases", "2", "--sets", "2", "--jobs", "1")
     assert "15 on every joint (planning)" in out and "20 on every joint" in out
     assert "soonest of the sets, per case" in out
+
+
+def test_low_fly_runup_prints_a_table_per_refused_case():
+    """low_fly_runup.py analyses a low fly precise mode refuses for the ground."""
+    out = run("low_fly_runup.py", "--cases", "1")
+    assert "hit states" in out and "within torque [mm]" in out
