@@ -100,8 +100,10 @@ class PlateContact(ContactModel):
             return None
         previous_s = 0.0
         if self._gap(robot, q, qd, t, 0.0, ball) <= 0.0:
-            # already touching at the period start: a new touch only for a waiting ball
-            return t if ball.state is BallState.WAITING else None
+            # Already touching at the period start. For a flying ball that is an impact
+            # only if the plate closes on it, which ball_velocity_after decides (it returns
+            # None for a ball that moves away): the plate cannot pass through the ball.
+            return t
         for k in range(1, SUBSTEPS + 1):
             s = dt * k / SUBSTEPS
             if self._gap(robot, q, qd, t, s, ball) <= 0.0:
