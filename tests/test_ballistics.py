@@ -235,3 +235,17 @@ def test_time_to_height_of_a_dropped_ball():
     start = np.array([0.0, 0.0, 2.02])
     t = bal.time_to_height(start, np.zeros(3), -9.81, height=0.02)
     assert t == pytest.approx(np.sqrt(2 * 2.0 / 9.81), rel=1e-14)
+
+
+def test_flight_time_under_vanishing_gravity_is_finite():
+    """|g| = 1e-300 (its square underflows) still gives T* = sqrt(2 |d| / |g|), finite."""
+    fly, basket = np.array([0.5, 0.5, 0.5]), np.array([2.0, -2.0, 0.02])
+    flight_time = bal.min_norm_flight_time(fly, basket, -1e-300)
+    assert np.isfinite(flight_time)
+    assert flight_time == pytest.approx(np.sqrt(2 * np.linalg.norm(basket - fly) / 1e-300))
+
+
+def test_time_to_height_of_a_downward_throw_under_vanishing_gravity():
+    """Thrown down at 1 m/s from 1 m above the height with |g| = 1e-300: 1 s, not 0."""
+    start, v0 = np.array([0.0, 0.0, 1.02]), np.array([0.3, 0.0, -1.0])
+    assert bal.time_to_height(start, v0, -1e-300, height=0.02) == pytest.approx(1.0, rel=1e-12)

@@ -170,20 +170,30 @@ def test_plan_hits_the_fly_at_the_planned_state(controller, robot):
 
 
 def test_plan_is_the_soonest_checked_candidate(controller):
-    """No coarse-grid candidate that passes every check reaches contact sooner."""
-    scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
+    """No coarse-grid candidate that passes every check reaches contact sooner.
+
+    On this report case the coarse grid has sooner candidates, and every one of
+    them must fail a check (the planner took the first that passed).
+    """
+    scenario = Scenario((0.0, -1.3, 0.3), (2.0, -2.0, 0.0))
     plan = controller.plan(scenario)
     q0 = controller.start_configuration(scenario)
     candidates, _ = controller.candidates(scenario, q0, controller.searches[0])
-    times = []
+    # the plan comes from this (coarse) grid: its flight time is one of the grid's
+    assert any(np.isclose(c.ballistic.flight_time, plan.ballistic.flight_time) for c in candidates)
+    sooner, passing = 0, []
     for candidate in candidates:
         approach, qdd = controller.approach(q0, candidate, scenario.gravity)
         if approach.duration >= plan.contact_time:
             continue
+        sooner += 1
         motion = controller.motion(q0, candidate, approach, qdd)
         if controller.check(scenario, candidate, motion).failure is None:
-            times.append(approach.duration)
-    assert not times or min(times) >= plan.contact_time - 0.02  # lazy re-timing slack
+            passing.append(approach.duration)
+    assert sooner >= 1  # else the test would check nothing
+    # the planner times a candidate's braking approach only once it leads with a
+    # zero-acceleration timing, so one could be sooner by those few ms at most
+    assert not passing or min(passing) >= plan.contact_time - 0.02
 
 
 @pytest.mark.parametrize(
@@ -236,3 +246,22 @@ def test_planned_torques_within_limits(controller, robot):
         tau = pin.rnea(model, data, q, qd, qdd)
         worst = max(worst, float(np.max(np.abs(tau) / UR10.torque)))
     assert worst <= 1.0 + 0.02  # between the 20 ms check samples
+
+
+def test_weak_gravity_throw_is_planned_within_the_longest_flight(controller):
+    """Under g = -0.001 the minimum-speed flight takes ~76 s; the plan's stays within
+    max_flight_time, and the ball lands in the basket centre before the episode ends."""
+    scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), gravity=-1e-3)
+    plan = controller.plan(scenario)
+    assert plan.ballistic.flight_time <= controller.config.max_flight_time + 1e-9
+    result = simulate(scenario, controller=controller)
+    assert result.status == "landed", result.reason
+    assert result.error < 0.01
+
+
+def test_throw_beyond_any_swatter_speed_is_refused_at_once(controller):
+    """Under g = -1e4 m/s^2 the slowest throw is ~157 m/s: unreachable, naming that speed."""
+    scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), gravity=-1e4)
+    result = simulate(scenario, controller=controller)
+    assert result.status == "unreachable"
+    assert "157 m/s" in result.reason and "too fast" in result.reason

@@ -45,8 +45,8 @@ class BallisticSolution(NamedTuple):
 
     @property
     def speed(self) -> float:
-        """|v0| [m/s]."""
-        return float(np.linalg.norm(self.launch_velocity))
+        """|v0| [m/s] (math.hypot: no overflow for huge speeds)."""
+        return math.hypot(*self.launch_velocity)
 
     @property
     def direction(self) -> np.ndarray:
@@ -69,8 +69,8 @@ def launch_velocity(
 
 
 def weighted_norm(v: np.ndarray, weights=DEFAULT_WEIGHTS) -> float:
-    """sqrt(sum w_i v_i^2)."""
-    return float(np.sqrt(np.dot(np.asarray(weights, float), np.square(v))))
+    """sqrt(sum w_i v_i^2), without overflow for huge v (math.hypot)."""
+    return math.hypot(*(np.sqrt(np.asarray(weights, float)) * np.asarray(v, float)))
 
 
 def seed_flight(
@@ -99,14 +99,21 @@ def seed_flight(
 def min_norm_flight_time(
     start: np.ndarray, target: np.ndarray, gravity: float, weights=DEFAULT_WEIGHTS
 ) -> float:
-    """T* = (4 A / B)^(1/4), the minimiser of ||v0(T)||_w [s]."""
+    """T* = (4 A / B)^(1/4), the minimiser of ||v0(T)||_w [s].
+
+    Computed as sqrt(2 sqrt(A) / sqrt(B)) with sqrt(B) = sqrt(w_z) |g|, so that
+    no square of g under- or overflows (|g| = 1e-300 gives T* ~ 1e150 s).
+
+    Raises:
+        InvalidScenarioError: the target is the start (no throw has a flight time).
+    """
     w = np.asarray(weights, float)
     d = np.asarray(target, float) - np.asarray(start, float)
-    A = float(np.dot(w, d**2))
-    B = float(np.dot(w, gravity_vector(gravity) ** 2))
-    if A <= 0.0:
+    root_A = weighted_norm(d, w)
+    if root_A <= 0.0:
         raise InvalidScenarioError("the ball is already at the target; nothing to throw")
-    return (4.0 * A / B) ** 0.25
+    root_B = math.sqrt(w[2]) * abs(gravity)
+    return math.sqrt(2.0 * root_A / root_B)
 
 
 def min_norm_flight(
@@ -140,10 +147,16 @@ def time_to_height(start: np.ndarray, velocity: np.ndarray, gravity: float, heig
     Solves z0 + vz t + g t^2 / 2 = height for its later root (g < 0).
     """
     z0, vz = float(start[2]), float(velocity[2])
-    discriminant = vz * vz - 2.0 * gravity * (z0 - height)
+    drop = z0 - height
+    discriminant = vz * vz - 2.0 * gravity * drop
     if discriminant < 0.0:  # only if start is below height and the throw never gets up
         return 0.0
-    return max(0.0, (-vz - math.sqrt(discriminant)) / gravity)
+    root = math.sqrt(discriminant)
+    if vz >= 0.0:
+        return max(0.0, (vz + root) / -gravity)
+    # Thrown downwards: vz + root cancels (badly when |g| is tiny); the same root as
+    # 2 drop / (root - vz), from (vz + root)(root - vz) = -2 g drop.
+    return max(0.0, 2.0 * drop / (root - vz))
 
 
 def landing_point(

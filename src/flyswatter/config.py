@@ -179,6 +179,10 @@ class PreciseConfig:
         float(f) for f in np.geomspace(0.4, 3.5, 20)
     )
     refine_pan_samples: int = 48
+    # The longest flight planned [s]: where gravity is so weak that a grid's flight
+    # times run longer, the grid is scaled down to end here (the simulator ends an
+    # episode after 60 s, and a near-straight throw needs no long flight).
+    max_flight_time: float = 20.0
     refine_max_candidates_checked: int = 400
     # Plan-time safety margins [m]: the planned motion keeps this far from the
     # ground and the base so that the simulator's safety filter never acts.

@@ -18,6 +18,9 @@ from flyswatter.errors import InvalidScenarioError
 ImpactKind = Literal["transfer", "mirror"]
 IMPACT_KINDS: tuple[str, ...] = ("transfer", "mirror")
 BASKET_HEIGHT_TOLERANCE = 1e-9  # [m]: the basket stands on the ground, z = 0
+# Physically meaningful inputs only: beyond these the arithmetic of a throw overflows.
+MAX_COORDINATE = 1e3  # [m] from the base, any axis
+GRAVITY_RANGE = (1e-6, 1e4)  # [m/s^2], |g|
 
 
 @dataclass(frozen=True)
@@ -72,6 +75,11 @@ def _vector3(name: str, values) -> tuple[float, float, float]:
         raise InvalidScenarioError(f"{name} must be three numbers, got {array.size}")
     if not np.all(np.isfinite(array)):
         raise InvalidScenarioError(f"{name} has a non-finite coordinate: {array.tolist()}")
+    if np.any(np.abs(array) > MAX_COORDINATE):
+        raise InvalidScenarioError(
+            f"{name} {array.tolist()} is too far out: each coordinate must be within "
+            f"+-{MAX_COORDINATE:g} m of the base"
+        )
     return (float(array[0]), float(array[1]), float(array[2]))
 
 
@@ -103,6 +111,12 @@ class Scenario:
         if not math.isfinite(gravity) or gravity >= 0.0:
             raise InvalidScenarioError(
                 f"gravity {gravity} m/s^2 must be negative and finite (along world z)"
+            )
+        weakest, strongest = GRAVITY_RANGE
+        if not weakest <= -gravity <= strongest:
+            raise InvalidScenarioError(
+                f"gravity {gravity:g} m/s^2 is out of range: it must be between "
+                f"{-strongest:g} and {-weakest:g} m/s^2"
             )
         object.__setattr__(self, "gravity", gravity)
 

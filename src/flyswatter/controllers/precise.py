@@ -82,7 +82,15 @@ RETURN_CHECK_STRIDE = 3  # the return is sampled every 3rd check period (30 ms)
 TORQUE_MARGIN = 0.99
 TORQUE_STRIDE = 6  # check samples between the phase boundaries used for the torques
 SWEEP_PERIOD = 0.001  # [s], resampling of a post-contact interval the plate may cross the ball in
-SWEEP_POINT_SPEED = 8.0  # [m/s], above any plate point speed within the speed limits
+# [m]: no plate point is farther than this from a joint axis (the arm's lengths after the
+# shoulder height, the handle and the plate's half diagonal, end to end)
+_DH = ur_kinematics.UR10_DH
+_SWATTER_LENGTH = (
+    abs(_DH.a2) + abs(_DH.a3) + _DH.d4 + _DH.d5 + _DH.d6 + WORLD.tip_offset
+    + float(np.linalg.norm(WORLD.plate_half_extents))
+)  # fmt: skip
+# [m/s]: so no plate point moves faster than this within the UR10 speed limits
+MAX_PLATE_SPEED = float(np.sum(UR10.speed)) * _SWATTER_LENGTH
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
 BATCH = 32  # poses per batch of the candidate stream
 NULL_SAMPLES = 9  # spin rates tried per hit state
@@ -426,12 +434,19 @@ class PreciseController(Controller):
         """The hit states of a grid's launches, to be processed batch by batch."""
         fly = scenario.fly_position
         aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
+        if np.allclose(fly, aim, rtol=0.0, atol=1e-12):
+            raise UnreachableError(
+                "the fly already rests on the basket's centre, where a throw would end: "
+                "there is nothing to throw"
+            )
         t_star = ballistics.min_norm_flight_time(fly, aim, scenario.gravity)
+        factors = np.asarray(grid.flight_time_factors)
+        scale = min(t_star, self.config.max_flight_time / factors.max())
         solutions = [
             ballistics.BallisticSolution(
-                t_star * f, ballistics.launch_velocity(fly, aim, scenario.gravity, t_star * f)
+                scale * f, ballistics.launch_velocity(fly, aim, scenario.gravity, scale * f)
             )
-            for f in grid.flight_time_factors
+            for f in factors
         ]
         normals = np.array([s.direction for s in solutions])
         tips = fly - self.contact_offset * normals
@@ -441,6 +456,13 @@ class PreciseController(Controller):
         poses = hit_poses(
             tips, normals, q_start, self.lower, self.upper, WORLD.tip_offset, grid.pans
         )
+        slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity).speed
+        if len(poses) and slowest > MAX_PLATE_SPEED:  # no pose at all: out of reach, said later
+            raise UnreachableError(
+                f"too fast for the UR10: the slowest throw into the basket leaves at "
+                f"{slowest:.3g} m/s, and within its joint speed limits no point of the "
+                f"swatter moves faster than {MAX_PLATE_SPEED:.0f} m/s"
+            )
         return CandidateStream(self, scenario, q_start, solutions, tips, tip_velocities, poses)
 
     def candidates(
@@ -728,7 +750,7 @@ class PreciseController(Controller):
         from the nearer end. A plate point moves at most at sum_i |qd_i| r_i
         (r_i its distance from joint axis i); within the interval |qd_i| is at
         most the larger end value + A_i dt / 2, and r_i grows by at most
-        ``SWEEP_POINT_SPEED`` dt. Intervals whose end gaps are not larger than
+        ``MAX_PLATE_SPEED`` dt. Intervals whose end gaps are not larger than
         that are resampled every ``SWEEP_PERIOD`` and checked exactly.
 
         Args:
@@ -746,7 +768,7 @@ class PreciseController(Controller):
         dt = np.diff(times)[:, None]
         joint_speed = np.maximum(np.abs(qd[:-1]), np.abs(qd[1:]))
         joint_speed = joint_speed + 0.5 * self.limits.acceleration * dt
-        reach = np.maximum(lever[:-1], lever[1:]) + SWEEP_POINT_SPEED * dt
+        reach = np.maximum(lever[:-1], lever[1:]) + MAX_PLATE_SPEED * dt
         plate_speed = np.sum(joint_speed * reach, axis=1)
         launch = candidate.ballistic.launch_velocity
         ball_speed = np.linalg.norm(ballistics.velocity_at(launch, scenario.gravity, times), axis=1)
