@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from flyswatter.cli import main
+from flyswatter.cli import build_parser, main
 from flyswatter.record import load_record
 
 DEMO = ["--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0"]
@@ -77,6 +77,9 @@ def test_swat_summary_is_human_readable(capsys):
         (["--fly", "0.5", "0.5", "--basket", "2", "-2", "0"], "error"),
         ([*DEMO, "--mode", "fast"], "invalid choice"),
         ([*DEMO, "--impact", "mirror", "--restitution", "2"], "restitution"),
+        ([*DEMO, "--gravity=-1e300"], "out of range"),
+        ([*DEMO, "--gravity=-1e-300"], "out of range"),
+        (["--fly", "0.5", "0.5", "0.5", "--basket", "1e300", "0", "0"], "too far out"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(args, needle):
@@ -155,3 +158,59 @@ def test_closed_stdout_is_not_an_error():
     assert process.returncode == 0
     assert b"Traceback" not in stderr
     assert b"error" not in stderr
+
+
+def test_negative_numbers_in_scientific_notation_are_numbers():
+    """-2e0 and -1e-1 are values, not options (Python 3.11's argparse takes them for flags)."""
+    args = build_parser().parse_args(
+        ["swat", "--fly", "0.5", "-5e-1", "0.5", "--basket", "-2e0", "-2", "0", "--gravity",
+         "-1e-1"]
+    )  # fmt: skip
+    assert args.fly == [0.5, -0.5, 0.5]
+    assert args.basket == [-2.0, -2.0, 0.0]
+    assert args.gravity == -0.1
+
+
+def test_view_port_out_of_range_exits_2_before_serving():
+    """`view --port 99999` is refused in one line, exit 2 (no server is started)."""
+    done = run_cli("view", "--port", "99999")
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "0..65535" in lines[0]
+
+
+@pytest.mark.parametrize(
+    ("content", "needle"),
+    [
+        (b"\xff\xfe\x00garbage\n", "not UTF-8"),
+        (b"x,y\n", "missing column"),  # a header and no rows: the columns are still checked
+        (b"", "missing column"),
+    ],
+)
+def test_batch_unreadable_csv_is_refused_in_one_line(tmp_path, content, needle):
+    """A CSV that is not UTF-8, or lacks SPEC's columns even with no rows: exit 2, one line."""
+    source = tmp_path / "in.csv"
+    source.write_bytes(content)
+    done = run_cli("batch", str(source), "-o", str(tmp_path / "o.csv"))
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], done.stderr
+    assert not (tmp_path / "o.csv").exists()
+
+
+def test_batch_reads_a_spreadsheet_byte_order_mark(tmp_path):
+    """A UTF-8 byte-order mark before the header (a spreadsheet export) is not a column name."""
+    source = tmp_path / "in.csv"
+    source.write_text("\ufefffly_x,fly_y,fly_z,basket_x,basket_y,basket_z\n0.5,0.5,0,2,-2,0\n")
+    target = tmp_path / "out.csv"
+    assert main(["batch", str(source), "-o", str(target)]) == 0
+    rows = list(csv.DictReader(target.open()))
+    assert len(rows) == 1 and rows[0]["status"] == "invalid"  # that fly is on the ground
+
+
+def test_swat_fly_resting_on_the_basket_centre_is_unreachable(capsys):
+    """A fly already where the throw would end: precise mode says so, exit 0."""
+    assert main(["swat", "--fly", "1", "0", "0.02", "--basket", "1", "0", "0", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["status"] == "unreachable"
+    assert "nothing to throw" in data["reason"]

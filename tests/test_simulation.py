@@ -115,10 +115,29 @@ def test_precise_impact_is_a_plate_touch(precise_episode):
 def test_arm_never_below_ground_or_in_base(episode):
     """Every recorded configuration keeps the arm and swatter above z = 0 and out of the base."""
     monitor = ClearanceMonitor(make_controller(episode.mode).robot)
-    worst_ground = min(monitor.clearance(q).ground for q in episode.record.q[::5])
-    worst_base = min(monitor.clearance(q).base for q in episode.record.q[::5])
-    assert worst_ground >= -1e-9
-    assert worst_base >= -1e-9
+    ground, base = monitor.batch_clearance(episode.record.q)
+    assert ground.min() >= -1e-9
+    assert base.min() >= -1e-9
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize(
+    ("fly", "basket"),
+    [
+        ((0.8, 0.0, 0.02), (2.0, -2.0, 0.0)),  # on the ground: seed's arm heads into it
+        ((0.0, 0.27, 0.02), (2.0, -2.0, 0.0)),  # on the ground, beside the base sphere
+        ((1.3, 0.2, 0.2), (3.0, -2.0, 0.0)),  # a low report fly at full reach
+        ((0.0, 1.3, 0.2), (3.0, -2.0, 0.0)),  # one precise mode refuses
+    ],
+)
+def test_arm_stays_clear_on_flies_near_the_ground_and_base(mode, fly, basket):
+    """On low flies and flies beside the base, every recorded sample of either mode keeps
+    the arm and swatter above the ground and the swatter out of the base sphere."""
+    result = simulate(Scenario(fly, basket), mode=mode)
+    monitor = ClearanceMonitor(make_controller(mode).robot)
+    ground, base = monitor.batch_clearance(result.record.q)
+    assert ground.min() >= -1e-9, result.reason
+    assert base.min() >= -1e-9, result.reason
 
 
 def test_record_round_trips_through_npz(episode, tmp_path):

@@ -16,6 +16,7 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 from collections.abc import Sequence
 
@@ -25,10 +26,20 @@ EXIT_OK = 0
 EXIT_BAD_INPUT = 2
 MODES = ("seed", "precise")
 DEFAULT_MODE = "precise"
+MAX_PORT = 65535
 
 
 class _ArgumentParser(argparse.ArgumentParser):
-    """argparse that reports bad arguments as one line and exit 2."""
+    """argparse that reports bad arguments as one line and exit 2.
+
+    It also reads ``-1e-3`` as a number: Python 3.11's argparse takes only
+    ``-1`` and ``-1.5`` for negative numbers and anything else starting with
+    ``-`` for an option (Python 3.14 widened its own pattern to this one).
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_BAD_INPUT, f"flyswatter: error: {message}\n")
@@ -41,6 +52,16 @@ def _finite(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from None
+    if not 0 <= value <= MAX_PORT:
+        raise argparse.ArgumentTypeError(f"port {value} is not in 0..{MAX_PORT}")
     return value
 
 
@@ -96,7 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     view = commands.add_parser("view", help="serve the browser viewer")
     view.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1)")
-    view.add_argument("--port", type=int, default=8080)
+    view.add_argument("--port", type=_port, default=8080, help="0..65535 (default 8080)")
     return parser
 
 

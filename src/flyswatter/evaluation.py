@@ -105,15 +105,22 @@ def read_scenarios_csv(
         InvalidScenarioError: a column is missing or a value is not a number.
     """
     try:
-        with open(path, newline="") as stream:
-            rows = list(csv.DictReader(stream))
+        # utf-8-sig: a spreadsheet's byte-order mark is not part of the first column's name
+        with open(path, newline="", encoding="utf-8-sig") as stream:
+            reader = csv.DictReader(stream)
+            rows = list(reader)
+            header = reader.fieldnames or []
     except OSError as exc:
         raise InvalidScenarioError(f"cannot read {path}: {exc.strerror}") from exc
+    except UnicodeDecodeError:
+        raise InvalidScenarioError(f"cannot read {path}: it is not UTF-8 text") from None
+    except csv.Error as exc:
+        raise InvalidScenarioError(f"cannot read {path}: {exc}") from None
+    missing = [c for c in SCENARIO_COLUMNS if c not in header]
+    if missing:
+        raise InvalidScenarioError(f"{path}: missing column(s) {', '.join(missing)}")
     specs = []
     for line, row in enumerate(rows, start=2):
-        missing = [c for c in SCENARIO_COLUMNS if c not in row]
-        if missing:
-            raise InvalidScenarioError(f"{path}: missing column(s) {', '.join(missing)}")
         try:
             values = [float(row[c]) for c in SCENARIO_COLUMNS]
         except (TypeError, ValueError):
@@ -146,7 +153,10 @@ def run_one(spec: dict, mode: str) -> dict:
         scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
     except FlyswatterError as exc:
         return base | {"status": "invalid", "hit": False, "in_basket": False, "reason": str(exc)}
-    result = simulate(scenario, mode=mode)
+    try:
+        result = simulate(scenario, mode=mode)
+    except FlyswatterError as exc:  # refused by the controller: still one row
+        return base | {"status": "invalid", "hit": False, "in_basket": False, "reason": str(exc)}
     landing = result.landing or [None, None, None]
     return base | {
         "status": result.status,
