@@ -157,6 +157,14 @@ def test_record_round_trips_through_npz(episode, tmp_path):
     assert loaded.joint_names[0] == "shoulder_pan_joint"
 
 
+def test_record_is_written_at_exactly_the_path_given(episode, tmp_path):
+    """A path without the .npz suffix gets none appended: the file is where it was asked."""
+    path = tmp_path / "episode.rec"
+    episode.record.save(path)
+    assert path.exists() and not (tmp_path / "episode.rec.npz").exists()
+    assert np.array_equal(load_record(path).t, episode.record.t)
+
+
 def test_joint_positions_integrate_the_commands(episode):
     """q advances by qd * dt between samples (the kinematic UR10)."""
     record = episode.record

@@ -71,21 +71,23 @@ class EpisodeRecord:
         return int(self.t.shape[0])
 
     def save(self, path: str | Path) -> None:
-        """Write the record as npz (numpy's zip of arrays, no pickles)."""
+        """Write the record as npz (numpy's zip of arrays, no pickles) at exactly
+        ``path`` (through an open file, so numpy appends no ``.npz`` suffix)."""
         arrays = {key: getattr(self, key) for key in SAMPLE_KEYS}
         try:
-            np.savez(
-                Path(path),
-                **arrays,
-                contact_index=np.int64(self.contact_index),
-                release_index=np.int64(self.release_index),
-                fly=self.fly,
-                basket=self.basket,
-                gravity=np.float64(self.gravity),
-                ball_radius=np.float64(self.ball_radius),
-                dt=np.float64(self.dt),
-                joint_names=np.array(self.joint_names, dtype=str),
-            )
+            with open(path, "wb") as stream:
+                np.savez(
+                    stream,
+                    **arrays,
+                    contact_index=np.int64(self.contact_index),
+                    release_index=np.int64(self.release_index),
+                    fly=self.fly,
+                    basket=self.basket,
+                    gravity=np.float64(self.gravity),
+                    ball_radius=np.float64(self.ball_radius),
+                    dt=np.float64(self.dt),
+                    joint_names=np.array(self.joint_names, dtype=str),
+                )
         except OSError as exc:
             raise RecordError(f"cannot write the record to {path}: {exc.strerror}") from exc
 
