@@ -28,10 +28,11 @@ import pinocchio as pin
 
 from flyswatter import ur_kinematics
 from flyswatter.config import UR10, WORLD
-from flyswatter.controllers.precise import EARTH_GRAVITY, Candidate, PreciseController
+from flyswatter.controllers.precise import Candidate, PreciseController
 from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation import report_cases
 from flyswatter.hit_search import unwrap_towards
+from flyswatter.motion_check import EARTH_GRAVITY
 from flyswatter.scenario import Scenario
 
 ACCELERATIONS = (15.0, 20.0, 30.0, 45.0)  # A [rad/s^2]: the fastest joint's mean acceleration

@@ -160,7 +160,7 @@ class PreciseConfig:
     # joint_limits.yaml, whose conservative MoveIt default is 10 rad/s^2). We
     # plan with 15 rad/s^2 and 1000 rad/s^3 (a 15 ms ramp) and check every
     # planned motion's inverse-dynamics torques against the UR10's torque
-    # limits (PreciseController.check): the torques, not these numbers, bound
+    # limits (flyswatter.motion_check): the torques, not these numbers, bound
     # how hard the arm is driven.
     speed_margin: float = 0.97
     max_acceleration: tuple[float, ...] = (15.0,) * 6  # [rad/s^2]
