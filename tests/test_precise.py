@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flyswatter.config import UR10, WORLD
@@ -17,6 +17,7 @@ from flyswatter.simulation import simulate
 from flyswatter.trajectory import (
     ChainedTrajectory,
     KinematicLimits,
+    TrajectoryError,
     minimum_time_bound,
     time_optimal,
 )
@@ -32,12 +33,13 @@ def controller() -> PreciseController:
 
 
 def test_minimax_finds_the_best_point_on_the_line(rng):
-    """Where the L2 choice is infeasible, the refined α matches a dense scan of f(α)."""
-    a = rng.normal(scale=2.0, size=(200, 6))
+    """Where the L2 choice is infeasible, the refined α matches a dense scan of f(α),
+    also for lines far outside the limit box (a reason's "least demanding hit")."""
+    a = rng.normal(scale=2.0, size=(200, 6)) * np.repeat([1.0, 4.0], 100)[:, None]
     b = rng.normal(size=(200, 6))
     qd, ratio = minimax_null_velocity(a, b, UR10.speed)
-    alphas = np.linspace(-40.0, 40.0, 80001)
-    for i in range(0, 200, 10):
+    alphas = np.linspace(-80.0, 80.0, 160001)
+    for i in range(0, 200, 5):
         f = np.abs((a[i] + alphas[:, None] * b[i]) / UR10.speed).max(axis=1)
         assert (ratio[i] <= 1.0) == (f.min() <= 1.0 + 1e-6)
         if ratio[i] > 1.0:
@@ -77,16 +79,23 @@ def test_hit_states_put_the_tip_on_the_contact_with_the_task_velocity(robot):
         assert np.all(np.abs(qd) <= UR10.speed + 1e-9)
 
 
-@settings(max_examples=40, deadline=None, derandomize=True)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(
     st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6),
     st.lists(st.floats(-1.9, 1.9), min_size=6, max_size=6),
+    st.lists(st.floats(-13.5, 13.5), min_size=6, max_size=6),
+    st.booleans(),
 )
-def test_minimum_time_bound_is_below_ruckig(target, velocity):
-    """The double-integrator bound never exceeds Ruckig's time-optimal duration."""
+def test_minimum_time_bound_is_below_ruckig(target, velocity, acceleration, braking):
+    """The double-integrator bound never exceeds Ruckig's time-optimal duration, with a
+    zero final acceleration or any other (the planner's approaches end braking)."""
     q0 = np.zeros(6)
     q1, v1 = np.array(target), np.array(velocity)
-    trajectory = time_optimal(q0, q0, q1, v1, LIMITS)
+    a1 = np.array(acceleration) if braking else np.zeros(6)
+    try:
+        trajectory = time_optimal(q0, q0, q1, v1, LIMITS, a1)
+    except TrajectoryError:  # a final acceleration that would push a joint past its speed
+        assume(False)
     bound = minimum_time_bound(q0, q1, v1, LIMITS.velocity, LIMITS.acceleration, LIMITS.jerk)
     assert bound <= trajectory.duration + 1e-9
 
@@ -169,13 +178,22 @@ def test_plan_hits_the_fly_at_the_planned_state(controller, robot):
     assert np.allclose(landing, [2.0, -2.0, WORLD.ball_radius], atol=1e-9)
 
 
-def test_plan_is_the_soonest_checked_candidate(controller):
-    """No coarse-grid candidate that passes every check reaches contact sooner.
-
-    On this report case the coarse grid has sooner candidates, and every one of
-    them must fail a check (the planner took the first that passed).
-    """
-    scenario = Scenario((0.0, -1.3, 0.3), (2.0, -2.0, 0.0))
+@pytest.mark.parametrize(
+    ("fly", "basket"),
+    [
+        ((0.0, -1.3, 0.3), (2.0, -2.0, 0.0)),  # a report case: 4 sooner candidates fail
+        # random scenario 77 (seed 0): a sooner candidate whose braked approach beats its
+        # zero-acceleration timing, which an earlier planner ordered by
+        (
+            (0.7316751122427838, -0.5953427743850974, 0.7000876398831977),
+            (1.6756836, 3.6012375, 0.0),
+        ),
+    ],
+)
+def test_plan_is_the_soonest_checked_candidate(controller, fly, basket):
+    """No candidate of the plan's grid that passes every check reaches contact sooner,
+    and there are sooner candidates (each failing a check) for the test to look at."""
+    scenario = Scenario(fly, basket)
     plan = controller.plan(scenario)
     q0 = controller.start_configuration(scenario)
     candidates, _ = controller.candidates(scenario, q0, controller.searches[0])
@@ -191,9 +209,7 @@ def test_plan_is_the_soonest_checked_candidate(controller):
         if controller.check(scenario, candidate, motion).failure is None:
             passing.append(approach.duration)
     assert sooner >= 1  # else the test would check nothing
-    # the planner times a candidate's braking approach only once it leads with a
-    # zero-acceleration timing, so one could be sooner by those few ms at most
-    assert not passing or min(passing) >= plan.contact_time - 0.02
+    assert not passing, f"sooner candidates pass: {sorted(passing)} < {plan.contact_time}"
 
 
 @pytest.mark.parametrize(

@@ -134,10 +134,10 @@ def minimax_null_velocity(
 
     With A = a / limit and B = b / limit, the cheap choice is the α that
     minimises ||A + α B||_2 (closed form). Where that leaves some joint above
-    its limit, but the line may still enter the limit box (the 2-norm bound
-    ||A + α B||_2 / sqrt(6) <= 1 allows it), α is refined to the exact
-    minimiser of f(α) = max_i |A_i + α B_i|: f is convex and piecewise
-    linear, so the minimiser is one of its breakpoints, all of which are tried.
+    its limit, α is refined to the exact minimiser of
+    f(α) = max_i |A_i + α B_i|: f is convex and piecewise linear, so the
+    minimiser is one of its breakpoints, all of which are tried. The ratio
+    returned is then the least any velocity on the line needs.
 
     Args:
         a, b: (K, 6) a solution of the hit tasks and the null-space direction [rad/s].
@@ -151,8 +151,7 @@ def minimax_null_velocity(
     alpha = -np.einsum("ki,ki->k", A, B) / np.maximum(BB, 1e-300)
     values = A + alpha[:, None] * B
     ratio = np.abs(values).max(axis=1)
-    lower_bound = np.linalg.norm(values, axis=1) / np.sqrt(A.shape[1])
-    refine = np.nonzero((ratio > 1.0) & (lower_bound <= 1.0))[0]
+    refine = np.nonzero(ratio > 1.0)[0]
     if len(refine):
         # f is convex and piecewise linear: its minimum is where two of the terms
         # ±(A_i + α B_i) cross (i = j included: a term at its zero). Try them all.

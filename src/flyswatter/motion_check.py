@@ -204,8 +204,9 @@ class MotionCheck:
         ):
             return CheckResult("follow-through catches up with the ball")
         chain = {name: T[after[flying]] for name, T in links.items()}
-        if np.any(arm_gap(chain, ball, cfg.arm_link_radius + ball_radius) < 0.0):
-            return CheckResult("ball's flight crosses the arm")
+        clearances = (cfg.arm_link_radius + ball_radius, WORLD.handle_radius + ball_radius)
+        if np.any(arm_gap(chain, ball, *clearances) < 0.0):
+            return CheckResult("ball's flight crosses the arm or the handle")
         torque_ratio = self._peak_torque_ratio(samples, motion)
         if torque_ratio > TORQUE_MARGIN:
             return CheckResult(
@@ -230,9 +231,10 @@ class MotionCheck:
         displacement: (plate speed bound + ball speed) times half the interval
         from the nearer end. A plate point moves at most at sum_i |qd_i| r_i
         (r_i its distance from joint axis i); within the interval |qd_i| is at
-        most the larger end value + A_i dt / 2, and r_i grows by at most
-        ``MAX_PLATE_SPEED`` dt. Intervals whose end gaps are not larger than
-        that are resampled every ``SWEEP_PERIOD`` and checked exactly.
+        most the larger end value + A_i dt / 2, and r_i grows at most at the
+        point's speed relative to axis i, itself at most sum_j |qd_j| times the
+        swatter's length end to end. Intervals whose end gaps are not larger
+        than that are resampled every ``SWEEP_PERIOD`` and checked exactly.
 
         Args:
             times: sample times after contact [s], increasing; gaps: the
@@ -249,7 +251,8 @@ class MotionCheck:
         dt = np.diff(times)[:, None]
         joint_speed = np.maximum(np.abs(qd[:-1]), np.abs(qd[1:]))
         joint_speed = joint_speed + 0.5 * self.limits.acceleration * dt
-        reach = np.maximum(lever[:-1], lever[1:]) + MAX_PLATE_SPEED * dt
+        growth = joint_speed.sum(axis=1, keepdims=True) * _SWATTER_LENGTH  # [m/s]
+        reach = np.maximum(lever[:-1], lever[1:]) + growth * dt
         plate_speed = np.sum(joint_speed * reach, axis=1)
         launch = launch_velocity
         ball_speed = np.linalg.norm(ballistics.velocity_at(launch, scenario.gravity, times), axis=1)
@@ -320,28 +323,40 @@ def plate_gap(T_world_tip: np.ndarray, ball: np.ndarray, ball_radius: float) -> 
 _CHAIN = ur_kinematics.LINK_NAMES  # shoulder ... wrist_3, tool0
 
 
-def arm_gap(links: dict[str, np.ndarray], ball: np.ndarray, clearance: float) -> np.ndarray:
-    """Distance from the ball centre to the arm's link chain minus ``clearance`` [m].
+def arm_gap(
+    links: dict[str, np.ndarray], ball: np.ndarray, arm_clearance: float, handle_clearance: float
+) -> np.ndarray:
+    """Distance from the ball centre to the arm and the swatter's handle, minus their
+    clearances [m] (negative: the ball is within one of them).
 
-    The arm is the polyline through its joint frames (a conservative stand-in
-    for the link meshes, fattened by ``clearance``), the wrist's last link
-    excluded: that is the swatter's handle, whose plate is checked exactly.
+    The arm is the polyline through its link frames, shoulder to flange
+    (``tool0``), a conservative stand-in for the link meshes when fattened by
+    ``arm_clearance``. The handle is the segment from the flange along its z
+    to the plate's near edge, fattened by ``handle_clearance``. The plate
+    itself is checked exactly (:func:`plate_gap`).
 
     Args:
         links: ``ur_kinematics.link_placements`` of the configurations.
         ball: (N, 3) ball centres [m].
-        clearance: [m].
+        arm_clearance, handle_clearance: [m].
     """
     if len(ball) == 0:
         return np.zeros(0) + np.inf
-    points = np.stack([links[name][:, :3, 3] for name in _CHAIN[:-1]], axis=1)  # (N, 6, 3)
-    a, b = points[:, :-1], points[:, 1:]
+    points = np.stack([links[name][:, :3, 3] for name in _CHAIN], axis=1)  # (N, 7, 3)
+    arm = _segment_distance(points[:, :-1], points[:, 1:], ball).min(axis=1)
+    flange = links["tool0"]
+    handle_end = flange[:, :3, 3] + WORLD.handle_length * flange[:, :3, 2]
+    handle = _segment_distance(flange[:, None, :3, 3], handle_end[:, None], ball)[:, 0]
+    return np.minimum(arm - arm_clearance, handle - handle_clearance)
+
+
+def _segment_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """(N, K): distance from each point p (N, 3) to the segments a-b (N, K, 3) [m]."""
     ab = b - a
-    p = ball[:, None, :]
+    offset = p[:, None, :] - a
     s = np.clip(
-        np.einsum("nki,nki->nk", p - a, ab) / np.maximum(np.einsum("nki,nki->nk", ab, ab), 1e-12),
+        np.einsum("nki,nki->nk", offset, ab) / np.maximum(np.einsum("nki,nki->nk", ab, ab), 1e-12),
         0.0,
         1.0,
     )
-    distance = np.linalg.norm(a + s[..., None] * ab - p, axis=2).min(axis=1)
-    return distance - clearance
+    return np.linalg.norm(offset - s[..., None] * ab, axis=2)

@@ -312,8 +312,8 @@ def minimum_time_bound(
     jerk: np.ndarray | None = None,
 ) -> np.ndarray:
     """A lower bound on the time of any motion from rest (zero acceleration) at
-    q_start to (q_target, qd_target) with zero final acceleration, under the
-    speed, acceleration and (optionally) jerk limits [s].
+    q_start to (q_target, qd_target), whatever its final acceleration, under
+    the speed, acceleration and (optionally) jerk limits [s].
 
     Per joint, the exact minimum time of a double integrator (jerk limits
     only make it longer), which is bang-bang: with the travel d >= 0 (signs
@@ -325,9 +325,11 @@ def minimum_time_bound(
     * v >= 0, v^2 > 2 A d (back up for a run-up): T = 2 t1 + w,
       t1 = sqrt(w^2 / 2 - d / A) (no cruise: a lower bound);
 
-    and, with a jerk limit J, at least |v| / A + A / J to gain |v| from zero
-    acceleration and back to it (2 sqrt(|v| / J) if A is never reached). The
-    bound is the largest over joints. Vectorised over leading axes.
+    (the double integrator's acceleration may jump, so its final value does
+    not matter) and, with a jerk limit J, at least the time to gain |v| with
+    the acceleration ramping up from zero: |v| / A + A / 2J, or sqrt(2 |v| / J)
+    if A is never reached (the final acceleration is free, so no ramp down is
+    counted). The bound is the largest over joints. Vectorised over leading axes.
     """
     d = np.asarray(q_target, float) - np.asarray(q_start, float)
     v = np.asarray(qd_target, float) * np.where(d < 0.0, -1.0, 1.0)
@@ -348,7 +350,9 @@ def minimum_time_bound(
     if jerk is not None:
         J = np.broadcast_to(jerk, d.shape)
         speed = np.abs(v)
-        gain = np.where(speed >= A * A / J, speed / A + A / J, 2.0 * np.sqrt(speed / J))
+        gain = np.where(
+            speed >= A * A / (2.0 * J), speed / A + A / (2.0 * J), np.sqrt(2.0 * speed / J)
+        )
         bound = np.maximum(bound, gain)
     return bound.max(axis=-1)
 

@@ -83,7 +83,6 @@ ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share
 BATCH = 32  # poses per batch of the candidate stream
 NULL_SAMPLES = 9  # spin rates tried per hit state
 NULL_EDGE = 0.05  # share of the feasible spin interval left out at each end
-NULL_SPAN_CAP = 20.0  # [rad/s], clips an unbounded spin interval (a joint the spin leaves alone)
 HIT_ACCELERATION_SCALES = (1.0, 0.5, 0.25)  # braking at the hit tried in turn, then none
 # The pre-hit pose's line stretch, as a share of the time the fastest joint needs to reach
 # its hit speed at its acceleration limit: a longer stretch starts lower (the line comes
@@ -213,6 +212,16 @@ class CandidateStream(Sequence):
         )
 
 
+def _failure_label(failure: str, via_pre_hit: bool) -> str:
+    """How a failed candidate is counted in the unreachable reason: a detour through
+    the pre-hit pose is tried only after a direct approach too close to the ground."""
+    if not via_pre_hit:
+        return failure
+    if failure == APPROACH_GROUND:
+        return f"{APPROACH_GROUND}, directly and through the pre-hit pose"
+    return f"{APPROACH_GROUND} directly, and through the pre-hit pose: {failure}"
+
+
 def _pans(n: int) -> np.ndarray:
     return np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
 
@@ -322,24 +331,27 @@ class PreciseController(Controller):
         Best-first: candidates (from a :class:`CandidateStream`, whose
         velocities are computed in batches in order of a travel-time bound)
         wait in ``pending`` by their time bound; the most promising is timed
-        with Ruckig into ``computed``. An approach is first timed ending at
-        zero acceleration (cheap); when it comes out on top it is re-timed
-        with the hit's braking acceleration and pushed back (a lazy update);
-        when it comes out on top again it is checked. Nothing is checked while
-        an untimed candidate, or an unprocessed batch, could still be sooner.
+        with Ruckig (its approach ending at the hit's braking acceleration)
+        into ``computed``; the soonest timed approach is checked once no
+        pending bound and no unprocessed batch could be sooner. The bounds are
+        double-integrator minimum times under the same speed and acceleration
+        limits: no trajectory to the hit state within those limits is faster,
+        whatever its final acceleration (Ruckig's jerk-limited ones included).
+        So the first candidate that passes is the soonest feasible hit of the
+        grid. A candidate whose direct approach is too low is put back through
+        the pre-hit pose, at its later time, where the grid allows it.
         """
         q_start = self.start_configuration(scenario)
         stream = self.candidate_stream(scenario, q_start, grid)
         pending: list[tuple[float, int]] = []  # (time bound, candidate index)
-        # (time, candidate index, approach, its acceleration at the hit or None while
-        # untimed with it, whether the approach goes through the pre-hit pose)
+        # (contact time, candidate index, approach, its acceleration at the hit, whether
+        # the approach goes through the pre-hit pose)
         computed: list[
-            tuple[float, int, RuckigTrajectory | ChainedTrajectory, np.ndarray | None, bool]
+            tuple[float, int, RuckigTrajectory | ChainedTrajectory, np.ndarray, bool]
         ] = []
         failures: Counter[str] = Counter()
         checked = 0
         deepest: CheckResult | None = None
-        zero = np.zeros_like(q_start)
         while checked < grid.max_checks:
             untimed = pending[0][0] if pending else math.inf
             if stream.frontier < min(untimed, computed[0][0] if computed else math.inf):
@@ -348,22 +360,17 @@ class PreciseController(Controller):
                 continue
             if pending and (not computed or untimed < computed[0][0]):
                 _, k = heapq.heappop(pending)
-                c = stream[k]
                 try:
-                    approach = time_optimal(q_start, zero, c.q, c.qd, self.limits)
+                    approach, qdd_hit = self.approach(q_start, stream[k], scenario.gravity)
                 except TrajectoryError:
                     failures["no Ruckig trajectory to the hit state"] += 1
                     continue
-                heapq.heappush(computed, (approach.duration, k, approach, None, False))
+                heapq.heappush(computed, (approach.duration, k, approach, qdd_hit, False))
                 continue
             if not computed:
                 break
             _, k, approach, qdd_hit, via_pre_hit = heapq.heappop(computed)
             candidate = stream[k]
-            if qdd_hit is None:
-                approach, qdd_hit = self.approach(q_start, candidate, scenario.gravity)
-                heapq.heappush(computed, (approach.duration, k, approach, qdd_hit, False))
-                continue
             checked += 1
             try:
                 motion = self.motion(q_start, candidate, approach, qdd_hit)
@@ -375,13 +382,14 @@ class PreciseController(Controller):
                 return self._plan(scenario, q_start, candidate, motion, verdict, checked)
             if verdict.lowest and (deepest is None or verdict.min_ground > deepest.min_ground):
                 deepest = verdict  # the least bad ground clearance, for the reason
-            if verdict.failure == APPROACH_GROUND and grid.pre_hit and not via_pre_hit:
+            failure = verdict.failure
+            if failure == APPROACH_GROUND and grid.pre_hit and not via_pre_hit:
                 detour = self.pre_hit_approach(q_start, candidate, qdd_hit)
                 if detour is not None:  # back in line, at its own (later) contact time
                     heapq.heappush(computed, (detour.duration, k, detour, qdd_hit, True))
                     continue
-            also = ", also through the pre-hit pose" if via_pre_hit else ""
-            failures[verdict.failure + also] += 1
+                failure += " (and no usable pre-hit pose)"
+            failures[_failure_label(failure, via_pre_hit)] += 1
         if not failures:
             stream.exhaust()
             raise UnreachableError(stream.reason())
@@ -426,12 +434,14 @@ class PreciseController(Controller):
         poses = hit_poses(
             tips, normals, q_start, self.lower, self.upper, WORLD.tip_offset, grid.pans
         )
-        slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity).speed
-        if len(poses) and slowest > MAX_PLATE_SPEED:  # no pose at all: out of reach, said later
+        slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity)
+        tip_speed = float(np.linalg.norm(scenario.impact.tip_velocity_for(slowest.launch_velocity)))
+        if len(poses) and tip_speed > MAX_PLATE_SPEED:  # no pose at all: out of reach, said later
             raise UnreachableError(
                 f"too fast for the UR10: the slowest throw into the basket leaves at "
-                f"{slowest:.3g} m/s, and within its joint speed limits no point of the "
-                f"swatter moves faster than {MAX_PLATE_SPEED:.0f} m/s"
+                f"{slowest.speed:.3g} m/s, which needs the swatter at {tip_speed:.3g} m/s, and "
+                f"within its joint speed limits no point of the swatter moves faster than "
+                f"{MAX_PLATE_SPEED:.0f} m/s"
             )
         return CandidateStream(self, scenario, q_start, solutions, tips, tip_velocities, poses)
 
@@ -462,8 +472,8 @@ class PreciseController(Controller):
         Returns:
             The candidates with their new hit velocities, and those bounds [s].
         """
-        lo = np.maximum(found.null_range[:, 0], -NULL_SPAN_CAP)
-        hi = np.minimum(found.null_range[:, 1], NULL_SPAN_CAP)
+        # finite: the null direction is a unit vector, so some joint's limits bound α
+        lo, hi = found.null_range[:, 0], found.null_range[:, 1]
         fractions = np.linspace(NULL_EDGE, 1.0 - NULL_EDGE, NULL_SAMPLES)
         alphas = np.concatenate(
             [np.zeros((len(found), 1)), lo[:, None] + fractions[None, :] * (hi - lo)[:, None]],
@@ -613,7 +623,8 @@ class PreciseController(Controller):
                 f"from the shoulder, at any orientation along the launch directions tried"
             )
         if ratio > 1.0:
-            joint = int(np.argmax(np.abs(qd) / UR10.speed))
+            planning = self.limits.velocity
+            joint = int(np.argmax(np.abs(qd) / planning))
             fly = scenario.fly_position
             aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
             slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity).speed
@@ -621,7 +632,8 @@ class PreciseController(Controller):
                 f"too fast for the UR10: the slowest throw into the basket leaves at "
                 f"{slowest:.2f} m/s, and the least demanding hit for the throws tried needs "
                 f"{abs(qd[joint]):.2f} rad/s on the {JOINT_NAMES[joint].removesuffix('_joint')}"
-                f" (limit {UR10.speed[joint]:.2f} rad/s)"
+                f" (UR10 limit {UR10.speed[joint]:.2f} rad/s; plans keep within "
+                f"{self.config.speed_margin:.0%} of it, {planning[joint]:.2f})"
             )
         return "every hit pose within the speed limits puts the arm too close to the ground or base"
 
