@@ -281,3 +281,12 @@ def test_throw_beyond_any_swatter_speed_is_refused_at_once(controller):
     result = simulate(scenario, controller=controller)
     assert result.status == "unreachable"
     assert "157 m/s" in result.reason and "too fast" in result.reason
+
+
+def test_mirror_throw_needs_only_its_share_of_the_swatter_speed(controller):
+    """With the mirror model (e = 1) the swatter needs half the launch speed, and the
+    refusal says so: 157 m/s of launch, 78.7 m/s of swatter."""
+    scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), -1e4, ImpactModel("mirror", 1.0))
+    result = simulate(scenario, controller=controller)
+    assert result.status == "unreachable"
+    assert "157 m/s" in result.reason and "78.7 m/s" in result.reason
