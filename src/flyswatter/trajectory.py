@@ -174,7 +174,8 @@ class RuckigTrajectory:
         if len(times) == 0:
             empty = np.zeros((0, self._trajectory.degrees_of_freedom))
             return empty, empty.copy(), empty.copy()
-        states = [self._trajectory.at_time(float(min(max(t, 0.0), self.duration))) for t in times]
+        at_time = self._trajectory.at_time
+        states = [at_time(t) for t in np.clip(times, 0.0, self.duration).tolist()]
         q, qd, qdd = (np.array(column) for column in zip(*states, strict=True))
         return q, qd, qdd
 
