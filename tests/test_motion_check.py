@@ -44,3 +44,47 @@ def test_ball_at_the_flange_is_caught():
     wrist_3 = links["wrist_3_link"][0, :3, 3]
     ball = 0.5 * (wrist_3 + flange[:3, 3]) + 0.05 * flange[:3, 0]
     assert arm_gap(links, ball[None, :], ARM, HANDLE)[0] < 0.0
+
+
+def _motion(q_start, q_hit, q_end):
+    """Rest-to-rest pieces: start -> hit (the approach), a zero-length brake, hit -> end."""
+    from flyswatter.controllers.precise import PreciseController
+    from flyswatter.motion_check import Motion
+    from flyswatter.trajectory import time_optimal, time_optimal_stop
+
+    limits = PreciseController().limits
+    zero = np.zeros(6)
+    return Motion(
+        time_optimal(q_start, zero, q_hit, zero, limits),
+        time_optimal_stop(q_hit, zero, limits),
+        time_optimal(q_hit, zero, q_end, zero, limits),
+    )
+
+
+def test_motion_beyond_a_joint_limit_fails_the_check():
+    """A return that turns the base past +2 pi is refused for the joint limits."""
+    from flyswatter.controllers.precise import PreciseController
+    from flyswatter.scenario import Scenario
+
+    controller = PreciseController()
+    scenario = Scenario((0.0, -1.0, 1.0), (2.0, -2.0, 0.0))  # the fly well away from the arm
+    q_hit = Q.copy()
+    q_end = Q.copy()
+    q_end[0] = 2.0 * np.pi + 0.1
+    verdict = controller.checker(scenario, q_hit, np.array([1.0, 0, 1.0]), _motion(Q, q_hit, q_end))
+    assert verdict.failure == "beyond the joint position limits"
+
+
+def test_motion_through_the_base_sphere_fails_the_check():
+    """A return that folds the swatter into the base sphere is refused (the hit pose and
+    the approach being clear)."""
+    from flyswatter.controllers.precise import PreciseController
+    from flyswatter.scenario import Scenario
+
+    controller = PreciseController()
+    scenario = Scenario((0.0, -1.0, 1.0), (2.0, -2.0, 0.0))
+    folded = np.array([-0.62, -2.99, 2.65, 0.77, 2.16, 0.49])  # the plate 9 cm into the base
+    assert controller.monitor.clearance(folded).base < 0.0
+    assert controller.monitor.clearance(folded).ground > controller.config.ground_margin
+    verdict = controller.checker(scenario, Q, np.array([1.0, 0, 1.0]), _motion(Q, Q, folded))
+    assert verdict.failure == "approach or return too close to the base"
