@@ -6,7 +6,10 @@ import numpy as np
 
 from flyswatter import ur_kinematics
 from flyswatter.config import WORLD
-from flyswatter.motion_check import T_TOOL0_TIP, arm_gap, plate_gap
+from flyswatter.controllers.precise import PreciseController
+from flyswatter.motion_check import T_TOOL0_TIP, Motion, arm_gap, plate_gap
+from flyswatter.scenario import Scenario
+from flyswatter.trajectory import time_optimal, time_optimal_stop
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
 ARM, HANDLE = 0.09 + WORLD.ball_radius, WORLD.handle_radius + WORLD.ball_radius  # [m]
@@ -48,10 +51,6 @@ def test_ball_at_the_flange_is_caught():
 
 def _motion(q_start, q_hit, q_end):
     """Rest-to-rest pieces: start -> hit (the approach), a zero-length brake, hit -> end."""
-    from flyswatter.controllers.precise import PreciseController
-    from flyswatter.motion_check import Motion
-    from flyswatter.trajectory import time_optimal, time_optimal_stop
-
     limits = PreciseController().limits
     zero = np.zeros(6)
     return Motion(
@@ -63,9 +62,6 @@ def _motion(q_start, q_hit, q_end):
 
 def test_motion_beyond_a_joint_limit_fails_the_check():
     """A return that turns the base past +2 pi is refused for the joint limits."""
-    from flyswatter.controllers.precise import PreciseController
-    from flyswatter.scenario import Scenario
-
     controller = PreciseController()
     scenario = Scenario((0.0, -1.0, 1.0), (2.0, -2.0, 0.0))  # the fly well away from the arm
     q_hit = Q.copy()
@@ -78,9 +74,6 @@ def test_motion_beyond_a_joint_limit_fails_the_check():
 def test_motion_through_the_base_sphere_fails_the_check():
     """A return that folds the swatter into the base sphere is refused (the hit pose and
     the approach being clear)."""
-    from flyswatter.controllers.precise import PreciseController
-    from flyswatter.scenario import Scenario
-
     controller = PreciseController()
     scenario = Scenario((0.0, -1.0, 1.0), (2.0, -2.0, 0.0))
     folded = np.array([-0.62, -2.99, 2.65, 0.77, 2.16, 0.49])  # the plate 9 cm into the base
