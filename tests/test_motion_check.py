@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from flyswatter import ur_kinematics
 from flyswatter.config import WORLD
@@ -49,9 +50,18 @@ def test_ball_at_the_flange_is_caught():
     assert arm_gap(links, ball[None, :], ARM, HANDLE)[0] < 0.0
 
 
-def _motion(q_start, q_hit, q_end):
+@pytest.fixture(scope="module")
+def controller() -> PreciseController:
+    """Its checker, monitor and limits (one robot model for the module)."""
+    return PreciseController()
+
+
+FAR_FLY = Scenario((0.0, -1.0, 1.0), (2.0, -2.0, 0.0))  # the fly well away from the arm
+LAUNCH = np.array([1.0, 0.0, 1.0])  # [m/s], any: these motions fail before the flight check
+
+
+def _motion(limits, q_start, q_hit, q_end):
     """Rest-to-rest pieces: start -> hit (the approach), a zero-length brake, hit -> end."""
-    limits = PreciseController().limits
     zero = np.zeros(6)
     return Motion(
         time_optimal(q_start, zero, q_hit, zero, limits),
@@ -60,24 +70,20 @@ def _motion(q_start, q_hit, q_end):
     )
 
 
-def test_motion_beyond_a_joint_limit_fails_the_check():
+def test_motion_beyond_a_joint_limit_fails_the_check(controller):
     """A return that turns the base past +2 pi is refused for the joint limits."""
-    controller = PreciseController()
-    scenario = Scenario((0.0, -1.0, 1.0), (2.0, -2.0, 0.0))  # the fly well away from the arm
-    q_hit = Q.copy()
     q_end = Q.copy()
     q_end[0] = 2.0 * np.pi + 0.1
-    verdict = controller.checker(scenario, q_hit, np.array([1.0, 0, 1.0]), _motion(Q, q_hit, q_end))
+    motion = _motion(controller.limits, Q, Q, q_end)
+    verdict = controller.checker(FAR_FLY, Q, LAUNCH, motion)
     assert verdict.failure == "beyond the joint position limits"
 
 
-def test_motion_through_the_base_sphere_fails_the_check():
+def test_motion_through_the_base_sphere_fails_the_check(controller):
     """A return that folds the swatter into the base sphere is refused (the hit pose and
     the approach being clear)."""
-    controller = PreciseController()
-    scenario = Scenario((0.0, -1.0, 1.0), (2.0, -2.0, 0.0))
     folded = np.array([-0.62, -2.99, 2.65, 0.77, 2.16, 0.49])  # the plate 9 cm into the base
     assert controller.monitor.clearance(folded).base < 0.0
     assert controller.monitor.clearance(folded).ground > controller.config.ground_margin
-    verdict = controller.checker(scenario, Q, np.array([1.0, 0, 1.0]), _motion(Q, Q, folded))
+    verdict = controller.checker(FAR_FLY, Q, LAUNCH, _motion(controller.limits, Q, Q, folded))
     assert verdict.failure == "approach or return too close to the base"
