@@ -4,7 +4,8 @@
         [--gravity -1]
 
 Scenarios (issue 3): fly 0.45-1.05 m from the base axis, z 0.35-1.1 m, basket
-1.5-4.5 m away on the ground, uniform azimuths. Prints one summary table.
+1.5-4.5 m away on the ground, uniform azimuths. Prints one summary table,
+then the scenarios not in the basket.
 """
 
 from __future__ import annotations
@@ -24,7 +25,6 @@ def main() -> None:
     parser.add_argument("--mode", default="precise")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--gravity", type=float, default=-1.0)
-    parser.add_argument("--show-failures", action="store_true")
     args = parser.parse_args()
 
     specs = random_scenarios(args.n, seed=args.seed, gravity=args.gravity)
@@ -68,17 +68,23 @@ def main() -> None:
         print(f"{label:<28}median {np.median(torque):.3f}, max {torque.max():.3f}")
     if len(ground):
         print(f"{'lowest point of the arm [m]':<28}min {ground.min():.4f}")
+    impacts = np.array([r["impacts"] for r in rows if r.get("hit")])
+    if len(impacts):
+        print(
+            f"{'swatter-ball impacts':<28}min {impacts.min()}, max {impacts.max()} per hit episode"
+        )
     print(f"{'wall time [s]':<28}{wall:.1f} ({args.jobs} jobs)")
-    if args.show_failures:
-        for r in rows:
-            if not r["in_basket"]:
-                fly = (r["fly_x"], r["fly_y"], r["fly_z"])
-                basket = (r["basket_x"], r["basket_y"])
-                print(
-                    f"  {np.round(fly, 3)} -> {np.round(basket, 2)}: {r['status']}, "
-                    f"error {r.get('error')}, impacts {r.get('impacts')}, "
-                    f"filtered {r.get('filtered_periods')}: {r['reason']}"
-                )
+    failures = [r for r in rows if not r["in_basket"]]
+    if failures:
+        print("not in the basket:")
+    for r in failures:
+        fly = (r["fly_x"], r["fly_y"], r["fly_z"])
+        basket = (r["basket_x"], r["basket_y"])
+        print(
+            f"  {np.round(fly, 3)} -> {np.round(basket, 2)}: {r['status']}, "
+            f"error {r.get('error')}, impacts {r.get('impacts')}, "
+            f"filtered {r.get('filtered_periods')}: {r['reason']}"
+        )
 
 
 if __name__ == "__main__":

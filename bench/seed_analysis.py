@@ -47,11 +47,7 @@ def main() -> None:
         a = simulate(scenario, controller=once)
         b = simulate(scenario, controller=restrike)
         c = simulate(scenario, controller=restrike, safety_filter=False)
-        report = (
-            f"{case.report_error:8.3f}"
-            if case.report_in_basket or case.report_final
-            else "       -"
-        )
+        report = f"{case.report_error:8.3f}" if case.report_landed else "  no hit"
         fly = "(" + ", ".join(f"{v:g}" for v in case.fly) + ")"
         basket = "(" + ", ".join(f"{v:g}" for v in case.basket[:2]) + ")"
         print(

@@ -74,10 +74,13 @@ def _add_physics_arguments(parser: argparse.ArgumentParser) -> None:
         "--impact",
         choices=("transfer", "mirror"),
         default="transfer",
-        help="impact model (SPEC.md)",
+        help="impact model (docs/SPEC.md; default transfer)",
     )
     parser.add_argument(
-        "--restitution", type=_finite, default=1.0, help="restitution of the mirror model"
+        "--restitution",
+        type=_finite,
+        default=1.0,
+        help="restitution of --impact mirror, 0..1 (default 1; transfer has none)",
     )
 
 

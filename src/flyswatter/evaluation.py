@@ -67,12 +67,19 @@ class ReportCase:
         )
 
     @property
+    def report_landed(self) -> bool:
+        """Whether the report's ball came down to the ground (a final position at
+        z = ball radius; one left at the fly's height was never hit)."""
+        return self.report_final is not None and self.report_final[2] <= WORLD.ball_radius + 1e-9
+
+    @property
     def report_in_basket(self) -> bool:
         """Whether the report's ball ended in the basket (SPEC.md's rule)."""
         error = self.report_error
-        landed = self.report_final is not None and self.report_final[2] <= WORLD.ball_radius + 1e-9
         return bool(
-            landed and error is not None and error <= WORLD.basket_radius - WORLD.ball_radius
+            self.report_landed
+            and error is not None
+            and error <= WORLD.basket_radius - WORLD.ball_radius
         )
 
 
@@ -260,7 +267,7 @@ def format_table(rows: Sequence[dict], modes: Sequence[str]) -> str:
         basket = "(" + ", ".join(f"{v:g}" for v in case.basket[:2]) + ")"
         if case.report_final is None:
             report = "no position given"
-        elif case.report_final[2] > WORLD.ball_radius + 1e-9 or case.fly[2] < WORLD.ball_radius:
+        elif not case.report_landed or case.fly[2] < WORLD.ball_radius:
             report = "no hit"
         else:
             mark = "IN" if case.report_in_basket else ""
