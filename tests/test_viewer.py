@@ -17,7 +17,7 @@ from flyswatter.ballistics import min_norm_flight
 from flyswatter.config import WORLD
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import EpisodeResult, simulate
-from viewer_process import wait_for_url
+from viewer_process import start_viewer, wait_for_url
 
 pytest.importorskip("viser", reason="the viewer extra (viser) is not installed")
 
@@ -318,12 +318,7 @@ def _listening_addresses(port: int, table: str = "/proc/net/tcp") -> list[str]:
 @pytest.mark.skipif(not Path("/proc/net/tcp").exists(), reason="needs Linux's /proc/net/tcp")
 def test_flyswatter_view_prints_its_url_listens_on_loopback_and_stops_on_ctrl_c():
     """`flyswatter view` prints the URL, listens on 127.0.0.1 only, and exits 0 on Ctrl-C."""
-    process = subprocess.Popen(
-        [sys.executable, "-m", "flyswatter.cli", "view", "--port", "0"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    process = start_viewer()
     try:
         url = wait_for_url(process, SERVE_TIMEOUT)
         assert url.startswith("http://127.0.0.1:")

@@ -13,7 +13,6 @@ import re
 import shutil
 import signal
 import subprocess
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -30,7 +29,7 @@ from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
 from flyswatter.viewer import replay, scene
 from flyswatter.viewer.app import DEFAULT_BASKET, PANEL_SHIFT, VIEW_ASPECT
-from viewer_process import wait_for_url
+from viewer_process import start_viewer, wait_for_url
 
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"]
@@ -92,12 +91,7 @@ def page(browser: Browser) -> Iterator[Page]:
 @pytest.fixture(scope="module")
 def viewer_url() -> Iterator[str]:
     """`flyswatter view` on a free port, in its own process; its URL."""
-    process = subprocess.Popen(
-        [sys.executable, "-m", "flyswatter.cli", "view", "--port", "0"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
+    process = start_viewer()
     try:
         yield wait_for_url(process, SERVE_TIMEOUT)
     finally:

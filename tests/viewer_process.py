@@ -1,12 +1,23 @@
-"""Shared by the viewer tests: reading the URL that `flyswatter view` prints."""
+"""Shared by the viewer tests: starting `flyswatter view` and reading the URL it prints."""
 
 from __future__ import annotations
 
 import re
 import subprocess
+import sys
 import time
 
 SERVE_TIMEOUT = 120.0  # [s] for the viewer process to print its URL
+
+
+def start_viewer() -> subprocess.Popen:
+    """`flyswatter view` on a free port, in its own process (its output on stdout)."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "flyswatter.cli", "view", "--port", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
 
 
 def wait_for_url(process: subprocess.Popen, timeout: float = SERVE_TIMEOUT) -> str:

@@ -156,13 +156,10 @@ def run_one(spec: dict, mode: str) -> dict:
         "basket_z": spec["basket"][2],
         "mode": mode,
     }
-    try:
+    try:  # refused by the scenario's rules or the controller: still one row
         scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
-    except FlyswatterError as exc:
-        return base | {"status": "invalid", "hit": False, "in_basket": False, "reason": str(exc)}
-    try:
         result = simulate(scenario, mode=mode)
-    except FlyswatterError as exc:  # refused by the controller: still one row
+    except FlyswatterError as exc:
         return base | {"status": "invalid", "hit": False, "in_basket": False, "reason": str(exc)}
     landing = result.landing or [None, None, None]
     return base | {

@@ -42,15 +42,16 @@ RETURN_CHECK_STRIDE = 3  # the return is sampled every 3rd check period (30 ms)
 TORQUE_MARGIN = 0.99
 TORQUE_STRIDE = 6  # check samples between the phase boundaries used for the torques
 SWEEP_PERIOD = 0.001  # [s], resampling of a post-contact interval the plate may cross the ball in
-# [m]: no plate point is farther than this from a joint axis (the arm's lengths after the
-# shoulder height, the handle and the plate's half diagonal, end to end)
+# [m]: no plate point is farther than this from a joint axis, or from the shoulder_lift
+# joint's origin (the arm's lengths after the shoulder height, the handle and the plate's
+# half diagonal, end to end)
 _DH = ur_kinematics.UR10_DH
-_SWATTER_LENGTH = (
+SWATTER_LENGTH = (
     abs(_DH.a2) + abs(_DH.a3) + _DH.d4 + _DH.d5 + _DH.d6 + WORLD.tip_offset
     + float(np.linalg.norm(WORLD.plate_half_extents))
 )  # fmt: skip
 # [m/s]: so no plate point moves faster than this within the UR10 speed limits
-MAX_PLATE_SPEED = float(np.sum(UR10.speed)) * _SWATTER_LENGTH
+MAX_PLATE_SPEED = float(np.sum(UR10.speed)) * SWATTER_LENGTH
 APPROACH_GROUND = "approach too close to the ground"
 
 
@@ -251,7 +252,7 @@ class MotionCheck:
         dt = np.diff(times)[:, None]
         joint_speed = np.maximum(np.abs(qd[:-1]), np.abs(qd[1:]))
         joint_speed = joint_speed + 0.5 * self.limits.acceleration * dt
-        growth = joint_speed.sum(axis=1, keepdims=True) * _SWATTER_LENGTH  # [m/s]
+        growth = joint_speed.sum(axis=1, keepdims=True) * SWATTER_LENGTH  # [m/s]
         reach = np.maximum(lever[:-1], lever[1:]) + growth * dt
         plate_speed = np.sum(joint_speed * reach, axis=1)
         launch = launch_velocity

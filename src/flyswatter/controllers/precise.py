@@ -57,6 +57,7 @@ from flyswatter.hit_search import (
 from flyswatter.motion_check import (
     APPROACH_GROUND,
     MAX_PLATE_SPEED,
+    SWATTER_LENGTH,
     T_TIP_TOOL0,
     CheckResult,
     Motion,
@@ -316,14 +317,40 @@ class PreciseController(Controller):
     def plan(self, scenario: Scenario) -> Plan:
         """The soonest feasible hit; raises UnreachableError with the reason if none.
 
-        The coarse search grid first; if it finds nothing, the fine one.
+        The coarse search grid first; if it finds nothing, the fine one. Two
+        scenarios need no search, and are refused once, before either grid.
         """
+        self._refuse_without_search(scenario)
         for grid in self.searches[:-1]:
             try:
                 return self.plan_on(scenario, grid)
             except UnreachableError:
                 pass
         return self.plan_on(scenario, self.searches[-1])
+
+    def _refuse_without_search(self, scenario: Scenario) -> None:
+        """UnreachableError for a fly already at the aim point, and for a throw faster
+        than any point of the swatter can move (a fly beyond every pose's reach is left
+        to the search, which says so)."""
+        fly = scenario.fly_position
+        aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
+        if np.allclose(fly, aim, rtol=0.0, atol=1e-12):
+            raise UnreachableError(
+                "the fly already rests on the basket's centre, where a throw would end: "
+                "there is nothing to throw"
+            )
+        shoulder = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])
+        if np.linalg.norm(fly - shoulder) > SWATTER_LENGTH + self.contact_offset:
+            return
+        slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity)
+        tip_speed = float(np.linalg.norm(scenario.impact.tip_velocity_for(slowest.launch_velocity)))
+        if tip_speed > MAX_PLATE_SPEED:
+            raise UnreachableError(
+                f"too fast for the UR10: the slowest throw into the basket leaves at "
+                f"{slowest.speed:.3g} m/s, which needs the swatter at {tip_speed:.3g} m/s, and "
+                f"within its joint speed limits no point of the swatter moves faster than "
+                f"{MAX_PLATE_SPEED:.0f} m/s"
+            )
 
     def plan_on(self, scenario: Scenario, grid: SearchGrid) -> Plan:
         """The soonest feasible hit among one search grid's candidates.
@@ -412,11 +439,6 @@ class PreciseController(Controller):
         """The hit states of a grid's launches, to be processed batch by batch."""
         fly = scenario.fly_position
         aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
-        if np.allclose(fly, aim, rtol=0.0, atol=1e-12):
-            raise UnreachableError(
-                "the fly already rests on the basket's centre, where a throw would end: "
-                "there is nothing to throw"
-            )
         t_star = ballistics.min_norm_flight_time(fly, aim, scenario.gravity)
         factors = np.asarray(grid.flight_time_factors)
         scale = min(t_star, self.config.max_flight_time / factors.max())
@@ -434,15 +456,6 @@ class PreciseController(Controller):
         poses = hit_poses(
             tips, normals, q_start, self.lower, self.upper, WORLD.tip_offset, grid.pans
         )
-        slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity)
-        tip_speed = float(np.linalg.norm(scenario.impact.tip_velocity_for(slowest.launch_velocity)))
-        if len(poses) and tip_speed > MAX_PLATE_SPEED:  # no pose at all: out of reach, said later
-            raise UnreachableError(
-                f"too fast for the UR10: the slowest throw into the basket leaves at "
-                f"{slowest.speed:.3g} m/s, which needs the swatter at {tip_speed:.3g} m/s, and "
-                f"within its joint speed limits no point of the swatter moves faster than "
-                f"{MAX_PLATE_SPEED:.0f} m/s"
-            )
         return CandidateStream(self, scenario, q_start, solutions, tips, tip_velocities, poses)
 
     def candidates(
