@@ -188,6 +188,13 @@ class PreciseConfig:
     # ground and the base so that the simulator's safety filter never acts.
     ground_margin: float = 0.01
     base_margin: float = 0.01
-    check_period: float = 0.01  # [s], sampling of the planned motion for checks
-    early_touch_window: float = 0.002  # [s] before contact where the plate may be near
+    self_margin: float = 0.01  # between non-adjacent bodies (flyswatter.self_collision)
+    check_period: float = 0.01  # [s], first sampling of the planned motion for checks
+    # [s] before the planned contact where the plate may touch the ball: the executed
+    # touch is within this of the plan (the promise allows 1 ms)
+    early_touch_window: float = 0.0005
+    # [s], the period of the controller that executes the plan (the UR e-Series rate): the
+    # contact is placed in the middle of one, and the checks' margins cover the executed
+    # motion's linear interpolation between the plan's samples at this period
+    control_period: float = 0.002
     arm_link_radius: float = 0.09  # [m], capsule radius of the arm for the ball-flight check

@@ -364,3 +364,44 @@ def random_scenarios(
             }
         )
     return specs
+
+
+def workspace_scenarios(
+    n: int,
+    seed: int = 0,
+    fly_radius: tuple[float, float] = (0.3, 1.35),
+    fly_height: tuple[float, float] = (0.05, 1.4),
+    basket_distance: tuple[float, float] = (0.6, 8.0),
+    gravity: tuple[float, float] = (-12.0, -0.5),
+    restitution: tuple[float, float] = (0.5, 1.0),
+) -> list[dict]:
+    """Random scenario specs across the whole workspace (the promise campaign's).
+
+    The fly at a uniform horizontal radius from the base axis, azimuth and
+    height; the basket on the ground at a uniform distance from the fly,
+    in any direction; gravity uniform; half the scenarios (at random) with
+    the ``transfer`` impact, the others ``mirror`` with a uniform restitution.
+    A basket that would overlap the robot's base (closer than base radius +
+    basket radius to the base axis, which :class:`Scenario` refuses) is drawn
+    again in a new direction. Each spec is drawn from its own generator (``seed``, index), so that a
+    scenario does not depend on how many were drawn before it.
+    """
+    specs = []
+    for index in range(n):
+        rng = np.random.default_rng([seed, index])
+        r = rng.uniform(*fly_radius)
+        a = rng.uniform(-np.pi, np.pi)
+        fly = (float(r * np.cos(a)), float(r * np.sin(a)), float(rng.uniform(*fly_height)))
+        d = rng.uniform(*basket_distance)
+        while True:
+            b = rng.uniform(-np.pi, np.pi)
+            basket = (fly[0] + float(d * np.cos(b)), fly[1] + float(d * np.sin(b)), 0.0)
+            if math.hypot(basket[0], basket[1]) >= WORLD.base_radius + WORLD.basket_radius:
+                break
+        g = float(rng.uniform(*gravity))
+        if rng.uniform() < 0.5:
+            impact = ImpactModel()
+        else:
+            impact = ImpactModel("mirror", float(rng.uniform(*restitution)))
+        specs.append({"fly": fly, "basket": basket, "gravity": g, "impact": impact})
+    return specs

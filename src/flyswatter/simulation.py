@@ -19,6 +19,7 @@ rest, or never hit.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -29,10 +30,12 @@ from flyswatter.config import UR10, WORLD
 from flyswatter.controllers import Controller, make_controller
 from flyswatter.errors import UnreachableError
 from flyswatter.physics import Ball, BallState
+from flyswatter.promise import departures
 from flyswatter.record import EpisodeRecord, Recorder
 from flyswatter.robot import SwatterRobot
 from flyswatter.safety import ClearanceMonitor, SafetyFilter
 from flyswatter.scenario import Scenario
+from flyswatter.self_collision import SelfCollision
 from flyswatter.trajectory import Phase
 
 MAX_EPISODE_TIME = 60.0  # [s]: a safety net; real episodes end far sooner
@@ -73,8 +76,14 @@ class EpisodeResult:
         min_base_clearance: closest approach of the swatter to the base sphere [m].
         protective_stop: whether the safety stop halted the arm.
         filtered_periods: control periods whose command the safety filter
-            changed to keep the arm out of the ground and the base.
+            changed to keep the arm out of the ground, the base and itself.
         duration: episode length [s].
+        min_self_clearance: the smallest distance between two non-adjacent
+            bodies of the arm and swatter over the episode [m] (convex hulls of
+            the collision meshes; negative: they interpenetrate).
+        departures: for an accepted precise plan, every part of its promise the
+            episode broke (:class:`~flyswatter.promise.Departure` names; empty:
+            the promise was kept); None in seed mode and for a refused scenario.
         record: the episode record (not part of the JSON).
     """
 
@@ -102,6 +111,8 @@ class EpisodeResult:
     protective_stop: bool = False
     filtered_periods: int = 0
     duration: float = 0.0
+    min_self_clearance: float | None = None
+    departures: list[str] | None = None
     record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -169,6 +180,7 @@ def simulate(
     plan_time_ms = 1e3 * (time.perf_counter() - started)
 
     monitor = ClearanceMonitor(robot)
+    self_collision = SelfCollision(robot)
     safety = SafetyFilter(monitor)
     filtered_periods = 0
     contact = controller.contact_model()
@@ -248,7 +260,7 @@ def simulate(
     landing = ball.landing_position if landed else None
     error = landing_error(landing, scenario.basket_position) if landed else None
     launch = record.ball_vel[record.release_index] if hit else None
-    return EpisodeResult(
+    result = EpisodeResult(
         mode=controller.mode,
         fly=list(scenario.fly),
         basket=list(scenario.basket),
@@ -273,8 +285,14 @@ def simulate(
         protective_stop=stop_reason is not None,
         filtered_periods=filtered_periods,
         duration=float(record.t[-1]),
+        min_self_clearance=self_collision.episode_minimum(record.q),
         record=record,
     )
+    promise = controller.promise()
+    if promise is None:
+        return result
+    broken = departures(result, promise)
+    return dataclasses.replace(result, departures=[d.value for d in broken])
 
 
 def peak_torque_ratio(robot: SwatterRobot, record: EpisodeRecord) -> float:

@@ -169,6 +169,10 @@ class RuckigTrajectory:
         times = np.clip(np.array(times), 0.0, self.duration)
         return np.unique(np.round(times, 3))
 
+    def position_extrema(self) -> list[tuple[float, float]]:
+        """Per joint, the exact (min, max) position over the whole trajectory [rad]."""
+        return [(b.min, b.max) for b in self._trajectory.position_extrema]
+
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, qd, qdd), each (N, 6), at many times [s]."""
         if len(times) == 0:
@@ -277,15 +281,19 @@ def time_optimal(
     qd_target: np.ndarray,
     limits: KinematicLimits,
     qdd_target: np.ndarray | None = None,
+    minimum_duration: float | None = None,
 ) -> RuckigTrajectory:
     """The time-optimal, jerk-limited motion from a state (zero acceleration) to a
-    target position, velocity and acceleration (zero unless given)."""
+    target position, velocity and acceleration (zero unless given), lasting at
+    least ``minimum_duration`` [s] if given (Ruckig's own input)."""
     dofs = len(q_start)
     inp = _input(limits, q_start, qd_start, np.zeros(dofs))
     inp.target_position = list(map(float, q_target))
     inp.target_velocity = list(map(float, qd_target))
     target_acceleration = np.zeros(dofs) if qdd_target is None else qdd_target
     inp.target_acceleration = list(map(float, target_acceleration))
+    if minimum_duration is not None:
+        inp.minimum_duration = float(minimum_duration)
     return _calculate(inp, dofs)
 
 

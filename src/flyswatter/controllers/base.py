@@ -25,6 +25,7 @@ from flyswatter.control import (
     task_rows,
 )
 from flyswatter.hit import HitState
+from flyswatter.promise import Promise
 from flyswatter.robot import SwatterRobot, TipKinematics
 from flyswatter.scenario import Scenario
 from flyswatter.trajectory import MotionSequence, Phase
@@ -129,6 +130,10 @@ class Controller(abc.ABC):
     def limit_velocity(self, qd: np.ndarray) -> np.ndarray:
         """The joint-speed limiter applied to every command (none in seed mode)."""
         return qd
+
+    def promise(self) -> Promise | None:
+        """What an accepted plan of this controller promises (None: nothing, the seed)."""
+        return None
 
 
 def make_controller(mode: str, robot: SwatterRobot | None = None) -> Controller:

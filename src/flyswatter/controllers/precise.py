@@ -54,6 +54,7 @@ from flyswatter.hit_search import (
     hit_velocities,
     unwrap_towards,
 )
+from flyswatter.promise import Promise
 from flyswatter.motion_check import (
     APPROACH_GROUND,
     MAX_PLATE_SPEED,
@@ -90,6 +91,8 @@ HIT_ACCELERATION_SCALES = (1.0, 0.5, 0.25)  # braking at the hit tried in turn, 
 # from below), a shorter one leaves Ruckig's run-up less of the line to follow. On the
 # report's fly (-1.3, 0, 0.3), 0.25, 0.5 and 0.75 each give a clear approach, 1.0 none.
 PRE_HIT_SHARE = 0.5
+ALIGNMENT_TRIES = 3  # control-period middles tried for the contact
+ALIGNMENT_TOLERANCE = 1e-9  # [s]
 
 
 @dataclass(frozen=True)
@@ -312,6 +315,10 @@ class PreciseController(Controller):
         ratio = float(np.max(np.abs(qd) / UR10.speed))
         return qd / ratio if ratio > 1.0 else qd
 
+    def promise(self) -> Promise:
+        """An accepted plan's promise, with this planner's margins."""
+        return Promise.of(self.config)
+
     # --- planning -------------------------------------------------------------------
 
     def plan(self, scenario: Scenario) -> Plan:
@@ -529,7 +536,9 @@ class PreciseController(Controller):
         R = data.oMf[self.robot.tip_frame_id].rotation
         J5 = adjusted_jacobian(R, J)
         normal = candidate.ballistic.direction
-        a_tip = np.array([0.0, 0.0, gravity]) - self.config.separation_acceleration * normal
+        # a ball thrown downwards gains speed along the normal: the plate brakes the more
+        separation = self.config.separation_acceleration + max(0.0, gravity * normal[2])
+        a_tip = np.array([0.0, 0.0, gravity]) - separation * normal
         a5 = np.concatenate([a_tip - bias.linear, -adjusted_angular_velocity(R, bias.angular)])
         qdd = np.linalg.pinv(J5) @ a5
         ratio = float(np.max(np.abs(qdd) / self.limits.acceleration))
@@ -538,7 +547,10 @@ class PreciseController(Controller):
     def approach(
         self, q_start: np.ndarray, candidate: Candidate, gravity: float
     ) -> tuple[RuckigTrajectory, np.ndarray]:
-        """The time-optimal motion to the hit state, and the hit's joint acceleration."""
+        """The time-optimal motion to the hit state, and the hit's joint acceleration.
+
+        Its duration is stretched to the middle of the next control period
+        (:meth:`aligned`)."""
         zero = np.zeros_like(q_start)
         braking = self.hit_acceleration(candidate, gravity)
         # Ruckig refuses a target whose acceleration would push a joint past its speed
@@ -546,13 +558,49 @@ class PreciseController(Controller):
         for scale in HIT_ACCELERATION_SCALES:
             try:
                 qdd_hit = scale * braking
-                trajectory = time_optimal(
-                    q_start, zero, candidate.q, candidate.qd, self.limits, qdd_hit
+                trajectory = self.aligned(
+                    lambda duration, qdd=qdd_hit: time_optimal(
+                        q_start, zero, candidate.q, candidate.qd, self.limits, qdd, duration
+                    )
                 )
                 return trajectory, qdd_hit
             except TrajectoryError:
                 continue
-        return time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits), zero
+        trajectory = self.aligned(
+            lambda duration: time_optimal(
+                q_start, zero, candidate.q, candidate.qd, self.limits, None, duration
+            )
+        )
+        return trajectory, zero
+
+    def aligned(self, make, offset: float = 0.0) -> RuckigTrajectory:
+        """``make(minimum_duration)``'s trajectory, its end (the contact, at ``offset``
+        [s] plus its duration) moved to the middle of a control period.
+
+        The simulator commands one joint velocity per period, and the period
+        that holds the contact runs at the hit velocity itself. With the
+        contact in its middle, the touch of the executed motion stays inside
+        that period (the executed arm is off the plan there by at most
+        A (dt/2)^2 / 2), and the accelerations the episode measures around it
+        are the plan's. Ruckig's ``minimum_duration`` stretches the
+        time-optimal motion to it (at most one period later); if Ruckig
+        cannot end exactly there, the next middles are tried.
+
+        Raises:
+            TrajectoryError: no aligned trajectory.
+        """
+        dt = self.config.control_period
+        natural = make(None)
+        end = offset + natural.duration
+        first = math.ceil(end / dt - 0.5 - ALIGNMENT_TOLERANCE / dt)
+        for k in range(ALIGNMENT_TRIES):
+            target = (first + k + 0.5) * dt
+            trajectory = natural if abs(target - end) <= ALIGNMENT_TOLERANCE else make(
+                target - offset
+            )
+            if abs(offset + trajectory.duration - target) <= ALIGNMENT_TOLERANCE:
+                return trajectory
+        raise TrajectoryError("no approach ends in the middle of a control period")
 
     def pre_hit_approach(
         self, q_start: np.ndarray, candidate: Candidate, qdd_hit: np.ndarray
@@ -595,12 +643,12 @@ class PreciseController(Controller):
             return None
         zero = np.zeros_like(q)
         try:
-            return ChainedTrajectory(
-                (
-                    time_optimal(q_start, zero, q_pre, zero, self.limits),
-                    time_optimal(q_pre, zero, q, qd, self.limits, qdd_hit),
-                )
+            to_pre = time_optimal(q_start, zero, q_pre, zero, self.limits)
+            run_up = self.aligned(
+                lambda duration: time_optimal(q_pre, zero, q, qd, self.limits, qdd_hit, duration),
+                offset=to_pre.duration,
             )
+            return ChainedTrajectory((to_pre, run_up))
         except TrajectoryError:
             return None
 

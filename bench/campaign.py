@@ -1,0 +1,91 @@
+"""The promise campaign: precise mode on random scenarios across the whole workspace.
+
+    python bench/campaign.py [--n 10000] [--seed 0] [--jobs 2] [--out FILE.csv]
+
+Scenarios (:func:`flyswatter.evaluation.workspace_scenarios`): the fly
+0.3-1.35 m from the base axis at any azimuth and 0.05-1.4 m up; the basket on
+the ground 0.6-8 m from the fly in any direction; gravity -0.5 to -12 m/s^2;
+half with the transfer impact, half mirror with restitution 0.5-1. Every
+accepted plan is run and compared with its promise (``departures``). Prints
+accepted, refused (by reason) and broken promises (by kind), and the
+scenarios that broke one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from flyswatter.evaluation import workspace_scenarios
+from flyswatter.scenario import Scenario
+
+
+def run(spec: dict) -> dict:
+    from flyswatter.simulation import simulate
+
+    scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
+    result = simulate(scenario, mode="precise")
+    return {
+        "spec": spec,
+        "status": result.status,
+        "reason": result.reason,
+        "departures": list(result.departures or ()),
+        "error": result.error,
+        "plan_time_ms": result.plan_time_ms,
+        "min_self_clearance": result.min_self_clearance,
+        "contact_time": result.contact_time,
+    }
+
+
+def reason_kind(reason: str) -> str:
+    """A refusal's reason without its numbers, for counting."""
+    head = reason.split(":")[0].split(" (")[0]
+    return re.sub(r"[-+]?\d[\d.e+-]*", "#", head)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=10000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--jobs", type=int, default=2)
+    args = parser.parse_args()
+
+    specs = workspace_scenarios(args.n, seed=args.seed)
+    started = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        rows = list(pool.map(run, specs, chunksize=8))
+    wall = time.perf_counter() - started
+
+    accepted = [r for r in rows if r["status"] != "unreachable"]
+    refused = Counter(reason_kind(r["reason"]) for r in rows if r["status"] == "unreachable")
+    broken = [r for r in accepted if r["departures"]]
+    kinds = Counter(kind for r in broken for kind in r["departures"])
+    print(f"promise campaign: {args.n} workspace scenarios (seed {args.seed}), {wall:.0f} s")
+    print(f"{'accepted':<40}{len(accepted):>7}")
+    print(f"{'  kept their promise':<40}{len(accepted) - len(broken):>7}")
+    print(f"{'  broke it':<40}{len(broken):>7}")
+    for kind, count in kinds.most_common():
+        print(f"{'    ' + kind:<40}{count:>7}")
+    print(f"{'refused (unreachable)':<40}{sum(refused.values()):>7}")
+    for kind, count in refused.most_common():
+        print(f"    {kind[:70]:<70}{count:>7}")
+    if accepted:
+        errors = np.array([r["error"] for r in accepted if r["error"] is not None])
+        plan = np.array([r["plan_time_ms"] for r in accepted])
+        print(f"{'landing error [mm], accepted':<40}median {1e3 * np.median(errors):.4f}, "
+              f"max {1e3 * errors.max():.4f}")
+        print(f"{'plan time [ms], accepted':<40}median {np.median(plan):.2f}, "
+              f"p99 {np.percentile(plan, 99):.2f}")
+    for r in broken:
+        s = r["spec"]
+        print(f"broken: fly {s['fly']} basket {s['basket']} g {s['gravity']:.3f} "
+              f"{s['impact']} -> {r['departures']} error {r['error']}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,89 @@
+"""Distances between simple shapes, vectorised over a leading batch axis.
+
+Capsules (a segment fattened by a radius) bound the arm's links for the
+broad phase of the self-collision and ball checks: the distance between two
+capsules is a lower bound on the distance between anything they contain.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_EPSILON = 1e-12  # [m^2]: a segment shorter than this is a point
+
+
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from points p to segments a-b [m]; all (..., 3), broadcast."""
+    ab = b - a
+    s = np.einsum("...i,...i->...", p - a, ab) / np.maximum(
+        np.einsum("...i,...i->...", ab, ab), _EPSILON
+    )
+    s = np.clip(s, 0.0, 1.0)
+    return np.linalg.norm(p - a - s[..., None] * ab, axis=-1)
+
+
+def segment_segment_distance(
+    p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray
+) -> np.ndarray:
+    """Distance between segments p1-q1 and p2-q2 [m]; all (..., 3), broadcast.
+
+    The clamped closest-point computation of Ericson, *Real-Time Collision
+    Detection*, 5.1.9, with both degenerate cases (a segment that is a point).
+    """
+    p1, q1, p2, q2 = np.broadcast_arrays(p1, q1, p2, q2)
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a = np.einsum("...i,...i->...", d1, d1)
+    e = np.einsum("...i,...i->...", d2, d2)
+    f = np.einsum("...i,...i->...", d2, r)
+    c = np.einsum("...i,...i->...", d1, r)
+    b = np.einsum("...i,...i->...", d1, d2)
+    denom = a * e - b * b
+    safe_a = np.maximum(a, _EPSILON)
+    safe_e = np.maximum(e, _EPSILON)
+    # s on the first segment for the lines' closest points (any value if parallel)
+    s = np.where(denom > _EPSILON * np.maximum(a * e, _EPSILON), (b * f - c * e), 0.0)
+    s = np.clip(s / np.maximum(denom, _EPSILON), 0.0, 1.0)
+    t = (b * s + f) / safe_e
+    # t outside [0, 1]: clamp it and recompute s for the clamped t
+    t_clamped = np.clip(t, 0.0, 1.0)
+    s = np.where(t != t_clamped, np.clip((b * t_clamped - c) / safe_a, 0.0, 1.0), s)
+    t = t_clamped
+    # degenerate segments
+    point1, point2 = a <= _EPSILON, e <= _EPSILON
+    s = np.where(point1, 0.0, s)
+    t = np.where(point1, np.clip(f / safe_e, 0.0, 1.0), t)
+    t = np.where(point2, 0.0, t)
+    s = np.where(point2 & ~point1, np.clip(-c / safe_a, 0.0, 1.0), s)
+    closest1 = p1 + s[..., None] * d1
+    closest2 = p2 + t[..., None] * d2
+    return np.linalg.norm(closest1 - closest2, axis=-1)
+
+
+def point_box_distance(
+    p: np.ndarray, T_world_box: np.ndarray, half_extents: np.ndarray
+) -> np.ndarray:
+    """Signed distance from points p (..., 3) to boxes placed at T_world_box (..., 4, 4) [m].
+
+    Negative inside (minus the depth to the nearest face).
+    """
+    local = np.einsum("...ji,...j->...i", T_world_box[..., :3, :3], p - T_world_box[..., :3, 3])
+    excess = np.abs(local) - half_extents
+    outside = np.linalg.norm(np.maximum(excess, 0.0), axis=-1)
+    inside = np.minimum(excess.max(axis=-1), 0.0)
+    return outside + inside
+
+
+def bounding_capsule(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """A capsule (segment end a, end b, radius [m]) that contains every point (N, 3).
+
+    Its axis is the points' principal direction through their mean; its ends
+    the extreme projections on it; its radius the largest distance from the
+    axis, so every point projects inside the segment and lies within the radius.
+    """
+    centre = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
+    axis = vt[0]
+    along = (points - centre) @ axis
+    a, b = centre + along.min() * axis, centre + along.max() * axis
+    radius = float(np.linalg.norm(points - centre - along[:, None] * axis, axis=1).max())
+    return a, b, radius

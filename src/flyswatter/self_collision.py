@@ -1,0 +1,329 @@
+"""How close the arm comes to itself: distances between its non-adjacent bodies.
+
+The bodies are the URDF collision meshes of the UR10's links and the
+swatter's handle and plate (:mod:`flyswatter.robot`). Every pair of bodies
+that are not adjacent in the kinematic chain is checked, with two exceptions:
+
+* bodies on the same joint (wrist_3, the handle and the plate) never move
+  against each other;
+* the handle and the plate against wrist_2, their neighbour across joint 6:
+  joint 6 turns the swatter about its own axis, so these distances do not
+  depend on the configuration at all (3.1 cm and 18.1 cm; a test checks that).
+
+``ee_link_0``, a 1 cm placeholder box inside wrist_3, is left out.
+
+Distances are coal's (GJK/EPA, signed: negative is penetration depth)
+between the convex hulls of the meshes, which contain the meshes: a hull
+distance is never larger than the mesh distance, so a clearance proven on
+the hulls holds for the meshes (a mesh-to-mesh distance costs about 1.6 ms a
+pair, a hull-to-hull one about 4 us). A capsule around each body bounds all of
+them cheaply: the exact distance is computed only for the pairs whose capsules
+come close (the broad phase).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from flyswatter import geometry, ur_kinematics
+from flyswatter.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
+
+IGNORED = ("ee_link_0",)  # a 1 cm placeholder box inside wrist_3
+#: pairs left out because their distance does not depend on the configuration
+CONSTANT_PAIRS = (
+    ("wrist_2_link_0", HANDLE_NAME),
+    ("wrist_2_link_0", PLATE_NAME),
+)
+BROAD_PHASE_CUTOFF = 0.05  # [m]: exact distances only for pairs whose capsules are nearer
+
+
+@dataclass(frozen=True)
+class SelfDistance:
+    """The smallest distance between non-adjacent bodies at one configuration.
+
+    Attributes:
+        distance: [m], negative for penetration (hull depth).
+        pair: the two collision objects' names.
+        witness: the nearest points on each [m, world] (for the safety filter).
+    """
+
+    distance: float
+    pair: tuple[str, str]
+    witness: tuple[np.ndarray, np.ndarray]
+
+
+class SelfCollision:
+    """Distances between the non-adjacent bodies of a :class:`SwatterRobot`.
+
+    Attributes:
+        names: the collision objects checked.
+        joints: (K,) each object's parent joint (1 = shoulder_pan ... 6 = wrist_3).
+        pairs: (P, 2) indices into ``names`` of the pairs checked.
+        link_frames: each object's URDF link frame (``ur_kinematics.LINK_NAMES``
+            or base_link), for the closed-form placements.
+        M_link_object: (K, 4, 4) each object in its link frame.
+        capsules: (K, 2, 3) capsule segment ends and (K,) ``capsule_radii`` [m],
+            in the object's own frame.
+        reach: (K, 7) the farthest any point of the object can be from joint
+            i's axis (column i, 1..6; column 0 unused) [m], whatever the
+            configuration: the lengths of the chain from joint i to the
+            object's joint plus the object's extent there.
+    """
+
+    def __init__(self, robot: SwatterRobot) -> None:
+        self.robot = robot
+        model, collision = robot.model, robot.collision_model
+        objects = [
+            (index, obj)
+            for index, obj in enumerate(collision.geometryObjects)
+            if obj.name not in IGNORED
+        ]
+        self.indices = [index for index, _ in objects]
+        self.names = [obj.name for _, obj in objects]
+        self.joints = np.array([obj.parentJoint for _, obj in objects])
+        self.shapes = []
+        points = []
+        for _, obj in objects:
+            shape, vertices = _convex(obj.geometry)
+            self.shapes.append(shape)
+            points.append(vertices)
+        # points whose convex hull contains each object (its own frame) [m]
+        self.vertices = [_hull_vertices(p) for p in points]
+        constant = {frozenset(pair) for pair in CONSTANT_PAIRS}
+        self.pairs = np.array(
+            [
+                (a, b)
+                for a, b in itertools.combinations(range(len(objects)), 2)
+                if abs(self.joints[a] - self.joints[b]) >= 2
+                and frozenset((self.names[a], self.names[b])) not in constant
+            ]
+        )
+        # the object's placement in its link frame (the closed-form kinematics' frames)
+        self.link_frames, M_link_object = [], []
+        for _, obj in objects:
+            joint = int(obj.parentJoint)
+            link = _LINK_OF_JOINT[joint]
+            M_joint_link = (
+                model.frames[model.getFrameId(link)].placement
+                if joint > 0
+                else pin.SE3.Identity()
+            )
+            self.link_frames.append(link)
+            M_link_object.append((M_joint_link.inverse() * obj.placement).homogeneous)
+        self.M_link_object = np.array(M_link_object)
+        capsules = [geometry.bounding_capsule(p) for p in points]
+        self.capsules = np.array([[a, b] for a, b, _ in capsules])
+        self.capsule_radii = np.array([r for _, _, r in capsules])
+        # reach from each joint axis: chain lengths (joint placements' translations)
+        # from joint i to the object's joint, plus the object's farthest point from it
+        lengths = np.array([np.linalg.norm(model.jointPlacements[j].translation) for j in range(7)])
+        extent = np.array(
+            [
+                np.linalg.norm(p @ obj.placement.rotation.T + obj.placement.translation, axis=1).max()
+                for p, (_, obj) in zip(points, objects, strict=True)
+            ]
+        )
+        self.reach = np.zeros((len(objects), 7))
+        for k, joint in enumerate(self.joints):
+            for i in range(1, int(joint) + 1):
+                self.reach[k, i] = lengths[i + 1 : joint + 1].sum() + extent[k]
+        self._point = coal.Sphere(1e-9)
+        self._request = coal.DistanceRequest()
+        self._result = coal.DistanceResult()
+
+    # --- placements ---------------------------------------------------------
+
+    def placements(self, links: dict[str, np.ndarray]) -> np.ndarray:
+        """(N, K, 4, 4) world placements of every object, from closed-form link placements."""
+        n = len(links["tool0"])
+        frames = np.stack(
+            [
+                links[name] if name != "base_link" else np.broadcast_to(np.eye(4), (n, 4, 4))
+                for name in self.link_frames
+            ],
+            axis=1,
+        )
+        return frames @ self.M_link_object
+
+    def capsule_distances(self, placements: np.ndarray) -> np.ndarray:
+        """(N, P) lower bounds on each pair's distance: capsule to capsule [m]."""
+        R, t = placements[..., :3, :3], placements[..., :3, 3]
+        ends = np.einsum("nkij,kej->nkei", R, self.capsules) + t[:, :, None, :]  # (N, K, 2, 3)
+        a, b = self.pairs[:, 0], self.pairs[:, 1]
+        d = geometry.segment_segment_distance(
+            ends[:, a, 0], ends[:, a, 1], ends[:, b, 0], ends[:, b, 1]
+        )
+        return d - self.capsule_radii[a] - self.capsule_radii[b]
+
+    def pair_distance(self, placements: np.ndarray, pair: int) -> float:
+        """The exact (hull) distance of one pair at one configuration [m].
+
+        Args:
+            placements: (K, 4, 4) of that configuration.
+            pair: index into :attr:`pairs`.
+        """
+        a, b = self.pairs[pair]
+        return self._distance(a, placements[a], b, placements[b])
+
+    def _distance(self, a: int, M_a: np.ndarray, b: int, M_b: np.ndarray) -> float:
+        self._result.clear()
+        return float(
+            coal.distance(
+                self.shapes[a],
+                coal.Transform3s(M_a[:3, :3], M_a[:3, 3]),
+                self.shapes[b],
+                coal.Transform3s(M_b[:3, :3], M_b[:3, 3]),
+                self._request,
+                self._result,
+            )
+        )
+
+    def ball_distance(self, placement: np.ndarray, k: int, centre: np.ndarray) -> float:
+        """The exact distance from a point to object k placed at ``placement`` (4, 4) [m]
+        (negative inside its hull)."""
+        self._result.clear()
+        return float(
+            coal.distance(
+                self.shapes[k],
+                coal.Transform3s(placement[:3, :3], placement[:3, 3]),
+                self._point,
+                coal.Transform3s(np.eye(3), np.asarray(centre, float)),
+                self._request,
+                self._result,
+            )
+        )
+
+    def witness_direction(self, placements: np.ndarray, pair: int) -> tuple[float, np.ndarray]:
+        """(exact distance, the unit direction from the second body to the first, in the
+        first body's frame) of one pair at one configuration (K, 4, 4)."""
+        a, b = self.pairs[pair]
+        distance = self.pair_distance(placements, pair)
+        gap = np.array(self._result.getNearestPoint1()) - np.array(self._result.getNearestPoint2())
+        norm = float(np.linalg.norm(gap))
+        if norm < 1e-9:  # touching or deep: the centres' direction
+            gap = placements[a, :3, 3] - placements[b, :3, 3]
+            norm = max(float(np.linalg.norm(gap)), 1e-12)
+        if distance < 0.0:  # penetration: the nearest points are swapped
+            gap = -gap
+        return distance, placements[a, :3, :3].T @ (gap / norm)
+
+    def separating_bounds(
+        self, placements: np.ndarray, pairs: np.ndarray, directions: np.ndarray
+    ) -> np.ndarray:
+        """(N, len(pairs)) lower bounds on pair distances from separating directions [m].
+
+        For any unit direction u, no point of body a is nearer to body b than
+        min_{x in a} u.x - max_{y in b} u.y (the bodies' extents along u, from
+        their hulls' vertices): a valid bound whatever u, tight when u is the
+        direction of the nearest points. ``directions`` (N, len(pairs), 3) are
+        in the frame of each pair's first body.
+        """
+        out = np.empty((len(placements), len(pairs)))
+        for j, p in enumerate(pairs):
+            a, b = self.pairs[p]
+            R_a = placements[:, a, :3, :3]
+            u = np.einsum("nij,nj->ni", R_a, directions[:, j])  # world
+            low_a = np.einsum("ni,ni->n", u, placements[:, a, :3, 3]) + (
+                np.einsum("nji,nj->ni", R_a, u) @ self.vertices[a].T
+            ).min(axis=1)
+            R_b = placements[:, b, :3, :3]
+            high_b = np.einsum("ni,ni->n", u, placements[:, b, :3, 3]) + (
+                np.einsum("nji,nj->ni", R_b, u) @ self.vertices[b].T
+            ).max(axis=1)
+            out[:, j] = low_a - high_b
+        return out
+
+    def lower_bounds(
+        self, placements: np.ndarray, threshold: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(N, P) distances, exact wherever a pair may be nearer than ``threshold``.
+
+        Pairs whose capsules are farther than ``threshold`` keep the capsule
+        distance (a lower bound); the others get coal's hull distance.
+
+        Returns:
+            The distances [m], and a mask of the ones that are exact.
+        """
+        bounds = self.capsule_distances(placements)
+        near = bounds < threshold
+        for n, p in zip(*np.nonzero(near), strict=True):
+            bounds[n, p] = self.pair_distance(placements[n], p)
+        return bounds, near
+
+    def minimum(self, q: np.ndarray) -> SelfDistance:
+        """The exact smallest distance over every pair at q (hulls), with its witnesses.
+
+        Pairs are evaluated in order of their capsule bound until the next bound
+        is larger than the smallest exact distance found.
+        """
+        links = ur_kinematics.link_placements(np.asarray(q, float)[None])
+        placements = self.placements(links)[0]
+        bounds = self.capsule_distances(placements[None])[0]
+        best, best_pair = np.inf, 0
+        for p in np.argsort(bounds):
+            if bounds[p] >= best:
+                break
+            d = self.pair_distance(placements, int(p))
+            if d < best:
+                best, best_pair = d, int(p)
+        self.pair_distance(placements, best_pair)  # its witnesses in the result
+        a, b = self.pairs[best_pair]
+        witness = (np.array(self._result.getNearestPoint1()), np.array(self._result.getNearestPoint2()))
+        return SelfDistance(best, (self.names[a], self.names[b]), witness)
+
+    def episode_minimum(self, qs: np.ndarray) -> float:
+        """The exact smallest distance over every pair and every configuration of qs [m].
+
+        Branch and bound: capsule bounds for all (configuration, pair) at once,
+        then exact distances in increasing order of bound until the next bound
+        is above the smallest exact distance found.
+        """
+        qs = np.atleast_2d(qs)
+        if not len(qs):
+            return float("inf")
+        links = ur_kinematics.link_placements(qs)
+        placements = self.placements(links)
+        bounds = self.capsule_distances(placements)
+        order = np.argsort(bounds, axis=None)
+        best = np.inf
+        for flat in order:
+            n, p = np.unravel_index(flat, bounds.shape)
+            if bounds[n, p] >= best:
+                break
+            best = min(best, self.pair_distance(placements[n], int(p)))
+        return float(best)
+
+
+_LINK_OF_JOINT = ("base_link", *ur_kinematics.LINK_NAMES[:6])
+
+
+def _hull_vertices(points: np.ndarray) -> np.ndarray:
+    """The vertices of the points' convex hull (the same hull, fewer points)."""
+    import scipy.spatial
+
+    return points[scipy.spatial.ConvexHull(points).vertices].copy()
+
+
+def _convex(shape) -> tuple[object, np.ndarray]:
+    """(the shape coal measures distances to, points spanning it in its own frame)."""
+    if isinstance(shape, coal.BVHModelBase):
+        vertices = np.asarray(shape.vertices())
+        shape.buildConvexHull(True, "Qt")
+        return shape.convex, vertices
+    if isinstance(shape, coal.Box):
+        half = np.asarray(shape.halfSide)
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        return shape, corners * half
+    if isinstance(shape, coal.Cylinder):
+        r, h = shape.radius, shape.halfLength
+        angles = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+        ring = np.stack([r * np.cos(angles), r * np.sin(angles)], axis=1) / np.cos(np.pi / 16)
+        return shape, np.concatenate(
+            [np.c_[ring, np.full(16, -h)], np.c_[ring, np.full(16, h)]]
+        )
+    raise TypeError(f"unsupported collision shape {type(shape).__name__}")
