@@ -77,14 +77,20 @@ def main() -> None:
     if accepted:
         errors = np.array([r["error"] for r in accepted if r["error"] is not None])
         plan = np.array([r["plan_time_ms"] for r in accepted])
-        print(f"{'landing error [mm], accepted':<40}median {1e3 * np.median(errors):.4f}, "
-              f"max {1e3 * errors.max():.4f}")
-        print(f"{'plan time [ms], accepted':<40}median {np.median(plan):.2f}, "
-              f"p99 {np.percentile(plan, 99):.2f}")
+        print(
+            f"{'landing error [mm], accepted':<40}median {1e3 * np.median(errors):.4f}, "
+            f"max {1e3 * errors.max():.4f}"
+        )
+        print(
+            f"{'plan time [ms], accepted':<40}median {np.median(plan):.2f}, "
+            f"p99 {np.percentile(plan, 99):.2f}"
+        )
     for r in broken:
         s = r["spec"]
-        print(f"broken: fly {s['fly']} basket {s['basket']} g {s['gravity']:.3f} "
-              f"{s['impact']} -> {r['departures']} error {r['error']}")
+        print(
+            f"broken: fly {s['fly']} basket {s['basket']} g {s['gravity']:.3f} "
+            f"{s['impact']} -> {r['departures']} error {r['error']}"
+        )
 
 
 if __name__ == "__main__":

@@ -1,6 +1,8 @@
-"""The checks of a planned motion: the geometric pieces, on hand-made states."""
+"""The checks of a planned motion: proven over intervals, on hand-made and real motions."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -8,46 +10,12 @@ import pytest
 from flyswatter import ur_kinematics
 from flyswatter.config import WORLD
 from flyswatter.controllers.precise import PreciseController
-from flyswatter.motion_check import T_TOOL0_TIP, Motion, arm_gap, plate_gap
+from flyswatter.motion_check import T_TOOL0_TIP, Motion, Timeline, plate_gap
 from flyswatter.scenario import Scenario
+from flyswatter.simulation import simulate
 from flyswatter.trajectory import time_optimal, time_optimal_stop
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
-ARM, HANDLE = 0.09 + WORLD.ball_radius, WORLD.handle_radius + WORLD.ball_radius  # [m]
-
-
-def placements():
-    links = ur_kinematics.link_placements(Q[None, :])
-    return links, links["tool0"][0]
-
-
-def test_ball_on_the_plate_face_is_clear_of_the_arm_and_handle():
-    """At contact (the ball resting on the face's centre) the gap is positive: the arm
-    and handle are well away, and the plate gap is zero."""
-    links, flange = placements()
-    tip = flange @ T_TOOL0_TIP
-    ball = tip[:3, 3] + (WORLD.ball_radius + WORLD.plate_thickness / 2) * tip[:3, 0]
-    assert arm_gap(links, ball[None, :], ARM, HANDLE)[0] > 0.05
-    assert abs(plate_gap(tip[None], ball[None, :], WORLD.ball_radius)[0]) < 1e-12
-
-
-def test_ball_against_the_handle_is_caught():
-    """A ball touching the handle near the plate (beyond the arm's clearance around the
-    flange) has a negative gap; 2 mm farther out it is clear."""
-    links, flange = placements()
-    on_handle = flange[:3, 3] + 0.85 * WORLD.handle_length * flange[:3, 2]
-    ball = on_handle + (HANDLE - 1e-3) * flange[:3, 0]  # 1 mm inside the handle's clearance
-    assert arm_gap(links, ball[None, :], ARM, HANDLE)[0] < 0.0
-    beside = on_handle + (HANDLE + 1e-3) * flange[:3, 0]
-    assert arm_gap(links, beside[None, :], ARM, HANDLE)[0] > 0.0
-
-
-def test_ball_at_the_flange_is_caught():
-    """The flange segment (wrist_3 to tool0) belongs to the arm's chain."""
-    links, flange = placements()
-    wrist_3 = links["wrist_3_link"][0, :3, 3]
-    ball = 0.5 * (wrist_3 + flange[:3, 3]) + 0.05 * flange[:3, 0]
-    assert arm_gap(links, ball[None, :], ARM, HANDLE)[0] < 0.0
 
 
 @pytest.fixture(scope="module")
@@ -70,6 +38,14 @@ def _motion(limits, q_start, q_hit, q_end):
     )
 
 
+def test_ball_on_the_plate_face_has_zero_gap():
+    """A ball resting on the face's centre touches the plate: gap zero."""
+    flange = ur_kinematics.forward_kinematics(Q)
+    tip = flange @ T_TOOL0_TIP
+    ball = tip[:3, 3] + (WORLD.ball_radius + WORLD.plate_thickness / 2) * tip[:3, 0]
+    assert abs(plate_gap(tip[None], ball[None, :], WORLD.ball_radius)[0]) < 1e-12
+
+
 def test_motion_beyond_a_joint_limit_fails_the_check(controller):
     """A return that turns the base past +2 pi is refused for the joint limits."""
     q_end = Q.copy()
@@ -86,4 +62,74 @@ def test_motion_through_the_base_sphere_fails_the_check(controller):
     assert controller.monitor.clearance(folded).base < 0.0
     assert controller.monitor.clearance(folded).ground > controller.config.ground_margin
     verdict = controller.checker(FAR_FLY, Q, LAUNCH, _motion(controller.limits, Q, Q, folded))
-    assert verdict.failure == "approach or return too close to the base"
+    assert verdict.failure in (
+        "approach or return too close to the base",
+        "arm too close to itself",
+    )
+
+
+def test_return_folding_the_arm_into_itself_fails_the_check(controller):
+    """A return that ends with wrist_2 folded 9 mm into the forearm (far from the ground
+    and the base) is refused for self-collision."""
+    folded = np.array([1.08, -2.03, -0.49, 1.09, 0.39, -0.54])
+    bodies = controller.checker.bodies
+    assert bodies.minimum(folded).distance < 0.0
+    assert controller.monitor.clearance(folded).ground > controller.config.ground_margin
+    verdict = controller.checker(FAR_FLY, Q, LAUNCH, _motion(controller.limits, Q, Q, folded))
+    assert verdict.failure == "arm too close to itself"
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_interval_proof_agrees_with_dense_sampling(controller, seed):
+    """On random motions past a fixed point, the proof of "the plate stays farther than
+    m from it" fails whenever a 0.1 ms sampling finds it nearer (the proof cannot miss),
+    and succeeds with 1 mm to spare."""
+    rng = np.random.default_rng(seed)
+    checker, limits = controller.checker, controller.limits
+    q0 = Q + rng.uniform(-0.3, 0.3, 6)
+    q1 = q0 + rng.uniform(-1.0, 1.0, 6)
+    motion = _motion(limits, q0, q1, q0)
+    timeline = Timeline(motion)
+    fine = np.arange(0.0, timeline.end, 1e-4)
+    q_fine = timeline.state(fine)[0]
+    tips = ur_kinematics.forward_kinematics(q_fine) @ T_TOOL0_TIP
+    k = int(rng.integers(len(fine)))
+    fly = tips[k, :3, 3] + 0.06 * tips[k, :3, 0]  # 6 cm off the face at one instant
+    waiting = checker._waiting_ball(fly)
+    true_min = float(plate_gap(tips, fly[None, :], WORLD.ball_radius).min())
+    times = np.linspace(0.0, timeline.end, 40)
+    q, qd = timeline.state(times)
+    placements = checker.bodies.placements(ur_kinematics.link_placements(q))
+
+    def prove(margin):
+        clearance = dataclasses.replace(waiting, margin=margin)
+        return checker._prove(timeline, clearance, times, qd, placements, columns=[checker.plate])
+
+    assert prove(true_min + 1e-4) is not None
+    assert prove(true_min - 1e-3) is None
+
+
+def test_timeline_holds_the_start_pose_after_the_return(controller):
+    """After the return the arm rests where it ended, with zero velocity."""
+    motion = _motion(controller.limits, Q, Q + 0.2, Q)
+    timeline = Timeline(motion)
+    q, qd = timeline.state(np.array([timeline.end + 0.5, timeline.end + 3.0]))
+    np.testing.assert_allclose(q, np.repeat(Q[None], 2, axis=0), atol=1e-9)
+    assert not np.any(qd)
+
+
+@pytest.mark.parametrize(
+    ("fly", "basket"),
+    [
+        ((-0.433, 0.513, 0.458), (0.191, 2.987, 0.0)),  # once: the plate touched at 0.254 s
+        ((0.109, -0.806, 0.678), (-2.125, -0.032, 0.0)),  # once: the return struck again
+        ((0.286, -0.353, 0.847), (-0.906, 2.662, 0.0)),  # once: torque 1.005 in execution
+        ((-0.463, -0.013, 0.621), (-3.76, 2.914, 0.0)),  # once: plate 20 mm in the upper arm
+    ],
+)
+def test_formerly_broken_promises_are_kept(controller, fly, basket):
+    """The scenarios whose accepted plans once broke their promise now keep it."""
+    result = simulate(Scenario(fly, basket), controller=controller)
+    assert result.status == "landed"
+    assert result.departures == []
+    assert result.min_self_clearance >= controller.config.self_margin - 5e-4

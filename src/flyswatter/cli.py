@@ -188,6 +188,16 @@ def summary(result) -> str:
         f"{100 * result.peak_torque_ratio:.0f}% of the UR10 limits, "
         f"lowest point {result.min_ground_clearance * 100:.1f} cm above the ground"
     )
+    if result.min_self_clearance is not None:
+        touching = " (the arm touches itself)" if result.min_self_clearance < 0.0 else ""
+        lines.append(
+            f"  closest approach of the arm to itself {result.min_self_clearance * 100:.1f} cm"
+            f"{touching}"
+        )
+    if result.departures:
+        lines.append(f"  departed from its plan: {', '.join(result.departures)}")
+    elif result.departures is not None:
+        lines.append("  kept its plan's promise")
     if result.reason:
         lines.append(f"  {result.reason}")
     return "\n".join(lines)

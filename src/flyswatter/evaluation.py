@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flyswatter.atomic import atomic_write
 from flyswatter.config import WORLD
 from flyswatter.errors import FlyswatterError, InvalidScenarioError
 from flyswatter.scenario import ImpactModel, Scenario
@@ -128,6 +129,11 @@ def read_scenarios_csv(
         raise InvalidScenarioError(f"{path}: missing column(s) {', '.join(missing)}")
     specs = []
     for line, row in enumerate(rows, start=2):
+        if None in row:  # csv.DictReader keeps the values beyond the header there
+            raise InvalidScenarioError(
+                f"{path}, line {line}: {len(header) + len(row[None])} values, the header has "
+                f"{len(header)}"
+            )
         try:
             values = [float(row[c]) for c in SCENARIO_COLUMNS]
         except (TypeError, ValueError):
@@ -179,6 +185,8 @@ def run_one(spec: dict, mode: str) -> dict:
         "duration": result.duration,
         "impacts": result.impacts,
         "filtered_periods": result.filtered_periods,
+        "min_self_clearance": result.min_self_clearance,
+        "departures": "" if result.departures is None else " ".join(result.departures),
     }
 
 
@@ -203,7 +211,7 @@ def write_results_csv(path: str | Path, rows: Iterable[dict]) -> None:
     columns = list(SCENARIO_COLUMNS) + list(RESULT_COLUMNS)
     extra = sorted({k for r in rows for k in r} - set(columns))
     try:
-        with open(path, "w", newline="") as stream:
+        with atomic_write(path, "w", newline="") as stream:
             writer = csv.DictWriter(stream, fieldnames=columns + extra, restval="")
             writer.writeheader()
             for row in rows:
@@ -327,7 +335,7 @@ def write_table_csv(path: str | Path, rows: Sequence[dict], modes: Sequence[str]
             for key in ("status", "error", "in_basket", "contact_time", "reason"):
                 out[f"{mode}_{key}"] = row[mode].get(key)
         flat.append(out)
-    with open(path, "w", newline="") as stream:
+    with atomic_write(path, "w", newline="") as stream:
         writer = csv.DictWriter(stream, fieldnames=list(flat[0]))
         writer.writeheader()
         for out in flat:

@@ -47,9 +47,9 @@ the contact the plate leaves the ball with no relative velocity (the
 ``transfer`` impact) and a first-order bound proves nothing; there the plate's
 gap is sampled every ``SEPARATION_PERIOD`` and must stay open, and the episode
 itself is compared with the plan (:mod:`flyswatter.promise`). Joint
-positions are checked on Ruckig's exact position extrema; torques by
-inverse dynamics (Earth gravity) where the planned accelerations peak and on
-every ``TORQUE_STRIDE``-th sample.
+positions are checked on Ruckig's exact position extrema; torques by inverse
+dynamics (Earth gravity) of the commands the simulator will execute, every
+control period, as the episode measures them.
 """
 
 from __future__ import annotations
@@ -77,11 +77,9 @@ HOLD_PERIOD = 0.05  # [s], first sampling of the arm at rest while the ball stil
 ANCHOR_STRIDE = 8  # samples between exact distances of a close pair (self-collision)
 MIN_INTERVAL = 1e-6  # [s]: an interval this short that is still not proven fails
 ACCELERATION_SLACK = 1e-6  # relative: Ruckig's accelerations may exceed the limit by rounding
-# planned torques stay below this share of the limits: they are checked where the
-# accelerations peak and on coarse samples, and the executed motion (a constant velocity per
-# 2 ms period) differs slightly from the plan
-TORQUE_MARGIN = 0.99
-TORQUE_STRIDE = 6  # check samples between the phase boundaries used for the torques
+# the executed torques stay below this share of the limits (they are computed for the
+# commands the simulator will send; its feedback correction adds a trace)
+TORQUE_MARGIN = 0.995
 # [m]: no plate point is farther than this from a joint axis, or from the shoulder_lift
 # joint's origin (the arm's lengths after the shoulder height, the handle and the plate's
 # half diagonal, end to end)
@@ -273,7 +271,9 @@ class MotionCheck:
         timeline = Timeline(motion)
         contact = timeline.contact
         fly = scenario.fly_position
-        flight = ballistics.time_to_height(fly, launch_velocity, scenario.gravity, WORLD.ball_radius)
+        flight = ballistics.time_to_height(
+            fly, launch_velocity, scenario.gravity, WORLD.ball_radius
+        )
         landing = contact + flight
         period = cfg.check_period
         # the samples every check proves from: the motion every check period, the arm at
@@ -343,9 +343,7 @@ class MotionCheck:
         own = self._self(t_arm, p_arm)
         own_gaps = own.gaps(t_arm, p_arm)
         if self._prove(timeline, own, t_arm, qd_arm, p_arm, gaps=own_gaps) is not None:
-            return CheckResult(
-                "arm too close to itself", min_ground=min_ground, min_base=min_base
-            )
+            return CheckResult("arm too close to itself", min_ground=min_ground, min_base=min_base)
         min_self = float(own_gaps.min())
         # 5. the flying ball
         after = (times >= contact) & (times <= landing)
@@ -376,7 +374,7 @@ class MotionCheck:
         if failure is not None:
             return CheckResult("ball's flight crosses the arm or the handle")
         # 6. torques
-        torque_ratio = self._peak_torque_ratio(motion)
+        torque_ratio = self._peak_torque_ratio(timeline, motion.brake.at_time(0.0)[1])
         if torque_ratio > TORQUE_MARGIN:
             return CheckResult(
                 "above a UR10 joint torque limit",
@@ -579,8 +577,9 @@ class MotionCheck:
             self.execution_tolerance,
             self.reach,
             gaps,
-            exact=lambda t, placed, k: self.bodies.ball_distance(placed[k], k, fly)
-            - WORLD.ball_radius,
+            exact=lambda t, placed, k: (
+                self.bodies.ball_distance(placed[k], k, fly) - WORLD.ball_radius
+            ),
             loose=self.capsule_columns,
         )
 
@@ -628,28 +627,24 @@ class MotionCheck:
                         return False
         return True
 
-    def _peak_torque_ratio(self, motion: Motion) -> float:
-        """max |tau_i| / limit_i by inverse dynamics (Earth gravity) wherever some
-        joint's planned acceleration peaks (``peak_acceleration_times``), and on
-        every ``TORQUE_STRIDE``-th check period."""
-        period = TORQUE_STRIDE * self.config.check_period
-        states = []
-        for segment in (motion.approach, motion.brake, motion.back):
-            times = np.concatenate(
-                [segment.peak_acceleration_times(), np.arange(0.0, segment.duration, period)]
-            )
-            states.append(segment.sample(times))
+    def _peak_torque_ratio(self, timeline: Timeline, qd_hit: np.ndarray) -> float:
+        """max |tau_i| / limit_i of the motion as the simulator executes it and the
+        episode measures it: one joint velocity per control period (the plan's
+        average over it; the hit velocity in the period that holds the contact),
+        inverse dynamics (Earth gravity) at each period's state with the change of
+        velocity from the previous period (``simulation.peak_torque_ratio``)."""
+        dt = self.config.control_period
+        n = math.ceil(timeline.end / dt) + 1
+        q = timeline.state(np.arange(n + 1) * dt)[0]
+        qd = np.diff(q, axis=0) / dt  # (n, 6): the command of each period
+        qd[int(timeline.contact // dt)] = qd_hit
+        qd = np.concatenate([qd, np.zeros((1, 6))])  # at rest after the motion
+        qdd = np.diff(qd, axis=0) / dt
         model, data = self.robot.model, self.robot.data
-        gravity = model.gravity.linear.copy()
-        model.gravity.linear = np.array([0.0, 0.0, -EARTH_GRAVITY])
         peak = 0.0
-        try:
-            for q, qd, qdd in states:
-                for k in range(len(q)):
-                    tau = pin.rnea(model, data, q[k], qd[k], qdd[k])
-                    peak = max(peak, float(np.max(np.abs(tau) / UR10.torque)))
-        finally:
-            model.gravity.linear = gravity
+        for k in range(len(qdd)):
+            tau = pin.rnea(model, data, q[k + 1], qd[k + 1], qdd[k])
+            peak = max(peak, float(np.max(np.abs(tau) / UR10.torque)))
         return peak
 
 

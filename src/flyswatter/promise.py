@@ -73,9 +73,11 @@ def departures(result, promise: Promise) -> tuple[Departure, ...]:
         or abs(result.contact_time - result.planned_contact_time) > CONTACT_TIME_TOLERANCE
     ):
         broken.append(Departure.CONTACT_TIME)
-    if result.launch_velocity is None or _distance(
-        result.launch_velocity, result.planned_launch_velocity
-    ) > LAUNCH_VELOCITY_TOLERANCE:
+    if (
+        result.launch_velocity is None
+        or _distance(result.launch_velocity, result.planned_launch_velocity)
+        > LAUNCH_VELOCITY_TOLERANCE
+    ):
         broken.append(Departure.LAUNCH_VELOCITY)
     if result.error is None or result.error > LANDING_TOLERANCE:
         broken.append(Departure.LANDING)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flyswatter.atomic import atomic_write
 from flyswatter.config import JOINT_NAMES
 from flyswatter.errors import RecordError
 
@@ -75,7 +76,7 @@ class EpisodeRecord:
         ``path`` (through an open file, so numpy appends no ``.npz`` suffix)."""
         arrays = {key: getattr(self, key) for key in SAMPLE_KEYS}
         try:
-            with open(path, "wb") as stream:
+            with atomic_write(path, "wb") as stream:
                 np.savez(
                     stream,
                     **arrays,

@@ -27,8 +27,10 @@ import scipy.spatial
 from flyswatter import ur_kinematics
 from flyswatter.physics import point_box_distance
 from flyswatter.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
+from flyswatter.self_collision import SelfCollision, SelfDistance
 
 SAFETY_MARGIN = 5e-4  # [m]: the filter aims this far above the ground / outside the base
+SELF_WATCH_DISTANCE = 0.05  # [m]: the filter linearises the nearest pair nearer than this
 FILTER_ROUNDS = 6  # re-linearisations before the filter gives up and stops the arm
 DUAL_ITERATIONS = 200  # Hildreth sweeps of the small projection QP
 GROUND_EXEMPT = ("base_link_0",)  # stands on the ground by design
@@ -294,12 +296,15 @@ class FilteredCommand:
         clearance: the clearances at the end of the period with it.
         modified: the command had to be changed to stay safe.
         stopped: no safe command was found near it; the arm stops.
+        self_distance: the nearest pair of non-adjacent bodies at the end of the
+            period if they would touch, else None.
     """
 
     qd: np.ndarray
     clearance: Clearance
     modified: bool
     stopped: bool
+    self_distance: SelfDistance | None = None
 
 
 class SafetyFilter:
@@ -313,14 +318,23 @@ class SafetyFilter:
     re-linearisations settle the curvature of the links' motion.
     """
 
-    def __init__(self, monitor: ClearanceMonitor, margin: float = SAFETY_MARGIN) -> None:
+    def __init__(
+        self,
+        monitor: ClearanceMonitor,
+        margin: float = SAFETY_MARGIN,
+        self_collision: SelfCollision | None = None,
+    ) -> None:
         self.monitor = monitor
         self.margin = margin
+        self.self_collision = self_collision or SelfCollision(monitor.robot)
+
+    def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None]:
+        return self.monitor.clearance(q_next), self.self_collision.violation(q_next, 0.0)
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
         """The safe command nearest ``qd`` for the period [t, t + dt] from q."""
-        after = self.monitor.clearance(q + qd * dt)
-        if after.safe:
+        after, own = self._after(q + qd * dt)
+        if after.safe and own is None:
             return FilteredCommand(qd, after, modified=False, stopped=False)
         rows: list[np.ndarray] = []
         bounds: list[float] = []
@@ -332,16 +346,29 @@ class SafetyFilter:
         joint, point, direction, clearance = base
         rows.append(direction @ self.monitor.point_jacobian(joint, point) * dt)
         bounds.append(self.margin - clearance)
+        near = self.self_collision.violation(q, SELF_WATCH_DISTANCE)
+        if near is not None:  # the nearest pair moves apart along its witness direction
+            bodies = self.self_collision
+            a, b = (bodies.names.index(name) for name in near.pair)
+            p_a, p_b = near.witness
+            gap = p_b - p_a if near.distance >= 0.0 else p_a - p_b
+            n = gap / max(float(np.linalg.norm(gap)), 1e-12)
+            J_a = self.monitor.point_jacobian(int(bodies.joints[a]), p_a)
+            J_b = self.monitor.point_jacobian(int(bodies.joints[b]), p_b)
+            rows.append(n @ (J_b - J_a) * dt)
+            bounds.append(self.margin - near.distance)
         A, b = np.array(rows), np.array(bounds)
         candidate = qd
         for _ in range(FILTER_ROUNDS):
             candidate = _project(candidate, A, b)
-            after = self.monitor.clearance(q + candidate * dt)
-            if after.safe:
+            after, own = self._after(q + candidate * dt)
+            if after.safe and own is None:
                 return FilteredCommand(candidate, after, modified=True, stopped=False)
             b = b + self.margin  # the linearisation fell short: aim higher
         zero = np.zeros_like(qd)
-        return FilteredCommand(zero, self.monitor.clearance(q), modified=True, stopped=True)
+        return FilteredCommand(
+            zero, self.monitor.clearance(q), modified=True, stopped=True, self_distance=own
+        )
 
 
 def _project(x0: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -109,9 +109,7 @@ class SelfCollision:
             joint = int(obj.parentJoint)
             link = _LINK_OF_JOINT[joint]
             M_joint_link = (
-                model.frames[model.getFrameId(link)].placement
-                if joint > 0
-                else pin.SE3.Identity()
+                model.frames[model.getFrameId(link)].placement if joint > 0 else pin.SE3.Identity()
             )
             self.link_frames.append(link)
             M_link_object.append((M_joint_link.inverse() * obj.placement).homogeneous)
@@ -124,7 +122,9 @@ class SelfCollision:
         lengths = np.array([np.linalg.norm(model.jointPlacements[j].translation) for j in range(7)])
         extent = np.array(
             [
-                np.linalg.norm(p @ obj.placement.rotation.T + obj.placement.translation, axis=1).max()
+                np.linalg.norm(
+                    p @ obj.placement.rotation.T + obj.placement.translation, axis=1
+                ).max()
                 for p, (_, obj) in zip(points, objects, strict=True)
             ]
         )
@@ -273,7 +273,31 @@ class SelfCollision:
                 best, best_pair = d, int(p)
         self.pair_distance(placements, best_pair)  # its witnesses in the result
         a, b = self.pairs[best_pair]
-        witness = (np.array(self._result.getNearestPoint1()), np.array(self._result.getNearestPoint2()))
+        witness = (
+            np.array(self._result.getNearestPoint1()),
+            np.array(self._result.getNearestPoint2()),
+        )
+        return SelfDistance(best, (self.names[a], self.names[b]), witness)
+
+    def violation(self, q: np.ndarray, threshold: float) -> SelfDistance | None:
+        """The nearest pair at q if it is nearer than ``threshold`` [m], else None
+        (exact distances only for the pairs whose capsules come that near)."""
+        links = ur_kinematics.link_placements(np.asarray(q, float)[None])
+        placements = self.placements(links)[0]
+        bounds = self.capsule_distances(placements[None])[0]
+        best, best_pair = threshold, -1
+        for p in np.nonzero(bounds < threshold)[0]:
+            d = self.pair_distance(placements, int(p))
+            if d < best:
+                best, best_pair = d, int(p)
+        if best_pair < 0:
+            return None
+        self.pair_distance(placements, best_pair)
+        a, b = self.pairs[best_pair]
+        witness = (
+            np.array(self._result.getNearestPoint1()),
+            np.array(self._result.getNearestPoint2()),
+        )
         return SelfDistance(best, (self.names[a], self.names[b]), witness)
 
     def episode_minimum(self, qs: np.ndarray) -> float:
@@ -283,7 +307,7 @@ class SelfCollision:
         then exact distances in increasing order of bound until the next bound
         is above the smallest exact distance found.
         """
-        qs = np.atleast_2d(qs)
+        qs = np.unique(np.atleast_2d(qs), axis=0)  # an arm at rest repeats one configuration
         if not len(qs):
             return float("inf")
         links = ur_kinematics.link_placements(qs)
@@ -323,7 +347,5 @@ def _convex(shape) -> tuple[object, np.ndarray]:
         r, h = shape.radius, shape.halfLength
         angles = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
         ring = np.stack([r * np.cos(angles), r * np.sin(angles)], axis=1) / np.cos(np.pi / 16)
-        return shape, np.concatenate(
-            [np.c_[ring, np.full(16, -h)], np.c_[ring, np.full(16, h)]]
-        )
+        return shape, np.concatenate([np.c_[ring, np.full(16, -h)], np.c_[ring, np.full(16, h)]])
     raise TypeError(f"unsupported collision shape {type(shape).__name__}")

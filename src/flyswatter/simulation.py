@@ -181,7 +181,7 @@ def simulate(
 
     monitor = ClearanceMonitor(robot)
     self_collision = SelfCollision(robot)
-    safety = SafetyFilter(monitor)
+    safety = SafetyFilter(monitor, self_collision=self_collision)
     filtered_periods = 0
     contact = controller.contact_model()
     ball = Ball(scenario.fly_position, WORLD.ball_radius, scenario.gravity)
@@ -208,11 +208,13 @@ def simulate(
             filtered_periods += filtered.modified
             after = filtered.clearance
             if filtered.stopped:
-                where = (
-                    f"{after.lowest} is {after.ground * 1e3:.1f} mm above the ground"
-                    if after.ground < after.base
-                    else f"the swatter is {after.base * 1e3:.1f} mm from the base sphere"
-                )
+                own = filtered.self_distance
+                if own is not None:
+                    where = f"{own.pair[0]} would touch {own.pair[1]}"
+                elif after.ground < after.base:
+                    where = f"{after.lowest} is {after.ground * 1e3:.1f} mm above the ground"
+                else:
+                    where = f"the swatter is {after.base * 1e3:.1f} mm from the base sphere"
                 stop_reason = f"protective stop at t={t:.3f} s: {where}"
                 phase = Phase.DONE
             min_ground, min_base = min(min_ground, after.ground), min(min_base, after.base)

@@ -54,7 +54,6 @@ from flyswatter.hit_search import (
     hit_velocities,
     unwrap_towards,
 )
-from flyswatter.promise import Promise
 from flyswatter.motion_check import (
     APPROACH_GROUND,
     MAX_PLATE_SPEED,
@@ -64,6 +63,7 @@ from flyswatter.motion_check import (
     Motion,
     MotionCheck,
 )
+from flyswatter.promise import Promise
 from flyswatter.robot import SwatterRobot, adjusted_angular_velocity, adjusted_jacobian
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
@@ -91,6 +91,7 @@ HIT_ACCELERATION_SCALES = (1.0, 0.5, 0.25)  # braking at the hit tried in turn, 
 # from below), a shorter one leaves Ruckig's run-up less of the line to follow. On the
 # report's fly (-1.3, 0, 0.3), 0.25, 0.5 and 0.75 each give a clear approach, 1.0 none.
 PRE_HIT_SHARE = 0.5
+MIN_LAUNCH_SPEED = 1e-6  # [m/s]: slower launches are drops, not throws
 ALIGNMENT_TRIES = 3  # control-period middles tried for the contact
 ALIGNMENT_TOLERANCE = 1e-9  # [s]
 
@@ -455,6 +456,11 @@ class PreciseController(Controller):
             )
             for f in factors
         ]
+        # a launch at (nearly) zero speed is a drop, which no hit gives: the ball waits
+        # until it is struck (a basket right under the fly has one such flight time)
+        solutions = [s for s in solutions if s.speed > MIN_LAUNCH_SPEED]
+        if not solutions:
+            raise UnreachableError("no throw of the flight times tried leaves the fly")
         normals = np.array([s.direction for s in solutions])
         tips = fly - self.contact_offset * normals
         tip_velocities = np.array(
@@ -595,8 +601,8 @@ class PreciseController(Controller):
         first = math.ceil(end / dt - 0.5 - ALIGNMENT_TOLERANCE / dt)
         for k in range(ALIGNMENT_TRIES):
             target = (first + k + 0.5) * dt
-            trajectory = natural if abs(target - end) <= ALIGNMENT_TOLERANCE else make(
-                target - offset
+            trajectory = (
+                natural if abs(target - end) <= ALIGNMENT_TOLERANCE else make(target - offset)
             )
             if abs(offset + trajectory.duration - target) <= ALIGNMENT_TOLERANCE:
                 return trajectory

@@ -1,0 +1,42 @@
+"""Output files written whole or not at all.
+
+Every file the package writes (episode records, batch and table CSVs) goes
+through :func:`atomic_write`: the content is written to a temporary file in
+the same folder and renamed onto the path only once it is complete, so an
+interrupted run never leaves a truncated file that looks whole (a rename within
+one file system is atomic on POSIX and Windows).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import IO
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | Path, mode: str = "w", **open_args) -> Iterator[IO]:
+    """Open a temporary file beside ``path``; on success it replaces ``path``.
+
+    Args:
+        path: the file to write.
+        mode: "w" (text; ``open_args`` such as newline= and encoding= apply) or "wb".
+
+    Raises:
+        OSError: the folder cannot be written (nothing is left behind).
+    """
+    path = Path(path)
+    fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        with os.fdopen(fd, mode, **open_args) as stream:
+            yield stream
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)
+        raise

@@ -1,0 +1,27 @@
+"""Output files are written whole or not at all."""
+
+from __future__ import annotations
+
+import pytest
+
+from flyswatter.atomic import atomic_write
+
+
+def test_interrupted_write_keeps_the_old_file_and_leaves_no_part(tmp_path):
+    """An exception while writing leaves the previous file as it was, and no temporary."""
+    path = tmp_path / "out.csv"
+    path.write_text("old\n")
+    with pytest.raises(RuntimeError), atomic_write(path) as stream:
+        stream.write("half a ro")
+        raise RuntimeError("interrupted")
+    assert path.read_text() == "old\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.csv"]
+
+
+def test_complete_write_replaces_the_file(tmp_path):
+    """A finished write replaces the file at exactly the path."""
+    path = tmp_path / "record.bin"
+    with atomic_write(path, "wb") as stream:
+        stream.write(b"\x00\x01")
+    assert path.read_bytes() == b"\x00\x01"
+    assert [p.name for p in tmp_path.iterdir()] == ["record.bin"]

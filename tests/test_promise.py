@@ -1,0 +1,113 @@
+"""The promise of an accepted precise plan, checked on every episode, at scale."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from flyswatter.controllers.precise import PreciseController
+from flyswatter.evaluation import workspace_scenarios
+from flyswatter.promise import Departure, Promise, departures
+from flyswatter.scenario import ImpactModel, Scenario
+from flyswatter.simulation import simulate
+
+CAMPAIGN_SAMPLE = 40  # seeded workspace scenarios run by the tests (bench/campaign.py: more)
+
+
+@pytest.fixture(scope="module")
+def controller() -> PreciseController:
+    return PreciseController()
+
+
+@pytest.fixture(scope="module")
+def kept(controller):
+    """One accepted episode that kept its promise."""
+    result = simulate(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)), controller=controller)
+    assert result.departures == []
+    return result
+
+
+def test_each_broken_part_is_named(controller, kept):
+    """Every part of the promise, broken on its own, is named, and only it."""
+    promise = Promise.of(controller.config)
+    cases = {
+        Departure.IMPACTS: {"impacts": 2},
+        Departure.CONTACT_TIME: {"contact_time": kept.planned_contact_time + 2e-3},
+        Departure.LAUNCH_VELOCITY: {
+            "launch_velocity": [v + 2e-3 for v in kept.planned_launch_velocity]
+        },
+        Departure.LANDING: {"error": 2e-3},
+        Departure.SPEED: {"peak_speed_ratio": 1.01},
+        Departure.TORQUE: {"peak_torque_ratio": 1.01},
+        Departure.GROUND: {"min_ground_clearance": 0.0},
+        Departure.BASE: {"min_base_clearance": 0.0},
+        Departure.SELF: {"min_self_clearance": -0.004},
+        Departure.STOPPED: {"filtered_periods": 3},
+    }
+    assert departures(kept, promise) == ()
+    for kind, change in cases.items():
+        assert departures(dataclasses.replace(kept, **change), promise) == (kind,)
+
+
+def _check_promise(result, controller):
+    if result.status == "unreachable":
+        assert result.departures is None
+        return False
+    assert result.departures == [], result
+    assert result.min_self_clearance >= controller.config.self_margin - 5e-4
+    return True
+
+
+@pytest.mark.slow
+def test_campaign_sample_keeps_every_promise(controller):
+    """Seeded scenarios across the whole workspace (bench/campaign.py's distribution):
+    every accepted plan executes as planned."""
+    accepted = 0
+    for spec in workspace_scenarios(CAMPAIGN_SAMPLE, seed=20261215):
+        scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
+        accepted += _check_promise(simulate(scenario, controller=controller), controller)
+    assert accepted >= CAMPAIGN_SAMPLE // 5  # the sample exercises accepted plans
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    radius=st.floats(0.45, 1.05),
+    azimuth=st.floats(-math.pi, math.pi),
+    height=st.floats(0.3, 1.1),
+    distance=st.floats(1.0, 4.0),
+    direction=st.floats(-math.pi, math.pi),
+    gravity=st.floats(-12.0, -0.5),
+    mirror=st.booleans(),
+    restitution=st.floats(0.5, 1.0),
+)
+def test_accepted_plans_keep_their_promise(
+    radius, azimuth, height, distance, direction, gravity, mirror, restitution
+):
+    """Property: whatever the scenario, a plan precise mode accepts keeps its promise."""
+    fly = (radius * math.cos(azimuth), radius * math.sin(azimuth), height)
+    basket = (fly[0] + distance * math.cos(direction), fly[1] + distance * math.sin(direction), 0)
+    if math.hypot(basket[0], basket[1]) < 0.5:
+        return
+    impact = ImpactModel("mirror", restitution) if mirror else ImpactModel()
+    controller = _CONTROLLER.setdefault("c", PreciseController())
+    _check_promise(
+        simulate(Scenario(fly, basket, gravity, impact), controller=controller), controller
+    )
+
+
+_CONTROLLER: dict[str, PreciseController] = {}
+
+
+def test_same_input_same_result_bit_for_bit(controller):
+    """Two runs of one scenario give identical results and records."""
+    scenario = Scenario((0.7, -0.3, 0.6), (-1.5, 2.5, 0.0), -9.81, ImpactModel("mirror", 0.8))
+    a, b = (simulate(scenario, controller=controller) for _ in range(2))
+    keys = set(a.to_dict()) - {"plan_time_ms"}
+    assert {k: a.to_dict()[k] for k in keys} == {k: b.to_dict()[k] for k in keys}
+    for field in ("t", "q", "qd", "ball_pos", "ball_vel", "tip_pos"):
+        np.testing.assert_array_equal(getattr(a.record, field), getattr(b.record, field))

@@ -1,0 +1,140 @@
+"""Self-collision: the pairs, the capsule broad phase, the hull distances and their bounds."""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from flyswatter import geometry, ur_kinematics
+from flyswatter.config import UR10, SeedConfig
+from flyswatter.self_collision import CONSTANT_PAIRS, SelfCollision
+
+
+@pytest.fixture(scope="module")
+def bodies(robot) -> SelfCollision:
+    return SelfCollision(robot)
+
+
+def _random_placements(bodies, rng, n=40):
+    qs = rng.uniform(UR10.position_lower, UR10.position_upper, (n, 6))
+    return qs, bodies.placements(ur_kinematics.link_placements(qs))
+
+
+def test_segment_distance_matches_coal_capsules(rng):
+    """The vectorised segment-segment distance equals coal's capsule distance plus radii."""
+    a = rng.normal(size=(50, 3))
+    b = a + rng.normal(size=(50, 3))
+    c = rng.normal(size=(50, 3))
+    d = c + rng.normal(size=(50, 3)) * rng.choice([0.0, 1.0], size=(50, 1))  # some points
+    ours = geometry.segment_segment_distance(a, b, c, d)
+    for k in range(50):
+        ref = _coal_segment_distance(a[k], b[k], c[k], d[k])
+        assert ours[k] == pytest.approx(ref, abs=1e-6)
+
+
+def _coal_segment_distance(a, b, c, d):
+    """coal's distance between two thin capsules along the segments, plus their radii."""
+    radius = 1e-3
+
+    def capsule(p, q):
+        length = float(np.linalg.norm(q - p))
+        z = (q - p) / length if length > 1e-12 else np.array([0.0, 0.0, 1.0])
+        x = np.cross(z, [1.0, 0.0, 0.0])
+        if np.linalg.norm(x) < 1e-6:
+            x = np.cross(z, [0.0, 1.0, 0.0])
+        x /= np.linalg.norm(x)
+        R = np.column_stack([x, np.cross(z, x), z])
+        return coal.Capsule(radius, length), coal.Transform3s(R, 0.5 * (p + q))
+
+    (s1, t1), (s2, t2) = capsule(a, b), capsule(c, d)
+    result = coal.DistanceResult()
+    return coal.distance(s1, t1, s2, t2, coal.DistanceRequest(), result) + 2 * radius
+
+
+def test_capsules_and_separating_bounds_never_exceed_the_hull_distance(bodies, rng):
+    """Both broad-phase bounds are at most coal's exact hull distance, for every pair."""
+    _, placements = _random_placements(bodies, rng)
+    capsules = bodies.capsule_distances(placements)
+    pairs = np.arange(len(bodies.pairs))
+    directions = rng.normal(size=(len(placements), len(pairs), 3))
+    directions /= np.linalg.norm(directions, axis=2, keepdims=True)
+    separating = bodies.separating_bounds(placements, pairs, directions)
+    for n in range(len(placements)):
+        for p in pairs:
+            exact = bodies.pair_distance(placements[n], int(p))
+            assert capsules[n, p] <= exact + 1e-9
+            assert separating[n, p] <= exact + 1e-9
+
+
+def test_separating_bound_is_tight_along_the_witness_direction(bodies, rng):
+    """Along the nearest points' direction the separating bound equals the distance."""
+    qs, placements = _random_placements(bodies, rng, 20)
+    for n in range(len(qs)):
+        for p in range(len(bodies.pairs)):
+            exact, direction = bodies.witness_direction(placements[n], p)
+            if exact > 1e-3:
+                bound = bodies.separating_bounds(placements[n : n + 1], [p], direction[None, None])
+                assert bound[0, 0] == pytest.approx(exact, abs=1e-6)
+
+
+def test_hull_distance_is_at_most_the_mesh_distance(robot, bodies, rng):
+    """The hulls contain the URDF meshes: their distance never exceeds Pinocchio's
+    mesh-to-mesh distance (computeDistances on the collision model)."""
+    model, collision = robot.model, robot.collision_model
+    geometry_model = pin.GeometryModel()
+    for obj in collision.geometryObjects:
+        geometry_model.addGeometryObject(obj)
+    index = {obj.name: k for k, obj in enumerate(collision.geometryObjects)}
+    for a, b in bodies.pairs[:6]:
+        geometry_model.addCollisionPair(
+            pin.CollisionPair(index[bodies.names[a]], index[bodies.names[b]])
+        )
+    data = pin.GeometryData(geometry_model)
+    qs, placements = _random_placements(bodies, rng, 5)
+    for n, q in enumerate(qs):
+        pin.computeDistances(model, robot.data, geometry_model, data, q)
+        for k, result in enumerate(data.distanceResults):
+            mesh = result.min_distance
+            hull = bodies.pair_distance(placements[n], k)
+            assert hull <= mesh + 1e-6
+
+
+def test_excluded_neighbour_pairs_do_not_depend_on_the_configuration(bodies, rng):
+    """wrist_2 against the handle and the plate: the same distance at every configuration
+    (joint 6 turns the swatter about its own axis), so the pair is left out."""
+    names = bodies.names
+    everything = SelfCollision.__new__(SelfCollision)
+    everything.__dict__.update(bodies.__dict__)
+    for pair in CONSTANT_PAIRS:
+        a, b = names.index(pair[0]), names.index(pair[1])
+        everything.pairs = np.array([[a, b]])
+        _, placements = _random_placements(bodies, rng, 30)
+        d = [everything.pair_distance(placements[n], 0) for n in range(30)]
+        assert max(d) - min(d) < 1e-6
+        assert min(d) > 0.02
+
+
+def test_start_pose_keeps_the_self_margin(bodies):
+    """The report's home pose is 1.8 cm from itself: precise plans may start there."""
+    distance = bodies.minimum(np.array(SeedConfig().home_positive_y)).distance
+    assert 0.01 < distance < 0.03
+
+
+def test_reach_bounds_every_point_speed(bodies, rng):
+    """A body point moves no faster than sum_i reach[k, i] |qd_i| (random states)."""
+    qs, placements = _random_placements(bodies, rng, 20)
+    qd = rng.uniform(-3.0, 3.0, qs.shape)
+    eps = 1e-7
+    later = bodies.placements(ur_kinematics.link_placements(qs + eps * qd))
+    for k in range(len(bodies.names)):
+        corners = bodies.vertices[k]
+        now = (
+            np.einsum("nij,vj->nvi", placements[:, k, :3, :3], corners)
+            + placements[:, k, None, :3, 3]
+        )
+        then = np.einsum("nij,vj->nvi", later[:, k, :3, :3], corners) + later[:, k, None, :3, 3]
+        speed = np.linalg.norm(then - now, axis=2).max(axis=1) / eps
+        bound = np.abs(qd) @ bodies.reach[k, 1:]
+        assert np.all(speed <= bound + 1e-6)
