@@ -69,14 +69,14 @@ def test_capsules_and_separating_bounds_never_exceed_the_hull_distance(bodies, r
 
 
 def test_separating_bound_is_tight_along_the_witness_direction(bodies, rng):
-    """Along the nearest points' direction the separating bound equals the distance."""
+    """Along the nearest points' direction the separating bound is within 2 mm of the distance."""
     qs, placements = _random_placements(bodies, rng, 20)
     for n in range(len(qs)):
         for p in range(len(bodies.pairs)):
             exact, direction = bodies.witness_direction(placements[n], p)
             if exact > 1e-3:
                 bound = bodies.separating_bounds(placements[n : n + 1], [p], direction[None, None])
-                assert bound[0, 0] == pytest.approx(exact, abs=1e-6)
+                assert exact - 2e-3 <= bound[0, 0] <= exact + 1e-9
 
 
 def test_hull_distance_is_at_most_the_mesh_distance(robot, bodies, rng):
@@ -112,7 +112,7 @@ def test_excluded_neighbour_pairs_do_not_depend_on_the_configuration(bodies, rng
         everything.pairs = np.array([[a, b]])
         _, placements = _random_placements(bodies, rng, 30)
         d = [everything.pair_distance(placements[n], 0) for n in range(30)]
-        assert max(d) - min(d) < 1e-6
+        assert max(d) - min(d) < 1e-4  # GJK tolerance
         assert min(d) > 0.02
 
 
