@@ -32,7 +32,6 @@ from flyswatter.controllers.precise import Candidate, PreciseController
 from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation import report_cases
 from flyswatter.hit_search import unwrap_towards
-from flyswatter.motion_check import EARTH_GRAVITY
 from flyswatter.scenario import Scenario
 
 ACCELERATIONS = (15.0, 20.0, 30.0, 45.0)  # A [rad/s^2]: the fastest joint's mean acceleration
@@ -68,22 +67,17 @@ def run_up(
     if np.max(np.abs(np.diff(q, axis=0))) > MAX_STEP:
         return None
     ground, _ = controller.monitor.batch_clearance(q)
-    gravity = model.gravity.linear.copy()
-    model.gravity.linear = np.array([0.0, 0.0, -EARTH_GRAVITY])
-    peak = 0.0
-    try:
-        for k in range(SAMPLES):
-            J = robot.tip_jacobian(q[k])
-            qd = np.linalg.solve(J, (t[k] / duration) * xi)
-            pin.forwardKinematics(model, data, q[k], qd, np.zeros(6))
-            bias = pin.getFrameClassicalAcceleration(
-                model, data, robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
-            )
-            qdd = np.linalg.solve(J, xi / duration - bias.vector)
-            tau = pin.rnea(model, data, q[k], qd, qdd)
-            peak = max(peak, float(np.max(np.abs(tau) / UR10.torque)))
-    finally:
-        model.gravity.linear = gravity
+    peak = 0.0  # the model's gravity is Earth's (robot.SwatterRobot)
+    for k in range(SAMPLES):
+        J = robot.tip_jacobian(q[k])
+        qd = np.linalg.solve(J, (t[k] / duration) * xi)
+        pin.forwardKinematics(model, data, q[k], qd, np.zeros(6))
+        bias = pin.getFrameClassicalAcceleration(
+            model, data, robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        qdd = np.linalg.solve(J, xi / duration - bias.vector)
+        tau = pin.rnea(model, data, q[k], qd, qdd)
+        peak = max(peak, float(np.max(np.abs(tau) / UR10.torque)))
     return float(ground.min()), peak
 
 

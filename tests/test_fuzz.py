@@ -24,9 +24,9 @@ def _bad_command_lines() -> list[list[str]]:
         args[option][position] = value
         lines.append(["swat", *itertools.chain.from_iterable([k, *v] for k, v in args.items())])
     base = ["swat", "--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0"]
-    for value in BAD_NUMBERS + ("0", "1", "9.81", "-1e5", "-1e-9"):
+    for value in (*BAD_NUMBERS, "0", "1", "9.81", "-1e5", "-1e-9"):
         lines.append([*base, "--gravity", value])
-    for value in BAD_NUMBERS + ("-0.1", "1.5", "2"):
+    for value in (*BAD_NUMBERS, "-0.1", "1.5", "2"):
         lines.append([*base, "--impact", "mirror", "--restitution", value])
     for value in ("quick", "SEED", "", "precise2"):
         lines.append([*base, "--mode", value])

@@ -10,7 +10,7 @@ import pytest
 from flyswatter import ur_kinematics
 from flyswatter.config import WORLD
 from flyswatter.controllers.precise import PreciseController
-from flyswatter.motion_check import T_TOOL0_TIP, Motion, Timeline, plate_gap
+from flyswatter.motion_check import T_TOOL0_TIP, Motion, Samples, Timeline, plate_gap
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
 from flyswatter.trajectory import time_optimal, time_optimal_stop
@@ -97,13 +97,11 @@ def test_interval_proof_agrees_with_dense_sampling(controller, seed):
     fly = tips[k, :3, 3] + 0.06 * tips[k, :3, 0]  # 6 cm off the face at one instant
     waiting = checker._waiting_ball(fly)
     true_min = float(plate_gap(tips, fly[None, :], WORLD.ball_radius).min())
-    times = np.linspace(0.0, timeline.end, 40)
-    q, qd = timeline.state(times)
-    placements = checker.bodies.placements(ur_kinematics.link_placements(q))
+    samples = Samples.of(timeline, np.linspace(0.0, timeline.end, 40), checker.bodies)
 
     def prove(margin):
         clearance = dataclasses.replace(waiting, margin=margin)
-        return checker._prove(timeline, clearance, times, qd, placements, columns=[checker.plate])
+        return checker._prove(timeline, clearance, samples, columns=[checker.plate])
 
     assert prove(true_min + 1e-4) is not None
     assert prove(true_min - 1e-3) is None

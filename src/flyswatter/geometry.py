@@ -60,13 +60,14 @@ def segment_segment_distance(
 
 
 def point_box_distance(
-    p: np.ndarray, T_world_box: np.ndarray, half_extents: np.ndarray
+    p: np.ndarray, R_world_box: np.ndarray, box_center_world: np.ndarray, half_extents: np.ndarray
 ) -> np.ndarray:
-    """Signed distance from points p (..., 3) to boxes placed at T_world_box (..., 4, 4) [m].
+    """Signed distance from points p (..., 3) to boxes [m], broadcast.
 
-    Negative inside (minus the depth to the nearest face).
+    The boxes have orientations R_world_box (..., 3, 3), centres (..., 3) and
+    half sizes (3,). Negative inside (minus the depth to the nearest face).
     """
-    local = np.einsum("...ji,...j->...i", T_world_box[..., :3, :3], p - T_world_box[..., :3, 3])
+    local = np.einsum("...ji,...j->...i", R_world_box, p - box_center_world)
     excess = np.abs(local) - half_extents
     outside = np.linalg.norm(np.maximum(excess, 0.0), axis=-1)
     inside = np.minimum(excess.max(axis=-1), 0.0)

@@ -59,7 +59,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from flyswatter import ballistics, geometry, ur_kinematics
 from flyswatter.config import UR10, WORLD, PreciseConfig
@@ -69,7 +68,6 @@ from flyswatter.scenario import Scenario
 from flyswatter.self_collision import SelfCollision
 from flyswatter.trajectory import ChainedTrajectory, KinematicLimits, RuckigTrajectory
 
-EARTH_GRAVITY = 9.81  # [m/s^2]: the arm's own dynamics (the ball's gravity is the scenario's)
 EXACT_CLEARANCE_BELOW = 0.10  # [m]: meshes higher than this are bounded by their spheres
 SEPARATION_PERIOD = 5e-4  # [s], sampling of the plate-ball gap just after contact
 SEPARATION_WINDOW = 0.04  # [s] after contact sampled so; proven from then on
@@ -114,14 +112,13 @@ class CheckResult:
     min_ground: float = math.nan
     min_base: float = math.nan
     lowest: str = ""  # the collision object at min_ground
-    min_self: float = math.nan
+    min_self: float = math.nan  # [m], the smallest self-distance at the first samples
 
 
 class Timeline:
     """The planned motion in time from the start: approach, brake, return, then at rest."""
 
     def __init__(self, motion: Motion) -> None:
-        self.motion = motion
         self.contact = motion.approach.duration  # [s]
         self.pieces = (
             (0.0, motion.approach),
@@ -152,15 +149,46 @@ class Timeline:
 
 
 @dataclass(frozen=True)
+class Samples:
+    """The motion at some times, with what every clearance is computed from.
+
+    Attributes:
+        t: (N,) [s]; qd: (N, 6) [rad/s];
+        links: ``ur_kinematics.link_placements`` there;
+        placements: (N, K, 4, 4) every collision object of :class:`SelfCollision`.
+    """
+
+    t: np.ndarray
+    qd: np.ndarray
+    links: dict[str, np.ndarray]
+    placements: np.ndarray
+
+    @classmethod
+    def of(cls, timeline: Timeline, times: np.ndarray, bodies: SelfCollision) -> Samples:
+        """The timeline sampled at ``times``."""
+        q, qd = timeline.state(times)
+        links = ur_kinematics.link_placements(q)
+        return cls(np.asarray(times, float), qd, links, bodies.placements(links))
+
+    def where(self, mask: np.ndarray) -> Samples:
+        """The samples where ``mask`` holds."""
+        return Samples(
+            self.t[mask],
+            self.qd[mask],
+            {name: T[mask] for name, T in self.links.items()},
+            self.placements[mask],
+        )
+
+
+@dataclass(frozen=True)
 class Clearance:
     """One family of clearances proven over a time span.
 
     Attributes:
-        failure: the reason if it does not hold.
         margin: the smallest clearance allowed [m].
         rates: (C, 6) the clearance's speed per joint speed [m/rad], per column.
-        gaps: the clearances at given times, (times, placements) -> (N, C) [m];
-            lower bounds are allowed (a proof on them holds for the real ones).
+        gaps: the clearances at some :class:`Samples`, (N, C) [m]; lower bounds
+            are allowed (a proof on them holds for the real ones).
         ball_speed: ``ball_speed(t0, t1)`` bounds the flying ball's speed on
             intervals [m/s], or None when the obstacle does not move.
         exact: if ``gaps`` gives loose bounds, ``exact(t, placements, column)``
@@ -170,10 +198,9 @@ class Clearance:
             ``exact`` is given).
     """
 
-    failure: str
     margin: float
     rates: np.ndarray
-    gaps: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    gaps: Callable[[Samples], np.ndarray]
     ball_speed: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
     exact: Callable[[float, np.ndarray, int], float] | None = None
     loose: np.ndarray | None = None
@@ -213,34 +240,26 @@ class MotionCheck:
         self.bodies = SelfCollision(robot)
         self.acceleration = np.asarray(limits.acceleration) * (1.0 + ACCELERATION_SLACK)
         names = self.bodies.names
-        self.plate, self.handle = names.index(PLATE_NAME), names.index(HANDLE_NAME)
+        self.plate = names.index(PLATE_NAME)
         self.capsule_columns = np.array([k != self.plate for k in range(len(names))])
-        reach = self.bodies.reach[:, 1:]  # (K, 6): joints 1..6
-        no_pan = reach.copy()
+        self.reach = self.bodies.reach[:, 1:]  # (K, 6): joints 1..6
+        # the pan joint turns about the vertical axis through the base: it changes no
+        # height and no distance from the base
+        no_pan = self.reach.copy()
         no_pan[:, 0] = 0.0
-        # ground: every object but the base link; base: the swatter
-        self.ground_objects = np.arange(1, len(names))
-        self.ground_rates = no_pan[self.ground_objects]
-        self.base_objects = np.array([self.handle, self.plate])
-        self.base_rates = no_pan[self.base_objects]
-        self.reach = reach
-        # self: joints between the two bodies of each pair move one against the other
+        self.ground_rates = no_pan[[names.index(name) for name in monitor.ground_names]]
+        self.base_rates = no_pan[[self.plate, names.index(HANDLE_NAME)]]
+        # self: the joints between the two bodies of a pair move one against the other
         joints = self.bodies.joints
         self.self_rates = np.zeros((len(self.bodies.pairs), 6))
         for p, (a, b) in enumerate(self.bodies.pairs):
             low, high = sorted((a, b), key=lambda k: joints[k])
-            self.self_rates[p, joints[low] : joints[high]] = reach[high, joints[low] : joints[high]]
-        # each link mesh's hull vertices in its own frame, and a sphere around them
-        hulls = {}
-        for _, name, vertices in monitor.meshes:
-            centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
-            hulls[name] = (vertices, centre, float(np.linalg.norm(vertices - centre, axis=1).max()))
-        self.hulls = [hulls.get(name) for name in names]
-        # the ball's exact clearance to the plate and the executed motion's deviation
-        # from the plan (linear interpolation between samples one control period apart)
+            span = slice(joints[low], joints[high])
+            self.self_rates[p, span] = self.reach[high, span]
+        # the executed motion's deviation from the plan: linear interpolation between
+        # samples one control period apart, |q - q_plan| <= A dt^2 / 8 per joint
         dt = config.control_period
-        deviation = float(self.reach[self.plate] @ self.acceleration) * dt * dt / 8.0
-        self.execution_tolerance = deviation  # [m]
+        self.execution_tolerance = float(self.reach[self.plate] @ self.acceleration) * dt**2 / 8
 
     def __call__(
         self, scenario: Scenario, q_hit: np.ndarray, launch_velocity: np.ndarray, motion: Motion
@@ -283,95 +302,60 @@ class MotionCheck:
                 [
                     np.linspace(0.0, timeline.end, max(2, math.ceil(timeline.end / period) + 1)),
                     np.arange(timeline.end, landing, HOLD_PERIOD),
-                    [contact - cfg.early_touch_window, contact, min(landing, 1e9)],
+                    [contact - cfg.early_touch_window, contact, landing],
                 ]
             )
         )
-        times = times[times >= 0.0]
-        q, qd = timeline.state(times)
-        links = ur_kinematics.link_placements(q)
-        placements = self.bodies.placements(links)
+        samples = Samples.of(timeline, times[times >= 0.0], self.bodies)
+        t = samples.t
+        others = [k for k in range(len(self.bodies.names)) if k != self.plate]
         # 1. the waiting ball: the plate until shortly before contact, the rest until then
-        before = times <= contact
         waiting = self._waiting_ball(fly)
-        failure = self._prove(
-            timeline,
-            waiting,
-            times[before & (times <= contact - cfg.early_touch_window)],
-            qd[before & (times <= contact - cfg.early_touch_window)],
-            placements[before & (times <= contact - cfg.early_touch_window)],
-            columns=[self.plate],
-        )
-        if failure is not None:
+        early = samples.where(t <= contact - cfg.early_touch_window)
+        if self._prove(timeline, waiting, early, columns=[self.plate]) is not None:
             return CheckResult("plate touches the ball before contact")
-        failure = self._prove(
-            timeline,
-            waiting,
-            times[before],
-            qd[before],
-            placements[before],
-            columns=[k for k in range(len(self.bodies.names)) if k != self.plate],
-        )
-        if failure is not None:
+        if self._prove(timeline, waiting, samples.where(t <= contact), columns=others) is not None:
             return CheckResult("arm or handle touches the ball before contact")
         # 2. joint positions, on Ruckig's exact extrema
         if not self._within_position_limits(motion):
             return CheckResult("beyond the joint position limits")
         # 3. ground and base
-        moving = times <= timeline.end
-        t_arm, qd_arm, p_arm = times[moving], qd[moving], placements[moving]
+        arm = samples.where(t <= timeline.end)
         ground = self._ground()
-        ground_gaps = ground.gaps(t_arm, p_arm)
+        ground_gaps = ground.gaps(arm)
         min_ground = float(ground_gaps.min())
-        failure = self._prove(timeline, ground, t_arm, qd_arm, p_arm, gaps=ground_gaps)
+        failure = self._prove(timeline, ground, arm, gaps=ground_gaps)
         if failure is not None:
-            k = int(np.argmin(np.abs(t_arm - failure)))
             lowest = self.monitor.clearance(timeline.state(np.array([failure]))[0][0])
             return CheckResult(
                 APPROACH_GROUND
                 if failure < contact
                 else "follow-through or return too close to the ground",
-                min_ground=min(min_ground, lowest.ground, float(ground_gaps[k].min())),
+                min_ground=min(min_ground, lowest.ground),
                 lowest=lowest.lowest,
             )
         base = self._base()
-        base_gaps = base.gaps(t_arm, p_arm)
+        base_gaps = base.gaps(arm)
         min_base = float(base_gaps.min())
-        if self._prove(timeline, base, t_arm, qd_arm, p_arm, gaps=base_gaps) is not None:
+        if self._prove(timeline, base, arm, gaps=base_gaps) is not None:
             return CheckResult("approach or return too close to the base", min_base=min_base)
         # 4. self-collision
-        own = self._self(t_arm, p_arm)
-        own_gaps = own.gaps(t_arm, p_arm)
-        if self._prove(timeline, own, t_arm, qd_arm, p_arm, gaps=own_gaps) is not None:
+        own, own_gaps = self._self(arm)
+        if self._prove(timeline, own, arm, gaps=own_gaps) is not None:
             return CheckResult("arm too close to itself", min_ground=min_ground, min_base=min_base)
-        min_self = float(own_gaps.min())
         # 5. the flying ball
-        after = (times >= contact) & (times <= landing)
         flying = self._flying_ball(scenario, launch_velocity, contact, landing)
         # the plate just after contact: sampled densely, the gap must stay open
-        close = contact + np.arange(1, round(SEPARATION_WINDOW / SEPARATION_PERIOD) + 1) * (
-            SEPARATION_PERIOD
-        )
-        close = close[close < min(landing, timeline.end)]
-        q_close = timeline.state(close)[0]
-        plate_close = self.bodies.placements(ur_kinematics.link_placements(q_close))
-        if len(close) and np.any(flying.gaps(close, plate_close)[:, self.plate] < 0.0):
+        steps = np.arange(1, round(SEPARATION_WINDOW / SEPARATION_PERIOD) + 1)
+        close = contact + steps * SEPARATION_PERIOD
+        close = Samples.of(timeline, close[close < min(landing, timeline.end)], self.bodies)
+        if len(close.t) and np.any(flying.gaps(close)[:, self.plate] < 0.0):
             return CheckResult("follow-through catches up with the ball")
-        later = after & (times >= contact + SEPARATION_WINDOW)
-        failure = self._prove(
-            timeline, flying, times[later], qd[later], placements[later], columns=[self.plate]
-        )
-        if failure is not None:
+        after = (t >= contact) & (t <= landing)
+        later = samples.where(after & (t >= contact + SEPARATION_WINDOW))
+        if self._prove(timeline, flying, later, columns=[self.plate]) is not None:
             return CheckResult("follow-through catches up with the ball")
-        failure = self._prove(
-            timeline,
-            flying,
-            times[after],
-            qd[after],
-            placements[after],
-            columns=[k for k in range(len(self.bodies.names)) if k != self.plate],
-        )
-        if failure is not None:
+        if self._prove(timeline, flying, samples.where(after), columns=others) is not None:
             return CheckResult("ball's flight crosses the arm or the handle")
         # 6. torques
         torque_ratio = self._peak_torque_ratio(timeline, motion.brake.at_time(0.0)[1])
@@ -380,7 +364,7 @@ class MotionCheck:
                 "above a UR10 joint torque limit",
                 peak_torque_ratio=torque_ratio,
             )
-        return CheckResult(None, torque_ratio, min_ground, min_base, min_self=min_self)
+        return CheckResult(None, torque_ratio, min_ground, min_base, min_self=float(own_gaps.min()))
 
     # --- conservative advancement ----------------------------------------------------
 
@@ -388,32 +372,29 @@ class MotionCheck:
         self,
         timeline: Timeline,
         clearance: Clearance,
-        times: np.ndarray,
-        qd: np.ndarray,
-        placements: np.ndarray,
+        samples: Samples,
         gaps: np.ndarray | None = None,
         columns: list[int] | None = None,
     ) -> float | None:
-        """None if ``clearance`` holds over [times[0], times[-1]], else a time [s] where
-        it fails (a sample below the margin, or an interval it cannot prove).
+        """None if ``clearance`` holds over the samples' span, else a time [s] where it
+        fails (a sample below the margin, or an interval it cannot prove).
 
         Args:
             timeline: the motion, to sample where an interval is split.
             clearance: what to prove.
-            times, qd, placements: the first samples, their joint velocities and
-                the objects' placements there.
-            gaps: the clearances at those samples, if already computed.
+            samples: the first samples, in time order.
+            gaps: ``clearance.gaps(samples)``, if already computed.
             columns: the clearance's columns to prove (default: all).
         """
-        if len(times) == 0:
+        if len(samples.t) == 0:
             return None
         columns = list(range(clearance.rates.shape[0])) if columns is None else columns
         rates = clearance.rates[columns]
         margin = clearance.margin
-        g = clearance.gaps(times, placements)[:, columns] if gaps is None else gaps[:, columns]
+        g = (clearance.gaps(samples) if gaps is None else gaps)[:, columns]
         loose = clearance.loose_columns(columns)
         exact = np.broadcast_to(~loose, g.shape).copy()
-        t, v, p = times, np.abs(qd), placements
+        t, v, p = samples.t, np.abs(samples.qd), samples.placements
         # intervals as pairs of sample indices into the growing arrays
         first, second = np.arange(len(t) - 1), np.arange(1, len(t))
         while True:
@@ -451,15 +432,12 @@ class MotionCheck:
                 continue
             if np.any(t[second] - t[first] < MIN_INTERVAL):
                 return float(t[first][np.argmin(t[second] - t[first])])
-            mid = 0.5 * (t[first] + t[second])
-            q_mid, qd_mid = timeline.state(mid)
-            p_mid = self.bodies.placements(ur_kinematics.link_placements(q_mid))
-            g_mid = clearance.gaps(mid, p_mid)[:, columns]
-            start = len(t)
-            new = np.arange(start, start + len(mid))
-            t = np.concatenate([t, mid])
-            v = np.concatenate([v, np.abs(qd_mid)])
-            p = np.concatenate([p, p_mid])
+            middle = Samples.of(timeline, 0.5 * (t[first] + t[second]), self.bodies)
+            new = np.arange(len(t), len(t) + len(middle.t))
+            t = np.concatenate([t, middle.t])
+            v = np.concatenate([v, np.abs(middle.qd)])
+            p = np.concatenate([p, middle.placements])
+            g_mid = clearance.gaps(middle)[:, columns]
             g = np.concatenate([g, g_mid])
             exact = np.concatenate([exact, np.broadcast_to(~loose, g_mid.shape)])
             first, second = np.concatenate([first, new]), np.concatenate([new, second])
@@ -473,55 +451,25 @@ class MotionCheck:
 
     # --- the clearances ----------------------------------------------------------------
 
-    def _lowest(self, placements: np.ndarray, k: int) -> np.ndarray:
-        """(N,) a lower bound on object k's lowest point, exact below EXACT_CLEARANCE_BELOW."""
-        T = placements[:, k]
-        if k == self.plate:
-            corners = self.monitor.plate_corners
-            return np.einsum("nj,vj->nv", T[:, 2, :3], corners).min(axis=1) + T[:, 2, 3]
-        if k == self.handle:
-            axis = T[:, :3, 2]
-            return (
-                T[:, 2, 3]
-                - self.monitor.handle_half_length * np.abs(axis[:, 2])
-                - self.monitor.handle_radius * np.sqrt(np.clip(1.0 - axis[:, 2] ** 2, 0.0, None))
-            )
-        local, centre, radius = self.hulls[k]
-        bound = T[:, 2, :3] @ centre + T[:, 2, 3] - radius
-        near = np.nonzero(bound < EXACT_CLEARANCE_BELOW)[0]
-        if len(near):
-            Tn = T[near]
-            bound[near] = (np.einsum("nj,vj->nv", Tn[:, 2, :3], local) + Tn[:, 2, 3][:, None]).min(
-                axis=1
-            )
-        return bound
-
     def _ground(self) -> Clearance:
-        def gaps(times, placements):
-            return np.stack([self._lowest(placements, k) for k in self.ground_objects], axis=1)
-
+        """Every collision object's lowest point (``ClearanceMonitor.ground_heights``)."""
         return Clearance(
-            "too close to the ground", self.config.ground_margin, self.ground_rates, gaps
+            self.config.ground_margin,
+            self.ground_rates,
+            lambda s: self.monitor.ground_heights(s.links, EXACT_CLEARANCE_BELOW),
         )
 
     def _base(self) -> Clearance:
-        radius = WORLD.base_radius
+        """The swatter's distance to the base sphere (``ClearanceMonitor.base_clearances``)."""
+        return Clearance(
+            self.config.base_margin,
+            self.base_rates,
+            lambda s: self.monitor.base_clearances(s.links),
+        )
 
-        def gaps(times, placements):
-            plate = geometry.point_box_distance(
-                np.zeros(3), placements[:, self.plate], self.monitor.plate_half_extents
-            )
-            T = placements[:, self.handle]
-            ends = np.einsum("nij,ej->nei", T[:, :3, :3], self.bodies.capsules[self.handle])
-            ends = ends + T[:, None, :3, 3]
-            handle = geometry.point_segment_distance(np.zeros(3), ends[:, 0], ends[:, 1])
-            handle = handle - self.bodies.capsule_radii[self.handle]
-            return np.stack([handle, plate], axis=1) - radius
-
-        return Clearance("too close to the base", self.config.base_margin, self.base_rates, gaps)
-
-    def _self(self, times: np.ndarray, placements: np.ndarray) -> Clearance:
-        """The self clearance, its bounds sharpened for the pairs that come close.
+    def _self(self, samples: Samples) -> tuple[Clearance, np.ndarray]:
+        """The self clearance, its bounds sharpened for the pairs that come close, and
+        its values at ``samples``.
 
         Capsules bound every pair. For a pair whose capsules come within the
         margin, coal's exact distance at every ``ANCHOR_STRIDE``-th sample gives
@@ -531,30 +479,29 @@ class MotionCheck:
         """
         margin = self.config.self_margin
         bodies = self.bodies
-        capsules = bodies.capsule_distances(placements)
+        capsules = bodies.capsule_distances(samples.placements)
         close = np.nonzero((capsules < margin).any(axis=0))[0]
-        rows = np.unique(np.r_[np.arange(0, len(times), ANCHOR_STRIDE), len(times) - 1])
-        anchors = times[rows]
+        rows = np.unique(np.r_[np.arange(0, len(samples.t), ANCHOR_STRIDE), len(samples.t) - 1])
+        anchors = samples.t[rows]
         directions = np.zeros((len(rows), len(close), 3))
         for i, n in enumerate(rows):
             for j, pair in enumerate(close):
-                directions[i, j] = bodies.witness_direction(placements[n], int(pair))[1]
+                directions[i, j] = bodies.witness_direction(samples.placements[n], int(pair))[1]
 
-        def gaps(t, placed):
-            g = bodies.capsule_distances(placed)
+        def sharpen(times: np.ndarray, placements: np.ndarray, g: np.ndarray) -> np.ndarray:
             if len(close):
-                nearest = np.abs(t[:, None] - anchors[None, :]).argmin(axis=1)
-                sharper = bodies.separating_bounds(placed, close, directions[nearest])
-                g[:, close] = np.maximum(g[:, close], sharper)
+                nearest = np.abs(times[:, None] - anchors[None, :]).argmin(axis=1)
+                bound = bodies.separating_bounds(placements, close, directions[nearest])
+                g[:, close] = np.maximum(g[:, close], bound)
             return g
 
-        return Clearance(
-            "arm too close to itself",
+        clearance = Clearance(
             margin,
             self.self_rates,
-            gaps,
+            lambda s: sharpen(s.t, s.placements, bodies.capsule_distances(s.placements)),
             exact=lambda t, placed, pair: bodies.pair_distance(placed, pair),
         )
+        return clearance, sharpen(samples.t, samples.placements, capsules)
 
     def _ball_gaps(self, ball: np.ndarray, placements: np.ndarray) -> np.ndarray:
         """(N, K): the ball's clearance to every object (the plate exact, the others
@@ -563,20 +510,18 @@ class MotionCheck:
         ends = np.einsum("nkij,kej->nkei", R, self.bodies.capsules) + t[:, :, None, :]
         out = geometry.point_segment_distance(ball[:, None, :], ends[:, :, 0], ends[:, :, 1])
         out = out - self.bodies.capsule_radii
+        plate = placements[:, self.plate]
         out[:, self.plate] = geometry.point_box_distance(
-            ball, placements[:, self.plate], self.monitor.plate_half_extents
+            ball, plate[:, :3, :3], plate[:, :3, 3], self.monitor.plate_half_extents
         )
         return out - WORLD.ball_radius
 
     def _waiting_ball(self, fly: np.ndarray) -> Clearance:
-        def gaps(times, placements):
-            return self._ball_gaps(np.broadcast_to(fly, (len(placements), 3)), placements)
-
+        """The waiting ball's clearance to every object."""
         return Clearance(
-            "plate touches the ball before contact",
             self.execution_tolerance,
             self.reach,
-            gaps,
+            lambda s: self._ball_gaps(np.broadcast_to(fly, (len(s.t), 3)), s.placements),
             exact=lambda t, placed, k: (
                 self.bodies.ball_distance(placed[k], k, fly) - WORLD.ball_radius
             ),
@@ -586,13 +531,13 @@ class MotionCheck:
     def _flying_ball(
         self, scenario: Scenario, launch: np.ndarray, contact: float, landing: float
     ) -> Clearance:
+        """The flying ball's clearance to every object, from contact to landing."""
         fly, gravity = scenario.fly_position, scenario.gravity
 
-        def gaps(times, placements):
-            elapsed = np.clip(times - contact, 0.0, None)
-            ball = ballistics.position_at(fly, launch, gravity, elapsed)
-            out = self._ball_gaps(ball, placements)
-            out[(times < contact) | (times > landing)] = _FAR
+        def gaps(s: Samples) -> np.ndarray:
+            ball = ballistics.position_at(fly, launch, gravity, np.clip(s.t - contact, 0.0, None))
+            out = self._ball_gaps(ball, s.placements)
+            out[(s.t < contact) | (s.t > landing)] = _FAR
             return out
 
         def ball_speed(t0, t1):
@@ -607,7 +552,6 @@ class MotionCheck:
             return self.bodies.ball_distance(placed[k], k, ball) - WORLD.ball_radius
 
         return Clearance(
-            "ball's flight crosses the arm or the swatter",
             POST_CONTACT_TOLERANCE_FACTOR * self.execution_tolerance,
             self.reach,
             gaps,
@@ -621,38 +565,30 @@ class MotionCheck:
     def _within_position_limits(self, motion: Motion) -> bool:
         """Every joint inside its limits over the whole motion (Ruckig's exact extrema)."""
         for segment in (motion.approach, motion.brake, motion.back):
-            for piece in getattr(segment, "pieces", (segment,)):
-                for i, bound in enumerate(piece.position_extrema()):
-                    if bound[0] < self.lower[i] - 1e-9 or bound[1] > self.upper[i] + 1e-9:
-                        return False
+            for i, (low, high) in enumerate(segment.position_extrema()):
+                if low < self.lower[i] - 1e-9 or high > self.upper[i] + 1e-9:
+                    return False
         return True
 
     def _peak_torque_ratio(self, timeline: Timeline, qd_hit: np.ndarray) -> float:
         """max |tau_i| / limit_i of the motion as the simulator executes it and the
-        episode measures it: one joint velocity per control period (the plan's
-        average over it; the hit velocity in the period that holds the contact),
-        inverse dynamics (Earth gravity) at each period's state with the change of
-        velocity from the previous period (``simulation.peak_torque_ratio``)."""
+        episode measures it (:meth:`SwatterRobot.peak_torque_ratio`): one joint
+        velocity per control period (the plan's average over it; the hit velocity
+        in the period that holds the contact), then at rest."""
         dt = self.config.control_period
         n = math.ceil(timeline.end / dt) + 1
-        q = timeline.state(np.arange(n + 1) * dt)[0]
+        times = np.arange(n + 1) * dt
+        q = timeline.state(times)[0]
         qd = np.diff(q, axis=0) / dt  # (n, 6): the command of each period
         qd[int(timeline.contact // dt)] = qd_hit
         qd = np.concatenate([qd, np.zeros((1, 6))])  # at rest after the motion
-        qdd = np.diff(qd, axis=0) / dt
-        model, data = self.robot.model, self.robot.data
-        peak = 0.0
-        for k in range(len(qdd)):
-            tau = pin.rnea(model, data, q[k + 1], qd[k + 1], qdd[k])
-            peak = max(peak, float(np.max(np.abs(tau) / UR10.torque)))
-        return peak
+        return self.robot.peak_torque_ratio(q, qd, times)
 
 
 # the post-contact ball margin, in execution tolerances: after contact the executed arm is
 # also offset from the plan by the contact period's constant velocity
 POST_CONTACT_TOLERANCE_FACTOR = 8.0
 
-_PLATE_RADIUS = float(np.linalg.norm(WORLD.plate_half_extents))  # [m], tip to plate corners
 T_TOOL0_TIP = np.eye(4)
 T_TOOL0_TIP[2, 3] = WORLD.tip_offset
 T_TIP_TOOL0 = np.linalg.inv(T_TOOL0_TIP)
@@ -662,9 +598,6 @@ def plate_gap(T_world_tip: np.ndarray, ball: np.ndarray, ball_radius: float) -> 
     """Signed plate-ball distance for each tip placement (N, 4, 4) [m]; ball (N, 3) or (1, 3)."""
     if len(T_world_tip) == 0:
         return np.zeros(0) + np.inf
-    return (
-        geometry.point_box_distance(
-            np.broadcast_to(ball, (len(T_world_tip), 3)), T_world_tip, WORLD.plate_half_extents
-        )
-        - ball_radius
-    )
+    points = np.broadcast_to(ball, (len(T_world_tip), 3))
+    R, centre = T_world_tip[:, :3, :3], T_world_tip[:, :3, 3]
+    return geometry.point_box_distance(points, R, centre, WORLD.plate_half_extents) - ball_radius

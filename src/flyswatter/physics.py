@@ -20,7 +20,7 @@ from enum import Enum
 
 import numpy as np
 
-from flyswatter import ballistics
+from flyswatter import ballistics, geometry
 
 
 def seed_contact(ball_center: np.ndarray, tip_position: np.ndarray, tolerance: float) -> bool:
@@ -35,11 +35,11 @@ def point_box_distance(
     half_extents: np.ndarray,
 ) -> float:
     """Signed distance from a point to a box [m]: < 0 inside (depth to the nearest face)."""
-    local = R_world_box.T @ (np.asarray(point_world) - box_center_world)
-    excess = np.abs(local) - half_extents
-    outside = float(np.linalg.norm(np.maximum(excess, 0.0)))
-    inside = float(min(np.max(excess), 0.0))
-    return outside + inside
+    return float(
+        geometry.point_box_distance(
+            np.asarray(point_world, float), R_world_box, box_center_world, half_extents
+        )
+    )
 
 
 def plate_ball_distance(

@@ -16,12 +16,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 from flyswatter.config import PreciseConfig
 
 
-class Departure(str, Enum):
+class Departure(StrEnum):
     """One way an episode can depart from its plan (the value is its JSON name)."""
 
     IMPACTS = "impacts"  # not exactly one swatter-ball impact

@@ -21,7 +21,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from flyswatter.config import JOINT_NAMES, WORLD, WorldConfig
+from flyswatter.config import JOINT_NAMES, UR10, WORLD, WorldConfig
 from flyswatter.errors import FlyswatterError
 
 UR10_URDF = "robots/ur_description/urdf/ur10_robot.urdf"
@@ -204,6 +204,28 @@ class SwatterRobot:
         is: only the fly's world is slowed down for display.
         """
         return pin.rnea(self.model, self.data, q, qd, qdd).copy()
+
+    def peak_torque_ratio(self, q: np.ndarray, qd: np.ndarray, t: np.ndarray) -> float:
+        """max_k,i |tau_i| / limit_i of a joint-velocity command sequence.
+
+        Sample k holds the configuration at t[k] and the velocity commanded from
+        then on; tau is the inverse dynamics (Earth gravity) at (q[k+1], qd[k+1])
+        with the acceleration (qd[k+1] - qd[k]) / (t[k+1] - t[k]): how the
+        simulator's episodes measure their torques, and how precise mode checks a
+        plan's before it is run.
+
+        Args:
+            q, qd: (N, 6) [rad], [rad/s]; t: (N,) [s], increasing.
+        """
+        if len(t) < 2:
+            return 0.0
+        qdd = np.diff(qd, axis=0) / np.diff(t)[:, None]
+        limits = np.asarray(UR10.joint_torque)
+        peak = 0.0
+        for k in range(len(qdd)):
+            tau = pin.rnea(self.model, self.data, q[k + 1], qd[k + 1], qdd[k])
+            peak = max(peak, float(np.max(np.abs(tau) / limits)))
+        return peak
 
 
 def adjusted_jacobian(R_world_tip: np.ndarray, J_tip: np.ndarray) -> np.ndarray:

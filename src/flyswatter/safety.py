@@ -24,8 +24,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.spatial
 
-from flyswatter import ur_kinematics
-from flyswatter.physics import point_box_distance
+from flyswatter import geometry, ur_kinematics
 from flyswatter.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
 from flyswatter.self_collision import SelfCollision, SelfDistance
 
@@ -55,12 +54,6 @@ class Clearance:
     def safe(self) -> bool:
         """Nothing below the ground, the swatter out of the base sphere."""
         return self.ground >= 0.0 and self.base >= 0.0
-
-
-def _segment_point_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> float:
-    ab = b - a
-    s = float(np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0))
-    return float(np.linalg.norm(a + s * ab - p))
 
 
 class ClearanceMonitor:
@@ -193,6 +186,61 @@ class ClearanceMonitor:
             ground=lowest, base=self.swatter_base_clearance(placements), lowest=lowest_name
         )
 
+    @property
+    def ground_names(self) -> list[str]:
+        """The collision objects, in the columns of :meth:`ground_heights`."""
+        return [name for name, *_ in self.link_hulls] + [PLATE_NAME, HANDLE_NAME]
+
+    def ground_heights(
+        self, links: dict[str, np.ndarray], exact_below: float = np.inf
+    ) -> np.ndarray:
+        """(N, len(ground_names)) each collision object's lowest point [m].
+
+        Args:
+            links: ``ur_kinematics.link_placements`` of N configurations.
+            exact_below: a mesh whose bounding sphere stays above this height
+                [m] is not evaluated vertex by vertex; its sphere's lowest
+                point (a lower bound) stands in. Heights below ``exact_below``
+                are therefore exact, and none is overestimated.
+        """
+        columns = []
+        for _name, link, local, centre, radius in self.link_hulls:
+            T = links[link]
+            bound = T[:, 2, :3] @ centre + T[:, 2, 3] - radius
+            near = np.nonzero(bound < exact_below)[0]
+            if len(near):
+                Tn = T[near]
+                z = np.einsum("nj,vj->nv", Tn[:, 2, :3], local) + Tn[:, 2, 3][:, None]
+                bound[near] = z.min(axis=1)
+            columns.append(bound)
+        plate, handle = self._swatter(links)
+        z_plate = np.einsum("nj,vj->nv", plate[:, 2, :3], self.plate_corners).min(axis=1)
+        columns.append(z_plate + plate[:, 2, 3])
+        axis = handle[:, :3, 2]
+        columns.append(
+            handle[:, 2, 3]
+            - self.handle_half_length * np.abs(axis[:, 2])
+            - self.handle_radius * np.sqrt(np.clip(1.0 - axis[:, 2] ** 2, 0.0, None))
+        )
+        return np.stack(columns, axis=1)
+
+    def base_clearances(self, links: dict[str, np.ndarray]) -> np.ndarray:
+        """(N, 2) the plate's and the handle's distance to the base sphere [m]."""
+        plate, handle = self._swatter(links)
+        origin = np.zeros(3)
+        d_plate = geometry.point_box_distance(
+            origin, plate[:, :3, :3], plate[:, :3, 3], self.plate_half_extents
+        )
+        axis = handle[:, :3, 2] * self.handle_half_length
+        d_handle = geometry.point_segment_distance(
+            origin, handle[:, :3, 3] - axis, handle[:, :3, 3] + axis
+        )
+        return np.stack([d_plate, d_handle - self.handle_radius], axis=1) - self.base_radius
+
+    def _swatter(self, links: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        tool0 = links["tool0"]
+        return tool0 @ self.M_tool0_plate, tool0 @ self.M_tool0_handle
+
     def batch_clearance(
         self,
         qs: np.ndarray,
@@ -203,14 +251,12 @@ class ClearanceMonitor:
 
         The same geometry as :meth:`clearance`, placed by the closed-form
         kinematics of :mod:`flyswatter.ur_kinematics` (which the tests check
-        against Pinocchio), vectorised over the leading axis of ``qs``.
+        against Pinocchio), vectorised over the leading axis of ``qs``: the
+        smallest of :meth:`ground_heights` and of :meth:`base_clearances`.
 
         Args:
             qs: (N, 6) configurations [rad].
-            exact_below: a mesh whose bounding sphere stays above this height
-                [m] is not evaluated vertex by vertex; its sphere's lowest
-                point (a lower bound) stands in. Ground clearances below
-                ``exact_below`` are therefore exact, and none is overestimated.
+            exact_below: see :meth:`ground_heights`.
             links: ``ur_kinematics.link_placements(qs)`` if already computed.
 
         Returns:
@@ -219,40 +265,8 @@ class ClearanceMonitor:
         qs = np.atleast_2d(qs)
         if links is None:
             links = ur_kinematics.link_placements(qs)
-        ground = np.full(qs.shape[0], np.inf)
-        for _name, link, local, centre, radius in self.link_hulls:
-            T = links[link]
-            bound = T[:, 2, :3] @ centre + T[:, 2, 3] - radius
-            near = np.nonzero(bound < exact_below)[0]
-            if len(near):
-                Tn = T[near]
-                z = np.einsum("nj,vj->nv", Tn[:, 2, :3], local) + Tn[:, 2, 3][:, None]
-                bound[near] = z.min(axis=1)
-            ground = np.minimum(ground, bound)
-        tool0 = links["tool0"]
-        plate = tool0 @ self.M_tool0_plate
-        handle = tool0 @ self.M_tool0_handle
-        z_plate = np.einsum("nj,vj->nv", plate[:, 2, :3], self.plate_corners).min(axis=1)
-        ground = np.minimum(ground, z_plate + plate[:, 2, 3])
-        axis = handle[:, :3, 2]
-        z_handle = (
-            handle[:, 2, 3]
-            - self.handle_half_length * np.abs(axis[:, 2])
-            - self.handle_radius * np.sqrt(np.clip(1.0 - axis[:, 2] ** 2, 0.0, None))
-        )
-        ground = np.minimum(ground, z_handle)
-        # base: origin to the plate box and to the handle segment
-        local = np.einsum("nji,nj->ni", plate[:, :3, :3], -plate[:, :3, 3])
-        excess = np.abs(local) - self.plate_half_extents
-        d_plate = np.linalg.norm(np.maximum(excess, 0.0), axis=1) + np.minimum(
-            excess.max(axis=1), 0.0
-        )
-        a = handle[:, :3, 3] - axis * self.handle_half_length
-        ab = 2.0 * axis * self.handle_half_length
-        s = np.clip(np.einsum("ni,ni->n", -a, ab) / np.einsum("ni,ni->n", ab, ab), 0.0, 1.0)
-        d_handle = np.linalg.norm(a + s[:, None] * ab, axis=1) - self.handle_radius
-        base = np.minimum(d_plate, d_handle) - self.base_radius
-        return ground, base
+        ground = self.ground_heights(links, exact_below).min(axis=1)
+        return ground, self.base_clearances(links).min(axis=1)
 
     def ground_upper_bound(self, links: dict[str, np.ndarray]) -> np.ndarray:
         """An upper bound on the ground clearance of many configurations [m].
@@ -276,15 +290,18 @@ class ClearanceMonitor:
         """Distance from the swatter (plate and handle) to the base sphere [m]."""
         plate, handle = placements[self.plate_index], placements[self.handle_index]
         origin = np.zeros(3)
-        d_plate = point_box_distance(
-            origin, plate.rotation, plate.translation, self.plate_half_extents
+        d_plate = float(
+            geometry.point_box_distance(
+                origin, plate.rotation, plate.translation, self.plate_half_extents
+            )
         )
         axis = handle.rotation[:, 2] * self.handle_half_length
-        d_handle = (
-            _segment_point_distance(handle.translation - axis, handle.translation + axis, origin)
-            - self.handle_radius
+        d_handle = float(
+            geometry.point_segment_distance(
+                origin, handle.translation - axis, handle.translation + axis
+            )
         )
-        return min(d_plate, d_handle) - self.base_radius
+        return min(d_plate, d_handle - self.handle_radius) - self.base_radius
 
 
 @dataclass(frozen=True)
@@ -329,7 +346,11 @@ class SafetyFilter:
         self.self_collision = self_collision or SelfCollision(monitor.robot)
 
     def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None]:
-        return self.monitor.clearance(q_next), self.self_collision.violation(q_next, 0.0)
+        """The clearances at q_next, and the nearest pair of bodies if they touch."""
+        clearance = self.monitor.clearance(q_next)  # places the collision objects at q_next
+        bodies = self.self_collision
+        placements = bodies.placements_from_geometry(self.monitor.robot.collision_data.oMg)
+        return clearance, bodies.nearest(placements=placements, below=0.0)
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
         """The safe command nearest ``qd`` for the period [t, t + dt] from q."""
@@ -346,7 +367,7 @@ class SafetyFilter:
         joint, point, direction, clearance = base
         rows.append(direction @ self.monitor.point_jacobian(joint, point) * dt)
         bounds.append(self.margin - clearance)
-        near = self.self_collision.violation(q, SELF_WATCH_DISTANCE)
+        near = self.self_collision.nearest(q, below=SELF_WATCH_DISTANCE)
         if near is not None:  # the nearest pair moves apart along its witness direction
             bodies = self.self_collision
             a, b = (bodies.names.index(name) for name in near.pair)

@@ -203,7 +203,8 @@ class SelfCollision:
         first body's frame) of one pair at one configuration (K, 4, 4)."""
         a, b = self.pairs[pair]
         distance = self.pair_distance(placements, pair)
-        gap = np.array(self._result.getNearestPoint1()) - np.array(self._result.getNearestPoint2())
+        first, second = self._witnesses()
+        gap = first - second
         norm = float(np.linalg.norm(gap))
         if norm < 1e-9:  # touching or deep: the centres' direction
             gap = placements[a, :3, 3] - placements[b, :3, 3]
@@ -238,67 +239,57 @@ class SelfCollision:
             out[:, j] = low_a - high_b
         return out
 
-    def lower_bounds(
-        self, placements: np.ndarray, threshold: float
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """(N, P) distances, exact wherever a pair may be nearer than ``threshold``.
-
-        Pairs whose capsules are farther than ``threshold`` keep the capsule
-        distance (a lower bound); the others get coal's hull distance.
-
-        Returns:
-            The distances [m], and a mask of the ones that are exact.
-        """
-        bounds = self.capsule_distances(placements)
-        near = bounds < threshold
-        for n, p in zip(*np.nonzero(near), strict=True):
-            bounds[n, p] = self.pair_distance(placements[n], p)
-        return bounds, near
-
-    def minimum(self, q: np.ndarray) -> SelfDistance:
-        """The exact smallest distance over every pair at q (hulls), with its witnesses.
+    def nearest(
+        self,
+        q: np.ndarray | None = None,
+        placements: np.ndarray | None = None,
+        below: float = np.inf,
+    ) -> SelfDistance | None:
+        """The nearest pair of bodies (hulls, exact), with its witnesses; None if none is
+        nearer than ``below`` [m].
 
         Pairs are evaluated in order of their capsule bound until the next bound
-        is larger than the smallest exact distance found.
+        is no nearer than the nearest exact distance found (or than ``below``).
+
+        Args:
+            q: the configuration [rad], or
+            placements: (K, 4, 4) the objects' placements there (from
+                :meth:`placements_from_geometry` or :meth:`placements`).
+            below: only a pair nearer than this counts [m].
         """
-        links = ur_kinematics.link_placements(np.asarray(q, float)[None])
-        placements = self.placements(links)[0]
+        if placements is None:
+            placements = self.placements(ur_kinematics.link_placements(np.asarray(q, float)[None]))[
+                0
+            ]
         bounds = self.capsule_distances(placements[None])[0]
-        best, best_pair = np.inf, 0
+        best, best_pair = below, -1
         for p in np.argsort(bounds):
             if bounds[p] >= best:
                 break
             d = self.pair_distance(placements, int(p))
             if d < best:
                 best, best_pair = d, int(p)
-        self.pair_distance(placements, best_pair)  # its witnesses in the result
-        a, b = self.pairs[best_pair]
-        witness = (
-            np.array(self._result.getNearestPoint1()),
-            np.array(self._result.getNearestPoint2()),
-        )
-        return SelfDistance(best, (self.names[a], self.names[b]), witness)
-
-    def violation(self, q: np.ndarray, threshold: float) -> SelfDistance | None:
-        """The nearest pair at q if it is nearer than ``threshold`` [m], else None
-        (exact distances only for the pairs whose capsules come that near)."""
-        links = ur_kinematics.link_placements(np.asarray(q, float)[None])
-        placements = self.placements(links)[0]
-        bounds = self.capsule_distances(placements[None])[0]
-        best, best_pair = threshold, -1
-        for p in np.nonzero(bounds < threshold)[0]:
-            d = self.pair_distance(placements, int(p))
-            if d < best:
-                best, best_pair = d, int(p)
         if best_pair < 0:
             return None
-        self.pair_distance(placements, best_pair)
+        self.pair_distance(placements, best_pair)  # its witnesses in the result
         a, b = self.pairs[best_pair]
-        witness = (
-            np.array(self._result.getNearestPoint1()),
-            np.array(self._result.getNearestPoint2()),
-        )
-        return SelfDistance(best, (self.names[a], self.names[b]), witness)
+        return SelfDistance(best, (self.names[a], self.names[b]), self._witnesses())
+
+    def minimum(self, q: np.ndarray) -> SelfDistance:
+        """The exact smallest distance over every pair at q, with its witnesses."""
+        nearest = self.nearest(q)
+        assert nearest is not None  # below = inf: some pair is always the nearest
+        return nearest
+
+    def placements_from_geometry(self, oMg) -> np.ndarray:
+        """(K, 4, 4) the objects' placements from Pinocchio's ``GeometryData.oMg``
+        (as :meth:`SwatterRobot.geometry_placements` leaves it)."""
+        return np.array([oMg[index].homogeneous for index in self.indices])
+
+    def _witnesses(self) -> tuple[np.ndarray, np.ndarray]:
+        """The nearest points of the last distance computed [m, world]."""
+        result = self._result
+        return np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2())
 
     def episode_minimum(self, qs: np.ndarray) -> float:
         """The exact smallest distance over every pair and every configuration of qs [m].

@@ -300,15 +300,7 @@ def simulate(
 def peak_torque_ratio(robot: SwatterRobot, record: EpisodeRecord) -> float:
     """max |tau_i| / limit_i over the record's control periods (see EpisodeResult)."""
     regular = np.concatenate([[True], np.diff(record.t) > 0.5 * record.dt])
-    t, q, qd = record.t[regular], record.q[regular], record.qd[regular]
-    if len(t) < 2:
-        return 0.0
-    qdd = np.diff(qd, axis=0) / np.diff(t)[:, None]
-    peak = 0.0
-    for k in range(len(qdd)):
-        tau = robot.inverse_dynamics(q[k + 1], qd[k + 1], qdd[k])
-        peak = max(peak, float(np.max(np.abs(tau) / UR10.torque)))
-    return peak
+    return robot.peak_torque_ratio(record.q[regular], record.qd[regular], record.t[regular])
 
 
 def _append_sample(

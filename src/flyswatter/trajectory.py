@@ -210,6 +210,14 @@ class ChainedTrajectory:
         k = int(self._piece(np.array([t]))[0])
         return self.pieces[k].at_time(t - self._starts[k])
 
+    def position_extrema(self) -> list[tuple[float, float]]:
+        """Per joint, the exact (min, max) position over all pieces [rad]."""
+        bounds = [piece.position_extrema() for piece in self.pieces]
+        return [
+            (min(b[i][0] for b in bounds), max(b[i][1] for b in bounds))
+            for i in range(len(bounds[0]))
+        ]
+
     def peak_acceleration_times(self) -> np.ndarray:
         """Every piece's :meth:`RuckigTrajectory.peak_acceleration_times`, in this
         trajectory's time [s]."""

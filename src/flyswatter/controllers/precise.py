@@ -741,6 +741,7 @@ class PreciseController(Controller):
                 "peak_torque_ratio": verdict.peak_torque_ratio,
                 "planned_min_ground": verdict.min_ground,
                 "planned_min_base": verdict.min_base,
+                "planned_min_self": verdict.min_self,
                 "candidates_checked": checked,
             },
         )
