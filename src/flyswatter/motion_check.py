@@ -267,7 +267,7 @@ class MotionCheck:
         """Is the whole motion safe, within the limits, and clean at the ball?
 
         The checks, cheapest and most often failing first: the hit pose clear
-        of the ground and base; the plate and arm clear of the waiting ball;
+        of the ground, the base and itself; the plate and arm clear of the waiting ball;
         the joint positions within their limits; the ground, base and self
         clearances; the ball's flight clear of the swatter and the arm;
         inverse-dynamics torques within the UR10's (see the module's text).
@@ -286,6 +286,10 @@ class MotionCheck:
                 min_ground=at_hit.ground,
                 min_base=at_hit.base,
                 lowest=at_hit.lowest,
+            )
+        if self.bodies.nearest(q_hit, below=cfg.self_margin) is not None:
+            return CheckResult(
+                "arm too close to itself at contact", min_ground=at_hit.ground, min_base=at_hit.base
             )
         timeline = Timeline(motion)
         contact = timeline.contact
@@ -480,18 +484,26 @@ class MotionCheck:
         margin = self.config.self_margin
         bodies = self.bodies
         capsules = bodies.capsule_distances(samples.placements)
-        close = np.nonzero((capsules < margin).any(axis=0))[0]
-        rows = np.unique(np.r_[np.arange(0, len(samples.t), ANCHOR_STRIDE), len(samples.t) - 1])
+        near = capsules < margin
+        close = np.nonzero(near.any(axis=0))[0]
+        rows = np.arange(0, len(samples.t), ANCHOR_STRIDE)
         anchors = samples.t[rows]
+        # an anchor's direction serves the samples nearer to it than to any other: computed
+        # only where one of them has the pair's capsules within the margin (elsewhere the
+        # capsules bound the pair already, and the direction stays a zero vector: no bound)
+        serves = np.abs(samples.t[:, None] - anchors[None, :]).argmin(axis=1)
+        needed = np.zeros((len(rows), len(close)), dtype=bool)
+        np.logical_or.at(needed, serves, near[:, close])
         directions = np.zeros((len(rows), len(close), 3))
-        for i, n in enumerate(rows):
-            for j, pair in enumerate(close):
-                directions[i, j] = bodies.witness_direction(samples.placements[n], int(pair))[1]
+        for i, j in zip(*np.nonzero(needed), strict=True):
+            pair = int(close[j])
+            directions[i, j] = bodies.witness_direction(samples.placements[rows[i]], pair)[1]
 
         def sharpen(times: np.ndarray, placements: np.ndarray, g: np.ndarray) -> np.ndarray:
             if len(close):
                 nearest = np.abs(times[:, None] - anchors[None, :]).argmin(axis=1)
                 bound = bodies.separating_bounds(placements, close, directions[nearest])
+                bound[~needed[nearest]] = -np.inf  # no direction there: no bound
                 g[:, close] = np.maximum(g[:, close], bound)
             return g
 

@@ -220,12 +220,10 @@ class SwatterRobot:
         if len(t) < 2:
             return 0.0
         qdd = np.diff(qd, axis=0) / np.diff(t)[:, None]
-        limits = np.asarray(UR10.joint_torque)
-        peak = 0.0
-        for k in range(len(qdd)):
-            tau = pin.rnea(self.model, self.data, q[k + 1], qd[k + 1], qdd[k])
-            peak = max(peak, float(np.max(np.abs(tau) / limits)))
-        return peak
+        model, data = self.model, self.data
+        states = zip(q[1:], qd[1:], qdd, strict=True)
+        tau = np.array([pin.rnea(model, data, *state) for state in states])
+        return float(np.max(np.abs(tau) / np.asarray(UR10.joint_torque)))
 
 
 def adjusted_jacobian(R_world_tip: np.ndarray, J_tip: np.ndarray) -> np.ndarray:
