@@ -2,6 +2,9 @@
 
     python bench/campaign.py [--n 10000] [--seed 0] [--jobs 2] [--out FILE.csv]
 
+With ``--out`` every scenario's row is written as it finishes (a progress line
+every 500 goes to stderr), so a long run that is stopped keeps what it did.
+
 Scenarios (:func:`flyswatter.evaluation.workspace_scenarios`): the fly
 0.3-1.35 m from the base axis at any azimuth and 0.05-1.4 m up; the basket on
 the ground 0.6-8 m from the fly in any direction; gravity -0.5 to -12 m/s^2;
@@ -14,7 +17,10 @@ scenarios that broke one.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import csv
 import re
+import sys
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
@@ -53,12 +59,33 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=10000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--out", help="write every scenario's row to this CSV as it finishes")
     args = parser.parse_args()
 
     specs = workspace_scenarios(args.n, seed=args.seed)
     started = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        rows = list(pool.map(run, specs, chunksize=8))
+    rows = []
+    with contextlib.ExitStack() as stack:
+        writer = None
+        if args.out:
+            stream = stack.enter_context(open(args.out, "w", newline=""))
+            writer = csv.writer(stream)
+            writer.writerow(["index", "fly", "basket", "gravity", "impact", "status",
+                             "departures", "error", "min_self_clearance", "plan_time_ms",
+                             "reason"])  # fmt: skip
+        pool = stack.enter_context(ProcessPoolExecutor(max_workers=args.jobs))
+        for index, row in enumerate(pool.map(run, specs, chunksize=8)):
+            rows.append(row)
+            if writer is not None:
+                s = row["spec"]
+                writer.writerow([index, s["fly"], s["basket"], s["gravity"], s["impact"],
+                                 row["status"], " ".join(row["departures"]), row["error"],
+                                 row["min_self_clearance"], row["plan_time_ms"],
+                                 row["reason"]])  # fmt: skip
+                stream.flush()
+            if (index + 1) % 500 == 0:
+                print(f"{index + 1}/{args.n} in {time.perf_counter() - started:.0f} s",
+                      file=sys.stderr, flush=True)  # fmt: skip
     wall = time.perf_counter() - started
 
     accepted = [r for r in rows if r["status"] != "unreachable"]

@@ -34,3 +34,11 @@ def test_low_fly_runup_prints_a_table_per_refused_case():
     """low_fly_runup.py analyses a low fly precise mode refuses for the ground."""
     out = run("low_fly_runup.py", "--cases", "1")
     assert "hit states" in out and "within torque [mm]" in out
+
+
+def test_campaign_prints_promises_and_refusals(tmp_path):
+    """campaign.py runs a few workspace scenarios, prints its counts and writes its rows."""
+    out = tmp_path / "rows.csv"
+    text = run("campaign.py", "--n", "4", "--jobs", "1", "--out", str(out))
+    assert "kept their promise" in text and "refused (unreachable)" in text
+    assert len(out.read_text().splitlines()) == 5  # a header and one row a scenario

@@ -16,7 +16,7 @@ from flyswatter.promise import Departure, Promise, departures
 from flyswatter.scenario import ImpactModel, Scenario
 from flyswatter.simulation import simulate
 
-CAMPAIGN_SAMPLE = 40  # seeded workspace scenarios run by the tests (bench/campaign.py: more)
+CAMPAIGN_SAMPLE = 300  # seeded workspace scenarios run by the tests (bench/campaign.py: more)
 
 
 @pytest.fixture(scope="module")
