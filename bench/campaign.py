@@ -112,6 +112,8 @@ def main() -> None:
             f"{'plan time [ms], accepted':<40}median {np.median(plan):.2f}, "
             f"p99 {np.percentile(plan, 99):.2f}"
         )
+        own = min(r["min_self_clearance"] for r in accepted)
+        print(f"{'smallest self-distance [mm], accepted':<40}{1e3 * own:.1f}")
     for r in broken:
         s = r["spec"]
         print(
