@@ -138,6 +138,7 @@ class RuckigTrajectory:
 
     def __init__(self, trajectory: ruckig.Trajectory) -> None:
         self._trajectory = trajectory
+        self._phases: _PhaseTable | None = None
 
     @property
     def duration(self) -> float:
@@ -174,13 +175,100 @@ class RuckigTrajectory:
         return [(b.min, b.max) for b in self._trajectory.position_extrema]
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q, qd, qdd), each (N, 6), at many times [s]."""
-        if len(times) == 0:
-            empty = np.zeros((0, self._trajectory.degrees_of_freedom))
-            return empty, empty.copy(), empty.copy()
-        at_time = self._trajectory.at_time
-        states = [at_time(t) for t in np.clip(times, 0.0, self.duration).tolist()]
-        q, qd, qdd = (np.array(column) for column in zip(*states, strict=True))
+        """(q, qd, qdd), each (N, dofs), at many times [s], clamped to [0, duration].
+
+        Vectorised over the times: each joint's profile is seven phases of
+        constant jerk (after an optional brake pre-trajectory of two), and the
+        state is integrated from the start of the phase that holds t, as
+        Ruckig's ``Trajectory.at_time`` does (``state_to_integrate_from``, one
+        section); a test compares the two.
+        """
+        times = np.clip(np.asarray(times, float), 0.0, self.duration)
+        if self._phases is None:
+            self._phases = _PhaseTable.of(self._trajectory)
+        return self._phases.integrate(times, self.duration)
+
+
+@dataclass(frozen=True)
+class _PhaseTable:
+    """A one-section Ruckig trajectory's phases, per joint, as arrays.
+
+    Row i of ``p, v, a`` is the state at the start of phase i (8 rows: the
+    seventh phase's end last), ``j`` the phase's jerk (0 after the end), and
+    ``starts`` the time each phase starts from the trajectory's start [s]
+    (the brake's duration included). The brake rows are the same for its two
+    phases.
+    """
+
+    starts: np.ndarray  # (dofs, 8)
+    p: np.ndarray  # (dofs, 8)
+    v: np.ndarray
+    a: np.ndarray
+    j: np.ndarray
+    brake: np.ndarray  # (dofs,) brake durations [s]
+    brake_starts: np.ndarray  # (dofs, 2)
+    brake_state: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # p, v, a, j (dofs, 2)
+
+    @classmethod
+    def of(cls, trajectory: ruckig.Trajectory) -> _PhaseTable:
+        profiles = trajectory.profiles
+        if len(profiles) != 1:
+            raise ValueError("only one-section trajectories (no waypoints) are tabulated")
+        section = profiles[0]
+        brake = np.array([profile.brake.duration for profile in section])
+        t_sum = np.array([np.cumsum(profile.t) for profile in section])  # as Ruckig's t_sum
+        starts = np.concatenate([np.zeros((len(section), 1)), t_sum], axis=1)
+        brake_t = np.array([list(profile.brake.t) for profile in section])
+
+        def rows(name: str, count: int, source: str = "") -> np.ndarray:
+            return np.array(
+                [list(getattr(p.brake if source else p, name))[:count] for p in section], float
+            )
+
+        jerk = np.concatenate([rows("j", 7), np.zeros((len(section), 1))], axis=1)
+        return cls(
+            starts,
+            rows("p", 8),
+            rows("v", 8),
+            rows("a", 8),
+            jerk,
+            brake,
+            np.concatenate([np.zeros((len(section), 1)), brake_t[:, :1]], axis=1),
+            tuple(rows(name, 2, "brake") for name in ("p", "v", "a", "j")),
+        )
+
+    def integrate(
+        self, times: np.ndarray, duration: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd), each (N, dofs), at ``times`` in [0, duration]."""
+        dofs = self.p.shape[0]
+        t = np.broadcast_to(times[:, None], (len(times), dofs))
+        local = t - self.brake
+        # the phase holding each time (upper bound over the phase ends, as Ruckig);
+        # at the duration itself Ruckig integrates from the end state
+        index = np.empty(local.shape, dtype=int)
+        for dof in range(dofs):
+            index[:, dof] = np.searchsorted(self.starts[dof, 1:], local[:, dof], side="right")
+        ended = times >= duration
+        index[ended] = 7
+        columns = np.arange(dofs)[None, :]
+        dt = local - self.starts[columns, index]
+        if ended.any():  # Ruckig: time - (brake + t_sum.back())
+            dt[ended] = (t - (self.brake + self.starts[:, 7]))[ended]
+        p, v, a, j = (x[columns, index] for x in (self.p, self.v, self.a, self.j))
+        in_brake = t < self.brake
+        if in_brake.any():
+            phase = np.where(t < self.brake_starts[columns, 1], 0, 1)
+            bp, bv, ba, bj = (x[columns, phase] for x in self.brake_state)
+            b_dt = t - self.brake_starts[columns, phase]
+            dt = np.where(in_brake, b_dt, dt)
+            brake_state = (bp, bv, ba, bj)
+            p, v, a, j = (
+                np.where(in_brake, b, x) for b, x in zip(brake_state, (p, v, a, j), strict=True)
+            )
+        q = p + dt * (v + dt * (a / 2 + dt * j / 6))
+        qd = v + dt * (a + dt * j / 2)
+        qdd = a + dt * j
         return q, qd, qdd
 
 
