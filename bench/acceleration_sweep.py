@@ -23,9 +23,9 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from flyswatter.config import PreciseConfig
-from flyswatter.controllers.precise import PreciseController
 from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation import report_cases
+from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.scenario import Scenario
 
 LIMIT_SETS: dict[str, tuple[float, ...]] = {  # label: acceleration limits per joint [rad/s^2]
@@ -41,7 +41,7 @@ LIMIT_SETS: dict[str, tuple[float, ...]] = {  # label: acceleration limits per j
 
 def contact_times(limits: tuple[float, ...], scenarios: list[Scenario]) -> list[float]:
     """Planned contact time of each scenario under these limits [s], inf if none."""
-    controller = PreciseController(config=PreciseConfig(max_acceleration=limits))
+    controller = PrecisePlanner(config=PreciseConfig(max_acceleration=limits))
     times = []
     for scenario in scenarios:
         try:

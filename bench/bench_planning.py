@@ -18,15 +18,15 @@ import time
 
 import numpy as np
 
-from flyswatter.controllers import make_controller
 from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation import random_scenarios, report_cases
+from flyswatter.modes import make_planner
 from flyswatter.scenario import Scenario
 
 
 def time_plans(mode: str, scenarios: list[Scenario], repeat: int) -> tuple[np.ndarray, int]:
     """(plan times [ms], number unreachable)."""
-    controller = make_controller(mode)
+    controller = make_planner(mode)
     controller.plan(scenarios[0])  # warm-up
     times, unreachable = [], 0
     for scenario in scenarios:

@@ -10,7 +10,8 @@ Scenarios (:func:`flyswatter.evaluation.workspace_scenarios`): the fly
 the ground 0.6-8 m from the fly in any direction; gravity -0.5 to -12 m/s^2;
 half with the transfer impact, half mirror with restitution 0.5-1. Every
 accepted plan is run and compared with its promise (``departures``). Prints
-accepted, refused (by reason) and broken promises (by kind), and the
+accepted, refused (by the kind of their reason, ``EpisodeResult.refusal``) and
+broken promises (by kind), and the
 scenarios that broke one.
 """
 
@@ -19,7 +20,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import csv
-import re
 import sys
 import time
 from collections import Counter
@@ -40,18 +40,13 @@ def run(spec: dict) -> dict:
         "spec": spec,
         "status": result.status,
         "reason": result.reason,
+        "refusal": result.refusal,
         "departures": list(result.departures or ()),
         "error": result.error,
         "plan_time_ms": result.plan_time_ms,
         "min_self_clearance": result.min_self_clearance,
         "contact_time": result.contact_time,
     }
-
-
-def reason_kind(reason: str) -> str:
-    """A refusal's reason without its numbers, for counting."""
-    head = reason.split(":")[0].split(" (")[0]
-    return re.sub(r"[-+]?\d[\d.e+-]*", "#", head)
 
 
 def main() -> None:
@@ -89,7 +84,7 @@ def main() -> None:
     wall = time.perf_counter() - started
 
     accepted = [r for r in rows if r["status"] != "unreachable"]
-    refused = Counter(reason_kind(r["reason"]) for r in rows if r["status"] == "unreachable")
+    refused = Counter(r["refusal"] for r in rows if r["status"] == "unreachable")
     broken = [r for r in accepted if r["departures"]]
     kinds = Counter(kind for r in broken for kind in r["departures"])
     print(f"promise campaign: {args.n} workspace scenarios (seed {args.seed}), {wall:.0f} s")
@@ -100,7 +95,7 @@ def main() -> None:
         print(f"{'    ' + kind:<40}{count:>7}")
     print(f"{'refused (unreachable)':<40}{sum(refused.values()):>7}")
     for kind, count in refused.most_common():
-        print(f"    {kind[:70]:<70}{count:>7}")
+        print(f"{'    ' + kind:<40}{count:>7}")
     if accepted:
         errors = np.array([r["error"] for r in accepted if r["error"] is not None])
         plan = np.array([r["plan_time_ms"] for r in accepted])

@@ -22,9 +22,9 @@ import contextlib
 import numpy as np
 
 from flyswatter.config import PreciseConfig
-from flyswatter.controllers.precise import PreciseController
 from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation import report_cases
+from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
 
@@ -38,7 +38,7 @@ RELAXED = {  # label: acceleration limits per joint [rad/s^2]
 }
 
 
-def soonest_bound(precise: PreciseController, scenario: Scenario) -> float:
+def soonest_bound(precise: PrecisePlanner, scenario: Scenario) -> float:
     """The smallest time bound over the fine grid's candidates [s] (inf if none)."""
     q0 = precise.start_configuration(scenario)
     try:
@@ -49,7 +49,7 @@ def soonest_bound(precise: PreciseController, scenario: Scenario) -> float:
 
 
 def main() -> None:
-    precise = PreciseController()
+    precise = PrecisePlanner()
     rows, scenarios = [], []
     print(f"{'fly':<22}{'basket':<10}{'bound [s]':>10}{'precise [s]':>12}{'seed [s]':>10}")
     for case in report_cases():
@@ -75,7 +75,7 @@ def main() -> None:
     print("\nmedian bound with raised acceleration limits (planning: 15 rad/s^2 on every joint):")
     for label, acceleration in RELAXED.items():
         config = PreciseConfig(max_acceleration=acceleration, max_jerk=(1e7,) * 6)
-        relaxed = PreciseController(robot=precise.robot, config=config)
+        relaxed = PrecisePlanner(robot=precise.robot, config=config)
         bounds = [soonest_bound(relaxed, scenario) for scenario in scenarios]
         print(f"  {label:<36}{np.median(bounds):.3f} s")
 

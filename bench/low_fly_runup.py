@@ -28,10 +28,12 @@ import pinocchio as pin
 
 from flyswatter import ur_kinematics
 from flyswatter.config import UR10, WORLD
-from flyswatter.controllers.precise import Candidate, PreciseController
-from flyswatter.errors import FlyswatterError, UnreachableError
+from flyswatter.errors import FlyswatterError, Refusal, UnreachableError
 from flyswatter.evaluation import report_cases
 from flyswatter.hit_search import unwrap_towards
+from flyswatter.motion_check import CheckFailure
+from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.planning.precise.candidates import Candidate
 from flyswatter.scenario import Scenario
 
 ACCELERATIONS = (15.0, 20.0, 30.0, 45.0)  # A [rad/s^2]: the fastest joint's mean acceleration
@@ -40,9 +42,17 @@ MAX_STEP = 0.2  # [rad] between samples: more means the IK branch jumped
 T_TIP_TOOL0 = np.eye(4)
 T_TIP_TOOL0[2, 3] = -WORLD.tip_offset
 
+# the refusals of a fly too low for every direct approach
+GROUND_REFUSALS = {Refusal.GROUND_AT_CONTACT, Refusal.NO_CLEAR_POSE}
+GROUND_FAILURES = {
+    CheckFailure.GROUND_AT_CONTACT,
+    CheckFailure.APPROACH_GROUND,
+    CheckFailure.AFTER_CONTACT_GROUND,
+}
+
 
 def run_up(
-    controller: PreciseController, candidate: Candidate, duration: float
+    controller: PrecisePlanner, candidate: Candidate, duration: float
 ) -> tuple[float, float] | None:
     """(lowest point of the arm [m], peak torque / limit) of the screw run-up, or
     None if the hit's IK branch does not follow it."""
@@ -85,7 +95,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=None, help="only the first N such cases")
     args = parser.parse_args()
-    controller = PreciseController()
+    controller = PrecisePlanner()
     low = []
     for case in report_cases():
         with contextlib.suppress(FlyswatterError):
@@ -93,7 +103,8 @@ def main() -> None:
             try:
                 controller.plan(scenario)
             except UnreachableError as refusal:
-                if "ground" in str(refusal):
+                checks = set(refusal.numbers.get("failures", {}))
+                if refusal.kind in GROUND_REFUSALS or checks & GROUND_FAILURES:
                     low.append(scenario)
     for scenario in low[: args.cases]:
         q0 = controller.start_configuration(scenario)

@@ -13,19 +13,13 @@ from __future__ import annotations
 import numpy as np
 
 from flyswatter.config import WORLD
-from flyswatter.contact import SeedContact
-from flyswatter.controllers.seed import SeedController
 from flyswatter.errors import FlyswatterError
 from flyswatter.evaluation import report_cases
+from flyswatter.physics.contact import SeedContact
+from flyswatter.physics.kinematic import KinematicPhysics
+from flyswatter.planning.seed import SeedPlanner
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
-
-
-class OnceSeedController(SeedController):
-    """Seed mode with the box tested once, for the waiting ball only."""
-
-    def contact_model(self) -> SeedContact:
-        return SeedContact(WORLD.ball_radius + self.config.collision_tolerance, restrike=False)
 
 
 def _error(result) -> str:
@@ -33,8 +27,10 @@ def _error(result) -> str:
 
 
 def main() -> None:
-    restrike = SeedController()
-    once = OnceSeedController(restrike.robot)
+    seed = SeedPlanner()
+    # seed mode with the box tested once, for the waiting ball only
+    tolerance = WORLD.ball_radius + seed.config.collision_tolerance
+    once = KinematicPhysics(seed.robot, SeedContact(tolerance, restrike=False))
     print(
         f"{'fly':<22}{'basket':<10}{'report':>8}{'once':>9}{'restrike':>9}{'unfiltered z_min':>18}"
     )
@@ -44,9 +40,9 @@ def main() -> None:
             scenario = Scenario(case.fly, case.basket)
         except FlyswatterError:
             continue
-        a = simulate(scenario, controller=once)
-        b = simulate(scenario, controller=restrike)
-        c = simulate(scenario, controller=restrike, safety_filter=False)
+        a = simulate(scenario, planner=seed, physics=once)
+        b = simulate(scenario, planner=seed)
+        c = simulate(scenario, planner=seed, safety_filter=False)
         report = f"{case.report_error:8.3f}" if case.report_landed else "  no hit"
         fly = "(" + ", ".join(f"{v:g}" for v in case.fly) + ")"
         basket = "(" + ", ".join(f"{v:g}" for v in case.basket[:2]) + ")"

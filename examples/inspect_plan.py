@@ -18,7 +18,7 @@ import numpy as np
 
 from flyswatter import Scenario, simulate
 from flyswatter.config import JOINT_NAMES, UR10, WORLD
-from flyswatter.controllers.precise import PreciseController
+from flyswatter.planning.precise import PrecisePlanner
 
 
 def main() -> None:
@@ -27,20 +27,20 @@ def main() -> None:
     parser.add_argument("--basket", nargs=2, type=float, default=(2.0, -2.0))
     args = parser.parse_args()
     scenario = Scenario(tuple(args.fly), (*args.basket, 0.0))
-    controller = PreciseController()
-    plan = controller.plan(scenario)  # UnreachableError, with its reason, if no hit exists
+    planner = PrecisePlanner()
+    plan = planner.plan(scenario)  # UnreachableError, with its reason, if no hit exists
     d = plan.diagnostics
 
     launch = plan.ballistic
     print(f"launch: {launch.speed:.3f} m/s along {np.round(launch.direction, 3)}, "
           f"flight {launch.flight_time:.3f} s")  # fmt: skip
-    print(f"hit state: IK branch {d['branch']}, pan {np.degrees(d['pan']):.1f} deg, "
-          f"approach {d['approach']}, {d['candidates_checked']} motion(s) checked")  # fmt: skip
+    print(f"hit state: IK branch {d.branch}, pan {np.degrees(d.pan):.1f} deg, "
+          f"approach {d.approach}, {d.candidates_checked} motion(s) checked")  # fmt: skip
     for name, q, qd, limit in zip(JOINT_NAMES, plan.hit.q, plan.hit.qd, UR10.speed, strict=True):
         print(f"  {name:<20} q {q:+7.3f} rad   qd {qd:+6.3f} rad/s ({abs(qd) / limit:4.0%})")
 
     # The same hit state, checked with Pinocchio instead of the closed-form kinematics.
-    kin = controller.robot.kinematics(plan.hit.q)
+    kin = planner.robot.kinematics(plan.hit.q)
     twist = kin.J_tip @ plan.hit.qd  # [v; w] at the tip, world axes
     ball_centre = kin.position + (WORLD.ball_radius + WORLD.plate_thickness / 2) * kin.normal
     tilt_roll = kin.rotation[:, 1:].T @ twist[3:]  # about the tip's y and z
@@ -54,10 +54,10 @@ def main() -> None:
     print(f"  tilt/roll rate {np.linalg.norm(tilt_roll):.1e} rad/s, "
           f"spin about the normal {twist[3:] @ kin.normal:+.3f} rad/s (free)")  # fmt: skip
     print(f"planned contact at {plan.contact_time:.3f} s, peak torque "
-          f"{d['peak_torque_ratio']:.0%} of the limits, lowest point "
-          f"{d['planned_min_ground'] * 100:.1f} cm")  # fmt: skip
+          f"{d.peak_torque_ratio:.0%} of the limits, lowest point "
+          f"{d.planned_min_ground * 100:.1f} cm")  # fmt: skip
 
-    result = simulate(scenario, controller=controller)
+    result = simulate(scenario, planner=planner, plan=plan)
     print(f"simulated: contact at {result.contact_time:.3f} s, landed "
           f"{result.error * 1e3:.3f} mm from the basket centre ({result.status})")  # fmt: skip
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from flyswatter.config import WORLD
-from flyswatter.contact import BISECTION_TOLERANCE, PlateContact
-from flyswatter.physics import Ball
+from flyswatter.physics.ball import Ball
+from flyswatter.physics.contact import BISECTION_TOLERANCE, PlateContact
 from flyswatter.scenario import ImpactModel
 from flyswatter.trajectory import Phase
 

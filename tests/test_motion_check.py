@@ -9,8 +9,8 @@ import pytest
 
 from flyswatter import ur_kinematics
 from flyswatter.config import WORLD
-from flyswatter.controllers.precise import PreciseController
 from flyswatter.motion_check import T_TOOL0_TIP, Motion, Samples, Timeline, plate_gap
+from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
 from flyswatter.trajectory import time_optimal, time_optimal_stop
@@ -19,9 +19,9 @@ Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
 
 
 @pytest.fixture(scope="module")
-def controller() -> PreciseController:
+def planner() -> PrecisePlanner:
     """Its checker, monitor and limits (one robot model for the module)."""
-    return PreciseController()
+    return PrecisePlanner()
 
 
 FAR_FLY = Scenario((0.0, -1.0, 1.0), (2.0, -2.0, 0.0))  # the fly well away from the arm
@@ -46,46 +46,46 @@ def test_ball_on_the_plate_face_has_zero_gap():
     assert abs(plate_gap(tip[None], ball[None, :], WORLD.ball_radius)[0]) < 1e-12
 
 
-def test_motion_beyond_a_joint_limit_fails_the_check(controller):
+def test_motion_beyond_a_joint_limit_fails_the_check(planner):
     """A return that turns the base past +2 pi is refused for the joint limits."""
     q_end = Q.copy()
     q_end[0] = 2.0 * np.pi + 0.1
-    motion = _motion(controller.limits, Q, Q, q_end)
-    verdict = controller.checker(FAR_FLY, Q, LAUNCH, motion)
+    motion = _motion(planner.limits, Q, Q, q_end)
+    verdict = planner.checker(FAR_FLY, Q, LAUNCH, motion)
     assert verdict.failure == "beyond the joint position limits"
 
 
-def test_motion_through_the_base_sphere_fails_the_check(controller):
+def test_motion_through_the_base_sphere_fails_the_check(planner):
     """A return that folds the swatter into the base sphere is refused (the hit pose and
     the approach being clear)."""
     folded = np.array([-0.62, -2.99, 2.65, 0.77, 2.16, 0.49])  # the plate 9 cm into the base
-    assert controller.monitor.clearance(folded).base < 0.0
-    assert controller.monitor.clearance(folded).ground > controller.config.ground_margin
-    verdict = controller.checker(FAR_FLY, Q, LAUNCH, _motion(controller.limits, Q, Q, folded))
+    assert planner.monitor.clearance(folded).base < 0.0
+    assert planner.monitor.clearance(folded).ground > planner.config.ground_margin
+    verdict = planner.checker(FAR_FLY, Q, LAUNCH, _motion(planner.limits, Q, Q, folded))
     assert verdict.failure in (
         "approach or return too close to the base",
         "arm too close to itself",
     )
 
 
-def test_return_folding_the_arm_into_itself_fails_the_check(controller):
+def test_return_folding_the_arm_into_itself_fails_the_check(planner):
     """A return that ends with wrist_2 folded 9 mm into the forearm (far from the ground
     and the base) is refused for self-collision."""
     folded = np.array([1.08, -2.03, -0.49, 1.09, 0.39, -0.54])
-    bodies = controller.checker.bodies
+    bodies = planner.checker.bodies
     assert bodies.minimum(folded).distance < 0.0
-    assert controller.monitor.clearance(folded).ground > controller.config.ground_margin
-    verdict = controller.checker(FAR_FLY, Q, LAUNCH, _motion(controller.limits, Q, Q, folded))
+    assert planner.monitor.clearance(folded).ground > planner.config.ground_margin
+    verdict = planner.checker(FAR_FLY, Q, LAUNCH, _motion(planner.limits, Q, Q, folded))
     assert verdict.failure == "arm too close to itself"
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_interval_proof_agrees_with_dense_sampling(controller, seed):
+def test_interval_proof_agrees_with_dense_sampling(planner, seed):
     """On random motions past a fixed point, the proof of "the plate stays farther than
     m from it" fails whenever a 0.1 ms sampling finds it nearer (the proof cannot miss),
     and succeeds with 1 mm to spare."""
     rng = np.random.default_rng(seed)
-    checker, limits = controller.checker, controller.limits
+    checker, limits = planner.checker, planner.limits
     q0 = Q + rng.uniform(-0.3, 0.3, 6)
     q1 = q0 + rng.uniform(-1.0, 1.0, 6)
     motion = _motion(limits, q0, q1, q0)
@@ -107,9 +107,9 @@ def test_interval_proof_agrees_with_dense_sampling(controller, seed):
     assert prove(true_min - 1e-3) is None
 
 
-def test_timeline_holds_the_start_pose_after_the_return(controller):
+def test_timeline_holds_the_start_pose_after_the_return(planner):
     """After the return the arm rests where it ended, with zero velocity."""
-    motion = _motion(controller.limits, Q, Q + 0.2, Q)
+    motion = _motion(planner.limits, Q, Q + 0.2, Q)
     timeline = Timeline(motion)
     q, qd = timeline.state(np.array([timeline.end + 0.5, timeline.end + 3.0]))
     np.testing.assert_allclose(q, np.repeat(Q[None], 2, axis=0), atol=1e-9)
@@ -125,9 +125,9 @@ def test_timeline_holds_the_start_pose_after_the_return(controller):
         ((-0.463, -0.013, 0.621), (-3.76, 2.914, 0.0)),  # once: plate 20 mm in the upper arm
     ],
 )
-def test_formerly_broken_promises_are_kept(controller, fly, basket):
+def test_formerly_broken_promises_are_kept(planner, fly, basket):
     """The scenarios whose accepted plans once broke their promise now keep it."""
-    result = simulate(Scenario(fly, basket), controller=controller)
+    result = simulate(Scenario(fly, basket), planner=planner)
     assert result.status == "landed"
     assert result.departures == []
-    assert result.min_self_clearance >= controller.config.self_margin - 5e-4
+    assert result.min_self_clearance >= planner.config.self_margin - 5e-4

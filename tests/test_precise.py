@@ -9,8 +9,9 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flyswatter.config import UR10, WORLD
-from flyswatter.controllers.precise import PRE_HIT_SHARE, PreciseController
 from flyswatter.hit_search import minimax_null_velocity, search_hit_states, tip_orientations
+from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.planning.precise.motions import PRE_HIT_SHARE
 from flyswatter.robot import adjusted_jacobian
 from flyswatter.scenario import ImpactModel, Scenario
 from flyswatter.simulation import simulate
@@ -27,9 +28,9 @@ PANS = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
 
 
 @pytest.fixture(scope="module")
-def controller() -> PreciseController:
-    """One precise controller (its robot model is reused)."""
-    return PreciseController()
+def planner() -> PrecisePlanner:
+    """One precise planner (its robot model is reused)."""
+    return PrecisePlanner()
 
 
 def test_minimax_finds_the_best_point_on_the_line(rng):
@@ -133,13 +134,13 @@ def test_chained_trajectory_runs_its_pieces_in_turn(rng):
     assert np.all(np.isin(np.round(second.peak_acceleration_times() + first.duration, 3), peaks))
 
 
-def test_low_hit_from_below_goes_through_the_pre_hit_pose(controller, robot):
+def test_low_hit_from_below_goes_through_the_pre_hit_pose(planner, robot):
     """The report's fly 1.3 m out at 0.3 m with the basket behind the robot: every direct
     approach swings the arm too low, so the plan stops first at the pre-hit pose on the
     hit's own line, and the ball lands with the arm kept above the ground."""
     scenario = Scenario((-1.3, 0.0, 0.3), (2.0, -2.0, 0.0))
-    plan = controller.plan(scenario)
-    assert plan.diagnostics["approach"] == "via the pre-hit pose"
+    plan = planner.plan(scenario)
+    assert plan.diagnostics.approach == "via the pre-hit pose"
     first, second = plan.motion.segments[0].trajectory.pieces
     q_pre, qd_pre, _ = first.at_time(first.duration)
     assert np.allclose(qd_pre, 0.0)
@@ -150,21 +151,21 @@ def test_low_hit_from_below_goes_through_the_pre_hit_pose(controller, robot):
     back = robot.kinematics(q_pre).position - robot.kinematics(plan.hit.q).position
     cosine = np.dot(back, v_hit) / (np.linalg.norm(back) * np.linalg.norm(v_hit))
     assert cosine == pytest.approx(-1.0, abs=1e-9)
-    T = PRE_HIT_SHARE * np.max(np.abs(plan.hit.qd) / controller.limits.acceleration)
+    T = PRE_HIT_SHARE * np.max(np.abs(plan.hit.qd) / planner.limits.acceleration)
     assert np.linalg.norm(back) == pytest.approx(0.5 * T * np.linalg.norm(v_hit), rel=1e-9)
-    result = simulate(scenario, controller=controller)
+    result = simulate(scenario, planner=planner)
     assert result.status == "landed", result.reason
     assert result.error < 0.01
-    assert result.min_ground_clearance >= controller.config.ground_margin
+    assert result.min_ground_clearance >= planner.config.ground_margin
     assert result.filtered_periods == 0
     assert np.all(np.abs(result.record.qd) <= UR10.speed + 1e-9)
 
 
-def test_plan_hits_the_fly_at_the_planned_state(controller, robot):
+def test_plan_hits_the_fly_at_the_planned_state(planner, robot):
     """The plan's approach ends at the hit state: plate face on the ball, tip velocity =
     the launch velocity (transfer), and the ballistic solution lands on the aim point."""
     scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
-    plan = controller.plan(scenario)
+    plan = planner.plan(scenario)
     _, q, _, _ = plan.motion.at_time(plan.contact_time - 1e-9)
     kin = robot.kinematics(plan.hit.q)
     n = plan.ballistic.direction
@@ -190,23 +191,23 @@ def test_plan_hits_the_fly_at_the_planned_state(controller, robot):
         ),
     ],
 )
-def test_plan_is_the_soonest_checked_candidate(controller, fly, basket):
+def test_plan_is_the_soonest_checked_candidate(planner, fly, basket):
     """No candidate of the plan's grid that passes every check reaches contact sooner,
     and there are sooner candidates (each failing a check) for the test to look at."""
     scenario = Scenario(fly, basket)
-    plan = controller.plan(scenario)
-    q0 = controller.start_configuration(scenario)
-    candidates, _ = controller.candidates(scenario, q0, controller.searches[0])
+    plan = planner.plan(scenario)
+    q0 = planner.start_configuration(scenario)
+    candidates, _ = planner.candidates(scenario, q0, planner.searches[0])
     # the plan comes from this (coarse) grid: its flight time is one of the grid's
     assert any(np.isclose(c.ballistic.flight_time, plan.ballistic.flight_time) for c in candidates)
     sooner, passing = 0, []
     for candidate in candidates:
-        approach, qdd = controller.approach(q0, candidate, scenario.gravity)
+        approach, qdd = planner.motions.approach(q0, candidate, scenario.gravity)
         if approach.duration >= plan.contact_time:
             continue
         sooner += 1
-        motion = controller.motion(q0, candidate, approach, qdd)
-        if controller.check(scenario, candidate, motion).failure is None:
+        motion = planner.motions.motion(q0, candidate, approach, qdd)
+        if planner.check(scenario, candidate, motion).failure is None:
             passing.append(approach.duration)
     assert sooner >= 1  # else the test would check nothing
     assert not passing, f"sooner candidates pass: {sorted(passing)} < {plan.contact_time}"
@@ -221,10 +222,10 @@ def test_plan_is_the_soonest_checked_candidate(controller, fly, basket):
         ((0.22, 0.86, 1.05), (0.24, 1.83, 0.0), -9.81, ImpactModel()),
     ],
 )
-def test_precise_lands_in_the_basket_centre(controller, fly, basket, gravity, impact):
+def test_precise_lands_in_the_basket_centre(planner, fly, basket, gravity, impact):
     """Reachable flies land within a centimetre of the basket centre, one impact, within
     the speed and torque limits, with the arm above the ground and the safety filter idle."""
-    result = simulate(Scenario(fly, basket, gravity, impact), controller=controller)
+    result = simulate(Scenario(fly, basket, gravity, impact), planner=planner)
     assert result.status == "landed", result.reason
     assert result.error < 0.01
     assert result.impacts == 1
@@ -235,26 +236,26 @@ def test_precise_lands_in_the_basket_centre(controller, fly, basket, gravity, im
     assert result.filtered_periods == 0
 
 
-def test_unreachable_fly_is_reported_and_the_arm_stays(controller):
+def test_unreachable_fly_is_reported_and_the_arm_stays(planner):
     """A fly beyond the arm's reach is unreachable with a reason; the arm does not move."""
-    result = simulate(Scenario((0.0, 0.0, 2.2), (2.0, -2.0, 0.0)), controller=controller)
+    result = simulate(Scenario((0.0, 0.0, 2.2), (2.0, -2.0, 0.0)), planner=planner)
     assert result.status == "unreachable"
     assert "out of reach" in result.reason
     assert not result.hit
     assert np.allclose(result.record.q, result.record.q[0])
 
 
-def test_too_far_basket_names_the_joint_and_its_limit(controller):
+def test_too_far_basket_names_the_joint_and_its_limit(planner):
     """A basket too far for the speed limits says which joint would be too fast."""
-    result = simulate(Scenario((0.6, 0.6, 0.6), (10.0, -2.0, 0.0)), controller=controller)
+    result = simulate(Scenario((0.6, 0.6, 0.6), (10.0, -2.0, 0.0)), planner=planner)
     assert result.status == "unreachable"
     assert "rad/s" in result.reason and "limit" in result.reason
 
 
-def test_planned_torques_within_limits(controller, robot):
+def test_planned_torques_within_limits(planner, robot):
     """Inverse dynamics (Earth gravity) of the planned motion stays within the UR10 torques."""
-    plan = controller.plan(Scenario((-0.76, 0.2, 0.76), (3.0, -2.0, 0.0)))
-    assert plan.diagnostics["peak_torque_ratio"] <= 1.0
+    plan = planner.plan(Scenario((-0.76, 0.2, 0.76), (3.0, -2.0, 0.0)))
+    assert plan.diagnostics.peak_torque_ratio <= 1.0
     model, data = robot.model, robot.data
     worst = 0.0
     for t in np.linspace(0.0, plan.motion.duration, 150):
@@ -264,29 +265,29 @@ def test_planned_torques_within_limits(controller, robot):
     assert worst <= 1.0 + 0.02  # between the 20 ms check samples
 
 
-def test_weak_gravity_throw_is_planned_within_the_longest_flight(controller):
+def test_weak_gravity_throw_is_planned_within_the_longest_flight(planner):
     """Under g = -0.001 the minimum-speed flight takes ~76 s; the plan's stays within
     max_flight_time, and the ball lands in the basket centre before the episode ends."""
     scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), gravity=-1e-3)
-    plan = controller.plan(scenario)
-    assert plan.ballistic.flight_time <= controller.config.max_flight_time + 1e-9
-    result = simulate(scenario, controller=controller)
+    plan = planner.plan(scenario)
+    assert plan.ballistic.flight_time <= planner.config.max_flight_time + 1e-9
+    result = simulate(scenario, planner=planner)
     assert result.status == "landed", result.reason
     assert result.error < 0.01
 
 
-def test_throw_beyond_any_swatter_speed_is_refused_at_once(controller):
+def test_throw_beyond_any_swatter_speed_is_refused_at_once(planner):
     """Under g = -1e4 m/s^2 the slowest throw is ~157 m/s: unreachable, naming that speed."""
     scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), gravity=-1e4)
-    result = simulate(scenario, controller=controller)
+    result = simulate(scenario, planner=planner)
     assert result.status == "unreachable"
     assert "157 m/s" in result.reason and "too fast" in result.reason
 
 
-def test_mirror_throw_needs_only_its_share_of_the_swatter_speed(controller):
+def test_mirror_throw_needs_only_its_share_of_the_swatter_speed(planner):
     """With the mirror model (e = 1) the swatter needs half the launch speed, and the
     refusal says so: 157 m/s of launch, 78.7 m/s of swatter."""
     scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), -1e4, ImpactModel("mirror", 1.0))
-    result = simulate(scenario, controller=controller)
+    result = simulate(scenario, planner=planner)
     assert result.status == "unreachable"
     assert "157 m/s" in result.reason and "78.7 m/s" in result.reason

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from flyswatter.controllers.precise import PreciseController
 from flyswatter.evaluation import workspace_scenarios
+from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.promise import Departure, Promise, departures
 from flyswatter.scenario import ImpactModel, Scenario
 from flyswatter.simulation import simulate
@@ -20,21 +20,21 @@ CAMPAIGN_SAMPLE = 300  # seeded workspace scenarios run by the tests (bench/camp
 
 
 @pytest.fixture(scope="module")
-def controller() -> PreciseController:
-    return PreciseController()
+def planner() -> PrecisePlanner:
+    return PrecisePlanner()
 
 
 @pytest.fixture(scope="module")
-def kept(controller):
+def kept(planner):
     """One accepted episode that kept its promise."""
-    result = simulate(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)), controller=controller)
+    result = simulate(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)), planner=planner)
     assert result.departures == []
     return result
 
 
-def test_each_broken_part_is_named(controller, kept):
+def test_each_broken_part_is_named(planner, kept):
     """Every part of the promise, broken on its own, is named, and only it."""
-    promise = Promise.of(controller.config)
+    promise = Promise.of(planner.config)
     cases = {
         Departure.IMPACTS: {"impacts": 2},
         Departure.CONTACT_TIME: {"contact_time": kept.planned_contact_time + 2e-3},
@@ -54,23 +54,23 @@ def test_each_broken_part_is_named(controller, kept):
         assert departures(dataclasses.replace(kept, **change), promise) == (kind,)
 
 
-def _check_promise(result, controller):
+def _check_promise(result, planner):
     if result.status == "unreachable":
         assert result.departures is None
         return False
     assert result.departures == [], result
-    assert result.min_self_clearance >= controller.config.self_margin - 5e-4
+    assert result.min_self_clearance >= planner.config.self_margin - 5e-4
     return True
 
 
 @pytest.mark.slow
-def test_campaign_sample_keeps_every_promise(controller):
+def test_campaign_sample_keeps_every_promise(planner):
     """Seeded scenarios across the whole workspace (bench/campaign.py's distribution):
     every accepted plan executes as planned."""
     accepted = 0
     for spec in workspace_scenarios(CAMPAIGN_SAMPLE, seed=20261215):
         scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
-        accepted += _check_promise(simulate(scenario, controller=controller), controller)
+        accepted += _check_promise(simulate(scenario, planner=planner), planner)
     assert accepted >= CAMPAIGN_SAMPLE // 5  # the sample exercises accepted plans
 
 
@@ -94,19 +94,17 @@ def test_accepted_plans_keep_their_promise(
     if math.hypot(basket[0], basket[1]) < 0.5:
         return
     impact = ImpactModel("mirror", restitution) if mirror else ImpactModel()
-    controller = _CONTROLLER.setdefault("c", PreciseController())
-    _check_promise(
-        simulate(Scenario(fly, basket, gravity, impact), controller=controller), controller
-    )
+    planner = _PLANNER.setdefault("c", PrecisePlanner())
+    _check_promise(simulate(Scenario(fly, basket, gravity, impact), planner=planner), planner)
 
 
-_CONTROLLER: dict[str, PreciseController] = {}
+_PLANNER: dict[str, PrecisePlanner] = {}
 
 
-def test_same_input_same_result_bit_for_bit(controller):
+def test_same_input_same_result_bit_for_bit(planner):
     """Two runs of one scenario give identical results and records."""
     scenario = Scenario((0.7, -0.3, 0.6), (-1.5, 2.5, 0.0), -9.81, ImpactModel("mirror", 0.8))
-    a, b = (simulate(scenario, controller=controller) for _ in range(2))
+    a, b = (simulate(scenario, planner=planner) for _ in range(2))
     keys = set(a.to_dict()) - {"plan_time_ms"}
     assert {k: a.to_dict()[k] for k in keys} == {k: b.to_dict()[k] for k in keys}
     for field in ("t", "q", "qd", "ball_pos", "ball_vel", "tip_pos"):

@@ -7,8 +7,8 @@ import pytest
 
 from flyswatter import ballistics
 from flyswatter.config import WORLD
-from flyswatter.controllers import make_controller
-from flyswatter.physics import plate_ball_distance, seed_contact
+from flyswatter.modes import make_planner
+from flyswatter.physics.ball import plate_ball_distance, seed_contact
 from flyswatter.record import load_record
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
@@ -79,7 +79,7 @@ def test_every_impact_is_a_touch(episode):
     """The ball's velocity changes only at samples where the swatter touches it."""
     record = episode.record
     k = record.contact_index
-    tolerance = WORLD.ball_radius + make_controller("seed").config.collision_tolerance
+    tolerance = WORLD.ball_radius + make_planner("seed").config.collision_tolerance
     changes = 0
     for i in range(k, len(record) - 1):
         if record.ball_pos[i + 1, 2] <= record.ball_radius + 1e-12:
@@ -114,7 +114,7 @@ def test_precise_impact_is_a_plate_touch(precise_episode):
 
 def test_arm_never_below_ground_or_in_base(episode):
     """Every recorded configuration keeps the arm and swatter above z = 0 and out of the base."""
-    monitor = ClearanceMonitor(make_controller(episode.mode).robot)
+    monitor = ClearanceMonitor(make_planner(episode.mode).robot)
     ground, base = monitor.batch_clearance(episode.record.q)
     assert ground.min() >= -1e-9
     assert base.min() >= -1e-9
@@ -134,7 +134,7 @@ def test_arm_stays_clear_on_flies_near_the_ground_and_base(mode, fly, basket):
     """On low flies and flies beside the base, every recorded sample of either mode keeps
     the arm and swatter above the ground and the swatter out of the base sphere."""
     result = simulate(Scenario(fly, basket), mode=mode)
-    monitor = ClearanceMonitor(make_controller(mode).robot)
+    monitor = ClearanceMonitor(make_planner(mode).robot)
     ground, base = monitor.batch_clearance(result.record.q)
     assert ground.min() >= -1e-9, result.reason
     assert base.min() >= -1e-9, result.reason

@@ -265,17 +265,17 @@ def test_reset_restores_the_defaults(fresh_app: ViewerApp):
 
 
 def test_a_mode_that_is_not_installed_is_explained(monkeypatch: pytest.MonkeyPatch):
-    """A mode whose controller cannot be imported is reported in the panel, not raised."""
+    """A mode whose planner cannot be imported is reported in the panel, not raised."""
     import flyswatter.viewer.app as app_module
 
-    real = app_module.make_controller
+    real = app_module.make_planner
 
     def without_precise(mode, robot=None):
         if mode == "precise":
-            raise ImportError("No module named 'flyswatter.controllers.precise'")
+            raise ImportError("No module named 'flyswatter.planning.precise'")
         return real(mode, robot)
 
-    monkeypatch.setattr(app_module, "make_controller", without_precise)
+    monkeypatch.setattr(app_module, "make_planner", without_precise)
     server, viewer = start(port=0)
     try:
         assert viewer.mode_input.value == "seed"  # the default falls back to what exists
@@ -406,7 +406,9 @@ def test_replay_refuses_an_unwritable_path(seed_result: EpisodeResult, tmp_path:
 def test_core_and_viewer_package_import_neither_viser_nor_matplotlib():
     """The core modules and `import flyswatter.viewer` load neither viser nor matplotlib."""
     code = (
-        "import sys, flyswatter.cli, flyswatter.simulation, flyswatter.controllers, "
+        "import sys, flyswatter.cli, flyswatter.simulation, flyswatter.modes, "
+        "flyswatter.planning.precise, flyswatter.controllers.precise, "
+        "flyswatter.physics.kinematic, "
         "flyswatter.viewer; print(sorted(m for m in ('viser', 'matplotlib') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -24,7 +24,7 @@ pytest.importorskip("playwright", reason="the test extra (playwright) is not ins
 
 from playwright.sync_api import Browser, Page, sync_playwright
 
-from flyswatter.controllers import make_controller
+from flyswatter.modes import make_planner
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
 from flyswatter.viewer import replay, scene
@@ -65,7 +65,7 @@ MIN_DRAWN_PIXELS = 0.02  # share of the whole screenshot
 def _mode() -> str:
     """Precise mode when it is installed, else seed."""
     try:
-        make_controller("precise")
+        make_planner("precise")
     except ImportError:
         return "seed"
     return "precise"

@@ -21,11 +21,10 @@ import sys
 from collections.abc import Sequence
 
 from flyswatter.errors import FlyswatterError
+from flyswatter.modes import DEFAULT_MODE, MODES
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
-MODES = ("seed", "precise")
-DEFAULT_MODE = "precise"
 MAX_PORT = 65535
 
 

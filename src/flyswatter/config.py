@@ -36,6 +36,7 @@ class WorldConfig:
     base_radius: float = 0.25  # [m], sphere at the origin the swatter stays out of
     default_gravity: float = -1.0  # [m/s^2] along world z, the report's choice
     control_period: float = 0.002  # [s], the UR e-Series control rate (500 Hz)
+    max_episode_time: float = 60.0  # [s]: a safety net; real episodes end far sooner
     # Swatter: tool0 --handle--> swatter_tip = tool0 moved along its own z.
     tip_offset: float = 0.25  # [m] along tool0 z
     plate_length: float = 0.20  # [m] along the tip's z
@@ -147,12 +148,26 @@ class SeedConfig:
 
 @dataclass(frozen=True)
 class PreciseConfig:
-    """The precise controller's choices (see the README, "Precise mode")."""
+    """Precise mode's choices: its planner's, checks' and tracking's (see the README,
+    "Precise mode")."""
 
     task_gain: float = 20.0  # [1/s], lambda, as in the report
     # gamma: the feed-forward carries the motion; the task step only corrects
     # small errors, so a small threshold keeps those corrections exact.
     singular_value_threshold: float = 0.05
+    # The report's repulsion gains; the tip-base force fades like the ground forces
+    # here (flyswatter.controllers.precise)
+    repulsion_gain: float = 0.1
+    repulsion_decay: float = 0.02  # [m]
+    # the arm's configuration at t = 0 [rad]: the report's +y home pose, as in seed mode
+    start_pose: tuple[float, ...] = (
+        math.pi / 2,
+        -math.pi / 2,
+        math.pi / 2,
+        -math.pi / 2,
+        -math.pi / 2,
+        0.0,
+    )
     # Ruckig bounds. Speeds: the UR10's (UR10Limits) times this margin, which
     # leaves room for the tracking correction. Accelerations and jerks: Universal
     # Robots publish none for the arm ("the robot does not inherently have any

@@ -57,6 +57,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
@@ -88,7 +89,26 @@ SWATTER_LENGTH = (
 )  # fmt: skip
 # [m/s]: so no plate point moves faster than this within the UR10 speed limits
 MAX_PLATE_SPEED = float(np.sum(UR10.speed)) * SWATTER_LENGTH
-APPROACH_GROUND = "approach too close to the ground"
+
+
+class CheckFailure(StrEnum):
+    """Why a planned motion fails its check (the value is the wording users see)."""
+
+    GROUND_AT_CONTACT = "arm in the ground or base at contact"
+    SELF_AT_CONTACT = "arm too close to itself at contact"
+    PLATE_EARLY = "plate touches the ball before contact"
+    ARM_EARLY = "arm or handle touches the ball before contact"
+    JOINT_LIMITS = "beyond the joint position limits"
+    APPROACH_GROUND = "approach too close to the ground"
+    AFTER_CONTACT_GROUND = "follow-through or return too close to the ground"
+    BASE = "approach or return too close to the base"
+    SELF = "arm too close to itself"
+    CATCHES_UP = "follow-through catches up with the ball"
+    FLIGHT_CROSSES_ARM = "ball's flight crosses the arm or the handle"
+    TORQUE = "above a UR10 joint torque limit"
+
+
+APPROACH_GROUND = CheckFailure.APPROACH_GROUND
 _FAR = 1e3  # [m]: a clearance that does not apply at a sample (the ball not yet flying)
 
 
@@ -107,7 +127,7 @@ class Motion:
 class CheckResult:
     """The verdict on one candidate's motion: None if it passes, else why not."""
 
-    failure: str | None
+    failure: CheckFailure | None
     peak_torque_ratio: float = math.nan
     min_ground: float = math.nan
     min_base: float = math.nan
@@ -282,14 +302,14 @@ class MotionCheck:
         at_hit = self.monitor.clearance(q_hit)
         if at_hit.ground < cfg.ground_margin or at_hit.base < cfg.base_margin:
             return CheckResult(
-                "arm in the ground or base at contact",
+                CheckFailure.GROUND_AT_CONTACT,
                 min_ground=at_hit.ground,
                 min_base=at_hit.base,
                 lowest=at_hit.lowest,
             )
         if self.bodies.nearest(q_hit, below=cfg.self_margin) is not None:
             return CheckResult(
-                "arm too close to itself at contact", min_ground=at_hit.ground, min_base=at_hit.base
+                CheckFailure.SELF_AT_CONTACT, min_ground=at_hit.ground, min_base=at_hit.base
             )
         timeline = Timeline(motion)
         contact = timeline.contact
@@ -317,12 +337,12 @@ class MotionCheck:
         waiting = self._waiting_ball(fly)
         early = samples.where(t <= contact - cfg.early_touch_window)
         if self._prove(timeline, waiting, early, columns=[self.plate]) is not None:
-            return CheckResult("plate touches the ball before contact")
+            return CheckResult(CheckFailure.PLATE_EARLY)
         if self._prove(timeline, waiting, samples.where(t <= contact), columns=others) is not None:
-            return CheckResult("arm or handle touches the ball before contact")
+            return CheckResult(CheckFailure.ARM_EARLY)
         # 2. joint positions, on Ruckig's exact extrema
         if not self._within_position_limits(motion):
-            return CheckResult("beyond the joint position limits")
+            return CheckResult(CheckFailure.JOINT_LIMITS)
         # 3. ground and base
         arm = samples.where(t <= timeline.end)
         ground = self._ground()
@@ -332,9 +352,7 @@ class MotionCheck:
         if failure is not None:
             lowest = self.monitor.clearance(timeline.state(np.array([failure]))[0][0])
             return CheckResult(
-                APPROACH_GROUND
-                if failure < contact
-                else "follow-through or return too close to the ground",
+                APPROACH_GROUND if failure < contact else CheckFailure.AFTER_CONTACT_GROUND,
                 min_ground=min(min_ground, lowest.ground),
                 lowest=lowest.lowest,
             )
@@ -342,11 +360,11 @@ class MotionCheck:
         base_gaps = base.gaps(arm)
         min_base = float(base_gaps.min())
         if self._prove(timeline, base, arm, gaps=base_gaps) is not None:
-            return CheckResult("approach or return too close to the base", min_base=min_base)
+            return CheckResult(CheckFailure.BASE, min_base=min_base)
         # 4. self-collision
         own, own_gaps = self._self(arm)
         if self._prove(timeline, own, arm, gaps=own_gaps) is not None:
-            return CheckResult("arm too close to itself", min_ground=min_ground, min_base=min_base)
+            return CheckResult(CheckFailure.SELF, min_ground=min_ground, min_base=min_base)
         # 5. the flying ball
         flying = self._flying_ball(scenario, launch_velocity, contact, landing)
         # the plate just after contact: sampled densely, the gap must stay open
@@ -354,18 +372,18 @@ class MotionCheck:
         close = contact + steps * SEPARATION_PERIOD
         close = Samples.of(timeline, close[close < min(landing, timeline.end)], self.bodies)
         if len(close.t) and np.any(flying.gaps(close)[:, self.plate] < 0.0):
-            return CheckResult("follow-through catches up with the ball")
+            return CheckResult(CheckFailure.CATCHES_UP)
         after = (t >= contact) & (t <= landing)
         later = samples.where(after & (t >= contact + SEPARATION_WINDOW))
         if self._prove(timeline, flying, later, columns=[self.plate]) is not None:
-            return CheckResult("follow-through catches up with the ball")
+            return CheckResult(CheckFailure.CATCHES_UP)
         if self._prove(timeline, flying, samples.where(after), columns=others) is not None:
-            return CheckResult("ball's flight crosses the arm or the handle")
+            return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
         # 6. torques
         torque_ratio = self._peak_torque_ratio(timeline, motion.brake.at_time(0.0)[1])
         if torque_ratio > TORQUE_MARGIN:
             return CheckResult(
-                "above a UR10 joint torque limit",
+                CheckFailure.TORQUE,
                 peak_torque_ratio=torque_ratio,
             )
         return CheckResult(None, torque_ratio, min_ground, min_base, min_self=float(own_gaps.min()))

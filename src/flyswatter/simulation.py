@@ -1,35 +1,46 @@
-"""The simulation loop: a kinematic UR10 and a ball, at the control period.
+"""One episode: a planner, a tracking controller and a physics backend, composed.
 
-Every period of ``dt`` (2 ms by default):
+:func:`simulate` plans (or takes the plan it is given), then every period of
+``dt`` (2 ms by default):
 
-1. the controller turns the measured joints into a velocity command;
+1. the controller (:mod:`flyswatter.controllers`) turns the measured joints
+   into a velocity command;
 2. the safety filter checks the state the command leads to (nothing of the
-   arm below the ground, the swatter outside the base sphere) and, if it is
-   unsafe, replaces the command by the nearest safe one, or stops the arm
-   (:class:`~flyswatter.safety.SafetyFilter`) -- no input can drive the arm
-   there;
-3. the contact model looks for a swatter-ball touch during the period; at
-   the touch the ball takes the impact model's velocity from the swatter's
-   real velocity at that instant, and a sample is inserted there;
-4. the joints integrate the command: q += qd dt.
+   arm below the ground, the swatter outside the base sphere and out of the
+   arm itself) and, if it is unsafe, replaces the command by the nearest safe
+   one, or stops the arm (:class:`~flyswatter.safety.SafetyFilter`) -- no
+   input can drive the arm there;
+3. the physics backend (:mod:`flyswatter.physics`) runs the period: the
+   swatter's touch of the ball, the impact, the flight, the joints' motion;
+   the instants it reports are recorded.
 
 The episode ends when the arm has finished (or stopped) and the ball is at
-rest, or never hit.
+rest, or never hit. The result compares the episode with its plan's promise
+(:mod:`flyswatter.promise`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from dataclasses import asdict, dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
 from flyswatter.config import UR10, WORLD
-from flyswatter.controllers import Controller, make_controller
+from flyswatter.controllers.base import Controller
 from flyswatter.errors import UnreachableError
-from flyswatter.physics import Ball, BallState
+from flyswatter.modes import (
+    DEFAULT_MODE,
+    DEFAULT_PHYSICS,
+    make_controller,
+    make_physics,
+    make_planner,
+)
+from flyswatter.physics.ball import BallState
+from flyswatter.physics.base import Instant, Physics
+from flyswatter.planning.base import Plan, Planned, Planner
 from flyswatter.promise import departures
 from flyswatter.record import EpisodeRecord, Recorder
 from flyswatter.robot import SwatterRobot
@@ -38,8 +49,15 @@ from flyswatter.scenario import Scenario
 from flyswatter.self_collision import SelfCollision
 from flyswatter.trajectory import Phase
 
-MAX_EPISODE_TIME = 60.0  # [s]: a safety net; real episodes end far sooner
-STATUSES = ("landed", "missed", "unreachable")
+MAX_EPISODE_TIME = WORLD.max_episode_time  # [s]
+
+
+class Status(StrEnum):
+    """How an episode ended (``EpisodeResult.status``; a string in JSON and CSV)."""
+
+    LANDED = "landed"  # hit, and the ball came down
+    MISSED = "missed"  # never hit, or still in the air at the end
+    UNREACHABLE = "unreachable"  # refused by the planner; the arm did not move
 
 
 @dataclass(frozen=True)
@@ -84,6 +102,8 @@ class EpisodeResult:
         departures: for an accepted precise plan, every part of its promise the
             episode broke (:class:`~flyswatter.promise.Departure` names; empty:
             the promise was kept); None in seed mode and for a refused scenario.
+        refusal: for a refused scenario, the kind of its reason
+            (:class:`~flyswatter.errors.Refusal` values), else None.
         record: the episode record (not part of the JSON).
     """
 
@@ -91,7 +111,7 @@ class EpisodeResult:
     fly: list[float]
     basket: list[float]
     gravity: float
-    status: str
+    status: Status
     hit: bool
     contact_time: float | None
     landing: list[float] | None
@@ -113,6 +133,7 @@ class EpisodeResult:
     duration: float = 0.0
     min_self_clearance: float | None = None
     departures: list[str] | None = None
+    refusal: str | None = None
     record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -146,55 +167,82 @@ def landing_error(landing: np.ndarray, basket: np.ndarray) -> float:
 
 def simulate(
     scenario: Scenario,
-    mode: str = "precise",
+    mode: str = DEFAULT_MODE,
     *,
-    controller: Controller | None = None,
+    physics: str | Physics = DEFAULT_PHYSICS,
+    plan: Plan | Planned | None = None,
+    planner: Planner | None = None,
     dt: float = WORLD.control_period,
     max_time: float = MAX_EPISODE_TIME,
     safety_filter: bool = True,
 ) -> EpisodeResult:
-    """Plan and simulate one swat.
+    """Plan (unless a plan is given) and run one swat.
 
     Args:
         scenario: the validated inputs.
-        mode: "seed" or "precise" (ignored when ``controller`` is given).
-        controller: a controller to reuse (it owns the robot model).
+        mode: "seed" or "precise" (:data:`flyswatter.modes.MODES`; the
+            planner's when ``planner`` is given).
+        physics: the backend's name (:data:`flyswatter.modes.PHYSICS`) or a
+            backend to run the commands in.
+        plan: a plan already made for ``scenario`` (timed, as
+            :meth:`Planned.by <flyswatter.planning.base.Planned.by>` gives it,
+            or a bare :class:`~flyswatter.planning.base.Plan`, whose planning
+            time is then reported as 0).
+        planner: a planner to reuse (it owns the robot model and its checks;
+            building one takes a while).
         dt: control period [s].
         max_time: hard end of the episode [s].
-        safety_filter: keep every command out of the ground and the base. Only
-            for analysis (``bench/seed_analysis.py`` measures how deep the
-            report's unconstrained arm would go); the CLI never turns it off.
+        safety_filter: keep every command out of the ground, the base and the
+            arm itself. Only for analysis (``bench/seed_analysis.py`` measures
+            how deep the report's unconstrained arm would go); the CLI never
+            turns it off.
 
     Returns:
         The result, with its record.
     """
-    controller = controller or make_controller(mode)
-    robot = controller.robot
-    q = controller.start_configuration(scenario)
-    started = time.perf_counter()
-    try:
-        plan = controller.plan(scenario)
-    except UnreachableError as exc:
-        plan_time_ms = 1e3 * (time.perf_counter() - started)
-        return _unreachable(controller, scenario, q, str(exc), plan_time_ms, dt)
-    plan_time_ms = 1e3 * (time.perf_counter() - started)
+    planner = planner or make_planner(mode)
+    if isinstance(plan, Plan):
+        plan = Planned(plan, None, 0.0)
+    planned = plan or Planned.by(planner, scenario)
+    q = planner.start_configuration(scenario)
+    if planned.plan is None:
+        assert planned.refusal is not None
+        return _unreachable(planner, scenario, q, planned.refusal, planned.time_ms, dt)
+    world = physics if isinstance(physics, Physics) else make_physics(physics, planner)
+    return _run(planner, make_controller(planner), world, scenario, planned, q, dt, max_time,
+                safety_filter)  # fmt: skip
 
+
+def _run(
+    planner: Planner,
+    controller: Controller,
+    world: Physics,
+    scenario: Scenario,
+    planned: Planned,
+    q: np.ndarray,
+    dt: float,
+    max_time: float,
+    safety_filter: bool,
+) -> EpisodeResult:
+    """The control loop: command, safety filter, physics, record, every period."""
+    plan = planned.plan
+    assert plan is not None
+    robot = planner.robot
     monitor = ClearanceMonitor(robot)
     self_collision = SelfCollision(robot)
     safety = SafetyFilter(monitor, self_collision=self_collision)
     filtered_periods = 0
-    contact = controller.contact_model()
-    ball = Ball(scenario.fly_position, WORLD.ball_radius, scenario.gravity)
+    world.reset(scenario, q)
+    ball = world.ball
     recorder = Recorder()
     speed_limit = UR10.speed
     first_clearance = monitor.clearance(q)
     min_ground, min_base = first_clearance.ground, first_clearance.base
     stop_reason: str | None = None
     peak_ratio = 0.0
-    t = 0.0
-    step = 0
 
-    while t <= max_time:
+    while world.t <= max_time:
+        t, q = world.t, world.q
         if stop_reason is None:
             phase, qd = controller.command(plan, t, dt, q)
         else:
@@ -220,40 +268,13 @@ def simulate(
             min_ground, min_base = min(min_ground, after.ground), min(min_base, after.base)
         peak_ratio = max(peak_ratio, float(np.max(np.abs(qd) / speed_limit)))
 
-        index = _append_sample(recorder, robot, t, q, qd, phase, ball)
-        touch = contact.first_contact(robot, q, qd, t, dt, ball, phase)
-        if touch is not None:
-            if touch > t:
-                index = _append_sample(
-                    recorder, robot, touch, q + qd * (touch - t), qd, phase, ball
-                )
-            q_touch = q + qd * (touch - t)
-            kin = robot.kinematics(q_touch)
-            tip_velocity = kin.J_tip[:3] @ qd
-            side = np.sign(np.dot(ball.position(touch) - kin.position, kin.normal)) or 1.0
-            first = ball.state is BallState.WAITING
-            velocity = contact.ball_velocity_after(
-                scenario.impact, ball, touch, tip_velocity, side * kin.normal
-            )
-            if velocity is not None:
-                ball.launch(touch, velocity)
-                recorder.set_ball_velocity(index, ball.velocity(touch))
-                if first:
+        for instant in world.step(dt, qd, phase):
+            index = _append_sample(recorder, robot, instant, phase)
+            if instant.impact:
+                if recorder.contact_index < 0:
                     recorder.contact_index = index
                 recorder.release_index = index
-        t_next = (step + 1) * dt
-        if ball.state is BallState.FLYING and ball.landing_time <= t_next:
-            if ball.landing_time > recorder.rows["t"][-1]:
-                t_land = ball.landing_time
-                _append_sample(
-                    recorder, robot, t_land, q + qd * (t_land - t), qd, phase, ball, at_rest=True
-                )
-            ball.update(ball.landing_time)
-        q = q + qd * dt
-        step += 1
-        t = t_next
-        arm_finished = phase == Phase.DONE
-        if arm_finished and ball.state is not BallState.FLYING:
+        if phase == Phase.DONE and ball.state is not BallState.FLYING:
             break
 
     record = recorder.build(scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt)
@@ -263,17 +284,17 @@ def simulate(
     error = landing_error(landing, scenario.basket_position) if landed else None
     launch = record.ball_vel[record.release_index] if hit else None
     result = EpisodeResult(
-        mode=controller.mode,
+        mode=planner.mode,
         fly=list(scenario.fly),
         basket=list(scenario.basket),
         gravity=scenario.gravity,
-        status="landed" if landed else "missed",
+        status=Status.LANDED if landed else Status.MISSED,
         hit=hit,
         contact_time=float(record.t[record.contact_index]) if hit else None,
         landing=landing.tolist() if landed else None,
         error=error,
         in_basket=bool(error is not None and error <= WORLD.basket_radius - WORLD.ball_radius),
-        plan_time_ms=plan_time_ms,
+        plan_time_ms=planned.time_ms,
         reason=stop_reason,
         planned_contact_time=plan.contact_time,
         launch_velocity=launch.tolist() if hit else None,
@@ -290,7 +311,7 @@ def simulate(
         min_self_clearance=self_collision.episode_minimum(record.q),
         record=record,
     )
-    promise = controller.promise()
+    promise = planner.promise()
     if promise is None:
         return result
     broken = departures(result, promise)
@@ -303,57 +324,50 @@ def peak_torque_ratio(robot: SwatterRobot, record: EpisodeRecord) -> float:
     return robot.peak_torque_ratio(record.q[regular], record.qd[regular], record.t[regular])
 
 
-def _append_sample(
-    recorder: Recorder,
-    robot: SwatterRobot,
-    t: float,
-    q: np.ndarray,
-    qd: np.ndarray,
-    phase: Phase,
-    ball: Ball,
-    at_rest: bool = False,
-) -> int:
-    kin = robot.kinematics(q)
+def _append_sample(recorder: Recorder, robot: SwatterRobot, instant: Instant, phase: Phase) -> int:
+    kin = robot.kinematics(instant.q)
     return recorder.append(
-        t=t,
-        q=q,
-        qd=qd,
+        t=instant.t,
+        q=instant.q,
+        qd=instant.qd,
         tip_pos=kin.position,
-        tip_vel=kin.J_tip[:3] @ qd,
+        tip_vel=kin.J_tip[:3] @ instant.qd,
         tip_rot=kin.rotation,
-        ball_pos=ball.position(t),
-        ball_vel=np.zeros(3) if at_rest else ball.velocity(t),
+        ball_pos=instant.ball_position,
+        ball_vel=instant.ball_velocity,
         phase=int(phase),
     )
 
 
 def _unreachable(
-    controller: Controller,
+    planner: Planner,
     scenario: Scenario,
     q: np.ndarray,
-    reason: str,
+    refusal: UnreachableError,
     plan_time_ms: float,
     dt: float,
 ) -> EpisodeResult:
     """The result of a refused scenario: the arm stays where it is."""
     recorder = Recorder()
-    ball = Ball(scenario.fly_position, WORLD.ball_radius, scenario.gravity)
-    _append_sample(recorder, controller.robot, 0.0, q, np.zeros_like(q), Phase.DONE, ball)
+    rest = np.zeros_like(q)
+    waiting = Instant(0.0, q, rest, scenario.fly_position, np.zeros(3))
+    _append_sample(recorder, planner.robot, waiting, Phase.DONE)
     record = recorder.build(scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt)
-    clearance = ClearanceMonitor(controller.robot).clearance(q)
+    clearance = ClearanceMonitor(planner.robot).clearance(q)
     return EpisodeResult(
-        mode=controller.mode,
+        mode=planner.mode,
         fly=list(scenario.fly),
         basket=list(scenario.basket),
         gravity=scenario.gravity,
-        status="unreachable",
+        status=Status.UNREACHABLE,
         hit=False,
         contact_time=None,
         landing=None,
         error=None,
         in_basket=False,
         plan_time_ms=plan_time_ms,
-        reason=reason,
+        reason=str(refusal),
+        refusal=refusal.kind.value,
         min_ground_clearance=clearance.ground,
         min_base_clearance=clearance.base,
         record=record,

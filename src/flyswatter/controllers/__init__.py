@@ -1,9 +1,13 @@
-"""The two controllers behind one interface (:class:`Controller`).
+"""Tracking controllers: the joint-velocity command of one control period.
 
-``seed`` is the report's system as written; ``precise`` keeps its task
-structure and makes it exact and limit-respecting.
+A controller turns a :class:`~flyswatter.planning.base.Plan` and the measured
+joints into a command with the report's task-priority step
+(:mod:`flyswatter.control`); it plans nothing and steps no physics.
+
+* :mod:`flyswatter.controllers.base` -- the :class:`Controller` interface;
+* :mod:`flyswatter.controllers.seed` -- the report's gains, no feed-forward;
+* :mod:`flyswatter.controllers.precise` -- the plan's velocity fed forward,
+  the task step correcting what remains, a speed limiter.
+
+Controllers are registered by mode in :mod:`flyswatter.modes`.
 """
-
-from flyswatter.controllers.base import MODES, Controller, Plan, make_controller
-
-__all__ = ["MODES", "Controller", "Plan", "make_controller"]

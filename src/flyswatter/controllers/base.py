@@ -1,21 +1,18 @@
-"""The controller interface shared by the seed and precise modes.
+"""The tracking-controller interface shared by the seed and precise modes.
 
-A controller *plans* once (scenario in, :class:`Plan` out: ballistic
-solution, hit state, joint motion) and then, every control period, turns
-the measured joint positions into a joint-velocity command with the
-task-priority step of :mod:`flyswatter.control`. The simulator, the CLI, the
-viewer and the tests see only this interface.
+Every control period, the plan's joint reference goes through forward
+kinematics to a desired tip pose and velocity (the report's joint -> task ->
+joint scheme); the task-priority step of :mod:`flyswatter.control` turns the
+task velocity plus lambda times the pose error into joint velocities, with
+the ground and base repulsion in its null space.
 """
 
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from flyswatter.ballistics import BallisticSolution
-from flyswatter.contact import ContactModel
 from flyswatter.control import (
     RepulsionGains,
     TaskSet,
@@ -24,62 +21,31 @@ from flyswatter.control import (
     task_priority_step,
     task_rows,
 )
-from flyswatter.hit import HitState
-from flyswatter.promise import Promise
+from flyswatter.planning.base import Plan
 from flyswatter.robot import SwatterRobot, TipKinematics
-from flyswatter.scenario import Scenario
-from flyswatter.trajectory import MotionSequence, Phase
-
-MODES: tuple[str, ...] = ("seed", "precise")
-
-
-@dataclass(frozen=True)
-class Plan:
-    """Everything planned before the arm moves.
-
-    Attributes:
-        ballistic: the launch the ball needs.
-        hit: the arm's state at contact.
-        motion: setup, hit and return as joint trajectories.
-        contact_time: planned time of the impact [s from start].
-        q_start: the arm's configuration at t = 0 [rad].
-        diagnostics: planner-specific numbers (residuals, branch, ...).
-    """
-
-    ballistic: BallisticSolution
-    hit: HitState
-    motion: MotionSequence
-    contact_time: float
-    q_start: np.ndarray
-    diagnostics: dict = field(default_factory=dict)
+from flyswatter.trajectory import Phase
 
 
 class Controller(abc.ABC):
-    """Plans a swat and tracks it with the task-priority controller."""
+    """Tracks a plan with the task-priority controller.
+
+    Attributes:
+        mode: the mode's name in :data:`flyswatter.modes.MODES`.
+        task_gain, singular_value_threshold: lambda [1/s] and gamma of the
+            task-priority step.
+        repulsion: the null-space repulsion's gains.
+        use_feedforward: add the reference joint velocity to the command
+            (precise mode) or not (the report).
+    """
 
     mode: str
-    #: lambda [1/s] and gamma of the task-priority step
     task_gain: float
     singular_value_threshold: float
     repulsion: RepulsionGains
+    use_feedforward: bool = False
 
     def __init__(self, robot: SwatterRobot | None = None) -> None:
         self.robot = robot or SwatterRobot()
-
-    @abc.abstractmethod
-    def plan(self, scenario: Scenario) -> Plan:
-        """Plan the swat.
-
-        Raises:
-            UnreachableError: when no feasible hit exists (precise mode).
-        """
-
-    @abc.abstractmethod
-    def start_configuration(self, scenario: Scenario) -> np.ndarray:
-        """The arm's configuration at t = 0 [rad]."""
-
-    #: add the reference joint velocity to the command (precise mode) or not (the report)
-    use_feedforward: bool = False
 
     def reference(self, plan: Plan, t: float, dt: float) -> tuple[Phase, np.ndarray, np.ndarray]:
         """(phase, q_d [rad], qd_d [rad/s]): the joint reference for [t, t + dt].
@@ -96,10 +62,6 @@ class Controller(abc.ABC):
     def command(self, plan: Plan, t: float, dt: float, q: np.ndarray) -> tuple[Phase, np.ndarray]:
         """(phase, qd) for the control period starting at t.
 
-        The joint reference goes through forward kinematics to a desired tip
-        pose and velocity (the report's joint -> task -> joint scheme); the
-        task-priority step turns the task velocity plus lambda times the pose
-        error into joint velocities, with the repulsion in the null space.
         With feed-forward, the reference velocity is commanded directly and
         the task step adds only the correction of the remaining task error.
         """
@@ -123,29 +85,6 @@ class Controller(abc.ABC):
         """The null-space task: the ground/base repulsion [rad/s]."""
         return repulsion_velocity(kin, self.repulsion)
 
-    @abc.abstractmethod
-    def contact_model(self) -> ContactModel:
-        """How this mode decides that the swatter touches the ball."""
-
     def limit_velocity(self, qd: np.ndarray) -> np.ndarray:
         """The joint-speed limiter applied to every command (none in seed mode)."""
         return qd
-
-    def promise(self) -> Promise | None:
-        """What an accepted plan of this controller promises (None: nothing, the seed)."""
-        return None
-
-
-def make_controller(mode: str, robot: SwatterRobot | None = None) -> Controller:
-    """The controller of ``mode`` ("seed" or "precise")."""
-    from flyswatter.errors import InvalidScenarioError
-
-    if mode == "seed":
-        from flyswatter.controllers.seed import SeedController
-
-        return SeedController(robot)
-    if mode == "precise":
-        from flyswatter.controllers.precise import PreciseController
-
-        return PreciseController(robot)
-    raise InvalidScenarioError(f"mode {mode!r} is unknown; use one of {', '.join(MODES)}")

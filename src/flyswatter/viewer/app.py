@@ -23,10 +23,10 @@ from dataclasses import dataclass
 import numpy as np
 import viser
 
-from flyswatter.cli import DEFAULT_MODE, MODES
 from flyswatter.config import WORLD, SeedConfig
-from flyswatter.controllers import Controller, make_controller
-from flyswatter.errors import FlyswatterError, UnreachableError
+from flyswatter.errors import FlyswatterError
+from flyswatter.modes import DEFAULT_MODE, MODES, make_planner
+from flyswatter.planning.base import Planned, Planner
 from flyswatter.robot import SwatterRobot
 from flyswatter.scenario import IMPACT_KINDS, ImpactModel, Scenario
 from flyswatter.simulation import EpisodeResult, simulate
@@ -70,7 +70,7 @@ class Settings:
     Attributes:
         fly: fly position [m, world].
         basket: basket centre [m, world], z = 0.
-        mode: controller mode name.
+        mode: the mode's name (flyswatter.modes.MODES).
         gravity: z gravity [m/s^2].
         impact: "transfer" or "mirror".
         restitution: restitution of the mirror model.
@@ -99,7 +99,7 @@ def mode_availability() -> dict[str, str | None]:
     available: dict[str, str | None] = {}
     for mode in MODES:
         try:
-            make_controller(mode)
+            make_planner(mode)
         except ImportError as exc:
             available[mode] = f"{mode} mode is not available in this installation ({exc})"
         else:
@@ -119,7 +119,7 @@ class ViewerApp:
         self.server = server
         self.robot = robot or SwatterRobot()
         self.scene = SwatScene(server, self.robot)
-        self._controllers: dict[str, Controller] = {}
+        self._planners: dict[str, Planner] = {}
         self._unavailable = mode_availability()
         self._command_lock = threading.RLock()  # one Swat / Reset / placement at a time
         self._cancel = threading.Event()
@@ -214,11 +214,11 @@ class ViewerApp:
             restitution=float(self.restitution_input.value),
         )
 
-    def _controller(self, mode: str) -> Controller:
-        """The (cached) controller of ``mode``; ImportError if it is not installed."""
-        if mode not in self._controllers:
-            self._controllers[mode] = make_controller(mode, self.robot)
-        return self._controllers[mode]
+    def _planner(self, mode: str) -> Planner:
+        """The (cached) planner of ``mode``; ImportError if it is not installed."""
+        if mode not in self._planners:
+            self._planners[mode] = make_planner(mode, self.robot)
+        return self._planners[mode]
 
     def _problem(self, settings: Settings) -> str | None:
         """Why the panel's settings cannot be swatted, or None."""
@@ -234,7 +234,7 @@ class ViewerApp:
     def _rest_pose(self, settings: Settings) -> np.ndarray:
         """The arm's start configuration for these settings [rad]."""
         try:
-            return self._controller(settings.mode).start_configuration(settings.scenario())
+            return self._planner(settings.mode).start_configuration(settings.scenario())
         except (ImportError, FlyswatterError):
             return np.array(SeedConfig().home_positive_y)
 
@@ -344,18 +344,15 @@ class ViewerApp:
                 self.status.content = problem_markdown(problem)
                 return
             scenario = settings.scenario()
-            controller = self._controller(settings.mode)
+            planner = self._planner(settings.mode)
             self.status.content = "Planning…"
             self.scene.clear_episode()
-            try:
-                plan = controller.plan(scenario)
-            except UnreachableError:
-                plan = None  # the simulator reports the reason with its planning time
-            if plan is not None:
-                path = predicted_path(scenario.fly, plan.ballistic, scenario.gravity)
+            planned = Planned.by(planner, scenario)  # a refusal: the result gives its reason
+            if planned.plan is not None:
+                path = predicted_path(scenario.fly, planned.plan.ballistic, scenario.gravity)
                 self.scene.show_predicted_path(path)
             self.status.content = "Simulating…"
-            result = simulate(scenario, controller=controller)
+            result = simulate(scenario, planner=planner, plan=planned)
             self.last_result = result
             if cancel.is_set():
                 return

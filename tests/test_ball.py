@@ -1,4 +1,4 @@
-"""The ball's physics (flyswatter.physics): contact tests, impact, flight, rest."""
+"""The ball's physics (flyswatter.physics.ball): contact tests, impact, flight, rest."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from flyswatter import ballistics
 from flyswatter.config import WORLD
-from flyswatter.physics import (
+from flyswatter.physics.ball import (
     Ball,
     BallState,
     plate_ball_distance,

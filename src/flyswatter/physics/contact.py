@@ -23,7 +23,13 @@ import abc
 
 import numpy as np
 
-from flyswatter.physics import Ball, BallState, plate_ball_distance, resolve_impact, seed_contact
+from flyswatter.physics.ball import (
+    Ball,
+    BallState,
+    plate_ball_distance,
+    resolve_impact,
+    seed_contact,
+)
 from flyswatter.robot import SwatterRobot
 from flyswatter.trajectory import Phase
 

@@ -1,0 +1,101 @@
+"""The modes and physics backends, registered in one place.
+
+A *mode* is a planner, a tracking controller and the contact rule its
+physics uses: ``seed`` is the report's system as written, ``precise`` keeps
+its task structure and makes it exact, limit-respecting and proven. A
+*physics* backend runs the commands (:mod:`flyswatter.physics`). The command
+line, the viewer and :func:`flyswatter.simulate` build everything through
+the functions here, and nothing else imports a mode's modules by name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from flyswatter.errors import InvalidScenarioError
+
+MODES: tuple[str, ...] = ("seed", "precise")
+DEFAULT_MODE = "precise"
+PHYSICS: tuple[str, ...] = ("kinematic",)
+DEFAULT_PHYSICS = "kinematic"
+
+if TYPE_CHECKING:  # the types only; importing them here would load every mode at once
+    from flyswatter.controllers.base import Controller
+    from flyswatter.physics.base import Physics
+    from flyswatter.physics.contact import ContactModel
+    from flyswatter.planning.base import Planner
+    from flyswatter.robot import SwatterRobot
+
+
+@dataclass(frozen=True)
+class Mode:
+    """How one mode builds its parts, each from the planner's robot model."""
+
+    planner: Callable[[SwatterRobot | None], Planner]
+    controller: Callable[[Planner], Controller]
+    contact: Callable[[Planner], ContactModel]
+
+
+def _seed() -> Mode:
+    from flyswatter.config import WORLD
+    from flyswatter.controllers.seed import SeedController
+    from flyswatter.physics.contact import SeedContact
+    from flyswatter.planning.seed import SeedPlanner
+
+    return Mode(
+        planner=SeedPlanner,
+        controller=lambda planner: SeedController(planner.robot, planner.config),
+        contact=lambda planner: SeedContact(WORLD.ball_radius + planner.config.collision_tolerance),
+    )
+
+
+def _precise() -> Mode:
+    from flyswatter.config import WORLD
+    from flyswatter.controllers.precise import PreciseController
+    from flyswatter.physics.contact import PlateContact
+    from flyswatter.planning.precise import PrecisePlanner
+
+    return Mode(
+        planner=PrecisePlanner,
+        controller=lambda planner: PreciseController(planner.robot, planner.config),
+        contact=lambda planner: PlateContact(WORLD.plate_half_extents, WORLD.ball_radius),
+    )
+
+
+_MODES: dict[str, Callable[[], Mode]] = {"seed": _seed, "precise": _precise}
+
+
+def mode(name: str) -> Mode:
+    """The parts of mode ``name``.
+
+    Raises:
+        InvalidScenarioError: for a mode that is not registered.
+    """
+    if name not in _MODES:
+        raise InvalidScenarioError(f"mode {name!r} is unknown; use one of {', '.join(MODES)}")
+    return _MODES[name]()
+
+
+def make_planner(name: str, robot: SwatterRobot | None = None) -> Planner:
+    """The planner of mode ``name`` ("seed" or "precise")."""
+    return mode(name).planner(robot)
+
+
+def make_controller(planner: Planner) -> Controller:
+    """The tracking controller of the planner's mode, on its robot model."""
+    return mode(planner.mode).controller(planner)
+
+
+def make_physics(name: str, planner: Planner) -> Physics:
+    """The physics backend ``name``, with the contact rule of the planner's mode.
+
+    Raises:
+        InvalidScenarioError: for a backend that is not registered.
+    """
+    if name == "kinematic":
+        from flyswatter.physics.kinematic import KinematicPhysics
+
+        return KinematicPhysics(planner.robot, mode(planner.mode).contact(planner))
+    raise InvalidScenarioError(f"physics {name!r} is unknown; use one of {', '.join(PHYSICS)}")

@@ -1,0 +1,11 @@
+"""The world the plan runs in: the arm's joints, the ball, their contact.
+
+* :mod:`flyswatter.physics.base` -- the :class:`Physics` interface a
+  backend implements (one control period at a time);
+* :mod:`flyswatter.physics.kinematic` -- today's backend: joints that follow
+  the command exactly, the ball in closed form;
+* :mod:`flyswatter.physics.ball` -- the ball's flight, impact and rest;
+* :mod:`flyswatter.physics.contact` -- when the swatter touches the ball.
+
+Backends are registered by name in :mod:`flyswatter.modes`.
+"""

@@ -1,0 +1,103 @@
+"""The planner interface shared by the seed and precise modes.
+
+A planner turns a scenario into a :class:`Plan` once, before the arm moves:
+the ballistic solution, the hit state and the joint motion. It neither
+tracks the plan (:mod:`flyswatter.controllers`) nor runs it
+(:mod:`flyswatter.physics`). Like Pinocchio's model, a planner is built once
+(it owns the robot model and its precomputed checks) and serves any number of
+scenarios.
+"""
+
+from __future__ import annotations
+
+import abc
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from flyswatter.ballistics import BallisticSolution
+from flyswatter.errors import UnreachableError
+from flyswatter.hit import HitState
+from flyswatter.promise import Promise
+from flyswatter.robot import SwatterRobot
+from flyswatter.scenario import Scenario
+from flyswatter.trajectory import MotionSequence
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Everything planned before the arm moves.
+
+    Attributes:
+        ballistic: the launch the ball needs.
+        hit: the arm's state at contact.
+        motion: setup, hit and return as joint trajectories.
+        contact_time: planned time of the impact [s from start].
+        q_start: the arm's configuration at t = 0 [rad].
+        diagnostics: the planner's own numbers (a dataclass of its mode:
+            :class:`~flyswatter.planning.seed.SeedDiagnostics` or
+            :class:`~flyswatter.planning.precise.planner.PreciseDiagnostics`).
+    """
+
+    ballistic: BallisticSolution
+    hit: HitState
+    motion: MotionSequence
+    contact_time: float
+    q_start: np.ndarray
+    diagnostics: object = None
+
+
+class Planner(abc.ABC):
+    """Plans a swat for a scenario.
+
+    Attributes:
+        mode: the mode's name in :data:`flyswatter.modes.MODES`.
+        robot: the arm and swatter model it plans for.
+    """
+
+    mode: str
+
+    def __init__(self, robot: SwatterRobot | None = None) -> None:
+        self.robot = robot or SwatterRobot()
+
+    @abc.abstractmethod
+    def plan(self, scenario: Scenario) -> Plan:
+        """Plan the swat.
+
+        Raises:
+            UnreachableError: when no feasible hit exists (precise mode).
+        """
+
+    @abc.abstractmethod
+    def start_configuration(self, scenario: Scenario) -> np.ndarray:
+        """The arm's configuration at t = 0 [rad]."""
+
+    def promise(self) -> Promise | None:
+        """What an accepted plan promises (None: nothing, the seed)."""
+        return None
+
+
+@dataclass(frozen=True)
+class Planned:
+    """A planner's answer for one scenario, timed: its plan, or why there is none.
+
+    Attributes:
+        plan: the plan, or None if the planner refused the scenario.
+        refusal: the planner's :class:`~flyswatter.errors.UnreachableError`, if it refused.
+        time_ms: wall time of planning (scenario in, trajectory out) [ms].
+    """
+
+    plan: Plan | None
+    refusal: UnreachableError | None
+    time_ms: float
+
+    @classmethod
+    def by(cls, planner: Planner, scenario: Scenario) -> Planned:
+        """Plan ``scenario`` with ``planner``, timing it."""
+        started = time.perf_counter()
+        try:
+            plan = planner.plan(scenario)
+        except UnreachableError as refusal:
+            return cls(None, refusal, 1e3 * (time.perf_counter() - started))
+        return cls(plan, None, 1e3 * (time.perf_counter() - started))

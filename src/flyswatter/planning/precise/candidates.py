@@ -1,0 +1,309 @@
+"""The hit candidates of one search: launches, hit states and their time bounds.
+
+For each launch of a :class:`SearchGrid` (flight times around the
+minimum-speed one, the ball centre aimed at z = radius over the basket
+centre), the plate's face on the ball with its normal along the launch,
+every pan angle about the normal and every IK branch
+(:mod:`flyswatter.hit_search`), with a 5-task hit velocity inside the joint
+speed limits where the null space allows one. :func:`candidate_stream` builds
+the stream the best-first search (:mod:`flyswatter.planning.precise.planner`)
+draws from, in batches, in order of a lower bound on the time to contact.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from flyswatter import ballistics, ur_kinematics
+from flyswatter.config import JOINT_NAMES, UR10, WORLD
+from flyswatter.errors import Refusal, UnreachableError
+from flyswatter.hit_search import HitCandidates, HitPoses, hit_poses, hit_velocities
+from flyswatter.safety import ClearanceMonitor
+from flyswatter.scenario import Scenario
+from flyswatter.trajectory import KinematicLimits, minimum_time_bound, travel_time_bound
+
+BATCH = 32  # poses per batch of the candidate stream
+NULL_SAMPLES = 9  # spin rates tried per hit state
+NULL_EDGE = 0.05  # share of the feasible spin interval left out at each end
+MIN_LAUNCH_SPEED = 1e-6  # [m/s]: slower launches are drops, not throws
+
+
+# [m]: the tip sits this far behind the ball centre along the normal at contact (the
+# plate's face on the ball)
+CONTACT_OFFSET = WORLD.ball_radius + 0.5 * WORLD.plate_thickness
+
+
+@dataclass(frozen=True)
+class SearchGrid:
+    """The launches and paddle rotations one search tries."""
+
+    flight_time_factors: tuple[float, ...]  # times the minimum-speed flight time
+    pans: np.ndarray  # [rad] about the normal
+    max_checks: int  # full motion checks before giving up
+    # approaches through a pre-hit pose for candidates whose direct one is too low: only
+    # in the last search, so that a slow detour found on the coarse grid does not stand
+    # in for a sooner direct hit on the fine one
+    pre_hit: bool = False
+
+
+def pans(n: int) -> np.ndarray:
+    """n pan angles about the normal, evenly over the circle [rad]."""
+    return np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One hit option: a launch and a hit state."""
+
+    ballistic: ballistics.BallisticSolution
+    tip_position: np.ndarray  # [m, world] at contact
+    q: np.ndarray  # [rad]
+    qd: np.ndarray  # [rad/s]
+    speed_ratio: float
+    pan: float  # [rad]
+    branch: int
+    time_bound: float  # [s], lower bound on the time to contact
+
+
+class CandidateStream(Sequence):
+    """The hit states of one search, their velocities computed batch by batch.
+
+    The IK stage (every pose) is done up front; the rest -- the hit tasks'
+    velocities, the speed-limit filter, the certainly-in-the-ground filter and
+    the soonest spin rate -- runs on ``BATCH`` poses at a time, in order of a
+    travel-time bound that is below every time bound the batch can produce.
+    ``frontier`` is that bound for the next batch (inf when none is left): no
+    candidate yet to come can be sooner. A :class:`Candidate` is built only for
+    the few the planner looks at.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        q_start: np.ndarray,
+        solutions: list[ballistics.BallisticSolution],
+        tips: np.ndarray,
+        tip_velocities: np.ndarray,
+        poses: HitPoses,
+        limits: KinematicLimits,
+        monitor: ClearanceMonitor,
+        ground_margin: float,
+    ) -> None:
+        self.scenario, self.q_start = scenario, q_start
+        self.solutions, self.tips, self.tip_velocities = solutions, tips, tip_velocities
+        self.limits, self.monitor, self.ground_margin = limits, monitor, ground_margin
+        travel = travel_time_bound(q_start, poses.q, limits.velocity, limits.acceleration)
+        order = np.argsort(travel, kind="stable")
+        self.poses, self.travel = poses.take(order), travel[order]
+        self.done = 0  # poses processed
+        self.found: list[HitCandidates] = []
+        self.bound_batches: list[np.ndarray] = []
+        self.bounds = np.zeros(0)
+        self.best: tuple[float, np.ndarray | None] = (math.inf, None)
+        self.within_speed = 0  # candidates within the speed limits, in the ground or not
+
+    @property
+    def frontier(self) -> float:
+        """A lower bound on the time bound of every candidate still to come [s]."""
+        return float(self.travel[self.done]) if self.done < len(self.travel) else math.inf
+
+    def next_batch(self) -> range:
+        """Process the next batch of poses; returns the indices of its candidates."""
+        rows = np.arange(self.done, min(self.done + BATCH, len(self.travel)))
+        self.done = int(rows[-1]) + 1 if len(rows) else self.done
+        found = hit_velocities(
+            self.poses.take(rows),
+            self.tip_velocities,
+            self.limits.velocity,
+            WORLD.tip_offset,
+            least_demanding=self.within_speed == 0,
+        )
+        if len(found):
+            k = int(np.argmin(found.speed_ratio))
+            if found.speed_ratio[k] < self.best[0]:
+                self.best = (float(found.speed_ratio[k]), found.qd[k])
+        found = found.take(found.speed_ratio <= 1.0)
+        self.within_speed += len(found)
+        if len(found):
+            # drop the hit poses certainly in the ground (the exact test is in motion_check)
+            links = ur_kinematics.link_placements(found.q)
+            upper = self.monitor.ground_upper_bound(links)
+            found = found.take(upper >= self.ground_margin)
+        if not len(found):
+            return range(len(self.bounds), len(self.bounds))
+        found, bounds = soonest_null_velocity(self.q_start, found, self.limits)
+        first = len(self.bounds)
+        self.found.append(found)
+        self.bound_batches.append(bounds)
+        self.bounds = np.concatenate([self.bounds, bounds])
+        self._offsets = np.cumsum([0] + [len(f) for f in self.found])
+        return range(first, len(self.bounds))
+
+    def exhaust(self) -> None:
+        """Process every batch left."""
+        while self.done < len(self.travel):
+            self.next_batch()
+
+    def refusal(self) -> UnreachableError:
+        """Why no candidate exists (after :meth:`exhaust`)."""
+        if self.within_speed and not len(self.bounds):
+            margin = self.ground_margin
+            return UnreachableError(
+                "every hit within the speed limits puts the arm or swatter into the ground "
+                f"at contact (below {margin * 100:.0f} cm)",
+                Refusal.GROUND_AT_CONTACT,
+                ground_margin=margin,
+            )
+        return no_candidate_refusal(self.scenario, self.best, self.limits)
+
+    def __len__(self) -> int:
+        return len(self.bounds)
+
+    def __getitem__(self, i: int) -> Candidate:
+        if not 0 <= i < len(self.bounds):
+            raise IndexError(i)
+        batch = int(np.searchsorted(self._offsets, i, side="right")) - 1
+        found, j = self.found[batch], i - int(self._offsets[batch])
+        return Candidate(
+            self.solutions[found.contact[j]],
+            self.tips[found.contact[j]],
+            found.q[j],
+            found.qd[j],
+            float(found.speed_ratio[j]),
+            float(found.pan[j]),
+            int(found.branch[j]),
+            float(self.bounds[i]),
+        )
+
+
+def candidate_stream(
+    scenario: Scenario,
+    q_start: np.ndarray,
+    grid: SearchGrid,
+    limits: KinematicLimits,
+    monitor: ClearanceMonitor,
+    ground_margin: float,
+    max_flight_time: float,
+) -> CandidateStream:
+    """The hit states of a grid's launches, to be processed batch by batch.
+
+    Args:
+        scenario: the fly, the basket, the gravity and the impact model.
+        q_start: the arm at t = 0 [rad] (the time bounds start there).
+        grid: the flight times and pans tried.
+        limits: the planning limits (speeds filter the hits; speeds and
+            accelerations give the time bounds).
+        monitor: the ground clearances (hit poses certainly in the ground are
+            dropped).
+        ground_margin: the planner's ground margin [m].
+        max_flight_time: the longest flight planned [s].
+    """
+    fly = scenario.fly_position
+    aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
+    t_star = ballistics.min_norm_flight_time(fly, aim, scenario.gravity)
+    factors = np.asarray(grid.flight_time_factors)
+    scale = min(t_star, max_flight_time / factors.max())
+    solutions = [
+        ballistics.BallisticSolution(
+            scale * f, ballistics.launch_velocity(fly, aim, scenario.gravity, scale * f)
+        )
+        for f in factors
+    ]
+    # a launch at (nearly) zero speed is a drop, which no hit gives: the ball waits
+    # until it is struck (a basket right under the fly has one such flight time)
+    solutions = [s for s in solutions if s.speed > MIN_LAUNCH_SPEED]
+    if not solutions:
+        raise UnreachableError(
+            "no throw of the flight times tried leaves the fly", Refusal.NO_THROW
+        )
+    normals = np.array([s.direction for s in solutions])
+    tips = fly - CONTACT_OFFSET * normals
+    tip_velocities = np.array(
+        [scenario.impact.tip_velocity_for(s.launch_velocity) for s in solutions]
+    )
+    lower, upper = np.asarray(UR10.position_lower), np.asarray(UR10.position_upper)
+    poses = hit_poses(tips, normals, q_start, lower, upper, WORLD.tip_offset, grid.pans)
+    return CandidateStream(
+        scenario, q_start, solutions, tips, tip_velocities, poses, limits, monitor, ground_margin
+    )
+
+
+def soonest_null_velocity(
+    q_start: np.ndarray, found: HitCandidates, limits: KinematicLimits
+) -> tuple[HitCandidates, np.ndarray]:
+    """Use the null space to hit sooner: for each candidate, the spin rate about
+    the normal (α along the null direction, inside the speed limits) whose
+    hit velocity has the smallest lower bound on the time to reach it.
+
+    α is sampled across the feasible interval (its ends excluded, so that no
+    joint arrives exactly at its limit) and at the current choice.
+
+    Returns:
+        The candidates with their new hit velocities, and those bounds [s].
+    """
+    # finite: the null direction is a unit vector, so some joint's limits bound α
+    lo, hi = found.null_range[:, 0], found.null_range[:, 1]
+    fractions = np.linspace(NULL_EDGE, 1.0 - NULL_EDGE, NULL_SAMPLES)
+    alphas = np.concatenate(
+        [np.zeros((len(found), 1)), lo[:, None] + fractions[None, :] * (hi - lo)[:, None]],
+        axis=1,
+    )  # (K, 1 + NULL_SAMPLES): the current choice, then across the interval
+    qd = found.qd[:, None, :] + alphas[..., None] * found.null_direction[:, None, :]
+    bounds = minimum_time_bound(
+        q_start,
+        found.q[:, None, :],
+        qd,
+        limits.velocity,
+        limits.acceleration,
+        limits.jerk,
+    )  # (K, S)
+    best = np.argmin(bounds, axis=1)
+    rows = np.arange(len(found))
+    chosen = qd[rows, best]
+    ratio = np.abs(chosen / limits.velocity).max(axis=1)
+    found = dataclasses.replace(found, qd=chosen, speed_ratio=ratio)
+    return found, bounds[rows, best]
+
+
+def no_candidate_refusal(
+    scenario: Scenario, best: tuple[float, np.ndarray | None], limits: KinematicLimits
+) -> UnreachableError:
+    """Why a search found no candidate within the speed limits: out of reach, or too
+    fast (the least demanding hit's joint and speed)."""
+    ratio, qd = best
+    if qd is None:
+        shoulder = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])
+        distance = float(np.linalg.norm(scenario.fly_position - shoulder))
+        return UnreachableError(
+            f"out of reach: no arm pose puts the paddle on the fly, {distance:.2f} m "
+            f"from the shoulder, at any orientation along the launch directions tried",
+            Refusal.OUT_OF_REACH,
+            distance=distance,
+        )
+    if ratio > 1.0:
+        planning = limits.velocity
+        joint = int(np.argmax(np.abs(qd) / planning))
+        fly = scenario.fly_position
+        aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
+        slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity).speed
+        return UnreachableError(
+            f"too fast for the UR10: the slowest throw into the basket leaves at "
+            f"{slowest:.2f} m/s, and the least demanding hit for the throws tried needs "
+            f"{abs(qd[joint]):.2f} rad/s on the {JOINT_NAMES[joint].removesuffix('_joint')}"
+            f" (UR10 limit {UR10.speed[joint]:.2f} rad/s; plans keep within "
+            f"{planning[joint] / UR10.speed[joint]:.0%} of it, {planning[joint]:.2f})",
+            Refusal.TOO_FAST,
+            slowest_launch=slowest,
+            joint=JOINT_NAMES[joint],
+            joint_speed=abs(float(qd[joint])),
+            limit=float(UR10.speed[joint]),
+        )
+    return UnreachableError(
+        "every hit pose within the speed limits puts the arm too close to the ground or base",
+        Refusal.NO_CLEAR_POSE,
+    )

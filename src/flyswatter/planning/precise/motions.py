@@ -1,0 +1,211 @@
+"""The motions of a precise plan: approach, follow-through and return.
+
+For a hit candidate, Ruckig's time-optimal, jerk-limited motion from the
+start to the hit state (position, velocity and a braking acceleration that
+makes the plate fall behind the ball), its end moved to the middle of a
+control period; a time-optimal brake after the contact (the follow-through);
+and the return to the start. A low hit from below can also be approached
+through a pre-hit pose on the hit's own line (:meth:`HitMotions.pre_hit_approach`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+
+from flyswatter import ur_kinematics
+from flyswatter.config import UR10, PreciseConfig
+from flyswatter.hit_search import unwrap_towards
+from flyswatter.motion_check import T_TIP_TOOL0, Motion
+from flyswatter.planning.precise.candidates import Candidate
+from flyswatter.robot import SwatterRobot, adjusted_angular_velocity, adjusted_jacobian
+from flyswatter.trajectory import (
+    ChainedTrajectory,
+    KinematicLimits,
+    RuckigTrajectory,
+    TrajectoryError,
+    time_optimal,
+    time_optimal_stop,
+)
+
+ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
+HIT_ACCELERATION_SCALES = (1.0, 0.5, 0.25)  # braking at the hit tried in turn, then none
+# The pre-hit pose's line stretch, as a share of the time the fastest joint needs to reach
+# its hit speed at its acceleration limit: a longer stretch starts lower (the line comes
+# from below), a shorter one leaves Ruckig's run-up less of the line to follow. On the
+# report's fly (-1.3, 0, 0.3), 0.25, 0.5 and 0.75 each give a clear approach, 1.0 none.
+PRE_HIT_SHARE = 0.5
+ALIGNMENT_TRIES = 3  # control-period middles tried for the contact
+ALIGNMENT_TOLERANCE = 1e-9  # [s]
+
+
+class HitMotions:
+    """The trajectories of a hit, for one robot model, configuration and limits.
+
+    Args:
+        robot: the model (its Jacobians and accelerations at the hit).
+        config: the control period and the separation acceleration.
+        limits: Ruckig's speed, acceleration and jerk limits.
+    """
+
+    def __init__(self, robot: SwatterRobot, config: PreciseConfig, limits: KinematicLimits) -> None:
+        self.robot, self.config, self.limits = robot, config, limits
+        self.lower = np.asarray(UR10.position_lower)
+        self.upper = np.asarray(UR10.position_upper)
+
+    def hit_acceleration(self, candidate: Candidate, gravity: float) -> np.ndarray:
+        """Joint accelerations at the hit [rad/s^2] that make the plate fall behind the ball.
+
+        The tip's linear acceleration is the ball's (gravity) minus
+        ``separation_acceleration`` along the normal, with no tilt/roll
+        acceleration: the five hit tasks once more, at the acceleration level,
+        ``J5 qdd = a5 - J5dot qd`` (min-norm), scaled into the acceleration limits.
+        """
+        model, data = self.robot.model, self.robot.data
+        q, qd = candidate.q, candidate.qd
+        pin.forwardKinematics(model, data, q, qd, np.zeros_like(q))
+        bias = pin.getFrameClassicalAcceleration(
+            model, data, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        pin.updateFramePlacement(model, data, self.robot.tip_frame_id)
+        J = pin.computeFrameJacobian(
+            model, data, q, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        R = data.oMf[self.robot.tip_frame_id].rotation
+        J5 = adjusted_jacobian(R, J)
+        normal = candidate.ballistic.direction
+        # a ball thrown downwards gains speed along the normal: the plate brakes the more
+        separation = self.config.separation_acceleration + max(0.0, gravity * normal[2])
+        a_tip = np.array([0.0, 0.0, gravity]) - separation * normal
+        a5 = np.concatenate([a_tip - bias.linear, -adjusted_angular_velocity(R, bias.angular)])
+        qdd = np.linalg.pinv(J5) @ a5
+        ratio = float(np.max(np.abs(qdd) / self.limits.acceleration))
+        return qdd / ratio * ACCELERATION_MARGIN if ratio > ACCELERATION_MARGIN else qdd
+
+    def approach(
+        self, q_start: np.ndarray, candidate: Candidate, gravity: float
+    ) -> tuple[RuckigTrajectory, np.ndarray]:
+        """The time-optimal motion to the hit state, and the hit's joint acceleration.
+
+        Its duration is stretched to the middle of the next control period
+        (:meth:`aligned`)."""
+        zero = np.zeros_like(q_start)
+        braking = self.hit_acceleration(candidate, gravity)
+        # Ruckig refuses a target whose acceleration would push a joint past its speed
+        # limit; then a weaker one (the follow-through check says whether it suffices).
+        for scale in HIT_ACCELERATION_SCALES:
+            try:
+                qdd_hit = scale * braking
+                trajectory = self.aligned(
+                    lambda duration, qdd=qdd_hit: time_optimal(
+                        q_start, zero, candidate.q, candidate.qd, self.limits, qdd, duration
+                    )
+                )
+                return trajectory, qdd_hit
+            except TrajectoryError:
+                continue
+        trajectory = self.aligned(
+            lambda duration: time_optimal(
+                q_start, zero, candidate.q, candidate.qd, self.limits, None, duration
+            )
+        )
+        return trajectory, zero
+
+    def aligned(
+        self, make: Callable[[float | None], RuckigTrajectory], offset: float = 0.0
+    ) -> RuckigTrajectory:
+        """``make(minimum_duration)``'s trajectory, its end (the contact, at ``offset``
+        [s] plus its duration) moved to the middle of a control period.
+
+        The simulator commands one joint velocity per period, and the period
+        that holds the contact runs at the hit velocity itself. With the
+        contact in its middle, the touch of the executed motion stays inside
+        that period (the executed arm is off the plan there by at most
+        A (dt/2)^2 / 2), and the accelerations the episode measures around it
+        are the plan's. Ruckig's ``minimum_duration`` stretches the
+        time-optimal motion to it (at most one period later); if Ruckig
+        cannot end exactly there, the next middles are tried.
+
+        Raises:
+            TrajectoryError: no aligned trajectory.
+        """
+        dt = self.config.control_period
+        natural = make(None)
+        end = offset + natural.duration
+        first = math.ceil(end / dt - 0.5 - ALIGNMENT_TOLERANCE / dt)
+        for k in range(ALIGNMENT_TRIES):
+            target = (first + k + 0.5) * dt
+            trajectory = (
+                natural if abs(target - end) <= ALIGNMENT_TOLERANCE else make(target - offset)
+            )
+            if abs(offset + trajectory.duration - target) <= ALIGNMENT_TOLERANCE:
+                return trajectory
+        raise TrajectoryError("no approach ends in the middle of a control period")
+
+    def pre_hit_approach(
+        self, q_start: np.ndarray, candidate: Candidate, qdd_hit: np.ndarray
+    ) -> ChainedTrajectory | None:
+        """An approach that stops at a pre-hit pose on the hit's own line first.
+
+        A time-optimal approach from afar to a low hit that comes from below
+        can swing the wrist through the ground on its way. This one first
+        brings the arm to rest where the swatter would be a time T before
+        contact if its last motion were the hit's own screw (the tip's
+        velocity along the normal, the spin about it) decelerating uniformly
+        backwards, i.e. the hit placement moved back by the hit twist times
+        T / 2; then Ruckig's run-up from there to the hit state. T is
+        ``PRE_HIT_SHARE`` times max_i |qd_i| / A_i, the time the joints need
+        to gain their hit speeds at their acceleration limits. The stop makes
+        it slower, so the planner tries it only for a candidate whose direct
+        approach fails the ground check, and puts it back in line at its own
+        contact time.
+
+        Returns:
+            The two-piece approach, or None when the pre-hit pose has no IK
+            solution on the hit's branch, or one that is farther from the
+            linear guess ``q - qd T / 2`` than that guess is from the hit pose
+            (the line crosses a singularity or leaves the branch), or Ruckig
+            finds no trajectory.
+        """
+        q, qd = candidate.q, candidate.qd
+        duration = PRE_HIT_SHARE * float(np.max(np.abs(qd) / self.limits.acceleration))
+        twist = self.robot.tip_jacobian(q) @ qd  # [v; omega], world axes at the tip
+        tip = self.robot.tip_placement(q)
+        T_world_tip = np.eye(4)
+        T_world_tip[:3, :3] = pin.exp3(-0.5 * duration * twist[3:]) @ tip.rotation
+        T_world_tip[:3, 3] = tip.translation - 0.5 * duration * twist[:3]
+        solutions, valid = ur_kinematics.inverse_kinematics(T_world_tip @ T_TIP_TOOL0)
+        if not valid[candidate.branch]:
+            return None
+        q_pre = unwrap_towards(solutions[candidate.branch], q, self.lower, self.upper)
+        step = 0.5 * duration * qd
+        if np.max(np.abs(q_pre - (q - step))) > np.max(np.abs(step)):
+            return None
+        zero = np.zeros_like(q)
+        try:
+            to_pre = time_optimal(q_start, zero, q_pre, zero, self.limits)
+            run_up = self.aligned(
+                lambda duration: time_optimal(q_pre, zero, q, qd, self.limits, qdd_hit, duration),
+                offset=to_pre.duration,
+            )
+            return ChainedTrajectory((to_pre, run_up))
+        except TrajectoryError:
+            return None
+
+    def motion(
+        self,
+        q_start: np.ndarray,
+        candidate: Candidate,
+        approach: RuckigTrajectory,
+        qdd_hit: np.ndarray,
+    ) -> Motion:
+        """The approach, the brake after contact (the follow-through) and the return."""
+        brake = time_optimal_stop(candidate.q, candidate.qd, self.limits, qdd_hit)
+        q_stop, _, _ = brake.at_time(brake.duration)
+        back = time_optimal(
+            q_stop, np.zeros_like(q_start), q_start, np.zeros_like(q_start), self.limits
+        )
+        return Motion(approach, brake, back)

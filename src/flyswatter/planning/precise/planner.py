@@ -1,0 +1,346 @@
+"""Precise mode's planner: the soonest hit whose whole motion is proven safe.
+
+1. *ballistics* -- the ball centre is aimed at z = radius over the basket
+   centre (where SPEC.md measures the landing), for several flight times
+   around the minimum-speed one;
+2. *hit states* -- the candidates of :mod:`flyswatter.planning.precise.candidates`;
+3. *trajectories* -- for the candidates in order of a lower bound on their
+   time to contact, the motions of :mod:`flyswatter.planning.precise.motions`.
+   The first candidate whose whole motion passes the checks
+   (:mod:`flyswatter.motion_check`) and whose contact time no other
+   candidate can beat wins: the soonest feasible hit of the grid. A coarse
+   grid is searched first, a fine one only if it finds nothing. On the fine
+   grid, a candidate whose direct approach swings too close to the ground
+   is also tried through a pre-hit pose on its own line, at its later
+   contact time.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from flyswatter import ballistics, ur_kinematics
+from flyswatter.config import UR10, WORLD, PreciseConfig
+from flyswatter.errors import Refusal, UnreachableError
+from flyswatter.hit import HitState
+from flyswatter.motion_check import (
+    APPROACH_GROUND,
+    MAX_PLATE_SPEED,
+    SWATTER_LENGTH,
+    CheckFailure,
+    CheckResult,
+    Motion,
+    MotionCheck,
+)
+from flyswatter.planning.base import Plan, Planner
+from flyswatter.planning.precise.candidates import (
+    CONTACT_OFFSET,
+    Candidate,
+    CandidateStream,
+    SearchGrid,
+    candidate_stream,
+    pans,
+)
+from flyswatter.planning.precise.motions import HitMotions
+from flyswatter.promise import Promise
+from flyswatter.robot import SwatterRobot
+from flyswatter.safety import ClearanceMonitor
+from flyswatter.scenario import Scenario
+from flyswatter.trajectory import (
+    ChainedTrajectory,
+    KinematicLimits,
+    MotionSequence,
+    Phase,
+    RuckigTrajectory,
+    Segment,
+    TrajectoryError,
+)
+
+
+@dataclass(frozen=True)
+class PreciseDiagnostics:
+    """The precise plan's numbers.
+
+    Attributes:
+        branch: the IK branch of the hit pose (``ur_kinematics.IK_BRANCH_NAMES``).
+        pan: the plate's rotation about the normal [rad].
+        flight_time: the planned flight [s].
+        hit_speed_ratio: max |qd_i| / planning limit_i at the hit.
+        approach: "direct" or "via the pre-hit pose".
+        peak_torque_ratio: the checked motion's max |tau_i| / limit_i.
+        planned_min_ground, planned_min_base, planned_min_self: its smallest
+            clearances [m].
+        candidates_checked: motions checked before this one passed.
+    """
+
+    branch: str
+    pan: float
+    flight_time: float
+    hit_speed_ratio: float
+    approach: str
+    peak_torque_ratio: float
+    planned_min_ground: float
+    planned_min_base: float
+    planned_min_self: float
+    candidates_checked: int
+
+
+def _failure_label(failure: str, via_pre_hit: bool) -> str:
+    """How a failed candidate is counted in the unreachable reason: a detour through
+    the pre-hit pose is tried only after a direct approach too close to the ground."""
+    if not via_pre_hit:
+        return str(failure)
+    if failure == APPROACH_GROUND:
+        return f"{APPROACH_GROUND}, directly and through the pre-hit pose"
+    return f"{APPROACH_GROUND} directly, and through the pre-hit pose: {failure}"
+
+
+class PrecisePlanner(Planner):
+    """Exact contact, aimed ballistics, IK-branch search, Ruckig motions, proven checks."""
+
+    mode = "precise"
+
+    def __init__(self, robot: SwatterRobot | None = None, config: PreciseConfig | None = None):
+        super().__init__(robot)
+        self.config = config or PreciseConfig()
+        cfg = self.config
+        self.limits = KinematicLimits(
+            velocity=UR10.speed * cfg.speed_margin,
+            acceleration=np.asarray(cfg.max_acceleration),
+            jerk=np.asarray(cfg.max_jerk),
+        )
+        self.monitor = ClearanceMonitor(self.robot)
+        self.lower = np.asarray(UR10.position_lower)
+        self.upper = np.asarray(UR10.position_upper)
+        self.searches = (
+            SearchGrid(cfg.flight_time_factors, pans(cfg.pan_samples), cfg.max_candidates_checked),
+            SearchGrid(
+                cfg.refine_flight_time_factors,
+                pans(cfg.refine_pan_samples),
+                cfg.refine_max_candidates_checked,
+                pre_hit=True,
+            ),
+        )
+        self.motions = HitMotions(self.robot, cfg, self.limits)
+        self.checker = MotionCheck(
+            self.robot, self.monitor, cfg, self.limits, self.lower, self.upper
+        )
+
+    def start_configuration(self, scenario: Scenario) -> np.ndarray:
+        """The start pose of the configuration (the report's +y home pose) [rad]."""
+        return np.array(self.config.start_pose)
+
+    def promise(self) -> Promise:
+        """An accepted plan's promise, with this planner's margins."""
+        return Promise.of(self.config)
+
+    # --- planning -------------------------------------------------------------------
+
+    def plan(self, scenario: Scenario) -> Plan:
+        """The soonest feasible hit; raises UnreachableError with the reason if none.
+
+        The coarse search grid first; if it finds nothing, the fine one. Two
+        scenarios need no search, and are refused once, before either grid.
+        """
+        self._refuse_without_search(scenario)
+        for grid in self.searches[:-1]:
+            try:
+                return self.plan_on(scenario, grid)
+            except UnreachableError:
+                pass
+        return self.plan_on(scenario, self.searches[-1])
+
+    def _refuse_without_search(self, scenario: Scenario) -> None:
+        """UnreachableError for a fly already at the aim point, and for a throw faster
+        than any point of the swatter can move (a fly beyond every pose's reach is left
+        to the search, which says so)."""
+        fly = scenario.fly_position
+        aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
+        if np.allclose(fly, aim, rtol=0.0, atol=1e-12):
+            raise UnreachableError(
+                "the fly already rests on the basket's centre, where a throw would end: "
+                "there is nothing to throw",
+                Refusal.NOTHING_TO_THROW,
+            )
+        shoulder = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])
+        if np.linalg.norm(fly - shoulder) > SWATTER_LENGTH + CONTACT_OFFSET:
+            return
+        slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity)
+        tip_speed = float(np.linalg.norm(scenario.impact.tip_velocity_for(slowest.launch_velocity)))
+        if tip_speed > MAX_PLATE_SPEED:
+            raise UnreachableError(
+                f"too fast for the UR10: the slowest throw into the basket leaves at "
+                f"{slowest.speed:.3g} m/s, which needs the swatter at {tip_speed:.3g} m/s, and "
+                f"within its joint speed limits no point of the swatter moves faster than "
+                f"{MAX_PLATE_SPEED:.0f} m/s",
+                Refusal.TOO_FAST,
+                slowest_launch=slowest.speed,
+                swatter_speed=tip_speed,
+                fastest_plate_point=MAX_PLATE_SPEED,
+            )
+
+    def plan_on(self, scenario: Scenario, grid: SearchGrid) -> Plan:
+        """The soonest feasible hit among one search grid's candidates.
+
+        Best-first: candidates (from a :class:`CandidateStream`, whose
+        velocities are computed in batches in order of a travel-time bound)
+        wait in ``pending`` by their time bound; the most promising is timed
+        with Ruckig (its approach ending at the hit's braking acceleration)
+        into ``computed``; the soonest timed approach is checked once no
+        pending bound and no unprocessed batch could be sooner. The bounds are
+        double-integrator minimum times under the same speed and acceleration
+        limits: no trajectory to the hit state within those limits is faster,
+        whatever its final acceleration (Ruckig's jerk-limited ones included).
+        So the first candidate that passes is the soonest feasible hit of the
+        grid. A candidate whose direct approach is too low is put back through
+        the pre-hit pose, at its later time, where the grid allows it.
+        """
+        q_start = self.start_configuration(scenario)
+        stream = self.candidate_stream(scenario, q_start, grid)
+        motions = self.motions
+        pending: list[tuple[float, int]] = []  # (time bound, candidate index)
+        # (contact time, candidate index, approach, its acceleration at the hit, whether
+        # the approach goes through the pre-hit pose)
+        computed: list[
+            tuple[float, int, RuckigTrajectory | ChainedTrajectory, np.ndarray, bool]
+        ] = []
+        failures: Counter[str] = Counter()  # by the wording of the reason
+        kinds: Counter[CheckFailure] = Counter()  # the checks' own failures
+        checked = 0
+        deepest: CheckResult | None = None
+        while checked < grid.max_checks:
+            untimed = pending[0][0] if pending else math.inf
+            if stream.frontier < min(untimed, computed[0][0] if computed else math.inf):
+                for k in stream.next_batch():
+                    heapq.heappush(pending, (float(stream.bounds[k]), k))
+                continue
+            if pending and (not computed or untimed < computed[0][0]):
+                _, k = heapq.heappop(pending)
+                try:
+                    approach, qdd_hit = motions.approach(q_start, stream[k], scenario.gravity)
+                except TrajectoryError:
+                    failures["no Ruckig trajectory to the hit state"] += 1
+                    continue
+                heapq.heappush(computed, (approach.duration, k, approach, qdd_hit, False))
+                continue
+            if not computed:
+                break
+            _, k, approach, qdd_hit, via_pre_hit = heapq.heappop(computed)
+            candidate = stream[k]
+            checked += 1
+            try:
+                motion = motions.motion(q_start, candidate, approach, qdd_hit)
+            except TrajectoryError:
+                failures["no Ruckig brake and return"] += 1
+                continue
+            verdict = self.check(scenario, candidate, motion)
+            if verdict.failure is None:
+                return self._plan(scenario, q_start, candidate, motion, verdict, checked)
+            if verdict.lowest and (deepest is None or verdict.min_ground > deepest.min_ground):
+                deepest = verdict  # the least bad ground clearance, for the reason
+            failure = verdict.failure
+            kinds[failure] += 1
+            if failure == APPROACH_GROUND and grid.pre_hit and not via_pre_hit:
+                detour = motions.pre_hit_approach(q_start, candidate, qdd_hit)
+                if detour is not None:  # back in line, at its own (later) contact time
+                    heapq.heappush(computed, (detour.duration, k, detour, qdd_hit, True))
+                    continue
+                failure += " (and no usable pre-hit pose)"
+            failures[_failure_label(failure, via_pre_hit)] += 1
+        if not failures:
+            stream.exhaust()
+            raise stream.refusal()
+        counts = ", ".join(f"{n} {reason}" for reason, n in failures.most_common())
+        detail = ""
+        if deepest is not None:
+            detail = (
+                f"; closest to the ground: the {deepest.lowest} at "
+                f"z = {deepest.min_ground * 1e3:.1f} mm (the plan keeps "
+                f"{self.config.ground_margin * 1e3:.0f} mm)"
+            )
+        raise UnreachableError(
+            f"no hit within the speed limits passes the checks ({sum(failures.values())} "
+            f"tried: {counts}){detail}",
+            Refusal.CHECKS_FAILED,
+            tried=sum(failures.values()),
+            failures=dict(kinds),
+            **({"closest_to_ground": deepest.min_ground} if deepest is not None else {}),
+        )
+
+    def candidate_stream(
+        self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid
+    ) -> CandidateStream:
+        """The hit states of a grid's launches, to be processed batch by batch
+        (:func:`~flyswatter.planning.precise.candidates.candidate_stream`)."""
+        cfg = self.config
+        return candidate_stream(
+            scenario, q_start, grid, self.limits, self.monitor, cfg.ground_margin,
+            cfg.max_flight_time,
+        )  # fmt: skip
+
+    def candidates(
+        self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid
+    ) -> tuple[Sequence[Candidate], tuple[float, np.ndarray | None]]:
+        """Every hit state within the speed limits over the flight times tried (all
+        batches of :meth:`candidate_stream` at once).
+
+        Returns:
+            The candidates (``.bounds`` their time bounds), and (best speed ratio
+            found, its joint velocity).
+        """
+        stream = self.candidate_stream(scenario, q_start, grid)
+        stream.exhaust()
+        return stream, stream.best
+
+    def check(self, scenario: Scenario, candidate: Candidate, motion: Motion) -> CheckResult:
+        """Is the whole motion safe, within the limits, and clean at the ball?
+        (:class:`~flyswatter.motion_check.MotionCheck`)"""
+        return self.checker(scenario, candidate.q, candidate.ballistic.launch_velocity, motion)
+
+    def _plan(
+        self,
+        scenario: Scenario,
+        q_start: np.ndarray,
+        candidate: Candidate,
+        motion: Motion,
+        verdict: CheckResult,
+        checked: int,
+    ) -> Plan:
+        normal = candidate.ballistic.direction
+        hit = HitState(
+            candidate.q, candidate.qd, scenario.fly_position - WORLD.ball_radius * normal, normal
+        )
+        sequence = MotionSequence(
+            (
+                Segment(Phase.HIT, motion.approach),
+                Segment(Phase.RETURN, motion.brake),
+                Segment(Phase.RETURN, motion.back),
+            )
+        )
+        return Plan(
+            ballistic=candidate.ballistic,
+            hit=hit,
+            motion=sequence,
+            contact_time=motion.approach.duration,
+            q_start=q_start,
+            diagnostics=PreciseDiagnostics(
+                branch=ur_kinematics.IK_BRANCH_NAMES[candidate.branch],
+                pan=candidate.pan,
+                flight_time=candidate.ballistic.flight_time,
+                hit_speed_ratio=candidate.speed_ratio,
+                approach="direct"
+                if isinstance(motion.approach, RuckigTrajectory)
+                else "via the pre-hit pose",
+                peak_torque_ratio=verdict.peak_torque_ratio,
+                planned_min_ground=verdict.min_ground,
+                planned_min_base=verdict.min_base,
+                planned_min_self=verdict.min_self,
+                candidates_checked=checked,
+            ),
+        )
