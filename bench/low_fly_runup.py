@@ -27,20 +27,19 @@ import numpy as np
 import pinocchio as pin
 
 from flyswatter import ur_kinematics
-from flyswatter.config import UR10, WORLD
+from flyswatter.config import UR10
 from flyswatter.errors import FlyswatterError, Refusal, UnreachableError
 from flyswatter.evaluation import report_cases
-from flyswatter.hit_search import unwrap_towards
+from flyswatter.geometry import T_TIP_TOOL0
 from flyswatter.motion_check import CheckFailure
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.candidates import Candidate
+from flyswatter.planning.precise.hit_states import unwrap_towards
 from flyswatter.scenario import Scenario
 
 ACCELERATIONS = (15.0, 20.0, 30.0, 45.0)  # A [rad/s^2]: the fastest joint's mean acceleration
 SAMPLES = 100  # along each run-up
 MAX_STEP = 0.2  # [rad] between samples: more means the IK branch jumped
-T_TIP_TOOL0 = np.eye(4)
-T_TIP_TOOL0[2, 3] = -WORLD.tip_offset
 
 # the refusals of a fly too low for every direct approach
 GROUND_REFUSALS = {Refusal.GROUND_AT_CONTACT, Refusal.NO_CLEAR_POSE}

@@ -18,7 +18,7 @@ from flyswatter.evaluation import report_cases
 from flyswatter.physics.contact import SeedContact
 from flyswatter.physics.kinematic import KinematicPhysics
 from flyswatter.planning.seed import SeedPlanner
-from flyswatter.scenario import Scenario
+from flyswatter.scenario import Scenario, in_basket
 from flyswatter.simulation import simulate
 
 
@@ -51,10 +51,9 @@ def main() -> None:
         )
         once_errors.append(a.error if a.error is not None else np.inf)
         restrike_errors.append(b.error if b.error is not None else np.inf)
-    limit = WORLD.basket_radius - WORLD.ball_radius
     print(
-        f"in the basket: once {sum(e <= limit for e in once_errors)}, "
-        f"restrike {sum(e <= limit for e in restrike_errors)}; median error once "
+        f"in the basket: once {sum(in_basket(e) for e in once_errors)}, "
+        f"restrike {sum(in_basket(e) for e in restrike_errors)}; median error once "
         f"{np.median(once_errors):.3f} m, restrike {np.median(restrike_errors):.3f} m"
     )
 

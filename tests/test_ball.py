@@ -3,21 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from hypothesis import settings
 
 from flyswatter import ballistics
 from flyswatter.config import WORLD
-from flyswatter.physics.ball import (
-    Ball,
-    BallState,
-    plate_ball_distance,
-    point_box_distance,
-    resolve_impact,
-    seed_contact,
-)
+from flyswatter.physics.ball import Ball, BallState, resolve_impact, seed_contact
 from flyswatter.scenario import ImpactModel
 
 RADIUS = WORLD.ball_radius  # 0.02 m
@@ -25,28 +16,6 @@ SEED_TOLERANCE = RADIUS + 0.1  # [m], the report's per-axis contact box
 HYPOTHESIS_SETTINGS = settings(max_examples=50, deadline=None, derandomize=True)
 SURFACE_GRID = 41  # samples per box edge in the brute-force distance
 EXACT = 1e-12  # [m], [m/s]: closed-form arithmetic
-
-
-def box_surface_samples(half_extents: np.ndarray, n: int = SURFACE_GRID) -> np.ndarray:
-    """Points on a box's surface (its frame), an n x n grid on each of the 6 faces."""
-    grid = np.linspace(-1.0, 1.0, n)
-    u, v = (a.ravel() for a in np.meshgrid(grid, grid))
-    faces = []
-    for axis in range(3):
-        others = [k for k in range(3) if k != axis]
-        for side in (-1.0, 1.0):
-            face = np.empty((u.size, 3))
-            face[:, axis] = side
-            face[:, others[0]] = u
-            face[:, others[1]] = v
-            faces.append(face)
-    return np.concatenate(faces) * half_extents
-
-
-def grid_resolution(half_extents: np.ndarray, n: int = SURFACE_GRID) -> float:
-    """Largest distance from a surface point to its nearest sample [m]."""
-    cell = 2.0 * half_extents / (n - 1)
-    return 0.5 * float(np.linalg.norm(np.sort(cell)[1:]))
 
 
 def waiting_ball(rng: np.random.Generator, gravity: float = -1.0) -> Ball:
@@ -59,14 +28,6 @@ def unit_vector(rng: np.random.Generator) -> np.ndarray:
     """A random unit vector."""
     v = rng.normal(size=3)
     return v / np.linalg.norm(v)
-
-
-box_strategy = st.tuples(
-    st.tuples(*[st.floats(-np.pi, np.pi)] * 3).map(np.array),  # rotation vector
-    st.tuples(*[st.floats(-1.0, 1.0)] * 3).map(np.array),  # centre [m]
-    st.tuples(*[st.floats(0.005, 0.3)] * 3).map(np.array),  # half extents [m]
-)
-point_strategy = st.tuples(*[st.floats(-1.5, 1.5)] * 3).map(np.array)
 
 
 # --- seed contact --------------------------------------------------------------------
@@ -93,73 +54,6 @@ def test_seed_contact_needs_every_axis_within_tolerance(axis):
 def test_seed_contact_is_strict_at_the_boundary():
     """Exactly the tolerance away on one axis is not a contact (strict <)."""
     assert not seed_contact(np.array([0.25, 0.0, 0.0]), np.zeros(3), 0.25)
-
-
-# --- point-box distance --------------------------------------------------------------
-
-
-@HYPOTHESIS_SETTINGS
-@given(box=box_strategy, point=point_strategy)
-def test_point_box_distance_equals_brute_force_distance_to_the_surface(box, point):
-    """|distance| is the distance to the box surface (dense sample), negative inside."""
-    rotation_vector, centre, half = box
-    R = pin.exp3(rotation_vector)
-    distance = point_box_distance(point, R, centre, half)
-    surface_world = box_surface_samples(half) @ R.T + centre
-    brute_force = float(np.min(np.linalg.norm(surface_world - point, axis=1)))
-    assert abs(distance) <= brute_force + EXACT
-    assert brute_force - abs(distance) <= grid_resolution(half) + EXACT
-    local = R.T @ (point - centre)
-    inside = bool(np.all(np.abs(local) < half))
-    if inside:
-        assert distance <= EXACT
-    else:
-        assert distance >= -EXACT
-
-
-@HYPOTHESIS_SETTINGS
-@given(box=box_strategy, point=point_strategy)
-def test_point_box_distance_outside_is_distance_to_the_clamped_point(box, point):
-    """Outside, the distance is |p - clamp(p)|, clamp being the nearest box point."""
-    rotation_vector, centre, half = box
-    R = pin.exp3(rotation_vector)
-    local = R.T @ (point - centre)
-    nearest = R @ np.clip(local, -half, half) + centre
-    expected = float(np.linalg.norm(point - nearest))
-    distance = point_box_distance(point, R, centre, half)
-    if expected > EXACT:
-        assert distance == pytest.approx(expected, abs=EXACT)
-    else:  # inside or on the surface, up to rounding of the rotation
-        assert distance <= EXACT
-
-
-def test_point_box_distance_inside_is_minus_the_depth_to_the_nearest_face():
-    """At (0.01, 0, 0.02) in a 0.05 x 0.1 x 0.2 half-extent box the depth is 0.04 m."""
-    half = np.array([0.05, 0.1, 0.2])
-    distance = point_box_distance(np.array([0.01, 0.0, 0.02]), np.eye(3), np.zeros(3), half)
-    assert distance == pytest.approx(-0.04, abs=EXACT)
-
-
-def test_point_box_distance_at_the_centre_is_minus_the_smallest_half_extent():
-    """The box centre is as deep as the smallest half extent."""
-    R = pin.exp3(np.array([0.3, -0.2, 1.0]))
-    centre = np.array([0.4, 0.1, 0.6])
-    half = WORLD.plate_half_extents
-    distance = point_box_distance(centre, R, centre, half)
-    assert distance == pytest.approx(-half.min(), abs=EXACT)
-
-
-def test_plate_ball_distance_is_zero_for_a_ball_resting_on_the_face(rng):
-    """A ball whose centre is one radius off the plate face along its normal just touches."""
-    R = pin.exp3(rng.normal(size=3))
-    tip = rng.normal(size=3)
-    half = WORLD.plate_half_extents
-    centre = tip + (half[0] + RADIUS) * R[:, 0]  # along the normal, the tip's +x
-    assert plate_ball_distance(centre, R, tip, half, RADIUS) == pytest.approx(0.0, abs=EXACT)
-    nearer = tip + (half[0] + 0.5 * RADIUS) * R[:, 0]
-    assert plate_ball_distance(nearer, R, tip, half, RADIUS) == pytest.approx(
-        -0.5 * RADIUS, abs=EXACT
-    )
 
 
 # --- the ball ------------------------------------------------------------------------

@@ -9,7 +9,8 @@ import pytest
 
 from flyswatter import ur_kinematics
 from flyswatter.config import WORLD
-from flyswatter.motion_check import T_TOOL0_TIP, Motion, Samples, Timeline, plate_gap
+from flyswatter.geometry import T_TOOL0_TIP, plate_ball_distance
+from flyswatter.motion_check import Motion, Samples, Timeline
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
@@ -43,7 +44,7 @@ def test_ball_on_the_plate_face_has_zero_gap():
     flange = ur_kinematics.forward_kinematics(Q)
     tip = flange @ T_TOOL0_TIP
     ball = tip[:3, 3] + (WORLD.ball_radius + WORLD.plate_thickness / 2) * tip[:3, 0]
-    assert abs(plate_gap(tip[None], ball[None, :], WORLD.ball_radius)[0]) < 1e-12
+    assert abs(plate_ball_distance(ball, tip[:3, :3], tip[:3, 3])) < 1e-12
 
 
 def test_motion_beyond_a_joint_limit_fails_the_check(planner):
@@ -96,7 +97,7 @@ def test_interval_proof_agrees_with_dense_sampling(planner, seed):
     k = int(rng.integers(len(fine)))
     fly = tips[k, :3, 3] + 0.06 * tips[k, :3, 0]  # 6 cm off the face at one instant
     waiting = checker._waiting_ball(fly)
-    true_min = float(plate_gap(tips, fly[None, :], WORLD.ball_radius).min())
+    true_min = float(plate_ball_distance(fly, tips[:, :3, :3], tips[:, :3, 3]).min())
     samples = Samples.of(timeline, np.linspace(0.0, timeline.end, 40), checker.bodies)
 
     def prove(margin):

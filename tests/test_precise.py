@@ -5,22 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from hypothesis import assume, given, settings
-from hypothesis import strategies as st
 
 from flyswatter.config import UR10, WORLD
-from flyswatter.hit_search import minimax_null_velocity, search_hit_states, tip_orientations
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.motions import PRE_HIT_SHARE
-from flyswatter.robot import adjusted_jacobian
 from flyswatter.scenario import ImpactModel, Scenario
 from flyswatter.simulation import simulate
 from flyswatter.trajectory import (
-    ChainedTrajectory,
     KinematicLimits,
-    TrajectoryError,
-    minimum_time_bound,
-    time_optimal,
 )
 
 LIMITS = KinematicLimits(UR10.speed * 0.97, np.full(6, 15.0), np.full(6, 1000.0))
@@ -31,107 +23,6 @@ PANS = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
 def planner() -> PrecisePlanner:
     """One precise planner (its robot model is reused)."""
     return PrecisePlanner()
-
-
-def test_minimax_finds_the_best_point_on_the_line(rng):
-    """Where the L2 choice is infeasible, the refined α matches a dense scan of f(α),
-    also for lines far outside the limit box (a reason's "least demanding hit")."""
-    a = rng.normal(scale=2.0, size=(200, 6)) * np.repeat([1.0, 4.0], 100)[:, None]
-    b = rng.normal(size=(200, 6))
-    qd, ratio = minimax_null_velocity(a, b, UR10.speed)
-    alphas = np.linspace(-80.0, 80.0, 160001)
-    for i in range(0, 200, 5):
-        f = np.abs((a[i] + alphas[:, None] * b[i]) / UR10.speed).max(axis=1)
-        assert (ratio[i] <= 1.0) == (f.min() <= 1.0 + 1e-6)
-        if ratio[i] > 1.0:
-            assert ratio[i] == pytest.approx(f.min(), abs=2e-3)
-        assert np.allclose(qd[i], a[i] + b[i] * np.dot(qd[i] - a[i], b[i]) / np.dot(b[i], b[i]))
-
-
-def test_tip_orientations_have_the_normal_as_x(rng):
-    """Every pan rotation is a rotation whose x axis is the normal."""
-    n = rng.normal(size=3)
-    n /= np.linalg.norm(n)
-    for R in tip_orientations(n, PANS):
-        assert np.allclose(R.T @ R, np.eye(3), atol=1e-12)
-        assert np.linalg.det(R) == pytest.approx(1.0)
-        assert np.allclose(R[:, 0], n)
-
-
-def test_hit_states_put_the_tip_on_the_contact_with_the_task_velocity(robot):
-    """Each hit state places the tip at the contact, normal along n, and moves it with
-    v_tip and no tilt/roll rate (the five hit tasks), within the speed limits."""
-    n = np.array([0.4, -0.6, 0.69])
-    n /= np.linalg.norm(n)
-    tip = np.array([0.5, 0.5, 0.5]) - 0.025 * n
-    v = 1.7 * n
-    found = search_hit_states(
-        tip, n, v, np.zeros(6), UR10.speed, np.array(UR10.position_lower),
-        np.array(UR10.position_upper), WORLD.tip_offset, PANS,
-    )  # fmt: skip
-    feasible = found.take(found.speed_ratio <= 1.0)
-    assert len(feasible) > 10
-    for q, qd in zip(feasible.q, feasible.qd, strict=True):
-        kin = robot.kinematics(q)
-        assert np.allclose(kin.position, tip, atol=1e-9)
-        assert np.allclose(kin.normal, n, atol=1e-9)
-        J5 = adjusted_jacobian(kin.rotation, kin.J_tip)
-        assert np.allclose(J5 @ qd, np.concatenate([v, [0.0, 0.0]]), atol=1e-7)
-        assert np.all(np.abs(qd) <= UR10.speed + 1e-9)
-
-
-@settings(max_examples=60, deadline=None, derandomize=True)
-@given(
-    st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6),
-    st.lists(st.floats(-1.9, 1.9), min_size=6, max_size=6),
-    st.lists(st.floats(-13.5, 13.5), min_size=6, max_size=6),
-    st.booleans(),
-)
-def test_minimum_time_bound_is_below_ruckig(target, velocity, acceleration, braking):
-    """The double-integrator bound never exceeds Ruckig's time-optimal duration, with a
-    zero final acceleration or any other (the planner's approaches end braking)."""
-    q0 = np.zeros(6)
-    q1, v1 = np.array(target), np.array(velocity)
-    a1 = np.array(acceleration) if braking else np.zeros(6)
-    try:
-        trajectory = time_optimal(q0, q0, q1, v1, LIMITS, a1)
-    except TrajectoryError:  # a final acceleration that would push a joint past its speed
-        assume(False)
-    bound = minimum_time_bound(q0, q1, v1, LIMITS.velocity, LIMITS.acceleration, LIMITS.jerk)
-    assert bound <= trajectory.duration + 1e-9
-
-
-def test_ruckig_reaches_the_target_state_within_limits(rng):
-    """time_optimal ends at the target position and velocity and respects the limits."""
-    q0, q1 = rng.uniform(-2, 2, 6), rng.uniform(-2, 2, 6)
-    v1 = rng.uniform(-1.5, 1.5, 6)
-    trajectory = time_optimal(q0, np.zeros(6), q1, v1, LIMITS)
-    q, qd, _ = trajectory.at_time(trajectory.duration)
-    assert np.allclose(q, q1, atol=1e-9)
-    assert np.allclose(qd, v1, atol=1e-9)
-    times = np.linspace(0.0, trajectory.duration, 200)
-    _, speeds, accelerations = trajectory.sample(times)
-    assert np.all(np.abs(speeds) <= LIMITS.velocity + 1e-9)
-    assert np.all(np.abs(accelerations) <= LIMITS.acceleration + 1e-9)
-
-
-def test_chained_trajectory_runs_its_pieces_in_turn(rng):
-    """A chain is its first piece, then its second from where the first ends."""
-    q0, q1, q2 = rng.uniform(-2, 2, (3, 6))
-    v2 = rng.uniform(-1.5, 1.5, 6)
-    first = time_optimal(q0, np.zeros(6), q1, np.zeros(6), LIMITS)
-    second = time_optimal(q1, np.zeros(6), q2, v2, LIMITS)
-    chain = ChainedTrajectory((first, second))
-    assert chain.duration == pytest.approx(first.duration + second.duration)
-    times = np.array([0.0, 0.3 * first.duration, first.duration + 0.5 * second.duration])
-    q, qd, _ = chain.sample(times)
-    assert np.allclose(q[1], first.at_time(times[1])[0])
-    assert np.allclose(q[2], second.at_time(0.5 * second.duration)[0])
-    assert np.allclose(qd[2], chain.at_time(times[2])[1])
-    end_q, end_qd, _ = chain.at_time(chain.duration + 1.0)  # held after the end
-    assert np.allclose(end_q, q2) and np.allclose(end_qd, v2)
-    peaks = chain.peak_acceleration_times()
-    assert np.all(np.isin(np.round(second.peak_acceleration_times() + first.duration, 3), peaks))
 
 
 def test_low_hit_from_below_goes_through_the_pre_hit_pose(planner, robot):

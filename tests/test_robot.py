@@ -193,16 +193,47 @@ def test_tip_jacobian_method_equals_kinematics_field(robot, rng):
         np.testing.assert_allclose(robot.tip_jacobian(q), robot.kinematics(q).J_tip, atol=1e-15)
 
 
-def test_tip_velocity_is_jacobian_times_qd(robot, rng):
-    """tip_velocity(q, qd) is the central difference of the tip position along qd."""
+def test_tip_jacobian_times_qd_is_the_tip_velocity(robot, rng):
+    """tip_jacobian(q) qd is the central difference of the tip position along qd."""
     for q in configurations(rng, 5):
         qd = rng.normal(size=6)
-        v = robot.tip_velocity(q, qd)
+        v = robot.tip_jacobian(q) @ qd
         position = robot.tip_placement
         fd = (position(q + FD_STEP * qd).translation - position(q - FD_STEP * qd).translation) / (
             2 * FD_STEP
         )
         np.testing.assert_allclose(v[:3], fd, atol=JACOBIAN_TOLERANCE)
+
+
+def test_tip_acceleration_terms_give_the_tips_second_derivative(robot, rng):
+    """J qdd + bias is the tip's acceleration along q(t) = q + qd t + qdd t^2 / 2 (second
+    central difference of its position)."""
+    h = 1e-4
+    for q in configurations(rng, 5):
+        qd, qdd = rng.normal(size=(2, 6))
+        R, J, bias_linear, _ = robot.tip_acceleration_terms(q, qd)
+        np.testing.assert_allclose(R, robot.tip_placement(q).rotation, atol=1e-12)
+        path = [q + qd * t + 0.5 * qdd * t**2 for t in (-h, 0.0, h)]
+        p = [robot.tip_placement(x).translation for x in path]
+        fd = (p[0] - 2.0 * p[1] + p[2]) / h**2
+        np.testing.assert_allclose(J[:3] @ qdd + bias_linear, fd, atol=1e-4)
+
+
+def test_point_jacobian_moves_the_point_with_its_body(robot, rng):
+    """point_jacobian(joint, p) qd is the velocity of a point fixed to the joint's body."""
+    for q in configurations(rng, 5):
+        qd = rng.normal(size=6)
+        joint = int(rng.integers(1, robot.model.njoints))
+        offset = rng.normal(size=3) * 0.1
+
+        def point(x, joint=joint, offset=offset):
+            robot.compute_joint_jacobians(x)
+            M = robot.data.oMi[joint]
+            return M.translation + M.rotation @ offset
+
+        fd = (point(q + FD_STEP * qd) - point(q - FD_STEP * qd)) / (2 * FD_STEP)
+        p = point(q)
+        np.testing.assert_allclose(robot.point_jacobian(joint, p) @ qd, fd, atol=JACOBIAN_TOLERANCE)
 
 
 def test_elbow_world_is_the_elbow_joint_origin(robot, rng):

@@ -7,8 +7,9 @@ import pytest
 
 from flyswatter import ballistics
 from flyswatter.config import WORLD
+from flyswatter.geometry import plate_ball_distance
 from flyswatter.modes import make_planner
-from flyswatter.physics.ball import plate_ball_distance, seed_contact
+from flyswatter.physics.ball import seed_contact
 from flyswatter.record import load_record
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
@@ -104,9 +105,8 @@ def test_precise_impact_is_a_plate_touch(precise_episode):
     record = precise_episode.record
     k = record.contact_index
     gap = plate_ball_distance(
-        record.ball_pos[k], record.tip_rot[k], record.tip_pos[k], WORLD.plate_half_extents,
-        record.ball_radius,
-    )  # fmt: skip
+        record.ball_pos[k], record.tip_rot[k], record.tip_pos[k], record.ball_radius
+    )
     assert abs(gap) < 1e-6
     assert precise_episode.impacts == 1
     assert np.all(record.ball_pos[:k, :] == record.fly)

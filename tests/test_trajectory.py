@@ -1,18 +1,26 @@
-"""The trajectories' vectorised sampling against Ruckig's own ``at_time``."""
+"""Joint trajectories (flyswatter.trajectory): Ruckig's motions, their bounds and their
+vectorised sampling against Ruckig's own ``at_time``."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
+from flyswatter.config import UR10
 from flyswatter.trajectory import (
     ChainedTrajectory,
     KinematicLimits,
     RuckigTrajectory,
+    TrajectoryError,
+    minimum_time_bound,
     time_optimal,
     time_optimal_stop,
 )
 
 LIMITS = KinematicLimits(np.full(6, 2.0), np.full(6, 8.0), np.full(6, 80.0))
+PLANNING = KinematicLimits(UR10.speed * 0.97, np.full(6, 15.0), np.full(6, 1000.0))
 
 
 def _reference(trajectory: RuckigTrajectory, times: np.ndarray) -> list[np.ndarray]:
@@ -56,3 +64,57 @@ def test_sample_is_ruckig_at_time_on_stops_and_chains(rng):
         reference = [np.array([chain.at_time(t)[i] for t in times]) for i in range(3)]
         for got, want in zip(chain.sample(times), reference, strict=True):
             np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-12)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(
+    st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6),
+    st.lists(st.floats(-1.9, 1.9), min_size=6, max_size=6),
+    st.lists(st.floats(-13.5, 13.5), min_size=6, max_size=6),
+    st.booleans(),
+)
+def test_minimum_time_bound_is_below_ruckig(target, velocity, acceleration, braking):
+    """The double-integrator bound never exceeds Ruckig's time-optimal duration, with a
+    zero final acceleration or any other (the planner's approaches end braking)."""
+    q0 = np.zeros(6)
+    q1, v1 = np.array(target), np.array(velocity)
+    a1 = np.array(acceleration) if braking else np.zeros(6)
+    try:
+        trajectory = time_optimal(q0, q0, q1, v1, PLANNING, a1)
+    except TrajectoryError:  # a final acceleration that would push a joint past its speed
+        assume(False)
+    bound = minimum_time_bound(q0, q1, v1, PLANNING.velocity, PLANNING.acceleration, PLANNING.jerk)
+    assert bound <= trajectory.duration + 1e-9
+
+
+def test_ruckig_reaches_the_target_state_within_limits(rng):
+    """time_optimal ends at the target position and velocity and respects the limits."""
+    q0, q1 = rng.uniform(-2, 2, 6), rng.uniform(-2, 2, 6)
+    v1 = rng.uniform(-1.5, 1.5, 6)
+    trajectory = time_optimal(q0, np.zeros(6), q1, v1, PLANNING)
+    q, qd, _ = trajectory.at_time(trajectory.duration)
+    assert np.allclose(q, q1, atol=1e-9)
+    assert np.allclose(qd, v1, atol=1e-9)
+    times = np.linspace(0.0, trajectory.duration, 200)
+    _, speeds, accelerations = trajectory.sample(times)
+    assert np.all(np.abs(speeds) <= PLANNING.velocity + 1e-9)
+    assert np.all(np.abs(accelerations) <= PLANNING.acceleration + 1e-9)
+
+
+def test_chained_trajectory_runs_its_pieces_in_turn(rng):
+    """A chain is its first piece, then its second from where the first ends."""
+    q0, q1, q2 = rng.uniform(-2, 2, (3, 6))
+    v2 = rng.uniform(-1.5, 1.5, 6)
+    first = time_optimal(q0, np.zeros(6), q1, np.zeros(6), PLANNING)
+    second = time_optimal(q1, np.zeros(6), q2, v2, PLANNING)
+    chain = ChainedTrajectory((first, second))
+    assert chain.duration == pytest.approx(first.duration + second.duration)
+    times = np.array([0.0, 0.3 * first.duration, first.duration + 0.5 * second.duration])
+    q, qd, _ = chain.sample(times)
+    assert np.allclose(q[1], first.at_time(times[1])[0])
+    assert np.allclose(q[2], second.at_time(0.5 * second.duration)[0])
+    assert np.allclose(qd[2], chain.at_time(times[2])[1])
+    end_q, end_qd, _ = chain.at_time(chain.duration + 1.0)  # held after the end
+    assert np.allclose(end_q, q2) and np.allclose(end_qd, v2)
+    peaks = chain.peak_acceleration_times()
+    assert np.all(np.isin(np.round(second.peak_acceleration_times() + first.duration, 3), peaks))

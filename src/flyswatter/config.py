@@ -50,6 +50,11 @@ class WorldConfig:
         return 0.5 * np.array([self.plate_thickness, self.plate_width, self.plate_length])
 
     @property
+    def basket_tolerance(self) -> float:
+        """The largest landing error still in the basket: its radius less the ball's [m]."""
+        return self.basket_radius - self.ball_radius
+
+    @property
     def handle_length(self) -> float:
         """From tool0 to the plate's near edge [m]."""
         return self.tip_offset - 0.5 * self.plate_length
@@ -212,4 +217,3 @@ class PreciseConfig:
     # contact is placed in the middle of one, and the checks' margins cover the executed
     # motion's linear interpolation between the plan's samples at this period
     control_period: float = 0.002
-    arm_link_radius: float = 0.09  # [m], capsule radius of the arm for the ball-flight check

@@ -23,7 +23,7 @@ import numpy as np
 from flyswatter.atomic import atomic_write
 from flyswatter.config import WORLD
 from flyswatter.errors import FlyswatterError, InvalidScenarioError
-from flyswatter.scenario import ImpactModel, Scenario
+from flyswatter.scenario import ImpactModel, Scenario, in_basket, landing_error
 
 SCENARIO_COLUMNS = ("fly_x", "fly_y", "fly_z", "basket_x", "basket_y", "basket_z")
 RESULT_COLUMNS = (
@@ -63,9 +63,7 @@ class ReportCase:
         """The report's horizontal landing error [m] (None if it gave no position)."""
         if self.report_final is None:
             return None
-        return math.hypot(
-            self.report_final[0] - self.basket[0], self.report_final[1] - self.basket[1]
-        )
+        return landing_error(self.report_final, self.basket)
 
     @property
     def report_landed(self) -> bool:
@@ -76,12 +74,7 @@ class ReportCase:
     @property
     def report_in_basket(self) -> bool:
         """Whether the report's ball ended in the basket (SPEC.md's rule)."""
-        error = self.report_error
-        return bool(
-            self.report_landed
-            and error is not None
-            and error <= WORLD.basket_radius - WORLD.ball_radius
-        )
+        return self.report_landed and in_basket(self.report_error)
 
 
 def report_cases() -> list[ReportCase]:

@@ -1,15 +1,41 @@
-"""Distances between simple shapes, vectorised over a leading batch axis.
+"""The swatter's geometry, and distances between simple shapes.
 
-Capsules (a segment fattened by a radius) bound the arm's links for the
-broad phase of the self-collision and ball checks: the distance between two
-capsules is a lower bound on the distance between anything they contain.
+The swatter (SPEC.md): a handle along tool0's z to the tip, and the plate, a
+box centred on the tip (``WORLD.plate_half_extents``, its normal the tip's
+x). Its facts live here once: the tip's placement on tool0
+(:data:`T_TOOL0_TIP`), the arm and swatter's length end to end
+(:data:`SWATTER_LENGTH`) and the fastest any plate point can move within the
+UR10's speed limits (:data:`MAX_PLATE_SPEED`).
+
+The distances are vectorised over a leading batch axis. Capsules (a segment
+fattened by a radius) bound the arm's links for the broad phase of the
+self-collision and ball checks: the distance between two capsules is a lower
+bound on the distance between anything they contain.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from flyswatter import ur_kinematics
+from flyswatter.config import UR10, WORLD
+
 _EPSILON = 1e-12  # [m^2]: a segment shorter than this is a point
+
+# the tip on tool0: along its z by the handle's length, same orientation
+T_TOOL0_TIP = np.eye(4)
+T_TOOL0_TIP[2, 3] = WORLD.tip_offset
+T_TIP_TOOL0 = np.linalg.inv(T_TOOL0_TIP)
+# [m]: no plate point is farther than this from a joint axis, or from the shoulder_lift
+# joint's origin (the arm's lengths after the shoulder height, the handle and the plate's
+# half diagonal, end to end)
+_DH = ur_kinematics.UR10_DH
+SWATTER_LENGTH = (
+    abs(_DH.a2) + abs(_DH.a3) + _DH.d4 + _DH.d5 + _DH.d6 + WORLD.tip_offset
+    + float(np.linalg.norm(WORLD.plate_half_extents))
+)  # fmt: skip
+# [m/s]: so no plate point moves faster than this within the UR10 speed limits
+MAX_PLATE_SPEED = float(np.sum(UR10.speed)) * SWATTER_LENGTH
 
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -88,3 +114,18 @@ def bounding_capsule(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]
     a, b = centre + along.min() * axis, centre + along.max() * axis
     radius = float(np.linalg.norm(points - centre - along[:, None] * axis, axis=1).max())
     return a, b, radius
+
+
+def plate_ball_distance(
+    ball_center: np.ndarray,
+    R_world_tip: np.ndarray,
+    tip_position: np.ndarray,
+    ball_radius: float = WORLD.ball_radius,
+    half_extents: np.ndarray = WORLD.plate_half_extents,
+) -> np.ndarray:
+    """Signed distance between the plate (the box centred on the tip) and the ball [m],
+    negative when they overlap; broadcast over (..., 3), (..., 3, 3), (..., 3)."""
+    distance = point_box_distance(
+        np.asarray(ball_center, float), R_world_tip, tip_position, half_extents
+    )
+    return distance - ball_radius

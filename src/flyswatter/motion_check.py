@@ -62,7 +62,7 @@ from enum import StrEnum
 import numpy as np
 
 from flyswatter import ballistics, geometry, ur_kinematics
-from flyswatter.config import UR10, WORLD, PreciseConfig
+from flyswatter.config import WORLD, PreciseConfig
 from flyswatter.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
@@ -79,16 +79,7 @@ ACCELERATION_SLACK = 1e-6  # relative: Ruckig's accelerations may exceed the lim
 # the executed torques stay below this share of the limits (they are computed for the
 # commands the simulator will send; its feedback correction adds a trace)
 TORQUE_MARGIN = 0.995
-# [m]: no plate point is farther than this from a joint axis, or from the shoulder_lift
-# joint's origin (the arm's lengths after the shoulder height, the handle and the plate's
-# half diagonal, end to end)
-_DH = ur_kinematics.UR10_DH
-SWATTER_LENGTH = (
-    abs(_DH.a2) + abs(_DH.a3) + _DH.d4 + _DH.d5 + _DH.d6 + WORLD.tip_offset
-    + float(np.linalg.norm(WORLD.plate_half_extents))
-)  # fmt: skip
-# [m/s]: so no plate point moves faster than this within the UR10 speed limits
-MAX_PLATE_SPEED = float(np.sum(UR10.speed)) * SWATTER_LENGTH
+_FAR = 1e3  # [m]: a clearance that does not apply at a sample (the ball not yet flying)
 
 
 class CheckFailure(StrEnum):
@@ -106,10 +97,6 @@ class CheckFailure(StrEnum):
     CATCHES_UP = "follow-through catches up with the ball"
     FLIGHT_CROSSES_ARM = "ball's flight crosses the arm or the handle"
     TORQUE = "above a UR10 joint torque limit"
-
-
-APPROACH_GROUND = CheckFailure.APPROACH_GROUND
-_FAR = 1e3  # [m]: a clearance that does not apply at a sample (the ball not yet flying)
 
 
 @dataclass(frozen=True)
@@ -352,7 +339,9 @@ class MotionCheck:
         if failure is not None:
             lowest = self.monitor.clearance(timeline.state(np.array([failure]))[0][0])
             return CheckResult(
-                APPROACH_GROUND if failure < contact else CheckFailure.AFTER_CONTACT_GROUND,
+                CheckFailure.APPROACH_GROUND
+                if failure < contact
+                else CheckFailure.AFTER_CONTACT_GROUND,
                 min_ground=min(min_ground, lowest.ground),
                 lowest=lowest.lowest,
             )
@@ -618,16 +607,3 @@ class MotionCheck:
 # the post-contact ball margin, in execution tolerances: after contact the executed arm is
 # also offset from the plan by the contact period's constant velocity
 POST_CONTACT_TOLERANCE_FACTOR = 8.0
-
-T_TOOL0_TIP = np.eye(4)
-T_TOOL0_TIP[2, 3] = WORLD.tip_offset
-T_TIP_TOOL0 = np.linalg.inv(T_TOOL0_TIP)
-
-
-def plate_gap(T_world_tip: np.ndarray, ball: np.ndarray, ball_radius: float) -> np.ndarray:
-    """Signed plate-ball distance for each tip placement (N, 4, 4) [m]; ball (N, 3) or (1, 3)."""
-    if len(T_world_tip) == 0:
-        return np.zeros(0) + np.inf
-    points = np.broadcast_to(ball, (len(T_world_tip), 3))
-    R, centre = T_world_tip[:, :3, :3], T_world_tip[:, :3, 3]
-    return geometry.point_box_distance(points, R, centre, WORLD.plate_half_extents) - ball_radius

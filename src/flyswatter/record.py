@@ -128,10 +128,6 @@ class Recorder:
             self.rows[key].append(np.array(sample[key], dtype=float if key != "phase" else int))
         return len(self.rows["t"]) - 1
 
-    def set_ball_velocity(self, index: int, velocity: np.ndarray) -> None:
-        """Overwrite the ball velocity of sample ``index`` (the impact sample)."""
-        self.rows["ball_vel"][index] = np.array(velocity, dtype=float)
-
     def build(self, fly, basket, gravity: float, ball_radius: float, dt: float) -> EpisodeRecord:
         """The finished record."""
         arrays = {key: np.stack(values) for key, values in self.rows.items()}

@@ -156,11 +156,6 @@ class SwatterRobot:
         self.tool0_frame_id = self.model.getFrameId(TOOL0_FRAME)
         self.elbow_frame_id = self.model.getFrameId(ELBOW_FRAME)
 
-    @property
-    def nq(self) -> int:
-        """Number of joints."""
-        return self.model.nq
-
     def tip_placement(self, q: np.ndarray) -> pin.SE3:
         """T_world_tip at q."""
         pin.forwardKinematics(self.model, self.data, q)
@@ -186,9 +181,33 @@ class SwatterRobot:
             self.model, self.data, q, self.tip_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
 
-    def tip_velocity(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Tip twist [v (m/s); omega (rad/s)] in world axes at (q, qd)."""
-        return self.tip_jacobian(q) @ qd
+    def tip_acceleration_terms(
+        self, q: np.ndarray, qd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What the tip's acceleration at (q, qd) is made of.
+
+        Returns:
+            (R_world_tip, J_tip (6, n) LOCAL_WORLD_ALIGNED, the bias a_lin, a_ang):
+            the tip's classical acceleration is ``J_tip qdd + [a_lin; a_ang]``
+            (world axes at the tip).
+        """
+        model, data, tip = self.model, self.data, self.tip_frame_id
+        pin.forwardKinematics(model, data, q, qd, np.zeros_like(q))
+        bias = pin.getFrameClassicalAcceleration(model, data, tip, pin.LOCAL_WORLD_ALIGNED)
+        pin.updateFramePlacement(model, data, tip)
+        J = pin.computeFrameJacobian(model, data, q, tip, pin.LOCAL_WORLD_ALIGNED)
+        return data.oMf[tip].rotation.copy(), J, bias.linear.copy(), bias.angular.copy()
+
+    def compute_joint_jacobians(self, q: np.ndarray) -> None:
+        """Every joint's placement and Jacobian at q, for :meth:`point_jacobian`."""
+        pin.computeJointJacobians(self.model, self.data, q)
+
+    def point_jacobian(self, joint: int, point_world: np.ndarray) -> np.ndarray:
+        """(3, n) world-frame Jacobian of a point fixed to ``joint``'s body, at the
+        configuration of the last :meth:`compute_joint_jacobians` call."""
+        J = pin.getJointJacobian(self.model, self.data, joint, pin.LOCAL_WORLD_ALIGNED)
+        r = point_world - self.data.oMi[joint].translation
+        return J[:3] - pin.skew(r) @ J[3:]
 
     def geometry_placements(self, q: np.ndarray) -> list[pin.SE3]:
         """World placements of every collision object at q (model order)."""
@@ -224,6 +243,11 @@ class SwatterRobot:
         states = zip(q[1:], qd[1:], qdd, strict=True)
         tau = np.array([pin.rnea(model, data, *state) for state in states])
         return float(np.max(np.abs(tau) / np.asarray(UR10.joint_torque)))
+
+
+def rotation_exp(rotation_vector: np.ndarray) -> np.ndarray:
+    """The rotation matrix of a rotation vector (axis times angle [rad]): SO(3)'s exp."""
+    return pin.exp3(rotation_vector)
 
 
 def adjusted_jacobian(R_world_tip: np.ndarray, J_tip: np.ndarray) -> np.ndarray:

@@ -124,7 +124,7 @@ class ClearanceMonitor:
         """
         objects = self.robot.collision_model.geometryObjects
         placements = self.robot.geometry_placements(q)
-        pin.computeJointJacobians(self.robot.model, self.robot.data, q)
+        self.robot.compute_joint_jacobians(q)
         ground = []
         for index, _name, vertices in self.meshes:
             M = placements[index]
@@ -156,10 +156,7 @@ class ClearanceMonitor:
 
         Uses the placements of the last :meth:`critical_points` call.
         """
-        model, data = self.robot.model, self.robot.data
-        J = pin.getJointJacobian(model, data, joint, pin.LOCAL_WORLD_ALIGNED)
-        r = point_world - data.oMi[joint].translation
-        return J[:3] - pin.skew(r) @ J[3:]
+        return self.robot.point_jacobian(joint, point_world)
 
     def clearance(self, q: np.ndarray) -> Clearance:
         """Ground and base clearance at q."""

@@ -7,6 +7,7 @@ SPEC.md rules out.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -153,6 +154,20 @@ class Scenario:
         return np.array(self.basket)
 
     @property
-    def gravity_vector(self) -> np.ndarray:
-        """Gravity as a world vector [m/s^2]."""
-        return np.array([0.0, 0.0, self.gravity])
+    def aim_point(self) -> np.ndarray:
+        """Where the ball centre must come down: z = radius over the basket centre, where
+        SPEC.md measures the landing [m, world]."""
+        return np.array([self.basket[0], self.basket[1], WORLD.ball_radius])
+
+
+def landing_error(
+    landing: np.ndarray | Sequence[float], basket: np.ndarray | Sequence[float]
+) -> float:
+    """Horizontal distance from the landing point to the basket centre [m] (SPEC.md)."""
+    return float(math.hypot(landing[0] - basket[0], landing[1] - basket[1]))
+
+
+def in_basket(error: float | None) -> bool:
+    """Whether a landing ``error`` [m] (None: no landing) is in the basket: at most
+    ``WORLD.basket_tolerance``, the basket's radius less the ball's (SPEC.md)."""
+    return bool(error is not None and error <= WORLD.basket_tolerance)

@@ -39,7 +39,6 @@ CONSTANT_PAIRS = (
     ("wrist_2_link_0", HANDLE_NAME),
     ("wrist_2_link_0", PLATE_NAME),
 )
-BROAD_PHASE_CUTOFF = 0.05  # [m]: exact distances only for pairs whose capsules are nearer
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,6 @@ rest, or never hit. The result compares the episode with its plan's promise
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import asdict, dataclass, field
 from enum import StrEnum
 
@@ -45,7 +44,7 @@ from flyswatter.promise import departures
 from flyswatter.record import EpisodeRecord, Recorder
 from flyswatter.robot import SwatterRobot
 from flyswatter.safety import ClearanceMonitor, SafetyFilter
-from flyswatter.scenario import Scenario
+from flyswatter.scenario import Scenario, in_basket, landing_error
 from flyswatter.self_collision import SelfCollision
 from flyswatter.trajectory import Phase
 
@@ -158,11 +157,6 @@ class EpisodeResult:
         data = asdict(self)
         data.pop("record")
         return data
-
-
-def landing_error(landing: np.ndarray, basket: np.ndarray) -> float:
-    """Horizontal distance from the landing point to the basket centre [m]."""
-    return float(math.hypot(landing[0] - basket[0], landing[1] - basket[1]))
 
 
 def simulate(
@@ -293,7 +287,7 @@ def _run(
         contact_time=float(record.t[record.contact_index]) if hit else None,
         landing=landing.tolist() if landed else None,
         error=error,
-        in_basket=bool(error is not None and error <= WORLD.basket_radius - WORLD.ball_radius),
+        in_basket=in_basket(error),
         plan_time_ms=planned.time_ms,
         reason=stop_reason,
         planned_contact_time=plan.contact_time,

@@ -108,15 +108,6 @@ class MotionSequence:
         """Total length [s]."""
         return float(sum(s.trajectory.duration for s in self.segments))
 
-    def start_time(self, phase: Phase) -> float:
-        """When the first segment of ``phase`` starts [s]."""
-        t = 0.0
-        for segment in self.segments:
-            if segment.phase == phase:
-                return t
-            t += segment.trajectory.duration
-        raise KeyError(phase)
-
     def at_time(self, t: float) -> tuple[Phase, np.ndarray, np.ndarray, np.ndarray]:
         """(phase, q, qd, qdd) at t; after the end, DONE and the last state."""
         start = 0.0

@@ -9,8 +9,9 @@ Two contact tests:
 
 * :func:`seed_contact` -- the report's: per-axis distance between the ball
   centre and the swatter tip below ball radius + 0.1 m, on every axis.
-* :func:`plate_ball_distance` -- the real one: signed distance between the
-  plate box of SPEC.md and the ball sphere (negative when they overlap).
+* :func:`flyswatter.geometry.plate_ball_distance` -- the real one: signed
+  distance between the plate box of SPEC.md and the ball sphere (negative
+  when they overlap).
 """
 
 from __future__ import annotations
@@ -20,37 +21,12 @@ from enum import Enum
 
 import numpy as np
 
-from flyswatter import ballistics, geometry
+from flyswatter import ballistics
 
 
 def seed_contact(ball_center: np.ndarray, tip_position: np.ndarray, tolerance: float) -> bool:
     """The report's test: |ball - tip|_i < tolerance on all three axes."""
     return bool(np.all(np.abs(np.asarray(ball_center) - np.asarray(tip_position)) < tolerance))
-
-
-def point_box_distance(
-    point_world: np.ndarray,
-    R_world_box: np.ndarray,
-    box_center_world: np.ndarray,
-    half_extents: np.ndarray,
-) -> float:
-    """Signed distance from a point to a box [m]: < 0 inside (depth to the nearest face)."""
-    return float(
-        geometry.point_box_distance(
-            np.asarray(point_world, float), R_world_box, box_center_world, half_extents
-        )
-    )
-
-
-def plate_ball_distance(
-    ball_center: np.ndarray,
-    R_world_tip: np.ndarray,
-    tip_position: np.ndarray,
-    half_extents: np.ndarray,
-    ball_radius: float,
-) -> float:
-    """Signed distance between the plate (a box centred on the tip) and the ball [m]."""
-    return point_box_distance(ball_center, R_world_tip, tip_position, half_extents) - ball_radius
 
 
 class BallState(Enum):

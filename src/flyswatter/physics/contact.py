@@ -23,13 +23,8 @@ import abc
 
 import numpy as np
 
-from flyswatter.physics.ball import (
-    Ball,
-    BallState,
-    plate_ball_distance,
-    resolve_impact,
-    seed_contact,
-)
+from flyswatter.geometry import plate_ball_distance
+from flyswatter.physics.ball import Ball, BallState, resolve_impact, seed_contact
 from flyswatter.robot import SwatterRobot
 from flyswatter.trajectory import Phase
 
@@ -93,8 +88,10 @@ class PlateContact(ContactModel):
     def distance(self, robot: SwatterRobot, q: np.ndarray, ball_center: np.ndarray) -> float:
         """Signed plate-ball distance at q [m]."""
         T = robot.tip_placement(q)
-        return plate_ball_distance(
-            ball_center, T.rotation, T.translation, self.half_extents, self.ball_radius
+        return float(
+            plate_ball_distance(
+                ball_center, T.rotation, T.translation, self.ball_radius, self.half_extents
+            )
         )
 
     def _gap(self, robot, q, qd, t, s, ball) -> float:

@@ -13,16 +13,33 @@ from __future__ import annotations
 import abc
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from flyswatter.ballistics import BallisticSolution
 from flyswatter.errors import UnreachableError
-from flyswatter.hit import HitState
 from flyswatter.promise import Promise
 from flyswatter.robot import SwatterRobot
 from flyswatter.scenario import Scenario
 from flyswatter.trajectory import MotionSequence
+
+
+class HitState(NamedTuple):
+    """The arm's state at the planned contact.
+
+    Attributes:
+        q: joint positions [rad].
+        qd: joint velocities [rad/s].
+        contact_point: where the tip (seed) or the plate (precise) meets the
+            ball [m, world].
+        normal: the plate normal at contact, along the launch [world, unit].
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+    contact_point: np.ndarray
+    normal: np.ndarray
 
 
 @dataclass(frozen=True)

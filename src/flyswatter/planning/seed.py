@@ -17,8 +17,8 @@ import numpy as np
 
 from flyswatter import ballistics
 from flyswatter.config import SeedConfig
-from flyswatter.hit import HitState, hit_joint_velocity, newton_raphson_hit_pose
-from flyswatter.planning.base import Plan, Planner
+from flyswatter.planning.base import HitState, Plan, Planner
+from flyswatter.planning.seed_hit import hit_joint_velocity, newton_raphson_hit_pose
 from flyswatter.robot import SwatterRobot
 from flyswatter.scenario import Scenario
 from flyswatter.trajectory import CubicSpline, MotionSequence, Phase, Segment, seed_sequence_time

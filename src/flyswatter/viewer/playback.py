@@ -114,13 +114,6 @@ def trace_segments(points: np.ndarray) -> np.ndarray:
     return np.stack([points[:-1], points[1:]], axis=1)
 
 
-def contact_point(record: EpisodeRecord) -> np.ndarray | None:
-    """The ball centre at the first impact [m, world], or None if never hit."""
-    if record.contact_index < 0:
-        return None
-    return record.ball_pos[record.contact_index].copy()
-
-
 def phase_name(record: EpisodeRecord, index: int) -> str:
     """The phase at sample ``index``: setup, hit, return or done."""
     return Phase(int(record.phase[index])).name.lower()
@@ -150,7 +143,7 @@ def outcome_markdown(result: EpisodeResult) -> str:
         lines.append(f"- Why: {result.reason}")
         lines.append(f"- Planning time: {result.plan_time_ms:.1f} ms")
         return "\n".join(lines)
-    allowed_cm = CM_PER_M * (WORLD.basket_radius - WORLD.ball_radius)
+    allowed_cm = CM_PER_M * WORLD.basket_tolerance
     if result.landing is not None and result.error is not None:
         lines.append(f"- Landing: {_vector(result.landing)} m")
         lines.append(

@@ -4,7 +4,7 @@ For each launch of a :class:`SearchGrid` (flight times around the
 minimum-speed one, the ball centre aimed at z = radius over the basket
 centre), the plate's face on the ball with its normal along the launch,
 every pan angle about the normal and every IK branch
-(:mod:`flyswatter.hit_search`), with a 5-task hit velocity inside the joint
+(:mod:`flyswatter.planning.precise.hit_states`), with a 5-task hit velocity inside the joint
 speed limits where the null space allows one. :func:`candidate_stream` builds
 the stream the best-first search (:mod:`flyswatter.planning.precise.planner`)
 draws from, in batches, in order of a lower bound on the time to contact.
@@ -22,7 +22,12 @@ import numpy as np
 from flyswatter import ballistics, ur_kinematics
 from flyswatter.config import JOINT_NAMES, UR10, WORLD
 from flyswatter.errors import Refusal, UnreachableError
-from flyswatter.hit_search import HitCandidates, HitPoses, hit_poses, hit_velocities
+from flyswatter.planning.precise.hit_states import (
+    HitCandidates,
+    HitPoses,
+    hit_poses,
+    hit_velocities,
+)
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
 from flyswatter.trajectory import KinematicLimits, minimum_time_bound, travel_time_bound
@@ -204,7 +209,7 @@ def candidate_stream(
         max_flight_time: the longest flight planned [s].
     """
     fly = scenario.fly_position
-    aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
+    aim = scenario.aim_point
     t_star = ballistics.min_norm_flight_time(fly, aim, scenario.gravity)
     factors = np.asarray(grid.flight_time_factors)
     scale = min(t_star, max_flight_time / factors.max())
@@ -289,7 +294,7 @@ def no_candidate_refusal(
         planning = limits.velocity
         joint = int(np.argmax(np.abs(qd) / planning))
         fly = scenario.fly_position
-        aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
+        aim = scenario.aim_point
         slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity).speed
         return UnreachableError(
             f"too fast for the UR10: the slowest throw into the basket leaves at "

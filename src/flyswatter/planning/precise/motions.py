@@ -14,14 +14,19 @@ import math
 from collections.abc import Callable
 
 import numpy as np
-import pinocchio as pin
 
 from flyswatter import ur_kinematics
 from flyswatter.config import UR10, PreciseConfig
-from flyswatter.hit_search import unwrap_towards
-from flyswatter.motion_check import T_TIP_TOOL0, Motion
+from flyswatter.geometry import T_TIP_TOOL0
+from flyswatter.motion_check import Motion
 from flyswatter.planning.precise.candidates import Candidate
-from flyswatter.robot import SwatterRobot, adjusted_angular_velocity, adjusted_jacobian
+from flyswatter.planning.precise.hit_states import unwrap_towards
+from flyswatter.robot import (
+    SwatterRobot,
+    adjusted_angular_velocity,
+    adjusted_jacobian,
+    rotation_exp,
+)
 from flyswatter.trajectory import (
     ChainedTrajectory,
     KinematicLimits,
@@ -64,23 +69,15 @@ class HitMotions:
         acceleration: the five hit tasks once more, at the acceleration level,
         ``J5 qdd = a5 - J5dot qd`` (min-norm), scaled into the acceleration limits.
         """
-        model, data = self.robot.model, self.robot.data
-        q, qd = candidate.q, candidate.qd
-        pin.forwardKinematics(model, data, q, qd, np.zeros_like(q))
-        bias = pin.getFrameClassicalAcceleration(
-            model, data, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
+        R, J, bias_linear, bias_angular = self.robot.tip_acceleration_terms(
+            candidate.q, candidate.qd
         )
-        pin.updateFramePlacement(model, data, self.robot.tip_frame_id)
-        J = pin.computeFrameJacobian(
-            model, data, q, self.robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
-        )
-        R = data.oMf[self.robot.tip_frame_id].rotation
         J5 = adjusted_jacobian(R, J)
         normal = candidate.ballistic.direction
         # a ball thrown downwards gains speed along the normal: the plate brakes the more
         separation = self.config.separation_acceleration + max(0.0, gravity * normal[2])
         a_tip = np.array([0.0, 0.0, gravity]) - separation * normal
-        a5 = np.concatenate([a_tip - bias.linear, -adjusted_angular_velocity(R, bias.angular)])
+        a5 = np.concatenate([a_tip - bias_linear, -adjusted_angular_velocity(R, bias_angular)])
         qdd = np.linalg.pinv(J5) @ a5
         ratio = float(np.max(np.abs(qdd) / self.limits.acceleration))
         return qdd / ratio * ACCELERATION_MARGIN if ratio > ACCELERATION_MARGIN else qdd
@@ -175,7 +172,7 @@ class HitMotions:
         twist = self.robot.tip_jacobian(q) @ qd  # [v; omega], world axes at the tip
         tip = self.robot.tip_placement(q)
         T_world_tip = np.eye(4)
-        T_world_tip[:3, :3] = pin.exp3(-0.5 * duration * twist[3:]) @ tip.rotation
+        T_world_tip[:3, :3] = rotation_exp(-0.5 * duration * twist[3:]) @ tip.rotation
         T_world_tip[:3, 3] = tip.translation - 0.5 * duration * twist[:3]
         solutions, valid = ur_kinematics.inverse_kinematics(T_world_tip @ T_TIP_TOOL0)
         if not valid[candidate.branch]:

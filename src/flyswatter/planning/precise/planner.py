@@ -28,17 +28,14 @@ import numpy as np
 from flyswatter import ballistics, ur_kinematics
 from flyswatter.config import UR10, WORLD, PreciseConfig
 from flyswatter.errors import Refusal, UnreachableError
-from flyswatter.hit import HitState
+from flyswatter.geometry import MAX_PLATE_SPEED, SWATTER_LENGTH
 from flyswatter.motion_check import (
-    APPROACH_GROUND,
-    MAX_PLATE_SPEED,
-    SWATTER_LENGTH,
     CheckFailure,
     CheckResult,
     Motion,
     MotionCheck,
 )
-from flyswatter.planning.base import Plan, Planner
+from flyswatter.planning.base import HitState, Plan, Planner
 from flyswatter.planning.precise.candidates import (
     CONTACT_OFFSET,
     Candidate,
@@ -89,6 +86,9 @@ class PreciseDiagnostics:
     planned_min_base: float
     planned_min_self: float
     candidates_checked: int
+
+
+APPROACH_GROUND = CheckFailure.APPROACH_GROUND
 
 
 def _failure_label(failure: str, via_pre_hit: bool) -> str:
@@ -161,7 +161,7 @@ class PrecisePlanner(Planner):
         than any point of the swatter can move (a fly beyond every pose's reach is left
         to the search, which says so)."""
         fly = scenario.fly_position
-        aim = np.array([scenario.basket[0], scenario.basket[1], WORLD.ball_radius])
+        aim = scenario.aim_point
         if np.allclose(fly, aim, rtol=0.0, atol=1e-12):
             raise UnreachableError(
                 "the fly already rests on the basket's centre, where a throw would end: "

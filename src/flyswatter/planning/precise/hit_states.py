@@ -289,28 +289,6 @@ def hit_velocities(
     return HitCandidates(q, qd, ratio, poses.pan, poses.branch, R, poses.contact, b, null_range)
 
 
-def search_hit_states(
-    tip_positions_world: np.ndarray,
-    normals_world: np.ndarray,
-    tip_velocities_world: np.ndarray,
-    q_reference: np.ndarray,
-    speed_limit: np.ndarray,
-    position_lower: np.ndarray,
-    position_upper: np.ndarray,
-    tip_offset: float,
-    pans: np.ndarray,
-) -> HitCandidates:
-    """Every hit state of some contacts, over pan angles and IK branches:
-    :func:`hit_poses` then :func:`hit_velocities` (arguments as there)."""
-    poses = hit_poses(
-        tip_positions_world, normals_world, q_reference, position_lower, position_upper,
-        tip_offset, pans,
-    )  # fmt: skip
-    return hit_velocities(
-        poses, tip_velocities_world, speed_limit, tip_offset, least_demanding=True
-    )
-
-
 def feasible_null_range(qd: np.ndarray, b: np.ndarray, limit: np.ndarray) -> np.ndarray:
     """(K, 2): the α interval with |qd_i + α b_i| <= limit_i for every joint.
 

@@ -1,9 +1,9 @@
-"""The hit state: where the arm must be, and how fast, when it meets the fly.
+"""Seed mode's hit state: the report's Newton-Raphson pose and 5-task velocity.
 
-:class:`HitState` is what every hit planner returns. This module holds the
-report's planner (:func:`newton_raphson_hit_pose`, :func:`hit_joint_velocity`);
-the precise planner, which searches the closed-form IK branches, is in
-:mod:`flyswatter.hit_search`.
+:func:`newton_raphson_hit_pose` and :func:`hit_joint_velocity` give the
+:class:`~flyswatter.planning.base.HitState` of the report's planner; the
+precise planner searches the closed-form IK branches instead
+(:mod:`flyswatter.planning.precise.hit_states`).
 """
 
 from __future__ import annotations
@@ -17,23 +17,6 @@ from flyswatter.control import normal_error, robust_inverse
 from flyswatter.robot import SwatterRobot, adjusted_angular_velocity, adjusted_jacobian
 
 TWO_PI = 2.0 * math.pi
-
-
-class HitState(NamedTuple):
-    """The arm's state at the planned contact.
-
-    Attributes:
-        q: joint positions [rad].
-        qd: joint velocities [rad/s].
-        contact_point: where the tip (seed) or the plate (precise) meets the
-            ball [m, world].
-        normal: the plate normal at contact, along the launch [world, unit].
-    """
-
-    q: np.ndarray
-    qd: np.ndarray
-    contact_point: np.ndarray
-    normal: np.ndarray
 
 
 class NewtonResult(NamedTuple):
