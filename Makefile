@@ -23,6 +23,7 @@ test: install
 lint: install
 	$(BIN)/ruff check src tests bench examples
 	$(BIN)/ruff format --check src tests bench examples
+	$(BIN)/mypy
 
 bench: install
 	$(BIN)/python bench/bench_planning.py

@@ -47,7 +47,8 @@ def simulate(
 ) -> EpisodeResult:
     """Plan (unless a plan is given) and run one swat: see
     :func:`flyswatter.simulation.simulate`, which this calls (importing the
-    model and the planners only when first used)."""
+    model and the planners only when first used).
+    """
     from flyswatter.simulation import simulate as _simulate
 
     return _simulate(

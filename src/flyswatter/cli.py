@@ -135,7 +135,7 @@ def _swat(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
     result = simulate(scenario, mode=args.mode)
-    if args.record:
+    if args.record and result.record is not None:
         result.record.save(args.record)
     if args.html or args.viser:
         from flyswatter.viewer import replay  # the viewer extra

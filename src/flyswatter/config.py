@@ -154,7 +154,8 @@ class SeedConfig:
 @dataclass(frozen=True)
 class PreciseConfig:
     """Precise mode's choices: its planner's, checks' and tracking's (see the README,
-    "Precise mode")."""
+    "Precise mode").
+    """
 
     task_gain: float = 20.0  # [1/s], lambda, as in the report
     # gamma: the feed-forward carries the motion; the task step only corrects

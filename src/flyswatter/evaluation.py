@@ -68,13 +68,19 @@ class ReportCase:
     @property
     def report_landed(self) -> bool:
         """Whether the report's ball came down to the ground (a final position at
-        z = ball radius; one left at the fly's height was never hit)."""
+        z = ball radius; one left at the fly's height was never hit).
+        """
         return self.report_final is not None and self.report_final[2] <= WORLD.ball_radius + 1e-9
 
     @property
     def report_in_basket(self) -> bool:
         """Whether the report's ball ended in the basket (SPEC.md's rule)."""
         return self.report_landed and in_basket(self.report_error)
+
+
+def _triple(row: dict[str, str], prefix: str) -> tuple[float, float, float]:
+    """The x, y, z columns of ``prefix`` as floats."""
+    return float(row[prefix + "x"]), float(row[prefix + "y"]), float(row[prefix + "z"])
 
 
 def report_cases() -> list[ReportCase]:
@@ -84,12 +90,12 @@ def report_cases() -> list[ReportCase]:
     for row in csv.DictReader(text.splitlines()):
         final = None
         if row["seed_final_x"]:
-            final = tuple(float(row[f"seed_final_{k}"]) for k in "xyz")
+            final = _triple(row, "seed_final_")
         cases.append(
             ReportCase(
                 table=row["table"],
-                fly=tuple(float(row[f"fly_{k}"]) for k in "xyz"),
-                basket=tuple(float(row[f"basket_{k}"]) for k in "xyz"),
+                fly=_triple(row, "fly_"),
+                basket=_triple(row, "basket_"),
                 report_final=final,
                 note=row["seed_note"],
             )
@@ -160,7 +166,7 @@ def run_one(spec: dict, mode: str) -> dict:
         result = simulate(scenario, mode=mode)
     except FlyswatterError as exc:
         return base | {"status": "invalid", "hit": False, "in_basket": False, "reason": str(exc)}
-    landing = result.landing or [None, None, None]
+    landing: list[float | None] = list(result.landing or (None, None, None))
     return base | {
         "status": result.status,
         "hit": result.hit,
@@ -271,7 +277,7 @@ def format_table(rows: Sequence[dict], modes: Sequence[str]) -> str:
             mark = "IN" if case.report_in_basket else ""
             report = (
                 f"({case.report_final[0]:5.2f}, {case.report_final[1]:5.2f}) "
-                f"{1e3 * case.report_error:8.2f} {mark}"
+                f"{1e3 * (case.report_error or 0.0):8.2f} {mark}"
             )
         line = f"{fly:<22}{basket:<10}{report:<{CELL}}"
         line += "".join(f"{_cell(row[mode]):<{CELL}}" for mode in modes)

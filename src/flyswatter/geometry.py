@@ -15,12 +15,15 @@ bound on the distance between anything they contain.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from flyswatter import ur_kinematics
 from flyswatter.config import UR10, WORLD
 
 _EPSILON = 1e-12  # [m^2]: a segment shorter than this is a point
+Point = Sequence[float] | np.ndarray  # a position or vector, as a sequence or an array
 
 # the tip on tool0: along its z by the handle's length, same orientation
 T_TOOL0_TIP = np.eye(4)
@@ -124,7 +127,8 @@ def plate_ball_distance(
     half_extents: np.ndarray = WORLD.plate_half_extents,
 ) -> np.ndarray:
     """Signed distance between the plate (the box centred on the tip) and the ball [m],
-    negative when they overlap; broadcast over (..., 3), (..., 3, 3), (..., 3)."""
+    negative when they overlap; broadcast over (..., 3), (..., 3, 3), (..., 3).
+    """
     distance = point_box_distance(
         np.asarray(ball_center, float), R_world_tip, tip_position, half_extents
     )

@@ -44,11 +44,15 @@ def _seed() -> Mode:
     from flyswatter.physics.contact import SeedContact
     from flyswatter.planning.seed import SeedPlanner
 
-    return Mode(
-        planner=SeedPlanner,
-        controller=lambda planner: SeedController(planner.robot, planner.config),
-        contact=lambda planner: SeedContact(WORLD.ball_radius + planner.config.collision_tolerance),
-    )
+    def controller(planner: Planner) -> Controller:
+        assert isinstance(planner, SeedPlanner)
+        return SeedController(planner.robot, planner.config)
+
+    def contact(planner: Planner) -> ContactModel:
+        assert isinstance(planner, SeedPlanner)
+        return SeedContact(WORLD.ball_radius + planner.config.collision_tolerance)
+
+    return Mode(planner=SeedPlanner, controller=controller, contact=contact)
 
 
 def _precise() -> Mode:
@@ -57,11 +61,14 @@ def _precise() -> Mode:
     from flyswatter.physics.contact import PlateContact
     from flyswatter.planning.precise import PrecisePlanner
 
-    return Mode(
-        planner=PrecisePlanner,
-        controller=lambda planner: PreciseController(planner.robot, planner.config),
-        contact=lambda planner: PlateContact(WORLD.plate_half_extents, WORLD.ball_radius),
-    )
+    def controller(planner: Planner) -> Controller:
+        assert isinstance(planner, PrecisePlanner)
+        return PreciseController(planner.robot, planner.config)
+
+    def contact(planner: Planner) -> ContactModel:
+        return PlateContact(WORLD.plate_half_extents, WORLD.ball_radius)
+
+    return Mode(planner=PrecisePlanner, controller=controller, contact=contact)
 
 
 _MODES: dict[str, Callable[[], Mode]] = {"seed": _seed, "precise": _precise}

@@ -138,7 +138,8 @@ class Timeline:
     def state(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q, qd), each (N, 6), at times [s]; at rest at the start pose after the end.
 
-        The contact instant belongs to the approach (the hit state)."""
+        The contact instant belongs to the approach (the hit state).
+        """
         times = np.asarray(times, float)
         q = np.repeat(self.q_end[None], len(times), axis=0)
         qd = np.zeros_like(q)
@@ -358,8 +359,8 @@ class MotionCheck:
         flying = self._flying_ball(scenario, launch_velocity, contact, landing)
         # the plate just after contact: sampled densely, the gap must stay open
         steps = np.arange(1, round(SEPARATION_WINDOW / SEPARATION_PERIOD) + 1)
-        close = contact + steps * SEPARATION_PERIOD
-        close = Samples.of(timeline, close[close < min(landing, timeline.end)], self.bodies)
+        times = contact + steps * SEPARATION_PERIOD
+        close = Samples.of(timeline, times[times < min(landing, timeline.end)], self.bodies)
         if len(close.t) and np.any(flying.gaps(close)[:, self.plate] < 0.0):
             return CheckResult(CheckFailure.CATCHES_UP)
         after = (t >= contact) & (t <= landing)
@@ -524,7 +525,8 @@ class MotionCheck:
 
     def _ball_gaps(self, ball: np.ndarray, placements: np.ndarray) -> np.ndarray:
         """(N, K): the ball's clearance to every object (the plate exact, the others
-        their bounding capsules) [m]."""
+        their bounding capsules) [m].
+        """
         R, t = placements[..., :3, :3], placements[..., :3, 3]
         ends = np.einsum("nkij,kej->nkei", R, self.bodies.capsules) + t[:, :, None, :]
         out = geometry.point_segment_distance(ball[:, None, :], ends[:, :, 0], ends[:, :, 1])
@@ -593,7 +595,8 @@ class MotionCheck:
         """max |tau_i| / limit_i of the motion as the simulator executes it and the
         episode measures it (:meth:`SwatterRobot.peak_torque_ratio`): one joint
         velocity per control period (the plan's average over it; the hit velocity
-        in the period that holds the contact), then at rest."""
+        in the period that holds the contact), then at rest.
+        """
         dt = self.config.control_period
         n = math.ceil(timeline.end / dt) + 1
         times = np.arange(n + 1) * dt

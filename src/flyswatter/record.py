@@ -73,7 +73,8 @@ class EpisodeRecord:
 
     def save(self, path: str | Path) -> None:
         """Write the record as npz (numpy's zip of arrays, no pickles) at exactly
-        ``path`` (through an open file, so numpy appends no ``.npz`` suffix)."""
+        ``path`` (through an open file, so numpy appends no ``.npz`` suffix).
+        """
         arrays = {key: getattr(self, key) for key in SAMPLE_KEYS}
         try:
             with atomic_write(path, "wb") as stream:
@@ -130,10 +131,17 @@ class Recorder:
 
     def build(self, fly, basket, gravity: float, ball_radius: float, dt: float) -> EpisodeRecord:
         """The finished record."""
-        arrays = {key: np.stack(values) for key, values in self.rows.items()}
-        arrays["phase"] = arrays["phase"].astype(np.int64)
+        a = {key: np.stack(values) for key, values in self.rows.items()}
         return EpisodeRecord(
-            **arrays,
+            t=a["t"],
+            q=a["q"],
+            qd=a["qd"],
+            tip_pos=a["tip_pos"],
+            tip_vel=a["tip_vel"],
+            tip_rot=a["tip_rot"],
+            ball_pos=a["ball_pos"],
+            ball_vel=a["ball_vel"],
+            phase=a["phase"].astype(np.int64),
             contact_index=self.contact_index,
             release_index=self.release_index,
             fly=np.asarray(fly, float),

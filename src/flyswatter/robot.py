@@ -204,7 +204,8 @@ class SwatterRobot:
 
     def point_jacobian(self, joint: int, point_world: np.ndarray) -> np.ndarray:
         """(3, n) world-frame Jacobian of a point fixed to ``joint``'s body, at the
-        configuration of the last :meth:`compute_joint_jacobians` call."""
+        configuration of the last :meth:`compute_joint_jacobians` call.
+        """
         J = pin.getJointJacobian(self.model, self.data, joint, pin.LOCAL_WORLD_ALIGNED)
         r = point_world - self.data.oMi[joint].translation
         return J[:3] - pin.skew(r) @ J[3:]

@@ -367,12 +367,12 @@ class SafetyFilter:
         near = self.self_collision.nearest(q, below=SELF_WATCH_DISTANCE)
         if near is not None:  # the nearest pair moves apart along its witness direction
             bodies = self.self_collision
-            a, b = (bodies.names.index(name) for name in near.pair)
+            body_a, body_b = (bodies.names.index(name) for name in near.pair)
             p_a, p_b = near.witness
             gap = p_b - p_a if near.distance >= 0.0 else p_a - p_b
             n = gap / max(float(np.linalg.norm(gap)), 1e-12)
-            J_a = self.monitor.point_jacobian(int(bodies.joints[a]), p_a)
-            J_b = self.monitor.point_jacobian(int(bodies.joints[b]), p_b)
+            J_a = self.monitor.point_jacobian(int(bodies.joints[body_a]), p_a)
+            J_b = self.monitor.point_jacobian(int(bodies.joints[body_b]), p_b)
             rows.append(n @ (J_b - J_a) * dt)
             bounds.append(self.margin - near.distance)
         A, b = np.array(rows), np.array(bounds)

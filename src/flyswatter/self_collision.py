@@ -184,7 +184,8 @@ class SelfCollision:
 
     def ball_distance(self, placement: np.ndarray, k: int, centre: np.ndarray) -> float:
         """The exact distance from a point to object k placed at ``placement`` (4, 4) [m]
-        (negative inside its hull)."""
+        (negative inside its hull).
+        """
         self._result.clear()
         return float(
             coal.distance(
@@ -199,7 +200,8 @@ class SelfCollision:
 
     def witness_direction(self, placements: np.ndarray, pair: int) -> tuple[float, np.ndarray]:
         """(exact distance, the unit direction from the second body to the first, in the
-        first body's frame) of one pair at one configuration (K, 4, 4)."""
+        first body's frame) of one pair at one configuration (K, 4, 4).
+        """
         a, b = self.pairs[pair]
         distance = self.pair_distance(placements, pair)
         first, second = self._witnesses()
@@ -282,7 +284,8 @@ class SelfCollision:
 
     def placements_from_geometry(self, oMg) -> np.ndarray:
         """(K, 4, 4) the objects' placements from Pinocchio's ``GeometryData.oMg``
-        (as :meth:`SwatterRobot.geometry_placements` leaves it)."""
+        (as :meth:`SwatterRobot.geometry_placements` leaves it).
+        """
         return np.array([oMg[index].homogeneous for index in self.indices])
 
     def _witnesses(self) -> tuple[np.ndarray, np.ndarray]:

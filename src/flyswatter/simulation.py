@@ -275,7 +275,7 @@ def _run(
     hit = ball.impacts > 0
     landed = ball.state is BallState.RESTING
     landing = ball.landing_position if landed else None
-    error = landing_error(landing, scenario.basket_position) if landed else None
+    error = landing_error(landing, scenario.basket_position) if landing is not None else None
     launch = record.ball_vel[record.release_index] if hit else None
     result = EpisodeResult(
         mode=planner.mode,
@@ -285,13 +285,13 @@ def _run(
         status=Status.LANDED if landed else Status.MISSED,
         hit=hit,
         contact_time=float(record.t[record.contact_index]) if hit else None,
-        landing=landing.tolist() if landed else None,
+        landing=landing.tolist() if landing is not None else None,
         error=error,
         in_basket=in_basket(error),
         plan_time_ms=planned.time_ms,
         reason=stop_reason,
         planned_contact_time=plan.contact_time,
-        launch_velocity=launch.tolist() if hit else None,
+        launch_velocity=launch.tolist() if launch is not None else None,
         release_time=float(record.t[record.release_index]) if hit else None,
         planned_launch_velocity=plan.ballistic.launch_velocity.tolist(),
         impacts=ball.impacts,

@@ -225,7 +225,12 @@ class _PhaseTable:
             jerk,
             brake,
             np.concatenate([np.zeros((len(section), 1)), brake_t[:, :1]], axis=1),
-            tuple(rows(name, 2, "brake") for name in ("p", "v", "a", "j")),
+            (
+                rows("p", 2, "brake"),
+                rows("v", 2, "brake"),
+                rows("a", 2, "brake"),
+                rows("j", 2, "brake"),
+            ),
         )
 
     def integrate(
@@ -299,7 +304,8 @@ class ChainedTrajectory:
 
     def peak_acceleration_times(self) -> np.ndarray:
         """Every piece's :meth:`RuckigTrajectory.peak_acceleration_times`, in this
-        trajectory's time [s]."""
+        trajectory's time [s].
+        """
         starts = self._starts[:-1]
         times = [p.peak_acceleration_times() + s for p, s in zip(self.pieces, starts, strict=True)]
         return np.unique(np.round(np.concatenate(times), 3))
@@ -331,7 +337,8 @@ class KinematicLimits:
 
 class TrajectoryError(RuntimeError):
     """Ruckig found no trajectory for the input (e.g. a target state that must
-    leave the velocity limits)."""
+    leave the velocity limits).
+    """
 
 
 def _input(limits: KinematicLimits, q, qd, qdd) -> ruckig.InputParameter:
@@ -346,7 +353,7 @@ def _input(limits: KinematicLimits, q, qd, qdd) -> ruckig.InputParameter:
     return inp
 
 
-_RUCKIG = {}  # one Ruckig calculator per number of joints
+_RUCKIG: dict[int, ruckig.Ruckig] = {}  # one Ruckig calculator per number of joints
 
 
 def _calculate(inp: ruckig.InputParameter, dofs: int) -> RuckigTrajectory:
@@ -372,7 +379,8 @@ def time_optimal(
 ) -> RuckigTrajectory:
     """The time-optimal, jerk-limited motion from a state (zero acceleration) to a
     target position, velocity and acceleration (zero unless given), lasting at
-    least ``minimum_duration`` [s] if given (Ruckig's own input)."""
+    least ``minimum_duration`` [s] if given (Ruckig's own input).
+    """
     dofs = len(q_start)
     inp = _input(limits, q_start, qd_start, np.zeros(dofs))
     inp.target_position = list(map(float, q_target))

@@ -375,6 +375,8 @@ def link_placements(
         ``tool0``, each of shape (..., 4, 4), translations in [m].
     """
     if frames is None:
+        if q is None:
+            raise ValueError("link_placements needs q or frames")
         frames = dh_frames(q, UR10_DH)
     placements = np.asarray(frames)[..., _LINK_DH_INDEX, :, :] @ T_DH_LINK
     return {name: placements[..., k, :, :] for k, name in enumerate(LINK_NAMES)}

@@ -71,32 +71,41 @@ class Ball:
         self.landing_position = position
         self.impacts += 1
 
+    def _flight(self) -> tuple[float, np.ndarray, np.ndarray, float, np.ndarray]:
+        """(launch time, position, velocity, landing time, position) of a launched ball."""
+        launch = (self.launch_time, self.launch_position, self.launch_velocity)
+        landing = (self.landing_time, self.landing_position)
+        if any(value is None for value in (*launch, *landing)):
+            raise RuntimeError("the ball has not been launched")
+        return launch + landing  # type: ignore[return-value]
+
     def update(self, t: float) -> None:
         """Advance the state machine to time t (flying -> resting)."""
-        if self.state is BallState.FLYING and t >= self.landing_time:
+        if self.state is BallState.FLYING and t >= self._flight()[3]:
             self.state = BallState.RESTING
 
     def position(self, t: float) -> np.ndarray:
         """Ball centre at time t [m, world]."""
         if self.launch_time is None:
             return np.array(self.fly, dtype=float)
-        if t >= self.landing_time:
-            return self.landing_position.copy()
-        elapsed = max(0.0, t - self.launch_time)
-        return ballistics.position_at(
-            self.launch_position, self.launch_velocity, self.gravity, elapsed
-        )
+        launch_time, launch_position, launch_velocity, landing_time, landing = self._flight()
+        if t >= landing_time:
+            return landing.copy()
+        elapsed = max(0.0, t - launch_time)
+        return ballistics.position_at(launch_position, launch_velocity, self.gravity, elapsed)
 
     def velocity(self, t: float) -> np.ndarray:
         """Ball velocity at time t [m/s, world]: the launch velocity at the impact,
-        zero while waiting and once at rest."""
+        zero while waiting and once at rest.
+        """
         if self.launch_time is None or t < self.launch_time:
             return np.zeros(3)
-        if t == self.launch_time:
-            return self.launch_velocity.copy()
-        if t >= self.landing_time:
+        launch_time, _, launch_velocity, landing_time, _ = self._flight()
+        if t == launch_time:
+            return launch_velocity.copy()
+        if t >= landing_time:
             return np.zeros(3)
-        return ballistics.velocity_at(self.launch_velocity, self.gravity, t - self.launch_time)
+        return ballistics.velocity_at(launch_velocity, self.gravity, t - launch_time)
 
 
 APPROACH_SPEED = 1e-6  # [m/s]: slower closing speeds are resting contact, not an impact

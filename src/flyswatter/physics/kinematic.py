@@ -66,8 +66,8 @@ class KinematicPhysics(Physics):
             else:  # the touch at the period's start: that instant is the touch
                 instants[0] = before
         t_next = (self.periods + 1) * dt
-        if ball.state is BallState.FLYING and ball.landing_time <= t_next:
-            t_land = ball.landing_time
+        t_land = ball.landing_time
+        if ball.state is BallState.FLYING and t_land is not None and t_land <= t_next:
             if t_land > instants[-1].t:
                 instants.append(
                     Instant(t_land, q + qd * (t_land - t), qd, ball.position(t_land), np.zeros(3))

@@ -19,6 +19,7 @@ import threading
 import time
 import traceback
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import viser
@@ -28,7 +29,7 @@ from flyswatter.errors import FlyswatterError
 from flyswatter.modes import DEFAULT_MODE, MODES, make_planner
 from flyswatter.planning.base import Planned, Planner
 from flyswatter.robot import SwatterRobot
-from flyswatter.scenario import IMPACT_KINDS, ImpactModel, Scenario
+from flyswatter.scenario import IMPACT_KINDS, ImpactKind, ImpactModel, Scenario
 from flyswatter.simulation import EpisodeResult, simulate
 from flyswatter.viewer import plots
 from flyswatter.viewer.playback import (
@@ -90,7 +91,10 @@ class Settings:
             InvalidScenarioError: with the reason, for input SPEC.md rules out.
         """
         return Scenario(
-            self.fly, self.basket, self.gravity, ImpactModel(self.impact, self.restitution)
+            self.fly,
+            self.basket,
+            self.gravity,
+            ImpactModel(cast(ImpactKind, self.impact), self.restitution),
         )
 
 
@@ -261,7 +265,7 @@ class ViewerApp:
         basket = np.round(np.asarray(self.basket_gizmo.position, float), POSITION_DECIMALS)
         self._syncing = True
         try:
-            self.fly_input.value = tuple(float(v) for v in fly)
+            self.fly_input.value = (float(fly[0]), float(fly[1]), float(fly[2]))
             self.basket_input.value = (float(basket[0]), float(basket[1]))
         finally:
             self._syncing = False

@@ -9,12 +9,12 @@ and the outcome as text.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 import numpy as np
 
 from flyswatter.ballistics import BallisticSolution, position_at
 from flyswatter.config import WORLD
+from flyswatter.geometry import Point
 from flyswatter.record import EpisodeRecord
 from flyswatter.simulation import EpisodeResult
 from flyswatter.trajectory import Phase
@@ -72,7 +72,7 @@ def frame_indices(record: EpisodeRecord, speed: float = 1.0, rate: float = DISPL
 
 
 def predicted_path(
-    fly: Sequence[float],
+    fly: Point,
     ballistic: BallisticSolution,
     gravity: float,
     points: int = PREDICTED_PATH_POINTS,
@@ -128,7 +128,7 @@ def progress_markdown(record: EpisodeRecord, index: int) -> str:
     )
 
 
-def _vector(values: Sequence[float]) -> str:
+def _vector(values: Point) -> str:
     return "(" + ", ".join(f"{v:.2f}" for v in values) + ")"
 
 

@@ -9,6 +9,7 @@ Both shade the hit phase and mark the impact.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -24,7 +25,7 @@ FIGURE_DPI = 110  # -> 528 x 297 pixels
 LEGEND_HEADROOM = 1.35  # the y axis ends this far above the data: room for the legend
 HIT_SHADE = "#fde7c8"
 CONTACT_COLOR = "#d1495b"
-LIMIT_STYLE = {"linestyle": "--", "linewidth": 1.2, "color": "0.25"}
+LIMIT_STYLE: dict[str, Any] = {"linestyle": "--", "linewidth": 1.2, "color": "0.25"}
 SHORT_NAMES = tuple(name.removesuffix("_joint").replace("_", " ") for name in JOINT_NAMES)
 
 
@@ -47,8 +48,10 @@ def _finish(figure: Figure, axes: Axes, ylabel: str, title: str, legend_columns:
 
 def _pixels(figure: Figure) -> np.ndarray:
     """The figure as an (H, W, 3) uint8 image."""
-    figure.canvas.draw()
-    return np.asarray(figure.canvas.buffer_rgba())[..., :3].copy()
+    canvas = figure.canvas
+    assert isinstance(canvas, FigureCanvasAgg)  # as _figure() attaches it
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
 def _mark_phases(axes: Axes, record: EpisodeRecord) -> None:

@@ -65,7 +65,7 @@ def _planned_flight(result: EpisodeResult) -> np.ndarray | None:
     record = result.record
     # The plan's flight time is not in the result; the flight ends where the
     # ball reaches the basket's height (z = 0), which is what the plan aimed at.
-    velocity = result.planned_launch_velocity
+    velocity = np.asarray(result.planned_launch_velocity, float)
     flight_time = time_to_height(record.fly, velocity, result.gravity, float(record.basket[2]))
     return predicted_path(record.fly, BallisticSolution(flight_time, velocity), result.gravity)
 

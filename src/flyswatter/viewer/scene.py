@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import importlib.util
 import math
-from collections.abc import Sequence
 
 import coal
 import numpy as np
@@ -25,6 +24,7 @@ import viser
 from pinocchio.visualize import ViserVisualizer
 
 from flyswatter.config import WORLD
+from flyswatter.geometry import Point
 from flyswatter.record import EpisodeRecord
 from flyswatter.robot import SwatterRobot
 from flyswatter.viewer.playback import ball_trace, trace_segments
@@ -120,8 +120,8 @@ class RobotVisualizer(ViserVisualizer):
 
 
 def camera_view(
-    fly: Sequence[float],
-    basket: Sequence[float],
+    fly: Point,
+    basket: Point,
     shift_right: float = 0.0,
     aspect: float = CAMERA_ASPECT,
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -168,7 +168,9 @@ def basket_mesh() -> trimesh.Trimesh:
     wall.apply_translation((0.0, 0.0, 0.5 * BASKET_HEIGHT))
     floor = trimesh.creation.cylinder(radius, BASKET_WALL)
     floor.apply_translation((0.0, 0.0, 0.5 * BASKET_WALL))
-    return trimesh.util.concatenate([wall, floor])
+    mesh = trimesh.util.concatenate([wall, floor])
+    assert isinstance(mesh, trimesh.Trimesh)
+    return mesh
 
 
 class SwatScene:
@@ -242,18 +244,18 @@ class SwatScene:
         """Pose the arm and swatter at joint positions ``q`` [rad]."""
         self.visualizer.display(np.asarray(q, float))
 
-    def show_ball(self, position: Sequence[float]) -> None:
+    def show_ball(self, position: Point) -> None:
         """Put the ball's centre at ``position`` [m, world]."""
-        self._ball.position = tuple(float(v) for v in position)
+        self._ball.position = (float(position[0]), float(position[1]), float(position[2]))
 
-    def place_basket(self, basket: Sequence[float]) -> None:
+    def place_basket(self, basket: Point) -> None:
         """Stand the basket at ``basket`` [m, world] (its base centre)."""
-        self._basket.position = tuple(float(v) for v in basket)
+        self._basket.position = (float(basket[0]), float(basket[1]), float(basket[2]))
 
     def set_camera(
         self,
-        fly: Sequence[float],
-        basket: Sequence[float],
+        fly: Point,
+        basket: Point,
         shift_right: float = 0.0,
         aspect: float = CAMERA_ASPECT,
     ) -> None:
@@ -310,7 +312,7 @@ class SwatScene:
         self._contact.visible = visible
         self._contact_label.visible = visible
 
-    def show_caption(self, text: str | None, basket: Sequence[float]) -> None:
+    def show_caption(self, text: str | None, basket: Point) -> None:
         """A label above the basket (the outcome in replays); None hides it."""
         if text is None:
             if self._caption is not None:

@@ -169,7 +169,7 @@ class CandidateStream(Sequence):
     def __len__(self) -> int:
         return len(self.bounds)
 
-    def __getitem__(self, i: int) -> Candidate:
+    def __getitem__(self, i: int) -> Candidate:  # type: ignore[override]  # no slices
         if not 0 <= i < len(self.bounds):
             raise IndexError(i)
         batch = int(np.searchsorted(self._offsets, i, side="right")) - 1
@@ -279,7 +279,8 @@ def no_candidate_refusal(
     scenario: Scenario, best: tuple[float, np.ndarray | None], limits: KinematicLimits
 ) -> UnreachableError:
     """Why a search found no candidate within the speed limits: out of reach, or too
-    fast (the least demanding hit's joint and speed)."""
+    fast (the least demanding hit's joint and speed).
+    """
     ratio, qd = best
     if qd is None:
         shoulder = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])

@@ -88,7 +88,8 @@ class HitMotions:
         """The time-optimal motion to the hit state, and the hit's joint acceleration.
 
         Its duration is stretched to the middle of the next control period
-        (:meth:`aligned`)."""
+        (:meth:`aligned`).
+        """
         zero = np.zeros_like(q_start)
         braking = self.hit_acceleration(candidate, gravity)
         # Ruckig refuses a target whose acceleration would push a joint past its speed
@@ -96,12 +97,13 @@ class HitMotions:
         for scale in HIT_ACCELERATION_SCALES:
             try:
                 qdd_hit = scale * braking
-                trajectory = self.aligned(
-                    lambda duration, qdd=qdd_hit: time_optimal(
+
+                def make(duration: float | None, qdd: np.ndarray = qdd_hit) -> RuckigTrajectory:
+                    return time_optimal(
                         q_start, zero, candidate.q, candidate.qd, self.limits, qdd, duration
                     )
-                )
-                return trajectory, qdd_hit
+
+                return self.aligned(make), qdd_hit
             except TrajectoryError:
                 continue
         trajectory = self.aligned(
@@ -196,7 +198,7 @@ class HitMotions:
         self,
         q_start: np.ndarray,
         candidate: Candidate,
-        approach: RuckigTrajectory,
+        approach: RuckigTrajectory | ChainedTrajectory,
         qdd_hit: np.ndarray,
     ) -> Motion:
         """The approach, the brake after contact (the follow-through) and the return."""

@@ -93,7 +93,8 @@ APPROACH_GROUND = CheckFailure.APPROACH_GROUND
 
 def _failure_label(failure: str, via_pre_hit: bool) -> str:
     """How a failed candidate is counted in the unreachable reason: a detour through
-    the pre-hit pose is tried only after a direct approach too close to the ground."""
+    the pre-hit pose is tried only after a direct approach too close to the ground.
+    """
     if not via_pre_hit:
         return str(failure)
     if failure == APPROACH_GROUND:
@@ -159,7 +160,8 @@ class PrecisePlanner(Planner):
     def _refuse_without_search(self, scenario: Scenario) -> None:
         """UnreachableError for a fly already at the aim point, and for a throw faster
         than any point of the swatter can move (a fly beyond every pose's reach is left
-        to the search, which says so)."""
+        to the search, which says so).
+        """
         fly = scenario.fly_position
         aim = scenario.aim_point
         if np.allclose(fly, aim, rtol=0.0, atol=1e-12):
@@ -223,11 +225,11 @@ class PrecisePlanner(Planner):
             if pending and (not computed or untimed < computed[0][0]):
                 _, k = heapq.heappop(pending)
                 try:
-                    approach, qdd_hit = motions.approach(q_start, stream[k], scenario.gravity)
+                    direct, qdd_hit = motions.approach(q_start, stream[k], scenario.gravity)
                 except TrajectoryError:
                     failures["no Ruckig trajectory to the hit state"] += 1
                     continue
-                heapq.heappush(computed, (approach.duration, k, approach, qdd_hit, False))
+                heapq.heappush(computed, (direct.duration, k, direct, qdd_hit, False))
                 continue
             if not computed:
                 break
@@ -244,9 +246,9 @@ class PrecisePlanner(Planner):
                 return self._plan(scenario, q_start, candidate, motion, verdict, checked)
             if verdict.lowest and (deepest is None or verdict.min_ground > deepest.min_ground):
                 deepest = verdict  # the least bad ground clearance, for the reason
-            failure = verdict.failure
-            kinds[failure] += 1
-            if failure == APPROACH_GROUND and grid.pre_hit and not via_pre_hit:
+            kinds[verdict.failure] += 1
+            failure = str(verdict.failure)
+            if verdict.failure == APPROACH_GROUND and grid.pre_hit and not via_pre_hit:
                 detour = motions.pre_hit_approach(q_start, candidate, qdd_hit)
                 if detour is not None:  # back in line, at its own (later) contact time
                     heapq.heappush(computed, (detour.duration, k, detour, qdd_hit, True))
@@ -277,7 +279,8 @@ class PrecisePlanner(Planner):
         self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid
     ) -> CandidateStream:
         """The hit states of a grid's launches, to be processed batch by batch
-        (:func:`~flyswatter.planning.precise.candidates.candidate_stream`)."""
+        (:func:`~flyswatter.planning.precise.candidates.candidate_stream`).
+        """
         cfg = self.config
         return candidate_stream(
             scenario, q_start, grid, self.limits, self.monitor, cfg.ground_margin,
@@ -300,7 +303,8 @@ class PrecisePlanner(Planner):
 
     def check(self, scenario: Scenario, candidate: Candidate, motion: Motion) -> CheckResult:
         """Is the whole motion safe, within the limits, and clean at the ball?
-        (:class:`~flyswatter.motion_check.MotionCheck`)"""
+        (:class:`~flyswatter.motion_check.MotionCheck`)
+        """
         return self.checker(scenario, candidate.q, candidate.ballistic.launch_velocity, motion)
 
     def _plan(
