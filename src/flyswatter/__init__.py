@@ -45,8 +45,9 @@ def simulate(
     max_time: float = WORLD.max_episode_time,
     safety_filter: bool = True,
 ) -> EpisodeResult:
-    """Plan (unless a plan is given) and run one swat: see
-    :func:`flyswatter.simulation.simulate`, which this calls (importing the
+    """Plan (unless a plan is given) and run one swat.
+
+    See :func:`flyswatter.simulation.simulate`, which this calls (importing the
     model and the planners only when first used).
     """
     from flyswatter.simulation import simulate as _simulate

@@ -24,6 +24,7 @@ def atomic_write(path: str | Path, mode: str = "w", **open_args) -> Iterator[IO]
     Args:
         path: the file to write.
         mode: "w" (text; ``open_args`` such as newline= and encoding= apply) or "wb".
+        **open_args: passed on to :func:`os.fdopen` when the temporary file is opened.
 
     Raises:
         OSError: the folder cannot be written (nothing is left behind).

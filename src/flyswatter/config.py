@@ -153,8 +153,9 @@ class SeedConfig:
 
 @dataclass(frozen=True)
 class PreciseConfig:
-    """Precise mode's choices: its planner's, checks' and tracking's (see the README,
-    "Precise mode").
+    """Precise mode's choices: its planner's, checks' and tracking's.
+
+    See the README, "Precise mode".
     """
 
     task_gain: float = 20.0  # [1/s], lambda, as in the report

@@ -67,8 +67,10 @@ class ReportCase:
 
     @property
     def report_landed(self) -> bool:
-        """Whether the report's ball came down to the ground (a final position at
-        z = ball radius; one left at the fly's height was never hit).
+        """Whether the report's ball came down to the ground.
+
+        Down means a final position at z = ball radius; one left at the fly's
+        height was never hit.
         """
         return self.report_final is not None and self.report_final[2] <= WORLD.ball_radius + 1e-9
 

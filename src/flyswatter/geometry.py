@@ -126,8 +126,9 @@ def plate_ball_distance(
     ball_radius: float = WORLD.ball_radius,
     half_extents: np.ndarray = WORLD.plate_half_extents,
 ) -> np.ndarray:
-    """Signed distance between the plate (the box centred on the tip) and the ball [m],
-    negative when they overlap; broadcast over (..., 3), (..., 3, 3), (..., 3).
+    """Signed distance between the plate (the box centred on the tip) and the ball [m].
+
+    Negative when they overlap; broadcast over (..., 3), (..., 3, 3), (..., 3).
     """
     distance = point_box_distance(
         np.asarray(ball_center, float), R_world_tip, tip_position, half_extents

@@ -388,8 +388,9 @@ class MotionCheck:
         gaps: np.ndarray | None = None,
         columns: list[int] | None = None,
     ) -> float | None:
-        """None if ``clearance`` holds over the samples' span, else a time [s] where it
-        fails (a sample below the margin, or an interval it cannot prove).
+        """None if ``clearance`` holds over the samples' span, else a time [s] where it fails.
+
+        It fails at a sample below the margin, or at an interval it cannot prove.
 
         Args:
             timeline: the motion, to sample where an interval is split.
@@ -480,8 +481,9 @@ class MotionCheck:
         )
 
     def _self(self, samples: Samples) -> tuple[Clearance, np.ndarray]:
-        """The self clearance, its bounds sharpened for the pairs that come close, and
-        its values at ``samples``.
+        """The self clearance and its values at ``samples``.
+
+        Its bounds are sharpened for the pairs that come close.
 
         Capsules bound every pair. For a pair whose capsules come within the
         margin, coal's exact distance at every ``ANCHOR_STRIDE``-th sample gives
@@ -524,8 +526,9 @@ class MotionCheck:
         return clearance, sharpen(samples.t, samples.placements, capsules)
 
     def _ball_gaps(self, ball: np.ndarray, placements: np.ndarray) -> np.ndarray:
-        """(N, K): the ball's clearance to every object (the plate exact, the others
-        their bounding capsules) [m].
+        """(N, K): the ball's clearance to every object [m].
+
+        The plate's is exact; the others' are to their bounding capsules.
         """
         R, t = placements[..., :3, :3], placements[..., :3, 3]
         ends = np.einsum("nkij,kej->nkei", R, self.bodies.capsules) + t[:, :, None, :]
@@ -592,10 +595,12 @@ class MotionCheck:
         return True
 
     def _peak_torque_ratio(self, timeline: Timeline, qd_hit: np.ndarray) -> float:
-        """max |tau_i| / limit_i of the motion as the simulator executes it and the
-        episode measures it (:meth:`SwatterRobot.peak_torque_ratio`): one joint
-        velocity per control period (the plan's average over it; the hit velocity
-        in the period that holds the contact), then at rest.
+        """max |tau_i| / limit_i of the motion as the simulator executes it.
+
+        It is measured as the episode measures it
+        (:meth:`SwatterRobot.peak_torque_ratio`): one joint velocity per control
+        period (the plan's average over it; the hit velocity in the period that
+        holds the contact), then at rest.
         """
         dt = self.config.control_period
         n = math.ceil(timeline.end / dt) + 1

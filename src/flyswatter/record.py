@@ -72,8 +72,9 @@ class EpisodeRecord:
         return int(self.t.shape[0])
 
     def save(self, path: str | Path) -> None:
-        """Write the record as npz (numpy's zip of arrays, no pickles) at exactly
-        ``path`` (through an open file, so numpy appends no ``.npz`` suffix).
+        """Write the record as npz (numpy's zip of arrays, no pickles) at exactly ``path``.
+
+        It is written through an open file, so numpy appends no ``.npz`` suffix.
         """
         arrays = {key: getattr(self, key) for key in SAMPLE_KEYS}
         try:

@@ -203,8 +203,10 @@ class SwatterRobot:
         pin.computeJointJacobians(self.model, self.data, q)
 
     def point_jacobian(self, joint: int, point_world: np.ndarray) -> np.ndarray:
-        """(3, n) world-frame Jacobian of a point fixed to ``joint``'s body, at the
-        configuration of the last :meth:`compute_joint_jacobians` call.
+        """(3, n) world-frame Jacobian of a point fixed to ``joint``'s body.
+
+        It is taken at the configuration of the last :meth:`compute_joint_jacobians`
+        call.
         """
         J = pin.getJointJacobian(self.model, self.data, joint, pin.LOCAL_WORLD_ALIGNED)
         r = point_world - self.data.oMi[joint].translation
@@ -235,7 +237,9 @@ class SwatterRobot:
         plan's before it is run.
 
         Args:
-            q, qd: (N, 6) [rad], [rad/s]; t: (N,) [s], increasing.
+            q: (N, 6) the configuration of each sample [rad].
+            qd: (N, 6) the joint velocity commanded from each sample on [rad/s].
+            t: (N,) the sample times [s], increasing.
         """
         if len(t) < 2:
             return 0.0

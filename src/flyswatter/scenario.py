@@ -155,8 +155,9 @@ class Scenario:
 
     @property
     def aim_point(self) -> np.ndarray:
-        """Where the ball centre must come down: z = radius over the basket centre, where
-        SPEC.md measures the landing [m, world].
+        """Where the ball centre must come down: z = radius over the basket centre.
+
+        SPEC.md measures the landing there [m, world].
         """
         return np.array([self.basket[0], self.basket[1], WORLD.ball_radius])
 
@@ -169,7 +170,9 @@ def landing_error(
 
 
 def in_basket(error: float | None) -> bool:
-    """Whether a landing ``error`` [m] (None: no landing) is in the basket: at most
-    ``WORLD.basket_tolerance``, the basket's radius less the ball's (SPEC.md).
+    """Whether a landing ``error`` [m] (None: no landing) is in the basket.
+
+    In the basket means at most ``WORLD.basket_tolerance``, the basket's radius
+    less the ball's (SPEC.md).
     """
     return bool(error is not None and error <= WORLD.basket_tolerance)

@@ -183,8 +183,9 @@ class SelfCollision:
         )
 
     def ball_distance(self, placement: np.ndarray, k: int, centre: np.ndarray) -> float:
-        """The exact distance from a point to object k placed at ``placement`` (4, 4) [m]
-        (negative inside its hull).
+        """The exact distance from a point to object k placed at ``placement`` (4, 4) [m].
+
+        Negative inside its hull.
         """
         self._result.clear()
         return float(
@@ -199,8 +200,10 @@ class SelfCollision:
         )
 
     def witness_direction(self, placements: np.ndarray, pair: int) -> tuple[float, np.ndarray]:
-        """(exact distance, the unit direction from the second body to the first, in the
-        first body's frame) of one pair at one configuration (K, 4, 4).
+        """(exact distance, unit direction) of one pair at one configuration (K, 4, 4).
+
+        The direction is from the second body to the first, in the first body's
+        frame.
         """
         a, b = self.pairs[pair]
         distance = self.pair_distance(placements, pair)
@@ -246,8 +249,9 @@ class SelfCollision:
         placements: np.ndarray | None = None,
         below: float = np.inf,
     ) -> SelfDistance | None:
-        """The nearest pair of bodies (hulls, exact), with its witnesses; None if none is
-        nearer than ``below`` [m].
+        """The nearest pair of bodies (hulls, exact), with its witnesses.
+
+        None if none is nearer than ``below`` [m].
 
         Pairs are evaluated in order of their capsule bound until the next bound
         is no nearer than the nearest exact distance found (or than ``below``).
@@ -283,8 +287,9 @@ class SelfCollision:
         return nearest
 
     def placements_from_geometry(self, oMg) -> np.ndarray:
-        """(K, 4, 4) the objects' placements from Pinocchio's ``GeometryData.oMg``
-        (as :meth:`SwatterRobot.geometry_placements` leaves it).
+        """(K, 4, 4) the objects' placements from Pinocchio's ``GeometryData.oMg``.
+
+        ``oMg`` as :meth:`SwatterRobot.geometry_placements` leaves it.
         """
         return np.array([oMg[index].homogeneous for index in self.indices])
 

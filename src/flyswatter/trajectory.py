@@ -1,5 +1,6 @@
-"""Joint trajectories: the report's cubic splines and time rule, and the
-phase sequence (setup, hit, return) that both controllers follow.
+"""Joint trajectories: the report's cubic splines and time rule, and the phase sequence.
+
+The phase sequence (setup, hit, return) is the one both controllers follow.
 
 Every trajectory here answers ``at_time(t) -> (q, qd, qdd)`` over
 ``[0, duration]`` and holds its end state after that, as Ruckig's offline
@@ -40,8 +41,9 @@ class JointTrajectory(Protocol):
 
 @dataclass(frozen=True)
 class CubicSpline:
-    """Per-joint cubic q(t) = a0 + a1 t + a2 t^2 + a3 t^3 with given boundary
-    positions and velocities (the report's joint trajectory).
+    """Per-joint cubic q(t) = a0 + a1 t + a2 t^2 + a3 t^3 (the report's joint trajectory).
+
+    Its boundary positions and velocities are given.
 
     A zero duration is a hold at the end position.
     """
@@ -303,8 +305,10 @@ class ChainedTrajectory:
         ]
 
     def peak_acceleration_times(self) -> np.ndarray:
-        """Every piece's :meth:`RuckigTrajectory.peak_acceleration_times`, in this
-        trajectory's time [s].
+        """The pieces' peak-acceleration times, in this trajectory's time [s].
+
+        Every piece's :meth:`RuckigTrajectory.peak_acceleration_times`, offset by
+        the piece's start.
         """
         starts = self._starts[:-1]
         times = [p.peak_acceleration_times() + s for p, s in zip(self.pieces, starts, strict=True)]
@@ -336,8 +340,9 @@ class KinematicLimits:
 
 
 class TrajectoryError(RuntimeError):
-    """Ruckig found no trajectory for the input (e.g. a target state that must
-    leave the velocity limits).
+    """Ruckig found no trajectory for the input.
+
+    For example, a target state that must leave the velocity limits.
     """
 
 
@@ -377,9 +382,10 @@ def time_optimal(
     qdd_target: np.ndarray | None = None,
     minimum_duration: float | None = None,
 ) -> RuckigTrajectory:
-    """The time-optimal, jerk-limited motion from a state (zero acceleration) to a
-    target position, velocity and acceleration (zero unless given), lasting at
-    least ``minimum_duration`` [s] if given (Ruckig's own input).
+    """The time-optimal, jerk-limited motion from a state (zero acceleration) to a target.
+
+    The target is a position, velocity and acceleration (zero unless given). The
+    motion lasts at least ``minimum_duration`` [s] if given (Ruckig's own input).
     """
     dofs = len(q_start)
     inp = _input(limits, q_start, qd_start, np.zeros(dofs))
@@ -415,9 +421,11 @@ def minimum_time_bound(
     acceleration: np.ndarray,
     jerk: np.ndarray | None = None,
 ) -> np.ndarray:
-    """A lower bound on the time of any motion from rest (zero acceleration) at
-    q_start to (q_target, qd_target), whatever its final acceleration, under
-    the speed, acceleration and (optionally) jerk limits [s].
+    """A lower bound [s] on the time of any motion from rest to (q_target, qd_target).
+
+    The motion starts at rest (zero acceleration) at q_start and may end with
+    any acceleration; the bound holds under the speed, acceleration and
+    (optionally) jerk limits.
 
     Per joint, the exact minimum time of a double integrator (jerk limits
     only make it longer), which is bang-bang: with the travel d >= 0 (signs
@@ -464,10 +472,12 @@ def minimum_time_bound(
 def travel_time_bound(
     q_start: np.ndarray, q_target: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray
 ) -> np.ndarray:
-    """A lower bound on the time from rest at q_start to q_target, whatever the final
-    velocity [s]: each joint accelerating flat out (sqrt(2 d / A), or d / V + V / 2A
-    once at its speed limit), the largest over joints; hence also a lower bound on
-    :func:`minimum_time_bound` for any final velocity. Vectorised over leading axes.
+    """A lower bound on the time from rest at q_start to q_target, whatever the final velocity [s].
+
+    Each joint accelerates flat out (sqrt(2 d / A), or d / V + V / 2A once at its
+    speed limit), and the bound is the largest over joints; hence also a lower
+    bound on :func:`minimum_time_bound` for any final velocity. Vectorised over
+    leading axes.
     """
     d = np.abs(np.asarray(q_target, float) - np.asarray(q_start, float))
     V = np.broadcast_to(velocity, d.shape)

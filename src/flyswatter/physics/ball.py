@@ -95,8 +95,9 @@ class Ball:
         return ballistics.position_at(launch_position, launch_velocity, self.gravity, elapsed)
 
     def velocity(self, t: float) -> np.ndarray:
-        """Ball velocity at time t [m/s, world]: the launch velocity at the impact,
-        zero while waiting and once at rest.
+        """Ball velocity at time t [m/s, world].
+
+        The launch velocity at the impact, zero while waiting and once at rest.
         """
         if self.launch_time is None or t < self.launch_time:
             return np.zeros(3)

@@ -61,8 +61,10 @@ class Physics(abc.ABC):
 
     @abc.abstractmethod
     def step(self, dt: float, qd: np.ndarray, phase: Phase) -> list[Instant]:
-        """Run the next period, [t, t + dt], with the joint-velocity command ``qd``
-        (in ``phase`` of the plan: the report's contact test looks only in the hit).
+        """Run the next period, [t, t + dt], with the joint-velocity command ``qd``.
+
+        The period is in ``phase`` of the plan (the report's contact test looks
+        only in the hit).
 
         Returns:
             The instants to record, in time order: the period's start first.

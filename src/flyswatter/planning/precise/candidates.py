@@ -241,9 +241,11 @@ def candidate_stream(
 def soonest_null_velocity(
     q_start: np.ndarray, found: HitCandidates, limits: KinematicLimits
 ) -> tuple[HitCandidates, np.ndarray]:
-    """Use the null space to hit sooner: for each candidate, the spin rate about
-    the normal (α along the null direction, inside the speed limits) whose
-    hit velocity has the smallest lower bound on the time to reach it.
+    """Use the null space to hit sooner.
+
+    For each candidate, take the spin rate about the normal (α along the null
+    direction, inside the speed limits) whose hit velocity has the smallest
+    lower bound on the time to reach it.
 
     α is sampled across the feasible interval (its ends excluded, so that no
     joint arrives exactly at its limit) and at the current choice.
@@ -278,8 +280,10 @@ def soonest_null_velocity(
 def no_candidate_refusal(
     scenario: Scenario, best: tuple[float, np.ndarray | None], limits: KinematicLimits
 ) -> UnreachableError:
-    """Why a search found no candidate within the speed limits: out of reach, or too
-    fast (the least demanding hit's joint and speed).
+    """Why a search found no candidate within the speed limits.
+
+    Either out of reach, or too fast (with the least demanding hit's joint and
+    speed).
     """
     ratio, qd = best
     if qd is None:

@@ -140,7 +140,8 @@ def minimax_null_velocity(
     returned is then the least any velocity on the line needs.
 
     Args:
-        a, b: (K, 6) a solution of the hit tasks and the null-space direction [rad/s].
+        a: (K, 6) a solution of the hit tasks [rad/s].
+        b: (K, 6) the null-space direction [rad/s].
         limit: (6,) joint speed limits [rad/s].
 
     Returns:
@@ -221,7 +222,8 @@ def hit_poses(
         tip_positions_world: (C, 3) the tip at each contact [m].
         normals_world: (C, 3) the plate normal at each contact (unit).
         q_reference: joints to unwrap towards (the arm's start) [rad].
-        position_lower, position_upper: (6,) joint limits [rad].
+        position_lower: (6,) lower joint limits [rad].
+        position_upper: (6,) upper joint limits [rad].
         tip_offset: the tip's distance from tool0 along tool0's z [m].
         pans: pan angles to try [rad].
     """

@@ -116,8 +116,9 @@ class HitMotions:
     def aligned(
         self, make: Callable[[float | None], RuckigTrajectory], offset: float = 0.0
     ) -> RuckigTrajectory:
-        """``make(minimum_duration)``'s trajectory, its end (the contact, at ``offset``
-        [s] plus its duration) moved to the middle of a control period.
+        """``make(minimum_duration)``'s trajectory, its end moved to the middle of a control period.
+
+        The end is the contact, at ``offset`` [s] plus the trajectory's duration.
 
         The simulator commands one joint velocity per period, and the period
         that holds the contact runs at the hit velocity itself. With the

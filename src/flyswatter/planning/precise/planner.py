@@ -92,8 +92,10 @@ APPROACH_GROUND = CheckFailure.APPROACH_GROUND
 
 
 def _failure_label(failure: str, via_pre_hit: bool) -> str:
-    """How a failed candidate is counted in the unreachable reason: a detour through
-    the pre-hit pose is tried only after a direct approach too close to the ground.
+    """How a failed candidate is counted in the unreachable reason.
+
+    A detour through the pre-hit pose is tried only after a direct approach too
+    close to the ground.
     """
     if not via_pre_hit:
         return str(failure)
@@ -158,9 +160,10 @@ class PrecisePlanner(Planner):
         return self.plan_on(scenario, self.searches[-1])
 
     def _refuse_without_search(self, scenario: Scenario) -> None:
-        """UnreachableError for a fly already at the aim point, and for a throw faster
-        than any point of the swatter can move (a fly beyond every pose's reach is left
-        to the search, which says so).
+        """UnreachableError for a fly already at the aim point, and for a throw that is too fast.
+
+        Too fast means faster than any point of the swatter can move. A fly beyond
+        every pose's reach is left to the search, which says so.
         """
         fly = scenario.fly_position
         aim = scenario.aim_point
@@ -278,8 +281,9 @@ class PrecisePlanner(Planner):
     def candidate_stream(
         self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid
     ) -> CandidateStream:
-        """The hit states of a grid's launches, to be processed batch by batch
-        (:func:`~flyswatter.planning.precise.candidates.candidate_stream`).
+        """The hit states of a grid's launches, to be processed batch by batch.
+
+        See :func:`~flyswatter.planning.precise.candidates.candidate_stream`.
         """
         cfg = self.config
         return candidate_stream(
@@ -290,8 +294,9 @@ class PrecisePlanner(Planner):
     def candidates(
         self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid
     ) -> tuple[Sequence[Candidate], tuple[float, np.ndarray | None]]:
-        """Every hit state within the speed limits over the flight times tried (all
-        batches of :meth:`candidate_stream` at once).
+        """Every hit state within the speed limits over the flight times tried.
+
+        All batches of :meth:`candidate_stream` at once.
 
         Returns:
             The candidates (``.bounds`` their time bounds), and (best speed ratio
@@ -303,7 +308,8 @@ class PrecisePlanner(Planner):
 
     def check(self, scenario: Scenario, candidate: Candidate, motion: Motion) -> CheckResult:
         """Is the whole motion safe, within the limits, and clean at the ball?
-        (:class:`~flyswatter.motion_check.MotionCheck`)
+
+        See :class:`~flyswatter.motion_check.MotionCheck`.
         """
         return self.checker(scenario, candidate.q, candidate.ballistic.launch_velocity, motion)
 
