@@ -10,7 +10,7 @@ import pytest
 from flyswatter import ur_kinematics
 from flyswatter.config import WORLD
 from flyswatter.geometry import T_TOOL0_TIP, plate_ball_distance
-from flyswatter.motion_check import Motion, Samples, Timeline
+from flyswatter.interval_proof import Motion, Samples, Timeline
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
@@ -102,7 +102,7 @@ def test_interval_proof_agrees_with_dense_sampling(planner, seed):
 
     def prove(margin):
         clearance = dataclasses.replace(waiting, margin=margin)
-        return checker._prove(timeline, clearance, samples, columns=[checker.plate])
+        return checker.proof.prove(timeline, clearance, samples, columns=[checker.plate])
 
     assert prove(true_min + 1e-4) is not None
     assert prove(true_min - 1e-3) is None

@@ -28,6 +28,7 @@ from flyswatter.planning.precise.hit_states import (
     hit_poses,
     hit_velocities,
 )
+from flyswatter.planning.precise.launches import launches
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
 from flyswatter.trajectory import KinematicLimits, minimum_time_bound, travel_time_bound
@@ -35,7 +36,6 @@ from flyswatter.trajectory import KinematicLimits, minimum_time_bound, travel_ti
 BATCH = 32  # poses per batch of the candidate stream
 NULL_SAMPLES = 9  # spin rates tried per hit state
 NULL_EDGE = 0.05  # share of the feasible spin interval left out at each end
-MIN_LAUNCH_SPEED = 1e-6  # [m/s]: slower launches are drops, not throws
 
 
 # [m]: the tip sits this far behind the ball centre along the normal at contact (the
@@ -207,25 +207,12 @@ def candidate_stream(
             dropped).
         ground_margin: the planner's ground margin [m].
         max_flight_time: the longest flight planned [s].
+
+    Raises:
+        UnreachableError: when no launch of the grid leaves the fly (:func:`launches`).
     """
     fly = scenario.fly_position
-    aim = scenario.aim_point
-    t_star = ballistics.min_norm_flight_time(fly, aim, scenario.gravity)
-    factors = np.asarray(grid.flight_time_factors)
-    scale = min(t_star, max_flight_time / factors.max())
-    solutions = [
-        ballistics.BallisticSolution(
-            scale * f, ballistics.launch_velocity(fly, aim, scenario.gravity, scale * f)
-        )
-        for f in factors
-    ]
-    # a launch at (nearly) zero speed is a drop, which no hit gives: the ball waits
-    # until it is struck (a basket right under the fly has one such flight time)
-    solutions = [s for s in solutions if s.speed > MIN_LAUNCH_SPEED]
-    if not solutions:
-        raise UnreachableError(
-            "no throw of the flight times tried leaves the fly", Refusal.NO_THROW
-        )
+    solutions = launches(scenario, grid.flight_time_factors, max_flight_time)
     normals = np.array([s.direction for s in solutions])
     tips = fly - CONTACT_OFFSET * normals
     tip_velocities = np.array(

@@ -18,7 +18,7 @@ import numpy as np
 from flyswatter import ur_kinematics
 from flyswatter.config import UR10, PreciseConfig
 from flyswatter.geometry import T_TIP_TOOL0
-from flyswatter.motion_check import Motion
+from flyswatter.interval_proof import Motion
 from flyswatter.planning.precise.candidates import Candidate
 from flyswatter.planning.precise.hit_states import unwrap_towards
 from flyswatter.robot import (

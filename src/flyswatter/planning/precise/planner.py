@@ -29,12 +29,8 @@ from flyswatter import ballistics, ur_kinematics
 from flyswatter.config import UR10, WORLD, PreciseConfig
 from flyswatter.errors import Refusal, UnreachableError
 from flyswatter.geometry import MAX_PLATE_SPEED, SWATTER_LENGTH
-from flyswatter.motion_check import (
-    CheckFailure,
-    CheckResult,
-    Motion,
-    MotionCheck,
-)
+from flyswatter.interval_proof import Motion
+from flyswatter.motion_check import CheckFailure, CheckResult, MotionCheck
 from flyswatter.planning.base import HitState, Plan, Planner
 from flyswatter.planning.precise.candidates import (
     CONTACT_OFFSET,
