@@ -163,3 +163,11 @@ def test_plate_ball_distance_is_zero_for_a_ball_resting_on_the_face(rng):
     assert plate_ball_distance(nearer, R, tip, RADIUS, half) == pytest.approx(
         -0.5 * RADIUS, abs=EXACT
     )
+
+
+def test_ball_on_the_plate_face_has_zero_gap():
+    """A ball resting on the face's centre touches the plate: gap zero."""
+    flange = ur_kinematics.forward_kinematics(np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2]))
+    tip = flange @ T_TOOL0_TIP
+    ball = tip[:3, 3] + (WORLD.ball_radius + WORLD.plate_thickness / 2) * tip[:3, 0]
+    assert abs(plate_ball_distance(ball, tip[:3, :3], tip[:3, 3])) < 1e-12

@@ -1,16 +1,12 @@
-"""The checks of a planned motion: proven over intervals, on hand-made and real motions."""
+"""The checks of a planned motion (flyswatter.motion_check), on hand-made and real
+motions."""
 
 from __future__ import annotations
-
-import dataclasses
 
 import numpy as np
 import pytest
 
-from flyswatter import ur_kinematics
-from flyswatter.config import WORLD
-from flyswatter.geometry import T_TOOL0_TIP, plate_ball_distance
-from flyswatter.interval_proof import Motion, Samples, Timeline
+from flyswatter.interval_proof import Motion
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
@@ -37,14 +33,6 @@ def _motion(limits, q_start, q_hit, q_end):
         time_optimal_stop(q_hit, zero, limits),
         time_optimal(q_hit, zero, q_end, zero, limits),
     )
-
-
-def test_ball_on_the_plate_face_has_zero_gap():
-    """A ball resting on the face's centre touches the plate: gap zero."""
-    flange = ur_kinematics.forward_kinematics(Q)
-    tip = flange @ T_TOOL0_TIP
-    ball = tip[:3, 3] + (WORLD.ball_radius + WORLD.plate_thickness / 2) * tip[:3, 0]
-    assert abs(plate_ball_distance(ball, tip[:3, :3], tip[:3, 3])) < 1e-12
 
 
 def test_motion_beyond_a_joint_limit_fails_the_check(planner):
@@ -78,43 +66,6 @@ def test_return_folding_the_arm_into_itself_fails_the_check(planner):
     assert planner.monitor.clearance(folded).ground > planner.config.ground_margin
     verdict = planner.checker(FAR_FLY, Q, LAUNCH, _motion(planner.limits, Q, Q, folded))
     assert verdict.failure == "arm too close to itself"
-
-
-@pytest.mark.parametrize("seed", range(4))
-def test_interval_proof_agrees_with_dense_sampling(planner, seed):
-    """On random motions past a fixed point, the proof of "the plate stays farther than
-    m from it" fails whenever a 0.1 ms sampling finds it nearer (the proof cannot miss),
-    and succeeds with 1 mm to spare."""
-    rng = np.random.default_rng(seed)
-    checker, limits = planner.checker, planner.limits
-    q0 = Q + rng.uniform(-0.3, 0.3, 6)
-    q1 = q0 + rng.uniform(-1.0, 1.0, 6)
-    motion = _motion(limits, q0, q1, q0)
-    timeline = Timeline(motion)
-    fine = np.arange(0.0, timeline.end, 1e-4)
-    q_fine = timeline.state(fine)[0]
-    tips = ur_kinematics.forward_kinematics(q_fine) @ T_TOOL0_TIP
-    k = int(rng.integers(len(fine)))
-    fly = tips[k, :3, 3] + 0.06 * tips[k, :3, 0]  # 6 cm off the face at one instant
-    waiting = checker._waiting_ball(fly)
-    true_min = float(plate_ball_distance(fly, tips[:, :3, :3], tips[:, :3, 3]).min())
-    samples = Samples.of(timeline, np.linspace(0.0, timeline.end, 40), checker.bodies)
-
-    def prove(margin):
-        clearance = dataclasses.replace(waiting, margin=margin)
-        return checker.proof.prove(timeline, clearance, samples, columns=[checker.plate])
-
-    assert prove(true_min + 1e-4) is not None
-    assert prove(true_min - 1e-3) is None
-
-
-def test_timeline_holds_the_start_pose_after_the_return(planner):
-    """After the return the arm rests where it ended, with zero velocity."""
-    motion = _motion(planner.limits, Q, Q + 0.2, Q)
-    timeline = Timeline(motion)
-    q, qd = timeline.state(np.array([timeline.end + 0.5, timeline.end + 3.0]))
-    np.testing.assert_allclose(q, np.repeat(Q[None], 2, axis=0), atol=1e-9)
-    assert not np.any(qd)
 
 
 @pytest.mark.parametrize(

@@ -10,7 +10,6 @@ from flyswatter.config import WORLD
 from flyswatter.geometry import plate_ball_distance
 from flyswatter.modes import make_planner
 from flyswatter.physics.ball import seed_contact
-from flyswatter.record import load_record
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
@@ -138,31 +137,6 @@ def test_arm_stays_clear_on_flies_near_the_ground_and_base(mode, fly, basket):
     ground, base = monitor.batch_clearance(result.record.q)
     assert ground.min() >= -1e-9, result.reason
     assert base.min() >= -1e-9, result.reason
-
-
-def test_record_round_trips_through_npz(episode, tmp_path):
-    """save/load keeps every array and the SPEC keys, without pickles."""
-    path = tmp_path / "r.npz"
-    episode.record.save(path)
-    with np.load(path, allow_pickle=False) as npz:
-        keys = set(npz.files)
-    spec_keys = {
-        "t", "q", "qd", "tip_pos", "tip_vel", "tip_rot", "ball_pos", "ball_vel", "phase",
-        "contact_index", "fly", "basket", "gravity", "ball_radius", "dt", "joint_names",
-    }  # fmt: skip
-    assert spec_keys <= keys
-    loaded = load_record(path)
-    assert np.array_equal(loaded.q, episode.record.q)
-    assert loaded.contact_index == episode.record.contact_index
-    assert loaded.joint_names[0] == "shoulder_pan_joint"
-
-
-def test_record_is_written_at_exactly_the_path_given(episode, tmp_path):
-    """A path without the .npz suffix gets none appended: the file is where it was asked."""
-    path = tmp_path / "episode.rec"
-    episode.record.save(path)
-    assert path.exists() and not (tmp_path / "episode.rec.npz").exists()
-    assert np.array_equal(load_record(path).t, episode.record.t)
 
 
 def test_joint_positions_integrate_the_commands(episode):

@@ -1,11 +1,16 @@
-"""Precise mode's planner, in three parts.
+"""Precise mode's planner, one file per part.
 
-* :mod:`~flyswatter.planning.precise.candidates` -- the launches and hit
-  states of a search grid, and their time bounds;
+* :mod:`~flyswatter.planning.precise.launches` -- the throws tried: where the
+  launch velocity is chosen;
+* :mod:`~flyswatter.planning.precise.hit_states` -- hit states over IK branches
+  and pans, with the five hit tasks' velocity;
+* :mod:`~flyswatter.planning.precise.candidates` -- a search grid's candidates
+  and their time bounds, batch by batch;
 * :mod:`~flyswatter.planning.precise.motions` -- approach, follow-through and
   return as Ruckig trajectories;
 * :mod:`~flyswatter.planning.precise.planner` -- the best-first search for the
-  soonest candidate whose motion passes :mod:`flyswatter.motion_check`.
+  soonest candidate whose motion passes :mod:`flyswatter.motion_check`;
+* :mod:`~flyswatter.planning.precise.refusals` -- why a scenario is refused.
 """
 
 from flyswatter.planning.precise.planner import PreciseDiagnostics, PrecisePlanner

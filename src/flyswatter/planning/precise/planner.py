@@ -25,15 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flyswatter import ballistics, ur_kinematics
+from flyswatter import ur_kinematics
 from flyswatter.config import UR10, WORLD, PreciseConfig
-from flyswatter.errors import Refusal, UnreachableError
-from flyswatter.geometry import MAX_PLATE_SPEED, SWATTER_LENGTH
+from flyswatter.errors import UnreachableError
 from flyswatter.interval_proof import Motion
 from flyswatter.motion_check import CheckFailure, CheckResult, MotionCheck
 from flyswatter.planning.base import HitState, Plan, Planner
 from flyswatter.planning.precise.candidates import (
-    CONTACT_OFFSET,
     Candidate,
     CandidateStream,
     SearchGrid,
@@ -41,6 +39,12 @@ from flyswatter.planning.precise.candidates import (
     pans,
 )
 from flyswatter.planning.precise.motions import HitMotions
+from flyswatter.planning.precise.refusals import (
+    APPROACH_GROUND,
+    checks_failed,
+    failure_label,
+    refuse_without_search,
+)
 from flyswatter.promise import Promise
 from flyswatter.robot import SwatterRobot
 from flyswatter.safety import ClearanceMonitor
@@ -82,22 +86,6 @@ class PreciseDiagnostics:
     planned_min_base: float
     planned_min_self: float
     candidates_checked: int
-
-
-APPROACH_GROUND = CheckFailure.APPROACH_GROUND
-
-
-def _failure_label(failure: str, via_pre_hit: bool) -> str:
-    """How a failed candidate is counted in the unreachable reason.
-
-    A detour through the pre-hit pose is tried only after a direct approach too
-    close to the ground.
-    """
-    if not via_pre_hit:
-        return str(failure)
-    if failure == APPROACH_GROUND:
-        return f"{APPROACH_GROUND}, directly and through the pre-hit pose"
-    return f"{APPROACH_GROUND} directly, and through the pre-hit pose: {failure}"
 
 
 class PrecisePlanner(Planner):
@@ -147,44 +135,13 @@ class PrecisePlanner(Planner):
         The coarse search grid first; if it finds nothing, the fine one. Two
         scenarios need no search, and are refused once, before either grid.
         """
-        self._refuse_without_search(scenario)
+        refuse_without_search(scenario)
         for grid in self.searches[:-1]:
             try:
                 return self.plan_on(scenario, grid)
             except UnreachableError:
                 pass
         return self.plan_on(scenario, self.searches[-1])
-
-    def _refuse_without_search(self, scenario: Scenario) -> None:
-        """UnreachableError for a fly already at the aim point, and for a throw that is too fast.
-
-        Too fast means faster than any point of the swatter can move. A fly beyond
-        every pose's reach is left to the search, which says so.
-        """
-        fly = scenario.fly_position
-        aim = scenario.aim_point
-        if np.allclose(fly, aim, rtol=0.0, atol=1e-12):
-            raise UnreachableError(
-                "the fly already rests on the basket's centre, where a throw would end: "
-                "there is nothing to throw",
-                Refusal.NOTHING_TO_THROW,
-            )
-        shoulder = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])
-        if np.linalg.norm(fly - shoulder) > SWATTER_LENGTH + CONTACT_OFFSET:
-            return
-        slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity)
-        tip_speed = float(np.linalg.norm(scenario.impact.tip_velocity_for(slowest.launch_velocity)))
-        if tip_speed > MAX_PLATE_SPEED:
-            raise UnreachableError(
-                f"too fast for the UR10: the slowest throw into the basket leaves at "
-                f"{slowest.speed:.3g} m/s, which needs the swatter at {tip_speed:.3g} m/s, and "
-                f"within its joint speed limits no point of the swatter moves faster than "
-                f"{MAX_PLATE_SPEED:.0f} m/s",
-                Refusal.TOO_FAST,
-                slowest_launch=slowest.speed,
-                swatter_speed=tip_speed,
-                fastest_plate_point=MAX_PLATE_SPEED,
-            )
 
     def plan_on(self, scenario: Scenario, grid: SearchGrid) -> Plan:
         """The soonest feasible hit among one search grid's candidates.
@@ -253,26 +210,11 @@ class PrecisePlanner(Planner):
                     heapq.heappush(computed, (detour.duration, k, detour, qdd_hit, True))
                     continue
                 failure += " (and no usable pre-hit pose)"
-            failures[_failure_label(failure, via_pre_hit)] += 1
+            failures[failure_label(failure, via_pre_hit)] += 1
         if not failures:
             stream.exhaust()
             raise stream.refusal()
-        counts = ", ".join(f"{n} {reason}" for reason, n in failures.most_common())
-        detail = ""
-        if deepest is not None:
-            detail = (
-                f"; closest to the ground: the {deepest.lowest} at "
-                f"z = {deepest.min_ground * 1e3:.1f} mm (the plan keeps "
-                f"{self.config.ground_margin * 1e3:.0f} mm)"
-            )
-        raise UnreachableError(
-            f"no hit within the speed limits passes the checks ({sum(failures.values())} "
-            f"tried: {counts}){detail}",
-            Refusal.CHECKS_FAILED,
-            tried=sum(failures.values()),
-            failures=dict(kinds),
-            **({"closest_to_ground": deepest.min_ground} if deepest is not None else {}),
-        )
+        raise checks_failed(failures, kinds, deepest, self.config.ground_margin)
 
     def candidate_stream(
         self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid

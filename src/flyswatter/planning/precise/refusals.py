@@ -1,0 +1,100 @@
+"""Why precise mode refuses a scenario, in words with numbers and as a kind.
+
+Two refusals need no search (:func:`refuse_without_search`); a search that
+finds candidates but no motion that passes its checks ends in
+:func:`checks_failed`; one that finds no candidate at all says why in
+:meth:`CandidateStream.refusal <flyswatter.planning.precise.candidates.CandidateStream.refusal>`.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+
+from flyswatter import ballistics, ur_kinematics
+from flyswatter.errors import Refusal, UnreachableError
+from flyswatter.geometry import MAX_PLATE_SPEED, SWATTER_LENGTH
+from flyswatter.motion_check import CheckFailure, CheckResult
+from flyswatter.planning.precise.candidates import CONTACT_OFFSET
+from flyswatter.scenario import Scenario
+
+APPROACH_GROUND = CheckFailure.APPROACH_GROUND
+
+
+def failure_label(failure: str, via_pre_hit: bool) -> str:
+    """How a failed candidate is counted in the unreachable reason.
+
+    A detour through the pre-hit pose is tried only after a direct approach too
+    close to the ground.
+    """
+    if not via_pre_hit:
+        return str(failure)
+    if failure == APPROACH_GROUND:
+        return f"{APPROACH_GROUND}, directly and through the pre-hit pose"
+    return f"{APPROACH_GROUND} directly, and through the pre-hit pose: {failure}"
+
+
+def refuse_without_search(scenario: Scenario) -> None:
+    """UnreachableError for a fly already at the aim point, and for a throw that is too fast.
+
+    Too fast means faster than any point of the swatter can move. A fly beyond
+    every pose's reach is left to the search, which says so.
+    """
+    fly = scenario.fly_position
+    aim = scenario.aim_point
+    if np.allclose(fly, aim, rtol=0.0, atol=1e-12):
+        raise UnreachableError(
+            "the fly already rests on the basket's centre, where a throw would end: "
+            "there is nothing to throw",
+            Refusal.NOTHING_TO_THROW,
+        )
+    shoulder = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])
+    if np.linalg.norm(fly - shoulder) > SWATTER_LENGTH + CONTACT_OFFSET:
+        return
+    slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity)
+    tip_speed = float(np.linalg.norm(scenario.impact.tip_velocity_for(slowest.launch_velocity)))
+    if tip_speed > MAX_PLATE_SPEED:
+        raise UnreachableError(
+            f"too fast for the UR10: the slowest throw into the basket leaves at "
+            f"{slowest.speed:.3g} m/s, which needs the swatter at {tip_speed:.3g} m/s, and "
+            f"within its joint speed limits no point of the swatter moves faster than "
+            f"{MAX_PLATE_SPEED:.0f} m/s",
+            Refusal.TOO_FAST,
+            slowest_launch=slowest.speed,
+            swatter_speed=tip_speed,
+            fastest_plate_point=MAX_PLATE_SPEED,
+        )
+
+
+def checks_failed(
+    failures: Counter[str],
+    kinds: Counter[CheckFailure],
+    deepest: CheckResult | None,
+    ground_margin: float,
+) -> UnreachableError:
+    """The refusal of a search whose every motion failed its checks.
+
+    Args:
+        failures: how many candidates failed, by the wording of their reason.
+        kinds: the same, by the check that failed.
+        deepest: the failed check whose arm came least far below the ground
+            margin, if any failed there.
+        ground_margin: the planner's ground margin [m].
+    """
+    counts = ", ".join(f"{n} {reason}" for reason, n in failures.most_common())
+    detail = ""
+    if deepest is not None:
+        detail = (
+            f"; closest to the ground: the {deepest.lowest} at "
+            f"z = {deepest.min_ground * 1e3:.1f} mm (the plan keeps "
+            f"{ground_margin * 1e3:.0f} mm)"
+        )
+    return UnreachableError(
+        f"no hit within the speed limits passes the checks ({sum(failures.values())} "
+        f"tried: {counts}){detail}",
+        Refusal.CHECKS_FAILED,
+        tried=sum(failures.values()),
+        failures=dict(kinds),
+        **({"closest_to_ground": deepest.min_ground} if deepest is not None else {}),
+    )

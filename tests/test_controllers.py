@@ -1,0 +1,59 @@
+"""Tracking controllers (flyswatter.controllers): one command per control period."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flyswatter.config import UR10, WORLD
+from flyswatter.modes import make_controller, make_planner
+from flyswatter.scenario import Scenario
+from flyswatter.trajectory import Phase
+
+DT = WORLD.control_period
+SCENARIO = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
+
+
+@pytest.fixture(scope="module")
+def precise(robot):
+    planner = make_planner("precise", robot)
+    return make_controller(planner), planner.plan(SCENARIO)
+
+
+def test_precise_reference_is_the_plans_average_velocity_over_the_period(precise):
+    """q(t) + qd_ref dt = q(t + dt): the feed-forward integrates exactly to the plan."""
+    controller, plan = precise
+    for t in np.linspace(0.0, plan.contact_time - 2 * DT, 7):
+        _, q_now, qd = controller.reference(plan, t, DT)
+        q_next = plan.motion.at_time(t + DT)[1]
+        np.testing.assert_allclose(q_now + qd * DT, q_next, atol=1e-12)
+
+
+def test_the_period_holding_the_contact_runs_at_the_hit_velocity(precise):
+    controller, plan = precise
+    t = np.floor(plan.contact_time / DT) * DT
+    phase, _, qd = controller.reference(plan, t, DT)
+    assert phase == Phase.HIT
+    np.testing.assert_array_equal(qd, plan.hit.qd)
+
+
+def test_on_the_plan_the_command_is_the_feed_forward(precise):
+    """At the planned joints the task error is zero: the command is the reference (up to
+    the repulsion, which is zero far from the ground and the base)."""
+    controller, plan = precise
+    t = 0.2
+    _, q_now, qd_ref = controller.reference(plan, t, DT)
+    _, qd = controller.command(plan, t, DT, q_now)
+    np.testing.assert_allclose(qd, qd_ref, atol=1e-6)
+
+
+def test_the_limiter_scales_the_whole_command_back_onto_the_speed_limits(precise):
+    """Only precise mode limits; it keeps the command's direction."""
+    controller, _ = precise
+    qd = 1.5 * UR10.speed * np.array([1.0, -0.5, 0.2, 0.9, -1.0, 0.1])
+    limited = controller.limit_velocity(qd)
+    assert np.max(np.abs(limited) / UR10.speed) == pytest.approx(1.0)
+    np.testing.assert_allclose(limited / np.linalg.norm(limited), qd / np.linalg.norm(qd))
+    seed = make_controller(make_planner("seed", controller.robot))
+    np.testing.assert_array_equal(seed.limit_velocity(qd), qd)
+    assert not seed.use_feedforward and controller.use_feedforward
