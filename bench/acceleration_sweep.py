@@ -41,11 +41,11 @@ LIMIT_SETS: dict[str, tuple[float, ...]] = {  # label: acceleration limits per j
 
 def contact_times(limits: tuple[float, ...], scenarios: list[Scenario]) -> list[float]:
     """Planned contact time of each scenario under these limits [s], inf if none."""
-    controller = PrecisePlanner(config=PreciseConfig(max_acceleration=limits))
+    planner = PrecisePlanner(config=PreciseConfig(max_acceleration=limits))
     times = []
     for scenario in scenarios:
         try:
-            times.append(controller.plan(scenario).contact_time)
+            times.append(planner.plan(scenario).contact_time)
         except UnreachableError:
             times.append(math.inf)
     return times

@@ -2,7 +2,7 @@
 
     python bench/bench_planning.py [--n 200] [--repeat 3]
 
-Times ``controller.plan(scenario)`` with ``time.perf_counter`` in one process
+Times ``planner.plan(scenario)`` with ``time.perf_counter`` in one process
 (one warm-up plan first, so model loading and imports are not counted), over
 the report's valid cases and ``--n`` random scenarios of issue 3; each plan
 is repeated ``--repeat`` times and the fastest kept (the least disturbed by
@@ -26,15 +26,15 @@ from flyswatter.scenario import Scenario
 
 def time_plans(mode: str, scenarios: list[Scenario], repeat: int) -> tuple[np.ndarray, int]:
     """(plan times [ms], number unreachable)."""
-    controller = make_planner(mode)
-    controller.plan(scenarios[0])  # warm-up
+    planner = make_planner(mode)
+    planner.plan(scenarios[0])  # warm-up
     times, unreachable = [], 0
     for scenario in scenarios:
         best = np.inf
         for _ in range(repeat):
             started = time.perf_counter()
             try:
-                controller.plan(scenario)
+                planner.plan(scenario)
             except UnreachableError:
                 unreachable += 1 if best == np.inf else 0
             best = min(best, 1e3 * (time.perf_counter() - started))

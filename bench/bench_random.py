@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 from flyswatter.evaluation import random_scenarios, run_scenarios
+from flyswatter.simulation import Status
 
 
 def main() -> None:
@@ -40,7 +41,8 @@ def main() -> None:
     ground = np.array(
         [r["min_ground_clearance"] for r in rows if r.get("min_ground_clearance") is not None]
     )
-    statuses = {s: sum(r["status"] == s for r in rows) for s in ("landed", "missed", "unreachable")}
+    outcomes = (Status.LANDED, Status.MISSED, Status.UNREACHABLE)
+    statuses = {str(s): sum(r["status"] == s for r in rows) for s in outcomes}
     print(f"mode {args.mode}, {args.n} random scenarios (seed {args.seed}), gravity {args.gravity}")
     share = 100 * len(in_basket) / len(rows)
     print(f"{'in the basket':<28}{len(in_basket)}/{len(rows)} ({share:.1f}%)")

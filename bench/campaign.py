@@ -29,6 +29,7 @@ import numpy as np
 
 from flyswatter.evaluation import workspace_scenarios
 from flyswatter.scenario import Scenario
+from flyswatter.simulation import Status
 
 
 def run(spec: dict) -> dict:
@@ -83,8 +84,8 @@ def main() -> None:
                       file=sys.stderr, flush=True)  # fmt: skip
     wall = time.perf_counter() - started
 
-    accepted = [r for r in rows if r["status"] != "unreachable"]
-    refused = Counter(r["refusal"] for r in rows if r["status"] == "unreachable")
+    accepted = [r for r in rows if r["status"] != Status.UNREACHABLE]
+    refused = Counter(r["refusal"] for r in rows if r["status"] == Status.UNREACHABLE)
     broken = [r for r in accepted if r["departures"]]
     kinds = Counter(kind for r in broken for kind in r["departures"])
     print(f"promise campaign: {args.n} workspace scenarios (seed {args.seed}), {wall:.0f} s")

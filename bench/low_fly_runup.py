@@ -24,7 +24,6 @@ import argparse
 import contextlib
 
 import numpy as np
-import pinocchio as pin
 
 from flyswatter import ur_kinematics
 from flyswatter.config import UR10
@@ -35,6 +34,7 @@ from flyswatter.motion_check import CheckFailure
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.candidates import Candidate
 from flyswatter.planning.precise.hit_states import unwrap_towards
+from flyswatter.robot import rotation_exp
 from flyswatter.scenario import Scenario
 
 ACCELERATIONS = (15.0, 20.0, 30.0, 45.0)  # A [rad/s^2]: the fastest joint's mean acceleration
@@ -51,17 +51,17 @@ GROUND_FAILURES = {
 
 
 def run_up(
-    controller: PrecisePlanner, candidate: Candidate, duration: float
+    planner: PrecisePlanner, candidate: Candidate, duration: float
 ) -> tuple[float, float] | None:
     """(lowest point of the arm [m], peak torque / limit) of the screw run-up, or
     None if the hit's IK branch does not follow it."""
-    robot, model, data = controller.robot, controller.robot.model, controller.robot.data
+    robot = planner.robot
     xi = robot.tip_jacobian(candidate.q) @ candidate.qd  # hit twist [v; w], world axes at the tip
     tip = robot.tip_placement(candidate.q)
     t = np.linspace(0.0, duration, SAMPLES)
     back = (duration**2 - t**2) / (2.0 * duration)  # twist units still to go to the hit
     T_world_tip = np.tile(np.eye(4), (SAMPLES, 1, 1))
-    T_world_tip[:, :3, :3] = [pin.exp3(-b * xi[3:]) @ tip.rotation for b in back]
+    T_world_tip[:, :3, :3] = [rotation_exp(-b * xi[3:]) @ tip.rotation for b in back]
     T_world_tip[:, :3, 3] = tip.translation - back[:, None] * xi[:3]
     solutions, valid = ur_kinematics.inverse_kinematics(T_world_tip @ T_TIP_TOOL0)
     if not np.all(valid[:, candidate.branch]):
@@ -70,22 +70,20 @@ def run_up(
     reference = candidate.q
     for k in range(SAMPLES - 1, -1, -1):  # from the hit backwards, each near the next
         q[k] = unwrap_towards(
-            solutions[k, candidate.branch], reference, controller.lower, controller.upper
+            solutions[k, candidate.branch], reference, planner.lower, planner.upper
         )
         reference = q[k]
     if np.max(np.abs(np.diff(q, axis=0))) > MAX_STEP:
         return None
-    ground, _ = controller.monitor.batch_clearance(q)
+    ground, _ = planner.monitor.batch_clearance(q)
     peak = 0.0  # the model's gravity is Earth's (robot.SwatterRobot)
     for k in range(SAMPLES):
         J = robot.tip_jacobian(q[k])
         qd = np.linalg.solve(J, (t[k] / duration) * xi)
-        pin.forwardKinematics(model, data, q[k], qd, np.zeros(6))
-        bias = pin.getFrameClassicalAcceleration(
-            model, data, robot.tip_frame_id, pin.LOCAL_WORLD_ALIGNED
-        )
-        qdd = np.linalg.solve(J, xi / duration - bias.vector)
-        tau = pin.rnea(model, data, q[k], qd, qdd)
+        _, _, bias_linear, bias_angular = robot.tip_acceleration_terms(q[k], qd)
+        bias = np.concatenate([bias_linear, bias_angular])
+        qdd = np.linalg.solve(J, xi / duration - bias)
+        tau = robot.inverse_dynamics(q[k], qd, qdd)
         peak = max(peak, float(np.max(np.abs(tau) / UR10.torque)))
     return float(ground.min()), peak
 
@@ -94,20 +92,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=None, help="only the first N such cases")
     args = parser.parse_args()
-    controller = PrecisePlanner()
+    planner = PrecisePlanner()
     low = []
     for case in report_cases():
         with contextlib.suppress(FlyswatterError):
             scenario = Scenario(case.fly, case.basket)
             try:
-                controller.plan(scenario)
+                planner.plan(scenario)
             except UnreachableError as refusal:
                 checks = set(refusal.numbers.get("failures", {}))
                 if refusal.kind in GROUND_REFUSALS or checks & GROUND_FAILURES:
                     low.append(scenario)
     for scenario in low[: args.cases]:
-        q0 = controller.start_configuration(scenario)
-        candidates, _ = controller.candidates(scenario, q0, controller.searches[-1])
+        q0 = planner.start_configuration(scenario)
+        candidates, _ = planner.candidates(scenario, q0, planner.searches[-1])
         fly = ", ".join(f"{v:g}" for v in scenario.fly)
         basket = ", ".join(f"{v:g}" for v in scenario.basket[:2])
         print(f"\nfly ({fly}) -> basket ({basket}): {len(candidates)} hit states")
@@ -118,7 +116,7 @@ def main() -> None:
             for k in range(len(candidates)):
                 c = candidates[k]
                 duration = float(np.max(np.abs(c.qd))) / acceleration
-                result = run_up(controller, c, duration)
+                result = run_up(planner, c, duration)
                 if result is not None:
                     results.append(result)
             if not results:
@@ -134,7 +132,7 @@ def main() -> None:
             )
     if not low:
         print("no report case is refused for the ground")
-    margin = controller.config.ground_margin * 1e3
+    margin = planner.config.ground_margin * 1e3
     print(
         "\nlowest point: of any collision object of the arm and swatter "
         f"(the plan keeps {margin:.0f} mm)"

@@ -17,7 +17,8 @@ import argparse
 import numpy as np
 
 from flyswatter import Scenario, simulate
-from flyswatter.config import JOINT_NAMES, UR10, WORLD
+from flyswatter.config import JOINT_NAMES, UR10
+from flyswatter.geometry import CONTACT_OFFSET
 from flyswatter.planning.precise import PrecisePlanner
 
 
@@ -42,7 +43,7 @@ def main() -> None:
     # The same hit state, checked with Pinocchio instead of the closed-form kinematics.
     kin = planner.robot.kinematics(plan.hit.q)
     twist = kin.J_tip @ plan.hit.qd  # [v; w] at the tip, world axes
-    ball_centre = kin.position + (WORLD.ball_radius + WORLD.plate_thickness / 2) * kin.normal
+    ball_centre = kin.position + CONTACT_OFFSET * kin.normal
     tilt_roll = kin.rotation[:, 1:].T @ twist[3:]  # about the tip's y and z
     print("pinocchio at the hit state:")
     off_fly = np.linalg.norm(ball_centre - scenario.fly_position)  # [m]

@@ -8,7 +8,8 @@ from hypothesis import settings
 
 from flyswatter import ballistics
 from flyswatter.config import WORLD
-from flyswatter.physics.ball import Ball, BallState, resolve_impact, seed_contact
+from flyswatter.physics.ball import Ball, BallState, resolve_impact
+from flyswatter.physics.contact import seed_contact
 from flyswatter.scenario import ImpactModel
 
 RADIUS = WORLD.ball_radius  # 0.02 m

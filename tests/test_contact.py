@@ -1,4 +1,5 @@
-"""The exact plate-sphere contact of precise mode, over one control period."""
+"""The contact models (flyswatter.physics.contact): the exact plate-sphere contact of
+precise mode over one control period, and the report's box of seed mode."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import pytest
 
 from flyswatter.config import WORLD
 from flyswatter.physics.ball import Ball
-from flyswatter.physics.contact import BISECTION_TOLERANCE, PlateContact
+from flyswatter.physics.contact import BISECTION_TOLERANCE, PlateContact, SeedContact
 from flyswatter.scenario import ImpactModel
 from flyswatter.trajectory import Phase
 
@@ -69,3 +70,32 @@ def test_plate_overlapping_a_flying_ball_and_leaving_it_is_no_impact(robot):
     touch = CONTACT.first_contact(robot, Q, qd, 0.01, DT, ball, Phase.HIT)
     tip_velocity = robot.kinematics(Q).J_tip[:3] @ qd
     assert CONTACT.ball_velocity_after(ImpactModel(), ball, touch, tip_velocity, normal) is None
+
+
+# --- the report's contact (seed mode) ------------------------------------------------
+
+SEED = SeedContact(WORLD.ball_radius + 0.1)
+
+
+def test_seed_contact_fires_at_the_period_start_in_the_hit_only(robot):
+    """The report's box holds at the period's start: a touch at t, in the hit sequence
+    only, and never for a ball at rest."""
+    ball = Ball(robot.tip_placement(Q).translation + 0.05, WORLD.ball_radius, -1.0)
+    assert SEED.first_contact(robot, Q, np.zeros(6), 0.4, DT, ball, Phase.HIT) == 0.4
+    assert SEED.first_contact(robot, Q, np.zeros(6), 0.4, DT, ball, Phase.SETUP) is None
+    far = Ball(robot.tip_placement(Q).translation + 0.2, WORLD.ball_radius, -1.0)
+    assert SEED.first_contact(robot, Q, np.zeros(6), 0.4, DT, far, Phase.HIT) is None
+
+
+def test_seed_contact_restrikes_a_flying_ball_unless_told_not_to(robot):
+    """Re-tested every period (the report), the box also fires for a flying ball; with
+    ``restrike=False`` only for the waiting one (bench/seed_analysis.py)."""
+    tip = robot.tip_placement(Q).translation
+    ball = Ball(tip + 0.05, WORLD.ball_radius, -1.0)
+    ball.launch(0.0, np.array([1e-3, 0.0, 0.0]))
+    assert SEED.first_contact(robot, Q, np.zeros(6), 0.002, DT, ball, Phase.HIT) == 0.002
+    once = SeedContact(WORLD.ball_radius + 0.1, restrike=False)
+    assert once.first_contact(robot, Q, np.zeros(6), 0.002, DT, ball, Phase.HIT) is None
+    tip_velocity = np.array([0.3, -0.2, 0.5])
+    after = SEED.ball_velocity_after(ImpactModel(), ball, 0.002, tip_velocity, np.eye(3)[0])
+    np.testing.assert_allclose(after, tip_velocity)  # the report's transfer, flying or not

@@ -127,3 +127,8 @@ def test_no_module_is_longer_than_a_reader_can_hold():
         if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES
     }
     assert not long, long
+
+
+def test_a_mode_that_is_not_the_planners_is_refused(planners):
+    with pytest.raises(InvalidScenarioError, match="mode 'seed' differs from the planner's"):
+        simulate(Scenario((0.5, 0.5, 0.5), (2, -2, 0)), mode="seed", planner=planners["precise"])

@@ -9,7 +9,7 @@ from flyswatter import ballistics
 from flyswatter.config import WORLD
 from flyswatter.geometry import plate_ball_distance
 from flyswatter.modes import make_planner
-from flyswatter.physics.ball import seed_contact
+from flyswatter.physics.contact import seed_contact
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate

@@ -14,7 +14,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from flyswatter.config import WORLD
-from flyswatter.errors import FlyswatterError, InvalidScenarioError, UnreachableError
+from flyswatter.errors import FlyswatterError, InvalidScenarioError, Refusal, UnreachableError
 from flyswatter.scenario import ImpactModel, Scenario
 
 if TYPE_CHECKING:
@@ -26,6 +26,7 @@ __all__ = [
     "FlyswatterError",
     "ImpactModel",
     "InvalidScenarioError",
+    "Refusal",
     "Scenario",
     "UnreachableError",
     "simulate",
@@ -36,7 +37,7 @@ __version__ = "0.1.0"
 
 def simulate(
     scenario: Scenario,
-    mode: str = "precise",
+    mode: str | None = None,
     *,
     physics: str | Physics = "kinematic",
     plan: Plan | Planned | None = None,

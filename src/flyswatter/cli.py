@@ -65,7 +65,12 @@ def _port(text: str) -> int:
 
 
 def _add_physics_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--mode", choices=MODES, default=DEFAULT_MODE, help="controller")
+    parser.add_argument(
+        "--mode",
+        choices=MODES,
+        default=DEFAULT_MODE,
+        help="planner and controller: the report's (seed) or precise",
+    )
     parser.add_argument(
         "--gravity", type=_finite, default=-1.0, help="z gravity [m/s^2], negative (default -1)"
     )
@@ -153,12 +158,14 @@ def _swat(args: argparse.Namespace) -> int:
 
 def summary(result) -> str:
     """A few human-readable lines about one episode."""
+    from flyswatter.simulation import Status
+
     lines = [
         f"mode {result.mode}: fly {_vec(result.fly)} -> basket {_vec(result.basket)}, "
         f"gravity {result.gravity:g} m/s^2",
         f"  planned in {result.plan_time_ms:.1f} ms",
     ]
-    if result.status == "unreachable":
+    if result.status is Status.UNREACHABLE:
         lines.append(f"  unreachable: {result.reason}")
         return "\n".join(lines)
     for phase, start, end in result.phase_times:

@@ -1,12 +1,12 @@
 """Every constant of the system, with its source.
 
-Three groups:
+Four groups:
 
 * :data:`WORLD` -- the physical set-up of SPEC.md (ball, basket, base, swatter).
 * :data:`UR10` -- limits of the real UR10 (Universal Robots UR10 user manual).
-* :class:`SeedConfig` -- the report's controller constants, as the report
+* :class:`SeedConfig` -- seed mode: the report's constants, as the report
   states them (section "Implementation & Algorithms").
-* :class:`PreciseConfig` -- the precise controller's choices.
+* :class:`PreciseConfig` -- precise mode's choices (planner, checks, tracking).
 """
 
 from __future__ import annotations
@@ -218,4 +218,4 @@ class PreciseConfig:
     # [s], the period of the controller that executes the plan (the UR e-Series rate): the
     # contact is placed in the middle of one, and the checks' margins cover the executed
     # motion's linear interpolation between the plan's samples at this period
-    control_period: float = 0.002
+    control_period: float = WORLD.control_period

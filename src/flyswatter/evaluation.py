@@ -24,6 +24,7 @@ from flyswatter.atomic import atomic_write
 from flyswatter.config import WORLD
 from flyswatter.errors import FlyswatterError, InvalidScenarioError
 from flyswatter.scenario import ImpactModel, Scenario, in_basket, landing_error
+from flyswatter.simulation import Status
 
 SCENARIO_COLUMNS = ("fly_x", "fly_y", "fly_z", "basket_x", "basket_y", "basket_z")
 RESULT_COLUMNS = (
@@ -163,11 +164,13 @@ def run_one(spec: dict, mode: str) -> dict:
         "basket_z": spec["basket"][2],
         "mode": mode,
     }
-    try:  # refused by the scenario's rules or the controller: still one row
+    try:  # refused by the scenario's rules or the mode: still one row
         scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
         result = simulate(scenario, mode=mode)
     except FlyswatterError as exc:
-        return base | {"status": "invalid", "hit": False, "in_basket": False, "reason": str(exc)}
+        return base | {
+            "status": Status.INVALID, "hit": False, "in_basket": False, "reason": str(exc)
+        }  # fmt: skip
     landing: list[float | None] = list(result.landing or (None, None, None))
     return base | {
         "status": result.status,
@@ -245,10 +248,10 @@ CELL = 36  # characters per outcome column
 
 def _cell(result: dict) -> str:
     status = result["status"]
-    if status == "invalid":
+    if status == Status.INVALID:
         return "refused (bad input)"
-    if status == "unreachable":
-        return "unreachable"
+    if status == Status.UNREACHABLE:
+        return str(Status.UNREACHABLE)
     if result.get("landing_x") is None:
         return "no hit" if not result["hit"] else "in the air"
     mark = "IN" if result["in_basket"] else "  "
@@ -291,14 +294,9 @@ def format_table(rows: Sequence[dict], modes: Sequence[str]) -> str:
 
 def summary_line(rows: Sequence[dict], modes: Sequence[str]) -> str:
     """In-basket counts, median errors and contact times over the valid cases."""
-    valid = [r for r in rows if r[modes[0]]["status"] != "invalid"]
+    valid = [r for r in rows if r[modes[0]]["status"] != Status.INVALID]
     report_in = sum(r["case"].report_in_basket for r in valid)
-    report_errors = [
-        r["case"].report_error
-        for r in valid
-        if r["case"].report_final is not None
-        and r["case"].report_final[2] <= WORLD.ball_radius + 1e-9
-    ]
+    report_errors = [r["case"].report_error for r in valid if r["case"].report_landed]
     lines = [
         f"{len(valid)} valid cases. report: {report_in} in the basket, median error "
         f"{1e3 * np.median(report_errors):.1f} mm over its {len(report_errors)} landings"
@@ -307,8 +305,8 @@ def summary_line(rows: Sequence[dict], modes: Sequence[str]) -> str:
         results = [r[mode] for r in valid]
         n_in = sum(bool(r["in_basket"]) for r in results)
         errors = [r["error"] for r in results if r.get("error") is not None]
-        unreachable = sum(r["status"] == "unreachable" for r in results)
-        no_hit = sum(not r["hit"] and r["status"] != "unreachable" for r in results)
+        unreachable = sum(r["status"] == Status.UNREACHABLE for r in results)
+        no_hit = sum(not r["hit"] and r["status"] != Status.UNREACHABLE for r in results)
         contact = [r["contact_time"] for r in results if r.get("contact_time") is not None]
         median = f"{1e3 * np.median(errors):.2f} mm" if errors else "-"
         contact_text = f"{np.median(contact):.2f} s" if contact else "-"

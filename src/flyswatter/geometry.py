@@ -37,6 +37,9 @@ SWATTER_LENGTH = (
     abs(_DH.a2) + abs(_DH.a3) + _DH.d4 + _DH.d5 + _DH.d6 + WORLD.tip_offset
     + float(np.linalg.norm(WORLD.plate_half_extents))
 )  # fmt: skip
+# [m]: at contact the tip sits this far behind the ball centre along the normal (the
+# plate's face on the ball)
+CONTACT_OFFSET = WORLD.ball_radius + 0.5 * WORLD.plate_thickness
 # [m/s]: so no plate point moves faster than this within the UR10 speed limits
 MAX_PLATE_SPEED = float(np.sum(UR10.speed)) * SWATTER_LENGTH
 

@@ -16,9 +16,7 @@ from typing import TYPE_CHECKING
 
 from flyswatter.errors import InvalidScenarioError
 
-MODES: tuple[str, ...] = ("seed", "precise")
 DEFAULT_MODE = "precise"
-PHYSICS: tuple[str, ...] = ("kinematic",)
 DEFAULT_PHYSICS = "kinematic"
 
 if TYPE_CHECKING:  # the types only; importing them here would load every mode at once
@@ -71,7 +69,17 @@ def _precise() -> Mode:
     return Mode(planner=PrecisePlanner, controller=controller, contact=contact)
 
 
+def _kinematic(planner: Planner) -> Physics:
+    from flyswatter.physics.kinematic import KinematicPhysics
+
+    return KinematicPhysics(planner.robot, mode(planner.mode).contact(planner))
+
+
+# the registry: each name, and how to build it (imported only when built)
 _MODES: dict[str, Callable[[], Mode]] = {"seed": _seed, "precise": _precise}
+_PHYSICS: dict[str, Callable[[Planner], Physics]] = {"kinematic": _kinematic}
+MODES: tuple[str, ...] = tuple(_MODES)
+PHYSICS: tuple[str, ...] = tuple(_PHYSICS)
 
 
 def mode(name: str) -> Mode:
@@ -101,8 +109,6 @@ def make_physics(name: str, planner: Planner) -> Physics:
     Raises:
         InvalidScenarioError: for a backend that is not registered.
     """
-    if name == "kinematic":
-        from flyswatter.physics.kinematic import KinematicPhysics
-
-        return KinematicPhysics(planner.robot, mode(planner.mode).contact(planner))
-    raise InvalidScenarioError(f"physics {name!r} is unknown; use one of {', '.join(PHYSICS)}")
+    if name not in _PHYSICS:
+        raise InvalidScenarioError(f"physics {name!r} is unknown; use one of {', '.join(PHYSICS)}")
+    return _PHYSICS[name](planner)

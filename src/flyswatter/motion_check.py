@@ -67,8 +67,13 @@ _FAR = 1e3  # [m]: a clearance that does not apply at a sample (the ball not yet
 
 
 class CheckFailure(StrEnum):
-    """Why a planned motion fails its check (the value is the wording users see)."""
+    """Why a candidate's motion is refused: no trajectory, or a failed check.
 
+    The value is the wording users see.
+    """
+
+    NO_APPROACH = "no Ruckig trajectory to the hit state"
+    NO_BRAKE_OR_RETURN = "no Ruckig brake and return"
     GROUND_AT_CONTACT = "arm in the ground or base at contact"
     SELF_AT_CONTACT = "arm too close to itself at contact"
     PLATE_EARLY = "plate touches the ball before contact"

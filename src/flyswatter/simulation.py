@@ -29,7 +29,7 @@ import numpy as np
 
 from flyswatter.config import UR10, WORLD
 from flyswatter.controllers.base import Controller
-from flyswatter.errors import UnreachableError
+from flyswatter.errors import InvalidScenarioError, Refusal, UnreachableError
 from flyswatter.modes import (
     DEFAULT_MODE,
     DEFAULT_PHYSICS,
@@ -40,7 +40,7 @@ from flyswatter.modes import (
 from flyswatter.physics.ball import BallState
 from flyswatter.physics.base import Instant, Physics
 from flyswatter.planning.base import Plan, Planned, Planner
-from flyswatter.promise import departures
+from flyswatter.promise import Departure, departures
 from flyswatter.record import EpisodeRecord, Recorder
 from flyswatter.robot import SwatterRobot
 from flyswatter.safety import ClearanceMonitor, SafetyFilter
@@ -57,6 +57,7 @@ class Status(StrEnum):
     LANDED = "landed"  # hit, and the ball came down
     MISSED = "missed"  # never hit, or still in the air at the end
     UNREACHABLE = "unreachable"  # refused by the planner; the arm did not move
+    INVALID = "invalid"  # a batch row whose input the scenario's rules refuse (no episode)
 
 
 @dataclass(frozen=True)
@@ -131,8 +132,8 @@ class EpisodeResult:
     filtered_periods: int = 0
     duration: float = 0.0
     min_self_clearance: float | None = None
-    departures: list[str] | None = None
-    refusal: str | None = None
+    departures: list[Departure] | None = None
+    refusal: Refusal | None = None
     record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -140,7 +141,7 @@ class EpisodeResult:
         """(phase name, start [s], end [s]) of each phase the arm went through."""
         if self.record is None or len(self.record) == 0:
             return []
-        names = {0: "setup", 1: "hit", 2: "return", 3: "done"}
+        names = {int(p): p.name.lower() for p in Phase}
         t, phase = self.record.t, self.record.phase
         spans = []
         start = 0
@@ -161,7 +162,7 @@ class EpisodeResult:
 
 def simulate(
     scenario: Scenario,
-    mode: str = DEFAULT_MODE,
+    mode: str | None = None,
     *,
     physics: str | Physics = DEFAULT_PHYSICS,
     plan: Plan | Planned | None = None,
@@ -174,8 +175,8 @@ def simulate(
 
     Args:
         scenario: the validated inputs.
-        mode: "seed" or "precise" (:data:`flyswatter.modes.MODES`; the
-            planner's when ``planner`` is given).
+        mode: "seed" or "precise" (:data:`flyswatter.modes.MODES`); by default
+            the planner's when ``planner`` is given, else "precise".
         physics: the backend's name (:data:`flyswatter.modes.PHYSICS`) or a
             backend to run the commands in.
         plan: a plan already made for ``scenario`` (timed, as
@@ -193,8 +194,15 @@ def simulate(
 
     Returns:
         The result, with its record.
+
+    Raises:
+        InvalidScenarioError: for an unknown mode or physics backend, or a mode
+            that is not the given planner's.
     """
-    planner = planner or make_planner(mode)
+    if planner is None:
+        planner = make_planner(mode or DEFAULT_MODE)
+    elif mode is not None and mode != planner.mode:
+        raise InvalidScenarioError(f"mode {mode!r} differs from the planner's, {planner.mode!r}")
     if isinstance(plan, Plan):
         plan = Planned(plan, None, 0.0)
     planned = plan or Planned.by(planner, scenario)
@@ -309,7 +317,7 @@ def _run(
     if promise is None:
         return result
     broken = departures(result, promise)
-    return dataclasses.replace(result, departures=[d.value for d in broken])
+    return dataclasses.replace(result, departures=list(broken))
 
 
 def peak_torque_ratio(robot: SwatterRobot, record: EpisodeRecord) -> float:
@@ -361,7 +369,7 @@ def _unreachable(
         in_basket=False,
         plan_time_ms=plan_time_ms,
         reason=str(refusal),
-        refusal=refusal.kind.value,
+        refusal=refusal.kind,
         min_ground_clearance=clearance.ground,
         min_base_clearance=clearance.base,
         record=record,

@@ -1,6 +1,6 @@
 """Joint trajectories: the report's cubic splines and time rule, and the phase sequence.
 
-The phase sequence (setup, hit, return) is the one both controllers follow.
+The phase sequence (setup, hit, return) is the one both modes' plans follow.
 
 Every trajectory here answers ``at_time(t) -> (q, qd, qdd)`` over
 ``[0, duration]`` and holds its end state after that, as Ruckig's offline
@@ -274,7 +274,7 @@ class ChainedTrajectory:
     """Ruckig trajectories run one after the other, as one trajectory.
 
     Each piece starts where (and in the state that) the previous one ends;
-    the precise controller's approach through a pre-hit pose is two pieces.
+    precise mode's approach through a pre-hit pose is two pieces.
     """
 
     def __init__(self, pieces: tuple[RuckigTrajectory, ...]) -> None:

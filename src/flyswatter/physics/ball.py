@@ -5,13 +5,8 @@ the velocity the impact model gives from the swatter's real velocity at that
 instant, flies in closed form under gravity, and rests where its centre comes
 down to z = radius.
 
-Two contact tests:
-
-* :func:`seed_contact` -- the report's: per-axis distance between the ball
-  centre and the swatter tip below ball radius + 0.1 m, on every axis.
-* :func:`flyswatter.geometry.plate_ball_distance` -- the real one: signed
-  distance between the plate box of SPEC.md and the ball sphere (negative
-  when they overlap).
+When the swatter touches it is the contact models' question
+(:mod:`flyswatter.physics.contact`).
 """
 
 from __future__ import annotations
@@ -22,11 +17,6 @@ from enum import Enum
 import numpy as np
 
 from flyswatter import ballistics
-
-
-def seed_contact(ball_center: np.ndarray, tip_position: np.ndarray, tolerance: float) -> bool:
-    """The report's test: |ball - tip|_i < tolerance on all three axes."""
-    return bool(np.all(np.abs(np.asarray(ball_center) - np.asarray(tip_position)) < tolerance))
 
 
 class BallState(Enum):

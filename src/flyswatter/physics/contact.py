@@ -24,12 +24,17 @@ import abc
 import numpy as np
 
 from flyswatter.geometry import plate_ball_distance
-from flyswatter.physics.ball import Ball, BallState, resolve_impact, seed_contact
+from flyswatter.physics.ball import Ball, BallState, resolve_impact
 from flyswatter.robot import SwatterRobot
 from flyswatter.trajectory import Phase
 
 BISECTION_TOLERANCE = 1e-9  # [s] on the contact time
 SUBSTEPS = 4  # distance samples per period before bisection (no tunnelling at < 6 m/s)
+
+
+def seed_contact(ball_center: np.ndarray, tip_position: np.ndarray, tolerance: float) -> bool:
+    """The report's test: |ball - tip|_i < tolerance on all three axes."""
+    return bool(np.all(np.abs(np.asarray(ball_center) - np.asarray(tip_position)) < tolerance))
 
 
 class ContactModel(abc.ABC):

@@ -30,7 +30,7 @@ from flyswatter.modes import DEFAULT_MODE, MODES, make_planner
 from flyswatter.planning.base import Planned, Planner
 from flyswatter.robot import SwatterRobot
 from flyswatter.scenario import IMPACT_KINDS, ImpactKind, ImpactModel, Scenario
-from flyswatter.simulation import EpisodeResult, simulate
+from flyswatter.simulation import EpisodeResult, Status, simulate
 from flyswatter.viewer import plots
 from flyswatter.viewer.playback import (
     DISPLAY_RATE,
@@ -360,7 +360,7 @@ class ViewerApp:
             self.last_result = result
             if cancel.is_set():
                 return
-            if result.status == "unreachable":
+            if result.status is Status.UNREACHABLE:
                 self.status.content = outcome_markdown(result)
                 return
             self._show_plots(result)

@@ -16,7 +16,7 @@ from flyswatter.ballistics import BallisticSolution, position_at
 from flyswatter.config import WORLD
 from flyswatter.geometry import Point
 from flyswatter.record import EpisodeRecord
-from flyswatter.simulation import EpisodeResult
+from flyswatter.simulation import EpisodeResult, Status
 from flyswatter.trajectory import Phase
 
 DISPLAY_RATE = 30.0  # [Hz]: frames per second of the animation and the replays
@@ -139,7 +139,7 @@ def outcome_markdown(result: EpisodeResult) -> str:
     for it.
     """
     lines = [f"**Status: {result.status}** ({result.mode} mode)", ""]
-    if result.status == "unreachable":
+    if result.status == Status.UNREACHABLE:
         lines.append(f"- Why: {result.reason}")
         lines.append(f"- Planning time: {result.plan_time_ms:.1f} ms")
         return "\n".join(lines)
@@ -165,7 +165,7 @@ def outcome_markdown(result: EpisodeResult) -> str:
 
 def outcome_caption(result: EpisodeResult) -> str:
     """The outcome in one line, for a label in the 3-D scene."""
-    if result.status == "unreachable":
+    if result.status == Status.UNREACHABLE:
         return f"unreachable: {result.reason}"
     if result.error is None:
         return f"{result.status}: the ball did not land"

@@ -20,8 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from flyswatter import ballistics, ur_kinematics
-from flyswatter.config import JOINT_NAMES, UR10, WORLD
-from flyswatter.errors import Refusal, UnreachableError
+from flyswatter.config import UR10, WORLD
+from flyswatter.errors import UnreachableError
+from flyswatter.geometry import CONTACT_OFFSET
+from flyswatter.planning.precise import refusals
 from flyswatter.planning.precise.hit_states import (
     HitCandidates,
     HitPoses,
@@ -36,11 +38,6 @@ from flyswatter.trajectory import KinematicLimits, minimum_time_bound, travel_ti
 BATCH = 32  # poses per batch of the candidate stream
 NULL_SAMPLES = 9  # spin rates tried per hit state
 NULL_EDGE = 0.05  # share of the feasible spin interval left out at each end
-
-
-# [m]: the tip sits this far behind the ball centre along the normal at contact (the
-# plate's face on the ball)
-CONTACT_OFFSET = WORLD.ball_radius + 0.5 * WORLD.plate_thickness
 
 
 @dataclass(frozen=True)
@@ -155,16 +152,11 @@ class CandidateStream(Sequence):
             self.next_batch()
 
     def refusal(self) -> UnreachableError:
-        """Why no candidate exists (after :meth:`exhaust`)."""
-        if self.within_speed and not len(self.bounds):
-            margin = self.ground_margin
-            return UnreachableError(
-                "every hit within the speed limits puts the arm or swatter into the ground "
-                f"at contact (below {margin * 100:.0f} cm)",
-                Refusal.GROUND_AT_CONTACT,
-                ground_margin=margin,
-            )
-        return no_candidate_refusal(self.scenario, self.best, self.limits)
+        """Why no candidate exists (after :meth:`exhaust`; :func:`refusals.no_candidate`)."""
+        in_the_ground = bool(self.within_speed and not len(self.bounds))
+        return refusals.no_candidate(
+            self.scenario, self.best, self.limits, in_the_ground, self.ground_margin
+        )
 
     def __len__(self) -> int:
         return len(self.bounds)
@@ -262,45 +254,3 @@ def soonest_null_velocity(
     ratio = np.abs(chosen / limits.velocity).max(axis=1)
     found = dataclasses.replace(found, qd=chosen, speed_ratio=ratio)
     return found, bounds[rows, best]
-
-
-def no_candidate_refusal(
-    scenario: Scenario, best: tuple[float, np.ndarray | None], limits: KinematicLimits
-) -> UnreachableError:
-    """Why a search found no candidate within the speed limits.
-
-    Either out of reach, or too fast (with the least demanding hit's joint and
-    speed).
-    """
-    ratio, qd = best
-    if qd is None:
-        shoulder = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])
-        distance = float(np.linalg.norm(scenario.fly_position - shoulder))
-        return UnreachableError(
-            f"out of reach: no arm pose puts the paddle on the fly, {distance:.2f} m "
-            f"from the shoulder, at any orientation along the launch directions tried",
-            Refusal.OUT_OF_REACH,
-            distance=distance,
-        )
-    if ratio > 1.0:
-        planning = limits.velocity
-        joint = int(np.argmax(np.abs(qd) / planning))
-        fly = scenario.fly_position
-        aim = scenario.aim_point
-        slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity).speed
-        return UnreachableError(
-            f"too fast for the UR10: the slowest throw into the basket leaves at "
-            f"{slowest:.2f} m/s, and the least demanding hit for the throws tried needs "
-            f"{abs(qd[joint]):.2f} rad/s on the {JOINT_NAMES[joint].removesuffix('_joint')}"
-            f" (UR10 limit {UR10.speed[joint]:.2f} rad/s; plans keep within "
-            f"{planning[joint] / UR10.speed[joint]:.0%} of it, {planning[joint]:.2f})",
-            Refusal.TOO_FAST,
-            slowest_launch=slowest,
-            joint=JOINT_NAMES[joint],
-            joint_speed=abs(float(qd[joint])),
-            limit=float(UR10.speed[joint]),
-        )
-    return UnreachableError(
-        "every hit pose within the speed limits puts the arm too close to the ground or base",
-        Refusal.NO_CLEAR_POSE,
-    )

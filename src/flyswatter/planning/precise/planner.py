@@ -183,7 +183,8 @@ class PrecisePlanner(Planner):
                 try:
                     direct, qdd_hit = motions.approach(q_start, stream[k], scenario.gravity)
                 except TrajectoryError:
-                    failures["no Ruckig trajectory to the hit state"] += 1
+                    failures[CheckFailure.NO_APPROACH] += 1
+                    kinds[CheckFailure.NO_APPROACH] += 1
                     continue
                 heapq.heappush(computed, (direct.duration, k, direct, qdd_hit, False))
                 continue
@@ -195,7 +196,8 @@ class PrecisePlanner(Planner):
             try:
                 motion = motions.motion(q_start, candidate, approach, qdd_hit)
             except TrajectoryError:
-                failures["no Ruckig brake and return"] += 1
+                failures[CheckFailure.NO_BRAKE_OR_RETURN] += 1
+                kinds[CheckFailure.NO_BRAKE_OR_RETURN] += 1
                 continue
             verdict = self.check(scenario, candidate, motion)
             if verdict.failure is None:

@@ -1,9 +1,8 @@
 """Why precise mode refuses a scenario, in words with numbers and as a kind.
 
 Two refusals need no search (:func:`refuse_without_search`); a search that
-finds candidates but no motion that passes its checks ends in
-:func:`checks_failed`; one that finds no candidate at all says why in
-:meth:`CandidateStream.refusal <flyswatter.planning.precise.candidates.CandidateStream.refusal>`.
+finds no candidate says why in :func:`no_candidate`, and one whose every
+candidate's motion fails ends in :func:`checks_failed`.
 """
 
 from __future__ import annotations
@@ -13,13 +12,15 @@ from collections import Counter
 import numpy as np
 
 from flyswatter import ballistics, ur_kinematics
+from flyswatter.config import JOINT_NAMES, UR10
 from flyswatter.errors import Refusal, UnreachableError
-from flyswatter.geometry import MAX_PLATE_SPEED, SWATTER_LENGTH
+from flyswatter.geometry import CONTACT_OFFSET, MAX_PLATE_SPEED, SWATTER_LENGTH
 from flyswatter.motion_check import CheckFailure, CheckResult
-from flyswatter.planning.precise.candidates import CONTACT_OFFSET
 from flyswatter.scenario import Scenario
+from flyswatter.trajectory import KinematicLimits
 
 APPROACH_GROUND = CheckFailure.APPROACH_GROUND
+SHOULDER = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])  # [m], the shoulder_lift axis
 
 
 def failure_label(failure: str, via_pre_hit: bool) -> str:
@@ -49,8 +50,7 @@ def refuse_without_search(scenario: Scenario) -> None:
             "there is nothing to throw",
             Refusal.NOTHING_TO_THROW,
         )
-    shoulder = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])
-    if np.linalg.norm(fly - shoulder) > SWATTER_LENGTH + CONTACT_OFFSET:
+    if np.linalg.norm(fly - SHOULDER) > SWATTER_LENGTH + CONTACT_OFFSET:
         return
     slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity)
     tip_speed = float(np.linalg.norm(scenario.impact.tip_velocity_for(slowest.launch_velocity)))
@@ -97,4 +97,65 @@ def checks_failed(
         tried=sum(failures.values()),
         failures=dict(kinds),
         **({"closest_to_ground": deepest.min_ground} if deepest is not None else {}),
+    )
+
+
+def no_candidate(
+    scenario: Scenario,
+    best: tuple[float, np.ndarray | None],
+    limits: KinematicLimits,
+    in_the_ground: bool,
+    ground_margin: float,
+) -> UnreachableError:
+    """Why a search found no candidate.
+
+    In the ground at contact (every hit within the speed limits), out of reach,
+    or too fast (with the least demanding hit's joint and speed).
+
+    Args:
+        scenario: the fly and the basket.
+        best: (the smallest speed ratio found, that hit's joint velocity [rad/s]),
+            (inf, None) if no pose puts the plate on the fly.
+        limits: the planning limits.
+        in_the_ground: whether hits within the speed limits existed, every one of
+            them in the ground.
+        ground_margin: the planner's ground margin [m].
+    """
+    if in_the_ground:
+        return UnreachableError(
+            "every hit within the speed limits puts the arm or swatter into the ground "
+            f"at contact (below {ground_margin * 100:.0f} cm)",
+            Refusal.GROUND_AT_CONTACT,
+            ground_margin=ground_margin,
+        )
+    ratio, qd = best
+    if qd is None:
+        distance = float(np.linalg.norm(scenario.fly_position - SHOULDER))
+        return UnreachableError(
+            f"out of reach: no arm pose puts the paddle on the fly, {distance:.2f} m "
+            f"from the shoulder, at any orientation along the launch directions tried",
+            Refusal.OUT_OF_REACH,
+            distance=distance,
+        )
+    if ratio > 1.0:
+        planning = limits.velocity
+        joint = int(np.argmax(np.abs(qd) / planning))
+        fly = scenario.fly_position
+        aim = scenario.aim_point
+        slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity).speed
+        return UnreachableError(
+            f"too fast for the UR10: the slowest throw into the basket leaves at "
+            f"{slowest:.2f} m/s, and the least demanding hit for the throws tried needs "
+            f"{abs(qd[joint]):.2f} rad/s on the {JOINT_NAMES[joint].removesuffix('_joint')}"
+            f" (UR10 limit {UR10.speed[joint]:.2f} rad/s; plans keep within "
+            f"{planning[joint] / UR10.speed[joint]:.0%} of it, {planning[joint]:.2f})",
+            Refusal.TOO_FAST,
+            slowest_launch=slowest,
+            joint=JOINT_NAMES[joint],
+            joint_speed=abs(float(qd[joint])),
+            limit=float(UR10.speed[joint]),
+        )
+    return UnreachableError(
+        "every hit pose within the speed limits puts the arm too close to the ground or base",
+        Refusal.NO_CLEAR_POSE,
     )
