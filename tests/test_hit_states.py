@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flyswatter.config import UR10, WORLD
+from flyswatter.config import UR10
 from flyswatter.planning.precise.hit_states import (
     hit_poses,
     hit_velocities,
@@ -52,9 +52,9 @@ def test_hit_states_put_the_tip_on_the_contact_with_the_task_velocity(robot):
     v = 1.7 * n
     poses = hit_poses(
         tip, n, np.zeros(6), np.array(UR10.position_lower), np.array(UR10.position_upper),
-        WORLD.tip_offset, PANS,
+        PANS,
     )  # fmt: skip
-    found = hit_velocities(poses, v, UR10.speed, WORLD.tip_offset, least_demanding=True)
+    found = hit_velocities(poses, v, UR10.speed, least_demanding=True)
     feasible = found.take(found.speed_ratio <= 1.0)
     assert len(feasible) > 10
     for q, qd in zip(feasible.q, feasible.qd, strict=True):

@@ -24,7 +24,7 @@ from typing import cast
 import numpy as np
 import viser
 
-from flyswatter.config import WORLD, SeedConfig
+from flyswatter.config import WORLD, PreciseConfig, SeedConfig
 from flyswatter.errors import FlyswatterError
 from flyswatter.modes import DEFAULT_MODE, MODES, make_planner
 from flyswatter.planning.base import Planned, Planner
@@ -239,7 +239,9 @@ class ViewerApp:
         """The arm's start configuration for these settings [rad]."""
         try:
             return self._planner(settings.mode).start_configuration(settings.scenario())
-        except (ImportError, FlyswatterError):
+        except (ImportError, FlyswatterError):  # the mode's own start, without its planner
+            if settings.mode == "precise":
+                return np.array(PreciseConfig().start_pose)
             return np.array(SeedConfig().home_positive_y)
 
     # -- events ---------------------------------------------------------------

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flyswatter import ballistics, ur_kinematics
-from flyswatter.config import UR10, WORLD
+from flyswatter.config import UR10
 from flyswatter.errors import UnreachableError
 from flyswatter.geometry import CONTACT_OFFSET
 from flyswatter.planning.precise import refusals
@@ -122,7 +122,6 @@ class CandidateStream(Sequence):
             self.poses.take(rows),
             self.tip_velocities,
             self.limits.velocity,
-            WORLD.tip_offset,
             least_demanding=self.within_speed == 0,
         )
         if len(found):
@@ -211,7 +210,7 @@ def candidate_stream(
         [scenario.impact.tip_velocity_for(s.launch_velocity) for s in solutions]
     )
     lower, upper = np.asarray(UR10.position_lower), np.asarray(UR10.position_upper)
-    poses = hit_poses(tips, normals, q_start, lower, upper, WORLD.tip_offset, grid.pans)
+    poses = hit_poses(tips, normals, q_start, lower, upper, grid.pans)
     return CandidateStream(
         scenario, q_start, solutions, tips, tip_velocities, poses, limits, monitor, ground_margin
     )

@@ -27,6 +27,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from flyswatter import ur_kinematics
+from flyswatter.geometry import T_TIP_TOOL0, T_TOOL0_TIP
 from flyswatter.robot import NORMAL_AXIS, TILT_ROLL_AXES
 
 RANK_TOLERANCE = 1e-9  # |det [J5; c]| below this: J5 is rank-deficient (a singular pose)
@@ -213,7 +214,6 @@ def hit_poses(
     q_reference: np.ndarray,
     position_lower: np.ndarray,
     position_upper: np.ndarray,
-    tip_offset: float,
     pans: np.ndarray,
 ) -> HitPoses:
     """Every configuration that puts the tip on a contact with its normal along n.
@@ -224,15 +224,12 @@ def hit_poses(
         q_reference: joints to unwrap towards (the arm's start) [rad].
         position_lower: (6,) lower joint limits [rad].
         position_upper: (6,) upper joint limits [rad].
-        tip_offset: the tip's distance from tool0 along tool0's z [m].
         pans: pan angles to try [rad].
     """
     T_world_tip, contact, pan = tip_poses(
         np.atleast_2d(tip_positions_world), np.atleast_2d(normals_world), pans
     )
-    T_tip_tool0 = np.eye(4)
-    T_tip_tool0[2, 3] = -tip_offset
-    q_all, valid = ur_kinematics.inverse_kinematics(T_world_tip @ T_tip_tool0)  # (CP, 8, 6)
+    q_all, valid = ur_kinematics.inverse_kinematics(T_world_tip @ T_TIP_TOOL0)  # (CP, 8, 6)
     pose, branch = np.nonzero(valid)
     q = unwrap_towards(q_all[pose, branch], q_reference, position_lower, position_upper)
     return HitPoses(q, pan[pose], branch, T_world_tip[pose, :3, :3], contact[pose])
@@ -242,7 +239,6 @@ def hit_velocities(
     poses: HitPoses,
     tip_velocities_world: np.ndarray,
     speed_limit: np.ndarray,
-    tip_offset: float,
     least_demanding: bool = False,
 ) -> HitCandidates:
     """The five hit tasks' joint velocities of each pose (see the module docstring).
@@ -251,7 +247,6 @@ def hit_velocities(
         poses: from :func:`hit_poses`.
         tip_velocities_world: (C, 3) the tip velocity at each contact [m/s].
         speed_limit: (6,) [rad/s].
-        tip_offset: [m].
         least_demanding: where no pose is feasible, find the least demanding
             velocity of each (:func:`minimax_null_velocity`), for a reason.
     """
@@ -261,7 +256,7 @@ def hit_velocities(
             np.zeros((0, 6)), np.zeros((0, 6)), np.zeros(0), np.zeros(0), np.zeros(0, int),
             np.zeros((0, 3, 3)), np.zeros(0, int), np.zeros((0, 6)), np.zeros((0, 2)),
         )  # fmt: skip
-    J = ur_kinematics.point_jacobian(q, np.array([0.0, 0.0, tip_offset]))  # (K, 6, 6)
+    J = ur_kinematics.point_jacobian(q, T_TOOL0_TIP[:3, 3])  # (K, 6, 6): the tip's
     angular_tip = np.einsum("kji,kjc->kic", R, J[:, 3:, :])  # R^T J_ang
     J5 = np.concatenate([J[:, :3, :], angular_tip[:, list(TILT_ROLL_AXES), :]], axis=1)
     # One solve gives a solution of the hit tasks and the null direction: with a row c
