@@ -10,9 +10,9 @@ import pytest
 
 from flyswatter import ur_kinematics
 from flyswatter.geometry import T_TOOL0_TIP, plate_ball_distance
-from flyswatter.interval_proof import Motion, Samples, Timeline
+from flyswatter.interval_proof import Samples, Timeline
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.trajectory import time_optimal, time_optimal_stop
+from motions import rest_to_rest
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
 
@@ -21,16 +21,6 @@ Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
 def planner() -> PrecisePlanner:
     """Its checker (the proof, the bodies, the clearances) and limits."""
     return PrecisePlanner()
-
-
-def _motion(limits, q_start, q_hit, q_end):
-    """Rest-to-rest pieces: start -> hit (the approach), a zero-length brake, hit -> end."""
-    zero = np.zeros(6)
-    return Motion(
-        time_optimal(q_start, zero, q_hit, zero, limits),
-        time_optimal_stop(q_hit, zero, limits),
-        time_optimal(q_hit, zero, q_end, zero, limits),
-    )
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -42,7 +32,7 @@ def test_interval_proof_agrees_with_dense_sampling(planner, seed):
     checker, limits = planner.checker, planner.limits
     q0 = Q + rng.uniform(-0.3, 0.3, 6)
     q1 = q0 + rng.uniform(-1.0, 1.0, 6)
-    motion = _motion(limits, q0, q1, q0)
+    motion = rest_to_rest(limits, q0, q1, q0)
     timeline = Timeline(motion)
     fine = np.arange(0.0, timeline.end, 1e-4)
     q_fine = timeline.state(fine)[0]
@@ -63,7 +53,7 @@ def test_interval_proof_agrees_with_dense_sampling(planner, seed):
 
 def test_timeline_holds_the_start_pose_after_the_return(planner):
     """After the return the arm rests where it ended, with zero velocity."""
-    motion = _motion(planner.limits, Q, Q + 0.2, Q)
+    motion = rest_to_rest(planner.limits, Q, Q + 0.2, Q)
     timeline = Timeline(motion)
     q, qd = timeline.state(np.array([timeline.end + 0.5, timeline.end + 3.0]))
     np.testing.assert_allclose(q, np.repeat(Q[None], 2, axis=0), atol=1e-9)

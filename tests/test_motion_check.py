@@ -6,11 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flyswatter.interval_proof import Motion
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.scenario import Scenario
 from flyswatter.simulation import simulate
-from flyswatter.trajectory import time_optimal, time_optimal_stop
+from motions import rest_to_rest
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
 
@@ -25,21 +24,11 @@ FAR_FLY = Scenario((0.0, -1.0, 1.0), (2.0, -2.0, 0.0))  # the fly well away from
 LAUNCH = np.array([1.0, 0.0, 1.0])  # [m/s], any: these motions fail before the flight check
 
 
-def _motion(limits, q_start, q_hit, q_end):
-    """Rest-to-rest pieces: start -> hit (the approach), a zero-length brake, hit -> end."""
-    zero = np.zeros(6)
-    return Motion(
-        time_optimal(q_start, zero, q_hit, zero, limits),
-        time_optimal_stop(q_hit, zero, limits),
-        time_optimal(q_hit, zero, q_end, zero, limits),
-    )
-
-
 def test_motion_beyond_a_joint_limit_fails_the_check(planner):
     """A return that turns the base past +2 pi is refused for the joint limits."""
     q_end = Q.copy()
     q_end[0] = 2.0 * np.pi + 0.1
-    motion = _motion(planner.limits, Q, Q, q_end)
+    motion = rest_to_rest(planner.limits, Q, Q, q_end)
     verdict = planner.checker(FAR_FLY, Q, LAUNCH, motion)
     assert verdict.failure == "beyond the joint position limits"
 
@@ -50,7 +39,7 @@ def test_motion_through_the_base_sphere_fails_the_check(planner):
     folded = np.array([-0.62, -2.99, 2.65, 0.77, 2.16, 0.49])  # the plate 9 cm into the base
     assert planner.monitor.clearance(folded).base < 0.0
     assert planner.monitor.clearance(folded).ground > planner.config.ground_margin
-    verdict = planner.checker(FAR_FLY, Q, LAUNCH, _motion(planner.limits, Q, Q, folded))
+    verdict = planner.checker(FAR_FLY, Q, LAUNCH, rest_to_rest(planner.limits, Q, Q, folded))
     assert verdict.failure in (
         "approach or return too close to the base",
         "arm too close to itself",
@@ -64,7 +53,7 @@ def test_return_folding_the_arm_into_itself_fails_the_check(planner):
     bodies = planner.checker.bodies
     assert bodies.minimum(folded).distance < 0.0
     assert planner.monitor.clearance(folded).ground > planner.config.ground_margin
-    verdict = planner.checker(FAR_FLY, Q, LAUNCH, _motion(planner.limits, Q, Q, folded))
+    verdict = planner.checker(FAR_FLY, Q, LAUNCH, rest_to_rest(planner.limits, Q, Q, folded))
     assert verdict.failure == "arm too close to itself"
 
 

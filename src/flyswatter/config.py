@@ -114,6 +114,11 @@ class UR10Limits:
 UR10 = UR10Limits()
 
 
+# [rad]: the home pose that faces the swatter towards +y, the arm folded above the base
+# (seed mode's +y home, and both modes' start)
+HOME_POSITIVE_Y = (math.pi / 2, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
+
+
 @dataclass(frozen=True)
 class SeedConfig:
     """The report's constants, unchanged (report, "Implementation & Algorithms")."""
@@ -133,14 +138,7 @@ class SeedConfig:
     # The two home poses (joint space) of the setup sequence, by the sign of the
     # fly's y. The report gives no numbers; these face the swatter towards +-y
     # with the arm folded above the base.
-    home_positive_y: tuple[float, ...] = (
-        math.pi / 2,
-        -math.pi / 2,
-        math.pi / 2,
-        -math.pi / 2,
-        -math.pi / 2,
-        0.0,
-    )
+    home_positive_y: tuple[float, ...] = HOME_POSITIVE_Y
     home_negative_y: tuple[float, ...] = (
         -math.pi / 2,
         -math.pi / 2,
@@ -166,15 +164,8 @@ class PreciseConfig:
     # here (flyswatter.controllers.precise)
     repulsion_gain: float = 0.1
     repulsion_decay: float = 0.02  # [m]
-    # the arm's configuration at t = 0 [rad]: the report's +y home pose, as in seed mode
-    start_pose: tuple[float, ...] = (
-        math.pi / 2,
-        -math.pi / 2,
-        math.pi / 2,
-        -math.pi / 2,
-        -math.pi / 2,
-        0.0,
-    )
+    # the arm's configuration at t = 0 [rad]: the +y home pose, where seed mode starts too
+    start_pose: tuple[float, ...] = HOME_POSITIVE_Y
     # Ruckig bounds. Speeds: the UR10's (UR10Limits) times this margin, which
     # leaves room for the tracking correction. Accelerations and jerks: Universal
     # Robots publish none for the arm ("the robot does not inherently have any
