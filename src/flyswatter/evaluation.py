@@ -11,7 +11,6 @@
 from __future__ import annotations
 
 import csv
-import math
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -23,7 +22,13 @@ import numpy as np
 from flyswatter.atomic import atomic_write
 from flyswatter.config import WORLD
 from flyswatter.errors import FlyswatterError, InvalidScenarioError
-from flyswatter.scenario import ImpactModel, Scenario, in_basket, landing_error
+from flyswatter.scenario import (
+    ImpactModel,
+    Scenario,
+    basket_clear_of_base,
+    in_basket,
+    landing_error,
+)
 from flyswatter.simulation import Status
 
 SCENARIO_COLUMNS = ("fly_x", "fly_y", "fly_z", "basket_x", "basket_y", "basket_z")
@@ -403,7 +408,7 @@ def workspace_scenarios(
         while True:
             b = rng.uniform(-np.pi, np.pi)
             basket = (fly[0] + float(d * np.cos(b)), fly[1] + float(d * np.sin(b)), 0.0)
-            if math.hypot(basket[0], basket[1]) >= WORLD.base_radius + WORLD.basket_radius:
+            if basket_clear_of_base(basket):
                 break
         g = float(rng.uniform(*gravity))
         if rng.uniform() < 0.5:

@@ -110,6 +110,7 @@ class MotionCheck:
         limits: the planning limits (their accelerations bound the joint speeds
             between samples).
         position_lower, position_upper: (6,) joint limits [rad].
+        bodies: the self-collision bodies of the same model (built here if not given).
     """
 
     def __init__(
@@ -120,10 +121,11 @@ class MotionCheck:
         limits: KinematicLimits,
         position_lower: np.ndarray,
         position_upper: np.ndarray,
+        bodies: SelfCollision | None = None,
     ) -> None:
         self.robot, self.monitor, self.config, self.limits = robot, monitor, config, limits
         self.lower, self.upper = position_lower, position_upper
-        self.bodies = SelfCollision(robot)
+        self.bodies = bodies or SelfCollision(robot)
         self.acceleration = np.asarray(limits.acceleration) * (1.0 + ACCELERATION_SLACK)
         self.proof = IntervalProof(self.bodies, self.acceleration)
         names = self.bodies.names

@@ -136,11 +136,10 @@ class Scenario:
             raise InvalidScenarioError(
                 f"basket z={basket[2]:g} m: the basket stands on the ground, z must be 0"
             )
-        min_basket = WORLD.base_radius + WORLD.basket_radius
-        if math.hypot(basket[0], basket[1]) < min_basket:
+        if not basket_clear_of_base(basket):
             raise InvalidScenarioError(
                 f"basket {list(basket)} overlaps the robot's base; its horizontal distance "
-                f"from the origin must be >= {min_basket:g} m"
+                f"from the origin must be >= {MIN_BASKET_DISTANCE:g} m"
             )
 
     @property
@@ -160,6 +159,14 @@ class Scenario:
         SPEC.md measures the landing there [m, world].
         """
         return np.array([self.basket[0], self.basket[1], WORLD.ball_radius])
+
+
+MIN_BASKET_DISTANCE = WORLD.base_radius + WORLD.basket_radius  # [m] from the base axis
+
+
+def basket_clear_of_base(basket: Sequence[float]) -> bool:
+    """Whether a basket at ``basket`` [m] stands clear of the robot's base (SPEC.md)."""
+    return math.hypot(basket[0], basket[1]) >= MIN_BASKET_DISTANCE
 
 
 def landing_error(

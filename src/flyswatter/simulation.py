@@ -43,9 +43,8 @@ from flyswatter.planning.base import Plan, Planned, Planner
 from flyswatter.promise import Departure, departures
 from flyswatter.record import EpisodeRecord, Recorder
 from flyswatter.robot import SwatterRobot
-from flyswatter.safety import ClearanceMonitor, SafetyFilter
+from flyswatter.safety import SafetyFilter
 from flyswatter.scenario import Scenario, in_basket, landing_error
-from flyswatter.self_collision import SelfCollision
 from flyswatter.trajectory import Phase
 
 MAX_EPISODE_TIME = WORLD.max_episode_time  # [s]
@@ -230,8 +229,7 @@ def _run(
     plan = planned.plan
     assert plan is not None
     robot = planner.robot
-    monitor = ClearanceMonitor(robot)
-    self_collision = SelfCollision(robot)
+    monitor, self_collision = planner.monitor, planner.bodies
     safety = SafetyFilter(monitor, self_collision=self_collision)
     filtered_periods = 0
     world.reset(scenario, q)
@@ -355,7 +353,7 @@ def _unreachable(
     waiting = Instant(0.0, q, rest, scenario.fly_position, np.zeros(3))
     _append_sample(recorder, planner.robot, waiting, Phase.DONE)
     record = recorder.build(scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt)
-    clearance = ClearanceMonitor(planner.robot).clearance(q)
+    clearance = planner.monitor.clearance(q)
     return EpisodeResult(
         mode=planner.mode,
         fly=list(scenario.fly),

@@ -51,20 +51,20 @@ class KinematicPhysics(Physics):
             q_touch = q + qd * (touch - t)
             kin = self.robot.kinematics(q_touch)
             tip_velocity = kin.J_tip[:3] @ qd
-            side = np.sign(np.dot(ball.position(touch) - kin.position, kin.normal)) or 1.0
-            before = Instant(touch, q_touch, qd, ball.position(touch), ball.velocity(touch))
+            where = ball.position(touch)
+            side = np.sign(np.dot(where - kin.position, kin.normal)) or 1.0
             velocity = self.contact.ball_velocity_after(
                 self.scenario.impact, ball, touch, tip_velocity, side * kin.normal
             )
             if velocity is not None:
-                ball.launch(touch, velocity)
-                before = Instant(
-                    touch, q_touch, qd, before.ball_position, ball.velocity(touch), impact=True
-                )
+                ball.launch(touch, velocity)  # from here: ball.velocity(touch) is the launch
+            at_touch = Instant(
+                touch, q_touch, qd, where, ball.velocity(touch), impact=velocity is not None
+            )
             if touch > t:
-                instants.append(before)
+                instants.append(at_touch)
             else:  # the touch at the period's start: that instant is the touch
-                instants[0] = before
+                instants[0] = at_touch
         t_next = (self.periods + 1) * dt
         t_land = ball.landing_time
         if ball.state is BallState.FLYING and t_land is not None and t_land <= t_next:

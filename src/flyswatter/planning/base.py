@@ -11,6 +11,7 @@ scenarios.
 from __future__ import annotations
 
 import abc
+import functools
 import time
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -21,7 +22,9 @@ from flyswatter.ballistics import BallisticSolution
 from flyswatter.errors import UnreachableError
 from flyswatter.promise import Promise
 from flyswatter.robot import SwatterRobot
+from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
+from flyswatter.self_collision import SelfCollision
 from flyswatter.trajectory import MotionSequence
 
 
@@ -70,13 +73,25 @@ class Planner(abc.ABC):
 
     Attributes:
         mode: the mode's name in :data:`flyswatter.modes.MODES`.
-        robot: the arm and swatter model it plans for.
+        robot: the arm and swatter model it plans for; its clearances
+            (:attr:`monitor`) and bodies (:attr:`bodies`) are built from it once
+            and serve the planner's checks and every episode's safety filter.
     """
 
     mode: str
 
     def __init__(self, robot: SwatterRobot | None = None) -> None:
         self.robot = robot or SwatterRobot()
+
+    @functools.cached_property
+    def monitor(self) -> ClearanceMonitor:
+        """The model's ground and base clearances, built once per planner."""
+        return ClearanceMonitor(self.robot)
+
+    @functools.cached_property
+    def bodies(self) -> SelfCollision:
+        """The model's bodies for self-collision distances, built once per planner."""
+        return SelfCollision(self.robot)
 
     @abc.abstractmethod
     def plan(self, scenario: Scenario) -> Plan:

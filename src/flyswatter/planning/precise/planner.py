@@ -47,7 +47,6 @@ from flyswatter.planning.precise.refusals import (
 )
 from flyswatter.promise import Promise
 from flyswatter.robot import SwatterRobot
-from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
 from flyswatter.trajectory import (
     ChainedTrajectory,
@@ -102,7 +101,6 @@ class PrecisePlanner(Planner):
             acceleration=np.asarray(cfg.max_acceleration),
             jerk=np.asarray(cfg.max_jerk),
         )
-        self.monitor = ClearanceMonitor(self.robot)
         self.lower = np.asarray(UR10.position_lower)
         self.upper = np.asarray(UR10.position_upper)
         self.searches = (
@@ -116,7 +114,7 @@ class PrecisePlanner(Planner):
         )
         self.motions = HitMotions(self.robot, cfg, self.limits)
         self.checker = MotionCheck(
-            self.robot, self.monitor, cfg, self.limits, self.lower, self.upper
+            self.robot, self.monitor, cfg, self.limits, self.lower, self.upper, self.bodies
         )
 
     def start_configuration(self, scenario: Scenario) -> np.ndarray:
