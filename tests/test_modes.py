@@ -56,8 +56,8 @@ def test_an_unknown_mode_is_refused_in_one_line(call, message):
 
 
 def test_an_unknown_physics_backend_is_refused_in_one_line(planners):
-    with pytest.raises(InvalidScenarioError, match="physics 'mujoco' is unknown; use one of"):
-        simulate(Scenario((0.5, 0.5, 0.5), (2, -2, 0)), planner=planners["seed"], physics="mujoco")
+    with pytest.raises(InvalidScenarioError, match="physics 'bullet' is unknown; use one of"):
+        simulate(Scenario((0.5, 0.5, 0.5), (2, -2, 0)), planner=planners["seed"], physics="bullet")
 
 
 def test_a_plan_handed_over_is_run_as_planned(planners):

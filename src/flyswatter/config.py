@@ -43,6 +43,15 @@ class WorldConfig:
     plate_width: float = 0.16  # [m] along the tip's y
     plate_thickness: float = 0.01  # [m] along the tip's x (the face normal)
     handle_radius: float = 0.012  # [m], the handle's cylinder (visual and collision)
+    # Masses [kg]: a robot-sized swatter of 0.25 kg in all. The handle is an aluminium
+    # tube with its ISO 9409 flange adapter (0.12 kg, taken as a uniform solid cylinder);
+    # the plate is a perforated 10 mm plastic plate, about a third of solid polycarbonate
+    # (1200 kg/m^3 x 3.2e-4 m^3 / 3 = 0.13 kg, a uniform box).
+    handle_mass: float = 0.12
+    plate_mass: float = 0.13
+    # The fly is a table-tennis ball: 40 mm across (ball_radius), 2.7 g (ITTF rules,
+    # 2.3.4), a thin shell (inertia 2/3 m r^2).
+    ball_mass: float = 0.0027
 
     @property
     def plate_half_extents(self) -> np.ndarray:
@@ -72,6 +81,13 @@ class UR10Limits:
     efforts rounded to the manual's 330/330/150/56/56/56 N m. Position limits:
     +-2 pi on every joint (manual), +-pi on the elbow (the URDF's limit, which
     keeps the forearm out of the upper arm).
+
+    Drive dynamics, which the motors must overcome as well as the links'
+    inertia: a rotor inertia (armature) of 0.1 kg m^2 on every joint and a
+    viscous friction of 10/10/5/2/2/2 N m s/rad, MuJoCo Menagerie's UR10e
+    values (``universal_robots_ur10e/ur10e.xml``; the UR10 has the same drive
+    sizes). Every torque we compute includes them
+    (:meth:`flyswatter.robot.SwatterRobot.inverse_dynamics`).
     """
 
     joint_speed: tuple[float, ...] = (
@@ -83,6 +99,8 @@ class UR10Limits:
         math.pi,
     )  # [rad/s]
     joint_torque: tuple[float, ...] = (330.0, 330.0, 150.0, 56.0, 56.0, 56.0)  # [N m]
+    joint_armature: tuple[float, ...] = (0.1,) * 6  # [kg m^2]
+    joint_damping: tuple[float, ...] = (10.0, 10.0, 5.0, 2.0, 2.0, 2.0)  # [N m s/rad]
     position_lower: tuple[float, ...] = (
         -2 * math.pi,
         -2 * math.pi,

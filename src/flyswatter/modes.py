@@ -75,9 +75,15 @@ def _kinematic(planner: Planner) -> Physics:
     return KinematicPhysics(planner.robot, mode(planner.mode).contact(planner))
 
 
+def _mujoco(planner: Planner) -> Physics:
+    from flyswatter.physics.mujoco import MujocoPhysics
+
+    return MujocoPhysics(planner.robot)
+
+
 # the registry: each name, and how to build it (imported only when built)
 _MODES: dict[str, Callable[[], Mode]] = {"seed": _seed, "precise": _precise}
-_PHYSICS: dict[str, Callable[[Planner], Physics]] = {"kinematic": _kinematic}
+_PHYSICS: dict[str, Callable[[Planner], Physics]] = {"kinematic": _kinematic, "mujoco": _mujoco}
 MODES: tuple[str, ...] = tuple(_MODES)
 PHYSICS: tuple[str, ...] = tuple(_PHYSICS)
 

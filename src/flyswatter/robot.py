@@ -35,6 +35,7 @@ HANDLE_NAME = "swatter_handle"
 PLATE_NAME = "swatter_plate"
 SWATTER_COLOR = np.array([0.85, 0.25, 0.15, 1.0])  # RGBA
 HANDLE_COLOR = np.array([0.2, 0.2, 0.22, 1.0])  # RGBA
+_DAMPING = np.asarray(UR10.joint_damping)  # [N m s/rad]
 
 
 def find_example_robot_data() -> Path:
@@ -89,6 +90,29 @@ def _add_swatter(
             obj.meshColor = color
             obj.overrideMaterial = True
             geometry_model.addGeometryObject(obj)
+    for _, inertia, placement in swatter_masses(joint_T_tool0, world):
+        model.appendBodyToJoint(tool0.parentJoint, inertia, placement)
+
+
+def swatter_masses(
+    joint_T_tool0: pin.SE3, world: WorldConfig = WORLD
+) -> list[tuple[str, pin.Inertia, pin.SE3]]:
+    """(name, inertia about its centre, placement in the wrist-3 joint frame) of each part.
+
+    Uniform solids (:class:`~flyswatter.config.WorldConfig` gives the masses):
+    the handle a cylinder along tool0's z from the flange to the plate, the
+    plate a box centred on the tip. The same numbers go into the Pinocchio
+    and the MuJoCo models.
+    """
+    half = world.handle_length / 2
+    handle = pin.Inertia.FromCylinder(world.handle_mass, world.handle_radius, world.handle_length)
+    plate = pin.Inertia.FromBox(
+        world.plate_mass, world.plate_thickness, world.plate_width, world.plate_length
+    )
+    return [
+        (HANDLE_NAME, handle, joint_T_tool0 * pin.SE3(np.eye(3), np.array([0.0, 0.0, half]))),
+        (PLATE_NAME, plate, joint_T_tool0 * pin.SE3(np.eye(3), np.array([0, 0, world.tip_offset]))),
+    ]
 
 
 @functools.lru_cache(maxsize=2)
@@ -107,6 +131,7 @@ def load_models(
     if names != JOINT_NAMES:
         raise FlyswatterError(f"unexpected UR10 joints {names}; expected {JOINT_NAMES}")
     _add_swatter(model, visual_model, collision_model, world)
+    model.armature[:] = UR10.joint_armature
     return model, visual_model, collision_model
 
 
@@ -220,12 +245,15 @@ class SwatterRobot:
         return list(self.collision_data.oMg)
 
     def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        """Joint torques [N m] for (q, qd, qdd) by RNEA, under Earth's gravity.
+        """The motors' torques [N m] for (q, qd, qdd), under Earth's gravity.
 
-        The arm's torques use the real -9.81 m/s^2 whatever the ball's gravity
-        is: only the fly's world is slowed down for display.
+        RNEA of the links and the swatter, plus the drives' rotor inertia
+        (the model's armature) and viscous friction (``UR10.joint_damping``):
+        what a motor must produce. The arm's torques use the real -9.81 m/s^2
+        whatever the ball's gravity is: only the fly's world is slowed down
+        for display.
         """
-        return pin.rnea(self.model, self.data, q, qd, qdd).copy()
+        return pin.rnea(self.model, self.data, q, qd, qdd) + _DAMPING * qd
 
     def peak_torque_ratio(self, q: np.ndarray, qd: np.ndarray, t: np.ndarray) -> float:
         """max_k,i |tau_i| / limit_i of a joint-velocity command sequence.
@@ -247,6 +275,7 @@ class SwatterRobot:
         model, data = self.model, self.data
         states = zip(q[1:], qd[1:], qdd, strict=True)
         tau = np.array([pin.rnea(model, data, *state) for state in states])
+        tau += _DAMPING * qd[1:]
         return float(np.max(np.abs(tau) / np.asarray(UR10.joint_torque)))
 
 

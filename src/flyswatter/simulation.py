@@ -65,6 +65,7 @@ class EpisodeResult:
 
     Attributes:
         mode: "seed" or "precise".
+        physics: the backend that ran it ("kinematic" or "mujoco").
         fly, basket: the inputs [m].
         gravity: [m/s^2].
         status: "landed" (hit, and the ball came down), "missed" (never hit,
@@ -84,11 +85,13 @@ class EpisodeResult:
             only when the ball was struck more than once).
         planned_launch_velocity: the ballistic solution's v0 [m/s].
         impacts: number of swatter-ball impacts.
-        peak_speed_ratio: max over samples and joints of |qd_i| / limit_i.
+        peak_speed_ratio: max over commands and recorded samples and joints
+            of |qd_i| / limit_i.
         peak_torque_ratio: max over control periods and joints of
-            |tau_i| / limit_i, tau from inverse dynamics (Earth gravity, the
-            arm's links) of each period's joint velocity and its change from
-            the previous period.
+            |tau_i| / limit_i: with motors (MuJoCo), the torque the joint
+            controller asked for; without, tau from inverse dynamics (Earth
+            gravity, the arm, swatter and drives) of each period's joint
+            velocity and its change from the previous period.
         min_ground_clearance: lowest point of arm and swatter over the episode [m].
         min_base_clearance: closest approach of the swatter to the base sphere [m].
         protective_stop: whether the safety stop halted the arm.
@@ -103,10 +106,15 @@ class EpisodeResult:
             the promise was kept); None in seed mode and for a refused scenario.
         refusal: for a refused scenario, the kind of its reason
             (:class:`~flyswatter.errors.Refusal` values), else None.
+        tracking_position_error, tracking_velocity_error, tracking_normal_error:
+            the swatter against its plan at the first touch: tip position [m],
+            tip velocity [m/s], plate normal [deg] (:func:`tracking_at_contact`);
+            None if it never touched.
         record: the episode record (not part of the JSON).
     """
 
     mode: str
+    physics: str
     fly: list[float]
     basket: list[float]
     gravity: float
@@ -133,6 +141,9 @@ class EpisodeResult:
     min_self_clearance: float | None = None
     departures: list[Departure] | None = None
     refusal: Refusal | None = None
+    tracking_position_error: float | None = None
+    tracking_velocity_error: float | None = None
+    tracking_normal_error: float | None = None
     record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -204,14 +215,20 @@ def simulate(
         raise InvalidScenarioError(f"mode {mode!r} differs from the planner's, {planner.mode!r}")
     if isinstance(plan, Plan):
         plan = Planned(plan, None, 0.0)
-    planned = plan or Planned.by(planner, scenario)
+    world = physics if isinstance(physics, Physics) else make_physics(physics, planner)
+    planned = plan or Planned.by(planner, planning_scenario(scenario, world))
     q = planner.start_configuration(scenario)
     if planned.plan is None:
         assert planned.refusal is not None
-        return _unreachable(planner, scenario, q, planned.refusal, planned.time_ms, dt)
-    world = physics if isinstance(physics, Physics) else make_physics(physics, planner)
+        return _unreachable(planner, scenario, q, planned.refusal, planned.time_ms, dt, world.name)
     return _run(planner, make_controller(planner), world, scenario, planned, q, dt, max_time,
                 safety_filter)  # fmt: skip
+
+
+def planning_scenario(scenario: Scenario, physics: Physics) -> Scenario:
+    """The scenario a planner plans for in ``physics``: its impact law the backend's."""
+    law = physics.impact_law(scenario.impact)
+    return scenario if law == scenario.impact else dataclasses.replace(scenario, impact=law)
 
 
 def _run(
@@ -245,8 +262,9 @@ def _run(
         t, q = world.t, world.q
         if stop_reason is None:
             phase, qd = controller.command(plan, t, dt, q)
+            acceleration = controller.acceleration(plan, t, dt)
         else:
-            phase, qd = Phase.DONE, np.zeros_like(q)
+            phase, qd, acceleration = Phase.DONE, np.zeros_like(q), None
         if not safety_filter:
             after = monitor.clearance(q + qd * dt)
             min_ground, min_base = min(min_ground, after.ground), min(min_base, after.base)
@@ -268,14 +286,10 @@ def _run(
             min_ground, min_base = min(min_ground, after.ground), min(min_base, after.base)
         peak_ratio = max(peak_ratio, float(np.max(np.abs(qd) / speed_limit)))
 
-        for instant in world.step(dt, qd, phase):
-            index = _append_sample(recorder, robot, instant, phase)
-            if instant.impact:
-                if recorder.contact_index < 0:
-                    recorder.contact_index = index
-                recorder.release_index = index
+        _record(recorder, robot, world.step(dt, qd, phase, acceleration), phase)
         if phase == Phase.DONE and ball.state is not BallState.FLYING:
             break
+    _record(recorder, robot, world.finish(), Phase.DONE)
 
     record = recorder.build(scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt)
     hit = ball.impacts > 0
@@ -283,8 +297,11 @@ def _run(
     landing = ball.landing_position if landed else None
     error = landing_error(landing, scenario.basket_position) if landing is not None else None
     launch = record.ball_vel[record.release_index] if hit else None
+    tracking = tracking_at_contact(robot, plan, record) if hit else None
+    measured_torque = world.peak_torque_ratio
     result = EpisodeResult(
         mode=planner.mode,
+        physics=world.name,
         fly=list(scenario.fly),
         basket=list(scenario.basket),
         gravity=scenario.gravity,
@@ -301,14 +318,19 @@ def _run(
         release_time=float(record.t[record.release_index]) if hit else None,
         planned_launch_velocity=plan.ballistic.launch_velocity.tolist(),
         impacts=ball.impacts,
-        peak_speed_ratio=peak_ratio,
-        peak_torque_ratio=peak_torque_ratio(robot, record),
+        peak_speed_ratio=max(peak_ratio, float(np.max(np.abs(record.qd) / speed_limit))),
+        peak_torque_ratio=(
+            peak_torque_ratio(robot, record) if measured_torque is None else measured_torque
+        ),
         min_ground_clearance=float(min_ground),
         min_base_clearance=float(min_base),
         protective_stop=stop_reason is not None,
         filtered_periods=filtered_periods,
         duration=float(record.t[-1]),
         min_self_clearance=self_collision.episode_minimum(record.q),
+        tracking_position_error=tracking[0] if tracking else None,
+        tracking_velocity_error=tracking[1] if tracking else None,
+        tracking_normal_error=tracking[2] if tracking else None,
         record=record,
     )
     promise = planner.promise()
@@ -322,6 +344,37 @@ def peak_torque_ratio(robot: SwatterRobot, record: EpisodeRecord) -> float:
     """max |tau_i| / limit_i over the record's control periods (see EpisodeResult)."""
     regular = np.concatenate([[True], np.diff(record.t) > 0.5 * record.dt])
     return robot.peak_torque_ratio(record.q[regular], record.qd[regular], record.t[regular])
+
+
+def tracking_at_contact(
+    robot: SwatterRobot, plan: Plan, record: EpisodeRecord
+) -> tuple[float, float, float]:
+    """How far the swatter was from its plan at the first touch.
+
+    Returns:
+        (position error [m], velocity error [m/s], angle between the plate's
+        normals [deg]): the swatter tip's, measured at the recorded touch,
+        against the plan's at the same time.
+    """
+    k = record.contact_index
+    _, q_plan, qd_plan, _ = plan.motion.at_time(float(record.t[k]))
+    planned = robot.kinematics(q_plan)
+    velocity = planned.J_tip[:3] @ qd_plan
+    cosine = float(np.clip(np.dot(planned.normal, record.tip_rot[k][:, 0]), -1.0, 1.0))
+    return (
+        float(np.linalg.norm(record.tip_pos[k] - planned.position)),
+        float(np.linalg.norm(record.tip_vel[k] - velocity)),
+        float(np.degrees(np.arccos(cosine))),
+    )
+
+
+def _record(recorder: Recorder, robot: SwatterRobot, instants: list[Instant], phase: Phase) -> None:
+    for instant in instants:
+        index = _append_sample(recorder, robot, instant, phase)
+        if instant.impact:
+            if recorder.contact_index < 0:
+                recorder.contact_index = index
+            recorder.release_index = index
 
 
 def _append_sample(recorder: Recorder, robot: SwatterRobot, instant: Instant, phase: Phase) -> int:
@@ -346,6 +399,7 @@ def _unreachable(
     refusal: UnreachableError,
     plan_time_ms: float,
     dt: float,
+    physics: str,
 ) -> EpisodeResult:
     """The result of a refused scenario: the arm stays where it is."""
     recorder = Recorder()
@@ -356,6 +410,7 @@ def _unreachable(
     clearance = planner.monitor.clearance(q)
     return EpisodeResult(
         mode=planner.mode,
+        physics=physics,
         fly=list(scenario.fly),
         basket=list(scenario.basket),
         gravity=scenario.gravity,

@@ -55,6 +55,10 @@ class Controller(abc.ABC):
         phase, q_d, qd_d, _ = plan.motion.at_time(t)
         return phase, q_d, qd_d
 
+    def acceleration(self, plan: Plan, t: float, dt: float) -> np.ndarray | None:
+        """The plan's joint acceleration to feed forward in [t, t + dt] (none in seed mode)."""
+        return None
+
     def tasks_for(self, phase: Phase) -> TaskSet:
         """5 tasks in the hit, 6 otherwise (the report)."""
         return TaskSet.HIT if phase == Phase.HIT else TaskSet.FULL

@@ -54,6 +54,10 @@ class PreciseController(Controller):
         _, q_next, _, _ = plan.motion.at_time(t + dt)
         return phase, q_now, (q_next - q_now) / dt
 
+    def acceleration(self, plan: Plan, t: float, dt: float) -> np.ndarray:
+        """The planned acceleration at the period's middle (a torque-driven arm's feed-forward)."""
+        return plan.motion.at_time(t + dt / 2)[3]
+
     def limit_velocity(self, qd: np.ndarray) -> np.ndarray:
         """Scale the command down uniformly if any joint is above its UR10 limit."""
         ratio = float(np.max(np.abs(qd) / UR10.speed))

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
-from flyswatter.physics.ball import Ball
-from flyswatter.scenario import Scenario
+from flyswatter.physics.ball import BallState
+from flyswatter.scenario import ImpactModel, Scenario
 from flyswatter.trajectory import Phase
 
 
@@ -24,7 +25,8 @@ class Instant:
     """A moment of the episode to record.
 
     Attributes:
-        t: [s]; q: the joints then [rad]; qd: the period's command [rad/s].
+        t: [s]; q: the joints then [rad]; qd: their velocity then [rad/s] (in
+            the kinematic backend, the period's command).
         ball_position, ball_velocity: [m, m/s, world] (at an impact, the
             velocity it leaves with).
         impact: the swatter struck the ball here.
@@ -38,6 +40,20 @@ class Instant:
     impact: bool = False
 
 
+class BallOutcome(Protocol):
+    """What the simulator reads of a backend's ball.
+
+    Attributes:
+        state: waiting at the fly, flying, or resting on the ground.
+        impacts: swatter-ball impacts so far.
+        landing_position: where its centre came down to z = radius [m], once resting.
+    """
+
+    state: BallState
+    impacts: int
+    landing_position: np.ndarray | None
+
+
 class Physics(abc.ABC):
     """A world the arm and the ball move in.
 
@@ -48,24 +64,44 @@ class Physics(abc.ABC):
         t: the time now [s] (after :meth:`reset`, 0).
         q: the measured joints [rad].
         ball: the ball (its state, impacts and landing).
+        peak_torque_ratio: a backend with motors: the largest |torque| / limit
+            its joint controller asked for; None: the simulator estimates the
+            torques from the record (the kinematic backend has no motors).
     """
 
     name: str
     t: float
     q: np.ndarray
-    ball: Ball
+    ball: BallOutcome
+    peak_torque_ratio: float | None = None
+
+    def impact_law(self, impact: ImpactModel) -> ImpactModel:
+        """The law this backend's contact follows for the scenario's ``impact``.
+
+        A planner plans with it. The kinematic backend applies the scenario's
+        law exactly; an engine's contact only approximates it, and says how.
+        """
+        return impact
 
     @abc.abstractmethod
     def reset(self, scenario: Scenario, q: np.ndarray) -> None:
         """Start an episode: the arm at rest at ``q``, the ball waiting at the fly."""
 
     @abc.abstractmethod
-    def step(self, dt: float, qd: np.ndarray, phase: Phase) -> list[Instant]:
+    def step(
+        self, dt: float, qd: np.ndarray, phase: Phase, acceleration: np.ndarray | None = None
+    ) -> list[Instant]:
         """Run the next period, [t, t + dt], with the joint-velocity command ``qd``.
 
         The period is in ``phase`` of the plan (the report's contact test looks
-        only in the hit).
+        only in the hit). ``acceleration`` is the plan's joint acceleration in
+        the period [rad/s^2], for a backend whose joint controller feeds it
+        forward (None: the mode has none to give).
 
         Returns:
             The instants to record, in time order: the period's start first.
         """
+
+    def finish(self) -> list[Instant]:
+        """The instants still to record when the episode ends (default: none)."""
+        return []

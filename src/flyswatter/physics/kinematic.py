@@ -30,6 +30,7 @@ class KinematicPhysics(Physics):
     """
 
     name = "kinematic"
+    ball: Ball
 
     def __init__(self, robot: SwatterRobot, contact: ContactModel) -> None:
         self.robot, self.contact = robot, contact
@@ -42,7 +43,9 @@ class KinematicPhysics(Physics):
         self.periods = 0
         self.t = 0.0
 
-    def step(self, dt: float, qd: np.ndarray, phase: Phase) -> list[Instant]:
+    def step(
+        self, dt: float, qd: np.ndarray, phase: Phase, acceleration: np.ndarray | None = None
+    ) -> list[Instant]:
         """The period's start, the touch in it (if any) and the landing in it (if any)."""
         t, q, ball = self.t, self.q, self.ball
         instants = [Instant(t, q, qd, ball.position(t), ball.velocity(t))]

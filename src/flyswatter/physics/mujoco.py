@@ -1,0 +1,300 @@
+"""The MuJoCo backend: a torque-controlled UR10 and a ball that is a body.
+
+The arm (:mod:`flyswatter.physics.mujoco_model`) has torque motors, rotor
+inertia and joint friction. Each control period its joint controller
+(:class:`JointServo`, at the UR e-Series' 500 Hz) turns the period's
+joint-velocity command and the plan's acceleration into one motor torque,
+held over the period: computed torque (Pinocchio's inverse dynamics of the
+same model, the swatter included) with PD feedback, clipped to the motors'
+limits. MuJoCo steps the physics at 1 kHz, and at 20 kHz while the ball is
+within a period's travel of the swatter, so that the soft contact is
+resolved in about 30 steps.
+
+The ball hovers where the fly is (MuJoCo's gravity compensation holds it)
+until something touches it; from then on it falls under the scenario's
+gravity while the arm keeps Earth's. It moves only through its contacts. A
+touch is reported as one instant when the contact ends, stamped with the
+time the contact began, and with the velocity the ball left with; the
+landing is its centre's first crossing of z = radius (its first touch of the
+ground), interpolated within the step. A landed ball is taken out of the
+world, as a basket would hold it.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from flyswatter import ballistics
+from flyswatter.config import UR10, WORLD
+from flyswatter.geometry import plate_ball_distance
+from flyswatter.physics.ball import BallState
+from flyswatter.physics.base import Instant, Physics
+from flyswatter.physics.mujoco_model import (
+    BALL_NAME,
+    EARTH_GRAVITY,
+    GROUND_NAME,
+    ContactSettings,
+    build_model,
+)
+from flyswatter.robot import PLATE_NAME, SwatterRobot
+from flyswatter.scenario import ImpactModel, Scenario
+from flyswatter.trajectory import Phase
+
+COARSE_STEP = 1e-3  # [s], away from the ball
+FINE_STEP = 5e-5  # [s], near and during a contact
+CONTACT_DURATION = 1.5e-3  # [s], the plate-ball contact's length (ContactSettings)
+NEAR = 0.02  # [m] of slack on a period's travel: closer than that, the fine step
+
+
+def contact_settings(impact: ImpactModel) -> ContactSettings:
+    """The ball's contact for an impact model: ``mirror``'s restitution, ``transfer`` plastic."""
+    restitution = impact.restitution if impact.kind == "mirror" else 0.0
+    return ContactSettings.for_restitution(restitution, CONTACT_DURATION)
+
+
+class JointServo:
+    """The arm's joint controller: computed torque and PD, once per control period.
+
+    Over the period [t, t + dt] the reference moves at the commanded velocity
+    u from its position r (so its average velocity is the command, as in the
+    kinematic backend), with the plan's acceleration a fed forward:
+
+        qdd* = a + kp (r + u dt/2 - q_m) + kd (u - qd_m)
+        tau  = ID(q_m, qd_m, qdd*)
+
+    where (q_m, qd_m) is the measured state predicted to the period's middle
+    and ID the inverse dynamics of the arm, the swatter, the rotor inertia and
+    the joint friction (:meth:`SwatterRobot.inverse_dynamics`). Then r
+    advances by u dt. Seed mode has no acceleration to feed forward: its
+    commands go through the same loop as a velocity-tracking servo.
+
+    Attributes:
+        kp, kd: the PD gains [1/s^2, 1/s] (critically damped at 20 rad/s).
+    """
+
+    kp = 400.0
+    kd = 40.0
+
+    def __init__(self, robot: SwatterRobot, q: np.ndarray) -> None:
+        self.robot = robot
+        self.reference = np.array(q, dtype=float)
+
+    def torque(
+        self,
+        q: np.ndarray,
+        qd: np.ndarray,
+        command: np.ndarray,
+        acceleration: np.ndarray,
+        dt: float,
+    ) -> np.ndarray:
+        """The motor torques [N m] for the next period (not yet clipped)."""
+        q_mid = q + qd * (dt / 2)
+        qd_mid = qd + acceleration * (dt / 2)
+        target = acceleration + self.kp * (self.reference + command * (dt / 2) - q_mid)
+        target += self.kd * (command - qd_mid)
+        self.reference = self.reference + command * dt
+        return self.robot.inverse_dynamics(q_mid, qd_mid, target)
+
+
+@dataclass
+class MujocoBall:
+    """The ball's outcome as MuJoCo plays it (see :class:`BallOutcome`)."""
+
+    state: BallState = BallState.WAITING
+    impacts: int = 0
+    landing_time: float | None = None
+    landing_position: np.ndarray | None = None
+
+
+class MujocoPhysics(Physics):
+    """The UR10 and the ball in MuJoCo (see the module's text).
+
+    Args:
+        robot: the arm and swatter model (the servo's inverse dynamics).
+        coarse_step, fine_step: MuJoCo's timestep away from and near the ball [s].
+
+    Attributes:
+        peak_torque_ratio: max over periods and joints of the torque the servo
+            asked for over the motor's limit (above 1: the motor saturated).
+    """
+
+    name = "mujoco"
+
+    def __init__(
+        self,
+        robot: SwatterRobot,
+        coarse_step: float = COARSE_STEP,
+        fine_step: float = FINE_STEP,
+    ) -> None:
+        self.robot = robot
+        self.coarse_step, self.fine_step = coarse_step, fine_step
+        self.limits = UR10.torque
+
+    def reset(self, scenario: Scenario, q: np.ndarray) -> None:
+        """The arm at rest at ``q``, the ball hovering at the fly."""
+        self.scenario = scenario
+        self.model = copy.copy(build_model(contact_settings(scenario.impact), self.coarse_step))
+        model = self.model
+        self.data = mujoco.MjData(model)
+        self.ball_body = model.body(BALL_NAME).id
+        self.ball_geom = model.geom(BALL_NAME).id
+        self.ground_geom = model.geom(GROUND_NAME).id
+        self.plate_geom = model.geom(PLATE_NAME).id
+        ball_joint = model.joint(BALL_NAME)
+        self.ball_qpos = int(model.jnt_qposadr[ball_joint.id])
+        self.ball_dof = int(model.jnt_dofadr[ball_joint.id])
+        self.data.qpos[:6] = q
+        self.data.qpos[self.ball_qpos : self.ball_qpos + 3] = scenario.fly_position
+        self.data.qpos[self.ball_qpos + 3 : self.ball_qpos + 7] = [1.0, 0.0, 0.0, 0.0]
+        model.body_gravcomp[self.ball_body] = 1.0
+        mujoco.mj_forward(model, self.data)
+        self.servo = JointServo(self.robot, q)
+        self.ball = MujocoBall()
+        self.q = np.array(q, dtype=float)
+        self.t = 0.0
+        self.periods = 0
+        self.peak_torque_ratio: float | None = 0.0
+        self.touching = False
+        self._pending: list[Instant] = []  # held back while the ball is in contact
+        self._touch: Instant | None = None
+
+    # -- the state --------------------------------------------------------------
+    def _ball_position(self) -> np.ndarray:
+        return self.data.qpos[self.ball_qpos : self.ball_qpos + 3].copy()
+
+    def _ball_velocity(self) -> np.ndarray:
+        return self.data.qvel[self.ball_dof : self.ball_dof + 3].copy()
+
+    def _instant(self, t: float, impact: bool = False) -> Instant:
+        data = self.data
+        return Instant(
+            t, data.qpos[:6].copy(), data.qvel[:6].copy(), self._ball_position(),
+            self._ball_velocity(), impact=impact,
+        )  # fmt: skip
+
+    def _ball_touches(self) -> tuple[bool, bool]:
+        """(the ball touches the arm or swatter, it touches the ground) in the current contacts."""
+        arm = ground = False
+        data = self.data
+        for k in range(data.ncon):
+            pair = data.contact.geom[k]
+            if self.ball_geom not in pair:
+                continue
+            if self.ground_geom in pair:
+                ground = True
+            else:
+                arm = True
+        return arm, ground
+
+    def _near(self, dt: float) -> bool:
+        """Could the ball and the plate meet within the next period?"""
+        if self.ball.state is BallState.RESTING:
+            return False
+        if self.touching:
+            return True
+        data = self.data
+        centre = data.geom_xpos[self.plate_geom]
+        rotation = data.geom_xmat[self.plate_geom].reshape(3, 3)
+        gap = plate_ball_distance(
+            self._ball_position(), rotation, centre, WORLD.ball_radius, WORLD.plate_half_extents
+        )
+        speed = np.linalg.norm(data.cvel[self.model.geom_bodyid[self.plate_geom]][3:])
+        speed += np.linalg.norm(self._ball_velocity()) + 1.0  # the plate's rotation, with slack
+        return float(gap) < speed * dt + NEAR
+
+    # -- one period ---------------------------------------------------------------
+    def step(
+        self, dt: float, qd: np.ndarray, phase: Phase, acceleration: np.ndarray | None = None
+    ) -> list[Instant]:
+        """Run [t, t + dt]: one servo torque, then MuJoCo's steps; the instants to record."""
+        model, data = self.model, self.data
+        out: list[Instant] = []
+        self._emit(out, self._instant(self.t))
+        q, v = data.qpos[:6].copy(), data.qvel[:6].copy()
+        a = np.zeros(6) if acceleration is None else acceleration
+        tau = self.servo.torque(q, v, qd, a, dt)
+        ratio = float(np.max(np.abs(tau) / self.limits))
+        self.peak_torque_ratio = max(self.peak_torque_ratio or 0.0, ratio)
+        data.ctrl[:] = np.clip(tau, -self.limits, self.limits)
+        h = self.fine_step if self._near(dt) else self.coarse_step
+        model.opt.timestep = h
+        t_end = (self.periods + 1) * dt
+        steps = max(1, round(dt / h))
+        for k in range(steps):
+            t = self.t + k * h
+            mujoco.mj_step1(model, data)  # positions, contacts, forces: the state at t
+            self._contact_events(t, out)
+            before = (self._ball_position(), self._ball_velocity())
+            mujoco.mj_step2(model, data)
+            if self.ball.state is BallState.FLYING:
+                self._landing(t, h, before, out)
+        self.t = t_end
+        self.periods += 1
+        self.q = data.qpos[:6].copy()
+        return out
+
+    def finish(self) -> list[Instant]:
+        """The instants still held back (a contact that had not ended)."""
+        pending, self._pending = self._pending, []
+        if self._touch is not None:
+            pending.insert(0, self._touch)
+            self._touch = None
+        return sorted(pending, key=lambda instant: instant.t)
+
+    def _emit(self, out: list[Instant], instant: Instant) -> None:
+        (self._pending if self.touching else out).append(instant)
+
+    def _contact_events(self, t: float, out: list[Instant]) -> None:
+        """A touch beginning or ending at t (the state mj_step1 has just computed)."""
+        if self.ball.state is BallState.RESTING:
+            return
+        arm, _ = self._ball_touches()
+        if arm and not self.touching:
+            self.touching = True
+            self._touch = self._instant(t, impact=True)
+            self.ball.impacts += 1
+            if self.ball.state is BallState.WAITING:
+                self.ball.state = BallState.FLYING
+                # from now on the ball feels the scenario's gravity, the arm Earth's
+                self.model.body_gravcomp[self.ball_body] = (
+                    1.0 - self.scenario.gravity / EARTH_GRAVITY
+                )
+        elif not arm and self.touching:
+            self.touching = False
+            assert self._touch is not None
+            touch = dataclasses.replace(self._touch, ball_velocity=self._ball_velocity())
+            out.append(touch)
+            out.extend(self._pending)
+            self._touch, self._pending = None, []
+
+    def _landing(
+        self, t: float, h: float, before: tuple[np.ndarray, np.ndarray], out: list[Instant]
+    ) -> None:
+        """The ball's centre crossing z = radius within the step [t, t + h]: its landing."""
+        r = WORLD.ball_radius
+        z1 = self._ball_position()[2]
+        if z1 > r:
+            return
+        position, velocity = before
+        # free flight within the step: the closed form's time down to z = radius
+        s, landing = ballistics.landing_point(position, velocity, self.scenario.gravity, r)
+        if not 0.0 <= s <= h:  # started the step at or below z = radius (a graze)
+            s, landing = 0.0, position.copy()
+        landing[2] = r
+        self.ball.state = BallState.RESTING
+        self.ball.landing_time = t + s
+        self.ball.landing_position = landing
+        instant = Instant(
+            t + s, self.data.qpos[:6].copy(), self.data.qvel[:6].copy(), landing, np.zeros(3)
+        )
+        self._emit(out, instant)
+        # the basket holds it: out of the world, at rest where it landed
+        self.model.body_gravcomp[self.ball_body] = 1.0
+        self.data.qpos[self.ball_qpos : self.ball_qpos + 3] = landing
+        self.data.qvel[self.ball_dof : self.ball_dof + 6] = 0.0
+        self.model.geom_contype[self.ball_geom] = 0
