@@ -40,7 +40,7 @@ def test_each_mode_builds_its_planner_controller_and_contact_on_one_model(planne
         assert isinstance(controller, expected[mode][0])
         assert isinstance(physics, KinematicPhysics)
         assert isinstance(physics.contact, expected[mode][1])
-    assert PHYSICS == ("kinematic",)
+    assert PHYSICS == ("kinematic", "mujoco")
 
 
 @pytest.mark.parametrize(

@@ -8,7 +8,7 @@ import pinocchio as pin
 import pytest
 
 from flyswatter import ur_kinematics as uk
-from flyswatter.config import WORLD
+from flyswatter.config import UR10, WORLD
 from flyswatter.robot import (
     HANDLE_NAME,
     PLATE_NAME,
@@ -334,25 +334,26 @@ def test_model_gravity_is_earths(robot):
     np.testing.assert_array_equal(robot.model.gravity.linear, [0.0, 0.0, EARTH_GRAVITY])
 
 
-def test_inverse_dynamics_equals_rnea(robot, rng):
-    """inverse_dynamics(q, qd, qdd) is Pinocchio's RNEA on a fresh data."""
+def test_inverse_dynamics_equals_rnea_plus_the_drives(robot, rng):
+    """inverse_dynamics(q, qd, qdd) is Pinocchio's RNEA (armature included) plus joint friction."""
     data = robot.model.createData()
+    np.testing.assert_array_equal(robot.model.armature, UR10.joint_armature)
     for q in configurations(rng, 10):
         qd, qdd = rng.normal(size=6), rng.normal(size=6)
-        expected = pin.rnea(robot.model, data, q, qd, qdd)
+        expected = pin.rnea(robot.model, data, q, qd, qdd) + np.asarray(UR10.joint_damping) * qd
         np.testing.assert_allclose(
             robot.inverse_dynamics(q, qd, qdd), expected, atol=DYNAMICS_TOLERANCE
         )
 
 
 def test_inverse_dynamics_equals_mass_matrix_plus_nonlinear_effects(robot, rng):
-    """inverse_dynamics = M(q) qdd + h(q, qd) (CRBA and nonLinearEffects)."""
+    """inverse_dynamics = (M(q) + armature) qdd + h(q, qd) + D qd (CRBA, nonLinearEffects)."""
     data = robot.model.createData()
     for q in configurations(rng, 10):
         qd, qdd = rng.normal(size=6), rng.normal(size=6)
         M = pin.crba(robot.model, data, q)
         M = np.triu(M) + np.triu(M, 1).T
-        h = pin.nonLinearEffects(robot.model, data, q, qd)
+        h = pin.nonLinearEffects(robot.model, data, q, qd) + np.asarray(UR10.joint_damping) * qd
         np.testing.assert_allclose(
             robot.inverse_dynamics(q, qd, qdd), M @ qdd + h, atol=DYNAMICS_TOLERANCE
         )

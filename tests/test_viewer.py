@@ -123,6 +123,7 @@ def test_outcome_text_of_an_unreachable_fly_gives_the_reason():
     """An unreachable result shows the planner's reason."""
     result = EpisodeResult(
         mode="precise",
+        physics="kinematic",
         fly=list(FLY),
         basket=list(BASKET),
         gravity=-1.0,

@@ -223,6 +223,19 @@ class SwatterRobot:
         J = pin.computeFrameJacobian(model, data, q, tip, pin.LOCAL_WORLD_ALIGNED)
         return data.oMf[tip].rotation.copy(), J, bias.linear.copy(), bias.angular.copy()
 
+    def tip_effective_mass(self, q: np.ndarray, direction: np.ndarray) -> float:
+        """The arm's inertia felt at the tip along a unit ``direction`` [kg].
+
+        1 / (u^T J M^-1 J^T u), J the tip's linear Jacobian and M the joint-space
+        inertia (with the rotor inertia): what a ball striking the plate along u
+        pushes against while the motors' torques stay as they are.
+        """
+        M = pin.crba(self.model, self.data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        J = self.tip_jacobian(q)[:3]
+        u = np.asarray(direction, dtype=float)
+        return float(1.0 / (u @ J @ np.linalg.solve(M, J.T @ u)))
+
     def compute_joint_jacobians(self, q: np.ndarray) -> None:
         """Every joint's placement and Jacobian at q, for :meth:`point_jacobian`."""
         pin.computeJointJacobians(self.model, self.data, q)

@@ -44,7 +44,7 @@ from flyswatter.promise import Departure, departures
 from flyswatter.record import EpisodeRecord, Recorder
 from flyswatter.robot import SwatterRobot
 from flyswatter.safety import SafetyFilter
-from flyswatter.scenario import Scenario, in_basket, landing_error
+from flyswatter.scenario import ImpactModel, Scenario, in_basket, landing_error
 from flyswatter.trajectory import Phase
 
 MAX_EPISODE_TIME = WORLD.max_episode_time  # [s]
@@ -216,7 +216,7 @@ def simulate(
     if isinstance(plan, Plan):
         plan = Planned(plan, None, 0.0)
     world = physics if isinstance(physics, Physics) else make_physics(physics, planner)
-    planned = plan or Planned.by(planner, planning_scenario(scenario, world))
+    planned = plan or plan_in(world, planner, scenario)
     q = planner.start_configuration(scenario)
     if planned.plan is None:
         assert planned.refusal is not None
@@ -225,10 +225,28 @@ def simulate(
                 safety_filter)  # fmt: skip
 
 
-def planning_scenario(scenario: Scenario, physics: Physics) -> Scenario:
-    """The scenario a planner plans for in ``physics``: its impact law the backend's."""
+def plan_in(physics: Physics, planner: Planner, scenario: Scenario) -> Planned:
+    """Plan ``scenario`` for ``physics``: with the impact law its contact follows.
+
+    The backend's law (:meth:`Physics.impact_law`); if the backend refines it
+    with the plan's own motion (:meth:`Physics.refine_impact`), a second plan
+    with the refined law, unless the planner refuses it (then the first
+    stands). The time reported is both plans'.
+    """
     law = physics.impact_law(scenario.impact)
-    return scenario if law == scenario.impact else dataclasses.replace(scenario, impact=law)
+    first = Planned.by(planner, _with_impact(scenario, law))
+    if first.plan is None:
+        return first
+    refined = physics.refine_impact(scenario, first.plan)
+    if refined is None:
+        return first
+    second = Planned.by(planner, _with_impact(scenario, refined))
+    best = second if second.plan is not None else first
+    return Planned(best.plan, best.refusal, first.time_ms + second.time_ms)
+
+
+def _with_impact(scenario: Scenario, impact: ImpactModel) -> Scenario:
+    return scenario if impact == scenario.impact else dataclasses.replace(scenario, impact=impact)
 
 
 def _run(

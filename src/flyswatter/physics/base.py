@@ -11,13 +11,16 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from flyswatter.physics.ball import BallState
 from flyswatter.scenario import ImpactModel, Scenario
 from flyswatter.trajectory import Phase
+
+if TYPE_CHECKING:
+    from flyswatter.planning.base import Plan
 
 
 @dataclass(frozen=True)
@@ -82,6 +85,15 @@ class Physics(abc.ABC):
         law exactly; an engine's contact only approximates it, and says how.
         """
         return impact
+
+    def refine_impact(self, scenario: Scenario, plan: Plan) -> ImpactModel | None:
+        """The law for a second plan, if the first one's motion changes it (default: no).
+
+        Args:
+            scenario: the scenario (its own impact model, its gravity).
+            plan: the plan made with :meth:`impact_law`.
+        """
+        return None
 
     @abc.abstractmethod
     def reset(self, scenario: Scenario, q: np.ndarray) -> None:

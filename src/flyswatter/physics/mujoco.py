@@ -34,6 +34,7 @@ from flyswatter.config import UR10, WORLD
 from flyswatter.geometry import plate_ball_distance
 from flyswatter.physics.ball import BallState
 from flyswatter.physics.base import Instant, Physics
+from flyswatter.physics.mujoco_impact import EngineImpact, calibrate
 from flyswatter.physics.mujoco_model import (
     BALL_NAME,
     EARTH_GRAVITY,
@@ -41,19 +42,23 @@ from flyswatter.physics.mujoco_model import (
     ContactSettings,
     build_model,
 )
+from flyswatter.planning.base import Plan
 from flyswatter.robot import PLATE_NAME, SwatterRobot
 from flyswatter.scenario import ImpactModel, Scenario
 from flyswatter.trajectory import Phase
 
 COARSE_STEP = 1e-3  # [s], away from the ball
-FINE_STEP = 5e-5  # [s], near and during a contact
+FINE_STEP = 1e-5  # [s], near and during a contact
 CONTACT_DURATION = 1.5e-3  # [s], the plate-ball contact's length (ContactSettings)
-NEAR = 0.02  # [m] of slack on a period's travel: closer than that, the fine step
+NEAR = 0.002  # [m] of slack on twice a period's travel: closer than that, the fine step
+# MuJoCo's contacts do not stick: ``transfer`` (the ball leaves with the plate's
+# velocity) becomes a near-plastic bounce, which lets go of the ball by itself.
+TRANSFER_RESTITUTION = 0.05
 
 
 def contact_settings(impact: ImpactModel) -> ContactSettings:
-    """The ball's contact for an impact model: ``mirror``'s restitution, ``transfer`` plastic."""
-    restitution = impact.restitution if impact.kind == "mirror" else 0.0
+    """The ball's contact: ``mirror``'s restitution, or ``transfer``'s near-plastic bounce."""
+    restitution = impact.restitution if impact.kind == "mirror" else TRANSFER_RESTITUTION
     return ContactSettings.for_restitution(restitution, CONTACT_DURATION)
 
 
@@ -135,6 +140,36 @@ class MujocoPhysics(Physics):
         self.coarse_step, self.fine_step = coarse_step, fine_step
         self.limits = UR10.torque
 
+    def impact_law(self, impact: ImpactModel) -> ImpactModel:
+        """The measured law of the contact ``impact`` stands for: a mirror of its restitution.
+
+        (:func:`~flyswatter.physics.mujoco_impact.calibrate`; the tangential
+        transfer does not enter, the precise hits being along the normal.)
+        """
+        fit = calibrate(contact_settings(impact), self.fine_step)
+        return EngineImpact(restitution=min(max(fit.restitution, 0.0), 1.0))
+
+    def refine_impact(self, scenario: Scenario, plan: Plan) -> ImpactModel:
+        """The law with the plan's own hit: the arm's give and the plate's acceleration.
+
+        The arm's effective mass at the tip along the plate normal at the
+        planned touch, and the plate's acceleration along the normal half a
+        contact later, relative to the ball's (the scenario's gravity), times
+        the fitted gain c_a (:class:`EngineImpact`).
+        """
+        fit = calibrate(contact_settings(scenario.impact), self.fine_step)
+        _, q, qd, qdd = plan.motion.at_time(plan.contact_time + CONTACT_DURATION / 2)
+        rotation, J, bias, _ = self.robot.tip_acceleration_terms(q, qd)
+        normal = rotation[:, 0]
+        relative = J[:3] @ qdd + bias - np.array([0.0, 0.0, scenario.gravity])
+        offset = fit.acceleration_gain * float(normal @ relative)
+        mass = self.robot.tip_effective_mass(plan.hit.q, normal)
+        return EngineImpact(
+            restitution=min(max(fit.restitution, 0.0), 1.0),
+            offset=offset,
+            mass_ratio=mass / (mass + WORLD.ball_mass),
+        )
+
     def reset(self, scenario: Scenario, q: np.ndarray) -> None:
         """The arm at rest at ``q``, the ball hovering at the fly."""
         self.scenario = scenario
@@ -203,9 +238,15 @@ class MujocoPhysics(Physics):
         gap = plate_ball_distance(
             self._ball_position(), rotation, centre, WORLD.ball_radius, WORLD.plate_half_extents
         )
-        speed = np.linalg.norm(data.cvel[self.model.geom_bodyid[self.plate_geom]][3:])
-        speed += np.linalg.norm(self._ball_velocity()) + 1.0  # the plate's rotation, with slack
-        return float(gap) < speed * dt + NEAR
+        # the fastest the gap can close: the plate's centre, its corners' rotation, the ball
+        twist = np.zeros(6)  # (angular, linear) at the plate's centre, world axes
+        mujoco.mj_objectVelocity(
+            self.model, data, mujoco.mjtObj.mjOBJ_GEOM, self.plate_geom, twist, 0
+        )
+        corner = float(np.linalg.norm(WORLD.plate_half_extents))
+        speed = np.linalg.norm(twist[3:]) + np.linalg.norm(twist[:3]) * corner
+        speed += np.linalg.norm(self._ball_velocity())
+        return float(gap) < 2.0 * speed * dt + NEAR
 
     # -- one period ---------------------------------------------------------------
     def step(
@@ -221,18 +262,22 @@ class MujocoPhysics(Physics):
         ratio = float(np.max(np.abs(tau) / self.limits))
         self.peak_torque_ratio = max(self.peak_torque_ratio or 0.0, ratio)
         data.ctrl[:] = np.clip(tau, -self.limits, self.limits)
-        h = self.fine_step if self._near(dt) else self.coarse_step
+        fine = self._near(dt)
+        h = self.fine_step if fine else self.coarse_step
         model.opt.timestep = h
         t_end = (self.periods + 1) * dt
         steps = max(1, round(dt / h))
         for k in range(steps):
-            t = self.t + k * h
-            mujoco.mj_step1(model, data)  # positions, contacts, forces: the state at t
-            self._contact_events(t, out)
             before = (self._ball_position(), self._ball_velocity())
-            mujoco.mj_step2(model, data)
+            mujoco.mj_step(model, data)
+            t = self.t + (k + 1) * h
+            if fine:  # the contacts of the state now (mj_step's are of an RK4 stage)
+                mujoco.mj_kinematics(model, data)
+                mujoco.mj_collision(model, data)
+                self._contact_events(t, out)
             if self.ball.state is BallState.FLYING:
-                self._landing(t, h, before, out)
+                self._landing(t - h, h, before, out)
+        mujoco.mj_kinematics(model, data)  # the geoms where they are now, for _near
         self.t = t_end
         self.periods += 1
         self.q = data.qpos[:6].copy()
@@ -250,7 +295,7 @@ class MujocoPhysics(Physics):
         (self._pending if self.touching else out).append(instant)
 
     def _contact_events(self, t: float, out: list[Instant]) -> None:
-        """A touch beginning or ending at t (the state mj_step1 has just computed)."""
+        """A touch beginning or ending at t (the contacts of the state at t)."""
         if self.ball.state is BallState.RESTING:
             return
         arm, _ = self._ball_touches()
@@ -275,16 +320,19 @@ class MujocoPhysics(Physics):
     def _landing(
         self, t: float, h: float, before: tuple[np.ndarray, np.ndarray], out: list[Instant]
     ) -> None:
-        """The ball's centre crossing z = radius within the step [t, t + h]: its landing."""
+        """The ball's centre crossing z = radius within the step [t, t + h]: its landing.
+
+        The free flight from the step's start says when it reaches z = radius:
+        the ground's stiff contact may bounce it back within a coarse step, so
+        the state at the step's end alone could miss the touch.
+        """
         r = WORLD.ball_radius
-        z1 = self._ball_position()[2]
-        if z1 > r:
-            return
         position, velocity = before
-        # free flight within the step: the closed form's time down to z = radius
         s, landing = ballistics.landing_point(position, velocity, self.scenario.gravity, r)
-        if not 0.0 <= s <= h:  # started the step at or below z = radius (a graze)
-            s, landing = 0.0, position.copy()
+        if s > h and self._ball_position()[2] > r:
+            return
+        s = min(s, h)
+        landing = ballistics.position_at(position, velocity, self.scenario.gravity, s)
         landing[2] = r
         self.ball.state = BallState.RESTING
         self.ball.landing_time = t + s

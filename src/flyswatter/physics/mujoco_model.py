@@ -126,7 +126,7 @@ def build_spec(
     spec = mujoco.MjSpec.from_string(resolved_urdf())
     spec.option.timestep = timestep
     spec.option.gravity = np.array([0.0, 0.0, EARTH_GRAVITY])
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     for geom in spec.geoms:
         geom.contype, geom.conaffinity = _OTHER_BITS
