@@ -50,6 +50,7 @@ from flyswatter.trajectory import Phase
 COARSE_STEP = 1e-3  # [s], away from the ball
 FINE_STEP = 1e-5  # [s], near and during a contact
 CONTACT_DURATION = 1.5e-3  # [s], the plate-ball contact's length (ContactSettings)
+IMPACT_SPEED = 0.01  # [m/s]: a slower closing touch is resting contact, not an impact
 NEAR = 0.002  # [m] of slack on twice a period's travel: closer than that, the fine step
 # MuJoCo's contacts do not stick: ``transfer`` (the ball leaves with the plate's
 # velocity) becomes a near-plastic bounce, which lets go of the ball by itself.
@@ -212,19 +213,28 @@ class MujocoPhysics(Physics):
             self._ball_velocity(), impact=impact,
         )  # fmt: skip
 
-    def _ball_touches(self) -> tuple[bool, bool]:
-        """(the ball touches the arm or swatter, it touches the ground) in the current contacts."""
-        arm = ground = False
-        data = self.data
+    def _arm_touch(self) -> float | None:
+        """The closing speed of the ball's contact with the arm or swatter [m/s], None if none.
+
+        The largest over its contacts now: the speed at which the touching
+        point of the other body moves into the ball along the contact normal.
+        """
+        model, data = self.model, self.data
+        closing: float | None = None
+        v_ball = self._ball_velocity()
+        twist = np.zeros(6)
         for k in range(data.ncon):
             pair = data.contact.geom[k]
-            if self.ball_geom not in pair:
+            if self.ball_geom not in pair or self.ground_geom in pair:
                 continue
-            if self.ground_geom in pair:
-                ground = True
-            else:
-                arm = True
-        return arm, ground
+            other = int(pair[1] if pair[0] == self.ball_geom else pair[0])
+            normal = data.contact.frame[k][:3]  # from geom 1 to geom 2
+            into_ball = normal if pair[0] == other else -normal
+            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_GEOM, other, twist, 0)
+            arm = twist[3:] + np.cross(twist[:3], data.contact.pos[k] - data.geom_xpos[other])
+            speed = float((arm - v_ball) @ into_ball)
+            closing = speed if closing is None else max(closing, speed)
+        return closing
 
     def _near(self, dt: float) -> bool:
         """Could the ball and the plate meet within the next period?"""
@@ -292,28 +302,36 @@ class MujocoPhysics(Physics):
         return sorted(pending, key=lambda instant: instant.t)
 
     def _emit(self, out: list[Instant], instant: Instant) -> None:
-        (self._pending if self.touching else out).append(instant)
+        (self._pending if self._touch is not None else out).append(instant)
 
     def _contact_events(self, t: float, out: list[Instant]) -> None:
-        """A touch beginning or ending at t (the contacts of the state at t)."""
+        """A touch beginning or ending at t (the contacts of the state at t).
+
+        A touch is an impact if it is the ball's first, or if the arm closes on
+        the ball faster than IMPACT_SPEED; slower ones are the ball resting or
+        rolling on the plate, not struck again. An impact's instant is held
+        back until its contact ends, to carry the velocity the ball leaves with.
+        """
         if self.ball.state is BallState.RESTING:
             return
-        arm, _ = self._ball_touches()
-        if arm and not self.touching:
+        closing = self._arm_touch()
+        if closing is not None and not self.touching:
             self.touching = True
-            self._touch = self._instant(t, impact=True)
-            self.ball.impacts += 1
-            if self.ball.state is BallState.WAITING:
+            first = self.ball.state is BallState.WAITING
+            if first or closing > IMPACT_SPEED:
+                self._touch = self._instant(t, impact=True)
+                self.ball.impacts += 1
+            if first:
                 self.ball.state = BallState.FLYING
                 # from now on the ball feels the scenario's gravity, the arm Earth's
                 self.model.body_gravcomp[self.ball_body] = (
                     1.0 - self.scenario.gravity / EARTH_GRAVITY
                 )
-        elif not arm and self.touching:
+        elif closing is None and self.touching:
             self.touching = False
-            assert self._touch is not None
-            touch = dataclasses.replace(self._touch, ball_velocity=self._ball_velocity())
-            out.append(touch)
+            if self._touch is not None:
+                touch = dataclasses.replace(self._touch, ball_velocity=self._ball_velocity())
+                out.append(touch)
             out.extend(self._pending)
             self._touch, self._pending = None, []
 
