@@ -21,7 +21,7 @@ import sys
 from collections.abc import Sequence
 
 from flyswatter.errors import FlyswatterError
-from flyswatter.modes import DEFAULT_MODE, MODES
+from flyswatter.modes import DEFAULT_MODE, DEFAULT_PHYSICS, MODES, PHYSICS
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -64,6 +64,16 @@ def _port(text: str) -> int:
     return value
 
 
+def _add_engine_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--physics",
+        choices=PHYSICS,
+        default=DEFAULT_PHYSICS,
+        help="the world the arm and ball move in: the ideal kinematic one (default) or "
+        "MuJoCo's torque-driven arm and ball",
+    )
+
+
 def _add_physics_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--mode",
@@ -71,6 +81,7 @@ def _add_physics_arguments(parser: argparse.ArgumentParser) -> None:
         default=DEFAULT_MODE,
         help="planner and controller: the report's (seed) or precise",
     )
+    _add_engine_argument(parser)
     parser.add_argument(
         "--gravity", type=_finite, default=-1.0, help="z gravity [m/s^2], negative (default -1)"
     )
@@ -119,6 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="which of our modes to run (default both)",
     )
     table.add_argument("--gravity", type=_finite, default=-1.0)
+    _add_engine_argument(table)
     table.add_argument("--jobs", type=int, default=1)
     table.add_argument("--csv", metavar="OUT.csv", help="also write the rows as CSV")
 
@@ -139,7 +151,7 @@ def _swat(args: argparse.Namespace) -> int:
     from flyswatter.simulation import simulate
 
     scenario = _scenario(args)
-    result = simulate(scenario, mode=args.mode)
+    result = simulate(scenario, mode=args.mode, physics=args.physics)
     if args.record and result.record is not None:
         result.record.save(args.record)
     if args.html or args.viser:
@@ -161,8 +173,8 @@ def summary(result) -> str:
     from flyswatter.simulation import Status
 
     lines = [
-        f"mode {result.mode}: fly {_vec(result.fly)} -> basket {_vec(result.basket)}, "
-        f"gravity {result.gravity:g} m/s^2",
+        f"mode {result.mode}, {result.physics} physics: fly {_vec(result.fly)} -> basket "
+        f"{_vec(result.basket)}, gravity {result.gravity:g} m/s^2",
         f"  planned in {result.plan_time_ms:.1f} ms",
     ]
     if result.status is Status.UNREACHABLE:
@@ -180,6 +192,11 @@ def summary(result) -> str:
         lines.append(
             f"  launch {_vec(result.launch_velocity)} m/s"
             f" (planned {_vec(result.planned_launch_velocity)})"
+        )
+        lines.append(
+            f"  at the touch the swatter was {result.tracking_position_error * 1e3:.2f} mm, "
+            f"{result.tracking_velocity_error * 1e3:.1f} mm/s and "
+            f"{result.tracking_normal_error:.2f} deg off its plan"
         )
     else:
         lines.append("  the swatter never touched the ball")
@@ -219,7 +236,7 @@ def _batch(args: argparse.Namespace) -> int:
 
     impact = ImpactModel(args.impact, args.restitution)
     scenarios = read_scenarios_csv(args.input, gravity=args.gravity, impact=impact)
-    results = run_scenarios(scenarios, args.mode, jobs=args.jobs)
+    results = run_scenarios(scenarios, args.mode, jobs=args.jobs, physics=args.physics)
     write_results_csv(args.output, results)
     landed = sum(1 for r in results if r.get("in_basket"))
     print(f"{len(results)} scenarios, {landed} in the basket -> {args.output}", file=sys.stderr)
@@ -230,7 +247,7 @@ def _table(args: argparse.Namespace) -> int:
     from flyswatter.evaluation import format_table, report_table, write_table_csv
 
     modes = MODES if args.mode == "both" else (args.mode,)
-    rows = report_table(modes, gravity=args.gravity, jobs=args.jobs)
+    rows = report_table(modes, gravity=args.gravity, jobs=args.jobs, physics=args.physics)
     print(format_table(rows, modes))
     if args.csv:
         write_table_csv(args.csv, rows, modes)

@@ -22,6 +22,7 @@ import numpy as np
 from flyswatter.atomic import atomic_write
 from flyswatter.config import WORLD
 from flyswatter.errors import FlyswatterError, InvalidScenarioError
+from flyswatter.modes import DEFAULT_PHYSICS
 from flyswatter.scenario import (
     ImpactModel,
     Scenario,
@@ -156,7 +157,7 @@ def read_scenarios_csv(
     return specs
 
 
-def run_one(spec: dict, mode: str) -> dict:
+def run_one(spec: dict, mode: str, physics: str = DEFAULT_PHYSICS) -> dict:
     """One episode as a flat dict of the result columns; bad input becomes a row too."""
     from flyswatter.simulation import simulate
 
@@ -168,10 +169,11 @@ def run_one(spec: dict, mode: str) -> dict:
         "basket_y": spec["basket"][1],
         "basket_z": spec["basket"][2],
         "mode": mode,
+        "physics": physics,
     }
     try:  # refused by the scenario's rules or the mode: still one row
         scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
-        result = simulate(scenario, mode=mode)
+        result = simulate(scenario, mode=mode, physics=physics)
     except FlyswatterError as exc:
         return base | {
             "status": Status.INVALID, "hit": False, "in_basket": False, "reason": str(exc)
@@ -196,18 +198,23 @@ def run_one(spec: dict, mode: str) -> dict:
         "filtered_periods": result.filtered_periods,
         "min_self_clearance": result.min_self_clearance,
         "departures": "" if result.departures is None else " ".join(result.departures),
+        "tracking_position_error": result.tracking_position_error,
+        "tracking_velocity_error": result.tracking_velocity_error,
+        "tracking_normal_error": result.tracking_normal_error,
     }
 
 
-def _run_star(args: tuple[dict, str]) -> dict:
+def _run_star(args: tuple[dict, str, str]) -> dict:
     return run_one(*args)
 
 
-def run_scenarios(specs: Sequence[dict], mode: str, jobs: int = 1) -> list[dict]:
-    """Run every scenario; ``jobs`` > 1 uses worker processes (order kept)."""
+def run_scenarios(
+    specs: Sequence[dict], mode: str, jobs: int = 1, physics: str = DEFAULT_PHYSICS
+) -> list[dict]:
+    """Run every scenario in ``physics``; ``jobs`` > 1 uses worker processes (order kept)."""
     if jobs < 1:
         raise InvalidScenarioError(f"--jobs {jobs}: must be >= 1")
-    work = [(spec, mode) for spec in specs]
+    work = [(spec, mode, physics) for spec in specs]
     if jobs == 1 or len(work) < 2:
         return [run_one(*item) for item in work]
     with ProcessPoolExecutor(max_workers=jobs) as pool:
@@ -230,15 +237,18 @@ def write_results_csv(path: str | Path, rows: Iterable[dict]) -> None:
 
 
 def report_table(
-    modes: Sequence[str], gravity: float = WORLD.default_gravity, jobs: int = 1
+    modes: Sequence[str],
+    gravity: float = WORLD.default_gravity,
+    jobs: int = 1,
+    physics: str = DEFAULT_PHYSICS,
 ) -> list[dict]:
-    """Every report case with the report's outcome and each mode's."""
+    """Every report case with the report's outcome and each mode's (in ``physics``)."""
     cases = report_cases()
     specs = [
         {"fly": c.fly, "basket": c.basket, "gravity": gravity, "impact": ImpactModel()}
         for c in cases
     ]
-    by_mode = {mode: run_scenarios(specs, mode, jobs) for mode in modes}
+    by_mode = {mode: run_scenarios(specs, mode, jobs, physics) for mode in modes}
     rows = []
     for i, case in enumerate(cases):
         row = {"case": case, "gravity": gravity}

@@ -1,0 +1,236 @@
+"""The MuJoCo backend (flyswatter.physics.mujoco*): the same robot, the ball, the contact law.
+
+The MuJoCo model is checked against what it must equal (Pinocchio's
+kinematics and dynamics of the same URDF and swatter, the closed-form flight),
+the contact law against a fresh measurement, and episodes against their plans.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+from tests.test_robot import configurations
+
+from flyswatter import ballistics, simulate
+from flyswatter.cli import main
+from flyswatter.config import UR10, WORLD
+from flyswatter.modes import make_physics, make_planner
+from flyswatter.physics.ball import BallState
+from flyswatter.physics.mujoco import (
+    CONTACT_DURATION,
+    FINE_STEP,
+    MujocoPhysics,
+    contact_settings,
+)
+from flyswatter.physics.mujoco_impact import EngineImpact, calibrate, strike
+from flyswatter.physics.mujoco_model import (
+    BALL_NAME,
+    EARTH_GRAVITY,
+    ContactSettings,
+    build_model,
+)
+from flyswatter.robot import HANDLE_NAME, PLATE_NAME, load_models
+from flyswatter.scenario import ImpactModel, Scenario
+from flyswatter.trajectory import Phase
+
+KINEMATICS_TOLERANCE = 1e-9  # [m], [1]
+DYNAMICS_TOLERANCE = 1e-9  # [N m]
+MIRROR = ImpactModel("mirror", 0.8)
+
+
+@pytest.fixture(scope="module")
+def model() -> mujoco.MjModel:
+    return copy.copy(build_model(contact_settings(MIRROR), 1e-3))
+
+
+@pytest.fixture(scope="module")
+def precise():
+    return make_planner("precise")
+
+
+def _state(model, q, v=None):
+    data = mujoco.MjData(model)
+    data.qpos[:6] = q
+    data.qpos[6:9] = [5.0, 5.0, 5.0]  # the ball out of the way
+    data.qpos[9] = 1.0
+    if v is not None:
+        data.qvel[:6] = v
+    mujoco.mj_forward(model, data)
+    return data
+
+
+def test_the_model_is_the_urdf_arm_with_the_swatter_and_the_drives(model):
+    """Same joints, UR10 torque limits on the motors, Menagerie's armature and friction."""
+    names = [model.joint(i).name for i in range(6)]
+    assert names == [model.actuator(i).name for i in range(6)]
+    np.testing.assert_array_equal(model.actuator_ctrlrange[:, 1], UR10.joint_torque)
+    np.testing.assert_array_equal(model.actuator_ctrlrange[:, 0], -np.asarray(UR10.joint_torque))
+    np.testing.assert_array_equal(model.dof_armature[:6], UR10.joint_armature)
+    np.testing.assert_array_equal(model.dof_damping[:6], UR10.joint_damping)
+    pin_model, _, _ = load_models()
+    links = sum(pin_model.inertias[j].mass for j in range(1, 7))
+    arm = model.body_mass[1:7].sum()  # the swatter's mass is welded onto wrist 3
+    assert arm == pytest.approx(links, abs=1e-12)
+    assert WORLD.handle_mass + WORLD.plate_mass == pytest.approx(0.25)
+    assert model.body_mass[model.body(BALL_NAME).id] == WORLD.ball_mass
+
+
+def test_forward_kinematics_equals_pinocchio(model, robot, rng):
+    """Every link's frame and the plate's and handle's pose match Pinocchio's."""
+    pin_model, _, _ = load_models()
+    pin_data = pin_model.createData()
+    for q in configurations(rng, 20):
+        data = _state(model, q)
+        pin.forwardKinematics(pin_model, pin_data, q)
+        for j in range(1, 7):
+            body = model.jnt_bodyid[model.joint(pin_model.names[j]).id]
+            placement = pin_data.oMi[j]
+            np.testing.assert_allclose(data.xpos[body], placement.translation, atol=1e-9)
+            np.testing.assert_allclose(
+                data.xmat[body].reshape(3, 3), placement.rotation, atol=KINEMATICS_TOLERANCE
+            )
+        tip = robot.tip_placement(q)
+        plate = model.geom(PLATE_NAME).id
+        np.testing.assert_allclose(data.geom_xpos[plate], tip.translation, atol=1e-9)
+        np.testing.assert_allclose(data.geom_xmat[plate].reshape(3, 3), tip.rotation, atol=1e-9)
+        handle = model.geom(HANDLE_NAME).id
+        axis = data.geom_xmat[handle].reshape(3, 3)[:, 2]
+        np.testing.assert_allclose(axis, tip.rotation[:, 2], atol=KINEMATICS_TOLERANCE)
+
+
+def test_mj_inverse_equals_the_servos_inverse_dynamics(model, robot, rng):
+    """mj_inverse (constraints off) == RNEA + armature + joint friction, to 1e-9 N m."""
+    inverse = copy.copy(model)
+    inverse.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    for q in configurations(rng, 20):
+        qd, qdd = rng.normal(size=6), rng.normal(scale=5.0, size=6)
+        data = _state(inverse, q, qd)
+        data.qacc[:6] = qdd
+        data.qacc[6:] = 0.0
+        mujoco.mj_inverse(inverse, data)
+        np.testing.assert_allclose(
+            data.qfrc_inverse[:6], robot.inverse_dynamics(q, qd, qdd), atol=DYNAMICS_TOLERANCE
+        )
+
+
+@pytest.mark.parametrize("gravity", [-1.0, -9.81, -3.7, -25.0])
+def test_a_free_balls_flight_is_the_closed_form(gravity):
+    """Launched, the ball follows ballistics under the scenario's gravity (RK4: exact)."""
+    physics = MujocoPhysics(make_planner("seed").robot)
+    scenario = Scenario((0.5, 0.5, 1.5), (2.0, -2.0, 0.0), gravity)
+    physics.reset(scenario, np.array([0.0, -1.2, 1.5, -1.0, -1.57, 0.0]))
+    model, data = physics.model, physics.data
+    model.body_gravcomp[physics.ball_body] = 1.0 - gravity / EARTH_GRAVITY
+    v0 = np.array([0.4, -0.3, 1.1])
+    data.qvel[physics.ball_dof : physics.ball_dof + 3] = v0
+    start = physics._ball_position()
+    steps = 300  # 0.3 s: above the ground in every gravity here
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    elapsed = steps * model.opt.timestep
+    expected = ballistics.position_at(start, v0, gravity, elapsed)
+    np.testing.assert_allclose(physics._ball_position(), expected, atol=1e-9)
+    np.testing.assert_allclose(
+        physics._ball_velocity(), ballistics.velocity_at(v0, gravity, elapsed), atol=1e-9
+    )
+
+
+def test_the_fly_does_not_move_before_it_is_touched(precise):
+    """Over the whole approach the waiting ball stays exactly where the fly is."""
+    scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), -1.0, MIRROR)
+    record = simulate(scenario, planner=precise, physics="mujoco").record
+    before = slice(0, record.contact_index)
+    assert record.contact_index > 100  # the approach is recorded
+    np.testing.assert_array_equal(
+        record.ball_pos[before], np.tile(scenario.fly_position, (record.contact_index, 1))
+    )
+    np.testing.assert_array_equal(record.ball_vel[before], 0.0)
+
+
+def test_a_ball_nothing_touches_hovers_for_good(precise):
+    """With the arm held still the ball hovers at the fly for seconds (gravity compensated)."""
+    scenario = Scenario((0.9, 0.4, 0.3), (2.0, -2.0, 0.0), -9.81, MIRROR)
+    physics = make_physics("mujoco", precise)
+    q = precise.start_configuration(scenario)
+    physics.reset(scenario, q)
+    for _ in range(1000):
+        instants = physics.step(WORLD.control_period, np.zeros(6), Phase.DONE)
+    np.testing.assert_array_equal(instants[0].ball_position, scenario.fly_position)
+    assert physics.ball.state is BallState.WAITING
+    np.testing.assert_allclose(physics.q, q, atol=1e-4)  # the servo holds the arm
+
+
+@pytest.mark.parametrize("impact", [ImpactModel(), MIRROR, ImpactModel("mirror", 1.0)])
+def test_the_calibrated_law_predicts_a_fresh_strike(impact):
+    """A strike off the calibration sweep (speed, angle, acceleration) is predicted to 1%."""
+    settings = contact_settings(impact)
+    fit = calibrate(settings, FINE_STEP)
+    assert 0.0 <= fit.restitution <= 1.001  # an elastic spring may give a hair above 1
+    assert fit.relative_residual < 0.03
+    assert 0.0 < fit.acceleration_gain < 2 * CONTACT_DURATION
+    velocity = np.array([2.2, 0.25, -0.15])
+    out = strike(settings, FINE_STEP, velocity, acceleration=-17.0)
+    normal, tangential = fit.launch_velocity(velocity[0], velocity[1:], -17.0)
+    predicted = np.array([normal, *tangential])
+    assert np.linalg.norm(out - predicted) < 0.01 * np.linalg.norm(out)
+
+
+def test_mirror_restitution_is_about_what_was_asked():
+    """The spring-damper chosen for e = 0.8 bounces with e within 0.02 of it."""
+    fit = calibrate(contact_settings(MIRROR), FINE_STEP)
+    assert fit.restitution == pytest.approx(0.8, abs=0.02)
+    settings = ContactSettings.for_restitution(0.8, CONTACT_DURATION)
+    assert settings == contact_settings(MIRROR)
+
+
+def test_the_engine_law_inverts_itself():
+    """tip_velocity_for and launch_velocity are each other's inverse along the normal."""
+    law = EngineImpact(restitution=0.81, offset=-0.004, mass_ratio=0.997)
+    launch = np.array([0.6, -1.0, 1.0])
+    tip = law.tip_velocity_for(launch)
+    n = launch / np.linalg.norm(launch)
+    np.testing.assert_allclose(law.launch_velocity(tip, n), launch, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("fly", "basket", "impact"),
+    [
+        ((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), MIRROR),
+        ((0.63, 0.63, 0.63), (2.0, 0.0, 0.0), ImpactModel()),
+    ],
+)
+def test_a_precise_episode_in_mujoco_lands_in_the_basket_as_planned(precise, fly, basket, impact):
+    """One impact near the planned time, tracked to a fraction of a mm, within 1 cm."""
+    result = simulate(Scenario(fly, basket, -1.0, impact), planner=precise, physics="mujoco")
+    assert result.physics == "mujoco"
+    assert result.impacts == 1 and result.in_basket
+    assert result.error < 0.01
+    assert abs(result.contact_time - result.planned_contact_time) < 1e-3
+    assert result.tracking_position_error < 1e-4
+    assert result.tracking_velocity_error < 5e-3
+    assert result.tracking_normal_error < 0.1
+    assert 0.0 < result.peak_torque_ratio <= 1.0
+    assert not result.protective_stop and result.filtered_periods == 0
+    record = result.record
+    k = record.contact_index
+    np.testing.assert_allclose(record.ball_pos[k], fly, atol=1e-9)  # touched where the fly was
+    np.testing.assert_allclose(record.ball_vel[k], result.launch_velocity)
+    assert np.all(np.diff(record.t) >= 0.0)
+
+
+def test_swat_with_physics_mujoco_prints_the_physics_and_the_tracking(capsys):
+    argv = ["swat", "--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0"]
+    assert main([*argv, "--physics", "mujoco", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["physics"] == "mujoco" and data["in_basket"]
+    for key in ("tracking_position_error", "tracking_velocity_error", "tracking_normal_error"):
+        assert data[key] is not None
+    with pytest.raises(SystemExit) as exit_info:
+        main([*argv, "--physics", "bullet"])
+    assert exit_info.value.code == 2
+    assert "invalid choice: 'bullet'" in capsys.readouterr().err
