@@ -11,6 +11,8 @@
 from __future__ import annotations
 
 import csv
+import functools
+import time
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -173,7 +175,9 @@ def run_one(spec: dict, mode: str, physics: str = DEFAULT_PHYSICS) -> dict:
     }
     try:  # refused by the scenario's rules or the mode: still one row
         scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
-        result = simulate(scenario, mode=mode, physics=physics)
+        started = time.perf_counter()
+        result = simulate(scenario, planner=_planner(mode), physics=physics)
+        wall = time.perf_counter() - started
     except FlyswatterError as exc:
         return base | {
             "status": Status.INVALID, "hit": False, "in_basket": False, "reason": str(exc)
@@ -201,7 +205,16 @@ def run_one(spec: dict, mode: str, physics: str = DEFAULT_PHYSICS) -> dict:
         "tracking_position_error": result.tracking_position_error,
         "tracking_velocity_error": result.tracking_velocity_error,
         "tracking_normal_error": result.tracking_normal_error,
+        "simulation_s": wall - 1e-3 * result.plan_time_ms,  # the episode's wall time, unplanned
     }
+
+
+@functools.lru_cache(maxsize=4)
+def _planner(mode: str):
+    """One planner per mode and process: it owns its model and checks (slow to build)."""
+    from flyswatter.modes import make_planner
+
+    return make_planner(mode)
 
 
 def _run_star(args: tuple[dict, str, str]) -> dict:

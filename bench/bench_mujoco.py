@@ -1,0 +1,102 @@
+"""Both modes in MuJoCo: the report's cases and random scenarios, beside the kinematic backend.
+
+    python bench/bench_mujoco.py [--n 200] [--seed 0] [--jobs 2] [--impact transfer]
+        [--restitution 1.0] [--gravity -1] [--modes precise seed]
+
+For each mode and set (the report's cases, then bench_random's scenarios) it
+prints: accepted scenarios and how many of them land in the basket, the
+landing error, the swatter's tracking error at the touch (position, velocity,
+normal), the peak torque the joint controller asked for over the motors'
+limits, and how fast the episodes run against real time (episode duration
+over wall time, planning excluded).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from flyswatter.evaluation import random_scenarios, report_cases, run_scenarios
+from flyswatter.scenario import ImpactModel
+from flyswatter.simulation import Status
+
+
+def _stats(values, scale: float = 1.0, digits: int = 2) -> str:
+    values = np.array([v for v in values if v is not None], dtype=float) * scale
+    if not len(values):
+        return "-"
+    return (
+        f"median {np.median(values):.{digits}f}, p95 {np.percentile(values, 95):.{digits}f}, "
+        f"max {values.max():.{digits}f}"
+    )
+
+
+def summarise(label: str, rows: list[dict], wall: float) -> None:
+    """Print one block of the table."""
+    accepted = [r for r in rows if r["status"] not in (Status.UNREACHABLE, Status.INVALID)]
+    landed = [r for r in accepted if r["in_basket"]]
+    share = 100 * len(landed) / len(accepted) if accepted else 0.0
+    print(f"{label}")
+    print(f"  {'accepted':<30}{len(accepted)}/{len(rows)}")
+    print(f"  {'in the basket (of accepted)':<30}{len(landed)}/{len(accepted)} ({share:.1f}%)")
+    print(f"  {'landing error [mm]':<30}{_stats([r.get('error') for r in accepted], 1e3, 1)}")
+    tracking = (
+        ("tracking at touch [mm]", "tracking_position_error", 1e3, 3),
+        ("tracking at touch [mm/s]", "tracking_velocity_error", 1e3, 2),
+        ("tracking at touch [deg]", "tracking_normal_error", 1.0, 3),
+        ("peak torque / limit", "peak_torque_ratio", 1.0, 3),
+    )
+    for name, key, scale, digits in tracking:
+        print(f"  {name:<30}{_stats([r.get(key) for r in accepted], scale, digits)}")
+    impacts = [r["impacts"] for r in accepted if r.get("hit")]
+    if impacts:
+        print(f"  {'impacts per hit episode':<30}min {min(impacts)}, max {max(impacts)}")
+    speed = [r["duration"] / r["simulation_s"] for r in accepted if r.get("simulation_s")]
+    print(f"  {'real time / wall time':<30}{_stats(speed, 1.0, 1)}")
+    print(f"  {'wall time [s]':<30}{wall:.1f}")
+    for r in accepted:
+        if not r["in_basket"]:
+            fly = (r["fly_x"], r["fly_y"], r["fly_z"])
+            basket = (r["basket_x"], r["basket_y"])
+            error = r.get("error")
+            error_text = "-" if error is None else f"{1e3 * error:.0f} mm"
+            print(
+                f"    not in: {np.round(fly, 3)} -> {np.round(basket, 2)}: {r['status']}, "
+                f"error {error_text}, impacts {r.get('impacts')}, "
+                f"torque {r.get('peak_torque_ratio') or 0:.2f}"
+            )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=200)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--gravity", type=float, default=-1.0)
+    parser.add_argument("--impact", default="transfer", choices=("transfer", "mirror"))
+    parser.add_argument("--restitution", type=float, default=1.0)
+    parser.add_argument("--modes", nargs="+", default=["precise", "seed"])
+    parser.add_argument("--physics", nargs="+", default=["mujoco", "kinematic"])
+    args = parser.parse_args()
+    impact = ImpactModel(args.impact, args.restitution)
+
+    cases = [
+        {"fly": c.fly, "basket": c.basket, "gravity": args.gravity, "impact": impact}
+        for c in report_cases()
+    ]
+    randoms = random_scenarios(args.n, seed=args.seed, gravity=args.gravity)
+    randoms = [spec | {"impact": impact} for spec in randoms]
+    print(f"impact {impact.kind} (restitution {impact.restitution:g}), gravity {args.gravity}")
+    for name, specs in (("report cases", cases), (f"{args.n} random scenarios", randoms)):
+        for mode in args.modes:
+            for physics in args.physics:
+                started = time.perf_counter()
+                rows = run_scenarios(specs, mode, jobs=args.jobs, physics=physics)
+                wall = time.perf_counter() - started
+                summarise(f"{mode} mode, {physics} physics, {name}", rows, wall)
+
+
+if __name__ == "__main__":
+    main()
