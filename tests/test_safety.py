@@ -75,6 +75,43 @@ def test_filtered_command_keeps_the_arm_clear(monitor, seed, speed):
         assert np.array_equal(command.qd, qd)
 
 
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(st.integers(0, 10_000), st.floats(0.2, 4.0))
+def test_a_certified_command_is_safe_and_its_bounds_hold(monitor, seed, speed):
+    """Along a random walk of commands, each one the certificate lets through without an
+    exact check is safe there, and its clearances are no lower than the bounds it gives."""
+    rng = np.random.default_rng(seed)
+    q = _safe_configuration(monitor, rng)
+    safety = SafetyFilter(monitor)
+    bodies = safety.self_collision
+    direction = rng.normal(size=6)
+    for _ in range(60):
+        qd = (direction + 0.3 * rng.normal(size=6)) * speed
+        checks = safety.exact_checks
+        command = safety(q, qd, DT)
+        q_next = q + command.qd * DT
+        if safety.exact_checks == checks:  # the certificate vouched for it
+            exact = monitor.clearance(q_next)
+            assert exact.ground >= command.clearance.ground >= 0.0
+            assert exact.base >= command.clearance.base >= 0.0
+            assert bodies.minimum(q_next).distance >= 0.0
+        if command.stopped:
+            break
+        q = q_next
+
+
+def test_a_slow_motion_in_the_open_reuses_its_certificate(monitor):
+    """Far from the ground, the base and itself, one exact check vouches for many periods."""
+    q = np.array([np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
+    qd = np.full(6, 0.2)
+    safety = SafetyFilter(monitor)
+    for _ in range(20):
+        command = safety(q, qd, DT)
+        assert not command.modified
+        q = q + command.qd * DT
+    assert safety.exact_checks == 1
+
+
 def test_filter_passes_safe_commands_unchanged(monitor):
     """A command that stays clear is not touched."""
     q = np.array([np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])

@@ -48,10 +48,10 @@ import numpy as np
 from flyswatter import ballistics, geometry
 from flyswatter.config import WORLD, PreciseConfig
 from flyswatter.interval_proof import Clearance, IntervalProof, Motion, Samples, Timeline
-from flyswatter.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
+from flyswatter.robot import PLATE_NAME, SwatterRobot
 from flyswatter.safety import ClearanceMonitor
 from flyswatter.scenario import Scenario
-from flyswatter.self_collision import SelfCollision
+from flyswatter.self_collision import DisplacementRates, SelfCollision
 from flyswatter.trajectory import KinematicLimits
 
 EXACT_CLEARANCE_BELOW = 0.10  # [m]: meshes higher than this are bounded by their spheres
@@ -132,19 +132,8 @@ class MotionCheck:
         self.plate = names.index(PLATE_NAME)
         self.capsule_columns = np.array([k != self.plate for k in range(len(names))])
         self.reach = self.bodies.reach[:, 1:]  # (K, 6): joints 1..6
-        # the pan joint turns about the vertical axis through the base: it changes no
-        # height and no distance from the base
-        no_pan = self.reach.copy()
-        no_pan[:, 0] = 0.0
-        self.ground_rates = no_pan[[names.index(name) for name in monitor.ground_names]]
-        self.base_rates = no_pan[[self.plate, names.index(HANDLE_NAME)]]
-        # self: the joints between the two bodies of a pair move one against the other
-        joints = self.bodies.joints
-        self.self_rates = np.zeros((len(self.bodies.pairs), 6))
-        for p, (a, b) in enumerate(self.bodies.pairs):
-            low, high = sorted((a, b), key=lambda k: joints[k])
-            span = slice(joints[low], joints[high])
-            self.self_rates[p, span] = self.reach[high, span]
+        rates = DisplacementRates.of(self.bodies, monitor.ground_names)
+        self.ground_rates, self.base_rates, self.self_rates = rates.ground, rates.base, rates.pairs
         # the executed motion's deviation from the plan: linear interpolation between
         # samples one control period apart, |q - q_plan| <= A dt^2 / 8 per joint
         dt = config.control_period

@@ -26,10 +26,12 @@ import scipy.spatial
 
 from flyswatter import geometry, ur_kinematics
 from flyswatter.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
-from flyswatter.self_collision import SelfCollision, SelfDistance
+from flyswatter.self_collision import DisplacementRates, SelfCollision, SelfDistance
 
 SAFETY_MARGIN = 5e-4  # [m]: the filter aims this far above the ground / outside the base
 SELF_WATCH_DISTANCE = 0.05  # [m]: the filter linearises the nearest pair nearer than this
+# [m]: an exact check measures the nearest pair's distance up to this (a certificate's slack)
+CERTIFIED_SELF_DISTANCE = 0.05
 FILTER_ROUNDS = 6  # re-linearisations before the filter gives up and stops the arm
 DUAL_ITERATIONS = 200  # Hildreth sweeps of the small projection QP
 GROUND_EXEMPT = ("base_link_0",)  # stands on the ground by design
@@ -307,7 +309,8 @@ class FilteredCommand:
 
     Attributes:
         qd: the joint velocity to apply [rad/s].
-        clearance: the clearances at the end of the period with it.
+        clearance: the clearances at the end of the period with it (lower bounds
+            of them when the filter's certificate covered the command).
         modified: the command had to be changed to stay safe.
         stopped: no safe command was found near it; the arm stops.
         self_distance: the nearest pair of non-adjacent bodies at the end of the
@@ -321,6 +324,22 @@ class FilteredCommand:
     self_distance: SelfDistance | None = None
 
 
+@dataclass(frozen=True)
+class _Certificate:
+    """An exact check that passed: where, and what it measured there.
+
+    Attributes:
+        q: the configuration checked [rad].
+        clearance: its ground and base clearances.
+        pairs: (P,) a lower bound of each pair's distance there [m] (exact for
+            the pairs whose capsules come within CERTIFIED_SELF_DISTANCE).
+    """
+
+    q: np.ndarray
+    clearance: Clearance
+    pairs: np.ndarray
+
+
 class SafetyFilter:
     """Keeps every command out of the ground and the base sphere.
 
@@ -330,6 +349,15 @@ class SafetyFilter:
     nearest such qd (least squares) is found by Hildreth's dual coordinate
     ascent, and the exact clearance at q + qd dt is checked again; a few
     re-linearisations settle the curvature of the links' motion.
+
+    Most commands need no exact check (conservative advancement): the last
+    exact check that passed, at q_c, left every clearance with some slack,
+    and no body can have moved further from there, nor two bodies one against
+    the other, than the chain's reach times |q - q_c|
+    (:class:`~flyswatter.self_collision.DisplacementRates`, the bounds the
+    planner's proofs use). While those bounds stay inside every slack (the
+    ground's, the base's, each pair's), the command is certainly safe; once
+    one does not, the filter checks exactly again.
     """
 
     def __init__(
@@ -340,19 +368,45 @@ class SafetyFilter:
     ) -> None:
         self.monitor = monitor
         self.margin = margin
-        self.self_collision = self_collision or SelfCollision(monitor.robot)
+        self.self_collision = bodies = self_collision or SelfCollision(monitor.robot)
+        self.rates = DisplacementRates.of(bodies, monitor.ground_names)
+        self._certificate: _Certificate | None = None
+        self.exact_checks = 0  # how many commands needed an exact check
 
-    def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None]:
-        """The clearances at q_next, and the nearest pair of bodies if they touch."""
+    def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None, np.ndarray]:
+        """The clearances at q_next, the nearest pair if two bodies touch, each pair's bound."""
+        self.exact_checks += 1
         clearance = self.monitor.clearance(q_next)  # places the collision objects at q_next
         bodies = self.self_collision
         placements = bodies.placements_from_geometry(self.monitor.robot.collision_data.oMg)
-        return clearance, bodies.nearest(placements=placements, below=0.0)
+        pairs = bodies.capsule_distances(placements[None])[0]
+        for p in np.flatnonzero(pairs < CERTIFIED_SELF_DISTANCE):
+            pairs[p] = bodies.pair_distance(placements, int(p))
+        own = bodies.nearest(placements=placements, below=0.0) if pairs.min() < 0.0 else None
+        return clearance, own, pairs
+
+    def _certified(self, q_next: np.ndarray) -> Clearance | None:
+        """Lower bounds of the clearances at q_next if the last certificate covers it."""
+        certificate = self._certificate
+        if certificate is None:
+            return None
+        moved = np.abs(q_next - certificate.q)
+        rates = self.rates
+        ground = certificate.clearance.ground - float((rates.ground @ moved).max())
+        base = certificate.clearance.base - float((rates.base @ moved).max())
+        if ground < 0.0 or base < 0.0 or np.any(certificate.pairs < rates.pairs @ moved):
+            return None
+        return Clearance(ground, base, certificate.clearance.lowest)
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
         """The safe command nearest ``qd`` for the period [t, t + dt] from q."""
-        after, own = self._after(q + qd * dt)
+        q_next = q + qd * dt
+        bound = self._certified(q_next)
+        if bound is not None:
+            return FilteredCommand(qd, bound, modified=False, stopped=False)
+        after, own, pairs = self._after(q_next)
         if after.safe and own is None:
+            self._certificate = _Certificate(q_next, after, pairs)
             return FilteredCommand(qd, after, modified=False, stopped=False)
         rows: list[np.ndarray] = []
         bounds: list[float] = []
@@ -379,8 +433,10 @@ class SafetyFilter:
         candidate = qd
         for _ in range(FILTER_ROUNDS):
             candidate = _project(candidate, A, b)
-            after, own = self._after(q + candidate * dt)
+            q_next = q + candidate * dt
+            after, own, pairs = self._after(q_next)
             if after.safe and own is None:
+                self._certificate = _Certificate(q_next, after, pairs)
                 return FilteredCommand(candidate, after, modified=True, stopped=False)
             b = b + self.margin  # the linearisation fell short: aim higher
         zero = np.zeros_like(qd)

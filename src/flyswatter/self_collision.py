@@ -321,6 +321,48 @@ class SelfCollision:
         return float(best)
 
 
+@dataclass(frozen=True)
+class DisplacementRates:
+    """How far a joint motion can move what the clearances measure [m/rad].
+
+    For a joint displacement dq (any path between two configurations), no
+    point of ground object k moves by more than ``ground[k] @ |dq|``, no point
+    of the swatter's plate or handle by more than ``base[j] @ |dq|``, and the
+    bodies of pair p not by more than ``pairs[p] @ |dq|`` one against the
+    other (the joints between them only). The pan joint changes no height and
+    no distance from the base: its columns are zero in ``ground`` and ``base``.
+
+    Attributes:
+        ground: (G, 6), one row per :attr:`ClearanceMonitor.ground_names
+            <flyswatter.safety.ClearanceMonitor.ground_names>` object.
+        base: (2, 6), the plate and the handle.
+        pairs: (P, 6), one row per :attr:`SelfCollision.pairs`.
+    """
+
+    ground: np.ndarray
+    base: np.ndarray
+    pairs: np.ndarray
+
+    @classmethod
+    def of(cls, bodies: SelfCollision, ground_names: list[str]) -> DisplacementRates:
+        """The rates of ``bodies`` (their :attr:`SelfCollision.reach`)."""
+        names = bodies.names
+        reach = bodies.reach[:, 1:]  # (K, 6): joints 1..6
+        no_pan = reach.copy()
+        no_pan[:, 0] = 0.0
+        pairs = np.zeros((len(bodies.pairs), 6))
+        joints = bodies.joints
+        for p, (a, b) in enumerate(bodies.pairs):
+            low, high = sorted((a, b), key=lambda k: joints[k])
+            span = slice(joints[low], joints[high])
+            pairs[p, span] = reach[high, span]
+        return cls(
+            ground=no_pan[[names.index(name) for name in ground_names]],
+            base=no_pan[[names.index(PLATE_NAME), names.index(HANDLE_NAME)]],
+            pairs=pairs,
+        )
+
+
 _LINK_OF_JOINT = ("base_link", *ur_kinematics.LINK_NAMES[:6])
 
 

@@ -271,22 +271,18 @@ def _run(
     ball = world.ball
     recorder = Recorder()
     speed_limit = UR10.speed
-    first_clearance = monitor.clearance(q)
-    min_ground, min_base = first_clearance.ground, first_clearance.base
     stop_reason: str | None = None
     peak_ratio = 0.0
+    plan_end = plan.motion.duration  # from then on the plan holds its last state: DONE
 
     while world.t <= max_time:
         t, q = world.t, world.q
-        if stop_reason is None:
+        if stop_reason is None and t < plan_end:
             phase, qd = controller.command(plan, t, dt, q)
             acceleration = controller.acceleration(plan, t, dt)
         else:
             phase, qd, acceleration = Phase.DONE, np.zeros_like(q), None
-        if not safety_filter:
-            after = monitor.clearance(q + qd * dt)
-            min_ground, min_base = min(min_ground, after.ground), min(min_base, after.base)
-        elif stop_reason is None and np.any(qd):
+        if safety_filter and stop_reason is None and np.any(qd):
             filtered = safety(q, qd, dt)
             qd = filtered.qd
             filtered_periods += filtered.modified
@@ -301,7 +297,6 @@ def _run(
                     where = f"the swatter is {after.base * 1e3:.1f} mm from the base sphere"
                 stop_reason = f"protective stop at t={t:.3f} s: {where}"
                 phase = Phase.DONE
-            min_ground, min_base = min(min_ground, after.ground), min(min_base, after.base)
         peak_ratio = max(peak_ratio, float(np.max(np.abs(qd) / speed_limit)))
 
         _record(recorder, robot, world.step(dt, qd, phase, acceleration), phase)
@@ -310,6 +305,10 @@ def _run(
     _record(recorder, robot, world.finish(), Phase.DONE)
 
     record = recorder.build(scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt)
+    # the clearances of every recorded state and of the last one, exactly
+    min_ground, min_base = (
+        float(c.min()) for c in monitor.batch_clearance(np.vstack([record.q, world.q]))
+    )
     hit = ball.impacts > 0
     landed = ball.state is BallState.RESTING
     landing = ball.landing_position if landed else None
@@ -340,8 +339,8 @@ def _run(
         peak_torque_ratio=(
             peak_torque_ratio(robot, record) if measured_torque is None else measured_torque
         ),
-        min_ground_clearance=float(min_ground),
-        min_base_clearance=float(min_base),
+        min_ground_clearance=min_ground,
+        min_base_clearance=min_base,
         protective_stop=stop_reason is not None,
         filtered_periods=filtered_periods,
         duration=float(record.t[-1]),
