@@ -21,6 +21,7 @@ from enum import IntEnum
 
 import numpy as np
 
+from flyswatter import geometry
 from flyswatter.robot import TipKinematics, adjusted_angular_velocity, adjusted_jacobian
 
 N_SHOULDER_JOINTS = 3  # base, shoulder, elbow: the joints that lift the arm (report)
@@ -67,12 +68,12 @@ def orientation_error(R_current: np.ndarray, R_desired: np.ndarray) -> np.ndarra
     Small-angle rotation that takes R_current to R_desired (Siciliano et al.,
     "Robotics", eq. 3.84).
     """
-    return 0.5 * np.cross(R_current.T, R_desired.T).sum(axis=0)
+    return 0.5 * geometry.cross(R_current.T, R_desired.T).sum(axis=0)
 
 
 def normal_error(normal_current: np.ndarray, normal_desired: np.ndarray) -> np.ndarray:
     """n_error = n_r x n_goal [rad, world]: the report's plate-normal error."""
-    return np.cross(normal_current, normal_desired)
+    return geometry.cross(normal_current, normal_desired)
 
 
 @dataclass(frozen=True)
@@ -155,7 +156,9 @@ def repulsion_forces(kin: TipKinematics, gains: RepulsionGains) -> tuple[np.ndar
         magnitude = gains.gain * np.exp(-(distance - gains.base_radius) / gains.base_decay)
     f_tip_base = magnitude * np.sign(tip)
     force = f_elbow + f_tip_ground + f_tip_base
-    moment = np.cross(kin.elbow_world, f_elbow) + np.cross(tip, f_tip_ground + f_tip_base)
+    moment = geometry.cross(kin.elbow_world, f_elbow) + geometry.cross(
+        tip, f_tip_ground + f_tip_base
+    )
     return force, moment
 
 

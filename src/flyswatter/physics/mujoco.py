@@ -31,7 +31,7 @@ import numpy as np
 
 from flyswatter import ballistics
 from flyswatter.config import UR10, WORLD
-from flyswatter.geometry import plate_ball_distance
+from flyswatter.geometry import cross, plate_ball_distance
 from flyswatter.physics.ball import BallState
 from flyswatter.physics.base import Instant, Physics
 from flyswatter.physics.mujoco_impact import EngineImpact, calibrate
@@ -50,6 +50,7 @@ from flyswatter.trajectory import Phase
 COARSE_STEP = 1e-3  # [s], away from the ball
 FINE_STEP = 1e-5  # [s], near and during a contact
 CONTACT_DURATION = 1.5e-3  # [s], the plate-ball contact's length (ContactSettings)
+_PLATE_CORNER = float(np.linalg.norm(WORLD.plate_half_extents))  # [m], centre to a corner
 IMPACT_SPEED = 0.01  # [m/s]: a slower closing touch is resting contact, not an impact
 NEAR = 0.002  # [m] of slack on twice a period's travel: closer than that, the fine step
 # MuJoCo's contacts do not stick: ``transfer`` (the ball leaves with the plate's
@@ -231,7 +232,7 @@ class MujocoPhysics(Physics):
             normal = data.contact.frame[k][:3]  # from geom 1 to geom 2
             into_ball = normal if pair[0] == other else -normal
             mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_GEOM, other, twist, 0)
-            arm = twist[3:] + np.cross(twist[:3], data.contact.pos[k] - data.geom_xpos[other])
+            arm = twist[3:] + cross(twist[:3], data.contact.pos[k] - data.geom_xpos[other])
             speed = float((arm - v_ball) @ into_ball)
             closing = speed if closing is None else max(closing, speed)
         return closing
@@ -244,19 +245,21 @@ class MujocoPhysics(Physics):
             return True
         data = self.data
         centre = data.geom_xpos[self.plate_geom]
-        rotation = data.geom_xmat[self.plate_geom].reshape(3, 3)
-        gap = plate_ball_distance(
-            self._ball_position(), rotation, centre, WORLD.ball_radius, WORLD.plate_half_extents
-        )
+        ball = self._ball_position()
         # the fastest the gap can close: the plate's centre, its corners' rotation, the ball
         twist = np.zeros(6)  # (angular, linear) at the plate's centre, world axes
         mujoco.mj_objectVelocity(
             self.model, data, mujoco.mjtObj.mjOBJ_GEOM, self.plate_geom, twist, 0
         )
-        corner = float(np.linalg.norm(WORLD.plate_half_extents))
-        speed = np.linalg.norm(twist[3:]) + np.linalg.norm(twist[:3]) * corner
-        speed += np.linalg.norm(self._ball_velocity())
-        return float(gap) < 2.0 * speed * dt + NEAR
+        speed = np.linalg.norm(twist[3:]) + np.linalg.norm(twist[:3]) * _PLATE_CORNER
+        reach = 2.0 * (speed + np.linalg.norm(self._ball_velocity())) * dt + NEAR
+        if np.linalg.norm(ball - centre) - _PLATE_CORNER - WORLD.ball_radius > reach:
+            return False  # not even the plate's bounding sphere comes within reach
+        rotation = data.geom_xmat[self.plate_geom].reshape(3, 3)
+        gap = plate_ball_distance(
+            ball, rotation, centre, WORLD.ball_radius, WORLD.plate_half_extents
+        )
+        return float(gap) < reach
 
     # -- one period ---------------------------------------------------------------
     def step(
@@ -346,7 +349,10 @@ class MujocoPhysics(Physics):
         """
         r = WORLD.ball_radius
         position, velocity = before
-        s, landing = ballistics.landing_point(position, velocity, self.scenario.gravity, r)
+        g = self.scenario.gravity
+        if position[2] - r > abs(velocity[2]) * h - 0.5 * g * h * h:  # cannot get down there
+            return
+        s, landing = ballistics.landing_point(position, velocity, g, r)
         if s > h and self._ball_position()[2] > r:
             return
         s = min(s, h)
