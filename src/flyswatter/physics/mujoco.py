@@ -246,13 +246,14 @@ class MujocoPhysics(Physics):
         data = self.data
         centre = data.geom_xpos[self.plate_geom]
         ball = self._ball_position()
-        # the fastest the gap can close: the plate's centre, its corners' rotation, the ball
+        # the fastest the gap can close: the plate's centre against the ball, its corners'
+        # rotation; twice that over the period, for the accelerations
         twist = np.zeros(6)  # (angular, linear) at the plate's centre, world axes
         mujoco.mj_objectVelocity(
             self.model, data, mujoco.mjtObj.mjOBJ_GEOM, self.plate_geom, twist, 0
         )
-        speed = np.linalg.norm(twist[3:]) + np.linalg.norm(twist[:3]) * _PLATE_CORNER
-        reach = 2.0 * (speed + np.linalg.norm(self._ball_velocity())) * dt + NEAR
+        relative = np.linalg.norm(twist[3:] - self._ball_velocity())
+        reach = 2.0 * (relative + np.linalg.norm(twist[:3]) * _PLATE_CORNER) * dt + NEAR
         if np.linalg.norm(ball - centre) - _PLATE_CORNER - WORLD.ball_radius > reach:
             return False  # not even the plate's bounding sphere comes within reach
         rotation = data.geom_xmat[self.plate_geom].reshape(3, 3)
