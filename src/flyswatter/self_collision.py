@@ -34,6 +34,8 @@ from flyswatter import geometry, ur_kinematics
 from flyswatter.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
 
 IGNORED = ("ee_link_0",)  # a 1 cm placeholder box inside wrist_3
+# [m]: how far below the exact minimum episode_minimum may report, for near-repeated states
+EPISODE_SPREAD = 1e-5
 #: pairs left out because their distance does not depend on the configuration
 CONSTANT_PAIRS = (
     ("wrist_2_link_0", HANDLE_NAME),
@@ -131,6 +133,12 @@ class SelfCollision:
         for k, joint in enumerate(self.joints):
             for i in range(1, int(joint) + 1):
                 self.reach[k, i] = lengths[i + 1 : joint + 1].sum() + extent[k]
+        # each pair: only the joints between its bodies move one against the other
+        self.pair_rates = np.zeros((len(self.pairs), 6))
+        for p, (a, b) in enumerate(self.pairs):
+            low, high = sorted((a, b), key=lambda k: self.joints[k])
+            span = slice(self.joints[low], self.joints[high])
+            self.pair_rates[p, span] = self.reach[high, 1:][span]
         self._point = coal.Sphere(1e-9)
         self._request = coal.DistanceRequest()
         self._result = coal.DistanceResult()
@@ -299,25 +307,45 @@ class SelfCollision:
         return np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2())
 
     def episode_minimum(self, qs: np.ndarray) -> float:
-        """The exact smallest distance over every pair and every configuration of qs [m].
+        """The smallest distance over every pair and every configuration of qs [m].
 
-        Branch and bound: capsule bounds for all (configuration, pair) at once,
-        then exact distances in increasing order of bound until the next bound
-        is above the smallest exact distance found.
+        Never above the true minimum, and at most EPISODE_SPREAD below it:
+        consecutive configurations that no pair's bodies can have moved more than
+        EPISODE_SPREAD against one another from a representative
+        (:attr:`pair_rates`; an arm held still by a servo barely moves) are
+        stood for by it, and its distances are lowered by that much (by nothing
+        for exact repeats). Over the representatives it is exact: branch and
+        bound, capsule bounds for all (configuration, pair) at once, then exact
+        distances in increasing order of bound until the next bound is above
+        the smallest found.
         """
-        qs = np.unique(np.atleast_2d(qs), axis=0)  # an arm at rest repeats one configuration
+        qs = np.atleast_2d(np.asarray(qs, dtype=float))
         if not len(qs):
             return float("inf")
-        links = ur_kinematics.link_placements(qs)
+        # each step's bound, summed from the representative: no smaller than the direct one
+        steps = (np.abs(np.diff(qs, axis=0)) @ self.pair_rates.T).max(axis=1)
+        representatives, spreads, moved = [0], [0.0], 0.0
+        for m, step in enumerate(steps.tolist(), start=1):
+            moved += step
+            if moved <= EPISODE_SPREAD:
+                spreads[-1] = moved
+            else:
+                representatives.append(m)
+                spreads.append(0.0)
+                moved = 0.0
+        reps, index = np.unique(qs[representatives], axis=0, return_inverse=True)
+        spread = np.zeros(len(reps))
+        np.maximum.at(spread, index.reshape(-1), spreads)
+        links = ur_kinematics.link_placements(reps)
         placements = self.placements(links)
-        bounds = self.capsule_distances(placements)
+        bounds = self.capsule_distances(placements) - spread[:, None]
         order = np.argsort(bounds, axis=None)
         best = np.inf
         for flat in order:
             n, p = np.unravel_index(flat, bounds.shape)
             if bounds[n, p] >= best:
                 break
-            best = min(best, self.pair_distance(placements[n], int(p)))
+            best = min(best, self.pair_distance(placements[n], int(p)) - spread[n])
         return float(best)
 
 
@@ -350,16 +378,10 @@ class DisplacementRates:
         reach = bodies.reach[:, 1:]  # (K, 6): joints 1..6
         no_pan = reach.copy()
         no_pan[:, 0] = 0.0
-        pairs = np.zeros((len(bodies.pairs), 6))
-        joints = bodies.joints
-        for p, (a, b) in enumerate(bodies.pairs):
-            low, high = sorted((a, b), key=lambda k: joints[k])
-            span = slice(joints[low], joints[high])
-            pairs[p, span] = reach[high, span]
         return cls(
             ground=no_pan[[names.index(name) for name in ground_names]],
             base=no_pan[[names.index(PLATE_NAME), names.index(HANDLE_NAME)]],
-            pairs=pairs,
+            pairs=bodies.pair_rates,
         )
 
 
