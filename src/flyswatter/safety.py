@@ -162,28 +162,34 @@ class ClearanceMonitor:
 
     def clearance(self, q: np.ndarray) -> Clearance:
         """Ground and base clearance at q."""
+        ground, base = self.object_clearances(q)
+        lowest = int(np.argmin(ground))
+        return Clearance(float(ground[lowest]), float(base.min()), self.ground_names[lowest])
+
+    def object_clearances(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each object's clearance at q [m], exactly, on Pinocchio's placements.
+
+        Returns:
+            (the lowest point of each of :attr:`ground_names`, the plate's and
+            the handle's distance to the base sphere). The collision objects are
+            left placed at q (``robot.collision_data``).
+        """
         placements = self.robot.geometry_placements(q)
-        lowest, lowest_name = np.inf, ""
-        for index, name, vertices in self.meshes:
-            M = placements[index]
-            z = float(np.min(vertices @ M.rotation[2] + M.translation[2]))
-            if z < lowest:
-                lowest, lowest_name = z, name
+        heights = [
+            float(
+                np.min(vertices @ placements[index].rotation[2] + placements[index].translation[2])
+            )
+            for index, _, vertices in self.meshes
+        ]
         plate, handle = placements[self.plate_index], placements[self.handle_index]
-        z_plate = float(np.min(self.plate_corners @ plate.rotation[2] + plate.translation[2]))
-        if z_plate < lowest:
-            lowest, lowest_name = z_plate, PLATE_NAME
+        heights.append(float(np.min(self.plate_corners @ plate.rotation[2] + plate.translation[2])))
         axis = handle.rotation[:, 2]
-        z_handle = (
+        heights.append(
             handle.translation[2]
             - self.handle_half_length * abs(axis[2])
             - self.handle_radius * np.sqrt(max(0.0, 1.0 - axis[2] ** 2))
         )
-        if z_handle < lowest:
-            lowest, lowest_name = float(z_handle), HANDLE_NAME
-        return Clearance(
-            ground=lowest, base=self.swatter_base_clearance(placements), lowest=lowest_name
-        )
+        return np.array(heights), self._swatter_base_clearances(placements)
 
     @property
     def ground_names(self) -> list[str]:
@@ -287,6 +293,10 @@ class ClearanceMonitor:
 
     def swatter_base_clearance(self, placements: list[pin.SE3]) -> float:
         """Distance from the swatter (plate and handle) to the base sphere [m]."""
+        return float(self._swatter_base_clearances(placements).min())
+
+    def _swatter_base_clearances(self, placements: list[pin.SE3]) -> np.ndarray:
+        """(2,) the plate's and the handle's distance to the base sphere [m]."""
         plate, handle = placements[self.plate_index], placements[self.handle_index]
         origin = np.zeros(3)
         d_plate = float(
@@ -300,7 +310,7 @@ class ClearanceMonitor:
                 origin, handle.translation - axis, handle.translation + axis
             )
         )
-        return min(d_plate, d_handle - self.handle_radius) - self.base_radius
+        return np.array([d_plate, d_handle - self.handle_radius]) - self.base_radius
 
 
 @dataclass(frozen=True)
@@ -326,17 +336,19 @@ class FilteredCommand:
 
 @dataclass(frozen=True)
 class _Certificate:
-    """An exact check that passed: where, and what it measured there.
+    """An exact check that passed: where, and what it measured there [m].
 
     Attributes:
         q: the configuration checked [rad].
-        clearance: its ground and base clearances.
-        pairs: (P,) a lower bound of each pair's distance there [m] (exact for
-            the pairs whose capsules come within CERTIFIED_SELF_DISTANCE).
+        ground: (G,) each ground object's lowest point.
+        base: (2,) the plate's and the handle's distance to the base sphere.
+        pairs: (P,) a lower bound of each pair's distance (exact for the pairs
+            whose capsules come within CERTIFIED_SELF_DISTANCE).
     """
 
     q: np.ndarray
-    clearance: Clearance
+    ground: np.ndarray
+    base: np.ndarray
     pairs: np.ndarray
 
 
@@ -373,17 +385,21 @@ class SafetyFilter:
         self._certificate: _Certificate | None = None
         self.exact_checks = 0  # how many commands needed an exact check
 
-    def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None, np.ndarray]:
-        """The clearances at q_next, the nearest pair if two bodies touch, each pair's bound."""
+    def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None, _Certificate]:
+        """The clearances at q_next, the nearest pair if two bodies touch, what was measured."""
         self.exact_checks += 1
-        clearance = self.monitor.clearance(q_next)  # places the collision objects at q_next
-        bodies = self.self_collision
-        placements = bodies.placements_from_geometry(self.monitor.robot.collision_data.oMg)
+        monitor, bodies = self.monitor, self.self_collision
+        ground, base = monitor.object_clearances(q_next)  # places the objects at q_next
+        lowest = int(np.argmin(ground))
+        clearance = Clearance(
+            float(ground[lowest]), float(base.min()), monitor.ground_names[lowest]
+        )
+        placements = bodies.placements_from_geometry(monitor.robot.collision_data.oMg)
         pairs = bodies.capsule_distances(placements[None])[0]
         for p in np.flatnonzero(pairs < CERTIFIED_SELF_DISTANCE):
             pairs[p] = bodies.pair_distance(placements, int(p))
         own = bodies.nearest(placements=placements, below=0.0) if pairs.min() < 0.0 else None
-        return clearance, own, pairs
+        return clearance, own, _Certificate(q_next, ground, base, pairs)
 
     def _certified(self, q_next: np.ndarray) -> Clearance | None:
         """Lower bounds of the clearances at q_next if the last certificate covers it."""
@@ -392,11 +408,16 @@ class SafetyFilter:
             return None
         moved = np.abs(q_next - certificate.q)
         rates = self.rates
-        ground = certificate.clearance.ground - float((rates.ground @ moved).max())
-        base = certificate.clearance.base - float((rates.base @ moved).max())
-        if ground < 0.0 or base < 0.0 or np.any(certificate.pairs < rates.pairs @ moved):
+        ground = certificate.ground - rates.ground @ moved
+        base = certificate.base - rates.base @ moved
+        if ground.min() < 0.0 or base.min() < 0.0:
             return None
-        return Clearance(ground, base, certificate.clearance.lowest)
+        if np.any(certificate.pairs < rates.pairs @ moved):
+            return None
+        lowest = int(np.argmin(ground))
+        return Clearance(
+            float(ground[lowest]), float(base.min()), self.monitor.ground_names[lowest]
+        )
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
         """The safe command nearest ``qd`` for the period [t, t + dt] from q."""
@@ -404,9 +425,9 @@ class SafetyFilter:
         bound = self._certified(q_next)
         if bound is not None:
             return FilteredCommand(qd, bound, modified=False, stopped=False)
-        after, own, pairs = self._after(q_next)
+        after, own, measured = self._after(q_next)
         if after.safe and own is None:
-            self._certificate = _Certificate(q_next, after, pairs)
+            self._certificate = measured
             return FilteredCommand(qd, after, modified=False, stopped=False)
         rows: list[np.ndarray] = []
         bounds: list[float] = []
@@ -434,9 +455,9 @@ class SafetyFilter:
         for _ in range(FILTER_ROUNDS):
             candidate = _project(candidate, A, b)
             q_next = q + candidate * dt
-            after, own, pairs = self._after(q_next)
+            after, own, measured = self._after(q_next)
             if after.safe and own is None:
-                self._certificate = _Certificate(q_next, after, pairs)
+                self._certificate = measured
                 return FilteredCommand(candidate, after, modified=True, stopped=False)
             b = b + self.margin  # the linearisation fell short: aim higher
         zero = np.zeros_like(qd)
