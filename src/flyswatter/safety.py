@@ -273,6 +273,18 @@ class ClearanceMonitor:
         ground = self.ground_heights(links, exact_below).min(axis=1)
         return ground, self.base_clearances(links).min(axis=1)
 
+    def smallest_clearances(self, qs: np.ndarray) -> tuple[float, float]:
+        """The smallest ground and base clearance over many configurations [m], exactly.
+
+        Meshes whose bounding sphere stays above the lowest upper bound of the
+        ground clearance (:meth:`ground_upper_bound`) cannot hold the minimum
+        and are not evaluated vertex by vertex.
+        """
+        links = ur_kinematics.link_placements(np.atleast_2d(qs))
+        ceiling = float(self.ground_upper_bound(links).min())
+        ground, base = self.batch_clearance(qs, exact_below=ceiling, links=links)
+        return float(ground.min()), float(base.min())
+
     def ground_upper_bound(self, links: dict[str, np.ndarray]) -> np.ndarray:
         """An upper bound on the ground clearance of many configurations [m].
 

@@ -306,9 +306,7 @@ def _run(
 
     record = recorder.build(scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt)
     # the clearances of every recorded state and of the last one, exactly
-    min_ground, min_base = (
-        float(c.min()) for c in monitor.batch_clearance(np.vstack([record.q, world.q]))
-    )
+    min_ground, min_base = monitor.smallest_clearances(np.vstack([record.q, world.q]))
     hit = ball.impacts > 0
     landed = ball.state is BallState.RESTING
     landing = ball.landing_position if landed else None
