@@ -53,6 +53,8 @@ CONTACT_DURATION = 1.5e-3  # [s], the plate-ball contact's length (ContactSettin
 _PLATE_CORNER = float(np.linalg.norm(WORLD.plate_half_extents))  # [m], centre to a corner
 IMPACT_SPEED = 0.01  # [m/s]: a slower closing touch is resting contact, not an impact
 NEAR = 0.002  # [m] of slack on twice a period's travel: closer than that, the fine step
+MEDIUM_TICKS = 10  # fine steps in a medium step (100 us), taken near the ball but not at it
+NEAR_MEDIUM = 2e-4  # [m] of slack on twice a medium step's travel
 # MuJoCo's contacts do not stick: ``transfer`` (the ball leaves with the plate's
 # velocity) becomes a near-plastic bounce, which lets go of the ball by itself.
 TRANSFER_RESTITUTION = 0.05
@@ -141,6 +143,14 @@ class MujocoPhysics(Physics):
         self.robot = robot
         self.coarse_step, self.fine_step = coarse_step, fine_step
         self.limits = UR10.torque
+        # no point of the plate is farther than this from any joint axis [m]: the chain
+        # from the shoulder to the wrist, and the plate's farthest corner beyond it
+        model = robot.model
+        chain = sum(np.linalg.norm(model.jointPlacements[j].translation) for j in range(2, 7))
+        tip = model.frames[robot.tip_frame_id].placement
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+        corners = corners * WORLD.plate_half_extents @ tip.rotation.T + tip.translation
+        self.plate_reach = float(chain + np.linalg.norm(corners, axis=1).max())
 
     def impact_law(self, impact: ImpactModel) -> ImpactModel:
         """The measured law of the contact ``impact`` stands for: a mirror of its restitution.
@@ -237,8 +247,8 @@ class MujocoPhysics(Physics):
             closing = speed if closing is None else max(closing, speed)
         return closing
 
-    def _near(self, dt: float) -> bool:
-        """Could the ball and the plate meet within the next period?"""
+    def _near(self, dt: float, slack: float = NEAR) -> bool:
+        """Could the ball and the plate meet within the next ``dt`` [s] (``slack`` [m] to spare)?"""
         if self.ball.state is BallState.RESTING:
             return False
         if self.touching:
@@ -246,6 +256,12 @@ class MujocoPhysics(Physics):
         data = self.data
         centre = data.geom_xpos[self.plate_geom]
         ball = self._ball_position()
+        ball_speed = np.linalg.norm(self._ball_velocity())
+        sphere_gap = np.linalg.norm(ball - centre) - _PLATE_CORNER - WORLD.ball_radius
+        # first a bound from the joint speeds alone, which saves the plate's velocity when far
+        fastest = self.plate_reach * float(np.abs(data.qvel[:6]).sum()) + ball_speed
+        if sphere_gap > 2.0 * fastest * dt + slack:
+            return False
         # the fastest the gap can close: the plate's centre against the ball, its corners'
         # rotation; twice that over the period, for the accelerations
         twist = np.zeros(6)  # (angular, linear) at the plate's centre, world axes
@@ -253,8 +269,8 @@ class MujocoPhysics(Physics):
             self.model, data, mujoco.mjtObj.mjOBJ_GEOM, self.plate_geom, twist, 0
         )
         relative = np.linalg.norm(twist[3:] - self._ball_velocity())
-        reach = 2.0 * (relative + np.linalg.norm(twist[:3]) * _PLATE_CORNER) * dt + NEAR
-        if np.linalg.norm(ball - centre) - _PLATE_CORNER - WORLD.ball_radius > reach:
+        reach = 2.0 * (relative + np.linalg.norm(twist[:3]) * _PLATE_CORNER) * dt + slack
+        if sphere_gap > reach:
             return False  # not even the plate's bounding sphere comes within reach
         rotation = data.geom_xmat[self.plate_geom].reshape(3, 3)
         gap = plate_ball_distance(
@@ -277,22 +293,30 @@ class MujocoPhysics(Physics):
         self.peak_torque_ratio = max(self.peak_torque_ratio or 0.0, ratio)
         data.ctrl[:] = np.clip(tau, -self.limits, self.limits)
         fine = self._near(dt)
-        h = self.fine_step if fine else self.coarse_step
-        model.opt.timestep = h
-        t_end = (self.periods + 1) * dt
-        steps = max(1, round(dt / h))
-        for k in range(steps):
-            before = (self._ball_position(), self._ball_velocity())
+        unit = self.fine_step if fine else self.coarse_step
+        ticks = max(1, round(dt / unit))  # the period in steps of ``unit``
+        medium = MEDIUM_TICKS * self.fine_step
+        k = 0
+        while k < ticks:
+            # near the ball, the 10 us step only within a medium step's reach of a touch
+            n = 1
+            if fine and k + MEDIUM_TICKS <= ticks and not self._near(medium, NEAR_MEDIUM):
+                n = MEDIUM_TICKS
+            h = n * unit
+            model.opt.timestep = h
+            flying = self.ball.state is BallState.FLYING  # since the step's start
+            before = (self._ball_position(), self._ball_velocity()) if flying else None
             mujoco.mj_step(model, data)
-            t = self.t + (k + 1) * h
+            k += n
+            t = self.t + k * unit
             if fine:  # the contacts of the state now (mj_step's are of an RK4 stage)
                 mujoco.mj_kinematics(model, data)
                 mujoco.mj_collision(model, data)
                 self._contact_events(t, out)
-            if self.ball.state is BallState.FLYING:
+            if before is not None and self.ball.state is BallState.FLYING:
                 self._landing(t - h, h, before, out)
         mujoco.mj_kinematics(model, data)  # the geoms where they are now, for _near
-        self.t = t_end
+        self.t = (self.periods + 1) * dt
         self.periods += 1
         self.q = data.qpos[:6].copy()
         return out

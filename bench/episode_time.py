@@ -1,0 +1,98 @@
+"""Where an episode's wall time goes, by part, in each physics backend.
+
+    python bench/episode_time.py [--n 12] [--seed 0] [--repeat 3]
+
+Plans n random scenarios (bench_random's) once per backend, then runs every
+episode ``repeat`` times from its plan and keeps each part's fastest run: the
+physics backend's periods, the tracking controller, the safety filter, the
+recording, and the episode's closing measurements (self-distance and
+clearances over the record). Prints the real-time factor (simulated seconds
+over wall seconds, planning excluded) and each part's share.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import time
+
+from flyswatter import simulation
+from flyswatter.controllers.base import Controller
+from flyswatter.evaluation import random_scenarios
+from flyswatter.modes import make_physics, make_planner
+from flyswatter.physics.kinematic import KinematicPhysics
+from flyswatter.physics.mujoco import MujocoPhysics
+from flyswatter.safety import ClearanceMonitor, SafetyFilter
+from flyswatter.scenario import Scenario
+from flyswatter.self_collision import SelfCollision
+
+PARTS = (
+    (MujocoPhysics, "step", "physics periods"),
+    (KinematicPhysics, "step", "physics periods"),
+    (Controller, "command", "controller"),
+    (SafetyFilter, "__call__", "safety filter"),
+    (SelfCollision, "episode_minimum", "closing measurements"),
+    (ClearanceMonitor, "smallest_clearances", "closing measurements"),
+)
+
+
+def _timed(spent: collections.Counter, owner, name: str, label: str) -> None:
+    function = getattr(owner, name)
+
+    def wrapper(*args, **kwargs):
+        started = time.perf_counter()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            spent[label] += time.perf_counter() - started
+
+    setattr(owner, name, wrapper)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=12)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    spent: collections.Counter = collections.Counter()
+    record_spent: collections.Counter = collections.Counter()
+    for owner, name, label in PARTS:
+        _timed(spent, owner, name, label)
+    _timed(record_spent, simulation, "_record", "recording")
+
+    planner = make_planner("precise")
+    specs = random_scenarios(args.n, seed=args.seed)
+    scenarios = [Scenario(s["fly"], s["basket"], s["gravity"], s["impact"]) for s in specs]
+    print(f"precise mode, {args.n} random scenarios (seed {args.seed}), best of {args.repeat}")
+    for physics in ("mujoco", "kinematic"):
+        world = make_physics(physics, planner)
+        plans = [simulation.plan_in(world, planner, s) for s in scenarios]
+        best: dict[str, float] = {}
+        simulated = 0.0
+        for _ in range(args.repeat):
+            spent.clear()
+            record_spent.clear()
+            started = time.perf_counter()
+            simulated = 0.0
+            for scenario, planned in zip(scenarios, plans, strict=True):
+                result = simulation.simulate(
+                    scenario, planner=planner, plan=planned, physics=physics
+                )
+                simulated += result.duration
+            wall = time.perf_counter() - started
+            run = dict(spent) | dict(record_spent) | {"all": wall}
+            best = {k: min(v, best.get(k, v)) for k, v in run.items()}
+        wall = best.pop("all")
+        print(
+            f"{physics}: {simulated:.1f} s simulated in {wall:.2f} s: "
+            f"{simulated / wall:.1f}x real time"
+        )
+        for label, seconds in sorted(best.items(), key=lambda kv: -kv[1]):
+            print(f"  {label:<24}{seconds:6.2f} s  {100 * seconds / wall:4.0f}%")
+        rest = wall - sum(best.values())
+        print(f"  {'the loop itself':<24}{rest:6.2f} s  {100 * rest / wall:4.0f}%")
+
+
+if __name__ == "__main__":
+    main()
