@@ -6,6 +6,7 @@ Written with ``numpy.savez`` (no pickled objects); read back with
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,6 +27,8 @@ SAMPLE_KEYS = (
     "ball_vel",
     "phase",
 )
+# what a simulator records of each sample; the tip's come from the joints at the end
+STATE_KEYS = ("t", "q", "qd", "ball_pos", "ball_vel", "phase")
 
 
 @dataclass(frozen=True)
@@ -120,19 +123,28 @@ class Recorder:
     """Collects samples during a simulation and builds the record."""
 
     def __init__(self) -> None:
-        self.rows: dict[str, list] = {key: [] for key in SAMPLE_KEYS}
+        self.rows: dict[str, list] = {key: [] for key in STATE_KEYS}
         self.contact_index = -1
         self.release_index = -1
 
     def append(self, **sample) -> int:
-        """Add one sample; returns its index."""
-        for key in SAMPLE_KEYS:
+        """Add one sample (the STATE_KEYS); returns its index."""
+        for key in STATE_KEYS:
             self.rows[key].append(np.array(sample[key], dtype=float if key != "phase" else int))
         return len(self.rows["t"]) - 1
 
-    def build(self, fly, basket, gravity: float, ball_radius: float, dt: float) -> EpisodeRecord:
-        """The finished record."""
-        a = {key: np.stack(values) for key, values in self.rows.items()}
+    def build(
+        self,
+        fly,
+        basket,
+        gravity: float,
+        ball_radius: float,
+        dt: float,
+        tips: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]],
+    ) -> EpisodeRecord:
+        """The finished record; ``tips(q, qd)`` gives every sample's (tip_pos, tip_vel, tip_rot)."""
+        a = {key: np.stack(self.rows[key]) for key in STATE_KEYS}
+        a["tip_pos"], a["tip_vel"], a["tip_rot"] = tips(a["q"], a["qd"])
         return EpisodeRecord(
             t=a["t"],
             q=a["q"],

@@ -27,9 +27,11 @@ from enum import StrEnum
 
 import numpy as np
 
+from flyswatter import ur_kinematics
 from flyswatter.config import UR10, WORLD
 from flyswatter.controllers.base import Controller
 from flyswatter.errors import InvalidScenarioError, Refusal, UnreachableError
+from flyswatter.geometry import T_TOOL0_TIP
 from flyswatter.modes import (
     DEFAULT_MODE,
     DEFAULT_PHYSICS,
@@ -299,12 +301,14 @@ def _run(
                 phase = Phase.DONE
         peak_ratio = max(peak_ratio, float(np.max(np.abs(qd) / speed_limit)))
 
-        _record(recorder, robot, world.step(dt, qd, phase, acceleration), phase)
+        _record(recorder, world.step(dt, qd, phase, acceleration), phase)
         if phase == Phase.DONE and ball.state is not BallState.FLYING:
             break
-    _record(recorder, robot, world.finish(), Phase.DONE)
+    _record(recorder, world.finish(), Phase.DONE)
 
-    record = recorder.build(scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt)
+    record = recorder.build(
+        scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt, tip_states
+    )
     # the clearances of every recorded state and of the last one, exactly
     min_ground, min_base = monitor.smallest_clearances(np.vstack([record.q, world.q]))
     hit = ball.impacts > 0
@@ -383,28 +387,35 @@ def tracking_at_contact(
     )
 
 
-def _record(recorder: Recorder, robot: SwatterRobot, instants: list[Instant], phase: Phase) -> None:
+def _record(recorder: Recorder, instants: list[Instant], phase: Phase) -> None:
     for instant in instants:
-        index = _append_sample(recorder, robot, instant, phase)
+        index = _append_sample(recorder, instant, phase)
         if instant.impact:
             if recorder.contact_index < 0:
                 recorder.contact_index = index
             recorder.release_index = index
 
 
-def _append_sample(recorder: Recorder, robot: SwatterRobot, instant: Instant, phase: Phase) -> int:
-    kin = robot.kinematics(instant.q)
+def _append_sample(recorder: Recorder, instant: Instant, phase: Phase) -> int:
     return recorder.append(
         t=instant.t,
         q=instant.q,
         qd=instant.qd,
-        tip_pos=kin.position,
-        tip_vel=kin.J_tip[:3] @ instant.qd,
-        tip_rot=kin.rotation,
         ball_pos=instant.ball_position,
         ball_vel=instant.ball_velocity,
         phase=int(phase),
     )
+
+
+def tip_states(q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(tip position [m], linear velocity [m/s], rotation) of every sample, at once.
+
+    The closed-form kinematics (:mod:`flyswatter.ur_kinematics`, equal to
+    Pinocchio's to 1e-11), vectorised over the record.
+    """
+    tip = ur_kinematics.link_placements(q)["tool0"] @ T_TOOL0_TIP
+    J = ur_kinematics.point_jacobian(q, T_TOOL0_TIP[:3, 3])
+    return tip[:, :3, 3], np.einsum("nij,nj->ni", J[:, :3], qd), tip[:, :3, :3]
 
 
 def _unreachable(
@@ -420,8 +431,10 @@ def _unreachable(
     recorder = Recorder()
     rest = np.zeros_like(q)
     waiting = Instant(0.0, q, rest, scenario.fly_position, np.zeros(3))
-    _append_sample(recorder, planner.robot, waiting, Phase.DONE)
-    record = recorder.build(scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt)
+    _append_sample(recorder, waiting, Phase.DONE)
+    record = recorder.build(
+        scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt, tip_states
+    )
     clearance = planner.monitor.clearance(q)
     return EpisodeResult(
         mode=planner.mode,

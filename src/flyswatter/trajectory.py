@@ -38,6 +38,10 @@ class JointTrajectory(Protocol):
         """(q [rad], qd [rad/s], qdd [rad/s^2]) at time t [s] from its start."""
         ...
 
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd), each (N, dofs), at many times [s]."""
+        ...
+
 
 @dataclass(frozen=True)
 class CubicSpline:
@@ -72,6 +76,15 @@ class CubicSpline:
         q = a0 + a1 * t + a2 * t**2 + a3 * t**3
         qd = a1 + 2.0 * a2 * t + 3.0 * a3 * t**2
         qdd = 2.0 * a2 + 6.0 * a3 * t
+        return q, qd, qdd
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd), each (N, 6), at many times [s]: :meth:`at_time` for each."""
+        states = [self.at_time(float(t)) for t in np.asarray(times, float)]
+        if not states:
+            empty = np.zeros((0, len(self.q_end)))
+            return empty, empty.copy(), empty.copy()
+        q, qd, qdd = (np.array(column) for column in zip(*states, strict=True))
         return q, qd, qdd
 
 
@@ -120,6 +133,25 @@ class MotionSequence:
             start = end
         q, _, _ = self.segments[-1].trajectory.at_time(np.inf)
         return Phase.DONE, q, np.zeros_like(q), np.zeros_like(q)
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(phase (N,), q, qd, qdd (N, 6)) at many times [s]: :meth:`at_time` for each."""
+        times = np.asarray(times, float)
+        q_end, _, _ = self.segments[-1].trajectory.at_time(np.inf)
+        phase = np.full(len(times), int(Phase.DONE))
+        q = np.tile(q_end, (len(times), 1))
+        qd, qdd = np.zeros_like(q), np.zeros_like(q)
+        start = 0.0
+        left = np.ones(len(times), dtype=bool)
+        for segment in self.segments:
+            end = start + segment.trajectory.duration
+            rows = np.flatnonzero(left & (times < end))
+            if len(rows):
+                q[rows], qd[rows], qdd[rows] = segment.trajectory.sample(times[rows] - start)
+                phase[rows] = int(segment.phase)
+                left[rows] = False
+            start = end
+        return phase, q, qd, qdd
 
 
 class RuckigTrajectory:

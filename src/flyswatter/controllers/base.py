@@ -10,9 +10,11 @@ the ground and base repulsion in its null space.
 from __future__ import annotations
 
 import abc
+from dataclasses import dataclass
 
 import numpy as np
 
+from flyswatter import ur_kinematics
 from flyswatter.control import (
     RepulsionGains,
     TaskSet,
@@ -21,9 +23,31 @@ from flyswatter.control import (
     task_priority_step,
     task_rows,
 )
+from flyswatter.geometry import T_TOOL0_TIP
 from flyswatter.planning.base import Plan
 from flyswatter.robot import SwatterRobot, TipKinematics
 from flyswatter.trajectory import Phase
+
+
+@dataclass(frozen=True)
+class ReferenceTable:
+    """A plan's reference at every period start t_k = k dt, and the tip target it gives.
+
+    Row k: ``phase`` (int), the joint velocity reference ``qd`` [rad/s], the
+    reference configuration's tip ``position`` [m] and ``rotation``, its tip
+    ``twist`` J_tip qd (linear; angular) [m/s, rad/s], and the acceleration to
+    feed forward (None: the mode feeds none). The tip's come from the
+    closed-form kinematics (:mod:`flyswatter.ur_kinematics`), all rows at once.
+    """
+
+    plan: Plan
+    dt: float
+    phase: np.ndarray
+    qd: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray
+    twist: np.ndarray
+    acceleration: np.ndarray | None
 
 
 class Controller(abc.ABC):
@@ -46,6 +70,7 @@ class Controller(abc.ABC):
 
     def __init__(self, robot: SwatterRobot | None = None) -> None:
         self.robot = robot or SwatterRobot()
+        self._table: ReferenceTable | None = None
 
     def reference(self, plan: Plan, t: float, dt: float) -> tuple[Phase, np.ndarray, np.ndarray]:
         """(phase, q_d [rad], qd_d [rad/s]): the joint reference for [t, t + dt].
@@ -55,9 +80,46 @@ class Controller(abc.ABC):
         phase, q_d, qd_d, _ = plan.motion.at_time(t)
         return phase, q_d, qd_d
 
+    def references(
+        self, plan: Plan, times: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`reference` for many period starts at once: (phases, q_d, qd_d)."""
+        phase, q_d, qd_d, _ = plan.motion.sample(times)
+        return phase, q_d, qd_d
+
+    def accelerations(self, plan: Plan, times: np.ndarray, dt: float) -> np.ndarray | None:
+        """:meth:`acceleration` for many period starts at once."""
+        return None
+
+    def table(self, plan: Plan, dt: float) -> ReferenceTable:
+        """The plan's reference on the control grid t_k = k dt, until it ends (cached)."""
+        cached = self._table
+        if cached is not None and cached.plan is plan and cached.dt == dt:
+            return cached
+        times = np.arange(int(np.ceil(plan.motion.duration / dt)) + 1) * dt
+        phase, q_d, qd_d = self.references(plan, times, dt)
+        tip = ur_kinematics.link_placements(q_d)["tool0"] @ T_TOOL0_TIP
+        twist = np.einsum("nij,nj->ni", ur_kinematics.point_jacobian(q_d, T_TOOL0_TIP[:3, 3]), qd_d)
+        self._table = ReferenceTable(
+            plan, dt, phase, qd_d, tip[:, :3, 3], tip[:, :3, :3], twist,
+            self.accelerations(plan, times, dt),
+        )  # fmt: skip
+        return self._table
+
     def acceleration(self, plan: Plan, t: float, dt: float) -> np.ndarray | None:
         """The plan's joint acceleration to feed forward in [t, t + dt] (none in seed mode)."""
-        return None
+        row = self._row(plan, t, dt)
+        if row is None or row[0].acceleration is None:
+            return None
+        return row[0].acceleration[row[1]]
+
+    def _row(self, plan: Plan, t: float, dt: float) -> tuple[ReferenceTable, int] | None:
+        """(the plan's table, the row of t) when t is on its grid, else None."""
+        k = round(t / dt)
+        table = self.table(plan, dt)
+        if abs(t - k * dt) > 1e-12 * max(1.0, t) or not 0 <= k < len(table.phase):
+            return None
+        return table, k
 
     def tasks_for(self, phase: Phase) -> TaskSet:
         """5 tasks in the hit, 6 otherwise (the report)."""
@@ -68,14 +130,25 @@ class Controller(abc.ABC):
 
         With feed-forward, the reference velocity is commanded directly and
         the task step adds only the correction of the remaining task error.
+        On the control grid (t = k dt) the reference and its tip target come
+        from the plan's :meth:`table`; elsewhere they are computed for t.
         """
-        phase, q_d, qd_d = self.reference(plan, t, dt)
-        if phase == Phase.DONE:
-            return phase, np.zeros_like(q)
+        row = self._row(plan, t, dt)
         robot = self.robot
-        kin_d = robot.kinematics(q_d)
-        twist_d = kin_d.J_tip @ qd_d
-        target = TipTarget(kin_d.position, kin_d.rotation, twist_d[:3], twist_d[3:])
+        if row is None:
+            phase, q_d, qd_d = self.reference(plan, t, dt)
+            if phase == Phase.DONE:
+                return phase, np.zeros_like(q)
+            kin_d = robot.kinematics(q_d)
+            twist_d = kin_d.J_tip @ qd_d
+            target = TipTarget(kin_d.position, kin_d.rotation, twist_d[:3], twist_d[3:])
+        else:
+            table, k = row
+            phase, qd_d = Phase(int(table.phase[k])), table.qd[k]
+            if phase == Phase.DONE:
+                return phase, np.zeros_like(q)
+            twist = table.twist[k]
+            target = TipTarget(table.position[k], table.rotation[k], twist[:3], twist[3:])
         kin = robot.kinematics(q)
         J, x = task_rows(self.tasks_for(phase), kin, target, self.task_gain)
         feedforward = qd_d if self.use_feedforward else np.zeros_like(q)

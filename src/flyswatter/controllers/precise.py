@@ -54,9 +54,25 @@ class PreciseController(Controller):
         _, q_next, _, _ = plan.motion.at_time(t + dt)
         return phase, q_now, (q_next - q_now) / dt
 
-    def acceleration(self, plan: Plan, t: float, dt: float) -> np.ndarray:
+    def references(
+        self, plan: Plan, times: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`reference` for many period starts at once."""
+        phase, q_now, _, _ = plan.motion.sample(times)
+        _, q_next, _, _ = plan.motion.sample(times + dt)
+        qd = (q_next - q_now) / dt
+        contact = (times <= plan.contact_time) & (plan.contact_time < times + dt)
+        qd[contact] = plan.hit.qd
+        return phase, q_now, qd
+
+    def acceleration(self, plan: Plan, t: float, dt: float) -> np.ndarray | None:
         """The planned acceleration at the period's middle (a torque-driven arm's feed-forward)."""
-        return plan.motion.at_time(t + dt / 2)[3]
+        fed = super().acceleration(plan, t, dt)
+        return plan.motion.at_time(t + dt / 2)[3] if fed is None else fed
+
+    def accelerations(self, plan: Plan, times: np.ndarray, dt: float) -> np.ndarray:
+        """:meth:`acceleration` for many period starts at once."""
+        return plan.motion.sample(times + dt / 2)[3]
 
     def limit_velocity(self, qd: np.ndarray) -> np.ndarray:
         """Scale the command down uniformly if any joint is above its UR10 limit."""
