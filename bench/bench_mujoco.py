@@ -1,6 +1,6 @@
 """Both modes in MuJoCo: the report's cases and random scenarios, beside the kinematic backend.
 
-    python bench/bench_mujoco.py [--n 200] [--seed 0] [--jobs 2] [--impact transfer]
+    python bench/bench_mujoco.py [--n 200] [--cases 29] [--seed 0] [--jobs 2] [--impact transfer]
         [--restitution 1.0] [--gravity -1] [--modes precise seed]
 
 For each mode and set (the report's cases, then bench_random's scenarios) it
@@ -72,6 +72,7 @@ def summarise(label: str, rows: list[dict], wall: float) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=200)
+    parser.add_argument("--cases", type=int, default=None, help="only the first report cases")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--gravity", type=float, default=-1.0)
@@ -84,7 +85,7 @@ def main() -> None:
 
     cases = [
         {"fly": c.fly, "basket": c.basket, "gravity": args.gravity, "impact": impact}
-        for c in report_cases()
+        for c in report_cases()[: args.cases]
     ]
     randoms = random_scenarios(args.n, seed=args.seed, gravity=args.gravity)
     randoms = [spec | {"impact": impact} for spec in randoms]

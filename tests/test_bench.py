@@ -42,3 +42,18 @@ def test_campaign_prints_promises_and_refusals(tmp_path):
     text = run("campaign.py", "--n", "4", "--jobs", "1", "--out", str(out))
     assert "kept their promise" in text and "refused (unreachable)" in text
     assert len(out.read_text().splitlines()) == 5  # a header and one row a scenario
+
+
+def test_bench_mujoco_prints_both_backends():
+    """bench_mujoco.py runs a few scenarios in MuJoCo and the kinematic backend."""
+    out = run("bench_mujoco.py", "--n", "2", "--cases", "2", "--jobs", "1", "--modes", "precise")
+    assert "precise mode, mujoco physics, 2 random scenarios" in out
+    assert "precise mode, kinematic physics, report cases" in out
+    assert "tracking at touch [mm/s]" in out and "real time / wall time" in out
+
+
+def test_episode_time_prints_where_the_time_goes():
+    """episode_time.py splits an episode's wall time into its parts, per backend."""
+    out = run("episode_time.py", "--n", "2", "--repeat", "1")
+    assert "mujoco:" in out and "kinematic:" in out
+    assert "physics periods" in out and "safety filter" in out
