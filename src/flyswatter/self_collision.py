@@ -345,7 +345,7 @@ class SelfCollision:
             n, p = np.unravel_index(flat, bounds.shape)
             if bounds[n, p] >= best:
                 break
-            best = min(best, self.pair_distance(placements[n], int(p)) - spread[n])
+            best = min(best, self.pair_distance(placements[n], int(p)) - float(spread[n]))
         return float(best)
 
 

@@ -133,6 +133,7 @@ class MujocoPhysics(Physics):
     """
 
     name = "mujoco"
+    ball: MujocoBall
 
     def __init__(
         self,
@@ -276,7 +277,7 @@ class MujocoPhysics(Physics):
         gap = plate_ball_distance(
             ball, rotation, centre, WORLD.ball_radius, WORLD.plate_half_extents
         )
-        return float(gap) < reach
+        return bool(gap < reach)
 
     # -- one period ---------------------------------------------------------------
     def step(
