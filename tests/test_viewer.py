@@ -243,6 +243,20 @@ def test_swat_reaches_an_outcome_in_the_panel(fresh_app: ViewerApp):
     assert fresh_app.last_result is not None and fresh_app.last_result.hit
 
 
+def test_swat_in_mujoco_replays_the_mujoco_episode(fresh_app: ViewerApp):
+    """With the MuJoCo backend chosen, the episode shown is MuJoCo's, and it lands."""
+    fresh_app.mode_input.value = "precise"
+    fresh_app.physics_input.value = "mujoco"
+    fresh_app.speed_input.value = FAST_PLAYBACK
+    fresh_app.swat()
+    assert fresh_app.wait(EPISODE_TIMEOUT)
+    result = fresh_app.last_result
+    assert result is not None and result.physics == "mujoco" and result.in_basket
+    assert fresh_app.status.content.startswith("**Status: landed**")
+    fresh_app.reset()
+    assert fresh_app.physics_input.value == "kinematic"
+
+
 def test_unreachable_fly_is_explained_in_the_panel(fresh_app: ViewerApp):
     """A fly beyond the arm's reach ends with the planner's reason in the panel."""
     fresh_app.mode_input.value = "precise"

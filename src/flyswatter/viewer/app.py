@@ -1,7 +1,7 @@
 """The live viewer behind ``flyswatter view``: place the fly and the basket, swat, watch.
 
 The panel holds the scenario (fly and basket as number inputs, kept in sync
-with draggable gizmos in the scene), the mode, gravity and impact model, the
+with draggable gizmos in the scene), the mode, gravity, impact model and physics, the
 Swat and Reset buttons and the playback speed. Swat plans, draws the
 predicted ball path at once, simulates, then animates the episode in real
 time (arm, ball, trace, contact point) and shows the outcome and the plots.
@@ -26,11 +26,18 @@ import viser
 
 from flyswatter.config import WORLD, PreciseConfig, SeedConfig
 from flyswatter.errors import FlyswatterError
-from flyswatter.modes import DEFAULT_MODE, MODES, make_planner
-from flyswatter.planning.base import Planned, Planner
+from flyswatter.modes import (
+    DEFAULT_MODE,
+    DEFAULT_PHYSICS,
+    MODES,
+    PHYSICS,
+    make_physics,
+    make_planner,
+)
+from flyswatter.planning.base import Planner
 from flyswatter.robot import SwatterRobot
 from flyswatter.scenario import IMPACT_KINDS, ImpactKind, ImpactModel, Scenario
-from flyswatter.simulation import EpisodeResult, Status, simulate
+from flyswatter.simulation import EpisodeResult, Status, plan_in, simulate
 from flyswatter.viewer import plots
 from flyswatter.viewer.playback import (
     DISPLAY_RATE,
@@ -75,6 +82,7 @@ class Settings:
         gravity: z gravity [m/s^2].
         impact: "transfer" or "mirror".
         restitution: restitution of the mirror model.
+        physics: the backend's name (flyswatter.modes.PHYSICS).
     """
 
     fly: tuple[float, float, float]
@@ -83,6 +91,7 @@ class Settings:
     gravity: float
     impact: str
     restitution: float
+    physics: str = DEFAULT_PHYSICS
 
     def scenario(self) -> Scenario:
         """The validated scenario.
@@ -167,6 +176,10 @@ class ViewerApp:
             self.restitution_input = gui.add_number(
                 "Restitution", 1.0, min=0.0, max=1.0, step=RESTITUTION_STEP, disabled=True
             )
+            self.physics_input = gui.add_dropdown(
+                "Physics", PHYSICS, initial_value=DEFAULT_PHYSICS,
+                hint="kinematic: the ideal arm; mujoco: a torque-driven arm and a ball body",
+            )  # fmt: skip
         self.swat_button = gui.add_button("Swat", color="green", icon=viser.Icon.PLAYER_PLAY)
         self.reset_button = gui.add_button("Reset", icon=viser.Icon.REFRESH)
         self.speed_input = gui.add_slider(
@@ -180,7 +193,9 @@ class ViewerApp:
 
         self.fly_input.on_update(lambda _: self._input_moved())
         self.basket_input.on_update(lambda _: self._input_moved())
-        for handle in (self.mode_input, self.gravity_input, self.restitution_input):
+        for handle in (
+            self.mode_input, self.gravity_input, self.restitution_input, self.physics_input
+        ):  # fmt: skip
             handle.on_update(lambda _: self._placement_changed())
         self.impact_input.on_update(lambda _: self._impact_changed())
         self.swat_button.on_click(lambda _: self.swat())
@@ -216,6 +231,7 @@ class ViewerApp:
             gravity=float(self.gravity_input.value),
             impact=str(self.impact_input.value),
             restitution=float(self.restitution_input.value),
+            physics=str(self.physics_input.value),
         )
 
     def _planner(self, mode: str) -> Planner:
@@ -319,6 +335,7 @@ class ViewerApp:
                 self.impact_input.value = "transfer"
                 self.restitution_input.value = 1.0
                 self.restitution_input.disabled = True
+                self.physics_input.value = DEFAULT_PHYSICS
                 self.speed_input.value = 1.0
                 self.fly_gizmo.position = DEFAULT_FLY
                 self.basket_gizmo.position = (*DEFAULT_BASKET, 0.0)
@@ -353,12 +370,13 @@ class ViewerApp:
             planner = self._planner(settings.mode)
             self.status.content = "Planning…"
             self.scene.clear_episode()
-            planned = Planned.by(planner, scenario)  # a refusal: the result gives its reason
+            world = make_physics(settings.physics, planner)
+            planned = plan_in(world, planner, scenario)  # a refusal: the result gives its reason
             if planned.plan is not None:
                 path = predicted_path(scenario.fly, planned.plan.ballistic, scenario.gravity)
                 self.scene.show_predicted_path(path)
             self.status.content = "Simulating…"
-            result = simulate(scenario, planner=planner, plan=planned)
+            result = simulate(scenario, planner=planner, plan=planned, physics=world)
             self.last_result = result
             if cancel.is_set():
                 return

@@ -138,7 +138,7 @@ def outcome_markdown(result: EpisodeResult) -> str:
     The first line always reads ``Status: <status>``; the browser tests wait
     for it.
     """
-    lines = [f"**Status: {result.status}** ({result.mode} mode)", ""]
+    lines = [f"**Status: {result.status}** ({result.mode} mode, {result.physics} physics)", ""]
     if result.status == Status.UNREACHABLE:
         lines.append(f"- Why: {result.reason}")
         lines.append(f"- Planning time: {result.plan_time_ms:.1f} ms")
@@ -155,9 +155,16 @@ def outcome_markdown(result: EpisodeResult) -> str:
     lines.append(f"- Planning time: {result.plan_time_ms:.1f} ms")
     if result.hit and result.contact_time is not None:
         lines.append(f"- Contact at {result.contact_time:.3f} s, {result.impacts} impact(s)")
+        if result.tracking_position_error is not None:
+            lines.append(
+                f"- At the touch the swatter was {1e3 * result.tracking_position_error:.2f} mm"
+                f" and {1e3 * (result.tracking_velocity_error or 0.0):.1f} mm/s off its plan"
+            )
     else:
         lines.append("- The swatter never touched the ball")
     lines.append(f"- Peak joint speed: {100 * result.peak_speed_ratio:.0f}% of the UR10 limit")
+    if result.peak_torque_ratio is not None:
+        lines.append(f"- Peak torque: {100 * result.peak_torque_ratio:.0f}% of the UR10 limit")
     if result.reason:
         lines.append(f"- Note: {result.reason}")
     return "\n".join(lines)
