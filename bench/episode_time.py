@@ -3,7 +3,8 @@
     python bench/episode_time.py [--n 12] [--seed 0] [--repeat 3]
 
 Plans n random scenarios (bench_random's) once per backend, then runs every
-episode ``repeat`` times from its plan and keeps each part's fastest run: the
+episode ``repeat`` times from its plan and keeps the fastest run, split into
+its parts: the
 physics backend's periods, the tracking controller, the safety filter, the
 recording, and the episode's closing measurements (self-distance and
 clearances over the record). Prints the real-time factor (simulated seconds
@@ -64,7 +65,7 @@ def main() -> None:
     planner = make_planner("precise")
     specs = random_scenarios(args.n, seed=args.seed)
     scenarios = [Scenario(s["fly"], s["basket"], s["gravity"], s["impact"]) for s in specs]
-    print(f"precise mode, {args.n} random scenarios (seed {args.seed}), best of {args.repeat}")
+    print(f"precise mode, {args.n} random scenarios (seed {args.seed}), fastest of {args.repeat}")
     for physics in ("mujoco", "kinematic"):
         world = make_physics(physics, planner)
         plans = [simulation.plan_in(world, planner, s) for s in scenarios]
@@ -82,7 +83,8 @@ def main() -> None:
                 simulated += result.duration
             wall = time.perf_counter() - started
             run = dict(spent) | dict(record_spent) | {"all": wall}
-            best = {k: min(v, best.get(k, v)) for k, v in run.items()}
+            if not best or wall < best["all"]:  # the fastest run, all its parts together
+                best = run
         wall = best.pop("all")
         print(
             f"{physics}: {simulated:.1f} s simulated in {wall:.2f} s: "

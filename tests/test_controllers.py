@@ -57,3 +57,23 @@ def test_the_limiter_scales_the_whole_command_back_onto_the_speed_limits(precise
     seed = make_controller(make_planner("seed", controller.robot))
     np.testing.assert_array_equal(seed.limit_velocity(qd), qd)
     assert not seed.use_feedforward and controller.use_feedforward
+
+
+def test_the_reference_table_is_the_plan_on_the_control_grid(precise, robot):
+    """Row k of the table: the reference of t = k dt, its tip target by Pinocchio."""
+    controller, plan = precise
+    table = controller.table(plan, DT)
+    for k in range(0, len(table.phase), 37):
+        phase, q_d, qd_d = controller.reference(plan, k * DT, DT)
+        assert table.phase[k] == int(phase)
+        np.testing.assert_allclose(table.qd[k], qd_d, atol=1e-12)
+        kin = robot.kinematics(q_d)
+        np.testing.assert_allclose(table.position[k], kin.position, atol=1e-10)
+        np.testing.assert_allclose(table.rotation[k], kin.rotation, atol=1e-10)
+        np.testing.assert_allclose(table.twist[k], kin.J_tip @ qd_d, atol=1e-9)
+        np.testing.assert_allclose(
+            table.acceleration[k], plan.motion.at_time(k * DT + DT / 2)[3], atol=1e-12
+        )
+    off_grid = controller.command(plan, 0.1234567, DT, plan.q_start)[1]  # computed, not read
+    on_grid = controller.command(plan, 0.124, DT, plan.q_start)[1]
+    assert np.all(np.isfinite(off_grid)) and not np.allclose(off_grid, on_grid, atol=1e-12)

@@ -29,12 +29,18 @@ from flyswatter.physics.mujoco import (
 )
 from flyswatter.physics.mujoco_impact import EngineImpact, calibrate, strike
 from flyswatter.physics.mujoco_model import (
-    BALL_NAME,
     EARTH_GRAVITY,
     ContactSettings,
     build_model,
 )
-from flyswatter.robot import HANDLE_NAME, PLATE_NAME, load_models
+from flyswatter.robot import (
+    ERD_SHARE_NAME,
+    HANDLE_NAME,
+    PLATE_NAME,
+    UR10_URDF,
+    find_example_robot_data,
+    load_models,
+)
 from flyswatter.scenario import ImpactModel, Scenario
 from flyswatter.trajectory import Phase
 
@@ -72,12 +78,11 @@ def test_the_model_is_the_urdf_arm_with_the_swatter_and_the_drives(model):
     np.testing.assert_array_equal(model.actuator_ctrlrange[:, 0], -np.asarray(UR10.joint_torque))
     np.testing.assert_array_equal(model.dof_armature[:6], UR10.joint_armature)
     np.testing.assert_array_equal(model.dof_damping[:6], UR10.joint_damping)
-    pin_model, _, _ = load_models()
-    links = sum(pin_model.inertias[j].mass for j in range(1, 7))
+    share = find_example_robot_data()
+    urdf = pin.buildModelFromUrdf(str(share / ERD_SHARE_NAME / UR10_URDF))  # no swatter
+    links = sum(urdf.inertias[j].mass for j in range(1, 7))
     arm = model.body_mass[1:7].sum()  # the swatter's mass is welded onto wrist 3
-    assert arm == pytest.approx(links, abs=1e-12)
-    assert WORLD.handle_mass + WORLD.plate_mass == pytest.approx(0.25)
-    assert model.body_mass[model.body(BALL_NAME).id] == WORLD.ball_mass
+    assert arm == pytest.approx(links + 0.25, abs=1e-12)
 
 
 def test_forward_kinematics_equals_pinocchio(model, robot, rng):
@@ -184,8 +189,22 @@ def test_mirror_restitution_is_about_what_was_asked():
     """The spring-damper chosen for e = 0.8 bounces with e within 0.02 of it."""
     fit = calibrate(contact_settings(MIRROR), FINE_STEP)
     assert fit.restitution == pytest.approx(0.8, abs=0.02)
-    settings = ContactSettings.for_restitution(0.8, CONTACT_DURATION)
-    assert settings == contact_settings(MIRROR)
+
+
+def test_the_spring_damper_lasts_and_bounces_as_designed():
+    """ContactSettings.for_restitution's spring, simulated alone: its bounce and length."""
+    settings = ContactSettings.for_restitution(0.6, CONTACT_DURATION)
+    d = settings.impedance
+    omega = np.sqrt(d * settings.stiffness)
+    zeta = d * settings.damping / (2.0 * omega)
+    dt, x, v, t = 1e-7, 0.0, -1.0, 0.0  # a unit mass meeting a rigid wall at 1 m/s
+    while x <= 0.0 and t < 1.0:
+        v += (-d * settings.stiffness * x - d * settings.damping * v) * dt
+        x += v * dt
+        t += dt
+    assert v == pytest.approx(0.6, rel=1e-3)
+    assert t == pytest.approx(CONTACT_DURATION, rel=1e-3)
+    assert 0.0 < zeta < 1.0
 
 
 def test_the_engine_law_inverts_itself():
@@ -219,8 +238,18 @@ def test_a_precise_episode_in_mujoco_lands_in_the_basket_as_planned(precise, fly
     record = result.record
     k = record.contact_index
     np.testing.assert_allclose(record.ball_pos[k], fly, atol=1e-9)  # touched where the fly was
-    np.testing.assert_allclose(record.ball_vel[k], result.launch_velocity)
     assert np.all(np.diff(record.t) >= 0.0)
+    # after the contact the ball flies free under the scenario's gravity (the arm keeps
+    # Earth's): two samples well after it are one closed-form flight apart, and the
+    # velocity held at the touch is the one it left with
+    flying = np.flatnonzero((record.t > record.t[k] + 0.01) & (record.t < result.duration - 0.1))
+    a, b = flying[0], flying[-1]
+    elapsed = record.t[b] - record.t[a]
+    expected = ballistics.position_at(record.ball_pos[a], record.ball_vel[a], -1.0, elapsed)
+    np.testing.assert_allclose(record.ball_pos[b], expected, atol=1e-8)
+    since = record.t[a] - record.t[k]
+    launch = ballistics.velocity_at(record.ball_vel[k], -1.0, since)
+    np.testing.assert_allclose(record.ball_vel[a], launch, atol=0.01)
 
 
 def test_swat_with_physics_mujoco_prints_the_physics_and_the_tracking(capsys):

@@ -126,3 +126,34 @@ def test_seed_low_fly_is_held_above_ground():
     result = simulate(Scenario((1.3, 0.2, 0.2), (3.0, -2.0, 0.0)), mode="seed")
     assert result.filtered_periods > 0
     assert result.min_ground_clearance >= 0.0
+
+
+def test_smallest_clearances_are_the_batch_minima(monitor, rng):
+    """The record's smallest clearances equal the minima of every configuration's."""
+    for _ in range(20):
+        qs = rng.uniform(-np.pi, np.pi, (40, 6))
+        ground, base = monitor.batch_clearance(qs)
+        assert monitor.smallest_clearances(qs) == (ground.min(), base.min())
+
+
+def test_random_walks_are_mostly_certified_and_every_certified_command_is_safe(monitor):
+    """Over fixed random walks, most commands need no exact check, and none of those is
+    unsafe."""
+    certified = total = 0
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        q = _safe_configuration(monitor, rng)
+        safety = SafetyFilter(monitor)
+        direction = rng.normal(size=6)
+        for _ in range(40):
+            checks = safety.exact_checks
+            command = safety(q, direction + 0.3 * rng.normal(size=6), DT)
+            q = q + command.qd * DT
+            total += 1
+            if safety.exact_checks == checks:
+                certified += 1
+                assert monitor.clearance(q).safe
+                assert safety.self_collision.minimum(q).distance >= 0.0
+            if command.stopped:
+                break
+    assert certified > total / 2

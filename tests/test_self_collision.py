@@ -9,7 +9,7 @@ import pytest
 
 from flyswatter import geometry, ur_kinematics
 from flyswatter.config import UR10, SeedConfig
-from flyswatter.self_collision import CONSTANT_PAIRS, SelfCollision
+from flyswatter.self_collision import CONSTANT_PAIRS, EPISODE_SPREAD, SelfCollision
 
 
 @pytest.fixture(scope="module")
@@ -138,3 +138,20 @@ def test_reach_bounds_every_point_speed(bodies, rng):
         speed = np.linalg.norm(then - now, axis=2).max(axis=1) / eps
         bound = np.abs(qd) @ bodies.reach[k, 1:]
         assert np.all(speed <= bound + 1e-6)
+
+
+def test_episode_minimum_is_within_its_spread_below_the_exact_minimum(bodies, rng):
+    """A record with a held, jittering arm: the minimum is never above the exact one
+    and at most EPISODE_SPREAD below it."""
+    start = np.array(SeedConfig().home_positive_y)
+    moving = start + np.linspace(0.0, 1.0, 60)[:, None] * rng.normal(scale=0.6, size=6)
+    held = moving[-1] + rng.normal(scale=1e-7, size=(200, 6))  # a servo holding the arm
+    qs = np.vstack([moving, held, moving[::-1]])
+    placements = bodies.placements(ur_kinematics.link_placements(qs))
+    exact = min(
+        bodies.pair_distance(placements[n], p)
+        for n in range(len(qs))
+        for p in range(len(bodies.pairs))
+    )
+    found = bodies.episode_minimum(qs)
+    assert exact - EPISODE_SPREAD <= found <= exact

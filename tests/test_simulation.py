@@ -149,3 +149,38 @@ def test_joint_positions_integrate_the_commands(episode):
 def test_phases_run_in_order(episode):
     """Phases never go backwards: setup, hit, return, done."""
     assert np.all(np.diff(episode.record.phase) >= 0)
+
+
+def test_tip_states_are_pinocchios(robot, rng):
+    """The record's tip position, velocity and rotation, all samples at once, equal
+    Pinocchio's for each."""
+    from flyswatter.simulation import tip_states
+
+    q, qd = rng.uniform(-np.pi, np.pi, (30, 6)), rng.normal(size=(30, 6))
+    position, velocity, rotation = tip_states(q, qd)
+    for k in range(len(q)):
+        kin = robot.kinematics(q[k])
+        np.testing.assert_allclose(position[k], kin.position, atol=1e-10)
+        np.testing.assert_allclose(rotation[k], kin.rotation, atol=1e-10)
+        np.testing.assert_allclose(velocity[k], kin.J_tip[:3] @ qd[k], atol=1e-9)
+
+
+def test_a_refused_second_plan_leaves_the_first(robot):
+    """plan_in: when the refined law's plan is refused, the first plan stands, timed as both."""
+    from flyswatter.physics.kinematic import KinematicPhysics
+    from flyswatter.physics.mujoco_impact import EngineImpact
+    from flyswatter.simulation import plan_in
+
+    class Refining(KinematicPhysics):
+        def refine_impact(self, scenario, plan):
+            return EngineImpact(restitution=0.0, mass_ratio=0.01)  # a 100x faster swatter
+
+    planner = make_planner("precise", robot)
+    scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
+    physics = Refining(robot, None)
+    planned = plan_in(physics, planner, scenario)
+    assert planned.plan is not None and planned.refusal is None
+    first = planner.plan(scenario)
+    np.testing.assert_array_equal(planned.plan.hit.qd, first.hit.qd)
+    seed = plan_in(physics, make_planner("seed", robot), scenario)  # seed plans once, as given
+    assert seed.plan is not None

@@ -303,10 +303,6 @@ class ClearanceMonitor:
         z_plate = np.einsum("nj,vj->nv", plate[:, 2, :3], self.plate_corners).min(axis=1)
         return np.minimum(bound, z_plate + plate[:, 2, 3])
 
-    def swatter_base_clearance(self, placements: list[pin.SE3]) -> float:
-        """Distance from the swatter (plate and handle) to the base sphere [m]."""
-        return float(self._swatter_base_clearances(placements).min())
-
     def _swatter_base_clearances(self, placements: list[pin.SE3]) -> np.ndarray:
         """(2,) the plate's and the handle's distance to the base sphere [m]."""
         plate, handle = placements[self.plate_index], placements[self.handle_index]
@@ -395,7 +391,7 @@ class SafetyFilter:
         self.self_collision = bodies = self_collision or SelfCollision(monitor.robot)
         self.rates = DisplacementRates.of(bodies, monitor.ground_names)
         self._certificate: _Certificate | None = None
-        self.exact_checks = 0  # how many commands needed an exact check
+        self.exact_checks = 0  # exact checks made (a projected command may need several)
 
     def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None, _Certificate]:
         """The clearances at q_next, the nearest pair if two bodies touch, what was measured."""

@@ -233,8 +233,12 @@ def plan_in(physics: Physics, planner: Planner, scenario: Scenario) -> Planned:
     The backend's law (:meth:`Physics.impact_law`); if the backend refines it
     with the plan's own motion (:meth:`Physics.refine_impact`), a second plan
     with the refined law, unless the planner refuses it (then the first
-    stands). The time reported is both plans'.
+    stands). The time reported is both plans'. A planner that does not adapt
+    to its physics (``Planner.adapts_to_physics``) plans once, as it would in
+    any backend.
     """
+    if not planner.adapts_to_physics:
+        return Planned.by(planner, scenario)
     law = physics.impact_law(scenario.impact)
     first = Planned.by(planner, _with_impact(scenario, law))
     if first.plan is None:
@@ -288,6 +292,8 @@ def _run(
             filtered = safety(q, qd, dt)
             qd = filtered.qd
             filtered_periods += filtered.modified
+            if filtered.modified:  # the plan's acceleration is no longer the command's
+                acceleration = None
             after = filtered.clearance
             if filtered.stopped:
                 own = filtered.self_distance
@@ -302,7 +308,7 @@ def _run(
         peak_ratio = max(peak_ratio, float(np.max(np.abs(qd) / speed_limit)))
 
         _record(recorder, world.step(dt, qd, phase, acceleration), phase)
-        if phase == Phase.DONE and ball.state is not BallState.FLYING:
+        if phase == Phase.DONE and ball.state is not BallState.FLYING and world.at_rest:
             break
     _record(recorder, world.finish(), Phase.DONE)
 
@@ -346,7 +352,7 @@ def _run(
         protective_stop=stop_reason is not None,
         filtered_periods=filtered_periods,
         duration=float(record.t[-1]),
-        min_self_clearance=self_collision.episode_minimum(record.q),
+        min_self_clearance=self_collision.episode_minimum(np.vstack([record.q, world.q])),
         tracking_position_error=tracking[0] if tracking else None,
         tracking_velocity_error=tracking[1] if tracking else None,
         tracking_normal_error=tracking[2] if tracking else None,
@@ -389,7 +395,7 @@ def tracking_at_contact(
 
 def _record(recorder: Recorder, instants: list[Instant], phase: Phase) -> None:
     for instant in instants:
-        index = _append_sample(recorder, instant, phase)
+        index = _append_sample(recorder, instant, phase if instant.phase is None else instant.phase)
         if instant.impact:
             if recorder.contact_index < 0:
                 recorder.contact_index = index

@@ -41,6 +41,7 @@ class Instant:
     ball_position: np.ndarray
     ball_velocity: np.ndarray
     impact: bool = False
+    phase: Phase | None = None  # a backend that holds instants back says their period's phase
 
 
 class BallOutcome(Protocol):
@@ -113,6 +114,15 @@ class Physics(abc.ABC):
         Returns:
             The instants to record, in time order: the period's start first.
         """
+
+    @property
+    def at_rest(self) -> bool:
+        """Whether the arm has come to rest (the simulator ends no episode before).
+
+        The kinematic arm stops the moment its command does (the default); an
+        arm with inertia says when its joints have stopped.
+        """
+        return True
 
     def finish(self) -> list[Instant]:
         """The instants still to record when the episode ends (default: none)."""

@@ -6,15 +6,17 @@ inertia and joint friction. Each control period its joint controller
 joint-velocity command and the plan's acceleration into one motor torque,
 held over the period: computed torque (Pinocchio's inverse dynamics of the
 same model, the swatter included) with PD feedback, clipped to the motors'
-limits. MuJoCo steps the physics at 1 kHz, and at 20 kHz while the ball is
-within a period's travel of the swatter, so that the soft contact is
-resolved in about 30 steps.
+limits. MuJoCo steps the physics with RK4 at 1 kHz; within a period's travel
+of the plate at 100 us, and within a 100 us step's reach of a touch at
+10 us, so that the soft contact is resolved in about 150 steps.
 
 The ball hovers where the fly is (MuJoCo's gravity compensation holds it)
 until something touches it; from then on it falls under the scenario's
-gravity while the arm keeps Earth's. It moves only through its contacts. A
-touch is reported as one instant when the contact ends, stamped with the
-time the contact began, and with the velocity the ball left with; the
+gravity while the arm keeps Earth's. It moves only through its contacts:
+with the swatter, the arm's moving links (their touches are impacts too),
+the base and the ground. A touch is reported as one instant when the
+contact ends, stamped with the time the contact began, and with the
+velocity the ball left with; the
 landing is its centre's first crossing of z = radius (its first touch of the
 ground), interpolated within the step. A landed ball is taken out of the
 world, as a basket would hold it.
@@ -51,6 +53,7 @@ COARSE_STEP = 1e-3  # [s], away from the ball
 FINE_STEP = 1e-5  # [s], near and during a contact
 CONTACT_DURATION = 1.5e-3  # [s], the plate-ball contact's length (ContactSettings)
 _PLATE_CORNER = float(np.linalg.norm(WORLD.plate_half_extents))  # [m], centre to a corner
+REST_SPEED = 1e-3  # [rad/s]: a joint slower than this has come to rest
 IMPACT_SPEED = 0.01  # [m/s]: a slower closing touch is resting contact, not an impact
 NEAR = 0.002  # [m] of slack on twice a period's travel: closer than that, the fine step
 MEDIUM_TICKS = 10  # fine steps in a medium step (100 us), taken near the ball but not at it
@@ -116,7 +119,6 @@ class MujocoBall:
 
     state: BallState = BallState.WAITING
     impacts: int = 0
-    landing_time: float | None = None
     landing_position: np.ndarray | None = None
 
 
@@ -176,7 +178,7 @@ class MujocoPhysics(Physics):
         normal = rotation[:, 0]
         relative = J[:3] @ qdd + bias - np.array([0.0, 0.0, scenario.gravity])
         offset = fit.acceleration_gain * float(normal @ relative)
-        mass = self.robot.tip_effective_mass(plan.hit.q, normal)
+        mass = self.robot.tip_effective_mass(q, normal)
         return EngineImpact(
             restitution=min(max(fit.restitution, 0.0), 1.0),
             offset=offset,
@@ -208,6 +210,7 @@ class MujocoPhysics(Physics):
         self.periods = 0
         self.peak_torque_ratio: float | None = 0.0
         self.touching = False
+        self._phase = Phase.SETUP
         self._pending: list[Instant] = []  # held back while the ball is in contact
         self._touch: Instant | None = None
 
@@ -222,11 +225,11 @@ class MujocoPhysics(Physics):
         data = self.data
         return Instant(
             t, data.qpos[:6].copy(), data.qvel[:6].copy(), self._ball_position(),
-            self._ball_velocity(), impact=impact,
+            self._ball_velocity(), impact=impact, phase=self._phase,
         )  # fmt: skip
 
     def _arm_touch(self) -> float | None:
-        """The closing speed of the ball's contact with the arm or swatter [m/s], None if none.
+        """The closing speed of the ball's contact with the arm's moving bodies [m/s] (None: none).
 
         The largest over its contacts now: the speed at which the touching
         point of the other body moves into the ball along the contact normal.
@@ -237,9 +240,11 @@ class MujocoPhysics(Physics):
         twist = np.zeros(6)
         for k in range(data.ncon):
             pair = data.contact.geom[k]
-            if self.ball_geom not in pair or self.ground_geom in pair:
+            if self.ball_geom not in pair:
                 continue
             other = int(pair[1] if pair[0] == self.ball_geom else pair[0])
+            if model.geom_bodyid[other] == 0:  # the ground or the base: they do not strike
+                continue
             normal = data.contact.frame[k][:3]  # from geom 1 to geom 2
             into_ball = normal if pair[0] == other else -normal
             mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_GEOM, other, twist, 0)
@@ -285,6 +290,7 @@ class MujocoPhysics(Physics):
     ) -> list[Instant]:
         """Run [t, t + dt]: one servo torque, then MuJoCo's steps; the instants to record."""
         model, data = self.model, self.data
+        self._phase = phase  # what the period's instants are recorded with
         out: list[Instant] = []
         self._emit(out, self._instant(self.t))
         q, v = data.qpos[:6].copy(), data.qvel[:6].copy()
@@ -310,25 +316,36 @@ class MujocoPhysics(Physics):
             mujoco.mj_step(model, data)
             k += n
             t = self.t + k * unit
-            if fine:  # the contacts of the state now (mj_step's are of an RK4 stage)
-                mujoco.mj_kinematics(model, data)
-                mujoco.mj_collision(model, data)
-                self._contact_events(t, out)
+            # the contacts of the state now (mj_step's are of an RK4 stage): a link or
+            # the handle may touch the ball anywhere, the plate only where it is fine
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_collision(model, data)
+            self._contact_events(t, out)
             if before is not None and self.ball.state is BallState.FLYING:
                 self._landing(t - h, h, before, out)
-        mujoco.mj_kinematics(model, data)  # the geoms where they are now, for _near
         self.t = (self.periods + 1) * dt
         self.periods += 1
         self.q = data.qpos[:6].copy()
         return out
 
+    @property
+    def at_rest(self) -> bool:
+        """Every joint slower than REST_SPEED: a stopped arm has stopped coasting."""
+        return bool(np.all(np.abs(self.data.qvel[:6]) < REST_SPEED))
+
     def finish(self) -> list[Instant]:
-        """The instants still held back (a contact that had not ended)."""
-        pending, self._pending = self._pending, []
+        """The instants still held back (a contact that had not ended), the ball's velocity now."""
+        out: list[Instant] = []
+        self._release(out)
+        return out
+
+    def _release(self, out: list[Instant]) -> None:
+        """End the contact in progress: its touch (with the ball's velocity now), the rest."""
+        self.touching = False
         if self._touch is not None:
-            pending.insert(0, self._touch)
-            self._touch = None
-        return sorted(pending, key=lambda instant: instant.t)
+            out.append(dataclasses.replace(self._touch, ball_velocity=self._ball_velocity()))
+        out.extend(self._pending)
+        self._touch, self._pending = None, []
 
     def _emit(self, out: list[Instant], instant: Instant) -> None:
         (self._pending if self._touch is not None else out).append(instant)
@@ -357,12 +374,7 @@ class MujocoPhysics(Physics):
                     1.0 - self.scenario.gravity / EARTH_GRAVITY
                 )
         elif closing is None and self.touching:
-            self.touching = False
-            if self._touch is not None:
-                touch = dataclasses.replace(self._touch, ball_velocity=self._ball_velocity())
-                out.append(touch)
-            out.extend(self._pending)
-            self._touch, self._pending = None, []
+            self._release(out)
 
     def _landing(
         self, t: float, h: float, before: tuple[np.ndarray, np.ndarray], out: list[Instant]
@@ -384,12 +396,14 @@ class MujocoPhysics(Physics):
         s = min(s, h)
         landing = ballistics.position_at(position, velocity, self.scenario.gravity, s)
         landing[2] = r
+        if self.touching:  # it lands in a contact: the contact ends with its flight
+            self._release(out)
         self.ball.state = BallState.RESTING
-        self.ball.landing_time = t + s
         self.ball.landing_position = landing
         instant = Instant(
-            t + s, self.data.qpos[:6].copy(), self.data.qvel[:6].copy(), landing, np.zeros(3)
-        )
+            t + s, self.data.qpos[:6].copy(), self.data.qvel[:6].copy(), landing, np.zeros(3),
+            phase=self._phase,
+        )  # fmt: skip
         self._emit(out, instant)
         # the basket holds it: out of the world, at rest where it landed
         self.model.body_gravcomp[self.ball_body] = 1.0

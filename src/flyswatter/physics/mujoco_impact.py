@@ -16,8 +16,9 @@ with e the effective restitution, k_t the tangential transfer and c_a [s]
 how much of the plate's acceleration the ball takes during the contact (of
 the order of the contact's duration). Precise mode plans with the
 calibrated law when the physics is MuJoCo
-(:meth:`flyswatter.physics.mujoco.MujocoPhysics.impact_law`); its hits are
-along the plate normal, so only e matters to them.
+(:meth:`flyswatter.physics.mujoco.MujocoPhysics.impact_law`; seed mode, the
+report's system, keeps the scenario's); its hits are along the plate
+normal, so k_t does not enter.
 """
 
 from __future__ import annotations
@@ -180,14 +181,9 @@ def calibrate(settings: ContactSettings, timestep: float) -> ImpactFit:
     (gain_v, gain_a), *_ = np.linalg.lstsq(A, np.array(normal_out), rcond=None)
     t_in, t_out = np.array(tangential_in), np.array(tangential_out)
     k_t = float(t_in @ t_out / (t_in @ t_in))
-    fit = ImpactFit(float(gain_v - 1.0), k_t, float(gain_a), 0.0, 0.0)
     predicted_n = A @ np.array([gain_v, gain_a])
     error = np.hypot(predicted_n - np.array(normal_out), k_t * t_in - t_out)
     speed = np.hypot(np.array(normal_out), t_out)
     return ImpactFit(
-        fit.restitution,
-        fit.tangential,
-        fit.acceleration_gain,
-        float(error.max()),
-        float((error / speed).max()),
+        float(gain_v - 1.0), k_t, float(gain_a), float(error.max()), float((error / speed).max())
     )

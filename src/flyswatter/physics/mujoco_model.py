@@ -60,9 +60,9 @@ class ContactSettings:
 
     MuJoCo's soft contact with a negative ``solref``: a spring of stiffness
     ``stiffness`` [1/s^2] and damping ``damping`` [1/s] per unit mass of the
-    ball, scaled by the impedance ``solimp``. For a ball on a rigid plate the
+    ball, scaled by the impedance ``solimp``'s d. For a ball on a rigid plate the
     normal motion is a damped oscillator, so the damping ratio
-    zeta = damping / (2 sqrt(d stiffness)) sets the restitution,
+    zeta = d damping / (2 sqrt(d stiffness)) sets the restitution,
     e = exp(-pi zeta / sqrt(1 - zeta^2)), and the contact lasts
     pi / (sqrt(d stiffness) sqrt(1 - zeta^2)).
 
@@ -195,5 +195,5 @@ def build_spec(
 def build_model(
     contact: ContactSettings, timestep: float, world: WorldConfig = WORLD
 ) -> mujoco.MjModel:
-    """The compiled scene (cached: treat it as constant, but its timestep and gravcomp)."""
+    """The compiled scene, cached: copy it (``copy.copy``) before changing anything."""
     return build_spec(contact, timestep, world).compile()

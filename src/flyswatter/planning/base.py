@@ -73,12 +73,16 @@ class Planner(abc.ABC):
 
     Attributes:
         mode: the mode's name in :data:`flyswatter.modes.MODES`.
+        adapts_to_physics: it plans with a physics backend's own impact law
+            (:func:`flyswatter.simulation.plan_in`); seed mode, the report's
+            system, plans with the scenario's whatever runs it.
         robot: the arm and swatter model it plans for; its clearances
             (:attr:`monitor`) and bodies (:attr:`bodies`) are built from it once
             and serve the planner's checks and every episode's safety filter.
     """
 
     mode: str
+    adapts_to_physics: bool = False
 
     def __init__(self, robot: SwatterRobot | None = None) -> None:
         self.robot = robot or SwatterRobot()

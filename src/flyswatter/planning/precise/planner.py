@@ -91,6 +91,7 @@ class PrecisePlanner(Planner):
     """Exact contact, aimed ballistics, IK-branch search, Ruckig motions, proven checks."""
 
     mode = "precise"
+    adapts_to_physics = True
 
     def __init__(self, robot: SwatterRobot | None = None, config: PreciseConfig | None = None):
         super().__init__(robot)
