@@ -8,7 +8,8 @@ prints: accepted scenarios and how many of them land in the basket, the
 landing error, the swatter's tracking error at the touch (position, velocity,
 normal), the peak torque the joint controller asked for over the motors'
 limits, and how fast the episodes run against real time (episode duration
-over wall time, planning excluded).
+over wall time, planning excluded; each worker's first MuJoCo episode also
+compiles the model and measures the contact law, about a second).
 """
 
 from __future__ import annotations

@@ -163,6 +163,10 @@ class ClearanceMonitor:
     def clearance(self, q: np.ndarray) -> Clearance:
         """Ground and base clearance at q."""
         ground, base = self.object_clearances(q)
+        return self.summary(ground, base)
+
+    def summary(self, ground: np.ndarray, base: np.ndarray) -> Clearance:
+        """The :class:`Clearance` of per-object ones (:meth:`object_clearances`' order)."""
         lowest = int(np.argmin(ground))
         return Clearance(float(ground[lowest]), float(base.min()), self.ground_names[lowest])
 
@@ -398,10 +402,7 @@ class SafetyFilter:
         self.exact_checks += 1
         monitor, bodies = self.monitor, self.self_collision
         ground, base = monitor.object_clearances(q_next)  # places the objects at q_next
-        lowest = int(np.argmin(ground))
-        clearance = Clearance(
-            float(ground[lowest]), float(base.min()), monitor.ground_names[lowest]
-        )
+        clearance = monitor.summary(ground, base)
         placements = bodies.placements_from_geometry(monitor.robot.collision_data.oMg)
         pairs = bodies.capsule_distances(placements[None])[0]
         for p in np.flatnonzero(pairs < CERTIFIED_SELF_DISTANCE):
@@ -422,10 +423,7 @@ class SafetyFilter:
             return None
         if np.any(certificate.pairs < rates.pairs @ moved):
             return None
-        lowest = int(np.argmin(ground))
-        return Clearance(
-            float(ground[lowest]), float(base.min()), self.monitor.ground_names[lowest]
-        )
+        return self.monitor.summary(ground, base)
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
         """The safe command nearest ``qd`` for the period [t, t + dt] from q."""
