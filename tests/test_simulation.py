@@ -184,3 +184,44 @@ def test_a_refused_second_plan_leaves_the_first(robot):
     np.testing.assert_array_equal(planned.plan.hit.qd, first.hit.qd)
     seed = plan_in(physics, make_planner("seed", robot), scenario)  # seed plans once, as given
     assert seed.plan is not None
+
+
+def test_a_landing_just_before_a_period_does_not_count_as_one(robot):
+    """peak_torque_ratio reads the periods' own samples: an event sample recorded just
+    before a period's start (as a landing is) leaves the measured torques unchanged."""
+    import dataclasses
+
+    from flyswatter.simulation import peak_torque_ratio
+
+    planner = make_planner("precise", robot)
+    record = simulate(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)), planner=planner).record
+    reference = peak_torque_ratio(robot, record)
+    moving = np.flatnonzero(np.abs(record.qd).sum(axis=1) > 0.5)
+    differs = 0
+    for k in moving[1 :: max(1, len(moving) // 25)]:  # period starts in the motion
+        t_event = record.t[k] - 0.03 * record.dt
+        q_event = record.q[k - 1] + record.qd[k - 1] * (t_event - record.t[k - 1])
+        fields = {}
+        for name in (
+            "t",
+            "q",
+            "qd",
+            "tip_pos",
+            "tip_vel",
+            "tip_rot",
+            "ball_pos",
+            "ball_vel",
+            "phase",
+        ):
+            values = getattr(record, name)
+            extra = {"t": t_event, "q": q_event, "qd": record.qd[k - 1]}.get(name, values[k - 1])
+            fields[name] = np.insert(values, k, extra, axis=0)
+        with_event = dataclasses.replace(record, **fields)
+        assert peak_torque_ratio(robot, with_event) == reference
+        # the old reading (every sample more than half a period after the last) took the
+        # event for the period, its velocity step over one period's time
+        t = with_event.t
+        regular = np.concatenate([[True], np.diff(t) > 0.5 * with_event.dt])
+        old = robot.peak_torque_ratio(with_event.q[regular], with_event.qd[regular], t[regular])
+        differs += old > reference
+    assert differs > 0

@@ -366,9 +366,18 @@ def _run(
 
 
 def peak_torque_ratio(robot: SwatterRobot, record: EpisodeRecord) -> float:
-    """max |tau_i| / limit_i over the record's control periods (see EpisodeResult)."""
-    regular = np.concatenate([[True], np.diff(record.t) > 0.5 * record.dt])
-    return robot.peak_torque_ratio(record.q[regular], record.qd[regular], record.t[regular])
+    """max |tau_i| / limit_i over the record's control periods (see EpisodeResult).
+
+    The periods' own samples, at t = k dt: a touch or a landing recorded just
+    before a period's start is not a period (taken for one, its velocity step
+    would span two periods' command changes in one period's time). Of samples
+    at the same period start, the last one carries the period's command.
+    """
+    ticks = record.t / record.dt
+    on_grid = np.flatnonzero(np.abs(ticks - np.round(ticks)) < 1e-6)
+    period = np.round(ticks[on_grid]).astype(np.int64)
+    last = on_grid[np.append(period[1:] != period[:-1], True)]
+    return robot.peak_torque_ratio(record.q[last], record.qd[last], record.t[last])
 
 
 def tracking_at_contact(
