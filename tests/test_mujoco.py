@@ -263,3 +263,19 @@ def test_swat_with_physics_mujoco_prints_the_physics_and_the_tracking(capsys):
         main([*argv, "--physics", "bullet"])
     assert exit_info.value.code == 2
     assert "invalid choice: 'bullet'" in capsys.readouterr().err
+
+
+def test_batch_with_physics_mujoco_writes_the_physics_and_the_tracking(tmp_path, capsys):
+    """flyswatter batch --physics mujoco: each row says its physics and its tracking."""
+    import csv
+
+    from flyswatter.cli import build_parser
+
+    source = tmp_path / "in.csv"
+    source.write_text("fly_x,fly_y,fly_z,basket_x,basket_y,basket_z\n0.5,0.5,0.5,2,-2,0\n")
+    out = tmp_path / "out.csv"
+    assert main(["batch", str(source), "-o", str(out), "--physics", "mujoco"]) == 0
+    (row,) = csv.DictReader(out.open())
+    assert row["physics"] == "mujoco" and row["in_basket"] == "True"
+    assert float(row["tracking_velocity_error"]) < 5e-3
+    assert build_parser().parse_args(["table", "--physics", "mujoco"]).physics == "mujoco"
