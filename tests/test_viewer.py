@@ -8,6 +8,7 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -345,8 +346,21 @@ def test_flyswatter_view_prints_its_url_listens_on_loopback_and_stops_on_ctrl_c(
         with urllib.request.urlopen(url, timeout=10) as response:
             assert response.status == 200
             assert b"<html" in response.read(2000).lower()
+        # drain the rest of its output meanwhile: a full pipe would block its exit
+        assert process.stdout is not None
+        rest: list[str] = []
+        reader = threading.Thread(target=lambda: rest.extend(process.stdout), daemon=True)
+        reader.start()
         process.send_signal(signal.SIGINT)
-        assert process.wait(timeout=30) == 0
+        try:
+            status = process.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            reader.join(5)
+            raise AssertionError(
+                f"no exit 60 s after Ctrl-C; it printed {''.join(rest)!r}"
+            ) from None
+        assert status == 0, "".join(rest)
     finally:
         if process.poll() is None:
             process.kill()
