@@ -3,11 +3,19 @@
 from __future__ import annotations
 
 import re
+import signal
 import subprocess
 import sys
 import time
 
 SERVE_TIMEOUT = 120.0  # [s] for the viewer process to print its URL
+
+
+def _clean_signals() -> None:
+    """In the child: Ctrl-C as a shell would deliver it, whatever the test process did
+    with its own (an ignored or blocked SIGINT is inherited across exec)."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def start_viewer() -> subprocess.Popen:
@@ -17,6 +25,7 @@ def start_viewer() -> subprocess.Popen:
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
+        preexec_fn=_clean_signals,
     )
 
 
