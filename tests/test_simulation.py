@@ -191,6 +191,7 @@ def test_a_landing_just_before_a_period_does_not_count_as_one(robot):
     before a period's start (as a landing is) leaves the measured torques unchanged."""
     import dataclasses
 
+    from flyswatter.record import SAMPLE_KEYS
     from flyswatter.simulation import peak_torque_ratio
 
     planner = make_planner("precise", robot)
@@ -202,17 +203,7 @@ def test_a_landing_just_before_a_period_does_not_count_as_one(robot):
         t_event = record.t[k] - 0.03 * record.dt
         q_event = record.q[k - 1] + record.qd[k - 1] * (t_event - record.t[k - 1])
         fields = {}
-        for name in (
-            "t",
-            "q",
-            "qd",
-            "tip_pos",
-            "tip_vel",
-            "tip_rot",
-            "ball_pos",
-            "ball_vel",
-            "phase",
-        ):
+        for name in SAMPLE_KEYS:
             values = getattr(record, name)
             extra = {"t": t_event, "q": q_event, "qd": record.qd[k - 1]}.get(name, values[k - 1])
             fields[name] = np.insert(values, k, extra, axis=0)

@@ -31,7 +31,7 @@ import mujoco
 import numpy as np
 
 from flyswatter.config import WORLD
-from flyswatter.physics.mujoco_model import ContactSettings
+from flyswatter.physics.mujoco_model import ContactSettings, add_ball, set_options
 from flyswatter.scenario import ImpactModel
 
 PLATE_MASS = 1e3  # [kg]: the rig's plate, driven at its set velocity anyway
@@ -99,10 +99,7 @@ class EngineImpact(ImpactModel):
 def _rig(settings: ContactSettings, timestep: float) -> mujoco.MjModel:
     """A plate on three slides, its normal +x, and a ball at rest in front of it."""
     spec = mujoco.MjSpec()
-    spec.option.timestep = timestep
-    spec.option.gravity = np.zeros(3)
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    set_options(spec, timestep, 0.0)
     plate = spec.worldbody.add_body(name="plate")
     for axis in np.eye(3):
         plate.add_joint(type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
@@ -111,19 +108,7 @@ def _rig(settings: ContactSettings, timestep: float) -> mujoco.MjModel:
     plate.inertia = np.ones(3)
     box = plate.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=WORLD.plate_half_extents)
     box.contype, box.conaffinity = 0, 1
-    r, m = WORLD.ball_radius, WORLD.ball_mass
-    ball = spec.worldbody.add_body(name="ball")
-    ball.add_freejoint()
-    ball.explicitinertial = True
-    ball.ipos = np.zeros(3)
-    ball.mass = m
-    ball.inertia = np.full(3, 2.0 / 3.0 * m * r * r)
-    geom = ball.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0])
-    geom.contype, geom.conaffinity = 1, 0
-    geom.priority, geom.condim = 1, 3
-    geom.friction = np.array([settings.friction, 0.0, 0.0])
-    geom.solref = np.array([-settings.stiffness, -settings.damping])
-    geom.solimp = np.array([settings.impedance, settings.impedance, 0.001, 0.5, 2.0])
+    add_ball(spec, settings)
     return spec.compile()
 
 

@@ -124,10 +124,7 @@ def build_spec(
 ) -> mujoco.MjSpec:
     """The scene's specification (see the module's text); compile it with ``.compile()``."""
     spec = mujoco.MjSpec.from_string(resolved_urdf())
-    spec.option.timestep = timestep
-    spec.option.gravity = np.array([0.0, 0.0, EARTH_GRAVITY])
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    set_options(spec, timestep, EARTH_GRAVITY)
     for geom in spec.geoms:
         geom.contype, geom.conaffinity = _OTHER_BITS
     for name, armature, damping, limit in zip(
@@ -173,8 +170,27 @@ def build_spec(
     )
     ground.contype, ground.conaffinity = _OTHER_BITS
 
+    add_ball(spec, contact, world).gravcomp = 1.0  # compiled with it: MuJoCo then applies it
+    return spec
+
+
+def set_options(spec: mujoco.MjSpec, timestep: float, gravity: float) -> None:
+    """The episodes' solver: RK4 at ``timestep`` [s], elliptic friction cones, gravity along z."""
+    spec.option.timestep = timestep
+    spec.option.gravity = np.array([0.0, 0.0, gravity])
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+
+
+def add_ball(
+    spec: mujoco.MjSpec, contact: ContactSettings, world: WorldConfig = WORLD
+) -> mujoco.MjsBody:
+    """Add the ball: a free thin shell whose geom sets the contact (it has priority).
+
+    It collides only as the ball does: its contype meets the others' conaffinity.
+    """
     r, m = world.ball_radius, world.ball_mass
-    ball = spec.worldbody.add_body(name=BALL_NAME, gravcomp=1.0)
+    ball = spec.worldbody.add_body(name=BALL_NAME)
     ball.add_freejoint(name=BALL_NAME)
     ball.explicitinertial = True
     ball.ipos = np.zeros(3)
@@ -188,7 +204,7 @@ def build_spec(
     geom.solref = np.array([-contact.stiffness, -contact.damping])
     geom.solimp = np.array([contact.impedance, contact.impedance, 0.001, 0.5, 2.0])
     geom.mass = 0.0
-    return spec
+    return ball
 
 
 @functools.lru_cache(maxsize=8)
