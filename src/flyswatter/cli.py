@@ -159,6 +159,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --record PATH.mcap: the bag's /robot_description carries its meshes as "
         "data: URIs (as `flyswatter urdf --inline-meshes`), for browser-based viewers",
     )  # fmt: skip
+    swat.add_argument(
+        "--run-up-search", action="store_true",
+        help="precise mode: where every hit's approach comes too close to the ground, search "
+        "optimised run-ups within the torques (one to three minutes)",
+    )  # fmt: skip
     swat.add_argument("--html", metavar="PATH.html", help="save a self-contained 3-D replay")
     swat.add_argument("--viser", metavar="PATH", help="save viser's own recording")
     swat.add_argument(
@@ -243,6 +248,14 @@ def _swat(args: argparse.Namespace) -> int:
     scenario = _scenario(args)
     _check_outputs(args)
     planner = make_planner(args.mode)
+    if args.run_up_search:
+        from flyswatter.config import PreciseConfig
+        from flyswatter.errors import InvalidScenarioError
+        from flyswatter.planning.precise import PrecisePlanner
+
+        if args.mode != "precise":
+            raise InvalidScenarioError("--run-up-search is for --mode precise")
+        planner = PrecisePlanner(config=PreciseConfig(run_up_search=True))
     world = make_physics(args.physics, planner)
     planned = plan_in(world, planner, scenario)  # kept: a bag carries the plan
     result = simulate(scenario, planner=planner, physics=world, plan=planned)

@@ -198,6 +198,13 @@ class PreciseConfig:
     # flyswatter.planning.precise.retiming) and kept if it passes the same checks;
     # False keeps Ruckig's timing within the box below.
     torque_timing: bool = True
+    # Where every hit of the fine search fails and some approach came too close to the
+    # ground, an optimised run-up (flyswatter.planning.precise.run_ups) to the
+    # run_up_hits least low hit states (every run_up_pans pan angle) of the fine grid's
+    # launches. Off by default: it takes one to three minutes per fly.
+    run_up_search: bool = False
+    run_up_hits: int = 3
+    run_up_pans: int = 72
     max_acceleration: tuple[float, ...] = (15.0,) * 6  # [rad/s^2]
     max_jerk: tuple[float, ...] = (1000.0,) * 6  # [rad/s^3]
     # After contact the plate must fall behind the ball at once: at the hit it

@@ -1,10 +1,11 @@
-"""Joint trajectories along a geometric path: a time scaling of it, and a trajectory's tail.
+"""Joint trajectories with exact bounds: a path's time scaling, a tail, an acceleration spline.
 
 Precise mode's torque-limited timing (:mod:`flyswatter.planning.precise.retiming`)
 runs the path of Ruckig's approach along TOPP-RA's time scaling
 (:class:`PathTiming`) and keeps the last part of Ruckig's own approach
 (:class:`TrajectoryTail`). Both answer the :class:`~flyswatter.trajectory.JointTrajectory`
-interface, with the bounds the motion checks need.
+interface, with the bounds the motion checks need; so does an optimised run-up's
+motion (:class:`AccelerationSpline`, :mod:`flyswatter.planning.precise.run_ups`).
 """
 
 from __future__ import annotations
@@ -216,3 +217,106 @@ class PathTiming:
                 values.append(candidate)
         stacked = np.concatenate(values)
         return list(zip(np.nanmin(stacked, axis=0), np.nanmax(stacked, axis=0), strict=True))
+
+
+class AccelerationSpline:
+    """A motion from rest at q0 whose joint accelerations are piecewise linear in time.
+
+    On piece i, [t_i, t_i+1] (length h): qdd = a_i + (a_i+1 - a_i) tau / h,
+    and qd, q its exact integrals. A rest of ``hold`` [s] comes first.
+
+    Args:
+        q0: (6,) the start pose [rad].
+        duration: the motion's length after the hold [s].
+        accelerations: (P + 1, 6) the knots' accelerations [rad/s^2].
+        hold: rest before it [s].
+    """
+
+    def __init__(
+        self, q0: np.ndarray, duration: float, accelerations: np.ndarray, hold: float = 0.0
+    ) -> None:
+        self.q0 = np.asarray(q0, float)
+        self.knots = np.asarray(accelerations, float)
+        self.hold, self.length = float(hold), float(duration)
+        pieces = len(self.knots) - 1
+        self.h = self.length / pieces
+        a0, a1 = self.knots[:-1], self.knots[1:]
+        dv = self.h * (a0 + a1) / 2
+        self.v = np.concatenate([np.zeros((1, 6)), np.cumsum(dv, axis=0)])
+        dq = self.v[:-1] * self.h + self.h**2 * (a0 / 3 + a1 / 6)
+        self.p = self.q0 + np.concatenate([np.zeros((1, 6)), np.cumsum(dq, axis=0)])
+
+    def held(self, hold: float) -> AccelerationSpline:
+        """The same motion after a rest of ``hold`` [s]."""
+        return AccelerationSpline(self.q0, self.length, self.knots, hold)
+
+    @property
+    def duration(self) -> float:
+        """Length [s], the hold included."""
+        return self.hold + self.length
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd), each (N, 6), at times [s], clamped to [0, duration]."""
+        t = np.clip(np.asarray(times, float) - self.hold, 0.0, self.length)
+        i = np.clip((t // self.h).astype(int), 0, len(self.knots) - 2)
+        tau = (t - i * self.h)[:, None]
+        a0, slope = self.knots[i], (self.knots[i + 1] - self.knots[i]) / self.h
+        qdd = a0 + slope * tau
+        qd = self.v[i] + a0 * tau + slope * tau**2 / 2
+        q = self.p[i] + self.v[i] * tau + a0 * tau**2 / 2 + slope * tau**3 / 6
+        return q, qd, qdd
+
+    def at_time(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd) at t, clamped to [0, duration]."""
+        q, qd, qdd = self.sample(np.array([float(t)]))
+        return q[0], qd[0], qdd[0]
+
+    def acceleration_bound(self) -> np.ndarray:
+        """(6,) max |qdd| over the whole motion: at a knot (exact)."""
+        return np.abs(self.knots).max(axis=0)
+
+    def _extreme_times(self, order: int) -> np.ndarray:
+        """Times [s, from the motion's start] where q (order 1) or qd (order 2) is extreme.
+
+        Per joint, inside pieces, where the next derivative vanishes (NaN if none).
+        """
+        a0, a1 = self.knots[:-1], self.knots[1:]
+        slope = (a1 - a0) / self.h
+        starts = np.arange(len(a0))[:, None] * self.h
+        if order == 2:  # qd is extreme where qdd = a0 + slope tau = 0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tau = -a0 / slope
+            ok = np.isfinite(tau) & (tau > 0) & (tau < self.h)
+            return np.where(ok, starts + tau, np.nan)[None]
+        # q is extreme where qd = v + a0 tau + slope tau^2 / 2 = 0
+        v = self.v[:-1]
+        out = []
+        disc = a0**2 - 2 * slope * v
+        root = np.sqrt(np.maximum(disc, 0.0))
+        for sign in (1.0, -1.0):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tau = np.where(np.abs(slope) > 0, (-a0 + sign * root) / slope, -v / a0)
+            ok = (disc >= 0) & np.isfinite(tau) & (tau > 0) & (tau < self.h)
+            out.append(np.where(ok, starts + tau, np.nan))
+        return np.stack(out)
+
+    def _extremes(self, order: int, column: int) -> np.ndarray:
+        """(k, 6) q (column 0) or qd (column 1) at the knots and at its inner extrema."""
+        values = [(self.p, self.v)[column]]
+        for times in self._extreme_times(order):
+            rows, joints = np.nonzero(np.isfinite(times))
+            if len(rows):
+                state = self.sample(self.hold + times[rows, joints])[column]
+                candidate = np.full((len(rows), 6), np.nan)
+                candidate[np.arange(len(rows)), joints] = state[np.arange(len(rows)), joints]
+                values.append(candidate)
+        return np.concatenate(values)
+
+    def speed_bound(self) -> np.ndarray:
+        """(6,) max |qd| over the whole motion (exact)."""
+        return np.nanmax(np.abs(self._extremes(2, 1)), axis=0)
+
+    def position_extrema(self) -> list[tuple[float, float]]:
+        """Per joint, the exact (min, max) position over the whole motion [rad]."""
+        values = self._extremes(1, 0)
+        return list(zip(np.nanmin(values, axis=0), np.nanmax(values, axis=0), strict=True))

@@ -16,7 +16,12 @@
    contact time;
 4. *torque-limited timing* -- the winner's approach path re-timed within the
    motors' torques (:mod:`flyswatter.planning.precise.retiming`), kept if
-   its whole motion passes the same checks.
+   its whole motion passes the same checks;
+5. *optimised run-ups* (``PreciseConfig.run_up_search``) -- where every hit
+   of the fine grid fails and some approach came too close to the ground, a
+   direct transcription within the torques to a few of its hit states
+   (:mod:`flyswatter.planning.precise.run_ups`), checked the same way; a
+   refusal then names the closest run-up it found.
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ from flyswatter.config import UR10, WORLD, PreciseConfig
 from flyswatter.errors import UnreachableError
 from flyswatter.interval_proof import Motion
 from flyswatter.motion_check import CheckFailure, CheckResult, MotionCheck
-from flyswatter.path_timing import PathTiming
+from flyswatter.path_timing import AccelerationSpline, PathTiming
 from flyswatter.planning.base import HitState, Plan, Planner
 from flyswatter.planning.precise.candidates import (
     Candidate,
@@ -51,6 +56,7 @@ from flyswatter.planning.precise.refusals import (
     refuse_without_search,
 )
 from flyswatter.planning.precise.retiming import TorqueRetiming
+from flyswatter.planning.precise.run_ups import RunUpSearch
 from flyswatter.promise import Promise
 from flyswatter.robot import SwatterRobot
 from flyswatter.scenario import Scenario
@@ -66,23 +72,6 @@ from flyswatter.trajectory import (
 
 
 @dataclass(frozen=True)
-class LowApproach:
-    """A hit whose Ruckig approach came too close to the ground.
-
-    Attributes:
-        min_ground: that approach's smallest clearance [m].
-        candidate: the hit state.
-        approach: Ruckig's approach to it.
-        qdd_hit: the hit's braking acceleration [rad/s^2].
-    """
-
-    min_ground: float
-    candidate: Candidate
-    approach: RuckigTrajectory | ChainedTrajectory
-    qdd_hit: np.ndarray
-
-
-@dataclass(frozen=True)
 class PreciseDiagnostics:
     """The precise plan's numbers.
 
@@ -91,11 +80,13 @@ class PreciseDiagnostics:
         pan: the plate's rotation about the normal [rad].
         flight_time: the planned flight [s].
         hit_speed_ratio: max |qd_i| / planning limit_i at the hit.
-        approach: "direct" or "via the pre-hit pose".
+        approach: "direct", "via the pre-hit pose" or "optimised run-up".
         timing: "torque-limited" (the approach's path re-timed by TOPP-RA within the
-            torques) or "Ruckig" (within the acceleration box).
+            torques), "Ruckig" (within the acceleration box) or "optimised" (the
+            run-up's own, within the torques).
         ruckig_contact_time: the contact time of Ruckig's approach [s], before any
-            re-timing.
+            re-timing (for an optimised run-up, Ruckig's direct approach to the
+            same hit, which failed or was not checked).
         peak_torque_ratio: the checked motion's max |tau_i| / limit_i.
         planned_min_ground, planned_min_base, planned_min_self: its smallest
             clearances [m].
@@ -147,6 +138,11 @@ class PrecisePlanner(Planner):
             self.robot, self.monitor, cfg, self.limits, self.lower, self.upper, self.bodies
         )
         self.retiming = TorqueRetiming(self.robot, cfg, self.limits) if cfg.torque_timing else None
+        self.run_ups = (
+            RunUpSearch(self.robot, self.monitor, cfg, self.limits, cfg.run_up_hits)
+            if cfg.run_up_search
+            else None
+        )
 
     def start_configuration(self, scenario: Scenario) -> np.ndarray:
         """The start pose of the configuration (the report's +y home pose) [rad]."""
@@ -161,8 +157,10 @@ class PrecisePlanner(Planner):
     def plan(self, scenario: Scenario) -> Plan:
         """The soonest feasible hit; raises UnreachableError with the reason if none.
 
-        The coarse search grid first; if it finds nothing, the fine one. Two
-        scenarios need no search, and are refused once, before either grid.
+        The coarse search grid first; if it finds nothing, the fine one; then,
+        if the configuration asks for it and some approach came too close to the
+        ground, the optimised run-ups (:meth:`plan_run_up`). Two scenarios need
+        no search, and are refused once, before either grid.
         """
         refuse_without_search(scenario)
         for grid in self.searches[:-1]:
@@ -170,11 +168,49 @@ class PrecisePlanner(Planner):
                 return self.plan_on(scenario, grid)
             except UnreachableError:
                 pass
-        return self.plan_on(scenario, self.searches[-1])
+        try:
+            return self.plan_on(scenario, self.searches[-1])
+        except UnreachableError as refusal:
+            low = CheckFailure.APPROACH_GROUND in refusal.numbers.get("failures", {})
+            if self.run_ups is None or not low:
+                raise
+            return self.plan_run_up(scenario, refusal)
 
-    def plan_on(
-        self, scenario: Scenario, grid: SearchGrid, low: list[LowApproach] | None = None
-    ) -> Plan:
+    def plan_run_up(self, scenario: Scenario, refusal: UnreachableError) -> Plan:
+        """The first optimised run-up whose whole motion passes the checks.
+
+        Raises:
+            UnreachableError: ``refusal`` (the fine search's), its reason extended
+                by the closest run-up found and the search that found it
+                (:meth:`RunUpResult.describe`), its numbers by ``run_up_lowest``
+                [m], ``run_up_torque_ratio`` and ``run_up_seconds``.
+        """
+        assert self.run_ups is not None
+        q_start = self.start_configuration(scenario)
+        fine = self.searches[-1]
+        grid = SearchGrid(fine.flight_time_factors, pans(self.config.run_up_pans), 0)
+        stream = self.candidate_stream(scenario, q_start, grid)
+        found = self.run_ups(
+            stream, scenario.gravity, lambda hit, motion: self.check(scenario, hit, motion)
+        )
+        if found.passed is None:
+            numbers = dict(refusal.numbers, run_up_seconds=found.seconds)
+            if found.best is not None:
+                run, _ = found.best
+                numbers.update(run_up_lowest=run.lowest, run_up_torque_ratio=run.torque_ratio)
+            raise UnreachableError(
+                f"{refusal}; {found.describe(self.config.ground_margin)}", refusal.kind, **numbers
+            )
+        candidate, motion, verdict = found.passed
+        try:
+            ruckig_contact = self.motions.approach(q_start, candidate, scenario.gravity)[0].duration
+        except TrajectoryError:
+            ruckig_contact = motion.approach.duration
+        return self._plan(
+            scenario, q_start, candidate, motion, verdict, 0, ruckig_contact, "optimised run-up"
+        )
+
+    def plan_on(self, scenario: Scenario, grid: SearchGrid) -> Plan:
         """The soonest feasible hit among one search grid's candidates.
 
         Best-first: candidates (from a :class:`CandidateStream`, whose
@@ -188,8 +224,7 @@ class PrecisePlanner(Planner):
         whatever its final acceleration (Ruckig's jerk-limited ones included).
         So the first candidate that passes is the soonest feasible hit of the
         grid. A candidate whose direct approach is too low is put back through
-        the pre-hit pose, at its later time, where the grid allows it; and it is
-        added to ``low``, if given (``bench/optimised_runup.py`` starts from them).
+        the pre-hit pose, at its later time, where the grid allows it.
         """
         q_start = self.start_configuration(scenario)
         stream = self.candidate_stream(scenario, q_start, grid)
@@ -237,14 +272,12 @@ class PrecisePlanner(Planner):
                 motion, verdict = self.torque_timed(scenario, candidate, motion, verdict)
                 return self._plan(
                     scenario, q_start, candidate, motion, verdict, checked, ruckig_contact,
-                    via_pre_hit,
+                    "via the pre-hit pose" if via_pre_hit else "direct",
                 )  # fmt: skip
             if verdict.lowest and (deepest is None or verdict.min_ground > deepest.min_ground):
                 deepest = verdict  # the least bad ground clearance, for the reason
             kinds[verdict.failure] += 1
             failure = str(verdict.failure)
-            if verdict.failure == APPROACH_GROUND and low is not None and not via_pre_hit:
-                low.append(LowApproach(verdict.min_ground, candidate, approach, qdd_hit))
             if verdict.failure == APPROACH_GROUND and grid.pre_hit and not via_pre_hit:
                 detour = motions.pre_hit_approach(q_start, candidate, qdd_hit)
                 if detour is not None:  # back in line, at its own (later) contact time
@@ -323,11 +356,15 @@ class PrecisePlanner(Planner):
         verdict: CheckResult,
         checked: int,
         ruckig_contact: float,
-        via_pre_hit: bool,
+        approach: str,
     ) -> Plan:
         normal = candidate.ballistic.direction
         pieces = getattr(motion.approach, "pieces", (motion.approach,))
-        timed = any(isinstance(piece, PathTiming) for piece in pieces)
+        timing = "Ruckig"
+        if any(isinstance(piece, PathTiming) for piece in pieces):
+            timing = "torque-limited"
+        elif any(isinstance(piece, AccelerationSpline) for piece in pieces):
+            timing = "optimised"
         hit = HitState(
             candidate.q, candidate.qd, scenario.fly_position - WORLD.ball_radius * normal, normal
         )
@@ -349,8 +386,8 @@ class PrecisePlanner(Planner):
                 pan=candidate.pan,
                 flight_time=candidate.ballistic.flight_time,
                 hit_speed_ratio=candidate.speed_ratio,
-                approach="via the pre-hit pose" if via_pre_hit else "direct",
-                timing="torque-limited" if timed else "Ruckig",
+                approach=approach,
+                timing=timing,
                 ruckig_contact_time=ruckig_contact,
                 peak_torque_ratio=verdict.peak_torque_ratio,
                 planned_min_ground=verdict.min_ground,

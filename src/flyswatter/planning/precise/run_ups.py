@@ -1,0 +1,512 @@
+"""Optimised run-ups: a direct transcription for the hits no Ruckig approach reaches.
+
+A low fly hit from below needs the paddle to come up to it fast, and a
+time-optimal approach under the acceleration box swings an elbow or a wrist
+through the ground on its way. :class:`RunUpOptimiser` looks for a run-up
+shaped by the arm's own dynamics instead: from rest at a pose it chooses to
+the exact hit state, solved by SLSQP (``scipy``). :class:`RunUpSearch` runs
+it on a few hit states of the fine grid and makes the best run-up a motion
+for the planner's checks (``PreciseConfig.run_up_search`` turns it on).
+
+* **Motion.** The joint accelerations are piecewise linear in time over
+  ``SEGMENTS`` equal pieces of a fixed duration T
+  (:class:`~flyswatter.path_timing.AccelerationSpline`), so that positions and
+  speeds are exact polynomials, linear in the unknowns (the rest pose q0 and
+  the knot accelerations). The run-up starts at rest with
+  zero acceleration and ends at the hit's pose and velocity: 18 linear
+  equalities. Its last acceleration is free, within ``END_ACCELERATION_SHARE``
+  of Ruckig's box (the brake after contact starts from it), and makes the plate
+  fall behind the ball along the normal by the planner's separation
+  acceleration (one linear inequality).
+* **Constraints**, at ``SAMPLES_PER_SEGMENT`` instants of every piece: the
+  motors' torques (Pinocchio's RNEA with the swatter and the drives' rotor
+  inertia and friction, Earth gravity) within ``TORQUE_SHARE`` of the UR10's,
+  with their analytical derivatives (``computeRNEADerivatives``); the joint
+  speeds (within ``SPEED_SHARE`` of the planning speeds) and positions within
+  the limits (linear); the lowest point of every collision object
+  (:meth:`ClearanceMonitor.critical_points`, with its point Jacobian) above a
+  clearance s; and the plate clear of the waiting ball before contact, by
+  ``BALL_CLEARANCE`` or, near the contact, by ``BALL_APPROACH_SHARE`` of the
+  distance its hit speed along the normal covers in the time left.
+* **Objective.** Maximise s, up to ``TARGET_CLEARANCE``; a tiny penalty on the
+  accelerations keeps the run-up smooth. The first guess is Ruckig's approach
+  from the planner's start to the hit state, stretched to T.
+
+The accelerations are continuous, so the jerk stays bounded. The sampled
+constraints only guide the search: the planner builds the whole motion
+(Ruckig from the start to q0, the run-up, the brake and the return) and checks
+it like any other, with :class:`AccelerationSpline`'s exact speed and
+acceleration bounds and position extrema.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.optimize import minimize
+
+from flyswatter import ur_kinematics
+from flyswatter.config import UR10, WORLD, PreciseConfig
+from flyswatter.interval_proof import Motion
+from flyswatter.motion_check import CheckFailure, CheckResult
+from flyswatter.path_timing import AccelerationSpline
+from flyswatter.planning.precise.candidates import Candidate, CandidateStream
+from flyswatter.planning.precise.hit_states import hit_velocities
+from flyswatter.robot import SwatterRobot
+from flyswatter.safety import ClearanceMonitor
+from flyswatter.trajectory import (
+    ChainedTrajectory,
+    JointTrajectory,
+    KinematicLimits,
+    TrajectoryError,
+    time_optimal,
+    time_optimal_stop,
+)
+
+SEGMENTS = 20  # pieces of linear acceleration
+SAMPLES_PER_SEGMENT = 3  # constraint instants per piece (its start, and two inside)
+TORQUE_SHARE = 0.99  # of the UR10's, sampled (the checks allow 0.995 as executed)
+TARGET_CLEARANCE = 0.015  # [m]: s is not pushed beyond this (the checks want 0.01)
+SMOOTHING = 1e-9  # weight of the accelerations' squares [m per (rad/s^2)^2]
+MAX_ITERATIONS = 300
+END_ACCELERATION_SHARE = 0.9  # of Ruckig's box, for the acceleration at the hit
+SPEED_SHARE = 0.995  # of the planning speeds, sampled (the checks bound them exactly)
+# Before contact the plate keeps this far from the waiting ball [m], or, nearer the
+# contact, this share of the distance its hit speed would cover in the time left.
+BALL_CLEARANCE = 0.02
+BALL_APPROACH_SHARE = 0.5
+BALL_SLACK_TIME = 0.05  # [s]: the ball's gap, like the ground's, must exceed s, up to here
+DURATIONS = (0.3, 0.45)  # [s] run-up lengths tried per hit state
+NULL_FRACTIONS = np.linspace(0.03, 0.97, 7)  # spin rates tried, across the feasible interval
+LOOK_BACK = np.linspace(0.0, 0.12, 7)  # [s]: the ranking's straight-line look back
+
+
+@dataclass(frozen=True)
+class RunUp:
+    """One optimised run-up: the motion, and how close it came.
+
+    Attributes:
+        motion: the spline (at rest at its start).
+        lowest: its smallest sampled ground clearance [m].
+        lowest_object: the collision object that comes lowest.
+        torque_ratio: its largest sampled torque over the limits.
+        iterations: SLSQP's.
+    """
+
+    motion: AccelerationSpline
+    lowest: float
+    lowest_object: str
+    torque_ratio: float
+    iterations: int
+
+    @property
+    def within_torques(self) -> bool:
+        """Whether SLSQP ended within the torque limits (it may stop short)."""
+        return self.torque_ratio <= 1.0
+
+
+class RunUpOptimiser:
+    """Direct transcription of a run-up to one hit state (see the module's text)."""
+
+    def __init__(
+        self,
+        robot: SwatterRobot,
+        monitor: ClearanceMonitor,
+        config: PreciseConfig,
+        limits: KinematicLimits,
+    ) -> None:
+        self.robot, self.monitor, self.config, self.limits = robot, monitor, config, limits
+        self.torque = TORQUE_SHARE * np.asarray(UR10.torque, float)
+        self.damping = np.asarray(UR10.joint_damping, float)
+        self.lower = np.asarray(UR10.position_lower, float)
+        self.upper = np.asarray(UR10.position_upper, float)
+
+    def separation(
+        self, q_hit: np.ndarray, qd_hit: np.ndarray, normal: np.ndarray, gravity: float
+    ) -> tuple[np.ndarray, float]:
+        """(row, bound): ``row @ qdd_hit <= bound`` makes the plate fall behind the ball.
+
+        The tip's acceleration along the normal, J qdd + bias, is the ball's
+        (gravity's share) less the separation acceleration of
+        :meth:`~flyswatter.planning.precise.motions.HitMotions.hit_acceleration`.
+        """
+        _, J, bias, _ = self.robot.tip_acceleration_terms(q_hit, qd_hit)
+        separation = self.config.separation_acceleration + max(0.0, gravity * normal[2])
+        return normal @ J[:3], float(gravity * normal[2] - separation - normal @ bias)
+
+    def __call__(
+        self,
+        guess: JointTrajectory,
+        q_hit: np.ndarray,
+        qd_hit: np.ndarray,
+        separation: tuple[np.ndarray, float],
+        ball: tuple[np.ndarray, float],
+        duration: float,
+    ) -> RunUp:
+        """The best run-up of ``duration`` [s] found from ``guess`` (a motion from rest).
+
+        Args:
+            guess: the first guess, stretched to ``duration``.
+            q_hit: the hit pose [rad].
+            qd_hit: the hit velocity [rad/s].
+            separation: :meth:`separation`'s (row, bound) for the hit's acceleration.
+            ball: the waiting ball's centre [m] and the plate's speed towards it at
+                the hit [m/s].
+            duration: [s].
+        """
+        pieces = SEGMENTS
+        knots_t = np.linspace(0.0, duration, pieces + 1)
+        stretch = guess.duration / duration
+        end_box = END_ACCELERATION_SHARE * np.asarray(self.limits.acceleration, float)
+        a_guess = guess.sample(knots_t * stretch)[2] * stretch**2
+        a_guess[-1] = np.clip(a_guess[-1], -end_box, end_box)
+        q0_guess = guess.at_time(0.0)[0]
+        basis = _Basis(duration, pieces, SAMPLES_PER_SEGMENT)
+        n_a = (pieces + 1) * 6
+        last = slice(6 + n_a - 6, 6 + n_a)
+
+        def states(x):
+            a = x[6 : 6 + n_a].reshape(pieces + 1, 6)
+            return x[:6] + basis.q @ a, basis.v @ a, basis.a @ a
+
+        def objective(x):
+            return -x[-1] + SMOOTHING * float(np.sum(x[6 : 6 + n_a] ** 2))
+
+        def objective_grad(x):
+            g = np.zeros_like(x)
+            g[6 : 6 + n_a] = 2 * SMOOTHING * x[6 : 6 + n_a]
+            g[-1] = -1.0
+            return g
+
+        cache: dict[bytes, tuple] = {}
+
+        def nonlinear(x):
+            key = x.tobytes()
+            if key not in cache:
+                cache.clear()
+                cache[key] = self._nonlinear(x, basis, states, n_a, ball)
+            return cache[key]
+
+        lin_eq, lin_eq_b = basis.equalities(q_hit, qd_hit, n_a)
+        speed = np.maximum(SPEED_SHARE * np.asarray(self.limits.velocity), np.abs(qd_hit))
+        lin_in, lin_in_b = basis.inequalities(speed, self.lower, self.upper, n_a)
+        row, bound = separation
+        apart = np.zeros((1, lin_in.shape[1]))
+        apart[0, last] = -row
+        lin_in, lin_in_b = np.concatenate([lin_in, apart]), np.concatenate([lin_in_b, [-bound]])
+        constraints = [
+            {"type": "eq", "fun": lambda x: lin_eq @ x - lin_eq_b, "jac": lambda x: lin_eq},
+            {"type": "ineq", "fun": lambda x: lin_in @ x - lin_in_b, "jac": lambda x: lin_in},
+            {"type": "ineq", "fun": lambda x: nonlinear(x)[0], "jac": lambda x: nonlinear(x)[1]},
+        ]
+        x0 = np.concatenate([q0_guess, a_guess.ravel(), [-0.5]])
+        bounds = [(None, None)] * (6 + n_a) + [(-1.0, TARGET_CLEARANCE)]
+        for k, limit in enumerate(end_box):
+            bounds[last.start + k] = (-limit, limit)
+        result = minimize(
+            objective, x0, jac=objective_grad, method="SLSQP", bounds=bounds,
+            constraints=constraints, options={"maxiter": MAX_ITERATIONS, "ftol": 1e-9},
+        )  # fmt: skip
+        a = result.x[6 : 6 + n_a].reshape(pieces + 1, 6).copy()
+        # the equalities, exactly: the first knot at rest, the hit velocity by the least
+        # change of the inner knots, the hit pose by the start pose
+        a[0] = 0.0
+        a[-1] = np.clip(a[-1], -end_box, end_box)
+        inner = basis.v[-1, 1:-1]
+        a[1:-1] += np.outer(inner / (inner @ inner), qd_hit - basis.v[-1] @ a)
+        motion = AccelerationSpline(q_hit - basis.q[-1] @ a, duration, a)
+        return self.measure(motion, basis.times, int(result.nit))
+
+    def measure(self, motion: AccelerationSpline, times: np.ndarray, iterations: int) -> RunUp:
+        """How low and how hard ``motion`` goes at ``times`` [s]."""
+        q, qd, qdd = motion.sample(times)
+        tau = np.array(
+            [self.robot.inverse_dynamics(*state) for state in zip(q, qd, qdd, strict=True)]
+        )
+        heights = self.monitor.ground_heights(ur_kinematics.link_placements(q))
+        lowest = np.unravel_index(int(np.argmin(heights)), heights.shape)
+        return RunUp(
+            motion,
+            float(heights[lowest]),
+            self.monitor.ground_names[lowest[1]],
+            float(np.max(np.abs(tau) / np.asarray(UR10.torque))),
+            iterations,
+        )
+
+    def _nonlinear(
+        self, x, basis: _Basis, states, n_a: int, ball: tuple[np.ndarray, float]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The torque, ground and ball constraints (>= 0) and their Jacobian."""
+        q, qd, qdd = states(x)
+        s = x[-1]
+        model, data = self.robot.model, self.robot.data
+        values, rows = [], []
+        n = len(x)
+        for j in range(len(basis.times)):
+            pin.computeRNEADerivatives(model, data, q[j], qd[j], qdd[j])
+            tau = data.tau.copy() + self.damping * qd[j]
+            d_q, d_v = data.dtau_dq.copy(), data.dtau_dv.copy() + np.diag(self.damping)
+            d_a = data.M.copy()
+            d_a = np.triu(d_a) + np.triu(d_a, 1).T  # Pinocchio fills the upper triangle
+            grad = np.zeros((6, n))
+            grad[:, :6] = d_q
+            a_cols = np.kron(basis.q[j], d_q) + np.kron(basis.v[j], d_v) + np.kron(basis.a[j], d_a)
+            grad[:, 6 : 6 + n_a] = a_cols
+            values.extend([self.torque - tau, self.torque + tau])
+            rows.extend([-grad, grad])
+            ground, _ = self.monitor.critical_points(q[j])
+            for joint, point, height in ground:
+                dz = self.monitor.point_jacobian(joint, point)[2]
+                g = np.zeros(n)
+                g[:6] = dz
+                g[6 : 6 + n_a] = np.kron(basis.q[j], dz)
+                g[-1] = -1.0
+                values.append(np.array([height - s]))
+                rows.append(g[None])
+            if j < len(basis.times) - 1:
+                gap, dgap = self._ball_gap(q[j], ball[0])
+                left = basis.times[-1] - basis.times[j]
+                need = min(BALL_APPROACH_SHARE * ball[1] * left, BALL_CLEARANCE)
+                share = min(1.0, left / BALL_SLACK_TIME)  # of s, fading out at the contact
+                g = np.zeros(n)
+                g[:6] = dgap
+                g[6 : 6 + n_a] = np.kron(basis.q[j], dgap)
+                g[-1] = -share
+                values.append(np.array([gap - need - share * s]))
+                rows.append(g[None])
+        return np.concatenate(values), np.concatenate(rows)
+
+    def _ball_gap(self, q: np.ndarray, centre: np.ndarray) -> tuple[float, np.ndarray]:
+        """The plate's distance to the waiting ball at q [m], and its gradient in q.
+
+        Uses the placements and Jacobians of the :meth:`ClearanceMonitor.critical_points`
+        call at the same q.
+        """
+        monitor = self.monitor
+        plate = self.robot.geometry_placements(q)[monitor.plate_index]
+        local = np.clip(
+            plate.rotation.T @ (centre - plate.translation),
+            -monitor.plate_half_extents, monitor.plate_half_extents,
+        )  # fmt: skip
+        point = plate.rotation @ local + plate.translation
+        offset = centre - point
+        distance = float(np.linalg.norm(offset))
+        if distance == 0.0:
+            return -WORLD.ball_radius, np.zeros(6)
+        joint = self.robot.collision_model.geometryObjects[monitor.plate_index].parentJoint
+        return distance - WORLD.ball_radius, -(offset / distance) @ monitor.point_jacobian(
+            joint, point
+        )
+
+
+class _Basis:
+    """q, qd, qdd at the sample instants as linear maps of the knot accelerations.
+
+    For a scalar joint starting at rest at 0: q(t_j) = Q[j] @ a, qd = V[j] @ a,
+    qdd = A[j] @ a; the same maps hold for every joint (the unknowns' columns).
+    """
+
+    def __init__(self, duration: float, pieces: int, per_piece: int) -> None:
+        self.times = np.linspace(0.0, duration, pieces * per_piece + 1)
+        unit = [AccelerationSpline(np.zeros(6), duration, np.repeat(e[:, None], 6, axis=1))
+                for e in np.eye(pieces + 1)]  # fmt: skip
+        samples = [u.sample(self.times) for u in unit]
+        self.q = np.stack([s[0][:, 0] for s in samples], axis=1)  # (M, P + 1)
+        self.v = np.stack([s[1][:, 0] for s in samples], axis=1)
+        self.a = np.stack([s[2][:, 0] for s in samples], axis=1)
+
+    def equalities(self, q_hit, qd_hit, n_a: int) -> tuple[np.ndarray, np.ndarray]:
+        """A x = b: the end state is the hit's, the first knot's acceleration is zero."""
+        n = 6 + n_a + 1
+        eye = np.eye(6)
+        end_q, end_v, first = np.zeros((6, n)), np.zeros((6, n)), np.zeros((6, n))
+        end_q[:, :6] = eye
+        end_q[:, 6 : 6 + n_a] = np.kron(self.q[-1], eye)
+        end_v[:, 6 : 6 + n_a] = np.kron(self.v[-1], eye)
+        first[:, 6:12] = eye
+        return np.concatenate([end_q, end_v, first]), np.concatenate([q_hit, qd_hit, np.zeros(6)])
+
+    def inequalities(self, speed, lower, upper, n_a: int) -> tuple[np.ndarray, np.ndarray]:
+        """G x >= h: speeds and positions within the limits at every sample."""
+        n = 6 + n_a + 1
+        eye = np.eye(6)
+        rows, h = [], []
+        for j in range(len(self.times)):
+            v = np.zeros((6, n))
+            v[:, 6 : 6 + n_a] = np.kron(self.v[j], eye)
+            q = np.zeros((6, n))
+            q[:, :6] = eye
+            q[:, 6 : 6 + n_a] = np.kron(self.q[j], eye)
+            rows.extend([-v, v, q, -q])
+            h.extend([-speed, -speed, lower, -upper])
+        return np.concatenate(rows), np.concatenate(h)
+
+
+@dataclass(frozen=True)
+class RunUpResult:
+    """What a run-up search found.
+
+    Attributes:
+        best: the run-up within the torques that came least low (None if none did),
+            with its hit.
+        runs: optimisations run; hits: hit states tried; seconds: the time taken.
+        failed: the run-ups that cleared the margin but whose whole motion failed
+            a check, by the check (or by "no brake or return").
+        passed: (hit, motion, verdict) of the first run-up whose whole motion
+            passed the checks, or None.
+    """
+
+    best: tuple[RunUp, Candidate] | None
+    runs: int
+    hits: int
+    seconds: float
+    failed: Counter[str]
+    passed: tuple[Candidate, Motion, CheckResult] | None = None
+
+    def describe(self, ground_margin: float) -> str:
+        """The closest run-up, in words (for a refusal)."""
+        searched = (
+            f"{self.runs} run-ups to {self.hits} hit states by direct transcription "
+            f"(SLSQP, {', '.join(f'{d:g}' for d in DURATIONS)} s, {self.seconds:.0f} s)"
+        )
+        if self.best is None:
+            return f"no optimised run-up ended within the torques ({searched})"
+        run, _ = self.best
+        checked = ""
+        if self.failed:
+            counts = ", ".join(f"{n} {reason}" for reason, n in self.failed.most_common())
+            checked = f"; of those clear of it, {counts}"
+        return (
+            f"the best optimised run-up takes the {run.lowest_object} to z = "
+            f"{run.lowest * 1e3:.1f} mm at {run.torque_ratio:.2f} of the torque limits "
+            f"(the plan keeps {ground_margin * 1e3:.0f} mm{checked}; {searched})"
+        )
+
+
+class RunUpSearch:
+    """Optimised run-ups to the fine grid's hit states that come least low.
+
+    The hit states: every pose of the grid's launches and pans (``pans``), at
+    ``NULL_FRACTIONS`` of its feasible spin interval, ranked by how low the arm
+    would be if it had come along the hit velocity's straight line for the last
+    ``LOOK_BACK`` seconds; the best ``hits`` distinct (launch, IK branch) pairs
+    are optimised, at each of ``DURATIONS``.
+    """
+
+    def __init__(
+        self,
+        robot: SwatterRobot,
+        monitor: ClearanceMonitor,
+        config: PreciseConfig,
+        limits: KinematicLimits,
+        hits: int,
+    ) -> None:
+        self.monitor, self.config, self.limits, self.hits = monitor, config, limits, hits
+        self.optimiser = RunUpOptimiser(robot, monitor, config, limits)
+
+    def hit_states(self, stream: CandidateStream) -> list[Candidate]:
+        """The ``hits`` hit states to optimise, the least low first."""
+        found = hit_velocities(stream.poses, stream.tip_velocities, self.limits.velocity)
+        found = found.take(found.null_range[:, 0] <= found.null_range[:, 1])
+        if not len(found):
+            return []
+        lo, hi = found.null_range[:, :1], found.null_range[:, 1:]
+        alphas = lo + NULL_FRACTIONS[None, :] * (hi - lo)  # (K, F)
+        qd = found.qd[:, None, :] + alphas[..., None] * found.null_direction[:, None, :]
+        back = found.q[:, None, None, :] - qd[:, :, None, :] * LOOK_BACK[None, None, :, None]
+        links = ur_kinematics.link_placements(back.reshape(-1, 6))
+        heights = self.monitor.ground_heights(links).min(axis=1).reshape(back.shape[:3])
+        score = heights.min(axis=2)  # (K, F)
+        chosen, seen = [], set()
+        for flat in np.argsort(-score, axis=None, kind="stable"):
+            k, f = np.unravel_index(flat, score.shape)
+            key = (int(found.contact[k]), int(found.branch[k]))
+            if key in seen:
+                continue
+            seen.add(key)
+            ratio = float(np.max(np.abs(qd[k, f]) / self.limits.velocity))
+            launch = int(found.contact[k])
+            hit = Candidate(
+                stream.solutions[launch], stream.tips[launch], found.q[k], qd[k, f], ratio,
+                float(found.pan[k]), int(found.branch[k]), math.nan,
+            )  # fmt: skip
+            chosen.append(hit)
+            if len(chosen) == self.hits:
+                break
+        return chosen
+
+    def __call__(
+        self,
+        stream: CandidateStream,
+        gravity: float,
+        check: Callable[[Candidate, Motion], CheckResult],
+    ) -> RunUpResult:
+        """The first run-up whose whole motion passes ``check``, and the closest one.
+
+        Args:
+            stream: the fine grid's candidate stream (its launches and poses).
+            gravity: the ball's [m/s^2].
+            check: the planner's checks of a hit's whole motion.
+        """
+        start = time.perf_counter()
+        zero = np.zeros(6)
+        q_start = stream.q_start
+        best, runs, failed = None, 0, Counter()
+        candidates = self.hit_states(stream)
+        for candidate in candidates:
+            try:
+                guess = time_optimal(q_start, zero, candidate.q, candidate.qd, self.limits)
+            except TrajectoryError:
+                continue
+            normal = candidate.ballistic.direction
+            apart = self.optimiser.separation(candidate.q, candidate.qd, normal, gravity)
+            tip = self.optimiser.robot.tip_jacobian(candidate.q) @ candidate.qd
+            ball = (stream.scenario.fly_position, float(normal @ tip[:3]))
+            for duration in DURATIONS:
+                run = self.optimiser(guess, candidate.q, candidate.qd, apart, ball, duration)
+                runs += 1
+                if not run.within_torques:
+                    continue
+                if best is None or run.lowest > best[0].lowest:
+                    best = (run, candidate)
+                if run.lowest < self.config.ground_margin:
+                    continue
+                motion = self.motion(q_start, run.motion)
+                if motion is None:
+                    failed[str(CheckFailure.NO_BRAKE_OR_RETURN)] += 1
+                    continue
+                verdict = check(candidate, motion)
+                if verdict.failure is None:
+                    return RunUpResult(
+                        best, runs, len(candidates), time.perf_counter() - start, failed,
+                        (candidate, motion, verdict),
+                    )  # fmt: skip
+                failed[str(verdict.failure)] += 1
+        return RunUpResult(best, runs, len(candidates), time.perf_counter() - start, failed)
+
+    def motion(self, q_start: np.ndarray, run_up: AccelerationSpline) -> Motion | None:
+        """The run-up's whole motion; None if Ruckig finds no part of it.
+
+        Ruckig from the start to the run-up's rest pose, the run-up (its contact
+        in a control period's middle), the brake from the hit, the return.
+        """
+        zero = np.zeros(6)
+        dt = self.config.control_period
+        try:
+            to_rest = time_optimal(q_start, zero, run_up.q0, zero, self.limits)
+            end = to_rest.duration + run_up.length
+            hold = (math.ceil(end / dt - 0.5) + 0.5) * dt - end  # in [0, dt)
+            approach = ChainedTrajectory((to_rest, run_up.held(hold)))
+            q_hit, qd_hit, qdd_hit = run_up.at_time(run_up.duration)
+            brake = time_optimal_stop(q_hit, qd_hit, self.limits, qdd_hit)
+            q_stop = brake.at_time(brake.duration)[0]
+            back = time_optimal(q_stop, zero, q_start, zero, self.limits)
+        except TrajectoryError:
+            return None
+        return Motion(approach, brake, back)
