@@ -313,6 +313,7 @@ class _Basis:
     """
 
     def __init__(self, duration: float, pieces: int, per_piece: int) -> None:
+        self.per_piece = per_piece
         self.times = np.linspace(0.0, duration, pieces * per_piece + 1)
         unit = [AccelerationSpline(np.zeros(6), duration, np.repeat(e[:, None], 6, axis=1))
                 for e in np.eye(pieces + 1)]  # fmt: skip
@@ -333,18 +334,25 @@ class _Basis:
         return np.concatenate([end_q, end_v, first]), np.concatenate([q_hit, qd_hit, np.zeros(6)])
 
     def inequalities(self, speed, lower, upper, n_a: int) -> tuple[np.ndarray, np.ndarray]:
-        """G x >= h: speeds and positions within the limits at every sample."""
+        """G x >= h: speeds within the limits at every sample, positions at the knots.
+
+        (The joint ranges are wide, +-2 pi and the elbow's +-pi, and the checks
+        bound the positions exactly.)
+        """
         n = 6 + n_a + 1
         eye = np.eye(6)
         rows, h = [], []
         for j in range(len(self.times)):
             v = np.zeros((6, n))
             v[:, 6 : 6 + n_a] = np.kron(self.v[j], eye)
-            q = np.zeros((6, n))
-            q[:, :6] = eye
-            q[:, 6 : 6 + n_a] = np.kron(self.q[j], eye)
-            rows.extend([-v, v, q, -q])
-            h.extend([-speed, -speed, lower, -upper])
+            rows.extend([-v, v])
+            h.extend([-speed, -speed])
+            if j % self.per_piece == 0:
+                q = np.zeros((6, n))
+                q[:, :6] = eye
+                q[:, 6 : 6 + n_a] = np.kron(self.q[j], eye)
+                rows.extend([q, -q])
+                h.extend([lower, -upper])
         return np.concatenate(rows), np.concatenate(h)
 
 

@@ -1,0 +1,163 @@
+"""Optimised run-ups (flyswatter.planning.precise.run_ups, path_timing.AccelerationSpline):
+exact bounds, a run-up that ends exactly at its hit within its constraints, a plan from one
+that keeps its promise, a refusal that names the closest one, and nothing changed for the
+flies that need none."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flyswatter.cli import main
+from flyswatter.config import PreciseConfig
+from flyswatter.errors import UnreachableError
+from flyswatter.geometry import plate_ball_distance
+from flyswatter.path_timing import AccelerationSpline
+from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.planning.precise import run_ups as ru
+from flyswatter.planning.precise.candidates import SearchGrid, pans
+from flyswatter.scenario import ImpactModel, Scenario
+from flyswatter.simulation import simulate
+from flyswatter.trajectory import time_optimal
+
+# A random workspace scenario (workspace_scenarios(300, 0)[1]) that the fine search
+# refuses: its best approach comes 5 mm from the ground.
+LOW = Scenario(
+    (-0.16457216804611932, -1.2161408260764435, 0.6043729042132202),
+    (-0.6852673319036323, 2.654523624336363, 0.0),
+    -9.474785731227502,
+    ImpactModel("mirror", 0.9132689205958335),
+)
+ONE_HIT = PreciseConfig(run_up_search=True, run_up_hits=1)
+
+
+def random_spline(seed: int) -> AccelerationSpline:
+    rng = np.random.default_rng(seed)
+    knots = rng.uniform(-40.0, 40.0, (21, 6))
+    knots[0] = 0.0
+    return AccelerationSpline(rng.uniform(-2, 2, 6), 0.45, knots, hold=float(rng.uniform(0, 0.002)))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_acceleration_spline_bounds_are_exact_over_dense_samples(seed):
+    """|qd|, |qdd| and q never leave the bounds, sampled every 2 us and at the knots, and
+    reach them."""
+    spline = random_spline(seed)
+    knots = spline.hold + np.arange(len(spline.knots)) * spline.h
+    t = np.concatenate([np.linspace(0.0, spline.duration, 200_001), knots])
+    q, qd, qdd = spline.sample(t)
+    extrema = np.array(spline.position_extrema())
+    for sampled, bound in ((np.abs(qd).max(axis=0), spline.speed_bound()),
+                           (np.abs(qdd).max(axis=0), spline.acceleration_bound())):  # fmt: skip
+        assert np.all(sampled <= bound * (1 + 1e-12))
+        np.testing.assert_allclose(sampled, bound, rtol=1e-6)
+    assert np.all(q.min(axis=0) >= extrema[:, 0] - 1e-12)
+    assert np.all(q.max(axis=0) <= extrema[:, 1] + 1e-12)
+    np.testing.assert_allclose(q.min(axis=0), extrema[:, 0], atol=1e-9)
+    np.testing.assert_allclose(q.max(axis=0), extrema[:, 1], atol=1e-9)
+
+
+def test_acceleration_spline_rests_then_integrates_its_accelerations():
+    """At rest at q0 through the hold; then qd and q are qdd's integrals (to sampling)."""
+    spline = random_spline(7)
+    rest = spline.sample(np.linspace(0.0, spline.hold, 5))
+    np.testing.assert_array_equal(rest[0], np.tile(spline.q0, (5, 1)))
+    assert not np.any(rest[1]) and not np.any(rest[2])
+    t = np.linspace(spline.hold, spline.duration, 90_001)
+    q, qd, qdd = spline.sample(t)
+    dt = t[1] - t[0]
+    np.testing.assert_allclose(np.cumsum((qdd[1:] + qdd[:-1]) / 2, axis=0) * dt, qd[1:], atol=1e-6)
+    np.testing.assert_allclose(
+        spline.q0 + np.cumsum((qd[1:] + qd[:-1]) / 2, axis=0) * dt, q[1:], atol=1e-6
+    )
+
+
+@pytest.fixture(scope="module")
+def planner():
+    return PrecisePlanner(config=ONE_HIT)
+
+
+def test_a_run_up_ends_exactly_at_its_hit_within_its_constraints(planner):
+    """The optimiser's run-up to LOW's first hit state: from rest to the exact hit state,
+    the hit acceleration inside the box with the plate falling behind the ball, and the
+    torques, speeds and the ball's gap within their limits at the constraint instants."""
+    grid = SearchGrid(planner.searches[-1].flight_time_factors, pans(72), 0)
+    stream = planner.candidate_stream(LOW, planner.start_configuration(LOW), grid)
+    search = planner.run_ups
+    hit = search.hit_states(stream)[0]
+    optimiser = search.optimiser
+    normal = hit.ballistic.direction
+    apart = optimiser.separation(hit.q, hit.qd, normal, LOW.gravity)
+    speed = float(normal @ (planner.robot.tip_jacobian(hit.q) @ hit.qd)[:3])
+    guess = time_optimal(stream.q_start, np.zeros(6), hit.q, hit.qd, planner.limits)
+    run = optimiser(guess, hit.q, hit.qd, apart, (LOW.fly_position, speed), 0.45)
+    motion = run.motion
+    q_end, qd_end, qdd_end = motion.at_time(motion.duration)
+    np.testing.assert_allclose(q_end, hit.q, atol=1e-9)
+    np.testing.assert_allclose(qd_end, hit.qd, atol=1e-9)
+    np.testing.assert_array_equal(motion.knots[0], np.zeros(6))
+    assert np.all(np.abs(qdd_end) <= ru.END_ACCELERATION_SHARE * planner.limits.acceleration)
+    row, bound = apart
+    assert row @ qdd_end <= bound + 1e-9
+    assert run.within_torques and run.torque_ratio <= ru.TORQUE_SHARE + 1e-6
+    assert run.lowest >= planner.config.ground_margin
+    times = np.linspace(0.0, motion.duration, ru.SEGMENTS * ru.SAMPLES_PER_SEGMENT + 1)
+    q, qd, _ = motion.sample(times)
+    assert np.all(np.abs(qd) <= np.maximum(ru.SPEED_SHARE * planner.limits.velocity,
+                                           np.abs(hit.qd)) + 1e-6)  # fmt: skip
+    kinematics = [planner.robot.kinematics(x) for x in q[:-1]]
+    gaps = [plate_ball_distance(LOW.fly_position, k.rotation, k.position) for k in kinematics]
+    need = np.minimum(ru.BALL_APPROACH_SHARE * speed * (times[-1] - times[:-1]), ru.BALL_CLEARANCE)
+    assert np.all(np.array(gaps, float) >= need - 1e-6)
+
+
+def test_an_optimised_run_up_is_planned_checked_and_kept(planner):
+    """LOW is refused without run-ups; with them it is planned, and the episode lands on
+    the basket centre keeping every part of its promise."""
+    with pytest.raises(UnreachableError) as refusal:
+        PrecisePlanner().plan(LOW)
+    assert "approach too close to the ground" in str(refusal.value)
+    plan = planner.plan(LOW)
+    d = plan.diagnostics
+    assert (d.approach, d.timing) == ("optimised run-up", "optimised")
+    assert any(isinstance(p, AccelerationSpline) for p in plan.motion.segments[0].trajectory.pieces)
+    assert d.planned_min_ground >= planner.config.ground_margin
+    assert d.peak_torque_ratio <= 0.995
+    result = simulate(LOW, planner=planner, plan=plan, record=False)
+    assert result.in_basket and result.departures == []
+    assert result.contact_time == pytest.approx(plan.contact_time, abs=1e-3)
+    assert result.peak_torque_ratio <= 1.0 and result.peak_speed_ratio <= 1.0
+
+
+def test_a_refusal_names_the_closest_run_up(planner, monkeypatch):
+    """A low report fly: the fine search's reason, then the closest run-up and the search
+    (SLSQP cut to 30 iterations, for time: the wording, not the optimum, is tested)."""
+    monkeypatch.setattr(ru, "MAX_ITERATIONS", 30)
+    with pytest.raises(UnreachableError) as refusal:
+        planner.plan(Scenario((-0.92, 0.92, 0.2), (3.0, -2.0, 0.0)))
+    text, numbers = str(refusal.value), refusal.value.numbers
+    assert text.startswith("no hit within the speed limits passes the checks")
+    assert "2 run-ups to 1 hit states by direct transcription" in text
+    assert numbers["run_up_seconds"] > 0
+    if "run_up_lowest" in numbers:  # a run-up within the torques was found
+        assert numbers["run_up_lowest"] < planner.config.ground_margin
+        assert numbers["run_up_torque_ratio"] <= 1.0
+        assert f"z = {numbers['run_up_lowest'] * 1e3:.1f} mm" in text
+    else:
+        assert "no optimised run-up ended within the torques" in text
+
+
+def test_a_fly_that_needs_no_run_up_is_planned_as_before(planner):
+    """The search runs only after the fine search fails: the same plan without it."""
+    scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
+    with_search, without = planner.plan(scenario), PrecisePlanner().plan(scenario)
+    assert with_search.contact_time == without.contact_time
+    np.testing.assert_array_equal(with_search.hit.q, without.hit.q)
+    assert with_search.diagnostics == without.diagnostics
+
+
+def test_run_up_search_is_refused_for_seed_mode(capsys):
+    code = main(["swat", "--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0",
+                 "--mode", "seed", "--run-up-search"])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and err == ["flyswatter: error: --run-up-search is for --mode precise"]
