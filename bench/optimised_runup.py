@@ -6,11 +6,13 @@ For the three low report flies (basket (3, -2)), and for every scenario of
 ``workspace_scenarios(n, seed)`` that precise mode refuses with some approach
 too close to the ground, precise mode plans again with
 ``PreciseConfig(run_up_search=True)`` (:mod:`flyswatter.planning.precise.run_ups`).
-A run-up that is planned is run in the kinematic simulator, and compared with
-its promise (``departures``), and in MuJoCo, whose landing the promise's 1 mm
-does not bind (its servo tracks the plan to within millimetres). Prints one line per fly (planned:
-its contact time, clearances and landing in both backends; refused: the
-closest run-up), then the search's time, median and worst.
+A run-up that is planned is run in the kinematic simulator and compared with
+its promise (``departures``); for MuJoCo the fly is planned again with the
+engine's own impact law (``plan_in``, as ``flyswatter swat --physics mujoco``
+does), and run there (the promise's 1 mm does not bind MuJoCo's landings).
+Prints one line per fly (planned: its contact time, clearances and landing in
+both backends; refused: the closest run-up), then the search's time, median
+and worst.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ def run(spec: dict) -> dict:
     from flyswatter.modes import make_physics
     from flyswatter.motion_check import CheckFailure
     from flyswatter.planning.precise import PrecisePlanner
-    from flyswatter.simulation import simulate
+    from flyswatter.simulation import plan_in, simulate
 
     scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
     planner = PrecisePlanner(config=PreciseConfig(run_up_search=True))
@@ -57,12 +59,18 @@ def run(spec: dict) -> dict:
             reason=str(error).split("; ", 1)[-1],
         )  # fmt: skip
     seconds = time.perf_counter() - start
-    landings = {}
-    for physics in ("kinematic", "mujoco"):
-        world = make_physics(physics, planner)
-        result = simulate(scenario, planner=planner, physics=world, plan=plan, record=False)
-        broken = tuple(result.departures or ()) if physics == "kinematic" else ()
-        landings[physics] = (result.in_basket, result.error, broken)
+    world = make_physics("kinematic", planner)
+    result = simulate(scenario, planner=planner, physics=world, plan=plan, record=False)
+    landings = {"kinematic": (result.in_basket, result.error, tuple(result.departures or ()))}
+    # MuJoCo's contact follows its own impact law: the plan is made again for it
+    world = make_physics("mujoco", planner)
+    planned = plan_in(world, planner, scenario)
+    if planned.plan is None:
+        landings["mujoco"] = None
+    else:
+        result = simulate(scenario, planner=planner, physics=world, plan=planned, record=False)
+        approach = planned.plan.diagnostics.approach
+        landings["mujoco"] = (result.in_basket, result.error, approach)
     d = plan.diagnostics
     return dict(
         row, outcome="planned", seconds=seconds, contact=plan.contact_time,
@@ -81,12 +89,16 @@ def line(name: str, row: dict) -> str:
             f"at torque {row['torque']:.2f} -- {row['reason']}"
         )
     k_in, k_err, k_dep = row["landings"]["kinematic"]
-    m_in, m_err, _ = row["landings"]["mujoco"]
+    if row["landings"]["mujoco"] is None:
+        mujoco = "MuJoCo: refused"
+    else:
+        m_in, m_err, m_approach = row["landings"]["mujoco"]
+        mujoco = f"MuJoCo ({m_approach}) {'in' if m_in else 'OUT'} {m_err * 1e3:.1f} mm"
     return (
         f"{name:<28}planned in {row['seconds']:.0f} s: contact {row['contact']:.3f} s "
         f"(Ruckig's to the same hit {row['ruckig']:.3f} s), lowest {row['lowest'] * 1e3:.1f} mm, "
         f"torque {row['torque']:.3f}; kinematic {'in' if k_in else 'OUT'} {k_err * 1e3:.1f} mm "
-        f"{list(k_dep) or 'promise kept'}, MuJoCo {'in' if m_in else 'OUT'} {m_err * 1e3:.1f} mm"
+        f"{list(k_dep) or 'promise kept'}; {mujoco}"
     )
 
 
@@ -117,7 +129,8 @@ def main() -> None:
     planned = [row for _, row in searched if row["outcome"] == "planned"]
     kept = [
         row for row in planned
-        if all(inside and not departures for inside, _, departures in row["landings"].values())
+        if row["landings"]["kinematic"][0] and not row["landings"]["kinematic"][2]
+        and row["landings"]["mujoco"] is not None and row["landings"]["mujoco"][0]
     ]  # fmt: skip
     seconds = np.array([row["seconds"] for _, row in searched])
     print(
