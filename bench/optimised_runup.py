@@ -56,7 +56,7 @@ def run(spec: dict) -> dict:
             row, outcome="refused", seconds=time.perf_counter() - start,
             lowest=error.numbers.get("run_up_lowest", np.nan),
             torque=error.numbers.get("run_up_torque_ratio", np.nan),
-            reason=str(error).split("; ", 1)[-1],
+            reason=error.numbers["run_up"],
         )  # fmt: skip
     seconds = time.perf_counter() - start
     world = make_physics("kinematic", planner)

@@ -5,6 +5,8 @@ flies that need none."""
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 import pytest
 
@@ -123,6 +125,8 @@ def test_an_optimised_run_up_is_planned_checked_and_kept(planner):
     assert any(isinstance(p, AccelerationSpline) for p in plan.motion.segments[0].trajectory.pieces)
     assert d.planned_min_ground >= planner.config.ground_margin
     assert d.peak_torque_ratio <= 0.995
+    periods = plan.contact_time / planner.config.control_period
+    assert periods % 1.0 == pytest.approx(0.5, abs=1e-6)  # the contact mid-period
     result = simulate(LOW, planner=planner, plan=plan, record=False)
     assert result.in_basket and result.departures == []
     assert result.contact_time == pytest.approx(plan.contact_time, abs=1e-3)
@@ -154,6 +158,40 @@ def test_a_fly_that_needs_no_run_up_is_planned_as_before(planner):
     assert with_search.contact_time == without.contact_time
     np.testing.assert_array_equal(with_search.hit.q, without.hit.q)
     assert with_search.diagnostics == without.diagnostics
+
+
+def test_a_refusal_with_no_approach_too_low_is_not_searched(planner):
+    """A fly the fine search refuses as too fast (a report case) keeps its refusal."""
+    scenario = Scenario((0.6, 0.6, 0.6), (10.0, -2.0, 0.0))
+    refusals = []
+    for planning in (planner, PrecisePlanner()):
+        with pytest.raises(UnreachableError) as refusal:
+            planning.plan(scenario)
+        refusals.append(refusal.value)
+    assert str(refusals[0]) == str(refusals[1]) and "too fast" in str(refusals[0])
+    assert refusals[0].numbers == refusals[1].numbers and "run_up" not in refusals[0].numbers
+
+
+def test_the_closest_run_up_is_described_with_what_failed():
+    """RunUpResult.describe: the lowest link and point, the torque ratio, the checks that
+    the run-ups clear of the margin failed, and the search."""
+    spline = AccelerationSpline(np.zeros(6), 0.45, np.zeros((21, 6)))
+    run = ru.RunUp(spline, 0.0123, "wrist_2_link_0", 0.987, 40)
+    failed = Counter(
+        {"plate touches the ball before contact": 2, "beyond the joint speed limits": 1}
+    )
+    text = ru.RunUpResult((run, None), 6, 3, 95.4, failed).describe(0.01)
+    assert text == (
+        "the best optimised run-up takes the wrist_2_link_0 to z = 12.3 mm at 0.99 of the "
+        "torque limits (the plan keeps 10 mm; of those clear of it, 2 plate touches the ball "
+        "before contact, 1 beyond the joint speed limits; 6 run-ups to 3 hit states by direct "
+        "transcription (SLSQP, 0.3, 0.45 s, 95 s))"
+    )
+    assert (
+        ru.RunUpResult(None, 2, 1, 4.0, Counter())
+        .describe(0.01)
+        .startswith("no optimised run-up ended within the torques (2 run-ups to 1 hit states")
+    )
 
 
 def test_run_up_search_is_refused_for_seed_mode(capsys):

@@ -247,7 +247,6 @@ def _swat(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
     _check_outputs(args)
-    planner = make_planner(args.mode)
     if args.run_up_search:
         from flyswatter.config import PreciseConfig
         from flyswatter.errors import InvalidScenarioError
@@ -256,6 +255,8 @@ def _swat(args: argparse.Namespace) -> int:
         if args.mode != "precise":
             raise InvalidScenarioError("--run-up-search is for --mode precise")
         planner = PrecisePlanner(config=PreciseConfig(run_up_search=True))
+    else:
+        planner = make_planner(args.mode)
     world = make_physics(args.physics, planner)
     planned = plan_in(world, planner, scenario)  # kept: a bag carries the plan
     result = simulate(scenario, planner=planner, physics=world, plan=planned)

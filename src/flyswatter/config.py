@@ -200,8 +200,8 @@ class PreciseConfig:
     torque_timing: bool = True
     # Where every hit of the fine search fails and some approach came too close to the
     # ground, an optimised run-up (flyswatter.planning.precise.run_ups) to the
-    # run_up_hits least low hit states (every run_up_pans pan angle) of the fine grid's
-    # launches. Off by default: it takes one to three minutes per fly.
+    # run_up_hits least low hit states (of run_up_pans pan angles) of the fine grid's
+    # launches. Off by default: it takes one to several minutes per fly.
     run_up_search: bool = False
     run_up_hits: int = 3
     run_up_pans: int = 72

@@ -45,7 +45,8 @@ class Motion:
     # from the start to the hit state (contact at its end)
 
     # Ruckig's, or its path re-timed within the torques (a chain: [Ruckig's motion to
-    # the pre-hit pose,] a PathTiming, Ruckig's tail)
+    # the pre-hit pose,] a PathTiming, Ruckig's tail), or an optimised run-up (a chain:
+    # Ruckig's motion to its rest pose, an AccelerationSpline)
     approach: RuckigTrajectory | ChainedTrajectory
     brake: RuckigTrajectory  # the follow-through: from the hit state to rest
     back: RuckigTrajectory  # from there to the start

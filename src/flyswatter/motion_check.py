@@ -404,7 +404,7 @@ class MotionCheck:
         return True
 
     def _within_speed_limits(self, motion: Motion) -> bool:
-        """A re-timed approach's exact speed bound within the planning limits."""
+        """A re-timed approach's or a run-up's exact speed bound within the planning limits."""
         pieces = getattr(motion.approach, "pieces", (motion.approach,))
         return all(
             np.all(piece.speed_bound() <= self.speed * (1.0 + 1e-12))

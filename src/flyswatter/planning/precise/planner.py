@@ -86,11 +86,13 @@ class PreciseDiagnostics:
             run-up's own, within the torques).
         ruckig_contact_time: the contact time of Ruckig's approach [s], before any
             re-timing (for an optimised run-up, Ruckig's direct approach to the
-            same hit, which failed or was not checked).
+            same hit, which failed or was not checked, or the run-up's own if
+            Ruckig finds none).
         peak_torque_ratio: the checked motion's max |tau_i| / limit_i.
         planned_min_ground, planned_min_base, planned_min_self: its smallest
             clearances [m].
-        candidates_checked: motions checked before this one passed.
+        candidates_checked: motions checked, this one included (for an optimised
+            run-up, the fine search's and the run-ups').
     """
 
     branch: str
@@ -182,8 +184,9 @@ class PrecisePlanner(Planner):
         Raises:
             UnreachableError: ``refusal`` (the fine search's), its reason extended
                 by the closest run-up found and the search that found it
-                (:meth:`RunUpResult.describe`), its numbers by ``run_up_lowest``
-                [m], ``run_up_torque_ratio`` and ``run_up_seconds``.
+                (:meth:`RunUpResult.describe`, also its number ``run_up``), its
+                numbers by ``run_up_lowest`` [m], ``run_up_torque_ratio`` and
+                ``run_up_seconds``.
         """
         assert self.run_ups is not None
         q_start = self.start_configuration(scenario)
@@ -194,21 +197,22 @@ class PrecisePlanner(Planner):
             stream, scenario.gravity, lambda hit, motion: self.check(scenario, hit, motion)
         )
         if found.passed is None:
-            numbers = dict(refusal.numbers, run_up_seconds=found.seconds)
+            said = found.describe(self.config.ground_margin)
+            numbers = dict(refusal.numbers, run_up_seconds=found.seconds, run_up=said)
             if found.best is not None:
                 run, _ = found.best
                 numbers.update(run_up_lowest=run.lowest, run_up_torque_ratio=run.torque_ratio)
-            raise UnreachableError(
-                f"{refusal}; {found.describe(self.config.ground_margin)}", refusal.kind, **numbers
-            )
+            raise UnreachableError(f"{refusal}; {said}", refusal.kind, **numbers)
         candidate, motion, verdict = found.passed
         try:
             ruckig_contact = self.motions.approach(q_start, candidate, scenario.gravity)[0].duration
         except TrajectoryError:
             ruckig_contact = motion.approach.duration
         return self._plan(
-            scenario, q_start, candidate, motion, verdict, 0, ruckig_contact, "optimised run-up"
-        )
+            scenario, q_start, candidate, motion, verdict,
+            int(refusal.numbers.get("tried", 0)) + sum(found.failed.values()) + 1,
+            ruckig_contact, "optimised run-up",
+        )  # fmt: skip
 
     def plan_on(self, scenario: Scenario, grid: SearchGrid) -> Plan:
         """The soonest feasible hit among one search grid's candidates.

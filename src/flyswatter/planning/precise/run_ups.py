@@ -22,8 +22,8 @@ for the planner's checks (``PreciseConfig.run_up_search`` turns it on).
   motors' torques (Pinocchio's RNEA with the swatter and the drives' rotor
   inertia and friction, Earth gravity) within ``TORQUE_SHARE`` of the UR10's,
   with their analytical derivatives (``computeRNEADerivatives``); the joint
-  speeds (within ``SPEED_SHARE`` of the planning speeds) and positions within
-  the limits (linear); the lowest point of every collision object
+  speeds within ``SPEED_SHARE`` of the planning speeds (linear; the positions
+  within the joint ranges at the knots); the lowest point of every collision object
   (:meth:`ClearanceMonitor.critical_points`, with its point Jacobian) above a
   clearance s; and the plate clear of the waiting ball before contact, by
   ``BALL_CLEARANCE`` or, near the contact, by ``BALL_APPROACH_SHARE`` of the
@@ -32,8 +32,11 @@ for the planner's checks (``PreciseConfig.run_up_search`` turns it on).
   accelerations keeps the run-up smooth. The first guess is Ruckig's approach
   from the planner's start to the hit state, stretched to T.
 
-The accelerations are continuous, so the jerk stays bounded. The sampled
-constraints only guide the search: the planner builds the whole motion
+The accelerations are continuous, so the jerk is bounded, but neither they nor
+the jerk are held to Ruckig's box: the run-up the tests plan reaches 73 rad/s^2
+and 3400 rad/s^3 on the wrists, which MuJoCo's servo tracks to 0.7 mm/s at the
+touch; the torques, not the box, bound it. The sampled constraints only guide
+the search: the planner builds the whole motion
 (Ruckig from the start to q0, the run-up, the brake and the return) and checks
 it like any other, with :class:`AccelerationSpline`'s exact speed and
 acceleration bounds and position extrema.
@@ -54,7 +57,7 @@ from scipy.optimize import minimize
 from flyswatter import ur_kinematics
 from flyswatter.config import UR10, WORLD, PreciseConfig
 from flyswatter.interval_proof import Motion
-from flyswatter.motion_check import CheckFailure, CheckResult
+from flyswatter.motion_check import TORQUE_MARGIN, CheckFailure, CheckResult
 from flyswatter.path_timing import AccelerationSpline
 from flyswatter.planning.precise.candidates import Candidate, CandidateStream
 from flyswatter.planning.precise.hit_states import hit_velocities
@@ -107,8 +110,8 @@ class RunUp:
 
     @property
     def within_torques(self) -> bool:
-        """Whether SLSQP ended within the torque limits (it may stop short)."""
-        return self.torque_ratio <= 1.0
+        """Whether SLSQP ended within the checks' torque margin (it may stop short)."""
+        return self.torque_ratio <= TORQUE_MARGIN
 
 
 class RunUpOptimiser:
@@ -169,7 +172,7 @@ class RunUpOptimiser:
         q0_guess = guess.at_time(0.0)[0]
         basis = _Basis(duration, pieces, SAMPLES_PER_SEGMENT)
         n_a = (pieces + 1) * 6
-        last = slice(6 + n_a - 6, 6 + n_a)
+        last = slice(n_a, n_a + 6)
 
         def states(x):
             a = x[6 : 6 + n_a].reshape(pieces + 1, 6)
