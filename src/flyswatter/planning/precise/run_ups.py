@@ -265,34 +265,29 @@ class RunUpOptimiser:
             rows.extend([-grad, grad])
             ground, _ = self.monitor.critical_points(q[j])
             for joint, point, height in ground:
-                dz = self.monitor.point_jacobian(joint, point)[2]
-                g = np.zeros(n)
-                g[:6] = dz
-                g[6 : 6 + n_a] = np.kron(basis.q[j], dz)
+                g = basis.pose_row(j, self.monitor.point_jacobian(joint, point)[2], n)
                 g[-1] = -1.0
                 values.append(np.array([height - s]))
                 rows.append(g[None])
             if j < len(basis.times) - 1:
-                gap, dgap = self._ball_gap(q[j], ball[0])
+                gap, dgap = self._ball_gap(ball[0])
                 left = basis.times[-1] - basis.times[j]
                 need = min(BALL_APPROACH_SHARE * ball[1] * left, BALL_CLEARANCE)
                 share = min(1.0, left / BALL_SLACK_TIME)  # of s, fading out at the contact
-                g = np.zeros(n)
-                g[:6] = dgap
-                g[6 : 6 + n_a] = np.kron(basis.q[j], dgap)
+                g = basis.pose_row(j, dgap, n)
                 g[-1] = -share
                 values.append(np.array([gap - need - share * s]))
                 rows.append(g[None])
         return np.concatenate(values), np.concatenate(rows)
 
-    def _ball_gap(self, q: np.ndarray, centre: np.ndarray) -> tuple[float, np.ndarray]:
-        """The plate's distance to the waiting ball at q [m], and its gradient in q.
+    def _ball_gap(self, centre: np.ndarray) -> tuple[float, np.ndarray]:
+        """The plate's distance to the waiting ball [m], and its gradient in q.
 
-        Uses the placements and Jacobians of the :meth:`ClearanceMonitor.critical_points`
-        call at the same q.
+        At the q of the last :meth:`ClearanceMonitor.critical_points` call, whose
+        placements and Jacobians it reads.
         """
         monitor = self.monitor
-        plate = self.robot.geometry_placements(q)[monitor.plate_index]
+        plate = self.robot.collision_data.oMg[monitor.plate_index]
         local = np.clip(
             plate.rotation.T @ (centre - plate.translation),
             -monitor.plate_half_extents, monitor.plate_half_extents,
@@ -324,6 +319,13 @@ class _Basis:
         self.q = np.stack([s[0][:, 0] for s in samples], axis=1)  # (M, P + 1)
         self.v = np.stack([s[1][:, 0] for s in samples], axis=1)
         self.a = np.stack([s[2][:, 0] for s in samples], axis=1)
+
+    def pose_row(self, j: int, gradient: np.ndarray, n: int) -> np.ndarray:
+        """(n,) the unknowns' row of a function of q at sample j whose q-gradient is given."""
+        row = np.zeros(n)
+        row[:6] = gradient
+        row[6 : 6 + 6 * len(self.q[j])] = np.kron(self.q[j], gradient)
+        return row
 
     def equalities(self, q_hit, qd_hit, n_a: int) -> tuple[np.ndarray, np.ndarray]:
         """A x = b: the end state is the hit's, the first knot's acceleration is zero."""
