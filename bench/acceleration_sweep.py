@@ -26,9 +26,9 @@ import numpy as np
 
 from flyswatter.config import PreciseConfig
 from flyswatter.errors import FlyswatterError, UnreachableError
-from flyswatter.evaluation import report_cases
+from flyswatter.evaluation.runs import report_cases
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.scenario import Scenario
 
 LIMIT_SETS: dict[str, tuple[float, ...]] = {  # label: acceleration limits per joint [rad/s^2]
     "15 on every joint (planning)": (15.0,) * 6,

@@ -19,9 +19,9 @@ import time
 
 import numpy as np
 
-from flyswatter.evaluation import random_scenarios, report_cases, run_scenarios
-from flyswatter.scenario import ImpactModel
-from flyswatter.simulation import Status
+from flyswatter.evaluation.runs import random_scenarios, report_cases, run_scenarios
+from flyswatter.model.scenario import ImpactModel
+from flyswatter.simulation.episode import Status
 
 
 def _stats(values, scale: float = 1.0, digits: int = 2) -> str:

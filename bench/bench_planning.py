@@ -19,9 +19,9 @@ import time
 import numpy as np
 
 from flyswatter.errors import FlyswatterError, UnreachableError
-from flyswatter.evaluation import random_scenarios, report_cases
-from flyswatter.modes import make_planner
-from flyswatter.scenario import Scenario
+from flyswatter.evaluation.runs import random_scenarios, report_cases
+from flyswatter.model.scenario import Scenario
+from flyswatter.simulation.registry import make_planner
 
 
 def time_plans(mode: str, scenarios: list[Scenario], repeat: int) -> tuple[np.ndarray, int]:

@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
-from flyswatter.evaluation import random_scenarios, run_scenarios
-from flyswatter.simulation import Status
+from flyswatter.evaluation.runs import random_scenarios, run_scenarios
+from flyswatter.simulation.episode import Status
 
 
 def main() -> None:

@@ -2,7 +2,7 @@
 
     python bench/bench_scale.py [--n 100] [--seed 0] [--sweep-n 40] [--jobs N]
 
-The flies are ``flyswatter sweep``'s (:func:`flyswatter.sweep.sweep_scenarios`:
+The flies are ``flyswatter sweep``'s (:func:`flyswatter.evaluation.sweep.sweep_scenarios`:
 drawn over the cylinder that holds the reach, the report's basket, gravity -1,
 ``transfer``). In this process, for each mode: every fly is planned once
 (``perf_counter``; a warm-up plan first), the accepted ones' episodes run
@@ -26,14 +26,14 @@ import time
 
 import numpy as np
 
-from flyswatter import simulation
 from flyswatter.controllers.base import Controller
-from flyswatter.evaluation import run_rows
-from flyswatter.executors import LocalExecutor, available_cores
-from flyswatter.modes import MODES, make_planner
+from flyswatter.evaluation.executors import LocalExecutor, available_cores
+from flyswatter.evaluation.runs import run_rows
+from flyswatter.evaluation.sweep import sweep_scenarios
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.base import Planned
-from flyswatter.scenario import Scenario
-from flyswatter.sweep import sweep_scenarios
+from flyswatter.simulation import episode as simulation
+from flyswatter.simulation.registry import MODES, make_planner
 
 
 def _timed_commands(samples: list[float]):

@@ -5,7 +5,7 @@
 With ``--out`` every scenario's row is written as it finishes (a progress line
 every 500 goes to stderr), so a long run that is stopped keeps what it did.
 
-Scenarios (:func:`flyswatter.evaluation.workspace_scenarios`): the fly
+Scenarios (:func:`flyswatter.evaluation.runs.workspace_scenarios`): the fly
 0.3-1.35 m from the base axis at any azimuth and 0.05-1.4 m up; the basket on
 the ground 0.6-8 m from the fly in any direction; gravity -0.5 to -12 m/s^2;
 half with the transfer impact, half mirror with restitution 0.5-1. Every
@@ -27,13 +27,13 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from flyswatter.evaluation import workspace_scenarios
-from flyswatter.scenario import Scenario
-from flyswatter.simulation import Status
+from flyswatter.evaluation.runs import workspace_scenarios
+from flyswatter.model.scenario import Scenario
+from flyswatter.simulation.episode import Status
 
 
 def run(spec: dict) -> dict:
-    from flyswatter.simulation import simulate
+    from flyswatter.simulation.episode import simulate
 
     scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
     result = simulate(scenario, mode="precise")

@@ -17,15 +17,15 @@ import argparse
 import collections
 import time
 
-from flyswatter import simulation
 from flyswatter.controllers.base import Controller
-from flyswatter.evaluation import random_scenarios
-from flyswatter.modes import make_physics, make_planner
+from flyswatter.evaluation.runs import random_scenarios
+from flyswatter.model.scenario import Scenario
 from flyswatter.physics.kinematic import KinematicPhysics
-from flyswatter.physics.mujoco import MujocoPhysics
-from flyswatter.safety import ClearanceMonitor, SafetyFilter
-from flyswatter.scenario import Scenario
-from flyswatter.self_collision import SelfCollision
+from flyswatter.physics.mujoco.backend import MujocoPhysics
+from flyswatter.safety.clearance import ClearanceMonitor, SafetyFilter
+from flyswatter.safety.self_collision import SelfCollision
+from flyswatter.simulation import episode as simulation
+from flyswatter.simulation.registry import make_physics, make_planner
 
 PARTS = (
     (MujocoPhysics, "step", "physics periods"),

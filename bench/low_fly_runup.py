@@ -25,17 +25,17 @@ import contextlib
 
 import numpy as np
 
-from flyswatter import ur_kinematics
 from flyswatter.config import UR10
 from flyswatter.errors import FlyswatterError, Refusal, UnreachableError
-from flyswatter.evaluation import report_cases
-from flyswatter.geometry import T_TIP_TOOL0
-from flyswatter.motion_check import CheckFailure
+from flyswatter.evaluation.runs import report_cases
+from flyswatter.model import ur_kinematics
+from flyswatter.model.geometry import T_TIP_TOOL0
+from flyswatter.model.robot import rotation_exp
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.candidates import Candidate
 from flyswatter.planning.precise.hit_states import unwrap_towards
-from flyswatter.robot import rotation_exp
-from flyswatter.scenario import Scenario
+from flyswatter.planning.precise.motion_check import CheckFailure
 
 ACCELERATIONS = (15.0, 20.0, 30.0, 45.0)  # A [rad/s^2]: the fastest joint's mean acceleration
 SAMPLES = 100  # along each run-up

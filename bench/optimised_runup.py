@@ -23,8 +23,8 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from flyswatter.evaluation import workspace_scenarios
-from flyswatter.scenario import Scenario
+from flyswatter.evaluation.runs import workspace_scenarios
+from flyswatter.model.scenario import Scenario
 
 LOW_FLIES = ((-1.3, 0.2, 0.2), (0.0, 1.3, 0.2), (-0.92, 0.92, 0.2))  # basket (3, -2)
 
@@ -33,10 +33,10 @@ def run(spec: dict) -> dict:
     """Plan ``spec`` by the fine search, then by run-ups if an approach was too low."""
     from flyswatter.config import PreciseConfig
     from flyswatter.errors import UnreachableError
-    from flyswatter.modes import make_physics
-    from flyswatter.motion_check import CheckFailure
     from flyswatter.planning.precise import PrecisePlanner
-    from flyswatter.simulation import plan_in, simulate
+    from flyswatter.planning.precise.motion_check import CheckFailure
+    from flyswatter.simulation.episode import plan_in, simulate
+    from flyswatter.simulation.registry import make_physics
 
     scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
     planner = PrecisePlanner(config=PreciseConfig(run_up_search=True))
@@ -109,7 +109,7 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--report-only", action="store_true", help="only the low report flies")
     args = parser.parse_args()
-    from flyswatter.scenario import ImpactModel
+    from flyswatter.model.scenario import ImpactModel
 
     specs = [
         {"fly": fly, "basket": (3.0, -2.0, 0.0), "gravity": -1.0, "impact": ImpactModel()}

@@ -14,12 +14,12 @@ import numpy as np
 
 from flyswatter.config import WORLD
 from flyswatter.errors import FlyswatterError
-from flyswatter.evaluation import report_cases
+from flyswatter.evaluation.runs import report_cases
+from flyswatter.model.scenario import Scenario, in_basket
 from flyswatter.physics.contact import SeedContact
 from flyswatter.physics.kinematic import KinematicPhysics
-from flyswatter.planning.seed import SeedPlanner
-from flyswatter.scenario import Scenario, in_basket
-from flyswatter.simulation import simulate
+from flyswatter.planning.seed.planner import SeedPlanner
+from flyswatter.simulation.episode import simulate
 
 
 def _error(result) -> str:

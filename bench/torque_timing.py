@@ -23,10 +23,10 @@ import numpy as np
 
 from flyswatter.config import PreciseConfig
 from flyswatter.errors import FlyswatterError
-from flyswatter.evaluation import report_cases
+from flyswatter.evaluation.runs import report_cases
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.scenario import Scenario
-from flyswatter.simulation import simulate
+from flyswatter.simulation.episode import simulate
 
 
 def _row(result) -> dict | None:

@@ -18,7 +18,7 @@ import numpy as np
 
 from flyswatter import Scenario, simulate
 from flyswatter.config import JOINT_NAMES, UR10
-from flyswatter.geometry import CONTACT_OFFSET
+from flyswatter.model.geometry import CONTACT_OFFSET
 from flyswatter.planning.precise import PrecisePlanner
 
 

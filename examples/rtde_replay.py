@@ -23,7 +23,7 @@ import sys
 
 import numpy as np
 
-LOOKAHEAD_TIME = 0.03  # [s], as the URScript program (flyswatter.urscript)
+LOOKAHEAD_TIME = 0.03  # [s], as the URScript program (flyswatter.export.urscript)
 SERVO_GAIN = 1000
 UR10_SPEED = np.radians([120.0, 120.0, 180.0, 180.0, 180.0, 180.0])  # [rad/s]
 UR10_POSITION = np.array([2, 2, 1, 2, 2, 2]) * np.pi  # [rad], +-: the elbow's range is +-pi

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from flyswatter.config import WORLD, SeedConfig
-from flyswatter.control import (
+from flyswatter.model.control import (
     RepulsionGains,
     TaskSet,
     TipTarget,
@@ -30,7 +30,7 @@ from flyswatter.control import (
     robust_inverse,
     task_rows,
 )
-from flyswatter.robot import SwatterRobot
+from flyswatter.model.robot import SwatterRobot
 
 GOAL_POSITION = np.array([0.7, 0.2, 0.06])  # [m, world]: near the ground, where repulsion acts
 GOAL_NORMAL = np.array([1.0, -1.0, 1.0]) / np.sqrt(3.0)  # the plate normal wanted

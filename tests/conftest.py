@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flyswatter.robot import SwatterRobot
+from flyswatter.model.robot import SwatterRobot
 
 SEED = 20240611  # every random state in the tests derives from this seed
 

@@ -6,10 +6,10 @@ import dataclasses
 
 import numpy as np
 
-from flyswatter import ur_kinematics
-from flyswatter.geometry import T_TOOL0_TIP, plate_ball_distance
-from flyswatter.interval_proof import Motion, Samples, Timeline
-from flyswatter.trajectory import KinematicLimits, time_optimal, time_optimal_stop
+from flyswatter.model import ur_kinematics
+from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
+from flyswatter.safety.interval_proof import Motion, Samples, Timeline
+from flyswatter.trajectories.trajectory import KinematicLimits, time_optimal, time_optimal_stop
 
 
 def rest_to_rest(

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
-from flyswatter import ballistics
 from flyswatter.config import WORLD
+from flyswatter.model import ballistics
+from flyswatter.model.scenario import ImpactModel
 from flyswatter.physics.ball import Ball, BallState, resolve_impact
 from flyswatter.physics.contact import seed_contact
-from flyswatter.scenario import ImpactModel
 
 RADIUS = WORLD.ball_radius  # 0.02 m
 SEED_TOLERANCE = RADIUS + 0.1  # [m], the report's per-axis contact box

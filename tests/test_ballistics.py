@@ -1,4 +1,4 @@
-"""Ballistics (flyswatter.ballistics): flight time, launch velocity, projectile, landing."""
+"""Ballistics (flyswatter.model.ballistics): flight time, launch velocity, projectile, landing."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from flyswatter import ballistics as bal
 from flyswatter.errors import InvalidScenarioError
+from flyswatter.model import ballistics as bal
 
 N_SCENARIOS = 100
 FLIGHT_TIME_RTOL = 1e-4  # scipy's BFGS (gtol 1e-5) against the closed form

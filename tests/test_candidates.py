@@ -8,9 +8,9 @@ import pytest
 
 from flyswatter.config import UR10
 from flyswatter.errors import Refusal
-from flyswatter.modes import make_planner
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.base import Planned
-from flyswatter.scenario import Scenario
+from flyswatter.simulation.registry import make_planner
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from flyswatter.cli import build_parser, main
-from flyswatter.record import load_record
+from flyswatter.simulation.record import load_record
 
 DEMO = ["--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0"]
 JSON_KEYS = {

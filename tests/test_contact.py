@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from flyswatter.config import WORLD
+from flyswatter.model.scenario import ImpactModel
 from flyswatter.physics.ball import Ball
 from flyswatter.physics.contact import BISECTION_TOLERANCE, PlateContact, SeedContact
-from flyswatter.scenario import ImpactModel
-from flyswatter.trajectory import Phase
+from flyswatter.trajectories.trajectory import Phase
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])  # a pose with the plate well clear of the arm
 DT = WORLD.control_period

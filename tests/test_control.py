@@ -1,4 +1,4 @@
-"""The report's task-priority controller (flyswatter.control)."""
+"""The report's task-priority controller (flyswatter.model.control)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flyswatter.config import SeedConfig
-from flyswatter.control import (
+from flyswatter.model.control import (
     N_SHOULDER_JOINTS,
     RepulsionGains,
     TaskSet,
@@ -22,7 +22,7 @@ from flyswatter.control import (
     task_priority_step,
     task_rows,
 )
-from flyswatter.robot import TipKinematics, adjusted_angular_velocity, adjusted_jacobian
+from flyswatter.model.robot import TipKinematics, adjusted_angular_velocity, adjusted_jacobian
 
 SEED = SeedConfig()
 GAMMA = SEED.singular_value_threshold  # 0.23, the report's γ

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from flyswatter.config import UR10, WORLD
-from flyswatter.modes import make_controller, make_planner
-from flyswatter.scenario import Scenario
-from flyswatter.trajectory import Phase
+from flyswatter.model.scenario import Scenario
+from flyswatter.simulation.registry import make_controller, make_planner
+from flyswatter.trajectories.trajectory import Phase
 
 DT = WORLD.control_period
 SCENARIO = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))

@@ -16,9 +16,9 @@ import time
 import pytest
 
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.evaluation import ROW_COLUMNS, RowWriter, run_rows
-from flyswatter.executors import LocalExecutor, available_cores, make_executor
-from flyswatter.scenario import ImpactModel
+from flyswatter.evaluation.executors import LocalExecutor, available_cores, make_executor
+from flyswatter.evaluation.runs import ROW_COLUMNS, RowWriter, run_rows
+from flyswatter.model.scenario import ImpactModel
 
 TIMING_COLUMNS = {"plan_time_ms", "simulation_s"}  # wall times: the only columns that may differ
 

@@ -1,4 +1,4 @@
-"""The swatter's geometry and the shape distances (flyswatter.geometry)."""
+"""The swatter's geometry and the shape distances (flyswatter.model.geometry)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flyswatter import ur_kinematics
 from flyswatter.config import UR10, WORLD
-from flyswatter.geometry import (
+from flyswatter.model import ur_kinematics
+from flyswatter.model.geometry import (
     MAX_PLATE_SPEED,
     SWATTER_LENGTH,
     T_TIP_TOOL0,
@@ -20,7 +20,7 @@ from flyswatter.geometry import (
     point_box_distance,
     point_segment_distance,
 )
-from flyswatter.robot import SwatterRobot
+from flyswatter.model.robot import SwatterRobot
 
 RADIUS = WORLD.ball_radius  # 0.02 m
 HYPOTHESIS_SETTINGS = settings(max_examples=50, deadline=None, derandomize=True)

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from flyswatter.config import UR10
+from flyswatter.model.robot import adjusted_jacobian
 from flyswatter.planning.precise.hit_states import (
     hit_poses,
     hit_velocities,
     minimax_null_velocity,
     tip_orientations,
 )
-from flyswatter.robot import adjusted_jacobian
 
 PANS = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
 

@@ -1,4 +1,4 @@
-"""Conservative advancement (flyswatter.interval_proof): clearances proven over whole
+"""Conservative advancement (flyswatter.safety.interval_proof): clearances proven over whole
 intervals of a planned motion."""
 
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flyswatter.interval_proof import Timeline
 from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.safety.interval_proof import Timeline
 from motions import assert_proof_brackets_the_plate_distance, rest_to_rest
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])

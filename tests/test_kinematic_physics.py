@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from flyswatter.config import WORLD
+from flyswatter.model.scenario import Scenario
 from flyswatter.physics.ball import BallState
 from flyswatter.physics.contact import PlateContact
 from flyswatter.physics.kinematic import KinematicPhysics
-from flyswatter.scenario import Scenario
-from flyswatter.trajectory import Phase
+from flyswatter.trajectories.trajectory import Phase
 
 Q = np.array([0.3, -1.2, 1.4, -1.6, -1.5, 0.2])
 DT = WORLD.control_period

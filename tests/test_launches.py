@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flyswatter import ballistics
 from flyswatter.config import WORLD
 from flyswatter.errors import Refusal, UnreachableError
+from flyswatter.model import ballistics
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise.launches import launches
-from flyswatter.scenario import Scenario
 
 FACTORS = (0.7, 1.0, 1.4, 2.0)
 

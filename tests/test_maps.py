@@ -16,7 +16,7 @@ pytest.importorskip("matplotlib", reason="the viewer extra (matplotlib) is not i
 from matplotlib.image import imread
 
 from flyswatter.errors import InvalidScenarioError, Refusal
-from flyswatter.maps import MAP_FILES, summary, sweep_row, write_maps
+from flyswatter.evaluation.maps import MAP_FILES, summary, sweep_row, write_maps
 
 BASKET = (2.0, 1.0, 0.0)  # [m]: inside the top view
 FAR_BASKET = (6.0, -3.0, 0.0)  # [m]: beyond the top view, drawn as an arrow
@@ -100,7 +100,7 @@ def test_maps_of_nothing_landed(tmp_path):
 
 def test_maps_module_never_imports_pyplot():
     """The maps draw on the Agg canvas: importing the module loads no pyplot (no GUI state)."""
-    code = "import flyswatter.maps, sys; print('matplotlib.pyplot' in sys.modules)"
+    code = "import flyswatter.evaluation.maps, sys; print('matplotlib.pyplot' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 

@@ -1,4 +1,4 @@
-"""The registry of modes and physics backends (flyswatter.modes), and the package's
+"""The registry of modes and physics backends (flyswatter.simulation.registry), and the package's
 layering: no import cycle, no module over the size a reader can hold."""
 
 from __future__ import annotations
@@ -12,11 +12,17 @@ import pytest
 from flyswatter.controllers.precise import PreciseController
 from flyswatter.controllers.seed import SeedController
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.modes import MODES, PHYSICS, make_controller, make_physics, make_planner
+from flyswatter.model.scenario import Scenario
 from flyswatter.physics.contact import PlateContact, SeedContact
 from flyswatter.physics.kinematic import KinematicPhysics
-from flyswatter.scenario import Scenario
-from flyswatter.simulation import simulate
+from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.registry import (
+    MODES,
+    PHYSICS,
+    make_controller,
+    make_physics,
+    make_planner,
+)
 
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "flyswatter"
 MAX_MODULE_LINES = 550

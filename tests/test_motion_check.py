@@ -1,4 +1,4 @@
-"""The checks of a planned motion (flyswatter.motion_check), on hand-made and real
+"""The checks of a planned motion (flyswatter.planning.precise.motion_check), on hand-made and real
 motions."""
 
 from __future__ import annotations
@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.scenario import Scenario
-from flyswatter.simulation import simulate
+from flyswatter.simulation.episode import simulate
 from motions import rest_to_rest
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])

@@ -1,4 +1,4 @@
-"""The MuJoCo backend (flyswatter.physics.mujoco*): the same robot, the ball, the contact law.
+"""The MuJoCo backend (flyswatter.physics.mujoco): the same robot, the ball, the contact law.
 
 The MuJoCo model is checked against what it must equal (Pinocchio's
 kinematics and dynamics of the same URDF and swatter, the closed-form flight),
@@ -16,24 +16,11 @@ import pinocchio as pin
 import pytest
 from tests.test_robot import configurations
 
-from flyswatter import ballistics, simulate
+from flyswatter import simulate
 from flyswatter.cli import main
 from flyswatter.config import UR10, WORLD
-from flyswatter.modes import make_physics, make_planner
-from flyswatter.physics.ball import BallState
-from flyswatter.physics.mujoco import (
-    CONTACT_DURATION,
-    FINE_STEP,
-    MujocoPhysics,
-    contact_settings,
-)
-from flyswatter.physics.mujoco_impact import EngineImpact, calibrate, strike
-from flyswatter.physics.mujoco_model import (
-    EARTH_GRAVITY,
-    ContactSettings,
-    build_model,
-)
-from flyswatter.robot import (
+from flyswatter.model import ballistics
+from flyswatter.model.robot import (
     ERD_SHARE_NAME,
     HANDLE_NAME,
     PLATE_NAME,
@@ -41,8 +28,22 @@ from flyswatter.robot import (
     find_example_robot_data,
     load_models,
 )
-from flyswatter.scenario import ImpactModel, Scenario
-from flyswatter.trajectory import Phase
+from flyswatter.model.scenario import ImpactModel, Scenario
+from flyswatter.physics.ball import BallState
+from flyswatter.physics.mujoco.backend import (
+    CONTACT_DURATION,
+    FINE_STEP,
+    MujocoPhysics,
+    contact_settings,
+)
+from flyswatter.physics.mujoco.impact import EngineImpact, calibrate, strike
+from flyswatter.physics.mujoco.model import (
+    EARTH_GRAVITY,
+    ContactSettings,
+    build_model,
+)
+from flyswatter.simulation.registry import make_physics, make_planner
+from flyswatter.trajectories.trajectory import Phase
 
 KINEMATICS_TOLERANCE = 1e-9  # [m], [1]
 DYNAMICS_TOLERANCE = 1e-9  # [N m]

@@ -7,11 +7,11 @@ import pinocchio as pin
 import pytest
 
 from flyswatter.config import UR10, WORLD
+from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.motions import PRE_HIT_SHARE
-from flyswatter.scenario import ImpactModel, Scenario
-from flyswatter.simulation import simulate
-from flyswatter.trajectory import (
+from flyswatter.simulation.episode import simulate
+from flyswatter.trajectories.trajectory import (
     KinematicLimits,
 )
 

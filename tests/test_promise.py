@@ -10,11 +10,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from flyswatter.evaluation import workspace_scenarios
+from flyswatter.evaluation.runs import workspace_scenarios
+from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.promise import Departure, Promise, departures
-from flyswatter.scenario import ImpactModel, Scenario
-from flyswatter.simulation import simulate
+from flyswatter.safety.promise import Departure, Promise, departures
+from flyswatter.simulation.episode import simulate
 
 CAMPAIGN_SAMPLE = 300  # seeded workspace scenarios run by the tests (bench/campaign.py: more)
 

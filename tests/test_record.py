@@ -1,4 +1,4 @@
-"""The episode record (flyswatter.record): npz without pickles, written whole."""
+"""The episode record (flyswatter.simulation.record): npz without pickles, written whole."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from flyswatter.errors import RecordError
-from flyswatter.record import load_record
-from flyswatter.scenario import Scenario
-from flyswatter.simulation import simulate
+from flyswatter.model.scenario import Scenario
+from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.record import load_record
 
 
 @pytest.fixture(scope="module")

@@ -7,14 +7,19 @@ from collections import Counter
 import pytest
 
 from flyswatter.errors import Refusal, UnreachableError
-from flyswatter.geometry import CONTACT_OFFSET, MAX_PLATE_SPEED, SWATTER_LENGTH, plate_speed_bound
-from flyswatter.motion_check import CheckFailure, CheckResult
+from flyswatter.model.geometry import (
+    CONTACT_OFFSET,
+    MAX_PLATE_SPEED,
+    SWATTER_LENGTH,
+    plate_speed_bound,
+)
+from flyswatter.model.scenario import Scenario
+from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
 from flyswatter.planning.precise.refusals import (
     checks_failed,
     failure_label,
     refuse_without_search,
 )
-from flyswatter.scenario import Scenario
 
 
 def test_a_fly_on_the_aim_point_has_nothing_to_throw():

@@ -6,7 +6,7 @@ import pytest
 
 from flyswatter.cli import main
 from flyswatter.config import WORLD
-from flyswatter.evaluation import format_table, report_cases, report_table
+from flyswatter.evaluation.runs import format_table, report_cases, report_table
 
 SEED_IN_BASKET_FLOOR = (
     8  # measured with `flyswatter table --mode seed` (README); a regression floor

@@ -11,15 +11,15 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from flyswatter.config import UR10, PreciseConfig
-from flyswatter.interval_proof import Motion, Timeline
-from flyswatter.modes import make_planner
-from flyswatter.path_timing import PathTiming, TrajectoryTail
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.base import Planned
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.retiming import TAIL, TorqueRetiming
-from flyswatter.scenario import Scenario
-from flyswatter.simulation import simulate
-from flyswatter.trajectory import ChainedTrajectory
+from flyswatter.safety.interval_proof import Motion, Timeline
+from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.registry import make_planner
+from flyswatter.trajectories.path_timing import PathTiming, TrajectoryTail
+from flyswatter.trajectories.trajectory import ChainedTrajectory
 from motions import assert_proof_brackets_the_plate_distance, rest_to_rest
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
@@ -189,7 +189,7 @@ def test_retiming_output_is_silent(planner, capfd):
 def test_speed_check_refuses_a_retimed_approach_beyond_the_limits(planner):
     """The checks read a re-timed approach's exact speed bound: one scaled 10% beyond the
     planning limits fails with its own reason."""
-    from flyswatter.motion_check import CheckFailure
+    from flyswatter.planning.precise.motion_check import CheckFailure
 
     rest = rest_to_rest(planner.limits, Q, Q + np.array([0.9, -0.5, 0.7, 0.6, -0.8, 0.4]), Q)
     approach = planner.retiming(rest.approach)
@@ -229,7 +229,7 @@ def test_retiming_refuses_a_timing_that_misses_the_end_velocity(planner, monkeyp
 
 def test_a_retimed_motion_that_fails_a_check_leaves_ruckigs(monkeypatch):
     """torque_timed keeps Ruckig's motion and verdict when the re-timed one fails."""
-    from flyswatter.motion_check import CheckFailure, CheckResult
+    from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
 
     planner = PrecisePlanner()
     original = planner.check

@@ -1,4 +1,4 @@
-"""The UR10 + swatter model (flyswatter.robot): frames, geometry, Jacobians, dynamics."""
+"""The UR10 + swatter model (flyswatter.model.robot): frames, geometry, Jacobians, dynamics."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from flyswatter import ur_kinematics as uk
 from flyswatter.config import UR10, WORLD
-from flyswatter.robot import (
+from flyswatter.model import ur_kinematics as uk
+from flyswatter.model.robot import (
     HANDLE_NAME,
     PLATE_NAME,
     TILT_ROLL_AXES,

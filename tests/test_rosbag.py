@@ -8,22 +8,22 @@ import pytest
 
 from flyswatter.cli import main
 from flyswatter.config import JOINT_NAMES
-from flyswatter.scenario import Scenario
-from flyswatter.simulation import simulate
+from flyswatter.model.scenario import Scenario
+from flyswatter.simulation.episode import simulate
 
 rosbag2 = pytest.importorskip("rosbags.rosbag2")
 mcap_reader = pytest.importorskip("mcap.reader")
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
-from flyswatter.rosbag import write_bag  # noqa: E402
+from flyswatter.export.rosbag import write_bag  # noqa: E402
 
 LATCHED = ("/robot_description", "/tf_static", "/flyswatter/markers", "/flyswatter/plan")
 
 
 @pytest.fixture(scope="module")
 def episode(tmp_path_factory):
-    from flyswatter.modes import make_physics, make_planner
-    from flyswatter.simulation import plan_in
+    from flyswatter.simulation.episode import plan_in
+    from flyswatter.simulation.registry import make_physics, make_planner
 
     scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
     planner = make_planner("precise")
@@ -191,7 +191,7 @@ def test_swat_record_inline_meshes_puts_data_uris_in_the_description(tmp_path, e
     every mesh a data: URI; the other topics are the plain bag's."""
     import xml.etree.ElementTree as ET
 
-    from flyswatter.urdf import swatter_urdf
+    from flyswatter.export.urdf import swatter_urdf
 
     args = ["swat", "--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0"]
     assert main([*args, "--record", str(tmp_path / "run.mcap"), "--inline-meshes"]) == 0

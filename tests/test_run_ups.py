@@ -13,14 +13,14 @@ import pytest
 from flyswatter.cli import main
 from flyswatter.config import PreciseConfig
 from flyswatter.errors import UnreachableError
-from flyswatter.geometry import plate_ball_distance
-from flyswatter.path_timing import AccelerationSpline
+from flyswatter.model.geometry import plate_ball_distance
+from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise import run_ups as ru
 from flyswatter.planning.precise.candidates import SearchGrid, pans
-from flyswatter.scenario import ImpactModel, Scenario
-from flyswatter.simulation import simulate
-from flyswatter.trajectory import time_optimal
+from flyswatter.simulation.episode import simulate
+from flyswatter.trajectories.path_timing import AccelerationSpline
+from flyswatter.trajectories.trajectory import time_optimal
 
 # A random workspace scenario (workspace_scenarios(300, 0)[1]) that the fine search
 # refuses: its best approach comes 5 mm from the ground.

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flyswatter.safety import ClearanceMonitor, SafetyFilter
-from flyswatter.scenario import Scenario
-from flyswatter.simulation import simulate
+from flyswatter.model.scenario import Scenario
+from flyswatter.safety.clearance import ClearanceMonitor, SafetyFilter
+from flyswatter.simulation.episode import simulate
 
 DT = 0.002  # [s]
 

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.scenario import ImpactModel, Scenario
+from flyswatter.model.scenario import ImpactModel, Scenario
 
 coordinates = st.floats(allow_nan=True, allow_infinity=True, width=64)
 

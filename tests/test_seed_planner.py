@@ -1,4 +1,4 @@
-"""Seed mode's planner (flyswatter.planning.seed, flyswatter.planning.seed_hit): the
+"""Seed mode's planner (flyswatter.planning.seed.planner, flyswatter.planning.seed.hit): the
 report's plan as written."""
 
 from __future__ import annotations
@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flyswatter import ballistics
 from flyswatter.config import SeedConfig
-from flyswatter.planning.seed import SeedDiagnostics, SeedPlanner
-from flyswatter.planning.seed_hit import hit_joint_velocity, newton_raphson_hit_pose
-from flyswatter.robot import adjusted_jacobian
-from flyswatter.scenario import Scenario
-from flyswatter.trajectory import Phase
+from flyswatter.model import ballistics
+from flyswatter.model.robot import adjusted_jacobian
+from flyswatter.model.scenario import Scenario
+from flyswatter.planning.seed.hit import hit_joint_velocity, newton_raphson_hit_pose
+from flyswatter.planning.seed.planner import SeedDiagnostics, SeedPlanner
+from flyswatter.trajectories.trajectory import Phase
 
 CONFIG = SeedConfig()
 

@@ -7,9 +7,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from flyswatter import geometry, ur_kinematics
 from flyswatter.config import UR10, SeedConfig
-from flyswatter.self_collision import CONSTANT_PAIRS, EPISODE_SPREAD, SelfCollision
+from flyswatter.model import geometry, ur_kinematics
+from flyswatter.safety.self_collision import CONSTANT_PAIRS, EPISODE_SPREAD, SelfCollision
 
 
 @pytest.fixture(scope="module")

@@ -5,15 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flyswatter import ballistics
 from flyswatter.config import WORLD
-from flyswatter.geometry import plate_ball_distance
-from flyswatter.modes import make_planner
+from flyswatter.model import ballistics
+from flyswatter.model.geometry import plate_ball_distance
+from flyswatter.model.scenario import Scenario
 from flyswatter.physics.contact import seed_contact
-from flyswatter.safety import ClearanceMonitor
-from flyswatter.scenario import Scenario
-from flyswatter.simulation import simulate
-from flyswatter.trajectory import Phase
+from flyswatter.safety.clearance import ClearanceMonitor
+from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.registry import make_planner
+from flyswatter.trajectories.trajectory import Phase
 
 MODES = ["seed", "precise"]
 DEMO = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
@@ -155,7 +155,7 @@ def test_phases_run_in_order(episode):
 def test_tip_states_are_pinocchios(robot, rng):
     """The record's tip position, velocity and rotation, all samples at once, equal
     Pinocchio's for each."""
-    from flyswatter.simulation import tip_states
+    from flyswatter.simulation.episode import tip_states
 
     q, qd = rng.uniform(-np.pi, np.pi, (30, 6)), rng.normal(size=(30, 6))
     position, velocity, rotation = tip_states(q, qd)
@@ -169,8 +169,8 @@ def test_tip_states_are_pinocchios(robot, rng):
 def test_a_refused_second_plan_leaves_the_first(robot):
     """plan_in: when the refined law's plan is refused, the first plan stands, timed as both."""
     from flyswatter.physics.kinematic import KinematicPhysics
-    from flyswatter.physics.mujoco_impact import EngineImpact
-    from flyswatter.simulation import plan_in
+    from flyswatter.physics.mujoco.impact import EngineImpact
+    from flyswatter.simulation.episode import plan_in
 
     class Refining(KinematicPhysics):
         def refine_impact(self, scenario, plan):
@@ -192,8 +192,8 @@ def test_a_landing_just_before_a_period_does_not_count_as_one(robot):
     before a period's start (as a landing is) leaves the measured torques unchanged."""
     import dataclasses
 
-    from flyswatter.record import SAMPLE_KEYS
-    from flyswatter.simulation import peak_torque_ratio
+    from flyswatter.simulation.episode import peak_torque_ratio
+    from flyswatter.simulation.record import SAMPLE_KEYS
 
     planner = make_planner("precise", robot)
     record = simulate(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)), planner=planner).record
@@ -235,7 +235,7 @@ def _stepping(monkeypatch):
 
 
 def _same_records(a, b):
-    from flyswatter.record import SAMPLE_KEYS
+    from flyswatter.simulation.record import SAMPLE_KEYS
 
     assert a.contact_index == b.contact_index and a.release_index == b.release_index
     for name in SAMPLE_KEYS:
@@ -247,7 +247,7 @@ def test_skips_and_coasts_give_what_stepping_every_period_gives(robot, monkeypat
     against every period stepped and searched: the same records, sample for sample, and
     the same result, field by field (accepted, refused and seed flies; and an episode that
     runs out of time with the ball in the air)."""
-    from flyswatter.evaluation import workspace_scenarios
+    from flyswatter.evaluation.runs import workspace_scenarios
     from flyswatter.physics.kinematic import KinematicPhysics
 
     coasted = []

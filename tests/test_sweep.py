@@ -14,9 +14,9 @@ import pytest
 
 from flyswatter.cli import main
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.evaluation import ROW_COLUMNS
-from flyswatter.scenario import Scenario
-from flyswatter.sweep import REACH, SHOULDER_HEIGHT, Workspace, sweep_scenarios
+from flyswatter.evaluation.runs import ROW_COLUMNS
+from flyswatter.evaluation.sweep import REACH, SHOULDER_HEIGHT, Workspace, sweep_scenarios
+from flyswatter.model.scenario import Scenario
 
 pytest.importorskip("matplotlib")
 TIMING_COLUMNS = {"plan_time_ms", "simulation_s"}

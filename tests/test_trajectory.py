@@ -1,4 +1,4 @@
-"""Joint trajectories (flyswatter.trajectory): Ruckig's motions, their bounds and their
+"""Joint trajectories (flyswatter.trajectories.trajectory): Ruckig's motions, their bounds and their
 vectorised sampling against Ruckig's own ``at_time``."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flyswatter.config import UR10
-from flyswatter.trajectory import (
+from flyswatter.trajectories.trajectory import (
     ChainedTrajectory,
     KinematicLimits,
     RuckigTrajectory,

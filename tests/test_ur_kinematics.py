@@ -1,4 +1,4 @@
-"""The independent DH model of the UR10 (flyswatter.ur_kinematics) against Pinocchio.
+"""The independent DH model of the UR10 (flyswatter.model.ur_kinematics) against Pinocchio.
 
 ur_kinematics is written from Universal Robots' published DH table and does not
 import Pinocchio, so agreement here checks both the URDF model the controller
@@ -13,7 +13,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from flyswatter import ur_kinematics as uk
+from flyswatter.model import ur_kinematics as uk
 
 N_RANDOM_CONFIGURATIONS = 200
 N_FD_CONFIGURATIONS = 20

@@ -15,8 +15,8 @@ import pytest
 
 from flyswatter.cli import main
 from flyswatter.errors import FlyswatterError
-from flyswatter.robot import TIP_FRAME, SwatterRobot
-from flyswatter.urdf import MESH_MEDIA_TYPES, swatter_urdf
+from flyswatter.export.urdf import MESH_MEDIA_TYPES, swatter_urdf
+from flyswatter.model.robot import TIP_FRAME, SwatterRobot
 
 
 @pytest.fixture(scope="module")

@@ -9,9 +9,7 @@ import pytest
 
 from flyswatter.cli import main
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.scenario import Scenario
-from flyswatter.simulation import simulate
-from flyswatter.urscript import (
+from flyswatter.export.urscript import (
     LOOKAHEAD_TIME,
     SERVO_GAIN,
     servo_stream,
@@ -19,6 +17,8 @@ from flyswatter.urscript import (
     urscript,
     within_limits,
 )
+from flyswatter.model.scenario import Scenario
+from flyswatter.simulation.episode import simulate
 from scripts import run_script
 
 POSE = re.compile(r"servoj\(\[([^\]]+)\], 0, 0, ([0-9.]+), ([0-9.]+), ([0-9]+)\)")

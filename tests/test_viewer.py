@@ -14,10 +14,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flyswatter.ballistics import min_norm_flight
 from flyswatter.config import WORLD
-from flyswatter.scenario import Scenario
-from flyswatter.simulation import EpisodeResult, simulate
+from flyswatter.model.ballistics import min_norm_flight
+from flyswatter.model.scenario import Scenario
+from flyswatter.simulation.episode import EpisodeResult, simulate
 from viewer_process import start_viewer, wait_for_url
 
 pytest.importorskip("viser", reason="the viewer extra (viser) is not installed")
@@ -435,7 +435,8 @@ def test_replay_refuses_an_unwritable_path(seed_result: EpisodeResult, tmp_path:
 def test_core_and_viewer_package_import_neither_viser_nor_matplotlib():
     """The core modules and `import flyswatter.viewer` load neither viser nor matplotlib."""
     code = (
-        "import sys, flyswatter.cli, flyswatter.simulation, flyswatter.modes, "
+        "import sys, flyswatter.cli, flyswatter.simulation.episode, "
+        "flyswatter.simulation.registry, "
         "flyswatter.planning.precise, flyswatter.controllers.precise, "
         "flyswatter.physics.kinematic, "
         "flyswatter.viewer; print(sorted(m for m in ('viser', 'matplotlib') if m in sys.modules))"
@@ -448,7 +449,7 @@ def test_robot_meshes_load_without_pycollada(monkeypatch: pytest.MonkeyPatch):
     """Without pycollada, the UR10's .dae meshes are drawn from Pinocchio's own triangles."""
     import viser
 
-    from flyswatter.robot import SwatterRobot
+    from flyswatter.model.robot import SwatterRobot
 
     monkeypatch.setattr(scene, "COLLADA_AVAILABLE", False)
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)

@@ -15,12 +15,12 @@ from typing import TYPE_CHECKING
 
 from flyswatter.config import WORLD
 from flyswatter.errors import FlyswatterError, InvalidScenarioError, Refusal, UnreachableError
-from flyswatter.scenario import ImpactModel, Scenario
+from flyswatter.model.scenario import ImpactModel, Scenario
 
 if TYPE_CHECKING:
     from flyswatter.physics.base import Physics
     from flyswatter.planning.base import Plan, Planned, Planner
-    from flyswatter.simulation import EpisodeResult
+    from flyswatter.simulation.episode import EpisodeResult
 
 __all__ = [
     "FlyswatterError",
@@ -48,10 +48,10 @@ def simulate(
 ) -> EpisodeResult:
     """Plan (unless a plan is given) and run one swat.
 
-    See :func:`flyswatter.simulation.simulate`, which this calls (importing the
+    See :func:`flyswatter.simulation.episode.simulate`, which this calls (importing the
     model and the planners only when first used).
     """
-    from flyswatter.simulation import simulate as _simulate
+    from flyswatter.simulation.episode import simulate as _simulate
 
     return _simulate(
         scenario, mode, physics=physics, plan=plan, planner=planner, dt=dt,

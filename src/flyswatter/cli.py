@@ -22,7 +22,7 @@ import sys
 from collections.abc import Sequence
 
 from flyswatter.errors import FlyswatterError
-from flyswatter.modes import DEFAULT_MODE, DEFAULT_PHYSICS, MODES, PHYSICS
+from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES, PHYSICS
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -120,7 +120,7 @@ _seed = _whole(0)
 
 
 def _add_executor_arguments(parser: argparse.ArgumentParser) -> None:
-    from flyswatter.executors import EXECUTORS
+    from flyswatter.evaluation.executors import EXECUTORS
 
     parser.add_argument(
         "--jobs", type=_jobs, default=None,
@@ -235,15 +235,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _scenario(args: argparse.Namespace):
-    from flyswatter.scenario import ImpactModel, Scenario
+    from flyswatter.model.scenario import ImpactModel, Scenario
 
     impact = ImpactModel(args.impact, args.restitution)
     return Scenario(tuple(args.fly), tuple(args.basket), args.gravity, impact)
 
 
 def _swat(args: argparse.Namespace) -> int:
-    from flyswatter.modes import make_physics, make_planner
-    from flyswatter.simulation import plan_in, simulate
+    from flyswatter.simulation.episode import plan_in, simulate
+    from flyswatter.simulation.registry import make_physics, make_planner
 
     scenario = _scenario(args)
     _check_outputs(args)
@@ -262,7 +262,7 @@ def _swat(args: argparse.Namespace) -> int:
     result = simulate(scenario, planner=planner, physics=world, plan=planned)
     if args.record and result.record is not None:
         if args.record.lower().endswith(".mcap"):
-            from flyswatter.rosbag import write_bag  # the ros extra
+            from flyswatter.export.rosbag import write_bag  # the ros extra
 
             bag = write_bag(result, planned.plan, args.record, inline_meshes=args.inline_meshes)
             print(f"ROS 2 bag -> {bag.parent} (Foxglove: open {bag})", file=sys.stderr)
@@ -311,7 +311,7 @@ def _write_urscript(result, path: str, rate: int) -> None:
 
     from flyswatter.atomic import atomic_write
     from flyswatter.errors import InvalidScenarioError
-    from flyswatter.urscript import servo_stream, stream_csv, urscript, within_limits
+    from flyswatter.export.urscript import servo_stream, stream_csv, urscript, within_limits
 
     stream = servo_stream(result.record, rate)
     position, speed = within_limits(stream)
@@ -331,7 +331,7 @@ def _write_urscript(result, path: str, rate: int) -> None:
 
 def summary(result) -> str:
     """A few human-readable lines about one episode."""
-    from flyswatter.simulation import Status
+    from flyswatter.simulation.episode import Status
 
     lines = [
         f"mode {result.mode}, {result.physics} physics: fly {_vec(result.fly)} -> basket "
@@ -392,7 +392,7 @@ def _vec(values) -> str:
 
 
 def _executor(args: argparse.Namespace):
-    from flyswatter.executors import make_executor
+    from flyswatter.evaluation.executors import make_executor
 
     return make_executor(args.executor, args.jobs, args.address)
 
@@ -402,8 +402,8 @@ def _show_progress(args: argparse.Namespace) -> bool:
 
 
 def _batch(args: argparse.Namespace) -> int:
-    from flyswatter.evaluation import RowWriter, read_scenarios_csv, run_rows
-    from flyswatter.scenario import ImpactModel
+    from flyswatter.evaluation.runs import RowWriter, read_scenarios_csv, run_rows
+    from flyswatter.model.scenario import ImpactModel
 
     impact = ImpactModel(args.impact, args.restitution)
     scenarios = read_scenarios_csv(args.input, gravity=args.gravity, impact=impact)
@@ -431,8 +431,8 @@ def _batch(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from flyswatter.scenario import ImpactModel
-    from flyswatter.sweep import DEFAULT_BASKET, run_sweep, sweep_scenarios
+    from flyswatter.evaluation.sweep import DEFAULT_BASKET, run_sweep, sweep_scenarios
+    from flyswatter.model.scenario import ImpactModel
 
     impact = ImpactModel(args.impact, args.restitution)
     basket = tuple(args.basket) if args.basket else DEFAULT_BASKET
@@ -470,7 +470,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _table(args: argparse.Namespace) -> int:
-    from flyswatter.evaluation import format_table, report_table, write_table_csv
+    from flyswatter.evaluation.runs import format_table, report_table, write_table_csv
 
     modes = MODES if args.mode == "both" else (args.mode,)
     rows = report_table(modes, gravity=args.gravity, jobs=args.jobs, physics=args.physics)
@@ -482,7 +482,7 @@ def _table(args: argparse.Namespace) -> int:
 
 def _urdf(args: argparse.Namespace) -> int:
     from flyswatter.atomic import atomic_write
-    from flyswatter.urdf import swatter_urdf
+    from flyswatter.export.urdf import swatter_urdf
 
     text = swatter_urdf(package_uris=args.package_uris, inline_meshes=args.inline_meshes)
     if args.output is None:

@@ -87,7 +87,7 @@ class UR10Limits:
     viscous friction of 10/10/5/2/2/2 N m s/rad, MuJoCo Menagerie's UR10e
     values (``universal_robots_ur10e/ur10e.xml``; the UR10 has the same drive
     sizes). Every torque we compute includes them
-    (:meth:`flyswatter.robot.SwatterRobot.inverse_dynamics`).
+    (:meth:`flyswatter.model.robot.SwatterRobot.inverse_dynamics`).
     """
 
     joint_speed: tuple[float, ...] = (
@@ -191,7 +191,7 @@ class PreciseConfig:
     # joint_limits.yaml, whose conservative MoveIt default is 10 rad/s^2). We
     # plan with 15 rad/s^2 and 1000 rad/s^3 (a 15 ms ramp) and check every
     # planned motion's inverse-dynamics torques against the UR10's torque
-    # limits (flyswatter.motion_check): the torques, not these numbers, bound
+    # limits (flyswatter.planning.precise.motion_check): the torques, not these numbers, bound
     # how hard the arm is driven.
     speed_margin: float = 0.97
     # The chosen approach's path is then re-timed within the UR10's torques (TOPP-RA,
@@ -230,7 +230,7 @@ class PreciseConfig:
     # ground and the base so that the simulator's safety filter never acts.
     ground_margin: float = 0.01
     base_margin: float = 0.01
-    self_margin: float = 0.01  # between non-adjacent bodies (flyswatter.self_collision)
+    self_margin: float = 0.01  # between non-adjacent bodies (flyswatter.safety.self_collision)
     check_period: float = 0.01  # [s], first sampling of the planned motion for checks
     # [s] before the planned contact where the plate may touch the ball: the executed
     # touch is within this of the plan (the promise allows 1 ms)

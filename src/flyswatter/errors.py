@@ -34,7 +34,8 @@ class UnreachableError(FlyswatterError):
         kind: which reason (a :class:`Refusal`).
         numbers: the reason's numbers by name (speeds [m/s, rad/s], distances
             [m], counts; for ``CHECKS_FAILED``, ``failures``: the count of each
-            :class:`~flyswatter.motion_check.CheckFailure`), as the message states them.
+            :class:`~flyswatter.planning.precise.motion_check.CheckFailure`), as the
+            message states them.
     """
 
     def __init__(self, message: str, kind: Refusal, **numbers: object) -> None:

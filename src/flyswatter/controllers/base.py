@@ -2,7 +2,7 @@
 
 Every control period, the plan's joint reference goes through forward
 kinematics to a desired tip pose and velocity (the report's joint -> task ->
-joint scheme); the task-priority step of :mod:`flyswatter.control` turns the
+joint scheme); the task-priority step of :mod:`flyswatter.model.control` turns the
 task velocity plus lambda times the pose error into joint velocities, with
 the ground and base repulsion in its null space.
 """
@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flyswatter import ur_kinematics
-from flyswatter.control import (
+from flyswatter.model import ur_kinematics
+from flyswatter.model.control import (
     RepulsionGains,
     TaskSet,
     TipTarget,
@@ -23,10 +23,10 @@ from flyswatter.control import (
     task_priority_step,
     task_rows,
 )
-from flyswatter.geometry import T_TOOL0_TIP
+from flyswatter.model.geometry import T_TOOL0_TIP
+from flyswatter.model.robot import SwatterRobot, TipKinematics
 from flyswatter.planning.base import Plan
-from flyswatter.robot import SwatterRobot, TipKinematics
-from flyswatter.trajectory import Phase
+from flyswatter.trajectories.trajectory import Phase
 
 
 @dataclass(frozen=True)
@@ -37,7 +37,7 @@ class ReferenceTable:
     reference configuration's tip ``position`` [m] and ``rotation``, its tip
     ``twist`` J_tip qd (linear; angular) [m/s, rad/s], and the acceleration to
     feed forward (None: the mode feeds none). The tip's come from the
-    closed-form kinematics (:mod:`flyswatter.ur_kinematics`), all rows at once.
+    closed-form kinematics (:mod:`flyswatter.model.ur_kinematics`), all rows at once.
     """
 
     plan: Plan
@@ -54,7 +54,7 @@ class Controller(abc.ABC):
     """Tracks a plan with the task-priority controller.
 
     Attributes:
-        mode: the mode's name in :data:`flyswatter.modes.MODES`.
+        mode: the mode's name in :data:`flyswatter.simulation.registry.MODES`.
         task_gain, singular_value_threshold: lambda [1/s] and gamma of the
             task-priority step.
         repulsion: the null-space repulsion's gains.

@@ -12,11 +12,11 @@ from __future__ import annotations
 import numpy as np
 
 from flyswatter.config import UR10, WORLD, PreciseConfig
-from flyswatter.control import RepulsionGains
 from flyswatter.controllers.base import Controller
+from flyswatter.model.control import RepulsionGains
+from flyswatter.model.robot import SwatterRobot
 from flyswatter.planning.base import Plan
-from flyswatter.robot import SwatterRobot
-from flyswatter.trajectory import Phase
+from flyswatter.trajectories.trajectory import Phase
 
 SPEED_LIMIT = UR10.speed  # [rad/s]
 

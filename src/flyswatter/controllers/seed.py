@@ -8,9 +8,9 @@ feed-forward and no speed limit.
 from __future__ import annotations
 
 from flyswatter.config import WORLD, SeedConfig
-from flyswatter.control import RepulsionGains
 from flyswatter.controllers.base import Controller
-from flyswatter.robot import SwatterRobot
+from flyswatter.model.control import RepulsionGains
+from flyswatter.model.robot import SwatterRobot
 
 
 class SeedController(Controller):

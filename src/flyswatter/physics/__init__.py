@@ -7,5 +7,5 @@
 * :mod:`flyswatter.physics.ball` -- the ball's flight, impact and rest;
 * :mod:`flyswatter.physics.contact` -- when the swatter touches the ball.
 
-Backends are registered by name in :mod:`flyswatter.modes`.
+Backends are registered by name in :mod:`flyswatter.simulation.registry`.
 """

@@ -16,7 +16,7 @@ from enum import Enum
 
 import numpy as np
 
-from flyswatter import ballistics
+from flyswatter.model import ballistics
 
 
 class BallState(Enum):
@@ -115,7 +115,7 @@ def resolve_impact(
     ``mirror``).
 
     Args:
-        impact: the scenario's :class:`~flyswatter.scenario.ImpactModel`.
+        impact: the scenario's :class:`~flyswatter.model.scenario.ImpactModel`.
         ball: the ball, before the impact.
         t: time of the touch [s].
         tip_velocity_world: the swatter's velocity then [m/s].

@@ -1,6 +1,6 @@
 """The interface of a physics backend: the arm and the ball, one period at a time.
 
-:func:`flyswatter.simulation.simulate` gives a backend the joint-velocity
+:func:`flyswatter.simulation.episode.simulate` gives a backend the joint-velocity
 command of each control period and records the instants it reports back
 (:class:`Instant`): the period's start, and, inside the period, a touch of
 the swatter and the ball's landing. The backend owns the measured joints and
@@ -15,9 +15,9 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
+from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.physics.ball import BallState
-from flyswatter.scenario import ImpactModel, Scenario
-from flyswatter.trajectory import Phase
+from flyswatter.trajectories.trajectory import Phase
 
 if TYPE_CHECKING:
     from flyswatter.planning.base import Plan
@@ -64,7 +64,7 @@ class Physics(abc.ABC):
     The backend keeps the episode's clock: period k runs from k dt to (k + 1) dt.
 
     Attributes:
-        name: the backend's name in :data:`flyswatter.modes.PHYSICS`.
+        name: the backend's name in :data:`flyswatter.simulation.registry.PHYSICS`.
         t: the time now [s] (after :meth:`reset`, 0).
         q: the measured joints [rad].
         ball: the ball (its state, impacts and landing).

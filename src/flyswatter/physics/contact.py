@@ -26,10 +26,10 @@ import abc
 import numpy as np
 
 from flyswatter.config import WORLD
-from flyswatter.geometry import SWATTER_LENGTH, plate_ball_distance
+from flyswatter.model.geometry import SWATTER_LENGTH, plate_ball_distance
+from flyswatter.model.robot import SwatterRobot
 from flyswatter.physics.ball import Ball, BallState, resolve_impact
-from flyswatter.robot import SwatterRobot
-from flyswatter.trajectory import Phase
+from flyswatter.trajectories.trajectory import Phase
 
 BISECTION_TOLERANCE = 1e-9  # [s] on the contact time
 SUBSTEPS = 4  # distance samples per period before bisection (no tunnelling at < 6 m/s)

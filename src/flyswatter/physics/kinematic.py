@@ -14,12 +14,12 @@ from __future__ import annotations
 import numpy as np
 
 from flyswatter.config import WORLD
+from flyswatter.model.robot import SwatterRobot
+from flyswatter.model.scenario import Scenario
 from flyswatter.physics.ball import Ball, BallState
 from flyswatter.physics.base import Instant, Physics
 from flyswatter.physics.contact import ContactModel, PlateContact
-from flyswatter.robot import SwatterRobot
-from flyswatter.scenario import Scenario
-from flyswatter.trajectory import Phase
+from flyswatter.trajectories.trajectory import Phase
 
 COAST_CHECKS = 200  # gap evaluations a coast may take to prove the flight clear
 COAST_CLEARANCE = 1e-3  # [m]: a held plate nearer the ball than this is left to the periods

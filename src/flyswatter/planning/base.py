@@ -18,14 +18,14 @@ from typing import NamedTuple
 
 import numpy as np
 
-from flyswatter.ballistics import BallisticSolution
 from flyswatter.errors import UnreachableError
-from flyswatter.promise import Promise
-from flyswatter.robot import SwatterRobot
-from flyswatter.safety import ClearanceMonitor
-from flyswatter.scenario import Scenario
-from flyswatter.self_collision import SelfCollision
-from flyswatter.trajectory import MotionSequence
+from flyswatter.model.ballistics import BallisticSolution
+from flyswatter.model.robot import SwatterRobot
+from flyswatter.model.scenario import Scenario
+from flyswatter.safety.clearance import ClearanceMonitor
+from flyswatter.safety.promise import Promise
+from flyswatter.safety.self_collision import SelfCollision
+from flyswatter.trajectories.trajectory import MotionSequence
 
 
 class HitState(NamedTuple):
@@ -56,7 +56,7 @@ class Plan:
         contact_time: planned time of the impact [s from start].
         q_start: the arm's configuration at t = 0 [rad].
         diagnostics: the planner's own numbers (a dataclass of its mode:
-            :class:`~flyswatter.planning.seed.SeedDiagnostics` or
+            :class:`~flyswatter.planning.seed.planner.SeedDiagnostics` or
             :class:`~flyswatter.planning.precise.planner.PreciseDiagnostics`).
     """
 
@@ -72,9 +72,9 @@ class Planner(abc.ABC):
     """Plans a swat for a scenario.
 
     Attributes:
-        mode: the mode's name in :data:`flyswatter.modes.MODES`.
+        mode: the mode's name in :data:`flyswatter.simulation.registry.MODES`.
         adapts_to_physics: it plans with a physics backend's own impact law
-            (:func:`flyswatter.simulation.plan_in`); seed mode, the report's
+            (:func:`flyswatter.simulation.episode.plan_in`); seed mode, the report's
             system, plans with the scenario's whatever runs it.
         robot: the arm and swatter model it plans for; its clearances
             (:attr:`monitor`) and bodies (:attr:`bodies`) are built from it once

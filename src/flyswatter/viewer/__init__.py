@@ -7,7 +7,7 @@ One module per concern, so that importing this package costs nothing:
 * :mod:`flyswatter.viewer.plots` -- joint speeds against the UR10 limits and the
   tip speed against the planned launch speed, as images (matplotlib);
 * :mod:`flyswatter.viewer.scene` -- the 3-D world in a viser server: the UR10
-  of :class:`flyswatter.robot.SwatterRobot` through Pinocchio's
+  of :class:`flyswatter.model.robot.SwatterRobot` through Pinocchio's
   ``ViserVisualizer``, ball, basket, ground, base sphere, paths;
 * :mod:`flyswatter.viewer.app` -- the live viewer (``flyswatter view``);
 * :mod:`flyswatter.viewer.replay` -- offline replays: one self-contained HTML

@@ -26,7 +26,11 @@ import viser
 
 from flyswatter.config import WORLD, PreciseConfig, SeedConfig
 from flyswatter.errors import FlyswatterError
-from flyswatter.modes import (
+from flyswatter.model.robot import SwatterRobot
+from flyswatter.model.scenario import IMPACT_KINDS, ImpactKind, ImpactModel, Scenario
+from flyswatter.planning.base import Planner
+from flyswatter.simulation.episode import EpisodeResult, Status, plan_in, simulate
+from flyswatter.simulation.registry import (
     DEFAULT_MODE,
     DEFAULT_PHYSICS,
     MODES,
@@ -34,10 +38,6 @@ from flyswatter.modes import (
     make_physics,
     make_planner,
 )
-from flyswatter.planning.base import Planner
-from flyswatter.robot import SwatterRobot
-from flyswatter.scenario import IMPACT_KINDS, ImpactKind, ImpactModel, Scenario
-from flyswatter.simulation import EpisodeResult, Status, plan_in, simulate
 from flyswatter.viewer import plots
 from flyswatter.viewer.playback import (
     DISPLAY_RATE,
@@ -78,11 +78,11 @@ class Settings:
     Attributes:
         fly: fly position [m, world].
         basket: basket centre [m, world], z = 0.
-        mode: the mode's name (flyswatter.modes.MODES).
+        mode: the mode's name (flyswatter.simulation.registry.MODES).
         gravity: z gravity [m/s^2].
         impact: "transfer" or "mirror".
         restitution: restitution of the mirror model.
-        physics: the backend's name (flyswatter.modes.PHYSICS).
+        physics: the backend's name (flyswatter.simulation.registry.PHYSICS).
     """
 
     fly: tuple[float, float, float]

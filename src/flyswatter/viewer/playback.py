@@ -12,12 +12,12 @@ import math
 
 import numpy as np
 
-from flyswatter.ballistics import BallisticSolution, position_at
 from flyswatter.config import WORLD
-from flyswatter.geometry import Point
-from flyswatter.record import EpisodeRecord
-from flyswatter.simulation import EpisodeResult, Status
-from flyswatter.trajectory import Phase
+from flyswatter.model.ballistics import BallisticSolution, position_at
+from flyswatter.model.geometry import Point
+from flyswatter.simulation.episode import EpisodeResult, Status
+from flyswatter.simulation.record import EpisodeRecord
+from flyswatter.trajectories.trajectory import Phase
 
 DISPLAY_RATE = 30.0  # [Hz]: frames per second of the animation and the replays
 PREDICTED_PATH_POINTS = 48  # dots along the predicted ball path

@@ -17,8 +17,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from flyswatter.config import JOINT_NAMES, UR10
-from flyswatter.record import EpisodeRecord
-from flyswatter.trajectory import Phase
+from flyswatter.simulation.record import EpisodeRecord
+from flyswatter.trajectories.trajectory import Phase
 
 FIGURE_SIZE = (4.8, 2.7)  # [in]
 FIGURE_DPI = 110  # -> 528 x 297 pixels

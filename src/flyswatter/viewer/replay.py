@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import viser
 
-from flyswatter.ballistics import BallisticSolution, time_to_height
 from flyswatter.errors import FlyswatterError
-from flyswatter.simulation import EpisodeResult
+from flyswatter.model.ballistics import BallisticSolution, time_to_height
+from flyswatter.simulation.episode import EpisodeResult
 from flyswatter.viewer.playback import (
     DISPLAY_RATE,
     frame_indices,

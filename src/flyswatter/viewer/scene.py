@@ -1,7 +1,7 @@
 """The 3-D world of a swat in a viser server.
 
 The UR10 and its swatter are drawn by Pinocchio's ``ViserVisualizer`` from the
-very models the simulator uses (:class:`flyswatter.robot.SwatterRobot`): the
+very models the simulator uses (:class:`flyswatter.model.robot.SwatterRobot`): the
 real UR10 meshes of example-robot-data plus the swatter handle and plate.
 Around them: the ground, the faint base sphere the swatter must stay out of,
 the basket, the ball (the fly), and what an episode adds -- the predicted
@@ -24,9 +24,9 @@ import viser
 from pinocchio.visualize import ViserVisualizer
 
 from flyswatter.config import WORLD
-from flyswatter.geometry import Point
-from flyswatter.record import EpisodeRecord
-from flyswatter.robot import SwatterRobot
+from flyswatter.model.geometry import Point
+from flyswatter.model.robot import SwatterRobot
+from flyswatter.simulation.record import EpisodeRecord
 from flyswatter.viewer.playback import ball_trace, trace_segments
 
 # Scene node names.

@@ -9,7 +9,7 @@
 * :mod:`~flyswatter.planning.precise.motions` -- approach, follow-through and
   return as Ruckig trajectories;
 * :mod:`~flyswatter.planning.precise.planner` -- the best-first search for the
-  soonest candidate whose motion passes :mod:`flyswatter.motion_check`;
+  soonest candidate whose motion passes :mod:`flyswatter.planning.precise.motion_check`;
 * :mod:`~flyswatter.planning.precise.refusals` -- why a scenario is refused.
 """
 

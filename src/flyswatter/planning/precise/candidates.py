@@ -19,10 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flyswatter import ballistics, ur_kinematics
 from flyswatter.config import UR10
 from flyswatter.errors import UnreachableError
-from flyswatter.geometry import CONTACT_OFFSET
+from flyswatter.model import ballistics, ur_kinematics
+from flyswatter.model.geometry import CONTACT_OFFSET
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import refusals
 from flyswatter.planning.precise.hit_states import (
     HitCandidates,
@@ -31,9 +32,12 @@ from flyswatter.planning.precise.hit_states import (
     hit_velocities,
 )
 from flyswatter.planning.precise.launches import launches
-from flyswatter.safety import ClearanceMonitor
-from flyswatter.scenario import Scenario
-from flyswatter.trajectory import KinematicLimits, minimum_time_bound, travel_time_bound
+from flyswatter.safety.clearance import ClearanceMonitor
+from flyswatter.trajectories.trajectory import (
+    KinematicLimits,
+    minimum_time_bound,
+    travel_time_bound,
+)
 
 BATCH = 32  # poses per batch of the candidate stream
 NULL_SAMPLES = 9  # spin rates tried per hit state

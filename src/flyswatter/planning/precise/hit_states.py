@@ -5,7 +5,7 @@ normal (the tip's +x) along the launch direction n, so the tip sits at
 ``fly - (ball radius + half plate thickness) n`` and moves with the tip
 velocity the impact model needs. The rotation about n (the *pan* angle ψ) is
 free, and each pose has up to eight closed-form UR10 IK solutions
-(:func:`flyswatter.ur_kinematics.inverse_kinematics`).
+(:func:`flyswatter.model.ur_kinematics.inverse_kinematics`).
 
 For each candidate configuration the hit joint velocity solves the report's
 five hit tasks, ``J5 qd = [v_tip; 0; 0]`` (tip velocity, no tilt/roll rate),
@@ -26,9 +26,9 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from flyswatter import ur_kinematics
-from flyswatter.geometry import T_TIP_TOOL0, T_TOOL0_TIP
-from flyswatter.robot import NORMAL_AXIS, TILT_ROLL_AXES
+from flyswatter.model import ur_kinematics
+from flyswatter.model.geometry import T_TIP_TOOL0, T_TOOL0_TIP
+from flyswatter.model.robot import NORMAL_AXIS, TILT_ROLL_AXES
 
 RANK_TOLERANCE = 1e-9  # |det [J5; c]| below this: J5 is rank-deficient (a singular pose)
 # (i, j, s) of every breakpoint A_i + α B_i = s (A_j + α B_j) of the minimax

@@ -3,7 +3,7 @@
 The ball centre is aimed at z = radius over the basket centre
 (``Scenario.aim_point``, where SPEC.md measures the landing). For a flight
 time T the launch velocity is the one closed-form projectile that gets there
-in T (:func:`flyswatter.ballistics.launch_velocity`); the search tries a few
+in T (:func:`flyswatter.model.ballistics.launch_velocity`); the search tries a few
 flight times around the minimum-speed one, T* (shorter: flatter and faster
 throws; longer: lobs), scaled down under very weak gravity so that none is
 longer than the longest flight planned.
@@ -15,9 +15,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from flyswatter import ballistics
 from flyswatter.errors import Refusal, UnreachableError
-from flyswatter.scenario import Scenario
+from flyswatter.model import ballistics
+from flyswatter.model.scenario import Scenario
 
 MIN_LAUNCH_SPEED = 1e-6  # [m/s]: slower launches are drops, not throws
 

@@ -15,19 +15,19 @@ from collections.abc import Callable
 
 import numpy as np
 
-from flyswatter import ur_kinematics
 from flyswatter.config import UR10, PreciseConfig
-from flyswatter.geometry import T_TIP_TOOL0
-from flyswatter.interval_proof import Motion
-from flyswatter.planning.precise.candidates import Candidate
-from flyswatter.planning.precise.hit_states import unwrap_towards
-from flyswatter.robot import (
+from flyswatter.model import ur_kinematics
+from flyswatter.model.geometry import T_TIP_TOOL0
+from flyswatter.model.robot import (
     SwatterRobot,
     adjusted_angular_velocity,
     adjusted_jacobian,
     rotation_exp,
 )
-from flyswatter.trajectory import (
+from flyswatter.planning.precise.candidates import Candidate
+from flyswatter.planning.precise.hit_states import unwrap_towards
+from flyswatter.safety.interval_proof import Motion
+from flyswatter.trajectories.trajectory import (
     ChainedTrajectory,
     KinematicLimits,
     RuckigTrajectory,

@@ -7,7 +7,7 @@
 3. *trajectories* -- for the candidates in order of a lower bound on their
    time to contact, the motions of :mod:`flyswatter.planning.precise.motions`.
    The first candidate whose whole motion passes the checks
-   (:mod:`flyswatter.motion_check`) and whose contact time no other
+   (:mod:`flyswatter.planning.precise.motion_check`) and whose contact time no other
    candidate can beat wins: the soonest feasible hit of the grid, under
    Ruckig's acceleration box. A coarse
    grid is searched first, a fine one only if it finds nothing. On the fine
@@ -34,12 +34,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flyswatter import ur_kinematics
 from flyswatter.config import UR10, WORLD, PreciseConfig
 from flyswatter.errors import UnreachableError
-from flyswatter.interval_proof import Motion
-from flyswatter.motion_check import CheckFailure, CheckResult, MotionCheck
-from flyswatter.path_timing import AccelerationSpline, PathTiming
+from flyswatter.model import ur_kinematics
+from flyswatter.model.robot import SwatterRobot
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.base import HitState, Plan, Planner
 from flyswatter.planning.precise.candidates import (
     Candidate,
@@ -48,6 +47,7 @@ from flyswatter.planning.precise.candidates import (
     candidate_stream,
     pans,
 )
+from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult, MotionCheck
 from flyswatter.planning.precise.motions import HitMotions
 from flyswatter.planning.precise.refusals import (
     APPROACH_GROUND,
@@ -57,10 +57,10 @@ from flyswatter.planning.precise.refusals import (
 )
 from flyswatter.planning.precise.retiming import TorqueRetiming
 from flyswatter.planning.precise.run_ups import RunUpSearch
-from flyswatter.promise import Promise
-from flyswatter.robot import SwatterRobot
-from flyswatter.scenario import Scenario
-from flyswatter.trajectory import (
+from flyswatter.safety.interval_proof import Motion
+from flyswatter.safety.promise import Promise
+from flyswatter.trajectories.path_timing import AccelerationSpline, PathTiming
+from flyswatter.trajectories.trajectory import (
     ChainedTrajectory,
     KinematicLimits,
     MotionSequence,
@@ -347,7 +347,7 @@ class PrecisePlanner(Planner):
     def check(self, scenario: Scenario, candidate: Candidate, motion: Motion) -> CheckResult:
         """Is the whole motion safe, within the limits, and clean at the ball?
 
-        See :class:`~flyswatter.motion_check.MotionCheck`.
+        See :class:`~flyswatter.planning.precise.motion_check.MotionCheck`.
         """
         return self.checker(scenario, candidate.q, candidate.ballistic.launch_velocity, motion)
 

@@ -11,19 +11,19 @@ from collections import Counter
 
 import numpy as np
 
-from flyswatter import ballistics
 from flyswatter.config import JOINT_NAMES, UR10
 from flyswatter.errors import Refusal, UnreachableError
-from flyswatter.geometry import (
+from flyswatter.model import ballistics
+from flyswatter.model.geometry import (
     BALL_REACH,
     CONTACT_OFFSET,
     SHOULDER,
     SWATTER_LENGTH,
     plate_speed_bound,
 )
-from flyswatter.motion_check import CheckFailure, CheckResult
-from flyswatter.scenario import Scenario
-from flyswatter.trajectory import KinematicLimits
+from flyswatter.model.scenario import Scenario
+from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
+from flyswatter.trajectories.trajectory import KinematicLimits
 
 APPROACH_GROUND = CheckFailure.APPROACH_GROUND
 
@@ -52,7 +52,7 @@ def refuse_without_search(scenario: Scenario) -> None:
       shoulder;
     * too fast: the slowest throw into the basket (over every flight time)
       needs the swatter's tip faster than it can move within the joint speed
-      limits at any hit the search tries (:func:`~flyswatter.geometry.plate_speed_bound`
+      limits at any hit the search tries (:func:`~flyswatter.model.geometry.plate_speed_bound`
       of the points ``CONTACT_OFFSET`` from the fly, where its hits put the tip).
     """
     fly = scenario.fly_position

@@ -24,7 +24,7 @@ motion puts the contact in the middle of a control period, as
 :meth:`~flyswatter.planning.precise.motions.HitMotions.aligned` does for
 Ruckig's.
 
-The result (:class:`~flyswatter.path_timing.PathTiming`) is a motion like any
+The result (:class:`~flyswatter.trajectories.path_timing.PathTiming`) is a motion like any
 other: the planner checks it with the same proofs (its own acceleration bound
 between samples, its exact speed bound and position extrema) and the same
 torque measurement as the episode's, and keeps Ruckig's approach when the
@@ -44,9 +44,9 @@ import numpy as np
 import pinocchio as pin
 
 from flyswatter.config import UR10, PreciseConfig
-from flyswatter.path_timing import PathTiming, TrajectoryTail
-from flyswatter.robot import SwatterRobot
-from flyswatter.trajectory import (
+from flyswatter.model.robot import SwatterRobot
+from flyswatter.trajectories.path_timing import PathTiming, TrajectoryTail
+from flyswatter.trajectories.trajectory import (
     ChainedTrajectory,
     JointTrajectory,
     KinematicLimits,
@@ -101,7 +101,7 @@ class TorqueRetiming:
         """The approach re-timed within the torques, to the same hit state; None if not.
 
         Its path up to ``TAIL`` before contact is re-timed, and its last ``TAIL``
-        kept as it is (:class:`~flyswatter.path_timing.TrajectoryTail`). A direct
+        kept as it is (:class:`~flyswatter.trajectories.path_timing.TrajectoryTail`). A direct
         approach is re-timed from its start. One through a pre-hit pose stops
         there, a corner of its path: only its run-up from the pre-hit pose is
         re-timed, after the same Ruckig motion to that pose. The result is a

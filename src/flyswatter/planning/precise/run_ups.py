@@ -10,7 +10,7 @@ for the planner's checks (``PreciseConfig.run_up_search`` turns it on).
 
 * **Motion.** The joint accelerations are piecewise linear in time over
   ``SEGMENTS`` equal pieces of a fixed duration T
-  (:class:`~flyswatter.path_timing.AccelerationSpline`), so that positions and
+  (:class:`~flyswatter.trajectories.path_timing.AccelerationSpline`), so that positions and
   speeds are exact polynomials, linear in the unknowns (the rest pose q0 and
   the knot accelerations). The run-up starts at rest with
   zero acceleration and ends at the hit's pose and velocity: 18 linear
@@ -54,16 +54,16 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import minimize
 
-from flyswatter import ur_kinematics
 from flyswatter.config import UR10, WORLD, PreciseConfig
-from flyswatter.interval_proof import Motion
-from flyswatter.motion_check import TORQUE_MARGIN, CheckFailure, CheckResult
-from flyswatter.path_timing import AccelerationSpline
+from flyswatter.model import ur_kinematics
+from flyswatter.model.robot import SwatterRobot
 from flyswatter.planning.precise.candidates import Candidate, CandidateStream
 from flyswatter.planning.precise.hit_states import hit_velocities
-from flyswatter.robot import SwatterRobot
-from flyswatter.safety import ClearanceMonitor
-from flyswatter.trajectory import (
+from flyswatter.planning.precise.motion_check import TORQUE_MARGIN, CheckFailure, CheckResult
+from flyswatter.safety.clearance import ClearanceMonitor
+from flyswatter.safety.interval_proof import Motion
+from flyswatter.trajectories.path_timing import AccelerationSpline
+from flyswatter.trajectories.trajectory import (
     ChainedTrajectory,
     JointTrajectory,
     KinematicLimits,

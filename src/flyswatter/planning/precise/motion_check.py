@@ -7,7 +7,7 @@ returns a :class:`CheckResult`: ``failure`` None if the motion passes, else
 the first reason it does not.
 
 Every clearance is proven over whole time intervals by conservative
-advancement (:mod:`flyswatter.interval_proof`), from the joint speeds over
+advancement (:mod:`flyswatter.safety.interval_proof`), from the joint speeds over
 each interval and the lengths of the chain (``SelfCollision.reach``): between
 two bodies only the joints between them count, the pan joint (about the
 vertical axis through the base) changes no height and no distance from the
@@ -18,7 +18,7 @@ What is proven, each with its margin:
 * every collision object of the arm and swatter above the ground, and the
   swatter outside the base sphere (``ground_margin``, ``base_margin``);
 * every pair of non-adjacent bodies apart (``self_margin``,
-  :mod:`flyswatter.self_collision`);
+  :mod:`flyswatter.safety.self_collision`);
 * before contact: the plate clear of the waiting ball until
   ``early_touch_window`` before the planned contact, and the handle and
   every link clear of it up to the contact;
@@ -32,7 +32,7 @@ bound). Within ``SEPARATION_WINDOW`` after
 the contact the plate leaves the ball with no relative velocity (the
 ``transfer`` impact) and a first-order bound proves nothing; there the plate's
 gap is sampled every ``SEPARATION_PERIOD`` and must stay open, and the episode
-itself is compared with the plan (:mod:`flyswatter.promise`). Joint
+itself is compared with the plan (:mod:`flyswatter.safety.promise`). Joint
 positions are checked on the trajectories' exact position extrema (computed
 from Ruckig's phases, not taken from Ruckig, whose own are sometimes off), and
 a torque-limited approach's speeds on its exact bound. Ruckig's approach and
@@ -52,14 +52,14 @@ from enum import StrEnum
 
 import numpy as np
 
-from flyswatter import ballistics, geometry
 from flyswatter.config import WORLD, PreciseConfig
-from flyswatter.interval_proof import Clearance, IntervalProof, Motion, Samples, Timeline
-from flyswatter.robot import PLATE_NAME, SwatterRobot
-from flyswatter.safety import ClearanceMonitor
-from flyswatter.scenario import Scenario
-from flyswatter.self_collision import DisplacementRates, SelfCollision
-from flyswatter.trajectory import KinematicLimits
+from flyswatter.model import ballistics, geometry
+from flyswatter.model.robot import PLATE_NAME, SwatterRobot
+from flyswatter.model.scenario import Scenario
+from flyswatter.safety.clearance import ClearanceMonitor
+from flyswatter.safety.interval_proof import Clearance, IntervalProof, Motion, Samples, Timeline
+from flyswatter.safety.self_collision import DisplacementRates, SelfCollision
+from flyswatter.trajectories.trajectory import KinematicLimits
 
 EXACT_CLEARANCE_BELOW = 0.10  # [m]: meshes higher than this are bounded by their spheres
 SEPARATION_PERIOD = 5e-4  # [s], sampling of the plate-ball gap just after contact

@@ -1,6 +1,6 @@
 """The UR10 with the swatter as one URDF: the model the simulator uses, for RViz2 and Foxglove.
 
-example-robot-data's UR10 (the file :func:`flyswatter.robot.load_models`
+example-robot-data's UR10 (the file :func:`flyswatter.model.robot.load_models`
 reads), with the swatter the simulator adds to it written out as two links
 on fixed joints below ``tool0``:
 
@@ -9,7 +9,7 @@ on fixed joints below ``tool0``:
 * ``swatter_tip`` -- tool0 moved ``tip_offset`` along its z, the simulator's
   tip frame: the plate, a box centred on it whose normal is its x (0.13 kg).
 
-Masses and inertias are :func:`flyswatter.robot.swatter_masses`' (uniform
+Masses and inertias are :func:`flyswatter.model.robot.swatter_masses`' (uniform
 solids). The drives' rotor inertia (armature) has no URDF element; their
 viscous friction goes into each joint's ``<dynamics damping>``.
 
@@ -46,7 +46,7 @@ import numpy as np
 
 from flyswatter.config import UR10, WORLD, WorldConfig
 from flyswatter.errors import FlyswatterError
-from flyswatter.robot import (
+from flyswatter.model.robot import (
     ERD_SHARE_NAME,
     HANDLE_COLOR,
     HANDLE_NAME,

@@ -21,10 +21,10 @@ DEFAULT_PHYSICS = "kinematic"
 
 if TYPE_CHECKING:  # the types only; importing them here would load every mode at once
     from flyswatter.controllers.base import Controller
+    from flyswatter.model.robot import SwatterRobot
     from flyswatter.physics.base import Physics
     from flyswatter.physics.contact import ContactModel
     from flyswatter.planning.base import Planner
-    from flyswatter.robot import SwatterRobot
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,7 @@ def _seed() -> Mode:
     from flyswatter.config import WORLD
     from flyswatter.controllers.seed import SeedController
     from flyswatter.physics.contact import SeedContact
-    from flyswatter.planning.seed import SeedPlanner
+    from flyswatter.planning.seed.planner import SeedPlanner
 
     def controller(planner: Planner) -> Controller:
         assert isinstance(planner, SeedPlanner)
@@ -76,7 +76,7 @@ def _kinematic(planner: Planner) -> Physics:
 
 
 def _mujoco(planner: Planner) -> Physics:
-    from flyswatter.physics.mujoco import MujocoPhysics
+    from flyswatter.physics.mujoco.backend import MujocoPhysics
 
     return MujocoPhysics(planner.robot)
 

@@ -2,7 +2,7 @@
 
 * :func:`report_cases` -- the two tables of the report (shipped as package
   data, ``flyswatter/data/seed_cases.csv``), with the report's outcome;
-* :func:`run_rows` -- many episodes on an executor (:mod:`flyswatter.executors`),
+* :func:`run_rows` -- many episodes on an executor (:mod:`flyswatter.evaluation.executors`),
   each row handed to a :class:`RowWriter` as it finishes, with a progress bar;
 * :func:`run_scenarios` -- the same, in input order, for the API;
 * :func:`report_table` / :func:`format_table` -- the report beside our modes
@@ -26,16 +26,16 @@ import numpy as np
 from flyswatter.atomic import atomic_write
 from flyswatter.config import WORLD
 from flyswatter.errors import FlyswatterError, InvalidScenarioError
-from flyswatter.executors import Executor, LocalExecutor
-from flyswatter.modes import DEFAULT_PHYSICS
-from flyswatter.scenario import (
+from flyswatter.evaluation.executors import Executor, LocalExecutor
+from flyswatter.model.scenario import (
     ImpactModel,
     Scenario,
     basket_clear_of_base,
     in_basket,
     landing_error,
 )
-from flyswatter.simulation import Status
+from flyswatter.simulation.episode import Status
+from flyswatter.simulation.registry import DEFAULT_PHYSICS
 
 SCENARIO_COLUMNS = ("fly_x", "fly_y", "fly_z", "basket_x", "basket_y", "basket_z")
 RESULT_COLUMNS = (
@@ -185,7 +185,7 @@ def read_scenarios_csv(
 
 def run_one(spec: dict, mode: str, physics: str = DEFAULT_PHYSICS) -> dict:
     """One episode as a flat dict of the result columns; bad input becomes a row too."""
-    from flyswatter.simulation import simulate
+    from flyswatter.simulation.episode import simulate
 
     base = {
         "fly_x": spec["fly"][0],
@@ -240,7 +240,7 @@ def run_one(spec: dict, mode: str, physics: str = DEFAULT_PHYSICS) -> dict:
 @functools.lru_cache(maxsize=4)
 def _planner(mode: str):
     """One planner per mode and process: it owns its model and checks (slow to build)."""
-    from flyswatter.modes import make_planner
+    from flyswatter.simulation.registry import make_planner
 
     return make_planner(mode)
 
@@ -264,8 +264,8 @@ def run_rows(
 
     Args:
         specs: scenario specs (:func:`read_scenarios_csv`'s).
-        mode: the planner and controller (:data:`flyswatter.modes.MODES`).
-        physics: the backend (:data:`flyswatter.modes.PHYSICS`).
+        mode: the planner and controller (:data:`flyswatter.simulation.registry.MODES`).
+        physics: the backend (:data:`flyswatter.simulation.registry.PHYSICS`).
         executor: where to run (default: one process, this one).
         writer: receives each finished row.
         progress: show a progress bar (rate, ETA) on stderr.

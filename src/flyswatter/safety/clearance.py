@@ -24,9 +24,9 @@ import numpy as np
 import pinocchio as pin
 import scipy.spatial
 
-from flyswatter import geometry, ur_kinematics
-from flyswatter.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
-from flyswatter.self_collision import DisplacementRates, SelfCollision, SelfDistance
+from flyswatter.model import geometry, ur_kinematics
+from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
+from flyswatter.safety.self_collision import DisplacementRates, SelfCollision, SelfDistance
 
 SAFETY_MARGIN = 5e-4  # [m]: the filter aims this far above the ground / outside the base
 SELF_WATCH_DISTANCE = 0.05  # [m]: the filter linearises the nearest pair nearer than this
@@ -259,7 +259,7 @@ class ClearanceMonitor:
         """Ground and base clearances of many configurations at once [m].
 
         The same geometry as :meth:`clearance`, placed by the closed-form
-        kinematics of :mod:`flyswatter.ur_kinematics` (which the tests check
+        kinematics of :mod:`flyswatter.model.ur_kinematics` (which the tests check
         against Pinocchio), vectorised over the leading axis of ``qs``: the
         smallest of :meth:`ground_heights` and of :meth:`base_clearances`.
 
@@ -378,7 +378,7 @@ class SafetyFilter:
     exact check that passed, at q_c, left every clearance with some slack,
     and no body can have moved further from there, nor two bodies one against
     the other, than the chain's reach times |q - q_c|
-    (:class:`~flyswatter.self_collision.DisplacementRates`, the bounds the
+    (:class:`~flyswatter.safety.self_collision.DisplacementRates`, the bounds the
     planner's proofs use). While those bounds stay inside every slack (the
     ground's, the base's, each pair's), the command is certainly safe; once
     one does not, the filter checks exactly again.

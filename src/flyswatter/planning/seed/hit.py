@@ -13,8 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from flyswatter.control import normal_error, robust_inverse
-from flyswatter.robot import SwatterRobot, adjusted_angular_velocity, adjusted_jacobian
+from flyswatter.model.control import normal_error, robust_inverse
+from flyswatter.model.robot import SwatterRobot, adjusted_angular_velocity, adjusted_jacobian
 
 TWO_PI = 2.0 * math.pi
 

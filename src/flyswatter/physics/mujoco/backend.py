@@ -1,6 +1,6 @@
 """The MuJoCo backend: a torque-controlled UR10 and a ball that is a body.
 
-The arm (:mod:`flyswatter.physics.mujoco_model`) has torque motors, rotor
+The arm (:mod:`flyswatter.physics.mujoco.model`) has torque motors, rotor
 inertia and joint friction. Each control period its joint controller
 (:class:`JointServo`, at the UR e-Series' 500 Hz) turns the period's
 joint-velocity command and the plan's acceleration into one motor torque,
@@ -31,13 +31,15 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from flyswatter import ballistics
 from flyswatter.config import UR10, WORLD
-from flyswatter.geometry import cross, plate_ball_distance
+from flyswatter.model import ballistics
+from flyswatter.model.geometry import cross, plate_ball_distance
+from flyswatter.model.robot import PLATE_NAME, SwatterRobot
+from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.physics.ball import BallState
 from flyswatter.physics.base import Instant, Physics
-from flyswatter.physics.mujoco_impact import EngineImpact, calibrate
-from flyswatter.physics.mujoco_model import (
+from flyswatter.physics.mujoco.impact import EngineImpact, calibrate
+from flyswatter.physics.mujoco.model import (
     BALL_NAME,
     EARTH_GRAVITY,
     GROUND_NAME,
@@ -45,9 +47,7 @@ from flyswatter.physics.mujoco_model import (
     build_model,
 )
 from flyswatter.planning.base import Plan
-from flyswatter.robot import PLATE_NAME, SwatterRobot
-from flyswatter.scenario import ImpactModel, Scenario
-from flyswatter.trajectory import Phase
+from flyswatter.trajectories.trajectory import Phase
 
 COARSE_STEP = 1e-3  # [s], away from the ball
 FINE_STEP = 1e-5  # [s], near and during a contact
@@ -158,7 +158,7 @@ class MujocoPhysics(Physics):
     def impact_law(self, impact: ImpactModel) -> ImpactModel:
         """The measured law of the contact ``impact`` stands for: a mirror of its restitution.
 
-        (:func:`~flyswatter.physics.mujoco_impact.calibrate`; the tangential
+        (:func:`~flyswatter.physics.mujoco.impact.calibrate`; the tangential
         transfer does not enter, the precise hits being along the normal.)
         """
         fit = calibrate(contact_settings(impact), self.fine_step)

@@ -20,7 +20,7 @@ V_i = (|qd_i(t0)| + |qd_i(t1)|) / 2 + A_i (t1 - t0) / 2. A point of body k is
 never farther than ``reach[k, i]`` from joint i's axis (the chain's lengths
 from joint i to the body, plus the body's extent), so it moves at most at
 sum_i reach[k, i] V_i; a moving obstacle (the flying ball) adds its own
-speed, largest at an end of the interval. :mod:`flyswatter.motion_check`
+speed, largest at an end of the interval. :mod:`flyswatter.planning.precise.motion_check`
 says what is proven this way.
 """
 
@@ -31,9 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flyswatter import ur_kinematics
-from flyswatter.self_collision import SelfCollision
-from flyswatter.trajectory import ChainedTrajectory, RuckigTrajectory
+from flyswatter.model import ur_kinematics
+from flyswatter.safety.self_collision import SelfCollision
+from flyswatter.trajectories.trajectory import ChainedTrajectory, RuckigTrajectory
 
 MIN_INTERVAL = 1e-6  # [s]: an interval this short that is still not proven fails
 

@@ -1,7 +1,7 @@
 """How close the arm comes to itself: distances between its non-adjacent bodies.
 
 The bodies are the URDF collision meshes of the UR10's links and the
-swatter's handle and plate (:mod:`flyswatter.robot`). Every pair of bodies
+swatter's handle and plate (:mod:`flyswatter.model.robot`). Every pair of bodies
 that are not adjacent in the kinematic chain is checked, with two exceptions:
 
 * bodies on the same joint (wrist_3, the handle and the plate) never move
@@ -30,8 +30,8 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from flyswatter import geometry, ur_kinematics
-from flyswatter.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
+from flyswatter.model import geometry, ur_kinematics
+from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
 
 IGNORED = ("ee_link_0",)  # a 1 cm placeholder box inside wrist_3
 # [m]: how far below the exact minimum episode_minimum may report, for near-repeated states
@@ -362,7 +362,7 @@ class DisplacementRates:
 
     Attributes:
         ground: (G, 6), one row per :attr:`ClearanceMonitor.ground_names
-            <flyswatter.safety.ClearanceMonitor.ground_names>` object.
+            <flyswatter.safety.clearance.ClearanceMonitor.ground_names>` object.
         base: (2, 6), the plate and the handle.
         pairs: (P, 6), one row per :attr:`SelfCollision.pairs`.
     """

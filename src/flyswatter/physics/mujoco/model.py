@@ -1,17 +1,17 @@
 """The MuJoCo model: the same UR10 and swatter as the Pinocchio model, a ball and the ground.
 
-The arm is read from the URDF that :func:`flyswatter.robot.load_models`
+The arm is read from the URDF that :func:`flyswatter.model.robot.load_models`
 reads (example-robot-data's UR10, its ``package://`` mesh paths resolved;
 MuJoCo takes the STL collision meshes, not the COLLADA visuals). To it we add:
 
 * the swatter, a body welded to ``wrist_3_link`` at ``tool0``: the handle's
   cylinder and the plate's box, with the masses and inertias the Pinocchio
-  model has (:func:`flyswatter.robot.swatter_masses`);
+  model has (:func:`flyswatter.model.robot.swatter_masses`);
 * the drives: a torque motor per joint limited to the UR10's 330/330/150/56/56/56
   N m, the joints' armature and viscous damping (``UR10.joint_armature``,
   ``UR10.joint_damping``);
 * the ball (the fly): a free 40 mm, 2.7 g table-tennis ball, a thin shell,
-  with a gravity compensation that :class:`~flyswatter.physics.mujoco.MujocoPhysics`
+  with a gravity compensation that :class:`~flyswatter.physics.mujoco.backend.MujocoPhysics`
   sets so that it hovers until it is touched and then falls under the
   scenario's gravity while the arm keeps Earth's;
 * the ground, a plane at z = 0.
@@ -33,7 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from flyswatter.config import JOINT_NAMES, UR10, WORLD, WorldConfig
-from flyswatter.robot import (
+from flyswatter.model.robot import (
     ERD_SHARE_NAME,
     HANDLE_NAME,
     PLATE_NAME,

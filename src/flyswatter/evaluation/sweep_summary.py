@@ -5,7 +5,7 @@
   refused, the in-basket rate, landing error percentiles, refusals by reason.
 
 Plain Python and numpy: the sweep writes its summary with or without the maps
-(:mod:`flyswatter.maps`, which needs matplotlib).
+(:mod:`flyswatter.evaluation.maps`, which needs matplotlib).
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ from typing import NamedTuple
 import numpy as np
 
 from flyswatter.errors import InvalidScenarioError, Refusal
-from flyswatter.simulation import Status
+from flyswatter.simulation.episode import Status
 
-MAP_FILES = ("top.png", "side.png")  # the maps a sweep writes (drawn by flyswatter.maps)
+MAP_FILES = ("top.png", "side.png")  # the maps a sweep writes (drawn by flyswatter.evaluation.maps)
 _TRUE = ("true", "1")
 _FALSE = ("false", "0", "")
 
@@ -31,7 +31,7 @@ class SweepRow(NamedTuple):
     Attributes:
         fly: the fly's position (x, y, z) in the world frame [m], or None if a
             coordinate is missing.
-        status: how the episode ended (a :class:`~flyswatter.simulation.Status` value).
+        status: how the episode ended (a :class:`~flyswatter.simulation.episode.Status` value).
         in_basket: whether the ball came down in the basket.
         error: the landing error, horizontal distance to the basket centre [m],
             or None (no landing).

@@ -62,7 +62,7 @@ def departures(result, promise: Promise) -> tuple[Departure, ...]:
     """Every part of the promise an episode broke (empty: it kept its plan).
 
     Args:
-        result: an :class:`~flyswatter.simulation.EpisodeResult` of an accepted plan.
+        result: an :class:`~flyswatter.simulation.episode.EpisodeResult` of an accepted plan.
         promise: the margins of the planner that made the plan.
     """
     broken: list[Departure] = []

@@ -3,8 +3,8 @@
 * :func:`write_maps` -- ``top.png`` (x, y) and ``side.png`` (r = hypot(x, y), z), each
   three panels over the fly positions: the in-basket rate per cell, the median
   landing error per cell, and the refused flies coloured by the reason;
-* :func:`~flyswatter.sweep_summary.summary` and
-  :func:`~flyswatter.sweep_summary.sweep_row` (re-exported here): the numbers.
+* :func:`~flyswatter.evaluation.sweep_summary.summary` and
+  :func:`~flyswatter.evaluation.sweep_summary.sweep_row` (re-exported here): the numbers.
 
 Every panel draws, for scale, the robot's base, the reach (no contact point, the
 ball's centre at the hit, lies beyond it), and in the side view the ground.
@@ -29,9 +29,7 @@ from matplotlib.patches import Circle, Rectangle
 
 from flyswatter.config import WORLD
 from flyswatter.errors import Refusal
-from flyswatter.geometry import BALL_REACH, SHOULDER
-from flyswatter.simulation import Status
-from flyswatter.sweep_summary import (
+from flyswatter.evaluation.sweep_summary import (
     MAP_FILES,
     SweepRow,
     refusal_name,
@@ -39,6 +37,8 @@ from flyswatter.sweep_summary import (
     summary,
     sweep_row,
 )
+from flyswatter.model.geometry import BALL_REACH, SHOULDER
+from flyswatter.simulation.episode import Status
 
 __all__ = ["MAP_FILES", "SweepRow", "summary", "sweep_row", "write_maps"]
 

@@ -3,16 +3,16 @@
 Precise mode's torque-limited timing (:mod:`flyswatter.planning.precise.retiming`)
 runs the path of Ruckig's approach along TOPP-RA's time scaling
 (:class:`PathTiming`) and keeps the last part of Ruckig's own approach
-(:class:`TrajectoryTail`). Both answer the :class:`~flyswatter.trajectory.JointTrajectory`
-interface, with the bounds the motion checks need; so does an optimised run-up's
-motion (:class:`AccelerationSpline`, :mod:`flyswatter.planning.precise.run_ups`).
+(:class:`TrajectoryTail`). Both answer the
+:class:`~flyswatter.trajectories.trajectory.JointTrajectory` interface, with the
+bounds the motion checks need; so does an optimised run-up's motion (:class:`AccelerationSpline`, :mod:`flyswatter.planning.precise.run_ups`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from flyswatter.trajectory import RuckigTrajectory
+from flyswatter.trajectories.trajectory import RuckigTrajectory
 
 
 class TrajectoryTail:

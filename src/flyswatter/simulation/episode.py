@@ -8,7 +8,7 @@
 2. the safety filter checks the state the command leads to (nothing of the
    arm below the ground, the swatter outside the base sphere and out of the
    arm itself) and, if it is unsafe, replaces the command by the nearest safe
-   one, or stops the arm (:class:`~flyswatter.safety.SafetyFilter`) -- no
+   one, or stops the arm (:class:`~flyswatter.safety.clearance.SafetyFilter`) -- no
    input can drive the arm there;
 3. the physics backend (:mod:`flyswatter.physics`) runs the period: the
    swatter's touch of the ball, the impact, the flight, the joints' motion;
@@ -16,7 +16,7 @@
 
 The episode ends when the arm has finished (or stopped) and the ball is at
 rest, or never hit. The result compares the episode with its plan's promise
-(:mod:`flyswatter.promise`).
+(:mod:`flyswatter.safety.promise`).
 """
 
 from __future__ import annotations
@@ -27,27 +27,27 @@ from enum import StrEnum
 
 import numpy as np
 
-from flyswatter import ur_kinematics
 from flyswatter.config import UR10, WORLD
 from flyswatter.controllers.base import Controller
 from flyswatter.errors import InvalidScenarioError, Refusal, UnreachableError
-from flyswatter.geometry import T_TOOL0_TIP
-from flyswatter.modes import (
+from flyswatter.model import ur_kinematics
+from flyswatter.model.geometry import T_TOOL0_TIP
+from flyswatter.model.robot import SwatterRobot
+from flyswatter.model.scenario import ImpactModel, Scenario, in_basket, landing_error
+from flyswatter.physics.ball import BallState
+from flyswatter.physics.base import Instant, Physics
+from flyswatter.planning.base import Plan, Planned, Planner
+from flyswatter.safety.clearance import SafetyFilter
+from flyswatter.safety.promise import Departure, departures
+from flyswatter.simulation.record import EpisodeRecord, Recorder
+from flyswatter.simulation.registry import (
     DEFAULT_MODE,
     DEFAULT_PHYSICS,
     make_controller,
     make_physics,
     make_planner,
 )
-from flyswatter.physics.ball import BallState
-from flyswatter.physics.base import Instant, Physics
-from flyswatter.planning.base import Plan, Planned, Planner
-from flyswatter.promise import Departure, departures
-from flyswatter.record import EpisodeRecord, Recorder
-from flyswatter.robot import SwatterRobot
-from flyswatter.safety import SafetyFilter
-from flyswatter.scenario import ImpactModel, Scenario, in_basket, landing_error
-from flyswatter.trajectory import Phase
+from flyswatter.trajectories.trajectory import Phase
 
 MAX_EPISODE_TIME = WORLD.max_episode_time  # [s]
 
@@ -104,7 +104,7 @@ class EpisodeResult:
             bodies of the arm and swatter over the episode [m] (convex hulls of
             the collision meshes; negative: they interpenetrate).
         departures: for an accepted precise plan, every part of its promise the
-            episode broke (:class:`~flyswatter.promise.Departure` names; empty:
+            episode broke (:class:`~flyswatter.safety.promise.Departure` names; empty:
             the promise was kept); None in seed mode and for a refused scenario.
         refusal: for a refused scenario, the kind of its reason
             (:class:`~flyswatter.errors.Refusal` values), else None.
@@ -188,9 +188,9 @@ def simulate(
 
     Args:
         scenario: the validated inputs.
-        mode: "seed" or "precise" (:data:`flyswatter.modes.MODES`); by default
+        mode: "seed" or "precise" (:data:`flyswatter.simulation.registry.MODES`); by default
             the planner's when ``planner`` is given, else "precise".
-        physics: the backend's name (:data:`flyswatter.modes.PHYSICS`) or a
+        physics: the backend's name (:data:`flyswatter.simulation.registry.PHYSICS`) or a
             backend to run the commands in.
         plan: a plan already made for ``scenario`` (timed, as
             :meth:`Planned.by <flyswatter.planning.base.Planned.by>` gives it,
@@ -443,7 +443,7 @@ def _append_sample(recorder: Recorder, instant: Instant, phase: Phase) -> int:
 def tip_states(q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(tip position [m], linear velocity [m/s], rotation) of every sample, at once.
 
-    The closed-form kinematics (:mod:`flyswatter.ur_kinematics`, equal to
+    The closed-form kinematics (:mod:`flyswatter.model.ur_kinematics`, equal to
     Pinocchio's to 1e-11), vectorised over the record.
     """
     tip = ur_kinematics.link_placements(q)["tool0"] @ T_TOOL0_TIP

@@ -3,14 +3,14 @@
 :func:`sweep_scenarios` places flies in the cylinder around the base axis
 that holds everything the swatter can reach -- the sphere of radius
 :data:`REACH` about the shoulder (no point of the plate is farther from it,
-:data:`flyswatter.geometry.SWATTER_LENGTH`, and the ball's centre sits
-:data:`~flyswatter.geometry.CONTACT_OFFSET` in front of the plate) -- and a
+:data:`flyswatter.model.geometry.SWATTER_LENGTH`, and the ball's centre sits
+:data:`~flyswatter.model.geometry.CONTACT_OFFSET` in front of the plate) -- and a
 margin beyond, so that the maps show where the reach ends. Baskets: one for
 every fly (the report's (2, -2, 0) by default) or drawn on a ring.
 
 :func:`run_sweep` runs them on an executor into a folder: ``sweep.csv`` (the
-batch columns, :data:`flyswatter.evaluation.ROW_COLUMNS`), the maps of
-:mod:`flyswatter.maps` and ``summary.txt``.
+batch columns, :data:`flyswatter.evaluation.runs.ROW_COLUMNS`), the maps of
+:mod:`flyswatter.evaluation.maps` and ``summary.txt``.
 """
 
 from __future__ import annotations
@@ -26,12 +26,17 @@ import numpy as np
 from flyswatter.atomic import atomic_write
 from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.evaluation import RowWriter, run_rows
-from flyswatter.executors import Executor
-from flyswatter.geometry import BALL_REACH, SHOULDER
-from flyswatter.modes import DEFAULT_PHYSICS
-from flyswatter.scenario import MIN_BASKET_DISTANCE, ImpactModel, Scenario, basket_clear_of_base
-from flyswatter.sweep_summary import MAP_FILES, summary
+from flyswatter.evaluation.executors import Executor
+from flyswatter.evaluation.runs import RowWriter, run_rows
+from flyswatter.evaluation.sweep_summary import MAP_FILES, summary
+from flyswatter.model.geometry import BALL_REACH, SHOULDER
+from flyswatter.model.scenario import (
+    MIN_BASKET_DISTANCE,
+    ImpactModel,
+    Scenario,
+    basket_clear_of_base,
+)
+from flyswatter.simulation.registry import DEFAULT_PHYSICS
 
 SHOULDER_HEIGHT = float(SHOULDER[2])  # [m], the shoulder_lift axis above the base
 REACH = BALL_REACH  # [m] about the shoulder: the farthest ball centre
@@ -213,7 +218,7 @@ def run_sweep(
     wall = time.perf_counter() - started
     written: list[Path] = []
     if maps:
-        from flyswatter.maps import write_maps  # matplotlib: the viewer extra
+        from flyswatter.evaluation.maps import write_maps  # matplotlib: the viewer extra
 
         written = write_maps(rows, folder, basket=basket, title=title)
     else:  # no maps of an earlier sweep beside these rows

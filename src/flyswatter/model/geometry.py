@@ -19,8 +19,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from flyswatter import ur_kinematics
 from flyswatter.config import UR10, WORLD
+from flyswatter.model import ur_kinematics
 
 _EPSILON = 1e-12  # [m^2]: a segment shorter than this is a point
 Point = Sequence[float] | np.ndarray  # a position or vector, as a sequence or an array

@@ -8,7 +8,7 @@ Every stamp is the episode's own clock, t = 0 at its start.
 
 Topics:
 
-* ``/robot_description`` (std_msgs/String): :func:`flyswatter.urdf.swatter_urdf`,
+* ``/robot_description`` (std_msgs/String): :func:`flyswatter.export.urdf.swatter_urdf`,
   its meshes as ``file://`` paths, or with ``inline_meshes`` as ``data:`` URIs
   holding them (about 12.5 MB; for Foxglove's and Lichtblick's web apps);
 * ``/tf_static`` (tf2_msgs/TFMessage): the URDF's fixed joints (``world``
@@ -37,9 +37,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from flyswatter import ballistics
 from flyswatter.config import JOINT_NAMES, WORLD
 from flyswatter.errors import RecordError
+from flyswatter.model import ballistics
 
 WORLD_FRAME = "world"
 BALL_FRAME = "ball"
@@ -55,7 +55,7 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
     """Write ``result``'s episode (and its ``plan``, or None) as a bag; its MCAP file's path.
 
     With ``inline_meshes`` the ``/robot_description`` URDF holds its meshes as
-    ``data:`` URIs (:func:`flyswatter.urdf.swatter_urdf`'s ``inline_meshes``).
+    ``data:`` URIs (:func:`flyswatter.export.urdf.swatter_urdf`'s ``inline_meshes``).
 
     Raises:
         RecordError: the result has no record, or the folder cannot be written.
@@ -75,7 +75,7 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
         raise RecordError(
             "--record PATH.mcap needs rosbags: pip install 'flyswatter[ros]'"
         ) from None
-    from flyswatter.urdf import swatter_urdf
+    from flyswatter.export.urdf import swatter_urdf
 
     record = result.record
     if record is None:

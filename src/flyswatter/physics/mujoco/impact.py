@@ -1,7 +1,7 @@
 """The impact law of MuJoCo's plate-ball contact, measured.
 
 MuJoCo's contact is soft: the plate presses into the ball for about
-:data:`~flyswatter.physics.mujoco.CONTACT_DURATION`, and what the ball
+:data:`~flyswatter.physics.mujoco.backend.CONTACT_DURATION`, and what the ball
 leaves with is whatever that spring and damper, its friction and the time
 step make of it, not the ideal law of the scenario. So we measure it. A rig
 (:func:`strike`) holds a ball at rest and strikes it with the swatter's plate
@@ -16,7 +16,7 @@ with e the effective restitution, k_t the tangential transfer and c_a [s]
 how much of the plate's acceleration the ball takes during the contact (of
 the order of the contact's duration). Precise mode plans with the
 calibrated law when the physics is MuJoCo
-(:meth:`flyswatter.physics.mujoco.MujocoPhysics.impact_law`; seed mode, the
+(:meth:`flyswatter.physics.mujoco.backend.MujocoPhysics.impact_law`; seed mode, the
 report's system, keeps the scenario's); its hits are along the plate
 normal, so k_t does not enter.
 """
@@ -31,8 +31,8 @@ import mujoco
 import numpy as np
 
 from flyswatter.config import WORLD
-from flyswatter.physics.mujoco_model import ContactSettings, add_ball, set_options
-from flyswatter.scenario import ImpactModel
+from flyswatter.model.scenario import ImpactModel
+from flyswatter.physics.mujoco.model import ContactSettings, add_ball, set_options
 
 PLATE_MASS = 1e3  # [kg]: the rig's plate, driven at its set velocity anyway
 SPEEDS = (0.5, 1.5, 3.0, 5.0)  # [m/s] along the normal
@@ -73,7 +73,7 @@ class EngineImpact(ImpactModel):
     plate back: the two-body law), and ``offset`` = c_a a_n [m/s] is what the
     plate's acceleration relative to the ball, a_n, adds during the contact.
     Both come from the plan's own hit (:meth:`MujocoPhysics.refine_impact
-    <flyswatter.physics.mujoco.MujocoPhysics.refine_impact>`); by default
+    <flyswatter.physics.mujoco.backend.MujocoPhysics.refine_impact>`); by default
     the law is the rig's (a plate that does not give, no acceleration).
     """
 

@@ -348,7 +348,7 @@ class ChainedTrajectory:
     Each piece starts where (and in the state that) the previous one ends;
     precise mode's approach through a pre-hit pose is two pieces, and a
     torque-limited approach is a chain too
-    (:mod:`flyswatter.path_timing`).
+    (:mod:`flyswatter.trajectories.path_timing`).
     """
 
     def __init__(self, pieces: tuple[BoundedTrajectory, ...]) -> None:

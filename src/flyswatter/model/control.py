@@ -23,8 +23,8 @@ from enum import IntEnum
 import numpy as np
 from scipy.linalg import lapack
 
-from flyswatter import geometry
-from flyswatter.robot import TipKinematics, adjusted_angular_velocity, adjusted_jacobian
+from flyswatter.model import geometry
+from flyswatter.model.robot import TipKinematics, adjusted_angular_velocity, adjusted_jacobian
 
 N_SHOULDER_JOINTS = 3  # base, shoulder, elbow: the joints that lift the arm (report)
 

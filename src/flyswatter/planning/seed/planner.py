@@ -15,13 +15,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flyswatter import ballistics
 from flyswatter.config import SeedConfig
+from flyswatter.model import ballistics
+from flyswatter.model.robot import SwatterRobot
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.base import HitState, Plan, Planner
-from flyswatter.planning.seed_hit import hit_joint_velocity, newton_raphson_hit_pose
-from flyswatter.robot import SwatterRobot
-from flyswatter.scenario import Scenario
-from flyswatter.trajectory import CubicSpline, MotionSequence, Phase, Segment, seed_sequence_time
+from flyswatter.planning.seed.hit import hit_joint_velocity, newton_raphson_hit_pose
+from flyswatter.trajectories.trajectory import (
+    CubicSpline,
+    MotionSequence,
+    Phase,
+    Segment,
+    seed_sequence_time,
+)
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,7 @@ import numpy as np
 
 from flyswatter.config import UR10
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.record import EpisodeRecord
+from flyswatter.simulation.record import EpisodeRecord
 
 UR_RATES = (500, 125)  # [Hz]: e-Series, CB3
 LOOKAHEAD_TIME = 0.03  # [s], servoj's smallest
