@@ -5,7 +5,8 @@ runs the path of Ruckig's approach along TOPP-RA's time scaling
 (:class:`PathTiming`) and keeps the last part of Ruckig's own approach
 (:class:`TrajectoryTail`). Both answer the
 :class:`~flyswatter.trajectories.trajectory.JointTrajectory` interface, with the
-bounds the motion checks need; so does an optimised run-up's motion (:class:`AccelerationSpline`, :mod:`flyswatter.planning.precise.run_ups`).
+bounds the motion checks need; so does an optimised run-up's motion
+(:class:`AccelerationSpline`, :mod:`flyswatter.planning.precise.run_ups`).
 """
 
 from __future__ import annotations
