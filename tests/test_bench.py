@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from scripts import run_script
+from helpers.scripts import run_script
 
 
 def run(script: str, *args: str) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import re
 
-from scripts import run_script
+from helpers.scripts import run_script
 
 
 def run(script: str, *args: str) -> str:

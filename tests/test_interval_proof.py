@@ -8,7 +8,7 @@ import pytest
 
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.safety.interval_proof import Timeline
-from motions import assert_proof_brackets_the_plate_distance, rest_to_rest
+from helpers.motions import assert_proof_brackets_the_plate_distance, rest_to_rest
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
 

@@ -20,7 +20,7 @@ from flyswatter.simulation.episode import simulate
 from flyswatter.simulation.registry import make_planner
 from flyswatter.trajectories.path_timing import PathTiming, TrajectoryTail
 from flyswatter.trajectories.trajectory import ChainedTrajectory
-from motions import assert_proof_brackets_the_plate_distance, rest_to_rest
+from helpers.motions import assert_proof_brackets_the_plate_distance, rest_to_rest
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
 FLY, BASKET = (0.76, 0.2, 0.76), (2.0, -2.0, 0.0)

@@ -19,7 +19,7 @@ from flyswatter.export.urscript import (
 )
 from flyswatter.model.scenario import Scenario
 from flyswatter.simulation.episode import simulate
-from scripts import run_script
+from helpers.scripts import run_script
 
 POSE = re.compile(r"servoj\(\[([^\]]+)\], 0, 0, ([0-9.]+), ([0-9.]+), ([0-9]+)\)")
 

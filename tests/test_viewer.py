@@ -18,7 +18,7 @@ from flyswatter.config import WORLD
 from flyswatter.model.ballistics import min_norm_flight
 from flyswatter.model.scenario import Scenario
 from flyswatter.simulation.episode import EpisodeResult, simulate
-from viewer_process import start_viewer, wait_for_url
+from helpers.viewer_process import start_viewer, wait_for_url
 
 pytest.importorskip("viser", reason="the viewer extra (viser) is not installed")
 

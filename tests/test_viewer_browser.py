@@ -29,7 +29,7 @@ from flyswatter.simulation.episode import simulate
 from flyswatter.simulation.registry import make_planner
 from flyswatter.viewer import replay, scene
 from flyswatter.viewer.app import DEFAULT_BASKET, PANEL_SHIFT, VIEW_ASPECT
-from viewer_process import start_viewer, wait_for_url
+from helpers.viewer_process import start_viewer, wait_for_url
 
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"]

@@ -1,0 +1,1 @@
+"""Shared test helpers: hand-made motions, script runners, a viewer process."""
