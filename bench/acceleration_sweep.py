@@ -28,7 +28,7 @@ from flyswatter.config import PreciseConfig
 from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation.runs import report_cases
 from flyswatter.model.scenario import Scenario
-from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.simulation.system import System
 
 LIMIT_SETS: dict[str, tuple[float, ...]] = {  # label: acceleration limits per joint [rad/s^2]
     "15 on every joint (planning)": (15.0,) * 6,
@@ -43,7 +43,8 @@ LIMIT_SETS: dict[str, tuple[float, ...]] = {  # label: acceleration limits per j
 
 def contact_times(limits: tuple[float, ...], scenarios: list[Scenario]) -> list[float]:
     """Planned contact time of each scenario under these limits [s], inf if none."""
-    planner = PrecisePlanner(config=PreciseConfig(max_acceleration=limits, torque_timing=False))
+    config = PreciseConfig(max_acceleration=limits, torque_timing=False)
+    planner = System("precise", config=config).planner
     times = []
     for scenario in scenarios:
         try:

@@ -21,7 +21,7 @@ import numpy as np
 
 from flyswatter.evaluation.runs import random_scenarios, report_cases, run_scenarios
 from flyswatter.model.scenario import ImpactModel
-from flyswatter.simulation.episode import Status
+from flyswatter.simulation.result import Status
 
 
 def _stats(values, scale: float = 1.0, digits: int = 2) -> str:

@@ -21,12 +21,12 @@ import numpy as np
 from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation.runs import random_scenarios, report_cases
 from flyswatter.model.scenario import Scenario
-from flyswatter.simulation.registry import make_planner
+from flyswatter.simulation.system import System
 
 
 def time_plans(mode: str, scenarios: list[Scenario], repeat: int) -> tuple[np.ndarray, int]:
     """(plan times [ms], number unreachable)."""
-    planner = make_planner(mode)
+    planner = System(mode).planner
     planner.plan(scenarios[0])  # warm-up
     times, unreachable = [], 0
     for scenario in scenarios:

@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from flyswatter.evaluation.runs import random_scenarios, run_scenarios
-from flyswatter.simulation.episode import Status
+from flyswatter.simulation.result import Status
 
 
 def main() -> None:

@@ -31,9 +31,8 @@ from flyswatter.evaluation.executors import LocalExecutor, available_cores
 from flyswatter.evaluation.runs import run_rows
 from flyswatter.evaluation.sweep import sweep_scenarios
 from flyswatter.model.scenario import Scenario
-from flyswatter.planning.base import Planned
-from flyswatter.simulation import episode as simulation
-from flyswatter.simulation.registry import MODES, make_planner
+from flyswatter.simulation.registry import MODES
+from flyswatter.simulation.system import System
 
 
 def _timed_commands(samples: list[float]):
@@ -52,11 +51,11 @@ def _timed_commands(samples: list[float]):
 
 
 def measure_mode(mode: str, scenarios: list[Scenario]) -> dict:
-    planner = make_planner(mode)
-    Planned.by(planner, scenarios[0])  # warm-up
+    system = System(mode)
+    system.plan(scenarios[0])  # warm-up
     accepted, refused, plans = [], [], []
     for scenario in scenarios:
-        planned = Planned.by(planner, scenario)
+        planned = system.plan(scenario)
         (accepted if planned.plan is not None else refused).append(planned.time_ms)
         plans.append(planned)
     steps: list[float] = []
@@ -67,7 +66,7 @@ def measure_mode(mode: str, scenarios: list[Scenario]) -> dict:
             if planned.plan is None:
                 continue
             started = time.perf_counter()
-            result = simulation.simulate(scenario, planner=planner, plan=planned, record=False)
+            result = system.run(scenario, planned, record=False)
             wall = time.perf_counter() - started
             walls.append(wall)
             factors.append(result.duration / wall)

@@ -29,11 +29,11 @@ import numpy as np
 
 from flyswatter.evaluation.runs import workspace_scenarios
 from flyswatter.model.scenario import Scenario
-from flyswatter.simulation.episode import Status
+from flyswatter.simulation.result import Status
 
 
 def run(spec: dict) -> dict:
-    from flyswatter.simulation.episode import simulate
+    from flyswatter.simulation.system import simulate
 
     scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
     result = simulate(scenario, mode="precise")

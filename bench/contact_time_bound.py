@@ -26,7 +26,7 @@ from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation.runs import report_cases
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.system import System, simulate
 
 UNLIMITED = 1e4  # [rad/s^2], as good as no acceleration limit
 RELAXED = {  # label: acceleration limits per joint [rad/s^2]
@@ -49,7 +49,7 @@ def soonest_bound(precise: PrecisePlanner, scenario: Scenario) -> float:
 
 
 def main() -> None:
-    precise = PrecisePlanner()
+    precise = System("precise").planner
     rows, scenarios = [], []
     print(f"{'fly':<22}{'basket':<10}{'bound [s]':>10}{'precise [s]':>12}{'seed [s]':>10}")
     for case in report_cases():
@@ -75,7 +75,7 @@ def main() -> None:
     print("\nmedian bound with raised acceleration limits (planning: 15 rad/s^2 on every joint):")
     for label, acceleration in RELAXED.items():
         config = PreciseConfig(max_acceleration=acceleration, max_jerk=(1e7,) * 6)
-        relaxed = PrecisePlanner(robot=precise.robot, config=config)
+        relaxed = System("precise", robot=precise.robot, config=config).planner
         bounds = [soonest_bound(relaxed, scenario) for scenario in scenarios]
         print(f"  {label:<36}{np.median(bounds):.3f} s")
 

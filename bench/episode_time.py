@@ -25,7 +25,7 @@ from flyswatter.physics.mujoco.backend import MujocoPhysics
 from flyswatter.safety.clearance import ClearanceMonitor, SafetyFilter
 from flyswatter.safety.self_collision import SelfCollision
 from flyswatter.simulation import episode as simulation
-from flyswatter.simulation.registry import make_physics, make_planner
+from flyswatter.simulation.system import System
 
 PARTS = (
     (MujocoPhysics, "step", "physics periods"),
@@ -62,13 +62,13 @@ def main() -> None:
         _timed(spent, owner, name, label)
     _timed(record_spent, simulation, "_record", "recording")
 
-    planner = make_planner("precise")
+    planner = System("precise").planner
     specs = random_scenarios(args.n, seed=args.seed)
     scenarios = [Scenario(s["fly"], s["basket"], s["gravity"], s["impact"]) for s in specs]
     print(f"precise mode, {args.n} random scenarios (seed {args.seed}), fastest of {args.repeat}")
     for physics in ("mujoco", "kinematic"):
-        world = make_physics(physics, planner)
-        plans = [simulation.plan_in(world, planner, s) for s in scenarios]
+        system = System(planner=planner, physics=physics)
+        plans = [system.plan(s) for s in scenarios]
         best: dict[str, float] = {}
         simulated = 0.0
         for _ in range(args.repeat):
@@ -77,9 +77,7 @@ def main() -> None:
             started = time.perf_counter()
             simulated = 0.0
             for scenario, planned in zip(scenarios, plans, strict=True):
-                result = simulation.simulate(
-                    scenario, planner=planner, plan=planned, physics=physics
-                )
+                result = System(planner=planner, physics=physics).run(scenario, planned)
                 simulated += result.duration
             wall = time.perf_counter() - started
             run = dict(spent) | dict(record_spent) | {"all": wall}

@@ -36,6 +36,7 @@ from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.candidates import Candidate
 from flyswatter.planning.precise.hit_states import unwrap_towards
 from flyswatter.planning.precise.motion_check import CheckFailure
+from flyswatter.simulation.system import System
 
 ACCELERATIONS = (15.0, 20.0, 30.0, 45.0)  # A [rad/s^2]: the fastest joint's mean acceleration
 SAMPLES = 100  # along each run-up
@@ -92,7 +93,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=None, help="only the first N such cases")
     args = parser.parse_args()
-    planner = PrecisePlanner()
+    planner = System("precise").planner
     low = []
     for case in report_cases():
         with contextlib.suppress(FlyswatterError):

@@ -33,16 +33,15 @@ def run(spec: dict) -> dict:
     """Plan ``spec`` by the fine search, then by run-ups if an approach was too low."""
     from flyswatter.config import PreciseConfig
     from flyswatter.errors import UnreachableError
-    from flyswatter.planning.precise import PrecisePlanner
     from flyswatter.planning.precise.motion_check import CheckFailure
-    from flyswatter.simulation.episode import plan_in, simulate
-    from flyswatter.simulation.registry import make_physics
+    from flyswatter.simulation.system import System
 
     scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
-    planner = PrecisePlanner(config=PreciseConfig(run_up_search=True))
+    kinematic = System("precise", "kinematic", config=PreciseConfig(run_up_search=True))
+    planner = kinematic.planner
     row = {"spec": spec, "outcome": "planned without run-ups"}
     try:
-        PrecisePlanner().plan(scenario)
+        System("precise").planner.plan(scenario)
         return row
     except UnreachableError as error:
         refusal = error
@@ -59,16 +58,15 @@ def run(spec: dict) -> dict:
             reason=error.numbers["run_up"],
         )  # fmt: skip
     seconds = time.perf_counter() - start
-    world = make_physics("kinematic", planner)
-    result = simulate(scenario, planner=planner, physics=world, plan=plan, record=False)
+    result = kinematic.run(scenario, plan, record=False)
     landings = {"kinematic": (result.in_basket, result.error, tuple(result.departures or ()))}
     # MuJoCo's contact follows its own impact law: the plan is made again for it
-    world = make_physics("mujoco", planner)
-    planned = plan_in(world, planner, scenario)
+    mujoco = System(physics="mujoco", planner=planner)
+    planned = mujoco.plan(scenario)
     if planned.plan is None:
         landings["mujoco"] = None
     else:
-        result = simulate(scenario, planner=planner, physics=world, plan=planned, record=False)
+        result = mujoco.run(scenario, planned, record=False)
         approach = planned.plan.diagnostics.approach
         landings["mujoco"] = (result.in_basket, result.error, approach)
     d = plan.diagnostics

@@ -18,8 +18,7 @@ from flyswatter.evaluation.runs import report_cases
 from flyswatter.model.scenario import Scenario, in_basket
 from flyswatter.physics.contact import SeedContact
 from flyswatter.physics.kinematic import KinematicPhysics
-from flyswatter.planning.seed.planner import SeedPlanner
-from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.system import System, simulate
 
 
 def _error(result) -> str:
@@ -27,7 +26,7 @@ def _error(result) -> str:
 
 
 def main() -> None:
-    seed = SeedPlanner()
+    seed = System("seed").planner
     # seed mode with the box tested once, for the waiting ball only
     tolerance = WORLD.ball_radius + seed.config.collision_tolerance
     once = KinematicPhysics(seed.robot, SeedContact(tolerance, restrike=False))

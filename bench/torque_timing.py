@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import dataclasses
 
 import numpy as np
 
@@ -25,8 +24,7 @@ from flyswatter.config import PreciseConfig
 from flyswatter.errors import FlyswatterError
 from flyswatter.evaluation.runs import report_cases
 from flyswatter.model.scenario import Scenario
-from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.system import System, simulate
 
 
 def _row(result) -> dict | None:
@@ -48,8 +46,8 @@ def main() -> None:
     parser.add_argument("--cases", type=int, default=None, help="the first N report cases")
     args = parser.parse_args()
     planners = {
-        "Ruckig": PrecisePlanner(config=dataclasses.replace(PreciseConfig(), torque_timing=False)),
-        "torque": PrecisePlanner(),
+        "Ruckig": System("precise", config=PreciseConfig(torque_timing=False)).planner,
+        "torque": System("precise").planner,
     }
     cases = report_cases()[: args.cases]
     for physics in args.physics:

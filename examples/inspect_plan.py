@@ -16,10 +16,9 @@ import argparse
 
 import numpy as np
 
-from flyswatter import Scenario, simulate
+from flyswatter import Scenario, System
 from flyswatter.config import JOINT_NAMES, UR10
 from flyswatter.model.geometry import CONTACT_OFFSET
-from flyswatter.planning.precise import PrecisePlanner
 
 
 def main() -> None:
@@ -28,7 +27,8 @@ def main() -> None:
     parser.add_argument("--basket", nargs=2, type=float, default=(2.0, -2.0))
     args = parser.parse_args()
     scenario = Scenario(tuple(args.fly), (*args.basket, 0.0))
-    planner = PrecisePlanner()
+    system = System("precise")
+    planner = system.planner
     plan = planner.plan(scenario)  # UnreachableError, with its reason, if no hit exists
     d = plan.diagnostics
 
@@ -58,7 +58,7 @@ def main() -> None:
           f"{d.peak_torque_ratio:.0%} of the limits, lowest point "
           f"{d.planned_min_ground * 100:.1f} cm")  # fmt: skip
 
-    result = simulate(scenario, planner=planner, plan=plan)
+    result = system.run(scenario, plan)
     print(f"simulated: contact at {result.contact_time:.3f} s, landed "
           f"{result.error * 1e3:.3f} mm from the basket centre ({result.status})")  # fmt: skip
 

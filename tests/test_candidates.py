@@ -9,7 +9,6 @@ import pytest
 from flyswatter.config import UR10
 from flyswatter.errors import Refusal
 from flyswatter.model.scenario import Scenario
-from flyswatter.planning.base import Planned
 from flyswatter.simulation.registry import make_planner
 
 
@@ -48,8 +47,10 @@ def test_candidates_are_within_the_planning_speed_limits_and_on_the_fly(planner,
 
 
 def test_a_refusal_is_timed_and_typed(planner):
-    """Planned.by keeps the planner's refusal, with its kind, and the time it took."""
-    planned = Planned.by(planner, Scenario((0.0, 0.0, 2.2), (2.0, -2.0, 0.0)))
+    """System.plan keeps the planner's refusal, with its kind, and the time it took."""
+    from flyswatter.simulation.system import System
+
+    planned = System(planner=planner).plan(Scenario((0.0, 0.0, 2.2), (2.0, -2.0, 0.0)))
     assert planned.plan is None and planned.refusal is not None
     assert planned.refusal.kind is Refusal.OUT_OF_REACH
     assert planned.time_ms > 0.0

@@ -8,7 +8,7 @@ import pytest
 
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.system import simulate
 from helpers.motions import rest_to_rest
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])

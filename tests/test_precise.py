@@ -10,7 +10,7 @@ from flyswatter.config import UR10, WORLD
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.motions import PRE_HIT_SHARE
-from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.system import simulate
 from flyswatter.trajectories.trajectory import (
     KinematicLimits,
 )

@@ -14,7 +14,7 @@ from flyswatter.evaluation.runs import workspace_scenarios
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.safety.promise import Departure, Promise, departures
-from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.system import simulate
 
 CAMPAIGN_SAMPLE = 300  # seeded workspace scenarios run by the tests (bench/campaign.py: more)
 

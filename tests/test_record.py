@@ -7,8 +7,8 @@ import pytest
 
 from flyswatter.errors import RecordError
 from flyswatter.model.scenario import Scenario
-from flyswatter.simulation.episode import simulate
 from flyswatter.simulation.record import load_record
+from flyswatter.simulation.system import simulate
 
 
 @pytest.fixture(scope="module")

@@ -12,12 +12,11 @@ from scipy.interpolate import CubicSpline
 
 from flyswatter.config import UR10, PreciseConfig
 from flyswatter.model.scenario import Scenario
-from flyswatter.planning.base import Planned
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.retiming import TAIL, TorqueRetiming
 from flyswatter.safety.interval_proof import Motion, Timeline
-from flyswatter.simulation.episode import simulate
 from flyswatter.simulation.registry import make_planner
+from flyswatter.simulation.system import simulate
 from flyswatter.trajectories.path_timing import PathTiming, TrajectoryTail
 from flyswatter.trajectories.trajectory import ChainedTrajectory
 from helpers.motions import assert_proof_brackets_the_plate_distance, rest_to_rest
@@ -100,7 +99,7 @@ def planned(planner):
     """One report case, torque-timed (its Ruckig plan too, for comparison)."""
     scenario = Scenario(FLY, BASKET)
     ruckig = PrecisePlanner(config=dataclasses.replace(PreciseConfig(), torque_timing=False))
-    return scenario, Planned.by(planner, scenario).plan, Planned.by(ruckig, scenario).plan
+    return scenario, planner.plan(scenario), ruckig.plan(scenario)
 
 
 def test_torque_timing_reaches_the_same_hit_state_sooner(planner, planned):

@@ -9,7 +9,6 @@ import pytest
 from flyswatter.cli import main
 from flyswatter.config import JOINT_NAMES
 from flyswatter.model.scenario import Scenario
-from flyswatter.simulation.episode import simulate
 
 rosbag2 = pytest.importorskip("rosbags.rosbag2")
 mcap_reader = pytest.importorskip("mcap.reader")
@@ -22,14 +21,12 @@ LATCHED = ("/robot_description", "/tf_static", "/flyswatter/markers", "/flyswatt
 
 @pytest.fixture(scope="module")
 def episode(tmp_path_factory):
-    from flyswatter.simulation.episode import plan_in
-    from flyswatter.simulation.registry import make_physics, make_planner
+    from flyswatter.simulation.system import System
 
     scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
-    planner = make_planner("precise")
-    world = make_physics("kinematic", planner)
-    planned = plan_in(world, planner, scenario)
-    result = simulate(scenario, planner=planner, physics=world, plan=planned)
+    system = System("precise")
+    planned = system.plan(scenario)
+    result = system.run(scenario, planned)
     path = write_bag(result, planned.plan, tmp_path_factory.mktemp("bag") / "swing.mcap")
     return result, planned.plan, path
 

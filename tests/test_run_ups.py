@@ -18,7 +18,7 @@ from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise import run_ups as ru
 from flyswatter.planning.precise.candidates import SearchGrid, pans
-from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.system import simulate
 from flyswatter.trajectories.path_timing import AccelerationSpline
 from flyswatter.trajectories.trajectory import time_optimal
 

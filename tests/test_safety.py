@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from flyswatter.model.scenario import Scenario
 from flyswatter.safety.clearance import ClearanceMonitor, SafetyFilter
-from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.system import simulate
 
 DT = 0.002  # [s]
 

@@ -11,8 +11,8 @@ from flyswatter.model.geometry import plate_ball_distance
 from flyswatter.model.scenario import Scenario
 from flyswatter.physics.contact import seed_contact
 from flyswatter.safety.clearance import ClearanceMonitor
-from flyswatter.simulation.episode import simulate
 from flyswatter.simulation.registry import make_planner
+from flyswatter.simulation.system import simulate
 from flyswatter.trajectories.trajectory import Phase
 
 MODES = ["seed", "precise"]
@@ -167,24 +167,35 @@ def test_tip_states_are_pinocchios(robot, rng):
 
 
 def test_a_refused_second_plan_leaves_the_first(robot):
-    """plan_in: when the refined law's plan is refused, the first plan stands, timed as both."""
+    """System.plan: when the arm-dependent law's plan is refused, the first plan stands,
+    timed as both; the plan records the law it was planned for."""
     from flyswatter.physics.kinematic import KinematicPhysics
     from flyswatter.physics.mujoco.impact import EngineImpact
-    from flyswatter.simulation.episode import plan_in
+    from flyswatter.simulation.system import System
+
+    asked = []
 
     class Refining(KinematicPhysics):
-        def refine_impact(self, scenario, plan):
+        law_depends_on_arm = True
+
+        def impact_law(self, impact, gravity, arm=None):
+            asked.append(arm)
+            if arm is None:
+                return impact
             return EngineImpact(restitution=0.0, mass_ratio=0.01)  # a 100x faster swatter
 
     planner = make_planner("precise", robot)
     scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
-    physics = Refining(robot, None)
-    planned = plan_in(physics, planner, scenario)
+    system = System(planner=planner, physics=Refining(robot, None))
+    planned = system.plan(scenario)
     assert planned.plan is not None and planned.refusal is None
+    assert len(asked) == 2 and asked[0] is None and asked[1] is not None  # planned twice
     first = planner.plan(scenario)
     np.testing.assert_array_equal(planned.plan.hit.qd, first.hit.qd)
-    seed = plan_in(physics, make_planner("seed", robot), scenario)  # seed plans once, as given
-    assert seed.plan is not None
+    assert planned.plan.impact_law is scenario.impact  # the first plan's law, recorded
+    asked.clear()
+    seed = System(planner=make_planner("seed", robot), physics=Refining(robot, None))
+    assert seed.plan(scenario).plan is not None and asked == []  # seed plans once, as given
 
 
 def test_a_landing_just_before_a_period_does_not_count_as_one(robot):

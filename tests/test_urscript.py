@@ -18,7 +18,7 @@ from flyswatter.export.urscript import (
     within_limits,
 )
 from flyswatter.model.scenario import Scenario
-from flyswatter.simulation.episode import simulate
+from flyswatter.simulation.system import simulate
 from helpers.scripts import run_script
 
 POSE = re.compile(r"servoj\(\[([^\]]+)\], 0, 0, ([0-9.]+), ([0-9.]+), ([0-9]+)\)")

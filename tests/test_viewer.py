@@ -17,7 +17,8 @@ import pytest
 from flyswatter.config import WORLD
 from flyswatter.model.ballistics import min_norm_flight
 from flyswatter.model.scenario import Scenario
-from flyswatter.simulation.episode import EpisodeResult, simulate
+from flyswatter.simulation.result import EpisodeResult
+from flyswatter.simulation.system import simulate
 from helpers.viewer_process import start_viewer, wait_for_url
 
 pytest.importorskip("viser", reason="the viewer extra (viser) is not installed")
@@ -282,16 +283,16 @@ def test_reset_restores_the_defaults(fresh_app: ViewerApp):
 
 def test_a_mode_that_is_not_installed_is_explained(monkeypatch: pytest.MonkeyPatch):
     """A mode whose planner cannot be imported is reported in the panel, not raised."""
-    import flyswatter.viewer.app as app_module
+    import flyswatter.simulation.system as system_module
 
-    real = app_module.make_planner
+    real = system_module.make_planner
 
-    def without_precise(mode, robot=None):
+    def without_precise(mode, robot=None, config=None):
         if mode == "precise":
             raise ImportError("No module named 'flyswatter.planning.precise'")
-        return real(mode, robot)
+        return real(mode, robot, config)
 
-    monkeypatch.setattr(app_module, "make_planner", without_precise)
+    monkeypatch.setattr(system_module, "make_planner", without_precise)
     server, viewer = start(port=0)
     try:
         assert viewer.mode_input.value == "seed"  # the default falls back to what exists

@@ -25,8 +25,8 @@ pytest.importorskip("playwright", reason="the test extra (playwright) is not ins
 from playwright.sync_api import Browser, Page, sync_playwright
 
 from flyswatter.model.scenario import Scenario
-from flyswatter.simulation.episode import simulate
 from flyswatter.simulation.registry import make_planner
+from flyswatter.simulation.system import simulate
 from flyswatter.viewer import replay, scene
 from flyswatter.viewer.app import DEFAULT_BASKET, PANEL_SHIFT, VIEW_ASPECT
 from helpers.viewer_process import start_viewer, wait_for_url

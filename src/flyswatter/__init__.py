@@ -1,59 +1,52 @@
 """flyswatter: a UR10 with a swatter hits a stationary fly into a basket.
 
-The data flow is one way (see the README):
+The data flow is one way (see the documentation's architecture page)::
 
-    Scenario -> Planner -> Plan (ballistics, hit state, trajectory)
-             -> Controller (one command per period) -> Physics (arm, ball, contact)
-             -> EpisodeRecord / EpisodeResult
+    Scenario -> System(mode, physics, config)
+                  .plan(scenario) -> Planned (a Plan: ballistics, hit state, trajectory)
+                  .run(scenario, planned) -> EpisodeResult (and its EpisodeRecord)
 
-The public entry point is :func:`flyswatter.simulate`.
+:class:`System` composes a mode's planner and controller with a physics backend;
+:func:`simulate` is the one-call convenience. Both, and the result types, are
+imported on first use, so that ``import flyswatter`` stays light.
 """
 
-from __future__ import annotations
-
-from typing import TYPE_CHECKING
-
-from flyswatter.config import WORLD
 from flyswatter.errors import FlyswatterError, InvalidScenarioError, Refusal, UnreachableError
 from flyswatter.model.scenario import ImpactModel, Scenario
 
-if TYPE_CHECKING:
-    from flyswatter.physics.base import Physics
-    from flyswatter.planning.base import Plan, Planned, Planner
-    from flyswatter.simulation.episode import EpisodeResult
-
 __all__ = [
+    "EpisodeResult",
     "FlyswatterError",
     "ImpactModel",
     "InvalidScenarioError",
     "Refusal",
     "Scenario",
+    "Status",
+    "System",
     "UnreachableError",
     "simulate",
 ]
 
 __version__ = "0.1.0"
 
+_LAZY = {
+    "System": "flyswatter.simulation.system",
+    "simulate": "flyswatter.simulation.system",
+    "EpisodeResult": "flyswatter.simulation.result",
+    "Status": "flyswatter.simulation.result",
+}
 
-def simulate(
-    scenario: Scenario,
-    mode: str | None = None,
-    *,
-    physics: str | Physics = "kinematic",
-    plan: Plan | Planned | None = None,
-    planner: Planner | None = None,
-    dt: float = WORLD.control_period,
-    max_time: float = WORLD.max_episode_time,
-    safety_filter: bool = True,
-) -> EpisodeResult:
-    """Plan (unless a plan is given) and run one swat.
 
-    See :func:`flyswatter.simulation.episode.simulate`, which this calls (importing the
-    model and the planners only when first used).
-    """
-    from flyswatter.simulation.episode import simulate as _simulate
+def __getattr__(name: str) -> object:
+    """The lazily imported names of :data:`__all__` (the model loads on first use)."""
+    if name not in _LAZY:
+        raise AttributeError(f"module 'flyswatter' has no attribute {name!r}")
+    import importlib
 
-    return _simulate(
-        scenario, mode, physics=physics, plan=plan, planner=planner, dt=dt,
-        max_time=max_time, safety_filter=safety_filter,
-    )  # fmt: skip
+    value = getattr(importlib.import_module(_LAZY[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

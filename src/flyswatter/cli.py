@@ -242,24 +242,21 @@ def _scenario(args: argparse.Namespace):
 
 
 def _swat(args: argparse.Namespace) -> int:
-    from flyswatter.simulation.episode import plan_in, simulate
-    from flyswatter.simulation.registry import make_physics, make_planner
+    from flyswatter.simulation.system import System
 
     scenario = _scenario(args)
     _check_outputs(args)
+    config = None
     if args.run_up_search:
         from flyswatter.config import PreciseConfig
         from flyswatter.errors import InvalidScenarioError
-        from flyswatter.planning.precise import PrecisePlanner
 
         if args.mode != "precise":
             raise InvalidScenarioError("--run-up-search is for --mode precise")
-        planner = PrecisePlanner(config=PreciseConfig(run_up_search=True))
-    else:
-        planner = make_planner(args.mode)
-    world = make_physics(args.physics, planner)
-    planned = plan_in(world, planner, scenario)  # kept: a bag carries the plan
-    result = simulate(scenario, planner=planner, physics=world, plan=planned)
+        config = PreciseConfig(run_up_search=True)
+    system = System(args.mode, args.physics, config=config)
+    planned = system.plan(scenario)  # kept: a bag carries the plan
+    result = system.run(scenario, planned)
     if args.record and result.record is not None:
         if args.record.lower().endswith(".mcap"):
             from flyswatter.export.rosbag import write_bag  # the ros extra
@@ -331,7 +328,7 @@ def _write_urscript(result, path: str, rate: int) -> None:
 
 def summary(result) -> str:
     """A few human-readable lines about one episode."""
-    from flyswatter.simulation.episode import Status
+    from flyswatter.simulation.result import Status
 
     lines = [
         f"mode {result.mode}, {result.physics} physics: fly {_vec(result.fly)} -> basket "

@@ -38,7 +38,7 @@ from flyswatter.evaluation.sweep_summary import (
     sweep_row,
 )
 from flyswatter.model.geometry import BALL_REACH, SHOULDER
-from flyswatter.simulation.episode import Status
+from flyswatter.simulation.result import Status
 
 __all__ = ["MAP_FILES", "SweepRow", "summary", "sweep_row", "write_maps"]
 

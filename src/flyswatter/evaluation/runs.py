@@ -34,8 +34,8 @@ from flyswatter.model.scenario import (
     in_basket,
     landing_error,
 )
-from flyswatter.simulation.episode import Status
 from flyswatter.simulation.registry import DEFAULT_PHYSICS
+from flyswatter.simulation.result import Status
 
 SCENARIO_COLUMNS = ("fly_x", "fly_y", "fly_z", "basket_x", "basket_y", "basket_z")
 RESULT_COLUMNS = (
@@ -185,7 +185,7 @@ def read_scenarios_csv(
 
 def run_one(spec: dict, mode: str, physics: str = DEFAULT_PHYSICS) -> dict:
     """One episode as a flat dict of the result columns; bad input becomes a row too."""
-    from flyswatter.simulation.episode import simulate
+    from flyswatter.simulation.system import System
 
     base = {
         "fly_x": spec["fly"][0],
@@ -203,7 +203,7 @@ def run_one(spec: dict, mode: str, physics: str = DEFAULT_PHYSICS) -> dict:
     try:  # refused by the scenario's rules or the mode: still one row
         scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
         started = time.perf_counter()
-        result = simulate(scenario, planner=_planner(mode), physics=physics, record=False)
+        result = System(mode, physics, planner=_planner(mode)).run(scenario, record=False)
         wall = time.perf_counter() - started
     except FlyswatterError as exc:
         return base | {
@@ -240,9 +240,9 @@ def run_one(spec: dict, mode: str, physics: str = DEFAULT_PHYSICS) -> dict:
 @functools.lru_cache(maxsize=4)
 def _planner(mode: str):
     """One planner per mode and process: it owns its model and checks (slow to build)."""
-    from flyswatter.simulation.registry import make_planner
+    from flyswatter.simulation.system import System
 
-    return make_planner(mode)
+    return System(mode).planner
 
 
 def _run_item(item: tuple[dict, str, str]) -> dict:

@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from flyswatter.errors import InvalidScenarioError, Refusal
-from flyswatter.simulation.episode import Status
+from flyswatter.simulation.result import Status
 
 MAP_FILES = ("top.png", "side.png")  # the maps a sweep writes (drawn by flyswatter.evaluation.maps)
 _TRUE = ("true", "1")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, Protocol
 
 import numpy as np
 
@@ -22,6 +22,24 @@ BASKET_HEIGHT_TOLERANCE = 1e-9  # [m]: the basket stands on the ground, z = 0
 # Physically meaningful inputs only: beyond these the arithmetic of a throw overflows.
 MAX_COORDINATE = 1e3  # [m] from the base, any axis
 GRAVITY_RANGE = (1e-6, 1e4)  # [m/s^2], |g|
+
+
+class ImpactLaw(Protocol):
+    """How the swatter's velocity becomes the ball's: what a planner plans with.
+
+    The user's :class:`ImpactModel` is one; a physics backend can offer its own
+    (the MuJoCo backend's measured law), which the system hands to the planner.
+    """
+
+    def launch_velocity(
+        self, tip_velocity_world: np.ndarray, normal_world: np.ndarray
+    ) -> np.ndarray:
+        """The ball's velocity just after the impact [m/s, world]."""
+        ...
+
+    def tip_velocity_for(self, launch_velocity_world: np.ndarray) -> np.ndarray:
+        """The tip velocity, along the launch direction, that gives this launch [m/s]."""
+        ...
 
 
 @dataclass(frozen=True)

@@ -2,10 +2,12 @@
 
 * :mod:`flyswatter.physics.base` -- the :class:`Physics` interface a
   backend implements (one control period at a time);
-* :mod:`flyswatter.physics.kinematic` -- today's backend: joints that follow
-  the command exactly, the ball in closed form;
+* :mod:`flyswatter.physics.kinematic` -- the kinematic backend: joints that
+  follow the command exactly, the ball in closed form;
 * :mod:`flyswatter.physics.ball` -- the ball's flight, impact and rest;
-* :mod:`flyswatter.physics.contact` -- when the swatter touches the ball.
+* :mod:`flyswatter.physics.contact` -- when the swatter touches the ball;
+* :mod:`flyswatter.physics.mujoco` -- the MuJoCo backend: a torque-controlled
+  UR10 and a ball that is a body (the ``mujoco`` extra).
 
 Backends are registered by name in :mod:`flyswatter.simulation.registry`.
 """

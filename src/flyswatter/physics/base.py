@@ -11,16 +11,26 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 import numpy as np
 
-from flyswatter.model.scenario import ImpactModel, Scenario
+from flyswatter.model.scenario import ImpactLaw, ImpactModel, Scenario
 from flyswatter.physics.ball import BallState
 from flyswatter.trajectories.trajectory import Phase
 
-if TYPE_CHECKING:
-    from flyswatter.planning.base import Plan
+
+@dataclass(frozen=True)
+class ArmAtTouch:
+    """The arm's joint state during a touch, for a backend whose contact law depends on it.
+
+    Attributes:
+        q: [rad]; qd: [rad/s]; qdd: [rad/s^2].
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -71,6 +81,11 @@ class Physics(abc.ABC):
         peak_torque_ratio: a backend with motors: the largest |torque| / limit
             its joint controller asked for; None: the simulator estimates the
             torques from the record (the kinematic backend has no motors).
+        touch_duration: how long a touch lasts [s]; a backend whose law depends
+            on the arm (:attr:`law_depends_on_arm`) reads the arm half a touch
+            after its start.
+        law_depends_on_arm: whether :meth:`impact_law` changes with the arm's
+            state at the touch (the arm's give, the plate's acceleration).
     """
 
     name: str
@@ -78,23 +93,25 @@ class Physics(abc.ABC):
     q: np.ndarray
     ball: BallOutcome
     peak_torque_ratio: float | None = None
+    touch_duration: float = 0.0
+    law_depends_on_arm: bool = False
 
-    def impact_law(self, impact: ImpactModel) -> ImpactModel:
+    def impact_law(
+        self, impact: ImpactModel, gravity: float, arm: ArmAtTouch | None = None
+    ) -> ImpactLaw:
         """The law this backend's contact follows for the scenario's ``impact``.
 
         A planner plans with it. The kinematic backend applies the scenario's
-        law exactly; an engine's contact only approximates it, and says how.
-        """
-        return impact
-
-    def refine_impact(self, scenario: Scenario, plan: Plan) -> ImpactModel | None:
-        """The law for a second plan, if the first one's motion changes it (default: no).
+        law exactly (the default); an engine's contact only approximates it,
+        and says how.
 
         Args:
-            scenario: the scenario (its own impact model, its gravity).
-            plan: the plan made with :meth:`impact_law`.
+            impact: the scenario's impact model.
+            gravity: the scenario's gravity [m/s^2] (the ball's acceleration).
+            arm: the arm's state during the touch, where known (a first plan's);
+                None: the law of a plate that neither gives nor accelerates.
         """
-        return None
+        return impact
 
     @abc.abstractmethod
     def reset(self, scenario: Scenario, q: np.ndarray) -> None:

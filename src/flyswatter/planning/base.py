@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import abc
 import functools
-import time
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -21,7 +20,7 @@ import numpy as np
 from flyswatter.errors import UnreachableError
 from flyswatter.model.ballistics import BallisticSolution
 from flyswatter.model.robot import SwatterRobot
-from flyswatter.model.scenario import Scenario
+from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.promise import Promise
 from flyswatter.safety.self_collision import SelfCollision
@@ -55,6 +54,8 @@ class Plan:
         motion: setup, hit and return as joint trajectories.
         contact_time: planned time of the impact [s from start].
         q_start: the arm's configuration at t = 0 [rad].
+        impact_law: the impact law the hit was planned for (the scenario's
+            model, or the law of the backend that runs it).
         diagnostics: the planner's own numbers (a dataclass of its mode:
             :class:`~flyswatter.planning.seed.planner.SeedDiagnostics` or
             :class:`~flyswatter.planning.precise.planner.PreciseDiagnostics`).
@@ -65,6 +66,7 @@ class Plan:
     motion: MotionSequence
     contact_time: float
     q_start: np.ndarray
+    impact_law: ImpactLaw
     diagnostics: object = None
 
 
@@ -74,7 +76,7 @@ class Planner(abc.ABC):
     Attributes:
         mode: the mode's name in :data:`flyswatter.simulation.registry.MODES`.
         adapts_to_physics: it plans with a physics backend's own impact law
-            (:func:`flyswatter.simulation.episode.plan_in`); seed mode, the report's
+            (:meth:`flyswatter.simulation.system.System.plan`); seed mode, the report's
             system, plans with the scenario's whatever runs it.
         robot: the arm and swatter model it plans for; its clearances
             (:attr:`monitor`) and bodies (:attr:`bodies`) are built from it once
@@ -98,8 +100,11 @@ class Planner(abc.ABC):
         return SelfCollision(self.robot)
 
     @abc.abstractmethod
-    def plan(self, scenario: Scenario) -> Plan:
-        """Plan the swat.
+    def plan(self, scenario: Scenario, law: ImpactLaw | None = None) -> Plan:
+        """Plan the swat for ``law`` (by default the scenario's impact model).
+
+        The scenario is never rewritten; the plan records the law
+        (:attr:`Plan.impact_law`).
 
         Raises:
             UnreachableError: when no feasible hit exists (precise mode).
@@ -127,13 +132,3 @@ class Planned:
     plan: Plan | None
     refusal: UnreachableError | None
     time_ms: float
-
-    @classmethod
-    def by(cls, planner: Planner, scenario: Scenario) -> Planned:
-        """Plan ``scenario`` with ``planner``, timing it."""
-        started = time.perf_counter()
-        try:
-            plan = planner.plan(scenario)
-        except UnreachableError as refusal:
-            return cls(None, refusal, 1e3 * (time.perf_counter() - started))
-        return cls(plan, None, 1e3 * (time.perf_counter() - started))

@@ -1,7 +1,7 @@
-"""One episode: a planner, a tracking controller and a physics backend, composed.
+"""One episode: a plan run by a tracking controller in a physics backend.
 
-:func:`simulate` plans (or takes the plan it is given), then every period of
-``dt`` (2 ms by default):
+:func:`run_episode` runs a plan (a :class:`~flyswatter.simulation.system.System`
+composes the parts and calls it), every period of ``dt`` (2 ms by default):
 
 1. the controller (:mod:`flyswatter.controllers`) turns the measured joints
    into a velocity command;
@@ -22,262 +22,63 @@ rest, or never hit. The result compares the episode with its plan's promise
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import asdict, dataclass, field
-from enum import StrEnum
 
 import numpy as np
 
 from flyswatter.config import UR10, WORLD
 from flyswatter.controllers.base import Controller
-from flyswatter.errors import InvalidScenarioError, Refusal, UnreachableError
+from flyswatter.errors import UnreachableError
 from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP
 from flyswatter.model.robot import SwatterRobot
-from flyswatter.model.scenario import ImpactModel, Scenario, in_basket, landing_error
+from flyswatter.model.scenario import Scenario, in_basket, landing_error
 from flyswatter.physics.ball import BallState
 from flyswatter.physics.base import Instant, Physics
 from flyswatter.planning.base import Plan, Planned, Planner
 from flyswatter.safety.clearance import SafetyFilter
-from flyswatter.safety.promise import Departure, departures
+from flyswatter.safety.promise import departures
 from flyswatter.simulation.record import EpisodeRecord, Recorder
-from flyswatter.simulation.registry import (
-    DEFAULT_MODE,
-    DEFAULT_PHYSICS,
-    make_controller,
-    make_physics,
-    make_planner,
-)
+from flyswatter.simulation.result import EpisodeResult, Status
 from flyswatter.trajectories.trajectory import Phase
 
 MAX_EPISODE_TIME = WORLD.max_episode_time  # [s]
 
 
-class Status(StrEnum):
-    """How an episode ended (``EpisodeResult.status``; a string in JSON and CSV)."""
-
-    LANDED = "landed"  # hit, and the ball came down
-    MISSED = "missed"  # never hit, or still in the air at the end
-    UNREACHABLE = "unreachable"  # refused by the planner; the arm did not move
-    INVALID = "invalid"  # a batch row whose input the scenario's rules refuse (no episode)
-
-
-@dataclass(frozen=True)
-class EpisodeResult:
-    """The outcome of one episode (the JSON of ``flyswatter swat --json``).
-
-    Attributes:
-        mode: "seed" or "precise".
-        physics: the backend that ran it ("kinematic" or "mujoco").
-        fly, basket: the inputs [m].
-        gravity: [m/s^2].
-        status: "landed" (hit, and the ball came down), "missed" (never hit,
-            or still in the air at the end) or "unreachable" (refused by the
-            planner; the arm did not move).
-        hit: whether the swatter touched the ball.
-        contact_time: time of the first impact [s from start] or None.
-        landing: where the ball centre came down to z = radius [m] or None.
-        error: horizontal distance from the landing to the basket centre [m].
-        in_basket: error <= basket radius - ball radius.
-        plan_time_ms: wall time of planning (scenario in, trajectory out) [ms].
-        reason: why unreachable, or why the arm stopped, else None.
-        planned_contact_time: [s] the plan's contact time.
-        launch_velocity: the ball's velocity after the last impact, with
-            which it flew to the ground [m/s].
-        release_time: time of that last impact [s] (after ``contact_time``
-            only when the ball was struck more than once).
-        planned_launch_velocity: the ballistic solution's v0 [m/s].
-        impacts: number of swatter-ball impacts.
-        peak_speed_ratio: max over commands and recorded samples and joints
-            of |qd_i| / limit_i.
-        peak_torque_ratio: max over control periods and joints of
-            |tau_i| / limit_i: with motors (MuJoCo), the torque the joint
-            controller asked for; without, tau from inverse dynamics (Earth
-            gravity, the arm, swatter and drives) of each period's joint
-            velocity and its change from the previous period.
-        min_ground_clearance: lowest point of arm and swatter over the episode [m].
-        min_base_clearance: closest approach of the swatter to the base sphere [m].
-        protective_stop: whether the safety stop halted the arm.
-        filtered_periods: control periods whose command the safety filter
-            changed to keep the arm out of the ground, the base and itself.
-        duration: episode length [s].
-        min_self_clearance: the smallest distance between two non-adjacent
-            bodies of the arm and swatter over the episode [m] (convex hulls of
-            the collision meshes; negative: they interpenetrate).
-        departures: for an accepted precise plan, every part of its promise the
-            episode broke (:class:`~flyswatter.safety.promise.Departure` names; empty:
-            the promise was kept); None in seed mode and for a refused scenario.
-        refusal: for a refused scenario, the kind of its reason
-            (:class:`~flyswatter.errors.Refusal` values), else None.
-        tracking_position_error, tracking_velocity_error, tracking_normal_error:
-            the swatter against its plan at the first touch: tip position [m],
-            tip velocity [m/s], plate normal [deg] (:func:`tracking_at_contact`);
-            None if it never touched.
-        record: the episode record (not part of the JSON).
-    """
-
-    mode: str
-    physics: str
-    fly: list[float]
-    basket: list[float]
-    gravity: float
-    status: Status
-    hit: bool
-    contact_time: float | None
-    landing: list[float] | None
-    error: float | None
-    in_basket: bool
-    plan_time_ms: float
-    reason: str | None = None
-    planned_contact_time: float | None = None
-    launch_velocity: list[float] | None = None
-    release_time: float | None = None
-    planned_launch_velocity: list[float] | None = None
-    impacts: int = 0
-    peak_speed_ratio: float = 0.0
-    peak_torque_ratio: float | None = None
-    min_ground_clearance: float | None = None
-    min_base_clearance: float | None = None
-    protective_stop: bool = False
-    filtered_periods: int = 0
-    duration: float = 0.0
-    min_self_clearance: float | None = None
-    departures: list[Departure] | None = None
-    refusal: Refusal | None = None
-    tracking_position_error: float | None = None
-    tracking_velocity_error: float | None = None
-    tracking_normal_error: float | None = None
-    record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def phase_times(self) -> list[tuple[str, float, float]]:
-        """(phase name, start [s], end [s]) of each phase the arm went through."""
-        if self.record is None or len(self.record) == 0:
-            return []
-        names = {int(p): p.name.lower() for p in Phase}
-        t, phase = self.record.t, self.record.phase
-        spans = []
-        start = 0
-        for i in range(1, len(t) + 1):
-            if i == len(t) or phase[i] != phase[start]:
-                end = t[i] if i < len(t) else t[-1]
-                if names[int(phase[start])] != "done" and end > t[start]:
-                    spans.append((names[int(phase[start])], float(t[start]), float(end)))
-                start = i
-        return spans
-
-    def to_dict(self) -> dict:
-        """The JSON-ready fields (everything but the record)."""
-        data = asdict(self)
-        data.pop("record")
-        return data
-
-
-def simulate(
-    scenario: Scenario,
-    mode: str | None = None,
-    *,
-    physics: str | Physics = DEFAULT_PHYSICS,
-    plan: Plan | Planned | None = None,
-    planner: Planner | None = None,
-    dt: float = WORLD.control_period,
-    max_time: float = MAX_EPISODE_TIME,
-    safety_filter: bool = True,
-    record: bool = True,
-) -> EpisodeResult:
-    """Plan (unless a plan is given) and run one swat.
-
-    Args:
-        scenario: the validated inputs.
-        mode: "seed" or "precise" (:data:`flyswatter.simulation.registry.MODES`); by default
-            the planner's when ``planner`` is given, else "precise".
-        physics: the backend's name (:data:`flyswatter.simulation.registry.PHYSICS`) or a
-            backend to run the commands in.
-        plan: a plan already made for ``scenario`` (timed, as
-            :meth:`Planned.by <flyswatter.planning.base.Planned.by>` gives it,
-            or a bare :class:`~flyswatter.planning.base.Plan`, whose planning
-            time is then reported as 0).
-        planner: a planner to reuse (it owns the robot model and its checks;
-            building one takes a while).
-        dt: control period [s].
-        max_time: hard end of the episode [s].
-        safety_filter: keep every command out of the ground, the base and the
-            arm itself. Only for analysis (``bench/seed_analysis.py`` measures
-            how deep the report's unconstrained arm would go); the CLI never
-            turns it off.
-        record: keep the episode record (``EpisodeResult.record``). With or
-            without, the held arm's periods of a flight run at once where the
-            backend can prove them clear (:meth:`Physics.coast`); without, they
-            leave no samples: every number of the result is the same, and
-            batches run faster.
-
-    Returns:
-        The result, with its record.
-
-    Raises:
-        InvalidScenarioError: for an unknown mode or physics backend, or a mode
-            that is not the given planner's.
-    """
-    if planner is None:
-        planner = make_planner(mode or DEFAULT_MODE)
-    elif mode is not None and mode != planner.mode:
-        raise InvalidScenarioError(f"mode {mode!r} differs from the planner's, {planner.mode!r}")
-    if isinstance(plan, Plan):
-        plan = Planned(plan, None, 0.0)
-    world = physics if isinstance(physics, Physics) else make_physics(physics, planner)
-    planned = plan or plan_in(world, planner, scenario)
-    q = planner.start_configuration(scenario)
-    if planned.plan is None:
-        assert planned.refusal is not None
-        refused = _unreachable(planner, scenario, q, planned.refusal, planned.time_ms, dt,
-                               world.name)  # fmt: skip
-        return refused if record else dataclasses.replace(refused, record=None)
-    return _run(planner, make_controller(planner), world, scenario, planned, q, dt, max_time,
-                safety_filter, record)  # fmt: skip
-
-
-def plan_in(physics: Physics, planner: Planner, scenario: Scenario) -> Planned:
-    """Plan ``scenario`` for ``physics``: with the impact law its contact follows.
-
-    The backend's law (:meth:`Physics.impact_law`); if the backend refines it
-    with the plan's own motion (:meth:`Physics.refine_impact`), a second plan
-    with the refined law, unless the planner refuses it (then the first
-    stands). The time reported is both plans'. A planner that does not adapt
-    to its physics (``Planner.adapts_to_physics``) plans once, as it would in
-    any backend.
-    """
-    if not planner.adapts_to_physics:
-        return Planned.by(planner, scenario)
-    law = physics.impact_law(scenario.impact)
-    first = Planned.by(planner, _with_impact(scenario, law))
-    if first.plan is None:
-        return first
-    refined = physics.refine_impact(scenario, first.plan)
-    if refined is None:
-        return first
-    second = Planned.by(planner, _with_impact(scenario, refined))
-    best = second if second.plan is not None else first
-    return Planned(best.plan, best.refusal, first.time_ms + second.time_ms)
-
-
-def _with_impact(scenario: Scenario, impact: ImpactModel) -> Scenario:
-    return scenario if impact == scenario.impact else dataclasses.replace(scenario, impact=impact)
-
-
-def _run(
+def run_episode(
     planner: Planner,
     controller: Controller,
     world: Physics,
     scenario: Scenario,
     planned: Planned,
-    q: np.ndarray,
-    dt: float,
-    max_time: float,
-    safety_filter: bool,
+    dt: float = WORLD.control_period,
+    max_time: float = MAX_EPISODE_TIME,
+    safety_filter: bool = True,
     keep_record: bool = True,
 ) -> EpisodeResult:
-    """The control loop: command, safety filter, physics, record, every period."""
+    """Run ``planned`` for ``scenario``: every period, command, safety filter, physics, record.
+
+    A refused scenario's episode is the arm waiting where it is (no period runs).
+
+    Args:
+        planner: the planner that planned it (its robot, its checks' bodies,
+            its start configuration and its promise).
+        controller: the tracking controller of the planner's mode.
+        world: the physics backend.
+        scenario: the scenario planned.
+        planned: the planner's answer: a plan, or a refusal.
+        dt: control period [s].
+        max_time: hard end of the episode [s].
+        safety_filter: keep every command out of the ground, the base and the
+            arm itself (only analysis turns it off).
+        keep_record: keep the episode record in the result.
+    """
+    q = planner.start_configuration(scenario)
+    if planned.plan is None:
+        assert planned.refusal is not None
+        refused = _unreachable(planner, scenario, q, planned.refusal, planned.time_ms, dt,
+                               world.name)  # fmt: skip
+        return refused if keep_record else dataclasses.replace(refused, record=None)
     plan = planned.plan
-    assert plan is not None
     robot = planner.robot
     monitor, self_collision = planner.monitor, planner.bodies
     safety = SafetyFilter(monitor, self_collision=self_collision)

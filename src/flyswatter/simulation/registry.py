@@ -4,15 +4,17 @@ A *mode* is a planner, a tracking controller and the contact rule its
 physics uses: ``seed`` is the report's system as written, ``precise`` keeps
 its task structure and makes it exact, limit-respecting and proven. A
 *physics* backend runs the commands (:mod:`flyswatter.physics`). The command
-line, the viewer and :func:`flyswatter.simulate` build everything through
-the functions here, and nothing else imports a mode's modules by name.
+line, the viewer, the executors and :func:`flyswatter.simulate` build
+everything through :class:`~flyswatter.simulation.system.System`, which
+builds its parts with the functions here; nothing else imports a mode's
+modules by name.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from flyswatter.errors import InvalidScenarioError
 
@@ -31,7 +33,7 @@ if TYPE_CHECKING:  # the types only; importing them here would load every mode a
 class Mode:
     """How one mode builds its parts, each from the planner's robot model."""
 
-    planner: Callable[[SwatterRobot | None], Planner]
+    planner: Callable[[SwatterRobot | None, Any], Planner]
     controller: Callable[[Planner], Controller]
     contact: Callable[[Planner], ContactModel]
 
@@ -99,9 +101,16 @@ def mode(name: str) -> Mode:
     return _MODES[name]()
 
 
-def make_planner(name: str, robot: SwatterRobot | None = None) -> Planner:
-    """The planner of mode ``name`` ("seed" or "precise")."""
-    return mode(name).planner(robot)
+def make_planner(name: str, robot: SwatterRobot | None = None, config: Any = None) -> Planner:
+    """The planner of mode ``name`` ("seed" or "precise").
+
+    Args:
+        name: the mode.
+        robot: the arm and swatter model (default: a new one).
+        config: the mode's configuration (:class:`~flyswatter.config.SeedConfig`
+            or :class:`~flyswatter.config.PreciseConfig`; default: the mode's own).
+    """
+    return mode(name).planner(robot, config)
 
 
 def make_controller(planner: Planner) -> Controller:

@@ -29,15 +29,14 @@ from flyswatter.errors import FlyswatterError
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.model.scenario import IMPACT_KINDS, ImpactKind, ImpactModel, Scenario
 from flyswatter.planning.base import Planner
-from flyswatter.simulation.episode import EpisodeResult, Status, plan_in, simulate
 from flyswatter.simulation.registry import (
     DEFAULT_MODE,
     DEFAULT_PHYSICS,
     MODES,
     PHYSICS,
-    make_physics,
-    make_planner,
 )
+from flyswatter.simulation.result import EpisodeResult, Status
+from flyswatter.simulation.system import System
 from flyswatter.viewer import plots
 from flyswatter.viewer.playback import (
     DISPLAY_RATE,
@@ -112,7 +111,7 @@ def mode_availability() -> dict[str, str | None]:
     available: dict[str, str | None] = {}
     for mode in MODES:
         try:
-            make_planner(mode)
+            System(mode)
         except ImportError as exc:
             available[mode] = f"{mode} mode is not available in this installation ({exc})"
         else:
@@ -237,7 +236,7 @@ class ViewerApp:
     def _planner(self, mode: str) -> Planner:
         """The (cached) planner of ``mode``; ImportError if it is not installed."""
         if mode not in self._planners:
-            self._planners[mode] = make_planner(mode, self.robot)
+            self._planners[mode] = System(mode, robot=self.robot).planner
         return self._planners[mode]
 
     def _problem(self, settings: Settings) -> str | None:
@@ -370,13 +369,13 @@ class ViewerApp:
             planner = self._planner(settings.mode)
             self.status.content = "Planning…"
             self.scene.clear_episode()
-            world = make_physics(settings.physics, planner)
-            planned = plan_in(world, planner, scenario)  # a refusal: the result gives its reason
+            system = System(settings.mode, settings.physics, planner=planner)
+            planned = system.plan(scenario)  # a refusal: the result gives its reason
             if planned.plan is not None:
                 path = predicted_path(scenario.fly, planned.plan.ballistic, scenario.gravity)
                 self.scene.show_predicted_path(path)
             self.status.content = "Simulating…"
-            result = simulate(scenario, planner=planner, plan=planned, physics=world)
+            result = system.run(scenario, planned)
             self.last_result = result
             if cancel.is_set():
                 return

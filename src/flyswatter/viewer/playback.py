@@ -15,8 +15,8 @@ import numpy as np
 from flyswatter.config import WORLD
 from flyswatter.model.ballistics import BallisticSolution, position_at
 from flyswatter.model.geometry import Point
-from flyswatter.simulation.episode import EpisodeResult, Status
 from flyswatter.simulation.record import EpisodeRecord
+from flyswatter.simulation.result import EpisodeResult, Status
 from flyswatter.trajectories.trajectory import Phase
 
 DISPLAY_RATE = 30.0  # [Hz]: frames per second of the animation and the replays

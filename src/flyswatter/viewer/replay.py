@@ -24,7 +24,7 @@ import viser
 
 from flyswatter.errors import FlyswatterError
 from flyswatter.model.ballistics import BallisticSolution, time_to_height
-from flyswatter.simulation.episode import EpisodeResult
+from flyswatter.simulation.result import EpisodeResult
 from flyswatter.viewer.playback import (
     DISPLAY_RATE,
     frame_indices,

@@ -37,7 +37,7 @@ from flyswatter.model.geometry import cross, plate_ball_distance
 from flyswatter.model.robot import PLATE_NAME, SwatterRobot
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.physics.ball import BallState
-from flyswatter.physics.base import Instant, Physics
+from flyswatter.physics.base import ArmAtTouch, Instant, Physics
 from flyswatter.physics.mujoco.impact import EngineImpact, calibrate
 from flyswatter.physics.mujoco.model import (
     BALL_NAME,
@@ -46,7 +46,6 @@ from flyswatter.physics.mujoco.model import (
     ContactSettings,
     build_model,
 )
-from flyswatter.planning.base import Plan
 from flyswatter.trajectories.trajectory import Phase
 
 COARSE_STEP = 1e-3  # [s], away from the ball
@@ -136,6 +135,8 @@ class MujocoPhysics(Physics):
 
     name = "mujoco"
     ball: MujocoBall
+    touch_duration = CONTACT_DURATION
+    law_depends_on_arm = True
 
     def __init__(
         self,
@@ -155,30 +156,26 @@ class MujocoPhysics(Physics):
         corners = corners * WORLD.plate_half_extents @ tip.rotation.T + tip.translation
         self.plate_reach = float(chain + np.linalg.norm(corners, axis=1).max())
 
-    def impact_law(self, impact: ImpactModel) -> ImpactModel:
+    def impact_law(
+        self, impact: ImpactModel, gravity: float, arm: ArmAtTouch | None = None
+    ) -> EngineImpact:
         """The measured law of the contact ``impact`` stands for: a mirror of its restitution.
 
         (:func:`~flyswatter.physics.mujoco.impact.calibrate`; the tangential
-        transfer does not enter, the precise hits being along the normal.)
+        transfer does not enter, the precise hits being along the normal.) With
+        the arm's state during the touch, the law adds the arm's give (its
+        effective mass at the tip along the plate normal) and the plate's
+        acceleration along the normal relative to the ball's (``gravity``),
+        times the fitted gain c_a (:class:`EngineImpact`).
         """
         fit = calibrate(contact_settings(impact), self.fine_step)
-        return EngineImpact(restitution=min(max(fit.restitution, 0.0), 1.0))
-
-    def refine_impact(self, scenario: Scenario, plan: Plan) -> ImpactModel:
-        """The law with the plan's own hit: the arm's give and the plate's acceleration.
-
-        The arm's effective mass at the tip along the plate normal at the
-        planned touch, and the plate's acceleration along the normal half a
-        contact later, relative to the ball's (the scenario's gravity), times
-        the fitted gain c_a (:class:`EngineImpact`).
-        """
-        fit = calibrate(contact_settings(scenario.impact), self.fine_step)
-        _, q, qd, qdd = plan.motion.at_time(plan.contact_time + CONTACT_DURATION / 2)
-        rotation, J, bias, _ = self.robot.tip_acceleration_terms(q, qd)
+        if arm is None:
+            return EngineImpact(restitution=min(max(fit.restitution, 0.0), 1.0))
+        rotation, J, bias, _ = self.robot.tip_acceleration_terms(arm.q, arm.qd)
         normal = rotation[:, 0]
-        relative = J[:3] @ qdd + bias - np.array([0.0, 0.0, scenario.gravity])
+        relative = J[:3] @ arm.qdd + bias - np.array([0.0, 0.0, gravity])
         offset = fit.acceleration_gain * float(normal @ relative)
-        mass = self.robot.tip_effective_mass(q, normal)
+        mass = self.robot.tip_effective_mass(arm.q, normal)
         return EngineImpact(
             restitution=min(max(fit.restitution, 0.0), 1.0),
             offset=offset,

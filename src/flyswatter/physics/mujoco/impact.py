@@ -16,8 +16,9 @@ with e the effective restitution, k_t the tangential transfer and c_a [s]
 how much of the plate's acceleration the ball takes during the contact (of
 the order of the contact's duration). Precise mode plans with the
 calibrated law when the physics is MuJoCo
-(:meth:`flyswatter.physics.mujoco.backend.MujocoPhysics.impact_law`; seed mode, the
-report's system, keeps the scenario's); its hits are along the plate
+(:meth:`flyswatter.physics.mujoco.backend.MujocoPhysics.impact_law`, handed to the
+planner by :class:`flyswatter.simulation.system.System`; seed mode, the report's
+system, keeps the scenario's); its hits are along the plate
 normal, so k_t does not enter.
 """
 
@@ -31,7 +32,6 @@ import mujoco
 import numpy as np
 
 from flyswatter.config import WORLD
-from flyswatter.model.scenario import ImpactModel
 from flyswatter.physics.mujoco.model import ContactSettings, add_ball, set_options
 
 PLATE_MASS = 1e3  # [kg]: the rig's plate, driven at its set velocity anyway
@@ -65,30 +65,35 @@ class ImpactFit:
 
 
 @dataclass(frozen=True)
-class EngineImpact(ImpactModel):
+class EngineImpact:
     """The fitted law as a planner uses it: a mirror of restitution e, the arm's give, an offset.
+
+    An :class:`~flyswatter.model.scenario.ImpactLaw`, a sibling of the user's
+    :class:`~flyswatter.model.scenario.ImpactModel`: the engine's measured
+    contact, not an input to validate.
 
     v_out = ((1 + e) mu (v_tip . n) + offset) n, where mu = m / (m + m_ball)
     for the arm's effective mass m at the tip along n (the ball pushes the
     plate back: the two-body law), and ``offset`` = c_a a_n [m/s] is what the
     plate's acceleration relative to the ball, a_n, adds during the contact.
-    Both come from the plan's own hit (:meth:`MujocoPhysics.refine_impact
-    <flyswatter.physics.mujoco.backend.MujocoPhysics.refine_impact>`); by default
-    the law is the rig's (a plate that does not give, no acceleration).
+    Both come from the arm's state at the planned touch (:meth:`MujocoPhysics.impact_law
+    <flyswatter.physics.mujoco.backend.MujocoPhysics.impact_law>`); without it the
+    law is the rig's (a plate that does not give, no acceleration).
     """
 
-    kind: str = "mirror"  # type: ignore[assignment]
     restitution: float = 1.0
     offset: float = 0.0  # [m/s] along the normal
     mass_ratio: float = 1.0  # mu
 
-    def launch_velocity(self, tip_velocity_world, normal_world):
+    def launch_velocity(
+        self, tip_velocity_world: np.ndarray, normal_world: np.ndarray
+    ) -> np.ndarray:
         """The ball's velocity after the impact [m/s, world]."""
         n = np.asarray(normal_world, dtype=float)
         gain = (1.0 + self.restitution) * self.mass_ratio
         return (gain * float(np.dot(tip_velocity_world, n)) + self.offset) * n
 
-    def tip_velocity_for(self, launch_velocity_world):
+    def tip_velocity_for(self, launch_velocity_world: np.ndarray) -> np.ndarray:
         """The tip velocity along the launch direction that gives this launch."""
         launch = np.asarray(launch_velocity_world, dtype=float)
         speed = float(np.linalg.norm(launch))

@@ -8,8 +8,14 @@
   and their time bounds, batch by batch;
 * :mod:`~flyswatter.planning.precise.motions` -- approach, follow-through and
   return as Ruckig trajectories;
+* :mod:`~flyswatter.planning.precise.motion_check` -- the proven checks of a
+  whole motion: clearances, speeds and torques bounded over every interval;
+* :mod:`~flyswatter.planning.precise.retiming` -- the torque-limited timing of
+  a hit's approach (TOPP-RA), kept if it passes the same checks;
+* :mod:`~flyswatter.planning.precise.run_ups` -- an optimised run-up where the
+  direct approach would dip too low;
 * :mod:`~flyswatter.planning.precise.planner` -- the best-first search for the
-  soonest candidate whose motion passes :mod:`flyswatter.planning.precise.motion_check`;
+  soonest candidate whose motion passes the checks;
 * :mod:`~flyswatter.planning.precise.refusals` -- why a scenario is refused.
 """
 

@@ -23,7 +23,7 @@ from flyswatter.config import UR10
 from flyswatter.errors import UnreachableError
 from flyswatter.model import ballistics, ur_kinematics
 from flyswatter.model.geometry import CONTACT_OFFSET
-from flyswatter.model.scenario import Scenario
+from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.precise import refusals
 from flyswatter.planning.precise.hit_states import (
     HitCandidates,
@@ -189,11 +189,12 @@ def candidate_stream(
     monitor: ClearanceMonitor,
     ground_margin: float,
     max_flight_time: float,
+    law: ImpactLaw,
 ) -> CandidateStream:
     """The hit states of a grid's launches, to be processed batch by batch.
 
     Args:
-        scenario: the fly, the basket, the gravity and the impact model.
+        scenario: the fly, the basket and the gravity.
         q_start: the arm at t = 0 [rad] (the time bounds start there).
         grid: the flight times and pans tried.
         limits: the planning limits (speeds filter the hits; speeds and
@@ -202,6 +203,7 @@ def candidate_stream(
             dropped).
         ground_margin: the planner's ground margin [m].
         max_flight_time: the longest flight planned [s].
+        law: the impact law the hits are planned for (the tip velocity a launch needs).
 
     Raises:
         UnreachableError: when no launch of the grid leaves the fly (:func:`launches`).
@@ -210,9 +212,7 @@ def candidate_stream(
     solutions = launches(scenario, grid.flight_time_factors, max_flight_time)
     normals = np.array([s.direction for s in solutions])
     tips = fly - CONTACT_OFFSET * normals
-    tip_velocities = np.array(
-        [scenario.impact.tip_velocity_for(s.launch_velocity) for s in solutions]
-    )
+    tip_velocities = np.array([law.tip_velocity_for(s.launch_velocity) for s in solutions])
     lower, upper = np.asarray(UR10.position_lower), np.asarray(UR10.position_upper)
     poses = hit_poses(tips, normals, q_start, lower, upper, grid.pans)
     return CandidateStream(

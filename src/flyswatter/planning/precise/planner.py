@@ -38,7 +38,7 @@ from flyswatter.config import UR10, WORLD, PreciseConfig
 from flyswatter.errors import UnreachableError
 from flyswatter.model import ur_kinematics
 from flyswatter.model.robot import SwatterRobot
-from flyswatter.model.scenario import Scenario
+from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.base import HitState, Plan, Planner
 from flyswatter.planning.precise.candidates import (
     Candidate,
@@ -156,29 +156,35 @@ class PrecisePlanner(Planner):
 
     # --- planning -------------------------------------------------------------------
 
-    def plan(self, scenario: Scenario) -> Plan:
+    def plan(self, scenario: Scenario, law: ImpactLaw | None = None) -> Plan:
         """The soonest feasible hit; raises UnreachableError with the reason if none.
+
+        The hit is planned for the impact ``law`` (default: the scenario's own
+        model); the plan records it.
 
         The coarse search grid first; if it finds nothing, the fine one; then,
         if the configuration asks for it and some approach came too close to the
         ground, the optimised run-ups (:meth:`plan_run_up`). Two scenarios need
         no search, and are refused once, before either grid.
         """
-        refuse_without_search(scenario)
+        law = law or scenario.impact
+        refuse_without_search(scenario, law)
         for grid in self.searches[:-1]:
             try:
-                return self.plan_on(scenario, grid)
+                return self.plan_on(scenario, grid, law)
             except UnreachableError:
                 pass
         try:
-            return self.plan_on(scenario, self.searches[-1])
+            return self.plan_on(scenario, self.searches[-1], law)
         except UnreachableError as refusal:
             low = CheckFailure.APPROACH_GROUND in refusal.numbers.get("failures", {})
             if self.run_ups is None or not low:
                 raise
-            return self.plan_run_up(scenario, refusal)
+            return self.plan_run_up(scenario, refusal, law)
 
-    def plan_run_up(self, scenario: Scenario, refusal: UnreachableError) -> Plan:
+    def plan_run_up(
+        self, scenario: Scenario, refusal: UnreachableError, law: ImpactLaw | None = None
+    ) -> Plan:
         """The first optimised run-up whose whole motion passes the checks.
 
         Raises:
@@ -192,7 +198,7 @@ class PrecisePlanner(Planner):
         q_start = self.start_configuration(scenario)
         fine = self.searches[-1]
         grid = SearchGrid(fine.flight_time_factors, pans(self.config.run_up_pans), 0)
-        stream = self.candidate_stream(scenario, q_start, grid)
+        stream = self.candidate_stream(scenario, q_start, grid, law)
         found = self.run_ups(
             stream, scenario.gravity, lambda hit, motion: self.check(scenario, hit, motion)
         )
@@ -211,10 +217,10 @@ class PrecisePlanner(Planner):
         return self._plan(
             scenario, q_start, candidate, motion, verdict,
             int(refusal.numbers.get("tried", 0)) + sum(found.failed.values()) + 1,
-            ruckig_contact, "optimised run-up",
+            ruckig_contact, "optimised run-up", law or scenario.impact,
         )  # fmt: skip
 
-    def plan_on(self, scenario: Scenario, grid: SearchGrid) -> Plan:
+    def plan_on(self, scenario: Scenario, grid: SearchGrid, law: ImpactLaw | None = None) -> Plan:
         """The soonest feasible hit among one search grid's candidates.
 
         Best-first: candidates (from a :class:`CandidateStream`, whose
@@ -231,7 +237,7 @@ class PrecisePlanner(Planner):
         the pre-hit pose, at its later time, where the grid allows it.
         """
         q_start = self.start_configuration(scenario)
-        stream = self.candidate_stream(scenario, q_start, grid)
+        stream = self.candidate_stream(scenario, q_start, grid, law)
         motions = self.motions
         pending: list[tuple[float, int]] = []  # (time bound, candidate index)
         # (contact time, candidate index, approach, its acceleration at the hit, whether
@@ -276,7 +282,7 @@ class PrecisePlanner(Planner):
                 motion, verdict = self.torque_timed(scenario, candidate, motion, verdict)
                 return self._plan(
                     scenario, q_start, candidate, motion, verdict, checked, ruckig_contact,
-                    "via the pre-hit pose" if via_pre_hit else "direct",
+                    "via the pre-hit pose" if via_pre_hit else "direct", law or scenario.impact,
                 )  # fmt: skip
             if verdict.lowest and (deepest is None or verdict.min_ground > deepest.min_ground):
                 deepest = verdict  # the least bad ground clearance, for the reason
@@ -317,7 +323,11 @@ class PrecisePlanner(Planner):
         return timed, timed_verdict
 
     def candidate_stream(
-        self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid
+        self,
+        scenario: Scenario,
+        q_start: np.ndarray,
+        grid: SearchGrid,
+        law: ImpactLaw | None = None,
     ) -> CandidateStream:
         """The hit states of a grid's launches, to be processed batch by batch.
 
@@ -326,11 +336,15 @@ class PrecisePlanner(Planner):
         cfg = self.config
         return candidate_stream(
             scenario, q_start, grid, self.limits, self.monitor, cfg.ground_margin,
-            cfg.max_flight_time,
+            cfg.max_flight_time, law or scenario.impact,
         )  # fmt: skip
 
     def candidates(
-        self, scenario: Scenario, q_start: np.ndarray, grid: SearchGrid
+        self,
+        scenario: Scenario,
+        q_start: np.ndarray,
+        grid: SearchGrid,
+        law: ImpactLaw | None = None,
     ) -> tuple[Sequence[Candidate], tuple[float, np.ndarray | None]]:
         """Every hit state within the speed limits over the flight times tried.
 
@@ -340,7 +354,7 @@ class PrecisePlanner(Planner):
             The candidates (``.bounds`` their time bounds), and (best speed ratio
             found, its joint velocity).
         """
-        stream = self.candidate_stream(scenario, q_start, grid)
+        stream = self.candidate_stream(scenario, q_start, grid, law)
         stream.exhaust()
         return stream, stream.best
 
@@ -361,6 +375,7 @@ class PrecisePlanner(Planner):
         checked: int,
         ruckig_contact: float,
         approach: str,
+        law: ImpactLaw,
     ) -> Plan:
         normal = candidate.ballistic.direction
         pieces = getattr(motion.approach, "pieces", (motion.approach,))
@@ -385,6 +400,7 @@ class PrecisePlanner(Planner):
             motion=sequence,
             contact_time=motion.approach.duration,
             q_start=q_start,
+            impact_law=law,
             diagnostics=PreciseDiagnostics(
                 branch=ur_kinematics.IK_BRANCH_NAMES[candidate.branch],
                 pan=candidate.pan,

@@ -21,7 +21,7 @@ from flyswatter.model.geometry import (
     SWATTER_LENGTH,
     plate_speed_bound,
 )
-from flyswatter.model.scenario import Scenario
+from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
 from flyswatter.trajectories.trajectory import KinematicLimits
 
@@ -41,7 +41,7 @@ def failure_label(failure: str, via_pre_hit: bool) -> str:
     return f"{APPROACH_GROUND} directly, and through the pre-hit pose: {failure}"
 
 
-def refuse_without_search(scenario: Scenario) -> None:
+def refuse_without_search(scenario: Scenario, law: ImpactLaw | None = None) -> None:
     """UnreachableError for a fly at the aim point, out of reach, or a throw too fast.
 
     Three necessary conditions for a hit, proven and cheap, tried before any
@@ -54,6 +54,8 @@ def refuse_without_search(scenario: Scenario) -> None:
       needs the swatter's tip faster than it can move within the joint speed
       limits at any hit the search tries (:func:`~flyswatter.model.geometry.plate_speed_bound`
       of the points ``CONTACT_OFFSET`` from the fly, where its hits put the tip).
+
+    The tip speed a throw needs is the impact ``law``'s (default: the scenario's model).
     """
     fly = scenario.fly_position
     aim = scenario.aim_point
@@ -73,7 +75,9 @@ def refuse_without_search(scenario: Scenario) -> None:
             distance=distance,
         )
     slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity)
-    tip_speed = float(np.linalg.norm(scenario.impact.tip_velocity_for(slowest.launch_velocity)))
+    tip_speed = float(
+        np.linalg.norm((law or scenario.impact).tip_velocity_for(slowest.launch_velocity))
+    )
     # the swatter's velocity at a hit is its tip's, and the planner's hits put the tip on
     # the fly's normal, CONTACT_OFFSET from its centre
     fastest = plate_speed_bound(fly, CONTACT_OFFSET)

@@ -18,7 +18,7 @@ import numpy as np
 from flyswatter.config import SeedConfig
 from flyswatter.model import ballistics
 from flyswatter.model.robot import SwatterRobot
-from flyswatter.model.scenario import Scenario
+from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.base import HitState, Plan, Planner
 from flyswatter.planning.seed.hit import hit_joint_velocity, newton_raphson_hit_pose
 from flyswatter.trajectories.trajectory import (
@@ -66,8 +66,9 @@ class SeedPlanner(Planner):
         """The arm starts at the +y home pose."""
         return np.array(self.config.home_positive_y)
 
-    def plan(self, scenario: Scenario) -> Plan:
-        """The report's plan."""
+    def plan(self, scenario: Scenario, law: ImpactLaw | None = None) -> Plan:
+        """The report's plan, for the impact ``law`` (default: the scenario's model)."""
+        law = law or scenario.impact
         cfg = self.config
         fly = scenario.fly_position
         ballistic = ballistics.seed_flight(
@@ -84,7 +85,7 @@ class SeedPlanner(Planner):
         newton = newton_raphson_hit_pose(
             self.robot, fly, ballistic.direction, home, cfg.newton_iterations
         )
-        tip_velocity = scenario.impact.tip_velocity_for(ballistic.launch_velocity)
+        tip_velocity = law.tip_velocity_for(ballistic.launch_velocity)
         qd_hit = hit_joint_velocity(
             self.robot, newton.q, tip_velocity, cfg.singular_value_threshold
         )
@@ -107,6 +108,7 @@ class SeedPlanner(Planner):
             motion=motion,
             contact_time=setup_time + hit_time,
             q_start=q_start,
+            impact_law=law,
             diagnostics=SeedDiagnostics(
                 newton.position_error, newton.normal_error, setup_time, hit_time
             ),
