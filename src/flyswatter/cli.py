@@ -20,9 +20,13 @@ import os
 import re
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from flyswatter.errors import FlyswatterError
 from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES, PHYSICS
+
+if TYPE_CHECKING:
+    from flyswatter.planning.base import Planner
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
@@ -247,6 +251,7 @@ def _swat(args: argparse.Namespace) -> int:
 
     scenario = _scenario(args)
     _check_outputs(args)
+    planner: Planner
     if args.run_up_search:
         from flyswatter.config import PreciseConfig
         from flyswatter.errors import InvalidScenarioError

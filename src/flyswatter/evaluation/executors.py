@@ -68,7 +68,9 @@ class LocalExecutor(Executor):
             raise InvalidScenarioError(f"--jobs {jobs}: must be >= 1")
         self.jobs = jobs
 
-    def map_unordered(self, function, items):
+    def map_unordered(
+        self, function: Callable[[Any], Any], items: Sequence[Any]
+    ) -> Iterator[tuple[int, Any]]:
         """See :meth:`Executor.map_unordered`."""
         if self.jobs == 1 or len(items) < 2:
             for index, item in enumerate(items):
@@ -135,7 +137,9 @@ class RayExecutor(Executor):
                 raise InvalidScenarioError(f"cannot reach {where}: {first}") from None
         self.jobs = int(ray.cluster_resources().get("CPU", 1))
 
-    def map_unordered(self, function, items):
+    def map_unordered(
+        self, function: Callable[[Any], Any], items: Sequence[Any]
+    ) -> Iterator[tuple[int, Any]]:
         """See :meth:`Executor.map_unordered`."""
         ray = self._ray
         task = ray.remote(num_cpus=1)(function)

@@ -173,7 +173,8 @@ class PrecisePlanner(Planner):
         try:
             return self.plan_on(scenario, self.searches[-1])
         except UnreachableError as refusal:
-            low = CheckFailure.APPROACH_GROUND in refusal.numbers.get("failures", {})
+            failures = refusal.numbers.get("failures")
+            low = isinstance(failures, dict) and CheckFailure.APPROACH_GROUND in failures
             if self.run_ups is None or not low:
                 raise
             return self.plan_run_up(scenario, refusal)
@@ -204,13 +205,15 @@ class PrecisePlanner(Planner):
                 numbers.update(run_up_lowest=run.lowest, run_up_torque_ratio=run.torque_ratio)
             raise UnreachableError(f"{refusal}; {said}", refusal.kind, **numbers)
         candidate, motion, verdict = found.passed
+        tried = refusal.numbers.get("tried", 0)
+        assert isinstance(tried, int)  # checks_failed counts the candidates it tried
         try:
             ruckig_contact = self.motions.approach(q_start, candidate, scenario.gravity)[0].duration
         except TrajectoryError:
             ruckig_contact = motion.approach.duration
         return self._plan(
             scenario, q_start, candidate, motion, verdict,
-            int(refusal.numbers.get("tried", 0)) + sum(found.failed.values()) + 1,
+            tried + sum(found.failed.values()) + 1,
             ruckig_contact, "optimised run-up",
         )  # fmt: skip
 

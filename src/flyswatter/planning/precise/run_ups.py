@@ -470,7 +470,9 @@ class RunUpSearch:
         start = time.perf_counter()
         zero = np.zeros(6)
         q_start = stream.q_start
-        best, runs, failed = None, 0, Counter()
+        best: tuple[RunUp, Candidate] | None = None
+        runs = 0
+        failed: Counter[str] = Counter()
         candidates = self.hit_states(stream)
         for candidate in candidates:
             try:
