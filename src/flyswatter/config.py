@@ -171,7 +171,7 @@ class SeedConfig:
 class PreciseConfig:
     """Precise mode's choices: its planner's, checks' and tracking's.
 
-    See the README, "Precise mode".
+    See the documentation's "Precise mode" page.
     """
 
     task_gain: float = 20.0  # [1/s], lambda, as in the report

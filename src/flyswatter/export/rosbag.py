@@ -10,7 +10,7 @@ Topics:
 
 * ``/robot_description`` (std_msgs/String): :func:`flyswatter.export.urdf.swatter_urdf`,
   its meshes as ``file://`` paths, or with ``inline_meshes`` as ``data:`` URIs
-  holding them (about 12.5 MB; for Foxglove's and Lichtblick's web apps);
+  holding them (for Foxglove's and Lichtblick's web apps);
 * ``/tf_static`` (tf2_msgs/TFMessage): the URDF's fixed joints (``world``
   -> ``base_link`` among them);
 

@@ -22,7 +22,7 @@ Mesh references, one of three kinds:
 * ``data:`` URIs (RFC 2397) holding each mesh file's bytes, base64-encoded,
   with the media type of its extension: ``model/vnd.collada+xml`` for the
   visual ``.dae`` meshes, ``model/stl`` for the collision ``.stl`` ones. The
-  URDF then stands alone (about 12.5 MB for the UR10), for viewers that run in a
+  URDF then stands alone, for viewers that run in a
   browser and cannot read this machine's files. Lichtblick (the open-source
   fork of Foxglove Studio) reads them: its 3D panel hands any URI that is not
   ``package://`` to the browser's ``fetch``, which decodes ``data:``, and

@@ -78,8 +78,8 @@ def plate_speed_bound(point: Point, slack: float = 0.0) -> float:
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b over the last axis, as ``np.cross`` computes it, without its generic overhead.
 
-    The control loop takes a few cross products of 3-vectors every period;
-    ``np.cross`` spends about 15 us on each, this about 1 us.
+    The control loop takes a few cross products of 3-vectors every period, and
+    ``np.cross``'s generality costs far more than the arithmetic.
     """
     if a.ndim == 1 and b.ndim == 1:
         return np.array(

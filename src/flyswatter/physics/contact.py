@@ -9,7 +9,7 @@ first touch in it, or None.
   report runs it every period and, each time it holds, sets the ball's
   velocity to the paddle's again: the ball rides ahead of the paddle from
   the first touch until the hit sequence ends, and leaves with the paddle's
-  velocity of that last period. (Tested once only, the box fires ~0.15 s
+  velocity of that last period. (Tested once only, the box fires well
   before the planned contact, while the paddle is still accelerating, and
   the report's landings could not have come out as close as they did.)
 * :class:`PlateContact` -- the plate box against the ball sphere, tested

@@ -1,6 +1,6 @@
 """Did an episode keep its plan's promise?
 
-An accepted precise plan promises (README, "Precise mode"): exactly one
+An accepted precise plan promises (the documentation's "Promise" page): exactly one
 impact, at the planned time, with the planned launch velocity, a landing on
 the basket centre, and no clearance, speed or torque limit broken on the way.
 :func:`departures` compares an episode's result with that promise and names

@@ -15,8 +15,8 @@ that are not adjacent in the kinematic chain is checked, with two exceptions:
 Distances are coal's (GJK/EPA, signed: negative is penetration depth)
 between the convex hulls of the meshes, which contain the meshes: a hull
 distance is never larger than the mesh distance, so a clearance proven on
-the hulls holds for the meshes (a mesh-to-mesh distance costs about 1.6 ms a
-pair, a hull-to-hull one about 4 us). A capsule around each body bounds all of
+the hulls holds for the meshes, and a hull-to-hull distance costs far less
+than a mesh-to-mesh one. A capsule around each body bounds all of
 them cheaply: the exact distance is computed only for the pairs whose capsules
 come close (the broad phase).
 """

@@ -37,11 +37,11 @@ positions are checked on the trajectories' exact position extrema (computed
 from Ruckig's phases, not taken from Ruckig, whose own are sometimes off), and
 a torque-limited approach's speeds on its exact bound. Ruckig's approach and
 return keep the planning speeds; its brake from the hit state, which starts
-at the braking acceleration, can pass them by a little (1.3% seen, 0.98 of
-the UR10's), and the episode's own speeds are held within the UR10's by the
-controller's limiter and checked by the promise. Torques by inverse
-dynamics (Earth gravity) of the commands the simulator will execute, every
-control period, as the episode measures them.
+at the braking acceleration, can pass them by a little, and the episode's
+own speeds are held within the UR10's by the controller's limiter and
+checked by the promise. Torques by inverse dynamics (Earth gravity) of the
+commands the simulator will execute, every control period, as the episode
+measures them.
 """
 
 from __future__ import annotations

@@ -33,9 +33,8 @@ for the planner's checks (``PreciseConfig.run_up_search`` turns it on).
   from the planner's start to the hit state, stretched to T.
 
 The accelerations are continuous, so the jerk is bounded, but neither they nor
-the jerk are held to Ruckig's box: the run-up the tests plan reaches 73 rad/s^2
-and 3400 rad/s^3 on the wrists, which MuJoCo's servo tracks to 0.7 mm/s at the
-touch; the torques, not the box, bound it. The sampled constraints only guide
+the jerk are held to Ruckig's box, and a run-up can go far beyond it; the
+torques, not the box, bound it. The sampled constraints only guide
 the search: the planner builds the whole motion
 (Ruckig from the start to q0, the run-up, the brake and the return) and checks
 it like any other, with :class:`AccelerationSpline`'s exact speed and
