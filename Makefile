@@ -4,14 +4,14 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install demo test lint bench view clean
+.PHONY: install demo test lint docs bench view clean
 
 install: $(STAMP)
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[viewer,mujoco,ray,ros,test]"
+	$(BIN)/pip install --quiet -e ".[viewer,mujoco,ray,ros,docs,test]"
 	touch $(STAMP)
 
 demo: install
@@ -25,6 +25,9 @@ lint: install
 	$(BIN)/ruff format --check src tests bench examples
 	$(BIN)/mypy
 
+docs: install
+	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
+
 bench: install
 	$(BIN)/python bench/bench_scale.py
 	$(BIN)/python bench/bench_planning.py
@@ -33,4 +36,4 @@ view: install
 	$(BIN)/flyswatter view
 
 clean:
-	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache .hypothesis docs/_build docs/_api
