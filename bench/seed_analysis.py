@@ -1,4 +1,4 @@
-"""Why seed mode lands where it does: two measurements behind the README.
+"""Why seed mode lands where it does: two measurements behind the documentation.
 
     python bench/seed_analysis.py
 

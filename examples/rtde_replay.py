@@ -12,7 +12,7 @@ resampled at the same rate along the slower clock, the way to try a swing on
 a real arm first. ``--dry-run`` checks the file (rate, joint limits, speeds
 between targets) without a robot or ur-rtde.
 
-Not tested against a robot here: see the README's "On a real UR10".
+Not tested against a robot here: see the documentation's "Exports" page.
 """
 
 from __future__ import annotations
