@@ -32,7 +32,6 @@ exclude_patterns = ["_build"]
 
 # Markdown pages: headings get anchors, so that pages can link to a section
 myst_heading_anchors = 3
-myst_enable_extensions = ["colon_fence"]
 
 # The API reference: one page per module, found by walking the package, so that a new
 # module appears without an edit here.
