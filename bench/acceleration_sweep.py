@@ -24,7 +24,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from flyswatter.config import PreciseConfig
+from flyswatter.config import LimitsConfig, PreciseConfig
 from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation.runs import report_cases
 from flyswatter.model.scenario import Scenario
@@ -43,7 +43,7 @@ LIMIT_SETS: dict[str, tuple[float, ...]] = {  # label: acceleration limits per j
 
 def contact_times(limits: tuple[float, ...], scenarios: list[Scenario]) -> list[float]:
     """Planned contact time of each scenario under these limits [s], inf if none."""
-    config = PreciseConfig(max_acceleration=limits, torque_timing=False)
+    config = PreciseConfig(limits=LimitsConfig(max_acceleration=limits), torque_timing=False)
     planner = System("precise", config=config).planner
     times = []
     for scenario in scenarios:

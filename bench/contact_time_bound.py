@@ -3,7 +3,7 @@
     python bench/contact_time_bound.py
 
 For each valid report case, the smallest double-integrator lower bound
-(``trajectory.minimum_time_bound``: joint speed and acceleration limits,
+(``time_bounds.minimum_time_bound``: joint speed and acceleration limits,
 jerk ignored) over every candidate hit state of the *fine* search grid
 that is within the speed limits and not certainly in the ground, from the
 start pose both modes share. No trajectory from that start can reach any of
@@ -21,7 +21,7 @@ import contextlib
 
 import numpy as np
 
-from flyswatter.config import PreciseConfig
+from flyswatter.config import LimitsConfig, PreciseConfig
 from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation.runs import report_cases
 from flyswatter.model.scenario import Scenario
@@ -74,7 +74,9 @@ def main() -> None:
     )
     print("\nmedian bound with raised acceleration limits (planning: 15 rad/s^2 on every joint):")
     for label, acceleration in RELAXED.items():
-        config = PreciseConfig(max_acceleration=acceleration, max_jerk=(1e7,) * 6)
+        config = PreciseConfig(
+            limits=LimitsConfig(max_acceleration=acceleration, max_jerk=(1e7,) * 6)
+        )
         relaxed = System("precise", robot=precise.robot, config=config).planner
         bounds = [soonest_bound(relaxed, scenario) for scenario in scenarios]
         print(f"  {label:<36}{np.median(bounds):.3f} s")

@@ -28,7 +28,7 @@ import numpy as np
 from flyswatter.config import UR10
 from flyswatter.errors import FlyswatterError, Refusal, UnreachableError
 from flyswatter.evaluation.runs import report_cases
-from flyswatter.model import ur_kinematics
+from flyswatter.model import ur_inverse
 from flyswatter.model.geometry import T_TIP_TOOL0
 from flyswatter.model.robot import rotation_exp
 from flyswatter.model.scenario import Scenario
@@ -64,7 +64,7 @@ def run_up(
     T_world_tip = np.tile(np.eye(4), (SAMPLES, 1, 1))
     T_world_tip[:, :3, :3] = [rotation_exp(-b * xi[3:]) @ tip.rotation for b in back]
     T_world_tip[:, :3, 3] = tip.translation - back[:, None] * xi[:3]
-    solutions, valid = ur_kinematics.inverse_kinematics(T_world_tip @ T_TIP_TOOL0)
+    solutions, valid = ur_inverse.inverse_kinematics(T_world_tip @ T_TIP_TOOL0)
     if not np.all(valid[:, candidate.branch]):
         return None
     q = np.empty((SAMPLES, 6))
@@ -133,7 +133,7 @@ def main() -> None:
             )
     if not low:
         print("no report case is refused for the ground")
-    margin = planner.config.ground_margin * 1e3
+    margin = planner.config.margins.ground * 1e3
     print(
         "\nlowest point: of any collision object of the arm and swatter "
         f"(the plan keeps {margin:.0f} mm)"

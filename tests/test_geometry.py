@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flyswatter.config import UR10, WORLD
-from flyswatter.model import ur_kinematics
+from flyswatter.model import ur_dh, ur_kinematics
 from flyswatter.model.geometry import (
     MAX_PLATE_SPEED,
     SWATTER_LENGTH,
@@ -76,7 +76,7 @@ def test_no_plate_point_is_farther_or_faster_than_the_bounds(rng):
     """Over random configurations, every plate corner stays within SWATTER_LENGTH of the
     shoulder_lift joint's origin, and moves no faster than MAX_PLATE_SPEED at the speed
     limits (finite differences)."""
-    shoulder = np.array([0.0, 0.0, ur_kinematics.UR10_DH.d1])
+    shoulder = np.array([0.0, 0.0, ur_dh.UR10_DH.d1])
     corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * 3)).reshape(3, -1).T * WORLD.plate_half_extents
     h = 1e-6  # [s]
     for _ in range(200):

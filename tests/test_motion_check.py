@@ -38,7 +38,7 @@ def test_motion_through_the_base_sphere_fails_the_check(planner):
     the approach being clear)."""
     folded = np.array([-0.62, -2.99, 2.65, 0.77, 2.16, 0.49])  # the plate 9 cm into the base
     assert planner.monitor.clearance(folded).base < 0.0
-    assert planner.monitor.clearance(folded).ground > planner.config.ground_margin
+    assert planner.monitor.clearance(folded).ground > planner.config.margins.ground
     verdict = planner.checker(FAR_FLY, Q, LAUNCH, rest_to_rest(planner.limits, Q, Q, folded))
     assert verdict.failure in (
         "approach or return too close to the base",
@@ -52,7 +52,7 @@ def test_return_folding_the_arm_into_itself_fails_the_check(planner):
     folded = np.array([1.08, -2.03, -0.49, 1.09, 0.39, -0.54])
     bodies = planner.checker.bodies
     assert bodies.minimum(folded).distance < 0.0
-    assert planner.monitor.clearance(folded).ground > planner.config.ground_margin
+    assert planner.monitor.clearance(folded).ground > planner.config.margins.ground
     verdict = planner.checker(FAR_FLY, Q, LAUNCH, rest_to_rest(planner.limits, Q, Q, folded))
     assert verdict.failure == "arm too close to itself"
 
@@ -71,4 +71,4 @@ def test_formerly_broken_promises_are_kept(planner, fly, basket):
     result = simulate(Scenario(fly, basket), planner=planner)
     assert result.status == "landed"
     assert result.departures == []
-    assert result.min_self_clearance >= planner.config.self_margin - 5e-4
+    assert result.min_self_clearance >= planner.config.margins.self_distance - 5e-4

@@ -11,9 +11,7 @@ from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.motions import PRE_HIT_SHARE
 from flyswatter.simulation.system import simulate
-from flyswatter.trajectories.trajectory import (
-    KinematicLimits,
-)
+from flyswatter.trajectories.ruckig_motion import KinematicLimits
 
 LIMITS = KinematicLimits(UR10.speed * 0.97, np.full(6, 15.0), np.full(6, 1000.0))
 PANS = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
@@ -50,7 +48,7 @@ def test_low_hit_from_below_goes_through_the_pre_hit_pose(planner, robot):
     result = simulate(scenario, planner=planner)
     assert result.status == "landed", result.reason
     assert result.error < 0.01
-    assert result.min_ground_clearance >= planner.config.ground_margin
+    assert result.min_ground_clearance >= planner.config.margins.ground
     assert result.filtered_periods == 0
     assert np.all(np.abs(result.record.qd) <= UR10.speed + 1e-9)
 

@@ -59,7 +59,7 @@ def _check_promise(result, planner):
         assert result.departures is None
         return False
     assert result.departures == [], result
-    assert result.min_self_clearance >= planner.config.self_margin - 5e-4
+    assert result.min_self_clearance >= planner.config.margins.self_distance - 5e-4
     return True
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from flyswatter.cli import main
-from flyswatter.config import PreciseConfig
+from flyswatter.config import PreciseConfig, RunUpConfig
 from flyswatter.errors import UnreachableError
 from flyswatter.model.geometry import plate_ball_distance
 from flyswatter.model.scenario import ImpactModel, Scenario
@@ -20,7 +20,7 @@ from flyswatter.planning.precise import run_ups as ru
 from flyswatter.planning.precise.candidates import SearchGrid, pans
 from flyswatter.simulation.system import simulate
 from flyswatter.trajectories.path_timing import AccelerationSpline
-from flyswatter.trajectories.trajectory import time_optimal
+from flyswatter.trajectories.ruckig_motion import time_optimal
 
 # A random workspace scenario (workspace_scenarios(300, 0)[1]) that the fine search
 # refuses: its best approach comes 5 mm from the ground.
@@ -30,7 +30,7 @@ LOW = Scenario(
     -9.474785731227502,
     ImpactModel("mirror", 0.9132689205958335),
 )
-ONE_HIT = PreciseConfig(run_up_search=True, run_up_hits=1)
+ONE_HIT = PreciseConfig(run_up_search=True, run_ups=RunUpConfig(hits=1))
 
 
 def random_spline(seed: int) -> AccelerationSpline:
@@ -102,7 +102,7 @@ def test_a_run_up_ends_exactly_at_its_hit_within_its_constraints(planner):
     row, bound = apart
     assert row @ qdd_end <= bound + 1e-9
     assert run.within_torques and run.torque_ratio <= ru.TORQUE_SHARE + 1e-6
-    assert run.lowest >= planner.config.ground_margin
+    assert run.lowest >= planner.config.margins.ground
     times = np.linspace(0.0, motion.duration, ru.SEGMENTS * ru.SAMPLES_PER_SEGMENT + 1)
     q, qd, _ = motion.sample(times)
     assert np.all(np.abs(qd) <= np.maximum(ru.SPEED_SHARE * planner.limits.velocity,
@@ -123,7 +123,7 @@ def test_an_optimised_run_up_is_planned_checked_and_kept(planner):
     d = plan.diagnostics
     assert (d.approach, d.timing) == ("optimised run-up", "optimised")
     assert any(isinstance(p, AccelerationSpline) for p in plan.motion.segments[0].trajectory.pieces)
-    assert d.planned_min_ground >= planner.config.ground_margin
+    assert d.planned_min_ground >= planner.config.margins.ground
     assert d.peak_torque_ratio <= 0.995
     periods = plan.contact_time / planner.config.control_period
     assert periods % 1.0 == pytest.approx(0.5, abs=1e-6)  # the contact mid-period
@@ -144,7 +144,7 @@ def test_a_refusal_names_the_closest_run_up(planner, monkeypatch):
     assert "2 run-ups to 1 hit states by direct transcription" in text
     assert numbers["run_up_seconds"] > 0
     if "run_up_lowest" in numbers:  # a run-up within the torques was found
-        assert numbers["run_up_lowest"] < planner.config.ground_margin
+        assert numbers["run_up_lowest"] < planner.config.margins.ground
         assert numbers["run_up_torque_ratio"] <= 1.0
         assert f"z = {numbers['run_up_lowest'] * 1e3:.1f} mm" in text
     else:

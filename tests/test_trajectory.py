@@ -9,15 +9,15 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from flyswatter.config import UR10
-from flyswatter.trajectories.trajectory import (
-    ChainedTrajectory,
+from flyswatter.trajectories.ruckig_motion import (
     KinematicLimits,
     RuckigTrajectory,
     TrajectoryError,
-    minimum_time_bound,
     time_optimal,
     time_optimal_stop,
 )
+from flyswatter.trajectories.time_bounds import minimum_time_bound
+from flyswatter.trajectories.trajectory import ChainedTrajectory
 
 LIMITS = KinematicLimits(np.full(6, 2.0), np.full(6, 8.0), np.full(6, 80.0))
 PLANNING = KinematicLimits(UR10.speed * 0.97, np.full(6, 15.0), np.full(6, 1000.0))

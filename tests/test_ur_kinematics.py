@@ -13,6 +13,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from flyswatter.model import ur_dh, ur_inverse
 from flyswatter.model import ur_kinematics as uk
 
 N_RANDOM_CONFIGURATIONS = 200
@@ -28,14 +29,14 @@ SINGULARITY_MARGIN = 0.2
 SHOULDER_MARGIN = 0.05  # [m]
 HYPOTHESIS_SETTINGS = settings(max_examples=50, deadline=None, derandomize=True)
 
-joint_angles = st.tuples(*[st.floats(-2 * np.pi, 2 * np.pi) for _ in range(uk.N_JOINTS)]).map(
+joint_angles = st.tuples(*[st.floats(-2 * np.pi, 2 * np.pi) for _ in range(ur_dh.N_JOINTS)]).map(
     np.array
 )
 
 
 def random_configurations(rng: np.random.Generator, n: int) -> np.ndarray:
     """n joint vectors uniform in [-2π, 2π]^6 [rad], shape (n, 6)."""
-    return rng.uniform(-2 * np.pi, 2 * np.pi, size=(n, uk.N_JOINTS))
+    return rng.uniform(-2 * np.pi, 2 * np.pi, size=(n, ur_dh.N_JOINTS))
 
 
 def pinocchio_tool0(robot, q: np.ndarray) -> np.ndarray:
@@ -50,7 +51,7 @@ def is_regular(q: np.ndarray) -> bool:
     return (
         abs(np.sin(q[4])) > SINGULARITY_MARGIN
         and abs(np.sin(q[2])) > SINGULARITY_MARGIN
-        and np.hypot(wrist_centre[0], wrist_centre[1]) > uk.UR10_DH.d4 + SHOULDER_MARGIN
+        and np.hypot(wrist_centre[0], wrist_centre[1]) > ur_dh.UR10_DH.d4 + SHOULDER_MARGIN
     )
 
 
@@ -58,7 +59,7 @@ def regular_configurations(rng: np.random.Generator, n: int) -> np.ndarray:
     """n joint vectors in (-π, π]^6 away from singularities (rejection sampling)."""
     samples: list[np.ndarray] = []
     while len(samples) < n:
-        q = rng.uniform(-np.pi, np.pi, size=uk.N_JOINTS)
+        q = rng.uniform(-np.pi, np.pi, size=ur_dh.N_JOINTS)
         if is_regular(q):
             samples.append(q)
     return np.array(samples)
@@ -108,7 +109,7 @@ def test_forward_kinematics_matches_pinocchio_property(robot, q):
 
 def test_forward_kinematics_batched_equals_one_by_one(rng):
     """A (4, 5, 6) batch of q gives the same (4, 5, 4, 4) placements as a loop."""
-    qs = random_configurations(rng, 20).reshape(4, 5, uk.N_JOINTS)
+    qs = random_configurations(rng, 20).reshape(4, 5, ur_dh.N_JOINTS)
     batched = uk.forward_kinematics(qs)
     assert batched.shape == (4, 5, 4, 4)
     for index in np.ndindex(4, 5):
@@ -142,7 +143,7 @@ def test_link_placements_match_pinocchio_link_frames(robot, rng):
 def test_link_placements_match_pinocchio_joint_placements(robot, rng):
     """The link moved by joint i sits at Pinocchio's joint placement oMi[i]."""
     model, data = robot.model, robot.data
-    moved_links = uk.LINK_NAMES[: uk.N_JOINTS]  # tool0 is the 7th, fixed to wrist_3
+    moved_links = ur_dh.LINK_NAMES[: ur_dh.N_JOINTS]  # tool0 is the 7th, fixed to wrist_3
     for q in random_configurations(rng, 50):
         placements = uk.link_placements(q)
         pin.forwardKinematics(model, data, q)
@@ -168,7 +169,7 @@ def test_point_jacobian_matches_finite_differences(rng):
         def rotation(q_):
             return uk.forward_kinematics(q_)[:3, :3]
 
-        for i in range(uk.N_JOINTS):
+        for i in range(ur_dh.N_JOINTS):
             np.testing.assert_allclose(
                 J[:3, i], position_rate(point, q, i), atol=JACOBIAN_TOLERANCE
             )
@@ -194,9 +195,9 @@ def test_inverse_kinematics_solutions_reproduce_the_pose(rng):
     """Every valid IK solution of a reachable pose has that pose as its FK."""
     qs = random_configurations(rng, N_IK_POSES)
     poses = uk.forward_kinematics(qs)
-    solutions, valid = uk.inverse_kinematics(poses)
-    assert solutions.shape == (N_IK_POSES, uk.N_IK_SOLUTIONS, uk.N_JOINTS)
-    assert valid.shape == (N_IK_POSES, uk.N_IK_SOLUTIONS)
+    solutions, valid = ur_inverse.inverse_kinematics(poses)
+    assert solutions.shape == (N_IK_POSES, ur_inverse.N_IK_SOLUTIONS, ur_dh.N_JOINTS)
+    assert valid.shape == (N_IK_POSES, ur_inverse.N_IK_SOLUTIONS)
     assert valid.any(axis=1).all()
     reached = uk.forward_kinematics(solutions[valid])
     expected = np.broadcast_to(poses[:, None], (*valid.shape, 4, 4))[valid]
@@ -206,7 +207,7 @@ def test_inverse_kinematics_solutions_reproduce_the_pose(rng):
 def test_inverse_kinematics_contains_the_generating_configuration(rng):
     """Away from singularities, one IK branch is the q that made the pose (mod 2π)."""
     qs = regular_configurations(rng, N_IK_POSES)
-    solutions, valid = uk.inverse_kinematics(uk.forward_kinematics(qs))
+    solutions, valid = ur_inverse.inverse_kinematics(uk.forward_kinematics(qs))
     for q, branch_q, branch_valid in zip(qs, solutions, valid, strict=True):
         errors = np.abs(angle_difference(branch_q[branch_valid], q)).max(axis=1)
         assert errors.min() < IK_ANGLE_TOLERANCE
@@ -215,24 +216,24 @@ def test_inverse_kinematics_contains_the_generating_configuration(rng):
 def test_inverse_kinematics_regular_pose_has_eight_distinct_solutions(rng):
     """A pose of a regular q well inside the workspace has 8 valid, distinct branches."""
     q = np.array([0.3, -1.2, 1.4, -0.9, 1.1, 0.4])  # elbow bent, wrist tilted
-    solutions, valid = uk.inverse_kinematics(uk.forward_kinematics(q))
+    solutions, valid = ur_inverse.inverse_kinematics(uk.forward_kinematics(q))
     assert valid.all()
-    for a in range(uk.N_IK_SOLUTIONS):
-        for b in range(a + 1, uk.N_IK_SOLUTIONS):
+    for a in range(ur_inverse.N_IK_SOLUTIONS):
+        for b in range(a + 1, ur_inverse.N_IK_SOLUTIONS):
             assert np.abs(angle_difference(solutions[a], solutions[b])).max() > 1e-3
 
 
 def test_inverse_kinematics_branch_order_is_by_label():
     """IK branch k is (shoulder, wrist, elbow) with index 4 shoulder + 2 wrist + elbow."""
-    assert len(uk.IK_BRANCHES) == uk.N_IK_SOLUTIONS
-    for k, branch in enumerate(uk.IK_BRANCHES):
+    assert len(ur_inverse.IK_BRANCHES) == ur_inverse.N_IK_SOLUTIONS
+    for k, branch in enumerate(ur_inverse.IK_BRANCHES):
         index = (
             4 * ("left", "right").index(branch.shoulder)
             + 2 * ("up", "down").index(branch.wrist)
             + ("up", "down").index(branch.elbow)
         )
         assert index == k
-        assert uk.IK_BRANCH_NAMES[k] == (
+        assert ur_inverse.IK_BRANCH_NAMES[k] == (
             f"shoulder_{branch.shoulder}-wrist_{branch.wrist}-elbow_{branch.elbow}"
         )
 
@@ -240,8 +241,8 @@ def test_inverse_kinematics_branch_order_is_by_label():
 def test_inverse_kinematics_wrist_branches_flip_q5_and_turn_q6(rng):
     """Wrist up/down of one shoulder share q1 and differ by q5 -> -q5, q6 -> q6 + π."""
     qs = regular_configurations(rng, 50)
-    solutions, valid = uk.inverse_kinematics(uk.forward_kinematics(qs))
-    by_label = solutions.reshape(-1, 2, 2, 2, uk.N_JOINTS)  # pose, shoulder, wrist, elbow
+    solutions, valid = ur_inverse.inverse_kinematics(uk.forward_kinematics(qs))
+    by_label = solutions.reshape(-1, 2, 2, 2, ur_dh.N_JOINTS)  # pose, shoulder, wrist, elbow
     ok = valid.reshape(-1, 2, 2, 2)
     up, down = by_label[:, :, 0], by_label[:, :, 1]
     both = ok[:, :, 0] & ok[:, :, 1]
@@ -255,8 +256,8 @@ def test_inverse_kinematics_wrist_branches_flip_q5_and_turn_q6(rng):
 def test_inverse_kinematics_elbow_branches_flip_q3(rng):
     """Elbow up/down of one shoulder and wrist differ in the sign of q3 only (for q3)."""
     qs = regular_configurations(rng, 50)
-    solutions, valid = uk.inverse_kinematics(uk.forward_kinematics(qs))
-    pairs = solutions.reshape(-1, 4, 2, uk.N_JOINTS)  # pose, (shoulder, wrist), elbow
+    solutions, valid = ur_inverse.inverse_kinematics(uk.forward_kinematics(qs))
+    pairs = solutions.reshape(-1, 4, 2, ur_dh.N_JOINTS)  # pose, (shoulder, wrist), elbow
     ok = valid.reshape(-1, 4, 2).all(axis=-1)
     np.testing.assert_allclose(pairs[..., 0, 2][ok], -pairs[..., 1, 2][ok], atol=1e-9)
     np.testing.assert_allclose(
@@ -266,10 +267,10 @@ def test_inverse_kinematics_elbow_branches_flip_q3(rng):
 
 def test_inverse_kinematics_at_wrist_singularity_reproduces_the_pose(rng):
     """With q5 = 0 (wrist_1 and wrist_3 parallel) every valid IK solution reaches the pose."""
-    qs = rng.uniform(-np.pi, np.pi, size=(50, uk.N_JOINTS))
+    qs = rng.uniform(-np.pi, np.pi, size=(50, ur_dh.N_JOINTS))
     qs[:, 4] = 0.0
     poses = uk.forward_kinematics(qs)
-    solutions, valid = uk.inverse_kinematics(poses)
+    solutions, valid = ur_inverse.inverse_kinematics(poses)
     assert valid.sum() >= 4 * len(qs)  # most poses keep their branches
     expected = np.broadcast_to(poses[:, None], (*valid.shape, 4, 4))[valid]
     np.testing.assert_allclose(
@@ -284,16 +285,16 @@ SINGULAR_REACHABLE_Q = np.array([2.4560965, -0.23581165, -0.09443913, -2.3292404
 def test_inverse_kinematics_at_wrist_singularity_finds_a_reachable_pose():
     """A pose reached with q5 = 0 has at least one valid IK branch (q6 = 0 would put
     this one's wrist_1 joint out of reach)."""
-    _, valid = uk.inverse_kinematics(uk.forward_kinematics(SINGULAR_REACHABLE_Q))
+    _, valid = ur_inverse.inverse_kinematics(uk.forward_kinematics(SINGULAR_REACHABLE_Q))
     assert valid.any()
 
 
 def test_every_singular_pose_keeps_a_branch(rng):
     """Every pose reached with q5 = 0 has a valid branch, and each valid one reaches it."""
-    qs = rng.uniform(-np.pi, np.pi, size=(500, uk.N_JOINTS))
+    qs = rng.uniform(-np.pi, np.pi, size=(500, ur_dh.N_JOINTS))
     qs[:, 4] = 0.0
     poses = uk.forward_kinematics(qs)
-    solutions, valid = uk.inverse_kinematics(poses)
+    solutions, valid = ur_inverse.inverse_kinematics(poses)
     assert valid.any(axis=1).all()
     expected = np.broadcast_to(poses[:, None], (*valid.shape, 4, 4))[valid]
     np.testing.assert_allclose(
@@ -305,7 +306,7 @@ def test_inverse_kinematics_out_of_reach_is_invalid_and_nan():
     """A tool0 pose 3 m from the base has no solution: all branches invalid, NaN."""
     T = np.eye(4)
     T[:3, 3] = [3.0, 0.0, 0.5]
-    solutions, valid = uk.inverse_kinematics(T)
+    solutions, valid = ur_inverse.inverse_kinematics(T)
     assert not valid.any()
     assert np.isnan(solutions).all()
 
@@ -313,18 +314,18 @@ def test_inverse_kinematics_out_of_reach_is_invalid_and_nan():
 def test_inverse_kinematics_inside_shoulder_cylinder_is_invalid():
     """A wrist centre on the base axis (inside the d4 cylinder) has no solution."""
     T = np.eye(4)  # tool z up: wrist centre = position - d6 z
-    T[:3, 3] = [0.0, 0.0, 0.8 + uk.UR10_DH.d6]
-    _, valid = uk.inverse_kinematics(T)
+    T[:3, 3] = [0.0, 0.0, 0.8 + ur_dh.UR10_DH.d6]
+    _, valid = ur_inverse.inverse_kinematics(T)
     assert not valid.any()
 
 
 @HYPOTHESIS_SETTINGS
-@given(q=st.tuples(*[st.floats(-np.pi, np.pi) for _ in range(uk.N_JOINTS)]).map(np.array))
+@given(q=st.tuples(*[st.floats(-np.pi, np.pi) for _ in range(ur_dh.N_JOINTS)]).map(np.array))
 def test_inverse_kinematics_round_trip_property(q):
     """For any regular q, IK of FK(q) contains q and every valid branch reaches FK(q)."""
     assume(is_regular(q))
     pose = uk.forward_kinematics(q)
-    solutions, valid = uk.inverse_kinematics(pose)
+    solutions, valid = ur_inverse.inverse_kinematics(pose)
     np.testing.assert_allclose(
         uk.forward_kinematics(solutions[valid]),
         np.broadcast_to(pose, (int(valid.sum()), 4, 4)),

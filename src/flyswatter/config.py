@@ -6,7 +6,9 @@ Four groups:
 * :data:`UR10` -- limits of the real UR10 (Universal Robots UR10 user manual).
 * :class:`SeedConfig` -- seed mode: the report's constants, as the report
   states them (section "Implementation & Algorithms").
-* :class:`PreciseConfig` -- precise mode's choices (planner, checks, tracking).
+* :class:`PreciseConfig` -- precise mode's choices (planner, checks, tracking),
+  grouped: :class:`TrackingConfig`, :class:`LimitsConfig`, :class:`SearchConfig`
+  (coarse and fine), :class:`RunUpConfig`, :class:`MarginsConfig`.
 """
 
 from __future__ import annotations
@@ -168,11 +170,8 @@ class SeedConfig:
 
 
 @dataclass(frozen=True)
-class PreciseConfig:
-    """Precise mode's choices: its planner's, checks' and tracking's.
-
-    See the README, "Precise mode".
-    """
+class TrackingConfig:
+    """How precise mode's controller follows the plan (flyswatter.controllers.precise)."""
 
     task_gain: float = 20.0  # [1/s], lambda, as in the report
     # gamma: the feed-forward carries the motion; the task step only corrects
@@ -182,55 +181,99 @@ class PreciseConfig:
     # here (flyswatter.controllers.precise)
     repulsion_gain: float = 0.1
     repulsion_decay: float = 0.02  # [m]
-    # the arm's configuration at t = 0 [rad]: the +y home pose, where seed mode starts too
-    start_pose: tuple[float, ...] = HOME_POSITIVE_Y
-    # Ruckig bounds. Speeds: the UR10's (UR10Limits) times this margin, which
-    # leaves room for the tracking correction. Accelerations and jerks: Universal
-    # Robots publish none for the arm ("the robot does not inherently have any
-    # limits on joint accelerations (only on torques)", ur_moveit_config's
-    # joint_limits.yaml, whose conservative MoveIt default is 10 rad/s^2). We
-    # plan with 15 rad/s^2 and 1000 rad/s^3 (a 15 ms ramp) and check every
-    # planned motion's inverse-dynamics torques against the UR10's torque
-    # limits (flyswatter.planning.precise.motion_check): the torques, not these numbers, bound
-    # how hard the arm is driven.
+
+
+@dataclass(frozen=True)
+class LimitsConfig:
+    """The bounds Ruckig plans within.
+
+    Speeds: the UR10's (:class:`UR10Limits`) times ``speed_margin``, which leaves
+    room for the tracking correction. Accelerations and jerks: Universal Robots
+    publish none for the arm ("the robot does not inherently have any limits on
+    joint accelerations (only on torques)", ur_moveit_config's joint_limits.yaml,
+    whose conservative MoveIt default is 10 rad/s^2). We plan with 15 rad/s^2 and
+    1000 rad/s^3 (a 15 ms ramp) and check every planned motion's inverse-dynamics
+    torques against the UR10's torque limits
+    (flyswatter.planning.precise.motion_check): the torques, not these numbers,
+    bound how hard the arm is driven.
+    """
+
     speed_margin: float = 0.97
-    # The chosen approach's path is then re-timed within the UR10's torques (TOPP-RA,
-    # flyswatter.planning.precise.retiming) and kept if it passes the same checks;
-    # False keeps Ruckig's timing within the box below.
-    torque_timing: bool = True
-    # Where every hit of the fine search fails and some approach came too close to the
-    # ground, an optimised run-up (flyswatter.planning.precise.run_ups) to the
-    # run_up_hits least low hit states (of run_up_pans pan angles) of the fine grid's
-    # launches. Off by default: it takes one to several minutes per fly.
-    run_up_search: bool = False
-    run_up_hits: int = 3
-    run_up_pans: int = 72
     max_acceleration: tuple[float, ...] = (15.0,) * 6  # [rad/s^2]
     max_jerk: tuple[float, ...] = (1000.0,) * 6  # [rad/s^3]
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """One search of hit candidates: the launches and paddle rotations it tries."""
+
+    # the flight times tried: the minimum-speed time T* times these factors
+    # (shorter: flatter and faster throws; longer: lobs)
+    flight_time_factors: tuple[float, ...]
+    pan_samples: int  # rotations about the normal tried, evenly over the circle
+    max_candidates_checked: int  # full checks before the search gives up
+
+
+@dataclass(frozen=True)
+class RunUpConfig:
+    """The optimised run-up search (flyswatter.planning.precise.run_ups).
+
+    It tries run-ups to the ``hits`` least low hit states (of ``pan_samples`` pan
+    angles) of the fine search's launches.
+    """
+
+    hits: int = 3
+    pan_samples: int = 72
+
+
+@dataclass(frozen=True)
+class MarginsConfig:
+    """Plan-time safety margins [m].
+
+    The planned motion keeps this far from the obstacles, so that the simulator's
+    safety filter never acts.
+    """
+
+    ground: float = 0.01
+    base: float = 0.01
+    self_distance: float = 0.01  # between non-adjacent bodies (flyswatter.safety.self_collision)
+
+
+@dataclass(frozen=True)
+class PreciseConfig:
+    """Precise mode's choices: its planner's, checks' and tracking's.
+
+    The two switches ``torque_timing`` and ``run_up_search`` say which optional
+    stages of the planner run; the groups say how each part is tuned. See the
+    README, "Precise mode".
+    """
+
+    # the arm's configuration at t = 0 [rad]: the +y home pose, where seed mode starts too
+    start_pose: tuple[float, ...] = HOME_POSITIVE_Y
+    tracking: TrackingConfig = TrackingConfig()
+    limits: LimitsConfig = LimitsConfig()
+    # The chosen approach's path is then re-timed within the UR10's torques (TOPP-RA,
+    # flyswatter.planning.precise.retiming) and kept if it passes the same checks;
+    # False keeps Ruckig's timing within ``limits``.
+    torque_timing: bool = True
     # After contact the plate must fall behind the ball at once: at the hit it
     # already decelerates along the normal this much more than the ball does.
     separation_acceleration: float = 2.0  # [m/s^2]
-    # The flight times tried: the minimum-speed time T* times these factors
-    # (shorter: flatter and faster throws; longer: lobs).
-    flight_time_factors: tuple[float, ...] = (0.7, 1.0, 1.4, 2.0)
-    pan_samples: int = 12  # rotations about the normal tried (every 30 deg)
-    max_candidates_checked: int = 60  # full checks before the coarse search gives up
+    # The first search: four flight times, every 30 deg of pan, up to 60 checks.
+    coarse: SearchConfig = SearchConfig((0.7, 1.0, 1.4, 2.0), 12, 60)
     # When the coarse search finds no feasible hit, a fine one runs: 20 flight
     # times from 0.4 T* to 3.5 T*, every 7.5 deg of pan, up to 400 checks.
-    refine_flight_time_factors: tuple[float, ...] = tuple(
-        float(f) for f in np.geomspace(0.4, 3.5, 20)
-    )
-    refine_pan_samples: int = 48
+    fine: SearchConfig = SearchConfig(tuple(float(f) for f in np.geomspace(0.4, 3.5, 20)), 48, 400)
     # The longest flight planned [s]: where gravity is so weak that a grid's flight
     # times run longer, the grid is scaled down to end here (the simulator ends an
     # episode after 60 s, and a near-straight throw needs no long flight).
     max_flight_time: float = 20.0
-    refine_max_candidates_checked: int = 400
-    # Plan-time safety margins [m]: the planned motion keeps this far from the
-    # ground and the base so that the simulator's safety filter never acts.
-    ground_margin: float = 0.01
-    base_margin: float = 0.01
-    self_margin: float = 0.01  # between non-adjacent bodies (flyswatter.safety.self_collision)
+    # Where every hit of the fine search fails and some approach came too close to the
+    # ground, an optimised run-up (``run_ups``). Off by default: it takes one to several
+    # minutes per fly.
+    run_up_search: bool = False
+    run_ups: RunUpConfig = RunUpConfig()
+    margins: MarginsConfig = MarginsConfig()
     check_period: float = 0.01  # [s], first sampling of the planned motion for checks
     # [s] before the planned contact where the plate may touch the ball: the executed
     # touch is within this of the plan (the promise allows 1 ms)

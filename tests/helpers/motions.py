@@ -9,7 +9,7 @@ import numpy as np
 from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.safety.interval_proof import Motion, Samples, Timeline
-from flyswatter.trajectories.trajectory import KinematicLimits, time_optimal, time_optimal_stop
+from flyswatter.trajectories.ruckig_motion import KinematicLimits, time_optimal, time_optimal_stop
 
 
 def rest_to_rest(

@@ -31,15 +31,15 @@ class PreciseController(Controller):
         super().__init__(robot)
         self.config = config or PreciseConfig()
         cfg = self.config
-        self.task_gain = cfg.task_gain
-        self.singular_value_threshold = cfg.singular_value_threshold
+        self.task_gain = cfg.tracking.task_gain
+        self.singular_value_threshold = cfg.tracking.singular_value_threshold
         # The report's gains, with the tip-base force fading like the ground forces
         # (the report's 0.1/d never fades and would push on the arm everywhere).
         self.repulsion = RepulsionGains(
-            gain=cfg.repulsion_gain,
-            decay=cfg.repulsion_decay,
+            gain=cfg.tracking.repulsion_gain,
+            decay=cfg.tracking.repulsion_decay,
             base_radius=WORLD.base_radius,
-            base_decay=cfg.repulsion_decay,
+            base_decay=cfg.tracking.repulsion_decay,
         )
 
     def reference(self, plan: Plan, t: float, dt: float) -> tuple[Phase, np.ndarray, np.ndarray]:

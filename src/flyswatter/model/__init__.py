@@ -5,5 +5,7 @@
 * :mod:`~flyswatter.model.geometry` -- the swatter's geometry, distances between simple shapes;
 * :mod:`~flyswatter.model.robot` -- example-robot-data's UR10 with the swatter of SPEC.md;
 * :mod:`~flyswatter.model.scenario` -- the fly, the basket, gravity and the impact model;
+* :mod:`~flyswatter.model.ur_dh` -- the UR10's DH table and its URDF link frames;
+* :mod:`~flyswatter.model.ur_inverse` -- the eight closed-form inverse kinematics branches;
 * :mod:`~flyswatter.model.ur_kinematics` -- closed-form UR10 kinematics in vectorised numpy.
 """

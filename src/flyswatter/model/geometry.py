@@ -20,7 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from flyswatter.config import UR10, WORLD
-from flyswatter.model import ur_kinematics
+from flyswatter.model import ur_dh
 
 _EPSILON = 1e-12  # [m^2]: a segment shorter than this is a point
 Point = Sequence[float] | np.ndarray  # a position or vector, as a sequence or an array
@@ -32,7 +32,7 @@ T_TIP_TOOL0 = np.linalg.inv(T_TOOL0_TIP)
 # [m]: no plate point is farther than this from a joint axis, or from the shoulder_lift
 # joint's origin (the arm's lengths after the shoulder height, the handle and the plate's
 # half diagonal, end to end)
-_DH = ur_kinematics.UR10_DH
+_DH = ur_dh.UR10_DH
 SWATTER_LENGTH = (
     abs(_DH.a2) + abs(_DH.a3) + _DH.d4 + _DH.d5 + _DH.d6 + WORLD.tip_offset
     + float(np.linalg.norm(WORLD.plate_half_extents))

@@ -33,7 +33,8 @@ import numpy as np
 
 from flyswatter.model import ur_kinematics
 from flyswatter.safety.self_collision import SelfCollision
-from flyswatter.trajectories.trajectory import ChainedTrajectory, RuckigTrajectory
+from flyswatter.trajectories.ruckig_motion import RuckigTrajectory
+from flyswatter.trajectories.trajectory import ChainedTrajectory
 
 MIN_INTERVAL = 1e-6  # [s]: an interval this short that is still not proven fails
 

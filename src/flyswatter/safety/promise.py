@@ -55,7 +55,8 @@ class Promise:
     @classmethod
     def of(cls, config: PreciseConfig) -> Promise:
         """The promise of plans made with ``config``."""
-        return cls(config.ground_margin, config.base_margin, config.self_margin)
+        margins = config.margins
+        return cls(margins.ground, margins.base, margins.self_distance)
 
 
 def departures(result, promise: Promise) -> tuple[Departure, ...]:

@@ -30,7 +30,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from flyswatter.model import geometry, ur_kinematics
+from flyswatter.model import geometry, ur_dh, ur_kinematics
 from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
 
 IGNORED = ("ee_link_0",)  # a 1 cm placeholder box inside wrist_3
@@ -65,7 +65,7 @@ class SelfCollision:
         names: the collision objects checked.
         joints: (K,) each object's parent joint (1 = shoulder_pan ... 6 = wrist_3).
         pairs: (P, 2) indices into ``names`` of the pairs checked.
-        link_frames: each object's URDF link frame (``ur_kinematics.LINK_NAMES``
+        link_frames: each object's URDF link frame (``ur_dh.LINK_NAMES``
             or base_link), for the closed-form placements.
         M_link_object: (K, 4, 4) each object in its link frame.
         capsules: (K, 2, 3) capsule segment ends and (K,) ``capsule_radii`` [m],
@@ -385,7 +385,7 @@ class DisplacementRates:
         )
 
 
-_LINK_OF_JOINT = ("base_link", *ur_kinematics.LINK_NAMES[:6])
+_LINK_OF_JOINT = ("base_link", *ur_dh.LINK_NAMES[:6])
 
 
 def _hull_vertices(points: np.ndarray) -> np.ndarray:

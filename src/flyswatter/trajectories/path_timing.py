@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flyswatter.trajectories.trajectory import RuckigTrajectory
+from flyswatter.trajectories.ruckig_motion import RuckigTrajectory
 
 
 class TrajectoryTail:

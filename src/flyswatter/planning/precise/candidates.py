@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flyswatter.config import UR10
+from flyswatter.config import UR10, SearchConfig
 from flyswatter.errors import UnreachableError
 from flyswatter.model import ballistics, ur_kinematics
 from flyswatter.model.geometry import CONTACT_OFFSET
@@ -33,11 +33,8 @@ from flyswatter.planning.precise.hit_states import (
 )
 from flyswatter.planning.precise.launches import launches
 from flyswatter.safety.clearance import ClearanceMonitor
-from flyswatter.trajectories.trajectory import (
-    KinematicLimits,
-    minimum_time_bound,
-    travel_time_bound,
-)
+from flyswatter.trajectories.ruckig_motion import KinematicLimits
+from flyswatter.trajectories.time_bounds import minimum_time_bound, travel_time_bound
 
 BATCH = 32  # poses per batch of the candidate stream
 NULL_SAMPLES = 9  # spin rates tried per hit state
@@ -55,6 +52,16 @@ class SearchGrid:
     # in the last search, so that a slow detour found on the coarse grid does not stand
     # in for a sooner direct hit on the fine one
     pre_hit: bool = False
+
+    @classmethod
+    def of(cls, search: SearchConfig, pre_hit: bool = False) -> SearchGrid:
+        """The grid of a configured search."""
+        return cls(
+            search.flight_time_factors,
+            pans(search.pan_samples),
+            search.max_candidates_checked,
+            pre_hit=pre_hit,
+        )
 
 
 def pans(n: int) -> np.ndarray:

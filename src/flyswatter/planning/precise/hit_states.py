@@ -5,7 +5,7 @@ normal (the tip's +x) along the launch direction n, so the tip sits at
 ``fly - (ball radius + half plate thickness) n`` and moves with the tip
 velocity the impact model needs. The rotation about n (the *pan* angle ψ) is
 free, and each pose has up to eight closed-form UR10 IK solutions
-(:func:`flyswatter.model.ur_kinematics.inverse_kinematics`).
+(:func:`flyswatter.model.ur_inverse.inverse_kinematics`).
 
 For each candidate configuration the hit joint velocity solves the report's
 five hit tasks, ``J5 qd = [v_tip; 0; 0]`` (tip velocity, no tilt/roll rate),
@@ -26,7 +26,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from flyswatter.model import ur_kinematics
+from flyswatter.model import ur_inverse, ur_kinematics
 from flyswatter.model.geometry import T_TIP_TOOL0, T_TOOL0_TIP
 from flyswatter.model.robot import NORMAL_AXIS, TILT_ROLL_AXES
 
@@ -59,7 +59,7 @@ class HitCandidates:
         qd: (K, 6) joint velocities of the five hit tasks [rad/s].
         speed_ratio: (K,) max_i |qd_i| / limit_i.
         pan: (K,) pan angle about the normal [rad].
-        branch: (K,) index into :data:`ur_kinematics.IK_BRANCHES`.
+        branch: (K,) index into :data:`ur_inverse.IK_BRANCHES`.
         R_world_tip: (K, 3, 3) the tip orientation at contact.
         contact: (K,) index of the contact (launch) the candidate hits with.
         null_direction: (K, 6) unit joint velocity that changes none of the hit
@@ -229,7 +229,7 @@ def hit_poses(
     T_world_tip, contact, pan = tip_poses(
         np.atleast_2d(tip_positions_world), np.atleast_2d(normals_world), pans
     )
-    q_all, valid = ur_kinematics.inverse_kinematics(T_world_tip @ T_TIP_TOOL0)  # (CP, 8, 6)
+    q_all, valid = ur_inverse.inverse_kinematics(T_world_tip @ T_TIP_TOOL0)  # (CP, 8, 6)
     pose, branch = np.nonzero(valid)
     q = unwrap_towards(q_all[pose, branch], q_reference, position_lower, position_upper)
     return HitPoses(q, pan[pose], branch, T_world_tip[pose, :3, :3], contact[pose])

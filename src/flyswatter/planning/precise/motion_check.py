@@ -16,8 +16,8 @@ base, and a flying ball adds its own speed.
 What is proven, each with its margin:
 
 * every collision object of the arm and swatter above the ground, and the
-  swatter outside the base sphere (``ground_margin``, ``base_margin``);
-* every pair of non-adjacent bodies apart (``self_margin``,
+  swatter outside the base sphere (``margins.ground``, ``margins.base``);
+* every pair of non-adjacent bodies apart (``margins.self_distance``,
   :mod:`flyswatter.safety.self_collision`);
 * before contact: the plate clear of the waiting ball until
   ``early_touch_window`` before the planned contact, and the handle and
@@ -59,7 +59,7 @@ from flyswatter.model.scenario import Scenario
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.interval_proof import Clearance, IntervalProof, Motion, Samples, Timeline
 from flyswatter.safety.self_collision import DisplacementRates, SelfCollision
-from flyswatter.trajectories.trajectory import KinematicLimits
+from flyswatter.trajectories.ruckig_motion import KinematicLimits
 
 EXACT_CLEARANCE_BELOW = 0.10  # [m]: meshes higher than this are bounded by their spheres
 SEPARATION_PERIOD = 5e-4  # [s], sampling of the plate-ball gap just after contact
@@ -163,14 +163,14 @@ class MotionCheck:
         """
         cfg = self.config
         at_hit = self.monitor.clearance(q_hit)
-        if at_hit.ground < cfg.ground_margin or at_hit.base < cfg.base_margin:
+        if at_hit.ground < cfg.margins.ground or at_hit.base < cfg.margins.base:
             return CheckResult(
                 CheckFailure.GROUND_AT_CONTACT,
                 min_ground=at_hit.ground,
                 min_base=at_hit.base,
                 lowest=at_hit.lowest,
             )
-        if self.bodies.nearest(q_hit, below=cfg.self_margin) is not None:
+        if self.bodies.nearest(q_hit, below=cfg.margins.self_distance) is not None:
             return CheckResult(
                 CheckFailure.SELF_AT_CONTACT, min_ground=at_hit.ground, min_base=at_hit.base
             )
@@ -268,7 +268,7 @@ class MotionCheck:
     def _ground(self) -> Clearance:
         """Every collision object's lowest point (``ClearanceMonitor.ground_heights``)."""
         return Clearance(
-            self.config.ground_margin,
+            self.config.margins.ground,
             self.ground_rates,
             lambda s: self.monitor.ground_heights(s.links, EXACT_CLEARANCE_BELOW),
         )
@@ -276,7 +276,7 @@ class MotionCheck:
     def _base(self) -> Clearance:
         """The swatter's distance to the base sphere (``ClearanceMonitor.base_clearances``)."""
         return Clearance(
-            self.config.base_margin,
+            self.config.margins.base,
             self.base_rates,
             lambda s: self.monitor.base_clearances(s.links),
         )
@@ -292,7 +292,7 @@ class MotionCheck:
         every other time the extents of both hulls along the nearest anchor's
         direction give a bound as well (:meth:`SelfCollision.separating_bounds`).
         """
-        margin = self.config.self_margin
+        margin = self.config.margins.self_distance
         bodies = self.bodies
         capsules = bodies.capsule_distances(samples.placements)
         near = capsules < margin

@@ -16,7 +16,7 @@ from collections.abc import Callable
 import numpy as np
 
 from flyswatter.config import UR10, PreciseConfig
-from flyswatter.model import ur_kinematics
+from flyswatter.model import ur_inverse
 from flyswatter.model.geometry import T_TIP_TOOL0
 from flyswatter.model.robot import (
     SwatterRobot,
@@ -27,14 +27,14 @@ from flyswatter.model.robot import (
 from flyswatter.planning.precise.candidates import Candidate
 from flyswatter.planning.precise.hit_states import unwrap_towards
 from flyswatter.safety.interval_proof import Motion
-from flyswatter.trajectories.trajectory import (
-    ChainedTrajectory,
+from flyswatter.trajectories.ruckig_motion import (
     KinematicLimits,
     RuckigTrajectory,
     TrajectoryError,
     time_optimal,
     time_optimal_stop,
 )
+from flyswatter.trajectories.trajectory import ChainedTrajectory
 
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
 HIT_ACCELERATION_SCALES = (1.0, 0.5, 0.25)  # braking at the hit tried in turn, then none
@@ -177,7 +177,7 @@ class HitMotions:
         T_world_tip = np.eye(4)
         T_world_tip[:3, :3] = rotation_exp(-0.5 * duration * twist[3:]) @ tip.rotation
         T_world_tip[:3, 3] = tip.translation - 0.5 * duration * twist[:3]
-        solutions, valid = ur_kinematics.inverse_kinematics(T_world_tip @ T_TIP_TOOL0)
+        solutions, valid = ur_inverse.inverse_kinematics(T_world_tip @ T_TIP_TOOL0)
         if not valid[candidate.branch]:
             return None
         q_pre = unwrap_towards(solutions[candidate.branch], q, self.lower, self.upper)

@@ -36,7 +36,7 @@ import numpy as np
 
 from flyswatter.config import UR10, WORLD, PreciseConfig
 from flyswatter.errors import UnreachableError
-from flyswatter.model import ur_kinematics
+from flyswatter.model import ur_inverse
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.base import HitState, Plan, Planner
@@ -60,15 +60,12 @@ from flyswatter.planning.precise.run_ups import RunUpSearch
 from flyswatter.safety.interval_proof import Motion
 from flyswatter.safety.promise import Promise
 from flyswatter.trajectories.path_timing import AccelerationSpline, PathTiming
-from flyswatter.trajectories.trajectory import (
-    ChainedTrajectory,
+from flyswatter.trajectories.ruckig_motion import (
     KinematicLimits,
-    MotionSequence,
-    Phase,
     RuckigTrajectory,
-    Segment,
     TrajectoryError,
 )
+from flyswatter.trajectories.trajectory import ChainedTrajectory, MotionSequence, Phase, Segment
 
 
 @dataclass(frozen=True)
@@ -76,7 +73,7 @@ class PreciseDiagnostics:
     """The precise plan's numbers.
 
     Attributes:
-        branch: the IK branch of the hit pose (``ur_kinematics.IK_BRANCH_NAMES``).
+        branch: the IK branch of the hit pose (``ur_inverse.IK_BRANCH_NAMES``).
         pan: the plate's rotation about the normal [rad].
         flight_time: the planned flight [s].
         hit_speed_ratio: max |qd_i| / planning limit_i at the hit.
@@ -120,28 +117,20 @@ class PrecisePlanner(Planner):
         self.config = config or PreciseConfig()
         cfg = self.config
         self.limits = KinematicLimits(
-            velocity=UR10.speed * cfg.speed_margin,
-            acceleration=np.asarray(cfg.max_acceleration),
-            jerk=np.asarray(cfg.max_jerk),
+            velocity=UR10.speed * cfg.limits.speed_margin,
+            acceleration=np.asarray(cfg.limits.max_acceleration),
+            jerk=np.asarray(cfg.limits.max_jerk),
         )
         self.lower = np.asarray(UR10.position_lower)
         self.upper = np.asarray(UR10.position_upper)
-        self.searches = (
-            SearchGrid(cfg.flight_time_factors, pans(cfg.pan_samples), cfg.max_candidates_checked),
-            SearchGrid(
-                cfg.refine_flight_time_factors,
-                pans(cfg.refine_pan_samples),
-                cfg.refine_max_candidates_checked,
-                pre_hit=True,
-            ),
-        )
+        self.searches = (SearchGrid.of(cfg.coarse), SearchGrid.of(cfg.fine, pre_hit=True))
         self.motions = HitMotions(self.robot, cfg, self.limits)
         self.checker = MotionCheck(
             self.robot, self.monitor, cfg, self.limits, self.lower, self.upper, self.bodies
         )
         self.retiming = TorqueRetiming(self.robot, cfg, self.limits) if cfg.torque_timing else None
         self.run_ups = (
-            RunUpSearch(self.robot, self.monitor, cfg, self.limits, cfg.run_up_hits)
+            RunUpSearch(self.robot, self.monitor, cfg, self.limits, cfg.run_ups.hits)
             if cfg.run_up_search
             else None
         )
@@ -198,13 +187,13 @@ class PrecisePlanner(Planner):
         assert self.run_ups is not None
         q_start = self.start_configuration(scenario)
         fine = self.searches[-1]
-        grid = SearchGrid(fine.flight_time_factors, pans(self.config.run_up_pans), 0)
+        grid = SearchGrid(fine.flight_time_factors, pans(self.config.run_ups.pan_samples), 0)
         stream = self.candidate_stream(scenario, q_start, grid, law)
         found = self.run_ups(
             stream, scenario.gravity, lambda hit, motion: self.check(scenario, hit, motion)
         )
         if found.passed is None:
-            said = found.describe(self.config.ground_margin)
+            said = found.describe(self.config.margins.ground)
             numbers = dict(refusal.numbers, run_up_seconds=found.seconds, run_up=said)
             if found.best is not None:
                 run, _ = found.best
@@ -301,7 +290,7 @@ class PrecisePlanner(Planner):
         if not failures:
             stream.exhaust()
             raise stream.refusal()
-        raise checks_failed(failures, kinds, deepest, self.config.ground_margin)
+        raise checks_failed(failures, kinds, deepest, self.config.margins.ground)
 
     def torque_timed(
         self, scenario: Scenario, candidate: Candidate, motion: Motion, verdict: CheckResult
@@ -338,7 +327,7 @@ class PrecisePlanner(Planner):
         """
         cfg = self.config
         return candidate_stream(
-            scenario, q_start, grid, self.limits, self.monitor, cfg.ground_margin,
+            scenario, q_start, grid, self.limits, self.monitor, cfg.margins.ground,
             cfg.max_flight_time, law or scenario.impact,
         )  # fmt: skip
 
@@ -405,7 +394,7 @@ class PrecisePlanner(Planner):
             q_start=q_start,
             impact_law=law,
             diagnostics=PreciseDiagnostics(
-                branch=ur_kinematics.IK_BRANCH_NAMES[candidate.branch],
+                branch=ur_inverse.IK_BRANCH_NAMES[candidate.branch],
                 pan=candidate.pan,
                 flight_time=candidate.ballistic.flight_time,
                 hit_speed_ratio=candidate.speed_ratio,

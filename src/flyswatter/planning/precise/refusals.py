@@ -23,7 +23,7 @@ from flyswatter.model.geometry import (
 )
 from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
-from flyswatter.trajectories.trajectory import KinematicLimits
+from flyswatter.trajectories.ruckig_motion import KinematicLimits
 
 APPROACH_GROUND = CheckFailure.APPROACH_GROUND
 

@@ -46,12 +46,8 @@ import pinocchio as pin
 from flyswatter.config import UR10, PreciseConfig
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.trajectories.path_timing import PathTiming, TrajectoryTail
-from flyswatter.trajectories.trajectory import (
-    ChainedTrajectory,
-    JointTrajectory,
-    KinematicLimits,
-    RuckigTrajectory,
-)
+from flyswatter.trajectories.ruckig_motion import KinematicLimits, RuckigTrajectory
+from flyswatter.trajectories.trajectory import ChainedTrajectory, JointTrajectory
 
 PATH_SAMPLES = 200  # of the approach, for the path's spline
 GRIDPOINTS = 200  # TOPP-RA's grid on the path

@@ -63,14 +63,13 @@ from flyswatter.planning.precise.motion_check import TORQUE_MARGIN, CheckFailure
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.interval_proof import Motion
 from flyswatter.trajectories.path_timing import AccelerationSpline
-from flyswatter.trajectories.trajectory import (
-    ChainedTrajectory,
-    JointTrajectory,
+from flyswatter.trajectories.ruckig_motion import (
     KinematicLimits,
     TrajectoryError,
     time_optimal,
     time_optimal_stop,
 )
+from flyswatter.trajectories.trajectory import ChainedTrajectory, JointTrajectory
 
 SEGMENTS = 20  # pieces of linear acceleration
 SAMPLES_PER_SEGMENT = 3  # constraint instants per piece (its start, and two inside)
@@ -490,7 +489,7 @@ class RunUpSearch:
                     continue
                 if best is None or run.lowest > best[0].lowest:
                     best = (run, candidate)
-                if run.lowest < self.config.ground_margin:
+                if run.lowest < self.config.margins.ground:
                     continue
                 motion = self.motion(q_start, run.motion)
                 if motion is None:

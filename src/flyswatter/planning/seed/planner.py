@@ -21,13 +21,8 @@ from flyswatter.model.robot import SwatterRobot
 from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.base import HitState, Plan, Planner
 from flyswatter.planning.seed.hit import hit_joint_velocity, newton_raphson_hit_pose
-from flyswatter.trajectories.trajectory import (
-    CubicSpline,
-    MotionSequence,
-    Phase,
-    Segment,
-    seed_sequence_time,
-)
+from flyswatter.trajectories.cubic import CubicSpline, seed_sequence_time
+from flyswatter.trajectories.trajectory import MotionSequence, Phase, Segment
 
 
 @dataclass(frozen=True)

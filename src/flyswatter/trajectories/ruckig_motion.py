@@ -1,0 +1,275 @@
+"""Time-optimal, jerk-limited motions from Ruckig, behind the trajectory interface.
+
+:func:`time_optimal` reaches a state, :func:`time_optimal_stop` comes to rest;
+both return a :class:`RuckigTrajectory`, sampled in closed form from its phases.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import ruckig
+
+
+@dataclass(frozen=True)
+class KinematicLimits:
+    """Per-joint bounds for Ruckig [rad/s, rad/s^2, rad/s^3]."""
+
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+
+
+class TrajectoryError(RuntimeError):
+    """Ruckig found no trajectory for the input.
+
+    For example, a target state that must leave the velocity limits.
+    """
+
+
+class RuckigTrajectory:
+    """A Ruckig offline trajectory behind the ``JointTrajectory`` interface.
+
+    Built by :func:`time_optimal` (position interface: reach a state) or
+    :func:`time_optimal_stop` (velocity interface: come to rest).
+    """
+
+    def __init__(self, trajectory: ruckig.Trajectory) -> None:
+        self._trajectory = trajectory
+        self._phases: _PhaseTable | None = None
+        self._extrema: list[tuple[float, float]] | None = None
+
+    @property
+    def duration(self) -> float:
+        """Length [s]."""
+        return float(self._trajectory.duration)
+
+    def at_time(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd) at t, held at the end state after the duration."""
+        t = min(max(float(t), 0.0), self.duration)
+        q, qd, qdd = self._trajectory.at_time(t)
+        return np.array(q), np.array(qd), np.array(qdd)
+
+    def position_extrema(
+        self, start: float = 0.0, end: float | None = None
+    ) -> list[tuple[float, float]]:
+        """Per joint, the exact (min, max) position over [start, end] [rad] (default: all).
+
+        Computed here from the phases, not taken from Ruckig's
+        ``Trajectory.position_extrema``, which is sometimes off (by 0.135 rad on
+        one joint of one precise approach; a known issue of the open-source
+        Ruckig). Each phase has constant jerk, so qd is quadratic in it: the
+        extrema are at the span's ends, the phases' ends, or where qd = 0.
+        """
+        whole = start <= 0.0 and end is None
+        if whole and self._extrema is not None:
+            return list(self._extrema)
+        start, end = max(0.0, start), self.duration if end is None else min(end, self.duration)
+        if self._phases is None:
+            self._phases = _PhaseTable.of(self._trajectory)
+        table = self._phases
+        shared = [np.array([start, end])]
+        own: list[list[np.ndarray]] = [[] for _ in range(table.p.shape[0])]
+        for dof in range(table.p.shape[0]):
+            # (start time, duration, v, a, j) of each phase, the brake's first
+            b_starts, b_state = table.brake_starts[dof], table.brake_state
+            phases = [
+                (b_starts[k], (b_starts[1] if k == 0 else table.brake[dof]) - b_starts[k],
+                 b_state[1][dof, k], b_state[2][dof, k], b_state[3][dof, k])
+                for k in range(2)
+            ]  # fmt: skip
+            for i in range(7):
+                begin = table.brake[dof] + table.starts[dof, i]
+                phases.append((begin, table.starts[dof, i + 1] - table.starts[dof, i],
+                               table.v[dof, i], table.a[dof, i], table.j[dof, i]))  # fmt: skip
+            for begin, length, v, a, j in phases:
+                if length <= 0.0:
+                    continue
+                shared.append(np.array([begin, begin + length]))
+                disc = a * a - 2.0 * j * v  # qd = v + a tau + j tau^2 / 2 = 0 inside the phase
+                if j != 0.0:
+                    roots = (-a + np.array([1.0, -1.0]) * np.sqrt(disc)) / j if disc >= 0 else []
+                else:
+                    roots = [-v / a] if a != 0.0 else []
+                own[dof].extend(begin + r for r in roots if 0.0 < r < length)
+        times = (every := np.concatenate(shared))[(every >= start) & (every <= end)]
+        q = self.sample(times)[0]
+        low, high = q.min(axis=0), q.max(axis=0)
+        for dof, roots in enumerate(own):
+            if len(inside := np.array([r for r in roots if start <= r <= end])):
+                values = self.sample(inside)[0][:, dof]
+                low[dof], high[dof] = min(low[dof], values.min()), max(high[dof], values.max())
+        extrema = list(zip(low.tolist(), high.tolist(), strict=True))
+        if whole:  # a motion is checked again when its approach is re-timed
+            self._extrema = extrema
+        return extrema
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd), each (N, dofs), at many times [s], clamped to [0, duration].
+
+        Vectorised over the times: each joint's profile is seven phases of
+        constant jerk (after an optional brake pre-trajectory of two), and the
+        state is integrated from the start of the phase that holds t, as
+        Ruckig's ``Trajectory.at_time`` does (``state_to_integrate_from``, one
+        section); a test compares the two.
+        """
+        times = np.clip(np.asarray(times, float), 0.0, self.duration)
+        if self._phases is None:
+            self._phases = _PhaseTable.of(self._trajectory)
+        return self._phases.integrate(times, self.duration)
+
+
+@dataclass(frozen=True)
+class _PhaseTable:
+    """A one-section Ruckig trajectory's phases, per joint, as arrays.
+
+    Row i of ``p, v, a`` is the state at the start of phase i (8 rows: the
+    seventh phase's end last), ``j`` the phase's jerk (0 after the end), and
+    ``starts`` the time each phase starts from the trajectory's start [s]
+    (the brake's duration included). The brake rows are the same for its two
+    phases.
+    """
+
+    starts: np.ndarray  # (dofs, 8)
+    p: np.ndarray  # (dofs, 8)
+    v: np.ndarray
+    a: np.ndarray
+    j: np.ndarray
+    brake: np.ndarray  # (dofs,) brake durations [s]
+    brake_starts: np.ndarray  # (dofs, 2)
+    brake_state: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # p, v, a, j (dofs, 2)
+
+    @classmethod
+    def of(cls, trajectory: ruckig.Trajectory) -> _PhaseTable:
+        profiles = trajectory.profiles
+        if len(profiles) != 1:
+            raise ValueError("only one-section trajectories (no waypoints) are tabulated")
+        section = profiles[0]
+        brake = np.array([profile.brake.duration for profile in section])
+        t_sum = np.array([np.cumsum(profile.t) for profile in section])  # as Ruckig's t_sum
+        starts = np.concatenate([np.zeros((len(section), 1)), t_sum], axis=1)
+        brake_t = np.array([list(profile.brake.t) for profile in section])
+
+        def rows(name: str, count: int, source: str = "") -> np.ndarray:
+            return np.array(
+                [list(getattr(p.brake if source else p, name))[:count] for p in section], float
+            )
+
+        jerk = np.concatenate([rows("j", 7), np.zeros((len(section), 1))], axis=1)
+        return cls(
+            starts,
+            rows("p", 8),
+            rows("v", 8),
+            rows("a", 8),
+            jerk,
+            brake,
+            np.concatenate([np.zeros((len(section), 1)), brake_t[:, :1]], axis=1),
+            (
+                rows("p", 2, "brake"),
+                rows("v", 2, "brake"),
+                rows("a", 2, "brake"),
+                rows("j", 2, "brake"),
+            ),
+        )
+
+    def integrate(
+        self, times: np.ndarray, duration: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd), each (N, dofs), at ``times`` in [0, duration]."""
+        dofs = self.p.shape[0]
+        t = np.broadcast_to(times[:, None], (len(times), dofs))
+        local = t - self.brake
+        # the phase holding each time (upper bound over the phase ends, as Ruckig);
+        # at the duration itself Ruckig integrates from the end state
+        index = np.empty(local.shape, dtype=int)
+        for dof in range(dofs):
+            index[:, dof] = np.searchsorted(self.starts[dof, 1:], local[:, dof], side="right")
+        ended = times >= duration
+        index[ended] = 7
+        columns = np.arange(dofs)[None, :]
+        dt = local - self.starts[columns, index]
+        if ended.any():  # Ruckig: time - (brake + t_sum.back())
+            dt[ended] = (t - (self.brake + self.starts[:, 7]))[ended]
+        p, v, a, j = (x[columns, index] for x in (self.p, self.v, self.a, self.j))
+        in_brake = t < self.brake
+        if in_brake.any():
+            phase = np.where(t < self.brake_starts[columns, 1], 0, 1)
+            bp, bv, ba, bj = (x[columns, phase] for x in self.brake_state)
+            b_dt = t - self.brake_starts[columns, phase]
+            dt = np.where(in_brake, b_dt, dt)
+            brake_state = (bp, bv, ba, bj)
+            p, v, a, j = (
+                np.where(in_brake, b, x) for b, x in zip(brake_state, (p, v, a, j), strict=True)
+            )
+        q = p + dt * (v + dt * (a / 2 + dt * j / 6))
+        qd = v + dt * (a + dt * j / 2)
+        qdd = a + dt * j
+        return q, qd, qdd
+
+
+def _input(limits: KinematicLimits, q, qd, qdd) -> ruckig.InputParameter:
+    dofs = len(q)
+    inp = ruckig.InputParameter(dofs)
+    inp.current_position = list(map(float, q))
+    inp.current_velocity = list(map(float, qd))
+    inp.current_acceleration = list(map(float, qdd))
+    inp.max_velocity = list(map(float, limits.velocity))
+    inp.max_acceleration = list(map(float, limits.acceleration))
+    inp.max_jerk = list(map(float, limits.jerk))
+    return inp
+
+
+_RUCKIG: dict[int, ruckig.Ruckig] = {}  # one Ruckig calculator per number of joints
+
+
+def _calculate(inp: ruckig.InputParameter, dofs: int) -> RuckigTrajectory:
+    otg = _RUCKIG.setdefault(dofs, ruckig.Ruckig(dofs))
+    trajectory = ruckig.Trajectory(dofs)
+    try:
+        result = otg.calculate(inp, trajectory)
+    except ruckig.RuckigError as exc:
+        raise TrajectoryError(str(exc).strip().replace("\n", " ")) from None
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise TrajectoryError(f"ruckig: {result}")
+    return RuckigTrajectory(trajectory)
+
+
+def time_optimal(
+    q_start: np.ndarray,
+    qd_start: np.ndarray,
+    q_target: np.ndarray,
+    qd_target: np.ndarray,
+    limits: KinematicLimits,
+    qdd_target: np.ndarray | None = None,
+    minimum_duration: float | None = None,
+) -> RuckigTrajectory:
+    """The time-optimal, jerk-limited motion from a state (zero acceleration) to a target.
+
+    The target is a position, velocity and acceleration (zero unless given). The
+    motion lasts at least ``minimum_duration`` [s] if given (Ruckig's own input).
+    """
+    dofs = len(q_start)
+    inp = _input(limits, q_start, qd_start, np.zeros(dofs))
+    inp.target_position = list(map(float, q_target))
+    inp.target_velocity = list(map(float, qd_target))
+    target_acceleration = np.zeros(dofs) if qdd_target is None else qdd_target
+    inp.target_acceleration = list(map(float, target_acceleration))
+    if minimum_duration is not None:
+        inp.minimum_duration = float(minimum_duration)
+    return _calculate(inp, dofs)
+
+
+def time_optimal_stop(
+    q_start: np.ndarray,
+    qd_start: np.ndarray,
+    limits: KinematicLimits,
+    qdd_start: np.ndarray | None = None,
+) -> RuckigTrajectory:
+    """The time-optimal brake to rest from a moving state (Ruckig's velocity interface)."""
+    dofs = len(q_start)
+    inp = _input(limits, q_start, qd_start, np.zeros(dofs) if qdd_start is None else qdd_start)
+    inp.control_interface = ruckig.ControlInterface.Velocity
+    inp.target_velocity = [0.0] * dofs
+    inp.target_acceleration = [0.0] * dofs
+    return _calculate(inp, dofs)
