@@ -16,6 +16,7 @@ from flyswatter.errors import UnreachableError
 from flyswatter.model.geometry import plate_ball_distance
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.planning.precise import run_up_optimiser as ruo
 from flyswatter.planning.precise import run_ups as ru
 from flyswatter.planning.precise.candidates import SearchGrid, pans
 from flyswatter.simulation.system import simulate
@@ -98,18 +99,19 @@ def test_a_run_up_ends_exactly_at_its_hit_within_its_constraints(planner):
     np.testing.assert_allclose(q_end, hit.q, atol=1e-9)
     np.testing.assert_allclose(qd_end, hit.qd, atol=1e-9)
     np.testing.assert_array_equal(motion.knots[0], np.zeros(6))
-    assert np.all(np.abs(qdd_end) <= ru.END_ACCELERATION_SHARE * planner.limits.acceleration)
+    assert np.all(np.abs(qdd_end) <= ruo.END_ACCELERATION_SHARE * planner.limits.acceleration)
     row, bound = apart
     assert row @ qdd_end <= bound + 1e-9
-    assert run.within_torques and run.torque_ratio <= ru.TORQUE_SHARE + 1e-6
+    assert run.within_torques and run.torque_ratio <= ruo.TORQUE_SHARE + 1e-6
     assert run.lowest >= planner.config.margins.ground
-    times = np.linspace(0.0, motion.duration, ru.SEGMENTS * ru.SAMPLES_PER_SEGMENT + 1)
+    times = np.linspace(0.0, motion.duration, ruo.SEGMENTS * ruo.SAMPLES_PER_SEGMENT + 1)
     q, qd, _ = motion.sample(times)
-    assert np.all(np.abs(qd) <= np.maximum(ru.SPEED_SHARE * planner.limits.velocity,
+    assert np.all(np.abs(qd) <= np.maximum(ruo.SPEED_SHARE * planner.limits.velocity,
                                            np.abs(hit.qd)) + 1e-6)  # fmt: skip
     kinematics = [planner.robot.kinematics(x) for x in q[:-1]]
     gaps = [plate_ball_distance(LOW.fly_position, k.rotation, k.position) for k in kinematics]
-    need = np.minimum(ru.BALL_APPROACH_SHARE * speed * (times[-1] - times[:-1]), ru.BALL_CLEARANCE)
+    approach = ruo.BALL_APPROACH_SHARE * speed * (times[-1] - times[:-1])
+    need = np.minimum(approach, ruo.BALL_CLEARANCE)
     assert np.all(np.array(gaps, float) >= need - 1e-6)
 
 
@@ -176,7 +178,7 @@ def test_the_closest_run_up_is_described_with_what_failed():
     """RunUpResult.describe: the lowest link and point, the torque ratio, the checks that
     the run-ups clear of the margin failed, and the search."""
     spline = AccelerationSpline(np.zeros(6), 0.45, np.zeros((21, 6)))
-    run = ru.RunUp(spline, 0.0123, "wrist_2_link_0", 0.987, 40)
+    run = ruo.RunUp(spline, 0.0123, "wrist_2_link_0", 0.987, 40)
     failed = Counter(
         {"plate touches the ball before contact": 2, "beyond the joint speed limits": 1}
     )

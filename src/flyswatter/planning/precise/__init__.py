@@ -12,8 +12,10 @@
   whole motion: clearances, speeds and torques bounded over every interval;
 * :mod:`~flyswatter.planning.precise.retiming` -- the torque-limited timing of
   a hit's approach (TOPP-RA), kept if it passes the same checks;
-* :mod:`~flyswatter.planning.precise.run_ups` -- an optimised run-up where the
-  direct approach would dip too low;
+* :mod:`~flyswatter.planning.precise.run_up_optimiser` -- one optimised run-up to a
+  hit state, by direct transcription (SLSQP);
+* :mod:`~flyswatter.planning.precise.run_ups` -- the run-up search where the direct
+  approach would dip too low, and its whole motions;
 * :mod:`~flyswatter.planning.precise.planner` -- the best-first search for the
   soonest candidate whose motion passes the checks;
 * :mod:`~flyswatter.planning.precise.refusals` -- why a scenario is refused.
