@@ -22,7 +22,8 @@ from flyswatter.evaluation.runs import random_scenarios
 from flyswatter.model.scenario import Scenario
 from flyswatter.physics.kinematic import KinematicPhysics
 from flyswatter.physics.mujoco.backend import MujocoPhysics
-from flyswatter.safety.clearance import ClearanceMonitor, SafetyFilter
+from flyswatter.safety.clearance import ClearanceMonitor
+from flyswatter.safety.safety_filter import SafetyFilter
 from flyswatter.safety.self_collision import SelfCollision
 from flyswatter.simulation import episode as simulation
 from flyswatter.simulation.system import System

@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flyswatter.model.scenario import Scenario
-from flyswatter.safety.clearance import ClearanceMonitor, SafetyFilter
+from flyswatter.safety.clearance import ClearanceMonitor
+from flyswatter.safety.safety_filter import SafetyFilter
 from flyswatter.simulation.system import simulate
 
 DT = 0.002  # [s]

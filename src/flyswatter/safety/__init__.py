@@ -1,8 +1,11 @@
 """The safety net: clearances, self-distance, interval proofs, the safety filter, the promise.
 
-* :mod:`~flyswatter.safety.clearance` -- the arm's clearance from the ground and the base,
-  and the safety filter that keeps every command clear;
+* :mod:`~flyswatter.safety.clearance` -- the arm's clearance from the ground and the base
+  at one configuration, and the points that set it;
+* :mod:`~flyswatter.safety.clearance_geometry` -- the collision geometry the clearances
+  are measured on, and its batch queries;
 * :mod:`~flyswatter.safety.interval_proof` -- a clearance proven over whole time intervals;
 * :mod:`~flyswatter.safety.promise` -- did an episode keep its plan's promise;
+* :mod:`~flyswatter.safety.safety_filter` -- the filter that keeps every command clear;
 * :mod:`~flyswatter.safety.self_collision` -- distances between the arm's non-adjacent bodies.
 """

@@ -361,8 +361,8 @@ class DisplacementRates:
     no distance from the base: its columns are zero in ``ground`` and ``base``.
 
     Attributes:
-        ground: (G, 6), one row per :attr:`ClearanceMonitor.ground_names
-            <flyswatter.safety.clearance.ClearanceMonitor.ground_names>` object.
+        ground: (G, 6), one row per :attr:`ClearanceGeometry.ground_names
+            <flyswatter.safety.clearance_geometry.ClearanceGeometry.ground_names>` object.
         base: (2, 6), the plate and the handle.
         pairs: (P, 6), one row per :attr:`SelfCollision.pairs`.
     """

@@ -8,7 +8,7 @@ composes the parts and calls it), every period of ``dt`` (2 ms by default):
 2. the safety filter checks the state the command leads to (nothing of the
    arm below the ground, the swatter outside the base sphere and out of the
    arm itself) and, if it is unsafe, replaces the command by the nearest safe
-   one, or stops the arm (:class:`~flyswatter.safety.clearance.SafetyFilter`) -- no
+   one, or stops the arm (:class:`~flyswatter.safety.safety_filter.SafetyFilter`) -- no
    input can drive the arm there;
 3. the physics backend (:mod:`flyswatter.physics`) runs the period: the
    swatter's touch of the ball, the impact, the flight, the joints' motion;
@@ -35,8 +35,8 @@ from flyswatter.model.scenario import Scenario, in_basket, landing_error
 from flyswatter.physics.ball import BallState
 from flyswatter.physics.base import Instant, Physics
 from flyswatter.planning.base import Plan, Planned, Planner
-from flyswatter.safety.clearance import SafetyFilter
 from flyswatter.safety.promise import departures
+from flyswatter.safety.safety_filter import SafetyFilter
 from flyswatter.simulation.record import EpisodeRecord, Recorder
 from flyswatter.simulation.result import EpisodeResult, Status
 from flyswatter.trajectories.trajectory import Phase

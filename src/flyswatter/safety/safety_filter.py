@@ -1,0 +1,191 @@
+"""The safety filter: no command may drive the arm into the ground, its base or itself.
+
+The simulator passes every command through :class:`SafetyFilter`: a command
+that keeps every clearance non-negative over the period goes through
+unchanged; otherwise the filter finds the nearest joint velocity that does (a
+velocity damper on the offending points, as in collision-avoidance limits of
+differential IK), and only if none is found stops the arm (a protective stop).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from flyswatter.safety.clearance import Clearance, ClearanceMonitor
+from flyswatter.safety.self_collision import DisplacementRates, SelfCollision, SelfDistance
+
+SAFETY_MARGIN = 5e-4  # [m]: the filter aims this far above the ground / outside the base
+SELF_WATCH_DISTANCE = 0.05  # [m]: the filter linearises the nearest pair nearer than this
+# [m]: an exact check measures the nearest pair's distance up to this (a certificate's slack)
+CERTIFIED_SELF_DISTANCE = 0.05
+FILTER_ROUNDS = 6  # re-linearisations before the filter gives up and stops the arm
+DUAL_ITERATIONS = 200  # Hildreth sweeps of the small projection QP
+
+
+@dataclass(frozen=True)
+class FilteredCommand:
+    """What the safety filter did to one command.
+
+    Attributes:
+        qd: the joint velocity to apply [rad/s].
+        clearance: the clearances at the end of the period with it (lower bounds
+            of them when the filter's certificate covered the command).
+        modified: the command had to be changed to stay safe.
+        stopped: no safe command was found near it; the arm stops.
+        self_distance: the nearest pair of non-adjacent bodies at the end of the
+            period if they would touch, else None.
+    """
+
+    qd: np.ndarray
+    clearance: Clearance
+    modified: bool
+    stopped: bool
+    self_distance: SelfDistance | None = None
+
+
+@dataclass(frozen=True)
+class _Certificate:
+    """An exact check that passed: where, and what it measured there [m].
+
+    Attributes:
+        q: the configuration checked [rad].
+        ground: (G,) each ground object's lowest point.
+        base: (2,) the plate's and the handle's distance to the base sphere.
+        pairs: (P,) a lower bound of each pair's distance (exact for the pairs
+            whose capsules come within CERTIFIED_SELF_DISTANCE).
+    """
+
+    q: np.ndarray
+    ground: np.ndarray
+    base: np.ndarray
+    pairs: np.ndarray
+
+
+class SafetyFilter:
+    """Keeps every command out of the ground and the base sphere.
+
+    The constraints are linearised at the period's start: a point p with
+    height h and Jacobian J_p keeps h + dt e_z^T J_p qd >= margin; the
+    swatter's point nearest the origin keeps its distance likewise. The
+    nearest such qd (least squares) is found by Hildreth's dual coordinate
+    ascent, and the exact clearance at q + qd dt is checked again; a few
+    re-linearisations settle the curvature of the links' motion.
+
+    Most commands need no exact check (conservative advancement): the last
+    exact check that passed, at q_c, left every clearance with some slack,
+    and no body can have moved further from there, nor two bodies one against
+    the other, than the chain's reach times |q - q_c|
+    (:class:`~flyswatter.safety.self_collision.DisplacementRates`, the bounds the
+    planner's proofs use). While those bounds stay inside every slack (the
+    ground's, the base's, each pair's), the command is certainly safe; once
+    one does not, the filter checks exactly again.
+    """
+
+    def __init__(
+        self,
+        monitor: ClearanceMonitor,
+        margin: float = SAFETY_MARGIN,
+        self_collision: SelfCollision | None = None,
+    ) -> None:
+        self.monitor = monitor
+        self.margin = margin
+        self.self_collision = bodies = self_collision or SelfCollision(monitor.robot)
+        self.rates = DisplacementRates.of(bodies, monitor.ground_names)
+        self._certificate: _Certificate | None = None
+        self.exact_checks = 0  # exact checks made (a projected command may need several)
+
+    def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None, _Certificate]:
+        """The clearances at q_next, the nearest pair if two bodies touch, what was measured."""
+        self.exact_checks += 1
+        monitor, bodies = self.monitor, self.self_collision
+        ground, base = monitor.object_clearances(q_next)  # places the objects at q_next
+        clearance = monitor.summary(ground, base)
+        placements = bodies.placements_from_geometry(monitor.robot.collision_data.oMg)
+        pairs = bodies.capsule_distances(placements[None])[0]
+        for p in np.flatnonzero(pairs < CERTIFIED_SELF_DISTANCE):
+            pairs[p] = bodies.pair_distance(placements, int(p))
+        own = bodies.nearest(placements=placements, below=0.0) if pairs.min() < 0.0 else None
+        return clearance, own, _Certificate(q_next, ground, base, pairs)
+
+    def _certified(self, q_next: np.ndarray) -> Clearance | None:
+        """Lower bounds of the clearances at q_next if the last certificate covers it."""
+        certificate = self._certificate
+        if certificate is None:
+            return None
+        moved = np.abs(q_next - certificate.q)
+        rates = self.rates
+        ground = certificate.ground - rates.ground @ moved
+        base = certificate.base - rates.base @ moved
+        if ground.min() < 0.0 or base.min() < 0.0:
+            return None
+        if np.any(certificate.pairs < rates.pairs @ moved):
+            return None
+        return self.monitor.summary(ground, base)
+
+    def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
+        """The safe command nearest ``qd`` for the period [t, t + dt] from q."""
+        q_next = q + qd * dt
+        bound = self._certified(q_next)
+        if bound is not None:
+            return FilteredCommand(qd, bound, modified=False, stopped=False)
+        after, own, measured = self._after(q_next)
+        if after.safe and own is None:
+            self._certificate = measured
+            return FilteredCommand(qd, after, modified=False, stopped=False)
+        rows: list[np.ndarray] = []
+        bounds: list[float] = []
+        ground, base = self.monitor.critical_points(q)
+        # every point, not only the offending ones: the projection must not push another under
+        for joint, point, height in ground:
+            rows.append(self.monitor.point_jacobian(joint, point)[2] * dt)
+            bounds.append(self.margin - height)
+        joint, point, direction, clearance = base
+        rows.append(direction @ self.monitor.point_jacobian(joint, point) * dt)
+        bounds.append(self.margin - clearance)
+        near = self.self_collision.nearest(q, below=SELF_WATCH_DISTANCE)
+        if near is not None:  # the nearest pair moves apart along its witness direction
+            bodies = self.self_collision
+            body_a, body_b = (bodies.names.index(name) for name in near.pair)
+            p_a, p_b = near.witness
+            gap = p_b - p_a if near.distance >= 0.0 else p_a - p_b
+            n = gap / max(float(np.linalg.norm(gap)), 1e-12)
+            J_a = self.monitor.point_jacobian(int(bodies.joints[body_a]), p_a)
+            J_b = self.monitor.point_jacobian(int(bodies.joints[body_b]), p_b)
+            rows.append(n @ (J_b - J_a) * dt)
+            bounds.append(self.margin - near.distance)
+        A, b = np.array(rows), np.array(bounds)
+        candidate = qd
+        for _ in range(FILTER_ROUNDS):
+            candidate = _project(candidate, A, b)
+            q_next = q + candidate * dt
+            after, own, measured = self._after(q_next)
+            if after.safe and own is None:
+                self._certificate = measured
+                return FilteredCommand(candidate, after, modified=True, stopped=False)
+            b = b + self.margin  # the linearisation fell short: aim higher
+        zero = np.zeros_like(qd)
+        return FilteredCommand(
+            zero, self.monitor.clearance(q), modified=True, stopped=True, self_distance=own
+        )
+
+
+def _project(x0: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """argmin ||x - x0||^2 subject to A x >= b (Hildreth's method)."""
+    x = x0.copy()
+    lam = np.zeros(len(b))
+    norms = np.einsum("ij,ij->i", A, A)
+    for _ in range(DUAL_ITERATIONS):
+        change = 0.0
+        for i in range(len(b)):
+            if norms[i] == 0.0:
+                continue
+            step = max(-lam[i], (b[i] - A[i] @ x) / norms[i])
+            if step:
+                lam[i] += step
+                x = x + step * A[i]
+                change = max(change, abs(step))
+        if change < 1e-12:
+            break
+    return x
