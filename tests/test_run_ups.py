@@ -11,16 +11,17 @@ import numpy as np
 import pytest
 
 from flyswatter.cli import main
-from flyswatter.config import PreciseConfig
+from flyswatter.config import PreciseConfig, RunUpConfig
 from flyswatter.errors import UnreachableError
 from flyswatter.model.geometry import plate_ball_distance
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.planning.precise import run_up_optimiser as ruo
 from flyswatter.planning.precise import run_ups as ru
 from flyswatter.planning.precise.candidates import SearchGrid, pans
 from flyswatter.simulation.system import simulate
 from flyswatter.trajectories.path_timing import AccelerationSpline
-from flyswatter.trajectories.trajectory import time_optimal
+from flyswatter.trajectories.ruckig_motion import time_optimal
 
 # A random workspace scenario (workspace_scenarios(300, 0)[1]) that the fine search
 # refuses: its best approach comes 5 mm from the ground.
@@ -30,7 +31,7 @@ LOW = Scenario(
     -9.474785731227502,
     ImpactModel("mirror", 0.9132689205958335),
 )
-ONE_HIT = PreciseConfig(run_up_search=True, run_up_hits=1)
+ONE_HIT = PreciseConfig(run_up_search=True, run_ups=RunUpConfig(hits=1))
 
 
 def random_spline(seed: int) -> AccelerationSpline:
@@ -98,18 +99,19 @@ def test_a_run_up_ends_exactly_at_its_hit_within_its_constraints(planner):
     np.testing.assert_allclose(q_end, hit.q, atol=1e-9)
     np.testing.assert_allclose(qd_end, hit.qd, atol=1e-9)
     np.testing.assert_array_equal(motion.knots[0], np.zeros(6))
-    assert np.all(np.abs(qdd_end) <= ru.END_ACCELERATION_SHARE * planner.limits.acceleration)
+    assert np.all(np.abs(qdd_end) <= ruo.END_ACCELERATION_SHARE * planner.limits.acceleration)
     row, bound = apart
     assert row @ qdd_end <= bound + 1e-9
-    assert run.within_torques and run.torque_ratio <= ru.TORQUE_SHARE + 1e-6
-    assert run.lowest >= planner.config.ground_margin
-    times = np.linspace(0.0, motion.duration, ru.SEGMENTS * ru.SAMPLES_PER_SEGMENT + 1)
+    assert run.within_torques and run.torque_ratio <= ruo.TORQUE_SHARE + 1e-6
+    assert run.lowest >= planner.config.margins.ground
+    times = np.linspace(0.0, motion.duration, ruo.SEGMENTS * ruo.SAMPLES_PER_SEGMENT + 1)
     q, qd, _ = motion.sample(times)
-    assert np.all(np.abs(qd) <= np.maximum(ru.SPEED_SHARE * planner.limits.velocity,
+    assert np.all(np.abs(qd) <= np.maximum(ruo.SPEED_SHARE * planner.limits.velocity,
                                            np.abs(hit.qd)) + 1e-6)  # fmt: skip
     kinematics = [planner.robot.kinematics(x) for x in q[:-1]]
     gaps = [plate_ball_distance(LOW.fly_position, k.rotation, k.position) for k in kinematics]
-    need = np.minimum(ru.BALL_APPROACH_SHARE * speed * (times[-1] - times[:-1]), ru.BALL_CLEARANCE)
+    approach = ruo.BALL_APPROACH_SHARE * speed * (times[-1] - times[:-1])
+    need = np.minimum(approach, ruo.BALL_CLEARANCE)
     assert np.all(np.array(gaps, float) >= need - 1e-6)
 
 
@@ -123,7 +125,7 @@ def test_an_optimised_run_up_is_planned_checked_and_kept(planner):
     d = plan.diagnostics
     assert (d.approach, d.timing) == ("optimised run-up", "optimised")
     assert any(isinstance(p, AccelerationSpline) for p in plan.motion.segments[0].trajectory.pieces)
-    assert d.planned_min_ground >= planner.config.ground_margin
+    assert d.planned_min_ground >= planner.config.margins.ground
     assert d.peak_torque_ratio <= 0.995
     periods = plan.contact_time / planner.config.control_period
     assert periods % 1.0 == pytest.approx(0.5, abs=1e-6)  # the contact mid-period
@@ -144,7 +146,7 @@ def test_a_refusal_names_the_closest_run_up(planner, monkeypatch):
     assert "2 run-ups to 1 hit states by direct transcription" in text
     assert numbers["run_up_seconds"] > 0
     if "run_up_lowest" in numbers:  # a run-up within the torques was found
-        assert numbers["run_up_lowest"] < planner.config.ground_margin
+        assert numbers["run_up_lowest"] < planner.config.margins.ground
         assert numbers["run_up_torque_ratio"] <= 1.0
         assert f"z = {numbers['run_up_lowest'] * 1e3:.1f} mm" in text
     else:
@@ -176,7 +178,7 @@ def test_the_closest_run_up_is_described_with_what_failed():
     """RunUpResult.describe: the lowest link and point, the torque ratio, the checks that
     the run-ups clear of the margin failed, and the search."""
     spline = AccelerationSpline(np.zeros(6), 0.45, np.zeros((21, 6)))
-    run = ru.RunUp(spline, 0.0123, "wrist_2_link_0", 0.987, 40)
+    run = ruo.RunUp(spline, 0.0123, "wrist_2_link_0", 0.987, 40)
     failed = Counter(
         {"plate touches the ball before contact": 2, "beyond the joint speed limits": 1}
     )
