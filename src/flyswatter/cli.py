@@ -211,7 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     table.add_argument("--gravity", type=_finite, default=-1.0)
     _add_engine_argument(table)
-    table.add_argument("--jobs", type=_jobs, default=1)
+    _add_executor_arguments(table)
     table.add_argument("--csv", metavar="OUT.csv", help="also write the rows as CSV")
 
     urdf = commands.add_parser("urdf", help="the UR10 with the swatter as one URDF")
@@ -399,18 +399,20 @@ def _show_progress(args: argparse.Namespace) -> bool:
 
 
 def _batch(args: argparse.Namespace) -> int:
-    from flyswatter.evaluation.runs import RowWriter, read_scenarios_csv, run_rows
+    from flyswatter.evaluation.batch import check_output, read_batch
+    from flyswatter.evaluation.rows import RowWriter
+    from flyswatter.evaluation.runner import run_jobs
     from flyswatter.model.scenario import ImpactModel
 
+    check_output(args.input, args.output)
     impact = ImpactModel(args.impact, args.restitution)
-    scenarios = read_scenarios_csv(args.input, gravity=args.gravity, impact=impact)
+    batch = read_batch(args.input, args.mode, args.physics, args.gravity, impact)
+    scenarios = batch.jobs
     executor = _executor(args)
-    writer = RowWriter(args.output)
+    writer = RowWriter(args.output, batch.extra_columns)
     finished = False
     try:
-        results = run_rows(
-            scenarios, args.mode, args.physics, executor, writer, _show_progress(args)
-        )
+        results = run_jobs(scenarios, executor, writer, _show_progress(args), args.mode)
         finished = True
     except (KeyboardInterrupt, Exception) as exc:
         what = "interrupted" if isinstance(exc, KeyboardInterrupt) else "a row failed"
@@ -422,7 +424,7 @@ def _batch(args: argparse.Namespace) -> int:
         raise
     finally:
         writer.close(in_order=finished)
-    landed = sum(1 for r in results if r.get("in_basket"))
+    landed = sum(1 for r in results if r.in_basket)
     print(f"{len(results)} scenarios, {landed} in the basket -> {args.output}", file=sys.stderr)
     return EXIT_OK
 
@@ -467,10 +469,16 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _table(args: argparse.Namespace) -> int:
-    from flyswatter.evaluation.runs import format_table, report_table, write_table_csv
+    from pathlib import Path
 
+    from flyswatter.errors import RecordError
+    from flyswatter.evaluation.table import format_table, report_table, write_table_csv
+
+    if args.csv is not None and not Path(args.csv).parent.is_dir():
+        raise RecordError(f"--csv {args.csv}: the folder {Path(args.csv).parent} does not exist")
     modes = MODES if args.mode == "both" else (args.mode,)
-    rows = report_table(modes, gravity=args.gravity, jobs=args.jobs, physics=args.physics)
+    executor = _executor(args)
+    rows = report_table(modes, args.gravity, args.physics, executor, _show_progress(args))
     print(format_table(rows, modes))
     if args.csv:
         write_table_csv(args.csv, rows, modes)

@@ -1,7 +1,7 @@
 """Where the episodes of a batch or a sweep run: this machine's cores, or a Ray cluster.
 
 An executor maps a function over work items and yields ``(index, result)`` as
-each item finishes, in the order they finish; :func:`flyswatter.evaluation.runs.run_rows`
+each item finishes, in the order they finish; :func:`flyswatter.evaluation.runner.run_jobs`
 puts the rows back in input order. The function and its items must be
 picklable (a module-level function and plain data).
 

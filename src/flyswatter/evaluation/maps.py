@@ -29,6 +29,7 @@ from matplotlib.patches import Circle, Rectangle
 
 from flyswatter.config import WORLD
 from flyswatter.errors import Refusal
+from flyswatter.evaluation.rows import EpisodeRow
 from flyswatter.evaluation.sweep_summary import (
     MAP_FILES,
     SweepRow,
@@ -450,7 +451,7 @@ VIEWS: tuple[_View, ...] = (_TopView(), _SideView())  # drawn into MAP_FILES
 
 
 def write_maps(
-    rows: Iterable[Mapping[str, object]],
+    rows: Iterable[EpisodeRow | Mapping[str, object]],
     out_dir: str | Path,
     *,
     basket: Sequence[float] | None = None,

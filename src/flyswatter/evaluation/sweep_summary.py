@@ -18,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from flyswatter.errors import InvalidScenarioError, Refusal
+from flyswatter.evaluation.rows import EpisodeRow
 from flyswatter.simulation.result import Status
 
 MAP_FILES = ("top.png", "side.png")  # the maps a sweep writes (drawn by flyswatter.evaluation.maps)
@@ -67,11 +68,12 @@ def _flag(value: object, key: str) -> bool:
     raise InvalidScenarioError(f"{key} {value!r}: must be True, False or empty")
 
 
-def sweep_row(row: Mapping[str, object]) -> SweepRow:
+def sweep_row(row: EpisodeRow | Mapping[str, object]) -> SweepRow:
     """One result row (typed, or all strings as read back from CSV) as a :class:`SweepRow`.
 
     Args:
-        row: with keys ``fly_x, fly_y, fly_z`` [m], ``status``, ``in_basket``,
+        row: an :class:`~flyswatter.evaluation.rows.EpisodeRow`, or a mapping
+            with keys ``fly_x, fly_y, fly_z`` [m], ``status``, ``in_basket``,
             ``error`` [m] and ``refusal``; a missing key or '' reads as None.
 
     Returns:
@@ -81,6 +83,8 @@ def sweep_row(row: Mapping[str, object]) -> SweepRow:
         InvalidScenarioError: a status that is not one of :class:`Status`, or a
             value that is not a number (coordinates, error) or a bool (in_basket).
     """
+    if isinstance(row, EpisodeRow):
+        row = row.columns()
     status = str(row.get("status") or "")
     if status not in set(Status):
         allowed = ", ".join(s.value for s in Status)
@@ -123,7 +127,7 @@ def _millimetres(value_m: float) -> str:
     return f"{value:.{decimals}f} mm"
 
 
-def summary(rows: Iterable[Mapping[str, object]]) -> str:
+def summary(rows: Iterable[EpisodeRow | Mapping[str, object]]) -> str:
     """The sweep's numbers, as plain text of a dozen lines.
 
     Scenarios, the accepted (landed or missed) and the refused (unreachable),

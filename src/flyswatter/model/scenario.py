@@ -102,6 +102,30 @@ def _vector3(name: str, values) -> tuple[float, float, float]:
     return (float(array[0]), float(array[1]), float(array[2]))
 
 
+def check_gravity(value: object) -> float:
+    """``value`` as a gravity [m/s^2] the scenario's rules allow.
+
+    Raises:
+        InvalidScenarioError: not a number, not negative and finite, or out of
+            :data:`GRAVITY_RANGE`.
+    """
+    try:
+        gravity = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as exc:
+        raise InvalidScenarioError(f"gravity must be a number, got {value!r}") from exc
+    if not math.isfinite(gravity) or gravity >= 0.0:
+        raise InvalidScenarioError(
+            f"gravity {gravity} m/s^2 must be negative and finite (along world z)"
+        )
+    weakest, strongest = GRAVITY_RANGE
+    if not weakest <= -gravity <= strongest:
+        raise InvalidScenarioError(
+            f"gravity {gravity:g} m/s^2 is out of range: it must be between "
+            f"{-strongest:g} and {-weakest:g} m/s^2"
+        )
+    return gravity
+
+
 @dataclass(frozen=True)
 class Scenario:
     """One swat: the inputs of an episode, validated against SPEC.md.
@@ -123,21 +147,7 @@ class Scenario:
         basket = _vector3("basket", self.basket)
         object.__setattr__(self, "fly", fly)
         object.__setattr__(self, "basket", basket)
-        try:
-            gravity = float(self.gravity)
-        except (TypeError, ValueError) as exc:
-            raise InvalidScenarioError(f"gravity must be a number, got {self.gravity!r}") from exc
-        if not math.isfinite(gravity) or gravity >= 0.0:
-            raise InvalidScenarioError(
-                f"gravity {gravity} m/s^2 must be negative and finite (along world z)"
-            )
-        weakest, strongest = GRAVITY_RANGE
-        if not weakest <= -gravity <= strongest:
-            raise InvalidScenarioError(
-                f"gravity {gravity:g} m/s^2 is out of range: it must be between "
-                f"{-strongest:g} and {-weakest:g} m/s^2"
-            )
-        object.__setattr__(self, "gravity", gravity)
+        object.__setattr__(self, "gravity", check_gravity(self.gravity))
 
         r = WORLD.ball_radius
         if fly[2] < r:

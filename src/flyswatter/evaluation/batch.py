@@ -1,0 +1,174 @@
+"""A batch CSV (SPEC.md, ``flyswatter batch``) read into jobs, one per line.
+
+The scenario columns ``fly_x, fly_y, fly_z, basket_x, basket_y, basket_z``
+are required. A file may also vary ``mode``, ``gravity``, ``impact`` and
+``restitution`` per line (:data:`VARYING_COLUMNS`; an empty cell takes the
+command's value). Its other columns that are not result columns pass through
+to the output. A line that cannot be read (a cell that is not a number, an
+unknown mode or impact, too many values) is a job marked with its problem: it
+becomes an ``invalid`` row naming the line and the column, the batch goes on.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from flyswatter.config import WORLD
+from flyswatter.errors import InvalidScenarioError
+from flyswatter.evaluation.rows import ROW_COLUMNS, SCENARIO_COLUMNS
+from flyswatter.evaluation.runner import Job
+from flyswatter.evaluation.specs import ScenarioSpec
+from flyswatter.model.scenario import IMPACT_KINDS, ImpactModel
+from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES
+
+VARYING_COLUMNS = ("mode", "gravity", "impact", "restitution")
+
+
+@dataclass(frozen=True)
+class Batch:
+    """A batch CSV's jobs, in its order.
+
+    Attributes:
+        jobs: one per line.
+        extra_columns: the input's columns passed through to the output.
+    """
+
+    jobs: list[Job]
+    extra_columns: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class _Defaults:
+    mode: str
+    physics: str
+    gravity: float
+    impact: ImpactModel
+
+
+def read_batch(
+    path: str | Path,
+    mode: str = DEFAULT_MODE,
+    physics: str = DEFAULT_PHYSICS,
+    gravity: float = WORLD.default_gravity,
+    impact: ImpactModel | None = None,
+) -> Batch:
+    """The jobs of a batch CSV; ``mode`` ... ``impact`` where a line does not say.
+
+    Raises:
+        InvalidScenarioError: the file cannot be read, is not CSV text, or
+            lacks a scenario column.
+    """
+    try:
+        # utf-8-sig: a spreadsheet's byte-order mark is not part of the first column's name
+        with open(path, newline="", encoding="utf-8-sig") as stream:
+            reader = csv.DictReader(stream)
+            header = list(reader.fieldnames or [])
+            lines = []
+            start = reader.line_num + 1
+            for row in reader:
+                lines.append((start, row))
+                start = reader.line_num + 1
+    except OSError as exc:
+        raise InvalidScenarioError(f"cannot read {path}: {exc.strerror}") from exc
+    except UnicodeDecodeError:
+        raise InvalidScenarioError(f"cannot read {path}: it is not UTF-8 text") from None
+    except csv.Error as exc:
+        raise InvalidScenarioError(f"cannot read {path}: {exc}") from None
+    missing = [c for c in SCENARIO_COLUMNS if c not in header]
+    if missing:
+        raise InvalidScenarioError(f"{path}: missing column(s) {', '.join(missing)}")
+    defaults = _Defaults(mode, physics, gravity, impact or ImpactModel())
+    extra = tuple(c for c in header if c not in ROW_COLUMNS and c not in VARYING_COLUMNS)
+    jobs = [_job(row, line, len(header), extra, defaults) for line, row in lines]
+    return Batch(jobs, extra)
+
+
+def _job(
+    row: dict[str | None, str | list[str] | None],
+    line: int,
+    width: int,
+    extra: tuple[str, ...],
+    defaults: _Defaults,
+) -> Job:
+    """One line as a job; what cannot be read is its problem (and a NaN or the default)."""
+    problems: list[str] = []
+    if None in row:  # csv.DictReader keeps the values beyond the header there
+        surplus = row.pop(None)
+        problems.append(f"{width + len(surplus or [])} values, the header has {width}")
+    cells = {name: value for name, value in row.items() if isinstance(name, str)}
+    values = [_number(cells, name, problems) for name in SCENARIO_COLUMNS]
+    mode = _text(cells, "mode") or defaults.mode
+    if mode not in MODES:
+        problems.append(f"column mode: {mode!r} is not one of {', '.join(MODES)}")
+    gravity = defaults.gravity
+    if _text(cells, "gravity"):
+        gravity = _number(cells, "gravity", problems)
+    spec = ScenarioSpec(
+        (values[0], values[1], values[2]),
+        (values[3], values[4], values[5]),
+        gravity,
+        _impact(cells, defaults.impact, problems),
+    )
+    problem = f"line {line}: {'; '.join(problems)}" if problems else None
+    passed = tuple((name, _text(cells, name)) for name in extra)
+    return Job(spec, mode, defaults.physics, problem, passed)
+
+
+def _text(cells: dict[str, str | list[str] | None], name: str) -> str:
+    """A cell's text, stripped; '' when the column or the cell is missing."""
+    value = cells.get(name)
+    return value.strip() if isinstance(value, str) else ""
+
+
+def _number(cells: dict[str, str | list[str] | None], name: str, problems: list[str]) -> float:
+    """A cell as a float; NaN, and a problem naming the column, if it is not a number."""
+    text = _text(cells, name)
+    if not text:
+        problems.append(f"column {name}: no value")
+        return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        problems.append(f"column {name}: {text!r} is not a number")
+        return math.nan
+
+
+def _impact(
+    cells: dict[str, str | list[str] | None], default: ImpactModel, problems: list[str]
+) -> ImpactModel:
+    """The line's impact model: its ``impact`` and ``restitution`` cells over the default."""
+    kind = _text(cells, "impact") or default.kind
+    if kind not in IMPACT_KINDS:
+        problems.append(f"column impact: {kind!r} is not one of {', '.join(IMPACT_KINDS)}")
+        return default
+    restitution = default.restitution
+    if text := _text(cells, "restitution"):
+        try:
+            restitution = float(text)
+        except ValueError:
+            problems.append(f"column restitution: {text!r} is not a number")
+            return default
+    try:
+        return ImpactModel(kind, restitution)  # type: ignore[arg-type]
+    except InvalidScenarioError as exc:
+        problems.append(f"column restitution: {exc}")
+        return default
+
+
+def check_output(source: str | Path, output: str | Path) -> None:
+    """Refuse an output that is the input file: writing it would destroy the input.
+
+    Raises:
+        InvalidScenarioError: both name the same file.
+    """
+    same = Path(source).resolve() == Path(output).resolve()
+    if not same and os.path.exists(source) and os.path.exists(output):
+        same = os.path.samefile(source, output)
+    if same:
+        raise InvalidScenarioError(
+            f"-o {output} is the input {source}: write the results to another file"
+        )
