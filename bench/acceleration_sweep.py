@@ -26,7 +26,7 @@ import numpy as np
 
 from flyswatter.config import PreciseConfig
 from flyswatter.errors import FlyswatterError, UnreachableError
-from flyswatter.evaluation.runs import report_cases
+from flyswatter.evaluation.report import report_cases
 from flyswatter.model.scenario import Scenario
 from flyswatter.simulation.system import System
 

@@ -15,34 +15,35 @@ compiles the model and measures the contact law, about a second).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
 
-from flyswatter.evaluation.runs import random_scenarios, report_cases, run_scenarios
+from flyswatter.evaluation.generators import random_scenarios, report_specs
+from flyswatter.evaluation.rows import EpisodeRow
+from flyswatter.evaluation.runner import run_scenarios
+from flyswatter.evaluation.statistics import spread
 from flyswatter.model.scenario import ImpactModel
 from flyswatter.simulation.result import Status
 
 
 def _stats(values, scale: float = 1.0, digits: int = 2) -> str:
-    values = np.array([v for v in values if v is not None], dtype=float) * scale
-    if not len(values):
+    got = spread(None if v is None else scale * v for v in values)
+    if got is None:
         return "-"
-    return (
-        f"median {np.median(values):.{digits}f}, p95 {np.percentile(values, 95):.{digits}f}, "
-        f"max {values.max():.{digits}f}"
-    )
+    return f"median {got.median:.{digits}f}, p95 {got.p95:.{digits}f}, max {got.max:.{digits}f}"
 
 
-def summarise(label: str, rows: list[dict], wall: float) -> None:
+def summarise(label: str, rows: list[EpisodeRow], wall: float) -> None:
     """Print one block of the table."""
-    accepted = [r for r in rows if r["status"] not in (Status.UNREACHABLE, Status.INVALID)]
-    landed = [r for r in accepted if r["in_basket"]]
+    accepted = [r for r in rows if r.status not in (Status.UNREACHABLE, Status.INVALID)]
+    landed = [r for r in accepted if r.in_basket]
     share = 100 * len(landed) / len(accepted) if accepted else 0.0
     print(f"{label}")
     print(f"  {'accepted':<30}{len(accepted)}/{len(rows)}")
     print(f"  {'in the basket (of accepted)':<30}{len(landed)}/{len(accepted)} ({share:.1f}%)")
-    print(f"  {'landing error [mm]':<30}{_stats([r.get('error') for r in accepted], 1e3, 1)}")
+    print(f"  {'landing error [mm]':<30}{_stats([r.error for r in accepted], 1e3, 1)}")
     tracking = (
         ("tracking at touch [mm]", "tracking_position_error", 1e3, 3),
         ("tracking at touch [mm/s]", "tracking_velocity_error", 1e3, 2),
@@ -50,23 +51,21 @@ def summarise(label: str, rows: list[dict], wall: float) -> None:
         ("peak torque / limit", "peak_torque_ratio", 1.0, 3),
     )
     for name, key, scale, digits in tracking:
-        print(f"  {name:<30}{_stats([r.get(key) for r in accepted], scale, digits)}")
-    impacts = [r["impacts"] for r in accepted if r.get("hit")]
+        print(f"  {name:<30}{_stats([getattr(r, key) for r in accepted], scale, digits)}")
+    impacts = [r.impacts for r in accepted if r.hit]
     if impacts:
         print(f"  {'impacts per hit episode':<30}min {min(impacts)}, max {max(impacts)}")
-    speed = [r["duration"] / r["simulation_s"] for r in accepted if r.get("simulation_s")]
+    speed = [
+        r.duration / r.simulation_s for r in accepted if r.simulation_s and r.duration is not None
+    ]
     print(f"  {'real time / wall time':<30}{_stats(speed, 1.0, 1)}")
     print(f"  {'wall time [s]':<30}{wall:.1f}")
     for r in accepted:
-        if not r["in_basket"]:
-            fly = (r["fly_x"], r["fly_y"], r["fly_z"])
-            basket = (r["basket_x"], r["basket_y"])
-            error = r.get("error")
-            error_text = "-" if error is None else f"{1e3 * error:.0f} mm"
+        if not r.in_basket:
+            error_text = "-" if r.error is None else f"{1e3 * r.error:.0f} mm"
             print(
-                f"    not in: {np.round(fly, 3)} -> {np.round(basket, 2)}: {r['status']}, "
-                f"error {error_text}, impacts {r.get('impacts')}, "
-                f"torque {r.get('peak_torque_ratio') or 0:.2f}"
+                f"    not in: {np.round(r.fly, 3)} -> {np.round(r.basket[:2], 2)}: {r.status}, "
+                f"error {error_text}, impacts {r.impacts}, torque {r.peak_torque_ratio or 0:.2f}"
             )
 
 
@@ -84,12 +83,11 @@ def main() -> None:
     args = parser.parse_args()
     impact = ImpactModel(args.impact, args.restitution)
 
-    cases = [
-        {"fly": c.fly, "basket": c.basket, "gravity": args.gravity, "impact": impact}
-        for c in report_cases()[: args.cases]
-    ]
+    cases = report_specs(args.gravity)[: args.cases]
     randoms = random_scenarios(args.n, seed=args.seed, gravity=args.gravity)
-    randoms = [spec | {"impact": impact} for spec in randoms]
+    cases, randoms = (
+        [dataclasses.replace(spec, impact=impact) for spec in specs] for specs in (cases, randoms)
+    )
     print(f"impact {impact.kind} (restitution {impact.restitution:g}), gravity {args.gravity}")
     for name, specs in (("report cases", cases), (f"{args.n} random scenarios", randoms)):
         for mode in args.modes:

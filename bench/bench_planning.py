@@ -19,7 +19,9 @@ import time
 import numpy as np
 
 from flyswatter.errors import FlyswatterError, UnreachableError
-from flyswatter.evaluation.runs import random_scenarios, report_cases
+from flyswatter.evaluation.generators import random_scenarios
+from flyswatter.evaluation.report import report_cases
+from flyswatter.evaluation.statistics import spread
 from flyswatter.model.scenario import Scenario
 from flyswatter.simulation.system import System
 
@@ -53,16 +55,18 @@ def main() -> None:
     for case in report_cases():
         with contextlib.suppress(FlyswatterError):  # the report's below-ground flies
             report.append(Scenario(case.fly, case.basket))
-    rng_set = [Scenario(s["fly"], s["basket"]) for s in random_scenarios(args.n, args.seed)]
+    rng_set = [Scenario(s.fly, s.basket) for s in random_scenarios(args.n, args.seed)]
     print(
         f"{'mode':<9}{'set':<14}{'n':>5}{'median ms':>11}{'p90 ms':>9}{'max ms':>9}{'unreach.':>10}"
     )
     for mode in ("seed", "precise"):
         for name, scenarios in (("report cases", report), (f"random {args.n}", rng_set)):
             times, unreachable = time_plans(mode, scenarios, args.repeat)
+            ms = spread(times)
+            assert ms is not None, "no scenario to time"
             print(
-                f"{mode:<9}{name:<14}{len(times):>5}{np.median(times):>11.2f}"
-                f"{np.percentile(times, 90):>9.2f}{times.max():>9.2f}{unreachable:>10}"
+                f"{mode:<9}{name:<14}{ms.count:>5}{ms.median:>11.2f}"
+                f"{ms.percentile(90):>9.2f}{ms.max:>9.2f}{unreachable:>10}"
             )
 
 

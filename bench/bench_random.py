@@ -15,8 +15,12 @@ import time
 
 import numpy as np
 
-from flyswatter.evaluation.runs import random_scenarios, run_scenarios
+from flyswatter.evaluation.generators import random_scenarios
+from flyswatter.evaluation.runner import run_scenarios
+from flyswatter.evaluation.statistics import spread
 from flyswatter.simulation.result import Status
+
+LABEL = 28  # characters of a line's label
 
 
 def main() -> None:
@@ -33,59 +37,43 @@ def main() -> None:
     rows = run_scenarios(specs, args.mode, jobs=args.jobs)
     wall = time.perf_counter() - started
 
-    in_basket = [r for r in rows if r["in_basket"]]
-    errors = np.array([r["error"] for r in rows if r.get("error") is not None])
-    plan_ms = np.array([r["plan_time_ms"] for r in rows])
-    contact = np.array([r["contact_time"] for r in rows if r.get("contact_time") is not None])
-    speed = np.array([r["peak_speed_ratio"] for r in rows if r.get("peak_speed_ratio") is not None])
-    ground = np.array(
-        [r["min_ground_clearance"] for r in rows if r.get("min_ground_clearance") is not None]
-    )
+    n_in = sum(r.in_basket for r in rows)
     outcomes = (Status.LANDED, Status.MISSED, Status.UNREACHABLE)
-    statuses = {str(s): sum(r["status"] == s for r in rows) for s in outcomes}
+    statuses = {str(s): sum(r.status == s for r in rows) for s in outcomes}
     print(f"mode {args.mode}, {args.n} random scenarios (seed {args.seed}), gravity {args.gravity}")
-    share = 100 * len(in_basket) / len(rows)
-    print(f"{'in the basket':<28}{len(in_basket)}/{len(rows)} ({share:.1f}%)")
-    print(f"{'statuses':<28}{statuses}")
-    if len(errors):
+    print(f"{'in the basket':<{LABEL}}{n_in}/{len(rows)} ({100 * n_in / len(rows):.1f}%)")
+    print(f"{'statuses':<{LABEL}}{statuses}")
+    if errors := spread(r.error for r in rows):
         print(
-            f"{'landing error [mm]':<28}median {1e3 * np.median(errors):.3f}, "
-            f"p95 {1e3 * np.percentile(errors, 95):.3f}, max {1e3 * errors.max():.3f}"
+            f"{'landing error [mm]':<{LABEL}}median {1e3 * errors.median:.3f}, "
+            f"p95 {1e3 * errors.p95:.3f}, max {1e3 * errors.max:.3f}"
         )
-    print(
-        f"{'plan time [ms]':<28}median {np.median(plan_ms):.2f}, "
-        f"p90 {np.percentile(plan_ms, 90):.2f}, max {plan_ms.max():.2f}"
-    )
-    if len(contact):
+    if plan := spread(r.plan_time_ms for r in rows):
         print(
-            f"{'time to contact [s]':<28}median {np.median(contact):.3f}, max {contact.max():.3f}"
+            f"{'plan time [ms]':<{LABEL}}median {plan.median:.2f}, "
+            f"p90 {plan.percentile(90):.2f}, max {plan.max:.2f}"
         )
-    if len(speed):
-        print(f"{'peak joint speed / limit':<28}max {speed.max():.4f}")
-    torque = np.array(
-        [r["peak_torque_ratio"] for r in rows if r.get("peak_torque_ratio") is not None]
-    )
-    if len(torque):
+    if contact := spread(r.contact_time for r in rows):
+        print(f"{'time to contact [s]':<{LABEL}}median {contact.median:.3f}, max {contact.max:.3f}")
+    if speed := spread(r.peak_speed_ratio for r in rows):
+        print(f"{'peak joint speed / limit':<{LABEL}}max {speed.max:.4f}")
+    if torque := spread(r.peak_torque_ratio for r in rows):
         label = "peak joint torque / limit"
-        print(f"{label:<28}median {np.median(torque):.3f}, max {torque.max():.3f}")
-    if len(ground):
-        print(f"{'lowest point of the arm [m]':<28}min {ground.min():.4f}")
-    impacts = np.array([r["impacts"] for r in rows if r.get("hit")])
-    if len(impacts):
-        print(
-            f"{'swatter-ball impacts':<28}min {impacts.min()}, max {impacts.max()} per hit episode"
-        )
-    print(f"{'wall time [s]':<28}{wall:.1f} ({args.jobs} jobs)")
-    failures = [r for r in rows if not r["in_basket"]]
+        print(f"{label:<{LABEL}}median {torque.median:.3f}, max {torque.max:.3f}")
+    if ground := spread(r.min_ground_clearance for r in rows):
+        print(f"{'lowest point of the arm [m]':<{LABEL}}min {ground.min:.4f}")
+    impacts = [r.impacts for r in rows if r.hit and r.impacts is not None]
+    if impacts:
+        label = "swatter-ball impacts"
+        print(f"{label:<{LABEL}}min {min(impacts)}, max {max(impacts)} per hit episode")
+    print(f"{'wall time [s]':<{LABEL}}{wall:.1f} ({args.jobs} jobs)")
+    failures = [r for r in rows if not r.in_basket]
     if failures:
         print("not in the basket:")
     for r in failures:
-        fly = (r["fly_x"], r["fly_y"], r["fly_z"])
-        basket = (r["basket_x"], r["basket_y"])
         print(
-            f"  {np.round(fly, 3)} -> {np.round(basket, 2)}: {r['status']}, "
-            f"error {r.get('error')}, impacts {r.get('impacts')}, "
-            f"filtered {r.get('filtered_periods')}: {r['reason']}"
+            f"  {np.round(r.fly, 3)} -> {np.round(r.basket[:2], 2)}: {r.status}, "
+            f"error {r.error}, impacts {r.impacts}, filtered {r.filtered_periods}: {r.reason}"
         )
 
 

@@ -2,7 +2,7 @@
 
     python bench/bench_scale.py [--n 100] [--seed 0] [--sweep-n 40] [--jobs N]
 
-The flies are ``flyswatter sweep``'s (:func:`flyswatter.evaluation.sweep.sweep_scenarios`:
+The flies are ``flyswatter sweep``'s (:func:`flyswatter.evaluation.generators.sweep_scenarios`:
 drawn over the cylinder that holds the reach, the report's basket, gravity -1,
 ``transfer``). In this process, for each mode: every fly is planned once
 (``perf_counter``; a warm-up plan first), the accepted ones' episodes run
@@ -28,8 +28,8 @@ import numpy as np
 
 from flyswatter.controllers.base import Controller
 from flyswatter.evaluation.executors import LocalExecutor, available_cores
-from flyswatter.evaluation.runs import run_rows
-from flyswatter.evaluation.sweep import sweep_scenarios
+from flyswatter.evaluation.generators import sweep_scenarios
+from flyswatter.evaluation.runner import run_rows
 from flyswatter.model.scenario import Scenario
 from flyswatter.simulation.registry import MODES
 from flyswatter.simulation.system import System
@@ -123,7 +123,7 @@ def main() -> None:
     args = parser.parse_args()
 
     specs = sweep_scenarios(args.n, args.seed)
-    scenarios = [Scenario(s["fly"], s["basket"], s["gravity"], s["impact"]) for s in specs]
+    scenarios = [s.scenario() for s in specs]
     results = {mode: measure_mode(mode, scenarios) for mode in MODES}
     sweep_specs = specs[: args.sweep_n]
     rates = {

@@ -18,8 +18,7 @@ import collections
 import time
 
 from flyswatter.controllers.base import Controller
-from flyswatter.evaluation.runs import random_scenarios
-from flyswatter.model.scenario import Scenario
+from flyswatter.evaluation.generators import random_scenarios
 from flyswatter.physics.kinematic import KinematicPhysics
 from flyswatter.physics.mujoco.backend import MujocoPhysics
 from flyswatter.safety.clearance import ClearanceMonitor, SafetyFilter
@@ -64,7 +63,7 @@ def main() -> None:
 
     planner = System("precise").planner
     specs = random_scenarios(args.n, seed=args.seed)
-    scenarios = [Scenario(s["fly"], s["basket"], s["gravity"], s["impact"]) for s in specs]
+    scenarios = [s.scenario() for s in specs]
     print(f"precise mode, {args.n} random scenarios (seed {args.seed}), fastest of {args.repeat}")
     for physics in ("mujoco", "kinematic"):
         system = System(planner=planner, physics=physics)

@@ -27,7 +27,7 @@ import numpy as np
 
 from flyswatter.config import UR10
 from flyswatter.errors import FlyswatterError, Refusal, UnreachableError
-from flyswatter.evaluation.runs import report_cases
+from flyswatter.evaluation.report import report_cases
 from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TIP_TOOL0
 from flyswatter.model.robot import rotation_exp

@@ -23,8 +23,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from flyswatter.evaluation.runs import workspace_scenarios
-from flyswatter.model.scenario import Scenario
+from flyswatter.evaluation.generators import workspace_scenarios
 
 LOW_FLIES = ((-1.3, 0.2, 0.2), (0.0, 1.3, 0.2), (-0.92, 0.92, 0.2))  # basket (3, -2)
 
@@ -36,7 +35,7 @@ def run(spec: dict) -> dict:
     from flyswatter.planning.precise.motion_check import CheckFailure
     from flyswatter.simulation.system import System
 
-    scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
+    scenario = spec.scenario()
     kinematic = System("precise", "kinematic", config=PreciseConfig(run_up_search=True))
     planner = kinematic.planner
     row = {"spec": spec, "outcome": "planned without run-ups"}

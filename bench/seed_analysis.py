@@ -14,7 +14,7 @@ import numpy as np
 
 from flyswatter.config import WORLD
 from flyswatter.errors import FlyswatterError
-from flyswatter.evaluation.runs import report_cases
+from flyswatter.evaluation.report import report_cases
 from flyswatter.model.scenario import Scenario, in_basket
 from flyswatter.physics.contact import SeedContact
 from flyswatter.physics.kinematic import KinematicPhysics

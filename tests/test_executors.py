@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import fcntl
 import operator
 import os
@@ -17,17 +18,15 @@ import pytest
 
 from flyswatter.errors import InvalidScenarioError
 from flyswatter.evaluation.executors import LocalExecutor, available_cores, make_executor
-from flyswatter.evaluation.runs import ROW_COLUMNS, RowWriter, run_rows
-from flyswatter.model.scenario import ImpactModel
+from flyswatter.evaluation.rows import ROW_COLUMNS, EpisodeRow, RowWriter
+from flyswatter.evaluation.runner import run_rows
+from flyswatter.evaluation.specs import ScenarioSpec
 
 TIMING_COLUMNS = {"plan_time_ms", "simulation_s"}  # wall times: the only columns that may differ
 
 
 def specs(flies):
-    return [
-        {"fly": fly, "basket": (2.0, -2.0, 0.0), "gravity": -1.0, "impact": ImpactModel()}
-        for fly in flies
-    ]
+    return [ScenarioSpec(fly, (2.0, -2.0, 0.0), -1.0) for fly in flies]
 
 
 def write_input(path, n):
@@ -41,7 +40,7 @@ def write_input(path, n):
 
 
 def comparable(rows):
-    return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in rows]
+    return [{k: v for k, v in row.columns().items() if k not in TIMING_COLUMNS} for row in rows]
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
@@ -68,10 +67,10 @@ def test_rows_in_input_order_whatever_the_executor(tmp_path):
     writer = RowWriter(tmp_path / "rows.csv")
     pair = run_rows(work, "precise", executor=LocalExecutor(2), writer=writer)
     writer.close()
-    assert [r["index"] for r in pair] == [0, 1, 2, 3]
+    assert [r.index for r in pair] == [0, 1, 2, 3]
     assert comparable(pair) == comparable(alone)
-    assert [r["status"] for r in pair] == ["landed", "invalid", "unreachable", "landed"]
-    assert pair[2]["refusal"] == "out of reach"
+    assert [r.status for r in pair] == ["landed", "invalid", "unreachable", "landed"]
+    assert pair[2].refusal == "out of reach"
     with open(tmp_path / "rows.csv", newline="") as stream:
         written = list(csv.DictReader(stream))
     assert [int(r["index"]) for r in written] == [0, 1, 2, 3]
@@ -82,8 +81,10 @@ def test_row_writer_keeps_whole_rows_in_finishing_order(tmp_path):
     """Before close: the rows as they finished; close sorts them into input order."""
     path = tmp_path / "rows.csv"
     writer = RowWriter(path)
+    spec = ScenarioSpec((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
     for index in (2, 0, 1):
-        writer.write({"fly_x": index / 10, "status": "landed", "reason": "a, b\nc", "index": index})
+        row = EpisodeRow.invalid(spec, "seed", "kinematic", "a, b\nc")
+        writer.write(dataclasses.replace(row, index=index))
         with open(path, newline="") as stream:
             lines = list(csv.reader(stream))
         assert all(len(line) == len(ROW_COLUMNS) for line in lines)

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from flyswatter.evaluation.runs import workspace_scenarios
+from flyswatter.evaluation.generators import workspace_scenarios
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.safety.promise import Departure, Promise, departures
@@ -69,7 +69,7 @@ def test_campaign_sample_keeps_every_promise(planner):
     every accepted plan executes as planned."""
     accepted = 0
     for spec in workspace_scenarios(CAMPAIGN_SAMPLE, seed=20261215):
-        scenario = Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])
+        scenario = spec.scenario()
         accepted += _check_promise(simulate(scenario, planner=planner), planner)
     assert accepted >= CAMPAIGN_SAMPLE // 5  # the sample exercises accepted plans
 

@@ -6,7 +6,9 @@ import pytest
 
 from flyswatter.cli import main
 from flyswatter.config import WORLD
-from flyswatter.evaluation.runs import format_table, report_cases, report_table
+from flyswatter.evaluation.executors import LocalExecutor
+from flyswatter.evaluation.report import report_cases
+from flyswatter.evaluation.table import format_table, report_table
 
 SEED_IN_BASKET_FLOOR = (
     8  # measured with `flyswatter table --mode seed` (README); a regression floor
@@ -16,7 +18,7 @@ SEED_IN_BASKET_FLOOR = (
 @pytest.fixture(scope="module")
 def seed_rows():
     """Every report case run in seed mode."""
-    return report_table(["seed"], jobs=2)
+    return report_table(["seed"], executor=LocalExecutor(2))
 
 
 def test_cases_ship_with_the_package():
@@ -30,8 +32,8 @@ def test_cases_ship_with_the_package():
 def test_below_ground_cases_are_refused(seed_rows):
     """Every case with the fly below its radius (z = 0 included) is bad input."""
     for row in seed_rows:
-        case = row["case"]
-        refused = row["seed"]["status"] == "invalid"
+        case = row.case
+        refused = row.by_mode["seed"].status == "invalid"
         assert refused == (case.fly[2] < WORLD.ball_radius), case
 
 
@@ -39,16 +41,16 @@ def test_seed_hits_where_the_report_hit_unless_the_ground_is_in_the_way(seed_row
     """Seed mode hits every valid case the report hit, but where it would have to go
     through the ground (then the safety filter holds the arm up, and says so)."""
     for row in seed_rows:
-        case, result = row["case"], row["seed"]
-        if result["status"] == "invalid" or case.report_final is None:
+        case, result = row.case, row.by_mode["seed"]
+        if result.status == "invalid" or case.report_final is None:
             continue
         if case.report_final[2] <= WORLD.ball_radius + 1e-9:  # the report hit it
-            assert result["hit"] or result["min_ground_clearance"] < 1e-3, case
+            assert result.hit or result.min_ground_clearance < 1e-3, case
 
 
 def test_seed_in_basket_count_does_not_regress(seed_rows):
     """Seed mode lands at least as many report cases in the basket as measured."""
-    assert sum(bool(r["seed"]["in_basket"]) for r in seed_rows) >= SEED_IN_BASKET_FLOOR
+    assert sum(r.by_mode["seed"].in_basket for r in seed_rows) >= SEED_IN_BASKET_FLOOR
 
 
 def test_table_prints_report_beside_us(seed_rows):
@@ -70,26 +72,26 @@ PRECISE_UNREACHABLE_CEILING = 4  # measured with `flyswatter table --mode precis
 @pytest.fixture(scope="module")
 def precise_rows():
     """Every report case run in precise mode."""
-    return report_table(["precise"], jobs=2)
+    return report_table(["precise"], executor=LocalExecutor(2))
 
 
 def test_precise_lands_within_a_centimetre_or_says_why(precise_rows):
     """Each valid case lands within 1 cm of the basket centre, or is unreachable with a
     reason; the arm never leaves the speed limits or goes below the ground."""
     for row in precise_rows:
-        result = row["precise"]
-        if result["status"] == "invalid":
+        result = row.by_mode["precise"]
+        if result.status == "invalid":
             continue
-        if result["status"] == "unreachable":
-            assert result["reason"], row["case"]
+        if result.status == "unreachable":
+            assert result.reason, row.case
             continue
-        assert result["status"] == "landed", row["case"]
-        assert result["error"] < 0.01, row["case"]
-        assert result["peak_speed_ratio"] <= 1.0 + 1e-12
-        assert result["min_ground_clearance"] > 0.0
+        assert result.status == "landed", row.case
+        assert result.error < 0.01, row.case
+        assert result.peak_speed_ratio <= 1.0 + 1e-12
+        assert result.min_ground_clearance > 0.0
 
 
 def test_precise_unreachable_count_does_not_regress(precise_rows):
     """No more report cases are unreachable than measured."""
-    unreachable = [r for r in precise_rows if r["precise"]["status"] == "unreachable"]
+    unreachable = [r for r in precise_rows if r.by_mode["precise"].status == "unreachable"]
     assert len(unreachable) <= PRECISE_UNREACHABLE_CEILING

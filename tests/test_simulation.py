@@ -258,7 +258,7 @@ def test_skips_and_coasts_give_what_stepping_every_period_gives(robot, monkeypat
     against every period stepped and searched: the same records, sample for sample, and
     the same result, field by field (accepted, refused and seed flies; and an episode that
     runs out of time with the ball in the air)."""
-    from flyswatter.evaluation.runs import workspace_scenarios
+    from flyswatter.evaluation.generators import workspace_scenarios
     from flyswatter.physics.kinematic import KinematicPhysics
 
     coasted = []
@@ -270,10 +270,7 @@ def test_skips_and_coasts_give_what_stepping_every_period_gives(robot, monkeypat
         return instants
 
     planners = {mode: make_planner(mode, robot) for mode in MODES}
-    cases = [
-        (Scenario(s["fly"], s["basket"], s["gravity"], s["impact"]), 60.0)
-        for s in workspace_scenarios(8, seed=3)
-    ]
+    cases = [(s.scenario(), 60.0) for s in workspace_scenarios(8, seed=3)]
     cases.append((DEMO, 2.0))  # time runs out while the ball flies
     fast = []
     with monkeypatch.context() as patch:

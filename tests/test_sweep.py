@@ -14,9 +14,8 @@ import pytest
 
 from flyswatter.cli import main
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.evaluation.runs import ROW_COLUMNS
-from flyswatter.evaluation.sweep import REACH, SHOULDER_HEIGHT, Workspace, sweep_scenarios
-from flyswatter.model.scenario import Scenario
+from flyswatter.evaluation.generators import REACH, SHOULDER_HEIGHT, Workspace, sweep_scenarios
+from flyswatter.evaluation.rows import ROW_COLUMNS
 
 pytest.importorskip("matplotlib")
 TIMING_COLUMNS = {"plan_time_ms", "simulation_s"}
@@ -32,14 +31,14 @@ def test_drawn_flies_are_valid_seeded_and_fill_the_workspace():
     specs = sweep_scenarios(400, seed=7)
     space = Workspace()
     for spec in specs:
-        Scenario(spec["fly"], spec["basket"], spec["gravity"], spec["impact"])  # valid
-        assert space.contains(spec["fly"])
-        assert spec["basket"] == (2.0, -2.0, 0.0)
+        spec.scenario()  # valid
+        assert space.contains(spec.fly)
+        assert spec.basket == (2.0, -2.0, 0.0)
     assert specs == sweep_scenarios(400, seed=7)
     assert sweep_scenarios(50, seed=7) == specs[:50]  # one generator per scenario
     assert sweep_scenarios(50, seed=8) != specs[:50]
-    radii = [math.hypot(s["fly"][0], s["fly"][1]) for s in specs]
-    heights = [s["fly"][2] for s in specs]
+    radii = [math.hypot(s.fly[0], s.fly[1]) for s in specs]
+    heights = [s.fly[2] for s in specs]
     assert max(radii) > 0.9 * space.radius and min(radii) < 0.3 * space.radius
     assert max(heights) > 0.9 * space.top and min(heights) < 0.2
     assert space.radius > REACH and space.top > SHOULDER_HEIGHT + REACH  # beyond the reach
@@ -48,13 +47,13 @@ def test_drawn_flies_are_valid_seeded_and_fill_the_workspace():
 def test_grid_and_basket_ring():
     grid = sweep_scenarios(500, grid=True)
     assert 0.7 * 500 <= len(grid) <= 1.3 * 500
-    assert len({s["fly"] for s in grid}) == len(grid)
+    assert len({s.fly for s in grid}) == len(grid)
     near = sweep_scenarios(50, seed=1, basket_ring=(0.0, 0.6))  # clipped to clear the base
-    assert all(0.5 <= math.hypot(*s["basket"][:2]) <= 0.6 for s in near)
+    assert all(0.5 <= math.hypot(*s.basket[:2]) <= 0.6 for s in near)
     ring = sweep_scenarios(200, seed=1, basket_ring=(1.5, 5.0))
-    distances = [math.hypot(*s["basket"][:2]) for s in ring]
+    distances = [math.hypot(*s.basket[:2]) for s in ring]
     assert min(distances) >= 1.5 and max(distances) <= 5.0
-    assert len({s["basket"] for s in ring}) == len(ring)
+    assert len({s.basket for s in ring}) == len(ring)
     with pytest.raises(InvalidScenarioError, match="basket ring"):
         sweep_scenarios(10, basket_ring=(4.0, 2.0))
     with pytest.raises(InvalidScenarioError, match="overlaps the robot's base"):
@@ -72,7 +71,7 @@ def test_sweep_command_writes_csv_maps_and_summary(tmp_path, capsys):
     assert [int(r["index"]) for r in rows] == list(range(10))
     assert list(rows[0]) == [c for c in ROW_COLUMNS if c not in TIMING_COLUMNS]
     specs = sweep_scenarios(10, seed=3)
-    assert [float(r["fly_x"]) for r in rows] == [s["fly"][0] for s in specs]
+    assert [float(r["fly_x"]) for r in rows] == [s.fly[0] for s in specs]
     assert {r["status"] for r in rows} <= {"landed", "missed", "unreachable"}
     assert all(r["refusal"] for r in rows if r["status"] == "unreachable")
     for name in ("top.png", "side.png"):

@@ -186,10 +186,7 @@ def sweep_scenarios(
     flies = _lattice(n, space) if grid else [_drawn_fly(seed, i, space) for i in range(n)]
     specs = []
     for index, fly in enumerate(flies):
-        if basket_ring is None:
-            where = (x, y, z)
-        else:
-            where = _drawn_basket(seed, index, basket_ring)
+        where = (x, y, z) if basket_ring is None else _drawn_basket(seed, index, basket_ring)
         specs.append(ScenarioSpec(fly, where, gravity, impact))
     return specs
 

@@ -21,12 +21,11 @@ from flyswatter.errors import InvalidScenarioError
 from flyswatter.evaluation.specs import ScenarioSpec
 from flyswatter.simulation.result import EpisodeResult, Status
 
-_SCENARIO, _RESULT, _DETAIL, _INDEX = "scenario", "result", "detail", "index"
-
-
-def _column(group: str, default: Any = None) -> Any:
-    """A field that is a CSV column of ``group`` (the columns keep the fields' order)."""
-    return field(default=default, metadata={"group": group})
+# The CSV column groups (SPEC.md), each field's ``metadata``; the columns keep the fields' order
+_SCENARIO = {"group": "scenario"}
+_RESULT = {"group": "result"}
+_DETAIL = {"group": "detail"}
+_INDEX = {"group": "index"}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -53,41 +52,41 @@ class EpisodeRow:
             (name, text), written after ``index``.
     """
 
-    fly_x: float = _column(_SCENARIO)
-    fly_y: float = _column(_SCENARIO)
-    fly_z: float = _column(_SCENARIO)
-    basket_x: float = _column(_SCENARIO)
-    basket_y: float = _column(_SCENARIO)
-    basket_z: float = _column(_SCENARIO)
-    mode: str = _column(_RESULT)
-    status: Status = _column(_RESULT)
-    hit: bool = _column(_RESULT, False)
-    contact_time: float | None = _column(_RESULT)
-    landing_x: float | None = _column(_RESULT)
-    landing_y: float | None = _column(_RESULT)
-    landing_z: float | None = _column(_RESULT)
-    error: float | None = _column(_RESULT)
-    in_basket: bool = _column(_RESULT, False)
-    plan_time_ms: float | None = _column(_RESULT)
-    reason: str | None = _column(_RESULT)
-    physics: str = _column(_DETAIL)
-    gravity: float = _column(_DETAIL)
-    impact: str = _column(_DETAIL)
-    restitution: float = _column(_DETAIL)
-    refusal: str | None = _column(_DETAIL)
-    peak_speed_ratio: float | None = _column(_DETAIL)
-    peak_torque_ratio: float | None = _column(_DETAIL)
-    min_ground_clearance: float | None = _column(_DETAIL)
-    min_self_clearance: float | None = _column(_DETAIL)
-    duration: float | None = _column(_DETAIL)
-    impacts: int | None = _column(_DETAIL)
-    filtered_periods: int | None = _column(_DETAIL)
-    departures: tuple[str, ...] | None = _column(_DETAIL)
-    tracking_position_error: float | None = _column(_DETAIL)
-    tracking_velocity_error: float | None = _column(_DETAIL)
-    tracking_normal_error: float | None = _column(_DETAIL)
-    simulation_s: float | None = _column(_DETAIL)
-    index: int | None = _column(_INDEX)
+    fly_x: float = field(default=None, metadata=_SCENARIO)
+    fly_y: float = field(metadata=_SCENARIO)
+    fly_z: float = field(metadata=_SCENARIO)
+    basket_x: float = field(metadata=_SCENARIO)
+    basket_y: float = field(metadata=_SCENARIO)
+    basket_z: float = field(metadata=_SCENARIO)
+    mode: str = field(metadata=_RESULT)
+    status: Status = field(metadata=_RESULT)
+    hit: bool = field(default=False, metadata=_RESULT)
+    contact_time: float | None = field(default=None, metadata=_RESULT)
+    landing_x: float | None = field(default=None, metadata=_RESULT)
+    landing_y: float | None = field(default=None, metadata=_RESULT)
+    landing_z: float | None = field(default=None, metadata=_RESULT)
+    error: float | None = field(default=None, metadata=_RESULT)
+    in_basket: bool = field(default=False, metadata=_RESULT)
+    plan_time_ms: float | None = field(default=None, metadata=_RESULT)
+    reason: str | None = field(default=None, metadata=_RESULT)
+    physics: str = field(metadata=_DETAIL)
+    gravity: float = field(metadata=_DETAIL)
+    impact: str = field(metadata=_DETAIL)
+    restitution: float = field(metadata=_DETAIL)
+    refusal: str | None = field(default=None, metadata=_DETAIL)
+    peak_speed_ratio: float | None = field(default=None, metadata=_DETAIL)
+    peak_torque_ratio: float | None = field(default=None, metadata=_DETAIL)
+    min_ground_clearance: float | None = field(default=None, metadata=_DETAIL)
+    min_self_clearance: float | None = field(default=None, metadata=_DETAIL)
+    duration: float | None = field(default=None, metadata=_DETAIL)
+    impacts: int | None = field(default=None, metadata=_DETAIL)
+    filtered_periods: int | None = field(default=None, metadata=_DETAIL)
+    departures: tuple[str, ...] | None = field(default=None, metadata=_DETAIL)
+    tracking_position_error: float | None = field(default=None, metadata=_DETAIL)
+    tracking_velocity_error: float | None = field(default=None, metadata=_DETAIL)
+    tracking_normal_error: float | None = field(default=None, metadata=_DETAIL)
+    simulation_s: float | None = field(default=None, metadata=_DETAIL)
+    index: int | None = field(default=None, metadata=_INDEX)
     extra: tuple[tuple[str, str], ...] = ()
 
     @classmethod
@@ -161,8 +160,8 @@ def _inputs(spec: ScenarioSpec, mode: str, physics: str) -> dict[str, Any]:
     }  # fmt: skip
 
 
-def _columns_of(group: str) -> tuple[str, ...]:
-    return tuple(f.name for f in fields(EpisodeRow) if f.metadata.get("group") == group)
+def _columns_of(group: dict[str, str]) -> tuple[str, ...]:
+    return tuple(f.name for f in fields(EpisodeRow) if f.metadata.get("group") == group["group"])
 
 
 SCENARIO_COLUMNS = _columns_of(_SCENARIO)

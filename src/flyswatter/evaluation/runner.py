@@ -1,5 +1,7 @@
-"""Episodes in bulk: each spec run through the :class:`~flyswatter.simulation.system.System`
-on an executor, each outcome one :class:`~flyswatter.evaluation.rows.EpisodeRow`.
+"""Episodes in bulk: specs run through the System on an executor, one row each.
+
+Each spec is run by a :class:`~flyswatter.simulation.system.System` and its
+outcome becomes one :class:`~flyswatter.evaluation.rows.EpisodeRow`.
 
 * :func:`run_one` -- one spec, one row (a spec the rules refuse is an ``invalid`` row);
 * :func:`run_jobs` -- many :class:`Job` s on an executor, each row handed to a

@@ -27,6 +27,7 @@ from flyswatter.simulation.registry import DEFAULT_PHYSICS
 
 __all__ = ["DEFAULT_BASKET", "SweepResult", "run_sweep", "sweep_scenarios"]
 
+
 @dataclass(frozen=True)
 class SweepResult:
     """What :func:`run_sweep` wrote and measured.
