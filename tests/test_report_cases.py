@@ -95,3 +95,44 @@ def test_precise_unreachable_count_does_not_regress(precise_rows):
     """No more report cases are unreachable than measured."""
     unreachable = [r for r in precise_rows if r.by_mode["precise"].status == "unreachable"]
     assert len(unreachable) <= PRECISE_UNREACHABLE_CEILING
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--gravity", "5"], "gravity 5.0 m/s^2 must be negative"),
+        (["--gravity", "-1e5"], "out of range"),
+        (["--csv", "/nonexistent/table.csv"], "does not exist"),
+    ],
+)
+def test_table_refuses_bad_input_before_running(capsys, args, needle):
+    """A gravity `swat` refuses, or a CSV into a missing folder: one line, exit 2, and no
+    table printed (nothing ran)."""
+    assert main(["table", "--mode", "seed", *args]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], captured.err
+
+
+def test_table_takes_the_batch_executor_options():
+    """`table` has batch's --jobs, --executor, --address and --quiet."""
+    from flyswatter.cli import build_parser
+
+    args = build_parser().parse_args(["table", "--quiet", "--executor", "local", "--jobs", "3"])
+    assert (args.quiet, args.executor, args.jobs, args.address) == (True, "local", 3, None)
+
+
+def test_summary_of_no_valid_case_has_no_nan(recwarn):
+    """With every case refused the summary says "-" for the medians: no NaN, no warning."""
+    from flyswatter.evaluation.generators import report_specs
+    from flyswatter.evaluation.rows import EpisodeRow
+    from flyswatter.evaluation.table import TableRow, summary_line
+
+    rows = [
+        TableRow(case, -1.0, {"seed": EpisodeRow.invalid(spec, "seed", "kinematic", "no")})
+        for case, spec in zip(report_cases(), report_specs(), strict=True)
+    ]
+    text = summary_line(rows, ["seed"])
+    assert text.startswith("0 valid cases.") and "nan" not in text
+    assert len(recwarn) == 0

@@ -52,7 +52,7 @@ class EpisodeRow:
             (name, text), written after ``index``.
     """
 
-    fly_x: float = field(default=None, metadata=_SCENARIO)
+    fly_x: float = field(metadata=_SCENARIO)
     fly_y: float = field(metadata=_SCENARIO)
     fly_z: float = field(metadata=_SCENARIO)
     basket_x: float = field(metadata=_SCENARIO)

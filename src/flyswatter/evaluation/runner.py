@@ -99,10 +99,11 @@ def run_jobs(
     where = f"on {executor.jobs} {executor.name} cores"
     bar = _progress_bar(len(jobs), progress, f"{description} {where}".strip())
     try:
-        for index, row in executor.map_unordered(_run_job, jobs):
-            rows[index] = dataclasses.replace(row, index=index)
+        for index, finished in executor.map_unordered(_run_job, jobs):
+            row = dataclasses.replace(finished, index=index)
+            rows[index] = row
             if writer is not None:
-                writer.write(rows[index])
+                writer.write(row)
             bar.update(1)
     finally:
         bar.close()
