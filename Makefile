@@ -18,7 +18,7 @@ demo: install
 	$(BIN)/flyswatter swat --fly 0.5 0.5 0.5 --basket 2 -2 0
 
 test: install
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadfile  # one file per worker: its fixtures built once
 
 lint: install
 	$(BIN)/ruff check src tests bench examples
