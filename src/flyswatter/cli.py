@@ -21,7 +21,7 @@ import re
 import sys
 from collections.abc import Sequence
 
-from flyswatter.errors import FlyswatterError
+from flyswatter.errors import FlyswatterError, MissingExtraError
 from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES, PHYSICS
 
 EXIT_OK = 0
@@ -515,7 +515,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         status = COMMANDS[args.command](args)
         sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
         return status
-    except FlyswatterError as exc:
+    except (FlyswatterError, MissingExtraError) as exc:
         print(f"flyswatter: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader went away (`flyswatter table | head`)

@@ -4,6 +4,7 @@ Every message says what was wrong and what is allowed, in one line, so that
 the command line can print it as is and exit with status 2.
 """
 
+import importlib.util
 from enum import StrEnum
 
 
@@ -46,3 +47,25 @@ class UnreachableError(FlyswatterError):
 
 class RecordError(FlyswatterError):
     """An episode record cannot be written or read."""
+
+
+class MissingExtraError(ImportError):
+    """A feature needs an optional part (an extra) that is not installed.
+
+    An :class:`ImportError`, not a :class:`FlyswatterError`: the installation is
+    incomplete, whatever the scenario, so a batch stops rather than refusing each
+    row. The message names the extra and the command that installs it.
+    """
+
+
+def require_extra(extra: str, feature: str, *modules: str) -> None:
+    """Check, without importing them, that the top-level ``modules`` of ``extra`` are installed.
+
+    Raises:
+        MissingExtraError: one of them is not, e.g. "--physics mujoco needs the
+            mujoco extra: pip install 'flyswatter[mujoco]'".
+    """
+    if any(importlib.util.find_spec(module) is None for module in modules):
+        raise MissingExtraError(
+            f"{feature} needs the {extra} extra: pip install 'flyswatter[{extra}]'"
+        )

@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from flyswatter.errors import InvalidScenarioError
+from flyswatter.errors import InvalidScenarioError, require_extra
 
 DEFAULT_MODE = "precise"
 DEFAULT_PHYSICS = "kinematic"
@@ -78,6 +78,7 @@ def _kinematic(planner: Planner) -> Physics:
 
 
 def _mujoco(planner: Planner) -> Physics:
+    require_extra("mujoco", "--physics mujoco", "mujoco")
     from flyswatter.physics.mujoco.backend import MujocoPhysics
 
     return MujocoPhysics(planner.robot)
@@ -123,6 +124,7 @@ def make_physics(name: str, planner: Planner) -> Physics:
 
     Raises:
         InvalidScenarioError: for a backend that is not registered.
+        MissingExtraError: for one whose extra is not installed.
     """
     if name not in _PHYSICS:
         raise InvalidScenarioError(f"physics {name!r} is unknown; use one of {', '.join(PHYSICS)}")

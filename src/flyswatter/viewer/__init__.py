@@ -15,3 +15,7 @@ One module per concern, so that importing this package costs nothing:
 
 Only this package imports viser; the core never does.
 """
+
+from flyswatter.errors import require_extra
+
+require_extra("viewer", "the viewer (view, swat --html, swat --viser)", "viser")
