@@ -96,14 +96,15 @@ class Physics(abc.ABC):
     touch_duration: float = 0.0
     law_depends_on_arm: bool = False
 
+    @abc.abstractmethod
     def impact_law(
         self, impact: ImpactModel, gravity: float, arm: ArmAtTouch | None = None
     ) -> ImpactLaw:
         """The law this backend's contact follows for the scenario's ``impact``.
 
-        A planner plans with it. The kinematic backend applies the scenario's
-        law exactly (the default); an engine's contact only approximates it,
-        and says how.
+        A planner plans with it. Every backend says which law its contact
+        follows: the kinematic backend applies the scenario's law exactly; an
+        engine's contact only approximates it, and says how.
 
         Args:
             impact: the scenario's impact model.
@@ -111,7 +112,6 @@ class Physics(abc.ABC):
             arm: the arm's state during the touch, where known (a first plan's);
                 None: the law of a plate that neither gives nor accelerates.
         """
-        return impact
 
     @abc.abstractmethod
     def reset(self, scenario: Scenario, q: np.ndarray) -> None:

@@ -15,9 +15,9 @@ import numpy as np
 
 from flyswatter.config import WORLD
 from flyswatter.model.robot import SwatterRobot
-from flyswatter.model.scenario import Scenario
+from flyswatter.model.scenario import ImpactLaw, ImpactModel, Scenario
 from flyswatter.physics.ball import Ball, BallState
-from flyswatter.physics.base import Instant, Physics
+from flyswatter.physics.base import ArmAtTouch, Instant, Physics
 from flyswatter.physics.contact import ContactModel, PlateContact
 from flyswatter.trajectories.trajectory import Phase
 
@@ -38,6 +38,12 @@ class KinematicPhysics(Physics):
 
     def __init__(self, robot: SwatterRobot, contact: ContactModel) -> None:
         self.robot, self.contact = robot, contact
+
+    def impact_law(
+        self, impact: ImpactModel, gravity: float, arm: ArmAtTouch | None = None
+    ) -> ImpactLaw:
+        """The scenario's own law: this world applies it exactly, whatever the arm does."""
+        return impact
 
     def reset(self, scenario: Scenario, q: np.ndarray) -> None:
         """The arm at rest at ``q``, the ball waiting at the fly."""
