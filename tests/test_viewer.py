@@ -24,14 +24,8 @@ from helpers.viewer_process import start_viewer, wait_for_url
 pytest.importorskip("viser", reason="the viewer extra (viser) is not installed")
 
 from flyswatter.viewer import playback, plots, replay, scene
-from flyswatter.viewer.app import (
-    DEFAULT_BASKET,
-    DEFAULT_FLY,
-    DEFAULT_HOST,
-    ViewerApp,
-    serve,
-    start,
-)
+from flyswatter.viewer.app import DEFAULT_BASKET, DEFAULT_FLY, ViewerApp
+from flyswatter.viewer.server import DEFAULT_HOST, serve, start
 
 FLY = (0.63, 0.63, 0.63)  # [m]: a report case that seed mode lands
 BASKET = (3.0, -2.0, 0.0)  # [m]

@@ -9,7 +9,11 @@ One module per concern, so that importing this package costs nothing:
 * :mod:`flyswatter.viewer.scene` -- the 3-D world in a viser server: the UR10
   of :class:`flyswatter.model.robot.SwatterRobot` through Pinocchio's
   ``ViserVisualizer``, ball, basket, ground, base sphere, paths;
-* :mod:`flyswatter.viewer.app` -- the live viewer (``flyswatter view``);
+* :mod:`flyswatter.viewer.settings` -- what the panel asks for, and which modes it
+  offers (no viser);
+* :mod:`flyswatter.viewer.app` -- the live viewer's panel, gizmos and animation;
+* :mod:`flyswatter.viewer.server` -- serving it (``flyswatter view``): bind, print the
+  address, block until Ctrl-C;
 * :mod:`flyswatter.viewer.replay` -- offline replays: one self-contained HTML
   file, or viser's own recording format.
 

@@ -18,8 +18,6 @@ from __future__ import annotations
 import threading
 import time
 import traceback
-from dataclasses import dataclass
-from typing import cast
 
 import numpy as np
 import viser
@@ -27,7 +25,7 @@ import viser
 from flyswatter.config import WORLD, PreciseConfig, SeedConfig
 from flyswatter.errors import FlyswatterError
 from flyswatter.model.robot import SwatterRobot
-from flyswatter.model.scenario import IMPACT_KINDS, ImpactKind, ImpactModel, Scenario
+from flyswatter.model.scenario import IMPACT_KINDS
 from flyswatter.planning.base import Planner
 from flyswatter.simulation.registry import (
     DEFAULT_MODE,
@@ -47,9 +45,8 @@ from flyswatter.viewer.playback import (
     sample_index,
 )
 from flyswatter.viewer.scene import SwatScene
+from flyswatter.viewer.settings import Settings, mode_availability
 
-DEFAULT_HOST = "127.0.0.1"  # loopback only unless --host says otherwise
-DEFAULT_PORT = 8080
 DEFAULT_FLY = (0.63, 0.63, 0.63)  # [m], a case of the report that seed mode lands
 DEFAULT_BASKET = (3.0, -2.0)  # [m], x and y; the basket stands on z = 0
 POSITION_STEP = 0.01  # [m] of the number inputs
@@ -64,59 +61,9 @@ GIZMO_SCALE = 0.35  # [m]
 PANEL_SHIFT = 0.3
 VIEW_ASPECT = 1.1
 PANEL_TITLE = "flyswatter"
-IDLE_SLEEP = 3600.0  # [s] between wake-ups of serve()'s main thread
 PLACEHOLDER_IMAGE = np.full((8, 8, 3), 255, dtype=np.uint8)
 FLY_GIZMO = "/controls/fly"
 BASKET_GIZMO = "/controls/basket"
-
-
-@dataclass(frozen=True)
-class Settings:
-    """What the panel asks for, read at the moment Swat is pressed.
-
-    Attributes:
-        fly: fly position [m, world].
-        basket: basket centre [m, world], z = 0.
-        mode: the mode's name (flyswatter.simulation.registry.MODES).
-        gravity: z gravity [m/s^2].
-        impact: "transfer" or "mirror".
-        restitution: restitution of the mirror model.
-        physics: the backend's name (flyswatter.simulation.registry.PHYSICS).
-    """
-
-    fly: tuple[float, float, float]
-    basket: tuple[float, float, float]
-    mode: str
-    gravity: float
-    impact: str
-    restitution: float
-    physics: str = DEFAULT_PHYSICS
-
-    def scenario(self) -> Scenario:
-        """The validated scenario.
-
-        Raises:
-            InvalidScenarioError: with the reason, for input SPEC.md rules out.
-        """
-        return Scenario(
-            self.fly,
-            self.basket,
-            self.gravity,
-            ImpactModel(cast(ImpactKind, self.impact), self.restitution),
-        )
-
-
-def mode_availability() -> dict[str, str | None]:
-    """For each mode of the CLI, None if it can be used, else why not."""
-    available: dict[str, str | None] = {}
-    for mode in MODES:
-        try:
-            System(mode)
-        except ImportError as exc:
-            available[mode] = f"{mode} mode is not available in this installation ({exc})"
-        else:
-            available[mode] = None
-    return available
 
 
 class ViewerApp:
@@ -436,42 +383,3 @@ class ViewerApp:
         self.tip_plot.image = plots.tip_speed_image(result.record, planned_speed)
         self.joint_plot.visible = True
         self.tip_plot.visible = True
-
-
-def viewer_url(server: viser.ViserServer) -> str:
-    """The address to open in a browser."""
-    host = server.get_host()
-    shown = "localhost" if host in ("0.0.0.0", "::") else host
-    return f"http://{shown}:{server.get_port()}"
-
-
-def start(
-    host: str = DEFAULT_HOST, port: int = DEFAULT_PORT
-) -> tuple[viser.ViserServer, ViewerApp]:
-    """Start the viewer without blocking: (server, app). Stop it with ``server.stop()``.
-
-    Args:
-        host: the address to bind; 127.0.0.1 (this machine only) by default.
-        port: the port; if it is taken, viser takes the next free one.
-    """
-    server = viser.ViserServer(host=host, port=port, label=PANEL_TITLE)
-    return server, ViewerApp(server)
-
-
-def serve(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT) -> None:
-    """Serve the live viewer, print the URL to open, and block until Ctrl-C.
-
-    Args:
-        host: the address to bind; 127.0.0.1 (this machine only) by default;
-            give 0.0.0.0 to reach it from other machines.
-        port: the port; if it is taken, viser takes the next free one.
-    """
-    server, _ = start(host, port)
-    print(f"flyswatter viewer: open {viewer_url(server)} (Ctrl-C stops it)", flush=True)
-    try:
-        while True:
-            time.sleep(IDLE_SLEEP)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        server.stop()

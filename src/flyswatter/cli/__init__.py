@@ -1,0 +1,69 @@
+"""The ``flyswatter`` command line: a thin layer over the Python API.
+
+Subcommands (SPEC.md, "Command line"):
+
+* ``swat``  -- one episode, headless; a summary, or ``--json``;
+* ``batch`` -- a CSV of scenarios in, a CSV of results out, on every core or a Ray cluster;
+* ``sweep`` -- flies over the whole workspace: a CSV, maps and a summary;
+* ``table`` -- the report's test cases, the report's outcome beside ours;
+* ``urdf``  -- the UR10 with the swatter as one URDF;
+* ``view``  -- the browser viewer (needs the ``viewer`` extra).
+
+Input that SPEC.md rules out exits with status 2 and one line on stderr.
+
+Modules:
+
+* :mod:`~flyswatter.cli.parser` -- the argument parser of every subcommand, the exit statuses;
+* :mod:`~flyswatter.cli.swat` -- ``swat``: one episode and the files it writes;
+* :mod:`~flyswatter.cli.evaluation` -- ``batch``, ``sweep`` and ``table``: many episodes;
+* :mod:`~flyswatter.cli.tools` -- ``urdf`` and ``view``;
+* :mod:`~flyswatter.cli.output` -- the human-readable summary of one episode;
+* :mod:`~flyswatter.cli.__main__` -- ``python -m flyswatter.cli``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable, Sequence
+
+from flyswatter.cli import evaluation, swat, tools
+from flyswatter.cli.output import summary
+from flyswatter.cli.parser import EXIT_BAD_INPUT, EXIT_OK, build_parser
+from flyswatter.errors import FlyswatterError
+
+__all__ = ["EXIT_BAD_INPUT", "EXIT_OK", "build_parser", "main", "summary"]
+
+COMMANDS: dict[str, Callable[..., int]] = {
+    "swat": swat.swat,
+    "batch": evaluation.batch,
+    "sweep": evaluation.sweep,
+    "table": evaluation.table,
+    "urdf": tools.urdf,
+    "view": tools.view,
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        status = COMMANDS[args.command](args)
+        sys.stdout.flush()  # a closed pipe shows here, not at interpreter exit
+        return status
+    except FlyswatterError as exc:
+        print(f"flyswatter: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:  # the reader went away (`flyswatter table | head`)
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
+    except OSError as exc:
+        print(f"flyswatter: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except ImportError as exc:
+        print(
+            f"flyswatter: error: {exc.name or exc} is missing; run `make install`", file=sys.stderr
+        )
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return 130

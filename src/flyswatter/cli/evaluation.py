@@ -1,0 +1,103 @@
+"""``flyswatter batch``, ``sweep`` and ``table``: many episodes, on every core or a Ray cluster."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from flyswatter.cli.output import vector_text
+from flyswatter.cli.parser import EXIT_OK
+from flyswatter.simulation.registry import MODES
+
+
+def _executor(args: argparse.Namespace):
+    from flyswatter.evaluation.executors import make_executor
+
+    return make_executor(args.executor, args.jobs, args.address)
+
+
+def _show_progress(args: argparse.Namespace) -> bool:
+    return not args.quiet and sys.stderr.isatty()
+
+
+def batch(args: argparse.Namespace) -> int:
+    """Run ``flyswatter batch``: a CSV of scenarios in, a row of results each out."""
+    from flyswatter.evaluation.runs import RowWriter, read_scenarios_csv, run_rows
+    from flyswatter.model.scenario import ImpactModel
+
+    impact = ImpactModel(args.impact, args.restitution)
+    scenarios = read_scenarios_csv(args.input, gravity=args.gravity, impact=impact)
+    executor = _executor(args)
+    writer = RowWriter(args.output)
+    finished = False
+    try:
+        results = run_rows(
+            scenarios, args.mode, args.physics, executor, writer, _show_progress(args)
+        )
+        finished = True
+    except (KeyboardInterrupt, Exception) as exc:
+        what = "interrupted" if isinstance(exc, KeyboardInterrupt) else "a row failed"
+        print(
+            f"flyswatter: {what}: {writer.rows} of {len(scenarios)} rows are in "
+            f"{args.output} (in the order they finished; column index is the input row)",
+            file=sys.stderr,
+        )
+        raise
+    finally:
+        writer.close(in_order=finished)
+    landed = sum(1 for r in results if r.get("in_basket"))
+    print(f"{len(results)} scenarios, {landed} in the basket -> {args.output}", file=sys.stderr)
+    return EXIT_OK
+
+
+def sweep(args: argparse.Namespace) -> int:
+    """Run ``flyswatter sweep``: flies over the workspace, a CSV, maps and a summary."""
+    from flyswatter.evaluation.sweep import DEFAULT_BASKET, run_sweep, sweep_scenarios
+    from flyswatter.model.scenario import ImpactModel
+
+    impact = ImpactModel(args.impact, args.restitution)
+    basket = tuple(args.basket) if args.basket else DEFAULT_BASKET
+    ring = tuple(args.basket_ring) if args.basket_ring else None
+    specs = sweep_scenarios(
+        args.n, args.seed, grid=args.grid, basket=basket, basket_ring=ring,
+        gravity=args.gravity, impact=impact,
+    )  # fmt: skip
+    if not args.no_maps:
+        import matplotlib  # noqa: F401  (the viewer extra: say so before the episodes run)
+    executor = _executor(args)
+    where = f"baskets {ring[0]:g}..{ring[1]:g} m out" if ring else f"basket {vector_text(basket)}"
+    draw = "a grid" if args.grid else f"seed {args.seed}"
+    title = (
+        f"{args.mode} mode, {args.physics} physics: {len(specs)} flies ({draw}), {where}, "
+        f"gravity {args.gravity:g} m/s^2, {args.impact} impact"
+    )
+    try:
+        result = run_sweep(
+            specs, args.out, args.mode, args.physics, executor, _show_progress(args), title,
+            None if ring else basket, maps=not args.no_maps,
+        )  # fmt: skip
+    except (KeyboardInterrupt, Exception) as exc:
+        what = "interrupted" if isinstance(exc, KeyboardInterrupt) else "a row failed"
+        print(f"flyswatter: {what}: the finished rows are in {args.out}", file=sys.stderr)
+        raise
+    print(title)
+    print(result.summary.read_text().rstrip())
+    rate = len(result.rows) / result.wall_s if result.wall_s > 0 else math.inf
+    print(
+        f"{len(result.rows)} episodes in {result.wall_s:.1f} s ({rate:.1f} a second) on "
+        f"{result.jobs} {result.executor} workers -> {args.out}"
+    )
+    return EXIT_OK
+
+
+def table(args: argparse.Namespace) -> int:
+    """Run ``flyswatter table``: the report's cases, the report's outcome beside ours."""
+    from flyswatter.evaluation.runs import format_table, report_table, write_table_csv
+
+    modes = MODES if args.mode == "both" else (args.mode,)
+    rows = report_table(modes, gravity=args.gravity, jobs=args.jobs, physics=args.physics)
+    print(format_table(rows, modes))
+    if args.csv:
+        write_table_csv(args.csv, rows, modes)
+    return EXIT_OK

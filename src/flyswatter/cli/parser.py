@@ -1,0 +1,218 @@
+"""The argument parser of every subcommand, and the exit statuses (SPEC.md, "Command line")."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+
+from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES, PHYSICS
+
+EXIT_OK = 0
+EXIT_BAD_INPUT = 2
+MAX_PORT = 65535
+
+
+class _ArgumentParser(argparse.ArgumentParser):
+    """argparse that reports bad arguments as one line and exit 2.
+
+    It also reads ``-1e-3`` as a number: Python 3.11's argparse takes only
+    ``-1`` and ``-1.5`` for negative numbers and anything else starting with
+    ``-`` for an option (Python 3.14 widened its own pattern to this one).
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_BAD_INPUT, f"flyswatter: error: {message}\n")
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from None
+    if not 0 <= value <= MAX_PORT:
+        raise argparse.ArgumentTypeError(f"port {value} is not in 0..{MAX_PORT}")
+    return value
+
+
+def _add_engine_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--physics",
+        choices=PHYSICS,
+        default=DEFAULT_PHYSICS,
+        help="the world the arm and ball move in: the ideal kinematic one (default) or "
+        "MuJoCo's torque-driven arm and ball",
+    )
+
+
+def _add_physics_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--mode",
+        choices=MODES,
+        default=DEFAULT_MODE,
+        help="planner and controller: the report's (seed) or precise",
+    )
+    _add_engine_argument(parser)
+    parser.add_argument(
+        "--gravity", type=_finite, default=-1.0, help="z gravity [m/s^2], negative (default -1)"
+    )
+    parser.add_argument(
+        "--impact",
+        choices=("transfer", "mirror"),
+        default="transfer",
+        help="impact model (docs/SPEC.md; default transfer)",
+    )
+    parser.add_argument(
+        "--restitution",
+        type=_finite,
+        default=1.0,
+        help="restitution of --impact mirror, 0..1 (default 1; transfer has none)",
+    )
+
+
+def _whole(minimum: int):
+    """An argparse type: a whole number >= ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"{value} must be >= {minimum}")
+        return value
+
+    return parse
+
+
+_jobs = _whole(1)  # --jobs and --n
+_seed = _whole(0)
+
+
+def _add_executor_arguments(parser: argparse.ArgumentParser) -> None:
+    from flyswatter.evaluation.executors import EXECUTORS
+
+    parser.add_argument(
+        "--jobs", type=_jobs, default=None,
+        help="worker processes (default: every core; with --executor ray, the cluster's CPUs)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--executor", choices=EXECUTORS, default="local",
+        help="local worker processes (default) or an existing Ray cluster (the ray extra)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--address", metavar="HOST:PORT",
+        help="the Ray cluster's address (default: start a private local instance)",
+    )  # fmt: skip
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    parser = _ArgumentParser(
+        prog="flyswatter",
+        description="A UR10 with a swatter hits a fly into a basket.",
+    )
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_ArgumentParser)
+
+    swat = commands.add_parser("swat", help="plan and simulate one swat")
+    swat.add_argument("--fly", nargs=3, type=_finite, required=True, metavar=("X", "Y", "Z"))
+    swat.add_argument("--basket", nargs=3, type=_finite, required=True, metavar=("X", "Y", "Z"))
+    _add_physics_arguments(swat)
+    swat.add_argument("--json", action="store_true", help="print one JSON object")
+    swat.add_argument(
+        "--record", metavar="PATH.npz|PATH.mcap",
+        help="save the episode record (npz), or a ROS 2 bag: PATH/PATH.mcap (the ros extra)",
+    )  # fmt: skip
+    swat.add_argument(
+        "--inline-meshes", action="store_true",
+        help="with --record PATH.mcap: the bag's /robot_description carries its meshes as "
+        "data: URIs (as `flyswatter urdf --inline-meshes`), for browser-based viewers",
+    )  # fmt: skip
+    swat.add_argument(
+        "--run-up-search", action="store_true",
+        help="precise mode: where every hit's approach comes too close to the ground, search "
+        "optimised run-ups within the torques (one to three minutes)",
+    )  # fmt: skip
+    swat.add_argument("--html", metavar="PATH.html", help="save a self-contained 3-D replay")
+    swat.add_argument("--viser", metavar="PATH", help="save viser's own recording")
+    swat.add_argument(
+        "--urscript", metavar="PATH.script",
+        help="save the arm's motion as a URScript program (servoj at --ur-rate), and beside it "
+        "PATH.csv of (t, q, qd) for examples/rtde_replay.py",
+    )  # fmt: skip
+    swat.add_argument(
+        "--ur-rate", type=int, choices=(500, 125), default=None,
+        help="the UR controller's rate [Hz]: 500 e-Series (default), 125 CB3",
+    )  # fmt: skip
+
+    batch = commands.add_parser("batch", help="run a CSV of scenarios")
+    batch.add_argument("input", metavar="IN.csv")
+    batch.add_argument("-o", "--output", metavar="OUT.csv", required=True)
+    _add_physics_arguments(batch)
+    _add_executor_arguments(batch)
+
+    sweep = commands.add_parser("sweep", help="flies over the whole workspace, with maps")
+    sweep.add_argument("--n", type=_jobs, default=1000, help="flies (default 1000)")
+    sweep.add_argument("--seed", type=_seed, default=0, help="the draws' seed (default 0)")
+    sweep.add_argument("--out", metavar="DIR", required=True, help="folder for CSV, maps, summary")
+    sweep.add_argument(
+        "--grid", action="store_true", help="a lattice of about N flies instead of draws"
+    )
+    where = sweep.add_mutually_exclusive_group()
+    where.add_argument(
+        "--basket", nargs=3, type=_finite, metavar=("X", "Y", "Z"),
+        help="every fly's basket (default the report's 2 -2 0)",
+    )  # fmt: skip
+    where.add_argument(
+        "--basket-ring", nargs=2, type=_finite, metavar=("MIN", "MAX"),
+        help="a basket for each fly, at a uniform distance MIN..MAX m from the base axis",
+    )  # fmt: skip
+    _add_physics_arguments(sweep)
+    _add_executor_arguments(sweep)
+    sweep.add_argument("--no-maps", action="store_true", help="CSV and summary only")
+
+    table = commands.add_parser("table", help="the report's cases, the report beside us")
+    table.add_argument(
+        "--mode",
+        choices=(*MODES, "both"),
+        default="both",
+        help="which of our modes to run (default both)",
+    )
+    table.add_argument("--gravity", type=_finite, default=-1.0)
+    _add_engine_argument(table)
+    table.add_argument("--jobs", type=_jobs, default=1)
+    table.add_argument("--csv", metavar="OUT.csv", help="also write the rows as CSV")
+
+    urdf = commands.add_parser("urdf", help="the UR10 with the swatter as one URDF")
+    urdf.add_argument("-o", "--output", metavar="FILE.urdf", help="write it here (default stdout)")
+    meshes = urdf.add_mutually_exclusive_group()
+    meshes.add_argument(
+        "--package-uris", action="store_true",
+        help="keep the meshes' package://example-robot-data/ references (default: file:// "
+        "paths of this machine's copies)",
+    )  # fmt: skip
+    meshes.add_argument(
+        "--inline-meshes", action="store_true",
+        help="each mesh's bytes inside the URDF as a base64 data: URI, for browser-based "
+        "viewers (Foxglove, Lichtblick); RViz2 does not read them",
+    )  # fmt: skip
+
+    view = commands.add_parser("view", help="serve the browser viewer")
+    view.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1)")
+    view.add_argument("--port", type=_port, default=8080, help="0..65535 (default 8080)")
+    return parser

@@ -1,0 +1,31 @@
+"""``flyswatter urdf`` and ``view``: the robot description, and the browser viewer."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from flyswatter.cli.parser import EXIT_OK
+
+
+def urdf(args: argparse.Namespace) -> int:
+    """Run ``flyswatter urdf``: the UR10 with the swatter as one URDF."""
+    from flyswatter.atomic import atomic_write
+    from flyswatter.export.urdf import swatter_urdf
+
+    text = swatter_urdf(package_uris=args.package_uris, inline_meshes=args.inline_meshes)
+    if args.output is None:
+        sys.stdout.write(text)
+        return EXIT_OK
+    with atomic_write(args.output, "w", encoding="utf-8") as stream:
+        stream.write(text)
+    print(f"the UR10 with the swatter -> {args.output}", file=sys.stderr)
+    return EXIT_OK
+
+
+def view(args: argparse.Namespace) -> int:
+    """Run ``flyswatter view``: serve the browser viewer until Ctrl-C."""
+    from flyswatter.viewer import server  # the viewer extra
+
+    server.serve(host=args.host, port=args.port)
+    return EXIT_OK
