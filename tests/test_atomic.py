@@ -40,3 +40,22 @@ def test_written_files_have_an_ordinary_mode(tmp_path):
     mask = os.umask(0o022)
     os.umask(mask)
     assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~mask
+
+
+def test_a_missing_folder_is_reported_by_the_users_path(tmp_path):
+    """The error names the file asked for, never the temporary ``.part`` beside it."""
+    path = tmp_path / "missing" / "x.urdf"
+    with pytest.raises(FileNotFoundError) as caught, atomic_write(path) as stream:
+        stream.write("never")
+    assert caught.value.filename == str(path)
+    assert ".part" not in str(caught.value)
+
+
+def test_a_path_that_cannot_be_replaced_is_reported_by_the_users_path(tmp_path):
+    """Renaming onto a folder fails naming that folder, and leaves no temporary behind."""
+    path = tmp_path / "taken"
+    path.mkdir()
+    with pytest.raises(IsADirectoryError) as caught, atomic_write(path) as stream:
+        stream.write("x")
+    assert caught.value.filename == str(path) and ".part" not in str(caught.value)
+    assert [p.name for p in tmp_path.iterdir()] == ["taken"]

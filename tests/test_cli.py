@@ -66,8 +66,8 @@ def test_swat_summary_is_human_readable(capsys):
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
-        (["--fly", "0.5", "0.5", "0", "--basket", "2", "-2", "0"], "below the ground"),
-        (["--fly", "0.76", "0.2", "-0.76", "--basket", "3", "-2", "0"], "below the ground"),
+        (["--fly", "0.5", "0.5", "0", "--basket", "2", "-2", "0"], "into the ground"),
+        (["--fly", "0.76", "0.2", "-0.76", "--basket", "3", "-2", "0"], "into the ground"),
         (["--fly", "0.1", "0", "0.1", "--basket", "2", "-2", "0"], "base sphere"),
         (["--fly", "nan", "0", "0.5", "--basket", "2", "-2", "0"], "not a finite number"),
         (["--fly", "0.5", "0.5", "inf", "--basket", "2", "-2", "0"], "not a finite number"),
@@ -107,7 +107,7 @@ def test_batch_writes_one_row_per_scenario(tmp_path):
     assert rows[0]["status"] == "landed"
     assert rows[0]["hit"] == "True"
     assert rows[1]["status"] == "invalid"
-    assert "below the ground" in rows[1]["reason"]
+    assert "into the ground" in rows[1]["reason"]
 
 
 def test_batch_missing_column_is_refused(tmp_path, capsys):
@@ -214,3 +214,88 @@ def test_swat_fly_resting_on_the_basket_centre_is_unreachable(capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["status"] == "unreachable"
     assert "nothing to throw" in data["reason"]
+
+
+def test_restitution_without_mirror_is_refused_before_any_work(tmp_path):
+    """--restitution without --impact mirror would be ignored: swat, batch and sweep refuse
+    it in one line, exit 2."""
+    source = tmp_path / "in.csv"
+    source.write_text("fly_x,fly_y,fly_z,basket_x,basket_y,basket_z\n0.5,0.5,0.5,2,-2,0\n")
+    commands = [
+        ["swat", *DEMO, "--restitution", "0.5"],
+        ["batch", str(source), "-o", str(tmp_path / "o.csv"), "--restitution", "0.5"],
+        ["sweep", "--n", "1", "--out", str(tmp_path / "s"), "--no-maps", "--restitution", "0.5"],
+    ]
+    for argv in commands:
+        done = run_cli(*argv)
+        assert done.returncode == 2, argv
+        lines = done.stderr.strip().splitlines()
+        assert len(lines) == 1 and "--restitution is for --impact mirror" in lines[0], argv
+    assert not (tmp_path / "o.csv").exists() and not (tmp_path / "s").exists()
+
+
+def test_record_with_another_suffix_is_refused(tmp_path, capsys):
+    """--record r.txt would be an npz under another name: refused before planning."""
+    path = tmp_path / "r.txt"
+    assert main(["swat", "--mode", "seed", *DEMO, "--record", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "PATH.npz" in err[0] and "PATH.mcap" in err[0]
+    assert not path.exists()
+
+
+def test_a_write_error_names_the_users_file_not_a_temporary(tmp_path, capsys):
+    """An output that cannot be written is reported by the path given (no ``.part`` name)."""
+    target = tmp_path / "missing" / "x.urdf"
+    assert main(["urdf", "-o", str(target)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(target) in err[0] and ".part" not in err[0]
+
+
+def test_sweep_into_a_file_is_refused_in_one_line_before_any_work(tmp_path, capsys):
+    """`sweep --out afile` says so in one line, and runs no episode."""
+    afile = tmp_path / "afile"
+    afile.write_text("mine\n")
+    assert main(["sweep", "--n", "2", "--no-maps", "--quiet", "--out", str(afile)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"flyswatter: error: --out {afile} is a file; give a folder (made if missing)"]
+    assert afile.read_text() == "mine\n"
+
+
+def test_every_swat_option_has_help():
+    """`swat --help` explains every option, --fly and --basket included."""
+    commands = next(a for a in build_parser()._actions if a.dest == "command")
+    swat = commands.choices["swat"]
+    assert all(action.help for action in swat._actions), [
+        action.dest for action in swat._actions if not action.help
+    ]
+
+
+def test_swat_confirms_the_record_it_wrote(tmp_path):
+    """--record prints one line on stderr naming the file, as --urscript and .mcap do."""
+    path = tmp_path / "run.npz"
+    done = run_cli("swat", "--mode", "seed", *DEMO, "--record", str(path))
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.strip().splitlines() == [f"episode record -> {path}"]
+    assert load_record(path).contact_index >= 0
+
+
+def test_summary_gives_each_departures_size_and_tolerance(capsys):
+    """The summary of a broken promise says by how much, and what the tolerance was."""
+    import dataclasses
+
+    from flyswatter.cli.output import summary
+    from flyswatter.model.scenario import Scenario
+    from flyswatter.safety.promise import Breach, Departure
+    from flyswatter.simulation.system import simulate
+
+    result = simulate(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)))
+    broken = dataclasses.replace(
+        result,
+        departures=[Departure.LANDING],
+        departure_sizes=[Breach(Departure.LANDING, 2.1e-3, 1e-3)],
+    )
+    assert (
+        "departed from its plan: landing 2.1 mm from the basket centre (tolerance 1 mm)"
+        in summary(broken)
+    )
+    assert "kept its plan's promise" in summary(result)

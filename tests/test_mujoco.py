@@ -280,3 +280,26 @@ def test_batch_with_physics_mujoco_writes_the_physics_and_the_tracking(tmp_path,
     assert row["physics"] == "mujoco" and row["in_basket"] == "True"
     assert float(row["tracking_velocity_error"]) < 5e-3
     assert build_parser().parse_args(["table", "--physics", "mujoco"]).physics == "mujoco"
+
+
+def test_swat_in_mujoco_gives_each_departures_size(capsys):
+    """In MuJoCo a departure comes with its size and the backend's tolerance: in the JSON
+    (``departure_sizes``, beside the unchanged ``departures``) and in the summary."""
+    from flyswatter.physics.mujoco.backend import MujocoPhysics
+
+    argv = ["swat", "--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0", "--physics", "mujoco"]
+    assert main([*argv, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    sizes = data["departure_sizes"]
+    assert [entry["departure"] for entry in sizes] == data["departures"]
+    tolerances = MujocoPhysics.tolerances
+    for entry in sizes:
+        if entry["departure"] in ("contact_time", "launch_velocity", "landing"):
+            assert entry["tolerance"] == getattr(tolerances, entry["departure"])
+            assert entry["size"] > entry["tolerance"]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    if sizes:
+        assert "(tolerance" in text.split("departed from its plan:")[1]
+    else:
+        assert "kept its plan's promise" in text

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from flyswatter.evaluation.runs import workspace_scenarios
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.safety.promise import Departure, Promise, departures
+from flyswatter.safety.promise import Breach, Departure, Promise, Tolerances, breaches, departures
 from flyswatter.simulation.system import simulate
 
 CAMPAIGN_SAMPLE = 300  # seeded workspace scenarios run by the tests (bench/campaign.py: more)
@@ -29,6 +29,7 @@ def kept(planner):
     """One accepted episode that kept its promise."""
     result = simulate(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)), planner=planner)
     assert result.departures == []
+    assert result.departure_sizes == []
     return result
 
 
@@ -52,6 +53,46 @@ def test_each_broken_part_is_named(planner, kept):
     assert departures(kept, promise) == ()
     for kind, change in cases.items():
         assert departures(dataclasses.replace(kept, **change), promise) == (kind,)
+
+
+def test_each_departure_gives_its_size_and_the_tolerance_it_broke(planner, kept):
+    """A breach carries how far the episode went and how far it could, and says both."""
+    promise = Promise.of(planner.config)
+    far = dataclasses.replace(kept, error=2e-3, peak_speed_ratio=1.02)
+    assert breaches(far, promise) == (
+        Breach(Departure.LANDING, 2e-3, 1e-3),
+        Breach(Departure.SPEED, 1.02, 1.0),
+    )
+    assert str(breaches(far, promise)[0]) == "landing 2 mm from the basket centre (tolerance 1 mm)"
+    late = dataclasses.replace(kept, contact_time=kept.planned_contact_time + 3e-3)
+    (breach,) = breaches(late, promise)
+    assert breach.size == pytest.approx(3e-3) and "tolerance 1 ms" in str(breach)
+    unlanded = dataclasses.replace(kept, error=None)
+    assert str(breaches(unlanded, promise)[0]) == "landing: no landing"
+
+
+def test_a_departure_is_judged_by_the_tolerances_given(planner, kept):
+    """Looser tolerances keep a promise the contract's would break."""
+    promise = Promise.of(planner.config)
+    off = dataclasses.replace(kept, error=2e-3)
+    assert departures(off, promise) == (Departure.LANDING,)
+    assert departures(off, promise, Tolerances(landing=5e-3)) == ()
+
+
+def test_an_episode_is_judged_by_its_backends_tolerances(planner):
+    """The simulator reads the tolerances of the backend that ran the episode, and stores
+    each departure's size beside its name."""
+    from flyswatter.simulation.system import System
+
+    system = System(planner=planner)
+    system.physics.tolerances = Tolerances(landing=-1.0)  # nothing lands within it
+    result = system.run(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)))
+    assert result.departures == [Departure.LANDING]
+    (breach,) = result.departure_sizes
+    assert breach == Breach(Departure.LANDING, result.error, -1.0)
+    assert result.to_dict()["departure_sizes"] == [
+        {"departure": "landing", "size": result.error, "tolerance": -1.0}
+    ]
 
 
 def _check_promise(result, planner):

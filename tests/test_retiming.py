@@ -263,3 +263,21 @@ def test_timeline_acceleration_bounds_each_interval_by_the_pieces_it_overlaps(pl
     np.testing.assert_allclose(bounds[2], limits)  # the brake alone
     np.testing.assert_allclose(bounds[3], limits)  # the return's end
     assert not np.any(bounds[4])  # at rest after the end
+
+
+def test_warm_up_imports_toppra_before_the_first_plan():
+    """The precise planner's warm-up loads TOPP-RA, which its first re-timing would import."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from flyswatter.planning.precise import PrecisePlanner\n"
+        "planner = PrecisePlanner()\n"
+        "before = 'toppra' in sys.modules\n"
+        "planner.warm_up()\n"
+        "print(before, 'toppra' in sys.modules)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True"]

@@ -39,8 +39,8 @@ def test_any_input_is_valid_or_refused_with_a_message(fly, basket, gravity):
 @pytest.mark.parametrize(
     ("fly", "needle"),
     [
-        ((0.92, -0.92, 0.0), "below the ground"),
-        ((0.76, 0.2, -0.76), "below the ground"),
+        ((0.92, -0.92, 0.0), "into the ground"),
+        ((0.76, 0.2, -0.76), "into the ground"),
         ((0.0, 0.0, 0.1), "base sphere"),
     ],
 )
@@ -63,3 +63,14 @@ def test_bad_impact_model_is_refused():
         ImpactModel("sticky")
     with pytest.raises(InvalidScenarioError):
         ImpactModel("mirror", 1.5)
+
+
+@pytest.mark.parametrize("z", [0.0, 0.01])
+def test_a_fly_touching_the_ground_is_refused_with_the_real_rule(z):
+    """A fly at 0 <= z < radius is not below the ground: the message says the ball's centre
+    must be a radius above it."""
+    with pytest.raises(InvalidScenarioError) as caught:
+        Scenario((0.9, -0.9, z), (2.0, -2.0, 0.0))
+    message = str(caught.value)
+    assert "below the ground" not in message
+    assert f"into the ground: its centre must be at z >= {WORLD.ball_radius:g} m" in message

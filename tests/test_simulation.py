@@ -375,3 +375,24 @@ def test_closing_bound_bounds_the_gap_over_a_period(robot, rng):
             assert gap >= start - bound - 1e-12
             worst = max(worst, (start - gap) / bound if bound > 0 else 0.0)
     assert worst > 0.2  # the bound is not vacuous
+
+
+def test_plan_time_leaves_out_the_planners_loading(monkeypatch):
+    """System.plan warms its planner up before the clock starts: loading is not planning."""
+    import types
+
+    from flyswatter.simulation import system as system_module
+
+    clock = [0.0]  # [s], advanced by the loading alone
+    monkeypatch.setattr(system_module, "time", types.SimpleNamespace(perf_counter=lambda: clock[0]))
+    system = system_module.System("seed")
+    loads = []
+
+    def warm_up() -> None:
+        loads.append(clock[0])
+        clock[0] += 10.0
+
+    monkeypatch.setattr(system.planner, "warm_up", warm_up)
+    planned = system.plan(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)))
+    assert loads, "the planner was not warmed up before planning"
+    assert planned.plan is not None and planned.time_ms == 0.0

@@ -405,15 +405,20 @@ def test_write_viser_records_the_whole_episode(seed_result: EpisodeResult, tmp_p
 def test_swat_json_stays_one_object_with_html_and_viser(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ):
-    """`flyswatter swat --json --html --viser` writes both files and prints only the JSON."""
+    """`flyswatter swat --json --html --viser` writes both files, prints only the JSON on
+    stdout, and one line naming each file on stderr."""
     from flyswatter import cli
 
     html, viser_file = tmp_path / "r.html", tmp_path / "r.viser"
     argv = ["swat", "--fly", *map(str, FLY), "--basket", *map(str, BASKET), "--mode", "seed"]
     status = cli.main([*argv, "--json", "--html", str(html), "--viser", str(viser_file)])
     assert status == cli.EXIT_OK
-    assert json.loads(capsys.readouterr().out)["status"] == "landed"
+    out, err = capsys.readouterr()
+    assert json.loads(out)["status"] == "landed"
     assert html.stat().st_size > 0 and viser_file.stat().st_size > 0
+    lines = err.strip().splitlines()
+    assert len(lines) == 2
+    assert lines[0].endswith(f"-> {html}") and lines[1].endswith(f"-> {viser_file}")
 
 
 def test_replay_refuses_an_unwritable_path(seed_result: EpisodeResult, tmp_path: Path):

@@ -27,10 +27,14 @@ def atomic_write(path: str | Path, mode: str = "w", **open_args) -> Iterator[IO]
         **open_args: passed on to :func:`os.fdopen` when the temporary file is opened.
 
     Raises:
-        OSError: the folder cannot be written (nothing is left behind).
+        OSError: the folder cannot be written, or ``path`` cannot be replaced
+            (nothing is left behind); it names ``path``, never the temporary file.
     """
     path = Path(path)
-    fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        fd, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    except OSError as exc:
+        raise _about(path, exc) from None
     try:
         with os.fdopen(fd, mode, **open_args) as stream:
             yield stream
@@ -38,10 +42,17 @@ def atomic_write(path: str | Path, mode: str = "w", **open_args) -> Iterator[IO]
             os.fsync(stream.fileno())
         os.chmod(temporary, 0o666 & ~_umask())  # an ordinary file's mode, not mkstemp's 0600
         os.replace(temporary, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(temporary)
+        if isinstance(exc, OSError) and temporary in (exc.filename, exc.filename2):
+            raise _about(path, exc) from None
         raise
+
+
+def _about(path: Path, exc: OSError) -> OSError:
+    """The same error about the user's ``path`` (the temporary file is ours, not theirs)."""
+    return type(exc)(exc.errno, exc.strerror, str(path))
 
 
 def _umask() -> int:

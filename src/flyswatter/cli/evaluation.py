@@ -7,7 +7,7 @@ import math
 import sys
 
 from flyswatter.cli.output import vector_text
-from flyswatter.cli.parser import EXIT_OK
+from flyswatter.cli.parser import EXIT_OK, impact_model
 from flyswatter.simulation.registry import MODES
 
 
@@ -24,9 +24,8 @@ def _show_progress(args: argparse.Namespace) -> bool:
 def batch(args: argparse.Namespace) -> int:
     """Run ``flyswatter batch``: a CSV of scenarios in, a row of results each out."""
     from flyswatter.evaluation.runs import RowWriter, read_scenarios_csv, run_rows
-    from flyswatter.model.scenario import ImpactModel
 
-    impact = ImpactModel(args.impact, args.restitution)
+    impact = impact_model(args)
     scenarios = read_scenarios_csv(args.input, gravity=args.gravity, impact=impact)
     executor = _executor(args)
     writer = RowWriter(args.output)
@@ -54,15 +53,15 @@ def batch(args: argparse.Namespace) -> int:
 def sweep(args: argparse.Namespace) -> int:
     """Run ``flyswatter sweep``: flies over the workspace, a CSV, maps and a summary."""
     from flyswatter.evaluation.sweep import DEFAULT_BASKET, run_sweep, sweep_scenarios
-    from flyswatter.model.scenario import ImpactModel
 
-    impact = ImpactModel(args.impact, args.restitution)
+    impact = impact_model(args)
     basket = tuple(args.basket) if args.basket else DEFAULT_BASKET
     ring = tuple(args.basket_ring) if args.basket_ring else None
     specs = sweep_scenarios(
         args.n, args.seed, grid=args.grid, basket=basket, basket_ring=ring,
         gravity=args.gravity, impact=impact,
     )  # fmt: skip
+    _make_folder(args.out)
     if not args.no_maps:
         import matplotlib  # noqa: F401  (the viewer extra: say so before the episodes run)
     executor = _executor(args)
@@ -89,6 +88,21 @@ def sweep(args: argparse.Namespace) -> int:
         f"{result.jobs} {result.executor} workers -> {args.out}"
     )
     return EXIT_OK
+
+
+def _make_folder(out: str) -> None:
+    """Create ``--out`` before any episode runs, or refuse it in one line."""
+    from pathlib import Path
+
+    from flyswatter.errors import InvalidScenarioError
+
+    folder = Path(out)
+    if folder.exists() and not folder.is_dir():
+        raise InvalidScenarioError(f"--out {out} is a file; give a folder (made if missing)")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidScenarioError(f"--out {out}: cannot create it ({exc.strerror})") from None
 
 
 def table(args: argparse.Namespace) -> int:

@@ -53,7 +53,8 @@ def summary(result) -> str:
             f"{touching}"
         )
     if result.departures:
-        lines.append(f"  departed from its plan: {', '.join(result.departures)}")
+        broken = result.departure_sizes or result.departures
+        lines.append(f"  departed from its plan: {'; '.join(map(str, broken))}")
     elif result.departures is not None:
         lines.append("  kept its plan's promise")
     if result.reason:

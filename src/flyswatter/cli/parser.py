@@ -6,6 +6,7 @@ import argparse
 import math
 import re
 
+from flyswatter.config import WORLD
 from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES, PHYSICS
 
 EXIT_OK = 0
@@ -79,9 +80,28 @@ def _add_physics_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--restitution",
         type=_finite,
-        default=1.0,
+        default=None,  # given without --impact mirror: refused (impact_model)
         help="restitution of --impact mirror, 0..1 (default 1; transfer has none)",
     )
+
+
+def impact_model(args: argparse.Namespace):
+    """The impact model of ``--impact`` and ``--restitution``.
+
+    Raises:
+        InvalidScenarioError: ``--restitution`` without ``--impact mirror`` (it would
+            be ignored), or a restitution outside 0..1.
+    """
+    from flyswatter.errors import InvalidScenarioError
+    from flyswatter.model.scenario import ImpactModel
+
+    if args.restitution is None:
+        return ImpactModel(args.impact)
+    if args.impact != "mirror":
+        raise InvalidScenarioError(
+            f"--restitution is for --impact mirror; the {args.impact} model has none"
+        )
+    return ImpactModel(args.impact, args.restitution)
 
 
 def _whole(minimum: int):
@@ -130,8 +150,15 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, parser_class=_ArgumentParser)
 
     swat = commands.add_parser("swat", help="plan and simulate one swat")
-    swat.add_argument("--fly", nargs=3, type=_finite, required=True, metavar=("X", "Y", "Z"))
-    swat.add_argument("--basket", nargs=3, type=_finite, required=True, metavar=("X", "Y", "Z"))
+    swat.add_argument(
+        "--fly", nargs=3, type=_finite, required=True, metavar=("X", "Y", "Z"),
+        help=f"the fly (the ball's centre) [m, base frame]; z >= {WORLD.ball_radius:g} "
+        "(the ball's radius)",
+    )  # fmt: skip
+    swat.add_argument(
+        "--basket", nargs=3, type=_finite, required=True, metavar=("X", "Y", "Z"),
+        help="the basket's centre [m, base frame]; it stands on the ground, z = 0",
+    )  # fmt: skip
     _add_physics_arguments(swat)
     swat.add_argument("--json", action="store_true", help="print one JSON object")
     swat.add_argument(

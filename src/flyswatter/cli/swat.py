@@ -7,14 +7,15 @@ import json
 import sys
 
 from flyswatter.cli.output import summary
-from flyswatter.cli.parser import EXIT_OK
+from flyswatter.cli.parser import EXIT_OK, impact_model
+
+RECORD_SUFFIXES = (".npz", ".mcap")  # --record: numpy's npz, or a ROS 2 bag
 
 
 def _scenario(args: argparse.Namespace):
-    from flyswatter.model.scenario import ImpactModel, Scenario
+    from flyswatter.model.scenario import Scenario
 
-    impact = ImpactModel(args.impact, args.restitution)
-    return Scenario(tuple(args.fly), tuple(args.basket), args.gravity, impact)
+    return Scenario(tuple(args.fly), tuple(args.basket), args.gravity, impact_model(args))
 
 
 def swat(args: argparse.Namespace) -> int:
@@ -42,13 +43,16 @@ def swat(args: argparse.Namespace) -> int:
             print(f"ROS 2 bag -> {bag.parent} (Foxglove: open {bag})", file=sys.stderr)
         else:
             result.record.save(args.record)
+            print(f"episode record -> {args.record}", file=sys.stderr)
     if args.html or args.viser:
         from flyswatter.viewer import replay  # the viewer extra
 
         if args.html:
             replay.write_html(result, args.html)
+            print(f"3-D replay (open it in a browser) -> {args.html}", file=sys.stderr)
         if args.viser:
             replay.write_viser(result, args.viser)
+            print(f"viser recording -> {args.viser}", file=sys.stderr)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:
@@ -71,6 +75,10 @@ def _check_outputs(args: argparse.Namespace) -> None:
         folder = Path(value).parent
         if not folder.is_dir():
             raise RecordError(f"--{option} {value}: the folder {folder} does not exist")
+    if args.record is not None and Path(args.record).suffix.lower() not in RECORD_SUFFIXES:
+        raise RecordError(
+            f"--record {args.record}: give PATH.npz (the episode record) or PATH.mcap (a ROS 2 bag)"
+        )
     if args.ur_rate is not None and args.urscript is None:
         raise RecordError("--ur-rate is for --urscript")
     if args.inline_meshes and not (args.record or "").lower().endswith(".mcap"):

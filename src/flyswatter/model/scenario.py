@@ -142,7 +142,8 @@ class Scenario:
         r = WORLD.ball_radius
         if fly[2] < r:
             raise InvalidScenarioError(
-                f"fly z={fly[2]:g} m is below the ground; z must be >= {r:g} m (the ball radius)"
+                f"fly z={fly[2]:g} m puts the ball (radius {r:g} m) into the ground: its "
+                f"centre must be at z >= {r:g} m"
             )
         min_distance = WORLD.base_radius + r
         if math.dist(fly, (0.0, 0.0, 0.0)) < min_distance:

@@ -17,6 +17,7 @@ import numpy as np
 
 from flyswatter.model.scenario import ImpactLaw, ImpactModel, Scenario
 from flyswatter.physics.ball import BallState
+from flyswatter.safety.promise import CONTRACT, Tolerances
 from flyswatter.trajectories.trajectory import Phase
 
 
@@ -86,6 +87,10 @@ class Physics(abc.ABC):
             after its start.
         law_depends_on_arm: whether :meth:`impact_law` changes with the arm's
             state at the touch (the arm's give, the plate's acceleration).
+        tolerances: how far an episode in this backend may stray from an
+            accepted plan and still keep its promise
+            (:class:`~flyswatter.safety.promise.Tolerances`; by default the
+            contract's, :data:`~flyswatter.safety.promise.CONTRACT`).
     """
 
     name: str
@@ -95,6 +100,7 @@ class Physics(abc.ABC):
     peak_torque_ratio: float | None = None
     touch_duration: float = 0.0
     law_depends_on_arm: bool = False
+    tolerances: Tolerances = CONTRACT
 
     def impact_law(
         self, impact: ImpactModel, gravity: float, arm: ArmAtTouch | None = None

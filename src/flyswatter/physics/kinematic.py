@@ -19,6 +19,7 @@ from flyswatter.model.scenario import Scenario
 from flyswatter.physics.ball import Ball, BallState
 from flyswatter.physics.base import Instant, Physics
 from flyswatter.physics.contact import ContactModel, PlateContact
+from flyswatter.safety.promise import CONTRACT
 from flyswatter.trajectories.trajectory import Phase
 
 COAST_CHECKS = 200  # gap evaluations a coast may take to prove the flight clear
@@ -28,6 +29,12 @@ COAST_CLEARANCE = 1e-3  # [m]: a held plate nearer the ball than this is left to
 class KinematicPhysics(Physics):
     """An ideal velocity-controlled UR10 and a closed-form ball.
 
+    Its tolerances are the contract's (:data:`~flyswatter.safety.promise.CONTRACT`):
+    1 ms on the contact time, 1 mm/s on the launch velocity, 1 mm on the landing,
+    0.5 mm on the clearances. The arm moves exactly as commanded and the ball in
+    closed form, so an episode strays from its plan only by the control period's
+    sampling of the plan.
+
     Args:
         robot: the arm and swatter model.
         contact: when the swatter touches the ball (the mode's).
@@ -35,6 +42,7 @@ class KinematicPhysics(Physics):
 
     name = "kinematic"
     ball: Ball
+    tolerances = CONTRACT
 
     def __init__(self, robot: SwatterRobot, contact: ContactModel) -> None:
         self.robot, self.contact = robot, contact

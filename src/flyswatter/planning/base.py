@@ -118,6 +118,15 @@ class Planner(abc.ABC):
         """What an accepted plan promises (None: nothing, the seed)."""
         return None
 
+    def warm_up(self) -> None:
+        """Load now what the first plan would otherwise load on demand (libraries).
+
+        :meth:`flyswatter.simulation.system.System.plan` calls it before its clock
+        starts, so that a plan's reported time is planning alone. Loads nothing by
+        default.
+        """
+        return None
+
 
 @dataclass(frozen=True)
 class Planned:

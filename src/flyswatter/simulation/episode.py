@@ -36,7 +36,7 @@ from flyswatter.physics.ball import BallState
 from flyswatter.physics.base import Instant, Physics
 from flyswatter.planning.base import Plan, Planned, Planner
 from flyswatter.safety.clearance import SafetyFilter
-from flyswatter.safety.promise import departures
+from flyswatter.safety.promise import breaches
 from flyswatter.simulation.record import EpisodeRecord, Recorder
 from flyswatter.simulation.result import EpisodeResult, Status
 from flyswatter.trajectories.trajectory import Phase
@@ -183,8 +183,12 @@ def run_episode(
     promise = planner.promise()
     if promise is None:
         return result
-    broken = departures(result, promise)
-    return dataclasses.replace(result, departures=list(broken))
+    broken = breaches(result, promise, world.tolerances)
+    return dataclasses.replace(
+        result,
+        departures=[breach.departure for breach in broken],
+        departure_sizes=list(broken),
+    )
 
 
 def peak_torque_ratio(robot: SwatterRobot, record: EpisodeRecord) -> float:

@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass, field
 from enum import StrEnum
 
 from flyswatter.errors import Refusal
-from flyswatter.safety.promise import Departure
+from flyswatter.safety.promise import Breach, Departure
 from flyswatter.simulation.record import EpisodeRecord
 from flyswatter.trajectories.trajectory import Phase
 
@@ -65,6 +65,11 @@ class EpisodeResult:
         departures: for an accepted precise plan, every part of its promise the
             episode broke (:class:`~flyswatter.safety.promise.Departure` names; empty:
             the promise was kept); None in seed mode and for a refused scenario.
+        departure_sizes: the same departures with their sizes and the tolerances
+            they broke (:class:`~flyswatter.safety.promise.Breach`: ``departure``,
+            ``size``, ``tolerance``, SI units; the tolerances are the backend's,
+            :attr:`flyswatter.physics.base.Physics.tolerances`); None when
+            ``departures`` is.
         refusal: for a refused scenario, the kind of its reason
             (:class:`~flyswatter.errors.Refusal` values), else None.
         tracking_position_error, tracking_velocity_error, tracking_normal_error:
@@ -101,6 +106,7 @@ class EpisodeResult:
     duration: float = 0.0
     min_self_clearance: float | None = None
     departures: list[Departure] | None = None
+    departure_sizes: list[Breach] | None = None
     refusal: Refusal | None = None
     tracking_position_error: float | None = None
     tracking_velocity_error: float | None = None

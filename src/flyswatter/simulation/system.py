@@ -93,8 +93,9 @@ class System:
         (:meth:`Physics.impact_law`); where that law depends on the arm at the
         touch, it plans a second time with the first plan's arm there, unless
         the planner refuses that (then the first plan stands). The time
-        reported is both plans'. Seed mode, the report's system, plans with
-        the scenario's model whatever runs it.
+        reported is both plans', without the libraries the planner loads on
+        first use (:meth:`Planner.warm_up` runs before the clock). Seed mode,
+        the report's system, plans with the scenario's model whatever runs it.
         """
         if not self.planner.adapts_to_physics:
             return self._timed(scenario, scenario.impact)
@@ -146,6 +147,7 @@ class System:
         )  # fmt: skip
 
     def _timed(self, scenario: Scenario, law: ImpactLaw) -> Planned:
+        self.planner.warm_up()  # loading is not planning
         started = time.perf_counter()
         try:
             plan = self.planner.plan(scenario, law)

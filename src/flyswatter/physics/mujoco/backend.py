@@ -46,6 +46,7 @@ from flyswatter.physics.mujoco.model import (
     ContactSettings,
     build_model,
 )
+from flyswatter.safety.promise import CONTRACT
 from flyswatter.trajectories.trajectory import Phase
 
 COARSE_STEP = 1e-3  # [s], away from the ball
@@ -131,12 +132,18 @@ class MujocoPhysics(Physics):
     Attributes:
         peak_torque_ratio: max over periods and joints of the torque the servo
             asked for over the motor's limit (above 1: the motor saturated).
+        tolerances: the contract's (:data:`~flyswatter.safety.promise.CONTRACT`:
+            1 ms, 1 mm/s, 1 mm, 0.5 mm), not loosened for the engine: the soft
+            contact, the fitted impact law and the torque-driven tracking make an
+            episode stray from its plan by more than the kinematic world does,
+            and the departures (``EpisodeResult.departure_sizes``) say by how much.
     """
 
     name = "mujoco"
     ball: MujocoBall
     touch_duration = CONTACT_DURATION
     law_depends_on_arm = True
+    tolerances = CONTRACT
 
     def __init__(
         self,

@@ -154,6 +154,11 @@ class PrecisePlanner(Planner):
         """An accepted plan's promise, with this planner's margins."""
         return Promise.of(self.config)
 
+    def warm_up(self) -> None:
+        """Import TOPP-RA (and the matplotlib it imports), which the torque timing needs."""
+        if self.retiming is not None:
+            self.retiming.load()
+
     # --- planning -------------------------------------------------------------------
 
     def plan(self, scenario: Scenario, law: ImpactLaw | None = None) -> Plan:

@@ -77,6 +77,10 @@ class TorqueRetiming:
         self.torque = TORQUE_SHARE * np.asarray(UR10.torque, float) - damping
         self._toppra = None
 
+    def load(self) -> None:
+        """Import TOPP-RA now rather than at the first re-timing (it takes a second)."""
+        self._modules()
+
     def _modules(self):
         if self._toppra is None:
             # toppra imports matplotlib's pyplot, which warns (and logs) when it cannot
