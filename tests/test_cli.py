@@ -299,3 +299,23 @@ def test_summary_gives_each_departures_size_and_tolerance(capsys):
         in summary(broken)
     )
     assert "kept its plan's promise" in summary(result)
+
+
+@pytest.mark.parametrize(
+    ("host", "needle"),
+    [
+        ("10.255.255.1", "not an address of this machine"),  # unroutable: no interface has it
+        ("999.1.1.1", "not an IP address or a known host name"),
+    ],
+)
+def test_view_on_a_host_it_cannot_bind_exits_2_at_once(host, needle):
+    """`view --host` that cannot be bound: one line, exit 2, and no server left waiting."""
+    done = subprocess.run(
+        [sys.executable, "-m", "flyswatter.cli", "view", "--host", host],
+        capture_output=True,
+        text=True,
+        timeout=120,  # a server waiting on it never ends
+    )
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and host in lines[0], done.stderr

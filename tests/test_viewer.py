@@ -362,6 +362,52 @@ def test_flyswatter_view_prints_its_url_listens_on_loopback_and_stops_on_ctrl_c(
             process.wait()
 
 
+def _stop(process: subprocess.Popen) -> None:
+    """Ctrl-C the viewer process, draining its output meanwhile; kill it if it hangs."""
+    assert process.stdout is not None
+    reader = threading.Thread(target=process.stdout.read, daemon=True)
+    reader.start()
+    process.send_signal(signal.SIGINT)
+    try:
+        process.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+
+
+def test_flyswatter_view_on_a_busy_port_says_which_port_it_serves_on():
+    """A taken --port: viser moves on to a free one, and one line says which."""
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        busy = taken.getsockname()[1]
+        process = start_viewer(busy)
+        try:
+            before: list[str] = []
+            url = wait_for_url(process, SERVE_TIMEOUT, before)
+            port = int(url.rsplit(":", 1)[1])
+            assert port != busy
+            notes = [line for line in before if "in use" in line]
+            assert notes == [f"flyswatter viewer: port {busy} is in use; serving on {port} instead"]
+        finally:
+            _stop(process)
+
+
+def test_check_host_refuses_an_address_this_machine_does_not_have():
+    """Unroutable or invalid hosts are refused before viser is started."""
+    from flyswatter.errors import FlyswatterError
+    from flyswatter.viewer.server import check_host
+
+    check_host("127.0.0.1")
+    check_host("localhost")
+    with pytest.raises(FlyswatterError, match="not an address of this machine"):
+        check_host("10.255.255.1")
+    with pytest.raises(FlyswatterError, match="not an IP address or a known host name"):
+        check_host("999.1.1.1")
+
+
 # -- replays ------------------------------------------------------------------
 
 REMOTE_REFERENCE = re.compile(

@@ -18,10 +18,11 @@ def _clean_signals() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def start_viewer() -> subprocess.Popen:
-    """`flyswatter view` on a free port, in its own process (its output on stdout)."""
+def start_viewer(port: int = 0) -> subprocess.Popen:
+    """`flyswatter view` on ``port`` (0: a free one), in its own process (its output,
+    stderr's too, on stdout)."""
     return subprocess.Popen(
-        [sys.executable, "-m", "flyswatter.cli", "view", "--port", "0"],
+        [sys.executable, "-m", "flyswatter.cli", "view", "--port", str(port)],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
@@ -29,8 +30,10 @@ def start_viewer() -> subprocess.Popen:
     )
 
 
-def wait_for_url(process: subprocess.Popen, timeout: float = SERVE_TIMEOUT) -> str:
-    """The URL the viewer prints, read from its output."""
+def wait_for_url(
+    process: subprocess.Popen, timeout: float = SERVE_TIMEOUT, before: list[str] | None = None
+) -> str:
+    """The URL the viewer prints, read from its output; the lines before it go to ``before``."""
     deadline = time.monotonic() + timeout
     assert process.stdout is not None
     while time.monotonic() < deadline:
@@ -40,4 +43,6 @@ def wait_for_url(process: subprocess.Popen, timeout: float = SERVE_TIMEOUT) -> s
         match = re.search(r"open (http://\S+)", line)
         if match:
             return match.group(1)
+        if before is not None:
+            before.append(line.rstrip("\n"))
     raise AssertionError("`flyswatter view` did not print its URL")
