@@ -144,3 +144,15 @@ def test_nobody_builds_a_mode_or_backend_around_the_system():
         if calls & BUILDERS:
             found[name] = sorted(calls & BUILDERS)
     assert not found, found
+
+
+def test_the_package_namespace_holds_its_api_and_no_typing_helpers():
+    """``dir(flyswatter)`` lists ``__all__`` and none of the names a module's typing
+    imports would leak (``TYPE_CHECKING``, ``annotations``)."""
+    import flyswatter
+
+    names = set(dir(flyswatter))
+    assert set(flyswatter.__all__) <= names
+    assert not names & {"TYPE_CHECKING", "annotations"}
+    for name in flyswatter.__all__:
+        assert getattr(flyswatter, name) is not None

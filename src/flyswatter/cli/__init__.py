@@ -7,6 +7,7 @@ Subcommands (SPEC.md, "Command line"):
 * ``sweep`` -- flies over the whole workspace: a CSV, maps and a summary;
 * ``table`` -- the report's test cases, the report's outcome beside ours;
 * ``urdf``  -- the UR10 with the swatter as one URDF;
+* ``plot``  -- a figure of a saved record (needs the ``viewer`` extra);
 * ``view``  -- the browser viewer (needs the ``viewer`` extra).
 
 Input that SPEC.md rules out exits with status 2 and one line on stderr.
@@ -16,7 +17,7 @@ Modules:
 * :mod:`~flyswatter.cli.parser` -- the argument parser of every subcommand, the exit statuses;
 * :mod:`~flyswatter.cli.swat` -- ``swat``: one episode and the files it writes;
 * :mod:`~flyswatter.cli.evaluation` -- ``batch``, ``sweep`` and ``table``: many episodes;
-* :mod:`~flyswatter.cli.tools` -- ``urdf`` and ``view``;
+* :mod:`~flyswatter.cli.tools` -- ``urdf``, ``plot`` and ``view``;
 * :mod:`~flyswatter.cli.output` -- the human-readable summary of one episode;
 * :mod:`~flyswatter.cli.__main__` -- ``python -m flyswatter.cli``.
 """
@@ -40,6 +41,7 @@ COMMANDS: dict[str, Callable[..., int]] = {
     "sweep": evaluation.sweep,
     "table": evaluation.table,
     "urdf": tools.urdf,
+    "plot": tools.plot,
     "view": tools.view,
 }
 

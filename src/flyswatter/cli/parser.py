@@ -239,6 +239,15 @@ def build_parser() -> argparse.ArgumentParser:
         "viewers (Foxglove, Lichtblick); RViz2 does not read them",
     )  # fmt: skip
 
+    plot = commands.add_parser(
+        "plot", help="a figure of a saved record: joints against their limits, tip, ball"
+    )
+    plot.add_argument("record", metavar="RECORD.npz", help="a record of `swat --record`")
+    plot.add_argument(
+        "-o", "--output", metavar="FIGURE.png", required=True,
+        help="the figure (its suffix gives the format: .png, .pdf, .svg, ...)",
+    )  # fmt: skip
+
     view = commands.add_parser("view", help="serve the browser viewer")
     view.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1)")
     view.add_argument("--port", type=_port, default=8080, help="0..65535 (default 8080)")

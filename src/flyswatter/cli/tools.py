@@ -1,4 +1,4 @@
-"""``flyswatter urdf`` and ``view``: the robot description, and the browser viewer."""
+"""``flyswatter urdf``, ``plot`` and ``view``: the URDF, a record's figure, the viewer."""
 
 from __future__ import annotations
 
@@ -28,4 +28,22 @@ def view(args: argparse.Namespace) -> int:
     from flyswatter.viewer import server  # the viewer extra
 
     server.serve(host=args.host, port=args.port)
+    return EXIT_OK
+
+
+def plot(args: argparse.Namespace) -> int:
+    """Run ``flyswatter plot``: a figure of a saved record (matplotlib: the viewer extra)."""
+    from pathlib import Path
+
+    from flyswatter.errors import RecordError
+    from flyswatter.simulation.record import load_record
+
+    record = load_record(args.record)
+    folder = Path(args.output).parent
+    if not folder.is_dir():
+        raise RecordError(f"-o {args.output}: the folder {folder} does not exist")
+    from flyswatter.viewer.figures import write_figure
+
+    write_figure(record, args.output)
+    print(f"figure of {args.record} -> {args.output}", file=sys.stderr)
     return EXIT_OK

@@ -285,12 +285,20 @@ class SwatterRobot:
         """
         if len(t) < 2:
             return 0.0
+        tau = self.command_torques(q, qd, t)
+        return float(np.max(np.abs(tau) / np.asarray(UR10.joint_torque)))
+
+    def command_torques(self, q: np.ndarray, qd: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """The motor torques [N m], (N - 1, 6), of a joint-velocity command sequence.
+
+        Row k is the inverse dynamics at (q[k+1], qd[k+1]) with the acceleration
+        (qd[k+1] - qd[k]) / (t[k+1] - t[k]) (see :meth:`peak_torque_ratio`).
+        """
         qdd = np.diff(qd, axis=0) / np.diff(t)[:, None]
         model, data = self.model, self.data
         states = zip(q[1:], qd[1:], qdd, strict=True)
-        tau = np.array([pin.rnea(model, data, *state) for state in states])
-        tau += _DAMPING * qd[1:]
-        return float(np.max(np.abs(tau) / np.asarray(UR10.joint_torque)))
+        tau = np.array([pin.rnea(model, data, *state) for state in states]).reshape(-1, 6)
+        return tau + _DAMPING * qd[1:]
 
 
 def rotation_exp(rotation_vector: np.ndarray) -> np.ndarray:

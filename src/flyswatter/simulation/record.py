@@ -6,6 +6,7 @@ Written with ``numpy.savez`` (no pickled objects); read back with
 
 from __future__ import annotations
 
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -112,7 +113,13 @@ class EpisodeRecord:
 
 
 def load_record(path: str | Path) -> EpisodeRecord:
-    """Read a record written by :meth:`EpisodeRecord.save`."""
+    """Read a record written by :meth:`EpisodeRecord.save`.
+
+    Raises:
+        RecordError: the file cannot be read, or is not such a record.
+    """
+    if Path(path).is_file() and not zipfile.is_zipfile(path):
+        raise RecordError(f"{path} is not a flyswatter record: not an npz file")
     try:
         with np.load(Path(path), allow_pickle=False) as npz:
             return EpisodeRecord(
@@ -128,7 +135,9 @@ def load_record(path: str | Path) -> EpisodeRecord:
                 dt=float(npz["dt"]),
                 joint_names=tuple(str(n) for n in npz["joint_names"]),
             )
-    except (OSError, KeyError, ValueError) as exc:
+    except OSError as exc:
+        raise RecordError(f"{path} is not a flyswatter record: {exc.strerror or exc}") from exc
+    except (KeyError, ValueError) as exc:
         raise RecordError(f"{path} is not a flyswatter record: {exc}") from exc
 
 

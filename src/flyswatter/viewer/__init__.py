@@ -6,6 +6,8 @@ One module per concern, so that importing this package costs nothing:
   episode, the predicted ball path, the ball trace, the outcome text (numpy only);
 * :mod:`flyswatter.viewer.plots` -- joint speeds against the UR10 limits and the
   tip speed against the planned launch speed, as images (matplotlib);
+* :mod:`flyswatter.viewer.figures` -- a figure of a saved record (``flyswatter plot``):
+  joints against the UR10 limits, the tip's speed, the ball's height (matplotlib);
 * :mod:`flyswatter.viewer.scene` -- the 3-D world in a viser server: the UR10
   of :class:`flyswatter.model.robot.SwatterRobot` through Pinocchio's
   ``ViserVisualizer``, ball, basket, ground, base sphere, paths;

@@ -54,7 +54,7 @@ def _pixels(figure: Figure) -> np.ndarray:
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
-def _mark_phases(axes: Axes, record: EpisodeRecord) -> None:
+def mark_phases(axes: Axes, record: EpisodeRecord) -> None:
     """Shade the hit phase and draw the impact time."""
     hit = np.flatnonzero(record.phase == int(Phase.HIT))
     if hit.size:
@@ -70,7 +70,7 @@ def joint_speed_image(record: EpisodeRecord) -> np.ndarray:
         (H, W, 3) uint8 RGB image.
     """
     figure, axes = _figure()
-    _mark_phases(axes, record)
+    mark_phases(axes, record)
     for joint, name in enumerate(SHORT_NAMES):
         axes.plot(record.t, np.abs(record.qd[:, joint]), linewidth=1.1, label=name)
     for limit in sorted(set(UR10.joint_speed)):
@@ -102,7 +102,7 @@ def tip_speed_image(record: EpisodeRecord, planned_launch_speed: float | None) -
         (H, W, 3) uint8 RGB image.
     """
     figure, axes = _figure()
-    _mark_phases(axes, record)
+    mark_phases(axes, record)
     tip_speed = np.linalg.norm(record.tip_vel, axis=1)
     axes.plot(record.t, tip_speed, linewidth=1.3, color="#2e86ab", label="tip speed")
     top = float(np.max(tip_speed)) if len(record) else 0.0
