@@ -24,14 +24,8 @@ from helpers.viewer_process import start_viewer, wait_for_url
 pytest.importorskip("viser", reason="the viewer extra (viser) is not installed")
 
 from flyswatter.viewer import playback, plots, replay, scene
-from flyswatter.viewer.app import (
-    DEFAULT_BASKET,
-    DEFAULT_FLY,
-    DEFAULT_HOST,
-    ViewerApp,
-    serve,
-    start,
-)
+from flyswatter.viewer.app import DEFAULT_BASKET, DEFAULT_FLY, ViewerApp
+from flyswatter.viewer.server import DEFAULT_HOST, serve, start
 
 FLY = (0.63, 0.63, 0.63)  # [m]: a report case that seed mode lands
 BASKET = (3.0, -2.0, 0.0)  # [m]
@@ -368,6 +362,52 @@ def test_flyswatter_view_prints_its_url_listens_on_loopback_and_stops_on_ctrl_c(
             process.wait()
 
 
+def _stop(process: subprocess.Popen) -> None:
+    """Ctrl-C the viewer process, draining its output meanwhile; kill it if it hangs."""
+    assert process.stdout is not None
+    reader = threading.Thread(target=process.stdout.read, daemon=True)
+    reader.start()
+    process.send_signal(signal.SIGINT)
+    try:
+        process.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+
+
+def test_flyswatter_view_on_a_busy_port_says_which_port_it_serves_on():
+    """A taken --port: viser moves on to a free one, and one line says which."""
+    import socket
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        busy = taken.getsockname()[1]
+        process = start_viewer(busy)
+        try:
+            before: list[str] = []
+            url = wait_for_url(process, SERVE_TIMEOUT, before)
+            port = int(url.rsplit(":", 1)[1])
+            assert port != busy
+            notes = [line for line in before if "in use" in line]
+            assert notes == [f"flyswatter viewer: port {busy} is in use; serving on {port} instead"]
+        finally:
+            _stop(process)
+
+
+def test_check_host_refuses_an_address_this_machine_does_not_have():
+    """Unroutable or invalid hosts are refused before viser is started."""
+    from flyswatter.errors import FlyswatterError
+    from flyswatter.viewer.server import check_host
+
+    check_host("127.0.0.1")
+    check_host("localhost")
+    with pytest.raises(FlyswatterError, match="not an address of this machine"):
+        check_host("10.255.255.1")
+    with pytest.raises(FlyswatterError, match="not an IP address or a known host name"):
+        check_host("999.1.1.1")
+
+
 # -- replays ------------------------------------------------------------------
 
 REMOTE_REFERENCE = re.compile(
@@ -411,15 +451,20 @@ def test_write_viser_records_the_whole_episode(seed_result: EpisodeResult, tmp_p
 def test_swat_json_stays_one_object_with_html_and_viser(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ):
-    """`flyswatter swat --json --html --viser` writes both files and prints only the JSON."""
+    """`flyswatter swat --json --html --viser` writes both files, prints only the JSON on
+    stdout, and one line naming each file on stderr."""
     from flyswatter import cli
 
     html, viser_file = tmp_path / "r.html", tmp_path / "r.viser"
     argv = ["swat", "--fly", *map(str, FLY), "--basket", *map(str, BASKET), "--mode", "seed"]
     status = cli.main([*argv, "--json", "--html", str(html), "--viser", str(viser_file)])
     assert status == cli.EXIT_OK
-    assert json.loads(capsys.readouterr().out)["status"] == "landed"
+    out, err = capsys.readouterr()
+    assert json.loads(out)["status"] == "landed"
     assert html.stat().st_size > 0 and viser_file.stat().st_size > 0
+    lines = err.strip().splitlines()
+    assert len(lines) == 2
+    assert lines[0].endswith(f"-> {html}") and lines[1].endswith(f"-> {viser_file}")
 
 
 def test_replay_refuses_an_unwritable_path(seed_result: EpisodeResult, tmp_path: Path):
