@@ -75,3 +75,18 @@ def test_every_results_section_names_its_command_and_commit():
         title = section.splitlines()[0]
         assert re.search(r"`(flyswatter|python|bash|make) [^`]*`", section), title
         assert re.search(r"`[0-9a-f]{7}`", section), title
+
+
+def test_architecture_page_names_every_module():
+    """The architecture page's module map names every module of the package."""
+    text = (DOCS / "architecture.md").read_text()
+    package = ROOT / "src" / "flyswatter"
+    modules = sorted(
+        path.stem for path in package.rglob("*.py") if path.stem not in ("__init__", "__main__")
+    )
+    packages = sorted(
+        path.parent.name for path in package.rglob("__init__.py") if path.parent != package
+    )
+    named = set(re.findall(r"`(?:flyswatter\.)?(\w+)`", text))
+    missing = [name for name in modules + packages if name not in named]
+    assert not missing, missing

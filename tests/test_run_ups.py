@@ -138,7 +138,7 @@ def test_an_optimised_run_up_is_planned_checked_and_kept(planner):
 def test_a_refusal_names_the_closest_run_up(planner, monkeypatch):
     """A low report fly: the fine search's reason, then the closest run-up and the search
     (SLSQP cut to 30 iterations, for time: the wording, not the optimum, is tested)."""
-    monkeypatch.setattr(ru, "MAX_ITERATIONS", 30)
+    monkeypatch.setattr(ruo, "MAX_ITERATIONS", 30)
     with pytest.raises(UnreachableError) as refusal:
         planner.plan(Scenario((-0.92, 0.92, 0.2), (3.0, -2.0, 0.0)))
     text, numbers = str(refusal.value), refusal.value.numbers
