@@ -14,6 +14,7 @@ import pinocchio as pin
 import pytest
 
 from flyswatter.cli import main
+from flyswatter.config import JOINT_NAMES, UR10
 from flyswatter.errors import FlyswatterError
 from flyswatter.export.urdf import MESH_MEDIA_TYPES, swatter_urdf
 from flyswatter.model.robot import TIP_FRAME, SwatterRobot
@@ -45,14 +46,12 @@ def test_check_urdf_accepts_it(tmp_path, request, which):
 
 
 def test_pinocchio_reads_the_simulators_model(robot, rng, text):
-    """Same joints, limits, tip pose, masses and inertias as SwatterRobot's model."""
+    """Same joints, position limits, tip pose, masses and inertias as SwatterRobot's model."""
     model = pin.buildModelFromXML(text)
     data = model.createData()
     ours: SwatterRobot = robot
     assert list(model.names) == list(ours.model.names)
     np.testing.assert_allclose(model.upperPositionLimit, ours.model.upperPositionLimit)
-    np.testing.assert_allclose(model.velocityLimit, ours.model.velocityLimit)
-    np.testing.assert_allclose(model.effortLimit, ours.model.effortLimit)
     assert pin.computeTotalMass(model) == pytest.approx(pin.computeTotalMass(ours.model), abs=1e-12)
     for joint in range(1, model.njoints):  # the swatter's mass and inertia on wrist 3
         np.testing.assert_allclose(
@@ -88,9 +87,35 @@ def test_urdf_command(tmp_path, capsys):
     assert main(["urdf", "-o", str(tmp_path / "missing" / "robot.urdf")]) == 2
 
 
-def test_each_arm_joint_carries_the_drives_damping(text):
-    from flyswatter.config import JOINT_NAMES, UR10
+def test_each_arm_joints_limits_are_the_planners(text):
+    """Every arm joint has one <limit>: the UR10 speeds, torques and positions of the config."""
+    root = ET.fromstring(text)
+    joints = {j.get("name"): j for j in root.findall("joint")}
+    for i, name in enumerate(JOINT_NAMES):
+        (limit,) = joints[name].findall("limit")
+        assert float(limit.get("velocity")) == UR10.joint_speed[i]
+        assert float(limit.get("effort")) == UR10.joint_torque[i]
+        assert float(limit.get("lower")) == UR10.position_lower[i]
+        assert float(limit.get("upper")) == UR10.position_upper[i]
 
+
+def test_pinocchio_and_yourdfpy_read_the_planners_limits(text, tmp_path):
+    """Two independent parsers read the config's limits from the URDF."""
+    yourdfpy = pytest.importorskip("yourdfpy")
+    model = pin.buildModelFromXML(text)
+    np.testing.assert_array_equal(model.velocityLimit, UR10.speed)
+    np.testing.assert_array_equal(model.effortLimit, UR10.torque)
+    np.testing.assert_array_equal(model.lowerPositionLimit, UR10.position_lower)
+    path = tmp_path / "ur10_swatter.urdf"
+    path.write_text(text)
+    urdf = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=False)
+    for i, name in enumerate(JOINT_NAMES):
+        limit = urdf.joint_map[name].limit
+        assert (limit.velocity, limit.effort) == (UR10.joint_speed[i], UR10.joint_torque[i])
+        assert (limit.lower, limit.upper) == (UR10.position_lower[i], UR10.position_upper[i])
+
+
+def test_each_arm_joint_carries_the_drives_damping(text):
     root = ET.fromstring(text)
     joints = {j.get("name"): j for j in root.findall("joint")}
     for name, damping in zip(JOINT_NAMES, UR10.joint_damping, strict=True):

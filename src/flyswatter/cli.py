@@ -227,6 +227,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="each mesh's bytes inside the URDF as a base64 data: URI, for browser-based "
         "viewers (Foxglove, Lichtblick); RViz2 does not read them",
     )  # fmt: skip
+    urdf.add_argument(
+        "--moveit", action="store_true",
+        help="also write MoveIt's FILE.srdf and joint_limits.yaml beside -o FILE.urdf",
+    )  # fmt: skip
 
     view = commands.add_parser("view", help="serve the browser viewer")
     view.add_argument("--host", default="127.0.0.1", help="bind address (default 127.0.0.1)")
@@ -481,10 +485,17 @@ def _urdf(args: argparse.Namespace) -> int:
     from flyswatter.atomic import atomic_write
     from flyswatter.export.urdf import swatter_urdf
 
+    if args.moveit and args.output is None:
+        raise FlyswatterError("--moveit writes beside the URDF: give -o FILE.urdf")
     text = swatter_urdf(package_uris=args.package_uris, inline_meshes=args.inline_meshes)
     if args.output is None:
         sys.stdout.write(text)
         return EXIT_OK
+    if args.moveit:
+        from flyswatter.export.moveit import write_beside
+
+        for path in write_beside(args.output):
+            print(f"for MoveIt -> {path}", file=sys.stderr)
     with atomic_write(args.output, "w", encoding="utf-8") as stream:
         stream.write(text)
     print(f"the UR10 with the swatter -> {args.output}", file=sys.stderr)

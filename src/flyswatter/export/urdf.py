@@ -10,8 +10,11 @@ on fixed joints below ``tool0``:
   tip frame: the plate, a box centred on it whose normal is its x (0.13 kg).
 
 Masses and inertias are :func:`flyswatter.model.robot.swatter_masses`' (uniform
-solids). The drives' rotor inertia (armature) has no URDF element; their
-viscous friction goes into each joint's ``<dynamics damping>``.
+solids). Each arm joint's ``<limit>`` is the one the planner enforces
+(:data:`flyswatter.config.UR10`: the UR10 manual's speeds and torques), not
+the upstream description's. The drives' rotor inertia (armature) has no URDF
+element; their viscous friction goes into each joint's ``<dynamics damping>``.
+:mod:`flyswatter.export.moveit` writes what MoveIt needs beside it.
 
 Mesh references, one of three kinds:
 
@@ -44,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flyswatter.config import UR10, WORLD, WorldConfig
+from flyswatter.config import JOINT_NAMES, UR10, WORLD, WorldConfig
 from flyswatter.errors import FlyswatterError
 from flyswatter.model.robot import (
     ERD_SHARE_NAME,
@@ -90,7 +93,7 @@ def swatter_urdf(
             path = Path(mesh.get("filename", "").removeprefix("file://"))
             mesh.set("filename", mesh_data_uri(path))
     root.set("name", "ur10_swatter")
-    _add_damping(root)
+    _arm_joints(root)
     half = world.handle_length / 2
     handle = _link(HANDLE_NAME)
     _geometry(handle, "cylinder", {"radius": world.handle_radius, "length": world.handle_length},
@@ -180,15 +183,22 @@ def _fixed_joint(name: str, parent: str, child: str, xyz) -> ET.Element:
     return joint
 
 
-def _add_damping(root: ET.Element) -> None:
-    """Each arm joint's viscous friction (the drives') as ``<dynamics damping>``."""
-    from flyswatter.config import JOINT_NAMES
+def _arm_joints(root: ET.Element) -> None:
+    """Each arm joint's limits and friction, the planner's (:data:`~flyswatter.config.UR10`).
 
+    ``<limit>`` gets the position limits, the speed limit and the torque limit
+    that precise mode's checks enforce, in place of the upstream description's;
+    ``<dynamics damping>`` the drives' viscous friction.
+    """
     for joint in root.findall("joint"):  # not the transmissions' joint references
         name = joint.get("name")
         if name not in JOINT_NAMES:
             continue
-        for old in joint.findall("dynamics"):
+        i = JOINT_NAMES.index(name)
+        for old in joint.findall("limit") + joint.findall("dynamics"):
             joint.remove(old)
-        damping = UR10.joint_damping[JOINT_NAMES.index(name)]
-        ET.SubElement(joint, "dynamics", {"damping": _num(damping), "friction": "0.0"})
+        limits = {"effort": UR10.joint_torque[i], "lower": UR10.position_lower[i],
+                  "upper": UR10.position_upper[i], "velocity": UR10.joint_speed[i]}  # fmt: skip
+        ET.SubElement(joint, "limit", {k: _num(v) for k, v in limits.items()})
+        damping = _num(UR10.joint_damping[i])
+        ET.SubElement(joint, "dynamics", {"damping": damping, "friction": "0.0"})

@@ -11,6 +11,8 @@ that are not adjacent in the kinematic chain is checked, with two exceptions:
   depend on the configuration at all (3.1 cm and 18.1 cm; a test checks that).
 
 ``ee_link_0``, a 1 cm placeholder box inside wrist_3, is left out.
+:func:`excluded_pairs` names every pair left out and why (the MoveIt SRDF
+of :mod:`flyswatter.export.moveit` disables exactly these).
 
 Distances are coal's (GJK/EPA, signed: negative is penetration depth)
 between the convex hulls of the meshes, which contain the meshes: a hull
@@ -23,6 +25,7 @@ come close (the broad phase).
 
 from __future__ import annotations
 
+import enum
 import itertools
 from dataclasses import dataclass
 
@@ -41,6 +44,51 @@ CONSTANT_PAIRS = (
     ("wrist_2_link_0", HANDLE_NAME),
     ("wrist_2_link_0", PLATE_NAME),
 )
+
+
+class Exclusion(enum.Enum):
+    """Why a pair of collision objects is not checked (the value says it in words)."""
+
+    CONSTANT = (
+        "their distance does not depend on the configuration: joint 6 turns the swatter "
+        "about its own axis"
+    )
+    ADJACENT = "on consecutive joints: the joint between them moves one about the other"
+    RIGID = "on the same joint: they never move against each other"
+    PLACEHOLDER = "ee_link_0 is a 1 cm placeholder box inside wrist_3"
+
+
+@dataclass(frozen=True)
+class ExcludedPair:
+    """Two collision objects the check leaves out, and why."""
+
+    first: str
+    second: str
+    why: Exclusion
+
+
+def excluded_pairs(collision_model: pin.GeometryModel) -> list[ExcludedPair]:
+    """Every pair of collision objects the check leaves out, in the model's order.
+
+    The reason is the first that applies: :attr:`Exclusion.CONSTANT` (the
+    pairs of :data:`CONSTANT_PAIRS`, which are on consecutive joints too),
+    :attr:`~Exclusion.ADJACENT`, :attr:`~Exclusion.RIGID`,
+    :attr:`~Exclusion.PLACEHOLDER`. Every other pair is checked.
+    """
+    objects = [(obj.name, int(obj.parentJoint)) for obj in collision_model.geometryObjects]
+    constant = {frozenset(pair) for pair in CONSTANT_PAIRS}
+    excluded = []
+    for (a, joint_a), (b, joint_b) in itertools.combinations(objects, 2):
+        why = (
+            Exclusion.CONSTANT if frozenset((a, b)) in constant
+            else Exclusion.ADJACENT if abs(joint_a - joint_b) == 1
+            else Exclusion.RIGID if joint_a == joint_b
+            else Exclusion.PLACEHOLDER if a in IGNORED or b in IGNORED
+            else None
+        )  # fmt: skip
+        if why is not None:
+            excluded.append(ExcludedPair(a, b, why))
+    return excluded
 
 
 @dataclass(frozen=True)
@@ -95,13 +143,12 @@ class SelfCollision:
             points.append(vertices)
         # points whose convex hull contains each object (its own frame) [m]
         self.vertices = [_hull_vertices(p) for p in points]
-        constant = {frozenset(pair) for pair in CONSTANT_PAIRS}
+        excluded = {frozenset((p.first, p.second)) for p in excluded_pairs(collision)}
         self.pairs = np.array(
             [
                 (a, b)
                 for a, b in itertools.combinations(range(len(objects)), 2)
-                if abs(self.joints[a] - self.joints[b]) >= 2
-                and frozenset((self.names[a], self.names[b])) not in constant
+                if frozenset((self.names[a], self.names[b])) not in excluded
             ]
         )
         # the object's placement in its link frame (the closed-form kinematics' frames)
