@@ -42,11 +42,10 @@ def _messages(folder):
     return connections, out
 
 
-def _periods(record):
-    ticks = record.t / record.dt
-    keep = np.flatnonzero(np.abs(ticks - np.round(ticks)) < 1e-6)
-    tick = np.round(ticks[keep])
-    return keep[np.append(tick[1:] != tick[:-1], True)]
+def _samples(record):
+    """Every sample of the record (this episode's times are all distinct)."""
+    assert np.all(np.diff(record.t) > 0)
+    return np.arange(len(record.t))
 
 
 def _se3(transform):
@@ -60,10 +59,10 @@ def test_rosbags_reads_every_topic_as_the_record_has_it(episode):
     record = result.record
     connections, messages = _messages(path.parent)
     assert set(messages) == {"/joint_states", "/tf", *LATCHED}
-    periods = _periods(record)
+    samples = _samples(record)
     states = messages["/joint_states"]
-    assert len(states) == len(periods) == len(messages["/tf"])
-    for (stamp, state), k in zip(states, periods, strict=True):
+    assert len(states) == len(samples) == len(messages["/tf"])
+    for (stamp, state), k in zip(states, samples, strict=True):
         assert stamp == round(record.t[k] * 1e9)
         assert state.header.stamp.sec * 10**9 + state.header.stamp.nanosec == stamp
         assert list(state.name) == list(JOINT_NAMES)
@@ -74,8 +73,8 @@ def test_rosbags_reads_every_topic_as_the_record_has_it(episode):
     parents: dict[str, tuple[str, pin.SE3]] = {
         child: (t.header.frame_id, _se3(t.transform)) for child, t in static.items()
     }
-    for (_, tf), k in list(zip(messages["/tf"], periods, strict=True))[
-        :: max(1, len(periods) // 40)
+    for (_, tf), k in list(zip(messages["/tf"], samples, strict=True))[
+        :: max(1, len(samples) // 40)
     ]:
         frames = dict(parents)
         frames.update({t.child_frame_id: (t.header.frame_id, _se3(t.transform))
@@ -122,7 +121,7 @@ def test_mcap_reads_the_file_with_its_definitions(episode):
         counts = {
             channels[i].topic: n for i, n in summary.statistics.channel_message_counts.items()
         }
-    assert counts["/joint_states"] == len(_periods(result.record))
+    assert counts["/joint_states"] == len(_samples(result.record))
     assert counts["/robot_description"] == counts["/tf_static"] == 1
     for channel in channels.values():
         assert channel.message_encoding == "cdr"
@@ -131,6 +130,33 @@ def test_mcap_reads_the_file_with_its_definitions(episode):
         assert "offered_qos_profiles" in channel.metadata
     joint_state = next(s for s in schemas.values() if s.name == "sensor_msgs/msg/JointState")
     assert b"float64[] position" in joint_state.data
+
+
+def test_the_bag_ends_where_the_record_does(episode):
+    """mcap-ros2-support reads the off-grid samples too: the first touch (its ball and
+    its joints), and last the landing, at the record's last time, the ball at its radius."""
+    reader = pytest.importorskip("mcap_ros2.reader")
+    result, _, path = episode
+    record = result.record
+    ticks = record.t / record.dt
+    off_grid = np.flatnonzero(np.abs(ticks - np.round(ticks)) > 1e-6)
+    assert record.contact_index in off_grid and len(record.t) - 1 in off_grid
+    states, balls = {}, {}
+    for message in reader.read_ros2_messages(str(path), topics=["/joint_states", "/tf"]):
+        ros = message.ros_msg
+        if message.channel.topic == "/joint_states":
+            states[message.log_time_ns] = np.array(ros.position)
+        else:
+            (ball,) = [t.transform for t in ros.transforms if t.child_frame_id == "ball"]
+            at = ball.translation
+            balls[message.log_time_ns] = np.array([at.x, at.y, at.z])
+    for k in off_grid:
+        stamp = round(record.t[k] * 1e9)
+        np.testing.assert_array_equal(states[stamp], record.q[k])
+        np.testing.assert_array_equal(balls[stamp], record.ball_pos[k])
+    last = max(balls)
+    assert last == max(states) == round(record.t[-1] * 1e9)
+    assert balls[last][2] == pytest.approx(record.ball_radius, abs=1e-9)
 
 
 def test_metadata_is_humbles(episode):

@@ -17,8 +17,10 @@ Topics:
   both once, at t = 0, offered as reliable and transient-local with depth 1,
   as a latching publisher offers them, so that RViz2's robot model (which
   subscribes transient-local) receives them on ``ros2 bag play``;
-* ``/joint_states`` (sensor_msgs/JointState): every control period;
-* ``/tf`` (tf2_msgs/TFMessage): every control period, each revolute joint's
+* ``/joint_states`` (sensor_msgs/JointState): every sample of the record,
+  each control period and the events between them (the first touch, the
+  landing), so that the bag ends where the record does, the ball on the ground;
+* ``/tf`` (tf2_msgs/TFMessage): at the same samples, each revolute joint's
   child link in its parent link, and ``world`` -> ``ball``;
 * ``/flyswatter/markers`` (visualization_msgs/MarkerArray, transient-local,
   depth 2: both arrays reach a late subscriber): at t = 0 the basket, the
@@ -134,7 +136,7 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
             if is_fixed == fixed
         ]
 
-    periods = record.period_starts()
+    samples = _one_per_stamp(record.t)
     try:
         folder.parent.mkdir(parents=True, exist_ok=True)
         with Writer(folder, version=8, storage_plugin=StoragePlugin.MCAP) as writer:
@@ -156,7 +158,7 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
             write("/flyswatter/markers", 0.0, _scene_markers(types, result))
             if plan is not None:
                 write("/flyswatter/plan", 0.0, _plan_message(types, plan, record.dt))
-            for k in periods:
+            for k in samples:
                 t = float(record.t[k])
                 write("/joint_states", t, _joint_state(types, t, record.q[k], record.qd[k]))
                 pin.framesForwardKinematics(model, data, record.q[k])
@@ -176,6 +178,15 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
 
 def _ns(t: float) -> int:
     return round(t * 1e9)
+
+
+def _one_per_stamp(t: np.ndarray) -> np.ndarray:
+    """Indices of every sample but those a later one shares its stamp with [ns].
+
+    Of several samples at one time the last is the state the episode went on from.
+    """
+    stamps = np.round(np.asarray(t) * 1e9).astype(np.int64)
+    return np.flatnonzero(np.append(stamps[1:] != stamps[:-1], True))
 
 
 def _urdf_joints(urdf: str) -> list[tuple[str, str, str]]:
