@@ -5,9 +5,11 @@ from __future__ import annotations
 import re
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from flyswatter.cli import main
+from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError
 from flyswatter.export.urscript import (
     LOOKAHEAD_TIME,
@@ -17,11 +19,16 @@ from flyswatter.export.urscript import (
     urscript,
     within_limits,
 )
+from flyswatter.model.geometry import T_TOOL0_TIP
+from flyswatter.model.robot import TOOL0_FRAME
 from flyswatter.model.scenario import Scenario
 from flyswatter.simulation.system import simulate
 from helpers.scripts import run_script
 
 POSE = re.compile(r"servoj\(\[([^\]]+)\], 0, 0, ([0-9.]+), ([0-9.]+), ([0-9]+)\)")
+PAYLOAD = re.compile(r"^  set_payload\(([-0-9.e]+), \[([^\]]+)\]\)$", re.MULTILINE)
+TCP = re.compile(r"^  set_tcp\(p\[([^\]]+)\]\)$", re.MULTILINE)
+PEAKS = re.compile(r"peak joint accelerations ([-0-9., ]+) rad/s\^2")
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +50,7 @@ def test_the_program_replays_the_record_at_the_controllers_rate(record, rate):
     stream = servo_stream(record, rate)
     program = urscript(stream)
     lines = program.splitlines()
-    assert lines[0].startswith("def ") and "movej(" in lines[3]
+    assert lines[0].startswith("def ") and "movej(" in lines[5]
     poses = POSE.findall(program)
     assert len(poses) == len(stream.t)
     times, q = on_grid(record, 1.0 / rate)
@@ -62,6 +69,52 @@ def test_the_program_replays_the_record_at_the_controllers_rate(record, rate):
     position, speed = within_limits(stream)
     assert position <= 1.0 and speed <= 1.0
     assert speed > 0.5  # a real swing, not a crawl
+
+
+def _floats(text):
+    return np.array([float(v) for v in text.split(",")])
+
+
+def test_the_payload_is_the_swatters(record):
+    """set_payload before the motion: 0.25 kg, its centre of mass the handle's and the
+    plate's (uniform solids along tool0's z) in the flange frame."""
+    program = urscript(servo_stream(record, 500))
+    ((mass, centre),) = PAYLOAD.findall(program)
+    assert float(mass) == pytest.approx(0.25, abs=1e-12)
+    assert float(mass) == pytest.approx(WORLD.handle_mass + WORLD.plate_mass, abs=1e-12)
+    handle_z, plate_z = WORLD.handle_length / 2, WORLD.tip_offset
+    expected_z = (WORLD.handle_mass * handle_z + WORLD.plate_mass * plate_z) / float(mass)
+    np.testing.assert_allclose(_floats(centre), [0.0, 0.0, expected_z], atol=1e-6)
+    assert program.index("set_payload(") < program.index("movej(")
+
+
+def test_the_tcp_is_the_simulators_tip(robot, record, rng):
+    """set_tcp is T_TOOL0_TIP as x, y, z and a rotation vector: tool0 moved by it is
+    the simulator's swatter tip at any configuration."""
+    program = urscript(servo_stream(record, 500))
+    (pose,) = TCP.findall(program)
+    pose = _floats(pose)
+    tcp = pin.SE3(pin.exp3(pose[3:]), pose[:3])
+    np.testing.assert_allclose(tcp.homogeneous, T_TOOL0_TIP, atol=1e-6)
+    data, tool0 = robot.model.createData(), robot.model.getFrameId(TOOL0_FRAME)
+    for _ in range(10):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        pin.framesForwardKinematics(robot.model, data, q)
+        np.testing.assert_allclose((data.oMf[tool0] * tcp).homogeneous,
+                                   robot.tip_placement(q).homogeneous, atol=1e-6)  # fmt: skip
+    assert program.index("set_tcp(") < program.index("movej(")
+
+
+@pytest.mark.parametrize("rate", [500, 125])
+def test_the_summary_gives_the_targets_peak_accelerations(record, rate):
+    """The summary comment's six accelerations are the servoj targets' second differences
+    at the program's period (the arm at rest before and after)."""
+    program = urscript(servo_stream(record, rate))
+    (peaks,) = PEAKS.findall(program.splitlines()[1])
+    sent = np.array([_floats(p[0]) for p in POSE.findall(program)])
+    sent = np.concatenate([sent[:1], sent, sent[-1:]])
+    expected = np.abs(np.diff(sent, n=2, axis=0)).max(axis=0) * rate**2
+    np.testing.assert_allclose(_floats(peaks), expected, atol=0.05)
 
 
 def test_the_csv_holds_the_same_stream(record):
@@ -85,7 +138,7 @@ def test_swat_writes_the_program_and_its_csv(tmp_path, capsys):
     path = tmp_path / "swing.script"
     args = ["swat", "--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0"]
     assert main([*args, "--urscript", str(path), "--ur-rate", "125"]) == 0
-    assert "at 125 Hz" in capsys.readouterr().err
+    assert "at 125 Hz" in (err := capsys.readouterr().err) and "peak joint accelerations" in err
     rows = path.with_suffix(".csv").read_text().split()
     assert path.read_text().count("servoj(") == len(rows) - 1  # a header, then a row a target
     out = run_script("examples/rtde_replay.py", str(path.with_suffix(".csv")), "--dry-run")

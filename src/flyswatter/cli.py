@@ -312,7 +312,13 @@ def _write_urscript(result, path: str, rate: int) -> None:
 
     from flyswatter.atomic import atomic_write
     from flyswatter.errors import InvalidScenarioError
-    from flyswatter.export.urscript import servo_stream, stream_csv, urscript, within_limits
+    from flyswatter.export.urscript import (
+        describe,
+        servo_stream,
+        stream_csv,
+        urscript,
+        within_limits,
+    )
 
     stream = servo_stream(result.record, rate)
     position, speed = within_limits(stream)
@@ -327,7 +333,7 @@ def _write_urscript(result, path: str, rate: int) -> None:
     table = Path(path).with_suffix(".csv")
     with atomic_write(table, "w", encoding="utf-8") as rows:
         rows.write(stream_csv(stream))
-    print(f"{len(stream.t)} servoj targets at {rate} Hz -> {path}, {table}", file=sys.stderr)
+    print(f"{describe(stream)} -> {path}, {table}", file=sys.stderr)
 
 
 def summary(result) -> str:

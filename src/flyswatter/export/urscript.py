@@ -4,11 +4,16 @@ The joints of the episode record (what the simulated arm did, period by
 period) are taken on the robot controller's own clock: every period of the
 500 Hz e-Series controller, or every fourth for the 125 Hz CB3. The program:
 
-1. ``movej`` to the first pose, slowly (0.5 rad/s, 0.5 rad/s^2): the arm
+1. ``set_payload`` and ``set_tcp``: the swatter's mass and centre of mass in
+   the flange (tool0) frame (:func:`swatter_payload`, the model's), so that
+   the controller's dynamics and its protective stops count the swatter in,
+   and the tip as the tool centre point (:func:`tip_tcp`, the model's
+   ``T_TOOL0_TIP``), so that the pendant shows where the plate is;
+2. ``movej`` to the first pose, slowly (0.5 rad/s, 0.5 rad/s^2): the arm
    starts the swing at rest where the plan starts it;
-2. one ``servoj`` per controller period, ``t`` one period, so that the
+3. one ``servoj`` per controller period, ``t`` one period, so that the
    controller's own clock paces the motion exactly as the simulator's did;
-3. ``stopj``, once the record's last pose (the arm back at rest) is sent.
+4. ``stopj``, once the record's last pose (the arm back at rest) is sent.
 
 ``servoj``'s two tuning numbers, stated here because they shape the hit:
 
@@ -24,11 +29,14 @@ period) are taken on the robot controller's own clock: every period of the
 The program is one ``def ... end`` block, as the controller runs a script
 sent to its port 30002 (or a Polyscope Script node loads from a file).
 ``flyswatter swat --urscript`` writes none for a motion beyond a joint's
-position or speed limit between targets (:func:`within_limits`). None of
-this has run on a robot here: the program is checked against the record
-(every pose, the joint limits, the speeds between poses), not against a
-controller. Run it first with the swatter off and the speed
-slider low.
+position or speed limit between targets (:func:`within_limits`). The
+program's summary comment, and the command's line, give the peak joint
+accelerations the targets imply (:func:`peak_accelerations`): Universal
+Robots publish no limit on them (the torques bound them), and nothing else
+tells the user what the servo will be asked. None of this has run on a
+robot here: the program is checked against the record (every pose, the joint
+limits, the speeds between poses), not against a controller. Run it first
+with the swatter off and the speed slider low.
 """
 
 from __future__ import annotations
@@ -36,9 +44,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
-from flyswatter.config import UR10
+from flyswatter.config import UR10, WORLD, WorldConfig
 from flyswatter.errors import InvalidScenarioError
+from flyswatter.model.geometry import T_TOOL0_TIP
+from flyswatter.model.robot import swatter_masses
 from flyswatter.simulation.record import EpisodeRecord
 
 UR_RATES = (500, 125)  # [Hz]: e-Series, CB3
@@ -99,10 +110,13 @@ def servo_stream(record: EpisodeRecord, rate: int = 500) -> ServoStream:
 def urscript(stream: ServoStream, name: str = "flyswatter_swing") -> str:
     """The URScript program of ``stream`` (see the module's description)."""
     period = 1.0 / stream.rate
+    mass, centre = swatter_payload()
     lines = [
         f"def {name}():",
-        f"  # {len(stream.t)} servoj targets at {stream.rate} Hz, {stream.t[-1]:.3f} s of motion",
+        f"  # {describe(stream)}",
         f"  # lookahead_time {LOOKAHEAD_TIME} s (the least lag), gain {SERVO_GAIN} (mid-range)",
+        f"  set_payload({mass!r}, {_vector(centre)})",
+        f"  set_tcp(p{_vector(tip_tcp())})",
         f"  movej({_pose(stream.q[0])}, a={MOVEJ_ACCELERATION}, v={MOVEJ_SPEED})",
     ]
     lines += [
@@ -112,8 +126,47 @@ def urscript(stream: ServoStream, name: str = "flyswatter_swing") -> str:
     return "\n".join(lines)
 
 
+def describe(stream: ServoStream) -> str:
+    """One line: the targets, the motion's length and the peak joint accelerations."""
+    peaks = ", ".join(f"{a:.1f}" for a in peak_accelerations(stream))
+    return (
+        f"{len(stream.t)} servoj targets at {stream.rate} Hz, {stream.t[-1]:.3f} s of motion, "
+        f"peak joint accelerations {peaks} rad/s^2"
+    )
+
+
+def swatter_payload(world: WorldConfig = WORLD) -> tuple[float, np.ndarray]:
+    """The swatter's mass [kg] and centre of mass in the flange (tool0) frame [m].
+
+    Its parts are :func:`flyswatter.model.robot.swatter_masses`', the model's.
+    """
+    parts = swatter_masses(pin.SE3.Identity(), world)  # placed in tool0's frame
+    mass = sum(inertia.mass for _, inertia, _ in parts)
+    moment = sum(inertia.mass * (placement * inertia).lever for _, inertia, placement in parts)
+    return float(mass), np.asarray(moment) / mass
+
+
+def tip_tcp() -> np.ndarray:
+    """The swatter tip in tool0 as a UR pose: x, y, z [m], then a rotation vector [rad]."""
+    return np.concatenate([T_TOOL0_TIP[:3, 3], pin.log3(T_TOOL0_TIP[:3, :3])])
+
+
+def peak_accelerations(stream: ServoStream) -> np.ndarray:
+    """(6,) each joint's largest acceleration the targets imply [rad/s^2].
+
+    Second differences of the targets at the program's period, the arm at rest
+    at the first target before the stream and at the last after it.
+    """
+    q = np.concatenate([stream.q[:1], stream.q, stream.q[-1:]])
+    return np.abs(np.diff(q, n=2, axis=0)).max(axis=0) * stream.rate**2
+
+
 def _pose(q: np.ndarray) -> str:
     return "[" + ", ".join(f"{v:.9f}" for v in q) + "]"
+
+
+def _vector(values: np.ndarray) -> str:
+    return "[" + ", ".join(f"{v:.6f}" for v in values) + "]"
 
 
 def stream_csv(stream: ServoStream) -> str:
