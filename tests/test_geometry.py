@@ -7,14 +7,19 @@ import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.optimize import minimize
 
 from flyswatter.config import UR10, WORLD
 from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import (
+    BALL_REACH,
+    CONTACT_OFFSET,
     MAX_PLATE_SPEED,
+    SHOULDER,
     SWATTER_LENGTH,
     T_TIP_TOOL0,
     T_TOOL0_TIP,
+    hit_reach,
     plate_ball_distance,
     plate_speed_bound,
     point_box_distance,
@@ -87,6 +92,31 @@ def test_no_plate_point_is_farther_or_faster_than_the_bounds(rng):
         p1 = corners @ T1[:3, :3].T + T1[:3, 3]
         assert np.linalg.norm(p0 - shoulder, axis=1).max() <= SWATTER_LENGTH
         assert (np.linalg.norm(p1 - p0, axis=1) / h).max() <= MAX_PLATE_SPEED
+
+
+def _hit_ball(q: np.ndarray) -> np.ndarray:
+    """The ball's centre [m] where a hit at joint angles q (..., 6) puts it: on the tip's x,
+    CONTACT_OFFSET in front of the tip."""
+    tip = ur_kinematics.forward_kinematics(q) @ T_TOOL0_TIP
+    return tip[..., :3, 3] + CONTACT_OFFSET * tip[..., :3, 0]
+
+
+def test_hit_reach_is_the_farthest_ball_any_pose_hits(rng):
+    """No configuration puts the hit ball farther from the shoulder than hit_reach, and
+    a local search from random configurations climbs to it: the bound is attained, well
+    inside BALL_REACH (the lengths end to end)."""
+    reach = hit_reach()
+    q = rng.uniform(-np.pi, np.pi, (20_000, 6))
+    assert np.linalg.norm(_hit_ball(q) - SHOULDER, axis=-1).max() <= reach + EXACT
+    farthest = 0.0
+    for start in rng.uniform(-np.pi, np.pi, (5, 6)):
+        found = minimize(lambda x: -np.linalg.norm(_hit_ball(x) - SHOULDER), start,
+                         method="Nelder-Mead", options={"xatol": 1e-9, "fatol": 1e-12,
+                                                        "maxiter": 6000})  # fmt: skip
+        assert -found.fun <= reach + EXACT
+        farthest = max(farthest, -found.fun)
+    assert farthest == pytest.approx(reach, abs=1e-6)
+    assert reach < BALL_REACH - 0.1
 
 
 def test_plate_speed_bound_holds_for_every_plate_point(rng):

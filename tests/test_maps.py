@@ -11,16 +11,50 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("matplotlib", reason="the viewer extra (matplotlib) is not installed")
-
-from matplotlib.image import imread
-
+from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError, Refusal
-from flyswatter.evaluation.maps import MAP_FILES, summary, sweep_row, write_maps
+from flyswatter.evaluation.runs import run_one
+from flyswatter.evaluation.sweep import sweep_scenarios
+from flyswatter.evaluation.sweep_summary import MAP_FILES, summary, sweep_row
+from flyswatter.model.geometry import SHOULDER, hit_reach
+from flyswatter.model.scenario import ImpactModel
 
 BASKET = (2.0, 1.0, 0.0)  # [m]: inside the top view
 FAR_BASKET = (6.0, -3.0, 0.0)  # [m]: beyond the top view, drawn as an arrow
 COLUMNS = ("fly_x", "fly_y", "fly_z", "status", "in_basket", "error", "refusal")
+
+
+def matplotlib_or_skip():
+    """matplotlib (the viewer extra), or the calling test skips."""
+    return pytest.importorskip(
+        "matplotlib", reason="the viewer extra (matplotlib) is not installed"
+    )
+
+
+def write_maps(*args, **kwargs) -> list[Path]:
+    """:func:`flyswatter.evaluation.maps.write_maps`, the test skipped without matplotlib."""
+    matplotlib_or_skip()
+    from flyswatter.evaluation.maps import write_maps
+
+    return write_maps(*args, **kwargs)
+
+
+def map_figures(*args, **kwargs) -> list:
+    """:func:`flyswatter.evaluation.maps.map_figures` (top, side), drawn on their canvas."""
+    matplotlib_or_skip()
+    from flyswatter.evaluation.maps import map_figures
+
+    figures = map_figures(*args, **kwargs)
+    for figure in figures:
+        figure.canvas.draw()  # the layout settled: the artists' extents are final
+    return figures
+
+
+def imread(path: Path) -> np.ndarray:
+    """The PNG's pixels, read by matplotlib."""
+    from matplotlib.image import imread
+
+    return imread(path)
 
 
 def sweep_rows(seed: int = 0) -> list[dict]:
@@ -100,9 +134,155 @@ def test_maps_of_nothing_landed(tmp_path):
 
 def test_maps_module_never_imports_pyplot():
     """The maps draw on the Agg canvas: importing the module loads no pyplot (no GUI state)."""
+    matplotlib_or_skip()
     code = "import flyswatter.evaluation.maps, sys; print('matplotlib.pyplot' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+# --- what the maps draw for scale ------------------------------------------------------
+
+REACH = hit_reach()
+SHOULDER_Z = float(SHOULDER[2])
+CENTRES = ((0.0, 0.0), (0.0, SHOULDER_Z))  # of the reach circle: top view, side view
+
+
+def from_shoulder(fly) -> float:
+    """A fly's distance [m] from the shoulder_lift joint's origin."""
+    return float(np.linalg.norm(np.asarray(fly, dtype=float) - SHOULDER))
+
+
+def cylinder_rows(
+    n: int = 600, seed: int = 1, errors: tuple[float, float] = (-6, -4)
+) -> list[dict]:
+    """The sweep's own flies over its cylinder, each with the outcome its place implies:
+    out of reach beyond the reach, else landed, with errors log-uniform over
+    10^errors [m] (by default 1 um to 0.1 mm, far below the rim's)."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for spec in sweep_scenarios(n, seed):
+        x, y, z = spec["fly"]
+        row = {"fly_x": x, "fly_y": y, "fly_z": z, "in_basket": False, "error": None}
+        if from_shoulder(spec["fly"]) > REACH:
+            row |= {"status": "unreachable", "refusal": "out of reach"}
+        else:
+            error = float(10.0 ** rng.uniform(*errors))  # [m]
+            in_basket = error <= WORLD.basket_tolerance
+            row |= {"status": "landed", "refusal": None, "error": error, "in_basket": in_basket}
+        rows.append(row)
+    return rows
+
+
+@pytest.fixture(scope="module")
+def cylinder_figures() -> list:
+    return map_figures(cylinder_rows(), basket=(2.0, -2.0, 0.0), title="t")
+
+
+def reach_circles(figure) -> list:
+    """The reach circle of each of the figure's three panels."""
+    return [p for axes in figure.axes for p in axes.patches if p.get_gid() == "reach"]
+
+
+def scatter_points(axes) -> dict[str, np.ndarray]:
+    """The outcome panel's points [m] by legend name (its count cut off)."""
+    return {
+        str(c.get_label()).rsplit(" (", 1)[0]: np.asarray(c.get_offsets())
+        for c in axes.collections
+        if not str(c.get_label()).startswith("_")
+    }
+
+
+def test_the_reach_circle_is_the_farthest_hit_about_the_base_axis_and_the_shoulder(
+    cylinder_figures,
+):
+    """Every panel's dashed circle has hit_reach's radius, about the base axis seen from
+    above and about the shoulder from the side, and the legend names it with that radius."""
+    for figure, centre in zip(cylinder_figures, CENTRES, strict=True):
+        circles = reach_circles(figure)
+        assert len(circles) == 3
+        for circle in circles:
+            assert circle.get_radius() == pytest.approx(REACH, abs=1e-12)
+            assert circle.center == pytest.approx(centre, abs=1e-12)
+        legend = " ".join(t.get_text() for t in figure.legends[0].get_texts())
+        assert f"reach {REACH:.2f} m" in legend
+
+
+def test_out_of_reach_flies_lie_outside_the_circle_in_the_side_view(cylinder_figures):
+    """Seen from the side the circle is the reach's boundary (distances from the shoulder
+    are kept): the out-of-reach flies are all outside it, the landed ones all inside; seen
+    from above no landed fly is outside it."""
+    top, side = cylinder_figures
+    for figure, centre in ((top, CENTRES[0]), (side, CENTRES[1])):
+        radius = reach_circles(figure)[0].get_radius()
+        points = scatter_points(figure.axes[2])
+        assert len(points["landed"]) > 50 and len(points["out of reach"]) > 50
+        landed = np.hypot(*(points["landed"] - centre).T)
+        assert landed.max() < radius
+        if figure is side:
+            assert np.hypot(*(points["out of reach"] - centre).T).min() > radius
+
+
+def test_the_planner_refuses_as_out_of_reach_exactly_the_flies_beyond_the_circle():
+    """Flies just inside and just outside the reach, run as the sweep runs them: the
+    planner refuses those outside as out of reach and none inside, and the side view
+    draws each refused one outside its circle."""
+    impact = ImpactModel()
+    specs, beyond = [], []
+    for fraction, elevation, azimuth in itertools.product((0.97, 1.02), (0.15, 0.7), (-0.6, 2.0)):
+        direction = (np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth),
+                     np.sin(elevation))  # fmt: skip
+        fly = tuple(float(c) for c in SHOULDER + fraction * REACH * np.array(direction))
+        specs.append({"fly": fly, "basket": (2.0, -2.0, 0.0), "gravity": -9.81, "impact": impact})
+        beyond.append(fraction > 1.0)
+    rows = [run_one(spec, "precise", "kinematic") for spec in specs]
+    refused = [row["refusal"] == Refusal.OUT_OF_REACH for row in rows]
+    assert refused == beyond
+    side = map_figures(rows)[1]
+    points = scatter_points(side.axes[2])["out of reach"]
+    circle = reach_circles(side)[0]
+    assert len(points) == sum(beyond)
+    assert np.hypot(*(points - circle.center).T).min() > circle.get_radius()
+
+
+def test_no_label_on_a_panel_covers_a_fly(cylinder_figures):
+    """The names drawn on the panels (base, ground, basket) cover none of the flies, in
+    any of the three panels of either view (their text's extent on the renderer)."""
+    from matplotlib.text import Text
+
+    for index, figure in enumerate(cylinder_figures):
+        renderer = figure.canvas.get_renderer()
+        flies = np.concatenate(list(scatter_points(figure.axes[2]).values()))
+        labels = 0
+        for axes in figure.axes:
+            pixels = axes.transData.transform(flies)
+            for text in axes.texts:
+                if text.get_visible() and text.get_text():
+                    extent = Text.get_window_extent(text, renderer).padded(2.0)  # no arrow
+                    assert extent.count_contains(pixels) == 0, text.get_text()
+                    labels += 1
+        assert labels >= {0: 3, 1: 6}[index]  # the basket (top); the base and the ground
+
+
+def error_bar(figure):
+    """The median error panel's colour bar."""
+    (bar,) = figure.axes[1].child_axes
+    return bar
+
+
+def test_the_rim_is_named_on_the_colour_bar_only_where_it_is_drawn(cylinder_figures):
+    """Errors from 1 mm to 1 m: the colour bar draws the black rim line at the basket's
+    tolerance and its label says so; errors all far below it: no line, and no word of it."""
+    tolerance_mm = 1e3 * WORLD.basket_tolerance
+    for figure in map_figures(cylinder_rows(errors=(-3.0, 0.0))):
+        bar = error_bar(figure)
+        (rim,) = [line for line in bar.lines if line.get_gid() == "rim"]
+        assert rim.get_ydata()[0] == pytest.approx(tolerance_mm)
+        assert rim.get_color() == "black"
+        assert f"black line: the rim, {tolerance_mm:.0f} mm" in bar.get_ylabel()
+    for figure in cylinder_figures:
+        bar = error_bar(figure)
+        assert not [line for line in bar.lines if line.get_gid() == "rim"]
+        assert bar.get_ylabel() == "median landing error [mm]"
 
 
 def test_summary_of_csv_rows_equals_typed(rows, tmp_path):

@@ -4,7 +4,8 @@ The swatter (SPEC.md): a handle along tool0's z to the tip, and the plate, a
 box centred on the tip (``WORLD.plate_half_extents``, its normal the tip's
 x). Its facts live here once: the tip's placement on tool0
 (:data:`T_TOOL0_TIP`), the arm and swatter's length end to end
-(:data:`SWATTER_LENGTH`) and the fastest any plate point can move within the
+(:data:`SWATTER_LENGTH`), the farthest a hit puts the ball from the shoulder
+(:func:`hit_reach`) and the fastest any plate point can move within the
 UR10's speed limits (:data:`MAX_PLATE_SPEED`).
 
 The distances are vectorised over a leading batch axis. Capsules (a segment
@@ -15,6 +16,7 @@ bound on the distance between anything they contain.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -73,6 +75,46 @@ def plate_speed_bound(point: Point, slack: float = 0.0) -> float:
     rho[1] = np.linalg.norm(p - SHOULDER) + slack
     rho[2:] = WRIST_REACH
     return float(UR10.speed @ np.minimum(rho, SWATTER_LENGTH))
+
+
+@functools.cache
+def hit_reach() -> float:
+    """The farthest a hit puts the ball's centre from :data:`SHOULDER` [m]; some pose attains it.
+
+    A hit puts the ball on the plate's normal (the tip's x) through the tip,
+    :data:`CONTACT_OFFSET` in front of it. From the shoulder the arm reaches
+    the ball through: the upper arm and the forearm (at most |a2| + |a3|, in
+    the plane normal to the parallel shoulder-lift, elbow and wrist-1 axes, in
+    any direction of it); d4 along those axes; d5 along the wrist-2 axis, in
+    that plane; d6 and the tip offset along the wrist-3 axis, normal to the
+    wrist-2 axis at an angle theta out of the plane; the contact offset normal
+    to the wrist-3 axis, at an angle phi about it. The arm laid along the
+    in-plane part of the rest, R, is farthest, so the reach is the largest
+    sqrt((|a2| + |a3| + |R_plane|)^2 + R_axes^2) over (theta, phi): found on a
+    grid, refined on finer ones about the best point.
+
+    :data:`BALL_REACH` adds the lengths end to end, a bound for a ball touching
+    any point of the plate (the refusals prove with it); they are not in line,
+    so this is shorter.
+    """
+    arm = abs(_DH.a2) + abs(_DH.a3)
+    length = _DH.d6 + WORLD.tip_offset
+
+    def distance(theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
+        # R along the wrist-2 axis, normal to it in the plane, and along the parallel axes
+        along = _DH.d5 + CONTACT_OFFSET * np.cos(phi)
+        across = length * np.cos(theta) - CONTACT_OFFSET * np.sin(phi) * np.sin(theta)
+        axes = _DH.d4 + length * np.sin(theta) + CONTACT_OFFSET * np.sin(phi) * np.cos(theta)
+        return np.hypot(arm + np.hypot(along, across), axes)
+
+    best, span = np.array([np.pi, np.pi]), np.pi
+    for _ in range(8):  # each grid 10 of the previous one's steps across
+        steps = np.linspace(-span, span, 201)
+        theta, phi = np.meshgrid(best[0] + steps, best[1] + steps)
+        values = distance(theta, phi)
+        k = int(np.argmax(values))
+        best, span = np.array([theta.flat[k], phi.flat[k]]), span / 20
+    return float(values.flat[k])
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
