@@ -6,7 +6,8 @@
 
 The reach drawn is :func:`flyswatter.model.geometry.hit_reach`, the farthest
 a hit puts the ball's centre from the shoulder: the planner refuses every fly
-beyond it. The side view keeps distances from the shoulder, so there the
+beyond it (and may refuse one just within it, which only hit orientations
+its search does not try would reach). The side view keeps distances from the shoulder, so there the
 circle is the reach's boundary itself; seen from above it is the widest the
 reach gets, and flies inside it can still be out of reach, too high or too
 low. The circle is named in the figure's legend (:meth:`MapView.legend_handles`),
