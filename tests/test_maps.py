@@ -178,6 +178,11 @@ def cylinder_figures() -> list:
     return map_figures(cylinder_rows(), basket=(2.0, -2.0, 0.0), title="t")
 
 
+@pytest.fixture(scope="module")
+def far_basket_figures() -> list:
+    return map_figures(cylinder_rows(), basket=FAR_BASKET)
+
+
 def reach_circles(figure) -> list:
     """The reach circle of each of the figure's three panels."""
     return [p for axes in figure.axes for p in axes.patches if p.get_gid() == "reach"]
@@ -244,12 +249,13 @@ def test_the_planner_refuses_as_out_of_reach_exactly_the_flies_beyond_the_circle
     assert np.hypot(*(points - circle.center).T).min() > circle.get_radius()
 
 
-def test_no_label_on_a_panel_covers_a_fly(cylinder_figures):
-    """The names drawn on the panels (base, ground, basket) cover none of the flies, in
-    any of the three panels of either view (their text's extent on the renderer)."""
+def test_no_label_on_a_panel_covers_a_fly(cylinder_figures, far_basket_figures):
+    """The names drawn on the panels (ground, base, basket) cover none of the flies, in
+    any of the three panels of either view (their text's extent on the renderer), with
+    the basket in view or beyond it."""
     from matplotlib.text import Text
 
-    for index, figure in enumerate(cylinder_figures):
+    for index, figure in enumerate([*cylinder_figures, *far_basket_figures]):
         renderer = figure.canvas.get_renderer()
         flies = np.concatenate(list(scatter_points(figure.axes[2]).values()))
         labels = 0
@@ -260,7 +266,22 @@ def test_no_label_on_a_panel_covers_a_fly(cylinder_figures):
                     extent = Text.get_window_extent(text, renderer).padded(2.0)  # no arrow
                     assert extent.count_contains(pixels) == 0, text.get_text()
                     labels += 1
-        assert labels >= {0: 3, 1: 6}[index]  # the basket (top); the base and the ground
+        # the basket in view (top); the base and the ground (side); no name for an arrow
+        assert labels == {0: 3, 1: 6, 2: 0, 3: 6}[index]
+
+
+def test_a_basket_beyond_the_view_is_an_arrow_named_in_the_legend(far_basket_figures):
+    """The top view points an arrow from the base axis towards a far basket on every panel,
+    and names it with its position in the legend, not on the panel."""
+    top = far_basket_figures[0]
+    for axes in top.axes:
+        (arrow,) = [t for t in axes.texts if t.get_gid() == "basket arrow"]
+        head, tail = np.array(arrow.xy), np.array(arrow.xyann)
+        direction = np.array(FAR_BASKET[:2]) / np.linalg.norm(FAR_BASKET[:2])
+        np.testing.assert_allclose(head / np.linalg.norm(head), direction, atol=1e-9)
+        assert np.linalg.norm(head) > np.linalg.norm(tail) > 0.0
+    legend = [t.get_text() for t in top.legends[0].get_texts()]
+    assert "basket at (6.00, -3.00) m, beyond the view: the arrow points to it" in legend
 
 
 def error_bar(figure):

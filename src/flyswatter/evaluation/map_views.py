@@ -11,8 +11,9 @@ its search does not try would reach). The side view keeps distances from the sho
 circle is the reach's boundary itself; seen from above it is the widest the
 reach gets, and flies inside it can still be out of reach, too high or too
 low. The circle is named in the figure's legend (:meth:`MapView.legend_handles`),
-not on the panel, where it would cover data; so is the top view's base, which
-flies above it are drawn over.
+not on the panel, where it would cover data; so are the top view's base, which
+flies above it are drawn over, and a basket beyond the view, which an arrow at
+the panel's edge points to.
 """
 
 from __future__ import annotations
@@ -79,8 +80,8 @@ class MapView(ABC):
         axes.add_patch(circle)
         return circle
 
-    def legend_handles(self) -> list[Artist]:
-        """The legend entries of what the view draws for scale: the reach circle first."""
+    def legend_handles(self, axes: Axes, basket: Sequence[float] | None) -> list[Artist]:
+        """The legend entries of what the view draws on ``axes`` for scale: the reach first."""
         label = self.reach_label.format(reach=REACH)
         return [Line2D([], [], color=REACH_COLOR, label=label, **REACH_STYLE)]
 
@@ -135,12 +136,17 @@ class TopView(MapView):
                 y_low, y_high = min(y_low, by - radius), max(y_high, by + radius)
         return padded(x_low, x_high), padded(y_low, y_high)
 
-    def legend_handles(self) -> list[Artist]:
-        """The reach circle, then the base."""
+    def legend_handles(self, axes: Axes, basket: Sequence[float] | None) -> list[Artist]:
+        """The reach circle, the base, and the basket where an arrow stands for it."""
         base = Patch(
             facecolor=ROBOT_COLOR, edgecolor=ROBOT_EDGE, label="base (flies above it drawn over it)"
         )
-        return [*super().legend_handles(), base]
+        handles: list[Artist] = [*super().legend_handles(axes, basket), base]
+        if basket is not None and not _in_view(axes, basket):
+            bx, by = float(basket[0]), float(basket[1])
+            label = f"basket at ({bx:.2f}, {by:.2f}) m, beyond the view: the arrow points to it"
+            handles.append(Line2D([], [], color=BASKET_COLOR, linewidth=1.6, label=label))
+        return handles
 
     def draw_robot(self, axes: Axes, basket: Sequence[float] | None) -> None:
         """The base, the reach and the basket: in the view, or an arrow towards it.
@@ -157,10 +163,11 @@ class TopView(MapView):
             return
         (x_low, x_high), (y_low, y_high) = axes.get_xlim(), axes.get_ylim()
         bx, by = float(basket[0]), float(basket[1])
-        if x_low <= bx <= x_high and y_low <= by <= y_high:
+        if _in_view(axes, basket):
             _draw_basket(axes, bx, by)
             return
-        # beyond the view: an arrow at the edge, from the base axis towards the basket
+        # beyond the view: an arrow at the edge, from the base axis towards the basket (named
+        # in the legend: a label here would cover flies)
         direction = np.array([bx, by]) / math.hypot(bx, by)
         to_edge = min(
             (x_high if direction[0] > 0 else x_low) / direction[0] if direction[0] else math.inf,
@@ -168,18 +175,14 @@ class TopView(MapView):
         )
         head = (0.98 * to_edge * direction[0], 0.98 * to_edge * direction[1])
         tail = (0.86 * to_edge * direction[0], 0.86 * to_edge * direction[1])
-        axes.annotate(  # the label on the inner side of the arrow's tail
-            f"basket\n({bx:.2f}, {by:.2f}) m",
-            head,
-            xytext=tail,
-            ha="right" if direction[0] > 0.5 else "left" if direction[0] < -0.5 else "center",
-            va="top" if direction[1] > 0.5 else "bottom" if direction[1] < -0.5 else "center",
-            fontsize=8,
-            color=BASKET_COLOR,
-            zorder=5,
-            bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1.0},
-            arrowprops={"arrowstyle": "-|>", "color": BASKET_COLOR, "linewidth": 1.6},
-        )
+        arrow = {"arrowstyle": "-|>", "color": BASKET_COLOR, "linewidth": 1.6}
+        axes.annotate("", head, xytext=tail, zorder=5, gid="basket arrow", arrowprops=arrow)
+
+
+def _in_view(axes: Axes, basket: Sequence[float]) -> bool:
+    """Whether the basket's centre is within the panel's limits (seen from above)."""
+    (x_low, x_high), (y_low, y_high) = axes.get_xlim(), axes.get_ylim()
+    return x_low <= float(basket[0]) <= x_high and y_low <= float(basket[1]) <= y_high
 
 
 def _label_above(axes: Axes, text: str, xy, lift: float, size: float, color: str) -> None:

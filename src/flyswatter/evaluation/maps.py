@@ -168,13 +168,13 @@ def _outcome_panel(axes: Axes, u: np.ndarray, v: np.ndarray, located: list[Sweep
     axes.set_title(f"refused flies, by reason ({int(refused.sum())} refused)", fontsize=10)
 
 
-def _legend(figure: Figure, outcomes: Axes, view: MapView) -> None:
+def _legend(figure: Figure, outcomes: Axes, view: MapView, basket: Sequence[float] | None) -> None:
     """What the view draws for scale, then the outcomes, under the panels.
 
     (An axes legend there is clipped.)
     """
     handles, labels = outcomes.get_legend_handles_labels()
-    drawn = view.legend_handles()
+    drawn = view.legend_handles(outcomes, basket)
     handles, labels = [*drawn, *handles], [*(str(h.get_label()) for h in drawn), *labels]
     figure.legend(
         handles,
@@ -228,7 +228,7 @@ def _figure(
         axes.grid(True, color="0.9", linewidth=0.6, zorder=0)
         axes.set_axisbelow(True)
         view.draw_robot(axes, basket)
-    _legend(figure, panels[2], view)
+    _legend(figure, panels[2], view, basket)
     _colorbar(panels[0], rate, "in the basket (of all flies in the cell)")
     tolerance_mm = 1e3 * WORLD.basket_tolerance  # the largest error still in the basket
     label = "median landing error [mm]"
