@@ -12,7 +12,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "flyswatter"
-MAX_MODULE_LINES = 550
+MAX_MODULE_LINES = 450
 
 # The parts of a mode, built by the registry and composed by the System alone.
 MODE_PACKAGES = ("flyswatter.planning.seed", "flyswatter.planning.precise")

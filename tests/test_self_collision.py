@@ -9,7 +9,8 @@ import pytest
 
 from flyswatter.config import UR10, SeedConfig
 from flyswatter.model import geometry, ur_kinematics
-from flyswatter.safety.self_collision import CONSTANT_PAIRS, EPISODE_SPREAD, SelfCollision
+from flyswatter.safety.excluded_pairs import CONSTANT_PAIRS
+from flyswatter.safety.self_collision import EPISODE_SPREAD, SelfCollision
 
 
 @pytest.fixture(scope="module")

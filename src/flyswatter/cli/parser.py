@@ -238,6 +238,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="each mesh's bytes inside the URDF as a base64 data: URI, for browser-based "
         "viewers (Foxglove, Lichtblick); RViz2 does not read them",
     )  # fmt: skip
+    urdf.add_argument(
+        "--moveit", action="store_true",
+        help="also write MoveIt's FILE.srdf and joint_limits.yaml beside -o FILE.urdf",
+    )  # fmt: skip
 
     plot = commands.add_parser(
         "plot", help="a figure of a saved record: joints against their limits, tip, ball"

@@ -11,12 +11,20 @@ from flyswatter.cli.parser import EXIT_OK
 def urdf(args: argparse.Namespace) -> int:
     """Run ``flyswatter urdf``: the UR10 with the swatter as one URDF."""
     from flyswatter.atomic import atomic_write
+    from flyswatter.errors import FlyswatterError
     from flyswatter.export.urdf import swatter_urdf
 
+    if args.moveit and args.output is None:
+        raise FlyswatterError("--moveit writes beside the URDF: give -o FILE.urdf")
     text = swatter_urdf(package_uris=args.package_uris, inline_meshes=args.inline_meshes)
     if args.output is None:
         sys.stdout.write(text)
         return EXIT_OK
+    if args.moveit:
+        from flyswatter.export.moveit import write_beside
+
+        for path in write_beside(args.output):
+            print(f"for MoveIt -> {path}", file=sys.stderr)
     with atomic_write(args.output, "w", encoding="utf-8") as stream:
         stream.write(text)
     print(f"the UR10 with the swatter -> {args.output}", file=sys.stderr)

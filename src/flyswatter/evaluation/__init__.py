@@ -3,6 +3,7 @@
 * :mod:`~flyswatter.evaluation.batch` -- a batch CSV read into jobs, one per line;
 * :mod:`~flyswatter.evaluation.executors` -- this machine's cores, or a Ray cluster;
 * :mod:`~flyswatter.evaluation.generators` -- specs in bulk, one generator per distribution;
+* :mod:`~flyswatter.evaluation.map_views` -- the maps' projections and the robot drawn on them;
 * :mod:`~flyswatter.evaluation.maps` -- workspace maps of a sweep (needs matplotlib);
 * :mod:`~flyswatter.evaluation.report` -- the report's test cases and its outcomes;
 * :mod:`~flyswatter.evaluation.rows` -- one episode as one CSV row, and the row writer;

@@ -4,6 +4,8 @@
   at one configuration, and the points that set it;
 * :mod:`~flyswatter.safety.clearance_geometry` -- the collision geometry the clearances
   are measured on, and its batch queries;
+* :mod:`~flyswatter.safety.excluded_pairs` -- the pairs the self-collision check leaves
+  out, and why;
 * :mod:`~flyswatter.safety.interval_proof` -- a clearance proven over whole time intervals;
 * :mod:`~flyswatter.safety.promise` -- did an episode keep its plan's promise;
 * :mod:`~flyswatter.safety.safety_filter` -- the filter that keeps every command clear;

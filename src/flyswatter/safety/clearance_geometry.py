@@ -22,9 +22,9 @@ import scipy.spatial
 
 from flyswatter.model import geometry, ur_kinematics
 from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
+from flyswatter.safety.excluded_pairs import IGNORED
 
 GROUND_EXEMPT = ("base_link_0",)  # stands on the ground by design
-IGNORED = ("ee_link_0",)  # a 1 cm placeholder box inside wrist_3
 
 
 class ClearanceGeometry:

@@ -11,6 +11,9 @@ that are not adjacent in the kinematic chain is checked, with two exceptions:
   depend on the configuration at all (3.1 cm and 18.1 cm; a test checks that).
 
 ``ee_link_0``, a 1 cm placeholder box inside wrist_3, is left out.
+:func:`~flyswatter.safety.excluded_pairs.excluded_pairs` names every pair
+left out and why (the MoveIt SRDF of :mod:`flyswatter.export.moveit` disables
+exactly these).
 
 Distances are coal's (GJK/EPA, signed: negative is penetration depth)
 between the convex hulls of the meshes, which contain the meshes: a hull
@@ -32,15 +35,10 @@ import pinocchio as pin
 
 from flyswatter.model import geometry, ur_dh, ur_kinematics
 from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
+from flyswatter.safety.excluded_pairs import IGNORED, excluded_pairs
 
-IGNORED = ("ee_link_0",)  # a 1 cm placeholder box inside wrist_3
 # [m]: how far below the exact minimum episode_minimum may report, for near-repeated states
 EPISODE_SPREAD = 1e-5
-#: pairs left out because their distance does not depend on the configuration
-CONSTANT_PAIRS = (
-    ("wrist_2_link_0", HANDLE_NAME),
-    ("wrist_2_link_0", PLATE_NAME),
-)
 
 
 @dataclass(frozen=True)
@@ -95,13 +93,12 @@ class SelfCollision:
             points.append(vertices)
         # points whose convex hull contains each object (its own frame) [m]
         self.vertices = [_hull_vertices(p) for p in points]
-        constant = {frozenset(pair) for pair in CONSTANT_PAIRS}
+        excluded = {frozenset((p.first, p.second)) for p in excluded_pairs(collision)}
         self.pairs = np.array(
             [
                 (a, b)
                 for a, b in itertools.combinations(range(len(objects)), 2)
-                if abs(self.joints[a] - self.joints[b]) >= 2
-                and frozenset((self.names[a], self.names[b])) not in constant
+                if frozenset((self.names[a], self.names[b])) not in excluded
             ]
         )
         # the object's placement in its link frame (the closed-form kinematics' frames)
