@@ -283,7 +283,7 @@ def test_summary_gives_each_departures_size_and_tolerance(capsys):
     """The summary of a broken promise says by how much, and what the tolerance was."""
     import dataclasses
 
-    from flyswatter.cli.output import summary
+    from flyswatter.cli.swat import summary
     from flyswatter.model.scenario import Scenario
     from flyswatter.safety.promise import Breach, Departure
     from flyswatter.simulation.system import simulate

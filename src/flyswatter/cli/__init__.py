@@ -15,10 +15,9 @@ Input that SPEC.md rules out exits with status 2 and one line on stderr.
 Modules:
 
 * :mod:`~flyswatter.cli.parser` -- the argument parser of every subcommand, the exit statuses;
-* :mod:`~flyswatter.cli.swat` -- ``swat``: one episode and the files it writes;
+* :mod:`~flyswatter.cli.swat` -- ``swat``: one episode, its summary and the files it writes;
 * :mod:`~flyswatter.cli.evaluation` -- ``batch``, ``sweep`` and ``table``: many episodes;
 * :mod:`~flyswatter.cli.tools` -- ``urdf``, ``plot`` and ``view``;
-* :mod:`~flyswatter.cli.output` -- the human-readable summary of one episode;
 * :mod:`~flyswatter.cli.__main__` -- ``python -m flyswatter.cli``.
 """
 
@@ -29,8 +28,8 @@ import sys
 from collections.abc import Callable, Sequence
 
 from flyswatter.cli import evaluation, swat, tools
-from flyswatter.cli.output import summary
 from flyswatter.cli.parser import EXIT_BAD_INPUT, EXIT_OK, build_parser
+from flyswatter.cli.swat import summary
 from flyswatter.errors import FlyswatterError, MissingExtraError
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_OK", "build_parser", "main", "summary"]

@@ -6,8 +6,8 @@ import argparse
 import math
 import sys
 
-from flyswatter.cli.output import vector_text
-from flyswatter.cli.parser import EXIT_OK, impact_model
+from flyswatter.cli.parser import EXIT_OK
+from flyswatter.cli.swat import impact_model, vector_text
 from flyswatter.simulation.registry import MODES
 
 

@@ -80,28 +80,9 @@ def _add_physics_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--restitution",
         type=_finite,
-        default=None,  # given without --impact mirror: refused (impact_model)
+        default=None,  # given without --impact mirror: refused (cli.swat.impact_model)
         help="restitution of --impact mirror, 0..1 (default 1; transfer has none)",
     )
-
-
-def impact_model(args: argparse.Namespace):
-    """The impact model of ``--impact`` and ``--restitution``.
-
-    Raises:
-        InvalidScenarioError: ``--restitution`` without ``--impact mirror`` (it would
-            be ignored), or a restitution outside 0..1.
-    """
-    from flyswatter.errors import InvalidScenarioError
-    from flyswatter.model.scenario import ImpactModel
-
-    if args.restitution is None:
-        return ImpactModel(args.impact)
-    if args.impact != "mirror":
-        raise InvalidScenarioError(
-            f"--restitution is for --impact mirror; the {args.impact} model has none"
-        )
-    return ImpactModel(args.impact, args.restitution)
 
 
 def _whole(minimum: int):

@@ -1,4 +1,4 @@
-"""``flyswatter swat``: one episode, headless, and the files it may write beside its summary."""
+"""``flyswatter swat``: one episode: its scenario from the arguments, its summary, its files."""
 
 from __future__ import annotations
 
@@ -6,8 +6,7 @@ import argparse
 import json
 import sys
 
-from flyswatter.cli.output import summary
-from flyswatter.cli.parser import EXIT_OK, impact_model
+from flyswatter.cli.parser import EXIT_OK
 
 RECORD_SUFFIXES = (".npz", ".mcap")  # --record: numpy's npz, or a ROS 2 bag
 
@@ -115,3 +114,86 @@ def _write_urscript(result, path: str, rate: int) -> None:
     with atomic_write(table, "w", encoding="utf-8") as rows:
         rows.write(stream_csv(stream))
     print(f"{describe(stream)} -> {path}, {table}", file=sys.stderr)
+
+
+def impact_model(args: argparse.Namespace):
+    """The impact model of ``--impact`` and ``--restitution``.
+
+    Raises:
+        InvalidScenarioError: ``--restitution`` without ``--impact mirror`` (it would
+            be ignored), or a restitution outside 0..1.
+    """
+    from flyswatter.errors import InvalidScenarioError
+    from flyswatter.model.scenario import ImpactModel
+
+    if args.restitution is None:
+        return ImpactModel(args.impact)
+    if args.impact != "mirror":
+        raise InvalidScenarioError(
+            f"--restitution is for --impact mirror; the {args.impact} model has none"
+        )
+    return ImpactModel(args.impact, args.restitution)
+
+
+def summary(result) -> str:
+    """A few human-readable lines about one episode."""
+    from flyswatter.simulation.result import Status
+
+    lines = [
+        f"mode {result.mode}, {result.physics} physics: fly {vector_text(result.fly)} -> basket "
+        f"{vector_text(result.basket)}, gravity {result.gravity:g} m/s^2",
+        f"  planned in {result.plan_time_ms:.1f} ms",
+    ]
+    if result.status is Status.UNREACHABLE:
+        lines.append(f"  unreachable: {result.reason}")
+        return "\n".join(lines)
+    for phase, start, end in result.phase_times:
+        lines.append(f"  {phase:<7} {start:6.3f} s .. {end:6.3f} s")
+    if result.hit:
+        planned = result.planned_contact_time
+        lines.append(f"  contact at {result.contact_time:.3f} s (planned {planned:.3f} s)")
+        if result.impacts > 1:
+            lines.append(
+                f"  struck {result.impacts} times; released at {result.release_time:.3f} s"
+            )
+        lines.append(
+            f"  launch {vector_text(result.launch_velocity)} m/s"
+            f" (planned {vector_text(result.planned_launch_velocity)})"
+        )
+        lines.append(
+            f"  at the touch the swatter was {result.tracking_position_error * 1e3:.2f} mm, "
+            f"{result.tracking_velocity_error * 1e3:.1f} mm/s and "
+            f"{result.tracking_normal_error:.2f} deg off its plan"
+        )
+    else:
+        lines.append("  the swatter never touched the ball")
+    if result.landing is not None:
+        verdict = "IN the basket" if result.in_basket else "missed the basket"
+        lines.append(
+            f"  landed at {vector_text(result.landing)}, {result.error * 100:.1f} cm from the "
+            f"basket centre: {verdict}"
+        )
+    lines.append(
+        f"  peak joint speed {100 * result.peak_speed_ratio:.0f}% and torque "
+        f"{100 * result.peak_torque_ratio:.0f}% of the UR10 limits, "
+        f"lowest point {result.min_ground_clearance * 100:.1f} cm above the ground"
+    )
+    if result.min_self_clearance is not None:
+        touching = " (the arm touches itself)" if result.min_self_clearance < 0.0 else ""
+        lines.append(
+            f"  closest approach of the arm to itself {result.min_self_clearance * 100:.1f} cm"
+            f"{touching}"
+        )
+    if result.departures:
+        broken = result.departure_sizes or result.departures
+        lines.append(f"  departed from its plan: {'; '.join(map(str, broken))}")
+    elif result.departures is not None:
+        lines.append("  kept its plan's promise")
+    if result.reason:
+        lines.append(f"  {result.reason}")
+    return "\n".join(lines)
+
+
+def vector_text(values) -> str:
+    """A vector as ``(x, y, z)``, three decimals each."""
+    return "(" + ", ".join(f"{v:.3f}" for v in values) + ")"
