@@ -13,6 +13,7 @@ import re
 import shutil
 import signal
 import subprocess
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -47,11 +48,11 @@ pytestmark = [
 FLY = (0.5, 0.5, 0.5)  # [m]: set in the panel, differs from the default
 BASKET = (*DEFAULT_BASKET, 0.0)  # [m]
 SLOW_PLAYBACK = "0.25"  # episode seconds per wall second, to catch the swat mid-air
-MID_SWAT_DELAY = 2500  # [ms] after the animation starts
 SERVE_TIMEOUT = 120.0  # [s]
 LOAD_TIMEOUT = 60_000  # [ms]
 OUTCOME_TIMEOUT = 120_000  # [ms]
-REPLAY_SETTLE = 6000  # [ms]: the replay decodes its recording and draws
+DRAWN_TIMEOUT = 60.0  # [s]: the replay decodes its recording and draws the robot
+DRAWN_POLL = 500  # [ms] between two screenshots while waiting for the robot
 HIDE_NOTIFICATIONS = ".mantine-Notification-root { display: none !important; }"
 
 # Screenshot checks: near the robot's base, most pixels differ from the ground.
@@ -146,6 +147,20 @@ def _assert_robot_drawn(path: Path, camera: tuple[np.ndarray, np.ndarray]) -> No
     assert patch.mean() > MIN_ROBOT_PIXELS, f"no robot drawn around {(x, y)} in {path.name}"
 
 
+def _screenshot_when_drawn(page: Page, path: Path, camera) -> None:
+    """Screenshot ``page`` into ``path`` once the robot is drawn (or at the timeout)."""
+    deadline = time.monotonic() + DRAWN_TIMEOUT
+    while True:
+        page.screenshot(path=path)
+        try:
+            _assert_robot_drawn(path, camera)
+            return
+        except AssertionError:
+            if time.monotonic() > deadline:
+                raise
+        page.wait_for_timeout(DRAWN_POLL)
+
+
 def _row_inputs(page: Page, label: str):
     """The number inputs of the panel row labelled ``label``."""
     row = page.locator("label", has_text=label).locator(
@@ -162,6 +177,7 @@ def test_live_viewer_swats_and_shows_the_outcome(page: Page, viewer_url: str, tm
     page.goto(viewer_url)
     swat = page.get_by_role("button", name="Swat")
     swat.wait_for(timeout=LOAD_TIMEOUT)
+    page.get_by_text("Ready").wait_for(timeout=LOAD_TIMEOUT)  # the panel takes input
     page.add_style_tag(content=HIDE_NOTIFICATIONS)
     fly_inputs = _row_inputs(page, "Fly [m]")
     assert fly_inputs.count() == 3
@@ -177,7 +193,8 @@ def test_live_viewer_swats_and_shows_the_outcome(page: Page, viewer_url: str, tm
 
     swat.click()
     page.get_by_text("Swatting").wait_for(timeout=OUTCOME_TIMEOUT)
-    page.wait_for_timeout(MID_SWAT_DELAY)
+    # the playback has reached the hit (the progress line names the phase on screen)
+    page.get_by_text(re.compile(r"phase\s*hit\b")).wait_for(timeout=OUTCOME_TIMEOUT)
     mid_swat = tmp_path / "viewer.png"
     page.screenshot(path=mid_swat)
 
@@ -209,12 +226,12 @@ def test_replay_html_plays_from_file_with_no_network(page: Page, tmp_path: Path)
     page.on("request", lambda request: requested.append(request.url))
     page.route(re.compile(r"^(?!file:|data:|blob:).*"), lambda route: route.abort())
     page.goto(html.as_uri())
-    page.wait_for_timeout(REPLAY_SETTLE)
     page.add_style_tag(content=HIDE_NOTIFICATIONS)
     shot = tmp_path / "replay.png"
-    page.screenshot(path=shot)
+    camera = scene.camera_view(result.record.fly, result.record.basket)
+    _screenshot_when_drawn(page, shot, camera)
 
     remote = [url for url in requested if not url.startswith(("file:", "data:", "blob:"))]
     assert remote == []
     _keep(shot)
-    _assert_robot_drawn(shot, scene.camera_view(result.record.fly, result.record.basket))
+    _assert_robot_drawn(shot, camera)
