@@ -9,7 +9,7 @@ import pytest
 from flyswatter.config import WORLD
 from flyswatter.model.scenario import ImpactModel
 from flyswatter.physics.ball import Ball
-from flyswatter.physics.contact import BISECTION_TOLERANCE, PlateContact, SeedContact
+from flyswatter.physics.contact import BISECTION_TOLERANCE, SUBSTEPS, PlateContact, SeedContact
 from flyswatter.trajectories.trajectory import Phase
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])  # a pose with the plate well clear of the arm
@@ -41,6 +41,21 @@ def test_first_touch_of_a_waiting_ball_is_where_the_gap_closes(robot):
     touch = CONTACT.first_contact(robot, Q, qd, 0.0, DT, ball, Phase.HIT)
     # the plate's own rotation-free path is linear in q only to first order
     assert touch == pytest.approx(0.75e-3, abs=2e-6 + BISECTION_TOLERANCE)
+
+
+@pytest.mark.parametrize("substep", range(SUBSTEPS))
+@pytest.mark.parametrize("flying", [False, True])
+def test_a_touch_in_any_substep_is_found_and_timed(robot, substep, flying):
+    """A touch three quarters into substep k of the period (the last included) is found,
+    at the time the gap closes, for a waiting and for a flying ball."""
+    speed = 2.0  # [m/s]
+    touch_at = DT * (substep + 0.75) / SUBSTEPS  # [s] into the period
+    _, qd = translating(robot, speed)
+    ball = ball_ahead(robot, speed * touch_at, flying)  # a flying one at its apex at t = 0
+    touch = CONTACT.first_contact(robot, Q, qd, 0.0, DT, ball, Phase.HIT)
+    assert touch is not None
+    # the ball falls by at most |g| dt^2 / 2 = 2 um in the period (g = -1 m/s^2 here)
+    assert touch == pytest.approx(touch_at, abs=2e-6 + BISECTION_TOLERANCE)
 
 
 def test_plate_moving_away_from_a_waiting_ball_never_touches_it(robot):

@@ -10,8 +10,10 @@ from hypothesis import strategies as st
 from flyswatter.model.scenario import Scenario
 from flyswatter.safety.clearance import ClearanceMonitor, SafetyFilter
 from flyswatter.simulation.system import simulate
+from helpers.motions import on_segment
 
 DT = 0.002  # [s]
+Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])  # clear of the ground, the base and itself
 
 
 @pytest.fixture(scope="module")
@@ -51,26 +53,29 @@ def test_plate_clearance_is_its_lowest_corner(monitor, robot):
     assert clearance.ground <= min(c[2] for c in corners) + 1e-12
 
 
-def _safe_configuration(monitor, rng):
+def _safe_configuration(monitor, rng, bodies=None):
+    """A random configuration near the ground (< 15 cm), clear of it, the base and itself."""
     while True:
         q = rng.uniform(-np.pi, np.pi, 6)
         c = monitor.clearance(q)
-        if c.safe and c.ground < 0.15:
+        if c.safe and c.ground < 0.15 and (bodies is None or bodies.minimum(q).distance > 0.0):
             return q
 
 
 @settings(max_examples=40, deadline=None, derandomize=True)
 @given(st.integers(0, 10_000), st.floats(0.5, 20.0))
 def test_filtered_command_keeps_the_arm_clear(monitor, seed, speed):
-    """From any safe configuration, whatever the command, the filtered step stays safe."""
+    """From any safe configuration, whatever the command, the filtered step stays safe:
+    above the ground, out of the base sphere, and clear of itself."""
     rng = np.random.default_rng(seed)
-    q = _safe_configuration(monitor, rng)
-    qd = rng.normal(size=6) * speed
     safety = SafetyFilter(monitor)
+    q = _safe_configuration(monitor, rng, safety.self_collision)
+    qd = rng.normal(size=6) * speed
     command = safety(q, qd, DT)
     after = monitor.clearance(q + command.qd * DT)
     assert after.ground >= 0.0
     assert after.base >= 0.0
+    assert safety.self_collision.minimum(q + command.qd * DT).distance >= 0.0
     if not command.modified:
         assert np.array_equal(command.qd, qd)
 
@@ -157,3 +162,40 @@ def test_random_walks_are_mostly_certified_and_every_certified_command_is_safe(m
             if command.stopped:
                 break
     assert certified > total / 2
+
+
+# --- commands into each obstacle: from 1 mm clear to 3 mm into it in one period ----------
+
+SELF_FOLDED = np.array([1.08, -2.03, -0.49, 1.09, 0.39, -0.54])  # wrist_2 9 mm in the forearm
+SELF_OPEN = SELF_FOLDED + np.array([0.0, 0.0, 0.0, -0.5, -0.5, 0.0])  # 5 mm apart
+BASE_FOLDED = np.array([-0.62, -2.99, 2.65, 0.77, 2.16, 0.49])  # the plate 9 cm in the base
+GROUND_DOWN = Q + np.array([0.0, 0.5, 0.0, 0.0, 0.0, 0.0])  # the plate 8 cm in the ground
+
+
+def _obstacle(monitor, bodies, kind: str):
+    """(a clearance function of q, a segment from clear to inside) for one obstacle."""
+    if kind == "ground":
+        return (lambda q: monitor.clearance(q).ground), (Q, GROUND_DOWN)
+    if kind == "base":
+        return (lambda q: monitor.clearance(q).base), (Q, BASE_FOLDED)
+    return (lambda q: bodies.minimum(q).distance), (SELF_OPEN, SELF_FOLDED)
+
+
+@pytest.mark.parametrize("kind", ["ground", "base", "self"])
+def test_a_command_into_an_obstacle_is_projected_or_stopped(monitor, kind):
+    """A command that would take the arm 3 mm into the ground, the base sphere or itself
+    (from 1 mm clear) is changed: the arm ends the period clear of all three, or stops."""
+    safety = SafetyFilter(monitor)
+    bodies = safety.self_collision
+    clearance, (clear, inside) = _obstacle(monitor, bodies, kind)
+    q = on_segment(clear, inside, clearance, 1e-3)
+    q_into = on_segment(clear, inside, clearance, -3e-3)
+    assert monitor.clearance(q).safe and bodies.minimum(q).distance > 0.0
+    command = safety(q, (q_into - q) / DT, DT)
+    assert command.modified
+    q_next = q + command.qd * DT
+    if command.stopped:
+        np.testing.assert_array_equal(command.qd, np.zeros(6))
+    assert monitor.clearance(q_next).safe
+    assert bodies.minimum(q_next).distance >= 0.0
+    assert clearance(q_next) > clearance(q_into) + 2e-3  # held out of it, not just elsewhere

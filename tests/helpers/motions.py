@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import numpy as np
+import scipy.optimize
 
 from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
@@ -41,3 +43,20 @@ def assert_proof_brackets_the_plate_distance(checker, timeline: Timeline, k: int
 
     assert prove(true_min + 1e-4) is not None
     assert prove(true_min - 1e-3) is None
+
+
+def on_segment(
+    q_from: np.ndarray, q_to: np.ndarray, value: Callable[[np.ndarray], float], target: float
+) -> np.ndarray:
+    """The configuration on the joint-space segment q_from -> q_to where ``value`` is ``target``.
+
+    ``value - target`` must change sign between the ends (found by Brent's method, to 1e-12
+    of the segment).
+    """
+    q_from, q_to = np.asarray(q_from, float), np.asarray(q_to, float)
+
+    def at(s: float) -> np.ndarray:
+        return q_from + s * (q_to - q_from)
+
+    s = scipy.optimize.brentq(lambda s: value(at(s)) - target, 0.0, 1.0, xtol=1e-12)
+    return at(s)
