@@ -3,13 +3,29 @@ motions."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
+import scipy.optimize
 
+from flyswatter.config import WORLD
+from flyswatter.errors import UnreachableError
+from flyswatter.model import ballistics, ur_kinematics
+from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.planning.precise import motion_check as mc
+from flyswatter.planning.precise.motion_check import CheckFailure, MotionCheck
+from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.simulation.system import simulate
-from helpers.motions import rest_to_rest
+from flyswatter.trajectories.trajectory import (
+    ChainedTrajectory,
+    TrajectoryError,
+    time_optimal,
+    time_optimal_stop,
+)
+from helpers.motions import on_segment, rest_to_rest
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
 
@@ -72,3 +88,372 @@ def test_formerly_broken_promises_are_kept(planner, fly, basket):
     assert result.status == "landed"
     assert result.departures == []
     assert result.min_self_clearance >= planner.config.self_margin - 5e-4
+
+
+# --- every check, broken on its own just beyond its margin, and kept just inside -------
+#
+# Each hand-made motion comes within a known distance of one obstacle (found on a
+# joint-space segment, or by moving the ball, to 1e-12 of the segment); the check with its
+# margin 0.5 mm beyond that distance (0.3 mm for the ball) refuses it with that check's
+# reason, and with 1 mm (2 mm) to spare the whole motion passes.
+
+Q_HIT = Q + np.array([0.5, -0.3, 0.4, 0.2, -0.3, 0.2])  # clear of everything
+GROUND_DOWN = Q + np.array([0.0, 0.5, 0.0, 0.0, 0.0, 0.0])  # the plate 8 cm in the ground
+BASE_FOLDED = np.array([-0.62, -2.99, 2.65, 0.77, 2.16, 0.49])  # the plate 9 cm in the base
+SELF_FOLDED = np.array([1.08, -2.03, -0.49, 1.09, 0.39, -0.54])  # wrist_2 in the forearm
+SELF_OPEN = SELF_FOLDED + np.array([0.0, 0.0, 0.0, -1.0, -1.0, 0.0])  # 18 mm apart
+BEYOND, INSIDE = 5e-4, -1e-3  # [m]: the margin past the motion's distance, and short of it
+BALL_BEYOND, BALL_INSIDE = 3e-4, -2e-3  # [m]: likewise for the ball (its gap past the margin)
+ZERO = np.zeros(6)
+UP = np.array([0.0, 0.0, 1.0])
+
+
+def _checker(planner, **margins) -> MotionCheck:
+    """The planner's checks with some margins changed [m]."""
+    config = dataclasses.replace(planner.config, **margins)
+    return MotionCheck(
+        planner.robot, planner.monitor, config, planner.limits, planner.lower, planner.upper,
+        planner.checker.bodies,
+    )  # fmt: skip
+
+
+def _ground(planner, q):
+    return planner.monitor.clearance(q).ground
+
+
+def _base(planner, q):
+    return planner.monitor.clearance(q).base
+
+
+def _self(planner, q):
+    return planner.checker.bodies.minimum(q).distance
+
+
+@pytest.fixture(scope="module")
+def low(planner) -> np.ndarray:
+    """A pose with the plate 20 mm above the ground (the lowest object)."""
+    return on_segment(Q, GROUND_DOWN, lambda q: _ground(planner, q), 0.02)
+
+
+@pytest.fixture(scope="module")
+def near_base(planner) -> np.ndarray:
+    """A pose with the plate 20 mm from the base sphere (and 8.8 mm from itself)."""
+    return on_segment(Q, BASE_FOLDED, lambda q: _base(planner, q), 0.02)
+
+
+@pytest.fixture(scope="module")
+def near_self(planner) -> tuple[np.ndarray, np.ndarray]:
+    """Two poses with wrist_2 15 mm and 12 mm from the forearm."""
+
+    def distance(q):
+        return _self(planner, q)
+
+    return (
+        on_segment(SELF_OPEN, SELF_FOLDED, distance, 0.015),
+        on_segment(SELF_OPEN, SELF_FOLDED, distance, 0.012),
+    )
+
+
+def _breaks_only(planner, failure, margin, distance, motion, q_hit, others=None):
+    """The check with ``margin`` just beyond ``distance`` refuses for ``failure``; with it
+    just short of it, the motion passes."""
+    others = others or {}
+    for offset, expected in ((BEYOND, failure), (INSIDE, None)):
+        checker = _checker(planner, **{margin: distance + offset}, **others)
+        assert checker(FAR_FLY, q_hit, LAUNCH, motion).failure == expected, offset
+
+
+def test_a_hit_pose_near_the_ground_or_the_base_fails_at_contact(planner, low, near_base):
+    """The hit pose 20 mm above the ground, or 20 mm from the base: refused at contact."""
+    for pose, margin in ((low, "ground_margin"), (near_base, "base_margin")):
+        motion = rest_to_rest(planner.limits, Q, pose, Q)
+        _breaks_only(planner, CheckFailure.GROUND_AT_CONTACT, margin, 0.02, motion, pose,
+                     {"self_margin": 0.008})  # fmt: skip
+
+
+def test_a_hit_pose_near_itself_fails_at_contact(planner, near_self):
+    """The hit 12 mm from itself, between poses 15 mm from it: refused at contact."""
+    start, hit = near_self
+    motion = rest_to_rest(planner.limits, start, hit, start)
+    _breaks_only(planner, CheckFailure.SELF_AT_CONTACT, "self_margin", 0.012, motion, hit)
+
+
+def test_an_approach_past_the_ground_fails_before_contact(planner, low):
+    """An approach that stops 20 mm above the ground on its way to a clear hit."""
+    approach = ChainedTrajectory(
+        (time_optimal(Q, ZERO, low, ZERO, planner.limits),
+         time_optimal(low, ZERO, Q_HIT, ZERO, planner.limits))
+    )  # fmt: skip
+    motion = Motion(approach, time_optimal_stop(Q_HIT, ZERO, planner.limits),
+                    time_optimal(Q_HIT, ZERO, Q, ZERO, planner.limits))  # fmt: skip
+    _breaks_only(planner, CheckFailure.APPROACH_GROUND, "ground_margin", 0.02, motion, Q_HIT)
+
+
+def test_a_return_to_the_ground_fails_after_contact(planner, low):
+    """A return that ends 20 mm above the ground."""
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, low)
+    _breaks_only(planner, CheckFailure.AFTER_CONTACT_GROUND, "ground_margin", 0.02, motion, Q_HIT)
+
+
+def test_a_return_near_the_base_fails(planner, near_base):
+    """A return that ends with the plate 20 mm from the base sphere."""
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, near_base)
+    _breaks_only(planner, CheckFailure.BASE, "base_margin", 0.02, motion, Q_HIT,
+                 {"self_margin": 0.008})  # fmt: skip
+
+
+def test_a_return_near_itself_fails(planner, near_self):
+    """A return that ends with wrist_2 12 mm from the forearm (the hit 15 mm from it)."""
+    start, end = near_self
+    motion = rest_to_rest(planner.limits, start, start + 0.05, end)
+    _breaks_only(planner, CheckFailure.SELF, "self_margin", 0.012, motion, start)
+
+
+@pytest.mark.parametrize(("offset", "expected"), [(1e-6, "JOINT_LIMITS"), (-1e-6, None)])
+def test_a_return_to_just_past_a_joint_limit_fails(planner, offset, expected):
+    """A return that turns wrist_3 to 1 urad past its limit is refused; 1 urad short, not."""
+    q_end = Q_HIT.copy()
+    q_end[5] = planner.upper[5] + offset
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, q_end)
+    verdict = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion)
+    assert verdict.failure == (expected and CheckFailure[expected])
+
+
+def test_a_retimed_approach_just_past_a_speed_limit_fails(planner):
+    """A re-timed approach whose exact speed bound is 1e-6 beyond one joint's planning
+    speed is refused for the speeds; with the limit 1e-6 above the bound, it passes."""
+    rest = rest_to_rest(planner.limits, Q, Q_HIT, Q)
+    approach = planner.retiming(rest.approach)
+    motion = Motion(approach, rest.brake, rest.back)
+    bound = np.max([p.speed_bound() for p in approach.pieces if hasattr(p, "speed_bound")], 0)
+    velocity = np.asarray(planner.limits.velocity, float)
+    joint = int(np.argmax(bound / velocity))
+    for factor, expected in ((1.0 - 1e-6, CheckFailure.JOINT_SPEEDS), (1.0 + 1e-6, None)):
+        speeds = velocity.copy()
+        speeds[joint] = bound[joint] * factor
+        limits = dataclasses.replace(planner.limits, velocity=speeds)
+        checker = MotionCheck(
+            planner.robot, planner.monitor, planner.config, limits, planner.lower,
+            planner.upper, planner.checker.bodies,
+        )  # fmt: skip
+        assert checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure == expected
+
+
+def test_a_motion_just_above_the_torque_margin_fails(planner, monkeypatch):
+    """The peak torque ratio of a motion compared with the margin: refused 1e-9 below it,
+    kept 1e-9 above it."""
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
+    ratio = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion).peak_torque_ratio
+    assert 0.1 < ratio < mc.TORQUE_MARGIN
+    for margin, expected in ((ratio - 1e-9, CheckFailure.TORQUE), (ratio + 1e-9, None)):
+        monkeypatch.setattr(mc, "TORQUE_MARGIN", margin)
+        verdict = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion)
+        assert verdict.failure == expected
+        assert verdict.peak_torque_ratio == pytest.approx(ratio, rel=1e-12)
+
+
+# --- the ball: waiting before contact, flying after it ----------------------------------
+
+
+def _tolerance(checker, timeline: Timeline) -> float:
+    """The execution tolerance the ball margins are built from [m] (see MotionCheck)."""
+    acceleration = timeline.peak_acceleration(checker.acceleration)
+    return float(checker.reach[checker.plate] @ acceleration) * checker.config.control_period**2 / 8
+
+
+class _ArmBallGap:
+    """The smallest exact gap between a ball and the arm or handle (every object but the
+    plate) over many instants, or ``CAP`` if none is smaller [m].
+
+    coal's distances, where neither the objects' bounding spheres nor their capsules
+    already exceed the smallest found.
+
+    Args:
+        checker: the checks (their bodies, and the capsule gaps of ``_ball_gaps``).
+        placements: (N, K, 4, 4) the objects at the instants (``Samples.placements``).
+    """
+
+    CAP = 0.05  # [m]
+
+    def __init__(self, checker, placements: np.ndarray) -> None:
+        self.checker, self.placements = checker, placements
+        vertices = checker.bodies.vertices
+        centres = np.array([v.mean(axis=0) for v in vertices])
+        self.radii = np.array(
+            [np.linalg.norm(v - c, axis=1).max() for v, c in zip(vertices, centres, strict=True)]
+        )
+        self.centres = np.einsum("nkij,kj->nki", placements[..., :3, :3], centres)
+        self.centres += placements[..., :3, 3]
+
+    def __call__(self, balls: np.ndarray) -> float:
+        """The gap for the ball's centre (N, 3) at the instants [m]."""
+        checker, placements = self.checker, self.placements
+        spheres = np.linalg.norm(balls[:, None] - self.centres, axis=2) - self.radii
+        spheres[:, checker.plate] = np.inf
+        rows = np.nonzero((spheres - WORLD.ball_radius < self.CAP).any(axis=1))[0]
+        bound = checker._ball_gaps(balls[rows], placements[rows])
+        bound[:, checker.plate] = np.inf
+        best = self.CAP
+        for flat in np.argsort(bound, axis=None):
+            n, k = np.unravel_index(flat, bound.shape)
+            if bound[n, k] >= best:
+                break
+            distance = checker.bodies.ball_distance(placements[rows[n], k], int(k), balls[rows[n]])
+            best = min(best, distance - WORLD.ball_radius)
+        return best
+
+
+def _ball_at(gap, target: float, hi: float) -> float:
+    """The offset s in [0, hi] at which ``gap(s)`` is ``target`` [m]."""
+    return scipy.optimize.brentq(lambda s: gap(s) - target, 0.0, hi, xtol=1e-6)
+
+
+def _away(fly: np.ndarray) -> np.ndarray:
+    """A launch away from the robot and up [m/s]: the ball's flight stays clear."""
+    radial = np.array([fly[0], fly[1], 0.0]) / np.hypot(fly[0], fly[1])
+    return 4.0 * radial + np.array([0.0, 0.0, 2.0])
+
+
+@pytest.fixture(scope="module")
+def swing(planner) -> tuple[Motion, Timeline]:
+    """Out to Q_HIT and back, at rest at the hit."""
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
+    return motion, Timeline(motion)
+
+
+def test_a_waiting_ball_on_the_plates_way_fails_early(planner, swing):
+    """A ball beside the plate's path, its gap 0.3 mm short of the margin before the early
+    window: the plate touches it early; 2 mm beyond it, the motion passes."""
+    checker = planner.checker
+    motion, timeline = swing
+    margin = _tolerance(checker, timeline)
+    early = np.arange(0.0, timeline.contact - checker.config.early_touch_window, 1e-4)
+    tips = ur_kinematics.forward_kinematics(timeline.state(early)[0]) @ T_TOOL0_TIP
+    middle = tips[len(early) // 2]
+
+    def fly(s):  # beside the plate at the approach's middle, in its plane
+        return middle[:3, 3] + s * middle[:3, 1]
+
+    def gap(s):
+        return float(plate_ball_distance(fly(s), tips[:, :3, :3], tips[:, :3, 3]).min())
+
+    for offset, expected in ((-BALL_BEYOND, CheckFailure.PLATE_EARLY), (-BALL_INSIDE, None)):
+        ball = fly(_ball_at(gap, margin + offset, 0.2))
+        verdict = checker(Scenario(tuple(ball), (2.0, -2.0, 0.0)), Q_HIT, _away(ball), motion)
+        assert verdict.failure == expected
+
+
+def test_a_waiting_ball_above_the_forearm_fails_early(planner, swing):
+    """A ball above the forearm at the hit, its gap to the arm 0.3 mm short of the margin
+    at some instant up to contact: the arm touches it; 2 mm beyond it, the motion passes."""
+    checker = planner.checker
+    motion, timeline = swing
+    margin = _tolerance(checker, timeline)
+    bodies = checker.bodies
+    forearm = bodies.names.index("forearm_link_0")
+    placed = bodies.placements(ur_kinematics.link_placements(Q_HIT[None]))[0, forearm]
+    centre = placed[:3, 3] + placed[:3, :3] @ bodies.vertices[forearm].mean(axis=0)
+    placements = Samples.of(timeline, np.arange(0.0, timeline.contact, 1e-4), bodies).placements
+    arm_gap = _ArmBallGap(checker, placements)
+
+    def gap(s):
+        return arm_gap(np.broadcast_to(centre + s * UP, (len(placements), 3)))
+
+    for offset, expected in ((-BALL_BEYOND, CheckFailure.ARM_EARLY), (-BALL_INSIDE, None)):
+        ball = centre + _ball_at(gap, margin + offset, 0.3) * UP
+        verdict = checker(Scenario(tuple(ball), (2.0, -2.0, 0.0)), Q_HIT, _away(ball), motion)
+        assert verdict.failure == expected
+
+
+def test_a_ball_dropped_past_the_arm_at_rest_fails_the_flight(planner, swing):
+    """A ball dropped from 1.5 m above, beside the forearm of the arm at rest after the
+    return: its gap 0.3 mm short of the post-contact margin, its flight crosses the arm;
+    2 mm beyond it, the motion passes."""
+    checker = planner.checker
+    motion, timeline = swing
+    margin = mc.POST_CONTACT_TOLERANCE_FACTOR * _tolerance(checker, timeline)
+    bodies = checker.bodies
+    forearm = bodies.names.index("forearm_link_0")
+    placed = bodies.placements(ur_kinematics.link_placements(Q[None]))[0, forearm]
+    centre = placed[:3, 3] + placed[:3, :3] @ bodies.vertices[forearm].mean(axis=0)
+    outward = np.array([centre[0], centre[1], 0.0]) / np.hypot(centre[0], centre[1])
+    gravity = FAR_FLY.gravity
+
+    def fly(s):
+        return centre + 1.5 * UP + s * outward
+
+    landing = ballistics.time_to_height(fly(0.0), ZERO[:3], gravity, WORLD.ball_radius)
+    flight = np.arange(0.0, landing, 1e-4)  # [s] after contact
+    arm_gap = _ArmBallGap(
+        checker, Samples.of(timeline, timeline.contact + flight, bodies).placements
+    )
+
+    def gap(s):
+        return arm_gap(ballistics.position_at(fly(s), ZERO[:3], gravity, flight))
+
+    for offset, expected in (
+        (-BALL_BEYOND, CheckFailure.FLIGHT_CROSSES_ARM),
+        (-BALL_INSIDE, None),
+    ):
+        ball = fly(_ball_at(gap, margin + offset, 0.5))
+        verdict = checker(Scenario(tuple(ball), (2.0, -2.0, 0.0)), Q_HIT, ZERO[:3], motion)
+        assert verdict.failure == expected
+
+
+def test_a_ball_launched_slower_than_the_plate_is_caught_up(planner):
+    """An accepted plan with its ball launched 1 mm/s slower along its direction: the
+    follow-through catches up with it (the 0.1 ms gap goes negative); 1 mm/s faster, the
+    plan passes."""
+    scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
+    plan = planner.plan(scenario)
+    motion = Motion(*(segment.trajectory for segment in plan.motion.segments))
+    timeline = Timeline(motion)
+    launch = plan.ballistic.launch_velocity
+    direction = launch / np.linalg.norm(launch)
+    after = timeline.contact + np.arange(1, 401) * 1e-4
+    tips = ur_kinematics.forward_kinematics(timeline.state(after)[0]) @ T_TOOL0_TIP
+    for change, expected in ((-1e-3, CheckFailure.CATCHES_UP), (1e-3, None)):
+        velocity = launch + change * direction
+        ball = ballistics.position_at(
+            scenario.fly_position, velocity, scenario.gravity, after - timeline.contact
+        )
+        gap = float(plate_ball_distance(ball, tips[:, :3, :3], tips[:, :3, 3]).min())
+        assert (gap < 0.0) == (expected is not None)
+        assert planner.checker(scenario, plan.hit.q, velocity, motion).failure == expected
+
+
+# --- no trajectory: the motions the checks never see ------------------------------------
+
+
+def test_a_hit_state_just_past_the_speed_limits_has_no_approach(planner):
+    """A hit velocity 0.1% beyond a joint's planning speed has no Ruckig approach (the
+    planner counts "no Ruckig trajectory to the hit state"); 0.1% within it, it has one."""
+    scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
+    q_start = planner.start_configuration(scenario)
+    candidate = planner.candidates(scenario, q_start, planner.searches[0])[0][0]
+    ratio = float(np.max(np.abs(candidate.qd) / np.asarray(planner.limits.velocity)))
+    within = dataclasses.replace(candidate, qd=candidate.qd / ratio * 0.999)
+    beyond = dataclasses.replace(candidate, qd=candidate.qd / ratio * 1.001)
+    assert planner.motions.approach(q_start, within, scenario.gravity)[0].duration > 0.0
+    with pytest.raises(TrajectoryError):
+        planner.motions.approach(q_start, beyond, scenario.gravity)
+
+
+@pytest.mark.parametrize(
+    ("part", "failure"),
+    [("approach", CheckFailure.NO_APPROACH), ("motion", CheckFailure.NO_BRAKE_OR_RETURN)],
+)
+def test_a_hit_without_a_trajectory_is_refused_with_that_reason(part, failure):
+    """When Ruckig finds no approach (or no brake and return) for any hit, the refusal
+    counts every candidate under that reason."""
+    planner = PrecisePlanner()
+
+    def no_trajectory(*args, **kwargs):
+        raise TrajectoryError("ruckig: no trajectory")
+
+    setattr(planner.motions, part, no_trajectory)
+    with pytest.raises(UnreachableError) as refusal:
+        planner.plan(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)))
+    failures = refusal.value.numbers["failures"]
+    assert list(failures) == [failure] and failures[failure] == refusal.value.numbers["tried"]
+    assert str(failure) in str(refusal.value)
