@@ -7,13 +7,21 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 from flyswatter.evaluation.runs import workspace_scenarios
-from flyswatter.model.scenario import ImpactModel, Scenario
+from flyswatter.model.scenario import ImpactModel, Scenario, basket_clear_of_base
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.safety.promise import Departure, Promise, departures
+from flyswatter.safety.promise import (
+    CLEARANCE_TOLERANCE,
+    CONTACT_TIME_TOLERANCE,
+    LANDING_TOLERANCE,
+    LAUNCH_VELOCITY_TOLERANCE,
+    Departure,
+    Promise,
+    departures,
+)
 from flyswatter.simulation.system import simulate
 
 CAMPAIGN_SAMPLE = 300  # seeded workspace scenarios run by the tests (bench/campaign.py: more)
@@ -74,31 +82,41 @@ def test_campaign_sample_keeps_every_promise(planner):
     assert accepted >= CAMPAIGN_SAMPLE // 5  # the sample exercises accepted plans
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(
-    radius=st.floats(0.45, 1.05),
-    azimuth=st.floats(-math.pi, math.pi),
-    height=st.floats(0.3, 1.1),
-    distance=st.floats(1.0, 4.0),
-    direction=st.floats(-math.pi, math.pi),
-    gravity=st.floats(-12.0, -0.5),
-    mirror=st.booleans(),
-    restitution=st.floats(0.5, 1.0),
-)
-def test_accepted_plans_keep_their_promise(
-    radius, azimuth, height, distance, direction, gravity, mirror, restitution
-):
-    """Property: whatever the scenario, a plan precise mode accepts keeps its promise."""
-    fly = (radius * math.cos(azimuth), radius * math.sin(azimuth), height)
-    basket = (fly[0] + distance * math.cos(direction), fly[1] + distance * math.sin(direction), 0)
-    if math.hypot(basket[0], basket[1]) < 0.5:
-        return
-    impact = ImpactModel("mirror", restitution) if mirror else ImpactModel()
-    planner = _PLANNER.setdefault("c", PrecisePlanner())
-    _check_promise(simulate(Scenario(fly, basket, gravity, impact), planner=planner), planner)
+def test_accepted_plans_keep_their_promise(planner):
+    """Property: whatever the scenario, a plan precise mode accepts keeps its promise (and
+    the examples include accepted plans, a third of them at least)."""
+    accepted: list[bool] = []
 
+    @settings(max_examples=12, deadline=None, derandomize=True,
+              suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
+    @given(
+        radius=st.floats(0.45, 1.05),
+        azimuth=st.floats(-math.pi, math.pi),
+        height=st.floats(0.3, 1.1),
+        distance=st.floats(1.0, 4.0),
+        direction=st.floats(-math.pi, math.pi),
+        gravity=st.floats(-12.0, -0.5),
+        mirror=st.booleans(),
+        restitution=st.floats(0.5, 1.0),
+    )
+    def keeps_its_promise(
+        radius, azimuth, height, distance, direction, gravity, mirror, restitution
+    ):
+        fly = (radius * math.cos(azimuth), radius * math.sin(azimuth), height)
+        basket = (
+            fly[0] + distance * math.cos(direction),
+            fly[1] + distance * math.sin(direction),
+            0.0,
+        )
+        assume(basket_clear_of_base(basket))
+        impact = ImpactModel("mirror", restitution) if mirror else ImpactModel()
+        result = simulate(Scenario(fly, basket, gravity, impact), planner=planner)
+        kept = _check_promise(result, planner)
+        event("accepted" if kept else "refused")
+        accepted.append(kept)
 
-_PLANNER: dict[str, PrecisePlanner] = {}
+    keeps_its_promise()
+    assert sum(accepted) >= len(accepted) / 3
 
 
 def test_same_input_same_result_bit_for_bit(planner):
@@ -109,3 +127,70 @@ def test_same_input_same_result_bit_for_bit(planner):
     assert {k: a.to_dict()[k] for k in keys} == {k: b.to_dict()[k] for k in keys}
     for field in ("t", "q", "qd", "ball_pos", "ball_vel", "tip_pos"):
         np.testing.assert_array_equal(getattr(a.record, field), getattr(b.record, field))
+
+
+@pytest.mark.parametrize(
+    ("field", "inside", "outside"),
+    [
+        ("contact_time", CONTACT_TIME_TOLERANCE * 0.99, CONTACT_TIME_TOLERANCE * 1.01),
+        ("launch_velocity", LAUNCH_VELOCITY_TOLERANCE * 0.99, LAUNCH_VELOCITY_TOLERANCE * 1.01),
+        ("error", LANDING_TOLERANCE, LANDING_TOLERANCE * 1.01),
+        ("peak_speed_ratio", 1.0, 1.0 + 1e-9),
+        ("peak_torque_ratio", 1.0, 1.0 + 1e-9),
+        ("min_ground_clearance", -CLEARANCE_TOLERANCE, -CLEARANCE_TOLERANCE * 1.01),
+        ("min_base_clearance", -CLEARANCE_TOLERANCE, -CLEARANCE_TOLERANCE * 1.01),
+        ("min_self_clearance", -CLEARANCE_TOLERANCE, -CLEARANCE_TOLERANCE * 1.01),
+        ("filtered_periods", 0, 1),
+    ],
+)
+def test_each_tolerance_is_pinned_on_both_sides(planner, kept, field, inside, outside):
+    """Each part of the promise holds up to its tolerance and breaks just past it (the
+    clearances as an offset from the plan's margin, the times and velocities from the plan)."""
+    promise = Promise.of(planner.config)
+    kinds = {
+        "contact_time": Departure.CONTACT_TIME,
+        "launch_velocity": Departure.LAUNCH_VELOCITY,
+        "error": Departure.LANDING,
+        "peak_speed_ratio": Departure.SPEED,
+        "peak_torque_ratio": Departure.TORQUE,
+        "min_ground_clearance": Departure.GROUND,
+        "min_base_clearance": Departure.BASE,
+        "min_self_clearance": Departure.SELF,
+        "filtered_periods": Departure.STOPPED,
+    }
+    margins = {
+        "min_ground_clearance": promise.ground,
+        "min_base_clearance": promise.base,
+        "min_self_clearance": promise.self_distance,
+    }
+
+    def value(offset):
+        if field == "contact_time":
+            return kept.planned_contact_time + offset
+        if field == "launch_velocity":  # off the plan along one axis
+            return [kept.planned_launch_velocity[0] + offset, *kept.planned_launch_velocity[1:]]
+        return margins.get(field, 0.0) + offset
+
+    assert departures(dataclasses.replace(kept, **{field: value(inside)}), promise) == ()
+    broken = departures(dataclasses.replace(kept, **{field: value(outside)}), promise)
+    assert broken == (kinds[field],)
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"impacts": 0},
+        {"contact_time": None},
+        {"launch_velocity": None},
+        {"error": None},
+        {"min_ground_clearance": None},
+        {"min_base_clearance": None},
+        {"min_self_clearance": None},
+        {"protective_stop": True},
+    ],
+    ids=lambda change: next(iter(change)),
+)
+def test_a_missing_measurement_breaks_the_promise(planner, kept, change):
+    """No impact, no contact, no launch, no landing, no clearance measured, or a protective
+    stop: each is a departure (never a kept promise by default)."""
+    assert departures(dataclasses.replace(kept, **change), Promise.of(planner.config)) != ()

@@ -10,7 +10,14 @@ from hypothesis import strategies as st
 
 from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.model.scenario import ImpactModel, Scenario
+from flyswatter.model.scenario import (
+    MIN_BASKET_DISTANCE,
+    ImpactModel,
+    Scenario,
+    basket_clear_of_base,
+    in_basket,
+    landing_error,
+)
 
 coordinates = st.floats(allow_nan=True, allow_infinity=True, width=64)
 
@@ -63,3 +70,32 @@ def test_bad_impact_model_is_refused():
         ImpactModel("sticky")
     with pytest.raises(InvalidScenarioError):
         ImpactModel("mirror", 1.5)
+
+
+def test_the_basket_rule_is_pinned_on_both_sides():
+    """In the basket up to the basket's radius less the ball's, exactly; not one float past
+    it, nor without a landing."""
+    edge = WORLD.basket_tolerance
+    assert edge == pytest.approx(WORLD.basket_radius - WORLD.ball_radius)
+    assert in_basket(0.0) and in_basket(edge)
+    assert not in_basket(math.nextafter(edge, math.inf))
+    assert not in_basket(None)
+
+
+def test_the_landing_error_is_horizontal():
+    """The error is the horizontal distance to the basket centre: height does not count."""
+    assert landing_error((3.0, 4.0, 0.7), (0.0, 0.0, 0.0)) == 5.0
+    assert landing_error((1.0, -2.0, 0.0), (1.0, -2.0, 0.0)) == 0.0
+
+
+def test_the_basket_clear_of_the_base_is_pinned_on_both_sides():
+    """A basket exactly the base's and its own radius from the base axis is clear; one
+    float nearer overlaps the base, and is refused."""
+    edge = MIN_BASKET_DISTANCE
+    assert edge == pytest.approx(WORLD.base_radius + WORLD.basket_radius)
+    assert basket_clear_of_base((edge, 0.0, 0.0))
+    assert basket_clear_of_base((0.0, -edge, 0.0))
+    assert not basket_clear_of_base((math.nextafter(edge, 0.0), 0.0, 0.0))
+    Scenario((0.5, 0.5, 0.5), (edge, 0.0, 0.0))  # valid
+    with pytest.raises(InvalidScenarioError, match="overlaps the robot's base"):
+        Scenario((0.5, 0.5, 0.5), (math.nextafter(edge, 0.0), 0.0, 0.0))
