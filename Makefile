@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: install demo test lint bench view clean
+.PHONY: install demo test lint bench view mutation clean
 
 install: $(STAMP)
 
@@ -32,5 +32,11 @@ bench: install
 view: install
 	$(BIN)/flyswatter view
 
+# Mutation testing of the safety and success rules ([tool.mutmut] in pyproject.toml); long:
+# outside CI. `mutmut results` lists the survivors, `mutmut show NAME` one of them.
+mutation: install
+	$(BIN)/mutmut run
+	$(BIN)/mutmut results
+
 clean:
-	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache .hypothesis mutants

@@ -1,6 +1,13 @@
-"""Shared fixtures: one robot model for the session, seeded random states."""
+"""Shared fixtures: one robot model for the session, seeded random states.
+
+Also narrows a mutation run (``make mutation``): a mutant of a module is tried against
+the test files of that module only.
+"""
 
 from __future__ import annotations
+
+import os
+import re
 
 import numpy as np
 import pytest
@@ -20,3 +27,33 @@ def robot() -> SwatterRobot:
 def rng() -> np.random.Generator:
     """A freshly seeded generator, so that every test sees the same samples."""
     return np.random.default_rng(SEED)
+
+
+# Mutation testing (`make mutation`, [tool.mutmut] in pyproject.toml): the test files that
+# exercise each mutated module. A mutant is tried against these only, not against every test
+# that happens to reach its function (a whole episode reaches nearly all of them), so that a
+# survivor names a gap in the module's own tests and the run stays tractable.
+MUTATION_TESTS = {
+    "flyswatter.planning.precise.motion_check": ("test_motion_check.py",),
+    "flyswatter.safety.interval_proof": ("test_interval_proof.py",),
+    "flyswatter.safety.clearance": ("test_safety.py",),
+    "flyswatter.safety.self_collision": ("test_self_collision.py", "test_safety.py"),
+    "flyswatter.safety.promise": ("test_promise.py",),
+    "flyswatter.physics.contact": ("test_contact.py", "test_ball.py"),
+    "flyswatter.physics.ball": ("test_ball.py", "test_contact.py"),
+    "flyswatter.model.scenario": ("test_scenario.py",),
+    "flyswatter.model.ballistics": ("test_ballistics.py",),
+}
+_MUTANT = re.compile(r"^(?P<module>[\w.]+?)\.x[_\u01c1].*__mutmut_\d+$")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under a mutant, keep only the tests of the mutated module's own test files."""
+    match = _MUTANT.match(os.environ.get("MUTANT_UNDER_TEST", ""))
+    if match is None or match["module"] not in MUTATION_TESTS:
+        return
+    files = MUTATION_TESTS[match["module"]]
+    keep = [item for item in items if item.path.name in files]
+    if len(keep) < len(items):
+        config.hook.pytest_deselected(items=[item for item in items if item not in keep])
+        items[:] = keep
