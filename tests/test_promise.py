@@ -194,3 +194,25 @@ def test_a_missing_measurement_breaks_the_promise(planner, kept, change):
     """No impact, no contact, no launch, no landing, no clearance measured, or a protective
     stop: each is a departure (never a kept promise by default)."""
     assert departures(dataclasses.replace(kept, **change), Promise.of(planner.config)) != ()
+
+
+def test_a_part_exactly_at_its_tolerance_is_kept(planner, kept):
+    """The tolerances are inclusive: a contact exactly 1 ms off the plan, a launch exactly
+    1 mm/s off and a landing exactly 1 mm off the centre keep the promise."""
+    exact = dataclasses.replace(
+        kept,
+        planned_contact_time=0.0,
+        contact_time=CONTACT_TIME_TOLERANCE,
+        planned_launch_velocity=[0.0, 0.0, 0.0],
+        launch_velocity=[LAUNCH_VELOCITY_TOLERANCE, 0.0, 0.0],
+        error=LANDING_TOLERANCE,
+    )
+    assert departures(exact, Promise.of(planner.config)) == ()
+
+
+def test_a_launch_velocity_of_another_length_is_an_error(planner, kept):
+    """A launch velocity is compared component by component with the plan's, never a
+    shorter one with a prefix of it."""
+    short = dataclasses.replace(kept, launch_velocity=list(kept.planned_launch_velocity[:2]))
+    with pytest.raises(ValueError, match="zip"):
+        departures(short, Promise.of(planner.config))
