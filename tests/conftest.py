@@ -44,16 +44,20 @@ MUTATION_TESTS = {
     "flyswatter.model.scenario": ("test_scenario.py",),
     "flyswatter.model.ballistics": ("test_ballistics.py",),
 }
+MUTANT_TEST_TIMEOUT = 60  # [s]: a mutant that loops forever (a bisection that never ends) fails
 _MUTANT = re.compile(r"^(?P<module>[\w.]+?)\.x[_\u01c1].*__mutmut_\d+$")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Under a mutant, keep only the tests of the mutated module's own test files."""
+    """Under a mutant, keep only the tests of the mutated module's own test files, each
+    failing after MUTANT_TEST_TIMEOUT."""
     match = _MUTANT.match(os.environ.get("MUTANT_UNDER_TEST", ""))
     if match is None or match["module"] not in MUTATION_TESTS:
         return
     files = MUTATION_TESTS[match["module"]]
     keep = [item for item in items if item.path.name in files]
+    for item in keep:
+        item.add_marker(pytest.mark.timeout(MUTANT_TEST_TIMEOUT))
     if len(keep) < len(items):
         config.hook.pytest_deselected(items=[item for item in items if item not in keep])
         items[:] = keep
