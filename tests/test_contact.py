@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from flyswatter.config import WORLD
+from flyswatter.model.geometry import SWATTER_LENGTH
 from flyswatter.model.scenario import ImpactModel
 from flyswatter.physics.ball import Ball
 from flyswatter.physics.contact import BISECTION_TOLERANCE, SUBSTEPS, PlateContact, SeedContact
@@ -14,8 +15,13 @@ from flyswatter.trajectories.trajectory import Phase
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])  # a pose with the plate well clear of the arm
 DT = WORLD.control_period
-CONTACT = PlateContact(WORLD.plate_half_extents, WORLD.ball_radius)
 FACE = WORLD.plate_half_extents[0] + WORLD.ball_radius  # tip to ball centre when touching [m]
+
+
+@pytest.fixture
+def contact() -> PlateContact:
+    """The exact contact with the configured plate (built in the test, not at import)."""
+    return PlateContact(WORLD.plate_half_extents, WORLD.ball_radius)
 
 
 def translating(robot, speed: float) -> tuple[np.ndarray, np.ndarray]:
@@ -34,83 +40,157 @@ def ball_ahead(robot, gap: float, flying: bool) -> Ball:
     return ball
 
 
-def test_first_touch_of_a_waiting_ball_is_where_the_gap_closes(robot):
+def test_first_touch_of_a_waiting_ball_is_where_the_gap_closes(robot, contact):
     """Plate driven at 2 m/s at a ball 1.5 mm away: touch after 0.75 ms, to the tolerance."""
     _, qd = translating(robot, 2.0)
     ball = ball_ahead(robot, 1.5e-3, flying=False)
-    touch = CONTACT.first_contact(robot, Q, qd, 0.0, DT, ball, Phase.HIT)
+    touch = contact.first_contact(robot, Q, qd, 0.0, DT, ball, Phase.HIT)
     # the plate's own rotation-free path is linear in q only to first order
     assert touch == pytest.approx(0.75e-3, abs=2e-6 + BISECTION_TOLERANCE)
 
 
 @pytest.mark.parametrize("substep", range(SUBSTEPS))
 @pytest.mark.parametrize("flying", [False, True])
-def test_a_touch_in_any_substep_is_found_and_timed(robot, substep, flying):
+def test_a_touch_in_any_substep_is_found_and_timed(robot, contact, substep, flying):
     """A touch three quarters into substep k of the period (the last included) is found,
     at the time the gap closes, for a waiting and for a flying ball."""
     speed = 2.0  # [m/s]
     touch_at = DT * (substep + 0.75) / SUBSTEPS  # [s] into the period
     _, qd = translating(robot, speed)
     ball = ball_ahead(robot, speed * touch_at, flying)  # a flying one at its apex at t = 0
-    touch = CONTACT.first_contact(robot, Q, qd, 0.0, DT, ball, Phase.HIT)
+    touch = contact.first_contact(robot, Q, qd, 0.0, DT, ball, Phase.HIT)
     assert touch is not None
     # the ball falls by at most |g| dt^2 / 2 = 2 um in the period (g = -1 m/s^2 here)
     assert touch == pytest.approx(touch_at, abs=2e-6 + BISECTION_TOLERANCE)
 
 
-def test_plate_moving_away_from_a_waiting_ball_never_touches_it(robot):
+def test_plate_moving_away_from_a_waiting_ball_never_touches_it(robot, contact):
     """The same ball with the plate driven away: no touch in the period."""
     _, qd = translating(robot, -2.0)
     ball = ball_ahead(robot, 1.5e-3, flying=False)
-    assert CONTACT.first_contact(robot, Q, qd, 0.0, DT, ball, Phase.HIT) is None
+    assert contact.first_contact(robot, Q, qd, 0.0, DT, ball, Phase.HIT) is None
 
 
-def test_plate_overlapping_a_flying_ball_and_closing_on_it_strikes_it(robot):
+def test_plate_overlapping_a_flying_ball_and_closing_on_it_strikes_it(robot, contact):
     """A plate 0.2 mm into a flying ball, driven deeper at 2 m/s, hits it then and there:
     it does not pass through (the ball leaves with the plate's normal speed)."""
     normal, qd = translating(robot, 2.0)
     ball = ball_ahead(robot, -2e-4, flying=True)
-    touch = CONTACT.first_contact(robot, Q, qd, 0.01, DT, ball, Phase.HIT)
+    touch = contact.first_contact(robot, Q, qd, 0.01, DT, ball, Phase.HIT)
     assert touch == 0.01
     tip_velocity = robot.kinematics(Q).J_tip[:3] @ qd
-    after = CONTACT.ball_velocity_after(ImpactModel(), ball, touch, tip_velocity, normal)
+    after = contact.ball_velocity_after(ImpactModel(), ball, touch, tip_velocity, normal)
     assert after is not None
     assert np.dot(after, normal) == pytest.approx(2.0, rel=1e-9)
 
 
-def test_plate_overlapping_a_flying_ball_and_leaving_it_is_no_impact(robot):
+def test_plate_overlapping_a_flying_ball_and_leaving_it_is_no_impact(robot, contact):
     """The same overlap with the plate moving away: the touch is no impact."""
     normal, qd = translating(robot, -2.0)
     ball = ball_ahead(robot, -2e-4, flying=True)
-    touch = CONTACT.first_contact(robot, Q, qd, 0.01, DT, ball, Phase.HIT)
+    touch = contact.first_contact(robot, Q, qd, 0.01, DT, ball, Phase.HIT)
     tip_velocity = robot.kinematics(Q).J_tip[:3] @ qd
-    assert CONTACT.ball_velocity_after(ImpactModel(), ball, touch, tip_velocity, normal) is None
+    assert contact.ball_velocity_after(ImpactModel(), ball, touch, tip_velocity, normal) is None
+
+
+def test_a_touch_just_after_the_period_belongs_to_the_next(robot, contact):
+    """A touch 0.1 period past the period's end is not found in it (the search samples
+    [t, t + dt] only)."""
+    _, qd = translating(robot, 2.0)
+    ball = ball_ahead(robot, 2.0 * 1.1 * DT, flying=False)
+    assert contact.first_contact(robot, Q, qd, 0.0, DT, ball, Phase.HIT) is None
+    touch = contact.first_contact(robot, Q + qd * DT, qd, DT, DT, ball, Phase.HIT)
+    assert touch == pytest.approx(1.1 * DT, abs=2e-6 + BISECTION_TOLERANCE)
+
+
+def test_a_ball_flying_onto_a_still_plate_is_touched_when_it_arrives(robot, contact):
+    """The ball's own motion closes the gap: a ball 2 mm from a still plate, flying at it at
+    1.6 m/s, touches it after 1.25 ms."""
+    kin = robot.kinematics(Q)
+    ball = ball_ahead(robot, 2e-3, flying=False)
+    ball.gravity = 0.0
+    ball.launch(0.0, -1.6 * kin.normal)
+    touch = contact.first_contact(robot, Q, np.zeros(6), 0.0, DT, ball, Phase.HIT)
+    assert touch == pytest.approx(1.25e-3, abs=BISECTION_TOLERANCE * 2)
+
+
+def test_a_graze_of_a_plate_corner_is_found_when_it_spans_a_sample(robot, contact):
+    """A ball grazing a corner of the still plate by 10 um at 2 m/s touches it for 0.63 ms,
+    less than two substeps, around the first substep's end: found, from where it begins."""
+    T = robot.tip_placement(Q)
+    corner = np.asarray(WORLD.plate_half_extents, float)
+    depth, speed = 1e-5, 2.0  # [m], [m/s]
+    nearest = corner + (WORLD.ball_radius - depth) * np.ones(3) / np.sqrt(3.0)
+    direction = np.array([1.0, -1.0, 0.0]) / np.sqrt(2.0)  # across the corner's diagonal
+    half = np.sqrt(WORLD.ball_radius**2 - (WORLD.ball_radius - depth) ** 2) / speed  # [s]
+    middle = DT / SUBSTEPS  # [s]: the touch is centred on the first substep's end
+    ball = Ball(T.translation + T.rotation @ (nearest - speed * middle * direction), 0.02, 0.0)
+    ball.launch(0.0, T.rotation @ (speed * direction))
+    assert DT / SUBSTEPS < 2.0 * half < 2.0 * DT / SUBSTEPS
+    touch = contact.first_contact(robot, Q, np.zeros(6), 0.0, DT, ball, Phase.HIT)
+    assert touch == pytest.approx(middle - half, abs=1e-7)
+
+
+def test_the_closing_bound_adds_the_plate_reach_and_the_ball_speed(robot, contact):
+    """How much the gap can shrink in a period: sum |qd_i| times the plate's reach, plus the
+    ball's speed and what gravity adds to it in the period if it flies, times the period."""
+    qd = np.array([0.5, -1.0, 0.3, 0.2, -0.4, 1.0])
+    plate = np.abs(qd).sum() * SWATTER_LENGTH
+    assert contact.reach == pytest.approx(SWATTER_LENGTH, abs=1e-12)
+    waiting = Ball(np.array([1.0, 0.0, 1.0]), WORLD.ball_radius, -9.81)
+    assert contact.closing_bound(qd, waiting, 0.3, DT) == pytest.approx(plate * DT, rel=1e-12)
+    flying = Ball(np.array([1.0, 0.0, 1.0]), WORLD.ball_radius, -9.81)
+    flying.launch(0.0, np.array([3.0, 0.0, 4.0]))
+    speed = np.linalg.norm(flying.velocity(0.3)) + 9.81 * DT
+    bound = contact.closing_bound(qd, flying, 0.3, DT)
+    assert bound == pytest.approx((plate + speed) * DT, rel=1e-12)
+
+
+def test_a_larger_plate_reaches_farther_and_touches_beyond_the_configured_edge(robot):
+    """The plate's size is its own: a plate of twice the configured size reaches farther by
+    its half diagonal and touches a ball beside the configured plate's edge."""
+    half = 2.0 * np.asarray(WORLD.plate_half_extents, float)
+    large = PlateContact(half, WORLD.ball_radius)
+    grown = np.linalg.norm(half) - np.linalg.norm(WORLD.plate_half_extents)
+    assert large.reach == pytest.approx(SWATTER_LENGTH + grown, abs=1e-12)
+    T = robot.tip_placement(Q)
+    beside = np.array([half[0] + WORLD.ball_radius + 1e-3, 0.0, 1.5 * WORLD.plate_half_extents[2]])
+    assert large.distance(robot, Q, T.translation + T.rotation @ beside) == pytest.approx(1e-3)
 
 
 # --- the report's contact (seed mode) ------------------------------------------------
 
-SEED = SeedContact(WORLD.ball_radius + 0.1)
+SEED_TOLERANCE = WORLD.ball_radius + 0.1  # [m], the report's box
 
 
-def test_seed_contact_fires_at_the_period_start_in_the_hit_only(robot):
+@pytest.fixture
+def seed() -> SeedContact:
+    return SeedContact(SEED_TOLERANCE)
+
+
+def test_seed_contact_fires_at_the_period_start_in_the_hit_only(robot, seed):
     """The report's box holds at the period's start: a touch at t, in the hit sequence
     only, and never for a ball at rest."""
     ball = Ball(robot.tip_placement(Q).translation + 0.05, WORLD.ball_radius, -1.0)
-    assert SEED.first_contact(robot, Q, np.zeros(6), 0.4, DT, ball, Phase.HIT) == 0.4
-    assert SEED.first_contact(robot, Q, np.zeros(6), 0.4, DT, ball, Phase.SETUP) is None
+    assert seed.first_contact(robot, Q, np.zeros(6), 0.4, DT, ball, Phase.HIT) == 0.4
+    assert seed.first_contact(robot, Q, np.zeros(6), 0.4, DT, ball, Phase.SETUP) is None
     far = Ball(robot.tip_placement(Q).translation + 0.2, WORLD.ball_radius, -1.0)
-    assert SEED.first_contact(robot, Q, np.zeros(6), 0.4, DT, far, Phase.HIT) is None
+    assert seed.first_contact(robot, Q, np.zeros(6), 0.4, DT, far, Phase.HIT) is None
 
 
-def test_seed_contact_restrikes_a_flying_ball_unless_told_not_to(robot):
+def test_seed_contact_restrikes_a_flying_ball_unless_told_not_to(robot, seed):
     """Re-tested every period (the report), the box also fires for a flying ball; with
     ``restrike=False`` only for the waiting one (bench/seed_analysis.py)."""
     tip = robot.tip_placement(Q).translation
     ball = Ball(tip + 0.05, WORLD.ball_radius, -1.0)
     ball.launch(0.0, np.array([1e-3, 0.0, 0.0]))
-    assert SEED.first_contact(robot, Q, np.zeros(6), 0.002, DT, ball, Phase.HIT) == 0.002
-    once = SeedContact(WORLD.ball_radius + 0.1, restrike=False)
+    assert seed.first_contact(robot, Q, np.zeros(6), 0.002, DT, ball, Phase.HIT) == 0.002
+    once = SeedContact(SEED_TOLERANCE, restrike=False)
     assert once.first_contact(robot, Q, np.zeros(6), 0.002, DT, ball, Phase.HIT) is None
     tip_velocity = np.array([0.3, -0.2, 0.5])
-    after = SEED.ball_velocity_after(ImpactModel(), ball, 0.002, tip_velocity, np.eye(3)[0])
+    after = seed.ball_velocity_after(ImpactModel(), ball, 0.002, tip_velocity, np.eye(3)[0])
     np.testing.assert_allclose(after, tip_velocity)  # the report's transfer, flying or not
+    mirror = seed.ball_velocity_after(
+        ImpactModel("mirror", 0.5), ball, 0.002, tip_velocity, np.eye(3)[0]
+    )
+    np.testing.assert_allclose(mirror, [0.45, 0.0, 0.0])  # the law's own, given the normal
