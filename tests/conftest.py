@@ -3,9 +3,15 @@
 Every run tests the same examples: numpy generators derive from :data:`SEED`, and
 Hypothesis runs under the ``deterministic`` profile (``pytest --hypothesis-profile
 default`` explores at random instead).
+
+Also narrows a mutation run (``make mutation``): a mutant of a module is tried against
+the test files of that module only.
 """
 
 from __future__ import annotations
+
+import os
+import re
 
 import numpy as np
 import pytest
@@ -31,3 +37,40 @@ def robot() -> SwatterRobot:
 def rng() -> np.random.Generator:
     """A freshly seeded generator, so that every test sees the same samples."""
     return np.random.default_rng(SEED)
+
+
+# Mutation testing (`make mutation`, [tool.mutmut] in pyproject.toml): the test files that
+# exercise each mutated module. A mutant is tried against these only, not against every test
+# that happens to reach its function (a whole episode reaches nearly all of them), so that a
+# survivor names a gap in the module's own tests and the run stays tractable.
+MUTATION_TESTS = {
+    "flyswatter.planning.precise.motion_check": ("test_motion_check.py",),
+    "flyswatter.safety.interval_proof": ("test_interval_proof.py",),
+    "flyswatter.safety.clearance": ("test_safety.py",),
+    "flyswatter.safety.clearance_geometry": ("test_safety.py",),
+    "flyswatter.safety.safety_filter": ("test_safety.py", "test_self_collision.py"),
+    "flyswatter.safety.excluded_pairs": ("test_self_collision.py",),
+    "flyswatter.safety.self_collision": ("test_self_collision.py", "test_safety.py"),
+    "flyswatter.safety.promise": ("test_promise.py",),
+    "flyswatter.physics.contact": ("test_contact.py", "test_ball.py"),
+    "flyswatter.physics.ball": ("test_ball.py", "test_contact.py"),
+    "flyswatter.model.scenario": ("test_scenario.py",),
+    "flyswatter.model.ballistics": ("test_ballistics.py",),
+}
+MUTANT_TEST_TIMEOUT = 60  # [s]: a mutant that loops forever (a bisection that never ends) fails
+_MUTANT = re.compile(r"^(?P<module>[\w.]+?)\.x[_\u01c1].*__mutmut_\d+$")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under a mutant, keep only the tests of the mutated module's own test files, each
+    failing after MUTANT_TEST_TIMEOUT."""
+    match = _MUTANT.match(os.environ.get("MUTANT_UNDER_TEST", ""))
+    if match is None or match["module"] not in MUTATION_TESTS:
+        return
+    files = MUTATION_TESTS[match["module"]]
+    keep = [item for item in items if item.path.name in files]
+    for item in keep:
+        item.add_marker(pytest.mark.timeout(MUTANT_TEST_TIMEOUT))
+    if len(keep) < len(items):
+        config.hook.pytest_deselected(items=[item for item in items if item not in keep])
+        items[:] = keep

@@ -183,7 +183,10 @@ def breaches(result, promise: Promise, tolerances: Tolerances = CONTRACT) -> tup
         (Departure.BASE, result.min_base_clearance, promise.base),
         (Departure.SELF, result.min_self_clearance, promise.self_distance),
     ):
-        check(departure, None if clearance is None else margin - clearance, tolerances.clearance)
+        # inclusive, in the contract's own arithmetic: kept down to margin - tolerance
+        if clearance is None or clearance < margin - tolerances.clearance:
+            size = None if clearance is None else margin - clearance
+            found.append(Breach(departure, size, tolerances.clearance))
     if result.protective_stop:
         found.append(Breach(Departure.STOPPED, None, 0.0))
     elif result.filtered_periods:
