@@ -1,6 +1,7 @@
 """The package's layering, read from its source: no import cycle, no module over the
-size a reader can hold, every package's docstring lists its modules, and one way to
-compose an episode (the System) that nothing else goes around."""
+size a reader can hold, every package's docstring lists its modules, one way to
+compose an episode (the System) that nothing else goes around, and tests laid out
+like the code."""
 
 from __future__ import annotations
 
@@ -156,3 +157,39 @@ def test_the_package_namespace_holds_its_api_and_no_typing_helpers():
     assert not names & {"TYPE_CHECKING", "annotations"}
     for name in flyswatter.__all__:
         assert getattr(flyswatter, name) is not None
+
+
+TESTS = ROOT / "tests"
+# the project's own checks, beside the code's: its docs, its layout, its packaging,
+# its examples and bench scripts
+PROJECT_TESTS = {"test_bench", "test_docs", "test_examples", "test_layout", "test_packaging",
+                 "test_readme"}  # fmt: skip
+
+
+def test_the_tests_are_laid_out_like_the_code():
+    """Each test module sits in the folder of the package it tests, mirroring
+    ``src/flyswatter``, and is named for one of that package's modules or subpackages
+    (or the package itself); only the project's own checks sit beside ``conftest.py``."""
+    misplaced = []
+    for path in sorted(TESTS.rglob("test_*.py")):
+        folder = path.parent.relative_to(TESTS)
+        if folder == Path("."):
+            if path.stem not in PROJECT_TESTS and not (PACKAGE / f"{path.stem[5:]}.py").is_file():
+                misplaced.append(str(path.relative_to(TESTS)))
+            continue
+        package = PACKAGE / folder
+        names = {p.stem for p in package.glob("*.py")} | {
+            p.parent.name for p in package.glob("*/__init__.py")
+        } | {package.name}  # fmt: skip
+        subject = path.stem[len("test_") :]
+        if not package.is_dir() or not any(
+            subject == name or subject.startswith(f"{name}_") for name in names - {"__init__"}
+        ):
+            misplaced.append(str(path.relative_to(TESTS)))
+    assert not misplaced, misplaced
+
+
+def test_test_basenames_are_unique():
+    """No two test modules share a name (pytest imports them by their basename)."""
+    names = [path.name for path in TESTS.rglob("test_*.py")]
+    assert len(names) == len(set(names))

@@ -1,1 +1,2 @@
-"""Shared test helpers: hand-made motions, script runners, a viewer process."""
+"""Shared test helpers: hand-made motions, random configurations, script runners, a viewer
+process."""

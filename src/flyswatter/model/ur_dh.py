@@ -11,7 +11,7 @@ URDF joint angles equal the DH angles (no offsets, no sign flips), and the URDF
 frame ``tool0`` coincides with DH frame 6 (``T_DH6_TOOL0`` is the identity);
 every other URDF link frame is a DH frame times a constant offset
 (:data:`T_DH_LINK`). Both facts are checked against Pinocchio in
-``tests/test_ur_kinematics.py``. Lengths in [m], angles in [rad].
+``tests/model/test_ur_kinematics.py``. Lengths in [m], angles in [rad].
 """
 
 from __future__ import annotations

@@ -16,6 +16,7 @@ from flyswatter.model.robot import (
     adjusted_angular_velocity,
     adjusted_jacobian,
 )
+from helpers.configurations import configurations as random_configurations
 
 N_CONFIGURATIONS = 20
 FRAME_TOLERANCE = 1e-12  # [m], [-]: composition of placements, rounding only
@@ -30,8 +31,8 @@ SPEC_PLATE_SIZE = np.array([0.01, 0.16, 0.20])  # [m] thickness (x), width (y), 
 
 
 def configurations(rng: np.random.Generator, n: int = N_CONFIGURATIONS) -> np.ndarray:
-    """n joint vectors uniform in [-π, π]^6 [rad]."""
-    return rng.uniform(-np.pi, np.pi, size=(n, 6))
+    """n joint vectors uniform in [-π, π]^6 [rad] (N_CONFIGURATIONS by default)."""
+    return random_configurations(rng, n)
 
 
 def unit(i: int) -> np.ndarray:

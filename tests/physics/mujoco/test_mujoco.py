@@ -14,7 +14,6 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-from tests.test_robot import configurations
 
 from flyswatter import simulate
 from flyswatter.cli import main
@@ -44,6 +43,7 @@ from flyswatter.physics.mujoco.model import (
 )
 from flyswatter.simulation.registry import make_physics, make_planner
 from flyswatter.trajectories.trajectory import Phase
+from helpers.configurations import configurations
 
 KINEMATICS_TOLERANCE = 1e-9  # [m], [1]
 DYNAMICS_TOLERANCE = 1e-9  # [N m]
