@@ -5,14 +5,10 @@ from __future__ import annotations
 import importlib.util
 import re
 import sys
-import types
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))  # the API reference documents this tree's code
-# The recursive API reference imports every module; ``python -m flyswatter``'s entry point
-# would run the command line on import, so it is stood in for by an empty module.
-sys.modules.setdefault("flyswatter.__main__", types.ModuleType("flyswatter.__main__"))
 
 project = "flyswatter"
 author = "flyswatter's authors"
