@@ -8,7 +8,7 @@ import xml.etree.ElementTree as ET
 import pytest
 
 from flyswatter.cli import main
-from flyswatter.config import JOINT_NAMES, UR10, PreciseConfig
+from flyswatter.config import JOINT_NAMES, UR10, LimitsConfig, PreciseConfig
 from flyswatter.errors import FlyswatterError
 from flyswatter.export.moveit import joint_limits_yaml, swatter_srdf, write_beside
 from flyswatter.export.urdf import swatter_urdf
@@ -51,16 +51,16 @@ def test_joint_limits_are_the_configs():
         assert joint["has_velocity_limits"] is True
         assert joint["max_velocity"] == UR10.joint_speed[i]
         assert joint["has_acceleration_limits"] is True
-        assert joint["max_acceleration"] == config.max_acceleration[i]
+        assert joint["max_acceleration"] == config.limits.max_acceleration[i]
         assert joint["has_jerk_limits"] is True
-        assert joint["max_jerk"] == config.max_jerk[i]
+        assert joint["max_jerk"] == config.limits.max_jerk[i]
         assert joint["has_effort_limits"] is True
         assert joint["max_effort"] == UR10.joint_torque[i]
 
 
 def test_joint_limits_follow_a_given_config():
     """Another config's accelerations go into the file (nothing is written in by hand)."""
-    config = PreciseConfig(max_acceleration=(7.5,) * 6)
+    config = PreciseConfig(limits=LimitsConfig(max_acceleration=(7.5,) * 6))
     limits = yaml.safe_load(joint_limits_yaml(config=config))["joint_limits"]
     assert {joint["max_acceleration"] for joint in limits.values()} == {7.5}
 
