@@ -13,8 +13,15 @@ from hypothesis import strategies as st
 from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.safety.interval_proof import Motion, Samples, Timeline
-from flyswatter.trajectories.trajectory import time_optimal, time_optimal_stop
+from flyswatter.safety.interval_proof import (
+    Clearance,
+    IntervalProof,
+    Motion,
+    Samples,
+    Timeline,
+    acceleration_bound,
+)
+from flyswatter.trajectories.trajectory import ChainedTrajectory, time_optimal, time_optimal_stop
 from helpers.motions import assert_proof_brackets_the_plate_distance, rest_to_rest
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
@@ -191,3 +198,242 @@ def test_ground_proof_from_two_resting_samples_refuses_a_dip_into_the_ground(pla
     failure = checker.proof.prove(timeline, ground, samples, columns=columns)
     assert failure is not None
     assert abs(failure - timeline.contact) < 0.1
+
+
+# --- the pieces of a proof: acceleration bounds, the timeline, samples, sharpening -------
+
+
+class _Bounded:
+    """A trajectory that brings its own bound on |qdd| (as a re-timed path does)."""
+
+    def __init__(self, trajectory, bound) -> None:
+        self.trajectory, self.bound = trajectory, np.asarray(bound, float)
+        self.duration = trajectory.duration
+
+    def acceleration_bound(self) -> np.ndarray:
+        return self.bound
+
+    def sample(self, times):
+        return self.trajectory.sample(times)
+
+    def at_time(self, t):
+        return self.trajectory.at_time(t)
+
+
+def test_an_acceleration_bound_is_the_trajectorys_own_the_chains_largest_or_the_limits(
+    planner,
+):
+    """A re-timed path gives its own bound (never below zero), a chain the largest of its
+    pieces', a Ruckig trajectory the planning limits."""
+    limits = np.asarray(planner.limits.acceleration, float)
+    ruckig = rest_to_rest(planner.limits, Q, Q + 0.2, Q).approach
+    own = np.array([-1.0, 2.0, 30.0, 0.5, 0.0, 7.0])
+    np.testing.assert_array_equal(acceleration_bound(ruckig, limits), limits)
+    np.testing.assert_array_equal(acceleration_bound(_Bounded(ruckig, own), limits), own.clip(0))
+    chain = ChainedTrajectory((ruckig, _Bounded(ruckig, own)))
+    np.testing.assert_array_equal(acceleration_bound(chain, limits), np.maximum(limits, own))
+
+
+def test_an_interval_takes_the_bounds_of_the_pieces_it_overlaps(planner):
+    """[t0, t1] gets the largest bound of the pieces it touches (an end on a boundary
+    touches both pieces), zero at rest after the end; the peak is the largest of all."""
+    limits = np.asarray(planner.limits.acceleration, float)
+    plain = rest_to_rest(planner.limits, Q, Q + 0.2, Q)
+    approach, back = limits * [3, 1, 1, 1, 1, 1], limits * [1, 2, 1, 1, 1, 1]
+    timeline = Timeline(
+        Motion(
+            _Bounded(plain.approach, approach),
+            time_optimal_stop(Q + 0.2, np.full(6, 0.5), planner.limits),  # a real brake
+            _Bounded(plain.back, back),
+        )
+    )
+    brake, rest = timeline.pieces[1][0], timeline.pieces[2][0]
+    assert 0.0 < timeline.contact == brake < rest < timeline.end
+    middle = 0.5 * (brake + rest)
+    intervals = {
+        (0.0, 0.5 * brake): approach,
+        (brake, middle): np.maximum(approach, limits),  # starts on the contact
+        (0.9 * brake, brake): np.maximum(approach, limits),  # ends on it
+        (middle, 0.5 * (middle + rest)): limits,  # inside the brake only
+        (middle, rest): np.maximum(limits, back),  # ends on the return's start
+        (rest, timeline.end): np.maximum(limits, back),
+        (timeline.end + 1.0, timeline.end + 2.0): np.zeros(6),
+    }
+    t0, t1 = (np.array(ends) for ends in zip(*intervals, strict=True))
+    np.testing.assert_array_equal(
+        timeline.acceleration(t0, t1, limits), np.array(list(intervals.values()))
+    )
+    np.testing.assert_array_equal(
+        timeline.peak_acceleration(limits), np.maximum(np.maximum(approach, limits), back)
+    )
+
+
+def test_samples_where_a_mask_holds_are_those_samples(planner):
+    """Selecting samples keeps their times, speeds, link and body placements together."""
+    timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.2, Q))
+    times = np.linspace(0.0, timeline.end, 5)
+    mask = np.array([True, False, True, True, False])
+    bodies = planner.checker.bodies
+    some, direct = (
+        Samples.of(timeline, times, bodies).where(mask),
+        Samples.of(timeline, times[mask], bodies),
+    )
+    np.testing.assert_array_equal(some.t, direct.t)
+    np.testing.assert_array_equal(some.qd, direct.qd)
+    np.testing.assert_array_equal(some.placements, direct.placements)
+    assert some.links.keys() == direct.links.keys()
+    for name, T in some.links.items():
+        np.testing.assert_array_equal(T, direct.links[name])
+
+
+def _clock(margin: float, exact=None, loose=None) -> Clearance:
+    """A clearance whose value at a sample is its time [s as m], changing by 1 m per radian
+    of joint 1 in the proof's rate bound, with exact values if given."""
+    return Clearance(
+        margin=margin,
+        rates=np.array([[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]]),
+        gaps=lambda samples: samples.t[:, None].copy(),
+        exact=exact,
+        loose=loose,
+    )
+
+
+def test_one_sample_below_the_margin_fails_there_and_no_samples_prove_nothing_wrong(planner):
+    """A single sample is checked like any other (the margin itself allowed, the columns
+    asked for only); an empty set has nothing to refuse."""
+    checker = planner.checker
+    timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.2, Q))
+    one = Samples.of(timeline, np.array([0.25]), checker.bodies)
+    assert checker.proof.prove(timeline, _clock(0.5), one) == 0.25
+    assert checker.proof.prove(timeline, _clock(0.1), one) is None
+    assert checker.proof.prove(timeline, _clock(0.25), one) is None  # the margin is allowed
+    two = dataclasses.replace(  # only the columns asked for are proven
+        _clock(0.1),
+        rates=np.zeros((2, 6)),
+        gaps=lambda samples: np.column_stack([samples.t, samples.t - 1.0]),
+    )
+    assert checker.proof.prove(timeline, two, one, columns=[0]) is None
+    assert checker.proof.prove(timeline, two, one) == 0.25
+    none = Samples.of(timeline, np.zeros(0), checker.bodies)
+    assert checker.proof.prove(timeline, _clock(0.5), none) is None
+
+
+def test_loose_bounds_are_sharpened_by_exact_values_at_their_own_times(planner):
+    """Where a loose bound is below the margin, the exact value at that sample's time
+    decides; without exact values there is nothing to sharpen, and the error says so."""
+    checker = planner.checker
+    timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.2, Q))
+    samples = Samples.of(timeline, np.array([0.5, 0.6]), checker.bodies)
+    asked = []
+
+    def exact(t, placements, column):
+        asked.append((t, column))
+        return t + 1.0  # the loose bound is 1 m below the exact value
+
+    loose = dataclasses.replace(_clock(1.2, exact), gaps=lambda s: s.t[:, None] - 0.5)
+    assert checker.proof.prove(timeline, loose, samples) is None
+    assert sorted(asked)[0] == (0.5, 0)
+    with pytest.raises(
+        ValueError, match=r"^a clearance without exact values has no bounds to sharpen$"
+    ):
+        IntervalProof._tighten(
+            _clock(1.0), [0], np.zeros((1, 1)), np.zeros((1, 1), bool), np.zeros(1),
+            samples.placements, np.ones((1, 1), bool),
+        )  # fmt: skip
+
+
+def _counted(clearance: Clearance) -> tuple[Clearance, list[int]]:
+    """The clearance, and a list that grows by the number of samples at each evaluation."""
+    calls: list[int] = []
+
+    def gaps(samples):
+        calls.append(len(samples.t))
+        return clearance.gaps(samples)
+
+    return dataclasses.replace(clearance, gaps=gaps), calls
+
+
+@pytest.mark.parametrize("case", ["moving", "at rest", "with a ball"])
+def test_an_interval_is_proven_from_its_ends_exactly_when_its_bound_clears_the_margin(
+    planner, case
+):
+    """The bound of an interval is min(g0, g1, (g0 + g1 - r h) / 2), r the rates times the
+    mean end speeds plus half the acceleration bound times h (none at rest after the end),
+    plus the ball's speed bound on the interval: a margin just below it is proven from the
+    two ends, one just above needs a split."""
+    proof = planner.checker.proof
+    timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.4, Q))
+    at_rest = case == "at rest"
+    a, b = (timeline.end, timeline.end + 1.0) if at_rest else (0.3, 0.4) * np.array(timeline.end)
+    samples = Samples.of(timeline, np.array([a, b]), planner.checker.bodies)
+    h, v = b - a, np.abs(samples.qd)
+    acceleration = timeline.acceleration(np.array([a]), np.array([b]), proof.acceleration)[0]
+    rate = 0.5 * (v[0, 0] + v[1, 0]) + (0.0 if at_rest else 0.5 * acceleration[0] * h)
+    ball_speed = None
+    if case == "with a ball":  # [m/s], a bound that depends on both ends of the interval
+
+        def ball_speed(t0, t1):
+            return 1.0 + t0 + 2.0 * t1
+
+        rate += 1.0 + a + 2.0 * b
+    lower = min(1.0, 0.5 * (2.0 - rate * h))
+    assert (lower == 1.0) == at_rest
+    cases = ((lower - 1e-9, False),) if at_rest else ((lower - 1e-9, False), (lower + 1e-9, True))
+    for margin, splits in cases:  # (at rest, a margin above 1 m is below the samples)
+        level = dataclasses.replace(
+            _clock(margin), gaps=lambda s: np.ones((len(s.t), 1)), ball_speed=ball_speed
+        )
+        counted, calls = _counted(level)
+        proof.prove(timeline, counted, samples)
+        assert (len(calls) > 1) == splits, (margin, lower, calls)
+
+
+def test_an_interval_that_cannot_be_proven_fails_at_the_shortest_unproven_interval(planner):
+    """A clearance exactly at its margin, changing: no split proves it; once an interval is
+    shorter than MIN_INTERVAL the proof fails there (in the shorter of two intervals)."""
+    proof = planner.checker.proof
+    timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.4, Q))
+    a = 0.3 * timeline.end
+    times = np.array([a, a + 2e-5, a + 3e-5])  # the second interval half the first
+    samples = Samples.of(timeline, times, planner.checker.bodies)
+    level = dataclasses.replace(_clock(1.0), gaps=lambda s: np.ones((len(s.t), 1)))
+    failure = proof.prove(timeline, level, samples)
+    assert failure is not None
+    assert times[1] <= failure < times[2]
+
+
+def test_both_ends_of_a_risky_interval_are_sharpened(planner):
+    """Loose bounds at the margin at every sample, too low to prove an interval, exact
+    values well clear: the exact values at both ends of each interval prove it, with no
+    split."""
+    checker = planner.checker
+    timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.4, Q))
+    samples = Samples.of(timeline, np.array([0.3, 0.35, 0.4]) * timeline.end, checker.bodies)
+    clearance = Clearance(
+        margin=1.0,
+        rates=np.array([[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]]),
+        gaps=lambda s: np.ones((len(s.t), 1)),
+        exact=lambda t, placements, column: 2.0,
+    )
+    counted, calls = _counted(clearance)
+    assert checker.proof.prove(timeline, counted, samples) is None
+    assert calls == [3]
+
+
+def test_the_timeline_is_in_the_hit_state_at_the_contact_and_stopped_when_the_return_starts(
+    planner,
+):
+    """The contact instant is the approach's end (the hit state, at speed); the return's
+    start is where the brake stopped."""
+    rng = np.random.default_rng(3)
+    motion = _motion(planner.limits, rng, full_speed=True)
+    timeline = Timeline(motion)
+    back = timeline.pieces[2][0]
+    q, qd = timeline.state(np.array([timeline.contact, back]))
+    hit = motion.approach.at_time(motion.approach.duration)
+    stop = motion.brake.at_time(motion.brake.duration)
+    np.testing.assert_allclose(q[0], hit[0], atol=1e-9)
+    np.testing.assert_allclose(qd[0], hit[1], atol=1e-9)
+    assert np.abs(qd[0]).max() > 1.0
+    np.testing.assert_allclose(q[1], stop[0], atol=1e-9)
+    np.testing.assert_allclose(qd[1], 0.0, atol=1e-9)
