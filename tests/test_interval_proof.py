@@ -403,21 +403,25 @@ def test_an_interval_that_cannot_be_proven_fails_at_the_shortest_unproven_interv
 
 
 def test_both_ends_of_a_risky_interval_are_sharpened(planner):
-    """Loose bounds at the margin at every sample, too low to prove an interval, exact
-    values well clear: the exact values at both ends of each interval prove it, with no
-    split."""
+    """Loose bounds at the margin at both ends, exact values 1 m above it, and a rate bound
+    that only the two exact ends together prove (r h = 1.5 m): proven without a split."""
     checker = planner.checker
+    proof = checker.proof
     timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.4, Q))
-    samples = Samples.of(timeline, np.array([0.3, 0.35, 0.4]) * timeline.end, checker.bodies)
+    a, b = 0.3 * timeline.end, 0.35 * timeline.end
+    samples = Samples.of(timeline, np.array([a, b]), checker.bodies)
+    v = np.abs(samples.qd[:, 0])
+    acceleration = timeline.acceleration(np.array([a]), np.array([b]), proof.acceleration)[0, 0]
+    per_radian = 1.5 / ((0.5 * (v[0] + v[1]) + 0.5 * acceleration * (b - a)) * (b - a))
     clearance = Clearance(
         margin=1.0,
-        rates=np.array([[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]]),
+        rates=np.array([[per_radian, 0.0, 0.0, 0.0, 0.0, 0.0]]),
         gaps=lambda s: np.ones((len(s.t), 1)),
         exact=lambda t, placements, column: 2.0,
     )
     counted, calls = _counted(clearance)
-    assert checker.proof.prove(timeline, counted, samples) is None
-    assert calls == [3]
+    assert proof.prove(timeline, counted, samples) is None
+    assert calls == [2]
 
 
 def test_the_timeline_is_in_the_hit_state_at_the_contact_and_stopped_when_the_return_starts(
@@ -429,6 +433,9 @@ def test_the_timeline_is_in_the_hit_state_at_the_contact_and_stopped_when_the_re
     motion = _motion(planner.limits, rng, full_speed=True)
     timeline = Timeline(motion)
     back = timeline.pieces[2][0]
+    durations = (motion.approach.duration, motion.brake.duration, motion.back.duration)
+    assert motion.brake.duration > 0.0
+    assert timeline.end == pytest.approx(sum(durations), abs=1e-12)
     q, qd = timeline.state(np.array([timeline.contact, back]))
     hit = motion.approach.at_time(motion.approach.duration)
     stop = motion.brake.at_time(motion.brake.duration)
