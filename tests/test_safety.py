@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.optimize
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from flyswatter.model.scenario import Scenario
-from flyswatter.safety.clearance import ClearanceMonitor, SafetyFilter
+from flyswatter.safety.clearance import ClearanceMonitor, SafetyFilter, _project
 from flyswatter.simulation.system import simulate
 from helpers.motions import on_segment
 
@@ -112,7 +113,7 @@ def test_a_slow_motion_in_the_open_reuses_its_certificate(monitor):
     safety = SafetyFilter(monitor)
     for _ in range(20):
         command = safety(q, qd, DT)
-        assert not command.modified
+        assert command.modified is False and command.stopped is False
         q = q + command.qd * DT
     assert safety.exact_checks == 1
 
@@ -122,8 +123,9 @@ def test_filter_passes_safe_commands_unchanged(monitor):
     q = np.array([np.pi / 2, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
     qd = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.0])
     command = SafetyFilter(monitor)(q, qd, DT)
-    assert not command.modified
+    assert command.modified is False and command.stopped is False
     assert np.array_equal(command.qd, qd)
+    assert command.clearance == monitor.clearance(q + qd * DT)
 
 
 def test_seed_low_fly_is_held_above_ground():
@@ -199,3 +201,42 @@ def test_a_command_into_an_obstacle_is_projected_or_stopped(monitor, kind):
     assert monitor.clearance(q_next).safe
     assert bodies.minimum(q_next).distance >= 0.0
     assert clearance(q_next) > clearance(q_into) + 2e-3  # held out of it, not just elsewhere
+
+
+@pytest.mark.parametrize("kind", ["ground", "base", "self"])
+def test_a_command_into_an_obstacle_is_projected_to_the_margin(monitor, kind):
+    """The same commands are projected, not stopped: the nearest command that keeps the
+    margin, so the arm ends the period at it (to 0.5 mm) and no farther; what the filter
+    reports is what it measured there, after two exact checks (the command, the projection)."""
+    safety = SafetyFilter(monitor)
+    bodies = safety.self_collision
+    clearance, (clear, inside) = _obstacle(monitor, bodies, kind)
+    q = on_segment(clear, inside, clearance, 1e-3)
+    q_into = on_segment(clear, inside, clearance, -3e-3)
+    command = safety(q, (q_into - q) / DT, DT)
+    assert command.modified and command.stopped is False
+    q_next = q + command.qd * DT
+    assert 0.0 <= clearance(q_next) <= safety.margin + 5e-4
+    assert command.clearance == monitor.clearance(q_next)
+    assert command.self_distance is None
+    assert safety.exact_checks == 2
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_projection_is_the_nearest_command_that_keeps_every_row(seed):
+    """The filter's small QP, argmin |x - x0|^2 with A x >= b, against a general solver,
+    on three coupled rows of which some bind."""
+    rng = np.random.default_rng(seed)
+    x0, A = rng.normal(size=6), rng.normal(size=(3, 6))
+    b = A @ x0 + rng.uniform(-0.5, 1.0, 3)  # most rows violated at x0
+    solved = scipy.optimize.minimize(
+        lambda x: np.sum((x - x0) ** 2),
+        x0,
+        jac=lambda x: 2.0 * (x - x0),
+        constraints=[{"type": "ineq", "fun": lambda x: A @ x - b, "jac": lambda x: A}],
+        method="SLSQP",
+        options={"ftol": 1e-14, "maxiter": 500},
+    )
+    x = _project(x0, A, b)
+    assert np.all(A @ x >= b - 1e-9)
+    np.testing.assert_allclose(x, solved.x, atol=1e-6)
