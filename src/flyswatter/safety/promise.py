@@ -92,6 +92,7 @@ class Breach:
 
 
 # how a breach reads: (factor from SI to the unit shown, its text)
+_INSIDE_MARGIN = (1e3, "{size:.3g} mm inside the plan's margin (tolerance {tolerance:.3g} mm)")
 _SHOWN = {
     Departure.IMPACTS: (1.0, "{size:g} (one promised)"),
     Departure.CONTACT_TIME: (1e3, "{size:.3g} ms off the plan (tolerance {tolerance:.3g} ms)"),
@@ -102,12 +103,9 @@ _SHOWN = {
     Departure.LANDING: (1e3, "{size:.3g} mm from the basket centre (tolerance {tolerance:.3g} mm)"),
     Departure.SPEED: (100.0, "{size:.4g}% of the UR10 limit"),
     Departure.TORQUE: (100.0, "{size:.4g}% of the UR10 limit"),
-    Departure.GROUND: (
-        1e3,
-        "{size:.3g} mm inside the plan's margin (tolerance {tolerance:.3g} mm)",
-    ),
-    Departure.BASE: (1e3, "{size:.3g} mm inside the plan's margin (tolerance {tolerance:.3g} mm)"),
-    Departure.SELF: (1e3, "{size:.3g} mm inside the plan's margin (tolerance {tolerance:.3g} mm)"),
+    Departure.GROUND: _INSIDE_MARGIN,
+    Departure.BASE: _INSIDE_MARGIN,
+    Departure.SELF: _INSIDE_MARGIN,
     Departure.STOPPED: (1.0, "{size:g} periods filtered by the safety filter"),
 }
 _MISSING = {
