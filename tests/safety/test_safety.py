@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from flyswatter.model.scenario import Scenario
 from flyswatter.safety.clearance import ClearanceMonitor
-from flyswatter.safety.safety_filter import SafetyFilter, _project
+from flyswatter.safety.safety_filter import FILTER_ROUNDS, SafetyFilter, _project
 from flyswatter.simulation.system import simulate
 from helpers.motions import on_segment
 
@@ -241,3 +241,44 @@ def test_the_projection_is_the_nearest_command_that_keeps_every_row(seed):
     x = _project(x0, A, b)
     assert np.all(A @ x >= b - 1e-9)
     np.testing.assert_allclose(x, solved.x, atol=1e-6)
+
+
+# --- starting inside the arm itself: pushed out over several linearisations, or stopped ---
+
+
+@pytest.mark.parametrize("depth", [1e-3, 5e-3])
+def test_a_start_inside_the_arm_is_pushed_out(monitor, depth):
+    """Held still 1 mm or 5 mm inside itself (wrist_2 in the forearm), the arm is moved
+    apart within one period; 5 mm needs more than one linearisation of the pair (the
+    filter aims higher each round) and still ends clear, not stopped."""
+    safety = SafetyFilter(monitor)
+    bodies = safety.self_collision
+    q = on_segment(SELF_OPEN, SELF_FOLDED, lambda q: bodies.minimum(q).distance, -depth)
+    command = safety(q, np.zeros(6), DT)
+    assert command.modified and not command.stopped
+    q_next = q + command.qd * DT
+    assert bodies.minimum(q_next).distance >= 0.0
+    assert monitor.clearance(q_next).safe
+    assert command.clearance == monitor.clearance(q_next)
+    assert command.self_distance is None
+    rounds = safety.exact_checks - 1
+    assert (rounds == 1) if depth < 2e-3 else (1 < rounds <= FILTER_ROUNDS)
+
+
+def test_no_safe_command_found_stops_the_arm(monitor):
+    """9 mm inside itself, no projection within FILTER_ROUNDS ends the period clear: the
+    filter stops the arm (zero velocity), reports the clearances where it stands and the
+    pair still touching, and certifies nothing, so the next command is checked exactly."""
+    safety = SafetyFilter(monitor)
+    bodies = safety.self_collision
+    assert bodies.minimum(SELF_FOLDED).distance < -8e-3
+    command = safety(SELF_FOLDED, np.full(6, 0.1), DT)
+    assert command.stopped and command.modified
+    np.testing.assert_array_equal(command.qd, np.zeros(6))
+    assert command.clearance == monitor.clearance(SELF_FOLDED)
+    assert command.self_distance is not None
+    assert command.self_distance.distance < 0.0
+    assert set(command.self_distance.pair) == {"forearm_link_0", "wrist_2_link_0"}
+    assert safety.exact_checks == 1 + FILTER_ROUNDS
+    safety(SELF_FOLDED, np.zeros(6), DT)
+    assert safety.exact_checks > 1 + FILTER_ROUNDS  # no certificate was left by the stop
