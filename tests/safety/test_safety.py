@@ -207,8 +207,10 @@ def test_a_command_into_an_obstacle_is_projected_or_stopped(monitor, kind):
 @pytest.mark.parametrize("kind", ["ground", "base", "self"])
 def test_a_command_into_an_obstacle_is_projected_to_the_margin(monitor, kind):
     """The same commands are projected, not stopped: the nearest command that keeps the
-    margin, so the arm ends the period at it (to 0.5 mm) and no farther; what the filter
-    reports is what it measured there, after two exact checks (the command, the projection)."""
+    margin, so the arm ends the period at it (to the linearisation's error: 0.1 mm, 0.5 mm
+    for a pair) and no farther; what the filter reports is what it measured there, after two
+    exact checks (the command, the projection), and that measure certifies the arm held
+    there in the next period."""
     safety = SafetyFilter(monitor)
     bodies = safety.self_collision
     clearance, (clear, inside) = _obstacle(monitor, bodies, kind)
@@ -217,10 +219,14 @@ def test_a_command_into_an_obstacle_is_projected_to_the_margin(monitor, kind):
     command = safety(q, (q_into - q) / DT, DT)
     assert command.modified and command.stopped is False
     q_next = q + command.qd * DT
-    assert 0.0 <= clearance(q_next) <= safety.margin + 5e-4
+    # the pair's witness points move along the links, so its linearisation errs more
+    error = 5e-4 if kind == "self" else 1e-4
+    assert clearance(q_next) >= 0.0 and abs(clearance(q_next) - safety.margin) <= error
     assert command.clearance == monitor.clearance(q_next)
     assert command.self_distance is None
     assert safety.exact_checks == 2
+    held = safety(q_next, np.zeros(6), DT)
+    assert not held.modified and safety.exact_checks == 2
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -274,6 +280,7 @@ def test_no_safe_command_found_stops_the_arm(monitor):
     assert bodies.minimum(SELF_FOLDED).distance < -8e-3
     command = safety(SELF_FOLDED, np.full(6, 0.1), DT)
     assert command.stopped and command.modified
+    assert command.qd.shape == (6,) and command.qd.dtype == np.float64
     np.testing.assert_array_equal(command.qd, np.zeros(6))
     assert command.clearance == monitor.clearance(SELF_FOLDED)
     assert command.self_distance is not None
