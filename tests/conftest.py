@@ -49,7 +49,7 @@ MUTATION_TESTS = {
     "flyswatter.safety.clearance": ("test_safety.py",),
     "flyswatter.safety.clearance_geometry": ("test_safety.py",),
     "flyswatter.safety.safety_filter": ("test_safety.py", "test_self_collision.py"),
-    "flyswatter.safety.excluded_pairs": ("test_self_collision.py",),
+    "flyswatter.safety.excluded_pairs": ("test_excluded_pairs.py", "test_self_collision.py"),
     "flyswatter.safety.self_collision": ("test_self_collision.py", "test_safety.py"),
     "flyswatter.safety.promise": ("test_promise.py",),
     "flyswatter.physics.contact": ("test_contact.py", "test_ball.py"),
