@@ -8,6 +8,7 @@ import scipy.optimize
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME
 from flyswatter.model.scenario import Scenario
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.safety_filter import FILTER_ROUNDS, SafetyFilter, _project
@@ -53,6 +54,68 @@ def test_plate_clearance_is_its_lowest_corner(monitor, robot):
         for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)
     ]  # fmt: skip
     assert clearance.ground <= min(c[2] for c in corners) + 1e-12
+
+
+def _handle_rim(robot, q, n=720):
+    """Points of the handle cylinder's two rims at q [m, world] (its lowest points are there)."""
+    handle = robot.geometry_placements(q)[robot.collision_model.getGeometryId(HANDLE_NAME)]
+    r, h = robot.world.handle_radius, robot.world.handle_length / 2
+    angles = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    rim = np.c_[r * np.cos(angles), r * np.sin(angles), np.zeros(n)]
+    ends = np.array([[0.0, 0.0, -h], [0.0, 0.0, h]])
+    local = np.concatenate([rim + ends[0], rim + ends[1]])
+    return local @ handle.rotation.T + handle.translation
+
+
+def test_each_objects_clearance_is_its_lowest_point(monitor, robot, rng):
+    """Per object, against its shape sampled independently: a mesh's lowest hull vertex, the
+    plate's lowest corner, the handle cylinder's lowest rim point; and the name of the
+    lowest object is reported with the clearance."""
+    objects = robot.collision_model.geometryObjects
+    names = monitor.ground_names
+    for q in rng.uniform(-np.pi, np.pi, size=(40, 6)):
+        ground, _ = monitor.object_clearances(q)
+        placements = robot.geometry_placements(q)
+        for k, name in enumerate(names[:-2]):
+            M = placements[robot.collision_model.getGeometryId(name)]
+            vertices = np.asarray(
+                objects[robot.collision_model.getGeometryId(name)].geometry.vertices()
+            )
+            assert ground[k] == pytest.approx(
+                np.min(vertices @ M.rotation[2] + M.translation[2]), abs=1e-12
+            )
+        plate = robot.tip_placement(q)
+        corners = monitor.plate_corners @ plate.rotation.T + plate.translation
+        assert ground[-2] == pytest.approx(corners[:, 2].min(), abs=1e-12)
+        assert ground[-1] == pytest.approx(_handle_rim(robot, q)[:, 2].min(), abs=1e-6)
+        clearance = monitor.summary(ground, np.ones(2))
+        assert clearance.lowest == names[int(np.argmin(ground))]
+        assert clearance.ground == ground.min() and clearance.base == 1.0
+
+
+def test_critical_points_are_where_the_clearances_are_set(monitor, robot, rng):
+    """The points the safety filter linearises: each object's lowest point on its body, at
+    its clearance (the handle's lower end less its radius, a bound below the exact
+    height), and the plate's point nearest the base with the outward direction and the
+    plate's base clearance."""
+    objects = robot.collision_model.geometryObjects
+    joints = {obj.name: int(obj.parentJoint) for obj in objects}
+    radius = robot.world.handle_radius
+    for q in rng.uniform(-np.pi, np.pi, size=(40, 6)):
+        heights, bases = monitor.object_clearances(q)
+        ground, (joint, point, direction, clearance) = monitor.critical_points(q)
+        assert [j for j, _, _ in ground] == [joints[name] for name in monitor.ground_names]
+        for (_, p, h), exact in zip(ground[:-1], heights[:-1], strict=True):
+            assert h == p[2] and h == pytest.approx(exact, abs=1e-12)
+        _, end, h = ground[-1]
+        rim = _handle_rim(robot, q)
+        assert h == pytest.approx(end[2] - radius, abs=1e-15)
+        assert h <= heights[-1] + 1e-12 and h >= heights[-1] - radius - 1e-12
+        assert end[2] <= rim[:, 2].min() + radius + 1e-6  # the lower of the two ends
+        assert joint == joints[PLATE_NAME]
+        assert np.linalg.norm(direction) == pytest.approx(1.0, abs=1e-12)
+        np.testing.assert_allclose(point, np.linalg.norm(point) * direction, atol=1e-12)
+        assert clearance == pytest.approx(bases[0], abs=1e-9)
 
 
 def _safe_configuration(monitor, rng, bodies=None):
