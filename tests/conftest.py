@@ -46,8 +46,8 @@ def rng() -> np.random.Generator:
 MUTATION_TESTS = {
     "flyswatter.planning.precise.motion_check": ("test_motion_check.py",),
     "flyswatter.safety.interval_proof": ("test_interval_proof.py",),
-    "flyswatter.safety.clearance": ("test_safety.py",),
-    "flyswatter.safety.clearance_geometry": ("test_safety.py",),
+    "flyswatter.safety.clearance": ("test_safety.py", "test_clearance_geometry.py"),
+    "flyswatter.safety.clearance_geometry": ("test_clearance_geometry.py", "test_safety.py"),
     "flyswatter.safety.safety_filter": ("test_safety.py", "test_self_collision.py"),
     "flyswatter.safety.excluded_pairs": ("test_excluded_pairs.py", "test_self_collision.py"),
     "flyswatter.safety.self_collision": ("test_self_collision.py", "test_safety.py"),

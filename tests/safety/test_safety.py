@@ -8,12 +8,13 @@ import scipy.optimize
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME
+from flyswatter.model.robot import PLATE_NAME
 from flyswatter.model.scenario import Scenario
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.safety_filter import FILTER_ROUNDS, SafetyFilter, _project
 from flyswatter.simulation.system import simulate
 from helpers.motions import on_segment
+from helpers.shapes import handle_rim
 
 DT = 0.002  # [s]
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])  # clear of the ground, the base and itself
@@ -56,17 +57,6 @@ def test_plate_clearance_is_its_lowest_corner(monitor, robot):
     assert clearance.ground <= min(c[2] for c in corners) + 1e-12
 
 
-def _handle_rim(robot, q, n=720):
-    """Points of the handle cylinder's two rims at q [m, world] (its lowest points are there)."""
-    handle = robot.geometry_placements(q)[robot.collision_model.getGeometryId(HANDLE_NAME)]
-    r, h = robot.world.handle_radius, robot.world.handle_length / 2
-    angles = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    rim = np.c_[r * np.cos(angles), r * np.sin(angles), np.zeros(n)]
-    ends = np.array([[0.0, 0.0, -h], [0.0, 0.0, h]])
-    local = np.concatenate([rim + ends[0], rim + ends[1]])
-    return local @ handle.rotation.T + handle.translation
-
-
 def test_each_objects_clearance_is_its_lowest_point(monitor, robot, rng):
     """Per object, against its shape sampled independently: a mesh's lowest hull vertex, the
     plate's lowest corner, the handle cylinder's lowest rim point; and the name of the
@@ -87,7 +77,7 @@ def test_each_objects_clearance_is_its_lowest_point(monitor, robot, rng):
         plate = robot.tip_placement(q)
         corners = monitor.plate_corners @ plate.rotation.T + plate.translation
         assert ground[-2] == pytest.approx(corners[:, 2].min(), abs=1e-12)
-        assert ground[-1] == pytest.approx(_handle_rim(robot, q)[:, 2].min(), abs=1e-6)
+        assert ground[-1] == pytest.approx(handle_rim(robot, q)[:, 2].min(), abs=1e-6)
         clearance = monitor.summary(ground, np.ones(2))
         assert clearance.lowest == names[int(np.argmin(ground))]
         assert clearance.ground == ground.min() and clearance.base == 1.0
@@ -108,7 +98,7 @@ def test_critical_points_are_where_the_clearances_are_set(monitor, robot, rng):
         for (_, p, h), exact in zip(ground[:-1], heights[:-1], strict=True):
             assert h == p[2] and h == pytest.approx(exact, abs=1e-12)
         _, end, h = ground[-1]
-        rim = _handle_rim(robot, q)
+        rim = handle_rim(robot, q)
         assert h == pytest.approx(end[2] - radius, abs=1e-15)
         assert h <= heights[-1] + 1e-12 and h >= heights[-1] - radius - 1e-12
         assert end[2] <= rim[:, 2].min() + radius + 1e-6  # the lower of the two ends
