@@ -27,8 +27,9 @@ GROUND_NAMES = [
 ]
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def monitor(robot) -> ClearanceMonitor:
+    """Built in each test, so that a test of what it measures also covers how it is built."""
     return ClearanceMonitor(robot)
 
 
