@@ -9,7 +9,7 @@ from hypothesis import settings
 from flyswatter.config import WORLD
 from flyswatter.model import ballistics
 from flyswatter.model.scenario import ImpactModel
-from flyswatter.physics.ball import Ball, BallState, resolve_impact
+from flyswatter.physics.ball import APPROACH_SPEED, Ball, BallState, resolve_impact
 from flyswatter.physics.contact import seed_contact
 
 RADIUS = WORLD.ball_radius  # 0.02 m
@@ -210,3 +210,96 @@ def test_separating_flying_ball_is_no_impact(rng):
     v_ball = ball.velocity(t)
     assert resolve_impact(ImpactModel(), ball, t, v_ball - 0.5 * n, n) is None
     assert resolve_impact(ImpactModel(), ball, t, v_ball.copy(), n) is None
+
+
+# --- the launch state, by hand ---------------------------------------------------------
+
+
+def test_the_ball_keeps_its_state_in_floats_whatever_it_is_given():
+    """An integer fly and an integer launch velocity become float arrays: the positions and
+    velocities the ball reports are floats, and its own copies."""
+    ball = Ball(fly=(1, 0, 1), radius=RADIUS, gravity=-1.0)
+    waiting = ball.position(0.0)
+    assert waiting.dtype == np.float64
+    np.testing.assert_array_equal(waiting, [1.0, 0.0, 1.0])
+    waiting[0] = 5.0
+    np.testing.assert_array_equal(ball.position(0.0), [1.0, 0.0, 1.0])
+
+    velocity = [1, 0, 2]
+    ball.launch(1, velocity)
+    velocity[0] = 7
+    assert isinstance(ball.launch_time, float) and ball.launch_time == 1.0
+    assert ball.launch_velocity.dtype == np.float64
+    np.testing.assert_array_equal(ball.launch_velocity, [1.0, 0.0, 2.0])
+    at_launch = ball.velocity(1.0)
+    assert at_launch.dtype == np.float64
+    np.testing.assert_array_equal(at_launch, [1.0, 0.0, 2.0])
+
+
+def test_a_flying_ball_that_was_never_launched_is_a_runtime_error():
+    """The flight of a ball marked flying without a launch is asked for: a RuntimeError
+    that says so, not a None dereferenced later."""
+    ball = Ball(fly=np.array([0.5, 0.5, 0.5]), radius=RADIUS, gravity=-1.0)
+    ball.state = BallState.FLYING
+    with pytest.raises(RuntimeError, match=r"^the ball has not been launched$"):
+        ball.update(0.0)
+    ball.launch_time = 0.0
+    with pytest.raises(RuntimeError, match=r"^the ball has not been launched$"):
+        ball.position(0.5)
+
+
+def test_at_its_landing_time_the_ball_is_exactly_at_its_landing_point():
+    """At the landing time itself the ball is at the landing point, bit for bit, even where
+    the flight recomputed from the clock (landing time less launch time) is not the flight
+    the landing was computed with."""
+    ball = Ball(fly=np.array([0.6, -0.4, 0.5]), radius=RADIUS, gravity=-9.81)
+    t0 = 0.1
+    ball.launch(t0, np.array([0.4, -0.3, 1.1]))
+    flight, _ = ballistics.landing_point(
+        ball.launch_position, ball.launch_velocity, ball.gravity, RADIUS
+    )
+    assert ball.landing_time - t0 != flight  # the clock's rounding, which the rule hides
+    np.testing.assert_array_equal(ball.position(ball.landing_time), ball.landing_position)
+    np.testing.assert_array_equal(ball.velocity(ball.landing_time), np.zeros(3))
+
+
+# --- impact, by hand -------------------------------------------------------------------
+
+
+def flying_ball_at(t: float) -> Ball:
+    """A ball launched at 0 s with (1, 0, 2) m/s under g = -1 m/s^2: (1, 0, 1) m/s at 1 s."""
+    ball = Ball(fly=np.array([0.5, 0.5, 0.5]), radius=RADIUS, gravity=-1.0)
+    ball.launch(0.0, np.array([1.0, 0.0, 2.0]))
+    assert t < ball.landing_time
+    return ball
+
+
+@pytest.mark.parametrize(
+    ("impact", "expected"),
+    [
+        (ImpactModel("transfer"), [1.0, 0.0, -1.0]),
+        (ImpactModel("mirror", 0.0), [1.0, 0.0, -1.0]),
+        (ImpactModel("mirror", 0.5), [1.0, 0.0, -2.0]),
+        (ImpactModel("mirror", 1.0), [1.0, 0.0, -3.0]),
+    ],
+)
+def test_a_plate_coming_down_on_a_rising_ball_by_hand(impact, expected):
+    """The ball rises at (1, 0, 1) m/s under a plate moving at (0.5, 0.25, -1) m/s, normal
+    (0, 0, -1): the relative normal velocity -2 m/s becomes 2 e m/s, and the tangential
+    velocity is kept (no friction): v = (1, 0, 1) - (1 + e) 2 (0, 0, 1)."""
+    ball = flying_ball_at(1.0)
+    np.testing.assert_array_equal(ball.velocity(1.0), [1.0, 0.0, 1.0])
+    v_out = resolve_impact(impact, ball, 1.0, np.array([0.5, 0.25, -1.0]), np.array([0, 0, -1.0]))
+    np.testing.assert_allclose(v_out, expected, rtol=0, atol=EXACT)
+
+
+def test_a_closing_speed_of_exactly_the_approach_speed_is_resting_contact():
+    """Closing on the plate at APPROACH_SPEED exactly is resting contact (no impact); at
+    twice that it is an impact, which stops the ball's normal motion under ``transfer``."""
+    ball = Ball(fly=np.array([0.5, 0.5, 0.5]), radius=RADIUS, gravity=-1.0)
+    ball.launch(0.0, np.array([0.3, 0.0, -APPROACH_SPEED]))
+    up, still = np.array([0.0, 0.0, 1.0]), np.zeros(3)
+    assert resolve_impact(ImpactModel(), ball, 0.0, still, up) is None
+    ball.launch(0.0, np.array([0.3, 0.0, -2.0 * APPROACH_SPEED]))
+    v_out = resolve_impact(ImpactModel(), ball, 0.0, still, up)
+    np.testing.assert_array_equal(v_out, [0.3, 0.0, 0.0])
