@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.optimize
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -249,3 +250,148 @@ def test_time_to_height_of_a_downward_throw_under_vanishing_gravity():
     """Thrown down at 1 m/s from 1 m above the height with |g| = 1e-300: 1 s, not 0."""
     start, v0 = np.array([0.0, 0.0, 1.02]), np.array([0.3, 0.0, -1.0])
     assert bal.time_to_height(start, v0, -1e-300, height=0.02) == pytest.approx(1.0, rel=1e-12)
+
+
+# --- against independent computations ------------------------------------------------------
+
+GRAVITIES = (-1e-3, -0.5, -1.0, -3.71, -9.81, -24.79, -1e3)  # [m/s^2]
+THROW_WEIGHTS = ((1.0, 1.0, 1.0), (0.5, 1.5, 2.0), (3.0, 0.25, 0.7))
+
+
+def by_hand_norm(v, weights) -> float:
+    """sqrt(sum w_i v_i^2), written out."""
+    return float(np.sqrt(np.sum(np.asarray(weights) * np.asarray(v) ** 2)))
+
+
+def by_hand_launch(start, target, gravity, T) -> np.ndarray:
+    """(d - g T^2 / 2) / T, written out [m/s]."""
+    return (np.asarray(target) - np.asarray(start) - 0.5 * np.array([0, 0, gravity]) * T**2) / T
+
+
+def test_weighted_norm_is_the_weighted_euclidean_norm(rng):
+    """weighted_norm against the sum written out, for unit and random weights."""
+    for _ in range(50):
+        v, weights = rng.normal(size=3) * 10.0, rng.uniform(0.1, 5.0, size=3)
+        assert bal.weighted_norm(v, weights) == pytest.approx(by_hand_norm(v, weights), rel=1e-14)
+        assert bal.weighted_norm(v) == pytest.approx(np.linalg.norm(v), rel=1e-14)
+    assert bal.weighted_norm([3, 4, 12], (1, 1, 1)) == 13.0
+    assert bal.weighted_norm([1.0, 1.0, 1.0], (4.0, 9.0, 36.0)) == 7.0
+
+
+def test_weighted_norm_works_in_double_precision_whatever_its_input():
+    """Single-precision weights and velocities give the float64 norm of the same values."""
+    v32 = np.array([1.1, -2.3, 0.7], dtype=np.float32)
+    w32 = np.array([0.3, 0.7, 1.9], dtype=np.float32)
+    v, w = v32.astype(np.float64), w32.astype(np.float64)
+    assert bal.weighted_norm(v32, w32) == bal.weighted_norm(v, w)
+    assert bal.weighted_norm(v, w32) == bal.weighted_norm(v, w)
+
+
+@pytest.mark.parametrize("gravity", GRAVITIES)
+@pytest.mark.parametrize("weights", THROW_WEIGHTS)
+def test_min_norm_flight_time_is_the_numerical_minimiser(gravity, weights):
+    """T* is where scipy's bounded scalar minimisation of the norm written out stops, at
+    each gravity and weighting, and min_norm_flight launches with that T."""
+    fly, basket = np.array([0.6, -0.4, 0.5]), np.array([2.0, -3.0, 0.0])
+    closed = bal.min_norm_flight_time(fly, basket, gravity, weights)
+    scale = np.sqrt(2.0 * np.linalg.norm(basket - fly) / abs(gravity))  # [s], near T*
+    numeric = scipy.optimize.minimize_scalar(
+        lambda T: by_hand_norm(by_hand_launch(fly, basket, gravity, T), weights) ** 2,
+        bounds=(0.05 * scale, 20.0 * scale),
+        method="bounded",
+        options={"xatol": 1e-10 * scale},
+    )
+    assert numeric.success
+    assert closed == pytest.approx(numeric.x, rel=1e-6)
+    solution = bal.min_norm_flight(fly, basket, gravity, weights)
+    assert solution.flight_time == closed
+    np.testing.assert_allclose(
+        solution.launch_velocity, by_hand_launch(fly, basket, gravity, closed), rtol=1e-14
+    )
+
+
+def test_min_norm_flight_uses_its_weights():
+    """A heavier vertical weight shortens the flight, and min_norm_flight follows it."""
+    fly, basket = np.array([0.6, -0.4, 0.5]), np.array([2.0, -3.0, 0.0])
+    unit = bal.min_norm_flight(fly, basket, -9.81)
+    heavy = bal.min_norm_flight(fly, basket, -9.81, (1.0, 1.0, 4.0))
+    assert heavy.flight_time == bal.min_norm_flight_time(fly, basket, -9.81, (1.0, 1.0, 4.0))
+    assert heavy.flight_time < unit.flight_time
+
+
+def test_a_ball_already_at_the_target_is_refused_with_its_message():
+    """The message says why there is no throw, in one line."""
+    point = np.array([0.5, 0.5, 0.5])
+    with pytest.raises(InvalidScenarioError) as caught:
+        bal.min_norm_flight_time(point, point.copy(), -9.81, (0.5, 1.0, 2.0))
+    assert str(caught.value) == "the ball is already at the target; nothing to throw"
+
+
+def test_seed_flight_starts_from_the_reports_one_second():
+    """Without an initial flight time the optimisation starts from the report's 1 s: the
+    same iterates, so the same result to the last bit."""
+    fly, basket = np.array([0.6, -0.4, 0.5]), np.array([2.0, -3.0, 0.0])
+    for gravity in (-1.0, -9.81):
+        default = bal.seed_flight(fly, basket, gravity, (0.5, 1.5, 2.0))
+        explicit = bal.seed_flight(fly, basket, gravity, (0.5, 1.5, 2.0), initial_flight_time=1.0)
+        assert default.flight_time == explicit.flight_time
+        np.testing.assert_array_equal(default.launch_velocity, explicit.launch_velocity)
+
+
+def test_the_projectile_works_in_double_precision_whatever_the_times():
+    """Single-precision or integer times give the float64 projectile at the same times."""
+    start, v0 = np.array([0.1, 0.2, 0.3]), np.array([1.0, 2.0, 3.0])
+    times32 = np.array([0.0, 0.7, 1.3, 2.9], dtype=np.float32)
+    times = times32.astype(np.float64)
+    for gravity in (-1.0, -9.81):
+        np.testing.assert_array_equal(
+            bal.position_at(start, v0, gravity, times32), bal.position_at(start, v0, gravity, times)
+        )
+        np.testing.assert_array_equal(
+            bal.velocity_at(v0, gravity, times32), bal.velocity_at(v0, gravity, times)
+        )
+        np.testing.assert_array_equal(
+            bal.position_at(start, v0, gravity, [0, 1, 2]),
+            bal.position_at(start, v0, gravity, np.array([0.0, 1.0, 2.0])),
+        )
+
+
+def sampled_descent(start, v0, gravity, height) -> float:
+    """The first time z(t) comes down through ``height``: the first sample interval where
+    z - height turns from positive to not, refined by scipy's brentq [s]."""
+    z0, vz = start[2], v0[2]
+    horizon = 2.0 * (abs(vz) + np.sqrt(vz**2 + 2.0 * abs(gravity) * abs(z0 - height))) / -gravity
+
+    def above(t):
+        return z0 + vz * t + 0.5 * gravity * t**2 - height
+
+    times = np.linspace(0.0, horizon, 20001)
+    values = above(times)
+    first = np.flatnonzero((values[:-1] > 0.0) & (values[1:] <= 0.0))[0]
+    return scipy.optimize.brentq(above, times[first], times[first + 1], xtol=1e-15, rtol=1e-15)
+
+
+@pytest.mark.parametrize("gravity", GRAVITIES)
+def test_time_to_height_is_the_sampled_descending_crossing(rng, gravity):
+    """Thrown up, down or level, from above the height or from below it with speed enough
+    to rise through it: time_to_height is the descent found on the sampled trajectory."""
+    for _ in range(20):
+        height = 0.02
+        start = np.array([*rng.normal(size=2), rng.uniform(-0.5, 1.5)])
+        speed_scale = np.sqrt(abs(gravity))  # [m/s] for throws of about a metre
+        v0 = rng.normal(size=3) * speed_scale
+        if start[2] <= height:  # from below: fast enough upwards to get 0.1 m above
+            v0[2] = np.sqrt(2.0 * abs(gravity) * (height - start[2] + 0.1)) * (1 + rng.random())
+        t = bal.time_to_height(start, v0, gravity, height)
+        assert t == pytest.approx(sampled_descent(start, v0, gravity, height), rel=1e-9)
+        assert bal.position_at(start, v0, gravity, t)[2] == pytest.approx(height, abs=1e-9)
+
+
+def test_time_to_height_of_a_throw_whose_apex_is_the_height():
+    """Thrown up from 0.5 m below the height at 1 m/s under g = -1 m/s^2, the ball just
+    touches the height at its apex, after 1 s: that is its time, not 0."""
+    start, v0 = np.array([0.0, 0.0, -0.48]), np.array([0.5, 0.0, 1.0])
+    assert bal.time_to_height(start, v0, -1.0, height=0.02) == 1.0
+    assert bal.time_to_height(np.zeros(3), np.array([0.0, 0.0, 3.0]), -4.5, height=1.0) == (
+        pytest.approx(2.0 / 3.0, rel=1e-15)
+    )
