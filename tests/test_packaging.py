@@ -81,13 +81,15 @@ def _normal(name: str) -> str:
 
 
 def _build(tmp_path: Path) -> tuple[Path, Path]:
-    """(wheel, sdist) built by ``python -m build`` from a copy of the sources."""
-    source = tmp_path / "source"  # a copy: the build writes egg-info beside the sources
+    """(wheel, sdist) built by ``python -m build`` from a copy of the sources (the wheel
+    from the sdist, compiling the C++ core)."""
+    source = tmp_path / "source"  # a copy: nothing of the build lands beside the sources
     shutil.copytree(
         ROOT / "src", source / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info")
     )
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
+    for name in ("pyproject.toml", "README.md", "LICENSE", "CMakeLists.txt"):
         shutil.copy(ROOT / name, source / name)
+    shutil.copytree(ROOT / "cpp", source / "cpp")  # the compiled core's sources
     dist = tmp_path / "dist"
     subprocess.run(
         [sys.executable, "-m", "build", "--outdir", str(dist), str(source)],
@@ -110,18 +112,20 @@ def _clean_venv(path: Path) -> Path:
 def test_wheel_installs_alone_and_swats_in_a_clean_venv(tmp_path):
     """`python -m build` makes a wheel and an sdist that carry the package data and the
     LICENSE; the wheel installs into a clean venv with the core dependencies only, and
-    `flyswatter swat --json` lands the demo swat there."""
+    `flyswatter swat --json` lands the demo swat there (precise mode: through the
+    compiled core the wheel carries)."""
     wheel, sdist = _build(tmp_path)
     data = sorted(p.name for p in (ROOT / "src" / "flyswatter" / "data").glob("*.csv"))
     assert data
     with tarfile.open(sdist) as archive:
         names = {Path(*Path(name).parts[1:]).as_posix() for name in archive.getnames()}
-    assert {"LICENSE", "pyproject.toml"} <= names
+    assert {"LICENSE", "pyproject.toml", "CMakeLists.txt", "cpp/dynamics.cpp"} <= names
     assert {f"src/flyswatter/data/{name}" for name in data} <= names
     with zipfile.ZipFile(wheel) as archive:
         names = set(archive.namelist())
     assert {f"flyswatter/data/{name}" for name in data} <= names
     assert any(name.endswith(".dist-info/licenses/LICENSE") for name in names)
+    assert any(re.fullmatch(r"_flyswatter_core\..*\.so", name) for name in names), names
 
     bin_ = _clean_venv(tmp_path / "venv")
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}

@@ -2,6 +2,7 @@
 
 * :mod:`~flyswatter.model.ballistics` -- the launch velocity that lands the ball in the basket;
 * :mod:`~flyswatter.model.control` -- task-priority differential IK (the report's controller);
+* :mod:`~flyswatter.model.dynamics` -- the motors' inverse dynamics of batches, compiled;
 * :mod:`~flyswatter.model.geometry` -- the swatter's geometry, distances between simple shapes;
 * :mod:`~flyswatter.model.robot` -- example-robot-data's UR10 with the swatter of SPEC.md;
 * :mod:`~flyswatter.model.scenario` -- the fly, the basket, gravity and the impact model;

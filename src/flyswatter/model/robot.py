@@ -23,6 +23,7 @@ import pinocchio as pin
 
 from flyswatter.config import JOINT_NAMES, UR10, WORLD, WorldConfig
 from flyswatter.errors import FlyswatterError
+from flyswatter.model.dynamics import InverseDynamics
 
 UR10_URDF = "robots/ur_description/urdf/ur10_robot.urdf"
 ERD_SHARE_NAME = "example-robot-data"
@@ -182,6 +183,11 @@ class SwatterRobot:
         self.tool0_frame_id = self.model.getFrameId(TOOL0_FRAME)
         self.elbow_frame_id = self.model.getFrameId(ELBOW_FRAME)
 
+    @functools.cached_property
+    def dynamics(self) -> InverseDynamics:
+        """The motors' inverse dynamics of batches, in the compiled core (same model)."""
+        return InverseDynamics(self.model, _DAMPING, UR10.torque)
+
     def tip_placement(self, q: np.ndarray) -> pin.SE3:
         """T_world_tip at q."""
         pin.forwardKinematics(self.model, self.data, q)
@@ -265,9 +271,9 @@ class SwatterRobot:
         (the model's armature) and viscous friction (``UR10.joint_damping``):
         what a motor must produce. The arm's torques use the real -9.81 m/s^2
         whatever the ball's gravity is: only the fly's world is slowed down
-        for display.
+        for display. One state here; :attr:`dynamics` evaluates whole batches.
         """
-        return pin.rnea(self.model, self.data, q, qd, qdd) + _DAMPING * qd
+        return self.dynamics.torques(q, qd, qdd)[0]
 
     def peak_torque_ratio(self, q: np.ndarray, qd: np.ndarray, t: np.ndarray) -> float:
         """max_k,i |tau_i| / limit_i of a joint-velocity command sequence.
@@ -276,7 +282,8 @@ class SwatterRobot:
         then on; tau is the inverse dynamics (Earth gravity) at (q[k+1], qd[k+1])
         with the acceleration (qd[k+1] - qd[k]) / (t[k+1] - t[k]): how the
         simulator's episodes measure their torques, and how precise mode checks a
-        plan's before it is run.
+        plan's before it is run. The whole sequence is one call into the compiled
+        core.
 
         Args:
             q: (N, 6) the configuration of each sample [rad].
@@ -285,8 +292,7 @@ class SwatterRobot:
         """
         if len(t) < 2:
             return 0.0
-        tau = self.command_torques(q, qd, t)
-        return float(np.max(np.abs(tau) / np.asarray(UR10.joint_torque)))
+        return self.dynamics.peak(q[1:], qd[1:], _command_accelerations(qd, t)).ratio
 
     def command_torques(self, q: np.ndarray, qd: np.ndarray, t: np.ndarray) -> np.ndarray:
         """The motor torques [N m], (N - 1, 6), of a joint-velocity command sequence.
@@ -294,11 +300,12 @@ class SwatterRobot:
         Row k is the inverse dynamics at (q[k+1], qd[k+1]) with the acceleration
         (qd[k+1] - qd[k]) / (t[k+1] - t[k]) (see :meth:`peak_torque_ratio`).
         """
-        qdd = np.diff(qd, axis=0) / np.diff(t)[:, None]
-        model, data = self.model, self.data
-        states = zip(q[1:], qd[1:], qdd, strict=True)
-        tau = np.array([pin.rnea(model, data, *state) for state in states]).reshape(-1, 6)
-        return tau + _DAMPING * qd[1:]
+        return self.dynamics.torques(q[1:], qd[1:], _command_accelerations(qd, t))
+
+
+def _command_accelerations(qd: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(N - 1, 6): the acceleration of each period of a joint-velocity command sequence."""
+    return np.diff(qd, axis=0) / np.diff(t)[:, None]
 
 
 def rotation_exp(rotation_vector: np.ndarray) -> np.ndarray:

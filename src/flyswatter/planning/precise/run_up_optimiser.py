@@ -212,16 +212,14 @@ class RunUpOptimiser:
     def measure(self, motion: AccelerationSpline, times: np.ndarray, iterations: int) -> RunUp:
         """How low and how hard ``motion`` goes at ``times`` [s]."""
         q, qd, qdd = motion.sample(times)
-        tau = np.array(
-            [self.robot.inverse_dynamics(*state) for state in zip(q, qd, qdd, strict=True)]
-        )
+        peak = self.robot.dynamics.peak(q, qd, qdd)
         heights = self.monitor.ground_heights(ur_kinematics.link_placements(q))
         lowest = np.unravel_index(int(np.argmin(heights)), heights.shape)
         return RunUp(
             motion,
             float(heights[lowest]),
             self.monitor.ground_names[lowest[1]],
-            float(np.max(np.abs(tau) / np.asarray(UR10.torque))),
+            peak.ratio,
             iterations,
         )
 

@@ -1,0 +1,48 @@
+# The compiled core of flyswatter: a nanobind extension on Pinocchio's C++ API, built by
+# scikit-build-core (pyproject.toml). Pinocchio's algorithms are used header-only: the
+# extension links no Pinocchio, Boost or urdfdom library, so it loads with any `pin` wheel
+# installed beside it, and the numbers of the model come from the Python model at run time.
+cmake_minimum_required(VERSION 3.18...3.31)
+project(${SKBUILD_PROJECT_NAME} LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+
+# The `pin` wheel (with its `build` extra: Eigen and urdfdom's headers) installs
+# Pinocchio's headers and CMake configuration under the cmeel prefix of site-packages.
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -m cmeel cmake
+  OUTPUT_VARIABLE CMEEL_PREFIX_PATH OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+list(APPEND CMAKE_PREFIX_PATH ${CMEEL_PREFIX_PATH})
+find_package(pinocchio REQUIRED)
+
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+  OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+find_package(nanobind CONFIG REQUIRED)
+
+nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp)
+target_compile_features(_flyswatter_core PRIVATE cxx_std_17)
+# Pinocchio's include directories and definitions, not its libraries (its header target
+# also names Boost's serialization library, which nothing here uses): its algorithms are
+# templates, compiled here
+get_target_property(PINOCCHIO_INCLUDE_DIRS pinocchio::pinocchio_headers INTERFACE_INCLUDE_DIRECTORIES)
+get_target_property(PINOCCHIO_DEFINITIONS pinocchio::pinocchio_headers INTERFACE_COMPILE_DEFINITIONS)
+target_include_directories(_flyswatter_core SYSTEM PRIVATE ${PINOCCHIO_INCLUDE_DIRS})
+target_compile_definitions(_flyswatter_core PRIVATE ${PINOCCHIO_DEFINITIONS})
+target_link_libraries(_flyswatter_core PRIVATE Eigen3::Eigen Boost::headers)
+# portable release code: the wheel runs on any x86-64 (no -march=native)
+target_compile_options(_flyswatter_core PRIVATE $<$<CONFIG:Release>:-O3>)
+
+install(TARGETS _flyswatter_core LIBRARY DESTINATION .)
+
+# An editable install adds the sources to sys.path by a .pth file, as setuptools does:
+# site-packages' .pth paths come after PYTHONPATH, so a copy of the sources there
+# (developers, mutation testing) is the package that is imported.
+if(SKBUILD_STATE STREQUAL "editable")
+  file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/_flyswatter_sources.pth" "${CMAKE_CURRENT_SOURCE_DIR}/src\n")
+  install(FILES "${CMAKE_CURRENT_BINARY_DIR}/_flyswatter_sources.pth" DESTINATION .)
+endif()

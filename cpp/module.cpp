@@ -1,0 +1,113 @@
+// The Python bindings of the compiled core (the `_flyswatter_core` extension module).
+// Batches cross as NumPy arrays, once per call: the loops over samples run here.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "dynamics.hpp"
+
+namespace nb = nanobind;
+using flyswatter::InverseDynamics;
+using flyswatter::ModelNumbers;
+
+namespace {
+
+using Matrix = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using Vector = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
+template <typename Target>
+Target rows_of(const Matrix& array, const char* name, std::size_t columns) {
+  if (array.shape(1) != columns) {
+    throw std::invalid_argument(std::string(name) + " must have " + std::to_string(columns) +
+                                " columns");
+  }
+  Target out(static_cast<Eigen::Index>(array.shape(0)), static_cast<Eigen::Index>(columns));
+  std::copy(array.data(), array.data() + array.size(), out.data());
+  return out;
+}
+
+Eigen::VectorXd vector_of(const Vector& array) {
+  return Eigen::Map<const Eigen::VectorXd>(array.data(), static_cast<Eigen::Index>(array.size()));
+}
+
+// The row count of three (n, nv) batches, which must agree.
+std::size_t batch_rows(const InverseDynamics& dynamics, const Matrix& q, const Matrix& v,
+                       const Matrix& a) {
+  const auto nv = static_cast<std::size_t>(dynamics.nv());
+  for (const Matrix* array : {&q, &v, &a}) {
+    if (array->shape(1) != nv || array->shape(0) != q.shape(0)) {
+      throw std::invalid_argument("q, v and a must be (n, " + std::to_string(nv) +
+                                  ") arrays of one n");
+    }
+  }
+  return q.shape(0);
+}
+
+}  // namespace
+
+NB_MODULE(_flyswatter_core, m) {
+  m.doc() = "flyswatter's compiled core: batched robot computations on Pinocchio's C++ API.";
+
+  nb::class_<InverseDynamics>(m, "InverseDynamics",
+                              "The motors' inverse dynamics of batches of samples.")
+      .def(
+          "__init__",
+          [](InverseDynamics* self, std::vector<int> parents,
+             std::vector<std::string> joint_types, const Matrix& axes, const Matrix& placements,
+             const Vector& masses, const Matrix& levers, const Matrix& rotational,
+             const Vector& armature, const Vector& gravity, const Vector& damping,
+             const Vector& limits) {
+            ModelNumbers numbers;
+            numbers.parents = std::move(parents);
+            numbers.joint_types = std::move(joint_types);
+            numbers.axes = rows_of<decltype(numbers.axes)>(axes, "axes", 3);
+            numbers.placements = rows_of<decltype(numbers.placements)>(placements, "placements", 12);
+            numbers.masses = vector_of(masses);
+            numbers.levers = rows_of<decltype(numbers.levers)>(levers, "levers", 3);
+            numbers.rotational = rows_of<decltype(numbers.rotational)>(rotational, "rotational", 9);
+            numbers.armature = vector_of(armature);
+            if (gravity.size() != 3) throw std::invalid_argument("gravity must be a 3-vector");
+            numbers.gravity = Eigen::Map<const Eigen::Vector3d>(gravity.data());
+            new (self) InverseDynamics(flyswatter::build_model(numbers), vector_of(damping),
+                                       vector_of(limits));
+          },
+          nb::arg("parents"), nb::arg("joint_types"), nb::arg("axes"), nb::arg("placements"),
+          nb::arg("masses"), nb::arg("levers"), nb::arg("rotational"), nb::arg("armature"),
+          nb::arg("gravity"), nb::arg("damping"), nb::arg("limits"),
+          "A Pinocchio model built from the numbers of each joint (index 0, the universe, "
+          "is skipped): parents, Pinocchio's joint type names, axes (n, 3), placements "
+          "(n, 12: the rotation row by row, then the translation), body masses, levers "
+          "(n, 3) and rotational inertias (n, 9, about the centre of mass); the armature, "
+          "gravity (3,), the drives' viscous damping and the torque limits (nv,).")
+      .def_prop_ro("nv", &InverseDynamics::nv, "The number of joints.")
+      .def(
+          "torques",
+          [](InverseDynamics& self, const Matrix& q, const Matrix& v, const Matrix& a) {
+            const std::size_t n = batch_rows(self, q, v, a);
+            const auto nv = static_cast<std::size_t>(self.nv());
+            auto* tau = new double[n * nv];
+            nb::capsule owner(tau, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+            self.torques(q.data(), v.data(), a.data(), n, tau);
+            return nb::ndarray<nb::numpy, double, nb::ndim<2>>(tau, {n, nv}, owner);
+          },
+          nb::arg("q"), nb::arg("v"), nb::arg("a"),
+          "(n, nv) motor torques: RNEA plus damping * v, of each row of q, v, a.")
+      .def(
+          "peak",
+          [](InverseDynamics& self, const Matrix& q, const Matrix& v, const Matrix& a) {
+            const std::size_t n = batch_rows(self, q, v, a);
+            const auto peak = self.peak(q.data(), v.data(), a.data(), n);
+            return std::make_tuple(peak.ratio, static_cast<long>(peak.sample), peak.joint);
+          },
+          nb::arg("q"), nb::arg("v"), nb::arg("a"),
+          "(ratio, sample, joint): the largest |tau_i| / limit_i over the batch and where "
+          "(the first such sample; (0.0, -1, -1) for an empty batch).");
+}

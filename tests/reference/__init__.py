@@ -1,0 +1,1 @@
+"""The Python implementations that the compiled core replaced, kept as its reference."""
