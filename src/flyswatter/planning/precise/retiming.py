@@ -36,14 +36,15 @@ rest of the package does not need.
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import warnings
 
 import numpy as np
-import pinocchio as pin
 
 from flyswatter.config import UR10, PreciseConfig
+from flyswatter.model.dynamics import InverseDynamics
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.trajectories.path_timing import PathTiming, TrajectoryTail
 from flyswatter.trajectories.ruckig_motion import KinematicLimits, RuckigTrajectory
@@ -71,6 +72,8 @@ class TorqueRetiming:
         self.velocity = np.asarray(limits.velocity, float)
         damping = np.asarray(UR10.joint_damping) * self.velocity
         self.torque = TORQUE_SHARE * np.asarray(UR10.torque, float) - damping
+        # the links' and rotors' torques alone: the friction is taken off the limits above
+        self.rigid = InverseDynamics(robot.model, np.zeros(robot.model.nv), UR10.torque)
         self._toppra = None
 
     def load(self) -> None:
@@ -156,12 +159,11 @@ class TorqueRetiming:
         ta = self._modules()
         geometric = ta.SplineInterpolator(s, q, bc_type=("natural", (1, tangent)))
         path = geometric.cspl  # the same scipy CubicSpline TOPP-RA times
-        model, data = self.robot.model, self.robot.data
         velocity = ta.constraint.JointVelocityConstraint(
             np.stack([-VELOCITY_SHARE * self.velocity, VELOCITY_SHARE * self.velocity], axis=1)
         )
-        torque = ta.constraint.JointTorqueConstraint(
-            lambda q_, qd_, qdd_: pin.rnea(model, data, q_, qd_, qdd_),
+        torque = _batched_torque_constraint(ta)(
+            self.rigid,
             np.stack([-self.torque, self.torque], axis=1),
             np.zeros(6),
             discretization_scheme=ta.constraint.DiscretizationType.Interpolation,
@@ -199,3 +201,40 @@ class TorqueRetiming:
         is where its path bends most per unit of length; even steps cover the rest.
         """
         return np.union1d(knots, np.linspace(0.0, 1.0, GRIDPOINTS))
+
+
+@functools.cache
+def _batched_torque_constraint(ta):
+    """TOPP-RA's joint torque constraint with its inverse dynamics in three batched calls.
+
+    TOPP-RA's own :class:`JointTorqueConstraint` calls its ``inv_dyn`` three times per
+    grid point, from Python; this one takes an :class:`InverseDynamics` and evaluates
+    the same coefficients over the whole grid in three calls into the compiled core:
+    ``c = tau(p, 0, 0)``, ``a = tau(p, 0, p') - c`` and ``b = tau(p, p', p'') - c``, the
+    torque along the path being ``a s'' + b s'^2 + c``. Dry friction is not supported
+    (TOPP-RA adds it to ``c``; the UR10's drives are modelled with viscous friction).
+    """
+    from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
+
+    class BatchedJointTorqueConstraint(ta.constraint.JointTorqueConstraint):
+        def compute_constraint_params(self, path, gridpoints):
+            if path.dof != self.get_dof():
+                raise ValueError(f"constraint dof {self.get_dof()} != path dof {path.dof}")
+            if np.any(self.fs_coef != 0.0):
+                raise ValueError("the batched torque constraint has no dry friction")
+            p, ps, pss = path.eval(gridpoints), path.evald(gridpoints), path.evaldd(gridpoints)
+            zero = np.zeros_like(p)
+            dof = path.dof
+            F = np.concatenate([np.eye(dof), -np.eye(dof)])
+            g = np.concatenate([self.tau_lim[:, 1], -self.tau_lim[:, 0]])
+            dynamics = self.inv_dyn
+            c = dynamics.torques(p, zero, zero)
+            a = dynamics.torques(p, zero, ps) - c
+            b = dynamics.torques(p, ps, pss) - c
+            if self.discretization_type == ta.constraint.DiscretizationType.Collocation:
+                return a, b, c, F, g, None, None
+            return canlinear_colloc_to_interpolate(
+                a, b, c, F, g, None, None, gridpoints, identical=True
+            )
+
+    return BatchedJointTorqueConstraint
