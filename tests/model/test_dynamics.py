@@ -3,11 +3,14 @@ on random batches, the model it builds against Pinocchio's, and its errors."""
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from flyswatter.config import UR10
+from flyswatter.errors import FlyswatterError
 from flyswatter.model.dynamics import InverseDynamics, TorquePeak
 from flyswatter.model.robot import SwatterRobot
 from reference import torques as reference
@@ -158,6 +161,14 @@ def test_batches_of_different_lengths_are_refused(robot):
         robot.dynamics._core.torques(np.zeros((3, 6)), np.zeros((2, 6)), np.zeros((3, 6)))
     with pytest.raises(ValueError, match="q, v and a must be"):
         robot.dynamics._core.peak(np.zeros((3, 5)), np.zeros((3, 5)), np.zeros((3, 5)))
+
+
+def test_an_unbuilt_core_is_a_one_line_error_saying_how_to_build_it(robot, monkeypatch):
+    monkeypatch.setitem(sys.modules, "_flyswatter_core", None)  # import fails
+    with pytest.raises(FlyswatterError, match="compiled core is not built") as error:
+        InverseDynamics(robot.model, np.zeros(6), LIMITS)
+    assert "make install" in str(error.value)
+    assert len(str(error.value).splitlines()) == 1
 
 
 def test_a_joint_the_core_does_not_build_is_refused():
