@@ -156,3 +156,59 @@ def test_episode_minimum_is_within_its_spread_below_the_exact_minimum(bodies, rn
     )
     found = bodies.episode_minimum(qs)
     assert exact - EPISODE_SPREAD <= found <= exact
+
+
+def _pressed_together(bodies, placements, pair, depth):
+    """The placements with the pair's first body moved against the second, along their
+    witness direction, until the hulls overlap by ``depth`` [m] (0: just touching).
+
+    The contact is found by bisection on the sign of coal's distance; ``depth`` is then
+    added along the same line.
+    """
+    a = bodies.pairs[pair][0]
+    start, direction = bodies.witness_direction(placements, pair)
+    towards = placements[a, :3, :3] @ direction
+
+    def moved(s):
+        out = placements.copy()
+        out[a, :3, 3] -= s * towards
+        return out
+
+    clear, overlapping = 0.0, start + 0.01
+    assert bodies.pair_distance(moved(overlapping), pair) < 0.0
+    for _ in range(60):
+        middle = 0.5 * (clear + overlapping)
+        if bodies.pair_distance(moved(middle), pair) > 0.0:
+            clear = middle
+        else:
+            overlapping = middle
+    return moved(overlapping + depth)
+
+
+@pytest.mark.parametrize("depth", [0.0, 1e-8, 1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 1e-4])
+def test_witness_direction_separates_touching_and_barely_overlapping_bodies(bodies, depth):
+    """At and just past contact the direction still points from the second body to the
+    first: moving the first body along it separates the pair. Where coal's nearest points
+    coincide (a contact too shallow for it to resolve), it is the direction between the
+    bodies' origins."""
+    q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
+    clear = bodies.placements(ur_kinematics.link_placements(q[None]))[0]
+    step = 1e-3  # [m]
+    coincident = 0
+    for pair in (0, 6, 21):  # base-upper arm, base-plate, forearm-plate
+        a, b = bodies.pairs[pair]
+        placements = _pressed_together(bodies, clear, pair, depth)
+        distance, direction = bodies.witness_direction(placements, pair)
+        first, second = bodies._witnesses()
+        assert np.linalg.norm(direction) == pytest.approx(1.0, abs=1e-12)
+        assert distance <= 0.0
+        apart = placements.copy()
+        apart[a, :3, 3] += step * (placements[a, :3, :3] @ direction)
+        assert bodies.pair_distance(apart, pair) - distance > 0.5 * step
+        if np.linalg.norm(first - second) < 1e-9:
+            coincident += 1
+            centres = placements[a, :3, 3] - placements[b, :3, 3]
+            expected = placements[a, :3, :3].T @ centres / np.linalg.norm(centres)
+            assert np.allclose(direction, expected, atol=1e-12)
+    if depth <= 1e-7:
+        assert coincident == 3  # coal reports the contact as a touch

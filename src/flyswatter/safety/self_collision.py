@@ -208,17 +208,19 @@ class SelfCollision:
         """(exact distance, unit direction) of one pair at one configuration (K, 4, 4).
 
         The direction is from the second body to the first, in the first body's
-        frame.
+        frame. Where coal's nearest points coincide (touching, or an overlap too
+        shallow for it to resolve), the direction between the bodies' origins
+        stands in.
         """
         a, b = self.pairs[pair]
         distance = self.pair_distance(placements, pair)
         first, second = self._witnesses()
         gap = first - second
         norm = float(np.linalg.norm(gap))
-        if norm < 1e-9:  # touching or deep: the centres' direction
+        if norm < 1e-9:  # no nearest points to go by: from the second origin to the first
             gap = placements[a, :3, 3] - placements[b, :3, 3]
             norm = max(float(np.linalg.norm(gap)), 1e-12)
-        if distance < 0.0:  # penetration: the nearest points are swapped
+        elif distance < 0.0:  # penetration: the nearest points are swapped
             gap = -gap
         return distance, placements[a, :3, :3].T @ (gap / norm)
 
