@@ -6,11 +6,18 @@ import coal
 import numpy as np
 import pinocchio as pin
 import pytest
+import scipy.spatial
 
 from flyswatter.config import UR10, SeedConfig
 from flyswatter.model import geometry, ur_kinematics
+from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME
 from flyswatter.safety.excluded_pairs import CONSTANT_PAIRS
-from flyswatter.safety.self_collision import EPISODE_SPREAD, SelfCollision
+from flyswatter.safety.self_collision import (
+    EPISODE_SPREAD,
+    DisplacementRates,
+    SelfCollision,
+    _convex,
+)
 
 
 @pytest.fixture(scope="module")
@@ -70,14 +77,25 @@ def test_capsules_and_separating_bounds_never_exceed_the_hull_distance(bodies, r
 
 
 def test_separating_bound_is_tight_along_the_witness_direction(bodies, rng):
-    """Along the nearest points' direction the separating bound is within 2 mm of the distance."""
+    """Along the nearest points' direction the separating bound is the distance, for a
+    batch of configurations and every pair, overlapping or not: to GJK's tolerance for
+    the meshes' hulls and the plate's box, and to the handle's polygon (its points
+    circumscribe the cylinder coal measures) for the handle."""
     qs, placements = _random_placements(bodies, rng, 20)
+    pairs = np.arange(len(bodies.pairs))
+    exact = np.empty((len(qs), len(pairs)))
+    directions = np.empty((len(qs), len(pairs), 3))
     for n in range(len(qs)):
-        for p in range(len(bodies.pairs)):
-            exact, direction = bodies.witness_direction(placements[n], p)
-            if exact > 1e-3:
-                bound = bodies.separating_bounds(placements[n : n + 1], [p], direction[None, None])
-                assert exact - 2e-3 <= bound[0, 0] <= exact + 1e-9
+        for p in pairs:
+            exact[n, p], directions[n, p] = bodies.witness_direction(placements[n], int(p))
+    assert (exact < 0.0).any() and (exact > 0.0).any()
+    bound = bodies.separating_bounds(placements, pairs, directions)
+    handle = bodies.names.index(HANDLE_NAME)
+    cylinder = bodies.shapes[handle]
+    polygon = cylinder.radius * (1.0 / np.cos(np.pi / 16) - 1.0)  # [m]
+    slack = np.where((bodies.pairs == handle).any(axis=1), polygon, 0.0) + 1e-6
+    assert np.all(bound <= exact + 1e-9)
+    assert np.all(bound >= exact - slack)
 
 
 def test_hull_distance_is_at_most_the_mesh_distance(robot, bodies, rng):
@@ -212,3 +230,148 @@ def test_witness_direction_separates_touching_and_barely_overlapping_bodies(bodi
             assert np.allclose(direction, expected, atol=1e-12)
     if depth <= 1e-7:
         assert coincident == 3  # coal reports the contact as a touch
+
+
+def _world_points(placements, vertices):
+    """(N, V, 3) the vertices (V, 3) of one object placed at (N, 4, 4) [m]."""
+    return np.einsum("nij,vj->nvi", placements[:, :3, :3], vertices) + placements[:, None, :3, 3]
+
+
+def test_placements_from_geometry_equal_the_closed_form_ones(bodies, rng):
+    """The objects placed from Pinocchio's geometry placements (the robot's own model)
+    and from the closed-form link placements agree."""
+    qs, placements = _random_placements(bodies, rng, 10)
+    for n, q in enumerate(qs):
+        from_geometry = bodies.placements_from_geometry(bodies.robot.geometry_placements(q))
+        assert np.allclose(from_geometry, placements[n], atol=1e-9)
+
+
+def test_reach_is_the_chain_length_plus_the_extent(bodies, robot):
+    """reach[k, i]: the joint placements' lengths from joint i to the object's joint, plus
+    the object's farthest point from its joint; zero for joints that do not carry the
+    object (and column 0, no joint)."""
+    model, collision = robot.model, robot.collision_model
+    lengths = [np.linalg.norm(model.jointPlacements[j].translation) for j in range(7)]
+    for k, name in enumerate(bodies.names):
+        obj = collision.geometryObjects[collision.getGeometryId(name)]
+        joint = int(obj.parentJoint)
+        assert bodies.joints[k] == joint
+        local = bodies.vertices[k] @ obj.placement.rotation.T + obj.placement.translation
+        extent = np.linalg.norm(local, axis=1).max()
+        expected = np.zeros(7)
+        for i in range(1, joint + 1):
+            expected[i] = sum(lengths[i + 1 : joint + 1]) + extent
+        assert np.allclose(bodies.reach[k], expected, atol=1e-12)
+
+
+def test_reach_bounds_the_motion_of_every_point(bodies, rng):
+    """No hull vertex moves farther than reach @ |dq| for a joint displacement dq (each
+    joint alone, and all together), from random configurations."""
+    qs, placements = _random_placements(bodies, rng, 30)
+    displacements = [np.eye(6)[i] * rng.uniform(-0.5, 0.5, (len(qs), 1)) for i in range(6)]
+    displacements.append(rng.uniform(-0.5, 0.5, qs.shape))
+    for dq in displacements:
+        later = bodies.placements(ur_kinematics.link_placements(qs + dq))
+        for k in range(len(bodies.names)):
+            vertices = bodies.vertices[k]
+            moved = _world_points(later[:, k], vertices) - _world_points(placements[:, k], vertices)
+            distance = np.linalg.norm(moved, axis=2).max(axis=1)
+            assert np.all(distance <= np.abs(dq) @ bodies.reach[k, 1:] + 1e-12)
+
+
+def test_pair_rates_bound_the_relative_motion_of_each_pair(bodies, rng):
+    """A pair's bodies move one against the other (the second's vertices seen from the
+    first, or the other way round) by no more than pair_rates @ |dq|; the joints
+    outside the pair's span move them not at all, and their rates are zero."""
+    qs, placements = _random_placements(bodies, rng, 30)
+    dq = rng.uniform(-0.5, 0.5, qs.shape)
+    later = bodies.placements(ur_kinematics.link_placements(qs + dq))
+    for p, (a, b) in enumerate(bodies.pairs):
+        low, high = (a, b) if bodies.joints[a] <= bodies.joints[b] else (b, a)
+        span = np.zeros(6, dtype=bool)
+        span[bodies.joints[low] : bodies.joints[high]] = True  # joints low+1 .. high
+        assert np.all(bodies.pair_rates[p, ~span] == 0.0)
+        assert np.all(bodies.pair_rates[p, span] > 0.0)
+
+        def seen_from_low(M, high=high, low=low):
+            return _world_points(np.linalg.inv(M[:, low]) @ M[:, high], bodies.vertices[high])
+
+        relative = np.linalg.norm(seen_from_low(later) - seen_from_low(placements), axis=2)
+        assert np.all(relative.max(axis=1) <= np.abs(dq) @ bodies.pair_rates[p] + 1e-12)
+        outside = bodies.placements(ur_kinematics.link_placements(qs + dq * ~span))
+        assert np.allclose(seen_from_low(outside), seen_from_low(placements), atol=1e-9)
+
+
+def test_capsules_contain_every_hull_vertex(bodies):
+    """Every vertex of an object's hull is within its capsule (own frame)."""
+    for k in range(len(bodies.names)):
+        (start, end), radius = bodies.capsules[k], bodies.capsule_radii[k]
+        vertices = bodies.vertices[k]
+        distance = geometry.point_segment_distance(vertices, start, end)
+        assert np.all(distance <= radius + 1e-12)
+
+
+def test_plate_hull_is_its_box(bodies):
+    """The plate is a box: its hull's vertices are the box's eight corners."""
+    k = bodies.names.index(PLATE_NAME)
+    box = bodies.shapes[k]
+    assert isinstance(box, coal.Box)
+    half = np.asarray(box.halfSide)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half
+    vertices = bodies.vertices[k]
+    assert len(vertices) == 8
+    assert np.allclose(np.sort(vertices, axis=0), np.sort(corners, axis=0), atol=1e-15)
+    assert {tuple(v) for v in vertices} == {tuple(c) for c in corners}
+
+
+def test_handle_hull_contains_its_cylinder(bodies):
+    """The handle is a cylinder (coal measures the cylinder itself): the hull of its points
+    contains both end circles, and is no more than 2 % wider."""
+    k = bodies.names.index(HANDLE_NAME)
+    cylinder = bodies.shapes[k]
+    assert isinstance(cylinder, coal.Cylinder)
+    r, h = cylinder.radius, cylinder.halfLength
+    vertices = bodies.vertices[k]
+    hull = scipy.spatial.ConvexHull(vertices)
+    angles = np.linspace(0.0, 2.0 * np.pi, 721)
+    circle = np.c_[r * np.cos(angles), r * np.sin(angles)]
+    for z in (-h, h):
+        rim = np.c_[circle, np.full(len(angles), z)]
+        assert np.all(rim @ hull.equations[:, :3].T + hull.equations[:, 3] <= 1e-12)
+    assert np.all(np.linalg.norm(vertices[:, :2], axis=1) <= 1.02 * r)
+    assert np.allclose(np.abs(vertices[:, 2]), h)
+
+
+def test_unsupported_collision_shapes_are_refused():
+    """Only meshes, boxes and cylinders have hulls here: any other shape is an error
+    that names it."""
+    with pytest.raises(TypeError, match="unsupported collision shape Sphere"):
+        _convex(coal.Sphere(0.1))
+
+
+def test_displacement_rates_are_the_reach_without_the_pan_joint(bodies, rng):
+    """DisplacementRates.of: the ground and base rows are the objects' reach with the pan
+    column zero, the pairs' rows their pair_rates. They bound what they are for: an
+    object's height change and the plate's and handle's change of distance from the base
+    (the origin, on the pan axis), which the pan joint alone leaves unchanged."""
+    names = ["upper_arm_link_0", "wrist_3_link_0", PLATE_NAME, HANDLE_NAME]
+    rates = DisplacementRates.of(bodies, names)
+    index = [bodies.names.index(name) for name in names]
+    assert np.all(rates.ground[:, 0] == 0.0) and np.all(rates.base[:, 0] == 0.0)
+    assert np.array_equal(rates.ground[:, 1:], bodies.reach[index, 2:])
+    swatter = [bodies.names.index(PLATE_NAME), bodies.names.index(HANDLE_NAME)]
+    assert np.array_equal(rates.base[:, 1:], bodies.reach[swatter, 2:])
+    assert np.array_equal(rates.pairs, bodies.pair_rates)
+    qs, placements = _random_placements(bodies, rng, 30)
+    pan = np.zeros_like(qs)
+    pan[:, 0] = rng.uniform(-2.0, 2.0, len(qs))
+    for dq in (rng.uniform(-0.5, 0.5, qs.shape), pan):
+        later = bodies.placements(ur_kinematics.link_placements(qs + dq))
+        for rows, objects, measure in (
+            (rates.ground, index, lambda x: x[..., 2]),
+            (rates.base, swatter, lambda x: np.linalg.norm(x, axis=-1)),
+        ):
+            for row, k in zip(rows, objects, strict=True):
+                before = measure(_world_points(placements[:, k], bodies.vertices[k]))
+                after = measure(_world_points(later[:, k], bodies.vertices[k]))
+                assert np.all(np.abs(after - before).max(axis=1) <= np.abs(dq) @ row + 1e-9)
