@@ -375,3 +375,102 @@ def test_displacement_rates_are_the_reach_without_the_pan_joint(bodies, rng):
                 before = measure(_world_points(placements[:, k], bodies.vertices[k]))
                 after = measure(_world_points(later[:, k], bodies.vertices[k]))
                 assert np.all(np.abs(after - before).max(axis=1) <= np.abs(dq) @ row + 1e-9)
+
+
+def _hull_signed_distance(vertices, point):
+    """The signed distance [m] from a point to the convex hull of vertices (own frame):
+    the distance to the nearest of the hull's triangles, negative inside."""
+    hull = scipy.spatial.ConvexHull(vertices)
+    a, b, c = (vertices[hull.simplices[:, i]] for i in range(3))
+    normal = np.cross(b - a, c - a)
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    height = np.einsum("ti,ti->t", point - a, normal)
+    foot = point - height[:, None] * normal
+    inside = np.ones(len(a), dtype=bool)  # the foot within the triangle: on each edge's inner side
+    for p, q in ((a, b), (b, c), (c, a)):
+        inside &= np.einsum("ti,ti->t", np.cross(q - p, foot - p), normal) >= 0.0
+    edges = np.min(
+        [geometry.point_segment_distance(point, p, q) for p, q in ((a, b), (b, c), (c, a))],
+        axis=0,
+    )
+    distance = np.where(inside, np.abs(height), edges).min()
+    outside = np.any(hull.equations[:, :3] @ point + hull.equations[:, 3] > 0.0)
+    return float(distance if outside else -distance)
+
+
+def _cylinder_signed_distance(radius, half_length, point):
+    """The signed distance [m] from a point to a cylinder about z (own frame)."""
+    radial = np.hypot(point[0], point[1]) - radius
+    axial = abs(point[2]) - half_length
+    if radial <= 0.0 and axial <= 0.0:
+        return float(max(radial, axial))
+    return float(np.hypot(max(radial, 0.0), max(axial, 0.0)))
+
+
+def test_ball_distance_is_the_distance_from_the_point_to_the_hull(bodies, rng):
+    """ball_distance from points inside (negative: minus the depth), near and far from
+    each object placed anywhere, against the hull's (the meshes, the plate's box) or the
+    cylinder's signed distance."""
+    for k in range(len(bodies.names)):
+        rotation = pin.Quaternion(rng.normal(size=4)).normalized().matrix()
+        placement = np.eye(4)
+        placement[:3, :3], placement[:3, 3] = rotation, rng.normal(scale=0.5, size=3)
+        vertices = bodies.vertices[k]
+        middle = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+        directions = rng.normal(size=(4, 3))
+        directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+        size = np.linalg.norm(vertices - middle, axis=1).max()
+        local = [middle, *(middle + directions * size * np.array([[0.3], [1.1], [1.5], [3.0]]))]
+        shape = bodies.shapes[k]
+        for point in local:
+            if isinstance(shape, coal.Cylinder):
+                expected = _cylinder_signed_distance(shape.radius, shape.halfLength, point)
+            else:
+                expected = _hull_signed_distance(vertices, point)
+            centre = rotation @ point + placement[:3, 3]
+            found = bodies.ball_distance(placement, k, centre)
+            assert found == pytest.approx(expected, abs=1e-6)
+        assert bodies.ball_distance(placement, k, placement[:3, :3] @ middle + placement[:3, 3]) < 0
+
+
+def test_witness_direction_is_the_distance_gradient(bodies, rng):
+    """The direction is that of coal's nearest points (from the second body to the first;
+    swapped for an overlap), and moving the first body along it by e changes the
+    distance by e: the gradient of the signed distance, for separated and overlapping
+    pairs alike."""
+    qs, placements = _random_placements(bodies, rng, 20)
+    step = 1e-4  # [m]
+    overlapping = 0
+    for n in range(len(qs)):
+        for p, (a, _) in enumerate(bodies.pairs):
+            distance, direction = bodies.witness_direction(placements[n], p)
+            first, second = bodies._witnesses()
+            assert distance == bodies.pair_distance(placements[n], p)
+            world = placements[n, a, :3, :3] @ direction
+            gap = (first - second) / np.linalg.norm(first - second)
+            assert np.allclose(world, gap if distance > 0.0 else -gap, atol=1e-12)
+            moved = placements[n].copy()
+            moved[a, :3, 3] += step * world
+            assert bodies.pair_distance(moved, p) - distance == pytest.approx(step, abs=1e-7)
+            overlapping += distance < 0.0
+    assert overlapping > 0
+
+
+def test_nearest_counts_only_pairs_strictly_below(bodies):
+    """nearest(below=d): None unless some pair is nearer than d, else the nearest pair,
+    its distance and its witnesses; the same from q or from the placements."""
+    q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
+    placements = bodies.placements(ur_kinematics.link_placements(q[None]))[0]
+    distances = [bodies.pair_distance(placements, p) for p in range(len(bodies.pairs))]
+    p = int(np.argmin(distances))
+    d = distances[p]
+    assert bodies.nearest(q, below=d) is None
+    assert bodies.nearest(placements=placements, below=d - 0.01) is None
+    for near in (
+        bodies.nearest(q, below=np.nextafter(d, np.inf)),
+        bodies.nearest(placements=placements),
+        bodies.minimum(q),
+    ):
+        assert near.distance == d
+        assert near.pair == (bodies.names[bodies.pairs[p][0]], bodies.names[bodies.pairs[p][1]])
+        assert np.linalg.norm(near.witness[0] - near.witness[1]) == pytest.approx(abs(d))
