@@ -11,6 +11,7 @@ import scipy.spatial
 from flyswatter.config import UR10, SeedConfig
 from flyswatter.model import geometry, ur_kinematics
 from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME
+from flyswatter.safety import self_collision
 from flyswatter.safety.excluded_pairs import CONSTANT_PAIRS
 from flyswatter.safety.self_collision import (
     EPISODE_SPREAD,
@@ -474,3 +475,104 @@ def test_nearest_counts_only_pairs_strictly_below(bodies):
         assert near.distance == d
         assert near.pair == (bodies.names[bodies.pairs[p][0]], bodies.names[bodies.pairs[p][1]])
         assert np.linalg.norm(near.witness[0] - near.witness[1]) == pytest.approx(abs(d))
+
+
+HOME = np.array(SeedConfig().home_positive_y)  # wrist_3 at 0; the forearm-wrist_2 pair nearest
+
+
+def _step_bound(bodies, qs):
+    """Each step's bound on how far any pair's bodies moved one against the other [m]."""
+    return (np.abs(np.diff(qs, axis=0)) @ bodies.pair_rates.T).max(axis=1)
+
+
+def _exact_minimum(bodies, qs):
+    """The brute-force smallest hull distance over every pair and configuration [m]."""
+    placements = bodies.placements(ur_kinematics.link_placements(qs))
+    return min(
+        bodies.pair_distance(placements[n], p)
+        for n in range(len(qs))
+        for p in range(len(bodies.pairs))
+    )
+
+
+def test_episode_minimum_of_no_configuration_is_infinite(bodies):
+    """An empty record has no distance: +inf, below which every record's minimum lies."""
+    assert bodies.episode_minimum(np.empty((0, 6))) == np.inf
+
+
+def test_episode_minimum_is_exact_for_exact_repeats_and_distinct_states(bodies):
+    """Repeats lower nothing; configurations that moved apart are each measured exactly,
+    the first and the last included."""
+    d = bodies.minimum(HOME).distance
+    far = HOME + np.array([0.0, 0.0, 0.0, 0.4, 0.0, 0.0])
+    assert bodies.minimum(far).distance > d + 1e-4
+    assert bodies.episode_minimum(HOME) == d
+    assert bodies.episode_minimum(np.stack([HOME] * 3)) == d
+    assert bodies.episode_minimum(np.stack([HOME, far])) == d
+    assert bodies.episode_minimum(np.stack([far, HOME])) == d
+    assert bodies.episode_minimum(np.stack([far, HOME, far, HOME])) == d
+
+
+def test_episode_minimum_lowers_a_representative_by_its_near_repeats_bound(bodies):
+    """A configuration stands for the near-repeats that follow it: its distances are
+    lowered by their summed step bound, at the start of a record, after a move, and
+    when the same representative comes back exactly."""
+    d = bodies.minimum(HOME).distance
+    far = HOME + np.array([0.0, 0.0, 0.0, 0.4, 0.0, 0.0])
+    jitter = np.array([1e-7, -2e-7, 1e-7, 3e-7, -1e-7, 2e-7])
+    near = np.stack([HOME, HOME + jitter, HOME - jitter])
+    spread = _step_bound(bodies, near).sum()
+    assert 0.0 < spread <= EPISODE_SPREAD
+    for qs in (near, np.vstack([far, near]), np.vstack([near, far, HOME])):
+        found = bodies.episode_minimum(qs)
+        assert found == pytest.approx(d - spread, abs=1e-15)
+        assert _exact_minimum(bodies, qs) - EPISODE_SPREAD <= found
+
+
+def test_episode_minimum_stands_for_a_step_of_exactly_the_spread(bodies):
+    """A step whose bound is exactly EPISODE_SPREAD is still stood for (lowered by
+    it). Turning wrist_3 from 0 keeps the step exact, so that its bound can be made
+    exactly the spread."""
+    rate = bodies.pair_rates[:, 5].max()
+    turn = EPISODE_SPREAD / rate
+    later = HOME.copy()
+    for _ in range(20):
+        later[5] = turn
+        bound = _step_bound(bodies, np.stack([HOME, later]))[0]
+        if bound == EPISODE_SPREAD:
+            break
+        turn = np.nextafter(turn, np.inf if bound < EPISODE_SPREAD else -np.inf)
+    assert bound == EPISODE_SPREAD
+    found = bodies.episode_minimum(np.stack([HOME, later]))
+    assert found == bodies.minimum(HOME).distance - EPISODE_SPREAD
+
+
+def test_episode_minimum_follows_a_slow_approach(bodies):
+    """Steps each within EPISODE_SPREAD add up: a slow approach (wrist_1 turning by
+    10 mrad in 1,000 steps, wrist_3 closing on the forearm by over 50 spreads) is not
+    stood for by its start."""
+    start = np.array([1.53, 0.27, -1.88, 0.24, -2.63, -4.7])
+    qs = start + np.linspace(0.0, 0.01, 1001)[:, None] * np.eye(6)[3]
+    assert _step_bound(bodies, qs).max() < EPISODE_SPREAD
+    ends = [bodies.minimum(q).distance for q in (qs[0], qs[-1])]
+    assert ends[1] < ends[0] - 50 * EPISODE_SPREAD
+    exact = min(bodies.minimum(q).distance for q in qs)
+    assert exact - EPISODE_SPREAD <= bodies.episode_minimum(qs) <= exact
+
+
+def test_episode_minimum_keeps_its_rules_at_a_coarse_spread(bodies, monkeypatch):
+    """With a spread of 10 cm (far coarser than the capsules' slack) the representative's
+    lowering and the branch and bound are still exact: the result is the representative's
+    distance less its near-repeat's bound, below a distinct state at the same distance."""
+    spread = 0.1
+    monkeypatch.setattr(self_collision, "EPISODE_SPREAD", spread)
+    wrist = HOME + np.array([0.0, 0.0, 0.0, 0.06 / bodies.pair_rates[:, 3].max(), 0.0, 0.0])
+    turned = HOME + np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])  # not the nearest pair's joint
+    qs = np.stack([HOME, wrist, turned])
+    bounds = _step_bound(bodies, qs)
+    assert bounds[0] <= spread < bounds[1]
+    d = bodies.minimum(HOME).distance
+    assert bodies.minimum(turned).distance == d
+    found = bodies.episode_minimum(qs)
+    assert found == pytest.approx(d - bounds[0], abs=1e-15)
+    assert _exact_minimum(bodies, qs) - spread <= found
