@@ -21,8 +21,12 @@ from flyswatter.safety.self_collision import (
 )
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def bodies(robot) -> SelfCollision:
+    """The session's robot's bodies, built anew for each test (a fraction of a second
+    once the meshes are loaded): every test then runs the constructor, whose hulls,
+    capsules and rates it checks, and a mutation run credits a function only to the
+    tests during which it runs."""
     return SelfCollision(robot)
 
 
