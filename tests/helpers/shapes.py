@@ -21,6 +21,14 @@ def handle_rim(robot: SwatterRobot, q: np.ndarray, n: int = 720) -> np.ndarray:
     return local @ handle.rotation.T + handle.translation
 
 
+def plate_corners(robot: SwatterRobot, q: np.ndarray) -> np.ndarray:
+    """(8, 3) the plate box's corners at q [m, world], from the world's half extents."""
+    plate = robot.tip_placement(q)
+    half = np.asarray(robot.world.plate_half_extents)
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    return (signs * half) @ plate.rotation.T + plate.translation
+
+
 def mesh_vertices(robot: SwatterRobot, q: np.ndarray, name: str) -> np.ndarray:
     """(V, 3) every vertex of one collision mesh at q [m, world] (the mesh, not its hull)."""
     index = robot.collision_model.getGeometryId(name)

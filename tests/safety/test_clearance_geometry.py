@@ -11,7 +11,7 @@ import scipy.spatial
 from flyswatter.model import ur_kinematics
 from flyswatter.safety.clearance import ClearanceMonitor
 from helpers.configurations import configurations
-from helpers.shapes import distances_to_base, handle_rim, mesh_vertices
+from helpers.shapes import distances_to_base, handle_rim, mesh_vertices, plate_corners
 
 # every collision object but base_link_0 (on the ground by design) and ee_link_0 (a
 # placeholder inside wrist_3), in the columns' order: the meshes, then the swatter
@@ -38,11 +38,10 @@ def qs() -> np.ndarray:
     return configurations(np.random.default_rng(7), 60)
 
 
-def _exact_heights(robot, monitor, q) -> np.ndarray:
+def _exact_heights(robot, q) -> np.ndarray:
     """Each object's lowest point at q from its raw mesh, corners or rims [m]."""
     heights = [mesh_vertices(robot, q, name)[:, 2].min() for name in GROUND_NAMES[:-2]]
-    plate = robot.tip_placement(q)
-    heights.append((monitor.plate_corners @ plate.rotation.T + plate.translation)[:, 2].min())
+    heights.append(plate_corners(robot, q)[:, 2].min())
     heights.append(handle_rim(robot, q)[:, 2].min())
     return np.array(heights)
 
@@ -56,7 +55,7 @@ def test_every_objects_height_in_a_batch_is_exact(robot, monitor, qs):
     heights = monitor.ground_heights(ur_kinematics.link_placements(qs))
     assert heights.shape == (len(qs), len(GROUND_NAMES))
     for row, q in zip(heights, qs, strict=True):
-        np.testing.assert_allclose(row, _exact_heights(robot, monitor, q), atol=1e-6)
+        np.testing.assert_allclose(row, _exact_heights(robot, q), atol=1e-6)
 
 
 def test_skipped_meshes_stand_in_by_their_spheres_bottom(robot, monitor, qs):
@@ -115,8 +114,7 @@ def test_ground_upper_bound_is_the_lowest_inner_ball_bottom_or_plate_corner(robo
             (links[link][n, :3, :3] @ centre + links[link][n, :3, 3])[2] - radius
             for link, centre, radius in monitor.inner_balls
         ]
-        plate = robot.tip_placement(q)
-        corner = (monitor.plate_corners @ plate.rotation.T + plate.translation)[:, 2].min()
+        corner = plate_corners(robot, q)[:, 2].min()
         assert bound[n] == pytest.approx(min(*bottoms, corner), abs=1e-9)
 
 
@@ -124,7 +122,7 @@ def test_smallest_clearances_are_exact_minima(robot, monitor, qs):
     """The smallest over a batch (skipping meshes that cannot hold it) equals the exact
     minimum over every object and configuration."""
     ground, base = monitor.smallest_clearances(qs)
-    exact = np.array([_exact_heights(robot, monitor, q) for q in qs])
+    exact = np.array([_exact_heights(robot, q) for q in qs])
     assert ground == pytest.approx(exact.min(), abs=1e-6)
     bases = np.array([distances_to_base(robot, q) for q in qs])
     assert base == pytest.approx(bases.min(), abs=1e-6)

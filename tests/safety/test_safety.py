@@ -14,7 +14,7 @@ from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.safety_filter import FILTER_ROUNDS, SafetyFilter, _project
 from flyswatter.simulation.system import simulate
 from helpers.motions import on_segment
-from helpers.shapes import handle_rim
+from helpers.shapes import handle_rim, plate_corners
 
 DT = 0.002  # [s]
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])  # clear of the ground, the base and itself
@@ -74,9 +74,7 @@ def test_each_objects_clearance_is_its_lowest_point(monitor, robot, rng):
             assert ground[k] == pytest.approx(
                 np.min(vertices @ M.rotation[2] + M.translation[2]), abs=1e-12
             )
-        plate = robot.tip_placement(q)
-        corners = monitor.plate_corners @ plate.rotation.T + plate.translation
-        assert ground[-2] == pytest.approx(corners[:, 2].min(), abs=1e-12)
+        assert ground[-2] == pytest.approx(plate_corners(robot, q)[:, 2].min(), abs=1e-12)
         assert ground[-1] == pytest.approx(handle_rim(robot, q)[:, 2].min(), abs=1e-6)
         clearance = monitor.summary(ground, np.ones(2))
         assert clearance.lowest == names[int(np.argmin(ground))]
