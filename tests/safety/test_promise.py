@@ -262,3 +262,38 @@ def test_a_launch_velocity_of_another_length_is_an_error(planner, kept):
     short = dataclasses.replace(kept, launch_velocity=list(kept.planned_launch_velocity[:2]))
     with pytest.raises(ValueError):
         departures(short, Promise.of(planner.config))
+
+
+@pytest.mark.parametrize(
+    ("change", "size", "tolerance", "text"),
+    [
+        ({"impacts": 2}, 2.0, 1.0, "impacts 2 (one promised)"),
+        ({"impacts": 0}, 0.0, 1.0, "impacts 0 (one promised)"),
+        (
+            {"min_ground_clearance": 0.0},
+            0.01,
+            CLEARANCE_TOLERANCE,
+            "ground 10 mm inside the plan's margin (tolerance 0.5 mm)",
+        ),
+        ({"min_base_clearance": None}, None, CLEARANCE_TOLERANCE, "base: not measured"),
+        (
+            {"min_self_clearance": -0.004},
+            0.014,
+            CLEARANCE_TOLERANCE,
+            "self 14 mm inside the plan's margin (tolerance 0.5 mm)",
+        ),
+        ({"protective_stop": True}, None, 0.0, "stopped: a protective stop"),
+        ({"filtered_periods": 3}, 3.0, 0.0, "stopped 3 periods filtered by the safety filter"),
+        ({"contact_time": None}, None, CONTACT_TIME_TOLERANCE, "contact_time: no impact"),
+    ],
+    ids=lambda value: next(iter(value)) if isinstance(value, dict) else None,
+)
+def test_every_breach_reads_its_size_and_tolerance(planner, kept, change, size, tolerance, text):
+    """Each departure's breach, alone: its size (None where nothing was measured), the
+    tolerance it broke and the sentence a reader sees (the plan's margins are 10 mm)."""
+    promise = Promise.of(planner.config)
+    assert (promise.ground, promise.base, promise.self_distance) == (0.01, 0.01, 0.01)
+    (breach,) = breaches(dataclasses.replace(kept, **change), promise)
+    assert breach.size == (None if size is None else pytest.approx(size, abs=1e-15))
+    assert breach.tolerance == tolerance
+    assert str(breach) == text
