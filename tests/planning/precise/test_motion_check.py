@@ -4,6 +4,7 @@ motions."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -251,6 +252,16 @@ def test_a_motion_just_above_the_torque_margin_fails(planner, monkeypatch):
         verdict = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion)
         assert verdict.failure == expected
         assert verdict.peak_torque_ratio == pytest.approx(ratio, rel=1e-12)
+
+
+def test_torques_that_cannot_be_evaluated_fail(planner, monkeypatch):
+    """A peak torque ratio that is not a number (a state the dynamics cannot evaluate) is
+    refused as a torque failure, never compared into a pass."""
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
+    monkeypatch.setattr(planner.robot, "peak_torque_ratio", lambda *_: float("nan"))
+    verdict = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion)
+    assert verdict.failure == CheckFailure.TORQUE
+    assert math.isnan(verdict.peak_torque_ratio)
 
 
 # --- the ball: waiting before contact, flying after it ----------------------------------

@@ -256,7 +256,7 @@ class MotionCheck:
             return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
         # 6. torques
         torque_ratio = self._peak_torque_ratio(timeline, motion.brake.at_time(0.0)[1])
-        if torque_ratio > TORQUE_MARGIN:
+        if not torque_ratio <= TORQUE_MARGIN:  # NaN, torques that cannot be evaluated, too
             return CheckResult(
                 CheckFailure.TORQUE,
                 peak_torque_ratio=torque_ratio,
