@@ -7,7 +7,8 @@ Times ``planner.plan(scenario)`` with ``time.perf_counter`` in one process
 the report's valid cases and ``--n`` random scenarios of issue 3; each plan
 is repeated ``--repeat`` times and the fastest kept (the least disturbed by
 other processes). Unreachable scenarios are timed too (the planner works
-hardest there: it runs its fine search before giving up).
+hardest there: it runs its fine search before giving up); their own p99 is
+printed beside the whole set's.
 """
 
 from __future__ import annotations
@@ -26,22 +27,23 @@ from flyswatter.model.scenario import Scenario
 from flyswatter.simulation.system import System
 
 
-def time_plans(mode: str, scenarios: list[Scenario], repeat: int) -> tuple[np.ndarray, int]:
-    """(plan times [ms], number unreachable)."""
+def time_plans(mode: str, scenarios: list[Scenario], repeat: int) -> tuple[np.ndarray, np.ndarray]:
+    """(plan times [ms], which plans were refused as unreachable)."""
     planner = System(mode).planner
     planner.plan(scenarios[0])  # warm-up
-    times, unreachable = [], 0
+    times, refused = [], []
     for scenario in scenarios:
-        best = np.inf
+        best, unreachable = np.inf, False
         for _ in range(repeat):
             started = time.perf_counter()
             try:
                 planner.plan(scenario)
             except UnreachableError:
-                unreachable += 1 if best == np.inf else 0
+                unreachable = True
             best = min(best, 1e3 * (time.perf_counter() - started))
         times.append(best)
-    return np.array(times), unreachable
+        refused.append(unreachable)
+    return np.array(times), np.array(refused, dtype=bool)
 
 
 def main() -> None:
@@ -57,16 +59,19 @@ def main() -> None:
             report.append(Scenario(case.fly, case.basket))
     rng_set = [Scenario(s.fly, s.basket) for s in random_scenarios(args.n, args.seed)]
     print(
-        f"{'mode':<9}{'set':<14}{'n':>5}{'median ms':>11}{'p90 ms':>9}{'max ms':>9}{'unreach.':>10}"
+        f"{'mode':<9}{'set':<14}{'n':>5}{'median ms':>11}{'p90 ms':>9}{'p99 ms':>9}"
+        f"{'max ms':>9}{'unreach.':>10}{'refusal p99 ms':>16}"
     )
     for mode in ("seed", "precise"):
         for name, scenarios in (("report cases", report), (f"random {args.n}", rng_set)):
-            times, unreachable = time_plans(mode, scenarios, args.repeat)
+            times, refused = time_plans(mode, scenarios, args.repeat)
             ms = spread(times)
             assert ms is not None, "no scenario to time"
+            refusals = spread(times[refused])
+            refusal = f"{refusals.percentile(99):>16.2f}" if refusals else f"{'-':>16}"
             print(
-                f"{mode:<9}{name:<14}{ms.count:>5}{ms.median:>11.2f}"
-                f"{ms.percentile(90):>9.2f}{ms.max:>9.2f}{unreachable:>10}"
+                f"{mode:<9}{name:<14}{ms.count:>5}{ms.median:>11.2f}{ms.percentile(90):>9.2f}"
+                f"{ms.percentile(99):>9.2f}{ms.max:>9.2f}{int(refused.sum()):>10}{refusal}"
             )
 
 

@@ -17,10 +17,10 @@ def test_bench_random_prints_its_table():
 
 
 def test_bench_planning_prints_both_modes():
-    """bench_planning.py times both modes."""
+    """bench_planning.py times both modes: median, p90, p99 and the refusals' own p99."""
     out = run("bench_planning.py", "--n", "2", "--repeat", "1")
     assert "seed" in out and "precise" in out
-    assert "median ms" in out
+    assert "median ms" in out and "p99 ms" in out and "refusal p99 ms" in out
 
 
 def test_acceleration_sweep_prints_each_limit_set():
