@@ -458,3 +458,61 @@ def test_a_hit_without_a_trajectory_is_refused_with_that_reason(part, failure):
     failures = refusal.value.numbers["failures"]
     assert list(failures) == [failure] and failures[failure] == refusal.value.numbers["tried"]
     assert str(failure) in str(refusal.value)
+
+
+# --- the plate after contact: sampled through the separation window, proven after it ----
+
+
+def _thrown_through_the_plate(timeline, tau: float, speed: float, aside: float = 0.0):
+    """A ball thrown along the plate's face normal, its centre crossing the plate's centre
+    plane ``tau`` after contact [s] at ``speed`` [m/s], ``aside`` [m] off the plate's
+    centre along its width: (fly, launch velocity)."""
+    q = timeline.state(np.array([timeline.contact + tau]))[0]
+    tip = ur_kinematics.forward_kinematics(q)[0] @ T_TOOL0_TIP
+    velocity = -speed * tip[:3, 0]
+    gravity = ballistics.gravity_vector(FAR_FLY.gravity)
+    crossing = tip[:3, 3] + aside * tip[:3, 1]
+    return crossing - velocity * tau - 0.5 * gravity * tau**2, velocity
+
+
+@pytest.mark.parametrize("q_end", ["hit", "start"], ids=["at-rest-at-the-hit", "returning"])
+@pytest.mark.parametrize(
+    "tau", [0.02, mc.SEPARATION_WINDOW + 0.003], ids=["in-the-window", "after-the-window"]
+)
+def test_a_ball_thrown_through_the_plate_after_contact_is_caught(planner, q_end, tau):
+    """A ball thrown through the plate within the separation window (sampled) or just
+    after it, before the next check sample (proven), whether the arm stays at the hit
+    (the motion ends at contact) or returns: refused; thrown past the plate's edge with
+    2 mm beyond the post-contact margin, it passes."""
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, Q_HIT if q_end == "hit" else Q)
+    timeline = Timeline(motion)
+    checker = planner.checker
+    # the first samples: the motion every check period, then every HOLD_PERIOD at rest
+    first = (
+        np.concatenate(
+            [
+                np.linspace(0.0, timeline.end, int(np.ceil(timeline.end / 0.01)) + 1),
+                timeline.end + np.arange(0.0, 1.0, mc.HOLD_PERIOD),
+            ]
+        )
+        - timeline.contact
+    )
+    speed = 10.0
+    after = timeline.contact + np.arange(0.0, 0.1, 1e-4)
+    tips = ur_kinematics.forward_kinematics(timeline.state(after)[0]) @ T_TOOL0_TIP
+    margin = mc.POST_CONTACT_TOLERANCE_FACTOR * _tolerance(checker, timeline)
+    edge = WORLD.plate_half_extents[1] + WORLD.ball_radius
+    for aside, expected in ((0.0, CheckFailure.CATCHES_UP), (edge + margin + 2e-3, None)):
+        fly, launch = _thrown_through_the_plate(timeline, tau, speed, aside)
+        ball = ballistics.position_at(fly, launch, FAR_FLY.gravity, after - timeline.contact)
+        gap = plate_ball_distance(ball, tips[:, :3, :3], tips[:, :3, 3])
+        if expected is None:
+            assert gap.min() > margin
+        else:  # through the plate, and out of it again within 5 ms of tau
+            crossing = (after - timeline.contact)[gap < 0.0]
+            assert len(crossing) and np.all(np.abs(crossing - tau) < 5e-3)
+            if tau > mc.SEPARATION_WINDOW:  # after the window, between two first samples
+                assert crossing.min() > mc.SEPARATION_WINDOW
+                assert not np.any((first >= crossing.min()) & (first <= crossing.max()))
+        verdict = checker(Scenario(tuple(fly), (2.0, -2.0, 0.0)), Q_HIT, launch, motion)
+        assert verdict.failure == expected

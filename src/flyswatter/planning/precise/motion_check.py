@@ -185,6 +185,7 @@ class MotionCheck:
             fly, launch_velocity, scenario.gravity, WORLD.ball_radius
         )
         landing = contact + flight
+        separated = contact + SEPARATION_WINDOW  # the plate's gap proven from then on
         period = cfg.check_period
         # the samples every check proves from: the motion every check period, the arm at
         # rest after it while the ball still flies, and the instants that bound the spans
@@ -193,7 +194,7 @@ class MotionCheck:
                 [
                     np.linspace(0.0, timeline.end, max(2, math.ceil(timeline.end / period) + 1)),
                     np.arange(timeline.end, landing, HOLD_PERIOD),
-                    [contact - cfg.early_touch_window, contact, landing],
+                    [contact - cfg.early_touch_window, contact, separated, landing],
                 ]
             )
         )
@@ -242,14 +243,15 @@ class MotionCheck:
             return CheckResult(CheckFailure.SELF, min_ground=min_ground, min_base=min_base)
         # 5. the flying ball
         flying = self._flying_ball(scenario, launch_velocity, contact, landing, tolerance)
-        # the plate just after contact: sampled densely, the gap must stay open
+        # the plate just after contact: sampled densely (the arm at rest after its motion
+        # included), the gap must stay open; proven from the window's end on
         steps = np.arange(1, round(SEPARATION_WINDOW / SEPARATION_PERIOD) + 1)
         times = contact + steps * SEPARATION_PERIOD
-        close = Samples.of(timeline, times[times < min(landing, timeline.end)], self.bodies)
+        close = Samples.of(timeline, times[times < landing], self.bodies)
         if len(close.t) and np.any(flying.gaps(close)[:, self.plate] < 0.0):
             return CheckResult(CheckFailure.CATCHES_UP)
         after = (t >= contact) & (t <= landing)
-        later = samples.where(after & (t >= contact + SEPARATION_WINDOW))
+        later = samples.where(after & (t >= separated))
         if self.proof.prove(timeline, flying, later, columns=[self.plate]) is not None:
             return CheckResult(CheckFailure.CATCHES_UP)
         if self.proof.prove(timeline, flying, samples.where(after), columns=others) is not None:
