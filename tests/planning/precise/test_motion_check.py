@@ -6,10 +6,11 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import scipy.optimize
 
-from flyswatter.config import WORLD
+from flyswatter.config import UR10, WORLD
 from flyswatter.errors import UnreachableError
 from flyswatter.model import ballistics, ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
@@ -516,3 +517,220 @@ def test_a_ball_thrown_through_the_plate_after_contact_is_caught(planner, q_end,
                 assert not np.any((first >= crossing.min()) & (first <= crossing.max()))
         verdict = checker(Scenario(tuple(fly), (2.0, -2.0, 0.0)), Q_HIT, launch, motion)
         assert verdict.failure == expected
+
+
+# --- the checks' boundaries, to the last bit ---------------------------------------------
+
+
+def test_checks_built_without_bodies_build_their_own(planner):
+    """Without self-collision bodies the checks build them from the robot: a motion gets
+    the same verdict and figures as from the planner's checks."""
+    checker = MotionCheck(
+        planner.robot, planner.monitor, planner.config, planner.limits, planner.lower,
+        planner.upper,
+    )  # fmt: skip
+    assert checker.bodies is not planner.checker.bodies
+    assert checker.bodies.names == planner.checker.bodies.names
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
+    verdict = checker(FAR_FLY, Q_HIT, LAUNCH, motion)
+    assert verdict.failure is None
+    assert verdict == planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion)
+
+
+@pytest.mark.parametrize("margin", ["ground", "base"])
+def test_the_hit_pose_is_refused_only_below_its_margin_with_its_clearances(
+    planner, low, near_base, margin
+):
+    """A hit pose exactly at the ground (base) margin passes the check at contact (the
+    proof over the motion, whose minimum it is, refuses it instead); with the margin one
+    ulp above its clearance it is refused at contact, reporting the pose's clearances and
+    its lowest object."""
+    pose = low if margin == "ground" else near_base
+    clearance = planner.monitor.clearance(pose)
+    at = getattr(clearance, margin)
+    motion = rest_to_rest(planner.limits, Q, pose, Q)
+    later = {
+        "ground": (CheckFailure.APPROACH_GROUND, CheckFailure.AFTER_CONTACT_GROUND),
+        "base": (CheckFailure.BASE,),
+    }[margin]
+    checker = _checker(planner, **{margin: at}, self_distance=0.008)
+    assert checker(FAR_FLY, pose, LAUNCH, motion).failure in later
+    checker = _checker(planner, **{margin: np.nextafter(at, 1.0)}, self_distance=0.008)
+    verdict = checker(FAR_FLY, pose, LAUNCH, motion)
+    assert verdict.failure == CheckFailure.GROUND_AT_CONTACT
+    assert (verdict.min_ground, verdict.min_base, verdict.lowest) == (
+        clearance.ground, clearance.base, clearance.lowest,
+    )  # fmt: skip
+
+
+def test_a_hit_pose_near_itself_is_refused_with_its_ground_and_base_clearances(planner, near_self):
+    """The hit 12 mm from itself, the self margin above that: refused at contact, with
+    the hit pose's ground and base clearances."""
+    start, hit = near_self
+    motion = rest_to_rest(planner.limits, start, hit, start)
+    verdict = _checker(planner, self_distance=0.0125)(FAR_FLY, hit, LAUNCH, motion)
+    assert verdict.failure == CheckFailure.SELF_AT_CONTACT
+    clearance = planner.monitor.clearance(hit)
+    assert (verdict.min_ground, verdict.min_base) == (clearance.ground, clearance.base)
+
+
+JOINT_SLACK = 1e-9  # [rad]: how far the exact extrema may pass a joint limit (rounding)
+
+
+def _limit_for(extremum: float, slack: float) -> float:
+    """The limit L whose L + slack is ``extremum`` exactly, in floating point."""
+    limit = extremum - slack
+    for _ in range(64):
+        if limit + slack == extremum:
+            return limit
+        limit = np.nextafter(limit, np.inf if limit + slack < extremum else -np.inf)
+    raise AssertionError("no such limit")
+
+
+@pytest.mark.parametrize("side", ["lower", "upper"])
+@pytest.mark.parametrize(
+    ("past", "expected"),
+    [(1.5, CheckFailure.JOINT_LIMITS), (1.0, None), (0.5, None), (-0.5, None)],
+)
+def test_a_joint_may_pass_its_limit_by_the_rounding_slack_only(planner, side, past, expected):
+    """The swing's exact wrist_3 extremum beyond the lower (upper) limit by 1.5 times
+    the 1e-9 rad slack is refused; by the slack exactly (to the last bit), by half of it,
+    or half of it short of the limit, it passes."""
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
+    extrema = np.array(
+        [segment.position_extrema() for segment in (motion.approach, motion.brake, motion.back)]
+    )  # (3, 6, 2): per segment and joint, (lowest, highest)
+    joint = 5
+    lower, upper = planner.lower.copy(), planner.upper.copy()
+    if side == "lower":
+        extremum = float(extrema[:, joint, 0].min())
+        exact = -_limit_for(-extremum, JOINT_SLACK)  # L - slack == extremum
+        lower[joint] = exact if past == 1.0 else extremum + past * JOINT_SLACK
+    else:
+        extremum = float(extrema[:, joint, 1].max())
+        exact = _limit_for(extremum, JOINT_SLACK)  # L + slack == extremum
+        upper[joint] = exact if past == 1.0 else extremum - past * JOINT_SLACK
+    checker = MotionCheck(
+        planner.robot, planner.monitor, planner.config, planner.limits, lower, upper,
+        planner.checker.bodies,
+    )  # fmt: skip
+    assert checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure == expected
+
+
+SPEED_SLACK = 1e-12  # relative: how far a re-timed approach's speed bound may pass a limit
+
+
+@pytest.fixture(scope="module")
+def retimed(planner) -> tuple[Motion, np.ndarray]:
+    """The swing with its approach re-timed within the torques, and the largest exact
+    speed bound of the re-timed pieces per joint [rad/s]."""
+    rest = rest_to_rest(planner.limits, Q, Q_HIT, Q)
+    approach = planner.retiming(rest.approach)
+    bound = np.max([p.speed_bound() for p in approach.pieces if hasattr(p, "speed_bound")], 0)
+    return Motion(approach, rest.brake, rest.back), bound
+
+
+@pytest.mark.parametrize(
+    ("past", "expected"), [(1.5, CheckFailure.JOINT_SPEEDS), (1.0, None), (0.5, None)]
+)
+def test_a_retimed_approach_may_pass_a_speed_limit_by_the_rounding_slack_only(
+    planner, retimed, past, expected
+):
+    """A re-timed approach whose exact speed bound passes one joint's planning speed by
+    1.5 times the relative 1e-12 slack is refused; by the slack exactly (to the last bit)
+    or by half of it, it passes."""
+    motion, bound = retimed
+    velocity = np.asarray(planner.limits.velocity, float)
+    joint = int(np.argmax(bound / velocity))
+    speeds = velocity.copy()
+    speeds[joint] = bound[joint] / (1.0 + past * SPEED_SLACK)
+    if past == 1.0:  # the limit L whose L (1 + slack) is the bound exactly
+        for _ in range(64):
+            product = speeds[joint] * (1.0 + SPEED_SLACK)
+            if product == bound[joint]:
+                break
+            speeds[joint] = np.nextafter(speeds[joint], np.inf if product < bound[joint] else 0)
+        assert speeds[joint] * (1.0 + SPEED_SLACK) == bound[joint]
+    limits = dataclasses.replace(planner.limits, velocity=speeds)
+    checker = MotionCheck(
+        planner.robot, planner.monitor, planner.config, limits, planner.lower, planner.upper,
+        planner.checker.bodies,
+    )  # fmt: skip
+    assert checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure == expected
+
+
+def test_a_motion_exactly_at_the_torque_margin_passes(planner, monkeypatch):
+    """The torque margin set to a motion's peak torque ratio exactly: the motion passes
+    (only a ratio above the margin is refused)."""
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
+    ratio = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion).peak_torque_ratio
+    monkeypatch.setattr(mc, "TORQUE_MARGIN", ratio)
+    assert planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure is None
+
+
+def _hit_in_motion(limits, qd_hit: np.ndarray) -> Motion:
+    """From Q to Q_HIT arriving at ``qd_hit`` [rad/s], braked to rest, back to Q."""
+    approach = time_optimal(Q, ZERO, Q_HIT, qd_hit, limits)
+    brake = time_optimal_stop(Q_HIT, qd_hit, limits)
+    stop = brake.at_time(brake.duration)[0]
+    return Motion(approach, brake, time_optimal(stop, ZERO, Q, ZERO, limits))
+
+
+QD_HIT = np.array([0.8, -0.6, 0.9, 0.5, -0.7, 0.6])  # [rad/s], a hit state in motion
+
+
+@pytest.mark.parametrize("moving", [False, True], ids=["at-rest-at-the-hit", "moving-hit"])
+def test_the_peak_torque_ratio_is_that_of_the_commands_every_control_period(planner, moving):
+    """The reported ratio is the robot's measure of the commands the simulator executes:
+    the plan's average velocity over each control period, the hit velocity in the period
+    holding the contact, then at rest."""
+    motion = _hit_in_motion(planner.limits, QD_HIT if moving else ZERO)
+    timeline = Timeline(motion)
+    dt = planner.config.control_period
+    periods = int(np.ceil(timeline.end / dt))
+    times = dt * np.arange(periods + 2)  # the last two at rest after the motion
+    q = timeline.state(times)[0]
+    qd = np.zeros_like(q)
+    qd[:-1] = np.diff(q, axis=0) / dt
+    qd[int(timeline.contact // dt)] = QD_HIT if moving else ZERO
+    expected = planner.robot.peak_torque_ratio(q, qd, times)
+    verdict = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion)
+    assert verdict.failure is None
+    assert verdict.peak_torque_ratio == pytest.approx(expected, rel=1e-12)
+
+
+def test_an_arm_holding_its_pose_has_the_torque_ratio_of_gravity(planner):
+    """A motion of no length (the arm at rest at the hit, which is the start): the peak
+    torque ratio is that of gravity there, by Pinocchio's inverse dynamics at rest."""
+    motion = rest_to_rest(planner.limits, Q_HIT, Q_HIT, Q_HIT)
+    assert Timeline(motion).end == 0.0
+    robot = planner.robot
+    gravity = pin.rnea(robot.model, robot.data, Q_HIT, ZERO, ZERO)
+    expected = float(np.max(np.abs(gravity) / np.asarray(UR10.joint_torque)))
+    verdict = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion)
+    assert verdict.failure is None
+    assert verdict.peak_torque_ratio == pytest.approx(expected, rel=1e-12)
+
+
+def test_the_flying_balls_speed_bound_is_its_largest_speed_at_an_intervals_ends(planner):
+    """On intervals after contact, the flying ball's speed bound is its larger speed at
+    their two ends (the speed of a ballistic flight is largest at an end), and so never
+    below its speed inside them."""
+    scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), gravity=-9.81)
+    launch, contact = np.array([1.0, -0.5, 3.0]), 0.4  # rising until 0.31 s after contact
+    landing = contact + ballistics.time_to_height(
+        scenario.fly_position, launch, scenario.gravity, WORLD.ball_radius
+    )
+    flying = planner.checker._flying_ball(scenario, launch, contact, landing, 1e-4)
+    t0 = contact + np.array([0.0, 0.05, 0.2, 0.3, 0.45])
+    t1 = t0 + np.array([0.1, 0.2, 0.05, 0.1, 0.15])
+
+    def speed(t):
+        return np.linalg.norm(
+            launch + np.outer(t - contact, ballistics.gravity_vector(scenario.gravity)), axis=-1
+        )
+
+    bound = flying.ball_speed(t0, t1)
+    assert bound == pytest.approx(np.maximum(speed(t0), speed(t1)), rel=1e-12)
+    inside = t0[:, None] + (t1 - t0)[:, None] * np.linspace(0.0, 1.0, 101)
+    assert np.all(bound[:, None] >= speed(inside.ravel()).reshape(inside.shape) - 1e-12)
