@@ -734,3 +734,149 @@ def test_the_flying_balls_speed_bound_is_its_largest_speed_at_an_intervals_ends(
     assert bound == pytest.approx(np.maximum(speed(t0), speed(t1)), rel=1e-12)
     inside = t0[:, None] + (t1 - t0)[:, None] * np.linspace(0.0, 1.0, 101)
     assert np.all(bound[:, None] >= speed(inside.ravel()).reshape(inside.shape) - 1e-12)
+
+
+# --- the figures a verdict reports: at the first samples ---------------------------------
+
+
+def _arm_samples(checker, timeline: Timeline, landing: float) -> Samples:
+    """The first samples of the motion the clearances are proven from (the module's text):
+    every check period from the start to the end, and the instants that bound the spans
+    (the early touch window, the contact, the end of the separation window, the landing)
+    that fall within the motion."""
+    cfg, contact, end = checker.config, timeline.contact, timeline.end
+    grid = np.linspace(0.0, end, max(2, int(np.ceil(end / cfg.check_period)) + 1))
+    instants = [contact - cfg.early_touch_window, contact, contact + mc.SEPARATION_WINDOW, landing]
+    times = np.unique(np.concatenate([grid, instants]))
+    return Samples.of(timeline, times[(times >= 0.0) & (times <= end)], checker.bodies)
+
+
+def _landing(scenario: Scenario, launch: np.ndarray, timeline: Timeline) -> float:
+    flight = ballistics.time_to_height(
+        scenario.fly_position, launch, scenario.gravity, WORLD.ball_radius
+    )
+    return timeline.contact + flight
+
+
+def _self_bounds(checker, samples: Samples) -> np.ndarray:
+    """(N, P) the lower bounds on every pair's distance the self check proves from.
+
+    The capsules' distance; for a pair whose capsules come within the margin, at the
+    samples nearest to an anchor (every ``ANCHOR_STRIDE``-th sample) of which one has them
+    within it, also the hulls' extents along the exact witness direction at the anchor.
+    """
+    bodies, margin = checker.bodies, checker.config.margins.self_distance
+    capsules = bodies.capsule_distances(samples.placements)
+    anchors = np.arange(0, len(samples.t), mc.ANCHOR_STRIDE)
+    nearest = anchors[np.abs(samples.t[:, None] - samples.t[anchors][None, :]).argmin(axis=1)]
+    out = capsules.copy()
+    for pair in np.nonzero((capsules < margin).any(axis=0))[0]:
+        for anchor in anchors:
+            served = nearest == anchor
+            if not np.any(capsules[served, pair] < margin):
+                continue
+            direction = bodies.witness_direction(samples.placements[anchor], int(pair))[1]
+            along = np.broadcast_to(direction, (int(served.sum()), 1, 3))
+            bound = bodies.separating_bounds(samples.placements[served], [pair], along)[:, 0]
+            out[served, pair] = np.maximum(capsules[served, pair], bound)
+    return out
+
+
+def test_a_passing_verdict_reports_the_smallest_clearances_at_the_first_samples(planner, near_self):
+    """An approach that folds the wrist from far to 15 mm from the forearm (wrist_3 too
+    comes near it on the way) and a return to 12 mm, kept with the self margin 1 mm short
+    of that: it reports the smallest ground and base clearances and self bound at the
+    first samples (the self bound within the exact distances)."""
+    hit, end = near_self
+    motion = rest_to_rest(planner.limits, SELF_OPEN - [0, 0, 0, 1, 1, 0], hit, end)
+    checker = _checker(planner, self_distance=0.011)
+    verdict = checker(FAR_FLY, hit, LAUNCH, motion)
+    assert verdict.failure is None
+    timeline = Timeline(motion)
+    samples = _arm_samples(checker, timeline, _landing(FAR_FLY, LAUNCH, timeline))
+    ground, base = planner.monitor.batch_clearance(
+        timeline.state(samples.t)[0], exact_below=mc.EXACT_CLEARANCE_BELOW
+    )
+    assert verdict.min_ground == pytest.approx(ground.min(), rel=1e-12)
+    assert verdict.min_base == pytest.approx(base.min(), rel=1e-12)
+    bounds = _self_bounds(checker, samples)
+    assert verdict.min_self == pytest.approx(bounds.min(), rel=1e-12)
+    exact = min(checker.bodies.minimum(q).distance for q in timeline.state(samples.t)[0])
+    assert exact - 1e-3 < verdict.min_self <= exact
+
+
+def test_the_waiting_balls_margin_is_the_execution_tolerance_to_the_last_bits(planner, swing):
+    """The plate's margin to the waiting ball is the execution tolerance: the plate's reach
+    times the planning accelerations (and their rounding slack) times dt^2 / 8. With a
+    20 ms control period (a 5 mm tolerance), a ball off the plate's face at the start,
+    which the plate then leaves, is refused half the slack short of the margin and kept
+    0.5 nm beyond it."""
+    motion, timeline = swing
+    dt = 0.02
+    config = dataclasses.replace(planner.config, control_period=dt)
+    checker = MotionCheck(
+        planner.robot, planner.monitor, config, planner.limits, planner.lower, planner.upper,
+        planner.checker.bodies,
+    )  # fmt: skip
+    acceleration = np.asarray(planner.limits.acceleration) * (1.0 + mc.ACCELERATION_SLACK)
+    margin = float(checker.reach[checker.plate] @ acceleration) * dt**2 / 8
+    plate = Samples.of(timeline, np.array([0.0, 0.02]), checker.bodies).placements
+    plate = plate[:, checker.plate]
+    normal = plate[0, :3, 0]  # the face the plate leaves: the ball stays behind it
+    normal = -normal if normal @ (plate[1, :3, 3] - plate[0, :3, 3]) > 0.0 else normal
+    early = np.arange(0.0, timeline.contact - config.early_touch_window, 1e-4)
+    placements = Samples.of(timeline, early, checker.bodies).placements
+    for gap, expected in (
+        (margin * (1.0 - mc.ACCELERATION_SLACK / 2), CheckFailure.PLATE_EARLY),
+        (margin + 5e-10, None),
+    ):
+        ball = plate[0, :3, 3] + (WORLD.plate_half_extents[0] + WORLD.ball_radius + gap) * normal
+        gaps = checker._ball_gaps(np.broadcast_to(ball, (len(early), 3)), placements)
+        assert gaps[0, checker.plate] == pytest.approx(gap, abs=1e-15)
+        assert np.all(gaps[1:, checker.plate] > gap)  # nearest at the start
+        verdict = checker(Scenario(tuple(ball), (2.0, -2.0, 0.0)), Q_HIT, _away(ball), motion)
+        assert verdict.failure == expected
+
+
+@pytest.mark.parametrize("end", ["start", "end"])
+def test_a_motion_starting_or_ending_just_below_the_ground_margin_is_refused_there(
+    planner, low, end
+):
+    """A motion that starts (ends) at rest with the plate 20 mm above the ground, the
+    ground margin 0.1 um above that: refused before (after) contact, with the lowest
+    clearance and object; 0.1 um below it, it passes."""
+    poses = (low, Q_HIT, Q) if end == "start" else (Q, Q_HIT, low)
+    motion = rest_to_rest(planner.limits, *poses)
+    clearance = planner.monitor.clearance(low)
+    failure = CheckFailure.APPROACH_GROUND if end == "start" else CheckFailure.AFTER_CONTACT_GROUND
+    verdict = _checker(planner, ground=clearance.ground + 1e-7)(FAR_FLY, Q_HIT, LAUNCH, motion)
+    assert verdict.failure == failure
+    assert verdict.min_ground == pytest.approx(clearance.ground, abs=1e-9)
+    assert verdict.lowest == clearance.lowest == "swatter_plate"
+    verdict = _checker(planner, ground=clearance.ground - 1e-7)(FAR_FLY, Q_HIT, LAUNCH, motion)
+    assert verdict.failure is None
+
+
+def test_a_return_near_the_base_or_itself_reports_the_smallest_clearances(
+    planner, near_base, near_self
+):
+    """Refused near the base, a return reports its smallest base clearance (its end, 20 mm
+    from the base); refused near itself, its smallest ground and base clearances at the
+    first samples."""
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, near_base)
+    checker = _checker(planner, base=0.02 + BEYOND, self_distance=0.008)
+    verdict = checker(FAR_FLY, Q_HIT, LAUNCH, motion)
+    assert verdict.failure == CheckFailure.BASE
+    assert verdict.min_base == pytest.approx(0.02, abs=1e-9)
+    start, end = near_self
+    motion = rest_to_rest(planner.limits, start, start + 0.05, end)
+    checker = _checker(planner, self_distance=0.012 + BEYOND)
+    verdict = checker(FAR_FLY, start, LAUNCH, motion)
+    assert verdict.failure == CheckFailure.SELF
+    timeline = Timeline(motion)
+    samples = _arm_samples(checker, timeline, _landing(FAR_FLY, LAUNCH, timeline))
+    ground, base = planner.monitor.batch_clearance(
+        timeline.state(samples.t)[0], exact_below=mc.EXACT_CLEARANCE_BELOW
+    )
+    assert verdict.min_ground == pytest.approx(ground.min(), rel=1e-12)
+    assert verdict.min_base == pytest.approx(base.min(), rel=1e-12)
