@@ -880,3 +880,159 @@ def test_a_return_near_the_base_or_itself_reports_the_smallest_clearances(
     )
     assert verdict.min_ground == pytest.approx(ground.min(), rel=1e-12)
     assert verdict.min_base == pytest.approx(base.min(), rel=1e-12)
+
+
+# --- the ball at the instants that bound the spans ----------------------------------------
+
+
+def _link_point(checker, name: str, q: np.ndarray) -> np.ndarray:
+    """(N, 3) the centroid of a collision object's hull at configurations q (N, 6)."""
+    bodies = checker.bodies
+    k = bodies.names.index(name)
+    placed = bodies.placements(ur_kinematics.link_placements(np.atleast_2d(q)))[:, k]
+    return placed[:, :3, 3] + placed[:, :3, :3] @ bodies.vertices[k].mean(axis=0)
+
+
+def _arrival(checker, timeline: Timeline, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """A collision object's centroid at contact and the unit direction it arrives from
+    over the last 50 ms of the approach."""
+    before, at = _link_point(
+        checker, name, timeline.state(timeline.contact - np.array([0.05, 0.0]))[0]
+    )
+    return at, (at - before) / np.linalg.norm(at - before)
+
+
+def test_a_ball_within_the_flight_margin_of_the_arm_at_contact_fails_the_flight(planner, swing):
+    """A ball ahead of wrist_1 as it arrives at the hit (at rest), its gap there 4
+    execution tolerances (outside the waiting ball's margin, inside the flying ball's
+    eight), launched away: the flight crosses the arm at its first instant; 2 mm beyond
+    the flight margin, the motion passes."""
+    checker = planner.checker
+    motion, timeline = swing
+    tolerance = _tolerance(checker, timeline)
+    centre, direction = _arrival(checker, timeline, "wrist_1_link_0")
+    approach = Samples.of(timeline, np.append(np.arange(0.0, timeline.contact, 1e-4),
+                                              timeline.contact), checker.bodies)  # fmt: skip
+    arm_gap, hit_gap = (
+        _ArmBallGap(checker, approach.placements),
+        _ArmBallGap(checker, approach.placements[-1:]),
+    )
+    for gap, expected in (
+        (4.0 * tolerance, CheckFailure.FLIGHT_CROSSES_ARM),
+        (mc.POST_CONTACT_TOLERANCE_FACTOR * tolerance + 2e-3, None),
+    ):
+        ball = centre + _ball_at(lambda s: hit_gap((centre + s * direction)[None]), gap, 0.1) * (
+            direction
+        )
+        assert arm_gap(np.broadcast_to(ball, (len(approach.t), 3))) == pytest.approx(
+            gap, abs=1e-6
+        )  # nearest at contact
+        scenario = Scenario(tuple(ball), (2.0, -2.0, 0.0))
+        verdict = checker(scenario, Q_HIT, 3.0 * direction, motion)
+        assert verdict.failure == expected
+
+
+@pytest.fixture(scope="module")
+def hit_in_motion(planner) -> tuple[Motion, Timeline]:
+    """Out to Q_HIT arriving at QD_HIT, braked, and back."""
+    motion = _hit_in_motion(planner.limits, QD_HIT)
+    return motion, Timeline(motion)
+
+
+def test_a_ball_the_moving_arm_reaches_at_contact_touches_it_early(planner, hit_in_motion):
+    """A ball ahead of the upper arm arriving at a hit in motion, half an execution
+    tolerance from it at contact (more than three away at the start of the early touch
+    window): the arm touches it before contact; two tolerances from it, the ball's flight
+    crosses the arm; 2 mm beyond the flight margin, the motion passes."""
+    checker = planner.checker
+    motion, timeline = hit_in_motion
+    tolerance = _tolerance(checker, timeline)
+    centre, direction = _arrival(checker, timeline, "upper_arm_link_0")
+    times = timeline.contact - np.array([checker.config.early_touch_window, 0.0])
+    before, at = (
+        _ArmBallGap(checker, Samples.of(timeline, np.array([t]), checker.bodies).placements)
+        for t in times
+    )
+    for gap, expected in (
+        (0.5 * tolerance, CheckFailure.ARM_EARLY),
+        (2.0 * tolerance, CheckFailure.FLIGHT_CROSSES_ARM),
+        (mc.POST_CONTACT_TOLERANCE_FACTOR * tolerance + 2e-3, None),
+    ):
+        ball = centre + _ball_at(lambda s: at((centre + s * direction)[None]), gap, 0.2) * (
+            direction
+        )
+        assert before(ball[None]) > 3.0 * tolerance
+        scenario = Scenario(tuple(ball), (2.0, -2.0, 0.0))
+        verdict = checker(scenario, Q_HIT, 4.0 * direction, motion)
+        assert verdict.failure == expected
+
+
+def _ahead_of_the_plate(checker, timeline: Timeline, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """The plate's centre at time t and the normal of the face it moves toward then."""
+    plate = Samples.of(timeline, np.array([t - 0.02, t]), checker.bodies).placements
+    before, at = plate[:, checker.plate]
+    normal = at[:3, 0]
+    return at[:3, 3], normal if normal @ (at[:3, 3] - before[:3, 3]) > 0.0 else -normal
+
+
+def test_a_ball_the_moving_plate_reaches_within_the_early_window_passes(planner, hit_in_motion):
+    """A ball ahead of the plate's face as it arrives at a hit in motion, its gap an
+    execution tolerance less 1 um at the start of the early touch window (the nearest until
+    then): refused, the plate touches it early. 20 um farther, the plate reaches it only
+    within the window (into it at contact), and the ball, launched along the face faster
+    than the plate, leaves it: the motion passes."""
+    checker = planner.checker
+    motion, timeline = hit_in_motion
+    tolerance = _tolerance(checker, timeline)
+    start = timeline.contact - checker.config.early_touch_window
+    centre, normal = _ahead_of_the_plate(checker, timeline, start)
+    times = np.append(np.arange(0.0, start, 1e-4), [start, timeline.contact])
+    tips = ur_kinematics.forward_kinematics(timeline.state(times)[0]) @ T_TOOL0_TIP
+    speed = float((tips[-1, :3, 3] - tips[-2, :3, 3]) @ normal) / (timeline.contact - start)
+    launch = (2.0 * speed + 1.0) * normal
+
+    def gaps(ball):
+        return plate_ball_distance(ball, tips[:, :3, :3], tips[:, :3, 3])
+
+    for gap, expected in ((tolerance - 1e-6, CheckFailure.PLATE_EARLY), (tolerance + 2e-5, None)):
+        ball = centre + _ball_at(lambda s: float(gaps(centre + s * normal)[-2]), gap, 0.1) * normal
+        assert np.argmin(gaps(ball)[:-1]) == len(times) - 2  # nearest at the window's start
+        assert gaps(ball)[-1] < 0.0  # into the ball at contact
+        verdict = checker(Scenario(tuple(ball), (2.0, -2.0, 0.0)), Q_HIT, launch, motion)
+        assert verdict.failure == expected
+
+
+def test_the_plates_flight_margin_after_the_window_is_exact_to_the_last_bits(planner):
+    """From the end of the separation window the plate's margin to the flying ball is
+    POST_CONTACT_TOLERANCE_FACTOR execution tolerances. With a 10 ms control period (a 1 mm
+    tolerance) and the arm at rest at the hit, a ball leaving the plate's face along its
+    normal is refused 0.5 nm short of that margin at the window's end and kept 0.5 nm
+    beyond it."""
+    dt = 0.01
+    config = dataclasses.replace(planner.config, control_period=dt)
+    checker = MotionCheck(
+        planner.robot, planner.monitor, config, planner.limits, planner.lower, planner.upper,
+        planner.checker.bodies,
+    )  # fmt: skip
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, Q_HIT)
+    timeline = Timeline(motion)
+    acceleration = np.asarray(planner.limits.acceleration) * (1.0 + mc.ACCELERATION_SLACK)
+    tolerance = float(checker.reach[checker.plate] @ acceleration) * dt**2 / 8
+    margin = mc.POST_CONTACT_TOLERANCE_FACTOR * tolerance
+    centre, normal = _ahead_of_the_plate(checker, timeline, timeline.contact)
+    window, gravity = mc.SEPARATION_WINDOW, ballistics.gravity_vector(FAR_FLY.gravity)
+    launch = (margin - 2.0 * tolerance) / window * normal - gravity * window  # along the normal
+    for gap, expected in ((margin - 5e-10, CheckFailure.CATCHES_UP), (margin + 5e-10, None)):
+        at_end = centre + (WORLD.plate_half_extents[0] + WORLD.ball_radius + gap) * normal
+        fly = at_end - launch * window - 0.5 * gravity * window**2
+        balls = ballistics.position_at(fly, launch, FAR_FLY.gravity, np.array([0.0, window]))
+        placements = Samples.of(timeline, timeline.contact + np.array([0.0, window]),
+                                checker.bodies).placements  # fmt: skip
+        assert checker._ball_gaps(balls, placements)[:, checker.plate] == pytest.approx(
+            [2.0 * tolerance, gap], abs=3e-4
+        )
+        assert checker._ball_gaps(balls, placements)[1, checker.plate] == pytest.approx(
+            gap, abs=1e-15
+        )
+        verdict = checker(Scenario(tuple(fly), (2.0, -2.0, 0.0)), Q_HIT, launch, motion)
+        assert verdict.failure == expected
