@@ -107,6 +107,7 @@ BEYOND, INSIDE = 5e-4, -1e-3  # [m]: the margin past the motion's distance, and 
 BALL_BEYOND, BALL_INSIDE = 3e-4, -2e-3  # [m]: likewise for the ball (its gap past the margin)
 ZERO = np.zeros(6)
 UP = np.array([0.0, 0.0, 1.0])
+X = np.array([1.0, 0.0, 0.0])
 
 
 def _checker(planner, **margins) -> MotionCheck:
@@ -1035,4 +1036,36 @@ def test_the_plates_flight_margin_after_the_window_is_exact_to_the_last_bits(pla
             gap, abs=1e-15
         )
         verdict = checker(Scenario(tuple(fly), (2.0, -2.0, 0.0)), Q_HIT, launch, motion)
+        assert verdict.failure == expected
+
+
+def test_a_ball_landing_within_the_flight_margin_of_the_arm_at_rest_fails_the_flight(planner, low):
+    """A ball thrown in level along +x to land beside wrist_2 of the arm at rest after its
+    return (to a pose with the wrist 30 mm above the ground), 4 execution tolerances from
+    it as it lands (the nearest of its flight): the flight crosses the arm; 2 mm beyond
+    the flight margin, the motion passes."""
+    checker = planner.checker
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, low)
+    timeline = Timeline(motion)
+    tolerance = _tolerance(checker, timeline)
+    below = _link_point(checker, "wrist_2_link_0", low)[0] * [1.0, 1.0, 0.0]
+    below[2] = WORLD.ball_radius  # a landing ball's centre, under the wrist
+    launch = np.array([3.0, 0.0, 0.0])  # [m/s]
+    flight = timeline.end - timeline.contact + 0.5  # [s]: landing with the arm at rest
+    gravity = ballistics.gravity_vector(FAR_FLY.gravity)
+    at_rest = Samples.of(timeline, np.array([timeline.end]), checker.bodies).placements
+    landing_gap = _ArmBallGap(checker, at_rest)
+    flights = timeline.contact + np.arange(0.0, flight, 1e-3)
+    arm_gap = _ArmBallGap(checker, Samples.of(timeline, flights, checker.bodies).placements)
+    for gap, expected in (
+        (4.0 * tolerance, CheckFailure.FLIGHT_CROSSES_ARM),
+        (mc.POST_CONTACT_TOLERANCE_FACTOR * tolerance + 2e-3, None),
+    ):
+        aside = _ball_at(lambda s: landing_gap((below - s * X)[None]), gap, 0.3)
+        fly = below - aside * X - launch * flight - 0.5 * gravity * flight**2
+        scenario = Scenario(tuple(fly), (2.0, -2.0, 0.0))
+        assert _landing(scenario, launch, timeline) == pytest.approx(timeline.contact + flight)
+        balls = ballistics.position_at(fly, launch, FAR_FLY.gravity, flights - timeline.contact)
+        assert arm_gap(balls) > gap  # nearest as it lands
+        verdict = checker(scenario, Q_HIT, launch, motion)
         assert verdict.failure == expected
