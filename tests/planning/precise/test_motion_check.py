@@ -479,13 +479,20 @@ def _thrown_through_the_plate(timeline, tau: float, speed: float, aside: float =
 
 @pytest.mark.parametrize("q_end", ["hit", "start"], ids=["at-rest-at-the-hit", "returning"])
 @pytest.mark.parametrize(
-    "tau", [0.02, mc.SEPARATION_WINDOW + 0.003], ids=["in-the-window", "after-the-window"]
+    ("tau", "speed"),
+    [
+        (0.02, 10.0),
+        (mc.SEPARATION_WINDOW - mc.SEPARATION_PERIOD, 60.0),
+        (mc.SEPARATION_WINDOW + 0.003, 10.0),
+    ],
+    ids=["in-the-window", "at-the-windows-end", "after-the-window"],
 )
-def test_a_ball_thrown_through_the_plate_after_contact_is_caught(planner, q_end, tau):
-    """A ball thrown through the plate within the separation window (sampled) or just
-    after it, before the next check sample (proven), whether the arm stays at the hit
-    (the motion ends at contact) or returns: refused; thrown past the plate's edge with
-    2 mm beyond the post-contact margin, it passes."""
+def test_a_ball_thrown_through_the_plate_after_contact_is_caught(planner, q_end, tau, speed):
+    """A ball thrown through the plate within the separation window (sampled), in its last
+    millisecond (its last two samples), or just after it, before the next check sample
+    (proven), whether the arm stays at the hit (the motion ends at contact) or returns:
+    refused; thrown past the plate's edge with 2 mm beyond the post-contact margin, it
+    passes."""
     motion = rest_to_rest(planner.limits, Q, Q_HIT, Q_HIT if q_end == "hit" else Q)
     timeline = Timeline(motion)
     checker = planner.checker
@@ -499,8 +506,7 @@ def test_a_ball_thrown_through_the_plate_after_contact_is_caught(planner, q_end,
         )
         - timeline.contact
     )
-    speed = 10.0
-    after = timeline.contact + np.arange(0.0, 0.1, 1e-4)
+    after = timeline.contact + np.arange(0.0, 0.1, 1e-5)
     tips = ur_kinematics.forward_kinematics(timeline.state(after)[0]) @ T_TOOL0_TIP
     margin = mc.POST_CONTACT_TOLERANCE_FACTOR * _tolerance(checker, timeline)
     edge = WORLD.plate_half_extents[1] + WORLD.ball_radius
@@ -513,6 +519,9 @@ def test_a_ball_thrown_through_the_plate_after_contact_is_caught(planner, q_end,
         else:  # through the plate, and out of it again within 5 ms of tau
             crossing = (after - timeline.contact)[gap < 0.0]
             assert len(crossing) and np.all(np.abs(crossing - tau) < 5e-3)
+            if speed > 10.0:  # between the window's last but two samples and its end
+                window = (mc.SEPARATION_WINDOW - 2 * mc.SEPARATION_PERIOD, mc.SEPARATION_WINDOW)
+                assert window[0] < crossing.min() and crossing.max() < window[1]
             if tau > mc.SEPARATION_WINDOW:  # after the window, between two first samples
                 assert crossing.min() > mc.SEPARATION_WINDOW
                 assert not np.any((first >= crossing.min()) & (first <= crossing.max()))
@@ -1069,3 +1078,30 @@ def test_a_ball_landing_within_the_flight_margin_of_the_arm_at_rest_fails_the_fl
         assert arm_gap(balls) > gap  # nearest as it lands
         verdict = checker(scenario, Q_HIT, launch, motion)
         assert verdict.failure == expected
+
+
+def test_the_self_bounds_are_lower_bounds_at_every_instant(planner, near_self):
+    """Between the first samples, where the proof splits an interval, the self
+    clearance's bounds never exceed the exact distances, for every pair: among them
+    forearm-wrist_3, whose capsules come within the margin only at the start of this
+    motion (its later instants have no witness direction)."""
+    hit, end = near_self
+    motion = rest_to_rest(planner.limits, SELF_OPEN - [0, 0, 0, 1, 1, 0], hit, end)
+    checker = _checker(planner, self_distance=0.011)
+    timeline = Timeline(motion)
+    samples = _arm_samples(checker, timeline, _landing(FAR_FLY, LAUNCH, timeline))
+    clearance, _ = checker._self(samples)
+    bodies = checker.bodies
+    between = Samples.of(timeline, np.linspace(0.0, timeline.end, 301)[1:-1:2], bodies)
+    bounds = clearance.gaps(between)
+    exact = np.array(
+        [[bodies.pair_distance(p, pair) for pair in range(len(bodies.pairs))]
+         for p in between.placements]
+    )  # fmt: skip
+    assert np.all(bounds <= exact + 1e-9)
+    capsules = bodies.capsule_distances(samples.placements)
+    pair = [tuple(bodies.names[k] for k in p) for p in bodies.pairs].index(
+        ("forearm_link_0", "wrist_3_link_0")
+    )
+    near = capsules[:, pair] < checker.config.margins.self_distance
+    assert near[0] and not near.all()
