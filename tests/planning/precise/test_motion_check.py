@@ -1105,3 +1105,15 @@ def test_the_self_bounds_are_lower_bounds_at_every_instant(planner, near_self):
     )
     near = capsules[:, pair] < checker.config.margins.self_distance
     assert near[0] and not near.all()
+
+
+def test_self_bounds_below_the_margin_are_sharpened_by_exact_distances(planner, near_self):
+    """The approach from far and the return to wrist_2 12 mm from the forearm, with the
+    self margin 10 um short of that: some of its first self bounds fall below the margin,
+    the exact distances there do not, and the motion passes."""
+    hit, end = near_self
+    motion = rest_to_rest(planner.limits, SELF_OPEN - [0, 0, 0, 1, 1, 0], hit, end)
+    margin = 0.012 - 1e-5
+    verdict = _checker(planner, self_distance=margin)(FAR_FLY, hit, LAUNCH, motion)
+    assert verdict.failure is None
+    assert verdict.min_self < margin
