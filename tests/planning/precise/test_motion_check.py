@@ -803,6 +803,19 @@ def _self_bounds(checker, samples: Samples) -> np.ndarray:
     return out
 
 
+def _assert_smallest_clearances(planner, checker, motion, verdict):
+    """The verdict's smallest ground and base clearances are those of the motion's check
+    samples; returns (its timeline, those samples)."""
+    timeline = Timeline(motion)
+    samples = _arm_samples(checker, timeline, _landing(FAR_FLY, LAUNCH, timeline))
+    ground, base = planner.monitor.batch_clearance(
+        timeline.state(samples.t)[0], exact_below=mc.EXACT_CLEARANCE_BELOW
+    )
+    assert verdict.min_ground == pytest.approx(ground.min(), rel=1e-12)
+    assert verdict.min_base == pytest.approx(base.min(), rel=1e-12)
+    return timeline, samples
+
+
 def test_a_passing_verdict_reports_the_smallest_clearances_at_the_first_samples(planner, near_self):
     """An approach that folds the wrist from far to 15 mm from the forearm (wrist_3 too
     comes near it on the way) and a return to 12 mm, kept with the self margin 1 mm short
@@ -813,13 +826,7 @@ def test_a_passing_verdict_reports_the_smallest_clearances_at_the_first_samples(
     checker = _checker(planner, self_distance=0.011)
     verdict = checker(FAR_FLY, hit, LAUNCH, motion)
     assert verdict.failure is None
-    timeline = Timeline(motion)
-    samples = _arm_samples(checker, timeline, _landing(FAR_FLY, LAUNCH, timeline))
-    ground, base = planner.monitor.batch_clearance(
-        timeline.state(samples.t)[0], exact_below=mc.EXACT_CLEARANCE_BELOW
-    )
-    assert verdict.min_ground == pytest.approx(ground.min(), rel=1e-12)
-    assert verdict.min_base == pytest.approx(base.min(), rel=1e-12)
+    timeline, samples = _assert_smallest_clearances(planner, checker, motion, verdict)
     bounds = _self_bounds(checker, samples)
     assert verdict.min_self == pytest.approx(bounds.min(), rel=1e-12)
     exact = min(checker.bodies.minimum(q).distance for q in timeline.state(samples.t)[0])
@@ -894,13 +901,7 @@ def test_a_return_near_the_base_or_itself_reports_the_smallest_clearances(
     checker = _checker(planner, self_distance=0.012 + BEYOND)
     verdict = checker(FAR_FLY, start, LAUNCH, motion)
     assert verdict.failure == CheckFailure.SELF
-    timeline = Timeline(motion)
-    samples = _arm_samples(checker, timeline, _landing(FAR_FLY, LAUNCH, timeline))
-    ground, base = planner.monitor.batch_clearance(
-        timeline.state(samples.t)[0], exact_below=mc.EXACT_CLEARANCE_BELOW
-    )
-    assert verdict.min_ground == pytest.approx(ground.min(), rel=1e-12)
-    assert verdict.min_base == pytest.approx(base.min(), rel=1e-12)
+    _assert_smallest_clearances(planner, checker, motion, verdict)
 
 
 # --- the ball at the instants that bound the spans ----------------------------------------
