@@ -111,12 +111,18 @@ UP = np.array([0.0, 0.0, 1.0])
 X = np.array([1.0, 0.0, 0.0])
 
 
-def _checker(planner, **margins) -> MotionCheck:
-    """The planner's checks with some margins changed [m]."""
+def _checker(
+    planner, *, control_period=None, limits=None, lower=None, upper=None, **margins
+) -> MotionCheck:
+    """The planner's checks with some margins [m], the control period [s], the limits or
+    the joint ranges changed."""
     grouped = dataclasses.replace(planner.config.margins, **margins)
     config = dataclasses.replace(planner.config, margins=grouped)
+    if control_period is not None:
+        config = dataclasses.replace(config, control_period=control_period)
     return MotionCheck(
-        planner.robot, planner.monitor, config, planner.limits, planner.lower, planner.upper,
+        planner.robot, planner.monitor, config, limits or planner.limits,
+        planner.lower if lower is None else lower, planner.upper if upper is None else upper,
         planner.checker.bodies,
     )  # fmt: skip
 
@@ -236,10 +242,7 @@ def test_a_retimed_approach_just_past_a_speed_limit_fails(planner):
         speeds = velocity.copy()
         speeds[joint] = bound[joint] * factor
         limits = dataclasses.replace(planner.limits, velocity=speeds)
-        checker = MotionCheck(
-            planner.robot, planner.monitor, planner.config, limits, planner.lower,
-            planner.upper, planner.checker.bodies,
-        )  # fmt: skip
+        checker = _checker(planner, limits=limits)
         assert checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure == expected
 
 
@@ -631,10 +634,7 @@ def test_a_joint_may_pass_its_limit_by_the_rounding_slack_only(planner, side, pa
         extremum = float(extrema[:, joint, 1].max())
         exact = _limit_for(extremum, JOINT_SLACK)  # L + slack == extremum
         upper[joint] = exact if past == 1.0 else extremum - past * JOINT_SLACK
-    checker = MotionCheck(
-        planner.robot, planner.monitor, planner.config, planner.limits, lower, upper,
-        planner.checker.bodies,
-    )  # fmt: skip
+    checker = _checker(planner, lower=lower, upper=upper)
     assert checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure == expected
 
 
@@ -673,10 +673,7 @@ def test_a_retimed_approach_may_pass_a_speed_limit_by_the_rounding_slack_only(
             speeds[joint] = np.nextafter(speeds[joint], np.inf if product < bound[joint] else 0)
         assert speeds[joint] * (1.0 + SPEED_SLACK) == bound[joint]
     limits = dataclasses.replace(planner.limits, velocity=speeds)
-    checker = MotionCheck(
-        planner.robot, planner.monitor, planner.config, limits, planner.lower, planner.upper,
-        planner.checker.bodies,
-    )  # fmt: skip
+    checker = _checker(planner, limits=limits)
     assert checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure == expected
 
 
@@ -841,18 +838,14 @@ def test_the_waiting_balls_margin_is_the_execution_tolerance_to_the_last_bits(pl
     0.5 nm beyond it."""
     motion, timeline = swing
     dt = 0.02
-    config = dataclasses.replace(planner.config, control_period=dt)
-    checker = MotionCheck(
-        planner.robot, planner.monitor, config, planner.limits, planner.lower, planner.upper,
-        planner.checker.bodies,
-    )  # fmt: skip
+    checker = _checker(planner, control_period=dt)
     acceleration = np.asarray(planner.limits.acceleration) * (1.0 + mc.ACCELERATION_SLACK)
     margin = float(checker.reach[checker.plate] @ acceleration) * dt**2 / 8
     plate = Samples.of(timeline, np.array([0.0, 0.02]), checker.bodies).placements
     plate = plate[:, checker.plate]
     normal = plate[0, :3, 0]  # the face the plate leaves: the ball stays behind it
     normal = -normal if normal @ (plate[1, :3, 3] - plate[0, :3, 3]) > 0.0 else normal
-    early = np.arange(0.0, timeline.contact - config.early_touch_window, 1e-4)
+    early = np.arange(0.0, timeline.contact - checker.config.early_touch_window, 1e-4)
     placements = Samples.of(timeline, early, checker.bodies).placements
     for gap, expected in (
         (margin * (1.0 - mc.ACCELERATION_SLACK / 2), CheckFailure.PLATE_EARLY),
@@ -1031,11 +1024,7 @@ def test_the_plates_flight_margin_after_the_window_is_exact_to_the_last_bits(pla
     normal is refused 0.5 nm short of that margin at the window's end and kept 0.5 nm
     beyond it."""
     dt = 0.01
-    config = dataclasses.replace(planner.config, control_period=dt)
-    checker = MotionCheck(
-        planner.robot, planner.monitor, config, planner.limits, planner.lower, planner.upper,
-        planner.checker.bodies,
-    )  # fmt: skip
+    checker = _checker(planner, control_period=dt)
     motion = rest_to_rest(planner.limits, Q, Q_HIT, Q_HIT)
     timeline = Timeline(motion)
     acceleration = np.asarray(planner.limits.acceleration) * (1.0 + mc.ACCELERATION_SLACK)
