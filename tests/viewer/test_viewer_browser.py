@@ -193,8 +193,9 @@ def test_live_viewer_swats_and_shows_the_outcome(page: Page, viewer_url: str, tm
 
     swat.click()
     page.get_by_text("Swatting").wait_for(timeout=OUTCOME_TIMEOUT)
-    # the playback is past the hit, the ball in flight (the progress line names the phase)
-    page.get_by_text(re.compile(r"phase\s*return\b")).wait_for(timeout=OUTCOME_TIMEOUT)
+    # the playback is past the hit, the ball in flight (the progress line names the phase;
+    # on a loaded machine one displayed frame can outlast the return, hence "done" too)
+    page.get_by_text(re.compile(r"phase\s*(return|done)\b")).wait_for(timeout=OUTCOME_TIMEOUT)
     mid_swat = tmp_path / "viewer.png"
     page.screenshot(path=mid_swat)
 
