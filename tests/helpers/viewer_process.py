@@ -1,4 +1,5 @@
-"""Shared by the viewer tests: starting `flyswatter view` and reading the URL it prints."""
+"""Shared by the viewer tests: starting `flyswatter view`, reading the URL it prints, and
+stopping it."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 SERVE_TIMEOUT = 120.0  # [s] for the viewer process to print its URL
@@ -46,3 +48,16 @@ def wait_for_url(
         if before is not None:
             before.append(line.rstrip("\n"))
     raise AssertionError("`flyswatter view` did not print its URL")
+
+
+def stop_viewer(process: subprocess.Popen, timeout: float = 60.0) -> None:
+    """Ctrl-C the viewer process, draining its output meanwhile; kill it if it hangs."""
+    assert process.stdout is not None
+    reader = threading.Thread(target=process.stdout.read, daemon=True)
+    reader.start()
+    process.send_signal(signal.SIGINT)
+    try:
+        process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()

@@ -19,7 +19,7 @@ from flyswatter.model.ballistics import min_norm_flight
 from flyswatter.model.scenario import Scenario
 from flyswatter.simulation.result import EpisodeResult
 from flyswatter.simulation.system import simulate
-from helpers.viewer_process import start_viewer, wait_for_url
+from helpers.viewer_process import start_viewer, stop_viewer, wait_for_url
 
 pytest.importorskip("viser", reason="the viewer extra (viser) is not installed")
 
@@ -362,19 +362,6 @@ def test_flyswatter_view_prints_its_url_listens_on_loopback_and_stops_on_ctrl_c(
             process.wait()
 
 
-def _stop(process: subprocess.Popen) -> None:
-    """Ctrl-C the viewer process, draining its output meanwhile; kill it if it hangs."""
-    assert process.stdout is not None
-    reader = threading.Thread(target=process.stdout.read, daemon=True)
-    reader.start()
-    process.send_signal(signal.SIGINT)
-    try:
-        process.wait(timeout=60)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait()
-
-
 def test_flyswatter_view_on_a_busy_port_says_which_port_it_serves_on():
     """A taken --port: viser moves on to a free one, and one line says which."""
     import socket
@@ -392,7 +379,7 @@ def test_flyswatter_view_on_a_busy_port_says_which_port_it_serves_on():
             notes = [line for line in before if "in use" in line]
             assert notes == [f"flyswatter viewer: port {busy} is in use; serving on {port} instead"]
         finally:
-            _stop(process)
+            stop_viewer(process)
 
 
 def test_check_host_refuses_an_address_this_machine_does_not_have():

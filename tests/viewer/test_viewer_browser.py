@@ -11,8 +11,6 @@ import math
 import os
 import re
 import shutil
-import signal
-import subprocess
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -30,7 +28,7 @@ from flyswatter.simulation.registry import make_planner
 from flyswatter.simulation.system import simulate
 from flyswatter.viewer import replay, scene
 from flyswatter.viewer.app import DEFAULT_BASKET, PANEL_SHIFT, VIEW_ASPECT
-from helpers.viewer_process import start_viewer, wait_for_url
+from helpers.viewer_process import start_viewer, stop_viewer, wait_for_url
 
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"]
@@ -96,12 +94,7 @@ def viewer_url() -> Iterator[str]:
     try:
         yield wait_for_url(process, SERVE_TIMEOUT)
     finally:
-        process.send_signal(signal.SIGINT)
-        try:
-            process.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
+        stop_viewer(process, timeout=30)
 
 
 def _keep(path: Path) -> None:
