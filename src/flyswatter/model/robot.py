@@ -271,9 +271,11 @@ class SwatterRobot:
         (the model's armature) and viscous friction (``UR10.joint_damping``):
         what a motor must produce. The arm's torques use the real -9.81 m/s^2
         whatever the ball's gravity is: only the fly's world is slowed down
-        for display. One state here; :attr:`dynamics` evaluates whole batches.
+        for display. One state by Pinocchio's own binding (a call into the compiled core
+        costs more than it saves for a single state); :attr:`dynamics` evaluates whole
+        batches with the same model, to the last bit.
         """
-        return self.dynamics.torques(q, qd, qdd)[0]
+        return pin.rnea(self.model, self.data, q, qd, qdd) + _DAMPING * qd
 
     def peak_torque_ratio(self, q: np.ndarray, qd: np.ndarray, t: np.ndarray) -> float:
         """max_k,i |tau_i| / limit_i of a joint-velocity command sequence.
