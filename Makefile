@@ -8,10 +8,13 @@ STAMP  := $(VENV)/.installed
 
 install: $(STAMP)
 
+# The build requirements go into the venv and the build is not isolated: the core's build
+# directory (build/editable) is kept, so a change to cpp/ recompiles only what it touches.
 $(STAMP): pyproject.toml CMakeLists.txt $(wildcard cpp/*)  # the compiled core: rebuilt when they change
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e ".[viewer,mujoco,ray,ros,docs,test]"
+	$(BIN)/python -c "import tomllib; print(*tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires'], sep='\n')" | xargs $(BIN)/pip install --quiet
+	$(BIN)/pip install --quiet --no-build-isolation -e ".[viewer,mujoco,ray,ros,docs,test]"
 	touch $(STAMP)
 
 demo: install
