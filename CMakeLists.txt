@@ -37,12 +37,20 @@ target_link_libraries(_flyswatter_core PRIVATE Eigen3::Eigen Boost::headers)
 # portable release code: the wheel runs on any x86-64 (no -march=native)
 target_compile_options(_flyswatter_core PRIVATE $<$<CONFIG:Release>:-O3>)
 
-install(TARGETS _flyswatter_core LIBRARY DESTINATION .)
-
-# An editable install adds the sources to sys.path by a .pth file, as setuptools does:
-# site-packages' .pth paths come after PYTHONPATH, so a copy of the sources there
-# (developers, mutation testing) is the package that is imported.
+# A wheel installs the module at the top level of site-packages. An editable install (or a
+# developer's own CMake build with -DFLYSWATTER_INPLACE=ON) puts it beside the sources, in
+# src/, as setuptools' in-place builds do, and adds src/ to sys.path by a .pth file: no
+# import hook is involved, so PYTHONPATH decides which sources and which compiled module
+# are imported (a developer's worktree, mutation testing's copy of src/).
+option(FLYSWATTER_INPLACE "Copy the compiled module into src/ after each build" OFF)
+if(SKBUILD_STATE STREQUAL "editable" OR FLYSWATTER_INPLACE)
+  add_custom_command(
+    TARGET _flyswatter_core POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:_flyswatter_core> "${CMAKE_CURRENT_SOURCE_DIR}/src/")
+endif()
 if(SKBUILD_STATE STREQUAL "editable")
   file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/_flyswatter_sources.pth" "${CMAKE_CURRENT_SOURCE_DIR}/src\n")
   install(FILES "${CMAKE_CURRENT_BINARY_DIR}/_flyswatter_sources.pth" DESTINATION .)
+elseif(NOT FLYSWATTER_INPLACE)
+  install(TARGETS _flyswatter_core LIBRARY DESTINATION .)
 endif()

@@ -45,4 +45,4 @@ mutation: install
 	$(BIN)/mutmut results
 
 clean:
-	rm -rf $(VENV) build dist src/*.egg-info .pytest_cache .ruff_cache .hypothesis docs/_build docs/_api mutants
+	rm -rf $(VENV) build dist src/*.egg-info src/*.so .pytest_cache .ruff_cache .hypothesis docs/_build docs/_api mutants

@@ -85,7 +85,9 @@ def _build(tmp_path: Path) -> tuple[Path, Path]:
     from the sdist, compiling the C++ core)."""
     source = tmp_path / "source"  # a copy: nothing of the build lands beside the sources
     shutil.copytree(
-        ROOT / "src", source / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info")
+        ROOT / "src",
+        source / "src",
+        ignore=shutil.ignore_patterns("__pycache__", "*.egg-info", "*.so"),  # no in-place build
     )
     for name in ("pyproject.toml", "README.md", "LICENSE", "CMakeLists.txt"):
         shutil.copy(ROOT / name, source / name)
