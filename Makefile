@@ -31,9 +31,8 @@ lint: install
 docs: install
 	$(BIN)/sphinx-build -W --keep-going -b html docs docs/_build/html
 
-bench: install
-	$(BIN)/python bench/bench_scale.py
-	$(BIN)/python bench/bench_planning.py
+bench: install  # the compiled core's table (docs/results.md); bench/ has the other studies
+	$(BIN)/python bench/bench_core.py
 
 view: install
 	$(BIN)/flyswatter view

@@ -23,6 +23,18 @@ def test_bench_planning_prints_both_modes():
     assert "median ms" in out and "p99 ms" in out and "refusal p99 ms" in out
 
 
+def test_bench_core_prints_the_table_of_targets():
+    """bench_core.py (make bench) measures every row of the compiled core's table."""
+    out = run(
+        "bench_core.py", "--n", "2", "--repeat", "1", "--episodes", "1",
+        "--sweep-n", "2", "--campaign-n", "2", "--jobs", "1",
+    )  # fmt: skip
+    assert "| measure | now | target |" in out
+    for row in ("precise planning, random 2", "refusals", "seed planning", "kinematic episode",
+                "MuJoCo episode", "sweep, 1 jobs", "campaign, 1 jobs"):  # fmt: skip
+        assert row in out
+
+
 def test_acceleration_sweep_prints_each_limit_set():
     """acceleration_sweep.py plans under each limit set and prints the per-case soonest."""
     out = run("acceleration_sweep.py", "--cases", "2", "--sets", "2", "--jobs", "1")
