@@ -151,9 +151,9 @@ class MotionCheck:
 
         The checks, cheapest and most often failing first: the hit pose clear
         of the ground, the base and itself; the plate and arm clear of the waiting ball;
-        the joint positions within their limits; the ground, base and self
-        clearances; the ball's flight clear of the swatter and the arm;
-        inverse-dynamics torques within the UR10's (see the module's text).
+        the joint positions within their limits; the ground and base clearances;
+        inverse-dynamics torques within the UR10's; the self clearance; the
+        ball's flight clear of the swatter and the arm (see the module's text).
 
         Args:
             scenario: the fly (waiting ball) and the gravity of its flight.
@@ -237,11 +237,19 @@ class MotionCheck:
         min_base = float(base_gaps.min())
         if self.proof.prove(timeline, base, arm, gaps=base_gaps) is not None:
             return CheckResult(CheckFailure.BASE, min_base=min_base)
-        # 4. self-collision
+        # 4. torques: one compiled call over the motion's control periods, far cheaper than
+        # the proofs that follow
+        torque_ratio = self._peak_torque_ratio(timeline, motion.brake.at_time(0.0)[1])
+        if not torque_ratio <= TORQUE_MARGIN:  # NaN, torques that cannot be evaluated, too
+            return CheckResult(
+                CheckFailure.TORQUE,
+                peak_torque_ratio=torque_ratio,
+            )
+        # 5. self-collision
         own, own_gaps = self._self(arm)
         if self.proof.prove(timeline, own, arm, gaps=own_gaps) is not None:
             return CheckResult(CheckFailure.SELF, min_ground=min_ground, min_base=min_base)
-        # 5. the flying ball
+        # 6. the flying ball
         flying = self._flying_ball(scenario, launch_velocity, contact, landing, tolerance)
         # the plate just after contact: sampled densely (the arm at rest after its motion
         # included), the gap must stay open; proven from the window's end on
@@ -256,13 +264,6 @@ class MotionCheck:
             return CheckResult(CheckFailure.CATCHES_UP)
         if self.proof.prove(timeline, flying, samples.where(after), columns=others) is not None:
             return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
-        # 6. torques
-        torque_ratio = self._peak_torque_ratio(timeline, motion.brake.at_time(0.0)[1])
-        if not torque_ratio <= TORQUE_MARGIN:  # NaN, torques that cannot be evaluated, too
-            return CheckResult(
-                CheckFailure.TORQUE,
-                peak_torque_ratio=torque_ratio,
-            )
         return CheckResult(None, torque_ratio, min_ground, min_base, min_self=float(own_gaps.min()))
 
     # --- the clearances ----------------------------------------------------------------
