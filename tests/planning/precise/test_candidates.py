@@ -54,3 +54,47 @@ def test_a_refusal_is_timed_and_typed(planner):
     assert planned.plan is None and planned.refusal is not None
     assert planned.refusal.kind is Refusal.OUT_OF_REACH
     assert planned.time_ms > 0.0
+
+
+@pytest.mark.parametrize(
+    "fly",
+    [
+        (0.5, 0.5, 0.5),  # plenty of hits within the speed limits
+        (-0.5679, -0.1284, 0.2759),  # every hit too fast: the batches grow to the end
+    ],
+)
+def test_growing_batches_change_no_candidate_and_no_reason(planner, monkeypatch, fly):
+    """The batches double while no pose is within the speed limits; the candidates, their
+    order, their bounds and the least demanding hit (a refusal's reason) are the same as
+    with fixed batches."""
+    from flyswatter.planning.precise import candidates as module
+
+    scenario = Scenario(fly, (2.0, -2.0, 0.0))
+    q0 = planner.start_configuration(scenario)
+
+    def exhausted(max_batch):
+        monkeypatch.setattr(module, "MAX_BATCH", max_batch)
+        stream = planner.candidate_stream(scenario, q0, planner.searches[-1])
+        sizes = []
+        while stream.frontier < np.inf:
+            done = stream.done
+            stream.next_batch()
+            sizes.append(stream.done - done)
+        return stream, sizes
+
+    grown, grown_sizes = exhausted(module.MAX_BATCH)
+    fixed, fixed_sizes = exhausted(module.BATCH)
+    assert set(fixed_sizes[:-1]) == {module.BATCH}
+    np.testing.assert_array_equal(grown.bounds, fixed.bounds)
+    assert grown.within_speed == fixed.within_speed
+    assert grown.best[0] == fixed.best[0]
+    if fixed.best[1] is not None:
+        np.testing.assert_array_equal(grown.best[1], fixed.best[1])
+    for k in range(len(fixed)):
+        np.testing.assert_array_equal(grown[k].qd, fixed[k].qd)
+        np.testing.assert_array_equal(grown[k].q, fixed[k].q)
+    if fixed.within_speed:
+        assert len(fixed) > 0
+    else:  # the batches grew: fewer of them
+        assert max(grown_sizes) > module.BATCH and len(grown_sizes) < len(fixed_sizes)
+        assert str(grown.refusal()) == str(fixed.refusal())

@@ -37,6 +37,9 @@ from flyswatter.trajectories.ruckig_motion import KinematicLimits
 from flyswatter.trajectories.time_bounds import minimum_time_bound, travel_time_bound
 
 BATCH = 32  # poses per batch of the candidate stream
+# the batch doubles, up to this, while no pose has been within the speed limits: a search
+# that finds none processes every pose (to say why), in few large batches
+MAX_BATCH = 1024
 NULL_SAMPLES = 9  # spin rates tried per hit state
 NULL_EDGE = 0.05  # share of the feasible spin interval left out at each end
 
@@ -88,7 +91,8 @@ class CandidateStream(Sequence):
 
     The IK stage (every pose) is done up front; the rest -- the hit tasks'
     velocities, the speed-limit filter, the certainly-in-the-ground filter and
-    the soonest spin rate -- runs on ``BATCH`` poses at a time, in order of a
+    the soonest spin rate -- runs on ``BATCH`` poses at a time (doubling up to
+    ``MAX_BATCH`` while none has been within the speed limits), in order of a
     travel-time bound that is below every time bound the batch can produce.
     ``frontier`` is that bound for the next batch (inf when none is left): no
     candidate yet to come can be sooner. A :class:`Candidate` is built only for
@@ -114,6 +118,7 @@ class CandidateStream(Sequence):
         order = np.argsort(travel, kind="stable")
         self.poses, self.travel = poses.take(order), travel[order]
         self.done = 0  # poses processed
+        self.batch = BATCH  # poses in the next batch
         self.found: list[HitCandidates] = []
         self.bound_batches: list[np.ndarray] = []
         self.bounds = np.zeros(0)
@@ -127,7 +132,7 @@ class CandidateStream(Sequence):
 
     def next_batch(self) -> range:
         """Process the next batch of poses; returns the indices of its candidates."""
-        rows = np.arange(self.done, min(self.done + BATCH, len(self.travel)))
+        rows = np.arange(self.done, min(self.done + self.batch, len(self.travel)))
         self.done = int(rows[-1]) + 1 if len(rows) else self.done
         found = hit_velocities(
             self.poses.take(rows),
@@ -141,6 +146,11 @@ class CandidateStream(Sequence):
                 self.best = (float(found.speed_ratio[k]), found.qd[k])
         found = found.take(found.speed_ratio <= 1.0)
         self.within_speed += len(found)
+        if not self.within_speed:
+            # no result depends on the batching: each pose's velocities are its own, and
+            # the least demanding ones (for a refusal's reason) are found for every pose
+            # as long as none has been within the limits
+            self.batch = min(2 * self.batch, MAX_BATCH)
         if len(found):
             # drop the hit poses certainly in the ground (the exact test is in motion_check)
             links = ur_kinematics.link_placements(found.q)
