@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 
 from flyswatter.cli.parser import EXIT_OK
-from flyswatter.cli.swat import impact_model, vector_text
+from flyswatter.cli.swat import impact_model, perturbation_spec, vector_text
 from flyswatter.simulation.registry import MODES
 
 
@@ -29,8 +30,14 @@ def batch(args: argparse.Namespace) -> int:
 
     check_output(args.input, args.output)
     impact = impact_model(args)
+    perturb = perturbation_spec(args)
     batch = read_batch(args.input, args.mode, args.physics, args.gravity, impact)
     scenarios = batch.jobs
+    if perturb is not None:  # each row its own world, from its index
+        scenarios = [
+            dataclasses.replace(job, perturbation=perturb.draw(index))
+            for index, job in enumerate(scenarios)
+        ]
     executor = _executor(args)
     writer = RowWriter(args.output, batch.extra_columns)
     finished = False
@@ -57,6 +64,7 @@ def sweep(args: argparse.Namespace) -> int:
     from flyswatter.evaluation.sweep import DEFAULT_BASKET, run_sweep, sweep_scenarios
 
     impact = impact_model(args)
+    perturb = perturbation_spec(args)
     basket = tuple(args.basket) if args.basket else DEFAULT_BASKET
     ring = tuple(args.basket_ring) if args.basket_ring else None
     specs = sweep_scenarios(
@@ -76,7 +84,7 @@ def sweep(args: argparse.Namespace) -> int:
     try:
         result = run_sweep(
             specs, args.out, args.mode, args.physics, executor, _show_progress(args), title,
-            None if ring else basket, maps=not args.no_maps,
+            None if ring else basket, maps=not args.no_maps, perturbation=perturb,
         )  # fmt: skip
     except (KeyboardInterrupt, Exception) as exc:
         what = "interrupted" if isinstance(exc, KeyboardInterrupt) else "a row failed"

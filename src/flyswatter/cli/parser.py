@@ -85,6 +85,15 @@ def _add_physics_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_perturb_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--perturb", metavar="SPEC",
+        help="with --physics mujoco: execute a world that differs from the model: "
+        "NAME=VALUE pairs, comma-separated (damping=F, armature=F, swatter_mass=F, "
+        "torque_delay=S, joint_noise=RAD), or 'random' (drawn per episode from --seed)",
+    )  # fmt: skip
+
+
 def _whole(minimum: int):
     """An argparse type: a whole number >= ``minimum``."""
 
@@ -167,12 +176,16 @@ def build_parser() -> argparse.ArgumentParser:
         "--ur-rate", type=int, choices=(500, 125), default=None,
         help="the UR controller's rate [Hz]: 500 e-Series (default), 125 CB3",
     )  # fmt: skip
+    _add_perturb_argument(swat)
+    swat.add_argument("--seed", type=_seed, default=0, help="--perturb random's seed (default 0)")
 
     batch = commands.add_parser("batch", help="run a CSV of scenarios")
     batch.add_argument("input", metavar="IN.csv")
     batch.add_argument("-o", "--output", metavar="OUT.csv", required=True)
     _add_physics_arguments(batch)
     _add_executor_arguments(batch)
+    _add_perturb_argument(batch)
+    batch.add_argument("--seed", type=_seed, default=0, help="--perturb random's seed (default 0)")
 
     sweep = commands.add_parser("sweep", help="flies over the whole workspace, with maps")
     sweep.add_argument("--n", type=_jobs, default=1000, help="flies (default 1000)")
@@ -192,6 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     _add_physics_arguments(sweep)
     _add_executor_arguments(sweep)
+    _add_perturb_argument(sweep)
     sweep.add_argument("--no-maps", action="store_true", help="CSV and summary only")
 
     table = commands.add_parser("table", help="the report's cases, the report beside us")

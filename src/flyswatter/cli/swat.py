@@ -17,12 +17,27 @@ def _scenario(args: argparse.Namespace):
     return Scenario(tuple(args.fly), tuple(args.basket), args.gravity, impact_model(args))
 
 
+def perturbation_spec(args: argparse.Namespace):
+    """``--perturb`` read (None when not given); refused in one line without MuJoCo."""
+    from flyswatter.errors import InvalidScenarioError
+    from flyswatter.physics.perturbation import parse_perturbation
+
+    if args.perturb is None:
+        return None
+    if args.physics != "mujoco":
+        raise InvalidScenarioError(
+            "--perturb changes the executed MuJoCo world only; use it with --physics mujoco"
+        )
+    return parse_perturbation(args.perturb, args.seed)
+
+
 def swat(args: argparse.Namespace) -> int:
     """Run ``flyswatter swat``: plan and simulate one episode, print its summary or JSON."""
     from flyswatter.simulation.system import System
 
     scenario = _scenario(args)
     _check_outputs(args)
+    perturb = perturbation_spec(args)
     config = None
     if args.run_up_search:
         from flyswatter.config import PreciseConfig
@@ -31,7 +46,8 @@ def swat(args: argparse.Namespace) -> int:
         if args.mode != "precise":
             raise InvalidScenarioError("--run-up-search is for --mode precise")
         config = PreciseConfig(run_up_search=True)
-    system = System(args.mode, args.physics, config=config)
+    perturbation = None if perturb is None else perturb.draw(0)
+    system = System(args.mode, args.physics, config=config, perturbation=perturbation)
     planned = system.plan(scenario)  # kept: a bag carries the plan
     result = system.run(scenario, planned)
     if args.record and result.record is not None:
@@ -144,6 +160,10 @@ def summary(result) -> str:
         f"{vector_text(result.basket)}, gravity {result.gravity:g} m/s^2",
         f"  planned in {result.plan_time_ms:.1f} ms",
     ]
+    if result.perturbation is not None:
+        from flyswatter.physics.perturbation import perturbation_text
+
+        lines.insert(1, f"  executed world perturbed: {perturbation_text(result.perturbation)}")
     if result.status is Status.UNREACHABLE:
         lines.append(f"  unreachable: {result.reason}")
         return "\n".join(lines)

@@ -19,6 +19,7 @@ from typing import Any
 from flyswatter.atomic import atomic_write
 from flyswatter.errors import InvalidScenarioError
 from flyswatter.evaluation.specs import ScenarioSpec
+from flyswatter.physics.perturbation import perturbation_text
 from flyswatter.simulation.result import EpisodeResult, Status
 
 # The CSV column groups (SPEC.md), each field's ``metadata``; the columns keep the fields' order
@@ -43,7 +44,7 @@ class EpisodeRow:
             :class:`~flyswatter.simulation.result.EpisodeResult` has them.
         physics, gravity, impact, restitution: the backend and the scenario's
             physics [m/s^2]; ``impact`` the impact model's kind.
-        refusal ... tracking_normal_error: the other result fields;
+        refusal ... perturbation: the other result fields;
             ``departures`` the broken parts of the promise (empty: kept; None:
             no promise); ``simulation_s`` the episode's wall time without
             planning [s].
@@ -85,6 +86,7 @@ class EpisodeRow:
     tracking_position_error: float | None = field(default=None, metadata=_DETAIL)
     tracking_velocity_error: float | None = field(default=None, metadata=_DETAIL)
     tracking_normal_error: float | None = field(default=None, metadata=_DETAIL)
+    perturbation: str | None = field(default=None, metadata=_DETAIL)
     simulation_s: float | None = field(default=None, metadata=_DETAIL)
     index: int | None = field(default=None, metadata=_INDEX)
     extra: tuple[tuple[str, str], ...] = ()
@@ -124,6 +126,9 @@ class EpisodeRow:
             tracking_position_error=result.tracking_position_error,
             tracking_velocity_error=result.tracking_velocity_error,
             tracking_normal_error=result.tracking_normal_error,
+            perturbation=None
+            if result.perturbation is None
+            else perturbation_text(result.perturbation),
             simulation_s=wall - 1e-3 * result.plan_time_ms,
         )
 

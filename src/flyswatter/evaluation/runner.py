@@ -22,6 +22,7 @@ from flyswatter.errors import FlyswatterError
 from flyswatter.evaluation.executors import Executor, LocalExecutor
 from flyswatter.evaluation.rows import EpisodeRow, RowWriter
 from flyswatter.evaluation.specs import ScenarioSpec
+from flyswatter.physics.perturbation import Perturbation, PerturbationSpec
 from flyswatter.simulation.registry import DEFAULT_PHYSICS
 
 
@@ -36,6 +37,8 @@ class Job:
         problem: why the input could not be read (the row is ``invalid``, nothing
             runs), or None.
         extra: input columns passed through to the row, (name, text).
+        perturbation: how the executed world differs from the model (MuJoCo
+            only; ``PerturbationSpec.draw`` of the row's index), or None.
     """
 
     spec: ScenarioSpec
@@ -43,16 +46,23 @@ class Job:
     physics: str = DEFAULT_PHYSICS
     problem: str | None = None
     extra: tuple[tuple[str, str], ...] = ()
+    perturbation: Perturbation | None = None
 
 
-def run_one(spec: ScenarioSpec, mode: str, physics: str = DEFAULT_PHYSICS) -> EpisodeRow:
+def run_one(
+    spec: ScenarioSpec,
+    mode: str,
+    physics: str = DEFAULT_PHYSICS,
+    perturbation: Perturbation | None = None,
+) -> EpisodeRow:
     """One episode as a row; input the scenario's rules or the mode refuse becomes a row too."""
     from flyswatter.simulation.system import System
 
     try:
         scenario = spec.scenario()
         started = time.perf_counter()
-        result = System(mode, physics, planner=_planner(mode)).run(scenario, record=False)
+        system = System(mode, physics, planner=_planner(mode), perturbation=perturbation)
+        result = system.run(scenario, record=False)
         wall = time.perf_counter() - started
     except FlyswatterError as exc:
         return EpisodeRow.invalid(spec, mode, physics, str(exc))
@@ -71,7 +81,7 @@ def _run_job(job: Job) -> EpisodeRow:
     if job.problem is not None:
         row = EpisodeRow.invalid(job.spec, job.mode, job.physics, job.problem)
     else:
-        row = run_one(job.spec, job.mode, job.physics)
+        row = run_one(job.spec, job.mode, job.physics, job.perturbation)
     return dataclasses.replace(row, extra=job.extra)
 
 
@@ -117,9 +127,18 @@ def run_rows(
     executor: Executor | None = None,
     writer: RowWriter | None = None,
     progress: bool = False,
+    perturbation: PerturbationSpec | None = None,
 ) -> list[EpisodeRow]:
-    """Every spec in ``mode`` and ``physics`` (:func:`run_jobs`); the rows in input order."""
-    jobs = [Job(spec, mode, physics) for spec in specs]
+    """Every spec in ``mode`` and ``physics`` (:func:`run_jobs`); the rows in input order.
+
+    With ``perturbation``, spec i runs in the MuJoCo world ``perturbation.draw(i)``.
+    """
+    jobs = [
+        Job(
+            spec, mode, physics, perturbation=None if perturbation is None else perturbation.draw(i)
+        )
+        for i, spec in enumerate(specs)
+    ]
     return run_jobs(jobs, executor, writer, progress, mode)
 
 

@@ -23,6 +23,7 @@ from flyswatter.evaluation.rows import EpisodeRow, RowWriter
 from flyswatter.evaluation.runner import run_rows
 from flyswatter.evaluation.specs import ScenarioSpec
 from flyswatter.evaluation.sweep_summary import MAP_FILES, summary
+from flyswatter.physics.perturbation import PerturbationSpec
 from flyswatter.simulation.registry import DEFAULT_PHYSICS
 
 __all__ = ["DEFAULT_BASKET", "SweepResult", "run_sweep", "sweep_scenarios"]
@@ -58,8 +59,11 @@ def run_sweep(
     title: str = "",
     basket: Sequence[float] | None = None,
     maps: bool = True,
+    perturbation: PerturbationSpec | None = None,
 ) -> SweepResult:
     """Run a sweep into the folder ``out``: sweep.csv, top.png, side.png, summary.txt.
+
+    With ``perturbation``, fly i runs in the MuJoCo world ``perturbation.draw(i)``.
 
     The CSV grows a row at a time as episodes finish (an interrupted sweep
     keeps them) and is put in input order at the end.
@@ -73,7 +77,7 @@ def run_sweep(
     started = time.perf_counter()
     finished = False
     try:
-        rows = run_rows(specs, mode, physics, executor, writer, progress)
+        rows = run_rows(specs, mode, physics, executor, writer, progress, perturbation)
         finished = True
     finally:
         writer.close(in_order=finished)

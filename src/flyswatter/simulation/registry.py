@@ -26,6 +26,7 @@ if TYPE_CHECKING:  # the types only; importing them here would load every mode a
     from flyswatter.model.robot import SwatterRobot
     from flyswatter.physics.base import Physics
     from flyswatter.physics.contact import ContactModel
+    from flyswatter.physics.perturbation import Perturbation
     from flyswatter.planning.base import Planner
 
 
@@ -71,22 +72,29 @@ def _precise() -> Mode:
     return Mode(planner=PrecisePlanner, controller=controller, contact=contact)
 
 
-def _kinematic(planner: Planner) -> Physics:
+def _kinematic(planner: Planner, perturbation: Perturbation | None) -> Physics:
     from flyswatter.physics.kinematic import KinematicPhysics
 
+    if perturbation is not None:
+        raise InvalidScenarioError(
+            "--perturb changes the executed MuJoCo world only; use it with --physics mujoco"
+        )
     return KinematicPhysics(planner.robot, mode(planner.mode).contact(planner))
 
 
-def _mujoco(planner: Planner) -> Physics:
+def _mujoco(planner: Planner, perturbation: Perturbation | None) -> Physics:
     require_extra("mujoco", "--physics mujoco", "mujoco")
     from flyswatter.physics.mujoco.backend import MujocoPhysics
 
-    return MujocoPhysics(planner.robot)
+    return MujocoPhysics(planner.robot, perturbation=perturbation)
 
 
 # the registry: each name, and how to build it (imported only when built)
 _MODES: dict[str, Callable[[], Mode]] = {"seed": _seed, "precise": _precise}
-_PHYSICS: dict[str, Callable[[Planner], Physics]] = {"kinematic": _kinematic, "mujoco": _mujoco}
+_PHYSICS: dict[str, Callable[[Planner, Perturbation | None], Physics]] = {
+    "kinematic": _kinematic,
+    "mujoco": _mujoco,
+}
 MODES: tuple[str, ...] = tuple(_MODES)
 PHYSICS: tuple[str, ...] = tuple(_PHYSICS)
 
@@ -119,13 +127,19 @@ def make_controller(planner: Planner) -> Controller:
     return mode(planner.mode).controller(planner)
 
 
-def make_physics(name: str, planner: Planner) -> Physics:
+def make_physics(name: str, planner: Planner, perturbation: Perturbation | None = None) -> Physics:
     """The physics backend ``name``, with the contact rule of the planner's mode.
 
+    Args:
+        name: the backend.
+        planner: whose robot model and mode the backend serves.
+        perturbation: how the executed world differs from the model (MuJoCo only).
+
     Raises:
-        InvalidScenarioError: for a backend that is not registered.
+        InvalidScenarioError: for a backend that is not registered, or a
+            perturbation of the kinematic one.
         MissingExtraError: for one whose extra is not installed.
     """
     if name not in _PHYSICS:
         raise InvalidScenarioError(f"physics {name!r} is unknown; use one of {', '.join(PHYSICS)}")
-    return _PHYSICS[name](planner)
+    return _PHYSICS[name](planner, perturbation)

@@ -76,6 +76,9 @@ class EpisodeResult:
             the swatter against its plan at the first touch: tip position [m],
             tip velocity [m/s], plate normal [deg] (:func:`tracking_at_contact`);
             None if it never touched.
+        perturbation: how the executed MuJoCo world differed from the model
+            (:meth:`Perturbation.values <flyswatter.physics.perturbation.Perturbation.values>`),
+            or None for the nominal world of an unperturbed run.
         record: the episode record (not part of the JSON).
     """
 
@@ -111,6 +114,7 @@ class EpisodeResult:
     tracking_position_error: float | None = None
     tracking_velocity_error: float | None = None
     tracking_normal_error: float | None = None
+    perturbation: dict[str, float] | None = None
     record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
 
     @property

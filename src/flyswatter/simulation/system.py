@@ -9,6 +9,7 @@ through it; :func:`simulate` is the one-call convenience.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -17,6 +18,7 @@ from flyswatter.errors import InvalidScenarioError, UnreachableError
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.physics.base import ArmAtTouch, Physics
+from flyswatter.physics.perturbation import Perturbation
 from flyswatter.planning.base import Plan, Planned, Planner
 from flyswatter.simulation.episode import MAX_EPISODE_TIME, run_episode
 from flyswatter.simulation.registry import (
@@ -43,6 +45,10 @@ class System:
         planner: a planner to reuse instead (it owns the robot model and its
             checks; building one takes a while); then ``config`` and ``robot``
             must be left out.
+        perturbation: how the world the backend executes differs from the
+            model the planner and controller use
+            (:class:`~flyswatter.physics.perturbation.Perturbation`; MuJoCo only,
+            with ``physics`` a backend's name); the results carry its values.
 
     Attributes:
         planner: the mode's planner.
@@ -62,6 +68,7 @@ class System:
         config: Any = None,
         robot: SwatterRobot | None = None,
         planner: Planner | None = None,
+        perturbation: Perturbation | None = None,
     ) -> None:
         if planner is None:
             planner = make_planner(mode or DEFAULT_MODE, robot, config)
@@ -73,7 +80,14 @@ class System:
             raise InvalidScenarioError("a System given a planner takes neither config nor robot")
         self.planner = planner
         self.controller = make_controller(planner)
-        self.physics = physics if isinstance(physics, Physics) else make_physics(physics, planner)
+        if isinstance(physics, Physics) and perturbation is not None:
+            raise InvalidScenarioError("a perturbation needs the backend's name, not a backend")
+        self.perturbation = perturbation
+        self.physics = (
+            physics
+            if isinstance(physics, Physics)
+            else make_physics(physics, planner, perturbation)
+        )
 
     @property
     def mode(self) -> str:
@@ -141,10 +155,13 @@ class System:
         if isinstance(planned, Plan):
             planned = Planned(planned, None, 0.0)
         planned = planned or self.plan(scenario)
-        return run_episode(
+        result = run_episode(
             self.planner, self.controller, self.physics, scenario, planned, dt, max_time,
             safety_filter, record,
         )  # fmt: skip
+        if self.perturbation is None:
+            return result
+        return dataclasses.replace(result, perturbation=self.perturbation.values())
 
     def _timed(self, scenario: Scenario, law: ImpactLaw) -> Planned:
         self.planner.warm_up()  # loading is not planning

@@ -20,10 +20,17 @@ velocity the ball left with; the
 landing is its centre's first crossing of z = radius (its first touch of the
 ground), interpolated within the step. A landed ball is taken out of the
 world, as a basket would hold it.
+
+A :class:`~flyswatter.physics.perturbation.Perturbation` changes the world
+executed, not the joint controller's model: the joints' friction and rotor
+inertia and the swatter's mass and inertia are scaled, each period's torque
+reaches the motors whole periods late, and the controller measures the joint
+positions with Gaussian noise.
 """
 
 from __future__ import annotations
 
+import collections
 import copy
 import dataclasses
 from dataclasses import dataclass
@@ -46,6 +53,7 @@ from flyswatter.physics.mujoco.model import (
     ContactSettings,
     build_model,
 )
+from flyswatter.physics.perturbation import Perturbation
 from flyswatter.safety.promise import CONTRACT
 from flyswatter.trajectories.trajectory import Phase
 
@@ -150,8 +158,10 @@ class MujocoPhysics(Physics):
         robot: SwatterRobot,
         coarse_step: float = COARSE_STEP,
         fine_step: float = FINE_STEP,
+        perturbation: Perturbation | None = None,
     ) -> None:
         self.robot = robot
+        self.perturbation = perturbation or Perturbation()
         self.coarse_step, self.fine_step = coarse_step, fine_step
         self.limits = UR10.torque
         # no point of the plate is farther than this from any joint axis [m]: the chain
@@ -192,9 +202,16 @@ class MujocoPhysics(Physics):
     def reset(self, scenario: Scenario, q: np.ndarray) -> None:
         """The arm at rest at ``q``, the ball hovering at the fly."""
         self.scenario = scenario
-        self.model = copy.copy(build_model(contact_settings(scenario.impact), self.coarse_step))
+        self.model = copy.copy(
+            build_model(
+                contact_settings(scenario.impact),
+                self.coarse_step,
+                swatter_mass=self.perturbation.swatter_mass,
+            )
+        )
         model = self.model
         self.data = mujoco.MjData(model)
+        self._perturb(model)  # before the state is set: mj_setConst works at qpos0
         self.ball_body = model.body(BALL_NAME).id
         self.ball_geom = model.geom(BALL_NAME).id
         self.ground_geom = model.geom(GROUND_NAME).id
@@ -217,6 +234,21 @@ class MujocoPhysics(Physics):
         self._phase = Phase.SETUP
         self._pending: list[Instant] = []  # held back while the ball is in contact
         self._touch: Instant | None = None
+        perturbation = self.perturbation
+        self._noise = np.random.default_rng(perturbation.seed)
+        self._late: collections.deque[np.ndarray] = collections.deque()  # torques on their way
+
+    def _perturb(self, model: mujoco.MjModel) -> None:
+        """Scale the executed arm's friction and rotor inertia, in this copy of the model.
+
+        The swatter's mass is scaled in the model built (:func:`build_model`).
+        """
+        p = self.perturbation
+        if p.damping == 1.0 and p.armature == 1.0:
+            return
+        model.dof_damping[:6] *= p.damping
+        model.dof_armature[:6] *= p.armature
+        mujoco.mj_setConst(model, self.data)  # the quantities derived from the inertia
 
     # -- the state --------------------------------------------------------------
     def _ball_position(self) -> np.ndarray:
@@ -298,11 +330,20 @@ class MujocoPhysics(Physics):
         out: list[Instant] = []
         self._emit(out, self._instant(self.t))
         q, v = data.qpos[:6].copy(), data.qvel[:6].copy()
+        perturbation = self.perturbation
+        if perturbation.joint_noise > 0.0:  # the encoders' reading
+            q = q + self._noise.normal(0.0, perturbation.joint_noise, 6)
         a = np.zeros(6) if acceleration is None else acceleration
         tau = self.servo.torque(q, v, qd, a, dt)
         ratio = float(np.max(np.abs(tau) / self.limits))
         self.peak_torque_ratio = max(self.peak_torque_ratio or 0.0, ratio)
-        data.ctrl[:] = np.clip(tau, -self.limits, self.limits)
+        applied = np.clip(tau, -self.limits, self.limits)
+        if perturbation.delay_periods:  # the motors get the torque asked that many periods ago
+            if not self._late:  # before the first request arrives, it holds the first one
+                self._late.extend([applied] * perturbation.delay_periods)
+            self._late.append(applied)
+            applied = self._late.popleft()
+        data.ctrl[:] = applied
         fine = self._near(dt)
         unit = self.fine_step if fine else self.coarse_step
         ticks = max(1, round(dt / unit))  # the period in steps of ``unit``

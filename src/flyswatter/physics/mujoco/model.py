@@ -120,9 +120,16 @@ def _full_inertia(inertia: np.ndarray) -> np.ndarray:
 
 
 def build_spec(
-    contact: ContactSettings, timestep: float, world: WorldConfig = WORLD
+    contact: ContactSettings,
+    timestep: float,
+    world: WorldConfig = WORLD,
+    swatter_mass: float = 1.0,
 ) -> mujoco.MjSpec:
-    """The scene's specification (see the module's text); compile it with ``.compile()``."""
+    """The scene's specification (see the module's text); compile it with ``.compile()``.
+
+    ``swatter_mass`` scales the swatter's mass and inertia (a perturbed world;
+    compiling fuses the swatter into the wrist_3 body).
+    """
     spec = mujoco.MjSpec.from_string(resolved_urdf())
     set_options(spec, timestep, EARTH_GRAVITY)
     for geom in spec.geoms:
@@ -148,9 +155,9 @@ def build_spec(
     for _, inertia, placement in parts:
         total += placement.act(inertia)
     swatter.explicitinertial = True
-    swatter.mass = total.mass
+    swatter.mass = total.mass * swatter_mass
     swatter.ipos = total.lever.copy()
-    swatter.fullinertia = _full_inertia(total.inertia)  # about the centre of mass
+    swatter.fullinertia = _full_inertia(total.inertia) * swatter_mass  # about the centre of mass
     size = {
         HANDLE_NAME: (
             mujoco.mjtGeom.mjGEOM_CYLINDER,
@@ -209,7 +216,10 @@ def add_ball(
 
 @functools.lru_cache(maxsize=8)
 def build_model(
-    contact: ContactSettings, timestep: float, world: WorldConfig = WORLD
+    contact: ContactSettings,
+    timestep: float,
+    world: WorldConfig = WORLD,
+    swatter_mass: float = 1.0,
 ) -> mujoco.MjModel:
     """The compiled scene, cached: copy it (``copy.copy``) before changing anything."""
-    return build_spec(contact, timestep, world).compile()
+    return build_spec(contact, timestep, world, swatter_mass).compile()
