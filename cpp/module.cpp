@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "dynamics.hpp"
+#include "kinematics.hpp"
 
 namespace nb = nanobind;
 using flyswatter::InverseDynamics;
@@ -55,6 +56,7 @@ std::size_t batch_rows(const InverseDynamics& dynamics, const Matrix& q, const M
 
 NB_MODULE(_flyswatter_core, m) {
   m.doc() = "flyswatter's compiled core: batched robot computations on Pinocchio's C++ API.";
+  flyswatter::bind_kinematics(m);
 
   nb::class_<InverseDynamics>(m, "InverseDynamics",
                               "The motors' inverse dynamics of batches of samples.")

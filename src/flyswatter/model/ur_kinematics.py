@@ -1,8 +1,11 @@
-"""Closed-form kinematics of the UR10, in pure, vectorised numpy.
+"""Closed-form kinematics of the UR10, over batches, in the compiled core.
 
 Forward kinematics, the URDF link placements and point Jacobians, from the DH
 table of :mod:`flyswatter.model.ur_dh`; the eight inverse kinematics branches
-are in :mod:`flyswatter.model.ur_inverse`.
+are in :mod:`flyswatter.model.ur_inverse`. The DH chain and the link frames run
+in the compiled core (``DHChain``: the numbers of :mod:`~flyswatter.model.ur_dh`,
+handed over once per DH table), one call per batch; the rest is numpy on its
+frames.
 
 Everything is expressed in the *world* frame, which is the URDF's
 ``base_link`` of example-robot-data's UR10 (z up). Joints are in URDF order:
@@ -11,17 +14,19 @@ lengths in [m]. Every function accepts any leading batch shape ``...``.
 Homogeneous transforms are named ``T_a_b``: the placement of frame ``b``
 expressed in frame ``a`` (maps ``b`` coordinates to ``a``).
 
-This module deliberately does not import Pinocchio; the tests use it as the
-reference.
+This module deliberately does not use Pinocchio (its numbers are Universal
+Robots' DH table); the tests use it as the reference.
 """
 
 from __future__ import annotations
 
+import functools
 from typing import Final
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from flyswatter.model.dynamics import _compiled_core
 from flyswatter.model.ur_dh import (
     DH_ALPHA,
     LINK_DH_INDEX,
@@ -62,6 +67,35 @@ def _joint_array(q: ArrayLike) -> FloatArray:
     return q
 
 
+@functools.cache
+def compiled_chain(params: DHParameters = UR10_DH):
+    """The compiled core's ``DHChain`` of ``params``: built once per DH table.
+
+    It holds the DH lengths, the twists' exact cosines and sines, DH frame 0 in
+    the world and every link frame's offset from its DH frame
+    (:mod:`~flyswatter.model.ur_dh`).
+    """
+    return _compiled_core().DHChain(
+        a=params.a,
+        d=params.d,
+        cos_alpha=_COS_ALPHA,
+        sin_alpha=_SIN_ALPHA,
+        world_dh0=T_WORLD_DH0,
+        dh_link=T_DH_LINK,
+        link_dh_index=np.array(LINK_DH_INDEX, dtype=np.int64),
+    )
+
+
+def _rows(array: FloatArray, tail: tuple[int, ...]) -> FloatArray:
+    """``array`` (..., *tail) as one contiguous batch (N, *tail), for the compiled core."""
+    return np.ascontiguousarray(array.reshape(-1, *tail), dtype=float)
+
+
+def link_dict(placements: FloatArray) -> dict[str, FloatArray]:
+    """``{name: T_world_name}`` of link placements (..., 7, 4, 4) in :data:`LINK_NAMES` order."""
+    return {name: placements[..., k, :, :] for k, name in enumerate(LINK_NAMES)}
+
+
 def dh_frames(q: ArrayLike, params: DHParameters = UR10_DH) -> FloatArray:
     """World placements of the DH frames 0..6.
 
@@ -76,26 +110,8 @@ def dh_frames(q: ArrayLike, params: DHParameters = UR10_DH) -> FloatArray:
         (= URDF ``tool0``).
     """
     q = _joint_array(q)
-    cos_q, sin_q = np.cos(q), np.sin(q)
-    zero, one = np.zeros_like(q), np.ones_like(q)
-    a, d = params.a, params.d
-    # T_{i-1,i} = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i), all six at once: (..., 6, 4, 4),
-    # built row by row in one stack (fewer array operations than element writes).
-    A = np.stack(
-        [
-            cos_q, -sin_q * _COS_ALPHA, sin_q * _SIN_ALPHA, a * cos_q,
-            sin_q, cos_q * _COS_ALPHA, -cos_q * _SIN_ALPHA, a * sin_q,
-            zero, zero + _SIN_ALPHA, zero + _COS_ALPHA, zero + d,
-            zero, zero, zero, one,
-        ],
-        axis=-1,
-    ).reshape(*q.shape, 4, 4)  # fmt: skip
-
-    frames = np.empty((*q.shape[:-1], N_DH_FRAMES, 4, 4))
-    frames[..., 0, :, :] = T_WORLD_DH0
-    for i in range(N_JOINTS):
-        frames[..., i + 1, :, :] = frames[..., i, :, :] @ A[..., i, :, :]
-    return frames
+    frames = compiled_chain(params).frames(_rows(q, (N_JOINTS,)))
+    return np.asarray(frames).reshape(*q.shape[:-1], N_DH_FRAMES, 4, 4)
 
 
 def forward_kinematics(q: ArrayLike, params: DHParameters = UR10_DH) -> FloatArray:
@@ -130,12 +146,22 @@ def link_placements(
         ``forearm_link``, ``wrist_1_link``, ``wrist_2_link``, ``wrist_3_link`` and
         ``tool0``, each of shape (..., 4, 4), translations in [m].
     """
+    chain = compiled_chain(UR10_DH)
     if frames is None:
         if q is None:
             raise ValueError("link_placements needs q or frames")
-        frames = dh_frames(q, UR10_DH)
-    placements = np.asarray(frames)[..., LINK_DH_INDEX, :, :] @ T_DH_LINK
-    return {name: placements[..., k, :, :] for k, name in enumerate(LINK_NAMES)}
+        q = _joint_array(q)
+        shape = q.shape[:-1]
+        placements = chain.links(_rows(q, (N_JOINTS,)))
+    else:
+        frames = np.asarray(frames, dtype=float)
+        if frames.shape[-3:] != (N_DH_FRAMES, 4, 4):
+            raise ValueError(
+                f"frames must have shape (..., {N_DH_FRAMES}, 4, 4), got {frames.shape}"
+            )
+        shape = frames.shape[:-3]
+        placements = chain.links_of_frames(_rows(frames, (N_DH_FRAMES, 4, 4)))
+    return link_dict(np.asarray(placements).reshape(*shape, len(LINK_NAMES), 4, 4))
 
 
 def point_jacobian(q: ArrayLike, p_tool0: ArrayLike, params: DHParameters = UR10_DH) -> FloatArray:

@@ -1,0 +1,258 @@
+#include "kinematics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace flyswatter {
+namespace {
+
+constexpr double kEpsilon = 1e-12;  // [m^2]: a segment shorter than its root is a point
+constexpr std::size_t kMatrix = 16;
+
+// C = A B of row-major 4x4 matrices, each entry summed over k in increasing order.
+void multiply(const double* A, const double* B, double* C) {
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      double sum = A[4 * i] * B[j];
+      for (int k = 1; k < 4; ++k) sum += A[4 * i + k] * B[4 * k + j];
+      C[4 * i + j] = sum;
+    }
+  }
+}
+
+// numpy's maximum and clip to [0, 1]: a NaN stays a NaN.
+double maximum(double x, double floor) { return std::isnan(x) || x >= floor ? x : floor; }
+
+double clip01(double x) {
+  if (std::isnan(x)) return x;
+  return x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x);
+}
+
+double dot(const double* x, const double* y) { return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]; }
+
+// R x + t of a placement's rotation and translation.
+void transform_point(const double* M, const double* x, double* out) {
+  for (int i = 0; i < 3; ++i) {
+    out[i] = M[4 * i] * x[0] + M[4 * i + 1] * x[1] + M[4 * i + 2] * x[2] + M[4 * i + 3];
+  }
+}
+
+// The smallest (or, with `largest`, the largest) w . v over the rows v of vertices (V, 3);
+// a NaN anywhere makes it NaN, as numpy's min and max do.
+double extreme(const std::vector<double>& vertices, const double* w, bool largest) {
+  double best = dot(w, vertices.data());
+  for (std::size_t v = 3; v < vertices.size() && !std::isnan(best); v += 3) {
+    const double x = dot(w, vertices.data() + v);
+    if (std::isnan(x) || (largest ? x > best : x < best)) best = x;
+  }
+  return best;
+}
+
+}  // namespace
+
+DHChain::DHChain(const std::array<double, kJoints>& a, const std::array<double, kJoints>& d,
+                 const std::array<double, kJoints>& cos_alpha,
+                 const std::array<double, kJoints>& sin_alpha, const Transform& world_dh0,
+                 const std::array<Transform, kLinks>& dh_link,
+                 const std::array<int, kLinks>& link_dh_index)
+    : a_(a),
+      d_(d),
+      cos_alpha_(cos_alpha),
+      sin_alpha_(sin_alpha),
+      world_dh0_(world_dh0),
+      dh_link_(dh_link),
+      link_dh_index_(link_dh_index) {
+  for (const int index : link_dh_index_) {
+    if (index < 0 || index >= kFrames) {
+      throw std::invalid_argument("a link's DH frame must be one of 0.." +
+                                  std::to_string(kFrames - 1));
+    }
+  }
+}
+
+void DHChain::frames_of(const double* q, double* out) const {
+  std::copy(world_dh0_.begin(), world_dh0_.end(), out);
+  for (int i = 0; i < kJoints; ++i) {
+    const double c = std::cos(q[i]), s = std::sin(q[i]);
+    const double ca = cos_alpha_[i], sa = sin_alpha_[i];
+    // T_{i-1,i} = Rz(q_i) Tz(d_i) Tx(a_i) Rx(alpha_i)
+    const double A[kMatrix] = {c,   -s * ca, s * sa,  a_[i] * c,  //
+                               s,   c * ca,  -c * sa, a_[i] * s,  //
+                               0.0, sa,      ca,      d_[i],      //
+                               0.0, 0.0,     0.0,     1.0};
+    multiply(out + i * kMatrix, A, out + (i + 1) * kMatrix);
+  }
+}
+
+void DHChain::frames(const double* q, std::size_t n, double* out) const {
+  for (std::size_t k = 0; k < n; ++k) frames_of(q + k * kJoints, out + k * kFrames * kMatrix);
+}
+
+void DHChain::links_of_frames(const double* frames, std::size_t n, double* out) const {
+  for (std::size_t k = 0; k < n; ++k) {
+    const double* dh = frames + k * kFrames * kMatrix;
+    for (int l = 0; l < kLinks; ++l) {
+      multiply(dh + link_dh_index_[l] * kMatrix, dh_link_[l].data(),
+               out + (k * kLinks + l) * kMatrix);
+    }
+  }
+}
+
+void DHChain::links(const double* q, std::size_t n, double* out) const {
+  double dh[kFrames * kMatrix];
+  for (std::size_t k = 0; k < n; ++k) {
+    frames_of(q + k * kJoints, dh);
+    links_of_frames(dh, 1, out + k * kLinks * kMatrix);
+  }
+}
+
+SelfBodies::SelfBodies(DHChain chain, std::vector<int> link, std::vector<Transform> link_object,
+                       std::vector<std::array<double, 6>> capsules, std::vector<double> radii,
+                       std::vector<std::array<std::int64_t, 2>> pairs,
+                       std::vector<std::vector<double>> vertices)
+    : chain_(std::move(chain)),
+      link_(std::move(link)),
+      link_object_(std::move(link_object)),
+      capsules_(std::move(capsules)),
+      radii_(std::move(radii)),
+      pairs_(std::move(pairs)),
+      vertices_(std::move(vertices)) {
+  const std::size_t K = link_.size();
+  if (link_object_.size() != K || capsules_.size() != K || radii_.size() != K ||
+      vertices_.size() != K) {
+    throw std::invalid_argument("the bodies' arrays must have one entry per object");
+  }
+  for (const int l : link_) {
+    if (l != kBase && (l < 0 || l >= DHChain::kLinks)) {
+      throw std::invalid_argument("an object's link must be -1 (the base) or one of 0.." +
+                                  std::to_string(DHChain::kLinks - 1));
+    }
+  }
+  for (const auto& pair : pairs_) {
+    for (const std::int64_t k : pair) {
+      if (k < 0 || static_cast<std::size_t>(k) >= K) {
+        throw std::invalid_argument("a pair's objects must be indices of the objects");
+      }
+    }
+  }
+  for (const auto& v : vertices_) {
+    if (v.empty() || v.size() % 3 != 0) {
+      throw std::invalid_argument("each object's hull needs vertices (V, 3), V >= 1");
+    }
+  }
+}
+
+void SelfBodies::placements(const double* links, std::size_t n, double* out) const {
+  const std::size_t K = objects();
+  for (std::size_t s = 0; s < n; ++s) {
+    const double* frames = links + s * DHChain::kLinks * kMatrix;
+    for (std::size_t k = 0; k < K; ++k) {
+      double* placed = out + (s * K + k) * kMatrix;
+      if (link_[k] == kBase) {  // the world frame: the object's own placement
+        std::copy(link_object_[k].begin(), link_object_[k].end(), placed);
+      } else {
+        multiply(frames + link_[k] * kMatrix, link_object_[k].data(), placed);
+      }
+    }
+  }
+}
+
+void SelfBodies::placements_of_q(const double* q, std::size_t n, double* links,
+                                 double* out) const {
+  chain_.links(q, n, links);
+  placements(links, n, out);
+}
+
+void SelfBodies::capsule_distances(const double* placements, std::size_t n, double* out) const {
+  const std::size_t K = objects(), P = pairs();
+  std::vector<double> ends(K * 6);  // each capsule's ends in the world
+  for (std::size_t s = 0; s < n; ++s) {
+    for (std::size_t k = 0; k < K; ++k) {
+      const double* M = placements + (s * K + k) * kMatrix;
+      transform_point(M, capsules_[k].data(), &ends[6 * k]);
+      transform_point(M, capsules_[k].data() + 3, &ends[6 * k + 3]);
+    }
+    for (std::size_t p = 0; p < P; ++p) {
+      const auto a = static_cast<std::size_t>(pairs_[p][0]);
+      const auto b = static_cast<std::size_t>(pairs_[p][1]);
+      const double d = segment_segment_distance(&ends[6 * a], &ends[6 * a + 3], &ends[6 * b],
+                                                &ends[6 * b + 3]);
+      out[s * P + p] = d - radii_[a] - radii_[b];
+    }
+  }
+}
+
+void SelfBodies::separating_bounds(const double* placements, std::size_t n,
+                                   const std::int64_t* which, std::size_t count,
+                                   const double* directions, double* out) const {
+  const std::size_t K = objects();
+  for (std::size_t j = 0; j < count; ++j) {
+    if (which[j] < 0 || static_cast<std::size_t>(which[j]) >= pairs()) {
+      throw std::invalid_argument("pairs must be indices of the bodies' pairs");
+    }
+  }
+  for (std::size_t s = 0; s < n; ++s) {
+    for (std::size_t j = 0; j < count; ++j) {
+      const auto& pair = pairs_[static_cast<std::size_t>(which[j])];
+      const double* M_a = placements + (s * K + static_cast<std::size_t>(pair[0])) * kMatrix;
+      const double* M_b = placements + (s * K + static_cast<std::size_t>(pair[1])) * kMatrix;
+      const double* direction = directions + (s * count + j) * 3;
+      double u[3], t_a[3], t_b[3], w_a[3], w_b[3];
+      for (int i = 0; i < 3; ++i) {  // the direction in the world, u = R_a direction
+        u[i] = M_a[4 * i] * direction[0] + M_a[4 * i + 1] * direction[1] +
+               M_a[4 * i + 2] * direction[2];
+        t_a[i] = M_a[4 * i + 3];
+        t_b[i] = M_b[4 * i + 3];
+      }
+      for (int i = 0; i < 3; ++i) {  // and in each object's frame, R^T u
+        w_a[i] = M_a[i] * u[0] + M_a[4 + i] * u[1] + M_a[8 + i] * u[2];
+        w_b[i] = M_b[i] * u[0] + M_b[4 + i] * u[1] + M_b[8 + i] * u[2];
+      }
+      const double low_a = dot(u, t_a) + extreme(vertices_[static_cast<std::size_t>(pair[0])],
+                                                 w_a, false);
+      const double high_b = dot(u, t_b) + extreme(vertices_[static_cast<std::size_t>(pair[1])],
+                                                  w_b, true);
+      out[s * count + j] = low_a - high_b;
+    }
+  }
+}
+
+double segment_segment_distance(const double* p1, const double* q1, const double* p2,
+                                const double* q2) {
+  double d1[3], d2[3], r[3];
+  for (int i = 0; i < 3; ++i) {
+    d1[i] = q1[i] - p1[i];
+    d2[i] = q2[i] - p2[i];
+    r[i] = p1[i] - p2[i];
+  }
+  const double a = dot(d1, d1), e = dot(d2, d2), f = dot(d2, r), c = dot(d1, r),
+               b = dot(d1, d2);
+  const double denom = a * e - b * b;
+  const double safe_a = maximum(a, kEpsilon), safe_e = maximum(e, kEpsilon);
+  // s on the first segment for the lines' closest points (0 if they are parallel)
+  double s = denom > kEpsilon * maximum(a * e, kEpsilon) ? b * f - c * e : 0.0;
+  s = clip01(s / maximum(denom, kEpsilon));
+  double t = (b * s + f) / safe_e;
+  // t outside [0, 1]: clamp it and recompute s for the clamped t
+  const double t_clamped = clip01(t);
+  if (t != t_clamped) s = clip01((b * t_clamped - c) / safe_a);
+  t = t_clamped;
+  // degenerate segments: a point against a segment, or two points
+  const bool point1 = a <= kEpsilon, point2 = e <= kEpsilon;
+  if (point1) {
+    s = 0.0;
+    t = clip01(f / safe_e);
+  }
+  if (point2) {
+    t = 0.0;
+    if (!point1) s = clip01(-c / safe_a);
+  }
+  double gap[3];
+  for (int i = 0; i < 3; ++i) gap[i] = (p1[i] + s * d1[i]) - (p2[i] + t * d2[i]);
+  return std::sqrt(dot(gap, gap));
+}
+
+}  // namespace flyswatter
