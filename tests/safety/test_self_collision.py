@@ -19,6 +19,7 @@ from flyswatter.safety.self_collision import (
     SelfCollision,
     _convex,
 )
+from reference import self_collision as reference
 
 
 @pytest.fixture
@@ -36,12 +37,13 @@ def _random_placements(bodies, rng, n=40):
 
 
 def test_segment_distance_matches_coal_capsules(rng):
-    """The vectorised segment-segment distance equals coal's capsule distance plus radii."""
+    """The reference segment-segment distance (the compiled capsule distances equal it,
+    test_self_collision_compiled.py) is coal's capsule distance plus radii."""
     a = rng.normal(size=(50, 3))
     b = a + rng.normal(size=(50, 3))
     c = rng.normal(size=(50, 3))
     d = c + rng.normal(size=(50, 3)) * rng.choice([0.0, 1.0], size=(50, 1))  # some points
-    ours = geometry.segment_segment_distance(a, b, c, d)
+    ours = reference.segment_segment_distance(a, b, c, d)
     for k in range(50):
         ref = _coal_segment_distance(a[k], b[k], c[k], d[k])
         assert ours[k] == pytest.approx(ref, abs=1e-6)

@@ -9,9 +9,12 @@ x). Its facts live here once: the tip's placement on tool0
 UR10's speed limits (:data:`MAX_PLATE_SPEED`).
 
 The distances are vectorised over a leading batch axis. Capsules (a segment
-fattened by a radius) bound the arm's links for the broad phase of the
-self-collision and ball checks: the distance between two capsules is a lower
-bound on the distance between anything they contain.
+fattened by a radius, :func:`bounding_capsule`) bound the arm's links for the
+broad phase of the self-collision and ball checks: the distance between two
+capsules is a lower bound on the distance between anything they contain (the
+self-collision's capsule-to-capsule distances are in the compiled core,
+:meth:`SelfCollision.capsule_distances
+<flyswatter.safety.self_collision.SelfCollision.capsule_distances>`).
 """
 
 from __future__ import annotations
@@ -140,43 +143,6 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     )
     s = np.clip(s, 0.0, 1.0)
     return np.linalg.norm(p - a - s[..., None] * ab, axis=-1)
-
-
-def segment_segment_distance(
-    p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray
-) -> np.ndarray:
-    """Distance between segments p1-q1 and p2-q2 [m]; all (..., 3), broadcast.
-
-    The clamped closest-point computation of Ericson, *Real-Time Collision
-    Detection*, 5.1.9, with both degenerate cases (a segment that is a point).
-    """
-    p1, q1, p2, q2 = np.broadcast_arrays(p1, q1, p2, q2)
-    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
-    a = np.einsum("...i,...i->...", d1, d1)
-    e = np.einsum("...i,...i->...", d2, d2)
-    f = np.einsum("...i,...i->...", d2, r)
-    c = np.einsum("...i,...i->...", d1, r)
-    b = np.einsum("...i,...i->...", d1, d2)
-    denom = a * e - b * b
-    safe_a = np.maximum(a, _EPSILON)
-    safe_e = np.maximum(e, _EPSILON)
-    # s on the first segment for the lines' closest points (any value if parallel)
-    s = np.where(denom > _EPSILON * np.maximum(a * e, _EPSILON), (b * f - c * e), 0.0)
-    s = np.clip(s / np.maximum(denom, _EPSILON), 0.0, 1.0)
-    t = (b * s + f) / safe_e
-    # t outside [0, 1]: clamp it and recompute s for the clamped t
-    t_clamped = np.clip(t, 0.0, 1.0)
-    s = np.where(t != t_clamped, np.clip((b * t_clamped - c) / safe_a, 0.0, 1.0), s)
-    t = t_clamped
-    # degenerate segments
-    point1, point2 = a <= _EPSILON, e <= _EPSILON
-    s = np.where(point1, 0.0, s)
-    t = np.where(point1, np.clip(f / safe_e, 0.0, 1.0), t)
-    t = np.where(point2, 0.0, t)
-    s = np.where(point2 & ~point1, np.clip(-c / safe_a, 0.0, 1.0), s)
-    closest1 = p1 + s[..., None] * d1
-    closest2 = p2 + t[..., None] * d2
-    return np.linalg.norm(closest1 - closest2, axis=-1)
 
 
 def point_box_distance(

@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flyswatter.model import ur_kinematics
 from flyswatter.safety.self_collision import SelfCollision
 from flyswatter.trajectories.ruckig_motion import RuckigTrajectory
 from flyswatter.trajectories.trajectory import ChainedTrajectory
@@ -142,8 +141,8 @@ class Samples:
     def of(cls, timeline: Timeline, times: np.ndarray, bodies: SelfCollision) -> Samples:
         """The timeline sampled at ``times``."""
         q, qd = timeline.state(times)
-        links = ur_kinematics.link_placements(q)
-        return cls(np.asarray(times, float), qd, links, bodies.placements(links))
+        links, placements = bodies.placements_at(q)
+        return cls(np.asarray(times, float), qd, links, placements)
 
     def where(self, mask: np.ndarray) -> Samples:
         """The samples where ``mask`` holds."""

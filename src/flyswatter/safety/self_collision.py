@@ -26,6 +26,7 @@ come close (the broad phase).
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass
 
@@ -34,6 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from flyswatter.model import geometry, ur_dh, ur_kinematics
+from flyswatter.model.dynamics import _compiled_core
 from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
 from flyswatter.safety.excluded_pairs import IGNORED, excluded_pairs
 
@@ -142,27 +144,48 @@ class SelfCollision:
 
     # --- placements ---------------------------------------------------------
 
-    def placements(self, links: dict[str, np.ndarray]) -> np.ndarray:
-        """(N, K, 4, 4) world placements of every object, from closed-form link placements."""
-        n = len(links["tool0"])
-        frames = np.stack(
-            [
-                links[name] if name != "base_link" else np.broadcast_to(np.eye(4), (n, 4, 4))
-                for name in self.link_frames
-            ],
-            axis=1,
+    @functools.cached_property
+    def _broad_phase(self):
+        """The compiled core's ``SelfBodies``: these bodies' numbers, handed over once."""
+        link = {name: k for k, name in enumerate(ur_dh.LINK_NAMES)} | {"base_link": -1}
+        return _compiled_core().SelfBodies(
+            chain=ur_kinematics.compiled_chain(),
+            link=np.array([link[name] for name in self.link_frames], dtype=np.int64),
+            link_object=np.ascontiguousarray(self.M_link_object, dtype=float),
+            capsules=np.ascontiguousarray(self.capsules, dtype=float),
+            radii=np.ascontiguousarray(self.capsule_radii, dtype=float),
+            pairs=np.ascontiguousarray(self.pairs, dtype=np.int64).reshape(-1, 2),
+            vertices=[np.ascontiguousarray(v, dtype=float) for v in self.vertices],
         )
-        return frames @ self.M_link_object
+
+    def placements(self, links: dict[str, np.ndarray]) -> np.ndarray:
+        """(N, K, 4, 4) world placements of every object, from closed-form link placements.
+
+        ``links`` as :func:`ur_kinematics.link_placements
+        <flyswatter.model.ur_kinematics.link_placements>` gives them for N configurations.
+        """
+        frames = np.stack([links[name] for name in ur_dh.LINK_NAMES], axis=1)
+        return self._broad_phase.placements(np.ascontiguousarray(frames, dtype=float))
+
+    def placements_at(self, q: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """The link placements and every object's (N, K, 4, 4) at q (N, 6), in one call.
+
+        The links as :func:`ur_kinematics.link_placements
+        <flyswatter.model.ur_kinematics.link_placements>` gives them, the objects as
+        :meth:`placements` does.
+        """
+        q = np.asarray(q, dtype=float)
+        links, placements = self._broad_phase.placements_of_q(np.ascontiguousarray(q))
+        return ur_kinematics.link_dict(np.asarray(links)), np.asarray(placements)
 
     def capsule_distances(self, placements: np.ndarray) -> np.ndarray:
-        """(N, P) lower bounds on each pair's distance: capsule to capsule [m]."""
-        R, t = placements[..., :3, :3], placements[..., :3, 3]
-        ends = np.einsum("nkij,kej->nkei", R, self.capsules) + t[:, :, None, :]  # (N, K, 2, 3)
-        a, b = self.pairs[:, 0], self.pairs[:, 1]
-        d = geometry.segment_segment_distance(
-            ends[:, a, 0], ends[:, a, 1], ends[:, b, 0], ends[:, b, 1]
+        """(N, P) lower bounds on each pair's distance: capsule to capsule [m].
+
+        ``placements`` (N, K, 4, 4) as :meth:`placements` gives them.
+        """
+        return np.asarray(
+            self._broad_phase.capsule_distances(np.ascontiguousarray(placements, dtype=float))
         )
-        return d - self.capsule_radii[a] - self.capsule_radii[b]
 
     def pair_distance(self, placements: np.ndarray, pair: int) -> float:
         """The exact (hull) distance of one pair at one configuration [m].
@@ -232,23 +255,17 @@ class SelfCollision:
         For any unit direction u, no point of body a is nearer to body b than
         min_{x in a} u.x - max_{y in b} u.y (the bodies' extents along u, from
         their hulls' vertices): a valid bound whatever u, tight when u is the
-        direction of the nearest points. ``directions`` (N, len(pairs), 3) are
-        in the frame of each pair's first body.
+        direction of the nearest points. ``pairs`` are indices into :attr:`pairs`
+        (0 to P - 1); ``directions`` (N, len(pairs), 3) are in the frame of each
+        pair's first body.
         """
-        out = np.empty((len(placements), len(pairs)))
-        for j, p in enumerate(pairs):
-            a, b = self.pairs[p]
-            R_a = placements[:, a, :3, :3]
-            u = np.einsum("nij,nj->ni", R_a, directions[:, j])  # world
-            low_a = np.einsum("ni,ni->n", u, placements[:, a, :3, 3]) + (
-                np.einsum("nji,nj->ni", R_a, u) @ self.vertices[a].T
-            ).min(axis=1)
-            R_b = placements[:, b, :3, :3]
-            high_b = np.einsum("ni,ni->n", u, placements[:, b, :3, 3]) + (
-                np.einsum("nji,nj->ni", R_b, u) @ self.vertices[b].T
-            ).max(axis=1)
-            out[:, j] = low_a - high_b
-        return out
+        return np.asarray(
+            self._broad_phase.separating_bounds(
+                np.ascontiguousarray(placements, dtype=float),
+                np.asarray(pairs, dtype=np.int64),
+                np.ascontiguousarray(directions, dtype=float),
+            )
+        )
 
     def nearest(
         self,
