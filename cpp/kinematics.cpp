@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -40,15 +41,33 @@ void transform_point(const double* M, const double* x, double* out) {
   }
 }
 
-// The smallest (or, with `largest`, the largest) w . v over the rows v of vertices (V, 3);
-// a NaN anywhere makes it NaN, as numpy's min and max do.
-double extreme(const std::vector<double>& vertices, const double* w, bool largest) {
-  double best = dot(w, vertices.data());
-  for (std::size_t v = 3; v < vertices.size() && !std::isnan(best); v += 3) {
-    const double x = dot(w, vertices.data() + v);
-    if (std::isnan(x) || (largest ? x > best : x < best)) best = x;
+// The smallest (or, with `largest`, the largest) w . v over a hull's vertices v, stored
+// coordinate by coordinate (x of every vertex, then y, then z); a NaN anywhere makes it
+// NaN, as numpy's min and max do. Four running extremes, merged at the end (the extreme
+// does not depend on the order), let the loop run without waiting on each comparison.
+template <bool largest>
+double extreme(const std::vector<double>& hull, const double* w) {
+  const std::size_t V = hull.size() / 3;
+  const double *x = hull.data(), *y = x + V, *z = y + V;
+  const auto better = [](double value, double best) {
+    return largest ? (value > best ? value : best) : (value < best ? value : best);
+  };
+  double best[4];
+  bool nan = false;
+  for (std::size_t i = 0; i < 4; ++i) {
+    const std::size_t v = i < V ? i : 0;
+    best[i] = w[0] * x[v] + w[1] * y[v] + w[2] * z[v];
+    nan = nan || std::isnan(best[i]);
   }
-  return best;
+  for (std::size_t v = 4; v < V; v += 4) {
+    for (std::size_t i = 0; i < 4 && v + i < V; ++i) {
+      const double value = w[0] * x[v + i] + w[1] * y[v + i] + w[2] * z[v + i];
+      nan = nan || std::isnan(value);
+      best[i] = better(value, best[i]);
+    }
+  }
+  if (nan) return std::numeric_limits<double>::quiet_NaN();
+  return better(better(best[0], best[1]), better(best[2], best[3]));
 }
 
 }  // namespace
@@ -138,10 +157,17 @@ SelfBodies::SelfBodies(DHChain chain, std::vector<int> link, std::vector<Transfo
       }
     }
   }
-  for (const auto& v : vertices_) {
-    if (v.empty() || v.size() % 3 != 0) {
+  for (auto& hull : vertices_) {
+    if (hull.empty() || hull.size() % 3 != 0) {
       throw std::invalid_argument("each object's hull needs vertices (V, 3), V >= 1");
     }
+    // row by row to coordinate by coordinate, for extreme()
+    const std::size_t V = hull.size() / 3;
+    std::vector<double> columns(hull.size());
+    for (std::size_t v = 0; v < V; ++v) {
+      for (std::size_t i = 0; i < 3; ++i) columns[i * V + v] = hull[3 * v + i];
+    }
+    hull = std::move(columns);
   }
 }
 
@@ -211,10 +237,10 @@ void SelfBodies::separating_bounds(const double* placements, std::size_t n,
         w_a[i] = M_a[i] * u[0] + M_a[4 + i] * u[1] + M_a[8 + i] * u[2];
         w_b[i] = M_b[i] * u[0] + M_b[4 + i] * u[1] + M_b[8 + i] * u[2];
       }
-      const double low_a = dot(u, t_a) + extreme(vertices_[static_cast<std::size_t>(pair[0])],
-                                                 w_a, false);
-      const double high_b = dot(u, t_b) + extreme(vertices_[static_cast<std::size_t>(pair[1])],
-                                                  w_b, true);
+      const double low_a =
+          dot(u, t_a) + extreme<false>(vertices_[static_cast<std::size_t>(pair[0])], w_a);
+      const double high_b =
+          dot(u, t_b) + extreme<true>(vertices_[static_cast<std::size_t>(pair[1])], w_b);
       out[s * count + j] = low_a - high_b;
     }
   }

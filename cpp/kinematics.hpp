@@ -97,7 +97,7 @@ class SelfBodies {
   std::vector<std::array<double, 6>> capsules_;
   std::vector<double> radii_;
   std::vector<std::array<std::int64_t, 2>> pairs_;
-  std::vector<std::vector<double>> vertices_;
+  std::vector<std::vector<double>> vertices_;  // each hull's x, then y, then z coordinates
 };
 
 // The distance between the segments p1-q1 and p2-q2 [m]: Ericson's clamped closest points

@@ -8,5 +8,5 @@
 * :mod:`~flyswatter.model.scenario` -- the fly, the basket, gravity and the impact model;
 * :mod:`~flyswatter.model.ur_dh` -- the UR10's DH table and its URDF link frames;
 * :mod:`~flyswatter.model.ur_inverse` -- the eight closed-form inverse kinematics branches;
-* :mod:`~flyswatter.model.ur_kinematics` -- closed-form UR10 kinematics in vectorised numpy.
+* :mod:`~flyswatter.model.ur_kinematics` -- closed-form UR10 kinematics over batches, compiled.
 """
