@@ -10,7 +10,8 @@
 namespace flyswatter {
 namespace {
 
-constexpr double kEpsilon = 1e-12;  // [m^2]: a segment shorter than its root is a point
+// [m^2]: a segment whose squared length is at most this is a point
+constexpr double kEpsilon = 1e-12;
 constexpr std::size_t kMatrix = 16;
 
 // C = A B of row-major 4x4 matrices, each entry summed over k in increasing order.
@@ -54,7 +55,7 @@ double extreme(const std::vector<double>& hull, const double* w) {
   };
   double best[4];
   bool nan = false;
-  for (std::size_t i = 0; i < 4; ++i) {
+  for (std::size_t i = 0; i < 4; ++i) {  // a hull of fewer vertices repeats its first
     const std::size_t v = i < V ? i : 0;
     best[i] = w[0] * x[v] + w[1] * y[v] + w[2] * z[v];
     nan = nan || std::isnan(best[i]);
