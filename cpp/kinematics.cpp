@@ -44,8 +44,9 @@ void transform_point(const double* M, const double* x, double* out) {
 
 // The smallest (or, with `largest`, the largest) w . v over a hull's vertices v, stored
 // coordinate by coordinate (x of every vertex, then y, then z); a NaN anywhere makes it
-// NaN, as numpy's min and max do. Four running extremes, merged at the end (the extreme
-// does not depend on the order), let the loop run without waiting on each comparison.
+// NaN, as numpy's min and max do. Four running extremes over blocks of four vertices,
+// merged at the end (the extreme does not depend on the order), let the loop run without
+// waiting on each comparison.
 template <bool largest>
 double extreme(const std::vector<double>& hull, const double* w) {
   const std::size_t V = hull.size() / 3;
@@ -53,21 +54,23 @@ double extreme(const std::vector<double>& hull, const double* w) {
   const auto better = [](double value, double best) {
     return largest ? (value > best ? value : best) : (value < best ? value : best);
   };
-  double best[4];
+  const double first = w[0] * x[0] + w[1] * y[0] + w[2] * z[0];
+  double best[4] = {first, first, first, first};
   bool nan = false;
-  for (std::size_t i = 0; i < 4; ++i) {  // a hull of fewer vertices repeats its first
-    const std::size_t v = i < V ? i : 0;
-    best[i] = w[0] * x[v] + w[1] * y[v] + w[2] * z[v];
-    nan = nan || std::isnan(best[i]);
-  }
-  for (std::size_t v = 4; v < V; v += 4) {
-    for (std::size_t i = 0; i < 4 && v + i < V; ++i) {
+  std::size_t v = 0;
+  for (; v + 4 <= V; v += 4) {
+    for (std::size_t i = 0; i < 4; ++i) {
       const double value = w[0] * x[v + i] + w[1] * y[v + i] + w[2] * z[v + i];
-      nan = nan || std::isnan(value);
+      nan |= value != value;
       best[i] = better(value, best[i]);
     }
   }
-  if (nan) return std::numeric_limits<double>::quiet_NaN();
+  for (; v < V; ++v) {
+    const double value = w[0] * x[v] + w[1] * y[v] + w[2] * z[v];
+    nan |= value != value;
+    best[0] = better(value, best[0]);
+  }
+  if (nan || first != first) return std::numeric_limits<double>::quiet_NaN();
   return better(better(best[0], best[1]), better(best[2], best[3]));
 }
 
