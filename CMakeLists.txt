@@ -1,7 +1,9 @@
-# The compiled core of flyswatter: a nanobind extension on Pinocchio's C++ API, built by
-# scikit-build-core (pyproject.toml). Pinocchio's algorithms are used header-only: the
-# extension links no Pinocchio, Boost or urdfdom library, so it loads with any `pin` wheel
-# installed beside it, and the numbers of the model come from the Python model at run time.
+# The compiled core of flyswatter: a nanobind extension on Pinocchio's and coal's C++ APIs,
+# built by scikit-build-core (pyproject.toml). Pinocchio's algorithms are used header-only:
+# the extension links no Pinocchio, Boost or urdfdom library, so it loads with any `pin`
+# wheel installed beside it, and the numbers of the model come from the Python model at run
+# time. Its one shared library is coal's (GJK/EPA distances), from the `libcoal` wheel that
+# `pin` depends on; the hulls come from the Python side's shapes at run time.
 cmake_minimum_required(VERSION 3.18...3.31)
 project(${SKBUILD_PROJECT_NAME} LANGUAGES CXX)
 
@@ -18,13 +20,15 @@ execute_process(
   OUTPUT_VARIABLE CMEEL_PREFIX_PATH OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 list(APPEND CMAKE_PREFIX_PATH ${CMEEL_PREFIX_PATH})
 find_package(pinocchio REQUIRED)
+find_package(coal REQUIRED)
 
 execute_process(
   COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
   OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 find_package(nanobind CONFIG REQUIRED)
 
-nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp)
+nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp cpp/distances.cpp
+                    cpp/distances_module.cpp)
 target_compile_features(_flyswatter_core PRIVATE cxx_std_17)
 # Pinocchio's include directories and definitions, not its libraries (its header target
 # also names Boost's serialization library, which nothing here uses): its algorithms are
@@ -33,7 +37,20 @@ get_target_property(PINOCCHIO_INCLUDE_DIRS pinocchio::pinocchio_headers INTERFAC
 get_target_property(PINOCCHIO_DEFINITIONS pinocchio::pinocchio_headers INTERFACE_COMPILE_DEFINITIONS)
 target_include_directories(_flyswatter_core SYSTEM PRIVATE ${PINOCCHIO_INCLUDE_DIRS})
 target_compile_definitions(_flyswatter_core PRIVATE ${PINOCCHIO_DEFINITIONS})
-target_link_libraries(_flyswatter_core PRIVATE Eigen3::Eigen Boost::headers)
+target_link_libraries(_flyswatter_core PRIVATE Eigen3::Eigen Boost::headers coal::coal)
+# coal's target also names the Boost and octomap libraries it links itself: the module needs
+# libcoal (and Boost's serialization, which coal's headers refer to), both in the cmeel prefix
+target_link_options(_flyswatter_core PRIVATE "LINKER:--as-needed")
+# Where libcoal.so is found at run time: the `libcoal` wheel installs it in the cmeel prefix
+# of site-packages, at the top level of which a wheel installs the module (hence $ORIGIN's
+# cmeel.prefix/lib). A module built in place (src/) finds it in the site-packages of the
+# interpreter it is built for (and, as CMake's build tree always does, where it was linked).
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import sysconfig; print(sysconfig.get_path('purelib'))"
+  OUTPUT_VARIABLE PYTHON_PURELIB OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+set_target_properties(_flyswatter_core PROPERTIES
+  INSTALL_RPATH "$ORIGIN/cmeel.prefix/lib"
+  BUILD_RPATH "${PYTHON_PURELIB}/cmeel.prefix/lib")
 # portable release code: the wheel runs on any x86-64 (no -march=native)
 target_compile_options(_flyswatter_core PRIVATE $<$<CONFIG:Release>:-O3>)
 

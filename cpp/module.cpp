@@ -12,6 +12,7 @@
 #include <tuple>
 #include <vector>
 
+#include "distances.hpp"
 #include "dynamics.hpp"
 
 namespace nb = nanobind;
@@ -54,7 +55,10 @@ std::size_t batch_rows(const InverseDynamics& dynamics, const Matrix& q, const M
 }  // namespace
 
 NB_MODULE(_flyswatter_core, m) {
-  m.doc() = "flyswatter's compiled core: batched robot computations on Pinocchio's C++ API.";
+  m.doc() =
+      "flyswatter's compiled core: batched robot computations on Pinocchio's and coal's C++ "
+      "APIs.";
+  flyswatter::bind_distances(m);
 
   nb::class_<InverseDynamics>(m, "InverseDynamics",
                               "The motors' inverse dynamics of batches of samples.")

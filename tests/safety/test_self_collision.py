@@ -19,6 +19,7 @@ from flyswatter.safety.self_collision import (
     SelfCollision,
     _convex,
 )
+from reference import distances as reference
 
 
 @pytest.fixture
@@ -134,8 +135,9 @@ def test_excluded_neighbour_pairs_do_not_depend_on_the_configuration(bodies, rng
     for pair in CONSTANT_PAIRS:
         a, b = names.index(pair[0]), names.index(pair[1])
         everything.pairs = np.array([[a, b]])
+        measured = reference.Distances(everything)  # coal's distance of the left-out pair
         _, placements = _random_placements(bodies, rng, 30)
-        d = [everything.pair_distance(placements[n], 0) for n in range(30)]
+        d = [measured.pair_distance(placements[n], 0) for n in range(30)]
         assert max(d) - min(d) < 1e-4  # GJK tolerance
         assert min(d) > 0.02
 
@@ -208,6 +210,13 @@ def _pressed_together(bodies, placements, pair, depth):
     return moved(overlapping + depth)
 
 
+def _nearest_points(bodies, placements, pair):
+    """coal's nearest points of a pair (its Python API: the reference) [m, world]."""
+    measured = reference.Distances(bodies)
+    measured.pair_distance(placements, pair)
+    return measured.witnesses()
+
+
 @pytest.mark.parametrize("depth", [0.0, 1e-8, 1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 1e-4])
 def test_witness_direction_separates_touching_and_barely_overlapping_bodies(bodies, depth):
     """At and just past contact the direction still points from the second body to the
@@ -222,7 +231,7 @@ def test_witness_direction_separates_touching_and_barely_overlapping_bodies(bodi
         a, b = bodies.pairs[pair]
         placements = _pressed_together(bodies, clear, pair, depth)
         distance, direction = bodies.witness_direction(placements, pair)
-        first, second = bodies._witnesses()
+        first, second = _nearest_points(bodies, placements, pair)
         assert np.linalg.norm(direction) == pytest.approx(1.0, abs=1e-12)
         assert distance <= 0.0
         apart = placements.copy()
@@ -449,7 +458,7 @@ def test_witness_direction_is_the_distance_gradient(bodies, rng):
     for n in range(len(qs)):
         for p, (a, _) in enumerate(bodies.pairs):
             distance, direction = bodies.witness_direction(placements[n], p)
-            first, second = bodies._witnesses()
+            first, second = _nearest_points(bodies, placements[n], p)
             assert distance == bodies.pair_distance(placements[n], p)
             world = placements[n, a, :3, :3] @ direction
             gap = (first - second) / np.linalg.norm(first - second)

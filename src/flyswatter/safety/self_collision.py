@@ -19,9 +19,10 @@ Distances are coal's (GJK/EPA, signed: negative is penetration depth)
 between the convex hulls of the meshes, which contain the meshes: a hull
 distance is never larger than the mesh distance, so a clearance proven on
 the hulls holds for the meshes, and a hull-to-hull distance costs far less
-than a mesh-to-mesh one. A capsule around each body bounds all of
-them cheaply: the exact distance is computed only for the pairs whose capsules
-come close (the broad phase).
+than a mesh-to-mesh one. The compiled core (``_flyswatter_core``, on coal's
+C++ API) computes them from copies of these very hulls, a batch at a time. A
+capsule around each body bounds all of them cheaply: the exact distance is
+computed only for the pairs whose capsules come close (the broad phase).
 """
 
 from __future__ import annotations
@@ -33,7 +34,9 @@ import coal
 import numpy as np
 import pinocchio as pin
 
+from flyswatter.errors import FlyswatterError
 from flyswatter.model import geometry, ur_dh, ur_kinematics
+from flyswatter.model.dynamics import _compiled_core
 from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
 from flyswatter.safety.excluded_pairs import IGNORED, excluded_pairs
 
@@ -136,9 +139,11 @@ class SelfCollision:
             low, high = sorted((a, b), key=lambda k: self.joints[k])
             span = slice(self.joints[low], self.joints[high])
             self.pair_rates[p, span] = self.reach[high, 1:][span]
-        self._point = coal.Sphere(1e-9)
-        self._request = coal.DistanceRequest()
-        self._result = coal.DistanceResult()
+        # the exact distances, in the compiled core: the very hulls above, the same pairs
+        core = _compiled_hulls()
+        self._core = core.HullDistances(
+            [_core_shape(core, shape) for shape in self.shapes], _indices(self.pairs)
+        )
 
     # --- placements ---------------------------------------------------------
 
@@ -171,37 +176,25 @@ class SelfCollision:
             placements: (K, 4, 4) of that configuration.
             pair: index into :attr:`pairs`.
         """
-        a, b = self.pairs[pair]
-        return self._distance(a, placements[a], b, placements[b])
+        return float(self.pair_distances(placements[None], np.array([pair]))[0])
 
-    def _distance(self, a: int, M_a: np.ndarray, b: int, M_b: np.ndarray) -> float:
-        self._result.clear()
-        return float(
-            coal.distance(
-                self.shapes[a],
-                coal.Transform3s(M_a[:3, :3], M_a[:3, 3]),
-                self.shapes[b],
-                coal.Transform3s(M_b[:3, :3], M_b[:3, 3]),
-                self._request,
-                self._result,
-            )
-        )
+    def pair_distances(self, placements: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+        """(M,) the exact (hull) distance of pair ``pairs[i]`` at ``placements[i]`` [m].
+
+        Args:
+            placements: (M, K, 4, 4), one configuration per row.
+            pairs: (M,) indices into :attr:`pairs`.
+        """
+        return self._core.pair_distances(_doubles(placements), _indices(pairs))
 
     def ball_distance(self, placement: np.ndarray, k: int, centre: np.ndarray) -> float:
         """The exact distance from a point to object k placed at ``placement`` (4, 4) [m].
 
         Negative inside its hull.
         """
-        self._result.clear()
+        centres = _doubles(np.reshape(np.asarray(centre, float), (1, 3)))
         return float(
-            coal.distance(
-                self.shapes[k],
-                coal.Transform3s(placement[:3, :3], placement[:3, 3]),
-                self._point,
-                coal.Transform3s(np.eye(3), np.asarray(centre, float)),
-                self._request,
-                self._result,
-            )
+            self._core.point_distances(_doubles(placement[None]), _indices([k]), centres)[0]
         )
 
     def witness_direction(self, placements: np.ndarray, pair: int) -> tuple[float, np.ndarray]:
@@ -212,17 +205,17 @@ class SelfCollision:
         shallow for it to resolve), the direction between the bodies' origins
         stands in.
         """
-        a, b = self.pairs[pair]
-        distance = self.pair_distance(placements, pair)
-        first, second = self._witnesses()
-        gap = first - second
-        norm = float(np.linalg.norm(gap))
-        if norm < 1e-9:  # no nearest points to go by: from the second origin to the first
-            gap = placements[a, :3, 3] - placements[b, :3, 3]
-            norm = max(float(np.linalg.norm(gap)), 1e-12)
-        elif distance < 0.0:  # penetration: the nearest points are swapped
-            gap = -gap
-        return distance, placements[a, :3, :3].T @ (gap / norm)
+        distances, directions = self.witness_directions(placements[None], np.array([pair]))
+        return float(distances[0]), directions[0]
+
+    def witness_directions(
+        self, placements: np.ndarray, pairs: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`witness_direction` of pair ``pairs[i]`` at ``placements[i]`` (M, K, 4, 4).
+
+        Returns (M,) distances and (M, 3) directions, in one call into the compiled core.
+        """
+        return self._core.witness_directions(_doubles(placements), _indices(pairs))
 
     def separating_bounds(
         self, placements: np.ndarray, pairs: np.ndarray, directions: np.ndarray
@@ -273,19 +266,15 @@ class SelfCollision:
             placements = self.placements(ur_kinematics.link_placements(np.asarray(q, float)[None]))[
                 0
             ]
-        bounds = self.capsule_distances(placements[None])[0]
-        best, best_pair = below, -1
-        for p in np.argsort(bounds):
-            if bounds[p] >= best:
-                break
-            d = self.pair_distance(placements, int(p))
-            if d < best:
-                best, best_pair = d, int(p)
-        if best_pair < 0:
+        placed = _doubles(placements[None])
+        bounds = self.capsule_distances(placed)
+        best, pair, witnesses = self._core.nearest(
+            placed, bounds, _indices(np.argsort(bounds[0])), np.zeros(1), float(below)
+        )
+        if pair < 0:
             return None
-        self.pair_distance(placements, best_pair)  # its witnesses in the result
-        a, b = self.pairs[best_pair]
-        return SelfDistance(best, (self.names[a], self.names[b]), self._witnesses())
+        a, b = self.pairs[pair]
+        return SelfDistance(float(best), (self.names[a], self.names[b]), tuple(witnesses))
 
     def minimum(self, q: np.ndarray) -> SelfDistance:
         """The exact smallest distance over every pair at q, with its witnesses."""
@@ -299,11 +288,6 @@ class SelfCollision:
         ``oMg`` as :meth:`SwatterRobot.geometry_placements` leaves it.
         """
         return np.array([oMg[index].homogeneous for index in self.indices])
-
-    def _witnesses(self) -> tuple[np.ndarray, np.ndarray]:
-        """The nearest points of the last distance computed [m, world]."""
-        result = self._result
-        return np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2())
 
     def episode_minimum(self, qs: np.ndarray) -> float:
         """The smallest distance over every pair and every configuration of qs [m].
@@ -336,15 +320,10 @@ class SelfCollision:
         spread = np.zeros(len(reps))
         np.maximum.at(spread, index.reshape(-1), spreads)
         links = ur_kinematics.link_placements(reps)
-        placements = self.placements(links)
+        placements = _doubles(self.placements(links))
         bounds = self.capsule_distances(placements) - spread[:, None]
-        order = np.argsort(bounds, axis=None)
-        best = np.inf
-        for flat in order:
-            n, p = np.unravel_index(flat, bounds.shape)
-            if bounds[n, p] >= best:
-                break
-            best = min(best, self.pair_distance(placements[n], int(p)) - float(spread[n]))
+        order = _indices(np.argsort(bounds, axis=None))
+        best, _, _ = self._core.nearest(placements, _doubles(bounds), order, spread, np.inf)
         return float(best)
 
 
@@ -385,6 +364,46 @@ class DisplacementRates:
 
 
 _LINK_OF_JOINT = ("base_link", *ur_dh.LINK_NAMES[:6])
+
+
+def _doubles(array) -> np.ndarray:
+    """``array`` as the compiled core takes it: C-contiguous float64 (a view if it is)."""
+    return np.ascontiguousarray(array, dtype=np.float64)
+
+
+def _indices(array) -> np.ndarray:
+    """Indices as the compiled core takes them: C-contiguous int64."""
+    return np.ascontiguousarray(array, dtype=np.int64)
+
+
+def _compiled_hulls():
+    """The compiled core, checked to use the coal release installed (the one ``coal`` is).
+
+    Its C++ objects follow the layout of coal's headers at build time; another release of
+    coal's library would not fit them.
+    """
+    core = _compiled_core()
+    if core.coal_version != coal.__version__:
+        raise FlyswatterError(
+            f"flyswatter's compiled core was built against coal {core.coal_version}, but coal "
+            f"{coal.__version__} is installed; rebuild it (`make install`, or pip install -e .)"
+        )
+    return core
+
+
+def _core_shape(core, shape):
+    """The compiled core's copy of one of coal's shapes (:func:`_convex`).
+
+    The hull's very vertices and triangles, the box's half sides, the cylinder's radius
+    and half length: both sides measure the same shapes.
+    """
+    if isinstance(shape, coal.ConvexBase):
+        points = np.asarray(shape.points(), float)
+        triangles = [shape.polygons(i) for i in range(shape.num_polygons)]
+        return core.HullShape.convex(points, _indices([[t[0], t[1], t[2]] for t in triangles]))
+    if isinstance(shape, coal.Box):
+        return core.HullShape.box(np.array(shape.halfSide, float))
+    return core.HullShape.cylinder(float(shape.radius), float(shape.halfLength))
 
 
 def _hull_vertices(points: np.ndarray) -> np.ndarray:

@@ -308,9 +308,10 @@ class MotionCheck:
         needed = np.zeros((len(rows), len(close)), dtype=bool)
         np.logical_or.at(needed, serves, near[:, close])
         directions = np.zeros((len(rows), len(close), 3))
-        for i, j in zip(*np.nonzero(needed), strict=True):
-            pair = int(close[j])
-            directions[i, j] = bodies.witness_direction(samples.placements[rows[i]], pair)[1]
+        anchor, pair = np.nonzero(needed)
+        if len(anchor):  # every needed direction in one call into the compiled core
+            placed = samples.placements[rows[anchor]]
+            directions[anchor, pair] = bodies.witness_directions(placed, close[pair])[1]
 
         def sharpen(times: np.ndarray, placements: np.ndarray, g: np.ndarray) -> np.ndarray:
             if len(close):
