@@ -104,8 +104,11 @@ class SafetyFilter:
         clearance = monitor.summary(ground, base)
         placements = bodies.placements_from_geometry(monitor.robot.collision_data.oMg)
         pairs = bodies.capsule_distances(placements[None])[0]
-        for p in np.flatnonzero(pairs < CERTIFIED_SELF_DISTANCE):
-            pairs[p] = bodies.pair_distance(placements, int(p))
+        # the pairs whose capsules come close: their exact distances, in one call
+        close = np.flatnonzero(pairs < CERTIFIED_SELF_DISTANCE)
+        pairs[close] = bodies.pair_distances(
+            np.broadcast_to(placements, (len(close), *placements.shape)), close
+        )
         own = bodies.nearest(placements=placements, below=0.0) if pairs.min() < 0.0 else None
         return clearance, own, _Certificate(q_next, ground, base, pairs)
 
