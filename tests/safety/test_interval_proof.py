@@ -327,9 +327,10 @@ def test_loose_bounds_are_sharpened_by_exact_values_at_their_own_times(planner):
     samples = Samples.of(timeline, np.array([0.5, 0.6]), checker.bodies)
     asked = []
 
-    def exact(t, placements, column):
-        asked.append((t, column))
-        return t + 1.0  # the loose bound is 1 m below the exact value
+    def exact(times, placements, columns):
+        assert len(placements) == len(times) == len(columns)
+        asked.extend(zip(times.tolist(), columns.tolist(), strict=True))
+        return times + 1.0  # the loose bound is 1 m below the exact value
 
     loose = dataclasses.replace(_clock(1.2, exact), gaps=lambda s: s.t[:, None] - 0.5)
     assert checker.proof.prove(timeline, loose, samples) is None
@@ -418,7 +419,7 @@ def test_both_ends_of_a_risky_interval_are_sharpened(planner):
         margin=1.0,
         rates=np.array([[per_radian, 0.0, 0.0, 0.0, 0.0, 0.0]]),
         gaps=lambda s: np.ones((len(s.t), 1)),
-        exact=lambda t, placements, column: 2.0,
+        exact=lambda t, placements, columns: np.full(len(t), 2.0),
     )
     counted, calls = _counted(clearance)
     assert proof.prove(timeline, counted, samples) is None

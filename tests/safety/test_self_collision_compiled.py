@@ -108,7 +108,8 @@ def test_witness_directions_equal_the_reference(bodies, python, rng):
 
 def test_ball_distances_equal_the_reference(bodies, python, rng):
     """10,000 random points (inside, near and far from the hulls) to random objects at
-    random configurations: the reference's distance to 1e-12."""
+    random configurations: the reference's distance to 1e-12, one point a call and all
+    in one batch."""
     _, placements, _ = _configurations(bodies, rng, SAMPLES)
     objects = rng.integers(0, len(bodies.names), SAMPLES)
     placed = placements[np.arange(SAMPLES), objects]
@@ -128,6 +129,8 @@ def test_ball_distances_equal_the_reference(bodies, python, rng):
         ]
     )
     np.testing.assert_allclose(got, expected, rtol=0, atol=TOLERANCE)
+    batch = bodies.ball_distances(placed, objects, centres)
+    np.testing.assert_allclose(batch, expected, rtol=0, atol=TOLERANCE)
 
 
 def test_nearest_equals_the_reference(bodies, python, rng):
@@ -184,7 +187,11 @@ def test_shapes_are_checked_at_the_boundary(bodies):
     with pytest.raises(ValueError, match="out of range"):
         bodies.ball_distance(np.eye(4), K, np.zeros(3))
     with pytest.raises(ValueError, match="centres"):
-        core.point_distances(placements[:, 0], np.zeros(2, np.int64), np.zeros((2, 2)))
+        bodies.ball_distances(placements[:, 0], np.zeros(2, int), np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="objects"):
+        bodies.ball_distances(placements[:, 0], np.zeros(3, int), np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=r"placements must be an \(m, 4, 4\)"):
+        bodies.ball_distances(placements, np.zeros(2, int), np.zeros((2, 3)))
     with pytest.raises(ValueError, match="bounds"):
         core.nearest(placements, np.zeros((2, P + 1)), np.zeros(1, np.int64), np.zeros(2), 1.0)
     with pytest.raises(ValueError, match="out of range"):

@@ -166,9 +166,11 @@ class Clearance:
             are allowed (a proof on them holds for the real ones).
         ball_speed: ``ball_speed(t0, t1)`` bounds the flying ball's speed on
             intervals [m/s], or None when the obstacle does not move.
-        exact: if ``gaps`` gives loose bounds, ``exact(t, placements, column)``
-            the exact clearance of one column at one sample, for where the bounds
-            cannot prove an interval.
+        exact: if ``gaps`` gives loose bounds, ``exact(times, placements, columns)``
+            the exact clearances (m,) of column ``columns[i]`` at the sample of time
+            ``times[i]`` and placements ``placements[i]`` ((m, K, 4, 4)), for where the
+            bounds cannot prove an interval: every value one sharpening needs, in one
+            call.
         loose: (C,) which columns of ``gaps`` are such bounds (default: all, if
             ``exact`` is given).
     """
@@ -177,7 +179,7 @@ class Clearance:
     rates: np.ndarray
     gaps: Callable[[Samples], np.ndarray]
     ball_speed: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
-    exact: Callable[[float, np.ndarray, int], float] | None = None
+    exact: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
     loose: np.ndarray | None = None
 
     def loose_columns(self, columns: list[int]) -> np.ndarray:
@@ -290,6 +292,6 @@ class IntervalProof:
         distance = clearance.exact
         if distance is None:  # only loose columns are sharpened, and they have one
             raise ValueError("a clearance without exact values has no bounds to sharpen")
-        for n, c in zip(*np.nonzero(which), strict=True):
-            g[n, c] = distance(float(times[n]), placements[n], columns[c])
-            exact[n, c] = True
+        rows, cells = np.nonzero(which)
+        g[rows, cells] = distance(times[rows], placements[rows], np.asarray(columns)[cells])
+        exact[rows, cells] = True

@@ -192,9 +192,21 @@ class SelfCollision:
 
         Negative inside its hull.
         """
-        centres = _doubles(np.reshape(np.asarray(centre, float), (1, 3)))
-        return float(
-            self._core.point_distances(_doubles(placement[None]), _indices([k]), centres)[0]
+        centres = np.reshape(np.asarray(centre, float), (1, 3))
+        return float(self.ball_distances(placement[None], np.array([k]), centres)[0])
+
+    def ball_distances(
+        self, placements: np.ndarray, objects: np.ndarray, centres: np.ndarray
+    ) -> np.ndarray:
+        """(M,) :meth:`ball_distance` from ``centres[i]`` to object ``objects[i]`` [m].
+
+        Args:
+            placements: (M, 4, 4) each object's placement.
+            objects: (M,) indices into :attr:`names`.
+            centres: (M, 3) the points [m, world].
+        """
+        return self._core.point_distances(
+            _doubles(placements), _indices(objects), _doubles(centres)
         )
 
     def witness_direction(self, placements: np.ndarray, pair: int) -> tuple[float, np.ndarray]:

@@ -325,7 +325,7 @@ class MotionCheck:
             margin,
             self.self_rates,
             lambda s: sharpen(s.t, s.placements, bodies.capsule_distances(s.placements)),
-            exact=lambda t, placed, pair: bodies.pair_distance(placed, pair),
+            exact=lambda t, placed, pairs: bodies.pair_distances(placed, pairs),
         )
         return clearance, sharpen(samples.t, samples.placements, capsules)
 
@@ -344,14 +344,21 @@ class MotionCheck:
         )
         return out - WORLD.ball_radius
 
+    def _exact_ball_gaps(
+        self, placements: np.ndarray, k: np.ndarray, ball: np.ndarray
+    ) -> np.ndarray:
+        """(M,): the ball's exact clearance to object k[i] at placements[i] (M, K, 4, 4) [m]."""
+        placed = placements[np.arange(len(k)), k]
+        return self.bodies.ball_distances(placed, k, ball) - WORLD.ball_radius
+
     def _waiting_ball(self, fly: np.ndarray, tolerance: float) -> Clearance:
         """The waiting ball's clearance to every object, beyond the execution tolerance [m]."""
         return Clearance(
             tolerance,
             self.reach,
             lambda s: self._ball_gaps(np.broadcast_to(fly, (len(s.t), 3)), s.placements),
-            exact=lambda t, placed, k: (
-                self.bodies.ball_distance(placed[k], k, fly) - WORLD.ball_radius
+            exact=lambda t, placed, k: self._exact_ball_gaps(
+                placed, k, np.broadcast_to(fly, (len(k), 3))
             ),
             loose=self.capsule_columns,
         )
@@ -382,10 +389,11 @@ class MotionCheck:
             return np.maximum(np.linalg.norm(v0, axis=1), np.linalg.norm(v1, axis=1))
 
         def exact(t, placed, k):
-            if t < contact or t > landing:
-                return _FAR
-            ball = ballistics.position_at(fly, launch, gravity, t - contact)
-            return self.bodies.ball_distance(placed[k], k, ball) - WORLD.ball_radius
+            out = np.full(len(t), _FAR)
+            flying = (t >= contact) & (t <= landing)
+            ball = ballistics.position_at(fly, launch, gravity, t[flying] - contact)
+            out[flying] = self._exact_ball_gaps(placed[flying], k[flying], ball)
+            return out
 
         return Clearance(
             POST_CONTACT_TOLERANCE_FACTOR * tolerance,
