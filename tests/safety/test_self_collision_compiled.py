@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from flyswatter.config import UR10
+from flyswatter.errors import FlyswatterError
 from flyswatter.model import ur_kinematics
 from flyswatter.safety.self_collision import SelfCollision
 from reference import distances as reference
@@ -241,3 +242,13 @@ def test_the_compiled_core_loads_first_in_a_fresh_process():
         [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
     )
     assert float(done.stdout) == pytest.approx(2.0, abs=1e-9)
+
+
+def test_a_core_built_against_another_coal_is_refused(robot, monkeypatch):
+    """The compiled hulls follow the layout of the coal release the core was built with:
+    with another release installed, SelfCollision says to rebuild instead of measuring."""
+    import coal
+
+    monkeypatch.setattr(coal, "__version__", "0.0.0")
+    with pytest.raises(FlyswatterError, match=r"built against coal .* rebuild it"):
+        SelfCollision(robot)
