@@ -24,8 +24,14 @@ execute_process(
   OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 find_package(nanobind CONFIG REQUIRED)
 
-nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp)
+nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp cpp/trajectories.cpp
+                    cpp/trajectory_bindings.cpp)
 target_compile_features(_flyswatter_core PRIVATE cxx_std_17)
+# the trajectories are sampled with NumPy's roundings, operation by operation: no fused
+# multiply-add (which x86-64's baseline lacks, but other targets contract into)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(cpp/trajectories.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+endif()
 # Pinocchio's include directories and definitions, not its libraries (its header target
 # also names Boost's serialization library, which nothing here uses): its algorithms are
 # templates, compiled here

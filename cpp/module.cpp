@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "dynamics.hpp"
+#include "trajectories.hpp"
 
 namespace nb = nanobind;
 using flyswatter::InverseDynamics;
@@ -110,4 +111,6 @@ NB_MODULE(_flyswatter_core, m) {
           nb::arg("q"), nb::arg("v"), nb::arg("a"),
           "(ratio, sample, joint): the largest |tau_i| / limit_i over the batch and where "
           "(the first such sample; (0.0, -1, -1) for an empty batch).");
+
+  flyswatter::bind_trajectories(m);
 }

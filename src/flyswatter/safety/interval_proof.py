@@ -28,10 +28,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from flyswatter.model import ur_kinematics
+from flyswatter.model.dynamics import _compiled_core
 from flyswatter.safety.self_collision import SelfCollision
 from flyswatter.trajectories.ruckig_motion import RuckigTrajectory
 from flyswatter.trajectories.trajectory import ChainedTrajectory
@@ -83,6 +85,8 @@ class Timeline:
         )
         self.end = self.contact + motion.brake.duration + motion.back.duration  # [s]
         self.q_end = motion.back.at_time(motion.back.duration)[0]
+        self._motion = motion
+        self._core: Any = None
 
     def acceleration(self, t0: np.ndarray, t1: np.ndarray, limits: np.ndarray) -> np.ndarray:
         """(N, 6) bounds on |qdd| over the intervals [t0, t1] [rad/s^2].
@@ -105,22 +109,18 @@ class Timeline:
     def state(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q, qd), each (N, 6), at times [s]; at rest at the start pose after the end.
 
-        The contact instant belongs to the approach (the hit state).
+        The contact instant belongs to the approach (the hit state). One call
+        into the compiled core, which holds the three pieces (built on first use).
         """
-        times = np.asarray(times, float)
-        q = np.repeat(self.q_end[None], len(times), axis=0)
-        qd = np.zeros_like(q)
-        brake_start, back_start = self.pieces[1][0], self.pieces[2][0]
-        spans = (
-            times <= brake_start,
-            (times > brake_start) & (times < back_start),
-            (times >= back_start) & (times <= self.end),
-        )
-        for (start, piece), span in zip(self.pieces, spans, strict=True):
-            rows = np.nonzero(span)[0]
-            if len(rows):
-                q[rows], qd[rows] = piece.sample(times[rows] - start)[:2]
-        return q, qd
+        if self._core is None:
+            motion = self._motion
+            self._core = _compiled_core().Timeline(
+                motion.approach.compiled(),
+                motion.brake.compiled(),
+                motion.back.compiled(),
+                np.ascontiguousarray(self.q_end, float),
+            )
+        return self._core.state(np.ascontiguousarray(times, float))
 
 
 @dataclass(frozen=True)

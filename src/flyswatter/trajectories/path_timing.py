@@ -6,13 +6,17 @@ runs the path of Ruckig's approach along TOPP-RA's time scaling
 (:class:`TrajectoryTail`). Both answer the
 :class:`~flyswatter.trajectories.trajectory.JointTrajectory` interface, with the
 bounds the motion checks need; so does an optimised run-up's motion
-(:class:`AccelerationSpline`, :mod:`flyswatter.planning.precise.run_ups`).
+(:class:`AccelerationSpline`, :mod:`flyswatter.planning.precise.run_ups`). All
+three are sampled by the compiled core (``cpp/trajectories.cpp``).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from flyswatter.model.dynamics import _compiled_core
 from flyswatter.trajectories.ruckig_motion import RuckigTrajectory
 
 
@@ -25,6 +29,7 @@ class TrajectoryTail:
 
     def __init__(self, trajectory: RuckigTrajectory, start: float) -> None:
         self.trajectory, self.start = trajectory, float(start)
+        self._core: Any = None
 
     @property
     def duration(self) -> float:
@@ -37,8 +42,13 @@ class TrajectoryTail:
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, qd, qdd), each (N, 6), at many times [s] from the tail's start."""
-        times = np.clip(np.asarray(times, float), 0.0, self.duration)
-        return self.trajectory.sample(times + self.start)
+        return self.compiled().sample(np.ascontiguousarray(times, float))
+
+    def compiled(self) -> Any:
+        """The compiled core's form of the tail, on the trajectory's own."""
+        if self._core is None:
+            self._core = _compiled_core().TrajectoryTail(self.trajectory.compiled(), self.start)
+        return self._core
 
     def position_extrema(self) -> list[tuple[float, float]]:
         """Per joint, the exact (min, max) position over the tail [rad]."""
@@ -87,35 +97,35 @@ class PathTiming:
         self.accelerations = (self.speeds[1:] ** 2 - self.speeds[:-1] ** 2) / (2.0 * width)
         self._starts = self.hold + np.concatenate([[0.0], np.cumsum(2.0 * width / pair)])
         self._bounds: tuple[np.ndarray, np.ndarray] | None = None
+        self._core: Any = None
 
     @property
     def duration(self) -> float:
         """Length [s], the hold included."""
         return float(self._starts[-1])
 
-    def _scaling(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(s, sd, sdd) at times [s], at rest before the hold ends, at the end after it."""
-        times = np.clip(np.asarray(times, float), 0.0, self.duration)
-        i = np.clip(np.searchsorted(self._starts, times, side="right") - 1, 0, len(self.grid) - 2)
-        tau = np.maximum(times - self._starts[i], 0.0)
-        u = self.accelerations[i]
-        s = np.minimum(self.grid[i] + tau * (self.speeds[i] + 0.5 * u * tau), 1.0)
-        sd = np.maximum(self.speeds[i] + u * tau, 0.0)
-        resting = times < self.hold
-        s[resting], sd[resting] = 0.0, 0.0
-        sdd = np.where(resting, 0.0, u)
-        ended = times >= self.duration
-        s[ended], sd[ended] = 1.0, self.speeds[-1]
-        return s, sd, sdd
-
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q, qd, qdd), each (N, 6), at many times [s], clamped to [0, duration]."""
-        s, sd, sdd = self._scaling(times)
-        tangent, curvature = self._dpath(s), self._ddpath(s)
-        q = self.path(s)
-        qd = tangent * sd[:, None]
-        qdd = curvature * (sd**2)[:, None] + tangent * sdd[:, None]
-        return q, qd, qdd
+        """(q, qd, qdd), each (N, 6), at many times [s], clamped to [0, duration].
+
+        The scaling (s, sd, sdd) is at rest before the hold ends and (1, the
+        last path speed) at the duration; the compiled core evaluates it and the
+        cubic path as scipy's ``PPoly`` does.
+        """
+        return self.compiled().sample(np.ascontiguousarray(times, float))
+
+    def compiled(self) -> Any:
+        """The compiled core's form of this timing: the path's coefficients and the grid."""
+        if self._core is None:
+            self._core = _compiled_core().PathTiming(
+                breakpoints=np.ascontiguousarray(self.path.x, float),
+                coefficients=np.ascontiguousarray(self.path.c, float),
+                grid=self.grid,
+                speeds=self.speeds,
+                accelerations=self.accelerations,
+                starts=self._starts,
+                hold=self.hold,
+            )
+        return self._core
 
     def at_time(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, qd, qdd) at t, held at the end state after the duration."""
@@ -246,6 +256,7 @@ class AccelerationSpline:
         self.v = np.concatenate([np.zeros((1, 6)), np.cumsum(dv, axis=0)])
         dq = self.v[:-1] * self.h + self.h**2 * (a0 / 3 + a1 / 6)
         self.p = self.q0 + np.concatenate([np.zeros((1, 6)), np.cumsum(dq, axis=0)])
+        self._core: Any = None
 
     def held(self, hold: float) -> AccelerationSpline:
         """The same motion after a rest of ``hold`` [s]."""
@@ -257,15 +268,21 @@ class AccelerationSpline:
         return self.hold + self.length
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q, qd, qdd), each (N, 6), at times [s], clamped to [0, duration]."""
-        t = np.clip(np.asarray(times, float) - self.hold, 0.0, self.length)
-        i = np.clip((t // self.h).astype(int), 0, len(self.knots) - 2)
-        tau = (t - i * self.h)[:, None]
-        a0, slope = self.knots[i], (self.knots[i + 1] - self.knots[i]) / self.h
-        qdd = a0 + slope * tau
-        qd = self.v[i] + a0 * tau + slope * tau**2 / 2
-        q = self.p[i] + self.v[i] * tau + a0 * tau**2 / 2 + slope * tau**3 / 6
-        return q, qd, qdd
+        """(q, qd, qdd), each (N, 6), at times [s], clamped to [0, duration] (compiled)."""
+        return self.compiled().sample(np.ascontiguousarray(times, float))
+
+    def compiled(self) -> Any:
+        """The compiled core's form of this motion: its knots' states."""
+        if self._core is None:
+            self._core = _compiled_core().AccelerationSpline(
+                knots=np.ascontiguousarray(self.knots, float),
+                v=np.ascontiguousarray(self.v, float),
+                p=np.ascontiguousarray(self.p, float),
+                h=self.h,
+                hold=self.hold,
+                length=self.length,
+            )
+        return self._core
 
     def at_time(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, qd, qdd) at t, clamped to [0, duration]."""

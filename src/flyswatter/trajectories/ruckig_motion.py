@@ -1,15 +1,19 @@
 """Time-optimal, jerk-limited motions from Ruckig, behind the trajectory interface.
 
 :func:`time_optimal` reaches a state, :func:`time_optimal_stop` comes to rest;
-both return a :class:`RuckigTrajectory`, sampled in closed form from its phases.
+both return a :class:`RuckigTrajectory`, sampled in closed form from its phases
+by the compiled core (``_flyswatter_core.RuckigPhases``, ``cpp/trajectories.cpp``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import ruckig
+
+from flyswatter.model.dynamics import _compiled_core
 
 
 @dataclass(frozen=True)
@@ -37,7 +41,7 @@ class RuckigTrajectory:
 
     def __init__(self, trajectory: ruckig.Trajectory) -> None:
         self._trajectory = trajectory
-        self._phases: _PhaseTable | None = None
+        self._core: Any = None
         self._extrema: list[tuple[float, float]] | None = None
 
     @property
@@ -60,47 +64,17 @@ class RuckigTrajectory:
         ``Trajectory.position_extrema``, which is sometimes off (by 0.135 rad on
         one joint of one precise approach; a known issue of the open-source
         Ruckig). Each phase has constant jerk, so qd is quadratic in it: the
-        extrema are at the span's ends, the phases' ends, or where qd = 0.
+        extrema are at the span's ends, the phases' ends, or where qd = 0
+        (evaluated by the compiled core; a span that holds no time is refused).
         """
         whole = start <= 0.0 and end is None
         if whole and self._extrema is not None:
             return list(self._extrema)
-        start, end = max(0.0, start), self.duration if end is None else min(end, self.duration)
-        if self._phases is None:
-            self._phases = _PhaseTable.of(self._trajectory)
-        table = self._phases
-        shared = [np.array([start, end])]
-        own: list[list[np.ndarray]] = [[] for _ in range(table.p.shape[0])]
-        for dof in range(table.p.shape[0]):
-            # (start time, duration, v, a, j) of each phase, the brake's first
-            b_starts, b_state = table.brake_starts[dof], table.brake_state
-            phases = [
-                (b_starts[k], (b_starts[1] if k == 0 else table.brake[dof]) - b_starts[k],
-                 b_state[1][dof, k], b_state[2][dof, k], b_state[3][dof, k])
-                for k in range(2)
-            ]  # fmt: skip
-            for i in range(7):
-                begin = table.brake[dof] + table.starts[dof, i]
-                phases.append((begin, table.starts[dof, i + 1] - table.starts[dof, i],
-                               table.v[dof, i], table.a[dof, i], table.j[dof, i]))  # fmt: skip
-            for begin, length, v, a, j in phases:
-                if length <= 0.0:
-                    continue
-                shared.append(np.array([begin, begin + length]))
-                disc = a * a - 2.0 * j * v  # qd = v + a tau + j tau^2 / 2 = 0 inside the phase
-                if j != 0.0:
-                    roots = (-a + np.array([1.0, -1.0]) * np.sqrt(disc)) / j if disc >= 0 else []
-                else:
-                    roots = [-v / a] if a != 0.0 else []
-                own[dof].extend(begin + r for r in roots if 0.0 < r < length)
-        times = (every := np.concatenate(shared))[(every >= start) & (every <= end)]
-        q = self.sample(times)[0]
-        low, high = q.min(axis=0), q.max(axis=0)
-        for dof, roots in enumerate(own):
-            if len(inside := np.array([r for r in roots if start <= r <= end])):
-                values = self.sample(inside)[0][:, dof]
-                low[dof], high[dof] = min(low[dof], values.min()), max(high[dof], values.max())
-        extrema = list(zip(low.tolist(), high.tolist(), strict=True))
+        last = self.duration if end is None else float(end)
+        extrema = [
+            (float(low), float(high))
+            for low, high in self.compiled().position_extrema(float(start), last)
+        ]
         if whole:  # a motion is checked again when its approach is re-timed
             self._extrema = extrema
         return extrema
@@ -112,12 +86,26 @@ class RuckigTrajectory:
         constant jerk (after an optional brake pre-trajectory of two), and the
         state is integrated from the start of the phase that holds t, as
         Ruckig's ``Trajectory.at_time`` does (``state_to_integrate_from``, one
-        section); a test compares the two.
+        section); a test compares the two. The compiled core integrates them.
         """
-        times = np.clip(np.asarray(times, float), 0.0, self.duration)
-        if self._phases is None:
-            self._phases = _PhaseTable.of(self._trajectory)
-        return self._phases.integrate(times, self.duration)
+        return self.compiled().sample(np.ascontiguousarray(times, float))
+
+    def compiled(self) -> Any:
+        """The compiled core's form of this trajectory (``_flyswatter_core.RuckigPhases``).
+
+        Built once, from the phases' table, on first use.
+        """
+        if self._core is None:
+            table = _PhaseTable.of(self._trajectory)
+            rows = {
+                name: np.ascontiguousarray(getattr(table, name), float)
+                for name in ("starts", "p", "v", "a", "j", "brake", "brake_starts")
+            }
+            names = ("brake_p", "brake_v", "brake_a", "brake_j")
+            for name, values in zip(names, table.brake_state, strict=True):
+                rows[name] = np.ascontiguousarray(values, float)
+            self._core = _compiled_core().RuckigPhases(**rows, duration=self.duration)
+        return self._core
 
 
 @dataclass(frozen=True)
@@ -172,40 +160,6 @@ class _PhaseTable:
                 rows("j", 2, "brake"),
             ),
         )
-
-    def integrate(
-        self, times: np.ndarray, duration: float
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q, qd, qdd), each (N, dofs), at ``times`` in [0, duration]."""
-        dofs = self.p.shape[0]
-        t = np.broadcast_to(times[:, None], (len(times), dofs))
-        local = t - self.brake
-        # the phase holding each time (upper bound over the phase ends, as Ruckig);
-        # at the duration itself Ruckig integrates from the end state
-        index = np.empty(local.shape, dtype=int)
-        for dof in range(dofs):
-            index[:, dof] = np.searchsorted(self.starts[dof, 1:], local[:, dof], side="right")
-        ended = times >= duration
-        index[ended] = 7
-        columns = np.arange(dofs)[None, :]
-        dt = local - self.starts[columns, index]
-        if ended.any():  # Ruckig: time - (brake + t_sum.back())
-            dt[ended] = (t - (self.brake + self.starts[:, 7]))[ended]
-        p, v, a, j = (x[columns, index] for x in (self.p, self.v, self.a, self.j))
-        in_brake = t < self.brake
-        if in_brake.any():
-            phase = np.where(t < self.brake_starts[columns, 1], 0, 1)
-            bp, bv, ba, bj = (x[columns, phase] for x in self.brake_state)
-            b_dt = t - self.brake_starts[columns, phase]
-            dt = np.where(in_brake, b_dt, dt)
-            brake_state = (bp, bv, ba, bj)
-            p, v, a, j = (
-                np.where(in_brake, b, x) for b, x in zip(brake_state, (p, v, a, j), strict=True)
-            )
-        q = p + dt * (v + dt * (a / 2 + dt * j / 6))
-        qd = v + dt * (a + dt * j / 2)
-        qdd = a + dt * j
-        return q, qd, qdd
 
 
 def _input(limits: KinematicLimits, q, qd, qdd) -> ruckig.InputParameter:

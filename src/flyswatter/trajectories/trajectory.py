@@ -11,9 +11,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
+
+from flyswatter.model.dynamics import _compiled_core
 
 
 class Phase(IntEnum):
@@ -47,6 +49,14 @@ class BoundedTrajectory(JointTrajectory, Protocol):
 
     def position_extrema(self) -> list[tuple[float, float]]:
         """Per joint, (min, max) bounds of the position over the whole trajectory [rad]."""
+        ...
+
+
+class CompiledTrajectory(BoundedTrajectory, Protocol):
+    """A bounded trajectory with a form in the compiled core, which samples it."""
+
+    def compiled(self) -> Any:
+        """The ``_flyswatter_core.Trajectory`` that samples this trajectory."""
         ...
 
 
@@ -109,9 +119,10 @@ class ChainedTrajectory:
     (:mod:`flyswatter.trajectories.path_timing`).
     """
 
-    def __init__(self, pieces: tuple[BoundedTrajectory, ...]) -> None:
+    def __init__(self, pieces: tuple[CompiledTrajectory, ...]) -> None:
         self.pieces = pieces
         self._starts = np.concatenate([[0.0], np.cumsum([p.duration for p in pieces])])
+        self._core: Any = None
 
     @property
     def duration(self) -> float:
@@ -137,16 +148,14 @@ class ChainedTrajectory:
         ]
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q, qd, qdd), each (N, 6), at many times [s]."""
-        times = np.clip(np.asarray(times, float), 0.0, self.duration)
-        pieces = self._piece(times)
-        dofs = len(self.pieces[0].at_time(0.0)[0])
-        out = [np.zeros((len(times), dofs)) for _ in range(3)]
-        for k, piece in enumerate(self.pieces):
-            rows = np.nonzero(pieces == k)[0]
-            if len(rows):
-                for column, values in zip(
-                    out, piece.sample(times[rows] - self._starts[k]), strict=True
-                ):
-                    column[rows] = values
-        return out[0], out[1], out[2]
+        """(q, qd, qdd), each (N, 6), at many times [s], clamped to [0, duration].
+
+        Each time by the piece running then, in one call into the compiled core.
+        """
+        return self.compiled().sample(np.ascontiguousarray(times, float))
+
+    def compiled(self) -> Any:
+        """The compiled core's form of the chain, on its pieces' own."""
+        if self._core is None:
+            self._core = _compiled_core().Chain([piece.compiled() for piece in self.pieces])
+        return self._core
