@@ -9,6 +9,8 @@ it, its pieces included, by these functions alone.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 
 from flyswatter.safety.interval_proof import Timeline
@@ -17,6 +19,16 @@ from flyswatter.trajectories.ruckig_motion import RuckigTrajectory, _PhaseTable
 from flyswatter.trajectories.trajectory import ChainedTrajectory
 
 State = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+# each trajectory's phase table, tabulated once (as RuckigTrajectory kept it)
+_TABLES: weakref.WeakKeyDictionary[RuckigTrajectory, _PhaseTable] = weakref.WeakKeyDictionary()
+
+
+def phase_table(trajectory: RuckigTrajectory) -> _PhaseTable:
+    """The trajectory's phases as arrays."""
+    if trajectory not in _TABLES:
+        _TABLES[trajectory] = _PhaseTable.of(trajectory._trajectory)
+    return _TABLES[trajectory]
 
 
 def integrate(table: _PhaseTable, times: np.ndarray, duration: float) -> State:
@@ -55,7 +67,7 @@ def integrate(table: _PhaseTable, times: np.ndarray, duration: float) -> State:
 def ruckig_sample(trajectory: RuckigTrajectory, times: np.ndarray) -> State:
     """``RuckigTrajectory.sample``: clamped to [0, duration], integrated from the phases."""
     times = np.clip(np.asarray(times, float), 0.0, trajectory.duration)
-    return integrate(_PhaseTable.of(trajectory._trajectory), times, trajectory.duration)
+    return integrate(phase_table(trajectory), times, trajectory.duration)
 
 
 def position_extrema(
@@ -66,7 +78,7 @@ def position_extrema(
         max(0.0, start),
         trajectory.duration if end is None else min(end, trajectory.duration),
     )
-    table = _PhaseTable.of(trajectory._trajectory)
+    table = phase_table(trajectory)
     shared = [np.array([start, end])]
     own: list[list[np.ndarray]] = [[] for _ in range(table.p.shape[0])]
     for dof in range(table.p.shape[0]):

@@ -120,7 +120,7 @@ class Timeline:
                 motion.back.compiled(),
                 np.ascontiguousarray(self.q_end, float),
             )
-        return self._core.state(np.ascontiguousarray(times, float))
+        return self._core.state(np.asarray(times, dtype=float, order="C"))
 
 
 @dataclass(frozen=True)

@@ -42,7 +42,7 @@ class TrajectoryTail:
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, qd, qdd), each (N, 6), at many times [s] from the tail's start."""
-        return self.compiled().sample(np.ascontiguousarray(times, float))
+        return self.compiled().sample(np.asarray(times, dtype=float, order="C"))
 
     def compiled(self) -> Any:
         """The compiled core's form of the tail, on the trajectory's own."""
@@ -111,7 +111,7 @@ class PathTiming:
         last path speed) at the duration; the compiled core evaluates it and the
         cubic path as scipy's ``PPoly`` does.
         """
-        return self.compiled().sample(np.ascontiguousarray(times, float))
+        return self.compiled().sample(np.asarray(times, dtype=float, order="C"))
 
     def compiled(self) -> Any:
         """The compiled core's form of this timing: the path's coefficients and the grid."""
@@ -269,7 +269,7 @@ class AccelerationSpline:
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q, qd, qdd), each (N, 6), at times [s], clamped to [0, duration] (compiled)."""
-        return self.compiled().sample(np.ascontiguousarray(times, float))
+        return self.compiled().sample(np.asarray(times, dtype=float, order="C"))
 
     def compiled(self) -> Any:
         """The compiled core's form of this motion: its knots' states."""

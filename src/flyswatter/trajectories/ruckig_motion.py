@@ -88,7 +88,7 @@ class RuckigTrajectory:
         Ruckig's ``Trajectory.at_time`` does (``state_to_integrate_from``, one
         section); a test compares the two. The compiled core integrates them.
         """
-        return self.compiled().sample(np.ascontiguousarray(times, float))
+        return self.compiled().sample(np.asarray(times, dtype=float, order="C"))
 
     def compiled(self) -> Any:
         """The compiled core's form of this trajectory (``_flyswatter_core.RuckigPhases``).

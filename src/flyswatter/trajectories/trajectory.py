@@ -152,7 +152,7 @@ class ChainedTrajectory:
 
         Each time by the piece running then, in one call into the compiled core.
         """
-        return self.compiled().sample(np.ascontiguousarray(times, float))
+        return self.compiled().sample(np.asarray(times, dtype=float, order="C"))
 
     def compiled(self) -> Any:
         """The compiled core's form of the chain, on its pieces' own."""
