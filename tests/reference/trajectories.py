@@ -4,7 +4,8 @@ The reference of ``RuckigTrajectory.sample`` and ``position_extrema`` (the phase
 Ruckig's profiles integrated, vectorised over the times), of the sampling of
 ``TrajectoryTail``, ``PathTiming``, ``AccelerationSpline`` and ``ChainedTrajectory``,
 and of ``Timeline.state``: :func:`sample` takes any of these trajectories and samples
-it, its pieces included, by these functions alone.
+it, its pieces included, by these functions alone. Also ``Timeline.acceleration`` as
+it was, asking every piece for its bound at every call.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import weakref
 
 import numpy as np
 
-from flyswatter.safety.interval_proof import Timeline
+from flyswatter.safety.interval_proof import Timeline, acceleration_bound
 from flyswatter.trajectories.path_timing import AccelerationSpline, PathTiming, TrajectoryTail
 from flyswatter.trajectories.ruckig_motion import RuckigTrajectory, _PhaseTable
 from flyswatter.trajectories.trajectory import ChainedTrajectory
@@ -204,3 +205,16 @@ def timeline_state(timeline: Timeline, times: np.ndarray) -> tuple[np.ndarray, n
         if len(rows):
             q[rows], qd[rows] = sample(piece, times[rows] - start)[:2]
     return q, qd
+
+
+def timeline_acceleration(
+    timeline: Timeline, t0: np.ndarray, t1: np.ndarray, limits: np.ndarray
+) -> np.ndarray:
+    """``Timeline.acceleration``: the pieces' bounds, each asked for again, piece by piece."""
+    t0, t1 = np.asarray(t0, float), np.asarray(t1, float)
+    out = np.zeros((len(t0), len(limits)))
+    ends = (timeline.pieces[1][0], timeline.pieces[2][0], timeline.end)
+    for (start, piece), end in zip(timeline.pieces, ends, strict=True):
+        overlaps = (t0 <= end) & (t1 >= start)
+        out[overlaps] = np.maximum(out[overlaps], acceleration_bound(piece, limits))
+    return out

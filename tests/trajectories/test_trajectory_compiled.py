@@ -269,6 +269,25 @@ def test_timeline_state_equals_the_reference(motions, rng):
     assert instant > 0
 
 
+def test_timeline_acceleration_bounds_equal_the_reference(motions, rng):
+    """150 random planned motions, 10,000 random intervals (inside, across and on the
+    pieces' junctions, after the end): the bounds on |qdd| are the reference's, exactly,
+    and the peak is the largest piece bound."""
+    limits = LIMITS.acceleration
+    count = 0
+    for _ in range(150):
+        timeline = Timeline(_random_motion(rng, motions))
+        marks = np.array([0.0, timeline.contact, timeline.pieces[2][0], timeline.end])
+        ends = np.sort(_times(rng, timeline.end, marks, 140).reshape(-1, 2), axis=1)
+        got = timeline.acceleration(ends[:, 0], ends[:, 1], limits)
+        want = reference.timeline_acceleration(timeline, ends[:, 0], ends[:, 1], limits)
+        np.testing.assert_array_equal(got, want)
+        peak = reference.timeline_acceleration(timeline, [0.0], [timeline.end], limits)[0]
+        np.testing.assert_array_equal(timeline.peak_acceleration(limits), peak)
+        count += len(ends)
+    assert count >= 10_000
+
+
 @pytest.mark.filterwarnings("ignore:invalid value encountered in cast")  # the reference's
 def test_nan_times_are_nan_or_at_rest_as_in_the_reference(motions, rng):
     """A NaN time gives what the reference gives (NaN states; at rest after a timeline)."""

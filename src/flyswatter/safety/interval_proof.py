@@ -87,24 +87,39 @@ class Timeline:
         self.q_end = motion.back.at_time(motion.back.duration)[0]
         self._motion = motion
         self._core: Any = None
+        self._spans = (
+            np.array([start for start, _ in self.pieces]),
+            np.array([self.pieces[1][0], self.pieces[2][0], self.end]),
+        )
+        self._bounds: dict[bytes, np.ndarray] = {}
+
+    def piece_bounds(self, limits: np.ndarray) -> np.ndarray:
+        """(3, 6) each piece's bound on |qdd| [rad/s^2] (``limits`` for Ruckig's).
+
+        Computed once per ``limits``: a proof asks for them at every refinement.
+        """
+        key = np.asarray(limits, float).tobytes()
+        if key not in self._bounds:
+            self._bounds[key] = np.array(
+                [acceleration_bound(piece, limits) for _, piece in self.pieces]
+            )
+        return self._bounds[key]
 
     def acceleration(self, t0: np.ndarray, t1: np.ndarray, limits: np.ndarray) -> np.ndarray:
         """(N, 6) bounds on |qdd| over the intervals [t0, t1] [rad/s^2].
 
         The largest bound of the pieces each interval overlaps (``limits`` for
-        Ruckig's); zero at rest after the end.
+        Ruckig's), and never below zero; zero at rest after the end.
         """
         t0, t1 = np.asarray(t0, float), np.asarray(t1, float)
-        out = np.zeros((len(t0), len(limits)))
-        ends = (self.pieces[1][0], self.pieces[2][0], self.end)
-        for (start, piece), end in zip(self.pieces, ends, strict=True):
-            overlaps = (t0 <= end) & (t1 >= start)
-            out[overlaps] = np.maximum(out[overlaps], acceleration_bound(piece, limits))
-        return out
+        starts, ends = self._spans
+        overlaps = (t0[:, None] <= ends) & (t1[:, None] >= starts)  # (N, pieces)
+        bounds = np.where(overlaps[:, :, None], self.piece_bounds(limits), 0.0)
+        return bounds.max(axis=1, initial=0.0)
 
     def peak_acceleration(self, limits: np.ndarray) -> np.ndarray:
         """(6,) the largest bound on |qdd| of any piece [rad/s^2] (``limits`` for Ruckig's)."""
-        return np.max([acceleration_bound(piece, limits) for _, piece in self.pieces], axis=0)
+        return self.piece_bounds(limits).max(axis=0)
 
     def state(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q, qd), each (N, 6), at times [s]; at rest at the start pose after the end.
