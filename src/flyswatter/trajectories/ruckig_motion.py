@@ -8,6 +8,7 @@ by the compiled core (``_flyswatter_core.RuckigPhases``, ``cpp/trajectories.cpp`
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import accumulate
 from typing import Any
 
 import numpy as np
@@ -130,35 +131,30 @@ class _PhaseTable:
 
     @classmethod
     def of(cls, trajectory: ruckig.Trajectory) -> _PhaseTable:
+        """The table of a one-section trajectory's profiles (one per joint)."""
         profiles = trajectory.profiles
         if len(profiles) != 1:
             raise ValueError("only one-section trajectories (no waypoints) are tabulated")
-        section = profiles[0]
-        brake = np.array([profile.brake.duration for profile in section])
-        t_sum = np.array([np.cumsum(profile.t) for profile in section])  # as Ruckig's t_sum
-        starts = np.concatenate([np.zeros((len(section), 1)), t_sum], axis=1)
-        brake_t = np.array([list(profile.brake.t) for profile in section])
-
-        def rows(name: str, count: int, source: str = "") -> np.ndarray:
-            return np.array(
-                [list(getattr(p.brake if source else p, name))[:count] for p in section], float
-            )
-
-        jerk = np.concatenate([rows("j", 7), np.zeros((len(section), 1))], axis=1)
+        # a row of every number of a joint's profile, read from Ruckig once
+        rows = []
+        for profile in profiles[0]:
+            brake = profile.brake
+            rows.append([
+                *accumulate(profile.t, initial=0.0),  # the phases' starts, as Ruckig's t_sum
+                *profile.p[:8], *profile.v[:8], *profile.a[:8], *profile.j[:7], 0.0,
+                brake.duration, 0.0, brake.t[0],
+                *brake.p[:2], *brake.v[:2], *brake.a[:2], *brake.j[:2],
+            ])  # fmt: skip
+        table = np.array(rows, float)
         return cls(
-            starts,
-            rows("p", 8),
-            rows("v", 8),
-            rows("a", 8),
-            jerk,
-            brake,
-            np.concatenate([np.zeros((len(section), 1)), brake_t[:, :1]], axis=1),
-            (
-                rows("p", 2, "brake"),
-                rows("v", 2, "brake"),
-                rows("a", 2, "brake"),
-                rows("j", 2, "brake"),
-            ),
+            table[:, 0:8],
+            table[:, 8:16],
+            table[:, 16:24],
+            table[:, 24:32],
+            table[:, 32:40],
+            table[:, 40],
+            table[:, 41:43],
+            (table[:, 43:45], table[:, 45:47], table[:, 47:49], table[:, 49:51]),
         )
 
 
