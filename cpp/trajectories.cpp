@@ -9,8 +9,8 @@
 namespace flyswatter {
 namespace {
 
-constexpr int kPhases = 7;    // a Ruckig profile's phases of constant jerk
-constexpr int kColumns = 8;   // a phase table's rows: the phases' starts and the end
+constexpr std::size_t kPhases = 7;  // a Ruckig profile's phases of constant jerk
+constexpr std::size_t kColumns = 8;  // a phase table's rows: the phases' starts and the end
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // min(max(x, low), high), as numpy.clip: a NaN stays NaN.
@@ -55,6 +55,12 @@ std::vector<double> piece_starts(const std::vector<std::shared_ptr<const Traject
   return starts;
 }
 
+// *trajectory, which must exist.
+const Trajectory& existing(const std::shared_ptr<const RuckigPhases>& trajectory) {
+  if (!trajectory) throw std::invalid_argument("a tail needs a trajectory");
+  return *trajectory;
+}
+
 // numpy's floor_divide of doubles (npy_divmod), so that a time falls on the same piece.
 double floor_divide(double a, double b) {
   if (b == 0.0) return a / b;
@@ -95,8 +101,8 @@ void RuckigPhases::at(double t, double* q, double* qd, double* qdd) const {
   const PhaseTable& tab = table_;
   t = clip(t, 0.0, duration());
   const bool ended = t >= duration();
-  for (int dof = 0; dof < dofs(); ++dof) {
-    const std::size_t row = static_cast<std::size_t>(dof) * kColumns;
+  for (std::size_t dof = 0; dof < static_cast<std::size_t>(dofs()); ++dof) {
+    const std::size_t row = dof * kColumns;
     const double* starts = tab.starts.data() + row;
     const double local = t - tab.brake[dof];
     std::size_t i = upper_index(starts + 1, kPhases, local);
@@ -107,7 +113,7 @@ void RuckigPhases::at(double t, double* q, double* qd, double* qdd) const {
     }
     double p = tab.p[row + i], v = tab.v[row + i], a = tab.a[row + i], j = tab.j[row + i];
     if (t < tab.brake[dof]) {
-      const std::size_t b = 2 * static_cast<std::size_t>(dof) + (t < tab.brake_starts[2 * dof + 1] ? 0 : 1);
+      const std::size_t b = 2 * dof + (t < tab.brake_starts[2 * dof + 1] ? 0 : 1);
       dt = t - tab.brake_starts[b];
       p = tab.brake_p[b], v = tab.brake_v[b], a = tab.brake_a[b], j = tab.brake_j[b];
     }
@@ -184,7 +190,7 @@ std::vector<std::pair<double, double>> RuckigPhases::position_extrema(double sta
 }
 
 TrajectoryTail::TrajectoryTail(std::shared_ptr<const RuckigPhases> trajectory, double start)
-    : Trajectory(trajectory->dofs(), trajectory->duration() - start),
+    : Trajectory(existing(trajectory).dofs(), trajectory->duration() - start),
       trajectory_(std::move(trajectory)),
       start_(start) {}
 
@@ -267,8 +273,11 @@ void AccelerationSpline::at(double t, double* q, double* qd, double* qdd) const 
   const auto d = static_cast<std::size_t>(dofs());
   const std::size_t last = n.knots.size() / d - 2;  // the last piece
   t = clip(t - n.hold, 0.0, n.length);
-  const double piece = floor_divide(t, n.h);  // NaN: the first piece, as numpy's cast
-  const std::size_t i = piece > 0.0 ? std::min(static_cast<std::size_t>(piece), last) : 0;
+  // the piece holding t, clipped to the pieces (a NaN to the first, as numpy's cast)
+  const double piece = floor_divide(t, n.h);
+  const std::size_t i = piece >= static_cast<double>(last) ? last
+                        : piece > 0.0                      ? static_cast<std::size_t>(piece)
+                                                           : 0;
   const double tau = t - static_cast<double>(i) * n.h;
   const double tau2 = tau * tau, tau3 = std::pow(tau, 3.0);
   for (std::size_t dof = 0; dof < d; ++dof) {
