@@ -299,6 +299,9 @@ def test_nan_times_are_nan_or_at_rest_as_in_the_reference(motions, rng):
     timeline = Timeline(motion)
     _assert_close(timeline.state(times), reference.timeline_state(timeline, times))
     assert np.array_equal(timeline.state(times)[0][1], timeline.q_end)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a spline of no length: h = 0
+        instant = AccelerationSpline(np.zeros(6), 0.0, rng.uniform(-1.0, 1.0, (5, 6)))
+        _assert_close(instant.sample(times), reference.spline_sample(instant, times))
 
 
 def test_an_empty_batch_is_empty(motions, rng):
