@@ -61,6 +61,9 @@ const Trajectory& existing(const std::shared_ptr<const RuckigPhases>& trajectory
   return *trajectory;
 }
 
+// numpy.maximum(a, b): a NaN in either gives NaN.
+double maximum(double a, double b) { return (a >= b || std::isnan(a)) ? a : b; }
+
 // numpy's floor_divide of doubles (npy_divmod), so that a time falls on the same piece.
 double floor_divide(double a, double b) {
   if (b == 0.0) return a / b;
@@ -339,6 +342,19 @@ void Timeline::state(const double* times, std::size_t n, double* q, double* qd) 
     } else {  // at rest after the end (and for a NaN time)
       std::copy(q_end_.begin(), q_end_.end(), qk);
       std::fill(qdk, qdk + d, 0.0);
+    }
+  }
+}
+
+void interval_bounds(const double* t0, const double* t1, std::size_t n, const double* starts,
+                     const double* ends, const double* bounds, std::size_t pieces,
+                     std::size_t dofs, double* out) {
+  for (std::size_t k = 0; k < n; ++k) {
+    double* row = out + k * dofs;
+    std::fill(row, row + dofs, 0.0);
+    for (std::size_t p = 0; p < pieces; ++p) {
+      if (!(t0[k] <= ends[p] && t1[k] >= starts[p])) continue;
+      for (std::size_t i = 0; i < dofs; ++i) row[i] = maximum(row[i], bounds[p * dofs + i]);
     }
   }
 }

@@ -149,6 +149,13 @@ class Timeline {
   double contact_, back_start_, end_;
 };
 
+// Per interval [t0[k], t1[k]] of n, the largest of the bounds (row-major (pieces, dofs))
+// of the pieces [starts[p], ends[p]] it overlaps, and 0 (numpy.maximum's: NaN wins), into
+// the row-major (n, dofs) out: a timeline's bound on |qdd| over each interval.
+void interval_bounds(const double* t0, const double* t1, std::size_t n, const double* starts,
+                     const double* ends, const double* bounds, std::size_t pieces,
+                     std::size_t dofs, double* out);
+
 }  // namespace flyswatter
 
 namespace nanobind {

@@ -206,6 +206,27 @@ void bind_trajectories(nb::module_& m) {
           nb::arg("times"),
           "(q, qd), each (n, dofs), at the (n,) times [s] from the start; the contact "
           "instant belongs to the approach.");
+
+  m.def(
+      "interval_bounds",
+      [](const Array& t0, const Array& t1, const Array& starts, const Array& ends,
+         const Array& bounds) {
+        const std::size_t n = times_of(t0);
+        if (times_of(t1) != n) throw std::invalid_argument("t0 and t1 must have one length");
+        if (bounds.ndim() != 2) throw std::invalid_argument("bounds must be a (pieces, dofs) array");
+        const std::size_t pieces = bounds.shape(0), dofs = bounds.shape(1);
+        const auto rows = static_cast<long>(pieces);
+        values(starts, "starts", {rows});
+        values(ends, "ends", {rows});
+        double* out;
+        auto array = owned(n, dofs, &out);
+        interval_bounds(t0.data(), t1.data(), n, starts.data(), ends.data(), bounds.data(), pieces,
+                        dofs, out);
+        return array;
+      },
+      nb::arg("t0"), nb::arg("t1"), nb::arg("starts"), nb::arg("ends"), nb::arg("bounds"),
+      "(n, dofs): per interval [t0, t1] (n,) the largest, and at least 0, of the bounds "
+      "(pieces, dofs) of the pieces [starts, ends] (pieces,) it overlaps.");
 }
 
 }  // namespace flyswatter

@@ -376,3 +376,10 @@ def test_malformed_numbers_are_refused_at_the_boundary(motions, rng):
         compiled.Chain([core, None])
     with pytest.raises((TypeError, ValueError)):
         compiled.Timeline(None, core, core, np.zeros(6))
+    spans, bounds = np.array([0.0, 1.0, 2.0]), np.ones((3, 6))
+    with pytest.raises(ValueError, match="one length"):
+        compiled.interval_bounds(np.zeros(3), np.zeros(2), spans, spans + 1.0, bounds)
+    with pytest.raises(ValueError, match="bounds must be"):
+        compiled.interval_bounds(np.zeros(3), np.zeros(3), spans, spans + 1.0, np.ones(3))
+    with pytest.raises(ValueError, match="starts must be"):
+        compiled.interval_bounds(np.zeros(3), np.zeros(3), spans[:2], spans + 1.0, bounds)

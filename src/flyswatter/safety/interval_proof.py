@@ -109,13 +109,17 @@ class Timeline:
         """(N, 6) bounds on |qdd| over the intervals [t0, t1] [rad/s^2].
 
         The largest bound of the pieces each interval overlaps (``limits`` for
-        Ruckig's), and never below zero; zero at rest after the end.
+        Ruckig's), and never below zero; zero at rest after the end. One call into
+        the compiled core (``interval_bounds``).
         """
-        t0, t1 = np.asarray(t0, float), np.asarray(t1, float)
         starts, ends = self._spans
-        overlaps = (t0[:, None] <= ends) & (t1[:, None] >= starts)  # (N, pieces)
-        bounds = np.where(overlaps[:, :, None], self.piece_bounds(limits), 0.0)
-        return bounds.max(axis=1, initial=0.0)
+        return _compiled_core().interval_bounds(
+            np.asarray(t0, dtype=float, order="C"),
+            np.asarray(t1, dtype=float, order="C"),
+            starts,
+            ends,
+            np.asarray(self.piece_bounds(limits), dtype=float, order="C"),
+        )
 
     def peak_acceleration(self, limits: np.ndarray) -> np.ndarray:
         """(6,) the largest bound on |qdd| of any piece [rad/s^2] (``limits`` for Ruckig's)."""
