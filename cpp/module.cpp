@@ -15,6 +15,7 @@
 #include "distances.hpp"
 #include "dynamics.hpp"
 #include "kinematics.hpp"
+#include "trajectories.hpp"
 
 namespace nb = nanobind;
 using flyswatter::InverseDynamics;
@@ -61,6 +62,7 @@ NB_MODULE(_flyswatter_core, m) {
       "APIs.";
   flyswatter::bind_kinematics(m);
   flyswatter::bind_distances(m);
+  flyswatter::bind_trajectories(m);
 
   nb::class_<InverseDynamics>(m, "InverseDynamics",
                               "The motors' inverse dynamics of batches of samples.")

@@ -28,9 +28,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from flyswatter.model.dynamics import _compiled_core
 from flyswatter.safety.self_collision import SelfCollision
 from flyswatter.trajectories.ruckig_motion import RuckigTrajectory
 from flyswatter.trajectories.trajectory import ChainedTrajectory
@@ -82,44 +84,61 @@ class Timeline:
         )
         self.end = self.contact + motion.brake.duration + motion.back.duration  # [s]
         self.q_end = motion.back.at_time(motion.back.duration)[0]
+        self._motion = motion
+        self._core: Any = None
+        self._spans = (
+            np.array([start for start, _ in self.pieces]),
+            np.array([self.pieces[1][0], self.pieces[2][0], self.end]),
+        )
+        self._bounds: dict[bytes, np.ndarray] = {}
+
+    def piece_bounds(self, limits: np.ndarray) -> np.ndarray:
+        """(3, 6) each piece's bound on |qdd| [rad/s^2] (``limits`` for Ruckig's).
+
+        Computed once per ``limits``: a proof asks for them at every refinement.
+        """
+        key = np.asarray(limits, float).tobytes()
+        if key not in self._bounds:
+            self._bounds[key] = np.array(
+                [acceleration_bound(piece, limits) for _, piece in self.pieces]
+            )
+        return self._bounds[key]
 
     def acceleration(self, t0: np.ndarray, t1: np.ndarray, limits: np.ndarray) -> np.ndarray:
         """(N, 6) bounds on |qdd| over the intervals [t0, t1] [rad/s^2].
 
         The largest bound of the pieces each interval overlaps (``limits`` for
-        Ruckig's); zero at rest after the end.
+        Ruckig's), and never below zero; zero at rest after the end. One call into
+        the compiled core (``interval_bounds``).
         """
-        t0, t1 = np.asarray(t0, float), np.asarray(t1, float)
-        out = np.zeros((len(t0), len(limits)))
-        ends = (self.pieces[1][0], self.pieces[2][0], self.end)
-        for (start, piece), end in zip(self.pieces, ends, strict=True):
-            overlaps = (t0 <= end) & (t1 >= start)
-            out[overlaps] = np.maximum(out[overlaps], acceleration_bound(piece, limits))
-        return out
+        starts, ends = self._spans
+        return _compiled_core().interval_bounds(
+            np.asarray(t0, dtype=float, order="C"),
+            np.asarray(t1, dtype=float, order="C"),
+            starts,
+            ends,
+            np.asarray(self.piece_bounds(limits), dtype=float, order="C"),
+        )
 
     def peak_acceleration(self, limits: np.ndarray) -> np.ndarray:
         """(6,) the largest bound on |qdd| of any piece [rad/s^2] (``limits`` for Ruckig's)."""
-        return np.max([acceleration_bound(piece, limits) for _, piece in self.pieces], axis=0)
+        return self.piece_bounds(limits).max(axis=0)
 
     def state(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q, qd), each (N, 6), at times [s]; at rest at the start pose after the end.
 
-        The contact instant belongs to the approach (the hit state).
+        The contact instant belongs to the approach (the hit state). One call
+        into the compiled core, which holds the three pieces (built on first use).
         """
-        times = np.asarray(times, float)
-        q = np.repeat(self.q_end[None], len(times), axis=0)
-        qd = np.zeros_like(q)
-        brake_start, back_start = self.pieces[1][0], self.pieces[2][0]
-        spans = (
-            times <= brake_start,
-            (times > brake_start) & (times < back_start),
-            (times >= back_start) & (times <= self.end),
-        )
-        for (start, piece), span in zip(self.pieces, spans, strict=True):
-            rows = np.nonzero(span)[0]
-            if len(rows):
-                q[rows], qd[rows] = piece.sample(times[rows] - start)[:2]
-        return q, qd
+        if self._core is None:
+            motion = self._motion
+            self._core = _compiled_core().Timeline(
+                motion.approach.compiled(),
+                motion.brake.compiled(),
+                motion.back.compiled(),
+                np.ascontiguousarray(self.q_end, float),
+            )
+        return self._core.state(np.asarray(times, dtype=float, order="C"))
 
 
 @dataclass(frozen=True)
