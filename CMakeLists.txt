@@ -24,7 +24,7 @@ execute_process(
   OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 find_package(nanobind CONFIG REQUIRED)
 
-nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp)
+nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp cpp/clearance.cpp cpp/clearance_bindings.cpp)
 target_compile_features(_flyswatter_core PRIVATE cxx_std_17)
 # Pinocchio's include directories and definitions, not its libraries (its header target
 # also names Boost's serialization library, which nothing here uses): its algorithms are

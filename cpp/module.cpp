@@ -12,6 +12,7 @@
 #include <tuple>
 #include <vector>
 
+#include "clearance_bindings.hpp"
 #include "dynamics.hpp"
 
 namespace nb = nanobind;
@@ -110,4 +111,6 @@ NB_MODULE(_flyswatter_core, m) {
           nb::arg("q"), nb::arg("v"), nb::arg("a"),
           "(ratio, sample, joint): the largest |tau_i| / limit_i over the batch and where "
           "(the first such sample; (0.0, -1, -1) for an empty batch).");
+
+  flyswatter::bind_clearance(m);
 }

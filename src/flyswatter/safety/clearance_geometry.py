@@ -20,7 +20,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.spatial
 
-from flyswatter.model import geometry, ur_kinematics
+from flyswatter.model import ur_dh, ur_kinematics
+from flyswatter.model.dynamics import _compiled_core as compiled_core
 from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
 from flyswatter.safety.excluded_pairs import IGNORED
 
@@ -84,6 +85,23 @@ class ClearanceGeometry:
         handle = objects[self.handle_index]
         self.M_tool0_plate = (tool0.placement.inverse() * plate.placement).homogeneous
         self.M_tool0_handle = (tool0.placement.inverse() * handle.placement).homogeneous
+        # the batch queries run in the compiled core, on these numbers
+        link_index = ur_dh.LINK_NAMES.index
+        self._core = compiled_core().GroundClearance(
+            mesh_links=[link_index(link) for _, link, *_ in self.link_hulls],
+            mesh_vertices=[local for _, _, local, _, _ in self.link_hulls],
+            mesh_centres=np.array([c for *_, c, _ in self.link_hulls]).reshape(-1, 3),
+            mesh_radii=np.array([r for *_, r in self.link_hulls], float),
+            inner_links=[link_index(link) for link, _, _ in self.inner_balls],
+            inner_centres=np.array([c for _, c, _ in self.inner_balls]).reshape(-1, 3),
+            inner_radii=np.array([r for *_, r in self.inner_balls], float),
+            tool0_plate=self.M_tool0_plate,
+            tool0_handle=self.M_tool0_handle,
+            plate_half_extents=np.asarray(self.plate_half_extents, float),
+            handle_half_length=float(self.handle_half_length),
+            handle_radius=float(self.handle_radius),
+            base_radius=float(self.base_radius),
+        )
 
     @property
     def ground_names(self) -> list[str]:
@@ -95,6 +113,10 @@ class ClearanceGeometry:
     ) -> np.ndarray:
         """(N, len(ground_names)) each collision object's lowest point [m].
 
+        Each mesh's is its lowest hull vertex, the plate's its lowest corner,
+        the handle's the lowest point of its cylinder's rim. Computed in the
+        compiled core.
+
         Args:
             links: ``ur_kinematics.link_placements`` of N configurations.
             exact_below: a mesh whose bounding sphere stays above this height
@@ -102,43 +124,14 @@ class ClearanceGeometry:
                 point (a lower bound) stands in. Heights below ``exact_below``
                 are therefore exact, and none is overestimated.
         """
-        columns = []
-        for _name, link, local, centre, radius in self.link_hulls:
-            T = links[link]
-            bound = T[:, 2, :3] @ centre + T[:, 2, 3] - radius
-            near = np.nonzero(bound < exact_below)[0]
-            if len(near):
-                Tn = T[near]
-                z = np.einsum("nj,vj->nv", Tn[:, 2, :3], local) + Tn[:, 2, 3][:, None]
-                bound[near] = z.min(axis=1)
-            columns.append(bound)
-        plate, handle = self._swatter(links)
-        z_plate = np.einsum("nj,vj->nv", plate[:, 2, :3], self.plate_corners).min(axis=1)
-        columns.append(z_plate + plate[:, 2, 3])
-        axis = handle[:, :3, 2]
-        columns.append(
-            handle[:, 2, 3]
-            - self.handle_half_length * np.abs(axis[:, 2])
-            - self.handle_radius * np.sqrt(np.clip(1.0 - axis[:, 2] ** 2, 0.0, None))
-        )
-        return np.stack(columns, axis=1)
+        return self._core.ground_heights(stacked_links(links), float(exact_below))
 
     def base_clearances(self, links: dict[str, np.ndarray]) -> np.ndarray:
-        """(N, 2) the plate's and the handle's distance to the base sphere [m]."""
-        plate, handle = self._swatter(links)
-        origin = np.zeros(3)
-        d_plate = geometry.point_box_distance(
-            origin, plate[:, :3, :3], plate[:, :3, 3], self.plate_half_extents
-        )
-        axis = handle[:, :3, 2] * self.handle_half_length
-        d_handle = geometry.point_segment_distance(
-            origin, handle[:, :3, 3] - axis, handle[:, :3, 3] + axis
-        )
-        return np.stack([d_plate, d_handle - self.handle_radius], axis=1) - self.base_radius
+        """(N, 2) the plate's and the handle's distance to the base sphere [m].
 
-    def _swatter(self, links: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        tool0 = links["tool0"]
-        return tool0 @ self.M_tool0_plate, tool0 @ self.M_tool0_handle
+        The plate's box and the handle's cylinder exactly, in the compiled core.
+        """
+        return self._core.base_clearances(stacked_links(links))
 
     def batch_clearance(
         self,
@@ -185,14 +178,18 @@ class ClearanceGeometry:
         Each mesh reaches down at least to the bottom of a ball inside its
         hull; the plate's lowest corner is exact. A configuration whose bound
         is below a margin is certainly closer to the ground than that.
+        Computed in the compiled core.
 
         Args:
             links: ``ur_kinematics.link_placements`` of the configurations.
         """
-        bound = np.full(len(links["tool0"]), np.inf)
-        for link, centre, radius in self.inner_balls:
-            T = links[link]
-            bound = np.minimum(bound, T[:, 2, :3] @ centre + T[:, 2, 3] - radius)
-        plate = links["tool0"] @ self.M_tool0_plate
-        z_plate = np.einsum("nj,vj->nv", plate[:, 2, :3], self.plate_corners).min(axis=1)
-        return np.minimum(bound, z_plate + plate[:, 2, 3])
+        return self._core.ground_upper_bound(stacked_links(links))
+
+
+def stacked_links(links: dict[str, np.ndarray]) -> np.ndarray:
+    """(N, 7, 4, 4) link placements in ``ur_dh.LINK_NAMES`` order, as the compiled core takes them.
+
+    Args:
+        links: ``ur_kinematics.link_placements`` of N configurations.
+    """
+    return np.stack([links[name] for name in ur_dh.LINK_NAMES], axis=1)

@@ -53,7 +53,8 @@ from enum import StrEnum
 import numpy as np
 
 from flyswatter.config import WORLD, PreciseConfig
-from flyswatter.model import ballistics, geometry
+from flyswatter.model import ballistics
+from flyswatter.model.dynamics import _compiled_core as compiled_core
 from flyswatter.model.robot import PLATE_NAME, SwatterRobot
 from flyswatter.model.scenario import Scenario
 from flyswatter.safety.clearance import ClearanceMonitor
@@ -139,6 +140,14 @@ class MotionCheck:
         names = self.bodies.names
         self.plate = names.index(PLATE_NAME)
         self.capsule_columns = np.array([k != self.plate for k in range(len(names))])
+        # the ball gaps of _ball_gaps, in the compiled core
+        self._ball_clearance = compiled_core().BallClearance(
+            self.bodies.capsules,
+            self.bodies.capsule_radii,
+            self.plate,
+            np.asarray(monitor.plate_half_extents, float),
+            WORLD.ball_radius,
+        )
         self.reach = self.bodies.reach[:, 1:]  # (K, 6): joints 1..6
         rates = DisplacementRates.of(self.bodies, monitor.ground_names)
         self.ground_rates, self.base_rates, self.self_rates = rates.ground, rates.base, rates.pairs
@@ -331,17 +340,16 @@ class MotionCheck:
     def _ball_gaps(self, ball: np.ndarray, placements: np.ndarray) -> np.ndarray:
         """(N, K): the ball's clearance to every object [m].
 
-        The plate's is exact; the others' are to their bounding capsules.
+        The plate's is exact (its box); the others' are to their bounding
+        capsules. Computed in the compiled core.
+
+        Args:
+            ball: (N, 3) the ball's centre at each sample [m, world].
+            placements: (N, K, 4, 4) every collision object there.
         """
-        R, t = placements[..., :3, :3], placements[..., :3, 3]
-        ends = np.einsum("nkij,kej->nkei", R, self.bodies.capsules) + t[:, :, None, :]
-        out = geometry.point_segment_distance(ball[:, None, :], ends[:, :, 0], ends[:, :, 1])
-        out = out - self.bodies.capsule_radii
-        plate = placements[:, self.plate]
-        out[:, self.plate] = geometry.point_box_distance(
-            ball, plate[:, :3, :3], plate[:, :3, 3], self.monitor.plate_half_extents
+        return self._ball_clearance.gaps(
+            np.ascontiguousarray(ball, float), np.ascontiguousarray(placements, float)
         )
-        return out - WORLD.ball_radius
 
     def _waiting_ball(self, fly: np.ndarray, tolerance: float) -> Clearance:
         """The waiting ball's clearance to every object, beyond the execution tolerance [m]."""
