@@ -44,10 +44,17 @@ def rng() -> np.random.Generator:
 # that happens to reach its function (a whole episode reaches nearly all of them), so that a
 # survivor names a gap in the module's own tests and the run stays tractable.
 MUTATION_TESTS = {
-    "flyswatter.planning.precise.motion_check": ("test_motion_check.py",),
+    "flyswatter.planning.precise.motion_check": (
+        "test_motion_check.py",
+        "test_motion_check_ball_gaps.py",
+    ),
     "flyswatter.safety.interval_proof": ("test_interval_proof.py",),
     "flyswatter.safety.clearance": ("test_safety.py", "test_clearance_geometry.py"),
-    "flyswatter.safety.clearance_geometry": ("test_clearance_geometry.py", "test_safety.py"),
+    "flyswatter.safety.clearance_geometry": (
+        "test_clearance_geometry.py",
+        "test_clearance_geometry_compiled.py",
+        "test_safety.py",
+    ),
     "flyswatter.safety.safety_filter": ("test_safety.py", "test_self_collision.py"),
     "flyswatter.safety.excluded_pairs": ("test_excluded_pairs.py", "test_self_collision.py"),
     "flyswatter.safety.self_collision": ("test_self_collision.py", "test_safety.py"),
