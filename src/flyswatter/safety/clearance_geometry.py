@@ -10,7 +10,8 @@ on the collision geometry of the model:
 
 :class:`ClearanceGeometry` keeps that geometry in the URDF link frames and
 measures many configurations at once on the closed-form kinematics
-(:mod:`flyswatter.model.ur_kinematics`); its subclass
+(:mod:`flyswatter.model.ur_kinematics`), in one call into the compiled core per
+batch (``GroundClearance``, built from the numbers kept here); its subclass
 :class:`~flyswatter.safety.clearance.ClearanceMonitor` adds the exact queries of
 one configuration on Pinocchio's placements.
 """
