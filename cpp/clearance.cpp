@@ -78,7 +78,7 @@ double lowest_corner(const double* plate_row, const Eigen::Vector3d& h) {
 
 }  // namespace
 
-GroundClearance::GroundClearance(SwatterGeometry geometry) : geometry_(std::move(geometry)) {}
+GroundClearance::GroundClearance(ClearanceShapes geometry) : geometry_(std::move(geometry)) {}
 
 void GroundClearance::ground_heights(const double* links, std::size_t n, double exact_below,
                                      double* heights) const {

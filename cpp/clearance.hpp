@@ -42,7 +42,7 @@ struct InnerBall {
 
 // The numbers of ClearanceGeometry: the meshes and the swatter's shapes (the plate, a box;
 // the handle, a cylinder along its z) on tool0, and the base sphere about the origin.
-struct SwatterGeometry {
+struct ClearanceShapes {
   std::vector<GroundMesh> meshes;
   std::vector<InnerBall> inner_balls;
   Placement tool0_plate;
@@ -53,9 +53,11 @@ struct SwatterGeometry {
   double base_radius;
 };
 
+// The ground and base clearances of batches of link placements: ClearanceGeometry's batch
+// queries, built once from its numbers.
 class GroundClearance {
  public:
-  explicit GroundClearance(SwatterGeometry geometry);
+  explicit GroundClearance(ClearanceShapes geometry);
 
   // The columns of ground_heights: the meshes, then the plate and the handle.
   std::size_t columns() const { return geometry_.meshes.size() + 2; }
@@ -74,7 +76,7 @@ class GroundClearance {
   void ground_upper_bound(const double* links, std::size_t n, double* out) const;
 
  private:
-  SwatterGeometry geometry_;
+  ClearanceShapes geometry_;
 };
 
 // The clearance of a ball to every collision object of SelfCollision: to the object's

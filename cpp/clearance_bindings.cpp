@@ -97,7 +97,7 @@ void bind_clearance(nb::module_& m) {
             const auto balls = static_cast<long>(inner_links.size());
             require(inner_centres, {balls, 3}, "inner_centres must be (balls, 3)");
             require(inner_radii, {balls}, "inner_radii must be (balls,)");
-            SwatterGeometry geometry;
+            ClearanceShapes geometry;
             for (long k = 0; k < meshes; ++k) {
               const Array& vertices = mesh_vertices[static_cast<std::size_t>(k)];
               if (!shaped(vertices, {-1, 3}) || vertices.shape(0) == 0) {

@@ -126,6 +126,13 @@ def test_links_of_another_shape_are_refused(monitor, shape):
             call()
 
 
+def test_links_of_different_batch_sizes_are_refused(monitor, links):
+    uneven = {name: T[:5] for name, T in links.items()}
+    uneven["wrist_2_link"] = links["wrist_2_link"][:4]
+    with pytest.raises(ValueError, match="same shape"):
+        monitor.base_clearances(uneven)
+
+
 def test_a_single_placement_per_link_is_refused(monitor, links):
     """A dict of (4, 4) placements, not batches of them, stacks to the wrong shape."""
     single = {name: T[0] for name, T in links.items()}
