@@ -1,5 +1,6 @@
 #include "clearance.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -10,6 +11,9 @@ namespace {
 
 constexpr double kEpsilon = 1e-12;  // [m^2]: a segment shorter than this is a point
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
+// a height whose terms' magnitudes add up to less than this cannot overflow, rounding
+// included
+constexpr double kLargest = std::numeric_limits<double>::max() / 4;
 
 // NumPy's minimum and maximum: NaN if either argument is NaN.
 double nan_min(double a, double b) { return (a < b || std::isnan(a)) ? a : b; }
@@ -61,6 +65,39 @@ double point_box_distance(const double* p, const double* T, const Eigen::Vector3
   return std::sqrt(outside) + nan_min(deepest, 0.0);
 }
 
+// The lowest vertex of a mesh placed by T [m]. Where no height can be NaN or overflow (a
+// finite row 2 of T, not too large for the mesh's extent) the minimum runs on four
+// independent accumulators without NaN tests; otherwise NaN propagates as through NumPy's
+// min. Both compute each height as height() does, so both give the same minimum.
+double lowest_vertex(const double* T, const GroundMesh& mesh) {
+  const Eigen::Index count = mesh.vertices.cols();
+  const double* x = mesh.vertices.data();
+  const double* y = x + count;
+  const double* z = y + count;
+  const double reach =
+      (std::abs(T[8]) + std::abs(T[9]) + std::abs(T[10])) * mesh.extent + std::abs(T[11]);
+  if (!(reach < kLargest)) {  // NaN, infinite or huge
+    double lowest = kInfinity;
+    for (Eigen::Index v = 0; v < count; ++v) {
+      lowest = nan_min(lowest, T[8] * x[v] + T[9] * y[v] + T[10] * z[v] + T[11]);
+    }
+    return lowest;
+  }
+  double lowest[4] = {kInfinity, kInfinity, kInfinity, kInfinity};
+  Eigen::Index v = 0;
+  for (; v + 4 <= count; v += 4) {
+    for (int j = 0; j < 4; ++j) {
+      const double h = T[8] * x[v + j] + T[9] * y[v + j] + T[10] * z[v + j] + T[11];
+      lowest[j] = h < lowest[j] ? h : lowest[j];
+    }
+  }
+  for (; v < count; ++v) {
+    const double h = T[8] * x[v] + T[9] * y[v] + T[10] * z[v] + T[11];
+    lowest[0] = h < lowest[0] ? h : lowest[0];
+  }
+  return std::min(std::min(lowest[0], lowest[1]), std::min(lowest[2], lowest[3]));
+}
+
 // The lowest of the plate's corners, from row 2 of its placement [m].
 double lowest_corner(const double* plate_row, const Eigen::Vector3d& h) {
   double lowest = kInfinity;
@@ -78,7 +115,14 @@ double lowest_corner(const double* plate_row, const Eigen::Vector3d& h) {
 
 }  // namespace
 
-GroundClearance::GroundClearance(ClearanceShapes geometry) : geometry_(std::move(geometry)) {}
+GroundClearance::GroundClearance(ClearanceShapes geometry) : geometry_(std::move(geometry)) {
+  for (GroundMesh& mesh : geometry_.meshes) {
+    mesh.extent = 0.0;
+    for (Eigen::Index k = 0; k < mesh.vertices.size(); ++k) {
+      mesh.extent = nan_max(mesh.extent, std::abs(mesh.vertices.data()[k]));
+    }
+  }
+}
 
 void GroundClearance::ground_heights(const double* links, std::size_t n, double exact_below,
                                      double* heights) const {
@@ -90,12 +134,7 @@ void GroundClearance::ground_heights(const double* links, std::size_t n, double 
     for (const GroundMesh& mesh : geometry_.meshes) {
       const double* T = frames + mesh.link * 16;
       double z = height(T, mesh.centre.data()) - mesh.radius;
-      if (z < exact_below) {  // the sphere reaches below: the hull's lowest vertex
-        z = kInfinity;
-        for (Eigen::Index v = 0; v < mesh.vertices.rows(); ++v) {
-          z = nan_min(z, height(T, mesh.vertices.data() + 3 * v));
-        }
-      }
+      if (z < exact_below) z = lowest_vertex(T, mesh);  // the sphere reaches below
       row[c++] = z;
     }
     const double* tool0 = frames + kTool0 * 16;

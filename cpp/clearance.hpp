@@ -27,9 +27,12 @@ using Placement = Eigen::Matrix<double, 4, 4, Eigen::RowMajor>;
 // link frame [m].
 struct GroundMesh {
   std::size_t link;  // index into the link placements
-  Points vertices;   // (V, 3)
+  // (3, V): every vertex's x, then every y, then every z, so that the heights of all of
+  // them are one pass over three contiguous rows
+  Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> vertices;
   Eigen::Vector3d centre;
   double radius;
+  double extent = 0.0;  // the largest |coordinate| of a vertex (set by GroundClearance)
 };
 
 // A ball inside a mesh's hull, in its link frame [m]: its bottom bounds the mesh's lowest

@@ -107,7 +107,8 @@ void bind_clearance(nb::module_& m) {
               geometry.meshes.push_back(
                   {link_index(mesh_links[static_cast<std::size_t>(k)]),
                    Eigen::Map<const Points>(vertices.data(),
-                                            static_cast<Eigen::Index>(vertices.shape(0)), 3),
+                                            static_cast<Eigen::Index>(vertices.shape(0)), 3)
+                       .transpose(),
                    Eigen::Vector3d(c[0], c[1], c[2]), mesh_radii.data()[k]});
             }
             for (long k = 0; k < balls; ++k) {

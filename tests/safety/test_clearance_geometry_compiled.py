@@ -97,6 +97,20 @@ def test_a_nan_placement_gives_nan_where_the_reference_does(monitor, links):
         np.testing.assert_allclose(got, expected, rtol=0, atol=TOLERANCE)
 
 
+def test_placements_too_large_to_measure_give_what_the_reference_gives(monitor, links):
+    """Heights that overflow to infinities (and their NaN differences) come out as
+    NumPy's do, whichever of the core's two vertex loops takes them."""
+    batch = {name: T[:12].copy() for name, T in links.items()}
+    batch["upper_arm_link"][3, 2, :3] = [1e308, -1e308, 1e308]
+    batch["wrist_1_link"][4, 2, 3] = np.inf
+    batch["wrist_2_link"][5, 2, 0] = 1e300
+    got = monitor.ground_heights(batch)
+    expected = reference.ground_heights(monitor, batch)
+    assert not np.isfinite(expected).all()
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(expected))
+    np.testing.assert_allclose(got, expected, rtol=0, atol=TOLERANCE)
+
+
 def test_an_empty_batch_has_no_rows(monitor):
     empty = {name: np.zeros((0, 4, 4)) for name in ur_dh.LINK_NAMES}
     assert monitor.ground_heights(empty).shape == (0, len(monitor.ground_names))
