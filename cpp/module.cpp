@@ -12,6 +12,7 @@
 #include <tuple>
 #include <vector>
 
+#include "clearance_bindings.hpp"
 #include "distances.hpp"
 #include "dynamics.hpp"
 #include "kinematics.hpp"
@@ -63,6 +64,7 @@ NB_MODULE(_flyswatter_core, m) {
   flyswatter::bind_kinematics(m);
   flyswatter::bind_distances(m);
   flyswatter::bind_trajectories(m);
+  flyswatter::bind_clearance(m);
 
   nb::class_<InverseDynamics>(m, "InverseDynamics",
                               "The motors' inverse dynamics of batches of samples.")
