@@ -211,6 +211,23 @@ def test_a_successful_retiming_is_silent_and_deterministic(planner, capfd):
         np.testing.assert_array_equal(a, b)
 
 
+def test_constraints_built_once_serve_every_path_alike(planner):
+    """A retiming that has timed another path first gives the same timing as a new one
+    (its TOPP-RA constraints hold limits only, and are built once)."""
+    from flyswatter.planning.precise.retiming import TorqueRetiming
+
+    rest = rest_to_rest(planner.limits, Q, Q + np.array([0.9, -0.5, 0.7, 0.6, -0.8, 0.4]), Q)
+    other = rest_to_rest(planner.limits, Q, Q + np.array([-0.4, 0.3, -0.6, 0.2, 0.5, -0.7]), Q)
+    used = TorqueRetiming(planner.robot, planner.config, planner.limits)
+    assert used(other.approach) is not None
+    first = used(rest.approach)
+    fresh = TorqueRetiming(planner.robot, planner.config, planner.limits)(rest.approach)
+    assert used._constraints() is used._constraints()
+    t = np.linspace(0.0, first.duration, 501)
+    for a, b in zip(first.sample(t), fresh.sample(t), strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_retiming_refuses_a_timing_that_misses_the_end_velocity(planner, monkeypatch):
     """The end-velocity guard reads the timing's own end state."""
     import flyswatter.planning.precise.retiming as retiming

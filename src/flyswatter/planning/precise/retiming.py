@@ -75,6 +75,7 @@ class TorqueRetiming:
         # the links' and rotors' torques alone: the friction is taken off the limits above
         self.rigid = InverseDynamics(robot.model, np.zeros(robot.model.nv), UR10.torque)
         self._toppra = None
+        self._constraint_list: list | None = None
 
     def load(self) -> None:
         """Import TOPP-RA now rather than at the first re-timing (it takes a second)."""
@@ -159,16 +160,7 @@ class TorqueRetiming:
         ta = self._modules()
         geometric = ta.SplineInterpolator(s, q, bc_type=("natural", (1, tangent)))
         path = geometric.cspl  # the same scipy CubicSpline TOPP-RA times
-        velocity = ta.constraint.JointVelocityConstraint(
-            np.stack([-VELOCITY_SHARE * self.velocity, VELOCITY_SHARE * self.velocity], axis=1)
-        )
-        torque = _batched_torque_constraint(ta)(
-            self.rigid,
-            np.stack([-self.torque, self.torque], axis=1),
-            np.zeros(6),
-            discretization_scheme=ta.constraint.DiscretizationType.Interpolation,
-        )
-        problem = ta.algorithm.TOPPRA([velocity, torque], geometric, gridpoints=self._grid(s))
+        problem = ta.algorithm.TOPPRA(self._constraints(), geometric, gridpoints=self._grid(s))
         end_speed = end_speed_norm / length
         result = problem.compute_parameterization(0.0, end_speed)
         speeds = result[1]
@@ -192,6 +184,25 @@ class TorqueRetiming:
         if np.max(np.abs(qd_timed - qd_end)) > END_TOLERANCE:
             return None
         return timing
+
+    def _constraints(self) -> list:
+        """TOPP-RA's speed and torque constraints, built once.
+
+        They hold the limits only: each problem computes its own parameters along its path.
+        """
+        if self._constraint_list is None:
+            ta = self._modules()
+            velocity = ta.constraint.JointVelocityConstraint(
+                np.stack([-VELOCITY_SHARE * self.velocity, VELOCITY_SHARE * self.velocity], axis=1)
+            )
+            torque = _batched_torque_constraint(ta)(
+                self.rigid,
+                np.stack([-self.torque, self.torque], axis=1),
+                np.zeros(6),
+                discretization_scheme=ta.constraint.DiscretizationType.Interpolation,
+            )
+            self._constraint_list = [velocity, torque]
+        return self._constraint_list
 
     @staticmethod
     def _grid(knots: np.ndarray) -> np.ndarray:
