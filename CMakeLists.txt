@@ -33,10 +33,10 @@ nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp
                     cpp/trajectories.cpp cpp/trajectory_bindings.cpp
                     cpp/clearance.cpp cpp/clearance_bindings.cpp)
 target_compile_features(_flyswatter_core PRIVATE cxx_std_17)
-# the trajectories are sampled with NumPy's roundings, operation by operation: no fused
-# multiply-add (which x86-64's baseline lacks, but other targets contract into)
+# the core computes with NumPy's roundings, operation by operation: no fused multiply-add
+# (which x86-64's baseline lacks, but other targets contract into)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  set_source_files_properties(cpp/trajectories.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+  target_compile_options(_flyswatter_core PRIVATE -ffp-contract=off)
 endif()
 # Pinocchio's include directories and definitions, not its libraries (its header target
 # also names Boost's serialization library, which nothing here uses): its algorithms are
@@ -52,13 +52,26 @@ target_link_options(_flyswatter_core PRIVATE "LINKER:--as-needed")
 # Where libcoal.so is found at run time: the `libcoal` wheel installs it in the cmeel prefix
 # of site-packages, at the top level of which a wheel installs the module (hence $ORIGIN's
 # cmeel.prefix/lib). A module built in place (src/) finds it in the site-packages of the
-# interpreter it is built for (and, as CMake's build tree always does, where it was linked).
+# interpreter it is built for, and only there (not where it was linked: an isolated build's
+# environment is gone once the build ends).
 execute_process(
   COMMAND "${Python_EXECUTABLE}" -c "import sysconfig; print(sysconfig.get_path('purelib'))"
   OUTPUT_VARIABLE PYTHON_PURELIB OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
-set_target_properties(_flyswatter_core PROPERTIES
-  INSTALL_RPATH "$ORIGIN/cmeel.prefix/lib"
-  BUILD_RPATH "${PYTHON_PURELIB}/cmeel.prefix/lib")
+# built in place: an editable install, or a developer's own CMake build with
+# -DFLYSWATTER_INPLACE=ON (a wheel's build ignores the option)
+option(FLYSWATTER_INPLACE "Copy the compiled module into src/ after each build" OFF)
+if(SKBUILD_STATE STREQUAL "editable" OR (FLYSWATTER_INPLACE AND NOT DEFINED SKBUILD_STATE))
+  set(FLYSWATTER_IN_PLACE ON)
+else()
+  set(FLYSWATTER_IN_PLACE OFF)
+endif()
+if(FLYSWATTER_IN_PLACE)
+  set_target_properties(_flyswatter_core PROPERTIES
+    BUILD_WITH_INSTALL_RPATH ON
+    INSTALL_RPATH "${PYTHON_PURELIB}/cmeel.prefix/lib")
+else()
+  set_target_properties(_flyswatter_core PROPERTIES INSTALL_RPATH "$ORIGIN/cmeel.prefix/lib")
+endif()
 # portable release code: the wheel runs on any x86-64 (no -march=native)
 target_compile_options(_flyswatter_core PRIVATE $<$<CONFIG:Release>:-O3>)
 
@@ -67,8 +80,7 @@ target_compile_options(_flyswatter_core PRIVATE $<$<CONFIG:Release>:-O3>)
 # src/, as setuptools' in-place builds do, and adds src/ to sys.path by a .pth file: no
 # import hook is involved, so PYTHONPATH decides which sources and which compiled module
 # are imported (a developer's worktree, mutation testing's copy of src/).
-option(FLYSWATTER_INPLACE "Copy the compiled module into src/ after each build" OFF)
-if(SKBUILD_STATE STREQUAL "editable" OR FLYSWATTER_INPLACE)
+if(FLYSWATTER_IN_PLACE)
   add_custom_command(
     TARGET _flyswatter_core POST_BUILD
     COMMAND ${CMAKE_COMMAND} -E copy $<TARGET_FILE:_flyswatter_core> "${CMAKE_CURRENT_SOURCE_DIR}/src/")
@@ -76,6 +88,6 @@ endif()
 if(SKBUILD_STATE STREQUAL "editable")
   file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/_flyswatter_sources.pth" "${CMAKE_CURRENT_SOURCE_DIR}/src\n")
   install(FILES "${CMAKE_CURRENT_BINARY_DIR}/_flyswatter_sources.pth" DESTINATION .)
-elseif(NOT FLYSWATTER_INPLACE)
+else()
   install(TARGETS _flyswatter_core LIBRARY DESTINATION .)
 endif()

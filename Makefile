@@ -14,6 +14,8 @@ $(STAMP): pyproject.toml CMakeLists.txt $(wildcard cpp/*)  # the compiled core: 
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/python -c "import tomllib; print(*tomllib.load(open('pyproject.toml', 'rb'))['build-system']['requires'], sep='\n')" | xargs $(BIN)/pip install --quiet
+	command -v cmake >/dev/null || $(BIN)/pip install --quiet "cmake>=3.18"  # as an isolated build would
+	command -v ninja >/dev/null || $(BIN)/pip install --quiet ninja
 	$(BIN)/pip install --quiet --no-build-isolation -e ".[viewer,mujoco,ray,ros,docs,test]"
 	touch $(STAMP)
 

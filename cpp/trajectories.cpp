@@ -193,7 +193,7 @@ std::vector<std::pair<double, double>> RuckigPhases::position_extrema(double sta
 }
 
 TrajectoryTail::TrajectoryTail(std::shared_ptr<const RuckigPhases> trajectory, double start)
-    : Trajectory(existing(trajectory).dofs(), trajectory->duration() - start),
+    : Trajectory(existing(trajectory).dofs(), existing(trajectory).duration() - start),
       trajectory_(std::move(trajectory)),
       start_(start) {}
 

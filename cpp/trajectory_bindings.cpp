@@ -9,6 +9,7 @@
 #include <nanobind/stl/vector.h>
 
 #include <initializer_list>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -56,8 +57,13 @@ std::size_t times_of(const Array& times) {
   return times.shape(0);
 }
 
+constexpr std::size_t kMaxDofs = 64;  // joints of a trajectory: far more than any arm's
+
 // A new (rows, columns) NumPy array that owns its values.
 Owned owned(std::size_t rows, std::size_t columns, double** data) {
+  if (columns != 0 && rows > std::numeric_limits<std::size_t>::max() / sizeof(double) / columns) {
+    throw std::invalid_argument("the result would be too large");
+  }
   *data = new double[rows * columns];
   nb::capsule owner(*data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
   return Owned(*data, {rows, columns}, owner);
@@ -215,6 +221,10 @@ void bind_trajectories(nb::module_& m) {
         if (times_of(t1) != n) throw std::invalid_argument("t0 and t1 must have one length");
         if (bounds.ndim() != 2) throw std::invalid_argument("bounds must be a (pieces, dofs) array");
         const std::size_t pieces = bounds.shape(0), dofs = bounds.shape(1);
+        if (dofs == 0 || dofs > kMaxDofs) {
+          throw std::invalid_argument("bounds must have 1 to " + std::to_string(kMaxDofs) +
+                                      " columns (one per joint)");
+        }
         const auto rows = static_cast<long>(pieces);
         values(starts, "starts", {rows});
         values(ends, "ends", {rows});

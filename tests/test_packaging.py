@@ -144,6 +144,13 @@ def test_wheel_installs_alone_and_swats_in_a_clean_venv(tmp_path):
     extras = {_normal(p) for packages in EXTRA_PACKAGES.values() for p in packages}
     assert not installed & extras, installed & extras
 
+    # the module imported first, before Pinocchio has loaded coal's library: its own run
+    # path finds libcoal in the wheel's environment
+    first = subprocess.run(
+        [bin_ / "python", "-c", "import _flyswatter_core; print(_flyswatter_core.coal_version)"],
+        env=env, cwd=tmp_path, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert first.returncode == 0, first.stderr
     done = subprocess.run(
         [bin_ / "flyswatter", "swat", *DEMO, "--json"],
         env=env, cwd=tmp_path, capture_output=True, text=True, timeout=BUILD_TIMEOUT,

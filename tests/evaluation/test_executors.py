@@ -113,7 +113,7 @@ def _cli(*args, **kwargs):
 def test_interrupted_batch_keeps_every_finished_row(tmp_path):
     """Ctrl-C: exit 130, a message, and every finished row whole in the output."""
     source, target = tmp_path / "in.csv", tmp_path / "out.csv"
-    write_input(source, 40)
+    write_input(source, 400)  # far more than can finish before the signal arrives
     process = _cli("batch", str(source), "-o", str(target), "--jobs", "2",
                    stderr=subprocess.PIPE)  # fmt: skip
     deadline = time.monotonic() + 240
@@ -127,7 +127,7 @@ def test_interrupted_batch_keeps_every_finished_row(tmp_path):
     assert "interrupted" in stderr and "Traceback" not in stderr
     with open(target, newline="") as stream:
         rows = list(csv.DictReader(stream))
-    assert 3 <= len(rows) < 40
+    assert 3 <= len(rows) < 400
     assert all(None not in row and row["index"] != "" for row in rows)  # no half row
     assert len({row["index"] for row in rows}) == len(rows)
     by_index = {int(row["index"]): row for row in rows}

@@ -165,7 +165,7 @@ def test_batches_of_different_lengths_are_refused(robot):
 
 def test_an_unbuilt_core_is_a_one_line_error_saying_how_to_build_it(robot, monkeypatch):
     monkeypatch.setitem(sys.modules, "_flyswatter_core", None)  # import fails
-    with pytest.raises(FlyswatterError, match="compiled core is not built") as error:
+    with pytest.raises(FlyswatterError, match="compiled core cannot be loaded") as error:
         InverseDynamics(robot.model, np.zeros(6), LIMITS)
     assert "make install" in str(error.value)
     assert len(str(error.value).splitlines()) == 1

@@ -319,6 +319,20 @@ def test_one_sample_below_the_margin_fails_there_and_no_samples_prove_nothing_wr
     assert checker.proof.prove(timeline, _clock(0.5), none) is None
 
 
+def test_a_clearance_that_cannot_be_measured_is_not_proven(planner):
+    """A NaN clearance, at a sample or between two (a NaN rate), fails where it is."""
+    checker = planner.checker
+    timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.2, Q))
+    samples = Samples.of(timeline, np.array([0.1, 0.2, 0.3]), checker.bodies)
+    at_sample = dataclasses.replace(
+        _clock(0.0), gaps=lambda s: np.where(s.t[:, None] == 0.2, np.nan, 1.0)
+    )
+    assert checker.proof.prove(timeline, at_sample, samples) == 0.2
+    between = dataclasses.replace(_clock(0.0), rates=np.full((1, 6), np.nan),
+                                  gaps=lambda s: np.ones((len(s.t), 1)))  # fmt: skip
+    assert checker.proof.prove(timeline, between, samples) == 0.1  # the first interval's start
+
+
 def test_loose_bounds_are_sharpened_by_exact_values_at_their_own_times(planner):
     """Where a loose bound is below the margin, the exact value at that sample's time
     decides; without exact values there is nothing to sharpen, and the error says so."""

@@ -45,8 +45,8 @@ def _compiled_core():
         import _flyswatter_core
     except ImportError as error:
         raise FlyswatterError(
-            f"flyswatter's compiled core is not built ({error}); run `make install` "
-            "(or pip install -e .)"
+            f"flyswatter's compiled core cannot be loaded ({error}); build it with `make install` "
+            "(or pip install --no-build-isolation -e .)"
         ) from error
     return _flyswatter_core
 

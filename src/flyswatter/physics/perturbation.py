@@ -92,8 +92,8 @@ class Perturbation:
 
 
 def perturbation_text(values: dict[str, float]) -> str:
-    """Perturbation values as ``--perturb`` writes them: ``damping=1.5,armature=1,...``."""
-    return ",".join(f"{name}={value:.6g}" for name, value in values.items())
+    """Perturbation values as ``--perturb`` reads them, exactly (``damping=1.5,...``)."""
+    return ",".join(f"{name}={float(value)!r}" for name, value in values.items())
 
 
 @dataclass(frozen=True)

@@ -251,7 +251,7 @@ class IntervalProof:
         # intervals as pairs of sample indices into the growing arrays
         first, second = np.arange(len(t) - 1), np.arange(1, len(t))
         while True:
-            below = g < margin
+            below = ~(g >= margin)  # NaN, a clearance that cannot be measured, fails too
             bad = np.nonzero(below.any(axis=1))[0]
             if len(bad):
                 sharpen = below & ~exact
@@ -271,6 +271,9 @@ class IntervalProof:
                 rate = rate + clearance.ball_speed(t[first], t[second])[:, None]
             g0, g1 = g[first], g[second]
             lower = np.minimum(np.minimum(g0, g1), 0.5 * (g0 + g1 - rate * h[:, None]))
+            unbounded = np.isnan(lower).any(axis=1)  # no rate to bound it by: splitting can't help
+            if unbounded.any():
+                return float(t[first][unbounded].min())
             risky = lower < margin
             rows = np.nonzero(risky.any(axis=1))[0]
             if not len(rows):

@@ -154,12 +154,12 @@ class SelfCollision:
         link = {name: k for k, name in enumerate(ur_dh.LINK_NAMES)} | {"base_link": -1}
         return _compiled_core().SelfBodies(
             chain=ur_kinematics.compiled_chain(),
-            link=np.array([link[name] for name in self.link_frames], dtype=np.int64),
-            link_object=np.ascontiguousarray(self.M_link_object, dtype=float),
-            capsules=np.ascontiguousarray(self.capsules, dtype=float),
-            radii=np.ascontiguousarray(self.capsule_radii, dtype=float),
-            pairs=np.ascontiguousarray(self.pairs, dtype=np.int64).reshape(-1, 2),
-            vertices=[np.ascontiguousarray(v, dtype=float) for v in self.vertices],
+            link=_indices([link[name] for name in self.link_frames]),
+            link_object=_doubles(self.M_link_object),
+            capsules=_doubles(self.capsules),
+            radii=_doubles(self.capsule_radii),
+            pairs=_indices(self.pairs).reshape(-1, 2),
+            vertices=[_doubles(v) for v in self.vertices],
         )
 
     def placements(self, links: dict[str, np.ndarray]) -> np.ndarray:
@@ -169,7 +169,7 @@ class SelfCollision:
         <flyswatter.model.ur_kinematics.link_placements>` gives them for N configurations.
         """
         frames = np.stack([links[name] for name in ur_dh.LINK_NAMES], axis=1)
-        return self._broad_phase.placements(np.ascontiguousarray(frames, dtype=float))
+        return self._broad_phase.placements(_doubles(frames))
 
     def placements_at(self, q: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """The link placements and every object's (N, K, 4, 4) at q (N, 6), in one call.
@@ -178,8 +178,7 @@ class SelfCollision:
         <flyswatter.model.ur_kinematics.link_placements>` gives them, the objects as
         :meth:`placements` does.
         """
-        q = np.asarray(q, dtype=float)
-        links, placements = self._broad_phase.placements_of_q(np.ascontiguousarray(q))
+        links, placements = self._broad_phase.placements_of_q(_doubles(q))
         return ur_kinematics.link_dict(np.asarray(links)), np.asarray(placements)
 
     def capsule_distances(self, placements: np.ndarray) -> np.ndarray:
@@ -187,17 +186,10 @@ class SelfCollision:
 
         ``placements`` (N, K, 4, 4) as :meth:`placements` gives them.
         """
-        return np.asarray(
-            self._broad_phase.capsule_distances(np.ascontiguousarray(placements, dtype=float))
-        )
+        return np.asarray(self._broad_phase.capsule_distances(_doubles(placements)))
 
     def pair_distance(self, placements: np.ndarray, pair: int) -> float:
-        """The exact (hull) distance of one pair at one configuration [m].
-
-        Args:
-            placements: (K, 4, 4) of that configuration.
-            pair: index into :attr:`pairs`.
-        """
+        """The exact (hull) distance of pair ``pair`` at one configuration (K, 4, 4) [m]."""
         return float(self.pair_distances(placements[None], np.array([pair]))[0])
 
     def pair_distances(self, placements: np.ndarray, pairs: np.ndarray) -> np.ndarray:
@@ -263,13 +255,10 @@ class SelfCollision:
         (0 to P - 1); ``directions`` (N, len(pairs), 3) are in the frame of each
         pair's first body.
         """
-        return np.asarray(
-            self._broad_phase.separating_bounds(
-                np.ascontiguousarray(placements, dtype=float),
-                np.asarray(pairs, dtype=np.int64),
-                np.ascontiguousarray(directions, dtype=float),
-            )
+        bounds = self._broad_phase.separating_bounds(
+            _doubles(placements), _indices(pairs), _doubles(directions)
         )
+        return np.asarray(bounds)
 
     def nearest(
         self,
@@ -291,9 +280,7 @@ class SelfCollision:
             below: only a pair nearer than this counts [m].
         """
         if placements is None:
-            placements = self.placements(ur_kinematics.link_placements(np.asarray(q, float)[None]))[
-                0
-            ]
+            placements = self.placements_at(np.asarray(q, float)[None])[1][0]
         placed = _doubles(placements[None])
         bounds = self.capsule_distances(placed)
         best, pair, witnesses = self._core.nearest(
@@ -414,7 +401,8 @@ def _compiled_hulls():
     if core.coal_version != coal.__version__:
         raise FlyswatterError(
             f"flyswatter's compiled core was built against coal {core.coal_version}, but coal "
-            f"{coal.__version__} is installed; rebuild it (`make install`, or pip install -e .)"
+            f"{coal.__version__} is installed; rebuild it (`make install`, or "
+            "pip install --no-build-isolation -e .)"
         )
     return core
 

@@ -82,6 +82,9 @@ class System:
         self.controller = make_controller(planner)
         if isinstance(physics, Physics) and perturbation is not None:
             raise InvalidScenarioError("a perturbation needs the backend's name, not a backend")
+        if isinstance(physics, Physics):  # a backend built perturbed says so in its results
+            built = getattr(physics, "perturbation", None)
+            perturbation = None if built is None or built.nominal else built
         self.perturbation = perturbation
         self.physics = (
             physics

@@ -340,14 +340,9 @@ class MotionCheck:
         return clearance, sharpen(samples.t, samples.placements, capsules)
 
     def _ball_gaps(self, ball: np.ndarray, placements: np.ndarray) -> np.ndarray:
-        """(N, K): the ball's clearance to every object [m].
+        """(N, K): the ball's centres (N, 3) against every object placed (N, K, 4, 4) [m].
 
-        The plate's is exact (its box); the others' are to their bounding
-        capsules. Computed in the compiled core.
-
-        Args:
-            ball: (N, 3) the ball's centre at each sample [m, world].
-            placements: (N, K, 4, 4) every collision object there.
+        The plate's clearance is exact (its box), the others' to their capsules.
         """
         return self._ball_clearance.gaps(
             np.ascontiguousarray(ball, float), np.ascontiguousarray(placements, float)
@@ -399,7 +394,7 @@ class MotionCheck:
 
         def exact(t, placed, k):
             out = np.full(len(t), _FAR)
-            flying = (t >= contact) & (t <= landing)
+            flying = ~((t < contact) | (t > landing))  # as the samples' gaps: NaN is measured
             ball = ballistics.position_at(fly, launch, gravity, t[flying] - contact)
             out[flying] = self._exact_ball_gaps(placed[flying], k[flying], ball)
             return out
@@ -419,7 +414,7 @@ class MotionCheck:
         """Every joint inside its limits over the whole motion (the exact extrema)."""
         for segment in (motion.approach, motion.brake, motion.back):
             for i, (low, high) in enumerate(segment.position_extrema()):
-                if low < self.lower[i] - 1e-9 or high > self.upper[i] + 1e-9:
+                if not (low >= self.lower[i] - 1e-9 and high <= self.upper[i] + 1e-9):  # NaN too
                     return False
         return True
 

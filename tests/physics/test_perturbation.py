@@ -58,8 +58,9 @@ def test_pairs_are_read_and_the_rest_stays_nominal():
         "joint_noise": 1e-4,
     }  # fmt: skip
     assert spec.fixed.text() == (
-        "damping=1.5,armature=1,swatter_mass=1,torque_delay=0.004,joint_noise=0.0001"
+        "damping=1.5,armature=1.0,swatter_mass=1.0,torque_delay=0.004,joint_noise=0.0001"
     )
+    assert parse_perturbation(spec.fixed.text()).fixed == spec.fixed  # the text reads back
     assert parse_perturbation("random").fixed is None
     assert Perturbation().nominal and not spec.fixed.nominal
 
@@ -118,7 +119,14 @@ def test_a_nominal_perturbation_changes_nothing(system, planned):
     same = System(planner=system.planner, physics=physics).run(SCENARIO, planned, record=False)
     assert same.error == plain.error and same.contact_time == plain.contact_time
     assert same.peak_torque_ratio == plain.peak_torque_ratio
-    assert plain.perturbation is None
+    assert plain.perturbation is None and same.perturbation is None
+
+
+def test_a_backend_built_perturbed_reports_its_world(system, planned):
+    world = Perturbation(armature=1.5)
+    physics = MujocoPhysics(system.robot, perturbation=world)
+    result = System(planner=system.planner, physics=physics).run(SCENARIO, planned, record=False)
+    assert result.perturbation == world.values()
 
 
 def test_friction_armature_and_swatter_mass_scale_the_executed_model_only(system):
