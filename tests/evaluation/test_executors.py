@@ -29,14 +29,15 @@ def specs(flies):
     return [ScenarioSpec(fly, (2.0, -2.0, 0.0), -1.0) for fly in flies]
 
 
-def write_input(path, n):
-    """n scenario rows: flies on a line in front of the arm, one below the ground."""
+def write_input(path, n, step=0.01):
+    """n scenario rows: flies on a line in front of the arm, ``step`` [m] apart along x
+    (twice that up), one below the ground."""
     with open(path, "w", newline="") as stream:
         writer = csv.writer(stream)
         writer.writerow(["fly_x", "fly_y", "fly_z", "basket_x", "basket_y", "basket_z"])
         for i in range(n):
-            z = -0.5 if i == 1 else 0.4 + 0.02 * i
-            writer.writerow([0.5 + 0.01 * i, 0.5, z, 2, -2, 0])
+            z = -0.5 if i == 1 else 0.4 + 2 * step * i
+            writer.writerow([0.5 + step * i, 0.5, z, 2, -2, 0])
 
 
 def comparable(rows):
@@ -113,7 +114,7 @@ def _cli(*args, **kwargs):
 def test_interrupted_batch_keeps_every_finished_row(tmp_path):
     """Ctrl-C: exit 130, a message, and every finished row whole in the output."""
     source, target = tmp_path / "in.csv", tmp_path / "out.csv"
-    write_input(source, 400)  # far more than can finish before the signal arrives
+    write_input(source, 400, step=0.001)  # all within reach: far more than can finish first
     process = _cli("batch", str(source), "-o", str(target), "--jobs", "2",
                    stderr=subprocess.PIPE)  # fmt: skip
     deadline = time.monotonic() + 240
