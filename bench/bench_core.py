@@ -25,12 +25,11 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import os
-import platform
 import time
 
 import numpy as np
 
+from bench_scale import machine  # this folder's
 from flyswatter.config import WORLD
 from flyswatter.errors import FlyswatterError, UnreachableError
 from flyswatter.evaluation.executors import LocalExecutor
@@ -86,16 +85,6 @@ def run_seconds(specs, jobs: int) -> float:
     started = time.perf_counter()
     run_rows(specs, "precise", executor=LocalExecutor(jobs))
     return time.perf_counter() - started
-
-
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    with contextlib.suppress(OSError), open("/proc/cpuinfo") as info:
-        for line in info:
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
 def main() -> None:

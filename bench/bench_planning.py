@@ -15,35 +15,14 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import time
 
-import numpy as np
-
-from flyswatter.errors import FlyswatterError, UnreachableError
+from bench_core import plan_times  # this folder's: the same timing loop as make bench's
+from flyswatter.errors import FlyswatterError
 from flyswatter.evaluation.generators import random_scenarios
 from flyswatter.evaluation.report import report_cases
 from flyswatter.evaluation.statistics import spread
 from flyswatter.model.scenario import Scenario
 from flyswatter.simulation.system import System
-
-
-def time_plans(mode: str, scenarios: list[Scenario], repeat: int) -> tuple[np.ndarray, np.ndarray]:
-    """(plan times [ms], which plans were refused as unreachable)."""
-    planner = System(mode).planner
-    planner.plan(scenarios[0])  # warm-up
-    times, refused = [], []
-    for scenario in scenarios:
-        best, unreachable = np.inf, False
-        for _ in range(repeat):
-            started = time.perf_counter()
-            try:
-                planner.plan(scenario)
-            except UnreachableError:
-                unreachable = True
-            best = min(best, 1e3 * (time.perf_counter() - started))
-        times.append(best)
-        refused.append(unreachable)
-    return np.array(times), np.array(refused, dtype=bool)
 
 
 def main() -> None:
@@ -64,7 +43,7 @@ def main() -> None:
     )
     for mode in ("seed", "precise"):
         for name, scenarios in (("report cases", report), (f"random {args.n}", rng_set)):
-            times, refused = time_plans(mode, scenarios, args.repeat)
+            times, refused = plan_times(System(mode).planner, scenarios, args.repeat)
             ms = spread(times)
             assert ms is not None, "no scenario to time"
             refusals = spread(times[refused])
