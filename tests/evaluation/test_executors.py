@@ -115,8 +115,11 @@ def test_interrupted_batch_keeps_every_finished_row(tmp_path):
     """Ctrl-C: exit 130, a message, and every finished row whole in the output."""
     source, target = tmp_path / "in.csv", tmp_path / "out.csv"
     write_input(source, 400, step=0.001)  # all within reach: far more than can finish first
+    # Ctrl-C as at a terminal, even under a runner that ignores it (a background job's
+    # children inherit that, and Python then never raises KeyboardInterrupt)
     process = _cli("batch", str(source), "-o", str(target), "--jobs", "2",
-                   stderr=subprocess.PIPE)  # fmt: skip
+                   stderr=subprocess.PIPE,
+                   preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline:
         if target.exists() and len(target.read_text().splitlines()) >= 4:
