@@ -476,7 +476,7 @@ def test_a_hit_without_a_trajectory_is_refused_with_that_reason(part, failure):
     assert str(failure) in str(refusal.value)
 
 
-# --- the plate after contact: sampled through the separation window, proven after it ----
+# --- the plate after contact: proven to second order through the separation window -----
 
 
 def _thrown_through_the_plate(timeline, tau: float, speed: float, aside: float = 0.0):
@@ -496,17 +496,17 @@ def _thrown_through_the_plate(timeline, tau: float, speed: float, aside: float =
     ("tau", "speed"),
     [
         (0.02, 10.0),
-        (mc.SEPARATION_WINDOW - mc.SEPARATION_PERIOD, 60.0),
+        (mc.SEPARATION_WINDOW - 5e-4, 60.0),
         (mc.SEPARATION_WINDOW + 0.003, 10.0),
     ],
     ids=["in-the-window", "at-the-windows-end", "after-the-window"],
 )
 def test_a_ball_thrown_through_the_plate_after_contact_is_caught(planner, q_end, tau, speed):
-    """A ball thrown through the plate within the separation window (sampled), in its last
-    millisecond (its last two samples), or just after it, before the next check sample
-    (proven), whether the arm stays at the hit (the motion ends at contact) or returns:
-    refused; thrown past the plate's edge with 2 mm beyond the post-contact margin, it
-    passes."""
+    """A ball thrown through the plate within the separation window (proven to second
+    order), in its last millisecond, or just after it, before the next check sample
+    (proven to first order), whether the arm stays at the hit (the motion ends at
+    contact) or returns: refused; thrown past the plate's edge with 2 mm beyond the
+    post-contact margin, it passes."""
     motion = rest_to_rest(planner.limits, Q, Q_HIT, Q_HIT if q_end == "hit" else Q)
     timeline = Timeline(motion)
     checker = planner.checker
@@ -533,8 +533,8 @@ def test_a_ball_thrown_through_the_plate_after_contact_is_caught(planner, q_end,
         else:  # through the plate, and out of it again within 5 ms of tau
             crossing = (after - timeline.contact)[gap < 0.0]
             assert len(crossing) and np.all(np.abs(crossing - tau) < 5e-3)
-            if speed > 10.0:  # between the window's last but two samples and its end
-                window = (mc.SEPARATION_WINDOW - 2 * mc.SEPARATION_PERIOD, mc.SEPARATION_WINDOW)
+            if speed > 10.0:  # within the window's last millisecond
+                window = (mc.SEPARATION_WINDOW - 1e-3, mc.SEPARATION_WINDOW)
                 assert window[0] < crossing.min() and crossing.max() < window[1]
             if tau > mc.SEPARATION_WINDOW:  # after the window, between two first samples
                 assert crossing.min() > mc.SEPARATION_WINDOW
@@ -990,12 +990,15 @@ def _ahead_of_the_plate(checker, timeline: Timeline, t: float) -> tuple[np.ndarr
     return at[:3, 3], normal if normal @ (at[:3, 3] - before[:3, 3]) > 0.0 else -normal
 
 
-def test_a_ball_the_moving_plate_reaches_within_the_early_window_passes(planner, hit_in_motion):
+def test_a_ball_the_moving_plate_reaches_within_the_early_window_is_no_early_touch(
+    planner, hit_in_motion
+):
     """A ball ahead of the plate's face as it arrives at a hit in motion, its gap an
     execution tolerance less 1 um at the start of the early touch window (the nearest until
     then): refused, the plate touches it early. 20 um farther, the plate reaches it only
-    within the window (into it at contact), and the ball, launched along the face faster
-    than the plate, leaves it: the motion passes."""
+    within the window: no early touch. It is into the ball at contact, and so still just
+    after it, although the ball is launched along the face faster than the plate: the
+    separation proof refuses that."""
     checker = planner.checker
     motion, timeline = hit_in_motion
     tolerance = _tolerance(checker, timeline)
@@ -1009,7 +1012,10 @@ def test_a_ball_the_moving_plate_reaches_within_the_early_window_passes(planner,
     def gaps(ball):
         return plate_ball_distance(ball, tips[:, :3, :3], tips[:, :3, 3])
 
-    for gap, expected in ((tolerance - 1e-6, CheckFailure.PLATE_EARLY), (tolerance + 2e-5, None)):
+    for gap, expected in (
+        (tolerance - 1e-6, CheckFailure.PLATE_EARLY),
+        (tolerance + 2e-5, CheckFailure.CATCHES_UP),
+    ):
         ball = centre + _ball_at(lambda s: float(gaps(centre + s * normal)[-2]), gap, 0.1) * normal
         assert np.argmin(gaps(ball)[:-1]) == len(times) - 2  # nearest at the window's start
         assert gaps(ball)[-1] < 0.0  # into the ball at contact

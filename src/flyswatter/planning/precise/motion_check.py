@@ -23,15 +23,17 @@ What is proven, each with its margin:
   ``early_touch_window`` before the planned contact, and the handle and
   every link clear of it up to the contact;
 * after contact: the handle and every link clear of the flying ball, the
-  plate too once ``SEPARATION_WINDOW`` has passed, until the ball lands (the
-  arm at rest after its return included).
+  plate too (not below zero until ``SEPARATION_WINDOW`` has passed, then by
+  its margin), until the ball lands (the arm at rest after its return
+  included).
 
 The ball margins cover the executed motion, which interpolates the plan's
 samples linearly (the execution tolerance, from the motion's acceleration
 bound). Within ``SEPARATION_WINDOW`` after
 the contact the plate leaves the ball with no relative velocity (the
-``transfer`` impact) and a first-order bound proves nothing; there the plate's
-gap is sampled every ``SEPARATION_PERIOD`` and must stay open, and the episode
+``transfer`` impact) and a first-order bound proves nothing; there the plate is
+proven clear of the ball to second order, from the gap's curvature and a bound
+on its third derivative (:mod:`flyswatter.safety.separation`), and the episode
 itself is compared with the plan (:mod:`flyswatter.safety.promise`). Joint
 positions are checked on the trajectories' exact position extrema (computed
 from Ruckig's phases, not taken from Ruckig, whose own are sometimes off), and
@@ -60,11 +62,13 @@ from flyswatter.model.scenario import Scenario
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.interval_proof import Clearance, IntervalProof, Motion, Samples, Timeline
 from flyswatter.safety.self_collision import DisplacementRates, SelfCollision
+from flyswatter.safety.separation import SeparationProof
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
 
 EXACT_CLEARANCE_BELOW = 0.10  # [m]: meshes higher than this are bounded by their spheres
-SEPARATION_PERIOD = 5e-4  # [s], sampling of the plate-ball gap just after contact
-SEPARATION_WINDOW = 0.04  # [s] after contact sampled so; proven from then on
+# [s] after contact in which the plate is proven clear of the ball to second order; the
+# margin is proven from then on
+SEPARATION_WINDOW = 0.04
 HOLD_PERIOD = 0.05  # [s], first sampling of the arm at rest while the ball still flies
 ANCHOR_STRIDE = 8  # samples between exact distances of a close pair (self-collision)
 ACCELERATION_SLACK = 1e-6  # relative: Ruckig's accelerations may exceed the limit by rounding
@@ -152,6 +156,13 @@ class MotionCheck:
         rates = DisplacementRates.of(self.bodies, monitor.ground_names)
         self.ground_rates, self.base_rates, self.self_rates = rates.ground, rates.base, rates.pairs
         self.speed = np.asarray(limits.velocity, float)
+        self.separation = SeparationProof(
+            robot,
+            self.reach[self.plate],
+            np.asarray(limits.jerk, float),
+            np.asarray(monitor.plate_half_extents, float),
+            WORLD.ball_radius,
+        )
 
     def __call__(
         self, scenario: Scenario, q_hit: np.ndarray, launch_velocity: np.ndarray, motion: Motion
@@ -260,12 +271,9 @@ class MotionCheck:
             return CheckResult(CheckFailure.SELF, min_ground=min_ground, min_base=min_base)
         # 6. the flying ball
         flying = self._flying_ball(scenario, launch_velocity, contact, landing, tolerance)
-        # the plate just after contact: sampled densely (the arm at rest after its motion
-        # included), the gap must stay open; proven from the window's end on
-        steps = np.arange(1, round(SEPARATION_WINDOW / SEPARATION_PERIOD) + 1)
-        times = contact + steps * SEPARATION_PERIOD
-        close = Samples.of(timeline, times[times < landing], self.bodies)
-        if len(close.t) and np.any(flying.gaps(close)[:, self.plate] < 0.0):
+        # the plate just after contact, to second order, then by its margin
+        window = ((motion.brake, motion.back), contact, min(separated, landing))
+        if self.separation.prove(*window, fly, launch_velocity, scenario.gravity) is not None:
             return CheckResult(CheckFailure.CATCHES_UP)
         after = (t >= contact) & (t <= landing)
         later = samples.where(after & (t >= separated))

@@ -1,0 +1,195 @@
+"""The plate clear of the flying ball just after contact (flyswatter.safety.separation):
+the second-order proof against the exact plate-ball distance, densely sampled."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flyswatter.config import WORLD
+from flyswatter.model import ballistics, ur_kinematics
+from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
+from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.safety import separation
+from flyswatter.safety.separation import SeparationProof
+from flyswatter.trajectories.ruckig_motion import time_optimal, time_optimal_stop
+
+WINDOW = 0.04  # [s] after contact, as the motion checks prove it
+GRAVITY = -9.81
+
+
+@pytest.fixture(scope="module")
+def planner() -> PrecisePlanner:
+    """Its robot, its bodies' reach and its limits."""
+    return PrecisePlanner()
+
+
+@pytest.fixture(scope="module")
+def proof(planner) -> SeparationProof:
+    checker = planner.checker
+    return SeparationProof(
+        planner.robot,
+        checker.reach[checker.plate],
+        planner.limits.jerk,
+        WORLD.plate_half_extents,
+        WORLD.ball_radius,
+    )
+
+
+def _hit(planner, rng: np.random.Generator):
+    """A random moving state and its brake and return (Ruckig's, as the planner makes them)."""
+    limits = planner.limits
+    while True:
+        q = rng.uniform(-np.pi, np.pi, 6)
+        qd = rng.uniform(-0.9, 0.9, 6) * limits.velocity * rng.uniform(0.05, 1.0)
+        qdd = rng.uniform(-0.5, 0.5, 6) * limits.acceleration
+        try:
+            brake = time_optimal_stop(q, qd, limits, qdd)
+            stop = brake.at_time(brake.duration)[0]
+            back = time_optimal(stop, np.zeros(6), q, np.zeros(6), limits)
+        except Exception:  # a state Ruckig cannot brake from: draw another
+            continue
+        return q, qd, qdd, (brake, back)
+
+
+def _ball_on_the_face(planner, q, qd, rng, push: float):
+    """(fly, launch): a ball on the plate's face at q, moving with the face's point it
+    touches plus ``push`` [m/s] along the face's outward normal."""
+    T = ur_kinematics.forward_kinematics(q[None])[0] @ T_TOOL0_TIP
+    normal = rng.choice([-1.0, 1.0]) * T[:3, 0]
+    fly = T[:3, 3] + normal * (WORLD.plate_half_extents[0] + WORLD.ball_radius)
+    twist = planner.robot.tip_jacobian(q) @ qd  # world axes at the tip
+    launch = twist[:3] + np.cross(twist[3:], fly - T[:3, 3]) + push * normal
+    return fly, launch
+
+
+def _exact_gap(planner, pieces, contact, times, fly, launch) -> np.ndarray:
+    """The exact plate-ball clearance [m] at ``times``."""
+    q = separation._states(pieces, contact, times)[0]
+    tips = ur_kinematics.forward_kinematics(q) @ T_TOOL0_TIP
+    ball = ballistics.position_at(fly, launch, GRAVITY, times - contact)
+    return plate_ball_distance(ball, tips[:, :3, :3], tips[:, :3, 3])
+
+
+def test_the_gaps_rates_and_curvatures_are_their_time_derivatives(planner, proof):
+    """a_k . d's rate and curvature (from Pinocchio's frame velocity and classical
+    acceleration) match central differences of a_k . d along random brakes and returns."""
+    rng = np.random.default_rng(1)
+    step = 1e-5
+    for _ in range(40):
+        q, qd, _, pieces = _hit(planner, rng)
+        fly, launch = _ball_on_the_face(planner, q, qd, rng, rng.uniform(0.0, 0.3))
+        t = rng.uniform(step, WINDOW, 5)
+
+        def at(times, fly=fly, launch=launch, pieces=pieces):
+            return proof._values(pieces, 0.0, times, fly, launch, GRAVITY)
+
+        now, ahead, behind = at(t), at(t + step), at(t - step)
+        rate = (ahead.dot - behind.dot) / (2 * step)
+        curvature = (ahead.dot - 2 * now.dot + behind.dot) / step**2
+        np.testing.assert_allclose(now.rate, rate, atol=1e-7)
+        np.testing.assert_allclose(now.curvature, curvature, atol=2e-3)
+
+
+def test_the_cubic_bound_holds_over_random_intervals(planner, proof):
+    """The bound the proof rests on: from either end of a random interval within 60 ms
+    of a random brake's start, h_k + h_k' u + h_k'' u^2 / 2 - L u^3 / 6 (the sides at
+    that end) is never above h_k itself at 41 points of the interval, for every axis;
+    and the third-derivative bound L is not vacuous (it is below 1e6 m/s^3)."""
+    rng = np.random.default_rng(2)
+    checked = 0
+    for _ in range(400):
+        q, qd, _, pieces = _hit(planner, rng)
+        fly, launch = _ball_on_the_face(planner, q, qd, rng, rng.uniform(-0.1, 0.3))
+        for _ in range(5):
+            t0 = rng.uniform(0.0, 0.06)
+            span = 10 ** rng.uniform(-4, -1.5)
+            u = np.linspace(0.0, span, 41)
+            values = proof._values(pieces, 0.0, t0 + u, fly, launch, GRAVITY)
+            ends = np.array([0]), np.array([len(u) - 1])
+            L = proof._third_derivative_bound(values, *ends, np.array([span]))
+            assert 0.0 < L[0] < 1e6
+            dot = values.dot
+            for end, direction in ((0, 1.0), (len(u) - 1, -1.0)):
+                side = np.where(dot[end] >= 0.0, 1.0, -1.0)
+                actual = side * dot - proof.offset
+                g, rate, curvature = (
+                    side * dot[end] - proof.offset,
+                    side * values.rate[end],
+                    side * values.curvature[end],
+                )
+                w = np.abs(u - u[end])[:, None]
+                bound = g + direction * rate * w + 0.5 * curvature * w**2 - L[0] * w**3 / 6.0
+                assert np.all(actual >= bound - 1e-12)
+                checked += 1
+    assert checked == 4000
+
+
+def test_the_cubic_minimum_is_the_least_value_over_the_span():
+    """_cubic_minimum against a dense evaluation, on random coefficients."""
+    rng = np.random.default_rng(3)
+    g, rate, curvature = rng.normal(size=(3, 2000)) * np.array([[1e-3], [0.1], [5.0]])
+    L = 10 ** rng.uniform(1, 5, 2000)
+    span = 10 ** rng.uniform(-4, -1, 2000)
+    lowest = separation._cubic_minimum(g, rate, curvature, L, span)
+    u = np.linspace(0.0, 1.0, 20001)[:, None] * span
+    dense = (g + rate * u + 0.5 * curvature * u**2 - L * u**3 / 6.0).min(axis=0)
+    assert np.all(lowest <= dense + 1e-15)
+    np.testing.assert_allclose(lowest, dense, rtol=0, atol=1e-9 * np.abs(dense).max())
+
+
+def test_a_proven_separation_is_clear_at_every_dense_sample(planner, proof):
+    """On random brakes with the ball on the face: a ball pushed into the plate is never
+    proven clear; whenever the proof holds, the exact plate-ball distance is not below
+    zero (to the proof's rounding) at every 20 us of the window. Most balls leaving the
+    face are proven clear."""
+    rng = np.random.default_rng(4)
+    proven = pushed_in = 0
+    dense = np.arange(1, round(WINDOW / 2e-5) + 1) * 2e-5
+    for _ in range(300):
+        q, qd, _, pieces = _hit(planner, rng)
+        push = rng.uniform(-0.05, 0.5)
+        fly, launch = _ball_on_the_face(planner, q, qd, rng, push)
+        failure = proof.prove(pieces, 0.0, WINDOW, fly, launch, GRAVITY)
+        if push < 0.0:
+            pushed_in += 1
+            assert failure is not None and failure < 1e-3
+        elif failure is None:
+            proven += 1
+            gap = _exact_gap(planner, pieces, 0.0, dense, fly, launch)
+            assert gap.min() >= -separation.ROUNDING
+    assert pushed_in > 10 and proven > 0.8 * (300 - pushed_in)
+
+
+def test_the_planners_hits_are_proven_and_a_slower_ball_is_caught_up(planner, proof):
+    """The planner's own hits (the transfer impact: no relative speed at contact, the
+    plate braking away) are proven clear; the same ball 1 mm/s slower along its launch
+    is not."""
+    from flyswatter.model.scenario import Scenario
+
+    for fly in ((0.5, 0.5, 0.5), (0.8, -0.3, 0.9), (-0.4, 0.7, 0.6)):
+        scenario = Scenario(fly, (2.0, -2.0, 0.0))
+        plan = planner.plan(scenario)
+        approach, brake, back = (segment.trajectory for segment in plan.motion.segments)
+        contact, launch = approach.duration, plan.ballistic.launch_velocity
+        args = (scenario.fly_position, launch, scenario.gravity)
+        assert proof.prove((brake, back), contact, contact + WINDOW, *args) is None
+        slower = launch - 1e-3 * launch / np.linalg.norm(launch)
+        failure = proof.prove(
+            (brake, back),
+            contact,
+            contact + WINDOW,
+            scenario.fly_position,
+            slower,
+            scenario.gravity,
+        )
+        assert failure is not None and contact <= failure <= contact + WINDOW
+
+
+def test_a_gap_that_cannot_be_measured_is_not_proven(planner, proof):
+    """A NaN in the ball's state fails at once."""
+    rng = np.random.default_rng(5)
+    q, qd, _, pieces = _hit(planner, rng)
+    fly, launch = _ball_on_the_face(planner, q, qd, rng, 0.2)
+    launch[0] = np.nan
+    assert proof.prove(pieces, 0.0, WINDOW, fly, launch, GRAVITY) is not None
