@@ -105,12 +105,17 @@ class ClearanceGeometry:
         )
 
     @property
+    def compiled(self) -> object:
+        """The compiled core's ``GroundClearance`` of this geometry."""
+        return self._core
+
+    @property
     def ground_names(self) -> list[str]:
         """The collision objects, in the columns of :meth:`ground_heights`."""
         return [name for name, *_ in self.link_hulls] + [PLATE_NAME, HANDLE_NAME]
 
     def ground_heights(
-        self, links: dict[str, np.ndarray], exact_below: float = np.inf
+        self, links: dict[str, np.ndarray] | np.ndarray, exact_below: float = np.inf
     ) -> np.ndarray:
         """(N, len(ground_names)) each collision object's lowest point [m].
 
@@ -119,7 +124,8 @@ class ClearanceGeometry:
         compiled core.
 
         Args:
-            links: ``ur_kinematics.link_placements`` of N configurations.
+            links: ``ur_kinematics.link_placements`` of N configurations (or
+                :func:`stacked_links`).
             exact_below: a mesh whose bounding sphere stays above this height
                 [m] is not evaluated vertex by vertex; its sphere's lowest
                 point (a lower bound) stands in. Heights below ``exact_below``
@@ -127,7 +133,7 @@ class ClearanceGeometry:
         """
         return self._core.ground_heights(stacked_links(links), float(exact_below))
 
-    def base_clearances(self, links: dict[str, np.ndarray]) -> np.ndarray:
+    def base_clearances(self, links: dict[str, np.ndarray] | np.ndarray) -> np.ndarray:
         """(N, 2) the plate's and the handle's distance to the base sphere [m].
 
         The plate's box and the handle's cylinder exactly, in the compiled core.
@@ -187,10 +193,13 @@ class ClearanceGeometry:
         return self._core.ground_upper_bound(stacked_links(links))
 
 
-def stacked_links(links: dict[str, np.ndarray]) -> np.ndarray:
+def stacked_links(links: dict[str, np.ndarray] | np.ndarray) -> np.ndarray:
     """(N, 7, 4, 4) link placements in ``ur_dh.LINK_NAMES`` order, as the compiled core takes them.
 
     Args:
-        links: ``ur_kinematics.link_placements`` of N configurations.
+        links: ``ur_kinematics.link_placements`` of N configurations, or those placements
+            stacked already (``SelfCollision.placements_at``'s), which are taken as they are.
     """
+    if isinstance(links, np.ndarray):
+        return links
     return np.stack([links[name] for name in ur_dh.LINK_NAMES], axis=1)

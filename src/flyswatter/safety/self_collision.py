@@ -171,15 +171,21 @@ class SelfCollision:
         frames = np.stack([links[name] for name in ur_dh.LINK_NAMES], axis=1)
         return self._broad_phase.placements(_doubles(frames))
 
-    def placements_at(self, q: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
-        """The link placements and every object's (N, K, 4, 4) at q (N, 6), in one call.
+    def placements_at(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The link placements (N, 7, 4, 4) and every object's (N, K, 4, 4) at q (N, 6).
 
-        The links as :func:`ur_kinematics.link_placements
-        <flyswatter.model.ur_kinematics.link_placements>` gives them, the objects as
-        :meth:`placements` does.
+        In one call. The links in ``ur_dh.LINK_NAMES`` order, as
+        :func:`ur_kinematics.link_placements
+        <flyswatter.model.ur_kinematics.link_placements>` gives them (stacked, as the
+        compiled core takes them), the objects as :meth:`placements` does.
         """
         links, placements = self._broad_phase.placements_of_q(_doubles(q))
-        return ur_kinematics.link_dict(np.asarray(links)), np.asarray(placements)
+        return np.asarray(links), np.asarray(placements)
+
+    @property
+    def compiled(self) -> tuple[object, object]:
+        """The compiled core's ``SelfBodies`` and ``HullDistances`` of these bodies."""
+        return self._broad_phase, self._core
 
     def capsule_distances(self, placements: np.ndarray) -> np.ndarray:
         """(N, P) lower bounds on each pair's distance: capsule to capsule [m].

@@ -7,7 +7,8 @@ returns a :class:`CheckResult`: ``failure`` None if the motion passes, else
 the first reason it does not.
 
 Every clearance is proven over whole time intervals by conservative
-advancement (:mod:`flyswatter.safety.interval_proof`), from the joint speeds over
+advancement (:mod:`flyswatter.safety.interval_proof`; each proof one call into the
+compiled core's ``MotionProof``), from the joint speeds over
 each interval and the lengths of the chain (``SelfCollision.reach``): between
 two bodies only the joints between them count, the pan joint (about the
 vertical axis through the base) changes no height and no distance from the
@@ -58,7 +59,7 @@ from flyswatter.model.dynamics import _compiled_core as compiled_core
 from flyswatter.model.robot import PLATE_NAME, SwatterRobot
 from flyswatter.model.scenario import Scenario
 from flyswatter.safety.clearance import ClearanceMonitor
-from flyswatter.safety.interval_proof import Clearance, IntervalProof, Motion, Samples, Timeline
+from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.safety.self_collision import DisplacementRates, SelfCollision
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
 
@@ -72,6 +73,16 @@ ACCELERATION_SLACK = 1e-6  # relative: Ruckig's accelerations may exceed the lim
 # commands the simulator will send; its feedback correction adds a trace)
 TORQUE_MARGIN = 0.995
 _FAR = 1e3  # [m]: a clearance that does not apply at a sample (the ball not yet flying)
+
+
+class Proven(StrEnum):
+    """The clearances :meth:`MotionCheck.prove` proves: the compiled core's methods."""
+
+    GROUND = "ground"
+    BASE = "base"
+    SELF = "self_distance"
+    WAITING_BALL = "waiting_ball"
+    FLYING_BALL = "flying_ball"
 
 
 class CheckFailure(StrEnum):
@@ -136,7 +147,6 @@ class MotionCheck:
         self.lower, self.upper = position_lower, position_upper
         self.bodies = bodies or SelfCollision(robot)
         self.acceleration = np.asarray(limits.acceleration) * (1.0 + ACCELERATION_SLACK)
-        self.proof = IntervalProof(self.bodies, self.acceleration)
         names = self.bodies.names
         self.plate = names.index(PLATE_NAME)
         self.capsule_columns = np.array([k != self.plate for k in range(len(names))])
@@ -152,6 +162,22 @@ class MotionCheck:
         rates = DisplacementRates.of(self.bodies, monitor.ground_names)
         self.ground_rates, self.base_rates, self.self_rates = rates.ground, rates.base, rates.pairs
         self.speed = np.asarray(limits.velocity, float)
+        # the proofs of every clearance, the refinement loop included, in the compiled core
+        broad_phase, hulls = self.bodies.compiled
+        self._proof = compiled_core().MotionProof(
+            bodies=broad_phase,
+            hulls=hulls,
+            ground=monitor.compiled,
+            balls=self._ball_clearance,
+            ground_rates=_doubles(self.ground_rates),
+            base_rates=_doubles(self.base_rates),
+            self_rates=_doubles(self.self_rates),
+            reach=_doubles(self.reach),
+            exact_below=EXACT_CLEARANCE_BELOW,
+            ball_radius=WORLD.ball_radius,
+            plate=self.plate,
+            anchor_stride=ANCHOR_STRIDE,
+        )
 
     def __call__(
         self, scenario: Scenario, q_hit: np.ndarray, launch_velocity: np.ndarray, motion: Motion
@@ -211,12 +237,16 @@ class MotionCheck:
         t = samples.t
         others = [k for k in range(len(self.bodies.names)) if k != self.plate]
         # 1. the waiting ball: the plate until shortly before contact, the rest until then
-        waiting = self._waiting_ball(fly, tolerance)
         early = samples.where(t <= contact - cfg.early_touch_window)
-        if self.proof.prove(timeline, waiting, early, columns=[self.plate]) is not None:
-            return CheckResult(CheckFailure.PLATE_EARLY)
+        waiting = (_doubles(fly),)
         if (
-            self.proof.prove(timeline, waiting, samples.where(t <= contact), columns=others)
+            self.prove(Proven.WAITING_BALL, timeline, early, tolerance, [self.plate], waiting)[0]
+            is not None
+        ):
+            return CheckResult(CheckFailure.PLATE_EARLY)
+        before = samples.where(t <= contact)
+        if (
+            self.prove(Proven.WAITING_BALL, timeline, before, tolerance, others, waiting)[0]
             is not None
         ):
             return CheckResult(CheckFailure.ARM_EARLY)
@@ -228,10 +258,7 @@ class MotionCheck:
             return CheckResult(CheckFailure.JOINT_SPEEDS)
         # 3. ground and base
         arm = samples.where(t <= timeline.end)
-        ground = self._ground()
-        ground_gaps = ground.gaps(arm)
-        min_ground = float(ground_gaps.min())
-        failure = self.proof.prove(timeline, ground, arm, gaps=ground_gaps)
+        failure, min_ground = self.prove(Proven.GROUND, timeline, arm, cfg.margins.ground)
         if failure is not None:
             lowest = self.monitor.clearance(timeline.state(np.array([failure]))[0][0])
             return CheckResult(
@@ -241,10 +268,8 @@ class MotionCheck:
                 min_ground=min(min_ground, lowest.ground),
                 lowest=lowest.lowest,
             )
-        base = self._base()
-        base_gaps = base.gaps(arm)
-        min_base = float(base_gaps.min())
-        if self.proof.prove(timeline, base, arm, gaps=base_gaps) is not None:
+        failure, min_base = self.prove(Proven.BASE, timeline, arm, cfg.margins.base)
+        if failure is not None:
             return CheckResult(CheckFailure.BASE, min_base=min_base)
         # 4. torques: one compiled call over the motion's control periods, far cheaper than
         # the proofs that follow
@@ -255,89 +280,110 @@ class MotionCheck:
                 peak_torque_ratio=torque_ratio,
             )
         # 5. self-collision
-        own, own_gaps = self._self(arm)
-        if self.proof.prove(timeline, own, arm, gaps=own_gaps) is not None:
+        failure, min_self = self.prove(Proven.SELF, timeline, arm, cfg.margins.self_distance)
+        if failure is not None:
             return CheckResult(CheckFailure.SELF, min_ground=min_ground, min_base=min_base)
         # 6. the flying ball
-        flying = self._flying_ball(scenario, launch_velocity, contact, landing, tolerance)
+        flying = (
+            _doubles(fly),
+            _doubles(launch_velocity),
+            float(scenario.gravity),
+            contact,
+            landing,
+        )
+        margin = POST_CONTACT_TOLERANCE_FACTOR * tolerance
         # the plate just after contact: sampled densely (the arm at rest after its motion
         # included), the gap must stay open; proven from the window's end on
         steps = np.arange(1, round(SEPARATION_WINDOW / SEPARATION_PERIOD) + 1)
         times = contact + steps * SEPARATION_PERIOD
         close = Samples.of(timeline, times[times < landing], self.bodies)
-        if len(close.t) and np.any(flying.gaps(close)[:, self.plate] < 0.0):
+        if len(close.t) and np.any(self._flying_gaps(close, *flying)[:, self.plate] < 0.0):
             return CheckResult(CheckFailure.CATCHES_UP)
         after = (t >= contact) & (t <= landing)
         later = samples.where(after & (t >= separated))
-        if self.proof.prove(timeline, flying, later, columns=[self.plate]) is not None:
+        if (
+            self.prove(Proven.FLYING_BALL, timeline, later, margin, [self.plate], flying)[0]
+            is not None
+        ):
             return CheckResult(CheckFailure.CATCHES_UP)
-        if self.proof.prove(timeline, flying, samples.where(after), columns=others) is not None:
+        flown = samples.where(after)
+        if self.prove(Proven.FLYING_BALL, timeline, flown, margin, others, flying)[0] is not None:
             return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
-        return CheckResult(None, torque_ratio, min_ground, min_base, min_self=float(own_gaps.min()))
+        return CheckResult(None, torque_ratio, min_ground, min_base, min_self=min_self)
 
     # --- the clearances ----------------------------------------------------------------
 
-    def _ground(self) -> Clearance:
-        """Every collision object's lowest point (``ClearanceMonitor.ground_heights``)."""
-        return Clearance(
-            self.config.margins.ground,
-            self.ground_rates,
-            lambda s: self.monitor.ground_heights(s.links, EXACT_CLEARANCE_BELOW),
-        )
+    def prove(
+        self,
+        clearance: Proven,
+        timeline: Timeline,
+        samples: Samples,
+        margin: float,
+        columns: list[int] | None = None,
+        ball: tuple = (),
+    ) -> tuple[float | None, float]:
+        """Proves one clearance over the samples' span, in one call into the compiled core.
 
-    def _base(self) -> Clearance:
-        """The swatter's distance to the base sphere (``ClearanceMonitor.base_clearances``)."""
-        return Clearance(
-            self.config.margins.base,
-            self.base_rates,
-            lambda s: self.monitor.base_clearances(s.links),
-        )
+        Returns (None if it holds, else a time [s] where it fails; the smallest of the
+        clearance's values at the samples [m], NaN if one cannot be measured). It fails at
+        a sample below the margin, or at an interval it cannot prove.
 
-    def _self(self, samples: Samples) -> tuple[Clearance, np.ndarray]:
-        """The self clearance and its values at ``samples``.
+        The clearances (:class:`Proven`), each over its columns:
 
-        Its bounds are sharpened for the pairs that come close.
+        * ``GROUND``: every collision object's lowest point (``ground_names``: meshes
+          higher than ``EXACT_CLEARANCE_BELOW`` by their bounding spheres);
+        * ``BASE``: the plate's and the handle's distance to the base sphere;
+        * ``SELF``: every pair of :attr:`SelfCollision.pairs`. Capsules bound every pair.
+          For a pair whose capsules come within the margin, coal's exact distance at
+          every ``ANCHOR_STRIDE``-th sample gives the direction between the nearest
+          points, fixed in the first body; at every other time the extents of both hulls
+          along the nearest anchor's direction give a bound as well
+          (:meth:`SelfCollision.separating_bounds`), and coal's exact distances sharpen
+          the bounds where they cannot prove an interval;
+        * ``WAITING_BALL``, ``ball`` = (fly,): the waiting ball's clearance to every
+          object (:meth:`_ball_gaps`, sharpened by :meth:`_exact_ball_gaps`);
+        * ``FLYING_BALL``, ``ball`` = (fly, launch velocity, gravity, contact, landing):
+          the flying ball's, from contact to landing (``_FAR`` outside that span); its
+          speed adds to the rates.
 
-        Capsules bound every pair. For a pair whose capsules come within the
-        margin, coal's exact distance at every ``ANCHOR_STRIDE``-th sample gives
-        the direction between the nearest points, fixed in the first body; at
-        every other time the extents of both hulls along the nearest anchor's
-        direction give a bound as well (:meth:`SelfCollision.separating_bounds`).
+        Args:
+            clearance: which clearance.
+            timeline: the motion, sampled where an interval is split.
+            samples: the first samples, in time order.
+            margin: the smallest clearance allowed [m].
+            columns: the clearance's columns to prove (default: all).
+            ball: the ball's numbers, as above.
         """
-        margin = self.config.margins.self_distance
-        bodies = self.bodies
-        capsules = bodies.capsule_distances(samples.placements)
-        near = capsules < margin
-        close = np.nonzero(near.any(axis=0))[0]
-        rows = np.arange(0, len(samples.t), ANCHOR_STRIDE)
-        anchors = samples.t[rows]
-        # an anchor's direction serves the samples nearer to it than to any other: computed
-        # only where one of them has the pair's capsules within the margin (elsewhere the
-        # capsules bound the pair already, and the direction stays a zero vector: no bound)
-        serves = np.abs(samples.t[:, None] - anchors[None, :]).argmin(axis=1)
-        needed = np.zeros((len(rows), len(close)), dtype=bool)
-        np.logical_or.at(needed, serves, near[:, close])
-        directions = np.zeros((len(rows), len(close), 3))
-        anchor, pair = np.nonzero(needed)
-        if len(anchor):  # every needed direction in one call into the compiled core
-            placed = samples.placements[rows[anchor]]
-            directions[anchor, pair] = bodies.witness_directions(placed, close[pair])[1]
-
-        def sharpen(times: np.ndarray, placements: np.ndarray, g: np.ndarray) -> np.ndarray:
-            if len(close):
-                nearest = np.abs(times[:, None] - anchors[None, :]).argmin(axis=1)
-                bound = bodies.separating_bounds(placements, close, directions[nearest])
-                bound[~needed[nearest]] = -np.inf  # no direction there: no bound
-                g[:, close] = np.maximum(g[:, close], bound)
-            return g
-
-        clearance = Clearance(
-            margin,
-            self.self_rates,
-            lambda s: sharpen(s.t, s.placements, bodies.capsule_distances(s.placements)),
-            exact=lambda t, placed, pairs: bodies.pair_distances(placed, pairs),
+        return getattr(self._proof, clearance.value)(
+            timeline.proven(self.acceleration),
+            _doubles(samples.t),
+            _doubles(samples.qd),
+            _doubles(samples.links),
+            _doubles(samples.placements),
+            columns,
+            float(margin),
+            *ball,
         )
-        return clearance, sharpen(samples.t, samples.placements, capsules)
+
+    def _flying_gaps(
+        self,
+        samples: Samples,
+        fly: np.ndarray,
+        launch: np.ndarray,
+        gravity: float,
+        contact: float,
+        landing: float,
+    ) -> np.ndarray:
+        """(N, K): the flying ball's clearance to every object at the samples [m].
+
+        ``_FAR`` before contact and after landing.
+        """
+        elapsed = np.clip(samples.t - contact, 0.0, None)
+        out = self._ball_gaps(
+            ballistics.position_at(fly, launch, gravity, elapsed), samples.placements
+        )
+        out[(samples.t < contact) | (samples.t > landing)] = _FAR
+        return out
 
     def _ball_gaps(self, ball: np.ndarray, placements: np.ndarray) -> np.ndarray:
         """(N, K): the ball's centres (N, 3) against every object placed (N, K, 4, 4) [m].
@@ -354,59 +400,6 @@ class MotionCheck:
         """(M,): the ball's exact clearance to object k[i] at placements[i] (M, K, 4, 4) [m]."""
         placed = placements[np.arange(len(k)), k]
         return self.bodies.ball_distances(placed, k, ball) - WORLD.ball_radius
-
-    def _waiting_ball(self, fly: np.ndarray, tolerance: float) -> Clearance:
-        """The waiting ball's clearance to every object, beyond the execution tolerance [m]."""
-        return Clearance(
-            tolerance,
-            self.reach,
-            lambda s: self._ball_gaps(np.broadcast_to(fly, (len(s.t), 3)), s.placements),
-            exact=lambda t, placed, k: self._exact_ball_gaps(
-                placed, k, np.broadcast_to(fly, (len(k), 3))
-            ),
-            loose=self.capsule_columns,
-        )
-
-    def _flying_ball(
-        self,
-        scenario: Scenario,
-        launch: np.ndarray,
-        contact: float,
-        landing: float,
-        tolerance: float,
-    ) -> Clearance:
-        """The flying ball's clearance to every object, from contact to landing.
-
-        Its margin is the execution tolerance [m] times ``POST_CONTACT_TOLERANCE_FACTOR``.
-        """
-        fly, gravity = scenario.fly_position, scenario.gravity
-
-        def gaps(s: Samples) -> np.ndarray:
-            ball = ballistics.position_at(fly, launch, gravity, np.clip(s.t - contact, 0.0, None))
-            out = self._ball_gaps(ball, s.placements)
-            out[(s.t < contact) | (s.t > landing)] = _FAR
-            return out
-
-        def ball_speed(t0, t1):
-            v0 = ballistics.velocity_at(launch, gravity, np.clip(t0 - contact, 0.0, None))
-            v1 = ballistics.velocity_at(launch, gravity, np.clip(t1 - contact, 0.0, None))
-            return np.maximum(np.linalg.norm(v0, axis=1), np.linalg.norm(v1, axis=1))
-
-        def exact(t, placed, k):
-            out = np.full(len(t), _FAR)
-            flying = ~((t < contact) | (t > landing))  # as the samples' gaps: NaN is measured
-            ball = ballistics.position_at(fly, launch, gravity, t[flying] - contact)
-            out[flying] = self._exact_ball_gaps(placed[flying], k[flying], ball)
-            return out
-
-        return Clearance(
-            POST_CONTACT_TOLERANCE_FACTOR * tolerance,
-            self.reach,
-            gaps,
-            ball_speed,
-            exact=exact,
-            loose=self.capsule_columns,
-        )
 
     # --- limits ------------------------------------------------------------------------
 
@@ -443,6 +436,11 @@ class MotionCheck:
         qd[int(timeline.contact // dt)] = qd_hit
         qd = np.concatenate([qd, np.zeros((1, 6))])  # at rest after the motion
         return self.robot.peak_torque_ratio(q, qd, times)
+
+
+def _doubles(array) -> np.ndarray:
+    """``array`` as the compiled core takes it: C-contiguous float64 (a view if it is)."""
+    return np.ascontiguousarray(array, dtype=np.float64)
 
 
 # the post-contact ball margin, in execution tolerances: after contact the executed arm is

@@ -1,0 +1,299 @@
+"""The interval proofs of the motion checks as they were in NumPy.
+
+The reference of the compiled ``MotionProof`` (through
+:meth:`flyswatter.planning.precise.motion_check.MotionCheck.prove`): the refinement loop
+(:class:`IntervalProof`, on any :class:`Clearance`) and the check's five clearances built
+for it (:func:`ground`, :func:`base`, :func:`self_distance`, :func:`waiting_ball`,
+:func:`flying_ball`), from the same kernels of the compiled core (the timeline's samples,
+the placements, the gaps and exact distances), which their own tests compare with their
+references.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from flyswatter.model import ballistics
+from flyswatter.model.scenario import Scenario
+from flyswatter.planning.precise.motion_check import (
+    _FAR,
+    ANCHOR_STRIDE,
+    EXACT_CLEARANCE_BELOW,
+    POST_CONTACT_TOLERANCE_FACTOR,
+    MotionCheck,
+)
+from flyswatter.safety.interval_proof import Samples, Timeline
+from flyswatter.safety.self_collision import SelfCollision
+
+MIN_INTERVAL = 1e-6  # [s]: an interval this short that is still not proven fails
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """One family of clearances proven over a time span.
+
+    Attributes:
+        margin: the smallest clearance allowed [m].
+        rates: (C, 6) the clearance's speed per joint speed [m/rad], per column.
+        gaps: the clearances at some :class:`Samples`, (N, C) [m]; lower bounds
+            are allowed (a proof on them holds for the real ones).
+        ball_speed: ``ball_speed(t0, t1)`` bounds the flying ball's speed on
+            intervals [m/s], or None when the obstacle does not move.
+        exact: if ``gaps`` gives loose bounds, ``exact(times, placements, columns)``
+            the exact clearances (m,) of column ``columns[i]`` at the sample of time
+            ``times[i]`` and placements ``placements[i]`` ((m, K, 4, 4)), for where the
+            bounds cannot prove an interval: every value one sharpening needs, in one
+            call.
+        loose: (C,) which columns of ``gaps`` are such bounds (default: all, if
+            ``exact`` is given).
+    """
+
+    margin: float
+    rates: np.ndarray
+    gaps: Callable[[Samples], np.ndarray]
+    ball_speed: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    exact: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
+    loose: np.ndarray | None = None
+
+    def loose_columns(self, columns: list[int]) -> np.ndarray:
+        """(len(columns),) whether each is a bound that ``exact`` can sharpen."""
+        if self.exact is None:
+            return np.zeros(len(columns), dtype=bool)
+        if self.loose is None:
+            return np.ones(len(columns), dtype=bool)
+        return self.loose[columns]
+
+
+class IntervalProof:
+    """Proves clearances of motions of one model over whole time spans.
+
+    Args:
+        bodies: the collision objects whose placements the samples hold.
+        acceleration: (6,) bounds on |qdd| [rad/s^2] of every motion proven.
+    """
+
+    def __init__(self, bodies: SelfCollision, acceleration: np.ndarray) -> None:
+        self.bodies, self.acceleration = bodies, acceleration
+
+    def prove(
+        self,
+        timeline: Timeline,
+        clearance: Clearance,
+        samples: Samples,
+        gaps: np.ndarray | None = None,
+        columns: list[int] | None = None,
+    ) -> float | None:
+        """None if ``clearance`` holds over the samples' span, else a time [s] where it fails.
+
+        It fails at a sample below the margin, or at an interval it cannot prove.
+
+        Args:
+            timeline: the motion, to sample where an interval is split.
+            clearance: what to prove.
+            samples: the first samples, in time order.
+            gaps: ``clearance.gaps(samples)``, if already computed.
+            columns: the clearance's columns to prove (default: all).
+        """
+        if len(samples.t) == 0:
+            return None
+        columns = list(range(clearance.rates.shape[0])) if columns is None else columns
+        rates = clearance.rates[columns]
+        margin = clearance.margin
+        g = (clearance.gaps(samples) if gaps is None else gaps)[:, columns]
+        loose = clearance.loose_columns(columns)
+        exact = np.broadcast_to(~loose, g.shape).copy()
+        t, v, p = samples.t, np.abs(samples.qd), samples.placements
+        # intervals as pairs of sample indices into the growing arrays
+        first, second = np.arange(len(t) - 1), np.arange(1, len(t))
+        while True:
+            below = ~(g >= margin)  # NaN, a clearance that cannot be measured, fails too
+            bad = np.nonzero(below.any(axis=1))[0]
+            if len(bad):
+                sharpen = below & ~exact
+                if not sharpen.any():
+                    return float(t[bad[0]])
+                self._tighten(clearance, columns, g, exact, t, p, sharpen)
+                continue
+            if not len(first):
+                return None
+            h = t[second] - t[first]
+            moving = (t[first] < timeline.end)[:, None]
+            speed = 0.5 * (v[first] + v[second])
+            bound = timeline.acceleration(t[first], t[second], self.acceleration)
+            speed = speed + np.where(moving, 0.5 * bound * h[:, None], 0.0)
+            rate = speed @ rates.T
+            if clearance.ball_speed is not None:
+                rate = rate + clearance.ball_speed(t[first], t[second])[:, None]
+            g0, g1 = g[first], g[second]
+            lower = np.minimum(np.minimum(g0, g1), 0.5 * (g0 + g1 - rate * h[:, None]))
+            unbounded = np.isnan(lower).any(axis=1)  # no rate to bound it by: splitting can't help
+            if unbounded.any():
+                return float(t[first][unbounded].min())
+            risky = lower < margin
+            rows = np.nonzero(risky.any(axis=1))[0]
+            if not len(rows):
+                return None
+            first, second, risky = first[rows], second[rows], risky[rows]
+            # an inexact end of a risky column first becomes exact, then the interval is
+            # looked at again
+            sharpen = np.zeros_like(exact)
+            sharpen[first] |= risky & ~exact[first]
+            sharpen[second] |= risky & ~exact[second]
+            if sharpen.any():
+                self._tighten(clearance, columns, g, exact, t, p, sharpen)
+                continue
+            if np.any(t[second] - t[first] < MIN_INTERVAL):
+                return float(t[first][np.argmin(t[second] - t[first])])
+            middle = Samples.of(timeline, 0.5 * (t[first] + t[second]), self.bodies)
+            new = np.arange(len(t), len(t) + len(middle.t))
+            t = np.concatenate([t, middle.t])
+            v = np.concatenate([v, np.abs(middle.qd)])
+            p = np.concatenate([p, middle.placements])
+            g_mid = clearance.gaps(middle)[:, columns]
+            g = np.concatenate([g, g_mid])
+            exact = np.concatenate([exact, np.broadcast_to(~loose, g_mid.shape)])
+            first, second = np.concatenate([first, new]), np.concatenate([new, second])
+
+    @staticmethod
+    def _tighten(
+        clearance: Clearance,
+        columns: list[int],
+        g: np.ndarray,
+        exact: np.ndarray,
+        times: np.ndarray,
+        placements: np.ndarray,
+        which: np.ndarray,
+    ) -> None:
+        """Replace the bounds where ``which`` (samples, columns) by exact values."""
+        distance = clearance.exact
+        if distance is None:  # only loose columns are sharpened, and they have one
+            raise ValueError("a clearance without exact values has no bounds to sharpen")
+        rows, cells = np.nonzero(which)
+        g[rows, cells] = distance(times[rows], placements[rows], np.asarray(columns)[cells])
+        exact[rows, cells] = True
+
+
+# --- the clearances of MotionCheck ----------------------------
+
+
+def ground(checker: MotionCheck) -> Clearance:
+    """Every collision object's lowest point (``ClearanceMonitor.ground_heights``)."""
+    return Clearance(
+        checker.config.margins.ground,
+        checker.ground_rates,
+        lambda s: checker.monitor.ground_heights(s.links, EXACT_CLEARANCE_BELOW),
+    )
+
+
+def base(checker: MotionCheck) -> Clearance:
+    """The swatter's distance to the base sphere (``ClearanceMonitor.base_clearances``)."""
+    return Clearance(
+        checker.config.margins.base,
+        checker.base_rates,
+        lambda s: checker.monitor.base_clearances(s.links),
+    )
+
+
+def self_distance(checker: MotionCheck, samples: Samples) -> tuple[Clearance, np.ndarray]:
+    """The self clearance and its values at ``samples``.
+
+    Its bounds are sharpened for the pairs that come close.
+
+    Capsules bound every pair. For a pair whose capsules come within the
+    margin, coal's exact distance at every ``ANCHOR_STRIDE``-th sample gives
+    the direction between the nearest points, fixed in the first body; at
+    every other time the extents of both hulls along the nearest anchor's
+    direction give a bound as well (:meth:`SelfCollision.separating_bounds`).
+    """
+    margin = checker.config.margins.self_distance
+    bodies = checker.bodies
+    capsules = bodies.capsule_distances(samples.placements)
+    near = capsules < margin
+    close = np.nonzero(near.any(axis=0))[0]
+    rows = np.arange(0, len(samples.t), ANCHOR_STRIDE)
+    anchors = samples.t[rows]
+    # an anchor's direction serves the samples nearer to it than to any other: computed
+    # only where one of them has the pair's capsules within the margin (elsewhere the
+    # capsules bound the pair already, and the direction stays a zero vector: no bound)
+    serves = np.abs(samples.t[:, None] - anchors[None, :]).argmin(axis=1)
+    needed = np.zeros((len(rows), len(close)), dtype=bool)
+    np.logical_or.at(needed, serves, near[:, close])
+    directions = np.zeros((len(rows), len(close), 3))
+    anchor, pair = np.nonzero(needed)
+    if len(anchor):  # every needed direction in one call into the compiled core
+        placed = samples.placements[rows[anchor]]
+        directions[anchor, pair] = bodies.witness_directions(placed, close[pair])[1]
+
+    def sharpen(times: np.ndarray, placements: np.ndarray, g: np.ndarray) -> np.ndarray:
+        if len(close):
+            nearest = np.abs(times[:, None] - anchors[None, :]).argmin(axis=1)
+            bound = bodies.separating_bounds(placements, close, directions[nearest])
+            bound[~needed[nearest]] = -np.inf  # no direction there: no bound
+            g[:, close] = np.maximum(g[:, close], bound)
+        return g
+
+    clearance = Clearance(
+        margin,
+        checker.self_rates,
+        lambda s: sharpen(s.t, s.placements, bodies.capsule_distances(s.placements)),
+        exact=lambda t, placed, pairs: bodies.pair_distances(placed, pairs),
+    )
+    return clearance, sharpen(samples.t, samples.placements, capsules)
+
+
+def waiting_ball(checker: MotionCheck, fly: np.ndarray, tolerance: float) -> Clearance:
+    """The waiting ball's clearance to every object, beyond the execution tolerance [m]."""
+    return Clearance(
+        tolerance,
+        checker.reach,
+        lambda s: checker._ball_gaps(np.broadcast_to(fly, (len(s.t), 3)), s.placements),
+        exact=lambda t, placed, k: checker._exact_ball_gaps(
+            placed, k, np.broadcast_to(fly, (len(k), 3))
+        ),
+        loose=checker.capsule_columns,
+    )
+
+
+def flying_ball(
+    checker: MotionCheck,
+    scenario: Scenario,
+    launch: np.ndarray,
+    contact: float,
+    landing: float,
+    tolerance: float,
+) -> Clearance:
+    """The flying ball's clearance to every object, from contact to landing.
+
+    Its margin is the execution tolerance [m] times ``POST_CONTACT_TOLERANCE_FACTOR``.
+    """
+    fly, gravity = scenario.fly_position, scenario.gravity
+
+    def gaps(s: Samples) -> np.ndarray:
+        ball = ballistics.position_at(fly, launch, gravity, np.clip(s.t - contact, 0.0, None))
+        out = checker._ball_gaps(ball, s.placements)
+        out[(s.t < contact) | (s.t > landing)] = _FAR
+        return out
+
+    def ball_speed(t0, t1):
+        v0 = ballistics.velocity_at(launch, gravity, np.clip(t0 - contact, 0.0, None))
+        v1 = ballistics.velocity_at(launch, gravity, np.clip(t1 - contact, 0.0, None))
+        return np.maximum(np.linalg.norm(v0, axis=1), np.linalg.norm(v1, axis=1))
+
+    def exact(t, placed, k):
+        out = np.full(len(t), _FAR)
+        flying = ~((t < contact) | (t > landing))  # as the samples' gaps: NaN is measured
+        ball = ballistics.position_at(fly, launch, gravity, t[flying] - contact)
+        out[flying] = checker._exact_ball_gaps(placed[flying], k[flying], ball)
+        return out
+
+    return Clearance(
+        POST_CONTACT_TOLERANCE_FACTOR * tolerance,
+        checker.reach,
+        gaps,
+        ball_speed,
+        exact=exact,
+        loose=checker.capsule_columns,
+    )
