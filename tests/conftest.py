@@ -47,8 +47,12 @@ MUTATION_TESTS = {
     "flyswatter.planning.precise.motion_check": (
         "test_motion_check.py",
         "test_motion_check_ball_gaps.py",
+        "test_interval_proof_compiled.py",
     ),
-    "flyswatter.safety.interval_proof": ("test_interval_proof.py",),
+    "flyswatter.safety.interval_proof": (
+        "test_interval_proof.py",
+        "test_interval_proof_compiled.py",
+    ),
     "flyswatter.safety.clearance": ("test_safety.py", "test_clearance_geometry.py"),
     "flyswatter.safety.clearance_geometry": (
         "test_clearance_geometry.py",

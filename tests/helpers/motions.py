@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -10,6 +9,7 @@ import scipy.optimize
 
 from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
+from flyswatter.planning.precise.motion_check import Proven
 from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.trajectories.ruckig_motion import KinematicLimits, time_optimal, time_optimal_stop
 
@@ -35,11 +35,10 @@ def assert_proof_brackets_the_plate_distance(checker, timeline: Timeline, k: int
     fly = tips[k, :3, 3] + 0.06 * tips[k, :3, 0]
     true_min = float(plate_ball_distance(fly, tips[:, :3, :3], tips[:, :3, 3]).min())
     samples = Samples.of(timeline, np.linspace(0.0, timeline.end, 40), checker.bodies)
-    waiting = checker._waiting_ball(fly, 0.0)  # the margin is set below
 
     def prove(margin):
-        clearance = dataclasses.replace(waiting, margin=margin)
-        return checker.proof.prove(timeline, clearance, samples, columns=[checker.plate])
+        plate = [checker.plate]
+        return checker.prove(Proven.WAITING_BALL, timeline, samples, margin, plate, (fly,))[0]
 
     assert prove(true_min + 1e-4) is not None
     assert prove(true_min - 1e-3) is None

@@ -197,7 +197,9 @@ def base(checker: MotionCheck) -> Clearance:
     )
 
 
-def self_distance(checker: MotionCheck, samples: Samples) -> tuple[Clearance, np.ndarray]:
+def self_distance(
+    checker: MotionCheck, samples: Samples, margin: float | None = None
+) -> tuple[Clearance, np.ndarray]:
     """The self clearance and its values at ``samples``.
 
     Its bounds are sharpened for the pairs that come close.
@@ -208,7 +210,8 @@ def self_distance(checker: MotionCheck, samples: Samples) -> tuple[Clearance, np
     every other time the extents of both hulls along the nearest anchor's
     direction give a bound as well (:meth:`SelfCollision.separating_bounds`).
     """
-    margin = checker.config.margins.self_distance
+    if margin is None:
+        margin = checker.config.margins.self_distance
     bodies = checker.bodies
     capsules = bodies.capsule_distances(samples.placements)
     near = capsules < margin

@@ -1,5 +1,7 @@
 """Conservative advancement (flyswatter.safety.interval_proof): clearances proven over whole
-intervals of a planned motion."""
+intervals of a planned motion. The check's own clearances by the compiled proofs
+(MotionCheck.prove); the refinement's rules, on hand-made clearances, by the reference loop
+that the compiled one is compared with (test_interval_proof_compiled.py)."""
 
 from __future__ import annotations
 
@@ -13,17 +15,12 @@ from hypothesis import strategies as st
 from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.safety.interval_proof import (
-    Clearance,
-    IntervalProof,
-    Motion,
-    Samples,
-    Timeline,
-    acceleration_bound,
-)
+from flyswatter.planning.precise.motion_check import Proven
+from flyswatter.safety.interval_proof import Motion, Samples, Timeline, acceleration_bound
 from flyswatter.trajectories.ruckig_motion import time_optimal, time_optimal_stop
 from flyswatter.trajectories.trajectory import ChainedTrajectory
 from helpers.motions import assert_proof_brackets_the_plate_distance, rest_to_rest
+from reference.interval_proof import Clearance, IntervalProof
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
 
@@ -127,27 +124,26 @@ def _verdict(checker, kind: str, timeline: Timeline, times: np.ndarray, margin_o
     bodies, monitor = checker.bodies, checker.monitor
     samples = Samples.of(timeline, times, bodies)
     links = _dense(timeline, times)
-    columns = None
+    columns, ball = None, ()
     if kind == "ground":
-        clearance = checker._ground()
-        columns = _moving_ground_columns(monitor)
+        proven, columns = Proven.GROUND, _moving_ground_columns(monitor)
         true_min = float(monitor.ground_heights(links)[:, columns].min())
     elif kind == "base":
-        clearance = checker._base()
+        proven = Proven.BASE
         true_min = float(monitor.base_clearances(links).min())
     elif kind == "self":
-        clearance, _ = checker._self(samples)
+        proven = Proven.SELF
         every = {name: T[::SELF_STRIDE] for name, T in links.items()}
         true_min = _dense_self_minimum(bodies, bodies.placements(every))
     else:  # the waiting ball 6 cm off the plate's face at the span's middle
         tip = ur_kinematics.forward_kinematics(timeline.state([times.mean()])[0])[0] @ T_TOOL0_TIP
         fly = tip[:3, 3] + 0.06 * tip[:3, 0]
-        clearance, columns = checker._waiting_ball(fly, 0.0), [checker.plate]
+        proven, columns, ball = Proven.WAITING_BALL, [checker.plate], (fly,)
         tips = links["tool0"] @ T_TOOL0_TIP
         true_min = float(plate_ball_distance(fly, tips[:, :3, :3], tips[:, :3, 3]).min())
     margin = true_min + margin_offset
-    clearance = dataclasses.replace(clearance, margin=margin)
-    return checker.proof.prove(timeline, clearance, samples, columns=columns), true_min, margin
+    failure, _ = checker.prove(proven, timeline, samples, margin, columns, ball)
+    return failure, true_min, margin
 
 
 @settings(max_examples=12, deadline=None, derandomize=True)
@@ -194,9 +190,9 @@ def test_ground_proof_from_two_resting_samples_refuses_a_dip_into_the_ground(pla
     motion = rest_to_rest(planner.limits, Q, GROUND_DOWN, Q)
     timeline = Timeline(motion)
     samples = Samples.of(timeline, np.array([0.0, timeline.end]), checker.bodies)
-    ground, columns = checker._ground(), _moving_ground_columns(checker.monitor)
-    assert ground.gaps(samples)[:, columns].min() > 0.05
-    failure = checker.proof.prove(timeline, ground, samples, columns=columns)
+    columns, margin = _moving_ground_columns(checker.monitor), checker.config.margins.ground
+    failure, minimum = checker.prove(Proven.GROUND, timeline, samples, margin, columns)
+    assert minimum > 0.05
     assert failure is not None
     assert abs(failure - timeline.contact) < 0.1
 
@@ -282,9 +278,13 @@ def test_samples_where_a_mask_holds_are_those_samples(planner):
     np.testing.assert_array_equal(some.t, direct.t)
     np.testing.assert_array_equal(some.qd, direct.qd)
     np.testing.assert_array_equal(some.placements, direct.placements)
-    assert some.links.keys() == direct.links.keys()
-    for name, T in some.links.items():
-        np.testing.assert_array_equal(T, direct.links[name])
+    np.testing.assert_array_equal(some.links, direct.links)
+    assert some.links.shape == (3, 7, 4, 4)
+
+
+def _reference(checker) -> IntervalProof:
+    """The reference refinement loop, on the checker's bodies and acceleration bound."""
+    return IntervalProof(checker.bodies, checker.acceleration)
 
 
 def _clock(margin: float, exact=None, loose=None) -> Clearance:
@@ -305,18 +305,18 @@ def test_one_sample_below_the_margin_fails_there_and_no_samples_prove_nothing_wr
     checker = planner.checker
     timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.2, Q))
     one = Samples.of(timeline, np.array([0.25]), checker.bodies)
-    assert checker.proof.prove(timeline, _clock(0.5), one) == 0.25
-    assert checker.proof.prove(timeline, _clock(0.1), one) is None
-    assert checker.proof.prove(timeline, _clock(0.25), one) is None  # the margin is allowed
+    assert _reference(checker).prove(timeline, _clock(0.5), one) == 0.25
+    assert _reference(checker).prove(timeline, _clock(0.1), one) is None
+    assert _reference(checker).prove(timeline, _clock(0.25), one) is None  # the margin is allowed
     two = dataclasses.replace(  # only the columns asked for are proven
         _clock(0.1),
         rates=np.zeros((2, 6)),
         gaps=lambda samples: np.column_stack([samples.t, samples.t - 1.0]),
     )
-    assert checker.proof.prove(timeline, two, one, columns=[0]) is None
-    assert checker.proof.prove(timeline, two, one) == 0.25
+    assert _reference(checker).prove(timeline, two, one, columns=[0]) is None
+    assert _reference(checker).prove(timeline, two, one) == 0.25
     none = Samples.of(timeline, np.zeros(0), checker.bodies)
-    assert checker.proof.prove(timeline, _clock(0.5), none) is None
+    assert _reference(checker).prove(timeline, _clock(0.5), none) is None
 
 
 def test_a_clearance_that_cannot_be_measured_is_not_proven(planner):
@@ -327,10 +327,12 @@ def test_a_clearance_that_cannot_be_measured_is_not_proven(planner):
     at_sample = dataclasses.replace(
         _clock(0.0), gaps=lambda s: np.where(s.t[:, None] == 0.2, np.nan, 1.0)
     )
-    assert checker.proof.prove(timeline, at_sample, samples) == 0.2
+    assert _reference(checker).prove(timeline, at_sample, samples) == 0.2
     between = dataclasses.replace(_clock(0.0), rates=np.full((1, 6), np.nan),
                                   gaps=lambda s: np.ones((len(s.t), 1)))  # fmt: skip
-    assert checker.proof.prove(timeline, between, samples) == 0.1  # the first interval's start
+    assert (
+        _reference(checker).prove(timeline, between, samples) == 0.1
+    )  # the first interval's start
 
 
 def test_loose_bounds_are_sharpened_by_exact_values_at_their_own_times(planner):
@@ -347,7 +349,7 @@ def test_loose_bounds_are_sharpened_by_exact_values_at_their_own_times(planner):
         return times + 1.0  # the loose bound is 1 m below the exact value
 
     loose = dataclasses.replace(_clock(1.2, exact), gaps=lambda s: s.t[:, None] - 0.5)
-    assert checker.proof.prove(timeline, loose, samples) is None
+    assert _reference(checker).prove(timeline, loose, samples) is None
     assert sorted(asked)[0] == (0.5, 0)
     with pytest.raises(
         ValueError, match=r"^a clearance without exact values has no bounds to sharpen$"
@@ -377,7 +379,7 @@ def test_an_interval_is_proven_from_its_ends_exactly_when_its_bound_clears_the_m
     mean end speeds plus half the acceleration bound times h (none at rest after the end),
     plus the ball's speed bound on the interval: a margin just below it is proven from the
     two ends, one just above needs a split."""
-    proof = planner.checker.proof
+    proof = _reference(planner.checker)
     timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.4, Q))
     at_rest = case == "at rest"
     a, b = (timeline.end, timeline.end + 1.0) if at_rest else (0.3, 0.4) * np.array(timeline.end)
@@ -407,7 +409,7 @@ def test_an_interval_is_proven_from_its_ends_exactly_when_its_bound_clears_the_m
 def test_an_interval_that_cannot_be_proven_fails_at_the_shortest_unproven_interval(planner):
     """A clearance exactly at its margin, changing: no split proves it; once an interval is
     shorter than MIN_INTERVAL the proof fails there (in the shorter of two intervals)."""
-    proof = planner.checker.proof
+    proof = _reference(planner.checker)
     timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.4, Q))
     a = 0.3 * timeline.end
     times = np.array([a, a + 2e-5, a + 3e-5])  # the second interval half the first
@@ -422,7 +424,7 @@ def test_both_ends_of_a_risky_interval_are_sharpened(planner):
     """Loose bounds at the margin at both ends, exact values 1 m above it, and a rate bound
     that only the two exact ends together prove (r h = 1.5 m): proven without a split."""
     checker = planner.checker
-    proof = checker.proof
+    proof = _reference(checker)
     timeline = Timeline(rest_to_rest(planner.limits, Q, Q + 0.4, Q))
     a, b = 0.3 * timeline.end, 0.35 * timeline.end
     samples = Samples.of(timeline, np.array([a, b]), checker.bodies)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from flyswatter.config import UR10
-from flyswatter.model import ur_kinematics
+from flyswatter.model import ur_dh, ur_kinematics
 from flyswatter.model.dynamics import _compiled_core
 from flyswatter.safety.self_collision import SelfCollision
 from reference import kinematics as reference_kinematics
@@ -86,9 +86,9 @@ def test_placements_at_q_are_the_links_and_objects_of_one_call(bodies, configura
     links, got = bodies.placements_at(configurations)
     np.testing.assert_allclose(got, placed, rtol=0, atol=TOLERANCE)
     expected = reference_kinematics.link_placements(configurations)
-    assert list(links) == list(expected)
-    for name, T in expected.items():
-        np.testing.assert_allclose(links[name], T, rtol=0, atol=TOLERANCE)
+    assert links.shape == (len(configurations), len(ur_dh.LINK_NAMES), 4, 4)
+    for k, name in enumerate(ur_dh.LINK_NAMES):
+        np.testing.assert_allclose(links[:, k], expected[name], rtol=0, atol=TOLERANCE)
     again = bodies.placements(ur_kinematics.link_placements(configurations[:50]))
     np.testing.assert_array_equal(bodies.placements_at(configurations[:50])[1], again)
 
@@ -173,7 +173,7 @@ def test_empty_batches_and_nan_placements(bodies, placed):
     K, P = len(bodies.names), len(bodies.pairs)
     assert bodies.capsule_distances(np.zeros((0, K, 4, 4))).shape == (0, P)
     links, placements = bodies.placements_at(np.zeros((0, 6)))
-    assert placements.shape == (0, K, 4, 4) and links["tool0"].shape == (0, 4, 4)
+    assert placements.shape == (0, K, 4, 4) and links.shape == (0, 7, 4, 4)
     nan = placed[:20].copy()
     nan[3, 2, 0, 1] = np.nan
     nan[9, 5, 1, 3] = np.inf

@@ -28,6 +28,7 @@ from flyswatter.trajectories.ruckig_motion import (
 )
 from flyswatter.trajectories.trajectory import ChainedTrajectory
 from helpers.motions import on_segment, rest_to_rest
+from reference import interval_proof as reference
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
 
@@ -739,7 +740,7 @@ def test_the_flying_balls_speed_bound_is_its_largest_speed_at_an_intervals_ends(
     landing = contact + ballistics.time_to_height(
         scenario.fly_position, launch, scenario.gravity, WORLD.ball_radius
     )
-    flying = planner.checker._flying_ball(scenario, launch, contact, landing, 1e-4)
+    flying = reference.flying_ball(planner.checker, scenario, launch, contact, landing, 1e-4)
     t0 = contact + np.array([0.0, 0.05, 0.2, 0.3, 0.45])
     t1 = t0 + np.array([0.1, 0.2, 0.05, 0.1, 0.15])
 
@@ -1091,7 +1092,7 @@ def test_the_self_bounds_are_lower_bounds_at_every_instant(planner, near_self):
     checker = _checker(planner, self_distance=0.011)
     timeline = Timeline(motion)
     samples = _arm_samples(checker, timeline, _landing(FAR_FLY, LAUNCH, timeline))
-    clearance, _ = checker._self(samples)
+    clearance, _ = reference.self_distance(checker, samples)
     bodies = checker.bodies
     between = Samples.of(timeline, np.linspace(0.0, timeline.end, 301)[1:-1:2], bodies)
     bounds = clearance.gaps(between)
