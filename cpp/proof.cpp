@@ -422,7 +422,9 @@ ProofResult MotionProof::prove(const ProofTimeline& timeline, Clearance& clearan
   std::vector<double> g;
   clearance.gaps(samples, 0, g);
   ProofResult result{std::nullopt, kInfinity};
-  for (std::size_t i = 0; i < g.size(); ++i) result.minimum = i ? nan_min(result.minimum, g[i]) : g[i];
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    result.minimum = i ? nan_min(result.minimum, g[i]) : g[i];
+  }
   const std::size_t first_samples = samples.size();
   if (first_samples == 0) return result;
   // which gaps are exact: those of the columns that are not bounds, and the sharpened ones

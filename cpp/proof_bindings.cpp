@@ -114,7 +114,9 @@ void bind_proof(nb::module_& m) {
           [](ProofTimeline* self, std::shared_ptr<const Timeline> timeline, const Array& starts,
              const Array& ends, const Array& bounds, double end) {
             if (!timeline) throw std::invalid_argument("timeline must be a Timeline");
-            if (timeline->dofs() != 6) throw std::invalid_argument("the timeline must have 6 joints");
+            if (timeline->dofs() != 6) {
+              throw std::invalid_argument("the timeline must have 6 joints");
+            }
             require(bounds, {kAny, 6}, "bounds must be a (pieces, 6) array");
             const auto pieces = static_cast<long>(bounds.shape(0));
             require(starts, {pieces}, "starts must be a (pieces,) array");
@@ -174,11 +176,13 @@ void bind_proof(nb::module_& m) {
              const Array& links, const Array& placements,
              const std::optional<std::vector<long>>& columns, double margin) {
             auto samples = samples_of(self, t, qd, links, placements);
-            return verdict(self.base(timeline, std::move(samples), columns_of(columns, 2), margin));
+            return verdict(
+                self.base(timeline, std::move(samples), columns_of(columns, 2), margin));
           },
           nb::arg("timeline"), nb::arg("t"), nb::arg("qd"), nb::arg("links"),
           nb::arg("placements"), nb::arg("columns").none(), nb::arg("margin"),
-          "Proves the plate's and the handle's distance to the base sphere" FLYSWATTER_SAMPLES_DOC)
+          "Proves the plate's and the handle's distance to the base sphere"
+          FLYSWATTER_SAMPLES_DOC)
       .def(
           "self_distance",
           [](MotionProof& self, const ProofTimeline& timeline, const Array& t, const Array& qd,
@@ -190,8 +194,8 @@ void bind_proof(nb::module_& m) {
           },
           nb::arg("timeline"), nb::arg("t"), nb::arg("qd"), nb::arg("links"),
           nb::arg("placements"), nb::arg("columns").none(), nb::arg("margin"),
-          "Proves every pair's distance (capsules, separating directions, "
-                       "exact distances)" FLYSWATTER_SAMPLES_DOC)
+          "Proves every pair's distance (capsules, separating directions, exact "
+          "distances)" FLYSWATTER_SAMPLES_DOC)
       .def(
           "waiting_ball",
           [](MotionProof& self, const ProofTimeline& timeline, const Array& t, const Array& qd,
@@ -204,8 +208,8 @@ void bind_proof(nb::module_& m) {
           },
           nb::arg("timeline"), nb::arg("t"), nb::arg("qd"), nb::arg("links"),
           nb::arg("placements"), nb::arg("columns").none(), nb::arg("margin"), nb::arg("fly"),
-          "Proves the clearance of a ball waiting at fly (3,) [m] to every "
-                       "object" FLYSWATTER_SAMPLES_DOC)
+          "Proves the clearance of a ball waiting at fly (3,) [m] to every object"
+          FLYSWATTER_SAMPLES_DOC)
       .def(
           "flying_ball",
           [](MotionProof& self, const ProofTimeline& timeline, const Array& t, const Array& qd,
@@ -221,9 +225,9 @@ void bind_proof(nb::module_& m) {
           nb::arg("timeline"), nb::arg("t"), nb::arg("qd"), nb::arg("links"),
           nb::arg("placements"), nb::arg("columns").none(), nb::arg("margin"), nb::arg("fly"),
           nb::arg("launch"), nb::arg("gravity"), nb::arg("contact"), nb::arg("landing"),
-          "Proves the clearance of the ball flying from fly (3,) [m] at contact "
-                       "[s] with launch (3,) [m/s] under vertical gravity [m/s^2] until "
-                       "landing [s] to every object (1e3 m outside that span)" FLYSWATTER_SAMPLES_DOC);
+          "Proves the clearance of the ball flying from fly (3,) [m] at contact [s] with "
+          "launch (3,) [m/s] under vertical gravity [m/s^2] until landing [s] to every "
+          "object (1e3 m outside that span)" FLYSWATTER_SAMPLES_DOC);
 }
 
 }  // namespace flyswatter

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flyswatter.config import WORLD
 from flyswatter.model import ballistics
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise.motion_check import (
@@ -253,8 +254,8 @@ def waiting_ball(checker: MotionCheck, fly: np.ndarray, tolerance: float) -> Cle
         tolerance,
         checker.reach,
         lambda s: checker._ball_gaps(np.broadcast_to(fly, (len(s.t), 3)), s.placements),
-        exact=lambda t, placed, k: checker._exact_ball_gaps(
-            placed, k, np.broadcast_to(fly, (len(k), 3))
+        exact=lambda t, placed, k: _exact_ball_gaps(
+            checker, placed, k, np.broadcast_to(fly, (len(k), 3))
         ),
         loose=checker.capsule_columns,
     )
@@ -289,7 +290,7 @@ def flying_ball(
         out = np.full(len(t), _FAR)
         flying = ~((t < contact) | (t > landing))  # as the samples' gaps: NaN is measured
         ball = ballistics.position_at(fly, launch, gravity, t[flying] - contact)
-        out[flying] = checker._exact_ball_gaps(placed[flying], k[flying], ball)
+        out[flying] = _exact_ball_gaps(checker, placed[flying], k[flying], ball)
         return out
 
     return Clearance(
@@ -300,3 +301,11 @@ def flying_ball(
         exact=exact,
         loose=checker.capsule_columns,
     )
+
+
+def _exact_ball_gaps(
+    checker: MotionCheck, placements: np.ndarray, k: np.ndarray, ball: np.ndarray
+) -> np.ndarray:
+    """(M,): the ball's exact clearance to object k[i] at placements[i] (M, K, 4, 4) [m]."""
+    placed = placements[np.arange(len(k)), k]
+    return checker.bodies.ball_distances(placed, k, ball) - WORLD.ball_radius

@@ -1,7 +1,9 @@
 """Conservative advancement: a clearance proven over whole time intervals.
 
-A clearance g(t) (:class:`Clearance`) of a planned motion (:class:`Timeline`)
-is evaluated at samples (:class:`Samples`), and between two samples
+A clearance g(t) of a planned motion (:class:`Timeline`; the check's clearances are
+listed by :meth:`MotionCheck.prove
+<flyswatter.planning.precise.motion_check.MotionCheck.prove>`) is evaluated at samples
+(:class:`Samples`), and between two samples
 t0 < t1 it cannot fall below
 
     min(g0, g1, (g0 + g1 - r (t1 - t0)) / 2),
@@ -10,7 +12,7 @@ where r bounds how fast g can change there (as FCL and coal bound it for
 continuous collision). An interval whose bound is below the required margin
 is split at its middle and both halves are checked again, until every
 interval is proven or a sample breaks the margin (the failure) or the
-interval is shorter than ``MIN_INTERVAL`` (unproven: also a failure).
+interval is shorter than 1e-6 s (unproven: also a failure).
 
 The rate r comes from the joint speeds over the interval and the lengths of
 the chain. With |qdd_i| <= A_i (Ruckig keeps its acceleration limits; a

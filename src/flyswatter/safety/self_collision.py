@@ -172,12 +172,9 @@ class SelfCollision:
         return self._broad_phase.placements(_doubles(frames))
 
     def placements_at(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The link placements (N, 7, 4, 4) and every object's (N, K, 4, 4) at q (N, 6).
+        """The link frames (N, 7, 4, 4) and every object's placement (N, K, 4, 4) at q (N, 6).
 
-        In one call. The links in ``ur_dh.LINK_NAMES`` order, as
-        :func:`ur_kinematics.link_placements
-        <flyswatter.model.ur_kinematics.link_placements>` gives them (stacked, as the
-        compiled core takes them), the objects as :meth:`placements` does.
+        In one call; the links in ``ur_dh.LINK_NAMES`` order, the objects as :meth:`placements`.
         """
         links, placements = self._broad_phase.placements_of_q(_doubles(q))
         return np.asarray(links), np.asarray(placements)

@@ -333,15 +333,13 @@ class MotionCheck:
         * ``GROUND``: every collision object's lowest point (``ground_names``: meshes
           higher than ``EXACT_CLEARANCE_BELOW`` by their bounding spheres);
         * ``BASE``: the plate's and the handle's distance to the base sphere;
-        * ``SELF``: every pair of :attr:`SelfCollision.pairs`. Capsules bound every pair.
-          For a pair whose capsules come within the margin, coal's exact distance at
-          every ``ANCHOR_STRIDE``-th sample gives the direction between the nearest
-          points, fixed in the first body; at every other time the extents of both hulls
-          along the nearest anchor's direction give a bound as well
-          (:meth:`SelfCollision.separating_bounds`), and coal's exact distances sharpen
-          the bounds where they cannot prove an interval;
+        * ``SELF``: every pair of :attr:`SelfCollision.pairs`: capsules, and for a pair
+          whose capsules come within the margin the extents of both hulls along the
+          direction of coal's nearest points at the nearest of every ``ANCHOR_STRIDE``-th
+          sample (:meth:`SelfCollision.separating_bounds`); coal's exact distances where
+          these bounds cannot prove an interval;
         * ``WAITING_BALL``, ``ball`` = (fly,): the waiting ball's clearance to every
-          object (:meth:`_ball_gaps`, sharpened by :meth:`_exact_ball_gaps`);
+          object (:meth:`_ball_gaps`; coal's exact distances where it cannot prove);
         * ``FLYING_BALL``, ``ball`` = (fly, launch velocity, gravity, contact, landing):
           the flying ball's, from contact to landing (``_FAR`` outside that span); its
           speed adds to the rates.
@@ -393,13 +391,6 @@ class MotionCheck:
         return self._ball_clearance.gaps(
             np.ascontiguousarray(ball, float), np.ascontiguousarray(placements, float)
         )
-
-    def _exact_ball_gaps(
-        self, placements: np.ndarray, k: np.ndarray, ball: np.ndarray
-    ) -> np.ndarray:
-        """(M,): the ball's exact clearance to object k[i] at placements[i] (M, K, 4, 4) [m]."""
-        placed = placements[np.arange(len(k)), k]
-        return self.bodies.ball_distances(placed, k, ball) - WORLD.ball_radius
 
     # --- limits ------------------------------------------------------------------------
 
