@@ -47,6 +47,7 @@ MUTATION_TESTS = {
     "flyswatter.planning.precise.motion_check": (
         "test_motion_check.py",
         "test_motion_check_ball_gaps.py",
+        "test_motion_check_compiled.py",
         "test_interval_proof_compiled.py",
     ),
     "flyswatter.safety.interval_proof": (

@@ -2,15 +2,17 @@
 
 The reference of the compiled ``MotionProof`` (through
 :meth:`flyswatter.planning.precise.motion_check.MotionCheck.prove`): the refinement loop
-(:class:`IntervalProof`, on any :class:`Clearance`) and the check's five clearances built
+(:class:`IntervalProof`, on any :class:`Clearance`), the check's five clearances built
 for it (:func:`ground`, :func:`base`, :func:`self_distance`, :func:`waiting_ball`,
-:func:`flying_ball`), from the same kernels of the compiled core (the timeline's samples,
-the placements, the gaps and exact distances), which their own tests compare with their
-references.
+:func:`flying_ball`) and the whole check on them (:func:`check`, ``MotionCheck.__call__``
+as it was). They compute on the same kernels of the compiled core (the timeline's
+samples, the placements, the gaps and exact distances), which their own tests compare
+with their references.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -23,10 +25,16 @@ from flyswatter.planning.precise.motion_check import (
     _FAR,
     ANCHOR_STRIDE,
     EXACT_CLEARANCE_BELOW,
+    HOLD_PERIOD,
     POST_CONTACT_TOLERANCE_FACTOR,
+    SEPARATION_PERIOD,
+    SEPARATION_WINDOW,
+    TORQUE_MARGIN,
+    CheckFailure,
+    CheckResult,
     MotionCheck,
 )
-from flyswatter.safety.interval_proof import Samples, Timeline
+from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.safety.self_collision import SelfCollision
 
 MIN_INTERVAL = 1e-6  # [s]: an interval this short that is still not proven fails
@@ -309,3 +317,129 @@ def _exact_ball_gaps(
     """(M,): the ball's exact clearance to object k[i] at placements[i] (M, K, 4, 4) [m]."""
     placed = placements[np.arange(len(k)), k]
     return checker.bodies.ball_distances(placed, k, ball) - WORLD.ball_radius
+
+
+# --- the check as it was, on the proofs above ------------------------------------------
+
+
+def check(
+    checker: MotionCheck,
+    scenario: Scenario,
+    q_hit: np.ndarray,
+    launch_velocity: np.ndarray,
+    motion: Motion,
+) -> CheckResult:
+    """``MotionCheck.__call__`` on the reference proofs: is the whole motion safe?
+
+    The checks, cheapest and most often failing first: the hit pose clear
+    of the ground, the base and itself; the plate and arm clear of the waiting ball;
+    the joint positions within their limits; the ground and base clearances;
+    inverse-dynamics torques within the UR10's; the self clearance; the
+    ball's flight clear of the swatter and the arm (see the module's text).
+
+    Args:
+        scenario: the fly (waiting ball) and the gravity of its flight.
+        q_hit: the joints at contact [rad].
+        launch_velocity: the ball's velocity after contact [m/s, world].
+        motion: the approach, brake and return.
+    """
+    cfg = checker.config
+    proof = IntervalProof(checker.bodies, checker.acceleration)
+    at_hit = checker.monitor.clearance(q_hit)
+    if at_hit.ground < cfg.margins.ground or at_hit.base < cfg.margins.base:
+        return CheckResult(
+            CheckFailure.GROUND_AT_CONTACT,
+            min_ground=at_hit.ground,
+            min_base=at_hit.base,
+            lowest=at_hit.lowest,
+        )
+    if checker.bodies.nearest(q_hit, below=cfg.margins.self_distance) is not None:
+        return CheckResult(
+            CheckFailure.SELF_AT_CONTACT, min_ground=at_hit.ground, min_base=at_hit.base
+        )
+    timeline = Timeline(motion)
+    contact = timeline.contact
+    # the executed motion's deviation from the plan: linear interpolation between
+    # samples one control period apart, |q - q_plan| <= A dt^2 / 8 per joint
+    acceleration = timeline.peak_acceleration(checker.acceleration)
+    tolerance = float(checker.reach[checker.plate] @ acceleration) * cfg.control_period**2 / 8
+    fly = scenario.fly_position
+    flight = ballistics.time_to_height(fly, launch_velocity, scenario.gravity, WORLD.ball_radius)
+    landing = contact + flight
+    separated = contact + SEPARATION_WINDOW  # the plate's gap proven from then on
+    period = cfg.check_period
+    # the samples every check proves from: the motion every check period, the arm at
+    # rest after it while the ball still flies, and the instants that bound the spans
+    times = np.unique(
+        np.concatenate(
+            [
+                np.linspace(0.0, timeline.end, max(2, math.ceil(timeline.end / period) + 1)),
+                np.arange(timeline.end, landing, HOLD_PERIOD),
+                [contact - cfg.early_touch_window, contact, separated, landing],
+            ]
+        )
+    )
+    samples = Samples.of(timeline, times[times >= 0.0], checker.bodies)
+    t = samples.t
+    others = [k for k in range(len(checker.bodies.names)) if k != checker.plate]
+    # 1. the waiting ball: the plate until shortly before contact, the rest until then
+    waiting = waiting_ball(checker, fly, tolerance)
+    early = samples.where(t <= contact - cfg.early_touch_window)
+    if proof.prove(timeline, waiting, early, columns=[checker.plate]) is not None:
+        return CheckResult(CheckFailure.PLATE_EARLY)
+    if proof.prove(timeline, waiting, samples.where(t <= contact), columns=others) is not None:
+        return CheckResult(CheckFailure.ARM_EARLY)
+    # 2. joint positions, on the exact extrema; a re-timed approach's speeds, on its
+    # exact bound
+    if not checker._within_position_limits(motion):
+        return CheckResult(CheckFailure.JOINT_LIMITS)
+    if not checker._within_speed_limits(motion):
+        return CheckResult(CheckFailure.JOINT_SPEEDS)
+    # 3. ground and base
+    arm = samples.where(t <= timeline.end)
+    heights = ground(checker)
+    ground_gaps = heights.gaps(arm)
+    min_ground = float(ground_gaps.min())
+    failure = proof.prove(timeline, heights, arm, gaps=ground_gaps)
+    if failure is not None:
+        lowest = checker.monitor.clearance(timeline.state(np.array([failure]))[0][0])
+        return CheckResult(
+            CheckFailure.APPROACH_GROUND
+            if failure < contact
+            else CheckFailure.AFTER_CONTACT_GROUND,
+            min_ground=min(min_ground, lowest.ground),
+            lowest=lowest.lowest,
+        )
+    off_base = base(checker)
+    base_gaps = off_base.gaps(arm)
+    min_base = float(base_gaps.min())
+    if proof.prove(timeline, off_base, arm, gaps=base_gaps) is not None:
+        return CheckResult(CheckFailure.BASE, min_base=min_base)
+    # 4. torques: one compiled call over the motion's control periods, far cheaper than
+    # the proofs that follow
+    torque_ratio = checker._peak_torque_ratio(timeline, motion.brake.at_time(0.0)[1])
+    if not torque_ratio <= TORQUE_MARGIN:  # NaN, torques that cannot be evaluated, too
+        return CheckResult(
+            CheckFailure.TORQUE,
+            peak_torque_ratio=torque_ratio,
+        )
+    # 5. self-collision
+    own, own_gaps = self_distance(checker, arm)
+    if proof.prove(timeline, own, arm, gaps=own_gaps) is not None:
+        return CheckResult(CheckFailure.SELF, min_ground=min_ground, min_base=min_base)
+    # 6. the flying ball
+    flying = flying_ball(checker, scenario, launch_velocity, contact, landing, tolerance)
+    # the plate just after contact: sampled densely (the arm at rest after its motion
+    # included), the gap must stay open; proven from the window's end on
+    steps = np.arange(1, round(SEPARATION_WINDOW / SEPARATION_PERIOD) + 1)
+    times = contact + steps * SEPARATION_PERIOD
+    close = Samples.of(timeline, times[times < landing], checker.bodies)
+    if len(close.t) and np.any(flying.gaps(close)[:, checker.plate] < 0.0):
+        return CheckResult(CheckFailure.CATCHES_UP)
+    after = (t >= contact) & (t <= landing)
+    later = samples.where(after & (t >= separated))
+    if proof.prove(timeline, flying, later, columns=[checker.plate]) is not None:
+        return CheckResult(CheckFailure.CATCHES_UP)
+    if proof.prove(timeline, flying, samples.where(after), columns=others) is not None:
+        return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
+    return CheckResult(None, torque_ratio, min_ground, min_base, min_self=float(own_gaps.min()))
