@@ -344,7 +344,7 @@ def check(
     """
     cfg = checker.config
     proof = IntervalProof(checker.bodies, checker.acceleration)
-    at_hit = checker.monitor.clearance(q_hit)
+    at_hit = checker.clearance_at(q_hit)
     if at_hit.ground < cfg.margins.ground or at_hit.base < cfg.margins.base:
         return CheckResult(
             CheckFailure.GROUND_AT_CONTACT,
@@ -401,7 +401,7 @@ def check(
     min_ground = float(ground_gaps.min())
     failure = proof.prove(timeline, heights, arm, gaps=ground_gaps)
     if failure is not None:
-        lowest = checker.monitor.clearance(timeline.state(np.array([failure]))[0][0])
+        lowest = checker.clearance_at(timeline.state(np.array([failure]))[0][0])
         return CheckResult(
             CheckFailure.APPROACH_GROUND
             if failure < contact

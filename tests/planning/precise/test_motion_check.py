@@ -571,7 +571,7 @@ def test_the_hit_pose_is_refused_only_below_its_margin_with_its_clearances(
     ulp above its clearance it is refused at contact, reporting the pose's clearances and
     its lowest object."""
     pose = low if margin == "ground" else near_base
-    clearance = planner.monitor.clearance(pose)
+    clearance = planner.checker.clearance_at(pose)
     at = getattr(clearance, margin)
     motion = rest_to_rest(planner.limits, Q, pose, Q)
     later = {
@@ -595,7 +595,7 @@ def test_a_hit_pose_near_itself_is_refused_with_its_ground_and_base_clearances(p
     motion = rest_to_rest(planner.limits, start, hit, start)
     verdict = _checker(planner, self_distance=0.0125)(FAR_FLY, hit, LAUNCH, motion)
     assert verdict.failure == CheckFailure.SELF_AT_CONTACT
-    clearance = planner.monitor.clearance(hit)
+    clearance = planner.checker.clearance_at(hit)
     assert (verdict.min_ground, verdict.min_base) == (clearance.ground, clearance.base)
 
 

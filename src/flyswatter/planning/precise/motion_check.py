@@ -60,6 +60,7 @@ from flyswatter.model import ballistics
 from flyswatter.model.dynamics import _compiled_core as compiled_core
 from flyswatter.model.robot import PLATE_NAME, SwatterRobot
 from flyswatter.model.scenario import Scenario
+from flyswatter.safety.clearance import Clearance as PoseClearance
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.safety.self_collision import DisplacementRates, SelfCollision
@@ -208,7 +209,7 @@ class MotionCheck:
             motion: the approach, brake and return.
         """
         cfg = self.config
-        at_hit = self.monitor.clearance(q_hit)
+        at_hit = self.clearance_at(q_hit)
         if at_hit.ground < cfg.margins.ground or at_hit.base < cfg.margins.base:
             return CheckResult(
                 CheckFailure.GROUND_AT_CONTACT,
@@ -271,7 +272,7 @@ class MotionCheck:
         arm = samples.where(t <= timeline.end)
         failure, min_ground = self.prove(Proven.GROUND, timeline, arm, cfg.margins.ground)
         if failure is not None:
-            lowest = self.monitor.clearance(timeline.state(np.array([failure]))[0][0])
+            lowest = self.clearance_at(timeline.state(np.array([failure]))[0][0])
             return CheckResult(
                 CheckFailure.APPROACH_GROUND
                 if failure < contact
@@ -320,6 +321,17 @@ class MotionCheck:
         return CheckResult(None, torque_ratio, min_ground, min_base, min_self=min_self)
 
     # --- the clearances ----------------------------------------------------------------
+
+    def clearance_at(self, q: np.ndarray) -> PoseClearance:
+        """The exact ground and base clearances at one configuration.
+
+        On the closed-form placements the proofs sample (``SelfCollision.placements_at``),
+        every mesh vertex by vertex, in the compiled core; they agree with
+        :meth:`ClearanceMonitor.clearance` (Pinocchio's placements) to rounding.
+        """
+        links = self.bodies.placements_at(np.asarray(q, float)[None])[0]
+        monitor = self.monitor
+        return monitor.summary(monitor.ground_heights(links)[0], monitor.base_clearances(links)[0])
 
     def prove(
         self,
