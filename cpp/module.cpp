@@ -16,6 +16,7 @@
 #include "distances.hpp"
 #include "dynamics.hpp"
 #include "kinematics.hpp"
+#include "time_scaling_bindings.hpp"
 #include "trajectories.hpp"
 
 namespace nb = nanobind;
@@ -120,4 +121,6 @@ NB_MODULE(_flyswatter_core, m) {
           nb::arg("q"), nb::arg("v"), nb::arg("a"),
           "(ratio, sample, joint): the largest |tau_i| / limit_i over the batch and where "
           "(the first such sample; (0.0, -1, -1) for an empty batch).");
+  // after InverseDynamics, which its constructor takes
+  flyswatter::bind_time_scaling(m);
 }

@@ -213,7 +213,7 @@ def test_a_successful_retiming_is_silent_and_deterministic(planner, capfd):
 
 def test_constraints_built_once_serve_every_path_alike(planner):
     """A retiming that has timed another path first gives the same timing as a new one
-    (its TOPP-RA constraints hold limits only, and are built once)."""
+    (its time scaling holds limits only, and is built once)."""
     from flyswatter.planning.precise.retiming import TorqueRetiming
 
     rest = rest_to_rest(planner.limits, Q, Q + np.array([0.9, -0.5, 0.7, 0.6, -0.8, 0.4]), Q)
@@ -222,7 +222,7 @@ def test_constraints_built_once_serve_every_path_alike(planner):
     assert used(other.approach) is not None
     first = used(rest.approach)
     fresh = TorqueRetiming(planner.robot, planner.config, planner.limits)(rest.approach)
-    assert used._constraints() is used._constraints()
+    assert used._scaling() is used._scaling()
     t = np.linspace(0.0, first.duration, 501)
     for a, b in zip(first.sample(t), fresh.sample(t), strict=True):
         np.testing.assert_array_equal(a, b)
@@ -282,19 +282,22 @@ def test_timeline_acceleration_bounds_each_interval_by_the_pieces_it_overlaps(pl
     assert not np.any(bounds[4])  # at rest after the end
 
 
-def test_warm_up_imports_toppra_before_the_first_plan():
-    """The precise planner's warm-up loads TOPP-RA, which its first re-timing would import."""
+def test_planning_never_imports_toppra():
+    """The time scaling is compiled: neither toppra nor the matplotlib pyplot it imports is
+    loaded by a precise plan that re-times its approach."""
     import subprocess
     import sys
 
     code = (
         "import sys\n"
+        "from flyswatter.model.scenario import Scenario\n"
         "from flyswatter.planning.precise import PrecisePlanner\n"
         "planner = PrecisePlanner()\n"
-        "before = 'toppra' in sys.modules\n"
         "planner.warm_up()\n"
-        "print(before, 'toppra' in sys.modules)\n"
+        f"plan = planner.plan(Scenario({FLY}, {BASKET}))\n"
+        "print(plan.diagnostics.timing, 'toppra' in sys.modules,\n"
+        "      'matplotlib.pyplot' in sys.modules)\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["False", "True"]
+    assert done.stdout.split() == ["torque-limited", "False", "False"]

@@ -1,5 +1,5 @@
-"""The re-timing's batched torque constraint against TOPP-RA's own (one ``pin.rnea`` a
-call, the reference) on random paths: the same constraint coefficients."""
+"""The reference time scaling's batched torque constraint against TOPP-RA's own (one
+``pin.rnea`` a call) on random paths: the same constraint coefficients."""
 
 from __future__ import annotations
 
@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 from flyswatter.config import UR10
-from flyswatter.planning.precise.retiming import TorqueRetiming, _batched_torque_constraint
+from flyswatter.planning.precise.retiming import TorqueRetiming
 from flyswatter.simulation.registry import make_planner
 from reference.retiming import torque_constraint
+from reference.toppra_scaling import batched_torque_constraint
+from reference.toppra_scaling import toppra as load_toppra
 
 PATHS = 55  # random paths of GRID points: 11,000 grid points in all
 GRID = 200
@@ -17,8 +19,8 @@ TOLERANCE = 1e-12  # relative to the torque limits
 
 
 @pytest.fixture(scope="module")
-def toppra(retiming):
-    return retiming._modules()
+def toppra():
+    return load_toppra()
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +40,7 @@ def test_the_batched_constraint_has_the_references_coefficients(retiming, toppra
     rng = np.random.default_rng(24)
     limits = np.stack([-retiming.torque, retiming.torque], axis=1)
     kind = getattr(toppra.constraint.DiscretizationType, scheme)
-    batched = _batched_torque_constraint(toppra)(
+    batched = batched_torque_constraint()(
         retiming.rigid, limits, np.zeros(6), discretization_scheme=kind
     )
     expected = torque_constraint(toppra, retiming.robot.model, limits)
@@ -63,7 +65,7 @@ def test_the_batched_constraint_has_the_references_coefficients(retiming, toppra
 
 def test_dry_friction_is_refused(retiming, toppra):
     limits = np.stack([-retiming.torque, retiming.torque], axis=1)
-    batched = _batched_torque_constraint(toppra)(retiming.rigid, limits, np.ones(6))
+    batched = batched_torque_constraint()(retiming.rigid, limits, np.ones(6))
     path = _random_path(toppra, np.random.default_rng(0))
     with pytest.raises(ValueError, match="no dry friction"):
         batched.compute_constraint_params(path, np.linspace(0.0, 1.0, 10))

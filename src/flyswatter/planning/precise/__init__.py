@@ -12,6 +12,8 @@
   whole motion: clearances, speeds and torques bounded over every interval;
 * :mod:`~flyswatter.planning.precise.retiming` -- the torque-limited timing of
   a hit's approach (TOPP-RA), kept if it passes the same checks;
+* :mod:`~flyswatter.planning.precise.time_scaling` -- TOPP-RA's time-optimal path
+  speeds within the joint speeds and torques, in the compiled core;
 * :mod:`~flyswatter.planning.precise.run_up_optimiser` -- one optimised run-up to a
   hit state, by direct transcription (SLSQP);
 * :mod:`~flyswatter.planning.precise.run_ups` -- the run-up search where the direct

@@ -144,7 +144,7 @@ class PrecisePlanner(Planner):
         return Promise.of(self.config)
 
     def warm_up(self) -> None:
-        """Import TOPP-RA (and the matplotlib it imports), which the torque timing needs."""
+        """Build the torque timing's compiled time scaling before the first plan."""
         if self.retiming is not None:
             self.retiming.load()
 

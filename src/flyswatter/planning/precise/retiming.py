@@ -4,8 +4,8 @@ Precise mode's approach is Ruckig's time-optimal motion under a box of
 accelerations (15 rad/s^2 on every joint). That box is not the UR10's limit;
 its torques are, and what they allow depends on the pose. :class:`TorqueRetiming`
 keeps the approach's path (the same configurations, so the same places for
-the arm and the swatter) and re-times it with TOPP-RA (``toppra``), from rest
-to the hit state exactly, under
+the arm and the swatter) and re-times it with TOPP-RA, from rest to the hit
+state exactly, under
 
 * the joint speeds, ``VELOCITY_SHARE`` of the planning limits;
 * the motors' torques, ``TORQUE_SHARE`` of the UR10's, from Pinocchio's
@@ -30,22 +30,22 @@ between samples, its exact speed bound and position extrema) and the same
 torque measurement as the episode's, and keeps Ruckig's approach when the
 re-timed one fails a check or is not sooner.
 
-``toppra`` is imported on first use: it imports matplotlib's pyplot, which the
-rest of the package does not need.
+The time scaling is TOPP-RA's as the ``toppra`` package computes it, in the
+compiled core (:class:`~flyswatter.planning.precise.time_scaling.TorqueTimeScaling`):
+one call per path, with the same speeds.
 """
 
 from __future__ import annotations
 
-import functools
-import logging
 import math
-import warnings
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from flyswatter.config import UR10, PreciseConfig
 from flyswatter.model.dynamics import InverseDynamics
 from flyswatter.model.robot import SwatterRobot
+from flyswatter.planning.precise.time_scaling import TorqueTimeScaling
 from flyswatter.trajectories.path_timing import PathTiming, TrajectoryTail
 from flyswatter.trajectories.ruckig_motion import KinematicLimits, RuckigTrajectory
 from flyswatter.trajectories.trajectory import ChainedTrajectory, JointTrajectory
@@ -74,32 +74,11 @@ class TorqueRetiming:
         self.torque = TORQUE_SHARE * np.asarray(UR10.torque, float) - damping
         # the links' and rotors' torques alone: the friction is taken off the limits above
         self.rigid = InverseDynamics(robot.model, np.zeros(robot.model.nv), UR10.torque)
-        self._toppra = None
-        self._constraint_list: list | None = None
+        self._time_scaling: TorqueTimeScaling | None = None
 
     def load(self) -> None:
-        """Import TOPP-RA now rather than at the first re-timing (it takes a second)."""
-        self._modules()
-
-    def _modules(self):
-        if self._toppra is None:
-            # toppra imports matplotlib's pyplot, which warns (and logs) when it cannot
-            # write its cache (an unwritable HOME): stray output for a planner
-            plotting = logging.getLogger("matplotlib")
-            level = plotting.level
-            plotting.setLevel(logging.CRITICAL)
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    import toppra
-                    import toppra.algorithm
-                    import toppra.constraint
-            finally:
-                plotting.setLevel(level)
-            # its failures are answered here (None); its log would be stray output
-            logging.getLogger("toppra").setLevel(logging.CRITICAL)
-            self._toppra = toppra
-        return self._toppra
+        """Build the time scaling now rather than at the first re-timing."""
+        self._scaling()
 
     def __call__(self, approach: JointTrajectory) -> ChainedTrajectory | None:
         """The approach re-timed within the torques, to the same hit state; None if not.
@@ -157,25 +136,22 @@ class TorqueRetiming:
         s = arc / length
         s[-1] = 1.0
         tangent = np.asarray(qd_end, float) * (length / end_speed_norm)
-        ta = self._modules()
-        geometric = ta.SplineInterpolator(s, q, bc_type=("natural", (1, tangent)))
-        path = geometric.cspl  # the same scipy CubicSpline TOPP-RA times
-        problem = ta.algorithm.TOPPRA(self._constraints(), geometric, gridpoints=self._grid(s))
+        path = CubicSpline(s, q, bc_type=("natural", (1, tangent)))
+        gridpoints = self._grid(s)
         end_speed = end_speed_norm / length
-        result = problem.compute_parameterization(0.0, end_speed)
-        speeds = result[1]
+        speeds = self._scaling().speeds(path, gridpoints, end_speed)
         if speeds is None or not np.all(np.isfinite(speeds)):
             return None
         speeds = np.maximum(np.asarray(speeds, float), 0.0)
         speeds[0], speeds[-1] = 0.0, end_speed
         try:
-            timing = PathTiming(path, problem.gridpoints, speeds)
+            timing = PathTiming(path, gridpoints, speeds)
         except ValueError:
             return None
         dt = self.config.control_period
         end = after + timing.duration
         target = (math.ceil(end / dt - 0.5) + 0.5) * dt
-        timing = PathTiming(path, problem.gridpoints, speeds, hold=target - end)
+        timing = PathTiming(path, gridpoints, speeds, hold=target - end)
         if timing.duration > duration - MIN_GAIN:
             return None
         if np.any(timing.speed_bound() > self.velocity * (1.0 + 1e-12)):
@@ -185,24 +161,19 @@ class TorqueRetiming:
             return None
         return timing
 
-    def _constraints(self) -> list:
-        """TOPP-RA's speed and torque constraints, built once.
+    def _scaling(self) -> TorqueTimeScaling:
+        """The time scaling of the speed and torque limits, built once.
 
-        They hold the limits only: each problem computes its own parameters along its path.
+        It holds the limits only: each path has its own grid and coefficients.
         """
-        if self._constraint_list is None:
-            ta = self._modules()
-            velocity = ta.constraint.JointVelocityConstraint(
-                np.stack([-VELOCITY_SHARE * self.velocity, VELOCITY_SHARE * self.velocity], axis=1)
-            )
-            torque = _batched_torque_constraint(ta)(
+        if self._time_scaling is None:
+            velocity = VELOCITY_SHARE * self.velocity
+            self._time_scaling = TorqueTimeScaling(
                 self.rigid,
+                np.stack([-velocity, velocity], axis=1),
                 np.stack([-self.torque, self.torque], axis=1),
-                np.zeros(6),
-                discretization_scheme=ta.constraint.DiscretizationType.Interpolation,
             )
-            self._constraint_list = [velocity, torque]
-        return self._constraint_list
+        return self._time_scaling
 
     @staticmethod
     def _grid(knots: np.ndarray) -> np.ndarray:
@@ -212,40 +183,3 @@ class TorqueRetiming:
         is where its path bends most per unit of length; even steps cover the rest.
         """
         return np.union1d(knots, np.linspace(0.0, 1.0, GRIDPOINTS))
-
-
-@functools.cache
-def _batched_torque_constraint(ta):
-    """TOPP-RA's joint torque constraint with its inverse dynamics in three batched calls.
-
-    TOPP-RA's own :class:`JointTorqueConstraint` calls its ``inv_dyn`` three times per
-    grid point, from Python; this one takes an :class:`InverseDynamics` and evaluates
-    the same coefficients over the whole grid in three calls into the compiled core:
-    ``c = tau(p, 0, 0)``, ``a = tau(p, 0, p') - c`` and ``b = tau(p, p', p'') - c``, the
-    torque along the path being ``a s'' + b s'^2 + c``. Dry friction is not supported
-    (TOPP-RA adds it to ``c``; the UR10's drives are modelled with viscous friction).
-    """
-    from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
-
-    class BatchedJointTorqueConstraint(ta.constraint.JointTorqueConstraint):
-        def compute_constraint_params(self, path, gridpoints):
-            if path.dof != self.get_dof():
-                raise ValueError(f"constraint dof {self.get_dof()} != path dof {path.dof}")
-            if np.any(self.fs_coef != 0.0):
-                raise ValueError("the batched torque constraint has no dry friction")
-            p, ps, pss = path.eval(gridpoints), path.evald(gridpoints), path.evaldd(gridpoints)
-            zero = np.zeros_like(p)
-            dof = path.dof
-            F = np.concatenate([np.eye(dof), -np.eye(dof)])
-            g = np.concatenate([self.tau_lim[:, 1], -self.tau_lim[:, 0]])
-            dynamics = self.inv_dyn
-            c = dynamics.torques(p, zero, zero)
-            a = dynamics.torques(p, zero, ps) - c
-            b = dynamics.torques(p, ps, pss) - c
-            if self.discretization_type == ta.constraint.DiscretizationType.Collocation:
-                return a, b, c, F, g, None, None
-            return canlinear_colloc_to_interpolate(
-                a, b, c, F, g, None, None, gridpoints, identical=True
-            )
-
-    return BatchedJointTorqueConstraint
