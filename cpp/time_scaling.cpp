@@ -1,12 +1,107 @@
 #include "time_scaling.hpp"
 
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <utility>
 
+#include <boost/fusion/container/vector.hpp>
+#include <pinocchio/multibody/joint/joints.hpp>
+#include <pinocchio/multibody/visitor.hpp>
+
 namespace flyswatter {
 namespace {
+
+// One of the three inverse dynamics at a grid point: its (v, a) and RNEA's quantities.
+struct Lane {
+  const double* v = nullptr;
+  const double* a = nullptr;
+  std::vector<pinocchio::Motion> velocity, acceleration;
+  std::vector<pinocchio::Force> momentum, force;
+  Eigen::VectorXd tau;
+};
+using Lanes = std::array<Lane, 3>;
+using ConstRow = Eigen::Map<const Eigen::VectorXd>;
+
+// Pinocchio's RNEA forward step (rnea.hxx: RneaForwardStep) for the three lanes at once:
+// the joint's placement is computed once from q, then each lane's velocity, acceleration
+// and forces with Pinocchio's own operations in its order, as three rnea() calls would.
+struct ForwardStep : pinocchio::fusion::JointUnaryVisitorBase<ForwardStep> {
+  typedef boost::fusion::vector<const pinocchio::Model&, pinocchio::Data&, const ConstRow&,
+                                Lanes&>
+      ArgsType;
+
+  template <typename JointModel>
+  static void algo(const pinocchio::JointModelBase<JointModel>& jmodel,
+                   pinocchio::JointDataBase<typename JointModel::JointDataDerived>& jdata,
+                   const pinocchio::Model& model, pinocchio::Data& data, const ConstRow& q,
+                   Lanes& lanes) {
+    const pinocchio::JointIndex i = jmodel.id();
+    const pinocchio::JointIndex parent = model.parents[i];
+    jmodel.calc(jdata.derived(), q.derived());
+    data.liMi[i] = model.jointPlacements[i] * jdata.M();
+    const auto nv = static_cast<Eigen::Index>(model.nv);
+    for (Lane& lane : lanes) {
+      const ConstRow v(lane.v, nv), a(lane.a, nv);
+      // the joint's own velocity, S v_i: what calc(q, v) puts in jdata.v()
+      const auto joint_v = jdata.S() * jmodel.JointMappedVelocitySelector(v);
+      lane.velocity[i] = joint_v;
+      if (parent > 0) lane.velocity[i] += data.liMi[i].actInv(lane.velocity[parent]);
+      lane.acceleration[i] = jdata.c() + (lane.velocity[i] ^ joint_v);
+      lane.acceleration[i] += jdata.S() * jmodel.JointMappedVelocitySelector(a);
+      lane.acceleration[i] += data.liMi[i].actInv(lane.acceleration[parent]);
+      model.inertias[i].__mult__(lane.velocity[i], lane.momentum[i]);
+      model.inertias[i].__mult__(lane.acceleration[i], lane.force[i]);
+      lane.force[i] += lane.velocity[i].cross(lane.momentum[i]);
+    }
+  }
+};
+
+// Pinocchio's RNEA backward step (RneaBackwardStep) for the three lanes.
+struct BackwardStep : pinocchio::fusion::JointUnaryVisitorBase<BackwardStep> {
+  typedef boost::fusion::vector<const pinocchio::Model&, pinocchio::Data&, Lanes&> ArgsType;
+
+  template <typename JointModel>
+  static void algo(const pinocchio::JointModelBase<JointModel>& jmodel,
+                   pinocchio::JointDataBase<typename JointModel::JointDataDerived>& jdata,
+                   const pinocchio::Model& model, pinocchio::Data& data, Lanes& lanes) {
+    const pinocchio::JointIndex i = jmodel.id();
+    const pinocchio::JointIndex parent = model.parents[i];
+    for (Lane& lane : lanes) {
+      jmodel.JointMappedVelocitySelector(lane.tau) += jdata.S().transpose() * lane.force[i];
+      if (parent > 0) lane.force[parent] += data.liMi[i].act(lane.force[i]);
+    }
+  }
+};
+
+// The motors' torques of the three lanes at q, each as InverseDynamics::torques computes
+// it (rnea() plus damping * v), into out[k] (nv each).
+void three_torques(const pinocchio::Model& model, pinocchio::Data& data,
+                   const Eigen::VectorXd& damping, const double* q, Lanes& lanes,
+                   const std::array<double*, 3>& out) {
+  const auto nv = static_cast<Eigen::Index>(model.nv);
+  for (Lane& lane : lanes) {
+    lane.tau.setZero(nv);
+    lane.velocity[0].setZero();
+    lane.acceleration[0] = -model.gravity;
+  }
+  const ConstRow configuration(q, nv);
+  const ForwardStep::ArgsType forward(model, data, configuration, lanes);
+  for (pinocchio::JointIndex i = 1; i < static_cast<pinocchio::JointIndex>(model.njoints); ++i) {
+    ForwardStep::run(model.joints[i], data.joints[i], forward);
+  }
+  const BackwardStep::ArgsType backward(model, data, lanes);
+  for (auto i = static_cast<pinocchio::JointIndex>(model.njoints) - 1; i > 0; --i) {
+    BackwardStep::run(model.joints[i], data.joints[i], backward);
+  }
+  for (std::size_t k = 0; k < lanes.size(); ++k) {
+    Lane& lane = lanes[k];
+    const ConstRow v(lane.v, nv), a(lane.a, nv);
+    lane.tau.array() += model.armature.array() * a.array();
+    Eigen::Map<Eigen::VectorXd>(out[k], nv) = lane.tau + damping.cwiseProduct(v);
+  }
+}
 
 // toppra's Seidel solver (cy_seidel_solverwrapper.pyx): its tolerances, the bounds every
 // stage puts on u and x, and the bounds of its one-variable sub-problems
@@ -67,7 +162,10 @@ Lp1d solve_lp1d(double v0, std::size_t rows, const double* a, const double* b, d
 
 TimeScaling::TimeScaling(InverseDynamics dynamics, Eigen::MatrixX2d velocity,
                          Eigen::MatrixX2d torque)
-    : dynamics_(std::move(dynamics)), velocity_(std::move(velocity)), torque_(std::move(torque)) {
+    : dynamics_(std::move(dynamics)),
+      data_(dynamics_.model()),
+      velocity_(std::move(velocity)),
+      torque_(std::move(torque)) {
   if (velocity_.rows() != dynamics_.nv() || torque_.rows() != dynamics_.nv()) {
     throw std::invalid_argument("the limits must have one row per joint");
   }
@@ -92,11 +190,26 @@ void TimeScaling::fill_stages(const double* p, const double* dp, const double* d
 
   // the torque along the path is a s'' + b s'^2 + c at each grid point (toppra's
   // JointTorqueConstraint): c = tau(p, 0, 0), a = tau(p, 0, p') - c, b = tau(p, p', p'') - c
+  // (the three at each grid point in one pass: its joint placements are computed once)
   const std::size_t size = n * nv;
-  std::vector<double> zero(size, 0.0), c(size), a(size), b(size);
-  dynamics_.torques(p, zero.data(), zero.data(), n, c.data());
-  dynamics_.torques(p, zero.data(), dp, n, a.data());
-  dynamics_.torques(p, dp, ddp, n, b.data());
+  std::vector<double> zero(nv, 0.0), c(size), a(size), b(size);
+  const pinocchio::Model& model = dynamics_.model();
+  Lanes lanes;
+  for (Lane& lane : lanes) {
+    const auto joints = static_cast<std::size_t>(model.njoints);
+    lane.velocity.resize(joints);
+    lane.acceleration.resize(joints);
+    lane.momentum.resize(joints);
+    lane.force.resize(joints);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t row = i * nv;
+    lanes[0].v = zero.data(), lanes[0].a = zero.data();
+    lanes[1].v = zero.data(), lanes[1].a = dp + row;
+    lanes[2].v = dp + row, lanes[2].a = ddp + row;
+    three_torques(model, data_, dynamics_.damping(), p + row, lanes,
+                  {c.data() + row, a.data() + row, b.data() + row});
+  }
   for (std::size_t k = 0; k < size; ++k) {
     a[k] -= c[k];
     b[k] -= c[k];

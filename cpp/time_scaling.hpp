@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <pinocchio/multibody/data.hpp>
 
 #include "dynamics.hpp"
 
@@ -46,6 +47,7 @@ class TimeScaling {
                  double x_next_min, double x_next_max);
 
   InverseDynamics dynamics_;
+  pinocchio::Data data_;  // the joint placements of the grid point at hand
   Eigen::MatrixX2d velocity_, torque_;
   std::size_t stages_ = 0;   // N: the grid has N + 1 points
   std::size_t rows_ = 0;     // the rows of each stage's LP: 2 for the next stage, then torques

@@ -22,6 +22,7 @@ from flyswatter.simulation.registry import make_planner
 from reference.toppra_scaling import ToppraScaling
 
 PROBLEMS = 10_000  # random problems, each on a small grid
+CHUNKS = 10  # tests of PROBLEMS / CHUNKS problems each, which make test's workers share
 # the motors' strength relative to the planner's torque limits: weak motors make many
 # paths uncontrollable from the torques alone, strong ones leave the speeds binding
 STRENGTHS = (0.25, 1.0, 4.0)
@@ -105,16 +106,18 @@ def _compare(compiled, reference, knots, waypoints, bc_type, gridpoints, end, ow
     return True
 
 
-def test_random_problems_have_toppras_verdicts_and_speeds(retiming, pairs):
-    rng = np.random.default_rng(2026)
+@pytest.mark.parametrize("chunk", range(CHUNKS))
+def test_random_problems_have_toppras_verdicts_and_speeds(retiming, pairs, chunk):
+    rng = np.random.default_rng([2026, chunk])
     velocity, _ = _limits(retiming, 1.0)
     verdicts = []
-    for k in range(PROBLEMS):
+    count = PROBLEMS // CHUNKS
+    for k in range(count):
         compiled, reference = pairs[k % len(pairs)]
         problem = _random_problem(rng, velocity)
         verdicts.append(_compare(compiled, reference, *problem, own=k % 10 == 0))
     # both verdicts are well represented
-    assert 0.2 * PROBLEMS < sum(verdicts) < 0.8 * PROBLEMS
+    assert 0.2 * count < sum(verdicts) < 0.8 * count
 
 
 def test_the_planners_approach_paths_have_toppras_speeds(retiming, monkeypatch):
