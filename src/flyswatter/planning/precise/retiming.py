@@ -136,6 +136,7 @@ class TorqueRetiming:
         s = arc / length
         s[-1] = 1.0
         tangent = np.asarray(qd_end, float) * (length / end_speed_norm)
+        # the spline that toppra's SplineInterpolator built from the same knots and ends
         path = CubicSpline(s, q, bc_type=("natural", (1, tangent)))
         gridpoints = self._grid(s)
         end_speed = end_speed_norm / length
