@@ -13,12 +13,15 @@
 namespace flyswatter {
 namespace {
 
-// One of the three inverse dynamics at a grid point: its (v, a) and RNEA's quantities.
+// One of the three inverse dynamics at a grid point: its (v, a) and RNEA's quantities,
+// per joint. A lane whose v is an earlier lane's (`same_velocity`) takes that lane's
+// velocity terms: the same operations on the same numbers, done once.
 struct Lane {
   const double* v = nullptr;
   const double* a = nullptr;
-  std::vector<pinocchio::Motion> velocity, acceleration;
-  std::vector<pinocchio::Force> momentum, force;
+  const Lane* same_velocity = nullptr;
+  std::vector<pinocchio::Motion> velocity, bias, acceleration;  // bias: v_i ^ (S v_i)
+  std::vector<pinocchio::Force> momentum, gyroscopic, force;    // gyroscopic: v_i x* (I v_i)
   Eigen::VectorXd tau;
 };
 using Lanes = std::array<Lane, 3>;
@@ -43,17 +46,25 @@ struct ForwardStep : pinocchio::fusion::JointUnaryVisitorBase<ForwardStep> {
     data.liMi[i] = model.jointPlacements[i] * jdata.M();
     const auto nv = static_cast<Eigen::Index>(model.nv);
     for (Lane& lane : lanes) {
-      const ConstRow v(lane.v, nv), a(lane.a, nv);
-      // the joint's own velocity, S v_i: what calc(q, v) puts in jdata.v()
-      const auto joint_v = jdata.S() * jmodel.JointMappedVelocitySelector(v);
-      lane.velocity[i] = joint_v;
-      if (parent > 0) lane.velocity[i] += data.liMi[i].actInv(lane.velocity[parent]);
-      lane.acceleration[i] = jdata.c() + (lane.velocity[i] ^ joint_v);
-      lane.acceleration[i] += jdata.S() * jmodel.JointMappedVelocitySelector(a);
+      if (lane.same_velocity != nullptr) {
+        const Lane& same = *lane.same_velocity;
+        lane.velocity[i] = same.velocity[i];
+        lane.bias[i] = same.bias[i];
+        lane.gyroscopic[i] = same.gyroscopic[i];
+      } else {
+        // the joint's own velocity, S v_i: what calc(q, v) puts in jdata.v()
+        const auto joint_v = jdata.S() * jmodel.JointMappedVelocitySelector(ConstRow(lane.v, nv));
+        lane.velocity[i] = joint_v;
+        if (parent > 0) lane.velocity[i] += data.liMi[i].actInv(lane.velocity[parent]);
+        lane.bias[i] = lane.velocity[i] ^ joint_v;
+        model.inertias[i].__mult__(lane.velocity[i], lane.momentum[i]);
+        lane.gyroscopic[i] = lane.velocity[i].cross(lane.momentum[i]);
+      }
+      lane.acceleration[i] = jdata.c() + lane.bias[i];
+      lane.acceleration[i] += jdata.S() * jmodel.JointMappedVelocitySelector(ConstRow(lane.a, nv));
       lane.acceleration[i] += data.liMi[i].actInv(lane.acceleration[parent]);
-      model.inertias[i].__mult__(lane.velocity[i], lane.momentum[i]);
       model.inertias[i].__mult__(lane.acceleration[i], lane.force[i]);
-      lane.force[i] += lane.velocity[i].cross(lane.momentum[i]);
+      lane.force[i] += lane.gyroscopic[i];
     }
   }
 };
@@ -197,11 +208,10 @@ void TimeScaling::fill_stages(const double* p, const double* dp, const double* d
   Lanes lanes;
   for (Lane& lane : lanes) {
     const auto joints = static_cast<std::size_t>(model.njoints);
-    lane.velocity.resize(joints);
-    lane.acceleration.resize(joints);
-    lane.momentum.resize(joints);
-    lane.force.resize(joints);
+    for (auto* motions : {&lane.velocity, &lane.bias, &lane.acceleration}) motions->resize(joints);
+    for (auto* forces : {&lane.momentum, &lane.gyroscopic, &lane.force}) forces->resize(joints);
   }
+  lanes[1].same_velocity = &lanes[0];  // both at rest
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t row = i * nv;
     lanes[0].v = zero.data(), lanes[0].a = zero.data();
