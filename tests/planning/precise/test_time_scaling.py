@@ -60,7 +60,8 @@ def _random_problem(rng, velocity):
     """A smooth random path (knots, waypoints, end conditions), its grid and an end speed.
 
     The waypoints are a random walk within the joint limits; the grid holds the knots and
-    a few even steps (as the planner's does); the end speed is drawn over decades, or put
+    a few even steps (as the planner's does), sometimes with points next to others (steps
+    below the LP's tolerances); the end speed is drawn over decades, or put
     at (or a rounding away from) the largest one the speed limits allow at the end.
     """
     count = int(rng.integers(3, 7))
@@ -76,6 +77,9 @@ def _random_problem(rng, velocity):
     else:
         bc_type = str(rng.choice(["natural", "not-a-knot", "clamped"]))
     gridpoints = np.union1d(knots, np.linspace(0.0, 1.0, int(rng.integers(2, 9))))
+    if rng.random() < 0.2:  # points a rounding away from others, as a union of grids has
+        near = gridpoints[1:-1] + rng.choice([1e-13, 4e-11, 1e-10, 1e-9, 1e-7], len(gridpoints) - 2)
+        gridpoints = np.union1d(gridpoints, near[near < 1.0])
     path = CubicSpline(knots, waypoints, bc_type=bc_type)
     kind = rng.random()
     if kind < 0.25:  # the end's speed limit: sqrt of toppra's single-precision bound
