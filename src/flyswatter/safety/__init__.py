@@ -9,5 +9,7 @@
 * :mod:`~flyswatter.safety.interval_proof` -- a clearance proven over whole time intervals;
 * :mod:`~flyswatter.safety.promise` -- did an episode keep its plan's promise;
 * :mod:`~flyswatter.safety.safety_filter` -- the filter that keeps every command clear;
-* :mod:`~flyswatter.safety.self_collision` -- distances between the arm's non-adjacent bodies.
+* :mod:`~flyswatter.safety.self_collision` -- distances between the arm's non-adjacent bodies;
+* :mod:`~flyswatter.safety.separation` -- the plate clear of the flying ball just after
+  contact, proven to second order.
 """
