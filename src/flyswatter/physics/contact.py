@@ -135,8 +135,29 @@ class PlateContact(ContactModel):
         """The first s in [0, dt] where the gap closes, to BISECTION_TOLERANCE."""
         if ball.state is BallState.RESTING:
             return None
+        return self.first_contact_from(self.start_gap(robot, q, qd, t, ball), robot, q, qd, t, dt,
+                                       ball)  # fmt: skip
+
+    def start_gap(self, robot: SwatterRobot, q: np.ndarray, qd: np.ndarray, t: float,
+                  ball: Ball) -> float:  # fmt: skip
+        """The gap [m] at the start of the period [t, t + dt] from q with command qd."""
+        return self._gap(robot, q, qd, t, 0.0, ball)
+
+    def first_contact_from(
+        self,
+        gap: float,
+        robot: SwatterRobot,
+        q: np.ndarray,
+        qd: np.ndarray,
+        t: float,
+        dt: float,
+        ball: Ball,
+    ) -> float | None:
+        """:meth:`first_contact` of a period whose starting ``gap`` [m] is already measured.
+
+        The ball is waiting or flying (a resting ball is never touched).
+        """
         previous_s = 0.0
-        gap = self._gap(robot, q, qd, t, 0.0, ball)
         if gap <= 0.0:
             # Already touching at the period start. For a flying ball that is an impact
             # only if the plate closes on it, which ball_velocity_after decides (it returns
@@ -157,3 +178,47 @@ class PlateContact(ContactModel):
                 return t + hi
             previous_s = s
         return None
+
+
+GAP_MARGIN = 1e-9  # [m]: a certified gap stays this far above zero (rounding's room)
+
+
+class GapCertificate:
+    """A plate-ball gap measured once, and the periods it proves clear of any touch.
+
+    The gap g_c was measured with the arm at q_c and the ball at p_c. No plate
+    point is farther than ``reach`` from a joint axis, so at q the plate is
+    within reach |q - q_c|_1 of where it was (each joint's turn moves a point
+    no more than its distance from the axis times the angle), and the gap, a
+    distance to a convex box, changes by no more than the plate and the ball
+    move. A period [t, t + dt] from q with command qd is clear when
+
+        g_c - reach (|q - q_c|_1 + dt |qd|_1) - |p(t) - p_c| - dt v_max > GAP_MARGIN
+
+    with v_max = |v(t)| + |g| dt the ball's fastest in the period: every gap
+    :meth:`PlateContact.first_contact` would measure in it is then positive and
+    it would find no touch. Valid for one flight of the ball (or its wait):
+    a launch changes where the ball goes.
+    """
+
+    def __init__(self, q: np.ndarray, ball: Ball, t: float, gap: float) -> None:
+        self.q = q
+        self.ball_position = ball.position(t)
+        self.launch_time = ball.launch_time
+        self.gap = gap
+
+    def covers(
+        self, q: np.ndarray, qd: np.ndarray, ball: Ball, t: float, dt: float, reach: float
+    ) -> bool:
+        """Whether the period [t, t + dt] from q with command qd is proven clear of a touch."""
+        if ball.launch_time != self.launch_time:
+            return False
+        arm = reach * (float(np.abs(q - self.q).sum()) + dt * float(np.abs(qd).sum()))
+        slack = self.gap - arm
+        if slack <= GAP_MARGIN:
+            return False
+        if ball.state is BallState.FLYING:
+            moved = float(np.linalg.norm(ball.position(t) - self.ball_position))
+            speed = float(np.linalg.norm(ball.velocity(t))) + abs(ball.gravity) * dt
+            slack -= moved + speed * dt
+        return slack > GAP_MARGIN

@@ -18,7 +18,7 @@ from flyswatter.model.robot import SwatterRobot
 from flyswatter.model.scenario import ImpactLaw, ImpactModel, Scenario
 from flyswatter.physics.ball import Ball, BallState
 from flyswatter.physics.base import ArmAtTouch, Instant, Physics
-from flyswatter.physics.contact import ContactModel, PlateContact
+from flyswatter.physics.contact import ContactModel, GapCertificate, PlateContact
 from flyswatter.safety.promise import CONTRACT
 from flyswatter.trajectories.trajectory import Phase
 
@@ -60,6 +60,7 @@ class KinematicPhysics(Physics):
         self.ball = Ball(scenario.fly_position, WORLD.ball_radius, scenario.gravity)
         self.periods = 0
         self.t = 0.0
+        self._gap: GapCertificate | None = None
 
     def step(
         self, dt: float, qd: np.ndarray, phase: Phase, acceleration: np.ndarray | None = None
@@ -67,7 +68,7 @@ class KinematicPhysics(Physics):
         """The period's start, the touch in it (if any) and the landing in it (if any)."""
         t, q, ball = self.t, self.q, self.ball
         instants = [Instant(t, q, qd, ball.position(t), ball.velocity(t))]
-        touch = self.contact.first_contact(self.robot, q, qd, t, dt, ball, phase)
+        touch = self._first_contact(q, qd, t, dt, phase)
         if touch is not None:
             q_touch = q + qd * (touch - t)
             kin = self.robot.kinematics(q_touch)
@@ -98,6 +99,29 @@ class KinematicPhysics(Physics):
         self.periods += 1
         self.t = t_next
         return instants
+
+    def _first_contact(
+        self, q: np.ndarray, qd: np.ndarray, t: float, dt: float, phase: Phase
+    ) -> float | None:
+        """The contact model's first touch in the period, or None.
+
+        With :class:`~flyswatter.physics.contact.PlateContact`, a period the
+        last measured gap proves clear (:class:`~flyswatter.physics.contact.GapCertificate`)
+        is not searched: the search would find no touch in it. Otherwise the
+        gap at the period's start is measured, kept as the new certificate, and
+        the search starts from it.
+        """
+        contact, ball = self.contact, self.ball
+        if not isinstance(contact, PlateContact):
+            return contact.first_contact(self.robot, q, qd, t, dt, ball, phase)
+        if ball.state is BallState.RESTING:
+            return None
+        certificate = self._gap
+        if certificate is not None and certificate.covers(q, qd, ball, t, dt, contact.reach):
+            return None
+        gap = contact.start_gap(self.robot, q, qd, t, ball)
+        self._gap = GapCertificate(q, ball, t, gap)
+        return contact.first_contact_from(gap, self.robot, q, qd, t, dt, ball)
 
     def coast(self, dt: float, until: float, samples: bool) -> list[Instant] | None:
         """The held arm's periods to the landing at once, when the ball is proven to fly clear.
