@@ -9,6 +9,7 @@ differential IK), and only if none is found stops the arm (a protective stop).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,12 +56,18 @@ class _Certificate:
         base: (2,) the plate's and the handle's distance to the base sphere.
         pairs: (P,) a lower bound of each pair's distance (exact for the pairs
             whose capsules come within CERTIFIED_SELF_DISTANCE).
+        slack: (G + 2 + P,) the three, end to end (the rows of the filter's
+            stacked displacement rates).
     """
 
     q: np.ndarray
     ground: np.ndarray
     base: np.ndarray
     pairs: np.ndarray
+    slack: np.ndarray = dataclasses.field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "slack", np.concatenate([self.ground, self.base, self.pairs]))
 
 
 class SafetyFilter:
@@ -92,7 +99,9 @@ class SafetyFilter:
         self.monitor = monitor
         self.margin = margin
         self.self_collision = bodies = self_collision or SelfCollision(monitor.robot)
-        self.rates = DisplacementRates.of(bodies, monitor.ground_names)
+        self.rates = rates = DisplacementRates.of(bodies, monitor.ground_names)
+        # every slack's rate in one matrix: one product bounds them all (a certificate's slack)
+        self._stacked_rates = np.vstack([rates.ground, rates.base, rates.pairs])
         self._certificate: _Certificate | None = None
         self.exact_checks = 0  # exact checks made (a projected command may need several)
 
@@ -117,15 +126,12 @@ class SafetyFilter:
         certificate = self._certificate
         if certificate is None:
             return None
-        moved = np.abs(q_next - certificate.q)
-        rates = self.rates
-        ground = certificate.ground - rates.ground @ moved
-        base = certificate.base - rates.base @ moved
-        if ground.min() < 0.0 or base.min() < 0.0:
+        # what is left of each slack (ground objects, base, pairs) after the motion from there
+        left = certificate.slack - self._stacked_rates @ np.abs(q_next - certificate.q)
+        if left.min() < 0.0:
             return None
-        if np.any(certificate.pairs < rates.pairs @ moved):
-            return None
-        return self.monitor.summary(ground, base)
+        n_ground = len(certificate.ground)
+        return self.monitor.summary(left[:n_ground], left[n_ground : n_ground + 2])
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
         """The safe command nearest ``qd`` for the period [t, t + dt] from q."""
