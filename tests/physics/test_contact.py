@@ -203,43 +203,43 @@ def test_seed_contact_restrikes_a_flying_ball_unless_told_not_to(robot, seed):
 
 
 def test_a_gap_certificate_covers_only_periods_the_search_finds_clear(robot, contact, rng):
-    """10,000 random periods near a measured gap (waiting and flying balls): every one
-    the certificate covers is one where the search finds no touch and the gap, sampled
-    finely over the period, stays positive; and it covers many of them."""
+    """Random walks of a few periods from 10,000 measured gaps (waiting and flying balls):
+    every period the certificate covers is one where the search finds no touch and the
+    gap, sampled finely over the period, stays positive; and it covers many of them."""
     covered = touched = 0
     for k in range(10_000):
-        q_c = Q + rng.uniform(-0.3, 0.3, 6)
-        tip = robot.kinematics(q_c)
+        q = Q + rng.uniform(-0.3, 0.3, 6)
+        tip = robot.kinematics(q)
         offset = rng.normal(size=3)
         where = tip.position + rng.uniform(0.0, 0.08) * offset / np.linalg.norm(offset)
-        ball = Ball(where + (FACE + rng.uniform(-0.01, 0.05)) * tip.normal, WORLD.ball_radius, -1.0)
-        t_c = 0.0
+        ball = Ball(where + (FACE + rng.uniform(-0.01, 0.08)) * tip.normal, WORLD.ball_radius, -1.0)
+        t = 0.0
         if k % 2:
             ball.launch(0.0, rng.uniform(-1.0, 1.0, 3))
-            t_c = rng.uniform(0.0, 0.05)
-        certificate = GapCertificate(
-            q_c, ball, t_c, contact.start_gap(robot, q_c, 0 * Q, t_c, ball)
-        )
-        q = q_c + rng.uniform(-0.003, 0.003, 6)
+            t = rng.uniform(0.0, 0.05)
         qd = rng.uniform(-1.0, 1.0, 6)
-        t = t_c + (rng.uniform(0.0, 0.01) if k % 2 else 0.0)
-        if not certificate.covers(q, qd, ball, t, DT, contact.reach):
-            touched += contact.first_contact(robot, q, qd, t, DT, ball, Phase.HIT) is not None
-            continue
-        covered += 1
-        assert contact.first_contact(robot, q, qd, t, DT, ball, Phase.HIT) is None
-        gaps = [
-            contact.distance(robot, q + qd * s, ball.position(t + s))
-            for s in DT * np.linspace(0, 1, 9)
-        ]
-        assert min(gaps) > 0.0
-    assert covered > 2_500 and touched > 1_500
+        gap = contact.start_gap(robot, q, qd, t, ball)
+        certificate = GapCertificate(gap, ball, t, qd, DT)
+        for _ in range(3):  # the next periods, each with its own command
+            q, t, qd = q + qd * DT, t + DT, rng.uniform(-1.0, 1.0, 6)
+            if not certificate.covers(qd, ball, t, DT, contact.reach):
+                touched += contact.first_contact(robot, q, qd, t, DT, ball, Phase.HIT) is not None
+                break
+            covered += 1
+            assert contact.first_contact(robot, q, qd, t, DT, ball, Phase.HIT) is None
+            samples = DT * np.linspace(0.0, 1.0, 5)
+            assert (
+                min(contact.distance(robot, q + qd * s, ball.position(t + s)) for s in samples) > 0
+            )
+    assert covered > 10_000 and touched > 1_000
 
 
 def test_a_gap_certificate_lapses_with_the_flight_it_was_measured_in(robot, contact):
     """A launch changes the ball's path: the certificate of the wait no longer covers."""
     ball = ball_ahead(robot, 0.05, flying=False)
-    certificate = GapCertificate(Q, ball, 0.0, contact.start_gap(robot, Q, 0 * Q, 0.0, ball))
-    assert certificate.covers(Q, 0 * Q, ball, DT, DT, contact.reach)
-    ball.launch(DT, np.zeros(3))
-    assert not certificate.covers(Q, 0 * Q, ball, DT, DT, contact.reach)
+    certificate = GapCertificate(
+        contact.start_gap(robot, Q, 0 * Q, 0.0, ball), ball, 0.0, 0 * Q, DT
+    )
+    assert certificate.covers(0 * Q, ball, DT, DT, contact.reach)
+    ball.launch(2 * DT, np.zeros(3))
+    assert not certificate.covers(0 * Q, ball, 2 * DT, DT, contact.reach)

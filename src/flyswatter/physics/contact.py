@@ -186,39 +186,50 @@ GAP_MARGIN = 1e-9  # [m]: a certified gap stays this far above zero (rounding's 
 class GapCertificate:
     """A plate-ball gap measured once, and the periods it proves clear of any touch.
 
-    The gap g_c was measured with the arm at q_c and the ball at p_c. No plate
-    point is farther than ``reach`` from a joint axis, so at q the plate is
-    within reach |q - q_c|_1 of where it was (each joint's turn moves a point
-    no more than its distance from the axis times the angle), and the gap, a
-    distance to a convex box, changes by no more than the plate and the ball
-    move. A period [t, t + dt] from q with command qd is clear when
+    The gap g_c was measured at t_c with the arm at q_c. No plate point is
+    farther than ``reach`` from a joint axis, so the plate has moved no more
+    than reach times the joints' path since q_c (each joint's turn moves a
+    point no more than its distance from the axis times the angle; the path is
+    the sum of the periods' dt |qd|_1, at least |q - q_c|_1). The ball, in one
+    flight, has moved no more than (t - t_c)(|v(t_c)| + |g| (t - t_c)) (its
+    speed grows by |g| a second at most), and not at all while it waits. The
+    gap, a distance to a convex box, shrinks no more than the two together, so
+    a period whose end leaves
 
-        g_c - reach (|q - q_c|_1 + dt |qd|_1) - |p(t) - p_c| - dt v_max > GAP_MARGIN
+        g_c - reach path - ball's motion > GAP_MARGIN
 
-    with v_max = |v(t)| + |g| dt the ball's fastest in the period: every gap
-    :meth:`PlateContact.first_contact` would measure in it is then positive and
-    it would find no touch. Valid for one flight of the ball (or its wait):
-    a launch changes where the ball goes.
+    is one where every gap :meth:`PlateContact.first_contact` would measure is
+    positive: it would find no touch. Valid for one flight of the ball (or its
+    wait): a launch changes where the ball goes.
+
+    Args:
+        gap: g_c [m], measured at the start of the period [t, t + dt].
+        qd: that period's command [rad/s] (the period it is measured for).
     """
 
-    def __init__(self, q: np.ndarray, ball: Ball, t: float, gap: float) -> None:
-        self.q = q
-        self.ball_position = ball.position(t)
-        self.launch_time = ball.launch_time
+    def __init__(self, gap: float, ball: Ball, t: float, qd: np.ndarray, dt: float) -> None:
         self.gap = gap
+        self.t = t
+        self.launch_time = ball.launch_time
+        # [m/s]: the ball's speed at t_c (None: it waits and does not move)
+        self.speed = (
+            float(np.linalg.norm(ball.velocity(t))) if ball.launch_time is not None else None
+        )
+        self.path = dt * float(np.abs(qd).sum())  # [rad]: the joints' path to the period's end
 
-    def covers(
-        self, q: np.ndarray, qd: np.ndarray, ball: Ball, t: float, dt: float, reach: float
-    ) -> bool:
-        """Whether the period [t, t + dt] from q with command qd is proven clear of a touch."""
+    def covers(self, qd: np.ndarray, ball: Ball, t: float, dt: float, reach: float) -> bool:
+        """Whether the next period, [t, t + dt] with command qd, is proven clear of a touch.
+
+        The periods are asked in order, each once; a covered one adds its path.
+        """
         if ball.launch_time != self.launch_time:
             return False
-        arm = reach * (float(np.abs(q - self.q).sum()) + dt * float(np.abs(qd).sum()))
-        slack = self.gap - arm
+        path = self.path + dt * float(np.abs(qd).sum())
+        slack = self.gap - reach * path
+        if self.speed is not None:
+            elapsed = t + dt - self.t
+            slack -= elapsed * (self.speed + abs(ball.gravity) * elapsed)
         if slack <= GAP_MARGIN:
             return False
-        if ball.state is BallState.FLYING:
-            moved = float(np.linalg.norm(ball.position(t) - self.ball_position))
-            speed = float(np.linalg.norm(ball.velocity(t))) + abs(ball.gravity) * dt
-            slack -= moved + speed * dt
-        return slack > GAP_MARGIN
+        self.path = path
+        return True

@@ -117,10 +117,10 @@ class KinematicPhysics(Physics):
         if ball.state is BallState.RESTING:
             return None
         certificate = self._gap
-        if certificate is not None and certificate.covers(q, qd, ball, t, dt, contact.reach):
+        if certificate is not None and certificate.covers(qd, ball, t, dt, contact.reach):
             return None
         gap = contact.start_gap(self.robot, q, qd, t, ball)
-        self._gap = GapCertificate(q, ball, t, gap)
+        self._gap = GapCertificate(gap, ball, t, qd, dt)
         return contact.first_contact_from(gap, self.robot, q, qd, t, dt, ball)
 
     def coast(self, dt: float, until: float, samples: bool) -> list[Instant] | None:
