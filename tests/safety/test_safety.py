@@ -340,3 +340,51 @@ def test_no_safe_command_found_stops_the_arm(monitor):
     assert safety.exact_checks == 1 + FILTER_ROUNDS
     safety(SELF_FOLDED, np.zeros(6), DT)
     assert safety.exact_checks > 1 + FILTER_ROUNDS  # no certificate was left by the stop
+
+
+def test_the_revolved_base_bounds_every_base_pair_whatever_the_pan(monitor, rng):
+    """10,000 random configurations: each base pair's distance to the revolved base is no
+    more than its exact distance, and the same with the pan turned anywhere (coal's
+    distances, to their tolerance)."""
+    safety = SafetyFilter(monitor)
+    bodies, revolved = safety.self_collision, safety._revolved
+    assert len(revolved.pairs) > 0 and not revolved.rates[:, 0].any()
+    qs = rng.uniform(-np.pi, np.pi, (10_000, 6))
+    turned = qs.copy()
+    turned[:, 0] = rng.uniform(-np.pi, np.pi, len(qs))
+    placements = bodies.placements_at(qs)[1]
+    turned_placements = bodies.placements_at(turned)[1]
+    every = np.ones(len(revolved.pairs), dtype=bool)
+    for k in range(len(qs)):
+        around = revolved.distances(placements[k], every)
+        exact = bodies.pair_distances(
+            np.broadcast_to(placements[k], (len(revolved.pairs), *placements[k].shape)),
+            revolved.pairs,
+        )
+        assert np.all(around <= np.maximum(exact, 0.0) + 1e-6)
+        np.testing.assert_allclose(revolved.distances(turned_placements[k], every), around,
+                                   atol=1e-6)  # fmt: skip
+
+
+def test_a_swing_of_the_pan_by_the_base_is_certified_and_safe(monitor):
+    """The arm's upper arm close over the base, the pan swinging fast: the pan-free bound
+    lets most periods through without an exact check, and every one it lets through is
+    clear of the base."""
+    safety = SafetyFilter(monitor)
+    bodies = safety.self_collision
+    q = Q.copy()  # the upper arm 19 mm over the base, whatever the pan
+    base_pair = safety._revolved.pairs
+    qd = np.array([3.0, 0.05, 0.0, 0.0, 0.0, 0.0])
+    periods = 300
+    for _ in range(periods):
+        checks = safety.exact_checks
+        command = safety(q, qd, DT)
+        assert not command.modified
+        q = q + command.qd * DT
+        if safety.exact_checks == checks:
+            placements = bodies.placements_at(q[None])[1]
+            exact = bodies.pair_distances(
+                np.broadcast_to(placements[0], (len(base_pair), *placements[0].shape)), base_pair
+            )
+            assert exact.min() >= 0.0
+    assert safety.exact_checks < periods / 10

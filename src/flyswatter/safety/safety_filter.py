@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+import coal
 import numpy as np
 
 from flyswatter.safety.clearance import Clearance, ClearanceMonitor
@@ -56,18 +57,89 @@ class _Certificate:
         base: (2,) the plate's and the handle's distance to the base sphere.
         pairs: (P,) a lower bound of each pair's distance (exact for the pairs
             whose capsules come within CERTIFIED_SELF_DISTANCE).
-        slack: (G + 2 + P,) the three, end to end (the rows of the filter's
-            stacked displacement rates).
+        revolved: (R,) for each pair of the fixed base with a body, a lower bound
+            of its distance that no pan turn changes (:class:`_Revolved`; -inf
+            where not measured).
+        slack: (G + 2 + P,) the ground's, the base's and the pairs', end to end
+            (the rows of the filter's stacked displacement rates).
     """
 
     q: np.ndarray
     ground: np.ndarray
     base: np.ndarray
     pairs: np.ndarray
+    revolved: np.ndarray
     slack: np.ndarray = dataclasses.field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "slack", np.concatenate([self.ground, self.base, self.pairs]))
+
+
+REVOLVED_MARGIN = 1e-4  # [m]: a pan-free bound must leave this (coal's distances are approximate)
+
+
+class _Revolved:
+    """The fixed base body as the solid of revolution about the pan axis that holds it.
+
+    The pan joint turns every other body about the world z axis, and this
+    solid (a cylinder about that axis holding the base's hull) is the same
+    after any turn: a body's distance to it changes only with the joints
+    after the pan, and it is never more than the body's distance to the base
+    itself. So a pair of the base with a body stays apart while that distance,
+    measured at the certificate, is more than the other joints' displacement
+    bound (the pair's rates without the pan's column). The arm's swing turns
+    the pan fastest, and the base pair nearest the arm would lapse first.
+
+    Attributes:
+        pairs: (R,) the indices of the base's pairs in ``SelfCollision.pairs``.
+        others: (R,) the other body of each.
+        rates: (R, 6) their displacement rates, the pan's column zero.
+    """
+
+    def __init__(self, bodies: SelfCollision, pair_rates: np.ndarray) -> None:
+        model, collision = bodies.robot.model, bodies.robot.collision_model
+        pan = model.joints[1]
+        placement = model.jointPlacements[1]
+        self.pairs = np.zeros(0, dtype=int)
+        self.others = np.zeros(0, dtype=int)
+        self.rates = np.zeros((0, 6))
+        fixed = np.flatnonzero(bodies.joints == 0)
+        if (
+            pan.shortname() != "JointModelRZ"
+            or np.any(placement.translation[:2])
+            or len(fixed) != 1
+        ):
+            return  # no body fixed to the world, or a pan axis other than the world's z
+        if not np.array_equal(placement.rotation, np.eye(3)):
+            return
+        base = int(fixed[0])
+        M = collision.geometryObjects[bodies.indices[base]].placement  # in the world: joint 0
+        world = bodies.vertices[base] @ M.rotation.T + M.translation
+        radius = float(np.hypot(world[:, 0], world[:, 1]).max())
+        low, high = float(world[:, 2].min()), float(world[:, 2].max())
+        self.cylinder = coal.Cylinder(radius, high - low)
+        self.placement = coal.Transform3s(np.eye(3), np.array([0.0, 0.0, 0.5 * (low + high)]))
+        self.pairs = np.array([p for p, pair in enumerate(bodies.pairs) if base in pair], dtype=int)
+        self.others = np.array([int(sum(bodies.pairs[p]) - base) for p in self.pairs], dtype=int)
+        self.rates = pair_rates[self.pairs].copy()
+        self.rates[:, 0] = 0.0
+        self.shapes = bodies.shapes
+        self._request, self._result = coal.DistanceRequest(), coal.DistanceResult()
+
+    def distances(self, placements: np.ndarray, measured: np.ndarray) -> np.ndarray:
+        """(R,) each base pair's distance to the solid [m], for the pairs in ``measured``.
+
+        The others are -inf (no bound). ``placements``: (K, 4, 4) the bodies'.
+        """
+        out = np.full(len(self.pairs), -np.inf)
+        for j in np.flatnonzero(measured):
+            M = placements[self.others[j]]
+            placed = coal.Transform3s(M[:3, :3], M[:3, 3])
+            out[j] = coal.distance(
+                self.cylinder, self.placement, self.shapes[self.others[j]], placed,
+                self._request, self._result,
+            )  # fmt: skip
+        return out
 
 
 class SafetyFilter:
@@ -102,6 +174,7 @@ class SafetyFilter:
         self.rates = rates = DisplacementRates.of(bodies, monitor.ground_names)
         # every slack's rate in one matrix: one product bounds them all (a certificate's slack)
         self._stacked_rates = np.vstack([rates.ground, rates.base, rates.pairs])
+        self._revolved = _Revolved(bodies, rates.pairs)
         self._certificate: _Certificate | None = None
         self.exact_checks = 0  # exact checks made (a projected command may need several)
 
@@ -119,7 +192,9 @@ class SafetyFilter:
             np.broadcast_to(placements, (len(close), *placements.shape)), close
         )
         own = bodies.nearest(placements=placements, below=0.0) if pairs.min() < 0.0 else None
-        return clearance, own, _Certificate(q_next, ground, base, pairs)
+        revolved = self._revolved
+        around = revolved.distances(placements, pairs[revolved.pairs] < CERTIFIED_SELF_DISTANCE)
+        return clearance, own, _Certificate(q_next, ground, base, pairs, around)
 
     def _certified(self, q_next: np.ndarray) -> Clearance | None:
         """Lower bounds of the clearances at q_next if the last certificate covers it."""
@@ -127,10 +202,18 @@ class SafetyFilter:
         if certificate is None:
             return None
         # what is left of each slack (ground objects, base, pairs) after the motion from there
-        left = certificate.slack - self._stacked_rates @ np.abs(q_next - certificate.q)
-        if left.min() < 0.0:
-            return None
+        moved = np.abs(q_next - certificate.q)
+        left = certificate.slack - self._stacked_rates @ moved
         n_ground = len(certificate.ground)
+        if left.min() < 0.0:
+            # a pair of the base may still be proven apart by its pan-free bound
+            lapsed = np.flatnonzero(left < 0.0) - (n_ground + 2)
+            revolved = self._revolved
+            if lapsed[0] < 0 or not np.all(np.isin(lapsed, revolved.pairs)):
+                return None
+            rows = np.searchsorted(revolved.pairs, lapsed)
+            if np.any(certificate.revolved[rows] - revolved.rates[rows] @ moved < REVOLVED_MARGIN):
+                return None
         return self.monitor.summary(left[:n_ground], left[n_ground : n_ground + 2])
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
