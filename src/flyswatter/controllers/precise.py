@@ -19,6 +19,7 @@ from flyswatter.planning.base import Plan
 from flyswatter.trajectories.trajectory import Phase
 
 SPEED_LIMIT = UR10.speed  # [rad/s]
+_SPEED_LIMITS = np.asarray(SPEED_LIMIT, dtype=float).tolist()
 
 
 class PreciseController(Controller):
@@ -90,8 +91,12 @@ class PreciseController(Controller):
         """Scale the command down uniformly if any joint is above its UR10 limit.
 
         The result is never above a limit, not even by rounding: |qd_i| /
-        limit_i <= 1 exactly, as the promise's speed check reads it.
+        limit_i <= 1 exactly, as the promise's speed check reads it. The
+        common case, every joint within its limit, is decided in scalars (a
+        NaN fails it, and then NumPy's ratio, NaN, decides as before).
         """
+        if all(abs(v) <= limit for v, limit in zip(qd.tolist(), _SPEED_LIMITS, strict=True)):
+            return qd
         ratio = float(np.max(np.abs(qd) / SPEED_LIMIT))
         if ratio <= 1.0:
             return qd

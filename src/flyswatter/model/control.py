@@ -86,9 +86,22 @@ def orientation_error(R_current: np.ndarray, R_desired: np.ndarray) -> np.ndarra
     """e_o = (r x r_d summed over the three axes) / 2 [rad, world].
 
     Small-angle rotation that takes R_current to R_desired (Siciliano et al.,
-    "Robotics", eq. 3.84).
+    "Robotics", eq. 3.84). In scalars: the control loop takes it every period,
+    and a NumPy call costs more than its nine products; the cross products
+    and their sum are NumPy's own operations in its order, to the bit.
     """
-    return 0.5 * geometry.cross(R_current.T, R_desired.T).sum(axis=0)
+    return np.array(_orientation_error(R_current.tolist(), R_desired.tolist()))
+
+
+def _orientation_error(a: list[list[float]], b: list[list[float]]) -> list[float]:
+    """:func:`orientation_error` of two rotations as nested lists (rows)."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = b
+    # column i of each: r_i x d_i, summed over i in order
+    x = (a10 * b20 - a20 * b10) + (a11 * b21 - a21 * b11) + (a12 * b22 - a22 * b12)
+    y = (a20 * b00 - a00 * b20) + (a21 * b01 - a01 * b21) + (a22 * b02 - a02 * b22)
+    z = (a00 * b10 - a10 * b00) + (a01 * b11 - a11 * b01) + (a02 * b12 - a12 * b02)
+    return [0.5 * x, 0.5 * y, 0.5 * z]
 
 
 def normal_error(normal_current: np.ndarray, normal_desired: np.ndarray) -> np.ndarray:
@@ -121,16 +134,25 @@ def task_rows(
     FULL: J = J_tip (6 rows), x = [v_d + k e_p; w_d + k e_o].
     HIT: J = adjusted Jacobian (5 rows), x = [v_d + k e_p; tilt/roll rows of
     R^T (w_d + k n_error)], so the pan about the normal stays free.
+
+    The 3-vectors' arithmetic in scalars (NumPy's operations in its order).
     """
     rotation = kin.rotation
-    x = np.empty(int(tasks))
-    x[:3] = target.linear_velocity + gain * (target.position - kin.position)
+    R = rotation.tolist()
+    R_d = target.rotation.tolist()
+    v_d, w_d = target.linear_velocity.tolist(), target.angular_velocity.tolist()
+    p, p_d = kin.position.tolist(), target.position.tolist()
+    linear = [v_d[i] + gain * (p_d[i] - p[i]) for i in range(3)]
     if tasks is TaskSet.FULL:
-        e_o = orientation_error(rotation, target.rotation)
-        x[3:] = target.angular_velocity + gain * e_o
-        return kin.J_tip, x
-    e_n = normal_error(rotation[:, 0], target.rotation[:, 0])
-    x[3:] = adjusted_angular_velocity(rotation, target.angular_velocity + gain * e_n)
+        e_o = _orientation_error(R, R_d)
+        return kin.J_tip, np.array(linear + [w_d[i] + gain * e_o[i] for i in range(3)])
+    (n0, _, _), (n1, _, _), (n2, _, _) = R
+    (d0, _, _), (d1, _, _), (d2, _, _) = R_d
+    e_n = (n1 * d2 - n2 * d1, n2 * d0 - n0 * d2, n0 * d1 - n1 * d0)  # normal_error
+    w = np.array([w_d[i] + gain * e_n[i] for i in range(3)])
+    x = np.empty(int(tasks))
+    x[:3] = linear
+    x[3:] = adjusted_angular_velocity(rotation, w)
     return adjusted_jacobian(rotation, kin.J_tip), x
 
 
@@ -163,25 +185,26 @@ def repulsion_forces(kin: TipKinematics, gains: RepulsionGains) -> tuple[np.ndar
     The report writes the tip-base direction as the *negated* signs of
     (tip - base), which would pull the tip into the base; its stated intent is
     to repel, and that is what is done here.
+
+    In scalars, as :func:`orientation_error` (the same operations as NumPy's).
     """
-    tip = kin.position
-    elbow = kin.elbow_world
+    position = kin.position
+    t0, t1, t2 = position.tolist()
+    e0, e1, e2 = kin.elbow_world.tolist()
     # the ground forces point up, (0, 0, f): their moments r x f are (r_y f, -r_x f, 0)
-    f_elbow = gains.gain * math.exp(-elbow[2] / gains.decay)
-    f_tip_ground = gains.gain * math.exp(-tip[2] / gains.decay)
-    distance = math.sqrt(tip[0] ** 2 + tip[1] ** 2 + tip[2] ** 2)
+    f_elbow = gains.gain * math.exp(-e2 / gains.decay)
+    f_tip_ground = gains.gain * math.exp(-t2 / gains.decay)
+    distance = math.sqrt(t0**2 + t1**2 + t2**2)
     if gains.base_decay is None:
         magnitude = gains.gain * distance / max(distance, 1e-9) ** 2
     else:
         magnitude = gains.gain * math.exp(-(distance - gains.base_radius) / gains.base_decay)
-    f_tip_base = magnitude * np.sign(tip)
-    f_tip = f_tip_base.copy()
-    f_tip[2] += f_tip_ground
-    force = f_tip.copy()
-    force[2] += f_elbow
-    moment = geometry.cross(tip, f_tip)
-    moment[0] += elbow[1] * f_elbow
-    moment[1] -= elbow[0] * f_elbow
+    s0, s1, s2 = np.sign(position).tolist()
+    f0, f1, f2 = magnitude * s0, magnitude * s1, magnitude * s2 + f_tip_ground  # on the tip
+    force = np.array([f0, f1, f2 + f_elbow])
+    moment = np.array(
+        [t1 * f2 - t2 * f1 + e1 * f_elbow, t2 * f0 - t0 * f2 - e0 * f_elbow, t0 * f1 - t1 * f0]
+    )
     return force, moment
 
 
