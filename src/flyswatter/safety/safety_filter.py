@@ -174,7 +174,12 @@ class SafetyFilter:
         self.rates = rates = DisplacementRates.of(bodies, monitor.ground_names)
         # every slack's rate in one matrix: one product bounds them all (a certificate's slack)
         self._stacked_rates = np.vstack([rates.ground, rates.base, rates.pairs])
-        self._revolved = _Revolved(bodies, rates.pairs)
+        self._revolved = revolved = _Revolved(bodies, rates.pairs)
+        # each stacked slack's row in the revolved bounds (-1: none, not a base pair)
+        self._revolved_rows = np.full(len(self._stacked_rates), -1)
+        self._revolved_rows[len(rates.ground) + len(rates.base) + revolved.pairs] = np.arange(
+            len(revolved.pairs)
+        )
         self._certificate: _Certificate | None = None
         self.exact_checks = 0  # exact checks made (a projected command may need several)
 
@@ -207,11 +212,10 @@ class SafetyFilter:
         n_ground = len(certificate.ground)
         if left.min() < 0.0:
             # a pair of the base may still be proven apart by its pan-free bound
-            lapsed = np.flatnonzero(left < 0.0) - (n_ground + 2)
-            revolved = self._revolved
-            if lapsed[0] < 0 or not np.all(np.isin(lapsed, revolved.pairs)):
+            rows = self._revolved_rows[left < 0.0]
+            if rows.min() < 0:
                 return None
-            rows = np.searchsorted(revolved.pairs, lapsed)
+            revolved = self._revolved
             if np.any(certificate.revolved[rows] - revolved.rates[rows] @ moved < REVOLVED_MARGIN):
                 return None
         return self.monitor.summary(left[:n_ground], left[n_ground : n_ground + 2])
