@@ -303,3 +303,26 @@ def test_a_closing_speed_of_exactly_the_approach_speed_is_resting_contact():
     ball.launch(0.0, np.array([0.3, 0.0, -2.0 * APPROACH_SPEED]))
     v_out = resolve_impact(ImpactModel(), ball, 0.0, still, up)
     np.testing.assert_array_equal(v_out, [0.3, 0.0, 0.0])
+
+
+def test_the_flying_ball_is_where_the_closed_form_puts_it_to_the_bit(rng):
+    """10,000 random flights and times: the ball's scalar state equals
+    ballistics.position_at and velocity_at (the vectorised closed form) bit for bit."""
+    for k in range(10_000):
+        gravity = -rng.uniform(0.5, 10.0)
+        ball = Ball(rng.uniform(-1.0, 1.0, 3) + np.array([0.0, 0.0, 1.5]), 0.02, gravity)
+        if k % 5 == 0:  # a launch along an axis: zero components (and their signs)
+            velocity = np.zeros(3)
+            velocity[k % 3] = rng.choice([-1.0, 1.0]) * rng.uniform(0.0, 3.0)
+        else:
+            velocity = rng.normal(size=3)
+        launch = rng.uniform(0.0, 1.0)
+        ball.launch(launch, velocity)
+        t = launch + rng.uniform(0.0, 0.999) * (ball.landing_time - launch)
+        start = ball.launch_position
+        np.testing.assert_array_equal(
+            ball.position(t), ballistics.position_at(start, velocity, gravity, t - launch)
+        )
+        np.testing.assert_array_equal(
+            ball.velocity(t), ballistics.velocity_at(velocity, gravity, t - launch)
+        )

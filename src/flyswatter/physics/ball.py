@@ -82,7 +82,7 @@ class Ball:
         if t >= landing_time:
             return landing.copy()
         elapsed = max(0.0, t - launch_time)
-        return ballistics.position_at(launch_position, launch_velocity, self.gravity, elapsed)
+        return _position_at(launch_position, launch_velocity, self.gravity, elapsed)
 
     def velocity(self, t: float) -> np.ndarray:
         """Ball velocity at time t [m/s, world].
@@ -96,7 +96,27 @@ class Ball:
             return launch_velocity.copy()
         if t >= landing_time:
             return np.zeros(3)
-        return ballistics.velocity_at(launch_velocity, self.gravity, t - launch_time)
+        return _velocity_at(launch_velocity, self.gravity, t - launch_time)
+
+
+# The ball is asked for its state at one time, a few times a control period: the
+# closed forms of ballistics.position_at and velocity_at for one time, in scalars
+# (NumPy's operations in its order, the zero gravity terms included, so the same bits).
+
+
+def _position_at(start: np.ndarray, velocity: np.ndarray, gravity: float, tau: float) -> np.ndarray:
+    """:func:`ballistics.position_at <flyswatter.model.ballistics.position_at>` at one time."""
+    (s0, s1, s2), (v0, v1, v2) = start.tolist(), velocity.tolist()
+    drop, squared = 0.5 * gravity, tau * tau
+    flat = 0.5 * 0.0 * squared
+    return np.array([s0 + v0 * tau + flat, s1 + v1 * tau + flat, s2 + v2 * tau + drop * squared])
+
+
+def _velocity_at(velocity: np.ndarray, gravity: float, tau: float) -> np.ndarray:
+    """:func:`ballistics.velocity_at <flyswatter.model.ballistics.velocity_at>` at one time."""
+    v0, v1, v2 = velocity.tolist()
+    flat = 0.0 * tau
+    return np.array([v0 + flat, v1 + flat, v2 + gravity * tau])
 
 
 APPROACH_SPEED = 1e-6  # [m/s]: slower closing speeds are resting contact, not an impact
