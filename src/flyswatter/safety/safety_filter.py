@@ -181,6 +181,7 @@ class SafetyFilter:
             len(revolved.pairs)
         )
         self._certificate: _Certificate | None = None
+        self._ground_names = monitor.ground_names
         self.exact_checks = 0  # exact checks made (a projected command may need several)
 
     def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None, _Certificate]:
@@ -210,7 +211,8 @@ class SafetyFilter:
         moved = np.abs(q_next - certificate.q)
         left = certificate.slack - self._stacked_rates @ moved
         n_ground = len(certificate.ground)
-        if left.min() < 0.0:
+        smallest = left.min()
+        if smallest < 0.0:
             # a pair of the base may still be proven apart by its pan-free bound
             rows = self._revolved_rows[left < 0.0]
             if rows.min() < 0:
@@ -218,7 +220,13 @@ class SafetyFilter:
             revolved = self._revolved
             if np.any(certificate.revolved[rows] - revolved.rates[rows] @ moved < REVOLVED_MARGIN):
                 return None
-        return self.monitor.summary(left[:n_ground], left[n_ground : n_ground + 2])
+        if smallest != smallest:  # a NaN: NumPy's summary says where
+            return self.monitor.summary(left[:n_ground], left[n_ground : n_ground + 2])
+        # the summary in scalars: the first lowest object, as np.argmin finds it
+        ground = left[:n_ground].tolist()
+        lowest = min(ground)
+        base = min(left[n_ground : n_ground + 2].tolist())
+        return Clearance(lowest, base, self._ground_names[ground.index(lowest)])
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
         """The safe command nearest ``qd`` for the period [t, t + dt] from q."""

@@ -109,7 +109,7 @@ def run_episode(
             acceleration = controller.acceleration(plan, t, dt)
         else:
             phase, qd, acceleration = Phase.DONE, np.zeros_like(q), None
-        if safety_filter and stop_reason is None and np.any(qd):
+        if safety_filter and stop_reason is None and qd.any():
             filtered = safety(q, qd, dt)
             qd = filtered.qd
             filtered_periods += filtered.modified
@@ -126,10 +126,10 @@ def run_episode(
                     where = f"the swatter is {after.base * 1e3:.1f} mm from the base sphere"
                 stop_reason = f"protective stop at t={t:.3f} s: {where}"
                 phase = Phase.DONE
-        peak_ratio = max(peak_ratio, float(np.max(np.abs(qd) / speed_limit)))
+        peak_ratio = max(peak_ratio, float((np.abs(qd) / speed_limit).max()))
 
         _record(recorder, world.step(dt, qd, phase, acceleration), phase)
-        held = phase == Phase.DONE and not np.any(qd) and world.at_rest
+        held = phase == Phase.DONE and not qd.any() and world.at_rest
         if phase == Phase.DONE and ball.state is not BallState.FLYING and world.at_rest:
             break
     _record(recorder, world.finish(), Phase.DONE)
