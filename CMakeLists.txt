@@ -31,7 +31,8 @@ nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp
                     cpp/kinematics.cpp cpp/kinematics_module.cpp
                     cpp/distances.cpp cpp/distances_module.cpp
                     cpp/trajectories.cpp cpp/trajectory_bindings.cpp
-                    cpp/clearance.cpp cpp/clearance_bindings.cpp)
+                    cpp/clearance.cpp cpp/clearance_bindings.cpp
+                    cpp/tracking.cpp cpp/tracking_bindings.cpp)
 target_compile_features(_flyswatter_core PRIVATE cxx_std_17)
 # the core computes with NumPy's roundings, operation by operation: no fused multiply-add
 # (which x86-64's baseline lacks, but other targets contract into)

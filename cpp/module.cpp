@@ -16,6 +16,7 @@
 #include "distances.hpp"
 #include "dynamics.hpp"
 #include "kinematics.hpp"
+#include "tracking_bindings.hpp"
 #include "trajectories.hpp"
 
 namespace nb = nanobind;
@@ -65,6 +66,7 @@ NB_MODULE(_flyswatter_core, m) {
   flyswatter::bind_distances(m);
   flyswatter::bind_trajectories(m);
   flyswatter::bind_clearance(m);
+  flyswatter::bind_tracking(m);
 
   nb::class_<InverseDynamics>(m, "InverseDynamics",
                               "The motors' inverse dynamics of batches of samples.")

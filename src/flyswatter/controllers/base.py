@@ -10,21 +10,16 @@ the ground and base repulsion in its null space.
 from __future__ import annotations
 
 import abc
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
+from flyswatter.controllers.tracking import CompiledTracking
 from flyswatter.model import ur_kinematics
-from flyswatter.model.control import (
-    RepulsionGains,
-    TaskSet,
-    TipTarget,
-    repulsion_velocity,
-    task_priority_step,
-    task_rows,
-)
+from flyswatter.model.control import RepulsionGains, TaskSet
 from flyswatter.model.geometry import T_TOOL0_TIP
-from flyswatter.model.robot import SwatterRobot, TipKinematics
+from flyswatter.model.robot import SwatterRobot
 from flyswatter.planning.base import Plan
 from flyswatter.trajectories.trajectory import Phase
 
@@ -60,6 +55,8 @@ class Controller(abc.ABC):
         repulsion: the null-space repulsion's gains.
         use_feedforward: add the reference joint velocity to the command
             (precise mode) or not (the report).
+        speed_limit: the joint speeds :meth:`limit_velocity` scales every
+            command back onto (None: no limiter).
     """
 
     mode: str
@@ -67,6 +64,7 @@ class Controller(abc.ABC):
     singular_value_threshold: float
     repulsion: RepulsionGains
     use_feedforward: bool = False
+    speed_limit: np.ndarray | None = None  # [rad/s]: the limiter's (None: no limiter)
 
     def __init__(self, robot: SwatterRobot | None = None) -> None:
         self.robot = robot or SwatterRobot()
@@ -100,10 +98,14 @@ class Controller(abc.ABC):
         phase, q_d, qd_d = self.references(plan, times, dt)
         tip = ur_kinematics.link_placements(q_d)["tool0"] @ T_TOOL0_TIP
         twist = np.einsum("nij,nj->ni", ur_kinematics.point_jacobian(q_d, T_TOOL0_TIP[:3, 3]), qd_d)
+        # contiguous rows: each period hands its row to the compiled step as it is
+        position, rotation = (
+            np.ascontiguousarray(tip[:, :3, 3]),
+            np.ascontiguousarray(tip[:, :3, :3]),
+        )
         self._table = ReferenceTable(
-            plan, dt, phase, qd_d, tip[:, :3, 3], tip[:, :3, :3], twist,
-            self.accelerations(plan, times, dt),
-        )  # fmt: skip
+            plan, dt, phase, qd_d, position, rotation, twist, self.accelerations(plan, times, dt)
+        )
         return self._table
 
     def acceleration(self, plan: Plan, t: float, dt: float) -> np.ndarray | None:
@@ -131,39 +133,37 @@ class Controller(abc.ABC):
         With feed-forward, the reference velocity is commanded directly and
         the task step adds only the correction of the remaining task error.
         On the control grid (t = k dt) the reference and its tip target come
-        from the plan's :meth:`table`; elsewhere they are computed for t.
+        from the plan's :meth:`table`; elsewhere they are computed for t. The
+        step itself (kinematics, task rows, repulsion, task-priority step,
+        limiter) is one call into the compiled core (:attr:`tracking`).
         """
         row = self._row(plan, t, dt)
-        robot = self.robot
         if row is None:
             phase, q_d, qd_d = self.reference(plan, t, dt)
             if phase == Phase.DONE:
                 return phase, np.zeros_like(q)
-            kin_d = robot.kinematics(q_d)
-            twist_d = kin_d.J_tip @ qd_d
-            target = TipTarget(kin_d.position, kin_d.rotation, twist_d[:3], twist_d[3:])
+            kin_d = self.robot.kinematics(q_d)
+            position, rotation, twist = kin_d.position, kin_d.rotation, kin_d.J_tip @ qd_d
         else:
             table, k = row
             phase, qd_d = Phase(int(table.phase[k])), table.qd[k]
             if phase == Phase.DONE:
                 return phase, np.zeros_like(q)
-            twist = table.twist[k]
-            target = TipTarget(table.position[k], table.rotation[k], twist[:3], twist[3:])
-        kin = robot.kinematics(q)
-        J, x = task_rows(self.tasks_for(phase), kin, target, self.task_gain)
-        secondary = self.secondary_velocity(kin, phase)
-        if not self.use_feedforward:
-            qd = task_priority_step(J, x, secondary, self.singular_value_threshold)
-            return phase, self.limit_velocity(qd)
-        # the task step only corrects what the feed-forward leaves undone
-        x -= J @ qd_d
-        qd = qd_d + task_priority_step(J, x, secondary, self.singular_value_threshold)
-        return phase, self.limit_velocity(qd)
+            position, rotation, twist = table.position[k], table.rotation[k], table.twist[k]
+        qd = self.tracking.command(q, self.tasks_for(phase), qd_d, position, rotation, twist)
+        return phase, qd
 
-    def secondary_velocity(self, kin: TipKinematics, phase: Phase) -> np.ndarray:
-        """The null-space task: the ground/base repulsion [rad/s]."""
-        return repulsion_velocity(kin, self.repulsion)
+    @functools.cached_property
+    def tracking(self) -> CompiledTracking:
+        """The compiled step of this controller's mode: its gains, feed-forward and limiter."""
+        return CompiledTracking(
+            self.robot, self.task_gain, self.singular_value_threshold, self.repulsion,
+            self.use_feedforward, self.speed_limit,
+        )  # fmt: skip
 
     def limit_velocity(self, qd: np.ndarray) -> np.ndarray:
-        """The joint-speed limiter applied to every command (none in seed mode)."""
+        """The joint-speed limiter applied to every command (none in seed mode).
+
+        The compiled step applies it (:attr:`speed_limit`); this is its rule.
+        """
         return qd

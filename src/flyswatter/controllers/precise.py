@@ -27,6 +27,7 @@ class PreciseController(Controller):
 
     mode = "precise"
     use_feedforward = True
+    speed_limit = SPEED_LIMIT
 
     def __init__(self, robot: SwatterRobot | None = None, config: PreciseConfig | None = None):
         super().__init__(robot)

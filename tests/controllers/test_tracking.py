@@ -1,0 +1,111 @@
+"""The compiled tracking step (flyswatter.controllers.tracking) against the Python step it
+replaced (tests/reference/tracking.py): bit for bit on random states and reference rows of
+both modes, and its errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flyswatter.config import UR10
+from flyswatter.controllers.precise import PreciseController
+from flyswatter.controllers.seed import SeedController
+from flyswatter.model.control import TaskSet
+from reference import tracking as reference
+
+SAMPLES = 10_000  # random (state, reference row) pairs per mode
+Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(47)
+
+
+def _row(
+    controller, rng
+) -> tuple[np.ndarray, TaskSet, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A random state and reference row: the reference near the state (tracking) or anywhere,
+    at speeds up to beyond the limits, in either task set."""
+    q_d = Q + rng.uniform(-1.5, 1.5, 6)
+    q = q_d + rng.normal(size=6) * rng.choice([0.0, 1e-6, 1e-3, 0.1, 1.0])
+    qd_d = rng.normal(size=6) * rng.choice([0.01, 0.5, 2.0]) * UR10.speed
+    kin = controller.robot.kinematics(q_d)
+    twist = kin.J_tip @ qd_d
+    tasks = TaskSet.HIT if rng.random() < 0.5 else TaskSet.FULL
+    rotation = np.ascontiguousarray(kin.rotation)
+    return q, tasks, qd_d, kin.position.copy(), rotation, twist
+
+
+@pytest.mark.parametrize("mode", [SeedController, PreciseController])
+def test_the_compiled_step_equals_the_python_step_bit_for_bit(robot, rng, mode):
+    controller = mode(robot)
+    limited = 0
+    for _ in range(SAMPLES):
+        row = _row(controller, rng)
+        qd = controller.tracking.command(*row)
+        np.testing.assert_array_equal(qd, reference.command(controller, *row))
+        limited += bool(np.any(np.abs(qd) == UR10.speed))
+    if mode is PreciseController:  # the limiter's branch was taken too
+        assert limited > SAMPLES // 20
+
+
+def test_a_singular_arm_is_stepped_as_the_python_step_steps_it(robot):
+    """The wrist singular (targeted removal of small singular values), and the arm stretched."""
+    controller = PreciseController(robot)
+    for q in (np.array([0.3, -1.2, 1.5, -0.8, 0.0, 0.2]), np.array([0.0, -np.pi / 2, 0, 0, 0, 0])):
+        kin = robot.kinematics(q)
+        rotation = np.ascontiguousarray(kin.rotation)
+        row = (q, TaskSet.FULL, np.zeros(6), kin.position + 0.01, rotation, np.full(6, 0.1))
+        np.testing.assert_array_equal(
+            controller.tracking.command(*row), reference.command(controller, *row)
+        )
+
+
+def test_a_nan_state_fails_as_the_python_step_fails(robot):
+    """NaN joints: LAPACK's SVD fails in both, with NumPy's error."""
+    controller = PreciseController(robot)
+    q = Q.copy()
+    q[2] = np.nan
+    kin = robot.kinematics(Q)
+    row = (
+        q,
+        TaskSet.FULL,
+        np.zeros(6),
+        kin.position,
+        np.ascontiguousarray(kin.rotation),
+        np.zeros(6),
+    )
+    with pytest.raises(np.linalg.LinAlgError):
+        reference.command(controller, *row)
+    with pytest.raises(np.linalg.LinAlgError):
+        controller.tracking.command(*row)
+
+
+@pytest.mark.parametrize(
+    "which, value",
+    [(0, np.zeros(5)), (2, np.zeros(7)), (3, np.zeros(2)), (4, np.zeros((3, 2))), (5, np.zeros(3))],
+)
+def test_wrong_shapes_are_refused(robot, which, value):
+    controller = PreciseController(robot)
+    kin = robot.kinematics(Q)
+    row = [
+        Q,
+        TaskSet.FULL,
+        np.zeros(6),
+        kin.position,
+        np.ascontiguousarray(kin.rotation),
+        np.zeros(6),
+    ]
+    row[which] = value
+    with pytest.raises(ValueError):
+        controller.tracking.command(*row)
+
+
+def test_a_task_count_other_than_5_or_6_is_refused(robot):
+    controller = PreciseController(robot)
+    kin = robot.kinematics(Q)
+    with pytest.raises(ValueError):
+        controller.tracking._core.command(
+            Q, 4, np.zeros(6), kin.position, np.ascontiguousarray(kin.rotation), np.zeros(6)
+        )
