@@ -63,11 +63,16 @@ class Ball:
 
     def _flight(self) -> tuple[float, np.ndarray, np.ndarray, float, np.ndarray]:
         """(launch time, position, velocity, landing time, position) of a launched ball."""
-        launch = (self.launch_time, self.launch_position, self.launch_velocity)
-        landing = (self.landing_time, self.landing_position)
-        if any(value is None for value in (*launch, *landing)):
+        launch_time, launch_position, launch_velocity = (
+            self.launch_time, self.launch_position, self.launch_velocity
+        )  # fmt: skip
+        landing_time, landing_position = self.landing_time, self.landing_position
+        if (
+            launch_time is None or launch_position is None or launch_velocity is None
+            or landing_time is None or landing_position is None
+        ):  # fmt: skip
             raise RuntimeError("the ball has not been launched")
-        return launch + landing  # type: ignore[return-value]
+        return launch_time, launch_position, launch_velocity, landing_time, landing_position
 
     def update(self, t: float) -> None:
         """Advance the state machine to time t (flying -> resting)."""

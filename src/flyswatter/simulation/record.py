@@ -30,6 +30,7 @@ SAMPLE_KEYS = (
 )
 # what a simulator records of each sample; the tip's come from the joints at the end
 STATE_KEYS = ("t", "q", "qd", "ball_pos", "ball_vel", "phase")
+_ARRAY_KEYS = ("q", "qd", "ball_pos", "ball_vel")  # the STATE_KEYS that are vectors
 
 
 @dataclass(frozen=True)
@@ -150,10 +151,17 @@ class Recorder:
         self.release_index = -1
 
     def append(self, **sample) -> int:
-        """Add one sample (the STATE_KEYS); returns its index."""
-        for key in STATE_KEYS:
-            self.rows[key].append(np.array(sample[key], dtype=float if key != "phase" else int))
-        return len(self.rows["t"]) - 1
+        """Add one sample (the STATE_KEYS); returns its index.
+
+        The arrays are copied now (a backend may reuse its own); the scalars, time
+        and phase, are kept as numbers and become arrays in :meth:`build`.
+        """
+        rows = self.rows
+        for key in _ARRAY_KEYS:
+            rows[key].append(np.array(sample[key], dtype=float))
+        rows["t"].append(float(sample["t"]))
+        rows["phase"].append(int(sample["phase"]))
+        return len(rows["t"]) - 1
 
     def build(
         self,
@@ -165,7 +173,9 @@ class Recorder:
         tips: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]],
     ) -> EpisodeRecord:
         """The finished record; ``tips(q, qd)`` gives every sample's (tip_pos, tip_vel, tip_rot)."""
-        a = {key: np.stack(self.rows[key]) for key in STATE_KEYS}
+        a = {key: np.stack(self.rows[key]) for key in _ARRAY_KEYS}
+        a["t"] = np.array(self.rows["t"], dtype=float)
+        a["phase"] = np.array(self.rows["phase"], dtype=int)
         a["tip_pos"], a["tip_vel"], a["tip_rot"] = tips(a["q"], a["qd"])
         return EpisodeRecord(
             t=a["t"],
