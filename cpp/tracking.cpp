@@ -1,8 +1,8 @@
 #include "tracking.hpp"
 
-#include <algorithm>
 #include <math.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
