@@ -95,6 +95,7 @@ class CompiledTracking:
         Raises:
             numpy.linalg.LinAlgError: the SVD did not converge (a NaN), as NumPy's would.
         """
+        q, qd_d = np.asarray(q, dtype=float), np.asarray(qd_d, dtype=float)
         info, qd = self._core.command(q, int(tasks), qd_d, position, rotation, twist)
         if info != 0:
             raise np.linalg.LinAlgError(f"SVD did not converge (dgesvd info {info})")
