@@ -4,6 +4,8 @@ both modes, and its errors."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -108,4 +110,50 @@ def test_a_task_count_other_than_5_or_6_is_refused(robot):
     with pytest.raises(ValueError):
         controller.tracking._core.command(
             Q, 4, np.zeros(6), kin.position, np.ascontiguousarray(kin.rotation), np.zeros(6)
+        )
+
+
+class _PythonStep:
+    """The Python step in the compiled step's place (its ``command``)."""
+
+    def __init__(self, controller) -> None:
+        self.controller = controller
+
+    def command(self, q, tasks, qd_d, position, rotation, twist) -> np.ndarray:
+        return reference.command(self.controller, q, tasks, qd_d, position, rotation, twist)
+
+
+def _episodes():
+    """A seeded handful of random scenarios (precise) and two of the report's (both modes)."""
+    from flyswatter.evaluation.generators import random_scenarios, report_specs
+
+    report = [spec.scenario() for spec in report_specs()[:2]]
+    drawn = [spec.scenario() for spec in random_scenarios(3, seed=11)]
+    return [("precise", s) for s in drawn + report] + [("seed", s) for s in report]
+
+
+def test_whole_episodes_are_recorded_the_same_with_either_step():
+    """Kinematic episodes run with the compiled step and with the Python one: the same
+    records, sample for sample and bit for bit, and the same results."""
+    from flyswatter.simulation.record import SAMPLE_KEYS
+    from flyswatter.simulation.system import System
+
+    systems = {mode: System(mode, physics="kinematic") for mode in ("precise", "seed")}
+    for mode, scenario in _episodes():
+        system = systems[mode]
+        planned = system.plan(scenario)
+        compiled = system.run(scenario, planned)
+        system.controller.__dict__["tracking"] = _PythonStep(system.controller)
+        try:
+            python = system.run(scenario, planned)
+        finally:
+            del system.controller.__dict__["tracking"]
+        assert compiled.record is not None and python.record is not None
+        assert len(compiled.record) == len(python.record) > 1
+        for key in SAMPLE_KEYS:
+            np.testing.assert_array_equal(
+                getattr(compiled.record, key), getattr(python.record, key)
+            )
+        assert dataclasses.replace(compiled, record=None) == dataclasses.replace(
+            python, record=None
         )
