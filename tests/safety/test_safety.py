@@ -388,3 +388,27 @@ def test_a_swing_of_the_pan_by_the_base_is_certified_and_safe(monitor):
             )
             assert exact.min() >= 0.0
     assert safety.exact_checks < periods / 10
+
+
+def test_exact_checks_taken_ahead_cover_steady_motions_with_fewer_checks(monitor, monkeypatch):
+    """A steady motion past the base and over the ground: checked ahead along the command,
+    the filter lets the same commands through with fewer exact checks, and every command it
+    lets through on a certificate is safe where it leads."""
+    from flyswatter.safety import safety_filter
+
+    qd = np.array([0.5, 1.0, -1.5, 1.0, 0.5, 0.5])
+    checks = {}
+    for ahead in (0, safety_filter.AHEAD_PERIODS):
+        monkeypatch.setattr(safety_filter, "AHEAD_PERIODS", ahead)
+        safety = SafetyFilter(monitor)
+        q = Q.copy()
+        for _ in range(200):
+            before = safety.exact_checks
+            command = safety(q, qd, DT)
+            assert not command.modified
+            q = q + command.qd * DT
+            if safety.exact_checks == before:
+                assert monitor.clearance(q).safe
+                assert safety.self_collision.minimum(q).distance >= 0.0
+        checks[ahead] = safety.exact_checks
+    assert checks[0] > 10 and checks[safety_filter.AHEAD_PERIODS] < checks[0]

@@ -24,6 +24,9 @@ SELF_WATCH_DISTANCE = 0.05  # [m]: the filter linearises the nearest pair nearer
 CERTIFIED_SELF_DISTANCE = 0.05
 FILTER_ROUNDS = 6  # re-linearisations before the filter gives up and stops the arm
 DUAL_ITERATIONS = 200  # Hildreth sweeps of the small projection QP
+# periods, at most, that an exact check is taken ahead along the command (farther, the arm
+# has usually sped up since the lapsed certificate, and the check misses the period)
+AHEAD_PERIODS = 4
 
 
 @dataclass(frozen=True)
@@ -181,6 +184,7 @@ class SafetyFilter:
             len(revolved.pairs)
         )
         self._certificate: _Certificate | None = None
+        self._covered = 0  # commands the certificate covered since its exact check
         self._ground_names = monitor.ground_names
         self.exact_checks = 0  # exact checks made (a projected command may need several)
 
@@ -228,12 +232,37 @@ class SafetyFilter:
         base = min(left[n_ground : n_ground + 2].tolist())
         return Clearance(lowest, base, self._ground_names[ground.index(lowest)])
 
+    def _certified_ahead(self, q_next: np.ndarray, qd: np.ndarray, dt: float) -> Clearance | None:
+        """Lower bounds at q_next from an exact check further along the command, if they hold.
+
+        The certificate that just lapsed covered :attr:`_covered` commands from where it
+        was measured, most of them ahead of it: one measured half as many periods further
+        along this command covers q_next as well while the arm keeps its way, and about as
+        many periods past it. If it does not cover q_next (or finds the arm unsafe there),
+        the lapsed one stays and q_next is checked exactly, as without it.
+        """
+        lookahead = min(self._covered // 2, AHEAD_PERIODS)
+        if lookahead == 0:
+            return None
+        after, own, measured = self._after(q_next + qd * (dt * lookahead))
+        if not after.safe or own is not None:
+            return None
+        lapsed, self._certificate = self._certificate, measured
+        bound = self._certified(q_next)
+        if bound is None:
+            self._certificate = lapsed
+        return bound
+
     def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
         """The safe command nearest ``qd`` for the period [t, t + dt] from q."""
         q_next = q + qd * dt
         bound = self._certified(q_next)
+        if bound is None:
+            bound = self._certified_ahead(q_next, qd, dt)
         if bound is not None:
+            self._covered += 1
             return FilteredCommand(qd, bound, modified=False, stopped=False)
+        self._covered = 0
         after, own, measured = self._after(q_next)
         if after.safe and own is None:
             self._certificate = measured
