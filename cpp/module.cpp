@@ -18,6 +18,7 @@
 #include "kinematics.hpp"
 #include "proof.hpp"
 #include "time_scaling_bindings.hpp"
+#include "tracking_bindings.hpp"
 #include "trajectories.hpp"
 
 namespace nb = nanobind;
@@ -68,6 +69,7 @@ NB_MODULE(_flyswatter_core, m) {
   flyswatter::bind_trajectories(m);
   flyswatter::bind_clearance(m);
   flyswatter::bind_proof(m);
+  flyswatter::bind_tracking(m);
 
   nb::class_<InverseDynamics>(m, "InverseDynamics",
                               "The motors' inverse dynamics of batches of samples.")

@@ -135,8 +135,29 @@ class PlateContact(ContactModel):
         """The first s in [0, dt] where the gap closes, to BISECTION_TOLERANCE."""
         if ball.state is BallState.RESTING:
             return None
+        return self.first_contact_from(self.start_gap(robot, q, qd, t, ball), robot, q, qd, t, dt,
+                                       ball)  # fmt: skip
+
+    def start_gap(self, robot: SwatterRobot, q: np.ndarray, qd: np.ndarray, t: float,
+                  ball: Ball) -> float:  # fmt: skip
+        """The gap [m] at the start of the period [t, t + dt] from q with command qd."""
+        return self._gap(robot, q, qd, t, 0.0, ball)
+
+    def first_contact_from(
+        self,
+        gap: float,
+        robot: SwatterRobot,
+        q: np.ndarray,
+        qd: np.ndarray,
+        t: float,
+        dt: float,
+        ball: Ball,
+    ) -> float | None:
+        """:meth:`first_contact` of a period whose starting ``gap`` [m] is already measured.
+
+        The ball is waiting or flying (a resting ball is never touched).
+        """
         previous_s = 0.0
-        gap = self._gap(robot, q, qd, t, 0.0, ball)
         if gap <= 0.0:
             # Already touching at the period start. For a flying ball that is an impact
             # only if the plate closes on it, which ball_velocity_after decides (it returns
@@ -157,3 +178,58 @@ class PlateContact(ContactModel):
                 return t + hi
             previous_s = s
         return None
+
+
+GAP_MARGIN = 1e-9  # [m]: a certified gap stays this far above zero (rounding's room)
+
+
+class GapCertificate:
+    """A plate-ball gap measured once, and the periods it proves clear of any touch.
+
+    The gap g_c was measured at t_c with the arm at q_c. No plate point is
+    farther than ``reach`` from a joint axis, so the plate has moved no more
+    than reach times the joints' path since q_c (each joint's turn moves a
+    point no more than its distance from the axis times the angle; the path is
+    the sum of the periods' dt |qd|_1, at least |q - q_c|_1). The ball, in one
+    flight, has moved no more than (t - t_c)(|v(t_c)| + |g| (t - t_c)) (its
+    speed grows by |g| a second at most), and not at all while it waits. The
+    gap, a distance to a convex box, shrinks no more than the two together, so
+    a period whose end leaves
+
+        g_c - reach path - ball's motion > GAP_MARGIN
+
+    is one where every gap :meth:`PlateContact.first_contact` would measure is
+    positive: it would find no touch. Valid for one flight of the ball (or its
+    wait): a launch changes where the ball goes.
+
+    Args:
+        gap: g_c [m], measured at the start of the period [t, t + dt].
+        qd: that period's command [rad/s] (the period it is measured for).
+    """
+
+    def __init__(self, gap: float, ball: Ball, t: float, qd: np.ndarray, dt: float) -> None:
+        self.gap = gap
+        self.t = t
+        self.launch_time = ball.launch_time
+        # [m/s]: the ball's speed at t_c (None: it waits and does not move)
+        self.speed = (
+            float(np.linalg.norm(ball.velocity(t))) if ball.launch_time is not None else None
+        )
+        self.path = dt * float(np.abs(qd).sum())  # [rad]: the joints' path to the period's end
+
+    def covers(self, qd: np.ndarray, ball: Ball, t: float, dt: float, reach: float) -> bool:
+        """Whether the next period, [t, t + dt] with command qd, is proven clear of a touch.
+
+        The periods are asked in order, each once; a covered one adds its path.
+        """
+        if ball.launch_time != self.launch_time:
+            return False
+        path = self.path + dt * float(np.abs(qd).sum())
+        slack = self.gap - reach * path
+        if self.speed is not None:
+            elapsed = t + dt - self.t
+            slack -= elapsed * (self.speed + abs(ball.gravity) * elapsed)
+        if slack <= GAP_MARGIN:
+            return False
+        self.path = path
+        return True

@@ -9,8 +9,10 @@ differential IK), and only if none is found stops the arm (a protective stop).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
+import coal
 import numpy as np
 
 from flyswatter.safety.clearance import Clearance, ClearanceMonitor
@@ -22,6 +24,9 @@ SELF_WATCH_DISTANCE = 0.05  # [m]: the filter linearises the nearest pair nearer
 CERTIFIED_SELF_DISTANCE = 0.05
 FILTER_ROUNDS = 6  # re-linearisations before the filter gives up and stops the arm
 DUAL_ITERATIONS = 200  # Hildreth sweeps of the small projection QP
+# periods, at most, that an exact check is taken ahead along the command (farther, the arm
+# has usually sped up since the lapsed certificate, and the check misses the period)
+AHEAD_PERIODS = 4
 
 
 @dataclass(frozen=True)
@@ -55,12 +60,89 @@ class _Certificate:
         base: (2,) the plate's and the handle's distance to the base sphere.
         pairs: (P,) a lower bound of each pair's distance (exact for the pairs
             whose capsules come within CERTIFIED_SELF_DISTANCE).
+        revolved: (R,) for each pair of the fixed base with a body, a lower bound
+            of its distance that no pan turn changes (:class:`_Revolved`; -inf
+            where not measured).
+        slack: (G + 2 + P,) the ground's, the base's and the pairs', end to end
+            (the rows of the filter's stacked displacement rates).
     """
 
     q: np.ndarray
     ground: np.ndarray
     base: np.ndarray
     pairs: np.ndarray
+    revolved: np.ndarray
+    slack: np.ndarray = dataclasses.field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "slack", np.concatenate([self.ground, self.base, self.pairs]))
+
+
+REVOLVED_MARGIN = 1e-4  # [m]: a pan-free bound must leave this (coal's distances are approximate)
+
+
+class _Revolved:
+    """The fixed base body as the solid of revolution about the pan axis that holds it.
+
+    The pan joint turns every other body about the world z axis, and this
+    solid (a cylinder about that axis holding the base's hull) is the same
+    after any turn: a body's distance to it changes only with the joints
+    after the pan, and it is never more than the body's distance to the base
+    itself. So a pair of the base with a body stays apart while that distance,
+    measured at the certificate, is more than the other joints' displacement
+    bound (the pair's rates without the pan's column). The arm's swing turns
+    the pan fastest, and the base pair nearest the arm would lapse first.
+
+    Attributes:
+        pairs: (R,) the indices of the base's pairs in ``SelfCollision.pairs``.
+        others: (R,) the other body of each.
+        rates: (R, 6) their displacement rates, the pan's column zero.
+    """
+
+    def __init__(self, bodies: SelfCollision, pair_rates: np.ndarray) -> None:
+        model, collision = bodies.robot.model, bodies.robot.collision_model
+        pan = model.joints[1]
+        placement = model.jointPlacements[1]
+        self.pairs = np.zeros(0, dtype=int)
+        self.others = np.zeros(0, dtype=int)
+        self.rates = np.zeros((0, 6))
+        fixed = np.flatnonzero(bodies.joints == 0)
+        if (
+            pan.shortname() != "JointModelRZ"
+            or np.any(placement.translation[:2])
+            or len(fixed) != 1
+        ):
+            return  # no body fixed to the world, or a pan axis other than the world's z
+        if not np.array_equal(placement.rotation, np.eye(3)):
+            return
+        base = int(fixed[0])
+        M = collision.geometryObjects[bodies.indices[base]].placement  # in the world: joint 0
+        world = bodies.vertices[base] @ M.rotation.T + M.translation
+        radius = float(np.hypot(world[:, 0], world[:, 1]).max())
+        low, high = float(world[:, 2].min()), float(world[:, 2].max())
+        self.cylinder = coal.Cylinder(radius, high - low)
+        self.placement = coal.Transform3s(np.eye(3), np.array([0.0, 0.0, 0.5 * (low + high)]))
+        self.pairs = np.array([p for p, pair in enumerate(bodies.pairs) if base in pair], dtype=int)
+        self.others = np.array([int(sum(bodies.pairs[p]) - base) for p in self.pairs], dtype=int)
+        self.rates = pair_rates[self.pairs].copy()
+        self.rates[:, 0] = 0.0
+        self.shapes = bodies.shapes
+        self._request, self._result = coal.DistanceRequest(), coal.DistanceResult()
+
+    def distances(self, placements: np.ndarray, measured: np.ndarray) -> np.ndarray:
+        """(R,) each base pair's distance to the solid [m], for the pairs in ``measured``.
+
+        The others are -inf (no bound). ``placements``: (K, 4, 4) the bodies'.
+        """
+        out = np.full(len(self.pairs), -np.inf)
+        for j in np.flatnonzero(measured):
+            M = placements[self.others[j]]
+            placed = coal.Transform3s(M[:3, :3], M[:3, 3])
+            out[j] = coal.distance(
+                self.cylinder, self.placement, self.shapes[self.others[j]], placed,
+                self._request, self._result,
+            )  # fmt: skip
+        return out
 
 
 class SafetyFilter:
@@ -92,8 +174,18 @@ class SafetyFilter:
         self.monitor = monitor
         self.margin = margin
         self.self_collision = bodies = self_collision or SelfCollision(monitor.robot)
-        self.rates = DisplacementRates.of(bodies, monitor.ground_names)
+        self.rates = rates = DisplacementRates.of(bodies, monitor.ground_names)
+        # every slack's rate in one matrix: one product bounds them all (a certificate's slack)
+        self._stacked_rates = np.vstack([rates.ground, rates.base, rates.pairs])
+        self._revolved = revolved = _Revolved(bodies, rates.pairs)
+        # each stacked slack's row in the revolved bounds (-1: none, not a base pair)
+        self._revolved_rows = np.full(len(self._stacked_rates), -1)
+        self._revolved_rows[len(rates.ground) + len(rates.base) + revolved.pairs] = np.arange(
+            len(revolved.pairs)
+        )
         self._certificate: _Certificate | None = None
+        self._covered = 0  # commands the certificate covered since its exact check
+        self._ground_names = monitor.ground_names
         self.exact_checks = 0  # exact checks made (a projected command may need several)
 
     def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None, _Certificate]:
@@ -110,29 +202,67 @@ class SafetyFilter:
             np.broadcast_to(placements, (len(close), *placements.shape)), close
         )
         own = bodies.nearest(placements=placements, below=0.0) if pairs.min() < 0.0 else None
-        return clearance, own, _Certificate(q_next, ground, base, pairs)
+        revolved = self._revolved
+        around = revolved.distances(placements, pairs[revolved.pairs] < CERTIFIED_SELF_DISTANCE)
+        return clearance, own, _Certificate(q_next, ground, base, pairs, around)
 
     def _certified(self, q_next: np.ndarray) -> Clearance | None:
         """Lower bounds of the clearances at q_next if the last certificate covers it."""
         certificate = self._certificate
         if certificate is None:
             return None
+        # what is left of each slack (ground objects, base, pairs) after the motion from there
         moved = np.abs(q_next - certificate.q)
-        rates = self.rates
-        ground = certificate.ground - rates.ground @ moved
-        base = certificate.base - rates.base @ moved
-        if ground.min() < 0.0 or base.min() < 0.0:
+        left = certificate.slack - self._stacked_rates @ moved
+        n_ground = len(certificate.ground)
+        smallest = left.min()
+        if smallest < 0.0:
+            # a pair of the base may still be proven apart by its pan-free bound
+            rows = self._revolved_rows[left < 0.0]
+            if rows.min() < 0:
+                return None
+            revolved = self._revolved
+            if np.any(certificate.revolved[rows] - revolved.rates[rows] @ moved < REVOLVED_MARGIN):
+                return None
+        if smallest != smallest:  # a NaN: NumPy's summary says where
+            return self.monitor.summary(left[:n_ground], left[n_ground : n_ground + 2])
+        # the summary in scalars: the first lowest object, as np.argmin finds it
+        ground = left[:n_ground].tolist()
+        lowest = min(ground)
+        base = min(left[n_ground : n_ground + 2].tolist())
+        return Clearance(lowest, base, self._ground_names[ground.index(lowest)])
+
+    def _certified_ahead(self, q_next: np.ndarray, qd: np.ndarray, dt: float) -> Clearance | None:
+        """Lower bounds at q_next from an exact check further along the command, if they hold.
+
+        The certificate that just lapsed covered :attr:`_covered` commands from where it
+        was measured, most of them ahead of it: one measured half as many periods further
+        along this command covers q_next as well while the arm keeps its way, and about as
+        many periods past it. If it does not cover q_next (or finds the arm unsafe there),
+        the lapsed one stays and q_next is checked exactly, as without it.
+        """
+        lookahead = min(self._covered // 2, AHEAD_PERIODS)
+        if lookahead == 0:
             return None
-        if np.any(certificate.pairs < rates.pairs @ moved):
+        after, own, measured = self._after(q_next + qd * (dt * lookahead))
+        if not after.safe or own is not None:
             return None
-        return self.monitor.summary(ground, base)
+        lapsed, self._certificate = self._certificate, measured
+        bound = self._certified(q_next)
+        if bound is None:
+            self._certificate = lapsed
+        return bound
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, dt: float) -> FilteredCommand:
         """The safe command nearest ``qd`` for the period [t, t + dt] from q."""
         q_next = q + qd * dt
         bound = self._certified(q_next)
+        if bound is None:
+            bound = self._certified_ahead(q_next, qd, dt)
         if bound is not None:
+            self._covered += 1
             return FilteredCommand(qd, bound, modified=False, stopped=False)
+        self._covered = 0
         after, own, measured = self._after(q_next)
         if after.safe and own is None:
             self._certificate = measured
