@@ -194,3 +194,21 @@ class Samples:
     def where(self, mask: np.ndarray) -> Samples:
         """The samples where ``mask`` holds."""
         return Samples(self.t[mask], self.qd[mask], self.links[mask], self.placements[mask])
+
+    def span(self, start: int, stop: int) -> Samples:
+        """Samples ``start`` to ``stop`` (excluded): views, no copy."""
+        return Samples(
+            self.t[start:stop],
+            self.qd[start:stop],
+            self.links[start:stop],
+            self.placements[start:stop],
+        )
+
+    def then(self, later: Samples) -> Samples:
+        """These samples followed by ``later`` (whose times come after these)."""
+        return Samples(
+            np.concatenate([self.t, later.t]),
+            np.concatenate([self.qd, later.qd]),
+            np.concatenate([self.links, later.links]),
+            np.concatenate([self.placements, later.placements]),
+        )

@@ -245,20 +245,29 @@ class MotionCheck:
                 ]
             )
         )
-        samples = Samples.of(timeline, times[times >= 0.0], self.bodies)
-        t = samples.t
+        times = times[times >= 0.0]
+
+        # sorted, so each check's span is a run of consecutive samples; and each sample is
+        # of its own instant, so the approach's are taken first and the rest only once the
+        # checks that need just the approach pass (the same samples, a refusal sooner)
+        def upto(bound: float) -> int:  # the samples at t <= bound
+            return int(np.searchsorted(times, bound, side="right"))
+
+        def since(bound: float) -> int:  # the first sample at t >= bound
+            return int(np.searchsorted(times, bound, side="left"))
+
+        approach = Samples.of(timeline, times[: upto(contact)], self.bodies)
         others = [k for k in range(len(self.bodies.names)) if k != self.plate]
         # 1. the waiting ball: the plate until shortly before contact, the rest until then
-        early = samples.where(t <= contact - cfg.early_touch_window)
+        early = approach.span(0, upto(contact - cfg.early_touch_window))
         waiting = (_doubles(fly),)
         if (
             self.prove(Proven.WAITING_BALL, timeline, early, tolerance, [self.plate], waiting)[0]
             is not None
         ):
             return CheckResult(CheckFailure.PLATE_EARLY)
-        before = samples.where(t <= contact)
         if (
-            self.prove(Proven.WAITING_BALL, timeline, before, tolerance, others, waiting)[0]
+            self.prove(Proven.WAITING_BALL, timeline, approach, tolerance, others, waiting)[0]
             is not None
         ):
             return CheckResult(CheckFailure.ARM_EARLY)
@@ -268,8 +277,9 @@ class MotionCheck:
             return CheckResult(CheckFailure.JOINT_LIMITS)
         if not self._within_speed_limits(motion):
             return CheckResult(CheckFailure.JOINT_SPEEDS)
+        samples = approach.then(Samples.of(timeline, times[len(approach.t) :], self.bodies))
         # 3. ground and base
-        arm = samples.where(t <= timeline.end)
+        arm = samples.span(0, upto(timeline.end))
         failure, min_ground = self.prove(Proven.GROUND, timeline, arm, cfg.margins.ground)
         if failure is not None:
             lowest = self.clearance_at(timeline.state(np.array([failure]))[0][0])
@@ -308,14 +318,13 @@ class MotionCheck:
         window = ((motion.brake, motion.back), contact, min(separated, landing))
         if self.separation.prove(*window, fly, launch_velocity, scenario.gravity) is not None:
             return CheckResult(CheckFailure.CATCHES_UP)
-        after = (t >= contact) & (t <= landing)
-        later = samples.where(after & (t >= separated))
+        later = samples.span(since(separated), upto(landing))
         if (
             self.prove(Proven.FLYING_BALL, timeline, later, margin, [self.plate], flying)[0]
             is not None
         ):
             return CheckResult(CheckFailure.CATCHES_UP)
-        flown = samples.where(after)
+        flown = samples.span(since(contact), upto(landing))
         if self.prove(Proven.FLYING_BALL, timeline, flown, margin, others, flying)[0] is not None:
             return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
         return CheckResult(None, torque_ratio, min_ground, min_base, min_self=min_self)
