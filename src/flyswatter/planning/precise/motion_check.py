@@ -248,8 +248,9 @@ class MotionCheck:
         times = times[times >= 0.0]
 
         # sorted, so each check's span is a run of consecutive samples; and each sample is
-        # of its own instant, so the approach's are taken first and the rest only once the
-        # checks that need just the approach pass (the same samples, a refusal sooner)
+        # of its own instant, so they are taken in three runs, each once the checks before
+        # pass: the approach, the rest of the motion, the arm at rest (the same samples,
+        # a refusal sooner)
         def upto(bound: float) -> int:  # the samples at t <= bound
             return int(np.searchsorted(times, bound, side="right"))
 
@@ -277,9 +278,10 @@ class MotionCheck:
             return CheckResult(CheckFailure.JOINT_LIMITS)
         if not self._within_speed_limits(motion):
             return CheckResult(CheckFailure.JOINT_SPEEDS)
-        samples = approach.then(Samples.of(timeline, times[len(approach.t) :], self.bodies))
-        # 3. ground and base
-        arm = samples.span(0, upto(timeline.end))
+        # 3. ground and base, over the motion (the arm at rest after it is sampled only for
+        # the flying ball)
+        moving = times[len(approach.t) : upto(timeline.end)]
+        arm = approach.then(Samples.of(timeline, moving, self.bodies))
         failure, min_ground = self.prove(Proven.GROUND, timeline, arm, cfg.margins.ground)
         if failure is not None:
             lowest = self.clearance_at(timeline.state(np.array([failure]))[0][0])
@@ -318,6 +320,7 @@ class MotionCheck:
         window = ((motion.brake, motion.back), contact, min(separated, landing))
         if self.separation.prove(*window, fly, launch_velocity, scenario.gravity) is not None:
             return CheckResult(CheckFailure.CATCHES_UP)
+        samples = arm.then(Samples.of(timeline, times[len(arm.t) :], self.bodies))
         later = samples.span(since(separated), upto(landing))
         if (
             self.prove(Proven.FLYING_BALL, timeline, later, margin, [self.plate], flying)[0]
