@@ -195,20 +195,45 @@ class Samples:
         """The samples where ``mask`` holds."""
         return Samples(self.t[mask], self.qd[mask], self.links[mask], self.placements[mask])
 
-    def span(self, start: int, stop: int) -> Samples:
-        """Samples ``start`` to ``stop`` (excluded): views, no copy."""
-        return Samples(
-            self.t[start:stop],
-            self.qd[start:stop],
-            self.links[start:stop],
-            self.placements[start:stop],
-        )
 
-    def then(self, later: Samples) -> Samples:
-        """These samples followed by ``later`` (whose times come after these)."""
+class SampleRuns:
+    """A motion's samples at sorted times, taken run by run as a check needs them.
+
+    Each sample is of its own instant, so the samples of a run are those of all the
+    times sampled at once; a check that fails on its first run never samples the rest.
+    A check's span of times (t <= bound, t >= bound) is a run of consecutive samples.
+    """
+
+    def __init__(self, timeline: Timeline, times: np.ndarray, bodies: SelfCollision) -> None:
+        self.timeline, self.times, self.bodies = timeline, np.asarray(times, float), bodies
+        self._taken: Samples | None = None
+
+    def upto(self, bound: float) -> int:
+        """How many samples are at t <= bound."""
+        return int(np.searchsorted(self.times, bound, side="right"))
+
+    def since(self, bound: float) -> int:
+        """The index of the first sample at t >= bound."""
+        return int(np.searchsorted(self.times, bound, side="left"))
+
+    def span(self, start: int, stop: int) -> Samples:
+        """Samples ``start`` to ``stop`` (excluded), those not yet taken sampled now."""
+        stop = min(stop, len(self.times))
+        taken = self._taken
+        have = 0 if taken is None else len(taken.t)
+        if taken is None or stop > have:
+            more = Samples.of(self.timeline, self.times[have:stop], self.bodies)
+            if taken is not None:
+                more = Samples(
+                    np.concatenate([taken.t, more.t]),
+                    np.concatenate([taken.qd, more.qd]),
+                    np.concatenate([taken.links, more.links]),
+                    np.concatenate([taken.placements, more.placements]),
+                )
+            self._taken = taken = more
         return Samples(
-            np.concatenate([self.t, later.t]),
-            np.concatenate([self.qd, later.qd]),
-            np.concatenate([self.links, later.links]),
-            np.concatenate([self.placements, later.placements]),
+            taken.t[start:stop],
+            taken.qd[start:stop],
+            taken.links[start:stop],
+            taken.placements[start:stop],
         )

@@ -62,7 +62,7 @@ from flyswatter.model.robot import PLATE_NAME, SwatterRobot
 from flyswatter.model.scenario import Scenario
 from flyswatter.safety.clearance import Clearance as PoseClearance
 from flyswatter.safety.clearance import ClearanceMonitor
-from flyswatter.safety.interval_proof import Motion, Samples, Timeline
+from flyswatter.safety.interval_proof import Motion, SampleRuns, Samples, Timeline
 from flyswatter.safety.self_collision import DisplacementRates, SelfCollision
 from flyswatter.safety.separation import SeparationProof
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
@@ -154,6 +154,7 @@ class MotionCheck:
         self.acceleration = np.asarray(limits.acceleration) * (1.0 + ACCELERATION_SLACK)
         names = self.bodies.names
         self.plate = names.index(PLATE_NAME)
+        self.others = [k for k in range(len(names)) if k != self.plate]  # all but the plate
         self.capsule_columns = np.array([k != self.plate for k in range(len(names))])
         # the ball gaps of _ball_gaps, in the compiled core
         self._ball_clearance = compiled_core().BallClearance(
@@ -245,22 +246,12 @@ class MotionCheck:
                 ]
             )
         )
-        times = times[times >= 0.0]
-
-        # sorted, so each check's span is a run of consecutive samples; and each sample is
-        # of its own instant, so they are taken in three runs, each once the checks before
-        # pass: the approach, the rest of the motion, the arm at rest (the same samples,
-        # a refusal sooner)
-        def upto(bound: float) -> int:  # the samples at t <= bound
-            return int(np.searchsorted(times, bound, side="right"))
-
-        def since(bound: float) -> int:  # the first sample at t >= bound
-            return int(np.searchsorted(times, bound, side="left"))
-
-        approach = Samples.of(timeline, times[: upto(contact)], self.bodies)
-        others = [k for k in range(len(self.bodies.names)) if k != self.plate]
+        # sampled as the checks get there: the approach, the motion, the arm at rest
+        runs = SampleRuns(timeline, times[times >= 0.0], self.bodies)
+        approach = runs.span(0, runs.upto(contact))
+        others = self.others
         # 1. the waiting ball: the plate until shortly before contact, the rest until then
-        early = approach.span(0, upto(contact - cfg.early_touch_window))
+        early = runs.span(0, runs.upto(contact - cfg.early_touch_window))
         waiting = (_doubles(fly),)
         if (
             self.prove(Proven.WAITING_BALL, timeline, early, tolerance, [self.plate], waiting)[0]
@@ -278,10 +269,8 @@ class MotionCheck:
             return CheckResult(CheckFailure.JOINT_LIMITS)
         if not self._within_speed_limits(motion):
             return CheckResult(CheckFailure.JOINT_SPEEDS)
-        # 3. ground and base, over the motion (the arm at rest after it is sampled only for
-        # the flying ball)
-        moving = times[len(approach.t) : upto(timeline.end)]
-        arm = approach.then(Samples.of(timeline, moving, self.bodies))
+        # 3. ground and base
+        arm = runs.span(0, runs.upto(timeline.end))
         failure, min_ground = self.prove(Proven.GROUND, timeline, arm, cfg.margins.ground)
         if failure is not None:
             lowest = self.clearance_at(timeline.state(np.array([failure]))[0][0])
@@ -320,17 +309,27 @@ class MotionCheck:
         window = ((motion.brake, motion.back), contact, min(separated, landing))
         if self.separation.prove(*window, fly, launch_velocity, scenario.gravity) is not None:
             return CheckResult(CheckFailure.CATCHES_UP)
-        samples = arm.then(Samples.of(timeline, times[len(arm.t) :], self.bodies))
-        later = samples.span(since(separated), upto(landing))
+        later = runs.span(runs.since(separated), runs.upto(landing))
         if (
             self.prove(Proven.FLYING_BALL, timeline, later, margin, [self.plate], flying)[0]
             is not None
         ):
             return CheckResult(CheckFailure.CATCHES_UP)
-        flown = samples.span(since(contact), upto(landing))
+        flown = runs.span(runs.since(contact), runs.upto(landing))
         if self.prove(Proven.FLYING_BALL, timeline, flown, margin, others, flying)[0] is not None:
             return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
         return CheckResult(None, torque_ratio, min_ground, min_base, min_self=min_self)
+
+    def arm_in_waiting_ball_at_start(self, scenario: Scenario, motion: Motion) -> bool:
+        """Whether the waiting ball overlaps the arm or handle where ``motion`` starts.
+
+        The check's proof at its sample t = 0 (the start pose, at rest) with margin 0: the
+        check's own is never below, so every motion from that pose then fails its check.
+        """
+        timeline = Timeline(motion)
+        first = Samples.of(timeline, np.zeros(1), self.bodies)
+        at = (_doubles(scenario.fly_position),)
+        return self.prove(Proven.WAITING_BALL, timeline, first, 0.0, self.others, at)[0] is not None
 
     # --- the clearances ----------------------------------------------------------------
 

@@ -51,6 +51,7 @@ from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult, 
 from flyswatter.planning.precise.motions import HitMotions
 from flyswatter.planning.precise.refusals import (
     APPROACH_GROUND,
+    ARM_IN_BALL_AT_START,
     checks_failed,
     failure_label,
     refuse_without_search,
@@ -158,8 +159,10 @@ class PrecisePlanner(Planner):
 
         The coarse search grid first; if it finds nothing, the fine one; then,
         if the configuration asks for it and some approach came too close to the
-        ground, the optimised run-ups (:meth:`plan_run_up`). Two scenarios need
-        no search, and are refused once, before either grid.
+        ground, the optimised run-ups (:meth:`plan_run_up`), unless the fine search
+        stopped on a waiting ball that overlaps the arm at the start pose, where
+        every run-up starts too. Two scenarios need no search, and are refused once,
+        before either grid.
         """
         law = law or scenario.impact
         refuse_without_search(scenario, law)
@@ -173,7 +176,9 @@ class PrecisePlanner(Planner):
         except UnreachableError as refusal:
             failures = refusal.numbers.get("failures")
             low = isinstance(failures, dict) and CheckFailure.APPROACH_GROUND in failures
-            if self.run_ups is None or not low:
+            # every run-up starts at the start pose too
+            at_start = refusal.numbers.get(ARM_IN_BALL_AT_START, False)
+            if self.run_ups is None or not low or at_start:
                 raise
             return self.plan_run_up(scenario, refusal, law)
 
@@ -232,6 +237,12 @@ class PrecisePlanner(Planner):
         So the first candidate that passes is the soonest feasible hit of the
         grid. A candidate whose direct approach is too low is put back through
         the pre-hit pose, at its later time, where the grid allows it.
+
+        The search stops at its first motion whose arm or handle touches the waiting
+        ball before contact if the ball already overlaps them at the start pose
+        (:meth:`MotionCheck.arm_in_waiting_ball_at_start`): every motion of the grid
+        starts there, at rest, so none can pass. The refusal counts the candidates
+        tried until then and says why it stopped.
         """
         q_start = self.start_configuration(scenario)
         stream = self.candidate_stream(scenario, q_start, grid, law)
@@ -246,6 +257,7 @@ class PrecisePlanner(Planner):
         kinds: Counter[CheckFailure] = Counter()  # the checks' own failures
         checked = 0
         deepest: CheckResult | None = None
+        start_tested = False  # whether the waiting ball was tested at the start pose
         while checked < grid.max_checks:
             untimed = pending[0][0] if pending else math.inf
             if stream.frontier < min(untimed, computed[0][0] if computed else math.inf):
@@ -292,6 +304,12 @@ class PrecisePlanner(Planner):
                     continue
                 failure += " (and no usable pre-hit pose)"
             failures[failure_label(failure, via_pre_hit)] += 1
+            if verdict.failure == CheckFailure.ARM_EARLY and not start_tested:
+                # the same answer for every motion of the search: they all start there
+                start_tested = True
+                if self.checker.arm_in_waiting_ball_at_start(scenario, motion):
+                    margin = self.config.margins.ground
+                    raise checks_failed(failures, kinds, deepest, margin, at_start=True)
         if not failures:
             stream.exhaust()
             raise stream.refusal()

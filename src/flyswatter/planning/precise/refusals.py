@@ -26,6 +26,8 @@ from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
 
 APPROACH_GROUND = CheckFailure.APPROACH_GROUND
+# the number of a search stopped on a waiting ball that overlaps the arm at the start pose
+ARM_IN_BALL_AT_START = "arm_in_ball_at_start"
 
 
 def failure_label(failure: str, via_pre_hit: bool) -> str:
@@ -99,6 +101,7 @@ def checks_failed(
     kinds: Counter[CheckFailure],
     deepest: CheckResult | None,
     ground_margin: float,
+    at_start: bool = False,
 ) -> UnreachableError:
     """The refusal of a search whose every motion failed its checks.
 
@@ -108,6 +111,9 @@ def checks_failed(
         deepest: the failed check whose arm came least far below the ground
             margin, if any failed there.
         ground_margin: the planner's ground margin [m].
+        at_start: whether the search stopped because the waiting ball overlaps the
+            arm at the start pose, where every motion starts (then the number
+            ``ARM_IN_BALL_AT_START`` is True).
     """
     counts = ", ".join(f"{n} {reason}" for reason, n in failures.most_common())
     detail = ""
@@ -117,6 +123,11 @@ def checks_failed(
             f"z = {deepest.min_ground * 1e3:.1f} mm (the plan keeps "
             f"{ground_margin * 1e3:.0f} mm)"
         )
+    if at_start:
+        detail += (
+            "; the ball overlaps the arm at the start pose, where every approach begins, "
+            "so no other hit was tried"
+        )
     return UnreachableError(
         f"no hit within the speed limits passes the checks ({sum(failures.values())} "
         f"tried: {counts}){detail}",
@@ -124,6 +135,7 @@ def checks_failed(
         tried=sum(failures.values()),
         failures=dict(kinds),
         **({"closest_to_ground": deepest.min_ground} if deepest is not None else {}),
+        **({ARM_IN_BALL_AT_START: True} if at_start else {}),
     )
 
 
