@@ -16,7 +16,13 @@ from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.motion_check import Proven
-from flyswatter.safety.interval_proof import Motion, Samples, Timeline, acceleration_bound
+from flyswatter.safety.interval_proof import (
+    Motion,
+    SampleRuns,
+    Samples,
+    Timeline,
+    acceleration_bound,
+)
 from flyswatter.trajectories.ruckig_motion import time_optimal, time_optimal_stop
 from flyswatter.trajectories.trajectory import ChainedTrajectory
 from helpers.motions import assert_proof_brackets_the_plate_distance, rest_to_rest
@@ -280,6 +286,27 @@ def test_samples_where_a_mask_holds_are_those_samples(planner):
     np.testing.assert_array_equal(some.placements, direct.placements)
     np.testing.assert_array_equal(some.links, direct.links)
     assert some.links.shape == (3, 7, 4, 4)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_sample_runs_give_the_samples_of_all_the_times_at_once(planner, seed):
+    """Spans asked in any order, each sampling only the times not yet taken, hold the very
+    numbers of sampling every time at once (each sample is of its own instant)."""
+    rng = np.random.default_rng(seed)
+    timeline = Timeline(rest_to_rest(planner.limits, Q, Q + rng.uniform(-0.5, 0.5, 6), Q))
+    times = np.unique(rng.uniform(0.0, timeline.end + 1.0, 60))
+    bodies = planner.checker.bodies
+    whole = Samples.of(timeline, times, bodies)
+    runs = SampleRuns(timeline, times, bodies)
+    for _ in range(8):
+        bounds = np.sort(rng.uniform(-0.1, timeline.end + 1.1, 2))
+        start, stop = runs.since(bounds[0]), runs.upto(bounds[1])
+        span = runs.span(start, stop)
+        mask = (times >= bounds[0]) & (times <= bounds[1])
+        expected = whole.where(mask)
+        for field in ("t", "qd", "links", "placements"):
+            np.testing.assert_array_equal(getattr(span, field), getattr(expected, field))
+    assert len(runs.span(0, len(times) + 5).t) == len(times)
 
 
 def _reference(checker) -> IntervalProof:

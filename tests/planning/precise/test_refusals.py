@@ -16,6 +16,7 @@ from flyswatter.model.geometry import (
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
 from flyswatter.planning.precise.refusals import (
+    ARM_IN_BALL_AT_START,
     checks_failed,
     failure_label,
     refuse_without_search,
@@ -79,3 +80,18 @@ def test_a_detour_through_the_pre_hit_pose_is_named_in_the_count():
     )
     torque = str(CheckFailure.TORQUE)
     assert failure_label(torque, via_pre_hit=True).endswith(f"through the pre-hit pose: {torque}")
+
+
+def test_a_search_stopped_at_the_start_pose_says_so_in_its_reason_and_numbers():
+    failures = Counter({str(CheckFailure.ARM_EARLY): 2})
+    kinds = Counter({CheckFailure.ARM_EARLY: 2})
+    refusal = checks_failed(failures, kinds, None, ground_margin=0.01, at_start=True)
+    assert refusal.kind is Refusal.CHECKS_FAILED
+    assert refusal.numbers["tried"] == 2
+    assert refusal.numbers[ARM_IN_BALL_AT_START] is True
+    assert str(refusal) == (
+        "no hit within the speed limits passes the checks (2 tried: 2 arm or handle touches "
+        "the ball before contact); the ball overlaps the arm at the start pose, where every "
+        "approach begins, so no other hit was tried"
+    )
+    assert ARM_IN_BALL_AT_START not in checks_failed(failures, kinds, None, 0.01).numbers
