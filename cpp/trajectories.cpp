@@ -22,6 +22,26 @@ std::size_t upper_index(const double* values, std::size_t n, double x) {
   return static_cast<std::size_t>(std::upper_bound(values, values + n, x) - values);
 }
 
+// The index of the first of values[0, n) not less than x (numpy.searchsorted's
+// side="left"): n for a NaN, as NumPy sorts NaN last.
+std::size_t lower_index(const double* values, std::size_t n, double x) {
+  if (std::isnan(x)) return n;
+  return static_cast<std::size_t>(std::lower_bound(values, values + n, x) - values);
+}
+
+// The piece of a spline's breakpoints x[0, pieces] holding s, as scipy's PPoly finds it
+// (the first or last piece beyond the ends).
+std::size_t path_piece(const double* x, std::size_t pieces, double s) {
+  const std::size_t after = upper_index(x, pieces + 1, s);
+  return std::min(after == 0 ? 0 : after - 1, pieces - 1);
+}
+
+// numpy.maximum: NaN if either is NaN.
+double numpy_maximum(double a, double b) {
+  if (std::isnan(a) || std::isnan(b)) return kNaN;
+  return std::max(a, b);
+}
+
 // numpy's min and max of a column: NaN as soon as one value is NaN.
 void extend(std::pair<double, double>& range, double value) {
   if (std::isnan(range.first)) return;
@@ -240,8 +260,7 @@ void PathTiming::at(double t, double* q, double* qd, double* qdd) const {
     std::fill(qdd, qdd + dofs(), kNaN);
     return;
   }
-  const std::size_t after = upper_index(x, pieces + 1, s);
-  const std::size_t k = std::min(after == 0 ? 0 : after - 1, pieces - 1);
+  const std::size_t k = path_piece(x, pieces, s);
   // P, P', P'' by scipy's sum of c_m h^m (not Horner's rule), so that it rounds alike;
   // the derivatives' coefficients are scipy's, 3 c0, 2 c1, c2 and 6 c0, 2 c1
   const double h = s - x[k], h2 = h * h, h3 = h2 * h;
@@ -258,6 +277,103 @@ void PathTiming::at(double t, double* q, double* qd, double* qdd) const {
     qd[dof] = slope * sd;
     qdd[dof] = bend * (sd * sd) + slope * sdd;
   }
+}
+
+void PathTiming::path_derivatives(double s, double* slope, double* bend) const {
+  const auto d = static_cast<std::size_t>(dofs());
+  if (std::isnan(s)) {
+    std::fill(slope, slope + d, kNaN);
+    std::fill(bend, bend + d, kNaN);
+    return;
+  }
+  const std::size_t pieces = numbers_.breakpoints.size() - 1;
+  const double* x = numbers_.breakpoints.data();
+  const std::size_t k = path_piece(x, pieces, s);
+  // as in at(): scipy's coefficients of P' and P'' summed as c_m h^m
+  const double h = s - x[k], h2 = h * h;
+  const double* c0 = numbers_.coefficients.data() + k * d;
+  const double* c1 = c0 + pieces * d;
+  const double* c2 = c1 + pieces * d;
+  for (std::size_t dof = 0; dof < d; ++dof) {
+    slope[dof] = c2[dof] + (2.0 * c1[dof]) * h + (3.0 * c0[dof]) * h2;
+    bend[dof] = 2.0 * c1[dof] + (6.0 * c0[dof]) * h;
+  }
+}
+
+std::pair<std::vector<double>, std::vector<double>> PathTiming::bounds(int subdivision,
+                                                                       double rounding) const {
+  if (subdivision < 1) throw std::invalid_argument("a subdivision needs at least one piece");
+  const PathTimingNumbers& n = numbers_;
+  const auto d = static_cast<std::size_t>(dofs());
+  // the cuts: the union of the grid and the knots (numpy.union1d: sorted, one NaN last),
+  // each interval again into `subdivision`, then the path's end
+  std::vector<double> knots(n.grid);
+  knots.insert(knots.end(), n.breakpoints.begin(), n.breakpoints.end());
+  const auto nan_end = std::partition(knots.begin(), knots.end(),
+                                      [](double value) { return !std::isnan(value); });
+  const bool has_nan = nan_end != knots.end();
+  knots.erase(nan_end, knots.end());
+  std::sort(knots.begin(), knots.end());
+  knots.erase(std::unique(knots.begin(), knots.end()), knots.end());
+  if (has_nan) knots.push_back(kNaN);
+  std::vector<double> cuts;
+  cuts.reserve((knots.size() - 1) * static_cast<std::size_t>(subdivision) + 1);
+  const double step = 1.0 / subdivision;  // numpy.linspace's shares are j times this
+  for (std::size_t i = 0; i + 1 < knots.size(); ++i) {
+    const double width = knots[i + 1] - knots[i];
+    for (int j = 0; j < subdivision; ++j) cuts.push_back(knots[i] + width * (j * step));
+  }
+  cuts.push_back(1.0);
+  const std::size_t last = n.grid.size() - 2;
+  std::vector<double> speed(d, 0.0), top(d, 0.0);
+  std::vector<double> slope_a(d), bend_a(d), slope_b(d), bend_b(d), slope_in(d), bend_in(d);
+  bool first = true;
+  for (std::size_t r = 0; r + 1 < cuts.size(); ++r) {
+    const double a = cuts[r], b = cuts[r + 1];
+    // the grid interval holding the piece's middle (numpy.searchsorted's side="left")
+    const std::size_t at = lower_index(n.grid.data(), n.grid.size(), 0.5 * (a + b));
+    const std::size_t i = std::min(at == 0 ? 0 : at - 1, last);
+    const double u = n.accelerations[i];
+    const double start_sq = n.speeds[i] * n.speeds[i], origin = n.grid[i];
+    // x = sd^2 at a path position of the piece
+    const auto squared = [&](double s) {
+      return numpy_maximum(start_sq + 2.0 * u * (s - origin), 0.0);
+    };
+    const double x_a = squared(a), x_b = squared(b);
+    const double root = std::sqrt(numpy_maximum(x_a, x_b));
+    path_derivatives(a, slope_a.data(), bend_a.data());
+    path_derivatives(b, slope_b.data(), bend_b.data());
+    for (std::size_t dof = 0; dof < d; ++dof) {
+      const double p2a = bend_a[dof], p2b = bend_b[dof];
+      // speeds: max |P'| at an end or where P'' (linear) is zero
+      double slope = numpy_maximum(std::abs(slope_a[dof]), std::abs(slope_b[dof]));
+      double where = p2a / (p2a - p2b);
+      if (std::isfinite(where) && where > 0.0 && where < 1.0) {
+        path_derivatives(a + where * (b - a), slope_in.data(), bend_in.data());
+        slope = numpy_maximum(slope, std::abs(slope_in[dof]));
+      }
+      const double piece_speed = slope * root;
+      // accelerations: qdd = P'' x + P' u at the ends and where its derivative vanishes
+      double largest = numpy_maximum(std::abs(p2a * x_a + slope_a[dof] * u),
+                                     std::abs(p2b * x_b + slope_b[dof] * u));
+      const double third = (p2b - p2a) / (b - a);  // P''' on the piece
+      const double d_a = third * x_a + 3.0 * u * p2a;
+      const double d_b = third * x_b + 3.0 * u * p2b;
+      where = d_a / (d_a - d_b);
+      if (std::isfinite(where) && where > 0.0 && where < 1.0) {
+        const double s_in = a + where * (b - a);
+        path_derivatives(s_in, slope_in.data(), bend_in.data());
+        const double value = bend_in[dof] * squared(s_in) + slope_in[dof] * u;
+        largest = numpy_maximum(largest, std::abs(value));
+      }
+      speed[dof] = first ? piece_speed : numpy_maximum(speed[dof], piece_speed);
+      top[dof] = first ? largest : numpy_maximum(top[dof], largest);
+    }
+    first = false;
+  }
+  const double raise = 1.0 + rounding;
+  for (std::size_t dof = 0; dof < d; ++dof) speed[dof] *= raise, top[dof] *= raise;
+  return {speed, top};
 }
 
 AccelerationSpline::AccelerationSpline(AccelerationSplineNumbers numbers, int dofs)

@@ -93,7 +93,20 @@ class PathTiming final : public Trajectory {
   // before the hold ends and (1, the last path speed) at the duration.
   void at(double t, double* q, double* qd, double* qdd) const override;
 
+  // (dofs,) bounds on |qd| and on |qdd| over the whole motion, as PathTiming's
+  // _compute_bounds defines them: the path cut at every grid point and knot and each piece
+  // again into `subdivision`; on a piece P'' is linear, P' quadratic and x = sd^2 linear, so
+  // |qd| <= max |P'| sqrt(max x) (max |P'| at an end or where P'' = 0) and |qdd| is largest
+  // at an end or where d qdd / ds = P''' x + 3 u P'' vanishes. Both are raised by `rounding`
+  // (relative) for the float evaluations; NaN anywhere gives NaN (numpy.maximum's).
+  std::pair<std::vector<double>, std::vector<double>> bounds(int subdivision,
+                                                             double rounding) const;
+
  private:
+  // P'(s) and P''(s) per joint (dofs values each), as scipy's PPoly evaluates the spline's
+  // derivatives (extrapolated beyond the ends; NaN for a NaN s).
+  void path_derivatives(double s, double* slope, double* bend) const;
+
   PathTimingNumbers numbers_;
 };
 

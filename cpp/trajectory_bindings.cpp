@@ -8,6 +8,7 @@
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
+#include <algorithm>
 #include <initializer_list>
 #include <limits>
 #include <memory>
@@ -67,6 +68,14 @@ Owned owned(std::size_t rows, std::size_t columns, double** data) {
   *data = new double[rows * columns];
   nb::capsule owner(*data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
   return Owned(*data, {rows, columns}, owner);
+}
+
+// A new (n,) NumPy array holding `values`.
+Owned owned_vector(const std::vector<double>& values) {
+  double* data = new double[values.size()];
+  std::copy(values.begin(), values.end(), data);
+  nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+  return Owned(data, {values.size()}, owner);
 }
 
 }  // namespace
@@ -159,7 +168,17 @@ void bind_trajectories(nb::module_& m) {
           "The path's breakpoints (K + 1,) and coefficients (4, K, dofs), highest power "
           "first (scipy's PPoly); the grid (G + 1,), its path speeds and start times (the "
           "hold included, the duration last), the intervals' path accelerations (G,); the "
-          "hold [s].");
+          "hold [s].")
+      .def(
+          "bounds",
+          [](const PathTiming& self, int subdivision, double rounding) {
+            const auto [speed, acceleration] = self.bounds(subdivision, rounding);
+            return std::make_tuple(owned_vector(speed), owned_vector(acceleration));
+          },
+          nb::arg("subdivision"), nb::arg("rounding"),
+          "(dofs,) bounds on |qd| and on |qdd| over the whole motion: every grid or knot "
+          "interval cut into ``subdivision`` pieces, both raised by ``rounding`` "
+          "(relative).");
 
   nb::class_<AccelerationSpline, Trajectory>(
       m, "AccelerationSpline", "A motion whose accelerations are piecewise linear in time.")

@@ -5,7 +5,8 @@ Ruckig's profiles integrated, vectorised over the times), of the sampling of
 ``TrajectoryTail``, ``PathTiming``, ``AccelerationSpline`` and ``ChainedTrajectory``,
 and of ``Timeline.state``: :func:`sample` takes any of these trajectories and samples
 it, its pieces included, by these functions alone. Also ``Timeline.acceleration`` as
-it was, asking every piece for its bound at every call.
+it was, asking every piece for its bound at every call, and ``PathTiming``'s bounds on
+|qd| and |qdd| over its whole motion (:func:`path_timing_bounds`).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import weakref
 import numpy as np
 
 from flyswatter.safety.interval_proof import Timeline, acceleration_bound
+from flyswatter.trajectories import path_timing
 from flyswatter.trajectories.path_timing import AccelerationSpline, PathTiming, TrajectoryTail
 from flyswatter.trajectories.ruckig_motion import RuckigTrajectory, _PhaseTable
 from flyswatter.trajectories.trajectory import ChainedTrajectory
@@ -218,3 +220,68 @@ def timeline_acceleration(
         overlaps = (t0 <= end) & (t1 >= start)
         out[overlaps] = np.maximum(out[overlaps], acceleration_bound(piece, limits))
     return out
+
+
+def path_timing_bounds(timing: PathTiming) -> tuple[np.ndarray, np.ndarray]:
+    """PathTiming's (6,) bounds on |qd| and on |qdd| over the whole motion.
+
+    The path is cut at every grid point and knot, and each piece again into
+    ``SUBDIVISION``. On a piece P'' is linear, P' quadratic and x = sd^2
+    linear (dx/ds = 2 u, u the constant path acceleration). So:
+
+    * |qd| = |P'| sqrt(x) <= max |P'| sqrt(max x), with max |P'| at an end or
+      where P'' = 0, and max x at an end (an over-estimate, as tight as the
+      pieces are short);
+    * qdd = P'' x + P' u is quadratic in s: its largest magnitude is at an
+      end or where its derivative, P''' x + 3 u P'' (linear), vanishes: exact.
+
+    Both are raised by ``ROUNDING`` (relative) for the float evaluations.
+    """
+    dpath, ddpath = timing.path.derivative(1), timing.path.derivative(2)
+    cuts = np.union1d(timing.grid, timing.path.x)
+    share = np.linspace(0.0, 1.0, path_timing.SUBDIVISION + 1)[:-1]
+    cuts = np.concatenate([(cuts[:-1, None] + np.diff(cuts)[:, None] * share).ravel(), [1.0]])
+    a, b = cuts[:-1], cuts[1:]
+    n = len(a)
+    last = len(timing.grid) - 2
+    interval = np.clip(np.searchsorted(timing.grid, 0.5 * (a + b)) - 1, 0, last)
+    u = timing.accelerations[interval]
+    start_sq, origin = timing.speeds[interval] ** 2, timing.grid[interval]
+
+    def squared(rows: np.ndarray, at: np.ndarray) -> np.ndarray:
+        """x = sd^2 at path positions ``at`` of pieces ``rows``."""
+        return np.maximum(start_sq[rows] + 2.0 * u[rows] * (at - origin[rows]), 0.0)
+
+    every = np.arange(n)
+    x_ends = np.stack([squared(every, a), squared(every, b)])  # (2, n)
+    ends = np.concatenate([a, b])
+    slopes = dpath(ends).reshape(2, n, -1)
+    bends = ddpath(ends).reshape(2, n, -1)
+    # speeds
+    slope = np.abs(slopes).max(axis=0)
+    p2a, p2b = bends
+    with np.errstate(divide="ignore", invalid="ignore"):
+        where = p2a / (p2a - p2b)
+    rows, joints = np.nonzero(np.isfinite(where) & (where > 0.0) & (where < 1.0))
+    if len(rows):
+        s_in = a[rows] + where[rows, joints] * (b[rows] - a[rows])
+        inner = np.abs(dpath(s_in)[np.arange(len(rows)), joints])
+        np.maximum.at(slope, (rows, joints), inner)
+    speed = (slope * np.sqrt(x_ends.max(axis=0))[:, None]).max(axis=0)
+    # accelerations
+    top = np.abs(bends * x_ends[:, :, None] + slopes * u[None, :, None]).max(axis=0)
+    third = (p2b - p2a) / (b - a)[:, None]  # P''' on the piece
+    d_a = third * x_ends[0][:, None] + 3.0 * u[:, None] * p2a  # d qdd / ds at a, at b
+    d_b = third * x_ends[1][:, None] + 3.0 * u[:, None] * p2b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        where = d_a / (d_a - d_b)
+    rows, joints = np.nonzero(np.isfinite(where) & (where > 0.0) & (where < 1.0))
+    if len(rows):
+        s_in = a[rows] + where[rows, joints] * (b[rows] - a[rows])
+        pick = np.arange(len(rows))
+        value = (
+            ddpath(s_in)[pick, joints] * squared(rows, s_in) + dpath(s_in)[pick, joints] * u[rows]
+        )
+        np.maximum.at(top, (rows, joints), np.abs(value))
+    rounding = 1.0 + path_timing.ROUNDING
+    return speed * rounding, top.max(axis=0) * rounding

@@ -174,6 +174,45 @@ def test_path_timing_sampling_equals_the_reference(rng):
     assert count >= 10_000
 
 
+def _bounds_timing(rng: np.random.Generator) -> PathTiming:
+    """A random timing for the bounds: a few grid points on knots (the cuts' union keeps
+    one), path speeds of zero between moving ones, and now and then a NaN speed."""
+    timing = _random_timing(rng)
+    if rng.integers(3) == 0:  # grid points on knots
+        inner = timing.path.x[1:-1]
+        grid = np.union1d(timing.grid, rng.choice(inner, size=min(3, len(inner))))
+        speeds = rng.uniform(0.2, 3.0, len(grid))
+        speeds[0] = 0.0
+        if len(grid) > 4 and rng.integers(2):  # at rest at an inner grid point
+            speeds[2] = 0.0
+        timing = PathTiming(timing.path, grid, speeds, hold=timing.hold)
+    if rng.integers(50) == 0:
+        speeds = timing.speeds.copy()
+        speeds[rng.integers(len(speeds))] = np.nan
+        timing = PathTiming(timing.path, timing.grid, speeds, hold=timing.hold)
+    return timing
+
+
+def test_path_timing_bounds_equal_the_reference(rng):
+    """10,000 random timings: the compiled bounds on |qd| and |qdd| over the whole motion
+    are the reference's bit for bit (NaN where it is NaN), so never smaller."""
+    nans = 0
+    for _ in range(10_000):
+        timing = _bounds_timing(rng)
+        speed, acceleration = timing.speed_bound(), timing.acceleration_bound()
+        want_speed, want_acceleration = reference.path_timing_bounds(timing)
+        np.testing.assert_array_equal(speed, want_speed)
+        np.testing.assert_array_equal(acceleration, want_acceleration)
+        nans += bool(np.isnan(speed).any())
+    assert nans > 0
+
+
+def test_path_timing_bounds_refuse_an_empty_subdivision(rng):
+    """The pieces per interval are at least one: ValueError at the boundary."""
+    with pytest.raises(ValueError, match="at least one piece"):
+        _random_timing(rng).compiled().bounds(0, 1e-9)
+
+
 def _random_spline(rng: np.random.Generator) -> AccelerationSpline:
     knots = rng.uniform(-40.0, 40.0, (int(rng.integers(2, 30)), 6))
     knots[0] = 0.0

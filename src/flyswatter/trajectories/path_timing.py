@@ -87,7 +87,6 @@ class PathTiming:
 
     def __init__(self, path, grid: np.ndarray, speeds: np.ndarray, hold: float = 0.0) -> None:
         self.path, self.hold = path, float(hold)
-        self._dpath, self._ddpath = path.derivative(1), path.derivative(2)
         self.grid = np.asarray(grid, float)
         self.speeds = np.asarray(speeds, float)
         width = np.diff(self.grid)
@@ -133,7 +132,7 @@ class PathTiming:
         return q[0], qd[0], qdd[0]
 
     def _compute_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """(6,) bounds on |qd| and on |qdd| over the whole motion.
+        """(6,) bounds on |qd| and on |qdd| over the whole motion (compiled).
 
         The path is cut at every grid point and knot, and each piece again into
         ``SUBDIVISION``. On a piece P'' is linear, P' quadratic and x = sd^2
@@ -147,52 +146,7 @@ class PathTiming:
 
         Both are raised by ``ROUNDING`` (relative) for the float evaluations.
         """
-        cuts = np.union1d(self.grid, self.path.x)
-        share = np.linspace(0.0, 1.0, SUBDIVISION + 1)[:-1]
-        cuts = np.concatenate([(cuts[:-1, None] + np.diff(cuts)[:, None] * share).ravel(), [1.0]])
-        a, b = cuts[:-1], cuts[1:]
-        n = len(a)
-        interval = np.clip(np.searchsorted(self.grid, 0.5 * (a + b)) - 1, 0, len(self.grid) - 2)
-        u = self.accelerations[interval]
-        start_sq, origin = self.speeds[interval] ** 2, self.grid[interval]
-
-        def squared(rows: np.ndarray, at: np.ndarray) -> np.ndarray:
-            """x = sd^2 at path positions ``at`` of pieces ``rows``."""
-            return np.maximum(start_sq[rows] + 2.0 * u[rows] * (at - origin[rows]), 0.0)
-
-        every = np.arange(n)
-        x_ends = np.stack([squared(every, a), squared(every, b)])  # (2, n)
-        ends = np.concatenate([a, b])
-        slopes = self._dpath(ends).reshape(2, n, -1)
-        bends = self._ddpath(ends).reshape(2, n, -1)
-        # speeds
-        slope = np.abs(slopes).max(axis=0)
-        p2a, p2b = bends
-        with np.errstate(divide="ignore", invalid="ignore"):
-            where = p2a / (p2a - p2b)
-        rows, joints = np.nonzero(np.isfinite(where) & (where > 0.0) & (where < 1.0))
-        if len(rows):
-            s_in = a[rows] + where[rows, joints] * (b[rows] - a[rows])
-            inner = np.abs(self._dpath(s_in)[np.arange(len(rows)), joints])
-            np.maximum.at(slope, (rows, joints), inner)
-        speed = (slope * np.sqrt(x_ends.max(axis=0))[:, None]).max(axis=0)
-        # accelerations
-        top = np.abs(bends * x_ends[:, :, None] + slopes * u[None, :, None]).max(axis=0)
-        third = (p2b - p2a) / (b - a)[:, None]  # P''' on the piece
-        d_a = third * x_ends[0][:, None] + 3.0 * u[:, None] * p2a  # d qdd / ds at a, at b
-        d_b = third * x_ends[1][:, None] + 3.0 * u[:, None] * p2b
-        with np.errstate(divide="ignore", invalid="ignore"):
-            where = d_a / (d_a - d_b)
-        rows, joints = np.nonzero(np.isfinite(where) & (where > 0.0) & (where < 1.0))
-        if len(rows):
-            s_in = a[rows] + where[rows, joints] * (b[rows] - a[rows])
-            pick = np.arange(len(rows))
-            value = (
-                self._ddpath(s_in)[pick, joints] * squared(rows, s_in)
-                + self._dpath(s_in)[pick, joints] * u[rows]
-            )
-            np.maximum.at(top, (rows, joints), np.abs(value))
-        return speed * (1.0 + ROUNDING), top.max(axis=0) * (1.0 + ROUNDING)
+        return self.compiled().bounds(SUBDIVISION, ROUNDING)
 
     def speed_bound(self) -> np.ndarray:
         """(6,) an upper bound on |qd_i| over the whole motion [rad/s]."""
