@@ -17,6 +17,7 @@
 #include "dynamics.hpp"
 #include "kinematics.hpp"
 #include "proof.hpp"
+#include "separation_bindings.hpp"
 #include "time_scaling_bindings.hpp"
 #include "trajectories.hpp"
 
@@ -123,6 +124,7 @@ NB_MODULE(_flyswatter_core, m) {
           nb::arg("q"), nb::arg("v"), nb::arg("a"),
           "(ratio, sample, joint): the largest |tau_i| / limit_i over the batch and where "
           "(the first such sample; (0.0, -1, -1) for an empty batch).");
-  // after InverseDynamics, which its constructor takes
+  // after InverseDynamics, which their constructors take
   flyswatter::bind_time_scaling(m);
+  flyswatter::bind_separation(m);
 }

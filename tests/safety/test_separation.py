@@ -1,5 +1,5 @@
 """The plate clear of the flying ball just after contact (flyswatter.safety.separation):
-the second-order proof against the exact plate-ball distance, densely sampled."""
+the second-order proof (compiled) against the exact plate-ball distance, densely sampled."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.safety import separation
 from flyswatter.safety.separation import SeparationProof
-from flyswatter.trajectories.ruckig_motion import time_optimal, time_optimal_stop
+from helpers.hits import ball_on_the_face, hit
+from reference.separation import states
 
 WINDOW = 0.04  # [s] after contact, as the motion checks prove it
 GRAVITY = -9.81
@@ -36,36 +37,9 @@ def proof(planner) -> SeparationProof:
     )
 
 
-def _hit(planner, rng: np.random.Generator):
-    """A random moving state and its brake and return (Ruckig's, as the planner makes them)."""
-    limits = planner.limits
-    while True:
-        q = rng.uniform(-np.pi, np.pi, 6)
-        qd = rng.uniform(-0.9, 0.9, 6) * limits.velocity * rng.uniform(0.05, 1.0)
-        qdd = rng.uniform(-0.5, 0.5, 6) * limits.acceleration
-        try:
-            brake = time_optimal_stop(q, qd, limits, qdd)
-            stop = brake.at_time(brake.duration)[0]
-            back = time_optimal(stop, np.zeros(6), q, np.zeros(6), limits)
-        except Exception:  # a state Ruckig cannot brake from: draw another
-            continue
-        return q, qd, qdd, (brake, back)
-
-
-def _ball_on_the_face(planner, q, qd, rng, push: float):
-    """(fly, launch): a ball on the plate's face at q, moving with the face's point it
-    touches plus ``push`` [m/s] along the face's outward normal."""
-    T = ur_kinematics.forward_kinematics(q[None])[0] @ T_TOOL0_TIP
-    normal = rng.choice([-1.0, 1.0]) * T[:3, 0]
-    fly = T[:3, 3] + normal * (WORLD.plate_half_extents[0] + WORLD.ball_radius)
-    twist = planner.robot.tip_jacobian(q) @ qd  # world axes at the tip
-    launch = twist[:3] + np.cross(twist[3:], fly - T[:3, 3]) + push * normal
-    return fly, launch
-
-
 def _exact_gap(planner, pieces, contact, times, fly, launch) -> np.ndarray:
     """The exact plate-ball clearance [m] at ``times``."""
-    q = separation._states(pieces, contact, times)[0]
+    q = states(pieces, contact, times)[0]
     tips = ur_kinematics.forward_kinematics(q) @ T_TOOL0_TIP
     ball = ballistics.position_at(fly, launch, GRAVITY, times - contact)
     return plate_ball_distance(ball, tips[:, :3, :3], tips[:, :3, 3])
@@ -77,12 +51,12 @@ def test_the_gaps_rates_and_curvatures_are_their_time_derivatives(planner, proof
     rng = np.random.default_rng(1)
     step = 1e-5
     for _ in range(40):
-        q, qd, _, pieces = _hit(planner, rng)
-        fly, launch = _ball_on_the_face(planner, q, qd, rng, rng.uniform(0.0, 0.3))
+        q, qd, _, pieces = hit(planner, rng)
+        fly, launch = ball_on_the_face(planner, q, qd, rng, rng.uniform(0.0, 0.3))
         t = rng.uniform(step, WINDOW, 5)
 
         def at(times, fly=fly, launch=launch, pieces=pieces):
-            return proof._values(pieces, 0.0, times, fly, launch, GRAVITY)
+            return proof.gap_terms(pieces, 0.0, times, fly, launch, GRAVITY)
 
         now, ahead, behind = at(t), at(t + step), at(t - step)
         rate = (ahead.dot - behind.dot) / (2 * step)
@@ -99,16 +73,15 @@ def test_the_cubic_bound_holds_over_random_intervals(planner, proof):
     rng = np.random.default_rng(2)
     checked = 0
     for _ in range(400):
-        q, qd, _, pieces = _hit(planner, rng)
-        fly, launch = _ball_on_the_face(planner, q, qd, rng, rng.uniform(-0.1, 0.3))
+        q, qd, _, pieces = hit(planner, rng)
+        fly, launch = ball_on_the_face(planner, q, qd, rng, rng.uniform(-0.1, 0.3))
         for _ in range(5):
             t0 = rng.uniform(0.0, 0.06)
             span = 10 ** rng.uniform(-4, -1.5)
             u = np.linspace(0.0, span, 41)
-            values = proof._values(pieces, 0.0, t0 + u, fly, launch, GRAVITY)
-            ends = np.array([0]), np.array([len(u) - 1])
-            L = proof._third_derivative_bound(values, *ends, np.array([span]))
-            assert 0.0 < L[0] < 1e6
+            values = proof.gap_terms(pieces, 0.0, t0 + u, fly, launch, GRAVITY)
+            L = proof.third_derivative_bound(pieces, 0.0, t0, t0 + u[-1], fly, launch, GRAVITY)
+            assert 0.0 < L < 1e6
             dot = values.dot
             for end, direction in ((0, 1.0), (len(u) - 1, -1.0)):
                 side = np.where(dot[end] >= 0.0, 1.0, -1.0)
@@ -119,19 +92,19 @@ def test_the_cubic_bound_holds_over_random_intervals(planner, proof):
                     side * values.curvature[end],
                 )
                 w = np.abs(u - u[end])[:, None]
-                bound = g + direction * rate * w + 0.5 * curvature * w**2 - L[0] * w**3 / 6.0
+                bound = g + direction * rate * w + 0.5 * curvature * w**2 - L * w**3 / 6.0
                 assert np.all(actual >= bound - 1e-12)
                 checked += 1
     assert checked == 4000
 
 
 def test_the_cubic_minimum_is_the_least_value_over_the_span():
-    """_cubic_minimum against a dense evaluation, on random coefficients."""
+    """cubic_minimum against a dense evaluation, on random coefficients."""
     rng = np.random.default_rng(3)
     g, rate, curvature = rng.normal(size=(3, 2000)) * np.array([[1e-3], [0.1], [5.0]])
     L = 10 ** rng.uniform(1, 5, 2000)
     span = 10 ** rng.uniform(-4, -1, 2000)
-    lowest = separation._cubic_minimum(g, rate, curvature, L, span)
+    lowest = separation.cubic_minimum(g, rate, curvature, L, span)
     u = np.linspace(0.0, 1.0, 20001)[:, None] * span
     dense = (g + rate * u + 0.5 * curvature * u**2 - L * u**3 / 6.0).min(axis=0)
     assert np.all(lowest <= dense + 1e-15)
@@ -147,9 +120,9 @@ def test_a_proven_separation_is_clear_at_every_dense_sample(planner, proof):
     proven = pushed_in = 0
     dense = np.arange(1, round(WINDOW / 2e-5) + 1) * 2e-5
     for _ in range(300):
-        q, qd, _, pieces = _hit(planner, rng)
+        q, qd, _, pieces = hit(planner, rng)
         push = rng.uniform(-0.05, 0.5)
-        fly, launch = _ball_on_the_face(planner, q, qd, rng, push)
+        fly, launch = ball_on_the_face(planner, q, qd, rng, push)
         failure = proof.prove(pieces, 0.0, WINDOW, fly, launch, GRAVITY)
         if push < 0.0:
             pushed_in += 1
@@ -189,7 +162,7 @@ def test_the_planners_hits_are_proven_and_a_slower_ball_is_caught_up(planner, pr
 def test_a_gap_that_cannot_be_measured_is_not_proven(planner, proof):
     """A NaN in the ball's state fails at once."""
     rng = np.random.default_rng(5)
-    q, qd, _, pieces = _hit(planner, rng)
-    fly, launch = _ball_on_the_face(planner, q, qd, rng, 0.2)
+    q, qd, _, pieces = hit(planner, rng)
+    fly, launch = ball_on_the_face(planner, q, qd, rng, 0.2)
     launch[0] = np.nan
     assert proof.prove(pieces, 0.0, WINDOW, fly, launch, GRAVITY) is not None
