@@ -279,22 +279,23 @@ void PathTiming::at(double t, double* q, double* qd, double* qdd) const {
   }
 }
 
-void PathTiming::path_derivatives(double s, double* slope, double* bend) const {
-  const auto d = static_cast<std::size_t>(dofs());
+void PathTiming::path_derivatives(double s, std::size_t first, std::size_t count, double* slope,
+                                  double* bend) const {
   if (std::isnan(s)) {
-    std::fill(slope, slope + d, kNaN);
-    std::fill(bend, bend + d, kNaN);
+    std::fill(slope, slope + count, kNaN);
+    std::fill(bend, bend + count, kNaN);
     return;
   }
+  const auto d = static_cast<std::size_t>(dofs());
   const std::size_t pieces = numbers_.breakpoints.size() - 1;
   const double* x = numbers_.breakpoints.data();
   const std::size_t k = path_piece(x, pieces, s);
   // as in at(): scipy's coefficients of P' and P'' summed as c_m h^m
   const double h = s - x[k], h2 = h * h;
-  const double* c0 = numbers_.coefficients.data() + k * d;
+  const double* c0 = numbers_.coefficients.data() + k * d + first;
   const double* c1 = c0 + pieces * d;
   const double* c2 = c1 + pieces * d;
-  for (std::size_t dof = 0; dof < d; ++dof) {
+  for (std::size_t dof = 0; dof < count; ++dof) {
     slope[dof] = c2[dof] + (2.0 * c1[dof]) * h + (3.0 * c0[dof]) * h2;
     bend[dof] = 2.0 * c1[dof] + (6.0 * c0[dof]) * h;
   }
@@ -326,7 +327,9 @@ std::pair<std::vector<double>, std::vector<double>> PathTiming::bounds(int subdi
   cuts.push_back(1.0);
   const std::size_t last = n.grid.size() - 2;
   std::vector<double> speed(d, 0.0), top(d, 0.0);
-  std::vector<double> slope_a(d), bend_a(d), slope_b(d), bend_b(d), slope_in(d), bend_in(d);
+  // P' and P'' at the piece's ends: a piece's end is the next one's start
+  std::vector<double> slope_a(d), bend_a(d), slope_b(d), bend_b(d);
+  path_derivatives(cuts.front(), 0, d, slope_b.data(), bend_b.data());
   bool first = true;
   for (std::size_t r = 0; r + 1 < cuts.size(); ++r) {
     const double a = cuts[r], b = cuts[r + 1];
@@ -341,16 +344,17 @@ std::pair<std::vector<double>, std::vector<double>> PathTiming::bounds(int subdi
     };
     const double x_a = squared(a), x_b = squared(b);
     const double root = std::sqrt(numpy_maximum(x_a, x_b));
-    path_derivatives(a, slope_a.data(), bend_a.data());
-    path_derivatives(b, slope_b.data(), bend_b.data());
+    std::swap(slope_a, slope_b), std::swap(bend_a, bend_b);
+    path_derivatives(b, 0, d, slope_b.data(), bend_b.data());
     for (std::size_t dof = 0; dof < d; ++dof) {
+      double slope_in, bend_in;  // P' and P'' of this joint inside the piece
       const double p2a = bend_a[dof], p2b = bend_b[dof];
       // speeds: max |P'| at an end or where P'' (linear) is zero
       double slope = numpy_maximum(std::abs(slope_a[dof]), std::abs(slope_b[dof]));
       double where = p2a / (p2a - p2b);
       if (std::isfinite(where) && where > 0.0 && where < 1.0) {
-        path_derivatives(a + where * (b - a), slope_in.data(), bend_in.data());
-        slope = numpy_maximum(slope, std::abs(slope_in[dof]));
+        path_derivatives(a + where * (b - a), dof, 1, &slope_in, &bend_in);
+        slope = numpy_maximum(slope, std::abs(slope_in));
       }
       const double piece_speed = slope * root;
       // accelerations: qdd = P'' x + P' u at the ends and where its derivative vanishes
@@ -362,8 +366,8 @@ std::pair<std::vector<double>, std::vector<double>> PathTiming::bounds(int subdi
       where = d_a / (d_a - d_b);
       if (std::isfinite(where) && where > 0.0 && where < 1.0) {
         const double s_in = a + where * (b - a);
-        path_derivatives(s_in, slope_in.data(), bend_in.data());
-        const double value = bend_in[dof] * squared(s_in) + slope_in[dof] * u;
+        path_derivatives(s_in, dof, 1, &slope_in, &bend_in);
+        const double value = bend_in * squared(s_in) + slope_in * u;
         largest = numpy_maximum(largest, std::abs(value));
       }
       speed[dof] = first ? piece_speed : numpy_maximum(speed[dof], piece_speed);

@@ -103,9 +103,10 @@ class PathTiming final : public Trajectory {
                                                              double rounding) const;
 
  private:
-  // P'(s) and P''(s) per joint (dofs values each), as scipy's PPoly evaluates the spline's
-  // derivatives (extrapolated beyond the ends; NaN for a NaN s).
-  void path_derivatives(double s, double* slope, double* bend) const;
+  // P'(s) and P''(s) of the `count` joints from `first` on, as scipy's PPoly evaluates the
+  // spline's derivatives (extrapolated beyond the ends; NaN for a NaN s).
+  void path_derivatives(double s, std::size_t first, std::size_t count, double* slope,
+                        double* bend) const;
 
   PathTimingNumbers numbers_;
 };
