@@ -7,7 +7,8 @@ runs the path of Ruckig's approach along TOPP-RA's time scaling
 :class:`~flyswatter.trajectories.trajectory.JointTrajectory` interface, with the
 bounds the motion checks need; so does an optimised run-up's motion
 (:class:`AccelerationSpline`, :mod:`flyswatter.planning.precise.run_ups`). All
-three are sampled by the compiled core (``cpp/trajectories.cpp``).
+three are sampled by the compiled core (``cpp/trajectories.cpp``), which also computes
+:class:`PathTiming`'s bounds over the whole path.
 """
 
 from __future__ import annotations
