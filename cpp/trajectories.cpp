@@ -22,18 +22,31 @@ std::size_t upper_index(const double* values, std::size_t n, double x) {
   return static_cast<std::size_t>(std::upper_bound(values, values + n, x) - values);
 }
 
-// The index of the first of values[0, n) not less than x (numpy.searchsorted's
-// side="left"): n for a NaN, as NumPy sorts NaN last.
-std::size_t lower_index(const double* values, std::size_t n, double x) {
-  if (std::isnan(x)) return n;
-  return static_cast<std::size_t>(std::lower_bound(values, values + n, x) - values);
-}
-
 // The piece of a spline's breakpoints x[0, pieces] holding s, as scipy's PPoly finds it
 // (the first or last piece beyond the ends).
 std::size_t path_piece(const double* x, std::size_t pieces, double s) {
   const std::size_t after = upper_index(x, pieces + 1, s);
   return std::min(after == 0 ? 0 : after - 1, pieces - 1);
+}
+
+// upper_index's answer, and the index of the first of values[0, n) not less than x
+// (numpy.searchsorted's side="left"; n for a NaN), found by stepping from `hint` (a previous
+// answer) rather than by bisection: for the increasing positions of a path's pieces, a step
+// or two. On sorted values they are the searches' answers for any x and hint.
+std::size_t upper_index_from(const double* values, std::size_t n, double x, std::size_t hint) {
+  if (std::isnan(x)) return n;
+  std::size_t i = std::min(hint, n);
+  while (i > 0 && values[i - 1] > x) --i;
+  while (i < n && values[i] <= x) ++i;
+  return i;
+}
+
+std::size_t lower_index_from(const double* values, std::size_t n, double x, std::size_t hint) {
+  if (std::isnan(x)) return n;
+  std::size_t i = std::min(hint, n);
+  while (i > 0 && values[i - 1] >= x) --i;
+  while (i < n && values[i] < x) ++i;
+  return i;
 }
 
 // numpy.maximum: NaN if either is NaN.
@@ -280,7 +293,7 @@ void PathTiming::at(double t, double* q, double* qd, double* qdd) const {
 }
 
 void PathTiming::path_derivatives(double s, std::size_t first, std::size_t count, double* slope,
-                                  double* bend) const {
+                                  double* bend, std::size_t& hint) const {
   if (std::isnan(s)) {
     std::fill(slope, slope + count, kNaN);
     std::fill(bend, bend + count, kNaN);
@@ -289,7 +302,9 @@ void PathTiming::path_derivatives(double s, std::size_t first, std::size_t count
   const auto d = static_cast<std::size_t>(dofs());
   const std::size_t pieces = numbers_.breakpoints.size() - 1;
   const double* x = numbers_.breakpoints.data();
-  const std::size_t k = path_piece(x, pieces, s);
+  // the piece holding s, as path_piece finds it
+  hint = upper_index_from(x, pieces + 1, s, hint);
+  const std::size_t k = std::min(hint == 0 ? 0 : hint - 1, pieces - 1);
   // as in at(): scipy's coefficients of P' and P'' summed as c_m h^m
   const double h = s - x[k], h2 = h * h;
   const double* c0 = numbers_.coefficients.data() + k * d + first;
@@ -329,13 +344,14 @@ std::pair<std::vector<double>, std::vector<double>> PathTiming::bounds(int subdi
   std::vector<double> speed(d, 0.0), top(d, 0.0);
   // P' and P'' at the piece's ends: a piece's end is the next one's start
   std::vector<double> slope_a(d), bend_a(d), slope_b(d), bend_b(d);
-  path_derivatives(cuts.front(), 0, d, slope_b.data(), bend_b.data());
+  std::size_t knot = 0, point = 0;  // the last searches' answers, where the next ones start
+  path_derivatives(cuts.front(), 0, d, slope_b.data(), bend_b.data(), knot);
   bool first = true;
   for (std::size_t r = 0; r + 1 < cuts.size(); ++r) {
     const double a = cuts[r], b = cuts[r + 1];
     // the grid interval holding the piece's middle (numpy.searchsorted's side="left")
-    const std::size_t at = lower_index(n.grid.data(), n.grid.size(), 0.5 * (a + b));
-    const std::size_t i = std::min(at == 0 ? 0 : at - 1, last);
+    point = lower_index_from(n.grid.data(), n.grid.size(), 0.5 * (a + b), point);
+    const std::size_t i = std::min(point == 0 ? 0 : point - 1, last);
     const double u = n.accelerations[i];
     const double start_sq = n.speeds[i] * n.speeds[i], origin = n.grid[i];
     // x = sd^2 at a path position of the piece
@@ -345,7 +361,7 @@ std::pair<std::vector<double>, std::vector<double>> PathTiming::bounds(int subdi
     const double x_a = squared(a), x_b = squared(b);
     const double root = std::sqrt(numpy_maximum(x_a, x_b));
     std::swap(slope_a, slope_b), std::swap(bend_a, bend_b);
-    path_derivatives(b, 0, d, slope_b.data(), bend_b.data());
+    path_derivatives(b, 0, d, slope_b.data(), bend_b.data(), knot);
     for (std::size_t dof = 0; dof < d; ++dof) {
       double slope_in, bend_in;  // P' and P'' of this joint inside the piece
       const double p2a = bend_a[dof], p2b = bend_b[dof];
@@ -353,7 +369,8 @@ std::pair<std::vector<double>, std::vector<double>> PathTiming::bounds(int subdi
       double slope = numpy_maximum(std::abs(slope_a[dof]), std::abs(slope_b[dof]));
       double where = p2a / (p2a - p2b);
       if (std::isfinite(where) && where > 0.0 && where < 1.0) {
-        path_derivatives(a + where * (b - a), dof, 1, &slope_in, &bend_in);
+        std::size_t near = knot;
+        path_derivatives(a + where * (b - a), dof, 1, &slope_in, &bend_in, near);
         slope = numpy_maximum(slope, std::abs(slope_in));
       }
       const double piece_speed = slope * root;
@@ -366,7 +383,8 @@ std::pair<std::vector<double>, std::vector<double>> PathTiming::bounds(int subdi
       where = d_a / (d_a - d_b);
       if (std::isfinite(where) && where > 0.0 && where < 1.0) {
         const double s_in = a + where * (b - a);
-        path_derivatives(s_in, dof, 1, &slope_in, &bend_in);
+        std::size_t near = knot;
+        path_derivatives(s_in, dof, 1, &slope_in, &bend_in, near);
         const double value = bend_in * squared(s_in) + slope_in * u;
         largest = numpy_maximum(largest, std::abs(value));
       }

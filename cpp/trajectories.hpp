@@ -104,9 +104,10 @@ class PathTiming final : public Trajectory {
 
  private:
   // P'(s) and P''(s) of the `count` joints from `first` on, as scipy's PPoly evaluates the
-  // spline's derivatives (extrapolated beyond the ends; NaN for a NaN s).
+  // spline's derivatives (extrapolated beyond the ends; NaN for a NaN s); `hint`: where the
+  // search for s's piece starts (a previous search's answer), updated to this one's.
   void path_derivatives(double s, std::size_t first, std::size_t count, double* slope,
-                        double* bend) const;
+                        double* bend, std::size_t& hint) const;
 
   PathTimingNumbers numbers_;
 };

@@ -270,7 +270,8 @@ def path_timing_bounds(timing: PathTiming) -> tuple[np.ndarray, np.ndarray]:
     speed = (slope * np.sqrt(x_ends.max(axis=0))[:, None]).max(axis=0)
     # accelerations
     top = np.abs(bends * x_ends[:, :, None] + slopes * u[None, :, None]).max(axis=0)
-    third = (p2b - p2a) / (b - a)[:, None]  # P''' on the piece
+    with np.errstate(divide="ignore", invalid="ignore"):  # a piece of no width: no extremum
+        third = (p2b - p2a) / (b - a)[:, None]  # P''' on the piece
     d_a = third * x_ends[0][:, None] + 3.0 * u[:, None] * p2a  # d qdd / ds at a, at b
     d_b = third * x_ends[1][:, None] + 3.0 * u[:, None] * p2b
     with np.errstate(divide="ignore", invalid="ignore"):

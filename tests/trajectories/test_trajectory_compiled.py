@@ -176,11 +176,15 @@ def test_path_timing_sampling_equals_the_reference(rng):
 
 def _bounds_timing(rng: np.random.Generator) -> PathTiming:
     """A random timing for the bounds: a few grid points on knots (the cuts' union keeps
-    one), path speeds of zero between moving ones, and now and then a NaN speed."""
+    one) or a rounding beside them (pieces of a few ulps), path speeds of zero between
+    moving ones, and now and then a NaN speed."""
     timing = _random_timing(rng)
-    if rng.integers(3) == 0:  # grid points on knots
+    if rng.integers(3) == 0:  # grid points on knots, or beside them
         inner = timing.path.x[1:-1]
-        grid = np.union1d(timing.grid, rng.choice(inner, size=min(3, len(inner))))
+        points = rng.choice(inner, size=min(3, len(inner)))
+        if rng.integers(2):
+            points = np.nextafter(points, rng.choice([-np.inf, np.inf], size=len(points)))
+        grid = np.union1d(timing.grid, points)
         speeds = rng.uniform(0.2, 3.0, len(grid))
         speeds[0] = 0.0
         if len(grid) > 4 and rng.integers(2):  # at rest at an inner grid point
