@@ -12,6 +12,7 @@
 #include <tuple>
 #include <vector>
 
+#include "array_rows.hpp"
 #include "clearance_bindings.hpp"
 #include "distances.hpp"
 #include "dynamics.hpp"
@@ -25,22 +26,12 @@
 namespace nb = nanobind;
 using flyswatter::InverseDynamics;
 using flyswatter::ModelNumbers;
+using flyswatter::rows_of;
 
 namespace {
 
 using Matrix = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using Vector = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-
-template <typename Target>
-Target rows_of(const Matrix& array, const char* name, std::size_t columns) {
-  if (array.shape(1) != columns) {
-    throw std::invalid_argument(std::string(name) + " must have " + std::to_string(columns) +
-                                " columns");
-  }
-  Target out(static_cast<Eigen::Index>(array.shape(0)), static_cast<Eigen::Index>(columns));
-  std::copy(array.data(), array.data() + array.size(), out.data());
-  return out;
-}
 
 Eigen::VectorXd vector_of(const Vector& array) {
   return Eigen::Map<const Eigen::VectorXd>(array.data(), static_cast<Eigen::Index>(array.size()));

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "array_rows.hpp"
 #include "dynamics.hpp"
 #include "tracking.hpp"
 
@@ -29,17 +30,6 @@ void check_length(const Vector& array, std::size_t length, const char* name) {
     throw std::invalid_argument(std::string(name) + " must have " + std::to_string(length) +
                                 " values");
   }
-}
-
-template <typename Target>
-Target rows_of(const Matrix& array, const char* name, std::size_t columns) {
-  if (array.shape(1) != columns) {
-    throw std::invalid_argument(std::string(name) + " must have " + std::to_string(columns) +
-                                " columns");
-  }
-  Target out(static_cast<Eigen::Index>(array.shape(0)), static_cast<Eigen::Index>(columns));
-  std::copy(array.data(), array.data() + array.size(), out.data());
-  return out;
 }
 
 // A placement (12,): the rotation row by row, then the translation.
