@@ -51,6 +51,16 @@ def _compiled_core():
     return _flyswatter_core
 
 
+def doubles(array) -> np.ndarray:
+    """``array`` as the compiled core takes it: C-contiguous float64 (a view if it is)."""
+    return np.ascontiguousarray(array, dtype=np.float64)
+
+
+def indices(array) -> np.ndarray:
+    """Indices as the compiled core takes them: C-contiguous int64 (a view if they are)."""
+    return np.ascontiguousarray(array, dtype=np.int64)
+
+
 def model_numbers(model: pin.Model) -> dict[str, object]:
     """The numbers of ``model`` that its inverse dynamics depends on, joint by joint.
 

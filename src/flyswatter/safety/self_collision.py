@@ -37,7 +37,7 @@ import pinocchio as pin
 
 from flyswatter.errors import FlyswatterError
 from flyswatter.model import geometry, ur_dh, ur_kinematics
-from flyswatter.model.dynamics import _compiled_core
+from flyswatter.model.dynamics import _compiled_core, doubles, indices
 from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
 from flyswatter.safety.excluded_pairs import IGNORED, excluded_pairs
 
@@ -143,7 +143,7 @@ class SelfCollision:
         # the exact distances, in the compiled core: the very hulls above, the same pairs
         core = _compiled_hulls()
         self._core = core.HullDistances(
-            [_core_shape(core, shape) for shape in self.shapes], _indices(self.pairs)
+            [_core_shape(core, shape) for shape in self.shapes], indices(self.pairs)
         )
 
     # --- placements ---------------------------------------------------------
@@ -154,12 +154,12 @@ class SelfCollision:
         link = {name: k for k, name in enumerate(ur_dh.LINK_NAMES)} | {"base_link": -1}
         return _compiled_core().SelfBodies(
             chain=ur_kinematics.compiled_chain(),
-            link=_indices([link[name] for name in self.link_frames]),
-            link_object=_doubles(self.M_link_object),
-            capsules=_doubles(self.capsules),
-            radii=_doubles(self.capsule_radii),
-            pairs=_indices(self.pairs).reshape(-1, 2),
-            vertices=[_doubles(v) for v in self.vertices],
+            link=indices([link[name] for name in self.link_frames]),
+            link_object=doubles(self.M_link_object),
+            capsules=doubles(self.capsules),
+            radii=doubles(self.capsule_radii),
+            pairs=indices(self.pairs).reshape(-1, 2),
+            vertices=[doubles(v) for v in self.vertices],
         )
 
     def placements(self, links: dict[str, np.ndarray]) -> np.ndarray:
@@ -169,14 +169,14 @@ class SelfCollision:
         <flyswatter.model.ur_kinematics.link_placements>` gives them for N configurations.
         """
         frames = np.stack([links[name] for name in ur_dh.LINK_NAMES], axis=1)
-        return self._broad_phase.placements(_doubles(frames))
+        return self._broad_phase.placements(doubles(frames))
 
     def placements_at(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The link frames (N, 7, 4, 4) and every object's placement (N, K, 4, 4) at q (N, 6).
 
         In one call; the links in ``ur_dh.LINK_NAMES`` order, the objects as :meth:`placements`.
         """
-        links, placements = self._broad_phase.placements_of_q(_doubles(q))
+        links, placements = self._broad_phase.placements_of_q(doubles(q))
         return np.asarray(links), np.asarray(placements)
 
     @property
@@ -189,7 +189,7 @@ class SelfCollision:
 
         ``placements`` (N, K, 4, 4) as :meth:`placements` gives them.
         """
-        return np.asarray(self._broad_phase.capsule_distances(_doubles(placements)))
+        return np.asarray(self._broad_phase.capsule_distances(doubles(placements)))
 
     def pair_distance(self, placements: np.ndarray, pair: int) -> float:
         """The exact (hull) distance of pair ``pair`` at one configuration (K, 4, 4) [m]."""
@@ -202,7 +202,7 @@ class SelfCollision:
             placements: (M, K, 4, 4), one configuration per row.
             pairs: (M,) indices into :attr:`pairs`.
         """
-        return self._core.pair_distances(_doubles(placements), _indices(pairs))
+        return self._core.pair_distances(doubles(placements), indices(pairs))
 
     def ball_distance(self, placement: np.ndarray, k: int, centre: np.ndarray) -> float:
         """The exact distance from a point to object k placed at ``placement`` (4, 4) [m].
@@ -222,9 +222,7 @@ class SelfCollision:
             objects: (M,) indices into :attr:`names`.
             centres: (M, 3) the points [m, world].
         """
-        return self._core.point_distances(
-            _doubles(placements), _indices(objects), _doubles(centres)
-        )
+        return self._core.point_distances(doubles(placements), indices(objects), doubles(centres))
 
     def witness_direction(self, placements: np.ndarray, pair: int) -> tuple[float, np.ndarray]:
         """(exact distance, unit direction) of one pair at one configuration (K, 4, 4).
@@ -244,7 +242,7 @@ class SelfCollision:
 
         Returns (M,) distances and (M, 3) directions, in one call into the compiled core.
         """
-        return self._core.witness_directions(_doubles(placements), _indices(pairs))
+        return self._core.witness_directions(doubles(placements), indices(pairs))
 
     def separating_bounds(
         self, placements: np.ndarray, pairs: np.ndarray, directions: np.ndarray
@@ -259,7 +257,7 @@ class SelfCollision:
         pair's first body.
         """
         bounds = self._broad_phase.separating_bounds(
-            _doubles(placements), _indices(pairs), _doubles(directions)
+            doubles(placements), indices(pairs), doubles(directions)
         )
         return np.asarray(bounds)
 
@@ -284,10 +282,10 @@ class SelfCollision:
         """
         if placements is None:
             placements = self.placements_at(np.asarray(q, float)[None])[1][0]
-        placed = _doubles(placements[None])
+        placed = doubles(placements[None])
         bounds = self.capsule_distances(placed)
         best, pair, witnesses = self._core.nearest(
-            placed, bounds, _indices(np.argsort(bounds[0])), np.zeros(1), float(below)
+            placed, bounds, indices(np.argsort(bounds[0])), np.zeros(1), float(below)
         )
         if pair < 0:
             return None
@@ -338,10 +336,10 @@ class SelfCollision:
         spread = np.zeros(len(reps))
         np.maximum.at(spread, index.reshape(-1), spreads)
         links = ur_kinematics.link_placements(reps)
-        placements = _doubles(self.placements(links))
+        placements = doubles(self.placements(links))
         bounds = self.capsule_distances(placements) - spread[:, None]
-        order = _indices(np.argsort(bounds, axis=None))
-        best, _, _ = self._core.nearest(placements, _doubles(bounds), order, spread, np.inf)
+        order = indices(np.argsort(bounds, axis=None))
+        best, _, _ = self._core.nearest(placements, doubles(bounds), order, spread, np.inf)
         return float(best)
 
 
@@ -384,16 +382,6 @@ class DisplacementRates:
 _LINK_OF_JOINT = ("base_link", *ur_dh.LINK_NAMES[:6])
 
 
-def _doubles(array) -> np.ndarray:
-    """``array`` as the compiled core takes it: C-contiguous float64 (a view if it is)."""
-    return np.ascontiguousarray(array, dtype=np.float64)
-
-
-def _indices(array) -> np.ndarray:
-    """Indices as the compiled core takes them: C-contiguous int64."""
-    return np.ascontiguousarray(array, dtype=np.int64)
-
-
 def _compiled_hulls():
     """The compiled core, checked to use the coal release installed (the one ``coal`` is).
 
@@ -419,7 +407,7 @@ def _core_shape(core, shape):
     if isinstance(shape, coal.ConvexBase):
         points = np.asarray(shape.points(), float)
         triangles = [shape.polygons(i) for i in range(shape.num_polygons)]
-        return core.HullShape.convex(points, _indices([[t[0], t[1], t[2]] for t in triangles]))
+        return core.HullShape.convex(points, indices([[t[0], t[1], t[2]] for t in triangles]))
     if isinstance(shape, coal.Box):
         return core.HullShape.box(np.array(shape.halfSide, float))
     return core.HullShape.cylinder(float(shape.radius), float(shape.halfLength))

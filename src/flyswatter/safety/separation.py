@@ -55,7 +55,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from flyswatter.model.dynamics import _compiled_core
+from flyswatter.model.dynamics import _compiled_core, doubles
 from flyswatter.model.robot import SwatterRobot
 
 MIN_INTERVAL = 1e-7  # [s]: an interval this short that is still not proven fails
@@ -113,12 +113,12 @@ class SeparationProof:
         self._core: Any = _compiled_core().SeparationProof(
             dynamics=robot.dynamics._core,
             tip_joint=int(tip.parentJoint),
-            tip_rotation=_doubles(tip.placement.rotation),
-            tip_translation=_doubles(tip.placement.translation),
-            reach=_doubles(self.reach),
-            jerk=_doubles(self.jerk),
-            offset=_doubles(self.offset),
-            first_samples=_doubles(FIRST_SAMPLES),
+            tip_rotation=doubles(tip.placement.rotation),
+            tip_translation=doubles(tip.placement.translation),
+            reach=doubles(self.reach),
+            jerk=doubles(self.jerk),
+            offset=doubles(self.offset),
+            first_samples=doubles(FIRST_SAMPLES),
             rounding=ROUNDING,
             min_interval=MIN_INTERVAL,
             max_rounds=MAX_ROUNDS,
@@ -147,7 +147,7 @@ class SeparationProof:
             launch: its velocity just after contact [m/s, world].
             gravity: [m/s^2] along world z.
         """
-        flight = (_doubles(fly), _doubles(launch), float(gravity))
+        flight = (doubles(fly), doubles(launch), float(gravity))
         failure = self._core.prove(_compiled(pieces), float(contact), float(until), *flight)
         return None if failure is None else float(failure)
 
@@ -161,9 +161,9 @@ class SeparationProof:
         gravity: float,
     ) -> GapTerms:
         """The joints and the gaps' terms at ``times`` [s]: what the proof is made of."""
-        flight = (_doubles(fly), _doubles(launch), float(gravity))
+        flight = (doubles(fly), doubles(launch), float(gravity))
         return GapTerms(
-            *self._core.values(_compiled(pieces), float(contact), _doubles(times), *flight)
+            *self._core.values(_compiled(pieces), float(contact), doubles(times), *flight)
         )
 
     def third_derivative_bound(
@@ -177,7 +177,7 @@ class SeparationProof:
         gravity: float,
     ) -> float:
         """The proof's bound on every |h_k'''| over [t0, t1], from its ends [m/s^3]."""
-        flight = (_doubles(fly), _doubles(launch), float(gravity))
+        flight = (doubles(fly), doubles(launch), float(gravity))
         bound = self._core.third_derivative_bound(
             _compiled(pieces), float(contact), float(t0), float(t1), *flight
         )
@@ -191,15 +191,10 @@ def cubic_minimum(g, rate, curvature, L, span) -> np.ndarray:
     ends and the stationary points inside.
     """
     arrays = np.broadcast_arrays(*(np.asarray(x, float) for x in (g, rate, curvature, L, span)))
-    lowest = _compiled_core().cubic_minimum(*(_doubles(x.ravel()) for x in arrays))
+    lowest = _compiled_core().cubic_minimum(*(doubles(x.ravel()) for x in arrays))
     return np.asarray(lowest).reshape(arrays[0].shape)
 
 
 def _compiled(pieces: tuple) -> list:
     """The compiled forms of the motion's pieces."""
     return [piece.compiled() for piece in pieces]
-
-
-def _doubles(array) -> np.ndarray:
-    """``array`` as the C-contiguous float64 array the compiled core takes."""
-    return np.ascontiguousarray(array, dtype=float)

@@ -58,6 +58,7 @@ import numpy as np
 from flyswatter.config import WORLD, PreciseConfig
 from flyswatter.model import ballistics
 from flyswatter.model.dynamics import _compiled_core as compiled_core
+from flyswatter.model.dynamics import doubles
 from flyswatter.model.robot import PLATE_NAME, SwatterRobot
 from flyswatter.model.scenario import Scenario
 from flyswatter.safety.clearance import Clearance as PoseClearance
@@ -175,10 +176,10 @@ class MotionCheck:
             hulls=hulls,
             ground=monitor.compiled,
             balls=self._ball_clearance,
-            ground_rates=_doubles(self.ground_rates),
-            base_rates=_doubles(self.base_rates),
-            self_rates=_doubles(self.self_rates),
-            reach=_doubles(self.reach),
+            ground_rates=doubles(self.ground_rates),
+            base_rates=doubles(self.base_rates),
+            self_rates=doubles(self.self_rates),
+            reach=doubles(self.reach),
             exact_below=EXACT_CLEARANCE_BELOW,
             ball_radius=WORLD.ball_radius,
             plate=self.plate,
@@ -252,7 +253,7 @@ class MotionCheck:
         others = self.others
         # 1. the waiting ball: the plate until shortly before contact, the rest until then
         early = runs.span(0, runs.upto(contact - cfg.early_touch_window))
-        waiting = (_doubles(fly),)
+        waiting = (doubles(fly),)
         if (
             self.prove(Proven.WAITING_BALL, timeline, early, tolerance, [self.plate], waiting)[0]
             is not None
@@ -298,8 +299,8 @@ class MotionCheck:
             return CheckResult(CheckFailure.SELF, min_ground=min_ground, min_base=min_base)
         # 6. the flying ball
         flying = (
-            _doubles(fly),
-            _doubles(launch_velocity),
+            doubles(fly),
+            doubles(launch_velocity),
             float(scenario.gravity),
             contact,
             landing,
@@ -328,7 +329,7 @@ class MotionCheck:
         """
         timeline = Timeline(motion)
         first = Samples.of(timeline, np.zeros(1), self.bodies)
-        at = (_doubles(scenario.fly_position),)
+        at = (doubles(scenario.fly_position),)
         return self.prove(Proven.WAITING_BALL, timeline, first, 0.0, self.others, at)[0] is not None
 
     # --- the clearances ----------------------------------------------------------------
@@ -385,10 +386,10 @@ class MotionCheck:
         """
         return getattr(self._proof, clearance.value)(
             timeline.proven(self.acceleration),
-            _doubles(samples.t),
-            _doubles(samples.qd),
-            _doubles(samples.links),
-            _doubles(samples.placements),
+            doubles(samples.t),
+            doubles(samples.qd),
+            doubles(samples.links),
+            doubles(samples.placements),
             columns,
             float(margin),
             *ball,
@@ -438,11 +439,6 @@ class MotionCheck:
         qd[int(timeline.contact // dt)] = qd_hit
         qd = np.concatenate([qd, np.zeros((1, 6))])  # at rest after the motion
         return self.robot.peak_torque_ratio(q, qd, times)
-
-
-def _doubles(array) -> np.ndarray:
-    """``array`` as the compiled core takes it: C-contiguous float64 (a view if it is)."""
-    return np.ascontiguousarray(array, dtype=np.float64)
 
 
 # the post-contact ball margin, in execution tolerances: after contact the executed arm is
