@@ -73,9 +73,23 @@ MUTANT_TEST_TIMEOUT = 60  # [s]: a mutant that loops forever (a bisection that n
 _MUTANT = re.compile(r"^(?P<module>[\w.]+?)\.x[_\u01c1].*__mutmut_\d+$")
 
 
+# The longest test files, run first: `make test` hands whole files to its workers in
+# collection order, so a long file collected last would run alone at the end while the
+# other worker idles (longest first is the classic schedule for this).
+LONGEST_FIRST = (
+    "test_packaging.py",  # builds the wheel from the sdist: the compiled core from scratch
+    "test_viewer_browser.py",
+    "test_promise.py",
+    "test_sweep.py",
+    "test_docs.py",
+)
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Under a mutant, keep only the tests of the mutated module's own test files, each
-    failing after MUTANT_TEST_TIMEOUT."""
+    """Run the longest files first (LONGEST_FIRST); under a mutant, keep only the tests
+    of the mutated module's own test files, each failing after MUTANT_TEST_TIMEOUT."""
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: else as collected
     match = _MUTANT.match(os.environ.get("MUTANT_UNDER_TEST", ""))
     if match is None or match["module"] not in MUTATION_TESTS:
         return

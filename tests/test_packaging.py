@@ -24,7 +24,11 @@ EXTRA_PACKAGES = {
     "ros": ["rosbags", "mcap", "ruamel.yaml"],
     "test": ["pytest", "hypothesis", "playwright", "ruff", "mypy", "build"],
 }
-BUILD_TIMEOUT = 600  # [s] each step: it may download setuptools and the core's wheels
+BUILD_TIMEOUT = 900  # [s] each step: it may download setuptools and the core's wheels
+# The wheel's compiler runs at a lower priority than the other tests (the suite's other
+# worker drives a browser whose page must answer within its timeouts): it takes the CPU
+# they leave, so the suite's wall time stays about the same.
+BUILD_NICENESS = 10
 
 # Runs each command line with the extras' packages hidden (``sys.modules[name] = None``
 # makes both ``import name`` and ``importlib.util.find_spec(name)`` fail), after importing
@@ -93,8 +97,10 @@ def _build(tmp_path: Path) -> tuple[Path, Path]:
         shutil.copy(ROOT / name, source / name)
     shutil.copytree(ROOT / "cpp", source / "cpp")  # the compiled core's sources
     dist = tmp_path / "dist"
+    nice = shutil.which("nice")
+    lower = [nice, "-n", str(BUILD_NICENESS)] if nice else []
     subprocess.run(
-        [sys.executable, "-m", "build", "--outdir", str(dist), str(source)],
+        [*lower, sys.executable, "-m", "build", "--outdir", str(dist), str(source)],
         capture_output=True, text=True, timeout=BUILD_TIMEOUT, check=True,
     )  # fmt: skip
     (wheel,) = dist.glob("*.whl")
@@ -111,6 +117,7 @@ def _clean_venv(path: Path) -> Path:
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(2 * BUILD_TIMEOUT)
 def test_wheel_installs_alone_and_swats_in_a_clean_venv(tmp_path):
     """`python -m build` makes a wheel and an sdist that carry the package data and the
     LICENSE; the wheel installs into a clean venv with the core dependencies only, and

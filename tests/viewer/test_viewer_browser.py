@@ -48,6 +48,9 @@ BASKET = (*DEFAULT_BASKET, 0.0)  # [m]
 SLOW_PLAYBACK = "0.25"  # episode seconds per wall second, to catch the swat mid-air
 SERVE_TIMEOUT = 120.0  # [s]
 LOAD_TIMEOUT = 60_000  # [ms]
+# every action's and screenshot's timeout [ms]: the page renders its WebGL scene in software
+# (no GPU), and on a loaded 2-core machine one frame can hold its main thread for seconds
+ACTION_TIMEOUT = 120_000
 OUTCOME_TIMEOUT = 120_000  # [ms]
 DRAWN_TIMEOUT = 60.0  # [s]: the replay decodes its recording and draws the robot
 DRAWN_POLL = 500  # [ms] between two screenshots while waiting for the robot
@@ -83,6 +86,7 @@ def browser() -> Iterator[Browser]:
 def page(browser: Browser) -> Iterator[Page]:
     """A fresh page of the viewport's size."""
     context = browser.new_context(viewport=VIEWPORT)
+    context.set_default_timeout(ACTION_TIMEOUT)
     yield context.new_page()
     context.close()
 
