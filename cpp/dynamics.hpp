@@ -45,6 +45,7 @@ class InverseDynamics {
   int nv() const { return model_.nv; }
   const pinocchio::Model& model() const { return model_; }
   const Eigen::VectorXd& damping() const { return damping_; }
+  const Eigen::VectorXd& limits() const { return limits_; }
 
   // tau (n, nv), row-major, of the row-major (n, nv) batches q, v, a.
   void torques(const double* q, const double* v, const double* a, std::size_t n, double* tau);

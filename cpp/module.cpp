@@ -6,6 +6,7 @@
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
+#include <cmath>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -14,6 +15,8 @@
 
 #include "array_rows.hpp"
 #include "clearance_bindings.hpp"
+#include "command_torques.hpp"
+#include "cubic_spline.hpp"
 #include "distances.hpp"
 #include "dynamics.hpp"
 #include "kinematics.hpp"
@@ -62,6 +65,33 @@ NB_MODULE(_flyswatter_core, m) {
   flyswatter::bind_clearance(m);
   flyswatter::bind_proof(m);
   flyswatter::bind_tracking(m);
+
+  m.def(
+      "natural_clamped_spline",
+      [](const Vector& x, const Matrix& y, const Vector& end_slope) {
+        const std::size_t n = x.shape(0), dofs = y.shape(1);
+        if (n < 2 || y.shape(0) != n || dofs == 0 || end_slope.shape(0) != dofs) {
+          throw std::invalid_argument(
+              "x (n,) with n >= 2, y (n, dofs) and end_slope (dofs,) must agree");
+        }
+        for (std::size_t k = 0; k < n; ++k) {
+          if (!std::isfinite(x.data()[k])) throw std::invalid_argument("`x` must contain only finite values.");
+          if (k > 0 && !(x.data()[k] > x.data()[k - 1])) {
+            throw std::invalid_argument("`x` must be strictly increasing sequence.");
+          }
+        }
+        for (std::size_t k = 0; k < y.size(); ++k) {
+          if (!std::isfinite(y.data()[k])) throw std::invalid_argument("`y` must contain only finite values.");
+        }
+        auto* c = new std::vector<double>(
+            flyswatter::natural_clamped_spline(x.data(), n, y.data(), dofs, end_slope.data()));
+        nb::capsule owner(c, [](void* p) noexcept { delete static_cast<std::vector<double>*>(p); });
+        return nb::ndarray<nb::numpy, double, nb::ndim<3>>(c->data(), {4, n - 1, dofs}, owner);
+      },
+      nb::arg("x"), nb::arg("y"), nb::arg("end_slope"),
+      "(4, n - 1, dofs): the coefficients (scipy's PPoly layout) of scipy's "
+      "CubicSpline(x, y, bc_type=(\"natural\", (1, end_slope))), to the last bit: the knots "
+      "x (n,), finite and increasing, the values y (n, dofs), finite.");
 
   nb::class_<InverseDynamics>(m, "InverseDynamics",
                               "The motors' inverse dynamics of batches of samples.")
@@ -120,4 +150,5 @@ NB_MODULE(_flyswatter_core, m) {
   // after InverseDynamics, which their constructors take
   flyswatter::bind_time_scaling(m);
   flyswatter::bind_separation(m);
+  flyswatter::bind_command_torques(m);
 }

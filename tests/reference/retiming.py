@@ -1,13 +1,15 @@
-"""The re-timing's torque constraint as it was: TOPP-RA's own, one ``pin.rnea`` call from
-Python per evaluation (three per grid point).
+"""The re-timing as it was: TOPP-RA's own torque constraint, one ``pin.rnea`` call from
+Python per evaluation (three per grid point), and scipy's CubicSpline for the path.
 
-The reference of the batched constraint in :mod:`flyswatter.planning.precise.retiming`.
+The references of the batched constraint in :mod:`flyswatter.planning.precise.retiming`
+and of its compiled path spline (``retiming.path_spline``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from scipy.interpolate import CubicSpline
 
 
 def torque_constraint(ta, model: pin.Model, limits: np.ndarray):
@@ -19,3 +21,8 @@ def torque_constraint(ta, model: pin.Model, limits: np.ndarray):
         np.zeros(model.nv),
         discretization_scheme=ta.constraint.DiscretizationType.Interpolation,
     )
+
+
+def path_spline(knots: np.ndarray, waypoints: np.ndarray, end_slope: np.ndarray) -> CubicSpline:
+    """The path's spline as the re-timing built it: natural at the start, clamped at the end."""
+    return CubicSpline(knots, waypoints, bc_type=("natural", (1, end_slope)))

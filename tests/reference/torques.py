@@ -1,10 +1,15 @@
 """The torque check as it was in Python: one ``pin.rnea`` call per sample.
 
 The reference of :class:`flyswatter.model.dynamics.InverseDynamics` (and so of
-``SwatterRobot.command_torques`` and ``peak_torque_ratio``, which call it).
+``SwatterRobot.command_torques`` and ``peak_torque_ratio``, which call it), and of
+``InverseDynamics.command_peak``: the motion check's torques of a timeline's commands as
+they were computed, the timeline sampled and differenced in NumPy and every period's
+inverse dynamics evaluated.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pinocchio as pin
@@ -34,3 +39,23 @@ def peak_torque_ratio(model: pin.Model, q: np.ndarray, qd: np.ndarray, t: np.nda
         return 0.0
     tau = command_torques(model, q, qd, t)
     return float(np.max(np.abs(tau) / np.asarray(UR10.joint_torque)))
+
+
+def timeline_commands(
+    timeline, period: float, qd_hit: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q, qd, t), (n + 1, 6) and (n + 1,): a timeline's velocity commands, one per control
+    period, as the motion check sent them to ``SwatterRobot.peak_torque_ratio``."""
+    n = math.ceil(timeline.end / period) + 1
+    times = np.arange(n + 1) * period
+    q = timeline.state(times)[0]
+    qd = np.diff(q, axis=0) / period  # (n, 6): the command of each period
+    qd[int(timeline.contact // period)] = qd_hit
+    qd = np.concatenate([qd, np.zeros((1, 6))])  # at rest after the motion
+    return q, qd, times
+
+
+def timeline_peak_torque_ratio(robot, timeline, period: float, qd_hit: np.ndarray) -> float:
+    """MotionCheck's _peak_torque_ratio as it was: the commands in NumPy, then the compiled
+    per-sample peak of ``SwatterRobot.peak_torque_ratio``."""
+    return robot.peak_torque_ratio(*timeline_commands(timeline, period, qd_hit))

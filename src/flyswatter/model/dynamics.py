@@ -17,6 +17,7 @@ from; the tests compare the two on random states.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -109,6 +110,7 @@ class InverseDynamics:
             limits=np.ascontiguousarray(limits, float),
         )
         self.nv = int(self._core.nv)
+        self._commands: Any = None
 
     def _rows(self, *arrays: np.ndarray) -> list[np.ndarray]:
         return [np.ascontiguousarray(np.reshape(x, (-1, self.nv)), float) for x in arrays]
@@ -121,3 +123,30 @@ class InverseDynamics:
         """The largest |tau_i| / limit_i over the rows of q, qd, qdd, and where it is."""
         ratio, sample, joint = self._core.peak(*self._rows(q, qd, qdd))
         return TorquePeak(float(ratio), int(sample), int(joint))
+
+    def command_peak(
+        self, timeline: Any, period: float, periods: int, contact: int, qd_hit: np.ndarray
+    ) -> float:
+        """max_k,i |tau_i| / limit_i of a planned motion's velocity commands, exactly.
+
+        The commands are one per control period ``period`` [s], at t_k = k period
+        (k = 0..periods): the average velocity over each period of the compiled
+        ``timeline`` (:meth:`Timeline.compiled
+        <flyswatter.safety.interval_proof.Timeline.compiled>`), ``qd_hit`` in the
+        period ``contact``, at rest after the last. The torques are those of
+        :meth:`~flyswatter.model.robot.SwatterRobot.peak_torque_ratio` on that sequence:
+        at t_1..t_periods, each period's change of command as the acceleration.
+
+        The compiled core (``CommandTorques``) bounds the torques over spans of
+        periods by interval arithmetic on Pinocchio's RNEA (the span's smallest and
+        largest configuration, velocity and acceleration of every joint) and runs the
+        RNEA itself, best first, only on the spans whose bound is above the largest
+        ratio found: the peak is the one of every period, to the last bit, and a NaN
+        torque makes it NaN.
+        """
+        if self._commands is None:
+            self._commands = _compiled_core().CommandTorques(self._core)
+        ratio, _, _ = self._commands.peak(
+            timeline, float(period), int(periods), int(contact), doubles(qd_hit)
+        )
+        return float(ratio)

@@ -63,7 +63,7 @@ ROUNDING = 1e-9  # relative: the bounds are raised by this for their float evalu
 class PathTiming:
     """A geometric path q(s), s in [0, 1], run along a time scaling s(t): a joint trajectory.
 
-    The path is a cubic spline (``scipy.interpolate.CubicSpline``). The time
+    The path is a cubic spline (a ``scipy.interpolate.PPoly`` of degree 3). The time
     scaling is TOPP-RA's (:mod:`flyswatter.planning.precise.retiming`): on the
     grid s_0 = 0 < ... < s_G = 1 the path speed ds/dt is ``speeds[i]`` at s_i,
     and between two grid points the path acceleration is constant,

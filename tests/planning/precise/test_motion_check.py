@@ -264,7 +264,7 @@ def test_torques_that_cannot_be_evaluated_fail(planner, monkeypatch):
     """A peak torque ratio that is not a number (a state the dynamics cannot evaluate) is
     refused as a torque failure, never compared into a pass."""
     motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
-    monkeypatch.setattr(planner.robot, "peak_torque_ratio", lambda *_: float("nan"))
+    monkeypatch.setattr(planner.robot.dynamics, "command_peak", lambda *_: float("nan"))
     verdict = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion)
     assert verdict.failure == CheckFailure.TORQUE
     assert math.isnan(verdict.peak_torque_ratio)

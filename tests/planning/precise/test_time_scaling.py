@@ -130,18 +130,18 @@ def test_the_planners_approach_paths_have_toppras_speeds(retiming, monkeypatch):
     velocity, torque = _limits(retiming, 1.0)
     reference = ToppraScaling(retiming.rigid, velocity, torque)
     splines, compared = [], []
-    real_spline = retiming_module.CubicSpline
+    real_spline = retiming_module.path_spline
 
-    def spline(x, y, bc_type):
-        splines.append((np.array(x), np.array(y), bc_type))
-        return real_spline(x, y, bc_type=bc_type)
+    def spline(knots, waypoints, end_slope):
+        splines.append((np.array(knots), np.array(waypoints), ("natural", (1, end_slope))))
+        return real_spline(knots, waypoints, end_slope)
 
     def speeds(self, path, gridpoints, end_speed):
         knots, waypoints, bc_type = splines[-1]
         compared.append(_compare(self, reference, knots, waypoints, bc_type, gridpoints, end_speed))
         return TIMED(self, path, gridpoints, end_speed)
 
-    monkeypatch.setattr(retiming_module, "CubicSpline", spline)
+    monkeypatch.setattr(retiming_module, "path_spline", spline)
     monkeypatch.setattr(TorqueTimeScaling, "speeds", speeds)
     for spec in random_scenarios(12, seed=3):
         with contextlib.suppress(UnreachableError):

@@ -429,16 +429,14 @@ class MotionCheck:
         It is measured as the episode measures it
         (:meth:`SwatterRobot.peak_torque_ratio`): one joint velocity per control
         period (the plan's average over it; the hit velocity in the period that
-        holds the contact), then at rest.
+        holds the contact), then at rest. The exact peak over every period, in one call
+        into the compiled core (:meth:`InverseDynamics.command_peak`), which runs the
+        inverse dynamics only at the periods whose proven bound can reach it.
         """
         dt = self.config.control_period
-        n = math.ceil(timeline.end / dt) + 1
-        times = np.arange(n + 1) * dt
-        q = timeline.state(times)[0]
-        qd = np.diff(q, axis=0) / dt  # (n, 6): the command of each period
-        qd[int(timeline.contact // dt)] = qd_hit
-        qd = np.concatenate([qd, np.zeros((1, 6))])  # at rest after the motion
-        return self.robot.peak_torque_ratio(q, qd, times)
+        periods = math.ceil(timeline.end / dt) + 1
+        contact = int(timeline.contact // dt)
+        return self.robot.dynamics.command_peak(timeline.compiled(), dt, periods, contact, qd_hit)
 
 
 # the post-contact ball margin, in execution tolerances: after contact the executed arm is

@@ -40,10 +40,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import PPoly
 
 from flyswatter.config import UR10, PreciseConfig
-from flyswatter.model.dynamics import InverseDynamics
+from flyswatter.model.dynamics import InverseDynamics, _compiled_core, doubles
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.planning.precise.time_scaling import TorqueTimeScaling
 from flyswatter.trajectories.path_timing import PathTiming, TrajectoryTail
@@ -62,6 +62,23 @@ END_TOLERANCE = 1e-9  # [rad/s]: the re-timed end velocity is the planned one
 # acceleration there (the plate's braking at contact), which a torque-driven arm's
 # feed-forward needs continuous through the contact period
 TAIL = 0.04
+
+
+def path_spline(knots: np.ndarray, waypoints: np.ndarray, end_slope: np.ndarray) -> PPoly:
+    """The path's cubic spline: natural at its start, of slope ``end_slope`` at its end.
+
+    Through ``waypoints`` (n, 6) at ``knots`` (n,), with no second derivative at the
+    start and the slope ``end_slope`` (6,) at the end: scipy's
+    ``CubicSpline(knots, waypoints, bc_type=("natural", (1, end_slope)))``, the same
+    coefficients to the last bit, computed in the compiled core
+    (``natural_clamped_spline``: its tridiagonal system solved as LAPACK's dgtsv solves it)
+    without CubicSpline's checks and conversions around it; scipy's ``PPoly`` evaluates it.
+    """
+    knots = doubles(knots)
+    coefficients = _compiled_core().natural_clamped_spline(
+        knots, doubles(waypoints), doubles(end_slope)
+    )
+    return PPoly.construct_fast(coefficients, knots)
 
 
 class TorqueRetiming:
@@ -137,7 +154,7 @@ class TorqueRetiming:
         s[-1] = 1.0
         tangent = np.asarray(qd_end, float) * (length / end_speed_norm)
         # the spline that toppra's SplineInterpolator built from the same knots and ends
-        path = CubicSpline(s, q, bc_type=("natural", (1, tangent)))
+        path = path_spline(s, q, tangent)
         gridpoints = self._grid(s)
         end_speed = end_speed_norm / length
         speeds = self._scaling().speeds(path, gridpoints, end_speed)

@@ -20,7 +20,7 @@ calls: one call into the core per path.
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import PPoly
 
 from flyswatter.model.dynamics import InverseDynamics, _compiled_core
 
@@ -41,9 +41,7 @@ class TorqueTimeScaling:
             np.ascontiguousarray(torque, float),
         )
 
-    def speeds(
-        self, path: CubicSpline, gridpoints: np.ndarray, end_speed: float
-    ) -> np.ndarray | None:
+    def speeds(self, path: PPoly, gridpoints: np.ndarray, end_speed: float) -> np.ndarray | None:
         """The path speeds s' at ``gridpoints`` from rest to ``end_speed``; None if none.
 
         The path's derivatives are its spline's ``derivative()`` splines, as TOPP-RA
