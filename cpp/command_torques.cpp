@@ -25,7 +25,9 @@ constexpr double kAngleSlack = 1e-9;
 // by less than one unit in the last place, at most 2^-53 on [-1, 1])
 constexpr double kTrigError = 0x1p-50;
 // On the ratios: the floating-point RNEA's own rounding, which the bounds of the real
-// torques must also cover (its errors are some 1e-16 of its terms, far below this)
+// torques must also cover. Within the bounded speeds and accelerations (CommandTorques'
+// kBounded*) no term of the RNEA exceeds some 1e6 N or N m, so that its rounding errors stay
+// below 1e-8 N m, and this is 1e-9 of the smallest torque limit (56 N m) and more
 constexpr double kRounding = 1e-9;
 // States per span of the first bounds, and the longest span that is evaluated rather than
 // split: a bound costs about as much as ten RNEA calls, and shorter spans' bounds are
@@ -176,9 +178,9 @@ Interval hull(const double* values, std::size_t n, std::size_t stride) {
   return out;
 }
 
-bool bounded(const double* values, std::size_t count) {
+bool bounded(const double* values, std::size_t count, double largest) {
   for (std::size_t k = 0; k < count; ++k) {
-    if (!(std::abs(values[k]) <= CommandTorques::kBoundedMagnitude)) return false;  // NaN too
+    if (!(std::abs(values[k]) <= largest)) return false;  // NaN too
   }
   return true;
 }
@@ -259,8 +261,8 @@ void CommandTorques::bound(const double* q, const double* qd, const double* qdd,
                            double* ratios) const {
   const auto nv = static_cast<std::size_t>(this->nv());
   std::fill(ratios, ratios + nv, kInf);
-  if (joints_.empty() || n == 0 || !bounded(q, n * nv) || !bounded(qd, n * nv) ||
-      !bounded(qdd, n * nv)) {
+  if (joints_.empty() || n == 0 || !bounded(q, n * nv, kBoundedAngle) ||
+      !bounded(qd, n * nv, kBoundedSpeed) || !bounded(qdd, n * nv, kBoundedAcceleration)) {
     return;
   }
   const std::size_t count = joints_.size();

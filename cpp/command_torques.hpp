@@ -53,12 +53,16 @@ class CommandTorques {
   // Per joint (nv values into `ratios`), an upper bound on |tau_i| / limit_i at every state
   // inside the box that the n states span (each coordinate from its smallest to its largest
   // value), as the floating-point RNEA computes it. +inf where nothing is proven (no bounds
-  // for the model, a value that is not finite or beyond kBoundedMagnitude).
+  // for the model, a value that is not finite or beyond the kBounded* below).
   void bound(const double* q, const double* qd, const double* qdd, std::size_t n,
              double* ratios) const;
 
-  // |q|, |qd| and |qdd| above this are not bounded (so that no interval can overflow).
-  static constexpr double kBoundedMagnitude = 1e6;
+  // States beyond these are not bounded: [rad], [rad/s], [rad/s^2]. Far above any planned
+  // motion's (a hit period's command acceleration included), they keep the float RNEA's
+  // rounding within the bounds' margin for it.
+  static constexpr double kBoundedAngle = 1e3;
+  static constexpr double kBoundedSpeed = 1e2;
+  static constexpr double kBoundedAcceleration = 1e4;
 
  private:
   // One revolute joint's numbers, for the interval RNEA.

@@ -145,6 +145,17 @@ def test_bounds_hold_at_every_state_of_their_box(robot, core):
                 assert np.all(bound - ratios.max(axis=0) <= 1e-6)
 
 
+def test_states_beyond_the_bounded_ranges_are_not_bounded(core):
+    """A speed above 100 rad/s, an acceleration above 1e4 rad/s^2, an angle above 1e3 rad
+    or a NaN: no bound is proven (inf), so those states are evaluated exactly."""
+    state = [np.full((2, 6), 0.1) for _ in range(3)]
+    assert np.all(np.isfinite(core.bound(*state)))
+    for which, value in ((0, 2e3), (1, 150.0), (2, 2e4), (1, np.nan)):
+        beyond = [x.copy() for x in state]
+        beyond[which][1, 2] = value
+        assert np.all(np.isinf(core.bound(*beyond)))
+
+
 def test_peak_of_any_batch_is_the_exact_peak(robot, core):
     """Smooth batches (a timeline's commands), random ones (which the bounds hardly prune)
     and batches with a NaN or a huge state: the best-first peak is InverseDynamics.peak's
