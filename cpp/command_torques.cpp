@@ -30,7 +30,7 @@ constexpr double kTrigError = 0x1p-50;
 // below 1e-8 N m, and this is 1e-9 of the smallest torque limit (56 N m) and more
 constexpr double kRounding = 1e-9;
 // States per span of the first bounds, and the longest span that is evaluated rather than
-// split: a bound costs about as much as ten RNEA calls, and shorter spans' bounds are
+// split: a bound costs as much as several RNEA calls, and shorter spans' bounds are
 // tighter (their boxes are smaller)
 constexpr std::size_t kFirstSpan = 64;
 constexpr std::size_t kLeaf = 16;
