@@ -19,6 +19,7 @@
 #include "kinematics.hpp"
 #include "proof.hpp"
 #include "separation_bindings.hpp"
+#include "stretch_bindings.hpp"
 #include "time_scaling_bindings.hpp"
 #include "tracking_bindings.hpp"
 #include "trajectories.hpp"
@@ -62,6 +63,7 @@ NB_MODULE(_flyswatter_core, m) {
   flyswatter::bind_clearance(m);
   flyswatter::bind_proof(m);
   flyswatter::bind_tracking(m);
+  flyswatter::bind_stretch(m);  // after TrackingStep, which its constructor takes
 
   nb::class_<InverseDynamics>(m, "InverseDynamics",
                               "The motors' inverse dynamics of batches of samples.")

@@ -9,6 +9,7 @@
 
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
 
 namespace flyswatter {
 namespace {
@@ -123,6 +124,11 @@ void TrackingStep::repulsion(double* secondary) const {
   gemv('N', 3, 3, J_origin_.data() + 18, 6, moment, from_moment);
   for (int i = 0; i < 3; ++i) secondary[i] = from_force[i] + from_moment[i];
   for (int i = 3; i < 6; ++i) secondary[i] = 0.0;
+}
+
+pinocchio::SE3 TrackingStep::tip_placement(const double* q) {
+  pinocchio::forwardKinematics(model_, data_, Eigen::Map<const Eigen::Matrix<double, 6, 1>>(q));
+  return data_.oMi[tip_joint_] * tip_;
 }
 
 int TrackingStep::command(const double* q, int tasks, const double* qd_d, const double* position,

@@ -54,6 +54,10 @@ class TrackingStep {
   int command(const double* q, int tasks, const double* qd_d, const double* position,
               const double* rotation, const double* twist, double* qd);
 
+  // The tip's placement at q (6,): Pinocchio's forward kinematics and frame placement, as
+  // SwatterRobot.tip_placement computes it.
+  pinocchio::SE3 tip_placement(const double* q);
+
  private:
   using RowMatrix6 = Eigen::Matrix<double, 6, 6, Eigen::RowMajor>;
 

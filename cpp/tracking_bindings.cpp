@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "array_rows.hpp"
+#include "capsules.hpp"
 #include "dynamics.hpp"
 #include "tracking.hpp"
 
@@ -37,21 +38,6 @@ pinocchio::SE3 placement_of(const Vector& array, const char* name) {
   check_length(array, 12, name);
   const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(array.data());
   return pinocchio::SE3(Eigen::Matrix3d(R), Eigen::Map<const Eigen::Vector3d>(array.data() + 9));
-}
-
-// The function pointer a SciPy cython_blas / cython_lapack capsule holds.
-template <typename Function>
-Function* routine(const nb::object& capsule, const char* name) {
-  PyObject* object = capsule.ptr();
-  if (!PyCapsule_CheckExact(object)) {
-    throw std::invalid_argument(std::string(name) + " must be a capsule of SciPy's routine");
-  }
-  void* pointer = PyCapsule_GetPointer(object, PyCapsule_GetName(object));
-  if (pointer == nullptr) {
-    PyErr_Clear();
-    throw std::invalid_argument(std::string(name) + "'s capsule holds no routine");
-  }
-  return reinterpret_cast<Function*>(pointer);
 }
 
 }  // namespace

@@ -217,6 +217,16 @@ class GapCertificate:
         )
         self.path = dt * float(np.abs(qd).sum())  # [rad]: the joints' path to the period's end
 
+    @classmethod
+    def restored(
+        cls, gap: float, t: float, launch_time: float | None, speed: float | None, path: float
+    ) -> GapCertificate:
+        """A certificate from its numbers (one a compiled stretch of periods measured)."""
+        certificate = cls.__new__(cls)
+        certificate.gap, certificate.t, certificate.launch_time = gap, t, launch_time
+        certificate.speed, certificate.path = speed, path
+        return certificate
+
     def covers(self, qd: np.ndarray, ball: Ball, t: float, dt: float, reach: float) -> bool:
         """Whether the next period, [t, t + dt] with command qd, is proven clear of a touch.
 

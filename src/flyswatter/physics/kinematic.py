@@ -123,6 +123,52 @@ class KinematicPhysics(Physics):
         self._gap = GapCertificate(gap, ball, t, qd, dt)
         return contact.first_contact_from(gap, self.robot, q, qd, t, dt, ball)
 
+    def gap_state(self) -> np.ndarray:
+        """(5,) the gap certificate for the ball's present flight (or wait), as numbers.
+
+        (certified 1 or 0, the gap [m], its time [s], the ball's speed then [m/s] (NaN
+        while it waits), the joints' path since [rad]): what a compiled stretch of
+        periods (:mod:`flyswatter.simulation.stretch`) proves its periods clear with.
+        """
+        certificate = self._gap
+        if certificate is None or certificate.launch_time != self.ball.launch_time:
+            return np.zeros(5)
+        speed = np.nan if certificate.speed is None else certificate.speed
+        return np.array([1.0, certificate.gap, certificate.t, speed, certificate.path])
+
+    def ball_numbers(self) -> np.ndarray:
+        """(17,) the ball, as a compiled stretch reads it.
+
+        (state: 0 waiting, 1 flying, 2 resting; launched 1 or 0; the launch time, the
+        landing time [s], gravity [m/s^2]; the fly, the launch position, the launch
+        velocity and the landing position), zeros where the ball has none yet.
+        """
+        ball = self.ball
+        state = {BallState.WAITING: 0.0, BallState.FLYING: 1.0, BallState.RESTING: 2.0}
+        launched = ball.launch_time is not None
+        numbers = [state[ball.state], float(launched), ball.launch_time or 0.0,
+                   ball.landing_time or 0.0, ball.gravity]  # fmt: skip
+        vectors = [ball.fly, ball.launch_position, ball.launch_velocity, ball.landing_position]
+        return np.concatenate(
+            [numbers, *(np.zeros(3) if v is None else np.asarray(v, float) for v in vectors)]
+        )
+
+    def advance(self, q: np.ndarray, periods: int, gap: np.ndarray, dt: float) -> None:
+        """The periods of ``dt`` up to ``periods`` run elsewhere (a compiled stretch), to ``q``.
+
+        None of them touched the ball or saw it land: the gap certificate covered each or
+        the contact search found no touch, as :meth:`step` would have found; ``gap`` is
+        the certificate they leave, as :meth:`gap_state` gives it.
+        """
+        self.q = q
+        self.periods = periods
+        self.t = periods * dt  # step's clock: (k + 1) dt after period k
+        if gap[0]:
+            speed = None if np.isnan(gap[3]) else float(gap[3])
+            self._gap = GapCertificate.restored(
+                float(gap[1]), float(gap[2]), self.ball.launch_time, speed, float(gap[4])
+            )
+
     def coast(self, dt: float, until: float, samples: bool) -> list[Instant] | None:
         """The held arm's periods to the landing at once, when the ball is proven to fly clear.
 

@@ -188,6 +188,42 @@ class SafetyFilter:
         self._ground_names = monitor.ground_names
         self.exact_checks = 0  # exact checks made (a projected command may need several)
 
+    @property
+    def certificate(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """(q_c, slack, revolved) of the last exact check that passed, or None.
+
+        What :meth:`__call__` proves the next commands safe from (:class:`_Certificate`):
+        a compiled stretch of periods (:mod:`flyswatter.simulation.stretch`) checks its
+        commands against the same numbers.
+        """
+        certificate = self._certificate
+        if certificate is None:
+            return None
+        return certificate.q, certificate.slack, certificate.revolved
+
+    @property
+    def stacked_rates(self) -> np.ndarray:
+        """(G + 2 + P, 6) the displacement rates of every slack of the certificate."""
+        return self._stacked_rates
+
+    @property
+    def revolved_rows(self) -> np.ndarray:
+        """(G + 2 + P,) each slack's row in :attr:`revolved_rates` (-1: not a base pair)."""
+        return self._revolved_rows
+
+    @property
+    def revolved_rates(self) -> np.ndarray:
+        """(R, 6) the base pairs' rates without the pan's column (:class:`_Revolved`)."""
+        return self._revolved.rates
+
+    def count_covered(self, commands: int) -> None:
+        """Count ``commands`` the certificate covered elsewhere (in a compiled stretch).
+
+        They are commands :meth:`__call__` would have passed on the certificate; the
+        next lapse takes its exact check ahead by their number, as if it had.
+        """
+        self._covered += commands
+
     def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None, _Certificate]:
         """The clearances at q_next, the nearest pair if two bodies touch, what was measured."""
         self.exact_checks += 1

@@ -14,6 +14,11 @@ composes the parts and calls it), every period of ``dt`` (2 ms by default):
    swatter's touch of the ball, the impact, the flight, the joints' motion;
    the instants it reports are recorded.
 
+In the kinematic backend, the periods whose every step is the common one (the
+filter's and the contact's certificates cover them, no landing) run in the
+compiled core, many in one call (:mod:`flyswatter.simulation.stretch`); the
+loop runs the others.
+
 The episode ends when the arm has finished (or stopped) and the ball is at
 rest, or never hit. The result compares the episode with its plan's promise
 (:mod:`flyswatter.safety.promise`).
@@ -39,6 +44,7 @@ from flyswatter.safety.promise import breaches
 from flyswatter.safety.safety_filter import SafetyFilter
 from flyswatter.simulation.record import EpisodeRecord, Recorder
 from flyswatter.simulation.result import EpisodeResult, Status
+from flyswatter.simulation.stretch import KinematicStretch
 from flyswatter.trajectories.trajectory import Phase
 
 MAX_EPISODE_TIME = WORLD.max_episode_time  # [s]
@@ -92,6 +98,8 @@ def run_episode(
     plan_end = plan.motion.duration  # from then on the plan holds its last state: DONE
     held = False  # the last period's command was zero and the arm is at rest
     no_coast = -1  # the flight (by its impact count) the backend could not coast
+    # the kinematic backend's periods that need no Python code run in the compiled core
+    stretch = KinematicStretch.of(controller, plan, safety, world, dt, max_time, safety_filter)
 
     while world.t <= max_time:
         t, q = world.t, world.q
@@ -104,6 +112,13 @@ def run_episode(
                 if ball.state is BallState.FLYING:
                     continue  # the episode's time ran out first
                 break
+        if stretch is not None and stop_reason is None and t < plan_end:
+            periods, peak, _ = stretch.run(recorder)
+            if periods:  # they ran as this loop would have run them; on with the next one
+                peak_ratio, held = max(peak_ratio, peak), False
+                t, q = world.t, world.q
+                if t > max_time:
+                    break
         if stop_reason is None and t < plan_end:
             phase, qd = controller.command(plan, t, dt, q)
             acceleration = controller.acceleration(plan, t, dt)

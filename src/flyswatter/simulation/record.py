@@ -143,10 +143,15 @@ def load_record(path: str | Path) -> EpisodeRecord:
 
 
 class Recorder:
-    """Collects samples during a simulation and builds the record."""
+    """Collects samples during a simulation and builds the record.
+
+    The vector samples are kept as blocks of rows (one row per :meth:`append`, many per
+    :meth:`extend`), the scalars as lists of numbers.
+    """
 
     def __init__(self) -> None:
         self.rows: dict[str, list] = {key: [] for key in STATE_KEYS}
+        self.samples = 0
         self.contact_index = -1
         self.release_index = -1
 
@@ -158,10 +163,20 @@ class Recorder:
         """
         rows = self.rows
         for key in _ARRAY_KEYS:
-            rows[key].append(np.array(sample[key], dtype=float))
+            rows[key].append(np.array(sample[key], dtype=float)[None])
         rows["t"].append(float(sample["t"]))
         rows["phase"].append(int(sample["phase"]))
-        return len(rows["t"]) - 1
+        self.samples += 1
+        return self.samples - 1
+
+    def extend(self, **samples: np.ndarray) -> None:
+        """Add many samples at once: each STATE_KEY's (n, ...) array of rows, kept as it is."""
+        rows = self.rows
+        for key in _ARRAY_KEYS:
+            rows[key].append(samples[key])
+        rows["t"].extend(samples["t"].tolist())
+        rows["phase"].extend(samples["phase"].tolist())
+        self.samples += len(samples["t"])
 
     def build(
         self,
@@ -173,7 +188,7 @@ class Recorder:
         tips: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]],
     ) -> EpisodeRecord:
         """The finished record; ``tips(q, qd)`` gives every sample's (tip_pos, tip_vel, tip_rot)."""
-        a = {key: np.stack(self.rows[key]) for key in _ARRAY_KEYS}
+        a = {key: np.concatenate(self.rows[key]) for key in _ARRAY_KEYS}
         a["t"] = np.array(self.rows["t"], dtype=float)
         a["phase"] = np.array(self.rows["phase"], dtype=int)
         a["tip_pos"], a["tip_vel"], a["tip_rot"] = tips(a["q"], a["qd"])

@@ -1,0 +1,231 @@
+// The Python bindings of the kinematic episode's stretches (stretch.hpp).
+#include "stretch_bindings.hpp"
+
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/tuple.h>
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+#include "array_rows.hpp"
+#include "capsules.hpp"
+#include "stretch.hpp"
+
+namespace nb = nanobind;
+
+namespace flyswatter {
+namespace {
+
+using Vector = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Matrix = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using Indices = nb::ndarray<const long, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Array = nb::ndarray<nb::numpy, double>;
+
+void check_length(const Vector& array, std::size_t length, const char* name) {
+  if (array.shape(0) != length) {
+    throw std::invalid_argument(std::string(name) + " must have " + std::to_string(length) +
+                                " values");
+  }
+}
+
+Eigen::VectorXd vector_of(const Vector& array) {
+  return Eigen::Map<const Eigen::VectorXd>(array.data(), static_cast<Eigen::Index>(array.size()));
+}
+
+Eigen::VectorXi ints_of(const Indices& array, const char* name) {
+  Eigen::VectorXi out(static_cast<Eigen::Index>(array.shape(0)));
+  for (std::size_t i = 0; i < array.shape(0); ++i) {
+    const long value = array.data()[i];
+    if (value < -1 || value > 1 << 30) {
+      throw std::invalid_argument(std::string(name) + " holds an index out of range");
+    }
+    out[static_cast<Eigen::Index>(i)] = static_cast<int>(value);
+  }
+  return out;
+}
+
+// The first `rows` rows of a (capacity, columns) scratch buffer, as a new NumPy array.
+template <typename T>
+nb::ndarray<nb::numpy, T> rows_copy(const std::vector<T>& buffer, std::size_t rows,
+                                    std::size_t columns) {
+  auto* data = new T[rows * columns];
+  std::copy(buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(rows * columns), data);
+  nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<T*>(p); });
+  if (columns == 1) return nb::ndarray<nb::numpy, T>(data, {rows}, owner);
+  return nb::ndarray<nb::numpy, T>(data, {rows, columns}, owner);
+}
+
+// A stretch and the rows of its periods, kept between calls.
+class Stretch {
+ public:
+  explicit Stretch(KinematicStretch stretch) : stretch_(std::move(stretch)) {}
+
+  // The arguments' state runs; returns what Python's objects take back, and the rows.
+  nb::tuple run(const Vector& q, long period, const Vector& certified_q, const Vector& slack,
+                const Vector& revolved, long covered, const Vector& gap, const Vector& ball,
+                std::size_t capacity) {
+    check_length(q, 6, "q");
+    check_length(gap, 5, "gap");
+    check_length(ball, 17, "ball");
+    if (period < 0) throw std::invalid_argument("the period must not be negative");
+    StretchState state;
+    state.q = Eigen::Map<const Vector6>(q.data());
+    state.period = period;
+    state.filter_certified = certified_q.shape(0) != 0;
+    if (state.filter_certified) {
+      check_length(certified_q, 6, "certified_q");
+      check_length(slack, stretch_.slacks(), "slack");
+      check_length(revolved, stretch_.revolved_pairs(), "revolved");
+      state.certified_q = Eigen::Map<const Vector6>(certified_q.data());
+      state.slack = vector_of(slack);
+      state.revolved = vector_of(revolved);
+    }
+    state.covered = covered;
+    const double* g = gap.data();
+    state.gap.certified = g[0] != 0.0;
+    state.gap.gap = g[1];
+    state.gap.time = g[2];
+    state.gap.speed = g[3];
+    state.gap.path = g[4];
+    const double* b = ball.data();
+    BallFlight flight;
+    flight.state = static_cast<int>(b[0]);
+    if (flight.state < BallFlight::kWaiting || flight.state > BallFlight::kResting ||
+        static_cast<double>(flight.state) != b[0]) {
+      throw std::invalid_argument("the ball's state must be 0, 1 or 2");
+    }
+    flight.launched = b[1] != 0.0;
+    flight.launch_time = b[2];
+    flight.landing_time = b[3];
+    flight.gravity = b[4];
+    flight.fly = Eigen::Map<const Eigen::Vector3d>(b + 5);
+    flight.launch_position = Eigen::Map<const Eigen::Vector3d>(b + 8);
+    flight.launch_velocity = Eigen::Map<const Eigen::Vector3d>(b + 11);
+    flight.landing_position = Eigen::Map<const Eigen::Vector3d>(b + 14);
+    t_.resize(capacity);
+    q_.resize(6 * capacity);
+    qd_.resize(6 * capacity);
+    ball_position_.resize(3 * capacity);
+    ball_velocity_.resize(3 * capacity);
+    phase_.resize(capacity);
+    const StretchRows rows{t_.data(), q_.data(), qd_.data(), ball_position_.data(),
+                           ball_velocity_.data(), phase_.data()};
+    StretchStop stop = StretchStop::kCapacity;
+    const std::size_t done = stretch_.run(state, flight, capacity, rows, stop);
+    const std::vector<double> q_end(state.q.data(), state.q.data() + 6);
+    const GapCertificate& c = state.gap;
+    const std::vector<double> gap_end{c.certified ? 1.0 : 0.0, c.gap, c.time, c.speed, c.path};
+    return nb::make_tuple(
+        done, static_cast<int>(stop), rows_copy(q_end, 6, 1), state.covered,
+        rows_copy(gap_end, 5, 1), state.peak, rows_copy(t_, done, 1), rows_copy(q_, done, 6),
+        rows_copy(qd_, done, 6), rows_copy(ball_position_, done, 3),
+        rows_copy(ball_velocity_, done, 3), rows_copy(phase_, done, 1));
+  }
+
+  // PlateContact.distance with the arm at q and the ball's centre there (for the tests).
+  double gap(const Vector& q, const Vector& centre) {
+    check_length(q, 6, "q");
+    check_length(centre, 3, "centre");
+    return stretch_.plate_gap(q.data(), Eigen::Map<const Eigen::Vector3d>(centre.data()));
+  }
+
+  // The filter certificate's verdict and slacks at q_next (for the tests).
+  std::tuple<bool, Array> certified(const Vector& certified_q, const Vector& slack,
+                                    const Vector& revolved, const Vector& q_next) {
+    check_length(certified_q, 6, "certified_q");
+    check_length(slack, stretch_.slacks(), "slack");
+    check_length(revolved, stretch_.revolved_pairs(), "revolved");
+    check_length(q_next, 6, "q_next");
+    StretchState state;
+    state.filter_certified = true;
+    state.certified_q = Eigen::Map<const Vector6>(certified_q.data());
+    state.slack = vector_of(slack);
+    state.revolved = vector_of(revolved);
+    const std::size_t n = stretch_.slacks();
+    auto* left = new double[n > 0 ? n : 1];
+    nb::capsule owner(left, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+    const bool covered = stretch_.certified(state, q_next.data(), left);
+    return {covered, Array(left, {n}, owner)};
+  }
+
+ private:
+  KinematicStretch stretch_;
+  std::vector<double> t_, q_, qd_, ball_position_, ball_velocity_;
+  std::vector<long> phase_;
+};
+
+}  // namespace
+
+void bind_stretch(nb::module_& m) {
+  nb::class_<Stretch>(m, "KinematicStretch",
+                      "A kinematic episode's control periods run natively while no period "
+                      "needs Python's code.")
+      .def(
+          "__init__",
+          [](Stretch* self, TrackingStep& tracking, const Indices& phase, const Matrix& qd,
+             const Matrix& position, const Matrix& rotation, const Matrix& twist,
+             const Matrix& stacked_rates, const Indices& revolved_rows,
+             const Matrix& revolved_rates, double revolved_margin, bool filter,
+             const Vector& speed_limit, double dt, double max_time, double plan_end,
+             const Vector& half_extents, double ball_radius, double reach, double gap_margin,
+             const nb::object& dgemv, const nb::object& ddot) {
+            ReferenceRows reference;
+            reference.phase = ints_of(phase, "phase");
+            reference.qd = rows_of<RowMatrixX6>(qd, "qd", 6);
+            reference.position = rows_of<decltype(reference.position)>(position, "position", 3);
+            reference.rotation = rows_of<decltype(reference.rotation)>(rotation, "rotation", 9);
+            reference.twist = rows_of<RowMatrixX6>(twist, "twist", 6);
+            FilterRates rates;
+            rates.stacked = rows_of<RowMatrixX6>(stacked_rates, "stacked_rates", 6);
+            rates.revolved_row = ints_of(revolved_rows, "revolved_rows");
+            rates.revolved = rows_of<RowMatrixX6>(revolved_rates, "revolved_rates", 6);
+            rates.revolved_margin = revolved_margin;
+            check_length(speed_limit, 6, "speed_limit");
+            check_length(half_extents, 3, "half_extents");
+            PlateNumbers plate;
+            plate.half_extents = Eigen::Map<const Eigen::Vector3d>(half_extents.data());
+            plate.ball_radius = ball_radius;
+            plate.reach = reach;
+            plate.gap_margin = gap_margin;
+            new (self) Stretch(KinematicStretch(
+                tracking, std::move(reference), std::move(rates), filter,
+                Eigen::Map<const Vector6>(speed_limit.data()), dt, max_time, plan_end,
+                std::move(plate), routine<Dgemv>(dgemv, "dgemv"), routine<Ddot>(ddot, "ddot")));
+          },
+          nb::keep_alive<1, 2>(), nb::arg("tracking"), nb::arg("phase"), nb::arg("qd"),
+          nb::arg("position"), nb::arg("rotation"), nb::arg("twist"), nb::arg("stacked_rates"),
+          nb::arg("revolved_rows"), nb::arg("revolved_rates"), nb::arg("revolved_margin"),
+          nb::arg("filter"), nb::arg("speed_limit"), nb::arg("dt"), nb::arg("max_time"),
+          nb::arg("plan_end"), nb::arg("half_extents"), nb::arg("ball_radius"), nb::arg("reach"),
+          nb::arg("gap_margin"), nb::arg("dgemv"), nb::arg("ddot"),
+          "The controller's compiled step; the plan's reference table (phase (n,) int64, qd "
+          "(n, 6), position (n, 3), rotation (n, 9) row-major, twist (n, 6)); the safety "
+          "filter's stacked rates (S, 6), each slack's revolved row (S,) int64 (-1: none), "
+          "the revolved rates (R, 6) and their margin [m], and whether it checks at all; the "
+          "speed limits (6,); the control period, the episode's and the plan's ends [s]; the "
+          "plate contact's half extents (3,), ball radius, reach and certificate margin [m]; "
+          "SciPy's dgemv and ddot.")
+      .def("run", &Stretch::run, nb::arg("q"), nb::arg("period"), nb::arg("certified_q"),
+           nb::arg("slack"), nb::arg("revolved"), nb::arg("covered"), nb::arg("gap"),
+           nb::arg("ball"), nb::arg("capacity"),
+           "Runs periods from period k at q while none needs Python's code, at most capacity. "
+           "certified_q (6,) with its slack (S,) and revolved bounds (R,) is the filter's "
+           "certificate ((0,): none); gap (5,) is the gap certificate's (certified 0/1, gap, "
+           "time, ball speed (NaN: waiting), path); ball (17,) the ball's (state 0 waiting, "
+           "1 flying, 2 resting; launched 0/1; launch time, landing time, gravity; fly, launch "
+           "position, launch velocity, landing position). Returns (periods run, why it "
+           "stopped, q, covered, the gap certificate (5,) as given, peak speed ratio, and "
+           "the rows t, q, qd, ball position, ball velocity, phase).")
+      .def("gap", &Stretch::gap, nb::arg("q"), nb::arg("centre"),
+           "The signed plate-ball gap [m] with the arm at q (6,) and the ball's centre (3,).")
+      .def("certified", &Stretch::certified, nb::arg("certified_q"), nb::arg("slack"),
+           nb::arg("revolved"), nb::arg("q_next"),
+           "(covered, left (S,)): the filter certificate's verdict at q_next and the slacks "
+           "left after the motion there.");
+}
+
+}  // namespace flyswatter

@@ -1,0 +1,142 @@
+"""Stretches of a kinematic episode's control periods, run in the compiled core.
+
+Most periods of a kinematic episode take the same path: the controller's
+command from its reference table, the safety filter's certificate covering it,
+no touch of the ball (the plate-ball gap certificate proves the period clear,
+or the contact search finds none), the ball in closed form, one record row.
+:class:`KinematicStretch` runs such periods one after another in one call into
+the compiled core (``cpp/stretch.cpp``), and stops at the first period that
+needs the episode's own code: a lapsed filter certificate (an exact check), a
+touch, a landing in the period, the end of the plan or of the episode's time,
+a command that is not finite. The episode runs that period as before and asks
+for the next stretch.
+
+A stretch runs only periods whose every step is the Python code's, bit for
+bit: the command is the compiled tracking step's
+(:class:`~flyswatter.controllers.tracking.CompiledTracking`), the
+certificates' bounds and the plate-ball gaps are computed with NumPy's
+operations in NumPy's order (the products and norms by the BLAS routines NumPy
+calls, the tip's placement by Pinocchio's forward kinematics), and the ball's
+state by :mod:`flyswatter.physics.ball`'s closed forms. The records, the filter's
+counts and the gap certificate's path are the ones the periods run one by one
+leave (``tests/simulation/test_stretch.py`` compares whole episodes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import cython_blas
+
+from flyswatter.config import UR10
+from flyswatter.controllers.base import Controller
+from flyswatter.controllers.tracking import CompiledTracking
+from flyswatter.model.dynamics import _compiled_core
+from flyswatter.physics.base import Physics
+from flyswatter.physics.contact import GAP_MARGIN, PlateContact
+from flyswatter.physics.kinematic import KinematicPhysics
+from flyswatter.planning.base import Plan
+from flyswatter.safety.safety_filter import REVOLVED_MARGIN, SafetyFilter
+from flyswatter.simulation.record import Recorder
+
+# why a stretch stopped (cpp/stretch.hpp's StretchStop)
+STOPS = ("capacity", "time limit", "plan end", "done", "command", "filter", "contact", "landing")
+_NO_CERTIFICATE = np.zeros(0)
+
+
+class KinematicStretch:
+    """One episode's stretches: the plan's reference, the filter's rates, the world's numbers.
+
+    Args:
+        controller: the mode's controller (its compiled step and reference table).
+        plan: the plan the episode runs.
+        safety: the episode's safety filter.
+        world: the kinematic backend, reset for the episode.
+        dt: the control period [s]; max_time: the episode's end [s].
+        filtered: whether the safety filter checks the commands.
+    """
+
+    def __init__(
+        self,
+        controller: Controller,
+        plan: Plan,
+        safety: SafetyFilter,
+        world: KinematicPhysics,
+        dt: float,
+        max_time: float,
+        filtered: bool,
+    ) -> None:
+        table = controller.table(plan, dt)
+        assert isinstance(world.contact, PlateContact)
+        self.safety, self.world, self.dt = safety, world, dt
+        self.rows = len(table.phase)
+        self._core = _compiled_core().KinematicStretch(
+            tracking=controller.tracking._core,
+            phase=np.ascontiguousarray(table.phase, dtype=np.int64),
+            qd=np.ascontiguousarray(table.qd, dtype=float),
+            position=table.position,
+            rotation=np.ascontiguousarray(table.rotation.reshape(-1, 9)),
+            twist=np.ascontiguousarray(table.twist, dtype=float),
+            stacked_rates=np.ascontiguousarray(safety.stacked_rates, dtype=float),
+            revolved_rows=np.ascontiguousarray(safety.revolved_rows, dtype=np.int64),
+            revolved_rates=np.ascontiguousarray(safety.revolved_rates, dtype=float).reshape(-1, 6),
+            revolved_margin=REVOLVED_MARGIN,
+            filter=filtered,
+            speed_limit=np.asarray(UR10.speed, dtype=float),
+            dt=float(dt),
+            max_time=float(max_time),
+            plan_end=float(plan.motion.duration),
+            half_extents=np.asarray(world.contact.half_extents, dtype=float),
+            ball_radius=float(world.contact.ball_radius),
+            reach=float(world.contact.reach),
+            gap_margin=GAP_MARGIN,
+            dgemv=cython_blas.__pyx_capi__["dgemv"],
+            ddot=cython_blas.__pyx_capi__["ddot"],
+        )
+
+    @classmethod
+    def of(
+        cls,
+        controller: Controller,
+        plan: Plan,
+        safety: SafetyFilter,
+        world: Physics,
+        dt: float,
+        max_time: float,
+        filtered: bool,
+    ) -> KinematicStretch | None:
+        """The episode's stretches, or None where its periods run only one by one.
+
+        Only the kinematic backend with the plate contact has them (the seed contact
+        tests every hit period, and MuJoCo steps its own engine), and only a controller
+        whose step is the compiled one.
+        """
+        if not isinstance(world, KinematicPhysics) or not isinstance(world.contact, PlateContact):
+            return None
+        if not isinstance(controller.tracking, CompiledTracking):
+            return None
+        return cls(controller, plan, safety, world, dt, max_time, filtered)
+
+    def run(self, recorder: Recorder) -> tuple[int, float, str]:
+        """Run the periods from the world's clock that need no Python code, and record them.
+
+        Returns:
+            (the periods run, the largest |qd_i| / limit_i of their commands, why the
+            stretch stopped: one of :data:`STOPS`).
+        """
+        world, safety = self.world, self.safety
+        start = world.periods
+        certificate = safety.certificate
+        if certificate is None:
+            certified_q = slack = revolved = _NO_CERTIFICATE
+        else:
+            certified_q, slack, revolved = certificate
+        periods, stop, q, covered, gap, peak, t, qs, qd, where, speed, phase = self._core.run(
+            q=np.ascontiguousarray(world.q, dtype=float), period=start,
+            certified_q=certified_q, slack=slack, revolved=revolved, covered=0,
+            gap=world.gap_state(), ball=world.ball_numbers(), capacity=max(self.rows - start, 0),
+        )  # fmt: skip
+        if periods:
+            recorder.extend(t=t, q=qs, qd=qd, ball_pos=where, ball_vel=speed, phase=phase)
+            world.advance(q, start + periods, gap, self.dt)
+            safety.count_covered(covered)
+        return periods, peak, STOPS[stop]
