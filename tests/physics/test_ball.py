@@ -326,3 +326,22 @@ def test_the_flying_ball_is_where_the_closed_form_puts_it_to_the_bit(rng):
         np.testing.assert_array_equal(
             ball.velocity(t), ballistics.velocity_at(velocity, gravity, t - launch)
         )
+
+
+def test_many_times_at_once_are_the_one_time_states_to_the_bit(rng):
+    """Ball.positions and velocities against position and velocity, time by time: waiting and
+    launched balls, at random times before, at and after the launch and the landing."""
+    checked = 0
+    for _ in range(100):
+        ball = waiting_ball(rng, gravity=-rng.uniform(0.5, 20.0))
+        if rng.random() < 0.8:
+            ball.launch(rng.uniform(0.0, 1.0), rng.normal(size=3) * 3.0)
+        start = ball.launch_time or 0.0
+        end = ball.landing_time or 1.0
+        times = np.concatenate([rng.uniform(start - 0.5, end + 0.5, 98), [start, end]])
+        positions, velocities = ball.positions(times), ball.velocities(times)
+        for t, position, velocity in zip(times.tolist(), positions, velocities, strict=True):
+            np.testing.assert_array_equal(position, ball.position(t))
+            np.testing.assert_array_equal(velocity, ball.velocity(t))
+            checked += 1
+    assert checked == 10_000

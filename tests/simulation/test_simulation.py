@@ -325,10 +325,12 @@ def test_a_coast_puts_the_landing_in_steps_period(robot, offset):
     while worlds[1].ball.state.name == "FLYING":
         stepped += worlds[1].step(dt, np.zeros(6), Phase.DONE)
     assert coasted is not None
-    assert [i.t for i in coasted] == [i.t for i in stepped]
+    assert coasted.t.tolist() == [i.t for i in stepped]
+    for key in ("q", "qd", "ball_position", "ball_velocity"):
+        np.testing.assert_array_equal(getattr(coasted, key), [getattr(i, key) for i in stepped])
     assert worlds[0].periods == worlds[1].periods and worlds[0].t == worlds[1].t
     assert worlds[0].ball.state == worlds[1].ball.state
-    assert coasted[-1].t == t_land
+    assert coasted.t[-1] == t_land
 
 
 def test_a_coast_stops_where_the_held_plate_is_near_the_ball(robot):

@@ -103,6 +103,40 @@ class Ball:
             return np.zeros(3)
         return _velocity_at(launch_velocity, self.gravity, t - launch_time)
 
+    def positions(self, times: np.ndarray) -> np.ndarray:
+        """(n, 3) :meth:`position` at each of ``times`` [s], the same numbers, at once."""
+        times = np.asarray(times, dtype=float)
+        if self.launch_time is None:
+            return np.tile(np.asarray(self.fly, dtype=float), (len(times), 1))
+        launch_time, start, velocity, landing_time, landing = self._flight()
+        elapsed = times - launch_time
+        tau = np.where(elapsed > 0.0, elapsed, 0.0)  # Python's max(0.0, elapsed)
+        drop, squared = 0.5 * self.gravity, tau * tau
+        flat = 0.5 * 0.0 * squared
+        out = np.stack(
+            [start[0] + velocity[0] * tau + flat, start[1] + velocity[1] * tau + flat,
+             start[2] + velocity[2] * tau + drop * squared],
+            axis=1,
+        )  # fmt: skip
+        out[times >= landing_time] = landing
+        return out
+
+    def velocities(self, times: np.ndarray) -> np.ndarray:
+        """(n, 3) :meth:`velocity` at each of ``times`` [s], the same numbers, at once."""
+        times = np.asarray(times, dtype=float)
+        if self.launch_time is None:
+            return np.zeros((len(times), 3))
+        launch_time, _, velocity, landing_time, _ = self._flight()
+        tau = times - launch_time
+        flat = 0.0 * tau
+        out = np.stack(
+            [velocity[0] + flat, velocity[1] + flat, velocity[2] + self.gravity * tau], axis=1
+        )
+        out[times >= landing_time] = 0.0
+        out[times == launch_time] = velocity
+        out[times < launch_time] = 0.0
+        return out
+
 
 # The ball is asked for its state at one time, a few times a control period: the
 # closed forms of ballistics.position_at and velocity_at for one time, in scalars

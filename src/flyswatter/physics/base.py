@@ -55,6 +55,22 @@ class Instant:
     phase: Phase | None = None  # a backend that holds instants back says their period's phase
 
 
+@dataclass(frozen=True)
+class Instants:
+    """Many moments of the episode at once, none an impact (a coast's periods), as arrays.
+
+    Attributes:
+        t: (n,) [s]; q, qd: (n, 6) [rad, rad/s]; ball_position, ball_velocity:
+            (n, 3) [m, m/s, world]; as :class:`Instant`'s, row by row.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    ball_position: np.ndarray
+    ball_velocity: np.ndarray
+
+
 class BallOutcome(Protocol):
     """What the simulator reads of a backend's ball.
 
@@ -147,15 +163,15 @@ class Physics(abc.ABC):
         """
         return True
 
-    def coast(self, dt: float, until: float, samples: bool) -> list[Instant] | None:
+    def coast(self, dt: float, until: float, samples: bool) -> Instants | None:
         """Hold the resting arm still while the ball flies, as far as it can be done at once.
 
         A backend that can tell in one go that the held arm will not touch the
         ball again (the kinematic one: its arm does not move) runs every
         remaining period of the flight, up to and including the landing or the
-        period that reaches ``until``, and returns their instants: each
-        period's start when ``samples``, and the landing. None: it cannot, and
-        the periods run one at a time (the default).
+        period that reaches ``until``, and returns their instants, in time
+        order: each period's start when ``samples``, and the landing. None: it
+        cannot, and the periods run one at a time (the default).
         """
         return None
 

@@ -17,7 +17,7 @@ from flyswatter.config import WORLD
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.model.scenario import ImpactLaw, ImpactModel, Scenario
 from flyswatter.physics.ball import Ball, BallState
-from flyswatter.physics.base import ArmAtTouch, Instant, Physics
+from flyswatter.physics.base import ArmAtTouch, Instant, Instants, Physics
 from flyswatter.physics.contact import ContactModel, GapCertificate, PlateContact
 from flyswatter.safety.promise import CONTRACT
 from flyswatter.trajectories.trajectory import Phase
@@ -169,7 +169,7 @@ class KinematicPhysics(Physics):
                 float(gap[1]), float(gap[2]), self.ball.launch_time, speed, float(gap[4])
             )
 
-    def coast(self, dt: float, until: float, samples: bool) -> list[Instant] | None:
+    def coast(self, dt: float, until: float, samples: bool) -> Instants | None:
         """The held arm's periods to the landing at once, when the ball is proven to fly clear.
 
         Conservative advancement along the flight: where the plate-ball gap is
@@ -215,19 +215,18 @@ class KinematicPhysics(Physics):
         last = min(landing, end)
         if last < first:
             return None
-        rest = np.zeros_like(self.q)
-
-        def start(k: int) -> Instant:
-            tk = k * dt
-            return Instant(tk, self.q, rest, ball.position(tk), ball.velocity(tk))
-
         # unsampled, the first period's start (the rest's torques) and the last one's
         # (where an episode that runs out of time ends) stand for them all
-        periods = range(first, last + 1) if samples else sorted({first, last})
-        instants = [start(k) for k in periods]
+        periods = np.arange(first, last + 1) if samples else np.array(sorted({first, last}))
+        times = periods * dt  # step's clock, k dt
         if last == landing:
-            instants.append(Instant(t_land, self.q, rest, ball.position(t_land), np.zeros(3)))
+            times = np.append(times, t_land)
+        positions, velocities = ball.positions(times), ball.velocities(times)
+        if last == landing:
+            velocities[-1] = 0.0  # the landing: at rest
             ball.update(t_land)
+        held = np.tile(self.q, (len(times), 1))
+        coasted = Instants(times, held, np.zeros_like(held), positions, velocities)
         self.periods = last + 1
         self.t = self.periods * dt
-        return instants
+        return coasted

@@ -108,7 +108,10 @@ def run_episode(
             if coasted is None:
                 no_coast = ball.impacts  # not again in this flight
             else:
-                _record(recorder, coasted, Phase.DONE)
+                recorder.extend(
+                    t=coasted.t, q=coasted.q, qd=coasted.qd, ball_pos=coasted.ball_position,
+                    ball_vel=coasted.ball_velocity, phase=np.full(len(coasted.t), int(Phase.DONE)),
+                )  # fmt: skip
                 if ball.state is BallState.FLYING:
                     continue  # the episode's time ran out first
                 break
