@@ -205,7 +205,7 @@ bool KinematicStretch::certified(const StretchState& state, const double* q_next
 
 std::size_t KinematicStretch::run(StretchState& state, const BallFlight& ball,
                                   std::size_t capacity, const StretchRows& rows,
-                                  StretchStop& stop) {
+                                  StretchStop& stop, const ExactCheck& exact) {
   const auto slacks = rates_.stacked.rows();
   if (state.filter_certified &&
       (state.slack.size() != slacks || state.revolved.size() != rates_.revolved.rows())) {
@@ -248,9 +248,11 @@ std::size_t KinematicStretch::run(StretchState& state, const BallFlight& ball,
     }
     double q_next[6];
     for (int i = 0; i < 6; ++i) q_next[i] = state.q[i] + qd[i] * dt_;
-    // the safety filter: only a command its certificate covers passes here
-    const bool checked = filter_ && moving;
-    if (checked && !(state.filter_certified && certified(state, q_next, left.data()))) {
+    // the safety filter: the command its certificate covers passes; where it lapses, the
+    // filter's own check (which counts its period itself) must pass it unchanged
+    const bool covered = filter_ && moving && state.filter_certified &&
+                         certified(state, q_next, left.data());
+    if (filter_ && moving && !covered && !(exact && exact(state.q.data(), qd, k, state))) {
       stop = StretchStop::kFilter;
       break;
     }
@@ -282,7 +284,7 @@ std::size_t KinematicStretch::run(StretchState& state, const BallFlight& ball,
       rows.ball_velocity[3 * done + i] = speed[i];
     }
     rows.phase[done] = phase;
-    if (checked) ++state.covered;
+    if (covered) ++state.covered;
     for (int i = 0; i < 6; ++i) state.q[i] = q_next[i];
     state.period = k + 1;
     ++done;

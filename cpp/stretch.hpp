@@ -1,8 +1,9 @@
 // A stretch of a kinematic episode's control periods run natively (flyswatter.simulation.stretch):
 // each period's command (TrackingStep), the safety filter's certificate, the plate-ball gap's
 // certificate or, where it lapses, the contact search, the closed-form ball and the period's
-// record row, until a period that needs Python's code: a lapsed filter certificate (an exact
-// check), a touch, a landing in the period, the end of the plan or of the episode's time.
+// record row, until a period that needs Python's code: a command the filter changes (where its
+// certificate lapses, its exact check is called back), a touch, a landing in the period, the
+// end of the plan or of the episode's time.
 //
 // A stretch only runs periods whose every step Python would take the same way: the command
 // is TrackingStep's (bit for bit Python's), the certificates' bounds are computed with
@@ -12,6 +13,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <functional>
 
 #include "tracking.hpp"
 
@@ -77,6 +79,13 @@ struct BallFlight {
   Eigen::Vector3d velocity(double t) const;
 };
 
+// The safety filter's own check of a command its certificate does not cover (Python's
+// SafetyFilter): given q, qd, the period and the state, whose `covered` it counts and resets,
+// it says whether the command passed unchanged, and then leaves its new certificate in the
+// state.
+using ExactCheck = std::function<bool(const double* q, const double* qd, long period,
+                                      StretchState& state)>;
+
 // Why a stretch stopped before the period `StretchState::period`.
 enum class StretchStop {
   kCapacity = 0,      // its rows are full
@@ -84,7 +93,7 @@ enum class StretchStop {
   kPlanEnd = 2,       // t >= the plan's end, or off the reference table
   kDone = 3,          // the reference's phase is done
   kCommand = 4,       // the command is not finite (or the SVD failed): Python's code says how
-  kFilter = 5,        // the filter's certificate does not cover the period
+  kFilter = 5,        // the filter changed or stopped the command (or has no exact check here)
   kContact = 6,       // the contact search finds a touch in it (or cannot tell: a NaN)
   kLanding = 7,       // the ball lands in it
 };
@@ -117,9 +126,11 @@ class KinematicStretch {
                    double plan_end, PlateNumbers plate, Dgemv* dgemv, Ddot* ddot);
 
   // Runs periods from `state` while each needs no Python code, at most `capacity`, writing
-  // one row each; `state` is left at the first period not run. Returns the periods run.
+  // one row each; `state` is left at the first period not run. Where the filter's
+  // certificate lapses, `exact` (if any) runs the filter's own check of the command; the
+  // stretch goes on if it passed the command unchanged. Returns the periods run.
   std::size_t run(StretchState& state, const BallFlight& ball, std::size_t capacity,
-                  const StretchRows& rows, StretchStop& stop);
+                  const StretchRows& rows, StretchStop& stop, const ExactCheck& exact);
 
   // The filter certificate's verdict at q_next (SafetyFilter._certified's, None or not),
   // with its slacks left after the motion (S,) in `left`. NaN: not covered here.

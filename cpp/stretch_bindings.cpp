@@ -5,6 +5,7 @@
 #include <nanobind/stl/tuple.h>
 
 #include <cstddef>
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -59,6 +60,14 @@ nb::ndarray<nb::numpy, T> rows_copy(const std::vector<T>& buffer, std::size_t ro
   return nb::ndarray<nb::numpy, T>(data, {rows, columns}, owner);
 }
 
+// A new NumPy array of n values.
+nb::ndarray<nb::numpy, double> copy_of(const double* values, std::size_t n) {
+  auto* data = new double[n];
+  std::copy(values, values + n, data);
+  nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+  return nb::ndarray<nb::numpy, double>(data, {n}, owner);
+}
+
 // A stretch and the rows of its periods, kept between calls.
 class Stretch {
  public:
@@ -67,7 +76,7 @@ class Stretch {
   // The arguments' state runs; returns what Python's objects take back, and the rows.
   nb::tuple run(const Vector& q, long period, const Vector& certified_q, const Vector& slack,
                 const Vector& revolved, long covered, const Vector& gap, const Vector& ball,
-                std::size_t capacity) {
+                std::size_t capacity, const nb::object& exact) {
     check_length(q, 6, "q");
     check_length(gap, 5, "gap");
     check_length(ball, 17, "ball");
@@ -75,15 +84,7 @@ class Stretch {
     StretchState state;
     state.q = Eigen::Map<const Vector6>(q.data());
     state.period = period;
-    state.filter_certified = certified_q.shape(0) != 0;
-    if (state.filter_certified) {
-      check_length(certified_q, 6, "certified_q");
-      check_length(slack, stretch_.slacks(), "slack");
-      check_length(revolved, stretch_.revolved_pairs(), "revolved");
-      state.certified_q = Eigen::Map<const Vector6>(certified_q.data());
-      state.slack = vector_of(slack);
-      state.revolved = vector_of(revolved);
-    }
+    if (certified_q.shape(0) != 0) load_certificate(certified_q, slack, revolved, state);
     state.covered = covered;
     const double* g = gap.data();
     state.gap.certified = g[0] != 0.0;
@@ -114,16 +115,39 @@ class Stretch {
     phase_.resize(capacity);
     const StretchRows rows{t_.data(), q_.data(), qd_.data(), ball_position_.data(),
                            ball_velocity_.data(), phase_.data()};
+    ExactCheck check;
+    if (!exact.is_none()) {
+      check = [this, &exact](const double* q, const double* qd, long k, StretchState& s) {
+        const nb::object out = exact(copy_of(q, 6), copy_of(qd, 6), s.covered, k);
+        s.covered = 0;  // counted by the filter now
+        if (out.is_none()) return false;
+        const auto certificate = nb::cast<std::tuple<Vector, Vector, Vector>>(out);
+        load_certificate(std::get<0>(certificate), std::get<1>(certificate),
+                         std::get<2>(certificate), s);
+        return true;
+      };
+    }
     StretchStop stop = StretchStop::kCapacity;
-    const std::size_t done = stretch_.run(state, flight, capacity, rows, stop);
-    const std::vector<double> q_end(state.q.data(), state.q.data() + 6);
+    const std::size_t done = stretch_.run(state, flight, capacity, rows, stop, check);
     const GapCertificate& c = state.gap;
-    const std::vector<double> gap_end{c.certified ? 1.0 : 0.0, c.gap, c.time, c.speed, c.path};
+    const double gap_end[5] = {c.certified ? 1.0 : 0.0, c.gap, c.time, c.speed, c.path};
     return nb::make_tuple(
-        done, static_cast<int>(stop), rows_copy(q_end, 6, 1), state.covered,
-        rows_copy(gap_end, 5, 1), state.peak, rows_copy(t_, done, 1), rows_copy(q_, done, 6),
+        done, static_cast<int>(stop), copy_of(state.q.data(), 6), state.covered,
+        copy_of(gap_end, 5), state.peak, rows_copy(t_, done, 1), rows_copy(q_, done, 6),
         rows_copy(qd_, done, 6), rows_copy(ball_position_, done, 3),
         rows_copy(ball_velocity_, done, 3), rows_copy(phase_, done, 1));
+  }
+
+  // The filter's certificate (q_c (6,), slack (S,), revolved (R,)) into the state.
+  void load_certificate(const Vector& certified_q, const Vector& slack, const Vector& revolved,
+                        StretchState& state) const {
+    check_length(certified_q, 6, "certified_q");
+    check_length(slack, stretch_.slacks(), "slack");
+    check_length(revolved, stretch_.revolved_pairs(), "revolved");
+    state.filter_certified = true;
+    state.certified_q = Eigen::Map<const Vector6>(certified_q.data());
+    state.slack = vector_of(slack);
+    state.revolved = vector_of(revolved);
   }
 
   // PlateContact.distance with the arm at q and the ball's centre there (for the tests).
@@ -211,13 +235,17 @@ void bind_stretch(nb::module_& m) {
           "SciPy's dgemv and ddot.")
       .def("run", &Stretch::run, nb::arg("q"), nb::arg("period"), nb::arg("certified_q"),
            nb::arg("slack"), nb::arg("revolved"), nb::arg("covered"), nb::arg("gap"),
-           nb::arg("ball"), nb::arg("capacity"),
+           nb::arg("ball"), nb::arg("capacity"), nb::arg("exact") = nb::none(),
            "Runs periods from period k at q while none needs Python's code, at most capacity. "
            "certified_q (6,) with its slack (S,) and revolved bounds (R,) is the filter's "
            "certificate ((0,): none); gap (5,) is the gap certificate's (certified 0/1, gap, "
            "time, ball speed (NaN: waiting), path); ball (17,) the ball's (state 0 waiting, "
            "1 flying, 2 resting; launched 0/1; launch time, landing time, gravity; fly, launch "
-           "position, launch velocity, landing position). Returns (periods run, why it "
+           "position, launch velocity, landing position). exact(q, qd, covered, k), if given, is "
+           "the filter's own check where its certificate lapses: None if it changed or "
+           "stopped the command, else its new certificate (q_c, slack, revolved); covered "
+           "counts the commands the certificate covered since the last call. Returns (periods "
+           "run, why it "
            "stopped, q, covered, the gap certificate (5,) as given, peak speed ratio, and "
            "the rows t, q, qd, ball position, ball velocity, phase).")
       .def("gap", &Stretch::gap, nb::arg("q"), nb::arg("centre"),

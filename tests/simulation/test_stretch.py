@@ -204,10 +204,13 @@ def _episodes():
 
 def test_whole_episodes_are_recorded_the_same_with_and_without_stretches(monkeypatch):
     """Kinematic episodes run in stretches and period by period: the same records, sample for
-    sample and bit for bit, and the same results; most periods ran in stretches."""
+    sample and bit for bit, the same results, and the safety filter asked the same (as many
+    exact checks, as many commands covered since the last); most periods ran in stretches."""
     system = System("precise", physics="kinematic")
     stretched = 0
     run = KinematicStretch.run
+    filters: list[episode.SafetyFilter] = []
+    build = episode.SafetyFilter.__init__
 
     def counted(self, recorder):
         nonlocal stretched
@@ -215,13 +218,20 @@ def test_whole_episodes_are_recorded_the_same_with_and_without_stretches(monkeyp
         stretched += out[0]
         return out
 
+    def kept(self, *args, **kwargs):
+        build(self, *args, **kwargs)
+        filters.append(self)
+
     monkeypatch.setattr(KinematicStretch, "run", counted)
+    monkeypatch.setattr(episode.SafetyFilter, "__init__", kept)
     for scenario in _episodes():
         planned = system.plan(scenario)
         compiled = system.run(scenario, planned)
         with monkeypatch.context() as patch:
             patch.setattr(KinematicStretch, "of", classmethod(lambda cls, *args: None))
             python = system.run(scenario, planned)
+        one, other = filters[-2:]
+        assert (one.exact_checks, one._covered) == (other.exact_checks, other._covered)
         assert compiled.record is not None and python.record is not None
         assert len(compiled.record) == len(python.record) > 1
         for key in SAMPLE_KEYS:
@@ -232,6 +242,58 @@ def test_whole_episodes_are_recorded_the_same_with_and_without_stretches(monkeyp
             python, record=None
         )
     assert stretched > 1000
+
+
+def test_commands_the_filter_changes_are_recorded_the_same(monkeypatch):
+    """A filter that slows every third command it checks exactly (the real filter's checks,
+    its answer changed): in stretches, the command it changes in a stretch's call is the one
+    the loop runs, and the records and the filter's counts are those of the periods run one
+    by one."""
+    from flyswatter.evaluation.generators import random_scenarios
+
+    call = episode.SafetyFilter.__call__
+    filters: list[episode.SafetyFilter] = []
+
+    def slowing(self, q, qd, dt):
+        checks = self.exact_checks
+        filtered = call(self, q, qd, dt)
+        if self.exact_checks == checks:
+            return filtered
+        self.lapses = getattr(self, "lapses", 0) + 1
+        if self not in filters:
+            filters.append(self)
+        if self.lapses % 3 or filtered.modified:
+            return filtered
+        return dataclasses.replace(filtered, qd=0.9 * filtered.qd, modified=True)
+
+    kept = KinematicStretch.filtered
+    taken = 0
+
+    def taking(self):
+        nonlocal taken
+        answer = kept(self)
+        taken += answer is not None
+        return answer
+
+    monkeypatch.setattr(episode.SafetyFilter, "__call__", slowing)
+    monkeypatch.setattr(KinematicStretch, "filtered", taking)
+    system = System("precise", physics="kinematic")
+    for spec in random_scenarios(2, seed=3):
+        scenario = spec.scenario()
+        planned = system.plan(scenario)
+        compiled = system.run(scenario, planned)
+        with monkeypatch.context() as patch:
+            patch.setattr(KinematicStretch, "of", classmethod(lambda cls, *args: None))
+            python = system.run(scenario, planned)
+        assert compiled.filtered_periods == python.filtered_periods > 0
+        assert compiled.record is not None and python.record is not None
+        for key in SAMPLE_KEYS:
+            np.testing.assert_array_equal(
+                getattr(compiled.record, key), getattr(python.record, key)
+            )
+        one, other = filters[-2:]
+        assert (one.exact_checks, one._covered) == (other.exact_checks, other._covered)
+    assert taken > 0  # the loop ran commands a stretch's call had filtered
 
 
 def test_the_seed_contact_and_mujoco_have_no_stretches(precise):

@@ -15,9 +15,9 @@ composes the parts and calls it), every period of ``dt`` (2 ms by default):
    the instants it reports are recorded.
 
 In the kinematic backend, the periods whose every step is the common one (the
-filter's and the contact's certificates cover them, no landing) run in the
-compiled core, many in one call (:mod:`flyswatter.simulation.stretch`); the
-loop runs the others.
+filter passes the command unchanged, no touch, no landing) run in the compiled
+core, many in one call (:mod:`flyswatter.simulation.stretch`); the loop runs
+the others.
 
 The episode ends when the arm has finished (or stopped) and the ball is at
 rest, or never hit. The result compares the episode with its plan's promise
@@ -128,7 +128,9 @@ def run_episode(
         else:
             phase, qd, acceleration = Phase.DONE, np.zeros_like(q), None
         if safety_filter and stop_reason is None and qd.any():
-            filtered = safety(q, qd, dt)
+            # a stretch that stopped in this period may already have filtered its command
+            kept = stretch.filtered() if stretch is not None else None
+            filtered = safety(q, qd, dt) if kept is None else kept
             qd = filtered.qd
             filtered_periods += filtered.modified
             if filtered.modified:  # the plan's acceleration is no longer the command's

@@ -6,10 +6,12 @@ no touch of the ball (the plate-ball gap certificate proves the period clear,
 or the contact search finds none), the ball in closed form, one record row.
 :class:`KinematicStretch` runs such periods one after another in one call into
 the compiled core (``cpp/stretch.cpp``), and stops at the first period that
-needs the episode's own code: a lapsed filter certificate (an exact check), a
+needs the episode's own code: a command the safety filter changes or stops, a
 touch, a landing in the period, the end of the plan or of the episode's time,
 a command that is not finite. The episode runs that period as before and asks
-for the next stretch.
+for the next stretch. Where the filter's certificate lapses, the stretch calls
+the filter itself (its exact check, in Python) and goes on if it passes the
+command unchanged.
 
 A stretch runs only periods whose every step is the Python code's, bit for
 bit: the command is the compiled tracking step's
@@ -35,7 +37,7 @@ from flyswatter.physics.base import Physics
 from flyswatter.physics.contact import GAP_MARGIN, PlateContact
 from flyswatter.physics.kinematic import KinematicPhysics
 from flyswatter.planning.base import Plan
-from flyswatter.safety.safety_filter import REVOLVED_MARGIN, SafetyFilter
+from flyswatter.safety.safety_filter import REVOLVED_MARGIN, FilteredCommand, SafetyFilter
 from flyswatter.simulation.record import Recorder
 
 # why a stretch stopped (cpp/stretch.hpp's StretchStop)
@@ -67,7 +69,8 @@ class KinematicStretch:
     ) -> None:
         table = controller.table(plan, dt)
         assert isinstance(world.contact, PlateContact)
-        self.safety, self.world, self.dt = safety, world, dt
+        self.safety, self.world, self.dt, self.filtered_commands = safety, world, dt, filtered
+        self._filtered: tuple[int, FilteredCommand] | None = None
         self.rows = len(table.phase)
         self._core = _compiled_core().KinematicStretch(
             tracking=controller.tracking._core,
@@ -134,9 +137,39 @@ class KinematicStretch:
             q=np.ascontiguousarray(world.q, dtype=float), period=start,
             certified_q=certified_q, slack=slack, revolved=revolved, covered=0,
             gap=world.gap_state(), ball=world.ball_numbers(), capacity=max(self.rows - start, 0),
+            exact=self._exact if self.filtered_commands else None,
         )  # fmt: skip
         if periods:
             recorder.extend(t=t, q=qs, qd=qd, ball_pos=where, ball_vel=speed, phase=phase)
             world.advance(q, start + periods, gap, self.dt)
             safety.count_covered(covered)
         return periods, peak, STOPS[stop]
+
+    def _exact(
+        self, q: np.ndarray, qd: np.ndarray, covered: int, period: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The filter's own check of period ``period``'s command, where its certificate lapsed.
+
+        The commands its certificate covered in the stretch so far are counted first, as
+        the filter would have counted them. The filter's answer is kept for
+        :meth:`filtered`: a stretch that stops in this period leaves it to the episode's
+        loop, which takes it instead of filtering the command again.
+
+        Returns:
+            The filter's new certificate if it passed the command unchanged, else None.
+        """
+        safety = self.safety
+        safety.count_covered(covered)
+        filtered = safety(q, qd, self.dt)
+        self._filtered = (period, filtered)
+        if filtered.modified or filtered.stopped:
+            return None
+        return safety.certificate
+
+    def filtered(self) -> FilteredCommand | None:
+        """The filter's answer for the world's present period, if a stretch asked for it."""
+        kept = self._filtered
+        self._filtered = None
+        if kept is None or kept[0] != self.world.periods:
+            return None
+        return kept[1]
