@@ -89,3 +89,22 @@ def ball_gaps(
         ball, box[:, :3, :3], box[:, :3, 3], plate_half_extents
     )
     return out - WORLD.ball_radius
+
+
+def swatter_base_clearances(monitor, placements) -> np.ndarray:
+    """(2,) the plate's and the handle's distance to the base sphere [m], in NumPy
+    (ClearanceMonitor._swatter_base_clearances as it was)."""
+    plate, handle = placements[monitor.plate_index], placements[monitor.handle_index]
+    origin = np.zeros(3)
+    d_plate = float(
+        geometry.point_box_distance(
+            origin, plate.rotation, plate.translation, monitor.plate_half_extents
+        )
+    )
+    axis = handle.rotation[:, 2] * monitor.handle_half_length
+    d_handle = float(
+        geometry.point_segment_distance(
+            origin, handle.translation - axis, handle.translation + axis
+        )
+    )
+    return np.array([d_plate, d_handle - monitor.handle_radius]) - monitor.base_radius

@@ -27,7 +27,7 @@ import numpy as np
 from flyswatter.config import UR10, WORLD
 from flyswatter.model import ur_dh
 
-_EPSILON = 1e-12  # [m^2]: a segment shorter than this is a point
+SEGMENT_EPSILON = 1e-12  # [m^2]: a segment shorter than this is a point
 Point = Sequence[float] | np.ndarray  # a position or vector, as a sequence or an array
 
 # the tip on tool0: along its z by the handle's length, same orientation
@@ -139,7 +139,7 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     """Distance from points p to segments a-b [m]; all (..., 3), broadcast."""
     ab = b - a
     s = np.einsum("...i,...i->...", p - a, ab) / np.maximum(
-        np.einsum("...i,...i->...", ab, ab), _EPSILON
+        np.einsum("...i,...i->...", ab, ab), SEGMENT_EPSILON
     )
     s = np.clip(s, 0.0, 1.0)
     return np.linalg.norm(p - a - s[..., None] * ab, axis=-1)

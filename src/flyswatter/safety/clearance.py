@@ -10,6 +10,7 @@ Jacobians, for the safety filter (:mod:`flyswatter.safety.safety_filter`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -130,18 +131,56 @@ class ClearanceMonitor(ClearanceGeometry):
         return np.array(heights), self._swatter_base_clearances(placements)
 
     def _swatter_base_clearances(self, placements: list[pin.SE3]) -> np.ndarray:
-        """(2,) the plate's and the handle's distance to the base sphere [m]."""
+        """(2,) the plate's and the handle's distance to the base sphere [m].
+
+        The safety filter measures them at every exact check: the origin's distances to
+        the plate's box and to the handle's axis (:mod:`flyswatter.model.geometry`'s
+        ``point_box_distance`` and ``point_segment_distance``) in scalars, NumPy's
+        operations in NumPy's order (``tests/reference/clearance.py`` is the NumPy form,
+        compared bit for bit).
+        """
         plate, handle = placements[self.plate_index], placements[self.handle_index]
-        origin = np.zeros(3)
-        d_plate = float(
-            geometry.point_box_distance(
-                origin, plate.rotation, plate.translation, self.plate_half_extents
-            )
-        )
+        d_plate = _origin_box_distance(plate.rotation, plate.translation, self.plate_half_extents)
         axis = handle.rotation[:, 2] * self.handle_half_length
-        d_handle = float(
-            geometry.point_segment_distance(
-                origin, handle.translation - axis, handle.translation + axis
-            )
-        )
+        d_handle = _origin_segment_distance(handle.translation - axis, handle.translation + axis)
         return np.array([d_plate, d_handle - self.handle_radius]) - self.base_radius
+
+
+def _origin_box_distance(
+    rotation: np.ndarray, centre: np.ndarray, half_extents: np.ndarray
+) -> float:
+    """``geometry.point_box_distance`` of the origin, for Pinocchio's (column-major) rotation.
+
+    NumPy's einsum sums each column of such a rotation with its vector loop: the first
+    and third products, then the second. A NaN takes NumPy's own path.
+    """
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation.tolist()
+    d0, d1, d2 = (0.0 - c for c in centre.tolist())
+    local = ((r00 * d0 + r20 * d2) + r10 * d1, (r01 * d0 + r21 * d2) + r11 * d1,
+             (r02 * d0 + r22 * d2) + r12 * d1)  # fmt: skip
+    excess = [abs(v) - h for v, h in zip(local, half_extents.tolist(), strict=True)]
+    if any(e != e for e in excess):
+        origin = np.zeros(3)
+        return float(geometry.point_box_distance(origin, rotation, centre, half_extents))
+    e0, e1, e2 = (max(e, 0.0) for e in excess)
+    outside = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    return outside + min(max(excess), 0.0)
+
+
+def _origin_segment_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """``geometry.point_segment_distance`` of the origin to the segment a-b, in scalars.
+
+    Its two dot products are einsum's of contiguous 3-vectors (the first and third
+    products, then the second); a NaN takes NumPy's own path.
+    """
+    (a0, a1, a2), (b0, b1, b2) = a.tolist(), b.tolist()
+    u0, u1, u2 = b0 - a0, b1 - a1, b2 - a2  # ab
+    p0, p1, p2 = 0.0 - a0, 0.0 - a1, 0.0 - a2  # the origin less a
+    along = (p0 * u0 + p2 * u2) + p1 * u1
+    squared = (u0 * u0 + u2 * u2) + u1 * u1
+    s = along / max(squared, geometry.SEGMENT_EPSILON)
+    if s != s:
+        return float(geometry.point_segment_distance(np.zeros(3), a, b))
+    s = min(max(s, 0.0), 1.0)
+    r0, r1, r2 = p0 - s * u0, p1 - s * u1, p2 - s * u2
+    return math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
