@@ -102,7 +102,7 @@ class ClearanceMonitor(ClearanceGeometry):
 
     def summary(self, ground: np.ndarray, base: np.ndarray) -> Clearance:
         """The :class:`Clearance` of per-object ones (:meth:`object_clearances`' order)."""
-        lowest = int(np.argmin(ground))
+        lowest = int(ground.argmin())
         return Clearance(float(ground[lowest]), float(base.min()), self.ground_names[lowest])
 
     def object_clearances(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -114,14 +114,12 @@ class ClearanceMonitor(ClearanceGeometry):
             left placed at q (``robot.collision_data``).
         """
         placements = self.robot.geometry_placements(q)
-        heights = [
-            float(
-                np.min(vertices @ placements[index].rotation[2] + placements[index].translation[2])
-            )
-            for index, _, vertices in self.meshes
-        ]
+        heights = []
+        for index, _, vertices in self.meshes:  # NumPy's min, by the array's own method
+            placed = placements[index]
+            heights.append(float((vertices @ placed.rotation[2] + placed.translation[2]).min()))
         plate, handle = placements[self.plate_index], placements[self.handle_index]
-        heights.append(float(np.min(self.plate_corners @ plate.rotation[2] + plate.translation[2])))
+        heights.append(float((self.plate_corners @ plate.rotation[2] + plate.translation[2]).min()))
         axis = handle.rotation[:, 2]
         heights.append(
             handle.translation[2]
