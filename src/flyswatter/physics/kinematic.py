@@ -17,7 +17,7 @@ from flyswatter.config import WORLD
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.model.scenario import ImpactLaw, ImpactModel, Scenario
 from flyswatter.physics.ball import Ball, BallState
-from flyswatter.physics.base import ArmAtTouch, Instant, Physics
+from flyswatter.physics.base import ArmAtTouch, Instant, Instants, Physics
 from flyswatter.physics.contact import ContactModel, GapCertificate, PlateContact
 from flyswatter.safety.promise import CONTRACT
 from flyswatter.trajectories.trajectory import Phase
@@ -123,7 +123,53 @@ class KinematicPhysics(Physics):
         self._gap = GapCertificate(gap, ball, t, qd, dt)
         return contact.first_contact_from(gap, self.robot, q, qd, t, dt, ball)
 
-    def coast(self, dt: float, until: float, samples: bool) -> list[Instant] | None:
+    def gap_state(self) -> np.ndarray:
+        """(5,) the gap certificate for the ball's present flight (or wait), as numbers.
+
+        (certified 1 or 0, the gap [m], its time [s], the ball's speed then [m/s] (NaN
+        while it waits), the joints' path since [rad]): what a compiled stretch of
+        periods (:mod:`flyswatter.simulation.stretch`) proves its periods clear with.
+        """
+        certificate = self._gap
+        if certificate is None or certificate.launch_time != self.ball.launch_time:
+            return np.zeros(5)
+        speed = np.nan if certificate.speed is None else certificate.speed
+        return np.array([1.0, certificate.gap, certificate.t, speed, certificate.path])
+
+    def ball_numbers(self) -> np.ndarray:
+        """(17,) the ball, as a compiled stretch reads it.
+
+        (state: 0 waiting, 1 flying, 2 resting; launched 1 or 0; the launch time, the
+        landing time [s], gravity [m/s^2]; the fly, the launch position, the launch
+        velocity and the landing position), zeros where the ball has none yet.
+        """
+        ball = self.ball
+        state = {BallState.WAITING: 0.0, BallState.FLYING: 1.0, BallState.RESTING: 2.0}
+        launched = ball.launch_time is not None
+        numbers = [state[ball.state], float(launched), ball.launch_time or 0.0,
+                   ball.landing_time or 0.0, ball.gravity]  # fmt: skip
+        vectors = [ball.fly, ball.launch_position, ball.launch_velocity, ball.landing_position]
+        return np.concatenate(
+            [numbers, *(np.zeros(3) if v is None else np.asarray(v, float) for v in vectors)]
+        )
+
+    def advance(self, q: np.ndarray, periods: int, gap: np.ndarray, dt: float) -> None:
+        """The periods of ``dt`` up to ``periods`` run elsewhere (a compiled stretch), to ``q``.
+
+        None of them touched the ball or saw it land: the gap certificate covered each or
+        the contact search found no touch, as :meth:`step` would have found; ``gap`` is
+        the certificate they leave, as :meth:`gap_state` gives it.
+        """
+        self.q = q
+        self.periods = periods
+        self.t = periods * dt  # step's clock: (k + 1) dt after period k
+        if gap[0]:
+            speed = None if np.isnan(gap[3]) else float(gap[3])
+            self._gap = GapCertificate.restored(
+                float(gap[1]), float(gap[2]), self.ball.launch_time, speed, float(gap[4])
+            )
+
+    def coast(self, dt: float, until: float, samples: bool) -> Instants | None:
         """The held arm's periods to the landing at once, when the ball is proven to fly clear.
 
         Conservative advancement along the flight: where the plate-ball gap is
@@ -169,19 +215,18 @@ class KinematicPhysics(Physics):
         last = min(landing, end)
         if last < first:
             return None
-        rest = np.zeros_like(self.q)
-
-        def start(k: int) -> Instant:
-            tk = k * dt
-            return Instant(tk, self.q, rest, ball.position(tk), ball.velocity(tk))
-
         # unsampled, the first period's start (the rest's torques) and the last one's
         # (where an episode that runs out of time ends) stand for them all
-        periods = range(first, last + 1) if samples else sorted({first, last})
-        instants = [start(k) for k in periods]
+        periods = np.arange(first, last + 1) if samples else np.array(sorted({first, last}))
+        times = periods * dt  # step's clock, k dt
         if last == landing:
-            instants.append(Instant(t_land, self.q, rest, ball.position(t_land), np.zeros(3)))
+            times = np.append(times, t_land)
+        positions, velocities = ball.positions(times), ball.velocities(times)
+        if last == landing:
+            velocities[-1] = 0.0  # the landing: at rest
             ball.update(t_land)
+        held = np.tile(self.q, (len(times), 1))
+        coasted = Instants(times, held, np.zeros_like(held), positions, velocities)
         self.periods = last + 1
         self.t = self.periods * dt
-        return instants
+        return coasted
