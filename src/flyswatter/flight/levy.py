@@ -1,0 +1,273 @@
+"""A fly's own flight: straight segments broken by saccades, inside a volume.
+
+Flies do not wander smoothly. A fruit fly in free flight flies straight and changes
+its heading in brief, stereotyped body saccades: turns of about 90 deg that take about
+a tenth of a second (Bender and Dickinson 2006, J. Exp. Biol. 209: 3170-3182), and the
+lengths of its straight segments follow an inverse-square, Levy-like law (Reynolds and
+Frye 2007, PLoS ONE 2: e354). Larger flies fly faster: blowflies cruise at 1.2-2.3 m/s
+(Bomphrey et al. 2009, J. Exp. Biol. 212: 3481-3489). :class:`LevyFlight` is that
+flight, as a path an interception can be tested on:
+
+* a **segment** is straight at the fly's constant speed; its length is drawn from the
+  inverse-square law p(l) ~ l^-2, truncated to [``SEGMENT_RANGE``] (a fly in a room
+  cannot fly a kilometre straight);
+* a **saccade** turns the heading by an angle drawn uniformly from 90 +- 30 deg, in
+  a time drawn uniformly from 70-130 ms, at the same speed: an arc of a circle at a
+  constant turn rate (the direction of the turn, its plane about the heading, is drawn
+  too);
+* the fly keeps to a **volume** (:class:`~flyswatter.flight.base.Volume`): a segment
+  ends where it would leave the volume shrunk by the widest saccade's radius,
+  ``margin``, so that a saccade has room there; each saccade's plane is drawn among
+  those whose whole arc is inside the volume (an exact check of the circle's extremes)
+  and whose new heading leads back into the shrunk volume (or, if none does, any whose
+  arc is inside). Segments are straight between points of the volume, which is convex,
+  so the whole flight is inside it.
+
+So a drawn segment length is the law's; a flown one is that length, or shorter where
+the volume ends it (:meth:`LevyFlight.history` gives both). The flight is built piece
+by piece, as far as it is asked for, from one seeded generator: the same seed gives
+the same flight whatever times are asked in whatever order.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from flyswatter.errors import FlyswatterError, InvalidScenarioError
+from flyswatter.flight.base import (
+    DEFAULT_VOLUME,
+    FlyMotion,
+    Volume,
+    check_positive,
+    check_start,
+    check_times,
+)
+
+SPEED_TIERS = (0.3, 1.0, 2.0)  # [m/s]: a slow fly, a fruit fly's pace, a blowfly's cruise
+DEFAULT_LEVY_SPEED = 1.0  # [m/s]
+TURN_RANGE = (math.radians(60.0), math.radians(120.0))  # [rad]: 90 deg +- 30 deg
+TURN_DURATION_RANGE = (0.07, 0.13)  # [s]: a saccade's 70-130 ms
+SEGMENT_RANGE = (0.1, 2.0)  # [m]: the inverse-square law's truncation
+PLANES_PER_TURN = 12  # the turn planes tried about the heading, at a random phase
+TURN_DRAWS = 8  # the draws of (angle, duration) tried before a saccade is given up
+
+
+class LevyHistory(NamedTuple):
+    """The pieces of a levy flight up to some time.
+
+    Attributes:
+        drawn_length: each segment's length as drawn from the law [m].
+        length: each segment's flown length [m]: the drawn one, or less where the
+            volume ends it.
+        segment_start: each segment's start time [s].
+        turn_angle: each saccade's turn [rad].
+        turn_duration: each saccade's duration [s].
+        turn_start: each saccade's start time [s].
+    """
+
+    drawn_length: np.ndarray
+    length: np.ndarray
+    segment_start: np.ndarray
+    turn_angle: np.ndarray
+    turn_duration: np.ndarray
+    turn_start: np.ndarray
+
+
+def segment_length_cdf(length: np.ndarray) -> np.ndarray:
+    """The inverse-square law's CDF on ``SEGMENT_RANGE``: (1/a - 1/l) / (1/a - 1/b)."""
+    a, b = SEGMENT_RANGE
+    l = np.clip(np.asarray(length, dtype=float), a, b)  # noqa: E741 (the law's l)
+    return (1.0 / a - 1.0 / l) / (1.0 / a - 1.0 / b)
+
+
+def _arc_bounds(p: np.ndarray, d: np.ndarray, e: np.ndarray, r: float, angle: float):
+    """(lowest, highest) point of the arc p + r (sin f d + (1 - cos f) e), f in [0, angle].
+
+    Per coordinate the arc is c + A cos(f - f0), with c = p + r e: its extremes are
+    c +- A where f0 (or f0 + pi) falls inside the arc, else at the arc's ends.
+    """
+    centre = p + r * e
+    amplitude = r * np.hypot(d, e)
+    phase = np.arctan2(d, -e)  # r (d sin f - e cos f) = A cos(f - phase)
+    ends = np.stack([p, p + r * (math.sin(angle) * d + (1.0 - math.cos(angle)) * e)])
+    top_inside = np.mod(phase, 2 * math.pi) <= angle
+    bottom_inside = np.mod(phase + math.pi, 2 * math.pi) <= angle
+    high = np.where(top_inside, centre + amplitude, ends.max(axis=0))
+    low = np.where(bottom_inside, centre - amplitude, ends.min(axis=0))
+    return low, high
+
+
+def _room(q: np.ndarray, direction: np.ndarray, low: np.ndarray, high: np.ndarray) -> float:
+    """How far [m] the ray q + s direction (s >= 0) runs inside the box [low, high].
+
+    The distance to where it leaves the box; 0 if it never enters it.
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = (low - q) / direction
+        b = (high - q) / direction
+    parallel = direction == 0.0
+    if np.any(parallel & ((q < low) | (q > high))):
+        return 0.0
+    enter = np.where(parallel, -math.inf, np.minimum(a, b))
+    leave = np.where(parallel, math.inf, np.maximum(a, b))
+    s_in, s_out = max(0.0, float(enter.max())), float(leave.min())
+    return s_out if s_out >= s_in else 0.0
+
+
+class LevyFlight(FlyMotion):
+    """A fly's flight: segments of inverse-square lengths and saccades, inside a volume.
+
+    Args:
+        start: the fly's position at t = 0 [m, world], inside ``volume``.
+        speed: its speed [m/s], the same on segments and saccades (a tier of
+            :data:`SPEED_TIERS`, or any positive speed the volume has room for).
+        seed: the flight's seed.
+        volume: the box the fly keeps to; each side must be longer than four times
+            the widest saccade's radius (``speed`` times the longest duration over the
+            smallest turn), so that a saccade fits anywhere in it.
+
+    Raises:
+        InvalidScenarioError: a speed that is not positive and finite, a start outside
+            the volume, or a volume too small for the speed.
+    """
+
+    kind = "levy"
+
+    def __init__(
+        self, start: np.ndarray, speed: float, *, seed: int = 0, volume: Volume = DEFAULT_VOLUME
+    ) -> None:
+        self.start = check_start(start)
+        self.speed = check_positive("levy fly speed", speed, unit="m/s")
+        self.volume = volume
+        if not volume.contains(self.start):
+            raise InvalidScenarioError(
+                f"levy fly starts at {self.start.tolist()}, outside its volume "
+                f"{list(volume.low)} to {list(volume.high)} [m]"
+            )
+        widest = self.speed * TURN_DURATION_RANGE[1] / TURN_RANGE[0]  # [m]: a saccade's radius
+        self.margin = widest  # [m]: a saccade's room ahead of a segment's end
+        if np.any(volume.sides <= 4.0 * widest):
+            raise InvalidScenarioError(
+                f"a levy fly at {self.speed:g} m/s needs a volume with sides over "
+                f"{4.0 * widest:.3g} m (four saccade radii); got {volume.sides.tolist()}"
+            )
+        self._low, self._high = np.asarray(volume.low), np.asarray(volume.high)
+        self._inner = (self._low + self.margin, self._high - self.margin)
+        self._rng = np.random.default_rng(seed)
+        heading = self._rng.normal(size=3)
+        self._position, self._heading = self.start, heading / np.linalg.norm(heading)
+        self._end = 0.0  # [s]: the time the pieces built so far reach
+        # each piece: start time, start point, heading, turn direction, turn rate
+        # [rad/s] (0 on a segment), radius [m] (0 on a segment)
+        self._pieces: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, float, float]] = []
+        self._segments: list[tuple[float, float, float]] = []  # (start, drawn, flown)
+        self._turns: list[tuple[float, float, float]] = []  # (start, angle, duration)
+        self._arrays: tuple[np.ndarray, ...] | None = None
+        self._segment(self._heading)
+
+    def _segment(self, heading: np.ndarray) -> None:
+        """A straight segment from the current point: the law's length, or the room left."""
+        a, b = SEGMENT_RANGE
+        drawn = 1.0 / (1.0 / a - self._rng.uniform() * (1.0 / a - 1.0 / b))
+        length = min(drawn, _room(self._position, heading, *self._inner))
+        self._segments.append((self._end, drawn, length))
+        zero = np.zeros(3)
+        self._pieces.append((self._end, self._position, heading, zero, 0.0, 0.0))
+        self._position = self._position + length * heading
+        self._end += length / self.speed
+
+    def _saccade(self) -> np.ndarray:
+        """A saccade from the current point and heading; returns the new heading.
+
+        Raises:
+            FlyswatterError: no turn of the stated angles and durations fits in the
+                volume from here (the margin, and the volume's size check, keep a
+                saccade's room at every segment's end).
+        """
+        p, d = self._position, self._heading
+        helper = np.eye(3)[int(np.argmin(np.abs(d)))]
+        u = np.cross(d, helper)
+        u /= np.linalg.norm(u)
+        w = np.cross(d, u)
+        fallback = None
+        for _ in range(TURN_DRAWS):
+            angle = self._rng.uniform(*TURN_RANGE)
+            duration = self._rng.uniform(*TURN_DURATION_RANGE)
+            phase = self._rng.uniform(0.0, 2.0 * math.pi)
+            order = self._rng.permutation(PLANES_PER_TURN)
+            rate = angle / duration
+            r = self.speed / rate
+            for j in order:
+                psi = phase + 2.0 * math.pi * j / PLANES_PER_TURN
+                e = math.cos(psi) * u + math.sin(psi) * w
+                low, high = _arc_bounds(p, d, e, r, angle)
+                if np.any(low < self._low) or np.any(high > self._high):
+                    continue
+                heading = math.cos(angle) * d + math.sin(angle) * e
+                q = p + r * (math.sin(angle) * d + (1.0 - math.cos(angle)) * e)
+                turn = (angle, duration, e, rate, r, q, heading)
+                if _room(q, heading, *self._inner) > 0.0:
+                    return self._commit(turn)
+                fallback = fallback or turn
+        if fallback is None:
+            raise FlyswatterError(
+                f"levy fly at {p.tolist()} m has no saccade that stays in its volume"
+            )
+        return self._commit(fallback)
+
+    def _commit(self, turn: tuple) -> np.ndarray:
+        angle, duration, e, rate, r, q, heading = turn
+        self._turns.append((self._end, angle, duration))
+        self._pieces.append((self._end, self._position, self._heading, e, rate, r))
+        self._position, self._heading = q, heading / np.linalg.norm(heading)
+        self._end += duration
+        return self._heading
+
+    def _extend(self, until: float) -> None:
+        """Build saccades and segments until the flight reaches time ``until`` [s]."""
+        while self._end <= until:
+            self._segment(self._saccade())
+            self._arrays = None
+
+    def _table(self) -> tuple[np.ndarray, ...]:
+        if self._arrays is None:
+            start, point, heading, e, rate, radius = zip(*self._pieces, strict=True)
+            self._arrays = (
+                np.array(start), np.stack(point), np.stack(heading), np.stack(e),
+                np.array(rate), np.array(radius),
+            )  # fmt: skip
+        return self._arrays
+
+    def state(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """(position [m], velocity [m/s]) at time(s) ``t``.
+
+        Along a segment, or on a saccade's arc p + r (sin f d + (1 - cos f) e) at
+        f = rate (t - start).
+        """
+        times = check_times(t)
+        if times.size:
+            self._extend(float(times.max()))
+        start, point, heading, e, rate, radius = self._table()
+        index = np.searchsorted(start, times, side="right") - 1
+        tau = (times - start[index])[..., None]
+        f = rate[index][..., None] * tau
+        turning = radius[index][..., None] > 0.0
+        r = radius[index][..., None]
+        d, n = heading[index], e[index]
+        arc = point[index] + r * (np.sin(f) * d + (1.0 - np.cos(f)) * n)
+        position = np.where(turning, arc, point[index] + self.speed * tau * d)
+        velocity = self.speed * np.where(turning, np.cos(f) * d + np.sin(f) * n, d)
+        return position, velocity
+
+    def history(self, until: float) -> LevyHistory:
+        """The segments and saccades that start before ``until`` [s]."""
+        self._extend(float(check_times(until)))
+        segments = np.array([s for s in self._segments if s[0] < until]).reshape(-1, 3)
+        turns = np.array([s for s in self._turns if s[0] < until]).reshape(-1, 3)
+        return LevyHistory(
+            drawn_length=segments[:, 1], length=segments[:, 2], segment_start=segments[:, 0],
+            turn_angle=turns[:, 1], turn_duration=turns[:, 2], turn_start=turns[:, 0],
+        )  # fmt: skip
