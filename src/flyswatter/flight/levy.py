@@ -15,16 +15,21 @@ flight, as a path an interception can be tested on:
   a time drawn uniformly from 70-130 ms, at the same speed: an arc of a circle at a
   constant turn rate (the direction of the turn, its plane about the heading, is drawn
   too);
-* the fly keeps to a **volume** (:class:`~flyswatter.flight.base.Volume`): a segment
-  ends where it would leave the volume shrunk by the widest saccade's radius,
-  ``margin``, so that a saccade has room there; each saccade's plane is drawn among
-  those whose whole arc is inside the volume (an exact check of the circle's extremes)
-  and whose new heading leads back into the shrunk volume (or, if none does, any whose
-  arc is inside). Segments are straight between points of the volume, which is convex,
-  so the whole flight is inside it.
+* the fly keeps to a **volume** (:class:`~flyswatter.flight.base.Volume`). Every
+  segment ends inside the volume shrunk by ``margin``, the longest saccade's path
+  (cut where it would leave it; lengthened to where it enters it if it starts
+  outside), and no point of a saccade is farther from its start than its path's
+  length, so a saccade from there stays inside the volume whatever its plane. The
+  plane is drawn among those whose new heading leads back into the shrunk volume;
+  if none does (a fly heading straight at a wall, after turns of little more than
+  60 deg), the turn whose heading points most towards the shrunk volume's centre is
+  taken and followed at once by the next saccade. Every arc is also checked exactly
+  (the circle's extremes per axis) to lie inside the volume, and segments are
+  straight between points of the volume, which is convex: the whole flight is
+  inside it, and so above the ground.
 
-So a drawn segment length is the law's; a flown one is that length, or shorter where
-the volume ends it (:meth:`LevyFlight.history` gives both). The flight is built piece
+So a drawn segment length is the law's; a flown one is that length, or another where
+the volume's walls decide it (:meth:`LevyFlight.history` gives both). The flight is built piece
 by piece, as far as it is asked for, from one seeded generator: the same seed gives
 the same flight whatever times are asked in whatever order.
 """
@@ -60,8 +65,8 @@ class LevyHistory(NamedTuple):
 
     Attributes:
         drawn_length: each segment's length as drawn from the law [m].
-        length: each segment's flown length [m]: the drawn one, or less where the
-            volume ends it.
+        length: each segment's flown length [m]: the drawn one, unless the shrunk
+            volume's walls cut it short or (from a start outside it) lengthen it.
         segment_start: each segment's start time [s].
         turn_angle: each saccade's turn [rad].
         turn_duration: each saccade's duration [s].
@@ -100,21 +105,22 @@ def _arc_bounds(p: np.ndarray, d: np.ndarray, e: np.ndarray, r: float, angle: fl
     return low, high
 
 
-def _room(q: np.ndarray, direction: np.ndarray, low: np.ndarray, high: np.ndarray) -> float:
-    """How far [m] the ray q + s direction (s >= 0) runs inside the box [low, high].
+def _span(
+    q: np.ndarray, direction: np.ndarray, low: np.ndarray, high: np.ndarray
+) -> tuple[float, float] | None:
+    """(enter, leave) [m]: where the ray q + s direction (s >= 0) is inside a box.
 
-    The distance to where it leaves the box; 0 if it never enters it.
+    The box is [low, high]; ``None`` if the ray never is inside it.
     """
     with np.errstate(divide="ignore", invalid="ignore"):
         a = (low - q) / direction
         b = (high - q) / direction
     parallel = direction == 0.0
     if np.any(parallel & ((q < low) | (q > high))):
-        return 0.0
-    enter = np.where(parallel, -math.inf, np.minimum(a, b))
-    leave = np.where(parallel, math.inf, np.maximum(a, b))
-    s_in, s_out = max(0.0, float(enter.max())), float(leave.min())
-    return s_out if s_out >= s_in else 0.0
+        return None
+    enter = max(0.0, float(np.where(parallel, -math.inf, np.minimum(a, b)).max()))
+    leave = float(np.where(parallel, math.inf, np.maximum(a, b)).min())
+    return (enter, leave) if leave >= enter else None
 
 
 class LevyFlight(FlyMotion):
@@ -147,18 +153,19 @@ class LevyFlight(FlyMotion):
                 f"levy fly starts at {self.start.tolist()}, outside its volume "
                 f"{list(volume.low)} to {list(volume.high)} [m]"
             )
-        widest = self.speed * TURN_DURATION_RANGE[1] / TURN_RANGE[0]  # [m]: a saccade's radius
-        self.margin = widest  # [m]: a saccade's room ahead of a segment's end
-        if np.any(volume.sides <= 4.0 * widest):
+        # [m]: the longest saccade's path, so no point of any saccade is farther from its
+        # start: one that starts in the shrunk volume stays in the volume
+        self.margin = self.speed * TURN_DURATION_RANGE[1]
+        if np.any(volume.sides <= 4.0 * self.margin):
             raise InvalidScenarioError(
                 f"a levy fly at {self.speed:g} m/s needs a volume with sides over "
-                f"{4.0 * widest:.3g} m (four saccade radii); got {volume.sides.tolist()}"
+                f"{4.0 * self.margin:.3g} m (four of its longest saccades); got "
+                f"{volume.sides.tolist()}"
             )
         self._low, self._high = np.asarray(volume.low), np.asarray(volume.high)
         self._inner = (self._low + self.margin, self._high - self.margin)
         self._rng = np.random.default_rng(seed)
-        heading = self._rng.normal(size=3)
-        self._position, self._heading = self.start, heading / np.linalg.norm(heading)
+        self._position, self._heading = self.start, self._first_heading()
         self._end = 0.0  # [s]: the time the pieces built so far reach
         # each piece: start time, start point, heading, turn direction, turn rate
         # [rad/s] (0 on a segment), radius [m] (0 on a segment)
@@ -168,11 +175,32 @@ class LevyFlight(FlyMotion):
         self._arrays: tuple[np.ndarray, ...] | None = None
         self._segment(self._heading)
 
+    def _first_heading(self) -> np.ndarray:
+        """A random heading (uniform on the sphere) that leads into the shrunk volume.
+
+        From a start inside the shrunk volume any heading does; from one near a wall,
+        headings are drawn until one leads in, or else the one to the shrunk volume's
+        centre is taken.
+        """
+        for _ in range(TURN_DRAWS * PLANES_PER_TURN):
+            heading = self._rng.normal(size=3)
+            heading /= np.linalg.norm(heading)
+            if _span(self.start, heading, *self._inner) is not None:
+                return heading
+        towards = 0.5 * (self._inner[0] + self._inner[1]) - self.start
+        return towards / np.linalg.norm(towards)
+
     def _segment(self, heading: np.ndarray) -> None:
-        """A straight segment from the current point: the law's length, or the room left."""
+        """A straight segment from the current point: the law's length, within the room.
+
+        It ends inside the shrunk volume: no later than where it would leave it, and, if
+        it starts outside (at the start, or after a saccade near a wall), no sooner
+        than where it enters it.
+        """
         a, b = SEGMENT_RANGE
         drawn = 1.0 / (1.0 / a - self._rng.uniform() * (1.0 / a - 1.0 / b))
-        length = min(drawn, _room(self._position, heading, *self._inner))
+        span = _span(self._position, heading, *self._inner)
+        length = 0.0 if span is None else min(max(drawn, span[0]), span[1])
         self._segments.append((self._end, drawn, length))
         zero = np.zeros(3)
         self._pieces.append((self._end, self._position, heading, zero, 0.0, 0.0))
@@ -184,15 +212,16 @@ class LevyFlight(FlyMotion):
 
         Raises:
             FlyswatterError: no turn of the stated angles and durations fits in the
-                volume from here (the margin, and the volume's size check, keep a
-                saccade's room at every segment's end).
+                volume from here (every turn does from a segment's end, by the
+                margin; only a turn that follows a turn at once is at risk).
         """
         p, d = self._position, self._heading
         helper = np.eye(3)[int(np.argmin(np.abs(d)))]
         u = np.cross(d, helper)
         u /= np.linalg.norm(u)
         w = np.cross(d, u)
-        fallback = None
+        centre = 0.5 * (self._inner[0] + self._inner[1])
+        fallback: tuple[float, tuple] | None = None  # the most inward-heading turn that fits
         for _ in range(TURN_DRAWS):
             angle = self._rng.uniform(*TURN_RANGE)
             duration = self._rng.uniform(*TURN_DURATION_RANGE)
@@ -209,14 +238,16 @@ class LevyFlight(FlyMotion):
                 heading = math.cos(angle) * d + math.sin(angle) * e
                 q = p + r * (math.sin(angle) * d + (1.0 - math.cos(angle)) * e)
                 turn = (angle, duration, e, rate, r, q, heading)
-                if _room(q, heading, *self._inner) > 0.0:
+                if _span(q, heading, *self._inner) is not None:
                     return self._commit(turn)
-                fallback = fallback or turn
+                inward = float(heading @ (centre - q))
+                if fallback is None or inward > fallback[0]:
+                    fallback = (inward, turn)
         if fallback is None:
             raise FlyswatterError(
                 f"levy fly at {p.tolist()} m has no saccade that stays in its volume"
             )
-        return self._commit(fallback)
+        return self._commit(fallback[1])
 
     def _commit(self, turn: tuple) -> np.ndarray:
         angle, duration, e, rate, r, q, heading = turn
