@@ -29,9 +29,11 @@ flight, as a path an interception can be tested on:
   inside it, and so above the ground.
 
 So a drawn segment length is the law's; a flown one is that length, or another where
-the volume's walls decide it (:meth:`LevyFlight.history` gives both). The flight is built piece
-by piece, as far as it is asked for, from one seeded generator: the same seed gives
-the same flight whatever times are asked in whatever order.
+the volume's walls decide it (:meth:`LevyFlight.history` gives both); and near the
+walls the turns are those that lead back in, which favours the sharper ones for a fast
+fly in a small volume. The flight is built piece by piece, as far as it is asked for,
+from one seeded generator: the same seed gives the same flight whatever times are asked
+in whatever order.
 """
 
 from __future__ import annotations
