@@ -277,15 +277,20 @@ def test_the_state_is_the_flys_at_the_last_measurement_time():
 
 
 def test_estimators_refuse_what_they_cannot_use():
-    """No noise, an observation older than the state, a prediction before any
-    observation or before the state's time, a switching matrix whose rows do not sum to
-    one: the project's InvalidScenarioError, one line each."""
+    """No noise, a NaN observation, an observation older than the state, a state or a
+    prediction before any observation, a prediction before the state's time, a switching
+    matrix whose rows do not sum to one: the project's InvalidScenarioError, one line
+    each."""
     estimator = ConstantVelocityEstimator(SENSOR.noise)
     cases = [
         lambda: ConstantVelocityEstimator(0.0),
         lambda: BallisticEstimator(SENSOR.noise, gravity=1.0),
         lambda: FlightEstimator(SENSOR.noise, switching=np.array([[0.5, 0.4], [0.1, 0.9]])),
         lambda: estimator.predict([1.0]),
+        lambda: estimator.mean,
+        lambda: FlightEstimator(SENSOR.noise).covariance,
+        lambda: estimator.update(0.0, [0.9, math.nan, 0.8]),
+        lambda: estimator.update(math.inf, [0.9, 0.0, 0.8]),
     ]
     for case in cases:
         with pytest.raises(InvalidScenarioError) as raised:

@@ -35,7 +35,7 @@ from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import IMMEstimator, KalmanFilter
 
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.flight.base import check_positive
+from flyswatter.flight.base import check_number, check_positive, check_vector
 from flyswatter.flight.sensor import Observations
 from flyswatter.model.scenario import check_gravity
 
@@ -48,6 +48,7 @@ BALLISTIC_ACCELERATION_SIGMA = 0.05  # [m/s^2]: what gravity alone leaves out (d
 # (30 steps: leave with 1/30), a saccade 0.1 s (10 steps: leave with 1/10)
 FLIGHT_SWITCHING = np.array([[0.97, 0.03], [0.10, 0.90]])
 FLIGHT_START_MODES = np.array([0.9, 0.1])  # the fly is first taken to fly straight
+NO_STATE = "an estimator has no state before its first observation"
 
 
 class Prediction(NamedTuple):
@@ -158,10 +159,12 @@ class Estimator(ABC):
         """Take one observation: the position [m] measured at ``measured_at`` [s].
 
         Raises:
-            InvalidScenarioError: it was measured before the state's time (the sensor's
-                latency is constant, so arrival order is measurement order).
+            InvalidScenarioError: a position or time that is not finite, or a time
+                before the state's (the sensor's latency is constant, so arrival order
+                is measurement order).
         """
-        z = np.asarray(position, dtype=float).reshape(3)
+        z = check_vector("observed position", position, unit="m")
+        measured_at = check_number("measurement time", measured_at, unit="s")
         if self.time is None:
             self._start(z)
         elif measured_at < self.time:
@@ -187,7 +190,7 @@ class Estimator(ABC):
             InvalidScenarioError: no observation yet, or a time before the state's.
         """
         if self.time is None:
-            raise InvalidScenarioError("an estimator predicts nothing before an observation")
+            raise InvalidScenarioError(NO_STATE)
         t = np.atleast_1d(np.asarray(times, dtype=float))
         if not np.all(np.isfinite(t)) or np.any(t < self.time):
             raise InvalidScenarioError(
@@ -212,23 +215,26 @@ class _Kalman(Estimator):
         return np.zeros(3)
 
     @property
+    def _kf(self) -> KalmanFilter:
+        if self.filter is None:
+            raise InvalidScenarioError(NO_STATE)
+        return self.filter
+
+    @property
     def mean(self) -> np.ndarray:
         """The state's mean at :attr:`time`, shape (6,)."""
-        assert self.filter is not None, "no observation yet"
-        return self.filter.x.reshape(6).copy()
+        return self._kf.x.reshape(6).copy()
 
     @property
     def covariance(self) -> np.ndarray:
         """The state's covariance at :attr:`time`, shape (6, 6)."""
-        assert self.filter is not None, "no observation yet"
-        return np.array(self.filter.P)
+        return np.array(self._kf.P)
 
     def _start(self, position: np.ndarray) -> None:
         self.filter = _kalman_filter(self.noise, position)
 
     def _step(self, dt: float, position: np.ndarray) -> None:
-        kf = self.filter
-        assert kf is not None
+        kf = self._kf
         kf.predict(
             u=self._acceleration().reshape(3, 1),
             B=control(dt),
@@ -316,30 +322,32 @@ class FlightEstimator(Estimator):
         self.imm: IMMEstimator | None = None
 
     @property
+    def _imm(self) -> IMMEstimator:
+        if self.imm is None:
+            raise InvalidScenarioError(NO_STATE)
+        return self.imm
+
+    @property
     def modes(self) -> np.ndarray:
         """The probabilities of the straight and the turning mode."""
-        assert self.imm is not None, "no observation yet"
-        return np.array(self.imm.mu)
+        return np.array(self._imm.mu)
 
     @property
     def mean(self) -> np.ndarray:
         """The state's mean at :attr:`time` (the modes' mixture), shape (6,)."""
-        assert self.imm is not None, "no observation yet"
-        return self.imm.x.reshape(6).copy()
+        return self._imm.x.reshape(6).copy()
 
     @property
     def covariance(self) -> np.ndarray:
         """The state's covariance at :attr:`time` (the mixture's), shape (6, 6)."""
-        assert self.imm is not None, "no observation yet"
-        return np.array(self.imm.P)
+        return np.array(self._imm.P)
 
     def _start(self, position: np.ndarray) -> None:
         filters = [_kalman_filter(self.noise, position) for _ in self.sigmas]
         self.imm = IMMEstimator(filters, FLIGHT_START_MODES, self.switching)
 
     def _step(self, dt: float, position: np.ndarray) -> None:
-        imm = self.imm
-        assert imm is not None
+        imm = self._imm
         for kf, sigma in zip(imm.filters, self.sigmas, strict=True):
             kf.F = transition(dt)
             kf.Q = process_noise(dt, sigma)
@@ -347,8 +355,7 @@ class FlightEstimator(Estimator):
         imm.update(position.reshape(3, 1))
 
     def _propagate(self, dt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        imm = self.imm
-        assert imm is not None
+        imm = self._imm
         means, covariances = [], []
         for step in dt:
             F = transition(step)
