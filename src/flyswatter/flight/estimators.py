@@ -17,10 +17,12 @@ Latency: an observation measured at t arrives later, but it is the fly at t. Eac
 estimator takes the observations in arrival order, predicts its state to each one's
 *measurement* time and updates there, so its state is the fly's at the last measured
 time; a prediction of the path at future times (:meth:`Estimator.predict`) is made from
-there, across the latency and the horizon alike. The first observation starts the
-filter: its position, with the sensor's variance, and a velocity of zero with a
-variance (:data:`INITIAL_SPEED_SIGMA` squared) far wider than a fly's or a throw's
-speed, so that the estimate is the observations' and not the start's.
+there, across the latency and the horizon alike, its covariance growing by the model's
+process noise taken as one step over the whole horizon (an acceleration held that long:
+more than the filter's steps would add, the cautious reading). The first observation
+starts the filter: its position, with the sensor's variance, and a velocity of zero
+with a variance (:data:`INITIAL_SPEED_SIGMA` squared) far wider than a fly's or a
+throw's speed, so that the estimate is the observations' and not the start's.
 """
 
 from __future__ import annotations
