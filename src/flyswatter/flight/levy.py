@@ -134,8 +134,8 @@ class LevyFlight(FlyMotion):
             :data:`SPEED_TIERS`, or any positive speed the volume has room for).
         seed: the flight's seed.
         volume: the box the fly keeps to; each side must be longer than four times
-            the widest saccade's radius (``speed`` times the longest duration over the
-            smallest turn), so that a saccade fits anywhere in it.
+            the longest saccade's path (``speed`` times the longest duration), so that
+            the shrunk volume where segments end is at least two of them across.
 
     Raises:
         InvalidScenarioError: a speed that is not positive and finite, a start outside
