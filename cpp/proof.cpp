@@ -134,7 +134,9 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
       : Clearance(proof.self_rates_, std::move(columns)), proof_(proof) {
     const std::size_t n = first.size(), pairs = proof.pairs();
     const std::size_t stride = proof.objects() * kMatrix;
-    std::vector<double> capsules(n * pairs);
+    // kept for the first samples' gaps, which the proof asks for next
+    std::vector<double>& capsules = first_capsules_;
+    capsules.resize(n * pairs);
     proof.bodies_.capsule_distances(first.placements.data(), n, capsules.data());
     for (std::size_t p = 0; p < pairs; ++p) {
       for (std::size_t i = 0; i < n; ++i) {
@@ -162,10 +164,14 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
         }
       }
     }
+    // only the pairs proven need their directions and bounds
+    std::vector<char> asked(pairs, 0);
+    for (std::size_t c = 0; c < width(); ++c) asked[column(c)] = 1;
+    for (const std::int64_t pair : close_) proven_.push_back(asked[static_cast<std::size_t>(pair)]);
     directions_.assign(rows.size() * close * 3, 0.0);
     for (std::size_t a = 0; a < rows.size(); ++a) {
       for (std::size_t j = 0; j < close; ++j) {
-        if (!needed_[a * close + j]) continue;
+        if (!needed_[a * close + j] || !proven_[j]) continue;
         double distance;
         proof.hulls_.witness_directions(first.placements.data() + rows[a] * stride, &close_[j],
                                         1, &distance, &directions_[3 * (a * close + j)]);
@@ -176,23 +182,39 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
   void every_gap(const ProofSamples& samples, std::size_t from, std::size_t count,
                  double* out) override {
     const std::size_t pairs = proof_.pairs(), close = close_.size();
-    const double* placed = samples.placements.data() + from * proof_.objects() * kMatrix;
-    proof_.bodies_.capsule_distances(placed, count, out);
-    if (!close) return;
-    std::vector<std::size_t> nearest(count);
-    std::vector<double> directions(count * close * 3), bounds(count * close);
-    for (std::size_t i = 0; i < count; ++i) {
-      nearest[i] = nearest_anchor(anchors_, samples.t[from + i]);
-      std::copy_n(&directions_[3 * nearest[i] * close], 3 * close, &directions[3 * i * close]);
+    const std::size_t stride = proof_.objects() * kMatrix;
+    const double* placed = samples.placements.data() + from * stride;
+    if (from == 0 && count * pairs == first_capsules_.size()) {
+      // the first samples: their capsules were measured to find the close pairs
+      std::copy(first_capsules_.begin(), first_capsules_.end(), out);
+      first_capsules_.clear();
+    } else {
+      proof_.bodies_.capsule_distances(placed, count, out);
     }
-    proof_.bodies_.separating_bounds(placed, count, close_.data(), close, directions.data(),
-                                     bounds.data());
+    // the bounds of a sample: of the proven close pairs whose anchor has a direction (the
+    // others keep their capsules; computing them too would raise no gap)
+    std::vector<std::int64_t> which;
+    std::vector<double> directions, bounds;
+    std::vector<std::size_t> cells;
     for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t a = nearest_anchor(anchors_, samples.t[from + i]);
+      which.clear();
+      directions.clear();
+      cells.clear();
       for (std::size_t j = 0; j < close; ++j) {
-        // no direction at that anchor: no bound
-        const double bound = needed_[nearest[i] * close + j] ? bounds[i * close + j] : -kInfinity;
-        double& gap = out[i * pairs + static_cast<std::size_t>(close_[j])];
-        gap = nan_max(gap, bound);
+        if (!needed_[a * close + j] || !proven_[j]) continue;
+        which.push_back(close_[j]);
+        directions.insert(directions.end(), &directions_[3 * (a * close + j)],
+                          &directions_[3 * (a * close + j)] + 3);
+        cells.push_back(i * pairs + static_cast<std::size_t>(close_[j]));
+      }
+      if (which.empty()) continue;
+      bounds.resize(which.size());
+      proof_.bodies_.separating_bounds(placed + i * stride, 1, which.data(), which.size(),
+                                       directions.data(), bounds.data());
+      for (std::size_t m = 0; m < which.size(); ++m) {
+        double& gap = out[cells[m]];
+        gap = nan_max(gap, bounds[m]);
       }
     }
   }
@@ -213,6 +235,8 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
   std::vector<double> anchors_;      // the anchors' times [s]
   std::vector<char> needed_;         // (anchors, close): a direction there
   std::vector<double> directions_;   // (anchors, close, 3), in each pair's first body
+  std::vector<char> proven_;         // (close,): whether the proof asks for the pair
+  std::vector<double> first_capsules_;  // (first samples, pairs) until their gaps are taken
 };
 
 // A ball against every object: its capsule (the plate's box exactly), sharpened by the

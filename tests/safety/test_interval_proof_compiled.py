@@ -229,3 +229,37 @@ def test_the_proofs_refuse_what_the_reference_cannot_take(planner):
         type(proven)(timeline.compiled(), np.zeros(3), np.zeros(2), np.zeros((3, 6)), 1.0)
     with pytest.raises(ValueError):
         type(proven)(timeline.compiled(), np.zeros(3), np.zeros(3), np.zeros((3, 5)), 1.0)
+
+
+SELF_PROOFS = 10_000  # random self proofs, margins around their smallest gap
+SELF_PER_MOTION = 20
+
+
+def test_self_proofs_near_their_margin_give_the_references_verdicts_and_gaps(planner):
+    """The self proof measures the first samples' capsules once, and raises by the
+    anchors' separating directions only the gaps of the pairs it proves whose anchor has
+    one. On SELF_PROOFS random self proofs, margins around the smallest gap at the samples
+    (the pairs come close, samples and intervals are sharpened by exact distances, and
+    the proofs fail as well as hold), about half of them on a few pairs only: the
+    reference's verdict, its failure time to 1e-12 s and its smallest gap, to the bit."""
+    checker, limits = planner.checker, planner.limits
+    rng = np.random.default_rng(20261225)
+    outcomes = {"proven": 0, "failed": 0}
+    for _ in range(SELF_PROOFS // SELF_PER_MOTION):
+        timeline = Timeline(_motion(limits, rng))
+        samples = _samples(checker, timeline, rng, timeline.end)
+        for _ in range(SELF_PER_MOTION):
+            columns = _columns(checker, Proven.SELF, rng)
+            chosen = slice(None) if columns is None else columns
+            _, gaps = reference.self_distance(checker, samples, 0.0)
+            margin = float(gaps[:, chosen].min()) + float(rng.uniform(-0.02, 0.015))
+            clearance, gaps = reference.self_distance(checker, samples, margin)
+            proof = reference.IntervalProof(checker.bodies, checker.acceleration)
+            expected = proof.prove(timeline, clearance, samples, gaps=gaps, columns=columns)
+            got, minimum = checker.prove(Proven.SELF, timeline, samples, margin, columns)
+            assert (got is None) == (expected is None), (margin, got, expected)
+            if expected is not None:
+                assert got == pytest.approx(expected, abs=TOLERANCE)
+            assert minimum == np.min(gaps[:, chosen])
+            outcomes["proven" if got is None else "failed"] += 1
+    assert min(outcomes.values()) > 1000, outcomes
