@@ -43,6 +43,17 @@ std::size_t nearest_anchor(const std::vector<double>& anchors, double t) {
 
 }  // namespace
 
+const double* ProofSamples::links(std::size_t row) const {
+  return row < first ? first_links + row * kLinkStride
+                     : added_links.data() + (row - first) * kLinkStride;
+}
+
+const double* ProofSamples::placements(std::size_t row) const {
+  const std::size_t stride = objects * kMatrix;
+  return row < first ? first_placements + row * stride
+                     : added_placements.data() + (row - first) * stride;
+}
+
 // One clearance's columns as a proof sees them: their gaps at samples, their rates, which
 // of them are bounds that exact values can sharpen, and a moving obstacle's speed.
 class MotionProof::Clearance {
@@ -102,7 +113,7 @@ class MotionProof::Ground final : public MotionProof::Clearance {
 
   void every_gap(const ProofSamples& samples, std::size_t from, std::size_t count,
                  double* out) override {
-    proof_.ground_.ground_heights(samples.links.data() + from * kLinkStride, count,
+    proof_.ground_.ground_heights(samples.links(from), count,
                                   proof_.exact_below_, out);
   }
 
@@ -117,7 +128,7 @@ class MotionProof::Base final : public MotionProof::Clearance {
 
   void every_gap(const ProofSamples& samples, std::size_t from, std::size_t count,
                  double* out) override {
-    proof_.ground_.base_clearances(samples.links.data() + from * kLinkStride, count, out);
+    proof_.ground_.base_clearances(samples.links(from), count, out);
   }
 
  private:
@@ -133,11 +144,10 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
                double margin)
       : Clearance(proof.self_rates_, std::move(columns)), proof_(proof) {
     const std::size_t n = first.size(), pairs = proof.pairs();
-    const std::size_t stride = proof.objects() * kMatrix;
     // kept for the first samples' gaps, which the proof asks for next
     std::vector<double>& capsules = first_capsules_;
     capsules.resize(n * pairs);
-    proof.bodies_.capsule_distances(first.placements.data(), n, capsules.data());
+    proof.bodies_.capsule_distances(first.placements(0), n, capsules.data());
     for (std::size_t p = 0; p < pairs; ++p) {
       for (std::size_t i = 0; i < n; ++i) {
         if (capsules[i * pairs + p] < margin) {
@@ -173,7 +183,7 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
       for (std::size_t j = 0; j < close; ++j) {
         if (!needed_[a * close + j] || !proven_[j]) continue;
         double distance;
-        proof.hulls_.witness_directions(first.placements.data() + rows[a] * stride, &close_[j],
+        proof.hulls_.witness_directions(first.placements(rows[a]), &close_[j],
                                         1, &distance, &directions_[3 * (a * close + j)]);
       }
     }
@@ -183,7 +193,7 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
                  double* out) override {
     const std::size_t pairs = proof_.pairs(), close = close_.size();
     const std::size_t stride = proof_.objects() * kMatrix;
-    const double* placed = samples.placements.data() + from * stride;
+    const double* placed = samples.placements(from);
     if (from == 0 && count * pairs == first_capsules_.size()) {
       // the first samples: their capsules were measured to find the close pairs
       std::copy(first_capsules_.begin(), first_capsules_.end(), out);
@@ -224,7 +234,7 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
   double exact(const ProofSamples& samples, std::size_t row, std::size_t column) override {
     const auto pair = static_cast<std::int64_t>(column);
     double distance;
-    proof_.hulls_.pair_distances(samples.placements.data() + row * proof_.objects() * kMatrix,
+    proof_.hulls_.pair_distances(samples.placements(row),
                                  &pair, 1, &distance);
     return distance;
   }
@@ -257,7 +267,7 @@ class BallGaps : public MotionProof::Clearance {
   // The gaps (count, K) of the balls (count, 3) to the objects placed from sample `from` on.
   void ball_gaps(const ProofSamples& samples, std::size_t from, std::size_t count,
                  const double* balls, double* out) const {
-    balls_.gaps(balls, samples.placements.data() + from * balls_.objects() * kMatrix, count,
+    balls_.gaps(balls, samples.placements(from), count,
                 out);
   }
 
@@ -265,7 +275,7 @@ class BallGaps : public MotionProof::Clearance {
   double exact_gap(const ProofSamples& samples, std::size_t row, std::size_t column,
                    const Eigen::Vector3d& centre) {
     const auto object = static_cast<std::int64_t>(column);
-    const double* placed = samples.placements.data() + (row * balls_.objects() + column) * kMatrix;
+    const double* placed = samples.placements(row) + column * kMatrix;
     double distance;
     hulls_.point_distances(placed, &object, centre.data(), 1, &distance);
     return distance - ball_radius_;
@@ -434,10 +444,11 @@ void MotionProof::sample(const ProofTimeline& timeline, const std::vector<double
   timeline.timeline->state(times.data(), m, q.data(), qd.data());
   into.t.insert(into.t.end(), times.begin(), times.end());
   for (const double v : qd) into.speed.push_back(std::abs(v));
-  into.links.resize((n + m) * kLinkStride);
-  into.placements.resize((n + m) * stride);
-  bodies_.placements_of_q(q.data(), m, into.links.data() + n * kLinkStride,
-                          into.placements.data() + n * stride);
+  const std::size_t added = n - into.first;
+  into.added_links.resize((added + m) * kLinkStride);
+  into.added_placements.resize((added + m) * stride);
+  bodies_.placements_of_q(q.data(), m, into.added_links.data() + added * kLinkStride,
+                          into.added_placements.data() + added * stride);
 }
 
 ProofResult MotionProof::prove(const ProofTimeline& timeline, Clearance& clearance,

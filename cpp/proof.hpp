@@ -45,10 +45,22 @@ struct ProofTimeline {
 };
 
 // The samples a proof grows: times, joint speeds |qd| (n, 6), link frames (n, 7, 4, 4)
-// and the collision objects' placements (n, K, 4, 4).
+// and the collision objects' placements (n, K, 4, 4). The first samples' frames and
+// placements are read where the caller holds them, for the length of the proof (they are
+// most of its numbers, and copying them cost as much as a short proof); those of the
+// samples it adds are held here. A proof looks at the first samples together and at each
+// batch of added samples together, so no run of rows it reads is split between the two.
 struct ProofSamples {
-  std::vector<double> t, speed, links, placements;
+  std::vector<double> t, speed;
+  const double* first_links = nullptr;       // (first, 7, 4, 4)
+  const double* first_placements = nullptr;  // (first, K, 4, 4)
+  std::size_t first = 0, objects = 0;
+  std::vector<double> added_links, added_placements;  // the samples after the first
+
   std::size_t size() const { return t.size(); }
+  // The link frames and the placements from sample `row` on.
+  const double* links(std::size_t row) const;
+  const double* placements(std::size_t row) const;
 };
 
 // The ballistic flight of the ball after contact: from `fly` at `contact` [s] with

@@ -69,8 +69,15 @@ ProofSamples samples_of(const MotionProof& proof, const Array& t, const Array& q
           "links must be an (n, " + std::to_string(kLinkCount) + ", 4, 4) array of the times' n");
   require(placements, {n, k, 4, 4},
           "placements must be an (n, " + std::to_string(k) + ", 4, 4) array of the times' n");
-  ProofSamples samples{values(t), values(qd), values(links), values(placements)};
+  ProofSamples samples;
+  samples.t = values(t);
+  samples.speed = values(qd);
   for (double& v : samples.speed) v = std::abs(v);
+  // read in place: the arrays outlive the proof, which runs within the call
+  samples.first_links = links.data();
+  samples.first_placements = placements.data();
+  samples.first = static_cast<std::size_t>(n);
+  samples.objects = proof.objects();
   return samples;
 }
 
