@@ -179,12 +179,17 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
     for (std::size_t c = 0; c < width(); ++c) asked[column(c)] = 1;
     for (const std::int64_t pair : close_) proven_.push_back(asked[static_cast<std::size_t>(pair)]);
     directions_.assign(rows.size() * close * 3, 0.0);
+    anchor_distances_.assign(rows.size() * close, kNaN);
+    close_of_.assign(pairs, close);
+    for (std::size_t j = 0; j < close; ++j) close_of_[static_cast<std::size_t>(close_[j])] = j;
+    first_ = n;
     for (std::size_t a = 0; a < rows.size(); ++a) {
       for (std::size_t j = 0; j < close; ++j) {
         if (!needed_[a * close + j] || !proven_[j]) continue;
-        double distance;
-        proof.hulls_.witness_directions(first.placements(rows[a]), &close_[j],
-                                        1, &distance, &directions_[3 * (a * close + j)]);
+        // coal's distance there, the exact gap of that sample, is kept for sharpening
+        proof.hulls_.witness_directions(first.placements(rows[a]), &close_[j], 1,
+                                        &anchor_distances_[a * close + j],
+                                        &directions_[3 * (a * close + j)]);
       }
     }
   }
@@ -231,11 +236,18 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
 
   bool loose(std::size_t /*column*/) const override { return true; }
 
+  // Coal's distance; at an anchor whose direction was computed, the one computed with it.
   double exact(const ProofSamples& samples, std::size_t row, std::size_t column) override {
+    const std::size_t stride = proof_.anchor_stride_, j = close_of_[column];
+    if (row < first_ && row % stride == 0 && j < close_.size()) {
+      const std::size_t a = row / stride;
+      if (needed_[a * close_.size() + j] && proven_[j]) {
+        return anchor_distances_[a * close_.size() + j];
+      }
+    }
     const auto pair = static_cast<std::int64_t>(column);
     double distance;
-    proof_.hulls_.pair_distances(samples.placements(row),
-                                 &pair, 1, &distance);
+    proof_.hulls_.pair_distances(samples.placements(row), &pair, 1, &distance);
     return distance;
   }
 
@@ -246,6 +258,9 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
   std::vector<char> needed_;         // (anchors, close): a direction there
   std::vector<double> directions_;   // (anchors, close, 3), in each pair's first body
   std::vector<char> proven_;         // (close,): whether the proof asks for the pair
+  std::vector<double> anchor_distances_;  // (anchors, close): coal's, where a direction is
+  std::vector<std::size_t> close_of_;     // (pairs,): each pair's index in close_, or its size
+  std::size_t first_ = 0;                 // the first samples, whose every stride-th is an anchor
   std::vector<double> first_capsules_;  // (first samples, pairs) until their gaps are taken
 };
 
