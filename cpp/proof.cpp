@@ -113,8 +113,7 @@ class MotionProof::Ground final : public MotionProof::Clearance {
 
   void every_gap(const ProofSamples& samples, std::size_t from, std::size_t count,
                  double* out) override {
-    proof_.ground_.ground_heights(samples.links(from), count,
-                                  proof_.exact_below_, out);
+    proof_.ground_.ground_heights(samples.links(from), count, proof_.exact_below_, out);
   }
 
  private:
@@ -236,14 +235,13 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
 
   bool loose(std::size_t /*column*/) const override { return true; }
 
-  // Coal's distance; at an anchor whose direction was computed, the one computed with it.
+  // Coal's distance; at an anchor whose direction was computed (the column is proven), the
+  // one computed with it.
   double exact(const ProofSamples& samples, std::size_t row, std::size_t column) override {
     const std::size_t stride = proof_.anchor_stride_, j = close_of_[column];
     if (row < first_ && row % stride == 0 && j < close_.size()) {
       const std::size_t a = row / stride;
-      if (needed_[a * close_.size() + j] && proven_[j]) {
-        return anchor_distances_[a * close_.size() + j];
-      }
+      if (needed_[a * close_.size() + j]) return anchor_distances_[a * close_.size() + j];
     }
     const auto pair = static_cast<std::int64_t>(column);
     double distance;
@@ -282,8 +280,7 @@ class BallGaps : public MotionProof::Clearance {
   // The gaps (count, K) of the balls (count, 3) to the objects placed from sample `from` on.
   void ball_gaps(const ProofSamples& samples, std::size_t from, std::size_t count,
                  const double* balls, double* out) const {
-    balls_.gaps(balls, samples.placements(from), count,
-                out);
+    balls_.gaps(balls, samples.placements(from), count, out);
   }
 
   // The exact clearance of object `column` at sample `row` to a ball at `centre`.
