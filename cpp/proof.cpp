@@ -43,6 +43,17 @@ std::size_t nearest_anchor(const std::vector<double>& anchors, double t) {
 
 }  // namespace
 
+const double* ProofSamples::links(std::size_t row) const {
+  return row < first ? first_links + row * kLinkStride
+                     : added_links.data() + (row - first) * kLinkStride;
+}
+
+const double* ProofSamples::placements(std::size_t row) const {
+  const std::size_t stride = objects * kMatrix;
+  return row < first ? first_placements + row * stride
+                     : added_placements.data() + (row - first) * stride;
+}
+
 // One clearance's columns as a proof sees them: their gaps at samples, their rates, which
 // of them are bounds that exact values can sharpen, and a moving obstacle's speed.
 class MotionProof::Clearance {
@@ -102,8 +113,7 @@ class MotionProof::Ground final : public MotionProof::Clearance {
 
   void every_gap(const ProofSamples& samples, std::size_t from, std::size_t count,
                  double* out) override {
-    proof_.ground_.ground_heights(samples.links.data() + from * kLinkStride, count,
-                                  proof_.exact_below_, out);
+    proof_.ground_.ground_heights(samples.links(from), count, proof_.exact_below_, out);
   }
 
  private:
@@ -117,7 +127,7 @@ class MotionProof::Base final : public MotionProof::Clearance {
 
   void every_gap(const ProofSamples& samples, std::size_t from, std::size_t count,
                  double* out) override {
-    proof_.ground_.base_clearances(samples.links.data() + from * kLinkStride, count, out);
+    proof_.ground_.base_clearances(samples.links(from), count, out);
   }
 
  private:
@@ -133,9 +143,10 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
                double margin)
       : Clearance(proof.self_rates_, std::move(columns)), proof_(proof) {
     const std::size_t n = first.size(), pairs = proof.pairs();
-    const std::size_t stride = proof.objects() * kMatrix;
-    std::vector<double> capsules(n * pairs);
-    proof.bodies_.capsule_distances(first.placements.data(), n, capsules.data());
+    // kept for the first samples' gaps, which the proof asks for next
+    std::vector<double>& capsules = first_capsules_;
+    capsules.resize(n * pairs);
+    proof.bodies_.capsule_distances(first.placements(0), n, capsules.data());
     for (std::size_t p = 0; p < pairs; ++p) {
       for (std::size_t i = 0; i < n; ++i) {
         if (capsules[i * pairs + p] < margin) {
@@ -162,13 +173,22 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
         }
       }
     }
+    // only the pairs proven need their directions and bounds
+    std::vector<char> asked(pairs, 0);
+    for (std::size_t c = 0; c < width(); ++c) asked[column(c)] = 1;
+    for (const std::int64_t pair : close_) proven_.push_back(asked[static_cast<std::size_t>(pair)]);
     directions_.assign(rows.size() * close * 3, 0.0);
+    anchor_distances_.assign(rows.size() * close, kNaN);
+    close_of_.assign(pairs, close);
+    for (std::size_t j = 0; j < close; ++j) close_of_[static_cast<std::size_t>(close_[j])] = j;
+    first_ = n;
     for (std::size_t a = 0; a < rows.size(); ++a) {
       for (std::size_t j = 0; j < close; ++j) {
-        if (!needed_[a * close + j]) continue;
-        double distance;
-        proof.hulls_.witness_directions(first.placements.data() + rows[a] * stride, &close_[j],
-                                        1, &distance, &directions_[3 * (a * close + j)]);
+        if (!needed_[a * close + j] || !proven_[j]) continue;
+        // coal's distance there, the exact gap of that sample, is kept for sharpening
+        proof.hulls_.witness_directions(first.placements(rows[a]), &close_[j], 1,
+                                        &anchor_distances_[a * close + j],
+                                        &directions_[3 * (a * close + j)]);
       }
     }
   }
@@ -176,34 +196,56 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
   void every_gap(const ProofSamples& samples, std::size_t from, std::size_t count,
                  double* out) override {
     const std::size_t pairs = proof_.pairs(), close = close_.size();
-    const double* placed = samples.placements.data() + from * proof_.objects() * kMatrix;
-    proof_.bodies_.capsule_distances(placed, count, out);
-    if (!close) return;
-    std::vector<std::size_t> nearest(count);
-    std::vector<double> directions(count * close * 3), bounds(count * close);
-    for (std::size_t i = 0; i < count; ++i) {
-      nearest[i] = nearest_anchor(anchors_, samples.t[from + i]);
-      std::copy_n(&directions_[3 * nearest[i] * close], 3 * close, &directions[3 * i * close]);
+    const std::size_t stride = proof_.objects() * kMatrix;
+    const double* placed = samples.placements(from);
+    if (from == 0 && count * pairs == first_capsules_.size()) {
+      // the first samples: their capsules were measured to find the close pairs
+      std::copy(first_capsules_.begin(), first_capsules_.end(), out);
+      first_capsules_.clear();
+    } else {
+      proof_.bodies_.capsule_distances(placed, count, out);
     }
-    proof_.bodies_.separating_bounds(placed, count, close_.data(), close, directions.data(),
-                                     bounds.data());
+    // the bounds of a sample: of the proven close pairs whose anchor has a direction (the
+    // others keep their capsules; computing them too would raise no gap)
+    std::vector<std::int64_t> which;
+    std::vector<double> directions, bounds;
+    std::vector<std::size_t> cells;
     for (std::size_t i = 0; i < count; ++i) {
+      const std::size_t a = nearest_anchor(anchors_, samples.t[from + i]);
+      which.clear();
+      directions.clear();
+      cells.clear();
       for (std::size_t j = 0; j < close; ++j) {
-        // no direction at that anchor: no bound
-        const double bound = needed_[nearest[i] * close + j] ? bounds[i * close + j] : -kInfinity;
-        double& gap = out[i * pairs + static_cast<std::size_t>(close_[j])];
-        gap = nan_max(gap, bound);
+        if (!needed_[a * close + j] || !proven_[j]) continue;
+        which.push_back(close_[j]);
+        directions.insert(directions.end(), &directions_[3 * (a * close + j)],
+                          &directions_[3 * (a * close + j)] + 3);
+        cells.push_back(i * pairs + static_cast<std::size_t>(close_[j]));
+      }
+      if (which.empty()) continue;
+      bounds.resize(which.size());
+      proof_.bodies_.separating_bounds(placed + i * stride, 1, which.data(), which.size(),
+                                       directions.data(), bounds.data());
+      for (std::size_t m = 0; m < which.size(); ++m) {
+        double& gap = out[cells[m]];
+        gap = nan_max(gap, bounds[m]);
       }
     }
   }
 
   bool loose(std::size_t /*column*/) const override { return true; }
 
+  // Coal's distance; at an anchor whose direction was computed (the column is proven), the
+  // one computed with it.
   double exact(const ProofSamples& samples, std::size_t row, std::size_t column) override {
+    const std::size_t stride = proof_.anchor_stride_, j = close_of_[column];
+    if (row < first_ && row % stride == 0 && j < close_.size()) {
+      const std::size_t a = row / stride;
+      if (needed_[a * close_.size() + j]) return anchor_distances_[a * close_.size() + j];
+    }
     const auto pair = static_cast<std::int64_t>(column);
     double distance;
-    proof_.hulls_.pair_distances(samples.placements.data() + row * proof_.objects() * kMatrix,
-                                 &pair, 1, &distance);
+    proof_.hulls_.pair_distances(samples.placements(row), &pair, 1, &distance);
     return distance;
   }
 
@@ -213,6 +255,11 @@ class MotionProof::SelfDistance final : public MotionProof::Clearance {
   std::vector<double> anchors_;      // the anchors' times [s]
   std::vector<char> needed_;         // (anchors, close): a direction there
   std::vector<double> directions_;   // (anchors, close, 3), in each pair's first body
+  std::vector<char> proven_;         // (close,): whether the proof asks for the pair
+  std::vector<double> anchor_distances_;  // (anchors, close): coal's, where a direction is
+  std::vector<std::size_t> close_of_;     // (pairs,): each pair's index in close_, or its size
+  std::size_t first_ = 0;                 // the first samples, whose every stride-th is an anchor
+  std::vector<double> first_capsules_;  // (first samples, pairs) until their gaps are taken
 };
 
 // A ball against every object: its capsule (the plate's box exactly), sharpened by the
@@ -233,15 +280,14 @@ class BallGaps : public MotionProof::Clearance {
   // The gaps (count, K) of the balls (count, 3) to the objects placed from sample `from` on.
   void ball_gaps(const ProofSamples& samples, std::size_t from, std::size_t count,
                  const double* balls, double* out) const {
-    balls_.gaps(balls, samples.placements.data() + from * balls_.objects() * kMatrix, count,
-                out);
+    balls_.gaps(balls, samples.placements(from), count, out);
   }
 
   // The exact clearance of object `column` at sample `row` to a ball at `centre`.
   double exact_gap(const ProofSamples& samples, std::size_t row, std::size_t column,
                    const Eigen::Vector3d& centre) {
     const auto object = static_cast<std::int64_t>(column);
-    const double* placed = samples.placements.data() + (row * balls_.objects() + column) * kMatrix;
+    const double* placed = samples.placements(row) + column * kMatrix;
     double distance;
     hulls_.point_distances(placed, &object, centre.data(), 1, &distance);
     return distance - ball_radius_;
@@ -410,10 +456,11 @@ void MotionProof::sample(const ProofTimeline& timeline, const std::vector<double
   timeline.timeline->state(times.data(), m, q.data(), qd.data());
   into.t.insert(into.t.end(), times.begin(), times.end());
   for (const double v : qd) into.speed.push_back(std::abs(v));
-  into.links.resize((n + m) * kLinkStride);
-  into.placements.resize((n + m) * stride);
-  bodies_.placements_of_q(q.data(), m, into.links.data() + n * kLinkStride,
-                          into.placements.data() + n * stride);
+  const std::size_t added = n - into.first;
+  into.added_links.resize((added + m) * kLinkStride);
+  into.added_placements.resize((added + m) * stride);
+  bodies_.placements_of_q(q.data(), m, into.added_links.data() + added * kLinkStride,
+                          into.added_placements.data() + added * stride);
 }
 
 ProofResult MotionProof::prove(const ProofTimeline& timeline, Clearance& clearance,
