@@ -6,10 +6,11 @@ inertia and joint friction. Each control period its joint controller
 500 Hz) turns the period's joint-velocity command and the plan's acceleration
 into one motor torque,
 held over the period: computed torque (Pinocchio's inverse dynamics of the
-same model, the swatter included) with PD feedback, clipped to the motors'
-limits. MuJoCo steps the physics with RK4 at 1 kHz; within a period's travel
-of the plate at 100 us, and within a 100 us step's reach of a touch at
-10 us, so that the soft contact is resolved in about 150 steps.
+same model, the swatter included) with PD feedback and a disturbance
+observer, clipped to the motors' limits. MuJoCo steps the physics with RK4
+at 1 kHz; within a period's travel of the plate at 100 us, and within a
+100 us step's reach of a touch at 10 us, so that the soft contact is
+resolved in about 150 steps.
 
 The ball hovers where the fly is (MuJoCo's gravity compensation holds it)
 until something touches it; from then on it falls under the scenario's
@@ -296,6 +297,7 @@ class MujocoPhysics(Physics):
         ratio = float(np.max(np.abs(tau) / self.limits))
         self.peak_torque_ratio = max(self.peak_torque_ratio or 0.0, ratio)
         applied = np.clip(tau, -self.limits, self.limits)
+        self.servo.sent(q, v, applied)
         if perturbation.delay_periods:  # the motors get the torque asked that many periods ago
             if not self._late:  # before the first request arrives, it holds the first one
                 self._late.extend([applied] * perturbation.delay_periods)
