@@ -256,6 +256,11 @@ class PreciseConfig:
     # flyswatter.planning.precise.retiming) and kept if it passes the same checks;
     # False keeps Ruckig's timing within ``limits``.
     torque_timing: bool = True
+    # The share of every motor's torque a plan leaves for feedback: the joint controller's
+    # corrections of what the model has wrong (the checks, the re-timing and the run-ups
+    # keep a plan's torques within the rest). None by default: 0.1 costs the report's two
+    # low flies behind the robot, which need nearly all of the shoulder's torque.
+    torque_headroom: float = 0.0
     # After contact the plate must fall behind the ball at once: at the hit it
     # already decelerates along the normal this much more than the ball does.
     separation_acceleration: float = 2.0  # [m/s^2]

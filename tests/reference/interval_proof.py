@@ -28,10 +28,10 @@ from flyswatter.planning.precise.motion_check import (
     HOLD_PERIOD,
     POST_CONTACT_TOLERANCE_FACTOR,
     SEPARATION_WINDOW,
-    TORQUE_MARGIN,
     CheckFailure,
     CheckResult,
     MotionCheck,
+    torque_limit,
 )
 from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.safety.self_collision import SelfCollision
@@ -417,7 +417,7 @@ def check(
     # 4. torques: one compiled call over the motion's control periods, far cheaper than
     # the proofs that follow
     torque_ratio = checker._peak_torque_ratio(timeline, motion.brake.at_time(0.0)[1])
-    if not torque_ratio <= TORQUE_MARGIN:  # NaN, torques that cannot be evaluated, too
+    if not torque_ratio <= torque_limit(checker.config):  # NaN, unevaluated torques, too
         return CheckResult(
             CheckFailure.TORQUE,
             peak_torque_ratio=torque_ratio,

@@ -113,14 +113,23 @@ X = np.array([1.0, 0.0, 0.0])
 
 
 def _checker(
-    planner, *, control_period=None, limits=None, lower=None, upper=None, **margins
+    planner,
+    *,
+    control_period=None,
+    limits=None,
+    lower=None,
+    upper=None,
+    torque_headroom=None,
+    **margins,
 ) -> MotionCheck:
-    """The planner's checks with some margins [m], the control period [s], the limits or
-    the joint ranges changed."""
+    """The planner's checks with some margins [m], the control period [s], the limits, the
+    joint ranges or the torque headroom changed."""
     grouped = dataclasses.replace(planner.config.margins, **margins)
     config = dataclasses.replace(planner.config, margins=grouped)
     if control_period is not None:
         config = dataclasses.replace(config, control_period=control_period)
+    if torque_headroom is not None:
+        config = dataclasses.replace(config, torque_headroom=torque_headroom)
     return MotionCheck(
         planner.robot, planner.monitor, config, limits or planner.limits,
         planner.lower if lower is None else lower, planner.upper if upper is None else upper,
@@ -258,6 +267,20 @@ def test_a_motion_just_above_the_torque_margin_fails(planner, monkeypatch):
         verdict = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion)
         assert verdict.failure == expected
         assert verdict.peak_torque_ratio == pytest.approx(ratio, rel=1e-12)
+
+
+def test_a_motion_keeps_the_torque_headroom_it_is_given(planner):
+    """A headroom h for feedback lowers the torque check's limit to (1 - h) of its margin:
+    a motion whose peak ratio is 1e-6 above that limit is refused for its torques, 1e-6
+    below it kept."""
+    motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
+    ratio = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion).peak_torque_ratio
+    for limit, expected in ((ratio - 1e-6, CheckFailure.TORQUE), (ratio + 1e-6, None)):
+        headroom = 1.0 - limit / mc.TORQUE_MARGIN
+        assert 0.0 < headroom < 1.0
+        checker = _checker(planner, torque_headroom=headroom)
+        assert mc.torque_limit(checker.config) == pytest.approx(limit, rel=1e-12)
+        assert checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure == expected
 
 
 def test_torques_that_cannot_be_evaluated_fail(planner, monkeypatch):

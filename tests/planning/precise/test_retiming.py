@@ -301,3 +301,19 @@ def test_planning_never_imports_toppra():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["torque-limited", "False", "False"]
+
+
+def test_a_torque_headroom_slows_the_hit_and_keeps_its_share_free(planned):
+    """With 10% of the torques left for feedback, the same fly is re-timed within the rest:
+    its peak torque ratio at most 0.9 of the check's margin (without the headroom it uses
+    more than that), its contact later, and its episode still in the basket."""
+    scenario, plan, _ = planned
+    assert plan.diagnostics.peak_torque_ratio > 0.9
+    headroom = PrecisePlanner(config=dataclasses.replace(PreciseConfig(), torque_headroom=0.1))
+    kept = headroom.plan(scenario)
+    assert kept.diagnostics.timing == "torque-limited"
+    assert kept.diagnostics.peak_torque_ratio <= 0.9 * 0.995
+    assert kept.contact_time > plan.contact_time
+    result = simulate(scenario, planner=headroom, plan=kept, record=False)
+    assert result.in_basket and not result.departures
+    assert result.peak_torque_ratio <= 0.9

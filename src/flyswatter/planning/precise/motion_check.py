@@ -75,10 +75,19 @@ SEPARATION_WINDOW = 0.04
 HOLD_PERIOD = 0.05  # [s], first sampling of the arm at rest while the ball still flies
 ANCHOR_STRIDE = 8  # samples between exact distances of a close pair (self-collision)
 ACCELERATION_SLACK = 1e-6  # relative: Ruckig's accelerations may exceed the limit by rounding
-# the executed torques stay below this share of the limits (they are computed for the
-# commands the simulator will send; its feedback correction adds a trace)
+# the executed torques stay below this share of what a plan may use (they are computed for
+# the commands the simulator will send; its feedback correction adds a trace)
 TORQUE_MARGIN = 0.995
 _FAR = 1e3  # [m]: a clearance that does not apply at a sample (the ball not yet flying)
+
+
+def torque_limit(config: PreciseConfig) -> float:
+    """The largest |tau_i| / limit_i a plan may reach.
+
+    The motors' torque less the feedback's headroom (``PreciseConfig.torque_headroom``),
+    less TORQUE_MARGIN's trace.
+    """
+    return TORQUE_MARGIN * (1.0 - config.torque_headroom)
 
 
 class Proven(StrEnum):
@@ -111,7 +120,7 @@ class CheckFailure(StrEnum):
     SELF = "arm too close to itself"
     CATCHES_UP = "follow-through catches up with the ball"
     FLIGHT_CROSSES_ARM = "ball's flight crosses the arm or the handle"
-    TORQUE = "above a UR10 joint torque limit"
+    TORQUE = "above a UR10 joint torque limit"  # less the headroom, where a plan keeps one
 
 
 @dataclass(frozen=True)
@@ -288,7 +297,7 @@ class MotionCheck:
         # 4. torques: one compiled call over the motion's control periods, far cheaper than
         # the proofs that follow
         torque_ratio = self._peak_torque_ratio(timeline, motion.brake.at_time(0.0)[1])
-        if not torque_ratio <= TORQUE_MARGIN:  # NaN, torques that cannot be evaluated, too
+        if not torque_ratio <= torque_limit(cfg):  # NaN, torques that cannot be evaluated, too
             return CheckResult(
                 CheckFailure.TORQUE,
                 peak_torque_ratio=torque_ratio,

@@ -8,7 +8,8 @@ the arm and the swatter) and re-times it with TOPP-RA, from rest to the hit
 state exactly, under
 
 * the joint speeds, ``VELOCITY_SHARE`` of the planning limits;
-* the motors' torques, ``TORQUE_SHARE`` of the UR10's, from Pinocchio's
+* the motors' torques, ``TORQUE_SHARE`` of what a plan may use (the UR10's less the
+  feedback's headroom), from Pinocchio's
   inverse dynamics (RNEA: the swatter and the rotor inertia, Earth gravity).
   The drives' viscous friction D qd is first order in the path speed, which
   TOPP-RA's second-order torque form cannot hold; it is taken off the limits
@@ -55,7 +56,9 @@ GRIDPOINTS = 200  # TOPP-RA's grid on the path
 # TOPP-RA holds its constraints at the grid points; between them the exact bounds of
 # PathTiming are checked against the full planning limits, which this share leaves room for
 VELOCITY_SHARE = 0.99
-TORQUE_SHARE = 0.97  # of the UR10's; the checks allow 0.995 as the episode measures them
+# of the torques a plan may use (the UR10's less the feedback's headroom); the checks allow
+# 0.995 of them as the episode measures them
+TORQUE_SHARE = 0.97
 MIN_GAIN = 1e-3  # [s]: a re-timing that is not this much sooner is not used
 END_TOLERANCE = 1e-9  # [rad/s]: the re-timed end velocity is the planned one
 # [s] of Ruckig's approach kept at its end: the hit state is reached with Ruckig's
@@ -71,7 +74,8 @@ class TorqueRetiming:
         self.robot, self.config, self.limits = robot, config, limits
         self.velocity = np.asarray(limits.velocity, float)
         damping = np.asarray(UR10.joint_damping) * self.velocity
-        self.torque = TORQUE_SHARE * np.asarray(UR10.torque, float) - damping
+        share = TORQUE_SHARE * (1.0 - config.torque_headroom)
+        self.torque = share * np.asarray(UR10.torque, float) - damping
         # the links' and rotors' torques alone: the friction is taken off the limits above
         self.rigid = InverseDynamics(robot.model, np.zeros(robot.model.nv), UR10.torque)
         self._time_scaling: TorqueTimeScaling | None = None

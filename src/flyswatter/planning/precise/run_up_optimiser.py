@@ -20,7 +20,8 @@ states of the fine grid.
   acceleration (one linear inequality).
 * **Constraints**, at ``SAMPLES_PER_SEGMENT`` instants of every piece: the
   motors' torques (Pinocchio's RNEA with the swatter and the drives' rotor
-  inertia and friction, Earth gravity) within ``TORQUE_SHARE`` of the UR10's,
+  inertia and friction, Earth gravity) within ``TORQUE_SHARE`` of the torques a
+  plan may use (the UR10's less the feedback's headroom),
   with their analytical derivatives (``computeRNEADerivatives``); the joint
   speeds within ``SPEED_SHARE`` of the planning speeds (linear; the positions
   within the joint ranges at the knots); the lowest point of every collision object
@@ -52,7 +53,7 @@ from scipy.optimize import minimize
 from flyswatter.config import UR10, WORLD, PreciseConfig
 from flyswatter.model import ur_kinematics
 from flyswatter.model.robot import SwatterRobot
-from flyswatter.planning.precise.motion_check import TORQUE_MARGIN
+from flyswatter.planning.precise.motion_check import TORQUE_MARGIN, torque_limit
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.trajectories.path_timing import AccelerationSpline
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
@@ -60,7 +61,9 @@ from flyswatter.trajectories.trajectory import JointTrajectory
 
 SEGMENTS = 20  # pieces of linear acceleration
 SAMPLES_PER_SEGMENT = 3  # constraint instants per piece (its start, and two inside)
-TORQUE_SHARE = 0.99  # of the UR10's, sampled (the checks allow 0.995 as executed)
+# of the torques a plan may use (the UR10's less the feedback's headroom), sampled (the
+# checks allow 0.995 of them as executed)
+TORQUE_SHARE = 0.99
 TARGET_CLEARANCE = 0.015  # [m]: s is not pushed beyond this (the checks want 0.01)
 SMOOTHING = 1e-9  # weight of the accelerations' squares [m per (rad/s^2)^2]
 MAX_ITERATIONS = 300
@@ -83,6 +86,8 @@ class RunUp:
         lowest_object: the collision object that comes lowest.
         torque_ratio: its largest sampled torque over the limits.
         iterations: SLSQP's.
+        torque_limit: the largest torque ratio the checks allow a plan
+            (:func:`~flyswatter.planning.precise.motion_check.torque_limit`).
     """
 
     motion: AccelerationSpline
@@ -90,11 +95,12 @@ class RunUp:
     lowest_object: str
     torque_ratio: float
     iterations: int
+    torque_limit: float = TORQUE_MARGIN
 
     @property
     def within_torques(self) -> bool:
         """Whether SLSQP ended within the checks' torque margin (it may stop short)."""
-        return self.torque_ratio <= TORQUE_MARGIN
+        return self.torque_ratio <= self.torque_limit
 
 
 class RunUpOptimiser:
@@ -108,7 +114,8 @@ class RunUpOptimiser:
         limits: KinematicLimits,
     ) -> None:
         self.robot, self.monitor, self.config, self.limits = robot, monitor, config, limits
-        self.torque = TORQUE_SHARE * np.asarray(UR10.torque, float)
+        share = TORQUE_SHARE * (1.0 - config.torque_headroom)
+        self.torque = share * np.asarray(UR10.torque, float)
         self.damping = np.asarray(UR10.joint_damping, float)
         self.lower = np.asarray(UR10.position_lower, float)
         self.upper = np.asarray(UR10.position_upper, float)
@@ -221,6 +228,7 @@ class RunUpOptimiser:
             self.monitor.ground_names[lowest[1]],
             peak.ratio,
             iterations,
+            torque_limit(self.config),
         )
 
     def _nonlinear(
