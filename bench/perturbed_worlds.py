@@ -1,6 +1,7 @@
 """Plans that meet a world that is not their model: precise plans run in perturbed MuJoCo worlds.
 
     python bench/perturbed_worlds.py [--n 200] [--seed 1] [--worlds NAME,...] [--jobs 2]
+        [--torque-headroom 0.1]
 
 Each of ``--n`` random flies (``random_scenarios(--n, --seed)``: seed 1 is
 held out from the README's seed 0) is planned once, with the nominal model, and
@@ -8,7 +9,9 @@ its plan run in MuJoCo in each world: nominal, then one perturbation at a time
 (the joints' friction x0.5 and x1.5, rotor inertia x1.5, the swatter's mass and
 inertia x0.8 and x1.2, every torque one period late, 1e-4 rad of encoder
 noise), then ``random`` (a world drawn for each episode, as ``--perturb random``
-draws it). The planner and the joint controller keep the nominal model. Per
+draws it). The planner and the joint controller keep the nominal model; the
+planner leaves ``--torque-headroom`` of the motors' torques for feedback
+(``PreciseConfig.torque_headroom``, 0 by default). Per
 world: how many land in the basket, the landing error's median and maximum,
 early touches (more than 1 ms before the plan's), flies never touched, second
 strikes, episodes whose servo asked for more torque than the motors have, the
@@ -18,13 +21,16 @@ largest torque asked for, and the smallest self-distance.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import multiprocessing
 
 import numpy as np
 
+from flyswatter.config import PreciseConfig
 from flyswatter.evaluation.generators import random_scenarios
 from flyswatter.model.scenario import Scenario
 from flyswatter.physics.perturbation import Perturbation, PerturbationSpec
+from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.simulation.system import System
 
 WORLDS = {
@@ -42,12 +48,13 @@ EARLY = 1e-3  # [s] before the plan's contact: an early touch
 EVENTS = ("in_basket", "early", "never", "twice")  # counted per world
 
 
-def _episodes(task: tuple[int, int, list[str]]) -> list[tuple[str, dict]]:
+def _episodes(task: tuple[int, int, list[str], float]) -> list[tuple[str, dict]]:
     """Fly ``index`` of the set, planned once and run in each named world."""
-    index, seed, worlds = task
+    index, seed, worlds, headroom = task
     spec = random_scenarios(index + 1, seed)[index]
     scenario = Scenario(spec.fly, spec.basket)
-    nominal = System("precise", physics="mujoco")
+    config = dataclasses.replace(PreciseConfig(), torque_headroom=headroom)
+    nominal = System(planner=PrecisePlanner(config=config), physics="mujoco")
     planned = nominal.plan(scenario)
     if planned.plan is None:
         return []
@@ -77,16 +84,20 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--worlds", default=",".join(WORLDS), help="comma-separated names")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--torque-headroom", type=float, default=0.0)
     args = parser.parse_args()
     worlds = args.worlds.split(",")
     unknown = [name for name in worlds if name not in WORLDS]
     if unknown:
         parser.error(f"unknown worlds {unknown}; choose from {', '.join(WORLDS)}")
-    tasks = [(index, args.seed, worlds) for index in range(args.n)]
+    tasks = [(index, args.seed, worlds, args.torque_headroom) for index in range(args.n)]
     with multiprocessing.get_context("spawn").Pool(args.jobs) as pool:
         flies = pool.map(_episodes, tasks, chunksize=1)
     planned = sum(1 for rows in flies if rows)
-    print(f"precise mode, MuJoCo: {planned} of {args.n} random flies planned (seed {args.seed})")
+    print(
+        f"precise mode, MuJoCo: {planned} of {args.n} random flies planned (seed {args.seed}, "
+        f"torque headroom {args.torque_headroom})"
+    )
     print("| world | in the basket | error median / max [mm] | early | never | twice "
           "| torque > 1 | peak torque | min self [mm] |")  # fmt: skip
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")

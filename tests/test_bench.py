@@ -91,7 +91,8 @@ def test_torque_timing_prints_both_timings():
 def test_perturbed_worlds_prints_a_row_per_world():
     """perturbed_worlds.py runs each plan in the worlds asked for and prints their rows."""
     out = run("perturbed_worlds.py", "--n", "1", "--worlds", "nominal,damping x1.5,random",
-              "--jobs", "1")  # fmt: skip
+              "--jobs", "1", "--torque-headroom", "0.1")  # fmt: skip
+    assert "torque headroom 0.1" in out
     assert "| world | in the basket |" in out
     for row in ("| nominal |", "| damping x1.5 |", "| random |"):
         assert row in out
