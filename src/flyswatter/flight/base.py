@@ -19,6 +19,7 @@ import numpy as np
 
 from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError
+from flyswatter.model.scenario import finite_vector
 
 
 def check_number(name: str, value: object, *, unit: str) -> float:
@@ -52,26 +53,9 @@ def check_non_negative(name: str, value: object, *, unit: str) -> float:
     return number
 
 
-def check_vector(name: str, value: object, *, unit: str) -> np.ndarray:
-    """``value`` as three finite floats, shape (3,).
-
-    Raises:
-        InvalidScenarioError: not three numbers, or one of them NaN or infinite.
-    """
-    try:
-        array = np.asarray(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise InvalidScenarioError(f"{name} must be three numbers [{unit}], got {value!r}") from exc
-    if array.shape != (3,):
-        raise InvalidScenarioError(f"{name} must be three numbers [{unit}], got {array.size}")
-    if not np.all(np.isfinite(array)):
-        raise InvalidScenarioError(f"{name} has a non-finite component: {array.tolist()}")
-    return array
-
-
 def check_start(position: object) -> np.ndarray:
     """The fly's start position: three finite numbers with the ball above the ground."""
-    start = check_vector("fly position", position, unit="m")
+    start = finite_vector("fly position", position, "m")
     r = WORLD.ball_radius
     if start[2] < r:
         raise InvalidScenarioError(
@@ -111,8 +95,8 @@ class Volume:
     high: tuple[float, float, float]
 
     def __post_init__(self) -> None:
-        low = check_vector("volume's low corner", self.low, unit="m")
-        high = check_vector("volume's high corner", self.high, unit="m")
+        low = finite_vector("volume's low corner", self.low, "m")
+        high = finite_vector("volume's high corner", self.high, "m")
         if not np.all(high > low):
             raise InvalidScenarioError(
                 f"volume {low.tolist()} to {high.tolist()} is empty: each high coordinate "

@@ -37,9 +37,9 @@ from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import IMMEstimator, KalmanFilter
 
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.flight.base import check_number, check_positive, check_vector
+from flyswatter.flight.base import check_number, check_positive
 from flyswatter.flight.sensor import Observations
-from flyswatter.model.scenario import check_gravity
+from flyswatter.model.scenario import check_gravity, finite_vector
 
 INITIAL_SPEED_SIGMA = 10.0  # [m/s]: the first estimate's velocity sigma, per axis
 CV_ACCELERATION_SIGMA = 1.0  # [m/s^2]: a constant-velocity track of a fly that may turn
@@ -165,7 +165,7 @@ class Estimator(ABC):
                 before the state's (the sensor's latency is constant, so arrival order
                 is measurement order).
         """
-        z = check_vector("observed position", position, unit="m")
+        z = finite_vector("observed position", position, "m")
         measured_at = check_number("measurement time", measured_at, unit="s")
         if self.time is None:
             self._start(z)

@@ -85,15 +85,26 @@ class ImpactModel:
         return np.asarray(launch_velocity_world, dtype=float) / (1.0 + self.restitution)
 
 
-def _vector3(name: str, values) -> tuple[float, float, float]:
+def finite_vector(name: str, values: object, unit: str = "") -> np.ndarray:
+    """``values`` as three finite floats, shape (3,); ``unit`` names them in the error.
+
+    Raises:
+        InvalidScenarioError: not three numbers, or one of them NaN or infinite.
+    """
+    what = f"three numbers [{unit}]" if unit else "three numbers"
     try:
         array = np.asarray(values, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:
-        raise InvalidScenarioError(f"{name} must be three numbers, got {values!r}") from exc
+        raise InvalidScenarioError(f"{name} must be {what}, got {values!r}") from exc
     if array.shape != (3,):
-        raise InvalidScenarioError(f"{name} must be three numbers, got {array.size}")
+        raise InvalidScenarioError(f"{name} must be {what}, got {array.size}")
     if not np.all(np.isfinite(array)):
         raise InvalidScenarioError(f"{name} has a non-finite coordinate: {array.tolist()}")
+    return array
+
+
+def _vector3(name: str, values) -> tuple[float, float, float]:
+    array = finite_vector(name, values)
     if np.any(np.abs(array) > MAX_COORDINATE):
         raise InvalidScenarioError(
             f"{name} {array.tolist()} is too far out: each coordinate must be within "
