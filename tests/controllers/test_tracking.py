@@ -4,8 +4,6 @@ both modes, and its errors."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -13,6 +11,7 @@ from flyswatter.config import UR10
 from flyswatter.controllers.precise import PreciseController
 from flyswatter.controllers.seed import SeedController
 from flyswatter.model.control import TaskSet
+from helpers.episodes import assert_same_episodes
 from reference import tracking as reference
 
 SAMPLES = 10_000  # random (state, reference row) pairs per mode
@@ -135,7 +134,6 @@ def _episodes():
 def test_whole_episodes_are_recorded_the_same_with_either_step():
     """Kinematic episodes run with the compiled step and with the Python one: the same
     records, sample for sample and bit for bit, and the same results."""
-    from flyswatter.simulation.record import SAMPLE_KEYS
     from flyswatter.simulation.system import System
 
     systems = {mode: System(mode, physics="kinematic") for mode in ("precise", "seed")}
@@ -148,12 +146,4 @@ def test_whole_episodes_are_recorded_the_same_with_either_step():
             python = system.run(scenario, planned)
         finally:
             del system.controller.__dict__["tracking"]
-        assert compiled.record is not None and python.record is not None
-        assert len(compiled.record) == len(python.record) > 1
-        for key in SAMPLE_KEYS:
-            np.testing.assert_array_equal(
-                getattr(compiled.record, key), getattr(python.record, key)
-            )
-        assert dataclasses.replace(compiled, record=None) == dataclasses.replace(
-            python, record=None
-        )
+        assert_same_episodes(compiled, python)

@@ -14,6 +14,7 @@ from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.simulation.registry import make_planner
 from flyswatter.simulation.system import simulate
 from flyswatter.trajectories.trajectory import Phase
+from helpers.episodes import assert_same_records
 
 MODES = ["seed", "precise"]
 DEMO = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
@@ -245,14 +246,6 @@ def _stepping(monkeypatch):
     monkeypatch.setattr(PlateContact, "closing_bound", lambda self, qd, ball, t, dt: np.inf)
 
 
-def _same_records(a, b):
-    from flyswatter.simulation.record import SAMPLE_KEYS
-
-    assert a.contact_index == b.contact_index and a.release_index == b.release_index
-    for name in SAMPLE_KEYS:
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
-
-
 def test_skips_and_coasts_give_what_stepping_every_period_gives(robot, monkeypatch):
     """The contact search's skips and the held arm's coast, with and without a record,
     against every period stepped and searched: the same records, sample for sample, and
@@ -285,7 +278,7 @@ def test_skips_and_coasts_give_what_stepping_every_period_gives(robot, monkeypat
     for (scenario, max_time), pair in zip([c for c in cases for _ in planners], fast, strict=True):
         planner = planners[pair[0].mode]
         stepped = simulate(scenario, planner=planner, max_time=max_time)
-        _same_records(pair[0].record, stepped.record)
+        assert_same_records(pair[0].record, stepped.record)
         assert pair[1].record is None
         assert _fields(pair[0]) == _fields(stepped) == _fields(pair[1])
         hits += stepped.hit

@@ -16,9 +16,9 @@ from flyswatter.physics.contact import GapCertificate
 from flyswatter.physics.kinematic import KinematicPhysics
 from flyswatter.planning.base import Plan
 from flyswatter.simulation import episode
-from flyswatter.simulation.record import SAMPLE_KEYS
 from flyswatter.simulation.stretch import STOPS, KinematicStretch
 from flyswatter.simulation.system import System
+from helpers.episodes import assert_same_episodes, assert_same_records
 
 SAMPLES = 10_000  # random states per comparison
 DT = 0.002
@@ -232,15 +232,7 @@ def test_whole_episodes_are_recorded_the_same_with_and_without_stretches(monkeyp
             python = system.run(scenario, planned)
         one, other = filters[-2:]
         assert (one.exact_checks, one._covered) == (other.exact_checks, other._covered)
-        assert compiled.record is not None and python.record is not None
-        assert len(compiled.record) == len(python.record) > 1
-        for key in SAMPLE_KEYS:
-            np.testing.assert_array_equal(
-                getattr(compiled.record, key), getattr(python.record, key)
-            )
-        assert dataclasses.replace(compiled, record=None) == dataclasses.replace(
-            python, record=None
-        )
+        assert_same_episodes(compiled, python)
     assert stretched > 1000
 
 
@@ -286,11 +278,7 @@ def test_commands_the_filter_changes_are_recorded_the_same(monkeypatch):
             patch.setattr(KinematicStretch, "of", classmethod(lambda cls, *args: None))
             python = system.run(scenario, planned)
         assert compiled.filtered_periods == python.filtered_periods > 0
-        assert compiled.record is not None and python.record is not None
-        for key in SAMPLE_KEYS:
-            np.testing.assert_array_equal(
-                getattr(compiled.record, key), getattr(python.record, key)
-            )
+        assert_same_records(compiled.record, python.record)
         one, other = filters[-2:]
         assert (one.exact_checks, one._covered) == (other.exact_checks, other._covered)
     assert taken > 0  # the loop ran commands a stretch's call had filtered
