@@ -30,7 +30,6 @@ from flyswatter.config import PreciseConfig
 from flyswatter.evaluation.generators import random_scenarios
 from flyswatter.model.scenario import Scenario
 from flyswatter.physics.perturbation import Perturbation, PerturbationSpec
-from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.simulation.system import System
 
 WORLDS = {
@@ -54,7 +53,7 @@ def _episodes(task: tuple[int, int, list[str], float]) -> list[tuple[str, dict]]
     spec = random_scenarios(index + 1, seed)[index]
     scenario = Scenario(spec.fly, spec.basket)
     config = dataclasses.replace(PreciseConfig(), torque_headroom=headroom)
-    nominal = System(planner=PrecisePlanner(config=config), physics="mujoco")
+    nominal = System("precise", physics="mujoco", config=config)
     planned = nominal.plan(scenario)
     if planned.plan is None:
         return []

@@ -82,11 +82,7 @@ _FAR = 1e3  # [m]: a clearance that does not apply at a sample (the ball not yet
 
 
 def torque_limit(config: PreciseConfig) -> float:
-    """The largest |tau_i| / limit_i a plan may reach.
-
-    The motors' torque less the feedback's headroom (``PreciseConfig.torque_headroom``),
-    less TORQUE_MARGIN's trace.
-    """
+    """The largest |tau_i| / limit_i a plan may reach: TORQUE_MARGIN less the headroom."""
     return TORQUE_MARGIN * (1.0 - config.torque_headroom)
 
 
