@@ -194,11 +194,5 @@ def _three_joints(trajectory) -> dict[str, np.ndarray]:
     """The phase table of a trajectory's first three joints, as RuckigPhases takes it."""
     from flyswatter.trajectories.ruckig_motion import _PhaseTable
 
-    table = _PhaseTable.of(trajectory._trajectory)
-    rows = {
-        "starts": table.starts, "p": table.p, "v": table.v, "a": table.a, "j": table.j,
-        "brake": table.brake, "brake_starts": table.brake_starts,
-        "brake_p": table.brake_state[0], "brake_v": table.brake_state[1],
-        "brake_a": table.brake_state[2], "brake_j": table.brake_state[3],
-    }  # fmt: skip
-    return {name: np.ascontiguousarray(x[:3], float) for name, x in rows.items()}
+    rows = _PhaseTable.of(trajectory._trajectory).core_rows()
+    return {name: np.ascontiguousarray(x[:3]) for name, x in rows.items()}

@@ -370,14 +370,7 @@ def test_malformed_numbers_are_refused_at_the_boundary(motions, rng):
     """Arrays of the wrong shapes never reach the C++ loops: ValueError, naming them."""
     compiled = _compiled_core()
     core = motions[0].compiled()
-    table = _PhaseTable.of(motions[0]._trajectory)
-    rows = {
-        "starts": table.starts, "p": table.p, "v": table.v, "a": table.a, "j": table.j,
-        "brake": table.brake, "brake_starts": table.brake_starts,
-        "brake_p": table.brake_state[0], "brake_v": table.brake_state[1],
-        "brake_a": table.brake_state[2], "brake_j": table.brake_state[3],
-    }  # fmt: skip
-    rows = {name: np.ascontiguousarray(x, float) for name, x in rows.items()}
+    rows = _PhaseTable.of(motions[0]._trajectory).core_rows()
     compiled.RuckigPhases(**rows, duration=motions[0].duration)  # well-formed: built
     for name, wrong in (("starts", rows["starts"][:, :7]), ("brake_j", rows["brake_j"][:5]),
                         ("p", rows["p"].ravel()), ("brake", rows["brake"][None])):  # fmt: skip

@@ -97,14 +97,7 @@ class RuckigTrajectory:
         Built once, from the phases' table, on first use.
         """
         if self._core is None:
-            table = _PhaseTable.of(self._trajectory)
-            rows = {
-                name: np.ascontiguousarray(getattr(table, name), float)
-                for name in ("starts", "p", "v", "a", "j", "brake", "brake_starts")
-            }
-            names = ("brake_p", "brake_v", "brake_a", "brake_j")
-            for name, values in zip(names, table.brake_state, strict=True):
-                rows[name] = np.ascontiguousarray(values, float)
+            rows = _PhaseTable.of(self._trajectory).core_rows()
             self._core = _compiled_core().RuckigPhases(**rows, duration=self.duration)
         return self._core
 
@@ -128,6 +121,16 @@ class _PhaseTable:
     brake: np.ndarray  # (dofs,) brake durations [s]
     brake_starts: np.ndarray  # (dofs, 2)
     brake_state: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # p, v, a, j (dofs, 2)
+
+    def core_rows(self) -> dict[str, np.ndarray]:
+        """The table as ``_flyswatter_core.RuckigPhases`` takes it, by argument name."""
+        rows = {
+            name: getattr(self, name)
+            for name in ("starts", "p", "v", "a", "j", "brake", "brake_starts")
+        }
+        brake_names = ("brake_p", "brake_v", "brake_a", "brake_j")
+        rows.update(zip(brake_names, self.brake_state, strict=True))
+        return {name: np.ascontiguousarray(values, float) for name, values in rows.items()}
 
     @classmethod
     def of(cls, trajectory: ruckig.Trajectory) -> _PhaseTable:
