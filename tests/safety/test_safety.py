@@ -345,7 +345,8 @@ def test_no_safe_command_found_stops_the_arm(monitor):
 def test_the_revolved_base_bounds_every_base_pair_whatever_the_pan(monitor, rng):
     """10,000 random configurations: each base pair's distance to the revolved base is no
     more than its exact distance, and the same with the pan turned anywhere (coal's
-    distances, to their tolerance)."""
+    distances, to their tolerance: GJK's, some 1e-6 of the larger ones, far inside
+    REVOLVED_MARGIN)."""
     safety = SafetyFilter(monitor)
     bodies, revolved = safety.self_collision, safety._revolved
     assert len(revolved.pairs) > 0 and not revolved.rates[:, 0].any()
@@ -361,9 +362,9 @@ def test_the_revolved_base_bounds_every_base_pair_whatever_the_pan(monitor, rng)
             np.broadcast_to(placements[k], (len(revolved.pairs), *placements[k].shape)),
             revolved.pairs,
         )
-        assert np.all(around <= np.maximum(exact, 0.0) + 1e-6)
+        assert np.all(around <= np.maximum(exact, 0.0) + 1e-5)
         np.testing.assert_allclose(revolved.distances(turned_placements[k], every), around,
-                                   atol=1e-6)  # fmt: skip
+                                   atol=1e-5)  # fmt: skip
 
 
 def test_a_swing_of_the_pan_by_the_base_is_certified_and_safe(monitor):
@@ -402,7 +403,7 @@ def test_exact_checks_taken_ahead_cover_steady_motions_with_fewer_checks(monitor
         monkeypatch.setattr(safety_filter, "AHEAD_PERIODS", ahead)
         safety = SafetyFilter(monitor)
         q = Q.copy()
-        for _ in range(200):
+        for _ in range(400):
             before = safety.exact_checks
             command = safety(q, qd, DT)
             assert not command.modified

@@ -93,6 +93,13 @@ class _Revolved:
     bound (the pair's rates without the pan's column). The arm's swing turns
     the pan fastest, and the base pair nearest the arm would lapse first.
 
+    A body the shoulder joint alone turns (about a horizontal axis) has a
+    tighter rate for it: its points' coordinates along that axis never change,
+    and the cylinder lies within the slab of its radius across the axis, so
+    only the body's part inside the slab (widened by REVOLVED_MARGIN) can come
+    nearer than REVOLVED_MARGIN, and no point of it is farther from the axis
+    than :func:`_slab_reach` (the rest of the body is farther off).
+
     Attributes:
         pairs: (R,) the indices of the base's pairs in ``SelfCollision.pairs``.
         others: (R,) the other body of each.
@@ -126,23 +133,57 @@ class _Revolved:
         self.others = np.array([int(sum(bodies.pairs[p]) - base) for p in self.pairs], dtype=int)
         self.rates = pair_rates[self.pairs].copy()
         self.rates[:, 0] = 0.0
+        shoulder = model.joints[2]
+        axis = model.jointPlacements[2].rotation[:, 1]  # its y axis, in the pan's frame
+        if shoulder.shortname() == "JointModelRY" and axis[2] == 0.0:
+            for j, other in enumerate(self.others):
+                if bodies.joints[other] != 2:
+                    continue
+                M = collision.geometryObjects[bodies.indices[other]].placement  # on joint 2
+                points = bodies.vertices[other] @ M.rotation.T + M.translation
+                along = axis @ model.jointPlacements[2].translation + points[:, 1]
+                swing = _slab_reach(points, along, radius + REVOLVED_MARGIN)
+                self.rates[j, 1] = min(self.rates[j, 1], swing)
         self.shapes = bodies.shapes
         self._request, self._result = coal.DistanceRequest(), coal.DistanceResult()
 
     def distances(self, placements: np.ndarray, measured: np.ndarray) -> np.ndarray:
         """(R,) each base pair's distance to the solid [m], for the pairs in ``measured``.
 
-        The others are -inf (no bound). ``placements``: (K, 4, 4) the bodies'.
+        The others are -inf (no bound). ``placements``: (K, 4, 4) the bodies'. The result
+        is cleared before each distance: coal keeps the depth of a penetration in it, and
+        would report it again for every later pair.
         """
         out = np.full(len(self.pairs), -np.inf)
         for j in np.flatnonzero(measured):
             M = placements[self.others[j]]
             placed = coal.Transform3s(M[:3, :3], M[:3, 3])
+            self._result.clear()
             out[j] = coal.distance(
                 self.cylinder, self.placement, self.shapes[self.others[j]], placed,
                 self._request, self._result,
             )  # fmt: skip
         return out
+
+
+def _slab_reach(points: np.ndarray, along: np.ndarray, half_width: float) -> float:
+    """The farthest a hull's point within |along| <= half_width is from the joint's y axis [m].
+
+    ``points`` (V, 3): the hull's vertices in the joint's frame; ``along`` (V,): their
+    coordinates along the axis (it turns about it). The farthest point of the hull within
+    the slab is a vertex of the hull cut by the slab's planes: a vertex inside it, or where
+    a segment between two vertices crosses a plane (every edge is such a segment, and
+    every such point lies in the cut hull). Zero where the hull misses the slab.
+    """
+    inside = np.abs(along) <= half_width
+    candidates = [points[inside]]
+    for plane in (-half_width, half_width):
+        below = along <= plane
+        a, b = np.nonzero(below[:, None] & ~below[None, :])
+        share = (plane - along[a]) / (along[b] - along[a])
+        candidates.append(points[a] + share[:, None] * (points[b] - points[a]))
+    cut = np.concatenate(candidates)
+    return float(np.hypot(cut[:, 0], cut[:, 2]).max()) if len(cut) else 0.0
 
 
 class SafetyFilter:
