@@ -68,6 +68,9 @@ KinematicStretch::KinematicStretch(TrackingStep& tracking, ReferenceRows referen
     throw std::invalid_argument("the reference's phases must be 0 to 3");
   }
   const auto slacks = rates_.stacked.rows();
+  if (rates_.floor.size() != slacks || rates_.floor.array().isNaN().any()) {
+    throw std::invalid_argument("every stacked slack needs its floor (-inf: none), not NaN");
+  }
   if (rates_.revolved_row.size() != slacks) {
     throw std::invalid_argument("every stacked slack needs its revolved row (-1: none)");
   }
@@ -169,7 +172,8 @@ void KinematicStretch::product(const double* a, int rows, const double* x, doubl
 
 bool KinematicStretch::certified(const StretchState& state, const double* q_next,
                                  double* left) const {
-  // SafetyFilter._certified: left = slack - stacked @ |q_next - q_c|
+  // SafetyFilter._certified: left = max(slack - stacked @ |q_next - q_c|, floor), a NaN kept
+  // (NumPy's maximum)
   double moved[6];
   for (int i = 0; i < 6; ++i) moved[i] = std::abs(q_next[i] - state.certified_q[i]);
   const auto slacks = static_cast<int>(rates_.stacked.rows());
@@ -178,6 +182,7 @@ bool KinematicStretch::certified(const StretchState& state, const double* q_next
   double smallest = 0.0;
   for (int s = 0; s < slacks; ++s) {
     left[s] = state.slack[s] - left[s];
+    if (left[s] < rates_.floor[s]) left[s] = rates_.floor[s];
     if (std::isnan(left[s])) return false;  // a NaN: Python's summary decides
     smallest = s == 0 ? left[s] : std::min(smallest, left[s]);
   }

@@ -35,9 +35,11 @@ struct ReferenceRows {
 };
 
 // The safety filter's constant rates (flyswatter.safety.safety_filter.SafetyFilter): every
-// slack's displacement rates stacked, and the base pairs' pan-free bounds.
+// slack's displacement rates stacked, the least each slack keeps whatever the motion, and
+// the base pairs' pan-free bounds.
 struct FilterRates {
   RowMatrixX6 stacked;          // (S, 6): ground objects, base, pairs
+  Eigen::VectorXd floor;        // (S,) [m]: a slack left is never below it (-inf: no floor)
   Eigen::VectorXi revolved_row;  // (S,): each slack's row in `revolved` (-1: none)
   RowMatrixX6 revolved;         // (R, 6): the base pairs' rates, the pan's column zero
   double revolved_margin = 0.0;  // [m] a pan-free bound must leave

@@ -192,9 +192,9 @@ void bind_stretch(nb::module_& m) {
           "__init__",
           [](Stretch* self, TrackingStep& tracking, const Indices& phase, const Matrix& qd,
              const Matrix& position, const Matrix& rotation, const Matrix& twist,
-             const Matrix& stacked_rates, const Indices& revolved_rows,
-             const Matrix& revolved_rates, double revolved_margin, bool filter,
-             const Vector& speed_limit, double dt, double max_time, double plan_end,
+             const Matrix& stacked_rates, const Vector& slack_floors,
+             const Indices& revolved_rows, const Matrix& revolved_rates, double revolved_margin,
+             bool filter, const Vector& speed_limit, double dt, double max_time, double plan_end,
              const Vector& half_extents, double ball_radius, double reach, double gap_margin,
              const nb::object& dgemv, const nb::object& ddot) {
             ReferenceRows reference;
@@ -205,6 +205,7 @@ void bind_stretch(nb::module_& m) {
             reference.twist = rows_of<RowMatrixX6>(twist, "twist", 6);
             FilterRates rates;
             rates.stacked = rows_of<RowMatrixX6>(stacked_rates, "stacked_rates", 6);
+            rates.floor = vector_of(slack_floors);
             rates.revolved_row = ints_of(revolved_rows, "revolved_rows");
             rates.revolved = rows_of<RowMatrixX6>(revolved_rates, "revolved_rates", 6);
             rates.revolved_margin = revolved_margin;
@@ -222,13 +223,13 @@ void bind_stretch(nb::module_& m) {
           },
           nb::keep_alive<1, 2>(), nb::arg("tracking"), nb::arg("phase"), nb::arg("qd"),
           nb::arg("position"), nb::arg("rotation"), nb::arg("twist"), nb::arg("stacked_rates"),
-          nb::arg("revolved_rows"), nb::arg("revolved_rates"), nb::arg("revolved_margin"),
+          nb::arg("slack_floors"), nb::arg("revolved_rows"), nb::arg("revolved_rates"), nb::arg("revolved_margin"),
           nb::arg("filter"), nb::arg("speed_limit"), nb::arg("dt"), nb::arg("max_time"),
           nb::arg("plan_end"), nb::arg("half_extents"), nb::arg("ball_radius"), nb::arg("reach"),
           nb::arg("gap_margin"), nb::arg("dgemv"), nb::arg("ddot"),
           "The controller's compiled step; the plan's reference table (phase (n,) int64, qd "
           "(n, 6), position (n, 3), rotation (n, 9) row-major, twist (n, 6)); the safety "
-          "filter's stacked rates (S, 6), each slack's revolved row (S,) int64 (-1: none), "
+          "filter's stacked rates (S, 6), each slack's floor (S,) [m] (-inf: none), its revolved row (S,) int64 (-1: none), "
           "the revolved rates (R, 6) and their margin [m], and whether it checks at all; the "
           "speed limits (6,); the control period, the episode's and the plan's ends [s]; the "
           "plate contact's half extents (3,), ball radius, reach and certificate margin [m]; "

@@ -65,7 +65,7 @@ def test_the_filter_certificate_passes_what_the_filters_own_passes(precise, rng)
     safety, stretch, motion = parts.safety, parts.stretch, parts.plan.motion
     q_plan = motion.sample(np.linspace(0.0, motion.duration, 25))[1]
     verdicts = {True: 0, False: 0}
-    revolved = 0
+    revolved = floored = 0  # covered on a pan-free bound; a slack held up by its floor
     for q_c in q_plan:
         safety._certificate = safety._after(q_c)[2]
         q_c, slack, around = safety.certificate
@@ -80,9 +80,11 @@ def test_the_filter_certificate_passes_what_the_filters_own_passes(precise, rng)
             assert covered == expected
             verdicts[covered] += 1
             moved = np.abs(q_next - q_c)
-            np.testing.assert_array_equal(left, slack - safety.stacked_rates @ moved)
+            expected_left = np.maximum(slack - safety.stacked_rates @ moved, safety.slack_floors)
+            np.testing.assert_array_equal(left, expected_left)
             revolved += covered and bool(np.any(left < 0.0))
-    assert min(verdicts.values()) > 500 and revolved > 0, (verdicts, revolved)
+            floored += bool(np.any(expected_left > slack - safety.stacked_rates @ moved))
+    assert min(verdicts.values()) > 500 and revolved > 0 and floored > 0, (verdicts, revolved)
 
 
 def test_a_nan_motion_is_never_certified(precise):

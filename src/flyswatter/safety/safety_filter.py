@@ -12,10 +12,10 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-import coal
 import numpy as np
 
 from flyswatter.safety.clearance import Clearance, ClearanceMonitor
+from flyswatter.safety.pair_bounds import REVOLVED_MARGIN, RevolvedBase, constant_gaps
 from flyswatter.safety.self_collision import DisplacementRates, SelfCollision, SelfDistance
 
 SAFETY_MARGIN = 5e-4  # [m]: the filter aims this far above the ground / outside the base
@@ -61,8 +61,8 @@ class _Certificate:
         pairs: (P,) a lower bound of each pair's distance (exact for the pairs
             whose capsules come within CERTIFIED_SELF_DISTANCE).
         revolved: (R,) for each pair of the fixed base with a body, a lower bound
-            of its distance that no pan turn changes (:class:`_Revolved`; -inf
-            where not measured).
+            of its distance that no pan turn changes
+            (:class:`~flyswatter.safety.pair_bounds.RevolvedBase`; -inf where not measured).
         slack: (G + 2 + P,) the ground's, the base's and the pairs', end to end
             (the rows of the filter's stacked displacement rates).
     """
@@ -76,114 +76,6 @@ class _Certificate:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "slack", np.concatenate([self.ground, self.base, self.pairs]))
-
-
-REVOLVED_MARGIN = 1e-4  # [m]: a pan-free bound must leave this (coal's distances are approximate)
-
-
-class _Revolved:
-    """The fixed base body as the solid of revolution about the pan axis that holds it.
-
-    The pan joint turns every other body about the world z axis, and this
-    solid (a cylinder about that axis holding the base's hull) is the same
-    after any turn: a body's distance to it changes only with the joints
-    after the pan, and it is never more than the body's distance to the base
-    itself. So a pair of the base with a body stays apart while that distance,
-    measured at the certificate, is more than the other joints' displacement
-    bound (the pair's rates without the pan's column). The arm's swing turns
-    the pan fastest, and the base pair nearest the arm would lapse first.
-
-    A body the shoulder joint alone turns (about a horizontal axis) has a
-    tighter rate for it: its points' coordinates along that axis never change,
-    and the cylinder lies within the slab of its radius across the axis, so
-    only the body's part inside the slab (widened by REVOLVED_MARGIN) can come
-    nearer than REVOLVED_MARGIN, and no point of it is farther from the axis
-    than :func:`_slab_reach` (the rest of the body is farther off).
-
-    Attributes:
-        pairs: (R,) the indices of the base's pairs in ``SelfCollision.pairs``.
-        others: (R,) the other body of each.
-        rates: (R, 6) their displacement rates, the pan's column zero.
-    """
-
-    def __init__(self, bodies: SelfCollision, pair_rates: np.ndarray) -> None:
-        model, collision = bodies.robot.model, bodies.robot.collision_model
-        pan = model.joints[1]
-        placement = model.jointPlacements[1]
-        self.pairs = np.zeros(0, dtype=int)
-        self.others = np.zeros(0, dtype=int)
-        self.rates = np.zeros((0, 6))
-        fixed = np.flatnonzero(bodies.joints == 0)
-        if (
-            pan.shortname() != "JointModelRZ"
-            or np.any(placement.translation[:2])
-            or len(fixed) != 1
-        ):
-            return  # no body fixed to the world, or a pan axis other than the world's z
-        if not np.array_equal(placement.rotation, np.eye(3)):
-            return
-        base = int(fixed[0])
-        M = collision.geometryObjects[bodies.indices[base]].placement  # in the world: joint 0
-        world = bodies.vertices[base] @ M.rotation.T + M.translation
-        radius = float(np.hypot(world[:, 0], world[:, 1]).max())
-        low, high = float(world[:, 2].min()), float(world[:, 2].max())
-        self.cylinder = coal.Cylinder(radius, high - low)
-        self.placement = coal.Transform3s(np.eye(3), np.array([0.0, 0.0, 0.5 * (low + high)]))
-        self.pairs = np.array([p for p, pair in enumerate(bodies.pairs) if base in pair], dtype=int)
-        self.others = np.array([int(sum(bodies.pairs[p]) - base) for p in self.pairs], dtype=int)
-        self.rates = pair_rates[self.pairs].copy()
-        self.rates[:, 0] = 0.0
-        shoulder = model.joints[2]
-        axis = model.jointPlacements[2].rotation[:, 1]  # its y axis, in the pan's frame
-        if shoulder.shortname() == "JointModelRY" and axis[2] == 0.0:
-            for j, other in enumerate(self.others):
-                if bodies.joints[other] != 2:
-                    continue
-                M = collision.geometryObjects[bodies.indices[other]].placement  # on joint 2
-                points = bodies.vertices[other] @ M.rotation.T + M.translation
-                along = axis @ model.jointPlacements[2].translation + points[:, 1]
-                swing = _slab_reach(points, along, radius + REVOLVED_MARGIN)
-                self.rates[j, 1] = min(self.rates[j, 1], swing)
-        self.shapes = bodies.shapes
-        self._request, self._result = coal.DistanceRequest(), coal.DistanceResult()
-
-    def distances(self, placements: np.ndarray, measured: np.ndarray) -> np.ndarray:
-        """(R,) each base pair's distance to the solid [m], for the pairs in ``measured``.
-
-        The others are -inf (no bound). ``placements``: (K, 4, 4) the bodies'. The result
-        is cleared before each distance: coal keeps the depth of a penetration in it, and
-        would report it again for every later pair.
-        """
-        out = np.full(len(self.pairs), -np.inf)
-        for j in np.flatnonzero(measured):
-            M = placements[self.others[j]]
-            placed = coal.Transform3s(M[:3, :3], M[:3, 3])
-            self._result.clear()
-            out[j] = coal.distance(
-                self.cylinder, self.placement, self.shapes[self.others[j]], placed,
-                self._request, self._result,
-            )  # fmt: skip
-        return out
-
-
-def _slab_reach(points: np.ndarray, along: np.ndarray, half_width: float) -> float:
-    """The farthest a hull's point within |along| <= half_width is from the joint's y axis [m].
-
-    ``points`` (V, 3): the hull's vertices in the joint's frame; ``along`` (V,): their
-    coordinates along the axis (it turns about it). The farthest point of the hull within
-    the slab is a vertex of the hull cut by the slab's planes: a vertex inside it, or where
-    a segment between two vertices crosses a plane (every edge is such a segment, and
-    every such point lies in the cut hull). Zero where the hull misses the slab.
-    """
-    inside = np.abs(along) <= half_width
-    candidates = [points[inside]]
-    for plane in (-half_width, half_width):
-        below = along <= plane
-        a, b = np.nonzero(below[:, None] & ~below[None, :])
-        share = (plane - along[a]) / (along[b] - along[a])
-        candidates.append(points[a] + share[:, None] * (points[b] - points[a]))
-    cut = np.concatenate(candidates)
-    return float(np.hypot(cut[:, 0], cut[:, 2]).max()) if len(cut) else 0.0
 
 
 class SafetyFilter:
@@ -218,11 +110,18 @@ class SafetyFilter:
         self.rates = rates = DisplacementRates.of(bodies, monitor.ground_names)
         # every slack's rate in one matrix: one product bounds them all (a certificate's slack)
         self._stacked_rates = np.vstack([rates.ground, rates.base, rates.pairs])
-        self._revolved = revolved = _Revolved(bodies, rates.pairs)
+        self._revolved = revolved = RevolvedBase(bodies, rates.pairs)
         # each stacked slack's row in the revolved bounds (-1: none, not a base pair)
         self._revolved_rows = np.full(len(self._stacked_rates), -1)
         self._revolved_rows[len(rates.ground) + len(rates.base) + revolved.pairs] = np.arange(
             len(revolved.pairs)
+        )
+        # each slack's floor: the pairs proven apart by more than REVOLVED_MARGIN at every
+        # configuration keep that much whatever the motion (-inf: no floor)
+        gaps = constant_gaps(bodies)
+        self._floors = np.full(len(self._stacked_rates), -np.inf)
+        self._floors[len(rates.ground) + len(rates.base) :] = np.where(
+            gaps > REVOLVED_MARGIN, gaps, -np.inf
         )
         self._certificate: _Certificate | None = None
         self._covered = 0  # commands the certificate covered since its exact check
@@ -248,13 +147,22 @@ class SafetyFilter:
         return self._stacked_rates
 
     @property
+    def slack_floors(self) -> np.ndarray:
+        """(G + 2 + P,) the least each slack keeps whatever the motion [m] (-inf: none).
+
+        The pairs :func:`~flyswatter.safety.pair_bounds.constant_gaps` proves apart by more
+        than REVOLVED_MARGIN at every configuration.
+        """
+        return self._floors
+
+    @property
     def revolved_rows(self) -> np.ndarray:
         """(G + 2 + P,) each slack's row in :attr:`revolved_rates` (-1: not a base pair)."""
         return self._revolved_rows
 
     @property
     def revolved_rates(self) -> np.ndarray:
-        """(R, 6) the base pairs' rates without the pan's column (:class:`_Revolved`)."""
+        """(R, 6) the base pairs' pan-free rates (:class:`.pair_bounds.RevolvedBase`)."""
         return self._revolved.rates
 
     def count_covered(self, commands: int) -> None:
@@ -290,7 +198,7 @@ class SafetyFilter:
             return None
         # what is left of each slack (ground objects, base, pairs) after the motion from there
         moved = np.abs(q_next - certificate.q)
-        left = certificate.slack - self._stacked_rates @ moved
+        left = np.maximum(certificate.slack - self._stacked_rates @ moved, self._floors)
         n_ground = len(certificate.ground)
         smallest = left.min()
         if smallest < 0.0:

@@ -80,6 +80,7 @@ class KinematicStretch:
             rotation=np.ascontiguousarray(table.rotation.reshape(-1, 9)),
             twist=np.ascontiguousarray(table.twist, dtype=float),
             stacked_rates=np.ascontiguousarray(safety.stacked_rates, dtype=float),
+            slack_floors=np.ascontiguousarray(safety.slack_floors, dtype=float),
             revolved_rows=np.ascontiguousarray(safety.revolved_rows, dtype=np.int64),
             revolved_rates=np.ascontiguousarray(safety.revolved_rates, dtype=float).reshape(-1, 6),
             revolved_margin=REVOLVED_MARGIN,

@@ -1,6 +1,6 @@
-"""The safety filter's pan-free bounds of the base pairs (safety_filter._Revolved): the
-tighter shoulder rate of a body the shoulder joint alone turns, checked against coal's
-exact distances."""
+"""Bounds of pair distances that hold whatever some joints do: the base pairs' pan-free
+bounds with the upper arm's tighter shoulder rate, and the pairs kept apart along a joint's
+axis at every configuration, checked against coal's exact distances."""
 
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from flyswatter.safety.clearance import ClearanceMonitor
-from flyswatter.safety.safety_filter import REVOLVED_MARGIN, SafetyFilter, _slab_reach
+from flyswatter.safety.pair_bounds import REVOLVED_MARGIN, constant_gaps, slab_reach
+from flyswatter.safety.safety_filter import SafetyFilter
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +48,7 @@ def test_slab_reach_is_the_farthest_point_of_the_hull_in_the_slab(rng):
         hull = points[scipy.spatial.ConvexHull(points).vertices]
         along = hull[:, 1]
         width = float(rng.uniform(0.1, 1.0))
-        reach = _slab_reach(hull, along, width)
+        reach = slab_reach(hull, along, width)
         a, b = np.triu_indices(len(hull), 1)  # points along every segment between vertices
         share = np.linspace(0.0, 1.0, 101)[:, None, None]
         along_segments = (hull[a] + share * (hull[b] - hull[a])).reshape(-1, 3)
@@ -57,7 +58,7 @@ def test_slab_reach_is_the_farthest_point_of_the_hull_in_the_slab(rng):
         sampled = np.hypot(samples[inside, 0], samples[inside, 2])
         assert np.all(sampled <= reach + 1e-12) and sampled.max() > 0.99 * reach
         assert reach <= np.hypot(hull[:, 0], hull[:, 2]).max() + 1e-12
-    assert _slab_reach(np.array([[0.0, 2.0, 1.0]]), np.array([2.0]), 1.0) == 0.0
+    assert slab_reach(np.array([[0.0, 2.0, 1.0]]), np.array([2.0]), 1.0) == 0.0
 
 
 def test_the_shoulder_rate_bounds_the_upper_arms_distance_to_the_base(safety, rng):
@@ -84,3 +85,26 @@ def test_the_shoulder_rate_bounds_the_upper_arms_distance_to_the_base(safety, rn
         assert after[k] >= min(bound, REVOLVED_MARGIN) - 1e-6
         proven += bound >= REVOLVED_MARGIN
     assert proven > 1000
+
+
+def test_the_constant_gaps_hold_at_every_configuration(safety, rng):
+    """10,000 random configurations: every pair a constant gap proves apart is no nearer
+    than that gap by coal's exact distance (to its tolerance), the wrist_1-wrist_3 pair
+    among them, and the filter floors exactly those slacks above REVOLVED_MARGIN."""
+    bodies = safety.self_collision
+    gaps = constant_gaps(bodies)
+    proven = np.flatnonzero(gaps > 0.0)
+    names = {frozenset((bodies.names[a], bodies.names[b])) for a, b in bodies.pairs[proven]}
+    assert frozenset(("wrist_1_link_0", "wrist_3_link_0")) in names
+    qs = rng.uniform(-2 * np.pi, 2 * np.pi, (10_000, 6))
+    placements = bodies.placements_at(qs)[1]
+    nearest = np.inf
+    for p in proven:
+        exact = bodies.pair_distances(placements, np.full(len(qs), p))
+        assert exact.min() >= gaps[p] - 1e-6
+        nearest = min(nearest, float((exact - gaps[p]).min()))
+    assert nearest < 0.02  # and a gap within 2 cm of the distance its pair comes to
+    floors = safety.slack_floors
+    pairs = floors[len(floors) - len(bodies.pairs) :]
+    np.testing.assert_array_equal(pairs, np.where(gaps > REVOLVED_MARGIN, gaps, -np.inf))
+    assert np.all(floors[: len(floors) - len(bodies.pairs)] == -np.inf)
