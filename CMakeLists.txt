@@ -38,7 +38,8 @@ nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp
                     cpp/separation.cpp cpp/separation_bindings.cpp
                     cpp/command_torques.cpp cpp/command_torques_bindings.cpp
                     cpp/cubic_spline.cpp
-                    cpp/stretch.cpp cpp/stretch_bindings.cpp)
+                    cpp/stretch.cpp cpp/stretch_bindings.cpp
+                    cpp/filter_check.cpp cpp/filter_check_bindings.cpp)
 target_compile_features(_flyswatter_core PRIVATE cxx_std_17)
 # the core computes with NumPy's roundings, operation by operation: no fused multiply-add
 # (which x86-64's baseline lacks, but other targets contract into)

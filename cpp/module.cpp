@@ -19,6 +19,7 @@
 #include "cubic_spline.hpp"
 #include "distances.hpp"
 #include "dynamics.hpp"
+#include "filter_check_bindings.hpp"
 #include "kinematics.hpp"
 #include "proof.hpp"
 #include "separation_bindings.hpp"
@@ -67,6 +68,7 @@ NB_MODULE(_flyswatter_core, m) {
   flyswatter::bind_proof(m);
   flyswatter::bind_tracking(m);
   flyswatter::bind_stretch(m);  // after TrackingStep, which its constructor takes
+  flyswatter::bind_filter_check(m);  // after SelfBodies and HullDistances
 
   m.def(
       "natural_clamped_spline",

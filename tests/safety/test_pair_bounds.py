@@ -10,6 +10,7 @@ import pytest
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.pair_bounds import REVOLVED_MARGIN, constant_gaps, slab_reach
 from flyswatter.safety.safety_filter import SafetyFilter
+from reference.filter_check import revolved_distances
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +81,7 @@ def test_the_shoulder_rate_bounds_the_upper_arms_distance_to_the_base(safety, rn
     after = bodies.pair_distances(bodies.placements_at(end)[1], np.full(len(end), pair))
     proven = 0
     for k in range(len(start)):
-        around = revolved.distances(placed[k], only)[row]
+        around = revolved_distances(revolved, bodies, placed[k], only)[row]
         bound = around - revolved.rates[row] @ np.abs(moved[k])
         assert after[k] >= min(bound, REVOLVED_MARGIN) - 1e-6
         proven += bound >= REVOLVED_MARGIN

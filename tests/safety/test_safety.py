@@ -15,6 +15,7 @@ from flyswatter.safety.safety_filter import FILTER_ROUNDS, SafetyFilter, _projec
 from flyswatter.simulation.system import simulate
 from helpers.motions import on_segment
 from helpers.shapes import handle_rim, plate_corners
+from reference.filter_check import revolved_distances
 
 DT = 0.002  # [s]
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])  # clear of the ground, the base and itself
@@ -357,14 +358,14 @@ def test_the_revolved_base_bounds_every_base_pair_whatever_the_pan(monitor, rng)
     turned_placements = bodies.placements_at(turned)[1]
     every = np.ones(len(revolved.pairs), dtype=bool)
     for k in range(len(qs)):
-        around = revolved.distances(placements[k], every)
+        around = revolved_distances(revolved, bodies, placements[k], every)
         exact = bodies.pair_distances(
             np.broadcast_to(placements[k], (len(revolved.pairs), *placements[k].shape)),
             revolved.pairs,
         )
         assert np.all(around <= np.maximum(exact, 0.0) + 1e-5)
-        np.testing.assert_allclose(revolved.distances(turned_placements[k], every), around,
-                                   atol=1e-5)  # fmt: skip
+        turned_around = revolved_distances(revolved, bodies, turned_placements[k], every)
+        np.testing.assert_allclose(turned_around, around, atol=1e-5)
 
 
 def test_a_swing_of_the_pan_by_the_base_is_certified_and_safe(monitor):

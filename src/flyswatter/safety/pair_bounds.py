@@ -44,6 +44,8 @@ class RevolvedBase:
         pairs: (R,) the indices of the base's pairs in ``SelfCollision.pairs``.
         others: (R,) the other body of each.
         rates: (R, 6) their displacement rates, the pan's column zero.
+        cylinder, placement: the solid (coal's) and its placement in the world, where
+            there are base pairs (the compiled exact check measures the distances to it).
     """
 
     def __init__(self, bodies: SelfCollision, pair_rates: np.ndarray) -> None:
@@ -84,26 +86,6 @@ class RevolvedBase:
                 along = axis @ model.jointPlacements[2].translation + points[:, 1]
                 swing = slab_reach(points, along, radius + REVOLVED_MARGIN)
                 self.rates[j, 1] = min(self.rates[j, 1], swing)
-        self.shapes = bodies.shapes
-        self._request, self._result = coal.DistanceRequest(), coal.DistanceResult()
-
-    def distances(self, placements: np.ndarray, measured: np.ndarray) -> np.ndarray:
-        """(R,) each base pair's distance to the solid [m], for the pairs in ``measured``.
-
-        The others are -inf (no bound). ``placements``: (K, 4, 4) the bodies'. The result
-        is cleared before each distance: coal keeps the depth of a penetration in it, and
-        would report it again for every later pair.
-        """
-        out = np.full(len(self.pairs), -np.inf)
-        for j in np.flatnonzero(measured):
-            M = placements[self.others[j]]
-            placed = coal.Transform3s(M[:3, :3], M[:3, 3])
-            self._result.clear()
-            out[j] = coal.distance(
-                self.cylinder, self.placement, self.shapes[self.others[j]], placed,
-                self._request, self._result,
-            )  # fmt: skip
-        return out
 
 
 def slab_reach(points: np.ndarray, along: np.ndarray, half_width: float) -> float:

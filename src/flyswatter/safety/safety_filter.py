@@ -10,13 +10,23 @@ differential IK), and only if none is found stops the arm (a protective stop).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from scipy.linalg import cython_blas
 
+from flyswatter.model import geometry
+from flyswatter.model.dynamics import _compiled_core, doubles, indices, model_numbers
 from flyswatter.safety.clearance import Clearance, ClearanceMonitor
 from flyswatter.safety.pair_bounds import REVOLVED_MARGIN, RevolvedBase, constant_gaps
-from flyswatter.safety.self_collision import DisplacementRates, SelfCollision, SelfDistance
+from flyswatter.safety.self_collision import (
+    DisplacementRates,
+    SelfCollision,
+    SelfDistance,
+    _core_shape,
+)
 
 SAFETY_MARGIN = 5e-4  # [m]: the filter aims this far above the ground / outside the base
 SELF_WATCH_DISTANCE = 0.05  # [m]: the filter linearises the nearest pair nearer than this
@@ -107,22 +117,11 @@ class SafetyFilter:
         self.monitor = monitor
         self.margin = margin
         self.self_collision = bodies = self_collision or SelfCollision(monitor.robot)
-        self.rates = rates = DisplacementRates.of(bodies, monitor.ground_names)
-        # every slack's rate in one matrix: one product bounds them all (a certificate's slack)
-        self._stacked_rates = np.vstack([rates.ground, rates.base, rates.pairs])
-        self._revolved = revolved = RevolvedBase(bodies, rates.pairs)
-        # each stacked slack's row in the revolved bounds (-1: none, not a base pair)
-        self._revolved_rows = np.full(len(self._stacked_rates), -1)
-        self._revolved_rows[len(rates.ground) + len(rates.base) + revolved.pairs] = np.arange(
-            len(revolved.pairs)
-        )
-        # each slack's floor: the pairs proven apart by more than REVOLVED_MARGIN at every
-        # configuration keep that much whatever the motion (-inf: no floor)
-        gaps = constant_gaps(bodies)
-        self._floors = np.full(len(self._stacked_rates), -np.inf)
-        self._floors[len(rates.ground) + len(rates.base) :] = np.where(
-            gaps > REVOLVED_MARGIN, gaps, -np.inf
-        )
+        numbers = _filter_numbers(monitor, bodies)
+        self.rates = numbers.rates
+        self._stacked_rates, self._floors = numbers.stacked_rates, numbers.floors
+        self._revolved, self._revolved_rows = numbers.revolved, numbers.revolved_rows
+        self._measure = numbers.measure
         self._certificate: _Certificate | None = None
         self._covered = 0  # commands the certificate covered since its exact check
         self._ground_names = monitor.ground_names
@@ -174,21 +173,23 @@ class SafetyFilter:
         self._covered += commands
 
     def _after(self, q_next: np.ndarray) -> tuple[Clearance, SelfDistance | None, _Certificate]:
-        """The clearances at q_next, the nearest pair if two bodies touch, what was measured."""
+        """The clearances at q_next, the nearest pair if two bodies touch, what was measured.
+
+        Measured in the compiled core (``cpp/filter_check.cpp``): each object's ground and
+        base clearance (:meth:`ClearanceMonitor.object_clearances
+        <flyswatter.safety.clearance.ClearanceMonitor.object_clearances>`), each pair's
+        capsule bound and, for the pairs whose capsules come within
+        CERTIFIED_SELF_DISTANCE, its exact distance, and those base pairs' distances to the
+        revolved base (``tests/reference/filter_check.py`` is the Python form, compared
+        bit for bit).
+        """
         self.exact_checks += 1
-        monitor, bodies = self.monitor, self.self_collision
-        ground, base = monitor.object_clearances(q_next)  # places the objects at q_next
-        clearance = monitor.summary(ground, base)
-        placements = bodies.placements_from_geometry(monitor.robot.collision_data.oMg)
-        pairs = bodies.capsule_distances(placements[None])[0]
-        # the pairs whose capsules come close: their exact distances, in one call
-        close = np.flatnonzero(pairs < CERTIFIED_SELF_DISTANCE)
-        pairs[close] = bodies.pair_distances(
-            np.broadcast_to(placements, (len(close), *placements.shape)), close
-        )
-        own = bodies.nearest(placements=placements, below=0.0) if pairs.min() < 0.0 else None
-        revolved = self._revolved
-        around = revolved.distances(placements, pairs[revolved.pairs] < CERTIFIED_SELF_DISTANCE)
+        q_next = np.ascontiguousarray(q_next, dtype=float)
+        ground, base, pairs, around, placements = self._measure.measure(q_next)
+        clearance = self.monitor.summary(ground, base)
+        own = None
+        if pairs.min() < 0.0:
+            own = self.self_collision.nearest(placements=placements, below=0.0)
         return clearance, own, _Certificate(q_next, ground, base, pairs, around)
 
     def _certified(self, q_next: np.ndarray) -> Clearance | None:
@@ -287,6 +288,101 @@ class SafetyFilter:
         return FilteredCommand(
             zero, self.monitor.clearance(q), modified=True, stopped=True, self_distance=own
         )
+
+
+@dataclass(frozen=True)
+class _FilterNumbers:
+    """What a safety filter of one robot's bodies checks with, the same for every episode.
+
+    Attributes:
+        rates: the displacement rates of the ground objects, the base and the pairs.
+        stacked_rates: (S, 6) every slack's rates in one matrix (one product bounds all).
+        floors: (S,) the least each slack keeps whatever the motion (-inf: none): the
+            pairs proven apart by more than REVOLVED_MARGIN at every configuration.
+        revolved: the base pairs' pan-free bounds; revolved_rows (S,) each slack's row
+            in them (-1: none, not a base pair).
+        measure: the compiled exact check (:func:`_compiled_check`).
+    """
+
+    rates: DisplacementRates
+    stacked_rates: np.ndarray
+    floors: np.ndarray
+    revolved: RevolvedBase
+    revolved_rows: np.ndarray
+    measure: Any
+
+
+@functools.lru_cache(maxsize=8)
+def _filter_numbers(monitor: ClearanceMonitor, bodies: SelfCollision) -> _FilterNumbers:
+    """The filter's numbers for these bodies, built once (its arrays read-only)."""
+    rates = DisplacementRates.of(bodies, monitor.ground_names)
+    stacked = np.vstack([rates.ground, rates.base, rates.pairs])
+    revolved = RevolvedBase(bodies, rates.pairs)
+    rows = np.full(len(stacked), -1)
+    first_pair = len(rates.ground) + len(rates.base)
+    rows[first_pair + revolved.pairs] = np.arange(len(revolved.pairs))
+    gaps = constant_gaps(bodies)
+    floors = np.full(len(stacked), -np.inf)
+    floors[first_pair:] = np.where(gaps > REVOLVED_MARGIN, gaps, -np.inf)
+    for array in (stacked, rows, floors, revolved.rates):
+        array.setflags(write=False)
+    measure = _compiled_check(monitor, bodies, revolved)
+    return _FilterNumbers(rates, stacked, floors, revolved, rows, measure)
+
+
+def _compiled_check(monitor: ClearanceMonitor, bodies: SelfCollision, revolved: RevolvedBase):
+    """The compiled core's ``FilterCheck``: the exact check's numbers, handed over once.
+
+    The robot's model and collision objects, the clearances' meshes and swatter shapes,
+    the bodies' compiled bounds and distances, and the revolved base's cylinder with a
+    copy of each body's hull.
+    """
+    core = _compiled_core()
+    robot = monitor.robot
+    numbers = model_numbers(robot.model)
+    objects = robot.collision_model.geometryObjects
+    self_bodies, hulls = bodies.compiled
+    if len(revolved.pairs):
+        cylinder = revolved.placement
+        radius, half_length = float(revolved.cylinder.radius), float(revolved.cylinder.halfLength)
+        around = np.concatenate([cylinder.getRotation().ravel(), cylinder.getTranslation()])
+    else:  # no base pair: a cylinder that no pair measures
+        radius, half_length, around = 0.0, 0.0, np.r_[np.eye(3).ravel(), np.zeros(3)]
+    return core.FilterCheck(
+        parents=numbers["parents"],
+        joint_types=numbers["joint_types"],
+        axes=doubles(numbers["axes"]),
+        joint_placements=doubles(numbers["placements"]),
+        object_joints=[int(obj.parentJoint) for obj in objects],
+        object_placements=doubles([_numbers(obj.placement) for obj in objects]).reshape(-1, 12),
+        meshes=indices([index for index, _, _ in monitor.meshes]),
+        vertices=[doubles(vertices) for _, _, vertices in monitor.meshes],
+        plate=monitor.plate_index,
+        handle=monitor.handle_index,
+        plate_corners=doubles(monitor.plate_corners),
+        plate_half_extents=doubles(monitor.plate_half_extents),
+        handle_half_length=float(monitor.handle_half_length),
+        handle_radius=float(monitor.handle_radius),
+        base_radius=float(monitor.base_radius),
+        segment_epsilon=geometry.SEGMENT_EPSILON,
+        bodies=indices(bodies.indices),
+        certified=CERTIFIED_SELF_DISTANCE,
+        self_bodies=self_bodies,
+        hulls=hulls,
+        revolved_shapes=[
+            core.HullShape.cylinder(radius, half_length),
+            *(_core_shape(core, shape) for shape in bodies.shapes),
+        ],
+        revolved_pairs=indices(revolved.pairs),
+        revolved_others=indices(revolved.others),
+        cylinder=doubles(around),
+        dgemv=cython_blas.__pyx_capi__["dgemv"],
+    )
+
+
+def _numbers(M) -> np.ndarray:
+    """(12,) a pin.SE3: the rotation row by row, then the translation."""
+    return np.concatenate([np.asarray(M.rotation).ravel(), np.asarray(M.translation)])
 
 
 def _project(x0: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
