@@ -1,6 +1,8 @@
 #include "distances.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -156,6 +158,52 @@ NearestPair HullDistances::nearest(const double* placements, std::size_t n, cons
       best.distance = d;
       best.candidate = c;
       best.witnesses = result_.nearest_points;
+    }
+  }
+  return best;
+}
+
+double HullDistances::nearest_distance(const SelfBodies& bodies, const double* placements,
+                                       std::size_t n, const double* bounds,
+                                       const std::int64_t* order, std::size_t length,
+                                       const double* offsets, double margin) {
+  constexpr std::size_t kDirections = 3;  // the directions kept per pair
+  if (bodies.objects() != shapes_.size() || bodies.pairs() != pairs_.size()) {
+    throw std::invalid_argument("the bodies' bounds must be of these objects and pairs");
+  }
+  const std::size_t candidates = n * pairs_.size();
+  const std::size_t stride = kPlacement * shapes_.size();
+  const auto pairs = static_cast<std::int64_t>(pairs_.size());
+  // each pair's last directions (in its first body's frame), a ring of kDirections
+  std::vector<std::array<double, 3 * kDirections>> directions(pairs_.size());
+  std::vector<std::size_t> kept(pairs_.size(), 0), next(pairs_.size(), 0);
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < length; ++i) {
+    const std::int64_t c = order[i];
+    if (c < 0 || static_cast<std::size_t>(c) >= candidates) {
+      throw std::invalid_argument("candidate " + std::to_string(c) + " is out of range");
+    }
+    if (bounds[c] >= best) break;  // no later candidate can be nearer
+    const auto row = static_cast<std::size_t>(c / pairs);
+    const std::int64_t pair = c % pairs;
+    const auto p = static_cast<std::size_t>(pair);
+    const double* placed = placements + row * stride;
+    if (kept[p] > 0) {
+      const std::int64_t which[kDirections] = {pair, pair, pair};
+      double separated[kDirections];
+      bodies.separating_bounds(placed, 1, which, kept[p], directions[p].data(), separated);
+      const double bound = *std::max_element(separated, separated + kept[p]);
+      if (bound - offsets[row] - margin >= best) continue;  // proven no nearer
+    }
+    double distance = 0.0, direction[3];
+    witness_directions(placed, &pair, 1, &distance, direction);
+    best = std::min(best, distance - offsets[row]);
+    const double norm = std::sqrt(direction[0] * direction[0] + direction[1] * direction[1] +
+                                  direction[2] * direction[2]);
+    if (std::abs(norm - 1.0) < 1e-9) {  // a unit direction (not the coincident origins')
+      std::copy(direction, direction + 3, directions[p].begin() + 3 * next[p]);
+      next[p] = (next[p] + 1) % kDirections;
+      kept[p] = std::min(kept[p] + 1, kDirections);
     }
   }
   return best;

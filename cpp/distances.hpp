@@ -12,6 +12,8 @@
 #include <coal/collision_data.h>
 #include <coal/shape/geometric_shapes.h>
 
+#include "kinematics.hpp"
+
 namespace nanobind {
 class module_;
 }
@@ -68,6 +70,15 @@ class HullDistances {
   NearestPair nearest(const double* placements, std::size_t n, const double* bounds,
                       const std::int64_t* order, std::size_t length, const double* offsets,
                       double below);
+
+  // nearest's smallest distance (below infinity), each candidate first bounded by the
+  // separating directions (bodies.separating_bounds; the same objects and pairs) of its
+  // pair's last few exact distances, their nearest points' directions: a candidate they
+  // prove no nearer than the nearest found, by `margin` more (for the rounding of coal's
+  // distances and of the bound), is passed over, as the order's bounds pass over the rest.
+  double nearest_distance(const SelfBodies& bodies, const double* placements, std::size_t n,
+                          const double* bounds, const std::int64_t* order, std::size_t length,
+                          const double* offsets, double margin);
 
  private:
   // coal's distance of pair p with K placements at `placements`; leaves its result in result_.

@@ -171,7 +171,29 @@ void bind_distances(nb::module_& m) {
           "row * P + pair of placements (n, K, 4, 4), taken in `order`, each bounded from "
           "below by bounds (n, P) and its distance lowered by offsets[row]; the nearest "
           "below `below`, stopping at the first bound no nearer than it (candidate -1 if "
-          "none is nearer than `below`).");
+          "none is nearer than `below`).")
+      .def(
+          "nearest_distance",
+          [](HullDistances& self, const SelfBodies& bodies, const Doubles& placements,
+             const Doubles& bounds, const Indices& order, const Doubles& offsets,
+             double margin) {
+            const std::size_t k = self.objects(), p = self.pairs();
+            check_shape(placements, "placements", {kAny, k, 4, 4},
+                        "(n, " + std::to_string(k) + ", 4, 4)");
+            const std::size_t n = placements.shape(0);
+            check_shape(bounds, "bounds", {n, p}, "(n, " + std::to_string(p) + ")");
+            check_shape(order, "order", {kAny}, "(L,)");
+            check_shape(offsets, "offsets", {n}, "(n,)");
+            if (!(margin >= 0.0)) throw std::invalid_argument("the margin must be >= 0");
+            return self.nearest_distance(bodies, placements.data(), n, bounds.data(),
+                                         order.data(), order.shape(0), offsets.data(), margin);
+          },
+          nb::arg("bodies"), nb::arg("placements"), nb::arg("bounds"), nb::arg("order"),
+          nb::arg("offsets"), nb::arg("margin"),
+          "nearest's smallest distance (below infinity), with each candidate bounded first "
+          "by the separating directions of its pair's last exact distances (bodies: the "
+          "SelfBodies of the same objects and pairs): one they prove no nearer than the "
+          "nearest found, by `margin` [m] more, is passed over.");
 }
 
 }  // namespace flyswatter

@@ -98,3 +98,34 @@ def separating_bounds(
         ).max(axis=1)
         out[:, j] = low_a - high_b
     return out
+
+
+def episode_minimum(bodies, qs: np.ndarray) -> float:
+    """``SelfCollision.episode_minimum`` as it was: the branch and bound on capsule bounds
+    alone (``HullDistances.nearest``), every candidate below the nearest found measured."""
+    from flyswatter.model import ur_kinematics
+    from flyswatter.model.dynamics import doubles, indices
+    from flyswatter.safety.self_collision import EPISODE_SPREAD
+
+    qs = np.atleast_2d(np.asarray(qs, dtype=float))
+    if not len(qs):
+        return float("inf")
+    steps = (np.abs(np.diff(qs, axis=0)) @ bodies.pair_rates.T).max(axis=1)
+    representatives, spreads, moved = [0], [0.0], 0.0
+    for m, step in enumerate(steps.tolist(), start=1):
+        moved += step
+        if moved <= EPISODE_SPREAD:
+            spreads[-1] = moved
+        else:
+            representatives.append(m)
+            spreads.append(0.0)
+            moved = 0.0
+    reps, index = np.unique(qs[representatives], axis=0, return_inverse=True)
+    spread = np.zeros(len(reps))
+    np.maximum.at(spread, index.reshape(-1), spreads)
+    placements = doubles(bodies.placements(ur_kinematics.link_placements(reps)))
+    bounds = bodies.capsule_distances(placements) - spread[:, None]
+    order = indices(np.argsort(bounds, axis=None))
+    _, hulls = bodies.compiled
+    best, _, _ = hulls.nearest(placements, doubles(bounds), order, spread, np.inf)
+    return float(best)

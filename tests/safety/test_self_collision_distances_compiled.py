@@ -169,6 +169,36 @@ def test_episode_minimum_equals_the_reference(bodies, python, rng):
         )
 
 
+def test_episode_minimum_is_the_capsule_branch_and_bounds_to_the_bit(bodies, rng):
+    """Smooth random motions sampled every 2 ms (an episode's record: 12 of 1,000
+    configurations, held stretches among them) and records of random configurations: the
+    same minimum as the branch and bound on capsule bounds alone, to the last bit, though
+    the separating directions pass most candidates over."""
+    from reference import self_collision as capsules_only
+
+    for k in range(12):
+        speeds = np.cumsum(rng.normal(scale=0.05, size=(1000, 6)), axis=0)
+        speeds[rng.uniform(size=1000) < 0.2] = 0.0  # held periods
+        start = rng.uniform(UR10.position_lower, UR10.position_upper)
+        qs = start + 0.002 * np.cumsum(speeds, axis=0)
+        assert bodies.episode_minimum(qs) == capsules_only.episode_minimum(bodies, qs), k
+    for _ in range(5):
+        qs = rng.uniform(UR10.position_lower, UR10.position_upper, (2000, 6))
+        assert bodies.episode_minimum(qs) == capsules_only.episode_minimum(bodies, qs)
+
+
+def test_nearest_distance_refuses_a_negative_margin(bodies):
+    """The margin a separating bound must leave is never negative."""
+    placements = bodies.placements_at(np.zeros((1, 6)))[1]
+    bounds = bodies.capsule_distances(placements)
+    self_bodies, hulls = bodies.compiled
+    order = np.argsort(bounds, axis=None)
+    with pytest.raises(ValueError):
+        hulls.nearest_distance(self_bodies, placements, bounds, order, np.zeros(1), -1.0)
+    with pytest.raises(ValueError):
+        hulls.nearest_distance(self_bodies, placements, bounds[:, :-1], order, np.zeros(1), 0.0)
+
+
 def test_shapes_are_checked_at_the_boundary(bodies):
     """Arrays of the wrong shape and indices out of range raise ValueError, and an empty
     batch gives an empty answer."""

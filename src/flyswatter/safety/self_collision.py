@@ -43,6 +43,9 @@ from flyswatter.safety.excluded_pairs import IGNORED, excluded_pairs
 
 # [m]: how far below the exact minimum episode_minimum may report, for near-repeated states
 EPISODE_SPREAD = 1e-5
+# [m]: a separating bound passes a pair over only this far above the nearest found (coal's
+# distances and the bound itself are rounded, never by nearly as much)
+SEPARATION_ROUNDING = 1e-7
 
 
 @dataclass(frozen=True)
@@ -316,7 +319,8 @@ class SelfCollision:
         for exact repeats). Over the representatives it is exact: branch and
         bound, capsule bounds for all (configuration, pair) at once, then exact
         distances in increasing order of bound until the next bound is above
-        the smallest found.
+        the smallest found, a pair passed over where the directions of its last exact
+        distances separate its bodies by more (:meth:`separating_bounds`).
         """
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
         if not len(qs):
@@ -339,7 +343,9 @@ class SelfCollision:
         placements = doubles(self.placements(links))
         bounds = self.capsule_distances(placements) - spread[:, None]
         order = indices(np.argsort(bounds, axis=None))
-        best, _, _ = self._core.nearest(placements, doubles(bounds), order, spread, np.inf)
+        best = self._core.nearest_distance(
+            self._broad_phase, placements, doubles(bounds), order, spread, SEPARATION_ROUNDING
+        )
         return float(best)
 
 
