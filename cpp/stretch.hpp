@@ -2,8 +2,8 @@
 // each period's command (TrackingStep), the safety filter's certificate, the plate-ball gap's
 // certificate or, where it lapses, the contact search, the closed-form ball and the period's
 // record row, until a period that needs Python's code: a command the filter changes (where its
-// certificate lapses, its exact check is called back), a touch, a landing in the period, the
-// end of the plan or of the episode's time.
+// certificate lapses, its exact checks are taken: on the compiled FilterCheck, or called
+// back), a touch, a landing in the period, the end of the plan or of the episode's time.
 //
 // A stretch only runs periods whose every step Python would take the same way: the command
 // is TrackingStep's (bit for bit Python's), the certificates' bounds are computed with
@@ -81,8 +81,8 @@ struct BallFlight {
   Eigen::Vector3d velocity(double t) const;
 };
 
-// The safety filter's own check of a command its certificate does not cover (Python's
-// SafetyFilter): given q, qd, the period and the state, whose `covered` it counts and resets,
+// The safety filter's own check of a command its certificate does not cover (SafetyFilter's,
+// compiled or called back): given q, qd, the period and the state, whose `covered` it counts,
 // it says whether the command passed unchanged, and then leaves its new certificate in the
 // state.
 using ExactCheck = std::function<bool(const double* q, const double* qd, long period,
@@ -152,6 +152,7 @@ class KinematicStretch {
   // np.linalg.norm of a 3-vector: the square root of BLAS's dot product, as NumPy's
   double norm(const Eigen::Vector3d& v) const;
 
+  double dt() const { return dt_; }
   std::size_t slacks() const { return static_cast<std::size_t>(rates_.stacked.rows()); }
   std::size_t revolved_pairs() const { return static_cast<std::size_t>(rates_.revolved.rows()); }
 

@@ -14,6 +14,7 @@
 
 #include "array_rows.hpp"
 #include "capsules.hpp"
+#include "filter_check.hpp"
 #include "stretch.hpp"
 
 namespace nb = nanobind;
@@ -76,7 +77,8 @@ class Stretch {
   // The arguments' state runs; returns what Python's objects take back, and the rows.
   nb::tuple run(const Vector& q, long period, const Vector& certified_q, const Vector& slack,
                 const Vector& revolved, long covered, const Vector& gap, const Vector& ball,
-                std::size_t capacity, const nb::object& exact) {
+                std::size_t capacity, const nb::object& exact, FilterCheck* check_exactly,
+                long ahead) {
     check_length(q, 6, "q");
     check_length(gap, 5, "gap");
     check_length(ball, 17, "ball");
@@ -116,7 +118,19 @@ class Stretch {
     const StretchRows rows{t_.data(), q_.data(), qd_.data(), ball_position_.data(),
                            ball_velocity_.data(), phase_.data()};
     ExactCheck check;
-    if (!exact.is_none()) {
+    long checks = 0;  // the exact checks of the commands the compiled filter passed
+    if (check_exactly != nullptr) {
+      if (!exact.is_none()) throw std::invalid_argument("give exact or check, not both");
+      if (ahead < 0) throw std::invalid_argument("ahead must not be negative");
+      if (check_exactly->ground_objects() + 2 + check_exactly->pairs() != stretch_.slacks() ||
+          check_exactly->revolved_pairs() != stretch_.revolved_pairs()) {
+        throw std::invalid_argument("the check's slacks do not match the filter's rates");
+      }
+      check = [this, check_exactly, ahead, &checks](const double* q, const double* qd, long,
+                                                    StretchState& s) {
+        return pass_exactly(*check_exactly, ahead, q, qd, s, checks);
+      };
+    } else if (!exact.is_none()) {
       check = [this, &exact](const double* q, const double* qd, long k, StretchState& s) {
         const nb::object out = exact(copy_of(q, 6), copy_of(qd, 6), s.covered, k);
         s.covered = 0;  // counted by the filter now
@@ -131,11 +145,77 @@ class Stretch {
     const std::size_t done = stretch_.run(state, flight, capacity, rows, stop, check);
     const GapCertificate& c = state.gap;
     const double gap_end[5] = {c.certified ? 1.0 : 0.0, c.gap, c.time, c.speed, c.path};
+    nb::object certificate = nb::none();
+    if (state.filter_certified) {
+      certificate = nb::make_tuple(copy_of(state.certified_q.data(), 6),
+                                   copy_of(state.slack.data(), stretch_.slacks()),
+                                   copy_of(state.revolved.data(), stretch_.revolved_pairs()));
+    }
     return nb::make_tuple(
         done, static_cast<int>(stop), copy_of(state.q.data(), 6), state.covered,
         copy_of(gap_end, 5), state.peak, rows_copy(t_, done, 1), rows_copy(q_, done, 6),
         rows_copy(qd_, done, 6), rows_copy(ball_position_, done, 3),
-        rows_copy(ball_velocity_, done, 3), rows_copy(phase_, done, 1));
+        rows_copy(ball_velocity_, done, 3), rows_copy(phase_, done, 1), certificate, checks);
+  }
+
+  // SafetyFilter.__call__ where its certificate lapsed, on the compiled exact check: the
+  // check taken `lookahead` periods ahead along the command (its certificate kept if it
+  // covers the period), else at the period's end. True if one passed (the state then holds
+  // its certificate and the filter's count of covered commands); false, the state as it
+  // was, where Python's filter must decide (it changes or stops the command, or cannot
+  // tell: a NaN).
+  bool pass_exactly(FilterCheck& check, long ahead, const double* q, const double* qd,
+                    StretchState& s, long& checks) {
+    const double dt = stretch_.dt();
+    double q_next[6];
+    for (int i = 0; i < 6; ++i) q_next[i] = q[i] + qd[i] * dt;
+    const long lookahead = std::min(s.covered / 2, ahead);
+    if (lookahead > 0) {
+      const double span = dt * static_cast<double>(lookahead);
+      double q_ahead[6];
+      for (int i = 0; i < 6; ++i) q_ahead[i] = q_next[i] + qd[i] * span;
+      StretchState tentative;
+      if (measured(check, q_ahead, tentative)) {
+        std::vector<double> left(stretch_.slacks() > 0 ? stretch_.slacks() : 1);
+        if (stretch_.certified(tentative, q_next, left.data())) {
+          take(tentative, s);
+          s.covered += 1;
+          checks += 1;
+          return true;
+        }
+      }
+    }
+    StretchState at_end;
+    if (!measured(check, q_next, at_end)) return false;
+    take(at_end, s);
+    s.covered = 0;
+    checks += lookahead > 0 ? 2 : 1;
+    return true;
+  }
+
+  // SafetyFilter._after at q: whether the filter would keep it as its certificate (every
+  // clearance and pair distance at least zero, none NaN), which it then is in `out`.
+  bool measured(FilterCheck& check, const double* q, StretchState& out) {
+    const std::size_t G = check.ground_objects(), P = check.pairs();
+    out.slack.resize(static_cast<Eigen::Index>(G + 2 + P));
+    out.revolved.resize(static_cast<Eigen::Index>(check.revolved_pairs()));
+    placements_.resize(16 * check.bodies());
+    double* slack = out.slack.data();
+    check.measure(q, slack, slack + G, slack + G + 2, out.revolved.data(), placements_.data());
+    for (std::size_t i = 0; i < G + 2 + P; ++i) {
+      if (!(slack[i] >= 0.0)) return false;  // below, or a NaN: the summary's own verdict
+    }
+    out.filter_certified = true;
+    out.certified_q = Eigen::Map<const Vector6>(q);
+    return true;
+  }
+
+  // The certificate of `from` into `to`.
+  static void take(const StretchState& from, StretchState& to) {
+    to.filter_certified = true;
+    to.certified_q = from.certified_q;
+    to.slack = from.slack;
+    to.revolved = from.revolved;
   }
 
   // The filter's certificate (q_c (6,), slack (S,), revolved (R,)) into the state.
@@ -180,6 +260,7 @@ class Stretch {
   KinematicStretch stretch_;
   std::vector<double> t_, q_, qd_, ball_position_, ball_velocity_;
   std::vector<long> phase_;
+  std::vector<double> placements_;  // the bodies' placements of a compiled exact check
 };
 
 }  // namespace
@@ -237,6 +318,7 @@ void bind_stretch(nb::module_& m) {
       .def("run", &Stretch::run, nb::arg("q"), nb::arg("period"), nb::arg("certified_q"),
            nb::arg("slack"), nb::arg("revolved"), nb::arg("covered"), nb::arg("gap"),
            nb::arg("ball"), nb::arg("capacity"), nb::arg("exact") = nb::none(),
+           nb::arg("check").none() = nb::none(), nb::arg("ahead") = 0,
            "Runs periods from period k at q while none needs Python's code, at most capacity. "
            "certified_q (6,) with its slack (S,) and revolved bounds (R,) is the filter's "
            "certificate ((0,): none); gap (5,) is the gap certificate's (certified 0/1, gap, "
@@ -245,10 +327,14 @@ void bind_stretch(nb::module_& m) {
            "position, launch velocity, landing position). exact(q, qd, covered, k), if given, is "
            "the filter's own check where its certificate lapses: None if it changed or "
            "stopped the command, else its new certificate (q_c, slack, revolved); covered "
-           "counts the commands the certificate covered since the last call. Returns (periods "
-           "run, why it "
-           "stopped, q, covered, the gap certificate (5,) as given, peak speed ratio, and "
-           "the rows t, q, qd, ball position, ball velocity, phase).")
+           "counts the commands the certificate covered since the last call. check, if "
+           "given instead, is the filter's compiled FilterCheck: the stretch takes the "
+           "filter's exact checks itself where its certificate lapses (one `ahead` periods "
+           "at most along the command, as SafetyFilter.__call__), covered then being the "
+           "filter's own count, and stops where none passes. Returns (periods run, why it "
+           "stopped, q, covered, the gap certificate (5,) as given, peak speed ratio, the "
+           "rows t, q, qd, ball position, ball velocity, phase, the filter's certificate "
+           "(q_c, slack, revolved) or None, and the exact checks the compiled filter made).")
       .def("gap", &Stretch::gap, nb::arg("q"), nb::arg("centre"),
            "The signed plate-ball gap [m] with the arm at q (6,) and the ball's centre (3,).")
       .def("certified", &Stretch::certified, nb::arg("certified_q"), nb::arg("slack"),

@@ -49,8 +49,9 @@ def test_the_exact_check_is_the_pythons_to_the_bit(safety, rng):
 
 
 def test_the_filters_own_checks_along_an_episode_are_the_pythons(safety):
-    """Every exact check of a whole episode's filter (the checks it takes ahead and at the
-    periods its certificate does not cover) measures as the reference does."""
+    """Every exact check of a whole episode's filter, its periods run one by one (the
+    checks it takes ahead and at the periods its certificate does not cover), measures as
+    the reference does."""
     from flyswatter.evaluation.generators import report_specs
     from flyswatter.simulation import episode
     from flyswatter.simulation.system import System
@@ -66,6 +67,7 @@ def test_the_filters_own_checks_along_an_episode_are_the_pythons(safety):
     scenario = report_specs()[0].scenario()
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(episode.SafetyFilter, "_after", kept)
+        patch.setattr(episode.KinematicStretch, "of", classmethod(lambda cls, *args: None))
         system.run(scenario, system.plan(scenario))
     assert len(checked) > 10
     for q in checked:

@@ -15,6 +15,7 @@ from flyswatter.physics.ball import Ball, BallState
 from flyswatter.physics.contact import GapCertificate
 from flyswatter.physics.kinematic import KinematicPhysics
 from flyswatter.planning.base import Plan
+from flyswatter.safety.safety_filter import AHEAD_PERIODS
 from flyswatter.simulation import episode
 from flyswatter.simulation.stretch import STOPS, KinematicStretch
 from flyswatter.simulation.system import System
@@ -85,6 +86,55 @@ def test_the_filter_certificate_passes_what_the_filters_own_passes(precise, rng)
             revolved += covered and bool(np.any(left < 0.0))
             floored += bool(np.any(expected_left > slack - safety.stacked_rates @ moved))
     assert min(verdicts.values()) > 500 and revolved > 0 and floored > 0, (verdicts, revolved)
+
+
+def test_the_compiled_lapses_are_the_filters_own(precise, rng):
+    """Periods from random states with random certificates and counts of covered commands
+    (near the plan and anywhere in the joints' range, where the filter changes or stops
+    many commands): a period the stretch runs is one the filter passes unchanged, the
+    certificate, the count and the exact checks it leaves the filter's own, to the bit;
+    one it stops at for the filter is one the filter changes or stops, the state as it
+    was; and each way (on its certificate, an exact check ahead, one at the period's end,
+    a change) is taken."""
+    parts = _parts(precise, filtered=True)
+    safety, world, stretch, plan = parts.safety, parts.world, parts.stretch, parts.plan
+    controller = parts.system.controller
+    periods = int(plan.motion.duration / DT) - 1
+    q_plan = plan.motion.sample(np.arange(periods) * DT)[1]
+    ways = {"covered": 0, "ahead": 0, "end": 0, "changed": 0}
+    for n in range(SAMPLES):
+        k = int(rng.integers(periods))
+        spread = 1e-3 if n % 2 else 1.0
+        q = q_plan[k] + rng.normal(size=6) * spread
+        measured_at = q + rng.normal(size=6) * 10.0 ** rng.uniform(-4, -1)
+        safety._certificate = safety._after(measured_at)[2] if rng.random() < 0.9 else None
+        safety._covered = int(rng.integers(0, 12))
+        twin = copy.copy(safety)
+        before = (safety.certificate, safety.covered, safety.exact_checks)
+        certified_q, slack, around = before[0] or (np.zeros(0),) * 3
+        ran, stop, _, covered, *_, kept, checks = stretch._core.run(
+            q=q, period=k, certified_q=certified_q, slack=slack, revolved=around,
+            covered=safety.covered, gap=world.gap_state(), ball=world.ball_numbers(),
+            capacity=1, check=safety.compiled_check, ahead=AHEAD_PERIODS,
+        )  # fmt: skip
+        if not ran and STOPS[stop] != "filter":
+            continue  # the command is not finite, or touches the ball: the loop's
+        _, qd = controller.command(plan, k * DT, DT, q)
+        filtered = twin(q, qd, DT)
+        if not ran:
+            assert filtered.modified or filtered.stopped
+            assert covered == before[1] and checks == 0
+            ways["changed"] += 1
+            continue
+        assert not filtered.modified and not filtered.stopped
+        safety.resume(kept, covered, checks)
+        assert (safety.covered, safety.exact_checks) == (twin.covered, twin.exact_checks)
+        for ours, theirs in zip(safety.certificate, twin.certificate, strict=True):
+            np.testing.assert_array_equal(ours, theirs)
+        made = twin.exact_checks - before[2]
+        way = "covered" if made == 0 else "end" if twin.covered == 0 else "ahead"
+        ways[way] += 1
+    assert min(ways.values()) > 100, ways
 
 
 def test_a_nan_motion_is_never_certified(precise):
@@ -174,7 +224,7 @@ def test_one_period_is_run_as_the_backend_would_run_it(precise, rng):
             after = _numbers(GapCertificate(measured, ball, t, qd, DT))
             searched += clear
         lands = ball.state is BallState.FLYING and ball.landing_time <= (k + 1) * DT
-        ran, stop, q_end, _, gap_end, peak, *rows = stretch._core.run(
+        ran, stop, q_end, _, gap_end, peak, *rows, _, _ = stretch._core.run(
             q=q, period=k, certified_q=np.zeros(0), slack=np.zeros(0), revolved=np.zeros(0),
             covered=0, gap=gap, ball=numbers, capacity=1,
         )  # fmt: skip
@@ -320,3 +370,18 @@ def test_wrong_states_are_refused(precise, which, value):
     arguments[which] = value
     with pytest.raises(ValueError):
         stretch._core.run(**arguments)
+
+
+def test_a_compiled_check_is_refused_with_a_callback_or_a_negative_lookahead(precise):
+    """The filter's own check and a callback at once, or a negative lookahead, is a
+    ValueError."""
+    parts = _parts(precise, filtered=True)
+    safety, world, stretch = parts.safety, parts.world, parts.stretch
+    arguments = dict(
+        q=world.q, period=0, certified_q=np.zeros(0), slack=np.zeros(0), revolved=np.zeros(0),
+        covered=0, gap=np.zeros(5), ball=world.ball_numbers(), capacity=10,
+        check=safety.compiled_check,
+    )  # fmt: skip
+    for wrong in ({"exact": lambda *args: None}, {"ahead": -1}):
+        with pytest.raises(ValueError):
+            stretch._core.run(**arguments, **wrong)

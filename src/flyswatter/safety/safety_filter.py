@@ -164,6 +164,43 @@ class SafetyFilter:
         """(R, 6) the base pairs' pan-free rates (:class:`.pair_bounds.RevolvedBase`)."""
         return self._revolved.rates
 
+    @property
+    def compiled_check(self) -> Any:
+        """The compiled core's ``FilterCheck``: the exact check :meth:`_after` measures with.
+
+        A compiled stretch (:mod:`flyswatter.simulation.stretch`) takes the same checks
+        where the certificate lapses, and :meth:`resume` hands their outcome back.
+        """
+        return self._measure
+
+    @property
+    def covered(self) -> int:
+        """The commands the certificate covered since its exact check."""
+        return self._covered
+
+    def resume(
+        self,
+        certificate: tuple[np.ndarray, np.ndarray, np.ndarray] | None,
+        covered: int,
+        checks: int,
+    ) -> None:
+        """Take the filter's state from a compiled stretch that checked its lapses itself.
+
+        Args:
+            certificate: (q_c, slack, revolved) of its last exact check that passed (as
+                :attr:`certificate` gives them), or None if there is none.
+            covered: the commands that certificate covered since.
+            checks: the exact checks it made, counted in :attr:`exact_checks`.
+        """
+        if certificate is not None:
+            q, slack, revolved = certificate
+            ground = len(self.rates.ground)
+            self._certificate = _Certificate(
+                q, slack[:ground], slack[ground : ground + 2], slack[ground + 2 :], revolved
+            )
+        self._covered = covered
+        self.exact_checks += checks
+
     def count_covered(self, commands: int) -> None:
         """Count ``commands`` the certificate covered elsewhere (in a compiled stretch).
 

@@ -9,9 +9,14 @@ the compiled core (``cpp/stretch.cpp``), and stops at the first period that
 needs the episode's own code: a command the safety filter changes or stops, a
 touch, a landing in the period, the end of the plan or of the episode's time,
 a command that is not finite. The episode runs that period as before and asks
-for the next stretch. Where the filter's certificate lapses, the stretch calls
-the filter itself (its exact check, in Python) and goes on if it passes the
-command unchanged.
+for the next stretch. Where the filter's certificate lapses, the stretch takes
+the filter's exact checks itself, on its compiled check (the one
+:meth:`SafetyFilter._after <flyswatter.safety.safety_filter.SafetyFilter._after>`
+measures with), as :meth:`SafetyFilter.__call__
+<flyswatter.safety.safety_filter.SafetyFilter.__call__>` takes them, and goes on
+if one passes the command unchanged; where none does, the episode's loop asks
+the filter. A filter whose calls are other code (a subclass's, a replaced one)
+is called back instead at every lapse.
 
 A stretch runs only periods whose every step is the Python code's, bit for
 bit: the command is the compiled tracking step's
@@ -37,12 +42,14 @@ from flyswatter.physics.base import Physics
 from flyswatter.physics.contact import GAP_MARGIN, PlateContact
 from flyswatter.physics.kinematic import KinematicPhysics
 from flyswatter.planning.base import Plan
+from flyswatter.safety import safety_filter
 from flyswatter.safety.safety_filter import REVOLVED_MARGIN, FilteredCommand, SafetyFilter
 from flyswatter.simulation.record import Recorder
 
 # why a stretch stopped (cpp/stretch.hpp's StretchStop)
 STOPS = ("capacity", "time limit", "plan end", "done", "command", "filter", "contact", "landing")
 _NO_CERTIFICATE = np.zeros(0)
+_FILTER_CALL = SafetyFilter.__call__  # the filter whose lapses the stretch checks itself
 
 
 class KinematicStretch:
@@ -71,6 +78,9 @@ class KinematicStretch:
         assert isinstance(world.contact, PlateContact)
         self.safety, self.world, self.dt, self.filtered_commands = safety, world, dt, filtered
         self._filtered: tuple[int, FilteredCommand] | None = None
+        # the filter's own exact check, where its calls are SafetyFilter's (else: called back)
+        own = filtered and type(safety).__call__ is _FILTER_CALL
+        self._check = safety.compiled_check if own else None
         self.rows = len(table.phase)
         self._core = _compiled_core().KinematicStretch(
             tracking=controller.tracking._core,
@@ -134,15 +144,24 @@ class KinematicStretch:
             certified_q = slack = revolved = _NO_CERTIFICATE
         else:
             certified_q, slack, revolved = certificate
-        periods, stop, q, covered, gap, peak, t, qs, qd, where, speed, phase = self._core.run(
-            q=np.ascontiguousarray(world.q, dtype=float), period=start,
-            certified_q=certified_q, slack=slack, revolved=revolved, covered=0,
-            gap=world.gap_state(), ball=world.ball_numbers(), capacity=max(self.rows - start, 0),
-            exact=self._exact if self.filtered_commands else None,
+        check = self._check
+        called_back = self.filtered_commands and check is None
+        periods, stop, q, covered, gap, peak, t, qs, qd, where, speed, phase, kept, checks = (
+            self._core.run(
+                q=np.ascontiguousarray(world.q, dtype=float), period=start,
+                certified_q=certified_q, slack=slack, revolved=revolved,
+                covered=0 if check is None else safety.covered, gap=world.gap_state(),
+                ball=world.ball_numbers(), capacity=max(self.rows - start, 0),
+                exact=self._exact if called_back else None, check=check,
+                ahead=safety_filter.AHEAD_PERIODS,
+            )
         )  # fmt: skip
         if periods:
             recorder.extend(t=t, q=qs, qd=qd, ball_pos=where, ball_vel=speed, phase=phase)
             world.advance(q, start + periods, gap, self.dt)
+        if check is not None:
+            safety.resume(kept, covered, checks)
+        elif periods:
             safety.count_covered(covered)
         return periods, peak, STOPS[stop]
 
