@@ -188,13 +188,14 @@ double HullDistances::nearest_distance(const SelfBodies& bodies, const double* p
     const std::int64_t pair = c % pairs;
     const auto p = static_cast<std::size_t>(pair);
     const double* placed = placements + row * stride;
-    if (kept[p] > 0) {
-      const std::int64_t which[kDirections] = {pair, pair, pair};
-      double separated[kDirections];
-      bodies.separating_bounds(placed, 1, which, kept[p], directions[p].data(), separated);
-      const double bound = *std::max_element(separated, separated + kept[p]);
-      if (bound - offsets[row] - margin >= best) continue;  // proven no nearer
+    bool proven = false;  // no nearer than the nearest found, by one of the directions
+    for (std::size_t j = 0; j < kept[p] && !proven; ++j) {  // the latest direction first
+      const std::size_t slot = (next[p] + kDirections - 1 - j) % kDirections;
+      double separated = 0.0;
+      bodies.separating_bounds(placed, 1, &pair, 1, directions[p].data() + 3 * slot, &separated);
+      proven = separated - offsets[row] - margin >= best;
     }
+    if (proven) continue;
     double distance = 0.0, direction[3];
     witness_directions(placed, &pair, 1, &distance, direction);
     best = std::min(best, distance - offsets[row]);
