@@ -171,7 +171,8 @@ def test_episode_minimum_equals_the_reference(bodies, python, rng):
 
 def test_episode_minimum_is_the_capsule_branch_and_bounds_to_the_bit(bodies, rng):
     """Smooth random motions sampled every 2 ms (an episode's record: 12 of 1,000
-    configurations, held stretches among them) and records of random configurations: the
+    configurations, held stretches among them) and records of random configurations, some
+    of them again at the end: the
     same minimum as the branch and bound on capsule bounds alone, to the last bit, though
     the separating directions pass most candidates over."""
     from reference import self_collision as capsules_only
@@ -182,8 +183,9 @@ def test_episode_minimum_is_the_capsule_branch_and_bounds_to_the_bit(bodies, rng
         start = rng.uniform(UR10.position_lower, UR10.position_upper)
         qs = start + 0.002 * np.cumsum(speeds, axis=0)
         assert bodies.episode_minimum(qs) == capsules_only.episode_minimum(bodies, qs), k
-    for _ in range(5):
+    for _ in range(5):  # the first configurations again at the end: repeated representatives
         qs = rng.uniform(UR10.position_lower, UR10.position_upper, (2000, 6))
+        qs = np.vstack([qs, qs[:300]])
         assert bodies.episode_minimum(qs) == capsules_only.episode_minimum(bodies, qs)
 
 

@@ -336,9 +336,9 @@ class SelfCollision:
                 representatives.append(m)
                 spreads.append(0.0)
                 moved = 0.0
-        reps, index = np.unique(qs[representatives], axis=0, return_inverse=True)
-        spread = np.zeros(len(reps))
-        np.maximum.at(spread, index.reshape(-1), spreads)
+        # a representative repeated later stands twice: its distances less the larger spread
+        # are the smaller, as if it stood once with it
+        reps, spread = qs[representatives], np.array(spreads)
         links = ur_kinematics.link_placements(reps)
         placements = doubles(self.placements(links))
         bounds = self.capsule_distances(placements) - spread[:, None]
