@@ -4,11 +4,12 @@
 
 Plans n random scenarios (bench_random's) once per backend, then runs every
 episode ``repeat`` times from its plan and keeps the fastest run, split into
-its parts: the
-physics backend's periods, the tracking controller, the safety filter, the
-recording, and the episode's closing measurements (self-distance and
-clearances over the record). Prints the real-time factor (simulated seconds
-over wall seconds, planning excluded) and each part's share.
+its parts: the physics backend's periods, the tracking controller, the safety
+filter, the kinematic backend's compiled stretches of periods (their commands,
+filter checks and contact checks, in one call each), the recording, and the
+episode's closing measurements (self-distance and clearances over the
+record). Prints the real-time factor (simulated seconds over wall seconds,
+planning excluded) and each part's share.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.safety_filter import SafetyFilter
 from flyswatter.safety.self_collision import SelfCollision
 from flyswatter.simulation import episode as simulation
+from flyswatter.simulation.stretch import KinematicStretch
 from flyswatter.simulation.system import System
 
 PARTS = (
@@ -32,6 +34,7 @@ PARTS = (
     (KinematicPhysics, "step", "physics periods"),
     (Controller, "command", "controller"),
     (SafetyFilter, "__call__", "safety filter"),
+    (KinematicStretch, "run", "compiled stretches"),
     (SelfCollision, "episode_minimum", "closing measurements"),
     (ClearanceMonitor, "smallest_clearances", "closing measurements"),
 )

@@ -289,26 +289,26 @@ def test_whole_episodes_are_recorded_the_same_with_and_without_stretches(monkeyp
 
 
 def test_commands_the_filter_changes_are_recorded_the_same(monkeypatch):
-    """A filter that slows every third command it checks exactly (the real filter's checks,
-    its answer changed): in stretches, the command it changes in a stretch's call is the one
-    the loop runs, and the records and the filter's counts are those of the periods run one
-    by one."""
+    """A filter of its own calls (a subclass) that slows every third command it checks
+    exactly (the real filter's checks, its answer changed): the stretch calls it back at
+    every lapse, the command it changes in a stretch's call is the one the loop runs, and
+    the records and the filter's counts are those of the periods run one by one."""
     from flyswatter.evaluation.generators import random_scenarios
 
-    call = episode.SafetyFilter.__call__
     filters: list[episode.SafetyFilter] = []
 
-    def slowing(self, q, qd, dt):
-        checks = self.exact_checks
-        filtered = call(self, q, qd, dt)
-        if self.exact_checks == checks:
-            return filtered
-        self.lapses = getattr(self, "lapses", 0) + 1
-        if self not in filters:
-            filters.append(self)
-        if self.lapses % 3 or filtered.modified:
-            return filtered
-        return dataclasses.replace(filtered, qd=0.9 * filtered.qd, modified=True)
+    class Slowing(episode.SafetyFilter):
+        def __call__(self, q, qd, dt):
+            checks = self.exact_checks
+            filtered = super().__call__(q, qd, dt)
+            if self.exact_checks == checks:
+                return filtered
+            self.lapses = getattr(self, "lapses", 0) + 1
+            if self not in filters:
+                filters.append(self)
+            if self.lapses % 3 or filtered.modified:
+                return filtered
+            return dataclasses.replace(filtered, qd=0.9 * filtered.qd, modified=True)
 
     kept = KinematicStretch.filtered
     taken = 0
@@ -319,7 +319,7 @@ def test_commands_the_filter_changes_are_recorded_the_same(monkeypatch):
         taken += answer is not None
         return answer
 
-    monkeypatch.setattr(episode.SafetyFilter, "__call__", slowing)
+    monkeypatch.setattr(episode, "SafetyFilter", Slowing)
     monkeypatch.setattr(KinematicStretch, "filtered", taking)
     system = System("precise", physics="kinematic")
     for spec in random_scenarios(2, seed=3):

@@ -15,8 +15,8 @@ the filter's exact checks itself, on its compiled check (the one
 measures with), as :meth:`SafetyFilter.__call__
 <flyswatter.safety.safety_filter.SafetyFilter.__call__>` takes them, and goes on
 if one passes the command unchanged; where none does, the episode's loop asks
-the filter. A filter whose calls are other code (a subclass's, a replaced one)
-is called back instead at every lapse.
+the filter. A subclass of the filter whose calls are its own code is called back
+instead at every lapse.
 
 A stretch runs only periods whose every step is the Python code's, bit for
 bit: the command is the compiled tracking step's
@@ -49,7 +49,6 @@ from flyswatter.simulation.record import Recorder
 # why a stretch stopped (cpp/stretch.hpp's StretchStop)
 STOPS = ("capacity", "time limit", "plan end", "done", "command", "filter", "contact", "landing")
 _NO_CERTIFICATE = np.zeros(0)
-_FILTER_CALL = SafetyFilter.__call__  # the filter whose lapses the stretch checks itself
 
 
 class KinematicStretch:
@@ -78,8 +77,9 @@ class KinematicStretch:
         assert isinstance(world.contact, PlateContact)
         self.safety, self.world, self.dt, self.filtered_commands = safety, world, dt, filtered
         self._filtered: tuple[int, FilteredCommand] | None = None
-        # the filter's own exact check, where its calls are SafetyFilter's (else: called back)
-        own = filtered and type(safety).__call__ is _FILTER_CALL
+        # the filter's own exact check, where its calls are SafetyFilter's (a subclass that
+        # makes its own is called back)
+        own = filtered and type(safety).__call__ is SafetyFilter.__call__
         self._check = safety.compiled_check if own else None
         self.rows = len(table.phase)
         self._core = _compiled_core().KinematicStretch(
