@@ -38,7 +38,8 @@ nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp
                     cpp/separation.cpp cpp/separation_bindings.cpp
                     cpp/command_torques.cpp cpp/command_torques_bindings.cpp
                     cpp/cubic_spline.cpp
-                    cpp/stretch.cpp cpp/stretch_bindings.cpp)
+                    cpp/stretch.cpp cpp/stretch_bindings.cpp
+                    cpp/servo.cpp cpp/mujoco_periods.cpp cpp/mujoco_bindings.cpp)
 target_compile_features(_flyswatter_core PRIVATE cxx_std_17)
 # the core computes with NumPy's roundings, operation by operation: no fused multiply-add
 # (which x86-64's baseline lacks, but other targets contract into)
@@ -53,6 +54,17 @@ get_target_property(PINOCCHIO_DEFINITIONS pinocchio::pinocchio_headers INTERFACE
 target_include_directories(_flyswatter_core SYSTEM PRIVATE ${PINOCCHIO_INCLUDE_DIRS})
 target_compile_definitions(_flyswatter_core PRIVATE ${PINOCCHIO_DEFINITIONS})
 target_link_libraries(_flyswatter_core PRIVATE Eigen3::Eigen Boost::headers coal::coal)
+# MuJoCo's headers, from the `mujoco` wheel (a build requirement, pinned to the release the
+# `mujoco` extra installs): the quiet periods read its mjModel and mjData. The core links no
+# MuJoCo library: it looks its functions up at run time in the one the mujoco module has
+# loaded (and checks its version against the headers'), so it loads without MuJoCo installed.
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c
+          "import mujoco, os; print(os.path.join(os.path.dirname(mujoco.__file__), 'include'))"
+  OUTPUT_VARIABLE MUJOCO_INCLUDE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+set_source_files_properties(cpp/mujoco_periods.cpp cpp/mujoco_bindings.cpp PROPERTIES
+                            INCLUDE_DIRECTORIES "${MUJOCO_INCLUDE_DIR}")
+target_link_libraries(_flyswatter_core PRIVATE ${CMAKE_DL_LIBS})
 # coal's target also names the Boost and octomap libraries it links itself: the module needs
 # libcoal (and Boost's serialization, which coal's headers refer to), both in the cmeel prefix
 target_link_options(_flyswatter_core PRIVATE "LINKER:--as-needed")

@@ -20,6 +20,7 @@
 #include "distances.hpp"
 #include "dynamics.hpp"
 #include "kinematics.hpp"
+#include "mujoco_bindings.hpp"
 #include "proof.hpp"
 #include "separation_bindings.hpp"
 #include "stretch_bindings.hpp"
@@ -153,4 +154,5 @@ NB_MODULE(_flyswatter_core, m) {
   flyswatter::bind_time_scaling(m);
   flyswatter::bind_separation(m);
   flyswatter::bind_command_torques(m);
+  flyswatter::bind_mujoco(m);
 }

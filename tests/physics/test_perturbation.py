@@ -151,7 +151,9 @@ def test_friction_armature_and_swatter_mass_scale_the_executed_model_only(system
 
 def _stepped(physics, requests):
     """The torques the motors got each period when the servo asks ``requests`` in turn
-    (and the joint positions it was given to measure)."""
+    (and the joint positions it was given to measure): every period in Python, which
+    calls the servo's torque replaced here."""
+    physics.compiled = False
     physics.reset(SCENARIO, np.array(make_planner("precise").config.start_pose))
     asked = iter(requests)
     measured = []

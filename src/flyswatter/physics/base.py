@@ -163,6 +163,20 @@ class Physics(abc.ABC):
         """
         return True
 
+    def hold(self, dt: float, until: float) -> tuple[Instants, list[Instant]] | None:
+        """Run periods of the arm commanded to rest, as many as can be run at once.
+
+        The episode calls it where its plan is over (or the arm stopped): each
+        period's command is zero, its phase done. A backend that can run such
+        periods in one go (MuJoCo's quiet periods) runs them from its clock up to
+        the first that it cannot, the first that starts after ``until``, or the
+        first after which the ball is not flying and the arm is at rest, and
+        returns their starts, and the instants of the last if it ended otherwise
+        (a touch, a landing). None: it ran none, and the next runs by :meth:`step`
+        (the default).
+        """
+        return None
+
     def coast(self, dt: float, until: float, samples: bool) -> Instants | None:
         """Hold the resting arm still while the ball flies, as far as it can be done at once.
 

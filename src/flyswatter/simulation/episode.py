@@ -17,7 +17,9 @@ composes the parts and calls it), every period of ``dt`` (2 ms by default):
 In the kinematic backend, the periods whose every step is the common one (the
 filter passes the command unchanged, no touch, no landing) run in the compiled
 core, many in one call (:mod:`flyswatter.simulation.stretch`); the loop runs
-the others.
+the others. Once the plan is over, a backend may run the periods of the arm
+held at rest many at once (:meth:`~flyswatter.physics.base.Physics.hold`:
+MuJoCo's quiet periods).
 
 The episode ends when the arm has finished (or stopped) and the ball is at
 rest, or never hit. The result compares the episode with its plan's promise
@@ -122,6 +124,19 @@ def run_episode(
                 t, q = world.t, world.q
                 if t > max_time:
                     break
+        if stop_reason is not None or t >= plan_end:
+            holding = world.hold(dt, max_time)  # the periods of the arm held, at once
+            if holding is not None:
+                rows, events = holding
+                recorder.extend(
+                    t=rows.t, q=rows.q, qd=rows.qd, ball_pos=rows.ball_position,
+                    ball_vel=rows.ball_velocity, phase=np.full(len(rows.t), int(Phase.DONE)),
+                )  # fmt: skip
+                _record(recorder, events, Phase.DONE)
+                held = world.at_rest
+                if ball.state is not BallState.FLYING and held:
+                    break
+                continue
         if stop_reason is None and t < plan_end:
             phase, qd = controller.command(plan, t, dt, q)
             acceleration = controller.acceleration(plan, t, dt)

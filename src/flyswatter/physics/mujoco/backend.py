@@ -32,7 +32,6 @@ positions with Gaussian noise.
 
 from __future__ import annotations
 
-import collections
 import copy
 import dataclasses
 from dataclasses import dataclass
@@ -40,13 +39,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from flyswatter.config import UR10, WORLD
+from flyswatter.config import WORLD
 from flyswatter.model import ballistics
 from flyswatter.model.geometry import cross, plate_ball_distance
 from flyswatter.model.robot import PLATE_NAME, SwatterRobot
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.physics.ball import BallState
-from flyswatter.physics.base import ArmAtTouch, Instant, Physics
+from flyswatter.physics.base import ArmAtTouch, Instant, Instants, Physics
 from flyswatter.physics.mujoco.impact import EngineImpact, calibrate
 from flyswatter.physics.mujoco.model import (
     BALL_NAME,
@@ -55,6 +54,7 @@ from flyswatter.physics.mujoco.model import (
     ContactSettings,
     build_model,
 )
+from flyswatter.physics.mujoco.periods import QuietPeriods, QuietRun
 from flyswatter.physics.mujoco.servo import JointServo
 from flyswatter.physics.perturbation import Perturbation
 from flyswatter.safety.promise import CONTRACT
@@ -99,6 +99,8 @@ class MujocoPhysics(Physics):
     Attributes:
         peak_torque_ratio: max over periods and joints of the torque the servo
             asked for over the motor's limit (above 1: the motor saturated).
+        compiled: the quiet periods in the compiled core (:mod:`~flyswatter.physics.
+            mujoco.periods`; off: all in Python, for tests that replace the servo's torque).
         tolerances: the contract's (:data:`~flyswatter.safety.promise.CONTRACT`:
             1 ms, 1 mm/s, 1 mm, 0.5 mm), not loosened for the engine: the soft
             contact, the fitted impact law and the torque-driven tracking make an
@@ -111,6 +113,7 @@ class MujocoPhysics(Physics):
     touch_duration = CONTACT_DURATION
     law_depends_on_arm = True
     tolerances = CONTRACT
+    compiled = True
 
     def __init__(
         self,
@@ -122,7 +125,6 @@ class MujocoPhysics(Physics):
         self.robot = robot
         self.perturbation = perturbation or Perturbation()
         self.coarse_step, self.fine_step = coarse_step, fine_step
-        self.limits = UR10.torque
         # no point of the plate is farther than this from any joint axis [m]: the chain
         # from the shoulder to the wrist, and the plate's farthest corner beyond it
         model = robot.model
@@ -183,7 +185,7 @@ class MujocoPhysics(Physics):
         self.data.qpos[self.ball_qpos + 3 : self.ball_qpos + 7] = [1.0, 0.0, 0.0, 0.0]
         model.body_gravcomp[self.ball_body] = 1.0
         mujoco.mj_forward(model, self.data)
-        self.servo = JointServo(self.robot, q)
+        self.servo = JointServo(self.robot, q, self.perturbation.delay_periods)
         self.ball = MujocoBall()
         self.q = np.array(q, dtype=float)
         self.t = 0.0
@@ -193,9 +195,8 @@ class MujocoPhysics(Physics):
         self._phase = Phase.SETUP
         self._pending: list[Instant] = []  # held back while the ball is in contact
         self._touch: Instant | None = None
-        perturbation = self.perturbation
-        self._noise = np.random.default_rng(perturbation.seed)
-        self._late: collections.deque[np.ndarray] = collections.deque()  # torques on their way
+        self._noise = np.random.default_rng(self.perturbation.seed)
+        self._quiet = QuietPeriods(self, _PLATE_CORNER, NEAR, REST_SPEED) if self.compiled else None
 
     def _perturb(self, model: mujoco.MjModel) -> None:
         """Scale the executed arm's friction and rotor inertia, in this copy of the model.
@@ -283,32 +284,54 @@ class MujocoPhysics(Physics):
     def step(
         self, dt: float, qd: np.ndarray, phase: Phase, acceleration: np.ndarray | None = None
     ) -> list[Instant]:
-        """Run [t, t + dt]: one servo torque, then MuJoCo's steps; the instants to record."""
-        model, data = self.model, self.data
+        """Run [t, t + dt]: one servo torque, then MuJoCo's steps; the instants to record.
+
+        A quiet period runs in the compiled core (:mod:`~flyswatter.physics.mujoco.periods`).
+        """
         self._phase = phase  # what the period's instants are recorded with
         out: list[Instant] = []
+        a = np.zeros(6) if acceleration is None else acceleration
+        quiet = self._quiet.period(dt, qd, a, phase) if self._quiet is not None else None
+        if quiet is not None:
+            return quiet
+        data = self.data
         self._emit(out, self._instant(self.t))
         q, v = data.qpos[:6].copy(), data.qvel[:6].copy()
         perturbation = self.perturbation
         if perturbation.joint_noise > 0.0:  # the encoders' reading
             q = q + self._noise.normal(0.0, perturbation.joint_noise, 6)
-        a = np.zeros(6) if acceleration is None else acceleration
-        tau = self.servo.torque(q, v, qd, a, dt)
-        ratio = float(np.max(np.abs(tau) / self.limits))
+        # the drive: the torque clipped to the motors' limits, and late by the delay
+        applied, ratio = self.servo.drive(q, v, self.servo.torque(q, v, qd, a, dt))
         self.peak_torque_ratio = max(self.peak_torque_ratio or 0.0, ratio)
-        applied = np.clip(tau, -self.limits, self.limits)
-        self.servo.sent(q, v, applied)
-        if perturbation.delay_periods:  # the motors get the torque asked that many periods ago
-            if not self._late:  # before the first request arrives, it holds the first one
-                self._late.extend([applied] * perturbation.delay_periods)
-            self._late.append(applied)
-            applied = self._late.popleft()
         data.ctrl[:] = applied
-        fine = self._near(dt)
+        self._steps(dt, self._near(dt), 0, out)
+        self._end_period(dt)
+        return out
+
+    def hold(self, dt: float, until: float) -> tuple[Instants, list[Instant]] | None:
+        """The quiet periods of the arm held at rest, at once (:meth:`Physics.hold`)."""
+        return None if self._quiet is None else self._quiet.hold(dt, until)
+
+    def _resume(self, dt: float, run: QuietRun, out: list[Instant]) -> None:
+        """Finish the period a quiet run handed back after its step ``run.ticks``."""
+        h = self.coarse_step
+        t = self.t + run.ticks * h
+        flying = self.ball.state is BallState.FLYING  # since the step's start
+        self._after_step(t, h, run.before if flying else None, out)
+        self._steps(dt, False, run.ticks, out)
+        self._end_period(dt)
+
+    def _end_period(self, dt: float) -> None:
+        self.t = (self.periods + 1) * dt
+        self.periods += 1
+        self.q = self.data.qpos[:6].copy()
+
+    def _steps(self, dt: float, fine: bool, k: int, out: list[Instant]) -> None:
+        """MuJoCo's steps of the period from its step ``k`` on (``fine``: near the ball)."""
+        model, data = self.model, self.data
         unit = self.fine_step if fine else self.coarse_step
         ticks = max(1, round(dt / unit))  # the period in steps of ``unit``
         medium = MEDIUM_TICKS * self.fine_step
-        k = 0
         while k < ticks:
             # near the ball, the 10 us step only within a medium step's reach of a touch
             n = 1
@@ -320,18 +343,23 @@ class MujocoPhysics(Physics):
             before = (self._ball_position(), self._ball_velocity()) if flying else None
             mujoco.mj_step(model, data)
             k += n
-            t = self.t + k * unit
             # the contacts of the state now (mj_step's are of an RK4 stage): a link or
             # the handle may touch the ball anywhere, the plate only where it is fine
             mujoco.mj_kinematics(model, data)
             mujoco.mj_collision(model, data)
-            self._contact_events(t, out)
-            if before is not None and self.ball.state is BallState.FLYING:
-                self._landing(t - h, h, before, out)
-        self.t = (self.periods + 1) * dt
-        self.periods += 1
-        self.q = data.qpos[:6].copy()
-        return out
+            self._after_step(self.t + k * unit, h, before, out)
+
+    def _after_step(
+        self,
+        t: float,
+        h: float,
+        before: tuple[np.ndarray, np.ndarray] | None,
+        out: list[Instant],
+    ) -> None:
+        """The events of the step [t - h, t]: a touch beginning or ending, a landing."""
+        self._contact_events(t, out)
+        if before is not None and self.ball.state is BallState.FLYING:
+            self._landing(t - h, h, before, out)
 
     @property
     def at_rest(self) -> bool:

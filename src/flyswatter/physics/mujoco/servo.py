@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from flyswatter.config import UR10
+from flyswatter.model.dynamics import _compiled_core, doubles
 from flyswatter.model.robot import SwatterRobot
 
 
@@ -35,6 +36,18 @@ class JointServo:
     a wrong estimate cannot take over. One torque a control period, held over
     it.
 
+    The servo and its drive (the clipping to the motors' limits and the
+    perturbation's torque delay) run in the compiled core (``cpp/servo.cpp``),
+    in NumPy's operations and order and with the inverse dynamics of
+    :attr:`SwatterRobot.dynamics`, which is Pinocchio's to the last bit: the
+    torques are those of the servo in Python, bit for bit. The gains are read
+    from this object at each call.
+
+    Args:
+        robot: the arm and swatter model (its compiled inverse dynamics).
+        q: the joints at rest [rad], where the reference starts.
+        delay_periods: the whole control periods a torque takes to reach the motors.
+
     Attributes:
         kp, kd: the PD gains [1/s^2, 1/s] (critically damped at 20 rad/s).
         observer_time: the disturbance observer's time constant [s].
@@ -46,11 +59,25 @@ class JointServo:
     observer_time = 0.005
     authority = 0.1
 
-    def __init__(self, robot: SwatterRobot, q: np.ndarray) -> None:
+    def __init__(self, robot: SwatterRobot, q: np.ndarray, delay_periods: int = 0) -> None:
         self.robot = robot
-        self.reference = np.array(q, dtype=float)
-        self.disturbance = np.zeros(len(q))  # [N m]
-        self._previous: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._core = _compiled_core().JointServo(
+            robot.dynamics._core, doubles(q), doubles(UR10.torque), int(delay_periods)
+        )
+
+    @property
+    def reference(self) -> np.ndarray:
+        """Where the reference is at the next period's start [rad]."""
+        return np.asarray(self._core.reference)
+
+    @property
+    def disturbance(self) -> np.ndarray:
+        """The observer's estimate of the torque the model leaves out [N m]."""
+        return np.asarray(self._core.disturbance)
+
+    def gains(self) -> tuple[float, float, float, float]:
+        """(kp, kd, observer_time, authority) as the compiled servo takes them."""
+        return float(self.kp), float(self.kd), float(self.observer_time), float(self.authority)
 
     def torque(
         self,
@@ -61,26 +88,25 @@ class JointServo:
         dt: float,
     ) -> np.ndarray:
         """The motor torques [N m] for the next period (not yet clipped)."""
-        self._observe(q, qd, dt)
-        q_mid = q + qd * (dt / 2)
-        qd_mid = qd + acceleration * (dt / 2)
-        target = acceleration + self.kp * (self.reference + command * (dt / 2) - q_mid)
-        target += self.kd * (command - qd_mid)
-        self.reference = self.reference + command * dt
-        return self.robot.inverse_dynamics(q_mid, qd_mid, target) + self.disturbance
+        return np.asarray(
+            self._core.torque(
+                doubles(q), doubles(qd), doubles(command), doubles(acceleration), float(dt),
+                *self.gains(),
+            )
+        )  # fmt: skip
 
     def sent(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> None:
         """The torque [N m] sent to the motors for the period that starts at (q, qd)."""
-        self._previous = (np.array(q, float), np.array(qd, float), np.array(tau, float))
+        self._core.sent(doubles(q), doubles(qd), doubles(tau))
 
-    def _observe(self, q: np.ndarray, qd: np.ndarray, dt: float) -> None:
-        """Update the disturbance estimate from the last period's torque and motion."""
-        if self._previous is None:
-            return
-        q0, qd0, tau = self._previous
-        measured = (qd - qd0) / dt
-        model = self.robot.inverse_dynamics(0.5 * (q0 + q), 0.5 * (qd0 + qd), measured)
-        gain = dt / (self.observer_time + dt)
-        self.disturbance = self.disturbance + gain * (tau - model - self.disturbance)
-        bound = self.authority * np.asarray(UR10.torque, float)
-        self.disturbance = np.clip(self.disturbance, -bound, bound)
+    def drive(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, float]:
+        """The requested torque ``tau`` [N m] through the drive, for the period from (q, qd).
+
+        Returns:
+            (the torque that reaches the motors now [N m], max_i |tau_i| / limit_i:
+            above 1, the motor saturates). ``tau`` is clipped to the motors' limits and
+            sent (:meth:`sent`); with a delay, the motors get the torque sent that many
+            periods ago (before the first arrives, the first).
+        """
+        applied, ratio = self._core.drive(doubles(q), doubles(qd), doubles(tau))
+        return np.asarray(applied), float(ratio)

@@ -1,0 +1,212 @@
+// The Python bindings of the MuJoCo arm's joint servo (servo.hpp) and quiet periods
+// (mujoco_periods.hpp).
+#include "mujoco_bindings.hpp"
+
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "capsules.hpp"
+#include "mujoco_periods.hpp"
+#include "servo.hpp"
+
+namespace nb = nanobind;
+
+namespace flyswatter {
+namespace {
+
+using Vector = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Matrix = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+
+Joints joints_of(const Vector& array, const char* name) {
+  if (array.shape(0) != 6) throw std::invalid_argument(std::string(name) + " must have 6 values");
+  return Eigen::Map<const Joints>(array.data());
+}
+
+// A new NumPy array of the values, shaped (n,) or (rows, columns).
+nb::ndarray<nb::numpy, double> array_of(const double* values, std::size_t rows,
+                                        std::size_t columns = 0) {
+  const std::size_t n = columns == 0 ? rows : rows * columns;
+  auto* data = new double[n > 0 ? n : 1];
+  std::copy(values, values + n, data);
+  nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+  if (columns == 0) return nb::ndarray<nb::numpy, double>(data, {rows}, owner);
+  return nb::ndarray<nb::numpy, double>(data, {rows, columns}, owner);
+}
+
+ServoGains gains_of(double kp, double kd, double observer_time, double authority) {
+  return ServoGains{kp, kd, observer_time, authority};
+}
+
+// The quiet periods of one episode's model and data, with the rows of its last run.
+class Periods {
+ public:
+  explicit Periods(MujocoPeriods periods) : periods_(periods) {}
+
+  nb::tuple run(double t, long periods, int ball, bool touching, double peak,
+                const Vector& command, const Vector& acceleration, double dt, double max_time,
+                std::size_t count, const Matrix& noise, double kp, double kd,
+                double observer_time, double authority, bool until_rest) {
+    if (ball < kWaiting || ball > kResting) {
+      throw std::invalid_argument("the ball's state must be 0, 1 or 2");
+    }
+    if (periods < 0 || !(dt > 0.0)) throw std::invalid_argument("periods >= 0 and dt > 0");
+    if (noise.shape(0) != 0 && (noise.shape(0) < count || noise.shape(1) != 6)) {
+      throw std::invalid_argument("noise must be (0, 6) or (count, 6)");
+    }
+    PeriodState state;
+    state.t = t;
+    state.periods = periods;
+    state.ball = ball;
+    state.touching = touching;
+    state.peak = peak;
+    t_.resize(count);
+    q_.resize(6 * count);
+    qd_.resize(6 * count);
+    ball_position_.resize(3 * count);
+    ball_velocity_.resize(3 * count);
+    const PeriodRows rows{t_.data(), q_.data(), qd_.data(), ball_position_.data(),
+                          ball_velocity_.data()};
+    PeriodStop stop = PeriodStop::kCount;
+    const std::size_t n =
+        periods_.run(state, joints_of(command, "command"), joints_of(acceleration, "acceleration"),
+                     dt, max_time, count, noise.shape(0) != 0 ? noise.data() : nullptr,
+                     gains_of(kp, kd, observer_time, authority), until_rest, rows, stop);
+    return nb::make_tuple(
+        n, static_cast<int>(stop), state.t, state.periods, state.peak, state.ticks,
+        array_of(state.before_position.data(), 3), array_of(state.before_velocity.data(), 3),
+        array_of(t_.data(), n), array_of(q_.data(), n, 6), array_of(qd_.data(), n, 6),
+        array_of(ball_position_.data(), n, 3), array_of(ball_velocity_.data(), n, 3));
+  }
+
+  bool quiet(int ball, bool touching, double dt) {
+    if (ball < kWaiting || ball > kResting) {
+      throw std::invalid_argument("the ball's state must be 0, 1 or 2");
+    }
+    PeriodState state;
+    state.ball = ball;
+    state.touching = touching;
+    return periods_.quiet(state, dt);
+  }
+
+ private:
+  MujocoPeriods periods_;
+  std::vector<double> t_, q_, qd_, ball_position_, ball_velocity_;
+};
+
+}  // namespace
+
+void bind_mujoco(nb::module_& m) {
+  nb::class_<JointServo>(m, "JointServo",
+                         "The MuJoCo arm's joint controller: computed torque, PD, a "
+                         "disturbance observer, and the drive's clipping and delay.")
+      .def(
+          "__init__",
+          [](JointServo* self, InverseDynamics& dynamics, const Vector& q, const Vector& limits,
+             int delay_periods) {
+            new (self) JointServo(dynamics, joints_of(q, "q"), joints_of(limits, "limits"),
+                                  delay_periods);
+          },
+          nb::keep_alive<1, 2>(), nb::arg("dynamics"), nb::arg("q"), nb::arg("limits"),
+          nb::arg("delay_periods"),
+          "The arm's inverse dynamics (6 joints), the arm at rest at q (6,), the torque "
+          "limits (6,) [N m] and the whole periods a torque takes to reach the motors.")
+      .def(
+          "torque",
+          [](JointServo& self, const Vector& q, const Vector& qd, const Vector& command,
+             const Vector& acceleration, double dt, double kp, double kd, double observer_time,
+             double authority) {
+            const Joints tau = self.torque(joints_of(q, "q"), joints_of(qd, "qd"),
+                                           joints_of(command, "command"),
+                                           joints_of(acceleration, "acceleration"), dt,
+                                           gains_of(kp, kd, observer_time, authority));
+            return array_of(tau.data(), 6);
+          },
+          nb::arg("q"), nb::arg("qd"), nb::arg("command"), nb::arg("acceleration"), nb::arg("dt"),
+          nb::arg("kp"), nb::arg("kd"), nb::arg("observer_time"), nb::arg("authority"),
+          "The unclipped motor torques (6,) for the period from the measured (q, qd).")
+      .def(
+          "sent",
+          [](JointServo& self, const Vector& q, const Vector& qd, const Vector& tau) {
+            self.sent(joints_of(q, "q"), joints_of(qd, "qd"), joints_of(tau, "tau"));
+          },
+          nb::arg("q"), nb::arg("qd"), nb::arg("tau"),
+          "The torque sent to the motors for the period that starts at (q, qd).")
+      .def(
+          "drive",
+          [](JointServo& self, const Vector& q, const Vector& qd, const Vector& tau) {
+            double ratio = 0.0;
+            const Joints now =
+                self.drive(joints_of(q, "q"), joints_of(qd, "qd"), joints_of(tau, "tau"), ratio);
+            return nb::make_tuple(array_of(now.data(), 6), ratio);
+          },
+          nb::arg("q"), nb::arg("qd"), nb::arg("tau"),
+          "(the torque reaching the motors now, max |tau_i| / limit_i): tau clipped to the "
+          "limits and sent, delayed by the whole periods asked.")
+      .def_prop_ro(
+          "reference", [](const JointServo& self) { return array_of(self.reference.data(), 6); },
+          nb::rv_policy::move, "The reference [rad] at the next period's start.")
+      .def_prop_ro(
+          "disturbance",
+          [](const JointServo& self) { return array_of(self.disturbance.data(), 6); },
+          nb::rv_policy::move, "The observer's disturbance estimate [N m].");
+
+  nb::class_<Periods>(m, "MujocoPeriods",
+                      "An episode's quiet MuJoCo control periods, run natively.")
+      .def(
+          "__init__",
+          [](Periods* self, std::uintptr_t model, std::uintptr_t data, const std::string& library,
+             JointServo& servo, int plate_geom, int ball_geom, int ball_qpos, int ball_dof,
+             double coarse_step, double plate_reach, double plate_corner, double ball_radius,
+             double near, double gravity, double rest_speed, const nb::object& ddot) {
+            if (model == 0 || data == 0) throw std::invalid_argument("null mjModel or mjData");
+            MujocoWorld world;
+            world.plate_geom = plate_geom;
+            world.ball_geom = ball_geom;
+            world.ball_qpos = ball_qpos;
+            world.ball_dof = ball_dof;
+            world.coarse_step = coarse_step;
+            world.plate_reach = plate_reach;
+            world.plate_corner = plate_corner;
+            world.ball_radius = ball_radius;
+            world.near = near;
+            world.gravity = gravity;
+            world.rest_speed = rest_speed;
+            if (!(coarse_step > 0.0)) throw std::invalid_argument("coarse_step must be > 0");
+            new (self) Periods(MujocoPeriods(
+                reinterpret_cast<mjModel*>(model), reinterpret_cast<mjData*>(data),
+                MujocoLibrary(library), servo, world, routine<DotProduct>(ddot, "ddot")));
+          },
+          nb::keep_alive<1, 5>(), nb::arg("model"), nb::arg("data"), nb::arg("library"),
+          nb::arg("servo"), nb::arg("plate_geom"), nb::arg("ball_geom"), nb::arg("ball_qpos"),
+          nb::arg("ball_dof"), nb::arg("coarse_step"), nb::arg("plate_reach"),
+          nb::arg("plate_corner"), nb::arg("ball_radius"), nb::arg("near"), nb::arg("gravity"),
+          nb::arg("rest_speed"), nb::arg("ddot"),
+          "The addresses of an MjModel and its MjData (which the caller keeps alive), the "
+          "path of the MuJoCo library the mujoco module loaded, the episode's servo, the "
+          "plate's and the ball's geoms, the ball's qpos and dof addresses, the coarse step "
+          "[s], the plate's reach, its centre-to-corner distance, the ball's radius, the "
+          "near slack [m], the scenario's gravity [m/s^2], the rest speed [rad/s] and "
+          "SciPy's ddot.")
+      .def("run", &Periods::run, nb::arg("t"), nb::arg("periods"), nb::arg("ball"),
+           nb::arg("touching"), nb::arg("peak"), nb::arg("command"), nb::arg("acceleration"),
+           nb::arg("dt"), nb::arg("max_time"), nb::arg("count"), nb::arg("noise"), nb::arg("kp"),
+           nb::arg("kd"), nb::arg("observer_time"), nb::arg("authority"), nb::arg("until_rest"),
+           "Runs at most count quiet periods of the command (6,) and acceleration (6,) from "
+           "the backend's state (t, periods, ball state 0/1/2, touching, peak torque ratio), "
+           "each with its row of noise (count, 6) ((0, 6): none). Returns (periods started, "
+           "why it stopped: 0 count, 1 the next is not quiet, 2 a step of the last needs "
+           "Python, 3 at rest, 4 past max_time; t, periods, peak; the last period's steps "
+           "taken and the ball's position and velocity before the last (stop 2); the rows t, "
+           "q, qd, ball position, ball velocity).")
+      .def("quiet", &Periods::quiet, nb::arg("ball"), nb::arg("touching"), nb::arg("dt"),
+           "Whether the period of dt from the data's state is quiet (the backend's near test "
+           "says no by its first two bounds), the ball in state 0/1/2, touching or not.");
+}
+
+}  // namespace flyswatter

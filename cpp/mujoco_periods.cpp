@@ -1,0 +1,170 @@
+#include "mujoco_periods.hpp"
+
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace flyswatter {
+namespace {
+
+template <typename Function>
+Function* symbol(void* handle, const char* name) {
+  void* pointer = dlsym(handle, name);
+  if (pointer == nullptr) throw std::runtime_error(std::string("MuJoCo has no ") + name);
+  return reinterpret_cast<Function*>(pointer);
+}
+
+}  // namespace
+
+MujocoLibrary::MujocoLibrary(const std::string& path) {
+  // RTLD_NOLOAD: the very library the mujoco module uses, not a second copy of it
+  void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_NOLOAD);
+  if (handle == nullptr) {
+    throw std::invalid_argument("MuJoCo's library " + path + " is not loaded (import mujoco)");
+  }
+  const int version = symbol<int()>(handle, "mj_version")();
+  if (version != mjVERSION_HEADER) {
+    dlclose(handle);
+    throw std::invalid_argument("MuJoCo's library is version " + std::to_string(version) +
+                                ", the compiled core was built with " +
+                                std::to_string(mjVERSION_HEADER) + "'s headers: rebuild it");
+  }
+  step = symbol<void(const mjModel*, mjData*)>(handle, "mj_step");
+  kinematics = symbol<void(const mjModel*, mjData*)>(handle, "mj_kinematics");
+  collision = symbol<void(const mjModel*, mjData*)>(handle, "mj_collision");
+  object_velocity = symbol<void(const mjModel*, const mjData*, int, int, mjtNum*, int)>(
+      handle, "mj_objectVelocity");
+  // the handle stays open: the mujoco module holds the library for the process's life
+}
+
+MujocoPeriods::MujocoPeriods(mjModel* model, mjData* data, MujocoLibrary library,
+                             JointServo& servo, MujocoWorld world, DotProduct* ddot)
+    : model_(model), data_(data), library_(library), servo_(servo), world_(world), ddot_(ddot) {
+  const auto inside = [](int index, int size) { return index >= 0 && index < size; };
+  if (model->nu != 6 || model->nv < 6 + 6 || !inside(world.plate_geom, model->ngeom) ||
+      !inside(world.ball_geom, model->ngeom) || !inside(world.ball_qpos + 6, model->nq) ||
+      !inside(world.ball_dof + 5, model->nv)) {
+    throw std::invalid_argument("the model is not the arm's with its six motors and the ball");
+  }
+}
+
+double MujocoPeriods::norm(const double* v) const {
+  int n = 3, one = 1;
+  return std::sqrt(ddot_(&n, const_cast<double*>(v), &one, const_cast<double*>(v), &one));
+}
+
+bool MujocoPeriods::at_rest() const {
+  for (int i = 0; i < 6; ++i) {
+    if (!(std::fabs(data_->qvel[i]) < world_.rest_speed)) return false;
+  }
+  return true;
+}
+
+bool MujocoPeriods::quiet(const PeriodState& state, double dt) {
+  if (state.ball == kResting) return true;
+  if (state.touching) return false;
+  const double* centre = data_->geom_xpos + 3 * world_.plate_geom;
+  const double* ball = data_->qpos + world_.ball_qpos;
+  const double* ball_velocity = data_->qvel + world_.ball_dof;
+  const double ball_speed = norm(ball_velocity);
+  const double offset[3] = {ball[0] - centre[0], ball[1] - centre[1], ball[2] - centre[2]};
+  const double sphere_gap = norm(offset) - world_.plate_corner - world_.ball_radius;
+  // NumPy's sum of six: one after the other
+  double speeds = std::fabs(data_->qvel[0]);
+  for (int i = 1; i < 6; ++i) speeds = speeds + std::fabs(data_->qvel[i]);
+  const double fastest = world_.plate_reach * speeds + ball_speed;
+  if (sphere_gap > 2.0 * fastest * dt + world_.near) return true;
+  double twist[6];  // (angular, linear) at the plate's centre, world axes
+  library_.object_velocity(model_, data_, mjOBJ_GEOM, world_.plate_geom, twist, 0);
+  const double relative[3] = {twist[3] - ball_velocity[0], twist[4] - ball_velocity[1],
+                              twist[5] - ball_velocity[2]};
+  const double reach =
+      2.0 * (norm(relative) + norm(twist) * world_.plate_corner) * dt + world_.near;
+  return sphere_gap > reach;
+}
+
+bool MujocoPeriods::arm_contact() const {
+  for (int k = 0; k < data_->ncon; ++k) {
+    const int* pair = data_->contact[k].geom;
+    if (pair[0] != world_.ball_geom && pair[1] != world_.ball_geom) continue;
+    const int other = pair[0] == world_.ball_geom ? pair[1] : pair[0];
+    if (model_->geom_bodyid[other] != 0) return true;  // the ground and the base do not strike
+  }
+  return false;
+}
+
+std::size_t MujocoPeriods::run(PeriodState& state, const Joints& command,
+                               const Joints& acceleration, double dt, double max_time,
+                               std::size_t count, const double* noise, const ServoGains& gains,
+                               bool until_rest, const PeriodRows& rows, PeriodStop& stop) {
+  const double r = world_.ball_radius, g = world_.gravity, unit = world_.coarse_step;
+  const long ticks = std::max(1L, std::lround(std::nearbyint(dt / unit)));
+  double* qpos = data_->qpos;
+  double* qvel = data_->qvel;
+  const int bq = world_.ball_qpos, bd = world_.ball_dof;
+  stop = PeriodStop::kCount;
+  std::size_t n = 0;
+  for (; n < count; ++n) {
+    if (!(state.t <= max_time)) {
+      stop = PeriodStop::kTime;
+      break;
+    }
+    if (!quiet(state, dt)) {
+      stop = PeriodStop::kNear;
+      break;
+    }
+    rows.t[n] = state.t;
+    for (int i = 0; i < 6; ++i) {
+      rows.q[6 * n + i] = qpos[i];
+      rows.qd[6 * n + i] = qvel[i];
+    }
+    for (int i = 0; i < 3; ++i) {
+      rows.ball_position[3 * n + i] = qpos[bq + i];
+      rows.ball_velocity[3 * n + i] = qvel[bd + i];
+    }
+    Joints q = Eigen::Map<const Joints>(qpos), v = Eigen::Map<const Joints>(qvel);
+    if (noise != nullptr) {
+      for (int i = 0; i < 6; ++i) q[i] = q[i] + noise[6 * n + i];
+    }
+    double ratio = 0.0;
+    const Joints applied =
+        servo_.drive(q, v, servo_.torque(q, v, command, acceleration, dt, gains), ratio);
+    if (ratio > state.peak) state.peak = ratio;
+    for (int i = 0; i < 6; ++i) data_->ctrl[i] = applied[i];
+    for (long k = 0; k < ticks; ++k) {
+      model_->opt.timestep = unit;
+      const bool flying = state.ball == kFlying;
+      Eigen::Vector3d position, velocity;
+      if (flying) {
+        position = Eigen::Map<const Eigen::Vector3d>(qpos + bq);
+        velocity = Eigen::Map<const Eigen::Vector3d>(qvel + bd);
+      }
+      library_.step(model_, data_);
+      library_.kinematics(model_, data_);
+      library_.collision(model_, data_);
+      // Python's code for the step: a touch beginning, or a landing it must look for
+      const bool touch = state.ball != kResting && !state.touching && arm_contact();
+      const bool landing =
+          flying && !(position[2] - r > std::fabs(velocity[2]) * unit - 0.5 * g * unit * unit);
+      if (touch || landing) {
+        state.ticks = k + 1;
+        state.before_position = position;
+        state.before_velocity = velocity;
+        stop = PeriodStop::kStep;
+        return n + 1;
+      }
+    }
+    state.t = static_cast<double>(state.periods + 1) * dt;
+    state.periods += 1;
+    if (until_rest && state.ball != kFlying && at_rest()) {
+      stop = PeriodStop::kRest;
+      return n + 1;
+    }
+  }
+  return n;
+}
+
+}  // namespace flyswatter

@@ -1,0 +1,194 @@
+"""The MuJoCo backend's quiet control periods, run in the compiled core.
+
+Most control periods of a MuJoCo episode are quiet: the plate is out of the
+period's reach of the ball (or the ball lies in the basket), MuJoCo takes two
+1 ms steps, and between them the backend's Python code finds nothing to do (no
+touch of the ball begins, the flying ball cannot have reached the ground).
+:class:`QuietPeriods` runs such periods in one call into the compiled core
+(``cpp/mujoco_periods.cpp``): the servo's torque and the drive
+(:class:`~flyswatter.physics.mujoco.servo.JointServo`, compiled), the motors'
+command, the steps with the state's kinematics and contacts after each, and
+each period's record row. It calls the MuJoCo library the ``mujoco`` module
+has loaded, on the backend's own ``MjModel`` and ``MjData``.
+
+A period is quiet when :meth:`MujocoPhysics._near
+<flyswatter.physics.mujoco.backend.MujocoPhysics>` says no by its first two
+bounds, which the core computes in its order (the norms with the BLAS dot
+product NumPy's take); other periods run in Python. Within a quiet period, a
+step after which a moving body of the arm touches the ball, or after which
+the flying ball could have reached the ground, hands the period back: the
+backend's Python code processes that step and runs the rest of the period.
+The encoders' noise of the periods is drawn before the call, and the
+generator is left as drawing it period by period would leave it. The
+records, the torques and the servo's state are those of the periods run in
+Python, bit for bit (``tests/physics/mujoco/test_periods.py``).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+from scipy.linalg import cython_blas
+
+from flyswatter.config import WORLD
+from flyswatter.model.dynamics import _compiled_core, doubles
+from flyswatter.physics.ball import BallState
+from flyswatter.physics.base import Instant, Instants
+from flyswatter.trajectories.trajectory import Phase
+
+if TYPE_CHECKING:
+    from flyswatter.physics.mujoco.backend import MujocoPhysics
+
+# why a run of periods stopped (cpp/mujoco_periods.hpp's PeriodStop)
+STOPS = ("count", "near", "step", "rest", "time")
+_BALL = {BallState.WAITING: 0, BallState.FLYING: 1, BallState.RESTING: 2}
+_NO_NOISE = np.zeros((0, 6))
+HOLD_PERIODS = 1000  # the most periods of a held arm one call runs
+
+
+def library_path() -> str:
+    """The MuJoCo library the ``mujoco`` module loaded (its wheel's, beside the module)."""
+    return os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}")
+
+
+@dataclass(frozen=True)
+class QuietRun:
+    """The periods a call ran (see :meth:`QuietPeriods.run`).
+
+    Attributes:
+        periods: the periods started, one row each.
+        stop: why it stopped (one of :data:`STOPS`): ``"step"``, the last period is
+            unfinished, ``ticks`` of its coarse steps taken, the last of which needs the
+            backend's code; ``before`` is the ball's (position, velocity) at that step's
+            start.
+        rows: each period's start: (t (n,), q (n, 6), qd (n, 6), ball position (n, 3),
+            ball velocity (n, 3)).
+    """
+
+    periods: int
+    stop: str
+    ticks: int
+    before: tuple[np.ndarray, np.ndarray]
+    rows: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+    def instants(self, phase: Phase, first: int = 0) -> list[Instant]:
+        """The starts of the periods from ``first`` on, recorded with ``phase``."""
+        rows = (row[first:] for row in self.rows)
+        return [
+            Instant(float(t), q, qd, position, velocity, phase=phase)
+            for t, q, qd, position, velocity in zip(*rows, strict=True)
+        ]
+
+
+class QuietPeriods:
+    """A reset MuJoCo backend's quiet periods, in the compiled core.
+
+    Args:
+        physics: the backend, reset for its episode (its model, data and servo).
+        plate_corner: the plate's centre to a corner [m].
+        near: the slack of the near test [m] (the backend's ``NEAR``).
+        rest_speed: a joint slower than this has come to rest [rad/s].
+    """
+
+    def __init__(
+        self, physics: MujocoPhysics, plate_corner: float, near: float, rest_speed: float
+    ) -> None:
+        self.physics = physics
+        self._objects = (physics.model, physics.data)  # the core holds their addresses
+        self._core = _compiled_core().MujocoPeriods(
+            model=physics.model._address,
+            data=physics.data._address,
+            library=library_path(),
+            servo=physics.servo._core,
+            plate_geom=physics.plate_geom,
+            ball_geom=physics.ball_geom,
+            ball_qpos=physics.ball_qpos,
+            ball_dof=physics.ball_dof,
+            coarse_step=float(physics.coarse_step),
+            plate_reach=float(physics.plate_reach),
+            plate_corner=float(plate_corner),
+            ball_radius=float(WORLD.ball_radius),
+            near=float(near),
+            gravity=float(physics.scenario.gravity),
+            rest_speed=float(rest_speed),
+            ddot=cython_blas.__pyx_capi__["ddot"],
+        )
+
+    def run(
+        self,
+        dt: float,
+        command: np.ndarray,
+        acceleration: np.ndarray,
+        count: int,
+        max_time: float = np.inf,
+        until_rest: bool = False,
+    ) -> QuietRun:
+        """Run at most ``count`` quiet periods of one command from the backend's state.
+
+        The backend's clock, period count and peak torque ratio are advanced over the
+        periods finished. It stops before a period that is not quiet or that starts
+        after ``max_time``, within one whose step needs the backend's code, and, with
+        ``until_rest``, after one that leaves the ball not flying and the arm at rest.
+        """
+        physics = self.physics
+        perturbation = physics.perturbation
+        noise, rng = _NO_NOISE, physics._noise
+        if perturbation.joint_noise > 0.0:
+            drawn = rng.bit_generator.state
+            noise = rng.normal(0.0, perturbation.joint_noise, (count, 6))
+        n, stop, t, periods, peak, ticks, position, velocity, *rows = self._core.run(
+            t=physics.t, periods=physics.periods, ball=_BALL[physics.ball.state],
+            touching=physics.touching, peak=physics.peak_torque_ratio or 0.0,
+            command=doubles(command), acceleration=doubles(acceleration), dt=float(dt),
+            max_time=float(max_time), count=int(count), noise=noise,
+            **dict(zip(("kp", "kd", "observer_time", "authority"), physics.servo.gains(),
+                       strict=True)),
+            until_rest=until_rest,
+        )  # fmt: skip
+        if noise is not _NO_NOISE and n < count:  # the generator as n periods' draws leave it
+            rng.bit_generator.state = drawn
+            rng.normal(0.0, perturbation.joint_noise, (n, 6))
+        if n:
+            physics.t, physics.periods, physics.peak_torque_ratio = t, periods, peak
+        start = (position, velocity)
+        return QuietRun(n, STOPS[stop], ticks, start, tuple(rows))  # type: ignore[arg-type]
+
+    def hold(self, dt: float, until: float) -> tuple[Instants, list[Instant]] | None:
+        """The periods of the arm commanded to rest, at once (``Physics.hold``).
+
+        A period handed back within is finished here (its start among the events).
+        """
+        physics = self.physics
+        count = min(max(int((until - physics.t) / dt) + 2, 1), HOLD_PERIODS)
+        zero = np.zeros(6)
+        run = self.run(dt, zero, zero, count, until, until_rest=True)
+        if not run.periods:
+            return None
+        physics._phase = Phase.DONE
+        # an unfinished last period: its start is an event, before the rest of it
+        whole = run.periods - (run.stop == "step")
+        events = run.instants(Phase.DONE, whole)
+        self._finish(dt, run, events)
+        return Instants(*(row[:whole] for row in run.rows)), events
+
+    def period(
+        self, dt: float, command: np.ndarray, acceleration: np.ndarray, phase: Phase
+    ) -> list[Instant] | None:
+        """One period of the command, if it is quiet: its instants (None: nothing ran)."""
+        run = self.run(dt, command, acceleration, 1)
+        if not run.periods:
+            return None
+        out = run.instants(phase)
+        self._finish(dt, run, out)
+        return out
+
+    def _finish(self, dt: float, run: QuietRun, out: list[Instant]) -> None:
+        """The backend after a run: the period handed back finished, its instants in ``out``."""
+        if run.stop == "step":
+            self.physics._resume(dt, run, out)
+        else:
+            self.physics.q = self.physics.data.qpos[:6].copy()

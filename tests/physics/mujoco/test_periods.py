@@ -1,0 +1,139 @@
+"""The MuJoCo backend's compiled servo and quiet periods against the Python they replaced.
+
+The servo (``cpp/servo.cpp``) against the Python servo and drive it replaced
+(``tests/reference/servo.py``) on random sequences of periods, bit for bit; the
+compiled near test against the backend's own; and whole episodes with the quiet
+periods in the compiled core against the same episodes run period by period in
+Python with the reference servo, record and result bit for bit.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from flyswatter.config import UR10
+from flyswatter.evaluation.generators import random_scenarios
+from flyswatter.physics.ball import BallState
+from flyswatter.physics.mujoco import backend
+from flyswatter.physics.mujoco.backend import MujocoPhysics
+from flyswatter.physics.mujoco.periods import _BALL
+from flyswatter.physics.mujoco.servo import JointServo
+from flyswatter.physics.perturbation import Perturbation
+from flyswatter.simulation.registry import make_planner
+from flyswatter.simulation.system import System
+from flyswatter.trajectories.trajectory import Phase
+from helpers.episodes import assert_same_episodes
+from reference import servo as reference
+
+PERIODS = 10_000  # random periods through the compiled servo and the reference
+
+
+@pytest.fixture(scope="module")
+def precise():
+    return make_planner("precise")
+
+
+class ReferenceServo(reference.JointServo):
+    """The servo as it was in Python, with the backend's drive as it was."""
+
+    def gains(self):
+        return self.kp, self.kd, self.observer_time, self.authority
+
+    def drive(self, q, qd, tau):
+        return reference.drive(self, q, qd, tau)
+
+
+@pytest.mark.parametrize("delay_periods", [0, 2])
+def test_the_compiled_servo_is_the_python_one_bit_for_bit(precise, delay_periods):
+    """Random states, commands, accelerations, periods and gains, period after period: the
+    torques, the driven torques, their ratio (NaN with a NaN torque), the reference and the
+    disturbance estimate equal to the last bit."""
+    rng = np.random.default_rng(delay_periods)
+    q0 = rng.uniform(-3.0, 3.0, 6)
+    compiled = JointServo(precise.robot, q0, delay_periods)
+    python = ReferenceServo(precise.robot, q0, delay_periods)
+    limits = np.asarray(UR10.torque)
+    for k in range(PERIODS // 2):
+        if k % 500 == 0:  # now and then other gains, on both
+            kp, kd, observer_time, authority = rng.uniform([0, 0, 1e-3, 0], [1e3, 1e2, 0.1, 1])
+            for servo in (compiled, python):
+                servo.kp, servo.kd, servo.observer_time = kp, kd, observer_time
+                servo.authority = authority
+        q, qd = rng.uniform(-3.0, 3.0, 6), rng.uniform(-3.0, 3.0, 6)
+        command, acceleration = rng.uniform(-3.0, 3.0, 6), rng.uniform(-50.0, 50.0, 6)
+        dt = rng.uniform(1e-3, 5e-3)
+        tau = compiled.torque(q, qd, command, acceleration, dt)
+        np.testing.assert_array_equal(tau, python.torque(q, qd, command, acceleration, dt))
+        request = tau * rng.uniform(0.0, 3.0) if k % 97 else np.where(q > 0, np.nan, limits)
+        applied, ratio = compiled.drive(q, qd, request)
+        expected, expected_ratio = python.drive(q, qd, request)
+        np.testing.assert_array_equal(applied, expected)
+        np.testing.assert_equal(ratio, expected_ratio)
+        np.testing.assert_array_equal(compiled.reference, python.reference)
+        np.testing.assert_array_equal(compiled.disturbance, python.disturbance)
+
+
+def test_the_compiled_near_test_is_the_backends(precise):
+    """On random arm and ball states, the compiled core calls a period quiet exactly where
+    the backend's near test says no by its first two bounds (its exact plate-ball distance,
+    the third, made to say yes)."""
+    rng = np.random.default_rng(3)
+    physics = MujocoPhysics(precise.robot)
+    start = np.array(precise.config.start_pose)
+    scenario = random_scenarios(1, seed=0)[0].scenario()
+    physics.reset(scenario, start)
+    core = physics._quiet._core
+    exact = backend.plate_ball_distance
+    decided = 0  # periods the bounds did not call quiet
+    try:
+        backend.plate_ball_distance = lambda *args: -np.inf
+        for k in range(PERIODS):
+            data = physics.data
+            data.qpos[:6] = start + rng.uniform(-1.0, 1.0, 6)
+            data.qvel[:6] = rng.uniform(-3.0, 3.0, 6) * rng.uniform(0.0, 1.0)
+            mujoco.mj_forward(physics.model, data)
+            # the ball anywhere, or within a few plate sizes of the plate
+            around = data.geom_xpos[physics.plate_geom] if k % 2 else np.zeros(3)
+            spread = rng.uniform(0.05, 0.5) if k % 2 else 1.5
+            ball = around + rng.uniform(-spread, spread, 3)
+            data.qpos[physics.ball_qpos : physics.ball_qpos + 3] = ball
+            data.qvel[physics.ball_dof : physics.ball_dof + 3] = rng.uniform(-3.0, 3.0, 3)
+            mujoco.mj_forward(physics.model, data)
+            state = list(_BALL)[k % 3]
+            physics.ball.state, physics.touching = state, k % 7 == 0
+            dt = rng.uniform(1e-4, 4e-3)
+            quiet = core.quiet(_BALL[state], physics.touching, dt)
+            assert quiet == (not physics._near(dt))
+            decided += not quiet and state is not BallState.RESTING and not physics.touching
+    finally:
+        backend.plate_ball_distance = exact
+    assert decided > 0.05 * PERIODS  # the bounds' both answers are tested
+
+
+WORLDS = [
+    None,
+    Perturbation(torque_delay=0.002, joint_noise=1e-4, seed=7),
+    Perturbation(damping=0.5, armature=1.5, swatter_mass=1.2, torque_delay=0.004,
+                 joint_noise=2e-4, seed=11),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("world", WORLDS)
+def test_episodes_with_the_compiled_periods_are_the_python_ones(precise, world, monkeypatch):
+    """Whole episodes (nominal and perturbed, their encoder noise seeded): record and result
+    the same, bit for bit, as every period run in Python with the servo as it was."""
+    scenarios = [spec.scenario() for spec in random_scenarios(4, seed=1)[:2]]
+    for scenario in scenarios:
+        planned = System(planner=precise, physics="mujoco").plan(scenario)
+        compiled = System(planner=precise, physics="mujoco", perturbation=world)
+        fast = compiled.run(scenario, planned)
+        with monkeypatch.context() as patch:
+            patch.setattr(MujocoPhysics, "compiled", False)
+            patch.setattr(backend, "JointServo", ReferenceServo)
+            slow = System(planner=precise, physics="mujoco", perturbation=world)
+            python = slow.run(scenario, planned)
+        assert fast.hit and fast.record is not None
+        assert_same_episodes(fast, python)
+        assert np.any(fast.record.phase == int(Phase.DONE))
