@@ -39,7 +39,8 @@ nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp
                     cpp/command_torques.cpp cpp/command_torques_bindings.cpp
                     cpp/cubic_spline.cpp
                     cpp/stretch.cpp cpp/stretch_bindings.cpp
-                    cpp/servo.cpp cpp/mujoco_periods.cpp cpp/mujoco_bindings.cpp)
+                    cpp/servo.cpp cpp/mujoco_periods.cpp cpp/mujoco_stretch.cpp
+                    cpp/mujoco_bindings.cpp)
 target_compile_features(_flyswatter_core PRIVATE cxx_std_17)
 # the core computes with NumPy's roundings, operation by operation: no fused multiply-add
 # (which x86-64's baseline lacks, but other targets contract into)
@@ -62,7 +63,8 @@ execute_process(
   COMMAND "${Python_EXECUTABLE}" -c
           "import mujoco, os; print(os.path.join(os.path.dirname(mujoco.__file__), 'include'))"
   OUTPUT_VARIABLE MUJOCO_INCLUDE_DIR OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
-set_source_files_properties(cpp/mujoco_periods.cpp cpp/mujoco_bindings.cpp PROPERTIES
+set_source_files_properties(cpp/mujoco_periods.cpp cpp/mujoco_stretch.cpp cpp/mujoco_bindings.cpp
+                            PROPERTIES
                             INCLUDE_DIRECTORIES "${MUJOCO_INCLUDE_DIR}")
 target_link_libraries(_flyswatter_core PRIVATE ${CMAKE_DL_LIBS})
 # coal's target also names the Boost and octomap libraries it links itself: the module needs

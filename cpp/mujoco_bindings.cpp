@@ -11,9 +11,12 @@
 #include <string>
 #include <vector>
 
+#include "array_rows.hpp"
 #include "capsules.hpp"
 #include "mujoco_periods.hpp"
+#include "mujoco_stretch.hpp"
 #include "servo.hpp"
+#include "stretch_bindings.hpp"
 
 namespace nb = nanobind;
 
@@ -44,9 +47,9 @@ ServoGains gains_of(double kp, double kd, double observer_time, double authority
 }
 
 // The quiet periods of one episode's model and data, with the rows of its last run.
-class Periods {
+class QuietPeriods {
  public:
-  explicit Periods(MujocoPeriods periods) : periods_(periods) {}
+  explicit QuietPeriods(MujocoPeriods periods) : periods_(periods) {}
 
   nb::tuple run(double t, long periods, int ball, bool touching, double peak,
                 const Vector& command, const Vector& acceleration, double dt, double max_time,
@@ -94,9 +97,70 @@ class Periods {
     return periods_.quiet(state, dt);
   }
 
+ MujocoPeriods& core() { return periods_; }
+
  private:
   MujocoPeriods periods_;
   std::vector<double> t_, q_, qd_, ball_position_, ball_velocity_;
+};
+
+// A MuJoCo episode's stretches, with the rows of the last.
+class QuietStretch {
+ public:
+  QuietStretch(nb::handle stretch, QuietPeriods& periods, const Matrix& acceleration)
+      : stretch_(nb::borrow(stretch)),
+        core_(kinematic_stretch(stretch), periods.core(),
+              acceleration.shape(0) == 0 ? RowMatrixX6(0, 6)
+                                         : rows_of<RowMatrixX6>(acceleration, "acceleration", 6)) {}
+
+  nb::tuple run(const Vector& q, long period, const Vector& certified_q, const Vector& slack,
+                const Vector& revolved, long covered, double t, long periods, int ball,
+                bool touching, double torque_peak, std::size_t capacity, const Matrix& noise,
+                double kp, double kd, double observer_time, double authority,
+                const nb::object& exact) {
+    StretchState state =
+        stretch_state(stretch_, q, period, certified_q, slack, revolved, covered);
+    if (ball < kWaiting || ball > kResting) {
+      throw std::invalid_argument("the ball's state must be 0, 1 or 2");
+    }
+    if (noise.shape(0) != 0 && (noise.shape(0) < capacity || noise.shape(1) != 6)) {
+      throw std::invalid_argument("noise must be (0, 6) or (capacity, 6)");
+    }
+    PeriodState world;
+    world.t = t;
+    world.periods = periods;
+    world.ball = ball;
+    world.touching = touching;
+    world.peak = torque_peak;
+    t_.resize(capacity);
+    q_.resize(6 * capacity);
+    qd_.resize(6 * capacity);
+    ball_position_.resize(3 * capacity);
+    ball_velocity_.resize(3 * capacity);
+    phase_.resize(capacity);
+    const StretchRows rows{t_.data(), q_.data(), qd_.data(), ball_position_.data(),
+                           ball_velocity_.data(), phase_.data()};
+    int stop = 0;
+    const std::size_t n = core_.run(state, world, capacity,
+                                    noise.shape(0) != 0 ? noise.data() : nullptr,
+                                    gains_of(kp, kd, observer_time, authority), rows, stop,
+                                    exact_check(stretch_, exact));
+    auto* phases = new long[n > 0 ? n : 1];
+    std::copy(phase_.begin(), phase_.begin() + static_cast<std::ptrdiff_t>(n), phases);
+    nb::capsule owner(phases, [](void* p) noexcept { delete[] static_cast<long*>(p); });
+    return nb::make_tuple(
+        n, stop, state.covered, state.peak, world.t, world.periods, world.peak, world.ticks,
+        array_of(world.before_position.data(), 3), array_of(world.before_velocity.data(), 3),
+        array_of(t_.data(), n), array_of(q_.data(), n, 6), array_of(qd_.data(), n, 6),
+        array_of(ball_position_.data(), n, 3), array_of(ball_velocity_.data(), n, 3),
+        nb::ndarray<nb::numpy, long>(phases, {n}, owner));
+  }
+
+ private:
+  nb::object stretch_;  // the Python KinematicStretch whose core runs the commands
+  MujocoStretch core_;
+  std::vector<double> t_, q_, qd_, ball_position_, ball_velocity_;
+  std::vector<long> phase_;
 };
 
 }  // namespace
@@ -156,11 +220,11 @@ void bind_mujoco(nb::module_& m) {
           [](const JointServo& self) { return array_of(self.disturbance.data(), 6); },
           nb::rv_policy::move, "The observer's disturbance estimate [N m].");
 
-  nb::class_<Periods>(m, "MujocoPeriods",
+  nb::class_<QuietPeriods>(m, "MujocoPeriods",
                       "An episode's quiet MuJoCo control periods, run natively.")
       .def(
           "__init__",
-          [](Periods* self, std::uintptr_t model, std::uintptr_t data, const std::string& library,
+          [](QuietPeriods* self, std::uintptr_t model, std::uintptr_t data, const std::string& library,
              JointServo& servo, int plate_geom, int ball_geom, int ball_qpos, int ball_dof,
              double coarse_step, double plate_reach, double plate_corner, double ball_radius,
              double near, double gravity, double rest_speed, const nb::object& ddot) {
@@ -178,7 +242,7 @@ void bind_mujoco(nb::module_& m) {
             world.gravity = gravity;
             world.rest_speed = rest_speed;
             if (!(coarse_step > 0.0)) throw std::invalid_argument("coarse_step must be > 0");
-            new (self) Periods(MujocoPeriods(
+            new (self) QuietPeriods(MujocoPeriods(
                 reinterpret_cast<mjModel*>(model), reinterpret_cast<mjData*>(data),
                 MujocoLibrary(library), servo, world, routine<DotProduct>(ddot, "ddot")));
           },
@@ -193,7 +257,7 @@ void bind_mujoco(nb::module_& m) {
           "[s], the plate's reach, its centre-to-corner distance, the ball's radius, the "
           "near slack [m], the scenario's gravity [m/s^2], the rest speed [rad/s] and "
           "SciPy's ddot.")
-      .def("run", &Periods::run, nb::arg("t"), nb::arg("periods"), nb::arg("ball"),
+      .def("run", &QuietPeriods::run, nb::arg("t"), nb::arg("periods"), nb::arg("ball"),
            nb::arg("touching"), nb::arg("peak"), nb::arg("command"), nb::arg("acceleration"),
            nb::arg("dt"), nb::arg("max_time"), nb::arg("count"), nb::arg("noise"), nb::arg("kp"),
            nb::arg("kd"), nb::arg("observer_time"), nb::arg("authority"), nb::arg("until_rest"),
@@ -204,9 +268,31 @@ void bind_mujoco(nb::module_& m) {
            "Python, 3 at rest, 4 past max_time; t, periods, peak; the last period's steps "
            "taken and the ball's position and velocity before the last (stop 2); the rows t, "
            "q, qd, ball position, ball velocity).")
-      .def("quiet", &Periods::quiet, nb::arg("ball"), nb::arg("touching"), nb::arg("dt"),
+      .def("quiet", &QuietPeriods::quiet, nb::arg("ball"), nb::arg("touching"), nb::arg("dt"),
            "Whether the period of dt from the data's state is quiet (the backend's near test "
            "says no by its first two bounds), the ball in state 0/1/2, touching or not.");
+
+  nb::class_<QuietStretch>(m, "MujocoStretch",
+                      "A MuJoCo episode's quiet plan periods run natively, commands and "
+                      "filter included.")
+      .def(nb::init<nb::handle, QuietPeriods&, const Matrix&>(), nb::keep_alive<1, 3>(),
+           nb::arg("stretch"), nb::arg("periods"), nb::arg("acceleration"),
+           "The plan's KinematicStretch (its table and the filter's rates), the episode's "
+           "MujocoPeriods and the table's accelerations (n, 6) ((0, 6): none).")
+      .def("run", &QuietStretch::run, nb::arg("q"), nb::arg("period"), nb::arg("certified_q"),
+           nb::arg("slack"), nb::arg("revolved"), nb::arg("covered"), nb::arg("t"),
+           nb::arg("periods"), nb::arg("ball"), nb::arg("touching"), nb::arg("torque_peak"),
+           nb::arg("capacity"), nb::arg("noise"), nb::arg("kp"), nb::arg("kd"),
+           nb::arg("observer_time"), nb::arg("authority"), nb::arg("exact") = nb::none(),
+           "Runs quiet periods from period k at the measured q while none needs Python's "
+           "code, at most capacity: the filter's certificate and exact check as "
+           "KinematicStretch.run's; the backend's state (t, periods, ball state, touching, "
+           "peak torque ratio) as MujocoPeriods.run's, each period's noise a row of noise "
+           "(capacity, 6) ((0, 6): none). Returns (periods started, why it stopped "
+           "(KinematicStretch's reasons, 8 not quiet, 9 a step of the last period needs "
+           "Python), covered, peak speed ratio, t, periods, peak torque ratio, the last "
+           "period's steps taken and the ball's position and velocity before the last (stop "
+           "9), and the rows t, q, qd, ball position, ball velocity, phase).");
 }
 
 }  // namespace flyswatter

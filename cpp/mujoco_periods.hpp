@@ -100,6 +100,8 @@ class MujocoPeriods {
                   PeriodStop& stop);
 
   bool at_rest() const;
+  // the arm's joints now [rad]
+  Joints joints() const { return Eigen::Map<const Joints>(data_->qpos); }
 
  private:
   // np.linalg.norm of a 3-vector: the square root of BLAS's dot product

@@ -203,59 +203,83 @@ bool KinematicStretch::certified(const StretchState& state, const double* q_next
   return true;
 }
 
+bool KinematicStretch::due(const StretchState& state, int& phase, StretchStop& stop) const {
+  const long k = state.period;
+  const double t = static_cast<double>(k) * dt_;  // Python's world.t, periods * dt
+  if (!(t <= max_time_)) {
+    stop = StretchStop::kTimeLimit;
+    return false;
+  }
+  if (!(t < plan_end_) || k >= reference_.phase.size()) {
+    stop = StretchStop::kPlanEnd;
+    return false;
+  }
+  phase = reference_.phase[k];
+  if (phase == kDone) {
+    stop = StretchStop::kDone;
+    return false;
+  }
+  return true;
+}
+
+bool KinematicStretch::command(StretchState& state, int phase, const ExactCheck& exact,
+                               double* left, double* qd, double* q_next, bool& covered,
+                               StretchStop& stop) {
+  const long k = state.period;
+  // the controller: Controller.command's on its table row
+  const double* rotation = reference_.rotation.row(k).data();
+  const int info = tracking_.command(state.q.data(), phase == kHit ? 5 : 6,
+                                     reference_.qd.row(k).data(),
+                                     reference_.position.row(k).data(), rotation,
+                                     reference_.twist.row(k).data(), qd);
+  bool finite = info == 0, moving = false;
+  for (int i = 0; i < 6; ++i) {
+    finite = finite && std::isfinite(qd[i]);
+    moving = moving || qd[i] != 0.0;
+  }
+  if (!finite) {
+    stop = StretchStop::kCommand;
+    return false;
+  }
+  for (int i = 0; i < 6; ++i) q_next[i] = state.q[i] + qd[i] * dt_;
+  // the safety filter: the command its certificate covers passes; where it lapses, the
+  // filter's own check (which counts its period itself) must pass it unchanged
+  covered = filter_ && moving && state.filter_certified && certified(state, q_next, left);
+  if (filter_ && moving && !covered && !(exact && exact(state.q.data(), qd, k, state))) {
+    stop = StretchStop::kFilter;
+    return false;
+  }
+  return true;
+}
+
+double KinematicStretch::speed_ratio(const double* qd) const {
+  double ratio = std::abs(qd[0]) / speed_limit_[0];
+  for (int i = 1; i < 6; ++i) ratio = std::max(ratio, std::abs(qd[i]) / speed_limit_[i]);
+  return ratio;
+}
+
+void KinematicStretch::check_certificate(const StretchState& state) const {
+  if (state.filter_certified && (state.slack.size() != rates_.stacked.rows() ||
+                                 state.revolved.size() != rates_.revolved.rows())) {
+    throw std::invalid_argument("the certificate's slacks do not match the filter's rates");
+  }
+}
+
 std::size_t KinematicStretch::run(StretchState& state, const BallFlight& ball,
                                   std::size_t capacity, const StretchRows& rows,
                                   StretchStop& stop, const ExactCheck& exact) {
-  const auto slacks = rates_.stacked.rows();
-  if (state.filter_certified &&
-      (state.slack.size() != slacks || state.revolved.size() != rates_.revolved.rows())) {
-    throw std::invalid_argument("the certificate's slacks do not match the filter's rates");
-  }
-  Eigen::VectorXd left(slacks);
+  check_certificate(state);
+  Eigen::VectorXd left(rates_.stacked.rows());
   std::size_t done = 0;
   stop = StretchStop::kCapacity;
   while (done < capacity) {
     const long k = state.period;
-    const double t = static_cast<double>(k) * dt_;  // Python's world.t, periods * dt
-    if (!(t <= max_time_)) {
-      stop = StretchStop::kTimeLimit;
-      break;
-    }
-    if (!(t < plan_end_) || k >= reference_.phase.size()) {
-      stop = StretchStop::kPlanEnd;
-      break;
-    }
-    const int phase = reference_.phase[k];
-    if (phase == kDone) {
-      stop = StretchStop::kDone;
-      break;
-    }
-    // the controller: Controller.command's on its table row
-    double qd[6];
-    const double* rotation = reference_.rotation.row(k).data();
-    const int info = tracking_.command(state.q.data(), phase == kHit ? 5 : 6,
-                                       reference_.qd.row(k).data(),
-                                       reference_.position.row(k).data(), rotation,
-                                       reference_.twist.row(k).data(), qd);
-    bool finite = info == 0, moving = false;
-    for (const double v : qd) {
-      finite = finite && std::isfinite(v);
-      moving = moving || v != 0.0;
-    }
-    if (!finite) {
-      stop = StretchStop::kCommand;
-      break;
-    }
-    double q_next[6];
-    for (int i = 0; i < 6; ++i) q_next[i] = state.q[i] + qd[i] * dt_;
-    // the safety filter: the command its certificate covers passes; where it lapses, the
-    // filter's own check (which counts its period itself) must pass it unchanged
-    const bool covered = filter_ && moving && state.filter_certified &&
-                         certified(state, q_next, left.data());
-    if (filter_ && moving && !covered && !(exact && exact(state.q.data(), qd, k, state))) {
-      stop = StretchStop::kFilter;
-      break;
-    }
+    const double t = static_cast<double>(k) * dt_;
+    int phase = 0;
+    if (!due(state, phase, stop)) break;
+    double qd[6], q_next[6];
+    bool covered = false;
+    if (!command(state, phase, exact, left.data(), qd, q_next, covered, stop)) break;
     // the kinematic step: no touch (the gap certificate, or else the contact search)
     const GapCertificate before = state.gap;
     if (ball.state != BallFlight::kResting && !clear(state, ball, state.q.data(), qd, t)) {
@@ -270,9 +294,7 @@ std::size_t KinematicStretch::run(StretchState& state, const BallFlight& ball,
       break;
     }
     // the period runs: its start recorded, the state advanced
-    double ratio = std::abs(qd[0]) / speed_limit_[0];
-    for (int i = 1; i < 6; ++i) ratio = std::max(ratio, std::abs(qd[i]) / speed_limit_[i]);
-    state.peak = std::max(state.peak, ratio);
+    state.peak = std::max(state.peak, speed_ratio(qd));
     const Eigen::Vector3d where = ball.position(t), speed = ball.velocity(t);
     rows.t[done] = t;
     for (int i = 0; i < 6; ++i) {

@@ -145,6 +145,25 @@ class KinematicStretch {
   bool clear(StretchState& state, const BallFlight& ball, const double* q, const double* qd,
              double t);
 
+  // Whether period `state.period` is one the stretch may run by the clock, the plan and the
+  // table, with the table's phase of it in `phase`; else why not in `stop`.
+  bool due(const StretchState& state, int& phase, StretchStop& stop) const;
+
+  // That period's command qd (the controller's on its table row) and q_next = q + qd dt,
+  // if it is finite and the filter passes it unchanged (`covered`: by its certificate; else
+  // by `exact`, `left` (S,) the certificate's scratch); else why not in `stop`.
+  bool command(StretchState& state, int phase, const ExactCheck& exact, double* left,
+               double* qd, double* q_next, bool& covered, StretchStop& stop);
+
+  // max_i |qd_i| / limit_i: the command's speed ratio the episode reports
+  double speed_ratio(const double* qd) const;
+
+  // A ValueError if the state's certificate does not have the filter's slacks.
+  void check_certificate(const StretchState& state) const;
+
+  double dt() const { return dt_; }
+  long rows() const { return static_cast<long>(reference_.phase.size()); }
+
   // out (rows,) = A x of the row-major A (rows, 6), as NumPy's matmul computes it
   void product(const double* a, int rows, const double* x, double* out) const;
   // np.linalg.norm of a 3-vector: the square root of BLAS's dot product, as NumPy's

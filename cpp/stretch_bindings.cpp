@@ -77,15 +77,9 @@ class Stretch {
   nb::tuple run(const Vector& q, long period, const Vector& certified_q, const Vector& slack,
                 const Vector& revolved, long covered, const Vector& gap, const Vector& ball,
                 std::size_t capacity, const nb::object& exact) {
-    check_length(q, 6, "q");
     check_length(gap, 5, "gap");
     check_length(ball, 17, "ball");
-    if (period < 0) throw std::invalid_argument("the period must not be negative");
-    StretchState state;
-    state.q = Eigen::Map<const Vector6>(q.data());
-    state.period = period;
-    if (certified_q.shape(0) != 0) load_certificate(certified_q, slack, revolved, state);
-    state.covered = covered;
+    StretchState state = state_of(q, period, certified_q, slack, revolved, covered);
     const double* g = gap.data();
     state.gap.certified = g[0] != 0.0;
     state.gap.gap = g[1];
@@ -115,18 +109,7 @@ class Stretch {
     phase_.resize(capacity);
     const StretchRows rows{t_.data(), q_.data(), qd_.data(), ball_position_.data(),
                            ball_velocity_.data(), phase_.data()};
-    ExactCheck check;
-    if (!exact.is_none()) {
-      check = [this, &exact](const double* q, const double* qd, long k, StretchState& s) {
-        const nb::object out = exact(copy_of(q, 6), copy_of(qd, 6), s.covered, k);
-        s.covered = 0;  // counted by the filter now
-        if (out.is_none()) return false;
-        const auto certificate = nb::cast<std::tuple<Vector, Vector, Vector>>(out);
-        load_certificate(std::get<0>(certificate), std::get<1>(certificate),
-                         std::get<2>(certificate), s);
-        return true;
-      };
-    }
+    const ExactCheck check = check_of(exact);
     StretchStop stop = StretchStop::kCapacity;
     const std::size_t done = stretch_.run(state, flight, capacity, rows, stop, check);
     const GapCertificate& c = state.gap;
@@ -137,6 +120,37 @@ class Stretch {
         rows_copy(qd_, done, 6), rows_copy(ball_position_, done, 3),
         rows_copy(ball_velocity_, done, 3), rows_copy(phase_, done, 1));
   }
+
+  // The state of Python's arguments: the measured q (6,), the period, the filter's
+  // certificate ((0,): none) and the commands it covered since.
+  StretchState state_of(const Vector& q, long period, const Vector& certified_q,
+                        const Vector& slack, const Vector& revolved, long covered) const {
+    check_length(q, 6, "q");
+    if (period < 0) throw std::invalid_argument("the period must not be negative");
+    StretchState state;
+    state.q = Eigen::Map<const Vector6>(q.data());
+    state.period = period;
+    if (certified_q.shape(0) != 0) load_certificate(certified_q, slack, revolved, state);
+    state.covered = covered;
+    return state;
+  }
+
+  // The filter's exact check: Python's callable (None: none), which gives back its new
+  // certificate or None. The callable must outlive the check.
+  ExactCheck check_of(const nb::object& exact) const {
+    if (exact.is_none()) return {};
+    return [this, &exact](const double* q, const double* qd, long k, StretchState& s) {
+      const nb::object out = exact(copy_of(q, 6), copy_of(qd, 6), s.covered, k);
+      s.covered = 0;  // counted by the filter now
+      if (out.is_none()) return false;
+      const auto certificate = nb::cast<std::tuple<Vector, Vector, Vector>>(out);
+      load_certificate(std::get<0>(certificate), std::get<1>(certificate),
+                       std::get<2>(certificate), s);
+      return true;
+    };
+  }
+
+  KinematicStretch& core() { return stretch_; }
 
   // The filter's certificate (q_c (6,), slack (S,), revolved (R,)) into the state.
   void load_certificate(const Vector& certified_q, const Vector& slack, const Vector& revolved,
@@ -183,6 +197,20 @@ class Stretch {
 };
 
 }  // namespace
+
+KinematicStretch& kinematic_stretch(nb::handle stretch) {
+  return nb::cast<Stretch&>(stretch).core();
+}
+
+StretchState stretch_state(nb::handle stretch, const Vector& q, long period,
+                           const Vector& certified_q, const Vector& slack,
+                           const Vector& revolved, long covered) {
+  return nb::cast<Stretch&>(stretch).state_of(q, period, certified_q, slack, revolved, covered);
+}
+
+ExactCheck exact_check(nb::handle stretch, const nb::object& exact) {
+  return nb::cast<Stretch&>(stretch).check_of(exact);
+}
 
 void bind_stretch(nb::module_& m) {
   nb::class_<Stretch>(m, "KinematicStretch",

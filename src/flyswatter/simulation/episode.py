@@ -102,6 +102,10 @@ def run_episode(
     no_coast = -1  # the flight (by its impact count) the backend could not coast
     # the kinematic backend's periods that need no Python code run in the compiled core
     stretch = KinematicStretch.of(controller, plan, safety, world, dt, max_time, safety_filter)
+    if world.name == "mujoco":  # and MuJoCo's quiet ones
+        from flyswatter.physics.mujoco.stretch import MujocoStretch  # the mujoco extra's
+
+        stretch = MujocoStretch.of(controller, plan, safety, world, dt, max_time, safety_filter)
 
     while world.t <= max_time:
         t, q = world.t, world.q
@@ -119,6 +123,7 @@ def run_episode(
                 break
         if stretch is not None and stop_reason is None and t < plan_end:
             periods, peak, _ = stretch.run(recorder)
+            _record(recorder, stretch.events(), Phase.DONE)  # a period it finished otherwise
             if periods:  # they ran as this loop would have run them; on with the next one
                 peak_ratio, held = max(peak_ratio, peak), False
                 t, q = world.t, world.q

@@ -33,7 +33,7 @@ from flyswatter.config import UR10
 from flyswatter.controllers.base import Controller
 from flyswatter.controllers.tracking import CompiledTracking
 from flyswatter.model.dynamics import _compiled_core
-from flyswatter.physics.base import Physics
+from flyswatter.physics.base import Instant, Physics
 from flyswatter.physics.contact import GAP_MARGIN, PlateContact
 from flyswatter.physics.kinematic import KinematicPhysics
 from flyswatter.planning.base import Plan
@@ -62,13 +62,13 @@ class KinematicStretch:
         controller: Controller,
         plan: Plan,
         safety: SafetyFilter,
-        world: KinematicPhysics,
+        world: Physics,
         dt: float,
         max_time: float,
         filtered: bool,
     ) -> None:
         table = controller.table(plan, dt)
-        assert isinstance(world.contact, PlateContact)
+        half_extents, ball_radius, reach = self._plate(world)
         self.safety, self.world, self.dt, self.filtered_commands = safety, world, dt, filtered
         self._filtered: tuple[int, FilteredCommand] | None = None
         self.rows = len(table.phase)
@@ -88,9 +88,9 @@ class KinematicStretch:
             dt=float(dt),
             max_time=float(max_time),
             plan_end=float(plan.motion.duration),
-            half_extents=np.asarray(world.contact.half_extents, dtype=float),
-            ball_radius=float(world.contact.ball_radius),
-            reach=float(world.contact.reach),
+            half_extents=np.asarray(half_extents, dtype=float),
+            ball_radius=float(ball_radius),
+            reach=float(reach),
             gap_margin=GAP_MARGIN,
             dgemv=cython_blas.__pyx_capi__["dgemv"],
             ddot=cython_blas.__pyx_capi__["ddot"],
@@ -110,7 +110,8 @@ class KinematicStretch:
         """The episode's stretches, or None where its periods run only one by one.
 
         Only the kinematic backend with the plate contact has them (the seed contact
-        tests every hit period, and MuJoCo steps its own engine), and only a controller
+        tests every hit period; MuJoCo's are
+        :class:`~flyswatter.physics.mujoco.stretch.MujocoStretch`), and only a controller
         whose step is the compiled one.
         """
         if not isinstance(world, KinematicPhysics) or not isinstance(world.contact, PlateContact):
@@ -118,6 +119,17 @@ class KinematicStretch:
         if not isinstance(controller.tracking, CompiledTracking):
             return None
         return cls(controller, plan, safety, world, dt, max_time, filtered)
+
+    @staticmethod
+    def _plate(world: Physics) -> tuple[np.ndarray, float, float]:
+        """(half extents [m], ball radius [m], reach [m]): the plate contact's numbers."""
+        contact = world.contact  # type: ignore[attr-defined]
+        assert isinstance(contact, PlateContact)
+        return contact.half_extents, contact.ball_radius, contact.reach
+
+    def events(self) -> list[Instant]:
+        """The instants after the last run's rows (none here: its periods are whole)."""
+        return []
 
     def run(self, recorder: Recorder) -> tuple[int, float, str]:
         """Run the periods from the world's clock that need no Python code, and record them.
@@ -127,6 +139,7 @@ class KinematicStretch:
             stretch stopped: one of :data:`STOPS`).
         """
         world, safety = self.world, self.safety
+        assert isinstance(world, KinematicPhysics)
         start = world.periods
         certificate = safety.certificate
         if certificate is None:
@@ -170,6 +183,6 @@ class KinematicStretch:
         """The filter's answer for the world's present period, if a stretch asked for it."""
         kept = self._filtered
         self._filtered = None
-        if kept is None or kept[0] != self.world.periods:
+        if kept is None or kept[0] != self.world.periods:  # type: ignore[attr-defined]
             return None
         return kept[1]

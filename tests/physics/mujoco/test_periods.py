@@ -1,13 +1,16 @@
-"""The MuJoCo backend's compiled servo and quiet periods against the Python they replaced.
+"""The MuJoCo backend's compiled servo, quiet periods and stretches against the Python.
 
 The servo (``cpp/servo.cpp``) against the Python servo and drive it replaced
 (``tests/reference/servo.py``) on random sequences of periods, bit for bit; the
 compiled near test against the backend's own; and whole episodes with the quiet
-periods in the compiled core against the same episodes run period by period in
-Python with the reference servo, record and result bit for bit.
+periods and the plan's stretches in the compiled core against the same episodes
+run period by period in Python with the reference servo, record and result bit
+for bit.
 """
 
 from __future__ import annotations
+
+import collections
 
 import mujoco
 import numpy as np
@@ -20,6 +23,7 @@ from flyswatter.physics.mujoco import backend
 from flyswatter.physics.mujoco.backend import MujocoPhysics
 from flyswatter.physics.mujoco.periods import _BALL
 from flyswatter.physics.mujoco.servo import JointServo
+from flyswatter.physics.mujoco.stretch import MujocoStretch
 from flyswatter.physics.perturbation import Perturbation
 from flyswatter.simulation.registry import make_planner
 from flyswatter.simulation.system import System
@@ -84,7 +88,7 @@ def test_the_compiled_near_test_is_the_backends(precise):
     start = np.array(precise.config.start_pose)
     scenario = random_scenarios(1, seed=0)[0].scenario()
     physics.reset(scenario, start)
-    core = physics._quiet._core
+    core = physics.quiet_periods._core
     exact = backend.plate_ball_distance
     decided = 0  # periods the bounds did not call quiet
     try:
@@ -125,10 +129,20 @@ def test_episodes_with_the_compiled_periods_are_the_python_ones(precise, world, 
     """Whole episodes (nominal and perturbed, their encoder noise seeded): record and result
     the same, bit for bit, as every period run in Python with the servo as it was."""
     scenarios = [spec.scenario() for spec in random_scenarios(4, seed=1)[:2]]
+    stops = collections.Counter()
+    run = MujocoStretch.run
+
+    def counted(self, recorder):
+        periods, peak, stop = run(self, recorder)
+        stops[stop] += periods > 0
+        return periods, peak, stop
+
     for scenario in scenarios:
         planned = System(planner=precise, physics="mujoco").plan(scenario)
         compiled = System(planner=precise, physics="mujoco", perturbation=world)
-        fast = compiled.run(scenario, planned)
+        with monkeypatch.context() as patch:
+            patch.setattr(MujocoStretch, "run", counted)
+            fast = compiled.run(scenario, planned)
         with monkeypatch.context() as patch:
             patch.setattr(MujocoPhysics, "compiled", False)
             patch.setattr(backend, "JointServo", ReferenceServo)
@@ -137,3 +151,4 @@ def test_episodes_with_the_compiled_periods_are_the_python_ones(precise, world, 
         assert fast.hit and fast.record is not None
         assert_same_episodes(fast, python)
         assert np.any(fast.record.phase == int(Phase.DONE))
+    assert stops["near"] > 0  # the stretches ran up to the hit

@@ -196,7 +196,8 @@ class MujocoPhysics(Physics):
         self._pending: list[Instant] = []  # held back while the ball is in contact
         self._touch: Instant | None = None
         self._noise = np.random.default_rng(self.perturbation.seed)
-        self._quiet = QuietPeriods(self, _PLATE_CORNER, NEAR, REST_SPEED) if self.compiled else None
+        quiet = QuietPeriods(self, _PLATE_CORNER, NEAR, REST_SPEED) if self.compiled else None
+        self.quiet_periods = quiet  # the quiet periods in the compiled core (None: in Python)
 
     def _perturb(self, model: mujoco.MjModel) -> None:
         """Scale the executed arm's friction and rotor inertia, in this copy of the model.
@@ -291,9 +292,10 @@ class MujocoPhysics(Physics):
         self._phase = phase  # what the period's instants are recorded with
         out: list[Instant] = []
         a = np.zeros(6) if acceleration is None else acceleration
-        quiet = self._quiet.period(dt, qd, a, phase) if self._quiet is not None else None
-        if quiet is not None:
-            return quiet
+        quiet = self.quiet_periods
+        ran = quiet.period(dt, qd, a, phase) if quiet is not None else None
+        if ran is not None:
+            return ran
         data = self.data
         self._emit(out, self._instant(self.t))
         q, v = data.qpos[:6].copy(), data.qvel[:6].copy()
@@ -310,7 +312,7 @@ class MujocoPhysics(Physics):
 
     def hold(self, dt: float, until: float) -> tuple[Instants, list[Instant]] | None:
         """The quiet periods of the arm held at rest, at once (:meth:`Physics.hold`)."""
-        return None if self._quiet is None else self._quiet.hold(dt, until)
+        return None if self.quiet_periods is None else self.quiet_periods.hold(dt, until)
 
     def _resume(self, dt: float, run: QuietRun, out: list[Instant]) -> None:
         """Finish the period a quiet run handed back after its step ``run.ticks``."""
