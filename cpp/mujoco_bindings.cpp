@@ -51,7 +51,7 @@ class QuietPeriods {
  public:
   explicit QuietPeriods(MujocoPeriods periods) : periods_(periods) {}
 
-  nb::tuple run(double t, long periods, int ball, bool touching, double peak,
+  nb::tuple run(double t, long periods, int ball, bool touching, bool pending, double peak,
                 const Vector& command, const Vector& acceleration, double dt, double max_time,
                 std::size_t count, const Matrix& noise, double kp, double kd,
                 double observer_time, double authority, bool until_rest) {
@@ -67,6 +67,7 @@ class QuietPeriods {
     state.periods = periods;
     state.ball = ball;
     state.touching = touching;
+    state.pending = pending;
     state.peak = peak;
     t_.resize(count);
     q_.resize(6 * count);
@@ -81,20 +82,21 @@ class QuietPeriods {
                      dt, max_time, count, noise.shape(0) != 0 ? noise.data() : nullptr,
                      gains_of(kp, kd, observer_time, authority), until_rest, rows, stop);
     return nb::make_tuple(
-        n, static_cast<int>(stop), state.t, state.periods, state.peak, state.ticks,
-        array_of(state.before_position.data(), 3), array_of(state.before_velocity.data(), 3),
+        n, static_cast<int>(stop), state.t, state.periods, state.peak, state.ticks, state.fine,
+        state.step, array_of(state.before_position.data(), 3),
+        array_of(state.before_velocity.data(), 3),
         array_of(t_.data(), n), array_of(q_.data(), n, 6), array_of(qd_.data(), n, 6),
         array_of(ball_position_.data(), n, 3), array_of(ball_velocity_.data(), n, 3));
   }
 
-  bool quiet(int ball, bool touching, double dt) {
+  bool quiet(int ball, bool touching, double dt, double slack) {
     if (ball < kWaiting || ball > kResting) {
       throw std::invalid_argument("the ball's state must be 0, 1 or 2");
     }
     PeriodState state;
     state.ball = ball;
     state.touching = touching;
-    return periods_.quiet(state, dt);
+    return periods_.quiet(state, dt, slack);
   }
 
  MujocoPeriods& core() { return periods_; }
@@ -115,7 +117,8 @@ class QuietStretch {
 
   nb::tuple run(const Vector& q, long period, const Vector& certified_q, const Vector& slack,
                 const Vector& revolved, long covered, double t, long periods, int ball,
-                bool touching, double torque_peak, std::size_t capacity, const Matrix& noise,
+                bool touching, bool pending, double torque_peak, std::size_t capacity,
+                const Matrix& noise,
                 double kp, double kd, double observer_time, double authority,
                 const nb::object& exact) {
     StretchState state =
@@ -131,6 +134,7 @@ class QuietStretch {
     world.periods = periods;
     world.ball = ball;
     world.touching = touching;
+    world.pending = pending;
     world.peak = torque_peak;
     t_.resize(capacity);
     q_.resize(6 * capacity);
@@ -150,7 +154,8 @@ class QuietStretch {
     nb::capsule owner(phases, [](void* p) noexcept { delete[] static_cast<long*>(p); });
     return nb::make_tuple(
         n, stop, state.covered, state.peak, world.t, world.periods, world.peak, world.ticks,
-        array_of(world.before_position.data(), 3), array_of(world.before_velocity.data(), 3),
+        world.fine, world.step, array_of(world.before_position.data(), 3),
+        array_of(world.before_velocity.data(), 3),
         array_of(t_.data(), n), array_of(q_.data(), n, 6), array_of(qd_.data(), n, 6),
         array_of(ball_position_.data(), n, 3), array_of(ball_velocity_.data(), n, 3),
         nb::ndarray<nb::numpy, long>(phases, {n}, owner));
@@ -221,13 +226,18 @@ void bind_mujoco(nb::module_& m) {
           nb::rv_policy::move, "The observer's disturbance estimate [N m].");
 
   nb::class_<QuietPeriods>(m, "MujocoPeriods",
-                      "An episode's quiet MuJoCo control periods, run natively.")
+                          "An episode's MuJoCo control periods, run natively.")
       .def(
           "__init__",
           [](QuietPeriods* self, std::uintptr_t model, std::uintptr_t data, const std::string& library,
              JointServo& servo, int plate_geom, int ball_geom, int ball_qpos, int ball_dof,
-             double coarse_step, double plate_reach, double plate_corner, double ball_radius,
-             double near, double gravity, double rest_speed, const nb::object& ddot) {
+             double coarse_step, double plate_reach, double plate_corner,
+             const Vector& half_extents, double ball_radius, double near, double fine_step,
+             long medium_ticks, double near_medium, double gravity, double rest_speed,
+             const nb::object& ddot) {
+            if (half_extents.shape(0) != 3) {
+              throw std::invalid_argument("half_extents must have 3 values");
+            }
             if (model == 0 || data == 0) throw std::invalid_argument("null mjModel or mjData");
             MujocoWorld world;
             world.plate_geom = plate_geom;
@@ -237,8 +247,12 @@ void bind_mujoco(nb::module_& m) {
             world.coarse_step = coarse_step;
             world.plate_reach = plate_reach;
             world.plate_corner = plate_corner;
+            world.half_extents = Eigen::Map<const Eigen::Vector3d>(half_extents.data());
             world.ball_radius = ball_radius;
             world.near = near;
+            world.fine_step = fine_step;
+            world.medium_ticks = medium_ticks;
+            world.near_medium = near_medium;
             world.gravity = gravity;
             world.rest_speed = rest_speed;
             if (!(coarse_step > 0.0)) throw std::invalid_argument("coarse_step must be > 0");
@@ -249,50 +263,59 @@ void bind_mujoco(nb::module_& m) {
           nb::keep_alive<1, 5>(), nb::arg("model"), nb::arg("data"), nb::arg("library"),
           nb::arg("servo"), nb::arg("plate_geom"), nb::arg("ball_geom"), nb::arg("ball_qpos"),
           nb::arg("ball_dof"), nb::arg("coarse_step"), nb::arg("plate_reach"),
-          nb::arg("plate_corner"), nb::arg("ball_radius"), nb::arg("near"), nb::arg("gravity"),
+          nb::arg("plate_corner"), nb::arg("half_extents"), nb::arg("ball_radius"),
+          nb::arg("near"), nb::arg("fine_step"), nb::arg("medium_ticks"), nb::arg("near_medium"),
+          nb::arg("gravity"),
           nb::arg("rest_speed"), nb::arg("ddot"),
           "The addresses of an MjModel and its MjData (which the caller keeps alive), the "
           "path of the MuJoCo library the mujoco module loaded, the episode's servo, the "
           "plate's and the ball's geoms, the ball's qpos and dof addresses, the coarse step "
-          "[s], the plate's reach, its centre-to-corner distance, the ball's radius, the "
-          "near slack [m], the scenario's gravity [m/s^2], the rest speed [rad/s] and "
-          "SciPy's ddot.")
+          "[s], the plate's reach, its centre-to-corner distance, its box's half extents (3,), "
+          "the ball's radius, the "
+          "near slack [m], the fine step [s], the fine steps in a medium one and its near "
+          "slack [m], the scenario's gravity [m/s^2], the rest speed [rad/s] and SciPy's "
+          "ddot.")
       .def("run", &QuietPeriods::run, nb::arg("t"), nb::arg("periods"), nb::arg("ball"),
-           nb::arg("touching"), nb::arg("peak"), nb::arg("command"), nb::arg("acceleration"),
-           nb::arg("dt"), nb::arg("max_time"), nb::arg("count"), nb::arg("noise"), nb::arg("kp"),
-           nb::arg("kd"), nb::arg("observer_time"), nb::arg("authority"), nb::arg("until_rest"),
-           "Runs at most count quiet periods of the command (6,) and acceleration (6,) from "
-           "the backend's state (t, periods, ball state 0/1/2, touching, peak torque ratio), "
-           "each with its row of noise (count, 6) ((0, 6): none). Returns (periods started, "
-           "why it stopped: 0 count, 1 the next is not quiet, 2 a step of the last needs "
-           "Python, 3 at rest, 4 past max_time; t, periods, peak; the last period's steps "
-           "taken and the ball's position and velocity before the last (stop 2); the rows t, "
-           "q, qd, ball position, ball velocity).")
+           nb::arg("touching"), nb::arg("pending"), nb::arg("peak"), nb::arg("command"),
+           nb::arg("acceleration"), nb::arg("dt"), nb::arg("max_time"), nb::arg("count"),
+           nb::arg("noise"), nb::arg("kp"), nb::arg("kd"), nb::arg("observer_time"),
+           nb::arg("authority"), nb::arg("until_rest"),
+           "Runs at most count periods of the command (6,) and acceleration (6,) from the "
+           "backend's state (t, periods, ball state 0/1/2, touching, an impact's instants "
+           "held back, peak torque ratio), each with its row of noise (count, 6) ((0, 6): "
+           "none). Returns (periods started, why it stopped: 0 count, 1 Python holds the "
+           "next one's instants back, 2 a step of the last needs Python, 3 at rest, 4 past "
+           "max_time; t, periods, peak; the last period's steps taken, whether they were "
+           "fine, the last step [s] and the ball's position and velocity before it (stop 2); "
+           "the rows t, q, qd, ball position, ball velocity).")
       .def("quiet", &QuietPeriods::quiet, nb::arg("ball"), nb::arg("touching"), nb::arg("dt"),
-           "Whether the period of dt from the data's state is quiet (the backend's near test "
-           "says no by its first two bounds), the ball in state 0/1/2, touching or not.");
+           nb::arg("slack"),
+           "Whether the backend's near test of dt with slack [m] says no from the data's "
+           "state, the ball in state 0/1/2, touching or not.");
 
   nb::class_<QuietStretch>(m, "MujocoStretch",
-                      "A MuJoCo episode's quiet plan periods run natively, commands and "
-                      "filter included.")
+                           "A MuJoCo episode's plan periods run natively, commands and "
+                           "filter included.")
       .def(nb::init<nb::handle, QuietPeriods&, const Matrix&>(), nb::keep_alive<1, 3>(),
            nb::arg("stretch"), nb::arg("periods"), nb::arg("acceleration"),
            "The plan's KinematicStretch (its table and the filter's rates), the episode's "
            "MujocoPeriods and the table's accelerations (n, 6) ((0, 6): none).")
       .def("run", &QuietStretch::run, nb::arg("q"), nb::arg("period"), nb::arg("certified_q"),
            nb::arg("slack"), nb::arg("revolved"), nb::arg("covered"), nb::arg("t"),
-           nb::arg("periods"), nb::arg("ball"), nb::arg("touching"), nb::arg("torque_peak"),
-           nb::arg("capacity"), nb::arg("noise"), nb::arg("kp"), nb::arg("kd"),
-           nb::arg("observer_time"), nb::arg("authority"), nb::arg("exact") = nb::none(),
-           "Runs quiet periods from period k at the measured q while none needs Python's "
-           "code, at most capacity: the filter's certificate and exact check as "
-           "KinematicStretch.run's; the backend's state (t, periods, ball state, touching, "
-           "peak torque ratio) as MujocoPeriods.run's, each period's noise a row of noise "
-           "(capacity, 6) ((0, 6): none). Returns (periods started, why it stopped "
-           "(KinematicStretch's reasons, 8 not quiet, 9 a step of the last period needs "
-           "Python), covered, peak speed ratio, t, periods, peak torque ratio, the last "
-           "period's steps taken and the ball's position and velocity before the last (stop "
-           "9), and the rows t, q, qd, ball position, ball velocity, phase).");
+           nb::arg("periods"), nb::arg("ball"), nb::arg("touching"), nb::arg("pending"),
+           nb::arg("torque_peak"), nb::arg("capacity"), nb::arg("noise"), nb::arg("kp"),
+           nb::arg("kd"), nb::arg("observer_time"), nb::arg("authority"),
+           nb::arg("exact") = nb::none(),
+           "Runs periods from period k at the measured q while none needs Python's code, at "
+           "most capacity: the filter's certificate and exact check as KinematicStretch.run's; "
+           "the backend's state (t, periods, ball state, touching, held back, peak torque "
+           "ratio) as MujocoPeriods.run's, each period's noise a row of noise (capacity, 6) "
+           "((0, 6): none). Returns (periods started, why it stopped (KinematicStretch's "
+           "reasons, 8 Python holds the period's instants back, 9 a step of the last period "
+           "needs Python), covered, peak speed ratio, t, periods, peak torque ratio, the last "
+           "period's steps taken, whether fine, its last step [s] and the ball's position and "
+           "velocity before it (stop 9), and the rows t, q, qd, ball position, ball velocity, "
+           "phase).");
 }
 
 }  // namespace flyswatter

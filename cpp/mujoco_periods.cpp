@@ -44,6 +44,9 @@ MujocoPeriods::MujocoPeriods(mjModel* model, mjData* data, MujocoLibrary library
                              JointServo& servo, MujocoWorld world, DotProduct* ddot)
     : model_(model), data_(data), library_(library), servo_(servo), world_(world), ddot_(ddot) {
   const auto inside = [](int index, int size) { return index >= 0 && index < size; };
+  if (world.medium_ticks < 1 || !(world.fine_step > 0.0)) {
+    throw std::invalid_argument("the fine step and the medium step's ticks must be positive");
+  }
   if (model->nu != 6 || model->nv < 6 + 6 || !inside(world.plate_geom, model->ngeom) ||
       !inside(world.ball_geom, model->ngeom) || !inside(world.ball_qpos + 6, model->nq) ||
       !inside(world.ball_dof + 5, model->nv)) {
@@ -63,7 +66,7 @@ bool MujocoPeriods::at_rest() const {
   return true;
 }
 
-bool MujocoPeriods::quiet(const PeriodState& state, double dt) {
+bool MujocoPeriods::quiet(const PeriodState& state, double dt, double slack) {
   if (state.ball == kResting) return true;
   if (state.touching) return false;
   const double* centre = data_->geom_xpos + 3 * world_.plate_geom;
@@ -76,14 +79,32 @@ bool MujocoPeriods::quiet(const PeriodState& state, double dt) {
   double speeds = std::fabs(data_->qvel[0]);
   for (int i = 1; i < 6; ++i) speeds = speeds + std::fabs(data_->qvel[i]);
   const double fastest = world_.plate_reach * speeds + ball_speed;
-  if (sphere_gap > 2.0 * fastest * dt + world_.near) return true;
+  if (sphere_gap > 2.0 * fastest * dt + slack) return true;
   double twist[6];  // (angular, linear) at the plate's centre, world axes
   library_.object_velocity(model_, data_, mjOBJ_GEOM, world_.plate_geom, twist, 0);
   const double relative[3] = {twist[3] - ball_velocity[0], twist[4] - ball_velocity[1],
                               twist[5] - ball_velocity[2]};
   const double reach =
-      2.0 * (norm(relative) + norm(twist) * world_.plate_corner) * dt + world_.near;
-  return sphere_gap > reach;
+      2.0 * (norm(relative) + norm(twist) * world_.plate_corner) * dt + slack;
+  if (sphere_gap > reach) return true;
+  // geometry.plate_ball_distance: the ball's centre in the plate's frame (NumPy's einsum
+  // over the row-major rotation adds the products in order), the norm of the positive
+  // excess (its squares added in order) plus the largest excess where it is negative
+  const double* R = data_->geom_xmat + 9 * world_.plate_geom;
+  double excess[3], outside[3];
+  for (int i = 0; i < 3; ++i) {
+    const double local = (R[i] * offset[0] + R[3 + i] * offset[1]) + R[6 + i] * offset[2];
+    excess[i] = std::fabs(local) - world_.half_extents[i];
+    outside[i] = std::isnan(excess[i]) ? excess[i] : std::max(excess[i], 0.0);
+  }
+  const double squares = outside[0] * outside[0] + outside[1] * outside[1] + outside[2] * outside[2];
+  double largest = excess[0];  // NumPy's max: a NaN wins
+  for (int i = 1; i < 3; ++i) {
+    largest = std::isnan(largest) || std::isnan(excess[i]) ? NAN : std::max(largest, excess[i]);
+  }
+  const double inside = std::isnan(largest) ? largest : std::min(largest, 0.0);
+  const double gap = (std::sqrt(squares) + inside) - world_.ball_radius;
+  return !(gap < reach);
 }
 
 bool MujocoPeriods::arm_contact() const {
@@ -100,8 +121,8 @@ std::size_t MujocoPeriods::run(PeriodState& state, const Joints& command,
                                const Joints& acceleration, double dt, double max_time,
                                std::size_t count, const double* noise, const ServoGains& gains,
                                bool until_rest, const PeriodRows& rows, PeriodStop& stop) {
-  const double r = world_.ball_radius, g = world_.gravity, unit = world_.coarse_step;
-  const long ticks = std::max(1L, std::lround(std::nearbyint(dt / unit)));
+  const double r = world_.ball_radius, g = world_.gravity;
+  const double medium = world_.medium_ticks * world_.fine_step;  // MEDIUM_TICKS * fine_step
   double* qpos = data_->qpos;
   double* qvel = data_->qvel;
   const int bq = world_.ball_qpos, bd = world_.ball_dof;
@@ -112,10 +133,11 @@ std::size_t MujocoPeriods::run(PeriodState& state, const Joints& command,
       stop = PeriodStop::kTime;
       break;
     }
-    if (!quiet(state, dt)) {
-      stop = PeriodStop::kNear;
+    if (state.pending) {  // Python holds the period's instants back until the contact ends
+      stop = PeriodStop::kPending;
       break;
     }
+    const bool fine = !quiet(state, dt, world_.near);
     rows.t[n] = state.t;
     for (int i = 0; i < 6; ++i) {
       rows.q[6 * n + i] = qpos[i];
@@ -134,8 +156,17 @@ std::size_t MujocoPeriods::run(PeriodState& state, const Joints& command,
         servo_.drive(q, v, servo_.torque(q, v, command, acceleration, dt, gains), ratio);
     if (ratio > state.peak) state.peak = ratio;
     for (int i = 0; i < 6; ++i) data_->ctrl[i] = applied[i];
-    for (long k = 0; k < ticks; ++k) {
-      model_->opt.timestep = unit;
+    // MujocoPhysics._steps: the period in steps of `unit`; near the ball, the 10 us step
+    // only within a medium step's reach of a touch
+    const double unit = fine ? world_.fine_step : world_.coarse_step;
+    const long ticks = std::max(1L, std::lround(std::nearbyint(dt / unit)));
+    for (long k = 0; k < ticks;) {
+      long steps = 1;
+      if (fine && k + world_.medium_ticks <= ticks && quiet(state, medium, world_.near_medium)) {
+        steps = world_.medium_ticks;
+      }
+      const double h = static_cast<double>(steps) * unit;
+      model_->opt.timestep = h;
       const bool flying = state.ball == kFlying;
       Eigen::Vector3d position, velocity;
       if (flying) {
@@ -143,14 +174,17 @@ std::size_t MujocoPeriods::run(PeriodState& state, const Joints& command,
         velocity = Eigen::Map<const Eigen::Vector3d>(qvel + bd);
       }
       library_.step(model_, data_);
+      k += steps;
       library_.kinematics(model_, data_);
       library_.collision(model_, data_);
-      // Python's code for the step: a touch beginning, or a landing it must look for
-      const bool touch = state.ball != kResting && !state.touching && arm_contact();
+      // Python's code for the step: a touch beginning or ending, or a landing to look for
+      const bool touch = state.ball != kResting && arm_contact() != state.touching;
       const bool landing =
-          flying && !(position[2] - r > std::fabs(velocity[2]) * unit - 0.5 * g * unit * unit);
+          flying && !(position[2] - r > std::fabs(velocity[2]) * h - 0.5 * g * h * h);
       if (touch || landing) {
-        state.ticks = k + 1;
+        state.ticks = k;
+        state.fine = fine;
+        state.step = h;
         state.before_position = position;
         state.before_velocity = velocity;
         stop = PeriodStop::kStep;

@@ -1,14 +1,15 @@
-// The MuJoCo backend's quiet control periods run natively (flyswatter.physics.mujoco.periods):
-// a period far from the ball, whose 1 ms steps MuJoCo takes with nothing for the backend's
-// Python code to do between them: the servo's torque (servo.hpp), the motors' command, the
-// steps with the state's kinematics and contacts after each, and the period's record row.
+// The MuJoCo backend's control periods run natively (flyswatter.physics.mujoco.periods): the
+// periods whose steps MuJoCo takes with nothing for the backend's Python code to do between
+// them: the servo's torque (servo.hpp), the motors' command, MujocoPhysics._steps' steps (1 ms
+// away from the ball; near it 100 us, and 10 us within a medium step's reach of a touch, as
+// its near test says, computed in its order with the BLAS dot product NumPy's norm takes)
+// with the state's kinematics and contacts after each, and the period's record row.
 //
-// A period is quiet when MujocoPhysics._near(dt) says no by its first two bounds (the ball
-// at rest, or the plate's bounding sphere out of the period's reach), computed in its order
-// with the BLAS dot product NumPy's norm takes. Within a period, a step after which the ball
-// touches a moving body of the arm, or after which the flying ball could have reached the
-// ground, hands the period back to Python (which processes that step and runs the rest).
-// MuJoCo's functions are the library the mujoco module loaded, looked up in it by name.
+// A step after which a touch of the ball by a moving body of the arm begins or ends, or
+// after which the flying ball could have reached the ground, hands the period back to
+// Python (which processes that step and runs the rest); a period whose instants Python
+// holds back (an impact's contact in progress) is not run. MuJoCo's functions are the
+// library the mujoco module loaded, looked up in it by name.
 #pragma once
 
 #include <mujoco/mujoco.h>
@@ -41,8 +42,12 @@ struct MujocoWorld {
   double coarse_step = 0.0;   // [s]: MuJoCo's step away from the ball
   double plate_reach = 0.0;   // [m]: no plate point is farther from a joint axis
   double plate_corner = 0.0;  // [m]: the plate's centre to a corner
+  Eigen::Vector3d half_extents = Eigen::Vector3d::Zero();  // [m] of the plate's box
   double ball_radius = 0.0;   // [m]
   double near = 0.0;          // [m] of slack on twice a period's travel (NEAR)
+  double fine_step = 0.0;     // [s]: MuJoCo's step at a contact
+  long medium_ticks = 0;      // fine steps in a medium step (MEDIUM_TICKS)
+  double near_medium = 0.0;   // [m] of slack on twice a medium step's travel (NEAR_MEDIUM)
   double gravity = 0.0;       // [m/s^2]: the scenario's, which the flying ball feels
   double rest_speed = 0.0;    // [rad/s]: a joint slower than this has come to rest
 };
@@ -53,7 +58,7 @@ enum BallStateValue { kWaiting = 0, kFlying = 1, kResting = 2 };
 // Why a run of periods stopped.
 enum class PeriodStop {
   kCount = 0,  // it ran the periods asked
-  kNear = 1,   // the next period is not quiet: Python runs it
+  kPending = 1,  // Python holds the next period's instants back: it runs it
   kStep = 2,   // the last period is unfinished: a step of it needs Python's code
   kRest = 3,   // after the last period the ball is not flying and the arm is at rest
   kTime = 4,   // the clock is past the episode's end
@@ -65,9 +70,13 @@ struct PeriodState {
   long periods = 0;     // the periods run
   int ball = kWaiting;  // BallStateValue
   bool touching = false;
+  bool pending = false;  // an impact's instant is held back until its contact ends
   double peak = 0.0;    // the largest torque ratio asked so far
-  // kStep: the steps of the last period taken, and the ball before the last of them
+  // kStep: the last period's steps taken (in units of its step), fine or not, the last
+  // step's length [s], and the ball before it
   long ticks = 0;
+  bool fine = false;
+  double step = 0.0;
   Eigen::Vector3d before_position = Eigen::Vector3d::Zero();
   Eigen::Vector3d before_velocity = Eigen::Vector3d::Zero();
 };
@@ -86,11 +95,11 @@ class MujocoPeriods {
   MujocoPeriods(mjModel* model, mjData* data, MujocoLibrary library, JointServo& servo,
                 MujocoWorld world, DotProduct* ddot);
 
-  // _near(dt) is False by its first two bounds (the ball at rest, or out of the plate's
-  // bounding sphere's reach over the period).
-  bool quiet(const PeriodState& state, double dt);
+  // MujocoPhysics._near(dt, slack) is False: the ball at rest, or out of the plate's reach
+  // over dt.
+  bool quiet(const PeriodState& state, double dt, double slack);
 
-  // Runs at most `count` quiet periods of the command (qd, acceleration) from `state`, one
+  // Runs at most `count` periods of the command (qd, acceleration) from `state`, one
   // row each; `noise` (count, 6) is each period's encoder noise, or null. With `until_rest`
   // it stops after a period that leaves the ball not flying and the arm at rest. Returns
   // the periods started (the last unfinished if stop is kStep).

@@ -30,8 +30,8 @@ std::size_t MujocoStretch::run(StretchState& state, PeriodState& world, std::siz
       stop = static_cast<int>(why);
       break;
     }
-    if (!periods_.quiet(world, dt)) {
-      stop = kStretchNear;
+    if (world.pending) {
+      stop = kStretchPending;
       break;
     }
     double qd[6], q_next[6];

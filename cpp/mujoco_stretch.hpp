@@ -1,10 +1,10 @@
-// A stretch of a MuJoCo episode's quiet control periods run natively
-// (flyswatter.physics.mujoco.stretch): each period's command and the safety filter's verdict
-// as the kinematic stretch computes them (KinematicStretch::due and ::command: the
-// controller's compiled step on the plan's table, the filter's certificate or its exact check
-// called back), the plan's acceleration from the table, and the quiet MuJoCo period
-// (MujocoPeriods), until a period that needs Python's code: one the stretch would stop at, a
-// period near the ball, or a step of it that MujocoPeriods hands back.
+// A stretch of a MuJoCo episode's plan periods run natively (flyswatter.physics.mujoco.stretch):
+// each period's command and the safety filter's verdict as the kinematic stretch computes them
+// (KinematicStretch::due and ::command: the controller's compiled step on the plan's table,
+// the filter's certificate or its exact check called back), the plan's acceleration from the
+// table, and the MuJoCo period (MujocoPeriods), until a period that needs Python's code: one
+// the kinematic stretch would stop at, one whose instants Python holds back, or a step that
+// MujocoPeriods hands back.
 #pragma once
 
 #include <cstddef>
@@ -15,7 +15,7 @@
 namespace flyswatter {
 
 // Why a MuJoCo stretch stopped: a StretchStop's value, or one of these.
-constexpr int kStretchNear = 8;  // the period is not quiet
+constexpr int kStretchPending = 8;  // Python holds the period's instants back
 constexpr int kStretchStep = 9;  // the last period is unfinished: a step of it needs Python
 
 class MujocoStretch {

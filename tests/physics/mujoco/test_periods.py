@@ -80,27 +80,31 @@ def test_the_compiled_servo_is_the_python_one_bit_for_bit(precise, delay_periods
 
 
 def test_the_compiled_near_test_is_the_backends(precise):
-    """On random arm and ball states, the compiled core calls a period quiet exactly where
-    the backend's near test says no by its first two bounds (its exact plate-ball distance,
-    the third, made to say yes)."""
+    """On random arm and ball states (the ball anywhere, or within a few plate sizes of the
+    plate), the compiled near test says no exactly where the backend's does, for a period's
+    slack and a medium step's; each of its three tests decides some of them."""
     rng = np.random.default_rng(3)
     physics = MujocoPhysics(precise.robot)
     start = np.array(precise.config.start_pose)
-    scenario = random_scenarios(1, seed=0)[0].scenario()
-    physics.reset(scenario, start)
+    physics.reset(random_scenarios(1, seed=0)[0].scenario(), start)
     core = physics.quiet_periods._core
+    distances = []
     exact = backend.plate_ball_distance
-    decided = 0  # periods the bounds did not call quiet
+
+    def measured(*args):
+        distances.append(exact(*args))
+        return distances[-1]
+
+    quiet_at = {"bounds": 0, "distance": 0}
     try:
-        backend.plate_ball_distance = lambda *args: -np.inf
+        backend.plate_ball_distance = measured
         for k in range(PERIODS):
             data = physics.data
             data.qpos[:6] = start + rng.uniform(-1.0, 1.0, 6)
             data.qvel[:6] = rng.uniform(-3.0, 3.0, 6) * rng.uniform(0.0, 1.0)
             mujoco.mj_forward(physics.model, data)
-            # the ball anywhere, or within a few plate sizes of the plate
             around = data.geom_xpos[physics.plate_geom] if k % 2 else np.zeros(3)
-            spread = rng.uniform(0.05, 0.5) if k % 2 else 1.5
+            spread = rng.uniform(0.02, 0.5) if k % 2 else 1.5
             ball = around + rng.uniform(-spread, spread, 3)
             data.qpos[physics.ball_qpos : physics.ball_qpos + 3] = ball
             data.qvel[physics.ball_dof : physics.ball_dof + 3] = rng.uniform(-3.0, 3.0, 3)
@@ -108,12 +112,16 @@ def test_the_compiled_near_test_is_the_backends(precise):
             state = list(_BALL)[k % 3]
             physics.ball.state, physics.touching = state, k % 7 == 0
             dt = rng.uniform(1e-4, 4e-3)
-            quiet = core.quiet(_BALL[state], physics.touching, dt)
-            assert quiet == (not physics._near(dt))
-            decided += not quiet and state is not BallState.RESTING and not physics.touching
+            slack = backend.NEAR if k % 4 < 2 else backend.NEAR_MEDIUM  # a period's, a step's
+            asked = len(distances)
+            quiet = core.quiet(_BALL[state], physics.touching, dt, slack)
+            assert quiet == (not physics._near(dt, slack))
+            if quiet and state is not BallState.RESTING:
+                quiet_at["distance" if len(distances) > asked else "bounds"] += 1
     finally:
         backend.plate_ball_distance = exact
-    assert decided > 0.05 * PERIODS  # the bounds' both answers are tested
+    assert min(quiet_at.values()) > 0.02 * PERIODS
+    assert len(distances) - quiet_at["distance"] > 0.02 * PERIODS  # and near by distance
 
 
 WORLDS = [
@@ -151,4 +159,4 @@ def test_episodes_with_the_compiled_periods_are_the_python_ones(precise, world, 
         assert fast.hit and fast.record is not None
         assert_same_episodes(fast, python)
         assert np.any(fast.record.phase == int(Phase.DONE))
-    assert stops["near"] > 0  # the stretches ran up to the hit
+    assert stops["step"] > 0  # the stretches ran up to the touch, and handed it back

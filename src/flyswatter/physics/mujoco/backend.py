@@ -196,8 +196,10 @@ class MujocoPhysics(Physics):
         self._pending: list[Instant] = []  # held back while the ball is in contact
         self._touch: Instant | None = None
         self._noise = np.random.default_rng(self.perturbation.seed)
-        quiet = QuietPeriods(self, _PLATE_CORNER, NEAR, REST_SPEED) if self.compiled else None
-        self.quiet_periods = quiet  # the quiet periods in the compiled core (None: in Python)
+        self.quiet_periods: QuietPeriods | None = None  # the periods compiled (None: in Python)
+        if self.compiled:
+            numbers = (_PLATE_CORNER, NEAR, NEAR_MEDIUM, MEDIUM_TICKS, REST_SPEED)
+            self.quiet_periods = QuietPeriods(self, *numbers)
 
     def _perturb(self, model: mujoco.MjModel) -> None:
         """Scale the executed arm's friction and rotor inertia, in this copy of the model.
@@ -315,12 +317,11 @@ class MujocoPhysics(Physics):
         return None if self.quiet_periods is None else self.quiet_periods.hold(dt, until)
 
     def _resume(self, dt: float, run: QuietRun, out: list[Instant]) -> None:
-        """Finish the period a quiet run handed back after its step ``run.ticks``."""
-        h = self.coarse_step
-        t = self.t + run.ticks * h
+        """Finish the period a compiled run handed back after its step ``run.ticks``."""
+        t = self.t + run.ticks * (self.fine_step if run.fine else self.coarse_step)
         flying = self.ball.state is BallState.FLYING  # since the step's start
-        self._after_step(t, h, run.before if flying else None, out)
-        self._steps(dt, False, run.ticks, out)
+        self._after_step(t, run.step, run.before if flying else None, out)
+        self._steps(dt, run.fine, run.ticks, out)
         self._end_period(dt)
 
     def _end_period(self, dt: float) -> None:

@@ -1,27 +1,29 @@
-"""The MuJoCo backend's quiet control periods, run in the compiled core.
+"""The MuJoCo backend's control periods, run in the compiled core.
 
-Most control periods of a MuJoCo episode are quiet: the plate is out of the
-period's reach of the ball (or the ball lies in the basket), MuJoCo takes two
-1 ms steps, and between them the backend's Python code finds nothing to do (no
-touch of the ball begins, the flying ball cannot have reached the ground).
-:class:`QuietPeriods` runs such periods in one call into the compiled core
+Most control periods of a MuJoCo episode are quiet: between MuJoCo's steps the
+backend's Python code finds nothing to do (no touch of the ball begins or
+ends, the flying ball cannot have reached the ground). :class:`QuietPeriods`
+runs such periods in one call into the compiled core
 (``cpp/mujoco_periods.cpp``): the servo's torque and the drive
 (:class:`~flyswatter.physics.mujoco.servo.JointServo`, compiled), the motors'
-command, the steps with the state's kinematics and contacts after each, and
-each period's record row. It calls the MuJoCo library the ``mujoco`` module
-has loaded, on the backend's own ``MjModel`` and ``MjData``.
+command, the steps of :meth:`MujocoPhysics._steps
+<flyswatter.physics.mujoco.backend.MujocoPhysics>` (1 ms away from the ball;
+near it 100 us, and 10 us within a medium step's reach of a touch) with the
+state's kinematics and contacts after each, and each period's record row. It
+calls the MuJoCo library the ``mujoco`` module has loaded, on the backend's
+own ``MjModel`` and ``MjData``.
 
-A period is quiet when :meth:`MujocoPhysics._near
-<flyswatter.physics.mujoco.backend.MujocoPhysics>` says no by its first two
-bounds, which the core computes in its order (the norms with the BLAS dot
-product NumPy's take); other periods run in Python. Within a quiet period, a
-step after which a moving body of the arm touches the ball, or after which
-the flying ball could have reached the ground, hands the period back: the
-backend's Python code processes that step and runs the rest of the period.
-The encoders' noise of the periods is drawn before the call, and the
-generator is left as drawing it period by period would leave it. The
-records, the torques and the servo's state are those of the periods run in
-Python, bit for bit (``tests/physics/mujoco/test_periods.py``).
+The near tests are the backend's, which the core computes in its order (the
+norms with the BLAS dot product NumPy's take, the plate-ball distance's sums
+in NumPy's order). A step after which a touch by a moving body of the arm
+begins or ends, or after which the flying ball could have reached the ground,
+hands the period back: the backend's Python code processes that step and runs
+the rest of the period. A period whose instants the backend holds back (an
+impact's contact in progress) runs in Python. The encoders' noise of the
+periods is drawn before the call, and the generator is left as drawing it
+period by period would leave it. The records, the torques and the servo's
+state are those of the periods run in Python, bit for bit
+(``tests/physics/mujoco/test_periods.py``).
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ if TYPE_CHECKING:
     from flyswatter.physics.mujoco.backend import MujocoPhysics
 
 # why a run of periods stopped (cpp/mujoco_periods.hpp's PeriodStop)
-STOPS = ("count", "near", "step", "rest", "time")
+STOPS = ("count", "pending", "step", "rest", "time")
 _BALL = {BallState.WAITING: 0, BallState.FLYING: 1, BallState.RESTING: 2}
 _NO_NOISE = np.zeros((0, 6))
 HOLD_PERIODS = 1000  # the most periods of a held arm one call runs
@@ -62,9 +64,9 @@ class QuietRun:
     Attributes:
         periods: the periods started, one row each.
         stop: why it stopped (one of :data:`STOPS`): ``"step"``, the last period is
-            unfinished, ``ticks`` of its coarse steps taken, the last of which needs the
-            backend's code; ``before`` is the ball's (position, velocity) at that step's
-            start.
+            unfinished, ``ticks`` of its steps of the fine or the coarse step taken
+            (``fine``), the last of which, ``step`` [s] long, needs the backend's code;
+            ``before`` is the ball's (position, velocity) at that step's start.
         rows: each period's start: (t (n,), q (n, 6), qd (n, 6), ball position (n, 3),
             ball velocity (n, 3)).
     """
@@ -72,6 +74,8 @@ class QuietRun:
     periods: int
     stop: str
     ticks: int
+    fine: bool
+    step: float
     before: tuple[np.ndarray, np.ndarray]
     rows: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
@@ -90,12 +94,20 @@ class QuietPeriods:
     Args:
         physics: the backend, reset for its episode (its model, data and servo).
         plate_corner: the plate's centre to a corner [m].
-        near: the slack of the near test [m] (the backend's ``NEAR``).
+        near, near_medium: the slack of the near test of a period and of a medium
+            step [m] (the backend's ``NEAR`` and ``NEAR_MEDIUM``).
+        medium_ticks: the fine steps in a medium step (``MEDIUM_TICKS``).
         rest_speed: a joint slower than this has come to rest [rad/s].
     """
 
     def __init__(
-        self, physics: MujocoPhysics, plate_corner: float, near: float, rest_speed: float
+        self,
+        physics: MujocoPhysics,
+        plate_corner: float,
+        near: float,
+        near_medium: float,
+        medium_ticks: int,
+        rest_speed: float,
     ) -> None:
         self.physics = physics
         self._objects = (physics.model, physics.data)  # the core holds their addresses
@@ -111,8 +123,12 @@ class QuietPeriods:
             coarse_step=float(physics.coarse_step),
             plate_reach=float(physics.plate_reach),
             plate_corner=float(plate_corner),
+            half_extents=doubles(WORLD.plate_half_extents),
             ball_radius=float(WORLD.ball_radius),
             near=float(near),
+            fine_step=float(physics.fine_step),
+            medium_ticks=int(medium_ticks),
+            near_medium=float(near_medium),
             gravity=float(physics.scenario.gravity),
             rest_speed=float(rest_speed),
             ddot=cython_blas.__pyx_capi__["ddot"],
@@ -140,9 +156,10 @@ class QuietPeriods:
         if perturbation.joint_noise > 0.0:
             drawn = rng.bit_generator.state
             noise = rng.normal(0.0, perturbation.joint_noise, (count, 6))
-        n, stop, t, periods, peak, ticks, position, velocity, *rows = self._core.run(
+        n, stop, t, periods, peak, ticks, fine, step, position, velocity, *rows = self._core.run(
             t=physics.t, periods=physics.periods, ball=_BALL[physics.ball.state],
-            touching=physics.touching, peak=physics.peak_torque_ratio or 0.0,
+            touching=physics.touching, pending=physics._touch is not None,
+            peak=physics.peak_torque_ratio or 0.0,
             command=doubles(command), acceleration=doubles(acceleration), dt=float(dt),
             max_time=float(max_time), count=int(count), noise=noise,
             **dict(zip(("kp", "kd", "observer_time", "authority"), physics.servo.gains(),
@@ -155,7 +172,7 @@ class QuietPeriods:
         if n:
             physics.t, physics.periods, physics.peak_torque_ratio = t, periods, peak
         start = (position, velocity)
-        return QuietRun(n, STOPS[stop], ticks, start, tuple(rows))  # type: ignore[arg-type]
+        return QuietRun(n, STOPS[stop], ticks, fine, step, start, tuple(rows))  # type: ignore[arg-type]
 
     def hold(self, dt: float, until: float) -> tuple[Instants, list[Instant]] | None:
         """The periods of the arm commanded to rest, at once (``Physics.hold``).

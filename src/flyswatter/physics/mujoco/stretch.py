@@ -1,22 +1,23 @@
-"""Stretches of a MuJoCo episode's quiet plan periods, run in the compiled core.
+"""Stretches of a MuJoCo episode's plan periods, run in the compiled core.
 
 While the plan runs, most periods of a MuJoCo episode need no Python code:
 the controller's command from the plan's reference table (the compiled
 tracking step), the safety filter's certificate covering it, and a quiet
-period of the engine (:mod:`~flyswatter.physics.mujoco.periods`: the plate
-out of reach of the ball). :class:`MujocoStretch` runs such periods one after
-another in one call into the compiled core (``cpp/mujoco_stretch.cpp``): the
-command and the filter as the kinematic stretch computes them
+period of the engine (:mod:`~flyswatter.physics.mujoco.periods`).
+:class:`MujocoStretch` runs such periods one after another in one call into
+the compiled core (``cpp/mujoco_stretch.cpp``): the command and the filter as
+the kinematic stretch computes them
 (:class:`~flyswatter.simulation.stretch.KinematicStretch`, whose table, rates
 and exact-check callback it shares), the plan's acceleration from the table,
 and the MuJoCo period. It stops at the first period that needs the episode's
 own code: one the kinematic stretch would stop at (a command the filter
-changes, the end of the plan or of the episode's time), a period near the
-ball, or one a step of which the backend's code must see (a touch by the arm,
-a possible landing; that period is finished here, and its instants are
-:meth:`MujocoStretch.events`). The records, the filter's counts, the servo's
-state and the encoders' noise draws are those of the periods run one by one
-(``tests/physics/mujoco/test_periods.py`` compares whole episodes).
+changes, the end of the plan or of the episode's time), one whose instants
+the backend holds back, or one a step of which the backend's code must see (a
+touch beginning or ending, a possible landing; that period is finished here,
+and its instants are :meth:`MujocoStretch.events`). The records, the filter's
+counts, the servo's state and the encoders' noise draws are those of the
+periods run one by one (``tests/physics/mujoco/test_periods.py`` compares
+whole episodes).
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from flyswatter.simulation.stretch import KinematicStretch
 from flyswatter.trajectories.trajectory import Phase
 
 # why a stretch stopped (cpp/mujoco_stretch.hpp): the kinematic stretch's reasons, or these
-STOPS = (*KINEMATIC_STOPS, "near", "step")
+STOPS = (*KINEMATIC_STOPS, "pending", "step")
 _NO_ACCELERATION = np.zeros((0, 6))
 STRETCH_PERIODS = 500  # the most periods one call runs (the noise it draws ahead)
 
@@ -106,9 +107,8 @@ class MujocoStretch(KinematicStretch):
         world, safety = self.world, self.safety
         assert isinstance(world, MujocoPhysics) and world.quiet_periods is not None
         self._events = []
-        ball = _BALL[world.ball.state]
-        if not world.quiet_periods._core.quiet(ball, world.touching, self.dt):
-            return 0, 0.0, "near"  # as the core would stop, before the command (no draws)
+        if world._touch is not None:  # as the core would stop, before the command (no draws)
+            return 0, 0.0, "pending"
         start = world.periods
         capacity = min(max(self.rows - start, 0), STRETCH_PERIODS)
         certificate = safety.certificate
@@ -120,10 +120,10 @@ class MujocoStretch(KinematicStretch):
             drawn = rng.bit_generator.state
             noise = rng.normal(0.0, perturbation.joint_noise, (capacity, 6))
         kp, kd, observer_time, authority = world.servo.gains()
-        n, stop, covered, peak, t, periods, torque_peak, ticks, *rest = self._mujoco.run(
+        n, stop, covered, peak, t, periods, torque_peak, *rest = self._mujoco.run(
             q=doubles(world.q), period=start, certified_q=certified_q, slack=slack,
             revolved=revolved, covered=0, t=world.t, periods=world.periods,
-            ball=ball, touching=world.touching,
+            ball=_BALL[world.ball.state], touching=world.touching, pending=False,
             torque_peak=world.peak_torque_ratio or 0.0, capacity=capacity, noise=noise, kp=kp,
             kd=kd, observer_time=observer_time, authority=authority,
             exact=self._exact if self.filtered_commands else None,
@@ -131,7 +131,7 @@ class MujocoStretch(KinematicStretch):
         if noise is not _NO_NOISE and n < capacity:  # as n periods' draws leave it
             rng.bit_generator.state = drawn
             rng.normal(0.0, perturbation.joint_noise, (n, 6))
-        position, velocity, times, q, qd, where, speed, phase = rest
+        ticks, fine, step, position, velocity, times, q, qd, where, speed, phase = rest
         if n:
             recorder.extend(t=times, q=q, qd=qd, ball_pos=where, ball_vel=speed, phase=phase)
             safety.count_covered(covered)
@@ -139,8 +139,8 @@ class MujocoStretch(KinematicStretch):
             if STOPS[stop] == "step":  # finish the period handed back
                 world._phase = Phase(int(phase[-1]))
                 rows = (times, q, qd, where, speed)
-                world._resume(self.dt, QuietRun(n, "step", ticks, (position, velocity), rows),
-                              self._events)  # fmt: skip
+                run = QuietRun(n, "step", ticks, fine, step, (position, velocity), rows)
+                world._resume(self.dt, run, self._events)
             else:
                 world.q = world.data.qpos[:6].copy()
         return n, peak, STOPS[stop]
