@@ -142,12 +142,14 @@ class QuietPeriods:
         count: int,
         max_time: float = np.inf,
         until_rest: bool = False,
+        held_back: bool = False,
     ) -> QuietRun:
-        """Run at most ``count`` quiet periods of one command from the backend's state.
+        """Run at most ``count`` periods of one command from the backend's state.
 
         The backend's clock, period count and peak torque ratio are advanced over the
-        periods finished. It stops before a period that is not quiet or that starts
-        after ``max_time``, within one whose step needs the backend's code, and, with
+        periods finished. It stops before a period that starts after ``max_time`` or
+        whose instants the backend holds back (unless the caller holds them back too:
+        ``held_back``), within one whose step needs the backend's code, and, with
         ``until_rest``, after one that leaves the ball not flying and the arm at rest.
         """
         physics = self.physics
@@ -158,7 +160,7 @@ class QuietPeriods:
             noise = rng.normal(0.0, perturbation.joint_noise, (count, 6))
         n, stop, t, periods, peak, ticks, fine, step, position, velocity, *rows = self._core.run(
             t=physics.t, periods=physics.periods, ball=_BALL[physics.ball.state],
-            touching=physics.touching, pending=physics._touch is not None,
+            touching=physics.touching, pending=physics._touch is not None and not held_back,
             peak=physics.peak_torque_ratio or 0.0,
             command=doubles(command), acceleration=doubles(acceleration), dt=float(dt),
             max_time=float(max_time), count=int(count), noise=noise,
@@ -195,11 +197,15 @@ class QuietPeriods:
     def period(
         self, dt: float, command: np.ndarray, acceleration: np.ndarray, phase: Phase
     ) -> list[Instant] | None:
-        """One period of the command, if it is quiet: its instants (None: nothing ran)."""
-        run = self.run(dt, command, acceleration, 1)
+        """One period of the command: its instants (None: nothing ran).
+
+        Its start is held back as the backend holds instants back in a contact.
+        """
+        run = self.run(dt, command, acceleration, 1, held_back=True)
         if not run.periods:
             return None
-        out = run.instants(phase)
+        out: list[Instant] = []
+        self.physics._emit(out, run.instants(phase)[0])
         self._finish(dt, run, out)
         return out
 
