@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "array_rows.hpp"
@@ -46,10 +47,23 @@ ServoGains gains_of(double kp, double kd, double observer_time, double authority
   return ServoGains{kp, kd, observer_time, authority};
 }
 
-// The quiet periods of one episode's model and data, with the rows of its last run.
+// An object of the mujoco module's type `name` (MjModel, MjData)?
+bool is_mujoco(const nb::object& object, const char* name) {
+  const nb::handle type = object.type();
+  return nb::cast<std::string>(type.attr("__module__")) == "mujoco._structs" &&
+         nb::cast<std::string>(type.attr("__name__")) == name;
+}
+
+std::uintptr_t address_of(const nb::object& object) {
+  return nb::cast<std::uintptr_t>(object.attr("_address"));
+}
+
+// The periods of one episode's model and data (kept alive here), with the rows of its last
+// run.
 class QuietPeriods {
  public:
-  explicit QuietPeriods(MujocoPeriods periods) : periods_(periods) {}
+  QuietPeriods(nb::object model, nb::object data, MujocoPeriods periods)
+      : model_(std::move(model)), data_(std::move(data)), periods_(periods) {}
 
   nb::tuple run(double t, long periods, int ball, bool touching, bool pending, double peak,
                 const Vector& command, const Vector& acceleration, double dt, double max_time,
@@ -102,6 +116,7 @@ class QuietPeriods {
  MujocoPeriods& core() { return periods_; }
 
  private:
+  nb::object model_, data_;  // the mujoco objects whose structs the periods step
   MujocoPeriods periods_;
   std::vector<double> t_, q_, qd_, ball_position_, ball_velocity_;
 };
@@ -229,7 +244,8 @@ void bind_mujoco(nb::module_& m) {
                           "An episode's MuJoCo control periods, run natively.")
       .def(
           "__init__",
-          [](QuietPeriods* self, std::uintptr_t model, std::uintptr_t data, const std::string& library,
+          [](QuietPeriods* self, const nb::object& model, const nb::object& data,
+             const std::string& library,
              JointServo& servo, int plate_geom, int ball_geom, int ball_qpos, int ball_dof,
              double coarse_step, double plate_reach, double plate_corner,
              const Vector& half_extents, double ball_radius, double near, double fine_step,
@@ -238,7 +254,10 @@ void bind_mujoco(nb::module_& m) {
             if (half_extents.shape(0) != 3) {
               throw std::invalid_argument("half_extents must have 3 values");
             }
-            if (model == 0 || data == 0) throw std::invalid_argument("null mjModel or mjData");
+            if (!is_mujoco(model, "MjModel") || !is_mujoco(data, "MjData") ||
+                address_of(data.attr("model")) != address_of(model)) {
+              throw std::invalid_argument("model and data must be an MjModel and its MjData");
+            }
             MujocoWorld world;
             world.plate_geom = plate_geom;
             world.ball_geom = ball_geom;
@@ -256,9 +275,11 @@ void bind_mujoco(nb::module_& m) {
             world.gravity = gravity;
             world.rest_speed = rest_speed;
             if (!(coarse_step > 0.0)) throw std::invalid_argument("coarse_step must be > 0");
-            new (self) QuietPeriods(MujocoPeriods(
-                reinterpret_cast<mjModel*>(model), reinterpret_cast<mjData*>(data),
-                MujocoLibrary(library), servo, world, routine<DotProduct>(ddot, "ddot")));
+            new (self) QuietPeriods(
+                model, data,
+                MujocoPeriods(reinterpret_cast<mjModel*>(address_of(model)),
+                              reinterpret_cast<mjData*>(address_of(data)), MujocoLibrary(library),
+                              servo, world, routine<DotProduct>(ddot, "ddot")));
           },
           nb::keep_alive<1, 5>(), nb::arg("model"), nb::arg("data"), nb::arg("library"),
           nb::arg("servo"), nb::arg("plate_geom"), nb::arg("ball_geom"), nb::arg("ball_qpos"),
@@ -267,7 +288,7 @@ void bind_mujoco(nb::module_& m) {
           nb::arg("near"), nb::arg("fine_step"), nb::arg("medium_ticks"), nb::arg("near_medium"),
           nb::arg("gravity"),
           nb::arg("rest_speed"), nb::arg("ddot"),
-          "The addresses of an MjModel and its MjData (which the caller keeps alive), the "
+          "An MjModel and its MjData (the mujoco module's), the "
           "path of the MuJoCo library the mujoco module loaded, the episode's servo, the "
           "plate's and the ball's geoms, the ball's qpos and dof addresses, the coarse step "
           "[s], the plate's reach, its centre-to-corner distance, its box's half extents (3,), "

@@ -11,15 +11,18 @@ for bit.
 from __future__ import annotations
 
 import collections
+import copy
 
 import mujoco
 import numpy as np
 import pytest
+from scipy.linalg import cython_blas
 
 from flyswatter.config import UR10
 from flyswatter.evaluation.generators import random_scenarios
 from flyswatter.physics.ball import BallState
 from flyswatter.physics.mujoco import backend
+from flyswatter.physics.mujoco import periods as periods_module
 from flyswatter.physics.mujoco.backend import MujocoPhysics
 from flyswatter.physics.mujoco.periods import _BALL
 from flyswatter.physics.mujoco.servo import JointServo
@@ -160,3 +163,41 @@ def test_episodes_with_the_compiled_periods_are_the_python_ones(precise, world, 
         assert_same_episodes(fast, python)
         assert np.any(fast.record.phase == int(Phase.DONE))
     assert stops["step"] > 0  # the stretches ran up to the touch, and handed it back
+
+
+def test_the_compiled_core_refuses_what_does_not_fit(precise):
+    """Wrong shapes, states and objects are ValueErrors, not crashes."""
+    physics = MujocoPhysics(precise.robot)
+    physics.reset(random_scenarios(1, seed=0)[0].scenario(), np.array(precise.config.start_pose))
+    servo, periods = physics.servo._core, physics.quiet_periods._core
+    with pytest.raises(ValueError, match="6 values"):
+        servo.torque(np.zeros(5), np.zeros(6), np.zeros(6), np.zeros(6), 0.002, 1, 1, 1, 1)
+    with pytest.raises(ValueError, match="delay_periods"):
+        type(servo)(precise.robot.dynamics._core, np.zeros(6), np.ones(6), -1)
+    arguments = dict(
+        t=0.0, periods=0, ball=0, touching=False, pending=False, peak=0.0, command=np.zeros(6),
+        acceleration=np.zeros(6), dt=0.002, max_time=1.0, count=2, noise=np.zeros((0, 6)),
+        kp=1.0, kd=1.0, observer_time=1.0, authority=0.1, until_rest=False,
+    )  # fmt: skip
+    wrongs = [
+        ({"ball": 3}, "0, 1 or 2"),
+        ({"noise": np.zeros((1, 6))}, "noise"),
+        ({"dt": 0.0}, "dt > 0"),
+        ({"command": np.zeros(7)}, "6 values"),
+    ]
+    for wrong, message in wrongs:
+        with pytest.raises(ValueError, match=message):
+            periods.run(**(arguments | wrong))
+    other = mujoco.MjData(copy.copy(physics.model))
+    numbers = dict(
+        library=periods_module.library_path(), servo=servo, plate_geom=physics.plate_geom,
+        ball_geom=physics.ball_geom, ball_qpos=physics.ball_qpos, ball_dof=physics.ball_dof,
+        coarse_step=1e-3, plate_reach=1.0, plate_corner=0.1, half_extents=np.ones(3),
+        ball_radius=0.03, near=0.002, fine_step=1e-5, medium_ticks=10, near_medium=2e-4,
+        gravity=-9.81, rest_speed=1e-3, ddot=cython_blas.__pyx_capi__["ddot"],
+    )  # fmt: skip
+    for model, data in ((physics.model._address, physics.data), (physics.model, other)):
+        with pytest.raises(ValueError, match="MjModel and its MjData"):
+            type(periods)(model=model, data=data, **numbers)
+    with pytest.raises(ValueError, match="not loaded"):
+        type(periods)(model=physics.model, data=physics.data, **(numbers | {"library": "x.so"}))

@@ -110,10 +110,9 @@ class QuietPeriods:
         rest_speed: float,
     ) -> None:
         self.physics = physics
-        self._objects = (physics.model, physics.data)  # the core holds their addresses
         self._core = _compiled_core().MujocoPeriods(
-            model=physics.model._address,
-            data=physics.data._address,
+            model=physics.model,
+            data=physics.data,
             library=library_path(),
             servo=physics.servo._core,
             plate_geom=physics.plate_geom,
