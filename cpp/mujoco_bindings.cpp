@@ -103,6 +103,20 @@ class QuietPeriods {
         array_of(ball_position_.data(), n, 3), array_of(ball_velocity_.data(), n, 3));
   }
 
+  nb::tuple steps(int ball, bool touching, double dt, bool fine, long ticks) {
+    if (ball < kWaiting || ball > kResting) {
+      throw std::invalid_argument("the ball's state must be 0, 1 or 2");
+    }
+    if (!(dt > 0.0) || ticks < 0) throw std::invalid_argument("dt > 0 and ticks >= 0");
+    PeriodState state;
+    state.ball = ball;
+    state.touching = touching;
+    const bool handed = periods_.steps(state, dt, fine, ticks);
+    return nb::make_tuple(handed, state.ticks, state.step,
+                          array_of(state.before_position.data(), 3),
+                          array_of(state.before_velocity.data(), 3));
+  }
+
   bool quiet(int ball, bool touching, double dt, double slack) {
     if (ball < kWaiting || ball > kResting) {
       throw std::invalid_argument("the ball's state must be 0, 1 or 2");
@@ -309,6 +323,11 @@ void bind_mujoco(nb::module_& m) {
            "max_time; t, periods, peak; the last period's steps taken, whether they were "
            "fine, the last step [s] and the ball's position and velocity before it (stop 2); "
            "the rows t, q, qd, ball position, ball velocity).")
+      .def("steps", &QuietPeriods::steps, nb::arg("ball"), nb::arg("touching"), nb::arg("dt"),
+           nb::arg("fine"), nb::arg("ticks"),
+           "The rest of a period of dt from its step `ticks` on (fine: of the fine step), "
+           "the motors' command as it is: (whether a step of it needs Python, the steps "
+           "taken, the last step [s], the ball's position and velocity before it).")
       .def("quiet", &QuietPeriods::quiet, nb::arg("ball"), nb::arg("touching"), nb::arg("dt"),
            nb::arg("slack"),
            "Whether the backend's near test of dt with slack [m] says no from the data's "

@@ -121,8 +121,6 @@ std::size_t MujocoPeriods::run(PeriodState& state, const Joints& command,
                                const Joints& acceleration, double dt, double max_time,
                                std::size_t count, const double* noise, const ServoGains& gains,
                                bool until_rest, const PeriodRows& rows, PeriodStop& stop) {
-  const double r = world_.ball_radius, g = world_.gravity;
-  const double medium = world_.medium_ticks * world_.fine_step;  // MEDIUM_TICKS * fine_step
   double* qpos = data_->qpos;
   double* qvel = data_->qvel;
   const int bq = world_.ball_qpos, bd = world_.ball_dof;
@@ -156,40 +154,9 @@ std::size_t MujocoPeriods::run(PeriodState& state, const Joints& command,
         servo_.drive(q, v, servo_.torque(q, v, command, acceleration, dt, gains), ratio);
     if (ratio > state.peak) state.peak = ratio;
     for (int i = 0; i < 6; ++i) data_->ctrl[i] = applied[i];
-    // MujocoPhysics._steps: the period in steps of `unit`; near the ball, the 10 us step
-    // only within a medium step's reach of a touch
-    const double unit = fine ? world_.fine_step : world_.coarse_step;
-    const long ticks = std::max(1L, std::lround(std::nearbyint(dt / unit)));
-    for (long k = 0; k < ticks;) {
-      long steps = 1;
-      if (fine && k + world_.medium_ticks <= ticks && quiet(state, medium, world_.near_medium)) {
-        steps = world_.medium_ticks;
-      }
-      const double h = static_cast<double>(steps) * unit;
-      model_->opt.timestep = h;
-      const bool flying = state.ball == kFlying;
-      Eigen::Vector3d position, velocity;
-      if (flying) {
-        position = Eigen::Map<const Eigen::Vector3d>(qpos + bq);
-        velocity = Eigen::Map<const Eigen::Vector3d>(qvel + bd);
-      }
-      library_.step(model_, data_);
-      k += steps;
-      library_.kinematics(model_, data_);
-      library_.collision(model_, data_);
-      // Python's code for the step: a touch beginning or ending, or a landing to look for
-      const bool touch = state.ball != kResting && arm_contact() != state.touching;
-      const bool landing =
-          flying && !(position[2] - r > std::fabs(velocity[2]) * h - 0.5 * g * h * h);
-      if (touch || landing) {
-        state.ticks = k;
-        state.fine = fine;
-        state.step = h;
-        state.before_position = position;
-        state.before_velocity = velocity;
-        stop = PeriodStop::kStep;
-        return n + 1;
-      }
+    if (steps(state, dt, fine, 0)) {
+      stop = PeriodStop::kStep;
+      return n + 1;
     }
     state.t = static_cast<double>(state.periods + 1) * dt;
     state.periods += 1;
@@ -199,6 +166,48 @@ std::size_t MujocoPeriods::run(PeriodState& state, const Joints& command,
     }
   }
   return n;
+}
+
+bool MujocoPeriods::steps(PeriodState& state, double dt, bool fine, long k) {
+  // MujocoPhysics._steps: the period in steps of `unit`; near the ball, the 10 us step only
+  // within a medium step's reach of a touch
+  const double r = world_.ball_radius, g = world_.gravity;
+  const double medium = world_.medium_ticks * world_.fine_step;  // MEDIUM_TICKS * fine_step
+  const double unit = fine ? world_.fine_step : world_.coarse_step;
+  const long ticks = std::max(1L, std::lround(std::nearbyint(dt / unit)));
+  const double* qpos = data_->qpos + world_.ball_qpos;
+  const double* qvel = data_->qvel + world_.ball_dof;
+  while (k < ticks) {
+    long n = 1;
+    if (fine && k + world_.medium_ticks <= ticks && quiet(state, medium, world_.near_medium)) {
+      n = world_.medium_ticks;
+    }
+    const double h = static_cast<double>(n) * unit;
+    model_->opt.timestep = h;
+    const bool flying = state.ball == kFlying;
+    Eigen::Vector3d position, velocity;
+    if (flying) {
+      position = Eigen::Map<const Eigen::Vector3d>(qpos);
+      velocity = Eigen::Map<const Eigen::Vector3d>(qvel);
+    }
+    library_.step(model_, data_);
+    k += n;
+    library_.kinematics(model_, data_);
+    library_.collision(model_, data_);
+    // Python's code for the step: a touch beginning or ending, or a landing to look for
+    const bool touch = state.ball != kResting && arm_contact() != state.touching;
+    const bool landing =
+        flying && !(position[2] - r > std::fabs(velocity[2]) * h - 0.5 * g * h * h);
+    if (touch || landing) {
+      state.ticks = k;
+      state.fine = fine;
+      state.step = h;
+      state.before_position = position;
+      state.before_velocity = velocity;
+      return true;
+    }
+  }
+  return false;
 }
 
 }  // namespace flyswatter

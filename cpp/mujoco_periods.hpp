@@ -108,6 +108,10 @@ class MujocoPeriods {
                   const ServoGains& gains, bool until_rest, const PeriodRows& rows,
                   PeriodStop& stop);
 
+  // The period's steps from its step k on (in units of the fine step if `fine`, else the
+  // coarse one) until one Python's code must see (true: `state` says which) or its end.
+  bool steps(PeriodState& state, double dt, bool fine, long k);
+
   bool at_rest() const;
   // the arm's joints now [rad]
   Joints joints() const { return Eigen::Map<const Joints>(data_->qpos); }

@@ -294,8 +294,7 @@ class MujocoPhysics(Physics):
         self._phase = phase  # what the period's instants are recorded with
         out: list[Instant] = []
         a = np.zeros(6) if acceleration is None else acceleration
-        quiet = self.quiet_periods
-        ran = quiet.period(dt, qd, a, phase) if quiet is not None else None
+        ran = self.quiet_periods.period(dt, qd, a, phase) if self.quiet_periods else None
         if ran is not None:
             return ran
         data = self.data
@@ -318,10 +317,13 @@ class MujocoPhysics(Physics):
 
     def _resume(self, dt: float, run: QuietRun, out: list[Instant]) -> None:
         """Finish the period a compiled run handed back after its step ``run.ticks``."""
-        t = self.t + run.ticks * (self.fine_step if run.fine else self.coarse_step)
-        flying = self.ball.state is BallState.FLYING  # since the step's start
-        self._after_step(t, run.step, run.before if flying else None, out)
-        self._steps(dt, run.fine, run.ticks, out)
+        handed: QuietRun | None = run
+        while handed is not None:  # each step handed back seen here, the others compiled
+            t = self.t + handed.ticks * (self.fine_step if run.fine else self.coarse_step)
+            flying = self.ball.state is BallState.FLYING  # since the step's start
+            self._after_step(t, handed.step, handed.before if flying else None, out)
+            assert self.quiet_periods is not None
+            handed = self.quiet_periods.steps(dt, handed)
         self._end_period(dt)
 
     def _end_period(self, dt: float) -> None:

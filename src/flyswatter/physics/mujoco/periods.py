@@ -28,6 +28,7 @@ state are those of the periods run in Python, bit for bit
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -207,6 +208,21 @@ class QuietPeriods:
         self.physics._emit(out, run.instants(phase)[0])
         self._finish(dt, run, out)
         return out
+
+    def steps(self, dt: float, run: QuietRun) -> QuietRun | None:
+        """The rest of the period ``run`` handed back, after the backend saw its step.
+
+        Returns:
+            The run with the step it hands back now (its ``ticks``, ``step`` and
+            ``before``), or None: the period's steps are all taken.
+        """
+        physics = self.physics
+        handed, ticks, step, position, velocity = self._core.steps(
+            _BALL[physics.ball.state], physics.touching, float(dt), run.fine, run.ticks
+        )
+        if not handed:
+            return None
+        return dataclasses.replace(run, ticks=ticks, step=step, before=(position, velocity))
 
     def _finish(self, dt: float, run: QuietRun, out: list[Instant]) -> None:
         """The backend after a run: the period handed back finished, its instants in ``out``."""
