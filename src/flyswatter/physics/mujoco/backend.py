@@ -99,8 +99,8 @@ class MujocoPhysics(Physics):
     Attributes:
         peak_torque_ratio: max over periods and joints of the torque the servo
             asked for over the motor's limit (above 1: the motor saturated).
-        compiled: the quiet periods in the compiled core (:mod:`~flyswatter.physics.
-            mujoco.periods`; off: all in Python, for tests that replace the servo's torque).
+        compiled: run the periods in the compiled core (off: all in Python, for the
+            tests that replace the servo's torque).
         tolerances: the contract's (:data:`~flyswatter.safety.promise.CONTRACT`:
             1 ms, 1 mm/s, 1 mm, 0.5 mm), not loosened for the engine: the soft
             contact, the fitted impact law and the torque-driven tracking make an
@@ -289,7 +289,7 @@ class MujocoPhysics(Physics):
     ) -> list[Instant]:
         """Run [t, t + dt]: one servo torque, then MuJoCo's steps; the instants to record.
 
-        A quiet period runs in the compiled core (:mod:`~flyswatter.physics.mujoco.periods`).
+        It runs in the compiled core (:mod:`~flyswatter.physics.mujoco.periods`) if ``compiled``.
         """
         self._phase = phase  # what the period's instants are recorded with
         out: list[Instant] = []
