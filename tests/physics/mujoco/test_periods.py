@@ -135,12 +135,9 @@ WORLDS = [
 ]  # fmt: skip
 
 
-@pytest.mark.parametrize("world", WORLDS)
-def test_episodes_with_the_compiled_periods_are_the_python_ones(precise, world, monkeypatch):
-    """Whole episodes (nominal and perturbed, their encoder noise seeded): record and result
-    the same, bit for bit, as every period run in Python with the servo as it was."""
-    scenarios = [spec.scenario() for spec in random_scenarios(4, seed=1)[:2]]
-    stops = collections.Counter()
+def _compared(planner, scenario, world, monkeypatch, stops):
+    """The episode run with the compiled periods, after asserting it is the Python one."""
+    planned = System(planner=planner, physics="mujoco").plan(scenario)
     run = MujocoStretch.run
 
     def counted(self, recorder):
@@ -148,21 +145,40 @@ def test_episodes_with_the_compiled_periods_are_the_python_ones(precise, world, 
         stops[stop] += periods > 0
         return periods, peak, stop
 
-    for scenario in scenarios:
-        planned = System(planner=precise, physics="mujoco").plan(scenario)
-        compiled = System(planner=precise, physics="mujoco", perturbation=world)
-        with monkeypatch.context() as patch:
-            patch.setattr(MujocoStretch, "run", counted)
-            fast = compiled.run(scenario, planned)
-        with monkeypatch.context() as patch:
-            patch.setattr(MujocoPhysics, "compiled", False)
-            patch.setattr(backend, "JointServo", ReferenceServo)
-            slow = System(planner=precise, physics="mujoco", perturbation=world)
-            python = slow.run(scenario, planned)
+    with monkeypatch.context() as patch:
+        patch.setattr(MujocoStretch, "run", counted)
+        fast = System(planner=planner, physics="mujoco", perturbation=world).run(scenario, planned)
+    with monkeypatch.context() as patch:
+        patch.setattr(MujocoPhysics, "compiled", False)
+        patch.setattr(backend, "JointServo", ReferenceServo)
+        slow = System(planner=planner, physics="mujoco", perturbation=world)
+        python = slow.run(scenario, planned)
+    assert_same_episodes(fast, python)
+    return fast
+
+
+@pytest.mark.parametrize("world", WORLDS)
+def test_episodes_with_the_compiled_periods_are_the_python_ones(precise, world, monkeypatch):
+    """Whole episodes (nominal and perturbed, their encoder noise seeded): record and result
+    the same, bit for bit, as every period run in Python with the servo as it was."""
+    stops: collections.Counter = collections.Counter()
+    for spec in random_scenarios(4, seed=1)[:2]:
+        fast = _compared(precise, spec.scenario(), world, monkeypatch, stops)
         assert fast.hit and fast.record is not None
-        assert_same_episodes(fast, python)
         assert np.any(fast.record.phase == int(Phase.DONE))
     assert stops["step"] > 0  # the stretches ran up to the touch, and handed it back
+
+
+def test_more_episodes_with_the_compiled_periods_are_the_python_ones(precise, monkeypatch):
+    """Six more random scenarios of precise mode and three of seed mode (no acceleration
+    fed forward, the seed contact), each the same as in Python, bit for bit."""
+    stops: collections.Counter = collections.Counter()
+    seed = make_planner("seed")
+    specs = random_scenarios(12, seed=5)
+    for planner, chosen in ((precise, specs[:6]), (seed, specs[6:9])):
+        for spec in chosen:
+            _compared(planner, spec.scenario(), None, monkeypatch, stops)
+    assert sum(stops.values()) > 0
 
 
 def test_the_compiled_core_refuses_what_does_not_fit(precise):
