@@ -5,10 +5,13 @@
 Plans n random scenarios (bench_random's) once per backend, then runs every
 episode ``repeat`` times from its plan and keeps the fastest run, split into
 its parts: the
-physics backend's periods, the tracking controller, the safety filter, the
-recording, and the episode's closing measurements (self-distance and
-clearances over the record). Prints the real-time factor (simulated seconds
-over wall seconds, planning excluded) and each part's share.
+physics backend's periods, the stretches of periods run in the compiled core
+(controller, filter certificate and physics), the tracking controller, the
+safety filter, the recording, and the episode's closing measurements
+(self-distance and clearances over the record); a part called from within
+another (the filter's exact checks from a stretch) counts for itself only.
+Prints the real-time factor (simulated seconds over wall seconds, planning
+excluded) and each part's share.
 """
 
 from __future__ import annotations
@@ -21,15 +24,20 @@ from flyswatter.controllers.base import Controller
 from flyswatter.evaluation.generators import random_scenarios
 from flyswatter.physics.kinematic import KinematicPhysics
 from flyswatter.physics.mujoco.backend import MujocoPhysics
+from flyswatter.physics.mujoco.stretch import MujocoStretch
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.safety_filter import SafetyFilter
 from flyswatter.safety.self_collision import SelfCollision
 from flyswatter.simulation import episode as simulation
+from flyswatter.simulation.stretch import KinematicStretch
 from flyswatter.simulation.system import System
 
 PARTS = (
     (MujocoPhysics, "step", "physics periods"),
+    (MujocoPhysics, "hold", "physics periods"),
     (KinematicPhysics, "step", "physics periods"),
+    (KinematicStretch, "run", "compiled stretches"),
+    (MujocoStretch, "run", "compiled stretches"),
     (Controller, "command", "controller"),
     (SafetyFilter, "__call__", "safety filter"),
     (SelfCollision, "episode_minimum", "closing measurements"),
@@ -37,15 +45,23 @@ PARTS = (
 )
 
 
+_NESTED: list[float] = []  # the time of the timed calls within each timed call under way
+
+
 def _timed(spent: collections.Counter, owner, name: str, label: str) -> None:
+    """Time ``owner.name`` as ``label``: its own time, less that of timed calls within it."""
     function = getattr(owner, name)
 
     def wrapper(*args, **kwargs):
         started = time.perf_counter()
+        _NESTED.append(0.0)
         try:
             return function(*args, **kwargs)
         finally:
-            spent[label] += time.perf_counter() - started
+            elapsed = time.perf_counter() - started
+            spent[label] += elapsed - _NESTED.pop()
+            if _NESTED:
+                _NESTED[-1] += elapsed
 
     setattr(owner, name, wrapper)
 
