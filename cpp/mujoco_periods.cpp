@@ -48,7 +48,8 @@ MujocoPeriods::MujocoPeriods(mjModel* model, mjData* data, MujocoLibrary library
     throw std::invalid_argument("the fine step and the medium step's ticks must be positive");
   }
   if (model->nu != 6 || model->nv < 6 + 6 || !inside(world.plate_geom, model->ngeom) ||
-      !inside(world.ball_geom, model->ngeom) || !inside(world.ball_qpos + 6, model->nq) ||
+      !inside(world.ball_geom, model->ngeom) || !inside(world.ball_qpos, model->nq) ||
+      !inside(world.ball_qpos + 6, model->nq) || !inside(world.ball_dof, model->nv) ||
       !inside(world.ball_dof + 5, model->nv)) {
     throw std::invalid_argument("the model is not the arm's with its six motors and the ball");
   }
@@ -111,7 +112,8 @@ bool MujocoPeriods::arm_contact() const {
   for (int k = 0; k < data_->ncon; ++k) {
     const int* pair = data_->contact[k].geom;
     if (pair[0] != world_.ball_geom && pair[1] != world_.ball_geom) continue;
-    const int other = pair[0] == world_.ball_geom ? pair[1] : pair[0];
+    int other = pair[0] == world_.ball_geom ? pair[1] : pair[0];
+    if (other < 0) other += model_->ngeom;  // a flex's -1, indexed as NumPy indexes it
     if (model_->geom_bodyid[other] != 0) return true;  // the ground and the base do not strike
   }
   return false;
