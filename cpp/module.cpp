@@ -21,6 +21,7 @@
 #include "dynamics.hpp"
 #include "filter_check_bindings.hpp"
 #include "kinematics.hpp"
+#include "mujoco_bindings.hpp"
 #include "proof.hpp"
 #include "separation_bindings.hpp"
 #include "stretch_bindings.hpp"
@@ -155,4 +156,5 @@ NB_MODULE(_flyswatter_core, m) {
   flyswatter::bind_time_scaling(m);
   flyswatter::bind_separation(m);
   flyswatter::bind_command_torques(m);
+  flyswatter::bind_mujoco(m);
 }

@@ -17,7 +17,9 @@ composes the parts and calls it), every period of ``dt`` (2 ms by default):
 In the kinematic backend, the periods whose every step is the common one (the
 filter passes the command unchanged, no touch, no landing) run in the compiled
 core, many in one call (:mod:`flyswatter.simulation.stretch`); the loop runs
-the others.
+the others. Once the plan is over, a backend may run the periods of the arm
+held at rest many at once (:meth:`~flyswatter.physics.base.Physics.hold`:
+MuJoCo's quiet periods).
 
 The episode ends when the arm has finished (or stopped) and the ball is at
 rest, or never hit. The result compares the episode with its plan's promise
@@ -100,6 +102,10 @@ def run_episode(
     no_coast = -1  # the flight (by its impact count) the backend could not coast
     # the kinematic backend's periods that need no Python code run in the compiled core
     stretch = KinematicStretch.of(controller, plan, safety, world, dt, max_time, safety_filter)
+    if world.name == "mujoco":  # and MuJoCo's quiet ones
+        from flyswatter.physics.mujoco.stretch import MujocoStretch  # the mujoco extra's
+
+        stretch = MujocoStretch.of(controller, plan, safety, world, dt, max_time, safety_filter)
 
     while world.t <= max_time:
         t, q = world.t, world.q
@@ -117,11 +123,25 @@ def run_episode(
                 break
         if stretch is not None and stop_reason is None and t < plan_end:
             periods, peak, _ = stretch.run(recorder)
+            _record(recorder, stretch.events(), Phase.DONE)  # a period it finished otherwise
             if periods:  # they ran as this loop would have run them; on with the next one
                 peak_ratio, held = max(peak_ratio, peak), False
                 t, q = world.t, world.q
                 if t > max_time:
                     break
+        if stop_reason is not None or t >= plan_end:
+            holding = world.hold(dt, max_time)  # the periods of the arm held, at once
+            if holding is not None:
+                rows, events = holding
+                recorder.extend(
+                    t=rows.t, q=rows.q, qd=rows.qd, ball_pos=rows.ball_position,
+                    ball_vel=rows.ball_velocity, phase=np.full(len(rows.t), int(Phase.DONE)),
+                )  # fmt: skip
+                _record(recorder, events, Phase.DONE)
+                held = world.at_rest
+                if ball.state is not BallState.FLYING and held:
+                    break
+                continue
         if stop_reason is None and t < plan_end:
             phase, qd = controller.command(plan, t, dt, q)
             acceleration = controller.acceleration(plan, t, dt)
