@@ -237,6 +237,13 @@ class MarginsConfig:
     ground: float = 0.01
     base: float = 0.01
     self_distance: float = 0.01  # between non-adjacent bodies (flyswatter.safety.self_collision)
+    # Until its final approach every body, the swatter's plate included, keeps this far
+    # from the waiting ball: a real arm strays from its plan by millimetres, and a pass
+    # closer than that would touch the ball early.
+    waiting_ball: float = 0.01
+    # The final approach is the last stretch before contact in which the plate, at its
+    # hit speed along its normal, covers this distance: it closes in on the ball there.
+    final_approach: float = 0.02
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,11 @@ import numpy as np
 from flyswatter.config import WORLD
 from flyswatter.model import ballistics
 from flyswatter.model.scenario import Scenario
+from flyswatter.planning.precise.final_approach import (
+    final_approach_time,
+    within_position_limits,
+    within_speed_limits,
+)
 from flyswatter.planning.precise.motion_check import (
     _FAR,
     ANCHOR_STRIDE,
@@ -255,10 +260,10 @@ def self_distance(
     return clearance, sharpen(samples.t, samples.placements, capsules)
 
 
-def waiting_ball(checker: MotionCheck, fly: np.ndarray, tolerance: float) -> Clearance:
-    """The waiting ball's clearance to every object, beyond the execution tolerance [m]."""
+def waiting_ball(checker: MotionCheck, fly: np.ndarray, margin: float) -> Clearance:
+    """The waiting ball's clearance to every object, beyond ``margin`` [m]."""
     return Clearance(
-        tolerance,
+        margin,
         checker.reach,
         lambda s: checker._ball_gaps(np.broadcast_to(fly, (len(s.t), 3)), s.placements),
         exact=lambda t, placed, k: _exact_ball_gaps(
@@ -366,6 +371,11 @@ def check(
     flight = ballistics.time_to_height(fly, launch_velocity, scenario.gravity, WORLD.ball_radius)
     landing = contact + flight
     separated = contact + SEPARATION_WINDOW  # the plate's gap proven from then on
+    qd_hit = motion.brake.at_time(0.0)[1]
+    length = final_approach_time(
+        checker.robot, q_hit, qd_hit, cfg.margins, contact, cfg.early_touch_window
+    )
+    final = contact - length
     period = cfg.check_period
     # the samples every check proves from: the motion every check period, the arm at
     # rest after it while the ball still flies, and the instants that bound the spans
@@ -374,25 +384,33 @@ def check(
             [
                 np.linspace(0.0, timeline.end, max(2, math.ceil(timeline.end / period) + 1)),
                 np.arange(timeline.end, landing, HOLD_PERIOD),
-                [contact - cfg.early_touch_window, contact, separated, landing],
+                [final, contact - cfg.early_touch_window, contact, separated, landing],
             ]
         )
     )
     samples = Samples.of(timeline, times[times >= 0.0], checker.bodies)
     t = samples.t
     others = [k for k in range(len(checker.bodies.names)) if k != checker.plate]
-    # 1. the waiting ball: the plate until shortly before contact, the rest until then
-    waiting = waiting_ball(checker, fly, tolerance)
-    early = samples.where(t <= contact - cfg.early_touch_window)
-    if proof.prove(timeline, waiting, early, columns=[checker.plate]) is not None:
-        return CheckResult(CheckFailure.PLATE_EARLY)
-    if proof.prove(timeline, waiting, samples.where(t <= contact), columns=others) is not None:
-        return CheckResult(CheckFailure.ARM_EARLY)
+    # 1. the waiting ball: every body by its margin until the final approach, then the
+    # plate until shortly before contact, the rest until contact
+    touching = waiting_ball(checker, fly, tolerance)
+    near = waiting_ball(checker, fly, tolerance + cfg.margins.waiting_ball)
+    before = samples.where(t <= final)
+    for columns, end, touch, close in (
+        ([checker.plate], contact - cfg.early_touch_window, "PLATE_EARLY", "PLATE_NEAR"),
+        (others, contact, "ARM_EARLY", "ARM_NEAR"),
+    ):
+        if proof.prove(timeline, near, before, columns=columns) is not None:
+            touched = proof.prove(timeline, touching, before, columns=columns)
+            return CheckResult(CheckFailure[close if touched is None else touch])
+        closing = samples.where((t >= final) & (t <= end))
+        if proof.prove(timeline, touching, closing, columns=columns) is not None:
+            return CheckResult(CheckFailure[touch])
     # 2. joint positions, on the exact extrema; a re-timed approach's speeds, on its
     # exact bound
-    if not checker._within_position_limits(motion):
+    if not within_position_limits(motion, checker.lower, checker.upper):
         return CheckResult(CheckFailure.JOINT_LIMITS)
-    if not checker._within_speed_limits(motion):
+    if not within_speed_limits(motion, checker.speed):
         return CheckResult(CheckFailure.JOINT_SPEEDS)
     # 3. ground and base
     arm = samples.where(t <= timeline.end)
@@ -416,7 +434,7 @@ def check(
         return CheckResult(CheckFailure.BASE, min_base=min_base)
     # 4. torques: one compiled call over the motion's control periods, far cheaper than
     # the proofs that follow
-    torque_ratio = checker._peak_torque_ratio(timeline, motion.brake.at_time(0.0)[1])
+    torque_ratio = checker._peak_torque_ratio(timeline, qd_hit)
     if not torque_ratio <= torque_limit(checker.config):  # NaN, unevaluated torques, too
         return CheckResult(
             CheckFailure.TORQUE,
@@ -438,4 +456,5 @@ def check(
         return CheckResult(CheckFailure.CATCHES_UP)
     if proof.prove(timeline, flying, samples.where(after), columns=others) is not None:
         return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
-    return CheckResult(None, torque_ratio, min_ground, min_base, min_self=float(own_gaps.min()))
+    min_self = float(own_gaps.min())
+    return CheckResult(None, torque_ratio, min_ground, min_base, "", min_self, length)

@@ -34,6 +34,8 @@ class Departure(StrEnum):
     GROUND = "ground"  # arm or swatter closer to the ground than the plan's margin
     BASE = "base"  # swatter closer to the base sphere than the plan's margin
     SELF = "self"  # two non-adjacent bodies closer than the plan's margin
+    # a body nearer the waiting ball than the plan's margin before its final approach
+    WAITING_BALL = "waiting_ball"
     STOPPED = "stopped"  # the safety filter changed a command or stopped the arm
 
 
@@ -106,6 +108,7 @@ _SHOWN = {
     Departure.GROUND: _INSIDE_MARGIN,
     Departure.BASE: _INSIDE_MARGIN,
     Departure.SELF: _INSIDE_MARGIN,
+    Departure.WAITING_BALL: _INSIDE_MARGIN,
     Departure.STOPPED: (1.0, "{size:g} periods filtered by the safety filter"),
 }
 _MISSING = {
@@ -118,17 +121,21 @@ _MISSING = {
 
 @dataclass(frozen=True)
 class Promise:
-    """The margins an accepted plan keeps [m] (the planner's configuration)."""
+    """The margins an accepted plan keeps [m] (the planner's configuration).
+
+    ``waiting_ball``: every body's from the waiting ball until the plan's final approach.
+    """
 
     ground: float
     base: float
     self_distance: float
+    waiting_ball: float = 0.0
 
     @classmethod
     def of(cls, config: PreciseConfig) -> Promise:
         """The promise of plans made with ``config``."""
         margins = config.margins
-        return cls(margins.ground, margins.base, margins.self_distance)
+        return cls(margins.ground, margins.base, margins.self_distance, margins.waiting_ball)
 
 
 def departures(
@@ -185,6 +192,11 @@ def breaches(result, promise: Promise, tolerances: Tolerances = CONTRACT) -> tup
         if clearance is None or clearance < margin - tolerances.clearance:
             size = None if clearance is None else margin - clearance
             found.append(Breach(departure, size, tolerances.clearance))
+    ball = result.min_waiting_ball_clearance
+    if ball is not None and ball < promise.waiting_ball - tolerances.clearance:
+        found.append(
+            Breach(Departure.WAITING_BALL, promise.waiting_ball - ball, tolerances.clearance)
+        )
     if result.protective_stop:
         found.append(Breach(Departure.STOPPED, None, 0.0))
     elif result.filtered_periods:

@@ -40,8 +40,10 @@ from flyswatter.model.scenario import Scenario, in_basket, landing_error
 from flyswatter.physics.ball import BallState
 from flyswatter.physics.base import Instant, Physics
 from flyswatter.planning.base import Plan, Planned, Planner
+from flyswatter.safety.ball_clearance import smallest_ball_clearance
 from flyswatter.safety.promise import breaches
 from flyswatter.safety.safety_filter import SafetyFilter
+from flyswatter.safety.self_collision import SelfCollision
 from flyswatter.simulation.record import EpisodeRecord, Recorder
 from flyswatter.simulation.result import EpisodeResult, Status
 from flyswatter.simulation.stretch import KinematicStretch
@@ -195,6 +197,7 @@ def run_episode(
         filtered_periods=filtered_periods,
         duration=float(record.t[-1]),
         min_self_clearance=self_collision.episode_minimum(np.vstack([record.q, world.q])),
+        min_waiting_ball_clearance=waiting_ball_clearance(self_collision, plan, record),
         tracking_position_error=tracking[0] if tracking else None,
         tracking_velocity_error=tracking[1] if tracking else None,
         tracking_normal_error=tracking[2] if tracking else None,
@@ -209,6 +212,20 @@ def run_episode(
         departures=[breach.departure for breach in broken],
         departure_sizes=list(broken),
     )
+
+
+def waiting_ball_clearance(
+    bodies: SelfCollision, plan: Plan, record: EpisodeRecord
+) -> float | None:
+    """The smallest gap to the ball up to the plan's final approach [m].
+
+    None for a plan without one (seed mode's).
+    """
+    final = getattr(plan.diagnostics, "final_approach", None)
+    if final is None:
+        return None
+    before = record.t <= plan.contact_time - final
+    return smallest_ball_clearance(bodies, record.q[before], record.ball_pos[before])
 
 
 def peak_torque_ratio(robot: SwatterRobot, record: EpisodeRecord) -> float:

@@ -62,6 +62,10 @@ class EpisodeResult:
         min_self_clearance: the smallest distance between two non-adjacent
             bodies of the arm and swatter over the episode [m] (convex hulls of
             the collision meshes; negative: they interpenetrate).
+        min_waiting_ball_clearance: for a precise plan, the smallest gap between the
+            waiting ball and the arm or swatter until the plan's final approach [m]
+            (:func:`~flyswatter.safety.ball_clearance.smallest_ball_clearance`); None
+            in seed mode.
         departures: for an accepted precise plan, every part of its promise the
             episode broke (:class:`~flyswatter.safety.promise.Departure` names; empty:
             the promise was kept); None in seed mode and for a refused scenario.
@@ -108,6 +112,7 @@ class EpisodeResult:
     filtered_periods: int = 0
     duration: float = 0.0
     min_self_clearance: float | None = None
+    min_waiting_ball_clearance: float | None = None
     departures: list[Departure] | None = None
     departure_sizes: list[Breach] | None = None
     refusal: Refusal | None = None

@@ -859,10 +859,10 @@ def test_the_waiting_balls_margin_is_the_execution_tolerance_to_the_last_bits(pl
     times the planning accelerations (and their rounding slack) times dt^2 / 8. With a
     20 ms control period (a 5 mm tolerance), a ball off the plate's face at the start,
     which the plate then leaves, is refused half the slack short of the margin and kept
-    0.5 nm beyond it."""
+    0.5 nm beyond it (with no waiting-ball margin beyond the tolerance)."""
     motion, timeline = swing
     dt = 0.02
-    checker = _checker(planner, control_period=dt)
+    checker = _checker(planner, control_period=dt, waiting_ball=0.0)
     acceleration = np.asarray(planner.limits.acceleration) * (1.0 + mc.ACCELERATION_SLACK)
     margin = float(checker.reach[checker.plate] @ acceleration) * dt**2 / 8
     plate = Samples.of(timeline, np.array([0.0, 0.02]), checker.bodies).placements
@@ -983,7 +983,7 @@ def test_a_ball_the_moving_arm_reaches_at_contact_touches_it_early(planner, hit_
     tolerance from it at contact (more than three away at the start of the early touch
     window): the arm touches it before contact; two tolerances from it, the ball's flight
     crosses the arm; 2 mm beyond the flight margin, the motion passes."""
-    checker = planner.checker
+    checker = _checker(planner, waiting_ball=0.0)  # the touch itself, not the margin
     motion, timeline = hit_in_motion
     tolerance = _tolerance(checker, timeline)
     centre, direction = _arrival(checker, timeline, "upper_arm_link_0")

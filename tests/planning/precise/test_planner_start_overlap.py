@@ -82,7 +82,9 @@ def test_the_stopped_search_refuses_as_the_full_one(planner, monkeypatch):
     assert stopped.value.kind is Refusal.CHECKS_FAILED
     assert stopped.value.numbers[ARM_IN_BALL_AT_START] is True
     assert stopped.value.numbers["failures"][CheckFailure.ARM_EARLY] == 1
-    assert "the ball overlaps the arm at the start pose" in str(stopped.value)
+    assert "the ball is within the waiting ball's margin of the arm at the start pose" in str(
+        stopped.value
+    )
     monkeypatch.setattr(MotionCheck, "arm_in_waiting_ball_at_start", lambda *_: False)
     with pytest.raises(UnreachableError) as full:
         planner.plan(scenario)

@@ -91,7 +91,7 @@ def test_a_search_stopped_at_the_start_pose_says_so_in_its_reason_and_numbers():
     assert refusal.numbers[ARM_IN_BALL_AT_START] is True
     assert str(refusal) == (
         "no hit within the speed limits passes the checks (2 tried: 2 arm or handle touches "
-        "the ball before contact); the ball overlaps the arm at the start pose, where every "
-        "approach begins, so no other hit was tried"
+        "the ball before contact); the ball is within the waiting ball's margin of the arm at "
+        "the start pose, where every approach begins, so no other hit was tried"
     )
     assert ARM_IN_BALL_AT_START not in checks_failed(failures, kinds, None, 0.01).numbers

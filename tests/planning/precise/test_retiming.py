@@ -13,6 +13,7 @@ from scipy.interpolate import CubicSpline
 from flyswatter.config import UR10, PreciseConfig
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.planning.precise.final_approach import within_speed_limits
 from flyswatter.planning.precise.retiming import TAIL, TorqueRetiming
 from flyswatter.safety.interval_proof import Motion, Timeline
 from flyswatter.simulation.registry import make_planner
@@ -196,8 +197,8 @@ def test_speed_check_refuses_a_retimed_approach_beyond_the_limits(planner):
     fast = PathTiming(timed.path, timed.grid, timed.speeds * 1.1 / (timed.speed_bound()
                       / np.asarray(planner.limits.velocity)).max())  # fmt: skip
     motion = Motion(ChainedTrajectory((fast,)), rest.brake, rest.back)
-    assert not planner.checker._within_speed_limits(motion)
-    assert planner.checker._within_speed_limits(Motion(approach, rest.brake, rest.back))
+    assert not within_speed_limits(motion, planner.checker.speed)
+    assert within_speed_limits(Motion(approach, rest.brake, rest.back), planner.checker.speed)
     assert CheckFailure.JOINT_SPEEDS.value == "beyond the joint speed limits"
 
 

@@ -20,9 +20,10 @@ What is proven, each with its margin:
   swatter outside the base sphere (``margins.ground``, ``margins.base``);
 * every pair of non-adjacent bodies apart (``margins.self_distance``,
   :mod:`flyswatter.safety.self_collision`);
-* before contact: the plate clear of the waiting ball until
-  ``early_touch_window`` before the planned contact, and the handle and
-  every link clear of it up to the contact;
+* before contact: every body by ``margins.waiting_ball`` from the waiting ball
+  until the final approach (:mod:`flyswatter.planning.precise.final_approach`),
+  then the plate clear of it until ``early_touch_window`` before the planned
+  contact, and the handle and every link clear of it up to the contact;
 * after contact: the handle and every link clear of the flying ball, the
   plate too (not below zero until ``SEPARATION_WINDOW`` has passed, then by
   its margin), until the ball lands (the arm at rest after its return
@@ -61,6 +62,12 @@ from flyswatter.model.dynamics import _compiled_core as compiled_core
 from flyswatter.model.dynamics import doubles
 from flyswatter.model.robot import PLATE_NAME, SwatterRobot
 from flyswatter.model.scenario import Scenario
+from flyswatter.planning.precise.final_approach import (
+    final_approach_time,
+    waiting_ball_failure,
+    within_position_limits,
+    within_speed_limits,
+)
 from flyswatter.safety.clearance import Clearance as PoseClearance
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.interval_proof import Motion, SampleRuns, Samples, Timeline
@@ -108,6 +115,8 @@ class CheckFailure(StrEnum):
     SELF_AT_CONTACT = "arm too close to itself at contact"
     PLATE_EARLY = "plate touches the ball before contact"
     ARM_EARLY = "arm or handle touches the ball before contact"
+    PLATE_NEAR = "plate within the waiting ball's margin before the final approach"
+    ARM_NEAR = "arm or handle within the waiting ball's margin before the final approach"
     JOINT_LIMITS = "beyond the joint position limits"
     JOINT_SPEEDS = "beyond the joint speed limits"
     APPROACH_GROUND = "approach too close to the ground"
@@ -129,6 +138,7 @@ class CheckResult:
     min_base: float = math.nan
     lowest: str = ""  # the collision object at min_ground
     min_self: float = math.nan  # [m], the smallest self-distance at the first samples
+    final_approach: float = math.nan  # [s], the final approach's length
 
 
 class MotionCheck:
@@ -240,6 +250,10 @@ class MotionCheck:
         )
         landing = contact + flight
         separated = contact + SEPARATION_WINDOW  # the plate's gap proven from then on
+        qd_hit = motion.brake.at_time(0.0)[1]
+        final = final_approach_time(
+            self.robot, q_hit, qd_hit, cfg.margins, contact, cfg.early_touch_window
+        )
         period = cfg.check_period
         # the samples every check proves from: the motion every check period, the arm at
         # rest after it while the ball still flies, and the instants that bound the spans
@@ -248,32 +262,24 @@ class MotionCheck:
                 [
                     np.linspace(0.0, timeline.end, max(2, math.ceil(timeline.end / period) + 1)),
                     np.arange(timeline.end, landing, HOLD_PERIOD),
-                    [contact - cfg.early_touch_window, contact, separated, landing],
+                    [contact - final, contact - cfg.early_touch_window, contact],
+                    [separated, landing],
                 ]
             )
         )
         # sampled as the checks get there: the approach, the motion, the arm at rest
         runs = SampleRuns(timeline, times[times >= 0.0], self.bodies)
-        approach = runs.span(0, runs.upto(contact))
         others = self.others
-        # 1. the waiting ball: the plate until shortly before contact, the rest until then
-        early = runs.span(0, runs.upto(contact - cfg.early_touch_window))
-        waiting = (doubles(fly),)
-        if (
-            self.prove(Proven.WAITING_BALL, timeline, early, tolerance, [self.plate], waiting)[0]
-            is not None
-        ):
-            return CheckResult(CheckFailure.PLATE_EARLY)
-        if (
-            self.prove(Proven.WAITING_BALL, timeline, approach, tolerance, others, waiting)[0]
-            is not None
-        ):
-            return CheckResult(CheckFailure.ARM_EARLY)
+        # 1. the waiting ball: every body by its margin until the final approach, then the
+        # plate until shortly before contact, the rest until contact
+        failure = waiting_ball_failure(self, timeline, runs, tolerance, fly, contact - final)
+        if failure is not None:
+            return CheckResult(failure)
         # 2. joint positions, on the exact extrema; a re-timed approach's speeds, on its
         # exact bound
-        if not self._within_position_limits(motion):
+        if not within_position_limits(motion, self.lower, self.upper):
             return CheckResult(CheckFailure.JOINT_LIMITS)
-        if not self._within_speed_limits(motion):
+        if not within_speed_limits(motion, self.speed):
             return CheckResult(CheckFailure.JOINT_SPEEDS)
         # 3. ground and base
         arm = runs.span(0, runs.upto(timeline.end))
@@ -292,7 +298,7 @@ class MotionCheck:
             return CheckResult(CheckFailure.BASE, min_base=min_base)
         # 4. torques: one compiled call over the motion's control periods, far cheaper than
         # the proofs that follow
-        torque_ratio = self._peak_torque_ratio(timeline, motion.brake.at_time(0.0)[1])
+        torque_ratio = self._peak_torque_ratio(timeline, qd_hit)
         if not torque_ratio <= torque_limit(cfg):  # NaN, torques that cannot be evaluated, too
             return CheckResult(
                 CheckFailure.TORQUE,
@@ -324,18 +330,22 @@ class MotionCheck:
         flown = runs.span(runs.since(contact), runs.upto(landing))
         if self.prove(Proven.FLYING_BALL, timeline, flown, margin, others, flying)[0] is not None:
             return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
-        return CheckResult(None, torque_ratio, min_ground, min_base, min_self=min_self)
+        return CheckResult(None, torque_ratio, min_ground, min_base, "", min_self, final)
 
     def arm_in_waiting_ball_at_start(self, scenario: Scenario, motion: Motion) -> bool:
-        """Whether the waiting ball overlaps the arm or handle where ``motion`` starts.
+        """Whether the waiting ball is within its margin of the arm or handle at the start.
 
-        The check's proof at its sample t = 0 (the start pose, at rest) with margin 0: the
-        check's own is never below, so every motion from that pose then fails its check.
+        The check's proof at its sample t = 0 (the start pose, at rest) with the waiting
+        ball's margin: the check's own at t = 0 is never below (the final approach
+        starts at t = 0 at the earliest), so every motion from that pose then fails.
         """
         timeline = Timeline(motion)
         first = Samples.of(timeline, np.zeros(1), self.bodies)
         at = (doubles(scenario.fly_position),)
-        return self.prove(Proven.WAITING_BALL, timeline, first, 0.0, self.others, at)[0] is not None
+        margin = self.config.margins.waiting_ball
+        return (
+            self.prove(Proven.WAITING_BALL, timeline, first, margin, self.others, at)[0] is not None
+        )
 
     # --- the clearances ----------------------------------------------------------------
 
@@ -407,25 +417,6 @@ class MotionCheck:
         """
         return self._ball_clearance.gaps(
             np.ascontiguousarray(ball, float), np.ascontiguousarray(placements, float)
-        )
-
-    # --- limits ------------------------------------------------------------------------
-
-    def _within_position_limits(self, motion: Motion) -> bool:
-        """Every joint inside its limits over the whole motion (the exact extrema)."""
-        for segment in (motion.approach, motion.brake, motion.back):
-            for i, (low, high) in enumerate(segment.position_extrema()):
-                if not (low >= self.lower[i] - 1e-9 and high <= self.upper[i] + 1e-9):  # NaN too
-                    return False
-        return True
-
-    def _within_speed_limits(self, motion: Motion) -> bool:
-        """A re-timed approach's or a run-up's exact speed bound within the planning limits."""
-        pieces = getattr(motion.approach, "pieces", (motion.approach,))
-        return all(
-            np.all(piece.speed_bound() <= self.speed * (1.0 + 1e-12))
-            for piece in pieces
-            if hasattr(piece, "speed_bound")
         )
 
     def _peak_torque_ratio(self, timeline: Timeline, qd_hit: np.ndarray) -> float:

@@ -89,6 +89,9 @@ class PreciseDiagnostics:
         peak_torque_ratio: the checked motion's max |tau_i| / limit_i.
         planned_min_ground, planned_min_base, planned_min_self: its smallest
             clearances [m].
+        final_approach: the final approach's length [s]: until ``contact_time`` less
+            this every body keeps ``margins.waiting_ball`` from the waiting ball
+            (:mod:`flyswatter.planning.precise.final_approach`).
         candidates_checked: motions checked, this one included (for an optimised
             run-up, the fine search's and the run-ups').
     """
@@ -105,6 +108,7 @@ class PreciseDiagnostics:
     planned_min_base: float
     planned_min_self: float
     candidates_checked: int
+    final_approach: float
 
 
 class PrecisePlanner(Planner):
@@ -160,7 +164,7 @@ class PrecisePlanner(Planner):
         The coarse search grid first; if it finds nothing, the fine one; then,
         if the configuration asks for it and some approach came too close to the
         ground, the optimised run-ups (:meth:`plan_run_up`), unless the fine search
-        stopped on a waiting ball that overlaps the arm at the start pose, where
+        stopped on a waiting ball within its margin of the arm at the start pose, where
         every run-up starts too. Two scenarios need no search, and are refused once,
         before either grid.
         """
@@ -238,8 +242,8 @@ class PrecisePlanner(Planner):
         grid. A candidate whose direct approach is too low is put back through
         the pre-hit pose, at its later time, where the grid allows it.
 
-        The search stops at its first motion whose arm or handle touches the waiting
-        ball before contact if the ball already overlaps them at the start pose
+        The search stops at its first motion whose arm or handle comes too near the
+        waiting ball if the ball is already within its margin of them at the start pose
         (:meth:`MotionCheck.arm_in_waiting_ball_at_start`): every motion of the grid
         starts there, at rest, so none can pass. The refusal counts the candidates
         tried until then and says why it stopped.
@@ -304,7 +308,9 @@ class PrecisePlanner(Planner):
                     continue
                 failure += " (and no usable pre-hit pose)"
             failures[failure_label(failure, via_pre_hit)] += 1
-            if verdict.failure == CheckFailure.ARM_EARLY and not start_tested:
+            if verdict.failure in (CheckFailure.ARM_EARLY, CheckFailure.ARM_NEAR) and not (
+                start_tested
+            ):
                 # the same answer for every motion of the search: they all start there
                 start_tested = True
                 if self.checker.arm_in_waiting_ball_at_start(scenario, motion):
@@ -429,5 +435,6 @@ class PrecisePlanner(Planner):
                 planned_min_base=verdict.min_base,
                 planned_min_self=verdict.min_self,
                 candidates_checked=checked,
+                final_approach=verdict.final_approach,
             ),
         )

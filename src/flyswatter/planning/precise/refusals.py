@@ -26,7 +26,7 @@ from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
 
 APPROACH_GROUND = CheckFailure.APPROACH_GROUND
-# the number of a search stopped on a waiting ball that overlaps the arm at the start pose
+# the number of a search stopped on a waiting ball within its margin of the arm at the start pose
 ARM_IN_BALL_AT_START = "arm_in_ball_at_start"
 
 
@@ -111,8 +111,8 @@ def checks_failed(
         deepest: the failed check whose arm came least far below the ground
             margin, if any failed there.
         ground_margin: the planner's ground margin [m].
-        at_start: whether the search stopped because the waiting ball overlaps the
-            arm at the start pose, where every motion starts (then the number
+        at_start: whether the search stopped because the waiting ball is within its
+            margin of the arm at the start pose, where every motion starts (then the number
             ``ARM_IN_BALL_AT_START`` is True).
     """
     counts = ", ".join(f"{n} {reason}" for reason, n in failures.most_common())
@@ -125,8 +125,8 @@ def checks_failed(
         )
     if at_start:
         detail += (
-            "; the ball overlaps the arm at the start pose, where every approach begins, "
-            "so no other hit was tried"
+            "; the ball is within the waiting ball's margin of the arm at the start pose, "
+            "where every approach begins, so no other hit was tried"
         )
     return UnreachableError(
         f"no hit within the speed limits passes the checks ({sum(failures.values())} "

@@ -1,0 +1,64 @@
+"""How near the arm and swatter came to the waiting ball, measured over an episode.
+
+An accepted precise plan keeps every body ``margins.waiting_ball`` from the
+waiting ball until its final approach (proven by
+:class:`~flyswatter.planning.precise.motion_check.MotionCheck`);
+:func:`smallest_ball_clearance` measures what an episode kept, on its recorded
+configurations and ball positions, independently of the proof: exact distances
+to the collision meshes' convex hulls (coal), taken in increasing order of a
+capsule bound until the next bound is above the smallest found.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flyswatter.config import WORLD
+from flyswatter.safety.self_collision import SelfCollision
+
+
+def capsule_bounds(
+    bodies: SelfCollision, placements: np.ndarray, centres: np.ndarray
+) -> np.ndarray:
+    """(N, K): each centre's distance to each object's bounding capsule [m] (<= the hull's).
+
+    Args:
+        bodies: the objects and their capsules (in each object's frame).
+        placements: (N, K, 4, 4) every object's placement at each of N instants.
+        centres: (N, 3) the points [m, world].
+    """
+    rotation, origin = placements[..., :3, :3], placements[..., :3, 3]
+    ends = [np.einsum("nkij,kj->nki", rotation, bodies.capsules[:, e]) + origin for e in (0, 1)]
+    axis = ends[1] - ends[0]
+    offset = centres[:, None, :] - ends[0]
+    length = np.einsum("nki,nki->nk", axis, axis)
+    along = np.einsum("nki,nki->nk", offset, axis) / np.where(length > 0.0, length, 1.0)
+    nearest = ends[0] + np.clip(along, 0.0, 1.0)[..., None] * axis
+    return np.linalg.norm(centres[:, None, :] - nearest, axis=-1) - bodies.capsule_radii
+
+
+def smallest_ball_clearance(bodies: SelfCollision, qs: np.ndarray, centres: np.ndarray) -> float:
+    """The smallest gap between a ball and any object over N configurations [m].
+
+    The exact minimum over every (configuration, object) of the distance from the
+    ball's centre to the object's hull less the ball's radius (negative: they
+    overlap); infinite for no configurations.
+
+    Args:
+        bodies: the arm's and swatter's objects.
+        qs: (N, 6) joint configurations [rad].
+        centres: (N, 3) the ball's centre at each [m, world].
+    """
+    qs = np.atleast_2d(np.asarray(qs, float))
+    if not len(qs):
+        return float("inf")
+    centres = np.asarray(centres, float).reshape(len(qs), 3)
+    _, placements = bodies.placements_at(qs)
+    bounds = capsule_bounds(bodies, placements, centres)
+    best = np.inf
+    for flat in np.argsort(bounds, axis=None).tolist():
+        n, k = divmod(flat, bounds.shape[1])
+        if bounds[n, k] >= best:
+            break
+        best = min(best, bodies.ball_distance(placements[n, k], k, centres[n]))
+    return float(best) - WORLD.ball_radius
