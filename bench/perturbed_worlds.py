@@ -15,7 +15,9 @@ planner leaves ``--torque-headroom`` of the motors' torques for feedback
 world: how many land in the basket, the landing error's median and maximum,
 early touches (more than 1 ms before the plan's), flies never touched, second
 strikes, episodes whose servo asked for more torque than the motors have, the
-largest torque asked for, and the smallest self-distance.
+largest torque asked for, episodes closer than a margin of the plan's promise to
+the ground, the base, themselves or the waiting ball (before the final approach),
+and the smallest self-distance and waiting-ball gap.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from flyswatter.config import PreciseConfig
 from flyswatter.evaluation.generators import random_scenarios
 from flyswatter.model.scenario import Scenario
 from flyswatter.physics.perturbation import Perturbation, PerturbationSpec
+from flyswatter.safety.promise import Departure
 from flyswatter.simulation.system import System
 
 WORLDS = {
@@ -44,7 +47,8 @@ WORLDS = {
     "random": None,  # drawn per episode
 }
 EARLY = 1e-3  # [s] before the plan's contact: an early touch
-EVENTS = ("in_basket", "early", "never", "twice")  # counted per world
+EVENTS = ("in_basket", "early", "never", "twice", "margin")  # counted per world
+MARGINS = {Departure.GROUND, Departure.BASE, Departure.SELF, Departure.WAITING_BALL}
 
 
 def _episodes(task: tuple[int, int, list[str], float]) -> list[tuple[str, dict]]:
@@ -73,6 +77,8 @@ def _episodes(task: tuple[int, int, list[str], float]) -> list[tuple[str, dict]]
             "twice": result.impacts > 1,
             "torque": result.peak_torque_ratio,
             "self": result.min_self_clearance,
+            "ball": result.min_waiting_ball_clearance,
+            "margin": bool(MARGINS.intersection(result.departures or ())),
         }))  # fmt: skip
     return rows
 
@@ -98,8 +104,8 @@ def main() -> None:
         f"torque headroom {args.torque_headroom})"
     )
     print("| world | in the basket | error median / max [mm] | early | never | twice "
-          "| torque > 1 | peak torque | min self [mm] |")  # fmt: skip
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "| torque > 1 | peak torque | inside a margin | min self / ball [mm] |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for name in worlds:
         rows = [row for fly in flies for world, row in fly if world == name]
         if not rows:
@@ -111,8 +117,9 @@ def main() -> None:
             f"| {name} | {counts['in_basket']}/{len(rows)} "
             f"| {1e3 * np.median(errors):.1f} / {1e3 * errors.max():.1f} "
             f"| {counts['early']} | {counts['never']} | {counts['twice']} | {over} "
-            f"| {max(row['torque'] for row in rows):.3f} "
-            f"| {1e3 * min(row['self'] for row in rows):.1f} |"
+            f"| {max(row['torque'] for row in rows):.3f} | {counts['margin']} "
+            f"| {1e3 * min(row['self'] for row in rows):.1f} "
+            f"/ {1e3 * min(row['ball'] for row in rows):.1f} |"
         )
 
 

@@ -79,6 +79,7 @@ class EpisodeRow:
     peak_torque_ratio: float | None = field(default=None, metadata=_DETAIL)
     min_ground_clearance: float | None = field(default=None, metadata=_DETAIL)
     min_self_clearance: float | None = field(default=None, metadata=_DETAIL)
+    min_waiting_ball_clearance: float | None = field(default=None, metadata=_DETAIL)
     duration: float | None = field(default=None, metadata=_DETAIL)
     impacts: int | None = field(default=None, metadata=_DETAIL)
     filtered_periods: int | None = field(default=None, metadata=_DETAIL)
@@ -119,6 +120,7 @@ class EpisodeRow:
             peak_torque_ratio=result.peak_torque_ratio,
             min_ground_clearance=result.min_ground_clearance,
             min_self_clearance=result.min_self_clearance,
+            min_waiting_ball_clearance=result.min_waiting_ball_clearance,
             duration=result.duration,
             impacts=result.impacts,
             filtered_periods=result.filtered_periods,
