@@ -61,6 +61,7 @@ def test_each_broken_part_is_named(planner, kept):
         Departure.GROUND: {"min_ground_clearance": 0.0},
         Departure.BASE: {"min_base_clearance": 0.0},
         Departure.SELF: {"min_self_clearance": -0.004},
+        Departure.WAITING_BALL: {"min_waiting_ball_clearance": 0.002},
         Departure.STOPPED: {"filtered_periods": 3},
     }
     assert departures(kept, promise) == ()
@@ -186,6 +187,7 @@ def test_same_input_same_result_bit_for_bit(planner):
         ("min_ground_clearance", -CLEARANCE_TOLERANCE, -CLEARANCE_TOLERANCE * 1.01),
         ("min_base_clearance", -CLEARANCE_TOLERANCE, -CLEARANCE_TOLERANCE * 1.01),
         ("min_self_clearance", -CLEARANCE_TOLERANCE, -CLEARANCE_TOLERANCE * 1.01),
+        ("min_waiting_ball_clearance", -CLEARANCE_TOLERANCE, -CLEARANCE_TOLERANCE * 1.01),
         ("filtered_periods", 0, 1),
     ],
 )
@@ -202,12 +204,14 @@ def test_each_tolerance_is_pinned_on_both_sides(planner, kept, field, inside, ou
         "min_ground_clearance": Departure.GROUND,
         "min_base_clearance": Departure.BASE,
         "min_self_clearance": Departure.SELF,
+        "min_waiting_ball_clearance": Departure.WAITING_BALL,
         "filtered_periods": Departure.STOPPED,
     }
     margins = {
         "min_ground_clearance": promise.ground,
         "min_base_clearance": promise.base,
         "min_self_clearance": promise.self_distance,
+        "min_waiting_ball_clearance": promise.waiting_ball,
     }
 
     def value(offset):
@@ -232,6 +236,7 @@ def test_each_tolerance_is_pinned_on_both_sides(planner, kept, field, inside, ou
         {"min_ground_clearance": None},
         {"min_base_clearance": None},
         {"min_self_clearance": None},
+        {"min_waiting_ball_clearance": None},
         {"protective_stop": True},
     ],
     ids=lambda change: next(iter(change)),
@@ -282,6 +287,12 @@ def test_a_launch_velocity_of_another_length_is_an_error(planner, kept):
             CLEARANCE_TOLERANCE,
             "self 14 mm inside the plan's margin (tolerance 0.5 mm)",
         ),
+        (
+            {"min_waiting_ball_clearance": 0.0035},
+            0.0065,
+            CLEARANCE_TOLERANCE,
+            "waiting_ball 6.5 mm inside the plan's margin (tolerance 0.5 mm)",
+        ),
         ({"protective_stop": True}, None, 0.0, "stopped: a protective stop"),
         ({"filtered_periods": 3}, 3.0, 0.0, "stopped 3 periods filtered by the safety filter"),
         ({"contact_time": None}, None, CONTACT_TIME_TOLERANCE, "contact_time: no impact"),
@@ -293,6 +304,7 @@ def test_every_breach_reads_its_size_and_tolerance(planner, kept, change, size, 
     tolerance it broke and the sentence a reader sees (the plan's margins are 10 mm)."""
     promise = Promise.of(planner.config)
     assert (promise.ground, promise.base, promise.self_distance) == (0.01, 0.01, 0.01)
+    assert promise.waiting_ball == 0.01
     (breach,) = breaches(dataclasses.replace(kept, **change), promise)
     assert breach.size == (None if size is None else pytest.approx(size, abs=1e-15))
     assert breach.tolerance == tolerance

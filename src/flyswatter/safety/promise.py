@@ -187,16 +187,12 @@ def breaches(result, promise: Promise, tolerances: Tolerances = CONTRACT) -> tup
         (Departure.GROUND, result.min_ground_clearance, promise.ground),
         (Departure.BASE, result.min_base_clearance, promise.base),
         (Departure.SELF, result.min_self_clearance, promise.self_distance),
+        (Departure.WAITING_BALL, result.min_waiting_ball_clearance, promise.waiting_ball),
     ):
         # inclusive, in the contract's own arithmetic: kept down to margin - tolerance
         if clearance is None or clearance < margin - tolerances.clearance:
             size = None if clearance is None else margin - clearance
             found.append(Breach(departure, size, tolerances.clearance))
-    ball = result.min_waiting_ball_clearance
-    if ball is not None and ball < promise.waiting_ball - tolerances.clearance:
-        found.append(
-            Breach(Departure.WAITING_BALL, promise.waiting_ball - ball, tolerances.clearance)
-        )
     if result.protective_stop:
         found.append(Breach(Departure.STOPPED, None, 0.0))
     elif result.filtered_periods:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from flyswatter.config import WORLD, MarginsConfig, PreciseConfig
+from flyswatter.config import WORLD
 from flyswatter.errors import UnreachableError
 from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
@@ -21,8 +21,6 @@ from flyswatter.planning.precise.motion_check import CheckFailure, MotionCheck
 from flyswatter.planning.precise.refusals import ARM_IN_BALL_AT_START
 from flyswatter.safety.ball_clearance import capsule_bounds, smallest_ball_clearance
 from flyswatter.safety.interval_proof import Motion, Timeline
-from flyswatter.safety.promise import Departure, Promise, breaches
-from flyswatter.simulation.result import EpisodeResult, Status
 from flyswatter.trajectories.ruckig_motion import time_optimal, time_optimal_stop
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
@@ -170,28 +168,3 @@ def test_the_smallest_ball_clearance_is_the_exact_minimum(planner):
         found = smallest_ball_clearance(bodies, qs, centres)
         assert found == exact - WORLD.ball_radius
     assert smallest_ball_clearance(bodies, np.zeros((0, 6)), np.zeros((0, 3))) == np.inf
-
-
-def _result(clearance: float | None) -> EpisodeResult:
-    """A landed episode that kept everything but, perhaps, the waiting ball's margin."""
-    return EpisodeResult(
-        "precise", "kinematic", [0.5, 0.5, 0.5], [2.0, -2.0, 0.0], -1.0, Status.LANDED, True,
-        0.5, [2.0, -2.0, 0.02], 0.0, True, 1.0, planned_contact_time=0.5,
-        launch_velocity=[1.0, 0.0, 1.0], planned_launch_velocity=[1.0, 0.0, 1.0], impacts=1,
-        peak_speed_ratio=0.5, peak_torque_ratio=0.5, min_ground_clearance=0.1,
-        min_base_clearance=0.1, min_self_clearance=0.1, min_waiting_ball_clearance=clearance,
-    )  # fmt: skip
-
-
-def test_the_promise_keeps_the_waiting_balls_margin_down_to_its_tolerance():
-    """Kept at the margin less the clearance tolerance, broken just below, with its size;
-    not measured (seed mode), nothing to keep."""
-    promise = Promise.of(PreciseConfig())
-    margin = MarginsConfig().waiting_ball
-    assert promise.waiting_ball == margin
-    assert breaches(_result(margin - 5e-4), promise) == ()
-    (breach,) = breaches(_result(margin - 6e-4), promise)
-    assert breach.departure is Departure.WAITING_BALL
-    assert breach.size == pytest.approx(6e-4)
-    assert "inside the plan's margin" in str(breach)
-    assert breaches(_result(None), promise) == ()
