@@ -1,7 +1,7 @@
 """Precise (or seed) mode on random scenarios: in-basket rate, errors, limits, timing.
 
     python bench/bench_random.py [--n 200] [--seed 0] [--mode precise] [--jobs 2]
-        [--gravity -1]
+        [--gravity -1] [--physics kinematic|mujoco]
 
 Scenarios (issue 3): fly 0.45-1.05 m from the base axis, z 0.35-1.1 m, basket
 1.5-4.5 m away on the ground, uniform azimuths. Prints one summary table,
@@ -30,17 +30,21 @@ def main() -> None:
     parser.add_argument("--mode", default="precise")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--gravity", type=float, default=-1.0)
+    parser.add_argument("--physics", default="kinematic", choices=("kinematic", "mujoco"))
     args = parser.parse_args()
 
     specs = random_scenarios(args.n, seed=args.seed, gravity=args.gravity)
     started = time.perf_counter()
-    rows = run_scenarios(specs, args.mode, jobs=args.jobs)
+    rows = run_scenarios(specs, args.mode, jobs=args.jobs, physics=args.physics)
     wall = time.perf_counter() - started
 
     n_in = sum(r.in_basket for r in rows)
     outcomes = (Status.LANDED, Status.MISSED, Status.UNREACHABLE)
     statuses = {str(s): sum(r.status == s for r in rows) for s in outcomes}
-    print(f"mode {args.mode}, {args.n} random scenarios (seed {args.seed}), gravity {args.gravity}")
+    print(
+        f"mode {args.mode}, {args.physics}, {args.n} random scenarios (seed {args.seed}), "
+        f"gravity {args.gravity}"
+    )
     print(f"{'in the basket':<{LABEL}}{n_in}/{len(rows)} ({100 * n_in / len(rows):.1f}%)")
     print(f"{'statuses':<{LABEL}}{statuses}")
     if errors := spread(r.error for r in rows):
