@@ -272,9 +272,9 @@ class MotionCheck:
         others = self.others
         # 1. the waiting ball: every body by its margin until the final approach, then the
         # plate until shortly before contact, the rest until contact
-        failure = waiting_ball_failure(self, timeline, runs, tolerance, fly, contact - final)
-        if failure is not None:
-            return CheckResult(failure)
+        near = waiting_ball_failure(self, timeline, runs, tolerance, fly, contact - final)
+        if near is not None:
+            return CheckResult(near)
         # 2. joint positions, on the exact extrema; a re-timed approach's speeds, on its
         # exact bound
         if not within_position_limits(motion, self.lower, self.upper):
