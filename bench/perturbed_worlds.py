@@ -1,7 +1,7 @@
 """Plans that meet a world that is not their model: precise plans run in perturbed MuJoCo worlds.
 
     python bench/perturbed_worlds.py [--n 200] [--seed 1] [--worlds NAME,...] [--jobs 2]
-        [--torque-headroom 0.1]
+        [--torque-headroom 0.15]
 
 Each of ``--n`` random flies (``random_scenarios(--n, --seed)``: seed 1 is
 held out from the README's seed 0) is planned once, with the nominal model, and
@@ -11,7 +11,7 @@ inertia x0.8 and x1.2, every torque one period late, 1e-4 rad of encoder
 noise), then ``random`` (a world drawn for each episode, as ``--perturb random``
 draws it). The planner and the joint controller keep the nominal model; the
 planner leaves ``--torque-headroom`` of the motors' torques for feedback
-(``PreciseConfig.torque_headroom``, 0 by default). Per
+(``PreciseConfig.torque_headroom``, 0.15 by default). Per
 world: how many land in the basket, the landing error's median and maximum,
 early touches (more than 1 ms before the plan's), flies never touched, second
 strikes, episodes whose servo asked for more torque than the motors have, the
@@ -89,7 +89,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--worlds", default=",".join(WORLDS), help="comma-separated names")
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--torque-headroom", type=float, default=0.0)
+    parser.add_argument("--torque-headroom", type=float, default=PreciseConfig().torque_headroom)
     args = parser.parse_args()
     worlds = args.worlds.split(",")
     unknown = [name for name in worlds if name not in WORLDS]

@@ -265,9 +265,10 @@ class PreciseConfig:
     torque_timing: bool = True
     # The share of every motor's torque a plan leaves for feedback: the joint controller's
     # corrections of what the model has wrong (the checks, the re-timing and the run-ups
-    # keep a plan's torques within the rest). None by default: 0.1 costs the report's two
-    # low flies behind the robot, which need nearly all of the shoulder's torque.
-    torque_headroom: float = 0.0
+    # keep a plan's torques within the rest): with 15% the servo's requests stay within
+    # the motors when the arm is not the model (a torque a period late, friction, rotor
+    # inertia or payload off by tens of percent; the documentation's physics page).
+    torque_headroom: float = 0.15
     # After contact the plate must fall behind the ball at once: at the hit it
     # already decelerates along the normal this much more than the ball does.
     separation_acceleration: float = 2.0  # [m/s^2]

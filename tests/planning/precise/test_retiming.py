@@ -304,17 +304,18 @@ def test_planning_never_imports_toppra():
     assert done.stdout.split() == ["torque-limited", "False", "False"]
 
 
-def test_a_torque_headroom_slows_the_hit_and_keeps_its_share_free(planned):
-    """With 10% of the torques left for feedback, the same fly is re-timed within the rest:
-    its peak torque ratio at most 0.9 of the check's margin (without the headroom it uses
-    more than that), its contact later, and its episode still in the basket."""
-    scenario, plan, _ = planned
-    assert plan.diagnostics.peak_torque_ratio > 0.9
-    headroom = PrecisePlanner(config=dataclasses.replace(PreciseConfig(), torque_headroom=0.1))
-    kept = headroom.plan(scenario)
+def test_a_torque_headroom_slows_the_hit_and_keeps_its_share_free(planner, planned):
+    """With the default 15% of the torques left for feedback, a fly is re-timed within the
+    rest: its peak torque ratio at most 0.85 of the check's margin (without the headroom it
+    uses more than that), its contact later, and its episode still in the basket."""
+    scenario, kept, _ = planned
+    assert planner.config.torque_headroom == 0.15
+    free = PrecisePlanner(config=dataclasses.replace(PreciseConfig(), torque_headroom=0.0))
+    plan = free.plan(scenario)
+    assert plan.diagnostics.peak_torque_ratio > 0.85
     assert kept.diagnostics.timing == "torque-limited"
-    assert kept.diagnostics.peak_torque_ratio <= 0.9 * 0.995
+    assert kept.diagnostics.peak_torque_ratio <= 0.85 * 0.995
     assert kept.contact_time > plan.contact_time
-    result = simulate(scenario, planner=headroom, plan=kept, record=False)
+    result = simulate(scenario, planner=planner, plan=kept, record=False)
     assert result.in_basket and not result.departures
-    assert result.peak_torque_ratio <= 0.9
+    assert result.peak_torque_ratio <= 0.85
