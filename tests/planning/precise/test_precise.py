@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from flyswatter.config import UR10, WORLD
+from flyswatter.errors import UnreachableError
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.planning.precise.motion_check import CheckFailure
 from flyswatter.planning.precise.motions import PRE_HIT_SHARE
 from flyswatter.simulation.system import simulate
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
@@ -26,8 +30,11 @@ def planner() -> PrecisePlanner:
 def test_low_hit_from_below_goes_through_the_pre_hit_pose(planner, robot):
     """The report's fly 1.3 m out at 0.3 m with the basket behind the robot: every direct
     approach swings the arm too low, so the plan stops first at the pre-hit pose on the
-    hit's own line, and the ball lands with the arm kept above the ground."""
+    hit's own line, and the ball lands with the arm kept above the ground. (Planned with
+    all of the torques: with the default headroom for feedback this fly is refused.)"""
     scenario = Scenario((-1.3, 0.0, 0.3), (2.0, -2.0, 0.0))
+    config = dataclasses.replace(planner.config, torque_headroom=0.0)
+    planner = PrecisePlanner(planner.robot, config)
     plan = planner.plan(scenario)
     assert plan.diagnostics.approach == "via the pre-hit pose"
     # the motion to the pre-hit pose, then the run-up (re-timed, and Ruckig's tail)
@@ -105,18 +112,27 @@ def test_plan_is_the_soonest_checked_candidate(planner, fly, basket):
     assert not passing, f"sooner candidates pass: {sorted(passing)} < {plan.contact_time}"
 
 
+# an Earth-gravity throw whose every hit needs more than the torque a plan may use when it
+# leaves the default headroom for feedback
+EARTH = ((0.22, 0.86, 1.05), (0.24, 1.83, 0.0), -9.81, ImpactModel())
+
+
 @pytest.mark.parametrize(
-    ("fly", "basket", "gravity", "impact"),
+    ("fly", "basket", "gravity", "impact", "headroom"),
     [
-        ((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), -1.0, ImpactModel()),
-        ((-0.63, -0.63, 0.63), (3.0, -2.0, 0.0), -1.0, ImpactModel()),
-        ((0.7, -0.3, 0.8), (-2.5, 1.0, 0.0), -1.0, ImpactModel("mirror", 0.8)),
-        ((0.22, 0.86, 1.05), (0.24, 1.83, 0.0), -9.81, ImpactModel()),
+        ((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), -1.0, ImpactModel(), None),
+        ((-0.63, -0.63, 0.63), (3.0, -2.0, 0.0), -1.0, ImpactModel(), None),
+        ((0.7, -0.3, 0.8), (-2.5, 1.0, 0.0), -1.0, ImpactModel("mirror", 0.8), None),
+        (*EARTH, 0.0),
     ],
 )
-def test_precise_lands_in_the_basket_centre(planner, fly, basket, gravity, impact):
+def test_precise_lands_in_the_basket_centre(planner, fly, basket, gravity, impact, headroom):
     """Reachable flies land within a centimetre of the basket centre, one impact, within
-    the speed and torque limits, with the arm above the ground and the safety filter idle."""
+    the speed and torque limits, with the arm above the ground and the safety filter idle
+    (the Earth-gravity throw planned with all of the torques)."""
+    if headroom is not None:
+        config = dataclasses.replace(planner.config, torque_headroom=headroom)
+        planner = PrecisePlanner(planner.robot, config)
     result = simulate(Scenario(fly, basket, gravity, impact), planner=planner)
     assert result.status == "landed", result.reason
     assert result.error < 0.01
@@ -126,6 +142,16 @@ def test_precise_lands_in_the_basket_centre(planner, fly, basket, gravity, impac
     assert result.peak_torque_ratio <= 1.0
     assert result.min_ground_clearance > 0.0
     assert result.filtered_periods == 0
+
+
+def test_a_hit_that_needs_the_feedbacks_torque_is_refused_for_it(planner):
+    """With the default headroom the Earth-gravity throw is refused, every hit tried above
+    the torque a plan may use."""
+    with pytest.raises(UnreachableError) as refused:
+        planner.plan(Scenario(*EARTH))
+    failures = refused.value.numbers["failures"]
+    assert set(failures) == {CheckFailure.TORQUE}
+    assert "above a UR10 joint torque limit" in str(refused.value)
 
 
 def test_unreachable_fly_is_reported_and_the_arm_stays(planner):
