@@ -66,7 +66,10 @@ def test_table_command_runs(capsys):
     assert "valid cases" in capsys.readouterr().out
 
 
-PRECISE_UNREACHABLE_CEILING = 4  # measured with `flyswatter table --mode precise` (README)
+# measured with `flyswatter table --mode precise`: 4 with all of the torques, and the two low
+# flies behind the robot, (-1.3, 0, 0.3) and (-0.92, -0.92, 0.2), whose hits need more than
+# a plan may use when it leaves the default torque headroom for feedback
+PRECISE_UNREACHABLE_CEILING = 6
 
 
 @pytest.fixture(scope="module")
