@@ -13,6 +13,7 @@ from scipy.interpolate import CubicSpline
 from flyswatter.config import UR10, PreciseConfig
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.planning.precise.final_approach import within_speed_limits
 from flyswatter.planning.precise.retiming import TAIL, TorqueRetiming
 from flyswatter.safety.interval_proof import Motion, Timeline
 from flyswatter.simulation.registry import make_planner
@@ -196,8 +197,8 @@ def test_speed_check_refuses_a_retimed_approach_beyond_the_limits(planner):
     fast = PathTiming(timed.path, timed.grid, timed.speeds * 1.1 / (timed.speed_bound()
                       / np.asarray(planner.limits.velocity)).max())  # fmt: skip
     motion = Motion(ChainedTrajectory((fast,)), rest.brake, rest.back)
-    assert not planner.checker._within_speed_limits(motion)
-    assert planner.checker._within_speed_limits(Motion(approach, rest.brake, rest.back))
+    assert not within_speed_limits(motion, planner.checker.speed)
+    assert within_speed_limits(Motion(approach, rest.brake, rest.back), planner.checker.speed)
     assert CheckFailure.JOINT_SPEEDS.value == "beyond the joint speed limits"
 
 
@@ -303,17 +304,18 @@ def test_planning_never_imports_toppra():
     assert done.stdout.split() == ["torque-limited", "False", "False"]
 
 
-def test_a_torque_headroom_slows_the_hit_and_keeps_its_share_free(planned):
-    """With 10% of the torques left for feedback, the same fly is re-timed within the rest:
-    its peak torque ratio at most 0.9 of the check's margin (without the headroom it uses
-    more than that), its contact later, and its episode still in the basket."""
-    scenario, plan, _ = planned
-    assert plan.diagnostics.peak_torque_ratio > 0.9
-    headroom = PrecisePlanner(config=dataclasses.replace(PreciseConfig(), torque_headroom=0.1))
-    kept = headroom.plan(scenario)
+def test_a_torque_headroom_slows_the_hit_and_keeps_its_share_free(planner, planned):
+    """With the default 15% of the torques left for feedback, a fly is re-timed within the
+    rest: its peak torque ratio at most 0.85 of the check's margin (without the headroom it
+    uses more than that), its contact later, and its episode still in the basket."""
+    scenario, kept, _ = planned
+    assert planner.config.torque_headroom == 0.15
+    free = PrecisePlanner(config=dataclasses.replace(PreciseConfig(), torque_headroom=0.0))
+    plan = free.plan(scenario)
+    assert plan.diagnostics.peak_torque_ratio > 0.85
     assert kept.diagnostics.timing == "torque-limited"
-    assert kept.diagnostics.peak_torque_ratio <= 0.9 * 0.995
+    assert kept.diagnostics.peak_torque_ratio <= 0.85 * 0.995
     assert kept.contact_time > plan.contact_time
-    result = simulate(scenario, planner=headroom, plan=kept, record=False)
+    result = simulate(scenario, planner=planner, plan=kept, record=False)
     assert result.in_basket and not result.departures
-    assert result.peak_torque_ratio <= 0.9
+    assert result.peak_torque_ratio <= 0.85
