@@ -171,7 +171,6 @@ class KinematicStretch {
   // np.linalg.norm of a 3-vector: the square root of BLAS's dot product, as NumPy's
   double norm(const Eigen::Vector3d& v) const;
 
-  double dt() const { return dt_; }
   std::size_t slacks() const { return static_cast<std::size_t>(rates_.stacked.rows()); }
   std::size_t revolved_pairs() const { return static_cast<std::size_t>(rates_.revolved.rows()); }
 
