@@ -9,6 +9,8 @@
 * :mod:`~flyswatter.safety.interval_proof` -- a clearance proven over whole time intervals;
 * :mod:`~flyswatter.safety.pair_bounds` -- bounds of pair distances that hold whatever
   some joints do (the safety filter's);
+* :mod:`~flyswatter.safety.ball_clearance` -- how near an episode's arm came to the
+  waiting ball;
 * :mod:`~flyswatter.safety.promise` -- did an episode keep its plan's promise;
 * :mod:`~flyswatter.safety.safety_filter` -- the filter that keeps every command clear;
 * :mod:`~flyswatter.safety.self_collision` -- distances between the arm's non-adjacent bodies;

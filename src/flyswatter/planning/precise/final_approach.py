@@ -15,17 +15,13 @@ re-timed approach or a run-up on their exact bounds.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Callable
 
 import numpy as np
 
 from flyswatter.config import MarginsConfig
-from flyswatter.model.dynamics import doubles
 from flyswatter.model.robot import NORMAL_AXIS, SwatterRobot
-from flyswatter.safety.interval_proof import Motion, SampleRuns, Timeline
-
-if TYPE_CHECKING:
-    from flyswatter.planning.precise.motion_check import CheckFailure, MotionCheck
+from flyswatter.safety.interval_proof import Motion, SampleRuns, Samples
 
 
 def final_approach_time(
@@ -54,45 +50,40 @@ def final_approach_time(
 
 
 def waiting_ball_failure(
-    check: MotionCheck,
-    timeline: Timeline,
+    prove: Callable[[Samples, float, list[int]], float | None],
     runs: SampleRuns,
-    tolerance: float,
-    fly: np.ndarray,
+    bodies: tuple[list[int], list[int]],
+    ends: tuple[float, float],
     final: float,
-) -> CheckFailure | None:
+    tolerance: float,
+    margin: float,
+) -> str | None:
     """The waiting ball's clearances: None if they hold, else the first that fails.
 
-    Until ``final`` (the final approach's start) every body keeps the waiting ball's
-    margin beyond the execution tolerance ``tolerance`` [m] (where one does not, the
-    same proof without the margin tells a near pass from a touch); from then on the
-    plate may not touch the ball until ``early_touch_window`` before contact, nor the
-    other bodies until contact.
-    """
-    from flyswatter.planning.precise.motion_check import CheckFailure, Proven
+    Its name in ``CheckFailure``: ``PLATE_NEAR`` or ``ARM_NEAR`` where a body comes
+    within ``margin`` of the waiting ball, beyond the execution tolerance ``tolerance``
+    [m], before ``final`` (the final approach's start) but does not touch it (the same
+    proof without the margin tells the two apart); ``PLATE_EARLY`` or ``ARM_EARLY``
+    where it touches it before then, or from then on before ``ends[0]`` (the plate) or
+    ``ends[1]`` (the other bodies).
 
-    cfg = check.config
-    contact, waiting = timeline.contact, (doubles(fly),)
-    near = tolerance + cfg.margins.waiting_ball
+    Args:
+        prove: the waiting ball's proof over samples with a margin [m] on some columns,
+            giving the time [s] where it fails or None.
+        runs: the motion's samples, taken as the proofs need them.
+        bodies: the plate's column and the others'.
+        ends: the instants [s] until which the plate and the others may not touch it.
+        final: the final approach's start [s].
+        tolerance: the execution tolerance [m].
+        margin: the waiting ball's margin [m].
+    """
     before = runs.span(0, runs.upto(final))
-    for columns, end, touch, close in (
-        ([check.plate], contact - cfg.early_touch_window, "PLATE_EARLY", "PLATE_NEAR"),
-        (check.others, contact, "ARM_EARLY", "ARM_NEAR"),
-    ):
-        if (
-            check.prove(Proven.WAITING_BALL, timeline, before, near, columns, waiting)[0]
-            is not None
-        ):
-            touched = check.prove(
-                Proven.WAITING_BALL, timeline, before, tolerance, columns, waiting
-            )
-            return CheckFailure[close if touched[0] is None else touch]
-        closing = runs.span(runs.since(final), runs.upto(end))
-        if (
-            check.prove(Proven.WAITING_BALL, timeline, closing, tolerance, columns, waiting)[0]
-            is not None
-        ):
-            return CheckFailure[touch]
+    for body, columns, end in zip(("PLATE", "ARM"), bodies, ends, strict=True):
+        if prove(before, tolerance + margin, columns) is not None:
+            touched = prove(before, tolerance, columns) is not None
+            return f"{body}_EARLY" if touched else f"{body}_NEAR"
+        if prove(runs.span(runs.since(final), runs.upto(end)), tolerance, columns) is not None:
+            return f"{body}_EARLY"
     return None
 
 

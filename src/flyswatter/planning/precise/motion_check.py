@@ -272,9 +272,15 @@ class MotionCheck:
         others = self.others
         # 1. the waiting ball: every body by its margin until the final approach, then the
         # plate until shortly before contact, the rest until contact
-        near = waiting_ball_failure(self, timeline, runs, tolerance, fly, contact - final)
+        waiting = (doubles(fly),)
+        near = waiting_ball_failure(
+            lambda samples, margin, columns: self.prove(
+                Proven.WAITING_BALL, timeline, samples, margin, columns, waiting)[0],
+            runs, ([self.plate], others), (contact - cfg.early_touch_window, contact),
+            contact - final, tolerance, cfg.margins.waiting_ball,
+        )  # fmt: skip
         if near is not None:
-            return CheckResult(near)
+            return CheckResult(CheckFailure[near])
         # 2. joint positions, on the exact extrema; a re-timed approach's speeds, on its
         # exact bound
         if not within_position_limits(motion, self.lower, self.upper):
