@@ -394,7 +394,7 @@ def check(
     # 1. the waiting ball: every body by its margin until the final approach, then the
     # plate until shortly before contact, the rest until contact
     touching = waiting_ball(checker, fly, tolerance)
-    near = waiting_ball(checker, fly, tolerance + cfg.margins.waiting_ball)
+    near = waiting_ball(checker, fly, max(tolerance, cfg.margins.waiting_ball))
     before = samples.where(t <= final)
     for columns, end, touch, close in (
         ([checker.plate], contact - cfg.early_touch_window, "PLATE_EARLY", "PLATE_NEAR"),

@@ -77,7 +77,7 @@ def test_a_plate_passing_the_ball_inside_its_margin_before_the_final_approach_is
     """A ball beside the plate's path halfway to the final approach, its smallest gap
     there 5 mm (beyond the touch tolerance, inside the 10 mm margin): refused as a near
     pass, not a touch; with no margin the motion passes, and states its final approach;
-    3 mm beyond the margin it passes too."""
+    3 mm and 0.1 mm beyond the margin it passes too, 0.1 mm inside it it does not."""
     checker = planner.checker
     timeline = Timeline(hit_in_motion)
     contact = timeline.contact
@@ -106,6 +106,9 @@ def test_a_plate_passing_the_ball_inside_its_margin_before_the_final_approach_is
     assert unmarked.failure is None
     assert unmarked.final_approach == pytest.approx(contact - final, rel=1e-12)
     assert failure(checker, margin + 3e-3).failure is None
+    # the margin bounds the plan itself, as the ground's does: 0.1 mm either side of it
+    assert failure(checker, margin - 1e-4).failure == CheckFailure.PLATE_NEAR
+    assert failure(checker, margin + 1e-4).failure is None
 
 
 def test_a_fly_inside_the_margin_of_the_arm_at_the_start_pose_stops_the_search(planner):

@@ -61,11 +61,12 @@ def waiting_ball_failure(
     """The waiting ball's clearances: None if they hold, else the first that fails.
 
     Its name in ``CheckFailure``: ``PLATE_NEAR`` or ``ARM_NEAR`` where a body comes
-    within ``margin`` of the waiting ball, beyond the execution tolerance ``tolerance``
-    [m], before ``final`` (the final approach's start) but does not touch it (the same
-    proof without the margin tells the two apart); ``PLATE_EARLY`` or ``ARM_EARLY``
+    within ``margin`` of the waiting ball before ``final`` (the final approach's start)
+    but does not touch it (the same proof with the touch's margin, the execution
+    tolerance ``tolerance`` [m], tells the two apart); ``PLATE_EARLY`` or ``ARM_EARLY``
     where it touches it before then, or from then on before ``ends[0]`` (the plate) or
-    ``ends[1]`` (the other bodies).
+    ``ends[1]`` (the other bodies). The margin, as the ground's, base's and self
+    margins, bounds the plan: never less than the touch's.
 
     Args:
         prove: the waiting ball's proof over samples with a margin [m] on some columns,
@@ -74,12 +75,12 @@ def waiting_ball_failure(
         bodies: the plate's column and the others'.
         ends: the instants [s] until which the plate and the others may not touch it.
         final: the final approach's start [s].
-        tolerance: the execution tolerance [m].
+        tolerance: the execution tolerance [m], the touch's margin.
         margin: the waiting ball's margin [m].
     """
     before = runs.span(0, runs.upto(final))
     for body, columns, end in zip(("PLATE", "ARM"), bodies, ends, strict=True):
-        if prove(before, tolerance + margin, columns) is not None:
+        if prove(before, max(tolerance, margin), columns) is not None:
             touched = prove(before, tolerance, columns) is not None
             return f"{body}_EARLY" if touched else f"{body}_NEAR"
         if prove(runs.span(runs.since(final), runs.upto(end)), tolerance, columns) is not None:
