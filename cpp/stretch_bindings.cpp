@@ -113,6 +113,12 @@ class Stretch {
                            ball_velocity_.data(), phase_.data()};
     ExactCheck check;
     long checks = 0;  // the exact checks of the commands the compiled filter passed
+    // the last period whose command the compiled filter checked, its state and count before
+    struct Lapse {
+      long period = -1;
+      StretchState before;
+      long checks = 0;
+    } lapse;
     if (check_exactly != nullptr) {
       if (!exact.is_none()) throw std::invalid_argument("give exact or check, not both");
       if (ahead < 0) throw std::invalid_argument("ahead must not be negative");
@@ -120,8 +126,9 @@ class Stretch {
           check_exactly->revolved_pairs() != stretch_.revolved_pairs()) {
         throw std::invalid_argument("the check's slacks do not match the filter's rates");
       }
-      check = [this, check_exactly, ahead, &checks](const double* q, const double* qd, long,
-                                                    StretchState& s) {
+      check = [this, check_exactly, ahead, &checks, &lapse](const double* q, const double* qd,
+                                                            long k, StretchState& s) {
+        lapse = {k, s, checks};
         return pass_exactly(*check_exactly, ahead, q, qd, s, checks);
       };
     } else {
@@ -129,6 +136,17 @@ class Stretch {
     }
     StretchStop stop = StretchStop::kCapacity;
     const std::size_t done = stretch_.run(state, flight, capacity, rows, stop, check);
+    if ((stop == StretchStop::kContact || stop == StretchStop::kLanding) &&
+        lapse.period == state.period) {
+      // the stopped period runs again in the episode's loop, its filter call included: the
+      // filter as it was before this period's exact checks, which Python's filter repeats
+      state.filter_certified = lapse.before.filter_certified;
+      state.certified_q = lapse.before.certified_q;
+      state.slack = lapse.before.slack;
+      state.revolved = lapse.before.revolved;
+      state.covered = lapse.before.covered;
+      checks = lapse.checks;
+    }
     const GapCertificate& c = state.gap;
     const double gap_end[5] = {c.certified ? 1.0 : 0.0, c.gap, c.time, c.speed, c.path};
     nb::object certificate = nb::none();

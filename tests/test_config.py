@@ -61,8 +61,8 @@ def test_switches_turn_the_optional_stages_on_and_off():
 
 def test_promise_keeps_the_margins_group():
     """An accepted plan promises the configured margins."""
-    margins = MarginsConfig(ground=0.02, base=0.03, self_distance=0.04)
-    assert Promise.of(PreciseConfig(margins=margins)) == Promise(0.02, 0.03, 0.04)
+    margins = MarginsConfig(ground=0.02, base=0.03, self_distance=0.04, waiting_ball=0.05)
+    assert Promise.of(PreciseConfig(margins=margins)) == Promise(0.02, 0.03, 0.04, 0.05)
 
 
 def test_controller_tracks_with_the_tracking_group():

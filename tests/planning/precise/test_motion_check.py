@@ -67,12 +67,14 @@ def test_motion_through_the_base_sphere_fails_the_check(planner):
 
 def test_return_folding_the_arm_into_itself_fails_the_check(planner):
     """A return that ends with wrist_2 folded 9 mm into the forearm (far from the ground
-    and the base) is refused for self-collision."""
+    and the base) is refused for self-collision (checked with all of the torques, which its
+    swing needs more of than the default headroom leaves)."""
     folded = np.array([1.08, -2.03, -0.49, 1.09, 0.39, -0.54])
     bodies = planner.checker.bodies
     assert bodies.minimum(folded).distance < 0.0
     assert planner.monitor.clearance(folded).ground > planner.config.margins.ground
-    verdict = planner.checker(FAR_FLY, Q, LAUNCH, rest_to_rest(planner.limits, Q, Q, folded))
+    checker = _checker(planner, torque_headroom=0.0)
+    verdict = checker(FAR_FLY, Q, LAUNCH, rest_to_rest(planner.limits, Q, Q, folded))
     assert verdict.failure == "arm too close to itself"
 
 
@@ -258,13 +260,14 @@ def test_a_retimed_approach_just_past_a_speed_limit_fails(planner):
 
 def test_a_motion_just_above_the_torque_margin_fails(planner, monkeypatch):
     """The peak torque ratio of a motion compared with the margin: refused 1e-9 below it,
-    kept 1e-9 above it."""
+    kept 1e-9 above it (no headroom: the margin is the limit)."""
     motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
-    ratio = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion).peak_torque_ratio
+    checker = _checker(planner, torque_headroom=0.0)
+    ratio = checker(FAR_FLY, Q_HIT, LAUNCH, motion).peak_torque_ratio
     assert 0.1 < ratio < mc.TORQUE_MARGIN
     for margin, expected in ((ratio - 1e-9, CheckFailure.TORQUE), (ratio + 1e-9, None)):
         monkeypatch.setattr(mc, "TORQUE_MARGIN", margin)
-        verdict = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion)
+        verdict = checker(FAR_FLY, Q_HIT, LAUNCH, motion)
         assert verdict.failure == expected
         assert verdict.peak_torque_ratio == pytest.approx(ratio, rel=1e-12)
 
@@ -703,11 +706,12 @@ def test_a_retimed_approach_may_pass_a_speed_limit_by_the_rounding_slack_only(
 
 def test_a_motion_exactly_at_the_torque_margin_passes(planner, monkeypatch):
     """The torque margin set to a motion's peak torque ratio exactly: the motion passes
-    (only a ratio above the margin is refused)."""
+    (only a ratio above the margin is refused; no headroom: the margin is the limit)."""
     motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
-    ratio = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion).peak_torque_ratio
+    checker = _checker(planner, torque_headroom=0.0)
+    ratio = checker(FAR_FLY, Q_HIT, LAUNCH, motion).peak_torque_ratio
     monkeypatch.setattr(mc, "TORQUE_MARGIN", ratio)
-    assert planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure is None
+    assert checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure is None
 
 
 def _hit_in_motion(limits, qd_hit: np.ndarray) -> Motion:

@@ -5,6 +5,7 @@ flies that need none."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 
 import numpy as np
@@ -31,7 +32,9 @@ LOW = Scenario(
     -9.474785731227502,
     ImpactModel("mirror", 0.9132689205958335),
 )
-ONE_HIT = PreciseConfig(run_up_search=True, run_ups=RunUpConfig(hits=1))
+# one hit state's run-ups, with all of the torques (the run-up found for LOW needs more than a
+# plan may use when it leaves the default headroom for feedback)
+ONE_HIT = PreciseConfig(run_up_search=True, run_ups=RunUpConfig(hits=1), torque_headroom=0.0)
 
 
 def random_spline(seed: int) -> AccelerationSpline:
@@ -156,7 +159,8 @@ def test_a_refusal_names_the_closest_run_up(planner, monkeypatch):
 def test_a_fly_that_needs_no_run_up_is_planned_as_before(planner):
     """The search runs only after the fine search fails: the same plan without it."""
     scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
-    with_search, without = planner.plan(scenario), PrecisePlanner().plan(scenario)
+    alone = PrecisePlanner(config=dataclasses.replace(ONE_HIT, run_up_search=False))
+    with_search, without = planner.plan(scenario), alone.plan(scenario)
     assert with_search.contact_time == without.contact_time
     np.testing.assert_array_equal(with_search.hit.q, without.hit.q)
     assert with_search.diagnostics == without.diagnostics
