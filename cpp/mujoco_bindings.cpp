@@ -58,6 +58,33 @@ std::uintptr_t address_of(const nb::object& object) {
   return nb::cast<std::uintptr_t>(object.attr("_address"));
 }
 
+// A ValueError unless the ball's state is 0 (waiting), 1 (flying) or 2 (resting).
+void check_ball(int ball) {
+  if (ball < kWaiting || ball > kResting) {
+    throw std::invalid_argument("the ball's state must be 0, 1 or 2");
+  }
+}
+
+// A ValueError unless the drawn noise is none (0, 6) or a row for each of `rows` periods.
+void check_noise(const Matrix& noise, std::size_t rows, const char* name) {
+  if (noise.shape(0) != 0 && (noise.shape(0) < rows || noise.shape(1) != 6)) {
+    throw std::invalid_argument(std::string("noise must be (0, 6) or (") + name + ", 6)");
+  }
+}
+
+// The world's state between periods, as Python's backend keeps it.
+PeriodState world_state(double t, long periods, int ball, bool touching, bool pending,
+                        double peak) {
+  PeriodState state;
+  state.t = t;
+  state.periods = periods;
+  state.ball = ball;
+  state.touching = touching;
+  state.pending = pending;
+  state.peak = peak;
+  return state;
+}
+
 // The periods of one episode's model and data (kept alive here), with the rows of its last
 // run.
 class QuietPeriods {
@@ -69,20 +96,10 @@ class QuietPeriods {
                 const Vector& command, const Vector& acceleration, double dt, double max_time,
                 std::size_t count, const Matrix& noise, double kp, double kd,
                 double observer_time, double authority, bool until_rest) {
-    if (ball < kWaiting || ball > kResting) {
-      throw std::invalid_argument("the ball's state must be 0, 1 or 2");
-    }
+    check_ball(ball);
     if (periods < 0 || !(dt > 0.0)) throw std::invalid_argument("periods >= 0 and dt > 0");
-    if (noise.shape(0) != 0 && (noise.shape(0) < count || noise.shape(1) != 6)) {
-      throw std::invalid_argument("noise must be (0, 6) or (count, 6)");
-    }
-    PeriodState state;
-    state.t = t;
-    state.periods = periods;
-    state.ball = ball;
-    state.touching = touching;
-    state.pending = pending;
-    state.peak = peak;
+    check_noise(noise, count, "count");
+    PeriodState state = world_state(t, periods, ball, touching, pending, peak);
     t_.resize(count);
     q_.resize(6 * count);
     qd_.resize(6 * count);
@@ -104,9 +121,7 @@ class QuietPeriods {
   }
 
   nb::tuple steps(int ball, bool touching, double dt, bool fine, long ticks) {
-    if (ball < kWaiting || ball > kResting) {
-      throw std::invalid_argument("the ball's state must be 0, 1 or 2");
-    }
+    check_ball(ball);
     if (!(dt > 0.0) || ticks < 0) throw std::invalid_argument("dt > 0 and ticks >= 0");
     PeriodState state;
     state.ball = ball;
@@ -118,9 +133,7 @@ class QuietPeriods {
   }
 
   bool quiet(int ball, bool touching, double dt, double slack) {
-    if (ball < kWaiting || ball > kResting) {
-      throw std::invalid_argument("the ball's state must be 0, 1 or 2");
-    }
+    check_ball(ball);
     PeriodState state;
     state.ball = ball;
     state.touching = touching;
@@ -152,19 +165,9 @@ class QuietStretch {
                 const nb::object& exact) {
     StretchState state =
         stretch_state(stretch_, q, period, certified_q, slack, revolved, covered);
-    if (ball < kWaiting || ball > kResting) {
-      throw std::invalid_argument("the ball's state must be 0, 1 or 2");
-    }
-    if (noise.shape(0) != 0 && (noise.shape(0) < capacity || noise.shape(1) != 6)) {
-      throw std::invalid_argument("noise must be (0, 6) or (capacity, 6)");
-    }
-    PeriodState world;
-    world.t = t;
-    world.periods = periods;
-    world.ball = ball;
-    world.touching = touching;
-    world.pending = pending;
-    world.peak = torque_peak;
+    check_ball(ball);
+    check_noise(noise, capacity, "capacity");
+    PeriodState world = world_state(t, periods, ball, touching, pending, torque_peak);
     t_.resize(capacity);
     q_.resize(6 * capacity);
     qd_.resize(6 * capacity);
