@@ -89,13 +89,23 @@ class Controller(abc.ABC):
         """:meth:`acceleration` for many period starts at once."""
         return None
 
+    def reference_rows(
+        self, plan: Plan, times: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+        """(phases, q_d, qd_d, accelerations): :meth:`references` and :meth:`accelerations`.
+
+        A controller whose two read the same samples of the plan overrides this to take
+        them once.
+        """
+        return (*self.references(plan, times, dt), self.accelerations(plan, times, dt))
+
     def table(self, plan: Plan, dt: float) -> ReferenceTable:
         """The plan's reference on the control grid t_k = k dt, until it ends (cached)."""
         cached = self._table
         if cached is not None and cached.plan is plan and cached.dt == dt:
             return cached
         times = np.arange(int(np.ceil(plan.motion.duration / dt)) + 1) * dt
-        phase, q_d, qd_d = self.references(plan, times, dt)
+        phase, q_d, qd_d, accelerations = self.reference_rows(plan, times, dt)
         tip = ur_kinematics.link_placements(q_d)["tool0"] @ T_TOOL0_TIP
         twist = np.einsum("nij,nj->ni", ur_kinematics.point_jacobian(q_d, T_TOOL0_TIP[:3, 3]), qd_d)
         # contiguous rows: each period hands its row to the compiled step as it is
@@ -104,7 +114,7 @@ class Controller(abc.ABC):
             np.ascontiguousarray(tip[:, :3, :3]),
         )
         self._table = ReferenceTable(
-            plan, dt, phase, qd_d, position, rotation, twist, self.accelerations(plan, times, dt)
+            plan, dt, phase, qd_d, position, rotation, twist, accelerations
         )
         return self._table
 

@@ -62,12 +62,7 @@ class PreciseController(Controller):
         self, plan: Plan, times: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`reference` for many period starts at once."""
-        phase, q_now, _, _ = plan.motion.sample(times)
-        _, q_next, _, _ = plan.motion.sample(times + dt)
-        qd = (q_next - q_now) / dt
-        contact = (times <= plan.contact_time) & (plan.contact_time < times + dt)
-        qd[contact] = plan.hit.qd
-        return phase, q_now, qd
+        return self.reference_rows(plan, times, dt)[:3]
 
     def acceleration(self, plan: Plan, t: float, dt: float) -> np.ndarray | None:
         """The planned acceleration over the period (a torque-driven arm's feed-forward).
@@ -87,6 +82,21 @@ class PreciseController(Controller):
         start = plan.motion.sample(times)[2]
         end = plan.motion.sample(times + dt)[2]
         return (end - start) / dt
+
+    def reference_rows(
+        self, plan: Plan, times: np.ndarray, dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`references` and :meth:`accelerations` from one sampling of the plan.
+
+        Both read the plan at the period starts and ends: sampled once here, the same
+        numbers as each of them sampling for itself (the reference table's rows).
+        """
+        phase, q_now, qd_now, _ = plan.motion.sample(times)
+        _, q_next, qd_next, _ = plan.motion.sample(times + dt)
+        qd = (q_next - q_now) / dt
+        contact = (times <= plan.contact_time) & (plan.contact_time < times + dt)
+        qd[contact] = plan.hit.qd
+        return phase, q_now, qd, (qd_next - qd_now) / dt
 
     def limit_velocity(self, qd: np.ndarray) -> np.ndarray:
         """Scale the command down uniformly if any joint is above its UR10 limit.
