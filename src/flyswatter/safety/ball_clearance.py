@@ -37,7 +37,12 @@ def capsule_bounds(
     return np.linalg.norm(centres[:, None, :] - nearest, axis=-1) - bodies.capsule_radii
 
 
-def smallest_ball_clearance(bodies: SelfCollision, qs: np.ndarray, centres: np.ndarray) -> float:
+def smallest_ball_clearance(
+    bodies: SelfCollision,
+    qs: np.ndarray,
+    centres: np.ndarray,
+    placements: np.ndarray | None = None,
+) -> float:
     """The smallest gap between a ball and any object over N configurations [m].
 
     The exact minimum over every (configuration, object) of the distance from the
@@ -48,12 +53,16 @@ def smallest_ball_clearance(bodies: SelfCollision, qs: np.ndarray, centres: np.n
         bodies: the arm's and swatter's objects.
         qs: (N, 6) joint configurations [rad].
         centres: (N, 3) the ball's centre at each [m, world].
+        placements: (N, K, 4, 4) every object's placement at each configuration, if
+            already computed (as :meth:`SelfCollision.placements_at
+            <flyswatter.safety.self_collision.SelfCollision.placements_at>` gives them).
     """
     qs = np.atleast_2d(np.asarray(qs, float))
     if not len(qs):
         return float("inf")
     centres = np.asarray(centres, float).reshape(len(qs), 3)
-    _, placements = bodies.placements_at(qs)
+    if placements is None:
+        placements = bodies.placements_at(qs)[1]
     bounds = capsule_bounds(bodies, placements, centres)
     best = np.inf
     for flat in np.argsort(bounds, axis=None).tolist():

@@ -144,7 +144,7 @@ class ClearanceGeometry:
         self,
         qs: np.ndarray,
         exact_below: float = np.inf,
-        links: dict[str, np.ndarray] | None = None,
+        links: dict[str, np.ndarray] | np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Ground and base clearances of many configurations at once [m].
 
@@ -156,7 +156,8 @@ class ClearanceGeometry:
         Args:
             qs: (N, 6) configurations [rad].
             exact_below: see :meth:`ground_heights`.
-            links: ``ur_kinematics.link_placements(qs)`` if already computed.
+            links: ``ur_kinematics.link_placements(qs)`` if already computed (or
+                stacked, :func:`stacked_links`).
 
         Returns:
             ``(ground, base)``, each of shape (N,).
@@ -167,19 +168,27 @@ class ClearanceGeometry:
         ground = self.ground_heights(links, exact_below).min(axis=1)
         return ground, self.base_clearances(links).min(axis=1)
 
-    def smallest_clearances(self, qs: np.ndarray) -> tuple[float, float]:
+    def smallest_clearances(
+        self, qs: np.ndarray, links: dict[str, np.ndarray] | np.ndarray | None = None
+    ) -> tuple[float, float]:
         """The smallest ground and base clearance over many configurations [m], exactly.
 
         Meshes whose bounding sphere stays above the lowest upper bound of the
         ground clearance (:meth:`ground_upper_bound`) cannot hold the minimum
         and are not evaluated vertex by vertex.
+
+        Args:
+            qs: (N, 6) configurations [rad].
+            links: their link placements, if already computed: as ``link_placements``
+                gives them, or stacked (N, 7, 4, 4) (:func:`stacked_links`).
         """
-        links = ur_kinematics.link_placements(np.atleast_2d(qs))
+        if links is None:
+            links = stacked_links(ur_kinematics.link_placements(np.atleast_2d(qs)))
         ceiling = float(self.ground_upper_bound(links).min())
         ground, base = self.batch_clearance(qs, exact_below=ceiling, links=links)
         return float(ground.min()), float(base.min())
 
-    def ground_upper_bound(self, links: dict[str, np.ndarray]) -> np.ndarray:
+    def ground_upper_bound(self, links: dict[str, np.ndarray] | np.ndarray) -> np.ndarray:
         """An upper bound on the ground clearance of many configurations [m].
 
         Each mesh reaches down at least to the bottom of a ball inside its

@@ -308,7 +308,7 @@ class SelfCollision:
         """
         return np.array([oMg[index].homogeneous for index in self.indices])
 
-    def episode_minimum(self, qs: np.ndarray) -> float:
+    def episode_minimum(self, qs: np.ndarray, placements: np.ndarray | None = None) -> float:
         """The smallest distance over every pair and every configuration of qs [m].
 
         Never above the true minimum, and at most EPISODE_SPREAD below it:
@@ -321,6 +321,11 @@ class SelfCollision:
         distances in increasing order of bound until the next bound is above
         the smallest found, a pair passed over where the directions of its last exact
         distances separate its bodies by more (:meth:`separating_bounds`).
+
+        Args:
+            qs: (N, 6) configurations [rad].
+            placements: (N, K, 4, 4) every object's placement at each, if already
+                computed (:meth:`placements_at`'s; the representatives' rows are taken).
         """
         qs = np.atleast_2d(np.asarray(qs, dtype=float))
         if not len(qs):
@@ -338,9 +343,12 @@ class SelfCollision:
                 moved = 0.0
         # a representative repeated later stands twice: its distances less the larger spread
         # are the smaller, as if it stood once with it
-        reps, spread = qs[representatives], np.array(spreads)
-        links = ur_kinematics.link_placements(reps)
-        placements = doubles(self.placements(links))
+        spread = np.array(spreads)
+        if placements is None:
+            placements = self.placements_at(qs[representatives])[1]
+        else:
+            placements = np.asarray(placements, dtype=float)[representatives]
+        placements = doubles(placements)
         bounds = self.capsule_distances(placements) - spread[:, None]
         order = indices(np.argsort(bounds, axis=None))
         best = self._core.nearest_distance(

@@ -35,7 +35,7 @@ import numpy as np
 from flyswatter.config import UR10, WORLD
 from flyswatter.controllers.base import Controller
 from flyswatter.errors import UnreachableError
-from flyswatter.model import ur_kinematics
+from flyswatter.model import ur_dh, ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.model.scenario import Scenario, in_basket, landing_error
@@ -52,6 +52,7 @@ from flyswatter.simulation.stretch import KinematicStretch
 from flyswatter.trajectories.trajectory import Phase
 
 MAX_EPISODE_TIME = WORLD.max_episode_time  # [s]
+_TOOL0 = ur_dh.LINK_NAMES.index("tool0")  # its row in the stacked link frames
 
 
 def run_episode(
@@ -176,11 +177,14 @@ def run_episode(
             break
     _record(recorder, world.finish(), Phase.DONE)
 
+    # the kinematics of every recorded state and of the last one, once for the record's tip
+    # states and every closing measurement
+    placed = _PlacedStates(self_collision, world.q)
     record = recorder.build(
-        scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt, tip_states
+        scenario.fly, scenario.basket, scenario.gravity, WORLD.ball_radius, dt, placed.tips
     )
     # the clearances of every recorded state and of the last one, exactly
-    min_ground, min_base = monitor.smallest_clearances(np.vstack([record.q, world.q]))
+    min_ground, min_base = monitor.smallest_clearances(placed.qs, links=placed.links)
     hit = ball.impacts > 0
     landed = ball.state is BallState.RESTING
     landing = ball.landing_position if landed else None
@@ -216,8 +220,10 @@ def run_episode(
         protective_stop=stop_reason is not None,
         filtered_periods=filtered_periods,
         duration=float(record.t[-1]),
-        min_self_clearance=self_collision.episode_minimum(np.vstack([record.q, world.q])),
-        min_waiting_ball_clearance=waiting_ball_clearance(self_collision, plan, record),
+        min_self_clearance=self_collision.episode_minimum(placed.qs, placed.placements),
+        min_waiting_ball_clearance=waiting_ball_clearance(
+            self_collision, plan, record, placed.placements[:-1]
+        ),
         tracking_position_error=tracking[0] if tracking else None,
         tracking_velocity_error=tracking[1] if tracking else None,
         tracking_normal_error=tracking[2] if tracking else None,
@@ -235,17 +241,41 @@ def run_episode(
 
 
 def waiting_ball_clearance(
-    bodies: SelfCollision, plan: Plan, record: EpisodeRecord
+    bodies: SelfCollision, plan: Plan, record: EpisodeRecord, placements: np.ndarray | None = None
 ) -> float | None:
     """The smallest gap to the ball up to the plan's final approach [m].
 
-    None for a plan without one (seed mode's).
+    None for a plan without one (seed mode's). ``placements`` (N, K, 4, 4): the
+    bodies' placements at the record's configurations, if already computed.
     """
     final = getattr(plan.diagnostics, "final_approach", None)
     if final is None:
         return None
     before = record.t <= plan.contact_time - final
-    return smallest_ball_clearance(bodies, record.q[before], record.ball_pos[before])
+    placed = None if placements is None else placements[before]
+    return smallest_ball_clearance(bodies, record.q[before], record.ball_pos[before], placed)
+
+
+class _PlacedStates:
+    """The link frames and the bodies' placements of a record's states and the last one.
+
+    Computed once, in one call into the compiled core, when the record is built
+    (:meth:`tips` is its ``tips``), for the record's tip states and the episode's
+    closing measurements (the clearances, the self-distance, the waiting ball's gap):
+    the same rows of the same closed-form kinematics each of them computed for itself.
+    """
+
+    def __init__(self, bodies: SelfCollision, last: np.ndarray) -> None:
+        self.bodies, self.last = bodies, last
+        self.qs = np.zeros((0, 6))
+        self.links = np.zeros((0, len(ur_dh.LINK_NAMES), 4, 4))
+        self.placements = np.zeros((0, len(bodies.names), 4, 4))
+
+    def tips(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:func:`tip_states` of the record's samples, placing them and the last state."""
+        self.qs = np.vstack([q, self.last])
+        self.links, self.placements = self.bodies.placements_at(self.qs)
+        return tip_states(q, qd, tool0=self.links[:-1, _TOOL0])
 
 
 def peak_torque_ratio(robot: SwatterRobot, record: EpisodeRecord) -> float:
@@ -302,13 +332,18 @@ def _append_sample(recorder: Recorder, instant: Instant, phase: Phase) -> int:
     )
 
 
-def tip_states(q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def tip_states(
+    q: np.ndarray, qd: np.ndarray, tool0: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(tip position [m], linear velocity [m/s], rotation) of every sample, at once.
 
     The closed-form kinematics (:mod:`flyswatter.model.ur_kinematics`, equal to
-    Pinocchio's to 1e-11), vectorised over the record.
+    Pinocchio's to 1e-11), vectorised over the record; ``tool0`` (N, 4, 4): the
+    samples' ``tool0`` placements, if already computed.
     """
-    tip = ur_kinematics.link_placements(q)["tool0"] @ T_TOOL0_TIP
+    if tool0 is None:
+        tool0 = ur_kinematics.link_placements(q)["tool0"]
+    tip = tool0 @ T_TOOL0_TIP
     J = ur_kinematics.point_jacobian(q, T_TOOL0_TIP[:3, 3])
     return tip[:, :3, 3], np.einsum("nij,nj->ni", J[:, :3], qd), tip[:, :3, :3]
 
