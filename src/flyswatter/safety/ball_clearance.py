@@ -6,7 +6,8 @@ waiting ball until its final approach (proven by
 :func:`smallest_ball_clearance` measures what an episode kept, on its recorded
 configurations and ball positions, independently of the proof: exact distances
 to the collision meshes' convex hulls (coal), taken in increasing order of a
-capsule bound until the next bound is above the smallest found.
+capsule bound until the next bound is above the smallest found (computed a batch
+of candidates at a time, in the compiled core).
 """
 
 from __future__ import annotations
@@ -64,10 +65,24 @@ def smallest_ball_clearance(
     if placements is None:
         placements = bodies.placements_at(qs)[1]
     bounds = capsule_bounds(bodies, placements, centres)
-    best = np.inf
-    for flat in np.argsort(bounds, axis=None).tolist():
-        n, k = divmod(flat, bounds.shape[1])
-        if bounds[n, k] >= best:
-            break
-        best = min(best, bodies.ball_distance(placements[n, k], k, centres[n]))
+    order = np.argsort(bounds, axis=None)
+    rows, objects = np.divmod(order, bounds.shape[1])
+    ordered = bounds.ravel()[order].tolist()
+    best, start, batch = np.inf, 0, _FIRST_BATCH
+    while start < len(order):
+        # the exact distances of the next candidates in one call; taken one by one as the
+        # branch and bound takes them, those after its stop unused
+        taken = slice(start, start + batch)
+        distances = bodies.ball_distances(
+            placements[rows[taken], objects[taken]], objects[taken], centres[rows[taken]]
+        ).tolist()
+        for bound, distance in zip(ordered[taken], distances, strict=True):
+            if bound >= best:
+                return float(best) - WORLD.ball_radius
+            best = min(best, distance)
+        start, batch = start + batch, 2 * batch
     return float(best) - WORLD.ball_radius
+
+
+# the candidates whose exact distances the first call computes (doubled for each next one)
+_FIRST_BATCH = 8
