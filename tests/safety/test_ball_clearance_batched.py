@@ -1,6 +1,7 @@
-"""The waiting ball's smallest clearance, its exact distances taken a batch at a time,
-against the one-at-a-time branch and bound it replaced (tests/reference/ball_clearance.py):
-the same number to the bit, on random arms and balls near and far."""
+"""The waiting ball's capsule bounds (the capsule ends turned without einsum) and its
+smallest clearance (its exact distances taken a batch at a time) against what they
+replaced (tests/reference/ball_clearance.py): the same numbers to the bit, on random
+arms and balls near and far, and on arbitrary matrices for the bounds."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 import pytest
 
 from flyswatter.config import UR10
-from flyswatter.safety.ball_clearance import smallest_ball_clearance
+from flyswatter.safety.ball_clearance import capsule_bounds, smallest_ball_clearance
 from flyswatter.safety.self_collision import SelfCollision
 from reference import ball_clearance as reference
 
@@ -57,3 +58,25 @@ def test_given_placements_are_the_ones_it_computes(bodies, rng):
     _, placements = bodies.placements_at(qs)
     given = smallest_ball_clearance(bodies, qs, centres, placements)
     assert given == smallest_ball_clearance(bodies, qs, centres)
+
+
+def test_the_capsule_bounds_are_einsums_to_the_bit(bodies):
+    """On the bodies' placements at random configurations, and on arbitrary matrices (any
+    entries, some of them NaN or infinite) in their place."""
+    rng = np.random.default_rng(7)
+    K = len(bodies.names)
+    qs = rng.uniform(UR10.position_lower, UR10.position_upper, (ROWS, 6))
+    centres = rng.uniform([-1.4, -1.4, -0.2], [1.4, 1.4, 1.6], (ROWS, 3))
+    _, placements = bodies.placements_at(qs)
+    assert np.array_equal(
+        capsule_bounds(bodies, placements, centres),
+        reference.capsule_bounds(bodies, placements, centres),
+    )
+    arbitrary = rng.normal(0.0, 3.0, (ROWS, K, 4, 4)) * 10.0 ** rng.integers(-8, 8, (ROWS, K, 1, 1))
+    arbitrary.reshape(-1)[rng.integers(0, arbitrary.size, 200)] = np.nan
+    arbitrary.reshape(-1)[rng.integers(0, arbitrary.size, 200)] = np.inf
+    with np.errstate(invalid="ignore", over="ignore"):
+        turned = capsule_bounds(bodies, arbitrary, centres)
+        expected = reference.capsule_bounds(bodies, arbitrary, centres)
+    assert np.isnan(turned).any()
+    assert np.array_equal(turned, expected, equal_nan=True)

@@ -29,13 +29,24 @@ def capsule_bounds(
         centres: (N, 3) the points [m, world].
     """
     rotation, origin = placements[..., :3, :3], placements[..., :3, 3]
-    ends = [np.einsum("nkij,kj->nki", rotation, bodies.capsules[:, e]) + origin for e in (0, 1)]
+    ends = [_rotated(rotation, bodies.capsules[:, e]) + origin for e in (0, 1)]
     axis = ends[1] - ends[0]
     offset = centres[:, None, :] - ends[0]
     length = np.einsum("nki,nki->nk", axis, axis)
     along = np.einsum("nki,nki->nk", offset, axis) / np.where(length > 0.0, length, 1.0)
     nearest = ends[0] + np.clip(along, 0.0, 1.0)[..., None] * axis
     return np.linalg.norm(centres[:, None, :] - nearest, axis=-1) - bodies.capsule_radii
+
+
+def _rotated(rotation: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(N, K, 3): ``rotation[n, k] @ points[k]``, each object's point turned at each instant.
+
+    The sum einsum("nkij,kj->nki") makes, to the bit, without its general loop over a
+    broadcast operand: each row's three products added as its vector loop adds them,
+    the first and the third, then the second.
+    """
+    x, y, z = (points[:, None, j] for j in range(3))
+    return (rotation[..., 0] * x + rotation[..., 2] * z) + rotation[..., 1] * y
 
 
 def smallest_ball_clearance(
