@@ -129,3 +129,35 @@ def episode_minimum(bodies, qs: np.ndarray) -> float:
     _, hulls = bodies.compiled
     best, _, _ = hulls.nearest(placements, doubles(bounds), order, spread, np.inf)
     return float(best)
+
+
+def episode_minimum_fully_sorted(bodies, qs: np.ndarray) -> float:
+    """``SelfCollision.episode_minimum`` as it was before it sorted only the candidates its
+    search can reach: the separating directions' branch and bound
+    (``HullDistances.nearest_distance``) on every candidate of the representatives, sorted."""
+    from flyswatter.model.dynamics import doubles, indices
+    from flyswatter.safety.self_collision import EPISODE_SPREAD, SEPARATION_ROUNDING
+
+    qs = np.atleast_2d(np.asarray(qs, dtype=float))
+    if not len(qs):
+        return float("inf")
+    steps = (np.abs(np.diff(qs, axis=0)) @ bodies.pair_rates.T).max(axis=1)
+    representatives, spreads, moved = [0], [0.0], 0.0
+    for m, step in enumerate(steps.tolist(), start=1):
+        moved += step
+        if moved <= EPISODE_SPREAD:
+            spreads[-1] = moved
+        else:
+            representatives.append(m)
+            spreads.append(0.0)
+            moved = 0.0
+    spread = np.array(spreads)
+    placements = doubles(bodies.placements_at(qs[representatives])[1])
+    bounds = bodies.capsule_distances(placements) - spread[:, None]
+    order = indices(np.argsort(bounds, axis=None))
+    broad_phase, hulls = bodies.compiled
+    return float(
+        hulls.nearest_distance(
+            broad_phase, placements, doubles(bounds), order, spread, SEPARATION_ROUNDING
+        )
+    )

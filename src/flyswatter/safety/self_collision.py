@@ -350,11 +350,41 @@ class SelfCollision:
             placements = np.asarray(placements, dtype=float)[representatives]
         placements = doubles(placements)
         bounds = self.capsule_distances(placements) - spread[:, None]
-        order = indices(np.argsort(bounds, axis=None))
+        order = self._reachable_order(placements, bounds, spread)
         best = self._core.nearest_distance(
             self._broad_phase, placements, doubles(bounds), order, spread, SEPARATION_ROUNDING
         )
         return float(best)
+
+    def _reachable_order(
+        self, placements: np.ndarray, bounds: np.ndarray, spread: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`episode_minimum`'s candidates in increasing order of bound, as far as it goes.
+
+        The branch and bound takes the candidate of the smallest bound first: its exact
+        distance (less its row's spread) is a ceiling on the minimum, and a candidate
+        bounded at or above it is never reached (the search stops at the first bound above
+        the smallest found). Only those below are sorted: where their bounds are distinct
+        and the smallest one is below the ceiling, they are the full order's first
+        candidates, in its order, and the search takes the same steps. Otherwise (equal
+        bounds, a NaN, a ceiling at or below its own bound) the full order.
+        """
+        flat = bounds.ravel()
+        first = int(np.argmin(flat))
+        row, pair = divmod(first, bounds.shape[1])
+        ceiling = float(self.pair_distances(placements[row][None], np.array([pair]))[0])
+        ceiling -= float(spread[row])
+        below = np.flatnonzero(flat < ceiling)
+        order = below[np.argsort(flat[below])]
+        ordered = flat[order]
+        if (
+            np.isnan(flat).any()
+            or not flat[first] < ceiling
+            or np.count_nonzero(flat == flat[first]) > 1
+            or (ordered[1:] == ordered[:-1]).any()
+        ):
+            return indices(np.argsort(bounds, axis=None))
+        return indices(order)
 
 
 @dataclass(frozen=True)

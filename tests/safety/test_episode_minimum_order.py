@@ -1,0 +1,58 @@
+"""SelfCollision.episode_minimum, which sorts only the candidates its branch and bound can
+reach, against the one that sorted them all (tests/reference/self_collision.py): the same
+distance to the bit, on random motions (10,000 configurations in all) and on its edge
+cases (held arms, exact repeats, NaN)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flyswatter.config import UR10
+from flyswatter.safety.self_collision import SelfCollision
+from reference import self_collision as reference
+
+CONFIGURATIONS = 10_000  # over all the motions
+
+
+@pytest.fixture(scope="module")
+def bodies(robot) -> SelfCollision:
+    return SelfCollision(robot)
+
+
+def _motions(rng: np.random.Generator):
+    """Random walks from random configurations, 1 to 600 steps each, some held still."""
+    low, high = np.array(UR10.position_lower), np.array(UR10.position_upper)
+    left = CONFIGURATIONS
+    while left > 0:
+        n = min(left, int(rng.integers(1, 600)))
+        left -= n
+        steps = rng.normal(0.0, 10.0 ** rng.uniform(-6, -1), (n, 6))
+        steps[rng.random(n) < 0.3] = 0.0  # held periods: exact repeats
+        yield rng.uniform(low, high) + np.cumsum(steps, axis=0)
+
+
+def test_the_reachable_order_finds_what_the_full_order_finds(bodies):
+    rng = np.random.default_rng(2412)
+    motions = 0
+    for qs in _motions(rng):
+        assert bodies.episode_minimum(qs) == reference.episode_minimum_fully_sorted(bodies, qs)
+        motions += 1
+    assert motions > 20
+
+
+def test_edge_cases_are_the_full_orders(bodies, rng):
+    q = rng.uniform(UR10.position_lower, UR10.position_upper)
+    held = np.tile(q, (40, 1))
+    assert bodies.episode_minimum(held) == reference.episode_minimum_fully_sorted(bodies, held)
+    one = q[None]
+    assert bodies.episode_minimum(one) == reference.episode_minimum_fully_sorted(bodies, one)
+    assert bodies.episode_minimum(np.zeros((0, 6))) == np.inf
+    broken = rng.uniform(UR10.position_lower, UR10.position_upper, (30, 6))
+    broken[7, 2] = np.nan
+    with np.errstate(invalid="ignore"):
+        found, expected = (
+            bodies.episode_minimum(broken),
+            reference.episode_minimum_fully_sorted(bodies, broken),
+        )
+    assert found == expected or (np.isnan(found) and np.isnan(expected))
