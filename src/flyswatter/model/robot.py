@@ -285,7 +285,8 @@ class SwatterRobot:
         with the acceleration (qd[k+1] - qd[k]) / (t[k+1] - t[k]): how the
         simulator's episodes measure their torques, and how precise mode checks a
         plan's before it is run. The whole sequence is one call into the compiled
-        core.
+        core; a period whose (q, qd, acceleration) repeats the previous one's to the
+        bit (an arm held still) has that period's torques and is not computed again.
 
         Args:
             q: (N, 6) the configuration of each sample [rad].
@@ -294,7 +295,9 @@ class SwatterRobot:
         """
         if len(t) < 2:
             return 0.0
-        return self.dynamics.peak(q[1:], qd[1:], _command_accelerations(qd, t)).ratio
+        q, qd, qdd = q[1:], qd[1:], _command_accelerations(qd, t)
+        new = _changed_rows(q, qd, qdd)
+        return self.dynamics.peak(q[new], qd[new], qdd[new]).ratio
 
     def command_torques(self, q: np.ndarray, qd: np.ndarray, t: np.ndarray) -> np.ndarray:
         """The motor torques [N m], (N - 1, 6), of a joint-velocity command sequence.
@@ -308,6 +311,19 @@ class SwatterRobot:
 def _command_accelerations(qd: np.ndarray, t: np.ndarray) -> np.ndarray:
     """(N - 1, 6): the acceleration of each period of a joint-velocity command sequence."""
     return np.diff(qd, axis=0) / np.diff(t)[:, None]
+
+
+def _changed_rows(*arrays: np.ndarray) -> np.ndarray:
+    """(N,) True for the first row and every row whose bits differ from the previous row's.
+
+    Bits, not values: a -0.0 after a 0.0 is a change, and a NaN repeated bit for bit is
+    not one (the same inputs give the same torques, whatever they are).
+    """
+    bits = np.hstack([np.ascontiguousarray(a, dtype=float).reshape(len(a), -1) for a in arrays])
+    bits = bits.view(np.int64)
+    changed = np.ones(len(bits), dtype=bool)
+    changed[1:] = (bits[1:] != bits[:-1]).any(axis=1)
+    return changed
 
 
 def rotation_exp(rotation_vector: np.ndarray) -> np.ndarray:
