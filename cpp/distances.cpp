@@ -166,8 +166,11 @@ NearestPair HullDistances::nearest(const double* placements, std::size_t n, cons
 double HullDistances::nearest_distance(const SelfBodies& bodies, const double* placements,
                                        std::size_t n, const double* bounds,
                                        const std::int64_t* order, std::size_t length,
-                                       const double* offsets, double margin) {
+                                       const double* offsets, double margin, const double* q,
+                                       const double* rates) {
   constexpr std::size_t kDirections = 3;  // the directions kept per pair
+  // the rates' products rounded up: a bound lowered by a little more than the motion allows
+  constexpr double kMotionRounding = 1.0 + 1e-12;
   if (bodies.objects() != shapes_.size() || bodies.pairs() != pairs_.size()) {
     throw std::invalid_argument("the bodies' bounds must be of these objects and pairs");
   }
@@ -177,6 +180,10 @@ double HullDistances::nearest_distance(const SelfBodies& bodies, const double* p
   // each pair's last directions (in its first body's frame), a ring of kDirections
   std::vector<std::array<double, 3 * kDirections>> directions(pairs_.size());
   std::vector<std::size_t> kept(pairs_.size(), 0), next(pairs_.size(), 0);
+  // each pair's last lower bound on its distance (a separating bound or an exact distance,
+  // its row's offset not taken off) and the row it holds at; none yet: NaN
+  std::vector<double> held(pairs_.size(), std::numeric_limits<double>::quiet_NaN());
+  std::vector<std::size_t> held_row(pairs_.size(), 0);
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < length; ++i) {
     const std::int64_t c = order[i];
@@ -187,6 +194,15 @@ double HullDistances::nearest_distance(const SelfBodies& bodies, const double* p
     const auto row = static_cast<std::size_t>(c / pairs);
     const std::int64_t pair = c % pairs;
     const auto p = static_cast<std::size_t>(pair);
+    if (q != nullptr && !std::isnan(held[p])) {
+      // the pair's bodies have moved one against the other by no more than `moved` since
+      // its last bound held (a NaN configuration proves nothing)
+      double moved = 0.0;
+      for (std::size_t i = 0; i < 6; ++i) {
+        moved += rates[6 * p + i] * std::abs(q[6 * row + i] - q[6 * held_row[p] + i]);
+      }
+      if (held[p] - kMotionRounding * moved - offsets[row] - margin >= best) continue;
+    }
     const double* placed = placements + row * stride;
     bool proven = false;  // no nearer than the nearest found, by one of the directions
     for (std::size_t j = 0; j < kept[p] && !proven; ++j) {  // the latest direction first
@@ -194,11 +210,17 @@ double HullDistances::nearest_distance(const SelfBodies& bodies, const double* p
       double separated = 0.0;
       bodies.separating_bounds(placed, 1, &pair, 1, directions[p].data() + 3 * slot, &separated);
       proven = separated - offsets[row] - margin >= best;
+      if (proven) {
+        held[p] = separated;
+        held_row[p] = row;
+      }
     }
     if (proven) continue;
     double distance = 0.0, direction[3];
     witness_directions(placed, &pair, 1, &distance, direction);
     best = std::min(best, distance - offsets[row]);
+    held[p] = distance;
+    held_row[p] = row;
     const double norm = std::sqrt(direction[0] * direction[0] + direction[1] * direction[1] +
                                   direction[2] * direction[2]);
     if (std::abs(norm - 1.0) < 1e-9) {  // a unit direction (not the coincident origins')

@@ -76,9 +76,15 @@ class HullDistances {
   // pair's last few exact distances, their nearest points' directions: a candidate they
   // prove no nearer than the nearest found, by `margin` more (for the rounding of coal's
   // distances and of the bound), is passed over, as the order's bounds pass over the rest.
+  // With the configurations q (n, 6) and each pair's rates (P, 6) (how far its bodies can
+  // move one against the other per radian of each joint), a candidate is first bounded by
+  // its pair's last bound or exact distance, at another configuration, less how far the
+  // joints between have moved its bodies: one that proves it no nearer is passed over
+  // before its separating directions are measured.
   double nearest_distance(const SelfBodies& bodies, const double* placements, std::size_t n,
                           const double* bounds, const std::int64_t* order, std::size_t length,
-                          const double* offsets, double margin);
+                          const double* offsets, double margin, const double* q = nullptr,
+                          const double* rates = nullptr);
 
  private:
   // coal's distance of pair p with K placements at `placements`; leaves its result in result_.

@@ -2,12 +2,14 @@
 // once per call, and their shapes are checked here.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
 #include <array>
 #include <cstdint>
 #include <initializer_list>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -176,7 +178,8 @@ void bind_distances(nb::module_& m) {
           "nearest_distance",
           [](HullDistances& self, const SelfBodies& bodies, const Doubles& placements,
              const Doubles& bounds, const Indices& order, const Doubles& offsets,
-             double margin) {
+             double margin, const std::optional<Doubles>& q,
+             const std::optional<Doubles>& rates) {
             const std::size_t k = self.objects(), p = self.pairs();
             check_shape(placements, "placements", {kAny, k, 4, 4},
                         "(n, " + std::to_string(k) + ", 4, 4)");
@@ -185,11 +188,26 @@ void bind_distances(nb::module_& m) {
             check_shape(order, "order", {kAny}, "(L,)");
             check_shape(offsets, "offsets", {n}, "(n,)");
             if (!(margin >= 0.0)) throw std::invalid_argument("the margin must be >= 0");
+            if (q.has_value() != rates.has_value()) {
+              throw std::invalid_argument("q and rates go together: both or neither");
+            }
+            if (q.has_value()) {
+              check_shape(*q, "q", {n, 6}, "(n, 6)");
+              check_shape(*rates, "rates", {p, 6}, "(" + std::to_string(p) + ", 6)");
+              for (std::size_t i = 0; i < p * 6; ++i) {
+                if (!(rates->data()[i] >= 0.0)) {
+                  throw std::invalid_argument("the pairs' rates must be >= 0");
+                }
+              }
+            }
             return self.nearest_distance(bodies, placements.data(), n, bounds.data(),
-                                         order.data(), order.shape(0), offsets.data(), margin);
+                                         order.data(), order.shape(0), offsets.data(), margin,
+                                         q ? q->data() : nullptr,
+                                         rates ? rates->data() : nullptr);
           },
           nb::arg("bodies"), nb::arg("placements"), nb::arg("bounds"), nb::arg("order"),
-          nb::arg("offsets"), nb::arg("margin"),
+          nb::arg("offsets"), nb::arg("margin"), nb::arg("q").none() = nb::none(),
+          nb::arg("rates").none() = nb::none(),
           "nearest's smallest distance (below infinity), with each candidate bounded first "
           "by the separating directions of its pair's last exact distances (bodies: the "
           "SelfBodies of the same objects and pairs): one they prove no nearer than the "

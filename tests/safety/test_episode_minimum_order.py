@@ -1,9 +1,13 @@
 """SelfCollision.episode_minimum, which sorts only the candidates its branch and bound can
-reach, against the one that sorted them all (tests/reference/self_collision.py): the same
-distance to the bit, on random motions (10,000 configurations in all) and on its edge
-cases (held arms, exact repeats, NaN)."""
+reach and passes over a pair its last bound proves apart still (less how far the joints
+have moved its bodies since), against the search that sorted them all and measured each
+one's separating directions (tests/reference/self_collision.py): the same distance to the
+bit, on random motions (10,000 configurations in all) and on its edge cases (held arms,
+exact repeats, NaN); and the shapes the compiled search refuses."""
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 import pytest
@@ -56,3 +60,23 @@ def test_edge_cases_are_the_full_orders(bodies, rng):
             reference.episode_minimum_fully_sorted(bodies, broken),
         )
     assert found == expected or (np.isnan(found) and np.isnan(expected))
+
+
+def test_the_compiled_search_refuses_wrong_motions(bodies, rng):
+    from flyswatter.model.dynamics import doubles, indices
+
+    qs = rng.uniform(UR10.position_lower, UR10.position_upper, (5, 6))
+    broad_phase, hulls = bodies.compiled
+    _, placements = bodies.placements_at(qs)
+    bounds = bodies.capsule_distances(placements)
+    order = indices(np.argsort(bounds, axis=None))
+    spread = np.zeros(len(qs))
+    rates = doubles(bodies.pair_rates)
+    call = functools.partial(hulls.nearest_distance, broad_phase, placements, bounds, order,
+                             spread, 1e-7)  # fmt: skip
+    assert call(q=doubles(qs), rates=rates) == call()
+    for q, r in ((doubles(qs), None), (None, rates), (doubles(qs[:4]), rates),
+                 (doubles(qs), rates[:-1]), (doubles(qs), -rates),
+                 (doubles(qs), np.full_like(rates, np.nan))):  # fmt: skip
+        with pytest.raises(ValueError):
+            call(q=q, rates=r)

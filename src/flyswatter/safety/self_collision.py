@@ -320,7 +320,9 @@ class SelfCollision:
         bound, capsule bounds for all (configuration, pair) at once, then exact
         distances in increasing order of bound until the next bound is above
         the smallest found, a pair passed over where the directions of its last exact
-        distances separate its bodies by more (:meth:`separating_bounds`).
+        distances separate its bodies by more (:meth:`separating_bounds`), or where its
+        last bound or exact distance, less how far the joints have moved its bodies since
+        (:attr:`pair_rates`), already does.
 
         Args:
             qs: (N, 6) configurations [rad].
@@ -352,8 +354,9 @@ class SelfCollision:
         bounds = self.capsule_distances(placements) - spread[:, None]
         order = self._reachable_order(placements, bounds, spread)
         best = self._core.nearest_distance(
-            self._broad_phase, placements, doubles(bounds), order, spread, SEPARATION_ROUNDING
-        )
+            self._broad_phase, placements, doubles(bounds), order, spread, SEPARATION_ROUNDING,
+            q=doubles(qs[representatives]), rates=doubles(self.pair_rates),
+        )  # fmt: skip
         return float(best)
 
     def _reachable_order(
