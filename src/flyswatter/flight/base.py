@@ -144,6 +144,10 @@ class FlyMotion(ABC):
     def state(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
         """(position [m], velocity [m/s]) at time(s) ``t`` [s, >= 0], world frame."""
 
+    @abstractmethod
+    def speed_bound(self, t: float, dt: float) -> float:
+        """An upper bound on the fly's speed over [t, t + dt] [m/s] (a contact search's)."""
+
     def position(self, t: np.ndarray | float) -> np.ndarray:
         """The fly's position at time(s) ``t`` [m, world]."""
         return self.state(t)[0]

@@ -295,6 +295,10 @@ class LevyFlight(FlyMotion):
         velocity = self.speed * np.where(turning, np.cos(f) * d + np.sin(f) * n, d)
         return position, velocity
 
+    def speed_bound(self, t: float, dt: float) -> float:
+        """The fly's speed: the same on its segments and its saccades."""
+        return self.speed
+
     def history(self, until: float) -> LevyHistory:
         """The segments and saccades that start before ``until`` [s]."""
         self._extend(float(check_times(until)))

@@ -53,6 +53,10 @@ class Hover(FlyMotion):
         shape = (*times.shape, 3)
         return np.broadcast_to(self.start, shape).copy(), np.zeros(shape)
 
+    def speed_bound(self, t: float, dt: float) -> float:
+        """Zero: a hovering fly does not move."""
+        return 0.0
+
 
 class ConstantVelocity(FlyMotion):
     """A straight flight at a constant velocity, until the ball comes down to the ground.
@@ -79,6 +83,10 @@ class ConstantVelocity(FlyMotion):
         position = self.start + self.initial_velocity * tau
         velocity = np.where(flying, self.initial_velocity, 0.0)
         return position, velocity
+
+    def speed_bound(self, t: float, dt: float) -> float:
+        """|v|: the speed is constant until the landing, zero after it."""
+        return float(np.linalg.norm(self.initial_velocity))
 
 
 class Toss(FlyMotion):
@@ -112,6 +120,10 @@ class Toss(FlyMotion):
         velocity = ballistics.velocity_at(self.initial_velocity, self.gravity, tau)
         velocity = np.where((times < self.ground_time)[..., None], velocity, 0.0)
         return position, velocity
+
+    def speed_bound(self, t: float, dt: float) -> float:
+        """|v(t)| + |g| dt: gravity changes the speed by no more than |g| a second."""
+        return float(np.linalg.norm(self.velocity(t))) + abs(self.gravity) * dt
 
 
 def make_motion(

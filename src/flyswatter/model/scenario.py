@@ -24,6 +24,27 @@ MAX_COORDINATE = 1e3  # [m] from the base, any axis
 GRAVITY_RANGE = (1e-6, 1e4)  # [m/s^2], |g|
 
 
+class FlyPath(Protocol):
+    """The fly's true path before the swatter touches it (a :mod:`flyswatter.flight` motion).
+
+    The scenario holds one when its fly moves; the backends move the ball along it until
+    the first touch, and the perfect-information planner plans on it.
+
+    Attributes:
+        kind: the motion's name (``hover``, ``constant``, ``levy``, ``toss``).
+    """
+
+    kind: str
+
+    def state(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """(position [m], velocity [m/s]) at time(s) ``t`` [s, >= 0], world frame."""
+        ...
+
+    def speed_bound(self, t: float, dt: float) -> float:
+        """An upper bound on the fly's speed over [t, t + dt] [m/s]."""
+        ...
+
+
 class ImpactLaw(Protocol):
     """How the swatter's velocity becomes the ball's: what a planner plans with.
 
@@ -146,12 +167,17 @@ class Scenario:
         basket: the basket's centre on the ground [m, world], z = 0.
         gravity: the z component of gravity [m/s^2], negative.
         impact: the impact model.
+        motion: the fly's path until the first touch (:class:`FlyPath`, starting at
+            ``fly``); None, the default, is the hovering fly of every scenario so far.
+            A ``hover`` motion is stored as None, so that a hovering fly is one scenario
+            whichever way it is given.
     """
 
     fly: tuple[float, float, float]
     basket: tuple[float, float, float]
     gravity: float = WORLD.default_gravity
     impact: ImpactModel = field(default_factory=ImpactModel)
+    motion: FlyPath | None = None
 
     def __post_init__(self) -> None:
         fly = _vector3("fly", self.fly)
@@ -181,6 +207,21 @@ class Scenario:
                 f"basket {list(basket)} overlaps the robot's base; its horizontal distance "
                 f"from the origin must be >= {MIN_BASKET_DISTANCE:g} m"
             )
+        motion = self.motion
+        if motion is not None and motion.kind == "hover":
+            object.__setattr__(self, "motion", None)
+        elif motion is not None:
+            start = np.asarray(motion.state(0.0)[0], dtype=float)
+            if not np.array_equal(start, np.asarray(fly)):
+                raise InvalidScenarioError(
+                    f"the fly's {motion.kind} motion starts at {start.tolist()}, not at the "
+                    f"fly {list(fly)}"
+                )
+
+    @property
+    def fly_motion(self) -> str:
+        """The fly motion's name: ``hover`` unless the scenario's fly moves."""
+        return "hover" if self.motion is None else self.motion.kind
 
     @property
     def fly_position(self) -> np.ndarray:

@@ -3,7 +3,9 @@
 The ball waits at the fly position until the swatter touches it, leaves with
 the velocity the impact model gives from the swatter's real velocity at that
 instant, flies in closed form under gravity, and rests where its centre comes
-down to z = radius.
+down to z = radius. A fly that moves (the scenario's motion) follows its
+motion's true path until that first touch, and the impact law then meets an
+incoming ball (:func:`incoming_launch_velocity`).
 
 When the swatter touches it is the contact models' question
 (:mod:`flyswatter.physics.contact`).
@@ -17,6 +19,7 @@ from enum import Enum
 import numpy as np
 
 from flyswatter.model import ballistics
+from flyswatter.model.scenario import FlyPath
 
 
 class BallState(Enum):
@@ -35,11 +38,13 @@ class Ball:
         fly: start position [m, world].
         radius: [m].
         gravity: z component [m/s^2].
+        motion: the fly's path until the first touch (None: it waits at ``fly``).
     """
 
     fly: np.ndarray
     radius: float
     gravity: float
+    motion: FlyPath | None = None
     state: BallState = BallState.WAITING
     launch_time: float | None = None  # [s], of the latest impact
     launch_position: np.ndarray | None = None  # [m, world], at the latest impact
@@ -79,8 +84,14 @@ class Ball:
         if self.state is BallState.FLYING and t >= self._flight()[3]:
             self.state = BallState.RESTING
 
+    def _on_path(self, t: float) -> bool:
+        """Whether the ball is on its fly's moving path at time t (not yet touched)."""
+        return self.motion is not None and (self.launch_time is None or t < self.launch_time)
+
     def position(self, t: float) -> np.ndarray:
         """Ball centre at time t [m, world]."""
+        if self.motion is not None and self._on_path(t):
+            return self.motion.state(t)[0]
         if self.launch_time is None:
             return np.array(self.fly, dtype=float)
         launch_time, launch_position, launch_velocity, landing_time, landing = self._flight()
@@ -92,8 +103,11 @@ class Ball:
     def velocity(self, t: float) -> np.ndarray:
         """Ball velocity at time t [m/s, world].
 
-        The launch velocity at the impact, zero while waiting and once at rest.
+        The launch velocity at the impact, zero while waiting and once at rest; a moving
+        fly's own velocity until its first touch.
         """
+        if self.motion is not None and self._on_path(t):
+            return self.motion.state(t)[1]
         if self.launch_time is None or t < self.launch_time:
             return np.zeros(3)
         launch_time, _, launch_velocity, landing_time, _ = self._flight()
@@ -106,6 +120,8 @@ class Ball:
     def positions(self, times: np.ndarray) -> np.ndarray:
         """(n, 3) :meth:`position` at each of ``times`` [s], the same numbers, at once."""
         times = np.asarray(times, dtype=float)
+        if self.motion is not None and self.launch_time is None:
+            return self.motion.state(times)[0]
         if self.launch_time is None:
             return np.tile(np.asarray(self.fly, dtype=float), (len(times), 1))
         launch_time, start, velocity, landing_time, landing = self._flight()
@@ -119,11 +135,15 @@ class Ball:
             axis=1,
         )  # fmt: skip
         out[times >= landing_time] = landing
+        if self.motion is not None and np.any(before := times < launch_time):
+            out[before] = self.motion.state(times[before])[0]
         return out
 
     def velocities(self, times: np.ndarray) -> np.ndarray:
         """(n, 3) :meth:`velocity` at each of ``times`` [s], the same numbers, at once."""
         times = np.asarray(times, dtype=float)
+        if self.motion is not None and self.launch_time is None:
+            return self.motion.state(times)[1]
         if self.launch_time is None:
             return np.zeros((len(times), 3))
         launch_time, _, velocity, landing_time, _ = self._flight()
@@ -135,6 +155,8 @@ class Ball:
         out[times >= landing_time] = 0.0
         out[times == launch_time] = velocity
         out[times < launch_time] = 0.0
+        if self.motion is not None and np.any(before := times < launch_time):
+            out[before] = self.motion.state(times[before])[1]
         return out
 
 
@@ -158,6 +180,25 @@ def _velocity_at(velocity: np.ndarray, gravity: float, tau: float) -> np.ndarray
     return np.array([v0 + flat, v1 + flat, v2 + gravity * tau])
 
 
+def incoming_launch_velocity(
+    impact, tip_velocity_world: np.ndarray, normal_world: np.ndarray, ball_velocity: np.ndarray
+) -> np.ndarray:
+    """The velocity a ball arriving at ``ball_velocity`` [m/s] leaves the plate with.
+
+    The impact law in the frame that moves with the incoming ball: the ball's velocity
+    plus the law's launch for the tip's velocity relative to it. For ``transfer`` the
+    ball takes the tip's velocity, whatever it came in with (v_ball + (v_tip - v_ball));
+    for ``mirror`` the relative velocity's normal part is returned with restitution e,
+    v_ball + (1 + e)((v_tip - v_ball) . n) n, and the ball keeps its tangential
+    velocity. At rest (v_ball = 0) both are :meth:`ImpactModel.launch_velocity`.
+    """
+    v_ball = np.asarray(ball_velocity, dtype=float)
+    if impact.kind == "transfer":
+        return np.array(tip_velocity_world, dtype=float)
+    relative = np.asarray(tip_velocity_world, dtype=float) - v_ball
+    return v_ball + impact.launch_velocity(relative, normal_world)
+
+
 APPROACH_SPEED = 1e-6  # [m/s]: slower closing speeds are resting contact, not an impact
 
 
@@ -167,7 +208,9 @@ def resolve_impact(
     """The ball's velocity after a touch at time t, or None if it is no impact.
 
     A waiting ball takes the impact model's launch velocity
-    (:meth:`ImpactModel.launch_velocity`). A flying ball touched again gets
+    (:meth:`ImpactModel.launch_velocity`); a moving fly's ball, touched the first
+    time, takes the law for its incoming velocity (:func:`incoming_launch_velocity`),
+    if the plate closes on it. A flying ball touched again gets
     the same law in the swatter's frame, and only if it closes on the plate:
     its normal relative velocity v_n < 0 becomes -e v_n (e = 0 for
     ``transfer``: it then moves with the plate along n; e = restitution for
@@ -180,9 +223,14 @@ def resolve_impact(
         tip_velocity_world: the swatter's velocity then [m/s].
         normal_world: plate normal, pointing from the plate towards the ball.
     """
-    if ball.state is BallState.WAITING:
+    if ball.state is BallState.WAITING and ball.motion is None:
         return impact.launch_velocity(tip_velocity_world, normal_world)
     v_ball = ball.velocity(t)
+    if ball.state is BallState.WAITING:  # a moving fly, touched for the first time
+        closing = float(np.dot(v_ball - tip_velocity_world, normal_world))
+        if closing >= -APPROACH_SPEED:
+            return None
+        return incoming_launch_velocity(impact, tip_velocity_world, normal_world, v_ball)
     v_normal = float(np.dot(v_ball - tip_velocity_world, normal_world))
     if v_normal >= -APPROACH_SPEED:
         return None

@@ -120,7 +120,9 @@ class PlateContact(ContactModel):
 
         No plate point is farther than :attr:`reach` from a joint axis, so
         none moves faster than sum |qd_i| reach; the ball's speed in
-        the period is at most its speed at t plus |g| dt (zero while it waits).
+        the period is at most its speed at t plus |g| dt (zero while it waits; a
+        moving fly's own bound, :meth:`FlyPath.speed_bound
+        <flyswatter.model.scenario.FlyPath.speed_bound>`, until its first touch).
         The gap outside the plate is the distance from the ball's centre to the
         nearest plate point, less the radius: it shrinks no faster than the two
         speeds added.
@@ -129,6 +131,8 @@ class PlateContact(ContactModel):
         ball_speed = 0.0
         if ball.state is BallState.FLYING:
             ball_speed = float(np.linalg.norm(ball.velocity(t))) + abs(ball.gravity) * dt
+        elif ball.state is BallState.WAITING and ball.motion is not None:
+            ball_speed = ball.motion.speed_bound(t, dt)
         return (plate + ball_speed) * dt
 
     def first_contact(self, robot, q, qd, t, dt, ball, phase):

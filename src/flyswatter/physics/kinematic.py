@@ -5,7 +5,10 @@ qd s, exactly (an ideal velocity-controlled arm); the contact model looks for
 the first swatter-ball touch in the period; at the touch the ball takes the
 impact model's velocity from the swatter's real velocity at that instant, and
 flies in closed form until its centre comes down to z = radius. The ball
-moves only because the swatter touched it. Once the arm rests and the ball
+moves only because the swatter touched it, or, for a fly that moves (the
+scenario's motion), along its motion's true path until the first touch, where
+the impact law meets its incoming velocity
+(:func:`~flyswatter.physics.ball.incoming_launch_velocity`). Once the arm rests and the ball
 flies clear of it, the periods to the landing run at once (:meth:`coast`).
 """
 
@@ -54,10 +57,12 @@ class KinematicPhysics(Physics):
         return impact
 
     def reset(self, scenario: Scenario, q: np.ndarray) -> None:
-        """The arm at rest at ``q``, the ball waiting at the fly."""
+        """The arm at rest at ``q``, the ball waiting at the fly (or on its motion's path)."""
         self.scenario = scenario
         self.q = np.array(q, dtype=float)
-        self.ball = Ball(scenario.fly_position, WORLD.ball_radius, scenario.gravity)
+        self.ball = Ball(
+            scenario.fly_position, WORLD.ball_radius, scenario.gravity, scenario.motion
+        )
         self.periods = 0
         self.t = 0.0
         self._gap: GapCertificate | None = None
@@ -116,6 +121,10 @@ class KinematicPhysics(Physics):
             return contact.first_contact(self.robot, q, qd, t, dt, ball, phase)
         if ball.state is BallState.RESTING:
             return None
+        if ball.state is BallState.WAITING and ball.motion is not None:
+            # a moving fly's gap is not certified across periods (the certificate
+            # holds a waiting ball still): every period is searched
+            return contact.first_contact(self.robot, q, qd, t, dt, ball, phase)
         certificate = self._gap
         if certificate is not None and certificate.covers(qd, ball, t, dt, contact.reach):
             return None

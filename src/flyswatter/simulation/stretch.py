@@ -120,12 +120,15 @@ class KinematicStretch:
     ) -> KinematicStretch | None:
         """The episode's stretches, or None where its periods run only one by one.
 
-        Only the kinematic backend with the plate contact has them (the seed contact
+        Only the kinematic backend with the plate contact and a fly that hovers has them
+        (the seed contact
         tests every hit period; MuJoCo's are
         :class:`~flyswatter.physics.mujoco.stretch.MujocoStretch`), and only a controller
         whose step is the compiled one.
         """
         if not isinstance(world, KinematicPhysics) or not isinstance(world.contact, PlateContact):
+            return None
+        if world.ball.motion is not None:  # its compiled ball waits still at the fly
             return None
         if not isinstance(controller.tracking, CompiledTracking):
             return None

@@ -12,9 +12,10 @@ at 1 kHz; within a period's travel of the plate at 100 us, and within a
 100 us step's reach of a touch at 10 us, so that the soft contact is
 resolved in about 150 steps.
 
-The ball hovers where the fly is (MuJoCo's gravity compensation holds it)
-until something touches it; from then on it falls under the scenario's
-gravity while the arm keeps Earth's. It moves only through its contacts:
+The ball hovers where the fly is (MuJoCo's gravity compensation holds it), or
+a moving fly's is put on its path at every step's start (at its velocity, a toss
+under the scenario's gravity), until something touches it; from then on it falls
+under the scenario's gravity while the arm keeps Earth's. It moves only through its contacts:
 with the swatter, the arm's moving links (their touches are impacts too),
 the base and the ground. A touch is reported as one instant when the
 contact ends, stamped with the time the contact began, and with the
@@ -49,10 +50,13 @@ from flyswatter.physics.base import ArmAtTouch, Instant, Instants, Physics
 from flyswatter.physics.mujoco.impact import EngineImpact, calibrate
 from flyswatter.physics.mujoco.model import (
     BALL_NAME,
+    CONTACT_DURATION,
     EARTH_GRAVITY,
     GROUND_NAME,
-    ContactSettings,
     build_model,
+    contact_settings,
+    plate_reach,
+    put_ball,
 )
 from flyswatter.physics.mujoco.periods import QuietPeriods, QuietRun
 from flyswatter.physics.mujoco.servo import JointServo
@@ -62,22 +66,12 @@ from flyswatter.trajectories.trajectory import Phase
 
 COARSE_STEP = 1e-3  # [s], away from the ball
 FINE_STEP = 1e-5  # [s], near and during a contact
-CONTACT_DURATION = 1.5e-3  # [s], the plate-ball contact's length (ContactSettings)
 _PLATE_CORNER = float(np.linalg.norm(WORLD.plate_half_extents))  # [m], centre to a corner
 REST_SPEED = 1e-3  # [rad/s]: a joint slower than this has come to rest
 IMPACT_SPEED = 0.01  # [m/s]: a slower closing touch is resting contact, not an impact
 NEAR = 0.002  # [m] of slack on twice a period's travel: closer than that, the fine step
 MEDIUM_TICKS = 10  # fine steps in a medium step (100 us), taken near the ball but not at it
 NEAR_MEDIUM = 2e-4  # [m] of slack on twice a medium step's travel
-# MuJoCo's contacts do not stick: ``transfer`` (the ball leaves with the plate's
-# velocity) becomes a near-plastic bounce, which lets go of the ball by itself.
-TRANSFER_RESTITUTION = 0.05
-
-
-def contact_settings(impact: ImpactModel) -> ContactSettings:
-    """The ball's contact: ``mirror``'s restitution, or ``transfer``'s near-plastic bounce."""
-    restitution = impact.restitution if impact.kind == "mirror" else TRANSFER_RESTITUTION
-    return ContactSettings.for_restitution(restitution, CONTACT_DURATION)
 
 
 @dataclass
@@ -125,14 +119,7 @@ class MujocoPhysics(Physics):
         self.robot = robot
         self.perturbation = perturbation or Perturbation()
         self.coarse_step, self.fine_step = coarse_step, fine_step
-        # no point of the plate is farther than this from any joint axis [m]: the chain
-        # from the shoulder to the wrist, and the plate's farthest corner beyond it
-        model = robot.model
-        chain = sum(np.linalg.norm(model.jointPlacements[j].translation) for j in range(2, 7))
-        tip = model.frames[robot.tip_frame_id].placement
-        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
-        corners = corners * WORLD.plate_half_extents @ tip.rotation.T + tip.translation
-        self.plate_reach = float(chain + np.linalg.norm(corners, axis=1).max())
+        self.plate_reach = plate_reach(robot)  # [m] from any joint axis, at most
 
     def impact_law(
         self, impact: ImpactModel, gravity: float, arm: ArmAtTouch | None = None
@@ -184,9 +171,12 @@ class MujocoPhysics(Physics):
         self.data.qpos[self.ball_qpos : self.ball_qpos + 3] = scenario.fly_position
         self.data.qpos[self.ball_qpos + 3 : self.ball_qpos + 7] = [1.0, 0.0, 0.0, 0.0]
         model.body_gravcomp[self.ball_body] = 1.0
+        if scenario.fly_motion == "toss":  # thrown: it falls under the scenario's gravity
+            model.body_gravcomp[self.ball_body] = 1.0 - scenario.gravity / EARTH_GRAVITY
+        self.ball = MujocoBall()
+        self._drive(0.0)
         mujoco.mj_forward(model, self.data)
         self.servo = JointServo(self.robot, q, self.perturbation.delay_periods)
-        self.ball = MujocoBall()
         self.q = np.array(q, dtype=float)
         self.t = 0.0
         self.periods = 0
@@ -197,7 +187,7 @@ class MujocoPhysics(Physics):
         self._touch: Instant | None = None
         self._noise = np.random.default_rng(self.perturbation.seed)
         self.quiet_periods: QuietPeriods | None = None  # the periods compiled (None: in Python)
-        if self.compiled:
+        if self.compiled and scenario.motion is None:  # the compiled periods' ball hovers
             numbers = (_PLATE_CORNER, NEAR, NEAR_MEDIUM, MEDIUM_TICKS, REST_SPEED)
             self.quiet_periods = QuietPeriods(self, *numbers)
 
@@ -214,6 +204,11 @@ class MujocoPhysics(Physics):
         mujoco.mj_setConst(model, self.data)  # the quantities derived from the inertia
 
     # -- the state --------------------------------------------------------------
+    def _drive(self, t: float) -> None:
+        """A moving fly not yet touched: the ball on its motion's path at time t [s]."""
+        if self.scenario.motion is not None and self.ball.state is BallState.WAITING:
+            put_ball(self.data, self.ball_qpos, self.ball_dof, *self.scenario.motion.state(t))
+
     def _ball_position(self) -> np.ndarray:
         return self.data.qpos[self.ball_qpos : self.ball_qpos + 3].copy()
 
@@ -344,6 +339,7 @@ class MujocoPhysics(Physics):
                 n = MEDIUM_TICKS
             h = n * unit
             model.opt.timestep = h
+            self._drive(self.t + k * unit)
             flying = self.ball.state is BallState.FLYING  # since the step's start
             before = (self._ball_position(), self._ball_velocity()) if flying else None
             mujoco.mj_step(model, data)

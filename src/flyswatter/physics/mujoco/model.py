@@ -39,10 +39,12 @@ from flyswatter.model.robot import (
     PLATE_NAME,
     TOOL0_FRAME,
     UR10_URDF,
+    SwatterRobot,
     find_example_robot_data,
     load_models,
     swatter_masses,
 )
+from flyswatter.model.scenario import ImpactModel
 
 EARTH_GRAVITY = -9.81  # [m/s^2], the arm's (as in the Pinocchio model)
 BALL_NAME = "ball"
@@ -223,3 +225,40 @@ def build_model(
 ) -> mujoco.MjModel:
     """The compiled scene, cached: copy it (``copy.copy``) before changing anything."""
     return build_spec(contact, timestep, world, swatter_mass).compile()
+
+
+def plate_reach(robot: SwatterRobot) -> float:
+    """No point of the plate is farther than this from any joint axis [m].
+
+    The chain from the shoulder to the wrist, and the plate's farthest corner beyond it.
+    """
+    model = robot.model
+    chain = sum(np.linalg.norm(model.jointPlacements[j].translation) for j in range(2, 7))
+    tip = model.frames[robot.tip_frame_id].placement
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    corners = corners * WORLD.plate_half_extents @ tip.rotation.T + tip.translation
+    return float(chain + np.linalg.norm(corners, axis=1).max())
+
+
+def put_ball(
+    data: mujoco.MjData, qpos: int, dof: int, position: np.ndarray, velocity: np.ndarray
+) -> None:
+    """A moving fly on its path: the ball at ``position`` [m], at ``velocity`` [m/s].
+
+    Its free joint's coordinates start at ``qpos`` and ``dof``; it does not spin.
+    """
+    data.qpos[qpos : qpos + 3] = position
+    data.qvel[dof : dof + 3] = velocity
+    data.qvel[dof + 3 : dof + 6] = 0.0
+
+
+CONTACT_DURATION = 1.5e-3  # [s], the plate-ball contact's length (ContactSettings)
+# MuJoCo's contacts do not stick: ``transfer`` (the ball leaves with the plate's
+# velocity) becomes a near-plastic bounce, which lets go of the ball by itself.
+TRANSFER_RESTITUTION = 0.05
+
+
+def contact_settings(impact: ImpactModel) -> ContactSettings:
+    """The ball's contact: ``mirror``'s restitution, or ``transfer``'s near-plastic bounce."""
+    restitution = impact.restitution if impact.kind == "mirror" else TRANSFER_RESTITUTION
+    return ContactSettings.for_restitution(restitution, CONTACT_DURATION)
