@@ -26,6 +26,8 @@ class Refusal(StrEnum):
     GROUND_AT_CONTACT = "in the ground at contact"  # every fast-enough hit pose is
     NO_CLEAR_POSE = "no hit pose clear of the ground and base"
     CHECKS_FAILED = "no hit passes the checks"  # every motion tried fails its check
+    # a moving fly: no aim on its path gives a proven hit the arm makes in time
+    NO_INTERCEPTION = "no interception of the moving fly"
 
 
 class UnreachableError(FlyswatterError):

@@ -22,6 +22,10 @@
   approach would dip too low, and its whole motions;
 * :mod:`~flyswatter.planning.precise.planner` -- the best-first search for the
   soonest candidate whose motion passes the checks;
+* :mod:`~flyswatter.planning.precise.incoming` -- a moving fly seen from one point of
+  its path: the aimed scenario and the impact law for its incoming ball;
+* :mod:`~flyswatter.planning.precise.intercept` -- the perfect-information interception
+  of a moving fly: the contact time on its true path, the wait, the proof;
 * :mod:`~flyswatter.planning.precise.refusals` -- why a scenario is refused.
 """
 

@@ -31,6 +31,7 @@ from flyswatter.planning.precise.hit_states import (
     hit_poses,
     hit_velocities,
 )
+from flyswatter.planning.precise.incoming import launch_normals
 from flyswatter.planning.precise.launches import launches
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
@@ -227,7 +228,9 @@ def candidate_stream(
     """
     fly = scenario.fly_position
     solutions = launches(scenario, grid.flight_time_factors, max_flight_time)
-    normals = np.array([s.direction for s in solutions])
+    normals = launch_normals(  # a moving fly's ball: the normal its incoming law needs
+        law, [s.direction for s in solutions], [s.launch_velocity for s in solutions]
+    )
     tips = fly - CONTACT_OFFSET * normals
     tip_velocities = np.array([law.tip_velocity_for(s.launch_velocity) for s in solutions])
     lower, upper = np.asarray(UR10.position_lower), np.asarray(UR10.position_upper)

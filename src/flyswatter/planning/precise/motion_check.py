@@ -23,7 +23,8 @@ What is proven, each with its margin:
 * before contact: every body by ``margins.waiting_ball`` from the waiting ball
   until the final approach (:mod:`flyswatter.planning.precise.final_approach`),
   then the plate clear of it until ``early_touch_window`` before the planned
-  contact, and the handle and every link clear of it up to the contact;
+  contact, and the handle and every link clear of it up to the contact (a moving
+  fly's ball on its way in, :mod:`~flyswatter.planning.precise.incoming`);
 * after contact: the handle and every link clear of the flying ball, the
   plate too (not below zero until ``SEPARATION_WINDOW`` has passed, then by
   its margin), until the ball lands (the arm at rest after its return
@@ -68,6 +69,7 @@ from flyswatter.planning.precise.final_approach import (
     within_position_limits,
     within_speed_limits,
 )
+from flyswatter.planning.precise.incoming import AimedScenario
 from flyswatter.safety.clearance import Clearance as PoseClearance
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.interval_proof import Motion, SampleRuns, Samples, Timeline
@@ -272,10 +274,12 @@ class MotionCheck:
         others = self.others
         # 1. the waiting ball: every body by its margin until the final approach, then the
         # plate until shortly before contact, the rest until contact
-        waiting = (doubles(fly),)
+        waiting, kind = (doubles(fly),), Proven.WAITING_BALL
+        if isinstance(scenario, AimedScenario):  # a moving fly: the ball on its way in
+            waiting, kind = scenario.before_contact(contact), Proven.FLYING_BALL
         near = waiting_ball_failure(
             lambda samples, margin, columns: self.prove(
-                Proven.WAITING_BALL, timeline, samples, margin, columns, waiting)[0],
+                kind, timeline, samples, margin, columns, waiting)[0],
             runs, ([self.plate], others), (contact - cfg.early_touch_window, contact),
             contact - final, tolerance, cfg.margins.waiting_ball,
         )  # fmt: skip
@@ -349,7 +353,7 @@ class MotionCheck:
         first = Samples.of(timeline, np.zeros(1), self.bodies)
         at = (doubles(scenario.fly_position),)
         margin = self.config.margins.waiting_ball
-        return (
+        return not isinstance(scenario, AimedScenario) and (  # a moving fly's ball: elsewhere
             self.prove(Proven.WAITING_BALL, timeline, first, margin, self.others, at)[0] is not None
         )
 

@@ -22,6 +22,10 @@
    direct transcription within the torques to a few of its hit states
    (:mod:`flyswatter.planning.precise.run_ups`), checked the same way; a
    refusal then names the closest run-up it found.
+
+A fly that moves (the scenario's motion) is planned by the perfect-information
+interception (:mod:`flyswatter.planning.precise.intercept`), which runs this search
+on points of its true path.
 """
 
 from __future__ import annotations
@@ -47,6 +51,8 @@ from flyswatter.planning.precise.candidates import (
     candidate_stream,
     pans,
 )
+from flyswatter.planning.precise.incoming import launch_normals
+from flyswatter.planning.precise.intercept import Interception
 from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult, MotionCheck
 from flyswatter.planning.precise.motions import HitMotions
 from flyswatter.planning.precise.refusals import (
@@ -169,6 +175,8 @@ class PrecisePlanner(Planner):
         before either grid.
         """
         law = law or scenario.impact
+        if scenario.motion is not None:  # a moving fly: the perfect-information interception
+            return Interception(self).plan(scenario, law)
         refuse_without_search(scenario, law)
         for grid in self.searches[:-1]:
             try:
@@ -398,7 +406,8 @@ class PrecisePlanner(Planner):
         approach: str,
         law: ImpactLaw,
     ) -> Plan:
-        normal = candidate.ballistic.direction
+        ballistic = candidate.ballistic
+        normal = launch_normals(law, [ballistic.direction], [ballistic.launch_velocity])[0]
         pieces = getattr(motion.approach, "pieces", (motion.approach,))
         timing = "Ruckig"
         if any(isinstance(piece, PathTiming) for piece in pieces):

@@ -1,0 +1,135 @@
+"""The perfect-information interception (flyswatter.planning.precise.intercept): moving
+flies planned on their true paths, landed in the kinematic world with the promise kept,
+and the moving ball's proof before contact refusing a motion its path runs through."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flyswatter import System
+from flyswatter.errors import Refusal, UnreachableError
+from flyswatter.flight.motions import make_motion
+from flyswatter.model.scenario import Scenario
+from flyswatter.planning.precise.incoming import AimedScenario
+from flyswatter.planning.precise.intercept import Interception
+from flyswatter.safety.interval_proof import Motion
+
+BASKET = (2.0, -2.0, 0.0)
+TOSS_TIME = 0.8  # [s]: a toss is thrown to pass its target this long after the throw
+
+
+@pytest.fixture(scope="module")
+def system() -> System:
+    return System("precise", "kinematic")
+
+
+def constant(fly, velocity) -> Scenario:
+    motion = make_motion("constant", np.array(fly), velocity=np.array(velocity))
+    return Scenario(tuple(fly), BASKET, motion=motion)
+
+
+def toss(target, offset, gravity: float = -1.0) -> Scenario:
+    """A throw from ``target + offset`` that passes ``target`` TOSS_TIME after it."""
+    start = np.asarray(target, float) + np.asarray(offset, float)
+    drop = np.array([0.0, 0.0, 0.5 * gravity * TOSS_TIME**2])
+    velocity = (np.asarray(target, float) - start - drop) / TOSS_TIME
+    motion = make_motion("toss", start, velocity=velocity, gravity=gravity)
+    return Scenario(tuple(start), BASKET, gravity=gravity, motion=motion)
+
+
+def _landed_as_promised(system: System, scenario: Scenario):
+    planned = system.plan(scenario)
+    assert planned.plan is not None, planned.refusal
+    result = system.run(scenario, planned)
+    assert result.status == "landed" and result.in_basket
+    assert result.departures == [], result.departure_sizes
+    # contact on the fly's path, where and when the plan aimed
+    assert abs(result.contact_time - planned.plan.contact_time) < 1e-3
+    record = result.record
+    touched = record.ball_pos[record.contact_index]
+    path = scenario.motion.state(float(record.t[record.contact_index]))[0]
+    np.testing.assert_allclose(touched, path, rtol=0, atol=1e-12)
+    return planned.plan, result
+
+
+def test_a_constant_velocity_fly_is_intercepted_and_landed(system):
+    plan, result = _landed_as_promised(system, constant((0.6, 0.5, 0.6), (0.0, -0.3, 0.0)))
+    # before contact the ball was on its path, not waiting at the start
+    record = result.record
+    before = record.t < plan.contact_time
+    np.testing.assert_allclose(record.ball_pos[before, 1], 0.5 - 0.3 * record.t[before])
+
+
+def test_a_toss_is_intercepted_and_landed(system):
+    _landed_as_promised(system, toss((0.7, 0.4, 0.7), (0.9, 0.3, -0.2)))
+
+
+def test_a_levy_fly_is_refused_with_its_reason(system):
+    motion = make_motion("levy", np.array([0.8, 0.2, 0.8]), speed=1.0, seed=3)
+    planned = system.plan(Scenario((0.8, 0.2, 0.8), BASKET, motion=motion))
+    assert planned.plan is None and planned.refusal.kind is Refusal.NO_INTERCEPTION
+    assert "levy" in str(planned.refusal)
+
+
+def test_a_fly_that_flies_away_is_refused_after_its_aims(system):
+    """Out of reach and leaving: no aim gives a hit."""
+    with pytest.raises(UnreachableError, match="no interception") as refused:
+        system.planner.plan(constant((1.6, 0.0, 0.8), (1.0, 0.0, 0.0)))
+    assert refused.value.kind is Refusal.NO_INTERCEPTION and refused.value.numbers["aims"] >= 1
+
+
+def test_the_moving_balls_proof_refuses_a_motion_its_path_runs_through(system):
+    """The accepted motion, proven against an incoming ball that arrives at the same
+    point at the same time but whose path crosses the plate halfway through the
+    approach, is refused; against the true path it passes."""
+    scenario = constant((0.6, 0.5, 0.6), (0.0, -0.3, 0.0))
+    planner = system.planner
+    plan = planner.plan(scenario)
+    approach, brake, back = (segment.trajectory for segment in plan.motion.segments)
+    motion = Motion(approach, brake, back)
+    launch = plan.ballistic.launch_velocity
+    contact = plan.contact_time
+    aimed = Interception(planner).aimed(scenario, contact, 0.0)
+    assert planner.checker(aimed, plan.hit.q, launch, motion).failure is None
+    halfway = 0.5 * contact
+    plate = planner.robot.tip_placement(approach.at_time(halfway)[0]).translation
+    through = (aimed.fly_position - plate) / (contact - halfway)  # at the plate halfway
+    crossing = AimedScenario(aimed.fly, BASKET, incoming=tuple(through))
+    np.testing.assert_allclose(
+        crossing.before_contact(contact)[0] + through * halfway, plate, atol=1e-12
+    )
+    verdict = planner.checker(crossing, plan.hit.q, launch, motion)
+    assert verdict.failure is not None
+    assert verdict.failure.name in ("PLATE_EARLY", "PLATE_NEAR", "ARM_EARLY", "ARM_NEAR")
+
+
+def _random_flies(count: int, seed: int) -> list[Scenario]:
+    """Constant flies at 0.3 m/s in random directions and tosses thrown through random
+    targets, in front of the arm, seeded."""
+    rng = np.random.default_rng(seed)
+    flies = []
+    for k in range(count):
+        target = rng.uniform((0.4, -0.6, 0.3), (1.0, 0.6, 1.0))
+        if k % 2:
+            heading = rng.normal(size=3)
+            flies.append(constant(target, 0.3 * heading / np.linalg.norm(heading)))
+        else:
+            offset = rng.uniform((0.5, -0.4, -0.2), (1.0, 0.4, 0.2))
+            flies.append(toss(target, offset))
+    return flies
+
+
+def test_every_accepted_interception_keeps_its_promise(system):
+    """50 seeded moving flies: each accepted plan's episode keeps its promise (none broken),
+    and the reference accepts some of each kind."""
+    accepted = {"constant": 0, "toss": 0}
+    for scenario in _random_flies(50, seed=25):
+        planned = system.plan(scenario)
+        if planned.plan is None:
+            assert planned.refusal is not None
+            continue
+        accepted[scenario.fly_motion] += 1
+        result = system.run(scenario, planned, record=False)
+        assert result.departures == [], (scenario, result.departure_sizes)
+    assert accepted["constant"] > 0 and accepted["toss"] > 0, accepted
