@@ -113,6 +113,22 @@ _jobs = _whole(1)  # --jobs and --n
 _seed = _whole(0)
 
 
+def _add_fly_motion_arguments(parser: argparse.ArgumentParser) -> None:
+    from flyswatter.flight.motions import MOTION_KINDS
+
+    parser.add_argument(
+        "--fly-motion", choices=MOTION_KINDS, default="hover",
+        help="how the fly moves until the swatter touches it (default hover: it stays put)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--fly-velocity", nargs=3, type=_finite, metavar=("VX", "VY", "VZ"),
+        help="constant's velocity, or a toss's initial velocity from --fly [m/s]",
+    )  # fmt: skip
+    parser.add_argument(
+        "--fly-speed", type=_finite, metavar="V", help="a levy fly's speed [m/s] (default 1)"
+    )
+
+
 def _add_executor_arguments(parser: argparse.ArgumentParser) -> None:
     from flyswatter.evaluation.executors import EXECUTORS
 
@@ -176,8 +192,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--ur-rate", type=int, choices=(500, 125), default=None,
         help="the UR controller's rate [Hz]: 500 e-Series (default), 125 CB3",
     )  # fmt: skip
+    _add_fly_motion_arguments(swat)
     _add_perturb_argument(swat)
-    swat.add_argument("--seed", type=_seed, default=0, help="--perturb random's seed (default 0)")
+    swat.add_argument(
+        "--seed", type=_seed, default=0,
+        help="the seed of --perturb random and of a levy fly's flight (default 0)",
+    )  # fmt: skip
 
     batch = commands.add_parser("batch", help="run a CSV of scenarios")
     batch.add_argument("input", metavar="IN.csv")

@@ -14,7 +14,28 @@ RECORD_SUFFIXES = (".npz", ".mcap")  # --record: numpy's npz, or a ROS 2 bag
 def _scenario(args: argparse.Namespace):
     from flyswatter.model.scenario import Scenario
 
-    return Scenario(tuple(args.fly), tuple(args.basket), args.gravity, impact_model(args))
+    return Scenario(
+        tuple(args.fly), tuple(args.basket), args.gravity, impact_model(args), fly_motion(args)
+    )
+
+
+def fly_motion(args: argparse.Namespace):
+    """The fly's motion of ``--fly-motion``, ``--fly-velocity``, ``--fly-speed``, ``--seed``.
+
+    Raises:
+        InvalidScenarioError: a value the motion does not take (a velocity without a
+            moving motion, a speed without ``levy``) or misses, in one line.
+    """
+    import numpy as np
+
+    from flyswatter.flight.motions import make_motion
+    from flyswatter.model.scenario import check_gravity
+
+    velocity = None if args.fly_velocity is None else np.array(args.fly_velocity, float)
+    return make_motion(
+        args.fly_motion, np.array(args.fly, float), velocity=velocity, speed=args.fly_speed,
+        seed=args.seed, gravity=check_gravity(args.gravity),
+    )  # fmt: skip
 
 
 def perturbation_spec(args: argparse.Namespace):
@@ -160,6 +181,9 @@ def summary(result) -> str:
         f"{vector_text(result.basket)}, gravity {result.gravity:g} m/s^2",
         f"  planned in {result.plan_time_ms:.1f} ms",
     ]
+    if result.fly_motion != "hover":
+        said = {True: "interceptable", False: "not interceptable", None: "no verdict"}
+        lines.insert(1, f"  the fly moves ({result.fly_motion}): {said[result.interceptable]}")
     if result.perturbation is not None:
         from flyswatter.physics.perturbation import perturbation_text
 

@@ -88,6 +88,8 @@ class EpisodeRow:
     tracking_velocity_error: float | None = field(default=None, metadata=_DETAIL)
     tracking_normal_error: float | None = field(default=None, metadata=_DETAIL)
     perturbation: str | None = field(default=None, metadata=_DETAIL)
+    fly_motion: str = field(default="hover", metadata=_DETAIL)
+    interceptable: bool | None = field(default=None, metadata=_DETAIL)
     simulation_s: float | None = field(default=None, metadata=_DETAIL)
     index: int | None = field(default=None, metadata=_INDEX)
     extra: tuple[tuple[str, str], ...] = ()
@@ -131,6 +133,8 @@ class EpisodeRow:
             perturbation=None
             if result.perturbation is None
             else perturbation_text(result.perturbation),
+            fly_motion=result.fly_motion,
+            interceptable=result.interceptable,
             simulation_s=wall - 1e-3 * result.plan_time_ms,
         )
 

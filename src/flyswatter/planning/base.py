@@ -78,6 +78,9 @@ class Planner(abc.ABC):
         adapts_to_physics: it plans with a physics backend's own impact law
             (:meth:`flyswatter.simulation.system.System.plan`); seed mode, the report's
             system, plans with the scenario's whatever runs it.
+        reference: its verdict is the perfect-information reference's: it plans a moving
+            fly on the fly's true path, and whether it accepts a scenario says whether the
+            scenario is interceptable at all (precise mode; the seed's is no verdict).
         robot: the arm and swatter model it plans for; its clearances
             (:attr:`monitor`) and bodies (:attr:`bodies`) are built from it once
             and serve the planner's checks and every episode's safety filter.
@@ -85,6 +88,7 @@ class Planner(abc.ABC):
 
     mode: str
     adapts_to_physics: bool = False
+    reference: bool = False
 
     def __init__(self, robot: SwatterRobot | None = None) -> None:
         self.robot = robot or SwatterRobot()

@@ -80,6 +80,10 @@ class EpisodeResult:
             the swatter against its plan at the first touch: tip position [m],
             tip velocity [m/s], plate normal [deg] (:func:`tracking_at_contact`);
             None if it never touched.
+        fly_motion: the fly's motion (``hover``, ``constant``, ``levy``, ``toss``).
+        interceptable: the perfect-information reference's verdict (precise mode:
+            whether it accepted the scenario; True for a hovering fly it accepts);
+            None in seed mode, which is no reference.
         perturbation: how the executed MuJoCo world differed from the model
             (:meth:`Perturbation.values <flyswatter.physics.perturbation.Perturbation.values>`),
             or None for the nominal world of an unperturbed run.
@@ -120,6 +124,8 @@ class EpisodeResult:
     tracking_velocity_error: float | None = None
     tracking_normal_error: float | None = None
     perturbation: dict[str, float] | None = None
+    fly_motion: str = "hover"
+    interceptable: bool | None = None
     record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
 
     @property

@@ -122,6 +122,7 @@ class PrecisePlanner(Planner):
 
     mode = "precise"
     adapts_to_physics = True
+    reference = True
 
     def __init__(self, robot: SwatterRobot | None = None, config: PreciseConfig | None = None):
         super().__init__(robot)

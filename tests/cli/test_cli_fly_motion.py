@@ -1,0 +1,69 @@
+"""The command line's moving fly (SPEC.md, "A fly that moves"): its flags, the JSON's
+and the CSV's ``fly_motion`` and ``interceptable``, and the values it refuses."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from flyswatter.cli import main
+from flyswatter.evaluation.rows import EpisodeRow
+
+FLY = ["--fly", "0.6", "0.5", "0.6", "--basket", "2", "-2", "0"]
+
+
+def _json(capsys, *args: str) -> dict:
+    assert main(["swat", *FLY, "--json", *args]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_a_hovering_fly_is_interceptable_when_the_reference_accepts_it(capsys):
+    data = _json(capsys)
+    assert data["fly_motion"] == "hover" and data["interceptable"] is True
+
+
+def test_a_constant_velocity_fly_is_intercepted_and_landed(capsys):
+    data = _json(capsys, "--fly-motion", "constant", "--fly-velocity", "0", "-0.3", "0")
+    assert data["fly_motion"] == "constant" and data["interceptable"] is True
+    assert data["status"] == "landed" and data["in_basket"] and data["departures"] == []
+
+
+def test_a_levy_fly_is_not_interceptable_for_the_reference(capsys):
+    data = _json(capsys, "--fly-motion", "levy", "--fly-speed", "0.3", "--seed", "2")
+    assert data["status"] == "unreachable" and data["interceptable"] is False
+    assert data["refusal"] == "no interception of the moving fly"
+
+
+def test_seed_mode_gives_no_verdict(capsys):
+    data = _json(capsys, "--mode", "seed")
+    assert data["interceptable"] is None
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--fly-velocity", "0", "-0.3", "0"], "needs a moving motion"),
+        (["--fly-motion", "levy", "--fly-velocity", "0", "1", "0"], "needs a moving motion"),
+        (["--fly-motion", "constant"], "needs a fly velocity"),
+        (["--fly-motion", "toss", "--fly-speed", "1"], "levy motion's"),
+        (["--fly-motion", "levy", "--fly-speed", "0"], "must be positive"),
+        (["--fly-motion", "levy", "--fly-speed", "nan"], "finite"),
+        (["--fly-motion", "walk"], "invalid choice"),
+    ],
+)
+def test_bad_fly_motions_exit_2_with_one_line(capsys, args, needle):
+    try:
+        status = main(["swat", *FLY, *args])
+    except SystemExit as exit_:  # the parser's own refusals
+        status = exit_.code
+    assert status == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and not captured.out
+
+
+def test_the_csv_row_carries_the_motion_and_the_verdict():
+    names = list(EpisodeRow.__dataclass_fields__)
+    assert names.index("fly_motion") == names.index("perturbation") + 1
+    assert names.index("interceptable") == names.index("fly_motion") + 1
