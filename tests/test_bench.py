@@ -96,3 +96,9 @@ def test_perturbed_worlds_prints_a_row_per_world():
     assert "| world | in the basket |" in out
     for row in ("| nominal |", "| damping x1.5 |", "| random |"):
         assert row in out
+
+
+def test_moving_flies_prints_each_motion():
+    """moving_flies.py plans constant flies and tosses on their true paths and runs them."""
+    out = run("moving_flies.py", "--constant", "1", "--tosses", "1", "--physics", "kinematic")
+    assert "| kinematic | constant | 1 |" in out and "| kinematic | toss | 1 |" in out

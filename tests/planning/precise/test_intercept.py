@@ -133,3 +133,24 @@ def test_every_accepted_interception_keeps_its_promise(system):
         result = system.run(scenario, planned, record=False)
         assert result.departures == [], (scenario, result.departure_sizes)
     assert accepted["constant"] > 0 and accepted["toss"] > 0, accepted
+
+
+@pytest.mark.parametrize("kind", ["constant", "toss"])
+def test_the_path_traced_back_from_the_contact_is_the_flys(kind):
+    """The moving ball's proof reads the path from the aimed point back to the motion's
+    start: at every time before contact it is where the fly's own motion puts it."""
+    rng = np.random.default_rng(7)
+    scenario = (
+        constant((0.7, 0.2, 0.6), (0.1, -0.25, 0.12))
+        if kind == "constant"
+        else toss((0.7, 0.4, 0.7), (0.9, 0.3, -0.2))
+    )
+    motion = scenario.motion
+    gravity = scenario.gravity if kind == "toss" else 0.0
+    for contact in rng.uniform(0.05, 1.2, 20):
+        aimed = Interception(None).aimed(scenario, contact, gravity)  # type: ignore[arg-type]
+        start, velocity, g, begins, ends = aimed.before_contact(contact)
+        assert (begins, ends, g) == (0.0, contact, gravity)
+        times = np.linspace(0.0, contact, 11)
+        traced = start + velocity * times[:, None] + 0.5 * g * times[:, None] ** 2 * [0, 0, 1]
+        np.testing.assert_allclose(traced, motion.position(times), rtol=0, atol=1e-12)
