@@ -1,7 +1,7 @@
 """Moving flies against the perfect-information reference, in each backend.
 
     python bench/moving_flies.py [--constant 100] [--tosses 50] [--speed 0.3] [--seed 0]
-        [--physics kinematic,mujoco]
+        [--physics kinematic,mujoco] [--hover]
 
 ``--constant`` flies start at a random point in front of the arm (x 0.4..1.0 m,
 y -0.6..0.6 m, z 0.3..1.0 m) and fly at ``--speed`` in a random direction;
@@ -9,10 +9,14 @@ y -0.6..0.6 m, z 0.3..1.0 m) and fly at ``--speed`` in a random direction;
 box, towards the robot, so as to pass that point ``TOSS_TIME`` after the throw,
 under the default gravity. Both sets are drawn from one generator seeded by
 ``--seed``. Each fly is planned by the precise planner on its true path (the
-perfect-information reference of issue 25) for each backend, and run there. Per
-motion and backend: how many flies, how many the reference accepts (interceptable),
-how many of those land in the basket, how many keep their plan's whole promise, and
-the accepted plans' contact times (median, max) and planning times (median, p99).
+perfect-information reference of issue 25) for each backend, and run there; with
+``--hover`` the constant flies' starts are also planned and run held still, for
+comparison. Per motion and backend: how many flies, how many the reference accepts
+(interceptable), how many of those land in the basket, how many keep their plan's
+whole promise, how many its safety part (no departure in the joints' speeds and
+torques, the ground, base, self and waiting-ball margins, and no protective stop),
+the launch's departure from the plan (median, max), and the accepted plans' contact
+times (median, max) and planning times (median, p99).
 """
 
 from __future__ import annotations
@@ -25,24 +29,31 @@ import numpy as np
 from flyswatter.config import WORLD
 from flyswatter.flight.motions import make_motion
 from flyswatter.model.scenario import Scenario
+from flyswatter.safety.promise import Departure
 from flyswatter.simulation.system import System
 
 BASKET = (2.0, -2.0, 0.0)
 BOX = ((0.4, -0.6, 0.3), (1.0, 0.6, 1.0))  # [m]: where the flies start or pass
 TOSS_OFFSET = ((0.5, -0.4, -0.2), (1.0, 0.4, 0.2))  # [m]: a throw's start beyond its point
 TOSS_TIME = 0.8  # [s]: a throw passes its point this long after it leaves
+SAFETY = {Departure.SPEED, Departure.TORQUE, Departure.GROUND, Departure.BASE, Departure.SELF,
+          Departure.WAITING_BALL, Departure.STOPPED}  # fmt: skip
 
 
-def flies(constant: int, tosses: int, speed: float, seed: int) -> list[Scenario]:
-    """The ``constant`` flies, then the ``tosses``, drawn from one seeded generator."""
+def flies(
+    constant: int, tosses: int, speed: float, seed: int, hover: bool = False
+) -> list[Scenario]:
+    """The ``constant`` flies, then the ``tosses``, drawn from one seeded generator; with
+    ``hover``, the constant flies' starts held still first."""
     rng = np.random.default_rng(seed)
-    out = []
+    out, still = [], []
     for _ in range(constant):
         start = rng.uniform(*BOX)
         heading = rng.normal(size=3)
         velocity = speed * heading / np.linalg.norm(heading)
         motion = make_motion("constant", start, velocity=velocity)
         out.append(Scenario(tuple(start), BASKET, motion=motion))
+        still.append(Scenario(tuple(start), BASKET))
     g = WORLD.default_gravity
     for _ in range(tosses):
         target = rng.uniform(*BOX)
@@ -51,7 +62,7 @@ def flies(constant: int, tosses: int, speed: float, seed: int) -> list[Scenario]
         velocity = (target - start - drop) / TOSS_TIME
         motion = make_motion("toss", start, velocity=velocity, gravity=g)
         out.append(Scenario(tuple(start), BASKET, gravity=g, motion=motion))
-    return out
+    return still + out if hover else out
 
 
 def main() -> None:
@@ -61,17 +72,20 @@ def main() -> None:
     parser.add_argument("--speed", type=float, default=0.3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--physics", default="kinematic,mujoco")
+    parser.add_argument("--hover", action="store_true")
     args = parser.parse_args()
-    scenarios = flies(args.constant, args.tosses, args.speed, args.seed)
+    scenarios = flies(args.constant, args.tosses, args.speed, args.seed, args.hover)
     print("| physics | motion | flies | interceptable | in the basket | promise kept "
-          "| contact s (median, max) | plan ms (median, p99) |")  # fmt: skip
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+          "| safety kept | launch off mm/s (median, max) | contact s (median, max) "
+          "| plan ms (median, p99) |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for physics in args.physics.split(","):
         system = System("precise", physics)
         rows: dict[str, dict[str, list]] = {}
         for scenario in scenarios:
             row = rows.setdefault(scenario.fly_motion, {"n": [], "ok": [], "in": [], "kept": [],
-                                                        "contact": [], "plan": []})  # fmt: skip
+                                                        "safe": [], "launch": [], "contact": [],
+                                                        "plan": []})  # fmt: skip
             start = time.perf_counter()
             planned = system.plan(scenario)
             row["n"].append(1)
@@ -82,6 +96,10 @@ def main() -> None:
             row["ok"].append(1)
             row["in"].append(int(result.in_basket))
             row["kept"].append(int(result.departures == []))
+            row["safe"].append(int(not SAFETY & set(result.departures or ())))
+            if result.launch_velocity is not None:
+                off = np.subtract(result.launch_velocity, result.planned_launch_velocity)
+                row["launch"].append(1e3 * float(np.linalg.norm(off)))
             row["contact"].append(planned.plan.contact_time)
         for motion, row in rows.items():
             ok = len(row["ok"])
@@ -89,8 +107,11 @@ def main() -> None:
                        if ok else "-")  # fmt: skip
             plan = (f"{np.median(row['plan']):.0f}, {np.percentile(row['plan'], 99):.0f}"
                     if ok else "-")  # fmt: skip
+            launch = (f"{np.median(row['launch']):.1f}, {np.max(row['launch']):.1f}"
+                      if row["launch"] else "-")  # fmt: skip
             print(f"| {physics} | {motion} | {len(row['n'])} | {ok} | {sum(row['in'])} of {ok} "
-                  f"| {sum(row['kept'])} of {ok} | {contact} | {plan} |")  # fmt: skip
+                  f"| {sum(row['kept'])} of {ok} | {sum(row['safe'])} of {ok} | {launch} "
+                  f"| {contact} | {plan} |")  # fmt: skip
 
 
 if __name__ == "__main__":

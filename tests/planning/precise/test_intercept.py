@@ -154,3 +154,19 @@ def test_the_path_traced_back_from_the_contact_is_the_flys(kind):
         times = np.linspace(0.0, contact, 11)
         traced = start + velocity * times[:, None] + 0.5 * g * times[:, None] ** 2 * [0, 0, 1]
         np.testing.assert_allclose(traced, motion.position(times), rtol=0, atol=1e-12)
+
+
+def test_mujoco_meets_the_moving_fly_where_the_reference_planned():
+    """In MuJoCo the planned contact on the moving ball happens on time and the ball
+    lands in the basket (the engine's contact strays from the plan by millimetres per
+    second: its launch is not held to the kinematic contract here)."""
+    pytest.importorskip("mujoco")
+    engine = System("precise", "mujoco")
+    scenario = constant((0.6, 0.5, 0.6), (0.0, -0.3, 0.0))
+    planned = engine.plan(scenario)
+    assert planned.plan is not None, planned.refusal
+    result = engine.run(scenario, planned)
+    assert result.interceptable and result.in_basket
+    assert abs(result.contact_time - planned.plan.contact_time) < 1e-3
+    launch = np.subtract(result.launch_velocity, result.planned_launch_velocity)
+    assert np.linalg.norm(launch) < 0.01
