@@ -52,7 +52,7 @@ if TYPE_CHECKING:
 
 AIM_SLACK = 0.02  # [s]: the next aim this much after the soonest the arm could arrive
 AIM_STEP = 0.1  # [s]: after a refused aim, the next this much later along the path
-MAX_AIMS = 8  # aims tried before the fly is declared out of the arm's reach
+MAX_AIMS = 16  # aims tried before the fly is declared out of the arm's reach
 HORIZON = 2.0  # [s]: no contact planned later than this after the start
 MIN_WAIT = 1e-6  # [s]: a shorter wait at the start pose is no wait
 
