@@ -27,7 +27,9 @@ def test_columns_are_specs_in_its_order():
         "error", "in_basket", "plan_time_ms", "reason",
     )  # fmt: skip
     assert DETAIL_COLUMNS[:5] == ("physics", "gravity", "impact", "restitution", "refusal")
-    assert DETAIL_COLUMNS[-1] == "simulation_s" and len(DETAIL_COLUMNS) == 19
+    assert DETAIL_COLUMNS[-1] == "simulation_s" and len(DETAIL_COLUMNS) == 21
+    # the moving fly's (SPEC.md, "A fly that moves"), after the perturbation
+    assert DETAIL_COLUMNS[-4:-1] == ("perturbation", "fly_motion", "interceptable")
     assert (*SCENARIO_COLUMNS, *RESULT_COLUMNS, *DETAIL_COLUMNS, "index") == ROW_COLUMNS
 
 
