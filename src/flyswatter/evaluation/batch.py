@@ -1,11 +1,14 @@
 """A batch CSV (SPEC.md, ``flyswatter batch``) read into jobs, one per line.
 
 The scenario columns ``fly_x, fly_y, fly_z, basket_x, basket_y, basket_z``
-are required. A file may also vary ``mode``, ``gravity``, ``impact`` and
-``restitution`` per line (:data:`VARYING_COLUMNS`; an empty cell takes the
-command's value). Its other columns that are not result columns pass through
-to the output. A line that cannot be read (a cell that is not a number, an
-unknown mode or impact, too many values) is a job marked with its problem: it
+are required. A file may also vary ``mode``, ``gravity``, ``impact``,
+``restitution`` and ``fly_motion`` per line (:data:`VARYING_COLUMNS`; an empty
+cell takes the command's value, ``hover`` for the motion), and give a moving
+fly's ``fly_vx``, ``fly_vy``, ``fly_vz``, ``fly_speed`` and ``seed``
+(:data:`MOTION_COLUMNS`, which also pass through). Its other columns that are
+not result columns pass through to the output. A line that cannot be read (a
+cell that is not a number, an unknown mode or impact, too many values) is a job
+marked with its problem: it
 becomes an ``invalid`` row naming the line and the column, the batch goes on.
 """
 
@@ -16,6 +19,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError
@@ -25,7 +29,9 @@ from flyswatter.evaluation.specs import ScenarioSpec
 from flyswatter.model.scenario import IMPACT_KINDS, ImpactModel
 from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES
 
-VARYING_COLUMNS = ("mode", "gravity", "impact", "restitution")
+VARYING_COLUMNS = ("mode", "gravity", "impact", "restitution", "fly_motion")
+# a moving fly's inputs, read per line and passed through to the output after ``index``
+MOTION_COLUMNS = ("fly_vx", "fly_vy", "fly_vz", "fly_speed", "seed")
 
 
 @dataclass(frozen=True)
@@ -112,10 +118,34 @@ def _job(
         (values[3], values[4], values[5]),
         gravity,
         _impact(cells, defaults.impact, problems),
+        **_motion(cells, problems),
     )
     problem = f"line {line}: {'; '.join(problems)}" if problems else None
     passed = tuple((name, _text(cells, name)) for name in extra)
     return Job(spec, mode, defaults.physics, problem, passed)
+
+
+def _motion(cells: dict[str, str | list[str] | None], problems: list[str]) -> dict[str, Any]:
+    """The line's fly motion: ``fly_motion``, ``fly_vx``..``fly_vz``, ``fly_speed``, ``seed``.
+
+    Empty cells leave a hovering fly; the velocity takes its three cells or none.
+    """
+    given = [name for name in ("fly_vx", "fly_vy", "fly_vz") if _text(cells, name)]
+    velocity = None
+    if given and len(given) < 3:
+        problems.append("columns fly_vx, fly_vy, fly_vz: a velocity needs all three")
+    elif given:
+        vx, vy, vz = (_number(cells, name, problems) for name in ("fly_vx", "fly_vy", "fly_vz"))
+        velocity = (vx, vy, vz)
+    speed = _number(cells, "fly_speed", problems) if _text(cells, "fly_speed") else None
+    seed = 0
+    if text := _text(cells, "seed"):
+        if text.isdigit():
+            seed = int(text)
+        else:
+            problems.append(f"column seed: {text!r} is not a whole number >= 0")
+    motion = _text(cells, "fly_motion") or "hover"
+    return {"fly_motion": motion, "fly_velocity": velocity, "fly_speed": speed, "seed": seed}
 
 
 def _text(cells: dict[str, str | list[str] | None], name: str) -> str:

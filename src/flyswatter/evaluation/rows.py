@@ -133,7 +133,6 @@ class EpisodeRow:
             perturbation=None
             if result.perturbation is None
             else perturbation_text(result.perturbation),
-            fly_motion=result.fly_motion,
             interceptable=result.interceptable,
             simulation_s=wall - 1e-3 * result.plan_time_ms,
         )
@@ -168,6 +167,7 @@ def _inputs(spec: ScenarioSpec, mode: str, physics: str) -> dict[str, Any]:
         "fly_x": fx, "fly_y": fy, "fly_z": fz, "basket_x": bx, "basket_y": by, "basket_z": bz,
         "mode": mode, "physics": physics, "gravity": spec.gravity,
         "impact": spec.impact.kind, "restitution": spec.impact.restitution,
+        "fly_motion": spec.fly_motion,
     }  # fmt: skip
 
 

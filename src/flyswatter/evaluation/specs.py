@@ -10,8 +10,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from flyswatter.config import WORLD
-from flyswatter.model.scenario import ImpactModel, Scenario
+from flyswatter.flight.motions import make_motion
+from flyswatter.model.scenario import ImpactModel, Scenario, check_gravity
 
 Vector3 = tuple[float, float, float]
 
@@ -25,12 +28,20 @@ class ScenarioSpec:
         basket: the basket's centre [m, world].
         gravity: the z component of gravity [m/s^2].
         impact: the impact model.
+        fly_motion: how the fly moves (``hover``, the default: it stays put).
+        fly_velocity: a ``constant`` fly's velocity or a ``toss``' initial one [m/s].
+        fly_speed: a ``levy`` fly's speed [m/s].
+        seed: a ``levy`` fly's seed.
     """
 
     fly: Vector3
     basket: Vector3
     gravity: float = WORLD.default_gravity
     impact: ImpactModel = field(default_factory=ImpactModel)
+    fly_motion: str = "hover"
+    fly_velocity: Vector3 | None = None
+    fly_speed: float | None = None
+    seed: int = 0
 
     def scenario(self) -> Scenario:
         """The validated scenario.
@@ -38,4 +49,12 @@ class ScenarioSpec:
         Raises:
             InvalidScenarioError: SPEC.md's rules refuse these inputs.
         """
-        return Scenario(self.fly, self.basket, self.gravity, self.impact)
+        moving = self.fly_motion != "hover" or (self.fly_velocity, self.fly_speed) != (None, None)
+        if not moving:  # today's scenario, checked by its own rules alone
+            return Scenario(self.fly, self.basket, self.gravity, self.impact)
+        velocity = None if self.fly_velocity is None else np.array(self.fly_velocity, float)
+        motion = make_motion(
+            self.fly_motion, np.array(self.fly, float), velocity=velocity, speed=self.fly_speed,
+            seed=self.seed, gravity=check_gravity(self.gravity),
+        )  # fmt: skip
+        return Scenario(self.fly, self.basket, self.gravity, self.impact, motion)

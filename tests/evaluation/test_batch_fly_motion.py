@@ -1,0 +1,71 @@
+"""A batch's moving flies (SPEC.md, "A fly that moves"): the per-line columns
+``fly_motion``, ``fly_vx``..``fly_vz``, ``fly_speed`` and ``seed``, read into specs,
+run, and refused where the motion does not take them."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from flyswatter.cli import main
+from flyswatter.errors import InvalidScenarioError
+from flyswatter.evaluation.batch import read_batch
+from flyswatter.evaluation.specs import ScenarioSpec
+
+HEADER = (
+    "fly_x,fly_y,fly_z,basket_x,basket_y,basket_z,fly_motion,fly_vx,fly_vy,fly_vz,fly_speed,seed"
+)
+
+
+def _batch(tmp_path, *lines: str):
+    path = tmp_path / "in.csv"
+    path.write_text("\n".join([HEADER, *lines]) + "\n")
+    return read_batch(path)
+
+
+def test_the_motion_columns_become_the_specs_motion(tmp_path):
+    batch = _batch(
+        tmp_path,
+        "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,",
+        "0.8,0.2,0.8,2,-2,0,levy,,,,0.3,4",
+        "0.5,0.5,0.5,2,-2,0,,,,,,",
+    )
+    moving, levy, still = (job.spec for job in batch.jobs)
+    assert (moving.fly_motion, moving.fly_velocity) == ("constant", (0.0, -0.3, 0.0))
+    assert (levy.fly_motion, levy.fly_speed, levy.seed) == ("levy", 0.3, 4)
+    assert still.scenario().motion is None and still.fly_motion == "hover"
+    assert moving.scenario().fly_motion == "constant"
+    assert all(job.problem is None for job in batch.jobs)
+
+
+def test_a_cell_that_cannot_be_read_is_the_lines_problem(tmp_path):
+    batch = _batch(tmp_path, "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,,,", "0.6,0.5,0.6,2,-2,0,,,,,,x")
+    assert "needs all three" in batch.jobs[0].problem and "column seed" in batch.jobs[1].problem
+
+
+@pytest.mark.parametrize(
+    ("spec", "needle"),
+    [
+        (ScenarioSpec((0.6, 0.5, 0.6), (2, -2, 0), fly_velocity=(0, 1, 0)), "moving motion"),
+        (ScenarioSpec((0.6, 0.5, 0.6), (2, -2, 0), fly_motion="toss"), "needs a fly velocity"),
+        (ScenarioSpec((0.6, 0.5, 0.6), (2, -2, 0), fly_motion="walk"), "unknown"),
+    ],
+)
+def test_a_motion_the_rules_refuse_is_an_invalid_scenario(spec, needle):
+    with pytest.raises(InvalidScenarioError, match=needle):
+        spec.scenario()
+
+
+def test_a_batch_of_moving_flies_writes_their_motions_and_verdicts(tmp_path):
+    source = tmp_path / "in.csv"
+    source.write_text(f"{HEADER}\n0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,\n"
+                      "0.6,0.5,0.6,2,-2,0,hover,0,-0.3,0,,\n")  # fmt: skip
+    out = tmp_path / "out.csv"
+    assert main(["batch", str(source), "-o", str(out), "--jobs", "1", "--quiet"]) == 0
+    moving, refused = csv.DictReader(out.open())
+    assert (moving["fly_motion"], moving["interceptable"], moving["status"]) == (
+        "constant", "True", "landed",
+    )  # fmt: skip
+    assert moving["fly_vy"] == "-0.3"  # passed through, after the index
+    assert refused["status"] == "invalid" and "moving motion" in refused["reason"]
