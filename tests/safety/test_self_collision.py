@@ -13,9 +13,9 @@ from flyswatter.model import geometry, ur_kinematics
 from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME
 from flyswatter.safety import self_collision
 from flyswatter.safety.excluded_pairs import CONSTANT_PAIRS
+from flyswatter.safety.pair_bounds import DisplacementRates
 from flyswatter.safety.self_collision import (
     EPISODE_SPREAD,
-    DisplacementRates,
     SelfCollision,
     _convex,
 )

@@ -7,8 +7,8 @@
 * :mod:`~flyswatter.safety.excluded_pairs` -- the pairs the self-collision check leaves
   out, and why;
 * :mod:`~flyswatter.safety.interval_proof` -- a clearance proven over whole time intervals;
-* :mod:`~flyswatter.safety.pair_bounds` -- bounds of pair distances that hold whatever
-  some joints do (the safety filter's);
+* :mod:`~flyswatter.safety.pair_bounds` -- how far a joint motion moves the bodies;
+  bounds of pair distances that hold whatever some joints do (the safety filter's);
 * :mod:`~flyswatter.safety.ball_clearance` -- how near an episode's arm came to the
   waiting ball;
 * :mod:`~flyswatter.safety.promise` -- did an episode keep its plan's promise;

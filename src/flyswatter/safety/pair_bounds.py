@@ -1,4 +1,8 @@
-"""Bounds of the arm's pair distances that hold whatever some joints do (the safety filter's).
+"""How far a joint motion moves the bodies; pair bounds that hold whatever some joints do.
+
+:class:`DisplacementRates` bounds how far a joint displacement moves the ground objects,
+the swatter and each pair's bodies one against the other (the planner's proofs and the
+safety filter use them).
 
 The safety filter's certificate (:mod:`flyswatter.safety.safety_filter`) keeps each
 pair's distance, measured at its exact check, less the pair's displacement bound since
@@ -13,9 +17,12 @@ then. Some pairs are proven apart by more than that:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import coal
 import numpy as np
 
+from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME
 from flyswatter.safety.self_collision import SelfCollision
 
 REVOLVED_MARGIN = 1e-4  # [m]: a pan-free bound must leave this (coal's distances are approximate)
@@ -153,3 +160,39 @@ def _in_joint_frame(bodies: SelfCollision, collision, k: int) -> np.ndarray:
     """(V, 3) the hull vertices of body k in its joint's frame [m]."""
     M = collision.geometryObjects[bodies.indices[k]].placement
     return bodies.vertices[k] @ M.rotation.T + M.translation
+
+
+@dataclass(frozen=True)
+class DisplacementRates:
+    """How far a joint motion can move what the clearances measure [m/rad].
+
+    For a joint displacement dq (any path between two configurations), no
+    point of ground object k moves by more than ``ground[k] @ |dq|``, no point
+    of the swatter's plate or handle by more than ``base[j] @ |dq|``, and the
+    bodies of pair p not by more than ``pairs[p] @ |dq|`` one against the
+    other (the joints between them only). The pan joint changes no height and
+    no distance from the base: its columns are zero in ``ground`` and ``base``.
+
+    Attributes:
+        ground: (G, 6), one row per :attr:`ClearanceGeometry.ground_names
+            <flyswatter.safety.clearance_geometry.ClearanceGeometry.ground_names>` object.
+        base: (2, 6), the plate and the handle.
+        pairs: (P, 6), one row per :attr:`SelfCollision.pairs`.
+    """
+
+    ground: np.ndarray
+    base: np.ndarray
+    pairs: np.ndarray
+
+    @classmethod
+    def of(cls, bodies: SelfCollision, ground_names: list[str]) -> DisplacementRates:
+        """The rates of ``bodies`` (their :attr:`SelfCollision.reach`)."""
+        names = bodies.names
+        reach = bodies.reach[:, 1:]  # (K, 6): joints 1..6
+        no_pan = reach.copy()
+        no_pan[:, 0] = 0.0
+        return cls(
+            ground=no_pan[[names.index(name) for name in ground_names]],
+            base=no_pan[[names.index(PLATE_NAME), names.index(HANDLE_NAME)]],
+            pairs=bodies.pair_rates,
+        )

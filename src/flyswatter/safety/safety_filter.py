@@ -20,9 +20,13 @@ from scipy.linalg import cython_blas
 from flyswatter.model import geometry
 from flyswatter.model.dynamics import _compiled_core, doubles, indices, model_numbers
 from flyswatter.safety.clearance import Clearance, ClearanceMonitor
-from flyswatter.safety.pair_bounds import REVOLVED_MARGIN, RevolvedBase, constant_gaps
-from flyswatter.safety.self_collision import (
+from flyswatter.safety.pair_bounds import (
+    REVOLVED_MARGIN,
     DisplacementRates,
+    RevolvedBase,
+    constant_gaps,
+)
+from flyswatter.safety.self_collision import (
     SelfCollision,
     SelfDistance,
     _core_shape,
@@ -102,7 +106,7 @@ class SafetyFilter:
     exact check that passed, at q_c, left every clearance with some slack,
     and no body can have moved further from there, nor two bodies one against
     the other, than the chain's reach times |q - q_c|
-    (:class:`~flyswatter.safety.self_collision.DisplacementRates`, the bounds the
+    (:class:`~flyswatter.safety.pair_bounds.DisplacementRates`, the bounds the
     planner's proofs use). While those bounds stay inside every slack (the
     ground's, the base's, each pair's), the command is certainly safe; once
     one does not, the filter checks exactly again.

@@ -38,7 +38,7 @@ import pinocchio as pin
 from flyswatter.errors import FlyswatterError
 from flyswatter.model import geometry, ur_dh, ur_kinematics
 from flyswatter.model.dynamics import _compiled_core, doubles, indices
-from flyswatter.model.robot import HANDLE_NAME, PLATE_NAME, SwatterRobot
+from flyswatter.model.robot import SwatterRobot
 from flyswatter.safety.excluded_pairs import IGNORED, excluded_pairs
 
 # [m]: how far below the exact minimum episode_minimum may report, for near-repeated states
@@ -388,42 +388,6 @@ class SelfCollision:
         ):
             return indices(np.argsort(bounds, axis=None))
         return indices(order)
-
-
-@dataclass(frozen=True)
-class DisplacementRates:
-    """How far a joint motion can move what the clearances measure [m/rad].
-
-    For a joint displacement dq (any path between two configurations), no
-    point of ground object k moves by more than ``ground[k] @ |dq|``, no point
-    of the swatter's plate or handle by more than ``base[j] @ |dq|``, and the
-    bodies of pair p not by more than ``pairs[p] @ |dq|`` one against the
-    other (the joints between them only). The pan joint changes no height and
-    no distance from the base: its columns are zero in ``ground`` and ``base``.
-
-    Attributes:
-        ground: (G, 6), one row per :attr:`ClearanceGeometry.ground_names
-            <flyswatter.safety.clearance_geometry.ClearanceGeometry.ground_names>` object.
-        base: (2, 6), the plate and the handle.
-        pairs: (P, 6), one row per :attr:`SelfCollision.pairs`.
-    """
-
-    ground: np.ndarray
-    base: np.ndarray
-    pairs: np.ndarray
-
-    @classmethod
-    def of(cls, bodies: SelfCollision, ground_names: list[str]) -> DisplacementRates:
-        """The rates of ``bodies`` (their :attr:`SelfCollision.reach`)."""
-        names = bodies.names
-        reach = bodies.reach[:, 1:]  # (K, 6): joints 1..6
-        no_pan = reach.copy()
-        no_pan[:, 0] = 0.0
-        return cls(
-            ground=no_pan[[names.index(name) for name in ground_names]],
-            base=no_pan[[names.index(PLATE_NAME), names.index(HANDLE_NAME)]],
-            pairs=bodies.pair_rates,
-        )
 
 
 _LINK_OF_JOINT = ("base_link", *ur_dh.LINK_NAMES[:6])

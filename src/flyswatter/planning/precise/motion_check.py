@@ -73,7 +73,8 @@ from flyswatter.planning.precise.incoming import AimedScenario
 from flyswatter.safety.clearance import Clearance as PoseClearance
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.interval_proof import Motion, SampleRuns, Samples, Timeline
-from flyswatter.safety.self_collision import DisplacementRates, SelfCollision
+from flyswatter.safety.pair_bounds import DisplacementRates
+from flyswatter.safety.self_collision import SelfCollision
 from flyswatter.safety.separation import SeparationProof
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
 
