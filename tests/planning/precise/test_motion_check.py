@@ -625,6 +625,30 @@ def test_a_hit_pose_near_itself_is_refused_with_its_ground_and_base_clearances(p
     assert (verdict.min_ground, verdict.min_base) == (clearance.ground, clearance.base)
 
 
+def test_the_hit_pose_verdict_kept_from_the_last_pose_is_the_one_measured_afresh(
+    planner, low, near_self
+):
+    """The checker keeps the last hit pose's verdict (MotionCheck.hit_pose): asked again
+    for that pose, after other poses and with other margins, it gives what a new checker
+    measures, failures and passes alike."""
+    _, near = near_self
+    kept = _checker(planner, ground=0.025, self_distance=0.0125)
+    fresh = [_checker(planner, ground=0.025, self_distance=0.0125) for _ in range(3)]
+    poses = [low, near, Q, Q, near, near, low]
+    verdicts = [kept.hit_pose(q) for q in poses]
+    expected = [fresh[k % 3].hit_pose(q) for k, q in enumerate(poses)]
+    assert verdicts == expected
+    assert [v.failure if v else None for v in verdicts[:3]] == [
+        CheckFailure.GROUND_AT_CONTACT, CheckFailure.SELF_AT_CONTACT, None,
+    ]  # fmt: skip
+    assert kept.hit_pose(low) is verdicts[-1]  # kept, not measured again
+    kept.hit_pose(near)
+    kept.config = dataclasses.replace(
+        kept.config, margins=dataclasses.replace(kept.config.margins, self_distance=0.0)
+    )
+    assert kept.hit_pose(near) is None  # another margin: measured again
+
+
 JOINT_SLACK = 1e-9  # [rad]: how far the exact extrema may pass a joint limit (rounding)
 
 

@@ -200,6 +200,8 @@ class MotionCheck:
             plate=self.plate,
             anchor_stride=ANCHOR_STRIDE,
         )
+        # the last hit pose's verdict (hit_pose), by the pose's bytes and the margins
+        self._last_hit: tuple[tuple, CheckResult | None] | None = None
         self.separation = SeparationProof(
             robot,
             self.reach[self.plate],
@@ -226,18 +228,9 @@ class MotionCheck:
             motion: the approach, brake and return.
         """
         cfg = self.config
-        at_hit = self.clearance_at(q_hit)
-        if at_hit.ground < cfg.margins.ground or at_hit.base < cfg.margins.base:
-            return CheckResult(
-                CheckFailure.GROUND_AT_CONTACT,
-                min_ground=at_hit.ground,
-                min_base=at_hit.base,
-                lowest=at_hit.lowest,
-            )
-        if self.bodies.nearest(q_hit, below=cfg.margins.self_distance) is not None:
-            return CheckResult(
-                CheckFailure.SELF_AT_CONTACT, min_ground=at_hit.ground, min_base=at_hit.base
-            )
+        at_hit = self.hit_pose(q_hit)
+        if at_hit is not None:
+            return at_hit
         timeline = Timeline(motion)
         contact = timeline.contact
         # the executed motion's deviation from the plan: linear interpolation between
@@ -337,6 +330,36 @@ class MotionCheck:
         if self.prove(Proven.FLYING_BALL, timeline, flown, margin, others, flying)[0] is not None:
             return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
         return CheckResult(None, torque_ratio, min_ground, min_base, "", min_self, final)
+
+    def hit_pose(self, q_hit: np.ndarray) -> CheckResult | None:
+        """The hit pose's own checks: clear of the ground, the base and itself at contact.
+
+        None if it passes, else the failed check's result. The verdict depends on the pose
+        alone, so the last pose's is kept: a passing motion's re-timed approach and an
+        approach put back through its pre-hit pose end at the same hit pose, which is not
+        measured again.
+        """
+        cfg = self.config
+        margins = cfg.margins
+        pose = np.asarray(q_hit, float).tobytes()
+        key = (pose, margins.ground, margins.base, margins.self_distance)
+        if self._last_hit is not None and self._last_hit[0] == key:
+            return self._last_hit[1]
+        at_hit = self.clearance_at(q_hit)
+        verdict: CheckResult | None = None
+        if at_hit.ground < cfg.margins.ground or at_hit.base < cfg.margins.base:
+            verdict = CheckResult(
+                CheckFailure.GROUND_AT_CONTACT,
+                min_ground=at_hit.ground,
+                min_base=at_hit.base,
+                lowest=at_hit.lowest,
+            )
+        elif self.bodies.nearest(q_hit, below=cfg.margins.self_distance) is not None:
+            verdict = CheckResult(
+                CheckFailure.SELF_AT_CONTACT, min_ground=at_hit.ground, min_base=at_hit.base
+            )
+        self._last_hit = (key, verdict)
+        return verdict
 
     def arm_in_waiting_ball_at_start(self, scenario: Scenario, motion: Motion) -> bool:
         """Whether the waiting ball is within its margin of the arm or handle at the start.
