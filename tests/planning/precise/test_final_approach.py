@@ -16,7 +16,7 @@ from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.planning.precise.final_approach import final_approach_time
+from flyswatter.planning.precise.final_approach import final_approach_time, plate_normal_speed
 from flyswatter.planning.precise.motion_check import CheckFailure, MotionCheck
 from flyswatter.planning.precise.refusals import ARM_IN_BALL_AT_START
 from flyswatter.safety.ball_clearance import capsule_bounds, smallest_ball_clearance
@@ -69,6 +69,16 @@ def test_the_final_approach_is_the_plates_normal_travel_at_its_hit_speed(planner
     assert final_approach_time(robot, Q_HIT, QD_HIT, margins, 0.5 * length, 0.0) == 0.5 * length
     for qd in (ZERO, -QD_HIT):
         assert final_approach_time(robot, Q_HIT, qd, margins, 0.7, 0.0) == 0.7
+
+
+def test_the_checker_keeps_the_last_hit_states_normal_speed_as_measured_afresh(planner):
+    """MotionCheck.plate_normal_speed, which keeps the last hit state's, gives the speed
+    plate_normal_speed measures, for hit states asked in turn and again."""
+    checker, robot = planner.checker, planner.robot
+    states = [(Q_HIT, QD_HIT), (Q_HIT, -QD_HIT), (Q_HIT, -QD_HIT), (Q_HIT, ZERO), (Q_HIT, QD_HIT)]
+    speeds = [checker.plate_normal_speed(q, qd) for q, qd in states]
+    assert speeds == [plate_normal_speed(robot, q, qd) for q, qd in states]
+    assert speeds[0] > 0.1 and speeds[1] == -speeds[0] and speeds[3] == 0.0
 
 
 def test_a_plate_passing_the_ball_inside_its_margin_before_the_final_approach_is_refused(

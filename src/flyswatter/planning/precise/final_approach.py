@@ -42,8 +42,21 @@ def final_approach_time(
         contact: the contact time [s]: the approach's length.
         shortest: the least length [s] (the early-touch window).
     """
+    return final_approach_length(
+        plate_normal_speed(robot, q_hit, qd_hit), margins, contact, shortest
+    )
+
+
+def plate_normal_speed(robot: SwatterRobot, q_hit: np.ndarray, qd_hit: np.ndarray) -> float:
+    """The plate's speed along its normal at the hit state [m/s]: the hit's alone."""
     normal = robot.tip_placement(q_hit).rotation[:, NORMAL_AXIS]
-    speed = float(normal @ (robot.tip_jacobian(q_hit)[:3] @ qd_hit))
+    return float(normal @ (robot.tip_jacobian(q_hit)[:3] @ qd_hit))
+
+
+def final_approach_length(
+    speed: float, margins: MarginsConfig, contact: float, shortest: float
+) -> float:
+    """:func:`final_approach_time` from the plate's speed along its normal [m/s]."""
     if not speed * contact > margins.final_approach:  # NaN too: the whole approach
         return contact
     return min(contact, max(shortest, margins.final_approach / speed))

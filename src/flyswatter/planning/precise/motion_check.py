@@ -63,7 +63,8 @@ from flyswatter.model.dynamics import doubles
 from flyswatter.model.robot import PLATE_NAME, SwatterRobot
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise.final_approach import (
-    final_approach_time,
+    final_approach_length,
+    plate_normal_speed,
     waiting_ball_failure,
     within_position_limits,
     within_speed_limits,
@@ -202,6 +203,7 @@ class MotionCheck:
         )
         # the last hit pose's verdict (hit_pose), by the pose's bytes and the margins
         self._last_hit: tuple[tuple, CheckResult | None] | None = None
+        self._last_speed: tuple[tuple[bytes, bytes], float] | None = None  # by the hit state
         self.separation = SeparationProof(
             robot,
             self.reach[self.plate],
@@ -244,8 +246,8 @@ class MotionCheck:
         landing = contact + flight
         separated = contact + SEPARATION_WINDOW  # the plate's gap proven from then on
         qd_hit = motion.brake.at_time(0.0)[1]
-        final = final_approach_time(
-            self.robot, q_hit, qd_hit, cfg.margins, contact, cfg.early_touch_window
+        final = final_approach_length(
+            self.plate_normal_speed(q_hit, qd_hit), cfg.margins, contact, cfg.early_touch_window
         )
         period = cfg.check_period
         # the samples every check proves from: the motion every check period, the arm at
@@ -360,6 +362,19 @@ class MotionCheck:
             )
         self._last_hit = (key, verdict)
         return verdict
+
+    def plate_normal_speed(self, q_hit: np.ndarray, qd_hit: np.ndarray) -> float:
+        """The plate's speed along its normal at the hit state [m/s].
+
+        It sets the final approach's length
+        (:func:`~flyswatter.planning.precise.final_approach.final_approach_time`). The
+        last hit state's is kept, as :meth:`hit_pose` keeps its verdict: a re-timed
+        approach ends at the same hit state.
+        """
+        key = (np.asarray(q_hit, float).tobytes(), np.asarray(qd_hit, float).tobytes())
+        if self._last_speed is None or self._last_speed[0] != key:
+            self._last_speed = (key, plate_normal_speed(self.robot, q_hit, qd_hit))
+        return self._last_speed[1]
 
     def arm_in_waiting_ball_at_start(self, scenario: Scenario, motion: Motion) -> bool:
         """Whether the waiting ball is within its margin of the arm or handle at the start.
