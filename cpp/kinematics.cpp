@@ -7,6 +7,10 @@
 #include <string>
 #include <utility>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace flyswatter {
 namespace {
 
@@ -46,7 +50,10 @@ void transform_point(const double* M, const double* x, double* out) {
 // coordinate by coordinate (x of every vertex, then y, then z); a NaN anywhere makes it
 // NaN, as numpy's min and max do. Four running extremes over blocks of four vertices,
 // merged at the end (the extreme does not depend on the order), let the loop run without
-// waiting on each comparison.
+// waiting on each comparison; with SSE2 (every x86-64) two vertices at a time, by the
+// same products and sums in the same order, and minpd / maxpd, which are the comparisons
+// of `better` (the second operand where the first is not smaller, or larger), so that the
+// four extremes are those of the scalar loop, bit for bit.
 template <bool largest>
 double extreme(const std::vector<double>& hull, const double* w) {
   const std::size_t V = hull.size() / 3;
@@ -58,6 +65,28 @@ double extreme(const std::vector<double>& hull, const double* w) {
   double best[4] = {first, first, first, first};
   bool nan = false;
   std::size_t v = 0;
+#if defined(__SSE2__)
+  const __m128d w0 = _mm_set1_pd(w[0]), w1 = _mm_set1_pd(w[1]), w2 = _mm_set1_pd(w[2]);
+  const auto values = [&](std::size_t at) {  // w . v of vertices at and at + 1
+    const __m128d xy = _mm_add_pd(_mm_mul_pd(w0, _mm_loadu_pd(x + at)),
+                                  _mm_mul_pd(w1, _mm_loadu_pd(y + at)));
+    return _mm_add_pd(xy, _mm_mul_pd(w2, _mm_loadu_pd(z + at)));
+  };
+  const auto keep = [](__m128d value, __m128d best) {
+    return largest ? _mm_max_pd(value, best) : _mm_min_pd(value, best);
+  };
+  __m128d low = _mm_set1_pd(first), high = low;  // extremes 0 and 1, then 2 and 3
+  __m128d unordered = _mm_setzero_pd();
+  for (; v + 4 <= V; v += 4) {
+    const __m128d a = values(v), b = values(v + 2);
+    unordered = _mm_or_pd(unordered, _mm_or_pd(_mm_cmpunord_pd(a, a), _mm_cmpunord_pd(b, b)));
+    low = keep(a, low);
+    high = keep(b, high);
+  }
+  _mm_storeu_pd(best, low);
+  _mm_storeu_pd(best + 2, high);
+  nan = _mm_movemask_pd(unordered) != 0;
+#else
   for (; v + 4 <= V; v += 4) {
     for (std::size_t i = 0; i < 4; ++i) {
       const double value = w[0] * x[v + i] + w[1] * y[v + i] + w[2] * z[v + i];
@@ -65,6 +94,7 @@ double extreme(const std::vector<double>& hull, const double* w) {
       best[i] = better(value, best[i]);
     }
   }
+#endif
   for (; v < V; ++v) {
     const double value = w[0] * x[v] + w[1] * y[v] + w[2] * z[v];
     nan |= value != value;

@@ -143,6 +143,48 @@ def test_separating_bounds_equal_the_reference(bodies, placed, rng):
     )
 
 
+def _scalar_separating_bounds(bodies, placements, pairs, directions):
+    """The separating bounds as the core's scalar loop computes them, operation by
+    operation: each product and sum of three in the same order, elementwise (NumPy's
+    elementwise products and sums are the scalar ones), the extreme a min or a max over
+    every vertex (which does not depend on the order, but for the sign of a zero)."""
+    a, b = bodies.pairs[pairs].T
+    rows = np.arange(len(placements))[:, None]
+    M_a, M_b = placements[rows, a], placements[rows, b]  # (N, C, 4, 4)
+    d = directions
+
+    def three(x, y):  # x[..., 0] y[..., 0] + x[..., 1] y[..., 1] + x[..., 2] y[..., 2]
+        return x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1] + x[..., 2] * y[..., 2]
+
+    u = np.stack([three(M_a[..., i, :3], d) for i in range(3)], axis=-1)
+    w_a = np.stack([three(M_a[..., :3, i], u) for i in range(3)], axis=-1)
+    w_b = np.stack([three(M_b[..., :3, i], u) for i in range(3)], axis=-1)
+    bounds = np.empty(d.shape[:2])
+    for c, (first, second) in enumerate(zip(a, b, strict=True)):
+        low = three(w_a[:, c, None, :], bodies.vertices[first][None]).min(axis=1)
+        high = three(w_b[:, c, None, :], bodies.vertices[second][None]).max(axis=1)
+        bounds[:, c] = (three(u[:, c], M_a[:, c, :3, 3]) + low) - (
+            three(u[:, c], M_b[:, c, :3, 3]) + high
+        )
+    return bounds
+
+
+def test_separating_bounds_are_the_scalar_loops_to_the_bit(bodies, placed, rng):
+    """The hulls' extremes run two vertices at a time where the machine has SSE2: on
+    SAMPLES configurations, every pair, random directions (some zero), the bounds are
+    those of the scalar loop bit for bit (a zero of either sign), NaN where a placement is NaN."""
+    pairs = np.arange(len(bodies.pairs))
+    placements = placed.copy()
+    placements[rng.random(len(placements)) < 0.01, rng.integers(len(bodies.names))] = np.nan
+    directions = rng.normal(size=(len(placements), len(pairs), 3))
+    directions[rng.random(directions.shape[:2]) < 0.05] = 0.0
+    with np.errstate(invalid="ignore"):
+        expected = _scalar_separating_bounds(bodies, placements, pairs, directions)
+    got = bodies.separating_bounds(placements, pairs, directions)
+    assert got.size >= 10_000 and np.isnan(expected).any()
+    np.testing.assert_array_equal(got, expected)
+
+
 def test_separating_bounds_of_constructed_placements_equal_the_reference(bodies, rng):
     placements = _constructed(rng, bodies, 2000)
     pairs = np.arange(len(bodies.pairs))
