@@ -64,7 +64,8 @@ from flyswatter.model.dynamics import doubles
 from flyswatter.model.robot import PLATE_NAME, SwatterRobot
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise.final_approach import (
-    final_approach_time,
+    final_approach_length,
+    plate_normal_speed,
     waiting_ball_failure,
     within_position_limits,
     within_speed_limits,
@@ -203,6 +204,9 @@ class MotionCheck:
             plate=self.plate,
             anchor_stride=ANCHOR_STRIDE,
         )
+        # the last hit pose's verdict (hit_pose), by the pose's bytes and the margins
+        self._last_hit: tuple[tuple, CheckResult | None] | None = None
+        self._last_speed: tuple[tuple[bytes, bytes], float] | None = None  # by the hit state
         self.separation = SeparationProof(
             robot,
             self.reach[self.plate],
@@ -229,18 +233,9 @@ class MotionCheck:
             motion: the approach, brake and return.
         """
         cfg = self.config
-        at_hit = self.clearance_at(q_hit)
-        if at_hit.ground < cfg.margins.ground or at_hit.base < cfg.margins.base:
-            return CheckResult(
-                CheckFailure.GROUND_AT_CONTACT,
-                min_ground=at_hit.ground,
-                min_base=at_hit.base,
-                lowest=at_hit.lowest,
-            )
-        if self.bodies.nearest(q_hit, below=cfg.margins.self_distance) is not None:
-            return CheckResult(
-                CheckFailure.SELF_AT_CONTACT, min_ground=at_hit.ground, min_base=at_hit.base
-            )
+        at_hit = self.hit_pose(q_hit)
+        if at_hit is not None:
+            return at_hit
         timeline = Timeline(motion)
         contact = timeline.contact
         # the executed motion's deviation from the plan: linear interpolation between
@@ -254,8 +249,8 @@ class MotionCheck:
         landing = contact + flight
         separated = contact + SEPARATION_WINDOW  # the plate's gap proven from then on
         qd_hit = motion.brake.at_time(0.0)[1]
-        final = final_approach_time(
-            self.robot, q_hit, qd_hit, cfg.margins, contact, cfg.early_touch_window
+        final = final_approach_length(
+            self.plate_normal_speed(q_hit, qd_hit), cfg.margins, contact, cfg.early_touch_window
         )
         period = cfg.check_period
         # the samples every check proves from: the motion every check period, the arm at
@@ -342,6 +337,49 @@ class MotionCheck:
         if self.prove(Proven.FLYING_BALL, timeline, flown, margin, others, flying)[0] is not None:
             return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
         return CheckResult(None, torque_ratio, min_ground, min_base, "", min_self, final)
+
+    def hit_pose(self, q_hit: np.ndarray) -> CheckResult | None:
+        """The hit pose's own checks: clear of the ground, the base and itself at contact.
+
+        None if it passes, else the failed check's result. The verdict depends on the pose
+        alone, so the last pose's is kept: a passing motion's re-timed approach and an
+        approach put back through its pre-hit pose end at the same hit pose, which is not
+        measured again.
+        """
+        cfg = self.config
+        margins = cfg.margins
+        pose = np.asarray(q_hit, float).tobytes()
+        key = (pose, margins.ground, margins.base, margins.self_distance)
+        if self._last_hit is not None and self._last_hit[0] == key:
+            return self._last_hit[1]
+        at_hit = self.clearance_at(q_hit)
+        verdict: CheckResult | None = None
+        if at_hit.ground < cfg.margins.ground or at_hit.base < cfg.margins.base:
+            verdict = CheckResult(
+                CheckFailure.GROUND_AT_CONTACT,
+                min_ground=at_hit.ground,
+                min_base=at_hit.base,
+                lowest=at_hit.lowest,
+            )
+        elif self.bodies.nearest(q_hit, below=cfg.margins.self_distance) is not None:
+            verdict = CheckResult(
+                CheckFailure.SELF_AT_CONTACT, min_ground=at_hit.ground, min_base=at_hit.base
+            )
+        self._last_hit = (key, verdict)
+        return verdict
+
+    def plate_normal_speed(self, q_hit: np.ndarray, qd_hit: np.ndarray) -> float:
+        """The plate's speed along its normal at the hit state [m/s].
+
+        It sets the final approach's length
+        (:func:`~flyswatter.planning.precise.final_approach.final_approach_time`). The
+        last hit state's is kept, as :meth:`hit_pose` keeps its verdict: a re-timed
+        approach ends at the same hit state.
+        """
+        key = (np.asarray(q_hit, float).tobytes(), np.asarray(qd_hit, float).tobytes())
+        if self._last_speed is None or self._last_speed[0] != key:
+            self._last_speed = (key, plate_normal_speed(self.robot, q_hit, qd_hit))
+        return self._last_speed[1]
 
     def arm_in_waiting_ball_at_start(self, scenario: Scenario, motion: Motion) -> bool:
         """Whether the waiting ball is within its margin of the arm or handle at the start.
