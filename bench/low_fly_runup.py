@@ -35,7 +35,7 @@ from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.candidates import Candidate
 from flyswatter.planning.precise.hit_states import unwrap_towards
-from flyswatter.planning.precise.motion_check import CheckFailure
+from flyswatter.planning.precise.verdicts import CheckFailure
 from flyswatter.simulation.system import System
 
 ACCELERATIONS = (15.0, 20.0, 30.0, 45.0)  # A [rad/s^2]: the fastest joint's mean acceleration

@@ -32,7 +32,7 @@ def run(spec: dict) -> dict:
     """Plan ``spec`` by the fine search, then by run-ups if an approach was too low."""
     from flyswatter.config import PreciseConfig
     from flyswatter.errors import UnreachableError
-    from flyswatter.planning.precise.motion_check import CheckFailure
+    from flyswatter.planning.precise.verdicts import CheckFailure
     from flyswatter.simulation.system import System
 
     scenario = spec.scenario()

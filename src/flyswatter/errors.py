@@ -37,7 +37,7 @@ class UnreachableError(FlyswatterError):
         kind: which reason (a :class:`Refusal`).
         numbers: the reason's numbers by name (speeds [m/s, rad/s], distances
             [m], counts; for ``CHECKS_FAILED``, ``failures``: the count of each
-            :class:`~flyswatter.planning.precise.motion_check.CheckFailure`), as the
+            :class:`~flyswatter.planning.precise.verdicts.CheckFailure`), as the
             message states them.
     """
 

@@ -9,7 +9,7 @@ import scipy.optimize
 
 from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
-from flyswatter.planning.precise.motion_check import Proven
+from flyswatter.planning.precise.verdicts import Proven
 from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.trajectories.ruckig_motion import KinematicLimits, time_optimal, time_optimal_stop
 

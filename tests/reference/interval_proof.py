@@ -33,11 +33,9 @@ from flyswatter.planning.precise.motion_check import (
     HOLD_PERIOD,
     POST_CONTACT_TOLERANCE_FACTOR,
     SEPARATION_WINDOW,
-    CheckFailure,
-    CheckResult,
     MotionCheck,
-    torque_limit,
 )
+from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult, torque_limit
 from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.safety.self_collision import SelfCollision
 

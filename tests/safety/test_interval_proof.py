@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from flyswatter.model import ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.planning.precise.motion_check import Proven
+from flyswatter.planning.precise.verdicts import Proven
 from flyswatter.safety.interval_proof import (
     Motion,
     SampleRuns,

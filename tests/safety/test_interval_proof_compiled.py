@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.planning.precise.motion_check import Proven
+from flyswatter.planning.precise.verdicts import Proven
 from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.trajectories.ruckig_motion import time_optimal, time_optimal_stop
 from helpers.motions import rest_to_rest

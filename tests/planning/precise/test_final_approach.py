@@ -17,8 +17,9 @@ from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.final_approach import final_approach_time, plate_normal_speed
-from flyswatter.planning.precise.motion_check import CheckFailure, MotionCheck
+from flyswatter.planning.precise.motion_check import MotionCheck
 from flyswatter.planning.precise.refusals import ARM_IN_BALL_AT_START
+from flyswatter.planning.precise.verdicts import CheckFailure
 from flyswatter.safety.ball_clearance import capsule_bounds, smallest_ball_clearance
 from flyswatter.safety.interval_proof import Motion, Timeline
 from flyswatter.trajectories.ruckig_motion import time_optimal, time_optimal_stop

@@ -18,7 +18,8 @@ from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise import motion_check as mc
-from flyswatter.planning.precise.motion_check import CheckFailure, MotionCheck
+from flyswatter.planning.precise.motion_check import MotionCheck
+from flyswatter.planning.precise.verdicts import CheckFailure
 from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.simulation.system import simulate
 from flyswatter.trajectories.ruckig_motion import (

@@ -15,8 +15,9 @@ from flyswatter.config import PreciseConfig, SearchConfig
 from flyswatter.errors import InvalidScenarioError, Refusal, UnreachableError
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.planning.precise.motion_check import CheckFailure, MotionCheck
+from flyswatter.planning.precise.motion_check import MotionCheck
 from flyswatter.planning.precise.refusals import ARM_IN_BALL_AT_START
+from flyswatter.planning.precise.verdicts import CheckFailure
 from flyswatter.trajectories.ruckig_motion import TrajectoryError
 
 # a fly of sweep_scenarios(200, 0) inside the upper arm at the start pose, and its basket

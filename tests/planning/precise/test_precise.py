@@ -12,8 +12,8 @@ from flyswatter.config import UR10, WORLD
 from flyswatter.errors import UnreachableError
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
-from flyswatter.planning.precise.motion_check import CheckFailure
 from flyswatter.planning.precise.motions import PRE_HIT_SHARE
+from flyswatter.planning.precise.verdicts import CheckFailure
 from flyswatter.simulation.system import simulate
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
 

@@ -14,13 +14,13 @@ from flyswatter.model.geometry import (
     plate_speed_bound,
 )
 from flyswatter.model.scenario import Scenario
-from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
 from flyswatter.planning.precise.refusals import (
     ARM_IN_BALL_AT_START,
     checks_failed,
     failure_label,
     refuse_without_search,
 )
+from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult
 
 
 def test_a_fly_on_the_aim_point_has_nothing_to_throw():

@@ -189,7 +189,7 @@ def test_retiming_output_is_silent(planner, capfd):
 def test_speed_check_refuses_a_retimed_approach_beyond_the_limits(planner):
     """The checks read a re-timed approach's exact speed bound: one scaled 10% beyond the
     planning limits fails with its own reason."""
-    from flyswatter.planning.precise.motion_check import CheckFailure
+    from flyswatter.planning.precise.verdicts import CheckFailure
 
     rest = rest_to_rest(planner.limits, Q, Q + np.array([0.9, -0.5, 0.7, 0.6, -0.8, 0.4]), Q)
     approach = planner.retiming(rest.approach)
@@ -246,7 +246,7 @@ def test_retiming_refuses_a_timing_that_misses_the_end_velocity(planner, monkeyp
 
 def test_a_retimed_motion_that_fails_a_check_leaves_ruckigs(monkeypatch):
     """torque_timed keeps Ruckig's motion and verdict when the re-timed one fails."""
-    from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
+    from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult
 
     planner = PrecisePlanner()
     original = planner.check

@@ -10,6 +10,8 @@
   return as Ruckig trajectories;
 * :mod:`~flyswatter.planning.precise.motion_check` -- the proven checks of a
   whole motion: clearances, speeds and torques bounded over every interval;
+* :mod:`~flyswatter.planning.precise.verdicts` -- what a check says: the clearances it
+  proves, why a motion fails, the verdict;
 * :mod:`~flyswatter.planning.precise.final_approach` -- the waiting ball's margin
   until the final approach, and the joint limits over a whole motion;
 * :mod:`~flyswatter.planning.precise.retiming` -- the torque-limited timing of

@@ -52,8 +52,6 @@ measures them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from enum import StrEnum
 
 import numpy as np
 
@@ -71,6 +69,7 @@ from flyswatter.planning.precise.final_approach import (
     within_speed_limits,
 )
 from flyswatter.planning.precise.incoming import AimedScenario
+from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult, Proven, torque_limit
 from flyswatter.safety.clearance import Clearance as PoseClearance
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.interval_proof import Motion, SampleRuns, Samples, Timeline
@@ -86,63 +85,7 @@ SEPARATION_WINDOW = 0.04
 HOLD_PERIOD = 0.05  # [s], first sampling of the arm at rest while the ball still flies
 ANCHOR_STRIDE = 8  # samples between exact distances of a close pair (self-collision)
 ACCELERATION_SLACK = 1e-6  # relative: Ruckig's accelerations may exceed the limit by rounding
-# the executed torques stay below this share of what a plan may use (they are computed for
-# the commands the simulator will send; its feedback correction adds a trace)
-TORQUE_MARGIN = 0.995
 _FAR = 1e3  # [m]: a clearance that does not apply at a sample (the ball not yet flying)
-
-
-def torque_limit(config: PreciseConfig) -> float:
-    """The largest |tau_i| / limit_i a plan may reach: TORQUE_MARGIN less the headroom."""
-    return TORQUE_MARGIN * (1.0 - config.torque_headroom)
-
-
-class Proven(StrEnum):
-    """The clearances :meth:`MotionCheck.prove` proves: the compiled core's methods."""
-
-    GROUND = "ground"
-    BASE = "base"
-    SELF = "self_distance"
-    WAITING_BALL = "waiting_ball"
-    FLYING_BALL = "flying_ball"
-
-
-class CheckFailure(StrEnum):
-    """Why a candidate's motion is refused: no trajectory, or a failed check.
-
-    The value is the wording users see.
-    """
-
-    NO_APPROACH = "no Ruckig trajectory to the hit state"
-    NO_BRAKE_OR_RETURN = "no Ruckig brake and return"
-    GROUND_AT_CONTACT = "arm in the ground or base at contact"
-    SELF_AT_CONTACT = "arm too close to itself at contact"
-    PLATE_EARLY = "plate touches the ball before contact"
-    ARM_EARLY = "arm or handle touches the ball before contact"
-    PLATE_NEAR = "plate within the waiting ball's margin before the final approach"
-    ARM_NEAR = "arm or handle within the waiting ball's margin before the final approach"
-    JOINT_LIMITS = "beyond the joint position limits"
-    JOINT_SPEEDS = "beyond the joint speed limits"
-    APPROACH_GROUND = "approach too close to the ground"
-    AFTER_CONTACT_GROUND = "follow-through or return too close to the ground"
-    BASE = "approach or return too close to the base"
-    SELF = "arm too close to itself"
-    CATCHES_UP = "follow-through catches up with the ball"
-    FLIGHT_CROSSES_ARM = "ball's flight crosses the arm or the handle"
-    TORQUE = "above a UR10 joint torque limit"  # less the headroom, where a plan keeps one
-
-
-@dataclass(frozen=True)
-class CheckResult:
-    """The verdict on one candidate's motion: None if it passes, else why not."""
-
-    failure: CheckFailure | None
-    peak_torque_ratio: float = math.nan
-    min_ground: float = math.nan
-    min_base: float = math.nan
-    lowest: str = ""  # the collision object at min_ground
-    min_self: float = math.nan  # [m], the smallest self-distance at the first samples
-    final_approach: float = math.nan  # [s], the final approach's length
 
 
 class MotionCheck:

@@ -53,7 +53,7 @@ from flyswatter.planning.precise.candidates import (
 )
 from flyswatter.planning.precise.incoming import launch_normals
 from flyswatter.planning.precise.intercept import Interception
-from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult, MotionCheck
+from flyswatter.planning.precise.motion_check import MotionCheck
 from flyswatter.planning.precise.motions import HitMotions
 from flyswatter.planning.precise.refusals import (
     APPROACH_GROUND,
@@ -64,14 +64,11 @@ from flyswatter.planning.precise.refusals import (
 )
 from flyswatter.planning.precise.retiming import TorqueRetiming
 from flyswatter.planning.precise.run_ups import RunUpSearch
+from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult
 from flyswatter.safety.interval_proof import Motion
 from flyswatter.safety.promise import Promise
 from flyswatter.trajectories.path_timing import AccelerationSpline, PathTiming
-from flyswatter.trajectories.ruckig_motion import (
-    KinematicLimits,
-    RuckigTrajectory,
-    TrajectoryError,
-)
+from flyswatter.trajectories.ruckig_motion import KinematicLimits, RuckigTrajectory, TrajectoryError
 from flyswatter.trajectories.trajectory import ChainedTrajectory, MotionSequence, Phase, Segment
 
 

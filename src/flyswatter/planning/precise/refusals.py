@@ -22,7 +22,7 @@ from flyswatter.model.geometry import (
     plate_speed_bound,
 )
 from flyswatter.model.scenario import ImpactLaw, Scenario
-from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
+from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
 
 APPROACH_GROUND = CheckFailure.APPROACH_GROUND

@@ -53,7 +53,7 @@ from scipy.optimize import minimize
 from flyswatter.config import UR10, WORLD, PreciseConfig
 from flyswatter.model import ur_kinematics
 from flyswatter.model.robot import SwatterRobot
-from flyswatter.planning.precise.motion_check import TORQUE_MARGIN, torque_limit
+from flyswatter.planning.precise.verdicts import TORQUE_MARGIN, torque_limit
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.trajectories.path_timing import AccelerationSpline
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
@@ -87,7 +87,7 @@ class RunUp:
         torque_ratio: its largest sampled torque over the limits.
         iterations: SLSQP's.
         torque_limit: the largest torque ratio the checks allow a plan
-            (:func:`~flyswatter.planning.precise.motion_check.torque_limit`).
+            (:func:`~flyswatter.planning.precise.verdicts.torque_limit`).
     """
 
     motion: AccelerationSpline

@@ -26,8 +26,8 @@ from flyswatter.model import ur_kinematics
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.planning.precise.candidates import Candidate, CandidateStream
 from flyswatter.planning.precise.hit_states import hit_velocities
-from flyswatter.planning.precise.motion_check import CheckFailure, CheckResult
 from flyswatter.planning.precise.run_up_optimiser import RunUp, RunUpOptimiser
+from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.safety.interval_proof import Motion
 from flyswatter.trajectories.path_timing import AccelerationSpline
