@@ -1,5 +1,6 @@
-"""The command line's moving fly (SPEC.md, "A fly that moves"): its flags, the JSON's
-and the CSV's ``fly_motion`` and ``interceptable``, and the values it refuses."""
+"""The command line's moving fly (SPEC.md, "A fly that moves", "A fly seen by a sensor"):
+its flags, the JSON's and the CSV's ``fly_motion``, ``interceptable`` and replanning
+columns, and the values it refuses."""
 
 from __future__ import annotations
 
@@ -23,10 +24,29 @@ def test_a_hovering_fly_is_interceptable_when_the_reference_accepts_it(capsys):
     assert data["fly_motion"] == "hover" and data["interceptable"] is True
 
 
-def test_a_constant_velocity_fly_is_intercepted_and_landed(capsys):
+def test_a_constant_velocity_fly_is_intercepted_from_the_sensor_and_landed(capsys):
+    """The command line plans a moving fly from its default sensor's observations: the
+    contact and launch depart from the plan by the estimate's error, the safety does not."""
     data = _json(capsys, "--fly-motion", "constant", "--fly-velocity", "0", "-0.3", "0")
     assert data["fly_motion"] == "constant" and data["interceptable"] is True
-    assert data["status"] == "landed" and data["in_basket"] and data["departures"] == []
+    assert data["status"] == "landed" and data["in_basket"]
+    assert set(data["departures"]) <= {"contact_time", "launch_velocity", "landing"}
+    assert data["replans"] >= 1 and data["replan_time_ms"] <= data["replan_time_p99_ms"]
+
+
+def test_a_seeded_sensor_gives_the_same_episode_twice(capsys):
+    """The same flags and seed, the same JSON, but for the wall times of planning."""
+    args = ("--fly-motion", "constant", "--fly-velocity", "0", "-0.3", "0", "--seed", "3")
+    timed = {"plan_time_ms", "replan_time_ms", "replan_time_p99_ms"}
+    first, second = (
+        {k: v for k, v in _json(capsys, *args).items() if k not in timed} for _ in range(2)
+    )
+    assert first == second
+
+
+def test_a_hovering_fly_has_no_replans(capsys):
+    data = _json(capsys)
+    assert (data["replans"], data["replan_time_ms"], data["replan_time_p99_ms"]) == (None,) * 3
 
 
 def test_a_levy_fly_is_not_interceptable_for_the_reference(capsys):
@@ -50,6 +70,13 @@ def test_seed_mode_gives_no_verdict(capsys):
         (["--fly-motion", "levy", "--fly-speed", "0"], "must be positive"),
         (["--fly-motion", "levy", "--fly-speed", "nan"], "finite"),
         (["--fly-motion", "walk"], "invalid choice"),
+        (["--sensor-rate", "-100"], "sensor rate must be positive"),
+        (["--sensor-rate", "0"], "sensor rate must be positive"),
+        (["--sensor-noise", "-0.001"], "sensor noise must not be negative"),
+        (["--latency", "-0.01"], "latency must not be negative"),
+        (["--dropout", "1"], "outside [0, 1)"),
+        (["--dropout", "-0.5"], "outside [0, 1)"),
+        (["--sensor-rate", "inf"], "finite"),
     ],
 )
 def test_bad_fly_motions_exit_2_with_one_line(capsys, args, needle):
@@ -67,3 +94,6 @@ def test_the_csv_row_carries_the_motion_and_the_verdict():
     names = list(EpisodeRow.__dataclass_fields__)
     assert names.index("fly_motion") == names.index("perturbation") + 1
     assert names.index("interceptable") == names.index("fly_motion") + 1
+    replanning = ["replans", "replan_time_ms", "replan_time_p99_ms"]
+    start = names.index("interceptable") + 1
+    assert names[start : start + 3] == replanning

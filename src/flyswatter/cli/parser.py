@@ -129,6 +129,28 @@ def _add_fly_motion_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_sensor_arguments(parser: argparse.ArgumentParser) -> None:
+    from flyswatter.flight import sensor
+
+    parser.add_argument(
+        "--sensor-rate", type=_finite, default=sensor.DEFAULT_RATE, metavar="HZ",
+        help="the fly sensor's measurements per second, > 0 (default 100); a constant or "
+        "toss fly is planned from its observations",
+    )  # fmt: skip
+    parser.add_argument(
+        "--sensor-noise", type=_finite, default=sensor.DEFAULT_NOISE, metavar="M",
+        help="the sensor's noise sigma per axis [m], >= 0 (default 0.003)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--latency", type=_finite, default=sensor.DEFAULT_LATENCY, metavar="S",
+        help="from a measurement to its arrival [s], >= 0 (default 0.02)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--dropout", type=_finite, default=sensor.DEFAULT_DROPOUT, metavar="P",
+        help="the probability that a measurement is lost, in [0, 1) (default 0.05)",
+    )  # fmt: skip
+
+
 def _add_executor_arguments(parser: argparse.ArgumentParser) -> None:
     from flyswatter.evaluation.executors import EXECUTORS
 
@@ -193,10 +215,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="the UR controller's rate [Hz]: 500 e-Series (default), 125 CB3",
     )  # fmt: skip
     _add_fly_motion_arguments(swat)
+    _add_sensor_arguments(swat)
     _add_perturb_argument(swat)
     swat.add_argument(
         "--seed", type=_seed, default=0,
-        help="the seed of --perturb random and of a levy fly's flight (default 0)",
+        help="the seed of --perturb random, of a levy fly's flight and of the sensor's "
+        "noise and dropouts (default 0)",
     )  # fmt: skip
 
     batch = commands.add_parser("batch", help="run a CSV of scenarios")

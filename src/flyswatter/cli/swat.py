@@ -38,6 +38,18 @@ def fly_motion(args: argparse.Namespace):
     )  # fmt: skip
 
 
+def sensor(args: argparse.Namespace):
+    """The fly sensor of ``--sensor-rate``, ``--sensor-noise``, ``--latency``, ``--dropout``.
+
+    Raises:
+        InvalidScenarioError: a rate that is not positive, a negative noise or latency,
+            a dropout outside [0, 1).
+    """
+    from flyswatter.flight.sensor import Sensor
+
+    return Sensor(args.sensor_rate, args.sensor_noise, args.latency, args.dropout)
+
+
 def perturbation_spec(args: argparse.Namespace):
     """``--perturb`` read (None when not given); refused in one line without MuJoCo."""
     from flyswatter.errors import InvalidScenarioError
@@ -57,6 +69,7 @@ def swat(args: argparse.Namespace) -> int:
     from flyswatter.simulation.system import System
 
     scenario = _scenario(args)
+    sensing = sensor(args)
     _check_outputs(args)
     perturb = perturbation_spec(args)
     config = None
@@ -68,7 +81,10 @@ def swat(args: argparse.Namespace) -> int:
             raise InvalidScenarioError("--run-up-search is for --mode precise")
         config = PreciseConfig(run_up_search=True)
     perturbation = None if perturb is None else perturb.draw(0)
-    system = System(args.mode, args.physics, config=config, perturbation=perturbation)
+    system = System(
+        args.mode, args.physics, config=config, perturbation=perturbation,
+        sensor=sensing, sensor_seed=args.seed,
+    )  # fmt: skip
     planned = system.plan(scenario)  # kept: a bag carries the plan
     result = system.run(scenario, planned)
     if args.record and result.record is not None:
@@ -184,6 +200,18 @@ def summary(result) -> str:
     if result.fly_motion != "hover":
         said = {True: "interceptable", False: "not interceptable", None: "no verdict"}
         lines.insert(1, f"  the fly moves ({result.fly_motion}): {said[result.interceptable]}")
+    if result.replans is not None:
+        from flyswatter.planning.precise.replanning import PLANNING_BUDGET
+
+        timing = (
+            ""
+            if result.replan_time_ms is None
+            else f", {result.replan_time_ms:.1f} ms a call (p99 {result.replan_time_p99_ms:.1f})"
+        )
+        lines.insert(
+            2, f"  planned from the sensor: {result.replans} plan(s) committed{timing}, "
+            f"budget {1e3 * PLANNING_BUDGET:.0f} ms",
+        )  # fmt: skip
     if result.perturbation is not None:
         from flyswatter.physics.perturbation import perturbation_text
 

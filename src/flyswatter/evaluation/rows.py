@@ -46,8 +46,10 @@ class EpisodeRow:
             physics [m/s^2]; ``impact`` the impact model's kind.
         refusal ... perturbation: the other result fields;
             ``departures`` the broken parts of the promise (empty: kept; None:
-            no promise); ``simulation_s`` the episode's wall time without
-            planning [s].
+            no promise); ``fly_motion`` to ``replan_time_p99_ms`` the moving
+            fly's (the reference's verdict, the plans committed from the
+            sensor's observations and their planning calls' times [ms]);
+            ``simulation_s`` the episode's wall time without planning [s].
         index: the input row (0-based), set by the runner.
         extra: input columns that are not row columns, passed through
             (name, text), written after ``index``.
@@ -90,6 +92,9 @@ class EpisodeRow:
     perturbation: str | None = field(default=None, metadata=_DETAIL)
     fly_motion: str = field(default="hover", metadata=_DETAIL)
     interceptable: bool | None = field(default=None, metadata=_DETAIL)
+    replans: int | None = field(default=None, metadata=_DETAIL)
+    replan_time_ms: float | None = field(default=None, metadata=_DETAIL)
+    replan_time_p99_ms: float | None = field(default=None, metadata=_DETAIL)
     simulation_s: float | None = field(default=None, metadata=_DETAIL)
     index: int | None = field(default=None, metadata=_INDEX)
     extra: tuple[tuple[str, str], ...] = ()
@@ -134,6 +139,9 @@ class EpisodeRow:
             if result.perturbation is None
             else perturbation_text(result.perturbation),
             interceptable=result.interceptable,
+            replans=result.replans,
+            replan_time_ms=result.replan_time_ms,
+            replan_time_p99_ms=result.replan_time_p99_ms,
             simulation_s=wall - 1e-3 * result.plan_time_ms,
         )
 

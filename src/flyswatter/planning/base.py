@@ -140,8 +140,17 @@ class Planned:
         plan: the plan, or None if the planner refused the scenario.
         refusal: the planner's :class:`~flyswatter.errors.UnreachableError`, if it refused.
         time_ms: wall time of planning (scenario in, trajectory out) [ms].
+        reference: for a plan made from the sensor's observations, the
+            perfect-information reference's verdict on the same scenario (whether it
+            accepted it); None when the plan is the reference's own.
+        replans: for a plan made from the sensor's observations, how many plans were
+            committed while the arm waited; None otherwise.
+        replan_times_ms: the wall time of each of those planning calls [ms].
     """
 
     plan: Plan | None
     refusal: UnreachableError | None
     time_ms: float
+    reference: bool | None = None
+    replans: int | None = None
+    replan_times_ms: tuple[float, ...] = ()

@@ -34,7 +34,6 @@ import numpy as np
 
 from flyswatter.config import UR10, WORLD
 from flyswatter.controllers.base import Controller
-from flyswatter.errors import UnreachableError
 from flyswatter.model import ur_dh, ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP
 from flyswatter.model.robot import SwatterRobot
@@ -86,8 +85,7 @@ def run_episode(
     q = planner.start_configuration(scenario)
     if planned.plan is None:
         assert planned.refusal is not None
-        refused = _unreachable(planner, scenario, q, planned.refusal, planned.time_ms, dt,
-                               world.name)  # fmt: skip
+        refused = _unreachable(planner, scenario, q, planned, dt, world.name)
         return refused if keep_record else dataclasses.replace(refused, record=None)
     plan = planned.plan
     robot = planner.robot
@@ -207,7 +205,10 @@ def run_episode(
         plan_time_ms=planned.time_ms,
         reason=stop_reason,
         fly_motion=scenario.fly_motion,
-        interceptable=True if planner.reference else None,
+        interceptable=_interceptable(planner, planned, True),
+        replans=planned.replans,
+        replan_time_ms=_percentile(planned.replan_times_ms, 50),
+        replan_time_p99_ms=_percentile(planned.replan_times_ms, 99),
         planned_contact_time=plan.contact_time,
         launch_velocity=launch.tolist() if launch is not None else None,
         release_time=float(record.t[record.release_index]) if hit else None,
@@ -354,12 +355,13 @@ def _unreachable(
     planner: Planner,
     scenario: Scenario,
     q: np.ndarray,
-    refusal: UnreachableError,
-    plan_time_ms: float,
+    planned: Planned,
     dt: float,
     physics: str,
 ) -> EpisodeResult:
     """The result of a refused scenario: the arm stays where it is."""
+    refusal, plan_time_ms = planned.refusal, planned.time_ms
+    assert refusal is not None
     recorder = Recorder()
     rest = np.zeros_like(q)
     waiting = Instant(0.0, q, rest, scenario.fly_position, np.zeros(3))
@@ -384,8 +386,23 @@ def _unreachable(
         reason=str(refusal),
         refusal=refusal.kind,
         fly_motion=scenario.fly_motion,
-        interceptable=False if planner.reference else None,
+        interceptable=_interceptable(planner, planned, False),
+        replans=planned.replans,
+        replan_time_ms=_percentile(planned.replan_times_ms, 50),
+        replan_time_p99_ms=_percentile(planned.replan_times_ms, 99),
         min_ground_clearance=clearance.ground,
         min_base_clearance=clearance.base,
         record=record,
     )
+
+
+def _interceptable(planner: Planner, planned: Planned, accepted: bool) -> bool | None:
+    """The reference's verdict: the plan's own, or the one beside a plan from the sensor."""
+    if not planner.reference:
+        return None
+    return accepted if planned.reference is None else planned.reference
+
+
+def _percentile(times_ms: tuple[float, ...], q: float) -> float | None:
+    """The ``q``-th percentile of the planning calls' times [ms]; None without a call."""
+    return float(np.percentile(times_ms, q)) if times_ms else None

@@ -83,7 +83,17 @@ class EpisodeResult:
         fly_motion: the fly's motion (``hover``, ``constant``, ``levy``, ``toss``).
         interceptable: the perfect-information reference's verdict (precise mode:
             whether it accepted the scenario; True for a hovering fly it accepts);
-            None in seed mode, which is no reference.
+            None in seed mode, which is no reference. For a fly planned from the
+            sensor's observations it is still the reference's verdict, not the
+            estimate's.
+        replans: for a fly planned from the sensor's observations, how many plans
+            were committed while the arm waited at its start pose
+            (:mod:`flyswatter.planning.precise.replanning`); None otherwise.
+        replan_time_ms: the median wall time of those planning calls [ms]
+            (committed or not), beside their budget
+            (:data:`~flyswatter.planning.precise.replanning.PLANNING_BUDGET`); None
+            when no call was made.
+        replan_time_p99_ms: their 99th percentile [ms]; None as above.
         perturbation: how the executed MuJoCo world differed from the model
             (:meth:`Perturbation.values <flyswatter.physics.perturbation.Perturbation.values>`),
             or None for the nominal world of an unperturbed run.
@@ -126,6 +136,9 @@ class EpisodeResult:
     perturbation: dict[str, float] | None = None
     fly_motion: str = "hover"
     interceptable: bool | None = None
+    replans: int | None = None
+    replan_time_ms: float | None = None
+    replan_time_p99_ms: float | None = None
     record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
 
     @property

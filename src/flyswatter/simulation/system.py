@@ -15,6 +15,8 @@ from typing import Any
 
 from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError, UnreachableError
+from flyswatter.flight.base import FlyMotion
+from flyswatter.flight.sensor import Sensor
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.physics.base import ArmAtTouch, Physics
@@ -49,6 +51,13 @@ class System:
             model the planner and controller use
             (:class:`~flyswatter.physics.perturbation.Perturbation`; MuJoCo only,
             with ``physics`` a backend's name); the results carry its values.
+        sensor: what the planner sees of a moving fly: with a sensor, a precise
+            planner plans a ``constant`` or ``toss`` fly from its observations
+            (:mod:`flyswatter.planning.precise.replanning`), and the results carry
+            the perfect-information reference's verdict beside; without (the
+            default), it plans on the fly's true path. A hovering fly is planned as
+            ever either way.
+        sensor_seed: the seed of the sensor's noise and dropouts.
 
     Attributes:
         planner: the mode's planner.
@@ -69,7 +78,10 @@ class System:
         robot: SwatterRobot | None = None,
         planner: Planner | None = None,
         perturbation: Perturbation | None = None,
+        sensor: Sensor | None = None,
+        sensor_seed: int = 0,
     ) -> None:
+        self.sensor, self.sensor_seed = sensor, sensor_seed
         if planner is None:
             planner = make_planner(mode or DEFAULT_MODE, robot, config)
         elif mode is not None and mode != planner.mode:
@@ -114,6 +126,12 @@ class System:
         first use (:meth:`Planner.warm_up` runs before the clock). Seed mode,
         the report's system, plans with the scenario's model whatever runs it.
         """
+        if self._estimated(scenario):
+            return self._from_observations(scenario)
+        return self._reference(scenario)
+
+    def _reference(self, scenario: Scenario) -> Planned:
+        """The plan on the fly's true path (a hovering fly's: its position), as above."""
         if not self.planner.adapts_to_physics:
             return self._timed(scenario, scenario.impact)
         backend = self.physics
@@ -165,6 +183,39 @@ class System:
         if self.perturbation is None:
             return result
         return dataclasses.replace(result, perturbation=self.perturbation.values())
+
+    def _estimated(self, scenario: Scenario) -> bool:
+        """Whether ``scenario`` is planned from the sensor's observations."""
+        from flyswatter.planning.precise.replanning import ESTIMATED_MOTIONS
+
+        reference = getattr(self.planner, "reference", False)
+        return self.sensor is not None and reference and scenario.fly_motion in ESTIMATED_MOTIONS
+
+    def _from_observations(self, scenario: Scenario) -> Planned:
+        """The plan from the sensor's observations, beside the reference's verdict.
+
+        The sensor observes the fly's true path (the world's side); the planner sees
+        only the observations. The plans are made for the backend's impact law for the
+        scenario's model (the law at the arm of the first plan, which the reference
+        adds where the law depends on it, is not: the arm at the touch is not known
+        before the plan). The time reported is the planning calls' total.
+        """
+        from flyswatter.planning.precise.replanning import HORIZON, Replanning
+
+        motion = scenario.motion
+        assert self.sensor is not None and isinstance(motion, FlyMotion)
+        reference = self._reference(scenario).plan is not None
+        law: ImpactLaw = scenario.impact
+        if self.planner.adapts_to_physics:
+            law = self.physics.impact_law(scenario.impact, scenario.gravity)
+        observations = self.sensor.observe(motion, HORIZON, self.sensor_seed)
+        replanning = Replanning(self.planner)  # type: ignore[arg-type]  # a precise planner
+        self.planner.warm_up()
+        replanned = replanning.plan(scenario, law, observations, self.sensor.noise)
+        return Planned(
+            replanned.plan, replanned.refusal, sum(replanned.times_ms), reference=reference,
+            replans=replanned.replans, replan_times_ms=replanned.times_ms,
+        )  # fmt: skip
 
     def _timed(self, scenario: Scenario, law: ImpactLaw) -> Planned:
         self.planner.warm_up()  # loading is not planning

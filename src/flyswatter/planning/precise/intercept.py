@@ -98,7 +98,24 @@ class Interception:
         )  # fmt: skip
 
     def plan(self, scenario: Scenario, law: ImpactLaw) -> Plan:
-        """The earliest proven hit on the moving fly, timed to meet it (see the module).
+        """The earliest proven hit on the moving fly's own path, timed to meet it.
+
+        Raises:
+            UnreachableError: ``no interception of the moving fly`` (see :meth:`intercept`).
+        """
+        return self.intercept(scenario, law)[0]
+
+    def intercept(
+        self, scenario: Scenario, law: ImpactLaw, earliest_start: float = 0.0
+    ) -> tuple[Plan, float]:
+        """The earliest proven hit timed to meet the fly, and when the arm leaves its start [s].
+
+        Args:
+            scenario: the scenario, its ``motion`` the path planned on.
+            law: the impact law planned for.
+            earliest_start: the arm leaves its start pose no sooner than this [s]: a
+                plan made while it waits takes effect only then
+                (:mod:`flyswatter.planning.precise.replanning`); 0, the reference's.
 
         Raises:
             UnreachableError: ``no interception of the moving fly``, with the aims
@@ -106,7 +123,7 @@ class Interception:
         """
         path_gravity, ground_time = ballistic_path(scenario.motion, scenario.gravity)
         end = min(HORIZON, ground_time)
-        aim, aims, last = 0.0, 0, "no aim before the fly came down"
+        aim, aims, last = earliest_start, 0, "no aim before the fly came down"
         while aims < MAX_AIMS and aim < end:
             aims += 1
             try:
@@ -117,13 +134,14 @@ class Interception:
                 last = f"at t = {aim:.3f} s: {refusal}"
                 aim += AIM_STEP
                 continue
-            if plan.contact_time > aim:  # the arm is later than the fly: aim later
+            arrival = earliest_start + plan.contact_time
+            if arrival > aim:  # the arm is later than the fly: aim later
                 last = f"at t = {aim:.3f} s the arm needs {plan.contact_time:.3f} s"
-                aim = plan.contact_time + AIM_SLACK
+                aim = arrival + AIM_SLACK
                 continue
             timed = self.timed(aimed, plan, aim)
             if timed is not None:
-                return timed
+                return timed, aim - plan.contact_time
             last = f"at t = {aim:.3f} s: the wait at the start pose fails its check"
             aim += AIM_STEP
         raise UnreachableError(

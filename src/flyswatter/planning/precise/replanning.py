@@ -1,0 +1,163 @@
+"""Interception from what the sensor sees: the fly's predicted path, replanned while the arm waits.
+
+The perfect-information reference (:mod:`flyswatter.planning.precise.intercept`) plans
+on the fly's true path. Here the planner sees only the sensor's observations
+(:class:`~flyswatter.flight.sensor.Observations`: late by the latency, noisy, some
+lost): an estimator (:mod:`flyswatter.flight.estimators`: the constant-velocity
+Kalman filter for a ``constant`` fly, the ballistic one for a ``toss``) takes them in
+arrival order, and its state, traced along its own model, is the *predicted* path.
+The same :class:`~flyswatter.planning.precise.intercept.Interception` plans on it in
+place of the true one, and proves the motion against the ball on that predicted path.
+
+**Honest timing.** A plan made from the observations that have arrived by t takes
+effect only at t + :data:`PLANNING_BUDGET`, the time given to planning: the arm may
+not leave its start pose before then (the interception's earliest start). The
+measured time of each planning call is reported beside the budget
+(:attr:`Replanned.times_ms`).
+
+**The replanning rule.** The first plan is made once :data:`MIN_OBSERVATIONS`
+observations have arrived, then one at every :data:`REPLAN_EVERY`-th further arrival
+(to bound the cost; at most :data:`MAX_PLANS` calls), as long as the arm is still at
+rest at its start pose when the new plan would take effect (the committed plan's
+wait is not over). A new proven plan is committed in place of the last one; a refused
+one leaves the last committed plan in force. Once the arm has left the start pose the
+last committed plan is kept: it was proven, and replanning from a moving state is a
+later step. Every committed plan holds the arm at the start pose until it departs, so
+the executed motion is the last committed plan's from t = 0: the episode runs that
+plan against the fly's *true* path, and the promise compares the episode with it as
+with any plan; a miss is a miss.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from flyswatter.errors import InvalidScenarioError, Refusal, UnreachableError
+from flyswatter.flight.base import FlyMotion
+from flyswatter.flight.estimators import BallisticEstimator, ConstantVelocityEstimator, Estimator
+from flyswatter.flight.motions import ConstantVelocity, Toss
+from flyswatter.flight.sensor import Observations
+from flyswatter.model.scenario import ImpactLaw, Scenario
+from flyswatter.planning.base import Plan
+from flyswatter.planning.precise.intercept import HORIZON, Interception
+
+if TYPE_CHECKING:
+    from flyswatter.planning.precise.planner import PrecisePlanner
+
+PLANNING_BUDGET = 0.05  # [s]: from the last observation a plan uses to when it takes effect
+MIN_OBSERVATIONS = 5  # observations the first plan waits for (the velocity's first estimate)
+REPLAN_EVERY = 5  # then a plan at every this many further observations
+MAX_PLANS = 40  # planning calls before a fly no estimate could plan is refused
+NOISE_FLOOR = 1e-4  # [m]: the filter's measurement sigma for a noiseless sensor
+ESTIMATED_MOTIONS = ("constant", "toss")  # the motions an estimator here follows
+
+
+@dataclass(frozen=True)
+class Replanned:
+    """The interception planned from the observations, and what its planning cost.
+
+    Attributes:
+        plan: the last committed plan, in the episode's time (its wait from t = 0);
+            None if no plan from the observations was proven.
+        refusal: then why (``no interception ... from the sensor's observations``).
+        replans: how many plans were committed (the first one included).
+        times_ms: the wall time of each planning call [ms], committed or not.
+        departure: when the committed plan leaves the start pose [s] (None: no plan).
+    """
+
+    plan: Plan | None
+    refusal: UnreachableError | None
+    replans: int
+    times_ms: tuple[float, ...]
+    departure: float | None
+
+
+def estimator_for(scenario: Scenario, noise: float) -> Estimator:
+    """The estimator of the scenario's motion, for a sensor of sigma ``noise`` [m]."""
+    sigma = max(noise, NOISE_FLOOR)
+    if scenario.fly_motion == "constant":
+        return ConstantVelocityEstimator(sigma)
+    if scenario.fly_motion == "toss":
+        return BallisticEstimator(sigma, scenario.gravity)
+    raise InvalidScenarioError(
+        f"no estimated interception of a {scenario.fly_motion} fly; it follows "
+        f"{' and '.join(ESTIMATED_MOTIONS)} flies"
+    )
+
+
+def predicted_motion(scenario: Scenario, estimator: Estimator) -> FlyMotion:
+    """The estimator's path as a motion from t = 0: its state traced back along its model.
+
+    Raises:
+        InvalidScenarioError: the traced-back start puts the ball into the ground.
+    """
+    assert estimator.time is not None
+    t = estimator.time
+    mean = estimator.mean
+    position, velocity = mean[:3], mean[3:]
+    if scenario.fly_motion == "toss":
+        g = np.array([0.0, 0.0, scenario.gravity])
+        start = position - velocity * t + 0.5 * g * t * t
+        return Toss(start, velocity - g * t, scenario.gravity)
+    return ConstantVelocity(position - velocity * t, velocity)
+
+
+class Replanning:
+    """The interception from the sensor's observations (see the module).
+
+    Args:
+        planner: the precise planner whose interception plans each predicted path.
+    """
+
+    def __init__(self, planner: PrecisePlanner) -> None:
+        self.interception = Interception(planner)
+
+    def plan(
+        self, scenario: Scenario, law: ImpactLaw, observations: Observations, noise: float
+    ) -> Replanned:
+        """The last committed plan of the replanning rule, from ``observations``, or why none.
+
+        Args:
+            scenario: the scenario; its motion is not read (only its kind, to choose
+                the estimator).
+            law: the impact law planned for.
+            observations: the sensor's observations, in arrival order.
+            noise: the sensor's noise sigma [m], the filter's measurement noise.
+        """
+        estimator = estimator_for(scenario, noise)
+        committed: Plan | None = None
+        departure = HORIZON
+        replans, times_ms = 0, list[float]()
+        last = "too few observations"
+        for k in range(observations.arrives_at.size):
+            estimator.update(float(observations.measured_at[k]), observations.position[k])
+            seen = k + 1
+            if seen < MIN_OBSERVATIONS or (seen - MIN_OBSERVATIONS) % REPLAN_EVERY:
+                continue
+            effect = float(observations.arrives_at[k]) + PLANNING_BUDGET
+            if effect > departure or len(times_ms) == MAX_PLANS:  # the arm has left: keep it
+                break
+            started = time.perf_counter()
+            try:
+                predicted = predicted_motion(scenario, estimator)
+                aimed = replace(scenario, fly=tuple(predicted.state(0.0)[0]), motion=predicted)
+                plan, leaves = self.interception.intercept(aimed, law, earliest_start=effect)
+            except (InvalidScenarioError, UnreachableError) as refusal:
+                last = f"at t = {effect:.3f} s: {refusal}"
+                plan = None
+            times_ms.append(1e3 * (time.perf_counter() - started))
+            if plan is not None:
+                committed, departure, replans = plan, leaves, replans + 1
+        if committed is None:
+            none = UnreachableError(
+                f"no interception of the {scenario.fly_motion} fly from the sensor's "
+                f"observations ({len(times_ms)} plans tried; last {last})",
+                Refusal.NO_INTERCEPTION,
+                aims=len(times_ms),
+            )
+            return Replanned(None, none, 0, tuple(times_ms), None)
+        return Replanned(committed, None, replans, tuple(times_ms), departure)
