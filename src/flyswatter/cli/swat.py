@@ -201,17 +201,12 @@ def summary(result) -> str:
         said = {True: "interceptable", False: "not interceptable", None: "no verdict"}
         lines.insert(1, f"  the fly moves ({result.fly_motion}): {said[result.interceptable]}")
     if result.replans is not None:
-        from flyswatter.planning.precise.replanning import PLANNING_BUDGET
-
         timing = (
             ""
             if result.replan_time_ms is None
             else f", {result.replan_time_ms:.1f} ms a call (p99 {result.replan_time_p99_ms:.1f})"
         )
-        lines.insert(
-            2, f"  planned from the sensor: {result.replans} plan(s) committed{timing}, "
-            f"budget {1e3 * PLANNING_BUDGET:.0f} ms",
-        )  # fmt: skip
+        lines.insert(2, f"  planned from the sensor: {result.replans} plan(s) committed{timing}")
     if result.perturbation is not None:
         from flyswatter.physics.perturbation import perturbation_text
 

@@ -26,6 +26,8 @@
   its path: the aimed scenario and the impact law for its incoming ball;
 * :mod:`~flyswatter.planning.precise.intercept` -- the perfect-information interception
   of a moving fly: the contact time on its true path, the wait, the proof;
+* :mod:`~flyswatter.planning.precise.replanning` -- the interception from the sensor's
+  observations: the predicted path, the planning budget, replanning while the arm waits;
 * :mod:`~flyswatter.planning.precise.refusals` -- why a scenario is refused.
 """
 
