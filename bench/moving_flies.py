@@ -1,7 +1,7 @@
 """Moving flies against the perfect-information reference, in each backend.
 
     python bench/moving_flies.py [--constant 100] [--tosses 50] [--speed 0.3] [--seed 0]
-        [--physics kinematic,mujoco] [--hover]
+        [--physics kinematic,mujoco] [--hover] [--estimated]
 
 ``--constant`` flies start at a random point in front of the arm (x 0.4..1.0 m,
 y -0.6..0.6 m, z 0.3..1.0 m) and fly at ``--speed`` in a random direction;
@@ -17,6 +17,14 @@ whole promise, how many its safety part (no departure in the joints' speeds and
 torques, the ground, base, self and waiting-ball margins, and no protective stop),
 the launch's departure from the plan (median, max), and the accepted plans' contact
 times (median, max) and planning times (median, p99).
+
+With ``--estimated`` each fly is planned instead from what the default sensor sees of
+it (the i-th fly's sensor seeded by ``--seed`` + i; :mod:`flyswatter.planning.precise.
+replanning`), and run against its true path. Per motion and backend: how many flies,
+how many the reference accepts (interceptable), how many of those the estimate plans,
+how many of those land in the basket and keep the promise's safety part, the plans
+committed per fly (median, max), and the planning calls' wall times (median, p99 over
+every call) beside the planning budget.
 """
 
 from __future__ import annotations
@@ -28,7 +36,9 @@ import numpy as np
 
 from flyswatter.config import WORLD
 from flyswatter.flight.motions import make_motion
+from flyswatter.flight.sensor import Sensor
 from flyswatter.model.scenario import Scenario
+from flyswatter.planning.precise.replanning import PLANNING_BUDGET
 from flyswatter.safety.promise import Departure
 from flyswatter.simulation.system import System
 
@@ -73,8 +83,13 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--physics", default="kinematic,mujoco")
     parser.add_argument("--hover", action="store_true")
+    parser.add_argument("--estimated", action="store_true")
     args = parser.parse_args()
     scenarios = flies(args.constant, args.tosses, args.speed, args.seed, args.hover)
+    if args.estimated:
+        for physics in args.physics.split(","):
+            estimated(scenarios, physics, args.seed)
+        return
     print("| physics | motion | flies | interceptable | in the basket | promise kept "
           "| safety kept | launch off mm/s (median, max) | contact s (median, max) "
           "| plan ms (median, p99) |")  # fmt: skip
@@ -112,6 +127,43 @@ def main() -> None:
             print(f"| {physics} | {motion} | {len(row['n'])} | {ok} | {sum(row['in'])} of {ok} "
                   f"| {sum(row['kept'])} of {ok} | {sum(row['safe'])} of {ok} | {launch} "
                   f"| {contact} | {plan} |")  # fmt: skip
+
+
+def estimated(scenarios: list[Scenario], physics: str, seed: int) -> None:
+    """The flies planned from the default sensor's observations, in ``physics``."""
+    print(f"| physics | motion | flies | interceptable | planned from the sensor "
+          f"| in the basket | safety kept | replans (median, max) "
+          f"| call ms (median, p99; budget {1e3 * PLANNING_BUDGET:.0f}) |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    planner = System("precise", physics).planner
+    rows: dict[str, dict[str, list]] = {}
+    for i, scenario in enumerate(scenarios):
+        empty: dict[str, list] = {key: [] for key in ("n", "ref", "ok", "in", "safe", "replans",
+                                                      "calls")}  # fmt: skip
+        row = rows.setdefault(scenario.fly_motion, empty)
+        system = System(physics=physics, planner=planner, sensor=Sensor(), sensor_seed=seed + i)
+        planned = system.plan(scenario)
+        row["n"].append(1)
+        row["calls"].extend(planned.replan_times_ms)
+        if not planned.reference:
+            continue
+        row["ref"].append(1)
+        if planned.plan is None:
+            continue
+        result = system.run(scenario, planned, record=False)
+        row["ok"].append(1)
+        row["in"].append(int(result.in_basket))
+        row["safe"].append(int(not SAFETY & set(result.departures or ())))
+        row["replans"].append(planned.replans)
+    for motion, row in rows.items():
+        ref, ok = len(row["ref"]), len(row["ok"])
+        replans = (f"{np.median(row['replans']):.0f}, {np.max(row['replans'])}"
+                   if ok else "-")  # fmt: skip
+        calls = (f"{np.median(row['calls']):.0f}, {np.percentile(row['calls'], 99):.0f}"
+                 if row["calls"] else "-")  # fmt: skip
+        print(f"| {physics} | {motion} | {len(row['n'])} | {ref} | {ok} of {ref} "
+              f"| {sum(row['in'])} of {ok} | {sum(row['safe'])} of {ok} | {replans} "
+              f"| {calls} |")  # fmt: skip
 
 
 if __name__ == "__main__":

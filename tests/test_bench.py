@@ -102,3 +102,11 @@ def test_moving_flies_prints_each_motion():
     """moving_flies.py plans constant flies and tosses on their true paths and runs them."""
     out = run("moving_flies.py", "--constant", "1", "--tosses", "1", "--physics", "kinematic")
     assert "| kinematic | constant | 1 |" in out and "| kinematic | toss | 1 |" in out
+
+
+def test_moving_flies_estimated_plans_from_the_sensor():
+    """With --estimated, moving_flies.py plans each fly from the sensor's observations."""
+    out = run("moving_flies.py", "--constant", "1", "--tosses", "0", "--physics", "kinematic",
+              "--estimated")  # fmt: skip
+    assert "| planned from the sensor |" in out and "budget 50" in out
+    assert "| kinematic | constant | 1 | 1 | 1 of 1 |" in out

@@ -49,7 +49,10 @@ if TYPE_CHECKING:
     from flyswatter.planning.precise.planner import PrecisePlanner
 
 PLANNING_BUDGET = 0.05  # [s]: from the last observation a plan uses to when it takes effect
-MIN_OBSERVATIONS = 5  # observations the first plan waits for (the velocity's first estimate)
+# observations the first plan waits for: 0.19 s of a 100 Hz sensor's, over which 3 mm of
+# noise leaves the velocity known to about a centimetre per second (fewer: the first,
+# earliest plan leaves at once on a velocity nearly ten times worse, and misses)
+MIN_OBSERVATIONS = 20
 REPLAN_EVERY = 5  # then a plan at every this many further observations
 MAX_PLANS = 40  # planning calls before a fly no estimate could plan is refused
 NOISE_FLOOR = 1e-4  # [m]: the filter's measurement sigma for a noiseless sensor
