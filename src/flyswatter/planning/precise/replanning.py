@@ -135,7 +135,7 @@ class Replanning:
         committed: Plan | None = None
         departure = HORIZON
         replans, times_ms = 0, list[float]()
-        last = "too few observations"
+        last = f"fewer than {MIN_OBSERVATIONS} observations in time to plan"
         for k in range(observations.arrives_at.size):
             estimator.update(float(observations.measured_at[k]), observations.position[k])
             seen = k + 1
