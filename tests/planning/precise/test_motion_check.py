@@ -16,7 +16,7 @@ from flyswatter.errors import UnreachableError
 from flyswatter.model import ballistics, ur_kinematics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.model.scenario import Scenario
-from flyswatter.planning.precise import PrecisePlanner
+from flyswatter.planning.precise import PrecisePlanner, verdicts
 from flyswatter.planning.precise import motion_check as mc
 from flyswatter.planning.precise.motion_check import MotionCheck
 from flyswatter.planning.precise.verdicts import CheckFailure
@@ -265,9 +265,9 @@ def test_a_motion_just_above_the_torque_margin_fails(planner, monkeypatch):
     motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
     checker = _checker(planner, torque_headroom=0.0)
     ratio = checker(FAR_FLY, Q_HIT, LAUNCH, motion).peak_torque_ratio
-    assert 0.1 < ratio < mc.TORQUE_MARGIN
+    assert 0.1 < ratio < verdicts.TORQUE_MARGIN
     for margin, expected in ((ratio - 1e-9, CheckFailure.TORQUE), (ratio + 1e-9, None)):
-        monkeypatch.setattr(mc, "TORQUE_MARGIN", margin)
+        monkeypatch.setattr(verdicts, "TORQUE_MARGIN", margin)
         verdict = checker(FAR_FLY, Q_HIT, LAUNCH, motion)
         assert verdict.failure == expected
         assert verdict.peak_torque_ratio == pytest.approx(ratio, rel=1e-12)
@@ -280,10 +280,10 @@ def test_a_motion_keeps_the_torque_headroom_it_is_given(planner):
     motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
     ratio = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion).peak_torque_ratio
     for limit, expected in ((ratio - 1e-6, CheckFailure.TORQUE), (ratio + 1e-6, None)):
-        headroom = 1.0 - limit / mc.TORQUE_MARGIN
+        headroom = 1.0 - limit / verdicts.TORQUE_MARGIN
         assert 0.0 < headroom < 1.0
         checker = _checker(planner, torque_headroom=headroom)
-        assert mc.torque_limit(checker.config) == pytest.approx(limit, rel=1e-12)
+        assert verdicts.torque_limit(checker.config) == pytest.approx(limit, rel=1e-12)
         assert checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure == expected
 
 
@@ -735,7 +735,7 @@ def test_a_motion_exactly_at_the_torque_margin_passes(planner, monkeypatch):
     motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
     checker = _checker(planner, torque_headroom=0.0)
     ratio = checker(FAR_FLY, Q_HIT, LAUNCH, motion).peak_torque_ratio
-    monkeypatch.setattr(mc, "TORQUE_MARGIN", ratio)
+    monkeypatch.setattr(verdicts, "TORQUE_MARGIN", ratio)
     assert checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure is None
 
 
