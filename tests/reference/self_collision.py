@@ -105,21 +105,11 @@ def episode_minimum(bodies, qs: np.ndarray) -> float:
     alone (``HullDistances.nearest``), every candidate below the nearest found measured."""
     from flyswatter.model import ur_kinematics
     from flyswatter.model.dynamics import doubles, indices
-    from flyswatter.safety.self_collision import EPISODE_SPREAD
 
     qs = np.atleast_2d(np.asarray(qs, dtype=float))
     if not len(qs):
         return float("inf")
-    steps = (np.abs(np.diff(qs, axis=0)) @ bodies.pair_rates.T).max(axis=1)
-    representatives, spreads, moved = [0], [0.0], 0.0
-    for m, step in enumerate(steps.tolist(), start=1):
-        moved += step
-        if moved <= EPISODE_SPREAD:
-            spreads[-1] = moved
-        else:
-            representatives.append(m)
-            spreads.append(0.0)
-            moved = 0.0
+    representatives, spreads = _representatives(bodies, qs)
     reps, index = np.unique(qs[representatives], axis=0, return_inverse=True)
     spread = np.zeros(len(reps))
     np.maximum.at(spread, index.reshape(-1), spreads)
@@ -136,21 +126,12 @@ def episode_minimum_fully_sorted(bodies, qs: np.ndarray) -> float:
     search can reach: the separating directions' branch and bound
     (``HullDistances.nearest_distance``) on every candidate of the representatives, sorted."""
     from flyswatter.model.dynamics import doubles, indices
-    from flyswatter.safety.self_collision import EPISODE_SPREAD, SEPARATION_ROUNDING
+    from flyswatter.safety.self_collision import SEPARATION_ROUNDING
 
     qs = np.atleast_2d(np.asarray(qs, dtype=float))
     if not len(qs):
         return float("inf")
-    steps = (np.abs(np.diff(qs, axis=0)) @ bodies.pair_rates.T).max(axis=1)
-    representatives, spreads, moved = [0], [0.0], 0.0
-    for m, step in enumerate(steps.tolist(), start=1):
-        moved += step
-        if moved <= EPISODE_SPREAD:
-            spreads[-1] = moved
-        else:
-            representatives.append(m)
-            spreads.append(0.0)
-            moved = 0.0
+    representatives, spreads = _representatives(bodies, qs)
     spread = np.array(spreads)
     placements = doubles(bodies.placements_at(qs[representatives])[1])
     bounds = bodies.capsule_distances(placements) - spread[:, None]
@@ -161,3 +142,21 @@ def episode_minimum_fully_sorted(bodies, qs: np.ndarray) -> float:
             broad_phase, placements, doubles(bounds), order, spread, SEPARATION_ROUNDING
         )
     )
+
+
+def _representatives(bodies, qs: np.ndarray) -> tuple[list[int], list[float]]:
+    """The episode's representative configurations and how far the pairs move from each
+    before the next (``EPISODE_SPREAD`` at the most), as ``episode_minimum`` groups them."""
+    from flyswatter.safety.self_collision import EPISODE_SPREAD
+
+    steps = (np.abs(np.diff(qs, axis=0)) @ bodies.pair_rates.T).max(axis=1)
+    representatives, spreads, moved = [0], [0.0], 0.0
+    for m, step in enumerate(steps.tolist(), start=1):
+        moved += step
+        if moved <= EPISODE_SPREAD:
+            spreads[-1] = moved
+        else:
+            representatives.append(m)
+            spreads.append(0.0)
+            moved = 0.0
+    return representatives, spreads
