@@ -41,10 +41,16 @@ class AimedScenario(Scenario):
         incoming: the ball's velocity when it arrives at ``fly`` [m/s, world].
         path_gravity: its path's vertical acceleration there [m/s^2] (0: a straight
             line; the scenario's gravity: a toss).
+        uncertainty: a bound on the true ball's distance from this path before contact
+            [m], added to ``margins.waiting_ball`` where the motion check proves the arm
+            clear of it until the final approach: 0 for the true path (the reference),
+            the prediction's bound for a path predicted from a sensor
+            (:func:`~flyswatter.planning.precise.replanning.prediction_bound`).
     """
 
     incoming: tuple[float, float, float] = (0.0, 0.0, 0.0)
     path_gravity: float = 0.0
+    uncertainty: float = 0.0
 
     def before_contact(self, contact: float) -> tuple:
         """The flying-ball proof's numbers of the incoming ball over [0, contact] [s].

@@ -24,8 +24,10 @@ waiting ball (the soonest feasible hit); the margins are those of every precise 
 **The proof.** The whole motion, the wait included, is checked again as every precise
 motion is (:class:`~flyswatter.planning.precise.motion_check.MotionCheck`), against
 the moving ball on its true path: every body by ``margins.waiting_ball`` from it until
-the final approach, the plate clear of it until ``early_touch_window`` before contact,
-the rest up to contact; then the flying ball as ever. The plan's promise
+the final approach (a path predicted from a sensor's: the margin widened by the bound
+on the true ball's distance from it, :mod:`~flyswatter.planning.precise.replanning`),
+the plate clear of it until ``early_touch_window`` before contact, the rest up to
+contact; then the flying ball as ever. The plan's promise
 (:mod:`flyswatter.safety.promise`) compares the episode with it as with any plan: the
 episode records the moving ball where it was, and the waiting ball's clearance is
 measured on those positions.
@@ -34,6 +36,7 @@ measured on those positions.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -87,14 +90,20 @@ class Interception:
     def __init__(self, planner: PrecisePlanner) -> None:
         self.planner = planner
 
-    def aimed(self, scenario: Scenario, t: float, path_gravity: float) -> AimedScenario:
-        """The scenario of the fly's path at time ``t`` [s]: the ball arriving at p(t)."""
+    def aimed(
+        self, scenario: Scenario, t: float, path_gravity: float, uncertainty: float = 0.0
+    ) -> AimedScenario:
+        """The scenario of the fly's path at time ``t`` [s]: the ball arriving at p(t).
+
+        ``uncertainty`` [m]: the bound on the true ball's distance from this path before
+        contact, which widens the waiting ball's margin (0: the true path).
+        """
         assert scenario.motion is not None
         position, velocity = scenario.motion.state(t)
         vx, vy, vz = (float(v) for v in velocity)
         return AimedScenario(
             tuple(position), scenario.basket, scenario.gravity, scenario.impact,
-            incoming=(vx, vy, vz), path_gravity=path_gravity,
+            incoming=(vx, vy, vz), path_gravity=path_gravity, uncertainty=uncertainty,
         )  # fmt: skip
 
     def plan(self, scenario: Scenario, law: ImpactLaw) -> Plan:
@@ -106,7 +115,11 @@ class Interception:
         return self.intercept(scenario, law)[0]
 
     def intercept(
-        self, scenario: Scenario, law: ImpactLaw, earliest_start: float = 0.0
+        self,
+        scenario: Scenario,
+        law: ImpactLaw,
+        earliest_start: float = 0.0,
+        uncertainty: Callable[[float], float] | None = None,
     ) -> tuple[Plan, float]:
         """The earliest proven hit timed to meet the fly, and when the arm leaves its start [s].
 
@@ -116,6 +129,10 @@ class Interception:
             earliest_start: the arm leaves its start pose no sooner than this [s]: a
                 plan made while it waits takes effect only then
                 (:mod:`flyswatter.planning.precise.replanning`); 0, the reference's.
+            uncertainty: for a predicted path, the bound [m] on the true ball's distance
+                from it before a contact at the given time [s], which widens the
+                waiting ball's margin of that aim's proofs; None, the reference's (the
+                path is the true one).
 
         Raises:
             UnreachableError: ``no interception of the moving fly``, with the aims
@@ -127,7 +144,8 @@ class Interception:
         while aims < MAX_AIMS and aim < end:
             aims += 1
             try:
-                aimed = self.aimed(scenario, aim, path_gravity)
+                bound = 0.0 if uncertainty is None else uncertainty(aim)
+                aimed = self.aimed(scenario, aim, path_gravity, bound)
                 incoming = IncomingLaw(law, np.asarray(aimed.incoming))
                 plan = self.planner.plan(aimed, incoming)
             except (InvalidScenarioError, UnreachableError) as refusal:

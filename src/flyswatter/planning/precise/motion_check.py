@@ -21,10 +21,12 @@ What is proven, each with its margin:
 * every pair of non-adjacent bodies apart (``margins.self_distance``,
   :mod:`flyswatter.safety.self_collision`);
 * before contact: every body by ``margins.waiting_ball`` from the waiting ball
-  until the final approach (:mod:`flyswatter.planning.precise.final_approach`),
-  then the plate clear of it until ``early_touch_window`` before the planned
-  contact, and the handle and every link clear of it up to the contact (a moving
-  fly's ball on its way in, :mod:`~flyswatter.planning.precise.incoming`);
+  (for a path predicted from a sensor, widened by the aimed scenario's
+  ``uncertainty``) until the final approach
+  (:mod:`flyswatter.planning.precise.final_approach`), then the plate clear of it
+  until ``early_touch_window`` before the planned contact, and the handle and every
+  link clear of it up to the contact (a moving fly's ball on its way in,
+  :mod:`~flyswatter.planning.precise.incoming`);
 * after contact: the handle and every link clear of the flying ball, the
   plate too (not below zero until ``SEPARATION_WINDOW`` has passed, then by
   its margin), until the ball lands (the arm at rest after its return
@@ -214,13 +216,16 @@ class MotionCheck:
         # 1. the waiting ball: every body by its margin until the final approach, then the
         # plate until shortly before contact, the rest until contact
         waiting, kind = (doubles(fly),), Proven.WAITING_BALL
-        if isinstance(scenario, AimedScenario):  # a moving fly: the ball on its way in
+        ball_margin = cfg.margins.waiting_ball
+        if isinstance(scenario, AimedScenario):  # a moving fly: the ball on its way in,
+            # the margin widened by the bound on the true ball's distance from that path
             waiting, kind = scenario.before_contact(contact), Proven.FLYING_BALL
+            ball_margin += scenario.uncertainty
         near = waiting_ball_failure(
             lambda samples, margin, columns: self.prove(
                 kind, timeline, samples, margin, columns, waiting)[0],
             runs, ([self.plate], others), (contact - cfg.early_touch_window, contact),
-            contact - final, tolerance, cfg.margins.waiting_ball,
+            contact - final, tolerance, ball_margin,
         )  # fmt: skip
         if near is not None:
             return CheckResult(CheckFailure[near])

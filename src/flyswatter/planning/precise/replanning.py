@@ -26,10 +26,25 @@ later step. Every committed plan holds the arm at the start pose until it depart
 the executed motion is the last committed plan's from t = 0: the episode runs that
 plan against the fly's *true* path, and the promise compares the episode with it as
 with any plan; a miss is a miss.
+
+**The prediction's bound.** The plan is proven against the predicted path, and the
+true ball is elsewhere by the prediction's error, so the waiting ball's margin before
+the final approach is widened by a bound on that error (:func:`prediction_bound`):
+:data:`BOUND_SIGMAS` standard deviations along the largest eigenvalue of the predicted
+position's covariance, the filter's estimate carried along its own model, over the
+whole span before contact. It is a bound in probability, not a proof: the sensor's
+noise is Gaussian, so at any instant the true ball lies outside it with a small
+probability (at most that of a chi-square of three degrees beyond nine, about 3 %, for
+three sigmas), and it covers the estimate's
+error only -- a ``constant`` or ``toss`` fly follows its filter's model exactly, so the
+model adds none; a fly that leaves the model (a turn, drag) is not covered. The plate's
+final approach keeps its rule: contact itself needs the plate to meet the ball, and
+the promise measures the clearance to the true ball.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
@@ -38,7 +53,12 @@ import numpy as np
 
 from flyswatter.errors import InvalidScenarioError, Refusal, UnreachableError
 from flyswatter.flight.base import FlyMotion
-from flyswatter.flight.estimators import BallisticEstimator, ConstantVelocityEstimator, Estimator
+from flyswatter.flight.estimators import (
+    BallisticEstimator,
+    ConstantVelocityEstimator,
+    Estimator,
+    transition,
+)
 from flyswatter.flight.motions import ConstantVelocity, Toss
 from flyswatter.flight.sensor import Observations
 from flyswatter.model.scenario import ImpactLaw, Scenario
@@ -57,6 +77,7 @@ REPLAN_EVERY = 5  # then a plan at every this many further observations
 MAX_PLANS = 40  # planning calls before a fly no estimate could plan is refused
 NOISE_FLOOR = 1e-4  # [m]: the filter's measurement sigma for a noiseless sensor
 ESTIMATED_MOTIONS = ("constant", "toss")  # the motions an estimator here follows
+BOUND_SIGMAS = 3.0  # the prediction's bound: this many standard deviations of its error
 
 
 @dataclass(frozen=True)
@@ -109,6 +130,26 @@ def predicted_motion(scenario: Scenario, estimator: Estimator) -> FlyMotion:
     return ConstantVelocity(position - velocity * t, velocity)
 
 
+def prediction_bound(estimator: Estimator, contact: float) -> float:
+    """The bound [m] on the true ball's distance from the predicted path over [0, contact].
+
+    :data:`BOUND_SIGMAS` times the square root of the largest eigenvalue of the
+    estimate's position covariance carried along its model, F(dt) P F(dt)^T, at the
+    span's worse end: the covariance is a convex quadratic in dt along every direction,
+    so its largest eigenvalue over the span is greatest at t = 0 (the path traced back
+    to the start) or at ``contact``. The filter's process noise over the horizon is left
+    out: it allows for a fly that leaves the model, which a ``constant`` or ``toss`` fly
+    does not (see the module).
+    """
+    assert estimator.time is not None
+    worst = 0.0
+    for dt in (-estimator.time, contact - estimator.time):
+        F = transition(dt)
+        position = (F @ estimator.covariance @ F.T)[:3, :3]
+        worst = max(worst, float(np.linalg.eigvalsh(position)[-1]))
+    return BOUND_SIGMAS * math.sqrt(worst)
+
+
 class Replanning:
     """The interception from the sensor's observations (see the module).
 
@@ -148,7 +189,10 @@ class Replanning:
             try:
                 predicted = predicted_motion(scenario, estimator)
                 aimed = replace(scenario, fly=tuple(predicted.state(0.0)[0]), motion=predicted)
-                plan, leaves = self.interception.intercept(aimed, law, earliest_start=effect)
+                plan, leaves = self.interception.intercept(
+                    aimed, law, earliest_start=effect,
+                    uncertainty=lambda contact: prediction_bound(estimator, contact),
+                )  # fmt: skip
             except (InvalidScenarioError, UnreachableError) as refusal:
                 last = f"at t = {effect:.3f} s: {refusal}"
                 plan = None
