@@ -54,12 +54,18 @@ def plate_normal_speed(robot: SwatterRobot, q_hit: np.ndarray, qd_hit: np.ndarra
 
 
 def final_approach_length(
-    speed: float, margins: MarginsConfig, contact: float, shortest: float
+    speed: float, margins: MarginsConfig, contact: float, shortest: float, widening: float = 0.0
 ) -> float:
-    """:func:`final_approach_time` from the plate's speed along its normal [m/s]."""
-    if not speed * contact > margins.final_approach:  # NaN too: the whole approach
+    """:func:`final_approach_time` from the plate's speed along its normal [m/s].
+
+    ``widening`` [m]: how much the waiting ball's margin is widened before the final
+    approach (a path predicted from a sensor's); the plate's travel in it grows by as
+    much, so that it starts as far from the ball as the widened margin asks.
+    """
+    travel = margins.final_approach + widening
+    if not speed * contact > travel:  # NaN too: the whole approach
         return contact
-    return min(contact, max(shortest, margins.final_approach / speed))
+    return min(contact, max(shortest, travel / speed))
 
 
 def waiting_ball_failure(

@@ -22,7 +22,7 @@ What is proven, each with its margin:
   :mod:`flyswatter.safety.self_collision`);
 * before contact: every body by ``margins.waiting_ball`` from the waiting ball
   (for a path predicted from a sensor, widened by the aimed scenario's
-  ``uncertainty``) until the final approach
+  ``uncertainty``, and the final approach's travel with it) until the final approach
   (:mod:`flyswatter.planning.precise.final_approach`), then the plate clear of it
   until ``early_touch_window`` before the planned contact, and the handle and every
   link clear of it up to the contact (a moving fly's ball on its way in,
@@ -194,9 +194,12 @@ class MotionCheck:
         landing = contact + flight
         separated = contact + SEPARATION_WINDOW  # the plate's gap proven from then on
         qd_hit = motion.brake.at_time(0.0)[1]
+        # a path predicted from a sensor's: the bound on the true ball's distance from it
+        widening = scenario.uncertainty if isinstance(scenario, AimedScenario) else 0.0
         final = final_approach_length(
-            self.plate_normal_speed(q_hit, qd_hit), cfg.margins, contact, cfg.early_touch_window
-        )
+            self.plate_normal_speed(q_hit, qd_hit), cfg.margins, contact,
+            cfg.early_touch_window, widening,
+        )  # fmt: skip
         period = cfg.check_period
         # the samples every check proves from: the motion every check period, the arm at
         # rest after it while the ball still flies, and the instants that bound the spans
@@ -216,16 +219,13 @@ class MotionCheck:
         # 1. the waiting ball: every body by its margin until the final approach, then the
         # plate until shortly before contact, the rest until contact
         waiting, kind = (doubles(fly),), Proven.WAITING_BALL
-        ball_margin = cfg.margins.waiting_ball
-        if isinstance(scenario, AimedScenario):  # a moving fly: the ball on its way in,
-            # the margin widened by the bound on the true ball's distance from that path
+        if isinstance(scenario, AimedScenario):  # a moving fly: the ball on its way in
             waiting, kind = scenario.before_contact(contact), Proven.FLYING_BALL
-            ball_margin += scenario.uncertainty
         near = waiting_ball_failure(
             lambda samples, margin, columns: self.prove(
                 kind, timeline, samples, margin, columns, waiting)[0],
             runs, ([self.plate], others), (contact - cfg.early_touch_window, contact),
-            contact - final, tolerance, ball_margin,
+            contact - final, tolerance, cfg.margins.waiting_ball + widening,
         )  # fmt: skip
         if near is not None:
             return CheckResult(CheckFailure[near])
