@@ -38,8 +38,9 @@ ball lies outside it with a small probability (at most that of a chi-square of t
 degrees beyond nine, about 3 %, for three sigmas), and it covers the estimate's error
 only -- a ``constant`` or ``toss`` fly follows its filter's model exactly, so the model
 adds none; a fly that leaves the model (a turn, drag) is not covered. The plate's final
-approach keeps its rule: contact itself needs the plate to meet the ball, and the
-promise measures the clearance to the true ball.
+approach keeps its rule: contact itself needs the plate to meet the ball (its travel
+grows by the bound, so that it starts as far from the ball as the widened margin asks),
+and the promise measures the clearance to the true ball.
 """
 
 from __future__ import annotations
