@@ -31,16 +31,16 @@ with any plan; a miss is a miss.
 ball is elsewhere by the prediction's error, so the waiting ball's margin before the
 final approach is widened by a bound on that error (:func:`prediction_bound`):
 :data:`BOUND_SIGMAS` standard deviations along the largest eigenvalue of the predicted
-position's covariance, the filter's estimate carried along its own model to the contact,
-which bounds it from the last observation on (the span the arm moves in). It is a bound
-in probability, not a proof: the sensor's noise is Gaussian, so at any instant the true
-ball lies outside it with a small probability (at most that of a chi-square of three
-degrees beyond nine, about 3 %, for three sigmas), and it covers the estimate's error
-only -- a ``constant`` or ``toss`` fly follows its filter's model exactly, so the model
-adds none; a fly that leaves the model (a turn, drag) is not covered. The plate's final
-approach keeps its rule: contact itself needs the plate to meet the ball (its travel
-grows by the bound, so that it starts as far from the ball as the widened margin asks),
-and the promise measures the clearance to the true ball.
+position's covariance, the filter's estimate carried along its own model, at the worse
+end of the span from the last observation to the contact (the span the arm moves in). It
+is a bound in probability, not a proof: the sensor's noise is Gaussian, so at any
+instant the true ball lies outside it with a small probability (at most that of a chi-
+square of three degrees beyond nine, about 3 %, for three sigmas), and it covers the
+estimate's error only -- a ``constant`` or ``toss`` fly follows its filter's model
+exactly, so the model adds none; a fly that leaves the model (a turn, drag) is not
+covered. The plate's final approach keeps its rule: contact itself needs the plate to
+meet the ball (its travel grows by the bound, so that it starts as far from the ball as
+the widened margin asks), and the promise measures the clearance to the true ball.
 """
 
 from __future__ import annotations
@@ -135,20 +135,23 @@ def prediction_bound(estimator: Estimator, contact: float) -> float:
     """The bound [m] on the true ball's distance from the predicted path until ``contact``.
 
     :data:`BOUND_SIGMAS` times the square root of the largest eigenvalue of the
-    estimate's position covariance carried along its model to the contact,
-    F(dt) P F(dt)^T with dt from the estimate's time: along every direction it is a
-    convex quadratic in dt, least at the estimate's time, so the contact's bounds the
-    whole span from the last observation to the contact, the span in which the arm
-    leaves its start pose and moves. Before the last observation the arm is at rest at
+    estimate's position covariance carried along its model, F(dt) P F(dt)^T with dt
+    from the estimate's time, at the worse end of the span from the last observation
+    to the contact (the span in which the arm leaves its start pose and moves): along
+    every direction it is a convex quadratic in dt, so its largest eigenvalue over the
+    span is greatest at one of its ends. Before the last observation the arm is at rest at
     its start pose; the ball's path there was observed, and the bound does not claim
     to cover the path traced back to it. The filter's process noise over the horizon
     is left out: it allows for a fly that leaves the model, which a ``constant`` or
     ``toss`` fly does not (see the module).
     """
     assert estimator.time is not None
-    F = transition(contact - estimator.time)
-    position = (F @ estimator.covariance @ F.T)[:3, :3]
-    return BOUND_SIGMAS * math.sqrt(max(0.0, float(np.linalg.eigvalsh(position)[-1])))
+    worst = 0.0
+    for dt in (0.0, contact - estimator.time):
+        F = transition(dt)
+        position = (F @ estimator.covariance @ F.T)[:3, :3]
+        worst = max(worst, float(np.linalg.eigvalsh(position)[-1]))
+    return BOUND_SIGMAS * math.sqrt(worst)
 
 
 class Replanning:
