@@ -118,12 +118,9 @@ def main() -> None:
             row["contact"].append(planned.plan.contact_time)
         for motion, row in rows.items():
             ok = len(row["ok"])
-            contact = (f"{np.median(row['contact']):.2f}, {np.max(row['contact']):.2f}"
-                       if ok else "-")  # fmt: skip
-            plan = (f"{np.median(row['plan']):.0f}, {np.percentile(row['plan'], 99):.0f}"
-                    if ok else "-")  # fmt: skip
-            launch = (f"{np.median(row['launch']):.1f}, {np.max(row['launch']):.1f}"
-                      if row["launch"] else "-")  # fmt: skip
+            contact = _spread(row["contact"], 2)
+            plan = _spread(row["plan"], 0, p99=True)
+            launch = _spread(row["launch"], 1)
             print(f"| {physics} | {motion} | {len(row['n'])} | {ok} | {sum(row['in'])} of {ok} "
                   f"| {sum(row['kept'])} of {ok} | {sum(row['safe'])} of {ok} | {launch} "
                   f"| {contact} | {plan} |")  # fmt: skip
@@ -157,13 +154,19 @@ def estimated(scenarios: list[Scenario], physics: str, seed: int) -> None:
         row["replans"].append(planned.replans)
     for motion, row in rows.items():
         ref, ok = len(row["ref"]), len(row["ok"])
-        replans = (f"{np.median(row['replans']):.0f}, {np.max(row['replans'])}"
-                   if ok else "-")  # fmt: skip
-        calls = (f"{np.median(row['calls']):.0f}, {np.percentile(row['calls'], 99):.0f}"
-                 if row["calls"] else "-")  # fmt: skip
+        replans = _spread(row["replans"], 0)
+        calls = _spread(row["calls"], 0, p99=True)
         print(f"| {physics} | {motion} | {len(row['n'])} | {ref} | {ok} of {ref} "
               f"| {sum(row['in'])} of {ok} | {sum(row['safe'])} of {ok} | {replans} "
               f"| {calls} |")  # fmt: skip
+
+
+def _spread(values: list, digits: int, p99: bool = False) -> str:
+    """ "median, max" of ``values`` (the 99th percentile for ``p99``), "-" if none."""
+    if not values:
+        return "-"
+    top = np.percentile(values, 99) if p99 else np.max(values)
+    return f"{np.median(values):.{digits}f}, {top:.{digits}f}"
 
 
 if __name__ == "__main__":
