@@ -1,2 +1,2 @@
-"""Shared test helpers: hand-made motions, random configurations, the swatter's and links'
-shapes sampled independently, script runners, a viewer process."""
+"""Shared test helpers: hand-made motions, moving flies, random configurations, the
+swatter's and links' shapes sampled independently, script runners, a viewer process."""

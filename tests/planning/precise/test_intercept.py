@@ -14,28 +14,12 @@ from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise.incoming import AimedScenario
 from flyswatter.planning.precise.intercept import Interception
 from flyswatter.safety.interval_proof import Motion
-
-BASKET = (2.0, -2.0, 0.0)
-TOSS_TIME = 0.8  # [s]: a toss is thrown to pass its target this long after the throw
+from helpers.flies import BASKET, constant, toss
 
 
 @pytest.fixture(scope="module")
 def system() -> System:
     return System("precise", "kinematic")
-
-
-def constant(fly, velocity) -> Scenario:
-    motion = make_motion("constant", np.array(fly), velocity=np.array(velocity))
-    return Scenario(tuple(fly), BASKET, motion=motion)
-
-
-def toss(target, offset, gravity: float = -1.0) -> Scenario:
-    """A throw from ``target + offset`` that passes ``target`` TOSS_TIME after it."""
-    start = np.asarray(target, float) + np.asarray(offset, float)
-    drop = np.array([0.0, 0.0, 0.5 * gravity * TOSS_TIME**2])
-    velocity = (np.asarray(target, float) - start - drop) / TOSS_TIME
-    motion = make_motion("toss", start, velocity=velocity, gravity=gravity)
-    return Scenario(tuple(start), BASKET, gravity=gravity, motion=motion)
 
 
 def _landed_as_promised(system: System, scenario: Scenario):

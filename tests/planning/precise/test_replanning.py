@@ -19,8 +19,8 @@ from flyswatter.planning.precise.replanning import (
     predicted_motion,
 )
 from flyswatter.safety.promise import Departure
+from helpers.flies import BASKET, constant
 
-BASKET = (2.0, -2.0, 0.0)
 # the promise's safety part: the joints' limits, the margins, no protective stop
 SAFETY = {Departure.SPEED, Departure.TORQUE, Departure.GROUND, Departure.BASE, Departure.SELF,
           Departure.WAITING_BALL, Departure.STOPPED}  # fmt: skip
@@ -29,11 +29,6 @@ SAFETY = {Departure.SPEED, Departure.TORQUE, Departure.GROUND, Departure.BASE, D
 @pytest.fixture(scope="module")
 def system() -> System:
     return System("precise", "kinematic", sensor=Sensor(), sensor_seed=0)
-
-
-def constant(fly, velocity) -> Scenario:
-    motion = make_motion("constant", np.array(fly), velocity=np.array(velocity))
-    return Scenario(tuple(fly), BASKET, motion=motion)
 
 
 def test_a_constant_fly_is_landed_from_its_estimate_with_the_safety_kept(system):

@@ -14,22 +14,15 @@ from flyswatter import System
 from flyswatter.flight.estimators import ConstantVelocityEstimator
 from flyswatter.flight.motions import make_motion
 from flyswatter.flight.sensor import Sensor
-from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise.intercept import Interception
 from flyswatter.planning.precise.replanning import BOUND_SIGMAS, prediction_bound
 from flyswatter.safety.interval_proof import Motion
-
-BASKET = (2.0, -2.0, 0.0)
+from helpers.flies import constant
 
 
 @pytest.fixture(scope="module")
 def system() -> System:
     return System("precise", "kinematic")
-
-
-def constant(fly, velocity) -> Scenario:
-    motion = make_motion("constant", np.array(fly), velocity=np.array(velocity))
-    return Scenario(tuple(fly), BASKET, motion=motion)
 
 
 def estimate(motion, noise: float, acceleration_sigma: float = 1.0, seen: float = 0.2):
