@@ -7,6 +7,7 @@ import numpy as np
 
 from flyswatter.flight.motions import make_motion
 from flyswatter.model.scenario import Scenario
+from flyswatter.safety.interval_proof import Motion
 
 BASKET = (2.0, -2.0, 0.0)
 TOSS_TIME = 0.8  # [s]: a toss is thrown to pass its target this long after the throw
@@ -25,3 +26,10 @@ def toss(target, offset, gravity: float = -1.0) -> Scenario:
     velocity = (np.asarray(target, float) - start - drop) / TOSS_TIME
     motion = make_motion("toss", start, velocity=velocity, gravity=gravity)
     return Scenario(tuple(start), BASKET, gravity=gravity, motion=motion)
+
+
+def accepted_motion(planner, scenario: Scenario):
+    """The planner's plan for ``scenario`` and its motion as the check takes it."""
+    plan = planner.plan(scenario)
+    approach, brake, back = (segment.trajectory for segment in plan.motion.segments)
+    return plan, Motion(approach, brake, back)

@@ -13,8 +13,7 @@ from flyswatter.flight.motions import make_motion
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise.incoming import AimedScenario
 from flyswatter.planning.precise.intercept import Interception
-from flyswatter.safety.interval_proof import Motion
-from helpers.flies import BASKET, constant, toss
+from helpers.flies import BASKET, accepted_motion, constant, toss
 
 
 @pytest.fixture(scope="module")
@@ -69,15 +68,13 @@ def test_the_moving_balls_proof_refuses_a_motion_its_path_runs_through(system):
     approach, is refused; against the true path it passes."""
     scenario = constant((0.6, 0.5, 0.6), (0.0, -0.3, 0.0))
     planner = system.planner
-    plan = planner.plan(scenario)
-    approach, brake, back = (segment.trajectory for segment in plan.motion.segments)
-    motion = Motion(approach, brake, back)
+    plan, motion = accepted_motion(planner, scenario)
     launch = plan.ballistic.launch_velocity
     contact = plan.contact_time
     aimed = Interception(planner).aimed(scenario, contact, 0.0)
     assert planner.checker(aimed, plan.hit.q, launch, motion).failure is None
     halfway = 0.5 * contact
-    plate = planner.robot.tip_placement(approach.at_time(halfway)[0]).translation
+    plate = planner.robot.tip_placement(motion.approach.at_time(halfway)[0]).translation
     through = (aimed.fly_position - plate) / (contact - halfway)  # at the plate halfway
     crossing = AimedScenario(aimed.fly, BASKET, incoming=tuple(through))
     np.testing.assert_allclose(

@@ -16,8 +16,7 @@ from flyswatter.flight.motions import make_motion
 from flyswatter.flight.sensor import Sensor
 from flyswatter.planning.precise.intercept import Interception
 from flyswatter.planning.precise.replanning import BOUND_SIGMAS, prediction_bound
-from flyswatter.safety.interval_proof import Motion
-from helpers.flies import constant
+from helpers.flies import accepted_motion, constant
 
 
 @pytest.fixture(scope="module")
@@ -38,9 +37,7 @@ def test_the_widened_margin_refuses_a_motion_the_plain_margin_accepts(system):
     touching it) and is refused; with no bound it passes."""
     scenario = constant((0.6, 0.5, 0.6), (0.0, -0.3, 0.0))
     planner = system.planner
-    plan = planner.plan(scenario)
-    approach, brake, back = (segment.trajectory for segment in plan.motion.segments)
-    motion = Motion(approach, brake, back)
+    plan, motion = accepted_motion(planner, scenario)
     launch = plan.ballistic.launch_velocity
     aimed = Interception(planner).aimed(scenario, plan.contact_time, 0.0)
     assert aimed.uncertainty == 0.0
