@@ -226,13 +226,10 @@ def resolve_impact(
     if ball.state is BallState.WAITING and ball.motion is None:
         return impact.launch_velocity(tip_velocity_world, normal_world)
     v_ball = ball.velocity(t)
-    if ball.state is BallState.WAITING:  # a moving fly, touched for the first time
-        closing = float(np.dot(v_ball - tip_velocity_world, normal_world))
-        if closing >= -APPROACH_SPEED:
-            return None
-        return incoming_launch_velocity(impact, tip_velocity_world, normal_world, v_ball)
     v_normal = float(np.dot(v_ball - tip_velocity_world, normal_world))
     if v_normal >= -APPROACH_SPEED:
         return None
+    if ball.state is BallState.WAITING:  # a moving fly, touched for the first time
+        return incoming_launch_velocity(impact, tip_velocity_world, normal_world, v_ball)
     e = impact.restitution if impact.kind == "mirror" else 0.0
     return v_ball - (1.0 + e) * v_normal * normal_world
