@@ -164,7 +164,7 @@ class Interception:
             aim += AIM_STEP
         raise UnreachableError(
             f"no interception of the moving {scenario.fly_motion} fly within "
-            f"{min(end, HORIZON):.2f} s ({aims} aims; last {last})",
+            f"{end:.2f} s ({aims} aims; last {last})",
             Refusal.NO_INTERCEPTION,
             aims=aims,
         )
