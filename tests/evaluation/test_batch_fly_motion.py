@@ -1,6 +1,7 @@
 """A batch's moving flies (SPEC.md, "A fly that moves"): the per-line columns
 ``fly_motion``, ``fly_vx``..``fly_vz``, ``fly_speed`` and ``seed``, read into specs,
-run, and refused where the motion does not take them."""
+run, and refused where the motion does not take them; the sensor columns
+``sensor_rate``, ``sensor_noise``, ``latency``, ``dropout``."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from flyswatter.cli import main
 from flyswatter.errors import InvalidScenarioError
 from flyswatter.evaluation.batch import read_batch
 from flyswatter.evaluation.specs import ScenarioSpec
+from flyswatter.flight.sensor import Sensor
 
 HEADER = (
     "fly_x,fly_y,fly_z,basket_x,basket_y,basket_z,fly_motion,fly_vx,fly_vy,fly_vz,fly_speed,seed"
@@ -69,3 +71,34 @@ def test_a_batch_of_moving_flies_writes_their_motions_and_verdicts(tmp_path):
     )  # fmt: skip
     assert moving["fly_vy"] == "-0.3"  # passed through, after the index
     assert refused["status"] == "invalid" and "moving motion" in refused["reason"]
+
+
+def test_the_sensor_columns_become_the_specs_sensor(tmp_path):
+    """A line with a sensor column has a sensor, its empty cells the defaults; a line with
+    none is planned on the true path; a value the sensor refuses is the line's problem."""
+    path = tmp_path / "in.csv"
+    path.write_text(
+        f"{HEADER},sensor_rate,sensor_noise,latency,dropout\n"
+        "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,,0.002,,\n"
+        "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,,,,\n"
+        "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,,,,1.5\n"
+        "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,-50,,,\n"
+    )
+    given, none, dropout, rate = read_batch(path).jobs
+    assert given.spec.sensor == Sensor(noise=0.002) and given.problem is None
+    assert none.spec.sensor is None and none.problem is None
+    assert "column" in dropout.problem and "dropout 1.5 is outside [0, 1)" in dropout.problem
+    assert "sensor_rate" in rate.problem and rate.spec.sensor is None
+
+
+def test_a_line_with_a_sensor_is_planned_from_its_observations(tmp_path):
+    source = tmp_path / "in.csv"
+    source.write_text(f"{HEADER},sensor_noise\n0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,0.002\n"
+                      "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,\n")  # fmt: skip
+    out = tmp_path / "out.csv"
+    assert main(["batch", str(source), "-o", str(out), "--jobs", "1", "--quiet"]) == 0
+    sensed, reference = csv.DictReader(out.open())
+    assert sensed["status"] == "landed" and int(sensed["replans"]) >= 1
+    assert float(sensed["replan_time_ms"]) <= float(sensed["replan_time_p99_ms"])
+    assert sensed["sensor_noise"] == "0.002"  # passed through
+    assert reference["status"] == "landed" and reference["replans"] == ""

@@ -38,27 +38,17 @@ def fly_motion(args: argparse.Namespace):
     )  # fmt: skip
 
 
-MAX_SENSOR_RATE = 10_000.0  # [Hz]: each observation is one filter update in Python
-
-
 def sensor(args: argparse.Namespace):
     """The fly sensor of ``--sensor-rate``, ``--sensor-noise``, ``--latency``, ``--dropout``.
 
     Raises:
         InvalidScenarioError: a rate that is not positive or above
-            :data:`MAX_SENSOR_RATE` (the observations of a planning horizon would not
-            fit in memory and time), a negative noise or latency, a dropout outside
-            [0, 1).
+            :data:`~flyswatter.flight.sensor.MAX_RATE`, a negative noise or latency, a
+            dropout outside [0, 1).
     """
-    from flyswatter.errors import InvalidScenarioError
     from flyswatter.flight.sensor import Sensor
 
-    sensing = Sensor(args.sensor_rate, args.sensor_noise, args.latency, args.dropout)
-    if sensing.rate > MAX_SENSOR_RATE:
-        raise InvalidScenarioError(
-            f"sensor rate {sensing.rate:g} Hz is above {MAX_SENSOR_RATE:g} Hz"
-        )
-    return sensing
+    return Sensor(args.sensor_rate, args.sensor_noise, args.latency, args.dropout)
 
 
 def perturbation_spec(args: argparse.Namespace):

@@ -5,11 +5,14 @@ are required. A file may also vary ``mode``, ``gravity``, ``impact``,
 ``restitution`` and ``fly_motion`` per line (:data:`VARYING_COLUMNS`; an empty
 cell takes the command's value, ``hover`` for the motion), and give a moving
 fly's ``fly_vx``, ``fly_vy``, ``fly_vz``, ``fly_speed`` and ``seed``
-(:data:`MOTION_COLUMNS`, which also pass through). Its other columns that are
-not result columns pass through to the output. A line that cannot be read (a
-cell that is not a number, an unknown mode or impact, too many values) is a job
-marked with its problem: it
-becomes an ``invalid`` row naming the line and the column, the batch goes on.
+(:data:`MOTION_COLUMNS`, which also pass through), and the sensor it is planned
+from: ``sensor_rate``, ``sensor_noise``, ``latency``, ``dropout``
+(:data:`SENSOR_COLUMNS`, passed through too; a line with any of them has a sensor,
+its empty cells the defaults; a line with none is planned on the fly's true path).
+Its other columns that are not result columns pass through to the output. A line
+that cannot be read (a cell that is not a number, an unknown mode or impact, too
+many values) is a job marked with its problem: it becomes an ``invalid`` row
+naming the line and the column, the batch goes on.
 """
 
 from __future__ import annotations
@@ -26,12 +29,15 @@ from flyswatter.errors import InvalidScenarioError
 from flyswatter.evaluation.rows import ROW_COLUMNS, SCENARIO_COLUMNS
 from flyswatter.evaluation.runner import Job
 from flyswatter.evaluation.specs import ScenarioSpec
+from flyswatter.flight.sensor import Sensor
 from flyswatter.model.scenario import IMPACT_KINDS, ImpactModel
 from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES
 
 VARYING_COLUMNS = ("mode", "gravity", "impact", "restitution", "fly_motion")
 # a moving fly's inputs, read per line and passed through to the output after ``index``
 MOTION_COLUMNS = ("fly_vx", "fly_vy", "fly_vz", "fly_speed", "seed")
+# the sensor a moving fly is planned from, read per line and passed through too
+SENSOR_COLUMNS = ("sensor_rate", "sensor_noise", "latency", "dropout")
 
 
 @dataclass(frozen=True)
@@ -145,7 +151,27 @@ def _motion(cells: dict[str, str | list[str] | None], problems: list[str]) -> di
         else:
             problems.append(f"column seed: {text!r} is not a whole number >= 0")
     motion = _text(cells, "fly_motion") or "hover"
-    return {"fly_motion": motion, "fly_velocity": velocity, "fly_speed": speed, "seed": seed}
+    return {"fly_motion": motion, "fly_velocity": velocity, "fly_speed": speed, "seed": seed,
+            "sensor": _sensor(cells, problems)}  # fmt: skip
+
+
+def _sensor(cells: dict[str, str | list[str] | None], problems: list[str]) -> Sensor | None:
+    """The line's sensor (:data:`SENSOR_COLUMNS`; empty cells the defaults), None if none."""
+    given = {name: _number(cells, name, problems) for name in SENSOR_COLUMNS if _text(cells, name)}
+    if not given or any(math.isnan(value) for value in given.values()):
+        return None
+    rate, noise, latency, dropout = (given.get(name) for name in SENSOR_COLUMNS)
+    defaults = Sensor()
+    try:
+        return Sensor(
+            defaults.rate if rate is None else rate,
+            defaults.noise if noise is None else noise,
+            defaults.latency if latency is None else latency,
+            defaults.dropout if dropout is None else dropout,
+        )
+    except InvalidScenarioError as exc:
+        problems.append(f"columns {', '.join(given)}: {exc}")
+        return None
 
 
 def _text(cells: dict[str, str | list[str] | None], name: str) -> str:

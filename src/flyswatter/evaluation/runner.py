@@ -61,7 +61,10 @@ def run_one(
     try:
         scenario = spec.scenario()
         started = time.perf_counter()
-        system = System(mode, physics, planner=_planner(mode), perturbation=perturbation)
+        system = System(
+            mode, physics, planner=_planner(mode), perturbation=perturbation,
+            sensor=spec.sensor, sensor_seed=spec.seed,
+        )  # fmt: skip
         result = system.run(scenario, record=False)
         wall = time.perf_counter() - started
     except FlyswatterError as exc:

@@ -14,6 +14,7 @@ import numpy as np
 
 from flyswatter.config import WORLD
 from flyswatter.flight.motions import make_motion
+from flyswatter.flight.sensor import Sensor
 from flyswatter.model.scenario import ImpactModel, Scenario, check_gravity
 
 Vector3 = tuple[float, float, float]
@@ -31,7 +32,10 @@ class ScenarioSpec:
         fly_motion: how the fly moves (``hover``, the default: it stays put).
         fly_velocity: a ``constant`` fly's velocity or a ``toss``' initial one [m/s].
         fly_speed: a ``levy`` fly's speed [m/s].
-        seed: a ``levy`` fly's seed.
+        seed: a ``levy`` fly's seed, and the sensor's.
+        sensor: the sensor a moving fly is planned from in precise mode (its
+            observations seeded by ``seed``); None: planned on its true path (the
+            perfect-information reference).
     """
 
     fly: Vector3
@@ -42,6 +46,7 @@ class ScenarioSpec:
     fly_velocity: Vector3 | None = None
     fly_speed: float | None = None
     seed: int = 0
+    sensor: Sensor | None = None
 
     def scenario(self) -> Scenario:
         """The validated scenario.

@@ -43,6 +43,9 @@ from flyswatter.model.scenario import check_gravity, finite_vector
 
 INITIAL_SPEED_SIGMA = 10.0  # [m/s]: the first estimate's velocity sigma, per axis
 CV_ACCELERATION_SIGMA = 1.0  # [m/s^2]: a constant-velocity track of a fly that may turn
+# [m/s^2]: a fly known to keep its velocity (a ``constant`` one): little beyond the model,
+# so that the estimate keeps what a second of observations tells of the velocity
+CONSTANT_ACCELERATION_SIGMA = 0.01
 STRAIGHT_ACCELERATION_SIGMA = 0.5  # [m/s^2]: the IMM's straight mode
 TURNING_ACCELERATION_SIGMA = 20.0  # [m/s^2]: its turning mode, a saccade's acceleration
 BALLISTIC_ACCELERATION_SIGMA = 0.05  # [m/s^2]: what gravity alone leaves out (drag, spin)

@@ -28,6 +28,7 @@ DEFAULT_RATE = 100.0  # [Hz]
 DEFAULT_NOISE = 0.003  # [m], sigma per axis
 DEFAULT_LATENCY = 0.02  # [s]
 DEFAULT_DROPOUT = 0.05  # the probability that an observation is lost
+MAX_RATE = 10_000.0  # [Hz]: each observation is one filter update in Python
 
 
 class Observations(NamedTuple):
@@ -54,7 +55,8 @@ class Sensor:
     """A position sensor: its rate, noise, latency and dropout.
 
     Attributes:
-        rate: measurements per second [Hz], > 0.
+        rate: measurements per second [Hz], > 0 and at most :data:`MAX_RATE` (the
+            observations of a planning horizon are filtered one by one).
         noise: the Gaussian noise's sigma on each axis [m], >= 0.
         latency: from a measurement to its arrival [s], >= 0.
         dropout: the probability that a measurement is lost, in [0, 1).
@@ -74,6 +76,8 @@ class Sensor:
         if not 0.0 <= dropout < 1.0:
             raise InvalidScenarioError(f"dropout {dropout:g} is outside [0, 1)")
         object.__setattr__(self, "dropout", dropout)
+        if self.rate > MAX_RATE:
+            raise InvalidScenarioError(f"sensor rate {self.rate:g} Hz is above {MAX_RATE:g} Hz")
 
     def measurement_times(self, duration: float) -> np.ndarray:
         """Every measurement time k / rate in [0, ``duration``] [s], dropped or not."""

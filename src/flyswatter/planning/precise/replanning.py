@@ -22,7 +22,19 @@ rest at its start pose when the new plan would take effect (the committed plan's
 wait is not over). A new proven plan is committed in place of the last one; a refused
 one leaves the last committed plan in force. Once the arm has left the start pose the
 last committed plan is kept: it was proven, and replanning from a moving state is a
-later step. Every committed plan holds the arm at the start pose until it departs, so
+later step.
+
+**The hold: leave on a good enough estimate.** Each step plans the earliest contact
+the arm can make from the plan's effect, the interception's rule. But a plan that
+leaves at once is never replanned, and its estimate may be young: if the prediction's
+bound at its contact is wider than :data:`COMMIT_BOUND`, the step plans again, the arm
+leaving no sooner than :data:`HOLD_INTERVALS` replanning intervals later (the
+sensor's mean arrivals so far), and commits that plan if one is proven: the arm waits
+at rest for the next estimate, which replaces it. If no later plan is proven (the fly
+would leave the arm's reach) the earliest one is committed: it leaves on what is
+known. So a fly met soon is met at once, and one met late, whose prediction reaches
+far, waits until its estimate is good enough to aim at, or until waiting would lose
+it. Every committed plan holds the arm at the start pose until it departs, so
 the executed motion is the last committed plan's from t = 0: the episode runs that
 plan against the fly's *true* path, and the promise compares the episode with it as
 with any plan; a miss is a miss.
@@ -55,6 +67,7 @@ import numpy as np
 from flyswatter.errors import InvalidScenarioError, Refusal, UnreachableError
 from flyswatter.flight.base import FlyMotion
 from flyswatter.flight.estimators import (
+    CONSTANT_ACCELERATION_SIGMA,
     BallisticEstimator,
     ConstantVelocityEstimator,
     Estimator,
@@ -79,6 +92,9 @@ MAX_PLANS = 40  # planning calls before a fly no estimate could plan is refused
 NOISE_FLOOR = 1e-4  # [m]: the filter's measurement sigma for a noiseless sensor
 ESTIMATED_MOTIONS = ("constant", "toss")  # the motions an estimator here follows
 BOUND_SIGMAS = 3.0  # the prediction's bound: this many standard deviations of its error
+# [m]: a plan whose prediction's bound at contact is wider holds the arm for a better estimate
+COMMIT_BOUND = 0.01
+HOLD_INTERVALS = 1.5  # the hold: this many replanning intervals of the sensor's mean arrivals
 
 
 @dataclass(frozen=True)
@@ -105,7 +121,7 @@ def estimator_for(scenario: Scenario, noise: float) -> Estimator:
     """The estimator of the scenario's motion, for a sensor of sigma ``noise`` [m]."""
     sigma = max(noise, NOISE_FLOOR)
     if scenario.fly_motion == "constant":
-        return ConstantVelocityEstimator(sigma)
+        return ConstantVelocityEstimator(sigma, CONSTANT_ACCELERATION_SIGMA)
     if scenario.fly_motion == "toss":
         return BallisticEstimator(sigma, scenario.gravity)
     raise InvalidScenarioError(
@@ -190,13 +206,9 @@ class Replanning:
             if effect > departure or len(times_ms) == MAX_PLANS:  # the arm has left: keep it
                 break
             started = time.perf_counter()
+            hold = effect + HOLD_INTERVALS * REPLAN_EVERY * _mean_interval(observations, k)
             try:
-                predicted = predicted_motion(scenario, estimator)
-                aimed = replace(scenario, fly=tuple(predicted.state(0.0)[0]), motion=predicted)
-                plan, leaves = self.interception.intercept(
-                    aimed, law, earliest_start=effect,
-                    uncertainty=lambda contact: prediction_bound(estimator, contact),
-                )  # fmt: skip
+                plan, leaves = self._step(scenario, law, estimator, effect, hold)
             except (InvalidScenarioError, UnreachableError) as refusal:
                 last = f"at t = {effect:.3f} s: {refusal}"
                 plan = None
@@ -212,3 +224,38 @@ class Replanning:
             )
             return Replanned(None, none, 0, tuple(times_ms), None)
         return Replanned(committed, None, replans, tuple(times_ms), departure)
+
+    def _step(
+        self, scenario: Scenario, law: ImpactLaw, estimator: Estimator, effect: float, hold: float
+    ) -> tuple[Plan, float]:
+        """One planning step: the earliest plan on the estimate's path, or a held one.
+
+        The earliest plan leaving no sooner than ``effect`` [s]; if its prediction's bound
+        at contact is wider than :data:`COMMIT_BOUND`, the earliest leaving no sooner than
+        ``hold`` instead (the arm waits for the next estimate) where one is proven.
+        Returns (the plan, when it leaves the start pose [s]).
+
+        Raises:
+            InvalidScenarioError, UnreachableError: no plan leaving at ``effect`` is proven.
+        """
+        predicted = predicted_motion(scenario, estimator)
+        aimed = replace(scenario, fly=tuple(predicted.state(0.0)[0]), motion=predicted)
+
+        def intercept(earliest: float) -> tuple[Plan, float]:
+            return self.interception.intercept(
+                aimed, law, earliest_start=earliest,
+                uncertainty=lambda contact: prediction_bound(estimator, contact),
+            )  # fmt: skip
+
+        plan, leaves = intercept(effect)
+        if prediction_bound(estimator, plan.contact_time) <= COMMIT_BOUND:
+            return plan, leaves
+        try:
+            return intercept(hold)
+        except (InvalidScenarioError, UnreachableError):
+            return plan, leaves  # none later: leave on what is known
+
+
+def _mean_interval(observations: Observations, k: int) -> float:
+    """The mean time between the arrivals of observations 0..``k`` [s] (``k`` >= 1)."""
+    return float(observations.arrives_at[k] - observations.arrives_at[0]) / k

@@ -1,0 +1,92 @@
+"""The replanning's hold (flyswatter.planning.precise.replanning): a plan whose prediction's
+bound at contact is wide keeps the arm waiting for a better estimate, the earliest plan
+is committed once the bound is narrow enough, or at once where no later plan exists; and
+a constant fly's estimator keeps what the observations tell of its velocity."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from flyswatter.errors import Refusal, UnreachableError
+from flyswatter.flight.sensor import Sensor
+from flyswatter.planning.precise.intercept import HORIZON
+from flyswatter.planning.precise.replanning import (
+    COMMIT_BOUND,
+    MIN_OBSERVATIONS,
+    PLANNING_BUDGET,
+    REPLAN_EVERY,
+    Replanning,
+    estimator_for,
+    prediction_bound,
+)
+from helpers.flies import constant
+
+SCENARIO = constant((0.6, 0.5, 0.6), (0.0, -0.3, 0.0))
+SENSOR = Sensor(dropout=0.0)
+LEAD = 0.6  # [s]: the stub's contact after the arm may leave
+
+
+class StubInterception:
+    """An interception that plans a contact LEAD after the earliest start, up to ``latest``,
+    and keeps each call's earliest start and the prediction's bound at its contact."""
+
+    def __init__(self, latest: float = math.inf) -> None:
+        self.latest, self.calls = latest, list[tuple[float, float]]()
+
+    def intercept(self, aimed, law, earliest_start, uncertainty):
+        if earliest_start > self.latest:
+            raise UnreachableError("out of reach", Refusal.NO_INTERCEPTION, aims=1)
+        contact = earliest_start + LEAD
+        self.calls.append((earliest_start, uncertainty(contact)))
+        return SimpleNamespace(contact_time=contact), earliest_start
+
+
+def replan(stub: StubInterception):
+    replanning = Replanning(planner=None)  # type: ignore[arg-type]  # the stub plans
+    replanning.interception = stub  # type: ignore[assignment]
+    observations = SENSOR.observe(SCENARIO.motion, HORIZON, seed=5)
+    return replanning.plan(SCENARIO, SCENARIO.impact, observations, SENSOR.noise), observations
+
+
+def first_effect(observations) -> float:
+    return float(observations.arrives_at[MIN_OBSERVATIONS - 1]) + PLANNING_BUDGET
+
+
+def test_a_wide_bound_holds_the_arm_until_the_estimate_is_good_enough():
+    stub = StubInterception()
+    replanned, observations = replan(stub)
+    effect = first_effect(observations)
+    # the first estimate is young: its earliest plan's bound is wide, so a held one follows
+    (start, bound), (held, _) = stub.calls[:2]
+    assert start == pytest.approx(effect) and bound > COMMIT_BOUND
+    assert held > effect + REPLAN_EVERY / SENSOR.rate
+    # the arm left on the first estimate narrow enough, without a held plan after it
+    assert replanned.replans > 1 and replanned.departure > effect + REPLAN_EVERY / SENSOR.rate
+    final, final_bound = stub.calls[-1]
+    assert final == pytest.approx(replanned.departure) and final_bound <= COMMIT_BOUND
+    assert all(b > COMMIT_BOUND for _, b in stub.calls[:-1:2])
+
+
+def test_where_no_later_plan_exists_the_earliest_is_committed_at_once():
+    observations = SENSOR.observe(SCENARIO.motion, HORIZON, seed=5)
+    stub = StubInterception(latest=first_effect(observations) + 1e-3)
+    replanned, _ = replan(stub)
+    assert replanned.replans == 1
+    assert replanned.departure == pytest.approx(first_effect(observations))
+    assert len(stub.calls) == 1 and stub.calls[0][1] > COMMIT_BOUND
+
+
+def test_the_constant_flys_estimate_keeps_what_its_observations_tell():
+    """Its velocity sigma falls as the observations come in, as a constant velocity's
+    should: after a second of them it is a small part of what the first 20 leave, and the
+    prediction's bound half a second ahead falls below the commit bound."""
+    observations = Sensor(dropout=0.0).observe(SCENARIO.motion, 1.0, seed=2)
+    young = estimator_for(SCENARIO, SENSOR.noise).run(observations, until=0.19)
+    old = estimator_for(SCENARIO, SENSOR.noise).run(observations)
+    sigma = [math.sqrt(np.linalg.eigvalsh(e.covariance[3:, 3:])[-1]) for e in (young, old)]
+    assert sigma[1] < sigma[0] / 4
+    assert prediction_bound(old, float(old.time) + 0.5) <= COMMIT_BOUND
