@@ -4,6 +4,8 @@
 * :func:`random_scenarios` -- the random set precise mode is measured on (the README's);
 * :func:`workspace_scenarios` -- the whole workspace, gravity and impact drawn too
   (the promise campaign's);
+* :func:`moving_scenarios` -- the workspace's flies set moving (constant flies and
+  tosses), each planned from a sensor (the moving-fly campaign's);
 * :func:`sweep_scenarios` -- flies drawn or on a lattice over the arm's reach, in a
   :class:`Workspace` cylinder (``flyswatter sweep``).
 
@@ -23,6 +25,7 @@ from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError
 from flyswatter.evaluation.report import report_cases
 from flyswatter.evaluation.specs import ScenarioSpec, Vector3
+from flyswatter.flight.sensor import Sensor
 from flyswatter.model.geometry import BALL_REACH, SHOULDER
 from flyswatter.model.scenario import (
     MIN_BASKET_DISTANCE,
@@ -105,6 +108,52 @@ def workspace_scenarios(
         else:
             impact = ImpactModel("mirror", float(rng.uniform(*restitution)))
         specs.append(ScenarioSpec(fly, basket, g, impact))
+    return specs
+
+
+def moving_scenarios(
+    n: int,
+    seed: int = 0,
+    speed: tuple[float, float] = (0.1, 1.0),
+    throw_time: tuple[float, float] = (0.5, 1.0),
+    throw_distance: tuple[float, float] = (0.5, 1.5),
+    sensor: Sensor | None = None,
+) -> list[ScenarioSpec]:
+    """Random moving flies across the whole workspace, each planned from a sensor.
+
+    The scenarios of :func:`workspace_scenarios` (the same seed gives the same fly,
+    basket, gravity and impact), each fly set moving, alternately: a ``constant``
+    fly from there at a uniform speed in a uniformly random direction, and a
+    ``toss`` thrown from a uniform distance beyond it, horizontally in a random
+    direction and up to half a metre higher or lower, under the scenario's gravity,
+    so as to pass it a uniform time after the throw. Each spec carries ``sensor``
+    (the default one when None), seeded by its index.
+    """
+    sensing = Sensor() if sensor is None else sensor
+    specs = []
+    for index, spec in enumerate(workspace_scenarios(n, seed)):
+        rng = np.random.default_rng([seed, index, 1])
+        fly = np.array(spec.fly)
+        if index % 2 == 0:
+            heading = rng.normal(size=3)
+            velocity = rng.uniform(*speed) * heading / np.linalg.norm(heading)
+            start = fly
+        else:
+            azimuth = rng.uniform(-np.pi, np.pi)
+            offset = rng.uniform(*throw_distance) * np.array([np.cos(azimuth), np.sin(azimuth), 0])
+            start = fly + offset + np.array([0.0, 0.0, rng.uniform(-0.5, 0.5)])
+            start[2] = max(float(start[2]), WORLD.ball_radius)
+            t = rng.uniform(*throw_time)
+            drop = np.array([0.0, 0.0, 0.5 * spec.gravity * t * t])
+            velocity = (fly - start - drop) / t
+        specs.append(
+            ScenarioSpec(
+                (float(start[0]), float(start[1]), float(start[2])), spec.basket, spec.gravity,
+                spec.impact, "constant" if index % 2 == 0 else "toss",
+                (float(velocity[0]), float(velocity[1]), float(velocity[2])),
+                seed=index, sensor=sensing,
+            )
+        )  # fmt: skip
     return specs
 
 
