@@ -1,7 +1,7 @@
 """Moving flies against the perfect-information reference, in each backend.
 
     python bench/moving_flies.py [--constant 100] [--tosses 50] [--speed 0.3] [--seed 0]
-        [--physics kinematic,mujoco] [--hover] [--estimated]
+        [--physics kinematic,mujoco] [--hover] [--estimated] [--toss-speeds 0.5,1,2,4]
 
 ``--constant`` flies start at a random point in front of the arm (x 0.4..1.0 m,
 y -0.6..0.6 m, z 0.3..1.0 m) and fly at ``--speed`` in a random direction;
@@ -17,6 +17,11 @@ whole promise, how many its safety part (no departure in the joints' speeds and
 torques, the ground, base, self and waiting-ball margins, and no protective stop),
 the launch's departure from the plan (median, max), and the accepted plans' contact
 times (median, max) and planning times (median, p99).
+
+With ``--toss-speeds`` the tosses alone, once for each throw speed (m/s, the throw's
+horizontal speed: it passes its point after the horizontal distance over it, not
+``TOSS_TIME``), the same throws' starts and points for every speed: the hit rate
+against throw speed.
 
 With ``--estimated`` each fly is planned instead from what the default sensor sees of
 it (the i-th fly's sensor seeded by ``--seed`` + i; :mod:`flyswatter.planning.precise.
@@ -51,10 +56,16 @@ SAFETY = {Departure.SPEED, Departure.TORQUE, Departure.GROUND, Departure.BASE, D
 
 
 def flies(
-    constant: int, tosses: int, speed: float, seed: int, hover: bool = False
+    constant: int,
+    tosses: int,
+    speed: float,
+    seed: int,
+    hover: bool = False,
+    throw_speed: float | None = None,
 ) -> list[Scenario]:
     """The ``constant`` flies, then the ``tosses``, drawn from one seeded generator; with
-    ``hover``, the constant flies' starts held still first."""
+    ``hover``, the constant flies' starts held still first; with ``throw_speed`` [m/s]
+    each toss passes its point after its horizontal distance over that speed."""
     rng = np.random.default_rng(seed)
     out, still = [], []
     for _ in range(constant):
@@ -68,8 +79,9 @@ def flies(
     for _ in range(tosses):
         target = rng.uniform(*BOX)
         start = target + rng.uniform(*TOSS_OFFSET)
-        drop = np.array([0.0, 0.0, 0.5 * g * TOSS_TIME**2])
-        velocity = (target - start - drop) / TOSS_TIME
+        t = TOSS_TIME if throw_speed is None else np.hypot(*(start - target)[:2]) / throw_speed
+        drop = np.array([0.0, 0.0, 0.5 * g * t**2])
+        velocity = (target - start - drop) / t
         motion = make_motion("toss", start, velocity=velocity, gravity=g)
         out.append(Scenario(tuple(start), BASKET, gravity=g, motion=motion))
     return still + out if hover else out
@@ -84,46 +96,63 @@ def main() -> None:
     parser.add_argument("--physics", default="kinematic,mujoco")
     parser.add_argument("--hover", action="store_true")
     parser.add_argument("--estimated", action="store_true")
+    parser.add_argument("--toss-speeds", help="throw speeds [m/s], comma-separated")
     args = parser.parse_args()
+    if args.toss_speeds:
+        for throw in (float(v) for v in args.toss_speeds.split(",")):
+            print(f"\nthrow speed {throw:g} m/s")
+            thrown = flies(0, args.tosses, args.speed, args.seed, throw_speed=throw)
+            for physics in args.physics.split(","):
+                if args.estimated:
+                    estimated(thrown, physics, args.seed)
+                else:
+                    reference(thrown, physics)
+        return
     scenarios = flies(args.constant, args.tosses, args.speed, args.seed, args.hover)
     if args.estimated:
         for physics in args.physics.split(","):
             estimated(scenarios, physics, args.seed)
         return
-    print("| physics | motion | flies | interceptable | in the basket | promise kept "
-          "| safety kept | launch off mm/s (median, max) | contact s (median, max) "
-          "| plan ms (median, p99) |")  # fmt: skip
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for physics in args.physics.split(","):
-        system = System("precise", physics)
-        rows: dict[str, dict[str, list]] = {}
-        for scenario in scenarios:
-            row = rows.setdefault(scenario.fly_motion, {"n": [], "ok": [], "in": [], "kept": [],
-                                                        "safe": [], "launch": [], "contact": [],
-                                                        "plan": []})  # fmt: skip
-            start = time.perf_counter()
-            planned = system.plan(scenario)
-            row["n"].append(1)
-            if planned.plan is None:
-                continue
-            row["plan"].append(1e3 * (time.perf_counter() - start))
-            result = system.run(scenario, planned, record=False)
-            row["ok"].append(1)
-            row["in"].append(int(result.in_basket))
-            row["kept"].append(int(result.departures == []))
-            row["safe"].append(int(not SAFETY & set(result.departures or ())))
-            if result.launch_velocity is not None:
-                off = np.subtract(result.launch_velocity, result.planned_launch_velocity)
-                row["launch"].append(1e3 * float(np.linalg.norm(off)))
-            row["contact"].append(planned.plan.contact_time)
-        for motion, row in rows.items():
-            ok = len(row["ok"])
-            contact = _spread(row["contact"], 2)
-            plan = _spread(row["plan"], 0, p99=True)
-            launch = _spread(row["launch"], 1)
-            print(f"| {physics} | {motion} | {len(row['n'])} | {ok} | {sum(row['in'])} of {ok} "
-                  f"| {sum(row['kept'])} of {ok} | {sum(row['safe'])} of {ok} | {launch} "
-                  f"| {contact} | {plan} |")  # fmt: skip
+    for i, physics in enumerate(args.physics.split(",")):
+        reference(scenarios, physics, header=i == 0)
+
+
+def reference(scenarios: list[Scenario], physics: str, header: bool = True) -> None:
+    """The flies planned on their true paths (the perfect-information reference), in ``physics``."""
+    if header:
+        print("| physics | motion | flies | interceptable | in the basket | promise kept "
+              "| safety kept | launch off mm/s (median, max) | contact s (median, max) "
+              "| plan ms (median, p99) |")  # fmt: skip
+        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    system = System("precise", physics)
+    rows: dict[str, dict[str, list]] = {}
+    for scenario in scenarios:
+        row = rows.setdefault(scenario.fly_motion, {"n": [], "ok": [], "in": [], "kept": [],
+                                                    "safe": [], "launch": [], "contact": [],
+                                                    "plan": []})  # fmt: skip
+        start = time.perf_counter()
+        planned = system.plan(scenario)
+        row["n"].append(1)
+        if planned.plan is None:
+            continue
+        row["plan"].append(1e3 * (time.perf_counter() - start))
+        result = system.run(scenario, planned, record=False)
+        row["ok"].append(1)
+        row["in"].append(int(result.in_basket))
+        row["kept"].append(int(result.departures == []))
+        row["safe"].append(int(not SAFETY & set(result.departures or ())))
+        if result.launch_velocity is not None:
+            off = np.subtract(result.launch_velocity, result.planned_launch_velocity)
+            row["launch"].append(1e3 * float(np.linalg.norm(off)))
+        row["contact"].append(planned.plan.contact_time)
+    for motion, row in rows.items():
+        ok = len(row["ok"])
+        contact = _spread(row["contact"], 2)
+        plan = _spread(row["plan"], 0, p99=True)
+        launch = _spread(row["launch"], 1)
+        print(f"| {physics} | {motion} | {len(row['n'])} | {ok} | {sum(row['in'])} of {ok} "
+              f"| {sum(row['kept'])} of {ok} | {sum(row['safe'])} of {ok} | {launch} "
+              f"| {contact} | {plan} |")  # fmt: skip
 
 
 def estimated(scenarios: list[Scenario], physics: str, seed: int) -> None:

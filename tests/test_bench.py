@@ -110,3 +110,10 @@ def test_moving_flies_estimated_plans_from_the_sensor():
               "--estimated")  # fmt: skip
     assert "| planned from the sensor |" in out and "budget 50" in out
     assert "| kinematic | constant | 1 | 1 | 1 of 1 |" in out
+
+
+def test_moving_flies_toss_speeds_prints_a_table_per_throw_speed():
+    """With --toss-speeds, moving_flies.py throws the same tosses at each speed."""
+    out = run("moving_flies.py", "--tosses", "1", "--physics", "kinematic", "--toss-speeds", "1,3")
+    assert "throw speed 1 m/s" in out and "throw speed 3 m/s" in out
+    assert out.count("| kinematic | toss | 1 |") == 2
