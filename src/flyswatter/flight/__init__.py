@@ -9,5 +9,6 @@ interception that will plan against a moving fly reads this layer.
 * :mod:`~flyswatter.flight.motions` -- ``hover``, ``constant`` and ``toss``, and the motion by name;
 * :mod:`~flyswatter.flight.levy` -- a fly's flight: straight segments broken by saccades;
 * :mod:`~flyswatter.flight.sensor` -- noisy, late, sometimes dropped position observations;
-* :mod:`~flyswatter.flight.estimators` -- filterpy's Kalman and IMM filters and their predictions.
+* :mod:`~flyswatter.flight.estimators` -- filterpy's Kalman and IMM filters and their predictions;
+* :mod:`~flyswatter.flight.sightings` -- what a sensor-planned fly's planning saw and aimed at.
 """

@@ -18,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from flyswatter.errors import UnreachableError
+from flyswatter.flight.sightings import Sightings
 from flyswatter.model.ballistics import BallisticSolution
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.model.scenario import ImpactLaw, Scenario
@@ -146,6 +147,9 @@ class Planned:
         replans: for a plan made from the sensor's observations, how many plans were
             committed while the arm waited; None otherwise.
         replan_times_ms: the wall time of each of those planning calls [ms].
+        sightings: for a plan made from the sensor's observations, the observations and
+            every planning call's estimate and aim
+            (:class:`~flyswatter.flight.sightings.Sightings`); None otherwise.
     """
 
     plan: Plan | None
@@ -154,3 +158,4 @@ class Planned:
     reference: bool | None = None
     replans: int | None = None
     replan_times_ms: tuple[float, ...] = ()
+    sightings: Sightings | None = None

@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass, field
 from enum import StrEnum
 
 from flyswatter.errors import Refusal
+from flyswatter.flight.sightings import Sightings
 from flyswatter.safety.promise import Breach, Departure
 from flyswatter.simulation.record import EpisodeRecord
 from flyswatter.trajectories.trajectory import Phase
@@ -97,6 +98,10 @@ class EpisodeResult:
         perturbation: how the executed MuJoCo world differed from the model
             (:meth:`Perturbation.values <flyswatter.physics.perturbation.Perturbation.values>`),
             or None for the nominal world of an unperturbed run.
+        sightings: for a fly planned from the sensor's observations, the observations
+            and every planning call's estimate, aim and verdict
+            (:class:`~flyswatter.flight.sightings.Sightings`: what the viewer, the
+            replays and a bag draw); None otherwise. Not part of the JSON.
         record: the episode record (not part of the JSON).
     """
 
@@ -139,6 +144,7 @@ class EpisodeResult:
     replans: int | None = None
     replan_time_ms: float | None = None
     replan_time_p99_ms: float | None = None
+    sightings: Sightings | None = field(default=None, repr=False, compare=False)
     record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -162,4 +168,5 @@ class EpisodeResult:
         """The JSON-ready fields (everything but the record)."""
         data = asdict(self)
         data.pop("record")
+        data.pop("sightings")
         return data

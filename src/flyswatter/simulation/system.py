@@ -215,6 +215,7 @@ class System:
         return Planned(
             replanned.plan, replanned.refusal, sum(replanned.times_ms), reference=reference,
             replans=replanned.replans, replan_times_ms=replanned.times_ms,
+            sightings=replanned.sightings,
         )  # fmt: skip
 
     def _timed(self, scenario: Scenario, law: ImpactLaw) -> Planned:

@@ -62,6 +62,7 @@ from flyswatter.flight.estimators import (
 )
 from flyswatter.flight.motions import ConstantVelocity, Toss
 from flyswatter.flight.sensor import Observations
+from flyswatter.flight.sightings import PlanningCall, Sightings
 from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.base import Plan
 from flyswatter.planning.precise.intercept import HORIZON, Interception
@@ -92,6 +93,8 @@ class Replanned:
         replans: how many plans were committed (the first one included).
         times_ms: the wall time of each planning call [ms], committed or not.
         departure: when the committed plan leaves the start pose [s] (None: no plan).
+        sightings: the observations and every planning call's estimate and aim, for
+            display (:class:`~flyswatter.flight.sightings.Sightings`).
     """
 
     plan: Plan | None
@@ -99,6 +102,7 @@ class Replanned:
     replans: int
     times_ms: tuple[float, ...]
     departure: float | None
+    sightings: Sightings | None = None
 
 
 def estimator_for(scenario: Scenario, noise: float) -> Estimator:
@@ -180,6 +184,7 @@ class Replanning:
         committed: Plan | None = None
         departure = HORIZON
         replans, times_ms = 0, list[float]()
+        calls, known = list[PlanningCall](), _known_acceleration(scenario)
         last = f"fewer than {MIN_OBSERVATIONS} observations in time to plan"
         for k in range(observations.arrives_at.size):
             estimator.update(float(observations.measured_at[k]), observations.position[k])
@@ -203,6 +208,12 @@ class Replanning:
             times_ms.append(1e3 * (time.perf_counter() - started))
             if plan is not None:
                 committed, departure, replans = plan, leaves, replans + 1
+            contact = None if plan is None else plan.contact_time
+            bound = None if contact is None else prediction_bound(estimator, contact)
+            arrival = float(observations.arrives_at[k])
+            calls.append(PlanningCall.of(estimator, arrival, effect, known, contact, bound,
+                                         committed=plan is not None))  # fmt: skip
+        sightings = Sightings(observations, tuple(calls))
         if committed is None:
             none = UnreachableError(
                 f"no interception of the {scenario.fly_motion} fly from the sensor's "
@@ -210,5 +221,12 @@ class Replanning:
                 Refusal.NO_INTERCEPTION,
                 aims=len(times_ms),
             )
-            return Replanned(None, none, 0, tuple(times_ms), None)
-        return Replanned(committed, None, replans, tuple(times_ms), departure)
+            return Replanned(None, none, 0, tuple(times_ms), None, sightings)
+        return Replanned(committed, None, replans, tuple(times_ms), departure, sightings)
+
+
+def _known_acceleration(scenario: Scenario) -> np.ndarray:
+    """The acceleration the estimator's model knows [m/s^2]: gravity for a toss, else none."""
+    if scenario.fly_motion == "toss":
+        return np.array([0.0, 0.0, scenario.gravity])
+    return np.zeros(3)

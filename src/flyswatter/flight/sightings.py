@@ -1,0 +1,130 @@
+"""What the sensor-driven planning saw and decided, for a person to look at afterwards.
+
+:class:`~flyswatter.planning.precise.replanning.Replanning` plans a moving fly from the
+sensor's observations, at the :data:`~flyswatter.planning.precise.replanning.
+MIN_OBSERVATIONS`-th arrival and then every few more. :class:`Sightings` keeps what it
+worked from and what each planning call decided: the observations themselves and, per
+call, the estimate it planned on (mean position and velocity, position covariance), the
+interception it aimed at (the ball centre on the predicted path at the planned contact)
+with the prediction's bound there, and whether the plan was committed. The viewer, the
+HTML replay and the ROS 2 bag draw it beside the fly's true path (the record's ball
+before the touch); the episode's result carries it (:attr:`~flyswatter.simulation.result.
+EpisodeResult.sightings`), not its JSON. A hovering fly, or one planned on its true path,
+has none.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from flyswatter.flight.estimators import Estimator
+from flyswatter.flight.sensor import Observations
+
+
+@dataclass(frozen=True)
+class PlanningCall:
+    """One planning call of the replanning rule: the estimate it planned on, its aim.
+
+    Attributes:
+        time: when the call's last observation arrived, and planning began [s].
+        effect: when its plan would take effect: ``time`` plus the planning budget [s].
+        estimate_time: the time the estimate is of, its last observation's
+            measurement time [s] (before ``time`` by the sensor's latency).
+        position, velocity: the estimate's mean at ``estimate_time`` [m, m/s, world], (3,).
+        acceleration: the estimator's model's known acceleration [m/s^2], (3,):
+            zero for a ``constant`` fly, gravity for a ``toss``.
+        covariance: the estimate's position covariance at ``estimate_time`` [m^2], (3, 3).
+        aim: the ball centre on the predicted path at the planned contact [m, world],
+            (3,); None when the call's plan was refused.
+        contact_time: the planned contact [s]; None when refused.
+        bound: the prediction's bound at that aim [m] (the waiting ball's margin
+            was widened by it); None when refused.
+        committed: whether the plan was committed in place of the last one.
+    """
+
+    time: float
+    effect: float
+    estimate_time: float
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    covariance: np.ndarray
+    aim: np.ndarray | None
+    contact_time: float | None
+    bound: float | None
+    committed: bool
+
+    @classmethod
+    def of(
+        cls,
+        estimator: Estimator,
+        arrival: float,
+        effect: float,
+        acceleration: np.ndarray,
+        contact_time: float | None,
+        bound: float | None,
+        committed: bool,
+    ) -> PlanningCall:
+        """The call made at ``arrival`` on ``estimator``'s state, aiming at ``contact_time``.
+
+        ``contact_time`` and ``bound`` are None for a call whose plan was refused.
+        """
+        assert estimator.time is not None
+        mean = np.array(estimator.mean, float)
+        call = cls(
+            time=float(arrival),
+            effect=float(effect),
+            estimate_time=float(estimator.time),
+            position=mean[:3],
+            velocity=mean[3:],
+            acceleration=np.array(acceleration, float),
+            covariance=np.array(estimator.covariance[:3, :3], float),
+            aim=None,
+            contact_time=None,
+            bound=None if contact_time is None else bound,
+            committed=committed,
+        )
+        if contact_time is None:
+            return call
+        contact = float(contact_time)
+        aim = call.predicted(np.array([contact]))[0]
+        return PlanningCall(**{**call.__dict__, "aim": aim, "contact_time": contact})
+
+    def predicted(self, times: np.ndarray) -> np.ndarray:
+        """The estimate's predicted path at ``times`` [s], along its model [m], (N, 3)."""
+        dt = np.asarray(times, float)[:, None] - self.estimate_time
+        return self.position + self.velocity * dt + 0.5 * self.acceleration * dt * dt
+
+    @property
+    def sigma(self) -> float:
+        """The estimate's largest position standard deviation at its own time [m]."""
+        return float(np.sqrt(np.linalg.eigvalsh(self.covariance)[-1]))
+
+
+@dataclass(frozen=True)
+class Sightings:
+    """The observations a sensor-planned fly was planned from, and every planning call.
+
+    Attributes:
+        observations: the sensor's observations, in arrival order (all of the planning
+            horizon's, also those that arrived after the last call).
+        calls: the planning calls, in time order, committed or refused.
+    """
+
+    observations: Observations
+    calls: tuple[PlanningCall, ...]
+
+    @property
+    def committed(self) -> PlanningCall | None:
+        """The last committed call: the plan the episode ran (None: none was)."""
+        return next((call for call in reversed(self.calls) if call.committed), None)
+
+    def seen_by(self, t: float) -> Observations:
+        """The observations that had arrived by ``t`` [s]."""
+        return self.observations.arrived_by(t)
+
+    def calls_by(self, t: float) -> tuple[PlanningCall, ...]:
+        """The planning calls begun by ``t`` [s]."""
+        return tuple(call for call in self.calls if call.time <= t)
