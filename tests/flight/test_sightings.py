@@ -12,7 +12,7 @@ from flyswatter.flight.estimators import ConstantVelocityEstimator
 from flyswatter.flight.sensor import Sensor
 from flyswatter.flight.sightings import PlanningCall, Sightings
 from flyswatter.model.scenario import Scenario
-from flyswatter.planning.precise.replanning import BOUND_SIGMAS, MIN_OBSERVATIONS
+from flyswatter.planning.precise.replanning import MIN_OBSERVATIONS
 from helpers.flies import BASKET, constant
 
 
@@ -60,7 +60,10 @@ def test_the_committed_call_aims_where_the_plan_meets_the_ball(far_fly):
                                committed.aim, rtol=0, atol=1e-12)  # fmt: skip
     truth = scenario.motion.state(committed.contact_time)[0]
     assert np.linalg.norm(committed.aim - truth) < committed.bound
-    assert committed.bound >= BOUND_SIGMAS * committed.sigma
+    # the bound is the tube's worse end, from the last observation to the contact
+    ends = result.sightings.bound_along(committed, np.array([committed.estimate_time,
+                                                             committed.contact_time]))  # fmt: skip
+    assert committed.bound == pytest.approx(ends.max())
     assert result.sightings.calls_by(committed.time)[-1] is committed
 
 
@@ -73,7 +76,11 @@ def test_a_call_keeps_the_estimate_it_planned_on():
     call = PlanningCall.of(estimator, 0.26, 0.31, np.zeros(3), None, None, committed=False)
     np.testing.assert_allclose(call.position, estimator.mean[:3])
     np.testing.assert_allclose(call.velocity, estimator.mean[3:])
-    np.testing.assert_allclose(call.covariance, estimator.covariance[:3, :3])
+    np.testing.assert_allclose(call.covariance, estimator.covariance)
+    # its spread grows along the path as the velocity's uncertainty carries it
+    spread = call.spread(np.array([call.estimate_time, call.estimate_time + 0.5]))
+    assert spread[0] == pytest.approx(np.sqrt(np.linalg.eigvalsh(call.covariance[:3, :3])[-1]))
+    assert spread[1] > spread[0]
     assert call.aim is None and call.contact_time is None and call.bound is None
     # the predicted path follows the model: a toss's falls by gravity
     falling = PlanningCall.of(estimator, 0.26, 0.31, np.array([0.0, 0.0, -9.81]), 0.5, 0.01,

@@ -15,11 +15,12 @@ has none.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from flyswatter.flight.estimators import Estimator
+from flyswatter.flight.estimators import Estimator, transition
 from flyswatter.flight.sensor import Observations
 
 
@@ -35,7 +36,8 @@ class PlanningCall:
         position, velocity: the estimate's mean at ``estimate_time`` [m, m/s, world], (3,).
         acceleration: the estimator's model's known acceleration [m/s^2], (3,):
             zero for a ``constant`` fly, gravity for a ``toss``.
-        covariance: the estimate's position covariance at ``estimate_time`` [m^2], (3, 3).
+        covariance: the estimate's state covariance at ``estimate_time``, (6, 6), in the
+            estimators' order (x, y, z, vx, vy, vz) [m^2, m^2/s, m^2/s^2].
         aim: the ball centre on the predicted path at the planned contact [m, world],
             (3,); None when the call's plan was refused.
         contact_time: the planned contact [s]; None when refused.
@@ -80,7 +82,7 @@ class PlanningCall:
             position=mean[:3],
             velocity=mean[3:],
             acceleration=np.array(acceleration, float),
-            covariance=np.array(estimator.covariance[:3, :3], float),
+            covariance=np.array(estimator.covariance, float),
             aim=None,
             contact_time=None,
             bound=None if contact_time is None else bound,
@@ -97,10 +99,18 @@ class PlanningCall:
         dt = np.asarray(times, float)[:, None] - self.estimate_time
         return self.position + self.velocity * dt + 0.5 * self.acceleration * dt * dt
 
-    @property
-    def sigma(self) -> float:
-        """The estimate's largest position standard deviation at its own time [m]."""
-        return float(np.sqrt(np.linalg.eigvalsh(self.covariance)[-1]))
+    def spread(self, times: np.ndarray) -> np.ndarray:
+        """The predicted position's largest standard deviation at ``times`` [s] [m], (N,).
+
+        The estimate's covariance carried along its model, F(dt) P F(dt)^T (a known
+        acceleration adds no uncertainty), its position block's largest eigenvalue.
+        """
+        out = []
+        for dt in np.asarray(times, float) - self.estimate_time:
+            F = transition(float(dt))
+            position = (F @ self.covariance @ F.T)[:3, :3]
+            out.append(math.sqrt(max(float(np.linalg.eigvalsh(position)[-1]), 0.0)))
+        return np.array(out)
 
 
 @dataclass(frozen=True)
@@ -111,10 +121,22 @@ class Sightings:
         observations: the sensor's observations, in arrival order (all of the planning
             horizon's, also those that arrived after the last call).
         calls: the planning calls, in time order, committed or refused.
+        sigmas: the standard deviations the prediction's bound spans (the planner's
+            :data:`~flyswatter.planning.precise.replanning.BOUND_SIGMAS`).
     """
 
     observations: Observations
     calls: tuple[PlanningCall, ...]
+    sigmas: float
+
+    def bound_along(self, call: PlanningCall, times: np.ndarray) -> np.ndarray:
+        """The bound [m] on the true ball's distance from ``call``'s path at ``times`` [s].
+
+        :attr:`sigmas` times its :meth:`~PlanningCall.spread`, (N,): the tube the viewer
+        draws; the planner's bound at the aim (:attr:`PlanningCall.bound`) is its worse end
+        over the span from the last observation to the contact.
+        """
+        return self.sigmas * call.spread(times)
 
     @property
     def committed(self) -> PlanningCall | None:

@@ -11,6 +11,8 @@ One module per concern, so that importing this package costs nothing:
 * :mod:`flyswatter.viewer.scene` -- the 3-D world in a viser server: the UR10
   of :class:`flyswatter.model.robot.SwatterRobot` through Pinocchio's
   ``ViserVisualizer``, ball, basket, ground, base sphere, paths;
+* :mod:`flyswatter.viewer.sightings` -- a sensor-planned fly's true path, observations,
+  estimates with their bound, and each planning call's aim, in the 3-D scene;
 * :mod:`flyswatter.viewer.settings` -- what the panel asks for, and which modes it
   offers (no viser);
 * :mod:`flyswatter.viewer.app` -- the live viewer's panel, gizmos and animation;

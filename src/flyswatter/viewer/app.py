@@ -326,6 +326,7 @@ class ViewerApp:
             self.last_result = result
             if cancel.is_set():
                 return
+            self.scene.show_sightings(result.sightings, result.record)
             if result.status is Status.UNREACHABLE:
                 self.status.content = outcome_markdown(result)
                 return

@@ -88,6 +88,7 @@ def record_episode(server: viser.ViserServer, result: EpisodeResult, rate: float
     scene.place_basket(record.basket)
     scene.set_camera(record.fly, record.basket)
     scene.show_predicted_path(_planned_flight(result))
+    scene.show_sightings(result.sightings, record)
     scene.show_caption(f"{result.mode} mode: {outcome_caption(result)}", record.basket)
     _, indices = frame_indices(record, speed=1.0, rate=rate)
     scene.show_frame(record, int(indices[0]))

@@ -5,7 +5,9 @@ very models the simulator uses (:class:`flyswatter.model.robot.SwatterRobot`): t
 real UR10 meshes of example-robot-data plus the swatter handle and plate.
 Around them: the ground, the faint base sphere the swatter must stay out of,
 the basket, the ball (the fly), and what an episode adds -- the predicted
-path, the ball's trace and the contact point.
+path, the ball's trace and the contact point, and for a fly planned from the
+sensor's observations what its planning saw and decided
+(:mod:`flyswatter.viewer.sightings`).
 
 :class:`SwatScene` is used alike by the live viewer and by the offline
 replays (which record the same calls with viser's scene serializer).
@@ -24,10 +26,12 @@ import viser
 from pinocchio.visualize import ViserVisualizer
 
 from flyswatter.config import WORLD
+from flyswatter.flight.sightings import Sightings
 from flyswatter.model.geometry import Point
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.simulation.record import EpisodeRecord
 from flyswatter.viewer.playback import ball_trace, trace_segments
+from flyswatter.viewer.sightings import SightingsLayer
 
 # Scene node names.
 ROBOT_ROOT = "/robot"
@@ -237,6 +241,7 @@ class SwatScene:
         )
         self._contact_label = scene.add_label(CONTACT_LABEL_NODE, "contact", visible=False)
         self._caption: viser.LabelHandle | None = None
+        self.sightings = SightingsLayer(server)
 
     # -- placements ---------------------------------------------------------
 
@@ -323,8 +328,16 @@ class SwatScene:
             CAPTION_NODE, text, position=tuple(anchor), anchor="bottom-center"
         )
 
+    def show_sightings(self, sightings: Sightings | None, record: EpisodeRecord | None) -> None:
+        """Draw what a sensor-planned fly's planning saw and decided (None: nothing).
+
+        :meth:`show_frame` then draws it as it was at each frame's time.
+        """
+        self.sightings.set(sightings, record)
+
     def clear_episode(self) -> None:
-        """Remove what an episode drew: predicted path, trace, contact, caption."""
+        """Remove what an episode drew: predicted path, trace, contact, caption, sightings."""
+        self.sightings.clear()
         self.show_predicted_path(None)
         self.show_trace(np.zeros((0, 3)))
         self.show_contact(None)
@@ -338,3 +351,4 @@ class SwatScene:
             self.show_trace(ball_trace(record, index))
             hit = 0 <= record.contact_index <= index
             self.show_contact(record.ball_pos[record.contact_index] if hit else None)
+            self.sightings.show_at(float(record.t[index]))

@@ -213,7 +213,7 @@ class Replanning:
             arrival = float(observations.arrives_at[k])
             calls.append(PlanningCall.of(estimator, arrival, effect, known, contact, bound,
                                          committed=plan is not None))  # fmt: skip
-        sightings = Sightings(observations, tuple(calls))
+        sightings = Sightings(observations, tuple(calls), BOUND_SIGMAS)
         if committed is None:
             none = UnreachableError(
                 f"no interception of the {scenario.fly_motion} fly from the sensor's "
