@@ -27,7 +27,14 @@ Topics:
   planned ball path and the ball (a sphere locked to the ``ball`` frame); at
   the first touch, the contact point;
 * ``/flyswatter/plan`` (trajectory_msgs/JointTrajectory): the planned joint
-  trajectory, one point per control period, at t = 0.
+  trajectory, one point per control period, at t = 0;
+* ``/flyswatter/sightings`` (visualization_msgs/MarkerArray, transient-local, its depth
+  the number of arrays: all reach a late subscriber), only for a fly planned from the
+  sensor's observations: the true path, the observations, each planning call's
+  estimate, bound and aim, the committed aim
+  (:func:`flyswatter.export.markers.sightings_markers`).
+
+The markers are built in :mod:`flyswatter.export.markers`.
 """
 
 from __future__ import annotations
@@ -39,12 +46,17 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from flyswatter.config import JOINT_NAMES, WORLD
+from flyswatter.config import JOINT_NAMES
 from flyswatter.errors import RecordError
-from flyswatter.model import ballistics
-
-WORLD_FRAME = "world"
-BALL_FRAME = "ball"
+from flyswatter.export.markers import (
+    BALL_FRAME,
+    WORLD_FRAME,
+    contact_marker,
+    header,
+    nanoseconds,
+    scene_markers,
+    sightings_markers,
+)
 
 
 def bag_folder(path: str | Path) -> Path:
@@ -137,6 +149,12 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
         ]
 
     samples = _one_per_stamp(record.t)
+    sighted = sightings_markers(types, result)  # none for a hovering fly: no topic
+    if sighted:  # every array kept for a subscriber that comes late
+        topics["/flyswatter/sightings"] = (
+            "visualization_msgs/msg/MarkerArray",
+            qos(len(sighted), QosDurability.TRANSIENT_LOCAL),
+        )
     try:
         folder.parent.mkdir(parents=True, exist_ok=True)
         with Writer(folder, version=8, storage_plugin=StoragePlugin.MCAP) as writer:
@@ -149,13 +167,13 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
 
             def write(topic: str, t: float, message) -> None:
                 data_bytes = store.serialize_cdr(message, topics[topic][0])
-                writer.write(connections[topic], _ns(t), data_bytes)
+                writer.write(connections[topic], nanoseconds(t), data_bytes)
 
             write("/robot_description", 0.0, types["std_msgs/msg/String"](data=description))
             pin.framesForwardKinematics(model, data, record.q[0])
             fixed = links(0.0, fixed=True)
             write("/tf_static", 0.0, types["tf2_msgs/msg/TFMessage"](transforms=fixed))
-            write("/flyswatter/markers", 0.0, _scene_markers(types, result))
+            write("/flyswatter/markers", 0.0, scene_markers(types, result))
             if plan is not None:
                 write("/flyswatter/plan", 0.0, _plan_message(types, plan, record.dt))
             for k in samples:
@@ -169,15 +187,13 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
             if record.contact_index >= 0:
                 k = int(record.contact_index)
                 write("/flyswatter/markers", float(record.t[k]),
-                      _contact_marker(types, record))  # fmt: skip
+                      contact_marker(types, record))  # fmt: skip
+            for t, markers in sighted:
+                write("/flyswatter/sightings", t, markers)
     except OSError as exc:
         raise RecordError(f"cannot write {folder}: {exc.strerror}") from exc
     _humble_metadata(folder / "metadata.yaml")
     return folder / f"{folder.name}.mcap"
-
-
-def _ns(t: float) -> int:
-    return round(t * 1e9)
 
 
 def _one_per_stamp(t: np.ndarray) -> np.ndarray:
@@ -199,22 +215,13 @@ def _urdf_joints(urdf: str) -> list[tuple[str, str, str]]:
     return joints
 
 
-def _stamp(types, t: float):
-    ns = _ns(t)
-    return types["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9)
-
-
-def _header(types, t: float, frame: str):
-    return types["std_msgs/msg/Header"](stamp=_stamp(types, t), frame_id=frame)
-
-
 def _transform(types, t: float, parent: str, child: str, placement: pin.SE3):
     x, y, z, w = pin.Quaternion(placement.rotation).coeffs()  # Eigen's order: x, y, z, w
     translation = types["geometry_msgs/msg/Vector3"](*map(float, placement.translation))
     rotation = types["geometry_msgs/msg/Quaternion"](x=float(x), y=float(y), z=float(z),
                                                       w=float(w))  # fmt: skip
     return types["geometry_msgs/msg/TransformStamped"](
-        header=_header(types, t, parent),
+        header=header(types, t, parent),
         child_frame_id=child,
         transform=types["geometry_msgs/msg/Transform"](translation=translation, rotation=rotation),
     )
@@ -222,81 +229,12 @@ def _transform(types, t: float, parent: str, child: str, placement: pin.SE3):
 
 def _joint_state(types, t: float, q: np.ndarray, qd: np.ndarray):
     return types["sensor_msgs/msg/JointState"](
-        header=_header(types, t, ""),
+        header=header(types, t, ""),
         name=list(JOINT_NAMES),
         position=np.asarray(q, dtype=np.float64),
         velocity=np.asarray(qd, dtype=np.float64),
         effort=np.zeros(0, dtype=np.float64),
     )
-
-
-def _point(types, p):
-    return types["geometry_msgs/msg/Point"](x=float(p[0]), y=float(p[1]), z=float(p[2]))
-
-
-def _marker(types, t: float, frame: str, ns: str, kind: int, position, scale, rgba, **extra):
-    pose = types["geometry_msgs/msg/Pose"](
-        position=_point(types, position),
-        orientation=types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
-    )
-    return types["visualization_msgs/msg/Marker"](
-        header=_header(types, t, frame),
-        ns=ns,
-        id=0,
-        type=kind,
-        action=0,
-        pose=pose,
-        scale=types["geometry_msgs/msg/Vector3"](*map(float, scale)),
-        color=types["std_msgs/msg/ColorRGBA"](*map(float, rgba)),
-        lifetime=types["builtin_interfaces/msg/Duration"](sec=0, nanosec=0),
-        frame_locked=extra.get("frame_locked", False),
-        points=extra.get("points", []),
-        colors=[],
-        texture_resource="",
-        texture=types["sensor_msgs/msg/CompressedImage"](
-            header=_header(types, t, ""), format="", data=np.zeros(0, dtype=np.uint8)
-        ),
-        uv_coordinates=[],
-        text="",
-        mesh_resource="",
-        mesh_file=types["visualization_msgs/msg/MeshFile"](
-            filename="", data=np.zeros(0, dtype=np.uint8)
-        ),
-        mesh_use_embedded_materials=False,
-    )
-
-
-def _scene_markers(types, result):
-    """The basket, the planned ball path and the ball, at t = 0."""
-    Marker = types["visualization_msgs/msg/Marker"]
-    radius = WORLD.ball_radius
-    basket = _marker(types, 0.0, WORLD_FRAME, "basket", Marker.CYLINDER,
-                     (*result.basket[:2], 0.005), (2 * WORLD.basket_radius,
-                     2 * WORLD.basket_radius, 0.01), (0.1, 0.2, 0.6, 0.6))  # fmt: skip
-    ball = _marker(types, 0.0, BALL_FRAME, "ball", Marker.SPHERE, (0.0, 0.0, 0.0),
-                   (2 * radius,) * 3, (1.0, 0.85, 0.1, 1.0), frame_locked=True)  # fmt: skip
-    markers = [basket, ball]
-    if result.planned_launch_velocity is not None:
-        fly = np.asarray(result.fly, float)
-        v0 = np.asarray(result.planned_launch_velocity, float)
-        flight, _ = ballistics.landing_point(fly, v0, result.gravity, radius)
-        path = [
-            _point(types, ballistics.position_at(fly, v0, result.gravity, s))
-            for s in np.linspace(0.0, flight, 60)
-        ]
-        markers.append(_marker(types, 0.0, WORLD_FRAME, "planned ball path", Marker.LINE_STRIP,
-                               (0.0, 0.0, 0.0), (0.005, 0.0, 0.0), (0.2, 0.8, 0.3, 0.9),
-                               points=path))  # fmt: skip
-    return types["visualization_msgs/msg/MarkerArray"](markers=markers)
-
-
-def _contact_marker(types, record):
-    Marker = types["visualization_msgs/msg/Marker"]
-    k = int(record.contact_index)
-    t = float(record.t[k])
-    point = _marker(types, t, WORLD_FRAME, "contact", Marker.SPHERE, record.ball_pos[k],
-                    (0.012,) * 3, (0.9, 0.1, 0.1, 1.0))  # fmt: skip
-    return types["visualization_msgs/msg/MarkerArray"](markers=[point])
 
 
 def _plan_message(types, plan, dt: float):
@@ -310,13 +248,13 @@ def _plan_message(types, plan, dt: float):
             accelerations=np.asarray(qdd[i], np.float64),
             effort=np.zeros(0, np.float64),
             time_from_start=types["builtin_interfaces/msg/Duration"](
-                sec=int(_ns(t) // 10**9), nanosec=int(_ns(t) % 10**9)
+                sec=int(nanoseconds(t) // 10**9), nanosec=int(nanoseconds(t) % 10**9)
             ),
         )
         for i, t in enumerate(times)
     ]
     return types["trajectory_msgs/msg/JointTrajectory"](
-        header=_header(types, 0.0, "base_link"), joint_names=list(JOINT_NAMES), points=points
+        header=header(types, 0.0, "base_link"), joint_names=list(JOINT_NAMES), points=points
     )
 
 

@@ -23,6 +23,9 @@ import numpy as np
 from flyswatter.flight.estimators import Estimator, transition
 from flyswatter.flight.sensor import Observations
 
+PATH_POINTS = 40  # points along a call's predicted path, as it is drawn
+REFUSED_SPAN = 0.3  # [s]: a refused call aimed nowhere; its path is drawn this far ahead
+
 
 @dataclass(frozen=True)
 class PlanningCall:
@@ -98,6 +101,14 @@ class PlanningCall:
         """The estimate's predicted path at ``times`` [s], along its model [m], (N, 3)."""
         dt = np.asarray(times, float)[:, None] - self.estimate_time
         return self.position + self.velocity * dt + 0.5 * self.acceleration * dt * dt
+
+    def path_times(self, points: int = PATH_POINTS) -> np.ndarray:
+        """Times [s] along the predicted path as it is drawn: from the estimate to the aim.
+
+        A refused call aimed nowhere: its path runs :data:`REFUSED_SPAN` ahead.
+        """
+        stop = self.estimate_time + REFUSED_SPAN if self.contact_time is None else self.contact_time
+        return np.linspace(self.estimate_time, max(stop, self.estimate_time), points)
 
     def spread(self, times: np.ndarray) -> np.ndarray:
         """The predicted position's largest standard deviation at ``times`` [s] [m], (N,).

@@ -53,8 +53,6 @@ AIM_RADIUS = 0.012  # [m]
 COMMITTED_COLOR = (120, 60, 220)
 COMMITTED_RADIUS = 0.02  # [m]
 BOUND_OPACITY = 0.2
-ESTIMATE_POINTS = 40  # points along the estimate's predicted path
-REFUSED_SPAN = 0.3  # [s]: a refused call's predicted path is drawn this far ahead
 MAX_TRUE_PATH_POINTS = 240
 
 
@@ -66,17 +64,6 @@ def true_path(record: EpisodeRecord, max_points: int = MAX_TRUE_PATH_POINTS) -> 
     if picked[-1] != end:
         picked.append(end)
     return record.ball_pos[picked]
-
-
-def estimate_times(call: PlanningCall, points: int = ESTIMATE_POINTS) -> np.ndarray:
-    """Times [s] along ``call``'s predicted path, from its estimate to its planned contact.
-
-    A refused call aimed nowhere: its path is drawn :data:`REFUSED_SPAN` ahead.
-    """
-    stop = call.contact_time
-    if stop is None:
-        stop = call.estimate_time + REFUSED_SPAN
-    return np.linspace(call.estimate_time, max(stop, call.estimate_time), points)
 
 
 def tube_mesh(centres: np.ndarray, radii: np.ndarray) -> trimesh.Trimesh:
@@ -168,7 +155,7 @@ class SightingsLayer:
 
     def _draw_estimate(self, sightings: Sightings, call: PlanningCall) -> None:
         """The call's predicted path and the tube of its bound along it."""
-        times = estimate_times(call)
+        times = call.path_times()
         path = call.predicted(times)
         scene = self.server.scene
         scene.add_line_segments(
