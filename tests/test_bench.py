@@ -110,3 +110,39 @@ def test_moving_flies_estimated_plans_from_the_sensor():
               "--estimated")  # fmt: skip
     assert "| planned from the sensor |" in out and "budget 50" in out
     assert "| kinematic | constant | 1 | 1 | 1 of 1 |" in out
+
+
+def test_moving_fly_curves_writes_its_cells_and_curves(tmp_path):
+    """moving_fly_curves.py sweeps a tiny grid: a row a cell in its table and its CSV, and a PNG."""
+    import csv
+
+    out, png = tmp_path / "cells.csv", tmp_path / "curves.png"
+    text = run("moving_fly_curves.py", "--speeds", "0.2,0.4", "--noise-mm", "3", "--n", "1",
+               "--out", str(out), "--png", str(png))  # fmt: skip
+    assert "| 0.2 | 3 | 1 |" in text and "| 0.4 | 3 | 1 |" in text
+    rows = list(csv.DictReader(out.open()))
+    assert [(row["speed"], row["noise_mm"], row["flies"]) for row in rows] == [
+        ("0.2", "3.0", "1"), ("0.4", "3.0", "1")
+    ]  # fmt: skip
+    for row in rows:  # in the basket over interceptable, none when nothing is interceptable
+        ok, landed = int(row["interceptable"]), int(row["in_basket"])
+        assert landed <= int(row["planned"]) <= ok
+        assert row["success"] == ("" if ok == 0 else f"{landed / ok:.4f}")
+    assert png.read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
+
+
+def test_moving_fly_curves_refuses_a_bad_grid_in_one_line(tmp_path):
+    """A value that is no speed exits 2 with one line, before any fly is planned."""
+    import subprocess
+    import sys
+
+    from helpers.scripts import ROOT
+
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "bench/moving_fly_curves.py"), "--speeds", "0.3,-1",
+         "--out", str(tmp_path / "c.csv"), "--png", str(tmp_path / "c.png")],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 2
+    assert len(done.stderr.strip().splitlines()) == 1 and "--speeds" in done.stderr
+    assert not list(tmp_path.iterdir())
