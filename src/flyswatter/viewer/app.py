@@ -1,8 +1,10 @@
 """The live viewer behind ``flyswatter view``: place the fly and the basket, swat, watch.
 
 The panel holds the scenario (fly and basket as number inputs, kept in sync
-with draggable gizmos in the scene), the mode, gravity, impact model and physics, the
-Swat and Reset buttons and the playback speed. Swat plans, draws the
+with draggable gizmos in the scene; the fly hovering, or a ``constant`` or ``toss`` fly
+at a velocity, planned from what a sensor sees of it and drawn with what its planning
+saw and decided, :mod:`flyswatter.viewer.sightings`), the mode, gravity, impact model
+and physics, the Swat and Reset buttons and the playback speed. Swat plans, draws the
 predicted ball path at once, simulates, then animates the episode in real
 time (arm, ball, trace, contact point) and shows the outcome and the plots.
 Whatever the input, the panel says what happened: invalid placements,
@@ -38,6 +40,7 @@ from flyswatter.simulation.system import System
 from flyswatter.viewer import plots
 from flyswatter.viewer.playback import (
     DISPLAY_RATE,
+    launch_point,
     outcome_markdown,
     predicted_path,
     problem_markdown,
@@ -45,10 +48,11 @@ from flyswatter.viewer.playback import (
     sample_index,
 )
 from flyswatter.viewer.scene import SwatScene
-from flyswatter.viewer.settings import Settings, mode_availability
+from flyswatter.viewer.settings import FLY_MOTIONS, Settings, mode_availability
 
 DEFAULT_FLY = (0.63, 0.63, 0.63)  # [m], a case of the report that seed mode lands
 DEFAULT_BASKET = (3.0, -2.0)  # [m], x and y; the basket stands on z = 0
+DEFAULT_VELOCITY = (0.0, -0.3, 0.0)  # [m/s]: a moving fly's, when one is chosen
 POSITION_STEP = 0.01  # [m] of the number inputs
 POSITION_DECIMALS = 3  # gizmo positions are rounded to this in the inputs
 GRAVITY_STEP = 0.1  # [m/s^2]
@@ -114,6 +118,13 @@ class ViewerApp:
             self.basket_input = gui.add_vector2(
                 "Basket [m]", DEFAULT_BASKET, step=POSITION_STEP, hint="basket centre x, y (z = 0)"
             )
+            self.motion_input = gui.add_dropdown(
+                "Fly motion", FLY_MOTIONS, initial_value="hover",
+                hint="a moving fly is planned from a 100 Hz sensor's noisy observations",
+            )  # fmt: skip
+            self.velocity_input = gui.add_vector3(
+                "Fly velocity [m/s]", DEFAULT_VELOCITY, step=POSITION_STEP, disabled=True
+            )
             self.mode_input = gui.add_dropdown("Mode", MODES, initial_value=self._default_mode())
             self.gravity_input = gui.add_number(
                 "Gravity [m/s²]", WORLD.default_gravity, step=GRAVITY_STEP, hint="z, negative"
@@ -140,10 +151,12 @@ class ViewerApp:
         self.fly_input.on_update(lambda _: self._input_moved())
         self.basket_input.on_update(lambda _: self._input_moved())
         for handle in (
-            self.mode_input, self.gravity_input, self.restitution_input, self.physics_input
+            self.mode_input, self.gravity_input, self.restitution_input, self.physics_input,
+            self.velocity_input,
         ):  # fmt: skip
             handle.on_update(lambda _: self._placement_changed())
         self.impact_input.on_update(lambda _: self._impact_changed())
+        self.motion_input.on_update(lambda _: self._motion_changed())
         self.swat_button.on_click(lambda _: self.swat())
         self.reset_button.on_click(lambda _: self.reset())
 
@@ -178,6 +191,8 @@ class ViewerApp:
             impact=str(self.impact_input.value),
             restitution=float(self.restitution_input.value),
             physics=str(self.physics_input.value),
+            fly_motion=str(self.motion_input.value),
+            fly_velocity=tuple(float(v) for v in self.velocity_input.value),  # type: ignore[arg-type]
         )
 
     def _planner(self, mode: str) -> Planner:
@@ -239,6 +254,10 @@ class ViewerApp:
         self.restitution_input.disabled = self.impact_input.value != "mirror"
         self._placement_changed()
 
+    def _motion_changed(self) -> None:
+        self.velocity_input.disabled = self.motion_input.value == "hover"
+        self._placement_changed()
+
     def _placement_changed(self) -> None:
         """Any setting changed: stop the episode on screen, show the new set-up."""
         with self._command_lock:
@@ -282,6 +301,9 @@ class ViewerApp:
                 self.restitution_input.value = 1.0
                 self.restitution_input.disabled = True
                 self.physics_input.value = DEFAULT_PHYSICS
+                self.motion_input.value = "hover"
+                self.velocity_input.value = DEFAULT_VELOCITY
+                self.velocity_input.disabled = True
                 self.speed_input.value = 1.0
                 self.fly_gizmo.position = DEFAULT_FLY
                 self.basket_gizmo.position = (*DEFAULT_BASKET, 0.0)
@@ -316,10 +338,13 @@ class ViewerApp:
             planner = self._planner(settings.mode)
             self.status.content = "Planning…"
             self.scene.clear_episode()
-            system = System(settings.mode, settings.physics, planner=planner)
+            system = System(
+                settings.mode, settings.physics, planner=planner, sensor=settings.sensor()
+            )
             planned = system.plan(scenario)  # a refusal: the result gives its reason
             if planned.plan is not None:
-                path = predicted_path(scenario.fly, planned.plan.ballistic, scenario.gravity)
+                start = launch_point(scenario.fly, planned.sightings)
+                path = predicted_path(start, planned.plan.ballistic, scenario.gravity)
                 self.scene.show_predicted_path(path)
             self.status.content = "Simulating…"
             result = system.run(scenario, planned)

@@ -28,6 +28,7 @@ from flyswatter.simulation.result import EpisodeResult
 from flyswatter.viewer.playback import (
     DISPLAY_RATE,
     frame_indices,
+    launch_point,
     outcome_caption,
     predicted_path,
 )
@@ -66,8 +67,9 @@ def _planned_flight(result: EpisodeResult) -> np.ndarray | None:
     # The plan's flight time is not in the result; the flight ends where the
     # ball reaches the basket's height (z = 0), which is what the plan aimed at.
     velocity = np.asarray(result.planned_launch_velocity, float)
-    flight_time = time_to_height(record.fly, velocity, result.gravity, float(record.basket[2]))
-    return predicted_path(record.fly, BallisticSolution(flight_time, velocity), result.gravity)
+    start = launch_point(record.fly, result.sightings)
+    flight_time = time_to_height(start, velocity, result.gravity, float(record.basket[2]))
+    return predicted_path(start, BallisticSolution(flight_time, velocity), result.gravity)
 
 
 def record_episode(server: viser.ViserServer, result: EpisodeResult, rate: float = DISPLAY_RATE):

@@ -8,9 +8,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import cast
 
-from flyswatter.model.scenario import ImpactKind, ImpactModel, Scenario
+import numpy as np
+
+from flyswatter.flight.sensor import Sensor
+from flyswatter.model.scenario import ImpactKind, ImpactModel, Scenario, check_gravity
 from flyswatter.simulation.registry import DEFAULT_PHYSICS, MODES
 from flyswatter.simulation.system import System
+
+FLY_MOTIONS = ("hover", "constant", "toss")  # the panel's: the motions planned from a sensor
 
 
 @dataclass(frozen=True)
@@ -25,6 +30,9 @@ class Settings:
         impact: "transfer" or "mirror".
         restitution: restitution of the mirror model.
         physics: the backend's name (flyswatter.simulation.registry.PHYSICS).
+        fly_motion: ``hover``, or a ``constant`` or ``toss`` fly (:data:`FLY_MOTIONS`),
+            planned from what the default sensor sees of it.
+        fly_velocity: a moving fly's velocity at t = 0 [m/s, world].
     """
 
     fly: tuple[float, float, float]
@@ -34,6 +42,8 @@ class Settings:
     impact: str
     restitution: float
     physics: str = DEFAULT_PHYSICS
+    fly_motion: str = "hover"
+    fly_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def scenario(self) -> Scenario:
         """The validated scenario.
@@ -41,12 +51,24 @@ class Settings:
         Raises:
             InvalidScenarioError: with the reason, for input SPEC.md rules out.
         """
+        motion = None
+        if self.fly_motion != "hover":
+            from flyswatter.flight.motions import make_motion
+
+            velocity = np.array(self.fly_velocity, float)
+            motion = make_motion(self.fly_motion, np.array(self.fly, float), velocity=velocity,
+                                 gravity=check_gravity(self.gravity))  # fmt: skip
         return Scenario(
             self.fly,
             self.basket,
             self.gravity,
             ImpactModel(cast(ImpactKind, self.impact), self.restitution),
+            motion,
         )
+
+    def sensor(self) -> Sensor | None:
+        """The sensor a moving fly is planned from (the default one); None for a hover."""
+        return None if self.fly_motion == "hover" else Sensor()
 
 
 def mode_availability() -> dict[str, str | None]:
