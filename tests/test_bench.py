@@ -98,20 +98,6 @@ def test_perturbed_worlds_prints_a_row_per_world():
         assert row in out
 
 
-def test_moving_flies_prints_each_motion():
-    """moving_flies.py plans constant flies and tosses on their true paths and runs them."""
-    out = run("moving_flies.py", "--constant", "1", "--tosses", "1", "--physics", "kinematic")
-    assert "| kinematic | constant | 1 |" in out and "| kinematic | toss | 1 |" in out
-
-
-def test_moving_flies_estimated_plans_from_the_sensor():
-    """With --estimated, moving_flies.py plans each fly from the sensor's observations."""
-    out = run("moving_flies.py", "--constant", "1", "--tosses", "0", "--physics", "kinematic",
-              "--estimated")  # fmt: skip
-    assert "| planned from the sensor |" in out and "budget 50" in out
-    assert "| kinematic | constant | 1 | 1 | 1 of 1 |" in out
-
-
 def test_moving_fly_curves_writes_its_cells_and_curves(tmp_path):
     """moving_fly_curves.py sweeps a tiny grid: a row a cell in its table and its CSV, and a PNG."""
     import csv
@@ -146,3 +132,17 @@ def test_moving_fly_curves_refuses_a_bad_grid_in_one_line(tmp_path):
     assert done.returncode == 2
     assert len(done.stderr.strip().splitlines()) == 1 and "--speeds" in done.stderr
     assert not list(tmp_path.iterdir())
+
+
+def test_moving_flies_prints_each_motion():
+    """moving_flies.py plans constant flies and tosses on their true paths and runs them."""
+    out = run("moving_flies.py", "--constant", "1", "--tosses", "1", "--physics", "kinematic")
+    assert "| kinematic | constant | 1 |" in out and "| kinematic | toss | 1 |" in out
+
+
+def test_moving_flies_estimated_plans_from_the_sensor():
+    """With --estimated, moving_flies.py plans each fly from the sensor's observations."""
+    out = run("moving_flies.py", "--constant", "1", "--tosses", "0", "--physics", "kinematic",
+              "--estimated")  # fmt: skip
+    assert "| planned from the sensor |" in out and "budget 50" in out
+    assert "| kinematic | constant | 1 | 1 | 1 of 1 |" in out

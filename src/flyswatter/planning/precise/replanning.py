@@ -158,6 +158,13 @@ def prediction_bound(estimator: Estimator, contact: float) -> float:
     return BOUND_SIGMAS * math.sqrt(worst)
 
 
+def _known_acceleration(scenario: Scenario) -> np.ndarray:
+    """The acceleration the estimator's model knows [m/s^2]: gravity for a toss, else none."""
+    if scenario.fly_motion == "toss":
+        return np.array([0.0, 0.0, scenario.gravity])
+    return np.zeros(3)
+
+
 class Replanning:
     """The interception from the sensor's observations (see the module).
 
@@ -223,10 +230,3 @@ class Replanning:
             )
             return Replanned(None, none, 0, tuple(times_ms), None, sightings)
         return Replanned(committed, None, replans, tuple(times_ms), departure, sightings)
-
-
-def _known_acceleration(scenario: Scenario) -> np.ndarray:
-    """The acceleration the estimator's model knows [m/s^2]: gravity for a toss, else none."""
-    if scenario.fly_motion == "toss":
-        return np.array([0.0, 0.0, scenario.gravity])
-    return np.zeros(3)
