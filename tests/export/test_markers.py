@@ -117,3 +117,18 @@ def test_a_hovering_fly_has_no_sightings_topic(system: System, tmp_path):
     result = system.run(scenario, planned)
     connections, _ = _read(write_bag(result, planned.plan, tmp_path / "hover.mcap"))
     assert TOPIC not in connections and "/flyswatter/markers" in connections
+
+
+def test_swat_record_mcap_of_a_moving_fly_writes_the_sightings(tmp_path, capsys):
+    """`flyswatter swat --fly-motion constant ... --record run.mcap`: the bag has the topic."""
+    from flyswatter.cli import main
+
+    args = ["swat", "--fly", "0.6", "0.5", "0.6", "--basket", "2", "-2", "0",
+            "--fly-motion", "constant", "--fly-velocity", "0", "-0.3", "0"]  # fmt: skip
+    assert main([*args, "--record", str(tmp_path / "run.mcap")]) == 0
+    capsys.readouterr()
+    connections, messages = _read(tmp_path / "run" / "run.mcap")
+    assert connections[TOPIC].msgtype == "visualization_msgs/msg/MarkerArray"
+    assert {m.ns for _, array in messages[TOPIC] for m in array.markers} == set(
+        SIGHTINGS_NAMESPACES
+    )
