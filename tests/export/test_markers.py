@@ -132,3 +132,21 @@ def test_swat_record_mcap_of_a_moving_fly_writes_the_sightings(tmp_path, capsys)
     assert {m.ns for _, array in messages[TOPIC] for m in array.markers} == set(
         SIGHTINGS_NAMESPACES
     )
+
+
+def test_a_refused_fly_shows_every_call_and_no_true_path(system: System, tmp_path):
+    """A fly no plan from the observations meets: its record is one sample, so no true
+    path; every planning call, none committed, and the last observations at the last call."""
+    scenario = constant((2.2, 0.0, 0.6), (0.4, 0.0, 0.0))  # beyond the reach, flying away
+    result = system.run(scenario)
+    assert result.status == "unreachable" and result.sightings.calls
+    calls = result.sightings.calls
+    _, messages = _read(write_bag(result, None, tmp_path / "refused.mcap"))
+    arrays = messages[TOPIC]
+    assert len(arrays) == len(calls) + 1
+    namespaces = {m.ns for _, array in arrays for m in array.markers}
+    assert namespaces == {"observations", "estimate"}
+    stamp, last = arrays[-1]
+    assert stamp == round(calls[-1].time * 1e9)
+    np.testing.assert_allclose(_xyz(last.markers[0].points),
+                               result.sightings.seen_by(calls[-1].time).position)  # fmt: skip

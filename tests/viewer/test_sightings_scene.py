@@ -180,3 +180,16 @@ def test_clearing_the_episode_removes_the_sightings(far_fly: EpisodeResult):
         messages, _ = _decode(serializer.serialize())
     removed = {m["name"] for _, m in messages if m["type"] == "RemoveSceneNodeMessage"}
     assert set(sightings.NODES) <= removed
+
+
+def test_a_refused_fly_is_drawn_whole_without_a_true_path(system: System):
+    """A fly no plan from the observations meets has a one-sample record: every
+    observation and the last call's estimate are drawn at once, no aim, no true path."""
+    result = system.run(constant((2.2, 0.0, 0.6), (0.4, 0.0, 0.0)))
+    assert result.status == "unreachable" and result.sightings.committed is None
+    messages, buffers = _drawn(result, 0)
+    names = {m.get("name") for _, m in messages}
+    assert {sightings.OBSERVATIONS_NODE, sightings.ESTIMATE_NODE} <= names
+    assert not names & {sightings.TRUE_PATH_NODE, sightings.AIMS_NODE, sightings.COMMITTED_NODE}
+    dots = _last(messages, buffers, sightings.OBSERVATIONS_NODE, "PointCloudMessage")
+    assert len(dots["points"]) // 3 == len(result.sightings.observations.measured_at)

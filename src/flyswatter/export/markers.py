@@ -16,6 +16,8 @@ Built on a rosbags typestore's types (``types``: the message classes by name) fo
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from flyswatter.config import WORLD
@@ -132,6 +134,8 @@ def sightings_markers(types, result) -> list[tuple[float, object]]:
     """The sightings of ``result`` as (time [s], MarkerArray), in time order (see the module).
 
     Empty for a result without sightings (a hovering fly, a fly planned on its true path).
+    A refused fly's record is its one waiting sample: no true path, every call, and the
+    last observations at the last call's time.
     """
     sightings, record = result.sightings, result.record
     if sightings is None or record is None or len(record) == 0:
@@ -141,7 +145,8 @@ def sightings_markers(types, result) -> list[tuple[float, object]]:
     origin = (0.0, 0.0, 0.0)
     touched = record.contact_index >= 0
     end = int(record.contact_index) if touched else len(record) - 1
-    until = float(record.t[end])
+    refused = len(record) == 1
+    until = math.inf if refused else float(record.t[end])
 
     def dots(t: float):
         seen = sightings.seen_by(t).position
@@ -149,11 +154,13 @@ def sightings_markers(types, result) -> list[tuple[float, object]]:
                       (OBSERVATION_SIZE, OBSERVATION_SIZE, 0.0), OBSERVATION_RGBA,
                       points=[point(types, p) for p in seen])  # fmt: skip
 
-    truth = [point(types, p) for p in record.ball_pos[: end + 1]]
-    out: list[tuple[float, object]] = [(0.0, Array(markers=[
-        marker(types, 0.0, WORLD_FRAME, "true path", Marker.LINE_STRIP, origin,
-               (LINE_WIDTH, 0.0, 0.0), TRUE_PATH_RGBA, points=truth),
-    ]))]  # fmt: skip
+    out: list[tuple[float, object]] = []
+    if not refused:
+        truth = [point(types, p) for p in record.ball_pos[: end + 1]]
+        out.append((0.0, Array(markers=[
+            marker(types, 0.0, WORLD_FRAME, "true path", Marker.LINE_STRIP, origin,
+                   (LINE_WIDTH, 0.0, 0.0), TRUE_PATH_RGBA, points=truth),
+        ])))  # fmt: skip
     for index, call in enumerate(sightings.calls):
         if call.time > until:
             break
@@ -173,5 +180,7 @@ def sightings_markers(types, result) -> list[tuple[float, object]]:
             markers.append(marker(types, call.time, WORLD_FRAME, "bound", Marker.SPHERE,
                                   call.aim, (diameter,) * 3, BOUND_RGBA))  # fmt: skip
         out.append((call.time, Array(markers=markers)))
+    if refused:
+        until = sightings.calls[-1].time if sightings.calls else 0.0
     out.append((until, Array(markers=[dots(until)])))
     return out
