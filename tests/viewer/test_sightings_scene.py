@@ -139,15 +139,15 @@ def test_the_drawing_follows_the_episodes_time(far_fly: EpisodeResult):
 def test_the_planned_flight_starts_at_the_committed_aim(far_fly: EpisodeResult):
     """The replay's planned ball path leaves from where the plan met the ball on its
     prediction, not from the fly's start."""
-    from flyswatter.viewer import playback
+    from flyswatter.flight.sightings import launch_point
 
     aim = far_fly.sightings.committed.aim
-    np.testing.assert_array_equal(playback.launch_point(far_fly.record.fly, far_fly.sightings), aim)
+    np.testing.assert_array_equal(launch_point(far_fly.record.fly, far_fly.sightings), aim)
     flight = replay._planned_flight(far_fly)
     assert flight is not None
     np.testing.assert_allclose(flight[0], aim)
     assert flight[-1][2] == pytest.approx(far_fly.record.basket[2], abs=1e-9)
-    np.testing.assert_array_equal(playback.launch_point(far_fly.record.fly, None),
+    np.testing.assert_array_equal(launch_point(far_fly.record.fly, None),
                                   far_fly.record.fly)  # fmt: skip
 
 

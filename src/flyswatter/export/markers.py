@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from flyswatter.config import WORLD
+from flyswatter.flight.sightings import launch_point
 from flyswatter.model import ballistics
 
 WORLD_FRAME = "world"
@@ -107,7 +108,7 @@ def scene_markers(types, result):
                   (2 * radius,) * 3, (1.0, 0.85, 0.1, 1.0), frame_locked=True)  # fmt: skip
     markers = [basket, ball]
     if result.planned_launch_velocity is not None:
-        fly = np.asarray(result.fly, float)
+        fly = launch_point(result.fly, result.sightings)  # a moving fly's: where it was met
         v0 = np.asarray(result.planned_launch_velocity, float)
         flight, _ = ballistics.landing_point(fly, v0, result.gravity, radius)
         path = [

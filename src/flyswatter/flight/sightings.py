@@ -161,3 +161,15 @@ class Sightings:
     def calls_by(self, t: float) -> tuple[PlanningCall, ...]:
         """The planning calls begun by ``t`` [s]."""
         return tuple(call for call in self.calls if call.time <= t)
+
+
+def launch_point(fly, sightings: Sightings | None) -> np.ndarray:
+    """Where the planned flight starts [m, world]: the fly, or the committed aim.
+
+    For a fly planned from the sensor's observations the launch is from the ball centre
+    on the committed estimate's predicted path at the planned contact, not from its start.
+    """
+    committed = None if sightings is None else sightings.committed
+    if committed is None or committed.aim is None:
+        return np.asarray(fly, float)
+    return np.asarray(committed.aim, float)

@@ -26,6 +26,7 @@ import viser
 
 from flyswatter.config import WORLD, PreciseConfig, SeedConfig
 from flyswatter.errors import FlyswatterError
+from flyswatter.flight.sightings import launch_point
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.model.scenario import IMPACT_KINDS
 from flyswatter.planning.base import Planner
@@ -40,7 +41,6 @@ from flyswatter.simulation.system import System
 from flyswatter.viewer import plots
 from flyswatter.viewer.playback import (
     DISPLAY_RATE,
-    launch_point,
     outcome_markdown,
     predicted_path,
     problem_markdown,

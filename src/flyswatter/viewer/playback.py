@@ -13,7 +13,6 @@ import math
 import numpy as np
 
 from flyswatter.config import WORLD
-from flyswatter.flight.sightings import Sightings
 from flyswatter.model.ballistics import BallisticSolution, position_at
 from flyswatter.model.geometry import Point
 from flyswatter.simulation.record import EpisodeRecord
@@ -91,18 +90,6 @@ def predicted_path(
     """
     elapsed = np.linspace(0.0, ballistic.flight_time, points)
     return position_at(np.asarray(fly, float), ballistic.launch_velocity, gravity, elapsed)
-
-
-def launch_point(fly: Point, sightings: Sightings | None) -> np.ndarray:
-    """Where the planned flight starts [m, world]: the fly, or the committed aim.
-
-    For a fly planned from the sensor's observations the launch is from the ball centre
-    on the committed estimate's predicted path at the planned contact, not from its start.
-    """
-    committed = None if sightings is None else sightings.committed
-    if committed is None or committed.aim is None:
-        return np.asarray(fly, float)
-    return np.asarray(committed.aim, float)
 
 
 def ball_trace(record: EpisodeRecord, index: int, max_points: int = MAX_TRACE_POINTS) -> np.ndarray:

@@ -23,12 +23,12 @@ import numpy as np
 import viser
 
 from flyswatter.errors import FlyswatterError
+from flyswatter.flight.sightings import launch_point
 from flyswatter.model.ballistics import BallisticSolution, time_to_height
 from flyswatter.simulation.result import EpisodeResult
 from flyswatter.viewer.playback import (
     DISPLAY_RATE,
     frame_indices,
-    launch_point,
     outcome_caption,
     predicted_path,
 )
