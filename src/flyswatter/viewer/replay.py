@@ -23,6 +23,7 @@ import numpy as np
 import viser
 
 from flyswatter.errors import FlyswatterError
+from flyswatter.flight.sightings import launch_point
 from flyswatter.model.ballistics import BallisticSolution, time_to_height
 from flyswatter.simulation.result import EpisodeResult
 from flyswatter.viewer.playback import (
@@ -66,8 +67,9 @@ def _planned_flight(result: EpisodeResult) -> np.ndarray | None:
     # The plan's flight time is not in the result; the flight ends where the
     # ball reaches the basket's height (z = 0), which is what the plan aimed at.
     velocity = np.asarray(result.planned_launch_velocity, float)
-    flight_time = time_to_height(record.fly, velocity, result.gravity, float(record.basket[2]))
-    return predicted_path(record.fly, BallisticSolution(flight_time, velocity), result.gravity)
+    start = launch_point(record.fly, result.sightings)
+    flight_time = time_to_height(start, velocity, result.gravity, float(record.basket[2]))
+    return predicted_path(start, BallisticSolution(flight_time, velocity), result.gravity)
 
 
 def record_episode(server: viser.ViserServer, result: EpisodeResult, rate: float = DISPLAY_RATE):
@@ -88,6 +90,7 @@ def record_episode(server: viser.ViserServer, result: EpisodeResult, rate: float
     scene.place_basket(record.basket)
     scene.set_camera(record.fly, record.basket)
     scene.show_predicted_path(_planned_flight(result))
+    scene.show_sightings(result.sightings, record)
     scene.show_caption(f"{result.mode} mode: {outcome_caption(result)}", record.basket)
     _, indices = frame_indices(record, speed=1.0, rate=rate)
     scene.show_frame(record, int(indices[0]))
