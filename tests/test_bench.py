@@ -153,3 +153,11 @@ def test_moving_flies_toss_speeds_prints_a_table_per_throw_speed():
     out = run("moving_flies.py", "--tosses", "1", "--physics", "kinematic", "--toss-speeds", "1,3")
     assert "throw speed 1 m/s" in out and "throw speed 3 m/s" in out
     assert out.count("| kinematic | toss | 1 |") == 2
+
+
+def test_levy_straight_prints_a_share_per_speed_and_window():
+    """levy_straight.py measures how often a levy fly keeps its line for a window."""
+    out = run("levy_straight.py", "--flies", "3", "--instants", "5", "--speeds", "0.3,2",
+              "--windows", "0.2,0.5")  # fmt: skip
+    assert "| speed [m/s] | straight for 0.2 s | straight for 0.5 s |" in out
+    assert out.count(" % |") == 2 and "| 0.3 |" in out and "| 2 |" in out
