@@ -160,4 +160,4 @@ def test_levy_straight_prints_a_share_per_speed_and_window():
     out = run("levy_straight.py", "--flies", "3", "--instants", "5", "--speeds", "0.3,2",
               "--windows", "0.2,0.5")  # fmt: skip
     assert "| speed [m/s] | straight for 0.2 s | straight for 0.5 s |" in out
-    assert out.count(" % |") == 2 and "| 0.3 |" in out and "| 2 |" in out
+    assert out.count(" % |") == 4 and "| 0.3 |" in out and "| 2 |" in out  # 2 speeds x 2
