@@ -1,7 +1,8 @@
 """The replanning's hold (flyswatter.planning.precise.replanning): a plan whose prediction's
 bound at contact is wide keeps the arm waiting for a better estimate, the earliest plan
-is committed once the bound is narrow enough, or at once where no later plan exists; and
-a constant fly's estimator keeps what the observations tell of its velocity."""
+is committed once the bound is narrow enough, or at once where no later plan exists; each
+step's scan of aims starts near the last earliest contact; refused steps back off; and a
+constant fly's estimator keeps what the observations tell of its velocity."""
 
 from __future__ import annotations
 
@@ -13,9 +14,10 @@ import pytest
 
 from flyswatter.errors import Refusal, UnreachableError
 from flyswatter.flight.sensor import Sensor
-from flyswatter.planning.precise.intercept import HORIZON
+from flyswatter.planning.precise.intercept import AIM_STEP, HORIZON
 from flyswatter.planning.precise.replanning import (
     COMMIT_BOUND,
+    MAX_GAP,
     MIN_OBSERVATIONS,
     PLANNING_BUDGET,
     REPLAN_EVERY,
@@ -31,18 +33,23 @@ LEAD = 0.6  # [s]: the stub's contact after the arm may leave
 
 
 class StubInterception:
-    """An interception that plans a contact LEAD after the earliest start, up to ``latest``,
-    and keeps each call's earliest start and the prediction's bound at its contact."""
+    """An interception that plans a contact LEAD after the earliest start (or at its first
+    aim, if later), up to ``latest``, and keeps each call's earliest start, the
+    prediction's bound at its contact and its first aim."""
 
     def __init__(self, latest: float = math.inf) -> None:
         self.latest, self.calls = latest, list[tuple[float, float]]()
+        self.scans = list[float]()  # each call's first aim
+        self.refused = list[tuple[float, float]]()  # each refused call's (start, first aim)
 
-    def intercept(self, aimed, law, earliest_start, uncertainty):
+    def intercept(self, aimed, law, earliest_start, uncertainty, first_aim):
         if earliest_start > self.latest:
+            self.refused.append((earliest_start, first_aim))
             raise UnreachableError("out of reach", Refusal.NO_INTERCEPTION, aims=1)
-        contact = earliest_start + LEAD
+        contact = max(earliest_start + LEAD, first_aim)
         self.calls.append((earliest_start, uncertainty(contact)))
-        return SimpleNamespace(contact_time=contact), earliest_start
+        self.scans.append(first_aim)
+        return SimpleNamespace(contact_time=contact), contact - LEAD
 
 
 def replan(stub: StubInterception):
@@ -90,3 +97,29 @@ def test_the_constant_flys_estimate_keeps_what_its_observations_tell():
     sigma = [math.sqrt(np.linalg.eigvalsh(e.covariance[3:, 3:])[-1]) for e in (young, old)]
     assert sigma[1] < sigma[0] / 4
     assert prediction_bound(old, float(old.time) + 0.5) <= COMMIT_BOUND
+
+
+def test_each_steps_scan_starts_a_step_before_the_last_earliest_contact():
+    """The aims before the last estimate's earliest contact were refused on a nearly equal
+    estimate: the next step scans from one aim step before it; the held plan from it."""
+    stub = StubInterception()
+    replan(stub)
+    earliest = [stub.calls[0][0] + LEAD]
+    assert stub.scans[0] <= stub.calls[0][0]  # the first step scans from its effect
+    assert stub.scans[1] == pytest.approx(earliest[0])  # its held plan from its earliest
+    # the second step's earliest plan scans from a step before the first's contact
+    assert stub.scans[2] == pytest.approx(earliest[0] - AIM_STEP)
+
+
+def test_refused_steps_back_off_while_no_plan_is_in_force():
+    """A fly no step can plan: each refused step doubles the wait for the next, up to
+    MAX_GAP observations, and the refusal says how many steps were tried."""
+    stub = StubInterception(latest=-1.0)  # refuses every step
+    replanned, observations = replan(stub)
+    assert replanned.plan is None and replanned.refusal is not None
+    arrivals = observations.arrives_at + PLANNING_BUDGET
+    seen = [int(np.argmin(np.abs(arrivals - start))) + 1 for start, _ in stub.refused]
+    gaps = np.diff(seen)
+    assert seen[0] == MIN_OBSERVATIONS
+    expected = [min(REPLAN_EVERY * 2**i, MAX_GAP) for i in range(1, len(gaps) + 1)]
+    assert gaps.tolist() == expected and len(replanned.times_ms) == len(seen)

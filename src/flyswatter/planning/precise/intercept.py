@@ -120,6 +120,7 @@ class Interception:
         law: ImpactLaw,
         earliest_start: float = 0.0,
         uncertainty: Callable[[float], float] | None = None,
+        first_aim: float = 0.0,
     ) -> tuple[Plan, float]:
         """The earliest proven hit timed to meet the fly, and when the arm leaves its start [s].
 
@@ -133,6 +134,9 @@ class Interception:
                 from it before a contact at the given time [s], which widens the
                 waiting ball's margin of that aim's proofs; None, the reference's (the
                 path is the true one).
+            first_aim: the scan of aims starts no sooner than this contact time [s]
+                (replanning's: where the last estimate's earliest plan was found); 0,
+                the reference's (from ``earliest_start``).
 
         Raises:
             UnreachableError: ``no interception of the moving fly``, with the aims
@@ -140,7 +144,7 @@ class Interception:
         """
         path_gravity, ground_time = ballistic_path(scenario.motion, scenario.gravity)
         end = min(HORIZON, ground_time)
-        aim, aims, last = earliest_start, 0, "no aim before the fly came down"
+        aim, aims, last = max(earliest_start, first_aim), 0, "no aim before the fly came down"
         while aims < MAX_AIMS and aim < end:
             aims += 1
             try:

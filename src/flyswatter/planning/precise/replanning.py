@@ -17,8 +17,8 @@ measured time of each planning call is reported beside the budget
 
 **The replanning rule.** The first plan is made once :data:`MIN_OBSERVATIONS`
 observations have arrived, then one at every :data:`REPLAN_EVERY`-th further arrival
-(to bound the cost; at most :data:`MAX_PLANS` calls), as long as the arm is still at
-rest at its start pose when the new plan would take effect (the committed plan's
+(to bound the cost; at most :data:`MAX_PLANS` calls; see the backoff), as long as the
+arm is still at rest at its start pose when the new plan would take effect (the committed plan's
 wait is not over). A new proven plan is committed in place of the last one; a refused
 one leaves the last committed plan in force. Once the arm has left the start pose the
 last committed plan is kept: it was proven, and replanning from a moving state is a
@@ -38,6 +38,20 @@ it. Every committed plan holds the arm at the start pose until it departs, so
 the executed motion is the last committed plan's from t = 0: the episode runs that
 plan against the fly's *true* path, and the promise compares the episode with it as
 with any plan; a miss is a miss.
+
+**The backoff.** While no plan is in force, a refused step makes the next one wait twice
+as many observations as the last gap (from :data:`REPLAN_EVERY` up to :data:`MAX_GAP`):
+a fly no estimate so far could meet seldom becomes one the next estimate meets, and each
+refused step scans every aim of the path. Once a plan is committed the steps come every
+:data:`REPLAN_EVERY` observations again.
+
+**The scan.** Each step's interception scans its aims from one aim step before the
+contact of the last step's earliest plan, not from the plan's effect: the aims before
+it were refused on an estimate a few observations younger, which barely differs, and
+scanning them again is most of a step's cost when the fly's early path is out of the
+arm's reach. A held plan's scan starts at its step's earliest contact. So a step may
+miss a contact earlier than the last one's by more than an aim step, which a new
+estimate seldom opens.
 
 **The prediction's bound.** The plan is proven against the predicted path, and the true
 ball is elsewhere by the prediction's error, so the waiting ball's margin before the
@@ -78,7 +92,7 @@ from flyswatter.flight.sensor import Observations
 from flyswatter.flight.sightings import PlanningCall, Sightings
 from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.base import Plan
-from flyswatter.planning.precise.intercept import HORIZON, Interception
+from flyswatter.planning.precise.intercept import AIM_STEP, HORIZON, Interception
 
 if TYPE_CHECKING:
     from flyswatter.planning.precise.planner import PrecisePlanner
@@ -89,6 +103,7 @@ PLANNING_BUDGET = 0.05  # [s]: from the last observation a plan uses to when it 
 # earliest plan leaves at once on a velocity nearly ten times worse, and misses)
 MIN_OBSERVATIONS = 20
 REPLAN_EVERY = 5  # then a plan at every this many further observations
+MAX_GAP = 40  # observations: the backoff's longest wait after refused steps
 MAX_PLANS = 40  # planning calls before a fly no estimate could plan is refused
 NOISE_FLOOR = 1e-4  # [m]: the filter's measurement sigma for a noiseless sensor
 ESTIMATED_MOTIONS = ("constant", "toss")  # the motions an estimator here follows
@@ -208,11 +223,13 @@ class Replanning:
         departure = HORIZON
         replans, times_ms = 0, list[float]()
         calls, known = list[PlanningCall](), _known_acceleration(scenario)
+        scan_from = 0.0  # [s]: where the last step's earliest plan was found (0: none)
+        next_step, gap = MIN_OBSERVATIONS, REPLAN_EVERY  # the observations the next step waits for
         last = f"fewer than {MIN_OBSERVATIONS} observations in time to plan"
         for k in range(observations.arrives_at.size):
             estimator.update(float(observations.measured_at[k]), observations.position[k])
             seen = k + 1
-            if seen < MIN_OBSERVATIONS or (seen - MIN_OBSERVATIONS) % REPLAN_EVERY:
+            if seen < next_step:
                 continue
             effect = float(observations.arrives_at[k]) + PLANNING_BUDGET
             if effect > departure or len(times_ms) == MAX_PLANS:  # the arm has left: keep it
@@ -220,13 +237,18 @@ class Replanning:
             started = time.perf_counter()
             hold = effect + HOLD_INTERVALS * REPLAN_EVERY * _mean_interval(observations, k)
             try:
-                plan, leaves = self._step(scenario, law, estimator, effect, hold)
+                plan, leaves, scan_from = self._step(
+                    scenario, law, estimator, (effect, hold, scan_from)
+                )
             except (InvalidScenarioError, UnreachableError) as refusal:
                 last = f"at t = {effect:.3f} s: {refusal}"
-                plan = None
+                plan, scan_from = None, 0.0
             times_ms.append(1e3 * (time.perf_counter() - started))
             if plan is not None:
                 committed, departure, replans = plan, leaves, replans + 1
+            # nothing in force after a refusal: the next step waits twice as long (the backoff)
+            gap = REPLAN_EVERY if committed is not None else min(2 * gap, MAX_GAP)
+            next_step = seen + gap
             contact = None if plan is None else plan.contact_time
             bound = None if contact is None else prediction_bound(estimator, contact)
             arrival = float(observations.arrives_at[k])
@@ -244,34 +266,44 @@ class Replanning:
         return Replanned(committed, None, replans, tuple(times_ms), departure, sightings)
 
     def _step(
-        self, scenario: Scenario, law: ImpactLaw, estimator: Estimator, effect: float, hold: float
-    ) -> tuple[Plan, float]:
+        self,
+        scenario: Scenario,
+        law: ImpactLaw,
+        estimator: Estimator,
+        times: tuple[float, float, float],
+    ) -> tuple[Plan, float, float]:
         """One planning step: the earliest plan on the estimate's path, or a held one.
 
-        The earliest plan leaving no sooner than ``effect`` [s]; if its prediction's bound
-        at contact is wider than :data:`COMMIT_BOUND`, the earliest leaving no sooner than
+        ``times`` [s]: (effect, hold, scan_from). The earliest plan leaving no sooner than
+        ``effect``, its aims scanned from :data:`~flyswatter.planning.precise.intercept.
+        AIM_STEP` before ``scan_from`` (see the module); if its prediction's bound at
+        contact is wider than :data:`COMMIT_BOUND`, the earliest leaving no sooner than
         ``hold`` instead (the arm waits for the next estimate) where one is proven.
-        Returns (the plan, when it leaves the start pose [s]).
+        Returns (the plan, when it leaves the start pose [s], the earliest plan's contact
+        time [s], where the next step's scan starts).
 
         Raises:
             InvalidScenarioError, UnreachableError: no plan leaving at ``effect`` is proven.
         """
+        effect, hold, scan_from = times
         predicted = predicted_motion(scenario, estimator)
         aimed = replace(scenario, fly=tuple(predicted.state(0.0)[0]), motion=predicted)
 
-        def intercept(earliest: float) -> tuple[Plan, float]:
+        def intercept(earliest: float, first_aim: float) -> tuple[Plan, float]:
             return self.interception.intercept(
                 aimed, law, earliest_start=earliest,
                 uncertainty=lambda contact: prediction_bound(estimator, contact),
+                first_aim=first_aim,
             )  # fmt: skip
 
-        plan, leaves = intercept(effect)
-        if prediction_bound(estimator, plan.contact_time) <= COMMIT_BOUND:
-            return plan, leaves
+        plan, leaves = intercept(effect, scan_from - AIM_STEP)
+        earliest = plan.contact_time
+        if prediction_bound(estimator, earliest) <= COMMIT_BOUND:
+            return plan, leaves, earliest
         try:
-            return intercept(hold)
+            return (*intercept(hold, earliest), earliest)
         except (InvalidScenarioError, UnreachableError):
-            return plan, leaves  # none later: leave on what is known
+            return plan, leaves, earliest  # none later: leave on what is known
 
 
 def _mean_interval(observations: Observations, k: int) -> float:
