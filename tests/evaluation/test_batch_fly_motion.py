@@ -26,6 +26,14 @@ def _batch(tmp_path, *lines: str):
     return read_batch(path)
 
 
+def _run(tmp_path, header: str, *lines: str) -> list[dict[str, str]]:
+    """``flyswatter batch`` on ``lines`` under ``header``: the output's rows."""
+    source, out = tmp_path / "in.csv", tmp_path / "out.csv"
+    source.write_text("\n".join([header, *lines]) + "\n")
+    assert main(["batch", str(source), "-o", str(out), "--jobs", "1", "--quiet"]) == 0
+    return list(csv.DictReader(out.open()))
+
+
 def test_the_motion_columns_become_the_specs_motion(tmp_path):
     batch = _batch(
         tmp_path,
@@ -60,12 +68,8 @@ def test_a_motion_the_rules_refuse_is_an_invalid_scenario(spec, needle):
 
 
 def test_a_batch_of_moving_flies_writes_their_motions_and_verdicts(tmp_path):
-    source = tmp_path / "in.csv"
-    source.write_text(f"{HEADER}\n0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,\n"
-                      "0.6,0.5,0.6,2,-2,0,hover,0,-0.3,0,,\n")  # fmt: skip
-    out = tmp_path / "out.csv"
-    assert main(["batch", str(source), "-o", str(out), "--jobs", "1", "--quiet"]) == 0
-    moving, refused = csv.DictReader(out.open())
+    moving, refused = _run(tmp_path, HEADER, "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,",
+                           "0.6,0.5,0.6,2,-2,0,hover,0,-0.3,0,,")  # fmt: skip
     assert (moving["fly_motion"], moving["interceptable"], moving["status"]) == (
         "constant", "True", "landed",
     )  # fmt: skip
@@ -92,12 +96,9 @@ def test_the_sensor_columns_become_the_specs_sensor(tmp_path):
 
 
 def test_a_line_with_a_sensor_is_planned_from_its_observations(tmp_path):
-    source = tmp_path / "in.csv"
-    source.write_text(f"{HEADER},sensor_noise\n0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,0.002\n"
-                      "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,\n")  # fmt: skip
-    out = tmp_path / "out.csv"
-    assert main(["batch", str(source), "-o", str(out), "--jobs", "1", "--quiet"]) == 0
-    sensed, reference = csv.DictReader(out.open())
+    sensed, reference = _run(tmp_path, f"{HEADER},sensor_noise",
+                             "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,0.002",
+                             "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,")  # fmt: skip
     assert sensed["status"] == "landed" and int(sensed["replans"]) >= 1
     assert float(sensed["replan_time_ms"]) <= float(sensed["replan_time_p99_ms"])
     assert sensed["sensor_noise"] == "0.002"  # passed through
