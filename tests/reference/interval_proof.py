@@ -330,6 +330,7 @@ def check(
     q_hit: np.ndarray,
     launch_velocity: np.ndarray,
     motion: Motion,
+    repeats_from: float | None = None,
 ) -> CheckResult:
     """``MotionCheck.__call__`` on the reference proofs: is the whole motion safe?
 
@@ -344,6 +345,8 @@ def check(
         q_hit: the joints at contact [rad].
         launch_velocity: the ball's velocity after contact [m/s, world].
         motion: the approach, brake and return.
+        repeats_from: the self clearance is proven only up to the first sample after it [s]
+            (the motion repeats, from then on, the configurations of one that passed).
     """
     cfg = checker.config
     proof = IntervalProof(checker.bodies, checker.acceleration)
@@ -438,9 +441,12 @@ def check(
             CheckFailure.TORQUE,
             peak_torque_ratio=torque_ratio,
         )
-    # 5. self-collision
-    own, own_gaps = self_distance(checker, arm)
-    if proof.prove(timeline, own, arm, gaps=own_gaps) is not None:
+    # 5. self-collision, up to the first sample past repeats_from
+    mine = arm
+    if repeats_from is not None:
+        mine = arm.where(np.arange(len(arm.t)) <= np.searchsorted(arm.t, repeats_from, "right"))
+    own, own_gaps = self_distance(checker, mine)
+    if proof.prove(timeline, own, mine, gaps=own_gaps) is not None:
         return CheckResult(CheckFailure.SELF, min_ground=min_ground, min_base=min_base)
     # 6. the flying ball
     flying = flying_ball(checker, scenario, launch_velocity, contact, landing, tolerance)

@@ -4,6 +4,7 @@ limits as the episode measures them, and the plans it gives."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 
 import numpy as np
@@ -11,10 +12,13 @@ import pytest
 from scipy.interpolate import CubicSpline
 
 from flyswatter.config import UR10, PreciseConfig
+from flyswatter.errors import UnreachableError
+from flyswatter.evaluation.generators import random_scenarios
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.final_approach import within_speed_limits
-from flyswatter.planning.precise.retiming import TAIL, TorqueRetiming
+from flyswatter.planning.precise.motion_check import MotionCheck
+from flyswatter.planning.precise.retiming import TAIL, TorqueRetiming, rejoins
 from flyswatter.safety.interval_proof import Motion, Timeline
 from flyswatter.simulation.registry import make_planner
 from flyswatter.simulation.system import simulate
@@ -249,15 +253,15 @@ def test_a_retimed_motion_that_fails_a_check_leaves_ruckigs(monkeypatch):
     from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult
 
     planner = PrecisePlanner()
-    original = planner.check
+    original = MotionCheck.__call__
 
-    def check(scenario, candidate, motion):
+    def check(self, scenario, q_hit, launch_velocity, motion, repeats_from=None):
         pieces = getattr(motion.approach, "pieces", ())
         if any(isinstance(piece, PathTiming) for piece in pieces):
             return CheckResult(CheckFailure.TORQUE, peak_torque_ratio=1.5)
-        return original(scenario, candidate, motion)
+        return original(self, scenario, q_hit, launch_velocity, motion, repeats_from)
 
-    monkeypatch.setattr(planner, "check", check)
+    monkeypatch.setattr(MotionCheck, "__call__", check)
     plan = planner.plan(Scenario(FLY, BASKET))
     assert plan.diagnostics.timing == "Ruckig"
     assert plan.contact_time == pytest.approx(plan.diagnostics.ruckig_contact_time)
@@ -319,3 +323,75 @@ def test_a_torque_headroom_slows_the_hit_and_keeps_its_share_free(planner, plann
     result = simulate(scenario, planner=planner, plan=kept, record=False)
     assert result.in_basket and not result.departures
     assert result.peak_torque_ratio <= 0.85
+
+
+@pytest.fixture(scope="module")
+def ruckig_and_timed(planner) -> list[tuple]:
+    """The passing Ruckig motions of a dozen random flies and their re-timed motions:
+    (scenario, candidate, Ruckig's motion, its verdict, the re-timed motion)."""
+    seen = []
+    torque_timed = planner.torque_timed
+
+    def record(scenario, candidate, motion, verdict):
+        seen.append((scenario, candidate, motion, verdict))
+        return torque_timed(scenario, candidate, motion, verdict)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(planner, "torque_timed", record)
+        for spec in random_scenarios(12):
+            with contextlib.suppress(UnreachableError):
+                planner.plan(spec.scenario())
+    found = []
+    for scenario, candidate, motion, verdict in seen:
+        timed = planner.retiming(motion.approach)
+        if timed is not None:
+            found.append(
+                (scenario, candidate, motion, verdict, Motion(timed, motion.brake, motion.back))
+            )
+    assert len(found) >= 8
+    return found
+
+
+def test_a_retimed_motion_rejoins_the_configurations_of_ruckigs(ruckig_and_timed):
+    """From ``rejoins`` on, the re-timed motion is Ruckig's, shifted in time: its tail, the
+    same brake and return, the same rest (which is why its self clearance, proven on
+    Ruckig's motion, needs no second proof there)."""
+    for _, _, motion, _, timed in ruckig_and_timed:
+        ruckig, retimed = Timeline(motion), Timeline(timed)
+        shift = ruckig.contact - retimed.contact
+        start = rejoins(timed.approach)
+        assert start == pytest.approx(retimed.contact - TAIL)
+        t = np.linspace(start, retimed.end + 0.5, 4001)
+        q_timed, _ = retimed.state(t)
+        q_ruckig, _ = ruckig.state(t + shift)
+        np.testing.assert_allclose(q_timed, q_ruckig, rtol=0.0, atol=1e-12)
+
+
+def test_the_retimed_check_proves_the_self_clearance_until_it_rejoins(planner, ruckig_and_timed):
+    """The re-timed motion's check with ``repeats_from`` gives the whole check's verdict:
+    the same pass or failure, torques and ground and base clearances (the self clearance's
+    minimum at its own samples only)."""
+    for scenario, candidate, _, _, timed in ruckig_and_timed:
+        launch = candidate.ballistic.launch_velocity
+        whole = planner.checker(scenario, candidate.q, launch, timed)
+        shared = planner.checker(scenario, candidate.q, launch, timed, rejoins(timed.approach))
+        assert shared.failure == whole.failure
+        assert dataclasses.replace(shared, min_self=whole.min_self) == whole
+        assert shared.min_self >= planner.config.margins.self_distance
+
+
+def test_repeats_from_leaves_the_self_clearance_after_it_unproven(planner):
+    """The check trusts ``repeats_from``: a return folding the arm into itself, refused by
+    the whole check, passes the self clearance when the caller says the return repeats a
+    motion that passed (the planner says it only of a re-timed approach's rejoined part)."""
+    folded = np.array([1.08, -2.03, -0.49, 1.09, 0.39, -0.54])
+    checker = MotionCheck(
+        planner.robot, planner.monitor,
+        dataclasses.replace(planner.config, torque_headroom=0.0),
+        planner.limits, planner.lower, planner.upper, planner.bodies,
+    )  # fmt: skip
+    motion = rest_to_rest(planner.limits, Q, Q, folded)
+    fly, launch = Scenario((0.0, -1.0, 1.0), (2.0, -2.0, 0.0)), np.array([1.0, 0.0, 1.0])
+    assert checker(fly, Q, launch, motion).failure == "arm too close to itself"
+    partial = checker(fly, Q, launch, motion, motion.approach.duration)
+    assert partial.failure != "arm too close to itself"

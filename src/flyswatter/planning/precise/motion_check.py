@@ -161,7 +161,12 @@ class MotionCheck:
         )
 
     def __call__(
-        self, scenario: Scenario, q_hit: np.ndarray, launch_velocity: np.ndarray, motion: Motion
+        self,
+        scenario: Scenario,
+        q_hit: np.ndarray,
+        launch_velocity: np.ndarray,
+        motion: Motion,
+        repeats_from: float | None = None,
     ) -> CheckResult:
         """Is the whole motion safe, within the limits, and clean at the ball?
 
@@ -176,6 +181,9 @@ class MotionCheck:
             q_hit: the joints at contact [rad].
             launch_velocity: the ball's velocity after contact [m/s, world].
             motion: the approach, brake and return.
+            repeats_from: when the motion repeats, from this time [s] on, the configurations
+                of one that passed (a re-timed approach's, from Ruckig's tail on), the self
+                clearance (of the configuration alone) is proven and measured only before.
         """
         cfg = self.config
         at_hit = self.hit_pose(q_hit)
@@ -258,8 +266,11 @@ class MotionCheck:
                 CheckFailure.TORQUE,
                 peak_torque_ratio=torque_ratio,
             )
-        # 5. self-collision
-        failure, min_self = self.prove(Proven.SELF, timeline, arm, cfg.margins.self_distance)
+        # 5. self-collision, up to the first sample past repeats_from
+        own = arm
+        if repeats_from is not None:
+            own = runs.span(0, min(runs.upto(repeats_from) + 1, len(arm.t)))
+        failure, min_self = self.prove(Proven.SELF, timeline, own, cfg.margins.self_distance)
         if failure is not None:
             return CheckResult(CheckFailure.SELF, min_ground=min_ground, min_base=min_base)
         # 6. the flying ball

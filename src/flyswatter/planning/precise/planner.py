@@ -62,7 +62,7 @@ from flyswatter.planning.precise.refusals import (
     failure_label,
     refuse_without_search,
 )
-from flyswatter.planning.precise.retiming import TorqueRetiming
+from flyswatter.planning.precise.retiming import TorqueRetiming, rejoins
 from flyswatter.planning.precise.run_ups import RunUpSearch
 from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult
 from flyswatter.safety.interval_proof import Motion
@@ -91,7 +91,8 @@ class PreciseDiagnostics:
             Ruckig finds none).
         peak_torque_ratio: the checked motion's max |tau_i| / limit_i.
         planned_min_ground, planned_min_base, planned_min_self: its smallest
-            clearances [m].
+            clearances at the check's samples [m] (a torque-limited plan's self clearance
+            before it rejoins Ruckig's motion, where that motion's check measured it).
         final_approach: the final approach's length [s]: until ``contact_time`` less
             this every body keeps ``margins.waiting_ball`` from the waiting ball
             (:mod:`flyswatter.planning.precise.final_approach`).
@@ -333,10 +334,10 @@ class PrecisePlanner(Planner):
         """The passing motion with its approach re-timed within the torques, if that passes too.
 
         The approach's path is kept and run as fast as the motors allow
-        (:class:`~flyswatter.planning.precise.retiming.TorqueRetiming`); the
-        whole motion is then checked again, as any other. Ruckig's motion (and
-        its verdict) is kept when the configuration turns re-timing off, when
-        no sooner timing is found, or when the re-timed motion fails a check.
+        (:class:`~flyswatter.planning.precise.retiming.TorqueRetiming`) and the motion checked
+        again, its self clearance only until it rejoins Ruckig's passing motion (``rejoins``).
+        Ruckig's motion (and its verdict) is kept when the configuration turns re-timing off,
+        when no sooner timing is found, or when the re-timed motion fails a check.
         """
         if self.retiming is None:
             return motion, verdict
@@ -344,7 +345,8 @@ class PrecisePlanner(Planner):
         if approach is None:
             return motion, verdict
         timed = Motion(approach, motion.brake, motion.back)
-        timed_verdict = self.check(scenario, candidate, timed)
+        launch = candidate.ballistic.launch_velocity
+        timed_verdict = self.checker(scenario, candidate.q, launch, timed, rejoins(approach))
         if timed_verdict.failure is not None:
             return motion, verdict
         return timed, timed_verdict

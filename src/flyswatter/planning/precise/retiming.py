@@ -84,6 +84,15 @@ def path_spline(knots: np.ndarray, waypoints: np.ndarray, end_slope: np.ndarray)
     return PPoly.construct_fast(coefficients, knots)
 
 
+def rejoins(approach: ChainedTrajectory) -> float:
+    """When a re-timed approach rejoins the motion it was re-timed from [s]: its tail's start.
+
+    From there on the re-timed motion runs through that motion's configurations: Ruckig's
+    tail, then the same brake, return and rest.
+    """
+    return approach.duration - approach.pieces[-1].duration
+
+
 class TorqueRetiming:
     """Re-times approaches for one robot model, configuration and planning limits."""
 
