@@ -340,7 +340,7 @@ double CommandTorques::span_bound(const double* q, const double* qd, const doubl
 }
 
 CommandPeak CommandTorques::peak(const double* q, const double* qd, const double* qdd,
-                                 std::size_t n) {
+                                 std::size_t n, double above) {
   const auto nv = static_cast<std::size_t>(this->nv());
   CommandPeak out;
   // (bound, first state, count): the spans still open, the highest bound first
@@ -380,6 +380,7 @@ CommandPeak CommandTorques::peak(const double* q, const double* qd, const double
     }
     if (!found || exact.ratio > out.ratio) out.ratio = exact.ratio;
     found = true;
+    if (out.ratio > above) return out;
   }
   return out;
 }

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -47,8 +48,11 @@ class CommandTorques {
 
   // The exact peak of InverseDynamics::peak over the n row-major (n, nv) states, best
   // first: spans of states ordered by their bound, split while longer than a few states,
-  // evaluated exactly only while their bound is above the largest ratio found.
-  CommandPeak peak(const double* q, const double* qd, const double* qdd, std::size_t n);
+  // evaluated exactly only while their bound is above the largest ratio found. The search
+  // stops at the first evaluated ratio above `above`: a check that refuses such a peak needs
+  // no more of it (the ratio returned is then one the states reach, not their peak).
+  CommandPeak peak(const double* q, const double* qd, const double* qdd, std::size_t n,
+                   double above = std::numeric_limits<double>::infinity());
 
   // Per joint (nv values into `ratios`), an upper bound on |tau_i| / limit_i at every state
   // inside the box that the n states span (each coordinate from its smallest to its largest

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <initializer_list>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -90,21 +91,23 @@ void bind_command_torques(nb::module_& m) {
       .def(
           "peak",
           [](CommandTorques& self, const Timeline& timeline, double period, long periods,
-             long contact, const Array& qd_hit) {
+             long contact, const Array& qd_hit, double above) {
             const CommandStates states =
                 commands_of(self, timeline, period, periods, contact, qd_hit);
-            const CommandPeak peak = self.peak(states.q.data(), states.qd.data(),
-                                               states.qdd.data(), static_cast<std::size_t>(periods));
+            const CommandPeak peak =
+                self.peak(states.q.data(), states.qd.data(), states.qdd.data(),
+                          static_cast<std::size_t>(periods), above);
             return std::make_tuple(peak.ratio, peak.evaluated, peak.bounded);
           },
           nb::arg("timeline"), nb::arg("period"), nb::arg("periods"), nb::arg("contact"),
-          nb::arg("qd_hit"),
+          nb::arg("qd_hit"), nb::arg("above") = std::numeric_limits<double>::infinity(),
           "(ratio, evaluated, bounded): the largest |tau_i| / limit_i of the timeline's commands, one "
           "per control period [s] at t_k = k period (k = 0..periods): the average velocity "
           "over each period, qd_hit (nv,) in the period `contact`, at rest after the last; "
           "the torques at t_1..t_periods with each period's change of command as the "
           "acceleration. `evaluated`: the states RNEA was run on; `bounded`: the spans of "
-          "states bounded.")
+          "states bounded. The search stops at the first ratio found above `above`, which is "
+          "then returned (a ratio the commands reach, not their peak).")
       .def(
           "peak_of",
           [](CommandTorques& self, const Array& q, const Array& qd, const Array& qdd) {

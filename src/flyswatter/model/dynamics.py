@@ -16,6 +16,7 @@ from; the tests compare the two on random states.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -125,7 +126,13 @@ class InverseDynamics:
         return TorquePeak(float(ratio), int(sample), int(joint))
 
     def command_peak(
-        self, timeline: Any, period: float, periods: int, contact: int, qd_hit: np.ndarray
+        self,
+        timeline: Any,
+        period: float,
+        periods: int,
+        contact: int,
+        qd_hit: np.ndarray,
+        above: float = math.inf,
     ) -> float:
         """max_k,i |tau_i| / limit_i of a planned motion's velocity commands, exactly.
 
@@ -142,11 +149,13 @@ class InverseDynamics:
         largest configuration, velocity and acceleration of every joint) and runs the
         RNEA itself, best first, only on the spans whose bound is above the largest
         ratio found: the peak is the one of every period, to the last bit, and a NaN
-        torque makes it NaN.
+        torque makes it NaN. The search stops at the first ratio found above ``above``
+        (a check that refuses such a peak needs no more of it), which is then returned:
+        one the commands reach, at most their peak.
         """
         if self._commands is None:
             self._commands = _compiled_core().CommandTorques(self._core)
         ratio, _, _ = self._commands.peak(
-            timeline, float(period), int(periods), int(contact), doubles(qd_hit)
+            timeline, float(period), int(periods), int(contact), doubles(qd_hit), float(above)
         )
         return float(ratio)

@@ -261,7 +261,8 @@ def test_a_retimed_approach_just_past_a_speed_limit_fails(planner):
 
 def test_a_motion_just_above_the_torque_margin_fails(planner, monkeypatch):
     """The peak torque ratio of a motion compared with the margin: refused 1e-9 below it,
-    kept 1e-9 above it (no headroom: the margin is the limit)."""
+    kept 1e-9 above it (no headroom: the margin is the limit); the verdict reports the peak
+    when kept, a ratio above the margin when refused."""
     motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
     checker = _checker(planner, torque_headroom=0.0)
     ratio = checker(FAR_FLY, Q_HIT, LAUNCH, motion).peak_torque_ratio
@@ -270,7 +271,9 @@ def test_a_motion_just_above_the_torque_margin_fails(planner, monkeypatch):
         monkeypatch.setattr(verdicts, "TORQUE_MARGIN", margin)
         verdict = checker(FAR_FLY, Q_HIT, LAUNCH, motion)
         assert verdict.failure == expected
-        assert verdict.peak_torque_ratio == pytest.approx(ratio, rel=1e-12)
+        # the peak if kept; if refused, the first ratio found above the margin
+        assert margin < verdict.peak_torque_ratio <= ratio or expected is None
+        assert verdict.peak_torque_ratio == ratio or expected is not None
 
 
 def test_a_motion_keeps_the_torque_headroom_it_is_given(planner):

@@ -180,6 +180,33 @@ def test_peak_of_any_batch_is_the_exact_peak(robot, core):
         assert evaluated <= len(states[0])
 
 
+def test_a_search_that_stops_above_a_limit_gives_the_peak_or_a_ratio_above_the_limit(robot):
+    """10,000 random commanded motions, each with a limit drawn around its exact peak (below
+    it, at it or above it): the search that stops at the first ratio above the limit gives
+    the exact peak when the peak is within the limit, and otherwise a ratio above the limit
+    and at most the peak (the check's verdict, peak <= limit, is the same), evaluating no
+    more states than the whole search."""
+    rng = np.random.default_rng(19)
+    commands = robot.dynamics
+    stopped = 0
+    for _ in range(TIMELINES // VARIANTS):
+        timeline, qd_hit = _random_timeline(rng)
+        n, contact = _arguments(timeline, PERIOD)
+        peak, evaluated, _ = commands._commands.peak(
+            timeline.compiled(), PERIOD, n, contact, qd_hit
+        )
+        for limit in (peak * rng.uniform(0.5, 1.0), peak, peak * rng.uniform(1.0, 1.5), MARGIN):
+            got = commands.command_peak(timeline.compiled(), PERIOD, n, contact, qd_hit, limit)
+            fewer = commands._commands.peak(timeline.compiled(), PERIOD, n, contact, qd_hit, limit)
+            assert fewer[0] == got and fewer[1] <= evaluated
+            if peak <= limit:
+                assert got == peak
+            else:
+                assert limit < got <= peak
+                stopped += fewer[1] < evaluated
+    assert stopped > TIMELINES // VARIANTS // 2  # most searches above their limit stop early
+
+
 def test_a_hit_velocity_that_is_not_a_number_makes_the_peak_nan(robot):
     """A NaN in the hit velocity gives a NaN peak, as the reference's."""
     timeline, _ = _random_timeline(np.random.default_rng(17))

@@ -262,10 +262,7 @@ class MotionCheck:
         # the proofs that follow
         torque_ratio = self._peak_torque_ratio(timeline, qd_hit)
         if not torque_ratio <= torque_limit(cfg):  # NaN, torques that cannot be evaluated, too
-            return CheckResult(
-                CheckFailure.TORQUE,
-                peak_torque_ratio=torque_ratio,
-            )
+            return CheckResult(CheckFailure.TORQUE, peak_torque_ratio=torque_ratio)
         # 5. self-collision, up to the first sample past repeats_from
         own = arm
         if repeats_from is not None:
@@ -435,12 +432,16 @@ class MotionCheck:
         period (the plan's average over it; the hit velocity in the period that
         holds the contact), then at rest. The exact peak over every period, in one call
         into the compiled core (:meth:`InverseDynamics.command_peak`), which runs the
-        inverse dynamics only at the periods whose proven bound can reach it.
+        inverse dynamics only at the periods whose proven bound can reach it; above the
+        torque limit, the first ratio found (the motion is refused: no need of its peak).
         """
         dt = self.config.control_period
         periods = math.ceil(timeline.end / dt) + 1
         contact = int(timeline.contact // dt)
-        return self.robot.dynamics.command_peak(timeline.compiled(), dt, periods, contact, qd_hit)
+        limit = torque_limit(self.config)
+        return self.robot.dynamics.command_peak(
+            timeline.compiled(), dt, periods, contact, qd_hit, limit
+        )
 
 
 # the post-contact ball margin, in execution tolerances: after contact the executed arm is

@@ -62,6 +62,8 @@ class CheckResult:
     """The verdict on one candidate's motion: None if it passes, else why not."""
 
     failure: CheckFailure | None
+    # max |tau_i| / limit_i of the commands; for a TORQUE failure, the first found above the
+    # limit (the search for the peak stops there)
     peak_torque_ratio: float = math.nan
     min_ground: float = math.nan
     min_base: float = math.nan
