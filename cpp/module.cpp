@@ -2,12 +2,14 @@
 // Batches cross as NumPy arrays, once per call: the loops over samples run here.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
 #include <nanobind/stl/vector.h>
 
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -25,6 +27,7 @@
 #include "proof.hpp"
 #include "separation_bindings.hpp"
 #include "stretch_bindings.hpp"
+#include "time_bounds.hpp"
 #include "time_scaling_bindings.hpp"
 #include "tracking_bindings.hpp"
 #include "trajectories.hpp"
@@ -97,6 +100,32 @@ NB_MODULE(_flyswatter_core, m) {
       "(4, n - 1, dofs): the coefficients (scipy's PPoly layout) of scipy's "
       "CubicSpline(x, y, bc_type=(\"natural\", (1, end_slope))), to the last bit: the knots "
       "x (n,), finite and increasing, the values y (n, dofs), finite.");
+
+  m.def(
+      "minimum_time_bounds",
+      [](const Vector& q_start, const Matrix& q_target, const Matrix& qd_target,
+         const Vector& velocity, const Vector& acceleration, std::optional<Vector> jerk) {
+        const std::size_t dofs = q_start.shape(0), n = q_target.shape(0);
+        const bool limits = velocity.shape(0) == dofs && acceleration.shape(0) == dofs &&
+                            (!jerk || jerk->shape(0) == dofs);
+        if (dofs == 0 || q_target.shape(1) != dofs || qd_target.shape(0) != n ||
+            qd_target.shape(1) != dofs || !limits) {
+          throw std::invalid_argument(
+              "q_start (dofs,) with dofs >= 1, q_target and qd_target (n, dofs) and the "
+              "limits (dofs,) must agree");
+        }
+        auto* out = new std::vector<double>(n);
+        flyswatter::minimum_time_bounds(q_start.data(), q_target.data(), qd_target.data(), n,
+                                        dofs, velocity.data(), acceleration.data(),
+                                        jerk ? jerk->data() : nullptr, out->data());
+        nb::capsule owner(out, [](void* p) noexcept { delete static_cast<std::vector<double>*>(p); });
+        return nb::ndarray<nb::numpy, double, nb::ndim<1>>(out->data(), {n}, owner);
+      },
+      nb::arg("q_start"), nb::arg("q_target"), nb::arg("qd_target"), nb::arg("velocity"),
+      nb::arg("acceleration"), nb::arg("jerk").none(),
+      "(n,): time_bounds.minimum_time_bound of each row of q_target and qd_target (n, dofs) "
+      "from rest at q_start (dofs,), under the limits (dofs,) (jerk None: none), to the last "
+      "bit.");
 
   nb::class_<InverseDynamics>(m, "InverseDynamics",
                               "The motors' inverse dynamics of batches of samples.")

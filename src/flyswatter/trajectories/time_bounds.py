@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from flyswatter.model.dynamics import _compiled_core, doubles
+
 
 def minimum_time_bound(
     q_start: np.ndarray,
@@ -37,32 +39,36 @@ def minimum_time_bound(
     not matter) and, with a jerk limit J, at least the time to gain |v| with
     the acceleration ramping up from zero: |v| / A + A / 2J, or sqrt(2 |v| / J)
     if A is never reached (the final acceleration is free, so no ramp down is
-    counted). The bound is the largest over joints. Vectorised over leading axes.
+    counted). The bound is the largest over joints (NaN if a joint's is).
+
+    ``q_start`` is one configuration (dofs,); the targets and their speeds
+    broadcast together over leading axes, the limits to (dofs,). One call into
+    the compiled core (``minimum_time_bounds``), with the NumPy form's operations
+    in its order (``tests/reference/time_bounds.py``).
     """
-    d = np.asarray(q_target, float) - np.asarray(q_start, float)
-    v = np.asarray(qd_target, float) * np.where(d < 0.0, -1.0, 1.0)
-    d = np.abs(d)
-    V = np.broadcast_to(velocity, d.shape)
-    A = np.broadcast_to(acceleration, d.shape)
-    w = v / A
-    cruise_distance = d - (2.0 * V * V - v * v) / (2.0 * A)
-    t1 = np.sqrt(d / A + 0.5 * w * w)
-    forward = np.where(
-        A * t1 <= V, 2.0 * t1 - w, (2.0 * V - v) / A + cruise_distance / V
-    )  # v >= 0, direct
-    overshoot = np.where(
-        A * t1 <= V, 2.0 * t1 + np.abs(w), (2.0 * V + np.abs(v)) / A + cruise_distance / V
-    )  # v < 0
-    run_up = 2.0 * np.sqrt(np.maximum(0.5 * w * w - d / A, 0.0)) + w  # v >= 0, v^2 > 2 A d
-    bound = np.where(v < 0.0, overshoot, np.where(v * v <= 2.0 * A * d, forward, run_up))
-    if jerk is not None:
-        J = np.broadcast_to(jerk, d.shape)
-        speed = np.abs(v)
-        gain = np.where(
-            speed >= A * A / (2.0 * J), speed / A + A / (2.0 * J), np.sqrt(2.0 * speed / J)
-        )
-        bound = np.maximum(bound, gain)
-    return bound.max(axis=-1)
+    start = np.asarray(q_start, float)
+    if start.ndim != 1:
+        raise ValueError("q_start must be one configuration (dofs,)")
+    target, speed = np.broadcast_arrays(np.asarray(q_target, float), np.asarray(qd_target, float))
+    shape = np.broadcast_shapes(target.shape, start.shape)
+    dofs = shape[-1]
+
+    def rows(x: np.ndarray) -> np.ndarray:
+        return doubles(np.broadcast_to(x, shape).reshape(-1, dofs))
+
+    def limit(x: np.ndarray) -> np.ndarray:
+        return doubles(np.broadcast_to(np.asarray(x, float), (dofs,)))
+
+    bounds = _compiled_core().minimum_time_bounds(
+        doubles(start),
+        rows(target),
+        rows(speed),
+        limit(velocity),
+        limit(acceleration),
+        None if jerk is None else limit(jerk),
+    )
+    out = np.asarray(bounds).reshape(shape[:-1])
+    return out[()] if out.ndim == 0 else out  # one target: a number, as NumPy's max gives
 
 
 def travel_time_bound(
