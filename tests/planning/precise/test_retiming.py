@@ -360,7 +360,7 @@ def test_a_retimed_motion_rejoins_the_configurations_of_ruckigs(ruckig_and_timed
         ruckig, retimed = Timeline(motion), Timeline(timed)
         shift = ruckig.contact - retimed.contact
         start = rejoins(timed.approach)
-        assert start == pytest.approx(retimed.contact - TAIL)
+        assert retimed.contact - TAIL < start == pytest.approx(retimed.contact - TAIL)
         t = np.linspace(start, retimed.end + 0.5, 4001)
         q_timed, _ = retimed.state(t)
         q_ruckig, _ = ruckig.state(t + shift)

@@ -65,6 +65,7 @@ END_TOLERANCE = 1e-9  # [rad/s]: the re-timed end velocity is the planned one
 # acceleration there (the plate's braking at contact), which a torque-driven arm's
 # feed-forward needs continuous through the contact period
 TAIL = 0.04
+REJOIN_SLACK = 1e-9  # [s]: see rejoins
 
 
 def path_spline(knots: np.ndarray, waypoints: np.ndarray, end_slope: np.ndarray) -> PPoly:
@@ -85,12 +86,13 @@ def path_spline(knots: np.ndarray, waypoints: np.ndarray, end_slope: np.ndarray)
 
 
 def rejoins(approach: ChainedTrajectory) -> float:
-    """When a re-timed approach rejoins the motion it was re-timed from [s]: its tail's start.
+    """When a re-timed approach has rejoined the motion it was re-timed from [s].
 
-    From there on the re-timed motion runs through that motion's configurations: Ruckig's
-    tail, then the same brake, return and rest.
+    From its tail's start on, the re-timed motion runs through that motion's
+    configurations: Ruckig's tail, then the same brake, return and rest. The time given is
+    ``REJOIN_SLACK`` after that start, past the rounding of the sums of the pieces' lengths.
     """
-    return approach.duration - approach.pieces[-1].duration
+    return approach.duration - approach.pieces[-1].duration + REJOIN_SLACK
 
 
 class TorqueRetiming:
