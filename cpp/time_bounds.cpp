@@ -9,8 +9,8 @@ namespace {
 // NumPy's maximum: NaN if either argument is NaN.
 double nan_max(double a, double b) { return (a >= b || std::isnan(a)) ? a : b; }
 
-// One joint's bound, as the NumPy form computes it: every branch of its np.where evaluated,
-// the one its condition picks returned.
+// One joint's bound, as the NumPy form computes it: the value each of its np.where picks,
+// with that branch's operations in their order.
 double joint_bound(double start, double target, double speed, double V, double A,
                    const double* J) {
   const double travel = target - start;
@@ -23,7 +23,7 @@ double joint_bound(double start, double target, double speed, double V, double A
   const double forward = reaches ? 2.0 * t1 - w : (2.0 * V - v) / A + cruise_distance / V;
   const double overshoot =
       reaches ? 2.0 * t1 + std::abs(w) : (2.0 * V + std::abs(v)) / A + cruise_distance / V;
-  const double back = 0.5 * w * w - d / A;  // the run-up's reach beyond the target
+  const double back = 0.5 * w * w - d / A;  // a run-up's t1 squared (below zero: none needed)
   const double run_up = 2.0 * std::sqrt(nan_max(back, 0.0)) + w;
   double bound = v < 0.0 ? overshoot : (v * v <= 2.0 * A * d ? forward : run_up);
   if (J != nullptr) {
