@@ -161,7 +161,12 @@ class MotionCheck:
         )
 
     def __call__(
-        self, scenario: Scenario, q_hit: np.ndarray, launch_velocity: np.ndarray, motion: Motion
+        self,
+        scenario: Scenario,
+        q_hit: np.ndarray,
+        launch_velocity: np.ndarray,
+        motion: Motion,
+        repeats_from: float | None = None,
     ) -> CheckResult:
         """Is the whole motion safe, within the limits, and clean at the ball?
 
@@ -176,6 +181,9 @@ class MotionCheck:
             q_hit: the joints at contact [rad].
             launch_velocity: the ball's velocity after contact [m/s, world].
             motion: the approach, brake and return.
+            repeats_from: when the motion repeats, from this time [s] on, the configurations
+                of one that passed (a re-timed approach's, from Ruckig's tail on), the self
+                clearance (of the configuration alone) is proven and measured only before.
         """
         cfg = self.config
         at_hit = self.hit_pose(q_hit)
@@ -254,12 +262,12 @@ class MotionCheck:
         # the proofs that follow
         torque_ratio = self._peak_torque_ratio(timeline, qd_hit)
         if not torque_ratio <= torque_limit(cfg):  # NaN, torques that cannot be evaluated, too
-            return CheckResult(
-                CheckFailure.TORQUE,
-                peak_torque_ratio=torque_ratio,
-            )
-        # 5. self-collision
-        failure, min_self = self.prove(Proven.SELF, timeline, arm, cfg.margins.self_distance)
+            return CheckResult(CheckFailure.TORQUE, peak_torque_ratio=torque_ratio)
+        # 5. self-collision, up to the first sample past repeats_from
+        own = arm
+        if repeats_from is not None:
+            own = runs.span(0, min(runs.upto(repeats_from) + 1, len(arm.t)))
+        failure, min_self = self.prove(Proven.SELF, timeline, own, cfg.margins.self_distance)
         if failure is not None:
             return CheckResult(CheckFailure.SELF, min_ground=min_ground, min_base=min_base)
         # 6. the flying ball
@@ -424,12 +432,16 @@ class MotionCheck:
         period (the plan's average over it; the hit velocity in the period that
         holds the contact), then at rest. The exact peak over every period, in one call
         into the compiled core (:meth:`InverseDynamics.command_peak`), which runs the
-        inverse dynamics only at the periods whose proven bound can reach it.
+        inverse dynamics only at the periods whose proven bound can reach it; above the
+        torque limit, the first ratio found (the motion is refused: no need of its peak).
         """
         dt = self.config.control_period
         periods = math.ceil(timeline.end / dt) + 1
         contact = int(timeline.contact // dt)
-        return self.robot.dynamics.command_peak(timeline.compiled(), dt, periods, contact, qd_hit)
+        limit = torque_limit(self.config)
+        return self.robot.dynamics.command_peak(
+            timeline.compiled(), dt, periods, contact, qd_hit, limit
+        )
 
 
 # the post-contact ball margin, in execution tolerances: after contact the executed arm is

@@ -65,6 +65,7 @@ END_TOLERANCE = 1e-9  # [rad/s]: the re-timed end velocity is the planned one
 # acceleration there (the plate's braking at contact), which a torque-driven arm's
 # feed-forward needs continuous through the contact period
 TAIL = 0.04
+REJOIN_SLACK = 1e-9  # [s]: see rejoins
 
 
 def path_spline(knots: np.ndarray, waypoints: np.ndarray, end_slope: np.ndarray) -> PPoly:
@@ -82,6 +83,16 @@ def path_spline(knots: np.ndarray, waypoints: np.ndarray, end_slope: np.ndarray)
         knots, doubles(waypoints), doubles(end_slope)
     )
     return PPoly.construct_fast(coefficients, knots)
+
+
+def rejoins(approach: ChainedTrajectory) -> float:
+    """When a re-timed approach has rejoined the motion it was re-timed from [s].
+
+    From its tail's start on, the re-timed motion runs through that motion's
+    configurations: Ruckig's tail, then the same brake, return and rest. The time given is
+    ``REJOIN_SLACK`` after that start, past the rounding of the sums of the pieces' lengths.
+    """
+    return approach.duration - approach.pieces[-1].duration + REJOIN_SLACK
 
 
 class TorqueRetiming:
