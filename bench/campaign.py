@@ -102,7 +102,9 @@ def moving(rows) -> None:
     broke = [r for r in planned if SAFETY & set(r.departures or ())]
     print(f"{'invalid':<{LABEL}}{sum(r.status == Status.INVALID for r in rows):>7}")
     print(f"{'interceptable (the reference)':<{LABEL}}{len(interceptable):>7}")
-    print(f"{'  planned from the sensor':<{LABEL}}{sum(r in planned for r in interceptable):>7}")
+    planned_rows = {r.index for r in planned}
+    print(f"{'  planned from the sensor':<{LABEL}}"
+          f"{sum(r.index in planned_rows for r in interceptable):>7}")  # fmt: skip
     print(f"{'  in the basket':<{LABEL}}{sum(bool(r.in_basket) for r in interceptable):>7}")
     print(f"{'planned from the sensor, all':<{LABEL}}{len(planned):>7}")
     print(f"{'  in the basket':<{LABEL}}{sum(bool(r.in_basket) for r in planned):>7}")

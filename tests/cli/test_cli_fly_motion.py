@@ -78,6 +78,7 @@ def test_seed_mode_gives_no_verdict(capsys):
         (["--dropout", "-0.5"], "outside [0, 1)"),
         (["--sensor-rate", "inf"], "finite"),
         (["--sensor-rate", "20000"], "above 10000 Hz"),
+        (["--sensor-noise", "1e200"], "sensor noise 1e+200 m is above 1 m"),
     ],
 )
 def test_bad_fly_motions_exit_2_with_one_line(capsys, args, needle):

@@ -95,6 +95,25 @@ def test_the_sensor_columns_become_the_specs_sensor(tmp_path):
     assert "sensor_rate" in rate.problem and rate.spec.sensor is None
 
 
+@pytest.mark.parametrize(
+    ("cells", "needle"),
+    [
+        (",nan,,", "sensor noise must be finite"),
+        ("nan,,,0.1", "sensor rate must be finite"),
+        (",1e200,,", "sensor noise 1e+200 m is above 1 m"),
+        (",,inf,", "latency must be finite"),
+    ],
+)
+def test_a_sensor_value_the_sensor_refuses_is_the_lines_problem(tmp_path, cells, needle):
+    """NaN, infinities and a noise no filter can square: the line is invalid, with the
+    sensor's own reason, and never planned on the true path instead."""
+    path = tmp_path / "in.csv"
+    path.write_text(f"{HEADER},sensor_rate,sensor_noise,latency,dropout\n"
+                    f"0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,{cells}\n")  # fmt: skip
+    [job] = read_batch(path).jobs
+    assert job.spec.sensor is None and needle in job.problem
+
+
 def test_a_line_with_a_sensor_is_planned_from_its_observations(tmp_path):
     sensed, reference = _run(tmp_path, f"{HEADER},sensor_noise",
                              "0.6,0.5,0.6,2,-2,0,constant,0,-0.3,0,,,0.002",

@@ -157,8 +157,9 @@ def _motion(cells: dict[str, str | list[str] | None], problems: list[str]) -> di
 
 def _sensor(cells: dict[str, str | list[str] | None], problems: list[str]) -> Sensor | None:
     """The line's sensor (:data:`SENSOR_COLUMNS`; empty cells the defaults), None if none."""
+    unread = len(problems)
     given = {name: _number(cells, name, problems) for name in SENSOR_COLUMNS if _text(cells, name)}
-    if not given or any(math.isnan(value) for value in given.values()):
+    if not given or len(problems) > unread:  # none given, or a cell that is not a number
         return None
     rate, noise, latency, dropout = (given.get(name) for name in SENSOR_COLUMNS)
     defaults = Sensor()
@@ -169,8 +170,8 @@ def _sensor(cells: dict[str, str | list[str] | None], problems: list[str]) -> Se
             defaults.latency if latency is None else latency,
             defaults.dropout if dropout is None else dropout,
         )
-    except InvalidScenarioError as exc:
-        problems.append(f"columns {', '.join(given)}: {exc}")
+    except InvalidScenarioError as exc:  # a value the sensor refuses (NaN too): it says which
+        problems.append(f"the sensor of columns {', '.join(given)}: {exc}")
         return None
 
 

@@ -29,6 +29,7 @@ DEFAULT_NOISE = 0.003  # [m], sigma per axis
 DEFAULT_LATENCY = 0.02  # [s]
 DEFAULT_DROPOUT = 0.05  # the probability that an observation is lost
 MAX_RATE = 10_000.0  # [Hz]: each observation is one filter update in Python
+MAX_NOISE = 1.0  # [m]: a sigma beyond the arm's reach sees no fly (and squares finitely)
 
 
 class Observations(NamedTuple):
@@ -57,7 +58,8 @@ class Sensor:
     Attributes:
         rate: measurements per second [Hz], > 0 and at most :data:`MAX_RATE` (the
             observations of a planning horizon are filtered one by one).
-        noise: the Gaussian noise's sigma on each axis [m], >= 0.
+        noise: the Gaussian noise's sigma on each axis [m], >= 0 and at most
+            :data:`MAX_NOISE`.
         latency: from a measurement to its arrival [s], >= 0.
         dropout: the probability that a measurement is lost, in [0, 1).
     """
@@ -78,6 +80,8 @@ class Sensor:
         object.__setattr__(self, "dropout", dropout)
         if self.rate > MAX_RATE:
             raise InvalidScenarioError(f"sensor rate {self.rate:g} Hz is above {MAX_RATE:g} Hz")
+        if self.noise > MAX_NOISE:
+            raise InvalidScenarioError(f"sensor noise {self.noise:g} m is above {MAX_NOISE:g} m")
 
     def measurement_times(self, duration: float) -> np.ndarray:
         """Every measurement time k / rate in [0, ``duration``] [s], dropped or not."""

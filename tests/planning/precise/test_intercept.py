@@ -44,6 +44,25 @@ def test_a_constant_velocity_fly_is_intercepted_and_landed(system):
     np.testing.assert_allclose(record.ball_pos[before, 1], 0.5 - 0.3 * record.t[before])
 
 
+def test_the_scan_of_aims_starts_at_its_first_aim(system):
+    """``first_aim``: the scan's first aim is no earlier than it, so the contact found is
+    no sooner (a fixed point from a later first aim may settle later than the earliest),
+    and the plan is proven and kept as every plan; a first aim before the earliest start
+    is the earliest start's scan."""
+    scenario = constant((0.6, 0.5, 0.6), (0.0, -0.3, 0.0))
+    interception = Interception(system.planner)
+    plan, leaves = interception.intercept(scenario, scenario.impact, earliest_start=0.1)
+    again, _ = interception.intercept(scenario, scenario.impact, earliest_start=0.1,
+                                      first_aim=0.05)  # fmt: skip
+    assert again.contact_time == plan.contact_time
+    np.testing.assert_array_equal(again.hit.q, plan.hit.q)
+    later = plan.contact_time + 0.3
+    moved, moved_leaves = interception.intercept(scenario, scenario.impact, first_aim=later)
+    assert moved.contact_time >= later and moved_leaves > leaves
+    result = system.run(scenario, moved, record=False)
+    assert result.status == "landed" and result.departures == [], result.departure_sizes
+
+
 def test_a_toss_is_intercepted_and_landed(system):
     _landed_as_promised(system, toss((0.7, 0.4, 0.7), (0.9, 0.3, -0.2)))
 

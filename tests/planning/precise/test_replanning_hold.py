@@ -33,20 +33,24 @@ LEAD = 0.6  # [s]: the stub's contact after the arm may leave
 
 
 class StubInterception:
-    """An interception that plans a contact LEAD after the earliest start (or at its first
-    aim, if later), up to ``latest``, and keeps each call's earliest start, the
-    prediction's bound at its contact and its first aim."""
+    """An interception that plans a contact LEAD after the earliest start and its wait (or
+    at its first aim, if later), up to ``latest``, and keeps each call's earliest start,
+    the prediction's bound at its contact and its first aim."""
 
-    def __init__(self, latest: float = math.inf) -> None:
+    def __init__(
+        self, latest: float = math.inf, refuse=lambda start: False, wait: float = 0.0
+    ) -> None:
         self.latest, self.calls = latest, list[tuple[float, float]]()
+        self.refuse = refuse  # also refuses the calls starting where this says
+        self.wait = wait  # [s]: each plan waits this long past its earliest start
         self.scans = list[float]()  # each call's first aim
         self.refused = list[tuple[float, float]]()  # each refused call's (start, first aim)
 
     def intercept(self, aimed, law, earliest_start, uncertainty, first_aim):
-        if earliest_start > self.latest:
+        if earliest_start > self.latest or self.refuse(earliest_start):
             self.refused.append((earliest_start, first_aim))
             raise UnreachableError("out of reach", Refusal.NO_INTERCEPTION, aims=1)
-        contact = max(earliest_start + LEAD, first_aim)
+        contact = max(earliest_start + self.wait + LEAD, first_aim)
         self.calls.append((earliest_start, uncertainty(contact)))
         self.scans.append(first_aim)
         return SimpleNamespace(contact_time=contact), contact - LEAD
@@ -75,7 +79,10 @@ def test_a_wide_bound_holds_the_arm_until_the_estimate_is_good_enough():
     assert replanned.replans > 1 and replanned.departure > effect + REPLAN_EVERY / SENSOR.rate
     final, final_bound = stub.calls[-1]
     assert final == pytest.approx(replanned.departure) and final_bound <= COMMIT_BOUND
-    assert all(b > COMMIT_BOUND for _, b in stub.calls[:-1:2])
+    # every step before the last: its earliest plan's bound was wide, and a held one followed
+    steps = [stub.calls[i : i + 2] for i in range(0, len(stub.calls) - 1, 2)]
+    for (start, bound), (held_start, _) in steps:
+        assert bound > COMMIT_BOUND and held_start > start
 
 
 def test_where_no_later_plan_exists_the_earliest_is_committed_at_once():
@@ -123,3 +130,22 @@ def test_refused_steps_back_off_while_no_plan_is_in_force():
     assert seen[0] == MIN_OBSERVATIONS
     expected = [min(REPLAN_EVERY * 2**i, MAX_GAP) for i in range(1, len(gaps) + 1)]
     assert gaps.tolist() == expected and len(replanned.times_ms) == len(seen)
+
+
+def test_a_refused_step_with_a_plan_in_force_keeps_the_pace_and_scans_anew():
+    """A step refused while a plan is in force leaves that plan, the next step comes
+    REPLAN_EVERY observations later (no backoff), and scans from its own effect."""
+    observations = SENSOR.observe(SCENARIO.motion, HORIZON, seed=5)
+    arrivals = observations.arrives_at + PLANNING_BUDGET
+    second = float(arrivals[MIN_OBSERVATIONS + REPLAN_EVERY - 1])  # the second step's effect
+    # plans that wait 0.3 s at the start pose: already past the hold, and past the next steps
+    stub = StubInterception(refuse=lambda start: abs(start - second) < 1e-9, wait=0.3)
+    replanned, _ = replan(stub)
+    assert replanned.plan is not None and replanned.replans >= 2
+    [(refused, _)] = stub.refused
+    assert refused == pytest.approx(second)
+    third = float(arrivals[MIN_OBSERVATIONS + 2 * REPLAN_EVERY - 1])
+    after = [i for i, (start, _) in enumerate(stub.calls) if start == pytest.approx(third)]
+    assert after and stub.scans[after[0]] <= third  # a full scan: from its effect
+    # a plan that waits past the hold already is not planned again: one call a step
+    assert len(stub.calls) == len(replanned.times_ms) - 1

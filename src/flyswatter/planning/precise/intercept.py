@@ -135,8 +135,8 @@ class Interception:
                 waiting ball's margin of that aim's proofs; None, the reference's (the
                 path is the true one).
             first_aim: the scan of aims starts no sooner than this contact time [s]
-                (replanning's: where the last estimate's earliest plan was found); 0,
-                the reference's (from ``earliest_start``).
+                (replanning's: an aim step before where the last estimate's earliest
+                plan was found); 0, the reference's (from ``earliest_start``).
 
         Raises:
             UnreachableError: ``no interception of the moving fly``, with the aims

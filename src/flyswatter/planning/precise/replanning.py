@@ -51,7 +51,8 @@ it were refused on an estimate a few observations younger, which barely differs,
 scanning them again is most of a step's cost when the fly's early path is out of the
 arm's reach. A held plan's scan starts at its step's earliest contact. So a step may
 miss a contact earlier than the last one's by more than an aim step, which a new
-estimate seldom opens.
+estimate seldom opens, and its fixed point, started later, may settle on a later
+contact than a scan from the effect would.
 
 **The prediction's bound.** The plan is proven against the predicted path, and the true
 ball is elsewhere by the prediction's error, so the waiting ball's margin before the
@@ -280,7 +281,8 @@ class Replanning:
         contact is wider than :data:`COMMIT_BOUND`, the earliest leaving no sooner than
         ``hold`` instead (the arm waits for the next estimate) where one is proven.
         Returns (the plan, when it leaves the start pose [s], the earliest plan's contact
-        time [s], where the next step's scan starts).
+        time [s]: where the next step's scan starts). An earliest plan that leaves no
+        sooner than ``hold`` is held already: it is returned as it is.
 
         Raises:
             InvalidScenarioError, UnreachableError: no plan leaving at ``effect`` is proven.
@@ -298,8 +300,8 @@ class Replanning:
 
         plan, leaves = intercept(effect, scan_from - AIM_STEP)
         earliest = plan.contact_time
-        if prediction_bound(estimator, earliest) <= COMMIT_BOUND:
-            return plan, leaves, earliest
+        if leaves >= hold or prediction_bound(estimator, earliest) <= COMMIT_BOUND:
+            return plan, leaves, earliest  # it waits past the hold already, or may leave
         try:
             return (*intercept(hold, earliest), earliest)
         except (InvalidScenarioError, UnreachableError):
