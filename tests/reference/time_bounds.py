@@ -17,28 +17,8 @@ def minimum_time_bound(
     acceleration: np.ndarray,
     jerk: np.ndarray | None = None,
 ) -> np.ndarray:
-    """A lower bound [s] on the time of any motion from rest to (q_target, qd_target).
-
-    The motion starts at rest (zero acceleration) at q_start and may end with
-    any acceleration; the bound holds under the speed, acceleration and
-    (optionally) jerk limits.
-
-    Per joint, the exact minimum time of a double integrator (jerk limits
-    only make it longer), which is bang-bang: with the travel d >= 0 (signs
-    flipped otherwise), final speed v and w = v / A,
-
-    * v >= 0, v^2 <= 2 A d (accelerate, brake to v): T = 2 t1 - w,
-      t1 = sqrt(d / A + w^2 / 2), or with a cruise at V if A t1 > V;
-    * v < 0 (overshoot, come back): T = 2 t1 + |w|, same t1, or with a cruise;
-    * v >= 0, v^2 > 2 A d (back up for a run-up): T = 2 t1 + w,
-      t1 = sqrt(w^2 / 2 - d / A) (no cruise: a lower bound);
-
-    (the double integrator's acceleration may jump, so its final value does
-    not matter) and, with a jerk limit J, at least the time to gain |v| with
-    the acceleration ramping up from zero: |v| / A + A / 2J, or sqrt(2 |v| / J)
-    if A is never reached (the final acceleration is free, so no ramp down is
-    counted). The bound is the largest over joints. Vectorised over leading axes.
-    """
+    """The bound of :func:`flyswatter.trajectories.time_bounds.minimum_time_bound` (its
+    docstring derives it), in NumPy, vectorised over leading axes."""
     d = np.asarray(q_target, float) - np.asarray(q_start, float)
     v = np.asarray(qd_target, float) * np.where(d < 0.0, -1.0, 1.0)
     d = np.abs(d)
