@@ -38,6 +38,7 @@ VARYING_COLUMNS = ("mode", "gravity", "impact", "restitution", "fly_motion")
 MOTION_COLUMNS = ("fly_vx", "fly_vy", "fly_vz", "fly_speed", "seed")
 # the sensor a moving fly is planned from, read per line and passed through too
 SENSOR_COLUMNS = ("sensor_rate", "sensor_noise", "latency", "dropout")
+SENSOR_FIELDS = dict(zip(SENSOR_COLUMNS, ("rate", "noise", "latency", "dropout"), strict=True))
 
 
 @dataclass(frozen=True)
@@ -161,15 +162,8 @@ def _sensor(cells: dict[str, str | list[str] | None], problems: list[str]) -> Se
     given = {name: _number(cells, name, problems) for name in SENSOR_COLUMNS if _text(cells, name)}
     if not given or len(problems) > unread:  # none given, or a cell that is not a number
         return None
-    rate, noise, latency, dropout = (given.get(name) for name in SENSOR_COLUMNS)
-    defaults = Sensor()
-    try:
-        return Sensor(
-            defaults.rate if rate is None else rate,
-            defaults.noise if noise is None else noise,
-            defaults.latency if latency is None else latency,
-            defaults.dropout if dropout is None else dropout,
-        )
+    try:  # the columns not given keep the sensor's defaults
+        return Sensor(**{SENSOR_FIELDS[name]: value for name, value in given.items()})
     except InvalidScenarioError as exc:  # a value the sensor refuses (NaN too): it says which
         problems.append(f"the sensor of columns {', '.join(given)}: {exc}")
         return None
