@@ -154,6 +154,54 @@ void DHChain::links_of_frames(const double* frames, std::size_t n, double* out) 
   }
 }
 
+void DHChain::point_velocities(const double* q, const double* qd, std::size_t n,
+                               const double* point, double* out) const {
+  constexpr int kTool = kLinks - 1;  // tool0
+  double dh[kFrames * kMatrix], tool[kMatrix];
+  for (std::size_t k = 0; k < n; ++k) {
+    frames_of(q + k * kJoints, dh);
+    multiply(dh + link_dh_index_[kTool] * kMatrix, dh_link_[kTool].data(), tool);
+    double p[3];
+    for (int r = 0; r < 3; ++r) {
+      p[r] = tool[4 * r] * point[0] + tool[4 * r + 1] * point[1] + tool[4 * r + 2] * point[2] +
+             tool[4 * r + 3];
+    }
+    const double* speeds = qd + k * kJoints;
+    double* twist = out + k * 6;
+    std::fill(twist, twist + 6, 0.0);
+    // joint i turns about the z axis of DH frame i through its origin (frame i-1 in the
+    // 1-based numbering of the DH table)
+    for (int i = 0; i < kJoints; ++i) {
+      const double* f = dh + i * kMatrix;
+      const double z[3] = {f[2], f[6], f[10]};
+      const double r[3] = {p[0] - f[3], p[1] - f[7], p[2] - f[11]};
+      const double v[3] = {z[1] * r[2] - z[2] * r[1], z[2] * r[0] - z[0] * r[2],
+                           z[0] * r[1] - z[1] * r[0]};
+      for (int c = 0; c < 3; ++c) {
+        twist[c] += v[c] * speeds[i];
+        twist[3 + c] += z[c] * speeds[i];
+      }
+    }
+  }
+}
+
+void representatives(const double* steps, std::size_t count, double spread,
+                     std::vector<std::int64_t>& indices, std::vector<double>& spreads) {
+  indices.assign(1, 0);
+  spreads.assign(1, 0.0);
+  double moved = 0.0;
+  for (std::size_t k = 0; k < count; ++k) {
+    moved += steps[k];
+    if (moved <= spread) {
+      spreads.back() = moved;
+    } else {
+      indices.push_back(static_cast<std::int64_t>(k + 1));
+      spreads.push_back(0.0);
+      moved = 0.0;
+    }
+  }
+}
+
 void DHChain::links(const double* q, std::size_t n, double* out) const {
   double dh[kFrames * kMatrix];
   for (std::size_t k = 0; k < n; ++k) {

@@ -44,6 +44,12 @@ class DHChain {
   // (n, 7, 4, 4) the link frames in the world, of the (n, 7, 4, 4) DH frames.
   void links_of_frames(const double* frames, std::size_t n, double* out) const;
 
+  // (n, 6) [v; w] = J(q) qd of the (n, 6) configurations q and joint speeds qd: v the
+  // velocity of the point `point` (3,) fixed in tool0, w the tool's angular velocity, both
+  // in world axes (the geometric Jacobian's product, without forming it).
+  void point_velocities(const double* q, const double* qd, std::size_t n, const double* point,
+                        double* out) const;
+
  private:
   // The 7 DH frames of one configuration.
   void frames_of(const double* q, double* out) const;
@@ -104,6 +110,15 @@ class SelfBodies {
 // (Real-Time Collision Detection, 5.1.9), a segment shorter than 1e-6 m being a point.
 double segment_segment_distance(const double* p1, const double* q1, const double* p2,
                                 const double* q2);
+
+// The representatives of a sequence of n configurations whose consecutive steps can move
+// any two bodies by at most steps[m - 1] (m = 1 .. n - 1) against one another: the first,
+// and after it each configuration the steps since the last representative, summed, take
+// beyond `spread`. Appends each representative's index to `indices` and the sum of the
+// steps it stands for (0 for one that stands for itself only) to `spreads`. A NaN step
+// starts a new representative.
+void representatives(const double* steps, std::size_t count, double spread,
+                     std::vector<std::int64_t>& indices, std::vector<double>& spreads);
 
 // The bindings of DHChain and SelfBodies, called from the module's definition.
 void bind_kinematics(nanobind::module_& m);

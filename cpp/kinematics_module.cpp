@@ -178,7 +178,49 @@ void bind_kinematics(nb::module_& m) {
             self.links_of_frames(frames.data(), n, out.data());
             return out;
           },
-          nb::arg("frames"), "(n, 7, 4, 4) the link frames, of the DH frames (n, 7, 4, 4).");
+          nb::arg("frames"), "(n, 7, 4, 4) the link frames, of the DH frames (n, 7, 4, 4).")
+      .def(
+          "point_velocities",
+          [](const DHChain& self, const Array& q, const Array& qd, const Array& point) {
+            const std::size_t n = leading(q, "q", {DHChain::kJoints}, "(n, 6)");
+            const std::string expected = "(" + std::to_string(n) + ", 6)";
+            if (leading(qd, "qd", {DHChain::kJoints}, expected) != n) {
+              throw std::invalid_argument("qd must have shape " + expected + ", got " +
+                                          shape_of(qd));
+            }
+            if (point.ndim() != 1 || point.shape(0) != 3) {
+              throw std::invalid_argument("point must have shape (3,), got " + shape_of(point));
+            }
+            Owned out = owned({n, 6});
+            self.point_velocities(q.data(), qd.data(), n, point.data(), out.data());
+            return out;
+          },
+          nb::arg("q"), nb::arg("qd"), nb::arg("point"),
+          "(n, 6) [v; w] = J(q) qd: the velocity of a point (3,) fixed in tool0 [m/s] and the "
+          "tool's angular velocity [rad/s], world axes, of q and qd (n, 6).");
+
+  m.def(
+      "representatives",
+      [](const Array& steps, double spread) {
+        const std::size_t count = leading(steps, "steps", {}, "(n - 1,)");
+        std::vector<std::int64_t> indices;
+        std::vector<double> spreads;
+        representatives(steps.data(), count, spread, indices, spreads);
+        Owned sums = owned({spreads.size()});
+        std::copy(spreads.begin(), spreads.end(), sums.data());
+        auto* kept = new std::vector<std::int64_t>(std::move(indices));
+        nb::capsule owner(kept, [](void* p) noexcept {
+          delete static_cast<std::vector<std::int64_t>*>(p);
+        });
+        return std::make_tuple(
+            nb::ndarray<nb::numpy, std::int64_t, nb::ndim<1>>(kept->data(), {kept->size()}, owner),
+            sums);
+      },
+      nb::arg("steps"), nb::arg("spread"),
+      "(indices (m,), spreads (m,)): the representatives of n configurations whose "
+      "consecutive steps (n - 1,) move any two bodies by at most so much [m], each "
+      "standing for the following ones until the steps summed from it pass `spread` [m], "
+      "and the sum each stands for.");
 
   nb::class_<SelfBodies>(m, "SelfBodies",
                          "The arm's collision objects for the self-collision broad phase.")

@@ -152,3 +152,38 @@ def test_a_chain_of_wrong_numbers_is_refused(name, value, message):
     with pytest.raises(ValueError, match=message):
         core.DHChain(**(_chain_numbers() | {name: value}))
     core.DHChain(**_chain_numbers())  # the right numbers build
+
+
+def _reference_point_velocities(q: np.ndarray, qd: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """[v; w] of a point fixed in tool0: each joint turns about its DH frame's z axis."""
+    frames = reference.dh_frames(q)
+    tool0 = reference.link_placements(q)["tool0"]
+    p = tool0[:, :3, :3] @ point + tool0[:, :3, 3]
+    axes, origins = frames[:, :6, :3, 2], frames[:, :6, :3, 3]
+    linear = np.cross(axes, p[:, None, :] - origins)
+    return np.concatenate(
+        [np.einsum("nij,ni->nj", linear, qd), np.einsum("nij,ni->nj", axes, qd)], axis=1
+    )
+
+
+def test_point_velocities_equal_the_reference_and_the_jacobian(rng):
+    """J(q) qd in one compiled call: the reference's, and point_jacobian's product."""
+    q = _configurations(rng)
+    qd = rng.uniform(-4.0, 4.0, size=q.shape)
+    point = np.array([0.02, -0.01, 0.35])
+    got = uk.point_velocities(q, qd, point)
+    assert got.shape == (len(q), 6)
+    np.testing.assert_allclose(
+        got, _reference_point_velocities(q, qd, point), rtol=0, atol=TOLERANCE
+    )
+    product = np.einsum("nij,nj->ni", uk.point_jacobian(q, point), qd)
+    np.testing.assert_allclose(got, product, rtol=0, atol=TOLERANCE)
+    assert uk.point_velocities(q[0], qd[0], point).shape == (6,)
+
+
+def test_point_velocities_refuse_speeds_and_points_of_other_shapes():
+    chain = uk.compiled_chain()
+    with pytest.raises(ValueError, match=r"qd must have shape \(2, 6\), got \(3, 6\)"):
+        chain.point_velocities(np.zeros((2, 6)), np.zeros((3, 6)), np.zeros(3))
+    with pytest.raises(ValueError, match=r"point must have shape \(3,\), got \(4,\)"):
+        chain.point_velocities(np.zeros((2, 6)), np.zeros((2, 6)), np.zeros(4))

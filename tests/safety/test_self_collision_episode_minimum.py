@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from flyswatter.config import UR10
-from flyswatter.safety.self_collision import SelfCollision
+from flyswatter.safety.self_collision import EPISODE_SPREAD, SelfCollision
 from reference import self_collision as reference
 
 CONFIGURATIONS = 10_000  # over all the motions
@@ -80,3 +80,21 @@ def test_the_compiled_search_refuses_wrong_motions(bodies, rng):
                  (doubles(qs), np.full_like(rates, np.nan))):  # fmt: skip
         with pytest.raises(ValueError):
             call(q=q, rates=r)
+
+
+def test_the_compiled_grouping_is_the_references_to_the_bit(bodies):
+    """The representatives and their spreads, compiled, are the reference's Python loop's."""
+    from flyswatter.model.dynamics import _compiled_core, doubles
+
+    rng = np.random.default_rng(2512)
+    grouped = 0
+    for qs in _motions(rng):
+        if len(qs) > 3 and rng.random() < 0.2:
+            qs[rng.integers(1, len(qs))] = np.nan  # a NaN step starts a new representative
+        steps = (np.abs(np.diff(qs, axis=0)) @ bodies.pair_rates.T).max(axis=1)
+        indices, spreads = _compiled_core().representatives(doubles(steps), EPISODE_SPREAD)
+        expected, expected_spreads = reference._representatives(bodies, qs)
+        assert indices.tolist() == expected
+        assert spreads.tolist() == expected_spreads
+        grouped += len(expected) < len(qs)
+    assert grouped > 10  # motions where a representative stood for others

@@ -107,7 +107,7 @@ class Controller(abc.ABC):
         times = np.arange(int(np.ceil(plan.motion.duration / dt)) + 1) * dt
         phase, q_d, qd_d, accelerations = self.reference_rows(plan, times, dt)
         tip = ur_kinematics.link_placements(q_d)["tool0"] @ T_TOOL0_TIP
-        twist = np.einsum("nij,nj->ni", ur_kinematics.point_jacobian(q_d, T_TOOL0_TIP[:3, 3]), qd_d)
+        twist = ur_kinematics.point_velocities(q_d, qd_d, T_TOOL0_TIP[:3, 3])
         # contiguous rows: each period hands its row to the compiled step as it is
         position, rotation = (
             np.ascontiguousarray(tip[:, :3, 3]),

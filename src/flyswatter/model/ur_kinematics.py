@@ -164,6 +164,30 @@ def link_placements(
     return link_dict(np.asarray(placements).reshape(*shape, len(LINK_NAMES), 4, 4))
 
 
+def point_velocities(
+    q: ArrayLike, qd: ArrayLike, p_tool0: ArrayLike, params: DHParameters = UR10_DH
+) -> FloatArray:
+    """``J(q) @ qd`` of :func:`point_jacobian`, without forming J: one compiled call.
+
+    Args:
+        q: Joint angles, shape (..., 6) [rad], URDF order.
+        qd: Joint speeds, the shape of q [rad/s].
+        p_tool0: The point's coordinates in the ``tool0`` frame, shape (3,) [m].
+        params: DH lengths of the arm [m].
+
+    Returns:
+        ``[v; ω]``, shape (..., 6): the point's linear velocity [m/s] and the tool's
+        angular velocity [rad/s], in world (``base_link``) axes.
+    """
+    q = _joint_array(q)
+    qd = np.broadcast_to(np.asarray(qd, dtype=float), q.shape)
+    point = np.ascontiguousarray(np.asarray(p_tool0, dtype=float).reshape(3))
+    twists = compiled_chain(params).point_velocities(
+        _rows(q, (N_JOINTS,)), _rows(qd, (N_JOINTS,)), point
+    )
+    return np.asarray(twists).reshape(*q.shape[:-1], 6)
+
+
 def point_jacobian(q: ArrayLike, p_tool0: ArrayLike, params: DHParameters = UR10_DH) -> FloatArray:
     """Geometric Jacobian of a point fixed in the ``tool0`` frame.
 

@@ -334,18 +334,9 @@ class SelfCollision:
             return float("inf")
         # each step's bound, summed from the representative: no smaller than the direct one
         steps = (np.abs(np.diff(qs, axis=0)) @ self.pair_rates.T).max(axis=1)
-        representatives, spreads, moved = [0], [0.0], 0.0
-        for m, step in enumerate(steps.tolist(), start=1):
-            moved += step
-            if moved <= EPISODE_SPREAD:
-                spreads[-1] = moved
-            else:
-                representatives.append(m)
-                spreads.append(0.0)
-                moved = 0.0
+        representatives, spread = _compiled_core().representatives(doubles(steps), EPISODE_SPREAD)
         # a representative repeated later stands twice: its distances less the larger spread
         # are the smaller, as if it stood once with it
-        spread = np.array(spreads)
         if placements is None:
             placements = self.placements_at(qs[representatives])[1]
         else:

@@ -348,8 +348,8 @@ def tip_states(
     if tool0 is None:
         tool0 = ur_kinematics.link_placements(q)["tool0"]
     tip = tool0 @ T_TOOL0_TIP
-    J = ur_kinematics.point_jacobian(q, T_TOOL0_TIP[:3, 3])
-    return tip[:, :3, 3], np.einsum("nij,nj->ni", J[:, :3], qd), tip[:, :3, :3]
+    velocity = ur_kinematics.point_velocities(q, qd, T_TOOL0_TIP[:3, 3])[:, :3]
+    return tip[:, :3, 3], velocity, tip[:, :3, :3]
 
 
 def _unreachable(
