@@ -93,3 +93,34 @@ def test_a_call_keeps_the_estimate_it_planned_on():
 def test_a_hovering_fly_has_no_sightings(system: System):
     result = system.run(Scenario((0.6, 0.5, 0.6), BASKET), record=False)
     assert result.sightings is None
+
+
+def _same_calls(a: PlanningCall, b: PlanningCall) -> None:
+    for name in ("time", "effect", "estimate_time", "contact_time", "bound", "committed"):
+        assert getattr(a, name) == getattr(b, name), name
+    for name in ("position", "velocity", "acceleration", "covariance", "aim"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert (x is None and y is None) or np.array_equal(x, y), name
+
+
+def test_the_sightings_round_trip_through_their_arrays(far_fly):
+    """Sightings.arrays, read back by from_arrays: every observation and call to the bit,
+    a refused call's missing aim, contact and bound included."""
+    sightings = far_fly[2].sightings
+    refused = PlanningCall(**{**sightings.calls[0].__dict__, "aim": None,
+                              "contact_time": None, "bound": None, "committed": False})  # fmt: skip
+    sightings = Sightings(sightings.observations, (refused, *sightings.calls), sightings.sigmas)
+    arrays = sightings.arrays()
+    assert all(name.startswith("sightings_") for name in arrays)
+    assert all(value.dtype != object for value in arrays.values())
+    back = Sightings.from_arrays(arrays)
+    assert back is not None and back.sigmas == sightings.sigmas
+    for x, y in zip(back.observations, sightings.observations, strict=True):
+        assert np.array_equal(x, y)
+    assert len(back.calls) == len(sightings.calls)
+    for a, b in zip(back.calls, sightings.calls, strict=True):
+        _same_calls(a, b)
+    assert Sightings.from_arrays({"t": np.zeros(3)}) is None  # a hovering fly's record
+    del arrays["sightings_call_aim"]
+    with pytest.raises(KeyError):
+        Sightings.from_arrays(arrays)

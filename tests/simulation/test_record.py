@@ -51,3 +51,36 @@ def test_a_file_that_is_no_record_is_refused_in_one_line(tmp_path):
     for path in (text, other, tmp_path / "missing.npz"):
         with pytest.raises(RecordError, match="is not a flyswatter record"):
             load_record(path)
+
+
+def test_a_sensor_planned_fly_saves_its_sightings_beside_the_samples(tmp_path, capsys):
+    """swat --record PATH.npz of a fly planned from the sensor: the record as ever, and the
+    sightings load_sightings reads back; a hovering fly's record has none."""
+    from flyswatter.cli import main
+    from flyswatter.simulation.record import load_sightings
+
+    path = tmp_path / "moving.npz"
+    argv = ["swat", "--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0", "--fly-motion",
+            "constant", "--fly-velocity", "0.1", "0", "0", "--record", str(path)]  # fmt: skip
+    assert main(argv) == 0
+    record, sightings = load_record(path), load_sightings(path)
+    assert record.contact_index >= 0
+    assert sightings is not None and sightings.committed is not None
+    assert len(sightings.observations.measured_at) > len(sightings.calls) > 0
+    still = tmp_path / "still.npz"
+    assert main(["swat", "--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0",
+                 "--record", str(still)]) == 0  # fmt: skip
+    assert load_sightings(still) is None
+    capsys.readouterr()
+
+
+def test_incomplete_sightings_are_refused_in_one_line(episode, tmp_path):
+    from flyswatter.simulation.record import load_sightings
+
+    path = tmp_path / "broken.npz"
+    episode.record.save(path)
+    with np.load(path) as npz:
+        arrays = dict(npz)
+    np.savez(path, **arrays, sightings_sigmas=np.array(3.0))
+    with pytest.raises(RecordError, match="has incomplete sightings"):
+        load_sightings(path)

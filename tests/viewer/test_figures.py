@@ -199,3 +199,34 @@ def test_plot_without_matplotlib_is_one_line_and_exit_2(saved, tmp_path):
     assert len(lines) == 1, done.stderr
     assert "matplotlib" in lines[0] and "is missing" in lines[0], done.stderr
     assert not (tmp_path / "run.png").exists()
+
+
+@needs_matplotlib
+def test_a_sensor_planned_record_draws_its_sightings_on_the_ball(figures, tmp_path, capsys):
+    """The ball's panel adds the observations up to the touch, every proven call's aim and
+    the committed aim with its bound; plot reads them from the record."""
+    from flyswatter.simulation.record import load_sightings
+
+    path = tmp_path / "moving.npz"
+    assert main(["swat", "--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0",
+                 "--fly-motion", "constant", "--fly-velocity", "0.1", "0", "0",
+                 "--record", str(path)]) == 0  # fmt: skip
+    record, sightings = load_record(path), load_sightings(path)
+    ball = figures.record_figure(record, sightings=sightings).axes[4]
+    labels = {line.get_label(): line for line in ball.get_lines()}
+    observed = labels["observed (when measured)"]
+    touch = record.t[record.contact_index]
+    seen = sightings.observations
+    assert np.array_equal(observed.get_ydata(), seen.position[seen.measured_at <= touch, 2])
+    assert len(observed.get_xdata()) < len(seen.measured_at)  # the later ones are not drawn
+    proven = [call for call in sightings.calls if call.aim is not None]
+    assert len(labels["aims"].get_xdata()) == len(proven) > 0
+    committed = sightings.committed
+    assert any(c.get_label() == "committed aim ± bound" for c in ball.containers)
+    plain = figures.record_figure(record).axes[4]
+    assert "aims" not in {line.get_label() for line in plain.get_lines()}
+    assert committed is not None
+    out = tmp_path / "moving.png"
+    assert main(["plot", str(path), "-o", str(out)]) == 0
+    assert out.read_bytes().startswith(PNG_SIGNATURE)
+    capsys.readouterr()

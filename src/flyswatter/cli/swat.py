@@ -95,7 +95,7 @@ def swat(args: argparse.Namespace) -> int:
             bag = write_bag(result, planned.plan, args.record, inline_meshes=args.inline_meshes)
             print(f"ROS 2 bag -> {bag.parent} (Foxglove: open {bag})", file=sys.stderr)
         else:
-            result.record.save(args.record)
+            result.record.save(args.record, sightings=result.sightings)
             print(f"episode record -> {args.record}", file=sys.stderr)
     if args.html or args.viser:
         from flyswatter.viewer import replay  # the viewer extra

@@ -44,14 +44,15 @@ def plot(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from flyswatter.errors import RecordError
-    from flyswatter.simulation.record import load_record
+    from flyswatter.simulation.record import load_record, load_sightings
 
     record = load_record(args.record)
+    sightings = load_sightings(args.record)
     folder = Path(args.output).parent
     if not folder.is_dir():
         raise RecordError(f"-o {args.output}: the folder {folder} does not exist")
     from flyswatter.viewer.figures import write_figure
 
-    write_figure(record, args.output)
+    write_figure(record, args.output, sightings=sightings)
     print(f"figure of {args.record} -> {args.output}", file=sys.stderr)
     return EXIT_OK

@@ -23,6 +23,7 @@ import numpy as np
 from flyswatter.flight.estimators import Estimator, transition
 from flyswatter.flight.sensor import Observations
 
+ARRAY_PREFIX = "sightings_"  # the names of :meth:`Sightings.arrays` in the episode record
 PATH_POINTS = 40  # points along a call's predicted path, as it is drawn
 REFUSED_SPAN = 0.3  # [s]: a refused call aimed nowhere; its path is drawn this far ahead
 
@@ -153,6 +154,93 @@ class Sightings:
     def committed(self) -> PlanningCall | None:
         """The last committed call: the plan the episode ran (None: none was)."""
         return next((call for call in reversed(self.calls) if call.committed), None)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The sightings as named arrays (no objects), for the episode record's npz.
+
+        Each name has :data:`ARRAY_PREFIX`: ``sigmas`` (); the observations'
+        ``measured_at`` and ``arrives_at`` (M,) and ``position`` (M, 3); per call
+        ``call_time``, ``call_effect``, ``call_estimate_time`` (C,), ``call_position``,
+        ``call_velocity``, ``call_acceleration`` (C, 3), ``call_covariance`` (C, 6, 6),
+        ``call_aim`` (C, 3), ``call_contact_time`` and ``call_bound`` (C,), NaN for a
+        refused call, and ``call_committed`` (C,) bool. :meth:`from_arrays` reads them back.
+        """
+        calls = self.calls
+        nan3 = np.full(3, np.nan)
+
+        def stack(values: list, shape: tuple[int, ...]) -> np.ndarray:
+            return np.array(values, float).reshape(len(calls), *shape)
+
+        named = {
+            "sigmas": np.array(self.sigmas, float),
+            "measured_at": np.asarray(self.observations.measured_at, float),
+            "arrives_at": np.asarray(self.observations.arrives_at, float),
+            "position": np.asarray(self.observations.position, float).reshape(-1, 3),
+            "call_time": stack([c.time for c in calls], ()),
+            "call_effect": stack([c.effect for c in calls], ()),
+            "call_estimate_time": stack([c.estimate_time for c in calls], ()),
+            "call_position": stack([c.position for c in calls], (3,)),
+            "call_velocity": stack([c.velocity for c in calls], (3,)),
+            "call_acceleration": stack([c.acceleration for c in calls], (3,)),
+            "call_covariance": stack([c.covariance for c in calls], (6, 6)),
+            "call_aim": stack([nan3 if c.aim is None else c.aim for c in calls], (3,)),
+            "call_contact_time": stack(
+                [math.nan if c.contact_time is None else c.contact_time for c in calls], ()
+            ),
+            "call_bound": stack([math.nan if c.bound is None else c.bound for c in calls], ()),
+            "call_committed": np.array([c.committed for c in calls], bool),
+        }
+        return {ARRAY_PREFIX + name: value for name, value in named.items()}
+
+    @classmethod
+    def from_arrays(cls, arrays) -> Sightings | None:
+        """The sightings of :meth:`arrays`' names in ``arrays`` (a mapping, an open npz).
+
+        None when they hold none (a hovering fly's record). Raises KeyError where some
+        but not all of the names are there, ValueError where their shapes disagree.
+        """
+        if ARRAY_PREFIX + "sigmas" not in arrays:
+            return None
+
+        def get(name: str) -> np.ndarray:
+            return np.asarray(arrays[ARRAY_PREFIX + name])
+
+        def optional(value: float) -> float | None:
+            return None if math.isnan(value) else value
+
+        observations = Observations(
+            get("measured_at").astype(float),
+            get("arrives_at").astype(float),
+            get("position").astype(float).reshape(-1, 3),
+        )
+        columns = [
+            get(name)
+            for name in ("call_time", "call_effect", "call_estimate_time", "call_position",
+                         "call_velocity", "call_acceleration", "call_covariance", "call_aim",
+                         "call_contact_time", "call_bound", "call_committed")
+        ]  # fmt: skip
+        if len({len(column) for column in columns}) > 1:
+            raise ValueError("the sightings' planning calls have arrays of different lengths")
+        calls = []
+        for row in zip(*columns, strict=True):
+            time, effect, estimate, position, velocity, acceleration, covariance = row[:7]
+            aim, contact, bound, committed = row[7:]
+            calls.append(
+                PlanningCall(
+                    time=float(time),
+                    effect=float(effect),
+                    estimate_time=float(estimate),
+                    position=np.array(position, float),
+                    velocity=np.array(velocity, float),
+                    acceleration=np.array(acceleration, float),
+                    covariance=np.array(covariance, float).reshape(6, 6),
+                    aim=None if np.isnan(aim).any() else np.array(aim, float),
+                    contact_time=optional(float(contact)),
+                    bound=optional(float(bound)),
+                    committed=bool(committed),
+                )
+            )
+        return cls(observations, tuple(calls), float(get("sigmas")))
 
     def seen_by(self, t: float) -> Observations:
         """The observations that had arrived by ``t`` [s]."""

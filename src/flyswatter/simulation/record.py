@@ -16,6 +16,7 @@ import numpy as np
 from flyswatter.atomic import atomic_write
 from flyswatter.config import JOINT_NAMES
 from flyswatter.errors import RecordError
+from flyswatter.flight.sightings import Sightings
 
 SAMPLE_KEYS = (
     "t",
@@ -89,12 +90,17 @@ class EpisodeRecord:
         tick = np.round(ticks[on_grid])
         return on_grid[np.append(tick[1:] != tick[:-1], True)]
 
-    def save(self, path: str | Path) -> None:
+    def save(self, path: str | Path, sightings: Sightings | None = None) -> None:
         """Write the record as npz (numpy's zip of arrays, no pickles) at exactly ``path``.
 
         It is written through an open file, so numpy appends no ``.npz`` suffix.
+        ``sightings``: a fly planned from the sensor's, written beside the samples as
+        :meth:`Sightings.arrays <flyswatter.flight.sightings.Sightings.arrays>` names them
+        (:func:`load_sightings` reads them back).
         """
         arrays = {key: getattr(self, key) for key in SAMPLE_KEYS}
+        if sightings is not None:
+            arrays.update(sightings.arrays())
         try:
             with atomic_write(path, "wb") as stream:
                 np.savez(
@@ -140,6 +146,21 @@ def load_record(path: str | Path) -> EpisodeRecord:
         raise RecordError(f"{path} is not a flyswatter record: {exc.strerror or exc}") from exc
     except (KeyError, ValueError) as exc:
         raise RecordError(f"{path} is not a flyswatter record: {exc}") from exc
+
+
+def load_sightings(path: str | Path) -> Sightings | None:
+    """The sightings saved with a record (:meth:`EpisodeRecord.save`), or None if it has none.
+
+    Raises:
+        RecordError: the file cannot be read, or its sightings are incomplete.
+    """
+    try:
+        with np.load(Path(path), allow_pickle=False) as npz:
+            return Sightings.from_arrays(npz)
+    except OSError as exc:
+        raise RecordError(f"{path} is not a flyswatter record: {exc.strerror or exc}") from exc
+    except (KeyError, ValueError) as exc:
+        raise RecordError(f"{path} has incomplete sightings: {exc}") from exc
 
 
 class Recorder:

@@ -2,7 +2,9 @@
 
 Five panels over time, the hit phase shaded and the contact marked in each:
 the joint positions, speeds and torques against the UR10's limits, the
-swatter tip's speed, and the ball's height. The torques are the inverse
+swatter tip's speed, and the ball's height (for a fly planned from the sensor, with
+the observations' heights, every proven planning call's aim at its planned contact and
+the committed one's bound). The torques are the inverse
 dynamics of the recorded motion at each control period
 (:meth:`flyswatter.model.robot.SwatterRobot.command_torques`, as the episode
 measures them without motors); a MuJoCo record does not keep its motors' torques.
@@ -23,6 +25,7 @@ from matplotlib.figure import Figure
 from flyswatter.atomic import atomic_write
 from flyswatter.config import UR10
 from flyswatter.errors import RecordError
+from flyswatter.flight.sightings import Sightings
 from flyswatter.model.robot import SwatterRobot
 from flyswatter.simulation.record import EpisodeRecord
 from flyswatter.viewer.plots import CONTACT_COLOR, LIMIT_STYLE, SHORT_NAMES, mark_phases
@@ -30,15 +33,21 @@ from flyswatter.viewer.plots import CONTACT_COLOR, LIMIT_STYLE, SHORT_NAMES, mar
 FIGURE_SIZE = (8.0, 12.0)  # [in]
 FIGURE_DPI = 100
 BALL_COLOR = "#2e86ab"
+OBSERVED_COLOR = "#7a7a7a"
+AIM_COLOR = "#d1495b"
 HEADROOM = 1.15  # the axis ends this far beyond the largest limit: room for its name
 
 
-def record_figure(record: EpisodeRecord, robot: SwatterRobot | None = None) -> Figure:
+def record_figure(
+    record: EpisodeRecord, robot: SwatterRobot | None = None, sightings: Sightings | None = None
+) -> Figure:
     """The figure of ``record`` on its own Agg canvas (no pyplot, no global backend).
 
     Args:
         record: the episode.
         robot: the arm and swatter model the torques are computed with (default: a new one).
+        sightings: what the sensor-driven planning saw and aimed at, drawn on the ball's
+            height (None: nothing).
     """
     figure = Figure(figsize=FIGURE_SIZE, dpi=FIGURE_DPI, layout="constrained")
     FigureCanvasAgg(figure)
@@ -57,6 +66,9 @@ def record_figure(record: EpisodeRecord, robot: SwatterRobot | None = None) -> F
     _limits(torques, end, UR10.joint_torque, "{0:.0f} N m")
     _tip_speed(tip, record)
     _ball_height(ball, record)
+    if sightings is not None:
+        touched = record.contact_index >= 0
+        _sightings(ball, sightings, float(record.t[record.contact_index if touched else -1]))
     for axes in (positions, speeds, torques, tip, ball):
         mark_phases(axes, record)
         axes.set_xlim(record.t[0], max(record.t[-1], record.t[0] + record.dt))
@@ -74,9 +86,12 @@ def record_figure(record: EpisodeRecord, robot: SwatterRobot | None = None) -> F
 
 
 def write_figure(
-    record: EpisodeRecord, path: str | Path, robot: SwatterRobot | None = None
+    record: EpisodeRecord,
+    path: str | Path,
+    robot: SwatterRobot | None = None,
+    sightings: Sightings | None = None,
 ) -> None:
-    """Draw ``record`` and write the figure to ``path`` whole or not at all.
+    """Draw ``record`` (and its ``sightings``) and write the figure to ``path`` whole or not at all.
 
     The format is the suffix's (``.png``, ``.pdf``, ``.svg``, ...).
 
@@ -90,7 +105,7 @@ def write_figure(
         raise RecordError(
             f"cannot write a figure to {path}: its suffix is none of {', '.join(sorted(formats))}"
         )
-    figure = record_figure(record, robot)
+    figure = record_figure(record, robot, sightings)
     image = io.BytesIO()
     figure.savefig(image, format=kind)
     try:
@@ -151,6 +166,28 @@ def _ball_height(axes: Axes, record: EpisodeRecord) -> None:
     axes.set_ylim(bottom=0.0)
     axes.set_ylabel("height [m]", fontsize=9)
     axes.set_title("Ball height", fontsize=10)
+    axes.legend(fontsize=7, loc="upper right", frameon=False)
+
+
+def _sightings(axes: Axes, sightings: Sightings, until: float) -> None:
+    """The observations, each proven call's aim and the committed one's bound: heights.
+
+    The observations measured by ``until`` [s] (the first touch, or the record's end).
+    """
+    seen = sightings.observations
+    seen = seen._replace(**{name: getattr(seen, name)[seen.measured_at <= until]
+                            for name in seen._fields})  # fmt: skip
+    axes.plot(seen.measured_at, seen.position[:, 2], ".", markersize=2.0, color=OBSERVED_COLOR,
+              label="observed (when measured)")  # fmt: skip
+    aims = [(call.contact_time, call.aim[2]) for call in sightings.calls
+            if call.aim is not None and call.contact_time is not None]  # fmt: skip
+    if aims:
+        times, heights = zip(*aims, strict=True)
+        axes.plot(times, heights, "x", markersize=4.0, color=AIM_COLOR, label="aims")
+    last = sightings.committed
+    if last is not None and last.aim is not None and last.contact_time is not None:
+        axes.errorbar(last.contact_time, last.aim[2], yerr=last.bound, fmt="o", markersize=4.0,
+                      color=AIM_COLOR, capsize=3.0, label="committed aim ± bound")  # fmt: skip
     axes.legend(fontsize=7, loc="upper right", frameon=False)
 
 
