@@ -37,6 +37,7 @@ nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp
                     cpp/tracking.cpp cpp/tracking_bindings.cpp
                     cpp/separation.cpp cpp/separation_bindings.cpp
                     cpp/command_torques.cpp cpp/command_torques_bindings.cpp
+                    cpp/motion_check.cpp cpp/motion_check_bindings.cpp
                     cpp/cubic_spline.cpp cpp/time_bounds.cpp
                     cpp/stretch.cpp cpp/stretch_bindings.cpp
                     cpp/filter_check.cpp cpp/filter_check_bindings.cpp

@@ -23,6 +23,7 @@
 #include "dynamics.hpp"
 #include "filter_check_bindings.hpp"
 #include "kinematics.hpp"
+#include "motion_check.hpp"
 #include "mujoco_bindings.hpp"
 #include "proof.hpp"
 #include "separation_bindings.hpp"
@@ -185,5 +186,6 @@ NB_MODULE(_flyswatter_core, m) {
   flyswatter::bind_time_scaling(m);
   flyswatter::bind_separation(m);
   flyswatter::bind_command_torques(m);
+  flyswatter::bind_motion_check(m);  // after MotionProof, InverseDynamics and SeparationProof
   flyswatter::bind_mujoco(m);
 }

@@ -324,7 +324,7 @@ class MotionProof::WaitingBall final : public BallGaps {
 
 class MotionProof::FlyingBall final : public BallGaps {
  public:
-  FlyingBall(MotionProof& proof, std::vector<std::size_t> columns, const Flight& flight)
+  FlyingBall(MotionProof& proof, std::vector<std::size_t> columns, const BallPath& flight)
       : BallGaps(proof.reach_, std::move(columns), proof.balls_, proof.hulls_, proof.plate_,
                  proof.ball_radius_),
         flight_(flight),
@@ -373,7 +373,7 @@ class MotionProof::FlyingBall final : public BallGaps {
     return std::sqrt(square);
   }
 
-  Flight flight_;
+  BallPath flight_;
   std::size_t objects_;
 };
 
@@ -408,7 +408,7 @@ MotionProof::MotionProof(SelfBodies bodies, HullDistances hulls, GroundClearance
   if (anchor_stride_ == 0) throw std::invalid_argument("anchor_stride must be positive");
 }
 
-Eigen::Vector3d MotionProof::ball_position(const Flight& flight, double elapsed) {
+Eigen::Vector3d MotionProof::ball_position(const BallPath& flight, double elapsed) {
   const double g[3] = {0.0, 0.0, flight.gravity};
   Eigen::Vector3d p;
   for (int i = 0; i < 3; ++i) {
@@ -444,23 +444,30 @@ ProofResult MotionProof::waiting_ball(const ProofTimeline& timeline, ProofSample
 
 ProofResult MotionProof::flying_ball(const ProofTimeline& timeline, ProofSamples samples,
                                      const std::vector<std::size_t>& columns, double margin,
-                                     const Flight& flight) {
+                                     const BallPath& flight) {
   FlyingBall clearance(*this, columns, flight);
   return prove(timeline, clearance, std::move(samples), margin);
+}
+
+void MotionProof::place(const ProofTimeline& timeline, const double* times, std::size_t m,
+                        double* speed, double* links, double* placements) const {
+  std::vector<double> q(m * kDofs), qd(m * kDofs);
+  timeline.timeline->state(times, m, q.data(), qd.data());
+  for (std::size_t i = 0; i < m * kDofs; ++i) speed[i] = std::abs(qd[i]);
+  bodies_.placements_of_q(q.data(), m, links, placements);
 }
 
 void MotionProof::sample(const ProofTimeline& timeline, const std::vector<double>& times,
                          ProofSamples& into) const {
   const std::size_t n = into.size(), m = times.size(), stride = objects() * kMatrix;
-  std::vector<double> q(m * kDofs), qd(m * kDofs);
-  timeline.timeline->state(times.data(), m, q.data(), qd.data());
   into.t.insert(into.t.end(), times.begin(), times.end());
-  for (const double v : qd) into.speed.push_back(std::abs(v));
+  into.speed.resize(n * kDofs + m * kDofs);
   const std::size_t added = n - into.first;
   into.added_links.resize((added + m) * kLinkStride);
   into.added_placements.resize((added + m) * stride);
-  bodies_.placements_of_q(q.data(), m, into.added_links.data() + added * kLinkStride,
-                          into.added_placements.data() + added * stride);
+  place(timeline, times.data(), m, into.speed.data() + n * kDofs,
+        into.added_links.data() + added * kLinkStride,
+        into.added_placements.data() + added * stride);
 }
 
 ProofResult MotionProof::prove(const ProofTimeline& timeline, Clearance& clearance,

@@ -65,7 +65,7 @@ struct ProofSamples {
 
 // The ballistic flight of the ball after contact: from `fly` at `contact` [s] with
 // `launch` [m/s], vertical gravity [m/s^2], until `landing` [s].
-struct Flight {
+struct BallPath {
   Eigen::Vector3d fly, launch;
   double gravity = 0.0, contact = 0.0, landing = 0.0;
 };
@@ -115,10 +115,15 @@ class MotionProof {
   // The flying ball against every object, from contact to landing (far from it otherwise).
   ProofResult flying_ball(const ProofTimeline& timeline, ProofSamples samples,
                           const std::vector<std::size_t>& columns, double margin,
-                          const Flight& flight);
+                          const BallPath& flight);
 
   // The ball's position at a time after contact (ballistics.position_at).
-  static Eigen::Vector3d ball_position(const Flight& flight, double elapsed);
+  static Eigen::Vector3d ball_position(const BallPath& flight, double elapsed);
+
+  // The timeline at m times [s]: the joint speeds |qd| (m, 6), the link frames (m, 7, 4, 4)
+  // and the objects' placements (m, K, 4, 4), into the row-major arrays given.
+  void place(const ProofTimeline& timeline, const double* times, std::size_t m, double* speed,
+             double* links, double* placements) const;
 
   class Clearance;
 

@@ -224,7 +224,7 @@ void bind_proof(nb::module_& m) {
              const std::optional<std::vector<long>>& columns, double margin, const Array& fly,
              const Array& launch, double gravity, double contact, double landing) {
             auto samples = samples_of(self, t, qd, links, placements);
-            const Flight flight{vector3(fly, "fly"), vector3(launch, "launch"), gravity, contact,
+            const BallPath flight{vector3(fly, "fly"), vector3(launch, "launch"), gravity, contact,
                                 landing};
             return verdict(self.flying_ball(timeline, std::move(samples),
                                             columns_of(columns, self.objects()), margin, flight));

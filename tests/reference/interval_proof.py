@@ -38,6 +38,7 @@ from flyswatter.planning.precise.motion_check import (
 from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult, torque_limit
 from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.safety.self_collision import SelfCollision
+from reference.motion_check import peak_torque_ratio
 
 MIN_INTERVAL = 1e-6  # [s]: an interval this short that is still not proven fails
 
@@ -435,7 +436,7 @@ def check(
         return CheckResult(CheckFailure.BASE, min_base=min_base)
     # 4. torques: one compiled call over the motion's control periods, far cheaper than
     # the proofs that follow
-    torque_ratio = checker._peak_torque_ratio(timeline, qd_hit)
+    torque_ratio = peak_torque_ratio(checker, timeline, qd_hit)
     if not torque_ratio <= torque_limit(checker.config):  # NaN, unevaluated torques, too
         return CheckResult(
             CheckFailure.TORQUE,

@@ -18,7 +18,6 @@ from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.verdicts import Proven
 from flyswatter.safety.interval_proof import (
     Motion,
-    SampleRuns,
     Samples,
     Timeline,
     acceleration_bound,
@@ -27,6 +26,7 @@ from flyswatter.trajectories.ruckig_motion import time_optimal, time_optimal_sto
 from flyswatter.trajectories.trajectory import ChainedTrajectory
 from helpers.motions import assert_proof_brackets_the_plate_distance, rest_to_rest
 from reference.interval_proof import Clearance, IntervalProof
+from reference.motion_check import SampleRuns
 
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
 
@@ -290,8 +290,9 @@ def test_samples_where_a_mask_holds_are_those_samples(planner):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_sample_runs_give_the_samples_of_all_the_times_at_once(planner, seed):
-    """Spans asked in any order, each sampling only the times not yet taken, hold the very
-    numbers of sampling every time at once (each sample is of its own instant)."""
+    """The reference check's runs (the compiled check takes the same): spans asked in any
+    order, each sampling only the times not yet taken, hold the very numbers of sampling
+    every time at once (each sample is of its own instant)."""
     rng = np.random.default_rng(seed)
     timeline = Timeline(rest_to_rest(planner.limits, Q, Q + rng.uniform(-0.5, 0.5, 6), Q))
     times = np.unique(rng.uniform(0.0, timeline.end + 1.0, 60))

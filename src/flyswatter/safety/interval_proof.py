@@ -27,7 +27,8 @@ says what is proven this way.
 
 The refinement runs whole in the compiled core (``MotionProof``, one call per proof: the
 midpoints sampled there too); this module holds what it is built from: the planned
-:class:`Motion`, its :class:`Timeline` and the first :class:`Samples`.
+:class:`Motion`, its :class:`Timeline` and the first :class:`Samples` (the motion check
+takes its samples in the compiled core, ``MotionChecks``).
 """
 
 from __future__ import annotations
@@ -194,46 +195,3 @@ class Samples:
     def where(self, mask: np.ndarray) -> Samples:
         """The samples where ``mask`` holds."""
         return Samples(self.t[mask], self.qd[mask], self.links[mask], self.placements[mask])
-
-
-class SampleRuns:
-    """A motion's samples at sorted times, taken run by run as a check needs them.
-
-    Each sample is of its own instant, so the samples of a run are those of all the
-    times sampled at once; a check that fails on its first run never samples the rest.
-    A check's span of times (t <= bound, t >= bound) is a run of consecutive samples.
-    """
-
-    def __init__(self, timeline: Timeline, times: np.ndarray, bodies: SelfCollision) -> None:
-        self.timeline, self.times, self.bodies = timeline, np.asarray(times, float), bodies
-        self._taken: Samples | None = None
-
-    def upto(self, bound: float) -> int:
-        """How many samples are at t <= bound."""
-        return int(np.searchsorted(self.times, bound, side="right"))
-
-    def since(self, bound: float) -> int:
-        """The index of the first sample at t >= bound."""
-        return int(np.searchsorted(self.times, bound, side="left"))
-
-    def span(self, start: int, stop: int) -> Samples:
-        """Samples ``start`` to ``stop`` (excluded), those not yet taken sampled now."""
-        stop = min(stop, len(self.times))
-        taken = self._taken
-        have = 0 if taken is None else len(taken.t)
-        if taken is None or stop > have:
-            more = Samples.of(self.timeline, self.times[have:stop], self.bodies)
-            if taken is not None:
-                more = Samples(
-                    np.concatenate([taken.t, more.t]),
-                    np.concatenate([taken.qd, more.qd]),
-                    np.concatenate([taken.links, more.links]),
-                    np.concatenate([taken.placements, more.placements]),
-                )
-            self._taken = taken = more
-        return Samples(
-            taken.t[start:stop],
-            taken.qd[start:stop],
-            taken.links[start:stop],
-            taken.placements[start:stop],
-        )

@@ -3,6 +3,7 @@ motions."""
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 
@@ -14,6 +15,7 @@ import scipy.optimize
 from flyswatter.config import UR10, WORLD
 from flyswatter.errors import UnreachableError
 from flyswatter.model import ballistics, ur_kinematics
+from flyswatter.model.dynamics import InverseDynamics
 from flyswatter.model.geometry import T_TOOL0_TIP, plate_ball_distance
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner, verdicts
@@ -290,12 +292,17 @@ def test_a_motion_keeps_the_torque_headroom_it_is_given(planner):
         assert checker(FAR_FLY, Q_HIT, LAUNCH, motion).failure == expected
 
 
-def test_torques_that_cannot_be_evaluated_fail(planner, monkeypatch):
+def test_torques_that_cannot_be_evaluated_fail(planner):
     """A peak torque ratio that is not a number (a state the dynamics cannot evaluate) is
     refused as a torque failure, never compared into a pass."""
     motion = rest_to_rest(planner.limits, Q, Q_HIT, Q)
-    monkeypatch.setattr(planner.robot.dynamics, "command_peak", lambda *_: float("nan"))
-    verdict = planner.checker(FAR_FLY, Q_HIT, LAUNCH, motion)
+    robot = copy.copy(planner.robot)  # its own dynamics, whose every torque is NaN
+    robot.dynamics = InverseDynamics(robot.model, np.full(6, np.nan), np.asarray(UR10.torque))
+    checker = MotionCheck(
+        robot, planner.monitor, planner.config, planner.limits, planner.lower, planner.upper,
+        planner.checker.bodies,
+    )  # fmt: skip
+    verdict = checker(FAR_FLY, Q_HIT, LAUNCH, motion)
     assert verdict.failure == CheckFailure.TORQUE
     assert math.isnan(verdict.peak_torque_ratio)
 

@@ -91,7 +91,7 @@ def test_commands_are_the_references_bit_for_bit(robot, core):
             assert np.array_equal(array, wanted)
 
 
-def test_peak_is_the_references_on_random_timelines(robot):
+def test_peak_is_the_references_on_random_timelines(robot, core):
     """10,000 random commanded motions (2,500 timelines, each at the control period with
     its hit velocity and at three random periods and hit velocities; some above the torque
     margin): the compiled peak is the reference's (every period evaluated) to 1e-12, and
@@ -110,9 +110,7 @@ def test_peak_is_the_references_on_random_timelines(robot):
             assert (got <= MARGIN) == (expected <= MARGIN)
             above += expected > MARGIN
             periods += n
-            evaluated += robot.dynamics._commands.peak(
-                timeline.compiled(), period, n, contact, hit
-            )[1]
+            evaluated += core.peak(timeline.compiled(), period, n, contact, hit)[1]
     assert 0 < above < TIMELINES  # both verdicts were compared
     assert evaluated < periods / 2  # the bounds spared most of the inverse dynamics
 
@@ -180,7 +178,7 @@ def test_peak_of_any_batch_is_the_exact_peak(robot, core):
         assert evaluated <= len(states[0])
 
 
-def test_a_search_that_stops_above_a_limit_gives_the_peak_or_a_ratio_above_the_limit(robot):
+def test_a_search_that_stops_above_a_limit_gives_the_peak_or_a_ratio_above_the_limit(robot, core):
     """10,000 random commanded motions, each with a limit drawn around its exact peak (below
     it, at it or above it): the search that stops at the first ratio above the limit gives
     the exact peak when the peak is within the limit, and otherwise a ratio above the limit
@@ -192,12 +190,10 @@ def test_a_search_that_stops_above_a_limit_gives_the_peak_or_a_ratio_above_the_l
     for _ in range(TIMELINES // VARIANTS):
         timeline, qd_hit = _random_timeline(rng)
         n, contact = _arguments(timeline, PERIOD)
-        peak, evaluated, _ = commands._commands.peak(
-            timeline.compiled(), PERIOD, n, contact, qd_hit
-        )
+        peak, evaluated, _ = core.peak(timeline.compiled(), PERIOD, n, contact, qd_hit)
         for limit in (peak * rng.uniform(0.5, 1.0), peak, peak * rng.uniform(1.0, 1.5), MARGIN):
             got = commands.command_peak(timeline.compiled(), PERIOD, n, contact, qd_hit, limit)
-            fewer = commands._commands.peak(timeline.compiled(), PERIOD, n, contact, qd_hit, limit)
+            fewer = core.peak(timeline.compiled(), PERIOD, n, contact, qd_hit, limit)
             assert fewer[0] == got and fewer[1] <= evaluated
             if peak <= limit:
                 assert got == peak

@@ -15,13 +15,11 @@ re-timed approach or a run-up on their exact bounds.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
 from flyswatter.config import MarginsConfig
 from flyswatter.model.robot import NORMAL_AXIS, SwatterRobot
-from flyswatter.safety.interval_proof import Motion, SampleRuns, Samples
+from flyswatter.safety.interval_proof import Motion
 
 
 def final_approach_time(
@@ -66,45 +64,6 @@ def final_approach_length(
     if not speed * contact > travel:  # NaN too: the whole approach
         return contact
     return min(contact, max(shortest, travel / speed))
-
-
-def waiting_ball_failure(
-    prove: Callable[[Samples, float, list[int]], float | None],
-    runs: SampleRuns,
-    bodies: tuple[list[int], list[int]],
-    ends: tuple[float, float],
-    final: float,
-    tolerance: float,
-    margin: float,
-) -> str | None:
-    """The waiting ball's clearances: None if they hold, else the first that fails.
-
-    Its name in ``CheckFailure``: ``PLATE_NEAR`` or ``ARM_NEAR`` where a body comes
-    within ``margin`` of the waiting ball before ``final`` (the final approach's start)
-    but does not touch it (the same proof with the touch's margin, the execution
-    tolerance ``tolerance`` [m], tells the two apart); ``PLATE_EARLY`` or ``ARM_EARLY``
-    where it touches it before then, or from then on before ``ends[0]`` (the plate) or
-    ``ends[1]`` (the other bodies). The margin, as the ground's, base's and self
-    margins, bounds the plan: never less than the touch's.
-
-    Args:
-        prove: the waiting ball's proof over samples with a margin [m] on some columns,
-            giving the time [s] where it fails or None.
-        runs: the motion's samples, taken as the proofs need them.
-        bodies: the plate's column and the others'.
-        ends: the instants [s] until which the plate and the others may not touch it.
-        final: the final approach's start [s].
-        tolerance: the execution tolerance [m], the touch's margin.
-        margin: the waiting ball's margin [m].
-    """
-    before = runs.span(0, runs.upto(final))
-    for body, columns, end in zip(("PLATE", "ARM"), bodies, ends, strict=True):
-        if prove(before, max(tolerance, margin), columns) is not None:
-            touched = prove(before, tolerance, columns) is not None
-            return f"{body}_EARLY" if touched else f"{body}_NEAR"
-        if prove(runs.span(runs.since(final), runs.upto(end)), tolerance, columns) is not None:
-            return f"{body}_EARLY"
-    return None
 
 
 def within_position_limits(motion: Motion, lower: np.ndarray, upper: np.ndarray) -> bool:

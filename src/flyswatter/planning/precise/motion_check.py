@@ -7,8 +7,9 @@ returns a :class:`CheckResult`: ``failure`` None if the motion passes, else
 the first reason it does not.
 
 Every clearance is proven over whole time intervals by conservative
-advancement (:mod:`flyswatter.safety.interval_proof`; each proof one call into the
-compiled core's ``MotionProof``), from the joint speeds over
+advancement (:mod:`flyswatter.safety.interval_proof`; the compiled core's ``MotionProof``),
+and every check after the hit pose's runs in one call into the compiled core
+(``MotionChecks``, which samples the motion as the checks reach it), from the joint speeds over
 each interval and the lengths of the chain (``SelfCollision.reach``): between
 two bodies only the joints between them count, the pan joint (about the
 vertical axis through the base) changes no height and no distance from the
@@ -66,7 +67,6 @@ from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise.final_approach import (
     final_approach_length,
     plate_normal_speed,
-    waiting_ball_failure,
     within_position_limits,
     within_speed_limits,
 )
@@ -74,7 +74,7 @@ from flyswatter.planning.precise.incoming import AimedScenario
 from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult, Proven, torque_limit
 from flyswatter.safety.clearance import Clearance as PoseClearance
 from flyswatter.safety.clearance import ClearanceMonitor
-from flyswatter.safety.interval_proof import Motion, SampleRuns, Samples, Timeline
+from flyswatter.safety.interval_proof import Motion, Samples, Timeline
 from flyswatter.safety.pair_bounds import DisplacementRates
 from flyswatter.safety.self_collision import SelfCollision
 from flyswatter.safety.separation import SeparationProof
@@ -159,6 +159,10 @@ class MotionCheck:
             np.asarray(monitor.plate_half_extents, float),
             WORLD.ball_radius,
         )
+        # every check of __call__ after the hit pose's, in one call into the compiled core
+        self._checks = compiled_core().MotionChecks(
+            self._proof, robot.dynamics._core, self.separation._core, self.plate
+        )
 
     def __call__(
         self,
@@ -174,7 +178,9 @@ class MotionCheck:
         of the ground, the base and itself; the plate and arm clear of the waiting ball;
         the joint positions within their limits; the ground and base clearances;
         inverse-dynamics torques within the UR10's; the self clearance; the
-        ball's flight clear of the swatter and the arm (see the module's text).
+        ball's flight clear of the swatter and the arm (see the module's text). All
+        but the hit pose's in one call into the compiled core, which calls back for the
+        joint limits.
 
         Args:
             scenario: the fly (waiting ball) and the gravity of its flight.
@@ -221,78 +227,46 @@ class MotionCheck:
                 ]
             )
         )
-        # sampled as the checks get there: the approach, the motion, the arm at rest
-        runs = SampleRuns(timeline, times[times >= 0.0], self.bodies)
-        others = self.others
-        # 1. the waiting ball: every body by its margin until the final approach, then the
-        # plate until shortly before contact, the rest until contact
-        waiting, kind = (doubles(fly),), Proven.WAITING_BALL
-        if isinstance(scenario, AimedScenario):  # a moving fly: the ball on its way in
-            waiting, kind = scenario.before_contact(contact), Proven.FLYING_BALL
-        near = waiting_ball_failure(
-            lambda samples, margin, columns: self.prove(
-                kind, timeline, samples, margin, columns, waiting)[0],
-            runs, ([self.plate], others), (contact - cfg.early_touch_window, contact),
-            contact - final, tolerance, cfg.margins.waiting_ball + widening,
+        # a moving fly's waiting ball: on its way in
+        incoming = scenario.before_contact(contact) if isinstance(scenario, AimedScenario) else None
+        dt = cfg.control_period
+        failure, at, min_ground, min_base, min_self, torque_ratio = self._checks.check(
+            timeline.proven(self.acceleration), times[times >= 0.0], contact, timeline.end,
+            contact - final, contact - cfg.early_touch_window, separated, landing,
+            repeats_from, doubles(fly), incoming, cfg.margins.waiting_ball + widening,
+            tolerance, cfg.margins.ground, cfg.margins.base, cfg.margins.self_distance,
+            POST_CONTACT_TOLERANCE_FACTOR * tolerance, doubles(launch_velocity),
+            float(scenario.gravity), dt, math.ceil(timeline.end / dt) + 1, int(contact // dt),
+            doubles(qd_hit), torque_limit(cfg), [motion.brake.compiled(), motion.back.compiled()],
+            lambda: self._limits(motion),
         )  # fmt: skip
-        if near is not None:
-            return CheckResult(CheckFailure[near])
-        # 2. joint positions, on the exact extrema; a re-timed approach's speeds, on its
-        # exact bound
-        if not within_position_limits(motion, self.lower, self.upper):
-            return CheckResult(CheckFailure.JOINT_LIMITS)
-        if not within_speed_limits(motion, self.speed):
-            return CheckResult(CheckFailure.JOINT_SPEEDS)
-        # 3. ground and base
-        arm = runs.span(0, runs.upto(timeline.end))
-        failure, min_ground = self.prove(Proven.GROUND, timeline, arm, cfg.margins.ground)
-        if failure is not None:
-            lowest = self.clearance_at(timeline.state(np.array([failure]))[0][0])
+        if failure == "":
+            return CheckResult(None, torque_ratio, min_ground, min_base, "", min_self, final)
+        if failure == "GROUND":
+            lowest = self.clearance_at(timeline.state(np.array([at]))[0][0])
             return CheckResult(
-                CheckFailure.APPROACH_GROUND
-                if failure < contact
-                else CheckFailure.AFTER_CONTACT_GROUND,
+                CheckFailure.APPROACH_GROUND if at < contact else CheckFailure.AFTER_CONTACT_GROUND,
                 min_ground=min(min_ground, lowest.ground),
                 lowest=lowest.lowest,
             )
-        failure, min_base = self.prove(Proven.BASE, timeline, arm, cfg.margins.base)
-        if failure is not None:
+        if failure == "BASE":
             return CheckResult(CheckFailure.BASE, min_base=min_base)
-        # 4. torques: one compiled call over the motion's control periods, far cheaper than
-        # the proofs that follow
-        torque_ratio = self._peak_torque_ratio(timeline, qd_hit)
-        if not torque_ratio <= torque_limit(cfg):  # NaN, torques that cannot be evaluated, too
+        if failure == "TORQUE":
             return CheckResult(CheckFailure.TORQUE, peak_torque_ratio=torque_ratio)
-        # 5. self-collision, up to the first sample past repeats_from
-        own = arm
-        if repeats_from is not None:
-            own = runs.span(0, min(runs.upto(repeats_from) + 1, len(arm.t)))
-        failure, min_self = self.prove(Proven.SELF, timeline, own, cfg.margins.self_distance)
-        if failure is not None:
+        if failure == "SELF":
             return CheckResult(CheckFailure.SELF, min_ground=min_ground, min_base=min_base)
-        # 6. the flying ball
-        flying = (
-            doubles(fly),
-            doubles(launch_velocity),
-            float(scenario.gravity),
-            contact,
-            landing,
-        )
-        margin = POST_CONTACT_TOLERANCE_FACTOR * tolerance
-        # the plate just after contact, to second order, then by its margin
-        window = ((motion.brake, motion.back), contact, min(separated, landing))
-        if self.separation.prove(*window, fly, launch_velocity, scenario.gravity) is not None:
-            return CheckResult(CheckFailure.CATCHES_UP)
-        later = runs.span(runs.since(separated), runs.upto(landing))
-        if (
-            self.prove(Proven.FLYING_BALL, timeline, later, margin, [self.plate], flying)[0]
-            is not None
-        ):
-            return CheckResult(CheckFailure.CATCHES_UP)
-        flown = runs.span(runs.since(contact), runs.upto(landing))
-        if self.prove(Proven.FLYING_BALL, timeline, flown, margin, others, flying)[0] is not None:
-            return CheckResult(CheckFailure.FLIGHT_CROSSES_ARM)
-        return CheckResult(None, torque_ratio, min_ground, min_base, "", min_self, final)
+        return CheckResult(CheckFailure[failure])
+
+    def _limits(self, motion: Motion) -> str:
+        """The joint limits' failure name, or "" if they hold.
+
+        The positions on the exact extrema; a re-timed approach's speeds on its exact bound.
+        """
+        if not within_position_limits(motion, self.lower, self.upper):
+            return CheckFailure.JOINT_LIMITS.name
+        if not within_speed_limits(motion, self.speed):
+            return CheckFailure.JOINT_SPEEDS.name
+        return ""
 
     def hit_pose(self, q_hit: np.ndarray) -> CheckResult | None:
         """The hit pose's own checks: clear of the ground, the base and itself at contact.
@@ -422,25 +396,6 @@ class MotionCheck:
         """
         return self._ball_clearance.gaps(
             np.ascontiguousarray(ball, float), np.ascontiguousarray(placements, float)
-        )
-
-    def _peak_torque_ratio(self, timeline: Timeline, qd_hit: np.ndarray) -> float:
-        """max |tau_i| / limit_i of the motion as the simulator executes it.
-
-        It is measured as the episode measures it
-        (:meth:`SwatterRobot.peak_torque_ratio`): one joint velocity per control
-        period (the plan's average over it; the hit velocity in the period that
-        holds the contact), then at rest. The exact peak over every period, in one call
-        into the compiled core (:meth:`InverseDynamics.command_peak`), which runs the
-        inverse dynamics only at the periods whose proven bound can reach it; above the
-        torque limit, the first ratio found (the motion is refused: no need of its peak).
-        """
-        dt = self.config.control_period
-        periods = math.ceil(timeline.end / dt) + 1
-        contact = int(timeline.contact // dt)
-        limit = torque_limit(self.config)
-        return self.robot.dynamics.command_peak(
-            timeline.compiled(), dt, periods, contact, qd_hit, limit
         )
 
 
