@@ -282,7 +282,9 @@ class MotionCheck:
         key = (pose, margins.ground, margins.base, margins.self_distance)
         if self._last_hit is not None and self._last_hit[0] == key:
             return self._last_hit[1]
-        at_hit = self.clearance_at(q_hit)
+        # placed once: the clearances and the self-distance read the same placements
+        links, placements = self.bodies.placements_at(np.asarray(q_hit, float)[None])
+        at_hit = self._clearance_of(links)
         verdict: CheckResult | None = None
         if at_hit.ground < cfg.margins.ground or at_hit.base < cfg.margins.base:
             verdict = CheckResult(
@@ -291,7 +293,7 @@ class MotionCheck:
                 min_base=at_hit.base,
                 lowest=at_hit.lowest,
             )
-        elif self.bodies.nearest(q_hit, below=cfg.margins.self_distance) is not None:
+        elif self.bodies.nearest(placements=placements[0], below=margins.self_distance) is not None:
             verdict = CheckResult(
                 CheckFailure.SELF_AT_CONTACT, min_ground=at_hit.ground, min_base=at_hit.base
             )
@@ -335,7 +337,10 @@ class MotionCheck:
         every mesh vertex by vertex, in the compiled core; they agree with
         :meth:`ClearanceMonitor.clearance` (Pinocchio's placements) to rounding.
         """
-        links = self.bodies.placements_at(np.asarray(q, float)[None])[0]
+        return self._clearance_of(self.bodies.placements_at(np.asarray(q, float)[None])[0])
+
+    def _clearance_of(self, links: np.ndarray) -> PoseClearance:
+        """:meth:`clearance_at` of one configuration's link frames (1, 7, 4, 4)."""
         monitor = self.monitor
         return monitor.summary(monitor.ground_heights(links)[0], monitor.base_clearances(links)[0])
 
