@@ -17,6 +17,7 @@ from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import PrecisePlanner
 from flyswatter.planning.precise.incoming import AimedScenario
 from flyswatter.planning.precise.motion_check import MotionCheck
+from flyswatter.safety.interval_proof import Timeline
 from helpers.flies import constant, toss
 from reference import motion_check as reference
 
@@ -85,3 +86,30 @@ def test_the_one_call_check_gives_the_references_verdicts_and_values(recorded):
     assert compared >= INPUTS
     assert moving > 0
     assert None in failures and len(failures) >= 8, failures
+
+
+def test_the_compiled_checks_refuse_arguments_they_cannot_read(recorded):
+    """Unsorted sample times, a hit velocity of the wrong length and a contact period outside
+    the periods are refused with a ValueError, never read out of their bounds."""
+    planner, calls = recorded
+    checker = planner.checker
+    scenario, _, launch, motion = calls[0][:4]
+    timeline = Timeline(motion)
+    proven = timeline.proven(checker.acceleration)
+    fly, zero = np.asarray(scenario.fly_position, float), np.zeros(6)
+    good = {"times": np.array([0.0, 0.1]), "qd_hit": zero, "periods": 10, "contact_period": 3}
+    bad = (
+        {"times": np.array([0.1, 0.0])},
+        {"qd_hit": np.zeros(5)},
+        {"contact_period": 10},
+        {"periods": 0},
+    )
+    for change in bad:
+        arguments = {**good, **change}
+        with pytest.raises(ValueError):
+            checker._checks.check(
+                proven, arguments["times"], 0.1, 0.2, 0.05, 0.08, 0.14, 0.5, None, fly, None,
+                0.01, 1e-4, 0.01, 0.01, 0.01, 1e-3, np.asarray(launch, float), -9.81, 0.002,
+                arguments["periods"], arguments["contact_period"], arguments["qd_hit"], 1.0,
+                [motion.brake.compiled(), motion.back.compiled()], lambda: "",
+            )  # fmt: skip
