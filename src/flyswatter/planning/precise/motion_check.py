@@ -229,16 +229,21 @@ class MotionCheck:
         )
         # a moving fly's waiting ball: on its way in
         incoming = scenario.before_contact(contact) if isinstance(scenario, AimedScenario) else None
-        dt = cfg.control_period
+        margins, dt = cfg.margins, cfg.control_period
         failure, at, min_ground, min_base, min_self, torque_ratio = self._checks.check(
-            timeline.proven(self.acceleration), times[times >= 0.0], contact, timeline.end,
-            contact - final, contact - cfg.early_touch_window, separated, landing,
-            repeats_from, doubles(fly), incoming, cfg.margins.waiting_ball + widening,
-            tolerance, cfg.margins.ground, cfg.margins.base, cfg.margins.self_distance,
-            POST_CONTACT_TOLERANCE_FACTOR * tolerance, doubles(launch_velocity),
-            float(scenario.gravity), dt, math.ceil(timeline.end / dt) + 1, int(contact // dt),
-            doubles(qd_hit), torque_limit(cfg), [motion.brake.compiled(), motion.back.compiled()],
-            lambda: self._limits(motion),
+            timeline.proven(self.acceleration), times[times >= 0.0], contact=contact,
+            end=timeline.end, final_start=contact - final,
+            plate_until=contact - cfg.early_touch_window, separated=separated, landing=landing,
+            repeats_from=repeats_from, fly=doubles(fly), incoming=incoming,
+            waiting_margin=margins.waiting_ball + widening, tolerance=tolerance,
+            ground_margin=margins.ground, base_margin=margins.base,
+            self_margin=margins.self_distance,
+            flying_margin=POST_CONTACT_TOLERANCE_FACTOR * tolerance,
+            launch=doubles(launch_velocity), gravity=float(scenario.gravity), period=dt,
+            periods=math.ceil(timeline.end / dt) + 1, contact_period=int(contact // dt),
+            qd_hit=doubles(qd_hit), torque_limit=torque_limit(cfg),
+            after=[motion.brake.compiled(), motion.back.compiled()],
+            limits=lambda: self._limits(motion),
         )  # fmt: skip
         if failure == "":
             return CheckResult(None, torque_ratio, min_ground, min_base, "", min_self, final)
