@@ -222,7 +222,7 @@ class RunUpConfig:
     angles) of the fine search's launches.
     """
 
-    hits: int = 3
+    hits: int = 6
     pan_samples: int = 72
 
 

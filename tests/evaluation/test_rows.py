@@ -27,12 +27,14 @@ def test_columns_are_specs_in_its_order():
         "error", "in_basket", "plan_time_ms", "reason",
     )  # fmt: skip
     assert DETAIL_COLUMNS[:5] == ("physics", "gravity", "impact", "restitution", "refusal")
-    assert DETAIL_COLUMNS[-1] == "simulation_s" and len(DETAIL_COLUMNS) == 24
+    assert DETAIL_COLUMNS[-1] == "simulation_s" and len(DETAIL_COLUMNS) == 27
     # the moving fly's (SPEC.md, "A fly that moves"), after the perturbation, then the
-    # plans from the sensor's observations ("A fly seen by a sensor")
-    assert DETAIL_COLUMNS[-7:-1] == (
+    # plans from the sensor's observations ("A fly seen by a sensor"), then the optimised
+    # run-up search's ("Optimised run-ups")
+    assert DETAIL_COLUMNS[-10:-1] == (
         "perturbation", "fly_motion", "interceptable",
         "replans", "replan_time_ms", "replan_time_p99_ms",
+        "run_up_lowest", "run_up_torque_ratio", "run_up_seconds",
     )  # fmt: skip
     assert (*SCENARIO_COLUMNS, *RESULT_COLUMNS, *DETAIL_COLUMNS, "index") == ROW_COLUMNS
 

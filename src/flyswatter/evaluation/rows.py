@@ -49,6 +49,8 @@ class EpisodeRow:
             no promise); ``fly_motion`` to ``replan_time_p99_ms`` the moving
             fly's (the reference's verdict, the plans committed from the
             sensor's observations and their planning calls' times [ms]);
+            ``run_up_lowest``, ``run_up_torque_ratio``, ``run_up_seconds`` the
+            optimised run-up search's [m, ratio, s] (None where none ran);
             ``simulation_s`` the episode's wall time without planning [s].
         index: the input row (0-based), set by the runner.
         extra: input columns that are not row columns, passed through
@@ -95,6 +97,9 @@ class EpisodeRow:
     replans: int | None = field(default=None, metadata=_DETAIL)
     replan_time_ms: float | None = field(default=None, metadata=_DETAIL)
     replan_time_p99_ms: float | None = field(default=None, metadata=_DETAIL)
+    run_up_lowest: float | None = field(default=None, metadata=_DETAIL)
+    run_up_torque_ratio: float | None = field(default=None, metadata=_DETAIL)
+    run_up_seconds: float | None = field(default=None, metadata=_DETAIL)
     simulation_s: float | None = field(default=None, metadata=_DETAIL)
     index: int | None = field(default=None, metadata=_INDEX)
     extra: tuple[tuple[str, str], ...] = ()
@@ -142,6 +147,9 @@ class EpisodeRow:
             replans=result.replans,
             replan_time_ms=result.replan_time_ms,
             replan_time_p99_ms=result.replan_time_p99_ms,
+            run_up_lowest=result.run_up_lowest,
+            run_up_torque_ratio=result.run_up_torque_ratio,
+            run_up_seconds=result.run_up_seconds,
             simulation_s=wall - 1e-3 * result.plan_time_ms,
         )
 

@@ -190,6 +190,7 @@ def run_episode(
     launch = record.ball_vel[record.release_index] if hit else None
     tracking = tracking_at_contact(robot, plan, record) if hit else None
     measured_torque = world.peak_torque_ratio
+    run_up = _run_up_numbers(planned)
     result = EpisodeResult(
         mode=planner.mode,
         physics=world.name,
@@ -209,6 +210,9 @@ def run_episode(
         replans=planned.replans,
         replan_time_ms=_percentile(planned.replan_times_ms, 50),
         replan_time_p99_ms=_percentile(planned.replan_times_ms, 99),
+        run_up_lowest=run_up[0],
+        run_up_torque_ratio=run_up[1],
+        run_up_seconds=run_up[2],
         sightings=planned.sightings,
         planned_contact_time=plan.contact_time,
         launch_velocity=launch.tolist() if launch is not None else None,
@@ -362,6 +366,7 @@ def _unreachable(
 ) -> EpisodeResult:
     """The result of a refused scenario: the arm stays where it is."""
     refusal, plan_time_ms = planned.refusal, planned.time_ms
+    run_up = _run_up_numbers(planned)
     assert refusal is not None
     recorder = Recorder()
     rest = np.zeros_like(q)
@@ -391,6 +396,9 @@ def _unreachable(
         replans=planned.replans,
         replan_time_ms=_percentile(planned.replan_times_ms, 50),
         replan_time_p99_ms=_percentile(planned.replan_times_ms, 99),
+        run_up_lowest=run_up[0],
+        run_up_torque_ratio=run_up[1],
+        run_up_seconds=run_up[2],
         sightings=planned.sightings,
         min_ground_clearance=clearance.ground,
         min_base_clearance=clearance.base,
@@ -403,6 +411,21 @@ def _interceptable(planner: Planner, planned: Planned, accepted: bool) -> bool |
     if not planner.reference:
         return None
     return accepted if planned.reference is None else planned.reference
+
+
+def _run_up_numbers(planned: Planned) -> tuple[float | None, float | None, float | None]:
+    """The optimised run-up search's numbers: the plan's diagnostics', or the refusal's.
+
+    ``run_up_lowest``, ``run_up_torque_ratio``, ``run_up_seconds``; None where no search ran.
+    """
+    names = ("run_up_lowest", "run_up_torque_ratio", "run_up_seconds")
+    if planned.plan is not None:
+        found = [getattr(planned.plan.diagnostics, name, None) for name in names]
+    else:
+        numbers = planned.refusal.numbers if planned.refusal is not None else {}
+        found = [numbers.get(name) for name in names]
+    lowest, ratio, seconds = (None if v is None else float(v) for v in found)  # type: ignore[arg-type]
+    return lowest, ratio, seconds
 
 
 def _percentile(times_ms: tuple[float, ...], q: float) -> float | None:

@@ -95,6 +95,11 @@ class EpisodeResult:
             (:data:`~flyswatter.planning.precise.replanning.PLANNING_BUDGET`); None
             when no call was made.
         replan_time_p99_ms: their 99th percentile [ms]; None as above.
+        run_up_lowest, run_up_torque_ratio, run_up_seconds: where precise mode
+            searched optimised run-ups (:mod:`flyswatter.planning.precise.run_ups`):
+            the planned run-up's, or for a refusal the best one's, lowest point [m]
+            and peak torque over the limits (None if no run-up ended within the
+            torques), and the search's time [s]; all None where none was searched.
         perturbation: how the executed MuJoCo world differed from the model
             (:meth:`Perturbation.values <flyswatter.physics.perturbation.Perturbation.values>`),
             or None for the nominal world of an unperturbed run.
@@ -144,6 +149,9 @@ class EpisodeResult:
     replans: int | None = None
     replan_time_ms: float | None = None
     replan_time_p99_ms: float | None = None
+    run_up_lowest: float | None = None
+    run_up_torque_ratio: float | None = None
+    run_up_seconds: float | None = None
     sightings: Sightings | None = field(default=None, repr=False, compare=False)
     record: EpisodeRecord | None = field(default=None, repr=False, compare=False)
 

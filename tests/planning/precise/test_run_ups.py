@@ -14,6 +14,8 @@ import pytest
 from flyswatter.cli import main
 from flyswatter.config import PreciseConfig, RunUpConfig
 from flyswatter.errors import UnreachableError
+from flyswatter.evaluation.rows import EpisodeRow
+from flyswatter.evaluation.specs import ScenarioSpec
 from flyswatter.model.geometry import plate_ball_distance
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.planning.precise import PrecisePlanner
@@ -32,6 +34,7 @@ LOW = Scenario(
     -9.474785731227502,
     ImpactModel("mirror", 0.9132689205958335),
 )
+SPEC_LOW = ScenarioSpec(LOW.fly, LOW.basket, LOW.gravity, LOW.impact)
 # one hit state's run-ups, with all of the torques (the run-up found for LOW needs more than a
 # plan may use when it leaves the default headroom for feedback)
 ONE_HIT = PreciseConfig(run_up_search=True, run_ups=RunUpConfig(hits=1), torque_headroom=0.0)
@@ -96,8 +99,9 @@ def test_a_run_up_ends_exactly_at_its_hit_within_its_constraints(planner):
     apart = optimiser.separation(hit.q, hit.qd, normal, LOW.gravity)
     speed = float(normal @ (planner.robot.tip_jacobian(hit.q) @ hit.qd)[:3])
     guess = time_optimal(stream.q_start, np.zeros(6), hit.q, hit.qd, planner.limits)
-    run = optimiser(guess, hit.q, hit.qd, apart, (LOW.fly_position, speed), 0.45)
+    run = optimiser(guess, hit.q, hit.qd, apart, (LOW.fly_position, speed), 0.3)
     motion = run.motion
+    assert ruo.DURATION_RANGE[0] <= motion.length <= ruo.DURATION_RANGE[1]
     q_end, qd_end, qdd_end = motion.at_time(motion.duration)
     np.testing.assert_allclose(q_end, hit.q, atol=1e-9)
     np.testing.assert_allclose(qd_end, hit.qd, atol=1e-9)
@@ -108,9 +112,9 @@ def test_a_run_up_ends_exactly_at_its_hit_within_its_constraints(planner):
     assert run.within_torques and run.torque_ratio <= ruo.TORQUE_SHARE + 1e-6
     assert run.lowest >= planner.config.margins.ground
     times = np.linspace(0.0, motion.duration, ruo.SEGMENTS * ruo.SAMPLES_PER_SEGMENT + 1)
-    q, qd, _ = motion.sample(times)
-    assert np.all(np.abs(qd) <= np.maximum(ruo.SPEED_SHARE * planner.limits.velocity,
-                                           np.abs(hit.qd)) + 1e-6)  # fmt: skip
+    q = motion.sample(times)[0]
+    speed_limit = np.maximum(ruo.SPEED_SHARE * planner.limits.velocity, np.abs(hit.qd))
+    assert np.all(motion.speed_bound() <= speed_limit + 1e-6)
     kinematics = [planner.robot.kinematics(x) for x in q[:-1]]
     gaps = [plate_ball_distance(LOW.fly_position, k.rotation, k.position) for k in kinematics]
     approach = ruo.BALL_APPROACH_SHARE * speed * (times[-1] - times[:-1])
@@ -132,21 +136,32 @@ def test_an_optimised_run_up_is_planned_checked_and_kept(planner):
     assert d.peak_torque_ratio <= 0.995
     periods = plan.contact_time / planner.config.control_period
     assert periods % 1.0 == pytest.approx(0.5, abs=1e-6)  # the contact mid-period
+    assert d.run_up_lowest >= planner.config.margins.ground and d.run_up_seconds > 0
+    assert 0.0 < d.run_up_torque_ratio <= d.peak_torque_ratio + 0.02
     result = simulate(LOW, planner=planner, plan=plan, record=False)
     assert result.in_basket and result.departures == []
+    # the JSON and the CSV row carry the search's numbers
+    row = EpisodeRow.from_result(SPEC_LOW, "precise", "kinematic", result, 1.0)
+    numbers = (d.run_up_lowest, d.run_up_torque_ratio, d.run_up_seconds)
+    assert (row.run_up_lowest, row.run_up_torque_ratio, row.run_up_seconds) == numbers
+    assert (result.to_dict()["run_up_lowest"], result.to_dict()["run_up_seconds"]) == (
+        d.run_up_lowest, d.run_up_seconds,
+    )  # fmt: skip
     assert result.contact_time == pytest.approx(plan.contact_time, abs=1e-3)
     assert result.peak_torque_ratio <= 1.0 and result.peak_speed_ratio <= 1.0
 
 
 def test_a_refusal_names_the_closest_run_up(planner, monkeypatch):
     """A low report fly: the fine search's reason, then the closest run-up and the search
-    (SLSQP cut to 30 iterations, for time: the wording, not the optimum, is tested)."""
-    monkeypatch.setattr(ruo, "MAX_ITERATIONS", 30)
+    (one hit state: the wording, not the optimum, is tested)."""
     with pytest.raises(UnreachableError) as refusal:
         planner.plan(Scenario((-0.92, 0.92, 0.2), (3.0, -2.0, 0.0)))
     text, numbers = str(refusal.value), refusal.value.numbers
+    result = simulate(Scenario((-0.92, 0.92, 0.2), (3.0, -2.0, 0.0)), planner=planner)
+    assert result.status == "unreachable" and result.run_up_seconds > 0
+    assert result.run_up_lowest == numbers.get("run_up_lowest")
     assert text.startswith("no hit within the speed limits passes the checks")
-    assert "2 run-ups to 1 hit states by direct transcription" in text
+    assert "1 run-ups to 1 hit states by direct transcription (IPOPT" in text
     assert numbers["run_up_seconds"] > 0
     if "run_up_lowest" in numbers:  # a run-up within the torques was found
         assert numbers["run_up_lowest"] < planner.config.margins.ground
@@ -164,6 +179,9 @@ def test_a_fly_that_needs_no_run_up_is_planned_as_before(planner):
     assert with_search.contact_time == without.contact_time
     np.testing.assert_array_equal(with_search.hit.q, without.hit.q)
     assert with_search.diagnostics == without.diagnostics
+    assert with_search.diagnostics.run_up_seconds is None
+    result = simulate(scenario, planner=planner, plan=with_search, record=False)
+    assert (result.run_up_lowest, result.run_up_torque_ratio, result.run_up_seconds) == (None,) * 3
 
 
 def test_a_refusal_with_no_approach_too_low_is_not_searched(planner):
@@ -191,7 +209,7 @@ def test_the_closest_run_up_is_described_with_what_failed():
         "the best optimised run-up takes the wrist_2_link_0 to z = 12.3 mm at 0.99 of the "
         "torque limits (the plan keeps 10 mm; of those clear of it, 2 plate touches the ball "
         "before contact, 1 beyond the joint speed limits; 6 run-ups to 3 hit states by direct "
-        "transcription (SLSQP, 0.3, 0.45 s, 95 s))"
+        "transcription (IPOPT, 95.4 s))"
     )
     assert (
         ru.RunUpResult(None, 2, 1, 4.0, Counter())

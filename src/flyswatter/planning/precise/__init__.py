@@ -18,10 +18,12 @@
   a hit's approach (TOPP-RA), kept if it passes the same checks;
 * :mod:`~flyswatter.planning.precise.time_scaling` -- TOPP-RA's time-optimal path
   speeds within the joint speeds and torques, in the compiled core;
+* :mod:`~flyswatter.planning.precise.run_up_model` -- the arm's dynamics and a run-up's
+  clearances as CasADi expressions, for exact derivatives;
 * :mod:`~flyswatter.planning.precise.run_up_optimiser` -- one optimised run-up to a
-  hit state, by direct transcription (SLSQP);
+  hit state, by direct transcription (IPOPT through CasADi);
 * :mod:`~flyswatter.planning.precise.run_ups` -- the run-up search where the direct
-  approach would dip too low, and its whole motions;
+  approach would dip too low, its whole motions, and the plan or refusal it makes;
 * :mod:`~flyswatter.planning.precise.planner` -- the best-first search for the
   soonest candidate whose motion passes the checks;
 * :mod:`~flyswatter.planning.precise.incoming` -- a moving fly seen from one point of

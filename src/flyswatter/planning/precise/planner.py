@@ -49,7 +49,6 @@ from flyswatter.planning.precise.candidates import (
     CandidateStream,
     SearchGrid,
     candidate_stream,
-    pans,
 )
 from flyswatter.planning.precise.incoming import launch_normals
 from flyswatter.planning.precise.intercept import Interception
@@ -63,7 +62,7 @@ from flyswatter.planning.precise.refusals import (
     refuse_without_search,
 )
 from flyswatter.planning.precise.retiming import TorqueRetiming, rejoins
-from flyswatter.planning.precise.run_ups import RunUpSearch
+from flyswatter.planning.precise.run_ups import RunUpSearch, plan_run_up
 from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult
 from flyswatter.safety.interval_proof import Motion
 from flyswatter.safety.promise import Promise
@@ -98,6 +97,9 @@ class PreciseDiagnostics:
             (:mod:`flyswatter.planning.precise.final_approach`).
         candidates_checked: motions checked, this one included (for an optimised
             run-up, the fine search's and the run-ups').
+        run_up_lowest, run_up_torque_ratio, run_up_seconds: for an optimised run-up,
+            its lowest point [m] and peak torque ratio as the optimiser measured them,
+            and the run-up search's time [s]; None otherwise.
     """
 
     branch: str
@@ -113,6 +115,9 @@ class PreciseDiagnostics:
     planned_min_self: float
     candidates_checked: int
     final_approach: float
+    run_up_lowest: float | None = None
+    run_up_torque_ratio: float | None = None
+    run_up_seconds: float | None = None
 
 
 class PrecisePlanner(Planner):
@@ -198,40 +203,10 @@ class PrecisePlanner(Planner):
     ) -> Plan:
         """The first optimised run-up whose whole motion passes the checks.
 
-        Raises:
-            UnreachableError: ``refusal`` (the fine search's), its reason extended
-                by the closest run-up found and the search that found it
-                (:meth:`RunUpResult.describe`, also its number ``run_up``), its
-                numbers by ``run_up_lowest`` [m], ``run_up_torque_ratio`` and
-                ``run_up_seconds``.
+        See :func:`~flyswatter.planning.precise.run_ups.plan_run_up`.
         """
         assert self.run_ups is not None
-        q_start = self.start_configuration(scenario)
-        fine = self.searches[-1]
-        grid = SearchGrid(fine.flight_time_factors, pans(self.config.run_ups.pan_samples), 0)
-        stream = self.candidate_stream(scenario, q_start, grid, law)
-        found = self.run_ups(
-            stream, scenario.gravity, lambda hit, motion: self.check(scenario, hit, motion)
-        )
-        if found.passed is None:
-            said = found.describe(self.config.margins.ground)
-            numbers = dict(refusal.numbers, run_up_seconds=found.seconds, run_up=said)
-            if found.best is not None:
-                run, _ = found.best
-                numbers.update(run_up_lowest=run.lowest, run_up_torque_ratio=run.torque_ratio)
-            raise UnreachableError(f"{refusal}; {said}", refusal.kind, **numbers)
-        candidate, motion, verdict = found.passed
-        tried = refusal.numbers.get("tried", 0)
-        assert isinstance(tried, int)  # checks_failed counts the candidates it tried
-        try:
-            ruckig_contact = self.motions.approach(q_start, candidate, scenario.gravity)[0].duration
-        except TrajectoryError:
-            ruckig_contact = motion.approach.duration
-        return self._plan(
-            scenario, q_start, candidate, motion, verdict,
-            tried + sum(found.failed.values()) + 1,
-            ruckig_contact, "optimised run-up", law or scenario.impact,
-        )  # fmt: skip
+        return plan_run_up(self, scenario, refusal, law)
 
     def plan_on(self, scenario: Scenario, grid: SearchGrid, law: ImpactLaw | None = None) -> Plan:
         """The soonest feasible hit among one search grid's candidates.
@@ -300,7 +275,7 @@ class PrecisePlanner(Planner):
             if verdict.failure is None:
                 ruckig_contact = motion.approach.duration
                 motion, verdict = self.torque_timed(scenario, candidate, motion, verdict)
-                return self._plan(
+                return self.plan_of(
                     scenario, q_start, candidate, motion, verdict, checked, ruckig_contact,
                     "via the pre-hit pose" if via_pre_hit else "direct", law or scenario.impact,
                 )  # fmt: skip
@@ -394,7 +369,7 @@ class PrecisePlanner(Planner):
         """
         return self.checker(scenario, candidate.q, candidate.ballistic.launch_velocity, motion)
 
-    def _plan(
+    def plan_of(
         self,
         scenario: Scenario,
         q_start: np.ndarray,
@@ -406,6 +381,7 @@ class PrecisePlanner(Planner):
         approach: str,
         law: ImpactLaw,
     ) -> Plan:
+        """The plan of a candidate whose ``motion`` passed the checks (``verdict``)."""
         ballistic = candidate.ballistic
         normal = launch_normals(law, [ballistic.direction], [ballistic.launch_velocity])[0]
         pieces = getattr(motion.approach, "pieces", (motion.approach,))

@@ -1,42 +1,45 @@
-"""An optimised run-up to one hit state: a direct transcription solved by SLSQP.
+"""An optimised run-up to one hit state: a direct transcription solved by IPOPT.
 
 A low fly hit from below needs the paddle to come up to it fast, and a
 time-optimal approach under the acceleration box swings an elbow or a wrist
 through the ground on its way. :class:`RunUpOptimiser` looks for a run-up
 shaped by the arm's own dynamics instead: from rest at a pose it chooses to
-the exact hit state, solved by SLSQP (``scipy``);
+the exact hit state, solved by IPOPT through CasADi with exact first and
+second derivatives (:mod:`flyswatter.planning.precise.run_up_model`);
 :class:`~flyswatter.planning.precise.run_ups.RunUpSearch` runs it on a few hit
 states of the fine grid.
 
 * **Motion.** The joint accelerations are piecewise linear in time over
-  ``SEGMENTS`` equal pieces of a fixed duration T
-  (:class:`~flyswatter.trajectories.path_timing.AccelerationSpline`), so that positions and
-  speeds are exact polynomials, linear in the unknowns (the rest pose q0 and
-  the knot accelerations). The run-up starts at rest with
-  zero acceleration and ends at the hit's pose and velocity: 18 linear
-  equalities. Its last acceleration is free, within ``END_ACCELERATION_SHARE``
-  of Ruckig's box (the brake after contact starts from it), and makes the plate
-  fall behind the ball along the normal by the planner's separation
-  acceleration (one linear inequality).
+  ``SEGMENTS`` equal pieces of a duration T the solver chooses in
+  ``DURATION_RANGE``
+  (:class:`~flyswatter.trajectories.path_timing.AccelerationSpline`), so that
+  positions and speeds are exact polynomials of the unknowns (the rest pose q0,
+  the knot accelerations and T). The run-up starts at rest with zero
+  acceleration and ends at the hit's pose and velocity. Its last acceleration is
+  free, within ``END_ACCELERATION_SHARE`` of Ruckig's box (the brake after
+  contact starts from it), and makes the plate fall behind the ball along the
+  normal by the planner's separation acceleration.
 * **Constraints**, at ``SAMPLES_PER_SEGMENT`` instants of every piece: the
-  motors' torques (Pinocchio's RNEA with the swatter and the drives' rotor
-  inertia and friction, Earth gravity) within ``TORQUE_SHARE`` of the torques a
-  plan may use (the UR10's less the feedback's headroom),
-  with their analytical derivatives (``computeRNEADerivatives``); the joint
-  speeds within ``SPEED_SHARE`` of the planning speeds (linear; the positions
-  within the joint ranges at the knots); the lowest point of every collision object
-  (:meth:`ClearanceMonitor.critical_points`, with its point Jacobian) above a
-  clearance s; and the plate clear of the waiting ball before contact, by
-  ``BALL_CLEARANCE`` or, near the contact, by ``BALL_APPROACH_SHARE`` of the
-  distance its hit speed along the normal covers in the time left.
+  motors' torques (RNEA with the swatter and the drives' rotor inertia and
+  friction, Earth gravity) within ``TORQUE_SHARE`` of the torques a plan may use
+  (the UR10's less the feedback's headroom); the joint speeds, at
+  ``SPEED_SAMPLES_PER_SEGMENT`` instants, within ``SPEED_SHARE`` of the planning
+  speeds (the positions within the joint ranges at the knots); the plate's
+  corners, the handle's rims and the ``SLOTS`` lowest hull vertices of every
+  mesh above a clearance s; and the plate clear of the waiting ball before
+  contact, by ``BALL_CLEARANCE`` or, near the contact, by
+  ``BALL_APPROACH_SHARE`` of the distance its hit speed along the normal covers
+  in the time left. Which vertices are lowest changes with the motion: after
+  each solve they are chosen again at the solution, and the problem solved
+  again from it, up to ``ROUNDS`` times.
 * **Objective.** Maximise s, up to ``TARGET_CLEARANCE``; a tiny penalty on the
-  accelerations keeps the run-up smooth. The first guess is Ruckig's approach
-  from the planner's start to the hit state, stretched to T.
+  accelerations keeps the run-up smooth.
 
+The problem's structure is the same for every hit state, so IPOPT's problem
+is built once (the hit state, the ball and the vertices are its parameters).
 The accelerations are continuous, so the jerk is bounded, but neither they nor
-the jerk are held to Ruckig's box, and a run-up can go far beyond it; the
-torques, not the box, bound it. The sampled constraints only guide
-the search: the planner builds the whole motion
+the jerk are held to Ruckig's box; the torques, not the box, bound them. The
+sampled constraints only guide the search: the planner builds the whole motion
 (Ruckig from the start to q0, the run-up, the brake and the return) and checks
 it like any other, with :class:`AccelerationSpline`'s exact speed and
 acceleration bounds and position extrema.
@@ -45,35 +48,43 @@ acceleration bounds and position extrema.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
+import casadi as ca
 import numpy as np
-import pinocchio as pin
-from scipy.optimize import minimize
 
-from flyswatter.config import UR10, WORLD, PreciseConfig
+from flyswatter.config import UR10, PreciseConfig
 from flyswatter.model import ur_kinematics
 from flyswatter.model.robot import SwatterRobot
+from flyswatter.planning.precise.run_up_model import WRISTS, RunUpModel, mesh_heights
 from flyswatter.planning.precise.verdicts import TORQUE_MARGIN, torque_limit
 from flyswatter.safety.clearance import ClearanceMonitor
 from flyswatter.trajectories.path_timing import AccelerationSpline
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
 from flyswatter.trajectories.trajectory import JointTrajectory
 
-SEGMENTS = 20  # pieces of linear acceleration
-SAMPLES_PER_SEGMENT = 3  # constraint instants per piece (its start, and two inside)
+SEGMENTS = 12  # pieces of linear acceleration
+SAMPLES_PER_SEGMENT = 3  # torque, ground and ball instants per piece (its start, two inside)
+SPEED_SAMPLES_PER_SEGMENT = 8  # speed instants per piece (they are cheap: linear for a T)
+DURATION_RANGE = (0.1, 0.9)  # [s], the run-up's length
+SLOTS = 3  # the lowest hull vertices of each mesh held above s, per instant
+ROUNDS = 1  # solves per run-up: more choose the lowest vertices again at each solution
 # of the torques a plan may use (the UR10's less the feedback's headroom), sampled (the
 # checks allow 0.995 of them as executed)
-TORQUE_SHARE = 0.99
+TORQUE_SHARE = 0.97
 TARGET_CLEARANCE = 0.015  # [m]: s is not pushed beyond this (the checks want 0.01)
 SMOOTHING = 1e-9  # weight of the accelerations' squares [m per (rad/s^2)^2]
-MAX_ITERATIONS = 300
+MAX_ITERATIONS = 100  # IPOPT's, per solve
 END_ACCELERATION_SHARE = 0.9  # of Ruckig's box, for the acceleration at the hit
 SPEED_SHARE = 0.995  # of the planning speeds, sampled (the checks bound them exactly)
 # Before contact the plate keeps this far from the waiting ball [m], or, nearer the
 # contact, this share of the distance its hit speed would cover in the time left.
 BALL_CLEARANCE = 0.02
+ARM_CLEARANCE = 0.015  # [m], the handle's and the wrists' (the checks want 0.01)
 BALL_APPROACH_SHARE = 0.5
 BALL_SLACK_TIME = 0.05  # [s]: the ball's gap, like the ground's, must exceed s, up to here
+MEASURE_PERIOD = 0.002  # [s]: a run-up's lowest point and torques are measured this often
+EXTRA: dict = {}
 
 
 @dataclass(frozen=True)
@@ -82,10 +93,10 @@ class RunUp:
 
     Attributes:
         motion: the spline (at rest at its start).
-        lowest: its smallest sampled ground clearance [m].
+        lowest: its smallest ground clearance, every ``MEASURE_PERIOD`` [m].
         lowest_object: the collision object that comes lowest.
-        torque_ratio: its largest sampled torque over the limits.
-        iterations: SLSQP's.
+        torque_ratio: its largest torque over the limits, every ``MEASURE_PERIOD``.
+        iterations: IPOPT's, over all rounds.
         torque_limit: the largest torque ratio the checks allow a plan
             (:func:`~flyswatter.planning.precise.verdicts.torque_limit`).
     """
@@ -99,7 +110,7 @@ class RunUp:
 
     @property
     def within_torques(self) -> bool:
-        """Whether SLSQP ended within the checks' torque margin (it may stop short)."""
+        """Whether the run-up is within the checks' torque margin (IPOPT may stop short)."""
         return self.torque_ratio <= self.torque_limit
 
 
@@ -116,9 +127,14 @@ class RunUpOptimiser:
         self.robot, self.monitor, self.config, self.limits = robot, monitor, config, limits
         share = TORQUE_SHARE * (1.0 - config.torque_headroom)
         self.torque = share * np.asarray(UR10.torque, float)
-        self.damping = np.asarray(UR10.joint_damping, float)
         self.lower = np.asarray(UR10.position_lower, float)
         self.upper = np.asarray(UR10.position_upper, float)
+        self.basis = _Basis(SEGMENTS, 1)
+
+    @cached_property
+    def model(self) -> RunUpModel:
+        """The CasADi functions of the robot's model."""
+        return RunUpModel(self.robot, self.monitor).with_slots(SLOTS)
 
     def separation(
         self, q_hit: np.ndarray, qd_hit: np.ndarray, normal: np.ndarray, gravity: float
@@ -142,7 +158,7 @@ class RunUpOptimiser:
         ball: tuple[np.ndarray, float],
         duration: float,
     ) -> RunUp:
-        """The best run-up of ``duration`` [s] found from ``guess`` (a motion from rest).
+        """The best run-up found from ``guess`` (a motion from rest), first ``duration`` long.
 
         Args:
             guess: the first guess, stretched to ``duration``.
@@ -151,74 +167,40 @@ class RunUpOptimiser:
             separation: :meth:`separation`'s (row, bound) for the hit's acceleration.
             ball: the waiting ball's centre [m] and the plate's speed towards it at
                 the hit [m/s].
-            duration: [s].
+            duration: the first guess of the run-up's length [s].
         """
-        pieces = SEGMENTS
-        knots_t = np.linspace(0.0, duration, pieces + 1)
         stretch = guess.duration / duration
         end_box = END_ACCELERATION_SHARE * np.asarray(self.limits.acceleration, float)
-        a_guess = guess.sample(knots_t * stretch)[2] * stretch**2
-        a_guess[-1] = np.clip(a_guess[-1], -end_box, end_box)
-        q0_guess = guess.at_time(0.0)[0]
-        basis = _Basis(duration, pieces, SAMPLES_PER_SEGMENT)
-        n_a = (pieces + 1) * 6
-        last = slice(n_a, n_a + 6)
-
-        def states(x):
-            a = x[6 : 6 + n_a].reshape(pieces + 1, 6)
-            return x[:6] + basis.q @ a, basis.v @ a, basis.a @ a
-
-        def objective(x):
-            return -x[-1] + SMOOTHING * float(np.sum(x[6 : 6 + n_a] ** 2))
-
-        def objective_grad(x):
-            g = np.zeros_like(x)
-            g[6 : 6 + n_a] = 2 * SMOOTHING * x[6 : 6 + n_a]
-            g[-1] = -1.0
-            return g
-
-        cache: dict[bytes, tuple] = {}
-
-        def nonlinear(x):
-            key = x.tobytes()
-            if key not in cache:
-                cache.clear()
-                cache[key] = self._nonlinear(x, basis, states, n_a, ball)
-            return cache[key]
-
-        lin_eq, lin_eq_b = basis.equalities(q_hit, qd_hit, n_a)
+        a = guess.sample(np.linspace(0.0, guess.duration, SEGMENTS + 1))[2] * stretch**2
+        # the guess's accelerations, stretched, made a spline that ends at the hit state
+        first = self._spline(a, duration, q_hit, qd_hit, end_box)
+        start = self.measure(first, 0)
+        x = np.concatenate([np.hstack([first.p, first.v, first.knots]).ravel(),
+                            [duration, start.lowest - 1e-3]])  # fmt: skip
         speed = np.maximum(SPEED_SHARE * np.asarray(self.limits.velocity), np.abs(qd_hit))
-        lin_in, lin_in_b = basis.inequalities(speed, self.lower, self.upper, n_a)
+        lbx, ubx = self._variable_bounds(q_hit, qd_hit, speed, end_box)
+        x = np.clip(x, lbx, ubx)
         row, bound = separation
-        apart = np.zeros((1, lin_in.shape[1]))
-        apart[0, last] = -row
-        lin_in, lin_in_b = np.concatenate([lin_in, apart]), np.concatenate([lin_in_b, [-bound]])
-        constraints = [
-            {"type": "eq", "fun": lambda x: lin_eq @ x - lin_eq_b, "jac": lambda x: lin_eq},
-            {"type": "ineq", "fun": lambda x: lin_in @ x - lin_in_b, "jac": lambda x: lin_in},
-            {"type": "ineq", "fun": lambda x: nonlinear(x)[0], "jac": lambda x: nonlinear(x)[1]},
-        ]
-        x0 = np.concatenate([q0_guess, a_guess.ravel(), [-0.5]])
-        bounds = [(None, None)] * (6 + n_a) + [(-1.0, TARGET_CLEARANCE)]
-        for k, limit in enumerate(end_box):
-            bounds[last.start + k] = (-limit, limit)
-        result = minimize(
-            objective, x0, jac=objective_grad, method="SLSQP", bounds=bounds,
-            constraints=constraints, options={"maxiter": MAX_ITERATIONS, "ftol": 1e-9},
-        )  # fmt: skip
-        a = result.x[6 : 6 + n_a].reshape(pieces + 1, 6).copy()
-        # the equalities, exactly: the first knot at rest, the hit velocity by the least
-        # change of the inner knots, the hit pose by the start pose
-        a[0] = 0.0
-        a[-1] = np.clip(a[-1], -end_box, end_box)
-        inner = basis.v[-1, 1:-1]
-        a[1:-1] += np.outer(inner / (inner @ inner), qd_hit - basis.v[-1] @ a)
-        motion = AccelerationSpline(q_hit - basis.q[-1] @ a, duration, a)
-        return self.measure(motion, basis.times, int(result.nit))
+        fixed = np.concatenate([row, [bound], ball[0], [ball[1]]])
+        lbg, ubg = self.constraint_bounds(speed)
+        iterations = 0
+        for _ in range(ROUNDS):
+            points = self._lowest_vertices(x)
+            solved = self.solver(
+                x0=x, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg,
+                p=np.concatenate([fixed, points.ravel(order="F")]),
+            )  # fmt: skip
+            iterations += int(self.solver.stats()["iter_count"])
+            x = np.asarray(solved["x"]).ravel()
+            if np.array_equal(self._lowest_vertices(x), points):
+                break
+        a = x[:-2].reshape(SEGMENTS + 1, 18)[:, 12:]
+        return self.measure(self._spline(a, float(x[-2]), q_hit, qd_hit, end_box), iterations)
 
-    def measure(self, motion: AccelerationSpline, times: np.ndarray, iterations: int) -> RunUp:
-        """How low and how hard ``motion`` goes at ``times`` [s]."""
-        q, qd, qdd = motion.sample(times)
+    def measure(self, motion: AccelerationSpline, iterations: int) -> RunUp:
+        """How low and how hard ``motion`` goes, every ``MEASURE_PERIOD``."""
+        count = int(np.ceil(motion.duration / MEASURE_PERIOD)) + 1
+        q, qd, qdd = motion.sample(np.linspace(0.0, motion.duration, count))
         peak = self.robot.dynamics.peak(q, qd, qdd)
         heights = self.monitor.ground_heights(ur_kinematics.link_placements(q))
         lowest = np.unravel_index(int(np.argmin(heights)), heights.shape)
@@ -231,120 +213,168 @@ class RunUpOptimiser:
             torque_limit(self.config),
         )
 
-    def _nonlinear(
-        self, x, basis: _Basis, states, n_a: int, ball: tuple[np.ndarray, float]
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """The torque, ground and ball constraints (>= 0) and their Jacobian."""
-        q, qd, qdd = states(x)
-        s = x[-1]
-        model, data = self.robot.model, self.robot.data
-        values, rows = [], []
-        n = len(x)
-        for j in range(len(basis.times)):
-            pin.computeRNEADerivatives(model, data, q[j], qd[j], qdd[j])
-            tau = data.tau.copy() + self.damping * qd[j]
-            d_q, d_v = data.dtau_dq.copy(), data.dtau_dv.copy() + np.diag(self.damping)
-            d_a = data.M.copy()
-            d_a = np.triu(d_a) + np.triu(d_a, 1).T  # Pinocchio fills the upper triangle
-            grad = np.zeros((6, n))
-            grad[:, :6] = d_q
-            a_cols = np.kron(basis.q[j], d_q) + np.kron(basis.v[j], d_v) + np.kron(basis.a[j], d_a)
-            grad[:, 6 : 6 + n_a] = a_cols
-            values.extend([self.torque - tau, self.torque + tau])
-            rows.extend([-grad, grad])
-            ground, _ = self.monitor.critical_points(q[j])
-            for joint, point, height in ground:
-                g = basis.pose_row(j, self.monitor.point_jacobian(joint, point)[2], n)
-                g[-1] = -1.0
-                values.append(np.array([height - s]))
-                rows.append(g[None])
-            if j < len(basis.times) - 1:
-                gap, dgap = self._ball_gap(ball[0])
-                left = basis.times[-1] - basis.times[j]
-                need = min(BALL_APPROACH_SHARE * ball[1] * left, BALL_CLEARANCE)
-                share = min(1.0, left / BALL_SLACK_TIME)  # of s, fading out at the contact
-                g = basis.pose_row(j, dgap, n)
-                g[-1] = -share
-                values.append(np.array([gap - need - share * s]))
-                rows.append(g[None])
-        return np.concatenate(values), np.concatenate(rows)
-
-    def _ball_gap(self, centre: np.ndarray) -> tuple[float, np.ndarray]:
-        """The plate's distance to the waiting ball [m], and its gradient in q.
-
-        At the q of the last :meth:`ClearanceMonitor.critical_points` call, whose
-        placements and Jacobians it reads.
-        """
-        monitor = self.monitor
-        plate = self.robot.collision_data.oMg[monitor.plate_index]
-        local = np.clip(
-            plate.rotation.T @ (centre - plate.translation),
-            -monitor.plate_half_extents, monitor.plate_half_extents,
-        )  # fmt: skip
-        point = plate.rotation @ local + plate.translation
-        offset = centre - point
-        distance = float(np.linalg.norm(offset))
-        if distance == 0.0:
-            return -WORLD.ball_radius, np.zeros(6)
-        joint = self.robot.collision_model.geometryObjects[monitor.plate_index].parentJoint
-        return distance - WORLD.ball_radius, -(offset / distance) @ monitor.point_jacobian(
-            joint, point
+    def _variable_bounds(self, q_hit, qd_hit, speed, end_box) -> tuple[np.ndarray, np.ndarray]:
+        """The unknowns' bounds: at rest at the start, the hit state at the end, the ranges."""
+        lower = np.tile(np.concatenate([self.lower, -speed, np.full(6, -np.inf)]), SEGMENTS + 1)
+        upper = np.tile(np.concatenate([self.upper, speed, np.full(6, np.inf)]), SEGMENTS + 1)
+        lower[6:18] = upper[6:18] = 0.0  # at rest
+        last = 18 * SEGMENTS
+        lower[last : last + 12] = upper[last : last + 12] = np.concatenate([q_hit, qd_hit])
+        lower[last + 12 :], upper[last + 12 :] = -end_box, end_box
+        return (
+            np.concatenate([lower, [DURATION_RANGE[0], -1.0]]),
+            np.concatenate([upper, [DURATION_RANGE[1], TARGET_CLEARANCE]]),
         )
+
+    def _instants(self, x: np.ndarray) -> np.ndarray:
+        """(M, 6) q at the constraint instants of the unknowns x."""
+        knots = x[:-2].reshape(SEGMENTS + 1, 18)
+        h = x[-2] / SEGMENTS
+        q = []
+        for k in range(SEGMENTS):
+            for sigma in np.arange(SAMPLES_PER_SEGMENT) / SAMPLES_PER_SEGMENT:
+                q.append(_piece(knots[k], knots[k + 1, 12:], h, sigma, np)[0])
+        return np.array([*q, knots[-1, :6]])
+
+    def _lowest_vertices(self, x: np.ndarray) -> np.ndarray:
+        """(3, points) the height points at every instant: each mesh's lowest at x."""
+        model = self.model
+        columns = []
+        for qj in self._instants(x):
+            heights = mesh_heights(model, self.robot, qj)
+            for (_, local), z in zip(model.meshes, heights, strict=True):
+                columns.append(local[np.sort(np.argsort(z, kind="stable")[:SLOTS])])
+            columns.append(model.fixed.T)
+        return np.concatenate(columns).T
+
+    def constraint_bounds(self, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) bounds of the constraints, in :attr:`solver`'s order.
+
+        Args:
+            speed: (6,) the joint speeds' bounds [rad/s].
+        """
+        n, points = SEGMENTS * SAMPLES_PER_SEGMENT + 1, len(self.model.point_joints)
+        speeds = SEGMENTS * (SPEED_SAMPLES_PER_SEGMENT - 1)
+        clear = n * points + (n - 1) * (2 + WRISTS)  # the ground, the plate's and arm's gaps
+        lower = [np.zeros(12 * SEGMENTS), np.array([-np.inf]), -speed, np.tile(-self.torque, n),
+                 np.tile(-speed, speeds), np.zeros(clear)]  # fmt: skip
+        upper = [np.zeros(12 * SEGMENTS), np.zeros(1), speed, np.tile(self.torque, n),
+                 np.tile(speed, speeds), np.full(clear, np.inf)]  # fmt: skip
+        return np.concatenate(lower), np.concatenate(upper)
+
+    @cached_property
+    def solver(self) -> ca.Function:
+        """IPOPT's problem, built once.
+
+        The unknowns: each knot's (q, qd, qdd), then T and s; the parameters: the
+        separation's (row, bound), the ball's centre and approach speed, the height
+        points of every instant. The constraints: the pieces' continuity, the
+        separation, the torques, the speeds inside the pieces, the heights, the
+        ball's gap. Each but the separation involves one piece's two knots and T.
+        """
+        model = self.model
+        x = ca.SX.sym("x", 18 * (SEGMENTS + 1) + 2)
+        T, s = x[-2], x[-1]
+        h = T / SEGMENTS
+        knots = [x[18 * k : 18 * (k + 1)] for k in range(SEGMENTS + 1)]
+        n, points = SEGMENTS * SAMPLES_PER_SEGMENT + 1, len(model.point_joints)
+        p = ca.SX.sym("p", 11 + 3 * n * points)
+        row, bound, centre, approach = p[:6], p[6], p[7:10], p[10]
+        continuity, torques, speeds, ground, ball, arm = [], [], [], [], [], []
+        for k in range(SEGMENTS):
+            a_next = knots[k + 1][12:]
+            q_end, v_end, _ = _piece(knots[k], a_next, h, 1.0, ca)
+            continuity += [knots[k + 1][:6] - q_end, knots[k + 1][6:12] - v_end]
+            for i in range(1, SPEED_SAMPLES_PER_SEGMENT):
+                speeds.append(_piece(knots[k], a_next, h, i / SPEED_SAMPLES_PER_SEGMENT, ca)[1])
+            for i in range(SAMPLES_PER_SEGMENT):
+                j = k * SAMPLES_PER_SEGMENT + i
+                q, v, a = _piece(knots[k], a_next, h, i / SAMPLES_PER_SEGMENT, ca)
+                torques.append(model.torques(q, v, a))
+                ground.append(
+                    model.heights(
+                        q, ca.reshape(p[11 + 3 * points * j : 11 + 3 * points * (j + 1)], 3, points)
+                    )
+                    - s
+                )
+                left = T * (1.0 - j / (n - 1))
+                need = ca.fmin(BALL_APPROACH_SHARE * approach * left, BALL_CLEARANCE)
+                share = ca.fmin(1.0, left / BALL_SLACK_TIME)
+                ball.append(model.ball_gap(q, centre) - need - share * s)
+                arm_need = ca.fmin(BALL_APPROACH_SHARE * approach * left, ARM_CLEARANCE)
+                arm.append(model.arm_gaps(q, centre) - arm_need)
+        last = knots[-1]
+        torques.append(model.torques(last[:6], last[6:12], last[12:]))
+        ground.append(
+            model.heights(last[:6], ca.reshape(p[11 + 3 * points * (n - 1) :], 3, points)) - s
+        )
+        # the brake from the hit first takes the acceleration to zero at the jerk limit
+        jerk = ca.DM(np.asarray(self.limits.jerk, float))
+        braked = last[6:12] + last[12:] * ca.fabs(last[12:]) / (2 * jerk)
+        g = ca.vertcat(
+            *continuity,
+            ca.dot(row, last[12:]) - bound,
+            braked,
+            *torques,
+            *speeds,
+            *ground,
+            *ball,
+            *arm,
+        )
+        accelerations = ca.vertcat(*(knot[12:] for knot in knots))
+        f = (-s + SMOOTHING * ca.sumsqr(accelerations)) / TARGET_CLEARANCE
+        options = {
+            "print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+            "ipopt.max_iter": MAX_ITERATIONS, "ipopt.tol": 1e-4, "ipopt.mu_strategy": "adaptive",
+            "ipopt.acceptable_tol": 1e-2, "ipopt.acceptable_iter": 3,
+            "ipopt.constr_viol_tol": 1e-7, "ipopt.acceptable_constr_viol_tol": 1e-6, **EXTRA,
+        }  # fmt: skip
+        return ca.nlpsol("run_up", "ipopt", {"x": x, "p": p, "f": f, "g": g}, options)
+
+    def _spline(self, a, T: float, q_hit, qd_hit, end_box) -> AccelerationSpline:
+        """The spline of knot accelerations ``a`` over T [s], its end state and rest exact.
+
+        The first knot at rest, the last within the box, the hit velocity by the
+        least change of the inner knots, the hit pose by the start pose.
+        """
+        basis = self.basis
+        a = np.array(a, float)
+        a[0] = 0.0
+        a[-1] = np.clip(a[-1], -end_box, end_box)
+        inner = basis.v[-1, 1:-1]
+        a[1:-1] += np.outer(inner / (inner @ inner), qd_hit / T - basis.v[-1] @ a)
+        return AccelerationSpline(q_hit - T**2 * basis.q[-1] @ a, T, a)
+
+
+def _piece(knot, a_next, h, sigma: float, lib):
+    """(q, qd, qdd) at the share ``sigma`` of a piece of length h from a knot's state.
+
+    ``knot`` is (q, qd, qdd) at the piece's start, ``a_next`` the next knot's
+    acceleration; ``lib`` is NumPy or CasADi.
+    """
+    q, v, a = knot[:6], knot[6:12], knot[12:18]
+    tau = sigma * h
+    jerk = (a_next - a) / h
+    return (
+        q + v * tau + a * tau**2 / 2 + jerk * tau**3 / 6,
+        v + a * tau + jerk * tau**2 / 2,
+        a + jerk * tau,
+    )
 
 
 class _Basis:
-    """q, qd, qdd at the sample instants as linear maps of the knot accelerations.
+    """q, qd, qdd at instants of a run-up of unit length, as linear maps of its knots.
 
     For a scalar joint starting at rest at 0: q(t_j) = Q[j] @ a, qd = V[j] @ a,
-    qdd = A[j] @ a; the same maps hold for every joint (the unknowns' columns).
+    qdd = A[j] @ a; the same maps hold for every joint. A run-up of length T has
+    q = T^2 Q a and qd = T V a at the instants T t_j.
     """
 
-    def __init__(self, duration: float, pieces: int, per_piece: int) -> None:
-        self.per_piece = per_piece
-        self.times = np.linspace(0.0, duration, pieces * per_piece + 1)
-        unit = [AccelerationSpline(np.zeros(6), duration, np.repeat(e[:, None], 6, axis=1))
+    def __init__(self, pieces: int, per_piece: int) -> None:
+        self.times = np.linspace(0.0, 1.0, pieces * per_piece + 1)
+        unit = [AccelerationSpline(np.zeros(6), 1.0, np.repeat(e[:, None], 6, axis=1))
                 for e in np.eye(pieces + 1)]  # fmt: skip
         samples = [u.sample(self.times) for u in unit]
         self.q = np.stack([s[0][:, 0] for s in samples], axis=1)  # (M, P + 1)
         self.v = np.stack([s[1][:, 0] for s in samples], axis=1)
         self.a = np.stack([s[2][:, 0] for s in samples], axis=1)
-
-    def pose_row(self, j: int, gradient: np.ndarray, n: int) -> np.ndarray:
-        """(n,) the unknowns' row of a function of q at sample j whose q-gradient is given."""
-        row = np.zeros(n)
-        row[:6] = gradient
-        row[6 : 6 + 6 * len(self.q[j])] = np.kron(self.q[j], gradient)
-        return row
-
-    def equalities(self, q_hit, qd_hit, n_a: int) -> tuple[np.ndarray, np.ndarray]:
-        """A x = b: the end state is the hit's, the first knot's acceleration is zero."""
-        n = 6 + n_a + 1
-        eye = np.eye(6)
-        end_q, end_v, first = np.zeros((6, n)), np.zeros((6, n)), np.zeros((6, n))
-        end_q[:, :6] = eye
-        end_q[:, 6 : 6 + n_a] = np.kron(self.q[-1], eye)
-        end_v[:, 6 : 6 + n_a] = np.kron(self.v[-1], eye)
-        first[:, 6:12] = eye
-        return np.concatenate([end_q, end_v, first]), np.concatenate([q_hit, qd_hit, np.zeros(6)])
-
-    def inequalities(self, speed, lower, upper, n_a: int) -> tuple[np.ndarray, np.ndarray]:
-        """G x >= h: speeds within the limits at every sample, positions at the knots.
-
-        (The joint ranges are wide, +-2 pi and the elbow's +-pi, and the checks
-        bound the positions exactly.)
-        """
-        n = 6 + n_a + 1
-        eye = np.eye(6)
-        rows, h = [], []
-        for j in range(len(self.times)):
-            v = np.zeros((6, n))
-            v[:, 6 : 6 + n_a] = np.kron(self.v[j], eye)
-            rows.extend([-v, v])
-            h.extend([-speed, -speed])
-            if j % self.per_piece == 0:
-                q = np.zeros((6, n))
-                q[:, :6] = eye
-                q[:, 6 : 6 + n_a] = np.kron(self.q[j], eye)
-                rows.extend([q, -q])
-                h.extend([lower, -upper])
-        return np.concatenate(rows), np.concatenate(h)
