@@ -5,7 +5,10 @@
 For the three low report flies (basket (3, -2)), and for every scenario of
 ``workspace_scenarios(n, seed)`` that precise mode refuses with some approach
 too close to the ground, precise mode plans again with
-``PreciseConfig(run_up_search=True)`` (:mod:`flyswatter.planning.precise.run_ups`).
+``PreciseConfig(run_up_search=True)`` (:mod:`flyswatter.planning.precise.run_ups`),
+through the planner's own path (the fine search, then the run-ups). Each process
+builds the run-up optimiser's IPOPT problem once before its first fly (its time
+is printed apart); a fly's search time is its ``run_up_seconds``.
 A run-up that is planned is run in the kinematic simulator and compared with
 its promise (``departures``); for MuJoCo the fly is planned again with the
 engine's own impact law (``plan_in``, as ``flyswatter swat --physics mujoco``
@@ -28,35 +31,54 @@ from flyswatter.evaluation.generators import workspace_scenarios
 LOW_FLIES = ((-1.3, 0.2, 0.2), (0.0, 1.3, 0.2), (-0.92, 0.92, 0.2))  # basket (3, -2)
 
 
-def run(spec: dict) -> dict:
-    """Plan ``spec`` by the fine search, then by run-ups if an approach was too low."""
+_SYSTEMS: dict = {}
+
+
+def build(_: int = 0) -> float:
+    """This process's systems, and the optimiser's IPOPT problem built; its time [s]."""
     from flyswatter.config import PreciseConfig
+    from flyswatter.simulation.system import System
+
+    start = time.perf_counter()
+    if not _SYSTEMS:
+        _SYSTEMS["plain"] = System("precise")
+        _SYSTEMS["run-ups"] = System(
+            "precise", "kinematic", config=PreciseConfig(run_up_search=True)
+        )
+        _SYSTEMS["run-ups"].planner.run_ups.optimiser.solver  # noqa: B018  # built once
+    return time.perf_counter() - start
+
+
+def run(spec) -> dict:
+    """Plan ``spec`` by the fine search, then by run-ups if an approach was too low."""
     from flyswatter.errors import UnreachableError
     from flyswatter.planning.precise.verdicts import CheckFailure
     from flyswatter.simulation.system import System
 
+    build()
     scenario = spec.scenario()
-    kinematic = System("precise", "kinematic", config=PreciseConfig(run_up_search=True))
+    kinematic = _SYSTEMS["run-ups"]
     planner = kinematic.planner
     row = {"spec": spec, "outcome": "planned without run-ups"}
     try:
-        System("precise").planner.plan(scenario)
+        _SYSTEMS["plain"].planner.plan(scenario)
         return row
     except UnreachableError as error:
         refusal = error
     if CheckFailure.APPROACH_GROUND not in refusal.numbers.get("failures", {}):
         return dict(row, outcome="refused, no approach too low")
-    start = time.perf_counter()
     try:
-        plan = planner.plan_run_up(scenario, refusal)
+        plan = planner.plan(scenario)
     except UnreachableError as error:
+        if "run_up_seconds" not in error.numbers:
+            return dict(row, outcome="refused, not searched")
         return dict(
-            row, outcome="refused", seconds=time.perf_counter() - start,
+            row, outcome="refused", seconds=error.numbers["run_up_seconds"],
             lowest=error.numbers.get("run_up_lowest", np.nan),
             torque=error.numbers.get("run_up_torque_ratio", np.nan),
             reason=error.numbers["run_up"],
         )  # fmt: skip
-    seconds = time.perf_counter() - start
+    seconds = plan.diagnostics.run_up_seconds
     result = kinematic.run(scenario, plan, record=False)
     landings = {"kinematic": (result.in_basket, result.error, tuple(result.departures or ()))}
     # MuJoCo's contact follows its own impact law: the plan is made again for it
@@ -72,7 +94,7 @@ def run(spec: dict) -> dict:
     return dict(
         row, outcome="planned", seconds=seconds, contact=plan.contact_time,
         ruckig=d.ruckig_contact_time, lowest=d.planned_min_ground, torque=d.peak_torque_ratio,
-        landings=landings,
+        run_up_lowest=d.run_up_lowest, landings=landings,
     )  # fmt: skip
 
 
@@ -82,7 +104,7 @@ def line(name: str, row: dict) -> str:
         return f"{name:<28}{row['outcome']}"
     if row["outcome"] == "refused":
         return (
-            f"{name:<28}refused in {row['seconds']:.0f} s: closest {row['lowest'] * 1e3:.1f} mm "
+            f"{name:<28}refused in {row['seconds']:.1f} s: closest {row['lowest'] * 1e3:.1f} mm "
             f"at torque {row['torque']:.2f} -- {row['reason']}"
         )
     k_in, k_err, k_dep = row["landings"]["kinematic"]
@@ -92,7 +114,7 @@ def line(name: str, row: dict) -> str:
         m_in, m_err, m_approach = row["landings"]["mujoco"]
         mujoco = f"MuJoCo ({m_approach}) {'in' if m_in else 'OUT'} {m_err * 1e3:.1f} mm"
     return (
-        f"{name:<28}planned in {row['seconds']:.0f} s: contact {row['contact']:.3f} s "
+        f"{name:<28}planned in {row['seconds']:.1f} s: contact {row['contact']:.3f} s "
         f"(Ruckig's to the same hit {row['ruckig']:.3f} s), lowest {row['lowest'] * 1e3:.1f} mm, "
         f"torque {row['torque']:.3f}; kinematic {'in' if k_in else 'OUT'} {k_err * 1e3:.1f} mm "
         f"{list(k_dep) or 'promise kept'}; {mujoco}"
@@ -119,6 +141,7 @@ def main() -> None:
         names += [f"random #{i}" for i in range(len(drawn))]
     start = time.perf_counter()
     with ProcessPoolExecutor(args.jobs) as pool:
+        builds = list(pool.map(build, [0] * args.jobs))  # may land twice in one process
         rows = list(pool.map(run, specs))
     searched = [(name, row) for name, row in zip(names, rows, strict=True) if "seconds" in row]
     for name, row in searched:
@@ -137,8 +160,9 @@ def main() -> None:
     )
     if len(seconds):
         print(
-            f"search time: median {np.median(seconds):.0f} s, worst {seconds.max():.0f} s "
-            f"(all {time.perf_counter() - start:.0f} s on {args.jobs} processes)"
+            f"search time: median {np.median(seconds):.1f} s, worst {seconds.max():.1f} s "
+            f"(all {time.perf_counter() - start:.0f} s on {args.jobs} processes; building "
+            f"the IPOPT problem took {max(builds):.1f} s per process, before the first fly)"
         )
 
 
