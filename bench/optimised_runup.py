@@ -128,12 +128,10 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--report-only", action="store_true", help="only the low report flies")
     args = parser.parse_args()
+    from flyswatter.evaluation.specs import ScenarioSpec
     from flyswatter.model.scenario import ImpactModel
 
-    specs = [
-        {"fly": fly, "basket": (3.0, -2.0, 0.0), "gravity": -1.0, "impact": ImpactModel()}
-        for fly in LOW_FLIES
-    ]
+    specs = [ScenarioSpec(fly, (3.0, -2.0, 0.0), -1.0, ImpactModel()) for fly in LOW_FLIES]
     names = [f"report {fly}" for fly in LOW_FLIES]
     if not args.report_only:
         drawn = workspace_scenarios(args.n, args.seed)

@@ -218,8 +218,8 @@ class SearchConfig:
 class RunUpConfig:
     """The optimised run-up search (flyswatter.planning.precise.run_ups).
 
-    It tries run-ups to the ``hits`` least low hit states (of ``pan_samples`` pan
-    angles) of the fine search's launches.
+    It tries run-ups to the ``hits`` least low hit states clear of the ground at
+    contact (of ``pan_samples`` pan angles) of the fine search's launches.
     """
 
     hits: int = 6
@@ -282,8 +282,8 @@ class PreciseConfig:
     # episode after 60 s, and a near-straight throw needs no long flight).
     max_flight_time: float = 20.0
     # Where every hit of the fine search fails and some approach came too close to the
-    # ground, an optimised run-up (``run_ups``). Off by default: it takes one to several
-    # minutes per fly.
+    # ground, an optimised run-up (``run_ups``). Off by default: it takes seconds to half a
+    # minute per fly.
     run_up_search: bool = False
     run_ups: RunUpConfig = RunUpConfig()
     margins: MarginsConfig = MarginsConfig()

@@ -201,7 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
     swat.add_argument(
         "--run-up-search", action="store_true",
         help="precise mode: where every hit's approach comes too close to the ground, search "
-        "optimised run-ups within the torques (one to three minutes)",
+        "optimised run-ups within the torques (seconds to half a minute)",
     )  # fmt: skip
     swat.add_argument("--html", metavar="PATH.html", help="save a self-contained 3-D replay")
     swat.add_argument("--viser", metavar="PATH", help="save viser's own recording")

@@ -12,31 +12,37 @@ states of the fine grid.
 * **Motion.** The joint accelerations are piecewise linear in time over
   ``SEGMENTS`` equal pieces of a duration T the solver chooses in
   ``DURATION_RANGE``
-  (:class:`~flyswatter.trajectories.path_timing.AccelerationSpline`), so that
-  positions and speeds are exact polynomials of the unknowns (the rest pose q0,
-  the knot accelerations and T). The run-up starts at rest with zero
-  acceleration and ends at the hit's pose and velocity. Its last acceleration is
-  free, within ``END_ACCELERATION_SHARE`` of Ruckig's box (the brake after
-  contact starts from it), and makes the plate fall behind the ball along the
-  normal by the planner's separation acceleration.
+  (:class:`~flyswatter.trajectories.path_timing.AccelerationSpline`). The
+  unknowns are every knot's (q, qd, qdd), T and the clearance s; each piece's
+  end state is an exact polynomial of its start knot, the next acceleration and
+  T (the continuity equalities), and every other constraint involves one
+  piece's two knots and T, so that the problem is sparse. The run-up starts at
+  rest with zero acceleration and ends at the hit's pose and velocity. Its last
+  acceleration is free, within ``END_ACCELERATION_SHARE`` of Ruckig's box (the
+  brake after contact starts from it, and first takes it to zero at the jerk
+  limit: the speed it gains meanwhile stays within the limits), and makes the
+  plate fall behind the ball along the normal by the planner's separation
+  acceleration.
 * **Constraints**, at ``SAMPLES_PER_SEGMENT`` instants of every piece: the
   motors' torques (RNEA with the swatter and the drives' rotor inertia and
   friction, Earth gravity) within ``TORQUE_SHARE`` of the torques a plan may use
   (the UR10's less the feedback's headroom); the joint speeds, at
-  ``SPEED_SAMPLES_PER_SEGMENT`` instants, within ``SPEED_SHARE`` of the planning
-  speeds (the positions within the joint ranges at the knots); the plate's
-  corners, the handle's rims and the ``SLOTS`` lowest hull vertices of every
-  mesh above a clearance s; and the plate clear of the waiting ball before
-  contact, by ``BALL_CLEARANCE`` or, near the contact, by
+  ``SPEED_SAMPLES_PER_SEGMENT`` instants and the knots, within ``SPEED_SHARE``
+  of the planning speeds (the positions within the joint ranges at the knots);
+  the plate's corners, the handle's rims and the ``SLOTS`` lowest hull vertices
+  of every mesh (at the first guess) above s; the plate clear of the waiting
+  ball before contact, by ``BALL_CLEARANCE`` or, near the contact, by
   ``BALL_APPROACH_SHARE`` of the distance its hit speed along the normal covers
-  in the time left. Which vertices are lowest changes with the motion: after
-  each solve they are chosen again at the solution, and the problem solved
-  again from it, up to ``ROUNDS`` times.
+  in the time left; the handle and the wrists' bounding spheres by
+  ``ARM_CLEARANCE``, less near the contact alike. Which vertices are lowest
+  changes with the motion: with ``ROUNDS`` above one they are chosen again at
+  each solution, and the problem solved again from it.
 * **Objective.** Maximise s, up to ``TARGET_CLEARANCE``; a tiny penalty on the
   accelerations keeps the run-up smooth.
 
 The problem's structure is the same for every hit state, so IPOPT's problem
-is built once (the hit state, the ball and the vertices are its parameters).
+is built once per optimiser (the separation, the ball and the vertices are its
+parameters, the hit state and the speeds its bounds).
 The accelerations are continuous, so the jerk is bounded, but neither they nor
 the jerk are held to Ruckig's box; the torques, not the box, bound them. The
 sampled constraints only guide the search: the planner builds the whole motion
