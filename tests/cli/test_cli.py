@@ -144,6 +144,10 @@ def test_swat_unreachable_is_exit_0_with_reason():
     assert data["status"] == "unreachable"
     assert "out of reach" in data["reason"]
     assert data["hit"] is False
+    # no run-up was searched (SPEC.md, "Optimised run-ups by IPOPT"): the fields are null
+    assert [data[k] for k in ("run_up_lowest", "run_up_torque_ratio", "run_up_seconds")] == [
+        None, None, None,
+    ]  # fmt: skip
 
 
 def test_closed_stdout_is_not_an_error():

@@ -55,6 +55,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -90,7 +91,6 @@ ARM_CLEARANCE = 0.015  # [m], the handle's and the wrists' (the checks want 0.01
 BALL_APPROACH_SHARE = 0.5
 BALL_SLACK_TIME = 0.05  # [s]: the ball's gap, like the ground's, must exceed s, up to here
 MEASURE_PERIOD = 0.002  # [s]: a run-up's lowest point and torques are measured this often
-EXTRA: dict = {}
 
 
 @dataclass(frozen=True)
@@ -329,11 +329,11 @@ class RunUpOptimiser:
         )
         accelerations = ca.vertcat(*(knot[12:] for knot in knots))
         f = (-s + SMOOTHING * ca.sumsqr(accelerations)) / TARGET_CLEARANCE
-        options = {
+        options: dict[str, Any] = {
             "print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
             "ipopt.max_iter": MAX_ITERATIONS, "ipopt.tol": 1e-4, "ipopt.mu_strategy": "adaptive",
             "ipopt.acceptable_tol": 1e-2, "ipopt.acceptable_iter": 3,
-            "ipopt.constr_viol_tol": 1e-7, "ipopt.acceptable_constr_viol_tol": 1e-6, **EXTRA,
+            "ipopt.constr_viol_tol": 1e-7, "ipopt.acceptable_constr_viol_tol": 1e-6,
         }  # fmt: skip
         return ca.nlpsol("run_up", "ipopt", {"x": x, "p": p, "f": f, "g": g}, options)
 
