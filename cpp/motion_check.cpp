@@ -107,12 +107,23 @@ CheckOutcome MotionChecks::check(const ProofTimeline& timeline, const CheckInput
   // until shortly before contact, the rest until contact (a moving fly's: on its way in)
   const auto touches = [&](std::size_t start, std::size_t stop, double margin,
                            const std::vector<std::size_t>& columns) {
-    ProofSamples samples = runs.view(start, stop);
-    const ProofResult result =
-        input.incoming
-            ? proof_.flying_ball(timeline, std::move(samples), columns, margin, *input.incoming)
-            : proof_.waiting_ball(timeline, std::move(samples), columns, margin, input.fly);
-    return result.failure.has_value();
+    if (input.incoming.empty()) {
+      return proof_.waiting_ball(timeline, runs.view(start, stop), columns, margin, input.fly)
+          .failure.has_value();
+    }
+    // each piece proves the samples of its span, its margin widened by its bound: the
+    // spans' ends are among the samples, so every interval is within one piece's span (the
+    // whole run would give the same verdict: the ball is far from the arm outside a span)
+    for (const IncomingPiece& piece : input.incoming) {
+      const std::size_t from = std::max(start, runs.since(piece.path.contact));
+      const std::size_t to = std::min(stop, runs.upto(piece.path.landing));
+      if (from < to && proof_.flying_ball(timeline, runs.view(from, to), columns,
+                                          margin + piece.bound, piece.path)
+                           .failure.has_value()) {
+        return true;
+      }
+    }
+    return false;
   };
   const std::size_t before = runs.take(runs.upto(input.final_start));
   // Python's max(tolerance, margin): the margin unless it is not above the tolerance

@@ -23,6 +23,14 @@
 
 namespace flyswatter {
 
+// One piece of a moving fly's path before contact: a ball path over [contact, landing] of
+// `path` (its span), and the bound [m] on the fly's distance from it there, by which every
+// margin against it is widened.
+struct IncomingPiece {
+  BallPath path;
+  double bound = 0.0;
+};
+
 // What one check is given beside its timeline; times in [s] from the motion's start,
 // margins and tolerances in [m].
 struct CheckInput {
@@ -34,9 +42,9 @@ struct CheckInput {
   double separated = 0.0;     // the plate's gap to the flying ball proven from then on
   double landing = 0.0;       // the ball lands
   std::optional<double> repeats_from;  // the self clearance is proven only before
-  // the waiting ball: at `fly`, or (a moving fly's) on its way in along `incoming`
+  // the waiting ball: at `fly`, or (a moving fly's) on its way in along `incoming`'s pieces
   Eigen::Vector3d fly = Eigen::Vector3d::Zero();
-  std::optional<BallPath> incoming;
+  std::vector<IncomingPiece> incoming;
   double waiting_margin = 0.0, tolerance = 0.0;  // the waiting ball's and the touch's
   double ground_margin = 0.0, base_margin = 0.0, self_margin = 0.0, flying_margin = 0.0;
   BallPath flight;  // the ball after contact

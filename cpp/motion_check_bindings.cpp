@@ -25,9 +25,10 @@ namespace {
 
 using Array = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
 using Pieces = std::vector<std::shared_ptr<const Trajectory>>;
-// the incoming ball of a moving fly: (position at t = 0, velocity then, vertical
-// acceleration, the span's start and end), as AimedScenario.before_contact gives it
-using Incoming = std::tuple<Array, Array, double, double, double>;
+// a piece of a moving fly's incoming path: (position at the span's start, velocity then,
+// vertical acceleration, the span's start and end, the bound on the fly's distance from
+// it), as AimedScenario.before_contact gives them
+using Incoming = std::tuple<Array, Array, double, double, double, double>;
 
 std::vector<double> values(const Array& array, const char* name, long size) {
   if (array.ndim() != 1 || (size >= 0 && array.shape(0) != static_cast<std::size_t>(size))) {
@@ -67,8 +68,8 @@ void bind_motion_check(nb::module_& m) {
           [](MotionChecks& self, const ProofTimeline& timeline, const Array& times,
              double contact, double end, double final_start, double plate_until,
              double separated, double landing, std::optional<double> repeats_from,
-             const Array& fly, const std::optional<Incoming>& incoming, double waiting_margin,
-             double tolerance, double ground_margin, double base_margin, double self_margin,
+             const Array& fly, const std::optional<std::vector<Incoming>>& incoming,
+             double waiting_margin, double tolerance, double ground_margin, double base_margin, double self_margin,
              double flying_margin, const Array& launch, double gravity, double period,
              long periods, long contact_period, const Array& qd_hit, double torque_limit,
              const Pieces& after, const std::function<std::string()>& limits) {
@@ -88,10 +89,19 @@ void bind_motion_check(nb::module_& m) {
             input.repeats_from = repeats_from;
             input.fly = point(fly, "fly");
             if (incoming) {
-              const auto& [start, velocity, g, t0, t1] = *incoming;
-              input.incoming = BallPath{point(start, "the incoming ball's start"),
-                                        point(velocity, "the incoming ball's velocity"), g, t0,
-                                        t1};
+              if (incoming->empty()) {
+                throw std::invalid_argument("incoming must hold a piece (None: a waiting ball)");
+              }
+              for (const auto& [start, velocity, g, t0, t1, bound] : *incoming) {
+                if (!(t0 <= t1) || !(bound >= 0.0)) {
+                  throw std::invalid_argument(
+                      "an incoming piece's span must be ordered and its bound not negative");
+                }
+                input.incoming.push_back(
+                    {BallPath{point(start, "the incoming ball's start"),
+                              point(velocity, "the incoming ball's velocity"), g, t0, t1},
+                     bound});
+              }
             }
             input.waiting_margin = waiting_margin;
             input.tolerance = tolerance;
@@ -141,7 +151,9 @@ void bind_motion_check(nb::module_& m) {
           "approach's start, the plate's last instant clear of the waiting ball, the plate's "
           "gap proven from `separated` on, the landing, the self clearance proven before "
           "repeats_from (None: all). The waiting ball at fly (3,) [m], or incoming (a moving "
-          "fly's path: start, velocity, gravity, t0, t1); the margins [m]; the flying ball "
+          "fly's path: pieces (start, velocity, gravity, t0, t1, bound), each proven over "
+          "its span [t0, t1], whose ends must be among the times, with its margins widened "
+          "by its bound); the margins [m]; the flying ball "
           "from fly with launch (3,) [m/s] under gravity [m/s^2]. The torques of the "
           "commands one per control period [s] (periods, the contact's period, qd_hit (6,)), "
           "refused above torque_limit. `after`: the brake and the return; `limits`: called "

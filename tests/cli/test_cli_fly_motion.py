@@ -49,10 +49,16 @@ def test_a_hovering_fly_has_no_replans(capsys):
     assert (data["replans"], data["replan_time_ms"], data["replan_time_p99_ms"]) == (None,) * 3
 
 
-def test_a_levy_fly_is_not_interceptable_for_the_reference(capsys):
+def test_a_levy_fly_is_planned_from_the_sensor_beside_the_references_verdict(capsys):
+    """A levy fly is planned from its observations (the flight IMM's straight line) and
+    judged against the reference, which plans on its true flight: interceptable here."""
     data = _json(capsys, "--fly-motion", "levy", "--fly-speed", "0.3", "--seed", "2")
-    assert data["status"] == "unreachable" and data["interceptable"] is False
-    assert data["refusal"] == "no interception of the moving fly"
+    assert data["fly_motion"] == "levy" and data["interceptable"] is True
+    assert data["replan_time_ms"] is not None and data["replan_time_ms"] > 0.0
+    if data["status"] == "unreachable":
+        assert data["replans"] == 0 and data["refusal"] == "no interception of the moving fly"
+    else:
+        assert data["replans"] >= 1
 
 
 def test_seed_mode_gives_no_verdict(capsys):

@@ -4,6 +4,7 @@ its volume and above the ground."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -165,3 +166,54 @@ def test_arc_bounds_are_the_arcs_extremes(rng):
         sagitta = r * (1.0 - math.cos(angle / 4000))
         assert np.all(arc.min(axis=0) - low <= sagitta + 1e-12)
         assert np.all(high - arc.max(axis=0) <= sagitta + 1e-12)
+
+
+@pytest.mark.parametrize("speed", SPEED_TIERS)
+def test_the_pieces_cover_the_flight_within_their_bounds(flights, speed):
+    """The straight pieces tile [0, until] without gaps, a segment's is the fly's own path
+    (bound 0), and at 200 instants of every piece the fly is no farther from the piece's
+    point than its bound; the chords' bounds are within the tolerance asked."""
+    for flight in flights[speed]:
+        until = 6.0
+        pieces = flight.pieces(until)
+        assert pieces[0].start == 0.0 and pieces[-1].end == until
+        for before, after in itertools.pairwise(pieces):
+            assert before.end == after.start and after.end > after.start
+        for piece in pieces:
+            assert 0.0 <= piece.bound <= 1e-3 + 1e-9
+            t = np.linspace(piece.start, piece.end, 200)
+            true = flight.state(t)[0]
+            straight = piece.position + (t - piece.start)[:, None] * piece.velocity
+            gap = np.linalg.norm(true - straight, axis=1)
+            assert gap.max() <= piece.bound + GEOMETRY_TOLERANCE, (piece, gap.max())
+        # the saccades' chords: the bound is met, not merely the tolerance of a loose one
+        chords = [p for p in pieces if p.bound > 0.0]
+        assert chords and min(p.bound for p in chords) > 1e-4
+
+
+def test_a_coarser_tolerance_gives_fewer_chords_each_within_it(flights):
+    flight = flights[SPEED_TIERS[-1]][0]
+    fine, coarse = flight.pieces(5.0, 1e-3), flight.pieces(5.0, 1e-2)
+    assert len(coarse) < len(fine)
+    assert max(p.bound for p in coarse) <= 1e-2 + 1e-9
+
+
+@pytest.mark.parametrize("lead", [0.0, 0.04, 0.3])
+def test_on_segment_gives_the_earliest_instant_flown_straight_for_the_lead(flights, lead):
+    """From random instants: the time given is no earlier, the fly has flown one straight
+    segment over the lead before it, and no instant between is such an instant (the
+    earliest), checked on the flight's own pieces."""
+    rng = np.random.default_rng(5)
+    for flight in flights[1.0]:
+        for t in rng.uniform(0.0, 8.0, 20):
+            at = flight.on_segment(t, lead)
+            assert at >= t
+            start, _, _, _, _, radius = flight._table()
+            ends = np.append(start[1:], flight._end)
+            i = int(np.searchsorted(start, at, side="right")) - 1
+            assert radius[i] == 0.0 and start[i] + lead <= at + 1e-12 and at < ends[i]
+            straight = (radius == 0.0) & (ends - start > lead)
+            # an earlier instant in [t, at) flown straight for the lead would be in one of
+            # these segments, at or after its start + lead
+            earliest = np.maximum(start + lead, t)
+            assert not np.any(straight & (earliest < at - 1e-12) & (earliest < ends))

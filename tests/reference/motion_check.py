@@ -149,6 +149,8 @@ def check(
         cfg.early_touch_window, widening,
     )  # fmt: skip
     period = cfg.check_period
+    pieces = scenario.before_contact(contact) if isinstance(scenario, AimedScenario) else None
+    spans = [] if pieces is None else [t for piece in pieces for t in piece[3:5]]
     times = np.unique(
         np.concatenate(
             [
@@ -156,17 +158,30 @@ def check(
                 np.arange(timeline.end, landing, HOLD_PERIOD),
                 [contact - final, contact - cfg.early_touch_window, contact],
                 [separated, landing],
+                spans,
             ]
         )
     )
     runs = SampleRuns(timeline, times[times >= 0.0], checker.bodies)
     others = checker.others
-    waiting, kind = (doubles(fly),), Proven.WAITING_BALL
-    if isinstance(scenario, AimedScenario):
-        waiting, kind = scenario.before_contact(contact), Proven.FLYING_BALL
+
+    def waiting_ball(samples: Samples, margin: float, columns: list[int]) -> float | None:
+        # the waiting ball, or each piece of a moving fly's path with its margin widened
+        # by the piece's bound (the spans' ends are samples: each interval is one piece's)
+        if pieces is None:
+            return checker.prove(
+                Proven.WAITING_BALL, timeline, samples, margin, columns, (doubles(fly),)
+            )[0]
+        for *path, bound in pieces:
+            failure = checker.prove(
+                Proven.FLYING_BALL, timeline, samples, margin + bound, columns, tuple(path)
+            )[0]
+            if failure is not None:
+                return failure
+        return None
+
     near = waiting_ball_failure(
-        lambda samples, margin, columns: checker.prove(
-            kind, timeline, samples, margin, columns, waiting)[0],
+        waiting_ball,
         runs, ([checker.plate], others), (contact - cfg.early_touch_window, contact),
         contact - final, tolerance, cfg.margins.waiting_ball + widening,
     )  # fmt: skip

@@ -60,6 +60,28 @@ TURN_DURATION_RANGE = (0.07, 0.13)  # [s]: a saccade's 70-130 ms
 SEGMENT_RANGE = (0.1, 2.0)  # [m]: the inverse-square law's truncation
 PLANES_PER_TURN = 12  # the turn planes tried about the heading, at a random phase
 TURN_DRAWS = 8  # the draws of (angle, duration) tried before a saccade is given up
+CHORD_TOLERANCE = 1e-3  # [m]: a saccade's chords keep the fly within this of them
+# [m]: added to each chord's bound, for the rounding of the arc's and the chord's points
+CHORD_ROUNDING = 1e-9
+
+
+class PathPiece(NamedTuple):
+    """A straight piece of a flight, flown at constant velocity, and how far the fly is from it.
+
+    Attributes:
+        start: the piece's first instant [s].
+        end: its last instant [s].
+        position: where the piece is at ``start`` [m, world].
+        velocity: its constant velocity [m/s, world].
+        bound: the fly's largest distance from the piece's point at the same instant,
+            over [start, end] [m]: 0 on a segment (the piece is the fly's own path).
+    """
+
+    start: float
+    end: float
+    position: np.ndarray
+    velocity: np.ndarray
+    bound: float
 
 
 class LevyHistory(NamedTuple):
@@ -298,6 +320,67 @@ class LevyFlight(FlyMotion):
     def speed_bound(self, t: float, dt: float) -> float:
         """The fly's speed: the same on its segments and its saccades."""
         return self.speed
+
+    def on_segment(self, t: float, lead: float = 0.0) -> float:
+        """The earliest instant from ``t`` [s] on when the fly has flown straight for ``lead`` [s].
+
+        ``t`` itself if the fly has been on one segment over [t - lead, t]; otherwise
+        ``lead`` after the start of the next segment long enough for it (a saccade can be
+        followed by a segment the volume's walls cut to nothing, and then by another).
+        """
+        t, lead = float(t), float(lead)
+        index = None
+        while True:
+            self._extend(t + lead)
+            start, _, _, _, _, radius = self._table()
+            ends = np.append(start[1:], self._end)
+            if index is None:
+                index = int(np.searchsorted(start, t, side="right")) - 1
+            while index < len(start):
+                if radius[index] == 0.0:
+                    at = max(t, float(start[index]) + lead)
+                    if at < ends[index]:
+                        return at
+                index += 1
+            t = max(t, self._end)  # build on, from where the flight reaches
+
+    def pieces(self, until: float, tolerance: float = CHORD_TOLERANCE) -> list[PathPiece]:
+        """The flight over [0, ``until``] [s] as straight pieces at constant velocity.
+
+        A segment is one piece, the fly's own path (bound 0). A saccade's arc is cut into
+        k chords of equal duration h, each flown at constant velocity between the arc's
+        points at its ends, with k the fewest that keep the fly within ``tolerance`` [m]
+        of them: on the arc x(t) at speed v and turn rate w, |x''| = v w, and the linear
+        interpolation of x between two instants h apart is off it by at most
+        v w h^2 / 8 (the interpolation's error bound, which holds for the norm of a
+        vector function), each chord's bound. A moving-ball proof against the pieces,
+        each with its margin widened by its bound, proves the arm as far from the fly.
+        Pieces of no duration (a segment the volume's walls cut to nothing) are left out.
+        """
+        until = float(check_times(until))
+        self._extend(until)
+        start, point, heading, _, rate, radius = self._table()
+        ends = np.append(start[1:], self._end)
+        pieces = []
+        for i in range(int(np.searchsorted(start, until, side="right"))):
+            t0, t1 = float(start[i]), float(min(ends[i], until))
+            if not t1 > t0:
+                continue
+            if radius[i] == 0.0:
+                pieces.append(PathPiece(t0, t1, point[i], self.speed * heading[i], 0.0))
+                continue
+            duration = float(ends[i] - start[i])  # the whole saccade's, cut at `until` below
+            w = float(rate[i])
+            k = max(1, math.ceil(duration * math.sqrt(self.speed * w / (8.0 * tolerance))))
+            h = duration / k
+            bound = self.speed * w * h * h / 8.0 + CHORD_ROUNDING
+            for j in range(k):
+                a, b = t0 + j * h, t0 + (j + 1) * h if j + 1 < k else float(ends[i])
+                if a >= t1:
+                    break
+                (pa, pb), _ = self.state(np.array([a, b]))
+                pieces.append(PathPiece(a, min(b, t1), pa, (pb - pa) / (b - a), bound))
+        return pieces
 
     def history(self, until: float) -> LevyHistory:
         """The segments and saccades that start before ``until`` [s]."""

@@ -1,14 +1,19 @@
 """The perfect-information interception (flyswatter.planning.precise.intercept): moving
-flies planned on their true paths, landed in the kinematic world with the promise kept,
-and the moving ball's proof before contact refusing a motion its path runs through."""
+flies (constant, toss and levy) planned on their true paths, landed in the kinematic world
+with the promise kept, and the moving ball's proof before contact refusing a motion its
+path runs through."""
 
 from __future__ import annotations
+
+import dataclasses
+import itertools
 
 import numpy as np
 import pytest
 
 from flyswatter import System
 from flyswatter.errors import Refusal, UnreachableError
+from flyswatter.flight.levy import PathPiece
 from flyswatter.flight.motions import make_motion
 from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise.incoming import AimedScenario
@@ -67,11 +72,96 @@ def test_a_toss_is_intercepted_and_landed(system):
     _landed_as_promised(system, toss((0.7, 0.4, 0.7), (0.9, 0.3, -0.2)))
 
 
-def test_a_levy_fly_is_refused_with_its_reason(system):
-    motion = make_motion("levy", np.array([0.8, 0.2, 0.8]), speed=1.0, seed=3)
-    planned = system.plan(Scenario((0.8, 0.2, 0.8), BASKET, motion=motion))
-    assert planned.plan is None and planned.refusal.kind is Refusal.NO_INTERCEPTION
-    assert "levy" in str(planned.refusal)
+def _levy(seed: int, speed: float = 1.0) -> Scenario:
+    start = np.random.default_rng(seed).uniform((0.5, -0.5, 0.4), (1.0, 0.5, 0.9))
+    motion = make_motion("levy", start, speed=speed, seed=seed)
+    return Scenario(tuple(start), BASKET, motion=motion)
+
+
+def test_levy_flies_are_intercepted_on_a_segment_and_keep_their_promise(system):
+    """Seeded levy flies at 1 m/s planned on their true flight: some are accepted, each
+    accepted plan's contact is where the fly has flown straight for the early-touch
+    window, and its episode keeps the promise, the ball touched on the fly's path."""
+    window = system.planner.config.early_touch_window
+    accepted = 0
+    for seed in range(12):
+        scenario = _levy(seed)
+        planned = system.plan(scenario)
+        if planned.plan is None:
+            assert planned.refusal.kind is Refusal.NO_INTERCEPTION
+            continue
+        accepted += 1
+        contact = planned.plan.contact_time
+        assert scenario.motion.on_segment(contact, window) == pytest.approx(contact, abs=1e-9)
+        result = system.run(scenario, planned)
+        assert result.departures == [], (seed, result.departure_sizes)
+        assert result.status == "landed" and result.in_basket
+        record = result.record
+        touched = record.ball_pos[record.contact_index]
+        path = scenario.motion.state(float(record.t[record.contact_index]))[0]
+        np.testing.assert_allclose(touched, path, rtol=0, atol=1e-12)
+    assert accepted >= 3, accepted
+
+
+def test_a_levy_flights_pieces_move_with_the_motions_contact(system):
+    """The aimed levy scenario's pieces, moved so that the aim falls at the motion's
+    contact: they tile [0, contact], the first starts at 0, and where a piece was the
+    fly's own segment it still traces the fly's path at the shifted times."""
+    scenario = _levy(2)
+    aim = 0.9
+    aimed = Interception(system.planner).aimed(scenario, aim, 0.0)
+    for contact in (0.5, aim, 1.3):
+        pieces = aimed.before_contact(contact)
+        assert pieces[0][3] == 0.0 and pieces[-1][4] == pytest.approx(contact, abs=1e-12)
+        for before, after in itertools.pairwise(pieces):
+            assert before[4] == after[3]
+        shift = aim - contact
+        for start, velocity, g, t0, t1, bound in pieces:
+            assert g == 0.0 and bound >= 0.0
+            times = np.linspace(max(t0, -shift), t1, 7)
+            if bound == 0.0 and times[0] < times[-1]:
+                traced = start + velocity * (times - t0)[:, None]
+                fly = scenario.motion.state(times + shift)[0]
+                np.testing.assert_allclose(traced, fly, rtol=0, atol=1e-9)
+
+
+def test_a_levy_proof_refuses_a_motion_through_a_saccade(system):
+    """A motion accepted for a hovering fly, checked against a levy flight that passes
+    through the plate's path halfway (a chord of its saccade there): refused."""
+    scenario = constant((0.6, 0.5, 0.6), (0.0, -0.3, 0.0))
+    planner = system.planner
+    plan, motion = accepted_motion(planner, scenario)
+    contact = plan.contact_time
+    aimed = Interception(planner).aimed(scenario, contact, 0.0)
+    halfway = 0.5 * contact
+    plate = planner.robot.tip_placement(motion.approach.at_time(halfway)[0]).translation
+    fly = np.asarray(aimed.fly_position)
+    # two pieces: from far away through the plate at half time, then on to the fly
+    away = plate + (plate - fly)
+    pieces = (
+        PathPiece(0.0, halfway, away, (plate - away) / halfway, 1e-3),
+        PathPiece(halfway, contact, plate, (fly - plate) / (contact - halfway), 0.0),
+    )
+    through = dataclasses.replace(aimed, aim_time=contact, pieces=pieces)
+    verdict = planner.checker(through, plan.hit.q, plan.ballistic.launch_velocity, motion)
+    assert verdict.failure is not None
+    assert verdict.failure.name in ("PLATE_EARLY", "PLATE_NEAR", "ARM_EARLY", "ARM_NEAR")
+    # the same flight kept away from the plate's path passes
+    clear = dataclasses.replace(
+        aimed,
+        aim_time=contact,
+        pieces=(
+            PathPiece(
+                0.0,
+                contact,
+                fly - contact * np.asarray(aimed.incoming),
+                np.asarray(aimed.incoming),
+                1e-6,
+            ),
+        ),
+    )
+    assert planner.checker(clear, plan.hit.q, plan.ballistic.launch_velocity,
+                           motion).failure is None  # fmt: skip
 
 
 def test_a_fly_that_flies_away_is_refused_after_its_aims(system):
@@ -97,7 +187,7 @@ def test_the_moving_balls_proof_refuses_a_motion_its_path_runs_through(system):
     through = (aimed.fly_position - plate) / (contact - halfway)  # at the plate halfway
     crossing = AimedScenario(aimed.fly, BASKET, incoming=tuple(through))
     np.testing.assert_allclose(
-        crossing.before_contact(contact)[0] + through * halfway, plate, atol=1e-12
+        crossing.before_contact(contact)[0][0] + through * halfway, plate, atol=1e-12
     )
     verdict = planner.checker(crossing, plan.hit.q, launch, motion)
     assert verdict.failure is not None
@@ -149,8 +239,8 @@ def test_the_path_traced_back_from_the_contact_is_the_flys(kind):
     gravity = scenario.gravity if kind == "toss" else 0.0
     for contact in rng.uniform(0.05, 1.2, 20):
         aimed = Interception(None).aimed(scenario, contact, gravity)  # type: ignore[arg-type]
-        start, velocity, g, begins, ends = aimed.before_contact(contact)
-        assert (begins, ends, g) == (0.0, contact, gravity)
+        ((start, velocity, g, begins, ends, bound),) = aimed.before_contact(contact)
+        assert (begins, ends, g, bound) == (0.0, contact, gravity, 0.0)
         times = np.linspace(0.0, contact, 11)
         traced = start + velocity * times[:, None] + 0.5 * g * times[:, None] ** 2 * [0, 0, 1]
         np.testing.assert_allclose(traced, motion.position(times), rtol=0, atol=1e-12)

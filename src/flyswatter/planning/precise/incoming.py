@@ -10,7 +10,9 @@ both here:
   ``constant`` fly, the scenario's gravity for a ``toss``), so that the motion check
   proves the arm clear of the *moving* ball before contact instead of a ball waiting
   at p(T) (:meth:`AimedScenario.before_contact`): the path traced back from the
-  contact, whatever the motion's own contact time;
+  contact, whatever the motion's own contact time; a ``levy`` fly's flight as
+  straight pieces, each with a bound on the fly's distance from it
+  (:meth:`~flyswatter.flight.levy.LevyFlight.pieces`);
 * :class:`IncomingLaw` -- the impact law for a ball that arrives with velocity v_b:
   the law applied in the frame moving with the ball, as the backends apply it
   (:func:`~flyswatter.physics.ball.incoming_launch_velocity`). For a law that
@@ -30,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flyswatter.flight.levy import PathPiece
 from flyswatter.model.scenario import ImpactLaw, Scenario
 
 
@@ -46,29 +49,57 @@ class AimedScenario(Scenario):
             clear of it until the final approach: 0 for the true path (the reference),
             the prediction's bound for a path predicted from a sensor
             (:func:`~flyswatter.planning.precise.replanning.prediction_bound`).
+        aim_time: the fly's own time [s] at which it reaches ``fly`` (used with ``pieces``).
+        pieces: a path that is neither straight nor ballistic (a ``levy`` flight), as
+            straight pieces in the fly's time over [0, ``aim_time``]
+            (:class:`~flyswatter.flight.levy.PathPiece`); empty: the path of ``incoming``
+            and ``path_gravity``.
     """
 
     incoming: tuple[float, float, float] = (0.0, 0.0, 0.0)
     path_gravity: float = 0.0
     uncertainty: float = 0.0
+    aim_time: float = 0.0
+    pieces: tuple[PathPiece, ...] = ()
 
-    def before_contact(self, contact: float) -> tuple:
-        """The flying-ball proof's numbers of the incoming ball over [0, contact] [s].
+    def before_contact(self, contact: float) -> list[tuple]:
+        """The flying-ball proofs' pieces of the incoming ball over [0, contact] [s].
 
-        (position at t = 0 [m], velocity then [m/s], vertical acceleration [m/s^2],
-        the span's start 0 and end ``contact``): the ballistic path that reaches ``fly``
-        with ``incoming`` at ``contact``, traced back to the motion's start.
+        Each (position at the span's start [m], velocity then [m/s], vertical
+        acceleration [m/s^2], the span's start and end [s], the bound [m] on the fly's
+        distance from it there). Without ``pieces`` one: the ballistic path that reaches
+        ``fly`` with ``incoming`` at ``contact``, traced back to the motion's start, the
+        fly's own (bound 0). With them (a ``levy`` fly's flight, in the fly's time up to
+        ``aim_time``), the pieces moved so that ``aim_time`` falls at ``contact``: those
+        that end before the motion's start are left out, and the first kept one is
+        traced back or cut to start at 0.
         """
-        g = np.array([0.0, 0.0, self.path_gravity])
-        v = np.asarray(self.incoming, dtype=float)
-        start = self.fly_position - v * contact + 0.5 * g * contact * contact
-        return (
-            np.ascontiguousarray(start),
-            np.ascontiguousarray(v - g * contact),
-            float(self.path_gravity),
-            0.0,
-            float(contact),
-        )
+        if not self.pieces:
+            g = np.array([0.0, 0.0, self.path_gravity])
+            v = np.asarray(self.incoming, dtype=float)
+            start = self.fly_position - v * contact + 0.5 * g * contact * contact
+            return [
+                (
+                    np.ascontiguousarray(start),
+                    np.ascontiguousarray(v - g * contact),
+                    float(self.path_gravity),
+                    0.0,
+                    float(contact),
+                    0.0,
+                )
+            ]
+        shift = float(contact) - self.aim_time
+        kept: list[tuple] = []
+        for piece in self.pieces:
+            t0, t1 = piece.start + shift, piece.end + shift
+            if t1 <= 0.0:
+                continue
+            position = np.asarray(piece.position, dtype=float)
+            velocity = np.ascontiguousarray(piece.velocity, dtype=float)
+            if not kept:  # the first: from the motion's start
+                position, t0 = position - velocity * t0, 0.0
+            kept.append((np.ascontiguousarray(position), velocity, 0.0, t0, t1, float(piece.bound)))
+        return kept
 
 
 def launches_along_normal(law: ImpactLaw) -> bool:

@@ -4,8 +4,13 @@ The honest reference of issue 25: the precise planner given the fly's own motion
 (:class:`~flyswatter.model.scenario.FlyPath`) says whether, and how, the arm can
 meet it. It plans on ``constant`` and ``toss`` flies, whose paths before contact are
 straight or ballistic, so that the motion check proves the arm clear of the moving
-ball with the compiled flying-ball proof; a ``levy`` fly's saccades are not such a
-path, and it is refused.
+ball with the compiled flying-ball proof, and on ``levy`` flies, whose saccades are
+not: their flight is proven against in straight pieces, a saccade's arc cut into
+chords each with a bound on the fly's distance from it, by which the margins against
+that chord are widened (:meth:`~flyswatter.flight.levy.LevyFlight.pieces`). A levy
+fly is aimed at only where it has flown straight for ``early_touch_window`` (the
+plate may touch it that soon), so that it meets the plate at the velocity planned
+for.
 
 **The contact time T and place p(T): the earliest the arm can make.** A fixed point
 on T. Aim at p(T) (first T = 0, where the fly starts), plan the soonest hit there as
@@ -36,12 +41,14 @@ measured on those positions.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from flyswatter.errors import InvalidScenarioError, Refusal, UnreachableError
+from flyswatter.flight.levy import LevyFlight
 from flyswatter.flight.motions import ConstantVelocity, Toss
 from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.base import Plan
@@ -63,18 +70,22 @@ MIN_WAIT = 1e-6  # [s]: a shorter wait at the start pose is no wait
 def ballistic_path(motion: object, gravity: float) -> tuple[float, float]:
     """(the path's vertical acceleration [m/s^2], the time it reaches the ground [s]).
 
+    A ``levy`` fly's path is neither straight nor ballistic: it is planned on in pieces
+    (:meth:`Interception.aimed`), and it never comes down (0, inf).
+
     Raises:
-        UnreachableError: a motion whose path before contact is neither straight nor
-            ballistic (``levy``), which the reference does not plan on.
+        UnreachableError: a motion the interception does not know.
     """
     if isinstance(motion, ConstantVelocity):
         return 0.0, motion.ground_time
     if isinstance(motion, Toss):
         return gravity, motion.ground_time
+    if isinstance(motion, LevyFlight):
+        return 0.0, math.inf
     kind = getattr(motion, "kind", type(motion).__name__)
     raise UnreachableError(
-        f"no interception planned for a {kind} fly: the perfect-information reference "
-        "plans on straight (constant) and ballistic (toss) paths only",
+        f"no interception planned for a {kind} fly: the interception plans on constant, "
+        "toss and levy flies",
         Refusal.NO_INTERCEPTION,
         aims=0,
     )
@@ -98,12 +109,15 @@ class Interception:
         ``uncertainty`` [m]: the bound on the true ball's distance from this path before
         contact, which widens the waiting ball's margin (0: the true path).
         """
-        assert scenario.motion is not None
-        position, velocity = scenario.motion.state(t)
+        motion = scenario.motion
+        assert motion is not None
+        position, velocity = motion.state(t)
         vx, vy, vz = (float(v) for v in velocity)
+        pieces = tuple(motion.pieces(t)) if isinstance(motion, LevyFlight) else ()
         return AimedScenario(
             tuple(position), scenario.basket, scenario.gravity, scenario.impact,
             incoming=(vx, vy, vz), path_gravity=path_gravity, uncertainty=uncertainty,
+            aim_time=float(t), pieces=pieces,
         )  # fmt: skip
 
     def plan(self, scenario: Scenario, law: ImpactLaw) -> Plan:
@@ -146,6 +160,10 @@ class Interception:
         end = min(HORIZON, ground_time)
         aim, aims, last = max(earliest_start, first_aim), 0, "no aim before the fly came down"
         while aims < MAX_AIMS and aim < end:
+            if isinstance(scenario.motion, LevyFlight):  # a contact on a straight segment
+                aim = scenario.motion.on_segment(aim, self.planner.config.early_touch_window)
+                if not aim < end:
+                    break
             aims += 1
             try:
                 bound = 0.0 if uncertainty is None else uncertainty(aim)

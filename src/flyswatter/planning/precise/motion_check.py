@@ -215,6 +215,9 @@ class MotionCheck:
             cfg.early_touch_window, widening,
         )  # fmt: skip
         period = cfg.check_period
+        # a moving fly's waiting ball: on its way in, in pieces whose spans' ends are samples
+        incoming = scenario.before_contact(contact) if isinstance(scenario, AimedScenario) else None
+        spans = [] if incoming is None else [t for piece in incoming for t in piece[3:5]]
         # the samples every check proves from: the motion every check period, the arm at
         # rest after it while the ball still flies, and the instants that bound the spans
         times = np.unique(
@@ -224,11 +227,10 @@ class MotionCheck:
                     np.arange(timeline.end, landing, HOLD_PERIOD),
                     [contact - final, contact - cfg.early_touch_window, contact],
                     [separated, landing],
+                    spans,
                 ]
             )
         )
-        # a moving fly's waiting ball: on its way in
-        incoming = scenario.before_contact(contact) if isinstance(scenario, AimedScenario) else None
         margins, dt = cfg.margins, cfg.control_period
         failure, at, min_ground, min_base, min_self, torque_ratio = self._checks.check(
             timeline.proven(self.acceleration), times[times >= 0.0], contact=contact,

@@ -4,8 +4,10 @@ The perfect-information reference (:mod:`flyswatter.planning.precise.intercept`)
 on the fly's true path. Here the planner sees only the sensor's observations
 (:class:`~flyswatter.flight.sensor.Observations`: late by the latency, noisy, some
 lost): an estimator (:mod:`flyswatter.flight.estimators`: the constant-velocity
-Kalman filter for a ``constant`` fly, the ballistic one for a ``toss``) takes them in
-arrival order, and its state, traced along its own model, is the *predicted* path.
+Kalman filter for a ``constant`` fly, the ballistic one for a ``toss``, the flight IMM
+of a straight and a turning mode for a ``levy`` fly) takes them in arrival order, and
+its state, traced along its own model, is the *predicted* path (a levy fly's: the
+straight line it is on, as if it never turned again).
 The same :class:`~flyswatter.planning.precise.intercept.Interception` plans on it in
 place of the true one, and proves the motion against the ball on that predicted path.
 
@@ -65,9 +67,12 @@ instant the true ball lies outside it with a small probability (at most that of 
 square of three degrees beyond nine, about 3 %, for three sigmas), and it covers the
 estimate's error only -- a ``constant`` or ``toss`` fly follows its filter's model
 exactly, so the model adds none; a fly that leaves the model (a turn, drag) is not
-covered. The plate's final approach keeps its rule: contact itself needs the plate to
-meet the ball (its travel grows by the bound, so that it starts as far from the ball as
-the widened margin asks), and the promise measures the clearance to the true ball.
+covered: a ``levy`` fly's saccades are not, and one that turns after the arm has left
+is missed (the arm does not replan a moving motion yet), or touched early; the safety
+promise (ground, base, self, limits) is the arm's own and holds whatever the fly does.
+The plate's final approach keeps its rule: contact itself needs the plate to meet the
+ball (its travel grows by the bound, so that it starts as far from the ball as the
+widened margin asks), and the promise measures the clearance to the true ball.
 """
 
 from __future__ import annotations
@@ -86,6 +91,7 @@ from flyswatter.flight.estimators import (
     BallisticEstimator,
     ConstantVelocityEstimator,
     Estimator,
+    FlightEstimator,
     transition,
 )
 from flyswatter.flight.motions import ConstantVelocity, Toss
@@ -107,7 +113,7 @@ REPLAN_EVERY = 5  # then a plan at every this many further observations
 MAX_GAP = 40  # observations: the backoff's longest wait after refused steps
 MAX_PLANS = 40  # planning calls before a fly no estimate could plan is refused
 NOISE_FLOOR = 1e-4  # [m]: the filter's measurement sigma for a noiseless sensor
-ESTIMATED_MOTIONS = ("constant", "toss")  # the motions an estimator here follows
+ESTIMATED_MOTIONS = ("constant", "levy", "toss")  # the motions an estimator here follows
 BOUND_SIGMAS = 3.0  # the prediction's bound: this many standard deviations of its error
 # [m]: a plan whose prediction's bound at contact is wider holds the arm for a better estimate
 COMMIT_BOUND = 0.01
@@ -144,6 +150,8 @@ def estimator_for(scenario: Scenario, noise: float) -> Estimator:
         return ConstantVelocityEstimator(sigma, CONSTANT_ACCELERATION_SIGMA)
     if scenario.fly_motion == "toss":
         return BallisticEstimator(sigma, scenario.gravity)
+    if scenario.fly_motion == "levy":
+        return FlightEstimator(sigma)
     raise InvalidScenarioError(
         f"no estimated interception of a {scenario.fly_motion} fly; it follows "
         f"{' and '.join(ESTIMATED_MOTIONS)} flies"
@@ -152,6 +160,9 @@ def estimator_for(scenario: Scenario, noise: float) -> Estimator:
 
 def predicted_motion(scenario: Scenario, estimator: Estimator) -> FlyMotion:
     """The estimator's path as a motion from t = 0: its state traced back along its model.
+
+    A ``levy`` fly's is the straight line of its estimated position and velocity (the
+    flight IMM's mixed state): the segment it is on, as if it never turned again.
 
     Raises:
         InvalidScenarioError: the traced-back start puts the ball into the ground.
