@@ -1,15 +1,18 @@
 """Moving flies against the perfect-information reference, in each backend.
 
-    python bench/moving_flies.py [--constant 100] [--tosses 50] [--speed 0.3] [--seed 0]
-        [--physics kinematic,mujoco] [--hover] [--estimated] [--toss-speeds 0.5,1,2,4]
+    python bench/moving_flies.py [--constant 100] [--tosses 50] [--levy 0] [--speed 0.3]
+        [--levy-speed 1] [--seed 0] [--physics kinematic,mujoco] [--hover] [--estimated]
+        [--toss-speeds 0.5,1,2,4]
 
 ``--constant`` flies start at a random point in front of the arm (x 0.4..1.0 m,
 y -0.6..0.6 m, z 0.3..1.0 m) and fly at ``--speed`` in a random direction;
 ``--tosses`` balls are thrown from 0.5..1.0 m beyond a random point of the same
 box, towards the robot, so as to pass that point ``TOSS_TIME`` after the throw,
-under the default gravity. Both sets are drawn from one generator seeded by
-``--seed``. Each fly is planned by the precise planner on its true path (the
-perfect-information reference of issue 25) for each backend, and run there; with
+under the default gravity; ``--levy`` flies start at a random point of the same box and
+fly a levy flight at ``--levy-speed`` (each flight seeded by ``--seed`` + its index).
+The sets are drawn from one generator seeded by ``--seed``. Each fly is planned by the
+precise planner on its true path (the perfect-information reference of issue 25) for
+each backend, and run there; with
 ``--hover`` the constant flies' starts are also planned and run held still, for
 comparison. Per motion and backend: how many flies, how many the reference accepts
 (interceptable), how many of those land in the basket, how many keep their plan's
@@ -62,10 +65,13 @@ def flies(
     seed: int,
     hover: bool = False,
     throw_speed: float | None = None,
+    levy: int = 0,
+    levy_speed: float = 1.0,
 ) -> list[Scenario]:
-    """The ``constant`` flies, then the ``tosses``, drawn from one seeded generator; with
-    ``hover``, the constant flies' starts held still first; with ``throw_speed`` [m/s]
-    each toss passes its point after its horizontal distance over that speed."""
+    """The ``constant`` flies, then the ``tosses``, then the ``levy`` flies, drawn from one
+    seeded generator; with ``hover``, the constant flies' starts held still first; with
+    ``throw_speed`` [m/s] each toss passes its point after its horizontal distance over
+    that speed."""
     rng = np.random.default_rng(seed)
     out, still = [], []
     for _ in range(constant):
@@ -84,6 +90,10 @@ def flies(
         velocity = (target - start - drop) / t
         motion = make_motion("toss", start, velocity=velocity, gravity=g)
         out.append(Scenario(tuple(start), BASKET, gravity=g, motion=motion))
+    for i in range(levy):
+        start = rng.uniform(*BOX)
+        motion = make_motion("levy", start, speed=levy_speed, seed=seed + i)
+        out.append(Scenario(tuple(start), BASKET, motion=motion))
     return still + out if hover else out
 
 
@@ -91,7 +101,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--constant", type=int, default=100)
     parser.add_argument("--tosses", type=int, default=50)
+    parser.add_argument("--levy", type=int, default=0)
     parser.add_argument("--speed", type=float, default=0.3)
+    parser.add_argument("--levy-speed", type=float, default=1.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--physics", default="kinematic,mujoco")
     parser.add_argument("--hover", action="store_true")
@@ -108,7 +120,8 @@ def main() -> None:
                 else:
                     reference(thrown, physics)
         return
-    scenarios = flies(args.constant, args.tosses, args.speed, args.seed, args.hover)
+    scenarios = flies(args.constant, args.tosses, args.speed, args.seed, args.hover,
+                      levy=args.levy, levy_speed=args.levy_speed)  # fmt: skip
     if args.estimated:
         for physics in args.physics.split(","):
             estimated(scenarios, physics, args.seed)

@@ -94,6 +94,11 @@ const Trajectory& existing(const std::shared_ptr<const RuckigPhases>& trajectory
   return *trajectory;
 }
 
+const Trajectory& existing(const std::shared_ptr<const Trajectory>& trajectory) {
+  if (!trajectory) throw std::invalid_argument("a head needs a trajectory");
+  return *trajectory;
+}
+
 // numpy.maximum(a, b): a NaN in either gives NaN.
 double maximum(double a, double b) { return (a >= b || std::isnan(a)) ? a : b; }
 
@@ -232,6 +237,17 @@ TrajectoryTail::TrajectoryTail(std::shared_ptr<const RuckigPhases> trajectory, d
 
 void TrajectoryTail::at(double t, double* q, double* qd, double* qdd) const {
   trajectory_->at(clip(t, 0.0, duration()) + start_, q, qd, qdd);
+}
+
+TrajectoryHead::TrajectoryHead(std::shared_ptr<const Trajectory> trajectory, double end)
+    : Trajectory(existing(trajectory).dofs(), end), trajectory_(std::move(trajectory)) {
+  if (!(end >= 0.0 && end <= trajectory_->duration())) {
+    throw std::invalid_argument("a trajectory's head ends inside it");
+  }
+}
+
+void TrajectoryHead::at(double t, double* q, double* qd, double* qdd) const {
+  trajectory_->at(clip(t, 0.0, duration()), q, qd, qdd);
 }
 
 PathTiming::PathTiming(PathTimingNumbers numbers, int dofs)

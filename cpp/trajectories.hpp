@@ -75,6 +75,18 @@ class TrajectoryTail final : public Trajectory {
   double start_;
 };
 
+// The start of any trajectory, until `end` [s], as a trajectory of its own: a motion
+// already under way, which a plan made while it runs continues.
+class TrajectoryHead final : public Trajectory {
+ public:
+  TrajectoryHead(std::shared_ptr<const Trajectory> trajectory, double end);
+
+  void at(double t, double* q, double* qd, double* qdd) const override;
+
+ private:
+  std::shared_ptr<const Trajectory> trajectory_;
+};
+
 // A cubic spline path q(s) (scipy's PPoly layout: breakpoints x (K + 1,), coefficients
 // c (4, K, dofs) row-major, highest power first) run along TOPP-RA's time scaling: on the
 // grid (G + 1,) the path speeds, the constant path accelerations of the G intervals and the

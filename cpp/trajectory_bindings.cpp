@@ -138,6 +138,11 @@ void bind_trajectories(nb::module_& m) {
       .def(nb::init<std::shared_ptr<const RuckigPhases>, double>(), nb::arg("trajectory"),
            nb::arg("start"), "The trajectory from ``start`` [s] on.");
 
+  nb::class_<TrajectoryHead, Trajectory>(m, "TrajectoryHead",
+                                         "The start of a trajectory, until a time.")
+      .def(nb::init<std::shared_ptr<const Trajectory>, double>(), nb::arg("trajectory"),
+           nb::arg("end"), "The trajectory until ``end`` [s] (inside it), held there after.");
+
   nb::class_<PathTiming, Trajectory>(m, "PathTiming",
                                      "A cubic spline path run along a time scaling.")
       .def(

@@ -137,3 +137,34 @@ def test_position_extrema_hold_over_dense_samples(seed):
         assert np.all(q.max(axis=0) <= extrema[:, 1] + 1e-9)
         np.testing.assert_allclose(q.min(axis=0), extrema[:, 0], atol=1e-7)
         np.testing.assert_allclose(q.max(axis=0), extrema[:, 1], atol=1e-7)
+
+
+def test_peak_rates_are_the_trajectorys_largest_speeds_and_accelerations(rng):
+    """From moving states with accelerations (some beyond the speed or acceleration limits,
+    so that Ruckig brakes through them first): the exact peaks are no lower than any of
+    4,001 samples' and within what the samples' spacing can hide of the largest; inside
+    the limits when Ruckig stays inside them, beyond them when it brakes through."""
+    beyond = 0
+    for _ in range(200):
+        q0, q1 = rng.uniform(-2.0, 2.0, (2, 6))
+        qd0 = rng.uniform(-2.4, 2.4, 6)
+        qdd0 = rng.uniform(-14.0, 14.0, 6)
+        try:
+            trajectory = time_optimal(q0, qd0, q1, rng.uniform(-1.0, 1.0, 6), LIMITS,
+                                      qdd_start=qdd0)  # fmt: skip
+        except TrajectoryError:
+            continue
+        speed, acceleration = trajectory.peak_rates()
+        times = np.linspace(0.0, trajectory.duration, 4001)
+        _, qd, qdd = trajectory.sample(times)
+        step = times[1]
+        np.testing.assert_array_less(np.abs(qd).max(axis=0), speed + 1e-9)
+        np.testing.assert_array_less(np.abs(qdd).max(axis=0), acceleration + 1e-9)
+        # between samples qdd moves by at most jerk * step, qd by at most |qdd| * step
+        np.testing.assert_array_less(speed, np.abs(qd).max(axis=0) + acceleration * step + 1e-9)
+        np.testing.assert_array_less(acceleration, np.abs(qdd).max(axis=0) + 80.0 * step + 1e-9)
+        beyond += bool(
+            np.any(speed > LIMITS.velocity + 1e-9)
+            or np.any(acceleration > LIMITS.acceleration + 1e-9)
+        )
+    assert beyond > 0  # the brake through the limits was met

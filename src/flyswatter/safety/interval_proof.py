@@ -41,7 +41,7 @@ import numpy as np
 from flyswatter.model.dynamics import _compiled_core
 from flyswatter.safety.self_collision import SelfCollision
 from flyswatter.trajectories.ruckig_motion import RuckigTrajectory
-from flyswatter.trajectories.trajectory import ChainedTrajectory
+from flyswatter.trajectories.trajectory import ChainedTrajectory, TrajectoryHead
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,11 @@ def acceleration_bound(trajectory, default: np.ndarray) -> np.ndarray:
     """
     if hasattr(trajectory, "acceleration_bound"):
         return np.maximum(np.asarray(trajectory.acceleration_bound(), float), 0.0)
+    limit = getattr(trajectory, "acceleration_limit", None)
+    if isinstance(trajectory, RuckigTrajectory) and limit is not None:  # not the planning's
+        return np.asarray(limit, float)
+    if isinstance(trajectory, TrajectoryHead):  # a part of it: the whole one's bound
+        return acceleration_bound(trajectory.trajectory, default)
     if isinstance(trajectory, ChainedTrajectory):
         return np.max([acceleration_bound(p, default) for p in trajectory.pieces], axis=0)
     return np.asarray(default, float)

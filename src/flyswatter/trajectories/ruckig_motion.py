@@ -44,6 +44,39 @@ class RuckigTrajectory:
         self._trajectory = trajectory
         self._core: Any = None
         self._extrema: list[tuple[float, float]] | None = None
+        # (6,) the |qdd| bound it was computed for where that is not the planning limits'
+        # (a motion continued from a state under way), else None
+        self.acceleration_limit: np.ndarray | None = None
+
+    def peak_rates(self) -> tuple[np.ndarray, np.ndarray]:
+        """(6,) max |qd| and (6,) max |qdd| over the whole trajectory [rad/s, rad/s^2], exact.
+
+        From the phases (the brake pre-trajectory's too): in a phase of constant jerk j,
+        qdd is linear, so |qdd| is largest at an end, and qd is quadratic, largest at an
+        end or where qdd = a + j tau vanishes inside. Ruckig keeps its limits from a state
+        inside them that it can keep inside them; from one it cannot (an acceleration that
+        carries a joint past its speed limit before the jerk can turn it) it brakes through
+        them, which this measures.
+        """
+        table = _PhaseTable.of(self._trajectory)
+        speed = np.zeros(len(table.p))
+        acceleration = np.zeros(len(table.p))
+        _, brake_v, brake_a, brake_j = table.brake_state
+        for i in range(len(table.p)):
+            ends = np.append(table.brake_starts[i], table.brake[i])
+            phases = [(brake_v[i, k], brake_a[i, k], brake_j[i, k], ends[k + 1] - ends[k])
+                      for k in range(2) if table.brake[i] > 0.0]  # fmt: skip
+            phases += [(table.v[i, k], table.a[i, k], table.j[i, k],
+                        table.starts[i, k + 1] - table.starts[i, k]) for k in range(7)]  # fmt: skip
+            speeds = [abs(table.v[i, 7])] + [abs(v) for v, _, _, _ in phases]
+            accelerations = [abs(table.a[i, 7])] + [abs(a) for _, a, _, _ in phases]
+            for v, a, j, length in phases:
+                accelerations.append(abs(a + j * length))
+                speeds.append(abs(v + a * length + 0.5 * j * length * length))
+                if j != 0.0 and 0.0 < -a / j < length:
+                    speeds.append(abs(v - 0.5 * a * a / j))
+            speed[i], acceleration[i] = max(speeds), max(accelerations)
+        return speed, acceleration
 
     @property
     def duration(self) -> float:
@@ -196,14 +229,16 @@ def time_optimal(
     limits: KinematicLimits,
     qdd_target: np.ndarray | None = None,
     minimum_duration: float | None = None,
+    qdd_start: np.ndarray | None = None,
 ) -> RuckigTrajectory:
-    """The time-optimal, jerk-limited motion from a state (zero acceleration) to a target.
+    """The time-optimal, jerk-limited motion from a state to a target.
 
-    The target is a position, velocity and acceleration (zero unless given). The
+    The state's acceleration is zero unless ``qdd_start`` is given (a motion under way);
+    the target is a position, velocity and acceleration (zero unless given). The
     motion lasts at least ``minimum_duration`` [s] if given (Ruckig's own input).
     """
     dofs = len(q_start)
-    inp = _input(limits, q_start, qd_start, np.zeros(dofs))
+    inp = _input(limits, q_start, qd_start, np.zeros(dofs) if qdd_start is None else qdd_start)
     inp.target_position = list(map(float, q_target))
     inp.target_velocity = list(map(float, qd_target))
     target_acceleration = np.zeros(dofs) if qdd_target is None else qdd_target

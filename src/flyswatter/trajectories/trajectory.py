@@ -159,3 +159,61 @@ class ChainedTrajectory:
         if self._core is None:
             self._core = _compiled_core().Chain([piece.compiled() for piece in self.pieces])
         return self._core
+
+
+class TrajectoryHead:
+    """The start of a trajectory, until ``end`` [s], as a trajectory of its own.
+
+    The part of a committed motion the arm runs before a plan made while it moves takes
+    over (:func:`head_of`). Its extrema and bounds are the whole trajectory's: they hold
+    for any part of it.
+    """
+
+    def __init__(self, trajectory: CompiledTrajectory, end: float) -> None:
+        if not 0.0 <= end <= trajectory.duration:
+            raise ValueError(f"a head ends inside its trajectory: {end} s of {trajectory.duration}")
+        self.trajectory, self.end = trajectory, float(end)
+        self._core: Any = None
+
+    @property
+    def duration(self) -> float:
+        """Length [s]."""
+        return self.end
+
+    def at_time(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd) at t, held at the head's end state after it."""
+        return self.trajectory.at_time(min(max(float(t), 0.0), self.end))
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd), each (N, 6), at many times [s], clamped to [0, end]."""
+        return self.compiled().sample(np.asarray(times, dtype=float, order="C"))
+
+    def compiled(self) -> Any:
+        """The compiled core's form of the head, on the trajectory's own."""
+        if self._core is None:
+            self._core = _compiled_core().TrajectoryHead(self.trajectory.compiled(), self.end)
+        return self._core
+
+    def position_extrema(self) -> list[tuple[float, float]]:
+        """Per joint, bounds on the position [rad]: the whole trajectory's exact extrema."""
+        return self.trajectory.position_extrema()
+
+
+def head_of(trajectory: Any, end: float) -> tuple[Any, ...]:
+    """The pieces of ``trajectory`` until ``end`` [s], to chain a continuation after.
+
+    A chain's pieces wholly before ``end`` as they are and the one running at ``end`` cut
+    there (:class:`TrajectoryHead`); any other trajectory, cut. A piece the cut leaves no
+    time is left out.
+    """
+    if not isinstance(trajectory, ChainedTrajectory):
+        return (TrajectoryHead(trajectory, end),) if end > 0.0 else ()
+    out: list[Any] = []
+    for start, piece in zip(trajectory._starts, trajectory.pieces, strict=False):
+        if start >= end:
+            break
+        if start + piece.duration <= end:
+            out.append(piece)
+        else:
+            out.extend(head_of(piece, end - start))
+    return tuple(out)

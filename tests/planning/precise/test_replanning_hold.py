@@ -45,6 +45,7 @@ class StubInterception:
         self.wait = wait  # [s]: each plan waits this long past its earliest start
         self.scans = list[float]()  # each call's first aim
         self.refused = list[tuple[float, float]]()  # each refused call's (start, first aim)
+        self.continuations = list[float]()  # the effects of the refused continuations
 
     def intercept(self, aimed, law, earliest_start, uncertainty, first_aim):
         if earliest_start > self.latest or self.refuse(earliest_start):
@@ -54,6 +55,11 @@ class StubInterception:
         self.calls.append((earliest_start, uncertainty(contact)))
         self.scans.append(first_aim)
         return SimpleNamespace(contact_time=contact), contact - LEAD
+
+    def continue_plan(self, aimed, law, plan, effect, uncertainty):
+        """No continuation of a moving arm: the hold's rule alone is under test."""
+        self.continuations.append(effect)
+        raise UnreachableError("no continuation", Refusal.NO_INTERCEPTION, aims=1)
 
 
 def replan(stub: StubInterception):

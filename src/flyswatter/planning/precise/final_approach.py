@@ -20,6 +20,7 @@ import numpy as np
 from flyswatter.config import MarginsConfig
 from flyswatter.model.robot import NORMAL_AXIS, SwatterRobot
 from flyswatter.safety.interval_proof import Motion
+from flyswatter.trajectories.trajectory import TrajectoryHead
 
 
 def final_approach_time(
@@ -78,6 +79,8 @@ def within_position_limits(motion: Motion, lower: np.ndarray, upper: np.ndarray)
 def within_speed_limits(motion: Motion, speed: np.ndarray) -> bool:
     """A re-timed approach's or a run-up's exact speed bound within the planning limits."""
     pieces = getattr(motion.approach, "pieces", (motion.approach,))
+    # a committed motion's head: the bound of the trajectory it is cut from
+    pieces = [piece.trajectory if isinstance(piece, TrajectoryHead) else piece for piece in pieces]
     return all(
         np.all(piece.speed_bound() <= speed * (1.0 + 1e-12))
         for piece in pieces

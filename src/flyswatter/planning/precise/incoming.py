@@ -54,6 +54,10 @@ class AimedScenario(Scenario):
             straight pieces in the fly's time over [0, ``aim_time``]
             (:class:`~flyswatter.flight.levy.PathPiece`); empty: the path of ``incoming``
             and ``path_gravity``.
+        proven_from: the motion is proven against the path from this time on [s] (a
+            plan that continues a motion under way: the arm runs the committed motion
+            until then, proven when it was committed, and the path predicted now is not
+            claimed to cover where the ball was before).
     """
 
     incoming: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -61,6 +65,7 @@ class AimedScenario(Scenario):
     uncertainty: float = 0.0
     aim_time: float = 0.0
     pieces: tuple[PathPiece, ...] = ()
+    proven_from: float = 0.0
 
     def before_contact(self, contact: float) -> list[tuple]:
         """The flying-ball proofs' pieces of the incoming ball over [0, contact] [s].
@@ -72,18 +77,21 @@ class AimedScenario(Scenario):
         fly's own (bound 0). With them (a ``levy`` fly's flight, in the fly's time up to
         ``aim_time``), the pieces moved so that ``aim_time`` falls at ``contact``: those
         that end before the motion's start are left out, and the first kept one is
-        traced back or cut to start at 0.
+        traced back or cut to start at 0. Either starts at ``proven_from`` instead of 0
+        where that is later.
         """
+        first = max(0.0, self.proven_from)
         if not self.pieces:
             g = np.array([0.0, 0.0, self.path_gravity])
             v = np.asarray(self.incoming, dtype=float)
-            start = self.fly_position - v * contact + 0.5 * g * contact * contact
+            back = contact - first  # [s]: from the span's start to the contact
+            start = self.fly_position - v * back + 0.5 * g * back * back
             return [
                 (
                     np.ascontiguousarray(start),
-                    np.ascontiguousarray(v - g * contact),
+                    np.ascontiguousarray(v - g * back),
                     float(self.path_gravity),
-                    0.0,
+                    first,
                     float(contact),
                     0.0,
                 )
@@ -92,12 +100,12 @@ class AimedScenario(Scenario):
         kept: list[tuple] = []
         for piece in self.pieces:
             t0, t1 = piece.start + shift, piece.end + shift
-            if t1 <= 0.0:
+            if t1 <= first:
                 continue
             position = np.asarray(piece.position, dtype=float)
             velocity = np.ascontiguousarray(piece.velocity, dtype=float)
             if not kept:  # the first: from the motion's start
-                position, t0 = position - velocity * t0, 0.0
+                position, t0 = position - velocity * (t0 - first), first
             kept.append((np.ascontiguousarray(position), velocity, 0.0, t0, t1, float(piece.bound)))
         return kept
 

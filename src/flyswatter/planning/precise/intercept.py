@@ -53,6 +53,7 @@ from flyswatter.flight.motions import ConstantVelocity, Toss
 from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.base import Plan
 from flyswatter.planning.precise.incoming import AimedScenario, IncomingLaw
+from flyswatter.planning.precise.motions import MovingStart
 from flyswatter.safety.interval_proof import Motion
 from flyswatter.trajectories.ruckig_motion import time_optimal
 from flyswatter.trajectories.trajectory import ChainedTrajectory, MotionSequence, Phase, Segment
@@ -65,6 +66,9 @@ AIM_STEP = 0.1  # [s]: after a refused aim, the next this much later along the p
 MAX_AIMS = 16  # aims tried before the fly is declared out of the arm's reach
 HORIZON = 2.0  # [s]: no contact planned later than this after the start
 MIN_WAIT = 1e-6  # [s]: a shorter wait at the start pose is no wait
+# [s]: a plan that continues a motion under way meets the fly no later than this after the
+# committed contact (a correction, not a chase along the predicted path)
+CONTINUATION_DELAY = 0.1
 
 
 def ballistic_path(motion: object, gravity: float) -> tuple[float, float]:
@@ -102,12 +106,18 @@ class Interception:
         self.planner = planner
 
     def aimed(
-        self, scenario: Scenario, t: float, path_gravity: float, uncertainty: float = 0.0
+        self,
+        scenario: Scenario,
+        t: float,
+        path_gravity: float,
+        uncertainty: float = 0.0,
+        proven_from: float = 0.0,
     ) -> AimedScenario:
         """The scenario of the fly's path at time ``t`` [s]: the ball arriving at p(t).
 
         ``uncertainty`` [m]: the bound on the true ball's distance from this path before
-        contact, which widens the waiting ball's margin (0: the true path).
+        contact, which widens the waiting ball's margin (0: the true path);
+        ``proven_from`` [s]: the path is proven against from then on (a motion under way).
         """
         motion = scenario.motion
         assert motion is not None
@@ -117,7 +127,7 @@ class Interception:
         return AimedScenario(
             tuple(position), scenario.basket, scenario.gravity, scenario.impact,
             incoming=(vx, vy, vz), path_gravity=path_gravity, uncertainty=uncertainty,
-            aim_time=float(t), pieces=pieces,
+            aim_time=float(t), pieces=pieces, proven_from=proven_from,
         )  # fmt: skip
 
     def plan(self, scenario: Scenario, law: ImpactLaw) -> Plan:
@@ -187,6 +197,69 @@ class Interception:
         raise UnreachableError(
             f"no interception of the moving {scenario.fly_motion} fly within "
             f"{end:.2f} s ({aims} aims; last {last})",
+            Refusal.NO_INTERCEPTION,
+            aims=aims,
+        )
+
+    def continue_plan(
+        self,
+        scenario: Scenario,
+        law: ImpactLaw,
+        plan: Plan,
+        effect: float,
+        uncertainty: Callable[[float], float] | None = None,
+    ) -> Plan:
+        """:meth:`continued` from ``plan``'s approach at ``effect`` [s], aiming at its contact."""
+        approach = plan.motion.segments[0].trajectory
+        start = MovingStart.of(approach, effect, plan.contact_time)
+        return self.continued(scenario, law, start, uncertainty)
+
+    def continued(
+        self,
+        scenario: Scenario,
+        law: ImpactLaw,
+        start: MovingStart,
+        uncertainty: Callable[[float], float] | None = None,
+    ) -> Plan:
+        """A proven hit on the fly's path that continues the motion under way at ``start``.
+
+        The aims from ``start.contact`` on, each moved to the middle of its control
+        period (where an approach ends): the first hit the planner proves from the arm's
+        state at ``start.time`` (:meth:`~flyswatter.planning.precise.planner.
+        PrecisePlanner.plan_from`), timed to the aim by Ruckig's minimum duration (no
+        wait: the arm is moving); if its contact is later than the aim, the aim moves
+        there. The path is proven against from ``start.time`` on.
+
+        Raises:
+            UnreachableError: ``no interception of the moving fly`` from the motion
+                under way, with the aims tried and the last refusal's reason.
+        """
+        path_gravity, ground_time = ballistic_path(scenario.motion, scenario.gravity)
+        end = min(HORIZON, ground_time)
+        dt = self.planner.config.control_period
+        aim, aims, last = start.contact, 0, "no aim before the fly came down"
+        end = min(end, start.contact + CONTINUATION_DELAY)
+        while aims < MAX_AIMS and aim < end:
+            aim = (math.ceil(aim / dt - 0.5 - 1e-9) + 0.5) * dt  # a control period's middle
+            aims += 1
+            try:
+                bound = 0.0 if uncertainty is None else uncertainty(aim)
+                aimed = self.aimed(scenario, aim, path_gravity, bound, proven_from=start.time)
+                incoming = IncomingLaw(law, np.asarray(aimed.incoming))
+                plan = self.planner.plan_from(
+                    aimed, incoming, dataclasses.replace(start, contact=aim)
+                )
+            except (InvalidScenarioError, UnreachableError) as refusal:
+                last = f"at t = {aim:.3f} s: {refusal}"
+                aim += AIM_STEP
+                continue
+            if plan.contact_time <= aim + MIN_WAIT:
+                return plan
+            last = f"at t = {aim:.3f} s the arm needs until {plan.contact_time:.3f} s"
+            aim = plan.contact_time
+        raise UnreachableError(
+            f"no interception of the moving {scenario.fly_motion} fly from the motion under "
+            f"way ({aims} aims; last {last})",
             Refusal.NO_INTERCEPTION,
             aims=aims,
         )

@@ -6,12 +6,19 @@ makes the plate fall behind the ball), its end moved to the middle of a
 control period; a time-optimal brake after the contact (the follow-through);
 and the return to the start. A low hit from below can also be approached
 through a pre-hit pose on the hit's own line (:meth:`HitMotions.pre_hit_approach`).
+
+A plan made while the arm runs a committed motion (:class:`MovingStart`) keeps that
+motion until the plan takes effect and continues from the state it is in then: Ruckig
+from that position, velocity and acceleration to the hit state, its contact no sooner
+than the aim.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -34,7 +41,7 @@ from flyswatter.trajectories.ruckig_motion import (
     time_optimal,
     time_optimal_stop,
 )
-from flyswatter.trajectories.trajectory import ChainedTrajectory
+from flyswatter.trajectories.trajectory import ChainedTrajectory, head_of
 
 ACCELERATION_MARGIN = 0.9  # the hit's joint accelerations stay below this share of the limits
 HIT_ACCELERATION_SCALES = (1.0, 0.5, 0.25)  # braking at the hit tried in turn, then none
@@ -45,6 +52,31 @@ HIT_ACCELERATION_SCALES = (1.0, 0.5, 0.25)  # braking at the hit tried in turn, 
 PRE_HIT_SHARE = 0.5
 ALIGNMENT_TRIES = 3  # control-period middles tried for the contact
 ALIGNMENT_TOLERANCE = 1e-9  # [s]
+
+
+@dataclass(frozen=True)
+class MovingStart:
+    """The arm under way: a committed approach kept until ``time``, and the arm's state then.
+
+    Attributes:
+        head: the committed approach's pieces until ``time`` (:func:`head_of`).
+        time: when the new plan takes effect [s, from the motion's start].
+        q, qd, qdd: the arm's planned state then [rad, rad/s, rad/s^2].
+        contact: the new plan's contact is no sooner than this [s] (its aim).
+    """
+
+    head: tuple[Any, ...]
+    time: float
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    contact: float
+
+    @classmethod
+    def of(cls, approach: Any, time: float, contact: float) -> MovingStart:
+        """The start of a plan taking over ``approach`` at ``time`` [s], aiming at ``contact``."""
+        q, qd, qdd = approach.at_time(time)
+        return cls(head_of(approach, time), float(time), q, qd, qdd, float(contact))
 
 
 class HitMotions:
@@ -83,13 +115,20 @@ class HitMotions:
         return qdd / ratio * ACCELERATION_MARGIN if ratio > ACCELERATION_MARGIN else qdd
 
     def approach(
-        self, q_start: np.ndarray, candidate: Candidate, gravity: float
-    ) -> tuple[RuckigTrajectory, np.ndarray]:
+        self,
+        q_start: np.ndarray,
+        candidate: Candidate,
+        gravity: float,
+        start: MovingStart | None = None,
+    ) -> tuple[RuckigTrajectory | ChainedTrajectory, np.ndarray]:
         """The time-optimal motion to the hit state, and the hit's joint acceleration.
 
         Its duration is stretched to the middle of the next control period
-        (:meth:`aligned`).
+        (:meth:`aligned`). From a ``start`` under way: its head, then Ruckig from its
+        state, the contact no sooner than its aim.
         """
+        if start is not None:
+            return self._continued(start, candidate, gravity)
         zero = np.zeros_like(q_start)
         braking = self.hit_acceleration(candidate, gravity)
         # Ruckig refuses a target whose acceleration would push a joint past its speed
@@ -112,6 +151,42 @@ class HitMotions:
             )
         )
         return trajectory, zero
+
+    def _continued(
+        self, start: MovingStart, candidate: Candidate, gravity: float
+    ) -> tuple[ChainedTrajectory, np.ndarray]:
+        """The head of ``start``, then Ruckig from its state to the hit state (see approach)."""
+        braking = self.hit_acceleration(candidate, gravity)
+        least = start.contact - start.time
+        # a head re-timed within the torques may be accelerating beyond the planning
+        # limits: Ruckig may keep that acceleration, which the proofs then bound it by
+        limits = KinematicLimits(
+            self.limits.velocity,
+            np.maximum(self.limits.acceleration, np.abs(start.qdd)),
+            self.limits.jerk,
+        )
+        for scale in (*HIT_ACCELERATION_SCALES, 0.0):
+            qdd_hit = scale * braking
+
+            def make(duration: float | None, qdd: np.ndarray = qdd_hit) -> RuckigTrajectory:
+                return time_optimal(
+                    start.q, start.qd, candidate.q, candidate.qd, limits, qdd,
+                    least if duration is None else max(duration, least), start.qdd,
+                )  # fmt: skip
+
+            try:
+                rest = self.aligned(make, offset=start.time)
+            except TrajectoryError:
+                continue
+            speed, acceleration = rest.peak_rates()
+            slack = 1.0 + 1e-12
+            if np.any(speed > limits.velocity * slack) or np.any(
+                acceleration > limits.acceleration * slack
+            ):
+                continue  # Ruckig braked through its limits from this state
+            rest.acceleration_limit = limits.acceleration
+            return ChainedTrajectory((*start.head, rest)), qdd_hit
+        raise TrajectoryError("no approach within the limits from the motion under way")
 
     def aligned(
         self, make: Callable[[float | None], RuckigTrajectory], offset: float = 0.0

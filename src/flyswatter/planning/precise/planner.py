@@ -53,7 +53,7 @@ from flyswatter.planning.precise.candidates import (
 from flyswatter.planning.precise.incoming import launch_normals
 from flyswatter.planning.precise.intercept import Interception
 from flyswatter.planning.precise.motion_check import MotionCheck
-from flyswatter.planning.precise.motions import HitMotions
+from flyswatter.planning.precise.motions import HitMotions, MovingStart
 from flyswatter.planning.precise.refusals import (
     APPROACH_GROUND,
     ARM_IN_BALL_AT_START,
@@ -208,7 +208,30 @@ class PrecisePlanner(Planner):
         assert self.run_ups is not None
         return plan_run_up(self, scenario, refusal, law)
 
-    def plan_on(self, scenario: Scenario, grid: SearchGrid, law: ImpactLaw | None = None) -> Plan:
+    def plan_from(self, scenario: Scenario, law: ImpactLaw, start: MovingStart) -> Plan:
+        """The first proven hit that continues the motion under way at ``start``.
+
+        The grids in turn, as :meth:`plan` searches them, each from the arm's state at
+        ``start.time`` (:meth:`plan_on`); no run-up, pre-hit pose or re-timing: the arm
+        is moving, and the committed motion until then is kept as it is.
+
+        Raises:
+            UnreachableError: no grid's candidate gives a proven continuation.
+        """
+        for grid in self.searches[:-1]:
+            try:
+                return self.plan_on(scenario, grid, law, start)
+            except UnreachableError:
+                pass
+        return self.plan_on(scenario, self.searches[-1], law, start)
+
+    def plan_on(
+        self,
+        scenario: Scenario,
+        grid: SearchGrid,
+        law: ImpactLaw | None = None,
+        start: MovingStart | None = None,
+    ) -> Plan:
         """The soonest feasible hit among one search grid's candidates.
 
         Best-first: candidates (from a :class:`CandidateStream`, whose
@@ -229,9 +252,15 @@ class PrecisePlanner(Planner):
         (:meth:`MotionCheck.arm_in_waiting_ball_at_start`): every motion of the grid
         starts there, at rest, so none can pass. The refusal counts the candidates
         tried until then and says why it stopped.
+
+        From a ``start`` under way (:meth:`plan_from`) the candidates' time bounds and
+        poses are taken from the arm's position then, as if at rest there: the bounds
+        order the search but no longer bound a moving arm's times, so the first that
+        passes is a proven hit, not the soonest.
         """
         q_start = self.start_configuration(scenario)
-        stream = self.candidate_stream(scenario, q_start, grid, law)
+        q_search = q_start if start is None else start.q
+        stream = self.candidate_stream(scenario, q_search, grid, law)
         motions = self.motions
         pending: list[tuple[float, int]] = []  # (time bound, candidate index)
         # (contact time, candidate index, approach, its acceleration at the hit, whether
@@ -253,7 +282,7 @@ class PrecisePlanner(Planner):
             if pending and (not computed or untimed < computed[0][0]):
                 _, k = heapq.heappop(pending)
                 try:
-                    direct, qdd_hit = motions.approach(q_start, stream[k], scenario.gravity)
+                    direct, qdd_hit = motions.approach(q_start, stream[k], scenario.gravity, start)
                 except TrajectoryError:
                     failures[CheckFailure.NO_APPROACH] += 1
                     kinds[CheckFailure.NO_APPROACH] += 1
@@ -274,16 +303,19 @@ class PrecisePlanner(Planner):
             verdict = self.check(scenario, candidate, motion)
             if verdict.failure is None:
                 ruckig_contact = motion.approach.duration
-                motion, verdict = self.torque_timed(scenario, candidate, motion, verdict)
+                if start is None:
+                    motion, verdict = self.torque_timed(scenario, candidate, motion, verdict)
+                kind = "via the pre-hit pose" if via_pre_hit else "direct"
                 return self.plan_of(
                     scenario, q_start, candidate, motion, verdict, checked, ruckig_contact,
-                    "via the pre-hit pose" if via_pre_hit else "direct", law or scenario.impact,
+                    kind if start is None else "continued", law or scenario.impact,
                 )  # fmt: skip
             if verdict.lowest and (deepest is None or verdict.min_ground > deepest.min_ground):
                 deepest = verdict  # the least bad ground clearance, for the reason
             kinds[verdict.failure] += 1
             failure = str(verdict.failure)
-            if verdict.failure == APPROACH_GROUND and grid.pre_hit and not via_pre_hit:
+            moving = start is not None
+            if verdict.failure == APPROACH_GROUND and grid.pre_hit and not (via_pre_hit or moving):
                 detour = motions.pre_hit_approach(q_start, candidate, qdd_hit)
                 if detour is not None:  # back in line, at its own (later) contact time
                     heapq.heappush(computed, (detour.duration, k, detour, qdd_hit, True))
@@ -291,7 +323,7 @@ class PrecisePlanner(Planner):
                 failure += " (and no usable pre-hit pose)"
             failures[failure_label(failure, via_pre_hit)] += 1
             if verdict.failure in (CheckFailure.ARM_EARLY, CheckFailure.ARM_NEAR) and not (
-                start_tested
+                start_tested or moving
             ):
                 # the same answer for every motion of the search: they all start there
                 start_tested = True

@@ -118,6 +118,13 @@ BOUND_SIGMAS = 3.0  # the prediction's bound: this many standard deviations of i
 # [m]: a plan whose prediction's bound at contact is wider holds the arm for a better estimate
 COMMIT_BOUND = 0.01
 HOLD_INTERVALS = 1.5  # the hold: this many replanning intervals of the sensor's mean arrivals
+# Replanning while the arm moves: a step whose estimate puts the fly, at the committed
+# contact, farther than REAIM_DISTANCE [m] from where the committed plan aims, or moving
+# faster than REAIM_SPEED [m/s] off the velocity it planned for, plans a continuation; no
+# continuation takes effect later than REPLAN_LEAD [s] before the committed contact.
+REAIM_DISTANCE = 0.005
+REAIM_SPEED = 0.05
+REPLAN_LEAD = 0.1
 
 
 @dataclass(frozen=True)
@@ -238,14 +245,42 @@ class Replanning:
         scan_from = 0.0  # [s]: where the last step's earliest plan was found (0: none)
         next_step, gap = MIN_OBSERVATIONS, REPLAN_EVERY  # the observations the next step waits for
         last = f"fewer than {MIN_OBSERVATIONS} observations in time to plan"
+        aimed_path: FlyMotion | None = None  # the predicted path the committed plan aims on
         for k in range(observations.arrives_at.size):
             estimator.update(float(observations.measured_at[k]), observations.position[k])
             seen = k + 1
             if seen < next_step:
                 continue
             effect = float(observations.arrives_at[k]) + PLANNING_BUDGET
-            if effect > departure or len(times_ms) == MAX_PLANS:  # the arm has left: keep it
+            if len(times_ms) == MAX_PLANS or (committed is None and effect > departure):
                 break
+            if committed is not None and effect > departure:  # the arm has left
+                assert aimed_path is not None
+                if effect > committed.contact_time - REPLAN_LEAD:
+                    break  # too late to change the hit: the committed plan is kept
+                next_step = seen + REPLAN_EVERY
+                try:
+                    predicted = predicted_motion(scenario, estimator)
+                except InvalidScenarioError:  # traced back into the ground: no path to aim on
+                    continue
+                if not _drifted(predicted, aimed_path, committed):
+                    continue
+                started = time.perf_counter()
+                try:
+                    plan = self._continued(scenario, law, estimator, committed, effect)
+                except (InvalidScenarioError, UnreachableError) as refusal:
+                    last = f"at t = {effect:.3f} s: {refusal}"
+                    plan = None
+                times_ms.append(1e3 * (time.perf_counter() - started))
+                if plan is not None:
+                    committed, replans = plan, replans + 1
+                    aimed_path = predicted_motion(scenario, estimator)
+                contact = None if plan is None else plan.contact_time
+                bound = None if contact is None else prediction_bound(estimator, contact)
+                arrival = float(observations.arrives_at[k])
+                calls.append(PlanningCall.of(estimator, arrival, effect, known, contact, bound,
+                                             committed=plan is not None))  # fmt: skip
+                continue
             started = time.perf_counter()
             hold = effect + HOLD_INTERVALS * REPLAN_EVERY * _mean_interval(observations, k)
             try:
@@ -258,6 +293,7 @@ class Replanning:
             times_ms.append(1e3 * (time.perf_counter() - started))
             if plan is not None:
                 committed, departure, replans = plan, leaves, replans + 1
+                aimed_path = predicted_motion(scenario, estimator)
             # nothing in force after a refusal: the next step waits twice as long (the backoff)
             gap = REPLAN_EVERY if committed is not None else min(2 * gap, MAX_GAP)
             next_step = seen + gap
@@ -276,6 +312,31 @@ class Replanning:
             )
             return Replanned(None, none, 0, tuple(times_ms), None, sightings)
         return Replanned(committed, None, replans, tuple(times_ms), departure, sightings)
+
+    def _continued(
+        self,
+        scenario: Scenario,
+        law: ImpactLaw,
+        estimator: Estimator,
+        committed: Plan,
+        effect: float,
+    ) -> Plan:
+        """A plan that continues the committed one from ``effect`` [s], on the new estimate.
+
+        The committed approach until ``effect`` (the arm runs it until the new plan takes
+        effect), then the first proven hit on the predicted path, its aims from the
+        committed contact on (:meth:`~flyswatter.planning.precise.intercept.Interception.
+        continued`).
+
+        Raises:
+            InvalidScenarioError, UnreachableError: no continuation is proven.
+        """
+        predicted = predicted_motion(scenario, estimator)
+        aimed = replace(scenario, fly=tuple(predicted.state(0.0)[0]), motion=predicted)
+        return self.interception.continue_plan(
+            aimed, law, committed, effect,
+            uncertainty=lambda contact: prediction_bound(estimator, contact),
+        )  # fmt: skip
 
     def _step(
         self,
@@ -317,6 +378,22 @@ class Replanning:
             return (*intercept(hold, earliest), earliest)
         except (InvalidScenarioError, UnreachableError):
             return plan, leaves, earliest  # none later: leave on what is known
+
+
+def _drifted(predicted: FlyMotion, aimed: FlyMotion, plan: Plan) -> bool:
+    """Whether the estimate now leaves the committed plan's aim.
+
+    At the plan's contact, the fly predicted farther than :data:`REAIM_DISTANCE` from
+    where the plan aimed, or its velocity more than :data:`REAIM_SPEED` off the one
+    planned for.
+    """
+    (now, now_velocity), (then, then_velocity) = (
+        path.state(plan.contact_time) for path in (predicted, aimed)
+    )
+    return bool(
+        np.linalg.norm(now - then) > REAIM_DISTANCE
+        or np.linalg.norm(now_velocity - then_velocity) > REAIM_SPEED
+    )
 
 
 def _mean_interval(observations: Observations, k: int) -> float:
