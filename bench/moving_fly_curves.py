@@ -1,13 +1,14 @@
 """Success curves of flies planned from the sensor: in the basket over interceptable, by fly
 speed and sensor noise.
 
-    python bench/moving_fly_curves.py [--speeds 0.1,0.3,1,2] [--noise-mm 1,3,10] [--n 10]
-        [--seed 0] [--physics kinematic] [--out moving_fly_curves.csv]
-        [--png moving_fly_curves.png]
+    python bench/moving_fly_curves.py [--motion constant] [--speeds 0.1,0.3,1,2]
+        [--noise-mm 1,3,10] [--n 10] [--seed 0] [--physics kinematic]
+        [--out moving_fly_curves.csv] [--png moving_fly_curves.png]
 
 Each cell of the grid (a fly speed [m/s] by a sensor noise sigma [mm]) flies ``--n``
-constant flies of :func:`moving_flies.flies` (the same starts and headings in every cell,
-drawn from ``--seed``, at the cell's speed), each seen by the default sensor with the
+flies of :func:`moving_flies.flies` of ``--motion`` (``constant``: the same starts and
+headings in every cell, drawn from ``--seed``, at the cell's speed; ``levy``: the same
+starts and flights' seeds, at the cell's speed), each seen by the default sensor with the
 cell's noise (the i-th fly's sensor seeded by ``--seed`` + i) and planned from its
 observations (:mod:`flyswatter.planning.precise.replanning`), then run against its true
 path in ``--physics``. A fly counts as interceptable when the perfect-information
@@ -55,11 +56,17 @@ def _refuse(message: str) -> NoReturn:
     raise SystemExit(2)
 
 
-def cell(planner, physics: str, speed: float, noise: float, n: int, seed: int) -> dict:
+def cell(
+    planner, physics: str, speed: float, noise: float, n: int, seed: int, motion: str = "constant"
+) -> dict:
     """One cell of the grid: its counts and success rate (see the module)."""
     counts = {"flies": 0, "interceptable": 0, "planned": 0, "in_basket": 0}
     sensor = Sensor(noise=noise)
-    for i, scenario in enumerate(flies(n, 0, speed, seed)):
+    scenarios = (
+        flies(n, 0, speed, seed) if motion == "constant" else flies(0, 0, speed, seed, levy=n,
+                                                                     levy_speed=speed)
+    )  # fmt: skip
+    for i, scenario in enumerate(scenarios):
         system = System(physics=physics, planner=planner, sensor=sensor, sensor_seed=seed + i)
         planned = system.plan(scenario)
         counts["flies"] += 1
@@ -88,7 +95,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
         stream.write(text.getvalue())
 
 
-def write_png(rows: list[dict], path: Path, physics: str, n: int) -> None:
+def write_png(rows: list[dict], path: Path, physics: str, n: int, motion: str = "constant") -> None:
     """Success against fly speed, one curve per sensor noise, as a PNG (Agg, no pyplot)."""
     figure = Figure(figsize=(6.4, 4.2))
     FigureCanvasAgg(figure)
@@ -101,7 +108,7 @@ def write_png(rows: list[dict], path: Path, physics: str, n: int) -> None:
     axes.set_xlabel("fly speed [m/s]")
     axes.set_ylabel("in the basket / interceptable [%]")
     axes.set_ylim(-5, 105)
-    axes.set_title(f"constant flies planned from the sensor ({physics}, {n} a cell)")
+    axes.set_title(f"{motion} flies planned from the sensor ({physics}, {n} a cell)")
     axes.grid(True, which="both", alpha=0.3)
     axes.legend()
     figure.tight_layout()
@@ -113,6 +120,7 @@ def write_png(rows: list[dict], path: Path, physics: str, n: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--motion", default="constant", choices=("constant", "levy"))
     parser.add_argument("--speeds", default="0.1,0.3,1,2", help="fly speeds [m/s]")
     parser.add_argument("--noise-mm", default="1,3,10", help="sensor noise sigmas [mm]")
     parser.add_argument("--n", type=int, default=10, help="flies a cell")
@@ -136,13 +144,13 @@ def main() -> None:
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for speed in speeds:
         for noise in noises:
-            row = cell(planner, args.physics, speed, noise, args.n, args.seed)
+            row = cell(planner, args.physics, speed, noise, args.n, args.seed, args.motion)
             rows.append(row)
             success = "-" if row["success"] is None else f"{100 * row['success']:.0f} %"
             print(f"| {speed:g} | {row['noise_mm']:g} | {row['flies']} | {row['interceptable']} "
                   f"| {row['planned']} | {row['in_basket']} | {success} |", flush=True)  # fmt: skip
     write_csv(rows, Path(args.out))
-    write_png(rows, Path(args.png), args.physics, args.n)
+    write_png(rows, Path(args.png), args.physics, args.n, args.motion)
     print(f"cells -> {args.out}, curves -> {args.png}", file=sys.stderr)
 
 

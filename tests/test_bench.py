@@ -148,6 +148,22 @@ def test_moving_flies_estimated_plans_from_the_sensor():
     assert "| kinematic | constant | 1 | 1 | 1 of 1 |" in out
 
 
+def test_moving_flies_levy_plans_levy_flights():
+    """With --levy, moving_flies.py flies levy flights, planned on their true flight."""
+    out = run("moving_flies.py", "--constant", "0", "--tosses", "0", "--levy", "2",
+              "--levy-speed", "0.3", "--physics", "kinematic")  # fmt: skip
+    assert "| kinematic | levy | 2 |" in out
+
+
+def test_moving_fly_curves_of_levy_flies(tmp_path):
+    """moving_fly_curves.py --motion levy: a cell of levy flies, and its curve's title."""
+    out, png = tmp_path / "cells.csv", tmp_path / "curves.png"
+    text = run("moving_fly_curves.py", "--motion", "levy", "--speeds", "0.3", "--noise-mm", "3",
+               "--n", "1", "--out", str(out), "--png", str(png))  # fmt: skip
+    assert "| 0.3 | 3 | 1 |" in text
+    assert png.read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
+
+
 def test_moving_flies_toss_speeds_prints_a_table_per_throw_speed():
     """With --toss-speeds, moving_flies.py throws the same tosses at each speed."""
     out = run("moving_flies.py", "--tosses", "1", "--physics", "kinematic", "--toss-speeds", "1,3")
