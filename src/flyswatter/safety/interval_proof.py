@@ -69,7 +69,7 @@ def acceleration_bound(trajectory, default: np.ndarray) -> np.ndarray:
         return np.maximum(np.asarray(trajectory.acceleration_bound(), float), 0.0)
     limit = getattr(trajectory, "acceleration_limit", None)
     if isinstance(trajectory, RuckigTrajectory) and limit is not None:  # not the planning's
-        return np.asarray(limit, float)
+        return np.maximum(np.asarray(limit, float), np.asarray(default, float))
     if isinstance(trajectory, TrajectoryHead):  # a part of it: the whole one's bound
         return acceleration_bound(trajectory.trajectory, default)
     if isinstance(trajectory, ChainedTrajectory):

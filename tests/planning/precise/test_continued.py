@@ -115,8 +115,9 @@ def test_continuations_stay_within_the_limits_their_proofs_assume(system, commit
     whole promise against the fly it was planned for."""
     approach = committed.motion.segments[0].trajectory
     planner = system.planner
-    kept = 0
-    for share, lift in ((0.2, 0.05), (0.35, -0.05), (0.5, 0.1), (0.65, 0.0), (0.8, 0.03)):
+    assert committed.diagnostics.timing == "torque-limited"  # it accelerates beyond Ruckig's
+    kept, raised = 0, 0
+    for share, lift in ((0.15, 0.05), (0.25, -0.05), (0.3, 0.1), (0.45, 0.0), (0.55, 0.03)):
         turned = constant(FLY, VELOCITY + np.array([0.0, 0.0, lift]))
         effect = share * committed.contact_time
         start = MovingStart.of(approach, effect, committed.contact_time)
@@ -129,10 +130,11 @@ def test_continuations_stay_within_the_limits_their_proofs_assume(system, commit
         assert np.all(speed <= planner.limits.velocity * (1 + 1e-12))
         assert np.all(acceleration <= rest.acceleration_limit * (1 + 1e-12))
         assert np.all(rest.acceleration_limit >= planner.limits.acceleration)
+        raised += bool(np.any(rest.acceleration_limit > planner.limits.acceleration * 1.001))
         result = system.run(turned, plan, record=False)
         assert result.departures == [], (share, result.departure_sizes)
         kept += 1
-    assert kept >= 3, kept
+    assert kept >= 3 and raised >= 1, (kept, raised)
 
 
 class TurningFly(FlyMotion):

@@ -116,13 +116,35 @@ def test_a_levy_flights_pieces_move_with_the_motions_contact(system):
         for before, after in itertools.pairwise(pieces):
             assert before[4] == after[3]
         shift = aim - contact
+        chords = 0
         for start, velocity, g, t0, t1, bound in pieces:
             assert g == 0.0 and bound >= 0.0
             times = np.linspace(max(t0, -shift), t1, 7)
-            if bound == 0.0 and times[0] < times[-1]:
+            if times[0] < times[-1]:  # where the fly exists: within the piece's bound
                 traced = start + velocity * (times - t0)[:, None]
                 fly = scenario.motion.state(times + shift)[0]
-                np.testing.assert_allclose(traced, fly, rtol=0, atol=1e-9)
+                gap = np.linalg.norm(traced - fly, axis=1)
+                assert gap.max() <= bound + 1e-9, (bound, gap.max())
+                chords += bound > 0.0
+        assert chords > 0  # saccades' chords among them
+
+
+def test_pieces_that_leave_a_gap_before_the_contact_are_refused(system):
+    """The check proves the moving ball piece by piece: pieces that do not follow each other
+    up to the contact would leave intervals unproven, and are refused."""
+    scenario = constant((0.6, 0.5, 0.6), (0.0, -0.3, 0.0))
+    planner = system.planner
+    plan, motion = accepted_motion(planner, scenario)
+    contact = plan.contact_time
+    aimed = Interception(planner).aimed(scenario, contact, 0.0)
+    fly, v = np.asarray(aimed.fly_position), np.asarray(aimed.incoming)
+    gapped = (
+        PathPiece(0.0, 0.3 * contact, fly - contact * v, v, 0.0),
+        PathPiece(0.5 * contact, contact, fly - 0.5 * contact * v, v, 0.0),
+    )
+    broken = dataclasses.replace(aimed, aim_time=contact, pieces=gapped)
+    with pytest.raises(ValueError, match="follow each other"):
+        planner.checker(broken, plan.hit.q, plan.ballistic.launch_velocity, motion)
 
 
 def test_a_levy_proof_refuses_a_motion_through_a_saccade(system):

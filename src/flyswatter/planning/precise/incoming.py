@@ -107,6 +107,8 @@ class AimedScenario(Scenario):
             if not kept:  # the first: from the motion's start
                 position, t0 = position - velocity * (t0 - first), first
             kept.append((np.ascontiguousarray(position), velocity, 0.0, t0, t1, float(piece.bound)))
+        if kept:  # the last ends at the contact itself (the shift can round it off by an ulp)
+            kept[-1] = (*kept[-1][:4], float(contact), kept[-1][5])
         return kept
 
 

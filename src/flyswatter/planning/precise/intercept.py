@@ -241,6 +241,13 @@ class Interception:
         end = min(end, start.contact + CONTINUATION_DELAY)
         while aims < MAX_AIMS and aim < end:
             aim = (math.ceil(aim / dt - 0.5 - 1e-9) + 0.5) * dt  # a control period's middle
+            if isinstance(scenario.motion, LevyFlight):  # on a straight segment, as above
+                window = self.planner.config.early_touch_window
+                while scenario.motion.on_segment(aim, window) != aim and aim < end:
+                    aim = scenario.motion.on_segment(aim, window)
+                    aim = (math.ceil(aim / dt - 0.5 - 1e-9) + 0.5) * dt
+                if not aim < end:
+                    break
             aims += 1
             try:
                 bound = 0.0 if uncertainty is None else uncertainty(aim)

@@ -218,6 +218,12 @@ class MotionCheck:
         # a moving fly's waiting ball: on its way in, in pieces whose spans' ends are samples
         incoming = scenario.before_contact(contact) if isinstance(scenario, AimedScenario) else None
         spans = [] if incoming is None else [t for piece in incoming for t in piece[3:5]]
+        # the pieces tile their span up to the contact: every interval is one piece's
+        ends, starts = spans[1:-1:2], spans[2::2]
+        if incoming is not None and (
+            spans[-1] != contact or any(a != b for a, b in zip(ends, starts, strict=True))
+        ):
+            raise ValueError("a moving fly's pieces must follow each other up to the contact")
         # the samples every check proves from: the motion every check period, the arm at
         # rest after it while the ball still flies, and the instants that bound the spans
         times = np.unique(

@@ -52,6 +52,7 @@ HIT_ACCELERATION_SCALES = (1.0, 0.5, 0.25)  # braking at the hit tried in turn, 
 PRE_HIT_SHARE = 0.5
 ALIGNMENT_TRIES = 3  # control-period middles tried for the contact
 ALIGNMENT_TOLERANCE = 1e-9  # [s]
+PEAK_SLACK = 1e-12  # relative: a continued piece's exact peaks may reach its limits by rounding
 
 
 @dataclass(frozen=True)
@@ -179,12 +180,12 @@ class HitMotions:
             except TrajectoryError:
                 continue
             speed, acceleration = rest.peak_rates()
-            slack = 1.0 + 1e-12
+            slack = 1.0 + PEAK_SLACK
             if np.any(speed > limits.velocity * slack) or np.any(
                 acceleration > limits.acceleration * slack
             ):
                 continue  # Ruckig braked through its limits from this state
-            rest.acceleration_limit = limits.acceleration
+            rest.acceleration_limit = limits.acceleration * slack  # what the peaks keep to
             return ChainedTrajectory((*start.head, rest)), qdd_hit
         raise TrajectoryError("no approach within the limits from the motion under way")
 

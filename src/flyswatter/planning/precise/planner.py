@@ -68,7 +68,13 @@ from flyswatter.safety.interval_proof import Motion
 from flyswatter.safety.promise import Promise
 from flyswatter.trajectories.path_timing import AccelerationSpline, PathTiming
 from flyswatter.trajectories.ruckig_motion import KinematicLimits, RuckigTrajectory, TrajectoryError
-from flyswatter.trajectories.trajectory import ChainedTrajectory, MotionSequence, Phase, Segment
+from flyswatter.trajectories.trajectory import (
+    ChainedTrajectory,
+    MotionSequence,
+    Phase,
+    Segment,
+    TrajectoryHead,
+)
 
 
 @dataclass(frozen=True)
@@ -254,9 +260,10 @@ class PrecisePlanner(Planner):
         tried until then and says why it stopped.
 
         From a ``start`` under way (:meth:`plan_from`) the candidates' time bounds and
-        poses are taken from the arm's position then, as if at rest there: the bounds
-        order the search but no longer bound a moving arm's times, so the first that
-        passes is a proven hit, not the soonest.
+        poses are taken from the arm's position then, as if at rest there, counted from
+        the cut and no sooner than the aim: the bounds order the search but no longer
+        bound a moving arm's times, so the first that passes is a proven hit, not
+        necessarily the soonest.
         """
         q_start = self.start_configuration(scenario)
         q_search = q_start if start is None else start.q
@@ -273,11 +280,20 @@ class PrecisePlanner(Planner):
         checked = 0
         deepest: CheckResult | None = None
         start_tested = False  # whether the waiting ball was tested at the start pose
+
+        def when(bound: float) -> float:
+            """A candidate's time bound as a contact time.
+
+            From the start; under way, after the motion's cut and no sooner than the aim
+            (every contact is).
+            """
+            return bound if start is None else max(start.time + bound, start.contact)
+
         while checked < grid.max_checks:
             untimed = pending[0][0] if pending else math.inf
-            if stream.frontier < min(untimed, computed[0][0] if computed else math.inf):
+            if when(stream.frontier) < min(untimed, computed[0][0] if computed else math.inf):
                 for k in stream.next_batch():
-                    heapq.heappush(pending, (float(stream.bounds[k]), k))
+                    heapq.heappush(pending, (when(float(stream.bounds[k])), k))
                 continue
             if pending and (not computed or untimed < computed[0][0]):
                 _, k = heapq.heappop(pending)
@@ -417,6 +433,8 @@ class PrecisePlanner(Planner):
         ballistic = candidate.ballistic
         normal = launch_normals(law, [ballistic.direction], [ballistic.launch_velocity])[0]
         pieces = getattr(motion.approach, "pieces", (motion.approach,))
+        # a committed motion's head is timed as the trajectory it is cut from
+        pieces = [p.trajectory if isinstance(p, TrajectoryHead) else p for p in pieces]
         timing = "Ruckig"
         if any(isinstance(piece, PathTiming) for piece in pieces):
             timing = "torque-limited"

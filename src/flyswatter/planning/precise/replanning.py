@@ -19,12 +19,21 @@ measured time of each planning call is reported beside the budget
 
 **The replanning rule.** The first plan is made once :data:`MIN_OBSERVATIONS`
 observations have arrived, then one at every :data:`REPLAN_EVERY`-th further arrival
-(to bound the cost; at most :data:`MAX_PLANS` calls; see the backoff), as long as the
-arm is still at rest at its start pose when the new plan would take effect (the committed plan's
-wait is not over). A new proven plan is committed in place of the last one; a refused
-one leaves the last committed plan in force. Once the arm has left the start pose the
-last committed plan is kept: it was proven, and replanning from a moving state is a
-later step.
+(to bound the cost; at most :data:`MAX_PLANS` calls; see the backoff). While the arm
+is still at rest at its start pose when the new plan would take effect (the committed
+plan's wait is not over), each step plans anew; a new proven plan is committed in place
+of the last one, and a refused one leaves the last committed plan in force.
+
+**Replanning while the arm moves.** Once the arm has left the start pose, a step whose
+estimate has drifted from the committed aim (the fly predicted at the committed contact
+farther than :data:`REAIM_DISTANCE` from the aim, or :data:`REAIM_SPEED` off the velocity
+planned for) plans a continuation: the committed motion until the step's plan takes
+effect, then a new approach from the arm's state there
+(:meth:`~flyswatter.planning.precise.intercept.Interception.continued`), proven as
+every motion is and committed in place of the last plan if it is; the hold's rule does
+not apply to it (the arm is moving: a continuation is a correction, committed on the
+best estimate there is). No continuation takes effect later than :data:`REPLAN_LEAD`
+before the committed contact.
 
 **The hold: leave on a good enough estimate.** Each step plans the earliest contact
 the arm can make from the plan's effect, the interception's rule. But a plan that
@@ -67,8 +76,8 @@ instant the true ball lies outside it with a small probability (at most that of 
 square of three degrees beyond nine, about 3 %, for three sigmas), and it covers the
 estimate's error only -- a ``constant`` or ``toss`` fly follows its filter's model
 exactly, so the model adds none; a fly that leaves the model (a turn, drag) is not
-covered: a ``levy`` fly's saccades are not, and one that turns after the arm has left
-is missed (the arm does not replan a moving motion yet), or touched early; the safety
+covered: a ``levy`` fly's saccades are not, and one that turns too late for a
+continuation is missed, or touched early; the safety
 promise (ground, base, self, limits) is the arm's own and holds whatever the fly does.
 The plate's final approach keeps its rule: contact itself needs the plate to meet the
 ball (its travel grows by the bound, so that it starts as far from the ball as the
