@@ -34,7 +34,6 @@ import heapq
 import math
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -63,7 +62,7 @@ from flyswatter.planning.precise.refusals import (
 )
 from flyswatter.planning.precise.retiming import TorqueRetiming, rejoins
 from flyswatter.planning.precise.run_ups import RunUpSearch, plan_run_up
-from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult
+from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult, PreciseDiagnostics
 from flyswatter.safety.interval_proof import Motion
 from flyswatter.safety.promise import Promise
 from flyswatter.trajectories.path_timing import AccelerationSpline, PathTiming
@@ -75,55 +74,6 @@ from flyswatter.trajectories.trajectory import (
     Segment,
     TrajectoryHead,
 )
-
-
-@dataclass(frozen=True)
-class PreciseDiagnostics:
-    """The precise plan's numbers.
-
-    Attributes:
-        branch: the IK branch of the hit pose (``ur_inverse.IK_BRANCH_NAMES``).
-        pan: the plate's rotation about the normal [rad].
-        flight_time: the planned flight [s].
-        hit_speed_ratio: max |qd_i| / planning limit_i at the hit.
-        approach: "direct", "via the pre-hit pose" or "optimised run-up".
-        timing: "torque-limited" (the approach's path re-timed by TOPP-RA within the
-            torques), "Ruckig" (within the acceleration box) or "optimised" (the
-            run-up's own, within the torques).
-        ruckig_contact_time: the contact time of Ruckig's approach [s], before any
-            re-timing (for an optimised run-up, Ruckig's direct approach to the
-            same hit, which failed or was not checked, or the run-up's own if
-            Ruckig finds none).
-        peak_torque_ratio: the checked motion's max |tau_i| / limit_i.
-        planned_min_ground, planned_min_base, planned_min_self: its smallest
-            clearances at the check's samples [m] (a torque-limited plan's self clearance
-            before it rejoins Ruckig's motion, where that motion's check measured it).
-        final_approach: the final approach's length [s]: until ``contact_time`` less
-            this every body keeps ``margins.waiting_ball`` from the waiting ball
-            (:mod:`flyswatter.planning.precise.final_approach`).
-        candidates_checked: motions checked, this one included (for an optimised
-            run-up, the fine search's and the run-ups').
-        run_up_lowest, run_up_torque_ratio, run_up_seconds: for an optimised run-up,
-            its lowest point [m] and peak torque ratio as the optimiser measured them,
-            and the run-up search's time [s]; None otherwise.
-    """
-
-    branch: str
-    pan: float
-    flight_time: float
-    hit_speed_ratio: float
-    approach: str
-    timing: str
-    ruckig_contact_time: float
-    peak_torque_ratio: float
-    planned_min_ground: float
-    planned_min_base: float
-    planned_min_self: float
-    candidates_checked: int
-    final_approach: float
-    run_up_lowest: float | None = None
-    run_up_torque_ratio: float | None = None
-    run_up_seconds: float | None = None
 
 
 class PrecisePlanner(Planner):

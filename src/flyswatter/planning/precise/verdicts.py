@@ -1,7 +1,8 @@
 """What a motion check says: the clearances it proves, why a motion fails, the verdict.
 
 :class:`~flyswatter.planning.precise.motion_check.MotionCheck` returns a
-:class:`CheckResult`; the planner, its refusals and the run-up search read it.
+:class:`CheckResult`; the planner, its refusals and the run-up search read it. An
+accepted plan carries its numbers as :class:`PreciseDiagnostics`.
 """
 
 from __future__ import annotations
@@ -70,3 +71,54 @@ class CheckResult:
     lowest: str = ""  # the collision object at min_ground
     min_self: float = math.nan  # [m], the smallest self-distance at the first samples
     final_approach: float = math.nan  # [s], the final approach's length
+
+
+@dataclass(frozen=True)
+class PreciseDiagnostics:
+    """The precise plan's numbers.
+
+    Attributes:
+        branch: the IK branch of the hit pose (``ur_inverse.IK_BRANCH_NAMES``).
+        pan: the plate's rotation about the normal [rad].
+        flight_time: the planned flight [s].
+        hit_speed_ratio: max |qd_i| / planning limit_i at the hit.
+        approach: "direct", "via the pre-hit pose", "optimised run-up" or "continued"
+            (a motion under way continued: :meth:`~flyswatter.planning.precise.planner.
+            PrecisePlanner.plan_from`).
+        timing: "torque-limited" (the approach's path re-timed by TOPP-RA within the
+            torques), "Ruckig" (within the acceleration box) or "optimised" (the
+            run-up's own, within the torques).
+        ruckig_contact_time: the contact time of Ruckig's approach [s], before any
+            re-timing (for an optimised run-up, Ruckig's direct approach to the
+            same hit, which failed or was not checked, or the run-up's own if
+            Ruckig finds none).
+        peak_torque_ratio: the checked motion's max |tau_i| / limit_i.
+        planned_min_ground, planned_min_base, planned_min_self: its smallest
+            clearances at the check's samples [m] (a torque-limited plan's self clearance
+            before it rejoins Ruckig's motion, where that motion's check measured it).
+        final_approach: the final approach's length [s]: until ``contact_time`` less
+            this every body keeps ``margins.waiting_ball`` from the waiting ball
+            (:mod:`flyswatter.planning.precise.final_approach`).
+        candidates_checked: motions checked, this one included (for an optimised
+            run-up, the fine search's and the run-ups').
+        run_up_lowest, run_up_torque_ratio, run_up_seconds: for an optimised run-up,
+            its lowest point [m] and peak torque ratio as the optimiser measured them,
+            and the run-up search's time [s]; None otherwise.
+    """
+
+    branch: str
+    pan: float
+    flight_time: float
+    hit_speed_ratio: float
+    approach: str
+    timing: str
+    ruckig_contact_time: float
+    peak_torque_ratio: float
+    planned_min_ground: float
+    planned_min_base: float
+    planned_min_self: float
+    candidates_checked: int
+    final_approach: float
+    run_up_lowest: float | None = None
+    run_up_torque_ratio: float | None = None
+    run_up_seconds: float | None = None
