@@ -255,6 +255,15 @@ class Replanning:
         next_step, gap = MIN_OBSERVATIONS, REPLAN_EVERY  # the observations the next step waits for
         last = f"fewer than {MIN_OBSERVATIONS} observations in time to plan"
         aimed_path: FlyMotion | None = None  # the predicted path the committed plan aims on
+
+        def record(plan: Plan | None, k: int, effect: float) -> None:
+            """A planning call's estimate, its aim and whether it was committed."""
+            contact = None if plan is None else plan.contact_time
+            bound = None if contact is None else prediction_bound(estimator, contact)
+            arrival = float(observations.arrives_at[k])
+            calls.append(PlanningCall.of(estimator, arrival, effect, known, contact, bound,
+                                         committed=plan is not None))  # fmt: skip
+
         for k in range(observations.arrives_at.size):
             estimator.update(float(observations.measured_at[k]), observations.position[k])
             seen = k + 1
@@ -276,19 +285,14 @@ class Replanning:
                     continue
                 started = time.perf_counter()
                 try:
-                    plan = self._continued(scenario, law, estimator, committed, effect)
+                    plan = self._continued(scenario, law, estimator, predicted, committed, effect)
                 except (InvalidScenarioError, UnreachableError) as refusal:
                     last = f"at t = {effect:.3f} s: {refusal}"
                     plan = None
                 times_ms.append(1e3 * (time.perf_counter() - started))
                 if plan is not None:
-                    committed, replans = plan, replans + 1
-                    aimed_path = predicted_motion(scenario, estimator)
-                contact = None if plan is None else plan.contact_time
-                bound = None if contact is None else prediction_bound(estimator, contact)
-                arrival = float(observations.arrives_at[k])
-                calls.append(PlanningCall.of(estimator, arrival, effect, known, contact, bound,
-                                             committed=plan is not None))  # fmt: skip
+                    committed, replans, aimed_path = plan, replans + 1, predicted
+                record(plan, k, effect)
                 continue
             started = time.perf_counter()
             hold = effect + HOLD_INTERVALS * REPLAN_EVERY * _mean_interval(observations, k)
@@ -306,11 +310,7 @@ class Replanning:
             # nothing in force after a refusal: the next step waits twice as long (the backoff)
             gap = REPLAN_EVERY if committed is not None else min(2 * gap, MAX_GAP)
             next_step = seen + gap
-            contact = None if plan is None else plan.contact_time
-            bound = None if contact is None else prediction_bound(estimator, contact)
-            arrival = float(observations.arrives_at[k])
-            calls.append(PlanningCall.of(estimator, arrival, effect, known, contact, bound,
-                                         committed=plan is not None))  # fmt: skip
+            record(plan, k, effect)
         sightings = Sightings(observations, tuple(calls), BOUND_SIGMAS)
         if committed is None:
             none = UnreachableError(
@@ -327,10 +327,13 @@ class Replanning:
         scenario: Scenario,
         law: ImpactLaw,
         estimator: Estimator,
+        predicted: FlyMotion,
         committed: Plan,
         effect: float,
     ) -> Plan:
         """A plan that continues the committed one from ``effect`` [s], on the new estimate.
+
+        ``predicted``: the estimate's path (:func:`predicted_motion`).
 
         The committed approach until ``effect`` (the arm runs it until the new plan takes
         effect), then the first proven hit on the predicted path, its aims from the
@@ -340,10 +343,8 @@ class Replanning:
         Raises:
             InvalidScenarioError, UnreachableError: no continuation is proven.
         """
-        predicted = predicted_motion(scenario, estimator)
-        aimed = replace(scenario, fly=tuple(predicted.state(0.0)[0]), motion=predicted)
         return self.interception.continue_plan(
-            aimed, law, committed, effect,
+            _aimed_on(scenario, predicted), law, committed, effect,
             uncertainty=lambda contact: prediction_bound(estimator, contact),
         )  # fmt: skip
 
@@ -370,7 +371,7 @@ class Replanning:
         """
         effect, hold, scan_from = times
         predicted = predicted_motion(scenario, estimator)
-        aimed = replace(scenario, fly=tuple(predicted.state(0.0)[0]), motion=predicted)
+        aimed = _aimed_on(scenario, predicted)
 
         def intercept(earliest: float, first_aim: float) -> tuple[Plan, float]:
             return self.interception.intercept(
@@ -387,6 +388,11 @@ class Replanning:
             return (*intercept(hold, earliest), earliest)
         except (InvalidScenarioError, UnreachableError):
             return plan, leaves, earliest  # none later: leave on what is known
+
+
+def _aimed_on(scenario: Scenario, predicted: FlyMotion) -> Scenario:
+    """The scenario of the predicted path: the fly where the path starts, moving along it."""
+    return replace(scenario, fly=tuple(predicted.state(0.0)[0]), motion=predicted)
 
 
 def _drifted(predicted: FlyMotion, aimed: FlyMotion, plan: Plan) -> bool:
