@@ -1,6 +1,7 @@
 """The promise campaign: precise mode on random scenarios across the whole workspace.
 
     python bench/campaign.py [--n 10000] [--seed 0] [--jobs 2] [--out FILE.csv] [--moving]
+        [--motions constant,toss]
 
 With ``--out`` every scenario's row (the batch columns) is written as it
 finishes, so a long run that is stopped keeps what it did; a progress bar
@@ -16,7 +17,8 @@ kind), and the scenarios that broke one.
 
 With ``--moving`` the flies move (:func:`flyswatter.evaluation.generators.
 moving_scenarios`: the same flies, alternately constant flies at 0.1-1 m/s and
-tosses), each planned from the default sensor's observations. A plan from an
+tosses; ``--motions`` takes others in turn, ``levy`` among them), each planned from
+the default sensor's observations. A plan from an
 estimate meets the ball off its plan by the estimate's error, so its launch and
 landing depart from the plan by design; what such a plan promises is the safety
 part: the joints' speeds and torques, the ground, base, self and waiting-ball
@@ -51,9 +53,19 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--out", help="write every scenario's row to this CSV as it finishes")
     parser.add_argument("--moving", action="store_true", help="moving flies, from the sensor")
+    parser.add_argument(
+        "--motions", default="constant,toss", help="the moving flies' motions, in turn"
+    )
     args = parser.parse_args()
 
-    specs = (moving_scenarios if args.moving else workspace_scenarios)(args.n, seed=args.seed)
+    motions = tuple(args.motions.split(","))
+    if args.moving:
+        try:
+            specs = moving_scenarios(args.n, seed=args.seed, motions=motions)
+        except ValueError as error:
+            parser.error(str(error))
+    else:
+        specs = workspace_scenarios(args.n, seed=args.seed)
     writer = RowWriter(args.out) if args.out else None
     started = time.perf_counter()
     try:
@@ -70,7 +82,7 @@ def main() -> None:
     kind = "moving-fly" if args.moving else "workspace"
     print(f"promise campaign: {args.n} {kind} scenarios (seed {args.seed}), {wall:.0f} s")
     if args.moving:
-        moving(rows)
+        moving(rows, motions)
         return
     print(f"{'accepted':<{LABEL}}{len(accepted):>7}")
     print(f"{'  kept their promise':<{LABEL}}{len(accepted) - len(broken):>7}")
@@ -95,7 +107,7 @@ def main() -> None:
               f"{list(r.departures or ())} error {r.error}")  # fmt: skip
 
 
-def moving(rows) -> None:
+def moving(rows, motions: tuple[str, ...]) -> None:
     """The moving-fly campaign's lines: the reference, the plans, the safety part."""
     interceptable = [r for r in rows if r.interceptable]
     planned = [r for r in rows if r.status not in (Status.UNREACHABLE, Status.INVALID)]
@@ -112,7 +124,7 @@ def moving(rows) -> None:
     print(f"{'  safety broken':<{LABEL}}{len(broke):>7}")
     for kind, count in counts(k for r in broke for k in r.departures or () if k in SAFETY):
         print(f"{'    ' + kind:<{LABEL}}{count:>7}")
-    for motion in ("constant", "toss"):
+    for motion in dict.fromkeys(motions):
         ref = [r for r in interceptable if r.fly_motion == motion]
         landed = sum(bool(r.in_basket) for r in ref)
         print(f"{'  ' + motion + ': in / interceptable':<{LABEL}}{landed:>7} / {len(ref)}")

@@ -56,6 +56,24 @@ def test_campaign_prints_promises_and_refusals(tmp_path):
     assert len(out.read_text().splitlines()) == 5  # a header and one row a scenario
 
 
+def test_moving_campaign_takes_its_motions_in_turn():
+    """campaign.py --moving --motions levy plans levy flies from the sensor, and a motion it
+    does not know is refused in one line."""
+    text = run("campaign.py", "--n", "1", "--jobs", "1", "--moving", "--motions", "levy")
+    assert "1 moving-fly scenarios" in text and "levy: in / interceptable" in text
+    assert "constant: in" not in text and "safety broken" in text
+    import subprocess
+    import sys
+
+    from helpers.scripts import ROOT
+
+    refused = subprocess.run(
+        [sys.executable, str(ROOT / "bench/campaign.py"), "--moving", "--motions", "hover"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert refused.returncode == 2 and "constant, toss or levy" in refused.stderr
+
+
 def test_bench_mujoco_prints_both_backends():
     """bench_mujoco.py runs a few scenarios in MuJoCo and the kinematic backend."""
     out = run("bench_mujoco.py", "--n", "2", "--cases", "2", "--jobs", "1", "--modes", "precise")
@@ -177,3 +195,15 @@ def test_levy_straight_prints_a_share_per_speed_and_window():
               "--windows", "0.2,0.5")  # fmt: skip
     assert "| speed [m/s] | straight for 0.2 s | straight for 0.5 s |" in out
     assert out.count(" % |") == 4 and "| 0.3 |" in out and "| 2 |" in out  # 2 speeds x 2
+
+
+def test_levy_one_shot_bounds_the_flies_one_plan_can_meet():
+    """levy_one_shot.py counts, per detection time, the flies one plan could meet."""
+    out = run("levy_one_shot.py", "--n", "3", "--speed", "0.1", "--detection", "0,0.1")
+    assert "levy flies at 0.1 m/s, seed 0: 3 flies" in out
+    assert "| detection [s] | met by one plan | of the interceptable |" in out
+    interceptable = int(out.split(" flies, ")[1].split(" interceptable")[0])
+    rows = [line.split("|") for line in out.splitlines() if line.startswith(("| 0 |", "| 0.1 |"))]
+    assert len(rows) == 2
+    assert all(0 <= int(row[2]) <= interceptable for row in rows)
+    assert "segments starting within 2 s:" in out

@@ -15,6 +15,7 @@ from flyswatter.evaluation.generators import (
     workspace_scenarios,
 )
 from flyswatter.evaluation.specs import ScenarioSpec
+from flyswatter.flight.base import DEFAULT_VOLUME
 
 
 def test_a_spec_is_validated_when_it_becomes_a_scenario():
@@ -52,3 +53,31 @@ def test_the_moving_flies_are_the_workspaces_set_moving():
             times = np.linspace(0.5, 1.0, 50001)
             gap = np.linalg.norm(motion.position(times) - np.array(a.fly), axis=1)
             assert gap.min() < 1e-4
+
+
+def test_the_moving_flies_take_their_motions_in_turn():
+    """``motions`` sets the i-th fly moving by ``motions[i % len]``; the default pair keeps
+    the constant flies and tosses as they were, and a levy fly flies from the point of its
+    volume nearest the workspace's fly at a speed of the range, seeded by its index."""
+    still = workspace_scenarios(6, seed=4)
+    default = moving_scenarios(6, seed=4)
+    three = moving_scenarios(6, seed=4, motions=("constant", "toss", "levy"))
+    assert [s.fly_motion for s in three] == ["constant", "toss", "levy"] * 2
+    assert three[0] == default[0] and three[1] == default[1]  # the same draws
+    for index in (2, 5):
+        levy, origin = three[index], still[index]
+        assert (levy.basket, levy.gravity) == (origin.basket, origin.gravity)
+        nearest = np.clip(origin.fly, DEFAULT_VOLUME.low, DEFAULT_VOLUME.high)
+        assert np.array_equal(levy.fly, nearest)
+        assert levy.seed == index and 0.1 <= levy.fly_speed <= 1.0 and levy.fly_velocity is None
+        motion = levy.scenario().motion
+        assert np.allclose(motion.position(np.array([0.0]))[0], nearest)
+        speeds = np.linalg.norm(motion.state(np.linspace(0.0, 2.0, 41))[1], axis=1)
+        assert np.allclose(speeds, levy.fly_speed)
+
+
+def test_the_moving_flies_refuse_an_unknown_motion():
+    with pytest.raises(ValueError, match="constant, toss or levy"):
+        moving_scenarios(2, motions=("hover",))
+    with pytest.raises(ValueError, match="constant, toss or levy"):
+        moving_scenarios(2, motions=())

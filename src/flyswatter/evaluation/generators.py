@@ -25,6 +25,7 @@ from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError
 from flyswatter.evaluation.report import report_cases
 from flyswatter.evaluation.specs import ScenarioSpec, Vector3
+from flyswatter.flight.base import DEFAULT_VOLUME
 from flyswatter.flight.sensor import Sensor
 from flyswatter.model.geometry import BALL_REACH, SHOULDER
 from flyswatter.model.scenario import (
@@ -118,23 +119,44 @@ def moving_scenarios(
     throw_time: tuple[float, float] = (0.5, 1.0),
     throw_distance: tuple[float, float] = (0.5, 1.5),
     sensor: Sensor | None = None,
+    motions: tuple[str, ...] = ("constant", "toss"),
 ) -> list[ScenarioSpec]:
     """Random moving flies across the whole workspace, each planned from a sensor.
 
     The scenarios of :func:`workspace_scenarios` (the same seed gives the same fly,
-    basket, gravity and impact), each fly set moving, alternately: a ``constant``
-    fly from there at a uniform speed in a uniformly random direction, and a
-    ``toss`` thrown from a uniform distance beyond it, horizontally in a random
-    direction and up to half a metre higher or lower, under the scenario's gravity,
-    so as to pass it a uniform time after the throw. Each spec carries ``sensor``
-    (the default one when None), seeded by its index.
+    basket, gravity and impact), each fly set moving by ``motions`` in turn (the
+    i-th by ``motions[i % len(motions)]``): a ``constant`` fly from there at a
+    uniform speed in a uniformly random direction; a ``toss`` thrown from a uniform
+    distance beyond it, horizontally in a random direction and up to half a metre
+    higher or lower, under the scenario's gravity, so as to pass it a uniform time
+    after the throw; a ``levy`` fly at a uniform speed from the point of the levy
+    flight's default volume (in front of the robot) nearest to it, its flight seeded by
+    its index. Each spec carries ``sensor`` (the default one when None), seeded by
+    its index.
+
+    Raises:
+        ValueError: a motion other than these three, or none.
     """
+    unknown = set(motions) - {"constant", "toss", "levy"}
+    if unknown or not motions:
+        raise ValueError(f"moving_scenarios moves flies by constant, toss or levy, not {motions}")
     sensing = Sensor() if sensor is None else sensor
     specs = []
     for index, spec in enumerate(workspace_scenarios(n, seed)):
         rng = np.random.default_rng([seed, index, 1])
         fly = np.array(spec.fly)
-        if index % 2 == 0:
+        kind = motions[index % len(motions)]
+        if kind == "levy":  # from the point of its volume nearest the workspace's fly
+            start = np.clip(fly, DEFAULT_VOLUME.low, DEFAULT_VOLUME.high)
+            specs.append(
+                ScenarioSpec(
+                    (float(start[0]), float(start[1]), float(start[2])), spec.basket,
+                    spec.gravity, spec.impact, "levy",
+                    fly_speed=float(rng.uniform(*speed)), seed=index, sensor=sensing,
+                )
+            )  # fmt: skip
+            continue
+        if kind == "constant":
             heading = rng.normal(size=3)
             velocity = rng.uniform(*speed) * heading / np.linalg.norm(heading)
             start = fly
@@ -149,7 +171,7 @@ def moving_scenarios(
         specs.append(
             ScenarioSpec(
                 (float(start[0]), float(start[1]), float(start[2])), spec.basket, spec.gravity,
-                spec.impact, "constant" if index % 2 == 0 else "toss",
+                spec.impact, kind,
                 (float(velocity[0]), float(velocity[1]), float(velocity[2])),
                 seed=index, sensor=sensing,
             )
