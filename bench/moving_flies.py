@@ -2,6 +2,7 @@
 
     python bench/moving_flies.py [--constant 100] [--tosses 50] [--levy 0] [--speed 0.3]
         [--levy-speed 1] [--seed 0] [--physics kinematic,mujoco] [--hover] [--estimated]
+        [--once-seen]
         [--toss-speeds 0.5,1,2,4]
 
 ``--constant`` flies start at a random point in front of the arm (x 0.4..1.0 m,
@@ -32,7 +33,10 @@ replanning`), and run against its true path. Per motion and backend: how many fl
 how many the reference accepts (interceptable), how many of those the estimate plans,
 how many of those land in the basket and keep the promise's safety part, the plans
 committed per fly (median, max), and the planning calls' wall times (median, p99 over
-every call) beside the planning budget.
+every call) beside the planning budget. With ``--once-seen`` also, of the interceptable
+flies, those the reference still meets with the arm leaving no sooner than the sensor's
+first plan could take effect (no plan from the sensor can leave before then), and how
+many of those land in the basket from the sensor.
 """
 
 from __future__ import annotations
@@ -43,10 +47,12 @@ import time
 import numpy as np
 
 from flyswatter.config import WORLD
+from flyswatter.errors import InvalidScenarioError, UnreachableError
 from flyswatter.flight.motions import make_motion
 from flyswatter.flight.sensor import Sensor
 from flyswatter.model.scenario import Scenario
-from flyswatter.planning.precise.replanning import PLANNING_BUDGET
+from flyswatter.planning.precise.intercept import Interception
+from flyswatter.planning.precise.replanning import MIN_OBSERVATIONS, PLANNING_BUDGET
 from flyswatter.safety.promise import Departure
 from flyswatter.simulation.system import System
 
@@ -108,6 +114,9 @@ def main() -> None:
     parser.add_argument("--physics", default="kinematic,mujoco")
     parser.add_argument("--hover", action="store_true")
     parser.add_argument("--estimated", action="store_true")
+    parser.add_argument("--once-seen", action="store_true",
+                        help="with --estimated: the flies met with the arm leaving after "
+                        "the sensor's first plan could take effect")  # fmt: skip
     parser.add_argument("--toss-speeds", help="throw speeds [m/s], comma-separated")
     args = parser.parse_args()
     if args.toss_speeds:
@@ -124,7 +133,7 @@ def main() -> None:
                       levy=args.levy, levy_speed=args.levy_speed)  # fmt: skip
     if args.estimated:
         for physics in args.physics.split(","):
-            estimated(scenarios, physics, args.seed)
+            estimated(scenarios, physics, args.seed, args.once_seen)
         return
     for i, physics in enumerate(args.physics.split(",")):
         reference(scenarios, physics, header=i == 0)
@@ -168,8 +177,14 @@ def reference(scenarios: list[Scenario], physics: str, header: bool = True) -> N
               f"| {contact} | {plan} |")  # fmt: skip
 
 
-def estimated(scenarios: list[Scenario], physics: str, seed: int) -> None:
-    """The flies planned from the default sensor's observations, in ``physics``."""
+def estimated(scenarios: list[Scenario], physics: str, seed: int, once_seen: bool = False) -> None:
+    """The flies planned from the default sensor's observations, in ``physics``.
+
+    With ``once_seen``, a second table: of the interceptable flies, those the same
+    perfect-information interception still meets with the arm leaving no sooner than the
+    sensor's first plan could take effect (its latency, ``MIN_OBSERVATIONS`` at its rate and
+    the planning budget), and how many of those land in the basket from the sensor.
+    """
     print(f"| physics | motion | flies | interceptable | planned from the sensor "
           f"| in the basket | safety kept | replans (median, max) "
           f"| call ms (median, p99; budget {1e3 * PLANNING_BUDGET:.0f}) |")  # fmt: skip
@@ -177,8 +192,8 @@ def estimated(scenarios: list[Scenario], physics: str, seed: int) -> None:
     planner = System("precise", physics).planner
     rows: dict[str, dict[str, list]] = {}
     for i, scenario in enumerate(scenarios):
-        empty: dict[str, list] = {key: [] for key in ("n", "ref", "ok", "in", "safe", "replans",
-                                                      "calls")}  # fmt: skip
+        keys = ("n", "ref", "ok", "in", "safe", "replans", "calls", "seen", "seen_in")
+        empty: dict[str, list] = {key: [] for key in keys}
         row = rows.setdefault(scenario.fly_motion, empty)
         system = System(physics=physics, planner=planner, sensor=Sensor(), sensor_seed=seed + i)
         planned = system.plan(scenario)
@@ -187,11 +202,14 @@ def estimated(scenarios: list[Scenario], physics: str, seed: int) -> None:
         if not planned.reference:
             continue
         row["ref"].append(1)
+        seen = once_seen and _met_once_seen(planner, scenario)
+        row["seen"].append(int(seen))
         if planned.plan is None:
             continue
         result = system.run(scenario, planned, record=False)
         row["ok"].append(1)
         row["in"].append(int(result.in_basket))
+        row["seen_in"].append(int(seen and result.in_basket))
         row["safe"].append(int(not SAFETY & set(result.departures or ())))
         row["replans"].append(planned.replans)
     for motion, row in rows.items():
@@ -201,6 +219,29 @@ def estimated(scenarios: list[Scenario], physics: str, seed: int) -> None:
         print(f"| {physics} | {motion} | {len(row['n'])} | {ref} | {ok} of {ref} "
               f"| {sum(row['in'])} of {ok} | {sum(row['safe'])} of {ok} | {replans} "
               f"| {calls} |")  # fmt: skip
+    if not once_seen:
+        return
+    sensor = Sensor()
+    first = sensor.latency + MIN_OBSERVATIONS / sensor.rate + PLANNING_BUDGET
+    print(f"\n| physics | motion | interceptable | interceptable once seen (leaving at "
+          f"{first:.2f} s or later) | in the basket, of those |")  # fmt: skip
+    print("| --- | --- | --- | --- | --- |")
+    for motion, row in rows.items():
+        seen = sum(row["seen"])
+        print(f"| {physics} | {motion} | {len(row['ref'])} | {seen} "
+              f"| {sum(row['seen_in'])} of {seen} |")  # fmt: skip
+
+
+def _met_once_seen(planner, scenario: Scenario) -> bool:
+    """Whether the perfect-information interception meets the fly with the arm leaving no
+    sooner than the default sensor's first plan could take effect."""
+    sensor = Sensor()
+    first = sensor.latency + MIN_OBSERVATIONS / sensor.rate + PLANNING_BUDGET
+    try:
+        Interception(planner).intercept(scenario, scenario.impact, earliest_start=first)
+    except (InvalidScenarioError, UnreachableError):
+        return False
+    return True
 
 
 def _spread(values: list, digits: int, p99: bool = False) -> str:

@@ -13,6 +13,7 @@
 #include <tuple>
 #include <vector>
 
+#include "hit_velocities.hpp"
 #include "kinematics.hpp"
 
 namespace nb = nanobind;
@@ -197,7 +198,48 @@ void bind_kinematics(nb::module_& m) {
           },
           nb::arg("q"), nb::arg("qd"), nb::arg("point"),
           "(n, 6) [v; w] = J(q) qd: the velocity of a point (3,) fixed in tool0 [m/s] and the "
-          "tool's angular velocity [rad/s], world axes, of q and qd (n, 6).");
+          "tool's angular velocity [rad/s], world axes, of q and qd (n, 6).")
+      .def(
+          "hit_velocities",
+          [](const DHChain& self, const Array& q, const Array& R, const Array& v,
+             const Array& point, const Array& limit, const Array& probe,
+             std::tuple<int, int> tilt_roll, double rank_tolerance, bool least_demanding) {
+            const std::size_t n = leading(q, "q", {DHChain::kJoints}, "(n, 6)");
+            const std::string rows = "(" + std::to_string(n);
+            if (leading(R, "R", {3, 3}, rows + ", 3, 3)") != n) {
+              throw std::invalid_argument("R must have shape " + rows + ", 3, 3), got " +
+                                          shape_of(R));
+            }
+            if (leading(v, "v", {3}, rows + ", 3)") != n) {
+              throw std::invalid_argument("v must have shape " + rows + ", 3), got " +
+                                          shape_of(v));
+            }
+            HitTasks tasks{};
+            tasks.point = fixed<3>(point, "point", {3}, "(3,)");
+            tasks.limit = fixed<6>(limit, "limit", {6}, "(6,)");
+            tasks.probe = fixed<6>(probe, "probe", {6}, "(6,)");
+            tasks.tilt_roll = {std::get<0>(tilt_roll), std::get<1>(tilt_roll)};
+            for (const int axis : tasks.tilt_roll) {
+              if (axis < 0 || axis > 2) throw std::invalid_argument("tilt_roll axes are 0, 1 or 2");
+            }
+            tasks.rank_tolerance = rank_tolerance;
+            Owned qd = owned({n, 6}), ratio = owned({n}), b = owned({n, 6});
+            Owned range = owned({n, 2});
+            auto* posed = new bool[n];
+            nb::capsule owner(posed, [](void* p) noexcept { delete[] static_cast<bool*>(p); });
+            hit_velocities(self, tasks, q.data(), R.data(), v.data(), n, least_demanding,
+                           qd.data(), ratio.data(), b.data(), range.data(), posed);
+            return std::make_tuple(qd, ratio, b, range,
+                                   nb::ndarray<nb::numpy, bool, nb::ndim<1>>(posed, {n}, owner));
+          },
+          nb::arg("q"), nb::arg("R"), nb::arg("v"), nb::arg("point"), nb::arg("limit"),
+          nb::arg("probe"), nb::arg("tilt_roll"), nb::arg("rank_tolerance"),
+          nb::arg("least_demanding"),
+          "(qd (n, 6), ratio (n,), b (n, 6), null_range (n, 2), well_posed (n,)): the five hit "
+          "tasks' joint velocities of poses q (n, 6) whose tip (`point` (3,) in tool0) has "
+          "orientation R (n, 3, 3) and velocity v (n, 3) [m/s], completed by the row `probe` "
+          "(6,), the rotation rates about the tip axes `tilt_roll` held at zero, within the "
+          "speed limits `limit` (6,) (see flyswatter.planning.precise.hit_states).");
 
   m.def(
       "representatives",

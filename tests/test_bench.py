@@ -166,6 +166,18 @@ def test_moving_flies_estimated_plans_from_the_sensor():
     assert "| kinematic | constant | 1 | 1 | 1 of 1 |" in out
 
 
+def test_moving_flies_once_seen_counts_the_flies_met_after_the_first_plan():
+    """With --once-seen, a second table: of the interceptable flies, those met with the arm
+    leaving after the sensor's first plan could take effect, and those of them landed."""
+    out = run("moving_flies.py", "--constant", "2", "--tosses", "0", "--physics", "kinematic",
+              "--estimated", "--once-seen")  # fmt: skip
+    assert "| interceptable once seen (leaving at 0.27 s or later) |" in out
+    row = next(line for line in out.splitlines()[::-1] if line.startswith("| kinematic |"))
+    interceptable, seen = (int(cell) for cell in row.split("|")[3:5])
+    landed, of = (int(part) for part in row.split("|")[5].split(" of "))
+    assert seen <= interceptable <= 2 and of == seen and landed <= seen
+
+
 def test_moving_flies_levy_plans_levy_flights():
     """With --levy, moving_flies.py flies levy flights, planned on their true flight."""
     out = run("moving_flies.py", "--constant", "0", "--tosses", "0", "--levy", "2",

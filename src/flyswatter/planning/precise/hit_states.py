@@ -13,11 +13,11 @@ whose solution set is a line ``qd = a + α b`` (b spans the 1-D null space of
 J5: spinning the paddle about its normal). The interval of α that keeps every
 joint inside its UR10 speed limit is exact (:func:`feasible_null_range`);
 candidates whose interval is empty are infeasible, and the planner picks α
-inside it. When no candidate is feasible, :func:`minimax_null_velocity` finds
-the least demanding one, to say how far off the limits are.
+inside it. When no candidate is feasible, the least demanding velocity on each
+line says how far off the limits are (:func:`hit_velocities`).
 
-Everything is vectorised over candidates: one planning call searches a few
-hundred poses in about a millisecond.
+The poses are vectorised over candidates; their velocities are solved in the
+compiled core, one pose at a time.
 """
 
 from __future__ import annotations
@@ -31,23 +31,9 @@ from flyswatter.model.geometry import T_TIP_TOOL0, T_TOOL0_TIP
 from flyswatter.model.robot import NORMAL_AXIS, TILT_ROLL_AXES
 
 RANK_TOLERANCE = 1e-9  # |det [J5; c]| below this: J5 is rank-deficient (a singular pose)
-# (i, j, s) of every breakpoint A_i + α B_i = s (A_j + α B_j) of the minimax
-_BREAKPOINTS = tuple(
-    np.array(column)
-    for column in zip(
-        *[
-            (i, j, s)
-            for i in range(6)
-            for j in range(i, 6)
-            for s in (1.0, -1.0)
-            if (i, s) != (j, 1.0)
-        ],
-        strict=True,
-    )
-)
 # Any fixed row not orthogonal to J5's null space completes J5 to an invertible matrix;
 # a generic one (not aligned with a joint axis) almost never is.
-_NULL_PROBE = np.array([[0.31, -0.17, 0.43, 0.29, -0.53, 0.59]])
+NULL_PROBE = np.array([[0.31, -0.17, 0.43, 0.29, -0.53, 0.59]])
 
 
 @dataclass(frozen=True)
@@ -128,50 +114,6 @@ def unwrap_towards(q: np.ndarray, reference: np.ndarray, lower: np.ndarray, uppe
     return shifted
 
 
-def minimax_null_velocity(
-    a: np.ndarray, b: np.ndarray, limit: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """A point on the line qd = a + α b inside the speed limits, if there is one.
-
-    With A = a / limit and B = b / limit, the cheap choice is the α that
-    minimises ||A + α B||_2 (closed form). Where that leaves some joint above
-    its limit, α is refined to the exact minimiser of
-    f(α) = max_i |A_i + α B_i|: f is convex and piecewise linear, so the
-    minimiser is one of its breakpoints, all of which are tried. The ratio
-    returned is then the least any velocity on the line needs.
-
-    Args:
-        a: (K, 6) a solution of the hit tasks [rad/s].
-        b: (K, 6) the null-space direction [rad/s].
-        limit: (6,) joint speed limits [rad/s].
-
-    Returns:
-        ``(qd, ratio)``: (K, 6) the joint velocities, (K,) max_i |qd_i| / limit_i.
-    """
-    A, B = a / limit, b / limit
-    BB = np.einsum("ki,ki->k", B, B)
-    alpha = -np.einsum("ki,ki->k", A, B) / np.maximum(BB, 1e-300)
-    values = A + alpha[:, None] * B
-    ratio = np.abs(values).max(axis=1)
-    refine = np.nonzero(ratio > 1.0)[0]
-    if len(refine):
-        # f is convex and piecewise linear: its minimum is where two of the terms
-        # ±(A_i + α B_i) cross (i = j included: a term at its zero). Try them all.
-        Ar, Br = A[refine], B[refine]
-        i, j, sign = _BREAKPOINTS
-        denominator = Br[:, i] - sign * Br[:, j]
-        safe = np.abs(denominator) > 1e-12
-        candidates = np.where(
-            safe,
-            (sign * Ar[:, j] - Ar[:, i]) / np.where(safe, denominator, 1.0),
-            alpha[refine, None],
-        )
-        values = np.abs(Ar[:, None, :] + candidates[:, :, None] * Br[:, None, :]).max(axis=2)
-        alpha[refine] = candidates[np.arange(len(refine)), np.argmin(values, axis=1)]
-    qd = a + alpha[:, None] * b
-    return qd, np.abs(qd / limit).max(axis=1)
-
-
 def tip_poses(
     tip_positions_world: np.ndarray, normals_world: np.ndarray, pans: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -243,12 +185,24 @@ def hit_velocities(
 ) -> HitCandidates:
     """The five hit tasks' joint velocities of each pose (see the module docstring).
 
+    One solve per pose, in the compiled core (``DHChain.hit_velocities``): with the row
+    :data:`NULL_PROBE` appended, ``[J5; c] a = [v_tip; 0; 0; 0]`` gives a solution of the
+    hit tasks and ``[J5; c] b = [0; 0; 0; 0; 0; 1]`` the null direction (normalised). A
+    pose whose ``[J5; c]`` is singular is not well posed (where one of a batch is exactly
+    singular, those of ``|det| <= RANK_TOLERANCE`` are). The exact feasible spin interval
+    of α (each joint's |qd_i + α b_i| <= limit_i, intersected) decides feasibility;
+    inside it, its middle is taken. With ``least_demanding`` and no pose feasible, each
+    well-posed pose gets the least demanding velocity on its line: the minimiser of
+    max_i |qd_i| / limit_i, which is convex and piecewise linear in α, at the 2-norm's
+    minimiser or, where that leaves a joint above its limit, at the best of the
+    breakpoints, where two terms ±(A_i + α B_i) cross (i = j: a term at its zero).
+
     Args:
         poses: from :func:`hit_poses`.
         tip_velocities_world: (C, 3) the tip velocity at each contact [m/s].
         speed_limit: (6,) [rad/s].
         least_demanding: where no pose is feasible, find the least demanding
-            velocity of each (:func:`minimax_null_velocity`), for a reason.
+            velocity of each, for a reason.
     """
     q, R = poses.q, poses.R_world_tip
     if len(q) == 0:
@@ -256,47 +210,11 @@ def hit_velocities(
             np.zeros((0, 6)), np.zeros((0, 6)), np.zeros(0), np.zeros(0), np.zeros(0, int),
             np.zeros((0, 3, 3)), np.zeros(0, int), np.zeros((0, 6)), np.zeros((0, 2)),
         )  # fmt: skip
-    J = ur_kinematics.point_jacobian(q, T_TOOL0_TIP[:3, 3])  # (K, 6, 6): the tip's
-    angular_tip = np.einsum("kji,kjc->kic", R, J[:, 3:, :])  # R^T J_ang
-    J5 = np.concatenate([J[:, :3, :], angular_tip[:, list(TILT_ROLL_AXES), :]], axis=1)
-    # One solve gives a solution of the hit tasks and the null direction: with a row c
-    # appended, [J5; c] a = [x; 0] and [J5; c] b = [0; 1].
-    M = np.concatenate([J5, np.broadcast_to(_NULL_PROBE, (len(q), 1, 6))], axis=1)
-    rhs = np.zeros((len(q), 6, 2))
-    rhs[:, :3, 0] = np.atleast_2d(tip_velocities_world)[poses.contact]
-    rhs[:, 5, 1] = 1.0
-    try:
-        solution = np.linalg.solve(M, rhs)
-        well_posed = np.all(np.isfinite(solution), axis=(1, 2))
-    except np.linalg.LinAlgError:  # an exactly singular pose in the batch
-        well_posed = np.abs(np.linalg.det(M)) > RANK_TOLERANCE
-        M[~well_posed] = np.eye(6)
-        solution = np.linalg.solve(M, rhs)
-    a, b = solution[..., 0], solution[..., 1]
-    b = b / np.linalg.norm(b, axis=1, keepdims=True)
-    # The exact feasible spin interval decides feasibility; inside it, its middle.
-    null_range = feasible_null_range(a, b, speed_limit)
-    feasible = well_posed & (null_range[:, 0] <= null_range[:, 1])
-    qd = a + np.where(feasible, null_range.mean(axis=1), 0.0)[:, None] * b
-    ratio = np.where(feasible, np.abs(qd / speed_limit).max(axis=1), np.inf)
-    if least_demanding and not np.any(feasible):
-        rows = np.nonzero(well_posed)[0]
-        qd[rows], ratio[rows] = minimax_null_velocity(a[rows], b[rows], speed_limit)
-    null_range = null_range - np.where(feasible, null_range.mean(axis=1), 0.0)[:, None]
+    velocities = np.atleast_2d(np.asarray(tip_velocities_world, float))[poses.contact]
+    qd, ratio, b, null_range, _ = ur_kinematics.compiled_chain().hit_velocities(
+        np.ascontiguousarray(q, float), np.ascontiguousarray(R, float),
+        np.ascontiguousarray(velocities), T_TOOL0_TIP[:3, 3].copy(),
+        np.ascontiguousarray(speed_limit, float), NULL_PROBE[0].copy(), TILT_ROLL_AXES,
+        RANK_TOLERANCE, least_demanding,
+    )  # fmt: skip
     return HitCandidates(q, qd, ratio, poses.pan, poses.branch, R, poses.contact, b, null_range)
-
-
-def feasible_null_range(qd: np.ndarray, b: np.ndarray, limit: np.ndarray) -> np.ndarray:
-    """(K, 2): the α interval with |qd_i + α b_i| <= limit_i for every joint.
-
-    Each joint allows an interval of α (all of R if b_i = 0 and qd_i is within
-    its limit, none if it is not); the result is their intersection, empty
-    (lo > hi) when the line misses the limit box.
-    """
-    A, B = qd / limit, b / limit
-    moving = np.abs(B) > 1e-12
-    safe_B = np.where(moving, B, 1.0)
-    ends = np.stack([(-1.0 - A) / safe_B, (1.0 - A) / safe_B])  # (2, K, 6)
-    lo = np.where(moving, ends.min(axis=0), np.where(np.abs(A) <= 1.0, -np.inf, np.inf))
-    hi = np.where(moving, ends.max(axis=0), np.where(np.abs(A) <= 1.0, np.inf, -np.inf))
-    return np.stack([lo.max(axis=1), hi.min(axis=1)], axis=1)

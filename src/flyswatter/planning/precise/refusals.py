@@ -25,6 +25,9 @@ from flyswatter.model.scenario import ImpactLaw, Scenario
 from flyswatter.planning.precise.verdicts import CheckFailure, CheckResult
 from flyswatter.trajectories.ruckig_motion import KinematicLimits
 
+# relative: joints whose speed ratios are this close to the largest are tied with it
+TIED_RATIO = 1e-9
+
 APPROACH_GROUND = CheckFailure.APPROACH_GROUND
 # the number of a search stopped on a waiting ball within its margin of the arm at the start pose
 ARM_IN_BALL_AT_START = "arm_in_ball_at_start"
@@ -178,7 +181,10 @@ def no_candidate(
         )
     if ratio > 1.0:
         planning = limits.velocity
-        joint = int(np.argmax(np.abs(qd) / planning))
+        # the least demanding hit is a minimax: two or more joints share its largest ratio,
+        # and the first of them is named (rounding alone would choose among them)
+        ratios = np.abs(qd) / planning
+        joint = int(np.flatnonzero(ratios >= ratios.max() * (1.0 - TIED_RATIO))[0])
         fly = scenario.fly_position
         aim = scenario.aim_point
         slowest = ballistics.min_norm_flight(fly, aim, scenario.gravity).speed
