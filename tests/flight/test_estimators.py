@@ -305,3 +305,22 @@ def test_estimators_refuse_what_they_cannot_use():
         with pytest.raises(InvalidScenarioError) as raised:
             case()
         assert "\n" not in str(raised.value)
+
+
+def test_filterpy_loads_with_the_first_filter_not_with_the_package():
+    """A hovering fly's run needs no filter: the command line and the simulation import no
+    filterpy (nor the scipy.stats it imports); an estimator's first observation does."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, flyswatter.cli.__main__, flyswatter.simulation.system\n"
+        "loaded = [m in sys.modules for m in ('filterpy', 'scipy.stats')]\n"
+        "import numpy as np\n"
+        "from flyswatter.flight.estimators import FlightEstimator\n"
+        "estimator = FlightEstimator(0.003)\n"
+        "estimator.update(0.0, np.array([0.5, 0.0, 0.5]))\n"
+        "print(loaded, 'filterpy' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[False, False] True"

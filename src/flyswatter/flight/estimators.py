@@ -30,16 +30,17 @@ from __future__ import annotations
 import functools
 import math
 from abc import ABC, abstractmethod
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from filterpy.common import Q_discrete_white_noise
-from filterpy.kalman import IMMEstimator, KalmanFilter
 
 from flyswatter.errors import InvalidScenarioError
 from flyswatter.flight.base import check_number, check_positive
 from flyswatter.flight.sensor import Observations
 from flyswatter.model.scenario import check_gravity, finite_vector
+
+if TYPE_CHECKING:  # filterpy (and the scipy.stats it imports) loads with the first filter
+    from filterpy.kalman import IMMEstimator, KalmanFilter
 
 INITIAL_SPEED_SIGMA = 10.0  # [m/s]: the first estimate's velocity sigma, per axis
 CV_ACCELERATION_SIGMA = 1.0  # [m/s^2]: a constant-velocity track of a fly that may turn
@@ -94,6 +95,8 @@ def transition(dt: float) -> np.ndarray:
 @functools.lru_cache(maxsize=256)
 def process_noise(dt: float, acceleration_sigma: float) -> np.ndarray:
     """filterpy's discrete white-noise Q over ``dt`` [s] for an acceleration sigma [m/s^2]."""
+    from filterpy.common import Q_discrete_white_noise
+
     Q = Q_discrete_white_noise(
         dim=2, dt=dt, var=acceleration_sigma**2, block_size=3, order_by_dim=False
     )
@@ -111,6 +114,8 @@ def control(dt: float) -> np.ndarray:
 
 def _kalman_filter(noise: float, first: np.ndarray) -> KalmanFilter:
     """A filterpy KalmanFilter on (position, velocity), started at ``first`` [m]."""
+    from filterpy.kalman import KalmanFilter
+
     kf = KalmanFilter(dim_x=6, dim_z=3)
     kf.H = np.hstack([np.eye(3), np.zeros((3, 3))])
     kf.R = noise**2 * np.eye(3)
@@ -348,6 +353,8 @@ class FlightEstimator(Estimator):
         return np.array(self._imm.P)
 
     def _start(self, position: np.ndarray) -> None:
+        from filterpy.kalman import IMMEstimator
+
         filters = [_kalman_filter(self.noise, position) for _ in self.sigmas]
         self.imm = IMMEstimator(filters, FLIGHT_START_MODES, self.switching)
 
