@@ -136,3 +136,34 @@ def test_the_compiled_hit_velocities_of_an_exactly_singular_pose(rng):
         assert np.array_equal(found.qd[0], np.r_[velocities[poses.contact[0]], np.zeros(3)])
     assert np.array_equal(np.isinf(got.speed_ratio), np.isinf(want.speed_ratio))
     assert np.all(np.abs(got.qd - want.qd) <= 1e-10 * (1.0 + np.abs(want.qd)))
+
+
+def test_the_compiled_hit_velocities_refuse_arrays_of_the_wrong_shape():
+    """The binding names the shape it expected: a ValueError, not a crash or a silent read."""
+    from flyswatter.model import ur_kinematics
+    from flyswatter.model.robot import TILT_ROLL_AXES
+    from flyswatter.planning.precise.hit_states import NULL_PROBE, RANK_TOLERANCE
+
+    chain = ur_kinematics.compiled_chain()
+    q, R, v = np.zeros((3, 6)), np.tile(np.eye(3), (3, 1, 1)), np.zeros((3, 3))
+    point, limit, probe = np.zeros(3), np.asarray(UR10.speed, float), NULL_PROBE[0].copy()
+
+    def call(**changed):
+        args = dict(q=q, R=R, v=v, point=point, limit=limit, probe=probe,
+                    tilt_roll=TILT_ROLL_AXES, rank_tolerance=RANK_TOLERANCE,
+                    least_demanding=False)  # fmt: skip
+        args.update(changed)
+        return chain.hit_velocities(**args)
+
+    assert call()[0].shape == (3, 6)
+    for changed, message in (
+        ({"q": np.zeros((3, 5))}, "q must have shape"),
+        ({"R": np.zeros((2, 3, 3))}, "R must have shape"),
+        ({"v": np.zeros((3, 2))}, "v must have shape"),
+        ({"point": np.zeros(4)}, "point must have shape"),
+        ({"limit": np.zeros(5)}, "limit must have shape"),
+        ({"probe": np.zeros((1, 6))}, "probe must have shape"),
+        ({"tilt_roll": (1, 3)}, "tilt_roll axes"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            call(**changed)
