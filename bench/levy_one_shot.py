@@ -45,8 +45,8 @@ from flyswatter.errors import InvalidScenarioError, UnreachableError
 from flyswatter.flight.sensor import Sensor
 from flyswatter.planning.precise import intercept
 from flyswatter.planning.precise.intercept import Interception
-from flyswatter.planning.precise.replanning import MIN_OBSERVATIONS, PLANNING_BUDGET
-from moving_flies import flies  # this folder's
+from flyswatter.planning.precise.replanning import PLANNING_BUDGET
+from moving_flies import first_plan_effect, flies  # this folder's
 
 _PLANNER: list = []
 
@@ -77,7 +77,7 @@ def one_fly(job: tuple) -> tuple[bool, dict[float, bool], list[float]]:
     interception = Interception(planner)
     law = scenario.impact
     sensor = Sensor()
-    first = sensor.latency + MIN_OBSERVATIONS / sensor.rate + PLANNING_BUDGET
+    first = first_plan_effect(sensor)
     spans = segments(scenario.motion, horizon)
     durations = [end - start for start, end in spans]
     try:

@@ -221,8 +221,7 @@ def estimated(scenarios: list[Scenario], physics: str, seed: int, once_seen: boo
               f"| {calls} |")  # fmt: skip
     if not once_seen:
         return
-    sensor = Sensor()
-    first = sensor.latency + MIN_OBSERVATIONS / sensor.rate + PLANNING_BUDGET
+    first = first_plan_effect(Sensor())
     print(f"\n| physics | motion | interceptable | interceptable once seen (leaving at "
           f"{first:.2f} s or later) | in the basket, of those |")  # fmt: skip
     print("| --- | --- | --- | --- | --- |")
@@ -232,11 +231,16 @@ def estimated(scenarios: list[Scenario], physics: str, seed: int, once_seen: boo
               f"| {sum(row['seen_in'])} of {seen} |")  # fmt: skip
 
 
+def first_plan_effect(sensor: Sensor) -> float:
+    """The soonest a plan from ``sensor`` can take effect [s]: its first ``MIN_OBSERVATIONS``
+    at its rate (no dropout), its latency and the planning budget."""
+    return sensor.latency + MIN_OBSERVATIONS / sensor.rate + PLANNING_BUDGET
+
+
 def _met_once_seen(planner, scenario: Scenario) -> bool:
     """Whether the perfect-information interception meets the fly with the arm leaving no
     sooner than the default sensor's first plan could take effect."""
-    sensor = Sensor()
-    first = sensor.latency + MIN_OBSERVATIONS / sensor.rate + PLANNING_BUDGET
+    first = first_plan_effect(Sensor())
     try:
         Interception(planner).intercept(scenario, scenario.impact, earliest_start=first)
     except (InvalidScenarioError, UnreachableError):
