@@ -29,6 +29,7 @@ find_package(nanobind CONFIG REQUIRED)
 
 nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp
                     cpp/kinematics.cpp cpp/kinematics_module.cpp cpp/hit_velocities.cpp
+                    cpp/tip_acceleration.cpp
                     cpp/distances.cpp cpp/distances_module.cpp
                     cpp/trajectories.cpp cpp/trajectory_bindings.cpp
                     cpp/clearance.cpp cpp/clearance_bindings.cpp

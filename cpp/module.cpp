@@ -30,6 +30,7 @@
 #include "stretch_bindings.hpp"
 #include "time_bounds.hpp"
 #include "time_scaling_bindings.hpp"
+#include "tip_acceleration.hpp"
 #include "tracking_bindings.hpp"
 #include "trajectories.hpp"
 
@@ -45,6 +46,22 @@ using Vector = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::
 
 Eigen::VectorXd vector_of(const Vector& array) {
   return Eigen::Map<const Eigen::VectorXd>(array.data(), static_cast<Eigen::Index>(array.size()));
+}
+
+// A new NumPy array owning a row-major copy of an Eigen matrix: (rows,) for a column
+// vector when `vector`, else (rows, cols).
+template <typename M>
+nb::ndarray<nb::numpy, double> numpy_of(const M& m, bool vector = false) {
+  const auto rows = static_cast<std::size_t>(m.rows()), cols = static_cast<std::size_t>(m.cols());
+  auto* data = new double[rows * cols];
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (std::size_t c = 0; c < cols; ++c) {
+      data[r * cols + c] = m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c));
+    }
+  }
+  nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+  const std::size_t shape[2] = {rows, cols};
+  return nb::ndarray<nb::numpy, double>(data, vector ? 1 : 2, shape, owner);
 }
 
 // The row count of three (n, nv) batches, which must agree.
@@ -182,6 +199,50 @@ NB_MODULE(_flyswatter_core, m) {
           nb::arg("q"), nb::arg("v"), nb::arg("a"),
           "(ratio, sample, joint): the largest |tau_i| / limit_i over the batch and where "
           "(the first such sample; (0.0, -1, -1) for an empty batch).");
+  nb::class_<flyswatter::TipAcceleration>(
+      m, "TipAcceleration",
+      "The swatter tip's acceleration terms and the hit's braking acceleration, on the model "
+      "of an InverseDynamics with the tip frame added.")
+      .def(
+          "__init__",
+          [](flyswatter::TipAcceleration* self, const InverseDynamics& dynamics, int parent,
+             const Vector& placement) {
+            if (placement.size() != 12) {
+              throw std::invalid_argument("placement must be 12 values: R row by row, then p");
+            }
+            const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> R(
+                placement.data());
+            const Eigen::Map<const Eigen::Vector3d> p(placement.data() + 9);
+            new (self) flyswatter::TipAcceleration(dynamics, parent,
+                                                   pinocchio::SE3(Eigen::Matrix3d(R), p));
+          },
+          nb::arg("dynamics"), nb::arg("parent"), nb::arg("placement"),
+          "The tip fixed to joint `parent` at `placement` (12: its rotation row by row, then "
+          "its translation, in the joint's frame).")
+      .def(
+          "terms",
+          [](flyswatter::TipAcceleration& self, const Vector& q, const Vector& qd) {
+            const flyswatter::TipTerms t = self.terms(vector_of(q), vector_of(qd));
+            return std::make_tuple(numpy_of(t.rotation), numpy_of(t.jacobian),
+                                   numpy_of(t.linear, true), numpy_of(t.angular, true));
+          },
+          nb::arg("q"), nb::arg("qd"),
+          "(R_world_tip, J_tip (6, nv) LOCAL_WORLD_ALIGNED, bias linear, bias angular): the "
+          "tip's classical acceleration is J_tip qdd + [linear; angular].")
+      .def(
+          "hit_acceleration",
+          [](flyswatter::TipAcceleration& self, const Vector& q, const Vector& qd,
+             const Vector& tip, const Vector& limits, double margin) {
+            if (tip.size() != 3) throw std::invalid_argument("tip must be a 3-vector");
+            return numpy_of(self.hit_acceleration(vector_of(q), vector_of(qd),
+                                                  Eigen::Map<const Eigen::Vector3d>(tip.data()),
+                                                  vector_of(limits), margin),
+                            true);
+          },
+          nb::arg("q"), nb::arg("qd"), nb::arg("tip"), nb::arg("limits"), nb::arg("margin"),
+          "(nv,): the minimum-norm joint accelerations (numpy.linalg.pinv's) giving the tip "
+          "the acceleration `tip` (3, world) with no tilt or roll acceleration, scaled by "
+          "margin / r when their largest ratio r to `limits` is above `margin`.");
   // after InverseDynamics, which their constructors take
   flyswatter::bind_time_scaling(m);
   flyswatter::bind_separation(m);

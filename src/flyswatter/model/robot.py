@@ -16,6 +16,7 @@ import functools
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import coal
 import numpy as np
@@ -23,7 +24,7 @@ import pinocchio as pin
 
 from flyswatter.config import JOINT_NAMES, UR10, WORLD, WorldConfig
 from flyswatter.errors import FlyswatterError
-from flyswatter.model.dynamics import InverseDynamics
+from flyswatter.model.dynamics import InverseDynamics, _compiled_core, doubles
 
 UR10_URDF = "robots/ur_description/urdf/ur10_robot.urdf"
 ERD_SHARE_NAME = "example-robot-data"
@@ -187,6 +188,19 @@ class SwatterRobot:
     def dynamics(self) -> InverseDynamics:
         """The motors' inverse dynamics of batches, in the compiled core (same model)."""
         return InverseDynamics(self.model, _DAMPING, UR10.torque)
+
+    @functools.cached_property
+    def tip_accelerations(self) -> Any:
+        """The compiled core's ``TipAcceleration`` of this model.
+
+        The tip's acceleration terms and the hit's braking acceleration, on
+        :attr:`dynamics`'s model with the tip frame added.
+        """
+        frame = self.model.frames[self.tip_frame_id]
+        placement = np.concatenate([frame.placement.rotation.ravel(), frame.placement.translation])
+        return _compiled_core().TipAcceleration(
+            self.dynamics._core, int(frame.parentJoint), doubles(placement)
+        )
 
     def tip_placement(self, q: np.ndarray) -> pin.SE3:
         """T_world_tip at q."""

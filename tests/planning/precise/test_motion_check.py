@@ -500,7 +500,8 @@ def test_a_hit_state_just_past_the_speed_limits_has_no_approach(planner):
 )
 def test_a_hit_without_a_trajectory_is_refused_with_that_reason(part, failure):
     """When Ruckig finds no approach (or no brake and return) for any hit, the refusal
-    counts every candidate under that reason."""
+    counts every candidate whose hit pose passes its own checks under that reason (the
+    others under the hit pose's failure: they are never timed)."""
     planner = PrecisePlanner()
 
     def no_trajectory(*args, **kwargs):
@@ -510,7 +511,9 @@ def test_a_hit_without_a_trajectory_is_refused_with_that_reason(part, failure):
     with pytest.raises(UnreachableError) as refusal:
         planner.plan(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)))
     failures = refusal.value.numbers["failures"]
-    assert list(failures) == [failure] and failures[failure] == refusal.value.numbers["tried"]
+    at_contact = {CheckFailure.GROUND_AT_CONTACT, CheckFailure.SELF_AT_CONTACT}
+    assert failures[failure] > 0 and set(failures) - {failure} <= at_contact
+    assert sum(failures.values()) == refusal.value.numbers["tried"]
     assert str(failure) in str(refusal.value)
 
 

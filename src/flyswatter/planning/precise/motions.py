@@ -24,13 +24,9 @@ import numpy as np
 
 from flyswatter.config import UR10, PreciseConfig
 from flyswatter.model import ur_inverse
+from flyswatter.model.dynamics import doubles
 from flyswatter.model.geometry import T_TIP_TOOL0
-from flyswatter.model.robot import (
-    SwatterRobot,
-    adjusted_angular_velocity,
-    adjusted_jacobian,
-    rotation_exp,
-)
+from flyswatter.model.robot import SwatterRobot, rotation_exp
 from flyswatter.planning.precise.candidates import Candidate
 from flyswatter.planning.precise.hit_states import unwrap_towards
 from flyswatter.safety.interval_proof import Motion
@@ -93,6 +89,7 @@ class HitMotions:
         self.robot, self.config, self.limits = robot, config, limits
         self.lower = np.asarray(UR10.position_lower)
         self.upper = np.asarray(UR10.position_upper)
+        self._acceleration = doubles(limits.acceleration)
 
     def hit_acceleration(self, candidate: Candidate, gravity: float) -> np.ndarray:
         """Joint accelerations at the hit [rad/s^2] that make the plate fall behind the ball.
@@ -100,20 +97,18 @@ class HitMotions:
         The tip's linear acceleration is the ball's (gravity) minus
         ``separation_acceleration`` along the normal, with no tilt/roll
         acceleration: the five hit tasks once more, at the acceleration level,
-        ``J5 qdd = a5 - J5dot qd`` (min-norm), scaled into the acceleration limits.
+        ``J5 qdd = a5 - J5dot qd`` (min-norm), scaled into the acceleration limits;
+        in the compiled core (``TipAcceleration.hit_acceleration``; the NumPy form is
+        ``tests/reference/hit_accelerations.py``).
         """
-        R, J, bias_linear, bias_angular = self.robot.tip_acceleration_terms(
-            candidate.q, candidate.qd
-        )
-        J5 = adjusted_jacobian(R, J)
         normal = candidate.ballistic.direction
         # a ball thrown downwards gains speed along the normal: the plate brakes the more
         separation = self.config.separation_acceleration + max(0.0, gravity * normal[2])
         a_tip = np.array([0.0, 0.0, gravity]) - separation * normal
-        a5 = np.concatenate([a_tip - bias_linear, -adjusted_angular_velocity(R, bias_angular)])
-        qdd = np.linalg.pinv(J5) @ a5
-        ratio = float(np.max(np.abs(qdd) / self.limits.acceleration))
-        return qdd / ratio * ACCELERATION_MARGIN if ratio > ACCELERATION_MARGIN else qdd
+        return self.robot.tip_accelerations.hit_acceleration(
+            doubles(candidate.q), doubles(candidate.qd), doubles(a_tip), self._acceleration,
+            ACCELERATION_MARGIN,
+        )  # fmt: skip
 
     def approach(
         self,

@@ -201,7 +201,10 @@ class PrecisePlanner(Planner):
         whatever its final acceleration (Ruckig's jerk-limited ones included).
         So the first candidate that passes is the soonest feasible hit of the
         grid. A candidate whose direct approach is too low is put back through
-        the pre-hit pose, at its later time, where the grid allows it.
+        the pre-hit pose, at its later time, where the grid allows it. A candidate
+        whose hit pose fails its own checks (the ground, the base and itself at contact,
+        :meth:`MotionCheck.hit_pose`) fails every motion to it: it is counted as checked
+        when it leaves ``pending``, and never timed.
 
         The search stops at its first motion whose arm or handle comes too near the
         waiting ball if the ball is already within its margin of them at the start pose
@@ -247,6 +250,17 @@ class PrecisePlanner(Planner):
                 continue
             if pending and (not computed or untimed < computed[0][0]):
                 _, k = heapq.heappop(pending)
+                # the hit pose's own checks first: they need no motion, and a pose that
+                # fails them fails every motion to it (counted as that motion's check)
+                at_hit = self.checker.hit_pose(stream[k].q)
+                if at_hit is not None and at_hit.failure is not None:
+                    checked += 1
+                    low = at_hit.min_ground
+                    if at_hit.lowest and (deepest is None or low > deepest.min_ground):
+                        deepest = at_hit
+                    kinds[at_hit.failure] += 1
+                    failures[failure_label(str(at_hit.failure), False)] += 1
+                    continue
                 try:
                     direct, qdd_hit = motions.approach(q_start, stream[k], scenario.gravity, start)
                 except TrajectoryError:
