@@ -28,6 +28,14 @@ the segment itself, exactly, as soon as the sensor could first have it:
 plans, 2 s) for the reference and the bound alike: a longer one lets a fly fly more
 segments before the arm must meet it.
 
+``--ready S`` [s] asks what an arm kept ready near the fly could meet: each segment's
+plan starts at rest at a ready pose instead of the start pose. The ready pose is the
+hit pose of the plan for the fly held still where it is when that plan could take
+effect, moved back along that hit's joint velocity by S seconds (q - S qd: the plate
+that far behind the hit, on its swing). How the arm gets there, following the fly,
+is not planned: this bounds the design, it does not build it. A segment whose fly
+position has no plan, or whose ready pose is outside the joint ranges, is not met.
+
 Continuations (replanning once the arm moves) can shift a committed contact by at
 most ``CONTINUATION_DELAY`` and are left out: the bound is for the first
 committed plan's contact. Prints, per detection time, the flies met by one plan
@@ -43,6 +51,7 @@ import numpy as np
 
 from flyswatter.errors import InvalidScenarioError, UnreachableError
 from flyswatter.flight.sensor import Sensor
+from flyswatter.model.scenario import Scenario
 from flyswatter.planning.precise import intercept
 from flyswatter.planning.precise.intercept import Interception
 from flyswatter.planning.precise.replanning import PLANNING_BUDGET
@@ -69,9 +78,23 @@ def segments(motion, horizon: float) -> list[tuple[float, float]]:
     ]
 
 
+def ready_pose(planner, scenario, at: float, back: float) -> np.ndarray | None:
+    """``--ready``'s pose: the hit pose for the fly held still where it is at ``at`` [s],
+    moved back by ``back`` [s] along the hit's joint velocity; None if there is none."""
+    position = scenario.motion.state(at)[0]
+    try:
+        plan = planner.plan(Scenario(tuple(position), scenario.basket))
+    except (InvalidScenarioError, UnreachableError):
+        return None
+    q = plan.hit.q - back * plan.hit.qd
+    if np.any(q < planner.lower) or np.any(q > planner.upper):
+        return None
+    return q
+
+
 def one_fly(job: tuple) -> tuple[bool, dict[float, bool], list[float]]:
     """(interceptable, {detection: met by one plan}, the flight's segment durations [s])."""
-    scenario, detections, horizon = job
+    scenario, detections, horizon, ready = job
     intercept.HORIZON = horizon  # this process's interception plans up to it
     planner = _planner()
     interception = Interception(planner)
@@ -82,9 +105,22 @@ def one_fly(job: tuple) -> tuple[bool, dict[float, bool], list[float]]:
     durations = [end - start for start, end in spans]
     try:
         interception.intercept(scenario, law)
-        interceptable = True
     except (InvalidScenarioError, UnreachableError):
         return False, dict.fromkeys(detections, False), durations
+    return True, _met(planner, scenario, spans, detections, first, horizon, ready), durations
+
+
+def _met(planner, scenario, spans, detections, first, horizon, ready) -> dict[float, bool]:
+    """{detection: whether one plan from a segment's exact line meets the fly on it}.
+
+    With ``ready`` [s], each segment's plan starts at rest at its own ready pose
+    (:func:`ready_pose` at the time the plan takes effect): the arm kept ready has
+    followed the fly until then.
+    """
+    interception = Interception(planner)
+    law = scenario.impact
+    sensor = Sensor()
+    home = planner.start_configuration
     met = {}
     for detection in detections:
         met[detection] = False
@@ -93,14 +129,21 @@ def one_fly(job: tuple) -> tuple[bool, dict[float, bool], list[float]]:
             earliest = max(earliest, first)
             if earliest >= min(end, horizon):
                 continue
+            if ready is not None:
+                q_ready = ready_pose(planner, scenario, earliest, ready)
+                if q_ready is None:
+                    continue
+                planner.start_configuration = lambda _scenario, q=q_ready: q
             try:
                 plan, _ = interception.intercept(scenario, law, earliest_start=earliest)
             except (InvalidScenarioError, UnreachableError):
                 continue
+            finally:
+                planner.start_configuration = home
             if plan.contact_time <= end:
                 met[detection] = True
                 break
-    return interceptable, met, durations
+    return met
 
 
 def main() -> None:
@@ -111,18 +154,21 @@ def main() -> None:
     parser.add_argument("--detection", default="0,0.05,0.1")
     parser.add_argument("--horizon", type=float, default=intercept.HORIZON)
     parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--ready", type=float, default=None)
     args = parser.parse_args()
     detections = [float(d) for d in args.detection.split(",")]
     scenarios = flies(0, 0, 0.3, args.seed, levy=args.n, levy_speed=args.speed)
-    jobs = [(scenario, detections, args.horizon) for scenario in scenarios]
+    jobs = [(scenario, detections, args.horizon, args.ready) for scenario in scenarios]
     if args.jobs > 1:
         with ProcessPoolExecutor(args.jobs) as pool:
             rows = list(pool.map(one_fly, jobs))
     else:
         rows = [one_fly(job) for job in jobs]
     interceptable = [row for row in rows if row[0]]
+    ready = "" if args.ready is None else f", from a ready pose {args.ready:g} s back"
     print(f"levy flies at {args.speed:g} m/s, seed {args.seed}: {len(rows)} flies, "
-          f"{len(interceptable)} interceptable (contact within {args.horizon:g} s)")  # fmt: skip
+          f"{len(interceptable)} interceptable (contact within {args.horizon:g} s)"
+          f"{ready}")  # fmt: skip
     print("| detection [s] | met by one plan | of the interceptable |")
     print("| --- | --- | --- |")
     for detection in detections:

@@ -219,3 +219,14 @@ def test_levy_one_shot_bounds_the_flies_one_plan_can_meet():
     assert len(rows) == 2
     assert all(0 <= int(row[2]) <= interceptable for row in rows)
     assert "segments starting within 2 s:" in out
+
+
+def test_levy_one_shot_bounds_an_arm_kept_ready_too():
+    """With --ready each segment's plan starts from its own ready pose near the fly; the
+    table says so and counts no more flies than are interceptable."""
+    out = run("levy_one_shot.py", "--n", "2", "--speed", "0.3", "--detection", "0",
+              "--ready", "0.05")  # fmt: skip
+    assert "from a ready pose 0.05 s back" in out
+    interceptable = int(out.split(" flies, ")[1].split(" interceptable")[0])
+    row = next(line.split("|") for line in out.splitlines() if line.startswith("| 0 |"))
+    assert 0 <= int(row[2]) <= interceptable
