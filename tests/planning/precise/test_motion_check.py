@@ -499,9 +499,9 @@ def test_a_hit_state_just_past_the_speed_limits_has_no_approach(planner):
     [("approach", CheckFailure.NO_APPROACH), ("motion", CheckFailure.NO_BRAKE_OR_RETURN)],
 )
 def test_a_hit_without_a_trajectory_is_refused_with_that_reason(part, failure):
-    """When Ruckig finds no approach (or no brake and return) for any hit, the refusal
-    counts every candidate whose hit pose passes its own checks under that reason (the
-    others under the hit pose's failure: they are never timed)."""
+    """When Ruckig finds no approach for any hit, the refusal counts every candidate
+    under that reason; when it finds no brake and return, every candidate whose hit pose
+    passes its own checks (the others fail at the pose, before their brake is computed)."""
     planner = PrecisePlanner()
 
     def no_trajectory(*args, **kwargs):

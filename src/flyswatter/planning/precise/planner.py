@@ -201,10 +201,10 @@ class PrecisePlanner(Planner):
         whatever its final acceleration (Ruckig's jerk-limited ones included).
         So the first candidate that passes is the soonest feasible hit of the
         grid. A candidate whose direct approach is too low is put back through
-        the pre-hit pose, at its later time, where the grid allows it. A candidate
-        whose hit pose fails its own checks (the ground, the base and itself at contact,
-        :meth:`MotionCheck.hit_pose`) fails every motion to it: it is counted as checked
-        when it leaves ``pending``, and never timed.
+        the pre-hit pose, at its later time, where the grid allows it. A checked
+        candidate's hit pose is checked first (the ground, the base and itself at
+        contact, :meth:`MotionCheck.hit_pose`): a pose that fails fails every motion to
+        it, whose brake and return are then never computed.
 
         The search stops at its first motion whose arm or handle comes too near the
         waiting ball if the ball is already within its margin of them at the start pose
@@ -250,17 +250,6 @@ class PrecisePlanner(Planner):
                 continue
             if pending and (not computed or untimed < computed[0][0]):
                 _, k = heapq.heappop(pending)
-                # the hit pose's own checks first: they need no motion, and a pose that
-                # fails them fails every motion to it (counted as that motion's check)
-                at_hit = self.checker.hit_pose(stream[k].q)
-                if at_hit is not None and at_hit.failure is not None:
-                    checked += 1
-                    low = at_hit.min_ground
-                    if at_hit.lowest and (deepest is None or low > deepest.min_ground):
-                        deepest = at_hit
-                    kinds[at_hit.failure] += 1
-                    failures[failure_label(str(at_hit.failure), False)] += 1
-                    continue
                 try:
                     direct, qdd_hit = motions.approach(q_start, stream[k], scenario.gravity, start)
                 except TrajectoryError:
@@ -274,13 +263,19 @@ class PrecisePlanner(Planner):
             _, k, approach, qdd_hit, via_pre_hit = heapq.heappop(computed)
             candidate = stream[k]
             checked += 1
-            try:
-                motion = motions.motion(q_start, candidate, approach, qdd_hit)
-            except TrajectoryError:
-                failures[CheckFailure.NO_BRAKE_OR_RETURN] += 1
-                kinds[CheckFailure.NO_BRAKE_OR_RETURN] += 1
-                continue
-            verdict = self.check(scenario, candidate, motion)
+            # the hit pose's own checks first: a pose that fails them fails every motion to
+            # it, which then needs no brake, return or proof
+            at_hit = self.checker.hit_pose(candidate.q)
+            if at_hit is not None:
+                verdict = at_hit
+            else:
+                try:
+                    motion = motions.motion(q_start, candidate, approach, qdd_hit)
+                except TrajectoryError:
+                    failures[CheckFailure.NO_BRAKE_OR_RETURN] += 1
+                    kinds[CheckFailure.NO_BRAKE_OR_RETURN] += 1
+                    continue
+                verdict = self.check(scenario, candidate, motion)
             if verdict.failure is None:
                 ruckig_contact = motion.approach.duration
                 if start is None:
@@ -303,7 +298,7 @@ class PrecisePlanner(Planner):
                 failure += " (and no usable pre-hit pose)"
             failures[failure_label(failure, via_pre_hit)] += 1
             if verdict.failure in (CheckFailure.ARM_EARLY, CheckFailure.ARM_NEAR) and not (
-                start_tested or moving
+                start_tested or moving or at_hit is not None
             ):
                 # the same answer for every motion of the search: they all start there
                 start_tested = True
