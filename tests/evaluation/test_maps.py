@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import csv
 import itertools
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +17,7 @@ from flyswatter.evaluation.sweep import sweep_scenarios
 from flyswatter.evaluation.sweep_summary import MAP_FILES, summary, sweep_row
 from flyswatter.model.geometry import SHOULDER, hit_reach
 from flyswatter.model.scenario import ImpactModel
+from helpers.scripts import run_code
 
 BASKET = (2.0, 1.0, 0.0)  # [m]: inside the top view
 FAR_BASKET = (6.0, -3.0, 0.0)  # [m]: beyond the top view, drawn as an arrow
@@ -137,8 +136,8 @@ def test_maps_module_never_imports_pyplot():
     """The maps draw on the Agg canvas: importing the module loads no pyplot (no GUI state)."""
     matplotlib_or_skip()
     code = "import flyswatter.evaluation.maps, sys; print('matplotlib.pyplot' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    out = run_code(code)
+    assert out.strip() == "False"
 
 
 # --- what the maps draw for scale ------------------------------------------------------

@@ -28,6 +28,7 @@ from flyswatter.flight.estimators import (
 from flyswatter.flight.levy import SPEED_TIERS
 from flyswatter.flight.motions import make_motion
 from flyswatter.flight.sensor import Observations, Sensor
+from helpers.scripts import run_code
 
 AHEAD = 0.3  # [s]: the prediction's horizon from the time it is made
 WINDOW = 1.0  # [s] observed before a prediction
@@ -310,9 +311,6 @@ def test_estimators_refuse_what_they_cannot_use():
 def test_filterpy_loads_with_the_first_filter_not_with_the_package():
     """A hovering fly's run needs no filter: the command line and the simulation import no
     filterpy (nor the scipy.stats it imports); an estimator's first observation does."""
-    import subprocess
-    import sys
-
     code = (
         "import sys, flyswatter.cli.__main__, flyswatter.simulation.system\n"
         "loaded = [m in sys.modules for m in ('filterpy', 'scipy.stats')]\n"
@@ -322,5 +320,5 @@ def test_filterpy_loads_with_the_first_filter_not_with_the_package():
         "estimator.update(0.0, np.array([0.5, 0.0, 0.5]))\n"
         "print(loaded, 'filterpy' in sys.modules)"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[False, False] True"
+    out = run_code(code)
+    assert out.strip() == "[False, False] True"

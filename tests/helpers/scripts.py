@@ -1,4 +1,5 @@
-"""Shared by the smoke tests of bench/ and examples/: run a script, return its output."""
+"""Shared by the smoke tests of bench/ and examples/ and the fresh-interpreter tests: run a
+script or a snippet, return its output."""
 
 from __future__ import annotations
 
@@ -14,6 +15,18 @@ def run_script(path: str, *args: str) -> str:
     """stdout of ``python ROOT/path args``; fails the test if the script fails."""
     done = subprocess.run(
         [sys.executable, str(ROOT / path), *args],
+        capture_output=True,
+        text=True,
+        timeout=SCRIPT_TIMEOUT,
+        check=True,
+    )
+    return done.stdout
+
+
+def run_code(code: str) -> str:
+    """stdout of ``python -c code`` in a fresh interpreter; fails the test if it fails."""
+    done = subprocess.run(
+        [sys.executable, "-c", code],
         capture_output=True,
         text=True,
         timeout=SCRIPT_TIMEOUT,

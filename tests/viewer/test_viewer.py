@@ -7,7 +7,6 @@ import math
 import re
 import signal
 import subprocess
-import sys
 import threading
 from pathlib import Path
 
@@ -26,6 +25,7 @@ pytest.importorskip("viser", reason="the viewer extra (viser) is not installed")
 from flyswatter.viewer import playback, plots, replay, scene
 from flyswatter.viewer.app import DEFAULT_BASKET, DEFAULT_FLY, ViewerApp
 from flyswatter.viewer.server import DEFAULT_HOST, serve, start
+from helpers.scripts import run_code
 
 FLY = (0.63, 0.63, 0.63)  # [m]: a report case that seed mode lands
 BASKET = (3.0, -2.0, 0.0)  # [m]
@@ -154,8 +154,8 @@ def test_plots_render_as_nonblank_images(seed_result: EpisodeResult):
 def test_plots_do_not_load_pyplot():
     """The plots use matplotlib's Agg canvas directly, never pyplot's global state."""
     code = "import flyswatter.viewer.plots, sys; print('matplotlib.pyplot' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
+    out = run_code(code)
+    assert out.strip() == "False"
 
 
 # -- scene --------------------------------------------------------------------
@@ -474,8 +474,8 @@ def test_core_and_viewer_package_import_neither_viser_nor_matplotlib():
         "flyswatter.physics.kinematic, "
         "flyswatter.viewer; print(sorted(m for m in ('viser', 'matplotlib') if m in sys.modules))"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
+    out = run_code(code)
+    assert out.strip() == "[]"
 
 
 def test_robot_meshes_load_without_pycollada(monkeypatch: pytest.MonkeyPatch):

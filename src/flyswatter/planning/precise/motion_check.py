@@ -86,7 +86,6 @@ EXACT_CLEARANCE_BELOW = 0.10  # [m]: meshes higher than this are bounded by thei
 SEPARATION_WINDOW = 0.04
 HOLD_PERIOD = 0.05  # [s], first sampling of the arm at rest while the ball still flies
 ANCHOR_STRIDE = 8  # samples between exact distances of a close pair (self-collision)
-HIT_VERDICTS_KEPT = 4096  # hit poses' verdicts kept (all forgotten when full)
 ACCELERATION_SLACK = 1e-6  # relative: Ruckig's accelerations may exceed the limit by rounding
 _FAR = 1e3  # [m]: a clearance that does not apply at a sample (the ball not yet flying)
 
@@ -150,8 +149,8 @@ class MotionCheck:
             plate=self.plate,
             anchor_stride=ANCHOR_STRIDE,
         )
-        # the hit poses' verdicts (hit_pose), by the pose's bytes and the margins
-        self._hit_verdicts: dict[tuple, CheckResult | None] = {}
+        # the last hit pose's verdict (hit_pose), by the pose's bytes and the margins
+        self._last_hit: tuple[tuple, CheckResult | None] | None = None
         self._last_speed: tuple[tuple[bytes, bytes], float] | None = None  # by the hit state
         self.separation = SeparationProof(
             robot,
@@ -286,17 +285,16 @@ class MotionCheck:
         """The hit pose's own checks: clear of the ground, the base and itself at contact.
 
         None if it passes, else the failed check's result. The verdict depends on the pose
-        alone, so the poses' verdicts are kept (up to ``HIT_VERDICTS_KEPT`` of them): the
-        planner checks a candidate's hit pose before it times an approach to it, and the
-        motion's check, a passing motion's re-timed approach and an approach put back
-        through its pre-hit pose end at the same hit pose, which is not measured again.
+        alone, so the last pose's is kept: a passing motion's re-timed approach and an
+        approach put back through its pre-hit pose end at the same hit pose, which is not
+        measured again.
         """
         cfg = self.config
         margins = cfg.margins
         pose = np.asarray(q_hit, float).tobytes()
         key = (pose, margins.ground, margins.base, margins.self_distance)
-        if key in self._hit_verdicts:
-            return self._hit_verdicts[key]
+        if self._last_hit is not None and self._last_hit[0] == key:
+            return self._last_hit[1]
         # placed once: the clearances and the self-distance read the same placements
         links, placements = self.bodies.placements_at(np.asarray(q_hit, float)[None])
         at_hit = self._clearance_of(links)
@@ -312,9 +310,7 @@ class MotionCheck:
             verdict = CheckResult(
                 CheckFailure.SELF_AT_CONTACT, min_ground=at_hit.ground, min_base=at_hit.base
             )
-        if len(self._hit_verdicts) >= HIT_VERDICTS_KEPT:
-            self._hit_verdicts.clear()
-        self._hit_verdicts[key] = verdict
+        self._last_hit = (key, verdict)
         return verdict
 
     def plate_normal_speed(self, q_hit: np.ndarray, qd_hit: np.ndarray) -> float:

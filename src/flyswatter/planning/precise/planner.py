@@ -298,7 +298,7 @@ class PrecisePlanner(Planner):
                 failure += " (and no usable pre-hit pose)"
             failures[failure_label(failure, via_pre_hit)] += 1
             if verdict.failure in (CheckFailure.ARM_EARLY, CheckFailure.ARM_NEAR) and not (
-                start_tested or moving or at_hit is not None
+                start_tested or moving
             ):
                 # the same answer for every motion of the search: they all start there
                 start_tested = True
