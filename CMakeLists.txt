@@ -27,6 +27,54 @@ execute_process(
   OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 find_package(nanobind CONFIG REQUIRED)
 
+# Ruckig's C++ sources (MIT licence), from its release on PyPI (the tests compare the core
+# with that release's Python wheel, which ships headers but no library to link).
+# pip fetches the archive (the package index is where this project's dependencies come
+# from), its SHA-256 is checked, and its library sources are compiled into the core,
+# without the cloud client.
+set(RUCKIG_VERSION 0.19.4)
+set(RUCKIG_SHA256 71d003bf0ff9aa0031d4520b0290a5ffa6458149f5afce8be3ed6d6fba49ea64)
+set(RUCKIG_ARCHIVE "${CMAKE_BINARY_DIR}/ruckig-${RUCKIG_VERSION}.tar.gz")
+if(NOT EXISTS "${RUCKIG_ARCHIVE}")
+  execute_process(
+    COMMAND "${Python_EXECUTABLE}" -m pip download --quiet --no-deps --no-build-isolation
+            --no-binary ruckig "ruckig==${RUCKIG_VERSION}" --dest "${CMAKE_BINARY_DIR}"
+    COMMAND_ERROR_IS_FATAL ANY)
+endif()
+file(SHA256 "${RUCKIG_ARCHIVE}" RUCKIG_ARCHIVE_SHA256)
+if(NOT RUCKIG_ARCHIVE_SHA256 STREQUAL RUCKIG_SHA256)
+  file(REMOVE "${RUCKIG_ARCHIVE}")
+  message(FATAL_ERROR "ruckig-${RUCKIG_VERSION}.tar.gz: SHA-256 ${RUCKIG_ARCHIVE_SHA256}, "
+                      "expected ${RUCKIG_SHA256}")
+endif()
+set(RUCKIG_SOURCE_DIR "${CMAKE_BINARY_DIR}/ruckig-${RUCKIG_VERSION}")
+if(NOT EXISTS "${RUCKIG_SOURCE_DIR}/include/ruckig/ruckig.hpp")
+  file(ARCHIVE_EXTRACT INPUT "${RUCKIG_ARCHIVE}" DESTINATION "${CMAKE_BINARY_DIR}")
+endif()
+# Ruckig is C++20; the calls into it (cpp/ruckig_motion.cpp) are compiled with it, apart
+# from the rest of the core, and reached through a header that includes none of Ruckig's
+add_library(flyswatter_ruckig OBJECT
+            cpp/ruckig_motion.cpp
+            ${RUCKIG_SOURCE_DIR}/src/ruckig/brake.cpp
+            ${RUCKIG_SOURCE_DIR}/src/ruckig/position_first_step1.cpp
+            ${RUCKIG_SOURCE_DIR}/src/ruckig/position_first_step2.cpp
+            ${RUCKIG_SOURCE_DIR}/src/ruckig/position_second_step1.cpp
+            ${RUCKIG_SOURCE_DIR}/src/ruckig/position_second_step2.cpp
+            ${RUCKIG_SOURCE_DIR}/src/ruckig/position_third_step1.cpp
+            ${RUCKIG_SOURCE_DIR}/src/ruckig/position_third_step2.cpp
+            ${RUCKIG_SOURCE_DIR}/src/ruckig/velocity_second_step1.cpp
+            ${RUCKIG_SOURCE_DIR}/src/ruckig/velocity_second_step2.cpp
+            ${RUCKIG_SOURCE_DIR}/src/ruckig/velocity_third_step1.cpp
+            ${RUCKIG_SOURCE_DIR}/src/ruckig/velocity_third_step2.cpp)
+target_compile_features(flyswatter_ruckig PRIVATE cxx_std_20)
+target_include_directories(flyswatter_ruckig SYSTEM PRIVATE "${RUCKIG_SOURCE_DIR}/include")
+set_target_properties(flyswatter_ruckig PROPERTIES POSITION_INDEPENDENT_CODE ON
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(flyswatter_ruckig PRIVATE -ffp-contract=off)
+endif()
+target_compile_options(flyswatter_ruckig PRIVATE $<$<CONFIG:Release>:-O3>)
+
 nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp
                     cpp/kinematics.cpp cpp/kinematics_module.cpp cpp/hit_velocities.cpp
                     cpp/tip_acceleration.cpp
@@ -43,7 +91,8 @@ nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp
                     cpp/stretch.cpp cpp/stretch_bindings.cpp
                     cpp/filter_check.cpp cpp/filter_check_bindings.cpp
                     cpp/servo.cpp cpp/mujoco_periods.cpp cpp/mujoco_stretch.cpp
-                    cpp/mujoco_bindings.cpp)
+                    cpp/mujoco_bindings.cpp cpp/ruckig_bindings.cpp
+                    $<TARGET_OBJECTS:flyswatter_ruckig>)
 target_compile_features(_flyswatter_core PRIVATE cxx_std_17)
 # the core computes with NumPy's roundings, operation by operation: no fused multiply-add
 # (which x86-64's baseline lacks, but other targets contract into)

@@ -26,6 +26,7 @@
 #include "motion_check.hpp"
 #include "mujoco_bindings.hpp"
 #include "proof.hpp"
+#include "ruckig_bindings.hpp"
 #include "separation_bindings.hpp"
 #include "stretch_bindings.hpp"
 #include "time_bounds.hpp"
@@ -86,6 +87,7 @@ NB_MODULE(_flyswatter_core, m) {
   flyswatter::bind_kinematics(m);
   flyswatter::bind_distances(m);
   flyswatter::bind_trajectories(m);
+  flyswatter::bind_ruckig(m);  // after RuckigPhases, a motion's phases
   flyswatter::bind_clearance(m);
   flyswatter::bind_proof(m);
   flyswatter::bind_tracking(m);

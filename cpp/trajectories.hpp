@@ -59,6 +59,8 @@ class RuckigPhases final : public Trajectory {
   // inside a phase (qd is quadratic in a phase of constant jerk).
   std::vector<std::pair<double, double>> position_extrema(double start, double end) const;
 
+  const PhaseTable& table() const { return table_; }
+
  private:
   PhaseTable table_;
 };

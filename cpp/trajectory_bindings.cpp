@@ -128,6 +128,32 @@ void bind_trajectories(nb::module_& m) {
           "state (p, v, a) at each phase's start, the end state last, and the phases' jerks "
           "(0 last), (dofs, 8) each; the brake's durations (dofs,), its two phases' start "
           "times and (p, v, a, j), (dofs, 2) each; Ruckig's duration [s].")
+      .def_prop_ro(
+          "table",
+          [](const RuckigPhases& self) {
+            const PhaseTable& t = self.table();
+            const auto d = static_cast<std::size_t>(self.dofs());
+            nb::dict rows;
+            const std::pair<const char*, const std::vector<double>*> named[] = {
+                {"starts", &t.starts},       {"p", &t.p},
+                {"v", &t.v},                 {"a", &t.a},
+                {"j", &t.j},                 {"brake", &t.brake},
+                {"brake_starts", &t.brake_starts}, {"brake_p", &t.brake_p},
+                {"brake_v", &t.brake_v},     {"brake_a", &t.brake_a},
+                {"brake_j", &t.brake_j}};
+            for (const auto& [name, values] : named) {
+              if (values == &t.brake) {  // (dofs,)
+                rows[name] = owned_vector(*values);
+                continue;
+              }
+              double* out;
+              Owned array = owned(d, values->size() / d, &out);
+              std::copy(values->begin(), values->end(), out);
+              rows[name] = array;
+            }
+            return rows;
+          },
+          "The phase table, by the constructor's argument names (a new array each).")
       .def("position_extrema", &RuckigPhases::position_extrema, nb::arg("start"),
            nb::arg("end"),
            "Per joint, the exact (min, max) position over [max(0, start), min(end, "

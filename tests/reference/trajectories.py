@@ -18,8 +18,9 @@ import numpy as np
 from flyswatter.safety.interval_proof import Timeline, acceleration_bound
 from flyswatter.trajectories import path_timing
 from flyswatter.trajectories.path_timing import AccelerationSpline, PathTiming, TrajectoryTail
-from flyswatter.trajectories.ruckig_motion import RuckigTrajectory, _PhaseTable
+from flyswatter.trajectories.ruckig_motion import RuckigTrajectory
 from flyswatter.trajectories.trajectory import ChainedTrajectory
+from reference.ruckig_motion import _PhaseTable
 
 State = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -30,7 +31,7 @@ _TABLES: weakref.WeakKeyDictionary[RuckigTrajectory, _PhaseTable] = weakref.Weak
 def phase_table(trajectory: RuckigTrajectory) -> _PhaseTable:
     """The trajectory's phases as arrays."""
     if trajectory not in _TABLES:
-        _TABLES[trajectory] = _PhaseTable.of(trajectory._trajectory)
+        _TABLES[trajectory] = _PhaseTable.of_rows(trajectory.compiled().table)
     return _TABLES[trajectory]
 
 

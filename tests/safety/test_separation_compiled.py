@@ -192,7 +192,5 @@ def test_malformed_input_is_refused_at_the_boundary(planner, proofs):
 
 def _three_joints(trajectory) -> dict[str, np.ndarray]:
     """The phase table of a trajectory's first three joints, as RuckigPhases takes it."""
-    from flyswatter.trajectories.ruckig_motion import _PhaseTable
-
-    rows = _PhaseTable.of(trajectory._trajectory).core_rows()
+    rows = trajectory.compiled().table
     return {name: np.ascontiguousarray(x[:3]) for name, x in rows.items()}

@@ -46,8 +46,7 @@ def test_sample_is_ruckig_at_time_on_random_motions(rng):
         q0, q1 = rng.uniform(-2.0, 2.0, (2, 6))
         qd0 = rng.uniform(-2.6, 2.6, 6)  # beyond 2 rad/s on some joints: a brake first
         trajectory = time_optimal(q0, qd0, q1, rng.uniform(-1.0, 1.0, 6), LIMITS)
-        profiles = trajectory._trajectory.profiles[0]
-        braked += any(profile.brake.duration > 0.0 for profile in profiles)
+        braked += bool((trajectory.compiled().table["brake"] > 0.0).any())
         _assert_same(trajectory)
     assert braked > 0  # the brake branch was exercised
 

@@ -16,12 +16,12 @@ from flyswatter.trajectories.ruckig_motion import (
     KinematicLimits,
     RuckigTrajectory,
     TrajectoryError,
-    _PhaseTable,
     time_optimal,
     time_optimal_stop,
 )
 from flyswatter.trajectories.trajectory import ChainedTrajectory
 from reference import trajectories as reference
+from reference.ruckig_motion import _PhaseTable
 
 TOLERANCE = 1e-12  # [rad, rad/s, rad/s^2]
 CONFIG = PreciseConfig().limits
@@ -54,7 +54,7 @@ def _random_ruckig(rng: np.random.Generator) -> RuckigTrajectory:
 
 def _boundaries(trajectory: RuckigTrajectory) -> np.ndarray:
     """Every joint's phase starts and ends (the brake's included) from the start [s]."""
-    table = _PhaseTable.of(trajectory._trajectory)
+    table = _PhaseTable.of_rows(trajectory.compiled().table)
     return np.concatenate(
         [table.brake_starts.ravel(), (table.brake[:, None] + table.starts).ravel()]
     )
@@ -87,7 +87,7 @@ def motions() -> list[RuckigTrajectory]:
 
 def test_the_random_motions_cover_brakes_and_every_kind(motions):
     """Some motions brake before their profile (the brake pre-trajectory), some do not."""
-    braked = [any(p.brake.duration > 0.0 for p in m._trajectory.profiles[0]) for m in motions]
+    braked = [bool((m.compiled().table["brake"] > 0.0).any()) for m in motions]
     assert 40 <= sum(braked) <= len(motions) - 40
 
 
@@ -370,7 +370,7 @@ def test_malformed_numbers_are_refused_at_the_boundary(motions, rng):
     """Arrays of the wrong shapes never reach the C++ loops: ValueError, naming them."""
     compiled = _compiled_core()
     core = motions[0].compiled()
-    rows = _PhaseTable.of(motions[0]._trajectory).core_rows()
+    rows = motions[0].compiled().table
     compiled.RuckigPhases(**rows, duration=motions[0].duration)  # well-formed: built
     for name, wrong in (("starts", rows["starts"][:, :7]), ("brake_j", rows["brake_j"][:5]),
                         ("p", rows["p"].ravel()), ("brake", rows["brake"][None])):  # fmt: skip

@@ -1,0 +1,259 @@
+"""Ruckig's motions through its Python wheel, as the product computed them before the core.
+
+The reference of ``flyswatter.trajectories.ruckig_motion``, whose Ruckig runs in the
+compiled core, built from Ruckig's C++ sources of the same release: the wheel's
+``Ruckig.calculate`` (:func:`time_optimal`, :func:`time_optimal_stop`), the phase table
+read from its profiles (:class:`_PhaseTable`) and the exact peak rates computed from it
+(:meth:`RuckigTrajectory.peak_rates`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import accumulate
+from typing import Any
+
+import numpy as np
+import ruckig
+
+from flyswatter.model.dynamics import _compiled_core
+from flyswatter.trajectories.ruckig_motion import KinematicLimits, TrajectoryError
+
+
+class RuckigTrajectory:
+    """A Ruckig offline trajectory behind the ``JointTrajectory`` interface.
+
+    Built by :func:`time_optimal` (position interface: reach a state) or
+    :func:`time_optimal_stop` (velocity interface: come to rest).
+    """
+
+    def __init__(self, trajectory: ruckig.Trajectory) -> None:
+        self._trajectory = trajectory
+        self._core: Any = None
+        self._extrema: list[tuple[float, float]] | None = None
+        # (6,) the |qdd| bound it was computed for where that is not the planning limits'
+        # (a motion continued from a state under way), else None
+        self.acceleration_limit: np.ndarray | None = None
+
+    def peak_rates(self) -> tuple[np.ndarray, np.ndarray]:
+        """(6,) max |qd| and (6,) max |qdd| over the whole trajectory [rad/s, rad/s^2], exact.
+
+        From the phases (the brake pre-trajectory's too): in a phase of constant jerk j,
+        qdd is linear, so |qdd| is largest at an end, and qd is quadratic, largest at an
+        end or where qdd = a + j tau vanishes inside. Ruckig keeps its limits from a state
+        inside them that it can keep inside them; from one it cannot (an acceleration that
+        carries a joint past its speed limit before the jerk can turn it) it brakes through
+        them, which this measures.
+        """
+        table = _PhaseTable.of(self._trajectory)
+        speed = np.zeros(len(table.p))
+        acceleration = np.zeros(len(table.p))
+        _, brake_v, brake_a, brake_j = table.brake_state
+        for i in range(len(table.p)):
+            ends = np.append(table.brake_starts[i], table.brake[i])
+            phases = [(brake_v[i, k], brake_a[i, k], brake_j[i, k], ends[k + 1] - ends[k])
+                      for k in range(2) if table.brake[i] > 0.0]  # fmt: skip
+            phases += [(table.v[i, k], table.a[i, k], table.j[i, k],
+                        table.starts[i, k + 1] - table.starts[i, k]) for k in range(7)]  # fmt: skip
+            speeds = [abs(table.v[i, 7])] + [abs(v) for v, _, _, _ in phases]
+            accelerations = [abs(table.a[i, 7])] + [abs(a) for _, a, _, _ in phases]
+            for v, a, j, length in phases:
+                accelerations.append(abs(a + j * length))
+                speeds.append(abs(v + a * length + 0.5 * j * length * length))
+                if j != 0.0 and 0.0 < -a / j < length:
+                    speeds.append(abs(v - 0.5 * a * a / j))
+            speed[i], acceleration[i] = max(speeds), max(accelerations)
+        return speed, acceleration
+
+    @property
+    def duration(self) -> float:
+        """Length [s]."""
+        return float(self._trajectory.duration)
+
+    def at_time(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd) at t, held at the end state after the duration."""
+        t = min(max(float(t), 0.0), self.duration)
+        q, qd, qdd = self._trajectory.at_time(t)
+        return np.array(q), np.array(qd), np.array(qdd)
+
+    def position_extrema(
+        self, start: float = 0.0, end: float | None = None
+    ) -> list[tuple[float, float]]:
+        """Per joint, the exact (min, max) position over [start, end] [rad] (default: all).
+
+        Computed here from the phases, not taken from Ruckig's
+        ``Trajectory.position_extrema``, which is sometimes off (by 0.135 rad on
+        one joint of one precise approach; a known issue of the open-source
+        Ruckig). Each phase has constant jerk, so qd is quadratic in it: the
+        extrema are at the span's ends, the phases' ends, or where qd = 0
+        (evaluated by the compiled core; a span that holds no time is refused).
+        """
+        whole = start <= 0.0 and end is None
+        if whole and self._extrema is not None:
+            return list(self._extrema)
+        last = self.duration if end is None else float(end)
+        extrema = [
+            (float(low), float(high))
+            for low, high in self.compiled().position_extrema(float(start), last)
+        ]
+        if whole:  # a motion is checked again when its approach is re-timed
+            self._extrema = extrema
+        return extrema
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, qd, qdd), each (N, dofs), at many times [s], clamped to [0, duration].
+
+        Vectorised over the times: each joint's profile is seven phases of
+        constant jerk (after an optional brake pre-trajectory of two), and the
+        state is integrated from the start of the phase that holds t, as
+        Ruckig's ``Trajectory.at_time`` does (``state_to_integrate_from``, one
+        section); a test compares the two. The compiled core integrates them.
+        """
+        return self.compiled().sample(np.asarray(times, dtype=float, order="C"))
+
+    def compiled(self) -> Any:
+        """The compiled core's form of this trajectory (``_flyswatter_core.RuckigPhases``).
+
+        Built once, from the phases' table, on first use.
+        """
+        if self._core is None:
+            rows = _PhaseTable.of(self._trajectory).core_rows()
+            self._core = _compiled_core().RuckigPhases(**rows, duration=self.duration)
+        return self._core
+
+
+@dataclass(frozen=True)
+class _PhaseTable:
+    """A one-section Ruckig trajectory's phases, per joint, as arrays.
+
+    Row i of ``p, v, a`` is the state at the start of phase i (8 rows: the
+    seventh phase's end last), ``j`` the phase's jerk (0 after the end), and
+    ``starts`` the time each phase starts from the trajectory's start [s]
+    (the brake's duration included). The brake rows are the same for its two
+    phases.
+    """
+
+    starts: np.ndarray  # (dofs, 8)
+    p: np.ndarray  # (dofs, 8)
+    v: np.ndarray
+    a: np.ndarray
+    j: np.ndarray
+    brake: np.ndarray  # (dofs,) brake durations [s]
+    brake_starts: np.ndarray  # (dofs, 2)
+    brake_state: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]  # p, v, a, j (dofs, 2)
+
+    def core_rows(self) -> dict[str, np.ndarray]:
+        """The table as ``_flyswatter_core.RuckigPhases`` takes it, by argument name."""
+        rows = {
+            name: getattr(self, name)
+            for name in ("starts", "p", "v", "a", "j", "brake", "brake_starts")
+        }
+        brake_names = ("brake_p", "brake_v", "brake_a", "brake_j")
+        rows.update(zip(brake_names, self.brake_state, strict=True))
+        return {name: np.ascontiguousarray(values, float) for name, values in rows.items()}
+
+    @classmethod
+    def of_rows(cls, rows: dict[str, np.ndarray]) -> _PhaseTable:
+        """The table of ``core_rows``' form (a compiled ``RuckigPhases``' ``table``)."""
+        brake = tuple(rows[name] for name in ("brake_p", "brake_v", "brake_a", "brake_j"))
+        return cls(
+            rows["starts"], rows["p"], rows["v"], rows["a"], rows["j"], rows["brake"],
+            rows["brake_starts"], brake,  # type: ignore[arg-type]
+        )  # fmt: skip
+
+    @classmethod
+    def of(cls, trajectory: ruckig.Trajectory) -> _PhaseTable:
+        """The table of a one-section trajectory's profiles (one per joint)."""
+        profiles = trajectory.profiles
+        if len(profiles) != 1:
+            raise ValueError("only one-section trajectories (no waypoints) are tabulated")
+        # a row of every number of a joint's profile, read from Ruckig once
+        rows = []
+        for profile in profiles[0]:
+            brake = profile.brake
+            rows.append([
+                *accumulate(profile.t, initial=0.0),  # the phases' starts, as Ruckig's t_sum
+                *profile.p[:8], *profile.v[:8], *profile.a[:8], *profile.j[:7], 0.0,
+                brake.duration, 0.0, brake.t[0],
+                *brake.p[:2], *brake.v[:2], *brake.a[:2], *brake.j[:2],
+            ])  # fmt: skip
+        table = np.array(rows, float)
+        return cls(
+            table[:, 0:8],
+            table[:, 8:16],
+            table[:, 16:24],
+            table[:, 24:32],
+            table[:, 32:40],
+            table[:, 40],
+            table[:, 41:43],
+            (table[:, 43:45], table[:, 45:47], table[:, 47:49], table[:, 49:51]),
+        )
+
+
+def _input(limits: KinematicLimits, q, qd, qdd) -> ruckig.InputParameter:
+    dofs = len(q)
+    inp = ruckig.InputParameter(dofs)
+    inp.current_position = list(map(float, q))
+    inp.current_velocity = list(map(float, qd))
+    inp.current_acceleration = list(map(float, qdd))
+    inp.max_velocity = list(map(float, limits.velocity))
+    inp.max_acceleration = list(map(float, limits.acceleration))
+    inp.max_jerk = list(map(float, limits.jerk))
+    return inp
+
+
+_RUCKIG: dict[int, ruckig.Ruckig] = {}  # one Ruckig calculator per number of joints
+
+
+def _calculate(inp: ruckig.InputParameter, dofs: int) -> RuckigTrajectory:
+    otg = _RUCKIG.setdefault(dofs, ruckig.Ruckig(dofs))
+    trajectory = ruckig.Trajectory(dofs)
+    try:
+        result = otg.calculate(inp, trajectory)
+    except ruckig.RuckigError as exc:
+        raise TrajectoryError(str(exc).strip().replace("\n", " ")) from None
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise TrajectoryError(f"ruckig: {result}")
+    return RuckigTrajectory(trajectory)
+
+
+def time_optimal(
+    q_start: np.ndarray,
+    qd_start: np.ndarray,
+    q_target: np.ndarray,
+    qd_target: np.ndarray,
+    limits: KinematicLimits,
+    qdd_target: np.ndarray | None = None,
+    minimum_duration: float | None = None,
+    qdd_start: np.ndarray | None = None,
+) -> RuckigTrajectory:
+    """The time-optimal, jerk-limited motion from a state to a target.
+
+    The state's acceleration is zero unless ``qdd_start`` is given (a motion under way);
+    the target is a position, velocity and acceleration (zero unless given). The
+    motion lasts at least ``minimum_duration`` [s] if given (Ruckig's own input).
+    """
+    dofs = len(q_start)
+    inp = _input(limits, q_start, qd_start, np.zeros(dofs) if qdd_start is None else qdd_start)
+    inp.target_position = list(map(float, q_target))
+    inp.target_velocity = list(map(float, qd_target))
+    target_acceleration = np.zeros(dofs) if qdd_target is None else qdd_target
+    inp.target_acceleration = list(map(float, target_acceleration))
+    if minimum_duration is not None:
+        inp.minimum_duration = float(minimum_duration)
+    return _calculate(inp, dofs)
+
+
+def time_optimal_stop(
+    q_start: np.ndarray,
+    qd_start: np.ndarray,
+    limits: KinematicLimits,
+    qdd_start: np.ndarray | None = None,
+) -> RuckigTrajectory:
+    """The time-optimal brake to rest from a moving state (Ruckig's velocity interface)."""
+    dofs = len(q_start)
+    inp = _input(limits, q_start, qd_start, np.zeros(dofs) if qdd_start is None else qdd_start)
+    inp.control_interface = ruckig.ControlInterface.Velocity
+    inp.target_velocity = [0.0] * dofs
+    inp.target_acceleration = [0.0] * dofs
+    return _calculate(inp, dofs)
