@@ -87,6 +87,56 @@ void bind_ruckig(nb::module_& m) {
       "least ``minimum_duration`` [s] long if given; RuckigFailure if it finds none.");
 
   m.def(
+      "ruckig_aligned",
+      [](const Vector& q, const Vector& qd, const Vector& qdd, const Vector& q_target,
+         const Vector& qd_target, const Vector& qdd_target, const Vector& velocity,
+         const Vector& acceleration, const Vector& jerk, double period, double offset,
+         double tolerance, int tries, std::optional<double> least) {
+        return aligned_reach(JointState{values(q), values(qd), values(qdd)},
+                             JointState{values(q_target), values(qd_target), values(qdd_target)},
+                             limits_of(velocity, acceleration, jerk),
+                             Alignment{period, offset, tolerance, tries, least});
+      },
+      nb::arg("q"), nb::arg("qd"), nb::arg("qdd"), nb::arg("q_target"), nb::arg("qd_target"),
+      nb::arg("qdd_target"), nb::arg("velocity"), nb::arg("acceleration"), nb::arg("jerk"),
+      nb::arg("period"), nb::arg("offset"), nb::arg("tolerance"), nb::arg("tries"),
+      nb::arg("least") = nb::none(),
+      "Ruckig's time-optimal motion to the target, its end (after ``offset`` [s]) moved to "
+      "the middle of a control period, at least ``least`` [s] long if given; RuckigFailure "
+      "if none ends there.");
+
+  m.def(
+      "hit_approach",
+      [](const Vector& q_start, const Vector& q, const Vector& qd, const Vector& braking,
+         const std::vector<double>& scales, const Vector& velocity, const Vector& acceleration,
+         const Vector& jerk, double period, double tolerance, int tries) {
+        auto [motion, qdd] = hit_approach(values(q_start), values(q), values(qd),
+                                          values(braking), scales,
+                                          limits_of(velocity, acceleration, jerk),
+                                          Alignment{period, 0.0, tolerance, tries, std::nullopt});
+        return std::make_tuple(motion, owned(qdd));
+      },
+      nb::arg("q_start"), nb::arg("q"), nb::arg("qd"), nb::arg("braking"), nb::arg("scales"),
+      nb::arg("velocity"), nb::arg("acceleration"), nb::arg("jerk"), nb::arg("period"),
+      nb::arg("tolerance"), nb::arg("tries"),
+      "(motion, its final acceleration): a hit's aligned approach from rest, braking at the "
+      "first of ``scales`` times ``braking`` Ruckig can end on, else at none.");
+
+  m.def(
+      "brake_and_return",
+      [](const Vector& q, const Vector& qd, const Vector& qdd, const Vector& q_start,
+         const Vector& velocity, const Vector& acceleration, const Vector& jerk) {
+        auto [brake, back] = brake_and_return(JointState{values(q), values(qd), values(qdd)},
+                                              values(q_start),
+                                              limits_of(velocity, acceleration, jerk));
+        return std::make_tuple(brake, back);
+      },
+      nb::arg("q"), nb::arg("qd"), nb::arg("qdd"), nb::arg("q_start"), nb::arg("velocity"),
+      nb::arg("acceleration"), nb::arg("jerk"),
+      "(brake, return): the time-optimal brake to rest from the hit state, then the return "
+      "from where it stops to rest at ``q_start``.");
+
+  m.def(
       "ruckig_stop",
       [](const Vector& q, const Vector& qd, const Vector& qdd, const Vector& velocity,
          const Vector& acceleration, const Vector& jerk) {

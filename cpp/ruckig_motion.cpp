@@ -212,4 +212,62 @@ std::shared_ptr<RuckigMotion> ruckig_stop(const JointState& start, const JerkLim
   return calculate(input);
 }
 
+std::shared_ptr<RuckigMotion> aligned_reach(const JointState& start, const JointState& target,
+                                            const JerkLimits& limits, const Alignment& alignment) {
+  // the duration asked of Ruckig: at least `least` (Python's max(duration, least))
+  const auto make = [&](std::optional<double> duration) {
+    std::optional<double> asked = duration;
+    if (alignment.least) asked = duration ? (*duration < *alignment.least ? *alignment.least
+                                                                          : *duration)
+                                          : alignment.least;
+    return ruckig_reach(start, target, limits, asked);
+  };
+  const double dt = alignment.period, tolerance = alignment.tolerance;
+  const std::shared_ptr<RuckigMotion> natural = make(std::nullopt);
+  const double end = alignment.offset + natural->duration();
+  const double first = std::ceil(end / dt - 0.5 - tolerance / dt);
+  for (int k = 0; k < alignment.tries; ++k) {
+    const double middle = (first + static_cast<double>(k) + 0.5) * dt;
+    const std::shared_ptr<RuckigMotion> motion =
+        std::abs(middle - end) <= tolerance ? natural : make(middle - alignment.offset);
+    if (std::abs(alignment.offset + motion->duration() - middle) <= tolerance) return motion;
+  }
+  throw RuckigFailure("no approach ends in the middle of a control period");
+}
+
+std::pair<std::shared_ptr<RuckigMotion>, std::vector<double>> hit_approach(
+    const std::vector<double>& q_start, const std::vector<double>& q,
+    const std::vector<double>& qd, const std::vector<double>& braking,
+    const std::vector<double>& scales, const JerkLimits& limits, const Alignment& alignment) {
+  const std::size_t d = q_start.size();
+  check_size(braking, d, "the braking acceleration");
+  const std::vector<double> zero(d, 0.0);
+  const JointState rest{q_start, zero, zero};
+  // Ruckig refuses a target whose acceleration would push a joint past its speed limit;
+  // then a weaker one (the follow-through check says whether it suffices)
+  for (const double scale : scales) {
+    std::vector<double> qdd(d);
+    for (std::size_t i = 0; i < d; ++i) qdd[i] = scale * braking[i];
+    try {
+      return {aligned_reach(rest, JointState{q, qd, qdd}, limits, alignment), qdd};
+    } catch (const RuckigFailure&) {
+    }
+  }
+  return {aligned_reach(rest, JointState{q, qd, zero}, limits, alignment), zero};
+}
+
+std::pair<std::shared_ptr<RuckigMotion>, std::shared_ptr<RuckigMotion>> brake_and_return(
+    const JointState& hit, const std::vector<double>& q_start, const JerkLimits& limits) {
+  const std::size_t d = hit.q.size();
+  check_size(q_start, d, "the start pose");
+  std::shared_ptr<RuckigMotion> brake = ruckig_stop(hit, limits);
+  std::vector<double> q_stop(d), qd_stop(d), qdd_stop(d);
+  brake->at_time(brake->duration(), q_stop.data(), qd_stop.data(), qdd_stop.data());
+  const std::vector<double> zero(d, 0.0);
+  std::shared_ptr<RuckigMotion> back =
+      ruckig_reach(JointState{q_stop, zero, zero}, JointState{q_start, zero, zero}, limits,
+                   std::nullopt);
+  return {std::move(brake), std::move(back)};
+}
+
 }  // namespace flyswatter

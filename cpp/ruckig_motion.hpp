@@ -73,4 +73,34 @@ std::shared_ptr<RuckigMotion> ruckig_reach(const JointState& start, const JointS
 // The time-optimal brake from `start` to rest (Ruckig's velocity interface).
 std::shared_ptr<RuckigMotion> ruckig_stop(const JointState& start, const JerkLimits& limits);
 
+// Where a motion's end is put: the middle of a control period `period` [s], the motion
+// starting at `offset` [s]; `tries` middles are tried from the first at or after the
+// time-optimal end (`tolerance` [s] from it counts as on it); `least` [s]: the motion
+// lasts at least this, if given (a continued motion's aim).
+struct Alignment {
+  double period = 0.0, offset = 0.0, tolerance = 0.0;
+  int tries = 0;
+  std::optional<double> least;
+};
+
+// The time-optimal motion to `target` with its end moved to the middle of a control
+// period (HitMotions.aligned): the natural motion if its end is there, else Ruckig's
+// motion of the duration that ends there, for the first middle it can end on exactly.
+// Throws RuckigFailure when Ruckig finds no motion or none ends on a middle.
+std::shared_ptr<RuckigMotion> aligned_reach(const JointState& start, const JointState& target,
+                                            const JerkLimits& limits, const Alignment& alignment);
+
+// A hit's approach from rest at `q_start` to (q, qd) (HitMotions.approach): aligned, its
+// final acceleration `braking` times the first of `scales` Ruckig can end on, else zero.
+// Returns the motion and its final acceleration.
+std::pair<std::shared_ptr<RuckigMotion>, std::vector<double>> hit_approach(
+    const std::vector<double>& q_start, const std::vector<double>& q,
+    const std::vector<double>& qd, const std::vector<double>& braking,
+    const std::vector<double>& scales, const JerkLimits& limits, const Alignment& alignment);
+
+// After a hit at (q, qd, qdd): the time-optimal brake to rest, then the time-optimal
+// return from where it stops to rest at `q_start` (HitMotions.motion).
+std::pair<std::shared_ptr<RuckigMotion>, std::shared_ptr<RuckigMotion>> brake_and_return(
+    const JointState& hit, const std::vector<double>& q_start, const JerkLimits& limits);
+
 }  // namespace flyswatter

@@ -17,34 +17,23 @@ import numpy as np
 import ruckig
 
 from flyswatter.model.dynamics import _compiled_core
+from flyswatter.trajectories import ruckig_motion as product
 from flyswatter.trajectories.ruckig_motion import KinematicLimits, TrajectoryError
 
 
-class RuckigTrajectory:
-    """A Ruckig offline trajectory behind the ``JointTrajectory`` interface.
+class RuckigTrajectory(product.RuckigTrajectory):
+    """The product's trajectory around Ruckig's wheel object, not the core's motion.
 
-    Built by :func:`time_optimal` (position interface: reach a state) or
-    :func:`time_optimal_stop` (velocity interface: come to rest).
+    Its position extrema and samples are the product's, from the compiled ``RuckigPhases``
+    built from the table read here.
     """
 
     def __init__(self, trajectory: ruckig.Trajectory) -> None:
+        super().__init__(None)
         self._trajectory = trajectory
-        self._core: Any = None
-        self._extrema: list[tuple[float, float]] | None = None
-        # (6,) the |qdd| bound it was computed for where that is not the planning limits'
-        # (a motion continued from a state under way), else None
-        self.acceleration_limit: np.ndarray | None = None
 
     def peak_rates(self) -> tuple[np.ndarray, np.ndarray]:
-        """(6,) max |qd| and (6,) max |qdd| over the whole trajectory [rad/s, rad/s^2], exact.
-
-        From the phases (the brake pre-trajectory's too): in a phase of constant jerk j,
-        qdd is linear, so |qdd| is largest at an end, and qd is quadratic, largest at an
-        end or where qdd = a + j tau vanishes inside. Ruckig keeps its limits from a state
-        inside them that it can keep inside them; from one it cannot (an acceleration that
-        carries a joint past its speed limit before the jerk can turn it) it brakes through
-        them, which this measures.
-        """
+        """(6,) max |qd| and (6,) max |qdd| over the whole trajectory, from the phase table."""
         table = _PhaseTable.of(self._trajectory)
         speed = np.zeros(len(table.p))
         acceleration = np.zeros(len(table.p))
@@ -76,46 +65,8 @@ class RuckigTrajectory:
         q, qd, qdd = self._trajectory.at_time(t)
         return np.array(q), np.array(qd), np.array(qdd)
 
-    def position_extrema(
-        self, start: float = 0.0, end: float | None = None
-    ) -> list[tuple[float, float]]:
-        """Per joint, the exact (min, max) position over [start, end] [rad] (default: all).
-
-        Computed here from the phases, not taken from Ruckig's
-        ``Trajectory.position_extrema``, which is sometimes off (by 0.135 rad on
-        one joint of one precise approach; a known issue of the open-source
-        Ruckig). Each phase has constant jerk, so qd is quadratic in it: the
-        extrema are at the span's ends, the phases' ends, or where qd = 0
-        (evaluated by the compiled core; a span that holds no time is refused).
-        """
-        whole = start <= 0.0 and end is None
-        if whole and self._extrema is not None:
-            return list(self._extrema)
-        last = self.duration if end is None else float(end)
-        extrema = [
-            (float(low), float(high))
-            for low, high in self.compiled().position_extrema(float(start), last)
-        ]
-        if whole:  # a motion is checked again when its approach is re-timed
-            self._extrema = extrema
-        return extrema
-
-    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q, qd, qdd), each (N, dofs), at many times [s], clamped to [0, duration].
-
-        Vectorised over the times: each joint's profile is seven phases of
-        constant jerk (after an optional brake pre-trajectory of two), and the
-        state is integrated from the start of the phase that holds t, as
-        Ruckig's ``Trajectory.at_time`` does (``state_to_integrate_from``, one
-        section); a test compares the two. The compiled core integrates them.
-        """
-        return self.compiled().sample(np.asarray(times, dtype=float, order="C"))
-
     def compiled(self) -> Any:
-        """The compiled core's form of this trajectory (``_flyswatter_core.RuckigPhases``).
-
-        Built once, from the phases' table, on first use.
-        """
+        """The compiled core's ``RuckigPhases``, built once from the table read here."""
         if self._core is None:
             rows = _PhaseTable.of(self._trajectory).core_rows()
             self._core = _compiled_core().RuckigPhases(**rows, duration=self.duration)
@@ -227,12 +178,7 @@ def time_optimal(
     minimum_duration: float | None = None,
     qdd_start: np.ndarray | None = None,
 ) -> RuckigTrajectory:
-    """The time-optimal, jerk-limited motion from a state to a target.
-
-    The state's acceleration is zero unless ``qdd_start`` is given (a motion under way);
-    the target is a position, velocity and acceleration (zero unless given). The
-    motion lasts at least ``minimum_duration`` [s] if given (Ruckig's own input).
-    """
+    """``flyswatter.trajectories.ruckig_motion.time_optimal`` through the wheel."""
     dofs = len(q_start)
     inp = _input(limits, q_start, qd_start, np.zeros(dofs) if qdd_start is None else qdd_start)
     inp.target_position = list(map(float, q_target))
@@ -250,7 +196,7 @@ def time_optimal_stop(
     limits: KinematicLimits,
     qdd_start: np.ndarray | None = None,
 ) -> RuckigTrajectory:
-    """The time-optimal brake to rest from a moving state (Ruckig's velocity interface)."""
+    """``flyswatter.trajectories.ruckig_motion.time_optimal_stop`` through the wheel."""
     dofs = len(q_start)
     inp = _input(limits, q_start, qd_start, np.zeros(dofs) if qdd_start is None else qdd_start)
     inp.control_interface = ruckig.ControlInterface.Velocity

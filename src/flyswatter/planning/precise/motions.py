@@ -15,8 +15,6 @@ than the aim.
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,7 +22,7 @@ import numpy as np
 
 from flyswatter.config import UR10, PreciseConfig
 from flyswatter.model import ur_inverse
-from flyswatter.model.dynamics import doubles
+from flyswatter.model.dynamics import _compiled_core, doubles
 from flyswatter.model.geometry import T_TIP_TOOL0
 from flyswatter.model.robot import SwatterRobot, rotation_exp
 from flyswatter.planning.precise.candidates import Candidate
@@ -35,7 +33,6 @@ from flyswatter.trajectories.ruckig_motion import (
     RuckigTrajectory,
     TrajectoryError,
     time_optimal,
-    time_optimal_stop,
 )
 from flyswatter.trajectories.trajectory import ChainedTrajectory, head_of
 
@@ -120,33 +117,25 @@ class HitMotions:
         """The time-optimal motion to the hit state, and the hit's joint acceleration.
 
         Its duration is stretched to the middle of the next control period
-        (:meth:`aligned`). From a ``start`` under way: its head, then Ruckig from its
-        state, the contact no sooner than its aim.
+        (:meth:`aligned`). Ruckig refuses a target whose acceleration would push a joint
+        past its speed limit; then a weaker one is tried (``HIT_ACCELERATION_SCALES``), then
+        none (the follow-through check says whether it suffices): one call into the
+        compiled core (``hit_approach``). From a ``start`` under way: its head, then
+        Ruckig from its state, the contact no sooner than its aim.
         """
         if start is not None:
             return self._continued(start, candidate, gravity)
-        zero = np.zeros_like(q_start)
         braking = self.hit_acceleration(candidate, gravity)
-        # Ruckig refuses a target whose acceleration would push a joint past its speed
-        # limit; then a weaker one (the follow-through check says whether it suffices).
-        for scale in HIT_ACCELERATION_SCALES:
-            try:
-                qdd_hit = scale * braking
-
-                def make(duration: float | None, qdd: np.ndarray = qdd_hit) -> RuckigTrajectory:
-                    return time_optimal(
-                        q_start, zero, candidate.q, candidate.qd, self.limits, qdd, duration
-                    )
-
-                return self.aligned(make), qdd_hit
-            except TrajectoryError:
-                continue
-        trajectory = self.aligned(
-            lambda duration: time_optimal(
-                q_start, zero, candidate.q, candidate.qd, self.limits, None, duration
-            )
-        )
-        return trajectory, zero
+        dt = self.config.control_period
+        try:
+            motion, qdd_hit = _compiled_core().hit_approach(
+                doubles(q_start), doubles(candidate.q), doubles(candidate.qd), braking,
+                HIT_ACCELERATION_SCALES, *self.limits.core(), dt, ALIGNMENT_TOLERANCE,
+                ALIGNMENT_TRIES,
+            )  # fmt: skip
+        except _compiled_core().RuckigFailure as exc:
+            raise TrajectoryError(str(exc)) from None
+        return RuckigTrajectory(motion), qdd_hit
 
     def _continued(
         self, start: MovingStart, candidate: Candidate, gravity: float
@@ -163,15 +152,11 @@ class HitMotions:
         )
         for scale in (*HIT_ACCELERATION_SCALES, 0.0):
             qdd_hit = scale * braking
-
-            def make(duration: float | None, qdd: np.ndarray = qdd_hit) -> RuckigTrajectory:
-                return time_optimal(
-                    start.q, start.qd, candidate.q, candidate.qd, limits, qdd,
-                    least if duration is None else max(duration, least), start.qdd,
-                )  # fmt: skip
-
             try:
-                rest = self.aligned(make, offset=start.time)
+                rest = self.aligned(
+                    (start.q, start.qd, start.qdd), (candidate.q, candidate.qd, qdd_hit),
+                    limits, offset=start.time, least=least,
+                )  # fmt: skip
             except TrajectoryError:
                 continue
             speed, acceleration = rest.peak_rates()
@@ -185,11 +170,17 @@ class HitMotions:
         raise TrajectoryError("no approach within the limits from the motion under way")
 
     def aligned(
-        self, make: Callable[[float | None], RuckigTrajectory], offset: float = 0.0
+        self,
+        start: tuple[np.ndarray, np.ndarray, np.ndarray],
+        target: tuple[np.ndarray, np.ndarray, np.ndarray],
+        limits: KinematicLimits,
+        offset: float = 0.0,
+        least: float | None = None,
     ) -> RuckigTrajectory:
-        """``make(minimum_duration)``'s trajectory, its end moved to the middle of a control period.
+        """Ruckig's motion between two states, its end moved to the middle of a control period.
 
-        The end is the contact, at ``offset`` [s] plus the trajectory's duration.
+        ``start`` and ``target`` are each (q, qd, qdd). The end is the contact, at
+        ``offset`` [s] plus the trajectory's duration.
 
         The simulator commands one joint velocity per period, and the period
         that holds the contact runs at the hit velocity itself. With the
@@ -198,23 +189,23 @@ class HitMotions:
         A (dt/2)^2 / 2), and the accelerations the episode measures around it
         are the plan's. Ruckig's ``minimum_duration`` stretches the
         time-optimal motion to it (at most one period later); if Ruckig
-        cannot end exactly there, the next middles are tried.
+        cannot end exactly there, the next middles are tried
+        (``ALIGNMENT_TRIES``). The motion lasts at least ``least`` [s] if given.
+        In the compiled core (``ruckig_aligned``; the Python form is
+        ``tests/reference/hit_motions.py``).
 
         Raises:
             TrajectoryError: no aligned trajectory.
         """
-        dt = self.config.control_period
-        natural = make(None)
-        end = offset + natural.duration
-        first = math.ceil(end / dt - 0.5 - ALIGNMENT_TOLERANCE / dt)
-        for k in range(ALIGNMENT_TRIES):
-            target = (first + k + 0.5) * dt
-            trajectory = (
-                natural if abs(target - end) <= ALIGNMENT_TOLERANCE else make(target - offset)
-            )
-            if abs(offset + trajectory.duration - target) <= ALIGNMENT_TOLERANCE:
-                return trajectory
-        raise TrajectoryError("no approach ends in the middle of a control period")
+        try:
+            motion = _compiled_core().ruckig_aligned(
+                *map(doubles, start), *map(doubles, target), *limits.core(),
+                self.config.control_period, float(offset), ALIGNMENT_TOLERANCE, ALIGNMENT_TRIES,
+                None if least is None else float(least),
+            )  # fmt: skip
+        except _compiled_core().RuckigFailure as exc:
+            raise TrajectoryError(str(exc)) from None
+        return RuckigTrajectory(motion)
 
     def pre_hit_approach(
         self, q_start: np.ndarray, candidate: Candidate, qdd_hit: np.ndarray
@@ -259,8 +250,7 @@ class HitMotions:
         try:
             to_pre = time_optimal(q_start, zero, q_pre, zero, self.limits)
             run_up = self.aligned(
-                lambda duration: time_optimal(q_pre, zero, q, qd, self.limits, qdd_hit, duration),
-                offset=to_pre.duration,
+                (q_pre, zero, zero), (q, qd, qdd_hit), self.limits, offset=to_pre.duration
             )
             return ChainedTrajectory((to_pre, run_up))
         except TrajectoryError:
@@ -273,10 +263,17 @@ class HitMotions:
         approach: RuckigTrajectory | ChainedTrajectory,
         qdd_hit: np.ndarray,
     ) -> Motion:
-        """The approach, the brake after contact (the follow-through) and the return."""
-        brake = time_optimal_stop(candidate.q, candidate.qd, self.limits, qdd_hit)
-        q_stop, _, _ = brake.at_time(brake.duration)
-        back = time_optimal(
-            q_stop, np.zeros_like(q_start), q_start, np.zeros_like(q_start), self.limits
-        )
-        return Motion(approach, brake, back)
+        """The approach, the brake after contact (the follow-through) and the return.
+
+        The brake is Ruckig's time-optimal stop from the hit state, the return Ruckig's
+        motion from where it stops to rest at the start: one call into the compiled core
+        (``brake_and_return``).
+        """
+        try:
+            brake, back = _compiled_core().brake_and_return(
+                doubles(candidate.q), doubles(candidate.qd), doubles(qdd_hit), doubles(q_start),
+                *self.limits.core(),
+            )  # fmt: skip
+        except _compiled_core().RuckigFailure as exc:
+            raise TrajectoryError(str(exc)) from None
+        return Motion(approach, RuckigTrajectory(brake), RuckigTrajectory(back))
