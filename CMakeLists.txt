@@ -92,6 +92,7 @@ nanobind_add_module(_flyswatter_core NB_STATIC cpp/module.cpp cpp/dynamics.cpp
                     cpp/filter_check.cpp cpp/filter_check_bindings.cpp
                     cpp/servo.cpp cpp/mujoco_periods.cpp cpp/mujoco_stretch.cpp
                     cpp/mujoco_bindings.cpp cpp/ruckig_bindings.cpp
+                    cpp/ur_inverse.cpp cpp/ur_inverse_bindings.cpp
                     $<TARGET_OBJECTS:flyswatter_ruckig>)
 target_compile_features(_flyswatter_core PRIVATE cxx_std_17)
 # the core computes with NumPy's roundings, operation by operation: no fused multiply-add

@@ -33,6 +33,7 @@
 #include "time_scaling_bindings.hpp"
 #include "tip_acceleration.hpp"
 #include "tracking_bindings.hpp"
+#include "ur_inverse_bindings.hpp"
 #include "trajectories.hpp"
 
 namespace nb = nanobind;
@@ -88,6 +89,7 @@ NB_MODULE(_flyswatter_core, m) {
   flyswatter::bind_distances(m);
   flyswatter::bind_trajectories(m);
   flyswatter::bind_ruckig(m);  // after RuckigPhases, a motion's phases
+  flyswatter::bind_ur_inverse(m);
   flyswatter::bind_clearance(m);
   flyswatter::bind_proof(m);
   flyswatter::bind_tracking(m);

@@ -12,9 +12,9 @@ from flyswatter.planning.precise.hit_states import (
     HitPoses,
     hit_poses,
     hit_velocities,
-    tip_orientations,
 )
 from reference import hit_states as reference
+from reference.ur_inverse import tip_orientations
 
 PANS = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
 

@@ -27,13 +27,17 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from flyswatter.model import ur_inverse, ur_kinematics
+from flyswatter.model.dynamics import doubles
 from flyswatter.model.geometry import T_TIP_TOOL0, T_TOOL0_TIP
-from flyswatter.model.robot import NORMAL_AXIS, TILT_ROLL_AXES
+from flyswatter.model.robot import TILT_ROLL_AXES
 
 RANK_TOLERANCE = 1e-9  # |det [J5; c]| below this: J5 is rank-deficient (a singular pose)
 # Any fixed row not orthogonal to J5's null space completes J5 to an invertible matrix;
 # a generic one (not aligned with a joint axis) almost never is.
 NULL_PROBE = np.array([[0.31, -0.17, 0.43, 0.29, -0.53, 0.59]])
+
+
+_TIP_TOOL0 = np.ascontiguousarray(T_TIP_TOOL0, float)  # as the compiled hit poses take it
 
 
 @dataclass(frozen=True)
@@ -77,34 +81,6 @@ def _take_rows(batch, rows):
     return type(batch)(*(getattr(batch, f.name)[rows] for f in fields(batch)))
 
 
-def tip_orientations(normal_world: np.ndarray, pans: np.ndarray) -> np.ndarray:
-    """Rotations whose x axis is the normal, turned about it by each pan [rad].
-
-    Args:
-        normal_world: (3,) or (C, 3) unit normals.
-        pans: (P,) pan angles.
-
-    Returns:
-        (P, 3, 3) for one normal, (C * P, 3, 3) for C normals (normal-major).
-    """
-    n = np.atleast_2d(np.asarray(normal_world, float))
-    n = n / np.linalg.norm(n, axis=1, keepdims=True)
-    helper = np.where(
-        np.abs(n[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]])
-    )
-    e1 = np.cross(helper, n)
-    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
-    e2 = np.cross(n, e1)
-    c, s = np.cos(pans)[None, :, None], np.sin(pans)[None, :, None]
-    y = c * e1[:, None, :] + s * e2[:, None, :]  # (C, P, 3)
-    z = np.cross(n[:, None, :], y)
-    R = np.empty((n.shape[0], len(pans), 3, 3))
-    R[..., NORMAL_AXIS] = n[:, None, :]
-    R[..., 1] = y
-    R[..., 2] = z
-    return R.reshape(-1, 3, 3)
-
-
 def unwrap_towards(q: np.ndarray, reference: np.ndarray, lower: np.ndarray, upper: np.ndarray):
     """q shifted by multiples of 2π to the value nearest ``reference`` within [lower, upper]."""
     two_pi = 2.0 * np.pi
@@ -112,18 +88,6 @@ def unwrap_towards(q: np.ndarray, reference: np.ndarray, lower: np.ndarray, uppe
     shifted = np.where(shifted > upper, shifted - two_pi, shifted)
     shifted = np.where(shifted < lower, shifted + two_pi, shifted)
     return shifted
-
-
-def tip_poses(
-    tip_positions_world: np.ndarray, normals_world: np.ndarray, pans: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every (contact, pan) pose: (T_world_tip (C*P, 4, 4), contact index, pan)."""
-    rotations = tip_orientations(normals_world, pans)
-    contact = np.repeat(np.arange(len(normals_world)), len(pans))
-    T = np.tile(np.eye(4), (len(rotations), 1, 1))
-    T[:, :3, :3] = rotations
-    T[:, :3, 3] = tip_positions_world[contact]
-    return T, contact, np.tile(pans, len(normals_world))
 
 
 @dataclass(frozen=True)
@@ -160,6 +124,12 @@ def hit_poses(
 ) -> HitPoses:
     """Every configuration that puts the tip on a contact with its normal along n.
 
+    Each contact's tip orientations (x along the normal, turned about it by each pan),
+    the eight IK branches of each (the valid ones, pose by pose and branch by branch) and
+    their joints unwrapped towards ``q_reference`` (:func:`unwrap_towards`): one call
+    into the compiled core (``UrInverse.hit_poses``; the NumPy form is
+    ``tests/reference/ur_inverse.py``).
+
     Args:
         tip_positions_world: (C, 3) the tip at each contact [m].
         normals_world: (C, 3) the plate normal at each contact (unit).
@@ -168,13 +138,12 @@ def hit_poses(
         position_upper: (6,) upper joint limits [rad].
         pans: pan angles to try [rad].
     """
-    T_world_tip, contact, pan = tip_poses(
-        np.atleast_2d(tip_positions_world), np.atleast_2d(normals_world), pans
-    )
-    q_all, valid = ur_inverse.inverse_kinematics(T_world_tip @ T_TIP_TOOL0)  # (CP, 8, 6)
-    pose, branch = np.nonzero(valid)
-    q = unwrap_towards(q_all[pose, branch], q_reference, position_lower, position_upper)
-    return HitPoses(q, pan[pose], branch, T_world_tip[pose, :3, :3], contact[pose])
+    q, pan, branch, rotation, contact = ur_inverse.solver().hit_poses(
+        _TIP_TOOL0, doubles(np.atleast_2d(tip_positions_world)),
+        doubles(np.atleast_2d(normals_world)), doubles(pans), doubles(q_reference),
+        doubles(position_lower), doubles(position_upper),
+    )  # fmt: skip
+    return HitPoses(q, pan, branch, rotation, contact)
 
 
 def hit_velocities(
