@@ -114,33 +114,29 @@ void RuckigMotion::at_time(double t, double* q, double* qd, double* qdd) const {
 }
 
 std::pair<std::vector<double>, std::vector<double>> RuckigMotion::peak_rates() const {
-  const auto profiles = impl_->path.get_profiles();
-  const auto& section = profiles[0];
-  const std::size_t d = section.size();
+  const PhaseTable& table = phases_->table();
+  const std::size_t d = table.brake.size();
   std::vector<double> speed(d, 0.0), acceleration(d, 0.0);
   struct Phase {
     double v, a, j, length;
   };
   for (std::size_t dof = 0; dof < d; ++dof) {
-    const ruckig::Profile& profile = section[dof];
-    const ruckig::BrakeProfile& brake = profile.brake;
+    const std::size_t row = dof * kColumns, pair = 2 * dof;
     std::vector<Phase> phases;
-    if (brake.duration > 0.0) {
-      const double ends[3] = {0.0, brake.t[0], brake.duration};
+    if (table.brake[dof] > 0.0) {
+      const double ends[3] = {table.brake_starts[pair], table.brake_starts[pair + 1],
+                              table.brake[dof]};
       for (std::size_t k = 0; k < 2; ++k) {
-        phases.push_back({brake.v[k], brake.a[k], brake.j[k], ends[k + 1] - ends[k]});
+        phases.push_back({table.brake_v[pair + k], table.brake_a[pair + k],
+                          table.brake_j[pair + k], ends[k + 1] - ends[k]});
       }
     }
-    double start = 0.0, starts[kColumns];
-    for (std::size_t i = 0; i < kColumns; ++i) {
-      starts[i] = start;
-      if (i < 7) start = start + profile.t[i];
-    }
     for (std::size_t k = 0; k < 7; ++k) {
-      phases.push_back({profile.v[k], profile.a[k], profile.j[k], starts[k + 1] - starts[k]});
+      phases.push_back({table.v[row + k], table.a[row + k], table.j[row + k],
+                        table.starts[row + k + 1] - table.starts[row + k]});
     }
-    double top_speed = std::abs(profile.v[7]), top_acceleration = std::abs(profile.a[7]);
-    // NaN-free maxima of absolute values: the order of the comparisons does not matter
+    double top_speed = std::abs(table.v[row + 7]), top_acceleration = std::abs(table.a[row + 7]);
+    // the maxima of absolute values, in the reference's order
     for (const Phase& phase : phases) {
       top_speed = std::max(top_speed, std::abs(phase.v));
       top_acceleration = std::max(top_acceleration, std::abs(phase.a));

@@ -152,7 +152,7 @@ def solver(params: DHParameters = UR10_DH):
     It solves the eight branches as the NumPy form (``tests/reference/ur_inverse.py``)
     does, pose by pose, with the same operations in the same order; the C library's
     ``atan2`` differs from NumPy's vectorised one in the last bit on a few inputs in a
-    hundred, so the two agree to 1e-15 rad, not bit for bit.
+    hundred, so the two agree to 1e-12 rad (the test's bound), not bit for bit.
     """
     return _compiled_core().UrInverse(
         params.d1, params.a2, params.a3, params.d4, params.d5, params.d6,

@@ -11,6 +11,8 @@ reference (``tests/reference/ruckig_motion.py``), which they equal bit for bit.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -116,11 +118,18 @@ class RuckigTrajectory:
         return self._core
 
 
-def _calculate(compute, *args) -> RuckigTrajectory:
+@contextmanager
+def trajectory_errors() -> Iterator[None]:
+    """Ruckig's failures in the compiled core (``RuckigFailure``) as :class:`TrajectoryError`."""
     try:
-        return RuckigTrajectory(compute(*args))
+        yield
     except _compiled_core().RuckigFailure as exc:
         raise TrajectoryError(str(exc)) from None
+
+
+def _calculate(compute, *args) -> RuckigTrajectory:
+    with trajectory_errors():
+        return RuckigTrajectory(compute(*args))
 
 
 def time_optimal(

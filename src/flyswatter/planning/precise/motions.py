@@ -33,6 +33,7 @@ from flyswatter.trajectories.ruckig_motion import (
     RuckigTrajectory,
     TrajectoryError,
     time_optimal,
+    trajectory_errors,
 )
 from flyswatter.trajectories.trajectory import ChainedTrajectory, head_of
 
@@ -127,14 +128,12 @@ class HitMotions:
             return self._continued(start, candidate, gravity)
         braking = self.hit_acceleration(candidate, gravity)
         dt = self.config.control_period
-        try:
+        with trajectory_errors():
             motion, qdd_hit = _compiled_core().hit_approach(
                 doubles(q_start), doubles(candidate.q), doubles(candidate.qd), braking,
                 HIT_ACCELERATION_SCALES, *self.limits.core(), dt, ALIGNMENT_TOLERANCE,
                 ALIGNMENT_TRIES,
             )  # fmt: skip
-        except _compiled_core().RuckigFailure as exc:
-            raise TrajectoryError(str(exc)) from None
         return RuckigTrajectory(motion), qdd_hit
 
     def _continued(
@@ -197,14 +196,12 @@ class HitMotions:
         Raises:
             TrajectoryError: no aligned trajectory.
         """
-        try:
+        with trajectory_errors():
             motion = _compiled_core().ruckig_aligned(
                 *map(doubles, start), *map(doubles, target), *limits.core(),
                 self.config.control_period, float(offset), ALIGNMENT_TOLERANCE, ALIGNMENT_TRIES,
                 None if least is None else float(least),
             )  # fmt: skip
-        except _compiled_core().RuckigFailure as exc:
-            raise TrajectoryError(str(exc)) from None
         return RuckigTrajectory(motion)
 
     def pre_hit_approach(
@@ -269,11 +266,9 @@ class HitMotions:
         motion from where it stops to rest at the start: one call into the compiled core
         (``brake_and_return``).
         """
-        try:
+        with trajectory_errors():
             brake, back = _compiled_core().brake_and_return(
                 doubles(candidate.q), doubles(candidate.qd), doubles(qdd_hit), doubles(q_start),
                 *self.limits.core(),
             )  # fmt: skip
-        except _compiled_core().RuckigFailure as exc:
-            raise TrajectoryError(str(exc)) from None
         return Motion(approach, RuckigTrajectory(brake), RuckigTrajectory(back))
