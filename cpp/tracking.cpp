@@ -25,6 +25,30 @@ double sign(double x) {
   return x == 0.0 ? 0.0 : x;
 }
 
+// How far above gamma^2 the smallest eigenvalue of J J^T must be proven for the Cholesky
+// step: far above the rounding of forming and factoring J J^T (about 1e-13 of its norm
+// here), so that LAPACK's smallest singular value is then above gamma too, and the SVD step
+// would have taken the same branch (1 / s_i for every i).
+constexpr double kAboveThreshold = 1e-6;
+
+// The Cholesky factor L (lower, row-major n x n, n <= 6) of the symmetric matrix a; false if
+// a pivot is not positive (a is not positive definite, or NaN).
+bool cholesky(int n, const double* a, double* l) {
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j <= i; ++j) {
+      double sum = a[i * n + j];
+      for (int k = 0; k < j; ++k) sum -= l[i * n + k] * l[j * n + k];
+      if (i == j) {
+        if (!(sum > 0.0)) return false;
+        l[i * n + i] = std::sqrt(sum);
+      } else {
+        l[i * n + j] = sum / l[j * n + j];
+      }
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 TrackingStep::TrackingStep(pinocchio::Model model, int tip_joint, const pinocchio::SE3& tip,
@@ -153,7 +177,14 @@ int TrackingStep::command(const double* q, int tasks, const double* qd_d, const 
     for (int i = 0; i < tasks; ++i) x[i] = x[i] - fed[i];
   }
 
-  // the SVD of J as SciPy's dgesvd wrapper makes it: a column-major copy, thin U and V^T
+  double step[6];
+  if (full_rank_step(tasks, x, secondary, step)) {
+    for (int i = 0; i < 6; ++i) qd[i] = secondary[i] + step[i];
+    return feed_and_limit(qd_d, qd);
+  }
+
+  // near a singularity: the SVD of J as SciPy's dgesvd wrapper makes it (a column-major copy,
+  // thin U and V^T) and the Python controller's step
   int m = tasks, n = 6, lda = tasks, ldu = tasks, ldvt = tasks, info = 0;
   int lwork = std::max({3 * tasks + 6, 5 * tasks, 1});
   double a[36], s[6], u[36], vt[36], work[64];
@@ -175,12 +206,52 @@ int TrackingStep::command(const double* q, int tasks, const double* qd_d, const 
     }
   }
   // qd = secondary + V (S# U^T x - S# S V^T secondary)
-  double along[6], across[6], inner[6], step[6];
+  double along[6], across[6], inner[6];
   gemv('T', tasks, tasks, u, tasks, x, along);
   gemv('N', tasks, 6, vt, tasks, secondary, across);
   for (int i = 0; i < tasks; ++i) inner[i] = s_inv[i] * along[i] - s_inv[i] * s[i] * across[i];
   gemv('T', tasks, 6, vt, tasks, inner, step);
   for (int i = 0; i < 6; ++i) qd[i] = secondary[i] + step[i];
+  return feed_and_limit(qd_d, qd);
+}
+
+bool TrackingStep::full_rank_step(int tasks, const double* x, const double* secondary,
+                                  double* step) const {
+  // A = J J^T (tasks x tasks), and its Cholesky factor if A - gamma^2 (1 + margin) I has one
+  double a[36], l[36], shifted[36];
+  for (int i = 0; i < tasks; ++i) {
+    for (int j = 0; j <= i; ++j) {
+      double sum = 0.0;
+      for (int k = 0; k < 6; ++k) sum += J_(i, k) * J_(j, k);
+      a[i * tasks + j] = a[j * tasks + i] = sum;
+    }
+  }
+  const double floor = gains_.gamma * gains_.gamma * (1.0 + kAboveThreshold);
+  std::copy(a, a + tasks * tasks, shifted);
+  for (int i = 0; i < tasks; ++i) shifted[i * tasks + i] -= floor;
+  if (!cholesky(tasks, shifted, l) || !cholesky(tasks, a, l)) return false;
+  // y = A^-1 (x - J secondary) by L z = r, L^T y = z; the step J^T y
+  double y[6];
+  for (int i = 0; i < tasks; ++i) {
+    double r = x[i];
+    for (int k = 0; k < 6; ++k) r -= J_(i, k) * secondary[k];
+    for (int k = 0; k < i; ++k) r -= l[i * tasks + k] * y[k];
+    y[i] = r / l[i * tasks + i];
+  }
+  for (int i = tasks - 1; i >= 0; --i) {
+    double z = y[i];
+    for (int k = i + 1; k < tasks; ++k) z -= l[k * tasks + i] * y[k];
+    y[i] = z / l[i * tasks + i];
+  }
+  for (int j = 0; j < 6; ++j) {
+    double sum = 0.0;
+    for (int i = 0; i < tasks; ++i) sum += J_(i, j) * y[i];
+    step[j] = sum;
+  }
+  return true;
+}
+
+int TrackingStep::feed_and_limit(const double* qd_d, double* qd) const {
   if (gains_.feedforward) {
     for (int i = 0; i < 6; ++i) qd[i] = qd_d[i] + qd[i];
   }

@@ -1,10 +1,13 @@
 // The tracking controller's command of one control period (flyswatter.controllers): the
 // tip's kinematics, the task rows, the null-space repulsion and the task-priority step.
 //
-// The episode's records must not change by a bit, so every operation is the one the Python
-// controller made, in its order: Pinocchio's kinematics, scalar arithmetic, and the very
-// LAPACK SVD and BLAS products NumPy and SciPy call (SciPy's routines, by their function
-// pointers, with the layouts and transposition flags NumPy hands them).
+// Every operation up to the task-priority step is the one the Python controller makes, in
+// its order: Pinocchio's kinematics, scalar arithmetic, and the very BLAS products NumPy and
+// SciPy call (SciPy's routines, by their function pointers, with the layouts and
+// transposition flags NumPy hands them). The step itself is the Python controller's SVD
+// (LAPACK's dgesvd) near a singularity only: where every singular value of the task
+// Jacobian is above the threshold, the step is the pseudo-inverse's, which a Cholesky
+// factor of J J^T gives at a fraction of the SVD's cost, equal to it to rounding.
 #pragma once
 
 #include <Eigen/Core>
@@ -66,6 +69,12 @@ class TrackingStep {
                  double* x);
   // the null-space task: the repulsion's joint "torques" (6,)
   void repulsion(double* secondary) const;
+  // step (6,) = J^+ (x - J secondary), J's first `tasks` rows, with J^+ = J^T (J J^T)^-1,
+  // if every singular value of J is above the threshold by kAboveThreshold (J J^T - gamma^2
+  // (1 + kAboveThreshold) I has a Cholesky factor); false (step untouched) otherwise.
+  bool full_rank_step(int tasks, const double* x, const double* secondary, double* step) const;
+  // qd (6,) of the step: plus qd_d with feed-forward, then the limiter; returns 0
+  int feed_and_limit(const double* qd_d, double* qd) const;
   // y = op(A) x by BLAS's dgemv on column-major A (m, n) with leading dimension lda
   void gemv(char trans, int m, int n, const double* a, int lda, const double* x, double* y) const;
 

@@ -1,6 +1,8 @@
 """The compiled tracking step (flyswatter.controllers.tracking) against the Python step it
-replaced (tests/reference/tracking.py): bit for bit on random states and reference rows of
-both modes, and its errors."""
+replaced (tests/reference/tracking.py) on random states and reference rows of both modes:
+bit for bit near a singularity, where both take the SVD's step, and equal to 1e-12
+elsewhere, where the core takes the pseudo-inverse's step from a Cholesky factor; and its
+errors."""
 
 from __future__ import annotations
 
@@ -10,12 +12,17 @@ import pytest
 from flyswatter.config import UR10
 from flyswatter.controllers.precise import PreciseController
 from flyswatter.controllers.seed import SeedController
-from flyswatter.model.control import TaskSet
-from helpers.episodes import assert_same_episodes
+from flyswatter.model.control import TaskSet, TipTarget, repulsion_velocity, task_rows
+from helpers.episodes import assert_close_episodes
 from reference import tracking as reference
 
 SAMPLES = 10_000  # random (state, reference row) pairs per mode
 Q = np.array([0.3, -1.2, 1.5, -0.8, 1.2, 0.2])
+TOLERANCE = 1e-12  # of the step's scale (_conditioning): the two ways' rounding
+# the core's Cholesky step needs the smallest singular value above gamma by this much
+# (tracking.cpp's kAboveThreshold on its square); a sample within BAND of it may take either
+ABOVE = np.sqrt(1.0 + 1e-6)
+BAND = 1e-9
 
 
 @pytest.fixture
@@ -38,26 +45,77 @@ def _row(
     return q, tasks, qd_d, kin.position.copy(), rotation, twist
 
 
+def _conditioning(controller, row) -> tuple[float, float]:
+    """(the task Jacobian's smallest singular value, the step's scale) at the row's state.
+
+    The scale bounds the sizes the step is computed from: the reference velocity, the
+    null-space repulsion (huge for a tip far below the ground) and the task error through
+    the pseudo-inverse. Two ways of computing the step differ by rounding of that size.
+    """
+    q, tasks, qd_d, position, rotation, twist = row
+    kin = controller.robot.kinematics(q)
+    target = TipTarget(position, rotation, twist[:3], twist[3:])
+    J, x = task_rows(tasks, kin, target, controller.task_gain)
+    smallest = float(np.linalg.svd(J, compute_uv=False)[-1])
+    secondary = repulsion_velocity(kin, controller.repulsion)
+    sizes = np.abs(np.concatenate([qd_d, secondary, x / max(smallest, 1e-300)]))
+    return smallest, 1.0 + float(np.max(sizes))
+
+
+def _assert_step(controller, row) -> bool:
+    """The compiled step against the Python one; True where it must be bit for bit."""
+    qd, expected = controller.tracking.command(*row), reference.command(controller, *row)
+    smallest, scale = _conditioning(controller, row)
+    if smallest < controller.singular_value_threshold * ABOVE * (1.0 - BAND):
+        np.testing.assert_array_equal(qd, expected)  # the SVD's step: the Python one's bits
+        return True
+    np.testing.assert_allclose(qd, expected, rtol=0.0, atol=TOLERANCE * scale)
+    return False
+
+
 @pytest.mark.parametrize("mode", [SeedController, PreciseController])
-def test_the_compiled_step_equals_the_python_step_bit_for_bit(robot, rng, mode):
+def test_the_compiled_step_equals_the_python_step(robot, rng, mode):
+    """Bit for bit where the SVD's step is taken (a singular value at most just above gamma),
+    to 1e-12 of the step's size elsewhere; both kinds of state are drawn."""
     controller = mode(robot)
-    limited = 0
+    limited = exact = 0
     for _ in range(SAMPLES):
         row = _row(controller, rng)
-        qd = controller.tracking.command(*row)
-        np.testing.assert_array_equal(qd, reference.command(controller, *row))
-        limited += bool(np.any(np.abs(qd) == UR10.speed))
+        exact += _assert_step(controller, row)
+        limited += bool(np.any(np.abs(controller.tracking.command(*row)) == UR10.speed))
+    assert SAMPLES // 100 < exact < SAMPLES - SAMPLES // 100  # both steps were taken
     if mode is PreciseController:  # the limiter's branch was taken too
         assert limited > SAMPLES // 20
 
 
+def test_the_step_is_continuous_across_the_threshold(robot):
+    """States on a path through the wrist singularity, whose smallest singular value crosses
+    gamma: the core's step changes from one kind to the other there, and is the Python
+    step's on both sides of the crossing (bit for bit below, to 1e-12 above)."""
+    controller = PreciseController(robot)
+    kin = robot.kinematics(Q)
+    rotation = np.ascontiguousarray(kin.rotation)
+    below = above = 0
+    for wrist in np.linspace(0.0, 0.6, 2001):  # q5 = 0 is the wrist singularity
+        q = Q.copy()
+        q[4] = wrist
+        row = (q, TaskSet.FULL, np.zeros(6), kin.position + 0.01, rotation, np.full(6, 0.1))
+        if _assert_step(controller, row):
+            below += 1
+        else:
+            above += 1
+    assert below > 10 and above > 10
+
+
 def test_a_singular_arm_is_stepped_as_the_python_step_steps_it(robot):
-    """The wrist singular (targeted removal of small singular values), and the arm stretched."""
+    """The wrist singular (targeted removal of small singular values), and the arm stretched:
+    the SVD's step, bit for bit."""
     controller = PreciseController(robot)
     for q in (np.array([0.3, -1.2, 1.5, -0.8, 0.0, 0.2]), np.array([0.0, -np.pi / 2, 0, 0, 0, 0])):
         kin = robot.kinematics(q)
         rotation = np.ascontiguousarray(kin.rotation)
         row = (q, TaskSet.FULL, np.zeros(6), kin.position + 0.01, rotation, np.full(6, 0.1))
+        assert _conditioning(controller, row)[0] < controller.singular_value_threshold
         np.testing.assert_array_equal(
             controller.tracking.command(*row), reference.command(controller, *row)
         )
@@ -133,7 +191,7 @@ def _episodes():
 
 def test_whole_episodes_are_recorded_the_same_with_either_step():
     """Kinematic episodes run with the compiled step and with the Python one: the same
-    records, sample for sample and bit for bit, and the same results."""
+    records, sample for sample, to rounding, and the same results."""
     from flyswatter.simulation.system import System
 
     systems = {mode: System(mode, physics="kinematic") for mode in ("precise", "seed")}
@@ -146,4 +204,4 @@ def test_whole_episodes_are_recorded_the_same_with_either_step():
             python = system.run(scenario, planned)
         finally:
             del system.controller.__dict__["tracking"]
-        assert_same_episodes(compiled, python)
+        assert_close_episodes(compiled, python)

@@ -24,3 +24,40 @@ def assert_same_episodes(a: EpisodeResult, b: EpisodeResult) -> None:
     assert_same_records(a.record, b.record)
     assert a.record is not None and len(a.record) > 1
     assert dataclasses.replace(a, record=None) == dataclasses.replace(b, record=None)
+
+
+RECORD_TOLERANCE = 1e-9  # [SI] per sample: two steps equal to rounding, over an episode
+
+
+def _close(a: object, b: object, tolerance: float) -> bool:
+    """Equal, or numbers (and lists and arrays of them) within ``tolerance``."""
+    if isinstance(a, bool) or isinstance(b, bool) or a is None or b is None:
+        return a == b
+    if isinstance(a, int | float) and isinstance(b, int | float):
+        return bool(np.isclose(a, b, rtol=0.0, atol=tolerance, equal_nan=True))
+    if isinstance(a, list | tuple | np.ndarray) and isinstance(b, list | tuple | np.ndarray):
+        x, y = np.asarray(a), np.asarray(b)
+        if x.dtype.kind in "fi" and y.dtype.kind in "fi":
+            return x.shape == y.shape and bool(
+                np.allclose(x, y, rtol=0.0, atol=tolerance, equal_nan=True)
+            )
+        return len(a) == len(b) and all(_close(u, v, tolerance) for u, v in zip(a, b, strict=True))
+    return a == b
+
+
+def assert_close_episodes(a: EpisodeResult, b: EpisodeResult) -> None:
+    """Two episodes whose controllers' steps agree to rounding: the same touch indices and
+    number of samples, every sample within RECORD_TOLERANCE, and every field of the result
+    equal (numbers within the same tolerance)."""
+    assert a.record is not None and b.record is not None and len(a.record) > 1
+    assert a.record.contact_index == b.record.contact_index
+    assert a.record.release_index == b.record.release_index
+    for name in SAMPLE_KEYS:
+        x, y = getattr(a.record, name), getattr(b.record, name)
+        assert np.shape(x) == np.shape(y), name
+        np.testing.assert_allclose(x, y, rtol=0.0, atol=RECORD_TOLERANCE, err_msg=name)
+    for field in dataclasses.fields(a):
+        if field.name == "record":
+            continue
+        left, right = getattr(a, field.name), getattr(b, field.name)
+        assert _close(left, right, RECORD_TOLERANCE), (field.name, left, right)

@@ -8,13 +8,22 @@ task-priority step, the feed-forward and the speed limiter
 calls, not the arithmetic. :class:`CompiledTracking` makes the whole step one
 call.
 
-An episode's record must not change by a bit, so the C++ repeats the Python
-step's operations in their order: Pinocchio's kinematics on a model built
-from the Python model's numbers, the scalar arithmetic as written, and for
-the matrix products and the SVD the very BLAS and LAPACK routines NumPy and
-SciPy call (SciPy's ``dgemv``, ``dgemm`` and ``dgesvd``, handed over as their
-function pointers, with the layouts NumPy gives them). The tests compare the
-two bit for bit.
+The C++ repeats the Python step's operations in their order: Pinocchio's
+kinematics on a model built from the Python model's numbers, the scalar
+arithmetic as written, and for the matrix products the very BLAS routines
+NumPy calls (SciPy's ``dgemv`` and ``dgemm``, handed over as their function
+pointers, with the layouts NumPy gives them). The task-priority step is the
+Python step's SVD (LAPACK's ``dgesvd``, by the same means) only where it
+matters: when a singular value of the task Jacobian J is at or near the
+threshold gamma, whose targeted removal needs the SVD. Everywhere else (the
+arm away from its singularities, nearly every period of an episode) every
+singular value is above gamma, the step is the pseudo-inverse's,
+J^T (J J^T)^-1 (x - J qd_secondary) + qd_secondary, and the core computes it
+from a Cholesky factor of J J^T, for a fraction of the SVD's cost; it
+takes that way only where a Cholesky factor of J J^T - gamma^2 (1 + 1e-6) I
+proves the smallest singular value above gamma. The tests compare the two
+steps bit for bit where the SVD is taken and to 1e-12 of the step's scale
+elsewhere, and whole episodes to rounding.
 """
 
 from __future__ import annotations

@@ -153,9 +153,24 @@ class InverseDynamics:
         (a check that refuses such a peak needs no more of it), which is then returned:
         one the commands reach, at most their peak.
         """
-        if self._commands is None:
-            self._commands = _compiled_core().CommandTorques(self._core)
-        ratio, _, _ = self._commands.peak(
+        ratio, _, _ = self._command_torques().peak(
             timeline, float(period), int(periods), int(contact), doubles(qd_hit), float(above)
         )
         return float(ratio)
+
+    def peak_ratio(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> float:
+        """:meth:`peak`'s ratio of the rows of q, qd, qdd, to the last bit, with fewer RNEAs.
+
+        Found best first as :meth:`command_peak` finds it: spans of consecutive rows are
+        bounded by interval arithmetic, and the RNEA runs only on the spans whose bound is
+        above the largest ratio found so far. Rows next to one another (an episode's
+        periods) make narrow spans and tight bounds; a NaN torque makes the ratio NaN.
+        """
+        ratio, _, _ = self._command_torques().peak_of(*self._rows(q, qd, qdd))
+        return float(ratio)
+
+    def _command_torques(self) -> Any:
+        """The compiled branch and bound over spans of states (built on first use)."""
+        if self._commands is None:
+            self._commands = _compiled_core().CommandTorques(self._core)
+        return self._commands

@@ -299,8 +299,10 @@ class SwatterRobot:
         with the acceleration (qd[k+1] - qd[k]) / (t[k+1] - t[k]): how the
         simulator's episodes measure their torques, and how precise mode checks a
         plan's before it is run. The whole sequence is one call into the compiled
-        core; a period whose (q, qd, acceleration) repeats the previous one's to the
-        bit (an arm held still) has that period's torques and is not computed again.
+        core, which runs the RNEA only where a span of periods can hold the peak
+        (:meth:`~flyswatter.model.dynamics.InverseDynamics.peak_ratio`); a period whose
+        (q, qd, acceleration) repeats the previous one's to the bit (an arm held still)
+        has that period's torques and is not computed again.
 
         Args:
             q: (N, 6) the configuration of each sample [rad].
@@ -311,7 +313,7 @@ class SwatterRobot:
             return 0.0
         q, qd, qdd = q[1:], qd[1:], _command_accelerations(qd, t)
         new = _changed_rows(q, qd, qdd)
-        return self.dynamics.peak(q[new], qd[new], qdd[new]).ratio
+        return self.dynamics.peak_ratio(q[new], qd[new], qdd[new])
 
     def command_torques(self, q: np.ndarray, qd: np.ndarray, t: np.ndarray) -> np.ndarray:
         """The motor torques [N m], (N - 1, 6), of a joint-velocity command sequence.
