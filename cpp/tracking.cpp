@@ -25,10 +25,10 @@ double sign(double x) {
   return x == 0.0 ? 0.0 : x;
 }
 
-// How far above gamma^2 the smallest eigenvalue of J J^T must be proven for the Cholesky
-// step: far above the rounding of forming and factoring J J^T (about 1e-13 of its norm
-// here), so that LAPACK's smallest singular value is then above gamma too, and the SVD step
-// would have taken the same branch (1 / s_i for every i).
+// How far above gamma^2, relatively, the smallest eigenvalue of J J^T must be proven for the
+// Cholesky step: far above the rounding of forming and factoring J J^T (about 1e-15 of its
+// norm here), so that LAPACK's smallest singular value is then above gamma too, and the SVD
+// step would have taken the same branch (1 / s_i for every i).
 constexpr double kAboveThreshold = 1e-6;
 
 // The Cholesky factor L (lower, row-major n x n, n <= 6) of the symmetric matrix a; false if
@@ -183,8 +183,9 @@ int TrackingStep::command(const double* q, int tasks, const double* qd_d, const 
     return feed_and_limit(qd_d, qd);
   }
 
-  // near a singularity: the SVD of J as SciPy's dgesvd wrapper makes it (a column-major copy,
-  // thin U and V^T) and the Python controller's step
+  // at or near a singularity: the SVD of J as SciPy's dgesvd wrapper makes it (a
+  // column-major copy, thin U and V^T) and the Python controller's step
+  ++svd_steps_;
   int m = tasks, n = 6, lda = tasks, ldu = tasks, ldvt = tasks, info = 0;
   int lwork = std::max({3 * tasks + 6, 5 * tasks, 1});
   double a[36], s[6], u[36], vt[36], work[64];
@@ -226,9 +227,9 @@ bool TrackingStep::full_rank_step(int tasks, const double* x, const double* seco
       a[i * tasks + j] = a[j * tasks + i] = sum;
     }
   }
-  const double floor = gains_.gamma * gains_.gamma * (1.0 + kAboveThreshold);
+  const double shift = gains_.gamma * gains_.gamma * (1.0 + kAboveThreshold);
   std::copy(a, a + tasks * tasks, shifted);
-  for (int i = 0; i < tasks; ++i) shifted[i * tasks + i] -= floor;
+  for (int i = 0; i < tasks; ++i) shifted[i * tasks + i] -= shift;
   if (!cholesky(tasks, shifted, l) || !cholesky(tasks, a, l)) return false;
   // y = A^-1 (x - J secondary) by L z = r, L^T y = z; the step J^T y
   double y[6];

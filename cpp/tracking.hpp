@@ -10,6 +10,8 @@
 // factor of J J^T gives at a fraction of the SVD's cost, equal to it to rounding.
 #pragma once
 
+#include <cstddef>
+
 #include <Eigen/Core>
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
@@ -57,6 +59,9 @@ class TrackingStep {
   int command(const double* q, int tasks, const double* qd_d, const double* position,
               const double* rotation, const double* twist, double* qd);
 
+  // How many commands took the SVD's step (near or at a singularity), since construction.
+  std::size_t svd_steps() const { return svd_steps_; }
+
   // The tip's placement at q (6,): Pinocchio's forward kinematics and frame placement, as
   // SwatterRobot.tip_placement computes it.
   pinocchio::SE3 tip_placement(const double* q);
@@ -70,7 +75,7 @@ class TrackingStep {
   // the null-space task: the repulsion's joint "torques" (6,)
   void repulsion(double* secondary) const;
   // step (6,) = J^+ (x - J secondary), J's first `tasks` rows, with J^+ = J^T (J J^T)^-1,
-  // if every singular value of J is above the threshold by kAboveThreshold (J J^T - gamma^2
+  // if every singular value of J is above gamma sqrt(1 + kAboveThreshold) (J J^T - gamma^2
   // (1 + kAboveThreshold) I has a Cholesky factor); false (step untouched) otherwise.
   bool full_rank_step(int tasks, const double* x, const double* secondary, double* step) const;
   // qd (6,) of the step: plus qd_d with feed-forward, then the limiter; returns 0
@@ -88,6 +93,7 @@ class TrackingStep {
   pinocchio::SE3 oMtip_;
   Eigen::Vector3d elbow_position_;
   RowMatrix6 J_tip_, J_origin_, J_;
+  std::size_t svd_steps_ = 0;
 };
 
 }  // namespace flyswatter

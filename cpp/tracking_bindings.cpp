@@ -115,7 +115,11 @@ void bind_tracking(nb::module_& m) {
           nb::arg("q"), nb::arg("tasks"), nb::arg("qd_d"), nb::arg("position"),
           nb::arg("rotation"), nb::arg("twist"),
           "(info, qd): the command (6,) of the period from q toward the reference row (5 "
-          "tasks in the hit, 6 otherwise); info is LAPACK's (non-zero: the SVD failed).");
+          "tasks in the hit, 6 otherwise); info is LAPACK's (non-zero: the SVD failed).")
+      .def_prop_ro("svd_steps", &TrackingStep::svd_steps,
+                   "How many commands took the SVD's step (a singular value of the task "
+                   "Jacobian below gamma, or not proven above it); the others took the "
+                   "Cholesky factor's.");
 }
 
 }  // namespace flyswatter

@@ -63,20 +63,33 @@ def _conditioning(controller, row) -> tuple[float, float]:
 
 
 def _assert_step(controller, row) -> bool:
-    """The compiled step against the Python one; True where it must be bit for bit."""
-    qd, expected = controller.tracking.command(*row), reference.command(controller, *row)
+    """The compiled step against the Python one, and the way the core took (its count of SVD
+    steps): the SVD's step, bit for bit, for a smallest singular value below the core's
+    margin above gamma; the Cholesky factor's, to 1e-12 of the step's scale, above it; either
+    within BAND of the margin. True where the SVD's step was taken."""
+    tracking = controller.tracking
+    before = tracking.svd_steps
+    qd = tracking.command(*row)
+    took_svd = tracking.svd_steps == before + 1
+    assert tracking.svd_steps in (before, before + 1)
+    expected = reference.command(controller, *row)
     smallest, scale = _conditioning(controller, row)
-    if smallest < controller.singular_value_threshold * ABOVE * (1.0 - BAND):
-        np.testing.assert_array_equal(qd, expected)  # the SVD's step: the Python one's bits
-        return True
-    np.testing.assert_allclose(qd, expected, rtol=0.0, atol=TOLERANCE * scale)
-    return False
+    margin = controller.singular_value_threshold * ABOVE
+    if smallest < margin * (1.0 - BAND):
+        assert took_svd, smallest
+    elif smallest > margin * (1.0 + BAND):
+        assert not took_svd, smallest
+    if took_svd:
+        np.testing.assert_array_equal(qd, expected)  # the Python step's very operations
+    else:
+        np.testing.assert_allclose(qd, expected, rtol=0.0, atol=TOLERANCE * scale)
+    return took_svd
 
 
 @pytest.mark.parametrize("mode", [SeedController, PreciseController])
 def test_the_compiled_step_equals_the_python_step(robot, rng, mode):
-    """Bit for bit where the SVD's step is taken (a singular value at most just above gamma),
-    to 1e-12 of the step's size elsewhere; both kinds of state are drawn."""
+    """Bit for bit where the SVD's step is taken (a singular value below gamma or just above
+    it), to 1e-12 of the step's scale elsewhere; both kinds of state are drawn."""
     controller = mode(robot)
     limited = exact = 0
     for _ in range(SAMPLES):
@@ -88,23 +101,68 @@ def test_the_compiled_step_equals_the_python_step(robot, rng, mode):
         assert limited > SAMPLES // 20
 
 
-def test_the_step_is_continuous_across_the_threshold(robot):
-    """States on a path through the wrist singularity, whose smallest singular value crosses
-    gamma: the core's step changes from one kind to the other there, and is the Python
-    step's on both sides of the crossing (bit for bit below, to 1e-12 above)."""
-    controller = PreciseController(robot)
+WRIST, ELBOW = 4, 2  # the joints whose angle 0 is a singularity of the 6 and the 5 tasks
+
+
+def _turned_row(robot, joint: int, angle: float, tasks: TaskSet):
+    """A state on the path from Q that turns one joint to ``angle`` (the wrist's and the
+    elbow's 0 are singular: the wrist's for the 6 tasks, the stretched arm's for the 5)."""
+    q = Q.copy()
+    q[joint] = angle
     kin = robot.kinematics(Q)
     rotation = np.ascontiguousarray(kin.rotation)
-    below = above = 0
-    for wrist in np.linspace(0.0, 0.6, 2001):  # q5 = 0 is the wrist singularity
-        q = Q.copy()
-        q[4] = wrist
-        row = (q, TaskSet.FULL, np.zeros(6), kin.position + 0.01, rotation, np.full(6, 0.1))
-        if _assert_step(controller, row):
-            below += 1
-        else:
-            above += 1
-    assert below > 10 and above > 10
+    return (q, tasks, np.zeros(6), kin.position + 0.01, rotation, np.full(6, 0.1))
+
+
+def test_the_step_changes_kind_where_the_margin_is_crossed(robot):
+    """Along the wrist's path out of its singularity the smallest singular value rises
+    through gamma: the core takes the SVD's step below the margin and the Cholesky
+    factor's above it, and each is the Python step's (bit for bit, to 1e-12)."""
+    controller = PreciseController(robot)
+    kinds = [
+        _assert_step(controller, _turned_row(robot, WRIST, wrist, TaskSet.FULL))
+        for wrist in np.linspace(0.0, 0.6, 2001)
+    ]
+    assert kinds[0] and not kinds[-1]  # the SVD's at the singularity, Cholesky's far from it
+    assert 10 < sum(kinds) < len(kinds) - 10
+
+
+@pytest.mark.parametrize("mode", [SeedController, PreciseController])
+@pytest.mark.parametrize("tasks", [TaskSet.FULL, TaskSet.HIT])
+def test_the_switch_is_at_the_margin(robot, mode, tasks):
+    """States whose smallest singular value is placed (by bisection on the wrist for the 6
+    tasks, the elbow for the 5) a relative 1e-7 on either side of gamma and of the margin
+    above it: the SVD's step up to just below the margin, the Cholesky factor's just above."""
+    controller = mode(robot)
+    gamma = controller.singular_value_threshold
+    joint = WRIST if tasks == TaskSet.FULL else ELBOW
+
+    def smallest(angle: float) -> float:
+        return _conditioning(controller, _turned_row(robot, joint, angle, tasks))[0]
+
+    grid = np.linspace(-1.2, 1.2, 2401)
+    values = [smallest(w) for w in grid]
+    for target, svd in (
+        (gamma * (1 - 1e-7), True),
+        (gamma * (1 + 1e-7), True),  # above gamma, below the margin: not proven above it
+        (gamma * ABOVE * (1 - 1e-7), True),
+        (gamma * ABOVE * (1 + 1e-7), False),
+    ):
+        # the first bracket of the target on the grid, then bisection on the joint's angle:
+        # `below` keeps the end under the target, `above` the other
+        k = next(
+            i for i in range(len(grid) - 1) if (values[i] < target) != (values[i + 1] < target)
+        )
+        below, above = (grid[k], grid[k + 1]) if values[k] < target else (grid[k + 1], grid[k])
+        for _ in range(100):
+            middle = 0.5 * (below + above)
+            if smallest(middle) < target:
+                below = middle
+            else:
+                above = middle
+        angle = below if svd else above  # just below the target, or just above it
+        assert abs(smallest(angle) / target - 1.0) < 1e-8
+        assert _assert_step(controller, _turned_row(robot, joint, angle, tasks)) is svd
 
 
 def test_a_singular_arm_is_stepped_as_the_python_step_steps_it(robot):

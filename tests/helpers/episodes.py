@@ -27,10 +27,14 @@ def assert_same_episodes(a: EpisodeResult, b: EpisodeResult) -> None:
 
 
 RECORD_TOLERANCE = 1e-9  # [SI] per sample: two steps equal to rounding, over an episode
+# a result's number whose formula magnifies rounding: the tip normal's tracking error is an
+# arccos near 1 (a rounding of 1e-16 in the cosine is 1e-8 rad in the angle)
+FIELD_TOLERANCES = {"tracking_normal_error": 1e-5}
 
 
 def _close(a: object, b: object, tolerance: float) -> bool:
-    """Equal, or numbers (and lists and arrays of them) within ``tolerance``."""
+    """Numbers (and lists and arrays of them, nested) within ``tolerance``; anything else
+    (None, booleans, strings, enums, a breach's record) equal."""
     if isinstance(a, bool) or isinstance(b, bool) or a is None or b is None:
         return a == b
     if isinstance(a, int | float) and isinstance(b, int | float):
@@ -47,8 +51,8 @@ def _close(a: object, b: object, tolerance: float) -> bool:
 
 def assert_close_episodes(a: EpisodeResult, b: EpisodeResult) -> None:
     """Two episodes whose controllers' steps agree to rounding: the same touch indices and
-    number of samples, every sample within RECORD_TOLERANCE, and every field of the result
-    equal (numbers within the same tolerance)."""
+    number of samples, every sample within RECORD_TOLERANCE, and every compared field of the
+    result equal (numbers within the same tolerance, or the field's FIELD_TOLERANCES)."""
     assert a.record is not None and b.record is not None and len(a.record) > 1
     assert a.record.contact_index == b.record.contact_index
     assert a.record.release_index == b.record.release_index
@@ -57,7 +61,8 @@ def assert_close_episodes(a: EpisodeResult, b: EpisodeResult) -> None:
         assert np.shape(x) == np.shape(y), name
         np.testing.assert_allclose(x, y, rtol=0.0, atol=RECORD_TOLERANCE, err_msg=name)
     for field in dataclasses.fields(a):
-        if field.name == "record":
+        if field.name == "record" or not field.compare:
             continue
         left, right = getattr(a, field.name), getattr(b, field.name)
-        assert _close(left, right, RECORD_TOLERANCE), (field.name, left, right)
+        tolerance = FIELD_TOLERANCES.get(field.name, RECORD_TOLERANCE)
+        assert _close(left, right, tolerance), (field.name, left, right)

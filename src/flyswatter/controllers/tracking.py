@@ -14,10 +14,12 @@ arithmetic as written, and for the matrix products the very BLAS routines
 NumPy calls (SciPy's ``dgemv`` and ``dgemm``, handed over as their function
 pointers, with the layouts NumPy gives them). The task-priority step is the
 Python step's SVD (LAPACK's ``dgesvd``, by the same means) only where it
-matters: when a singular value of the task Jacobian J is at or near the
-threshold gamma, whose targeted removal needs the SVD. Everywhere else (the
-arm away from its singularities, nearly every period of an episode) every
-singular value is above gamma, the step is the pseudo-inverse's,
+matters: when a singular value of the task Jacobian J is below the threshold
+gamma or near it, whose targeted removal needs the SVD. Everywhere else (the
+arm away from its singularities: 94 % of the periods of the report's and 30
+random precise episodes, about three quarters of seed mode's, whose gamma is
+the report's larger 0.23) every singular value is above gamma, the step is
+the pseudo-inverse's,
 J^T (J J^T)^-1 (x - J qd_secondary) + qd_secondary, and the core computes it
 from a Cholesky factor of J J^T, for a fraction of the SVD's cost; it
 takes that way only where a Cholesky factor of J J^T - gamma^2 (1 + 1e-6) I
@@ -109,3 +111,8 @@ class CompiledTracking:
         if info != 0:
             raise np.linalg.LinAlgError(f"SVD did not converge (dgesvd info {info})")
         return qd
+
+    @property
+    def svd_steps(self) -> int:
+        """How many commands took the SVD's step (a singular value below gamma or near it)."""
+        return int(self._core.svd_steps)
