@@ -1,8 +1,8 @@
 """One control period's command in the compiled core (``cpp/tracking.cpp``).
 
 The tracking controller's step -- the tip's kinematics and Jacobians, the task
-rows and their error terms, the null-space repulsion, the SVD-based
-task-priority step, the feed-forward and the speed limiter
+rows and their error terms, the null-space repulsion, the task-priority
+step, the feed-forward and the speed limiter
 (:mod:`flyswatter.model.control`, :class:`~flyswatter.controllers.base.Controller`)
 -- runs every control period, and in Python most of its time went to the
 calls, not the arithmetic. :class:`CompiledTracking` makes the whole step one
