@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include <Eigen/Cholesky>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
@@ -31,23 +32,9 @@ double sign(double x) {
 // step would have taken the same branch (1 / s_i for every i).
 constexpr double kAboveThreshold = 1e-6;
 
-// The Cholesky factor L (lower, row-major n x n, n <= 6) of the symmetric matrix a; false if
-// a pivot is not positive (a is not positive definite, or NaN).
-bool cholesky(int n, const double* a, double* l) {
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j <= i; ++j) {
-      double sum = a[i * n + j];
-      for (int k = 0; k < j; ++k) sum -= l[i * n + k] * l[j * n + k];
-      if (i == j) {
-        if (!(sum > 0.0)) return false;
-        l[i * n + i] = std::sqrt(sum);
-      } else {
-        l[i * n + j] = sum / l[j * n + j];
-      }
-    }
-  }
-  return true;
-}
+// J J^T and its kin: at most 6 x 6, on the stack
+using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, 6, 6>;
+using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, 6, 1>;
 
 }  // namespace
 
@@ -218,37 +205,23 @@ int TrackingStep::command(const double* q, int tasks, const double* qd_d, const 
 
 bool TrackingStep::full_rank_step(int tasks, const double* x, const double* secondary,
                                   double* step) const {
-  // A = J J^T (tasks x tasks), and its Cholesky factor if A - gamma^2 (1 + margin) I has one
-  double a[36], l[36], shifted[36];
-  for (int i = 0; i < tasks; ++i) {
-    for (int j = 0; j <= i; ++j) {
-      double sum = 0.0;
-      for (int k = 0; k < 6; ++k) sum += J_(i, k) * J_(j, k);
-      a[i * tasks + j] = a[j * tasks + i] = sum;
-    }
-  }
-  const double shift = gains_.gamma * gains_.gamma * (1.0 + kAboveThreshold);
-  std::copy(a, a + tasks * tasks, shifted);
-  for (int i = 0; i < tasks; ++i) shifted[i * tasks + i] -= shift;
-  if (!cholesky(tasks, shifted, l) || !cholesky(tasks, a, l)) return false;
-  // y = A^-1 (x - J secondary) by L z = r, L^T y = z; the step J^T y
-  double y[6];
-  for (int i = 0; i < tasks; ++i) {
-    double r = x[i];
-    for (int k = 0; k < 6; ++k) r -= J_(i, k) * secondary[k];
-    for (int k = 0; k < i; ++k) r -= l[i * tasks + k] * y[k];
-    y[i] = r / l[i * tasks + i];
-  }
-  for (int i = tasks - 1; i >= 0; --i) {
-    double z = y[i];
-    for (int k = i + 1; k < tasks; ++k) z -= l[k * tasks + i] * y[k];
-    y[i] = z / l[i * tasks + i];
-  }
-  for (int j = 0; j < 6; ++j) {
-    double sum = 0.0;
-    for (int i = 0; i < tasks; ++i) sum += J_(i, j) * y[i];
-    step[j] = sum;
-  }
+  const auto J = J_.topRows(tasks);
+  // Eigen's LLT takes a NaN pivot for a positive one: a NaN Jacobian goes to the SVD (which
+  // fails on it, as the Python step does)
+  if (!J.allFinite()) return false;
+  // every singular value above gamma by the margin: J J^T - gamma^2 (1 + margin) I is
+  // positive definite
+  const Small A = J * J.transpose();
+  Small shifted = A;
+  shifted.diagonal().array() -= gains_.gamma * gains_.gamma * (1.0 + kAboveThreshold);
+  if (Eigen::LLT<Small>(shifted).info() != Eigen::Success) return false;
+  const Eigen::LLT<Small> factor(A);
+  if (factor.info() != Eigen::Success) return false;
+  // the step J^T (J J^T)^-1 (x - J secondary)
+  const Eigen::Map<const Eigen::Matrix<double, 6, 1>> s(secondary);
+  const SmallVector r = Eigen::Map<const SmallVector>(x, tasks) - J * s;
+  Eigen::Map<Eigen::Matrix<double, 6, 1>> out(step);
+  out.noalias() = J.transpose() * factor.solve(r);
   return true;
 }
 
