@@ -106,6 +106,7 @@ void SeparationProof::values(const std::vector<std::shared_ptr<const Trajectory>
   using Row = Eigen::Map<const Eigen::VectorXd>;
   const double gravity[3] = {0.0, 0.0, flight.gravity};
   out.gravity = flight.gravity;
+  out.contact = contact;
   for (std::size_t m = 0; m < n; ++m) {
     const double t = times[m];
     // the piece holding t (an instant where two meet belongs to the earlier one); after
@@ -224,12 +225,15 @@ double SeparationProof::third_derivative_bound(const SeparationSamples& samples,
 
 void SeparationProof::heights(const SeparationSamples& samples, std::size_t m, double* g,
                               double* rate, double* curvature) const {
+  // the opening margin a u^2 / 2 and its derivatives, taken off every h_k (its third
+  // derivative is zero: the bound on |h_k'''| holds as it is)
+  const double a = settings_.opening, u = samples.t[m] - samples.contact;
   for (std::size_t k = 0; k < 3; ++k) {
     const double dot = samples.dot[3 * m + k];
     const double side = dot >= 0.0 ? 1.0 : -1.0;
-    g[k] = std::abs(dot) - offset_[static_cast<Eigen::Index>(k)];
-    rate[k] = side * samples.rate[3 * m + k];
-    curvature[k] = side * samples.curvature[3 * m + k];
+    g[k] = std::abs(dot) - offset_[static_cast<Eigen::Index>(k)] - 0.5 * a * (u * u);
+    rate[k] = side * samples.rate[3 * m + k] - a * u;
+    curvature[k] = side * samples.curvature[3 * m + k] - a;
   }
 }
 

@@ -34,12 +34,17 @@ struct Flight {
 struct SeparationSamples {
   std::vector<double> t, qd, qdd, dot, rate, curvature, d0, d1;
   double gravity = 0.0;
+  double contact = 0.0;  // [s], the instant the samples' time since contact is counted from
 };
 
 // The proof's numbers that are not the model's: the separation module's constants.
 struct SeparationSettings {
   std::vector<double> first_samples;  // the first samples, as shares of the span after contact
   double rounding = 0.0;              // [m] the gap may be this much below zero
+  // [m/s^2] the gap must open at least this fast: at u [s] after contact it is proven at
+  // least opening u^2 / 2 (a plan whose plate closes on the ball again, however slightly,
+  // has the executed plate strike it twice)
+  double opening = 0.0;
   double min_interval = 0.0;          // [s] an interval this short that is unproven fails
   int max_rounds = 0;                 // of splitting
 };
@@ -57,8 +62,8 @@ class SeparationProof {
 
   int nv() const { return model_.nv; }
 
-  // None if the ball stays clear of the plate over [contact, until], else the time [s] of
-  // the first sample where it is not (or of the interval that could not be proven); pieces:
+  // None if the ball stays clear of the plate over [contact, until] by the opening margin,
+  // else the time [s] of the first sample where it is not (or of the interval that could not be proven); pieces:
   // the motion after contact, in order from the contact, then at rest where the last ends.
   std::optional<double> prove(const std::vector<std::shared_ptr<const Trajectory>>& pieces,
                               double contact, double until, const Flight& flight);

@@ -9,6 +9,7 @@
 #include <nanobind/stl/vector.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <memory>
 #include <stdexcept>
@@ -76,7 +77,7 @@ void bind_separation(nb::module_& m) {
           [](SeparationProof* self, const InverseDynamics& dynamics, int tip_joint,
              const Array& tip_rotation, const Array& tip_translation, const Array& reach,
              const Array& jerk, const Array& offset, const Array& first_samples,
-             double rounding, double min_interval, int max_rounds) {
+             double rounding, double min_interval, int max_rounds, double opening) {
             if (tip_rotation.ndim() != 2 || tip_rotation.shape(0) != 3 ||
                 tip_rotation.shape(1) != 3) {
               throw std::invalid_argument("tip_rotation must be a (3, 3) array of floats");
@@ -90,6 +91,10 @@ void bind_separation(nb::module_& m) {
             settings.rounding = rounding;
             settings.min_interval = min_interval;
             settings.max_rounds = max_rounds;
+            if (!(opening >= 0.0 && std::isfinite(opening))) {
+              throw std::invalid_argument("opening must be a finite acceleration >= 0");
+            }
+            settings.opening = opening;
             const int nv = dynamics.nv();
             new (self) SeparationProof(dynamics, tip_joint, placement,
                                        joints_of(reach, "reach", nv), joints_of(jerk, "jerk", nv),
@@ -98,12 +103,14 @@ void bind_separation(nb::module_& m) {
           nb::arg("dynamics"), nb::arg("tip_joint"), nb::arg("tip_rotation"),
           nb::arg("tip_translation"), nb::arg("reach"), nb::arg("jerk"), nb::arg("offset"),
           nb::arg("first_samples"), nb::arg("rounding"), nb::arg("min_interval"),
-          nb::arg("max_rounds"),
+          nb::arg("max_rounds"), nb::arg("opening") = 0.0,
           "On the model of ``dynamics``: the tip frame's joint and placement in it (rotation "
           "(3, 3), translation (3,)); the plate's reach from each joint's axis and the jerk "
           "limits after contact (nv,); the plate's half extents plus the ball's radius (3,); "
           "the first samples as shares of the span, the rounding allowed below zero [m], the "
-          "shortest interval [s] and the rounds of splitting.")
+          "shortest interval [s] and the rounds of splitting; the acceleration [m/s^2] at "
+          "which the gap must at least open (proven at least opening u^2 / 2 at u after "
+          "contact).")
       .def(
           "prove",
           [](SeparationProof& self, const Pieces& pieces, double contact, double until,

@@ -34,6 +34,7 @@ class SeparationProof:
         jerk: (6,) the planned motion's jerk limits after contact [rad/s^3].
         half_extents: (3,) the plate's half extents along the tip's axes [m].
         ball_radius: [m].
+        opening: [m/s^2] the gap must be at least opening u^2 / 2 at u [s] after contact.
     """
 
     def __init__(
@@ -43,8 +44,10 @@ class SeparationProof:
         jerk: np.ndarray,
         half_extents: np.ndarray,
         ball_radius: float,
+        opening: float = 0.0,
     ) -> None:
         self.robot = robot
+        self.opening = float(opening)
         self.reach = np.asarray(reach, float)
         self.jerk = np.asarray(jerk, float) * (1.0 + JERK_SLACK)
         self.offset = np.asarray(half_extents, float) + float(ball_radius)
@@ -82,7 +85,7 @@ class SeparationProof:
         values = self._values(pieces, contact, t, fly, launch, gravity)
         first, second = np.arange(len(t) - 1), np.arange(1, len(t))
         for _ in range(MAX_ROUNDS):
-            heights = values.heights(self.offset)
+            heights = values.heights(self.offset, t - contact, self.opening)
             below = np.nonzero(~(heights[0] >= -ROUNDING).any(axis=1))[0]  # NaN fails too
             if len(below):
                 return float(t[below[0]])
@@ -184,10 +187,18 @@ class _Values:
         self.dot, self.rate, self.curvature = dot, rate, curvature
         self.d0, self.d1, self.gravity = d0, d1, gravity
 
-    def heights(self, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(h_k, h_k', h_k''), each (N, 3), on the side of each plane the ball is on."""
+    def heights(
+        self, offset: np.ndarray, elapsed: np.ndarray, opening: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(h_k, h_k', h_k''), each (N, 3), on the side of each plane the ball is on, less
+        the opening margin opening u^2 / 2 (u = ``elapsed`` (N,), the time since contact)."""
         side = np.where(self.dot >= 0.0, 1.0, -1.0)
-        return np.abs(self.dot) - offset, side * self.rate, side * self.curvature
+        u = np.asarray(elapsed, float)[:, None]
+        return (
+            np.abs(self.dot) - offset - 0.5 * opening * (u * u),
+            side * self.rate - opening * u,
+            side * self.curvature - opening,
+        )
 
     def concatenate(self, other: _Values) -> _Values:
         """These samples followed by ``other``'s."""

@@ -37,11 +37,11 @@ def proof(planner) -> SeparationProof:
     )
 
 
-def _exact_gap(planner, pieces, contact, times, fly, launch) -> np.ndarray:
+def _exact_gap(planner, pieces, contact, times, fly, launch, gravity=GRAVITY) -> np.ndarray:
     """The exact plate-ball clearance [m] at ``times``."""
     q = states(pieces, contact, times)[0]
     tips = ur_kinematics.forward_kinematics(q) @ T_TOOL0_TIP
-    ball = ballistics.position_at(fly, launch, GRAVITY, times - contact)
+    ball = ballistics.position_at(fly, launch, gravity, times - contact)
     return plate_ball_distance(ball, tips[:, :3, :3], tips[:, :3, 3])
 
 
@@ -132,6 +132,47 @@ def test_a_proven_separation_is_clear_at_every_dense_sample(planner, proof):
             gap = _exact_gap(planner, pieces, 0.0, dense, fly, launch)
             assert gap.min() >= -separation.ROUNDING
     assert pushed_in > 10 and proven > 0.8 * (300 - pushed_in)
+
+
+def _opening_proof(planner, opening: float) -> SeparationProof:
+    checker = planner.checker
+    return SeparationProof(
+        planner.robot,
+        checker.reach[checker.plate],
+        planner.limits.jerk,
+        WORLD.plate_half_extents,
+        WORLD.ball_radius,
+        opening,
+    )
+
+
+def test_an_opening_proof_keeps_its_margin_at_every_dense_sample(planner, proof):
+    """With the planner's opening margin a: wherever the proof holds, the exact plate-ball
+    distance is at least a u^2 / 2 (to the rounding) at every 20 us of the window, u after
+    contact. And the margin is not idle: where the plain proof holds, an opening above the
+    gap's own (min over the samples from 2 ms on of 2 gap / u^2) is refused."""
+    strict = _opening_proof(planner, planner.config.separation_opening)
+    rng = np.random.default_rng(6)
+    dense = np.arange(1, round(WINDOW / 2e-5) + 1) * 2e-5
+    proven = refused = 0
+    for _ in range(60):
+        q, qd, _, pieces = hit(planner, rng)
+        fly, launch = ball_on_the_face(planner, q, qd, rng, 0.0)
+        # leaving the face with its velocity, under a gravity of either sign and any size:
+        # the plate falls behind the ball the faster or the slower
+        gravity = rng.uniform(-60.0, 60.0)
+        gap = _exact_gap(planner, pieces, 0.0, dense, fly, launch, gravity)
+        if strict.prove(pieces, 0.0, WINDOW, fly, launch, gravity) is None:
+            proven += 1
+            assert np.all(gap >= 0.5 * strict.opening * dense**2 - separation.ROUNDING)
+        if proof.prove(pieces, 0.0, WINDOW, fly, launch, gravity) is None:
+            # from 2 ms on, where a u^2 / 2 is far above the proof's rounding
+            later = dense >= 2e-3
+            own = float(np.min(2.0 * gap[later] / dense[later] ** 2))
+            tight = _opening_proof(planner, 1.01 * own + 1e-3)
+            assert tight.prove(pieces, 0.0, WINDOW, fly, launch, gravity) is not None
+            refused += 1
+    assert proven > 10 and refused > 10, (proven, refused)
 
 
 def test_the_planners_hits_are_proven_and_a_slower_ball_is_caught_up(planner, proof):

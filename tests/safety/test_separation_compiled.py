@@ -27,9 +27,8 @@ def planner() -> PrecisePlanner:
     return PrecisePlanner()
 
 
-@pytest.fixture(scope="module")
-def proofs(planner) -> tuple[SeparationProof, reference.SeparationProof]:
-    """The compiled proof and the reference, on the same numbers."""
+def _proofs(planner, opening: float) -> tuple[SeparationProof, reference.SeparationProof]:
+    """The compiled proof and the reference, on the same numbers and opening."""
     checker = planner.checker
     args = (
         planner.robot,
@@ -37,8 +36,21 @@ def proofs(planner) -> tuple[SeparationProof, reference.SeparationProof]:
         planner.limits.jerk,
         WORLD.plate_half_extents,
         WORLD.ball_radius,
+        opening,
     )
     return SeparationProof(*args), reference.SeparationProof(*args)
+
+
+@pytest.fixture(scope="module")
+def proofs(planner) -> tuple[SeparationProof, reference.SeparationProof]:
+    """The compiled proof and the reference, with no opening margin."""
+    return _proofs(planner, 0.0)
+
+
+@pytest.fixture(scope="module")
+def opening_proofs(planner) -> tuple[SeparationProof, reference.SeparationProof]:
+    """The two with the planner's opening margin."""
+    return _proofs(planner, planner.config.separation_opening)
 
 
 def _case(planner, rng: np.random.Generator, pieces, q, qd):
@@ -69,16 +81,17 @@ def _case(planner, rng: np.random.Generator, pieces, q, qd):
     return contact, until, fly, launch, gravity
 
 
-def test_the_proofs_equal_the_reference_on_random_brakes_and_balls(planner, proofs):
-    """10,000 random proofs (2,000 random brakes and returns, five balls each): the
-    compiled proof answers as the reference does, None or the same failure time to 1e-12 s;
-    both prove some, refuse some, and every NaN is refused or the window empty."""
-    compiled, numpy_proof = proofs
+def test_the_proofs_equal_the_reference_on_random_brakes_and_balls(planner, proofs, opening_proofs):
+    """10,000 random proofs (2,000 random brakes and returns, five balls each), with and
+    without the opening margin in turn: the compiled proof answers as the reference does,
+    None or the same failure time to 1e-12 s; both prove some, refuse some, and every NaN
+    is refused or the window empty."""
     rng = np.random.default_rng(11)
     count = proven = refused = 0
     for _ in range(2000):
         q, qd, _, pieces = hit(planner, rng)
         for _ in range(5):
+            compiled, numpy_proof = (proofs, opening_proofs)[count % 2]
             contact, until, fly, launch, gravity = _case(planner, rng, pieces, q, qd)
             args = (pieces, contact, until, fly, launch, gravity)
             got, want = compiled.prove(*args), numpy_proof.prove(*args)
@@ -94,10 +107,12 @@ def test_the_proofs_equal_the_reference_on_random_brakes_and_balls(planner, proo
     assert proven > 1000 and refused > 1000
 
 
-def test_the_planners_transfer_hits_equal_the_reference(planner, proofs):
+@pytest.mark.parametrize("margin", [False, True], ids=["no opening", "opening"])
+def test_the_planners_transfer_hits_equal_the_reference(planner, proofs, opening_proofs, margin):
     """Balls leaving the face with its own velocity (the transfer impact: the proof's
-    hardest case, many rounds of splitting), and 1 mm/s slower into it: the same answers."""
-    compiled, numpy_proof = proofs
+    hardest case, many rounds of splitting), and 1 mm/s slower into it: the same answers,
+    with and without the opening margin."""
+    compiled, numpy_proof = opening_proofs if margin else proofs
     rng = np.random.default_rng(12)
     for _ in range(100):
         q, qd, _, pieces = hit(planner, rng)
@@ -185,7 +200,8 @@ def test_malformed_input_is_refused_at_the_boundary(planner, proofs):
     _compiled_core().SeparationProof(**numbers)  # well-formed: built
     for name, wrong in (("tip_joint", 7), ("tip_joint", 0), ("reach", compiled.reach[:5].copy()),
                         ("tip_rotation", np.eye(4)), ("offset", np.zeros(2)),
-                        ("first_samples", np.zeros(0))):  # fmt: skip
+                        ("first_samples", np.zeros(0)), ("opening", -0.1),
+                        ("opening", np.nan), ("opening", np.inf)):  # fmt: skip
         with pytest.raises(ValueError):
             _compiled_core().SeparationProof(**{**numbers, name: wrong})
 

@@ -42,6 +42,13 @@ zero), so with d = c - o
 
     |h_k'''| <= |a'''| |d| + 3 |a''| |d'| + 3 |a'| |d''| + |o'''|.
 
+Clear is not only "not overlapping": the plate must keep falling behind the ball. With an
+``opening`` a (``PreciseConfig.separation_opening``), each h_k above is replaced by
+h_k - a u^2 / 2, u the time since contact (its derivatives by h_k' - a u and h_k'' - a,
+its third derivative unchanged), so the gap is proven at least a u^2 / 2. The executed
+arm strays from the plan by microns just after contact; a plan whose plate comes back
+towards the ball, even without touching it, may have it struck twice.
+
 The compiled core proves it (``cpp/separation.cpp``, on Pinocchio's C++ kinematics of
 the model :class:`~flyswatter.model.dynamics.InverseDynamics` holds): the motion after
 contact sampled, the tip's placement, velocity and classical acceleration, the gaps'
@@ -95,6 +102,8 @@ class SeparationProof:
         jerk: (6,) the planned motion's jerk limits after contact [rad/s^3].
         half_extents: (3,) the plate's half extents along the tip's axes [m].
         ball_radius: [m].
+        opening: [m/s^2] the gap is proven at least opening u^2 / 2 at u [s] after contact
+            (zero: not below zero).
     """
 
     def __init__(
@@ -104,8 +113,10 @@ class SeparationProof:
         jerk: np.ndarray,
         half_extents: np.ndarray,
         ball_radius: float,
+        opening: float = 0.0,
     ) -> None:
         self.robot = robot
+        self.opening = float(opening)
         self.reach = np.asarray(reach, float)
         self.jerk = np.asarray(jerk, float) * (1.0 + JERK_SLACK)
         self.offset = np.asarray(half_extents, float) + float(ball_radius)
@@ -122,6 +133,7 @@ class SeparationProof:
             rounding=ROUNDING,
             min_interval=MIN_INTERVAL,
             max_rounds=MAX_ROUNDS,
+            opening=self.opening,
         )
 
     def prove(
@@ -134,6 +146,8 @@ class SeparationProof:
         gravity: float,
     ) -> float | None:
         """None if the ball stays clear of the plate over [contact, until], else a time [s].
+
+        Clear by the opening margin: the gap at least ``opening`` u^2 / 2, u after contact.
 
         The time is the first sample found where the plate and the ball overlap, or the
         start of an interval that could not be proven.

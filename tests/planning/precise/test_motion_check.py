@@ -12,7 +12,7 @@ import pinocchio as pin
 import pytest
 import scipy.optimize
 
-from flyswatter.config import UR10, WORLD
+from flyswatter.config import UR10, WORLD, PreciseConfig
 from flyswatter.errors import UnreachableError
 from flyswatter.model import ballistics, ur_kinematics
 from flyswatter.model.dynamics import InverseDynamics
@@ -44,6 +44,9 @@ def planner() -> PrecisePlanner:
 
 FAR_FLY = Scenario((0.0, -1.0, 1.0), (2.0, -2.0, 0.0))  # the fly well away from the arm
 LAUNCH = np.array([1.0, 0.0, 1.0])  # [m/s], any: these motions fail before the flight check
+# a high fly (gravity -1 m/s^2) one of 1,000 random sweep flies had struck twice
+REGAINED_FLY = (-0.17682773449354336, -0.18420130081280806, 1.6135161849455428)
+REGAINED_BASKET = (-1.5724450561423002, -1.6916179937590774, 0.0)
 
 
 def test_motion_beyond_a_joint_limit_fails_the_check(planner):
@@ -88,6 +91,7 @@ def test_return_folding_the_arm_into_itself_fails_the_check(planner):
         ((0.109, -0.806, 0.678), (-2.125, -0.032, 0.0)),  # once: the return struck again
         ((0.286, -0.353, 0.847), (-0.906, 2.662, 0.0)),  # once: torque 1.005 in execution
         ((-0.463, -0.013, 0.621), (-3.76, 2.914, 0.0)),  # once: plate 20 mm in the upper arm
+        (REGAINED_FLY, REGAINED_BASKET),  # once: struck twice, 9 ms after contact
     ],
 )
 def test_formerly_broken_promises_are_kept(planner, fly, basket):
@@ -96,6 +100,22 @@ def test_formerly_broken_promises_are_kept(planner, fly, basket):
     assert result.status == "landed"
     assert result.departures == []
     assert result.min_self_clearance >= planner.config.margins.self_distance - 5e-4
+
+
+def test_a_plate_that_regains_the_ball_after_contact_is_refused_by_the_opening_margin():
+    """The plan whose plate fell 7 um behind the ball and came back to 0.4 um of it, 9 ms
+    after contact, passes without the opening margin, and its episode strikes the ball
+    twice; with the margin that hit is refused (the planner's own hit is the test above)."""
+    config = dataclasses.replace(PreciseConfig(), separation_opening=0.0)
+    plain = PrecisePlanner(config=config)
+    result = simulate(Scenario(REGAINED_FLY, REGAINED_BASKET), planner=plain)
+    assert result.impacts == 2 and "impacts" in result.departures
+    plan = plain.plan(Scenario(REGAINED_FLY, REGAINED_BASKET))
+    strict = PrecisePlanner()
+    candidate_q, launch = plan.hit.q, plan.ballistic.launch_velocity
+    motion = Motion(*(segment.trajectory for segment in plan.motion.segments))
+    verdict = strict.checker(Scenario(REGAINED_FLY, REGAINED_BASKET), candidate_q, launch, motion)
+    assert verdict.failure == CheckFailure.CATCHES_UP
 
 
 # --- every check, broken on its own just beyond its margin, and kept just inside -------

@@ -29,9 +29,9 @@ What is proven, each with its margin:
   link clear of it up to the contact (a moving fly's ball on its way in,
   :mod:`~flyswatter.planning.precise.incoming`);
 * after contact: the handle and every link clear of the flying ball, the
-  plate too (not below zero until ``SEPARATION_WINDOW`` has passed, then by
-  its margin), until the ball lands (the arm at rest after its return
-  included).
+  plate too (opening at least at ``separation_opening`` until
+  ``SEPARATION_WINDOW`` has passed, then by its margin), until the ball lands
+  (the arm at rest after its return included).
 
 The ball margins cover the executed motion, which interpolates the plan's
 samples linearly (the execution tolerance, from the motion's acceleration
@@ -39,7 +39,8 @@ bound). Within ``SEPARATION_WINDOW`` after
 the contact the plate leaves the ball with no relative velocity (the
 ``transfer`` impact) and a first-order bound proves nothing; there the plate is
 proven clear of the ball to second order, from the gap's curvature and a bound
-on its third derivative (:mod:`flyswatter.safety.separation`), and the episode
+on its third derivative, and opening: the gap at least ``separation_opening`` u^2 / 2 at
+u after contact (:mod:`flyswatter.safety.separation`), and the episode
 itself is compared with the plan (:mod:`flyswatter.safety.promise`). Joint
 positions are checked on the trajectories' exact position extrema (computed
 from Ruckig's phases, not taken from Ruckig, whose own are sometimes off), and
@@ -158,6 +159,7 @@ class MotionCheck:
             np.asarray(limits.jerk, float),
             np.asarray(monitor.plate_half_extents, float),
             WORLD.ball_radius,
+            config.separation_opening,
         )
         # every check of __call__ after the hit pose's, in one call into the compiled core
         self._checks = compiled_core().MotionChecks(
