@@ -220,6 +220,19 @@ def test_swat_fly_resting_on_the_basket_centre_is_unreachable(capsys):
     assert "nothing to throw" in data["reason"]
 
 
+@pytest.mark.parametrize("impact", ["transfer", "mirror"])
+def test_swat_seed_with_the_basket_right_under_the_fly_runs_without_a_warning(impact):
+    """A basket right under the fly: seed mode plans the drop, exit 0, nothing on stderr."""
+    done = run_cli(
+        "swat", "--fly", "0.5", "0.5", "0.5", "--basket", "0.5", "0.5", "0", "--mode", "seed",
+        "--impact", impact, "--json",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ""
+    data = json.loads(done.stdout)
+    assert data["status"] == "landed" and data["hit"] is True
+
+
 def test_restitution_without_mirror_is_refused_before_any_work(tmp_path):
     """--restitution without --impact mirror would be ignored: swat, batch and sweep refuse
     it in one line, exit 2."""

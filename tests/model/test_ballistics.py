@@ -193,6 +193,15 @@ def test_ballistic_solution_speed_and_direction():
     np.testing.assert_allclose(solution.direction, [0.6, 0.0, 0.8], atol=1e-15)
 
 
+def test_a_drop_leaves_straight_down():
+    """A zero launch (a basket right under the fly) has the direction of gravity, no NaN."""
+    fly, basket = np.array([0.5, 0.5, 0.5]), np.array([0.5, 0.5, 0.0])
+    drop = bal.seed_flight(fly, basket, -1.0)  # from T = 1 s, already the minimum: v0 = 0
+    assert drop.speed == 0.0
+    with np.errstate(all="raise"):
+        np.testing.assert_array_equal(drop.direction, [0.0, 0.0, -1.0])
+
+
 # --- landing -------------------------------------------------------------------------------
 
 

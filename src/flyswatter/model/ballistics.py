@@ -50,7 +50,13 @@ class BallisticSolution(NamedTuple):
 
     @property
     def direction(self) -> np.ndarray:
-        """v0 / |v0|, the plate normal the ball must be hit with."""
+        """v0 / |v0|, the plate normal the ball must be hit with.
+
+        A drop (v0 = 0, a basket right under the fly) has no v0 / |v0|; the ball
+        leaves along gravity, so its direction is straight down.
+        """
+        if self.speed == 0.0:
+            return np.array([0.0, 0.0, -1.0])
         return self.launch_velocity / self.speed
 
 

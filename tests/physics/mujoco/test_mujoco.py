@@ -217,6 +217,25 @@ def test_the_engine_law_inverts_itself():
     np.testing.assert_allclose(law.launch_velocity(tip, n), launch, atol=1e-12)
 
 
+def test_the_engine_law_of_a_drop_needs_no_tip_velocity():
+    """A zero launch has no direction to move the tip along: zero, not a division by zero."""
+    law = EngineImpact(restitution=0.81, offset=-0.004, mass_ratio=0.997)
+    np.testing.assert_array_equal(law.tip_velocity_for(np.zeros(3)), np.zeros(3))
+
+
+@pytest.mark.parametrize(
+    ("fly", "basket"), [((0.5, 0.5, 0.5), (0.5, 0.5, 0.0)), ((0.6, 0, 0.3), (0.6, 0, 0))]
+)
+def test_swat_in_mujoco_throws_into_a_basket_right_under_the_fly(capsys, fly, basket):
+    """A basket right under the fly: precise mode in MuJoCo throws the ball down into it."""
+    argv = ["swat", "--fly", *map(str, fly), "--basket", *map(str, basket), "--physics", "mujoco"]
+    assert main([*argv, "--json"]) == 0
+    captured = capsys.readouterr()
+    data = json.loads(captured.out)
+    assert data["status"] == "landed" and data["in_basket"]
+    assert captured.err == ""
+
+
 @pytest.mark.parametrize(
     ("fly", "basket", "impact"),
     [

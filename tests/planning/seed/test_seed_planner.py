@@ -71,3 +71,12 @@ def test_the_ballistics_are_the_reports_minimum_speed_throw(planner):
     )
     assert plan.ballistic.flight_time == pytest.approx(t_star, rel=1e-4)
     assert planner.promise() is None  # seed mode promises nothing
+
+
+def test_a_basket_right_under_the_fly_is_a_drop_hit_from_above(planner):
+    """The report's minimiser finds the drop (v0 = 0): the plan is finite, its normal
+    straight down and the hit at rest."""
+    plan = planner.plan(Scenario((0.5, 0.5, 0.5), (0.5, 0.5, 0.0)))
+    np.testing.assert_array_equal(plan.ballistic.launch_velocity, np.zeros(3))
+    np.testing.assert_array_equal(plan.hit.normal, [0.0, 0.0, -1.0])
+    assert np.all(np.isfinite(plan.hit.q)) and np.all(np.isfinite(plan.hit.qd))

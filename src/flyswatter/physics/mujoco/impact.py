@@ -94,9 +94,14 @@ class EngineImpact:
         return (gain * float(np.dot(tip_velocity_world, n)) + self.offset) * n
 
     def tip_velocity_for(self, launch_velocity_world: np.ndarray) -> np.ndarray:
-        """The tip velocity along the launch direction that gives this launch."""
+        """The tip velocity along the launch direction that gives this launch.
+
+        A drop (a zero launch) has no direction: it needs no tip velocity along one.
+        """
         launch = np.asarray(launch_velocity_world, dtype=float)
         speed = float(np.linalg.norm(launch))
+        if speed == 0.0:
+            return np.zeros(3)
         gain = (1.0 + self.restitution) * self.mass_ratio
         return launch * ((speed - self.offset) / (gain * speed))
 
