@@ -96,6 +96,36 @@ def test_batch_mode_column_picks_each_lines_mode(tmp_path):
     assert [r["status"] for r in rows] == ["landed", "invalid"]
 
 
+def test_batch_runs_past_a_row_whose_episode_fails(tmp_path, capsys, monkeypatch):
+    """An episode that raises unexpectedly is an invalid row saying so in one line; the rows
+    after it still run and the batch exits 0."""
+    import numpy as np
+
+    from flyswatter.simulation.system import System
+
+    run = System.run
+
+    def failing(self, scenario, *args, **kwargs):
+        if scenario.fly[0] == 0.6:
+            raise np.linalg.LinAlgError("SVD did not converge\nin the hit pose")
+        return run(self, scenario, *args, **kwargs)
+
+    monkeypatch.setattr(System, "run", failing)
+    flies = ("0.5,0.5,0.5", "0.6,0.5,0.5", "0.5,0.6,0.5")
+    source = write(tmp_path, f"{HEADER}\n" + "".join(f"{fly},2,-2,0\n" for fly in flies))
+    target = tmp_path / "out.csv"
+    assert main(["batch", str(source), "-o", str(target), "--mode", "seed", "--jobs", "1",
+                 "--quiet"]) == 0  # fmt: skip
+    with open(target, newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    assert [r["status"] for r in rows] == ["landed", "invalid", "landed"]
+    assert rows[1]["reason"] == (
+        "the episode failed: LinAlgError: SVD did not converge in the hit pose"
+    )
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("3 scenarios")
+
+
 @pytest.mark.parametrize("same", ["in.csv", "./in.csv"])
 def test_output_equal_to_input_is_refused(tmp_path, capsys, monkeypatch, same):
     """`-o` naming the input file: exit 2, one line, and the input untouched."""

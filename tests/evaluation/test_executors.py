@@ -16,7 +16,7 @@ import time
 
 import pytest
 
-from flyswatter.errors import InvalidScenarioError
+from flyswatter.errors import InvalidScenarioError, MissingExtraError
 from flyswatter.evaluation.executors import LocalExecutor, available_cores, make_executor
 from flyswatter.evaluation.rows import ROW_COLUMNS, EpisodeRow, RowWriter
 from flyswatter.evaluation.runner import run_rows
@@ -76,6 +76,21 @@ def test_rows_in_input_order_whatever_the_executor(tmp_path):
         written = list(csv.DictReader(stream))
     assert [int(r["index"]) for r in written] == [0, 1, 2, 3]
     assert list(written[0]) == list(ROW_COLUMNS)
+
+
+@pytest.mark.parametrize(
+    "stop", [KeyboardInterrupt(), MissingExtraError("--physics mujoco needs the mujoco extra")]
+)
+def test_a_ctrl_c_or_a_missing_extra_in_a_row_still_stops_the_rows(monkeypatch, stop):
+    """Only an episode's own error becomes its row: a Ctrl-C or a missing extra stops them."""
+    from flyswatter.simulation.system import System
+
+    def stopped(self, scenario, *args, **kwargs):
+        raise stop
+
+    monkeypatch.setattr(System, "run", stopped)
+    with pytest.raises(type(stop)):
+        run_rows(specs([(0.5, 0.5, 0.5), (0.6, 0.5, 0.5)]), "seed")
 
 
 def test_row_writer_keeps_whole_rows_in_finishing_order(tmp_path):

@@ -3,7 +3,8 @@
 Each spec is run by a :class:`~flyswatter.simulation.system.System` and its
 outcome becomes one :class:`~flyswatter.evaluation.rows.EpisodeRow`.
 
-* :func:`run_one` -- one spec, one row (a spec the rules refuse is an ``invalid`` row);
+* :func:`run_one` -- one spec, one row (a spec the rules refuse, or whose episode fails
+  unexpectedly, is an ``invalid`` row);
 * :func:`run_jobs` -- many :class:`Job` s on an executor, each row handed to a
   :class:`~flyswatter.evaluation.rows.RowWriter` as it finishes, with a progress bar;
 * :func:`run_rows` / :func:`run_scenarios` -- the same for specs in one mode.
@@ -18,7 +19,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from flyswatter.errors import FlyswatterError
+from flyswatter.errors import FlyswatterError, MissingExtraError
 from flyswatter.evaluation.executors import Executor, LocalExecutor
 from flyswatter.evaluation.rows import EpisodeRow, RowWriter
 from flyswatter.evaluation.specs import ScenarioSpec
@@ -55,7 +56,12 @@ def run_one(
     physics: str = DEFAULT_PHYSICS,
     perturbation: Perturbation | None = None,
 ) -> EpisodeRow:
-    """One episode as a row; input the scenario's rules or the mode refuse becomes a row too."""
+    """One episode as a row; input the scenario's rules or the mode refuse becomes a row too.
+
+    So does an episode that raises anything else (a bug): an ``invalid`` row whose
+    ``reason`` names the error, so that a batch goes on. A missing extra, a Ctrl-C
+    (not an :class:`Exception`) and the like still stop the batch.
+    """
     from flyswatter.simulation.system import System
 
     try:
@@ -69,7 +75,18 @@ def run_one(
         wall = time.perf_counter() - started
     except FlyswatterError as exc:
         return EpisodeRow.invalid(spec, mode, physics, str(exc))
+    except MissingExtraError:
+        raise  # the installation, not the row: every row would fail alike
+    except Exception as exc:  # a bug met by this row alone: its row says so, the others run
+        return EpisodeRow.invalid(spec, mode, physics, failure_reason(exc))
     return EpisodeRow.from_result(spec, mode, physics, result, wall)
+
+
+def failure_reason(exc: Exception) -> str:
+    """The one-line ``reason`` of a row whose episode raised ``exc`` unexpectedly."""
+    message = " ".join(str(exc).split())
+    what = f"{type(exc).__name__}: {message}" if message else type(exc).__name__
+    return f"the episode failed: {what}"
 
 
 @functools.lru_cache(maxsize=4)

@@ -18,7 +18,8 @@ class Status(StrEnum):
     LANDED = "landed"  # hit, and the ball came down
     MISSED = "missed"  # never hit, or still in the air at the end
     UNREACHABLE = "unreachable"  # refused by the planner; the arm did not move
-    INVALID = "invalid"  # a batch row whose input the scenario's rules refuse (no episode)
+    # a batch row whose input the scenario's rules refuse, or whose episode failed (no outcome)
+    INVALID = "invalid"
 
 
 @dataclass(frozen=True)
