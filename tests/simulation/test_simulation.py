@@ -141,6 +141,24 @@ def test_arm_stays_clear_on_flies_near_the_ground_and_base(mode, fly, basket):
     assert base.min() >= -1e-9, result.reason
 
 
+@pytest.mark.parametrize(
+    ("scenario", "reason"),
+    [
+        (Scenario((0.3, 1.6, 0.4), (-1.1, -0.4, 0.0)),
+         "the arm ran its whole plan without touching the ball"),
+        (Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0), -1e-6),
+         "the ball was still in the air when the episode ended at t=60.000 s"),
+    ],
+)  # fmt: skip
+def test_a_miss_without_a_protective_stop_says_why(scenario, reason):
+    """A seed-mode swing past the ball, and a hit ball still in the air at the episode's
+    end: missed, and ``reason`` says which."""
+    result = simulate(scenario, mode="seed")
+    assert result.status == "missed" and not result.protective_stop
+    assert result.hit == ("air" in reason)
+    assert result.reason == reason
+
+
 def test_joint_positions_integrate_the_commands(episode):
     """q advances by qd * dt between samples (the kinematic UR10)."""
     record = episode.record

@@ -204,7 +204,7 @@ def run_episode(
         error=error,
         in_basket=in_basket(error),
         plan_time_ms=planned.time_ms,
-        reason=stop_reason,
+        reason=stop_reason or (None if landed else _miss_reason(hit, float(record.t[-1]))),
         fly_motion=scenario.fly_motion,
         interceptable=_interceptable(planner, planned, True),
         replans=planned.replans,
@@ -404,6 +404,13 @@ def _unreachable(
         min_base_clearance=clearance.base,
         record=record,
     )
+
+
+def _miss_reason(hit: bool, end: float) -> str:
+    """Why an episode no protective stop ended missed: no touch, or no landing by ``end`` [s]."""
+    if hit:
+        return f"the ball was still in the air when the episode ended at t={end:.3f} s"
+    return "the arm ran its whole plan without touching the ball"
 
 
 def _interceptable(planner: Planner, planned: Planned, accepted: bool) -> bool | None:

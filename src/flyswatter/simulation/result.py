@@ -40,7 +40,7 @@ class EpisodeResult:
         error: horizontal distance from the landing to the basket centre [m].
         in_basket: error <= basket radius - ball radius.
         plan_time_ms: wall time of planning (scenario in, trajectory out) [ms].
-        reason: why unreachable, or why the arm stopped, else None.
+        reason: why unreachable, why the arm stopped, or why the ball was missed, else None.
         planned_contact_time: [s] the plan's contact time.
         launch_velocity: the ball's velocity after the last impact, with
             which it flew to the ground [m/s].
