@@ -62,6 +62,46 @@ def test_mode_gravity_impact_restitution_vary_per_line(tmp_path):
     assert batch.extra_columns == ()
 
 
+def test_a_restitution_without_the_mirror_impact_is_a_problem(tmp_path):
+    """A restitution cell is refused on a line whose impact is not mirror, as --restitution
+    without --impact mirror is; a transfer line without one does not take the command's."""
+    path = write(
+        tmp_path,
+        f"{HEADER},impact,restitution\n"
+        "0.5,0.5,0.5,2,-2,0,transfer,0.5\n"
+        "0.5,0.5,0.5,2,-2,0,,0.5\n"
+        "0.5,0.5,0.5,2,-2,0,transfer,\n",
+    )
+    given, inherited, plain = read_batch(path).jobs
+    expected = "column restitution: '0.5' is for impact mirror; the transfer model has none"
+    assert given.problem == f"line 2: {expected}"
+    assert inherited.problem == f"line 3: {expected}"
+    assert plain.problem is None and plain.spec.impact == ImpactModel("transfer")
+    given, inherited, plain = read_batch(path, impact=ImpactModel("mirror", 0.9)).jobs
+    assert given.problem == f"line 2: {expected}"
+    assert inherited.problem is None and inherited.spec.impact == ImpactModel("mirror", 0.5)
+    assert plain.problem is None and plain.spec.impact == ImpactModel("transfer")
+
+
+def test_batch_runs_past_a_restitution_on_a_transfer_line(tmp_path):
+    """`batch`: the transfer line with a restitution is an invalid row naming its column,
+    the other line runs, exit 0."""
+    source = write(
+        tmp_path,
+        f"{HEADER},impact,restitution\n"
+        "0.5,0.5,0.5,2,-2,0,transfer,0.5\n"
+        "0.5,0.5,0.5,2,-2,0,mirror,0.5\n",
+    )
+    target = tmp_path / "out.csv"
+    assert main(["batch", str(source), "-o", str(target), "--mode", "seed", "--jobs", "1",
+                 "--quiet"]) == 0  # fmt: skip
+    with open(target, newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    assert [r["status"] for r in rows] == ["invalid", "landed"]
+    assert rows[0]["reason"].startswith("line 2: column restitution: '0.5' is for impact mirror")
+    assert (rows[1]["impact"], rows[1]["restitution"]) == ("mirror", "0.5")
+
+
 def test_extra_columns_are_the_ones_not_in_the_output(tmp_path):
     path = write(tmp_path, f"label,{HEADER},status,note\nA,0.5,0.5,0.5,2,-2,0,old,x y\n")
     batch = read_batch(path)

@@ -10,9 +10,10 @@ from: ``sensor_rate``, ``sensor_noise``, ``latency``, ``dropout``
 (:data:`SENSOR_COLUMNS`, passed through too; a line with any of them has a sensor,
 its empty cells the defaults; a line with none is planned on the fly's true path).
 Its other columns that are not result columns pass through to the output. A line
-that cannot be read (a cell that is not a number, an unknown mode or impact, too
-many values) is a job marked with its problem: it becomes an ``invalid`` row
-naming the line and the column, the batch goes on.
+that cannot be read (a cell that is not a number, an unknown mode or impact, a
+restitution without the mirror impact, too many values) is a job marked with its
+problem: it becomes an ``invalid`` row naming the line and the column, the batch
+goes on.
 """
 
 from __future__ import annotations
@@ -191,13 +192,26 @@ def _number(cells: dict[str, str | list[str] | None], name: str, problems: list[
 def _impact(
     cells: dict[str, str | list[str] | None], default: ImpactModel, problems: list[str]
 ) -> ImpactModel:
-    """The line's impact model: its ``impact`` and ``restitution`` cells over the default."""
+    """The line's impact model: its ``impact`` and ``restitution`` cells over the default.
+
+    A restitution is for the mirror model only, as ``--restitution`` is: a line of
+    another model that gives one is a problem, and one that gives none does not
+    take the command's.
+    """
     kind = _text(cells, "impact") or default.kind
     if kind not in IMPACT_KINDS:
         problems.append(f"column impact: {kind!r} is not one of {', '.join(IMPACT_KINDS)}")
         return default
+    text = _text(cells, "restitution")
+    if kind != "mirror":
+        if text:
+            problems.append(
+                f"column restitution: {text!r} is for impact mirror; the {kind} model has none"
+            )
+            return default
+        return ImpactModel(kind)  # type: ignore[arg-type]
     restitution = default.restitution
-    if text := _text(cells, "restitution"):
+    if text:
         try:
             restitution = float(text)
         except ValueError:
