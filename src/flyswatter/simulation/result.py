@@ -18,7 +18,8 @@ class Status(StrEnum):
     LANDED = "landed"  # hit, and the ball came down
     MISSED = "missed"  # never hit, or still in the air at the end
     UNREACHABLE = "unreachable"  # refused by the planner; the arm did not move
-    INVALID = "invalid"  # a batch row whose input the scenario's rules refuse (no episode)
+    # a batch row whose input the scenario's rules refuse, or whose episode failed (no outcome)
+    INVALID = "invalid"
 
 
 @dataclass(frozen=True)
@@ -39,7 +40,7 @@ class EpisodeResult:
         error: horizontal distance from the landing to the basket centre [m].
         in_basket: error <= basket radius - ball radius.
         plan_time_ms: wall time of planning (scenario in, trajectory out) [ms].
-        reason: why unreachable, or why the arm stopped, else None.
+        reason: why unreachable, why the arm stopped, or why the ball was missed, else None.
         planned_contact_time: [s] the plan's contact time.
         launch_velocity: the ball's velocity after the last impact, with
             which it flew to the ground [m/s].
