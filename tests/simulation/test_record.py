@@ -7,7 +7,7 @@ import pytest
 
 from flyswatter.errors import RecordError
 from flyswatter.model.scenario import Scenario
-from flyswatter.simulation.record import load_record
+from flyswatter.simulation.record import SAMPLE_KEYS, load_record
 from flyswatter.simulation.system import simulate
 
 
@@ -84,3 +84,45 @@ def test_incomplete_sightings_are_refused_in_one_line(episode, tmp_path):
     np.savez(path, **arrays, sightings_sigmas=np.array(3.0))
     with pytest.raises(RecordError, match="has incomplete sightings"):
         load_sightings(path)
+
+
+def _saved_with(episode, path, **changes):
+    """The episode's record saved at ``path`` with some arrays replaced."""
+    episode.record.save(path)
+    with np.load(path) as npz:
+        arrays = dict(npz)
+    np.savez(path, **{**arrays, **changes})
+    return path
+
+
+@pytest.mark.parametrize(
+    ("change", "needle"),
+    [
+        (lambda r: {"q": r.q[:-5]}, "q has the shape ({n5}, 6), not ({n}, 6)"),
+        (lambda r: {"q": r.q[:, :3]}, "q has the shape ({n}, 3), not ({n}, 6)"),
+        (lambda r: {key: getattr(r, key)[:0] for key in SAMPLE_KEYS}, "it has no sample"),
+        (lambda r: {"contact_index": np.int64(10**9)}, "contact_index 1000000000 is neither"),
+        (lambda r: {"release_index": np.int64(-2)}, "release_index -2 is neither a sample"),
+        (lambda r: {"dt": np.float64(0.0)}, "dt 0.0 is not a positive control period"),
+        (lambda r: {"fly": np.zeros(2)}, "fly has the shape (2,), not (3,)"),
+        (lambda r: {"tip_rot": r.tip_rot.astype(str)}, "tip_rot holds <U32 values"),
+    ],
+)
+def test_arrays_of_the_wrong_shape_or_index_are_refused_in_one_line(
+    episode, tmp_path, change, needle
+):
+    """Arrays that disagree with len(t), an index beyond the samples, dt 0: a RecordError."""
+    path = _saved_with(episode, tmp_path / "bad.npz", **change(episode.record))
+    n = len(episode.record)
+    with pytest.raises(RecordError, match="is not a flyswatter record") as refused:
+        load_record(path)
+    assert needle.format(n=n, n5=n - 5) in str(refused.value)
+    assert "\n" not in str(refused.value)
+
+
+def test_a_record_off_the_period_grid_has_no_period_starts(episode):
+    """Times that fall on no multiple of dt give no period start (rather than an IndexError)."""
+    import dataclasses
+
+    shifted = dataclasses.replace(episode.record, t=episode.record.t + 0.4 * episode.record.dt)
+    assert shifted.period_starts().size == 0

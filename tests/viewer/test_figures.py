@@ -186,6 +186,33 @@ def test_plot_refuses_a_file_that_is_not_a_record(tmp_path, capsys):
     assert not (tmp_path / "run.png").exists()
 
 
+@pytest.mark.parametrize(
+    ("change", "needle"),
+    [
+        (lambda a: {"q": a["q"][:-5]}, "q has the shape"),
+        (lambda a: {"contact_index": np.int64(10**9)}, "contact_index 1000000000 is neither"),
+        (lambda a: {"dt": np.float64(0.0)}, "dt 0.0 is not a positive control period"),
+    ],
+)
+def test_plot_refuses_a_record_whose_arrays_disagree(saved, tmp_path, change, needle):
+    """A record whose shapes or indices are not SPEC's: one line, exit 2, no figure."""
+    with np.load(saved) as npz:
+        arrays = dict(npz)
+    source = tmp_path / "edited.npz"
+    np.savez(source, **{**arrays, **change(arrays)})
+    target = tmp_path / "run.png"
+    done = subprocess.run(
+        [sys.executable, "-m", "flyswatter.cli", "plot", str(source), "-o", str(target)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1, done.stderr
+    assert lines[0].startswith(f"flyswatter: error: {source} is not a flyswatter record: ")
+    assert needle in lines[0]
+    assert not target.exists()
+
+
 def test_plot_without_matplotlib_is_one_line_and_exit_2(saved, tmp_path):
     """Without the viewer extra, `plot` says what is missing in one line (exit 2)."""
     code = (

@@ -32,6 +32,18 @@ SAMPLE_KEYS = (
 # what a simulator records of each sample; the tip's come from the joints at the end
 STATE_KEYS = ("t", "q", "qd", "ball_pos", "ball_vel", "phase")
 _ARRAY_KEYS = ("q", "qd", "ball_pos", "ball_vel")  # the STATE_KEYS that are vectors
+# each sample key's shape after its first axis, the N samples (SPEC.md, "Episode record")
+_SAMPLE_SHAPES = {
+    "t": (),
+    "q": (len(JOINT_NAMES),),
+    "qd": (len(JOINT_NAMES),),
+    "tip_pos": (3,),
+    "tip_vel": (3,),
+    "tip_rot": (3, 3),
+    "ball_pos": (3,),
+    "ball_vel": (3,),
+    "phase": (),
+}
 
 
 @dataclass(frozen=True)
@@ -88,7 +100,7 @@ class EpisodeRecord:
         ticks = self.t / (self.dt if period is None else period)
         on_grid = np.flatnonzero(np.abs(ticks - np.round(ticks)) < 1e-6)
         tick = np.round(ticks[on_grid])
-        return on_grid[np.append(tick[1:] != tick[:-1], True)]
+        return on_grid[np.append(tick[1:] != tick[:-1], True)] if on_grid.size else on_grid
 
     def save(self, path: str | Path, sightings: Sightings | None = None) -> None:
         """Write the record as npz (numpy's zip of arrays, no pickles) at exactly ``path``.
@@ -129,6 +141,7 @@ def load_record(path: str | Path) -> EpisodeRecord:
         raise RecordError(f"{path} is not a flyswatter record: not an npz file")
     try:
         with np.load(Path(path), allow_pickle=False) as npz:
+            _check_arrays(npz)
             return EpisodeRecord(
                 **{key: npz[key] for key in SAMPLE_KEYS},
                 contact_index=int(npz["contact_index"]),
@@ -146,6 +159,40 @@ def load_record(path: str | Path) -> EpisodeRecord:
         raise RecordError(f"{path} is not a flyswatter record: {exc.strerror or exc}") from exc
     except (KeyError, ValueError) as exc:
         raise RecordError(f"{path} is not a flyswatter record: {exc}") from exc
+
+
+def _check_arrays(npz) -> None:
+    """Refuse arrays whose shapes or indices are not those of SPEC.md's record.
+
+    Raises:
+        KeyError: a key of the record is missing.
+        ValueError: there is no sample; an array has another shape or holds no numbers;
+            an index is neither a sample's nor -1; ``dt`` is not a positive period.
+    """
+    if npz["t"].ndim != 1:
+        raise ValueError(f"t has the shape {npz['t'].shape}, not (N,)")
+    samples = len(npz["t"])
+    if samples == 0:
+        raise ValueError("it has no sample")
+    shapes = {key: (samples, *shape) for key, shape in _SAMPLE_SHAPES.items()}
+    shapes.update(fly=(3,), basket=(3,), gravity=(), ball_radius=(), dt=())
+    indices = ["contact_index"] + (["release_index"] if "release_index" in npz else [])
+    shapes.update(dict.fromkeys(indices, ()))
+    for key, shape in shapes.items():
+        array = npz[key]
+        if array.shape != shape:
+            raise ValueError(f"{key} has the shape {array.shape}, not {shape}")
+        if not np.issubdtype(array.dtype, np.number):
+            raise ValueError(f"{key} holds {array.dtype} values, not numbers")
+    if npz["joint_names"].shape != (len(JOINT_NAMES),):
+        raise ValueError(f"joint_names has the shape {npz['joint_names'].shape}, not (6,)")
+    for key in indices:
+        index = npz[key]
+        if not np.issubdtype(index.dtype, np.integer) or not -1 <= index < samples:
+            raise ValueError(f"{key} {index} is neither a sample (0..{samples - 1}) nor -1")
+    dt = npz["dt"]
+    if not np.isfinite(dt) or dt <= 0.0:
+        raise ValueError(f"dt {dt} is not a positive control period [s]")
 
 
 def load_sightings(path: str | Path) -> Sightings | None:
