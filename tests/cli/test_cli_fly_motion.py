@@ -76,6 +76,8 @@ def test_seed_mode_gives_no_verdict(capsys):
         (["--fly-motion", "levy", "--fly-speed", "0"], "must be positive"),
         (["--fly-motion", "levy", "--fly-speed", "nan"], "finite"),
         (["--fly-motion", "walk"], "invalid choice"),
+        (["--fly-motion", "constant", "--fly-velocity", "1e300", "0", "0"], "+-1000 m/s"),
+        (["--fly-motion", "toss", "--fly-velocity", "0", "1001", "0"], "too fast"),
         (["--sensor-rate", "-100"], "sensor rate must be positive"),
         (["--sensor-rate", "0"], "sensor rate must be positive"),
         (["--sensor-noise", "-0.001"], "sensor noise must not be negative"),

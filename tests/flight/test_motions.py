@@ -3,6 +3,8 @@ closed forms, every motion reproducible for a seed, bad inputs refused in one li
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -18,6 +20,7 @@ from flyswatter.flight.motions import (
     make_motion,
 )
 from flyswatter.model import ballistics
+from flyswatter.model.scenario import MAX_FLY_VELOCITY
 
 N_CASES = 200
 TOLERANCE = 1e-12  # [m, m/s]: closed-form arithmetic only
@@ -121,6 +124,8 @@ BAD_INPUTS = [
     ({"kind": "toss", "velocity": [0.0, np.inf, 0.0]}, "non-finite"),
     ({"kind": "constant", "velocity": [1.0, 2.0]}, "three numbers"),
     ({"kind": "toss", "velocity": "fast"}, "three numbers"),
+    ({"kind": "constant", "velocity": [1e300, 0.0, 0.0]}, r"too fast: .* within \+-1000 m/s"),
+    ({"kind": "toss", "velocity": [0.0, 0.0, -1e300]}, r"too fast: .* within \+-1000 m/s"),
     ({"kind": "toss", "velocity": [1.0, 0.0, 1.0], "gravity": 9.81}, "negative"),
     ({"kind": "toss", "velocity": [1.0, 0.0, 1.0], "gravity": np.nan}, "negative"),
     ({"kind": "levy", "speed": -1.0}, "positive"),
@@ -142,6 +147,16 @@ def test_bad_inputs_are_refused_in_one_line(inputs, says):
     with pytest.raises(InvalidScenarioError, match=says) as raised:
         make_motion(kind, start, **values)
     assert "\n" not in str(raised.value)
+
+
+@pytest.mark.parametrize("kind", ["constant", "toss"])
+def test_the_fly_velocity_bound_is_pinned_on_both_sides(kind):
+    """A component of exactly MAX_FLY_VELOCITY is taken, one float beyond it is refused."""
+    fast = make_motion(kind, [0.9, 0.0, 0.8], velocity=[MAX_FLY_VELOCITY, -MAX_FLY_VELOCITY, 0])
+    assert np.array_equal(fast.initial_velocity, [1e3, -1e3, 0.0])
+    beyond = math.nextafter(MAX_FLY_VELOCITY, math.inf)
+    with pytest.raises(InvalidScenarioError, match="is too fast"):
+        make_motion(kind, [0.9, 0.0, 0.8], velocity=[0.0, 0.0, -beyond])
 
 
 @pytest.mark.parametrize("times", [-0.1, [0.0, np.nan], np.inf])

@@ -19,7 +19,7 @@ import numpy as np
 
 from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError
-from flyswatter.model.scenario import finite_vector
+from flyswatter.model.scenario import MAX_FLY_VELOCITY, finite_vector
 
 
 def check_number(name: str, value: object, *, unit: str) -> float:
@@ -63,6 +63,21 @@ def check_start(position: object) -> np.ndarray:
             f"centre must be at z >= {r:g} m"
         )
     return start
+
+
+def check_velocity(name: str, velocity: object) -> np.ndarray:
+    """A moving fly's velocity [m/s]: three finite numbers within +-:data:`MAX_FLY_VELOCITY`.
+
+    Raises:
+        InvalidScenarioError: not three finite numbers, or a component beyond the bound.
+    """
+    array = finite_vector(name, velocity, "m/s")
+    if np.any(np.abs(array) > MAX_FLY_VELOCITY):
+        raise InvalidScenarioError(
+            f"{name} {array.tolist()} m/s is too fast: each component must be within "
+            f"+-{MAX_FLY_VELOCITY:g} m/s"
+        )
+    return array
 
 
 def check_times(t: object) -> np.ndarray:

@@ -27,10 +27,11 @@ from flyswatter.flight.base import (
     Volume,
     check_start,
     check_times,
+    check_velocity,
 )
 from flyswatter.flight.levy import DEFAULT_LEVY_SPEED, LevyFlight
 from flyswatter.model import ballistics
-from flyswatter.model.scenario import check_gravity, finite_vector
+from flyswatter.model.scenario import check_gravity
 
 MOTION_KINDS: tuple[str, ...] = ("hover", "constant", "levy", "toss")
 
@@ -70,7 +71,7 @@ class ConstantVelocity(FlyMotion):
 
     def __init__(self, start: np.ndarray, velocity: np.ndarray) -> None:
         self.start = check_start(start)
-        self.initial_velocity = finite_vector("fly velocity", velocity, "m/s")
+        self.initial_velocity = check_velocity("fly velocity", velocity)
         drop = self.start[2] - WORLD.ball_radius
         vz = float(self.initial_velocity[2])
         self.ground_time = drop / -vz if vz < 0.0 else math.inf  # [s]: when it lands
@@ -106,7 +107,7 @@ class Toss(FlyMotion):
 
     def __init__(self, start: np.ndarray, velocity: np.ndarray, gravity: float) -> None:
         self.start = check_start(start)
-        self.initial_velocity = finite_vector("toss velocity", velocity, "m/s")
+        self.initial_velocity = check_velocity("toss velocity", velocity)
         self.gravity = check_gravity(gravity)
         self.ground_time = ballistics.time_to_height(  # [s]
             self.start, self.initial_velocity, self.gravity, WORLD.ball_radius

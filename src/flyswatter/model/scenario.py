@@ -21,6 +21,10 @@ IMPACT_KINDS: tuple[str, ...] = ("transfer", "mirror")
 BASKET_HEIGHT_TOLERANCE = 1e-9  # [m]: the basket stands on the ground, z = 0
 # Physically meaningful inputs only: beyond these the arithmetic of a throw overflows.
 MAX_COORDINATE = 1e3  # [m] from the base, any axis
+# [m/s] a moving fly's velocity, any axis: about three times the speed of sound, far
+# beyond any fly or throw, as the coordinates' bound is beyond any reach; the squares
+# the estimators form overflow from about 1e154 m/s
+MAX_FLY_VELOCITY = 1e3
 GRAVITY_RANGE = (1e-6, 1e4)  # [m/s^2], |g|
 
 

@@ -181,7 +181,8 @@ def predicted_motion(scenario: Scenario, estimator: Estimator) -> FlyMotion:
     flight IMM's mixed state): the segment it is on, as if it never turned again.
 
     Raises:
-        InvalidScenarioError: the traced-back start puts the ball into the ground.
+        InvalidScenarioError: the traced-back start puts the ball into the ground, or the
+            estimated velocity is beyond a fly's bound.
     """
     assert estimator.time is not None
     t = estimator.time
