@@ -323,3 +323,42 @@ def test_view_on_a_host_it_cannot_bind_exits_2_at_once(host, needle):
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and host in lines[0], done.stderr
+
+
+@pytest.mark.parametrize(
+    ("outputs", "needle"),
+    [
+        (
+            ["--record", "r.npz", "--html", "r.npz"],
+            "--record r.npz and --html r.npz both write r.npz",
+        ),
+        (["--html", "v.html", "--viser", "v.html"], "--html v.html and --viser v.html both write"),
+        (["--urscript", "u.script", "--html", "u.csv"], "--urscript u.script both write u.csv"),
+        (["--record", "b.mcap", "--html", "b"], "--record b.mcap and --html b both write b"),
+    ],
+)
+def test_two_outputs_naming_one_file_are_refused_before_planning(tmp_path, outputs, needle):
+    """Outputs that would overwrite each other (a URScript's table beside it, a bag's folder
+    included): exit 2, one line naming both, and nothing written."""
+    done = subprocess.run(
+        [sys.executable, "-m", "flyswatter.cli", "swat", "--mode", "seed", *DEMO, *outputs],
+        capture_output=True, text=True, timeout=300, cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1, done.stderr
+    assert needle in lines[0] and lines[0].endswith("give each output its own file")
+    assert done.stdout == "" and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("option", ["--record", "--html", "--viser", "--urscript"])
+def test_an_output_that_is_a_folder_is_refused_before_planning(tmp_path, option, capsys):
+    """swat writing a file onto an existing folder: one line, exit 2, before any episode."""
+    folder = tmp_path / "out.npz"
+    folder.mkdir()
+    assert main(["swat", "--mode", "seed", *DEMO, option, str(folder)]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.strip().splitlines() == [
+        f"flyswatter: error: {option} {folder} is a folder; give a file name"
+    ]
+    assert captured.out == "" and list(folder.iterdir()) == []

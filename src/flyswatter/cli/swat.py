@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from flyswatter.cli.parser import EXIT_OK
 
@@ -117,21 +118,20 @@ def swat(args: argparse.Namespace) -> int:
 
 def _check_outputs(args: argparse.Namespace) -> None:
     """Refuse, before any planning, an output whose folder is missing or that clashes."""
-    from pathlib import Path
-
     from flyswatter.errors import RecordError
 
-    for option in ("record", "html", "viser", "urscript"):
-        value = getattr(args, option)
-        if value is None:
-            continue
-        folder = Path(value).parent
-        if not folder.is_dir():
-            raise RecordError(f"--{option} {value}: the folder {folder} does not exist")
+    for option in ("html", "viser", "urscript"):
+        if getattr(args, option) is not None:
+            check_output_path(f"--{option}", getattr(args, option))
     if args.record is not None and Path(args.record).suffix.lower() not in RECORD_SUFFIXES:
         raise RecordError(
             f"--record {args.record}: give PATH.npz (the episode record) or PATH.mcap (a ROS 2 bag)"
         )
+    if args.record is not None and not args.record.lower().endswith(".mcap"):
+        check_output_path("--record", args.record)
+    elif args.record is not None and not Path(args.record).parent.is_dir():  # a bag's folder
+        folder = Path(args.record).parent
+        raise RecordError(f"--record {args.record}: the folder {folder} does not exist")
     if args.ur_rate is not None and args.urscript is None:
         raise RecordError("--ur-rate is for --urscript")
     if args.inline_meshes and not (args.record or "").lower().endswith(".mcap"):
@@ -139,11 +139,65 @@ def _check_outputs(args: argparse.Namespace) -> None:
     if args.urscript is not None and Path(args.urscript).suffix.lower() == ".csv":
         raise RecordError(f"--urscript {args.urscript}: its table goes beside it as .csv; "
                           "give the program another suffix (.script)")  # fmt: skip
+    _check_distinct(_written(args))
+
+
+def _written(args: argparse.Namespace) -> list[tuple[str, Path]]:
+    """(option, path) of each file the outputs write; a bag's folder stands for its files."""
+    written = []
+    if args.record is not None:
+        if args.record.lower().endswith(".mcap"):
+            from flyswatter.export.rosbag import bag_folder
+
+            written.append((f"--record {args.record}", bag_folder(args.record)))
+        else:
+            written.append((f"--record {args.record}", Path(args.record)))
+    for option in ("html", "viser"):
+        if getattr(args, option) is not None:
+            written.append((f"--{option} {getattr(args, option)}", Path(getattr(args, option))))
+    if args.urscript is not None:
+        program = Path(args.urscript)
+        written += [
+            (f"--urscript {program}", program),
+            (f"--urscript {program}", program.with_suffix(".csv")),
+        ]
+    return written
+
+
+def _check_distinct(written: list[tuple[str, Path]]) -> None:
+    """Refuse two outputs that write one file (or one inside the other's bag folder)."""
+    from flyswatter.errors import RecordError
+
+    for i, (first, one) in enumerate(written):
+        for second, other in written[i + 1 :]:
+            a, b = one.resolve(), other.resolve()
+            if first != second and (a == b or a in b.parents or b in a.parents):
+                inner = one if len(a.parts) >= len(b.parts) else other
+                raise RecordError(
+                    f"{first} and {second} both write {inner}: give each output its own file"
+                )
+
+
+def check_output_path(option: str, value: str) -> None:
+    """Refuse, before any work, an output file that has no name, no folder, or is a folder.
+
+    ``option`` names it as the user wrote it (``--csv``, ``-o``).
+
+    Raises:
+        RecordError: one of these, in one line.
+    """
+    from flyswatter.errors import RecordError
+
+    if not value:
+        raise RecordError(f"{option} '': give a file name")
+    path = Path(value)
+    if not path.parent.is_dir():
+        raise RecordError(f"{option} {value}: the folder {path.parent} does not exist")
+    if path.is_dir():
+        raise RecordError(f"{option} {value} is a folder; give a file name")
 
 
 def _write_urscript(result, path: str, rate: int) -> None:
-    from pathlib import Path
-
     from flyswatter.atomic import atomic_write
     from flyswatter.errors import InvalidScenarioError
     from flyswatter.export.urscript import (
