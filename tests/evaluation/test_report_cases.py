@@ -118,6 +118,17 @@ def test_table_refuses_bad_input_before_running(capsys, args, needle):
     assert len(lines) == 1 and needle in lines[0], captured.err
 
 
+def test_table_refuses_a_csv_onto_a_folder_before_running(tmp_path, capsys):
+    """`table --csv DIR` of an existing folder: one line, exit 2, and no table printed."""
+    assert main(["table", "--mode", "seed", "--csv", str(tmp_path)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.strip().splitlines() == [
+        f"flyswatter: error: --csv {tmp_path} is a folder; give a file name"
+    ]
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_table_takes_the_batch_executor_options():
     """`table` has batch's --jobs, --executor, --address and --quiet."""
     from flyswatter.cli import build_parser

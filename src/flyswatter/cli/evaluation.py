@@ -8,7 +8,7 @@ import math
 import sys
 
 from flyswatter.cli.parser import EXIT_OK
-from flyswatter.cli.swat import impact_model, perturbation_spec, vector_text
+from flyswatter.cli.swat import check_output_path, impact_model, perturbation_spec, vector_text
 from flyswatter.simulation.registry import MODES
 
 
@@ -117,13 +117,10 @@ def _make_folder(out: str) -> None:
 
 def table(args: argparse.Namespace) -> int:
     """Run ``flyswatter table``: the report's cases, the report's outcome beside ours."""
-    from pathlib import Path
-
-    from flyswatter.errors import RecordError
     from flyswatter.evaluation.table import format_table, report_table, write_table_csv
 
-    if args.csv is not None and not Path(args.csv).parent.is_dir():
-        raise RecordError(f"--csv {args.csv}: the folder {Path(args.csv).parent} does not exist")
+    if args.csv is not None:
+        check_output_path("--csv", args.csv)
     modes = MODES if args.mode == "both" else (args.mode,)
     executor = _executor(args)
     rows = report_table(modes, args.gravity, args.physics, executor, _show_progress(args))
