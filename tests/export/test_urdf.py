@@ -87,6 +87,30 @@ def test_urdf_command(tmp_path, capsys):
     assert main(["urdf", "-o", str(tmp_path / "missing" / "robot.urdf")]) == 2
 
 
+@pytest.mark.parametrize(
+    ("output", "says"),
+    [
+        (
+            "missing/robot.urdf",
+            "-o {tmp}/missing/robot.urdf: the folder {tmp}/missing does not exist",
+        ),
+        ("", "-o '': give a file name"),
+        (".", "-o {tmp} is a folder; give a file name"),
+    ],
+)
+@pytest.mark.parametrize("moveit", [[], ["--moveit"]])
+def test_urdf_into_a_missing_folder_or_a_folder_is_refused_in_one_line(
+    tmp_path, capsys, output, says, moveit
+):
+    """-o in a missing folder, empty, or a folder: one line naming the problem, exit 2, and
+    nothing written (the MoveIt files neither)."""
+    target = str(tmp_path / output) if output else ""
+    assert main(["urdf", "-o", target, *moveit]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.strip().splitlines() == [f"flyswatter: error: {says.format(tmp=tmp_path)}"]
+    assert captured.out == "" and list(tmp_path.iterdir()) == []
+
+
 def test_each_arm_joints_limits_are_the_planners(text):
     """Every arm joint has one <limit>: the UR10 speeds, torques and positions of the config."""
     root = ET.fromstring(text)

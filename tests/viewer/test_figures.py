@@ -15,6 +15,7 @@ import pytest
 
 from flyswatter.cli import main
 from flyswatter.config import UR10
+from flyswatter.errors import RecordError
 from flyswatter.model.scenario import Scenario
 from flyswatter.simulation.record import EpisodeRecord, load_record
 from flyswatter.simulation.system import simulate
@@ -148,13 +149,16 @@ def test_plot_refuses_an_output_it_cannot_write(saved, tmp_path, capsys, output,
 
 
 @needs_matplotlib
-def test_plot_refuses_a_path_it_cannot_replace(saved, tmp_path, capsys):
-    """An output path that is a folder: one line naming it, exit 2, no temporary left."""
+def test_plot_refuses_a_path_it_cannot_replace(figures, record, saved, tmp_path, capsys):
+    """An output path that is a folder: one line naming it, exit 2, no temporary left; the
+    command refuses it before drawing, write_figure when it writes."""
     target = tmp_path / "run.png"
     target.mkdir()
     assert main(["plot", str(saved), "-o", str(target)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"flyswatter: error: cannot write the figure to {target}: Is a directory"]
+    assert err == [f"flyswatter: error: -o {target} is a folder; give a file name"]
+    with pytest.raises(RecordError, match=f"cannot write the figure to {target}: Is a directory"):
+        figures.write_figure(record, target)
     assert [p.name for p in tmp_path.iterdir()] == ["run.png"] and target.is_dir()
 
 

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from flyswatter.cli.parser import EXIT_OK
+from flyswatter.cli.swat import check_output_path
 
 
 def urdf(args: argparse.Namespace) -> int:
@@ -16,6 +17,8 @@ def urdf(args: argparse.Namespace) -> int:
 
     if args.moveit and args.output is None:
         raise FlyswatterError("--moveit writes beside the URDF: give -o FILE.urdf")
+    if args.output is not None:
+        check_output_path("-o", args.output)
     text = swatter_urdf(package_uris=args.package_uris, inline_meshes=args.inline_meshes)
     if args.output is None:
         sys.stdout.write(text)
@@ -41,16 +44,11 @@ def view(args: argparse.Namespace) -> int:
 
 def plot(args: argparse.Namespace) -> int:
     """Run ``flyswatter plot``: a figure of a saved record (matplotlib: the viewer extra)."""
-    from pathlib import Path
-
-    from flyswatter.errors import RecordError
     from flyswatter.simulation.record import load_record, load_sightings
 
     record = load_record(args.record)
     sightings = load_sightings(args.record)
-    folder = Path(args.output).parent
-    if not folder.is_dir():
-        raise RecordError(f"-o {args.output}: the folder {folder} does not exist")
+    check_output_path("-o", args.output)
     from flyswatter.viewer.figures import write_figure
 
     write_figure(record, args.output, sightings=sightings)
