@@ -71,6 +71,8 @@ def test_swat_summary_is_human_readable(capsys):
         (["--fly", "0.1", "0", "0.1", "--basket", "2", "-2", "0"], "base sphere"),
         (["--fly", "nan", "0", "0.5", "--basket", "2", "-2", "0"], "not a finite number"),
         (["--fly", "0.5", "0.5", "inf", "--basket", "2", "-2", "0"], "not a finite number"),
+        (["--fly", "0.5", "0.5", "0_5", "--basket", "2", "-2", "0"], "'0_5' is not a number"),
+        ([*DEMO, "--seed", "1_0"], "'1_0' is not a whole number"),
         ([*DEMO, "--gravity", "0"], "must be negative"),
         ([*DEMO, "--gravity", "9.81"], "must be negative"),
         (["--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0.3"], "basket z"),
@@ -173,6 +175,16 @@ def test_negative_numbers_in_scientific_notation_are_numbers():
     assert args.fly == [0.5, -0.5, 0.5]
     assert args.basket == [-2.0, -2.0, 0.0]
     assert args.gravity == -0.1
+
+
+def test_numbers_with_underscores_are_refused():
+    """Python reads 0_5 as 5 and 80_80 as 8080; the options take no underscores."""
+    parser = build_parser()
+    for argv in (["swat", *DEMO, "--gravity=-1_0"], ["view", "--port", "80_80"],
+                 ["sweep", "--out", "s", "--n", "1_000"]):  # fmt: skip
+        with pytest.raises(SystemExit) as exit_:
+            parser.parse_args(argv)
+        assert exit_.value.code == 2
 
 
 def test_view_port_out_of_range_exits_2_before_serving():

@@ -32,6 +32,17 @@ def test_a_bad_cell_is_a_problem_naming_its_line_and_column(tmp_path):
     assert math.isnan(jobs[1].spec.fly[1])
 
 
+def test_a_number_with_an_underscore_is_a_bad_cell(tmp_path):
+    """'0_5' is no number (float() would read 5): the line's problem names the column."""
+    path = write(tmp_path, f"{HEADER},impact,restitution\n0.5,0.5,0_5,2,-2,0,,\n"
+                           "0.5,0.5,0.5,2,-2,0,mirror,0_5\n")  # fmt: skip
+    jobs = read_batch(path).jobs
+    assert [job.problem for job in jobs] == [
+        "line 2: column fly_z: '0_5' is not a number",
+        "line 3: column restitution: '0_5' is not a number",
+    ]
+
+
 def test_a_line_with_too_many_values_is_a_problem_of_its_own(tmp_path):
     path = write(tmp_path, f"{HEADER}\n0.5,0.5,0.5,2,-2,0,9\n0.5,0.5,0.5,2,-2,0\n")
     jobs = read_batch(path).jobs

@@ -22,6 +22,7 @@ from flyswatter.model.scenario import (
     check_gravity,
     in_basket,
     landing_error,
+    number_from_text,
 )
 
 coordinates = st.floats(allow_nan=True, allow_infinity=True, width=64)
@@ -335,3 +336,13 @@ def test_tip_velocity_for_keeps_single_precision_input_in_double():
         tip = impact.tip_velocity_for(launch32)
         assert tip.dtype == np.float64
         np.testing.assert_array_equal(tip, impact.tip_velocity_for(launch))
+
+
+def test_number_from_text_refuses_the_underscores_float_takes():
+    """float() reads 0_5 as 5 and 1_000 as 1000; number_from_text refuses them, and reads
+    numbers without underscores as float() does."""
+    assert number_from_text("-1e-3") == -0.001 and number_from_text(" 0.5 ") == 0.5
+    for text in ("0_5", "1_000", "-1_0.5e1_0"):
+        assert math.isfinite(float(text))
+        with pytest.raises(ValueError, match=repr(text)):
+            number_from_text(text)

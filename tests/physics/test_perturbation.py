@@ -74,6 +74,7 @@ def test_pairs_are_read_and_the_rest_stays_nominal():
         ("seed=3", "give 'random' or NAME=VALUE pairs"),
         ("damping=1,damping=2", "gives damping twice"),
         ("armature=x", "armature: 'x' is not a number"),
+        ("damping=1_5", "damping: '1_5' is not a number"),  # float() would read 15
         ("damping=nan", "damping must be a finite number"),
         ("damping=-0.1", "damping and armature must be >= 0"),
         ("swatter_mass=0", "swatter_mass must be > 0"),

@@ -7,6 +7,7 @@ import math
 import re
 
 from flyswatter.config import WORLD
+from flyswatter.model.scenario import number_from_text
 from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES, PHYSICS
 
 EXIT_OK = 0
@@ -32,7 +33,7 @@ class _ArgumentParser(argparse.ArgumentParser):
 
 def _finite(text: str) -> float:
     try:
-        value = float(text)
+        value = number_from_text(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
     if not math.isfinite(value):
@@ -40,9 +41,16 @@ def _finite(text: str) -> float:
     return value
 
 
+def _digits(text: str) -> str:
+    """``text`` for ``int``; a ValueError if it has an underscore (``int("1_0")`` is 10)."""
+    if "_" in text:
+        raise ValueError(text)
+    return text
+
+
 def _port(text: str) -> int:
     try:
-        value = int(text)
+        value = int(_digits(text))
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from None
     if not 0 <= value <= MAX_PORT:
@@ -99,7 +107,7 @@ def _whole(minimum: int):
 
     def parse(text: str) -> int:
         try:
-            value = int(text)
+            value = int(_digits(text))
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
         if value < minimum:

@@ -30,7 +30,7 @@ from flyswatter.evaluation.rows import ROW_COLUMNS, SCENARIO_COLUMNS
 from flyswatter.evaluation.runner import Job
 from flyswatter.evaluation.specs import ScenarioSpec
 from flyswatter.flight.sensor import Sensor
-from flyswatter.model.scenario import IMPACT_KINDS, ImpactModel
+from flyswatter.model.scenario import IMPACT_KINDS, ImpactModel, number_from_text
 from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES
 
 VARYING_COLUMNS = ("mode", "gravity", "impact", "restitution", "fly_motion")
@@ -182,7 +182,7 @@ def _number(cells: dict[str, str | list[str] | None], name: str, problems: list[
         problems.append(f"column {name}: no value")
         return math.nan
     try:
-        return float(text)
+        return number_from_text(text)
     except ValueError:
         problems.append(f"column {name}: {text!r} is not a number")
         return math.nan
@@ -199,7 +199,7 @@ def _impact(
     restitution = default.restitution
     if text := _text(cells, "restitution"):
         try:
-            restitution = float(text)
+            restitution = number_from_text(text)
         except ValueError:
             problems.append(f"column restitution: {text!r} is not a number")
             return default

@@ -110,6 +110,19 @@ class ImpactModel:
         return np.asarray(launch_velocity_world, dtype=float) / (1.0 + self.restitution)
 
 
+def number_from_text(text: str) -> float:
+    """``float(text)``, but without the underscores Python takes between digits.
+
+    ``float("0_5")`` is 5.0: a typo of 0.5 read as another number.
+
+    Raises:
+        ValueError: not a number, or an underscore in it.
+    """
+    if "_" in text:
+        raise ValueError(f"could not convert string to float: {text!r}")
+    return float(text)
+
+
 def finite_vector(name: str, values: object, unit: str = "") -> np.ndarray:
     """``values`` as three finite floats, shape (3,); ``unit`` names them in the error.
 

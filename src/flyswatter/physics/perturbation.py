@@ -19,6 +19,7 @@ import numpy as np
 
 from flyswatter.config import WORLD
 from flyswatter.errors import InvalidScenarioError
+from flyswatter.model.scenario import number_from_text
 
 MAX_TORQUE_DELAY = 0.1  # [s]: longer delays are not a servo's
 MAX_JOINT_NOISE = 0.01  # [rad]: a UR10's encoders resolve far finer
@@ -155,7 +156,7 @@ def parse_perturbation(text: str, seed: int = 0) -> PerturbationSpec:
         if name in values:
             raise InvalidScenarioError(f"--perturb gives {name} twice")
         try:
-            values[name] = float(value)
+            values[name] = number_from_text(value)
         except ValueError:
             raise InvalidScenarioError(f"--perturb {name}: {value!r} is not a number") from None
     return PerturbationSpec(Perturbation(**values), seed)
