@@ -73,6 +73,8 @@ def test_swat_summary_is_human_readable(capsys):
         (["--fly", "0.5", "0.5", "inf", "--basket", "2", "-2", "0"], "not a finite number"),
         (["--fly", "0.5", "0.5", "0_5", "--basket", "2", "-2", "0"], "'0_5' is not a number"),
         ([*DEMO, "--seed", "1_0"], "'1_0' is not a whole number"),
+        ([*DEMO, "--gravity", "-inf"], "argument --gravity: '-inf' is not a finite number"),
+        (["--fly", "0.5", "-NaN", "0.5", "--basket", "2", "-2", "0"], "'-NaN' is not a finite"),
         ([*DEMO, "--gravity", "0"], "must be negative"),
         ([*DEMO, "--gravity", "9.81"], "must be negative"),
         (["--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0.3"], "basket z"),

@@ -20,12 +20,14 @@ class _ArgumentParser(argparse.ArgumentParser):
 
     It also reads ``-1e-3`` as a number: Python 3.11's argparse takes only
     ``-1`` and ``-1.5`` for negative numbers and anything else starting with
-    ``-`` for an option (Python 3.14 widened its own pattern to this one).
+    ``-`` for an option (Python 3.14 widened its own pattern to this one). It
+    reads ``-inf`` and ``-nan`` as values too, so that a number option refuses
+    them by name rather than as a missing argument.
     """
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
-        self._negative_number_matcher = re.compile(r"^-\.?\d")
+        self._negative_number_matcher = re.compile(r"^-(\.?\d|(inf|infinity|nan)$)", re.IGNORECASE)
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_BAD_INPUT, f"flyswatter: error: {message}\n")
