@@ -71,6 +71,10 @@ def test_swat_summary_is_human_readable(capsys):
         (["--fly", "0.1", "0", "0.1", "--basket", "2", "-2", "0"], "base sphere"),
         (["--fly", "nan", "0", "0.5", "--basket", "2", "-2", "0"], "not a finite number"),
         (["--fly", "0.5", "0.5", "inf", "--basket", "2", "-2", "0"], "not a finite number"),
+        (["--fly", "0.5", "0.5", "0_5", "--basket", "2", "-2", "0"], "'0_5' is not a number"),
+        ([*DEMO, "--seed", "1_0"], "'1_0' is not a whole number"),
+        ([*DEMO, "--gravity", "-inf"], "argument --gravity: '-inf' is not a finite number"),
+        (["--fly", "0.5", "-NaN", "0.5", "--basket", "2", "-2", "0"], "'-NaN' is not a finite"),
         ([*DEMO, "--gravity", "0"], "must be negative"),
         ([*DEMO, "--gravity", "9.81"], "must be negative"),
         (["--fly", "0.5", "0.5", "0.5", "--basket", "2", "-2", "0.3"], "basket z"),
@@ -173,6 +177,16 @@ def test_negative_numbers_in_scientific_notation_are_numbers():
     assert args.fly == [0.5, -0.5, 0.5]
     assert args.basket == [-2.0, -2.0, 0.0]
     assert args.gravity == -0.1
+
+
+def test_numbers_with_underscores_are_refused():
+    """Python reads 0_5 as 5 and 80_80 as 8080; the options take no underscores."""
+    parser = build_parser()
+    for argv in (["swat", *DEMO, "--gravity=-1_0"], ["view", "--port", "80_80"],
+                 ["sweep", "--out", "s", "--n", "1_000"]):  # fmt: skip
+        with pytest.raises(SystemExit) as exit_:
+            parser.parse_args(argv)
+        assert exit_.value.code == 2
 
 
 def test_view_port_out_of_range_exits_2_before_serving():
@@ -336,3 +350,42 @@ def test_view_on_a_host_it_cannot_bind_exits_2_at_once(host, needle):
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and host in lines[0], done.stderr
+
+
+@pytest.mark.parametrize(
+    ("outputs", "needle"),
+    [
+        (
+            ["--record", "r.npz", "--html", "r.npz"],
+            "--record r.npz and --html r.npz both write r.npz",
+        ),
+        (["--html", "v.html", "--viser", "v.html"], "--html v.html and --viser v.html both write"),
+        (["--urscript", "u.script", "--html", "u.csv"], "--urscript u.script both write u.csv"),
+        (["--record", "b.mcap", "--html", "b"], "--record b.mcap and --html b both write b"),
+    ],
+)
+def test_two_outputs_naming_one_file_are_refused_before_planning(tmp_path, outputs, needle):
+    """Outputs that would overwrite each other (a URScript's table beside it, a bag's folder
+    included): exit 2, one line naming both, and nothing written."""
+    done = subprocess.run(
+        [sys.executable, "-m", "flyswatter.cli", "swat", "--mode", "seed", *DEMO, *outputs],
+        capture_output=True, text=True, timeout=300, cwd=tmp_path,
+    )  # fmt: skip
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1, done.stderr
+    assert needle in lines[0] and lines[0].endswith("give each output its own file")
+    assert done.stdout == "" and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("option", ["--record", "--html", "--viser", "--urscript"])
+def test_an_output_that_is_a_folder_is_refused_before_planning(tmp_path, option, capsys):
+    """swat writing a file onto an existing folder: one line, exit 2, before any episode."""
+    folder = tmp_path / "out.npz"
+    folder.mkdir()
+    assert main(["swat", "--mode", "seed", *DEMO, option, str(folder)]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.strip().splitlines() == [
+        f"flyswatter: error: {option} {folder} is a folder; give a file name"
+    ]
+    assert captured.out == "" and list(folder.iterdir()) == []

@@ -15,6 +15,7 @@ import pytest
 
 from flyswatter.cli import main
 from flyswatter.config import UR10
+from flyswatter.errors import RecordError
 from flyswatter.model.scenario import Scenario
 from flyswatter.simulation.record import EpisodeRecord, load_record
 from flyswatter.simulation.system import simulate
@@ -148,13 +149,16 @@ def test_plot_refuses_an_output_it_cannot_write(saved, tmp_path, capsys, output,
 
 
 @needs_matplotlib
-def test_plot_refuses_a_path_it_cannot_replace(saved, tmp_path, capsys):
-    """An output path that is a folder: one line naming it, exit 2, no temporary left."""
+def test_plot_refuses_a_path_it_cannot_replace(figures, record, saved, tmp_path, capsys):
+    """An output path that is a folder: one line naming it, exit 2, no temporary left; the
+    command refuses it before drawing, write_figure when it writes."""
     target = tmp_path / "run.png"
     target.mkdir()
     assert main(["plot", str(saved), "-o", str(target)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"flyswatter: error: cannot write the figure to {target}: Is a directory"]
+    assert err == [f"flyswatter: error: -o {target} is a folder; give a file name"]
+    with pytest.raises(RecordError, match=f"cannot write the figure to {target}: Is a directory"):
+        figures.write_figure(record, target)
     assert [p.name for p in tmp_path.iterdir()] == ["run.png"] and target.is_dir()
 
 
@@ -184,6 +188,33 @@ def test_plot_refuses_a_file_that_is_not_a_record(tmp_path, capsys):
         f"flyswatter: error: {missing} is not a flyswatter record: No such file or directory"
     ]
     assert not (tmp_path / "run.png").exists()
+
+
+@pytest.mark.parametrize(
+    ("change", "needle"),
+    [
+        (lambda a: {"q": a["q"][:-5]}, "q has the shape"),
+        (lambda a: {"contact_index": np.int64(10**9)}, "contact_index 1000000000 is neither"),
+        (lambda a: {"dt": np.float64(0.0)}, "dt 0.0 is not a positive control period"),
+    ],
+)
+def test_plot_refuses_a_record_whose_arrays_disagree(saved, tmp_path, change, needle):
+    """A record whose shapes or indices are not SPEC's: one line, exit 2, no figure."""
+    with np.load(saved) as npz:
+        arrays = dict(npz)
+    source = tmp_path / "edited.npz"
+    np.savez(source, **{**arrays, **change(arrays)})
+    target = tmp_path / "run.png"
+    done = subprocess.run(
+        [sys.executable, "-m", "flyswatter.cli", "plot", str(source), "-o", str(target)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1, done.stderr
+    assert lines[0].startswith(f"flyswatter: error: {source} is not a flyswatter record: ")
+    assert needle in lines[0]
+    assert not target.exists()
 
 
 def test_plot_without_matplotlib_is_one_line_and_exit_2(saved, tmp_path):

@@ -7,6 +7,7 @@ import math
 import re
 
 from flyswatter.config import WORLD
+from flyswatter.model.scenario import number_from_text
 from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES, PHYSICS
 
 EXIT_OK = 0
@@ -19,12 +20,14 @@ class _ArgumentParser(argparse.ArgumentParser):
 
     It also reads ``-1e-3`` as a number: Python 3.11's argparse takes only
     ``-1`` and ``-1.5`` for negative numbers and anything else starting with
-    ``-`` for an option (Python 3.14 widened its own pattern to this one).
+    ``-`` for an option (Python 3.14 widened its own pattern to this one). It
+    reads ``-inf`` and ``-nan`` as values too, so that a number option refuses
+    them by name rather than as a missing argument.
     """
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
-        self._negative_number_matcher = re.compile(r"^-\.?\d")
+        self._negative_number_matcher = re.compile(r"^-(\.?\d|(inf|infinity|nan)$)", re.IGNORECASE)
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_BAD_INPUT, f"flyswatter: error: {message}\n")
@@ -32,7 +35,7 @@ class _ArgumentParser(argparse.ArgumentParser):
 
 def _finite(text: str) -> float:
     try:
-        value = float(text)
+        value = number_from_text(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
     if not math.isfinite(value):
@@ -40,9 +43,16 @@ def _finite(text: str) -> float:
     return value
 
 
+def _digits(text: str) -> str:
+    """``text`` for ``int``; a ValueError if it has an underscore (``int("1_0")`` is 10)."""
+    if "_" in text:
+        raise ValueError(text)
+    return text
+
+
 def _port(text: str) -> int:
     try:
-        value = int(text)
+        value = int(_digits(text))
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from None
     if not 0 <= value <= MAX_PORT:
@@ -99,7 +109,7 @@ def _whole(minimum: int):
 
     def parse(text: str) -> int:
         try:
-            value = int(text)
+            value = int(_digits(text))
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
         if value < minimum:
