@@ -267,10 +267,11 @@ void bind_mujoco(nb::module_& m) {
              double coarse_step, double plate_reach, double plate_corner,
              const Vector& half_extents, double ball_radius, double near, double fine_step,
              long medium_ticks, double near_medium, double gravity, double rest_speed,
-             const nb::object& ddot) {
+             const Vector& runaway, const nb::object& ddot) {
             if (half_extents.shape(0) != 3) {
               throw std::invalid_argument("half_extents must have 3 values");
             }
+            if (runaway.shape(0) != 6) throw std::invalid_argument("runaway must have 6 values");
             if (!is_mujoco(model, "MjModel") || !is_mujoco(data, "MjData") ||
                 address_of(data.attr("model")) != address_of(model)) {
               throw std::invalid_argument("model and data must be an MjModel and its MjData");
@@ -291,6 +292,7 @@ void bind_mujoco(nb::module_& m) {
             world.near_medium = near_medium;
             world.gravity = gravity;
             world.rest_speed = rest_speed;
+            world.runaway = Eigen::Map<const Joints>(runaway.data());
             if (!(coarse_step > 0.0)) throw std::invalid_argument("coarse_step must be > 0");
             new (self) QuietPeriods(
                 model, data,
@@ -304,15 +306,16 @@ void bind_mujoco(nb::module_& m) {
           nb::arg("plate_corner"), nb::arg("half_extents"), nb::arg("ball_radius"),
           nb::arg("near"), nb::arg("fine_step"), nb::arg("medium_ticks"), nb::arg("near_medium"),
           nb::arg("gravity"),
-          nb::arg("rest_speed"), nb::arg("ddot"),
+          nb::arg("rest_speed"), nb::arg("runaway"), nb::arg("ddot"),
           "An MjModel and its MjData (the mujoco module's), the "
           "path of the MuJoCo library the mujoco module loaded, the episode's servo, the "
           "plate's and the ball's geoms, the ball's qpos and dof addresses, the coarse step "
           "[s], the plate's reach, its centre-to-corner distance, its box's half extents (3,), "
           "the ball's radius, the "
           "near slack [m], the fine step [s], the fine steps in a medium one and its near "
-          "slack [m], the scenario's gravity [m/s^2], the rest speed [rad/s] and SciPy's "
-          "ddot.")
+          "slack [m], the scenario's gravity [m/s^2], the rest speed [rad/s], the runaway "
+          "speeds (6,) [rad/s] (a run stops after a period that leaves a joint faster) and "
+          "SciPy's ddot.")
       .def("run", &QuietPeriods::run, nb::arg("t"), nb::arg("periods"), nb::arg("ball"),
            nb::arg("touching"), nb::arg("pending"), nb::arg("peak"), nb::arg("command"),
            nb::arg("acceleration"), nb::arg("dt"), nb::arg("max_time"), nb::arg("count"),

@@ -162,6 +162,12 @@ std::size_t MujocoPeriods::run(PeriodState& state, const Joints& command,
     }
     state.t = static_cast<double>(state.periods + 1) * dt;
     state.periods += 1;
+    for (int i = 0; i < 6; ++i) {
+      if (!(std::fabs(qvel[i]) <= world_.runaway[i])) {  // NaN too
+        stop = PeriodStop::kRunaway;
+        return n + 1;
+      }
+    }
     if (until_rest && state.ball != kFlying && at_rest()) {
       stop = PeriodStop::kRest;
       return n + 1;

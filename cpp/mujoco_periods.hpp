@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 #include <cstddef>
+#include <limits>
 #include <string>
 
 #include "servo.hpp"
@@ -50,6 +51,9 @@ struct MujocoWorld {
   double near_medium = 0.0;   // [m] of slack on twice a medium step's travel (NEAR_MEDIUM)
   double gravity = 0.0;       // [m/s^2]: the scenario's, which the flying ball feels
   double rest_speed = 0.0;    // [rad/s]: a joint slower than this has come to rest
+  // [rad/s]: a joint faster than this (or NaN) after a period is out of the servo's hands:
+  // the run stops there (RUNAWAY_SPEED times the UR10's limits; the backend brakes)
+  Joints runaway = Joints::Constant(std::numeric_limits<double>::infinity());
 };
 
 // The ball's state (flyswatter.physics.ball.BallState's values).
@@ -62,6 +66,7 @@ enum class PeriodStop {
   kStep = 2,   // the last period is unfinished: a step of it needs Python's code
   kRest = 3,   // after the last period the ball is not flying and the arm is at rest
   kTime = 4,   // the clock is past the episode's end
+  kRunaway = 5,  // after the last period a joint is faster than its runaway speed
 };
 
 // What the backend's Python object holds between periods, and a handed-back step.

@@ -59,6 +59,10 @@ std::size_t MujocoStretch::run(StretchState& state, PeriodState& world, std::siz
       break;
     }
     state.q = periods_.joints();
+    if (period == PeriodStop::kRunaway) {
+      stop = kStretchRunaway;
+      break;
+    }
   }
   return done;
 }

@@ -17,6 +17,7 @@ namespace flyswatter {
 // Why a MuJoCo stretch stopped: a StretchStop's value, or one of these.
 constexpr int kStretchPending = 8;  // Python holds the period's instants back
 constexpr int kStretchStep = 9;  // the last period is unfinished: a step of it needs Python
+constexpr int kStretchRunaway = 10;  // after the last period a joint is out of the servo's hands
 
 class MujocoStretch {
  public:

@@ -76,8 +76,11 @@ def test_pairs_are_read_and_the_rest_stays_nominal():
         ("armature=x", "armature: 'x' is not a number"),
         ("damping=1_5", "damping: '1_5' is not a number"),  # float() would read 15
         ("damping=nan", "damping must be a finite number"),
-        ("damping=-0.1", "damping and armature must be >= 0"),
-        ("swatter_mass=0", "swatter_mass must be > 0"),
+        ("damping=-0.1", "damping and armature must be 0 to 10"),
+        ("armature=10.5", "damping and armature must be 0 to 10"),
+        ("damping=1e4", "damping and armature must be 0 to 10"),
+        ("swatter_mass=0", "swatter_mass must be above 0 and at most 10"),
+        ("swatter_mass=100", "swatter_mass must be above 0 and at most 10"),
         ("torque_delay=0.003", "whole number of 0.002 s control periods"),
         ("torque_delay=-0.002", "whole number of 0.002 s control periods"),
         ("torque_delay=0.2", "whole number of 0.002 s control periods"),

@@ -189,6 +189,21 @@ class Physics(abc.ABC):
         """
         return None
 
+    def runaway(self) -> str | None:
+        """Why the arm is out of its controller's hands now, or None (the default: never).
+
+        An arm with inertia and torque-limited motors may not follow its commands (a
+        command it cannot follow, a world far from the model): the episode then stops it
+        with :meth:`brake`.
+        """
+        return None
+
+    def brake(self) -> None:  # noqa: B027 -- a hook: most backends have nothing to do
+        """Hold the arm where it is from now on, its joints' brakes on.
+
+        The default does nothing: the arm stops the moment its command does.
+        """
+
     def finish(self) -> list[Instant]:
         """The instants still to record when the episode ends (default: none)."""
         return []

@@ -23,6 +23,11 @@ from flyswatter.model.scenario import number_from_text
 
 MAX_TORQUE_DELAY = 0.1  # [s]: longer delays are not a servo's
 MAX_JOINT_NOISE = 0.01  # [rad]: a UR10's encoders resolve far finer
+# the largest factor on the friction, the rotors' inertia or the swatter's mass: ten times
+# the swatter's is 2.5 kg, within the UR10's 10 kg payload; far beyond, MuJoCo's
+# integration of the arm is no longer stable (a friction 10,000 times the model's blows it
+# up in its first step)
+MAX_FACTOR = 10.0
 # --perturb random: each episode draws from these
 RANDOM_FACTORS = (0.5, 1.5)  # damping and armature
 RANDOM_SWATTER_MASS = (0.8, 1.2)
@@ -56,10 +61,14 @@ class Perturbation:
         for name in ("damping", "armature", "swatter_mass", "torque_delay", "joint_noise"):
             if not math.isfinite(getattr(self, name)):
                 raise InvalidScenarioError(f"--perturb {name} must be a finite number")
-        if self.damping < 0.0 or self.armature < 0.0:
-            raise InvalidScenarioError("--perturb damping and armature must be >= 0")
-        if self.swatter_mass <= 0.0:
-            raise InvalidScenarioError("--perturb swatter_mass must be > 0")
+        if not (0.0 <= self.damping <= MAX_FACTOR and 0.0 <= self.armature <= MAX_FACTOR):
+            raise InvalidScenarioError(
+                f"--perturb damping and armature must be 0 to {MAX_FACTOR:g} (factors)"
+            )
+        if not 0.0 < self.swatter_mass <= MAX_FACTOR:
+            raise InvalidScenarioError(
+                f"--perturb swatter_mass must be above 0 and at most {MAX_FACTOR:g} (a factor)"
+            )
         periods = self.torque_delay / WORLD.control_period
         if not 0.0 <= self.torque_delay <= MAX_TORQUE_DELAY or abs(periods - round(periods)) > 1e-9:
             raise InvalidScenarioError(

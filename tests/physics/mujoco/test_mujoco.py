@@ -322,3 +322,41 @@ def test_swat_in_mujoco_gives_each_departures_size(capsys):
         assert "(tolerance" in text.split("departed from its plan:")[1]
     else:
         assert "kept its plan's promise" in text
+
+
+def test_an_arm_out_of_its_servos_hands_is_stopped_and_held_by_its_brakes():
+    """Seed mode's commands for a low fly next to the base ask the motors for many times
+    their torques: the arm, swinging under the saturated servo and gravity, passes 1.25
+    times a joint's speed limit. The episode then stops it and its brakes hold it where it
+    is (before, it swung on to 1.2 m through the ground and into itself): the arm stays out
+    of itself and within millimetres of the ground, and does not move after the stop."""
+    from flyswatter.physics.mujoco.backend import RUNAWAY_SPEED
+
+    result = simulate(Scenario((0.0, 0.0, 0.28), (2.0, -2.0, 0.0)), "seed", physics="mujoco")
+    assert result.protective_stop
+    assert result.reason.endswith("brakes on") and f"over {RUNAWAY_SPEED:g} times" in result.reason
+    stop = float(result.reason.split("t=")[1].split(" s")[0])
+    assert result.min_ground_clearance > -0.01 and result.min_self_clearance > 0.0
+    # the brakes hold it: the episode ends at once (the ball untouched), the arm at rest
+    # where the stop found it
+    record = result.record
+    assert result.status == "missed" and result.duration == pytest.approx(stop)
+    assert not record.qd[-1].any()
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled periods", "python periods"])
+def test_a_world_far_from_the_model_is_stopped_where_its_joints_run_away(precise, compiled):
+    """A swatter ten times heavier than the model's: the servo's arm overshoots its
+    speeds; the episode stops it at the same period whether its periods run in the compiled
+    core or in Python, its brakes on, clear of the ground, the base and itself."""
+    from flyswatter.physics.mujoco.backend import MujocoPhysics
+    from flyswatter.physics.perturbation import Perturbation
+
+    world = MujocoPhysics(precise.robot, perturbation=Perturbation(swatter_mass=10.0))
+    world.compiled = compiled
+    scenario = Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0))
+    result = simulate(scenario, physics=world, planner=precise)
+    assert result.protective_stop and "brakes on" in result.reason
+    assert result.reason.startswith("protective stop at t=0.114 s: joint 5")
+    assert min(result.min_ground_clearance, result.min_base_clearance) > 0.0
+    assert result.min_self_clearance > 0.0

@@ -210,10 +210,13 @@ def test_the_compiled_core_refuses_what_does_not_fit(precise):
         ball_geom=physics.ball_geom, ball_qpos=physics.ball_qpos, ball_dof=physics.ball_dof,
         coarse_step=1e-3, plate_reach=1.0, plate_corner=0.1, half_extents=np.ones(3),
         ball_radius=0.03, near=0.002, fine_step=1e-5, medium_ticks=10, near_medium=2e-4,
-        gravity=-9.81, rest_speed=1e-3, ddot=cython_blas.__pyx_capi__["ddot"],
+        gravity=-9.81, rest_speed=1e-3, runaway=np.full(6, 10.0),
+        ddot=cython_blas.__pyx_capi__["ddot"],
     )  # fmt: skip
     for model, data in ((physics.model._address, physics.data), (physics.model, other)):
         with pytest.raises(ValueError, match="MjModel and its MjData"):
             type(periods)(model=model, data=data, **numbers)
     with pytest.raises(ValueError, match="not loaded"):
         type(periods)(model=physics.model, data=physics.data, **(numbers | {"library": "x.so"}))
+    with pytest.raises(ValueError, match="runaway must have 6 values"):
+        type(periods)(model=physics.model, data=physics.data, **(numbers | {"runaway": np.ones(5)}))

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from flyswatter.config import WORLD
+from flyswatter.config import UR10, WORLD
 from flyswatter.model import ballistics
 from flyswatter.model.geometry import cross, plate_ball_distance
 from flyswatter.model.robot import PLATE_NAME, SwatterRobot
@@ -72,6 +72,11 @@ IMPACT_SPEED = 0.01  # [m/s]: a slower closing touch is resting contact, not an 
 NEAR = 0.002  # [m] of slack on twice a period's travel: closer than that, the fine step
 MEDIUM_TICKS = 10  # fine steps in a medium step (100 us), taken near the ball but not at it
 NEAR_MEDIUM = 2e-4  # [m] of slack on twice a medium step's travel
+# A joint this many times faster than the UR10's limit is out of its controller's hands (the
+# servo's torques saturated, the arm swinging under them and gravity): the episode stops the
+# arm and its brakes hold it, as a real UR's safety system stops on its joint-speed limits.
+# Every episode that follows its plan stays far below (the commands within the limits).
+RUNAWAY_SPEED = 1.25
 
 
 @dataclass
@@ -187,9 +192,10 @@ class MujocoPhysics(Physics):
         self._touch: Instant | None = None
         self._noise = np.random.default_rng(self.perturbation.seed)
         self.quiet_periods: QuietPeriods | None = None  # the periods compiled (None: in Python)
+        self.braked: np.ndarray | None = None  # the joints the brakes hold (None: released)
         if self.compiled and scenario.motion is None:  # the compiled periods' ball hovers
             numbers = (_PLATE_CORNER, NEAR, NEAR_MEDIUM, MEDIUM_TICKS, REST_SPEED)
-            self.quiet_periods = QuietPeriods(self, *numbers)
+            self.quiet_periods = QuietPeriods(self, *numbers, RUNAWAY_SPEED * UR10.speed)
 
     def _perturb(self, model: mujoco.MjModel) -> None:
         """Scale the executed arm's friction and rotor inertia, in this copy of the model.
@@ -301,7 +307,7 @@ class MujocoPhysics(Physics):
         # the drive: the torque clipped to the motors' limits, and late by the delay
         applied, ratio = self.servo.drive(q, v, self.servo.torque(q, v, qd, a, dt))
         self.peak_torque_ratio = max(self.peak_torque_ratio or 0.0, ratio)
-        data.ctrl[:] = applied
+        data.ctrl[:] = applied if self.braked is None else 0.0
         self._steps(dt, self._near(dt), 0, out)
         self._end_period(dt)
         return out
@@ -309,6 +315,31 @@ class MujocoPhysics(Physics):
     def hold(self, dt: float, until: float) -> tuple[Instants, list[Instant]] | None:
         """The quiet periods of the arm held at rest, at once (:meth:`Physics.hold`)."""
         return None if self.quiet_periods is None else self.quiet_periods.hold(dt, until)
+
+    def runaway(self) -> str | None:
+        """The first joint measured faster than ``RUNAWAY_SPEED`` times its limit, if any."""
+        if self.braked is not None:
+            return None
+        over = ~(np.abs(self.data.qvel[:6]) <= RUNAWAY_SPEED * UR10.speed)  # NaN too
+        if not over.any():
+            return None
+        joint = int(np.argmax(over))
+        return (
+            f"joint {joint + 1} at {abs(self.data.qvel[joint]):.2f} rad/s, "
+            f"over {RUNAWAY_SPEED:g} times its limit: brakes on"
+        )
+
+    def brake(self) -> None:
+        """The brakes on: the arm held where it is, its motors off, from now on.
+
+        Every MuJoCo step after this starts and ends with the arm's joints at these
+        positions, at rest (the ball still meets the arm where it is held); the periods
+        run in Python from then on.
+        """
+        self.braked = self.data.qpos[:6].copy()
+        self.data.qvel[:6] = 0.0
+        self.quiet_periods = None
+        mujoco.mj_forward(self.model, self.data)
 
     def _resume(self, dt: float, run: QuietRun, out: list[Instant]) -> None:
         """Finish the period a compiled run handed back after its step ``run.ticks``."""
@@ -343,6 +374,8 @@ class MujocoPhysics(Physics):
             flying = self.ball.state is BallState.FLYING  # since the step's start
             before = (self._ball_position(), self._ball_velocity()) if flying else None
             mujoco.mj_step(model, data)
+            if self.braked is not None:  # the brakes hold the joints where they were
+                data.qpos[:6], data.qvel[:6] = self.braked, 0.0
             k += n
             # the contacts of the state now (mj_step's are of an RK4 stage): a link or
             # the handle may touch the ball anywhere, the plate only where it is fine

@@ -47,7 +47,7 @@ if TYPE_CHECKING:
     from flyswatter.physics.mujoco.backend import MujocoPhysics
 
 # why a run of periods stopped (cpp/mujoco_periods.hpp's PeriodStop)
-STOPS = ("count", "pending", "step", "rest", "time")
+STOPS = ("count", "pending", "step", "rest", "time", "runaway")
 _BALL = {BallState.WAITING: 0, BallState.FLYING: 1, BallState.RESTING: 2}
 _NO_NOISE = np.zeros((0, 6))
 HOLD_PERIODS = 1000  # the most periods of a held arm one call runs
@@ -99,6 +99,8 @@ class QuietPeriods:
             step [m] (the backend's ``NEAR`` and ``NEAR_MEDIUM``).
         medium_ticks: the fine steps in a medium step (``MEDIUM_TICKS``).
         rest_speed: a joint slower than this has come to rest [rad/s].
+        runaway: (6,) a run stops after a period that leaves a joint faster than this
+            (or NaN) [rad/s]: the backend's :meth:`~MujocoPhysics.runaway`.
     """
 
     def __init__(
@@ -109,6 +111,7 @@ class QuietPeriods:
         near_medium: float,
         medium_ticks: int,
         rest_speed: float,
+        runaway: np.ndarray,
     ) -> None:
         self.physics = physics
         self._core = _compiled_core().MujocoPeriods(
@@ -131,6 +134,7 @@ class QuietPeriods:
             near_medium=float(near_medium),
             gravity=float(physics.scenario.gravity),
             rest_speed=float(rest_speed),
+            runaway=doubles(runaway),
             ddot=cython_blas.__pyx_capi__["ddot"],
         )
 

@@ -39,7 +39,7 @@ from flyswatter.simulation.stretch import KinematicStretch
 from flyswatter.trajectories.trajectory import Phase
 
 # why a stretch stopped (cpp/mujoco_stretch.hpp): the kinematic stretch's reasons, or these
-STOPS = (*KINEMATIC_STOPS, "pending", "step")
+STOPS = (*KINEMATIC_STOPS, "pending", "step", "runaway")
 _NO_ACCELERATION = np.zeros((0, 6))
 STRETCH_PERIODS = 500  # the most periods one call runs (the noise it draws ahead)
 
