@@ -336,3 +336,19 @@ def test_view_on_a_host_it_cannot_bind_exits_2_at_once(host, needle):
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0] and host in lines[0], done.stderr
+
+
+def test_a_terminated_table_exits_143_with_one_line(tmp_path, capsys, monkeypatch):
+    """A SIGTERM (raised as Terminated where it arrives) stops `table`: exit 143, one
+    line saying the CSV was not written, and no CSV."""
+    from flyswatter.cli.parser import Terminated
+    from flyswatter.evaluation import table
+
+    def terminated(*args, **kwargs):
+        raise Terminated
+
+    monkeypatch.setattr(table, "report_table", terminated)
+    path = tmp_path / "t.csv"
+    assert main(["table", "--csv", str(path), "--quiet"]) == 143
+    assert capsys.readouterr().err.splitlines() == [f"flyswatter: terminated: {path} not written"]
+    assert not path.exists()

@@ -126,8 +126,14 @@ def _cli(*args, **kwargs):
     )
 
 
-def test_interrupted_batch_keeps_every_finished_row(tmp_path):
-    """Ctrl-C: exit 130, a message, and every finished row whole in the output."""
+@pytest.mark.parametrize(
+    ("signum", "status", "word"),
+    [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")],
+    ids=["SIGINT", "SIGTERM"],
+)
+def test_interrupted_batch_keeps_every_finished_row(tmp_path, signum, status, word):
+    """Ctrl-C or SIGTERM: exit 130 or 143, a one-line message, and every finished row
+    whole in the output."""
     source, target = tmp_path / "in.csv", tmp_path / "out.csv"
     write_input(source, 400, step=0.001)  # all within reach: far more than can finish first
     # Ctrl-C as at a terminal, even under a runner that ignores it (a background job's
@@ -140,10 +146,11 @@ def test_interrupted_batch_keeps_every_finished_row(tmp_path):
         if target.exists() and len(target.read_text().splitlines()) >= 4:
             break
         time.sleep(0.1)
-    process.send_signal(signal.SIGINT)
+    process.send_signal(signum)
     _, stderr = process.communicate(timeout=120)
-    assert process.returncode == 130
-    assert "interrupted" in stderr and "Traceback" not in stderr
+    assert process.returncode == status
+    (line,) = stderr.strip().splitlines()  # no traceback, from here or a worker
+    assert line.startswith(f"flyswatter: {word}: ") and f"rows are in {target}" in line
     with open(target, newline="") as stream:
         rows = list(csv.DictReader(stream))
     assert 3 <= len(rows) < 400

@@ -7,7 +7,7 @@ import dataclasses
 import math
 import sys
 
-from flyswatter.cli.parser import EXIT_OK
+from flyswatter.cli.parser import EXIT_OK, stopped
 from flyswatter.cli.swat import impact_model, perturbation_spec, vector_text
 from flyswatter.simulation.registry import MODES
 
@@ -45,9 +45,8 @@ def batch(args: argparse.Namespace) -> int:
         results = run_jobs(scenarios, executor, writer, _show_progress(args), args.mode)
         finished = True
     except (KeyboardInterrupt, Exception) as exc:
-        what = "interrupted" if isinstance(exc, KeyboardInterrupt) else "a row failed"
         print(
-            f"flyswatter: {what}: {writer.rows} of {len(scenarios)} rows are in "
+            f"flyswatter: {stopped(exc)}: {writer.rows} of {len(scenarios)} rows are in "
             f"{args.output} (in the order they finished; column index is the input row)",
             file=sys.stderr,
         )
@@ -87,8 +86,7 @@ def sweep(args: argparse.Namespace) -> int:
             None if ring else basket, maps=not args.no_maps, perturbation=perturb,
         )  # fmt: skip
     except (KeyboardInterrupt, Exception) as exc:
-        what = "interrupted" if isinstance(exc, KeyboardInterrupt) else "a row failed"
-        print(f"flyswatter: {what}: the finished rows are in {args.out}", file=sys.stderr)
+        print(f"flyswatter: {stopped(exc)}: the finished rows are in {args.out}", file=sys.stderr)
         raise
     print(title)
     print(result.summary.read_text().rstrip())
@@ -126,8 +124,13 @@ def table(args: argparse.Namespace) -> int:
         raise RecordError(f"--csv {args.csv}: the folder {Path(args.csv).parent} does not exist")
     modes = MODES if args.mode == "both" else (args.mode,)
     executor = _executor(args)
-    rows = report_table(modes, args.gravity, args.physics, executor, _show_progress(args))
-    print(format_table(rows, modes))
-    if args.csv:
-        write_table_csv(args.csv, rows, modes)
+    try:
+        rows = report_table(modes, args.gravity, args.physics, executor, _show_progress(args))
+        print(format_table(rows, modes))
+        if args.csv:
+            write_table_csv(args.csv, rows, modes)
+    except KeyboardInterrupt as exc:
+        unwritten = f"{args.csv} not written" if args.csv else "no table printed"
+        print(f"flyswatter: {stopped(exc)}: {unwritten}", file=sys.stderr)
+        raise
     return EXIT_OK

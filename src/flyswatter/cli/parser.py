@@ -11,7 +11,20 @@ from flyswatter.simulation.registry import DEFAULT_MODE, DEFAULT_PHYSICS, MODES,
 
 EXIT_OK = 0
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports a Ctrl-C
+EXIT_TERMINATED = 143  # 128 + SIGTERM
 MAX_PORT = 65535
+
+
+class Terminated(KeyboardInterrupt):
+    """A SIGTERM, raised where the run is: it stops the run as a Ctrl-C does."""
+
+
+def stopped(exc: BaseException) -> str:
+    """What ended a run early, as its one-line notice says it."""
+    if isinstance(exc, Terminated):
+        return "terminated"
+    return "interrupted" if isinstance(exc, KeyboardInterrupt) else "a row failed"
 
 
 class _ArgumentParser(argparse.ArgumentParser):

@@ -55,6 +55,7 @@ class LocalExecutor(Executor):
 
     Workers ignore SIGINT: a Ctrl-C reaches this process alone, which stops
     the workers at once and lets the caller keep every row finished so far.
+    A SIGTERM ends a worker at once, whatever this process does with its own.
 
     Args:
         jobs: worker processes (default: every available core).
@@ -79,7 +80,7 @@ class LocalExecutor(Executor):
         work = [(function, index, item) for index, item in enumerate(items)]
         # leaving the block (done, an error, Ctrl-C) terminates the workers at once: an
         # interrupted run keeps what had finished and waits for nothing else
-        with multiprocessing.Pool(self.jobs, initializer=_ignore_sigint) as pool:
+        with multiprocessing.Pool(self.jobs, initializer=_worker_signals) as pool:
             yield from pool.imap_unordered(_indexed, work)
 
 
@@ -88,8 +89,9 @@ def _indexed(work: tuple[Callable[[Any], Any], int, Any]) -> tuple[int, Any]:
     return index, function(item)
 
 
-def _ignore_sigint() -> None:
+def _worker_signals() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the handler a forked worker inherits
 
 
 class RayExecutor(Executor):
