@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import csv
 import json
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -352,3 +354,40 @@ def test_a_terminated_table_exits_143_with_one_line(tmp_path, capsys, monkeypatc
     assert main(["table", "--csv", str(path), "--quiet"]) == 143
     assert capsys.readouterr().err.splitlines() == [f"flyswatter: terminated: {path} not written"]
     assert not path.exists()
+
+
+STOPS = [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")]
+
+
+@pytest.mark.parametrize(("signum", "status", "word"), STOPS, ids=["SIGINT", "SIGTERM"])
+def test_a_bag_stopped_while_written_keeps_the_earlier_bag_and_says_so(
+    tmp_path, capsys, signum, status, word
+):
+    """A signal while the bag is written: its exit status, one line naming the bag not
+    written, the earlier bag byte for byte, and nothing else beside it."""
+    pytest.importorskip("rosbags.rosbag2")
+    record = tmp_path / "r.mcap"
+    assert main(["swat", *DEMO, "--record", str(record)]) == 0
+    capsys.readouterr()
+    earlier = {p.name: p.read_bytes() for p in (tmp_path / "r").iterdir()}
+    process = subprocess.Popen(
+        [sys.executable, "-m", "flyswatter.cli", "swat", *DEMO, "--record", str(record),
+         "--inline-meshes"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
+    deadline = time.monotonic() + 240
+    while process.poll() is None and time.monotonic() < deadline:
+        if list(tmp_path.glob(".r.*.part/r/r.mcap")):  # the new bag's messages are going in
+            break
+        time.sleep(0.005)
+    assert process.poll() is None, "the bag was written before the signal could be sent"
+    process.send_signal(signum)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == status
+    assert stderr.strip().splitlines() == [
+        f"flyswatter: {word}: not written: {record} (any earlier file of that name is left "
+        "as it was)"
+    ]
+    assert [p.name for p in tmp_path.iterdir()] == ["r"]
+    assert {p.name: p.read_bytes() for p in (tmp_path / "r").iterdir()} == earlier

@@ -226,3 +226,52 @@ def test_swat_record_inline_meshes_puts_data_uris_in_the_description(tmp_path, e
     _, plain = _messages(episode[2].parent)  # the same scenario, written without them
     plain.pop("/robot_description")
     assert {t: len(m) for t, m in messages.items()} == {t: len(m) for t, m in plain.items()}
+
+
+def _files(folder):
+    """Every file under ``folder`` by its relative path, with its bytes."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+@pytest.mark.parametrize("earlier", [True, False], ids=["earlier bag", "no earlier bag"])
+def test_an_interrupted_bag_leaves_the_earlier_one_and_no_partial_bag(
+    episode, tmp_path, monkeypatch, earlier
+):
+    """Interrupted halfway through its messages, a bag leaves an earlier bag of its name
+    byte for byte, no bag of its own under the name, and no temporary folder."""
+    import flyswatter.export.rosbag as rosbag
+
+    result, plan, _ = episode
+    path = tmp_path / "swing.mcap"
+    if earlier:
+        write_bag(result, plan, path)
+    before = _files(tmp_path)
+    calls = {"n": 0}
+    joint_state = rosbag._joint_state
+
+    def interrupted(*args):
+        calls["n"] += 1
+        if calls["n"] > len(result.record.t) // 2:
+            raise KeyboardInterrupt
+        return joint_state(*args)
+
+    monkeypatch.setattr(rosbag, "_joint_state", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_bag(result, plan, path, inline_meshes=True)
+    assert calls["n"] > 1  # stopped inside the bag's messages
+    assert _files(tmp_path) == before
+    assert [p.name for p in tmp_path.iterdir()] == (["swing"] if earlier else [])
+
+
+def test_a_finished_bag_replaces_the_earlier_one_and_leaves_no_temporary(episode, tmp_path):
+    """A complete bag takes the earlier one's place; nothing else is left beside it."""
+    result, plan, _ = episode
+    path = tmp_path / "swing.mcap"
+    write_bag(result, plan, path)
+    plain = _files(tmp_path)
+    assert write_bag(result, plan, path, inline_meshes=True) == tmp_path / "swing" / "swing.mcap"
+    assert [p.name for p in tmp_path.iterdir()] == ["swing"]
+    assert sorted(p.name for p in (tmp_path / "swing").iterdir()) == ["metadata.yaml", "swing.mcap"]
+    assert _files(tmp_path) != plain
+    _, messages = _messages(tmp_path / "swing")
+    assert messages["/robot_description"][0][1].data.count("data:model/") >= 14

@@ -6,9 +6,10 @@ import argparse
 import json
 import sys
 
-from flyswatter.cli.parser import EXIT_OK
+from flyswatter.cli.parser import EXIT_OK, stopped
 
 RECORD_SUFFIXES = (".npz", ".mcap")  # --record: numpy's npz, or a ROS 2 bag
+OUTPUT_OPTIONS = ("record", "html", "viser", "urscript")
 
 
 def _scenario(args: argparse.Namespace):
@@ -86,33 +87,57 @@ def swat(args: argparse.Namespace) -> int:
         args.mode, args.physics, config=config, perturbation=perturbation,
         sensor=sensing, sensor_seed=args.seed,
     )  # fmt: skip
-    planned = system.plan(scenario)  # kept: a bag carries the plan
-    result = system.run(scenario, planned)
+    written: list[str] = []  # the outputs already in place, for an interrupted run's notice
+    try:
+        planned = system.plan(scenario)  # kept: a bag carries the plan
+        result = system.run(scenario, planned)
+        _write_outputs(args, result, planned.plan, written)
+        if args.json:
+            print(json.dumps(result.to_dict()))
+        else:
+            print(summary(result))
+        if args.urscript:
+            _write_urscript(result, args.urscript, args.ur_rate or 500)
+            written.append(args.urscript)
+    except KeyboardInterrupt as exc:
+        print(f"flyswatter: {stopped(exc)}: {_unwritten(args, written)}", file=sys.stderr)
+        raise
+    return EXIT_OK
+
+
+def _write_outputs(args: argparse.Namespace, result, plan, written: list[str]) -> None:
+    """Write the record (npz or bag) and the replays asked for, adding each to ``written``."""
     if args.record and result.record is not None:
         if args.record.lower().endswith(".mcap"):
             from flyswatter.export.rosbag import write_bag  # the ros extra
 
-            bag = write_bag(result, planned.plan, args.record, inline_meshes=args.inline_meshes)
+            bag = write_bag(result, plan, args.record, inline_meshes=args.inline_meshes)
             print(f"ROS 2 bag -> {bag.parent} (Foxglove: open {bag})", file=sys.stderr)
         else:
             result.record.save(args.record, sightings=result.sightings)
             print(f"episode record -> {args.record}", file=sys.stderr)
+        written.append(args.record)
     if args.html or args.viser:
         from flyswatter.viewer import replay  # the viewer extra
 
         if args.html:
             replay.write_html(result, args.html)
             print(f"3-D replay (open it in a browser) -> {args.html}", file=sys.stderr)
+            written.append(args.html)
         if args.viser:
             replay.write_viser(result, args.viser)
             print(f"viser recording -> {args.viser}", file=sys.stderr)
-    if args.json:
-        print(json.dumps(result.to_dict()))
-    else:
-        print(summary(result))
-    if args.urscript:
-        _write_urscript(result, args.urscript, args.ur_rate or 500)
-    return EXIT_OK
+            written.append(args.viser)
+
+
+def _unwritten(args: argparse.Namespace, written: list[str]) -> str:
+    """An interrupted run's notice: the outputs it did not write (earlier files kept)."""
+    asked = [getattr(args, option) for option in OUTPUT_OPTIONS if getattr(args, option)]
+    missing = [path for path in asked if path not in written]
+    if missing:
+        kept = "any earlier file of that name is left as it was"
+        return f"not written: {', '.join(missing)} ({kept})"
+    return f"written: {', '.join(written)}" if written else "nothing was written"
 
 
 def _check_outputs(args: argparse.Namespace) -> None:
@@ -121,7 +146,7 @@ def _check_outputs(args: argparse.Namespace) -> None:
 
     from flyswatter.errors import RecordError
 
-    for option in ("record", "html", "viser", "urscript"):
+    for option in OUTPUT_OPTIONS:
         value = getattr(args, option)
         if value is None:
             continue

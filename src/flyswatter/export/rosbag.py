@@ -4,7 +4,9 @@ Written with ``rosbags`` (CDR, the message definitions inside the MCAP file),
 the ``ros`` extra. The bag is a folder: ``NAME/NAME.mcap`` (the file Foxglove
 opens) and ``NAME/metadata.yaml`` in the format ROS 2 Humble reads (rosbag2
 metadata version 5: the QoS profiles as one YAML string, no type hashes).
-Every stamp is the episode's own clock, t = 0 at its start.
+Every stamp is the episode's own clock, t = 0 at its start. Like every output
+of the package (:mod:`flyswatter.atomic`), the folder is written whole or not
+at all: under a temporary name beside it, renamed into place once complete.
 
 Topics:
 
@@ -39,7 +41,9 @@ The markers are built in :mod:`flyswatter.export.markers`.
 
 from __future__ import annotations
 
+import os
 import shutil
+import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -70,6 +74,8 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
 
     With ``inline_meshes`` the ``/robot_description`` URDF holds its meshes as
     ``data:`` URIs (:func:`flyswatter.export.urdf.swatter_urdf`'s ``inline_meshes``).
+    An earlier bag of the same name is replaced only by a complete one: an
+    interrupted write leaves it as it was, and no bag of its own.
 
     Raises:
         RecordError: the result has no record, or the folder cannot be written.
@@ -104,10 +110,6 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
                 f"--record {path}: {folder} exists and is not an earlier bag of this name; "
                 "a bag is never written over anything else"
             )
-        try:  # an earlier bag of the same name: replaced
-            shutil.rmtree(folder)
-        except OSError as exc:
-            raise RecordError(f"cannot replace {folder}: {exc.strerror}") from exc
     store = get_typestore(Stores.ROS2_HUMBLE)
     types = store.types
     urdf = swatter_urdf()  # the kinematics; the description may carry the meshes inline
@@ -157,7 +159,14 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
         )
     try:
         folder.parent.mkdir(parents=True, exist_ok=True)
-        with Writer(folder, version=8, storage_plugin=StoragePlugin.MCAP) as writer:
+        staging = Path(
+            tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".part", dir=folder.parent)
+        )
+    except OSError as exc:
+        raise RecordError(f"cannot write {folder}: {exc.strerror}") from exc
+    bag = staging / folder.name  # the bag's own name: its MCAP file is named after it
+    try:
+        with Writer(bag, version=8, storage_plugin=StoragePlugin.MCAP) as writer:
             connections = {
                 topic: writer.add_connection(
                     topic, msgtype, typestore=store, offered_qos_profiles=[qos]
@@ -190,10 +199,29 @@ def write_bag(result, plan, path: str | Path, inline_meshes: bool = False) -> Pa
                       contact_marker(types, record))  # fmt: skip
             for t, markers in sighted:
                 write("/flyswatter/sightings", t, markers)
+        _humble_metadata(bag / "metadata.yaml")
+        _move_into_place(bag, folder, staging / "earlier")
     except OSError as exc:
         raise RecordError(f"cannot write {folder}: {exc.strerror}") from exc
-    _humble_metadata(folder / "metadata.yaml")
+    finally:  # whatever is left of an unfinished bag, or the earlier one replaced
+        shutil.rmtree(staging, ignore_errors=True)
     return folder / f"{folder.name}.mcap"
+
+
+def _move_into_place(bag: Path, folder: Path, aside: Path) -> None:
+    """Rename the finished ``bag`` to ``folder``, an earlier bag there moved ``aside`` first.
+
+    A folder cannot be renamed over another, so an earlier bag steps aside; if the
+    finished one then cannot take its place, the earlier one goes back.
+    """
+    try:
+        if folder.exists():
+            os.replace(folder, aside)
+        os.replace(bag, folder)
+    except BaseException:
+        if aside.exists() and not folder.exists():
+            os.replace(aside, folder)
+        raise
 
 
 def _one_per_stamp(t: np.ndarray) -> np.ndarray:
