@@ -435,6 +435,27 @@ def test_write_viser_records_the_whole_episode(seed_result: EpisodeResult, tmp_p
     assert len(recording["messages"]) > frames
 
 
+@pytest.mark.parametrize("write", ["write_html", "write_viser"])
+def test_an_interrupted_replay_keeps_the_earlier_file(
+    seed_result: EpisodeResult, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, write: str
+):
+    """Interrupted before its bytes are safely on disk, a replay leaves an earlier file of
+    its name as it was, and no temporary beside it."""
+    import os
+
+    path = tmp_path / "replay.out"
+    path.write_text("earlier")
+
+    def interrupted(fd: int) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(os, "fsync", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        getattr(replay, write)(seed_result, path)
+    assert path.read_text() == "earlier"
+    assert [p.name for p in tmp_path.iterdir()] == ["replay.out"]
+
+
 def test_swat_json_stays_one_object_with_html_and_viser(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ):

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import viser
 
+from flyswatter.atomic import atomic_write
 from flyswatter.errors import FlyswatterError
 from flyswatter.flight.sightings import launch_point
 from flyswatter.model.ballistics import BallisticSolution, time_to_height
@@ -103,8 +104,10 @@ def record_episode(server: viser.ViserServer, result: EpisodeResult, rate: float
 
 
 def _write(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` whole or not at all (an earlier file kept until then)."""
     try:
-        Path(path).write_bytes(data)
+        with atomic_write(path, "wb") as stream:
+            stream.write(data)
     except OSError as exc:
         raise ReplayError(f"cannot write the replay to {path}: {exc.strerror}") from exc
 
