@@ -1,6 +1,6 @@
 """Output files written whole or not at all.
 
-Every file the package writes (episode records, replays, batch and table
+Every file the package writes (episode records, replays, maps, batch and table
 CSVs) goes through :func:`atomic_write`: the content is written to a temporary
 file in the same folder and renamed onto the path only once it is complete, so an
 interrupted run never leaves a truncated file that looks whole (a rename within

@@ -84,6 +84,32 @@ def test_sweep_command_writes_csv_maps_and_summary(tmp_path, capsys):
     assert not (again / "top.png").exists()
 
 
+def test_an_interrupted_sweep_leaves_only_its_own_rows(tmp_path, capsys, monkeypatch):
+    """A sweep stopped after its first row, into the folder of a finished one: exit 130,
+    one line, and only its own partial CSV in the folder (no earlier summary or maps)."""
+    import flyswatter.evaluation.sweep as sweep
+    from flyswatter.evaluation.rows import EpisodeRow
+
+    out = tmp_path / "sweep"
+    assert main(["sweep", "--n", "2", "--out", str(out), "--jobs", "1", "--quiet"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [
+        "side.png", "summary.txt", "sweep.csv", "top.png"
+    ]  # fmt: skip
+    capsys.readouterr()
+
+    def one_row_then_interrupted(specs, mode, physics, executor, writer, *args):
+        writer.write(EpisodeRow.invalid(specs[0], mode, physics, "the first row"))
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep, "run_rows", one_row_then_interrupted)
+    assert main(["sweep", "--n", "300", "--out", str(out), "--jobs", "1", "--quiet"]) == 130
+    assert capsys.readouterr().err.splitlines() == [
+        f"flyswatter: interrupted: the finished rows are in {out}"
+    ]
+    assert [p.name for p in out.iterdir()] == ["sweep.csv"]
+    assert [r["reason"] for r in read_rows(out / "sweep.csv")] == ["the first row"]
+
+
 @pytest.mark.parametrize(
     ("args", "needle"),
     [

@@ -16,6 +16,7 @@ state. matplotlib comes with the ``viewer`` extra; the core never imports this m
 
 from __future__ import annotations
 
+import io
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -27,6 +28,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import LogNorm, Normalize
 from matplotlib.figure import Figure
 
+from flyswatter.atomic import atomic_write
 from flyswatter.config import WORLD
 from flyswatter.errors import Refusal
 from flyswatter.evaluation.map_views import REACH, VIEWS, MapView, padded
@@ -289,6 +291,9 @@ def write_maps(
     paths = []
     for figure, name in zip(figures, MAP_FILES, strict=True):
         path = out / name
-        figure.savefig(path, dpi=FIGURE_DPI)
+        image = io.BytesIO()
+        figure.savefig(image, format="png", dpi=FIGURE_DPI)
+        with atomic_write(path, "wb") as stream:  # whole or not at all
+            stream.write(image.getvalue())
         paths.append(path)
     return paths

@@ -28,6 +28,8 @@ from flyswatter.simulation.registry import DEFAULT_PHYSICS
 
 __all__ = ["DEFAULT_BASKET", "SweepResult", "run_sweep", "sweep_scenarios"]
 
+SUMMARY_FILE = "summary.txt"
+
 
 @dataclass(frozen=True)
 class SweepResult:
@@ -66,13 +68,16 @@ def run_sweep(
     With ``perturbation``, fly i runs in the MuJoCo world ``perturbation.draw(i)``.
 
     The CSV grows a row at a time as episodes finish (an interrupted sweep
-    keeps them) and is put in input order at the end.
+    keeps them) and is put in input order at the end. An earlier sweep's summary
+    and maps are removed before the first row, so the folder never holds the
+    files of two sweeps: an interrupted one leaves its own partial CSV alone.
     """
     folder = Path(out)
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InvalidScenarioError(f"cannot create {out}: {exc.strerror}") from exc
+    _remove_earlier_results(folder)
     writer = RowWriter(folder / "sweep.csv")
     started = time.perf_counter()
     finished = False
@@ -87,12 +92,24 @@ def run_sweep(
         from flyswatter.evaluation.maps import write_maps  # matplotlib: the viewer extra
 
         written = write_maps(rows, folder, basket=basket, title=title)
-    else:  # no maps of an earlier sweep beside these rows
-        for name in MAP_FILES:
-            (folder / name).unlink(missing_ok=True)
-    summary_path = folder / "summary.txt"
+    summary_path = folder / SUMMARY_FILE
     with atomic_write(summary_path, "w", encoding="utf-8") as stream:
         stream.write(summary(rows) + "\n")
     jobs = executor.jobs if executor is not None else 1
     name = executor.name if executor is not None else "local"
     return SweepResult(rows, folder / "sweep.csv", written, summary_path, wall, name, jobs)
+
+
+def _remove_earlier_results(folder: Path) -> None:
+    """Remove an earlier sweep's summary, then its maps (the summary says a sweep finished).
+
+    Raises:
+        InvalidScenarioError: one of them cannot be removed.
+    """
+    for name in (SUMMARY_FILE, *MAP_FILES):
+        try:
+            (folder / name).unlink(missing_ok=True)
+        except OSError as exc:
+            raise InvalidScenarioError(
+                f"cannot remove the earlier {folder / name}: {exc.strerror}"
+            ) from exc
