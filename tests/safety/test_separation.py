@@ -25,8 +25,8 @@ def planner() -> PrecisePlanner:
     return PrecisePlanner()
 
 
-@pytest.fixture(scope="module")
-def proof(planner) -> SeparationProof:
+def _opening_proof(planner, opening: float) -> SeparationProof:
+    """The planner's separation proof with an ``opening`` margin [m/s^2]."""
     checker = planner.checker
     return SeparationProof(
         planner.robot,
@@ -34,7 +34,14 @@ def proof(planner) -> SeparationProof:
         planner.limits.jerk,
         WORLD.plate_half_extents,
         WORLD.ball_radius,
+        opening,
     )
+
+
+@pytest.fixture(scope="module")
+def proof(planner) -> SeparationProof:
+    """The proof with no opening margin (the gap not below zero)."""
+    return _opening_proof(planner, 0.0)
 
 
 def _exact_gap(planner, pieces, contact, times, fly, launch, gravity=GRAVITY) -> np.ndarray:
@@ -132,18 +139,6 @@ def test_a_proven_separation_is_clear_at_every_dense_sample(planner, proof):
             gap = _exact_gap(planner, pieces, 0.0, dense, fly, launch)
             assert gap.min() >= -separation.ROUNDING
     assert pushed_in > 10 and proven > 0.8 * (300 - pushed_in)
-
-
-def _opening_proof(planner, opening: float) -> SeparationProof:
-    checker = planner.checker
-    return SeparationProof(
-        planner.robot,
-        checker.reach[checker.plate],
-        planner.limits.jerk,
-        WORLD.plate_half_extents,
-        WORLD.ball_radius,
-        opening,
-    )
 
 
 def test_an_opening_proof_keeps_its_margin_at_every_dense_sample(planner, proof):
