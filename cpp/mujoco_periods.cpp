@@ -162,11 +162,15 @@ std::size_t MujocoPeriods::run(PeriodState& state, const Joints& command,
     }
     state.t = static_cast<double>(state.periods + 1) * dt;
     state.periods += 1;
-    for (int i = 0; i < 6; ++i) {
-      if (!(std::fabs(qvel[i]) <= world_.runaway[i])) {  // NaN too
-        stop = PeriodStop::kRunaway;
-        return n + 1;
-      }
+    // a diverged integration: MuJoCo resets the state (and warns) rather than keep a NaN
+    bool diverged = false;
+    for (const int w : {mjWARN_BADQPOS, mjWARN_BADQVEL, mjWARN_BADQACC}) {
+      diverged = diverged || data_->warning[w].number > 0;
+    }
+    for (int i = 0; i < 6; ++i) diverged = diverged || !(std::fabs(qvel[i]) <= world_.runaway[i]);
+    if (diverged) {  // NaN too
+      stop = PeriodStop::kRunaway;
+      return n + 1;
     }
     if (until_rest && state.ball != kFlying && at_rest()) {
       stop = PeriodStop::kRest;

@@ -66,7 +66,9 @@ enum class PeriodStop {
   kStep = 2,   // the last period is unfinished: a step of it needs Python's code
   kRest = 3,   // after the last period the ball is not flying and the arm is at rest
   kTime = 4,   // the clock is past the episode's end
-  kRunaway = 5,  // after the last period a joint is faster than its runaway speed
+  kRunaway = 5,  // after the last period a joint is faster than its runaway speed, or
+                 // MuJoCo's integration diverged (it warned of a bad position, speed or
+                 // acceleration)
 };
 
 // What the backend's Python object holds between periods, and a handed-back step.

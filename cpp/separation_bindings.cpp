@@ -103,7 +103,7 @@ void bind_separation(nb::module_& m) {
           nb::arg("dynamics"), nb::arg("tip_joint"), nb::arg("tip_rotation"),
           nb::arg("tip_translation"), nb::arg("reach"), nb::arg("jerk"), nb::arg("offset"),
           nb::arg("first_samples"), nb::arg("rounding"), nb::arg("min_interval"),
-          nb::arg("max_rounds"), nb::arg("opening") = 0.0,
+          nb::arg("max_rounds"), nb::arg("opening"),
           "On the model of ``dynamics``: the tip frame's joint and placement in it (rotation "
           "(3, 3), translation (3,)); the plate's reach from each joint's axis and the jerk "
           "limits after contact (nv,); the plate's half extents plus the ball's radius (3,); "

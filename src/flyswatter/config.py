@@ -276,8 +276,9 @@ class PreciseConfig:
     # gap to the ball is proven at least this opening u^2 / 2 at u [s] after contact (5 um
     # at 10 ms). The executed arm strays from the plan there by microns (5.5 um at most
     # over 266 episodes); a plan whose gap grew to 7 um and shrank back to 0.4 um had the
-    # ball struck twice. (0.2 refuses one of the report's cases, whose plate falls behind
-    # the ball at about 0.26.)
+    # ball struck twice. It refuses plans whose gap closes; it is no bound on the executed
+    # arm. (0.2 refuses one of the report's cases: its gap opens at about 0.26 by dense
+    # samples, and the proof's bounds need more room than that.)
     separation_opening: float = 0.1  # [m/s^2]
     # The first search: four flight times, every 30 deg of pan, up to 60 checks.
     coarse: SearchConfig = SearchConfig((0.7, 1.0, 1.4, 2.0), 12, 60)

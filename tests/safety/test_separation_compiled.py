@@ -196,6 +196,7 @@ def test_malformed_input_is_refused_at_the_boundary(planner, proofs):
         "reach": compiled.reach, "jerk": compiled.jerk, "offset": compiled.offset,
         "first_samples": separation.FIRST_SAMPLES, "rounding": separation.ROUNDING,
         "min_interval": separation.MIN_INTERVAL, "max_rounds": separation.MAX_ROUNDS,
+        "opening": 0.1,
     }  # fmt: skip
     _compiled_core().SeparationProof(**numbers)  # well-formed: built
     for name, wrong in (("tip_joint", 7), ("tip_joint", 0), ("reach", compiled.reach[:5].copy()),

@@ -64,19 +64,20 @@ def run_one(
     """
     from flyswatter.simulation.system import System
 
+    planner = _planner(mode)  # the process's, for every row: a failure here is no row's
     try:
         scenario = spec.scenario()
         started = time.perf_counter()
         system = System(
-            mode, physics, planner=_planner(mode), perturbation=perturbation,
+            mode, physics, planner=planner, perturbation=perturbation,
             sensor=spec.sensor, sensor_seed=spec.seed,
         )  # fmt: skip
         result = system.run(scenario, record=False)
         wall = time.perf_counter() - started
-    except FlyswatterError as exc:
-        return EpisodeRow.invalid(spec, mode, physics, str(exc))
     except MissingExtraError:
         raise  # the installation, not the row: every row would fail alike
+    except FlyswatterError as exc:
+        return EpisodeRow.invalid(spec, mode, physics, str(exc))
     except Exception as exc:  # a bug met by this row alone: its row says so, the others run
         return EpisodeRow.invalid(spec, mode, physics, failure_reason(exc))
     return EpisodeRow.from_result(spec, mode, physics, result, wall)

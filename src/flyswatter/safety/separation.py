@@ -103,7 +103,7 @@ class SeparationProof:
         half_extents: (3,) the plate's half extents along the tip's axes [m].
         ball_radius: [m].
         opening: [m/s^2] the gap is proven at least opening u^2 / 2 at u [s] after contact
-            (zero: not below zero).
+            (``PreciseConfig.separation_opening``; zero: only not below zero).
     """
 
     def __init__(
@@ -113,7 +113,7 @@ class SeparationProof:
         jerk: np.ndarray,
         half_extents: np.ndarray,
         ball_radius: float,
-        opening: float = 0.0,
+        opening: float,
     ) -> None:
         self.robot = robot
         self.opening = float(opening)

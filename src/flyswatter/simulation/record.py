@@ -182,8 +182,8 @@ def _check_arrays(npz) -> None:
         array = npz[key]
         if array.shape != shape:
             raise ValueError(f"{key} has the shape {array.shape}, not {shape}")
-        if not np.issubdtype(array.dtype, np.number):
-            raise ValueError(f"{key} holds {array.dtype} values, not numbers")
+        if not (np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating)):
+            raise ValueError(f"{key} holds {array.dtype} values, not real numbers")
     if npz["joint_names"].shape != (len(JOINT_NAMES),):
         raise ValueError(f"joint_names has the shape {npz['joint_names'].shape}, not (6,)")
     for key in indices:

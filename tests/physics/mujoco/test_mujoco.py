@@ -337,11 +337,29 @@ def test_an_arm_out_of_its_servos_hands_is_stopped_and_held_by_its_brakes():
     assert result.reason.endswith("brakes on") and f"over {RUNAWAY_SPEED:g} times" in result.reason
     stop = float(result.reason.split("t=")[1].split(" s")[0])
     assert result.min_ground_clearance > -0.01 and result.min_self_clearance > 0.0
-    # the brakes hold it: the episode ends at once (the ball untouched), the arm at rest
-    # where the stop found it
-    record = result.record
+    # the episode ends at once, the ball untouched
     assert result.status == "missed" and result.duration == pytest.approx(stop)
-    assert not record.qd[-1].any()
+
+
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled periods", "python periods"])
+def test_braked_joints_stay_where_they_were_whatever_the_command(precise, compiled):
+    """Once braked, the arm does not move: periods of a fast command leave every joint at
+    its braked position, at rest, and ask nothing of the motors."""
+    from flyswatter.physics.mujoco.backend import MujocoPhysics
+
+    world = MujocoPhysics(precise.robot)
+    world.compiled = compiled
+    q = np.array(precise.config.start_pose)
+    world.reset(Scenario((0.5, 0.5, 0.5), (2.0, -2.0, 0.0)), q)
+    for _ in range(5):  # moving first, so that the brakes stop a moving arm
+        world.step(WORLD.control_period, np.full(6, 0.5), Phase.HIT)
+    assert np.abs(world.data.qvel[:6]).max() > 0.1
+    world.brake()
+    held, torque = world.data.qpos[:6].copy(), world.peak_torque_ratio
+    for _ in range(20):
+        world.step(WORLD.control_period, np.full(6, 2.0), Phase.HIT)
+        assert np.array_equal(world.data.qpos[:6], held) and not world.data.qvel[:6].any()
+    assert world.at_rest and world.peak_torque_ratio == torque and world.runaway() is None
 
 
 @pytest.mark.parametrize("compiled", [True, False], ids=["compiled periods", "python periods"])

@@ -77,6 +77,11 @@ NEAR_MEDIUM = 2e-4  # [m] of slack on twice a medium step's travel
 # arm and its brakes hold it, as a real UR's safety system stops on its joint-speed limits.
 # Every episode that follows its plan stays far below (the commands within the limits).
 RUNAWAY_SPEED = 1.25
+_DIVERGED = (  # MuJoCo's warnings of an integration that diverged
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
 
 
 @dataclass
@@ -306,7 +311,8 @@ class MujocoPhysics(Physics):
             q = q + self._noise.normal(0.0, perturbation.joint_noise, 6)
         # the drive: the torque clipped to the motors' limits, and late by the delay
         applied, ratio = self.servo.drive(q, v, self.servo.torque(q, v, qd, a, dt))
-        self.peak_torque_ratio = max(self.peak_torque_ratio or 0.0, ratio)
+        if self.braked is None:  # braked, the motors are off: nothing is asked of them
+            self.peak_torque_ratio = max(self.peak_torque_ratio or 0.0, ratio)
         data.ctrl[:] = applied if self.braked is None else 0.0
         self._steps(dt, self._near(dt), 0, out)
         self._end_period(dt)
@@ -317,9 +323,16 @@ class MujocoPhysics(Physics):
         return None if self.quiet_periods is None else self.quiet_periods.hold(dt, until)
 
     def runaway(self) -> str | None:
-        """The first joint measured faster than ``RUNAWAY_SPEED`` times its limit, if any."""
+        """The first joint measured faster than ``RUNAWAY_SPEED`` times its limit, if any.
+
+        Or MuJoCo's integration diverged: it warned of a bad position, speed or
+        acceleration (and reset the state rather than keep a NaN).
+        """
         if self.braked is not None:
             return None
+        warnings = self.data.warning
+        if any(warnings[int(w)].number > 0 for w in _DIVERGED):
+            return "MuJoCo's integration diverged: brakes on"
         over = ~(np.abs(self.data.qvel[:6]) <= RUNAWAY_SPEED * UR10.speed)  # NaN too
         if not over.any():
             return None
