@@ -272,14 +272,14 @@ class PreciseConfig:
     # After contact the plate must fall behind the ball at once: at the hit it
     # already decelerates along the normal this much more than the ball does.
     separation_acceleration: float = 2.0  # [m/s^2]
-    # And the plan's plate must not close on the ball again: in the 40 ms after contact its
-    # gap to the ball is proven at least this opening u^2 / 2 at u [s] after contact (5 um
-    # at 10 ms). The executed arm strays from the plan there by microns (5.5 um at most
-    # over 266 episodes); a plan whose gap grew to 7 um and shrank back to 0.4 um had the
-    # ball struck twice. It refuses plans whose gap closes; it is no bound on the executed
-    # arm. (0.2 refuses one of the report's cases: its gap opens at about 0.26 by dense
-    # samples, and the proof's bounds need more room than that.)
-    separation_opening: float = 0.1  # [m/s^2]
+    # And the plan's plate must not come back to the ball: in the 40 ms after contact its
+    # gap to the ball is proven at least this opening u^2 / 2 at u [s] after contact (0.5 um
+    # at 10 ms). A plan whose gap grew to 7 um and shrank back to 0.4 um at 9 ms had the
+    # ball struck twice (the executed arm strays from the plan there by microns); this
+    # refuses it. It refuses plans whose gap closes again; it is no bound on the executed
+    # arm. (0.02 refuses a pre-hit run-up whose plate meets the ball's curvature only after
+    # 0.2 ms, nanometres into it, and whose episode keeps its promise.)
+    separation_opening: float = 0.01  # [m/s^2]
     # The first search: four flight times, every 30 deg of pan, up to 60 checks.
     coarse: SearchConfig = SearchConfig((0.7, 1.0, 1.4, 2.0), 12, 60)
     # When the coarse search finds no feasible hit, a fine one runs: 20 flight

@@ -330,7 +330,7 @@ def test_an_arm_out_of_its_servos_hands_is_stopped_and_held_by_its_brakes():
     times a joint's speed limit. The episode then stops it and its brakes hold it where it
     is (before, it swung on to 1.2 m through the ground and into itself): the arm stays out
     of itself and within millimetres of the ground, and does not move after the stop."""
-    from flyswatter.physics.mujoco.backend import RUNAWAY_SPEED
+    from flyswatter.physics.mujoco.brakes import RUNAWAY_SPEED
 
     result = simulate(Scenario((0.0, 0.0, 0.28), (2.0, -2.0, 0.0)), "seed", physics="mujoco")
     assert result.protective_stop

@@ -1,28 +1,25 @@
 """The MuJoCo backend: a torque-controlled UR10 and a ball that is a body.
 
-The arm (:mod:`flyswatter.physics.mujoco.model`) has torque motors, rotor
-inertia and joint friction. Each control period its joint controller
-(:class:`~flyswatter.physics.mujoco.servo.JointServo`, at the UR e-Series'
-500 Hz) turns the period's joint-velocity command and the plan's acceleration
-into one motor torque,
-held over the period: computed torque (Pinocchio's inverse dynamics of the
-same model, the swatter included) with PD feedback and a disturbance
-observer, clipped to the motors' limits. MuJoCo steps the physics with RK4
-at 1 kHz; within a period's travel of the plate at 100 us, and within a
-100 us step's reach of a touch at 10 us, so that the soft contact is
-resolved in about 150 steps.
+The arm (:mod:`flyswatter.physics.mujoco.model`) has torque motors, rotor inertia and
+joint friction. Each control period its joint controller
+(:class:`~flyswatter.physics.mujoco.servo.JointServo`, at the UR e-Series' 500 Hz) turns
+the period's joint-velocity command and the plan's acceleration into one motor torque,
+held over the period: computed torque (Pinocchio's inverse dynamics of the same model,
+the swatter included) with PD feedback and a disturbance observer, clipped to the
+motors' limits. MuJoCo steps the physics with RK4 at 1 kHz; within a period's travel of
+the plate at 100 us, and within a 100 us step's reach of a touch at 10 us, so that the
+soft contact is resolved in about 150 steps. An arm that runs away from its commands is
+stopped, and its brakes hold it (:mod:`flyswatter.physics.mujoco.brakes`).
 
-The ball hovers where the fly is (MuJoCo's gravity compensation holds it), or
-a moving fly's is put on its path at every step's start (at its velocity, a toss
-under the scenario's gravity), until something touches it; from then on it falls
-under the scenario's gravity while the arm keeps Earth's. It moves only through its contacts:
-with the swatter, the arm's moving links (their touches are impacts too),
-the base and the ground. A touch is reported as one instant when the
-contact ends, stamped with the time the contact began, and with the
-velocity the ball left with; the
-landing is its centre's first crossing of z = radius (its first touch of the
-ground), interpolated within the step. A landed ball is taken out of the
-world, as a basket would hold it.
+The ball hovers where the fly is (MuJoCo's gravity compensation holds it), or a moving
+fly's is put on its path at every step's start (at its velocity, a toss under the
+scenario's gravity), until something touches it; from then on it falls under the
+scenario's gravity while the arm keeps Earth's. It moves only through its contacts: with
+the swatter, the arm's moving links (their touches are impacts too), the base and the
+ground. A touch is reported as one instant when the contact ends, stamped with the time
+the contact began, and with the velocity the ball left with; the landing is its centre's
+first crossing of z = radius (its first touch of the ground), interpolated within the
+step. A landed ball is taken out of the world, as a basket would hold it.
 
 A :class:`~flyswatter.physics.perturbation.Perturbation` changes the world
 executed, not the joint controller's model: the joints' friction and rotor
@@ -40,14 +37,15 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from flyswatter.config import UR10, WORLD
+from flyswatter.config import WORLD
 from flyswatter.model import ballistics
 from flyswatter.model.geometry import cross, plate_ball_distance
 from flyswatter.model.robot import PLATE_NAME, SwatterRobot
 from flyswatter.model.scenario import ImpactModel, Scenario
 from flyswatter.physics.ball import BallState
 from flyswatter.physics.base import ArmAtTouch, Instant, Instants, Physics
-from flyswatter.physics.mujoco.impact import EngineImpact, calibrate
+from flyswatter.physics.mujoco.brakes import runaway, runaway_speeds
+from flyswatter.physics.mujoco.impact import EngineImpact, engine_law
 from flyswatter.physics.mujoco.model import (
     BALL_NAME,
     CONTACT_DURATION,
@@ -72,16 +70,6 @@ IMPACT_SPEED = 0.01  # [m/s]: a slower closing touch is resting contact, not an 
 NEAR = 0.002  # [m] of slack on twice a period's travel: closer than that, the fine step
 MEDIUM_TICKS = 10  # fine steps in a medium step (100 us), taken near the ball but not at it
 NEAR_MEDIUM = 2e-4  # [m] of slack on twice a medium step's travel
-# A joint this many times faster than the UR10's limit is out of its controller's hands (the
-# servo's torques saturated, the arm swinging under them and gravity): the episode stops the
-# arm and its brakes hold it, as a real UR's safety system stops on its joint-speed limits.
-# Every episode that follows its plan stays far below (the commands within the limits).
-RUNAWAY_SPEED = 1.25
-_DIVERGED = (  # MuJoCo's warnings of an integration that diverged
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
-    mujoco.mjtWarning.mjWARN_BADQACC,
-)
 
 
 @dataclass
@@ -141,21 +129,9 @@ class MujocoPhysics(Physics):
         the arm's state during the touch, the law adds the arm's give (its
         effective mass at the tip along the plate normal) and the plate's
         acceleration along the normal relative to the ball's (``gravity``),
-        times the fitted gain c_a (:class:`EngineImpact`).
+        times the fitted gain c_a (:func:`~flyswatter.physics.mujoco.impact.engine_law`).
         """
-        fit = calibrate(contact_settings(impact), self.fine_step)
-        if arm is None:
-            return EngineImpact(restitution=min(max(fit.restitution, 0.0), 1.0))
-        rotation, J, bias, _ = self.robot.tip_acceleration_terms(arm.q, arm.qd)
-        normal = rotation[:, 0]
-        relative = J[:3] @ arm.qdd + bias - np.array([0.0, 0.0, gravity])
-        offset = fit.acceleration_gain * float(normal @ relative)
-        mass = self.robot.tip_effective_mass(arm.q, normal)
-        return EngineImpact(
-            restitution=min(max(fit.restitution, 0.0), 1.0),
-            offset=offset,
-            mass_ratio=mass / (mass + WORLD.ball_mass),
-        )
+        return engine_law(self.robot, impact, gravity, arm, self.fine_step)
 
     def reset(self, scenario: Scenario, q: np.ndarray) -> None:
         """The arm at rest at ``q``, the ball hovering at the fly."""
@@ -200,7 +176,7 @@ class MujocoPhysics(Physics):
         self.braked: np.ndarray | None = None  # the joints the brakes hold (None: released)
         if self.compiled and scenario.motion is None:  # the compiled periods' ball hovers
             numbers = (_PLATE_CORNER, NEAR, NEAR_MEDIUM, MEDIUM_TICKS, REST_SPEED)
-            self.quiet_periods = QuietPeriods(self, *numbers, RUNAWAY_SPEED * UR10.speed)
+            self.quiet_periods = QuietPeriods(self, *numbers, runaway_speeds())
 
     def _perturb(self, model: mujoco.MjModel) -> None:
         """Scale the executed arm's friction and rotor inertia, in this copy of the model.
@@ -323,31 +299,13 @@ class MujocoPhysics(Physics):
         return None if self.quiet_periods is None else self.quiet_periods.hold(dt, until)
 
     def runaway(self) -> str | None:
-        """The first joint measured faster than ``RUNAWAY_SPEED`` times its limit, if any.
-
-        Or MuJoCo's integration diverged: it warned of a bad position, speed or
-        acceleration (and reset the state rather than keep a NaN).
-        """
-        if self.braked is not None:
-            return None
-        warnings = self.data.warning
-        if any(warnings[int(w)].number > 0 for w in _DIVERGED):
-            return "MuJoCo's integration diverged: brakes on"
-        over = ~(np.abs(self.data.qvel[:6]) <= RUNAWAY_SPEED * UR10.speed)  # NaN too
-        if not over.any():
-            return None
-        joint = int(np.argmax(over))
-        return (
-            f"joint {joint + 1} at {abs(self.data.qvel[joint]):.2f} rad/s, "
-            f"over {RUNAWAY_SPEED:g} times its limit: brakes on"
-        )
+        """Why the arm has run away (:func:`~flyswatter.physics.mujoco.brakes.runaway`), or None."""
+        return None if self.braked is not None else runaway(self.data)
 
     def brake(self) -> None:
         """The brakes on: the arm held where it is, its motors off, from now on.
 
-        Every MuJoCo step after this starts and ends with the arm's joints at these
-        positions, at rest (the ball still meets the arm where it is held); the periods
-        run in Python from then on.
+        Every step after ends with it there, at rest (the ball still meets it).
         """
         self.braked = self.data.qpos[:6].copy()
         self.data.qvel[:6] = 0.0

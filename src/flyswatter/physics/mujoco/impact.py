@@ -32,7 +32,12 @@ import mujoco
 import numpy as np
 
 from flyswatter.config import WORLD
-from flyswatter.physics.mujoco.model import ContactSettings, add_ball, set_options
+from flyswatter.physics.mujoco.model import (
+    ContactSettings,
+    add_ball,
+    contact_settings,
+    set_options,
+)
 
 PLATE_MASS = 1e3  # [kg]: the rig's plate, driven at its set velocity anyway
 SPEEDS = (0.5, 1.5, 3.0, 5.0)  # [m/s] along the normal
@@ -181,4 +186,27 @@ def calibrate(settings: ContactSettings, timestep: float) -> ImpactFit:
     speed = np.hypot(np.array(normal_out), t_out)
     return ImpactFit(
         float(gain_v - 1.0), k_t, float(gain_a), float(error.max()), float((error / speed).max())
+    )
+
+
+def engine_law(robot, impact, gravity: float, arm, fine_step: float) -> EngineImpact:
+    """The measured law of the contact ``impact`` stands for, with the arm's give.
+
+    :func:`calibrate`'s mirror law at the ``fine_step`` [s] contact; with the arm's state
+    during the touch (``arm``: its q, qd, qdd; None: none), also its effective mass at the
+    tip along the plate normal and the plate's acceleration along the normal relative to
+    the ball's (``gravity`` [m/s^2]), times the fitted gain c_a.
+    """
+    fit = calibrate(contact_settings(impact), fine_step)
+    if arm is None:
+        return EngineImpact(restitution=min(max(fit.restitution, 0.0), 1.0))
+    rotation, J, bias, _ = robot.tip_acceleration_terms(arm.q, arm.qd)
+    normal = rotation[:, 0]
+    relative = J[:3] @ arm.qdd + bias - np.array([0.0, 0.0, gravity])
+    offset = fit.acceleration_gain * float(normal @ relative)
+    mass = robot.tip_effective_mass(arm.q, normal)
+    return EngineImpact(
+        restitution=min(max(fit.restitution, 0.0), 1.0),
+        offset=offset,
+        mass_ratio=mass / (mass + WORLD.ball_mass),
     )
