@@ -7,8 +7,8 @@ import dataclasses
 import math
 import sys
 
-from flyswatter.cli.parser import EXIT_OK, stopped
-from flyswatter.cli.swat import check_output_path, impact_model, perturbation_spec, vector_text
+from flyswatter.cli.parser import EXIT_OK, check_output_path, stopped
+from flyswatter.cli.swat import impact_model, perturbation_spec, vector_text
 from flyswatter.simulation.registry import MODES
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+from pathlib import Path
 
 from flyswatter.config import WORLD
 from flyswatter.model.scenario import number_from_text
@@ -26,6 +27,25 @@ def stopped(exc: BaseException) -> str:
     if isinstance(exc, Terminated):
         return "terminated"
     return "interrupted" if isinstance(exc, KeyboardInterrupt) else "a row failed"
+
+
+def check_output_path(option: str, value: str) -> None:
+    """Refuse, before any work, an output file that has no name, no folder, or is a folder.
+
+    ``option`` names it as the user wrote it (``--csv``, ``-o``).
+
+    Raises:
+        RecordError: one of these, in one line.
+    """
+    from flyswatter.errors import RecordError
+
+    if not value:
+        raise RecordError(f"{option} '': give a file name")
+    path = Path(value)
+    if not path.parent.is_dir():
+        raise RecordError(f"{option} {value}: the folder {path.parent} does not exist")
+    if path.is_dir():
+        raise RecordError(f"{option} {value} is a folder; give a file name")
 
 
 class _ArgumentParser(argparse.ArgumentParser):
@@ -56,7 +76,7 @@ def _finite(text: str) -> float:
     return value
 
 
-def _digits(text: str) -> str:
+def _no_underscore(text: str) -> str:
     """``text`` for ``int``; a ValueError if it has an underscore (``int("1_0")`` is 10)."""
     if "_" in text:
         raise ValueError(text)
@@ -65,7 +85,7 @@ def _digits(text: str) -> str:
 
 def _port(text: str) -> int:
     try:
-        value = int(_digits(text))
+        value = int(_no_underscore(text))
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a port number") from None
     if not 0 <= value <= MAX_PORT:
@@ -122,7 +142,7 @@ def _whole(minimum: int):
 
     def parse(text: str) -> int:
         try:
-            value = int(_digits(text))
+            value = int(_no_underscore(text))
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
         if value < minimum:

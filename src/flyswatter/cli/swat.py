@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from flyswatter.cli.parser import EXIT_OK, stopped
+from flyswatter.cli.parser import EXIT_OK, check_output_path, stopped
 
 RECORD_SUFFIXES = (".npz", ".mcap")  # --record: numpy's npz, or a ROS 2 bag
 OUTPUT_OPTIONS = ("record", "html", "viser", "urscript")
@@ -164,62 +164,43 @@ def _check_outputs(args: argparse.Namespace) -> None:
     if args.urscript is not None and Path(args.urscript).suffix.lower() == ".csv":
         raise RecordError(f"--urscript {args.urscript}: its table goes beside it as .csv; "
                           "give the program another suffix (.script)")  # fmt: skip
-    _check_distinct(_written(args))
+    _check_distinct(_output_files(args))
 
 
-def _written(args: argparse.Namespace) -> list[tuple[str, Path]]:
+def _output_files(args: argparse.Namespace) -> list[tuple[str, Path]]:
     """(option, path) of each file the outputs write; a bag's folder stands for its files."""
-    written = []
+    files = []
     if args.record is not None:
         if args.record.lower().endswith(".mcap"):
             from flyswatter.export.rosbag import bag_folder
 
-            written.append((f"--record {args.record}", bag_folder(args.record)))
+            files.append((f"--record {args.record}", bag_folder(args.record)))
         else:
-            written.append((f"--record {args.record}", Path(args.record)))
+            files.append((f"--record {args.record}", Path(args.record)))
     for option in ("html", "viser"):
         if getattr(args, option) is not None:
-            written.append((f"--{option} {getattr(args, option)}", Path(getattr(args, option))))
+            files.append((f"--{option} {getattr(args, option)}", Path(getattr(args, option))))
     if args.urscript is not None:
         program = Path(args.urscript)
-        written += [
+        files += [
             (f"--urscript {program}", program),
             (f"--urscript {program}", program.with_suffix(".csv")),
         ]
-    return written
+    return files
 
 
-def _check_distinct(written: list[tuple[str, Path]]) -> None:
+def _check_distinct(files: list[tuple[str, Path]]) -> None:
     """Refuse two outputs that write one file (or one inside the other's bag folder)."""
     from flyswatter.errors import RecordError
 
-    for i, (first, one) in enumerate(written):
-        for second, other in written[i + 1 :]:
+    for i, (first, one) in enumerate(files):
+        for second, other in files[i + 1 :]:
             a, b = one.resolve(), other.resolve()
             if first != second and (a == b or a in b.parents or b in a.parents):
                 inner = one if len(a.parts) >= len(b.parts) else other
                 raise RecordError(
                     f"{first} and {second} both write {inner}: give each output its own file"
                 )
-
-
-def check_output_path(option: str, value: str) -> None:
-    """Refuse, before any work, an output file that has no name, no folder, or is a folder.
-
-    ``option`` names it as the user wrote it (``--csv``, ``-o``).
-
-    Raises:
-        RecordError: one of these, in one line.
-    """
-    from flyswatter.errors import RecordError
-
-    if not value:
-        raise RecordError(f"{option} '': give a file name")
-    path = Path(value)
-    if not path.parent.is_dir():
-        raise RecordError(f"{option} {value}: the folder {path.parent} does not exist")
-    if path.is_dir():
-        raise RecordError(f"{option} {value} is a folder; give a file name")
 
 
 def _write_urscript(result, path: str, rate: int) -> None:

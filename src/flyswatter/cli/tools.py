@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from flyswatter.cli.parser import EXIT_OK
-from flyswatter.cli.swat import check_output_path
+from flyswatter.cli.parser import EXIT_OK, check_output_path
 
 
 def urdf(args: argparse.Namespace) -> int:

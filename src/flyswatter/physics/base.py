@@ -198,6 +198,18 @@ class Physics(abc.ABC):
         """
         return None
 
+    def brake_if_run_away(self, stop_reason: str | None) -> str | None:
+        """An episode's stop reason once the arm is checked for running away.
+
+        An arm that has run away (:meth:`runaway`) is braked, and its protective stop is the
+        reason unless the episode had stopped already (``stop_reason``).
+        """
+        runaway = self.runaway()
+        if runaway is None:
+            return stop_reason
+        self.brake()
+        return stop_reason or f"protective stop at t={self.t:.3f} s: {runaway}"
+
     def brake(self) -> None:  # noqa: B027 -- a hook: most backends have nothing to do
         """Hold the arm where it is from now on, its joints' brakes on.
 

@@ -128,9 +128,7 @@ def run_episode(
             if periods:  # they ran as this loop would have run them; on with the next one
                 peak_ratio, held = max(peak_ratio, peak), False
                 t, q = world.t, world.q
-                if (runaway := world.runaway()) is not None:
-                    stop_reason = f"protective stop at t={t:.3f} s: {runaway}"
-                    world.brake()
+                stop_reason = world.brake_if_run_away(stop_reason)
                 if t > max_time:
                     break
         if stop_reason is not None or t >= plan_end:
@@ -142,9 +140,7 @@ def run_episode(
                     ball_vel=rows.ball_velocity, phase=np.full(len(rows.t), int(Phase.DONE)),
                 )  # fmt: skip
                 _record(recorder, events, Phase.DONE)
-                if (runaway := world.runaway()) is not None:
-                    stop_reason = stop_reason or f"protective stop at t={world.t:.3f} s: {runaway}"
-                    world.brake()
+                stop_reason = world.brake_if_run_away(stop_reason)
                 held = world.at_rest
                 if ball.state is not BallState.FLYING and held:
                     break
@@ -177,9 +173,7 @@ def run_episode(
         peak_ratio = max(peak_ratio, float((np.abs(qd) / speed_limit).max()))
 
         _record(recorder, world.step(dt, qd, phase, acceleration), phase)
-        if stop_reason is None and (runaway := world.runaway()) is not None:
-            stop_reason = f"protective stop at t={world.t:.3f} s: {runaway}"
-            world.brake()
+        stop_reason = world.brake_if_run_away(stop_reason)
         held = phase == Phase.DONE and not qd.any() and world.at_rest
         if phase == Phase.DONE and ball.state is not BallState.FLYING and world.at_rest:
             break
